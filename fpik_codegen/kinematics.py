@@ -1,0 +1,186 @@
+"""``load(OUT)``: the generated kinematics of an arm behind one object, whatever the backend.
+
+The :class:`Kinematics` object reads the output folder's manifest for the arm's description and
+delegates the numbers to a backend (a generated NumPy module, the generated C library or the
+serialized CasADi functions). Solvers depend only on its ``position`` and ``jacobian`` methods.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import GeneratedOutputError
+from .pipeline import MANIFEST, MANIFEST_FORMAT
+
+FloatArray = NDArray[np.float64]
+
+
+class KinematicsBackend(Protocol):
+    """What a backend provides: each call takes q (..., n) and a full parameter mapping."""
+
+    def call(self, function: str, q: FloatArray, params: Mapping[str, float]) -> Any: ...
+
+
+class NumpyBackend:
+    """Calls the functions of a generated ``<name>_kinematics.py`` module."""
+
+    def __init__(self, module: ModuleType) -> None:
+        self.module = module
+
+    def call(self, function: str, q: FloatArray, params: Mapping[str, float]) -> Any:
+        return getattr(self.module, function)(q, **params)
+
+
+def read_manifest(out: str | Path) -> dict[str, Any]:
+    path = Path(out) / MANIFEST
+    if not path.is_file():
+        raise GeneratedOutputError(
+            f"{out}: no {MANIFEST}; expected a folder written by fpik-gen ARM.yaml -o {out}"
+        )
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        raise GeneratedOutputError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict) or data.get("generator") != "fpik-codegen":
+        raise GeneratedOutputError(f"{path}: not an fpik-codegen manifest")
+    if data.get("format") != MANIFEST_FORMAT:
+        raise GeneratedOutputError(
+            f"{path}: manifest format {data.get('format')!r}, this fpik-codegen reads "
+            f"{MANIFEST_FORMAT}; regenerate with fpik-gen"
+        )
+    return data
+
+
+def _import_module(path: Path, name: str) -> ModuleType:
+    unique = f"_fpik_generated_{name}_{abs(hash(str(path.resolve()))):x}"
+    spec = importlib.util.spec_from_file_location(unique, path)
+    if spec is None or spec.loader is None:
+        raise GeneratedOutputError(f"{path}: cannot import")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[unique] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+class Kinematics:
+    """Forward kinematics and Jacobians of one generated arm.
+
+    Attributes: ``name``, ``n_joints``, ``joint_names``, ``points`` (task point names),
+    ``parameters`` (name -> default), ``joint_limits`` (n x 2 array, +-inf where none), ``backend``.
+    Every method takes ``q`` of shape (n,) or (..., n) and ``params``: None for the defaults, or a
+    mapping overriding some of them.
+    """
+
+    def __init__(self, manifest: Mapping[str, Any], backend: KinematicsBackend, kind: str) -> None:
+        self.name: str = manifest["name"]
+        self.n_joints: int = int(manifest["n_joints"])
+        self.joint_names: tuple[str, ...] = tuple(j["name"] for j in manifest["joints"])
+        self.joint_types: tuple[str, ...] = tuple(j["type"] for j in manifest["joints"])
+        self.points: tuple[str, ...] = tuple(p["name"] for p in manifest["points"])
+        self.parameters: dict[str, float] = dict(manifest["parameters"])
+        self.joint_limits: FloatArray = np.array(
+            [[float(v) for v in j["limits"]] for j in manifest["joints"]], dtype=np.float64
+        )
+        self.solvers: tuple[dict[str, Any], ...] = tuple(manifest.get("solvers", ()))
+        self.backend = kind
+        self._impl = backend
+
+    def __repr__(self) -> str:
+        return (
+            f"<Kinematics {self.name!r}: {self.n_joints} joints, points {self.points}, "
+            f"backend {self.backend!r}>"
+        )
+
+    # -- argument checks ---------------------------------------------------------------------------
+    def _q(self, q: ArrayLike) -> FloatArray:
+        try:
+            array = np.asarray(q, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"q must be an array of numbers, got {type(q).__name__}") from None
+        if array.ndim == 0 or array.shape[-1] != self.n_joints:
+            raise ValueError(
+                f"q must have shape ({self.n_joints},) or (..., {self.n_joints}) for arm "
+                f"{self.name!r}, got {array.shape}"
+            )
+        return array
+
+    def _params(self, params: Mapping[str, float] | None) -> dict[str, float]:
+        values = dict(self.parameters)
+        if params is None:
+            return values
+        if not isinstance(params, Mapping):
+            raise ValueError(f"params must be a mapping of name -> value, got {type(params).__name__}")
+        for key, value in params.items():
+            if key not in values:
+                known = ", ".join(self.parameters) or "none"
+                raise ValueError(f"unknown parameter {key!r} for arm {self.name!r} (known: {known})")
+            number = float(value)
+            if not math.isfinite(number):
+                raise ValueError(f"parameter {key!r} must be finite, got {value!r}")
+            values[key] = number
+        return values
+
+    def _point(self, point: str) -> str:
+        if point not in self.points:
+            raise ValueError(
+                f"unknown point {point!r} for arm {self.name!r} (points: {', '.join(self.points)})"
+            )
+        return point
+
+    # -- kinematics --------------------------------------------------------------------------------
+    def position(
+        self, q: ArrayLike, point: str = "tool", params: Mapping[str, float] | None = None
+    ) -> FloatArray:
+        """World position of ``point`` [m], shape (..., 3)."""
+        name = f"position_{self._point(point)}"
+        return np.asarray(self._impl.call(name, self._q(q), self._params(params)))
+
+    def jacobian(
+        self, q: ArrayLike, point: str = "tool", params: Mapping[str, float] | None = None
+    ) -> FloatArray:
+        """d position / d q of ``point``, shape (..., 3, n)."""
+        name = f"jacobian_{self._point(point)}"
+        return np.asarray(self._impl.call(name, self._q(q), self._params(params)))
+
+    def position_jacobian(
+        self, q: ArrayLike, point: str = "tool", params: Mapping[str, float] | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Position (..., 3) and Jacobian (..., 3, n) of ``point`` in one call."""
+        name = f"position_jacobian_{self._point(point)}"
+        pos, jac = self._impl.call(name, self._q(q), self._params(params))
+        return np.asarray(pos), np.asarray(jac)
+
+    def pose(self, q: ArrayLike, params: Mapping[str, float] | None = None) -> FloatArray:
+        """Homogeneous transform of the tool frame in the world frame, shape (..., 4, 4)."""
+        return np.asarray(self._impl.call("pose", self._q(q), self._params(params)))
+
+    def geometric_jacobian(
+        self, q: ArrayLike, params: Mapping[str, float] | None = None
+    ) -> FloatArray:
+        """Tool geometric Jacobian (..., 6, n): linear over angular velocity, world frame."""
+        return np.asarray(self._impl.call("geometric_jacobian", self._q(q), self._params(params)))
+
+
+BACKEND_NAMES = ("numpy",)
+
+
+def load(out: str | Path, backend: str = "numpy") -> Kinematics:
+    """Load the generated kinematics in folder ``out`` (written by ``fpik-gen``)."""
+    folder = Path(out)
+    manifest = read_manifest(folder)
+    if backend == "numpy":
+        module_path = folder / f"{manifest['name']}_kinematics.py"
+        if not module_path.is_file():
+            raise GeneratedOutputError(f"{module_path}: missing; regenerate with fpik-gen")
+        return Kinematics(manifest, NumpyBackend(_import_module(module_path, manifest["name"])), backend)
+    raise ValueError(f"unknown backend {backend!r} (available: {', '.join(BACKEND_NAMES)})")

@@ -1,0 +1,160 @@
+"""Symbolic kinematics of an arm, derived with sympy from an :class:`~fpik_codegen.spec.ArmSpec`.
+
+Frames: frame 0 is the world-to-base transform; frame i is frame i-1 times the DH transform of
+joint i; ``tool`` is frame n times the tool transform. All positions are in the world frame [m].
+
+* Standard (distal) DH: ``A_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``; joint i moves about or
+  along the z axis of frame i-1.
+* Modified (proximal, Craig) DH: ``A_i = Rx(alpha_i) Tx(a_i) Rz(theta_i) Tz(d_i)`` with row i holding
+  Craig's ``alpha_{i-1}, a_{i-1}, theta_i, d_i``; joint i moves about or along the z axis of frame i.
+
+Position Jacobians are ``d position / d q`` by symbolic differentiation. The geometric Jacobian of
+the tool (6 x n) stacks linear velocity of the tool origin over angular velocity, both in the world
+frame, as roboticstoolbox's ``jacob0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy
+
+from .spec import TOOL_FRAME, ArmSpec, Convention, JointType, Point, Transform
+
+
+@dataclass(frozen=True)
+class SymbolicModel:
+    """Exact sympy expressions of the arm's kinematics, in file order."""
+
+    spec: ArmSpec
+    q: tuple[sympy.Symbol, ...]
+    parameters: tuple[sympy.Symbol, ...]
+    frames: tuple[sympy.Matrix, ...]  #: world transforms of frames 0..n (4 x 4)
+    tool_pose: sympy.Matrix  #: world transform of the tool frame (4 x 4)
+    positions: tuple[tuple[str, sympy.Matrix], ...]  #: point name -> 3 x 1
+    jacobians: tuple[tuple[str, sympy.Matrix], ...]  #: point name -> 3 x n
+    geometric_jacobian: sympy.Matrix  #: 6 x n, tool origin, world frame
+
+    def position(self, point: str) -> sympy.Matrix:
+        return dict(self.positions)[point]
+
+    def jacobian(self, point: str) -> sympy.Matrix:
+        return dict(self.jacobians)[point]
+
+
+def rot_x(angle: sympy.Expr) -> sympy.Matrix:
+    c, s = sympy.cos(angle), sympy.sin(angle)
+    return sympy.Matrix([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
+
+
+def rot_y(angle: sympy.Expr) -> sympy.Matrix:
+    c, s = sympy.cos(angle), sympy.sin(angle)
+    return sympy.Matrix([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1]])
+
+
+def rot_z(angle: sympy.Expr) -> sympy.Matrix:
+    c, s = sympy.cos(angle), sympy.sin(angle)
+    return sympy.Matrix([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+
+def translation(x: sympy.Expr, y: sympy.Expr, z: sympy.Expr) -> sympy.Matrix:
+    return sympy.Matrix([[1, 0, 0, x], [0, 1, 0, y], [0, 0, 1, z], [0, 0, 0, 1]])
+
+
+def transform_matrix(t: Transform) -> sympy.Matrix:
+    """Homogeneous matrix of ``t``: translate by xyz, rotate by Rz(yaw) Ry(pitch) Rx(roll)."""
+    roll, pitch, yaw = t.rpy
+    return translation(*t.xyz) * rot_z(yaw) * rot_y(pitch) * rot_x(roll)
+
+
+def dh_matrix(
+    convention: Convention, theta: sympy.Expr, d: sympy.Expr, a: sympy.Expr, alpha: sympy.Expr
+) -> sympy.Matrix:
+    """The DH link transform, written out entry by entry (fewer operations than the product)."""
+    ct, st = sympy.cos(theta), sympy.sin(theta)
+    ca, sa = sympy.cos(alpha), sympy.sin(alpha)
+    if convention is Convention.STANDARD:
+        return sympy.Matrix(
+            [
+                [ct, -st * ca, st * sa, a * ct],
+                [st, ct * ca, -ct * sa, a * st],
+                [0, sa, ca, d],
+                [0, 0, 0, 1],
+            ]
+        )
+    return sympy.Matrix(
+        [
+            [ct, -st, 0, a],
+            [st * ca, ct * ca, -sa, -d * sa],
+            [st * sa, ct * sa, ca, d * ca],
+            [0, 0, 0, 1],
+        ]
+    )
+
+
+def _matmul(left: sympy.Matrix, right: sympy.Matrix) -> sympy.Matrix:
+    """Rigid-transform product without the trivial last row's arithmetic."""
+    out = sympy.zeros(4, 4)
+    for i in range(3):
+        for j in range(4):
+            total = sum((left[i, k] * right[k, j] for k in range(3)), sympy.Integer(0))
+            if j == 3:
+                total += left[i, 3]
+            out[i, j] = total
+    out[3, 3] = sympy.Integer(1)
+    return out
+
+
+def build_model(spec: ArmSpec) -> SymbolicModel:
+    """Derive frames, point positions, their Jacobians and the tool's geometric Jacobian."""
+    q = tuple(sympy.Symbol(j.name, real=True) for j in spec.joints)
+    params = tuple(sympy.Symbol(p.name, real=True) for p in spec.parameters)
+
+    frames = [transform_matrix(spec.base)]
+    for joint, qi in zip(spec.joints, q):
+        if joint.type is JointType.REVOLUTE:
+            theta, d = qi + joint.offset, joint.d
+        else:
+            theta, d = joint.theta, qi + joint.offset
+        link = dh_matrix(spec.convention, theta, d, joint.a, joint.alpha)
+        frames.append(_matmul(frames[-1], link))
+    tool_pose = (
+        frames[-1] if spec.tool.is_identity else _matmul(frames[-1], transform_matrix(spec.tool))
+    )
+
+    qvec = sympy.Matrix(q)
+    positions = []
+    jacobians = []
+    for point in spec.points:
+        p = _point_position(point, frames, tool_pose)
+        positions.append((point.name, p))
+        jacobians.append((point.name, p.jacobian(qvec)))
+
+    tool_jacobian = tool_pose[:3, 3].jacobian(qvec)
+    angular = sympy.zeros(3, len(q))
+    for i, joint in enumerate(spec.joints):
+        if joint.type is JointType.REVOLUTE:
+            axis_frame = frames[i] if spec.convention is Convention.STANDARD else frames[i + 1]
+            angular[:, i] = axis_frame[:3, 2]
+    geometric = tool_jacobian.col_join(angular)
+
+    return SymbolicModel(
+        spec=spec,
+        q=q,
+        parameters=params,
+        frames=tuple(frames),
+        tool_pose=tool_pose,
+        positions=tuple(positions),
+        jacobians=tuple(jacobians),
+        geometric_jacobian=geometric,
+    )
+
+
+def _point_position(
+    point: Point, frames: list[sympy.Matrix], tool_pose: sympy.Matrix
+) -> sympy.Matrix:
+    frame = tool_pose if point.frame == TOOL_FRAME else frames[int(point.frame)]
+    local = sympy.Matrix([*point.offset, 1])
+    if all(v == 0 for v in point.offset):
+        return frame[:3, 3]
+    return (frame * local)[:3, 0]
