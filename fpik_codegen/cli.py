@@ -85,7 +85,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"fpik-gen: {exc.filename or ''}: {exc.strerror}", file=sys.stderr)
         return 2
     if not args.quiet:
-        _summary(spec.name, out, files, spec.n_joints, [p.name for p in spec.points], len(spec.solvers))
+        _summary(
+            spec.name, out, files, spec.n_joints, [p.name for p in spec.points], len(spec.solvers)
+        )
     return 0
 
 

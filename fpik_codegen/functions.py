@@ -49,13 +49,13 @@ def fold_constants(expr: sympy.Expr) -> sympy.Expr:
     return expr.func(*(fold_constants(a) for a in expr.args))
 
 
-def cse_function(
-    name: str, summary: str, outputs: tuple[Output, ...], model: SymbolicModel, point: str | None
-) -> CseFunction:
+def cse_outputs(
+    outputs: tuple[Output, ...],
+) -> tuple[tuple[tuple[sympy.Symbol, sympy.Expr], ...], tuple[Output, ...]]:
     """Run CSE over all entries of all outputs together, so they share subexpressions."""
     flat = [fold_constants(e) for out in outputs for e in out.entries]
     temporaries, reduced = sympy.cse(
-        flat, symbols=sympy.numbered_symbols("x", real=True), order="canonical"
+        flat, symbols=sympy.numbered_symbols("x"), order="canonical"
     )
     rebuilt = []
     position = 0
@@ -65,12 +65,31 @@ def cse_function(
             Output(out.name, out.shape, tuple(reduced[position : position + size]), out.doc)
         )
         position += size
-    used: set[sympy.Symbol] = set()
-    for expr in flat:
-        used |= expr.free_symbols
-    joints = tuple(i for i, s in enumerate(model.q) if s in used)
-    params = tuple(str(s) for s in model.parameters if s in used)
-    return CseFunction(name, summary, tuple(rebuilt), tuple(temporaries), joints, params, point)
+    return tuple(temporaries), tuple(rebuilt)
+
+
+def select(
+    name: str,
+    summary: str,
+    temporaries: tuple[tuple[sympy.Symbol, sympy.Expr], ...],
+    outputs: tuple[Output, ...],
+    model: SymbolicModel,
+    point: str | None,
+) -> CseFunction:
+    """A function computing ``outputs`` with only the temporaries they need (dead code removed)."""
+    needed: set[sympy.Symbol] = set()
+    for out in outputs:
+        for expr in out.entries:
+            needed |= expr.free_symbols
+    kept = []
+    for symbol, expr in reversed(temporaries):
+        if symbol in needed:
+            kept.append((symbol, expr))
+            needed |= expr.free_symbols
+    kept.reverse()
+    joints = tuple(i for i, s in enumerate(model.q) if s in needed)
+    params = tuple(str(s) for s in model.parameters if s in needed)
+    return CseFunction(name, summary, outputs, tuple(kept), joints, params, point)
 
 
 def _entries(matrix: sympy.Matrix) -> tuple[sympy.Expr, ...]:
@@ -78,57 +97,80 @@ def _entries(matrix: sympy.Matrix) -> tuple[sympy.Expr, ...]:
 
 
 def arm_functions(model: SymbolicModel) -> tuple[CseFunction, ...]:
-    """All generated functions of an arm, in a fixed order: per point, then pose and geometric J."""
+    """All generated functions of an arm, in a fixed order: per point, then pose and geometric J.
+
+    CSE runs once per group (a point's position with its Jacobian; the pose with the geometric
+    Jacobian); each function then keeps just the temporaries its outputs need.
+    """
     n = len(model.q)
     functions = []
     for (point, p), (_, jac) in zip(model.positions, model.jacobians):
-        pos = Output("pos", (3,), _entries(p), f"position of point '{point}' in the world frame [m]")
-        jacobian = Output(
-            "jac",
-            (3, n),
-            _entries(jac),
-            f"d position / d q of point '{point}' (m/rad for revolute, m/m for prismatic joints)",
-        )
-        functions.append(
-            cse_function(
-                f"position_{point}", f"World position of point '{point}'.", (pos,), model, point
+        temporaries, (pos, jacobian) = cse_outputs(
+            (
+                Output(
+                    "pos", (3,), _entries(p), f"position of point '{point}' in the world frame [m]"
+                ),
+                Output(
+                    "jac",
+                    (3, n),
+                    _entries(jac),
+                    f"d position / d q of point '{point}' (m/rad for revolute, m/m for prismatic)",
+                ),
             )
         )
-        functions.append(
-            cse_function(
+        functions += [
+            select(
+                f"position_{point}",
+                f"World position of point '{point}'.",
+                temporaries,
+                (pos,),
+                model,
+                point,
+            ),
+            select(
                 f"jacobian_{point}",
                 f"Position Jacobian of point '{point}'.",
+                temporaries,
                 (jacobian,),
                 model,
                 point,
-            )
-        )
-        functions.append(
-            cse_function(
+            ),
+            select(
                 f"position_jacobian_{point}",
                 f"Position and position Jacobian of point '{point}', sharing subexpressions.",
+                temporaries,
                 (pos, jacobian),
                 model,
                 point,
-            )
+            ),
+        ]
+    temporaries, (pose, geometric) = cse_outputs(
+        (
+            Output(
+                "T",
+                (4, 4),
+                _entries(model.tool_pose),
+                "homogeneous transform of the tool frame in the world frame (translation in m)",
+            ),
+            Output(
+                "J",
+                (6, n),
+                _entries(model.geometric_jacobian),
+                "rows 0-2: linear velocity of the tool origin [m/s per joint rate], rows 3-5: "
+                "angular velocity [rad/s per joint rate], world frame",
+            ),
         )
-    pose = Output(
-        "T",
-        (4, 4),
-        _entries(model.tool_pose),
-        "homogeneous transform of the tool frame in the world frame (rotation, translation [m])",
-    )
-    functions.append(cse_function("pose", "Pose of the tool frame in the world frame.", (pose,), model, None))
-    geometric = Output(
-        "J",
-        (6, n),
-        _entries(model.geometric_jacobian),
-        "rows 0-2: linear velocity of the tool origin, rows 3-5: angular velocity, world frame",
     )
     functions.append(
-        cse_function(
+        select(
+            "pose", "Pose of the tool frame in the world frame.", temporaries, (pose,), model, None
+        )
+    )
+    functions.append(
+        select(
             "geometric_jacobian",
-            "Geometric Jacobian of the tool frame (as roboticstoolbox's jacob0).",
+            "Geometric Jacobian of the tool frame (the convention of roboticstoolbox's jacob0).",
+            temporaries,
             (geometric,),
             model,
             None,

@@ -119,11 +119,15 @@ class Kinematics:
         if params is None:
             return values
         if not isinstance(params, Mapping):
-            raise ValueError(f"params must be a mapping of name -> value, got {type(params).__name__}")
+            raise ValueError(
+                f"params must be a mapping of name -> value, got {type(params).__name__}"
+            )
         for key, value in params.items():
             if key not in values:
                 known = ", ".join(self.parameters) or "none"
-                raise ValueError(f"unknown parameter {key!r} for arm {self.name!r} (known: {known})")
+                raise ValueError(
+                    f"unknown parameter {key!r} for arm {self.name!r} (known: {known})"
+                )
             number = float(value)
             if not math.isfinite(number):
                 raise ValueError(f"parameter {key!r} must be finite, got {value!r}")
@@ -182,5 +186,7 @@ def load(out: str | Path, backend: str = "numpy") -> Kinematics:
         module_path = folder / f"{manifest['name']}_kinematics.py"
         if not module_path.is_file():
             raise GeneratedOutputError(f"{module_path}: missing; regenerate with fpik-gen")
-        return Kinematics(manifest, NumpyBackend(_import_module(module_path, manifest["name"])), backend)
+        return Kinematics(
+            manifest, NumpyBackend(_import_module(module_path, manifest["name"])), backend
+        )
     raise ValueError(f"unknown backend {backend!r} (available: {', '.join(BACKEND_NAMES)})")

@@ -131,7 +131,7 @@ def parse_arm(data: object) -> ArmSpec:
     name = _name(top["name"], "name", ARM_NAME, "[a-z][a-z0-9_]*")
     convention = _enum(top["convention"], "convention", Convention)
     parameters = _parameters(top.get("parameters"))
-    symbols = {p.name: sympy.Symbol(p.name, real=True) for p in parameters}
+    symbols = {p.name: sympy.Symbol(p.name) for p in parameters}
 
     joints = _joints(top["joints"], symbols)
     joint_names = {j.name for j in joints}
@@ -193,7 +193,9 @@ def _check_keys(
     for key in data:
         if key not in allowed:
             close = difflib.get_close_matches(key, allowed, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else f" (allowed: {', '.join(allowed)})"
+            hint = (
+                f" (did you mean {close[0]!r}?)" if close else f" (allowed: {', '.join(allowed)})"
+            )
             raise SpecError(_join(path, key), f"unknown key{hint}")
     for key in required:
         if key not in data:
@@ -217,7 +219,9 @@ def _identifier(value: object, path: str, pattern: re.Pattern[str], shape: str) 
     return name
 
 
-def _enum(value: object, path: str, enum: type[Convention] | type[JointType] | type[Variant]) -> Any:
+def _enum(
+    value: object, path: str, enum: type[Convention] | type[JointType] | type[Variant]
+) -> Any:
     choices = [member.value for member in enum]
     if not isinstance(value, str) or value not in choices:
         close = difflib.get_close_matches(str(value), choices, n=1)
@@ -263,7 +267,9 @@ def _joints(value: object, symbols: Mapping[str, sympy.Symbol]) -> tuple[Joint, 
             row.get("name", f"q{index + 1}"), f"{path}.name", IDENTIFIER, "[A-Za-z][A-Za-z0-9_]*"
         )
         if name in seen:
-            raise SpecError(f"{path}.name", f"duplicate joint name {name!r} (also joints[{seen[name]}])")
+            raise SpecError(
+                f"{path}.name", f"duplicate joint name {name!r} (also joints[{seen[name]}])"
+            )
         seen[name] = index
         joint_type = _enum(row.get("type", "revolute"), f"{path}.type", JointType)
         if joint_type is JointType.REVOLUTE and "theta" in row:
@@ -273,7 +279,8 @@ def _joints(value: object, symbols: Mapping[str, sympy.Symbol]) -> tuple[Joint, 
             )
         if joint_type is JointType.PRISMATIC and "d" in row:
             raise SpecError(
-                f"{path}.d", "a prismatic joint's d is its variable: use offset for a constant length"
+                f"{path}.d",
+                "a prismatic joint's d is its variable: use offset for a constant length",
             )
 
         def field(key: str, _path: str = path, _row: Mapping[str, Any] = row) -> sympy.Expr:
@@ -328,9 +335,7 @@ def _transform(value: object, path: str, symbols: Mapping[str, sympy.Symbol]) ->
     return Transform(xyz, rpy)
 
 
-def _points(
-    value: object, n_joints: int, symbols: Mapping[str, sympy.Symbol]
-) -> tuple[Point, ...]:
+def _points(value: object, n_joints: int, symbols: Mapping[str, sympy.Symbol]) -> tuple[Point, ...]:
     zero = Transform.identity().xyz
     if value is None:
         return (Point(TOOL_FRAME, TOOL_FRAME, zero),)
@@ -371,7 +376,9 @@ def _solvers(value: object, points: Sequence[Point], n_joints: int) -> tuple[Sol
         for i, point in enumerate(names):
             if point not in known:
                 close = difflib.get_close_matches(str(point), known, n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else f" (points: {', '.join(known)})"
+                hint = (
+                    f" (did you mean {close[0]!r}?)" if close else f" (points: {', '.join(known)})"
+                )
                 raise SpecError(f"{path}.points[{i}]", f"unknown point {point!r}{hint}")
         if len(set(names)) != len(names):
             raise SpecError(f"{path}.points", "a point is listed twice")

@@ -8,7 +8,7 @@ joint i; ``tool`` is frame n times the tool transform. All positions are in the 
 * Modified (proximal, Craig) DH: ``A_i = Rx(alpha_i) Tx(a_i) Rz(theta_i) Tz(d_i)`` with row i holding
   Craig's ``alpha_{i-1}, a_{i-1}, theta_i, d_i``; joint i moves about or along the z axis of frame i.
 
-Position Jacobians are ``d position / d q`` by symbolic differentiation. The geometric Jacobian of
+Position Jacobians are ``d position / d q``, built column by column with the screw formula. The geometric Jacobian of
 the tool (6 x n) stacks linear velocity of the tool origin over angular velocity, both in the world
 frame, as roboticstoolbox's ``jacob0``.
 """
@@ -107,8 +107,8 @@ def _matmul(left: sympy.Matrix, right: sympy.Matrix) -> sympy.Matrix:
 
 def build_model(spec: ArmSpec) -> SymbolicModel:
     """Derive frames, point positions, their Jacobians and the tool's geometric Jacobian."""
-    q = tuple(sympy.Symbol(j.name, real=True) for j in spec.joints)
-    params = tuple(sympy.Symbol(p.name, real=True) for p in spec.parameters)
+    q = tuple(sympy.Symbol(j.name) for j in spec.joints)
+    params = tuple(sympy.Symbol(p.name) for p in spec.parameters)
 
     frames = [transform_matrix(spec.base)]
     for joint, qi in zip(spec.joints, q):
@@ -122,20 +122,20 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
         frames[-1] if spec.tool.is_identity else _matmul(frames[-1], transform_matrix(spec.tool))
     )
 
-    qvec = sympy.Matrix(q)
+    axes = [_joint_axis(spec, i, frames) for i in range(len(q))]
     positions = []
     jacobians = []
     for point in spec.points:
         p = _point_position(point, frames, tool_pose)
+        moved_by = spec.n_joints if point.frame == TOOL_FRAME else int(point.frame)
         positions.append((point.name, p))
-        jacobians.append((point.name, p.jacobian(qvec)))
+        jacobians.append((point.name, _position_jacobian(spec, p, axes, moved_by)))
 
-    tool_jacobian = tool_pose[:3, 3].jacobian(qvec)
+    tool_jacobian = _position_jacobian(spec, tool_pose[:3, 3], axes, spec.n_joints)
     angular = sympy.zeros(3, len(q))
     for i, joint in enumerate(spec.joints):
         if joint.type is JointType.REVOLUTE:
-            axis_frame = frames[i] if spec.convention is Convention.STANDARD else frames[i + 1]
-            angular[:, i] = axis_frame[:3, 2]
+            angular[:, i] = axes[i][0]
     geometric = tool_jacobian.col_join(angular)
 
     return SymbolicModel(
@@ -148,6 +148,36 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
         jacobians=tuple(jacobians),
         geometric_jacobian=geometric,
     )
+
+
+def _joint_axis(
+    spec: ArmSpec, index: int, frames: list[sympy.Matrix]
+) -> tuple[sympy.Matrix, sympy.Matrix]:
+    """World z axis and origin of the frame joint ``index`` (0-based) moves about or along."""
+    frame = frames[index] if spec.convention is Convention.STANDARD else frames[index + 1]
+    return frame[:3, 2], frame[:3, 3]
+
+
+def _position_jacobian(
+    spec: ArmSpec,
+    p: sympy.Matrix,
+    axes: list[tuple[sympy.Matrix, sympy.Matrix]],
+    moved_by: int,
+) -> sympy.Matrix:
+    """d p / d q by the screw formula: column i is z_i x (p - o_i) for a revolute joint and z_i
+    for a prismatic one, zero for joints after the point's frame.
+
+    This is the exact derivative of the symbolic position (tests check it against sympy's
+    differentiation, finite differences and CasADi's AD); it needs about half the operations of
+    differentiating the nested product, because it reuses the frames already computed.
+    """
+    jac = sympy.zeros(3, len(axes))
+    for i, (z, o) in enumerate(axes[:moved_by]):
+        if spec.joints[i].type is JointType.REVOLUTE:
+            jac[:, i] = z.cross(p - o)
+        else:
+            jac[:, i] = z
+    return jac
 
 
 def _point_position(

@@ -68,9 +68,7 @@ def _index(flat: int, shape: tuple[int, ...]) -> str:
 def render_numpy(context: ArmContext) -> RenderedFile:
     printer = NumpyPrinter()
     spec = context.spec
-    limits = [
-        (j.limits if j.limits is not None else (-math.inf, math.inf)) for j in spec.joints
-    ]
+    limits = [(j.limits if j.limits is not None else (-math.inf, math.inf)) for j in spec.joints]
     return render(
         "numpy/kinematics.py.jinja",
         f"{module_name(spec.name)}.py",

@@ -1,0 +1,25 @@
+# Universal Robots UR5, a 6-joint industrial arm in standard (distal) DH.
+# DH parameters as published by Universal Robots ("DH parameters for calculations of kinematics
+# and dynamics", UR support article; the same values are in roboticstoolbox-python's models.DH.UR5).
+name: ur5
+convention: standard
+parameters:
+  d1: 0.089159      # base height [m]
+  a2: -0.425        # upper arm [m]
+  a3: -0.39225      # forearm [m]
+  d4: 0.10915       # wrist 1 offset [m]
+  d5: 0.09465       # wrist 2 offset [m]
+  d6: 0.0823        # wrist 3 to flange [m]
+joints:
+  - {name: shoulder_pan, type: revolute, d: d1, a: 0, alpha: pi/2, limits: [-2*pi, 2*pi]}
+  - {name: shoulder_lift, type: revolute, d: 0, a: a2, alpha: 0, limits: [-2*pi, 2*pi]}
+  - {name: elbow, type: revolute, d: 0, a: a3, alpha: 0, limits: [-pi, pi]}
+  - {name: wrist_1, type: revolute, d: d4, a: 0, alpha: pi/2, limits: [-2*pi, 2*pi]}
+  - {name: wrist_2, type: revolute, d: d5, a: 0, alpha: -pi/2, limits: [-2*pi, 2*pi]}
+  - {name: wrist_3, type: revolute, d: d6, a: 0, alpha: 0, limits: [-2*pi, 2*pi]}
+points:
+  tool: {frame: tool}
+  wrist: {frame: 3}           # wrist centre region, origin of frame 3
+solvers:
+  tool: {points: [tool], variant: transposed}
+  arm: {points: [tool, wrist], variant: transposed, weights: [1.0, 0.5]}
