@@ -45,7 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="write nothing; exit 1 listing stale files if OUT differs from what would be generated",
+        help="write nothing; exit 1 listing the stale files if OUT is not what would be written",
     )
     parser.add_argument(
         "--precision",

@@ -1,8 +1,9 @@
 """Errors raised for bad user input.
 
 Every problem in an arm file is reported as a :class:`SpecError` that names the file, the field path
-(``joints[2].alpha``) and the problem in one line. ``SpecError`` is a ``ValueError`` so Python callers
-can catch bad input the usual way; the CLI turns it into one line on stderr and exit status 2.
+(``joints[2].alpha``) and the problem in one line. ``SpecError`` is a ``ValueError`` so Python
+callers can catch bad input the usual way; the CLI turns it into one line on stderr and exit
+status 2.
 """
 
 from __future__ import annotations

@@ -49,12 +49,13 @@ def parse_value(
     ``symbols`` maps the names allowed in the expression (the arm's parameters) to their symbols.
     """
     symbols = symbols or {}
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
+    if isinstance(value, (int, float)):
         return exact_number(value, path)
     if not isinstance(value, str):
-        raise SpecError(
-            path, f"expected a number or an expression string, got {type(value).__name__}"
+        kind = {dict: "mapping", list: "list", type(None): "nothing (null)"}.get(
+            type(value), type(value).__name__
         )
+        raise SpecError(path, f"expected a number or an expression string, got {kind}")
     text = value.strip()
     if not text:
         raise SpecError(path, "empty expression")

@@ -1,9 +1,9 @@
 """The functions every backend emits, as language-neutral data: outputs plus CSE'd assignments.
 
 :func:`arm_functions` turns a :class:`~fpik_codegen.model.SymbolicModel` into a tuple of
-:class:`CseFunction` — named outputs (row-major, shapes stated), the joint and parameter symbols they
-read, and a straight-line list of temporaries found by common-subexpression elimination. Printers for
-NumPy and C consume exactly this; nothing here knows a target language.
+:class:`CseFunction`: named outputs (row-major, shapes stated), the joint and parameter symbols
+they read, and a straight-line list of temporaries found by common-subexpression elimination.
+Printers for NumPy and C consume exactly this; nothing here knows a target language.
 """
 
 from __future__ import annotations
@@ -54,9 +54,7 @@ def cse_outputs(
 ) -> tuple[tuple[tuple[sympy.Symbol, sympy.Expr], ...], tuple[Output, ...]]:
     """Run CSE over all entries of all outputs together, so they share subexpressions."""
     flat = [fold_constants(e) for out in outputs for e in out.entries]
-    temporaries, reduced = sympy.cse(
-        flat, symbols=sympy.numbered_symbols("x"), order="canonical"
-    )
+    temporaries, reduced = sympy.cse(flat, symbols=sympy.numbered_symbols("x"), order="canonical")
     rebuilt = []
     position = 0
     for out in outputs:
@@ -104,7 +102,7 @@ def arm_functions(model: SymbolicModel) -> tuple[CseFunction, ...]:
     """
     n = len(model.q)
     functions = []
-    for (point, p), (_, jac) in zip(model.positions, model.jacobians):
+    for (point, p), (_, jac) in zip(model.positions, model.jacobians, strict=True):
         temporaries, (pos, jacobian) = cse_outputs(
             (
                 Output(

@@ -5,12 +5,13 @@ joint i; ``tool`` is frame n times the tool transform. All positions are in the 
 
 * Standard (distal) DH: ``A_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``; joint i moves about or
   along the z axis of frame i-1.
-* Modified (proximal, Craig) DH: ``A_i = Rx(alpha_i) Tx(a_i) Rz(theta_i) Tz(d_i)`` with row i holding
-  Craig's ``alpha_{i-1}, a_{i-1}, theta_i, d_i``; joint i moves about or along the z axis of frame i.
+* Modified (proximal, Craig) DH: ``A_i = Rx(alpha_i) Tx(a_i) Rz(theta_i) Tz(d_i)``, row i holding
+  Craig's ``alpha_{i-1}, a_{i-1}, theta_i, d_i``; joint i moves about or along the z axis of
+  frame i.
 
-Position Jacobians are ``d position / d q``, built column by column with the screw formula. The geometric Jacobian of
-the tool (6 x n) stacks linear velocity of the tool origin over angular velocity, both in the world
-frame, as roboticstoolbox's ``jacob0``.
+Position Jacobians are ``d position / d q``, built column by column with the screw formula. The
+geometric Jacobian of the tool (6 x n) stacks linear velocity of the tool origin over angular
+velocity, both in the world frame, as roboticstoolbox's ``jacob0``.
 """
 
 from __future__ import annotations
@@ -111,7 +112,7 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
     params = tuple(sympy.Symbol(p.name) for p in spec.parameters)
 
     frames = [transform_matrix(spec.base)]
-    for joint, qi in zip(spec.joints, q):
+    for joint, qi in zip(spec.joints, q, strict=True):
         if joint.type is JointType.REVOLUTE:
             theta, d = qi + joint.offset, joint.d
         else:

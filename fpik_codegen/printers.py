@@ -24,7 +24,7 @@ def float_literal(value: float) -> str:
     return text
 
 
-class NumpyPrinter(PythonCodePrinter):  # type: ignore[misc]
+class NumpyPrinter(PythonCodePrinter):
     """Prints scalar expressions as NumPy code (``np.sin``, ``np.sqrt``); works on arrays too."""
 
     FUNCTIONS = {"sin": "np.sin", "cos": "np.cos", "tan": "np.tan", "atan2": "np.arctan2"}
@@ -68,7 +68,7 @@ class NumpyPrinter(PythonCodePrinter):  # type: ignore[misc]
         return str(expr.name)
 
 
-class CPrinter(C99CodePrinter):  # type: ignore[misc]
+class CPrinter(C99CodePrinter):
     """Prints scalar expressions as C99 for a ``real`` type that is double or float.
 
     With ``precision="float"`` functions get the ``f`` suffix (``sinf``) and literals the ``f``

@@ -44,7 +44,7 @@ class Parameter:
 
 @dataclass(frozen=True)
 class Transform:
-    """A rigid transform: translation ``xyz`` [m], then R = Rz(yaw) Ry(pitch) Rx(roll) (URDF rpy)."""
+    """A rigid transform: translate by ``xyz`` [m], rotate by Rz(yaw) Ry(pitch) Rx(roll) (URDF)."""
 
     xyz: tuple[sympy.Expr, sympy.Expr, sympy.Expr]
     rpy: tuple[sympy.Expr, sympy.Expr, sympy.Expr]
@@ -79,7 +79,7 @@ class Joint:
 
 @dataclass(frozen=True)
 class Point:
-    """A task point: the origin of ``frame`` (0..n or ``"tool"``) plus ``offset`` in that frame [m]."""
+    """A task point: origin of ``frame`` (0..n or ``"tool"``) plus ``offset`` in that frame [m]."""
 
     name: str
     frame: int | str
@@ -88,7 +88,7 @@ class Point:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """A fixed-point solver to compile: task points stacked in order, variant and per-point weights."""
+    """A fixed-point solver to compile: task points (stacked in order), variant, point weights."""
 
     name: str
     points: tuple[str, ...]

@@ -1,0 +1,273 @@
+"""Bad arm files: one short line on stderr naming file, field path and problem; exit status 2;
+no traceback; an existing output folder stays byte-for-byte as it was; nothing runs code."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import EXAMPLES_DIR
+
+from fpik_codegen.cli import main
+
+GOOD = (EXAMPLES_DIR / "paper_arm.yaml").read_text()
+
+BASE = """\
+name: arm
+convention: standard
+parameters: {L1: 1.5, L2: 0.8}
+joints:
+  - {name: q1, type: revolute, d: L1, a: 0, alpha: -pi/2}
+  - {name: q2, type: revolute, d: 0, a: L2, alpha: 0}
+  - {name: q3, type: revolute, d: 0, a: 0.5, alpha: 0}
+"""
+
+# (case id, file text, expected text in the one-line message)
+CASES = [
+    ("empty file", "", "empty file"),
+    ("only a comment", "# nothing\n", "empty file"),
+    ("not yaml", "name: [unclosed\n", "not valid YAML"),
+    ("not a mapping", "- 1\n- 2\n", "expected the arm description as a mapping"),
+    ("missing name", BASE.replace("name: arm\n", ""), "name: missing required key"),
+    ("missing convention", BASE.replace("convention: standard\n", ""), "convention: missing"),
+    ("missing joints", BASE.split("joints:")[0], "joints: missing required key"),
+    ("bad name", BASE.replace("name: arm", "name: Arm-1"), "name: invalid name 'Arm-1'"),
+    ("unknown convention", BASE.replace("standard", "standart"), "did you mean 'standard'"),
+    ("unknown top key", BASE + "tools: {}\n", "tools: unknown key (did you mean 'tool'?)"),
+    (
+        "unknown joint key",
+        BASE.replace("a: L2, alpha: 0}", "a: L2, alhpa: 0}"),
+        "joints[1].alhpa: unknown key (did you mean 'alpha'?)",
+    ),
+    ("empty joints", BASE.split("joints:")[0] + "joints: []\n", "joints: at least one joint"),
+    (
+        "joints not a list",
+        BASE.split("joints:")[0] + "joints: 3\n",
+        "joints: expected joints as a list",
+    ),
+    (
+        "wrong type",
+        BASE.replace("a: 0.5", "a: [0.5]"),
+        "joints[2].a: expected a number or an expression string, got list",
+    ),
+    ("boolean", BASE.replace("a: 0.5", "a: true"), "joints[2].a: expected a number, got a boolean"),
+    ("non-finite number", BASE.replace("a: 0.5", "a: .inf"), "joints[2].a: number must be finite"),
+    ("nan", BASE.replace("a: 0.5", "a: .nan"), "joints[2].a: number must be finite"),
+    ("unknown name", BASE.replace("a: 0.5", "a: L3"), "joints[2].a: unknown name 'L3'"),
+    ("bad syntax", BASE.replace("a: 0.5", "a: '0.5 +'"), "joints[2].a: cannot parse"),
+    ("division by zero", BASE.replace("a: 0.5", "a: 1/0"), "joints[2].a: division by zero"),
+    (
+        "joint type",
+        BASE.replace("type: revolute, d: 0, a: 0.5", "type: rotary, d: 0, a: 0.5"),
+        "joints[2].type: expected one of revolute, prismatic",
+    ),
+    (
+        "theta on revolute",
+        BASE.replace("a: 0.5, alpha: 0}", "a: 0.5, alpha: 0, theta: 0.1}"),
+        "joints[2].theta: a revolute joint's theta is its variable: use offset",
+    ),
+    (
+        "d on prismatic",
+        BASE.replace("type: revolute, d: 0, a: 0.5", "type: prismatic, d: 0, a: 0.5"),
+        "joints[2].d: a prismatic joint's d is its variable: use offset",
+    ),
+    (
+        "limits reversed",
+        BASE.replace("a: 0.5, alpha: 0}", "a: 0.5, alpha: 0, limits: [1, -1]}"),
+        "joints[2].limits: lower limit 1 must be below upper limit -1",
+    ),
+    (
+        "limits equal",
+        BASE.replace("a: 0.5, alpha: 0}", "a: 0.5, alpha: 0, limits: [pi, pi]}"),
+        "joints[2].limits: lower limit",
+    ),
+    (
+        "limits length",
+        BASE.replace("a: 0.5, alpha: 0}", "a: 0.5, alpha: 0, limits: [1]}"),
+        "joints[2].limits: expected [lower, upper], got 1 values",
+    ),
+    (
+        "duplicate joint names",
+        BASE.replace("name: q3", "name: q1"),
+        "joints[2].name: duplicate joint name 'q1' (also joints[0])",
+    ),
+    (
+        "duplicate yaml keys",
+        BASE + "tool: {xyz: [0, 0, 0]}\ntool: {xyz: [0, 0, 1]}\n",
+        "duplicate key 'tool'",
+    ),
+    (
+        "parameter named like a joint",
+        BASE.replace("{L1: 1.5, L2: 0.8}", "{L1: 1.5, L2: 0.8, q2: 1.0}"),
+        "parameters.q2: parameter has the same name as joint 'q2'",
+    ),
+    (
+        "reserved name",
+        BASE.replace("name: q1", "name: x0"),
+        "joints[0].name: name 'x0' is reserved",
+    ),
+    (
+        "keyword name",
+        BASE.replace("name: q1", "name: for"),
+        "joints[0].name: name 'for' is a Python",
+    ),
+    (
+        "point on missing frame",
+        BASE + "points:\n  tip: {frame: 4}\n",
+        "points.tip.frame: frame 4 does not exist (frames: 0..3 or 'tool')",
+    ),
+    (
+        "point frame type",
+        BASE + "points:\n  tip: {frame: world}\n",
+        "points.tip.frame: expected a frame",
+    ),
+    (
+        "point offset length",
+        BASE + "points:\n  tip: {frame: 2, offset: [0, 1]}\n",
+        "points.tip.offset: expected 3 values, got 2",
+    ),
+    (
+        "solver on missing point",
+        BASE + "solvers:\n  s: {points: [tool, elbw]}\n",
+        "solvers.s.points[1]: unknown point 'elbw'",
+    ),
+    (
+        "solver variant",
+        BASE + "solvers:\n  s: {points: [tool], variant: inverse}\n",
+        "solvers.s.variant: expected one of transposed, plain",
+    ),
+    (
+        "plain solver not square",
+        BASE
+        + "points:\n  elbow: {frame: 2}\nsolvers:\n  s: {points: [tool, elbow], variant: plain}\n",
+        "solvers.s.variant: the plain variant needs a square task",
+    ),
+    (
+        "solver weights count",
+        BASE + "solvers:\n  s: {points: [tool], weights: [1, 2]}\n",
+        "solvers.s.weights: expected one weight per point (1), got 2",
+    ),
+    (
+        "solver weight sign",
+        BASE + "solvers:\n  s: {points: [tool], weights: [-1]}\n",
+        "solvers.s.weights[0]: weight must be positive",
+    ),
+    ("base key", BASE + "base: {xyz: [0, 0, 0], rot: [0, 0, 0]}\n", "base.rot: unknown key"),
+    ("tool rpy length", BASE + "tool: {rpy: [0, 0]}\n", "tool.rpy: expected 3 values, got 2"),
+    (
+        "python tag",
+        BASE + "tool: !!python/object/apply:os.system ['echo pwned > pwned.txt']\n",
+        "not valid YAML",
+    ),
+    (
+        "import in expression",
+        BASE.replace("a: 0.5", "a: \"__import__('os').system('echo pwned > pwned.txt')\""),
+        "joints[2].a: function",
+    ),
+    (
+        "attribute in expression",
+        BASE.replace("a: 0.5", "a: '(1).__class__'"),
+        "joints[2].a: Attribute not allowed",
+    ),
+    (
+        "lambda in expression",
+        BASE.replace("a: 0.5", "a: 'lambda: 1'"),
+        "joints[2].a: Lambda not allowed",
+    ),
+    ("huge power", BASE.replace("a: 0.5", "a: '9**9**9'"), "joints[2].a: exponent larger than"),
+    (
+        "parameter not a number",
+        BASE.replace("{L1: 1.5, L2: 0.8}", "{L1: 1.5, L2: abc}"),
+        "parameters.L2: unknown name 'abc'",
+    ),
+]
+
+
+@pytest.fixture(scope="module")
+def good_output(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("good")
+    (folder / "good.yaml").write_text(GOOD)
+    assert main([str(folder / "good.yaml"), "-o", str(folder / "out"), "-q"]) == 0
+    return folder / "out"
+
+
+@pytest.mark.parametrize(("text", "expected"), [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_arm_file_exits_2_with_one_line_and_leaves_output_alone(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    good_output: Path,
+    text: str,
+    expected: str,
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    arm = tmp_path / "arm.yaml"
+    arm.write_text(text)
+    (tmp_path / "good.yaml").write_text(GOOD)
+    out = tmp_path / "out"
+    shutil.copytree(good_output, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    capsys.readouterr()
+
+    assert main([str(arm), "-o", str(out)]) == 2
+
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith(f"{arm}: "), lines[0]
+    assert expected in lines[0], lines[0]
+    assert "Traceback" not in captured.err and captured.out == ""
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert not (tmp_path / "pwned.txt").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.yaml", "good.yaml", "out"]
+
+
+def test_missing_file_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([str(tmp_path / "nope.yaml")]) == 2
+    assert capsys.readouterr().err.strip() == f"{tmp_path / 'nope.yaml'}: file not found"
+
+
+def test_directory_instead_of_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+
+
+def test_binary_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    arm = tmp_path / "arm.yaml"
+    arm.write_bytes(b"\xff\xfe\x00garbage")
+    assert main([str(arm)]) == 2
+    assert "not a UTF-8 text file" in capsys.readouterr().err
+
+
+def test_unknown_flag_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["--frobnicate", "arm.yaml"])
+    assert exc.value.code == 2
+
+
+def test_refuses_to_replace_a_folder_it_did_not_write(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "precious"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert main([str(EXAMPLES_DIR / "paper_arm.yaml"), "-o", str(out)]) == 2
+    assert "was not written by fpik-gen" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+def test_installed_command_prints_no_traceback(tmp_path: Path) -> None:
+    arm = tmp_path / "arm.yaml"
+    arm.write_text(BASE.replace("a: L2, alpha: 0}", "a: L2, alhpa: 0}"))
+    result = subprocess.run(
+        [sys.executable, "-m", "fpik_codegen.cli", str(arm), "-o", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 2
+    assert result.stderr == f"{arm}: joints[1].alhpa: unknown key (did you mean 'alpha'?)\n"
+    assert not (tmp_path / "out").exists()
