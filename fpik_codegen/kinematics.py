@@ -175,11 +175,16 @@ class Kinematics:
         return np.asarray(self._impl.call("geometric_jacobian", self._q(q), self._params(params)))
 
 
-BACKEND_NAMES = ("numpy",)
+BACKEND_NAMES = ("numpy", "c", "casadi")
 
 
 def load(out: str | Path, backend: str = "numpy") -> Kinematics:
-    """Load the generated kinematics in folder ``out`` (written by ``fpik-gen``)."""
+    """Load the generated kinematics in folder ``out`` (written by ``fpik-gen``).
+
+    ``backend``: ``"numpy"`` imports the generated module; ``"c"`` compiles the generated C into a
+    cached shared library (CompilerNotFoundError, a RuntimeError, if there is no C compiler) and
+    evaluates each batch in one C call; ``"casadi"`` reads the serialized CasADi functions.
+    """
     folder = Path(out)
     manifest = read_manifest(folder)
     if backend == "numpy":
@@ -189,4 +194,12 @@ def load(out: str | Path, backend: str = "numpy") -> Kinematics:
         return Kinematics(
             manifest, NumpyBackend(_import_module(module_path, manifest["name"])), backend
         )
+    if backend == "c":  # compiled with the system compiler, cached (see fpik_codegen.cbuild)
+        from .c_kinematics import c_backend
+
+        return Kinematics(manifest, c_backend(folder, manifest), backend)
+    if backend == "casadi":
+        from .casadi_kinematics import casadi_backend
+
+        return Kinematics(manifest, casadi_backend(folder, manifest), backend)
     raise ValueError(f"unknown backend {backend!r} (available: {', '.join(BACKEND_NAMES)})")

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 from enum import Enum
 
 from . import __version__
+from .backends.c_backend import render_c
+from .backends.casadi_backend import render_casadi
 from .backends.common import ArmContext
 from .backends.numpy_backend import render_numpy
 from .functions import arm_functions
@@ -40,8 +42,16 @@ def _numpy(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
     return (render_numpy(context),)
 
 
+def _c(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
+    return render_c(context, options.precision.value)
+
+
+def _casadi(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
+    return render_casadi(context)
+
+
 #: The backends that render files, in output order. Later backends register here.
-BACKENDS: list[tuple[str, Backend]] = [("numpy", _numpy)]
+BACKENDS: list[tuple[str, Backend]] = [("numpy", _numpy), ("c", _c), ("casadi", _casadi)]
 
 
 def arm_context(spec: ArmSpec) -> ArmContext:

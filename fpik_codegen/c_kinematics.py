@@ -1,0 +1,104 @@
+"""The C backend of :func:`fpik_codegen.load`: the generated C compiled and called through ctypes.
+
+``<name>_kinematics.c`` is compiled once into a cached shared library (:mod:`.cbuild`); each call
+passes the whole batch to the generated ``<name>_<function>_batch`` loop, so there is one C call per
+batch and no Python loop per configuration. A float build (``fpik-gen --precision float``) takes
+float32 inputs and its results are returned as float64 arrays like every other backend's.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .backends.c_backend import batch_name, header_file, source_file
+from .cbuild import build_shared_library
+from .errors import GeneratedOutputError
+
+Shapes = tuple[tuple[int, ...], ...]
+
+
+def output_shapes(points: tuple[str, ...], n: int) -> dict[str, Shapes]:
+    """Function name -> shapes of its outputs (without the batch dimensions)."""
+    shapes: dict[str, Shapes] = {}
+    for point in points:
+        shapes[f"position_{point}"] = ((3,),)
+        shapes[f"jacobian_{point}"] = ((3, n),)
+        shapes[f"position_jacobian_{point}"] = ((3,), (3, n))
+    shapes["pose"] = ((4, 4),)
+    shapes["geometric_jacobian"] = ((6, n),)
+    return shapes
+
+
+class CBackend:
+    """Calls the batched functions of a compiled ``<name>_kinematics.c``."""
+
+    def __init__(self, library: Path, manifest: Mapping[str, Any]) -> None:
+        self.library_path = library
+        self.name: str = manifest["name"]
+        self.n = int(manifest["n_joints"])
+        self.precision: str = manifest.get("precision", "double")
+        real: Any = ctypes.c_float if self.precision == "float" else ctypes.c_double
+        self.dtype = np.float32 if self.precision == "float" else np.float64
+        self.parameter_names = tuple(manifest["parameters"])
+        self._lib = ctypes.CDLL(str(library))
+        self._params_type: Any = None
+        if self.parameter_names:
+            self._params_type = type(
+                f"{self.name}_params",
+                (ctypes.Structure,),
+                {"_fields_": [(p, real) for p in self.parameter_names]},
+            )
+        points = tuple(p["name"] for p in manifest["points"])
+        self._shapes = output_shapes(points, self.n)
+        self._functions: dict[str, Any] = {}
+        for function in manifest["functions"]:
+            symbol = f"{self.name}_{batch_name(function)}"
+            try:
+                c_function = getattr(self._lib, symbol)
+            except AttributeError:
+                raise GeneratedOutputError(
+                    f"{library}: no symbol {symbol}; regenerate with fpik-gen"
+                ) from None
+            argtypes: list[Any] = [ctypes.c_size_t, ctypes.c_void_p]
+            if self._params_type is not None:
+                argtypes.append(ctypes.POINTER(self._params_type))
+            argtypes += [ctypes.c_void_p] * len(self._shapes[function])
+            c_function.argtypes = argtypes
+            c_function.restype = None
+            self._functions[function] = c_function
+
+    def call(self, function: str, q: np.ndarray, params: Mapping[str, float]) -> Any:
+        c_function = self._functions[function]
+        batch = q.shape[:-1]
+        flat = np.ascontiguousarray(q.reshape(-1, self.n), dtype=self.dtype)
+        count = flat.shape[0]
+        shapes = self._shapes[function]
+        outputs = [np.empty((count, *shape), dtype=self.dtype) for shape in shapes]
+        args: list[Any] = [count, flat.ctypes.data]
+        if self._params_type is not None:
+            args.append(ctypes.byref(self._params_type(*(params[p] for p in self.parameter_names))))
+        args += [out.ctypes.data for out in outputs]
+        c_function(*args)
+        results = tuple(
+            out.reshape(batch + shape).astype(np.float64, copy=False)
+            for out, shape in zip(outputs, shapes, strict=True)
+        )
+        return results if len(results) > 1 else results[0]
+
+
+def c_backend(folder: Path, manifest: Mapping[str, Any]) -> CBackend:
+    """Compile (or reuse the cached build of) the C in ``folder`` and bind its functions."""
+    name = manifest["name"]
+    sources = {}
+    for file_name in (header_file(name), source_file(name)):
+        path = folder / file_name
+        if not path.is_file():
+            raise GeneratedOutputError(f"{path}: missing; regenerate with fpik-gen")
+        sources[file_name] = path.read_bytes()
+    library = build_shared_library(f"{name}_kinematics", sources, [source_file(name)])
+    return CBackend(library, manifest)

@@ -1,0 +1,87 @@
+"""The CasADi backend of :func:`fpik_codegen.load`: the serialized functions of ``<name>.casadi``.
+
+A batch of m configurations is evaluated in one call of ``Function.map(m)`` (cached per function
+and batch size); CasADi's column-major, horizontally concatenated results are reshaped to the
+same (..., rows, cols) arrays the NumPy backend returns.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import casadi
+import numpy as np
+
+from .backends.casadi_backend import serialized_file
+from .errors import GeneratedOutputError
+
+#: how many mapped functions (function, batch size) to keep
+MAP_CACHE_SIZE = 16
+
+
+class CasadiBackend:
+    """Evaluates the ``casadi.Function`` objects of an arm; inputs (q, p), dense outputs."""
+
+    def __init__(self, functions: Mapping[str, casadi.Function], manifest: Mapping[str, Any]):
+        self.functions = dict(functions)
+        self.n = int(manifest["n_joints"])
+        self.parameter_names = tuple(manifest["parameters"])
+        missing = [f for f in manifest["functions"] if f not in self.functions]
+        if missing:
+            raise GeneratedOutputError(
+                f"{manifest['name']}.casadi lacks {', '.join(missing)}; regenerate with fpik-gen"
+            )
+        self._maps: OrderedDict[tuple[str, int], casadi.Function] = OrderedDict()
+
+    def _mapped(self, function: str, count: int) -> casadi.Function:
+        key = (function, count)
+        mapped = self._maps.get(key)
+        if mapped is None:
+            mapped = self.functions[function].map(count)
+            self._maps[key] = mapped
+            if len(self._maps) > MAP_CACHE_SIZE:
+                self._maps.popitem(last=False)
+        else:
+            self._maps.move_to_end(key)
+        return mapped
+
+    def call(self, function: str, q: np.ndarray, params: Mapping[str, float]) -> Any:
+        f = self.functions[function]
+        batch = q.shape[:-1]
+        flat = q.reshape(-1, self.n)
+        count = flat.shape[0]
+        p = np.array([params[name] for name in self.parameter_names], dtype=np.float64)
+        shapes = [(f.size1_out(i), f.size2_out(i)) for i in range(f.n_out())]
+        if count == 0:
+            raw = [np.empty((0, rows, cols)) for rows, cols in shapes]
+        else:
+            values = self._mapped(function, count)(flat.T, p)
+            if not isinstance(values, (list, tuple)):
+                values = [values]
+            raw = [
+                np.asarray(v.full() if hasattr(v, "full") else v, dtype=np.float64)
+                .reshape(rows, count, cols)
+                .transpose(1, 0, 2)
+                for v, (rows, cols) in zip(values, shapes, strict=True)
+            ]
+        results = tuple(
+            r.reshape(batch + (rows,)) if cols == 1 else r.reshape(batch + (rows, cols))
+            for r, (rows, cols) in zip(raw, shapes, strict=True)
+        )
+        return results if len(results) > 1 else results[0]
+
+
+def casadi_backend(folder: Path, manifest: Mapping[str, Any]) -> CasadiBackend:
+    """Read ``<name>.casadi`` in ``folder``."""
+    path = folder / serialized_file(manifest["name"])
+    if not path.is_file():
+        raise GeneratedOutputError(f"{path}: missing; regenerate with fpik-gen")
+    try:
+        loaded = casadi.FileDeserializer(str(path)).unpack()
+    except RuntimeError as exc:
+        raise GeneratedOutputError(f"{path}: not a CasADi serialization ({exc})") from None
+    functions = loaded if isinstance(loaded, list) else [loaded]
+    return CasadiBackend({f.name(): f for f in functions}, manifest)

@@ -1,0 +1,129 @@
+"""Compiling generated C into a shared library, cached by content hash.
+
+The cache lives in ``$FPIK_CACHE_DIR``, else ``$XDG_CACHE_HOME/fpik-codegen``, else
+``~/.cache/fpik-codegen``. A library's folder is named by the sha256 of the compiler, its version,
+the flags and every source file (name and bytes), so a changed source or compiler gives a new
+build and an unchanged one is reused without running the compiler. Builds go to a temporary folder
+first and are renamed into place, so concurrent builds never see a half-written library.
+
+The compiler is ``$CC`` if set, else the first of ``cc``, ``gcc``, ``clang`` on ``PATH``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Mapping, Sequence
+from functools import cache
+from pathlib import Path
+
+COMPILERS = ("cc", "gcc", "clang")
+#: Flags of every shared-library build (before the sources); -lm comes after them.
+SHARED_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
+
+
+class CompilerNotFoundError(RuntimeError):
+    """No C compiler: set CC or install one (e.g. ``apt-get install gcc``)."""
+
+
+class CompileError(RuntimeError):
+    """The compiler rejected a generated source; the message holds its output."""
+
+
+def find_compiler() -> list[str]:
+    """The compiler command: ``$CC`` (split like a shell would) or the first found on PATH."""
+    env = os.environ.get("CC", "").strip()
+    if env:
+        command = shlex.split(env)
+        if shutil.which(command[0]) is None:
+            raise CompilerNotFoundError(f"CC={env!r}: {command[0]!r} not found on PATH")
+        return command
+    for name in COMPILERS:
+        path = shutil.which(name)
+        if path is not None:
+            return [path]
+    raise CompilerNotFoundError(
+        "no C compiler found (tried $CC, " + ", ".join(COMPILERS) + " on PATH); install one, "
+        "e.g. 'apt-get install gcc', or set CC, to use backend='c'"
+    )
+
+
+@cache
+def compiler_version(command: tuple[str, ...]) -> str:
+    """First line of ``<cc> --version`` (part of the cache key)."""
+    try:
+        result = subprocess.run(
+            [*command, "--version"], capture_output=True, text=True, check=False, timeout=60
+        )
+    except OSError as exc:
+        raise CompilerNotFoundError(f"cannot run {command[0]!r}: {exc}") from None
+    lines = (result.stdout or result.stderr).splitlines()
+    return lines[0] if lines else ""
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept (created on demand)."""
+    env = os.environ.get("FPIK_CACHE_DIR")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg else Path.home() / ".cache"
+    return base / "fpik-codegen"
+
+
+def library_suffix() -> str:
+    if sys.platform == "darwin":
+        return ".dylib"
+    if sys.platform == "win32":
+        return ".dll"
+    return ".so"
+
+
+def build_key(command: Sequence[str], flags: Sequence[str], sources: Mapping[str, bytes]) -> str:
+    digest = hashlib.sha256()
+    for part in (*command, compiler_version(tuple(command)), *flags):
+        digest.update(part.encode("utf-8") + b"\0")
+    for name in sorted(sources):
+        digest.update(name.encode("utf-8") + b"\0")
+        digest.update(hashlib.sha256(sources[name]).digest())
+    return digest.hexdigest()
+
+
+def build_shared_library(
+    name: str,
+    sources: Mapping[str, bytes],
+    compile_units: Sequence[str],
+    flags: Sequence[str] = SHARED_FLAGS,
+) -> Path:
+    """Compile ``compile_units`` (names in ``sources``, which also holds the headers they include)
+    into ``lib<name>`` and return its path, reusing a cached build of identical inputs."""
+    command = find_compiler()
+    key = build_key(command, flags, sources)
+    folder = cache_dir() / key[:32]
+    library = folder / f"lib{name}{library_suffix()}"
+    if library.is_file():
+        return library
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="build-", dir=folder) as tmp:
+        work = Path(tmp)
+        for file_name, content in sources.items():
+            (work / file_name).write_bytes(content)
+        target = work / library.name
+        argv = [*command, *flags, "-o", str(target), *(str(work / u) for u in compile_units)]
+        argv.append("-lm")
+        try:
+            result = subprocess.run(argv, capture_output=True, text=True, check=False, timeout=600)
+        except OSError as exc:
+            raise CompilerNotFoundError(f"cannot run {command[0]!r}: {exc}") from None
+        if result.returncode != 0:
+            raise CompileError(
+                f"compiling {', '.join(compile_units)} failed (exit {result.returncode}):\n"
+                f"{shlex.join(argv)}\n{result.stderr.strip()}"
+            )
+        os.replace(target, library)
+    return library
