@@ -68,6 +68,8 @@ def parse_value(
     result = _Translator(path, text, symbols).visit(tree.body)
     if result.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo) or result.has(sympy.I):
         raise SpecError(path, f"expression {text!r} is not a finite real number")
+    if result.is_number and not math.isfinite(float(result)):
+        raise SpecError(path, f"expression {text!r} is too large for a float")
     return result
 
 

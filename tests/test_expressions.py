@@ -55,6 +55,7 @@ def test_decimals_become_exact_rationals() -> None:
         ("", "empty expression"),
         ("1 +", "cannot parse expression"),
         ("a" * 600, "expression longer than"),
+        ("1e308 * 10", "too large for a float"),
     ],
 )
 def test_everything_else_is_rejected_with_a_reason(text: str, message: str) -> None:
