@@ -112,12 +112,14 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
     params = tuple(sympy.Symbol(p.name) for p in spec.parameters)
 
     frames = [transform_matrix(spec.base)]
+    links = []
     for joint, qi in zip(spec.joints, q, strict=True):
         if joint.type is JointType.REVOLUTE:
             theta, d = qi + joint.offset, joint.d
         else:
             theta, d = joint.theta, qi + joint.offset
         link = dh_matrix(spec.convention, theta, d, joint.a, joint.alpha)
+        links.append(link)
         frames.append(_matmul(frames[-1], link))
     tool_pose = (
         frames[-1] if spec.tool.is_identity else _matmul(frames[-1], transform_matrix(spec.tool))
@@ -127,10 +129,9 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
     positions = []
     jacobians = []
     for point in spec.points:
-        p = _point_position(point, frames, tool_pose)
-        moved_by = spec.n_joints if point.frame == TOOL_FRAME else int(point.frame)
+        p, jac = _point_kinematics(spec, point, links)
         positions.append((point.name, p))
-        jacobians.append((point.name, _position_jacobian(spec, p, axes, moved_by)))
+        jacobians.append((point.name, jac))
 
     tool_jacobian = _position_jacobian(spec, tool_pose[:3, 3], axes, spec.n_joints)
     angular = sympy.zeros(3, len(q))
@@ -181,11 +182,50 @@ def _position_jacobian(
     return jac
 
 
-def _point_position(
-    point: Point, frames: list[sympy.Matrix], tool_pose: sympy.Matrix
-) -> sympy.Matrix:
-    frame = tool_pose if point.frame == TOOL_FRAME else frames[int(point.frame)]
-    local = sympy.Matrix([*point.offset, 1])
-    if all(v == 0 for v in point.offset):
-        return frame[:3, 3]
-    return (frame * local)[:3, 0]
+def _apply(t: sympy.Matrix, v: sympy.Matrix, translate: bool = True) -> sympy.Matrix:
+    """``t`` (4 x 4) applied to the 3-vector ``v``: rotation, plus translation if ``translate``."""
+    return sympy.Matrix(
+        [
+            sum((t[i, k] * v[k] for k in range(3)), sympy.Integer(0))
+            + (t[i, 3] if translate else sympy.Integer(0))
+            for i in range(3)
+        ]
+    )
+
+
+def _point_kinematics(
+    spec: ArmSpec, point: Point, links: list[sympy.Matrix]
+) -> tuple[sympy.Matrix, sympy.Matrix]:
+    """World position (3 x 1) and position Jacobian (3 x n) of ``point``, derived tip to base.
+
+    ``v[k]`` is the point in frame k's coordinates, relative to frame k's origin:
+    ``v[j-1] = A_j v[j]`` down to the world ``p = base v[0]``. This nested form keeps the factors a
+    hand derivation has (``x = c1 (L2 c2 + L3 c23)`` for the paper arm), which CSE then shares.
+    Column i of the Jacobian is the screw formula ``z_i x (p - o_i)`` evaluated in the frame the
+    joint moves about, ``e_z x v[a] = (-v_y, v_x, 0)``, then rotated back to the world (``e_z``
+    for a prismatic joint); columns of joints after the point's frame are zero. Tests check it
+    against finite differences, sympy's and CasADi's differentiation. For Panda's
+    ``position_jacobian_tool`` this is 79 mul, 41 add after CSE, against 118 mul, 65 add for the
+    world-frame screw formula.
+    """
+    n = spec.n_joints
+    frame = n if point.frame == TOOL_FRAME else int(point.frame)
+    v = sympy.Matrix(point.offset)
+    if point.frame == TOOL_FRAME and not spec.tool.is_identity:
+        v = _apply(transform_matrix(spec.tool), v)
+    local = {frame: v}
+    for j in range(frame, 0, -1):
+        v = _apply(links[j - 1], v)
+        local[j - 1] = v
+    base = transform_matrix(spec.base)
+    jac = sympy.zeros(3, n)
+    for i in range(frame):
+        about = i if spec.convention is Convention.STANDARD else i + 1
+        if spec.joints[i].type is JointType.REVOLUTE:
+            w = sympy.Matrix([-local[about][1], local[about][0], 0])
+        else:
+            w = sympy.Matrix([0, 0, 1])
+        for j in range(about, 0, -1):
+            w = _apply(links[j - 1], w, translate=False)
+        jac[:, i] = _apply(base, w, translate=False)
+    return _apply(base, v), jac

@@ -221,9 +221,36 @@ def _batch_doc(context: ArmContext, f: CseFunction, name: str) -> tuple[str, ...
     return tuple(lines)
 
 
+def _trig_first(
+    context: ArmContext, f: CseFunction
+) -> tuple[list[tuple[sympy.Symbol, sympy.Expr]], list[tuple[sympy.Symbol, sympy.Expr]]]:
+    """Split the temporaries into the sin/cos/tan of joint values, hoisted to the top with the
+    sine and cosine of one angle adjacent (compilers fuse them into one ``sincos``), and the rest
+    in CSE order. Nothing else is live across the math calls then, so nothing is spilled."""
+    joints = set(context.model.q)
+    hoisted = [
+        (symbol, expr)
+        for symbol, expr in f.temporaries
+        if expr.func.__name__ in TRIG and len(expr.args) == 1 and expr.free_symbols <= joints
+    ]
+    first: dict[sympy.Expr, int] = {}
+    for index, (_, expr) in enumerate(hoisted):
+        first.setdefault(expr.args[0], index)
+    hoisted.sort(key=lambda item: (first[item[1].args[0]], item[1].func.__name__))
+    kept = {symbol for symbol, _ in hoisted}
+    return hoisted, [(s, e) for s, e in f.temporaries if s not in kept]
+
+
 def _body(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter) -> list[str]:
     spec = context.spec
     body: list[str] = []
+    if not f.joints_used:
+        body.append("(void)q;")
+    for i in f.joints_used:
+        body.append(f"const {names.real} {spec.joints[i].name} = q[{i}];")
+    trig, rest = _trig_first(context, f)
+    for symbol, expr in trig:
+        body.append(f"const {names.real} {symbol.name} = {printer.doprint(expr)};")
     if spec.parameters:
         if f.parameters_used:
             body.append(f"const {names.params} *const params = (p != NULL) ? p : &{names.default};")
@@ -231,11 +258,7 @@ def _body(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter)
                 body.append(f"const {names.real} {param} = params->{param};")
         else:
             body.append("(void)p;")
-    if not f.joints_used:
-        body.append("(void)q;")
-    for i in f.joints_used:
-        body.append(f"const {names.real} {spec.joints[i].name} = q[{i}];")
-    for symbol, expr in f.temporaries:
+    for symbol, expr in rest:
         body.append(f"const {names.real} {symbol.name} = {printer.doprint(expr)};")
     for out in f.outputs:
         for index, expr in enumerate(out.entries):

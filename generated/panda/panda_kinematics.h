@@ -41,7 +41,7 @@ typedef double panda_real;
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   pos  out [3]
  *             position of point 'tool' in the world frame [m]
- * Cost: 77 mul, 43 add, 12 trig (CSE'd, each subexpression once).
+ * Cost: 22 mul, 15 add, 1 neg, 12 trig (CSE'd, each subexpression once).
  */
 void panda_position_tool(const panda_real q[7], panda_real pos[3]);
 
@@ -56,7 +56,7 @@ void panda_position_tool_batch(size_t count, const panda_real *q, panda_real *po
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 118 mul, 64 add, 3 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 76 mul, 37 add, 12 neg, 12 trig (CSE'd, each subexpression once).
  */
 void panda_jacobian_tool(const panda_real q[7], panda_real jac[21]);
 
@@ -73,7 +73,7 @@ void panda_jacobian_tool_batch(size_t count, const panda_real *q, panda_real *ja
  *             position of point 'tool' in the world frame [m]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 118 mul, 65 add, 3 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 79 mul, 41 add, 12 neg, 12 trig (CSE'd, each subexpression once).
  */
 void panda_position_jacobian_tool(const panda_real q[7], panda_real pos[3], panda_real jac[21]);
 
@@ -88,7 +88,7 @@ void panda_position_jacobian_tool_batch(size_t count, const panda_real *q, panda
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   pos  out [3]
  *             position of point 'elbow' in the world frame [m]
- * Cost: 12 mul, 6 add, 6 trig (CSE'd, each subexpression once).
+ * Cost: 10 mul, 5 add, 6 trig (CSE'd, each subexpression once).
  */
 void panda_position_elbow(const panda_real q[7], panda_real pos[3]);
 
@@ -103,7 +103,7 @@ void panda_position_elbow_batch(size_t count, const panda_real *q, panda_real *p
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'elbow' (m/rad for revolute, m/m for prismatic)
- * Cost: 29 mul, 10 add, 3 neg, 6 trig (CSE'd, each subexpression once).
+ * Cost: 18 mul, 6 add, 3 neg, 6 trig (CSE'd, each subexpression once).
  */
 void panda_jacobian_elbow(const panda_real q[7], panda_real jac[21]);
 
@@ -120,7 +120,7 @@ void panda_jacobian_elbow_batch(size_t count, const panda_real *q, panda_real *j
  *             position of point 'elbow' in the world frame [m]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'elbow' (m/rad for revolute, m/m for prismatic)
- * Cost: 30 mul, 12 add, 3 neg, 6 trig (CSE'd, each subexpression once).
+ * Cost: 19 mul, 8 add, 3 neg, 6 trig (CSE'd, each subexpression once).
  */
 void panda_position_jacobian_elbow(const panda_real q[7], panda_real pos[3], panda_real jac[21]);
 
@@ -135,7 +135,7 @@ void panda_position_jacobian_elbow_batch(size_t count, const panda_real *q, pand
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   pos  out [3]
  *             position of point 'wrist' in the world frame [m]
- * Cost: 39 mul, 20 add, 8 trig (CSE'd, each subexpression once).
+ * Cost: 14 mul, 9 add, 1 neg, 8 trig (CSE'd, each subexpression once).
  */
 void panda_position_wrist(const panda_real q[7], panda_real pos[3]);
 
@@ -150,7 +150,7 @@ void panda_position_wrist_batch(size_t count, const panda_real *q, panda_real *p
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'wrist' (m/rad for revolute, m/m for prismatic)
- * Cost: 61 mul, 33 add, 6 neg, 8 trig (CSE'd, each subexpression once).
+ * Cost: 34 mul, 16 add, 5 neg, 8 trig (CSE'd, each subexpression once).
  */
 void panda_jacobian_wrist(const panda_real q[7], panda_real jac[21]);
 
@@ -167,7 +167,7 @@ void panda_jacobian_wrist_batch(size_t count, const panda_real *q, panda_real *j
  *             position of point 'wrist' in the world frame [m]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'wrist' (m/rad for revolute, m/m for prismatic)
- * Cost: 61 mul, 34 add, 6 neg, 8 trig (CSE'd, each subexpression once).
+ * Cost: 35 mul, 18 add, 5 neg, 8 trig (CSE'd, each subexpression once).
  */
 void panda_position_jacobian_wrist(const panda_real q[7], panda_real pos[3], panda_real jac[21]);
 

@@ -7,37 +7,34 @@
 
 const paper_arm_params paper_arm_params_default = PAPER_ARM_PARAMS_DEFAULT;
 
-/* 14 mul, 7 add, 6 trig */
+/* 10 mul, 5 add, 6 trig */
 void paper_arm_position_tool(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real pos[3])
 {
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L1 = params->L1;
-    const paper_arm_real L2 = params->L2;
-    const paper_arm_real L3 = params->L3;
     const paper_arm_real q1 = q[0];
     const paper_arm_real q2 = q[1];
     const paper_arm_real q3 = q[2];
     const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x11 = sin(q1);
     const paper_arm_real x1 = cos(q2);
-    const paper_arm_real x2 = L2*x1;
-    const paper_arm_real x3 = cos(q3);
-    const paper_arm_real x4 = L3*x1;
-    const paper_arm_real x5 = x3*x4;
-    const paper_arm_real x6 = sin(q3);
-    const paper_arm_real x7 = sin(q2);
-    const paper_arm_real x8 = L3*x7;
-    const paper_arm_real x9 = x6*x8;
+    const paper_arm_real x6 = sin(q2);
+    const paper_arm_real x2 = cos(q3);
+    const paper_arm_real x5 = sin(q3);
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
+    const paper_arm_real x3 = L3*x1;
+    const paper_arm_real x4 = x2*x3;
+    const paper_arm_real x7 = L3*x6;
+    const paper_arm_real x8 = x5*x7;
+    const paper_arm_real x9 = L2*x1 + x4 - x8;
     const paper_arm_real x10 = x0*x9;
-    const paper_arm_real x11 = x0*x2 + x0*x5 - x10;
-    const paper_arm_real x12 = sin(q1);
-    const paper_arm_real x13 = x12*x5;
-    const paper_arm_real x14 = x12*x9;
-    const paper_arm_real x15 = x12*x2 + x13 - x14;
-    const paper_arm_real x16 = x3*x8 + x4*x6;
-    const paper_arm_real x17 = L2*x7 + x16;
-    pos[0] = x11;
-    pos[1] = x15;
-    pos[2] = L1 - x17;
+    const paper_arm_real x12 = x11*x9;
+    const paper_arm_real x13 = x2*x7 + x3*x5;
+    const paper_arm_real x14 = L2*x6 + x13;
+    pos[0] = x10;
+    pos[1] = x12;
+    pos[2] = L1 - x14;
 }
 
 void paper_arm_position_tool_batch(size_t count, const paper_arm_real *q, const paper_arm_params *p, paper_arm_real *pos)
@@ -48,44 +45,41 @@ void paper_arm_position_tool_batch(size_t count, const paper_arm_real *q, const 
     }
 }
 
-/* 25 mul, 10 add, 5 neg, 6 trig */
+/* 14 mul, 5 add, 4 neg, 6 trig */
 void paper_arm_jacobian_tool(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real jac[9])
 {
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L2 = params->L2;
-    const paper_arm_real L3 = params->L3;
     const paper_arm_real q1 = q[0];
     const paper_arm_real q2 = q[1];
     const paper_arm_real q3 = q[2];
     const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x11 = sin(q1);
     const paper_arm_real x1 = cos(q2);
-    const paper_arm_real x2 = L2*x1;
-    const paper_arm_real x3 = cos(q3);
-    const paper_arm_real x4 = L3*x1;
-    const paper_arm_real x5 = x3*x4;
-    const paper_arm_real x6 = sin(q3);
-    const paper_arm_real x7 = sin(q2);
-    const paper_arm_real x8 = L3*x7;
-    const paper_arm_real x9 = x6*x8;
+    const paper_arm_real x6 = sin(q2);
+    const paper_arm_real x2 = cos(q3);
+    const paper_arm_real x5 = sin(q3);
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
+    const paper_arm_real x3 = L3*x1;
+    const paper_arm_real x4 = x2*x3;
+    const paper_arm_real x7 = L3*x6;
+    const paper_arm_real x8 = x5*x7;
+    const paper_arm_real x9 = L2*x1 + x4 - x8;
     const paper_arm_real x10 = x0*x9;
-    const paper_arm_real x11 = x0*x2 + x0*x5 - x10;
-    const paper_arm_real x12 = sin(q1);
-    const paper_arm_real x13 = x12*x5;
-    const paper_arm_real x14 = x12*x9;
-    const paper_arm_real x15 = x12*x2 + x13 - x14;
-    const paper_arm_real x16 = x3*x8 + x4*x6;
-    const paper_arm_real x17 = L2*x7 + x16;
-    const paper_arm_real x18 = -x17;
-    const paper_arm_real x19 = -x16;
-    jac[0] = -x15;
-    jac[1] = x0*x18;
-    jac[2] = x0*x19;
-    jac[3] = x11;
-    jac[4] = x12*x18;
-    jac[5] = x12*x19;
+    const paper_arm_real x12 = x11*x9;
+    const paper_arm_real x13 = x2*x7 + x3*x5;
+    const paper_arm_real x14 = L2*x6 + x13;
+    const paper_arm_real x15 = -x14;
+    const paper_arm_real x16 = -x13;
+    jac[0] = -x12;
+    jac[1] = x0*x15;
+    jac[2] = x0*x16;
+    jac[3] = x10;
+    jac[4] = x11*x15;
+    jac[5] = x11*x16;
     jac[6] = 0.0;
-    jac[7] = -x0*x11 - x12*x15;
-    jac[8] = -x0*(L3*x0*x1*x3 - x10) - x12*(x13 - x14);
+    jac[7] = -x9;
+    jac[8] = -x4 + x8;
 }
 
 void paper_arm_jacobian_tool_batch(size_t count, const paper_arm_real *q, const paper_arm_params *p, paper_arm_real *jac)
@@ -96,48 +90,45 @@ void paper_arm_jacobian_tool_batch(size_t count, const paper_arm_real *q, const 
     }
 }
 
-/* 25 mul, 11 add, 5 neg, 6 trig */
+/* 14 mul, 6 add, 4 neg, 6 trig */
 void paper_arm_position_jacobian_tool(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real pos[3], paper_arm_real jac[9])
 {
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L1 = params->L1;
-    const paper_arm_real L2 = params->L2;
-    const paper_arm_real L3 = params->L3;
     const paper_arm_real q1 = q[0];
     const paper_arm_real q2 = q[1];
     const paper_arm_real q3 = q[2];
     const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x11 = sin(q1);
     const paper_arm_real x1 = cos(q2);
-    const paper_arm_real x2 = L2*x1;
-    const paper_arm_real x3 = cos(q3);
-    const paper_arm_real x4 = L3*x1;
-    const paper_arm_real x5 = x3*x4;
-    const paper_arm_real x6 = sin(q3);
-    const paper_arm_real x7 = sin(q2);
-    const paper_arm_real x8 = L3*x7;
-    const paper_arm_real x9 = x6*x8;
+    const paper_arm_real x6 = sin(q2);
+    const paper_arm_real x2 = cos(q3);
+    const paper_arm_real x5 = sin(q3);
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
+    const paper_arm_real x3 = L3*x1;
+    const paper_arm_real x4 = x2*x3;
+    const paper_arm_real x7 = L3*x6;
+    const paper_arm_real x8 = x5*x7;
+    const paper_arm_real x9 = L2*x1 + x4 - x8;
     const paper_arm_real x10 = x0*x9;
-    const paper_arm_real x11 = x0*x2 + x0*x5 - x10;
-    const paper_arm_real x12 = sin(q1);
-    const paper_arm_real x13 = x12*x5;
-    const paper_arm_real x14 = x12*x9;
-    const paper_arm_real x15 = x12*x2 + x13 - x14;
-    const paper_arm_real x16 = x3*x8 + x4*x6;
-    const paper_arm_real x17 = L2*x7 + x16;
-    const paper_arm_real x18 = -x17;
-    const paper_arm_real x19 = -x16;
-    pos[0] = x11;
-    pos[1] = x15;
-    pos[2] = L1 - x17;
-    jac[0] = -x15;
-    jac[1] = x0*x18;
-    jac[2] = x0*x19;
-    jac[3] = x11;
-    jac[4] = x12*x18;
-    jac[5] = x12*x19;
+    const paper_arm_real x12 = x11*x9;
+    const paper_arm_real x13 = x2*x7 + x3*x5;
+    const paper_arm_real x14 = L2*x6 + x13;
+    const paper_arm_real x15 = -x14;
+    const paper_arm_real x16 = -x13;
+    pos[0] = x10;
+    pos[1] = x12;
+    pos[2] = L1 - x14;
+    jac[0] = -x12;
+    jac[1] = x0*x15;
+    jac[2] = x0*x16;
+    jac[3] = x10;
+    jac[4] = x11*x15;
+    jac[5] = x11*x16;
     jac[6] = 0.0;
-    jac[7] = -x0*x11 - x12*x15;
-    jac[8] = -x0*(L3*x0*x1*x3 - x10) - x12*(x13 - x14);
+    jac[7] = -x9;
+    jac[8] = -x4 + x8;
 }
 
 void paper_arm_position_jacobian_tool_batch(size_t count, const paper_arm_real *q, const paper_arm_params *p, paper_arm_real *pos, paper_arm_real *jac)
@@ -151,15 +142,15 @@ void paper_arm_position_jacobian_tool_batch(size_t count, const paper_arm_real *
 /* 4 mul, 1 add, 4 trig */
 void paper_arm_position_elbow(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real pos[3])
 {
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L1 = params->L1;
-    const paper_arm_real L2 = params->L2;
     const paper_arm_real q1 = q[0];
     const paper_arm_real q2 = q[1];
     const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x3 = sin(q1);
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
     const paper_arm_real x1 = L2*cos(q2);
     const paper_arm_real x2 = x0*x1;
-    const paper_arm_real x3 = sin(q1);
     const paper_arm_real x4 = x1*x3;
     const paper_arm_real x5 = L2*sin(q2);
     pos[0] = x2;
@@ -175,17 +166,17 @@ void paper_arm_position_elbow_batch(size_t count, const paper_arm_real *q, const
     }
 }
 
-/* 10 mul, 1 add, 4 neg, 4 trig */
+/* 6 mul, 4 neg, 4 trig */
 void paper_arm_jacobian_elbow(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real jac[9])
 {
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L2 = params->L2;
     const paper_arm_real q1 = q[0];
     const paper_arm_real q2 = q[1];
     const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x3 = sin(q1);
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L2 = params->L2;
     const paper_arm_real x1 = L2*cos(q2);
     const paper_arm_real x2 = x0*x1;
-    const paper_arm_real x3 = sin(q1);
     const paper_arm_real x4 = x1*x3;
     const paper_arm_real x5 = L2*sin(q2);
     jac[0] = -x4;
@@ -195,7 +186,7 @@ void paper_arm_jacobian_elbow(const paper_arm_real q[3], const paper_arm_params 
     jac[4] = -x3*x5;
     jac[5] = 0.0;
     jac[6] = 0.0;
-    jac[7] = -x0*x0*x1 - x1*x3*x3;
+    jac[7] = -x1;
     jac[8] = 0.0;
 }
 
@@ -207,18 +198,18 @@ void paper_arm_jacobian_elbow_batch(size_t count, const paper_arm_real *q, const
     }
 }
 
-/* 10 mul, 2 add, 4 neg, 4 trig */
+/* 6 mul, 1 add, 4 neg, 4 trig */
 void paper_arm_position_jacobian_elbow(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real pos[3], paper_arm_real jac[9])
 {
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L1 = params->L1;
-    const paper_arm_real L2 = params->L2;
     const paper_arm_real q1 = q[0];
     const paper_arm_real q2 = q[1];
     const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x3 = sin(q1);
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
     const paper_arm_real x1 = L2*cos(q2);
     const paper_arm_real x2 = x0*x1;
-    const paper_arm_real x3 = sin(q1);
     const paper_arm_real x4 = x1*x3;
     const paper_arm_real x5 = L2*sin(q2);
     pos[0] = x2;
@@ -231,7 +222,7 @@ void paper_arm_position_jacobian_elbow(const paper_arm_real q[3], const paper_ar
     jac[4] = -x3*x5;
     jac[5] = 0.0;
     jac[6] = 0.0;
-    jac[7] = -x0*x0*x1 - x1*x3*x3;
+    jac[7] = -x1;
     jac[8] = 0.0;
 }
 
@@ -246,23 +237,23 @@ void paper_arm_position_jacobian_elbow_batch(size_t count, const paper_arm_real 
 /* 26 mul, 13 add, 4 neg, 6 trig */
 void paper_arm_pose(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real T[16])
 {
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L1 = params->L1;
-    const paper_arm_real L2 = params->L2;
-    const paper_arm_real L3 = params->L3;
     const paper_arm_real q1 = q[0];
     const paper_arm_real q2 = q[1];
     const paper_arm_real q3 = q[2];
     const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x9 = sin(q1);
+    const paper_arm_real x5 = cos(q2);
     const paper_arm_real x1 = sin(q2);
+    const paper_arm_real x6 = cos(q3);
     const paper_arm_real x2 = sin(q3);
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
     const paper_arm_real x3 = x1*x2;
     const paper_arm_real x4 = x0*x3;
-    const paper_arm_real x5 = cos(q2);
-    const paper_arm_real x6 = cos(q3);
     const paper_arm_real x7 = x1*x6;
     const paper_arm_real x8 = x2*x5;
-    const paper_arm_real x9 = sin(q1);
     const paper_arm_real x10 = -x9;
     const paper_arm_real x11 = L2*x5;
     const paper_arm_real x12 = x5*x6;
@@ -303,22 +294,22 @@ void paper_arm_pose_batch(size_t count, const paper_arm_real *q, const paper_arm
 /* 29 mul, 10 add, 6 neg, 6 trig */
 void paper_arm_geometric_jacobian(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real J[18])
 {
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L2 = params->L2;
-    const paper_arm_real L3 = params->L3;
     const paper_arm_real q1 = q[0];
     const paper_arm_real q2 = q[1];
     const paper_arm_real q3 = q[2];
     const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x9 = sin(q1);
+    const paper_arm_real x5 = cos(q2);
     const paper_arm_real x1 = sin(q2);
+    const paper_arm_real x6 = cos(q3);
     const paper_arm_real x2 = sin(q3);
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
     const paper_arm_real x3 = x1*x2;
     const paper_arm_real x4 = x0*x3;
-    const paper_arm_real x5 = cos(q2);
-    const paper_arm_real x6 = cos(q3);
     const paper_arm_real x7 = x1*x6;
     const paper_arm_real x8 = x2*x5;
-    const paper_arm_real x9 = sin(q1);
     const paper_arm_real x10 = -x9;
     const paper_arm_real x11 = L2*x5;
     const paper_arm_real x12 = x5*x6;

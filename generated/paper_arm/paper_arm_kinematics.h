@@ -49,7 +49,7 @@ extern const paper_arm_params paper_arm_params_default;
  *   p    in  parameters, or NULL for paper_arm_params_default
  *   pos  out [3]
  *             position of point 'tool' in the world frame [m]
- * Cost: 14 mul, 7 add, 6 trig (CSE'd, each subexpression once).
+ * Cost: 10 mul, 5 add, 6 trig (CSE'd, each subexpression once).
  */
 void paper_arm_position_tool(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real pos[3]);
 
@@ -66,7 +66,7 @@ void paper_arm_position_tool_batch(size_t count, const paper_arm_real *q, const 
  *   p    in  parameters, or NULL for paper_arm_params_default
  *   jac  out [3 x 3] row-major, jac[3*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 25 mul, 10 add, 5 neg, 6 trig (CSE'd, each subexpression once).
+ * Cost: 14 mul, 5 add, 4 neg, 6 trig (CSE'd, each subexpression once).
  */
 void paper_arm_jacobian_tool(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real jac[9]);
 
@@ -85,7 +85,7 @@ void paper_arm_jacobian_tool_batch(size_t count, const paper_arm_real *q, const 
  *             position of point 'tool' in the world frame [m]
  *   jac  out [3 x 3] row-major, jac[3*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 25 mul, 11 add, 5 neg, 6 trig (CSE'd, each subexpression once).
+ * Cost: 14 mul, 6 add, 4 neg, 6 trig (CSE'd, each subexpression once).
  */
 void paper_arm_position_jacobian_tool(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real pos[3], paper_arm_real jac[9]);
 
@@ -119,7 +119,7 @@ void paper_arm_position_elbow_batch(size_t count, const paper_arm_real *q, const
  *   p    in  parameters, or NULL for paper_arm_params_default
  *   jac  out [3 x 3] row-major, jac[3*i + j] is row i, column j
  *             d position / d q of point 'elbow' (m/rad for revolute, m/m for prismatic)
- * Cost: 10 mul, 1 add, 4 neg, 4 trig (CSE'd, each subexpression once).
+ * Cost: 6 mul, 4 neg, 4 trig (CSE'd, each subexpression once).
  */
 void paper_arm_jacobian_elbow(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real jac[9]);
 
@@ -138,7 +138,7 @@ void paper_arm_jacobian_elbow_batch(size_t count, const paper_arm_real *q, const
  *             position of point 'elbow' in the world frame [m]
  *   jac  out [3 x 3] row-major, jac[3*i + j] is row i, column j
  *             d position / d q of point 'elbow' (m/rad for revolute, m/m for prismatic)
- * Cost: 10 mul, 2 add, 4 neg, 4 trig (CSE'd, each subexpression once).
+ * Cost: 6 mul, 1 add, 4 neg, 4 trig (CSE'd, each subexpression once).
  */
 void paper_arm_position_jacobian_elbow(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_real pos[3], paper_arm_real jac[9]);
 

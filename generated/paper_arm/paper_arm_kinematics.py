@@ -54,26 +54,23 @@ def position_tool(q, *, L1=1.5, L2=0.8, L3=0.5):
     q3 = q[..., 2]
     x0 = np.cos(q1)
     x1 = np.cos(q2)
-    x2 = L2*x1
-    x3 = np.cos(q3)
-    x4 = L3*x1
-    x5 = x3*x4
-    x6 = np.sin(q3)
-    x7 = np.sin(q2)
-    x8 = L3*x7
-    x9 = x6*x8
+    x2 = np.cos(q3)
+    x3 = L3*x1
+    x4 = x2*x3
+    x5 = np.sin(q3)
+    x6 = np.sin(q2)
+    x7 = L3*x6
+    x8 = x5*x7
+    x9 = L2*x1 + x4 - x8
     x10 = x0*x9
-    x11 = x0*x2 + x0*x5 - x10
-    x12 = np.sin(q1)
-    x13 = x12*x5
-    x14 = x12*x9
-    x15 = x12*x2 + x13 - x14
-    x16 = x3*x8 + x4*x6
-    x17 = L2*x7 + x16
+    x11 = np.sin(q1)
+    x12 = x11*x9
+    x13 = x2*x7 + x3*x5
+    x14 = L2*x6 + x13
     pos = np.empty(batch + (3,))
-    pos[..., 0] = x11
-    pos[..., 1] = x15
-    pos[..., 2] = L1 - x17
+    pos[..., 0] = x10
+    pos[..., 1] = x12
+    pos[..., 2] = L1 - x14
     return pos
 
 
@@ -96,34 +93,31 @@ def jacobian_tool(q, *, L1=1.5, L2=0.8, L3=0.5):
     q3 = q[..., 2]
     x0 = np.cos(q1)
     x1 = np.cos(q2)
-    x2 = L2*x1
-    x3 = np.cos(q3)
-    x4 = L3*x1
-    x5 = x3*x4
-    x6 = np.sin(q3)
-    x7 = np.sin(q2)
-    x8 = L3*x7
-    x9 = x6*x8
+    x2 = np.cos(q3)
+    x3 = L3*x1
+    x4 = x2*x3
+    x5 = np.sin(q3)
+    x6 = np.sin(q2)
+    x7 = L3*x6
+    x8 = x5*x7
+    x9 = L2*x1 + x4 - x8
     x10 = x0*x9
-    x11 = x0*x2 + x0*x5 - x10
-    x12 = np.sin(q1)
-    x13 = x12*x5
-    x14 = x12*x9
-    x15 = x12*x2 + x13 - x14
-    x16 = x3*x8 + x4*x6
-    x17 = L2*x7 + x16
-    x18 = -x17
-    x19 = -x16
+    x11 = np.sin(q1)
+    x12 = x11*x9
+    x13 = x2*x7 + x3*x5
+    x14 = L2*x6 + x13
+    x15 = -x14
+    x16 = -x13
     jac = np.empty(batch + (3, 3))
-    jac[..., 0, 0] = -x15
-    jac[..., 0, 1] = x0*x18
-    jac[..., 0, 2] = x0*x19
-    jac[..., 1, 0] = x11
-    jac[..., 1, 1] = x12*x18
-    jac[..., 1, 2] = x12*x19
+    jac[..., 0, 0] = -x12
+    jac[..., 0, 1] = x0*x15
+    jac[..., 0, 2] = x0*x16
+    jac[..., 1, 0] = x10
+    jac[..., 1, 1] = x11*x15
+    jac[..., 1, 2] = x11*x16
     jac[..., 2, 0] = 0.0
-    jac[..., 2, 1] = -x0*x11 - x12*x15
-    jac[..., 2, 2] = -x0*(L3*x0*x1*x3 - x10) - x12*(x13 - x14)
+    jac[..., 2, 1] = -x9
+    jac[..., 2, 2] = -x4 + x8
     return jac
 
 
@@ -147,38 +141,35 @@ def position_jacobian_tool(q, *, L1=1.5, L2=0.8, L3=0.5):
     q3 = q[..., 2]
     x0 = np.cos(q1)
     x1 = np.cos(q2)
-    x2 = L2*x1
-    x3 = np.cos(q3)
-    x4 = L3*x1
-    x5 = x3*x4
-    x6 = np.sin(q3)
-    x7 = np.sin(q2)
-    x8 = L3*x7
-    x9 = x6*x8
+    x2 = np.cos(q3)
+    x3 = L3*x1
+    x4 = x2*x3
+    x5 = np.sin(q3)
+    x6 = np.sin(q2)
+    x7 = L3*x6
+    x8 = x5*x7
+    x9 = L2*x1 + x4 - x8
     x10 = x0*x9
-    x11 = x0*x2 + x0*x5 - x10
-    x12 = np.sin(q1)
-    x13 = x12*x5
-    x14 = x12*x9
-    x15 = x12*x2 + x13 - x14
-    x16 = x3*x8 + x4*x6
-    x17 = L2*x7 + x16
-    x18 = -x17
-    x19 = -x16
+    x11 = np.sin(q1)
+    x12 = x11*x9
+    x13 = x2*x7 + x3*x5
+    x14 = L2*x6 + x13
+    x15 = -x14
+    x16 = -x13
     pos = np.empty(batch + (3,))
-    pos[..., 0] = x11
-    pos[..., 1] = x15
-    pos[..., 2] = L1 - x17
+    pos[..., 0] = x10
+    pos[..., 1] = x12
+    pos[..., 2] = L1 - x14
     jac = np.empty(batch + (3, 3))
-    jac[..., 0, 0] = -x15
-    jac[..., 0, 1] = x0*x18
-    jac[..., 0, 2] = x0*x19
-    jac[..., 1, 0] = x11
-    jac[..., 1, 1] = x12*x18
-    jac[..., 1, 2] = x12*x19
+    jac[..., 0, 0] = -x12
+    jac[..., 0, 1] = x0*x15
+    jac[..., 0, 2] = x0*x16
+    jac[..., 1, 0] = x10
+    jac[..., 1, 1] = x11*x15
+    jac[..., 1, 2] = x11*x16
     jac[..., 2, 0] = 0.0
-    jac[..., 2, 1] = -x0*x11 - x12*x15
-    jac[..., 2, 2] = -x0*(L3*x0*x1*x3 - x10) - x12*(x13 - x14)
+    jac[..., 2, 1] = -x9
+    jac[..., 2, 2] = -x4 + x8
     return pos, jac
 
 
@@ -241,7 +232,7 @@ def jacobian_elbow(q, *, L1=1.5, L2=0.8, L3=0.5):
     jac[..., 1, 1] = -x3*x5
     jac[..., 1, 2] = 0.0
     jac[..., 2, 0] = 0.0
-    jac[..., 2, 1] = -x0*x0*x1 - x1*x3*x3
+    jac[..., 2, 1] = -x1
     jac[..., 2, 2] = 0.0
     return jac
 
@@ -281,7 +272,7 @@ def position_jacobian_elbow(q, *, L1=1.5, L2=0.8, L3=0.5):
     jac[..., 1, 1] = -x3*x5
     jac[..., 1, 2] = 0.0
     jac[..., 2, 0] = 0.0
-    jac[..., 2, 1] = -x0*x0*x1 - x1*x3*x3
+    jac[..., 2, 1] = -x1
     jac[..., 2, 2] = 0.0
     return pos, jac
 

@@ -7,43 +7,38 @@
 
 const stanford_arm_params stanford_arm_params_default = STANFORD_ARM_PARAMS_DEFAULT;
 
-/* 26 mul, 12 add, 8 trig */
+/* 13 mul, 8 add, 1 neg, 8 trig */
 void stanford_arm_position_tool(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real pos[3])
 {
-    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
-    const stanford_arm_real pedestal = params->pedestal;
     const stanford_arm_real q1 = q[0];
     const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
     const stanford_arm_real q4 = q[3];
     const stanford_arm_real q5 = q[4];
     const stanford_arm_real x0 = cos(q1);
-    const stanford_arm_real x1 = sin(q1);
-    const stanford_arm_real x2 = sin(q2);
-    const stanford_arm_real x3 = x1*x2;
-    const stanford_arm_real x4 = cos(q5);
-    const stanford_arm_real x5 = x3*x4;
-    const stanford_arm_real x6 = 0.263*x5;
-    const stanford_arm_real x7 = sin(q5);
-    const stanford_arm_real x8 = cos(q4);
-    const stanford_arm_real x9 = cos(q2);
-    const stanford_arm_real x10 = sin(q4);
-    const stanford_arm_real x11 = x1*x10;
-    const stanford_arm_real x12 = x0*x8 - x11*x9;
-    const stanford_arm_real x13 = -d3*x3 - 0.1337*x0 + 0.263*x12*x7 - x6;
-    const stanford_arm_real x14 = x0*x2;
-    const stanford_arm_real x15 = x14*x4;
-    const stanford_arm_real x16 = x1*x8;
-    const stanford_arm_real x17 = x0*x10;
-    const stanford_arm_real x18 = x7*(x16 + x17*x9);
-    const stanford_arm_real x19 = 0.263*x15 + 0.263*x18;
-    const stanford_arm_real x20 = d3*x14 - 0.1337*x1 + x19;
-    const stanford_arm_real x21 = x10*x2*x7;
-    const stanford_arm_real x22 = 0.263*x21;
-    const stanford_arm_real x23 = d3*x9 - x22 + 0.263*x4*x9;
-    pos[0] = x13;
-    pos[1] = x20;
-    pos[2] = pedestal + x23 + 0.412;
+    const stanford_arm_real x6 = sin(q1);
+    const stanford_arm_real x1 = cos(q4);
+    const stanford_arm_real x7 = sin(q4);
+    const stanford_arm_real x11 = cos(q5);
+    const stanford_arm_real x2 = sin(q5);
+    const stanford_arm_real x8 = cos(q2);
+    const stanford_arm_real x10 = sin(q2);
+    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
+    const stanford_arm_real pedestal = params->pedestal;
+    const stanford_arm_real x3 = 0.263*x2;
+    const stanford_arm_real x4 = x1*x3;
+    const stanford_arm_real x5 = 0.1337 - x4;
+    const stanford_arm_real x9 = x3*x8;
+    const stanford_arm_real x12 = 0.263*x11;
+    const stanford_arm_real x13 = d3 + x12;
+    const stanford_arm_real x14 = x10*x13 + x7*x9;
+    const stanford_arm_real x15 = -x0*x5 - x14*x6;
+    const stanford_arm_real x16 = x0*x14 - x5*x6;
+    const stanford_arm_real x17 = x10*x3;
+    const stanford_arm_real x18 = x13*x8 - x17*x7;
+    pos[0] = x15;
+    pos[1] = x16;
+    pos[2] = pedestal + x18 + 0.412;
 }
 
 void stanford_arm_position_tool_batch(size_t count, const stanford_arm_real *q, const stanford_arm_params *p, stanford_arm_real *pos)
@@ -54,66 +49,54 @@ void stanford_arm_position_tool_batch(size_t count, const stanford_arm_real *q, 
     }
 }
 
-/* 58 mul, 27 add, 6 neg, 8 trig */
+/* 39 mul, 12 add, 8 neg, 8 trig */
 void stanford_arm_jacobian_tool(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real jac[18])
 {
-    (void)p;
     const stanford_arm_real q1 = q[0];
     const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
     const stanford_arm_real q4 = q[3];
     const stanford_arm_real q5 = q[4];
     const stanford_arm_real x0 = cos(q1);
-    const stanford_arm_real x1 = sin(q1);
-    const stanford_arm_real x2 = sin(q2);
-    const stanford_arm_real x3 = x1*x2;
-    const stanford_arm_real x4 = cos(q5);
-    const stanford_arm_real x5 = x3*x4;
-    const stanford_arm_real x6 = 0.263*x5;
-    const stanford_arm_real x7 = sin(q5);
-    const stanford_arm_real x8 = cos(q4);
-    const stanford_arm_real x9 = cos(q2);
-    const stanford_arm_real x10 = sin(q4);
-    const stanford_arm_real x11 = x1*x10;
-    const stanford_arm_real x12 = x0*x8 - x11*x9;
-    const stanford_arm_real x13 = -d3*x3 - 0.1337*x0 + 0.263*x12*x7 - x6;
-    const stanford_arm_real x14 = x0*x2;
-    const stanford_arm_real x15 = x14*x4;
-    const stanford_arm_real x16 = x1*x8;
-    const stanford_arm_real x17 = x0*x10;
-    const stanford_arm_real x18 = x7*(x16 + x17*x9);
-    const stanford_arm_real x19 = 0.263*x15 + 0.263*x18;
-    const stanford_arm_real x20 = d3*x14 - 0.1337*x1 + x19;
-    const stanford_arm_real x21 = x10*x2*x7;
-    const stanford_arm_real x22 = 0.263*x21;
-    const stanford_arm_real x23 = d3*x9 - x22 + 0.263*x4*x9;
-    const stanford_arm_real x24 = -x22 + 0.263*x4*x9;
-    const stanford_arm_real x25 = x0*x8*x9 - x11;
-    const stanford_arm_real x26 = x2*x8;
-    const stanford_arm_real x27 = -x21 + x4*x9;
-    const stanford_arm_real x28 = x15 + x18;
-    const stanford_arm_real x29 = x12*x7;
-    const stanford_arm_real x30 = 0.263*x29 - x6;
-    const stanford_arm_real x31 = -x16*x9 - x17;
-    const stanford_arm_real x32 = x29 - x5;
-    jac[0] = -x20;
-    jac[1] = -x1*x23;
-    jac[2] = -x3;
-    jac[3] = x0*x2*x24 - x19*x9;
-    jac[4] = x19*x26 + x24*x25;
-    jac[5] = -x19*x27 + x24*x28;
-    jac[6] = x13;
-    jac[7] = x0*x23;
-    jac[8] = x14;
-    jac[9] = x24*x3 + x30*x9;
-    jac[10] = -x24*x31 - x26*x30;
-    jac[11] = -x24*x32 + x27*x30;
+    const stanford_arm_real x6 = sin(q1);
+    const stanford_arm_real x1 = cos(q4);
+    const stanford_arm_real x7 = sin(q4);
+    const stanford_arm_real x11 = cos(q5);
+    const stanford_arm_real x2 = sin(q5);
+    const stanford_arm_real x8 = cos(q2);
+    const stanford_arm_real x10 = sin(q2);
+    (void)p;
+    const stanford_arm_real x3 = 0.263*x2;
+    const stanford_arm_real x4 = x1*x3;
+    const stanford_arm_real x5 = 0.1337 - x4;
+    const stanford_arm_real x9 = x3*x8;
+    const stanford_arm_real x12 = 0.263*x11;
+    const stanford_arm_real x13 = d3 + x12;
+    const stanford_arm_real x14 = x10*x13 + x7*x9;
+    const stanford_arm_real x15 = -x0*x5 - x14*x6;
+    const stanford_arm_real x16 = x0*x14 - x5*x6;
+    const stanford_arm_real x17 = x10*x3;
+    const stanford_arm_real x18 = x13*x8 - x17*x7;
+    const stanford_arm_real x19 = x3*x7;
+    const stanford_arm_real x20 = 0.263*x11*x7*x8 - x17;
+    jac[0] = -x16;
+    jac[1] = -x18*x6;
+    jac[2] = -x10*x6;
+    jac[3] = -x0*x19 - x4*x6*x8;
+    jac[4] = 0.263*x0*x1*x11 - x20*x6;
+    jac[5] = 0.0;
+    jac[6] = x15;
+    jac[7] = x0*x18;
+    jac[8] = x0*x10;
+    jac[9] = 0.263*x0*x1*x2*x8 - x19*x6;
+    jac[10] = x0*x20 + x1*x12*x6;
+    jac[11] = 0.0;
     jac[12] = 0.0;
-    jac[13] = -x0*x20 + x1*x13;
-    jac[14] = x9;
-    jac[15] = -x14*x30 - x19*x3;
-    jac[16] = x19*x31 - x25*x30;
-    jac[17] = x19*x32 - x28*x30;
+    jac[13] = -x14;
+    jac[14] = x8;
+    jac[15] = -x10*x4;
+    jac[16] = -x10*x12*x7 - x9;
+    jac[17] = 0.0;
 }
 
 void stanford_arm_jacobian_tool_batch(size_t count, const stanford_arm_real *q, const stanford_arm_params *p, stanford_arm_real *jac)
@@ -124,70 +107,58 @@ void stanford_arm_jacobian_tool_batch(size_t count, const stanford_arm_real *q, 
     }
 }
 
-/* 58 mul, 29 add, 6 neg, 8 trig */
+/* 39 mul, 14 add, 8 neg, 8 trig */
 void stanford_arm_position_jacobian_tool(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real pos[3], stanford_arm_real jac[18])
 {
-    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
-    const stanford_arm_real pedestal = params->pedestal;
     const stanford_arm_real q1 = q[0];
     const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
     const stanford_arm_real q4 = q[3];
     const stanford_arm_real q5 = q[4];
     const stanford_arm_real x0 = cos(q1);
-    const stanford_arm_real x1 = sin(q1);
-    const stanford_arm_real x2 = sin(q2);
-    const stanford_arm_real x3 = x1*x2;
-    const stanford_arm_real x4 = cos(q5);
-    const stanford_arm_real x5 = x3*x4;
-    const stanford_arm_real x6 = 0.263*x5;
-    const stanford_arm_real x7 = sin(q5);
-    const stanford_arm_real x8 = cos(q4);
-    const stanford_arm_real x9 = cos(q2);
-    const stanford_arm_real x10 = sin(q4);
-    const stanford_arm_real x11 = x1*x10;
-    const stanford_arm_real x12 = x0*x8 - x11*x9;
-    const stanford_arm_real x13 = -d3*x3 - 0.1337*x0 + 0.263*x12*x7 - x6;
-    const stanford_arm_real x14 = x0*x2;
-    const stanford_arm_real x15 = x14*x4;
-    const stanford_arm_real x16 = x1*x8;
-    const stanford_arm_real x17 = x0*x10;
-    const stanford_arm_real x18 = x7*(x16 + x17*x9);
-    const stanford_arm_real x19 = 0.263*x15 + 0.263*x18;
-    const stanford_arm_real x20 = d3*x14 - 0.1337*x1 + x19;
-    const stanford_arm_real x21 = x10*x2*x7;
-    const stanford_arm_real x22 = 0.263*x21;
-    const stanford_arm_real x23 = d3*x9 - x22 + 0.263*x4*x9;
-    const stanford_arm_real x24 = -x22 + 0.263*x4*x9;
-    const stanford_arm_real x25 = x0*x8*x9 - x11;
-    const stanford_arm_real x26 = x2*x8;
-    const stanford_arm_real x27 = -x21 + x4*x9;
-    const stanford_arm_real x28 = x15 + x18;
-    const stanford_arm_real x29 = x12*x7;
-    const stanford_arm_real x30 = 0.263*x29 - x6;
-    const stanford_arm_real x31 = -x16*x9 - x17;
-    const stanford_arm_real x32 = x29 - x5;
-    pos[0] = x13;
-    pos[1] = x20;
-    pos[2] = pedestal + x23 + 0.412;
-    jac[0] = -x20;
-    jac[1] = -x1*x23;
-    jac[2] = -x3;
-    jac[3] = x0*x2*x24 - x19*x9;
-    jac[4] = x19*x26 + x24*x25;
-    jac[5] = -x19*x27 + x24*x28;
-    jac[6] = x13;
-    jac[7] = x0*x23;
-    jac[8] = x14;
-    jac[9] = x24*x3 + x30*x9;
-    jac[10] = -x24*x31 - x26*x30;
-    jac[11] = -x24*x32 + x27*x30;
+    const stanford_arm_real x6 = sin(q1);
+    const stanford_arm_real x1 = cos(q4);
+    const stanford_arm_real x7 = sin(q4);
+    const stanford_arm_real x11 = cos(q5);
+    const stanford_arm_real x2 = sin(q5);
+    const stanford_arm_real x8 = cos(q2);
+    const stanford_arm_real x10 = sin(q2);
+    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
+    const stanford_arm_real pedestal = params->pedestal;
+    const stanford_arm_real x3 = 0.263*x2;
+    const stanford_arm_real x4 = x1*x3;
+    const stanford_arm_real x5 = 0.1337 - x4;
+    const stanford_arm_real x9 = x3*x8;
+    const stanford_arm_real x12 = 0.263*x11;
+    const stanford_arm_real x13 = d3 + x12;
+    const stanford_arm_real x14 = x10*x13 + x7*x9;
+    const stanford_arm_real x15 = -x0*x5 - x14*x6;
+    const stanford_arm_real x16 = x0*x14 - x5*x6;
+    const stanford_arm_real x17 = x10*x3;
+    const stanford_arm_real x18 = x13*x8 - x17*x7;
+    const stanford_arm_real x19 = x3*x7;
+    const stanford_arm_real x20 = 0.263*x11*x7*x8 - x17;
+    pos[0] = x15;
+    pos[1] = x16;
+    pos[2] = pedestal + x18 + 0.412;
+    jac[0] = -x16;
+    jac[1] = -x18*x6;
+    jac[2] = -x10*x6;
+    jac[3] = -x0*x19 - x4*x6*x8;
+    jac[4] = 0.263*x0*x1*x11 - x20*x6;
+    jac[5] = 0.0;
+    jac[6] = x15;
+    jac[7] = x0*x18;
+    jac[8] = x0*x10;
+    jac[9] = 0.263*x0*x1*x2*x8 - x19*x6;
+    jac[10] = x0*x20 + x1*x12*x6;
+    jac[11] = 0.0;
     jac[12] = 0.0;
-    jac[13] = -x0*x20 + x1*x13;
-    jac[14] = x9;
-    jac[15] = -x14*x30 - x19*x3;
-    jac[16] = x19*x31 - x25*x30;
-    jac[17] = x19*x32 - x28*x30;
+    jac[13] = -x14;
+    jac[14] = x8;
+    jac[15] = -x10*x4;
+    jac[16] = -x10*x12*x7 - x9;
+    jac[17] = 0.0;
 }
 
 void stanford_arm_position_jacobian_tool_batch(size_t count, const stanford_arm_real *q, const stanford_arm_params *p, stanford_arm_real *pos, stanford_arm_real *jac)
@@ -201,19 +172,19 @@ void stanford_arm_position_jacobian_tool_batch(size_t count, const stanford_arm_
 /* 7 mul, 4 add, 1 neg, 4 trig */
 void stanford_arm_position_wrist(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real pos[3])
 {
-    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
-    const stanford_arm_real pedestal = params->pedestal;
     const stanford_arm_real q1 = q[0];
     const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
     const stanford_arm_real x0 = cos(q1);
     const stanford_arm_real x1 = sin(q1);
+    const stanford_arm_real x7 = cos(q2);
     const stanford_arm_real x2 = sin(q2);
+    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
+    const stanford_arm_real pedestal = params->pedestal;
     const stanford_arm_real x3 = x1*x2;
     const stanford_arm_real x4 = -d3*x3 - 0.1337*x0;
     const stanford_arm_real x5 = x0*x2;
     const stanford_arm_real x6 = d3*x5 - 0.1337*x1;
-    const stanford_arm_real x7 = cos(q2);
     const stanford_arm_real x8 = d3*x7;
     pos[0] = x4;
     pos[1] = x6;
@@ -228,21 +199,21 @@ void stanford_arm_position_wrist_batch(size_t count, const stanford_arm_real *q,
     }
 }
 
-/* 11 mul, 3 add, 4 neg, 4 trig */
+/* 10 mul, 2 add, 5 neg, 4 trig */
 void stanford_arm_jacobian_wrist(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real jac[18])
 {
-    (void)p;
     const stanford_arm_real q1 = q[0];
     const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
     const stanford_arm_real x0 = cos(q1);
     const stanford_arm_real x1 = sin(q1);
+    const stanford_arm_real x7 = cos(q2);
     const stanford_arm_real x2 = sin(q2);
+    (void)p;
     const stanford_arm_real x3 = x1*x2;
     const stanford_arm_real x4 = -d3*x3 - 0.1337*x0;
     const stanford_arm_real x5 = x0*x2;
     const stanford_arm_real x6 = d3*x5 - 0.1337*x1;
-    const stanford_arm_real x7 = cos(q2);
     const stanford_arm_real x8 = d3*x7;
     jac[0] = -x6;
     jac[1] = -x1*x8;
@@ -257,7 +228,7 @@ void stanford_arm_jacobian_wrist(const stanford_arm_real q[6], const stanford_ar
     jac[10] = 0.0;
     jac[11] = 0.0;
     jac[12] = 0.0;
-    jac[13] = -x0*x6 + x1*x4;
+    jac[13] = -d3*x2;
     jac[14] = x7;
     jac[15] = 0.0;
     jac[16] = 0.0;
@@ -272,22 +243,22 @@ void stanford_arm_jacobian_wrist_batch(size_t count, const stanford_arm_real *q,
     }
 }
 
-/* 11 mul, 5 add, 4 neg, 4 trig */
+/* 10 mul, 4 add, 5 neg, 4 trig */
 void stanford_arm_position_jacobian_wrist(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real pos[3], stanford_arm_real jac[18])
 {
-    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
-    const stanford_arm_real pedestal = params->pedestal;
     const stanford_arm_real q1 = q[0];
     const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
     const stanford_arm_real x0 = cos(q1);
     const stanford_arm_real x1 = sin(q1);
+    const stanford_arm_real x7 = cos(q2);
     const stanford_arm_real x2 = sin(q2);
+    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
+    const stanford_arm_real pedestal = params->pedestal;
     const stanford_arm_real x3 = x1*x2;
     const stanford_arm_real x4 = -d3*x3 - 0.1337*x0;
     const stanford_arm_real x5 = x0*x2;
     const stanford_arm_real x6 = d3*x5 - 0.1337*x1;
-    const stanford_arm_real x7 = cos(q2);
     const stanford_arm_real x8 = d3*x7;
     pos[0] = x4;
     pos[1] = x6;
@@ -305,7 +276,7 @@ void stanford_arm_position_jacobian_wrist(const stanford_arm_real q[6], const st
     jac[10] = 0.0;
     jac[11] = 0.0;
     jac[12] = 0.0;
-    jac[13] = -x0*x6 + x1*x4;
+    jac[13] = -d3*x2;
     jac[14] = x7;
     jac[15] = 0.0;
     jac[16] = 0.0;
@@ -323,28 +294,28 @@ void stanford_arm_position_jacobian_wrist_batch(size_t count, const stanford_arm
 /* 50 mul, 26 add, 3 neg, 10 trig */
 void stanford_arm_pose(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real T[16])
 {
-    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
-    const stanford_arm_real pedestal = params->pedestal;
     const stanford_arm_real q1 = q[0];
     const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
     const stanford_arm_real q4 = q[3];
     const stanford_arm_real q5 = q[4];
     const stanford_arm_real q6 = q[5];
+    const stanford_arm_real x9 = cos(q6);
     const stanford_arm_real x0 = sin(q6);
+    const stanford_arm_real x6 = cos(q4);
     const stanford_arm_real x1 = sin(q4);
     const stanford_arm_real x2 = cos(q1);
-    const stanford_arm_real x3 = x1*x2;
-    const stanford_arm_real x4 = cos(q2);
     const stanford_arm_real x5 = sin(q1);
-    const stanford_arm_real x6 = cos(q4);
+    const stanford_arm_real x4 = cos(q2);
+    const stanford_arm_real x11 = sin(q2);
+    const stanford_arm_real x13 = cos(q5);
+    const stanford_arm_real x10 = sin(q5);
+    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
+    const stanford_arm_real pedestal = params->pedestal;
+    const stanford_arm_real x3 = x1*x2;
     const stanford_arm_real x7 = x5*x6;
     const stanford_arm_real x8 = -x3 - x4*x7;
-    const stanford_arm_real x9 = cos(q6);
-    const stanford_arm_real x10 = sin(q5);
-    const stanford_arm_real x11 = sin(q2);
     const stanford_arm_real x12 = x11*x5;
-    const stanford_arm_real x13 = cos(q5);
     const stanford_arm_real x14 = x1*x5;
     const stanford_arm_real x15 = -x14*x4 + x2*x6;
     const stanford_arm_real x16 = x10*x12 + x13*x15;
@@ -398,24 +369,24 @@ void stanford_arm_pose_batch(size_t count, const stanford_arm_real *q, const sta
 /* 58 mul, 27 add, 9 neg, 8 trig */
 void stanford_arm_geometric_jacobian(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real J[36])
 {
-    (void)p;
     const stanford_arm_real q1 = q[0];
     const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
     const stanford_arm_real q4 = q[3];
     const stanford_arm_real q5 = q[4];
+    const stanford_arm_real x6 = cos(q4);
     const stanford_arm_real x1 = sin(q4);
     const stanford_arm_real x2 = cos(q1);
-    const stanford_arm_real x3 = x1*x2;
-    const stanford_arm_real x4 = cos(q2);
     const stanford_arm_real x5 = sin(q1);
-    const stanford_arm_real x6 = cos(q4);
+    const stanford_arm_real x4 = cos(q2);
+    const stanford_arm_real x11 = sin(q2);
+    const stanford_arm_real x13 = cos(q5);
+    const stanford_arm_real x10 = sin(q5);
+    (void)p;
+    const stanford_arm_real x3 = x1*x2;
     const stanford_arm_real x7 = x5*x6;
     const stanford_arm_real x8 = -x3 - x4*x7;
-    const stanford_arm_real x10 = sin(q5);
-    const stanford_arm_real x11 = sin(q2);
     const stanford_arm_real x12 = x11*x5;
-    const stanford_arm_real x13 = cos(q5);
     const stanford_arm_real x14 = x1*x5;
     const stanford_arm_real x15 = -x14*x4 + x2*x6;
     const stanford_arm_real x17 = x12*x13;

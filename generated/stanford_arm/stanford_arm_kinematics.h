@@ -50,7 +50,7 @@ extern const stanford_arm_params stanford_arm_params_default;
  *   p    in  parameters, or NULL for stanford_arm_params_default
  *   pos  out [3]
  *             position of point 'tool' in the world frame [m]
- * Cost: 26 mul, 12 add, 8 trig (CSE'd, each subexpression once).
+ * Cost: 13 mul, 8 add, 1 neg, 8 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_position_tool(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real pos[3]);
 
@@ -67,7 +67,7 @@ void stanford_arm_position_tool_batch(size_t count, const stanford_arm_real *q, 
  *   p    in  parameters, or NULL for stanford_arm_params_default
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 58 mul, 27 add, 6 neg, 8 trig (CSE'd, each subexpression once).
+ * Cost: 39 mul, 12 add, 8 neg, 8 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_jacobian_tool(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real jac[18]);
 
@@ -86,7 +86,7 @@ void stanford_arm_jacobian_tool_batch(size_t count, const stanford_arm_real *q, 
  *             position of point 'tool' in the world frame [m]
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 58 mul, 29 add, 6 neg, 8 trig (CSE'd, each subexpression once).
+ * Cost: 39 mul, 14 add, 8 neg, 8 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_position_jacobian_tool(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real pos[3], stanford_arm_real jac[18]);
 
@@ -120,7 +120,7 @@ void stanford_arm_position_wrist_batch(size_t count, const stanford_arm_real *q,
  *   p    in  parameters, or NULL for stanford_arm_params_default
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'wrist' (m/rad for revolute, m/m for prismatic)
- * Cost: 11 mul, 3 add, 4 neg, 4 trig (CSE'd, each subexpression once).
+ * Cost: 10 mul, 2 add, 5 neg, 4 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_jacobian_wrist(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real jac[18]);
 
@@ -139,7 +139,7 @@ void stanford_arm_jacobian_wrist_batch(size_t count, const stanford_arm_real *q,
  *             position of point 'wrist' in the world frame [m]
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'wrist' (m/rad for revolute, m/m for prismatic)
- * Cost: 11 mul, 5 add, 4 neg, 4 trig (CSE'd, each subexpression once).
+ * Cost: 10 mul, 4 add, 5 neg, 4 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_position_jacobian_wrist(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_real pos[3], stanford_arm_real jac[18]);
 

@@ -7,9 +7,22 @@
 
 const ur5_params ur5_params_default = UR5_PARAMS_DEFAULT;
 
-/* 52 mul, 29 add, 3 neg, 10 trig */
+/* 22 mul, 14 add, 2 neg, 10 trig */
 void ur5_position_tool(const ur5_real q[6], const ur5_params *p, ur5_real pos[3])
 {
+    const ur5_real shoulder_pan = q[0];
+    const ur5_real shoulder_lift = q[1];
+    const ur5_real elbow = q[2];
+    const ur5_real wrist_1 = q[3];
+    const ur5_real wrist_2 = q[4];
+    const ur5_real x3 = cos(shoulder_pan);
+    const ur5_real x0 = sin(shoulder_pan);
+    const ur5_real x4 = cos(shoulder_lift);
+    const ur5_real x5 = sin(shoulder_lift);
+    const ur5_real x12 = cos(elbow);
+    const ur5_real x6 = sin(elbow);
+    const ur5_real x8 = cos(wrist_1);
+    const ur5_real x7 = sin(wrist_1);
     const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
     const ur5_real d1 = params->d1;
     const ur5_real a2 = params->a2;
@@ -17,51 +30,25 @@ void ur5_position_tool(const ur5_real q[6], const ur5_params *p, ur5_real pos[3]
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real shoulder_pan = q[0];
-    const ur5_real shoulder_lift = q[1];
-    const ur5_real elbow = q[2];
-    const ur5_real wrist_1 = q[3];
-    const ur5_real wrist_2 = q[4];
-    const ur5_real x0 = cos(shoulder_pan);
-    const ur5_real x1 = cos(shoulder_lift);
-    const ur5_real x2 = a2*x1;
-    const ur5_real x3 = cos(elbow);
-    const ur5_real x4 = x1*x3;
-    const ur5_real x5 = sin(elbow);
-    const ur5_real x6 = sin(shoulder_lift);
-    const ur5_real x7 = x5*x6;
-    const ur5_real x8 = x0*x7;
-    const ur5_real x9 = sin(shoulder_pan);
-    const ur5_real x10 = sin(wrist_1);
-    const ur5_real x11 = x0*x1*x3 - x8;
-    const ur5_real x12 = cos(wrist_1);
-    const ur5_real x13 = x1*x5;
-    const ur5_real x14 = x3*x6;
-    const ur5_real x15 = -x0*x13 - x0*x14;
-    const ur5_real x16 = x10*x11 - x12*x15;
-    const ur5_real x17 = cos(wrist_2);
-    const ur5_real x18 = sin(wrist_2);
-    const ur5_real x19 = d5*x16 + d6*(x17*x9 - x18*(x10*x15 + x11*x12));
-    const ur5_real x20 = d4*x9 + x19;
-    const ur5_real x21 = a3*x0*x4 - a3*x8 + x20;
-    const ur5_real x22 = x0*x2 + x21;
-    const ur5_real x23 = x7*x9;
-    const ur5_real x24 = x1*x3*x9 - x23;
-    const ur5_real x25 = -x13*x9 - x14*x9;
-    const ur5_real x26 = x10*x24 - x12*x25;
-    const ur5_real x27 = d5*x26 + d6*(-x0*x17 - x18*(x10*x25 + x12*x24));
-    const ur5_real x28 = -d4*x0 + x27;
-    const ur5_real x29 = -a3*x23 + a3*x4*x9 + x28;
-    const ur5_real x30 = x2*x9 + x29;
-    const ur5_real x31 = x1*x3 - x7;
-    const ur5_real x32 = x13 + x14;
-    const ur5_real x33 = x10*x32 - x12*x31;
-    const ur5_real x34 = d5*x33 - d6*x18*(x10*x31 + x12*x32);
-    const ur5_real x35 = a3*x13 + a3*x14 + x34;
-    const ur5_real x36 = a2*x6 + x35;
-    pos[0] = x22;
-    pos[1] = x30;
-    pos[2] = d1 + x36;
+    const ur5_real x1 = d6*cos(wrist_2);
+    const ur5_real x2 = d4 + x1;
+    const ur5_real x9 = d6*sin(wrist_2);
+    const ur5_real x10 = d5*x7 - x8*x9;
+    const ur5_real x11 = x10*x6;
+    const ur5_real x13 = d5*x8 + x7*x9;
+    const ur5_real x14 = -x13;
+    const ur5_real x15 = a3*x6 + x11 + x12*x14;
+    const ur5_real x16 = x10*x12;
+    const ur5_real x17 = a3*x12 - x14*x6 + x16;
+    const ur5_real x18 = x17*x4;
+    const ur5_real x19 = a2*x4 - x15*x5 + x18;
+    const ur5_real x20 = x0*x2 + x19*x3;
+    const ur5_real x21 = -x0*x19 + x2*x3;
+    const ur5_real x22 = x17*x5;
+    const ur5_real x23 = a2*x5 + x15*x4 + x22;
+    pos[0] = x20;
+    pos[1] = -x21;
+    pos[2] = d1 + x23;
 }
 
 void ur5_position_tool_batch(size_t count, const ur5_real *q, const ur5_params *p, ur5_real *pos)
@@ -72,74 +59,72 @@ void ur5_position_tool_batch(size_t count, const ur5_real *q, const ur5_params *
     }
 }
 
-/* 70 mul, 34 add, 10 neg, 10 trig */
+/* 50 mul, 25 add, 4 neg, 10 trig */
 void ur5_jacobian_tool(const ur5_real q[6], const ur5_params *p, ur5_real jac[18])
 {
+    const ur5_real shoulder_pan = q[0];
+    const ur5_real shoulder_lift = q[1];
+    const ur5_real elbow = q[2];
+    const ur5_real wrist_1 = q[3];
+    const ur5_real wrist_2 = q[4];
+    const ur5_real x3 = cos(shoulder_pan);
+    const ur5_real x0 = sin(shoulder_pan);
+    const ur5_real x4 = cos(shoulder_lift);
+    const ur5_real x5 = sin(shoulder_lift);
+    const ur5_real x12 = cos(elbow);
+    const ur5_real x6 = sin(elbow);
+    const ur5_real x8 = cos(wrist_1);
+    const ur5_real x7 = sin(wrist_1);
     const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
     const ur5_real a2 = params->a2;
     const ur5_real a3 = params->a3;
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real shoulder_pan = q[0];
-    const ur5_real shoulder_lift = q[1];
-    const ur5_real elbow = q[2];
-    const ur5_real wrist_1 = q[3];
-    const ur5_real wrist_2 = q[4];
-    const ur5_real x0 = cos(shoulder_pan);
-    const ur5_real x1 = cos(shoulder_lift);
-    const ur5_real x2 = a2*x1;
-    const ur5_real x3 = cos(elbow);
-    const ur5_real x4 = x1*x3;
-    const ur5_real x5 = sin(elbow);
-    const ur5_real x6 = sin(shoulder_lift);
-    const ur5_real x7 = x5*x6;
-    const ur5_real x8 = x0*x7;
-    const ur5_real x9 = sin(shoulder_pan);
-    const ur5_real x10 = sin(wrist_1);
-    const ur5_real x11 = x0*x1*x3 - x8;
-    const ur5_real x12 = cos(wrist_1);
-    const ur5_real x13 = x1*x5;
-    const ur5_real x14 = x3*x6;
-    const ur5_real x15 = -x0*x13 - x0*x14;
-    const ur5_real x16 = x10*x11 - x12*x15;
-    const ur5_real x17 = cos(wrist_2);
-    const ur5_real x18 = sin(wrist_2);
-    const ur5_real x19 = d5*x16 + d6*(x17*x9 - x18*(x10*x15 + x11*x12));
-    const ur5_real x20 = d4*x9 + x19;
-    const ur5_real x21 = a3*x0*x4 - a3*x8 + x20;
-    const ur5_real x22 = x0*x2 + x21;
-    const ur5_real x23 = x7*x9;
-    const ur5_real x24 = x1*x3*x9 - x23;
-    const ur5_real x25 = -x13*x9 - x14*x9;
-    const ur5_real x26 = x10*x24 - x12*x25;
-    const ur5_real x27 = d5*x26 + d6*(-x0*x17 - x18*(x10*x25 + x12*x24));
-    const ur5_real x28 = -d4*x0 + x27;
-    const ur5_real x29 = -a3*x23 + a3*x4*x9 + x28;
-    const ur5_real x30 = x2*x9 + x29;
-    const ur5_real x31 = x1*x3 - x7;
-    const ur5_real x32 = x13 + x14;
-    const ur5_real x33 = x10*x32 - x12*x31;
-    const ur5_real x34 = d5*x33 - d6*x18*(x10*x31 + x12*x32);
-    const ur5_real x35 = a3*x13 + a3*x14 + x34;
-    const ur5_real x36 = a2*x6 + x35;
-    jac[0] = -x30;
-    jac[1] = -x0*x36;
-    jac[2] = -x0*x35;
-    jac[3] = -x0*x34;
-    jac[4] = x26*x34 - x27*x33;
+    const ur5_real x1 = d6*cos(wrist_2);
+    const ur5_real x2 = d4 + x1;
+    const ur5_real x9 = d6*sin(wrist_2);
+    const ur5_real x10 = d5*x7 - x8*x9;
+    const ur5_real x11 = x10*x6;
+    const ur5_real x13 = d5*x8 + x7*x9;
+    const ur5_real x14 = -x13;
+    const ur5_real x15 = a3*x6 + x11 + x12*x14;
+    const ur5_real x16 = x10*x12;
+    const ur5_real x17 = a3*x12 - x14*x6 + x16;
+    const ur5_real x18 = x17*x4;
+    const ur5_real x19 = a2*x4 - x15*x5 + x18;
+    const ur5_real x20 = x0*x2 + x19*x3;
+    const ur5_real x21 = -x0*x19 + x2*x3;
+    const ur5_real x22 = x17*x5;
+    const ur5_real x23 = a2*x5 + x15*x4 + x22;
+    const ur5_real x24 = -x23;
+    const ur5_real x25 = -x15;
+    const ur5_real x26 = -x22 + x25*x4;
+    const ur5_real x27 = -x11 + x12*x13;
+    const ur5_real x28 = x13*x6 + x16;
+    const ur5_real x29 = x27*x4 - x28*x5;
+    const ur5_real x30 = x1*x7;
+    const ur5_real x31 = x1*x8;
+    const ur5_real x32 = -x12*x31 + x30*x6;
+    const ur5_real x33 = -x12*x30 - x31*x6;
+    const ur5_real x34 = x32*x4 - x33*x5;
+    jac[0] = x21;
+    jac[1] = x24*x3;
+    jac[2] = x26*x3;
+    jac[3] = x29*x3;
+    jac[4] = -x0*x9 + x3*x34;
     jac[5] = 0.0;
-    jac[6] = x22;
-    jac[7] = -x36*x9;
-    jac[8] = -x35*x9;
-    jac[9] = -x34*x9;
-    jac[10] = -x16*x34 + x19*x33;
+    jac[6] = x20;
+    jac[7] = x0*x24;
+    jac[8] = x0*x26;
+    jac[9] = x0*x29;
+    jac[10] = x0*x34 + x3*x9;
     jac[11] = 0.0;
     jac[12] = 0.0;
-    jac[13] = x0*x22 + x30*x9;
-    jac[14] = x0*x21 + x29*x9;
-    jac[15] = x0*x20 + x28*x9;
-    jac[16] = x16*x27 - x19*x26;
+    jac[13] = x19;
+    jac[14] = x18 + x25*x5;
+    jac[15] = x27*x5 + x28*x4;
+    jac[16] = x32*x5 + x33*x4;
     jac[17] = 0.0;
 }
 
@@ -151,9 +136,22 @@ void ur5_jacobian_tool_batch(size_t count, const ur5_real *q, const ur5_params *
     }
 }
 
-/* 70 mul, 35 add, 10 neg, 10 trig */
+/* 50 mul, 26 add, 5 neg, 10 trig */
 void ur5_position_jacobian_tool(const ur5_real q[6], const ur5_params *p, ur5_real pos[3], ur5_real jac[18])
 {
+    const ur5_real shoulder_pan = q[0];
+    const ur5_real shoulder_lift = q[1];
+    const ur5_real elbow = q[2];
+    const ur5_real wrist_1 = q[3];
+    const ur5_real wrist_2 = q[4];
+    const ur5_real x3 = cos(shoulder_pan);
+    const ur5_real x0 = sin(shoulder_pan);
+    const ur5_real x4 = cos(shoulder_lift);
+    const ur5_real x5 = sin(shoulder_lift);
+    const ur5_real x12 = cos(elbow);
+    const ur5_real x6 = sin(elbow);
+    const ur5_real x8 = cos(wrist_1);
+    const ur5_real x7 = sin(wrist_1);
     const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
     const ur5_real d1 = params->d1;
     const ur5_real a2 = params->a2;
@@ -161,68 +159,53 @@ void ur5_position_jacobian_tool(const ur5_real q[6], const ur5_params *p, ur5_re
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real shoulder_pan = q[0];
-    const ur5_real shoulder_lift = q[1];
-    const ur5_real elbow = q[2];
-    const ur5_real wrist_1 = q[3];
-    const ur5_real wrist_2 = q[4];
-    const ur5_real x0 = cos(shoulder_pan);
-    const ur5_real x1 = cos(shoulder_lift);
-    const ur5_real x2 = a2*x1;
-    const ur5_real x3 = cos(elbow);
-    const ur5_real x4 = x1*x3;
-    const ur5_real x5 = sin(elbow);
-    const ur5_real x6 = sin(shoulder_lift);
-    const ur5_real x7 = x5*x6;
-    const ur5_real x8 = x0*x7;
-    const ur5_real x9 = sin(shoulder_pan);
-    const ur5_real x10 = sin(wrist_1);
-    const ur5_real x11 = x0*x1*x3 - x8;
-    const ur5_real x12 = cos(wrist_1);
-    const ur5_real x13 = x1*x5;
-    const ur5_real x14 = x3*x6;
-    const ur5_real x15 = -x0*x13 - x0*x14;
-    const ur5_real x16 = x10*x11 - x12*x15;
-    const ur5_real x17 = cos(wrist_2);
-    const ur5_real x18 = sin(wrist_2);
-    const ur5_real x19 = d5*x16 + d6*(x17*x9 - x18*(x10*x15 + x11*x12));
-    const ur5_real x20 = d4*x9 + x19;
-    const ur5_real x21 = a3*x0*x4 - a3*x8 + x20;
-    const ur5_real x22 = x0*x2 + x21;
-    const ur5_real x23 = x7*x9;
-    const ur5_real x24 = x1*x3*x9 - x23;
-    const ur5_real x25 = -x13*x9 - x14*x9;
-    const ur5_real x26 = x10*x24 - x12*x25;
-    const ur5_real x27 = d5*x26 + d6*(-x0*x17 - x18*(x10*x25 + x12*x24));
-    const ur5_real x28 = -d4*x0 + x27;
-    const ur5_real x29 = -a3*x23 + a3*x4*x9 + x28;
-    const ur5_real x30 = x2*x9 + x29;
-    const ur5_real x31 = x1*x3 - x7;
-    const ur5_real x32 = x13 + x14;
-    const ur5_real x33 = x10*x32 - x12*x31;
-    const ur5_real x34 = d5*x33 - d6*x18*(x10*x31 + x12*x32);
-    const ur5_real x35 = a3*x13 + a3*x14 + x34;
-    const ur5_real x36 = a2*x6 + x35;
-    pos[0] = x22;
-    pos[1] = x30;
-    pos[2] = d1 + x36;
-    jac[0] = -x30;
-    jac[1] = -x0*x36;
-    jac[2] = -x0*x35;
-    jac[3] = -x0*x34;
-    jac[4] = x26*x34 - x27*x33;
+    const ur5_real x1 = d6*cos(wrist_2);
+    const ur5_real x2 = d4 + x1;
+    const ur5_real x9 = d6*sin(wrist_2);
+    const ur5_real x10 = d5*x7 - x8*x9;
+    const ur5_real x11 = x10*x6;
+    const ur5_real x13 = d5*x8 + x7*x9;
+    const ur5_real x14 = -x13;
+    const ur5_real x15 = a3*x6 + x11 + x12*x14;
+    const ur5_real x16 = x10*x12;
+    const ur5_real x17 = a3*x12 - x14*x6 + x16;
+    const ur5_real x18 = x17*x4;
+    const ur5_real x19 = a2*x4 - x15*x5 + x18;
+    const ur5_real x20 = x0*x2 + x19*x3;
+    const ur5_real x21 = -x0*x19 + x2*x3;
+    const ur5_real x22 = x17*x5;
+    const ur5_real x23 = a2*x5 + x15*x4 + x22;
+    const ur5_real x24 = -x23;
+    const ur5_real x25 = -x15;
+    const ur5_real x26 = -x22 + x25*x4;
+    const ur5_real x27 = -x11 + x12*x13;
+    const ur5_real x28 = x13*x6 + x16;
+    const ur5_real x29 = x27*x4 - x28*x5;
+    const ur5_real x30 = x1*x7;
+    const ur5_real x31 = x1*x8;
+    const ur5_real x32 = -x12*x31 + x30*x6;
+    const ur5_real x33 = -x12*x30 - x31*x6;
+    const ur5_real x34 = x32*x4 - x33*x5;
+    pos[0] = x20;
+    pos[1] = -x21;
+    pos[2] = d1 + x23;
+    jac[0] = x21;
+    jac[1] = x24*x3;
+    jac[2] = x26*x3;
+    jac[3] = x29*x3;
+    jac[4] = -x0*x9 + x3*x34;
     jac[5] = 0.0;
-    jac[6] = x22;
-    jac[7] = -x36*x9;
-    jac[8] = -x35*x9;
-    jac[9] = -x34*x9;
-    jac[10] = -x16*x34 + x19*x33;
+    jac[6] = x20;
+    jac[7] = x0*x24;
+    jac[8] = x0*x26;
+    jac[9] = x0*x29;
+    jac[10] = x0*x34 + x3*x9;
     jac[11] = 0.0;
     jac[12] = 0.0;
-    jac[13] = x0*x22 + x30*x9;
-    jac[14] = x0*x21 + x29*x9;
-    jac[15] = x0*x20 + x28*x9;
-    jac[16] = x16*x27 - x19*x26;
+    jac[13] = x19;
+    jac[14] = x18 + x25*x5;
+    jac[15] = x27*x5 + x28*x4;
+    jac[16] = x32*x5 + x33*x4;
     jac[17] = 0.0;
 }
 
@@ -234,36 +217,32 @@ void ur5_position_jacobian_tool_batch(size_t count, const ur5_real *q, const ur5
     }
 }
 
-/* 14 mul, 7 add, 6 trig */
+/* 10 mul, 5 add, 6 trig */
 void ur5_position_wrist(const ur5_real q[6], const ur5_params *p, ur5_real pos[3])
 {
-    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
-    const ur5_real d1 = params->d1;
-    const ur5_real a2 = params->a2;
-    const ur5_real a3 = params->a3;
     const ur5_real shoulder_pan = q[0];
     const ur5_real shoulder_lift = q[1];
     const ur5_real elbow = q[2];
     const ur5_real x0 = cos(shoulder_pan);
+    const ur5_real x9 = sin(shoulder_pan);
     const ur5_real x1 = cos(shoulder_lift);
-    const ur5_real x2 = a2*x1;
-    const ur5_real x3 = cos(elbow);
-    const ur5_real x4 = a3*x3;
-    const ur5_real x5 = x1*x4;
-    const ur5_real x6 = sin(shoulder_lift);
-    const ur5_real x7 = a3*sin(elbow);
-    const ur5_real x8 = x6*x7;
-    const ur5_real x9 = x0*x8;
-    const ur5_real x10 = x0*x2 + x0*x5 - x9;
-    const ur5_real x11 = sin(shoulder_pan);
-    const ur5_real x12 = x11*x5;
-    const ur5_real x13 = x11*x8;
-    const ur5_real x14 = x11*x2 + x12 - x13;
-    const ur5_real x15 = x1*x7 + x4*x6;
-    const ur5_real x16 = a2*x6 + x15;
-    pos[0] = x10;
-    pos[1] = x14;
-    pos[2] = d1 + x16;
+    const ur5_real x4 = sin(shoulder_lift);
+    const ur5_real x2 = cos(elbow);
+    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
+    const ur5_real d1 = params->d1;
+    const ur5_real a2 = params->a2;
+    const ur5_real a3 = params->a3;
+    const ur5_real x3 = a3*x2;
+    const ur5_real x5 = a3*sin(elbow);
+    const ur5_real x6 = x4*x5;
+    const ur5_real x7 = a2*x1 + x1*x3 - x6;
+    const ur5_real x8 = x0*x7;
+    const ur5_real x10 = x7*x9;
+    const ur5_real x11 = x1*x5 + x3*x4;
+    const ur5_real x12 = a2*x4 + x11;
+    pos[0] = x8;
+    pos[1] = x10;
+    pos[2] = d1 + x12;
 }
 
 void ur5_position_wrist_batch(size_t count, const ur5_real *q, const ur5_params *p, ur5_real *pos)
@@ -274,47 +253,45 @@ void ur5_position_wrist_batch(size_t count, const ur5_real *q, const ur5_params 
     }
 }
 
-/* 25 mul, 10 add, 5 neg, 6 trig */
+/* 16 mul, 5 add, 3 neg, 6 trig */
 void ur5_jacobian_wrist(const ur5_real q[6], const ur5_params *p, ur5_real jac[18])
 {
-    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
-    const ur5_real a2 = params->a2;
-    const ur5_real a3 = params->a3;
     const ur5_real shoulder_pan = q[0];
     const ur5_real shoulder_lift = q[1];
     const ur5_real elbow = q[2];
     const ur5_real x0 = cos(shoulder_pan);
+    const ur5_real x9 = sin(shoulder_pan);
     const ur5_real x1 = cos(shoulder_lift);
-    const ur5_real x2 = a2*x1;
-    const ur5_real x3 = cos(elbow);
-    const ur5_real x4 = a3*x3;
-    const ur5_real x5 = x1*x4;
-    const ur5_real x6 = sin(shoulder_lift);
-    const ur5_real x7 = a3*sin(elbow);
-    const ur5_real x8 = x6*x7;
-    const ur5_real x9 = x0*x8;
-    const ur5_real x10 = x0*x2 + x0*x5 - x9;
-    const ur5_real x11 = sin(shoulder_pan);
-    const ur5_real x12 = x11*x5;
-    const ur5_real x13 = x11*x8;
-    const ur5_real x14 = x11*x2 + x12 - x13;
-    const ur5_real x15 = x1*x7 + x4*x6;
-    const ur5_real x16 = a2*x6 + x15;
-    jac[0] = -x14;
-    jac[1] = -x0*x16;
-    jac[2] = -x0*x15;
+    const ur5_real x4 = sin(shoulder_lift);
+    const ur5_real x2 = cos(elbow);
+    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
+    const ur5_real a2 = params->a2;
+    const ur5_real a3 = params->a3;
+    const ur5_real x3 = a3*x2;
+    const ur5_real x5 = a3*sin(elbow);
+    const ur5_real x6 = x4*x5;
+    const ur5_real x7 = a2*x1 + x1*x3 - x6;
+    const ur5_real x8 = x0*x7;
+    const ur5_real x10 = x7*x9;
+    const ur5_real x11 = x1*x5 + x3*x4;
+    const ur5_real x12 = a2*x4 + x11;
+    const ur5_real x13 = -x12;
+    const ur5_real x14 = -x11;
+    jac[0] = -x10;
+    jac[1] = x0*x13;
+    jac[2] = x0*x14;
     jac[3] = 0.0;
     jac[4] = 0.0;
     jac[5] = 0.0;
-    jac[6] = x10;
-    jac[7] = -x11*x16;
-    jac[8] = -x11*x15;
+    jac[6] = x8;
+    jac[7] = x13*x9;
+    jac[8] = x14*x9;
     jac[9] = 0.0;
     jac[10] = 0.0;
     jac[11] = 0.0;
     jac[12] = 0.0;
-    jac[13] = x0*x10 + x11*x14;
-    jac[14] = x0*(a3*x0*x1*x3 - x9) + x11*(x12 - x13);
+    jac[13] = x7;
+    jac[14] = a3*x1*x2 - x6;
     jac[15] = 0.0;
     jac[16] = 0.0;
     jac[17] = 0.0;
@@ -328,51 +305,49 @@ void ur5_jacobian_wrist_batch(size_t count, const ur5_real *q, const ur5_params 
     }
 }
 
-/* 25 mul, 11 add, 5 neg, 6 trig */
+/* 16 mul, 6 add, 3 neg, 6 trig */
 void ur5_position_jacobian_wrist(const ur5_real q[6], const ur5_params *p, ur5_real pos[3], ur5_real jac[18])
 {
-    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
-    const ur5_real d1 = params->d1;
-    const ur5_real a2 = params->a2;
-    const ur5_real a3 = params->a3;
     const ur5_real shoulder_pan = q[0];
     const ur5_real shoulder_lift = q[1];
     const ur5_real elbow = q[2];
     const ur5_real x0 = cos(shoulder_pan);
+    const ur5_real x9 = sin(shoulder_pan);
     const ur5_real x1 = cos(shoulder_lift);
-    const ur5_real x2 = a2*x1;
-    const ur5_real x3 = cos(elbow);
-    const ur5_real x4 = a3*x3;
-    const ur5_real x5 = x1*x4;
-    const ur5_real x6 = sin(shoulder_lift);
-    const ur5_real x7 = a3*sin(elbow);
-    const ur5_real x8 = x6*x7;
-    const ur5_real x9 = x0*x8;
-    const ur5_real x10 = x0*x2 + x0*x5 - x9;
-    const ur5_real x11 = sin(shoulder_pan);
-    const ur5_real x12 = x11*x5;
-    const ur5_real x13 = x11*x8;
-    const ur5_real x14 = x11*x2 + x12 - x13;
-    const ur5_real x15 = x1*x7 + x4*x6;
-    const ur5_real x16 = a2*x6 + x15;
-    pos[0] = x10;
-    pos[1] = x14;
-    pos[2] = d1 + x16;
-    jac[0] = -x14;
-    jac[1] = -x0*x16;
-    jac[2] = -x0*x15;
+    const ur5_real x4 = sin(shoulder_lift);
+    const ur5_real x2 = cos(elbow);
+    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
+    const ur5_real d1 = params->d1;
+    const ur5_real a2 = params->a2;
+    const ur5_real a3 = params->a3;
+    const ur5_real x3 = a3*x2;
+    const ur5_real x5 = a3*sin(elbow);
+    const ur5_real x6 = x4*x5;
+    const ur5_real x7 = a2*x1 + x1*x3 - x6;
+    const ur5_real x8 = x0*x7;
+    const ur5_real x10 = x7*x9;
+    const ur5_real x11 = x1*x5 + x3*x4;
+    const ur5_real x12 = a2*x4 + x11;
+    const ur5_real x13 = -x12;
+    const ur5_real x14 = -x11;
+    pos[0] = x8;
+    pos[1] = x10;
+    pos[2] = d1 + x12;
+    jac[0] = -x10;
+    jac[1] = x0*x13;
+    jac[2] = x0*x14;
     jac[3] = 0.0;
     jac[4] = 0.0;
     jac[5] = 0.0;
-    jac[6] = x10;
-    jac[7] = -x11*x16;
-    jac[8] = -x11*x15;
+    jac[6] = x8;
+    jac[7] = x13*x9;
+    jac[8] = x14*x9;
     jac[9] = 0.0;
     jac[10] = 0.0;
     jac[11] = 0.0;
     jac[12] = 0.0;
-    jac[13] = x0*x10 + x11*x14;
-    jac[14] = x0*(a3*x0*x1*x3 - x9) + x11*(x12 - x13);
+    jac[13] = x7;
+    jac[14] = a3*x1*x2 - x6;
     jac[15] = 0.0;
     jac[16] = 0.0;
     jac[17] = 0.0;
@@ -389,6 +364,24 @@ void ur5_position_jacobian_wrist_batch(size_t count, const ur5_real *q, const ur
 /* 69 mul, 37 add, 7 neg, 12 trig */
 void ur5_pose(const ur5_real q[6], const ur5_params *p, ur5_real T[16])
 {
+    const ur5_real shoulder_pan = q[0];
+    const ur5_real shoulder_lift = q[1];
+    const ur5_real elbow = q[2];
+    const ur5_real wrist_1 = q[3];
+    const ur5_real wrist_2 = q[4];
+    const ur5_real wrist_3 = q[5];
+    const ur5_real x16 = cos(wrist_3);
+    const ur5_real x0 = sin(wrist_3);
+    const ur5_real x10 = cos(wrist_1);
+    const ur5_real x1 = sin(wrist_1);
+    const ur5_real x2 = cos(shoulder_pan);
+    const ur5_real x17 = sin(shoulder_pan);
+    const ur5_real x7 = cos(elbow);
+    const ur5_real x3 = sin(elbow);
+    const ur5_real x8 = cos(shoulder_lift);
+    const ur5_real x4 = sin(shoulder_lift);
+    const ur5_real x19 = cos(wrist_2);
+    const ur5_real x18 = sin(wrist_2);
     const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
     const ur5_real d1 = params->d1;
     const ur5_real a2 = params->a2;
@@ -396,32 +389,14 @@ void ur5_pose(const ur5_real q[6], const ur5_params *p, ur5_real T[16])
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real shoulder_pan = q[0];
-    const ur5_real shoulder_lift = q[1];
-    const ur5_real elbow = q[2];
-    const ur5_real wrist_1 = q[3];
-    const ur5_real wrist_2 = q[4];
-    const ur5_real wrist_3 = q[5];
-    const ur5_real x0 = sin(wrist_3);
-    const ur5_real x1 = sin(wrist_1);
-    const ur5_real x2 = cos(shoulder_pan);
-    const ur5_real x3 = sin(elbow);
-    const ur5_real x4 = sin(shoulder_lift);
     const ur5_real x5 = x3*x4;
     const ur5_real x6 = x2*x5;
-    const ur5_real x7 = cos(elbow);
-    const ur5_real x8 = cos(shoulder_lift);
     const ur5_real x9 = x2*x7*x8 - x6;
-    const ur5_real x10 = cos(wrist_1);
     const ur5_real x11 = x3*x8;
     const ur5_real x12 = x4*x7;
     const ur5_real x13 = -x11*x2 - x12*x2;
     const ur5_real x14 = x1*x9 - x10*x13;
     const ur5_real x15 = -x14;
-    const ur5_real x16 = cos(wrist_3);
-    const ur5_real x17 = sin(shoulder_pan);
-    const ur5_real x18 = sin(wrist_2);
-    const ur5_real x19 = cos(wrist_2);
     const ur5_real x20 = x1*x13 + x10*x9;
     const ur5_real x21 = x17*x18 + x19*x20;
     const ur5_real x22 = x17*x19 - x18*x20;
@@ -483,34 +458,34 @@ void ur5_pose_batch(size_t count, const ur5_real *q, const ur5_params *p, ur5_re
 /* 70 mul, 34 add, 13 neg, 10 trig */
 void ur5_geometric_jacobian(const ur5_real q[6], const ur5_params *p, ur5_real J[36])
 {
+    const ur5_real shoulder_pan = q[0];
+    const ur5_real shoulder_lift = q[1];
+    const ur5_real elbow = q[2];
+    const ur5_real wrist_1 = q[3];
+    const ur5_real wrist_2 = q[4];
+    const ur5_real x10 = cos(wrist_1);
+    const ur5_real x1 = sin(wrist_1);
+    const ur5_real x2 = cos(shoulder_pan);
+    const ur5_real x17 = sin(shoulder_pan);
+    const ur5_real x7 = cos(elbow);
+    const ur5_real x3 = sin(elbow);
+    const ur5_real x8 = cos(shoulder_lift);
+    const ur5_real x4 = sin(shoulder_lift);
+    const ur5_real x19 = cos(wrist_2);
+    const ur5_real x18 = sin(wrist_2);
     const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
     const ur5_real a2 = params->a2;
     const ur5_real a3 = params->a3;
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real shoulder_pan = q[0];
-    const ur5_real shoulder_lift = q[1];
-    const ur5_real elbow = q[2];
-    const ur5_real wrist_1 = q[3];
-    const ur5_real wrist_2 = q[4];
-    const ur5_real x1 = sin(wrist_1);
-    const ur5_real x2 = cos(shoulder_pan);
-    const ur5_real x3 = sin(elbow);
-    const ur5_real x4 = sin(shoulder_lift);
     const ur5_real x5 = x3*x4;
     const ur5_real x6 = x2*x5;
-    const ur5_real x7 = cos(elbow);
-    const ur5_real x8 = cos(shoulder_lift);
     const ur5_real x9 = x2*x7*x8 - x6;
-    const ur5_real x10 = cos(wrist_1);
     const ur5_real x11 = x3*x8;
     const ur5_real x12 = x4*x7;
     const ur5_real x13 = -x11*x2 - x12*x2;
     const ur5_real x14 = x1*x9 - x10*x13;
-    const ur5_real x17 = sin(shoulder_pan);
-    const ur5_real x18 = sin(wrist_2);
-    const ur5_real x19 = cos(wrist_2);
     const ur5_real x20 = x1*x13 + x10*x9;
     const ur5_real x22 = x17*x19 - x18*x20;
     const ur5_real x23 = a2*x8;

@@ -55,7 +55,7 @@ extern const ur5_params ur5_params_default;
  *   p    in  parameters, or NULL for ur5_params_default
  *   pos  out [3]
  *             position of point 'tool' in the world frame [m]
- * Cost: 52 mul, 29 add, 3 neg, 10 trig (CSE'd, each subexpression once).
+ * Cost: 22 mul, 14 add, 2 neg, 10 trig (CSE'd, each subexpression once).
  */
 void ur5_position_tool(const ur5_real q[6], const ur5_params *p, ur5_real pos[3]);
 
@@ -72,7 +72,7 @@ void ur5_position_tool_batch(size_t count, const ur5_real *q, const ur5_params *
  *   p    in  parameters, or NULL for ur5_params_default
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 70 mul, 34 add, 10 neg, 10 trig (CSE'd, each subexpression once).
+ * Cost: 50 mul, 25 add, 4 neg, 10 trig (CSE'd, each subexpression once).
  */
 void ur5_jacobian_tool(const ur5_real q[6], const ur5_params *p, ur5_real jac[18]);
 
@@ -91,7 +91,7 @@ void ur5_jacobian_tool_batch(size_t count, const ur5_real *q, const ur5_params *
  *             position of point 'tool' in the world frame [m]
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 70 mul, 35 add, 10 neg, 10 trig (CSE'd, each subexpression once).
+ * Cost: 50 mul, 26 add, 5 neg, 10 trig (CSE'd, each subexpression once).
  */
 void ur5_position_jacobian_tool(const ur5_real q[6], const ur5_params *p, ur5_real pos[3], ur5_real jac[18]);
 
@@ -108,7 +108,7 @@ void ur5_position_jacobian_tool_batch(size_t count, const ur5_real *q, const ur5
  *   p    in  parameters, or NULL for ur5_params_default
  *   pos  out [3]
  *             position of point 'wrist' in the world frame [m]
- * Cost: 14 mul, 7 add, 6 trig (CSE'd, each subexpression once).
+ * Cost: 10 mul, 5 add, 6 trig (CSE'd, each subexpression once).
  */
 void ur5_position_wrist(const ur5_real q[6], const ur5_params *p, ur5_real pos[3]);
 
@@ -125,7 +125,7 @@ void ur5_position_wrist_batch(size_t count, const ur5_real *q, const ur5_params 
  *   p    in  parameters, or NULL for ur5_params_default
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'wrist' (m/rad for revolute, m/m for prismatic)
- * Cost: 25 mul, 10 add, 5 neg, 6 trig (CSE'd, each subexpression once).
+ * Cost: 16 mul, 5 add, 3 neg, 6 trig (CSE'd, each subexpression once).
  */
 void ur5_jacobian_wrist(const ur5_real q[6], const ur5_params *p, ur5_real jac[18]);
 
@@ -144,7 +144,7 @@ void ur5_jacobian_wrist_batch(size_t count, const ur5_real *q, const ur5_params 
  *             position of point 'wrist' in the world frame [m]
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'wrist' (m/rad for revolute, m/m for prismatic)
- * Cost: 25 mul, 11 add, 5 neg, 6 trig (CSE'd, each subexpression once).
+ * Cost: 16 mul, 6 add, 3 neg, 6 trig (CSE'd, each subexpression once).
  */
 void ur5_position_jacobian_wrist(const ur5_real q[6], const ur5_params *p, ur5_real pos[3], ur5_real jac[18]);
 
