@@ -11,8 +11,8 @@ Presets:
 - :func:`linear` -- the paper's ``F(xi) = xi/2 + D``: fixed point ``xi* = 2 D``, slope 1/2, and
   ``F(A n + xi*) - xi* = A n / 2`` exactly, so D has no effect on the iterates (only on rounding).
 - :func:`saturating` -- ``F(xi) = D + s tanh((xi - D) / (2 s))``: fixed point ``xi* = D``, slope
-  1/2 (the same small-error behaviour as :func:`linear`), but every step is shorter than ``s``
-  [rad], whatever the error.
+  1/2 (the same small-error behaviour as :func:`linear`), but no step is longer than ``s``
+  [rad] (up to the rounding of adding and removing xi*), whatever the error.
 - :func:`deformation` -- any callable: its fixed point is found by iterating F from ``xi0`` and
   must be attractive (checked with a central difference), else ``ValueError``.
 """
@@ -98,7 +98,8 @@ def saturating(max_step: float = 0.1, D: float = 0.3) -> Deformation:  # noqa: N
     """``F(xi) = D + s tanh((xi - D) / (2 s))`` with ``s = max_step``: fixed point D, slope 1/2.
 
     Behaves like :func:`linear` for small errors (step ``A n / 2``) but ``|F(xi) - xi*| < s``, so
-    no step of the solver is longer than ``max_step`` [rad] however large the error.
+    no step of the solver is longer than ``max_step`` [rad] (plus rounding, ~1e-16) however large
+    the error.
     """
     s = _finite(max_step, "max_step")
     if s <= 0.0:
@@ -131,7 +132,8 @@ def find_fixed_point(F: DeformFunction, xi0: float = 0.0, max_iter: int = 10_000
     """
     xi = _finite(xi0, "xi0")
     for _ in range(max_iter):
-        nxt = float(F(np.array([xi]))[0])
+        with np.errstate(over="ignore", invalid="ignore"):
+            nxt = float(F(np.array([xi]))[0])
         if not math.isfinite(nxt):
             raise ValueError(
                 f"F has no attractive fixed point reachable from xi0={xi0!r}: "

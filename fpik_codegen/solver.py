@@ -400,9 +400,10 @@ class FixedPointSolver:
 
     # -- the loop ----------------------------------------------------------------------------------
     def _iterate(
-        self, x: FloatArray, q: FloatArray, tol: float, max_iter: int, limit: FloatArray
+        self, x: FloatArray, q: FloatArray, tol: float, max_iter: int, e_ref: FloatArray | None
     ) -> tuple[FloatArray, FloatArray, IntArray, IntArray]:
-        """The loop of the module docstring on a batch: x (B, m), q (B, n), limit (B,).
+        """The loop of the module docstring on a batch: x (B, m), q (B, n), e_ref (B,) [m] or
+        None for the error at the start q.
 
         Returns q (B, n), err (B,), accepted iterations (B,) and status codes (B,). A NaN or
         infinite position makes err' NaN or inf, which fails ``err' <= limit``.
@@ -413,6 +414,7 @@ class FixedPointSolver:
         err = np.sqrt((r * r).sum(-1))
         if not np.all(np.isfinite(err)):
             raise ValueError("kin.position returned non-finite values at the start q")
+        limit = self._limit(err if e_ref is None else e_ref)
         status = np.full(size, _MAX_ITER, dtype=np.int64)
         iterations = np.zeros(size, dtype=np.int64)
         active = err > tol
@@ -494,10 +496,7 @@ class FixedPointSolver:
             raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
         max_iter = _count(max_iter, "max_iter", 0)
         self._warn_gain(q)
-        r0 = self.task_position(q) - x
-        q, err, iterations, codes = self._iterate(
-            x, q, tol, max_iter, self._limit(np.sqrt(np.sum(r0 * r0, axis=-1)))
-        )
+        q, err, iterations, codes = self._iterate(x, q, tol, max_iter, None)
         status = tuple(_CODES[c] for c in codes)
         return BatchSolveResult(q, codes == _CONVERGED, iterations, err, status)
 
@@ -529,7 +528,7 @@ class FixedPointSolver:
         r0 = self.task_position(q_prev[0]) - x[0]
         jumps = np.sqrt(np.sum(np.diff(x, axis=0) ** 2, axis=-1))
         e_ref = max(float(np.sqrt(np.sum(r0 * r0))), float(np.max(jumps, initial=0.0)))
-        limit = self._limit(np.array([e_ref]))
+        reference = np.array([e_ref])
         n_steps, n = len(x), q_prev.shape[-1]
         q_out = np.empty((n_steps, n))
         err_out = np.empty(n_steps)
@@ -539,11 +538,12 @@ class FixedPointSolver:
             start = q_prev
             if mode is Predictor.LINEAR and k >= 2:
                 start = 2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1]
-            q_k, err_k, it_k, code_k = self._iterate(x[k : k + 1], start, tol, budget, limit)
+            q_k, err_k, it_k, code_k = self._iterate(x[k : k + 1], start, tol, budget, reference)
             q_out[k], err_out[k], it_out[k], codes[k] = q_k[0], err_k[0], it_k[0], code_k[0]
             q_prev = q_k
         status = tuple(_CODES[c] for c in codes)
-        return TrackResult(q_out, err_out, it_out, codes == _CONVERGED, status, float(limit[0]))
+        limit = float(self._limit(reference)[0])
+        return TrackResult(q_out, err_out, it_out, codes == _CONVERGED, status, limit)
 
     # -- diagnostics -------------------------------------------------------------------------------
     def check_gain(self, q: ArrayLike, warn: bool = False) -> GainCheck:
