@@ -11,6 +11,7 @@ from enum import Enum
 
 from . import __version__
 from .backends.c_backend import render_c
+from .backends.c_solver_backend import render_c_solvers
 from .backends.casadi_backend import render_casadi
 from .backends.common import ArmContext
 from .backends.numpy_backend import render_numpy
@@ -46,12 +47,21 @@ def _c(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
     return render_c(context, options.precision.value)
 
 
+def _c_solver(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
+    return render_c_solvers(context, options.precision.value)
+
+
 def _casadi(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
     return render_casadi(context)
 
 
 #: The backends that render files, in output order. Later backends register here.
-BACKENDS: list[tuple[str, Backend]] = [("numpy", _numpy), ("c", _c), ("casadi", _casadi)]
+BACKENDS: list[tuple[str, Backend]] = [
+    ("numpy", _numpy),
+    ("c", _c),
+    ("c_solver", _c_solver),
+    ("casadi", _casadi),
+]
 
 
 def arm_context(spec: ArmSpec) -> ArmContext:

@@ -1,0 +1,154 @@
+"""C fixed-point solvers: ``<name>_solver.h`` and ``<name>_solver.c``, one tracker per solver of the
+arm file's ``solvers:`` section.
+
+The C follows the loop documented in :mod:`fpik_codegen.solver` step for step (eq. 1 through the
+paper's linear F with runtime A and D, the transposed or plain variant and the file's weights), so
+that in double precision it reproduces the Python solver's iterates. It calls the generated
+``<name>_position_jacobian_<point>`` (or ``<name>_position_<point>`` for the plain variant) and
+accumulates ``J_w^T e_w`` row by row: nothing larger than one point's 3 x n Jacobian is formed.
+Python prepares every line; the templates only loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..printers import CPrinter
+from ..render import RenderedFile, render
+from ..solver import DIVERGENCE_FLOOR, DIVERGENCE_RATIO
+from ..spec import Variant
+from .c_backend import CNames, header_file, operation_count
+from .common import ArmContext, header_lines, joint_units
+
+#: Status codes shared by every solver of an arm (the order is the severity used by track).
+STATUS_CODES = (("CONVERGED", 0), ("MAX_ITER", 1), ("DIVERGED", 2), ("BAD_INPUT", 3))
+
+
+def solver_header(arm: str) -> str:
+    return f"{arm}_solver.h"
+
+
+def solver_source(arm: str) -> str:
+    return f"{arm}_solver.c"
+
+
+@dataclass(frozen=True)
+class CPoint:
+    """One task point of a solver: the kinematics call and where its 3 rows sit in x."""
+
+    name: str
+    call: str  #: C function computing pos (and jac) of the point
+    offset: int  #: first row of the point in the stacked task vector
+    weight: str | None  #: C literal, None for weight 1 (no multiplication emitted)
+
+
+@dataclass(frozen=True)
+class CSolver:
+    name: str  #: solver name from the arm file
+    prefix: str  #: <arm>_<solver>
+    macro: str  #: <ARM>_<SOLVER>
+    dim: int
+    variant: str
+    points: tuple[CPoint, ...]
+    doc_points: str
+    cost: str
+
+
+def _iteration_cost(context: ArmContext, dim: int, weighted: int, plain: bool, calls: str) -> str:
+    """Operation count of one iteration: the kinematics calls plus the solver's own arithmetic."""
+    n = context.n
+    mul = dim + n + n  # error norm, step norm, update
+    add = (dim - 1) + (dim) + (n - 1) + n  # error norm, residual, step norm, update
+    mul += 2  # step length: A*n, *0.5
+    add += 3  # + xi*, + D, - xi*
+    div = 1  # scale = length / n
+    if plain:
+        mul += weighted * 3
+    else:
+        mul += weighted * (3 + 3 * n) + dim * n  # weights on e and J, then J_w^T e_w
+        add += dim * n
+    return f"{calls}; then {mul} mul, {add} add, {div} div, 2 sqrt"
+
+
+def c_solvers(context: ArmContext, printer: CPrinter) -> tuple[CSolver, ...]:
+    spec = context.spec
+    costs = {f.name: operation_count(f) for f in context.functions}
+    result = []
+    for solver in spec.solvers:
+        plain = solver.variant is Variant.PLAIN
+        kind = "position" if plain else "position_jacobian"
+        weights = solver.weights or tuple(1.0 for _ in solver.points)
+        points = tuple(
+            CPoint(
+                name=point,
+                call=f"{spec.name}_{kind}_{point}",
+                offset=3 * index,
+                weight=None if weight == 1.0 else printer.literal(weight),
+            )
+            for index, (point, weight) in enumerate(zip(solver.points, weights, strict=True))
+        )
+        calls = " + ".join(f"{kind}_{p} ({costs[f'{kind}_{p}']})" for p in solver.points)
+        weighted = sum(1 for p in points if p.weight is not None)
+        described = ", ".join(
+            f"{p} (rows {3 * i}-{3 * i + 2}, weight {w:g})"
+            for i, (p, w) in enumerate(zip(solver.points, weights, strict=True))
+        )
+        result.append(
+            CSolver(
+                name=solver.name,
+                prefix=f"{spec.name}_{solver.name}",
+                macro=f"{spec.name}_{solver.name}".upper(),
+                dim=3 * len(points),
+                variant=solver.variant.value,
+                points=points,
+                doc_points=described,
+                cost=_iteration_cost(context, 3 * len(points), weighted, plain, calls),
+            )
+        )
+    return tuple(result)
+
+
+def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile, ...]:
+    """The solver header and source, or nothing if the arm file defines no solvers."""
+    spec = context.spec
+    if not spec.solvers:
+        return ()
+    names = CNames(spec.name)
+    printer = CPrinter(precision=precision, real=names.real)
+    common = {
+        "header": header_lines(context),
+        "arm": spec.name,
+        "names": names,
+        "n": context.n,
+        "precision": precision,
+        "units": joint_units(context),
+        "has_params": bool(spec.parameters),
+        "param_fields": [p.name for p in spec.parameters],
+        "solvers": c_solvers(context, printer),
+        "status_codes": STATUS_CODES,
+        "kinematics_header": header_file(spec.name),
+        "lit": {
+            "zero": printer.literal(0.0),
+            "half": printer.literal(0.5),
+            "two": printer.literal(2.0),
+            "ratio": printer.literal(DIVERGENCE_RATIO),
+            "floor": printer.literal(DIVERGENCE_FLOOR),
+            "A": printer.literal(-1.0),
+            "D": printer.literal(0.3),
+            "tol": printer.literal(0.0),
+        },
+        "sqrt": "sqrtf" if precision == "float" else "sqrt",
+        "ratio": f"{DIVERGENCE_RATIO:g}",
+        "floor": f"{DIVERGENCE_FLOOR:g}",
+    }
+    return (
+        render(
+            "c/solver.h.jinja",
+            solver_header(spec.name),
+            guard=f"{names.macro}_SOLVER_H",
+            **common,
+        ),
+        render(
+            "c/solver.c.jinja", solver_source(spec.name), include=solver_header(spec.name), **common
+        ),
+    )
