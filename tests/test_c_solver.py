@@ -1,0 +1,195 @@
+"""The generated C fixed-point trackers (load_solver) against the Python solver, which is the
+reference implementation of the same loop (fpik_codegen.solver's module docstring)."""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import EXAMPLES_DIR, GENERATED
+
+import fpik_codegen
+from fpik_codegen.cbuild import find_compiler
+from fpik_codegen.cli import main
+
+try:
+    find_compiler()
+except RuntimeError as exc:  # pragma: no cover - depends on the machine
+    pytest.skip(f"no C compiler: {exc}", allow_module_level=True)
+
+PAPER = GENERATED / "paper_arm"
+RATE = 1000.0
+
+
+def scan(t0: float, t1: float) -> np.ndarray:
+    """The paper's scan through singularities (PAPER-NOTES): nominal joints at 1 kHz."""
+    t = np.arange(round(t0 * RATE), round(t1 * RATE)) / RATE
+    return np.stack(
+        [
+            0.9 * np.sin(2 * np.pi * 0.1 * t),
+            0.3 + 0.4 * np.sin(2 * np.pi * 0.15 * t),
+            0.8 * np.sin(2 * np.pi * 0.25 * t),
+        ],
+        axis=-1,
+    )
+
+
+@pytest.fixture(scope="module")
+def kin() -> fpik_codegen.Kinematics:
+    return fpik_codegen.load(PAPER)
+
+
+def targets(kin: fpik_codegen.Kinematics, q: np.ndarray, points: tuple[str, ...]) -> np.ndarray:
+    return np.concatenate([kin.position(q, p) for p in points], axis=-1)
+
+
+@pytest.mark.parametrize(
+    ("solver", "points"), [("tool", ("tool",)), ("extended", ("tool", "elbow"))]
+)
+def test_c_tracker_reproduces_python_iterates_on_the_scan(kin, solver, points) -> None:
+    """1.1 s of the scan around the q3 = 0 crossing at t = 2 s, 10 iterations per step."""
+    q_nominal = scan(1.5, 2.6)
+    x = targets(kin, q_nominal, points)
+    c = fpik_codegen.load_solver(PAPER, solver).track(x, q_nominal[0], iterations=10)
+    py = fpik_codegen.FixedPointSolver(kin, points=points).track(x, q_nominal[0], iterations=10)
+    assert np.max(np.abs(c.q - py.q)) < 1e-9
+    np.testing.assert_allclose(c.error, py.error, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(c.iterations, py.iterations)
+    assert c.status == py.status
+    assert c.divergence_limit == pytest.approx(py.divergence_limit, rel=1e-12)
+
+
+def test_c_solve_matches_python_solve(kin) -> None:
+    rng = np.random.default_rng(5)
+    tracker = fpik_codegen.load_solver(PAPER, "tool")
+    python = fpik_codegen.FixedPointSolver(kin, points=("tool",))
+    for _ in range(10):
+        q_goal = rng.uniform(-1.0, 1.0, 3)
+        q0 = q_goal + rng.normal(0, 0.05, 3)
+        x = kin.position(q_goal)
+        c = tracker.solve(x, q0, tol=1e-10, max_iter=2000)
+        p = python.solve(x, q0, tol=1e-10, max_iter=2000)
+        assert c.status is p.status
+        assert c.iterations == p.iterations
+        assert np.max(np.abs(c.q - p.q)) < 1e-9
+        if c.converged:
+            assert c.error <= 1e-10
+
+
+def test_d_has_no_effect_on_the_c_iterates(kin) -> None:
+    q_nominal = scan(0.0, 0.3)
+    x = targets(kin, q_nominal, ("tool",))
+    tracker = fpik_codegen.load_solver(PAPER, "tool")
+    a = tracker.track(x, q_nominal[0], D=0.3)
+    b = tracker.track(x, q_nominal[0], D=-2.0)
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
+
+
+def test_a_changes_the_gain_like_python(kin) -> None:
+    q_nominal = scan(0.0, 0.3)
+    x = targets(kin, q_nominal, ("tool",))
+    c = fpik_codegen.load_solver(PAPER, "tool").track(x, q_nominal[0], A=-1.5)
+    py = fpik_codegen.FixedPointSolver(kin, points=("tool",), A=-1.5).track(x, q_nominal[0])
+    assert np.max(np.abs(c.q - py.q)) < 1e-9
+
+
+@pytest.fixture(scope="module")
+def variants_arm(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The paper arm with a plain solver and a weighted extended solver."""
+    folder = tmp_path_factory.mktemp("variants")
+    text = (EXAMPLES_DIR / "paper_arm.yaml").read_text().split("solvers:")[0]
+    text += (
+        "solvers:\n"
+        "  plain: {points: [tool], variant: plain}\n"
+        "  weighted: {points: [tool, elbow], variant: transposed, weights: [1.0, 0.5]}\n"
+    )
+    (folder / "arm.yaml").write_text(text)
+    assert main([str(folder / "arm.yaml"), "-o", str(folder / "out"), "-q"]) == 0
+    return folder / "out"
+
+
+def test_plain_variant_diverges_on_the_scan_and_reports_it(kin, variants_arm) -> None:
+    """PAPER-NOTES: eq. 1 without J^T diverges on this arm for A = -1; the C tracker must say so
+    (status DIVERGED), keep finite joints, and agree with the Python solver on where."""
+    q_nominal = scan(0.0, 2.0)
+    x = targets(kin, q_nominal, ("tool",))
+    c = fpik_codegen.load_solver(variants_arm, "plain").track(x, q_nominal[0])
+    plain = fpik_codegen.FixedPointSolver(kin, points=("tool",), variant="plain")
+    with pytest.warns(fpik_codegen.GainWarning, match="plain variant may not converge"):
+        py = plain.track(x, q_nominal[0])
+    assert c.diverged and py.diverged
+    assert c.first_divergence == py.first_divergence
+    assert not c.converged[c.first_divergence]
+    assert np.all(np.isfinite(c.q)) and np.all(np.isfinite(c.error))
+    assert np.max(np.abs(c.q - py.q)) < 1e-9
+
+
+def test_weights_are_compiled_in(kin, variants_arm) -> None:
+    q_nominal = scan(1.8, 2.2)
+    x = targets(kin, q_nominal, ("tool", "elbow"))
+    c = fpik_codegen.load_solver(variants_arm, "weighted").track(x, q_nominal[0])
+    py = fpik_codegen.FixedPointSolver(kin, points=("tool", "elbow"), weights=(1.0, 0.5)).track(
+        x, q_nominal[0]
+    )
+    unweighted = fpik_codegen.load_solver(PAPER, "extended").track(x, q_nominal[0])
+    assert np.max(np.abs(c.q - py.q)) < 1e-9
+    assert np.max(np.abs(c.q - unweighted.q)) > 1e-6
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda s: s.solve([np.nan, 0, 0], [0, 0, 0]), "x_target must be finite"),
+        (lambda s: s.solve([1, 0, 0], [0, np.inf, 0]), "q0 must be finite"),
+        (lambda s: s.solve([1, 0], [0, 0, 0]), r"x_target must have shape \(3,\)"),
+        (lambda s: s.track(np.zeros((4, 6)), [0, 0, 0]), r"x_traj must have shape \(N, 3\)"),
+        (lambda s: s.track(np.zeros((0, 3)), [0, 0, 0]), "at least one sample"),
+        (lambda s: s.track(np.zeros((2, 3)), [0, 0]), r"q0 must have shape \(3,\)"),
+        (lambda s: s.track(np.zeros((2, 3)), [0, 0, 0], A=math.nan), "A must be finite"),
+        (lambda s: s.track(np.zeros((2, 3)), [0, 0, 0], tol=-1.0), "tol must be >= 0"),
+        (lambda s: s.track(np.zeros((2, 3)), [0, 0, 0], iterations=-1), "iterations must be"),
+        (lambda s: s.solve([1, 0, 0], [0, 0, 0], params={"L9": 1.0}), "unknown parameter 'L9'"),
+    ],
+)
+def test_bad_input_raises_value_error(call, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        call(fpik_codegen.load_solver(PAPER, "tool"))
+
+
+def test_unknown_solver_and_missing_sources(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="unknown solver 'fast'.*solvers: tool, extended"):
+        fpik_codegen.load_solver(PAPER, "fast")
+    shutil.copytree(PAPER, tmp_path / "out")
+    (tmp_path / "out" / "paper_arm_solver.c").unlink()
+    with pytest.raises(ValueError, match="paper_arm_solver.c: missing"):
+        fpik_codegen.load_solver(tmp_path / "out", "tool")
+
+
+def test_c_level_bad_input_leaves_q_unchanged_and_says_bad_input() -> None:
+    """Called directly (no Python checks): NaN target -> status 3 (BAD_INPUT), q untouched."""
+    tracker = fpik_codegen.load_solver(PAPER, "tool")
+    q = np.array([0.1, 0.2, 0.3])
+    x = np.array([np.nan, 0.0, 1.0])
+    report = tracker._report()
+    cfg = tracker._cfg(-1.0, 0.3, 0.0, 10)
+    code = tracker._solve(
+        x.ctypes.data, q.ctypes.data, None, ctypes.byref(cfg), ctypes.byref(report)
+    )
+    assert code == 3 and report.status == 3
+    np.testing.assert_array_equal(q, [0.1, 0.2, 0.3])
+    bad_cfg = tracker._config(-1.0, 0.3, 0.0, -5)
+    x = np.array([1.0, 0.0, 1.0])
+    code = tracker._solve(x.ctypes.data, q.ctypes.data, None, ctypes.byref(bad_cfg), None)
+    assert code == 3
+    np.testing.assert_array_equal(q, [0.1, 0.2, 0.3])
+
+
+def test_zero_error_start_takes_no_step(kin) -> None:
+    q = np.array([0.2, 0.1, 0.0])  # q3 = 0: singular, stretched arm
+    result = fpik_codegen.load_solver(PAPER, "tool").solve(kin.position(q), q, tol=0.0)
+    assert result.converged and result.iterations == 0
+    np.testing.assert_array_equal(result.q, q)
