@@ -593,6 +593,12 @@ class FixedPointSolver:
 
 
 def _gain_message(check: GainCheck, variant: SolverVariant) -> str:
+    if check.gain_limit == 0.0:
+        return (
+            f"{variant.value} variant may not converge at the start q: an eigenvalue of the task "
+            f"Jacobian has a real part <= 0, so no gain -A F'(xi*) > 0 contracts (effective gain "
+            f"{check.gain:g}, contraction {check.contraction:g})"
+        )
     if variant is SolverVariant.TRANSPOSED:
         bound = "2 / sigma_max^2 of the weighted task Jacobian"
     else:
