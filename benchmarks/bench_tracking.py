@@ -1,0 +1,203 @@
+"""Tracking the paper's scan: time per trajectory step and max error of every solver variant,
+against roboticstoolbox-python's ``ik_LM`` (C++ Levenberg-Marquardt) warm-started per step.
+
+    python benchmarks/bench_tracking.py [--rate 1000] [--duration 10] [--iterations 10]
+        [--arm-dir generated/paper_arm] [--no-c]
+
+Python variants run ``FixedPointSolver.track`` on the generated NumPy kinematics (one Python
+loop iteration per solver iteration). If the arm folder has compiled solvers
+(``fpik_codegen.load_solver``), the generated C trackers are timed too (the whole trajectory in one
+C call). ``ik_LM`` is called once per sample from the previous sample's solution (``slimit=1``: no
+random restarts), position-only mask, with its default iteration limit 30 and ``tol=1e-12`` (on
+0.5 ||e||^2, i.e. ||e|| ~ 1.4 um); it is skipped with a message if roboticstoolbox is not importable
+(``pip install .[bench]``).
+Errors are ||f(q) - x|| of the tool [m] for every row, so the extended variant is comparable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+from typing import TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+import fpik_codegen
+from fpik_codegen.solver import FixedPointSolver, GainWarning
+
+FloatArray = NDArray[np.float64]
+T = TypeVar("T")
+L1, L2, L3 = 1.5, 0.8, 0.5  # Table 1 [m], for the roboticstoolbox model
+
+
+@dataclass(frozen=True)
+class Row:
+    label: str
+    seconds_per_step: float
+    max_error: float  # tool position error [m]
+    rms_error: float
+    note: str
+
+
+def scan(rate: float, duration: float) -> FloatArray:
+    """Nominal joints (N, 3) [rad] of the scan in PAPER-NOTES.md."""
+    t = np.arange(round(rate * duration) + 1) / rate
+    return np.stack(
+        [
+            0.9 * np.sin(2 * np.pi * 0.1 * t),
+            0.3 + 0.4 * np.sin(2 * np.pi * 0.15 * t),
+            0.8 * np.sin(2 * np.pi * 0.25 * t),
+        ],
+        axis=-1,
+    )
+
+
+def best_of(repeat: int, run: Callable[[], T]) -> tuple[float, T]:
+    """The shortest wall time of ``repeat`` calls [s], and the last call's result."""
+    best = float("inf")
+    for _ in range(max(repeat, 1)):
+        start = time.perf_counter()
+        result = run()
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+def tool_errors(kin: fpik_codegen.Kinematics, q: FloatArray, q_nominal: FloatArray) -> FloatArray:
+    return np.linalg.norm(kin.position(q) - kin.position(q_nominal), axis=1)
+
+
+def row(
+    label: str,
+    seconds: float,
+    kin: fpik_codegen.Kinematics,
+    q: FloatArray,
+    q_nominal: FloatArray,
+    note: str = "",
+) -> Row:
+    e = tool_errors(kin, q, q_nominal)
+    return Row(label, seconds / len(q), float(e.max()), float(np.sqrt(np.mean(e**2))), note)
+
+
+PYTHON_VARIANTS = (
+    ("plain", "plain", ("tool",)),
+    ("transposed", "transposed", ("tool",)),
+    ("extended", "transposed", ("tool", "elbow")),
+    ("pseudoinverse", "pseudoinverse", ("tool",)),
+    ("dls (lambda=0.05 m)", "dls", ("tool",)),
+)
+
+
+def python_rows(
+    kin: fpik_codegen.Kinematics, q_nominal: FloatArray, iterations: int, repeat: int
+) -> list[Row]:
+    rows = []
+    for label, variant, points in PYTHON_VARIANTS:
+        solver = FixedPointSolver(kin, points, variant, A=-1.0)
+        x = solver.task_position(q_nominal)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GainWarning)
+            track = partial(solver.track, x, q_nominal[0], iterations=iterations)
+            seconds, result = best_of(repeat, track)
+        note = f"diverged at step {result.first_divergence}" if result.diverged else ""
+        rows.append(row(f"python {label}", seconds, kin, result.q, q_nominal, note))
+    return rows
+
+
+def c_rows(
+    arm_dir: Path, kin: fpik_codegen.Kinematics, q_nominal: FloatArray, iterations: int, repeat: int
+) -> list[Row]:
+    rows = []
+    for name in ("tool", "extended"):
+        try:
+            tracker = fpik_codegen.load_solver(arm_dir, name)
+        except Exception as exc:  # noqa: BLE001 - optional: no compiler, no solver section, ...
+            print(f"C tracker {name!r} skipped: {exc}")
+            continue
+        solver = FixedPointSolver(kin, tracker.points)
+        x = solver.task_position(q_nominal)
+        track = partial(tracker.track, x, q_nominal[0], iterations=iterations)
+        seconds, result = best_of(repeat, track)
+        rows.append(row(f"C {name} tracker", seconds, kin, result.q, q_nominal))
+    return rows
+
+
+def rtb_rows(kin: fpik_codegen.Kinematics, q_nominal: FloatArray, repeat: int) -> list[Row]:
+    try:
+        from roboticstoolbox import DHRobot, RevoluteDH
+    except ImportError as exc:
+        print(f"roboticstoolbox-python not importable ({exc}): ik_LM comparison skipped")
+        return []
+    robot = DHRobot(
+        [RevoluteDH(d=L1, a=0.0, alpha=-np.pi / 2), RevoluteDH(a=L2), RevoluteDH(a=L3)],
+        name="paper_arm",
+    )
+    targets = np.tile(np.eye(4), (len(q_nominal), 1, 1))
+    targets[:, :3, 3] = kin.position(q_nominal)
+    mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+    failures = [0]
+
+    def run() -> FloatArray:
+        q = np.empty_like(q_nominal)
+        previous = q_nominal[0]
+        failures[0] = 0
+        for k in range(len(targets)):
+            solution = robot.ik_LM(
+                targets[k], q0=previous, mask=mask, slimit=1, tol=1e-12, joint_limits=False
+            )
+            failures[0] += not solution.success
+            previous = q[k] = solution.q
+        return q
+
+    seconds, q = best_of(repeat, run)
+    note = f"{failures[0]} steps not converged" if failures[0] else ""
+    return [row("roboticstoolbox ik_LM", seconds, kin, q, q_nominal, note)]
+
+
+def parse(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rate", type=float, default=1000.0, help="samples per second [Hz]")
+    parser.add_argument("--duration", type=float, default=10.0, help="scan length [s]")
+    parser.add_argument("--iterations", type=int, default=10, help="iterations per sample")
+    parser.add_argument("--repeat", type=int, default=1, help="best of this many runs")
+    parser.add_argument("--arm-dir", type=Path, default=Path("generated/paper_arm"))
+    parser.add_argument("--no-c", action="store_true", help="skip the generated C trackers")
+    return parser.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse(argv)
+    if not (args.arm_dir / "manifest.json").is_file():
+        sys.exit(f"bench_tracking: no generated arm in {args.arm_dir}; run fpik-gen first")
+    kin = fpik_codegen.load(args.arm_dir)
+    q_nominal = scan(args.rate, args.duration)
+    print(
+        f"scan: {len(q_nominal)} samples at {args.rate:g} Hz, {args.iterations} iterations per "
+        f"sample for the fixed-point variants, A = -1, F(xi) = xi/2 + 0.3"
+    )
+    rows = python_rows(kin, q_nominal, args.iterations, args.repeat)
+    if not args.no_c:
+        rows += c_rows(args.arm_dir, kin, q_nominal, args.iterations, args.repeat)
+    rows += rtb_rows(kin, q_nominal, args.repeat)
+    reference = next((r for r in rows if r.label.startswith("roboticstoolbox")), None)
+    print()
+    print(
+        f"{'solver':<30}{'us/step':>11}{'vs ik_LM':>10}{'max err [mm]':>14}{'RMS [mm]':>11}  note"
+    )
+    for r in rows:
+        ratio = f"{r.seconds_per_step / reference.seconds_per_step:.2f}x" if reference else "-"
+        print(
+            f"{r.label:<30}{r.seconds_per_step * 1e6:>11.1f}{ratio:>10}"
+            f"{r.max_error * 1e3:>14.4g}{r.rms_error * 1e3:>11.4g}  {r.note}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
