@@ -50,35 +50,50 @@ static panda_real panda_fp_limit(panda_real e_ref)
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w. */
-static void panda_tool_evaluate(const panda_real q[7], const panda_real x[3], panda_real r[3], panda_real d[7])
-{
+/* The kinematics of the solver's points at one q: stacked positions and Jacobians. */
+typedef struct {
     panda_real pos[3];
     panda_real jac[21];
-    size_t i, j;
-    for (j = 0; j < 7; ++j) {
-        d[j] = 0.0;
-    }
+} panda_tool_state;
+
+static void panda_tool_kinematics(const panda_real q[7], panda_tool_state *st)
+{
+    panda_position_jacobian_tool(q, st->pos + 0, st->jac + 0);
+}
+
+/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w, unrolled. */
+static void panda_tool_direction(const panda_tool_state *st, const panda_real x[3], panda_real r[3], panda_real d[7])
+{
     /* point 'tool': rows 0-2 */
-    panda_position_jacobian_tool(q, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const panda_real e = (r[0 + i] = pos[i] - x[0 + i]);
-        for (j = 0; j < 7; ++j) {
-            d[j] += jac[7 * i + j] * e;
-        }
+    {
+        const panda_real e0 = (r[0] = st->pos[0] - x[0]);
+        const panda_real e1 = (r[1] = st->pos[1] - x[1]);
+        const panda_real e2 = (r[2] = st->pos[2] - x[2]);
+        d[0] = st->jac[0] * e0 + st->jac[7] * e1 + st->jac[14] * e2;
+        d[1] = st->jac[1] * e0 + st->jac[8] * e1 + st->jac[15] * e2;
+        d[2] = st->jac[2] * e0 + st->jac[9] * e1 + st->jac[16] * e2;
+        d[3] = st->jac[3] * e0 + st->jac[10] * e1 + st->jac[17] * e2;
+        d[4] = st->jac[4] * e0 + st->jac[11] * e1 + st->jac[18] * e2;
+        d[5] = st->jac[5] * e0 + st->jac[12] * e1 + st->jac[19] * e2;
+        d[6] = st->jac[6] * e0 + st->jac[13] * e1 + st->jac[20] * e2;
     }
 }
 
-/* The loop from q, where r, d and err were just evaluated; q holds the last accepted iterate. */
-static int panda_tool_iterate(const panda_real x[3], panda_real q[7], const panda_fp_config *cfg, panda_real limit, panda_real d[7], panda_real err, panda_fp_report *rep)
+/* The loop of one target from q, whose kinematics are in *st; on return q and *st hold the last
+ * accepted iterate. */
+static int panda_tool_iterate(const panda_real x[3], panda_real q[7], const panda_fp_config *cfg, panda_real limit, panda_tool_state *st, panda_fp_report *rep)
 {
+    panda_tool_state next;
+    panda_real r[3];
+    panda_real d[7];
     panda_real q_new[7];
-    panda_real r_new[3];
     panda_real d_new[7];
+    panda_real err;
     const panda_real xi_star = 2.0 * cfg->D;
     int k = 0;
     int status;
-    size_t j;
+    panda_tool_direction(st, x, r, d);
+    err = panda_fp_norm(r, 3);
     for (;;) {
         panda_real norm;
         panda_real err_new;
@@ -95,28 +110,48 @@ static int panda_tool_iterate(const panda_real x[3], panda_real q[7], const pand
             /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
             const panda_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             const panda_real scale = length / norm;
-            for (j = 0; j < 7; ++j) {
-                q_new[j] = q[j] + scale * d[j];
-            }
+            q_new[0] = q[0] + scale * d[0];
+            q_new[1] = q[1] + scale * d[1];
+            q_new[2] = q[2] + scale * d[2];
+            q_new[3] = q[3] + scale * d[3];
+            q_new[4] = q[4] + scale * d[4];
+            q_new[5] = q[5] + scale * d[5];
+            q_new[6] = q[6] + scale * d[6];
         } else {
-            for (j = 0; j < 7; ++j) {
-                q_new[j] = q[j];
-            }
+            q_new[0] = q[0];
+            q_new[1] = q[1];
+            q_new[2] = q[2];
+            q_new[3] = q[3];
+            q_new[4] = q[4];
+            q_new[5] = q[5];
+            q_new[6] = q[6];
         }
         if (!panda_fp_finite(q_new, 7)) {
             status = PANDA_FP_DIVERGED;
             break;
         }
-        panda_tool_evaluate(q_new, x, r_new, d_new);
-        err_new = panda_fp_norm(r_new, 3);
+        panda_tool_kinematics(q_new, &next);
+        panda_tool_direction(&next, x, r, d_new);
+        err_new = panda_fp_norm(r, 3);
         if (!(err_new <= limit)) {
             status = PANDA_FP_DIVERGED;
             break;
         }
-        for (j = 0; j < 7; ++j) {
-            q[j] = q_new[j];
-            d[j] = d_new[j];
-        }
+        q[0] = q_new[0];
+        q[1] = q_new[1];
+        q[2] = q_new[2];
+        q[3] = q_new[3];
+        q[4] = q_new[4];
+        q[5] = q_new[5];
+        q[6] = q_new[6];
+        d[0] = d_new[0];
+        d[1] = d_new[1];
+        d[2] = d_new[2];
+        d[3] = d_new[3];
+        d[4] = d_new[4];
+        d[5] = d_new[5];
+        d[6] = d_new[6];
+        *st = next;
         err = err_new;
         ++k;
     }
@@ -126,10 +161,9 @@ static int panda_tool_iterate(const panda_real x[3], panda_real q[7], const pand
 
 int panda_tool_solve(const panda_real x_target[3], panda_real q[7], const panda_fp_config *cfg, panda_fp_report *rep)
 {
+    panda_tool_state st;
     panda_real work[7];
     panda_real r[3];
-    panda_real d[7];
-    panda_real err;
     int status;
     size_t j;
     if (cfg == NULL) {
@@ -143,13 +177,16 @@ int panda_tool_solve(const panda_real x_target[3], panda_real q[7], const panda_
     for (j = 0; j < 7; ++j) {
         work[j] = q[j];
     }
-    panda_tool_evaluate(work, x_target, r, d);
-    err = panda_fp_norm(r, 3);
-    if (!isfinite(err)) {
+    panda_tool_kinematics(work, &st);
+    if (!panda_fp_finite(st.pos, 3)) {
         panda_fp_set_report(rep, 0, 0.0, PANDA_FP_BAD_INPUT);
         return PANDA_FP_BAD_INPUT;
     }
-    status = panda_tool_iterate(x_target, work, cfg, panda_fp_limit(err), d, err, rep);
+    {
+        panda_real d[7];
+        panda_tool_direction(&st, x_target, r, d);
+    }
+    status = panda_tool_iterate(x_target, work, cfg, panda_fp_limit(panda_fp_norm(r, 3)), &st, rep);
     for (j = 0; j < 7; ++j) {
         q[j] = work[j];
     }
@@ -158,11 +195,9 @@ int panda_tool_solve(const panda_real x_target[3], panda_real q[7], const panda_
 
 int panda_tool_track_report(size_t steps, const panda_real *x_traj, const panda_real q0[7], panda_real *q_traj, panda_real *err, const panda_fp_config *cfg, panda_fp_report *reports)
 {
+    panda_tool_state st;
     panda_real q[7];
-    panda_real r[3];
-    panda_real d[7];
     panda_real e_ref;
-    panda_real limit;
     int worst = PANDA_FP_CONVERGED;
     size_t i, j, k;
     if (cfg == NULL) {
@@ -175,11 +210,19 @@ int panda_tool_track_report(size_t steps, const panda_real *x_traj, const panda_
         || !panda_fp_finite(x_traj, steps * 3) || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
-    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
-    panda_tool_evaluate(q0, x_traj, r, d);
-    e_ref = panda_fp_norm(r, 3);
-    if (!isfinite(e_ref)) {
+    for (j = 0; j < 7; ++j) {
+        q[j] = q0[j];
+    }
+    panda_tool_kinematics(q, &st);
+    if (!panda_fp_finite(st.pos, 3)) {
         return PANDA_FP_BAD_INPUT;
+    }
+    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
+    {
+        panda_real r[3];
+        panda_real d[7];
+        panda_tool_direction(&st, x_traj, r, d);
+        e_ref = panda_fp_norm(r, 3);
     }
     for (k = 1; k < steps; ++k) {
         panda_real jump[3];
@@ -192,16 +235,10 @@ int panda_tool_track_report(size_t steps, const panda_real *x_traj, const panda_
             e_ref = size;
         }
     }
-    limit = panda_fp_limit(e_ref);
-    for (j = 0; j < 7; ++j) {
-        q[j] = q0[j];
-    }
+    /* step k starts from step k-1's result, whose kinematics st still holds */
     for (k = 0; k < steps; ++k) {
-        const panda_real *x = x_traj + k * 3;
         panda_fp_report rep;
-        int status;
-        panda_tool_evaluate(q, x, r, d);
-        status = panda_tool_iterate(x, q, cfg, limit, d, panda_fp_norm(r, 3), &rep);
+        const int status = panda_tool_iterate(x_traj + k * 3, q, cfg, panda_fp_limit(e_ref), &st, &rep);
         for (j = 0; j < 7; ++j) {
             q_traj[k * 7 + j] = q[j];
         }
@@ -225,43 +262,64 @@ int panda_tool_track(size_t steps, const panda_real *x_traj, const panda_real q0
 
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
 
-/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w. */
-static void panda_extended_evaluate(const panda_real q[7], const panda_real x[6], panda_real r[6], panda_real d[7])
+/* The kinematics of the solver's points at one q: stacked positions and Jacobians. */
+typedef struct {
+    panda_real pos[6];
+    panda_real jac[42];
+} panda_extended_state;
+
+static void panda_extended_kinematics(const panda_real q[7], panda_extended_state *st)
 {
-    panda_real pos[3];
-    panda_real jac[21];
-    size_t i, j;
-    for (j = 0; j < 7; ++j) {
-        d[j] = 0.0;
-    }
+    panda_position_jacobian_tool(q, st->pos + 0, st->jac + 0);
+    panda_position_jacobian_elbow(q, st->pos + 3, st->jac + 21);
+}
+
+/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w, unrolled. */
+static void panda_extended_direction(const panda_extended_state *st, const panda_real x[6], panda_real r[6], panda_real d[7])
+{
     /* point 'tool': rows 0-2 */
-    panda_position_jacobian_tool(q, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const panda_real e = (r[0 + i] = pos[i] - x[0 + i]);
-        for (j = 0; j < 7; ++j) {
-            d[j] += jac[7 * i + j] * e;
-        }
+    {
+        const panda_real e0 = (r[0] = st->pos[0] - x[0]);
+        const panda_real e1 = (r[1] = st->pos[1] - x[1]);
+        const panda_real e2 = (r[2] = st->pos[2] - x[2]);
+        d[0] = st->jac[0] * e0 + st->jac[7] * e1 + st->jac[14] * e2;
+        d[1] = st->jac[1] * e0 + st->jac[8] * e1 + st->jac[15] * e2;
+        d[2] = st->jac[2] * e0 + st->jac[9] * e1 + st->jac[16] * e2;
+        d[3] = st->jac[3] * e0 + st->jac[10] * e1 + st->jac[17] * e2;
+        d[4] = st->jac[4] * e0 + st->jac[11] * e1 + st->jac[18] * e2;
+        d[5] = st->jac[5] * e0 + st->jac[12] * e1 + st->jac[19] * e2;
+        d[6] = st->jac[6] * e0 + st->jac[13] * e1 + st->jac[20] * e2;
     }
     /* point 'elbow': rows 3-5 */
-    panda_position_jacobian_elbow(q, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const panda_real e = (r[3 + i] = pos[i] - x[3 + i]);
-        for (j = 0; j < 7; ++j) {
-            d[j] += jac[7 * i + j] * e;
-        }
+    {
+        const panda_real e0 = (r[3] = st->pos[3] - x[3]);
+        const panda_real e1 = (r[4] = st->pos[4] - x[4]);
+        const panda_real e2 = (r[5] = st->pos[5] - x[5]);
+        d[0] += st->jac[21] * e0 + st->jac[28] * e1 + st->jac[35] * e2;
+        d[1] += st->jac[22] * e0 + st->jac[29] * e1 + st->jac[36] * e2;
+        d[2] += st->jac[23] * e0 + st->jac[30] * e1 + st->jac[37] * e2;
+        d[3] += st->jac[24] * e0 + st->jac[31] * e1 + st->jac[38] * e2;
+        d[4] += st->jac[25] * e0 + st->jac[32] * e1 + st->jac[39] * e2;
+        d[5] += st->jac[26] * e0 + st->jac[33] * e1 + st->jac[40] * e2;
+        d[6] += st->jac[27] * e0 + st->jac[34] * e1 + st->jac[41] * e2;
     }
 }
 
-/* The loop from q, where r, d and err were just evaluated; q holds the last accepted iterate. */
-static int panda_extended_iterate(const panda_real x[6], panda_real q[7], const panda_fp_config *cfg, panda_real limit, panda_real d[7], panda_real err, panda_fp_report *rep)
+/* The loop of one target from q, whose kinematics are in *st; on return q and *st hold the last
+ * accepted iterate. */
+static int panda_extended_iterate(const panda_real x[6], panda_real q[7], const panda_fp_config *cfg, panda_real limit, panda_extended_state *st, panda_fp_report *rep)
 {
+    panda_extended_state next;
+    panda_real r[6];
+    panda_real d[7];
     panda_real q_new[7];
-    panda_real r_new[6];
     panda_real d_new[7];
+    panda_real err;
     const panda_real xi_star = 2.0 * cfg->D;
     int k = 0;
     int status;
-    size_t j;
+    panda_extended_direction(st, x, r, d);
+    err = panda_fp_norm(r, 6);
     for (;;) {
         panda_real norm;
         panda_real err_new;
@@ -278,28 +336,48 @@ static int panda_extended_iterate(const panda_real x[6], panda_real q[7], const 
             /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
             const panda_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             const panda_real scale = length / norm;
-            for (j = 0; j < 7; ++j) {
-                q_new[j] = q[j] + scale * d[j];
-            }
+            q_new[0] = q[0] + scale * d[0];
+            q_new[1] = q[1] + scale * d[1];
+            q_new[2] = q[2] + scale * d[2];
+            q_new[3] = q[3] + scale * d[3];
+            q_new[4] = q[4] + scale * d[4];
+            q_new[5] = q[5] + scale * d[5];
+            q_new[6] = q[6] + scale * d[6];
         } else {
-            for (j = 0; j < 7; ++j) {
-                q_new[j] = q[j];
-            }
+            q_new[0] = q[0];
+            q_new[1] = q[1];
+            q_new[2] = q[2];
+            q_new[3] = q[3];
+            q_new[4] = q[4];
+            q_new[5] = q[5];
+            q_new[6] = q[6];
         }
         if (!panda_fp_finite(q_new, 7)) {
             status = PANDA_FP_DIVERGED;
             break;
         }
-        panda_extended_evaluate(q_new, x, r_new, d_new);
-        err_new = panda_fp_norm(r_new, 6);
+        panda_extended_kinematics(q_new, &next);
+        panda_extended_direction(&next, x, r, d_new);
+        err_new = panda_fp_norm(r, 6);
         if (!(err_new <= limit)) {
             status = PANDA_FP_DIVERGED;
             break;
         }
-        for (j = 0; j < 7; ++j) {
-            q[j] = q_new[j];
-            d[j] = d_new[j];
-        }
+        q[0] = q_new[0];
+        q[1] = q_new[1];
+        q[2] = q_new[2];
+        q[3] = q_new[3];
+        q[4] = q_new[4];
+        q[5] = q_new[5];
+        q[6] = q_new[6];
+        d[0] = d_new[0];
+        d[1] = d_new[1];
+        d[2] = d_new[2];
+        d[3] = d_new[3];
+        d[4] = d_new[4];
+        d[5] = d_new[5];
+        d[6] = d_new[6];
+        *st = next;
         err = err_new;
         ++k;
     }
@@ -309,10 +387,9 @@ static int panda_extended_iterate(const panda_real x[6], panda_real q[7], const 
 
 int panda_extended_solve(const panda_real x_target[6], panda_real q[7], const panda_fp_config *cfg, panda_fp_report *rep)
 {
+    panda_extended_state st;
     panda_real work[7];
     panda_real r[6];
-    panda_real d[7];
-    panda_real err;
     int status;
     size_t j;
     if (cfg == NULL) {
@@ -326,13 +403,16 @@ int panda_extended_solve(const panda_real x_target[6], panda_real q[7], const pa
     for (j = 0; j < 7; ++j) {
         work[j] = q[j];
     }
-    panda_extended_evaluate(work, x_target, r, d);
-    err = panda_fp_norm(r, 6);
-    if (!isfinite(err)) {
+    panda_extended_kinematics(work, &st);
+    if (!panda_fp_finite(st.pos, 6)) {
         panda_fp_set_report(rep, 0, 0.0, PANDA_FP_BAD_INPUT);
         return PANDA_FP_BAD_INPUT;
     }
-    status = panda_extended_iterate(x_target, work, cfg, panda_fp_limit(err), d, err, rep);
+    {
+        panda_real d[7];
+        panda_extended_direction(&st, x_target, r, d);
+    }
+    status = panda_extended_iterate(x_target, work, cfg, panda_fp_limit(panda_fp_norm(r, 6)), &st, rep);
     for (j = 0; j < 7; ++j) {
         q[j] = work[j];
     }
@@ -341,11 +421,9 @@ int panda_extended_solve(const panda_real x_target[6], panda_real q[7], const pa
 
 int panda_extended_track_report(size_t steps, const panda_real *x_traj, const panda_real q0[7], panda_real *q_traj, panda_real *err, const panda_fp_config *cfg, panda_fp_report *reports)
 {
+    panda_extended_state st;
     panda_real q[7];
-    panda_real r[6];
-    panda_real d[7];
     panda_real e_ref;
-    panda_real limit;
     int worst = PANDA_FP_CONVERGED;
     size_t i, j, k;
     if (cfg == NULL) {
@@ -358,11 +436,19 @@ int panda_extended_track_report(size_t steps, const panda_real *x_traj, const pa
         || !panda_fp_finite(x_traj, steps * 6) || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
-    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
-    panda_extended_evaluate(q0, x_traj, r, d);
-    e_ref = panda_fp_norm(r, 6);
-    if (!isfinite(e_ref)) {
+    for (j = 0; j < 7; ++j) {
+        q[j] = q0[j];
+    }
+    panda_extended_kinematics(q, &st);
+    if (!panda_fp_finite(st.pos, 6)) {
         return PANDA_FP_BAD_INPUT;
+    }
+    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
+    {
+        panda_real r[6];
+        panda_real d[7];
+        panda_extended_direction(&st, x_traj, r, d);
+        e_ref = panda_fp_norm(r, 6);
     }
     for (k = 1; k < steps; ++k) {
         panda_real jump[6];
@@ -375,16 +461,10 @@ int panda_extended_track_report(size_t steps, const panda_real *x_traj, const pa
             e_ref = size;
         }
     }
-    limit = panda_fp_limit(e_ref);
-    for (j = 0; j < 7; ++j) {
-        q[j] = q0[j];
-    }
+    /* step k starts from step k-1's result, whose kinematics st still holds */
     for (k = 0; k < steps; ++k) {
-        const panda_real *x = x_traj + k * 6;
         panda_fp_report rep;
-        int status;
-        panda_extended_evaluate(q, x, r, d);
-        status = panda_extended_iterate(x, q, cfg, limit, d, panda_fp_norm(r, 6), &rep);
+        const int status = panda_extended_iterate(x_traj + k * 6, q, cfg, panda_fp_limit(e_ref), &st, &rep);
         for (j = 0; j < 7; ++j) {
             q_traj[k * 7 + j] = q[j];
         }

@@ -53,35 +53,46 @@ static paper_arm_real paper_arm_fp_limit(paper_arm_real e_ref)
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w. */
-static void paper_arm_tool_evaluate(const paper_arm_real q[3], const paper_arm_real x[3], const paper_arm_params *p, paper_arm_real r[3], paper_arm_real d[3])
-{
+/* The kinematics of the solver's points at one q: stacked positions and Jacobians. */
+typedef struct {
     paper_arm_real pos[3];
     paper_arm_real jac[9];
-    size_t i, j;
-    for (j = 0; j < 3; ++j) {
-        d[j] = 0.0;
-    }
+} paper_arm_tool_state;
+
+static void paper_arm_tool_kinematics(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_tool_state *st)
+{
+    paper_arm_position_jacobian_tool(q, p, st->pos + 0, st->jac + 0);
+}
+
+/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w, unrolled. */
+static void paper_arm_tool_direction(const paper_arm_tool_state *st, const paper_arm_real x[3], paper_arm_real r[3], paper_arm_real d[3])
+{
     /* point 'tool': rows 0-2 */
-    paper_arm_position_jacobian_tool(q, p, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const paper_arm_real e = (r[0 + i] = pos[i] - x[0 + i]);
-        for (j = 0; j < 3; ++j) {
-            d[j] += jac[3 * i + j] * e;
-        }
+    {
+        const paper_arm_real e0 = (r[0] = st->pos[0] - x[0]);
+        const paper_arm_real e1 = (r[1] = st->pos[1] - x[1]);
+        const paper_arm_real e2 = (r[2] = st->pos[2] - x[2]);
+        d[0] = st->jac[0] * e0 + st->jac[3] * e1 + st->jac[6] * e2;
+        d[1] = st->jac[1] * e0 + st->jac[4] * e1 + st->jac[7] * e2;
+        d[2] = st->jac[2] * e0 + st->jac[5] * e1 + st->jac[8] * e2;
     }
 }
 
-/* The loop from q, where r, d and err were just evaluated; q holds the last accepted iterate. */
-static int paper_arm_tool_iterate(const paper_arm_real x[3], paper_arm_real q[3], const paper_arm_params *p, const paper_arm_fp_config *cfg, paper_arm_real limit, paper_arm_real d[3], paper_arm_real err, paper_arm_fp_report *rep)
+/* The loop of one target from q, whose kinematics are in *st; on return q and *st hold the last
+ * accepted iterate. */
+static int paper_arm_tool_iterate(const paper_arm_real x[3], paper_arm_real q[3], const paper_arm_params *p, const paper_arm_fp_config *cfg, paper_arm_real limit, paper_arm_tool_state *st, paper_arm_fp_report *rep)
 {
+    paper_arm_tool_state next;
+    paper_arm_real r[3];
+    paper_arm_real d[3];
     paper_arm_real q_new[3];
-    paper_arm_real r_new[3];
     paper_arm_real d_new[3];
+    paper_arm_real err;
     const paper_arm_real xi_star = 2.0 * cfg->D;
     int k = 0;
     int status;
-    size_t j;
+    paper_arm_tool_direction(st, x, r, d);
+    err = paper_arm_fp_norm(r, 3);
     for (;;) {
         paper_arm_real norm;
         paper_arm_real err_new;
@@ -98,28 +109,32 @@ static int paper_arm_tool_iterate(const paper_arm_real x[3], paper_arm_real q[3]
             /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
             const paper_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             const paper_arm_real scale = length / norm;
-            for (j = 0; j < 3; ++j) {
-                q_new[j] = q[j] + scale * d[j];
-            }
+            q_new[0] = q[0] + scale * d[0];
+            q_new[1] = q[1] + scale * d[1];
+            q_new[2] = q[2] + scale * d[2];
         } else {
-            for (j = 0; j < 3; ++j) {
-                q_new[j] = q[j];
-            }
+            q_new[0] = q[0];
+            q_new[1] = q[1];
+            q_new[2] = q[2];
         }
         if (!paper_arm_fp_finite(q_new, 3)) {
             status = PAPER_ARM_FP_DIVERGED;
             break;
         }
-        paper_arm_tool_evaluate(q_new, x, p, r_new, d_new);
-        err_new = paper_arm_fp_norm(r_new, 3);
+        paper_arm_tool_kinematics(q_new, p, &next);
+        paper_arm_tool_direction(&next, x, r, d_new);
+        err_new = paper_arm_fp_norm(r, 3);
         if (!(err_new <= limit)) {
             status = PAPER_ARM_FP_DIVERGED;
             break;
         }
-        for (j = 0; j < 3; ++j) {
-            q[j] = q_new[j];
-            d[j] = d_new[j];
-        }
+        q[0] = q_new[0];
+        q[1] = q_new[1];
+        q[2] = q_new[2];
+        d[0] = d_new[0];
+        d[1] = d_new[1];
+        d[2] = d_new[2];
+        *st = next;
         err = err_new;
         ++k;
     }
@@ -129,10 +144,9 @@ static int paper_arm_tool_iterate(const paper_arm_real x[3], paper_arm_real q[3]
 
 int paper_arm_tool_solve(const paper_arm_real x_target[3], paper_arm_real q[3], const paper_arm_params *p, const paper_arm_fp_config *cfg, paper_arm_fp_report *rep)
 {
+    paper_arm_tool_state st;
     paper_arm_real work[3];
     paper_arm_real r[3];
-    paper_arm_real d[3];
-    paper_arm_real err;
     int status;
     size_t j;
     if (cfg == NULL) {
@@ -146,13 +160,16 @@ int paper_arm_tool_solve(const paper_arm_real x_target[3], paper_arm_real q[3], 
     for (j = 0; j < 3; ++j) {
         work[j] = q[j];
     }
-    paper_arm_tool_evaluate(work, x_target, p, r, d);
-    err = paper_arm_fp_norm(r, 3);
-    if (!isfinite(err)) {
+    paper_arm_tool_kinematics(work, p, &st);
+    if (!paper_arm_fp_finite(st.pos, 3)) {
         paper_arm_fp_set_report(rep, 0, 0.0, PAPER_ARM_FP_BAD_INPUT);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    status = paper_arm_tool_iterate(x_target, work, p, cfg, paper_arm_fp_limit(err), d, err, rep);
+    {
+        paper_arm_real d[3];
+        paper_arm_tool_direction(&st, x_target, r, d);
+    }
+    status = paper_arm_tool_iterate(x_target, work, p, cfg, paper_arm_fp_limit(paper_arm_fp_norm(r, 3)), &st, rep);
     for (j = 0; j < 3; ++j) {
         q[j] = work[j];
     }
@@ -161,11 +178,9 @@ int paper_arm_tool_solve(const paper_arm_real x_target[3], paper_arm_real q[3], 
 
 int paper_arm_tool_track_report(size_t steps, const paper_arm_real *x_traj, const paper_arm_real q0[3], paper_arm_real *q_traj, paper_arm_real *err, const paper_arm_params *p, const paper_arm_fp_config *cfg, paper_arm_fp_report *reports)
 {
+    paper_arm_tool_state st;
     paper_arm_real q[3];
-    paper_arm_real r[3];
-    paper_arm_real d[3];
     paper_arm_real e_ref;
-    paper_arm_real limit;
     int worst = PAPER_ARM_FP_CONVERGED;
     size_t i, j, k;
     if (cfg == NULL) {
@@ -178,11 +193,19 @@ int paper_arm_tool_track_report(size_t steps, const paper_arm_real *x_traj, cons
         || !paper_arm_fp_finite(x_traj, steps * 3) || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
-    paper_arm_tool_evaluate(q0, x_traj, p, r, d);
-    e_ref = paper_arm_fp_norm(r, 3);
-    if (!isfinite(e_ref)) {
+    for (j = 0; j < 3; ++j) {
+        q[j] = q0[j];
+    }
+    paper_arm_tool_kinematics(q, p, &st);
+    if (!paper_arm_fp_finite(st.pos, 3)) {
         return PAPER_ARM_FP_BAD_INPUT;
+    }
+    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
+    {
+        paper_arm_real r[3];
+        paper_arm_real d[3];
+        paper_arm_tool_direction(&st, x_traj, r, d);
+        e_ref = paper_arm_fp_norm(r, 3);
     }
     for (k = 1; k < steps; ++k) {
         paper_arm_real jump[3];
@@ -195,16 +218,10 @@ int paper_arm_tool_track_report(size_t steps, const paper_arm_real *x_traj, cons
             e_ref = size;
         }
     }
-    limit = paper_arm_fp_limit(e_ref);
-    for (j = 0; j < 3; ++j) {
-        q[j] = q0[j];
-    }
+    /* step k starts from step k-1's result, whose kinematics st still holds */
     for (k = 0; k < steps; ++k) {
-        const paper_arm_real *x = x_traj + k * 3;
         paper_arm_fp_report rep;
-        int status;
-        paper_arm_tool_evaluate(q, x, p, r, d);
-        status = paper_arm_tool_iterate(x, q, p, cfg, limit, d, paper_arm_fp_norm(r, 3), &rep);
+        const int status = paper_arm_tool_iterate(x_traj + k * 3, q, p, cfg, paper_arm_fp_limit(e_ref), &st, &rep);
         for (j = 0; j < 3; ++j) {
             q_traj[k * 3 + j] = q[j];
         }
@@ -228,43 +245,56 @@ int paper_arm_tool_track(size_t steps, const paper_arm_real *x_traj, const paper
 
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
 
-/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w. */
-static void paper_arm_extended_evaluate(const paper_arm_real q[3], const paper_arm_real x[6], const paper_arm_params *p, paper_arm_real r[6], paper_arm_real d[3])
+/* The kinematics of the solver's points at one q: stacked positions and Jacobians. */
+typedef struct {
+    paper_arm_real pos[6];
+    paper_arm_real jac[18];
+} paper_arm_extended_state;
+
+static void paper_arm_extended_kinematics(const paper_arm_real q[3], const paper_arm_params *p, paper_arm_extended_state *st)
 {
-    paper_arm_real pos[3];
-    paper_arm_real jac[9];
-    size_t i, j;
-    for (j = 0; j < 3; ++j) {
-        d[j] = 0.0;
-    }
+    paper_arm_position_jacobian_tool(q, p, st->pos + 0, st->jac + 0);
+    paper_arm_position_jacobian_elbow(q, p, st->pos + 3, st->jac + 9);
+}
+
+/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w, unrolled. */
+static void paper_arm_extended_direction(const paper_arm_extended_state *st, const paper_arm_real x[6], paper_arm_real r[6], paper_arm_real d[3])
+{
     /* point 'tool': rows 0-2 */
-    paper_arm_position_jacobian_tool(q, p, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const paper_arm_real e = (r[0 + i] = pos[i] - x[0 + i]);
-        for (j = 0; j < 3; ++j) {
-            d[j] += jac[3 * i + j] * e;
-        }
+    {
+        const paper_arm_real e0 = (r[0] = st->pos[0] - x[0]);
+        const paper_arm_real e1 = (r[1] = st->pos[1] - x[1]);
+        const paper_arm_real e2 = (r[2] = st->pos[2] - x[2]);
+        d[0] = st->jac[0] * e0 + st->jac[3] * e1 + st->jac[6] * e2;
+        d[1] = st->jac[1] * e0 + st->jac[4] * e1 + st->jac[7] * e2;
+        d[2] = st->jac[2] * e0 + st->jac[5] * e1 + st->jac[8] * e2;
     }
     /* point 'elbow': rows 3-5 */
-    paper_arm_position_jacobian_elbow(q, p, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const paper_arm_real e = (r[3 + i] = pos[i] - x[3 + i]);
-        for (j = 0; j < 3; ++j) {
-            d[j] += jac[3 * i + j] * e;
-        }
+    {
+        const paper_arm_real e0 = (r[3] = st->pos[3] - x[3]);
+        const paper_arm_real e1 = (r[4] = st->pos[4] - x[4]);
+        const paper_arm_real e2 = (r[5] = st->pos[5] - x[5]);
+        d[0] += st->jac[9] * e0 + st->jac[12] * e1 + st->jac[15] * e2;
+        d[1] += st->jac[10] * e0 + st->jac[13] * e1 + st->jac[16] * e2;
+        d[2] += st->jac[11] * e0 + st->jac[14] * e1 + st->jac[17] * e2;
     }
 }
 
-/* The loop from q, where r, d and err were just evaluated; q holds the last accepted iterate. */
-static int paper_arm_extended_iterate(const paper_arm_real x[6], paper_arm_real q[3], const paper_arm_params *p, const paper_arm_fp_config *cfg, paper_arm_real limit, paper_arm_real d[3], paper_arm_real err, paper_arm_fp_report *rep)
+/* The loop of one target from q, whose kinematics are in *st; on return q and *st hold the last
+ * accepted iterate. */
+static int paper_arm_extended_iterate(const paper_arm_real x[6], paper_arm_real q[3], const paper_arm_params *p, const paper_arm_fp_config *cfg, paper_arm_real limit, paper_arm_extended_state *st, paper_arm_fp_report *rep)
 {
+    paper_arm_extended_state next;
+    paper_arm_real r[6];
+    paper_arm_real d[3];
     paper_arm_real q_new[3];
-    paper_arm_real r_new[6];
     paper_arm_real d_new[3];
+    paper_arm_real err;
     const paper_arm_real xi_star = 2.0 * cfg->D;
     int k = 0;
     int status;
-    size_t j;
+    paper_arm_extended_direction(st, x, r, d);
+    err = paper_arm_fp_norm(r, 6);
     for (;;) {
         paper_arm_real norm;
         paper_arm_real err_new;
@@ -281,28 +311,32 @@ static int paper_arm_extended_iterate(const paper_arm_real x[6], paper_arm_real 
             /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
             const paper_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             const paper_arm_real scale = length / norm;
-            for (j = 0; j < 3; ++j) {
-                q_new[j] = q[j] + scale * d[j];
-            }
+            q_new[0] = q[0] + scale * d[0];
+            q_new[1] = q[1] + scale * d[1];
+            q_new[2] = q[2] + scale * d[2];
         } else {
-            for (j = 0; j < 3; ++j) {
-                q_new[j] = q[j];
-            }
+            q_new[0] = q[0];
+            q_new[1] = q[1];
+            q_new[2] = q[2];
         }
         if (!paper_arm_fp_finite(q_new, 3)) {
             status = PAPER_ARM_FP_DIVERGED;
             break;
         }
-        paper_arm_extended_evaluate(q_new, x, p, r_new, d_new);
-        err_new = paper_arm_fp_norm(r_new, 6);
+        paper_arm_extended_kinematics(q_new, p, &next);
+        paper_arm_extended_direction(&next, x, r, d_new);
+        err_new = paper_arm_fp_norm(r, 6);
         if (!(err_new <= limit)) {
             status = PAPER_ARM_FP_DIVERGED;
             break;
         }
-        for (j = 0; j < 3; ++j) {
-            q[j] = q_new[j];
-            d[j] = d_new[j];
-        }
+        q[0] = q_new[0];
+        q[1] = q_new[1];
+        q[2] = q_new[2];
+        d[0] = d_new[0];
+        d[1] = d_new[1];
+        d[2] = d_new[2];
+        *st = next;
         err = err_new;
         ++k;
     }
@@ -312,10 +346,9 @@ static int paper_arm_extended_iterate(const paper_arm_real x[6], paper_arm_real 
 
 int paper_arm_extended_solve(const paper_arm_real x_target[6], paper_arm_real q[3], const paper_arm_params *p, const paper_arm_fp_config *cfg, paper_arm_fp_report *rep)
 {
+    paper_arm_extended_state st;
     paper_arm_real work[3];
     paper_arm_real r[6];
-    paper_arm_real d[3];
-    paper_arm_real err;
     int status;
     size_t j;
     if (cfg == NULL) {
@@ -329,13 +362,16 @@ int paper_arm_extended_solve(const paper_arm_real x_target[6], paper_arm_real q[
     for (j = 0; j < 3; ++j) {
         work[j] = q[j];
     }
-    paper_arm_extended_evaluate(work, x_target, p, r, d);
-    err = paper_arm_fp_norm(r, 6);
-    if (!isfinite(err)) {
+    paper_arm_extended_kinematics(work, p, &st);
+    if (!paper_arm_fp_finite(st.pos, 6)) {
         paper_arm_fp_set_report(rep, 0, 0.0, PAPER_ARM_FP_BAD_INPUT);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    status = paper_arm_extended_iterate(x_target, work, p, cfg, paper_arm_fp_limit(err), d, err, rep);
+    {
+        paper_arm_real d[3];
+        paper_arm_extended_direction(&st, x_target, r, d);
+    }
+    status = paper_arm_extended_iterate(x_target, work, p, cfg, paper_arm_fp_limit(paper_arm_fp_norm(r, 6)), &st, rep);
     for (j = 0; j < 3; ++j) {
         q[j] = work[j];
     }
@@ -344,11 +380,9 @@ int paper_arm_extended_solve(const paper_arm_real x_target[6], paper_arm_real q[
 
 int paper_arm_extended_track_report(size_t steps, const paper_arm_real *x_traj, const paper_arm_real q0[3], paper_arm_real *q_traj, paper_arm_real *err, const paper_arm_params *p, const paper_arm_fp_config *cfg, paper_arm_fp_report *reports)
 {
+    paper_arm_extended_state st;
     paper_arm_real q[3];
-    paper_arm_real r[6];
-    paper_arm_real d[3];
     paper_arm_real e_ref;
-    paper_arm_real limit;
     int worst = PAPER_ARM_FP_CONVERGED;
     size_t i, j, k;
     if (cfg == NULL) {
@@ -361,11 +395,19 @@ int paper_arm_extended_track_report(size_t steps, const paper_arm_real *x_traj, 
         || !paper_arm_fp_finite(x_traj, steps * 6) || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
-    paper_arm_extended_evaluate(q0, x_traj, p, r, d);
-    e_ref = paper_arm_fp_norm(r, 6);
-    if (!isfinite(e_ref)) {
+    for (j = 0; j < 3; ++j) {
+        q[j] = q0[j];
+    }
+    paper_arm_extended_kinematics(q, p, &st);
+    if (!paper_arm_fp_finite(st.pos, 6)) {
         return PAPER_ARM_FP_BAD_INPUT;
+    }
+    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
+    {
+        paper_arm_real r[6];
+        paper_arm_real d[3];
+        paper_arm_extended_direction(&st, x_traj, r, d);
+        e_ref = paper_arm_fp_norm(r, 6);
     }
     for (k = 1; k < steps; ++k) {
         paper_arm_real jump[6];
@@ -378,16 +420,10 @@ int paper_arm_extended_track_report(size_t steps, const paper_arm_real *x_traj, 
             e_ref = size;
         }
     }
-    limit = paper_arm_fp_limit(e_ref);
-    for (j = 0; j < 3; ++j) {
-        q[j] = q0[j];
-    }
+    /* step k starts from step k-1's result, whose kinematics st still holds */
     for (k = 0; k < steps; ++k) {
-        const paper_arm_real *x = x_traj + k * 6;
         paper_arm_fp_report rep;
-        int status;
-        paper_arm_extended_evaluate(q, x, p, r, d);
-        status = paper_arm_extended_iterate(x, q, p, cfg, limit, d, paper_arm_fp_norm(r, 6), &rep);
+        const int status = paper_arm_extended_iterate(x_traj + k * 6, q, p, cfg, paper_arm_fp_limit(e_ref), &st, &rep);
         for (j = 0; j < 3; ++j) {
             q_traj[k * 3 + j] = q[j];
         }

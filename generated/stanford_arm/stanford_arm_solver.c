@@ -53,35 +53,49 @@ static stanford_arm_real stanford_arm_fp_limit(stanford_arm_real e_ref)
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w. */
-static void stanford_arm_tool_evaluate(const stanford_arm_real q[6], const stanford_arm_real x[3], const stanford_arm_params *p, stanford_arm_real r[3], stanford_arm_real d[6])
-{
+/* The kinematics of the solver's points at one q: stacked positions and Jacobians. */
+typedef struct {
     stanford_arm_real pos[3];
     stanford_arm_real jac[18];
-    size_t i, j;
-    for (j = 0; j < 6; ++j) {
-        d[j] = 0.0;
-    }
+} stanford_arm_tool_state;
+
+static void stanford_arm_tool_kinematics(const stanford_arm_real q[6], const stanford_arm_params *p, stanford_arm_tool_state *st)
+{
+    stanford_arm_position_jacobian_tool(q, p, st->pos + 0, st->jac + 0);
+}
+
+/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w, unrolled. */
+static void stanford_arm_tool_direction(const stanford_arm_tool_state *st, const stanford_arm_real x[3], stanford_arm_real r[3], stanford_arm_real d[6])
+{
     /* point 'tool': rows 0-2 */
-    stanford_arm_position_jacobian_tool(q, p, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const stanford_arm_real e = (r[0 + i] = pos[i] - x[0 + i]);
-        for (j = 0; j < 6; ++j) {
-            d[j] += jac[6 * i + j] * e;
-        }
+    {
+        const stanford_arm_real e0 = (r[0] = st->pos[0] - x[0]);
+        const stanford_arm_real e1 = (r[1] = st->pos[1] - x[1]);
+        const stanford_arm_real e2 = (r[2] = st->pos[2] - x[2]);
+        d[0] = st->jac[0] * e0 + st->jac[6] * e1 + st->jac[12] * e2;
+        d[1] = st->jac[1] * e0 + st->jac[7] * e1 + st->jac[13] * e2;
+        d[2] = st->jac[2] * e0 + st->jac[8] * e1 + st->jac[14] * e2;
+        d[3] = st->jac[3] * e0 + st->jac[9] * e1 + st->jac[15] * e2;
+        d[4] = st->jac[4] * e0 + st->jac[10] * e1 + st->jac[16] * e2;
+        d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
     }
 }
 
-/* The loop from q, where r, d and err were just evaluated; q holds the last accepted iterate. */
-static int stanford_arm_tool_iterate(const stanford_arm_real x[3], stanford_arm_real q[6], const stanford_arm_params *p, const stanford_arm_fp_config *cfg, stanford_arm_real limit, stanford_arm_real d[6], stanford_arm_real err, stanford_arm_fp_report *rep)
+/* The loop of one target from q, whose kinematics are in *st; on return q and *st hold the last
+ * accepted iterate. */
+static int stanford_arm_tool_iterate(const stanford_arm_real x[3], stanford_arm_real q[6], const stanford_arm_params *p, const stanford_arm_fp_config *cfg, stanford_arm_real limit, stanford_arm_tool_state *st, stanford_arm_fp_report *rep)
 {
+    stanford_arm_tool_state next;
+    stanford_arm_real r[3];
+    stanford_arm_real d[6];
     stanford_arm_real q_new[6];
-    stanford_arm_real r_new[3];
     stanford_arm_real d_new[6];
+    stanford_arm_real err;
     const stanford_arm_real xi_star = 2.0 * cfg->D;
     int k = 0;
     int status;
-    size_t j;
+    stanford_arm_tool_direction(st, x, r, d);
+    err = stanford_arm_fp_norm(r, 3);
     for (;;) {
         stanford_arm_real norm;
         stanford_arm_real err_new;
@@ -98,28 +112,44 @@ static int stanford_arm_tool_iterate(const stanford_arm_real x[3], stanford_arm_
             /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
             const stanford_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             const stanford_arm_real scale = length / norm;
-            for (j = 0; j < 6; ++j) {
-                q_new[j] = q[j] + scale * d[j];
-            }
+            q_new[0] = q[0] + scale * d[0];
+            q_new[1] = q[1] + scale * d[1];
+            q_new[2] = q[2] + scale * d[2];
+            q_new[3] = q[3] + scale * d[3];
+            q_new[4] = q[4] + scale * d[4];
+            q_new[5] = q[5] + scale * d[5];
         } else {
-            for (j = 0; j < 6; ++j) {
-                q_new[j] = q[j];
-            }
+            q_new[0] = q[0];
+            q_new[1] = q[1];
+            q_new[2] = q[2];
+            q_new[3] = q[3];
+            q_new[4] = q[4];
+            q_new[5] = q[5];
         }
         if (!stanford_arm_fp_finite(q_new, 6)) {
             status = STANFORD_ARM_FP_DIVERGED;
             break;
         }
-        stanford_arm_tool_evaluate(q_new, x, p, r_new, d_new);
-        err_new = stanford_arm_fp_norm(r_new, 3);
+        stanford_arm_tool_kinematics(q_new, p, &next);
+        stanford_arm_tool_direction(&next, x, r, d_new);
+        err_new = stanford_arm_fp_norm(r, 3);
         if (!(err_new <= limit)) {
             status = STANFORD_ARM_FP_DIVERGED;
             break;
         }
-        for (j = 0; j < 6; ++j) {
-            q[j] = q_new[j];
-            d[j] = d_new[j];
-        }
+        q[0] = q_new[0];
+        q[1] = q_new[1];
+        q[2] = q_new[2];
+        q[3] = q_new[3];
+        q[4] = q_new[4];
+        q[5] = q_new[5];
+        d[0] = d_new[0];
+        d[1] = d_new[1];
+        d[2] = d_new[2];
+        d[3] = d_new[3];
+        d[4] = d_new[4];
+        d[5] = d_new[5];
+        *st = next;
         err = err_new;
         ++k;
     }
@@ -129,10 +159,9 @@ static int stanford_arm_tool_iterate(const stanford_arm_real x[3], stanford_arm_
 
 int stanford_arm_tool_solve(const stanford_arm_real x_target[3], stanford_arm_real q[6], const stanford_arm_params *p, const stanford_arm_fp_config *cfg, stanford_arm_fp_report *rep)
 {
+    stanford_arm_tool_state st;
     stanford_arm_real work[6];
     stanford_arm_real r[3];
-    stanford_arm_real d[6];
-    stanford_arm_real err;
     int status;
     size_t j;
     if (cfg == NULL) {
@@ -146,13 +175,16 @@ int stanford_arm_tool_solve(const stanford_arm_real x_target[3], stanford_arm_re
     for (j = 0; j < 6; ++j) {
         work[j] = q[j];
     }
-    stanford_arm_tool_evaluate(work, x_target, p, r, d);
-    err = stanford_arm_fp_norm(r, 3);
-    if (!isfinite(err)) {
+    stanford_arm_tool_kinematics(work, p, &st);
+    if (!stanford_arm_fp_finite(st.pos, 3)) {
         stanford_arm_fp_set_report(rep, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    status = stanford_arm_tool_iterate(x_target, work, p, cfg, stanford_arm_fp_limit(err), d, err, rep);
+    {
+        stanford_arm_real d[6];
+        stanford_arm_tool_direction(&st, x_target, r, d);
+    }
+    status = stanford_arm_tool_iterate(x_target, work, p, cfg, stanford_arm_fp_limit(stanford_arm_fp_norm(r, 3)), &st, rep);
     for (j = 0; j < 6; ++j) {
         q[j] = work[j];
     }
@@ -161,11 +193,9 @@ int stanford_arm_tool_solve(const stanford_arm_real x_target[3], stanford_arm_re
 
 int stanford_arm_tool_track_report(size_t steps, const stanford_arm_real *x_traj, const stanford_arm_real q0[6], stanford_arm_real *q_traj, stanford_arm_real *err, const stanford_arm_params *p, const stanford_arm_fp_config *cfg, stanford_arm_fp_report *reports)
 {
+    stanford_arm_tool_state st;
     stanford_arm_real q[6];
-    stanford_arm_real r[3];
-    stanford_arm_real d[6];
     stanford_arm_real e_ref;
-    stanford_arm_real limit;
     int worst = STANFORD_ARM_FP_CONVERGED;
     size_t i, j, k;
     if (cfg == NULL) {
@@ -178,11 +208,19 @@ int stanford_arm_tool_track_report(size_t steps, const stanford_arm_real *x_traj
         || !stanford_arm_fp_finite(x_traj, steps * 3) || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
-    stanford_arm_tool_evaluate(q0, x_traj, p, r, d);
-    e_ref = stanford_arm_fp_norm(r, 3);
-    if (!isfinite(e_ref)) {
+    for (j = 0; j < 6; ++j) {
+        q[j] = q0[j];
+    }
+    stanford_arm_tool_kinematics(q, p, &st);
+    if (!stanford_arm_fp_finite(st.pos, 3)) {
         return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
+    {
+        stanford_arm_real r[3];
+        stanford_arm_real d[6];
+        stanford_arm_tool_direction(&st, x_traj, r, d);
+        e_ref = stanford_arm_fp_norm(r, 3);
     }
     for (k = 1; k < steps; ++k) {
         stanford_arm_real jump[3];
@@ -195,16 +233,10 @@ int stanford_arm_tool_track_report(size_t steps, const stanford_arm_real *x_traj
             e_ref = size;
         }
     }
-    limit = stanford_arm_fp_limit(e_ref);
-    for (j = 0; j < 6; ++j) {
-        q[j] = q0[j];
-    }
+    /* step k starts from step k-1's result, whose kinematics st still holds */
     for (k = 0; k < steps; ++k) {
-        const stanford_arm_real *x = x_traj + k * 3;
         stanford_arm_fp_report rep;
-        int status;
-        stanford_arm_tool_evaluate(q, x, p, r, d);
-        status = stanford_arm_tool_iterate(x, q, p, cfg, limit, d, stanford_arm_fp_norm(r, 3), &rep);
+        const int status = stanford_arm_tool_iterate(x_traj + k * 3, q, p, cfg, stanford_arm_fp_limit(e_ref), &st, &rep);
         for (j = 0; j < 6; ++j) {
             q_traj[k * 6 + j] = q[j];
         }

@@ -53,35 +53,49 @@ static ur5_real ur5_fp_limit(ur5_real e_ref)
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w. */
-static void ur5_tool_evaluate(const ur5_real q[6], const ur5_real x[3], const ur5_params *p, ur5_real r[3], ur5_real d[6])
-{
+/* The kinematics of the solver's points at one q: stacked positions and Jacobians. */
+typedef struct {
     ur5_real pos[3];
     ur5_real jac[18];
-    size_t i, j;
-    for (j = 0; j < 6; ++j) {
-        d[j] = 0.0;
-    }
+} ur5_tool_state;
+
+static void ur5_tool_kinematics(const ur5_real q[6], const ur5_params *p, ur5_tool_state *st)
+{
+    ur5_position_jacobian_tool(q, p, st->pos + 0, st->jac + 0);
+}
+
+/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w, unrolled. */
+static void ur5_tool_direction(const ur5_tool_state *st, const ur5_real x[3], ur5_real r[3], ur5_real d[6])
+{
     /* point 'tool': rows 0-2 */
-    ur5_position_jacobian_tool(q, p, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const ur5_real e = (r[0 + i] = pos[i] - x[0 + i]);
-        for (j = 0; j < 6; ++j) {
-            d[j] += jac[6 * i + j] * e;
-        }
+    {
+        const ur5_real e0 = (r[0] = st->pos[0] - x[0]);
+        const ur5_real e1 = (r[1] = st->pos[1] - x[1]);
+        const ur5_real e2 = (r[2] = st->pos[2] - x[2]);
+        d[0] = st->jac[0] * e0 + st->jac[6] * e1 + st->jac[12] * e2;
+        d[1] = st->jac[1] * e0 + st->jac[7] * e1 + st->jac[13] * e2;
+        d[2] = st->jac[2] * e0 + st->jac[8] * e1 + st->jac[14] * e2;
+        d[3] = st->jac[3] * e0 + st->jac[9] * e1 + st->jac[15] * e2;
+        d[4] = st->jac[4] * e0 + st->jac[10] * e1 + st->jac[16] * e2;
+        d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
     }
 }
 
-/* The loop from q, where r, d and err were just evaluated; q holds the last accepted iterate. */
-static int ur5_tool_iterate(const ur5_real x[3], ur5_real q[6], const ur5_params *p, const ur5_fp_config *cfg, ur5_real limit, ur5_real d[6], ur5_real err, ur5_fp_report *rep)
+/* The loop of one target from q, whose kinematics are in *st; on return q and *st hold the last
+ * accepted iterate. */
+static int ur5_tool_iterate(const ur5_real x[3], ur5_real q[6], const ur5_params *p, const ur5_fp_config *cfg, ur5_real limit, ur5_tool_state *st, ur5_fp_report *rep)
 {
+    ur5_tool_state next;
+    ur5_real r[3];
+    ur5_real d[6];
     ur5_real q_new[6];
-    ur5_real r_new[3];
     ur5_real d_new[6];
+    ur5_real err;
     const ur5_real xi_star = 2.0 * cfg->D;
     int k = 0;
     int status;
-    size_t j;
+    ur5_tool_direction(st, x, r, d);
+    err = ur5_fp_norm(r, 3);
     for (;;) {
         ur5_real norm;
         ur5_real err_new;
@@ -98,28 +112,44 @@ static int ur5_tool_iterate(const ur5_real x[3], ur5_real q[6], const ur5_params
             /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
             const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             const ur5_real scale = length / norm;
-            for (j = 0; j < 6; ++j) {
-                q_new[j] = q[j] + scale * d[j];
-            }
+            q_new[0] = q[0] + scale * d[0];
+            q_new[1] = q[1] + scale * d[1];
+            q_new[2] = q[2] + scale * d[2];
+            q_new[3] = q[3] + scale * d[3];
+            q_new[4] = q[4] + scale * d[4];
+            q_new[5] = q[5] + scale * d[5];
         } else {
-            for (j = 0; j < 6; ++j) {
-                q_new[j] = q[j];
-            }
+            q_new[0] = q[0];
+            q_new[1] = q[1];
+            q_new[2] = q[2];
+            q_new[3] = q[3];
+            q_new[4] = q[4];
+            q_new[5] = q[5];
         }
         if (!ur5_fp_finite(q_new, 6)) {
             status = UR5_FP_DIVERGED;
             break;
         }
-        ur5_tool_evaluate(q_new, x, p, r_new, d_new);
-        err_new = ur5_fp_norm(r_new, 3);
+        ur5_tool_kinematics(q_new, p, &next);
+        ur5_tool_direction(&next, x, r, d_new);
+        err_new = ur5_fp_norm(r, 3);
         if (!(err_new <= limit)) {
             status = UR5_FP_DIVERGED;
             break;
         }
-        for (j = 0; j < 6; ++j) {
-            q[j] = q_new[j];
-            d[j] = d_new[j];
-        }
+        q[0] = q_new[0];
+        q[1] = q_new[1];
+        q[2] = q_new[2];
+        q[3] = q_new[3];
+        q[4] = q_new[4];
+        q[5] = q_new[5];
+        d[0] = d_new[0];
+        d[1] = d_new[1];
+        d[2] = d_new[2];
+        d[3] = d_new[3];
+        d[4] = d_new[4];
+        d[5] = d_new[5];
+        *st = next;
         err = err_new;
         ++k;
     }
@@ -129,10 +159,9 @@ static int ur5_tool_iterate(const ur5_real x[3], ur5_real q[6], const ur5_params
 
 int ur5_tool_solve(const ur5_real x_target[3], ur5_real q[6], const ur5_params *p, const ur5_fp_config *cfg, ur5_fp_report *rep)
 {
+    ur5_tool_state st;
     ur5_real work[6];
     ur5_real r[3];
-    ur5_real d[6];
-    ur5_real err;
     int status;
     size_t j;
     if (cfg == NULL) {
@@ -146,13 +175,16 @@ int ur5_tool_solve(const ur5_real x_target[3], ur5_real q[6], const ur5_params *
     for (j = 0; j < 6; ++j) {
         work[j] = q[j];
     }
-    ur5_tool_evaluate(work, x_target, p, r, d);
-    err = ur5_fp_norm(r, 3);
-    if (!isfinite(err)) {
+    ur5_tool_kinematics(work, p, &st);
+    if (!ur5_fp_finite(st.pos, 3)) {
         ur5_fp_set_report(rep, 0, 0.0, UR5_FP_BAD_INPUT);
         return UR5_FP_BAD_INPUT;
     }
-    status = ur5_tool_iterate(x_target, work, p, cfg, ur5_fp_limit(err), d, err, rep);
+    {
+        ur5_real d[6];
+        ur5_tool_direction(&st, x_target, r, d);
+    }
+    status = ur5_tool_iterate(x_target, work, p, cfg, ur5_fp_limit(ur5_fp_norm(r, 3)), &st, rep);
     for (j = 0; j < 6; ++j) {
         q[j] = work[j];
     }
@@ -161,11 +193,9 @@ int ur5_tool_solve(const ur5_real x_target[3], ur5_real q[6], const ur5_params *
 
 int ur5_tool_track_report(size_t steps, const ur5_real *x_traj, const ur5_real q0[6], ur5_real *q_traj, ur5_real *err, const ur5_params *p, const ur5_fp_config *cfg, ur5_fp_report *reports)
 {
+    ur5_tool_state st;
     ur5_real q[6];
-    ur5_real r[3];
-    ur5_real d[6];
     ur5_real e_ref;
-    ur5_real limit;
     int worst = UR5_FP_CONVERGED;
     size_t i, j, k;
     if (cfg == NULL) {
@@ -178,11 +208,19 @@ int ur5_tool_track_report(size_t steps, const ur5_real *x_traj, const ur5_real q
         || !ur5_fp_finite(x_traj, steps * 3) || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
-    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
-    ur5_tool_evaluate(q0, x_traj, p, r, d);
-    e_ref = ur5_fp_norm(r, 3);
-    if (!isfinite(e_ref)) {
+    for (j = 0; j < 6; ++j) {
+        q[j] = q0[j];
+    }
+    ur5_tool_kinematics(q, p, &st);
+    if (!ur5_fp_finite(st.pos, 3)) {
         return UR5_FP_BAD_INPUT;
+    }
+    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
+    {
+        ur5_real r[3];
+        ur5_real d[6];
+        ur5_tool_direction(&st, x_traj, r, d);
+        e_ref = ur5_fp_norm(r, 3);
     }
     for (k = 1; k < steps; ++k) {
         ur5_real jump[3];
@@ -195,16 +233,10 @@ int ur5_tool_track_report(size_t steps, const ur5_real *x_traj, const ur5_real q
             e_ref = size;
         }
     }
-    limit = ur5_fp_limit(e_ref);
-    for (j = 0; j < 6; ++j) {
-        q[j] = q0[j];
-    }
+    /* step k starts from step k-1's result, whose kinematics st still holds */
     for (k = 0; k < steps; ++k) {
-        const ur5_real *x = x_traj + k * 3;
         ur5_fp_report rep;
-        int status;
-        ur5_tool_evaluate(q, x, p, r, d);
-        status = ur5_tool_iterate(x, q, p, cfg, limit, d, ur5_fp_norm(r, 3), &rep);
+        const int status = ur5_tool_iterate(x_traj + k * 3, q, p, cfg, ur5_fp_limit(e_ref), &st, &rep);
         for (j = 0; j < 6; ++j) {
             q_traj[k * 6 + j] = q[j];
         }
@@ -228,43 +260,62 @@ int ur5_tool_track(size_t steps, const ur5_real *x_traj, const ur5_real q0[6], u
 
 /* ---- solver 'arm' (transposed, 6 task rows) ---- */
 
-/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w. */
-static void ur5_arm_evaluate(const ur5_real q[6], const ur5_real x[6], const ur5_params *p, ur5_real r[6], ur5_real d[6])
+/* The kinematics of the solver's points at one q: stacked positions and Jacobians. */
+typedef struct {
+    ur5_real pos[6];
+    ur5_real jac[36];
+} ur5_arm_state;
+
+static void ur5_arm_kinematics(const ur5_real q[6], const ur5_params *p, ur5_arm_state *st)
 {
-    ur5_real pos[3];
-    ur5_real jac[18];
-    size_t i, j;
-    for (j = 0; j < 6; ++j) {
-        d[j] = 0.0;
-    }
+    ur5_position_jacobian_tool(q, p, st->pos + 0, st->jac + 0);
+    ur5_position_jacobian_wrist(q, p, st->pos + 3, st->jac + 18);
+}
+
+/* r = f(q) - x (unweighted, [m]) and the step direction d = J_w^T e_w, unrolled. */
+static void ur5_arm_direction(const ur5_arm_state *st, const ur5_real x[6], ur5_real r[6], ur5_real d[6])
+{
     /* point 'tool': rows 0-2 */
-    ur5_position_jacobian_tool(q, p, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const ur5_real e = (r[0 + i] = pos[i] - x[0 + i]);
-        for (j = 0; j < 6; ++j) {
-            d[j] += jac[6 * i + j] * e;
-        }
+    {
+        const ur5_real e0 = (r[0] = st->pos[0] - x[0]);
+        const ur5_real e1 = (r[1] = st->pos[1] - x[1]);
+        const ur5_real e2 = (r[2] = st->pos[2] - x[2]);
+        d[0] = st->jac[0] * e0 + st->jac[6] * e1 + st->jac[12] * e2;
+        d[1] = st->jac[1] * e0 + st->jac[7] * e1 + st->jac[13] * e2;
+        d[2] = st->jac[2] * e0 + st->jac[8] * e1 + st->jac[14] * e2;
+        d[3] = st->jac[3] * e0 + st->jac[9] * e1 + st->jac[15] * e2;
+        d[4] = st->jac[4] * e0 + st->jac[10] * e1 + st->jac[16] * e2;
+        d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
     }
     /* point 'wrist': rows 3-5, weight 0.5 */
-    ur5_position_jacobian_wrist(q, p, pos, jac);
-    for (i = 0; i < 3; ++i) {
-        const ur5_real e = (r[3 + i] = pos[i] - x[3 + i]) * 0.5;
-        for (j = 0; j < 6; ++j) {
-            d[j] += jac[6 * i + j] * 0.5 * e;
-        }
+    {
+        const ur5_real e0 = (r[3] = st->pos[3] - x[3]) * 0.5;
+        const ur5_real e1 = (r[4] = st->pos[4] - x[4]) * 0.5;
+        const ur5_real e2 = (r[5] = st->pos[5] - x[5]) * 0.5;
+        d[0] += st->jac[18] * 0.5 * e0 + st->jac[24] * 0.5 * e1 + st->jac[30] * 0.5 * e2;
+        d[1] += st->jac[19] * 0.5 * e0 + st->jac[25] * 0.5 * e1 + st->jac[31] * 0.5 * e2;
+        d[2] += st->jac[20] * 0.5 * e0 + st->jac[26] * 0.5 * e1 + st->jac[32] * 0.5 * e2;
+        d[3] += st->jac[21] * 0.5 * e0 + st->jac[27] * 0.5 * e1 + st->jac[33] * 0.5 * e2;
+        d[4] += st->jac[22] * 0.5 * e0 + st->jac[28] * 0.5 * e1 + st->jac[34] * 0.5 * e2;
+        d[5] += st->jac[23] * 0.5 * e0 + st->jac[29] * 0.5 * e1 + st->jac[35] * 0.5 * e2;
     }
 }
 
-/* The loop from q, where r, d and err were just evaluated; q holds the last accepted iterate. */
-static int ur5_arm_iterate(const ur5_real x[6], ur5_real q[6], const ur5_params *p, const ur5_fp_config *cfg, ur5_real limit, ur5_real d[6], ur5_real err, ur5_fp_report *rep)
+/* The loop of one target from q, whose kinematics are in *st; on return q and *st hold the last
+ * accepted iterate. */
+static int ur5_arm_iterate(const ur5_real x[6], ur5_real q[6], const ur5_params *p, const ur5_fp_config *cfg, ur5_real limit, ur5_arm_state *st, ur5_fp_report *rep)
 {
+    ur5_arm_state next;
+    ur5_real r[6];
+    ur5_real d[6];
     ur5_real q_new[6];
-    ur5_real r_new[6];
     ur5_real d_new[6];
+    ur5_real err;
     const ur5_real xi_star = 2.0 * cfg->D;
     int k = 0;
     int status;
-    size_t j;
+    ur5_arm_direction(st, x, r, d);
+    err = ur5_fp_norm(r, 6);
     for (;;) {
         ur5_real norm;
         ur5_real err_new;
@@ -281,28 +332,44 @@ static int ur5_arm_iterate(const ur5_real x[6], ur5_real q[6], const ur5_params 
             /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
             const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             const ur5_real scale = length / norm;
-            for (j = 0; j < 6; ++j) {
-                q_new[j] = q[j] + scale * d[j];
-            }
+            q_new[0] = q[0] + scale * d[0];
+            q_new[1] = q[1] + scale * d[1];
+            q_new[2] = q[2] + scale * d[2];
+            q_new[3] = q[3] + scale * d[3];
+            q_new[4] = q[4] + scale * d[4];
+            q_new[5] = q[5] + scale * d[5];
         } else {
-            for (j = 0; j < 6; ++j) {
-                q_new[j] = q[j];
-            }
+            q_new[0] = q[0];
+            q_new[1] = q[1];
+            q_new[2] = q[2];
+            q_new[3] = q[3];
+            q_new[4] = q[4];
+            q_new[5] = q[5];
         }
         if (!ur5_fp_finite(q_new, 6)) {
             status = UR5_FP_DIVERGED;
             break;
         }
-        ur5_arm_evaluate(q_new, x, p, r_new, d_new);
-        err_new = ur5_fp_norm(r_new, 6);
+        ur5_arm_kinematics(q_new, p, &next);
+        ur5_arm_direction(&next, x, r, d_new);
+        err_new = ur5_fp_norm(r, 6);
         if (!(err_new <= limit)) {
             status = UR5_FP_DIVERGED;
             break;
         }
-        for (j = 0; j < 6; ++j) {
-            q[j] = q_new[j];
-            d[j] = d_new[j];
-        }
+        q[0] = q_new[0];
+        q[1] = q_new[1];
+        q[2] = q_new[2];
+        q[3] = q_new[3];
+        q[4] = q_new[4];
+        q[5] = q_new[5];
+        d[0] = d_new[0];
+        d[1] = d_new[1];
+        d[2] = d_new[2];
+        d[3] = d_new[3];
+        d[4] = d_new[4];
+        d[5] = d_new[5];
+        *st = next;
         err = err_new;
         ++k;
     }
@@ -312,10 +379,9 @@ static int ur5_arm_iterate(const ur5_real x[6], ur5_real q[6], const ur5_params 
 
 int ur5_arm_solve(const ur5_real x_target[6], ur5_real q[6], const ur5_params *p, const ur5_fp_config *cfg, ur5_fp_report *rep)
 {
+    ur5_arm_state st;
     ur5_real work[6];
     ur5_real r[6];
-    ur5_real d[6];
-    ur5_real err;
     int status;
     size_t j;
     if (cfg == NULL) {
@@ -329,13 +395,16 @@ int ur5_arm_solve(const ur5_real x_target[6], ur5_real q[6], const ur5_params *p
     for (j = 0; j < 6; ++j) {
         work[j] = q[j];
     }
-    ur5_arm_evaluate(work, x_target, p, r, d);
-    err = ur5_fp_norm(r, 6);
-    if (!isfinite(err)) {
+    ur5_arm_kinematics(work, p, &st);
+    if (!ur5_fp_finite(st.pos, 6)) {
         ur5_fp_set_report(rep, 0, 0.0, UR5_FP_BAD_INPUT);
         return UR5_FP_BAD_INPUT;
     }
-    status = ur5_arm_iterate(x_target, work, p, cfg, ur5_fp_limit(err), d, err, rep);
+    {
+        ur5_real d[6];
+        ur5_arm_direction(&st, x_target, r, d);
+    }
+    status = ur5_arm_iterate(x_target, work, p, cfg, ur5_fp_limit(ur5_fp_norm(r, 6)), &st, rep);
     for (j = 0; j < 6; ++j) {
         q[j] = work[j];
     }
@@ -344,11 +413,9 @@ int ur5_arm_solve(const ur5_real x_target[6], ur5_real q[6], const ur5_params *p
 
 int ur5_arm_track_report(size_t steps, const ur5_real *x_traj, const ur5_real q0[6], ur5_real *q_traj, ur5_real *err, const ur5_params *p, const ur5_fp_config *cfg, ur5_fp_report *reports)
 {
+    ur5_arm_state st;
     ur5_real q[6];
-    ur5_real r[6];
-    ur5_real d[6];
     ur5_real e_ref;
-    ur5_real limit;
     int worst = UR5_FP_CONVERGED;
     size_t i, j, k;
     if (cfg == NULL) {
@@ -361,11 +428,19 @@ int ur5_arm_track_report(size_t steps, const ur5_real *x_traj, const ur5_real q0
         || !ur5_fp_finite(x_traj, steps * 6) || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
-    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
-    ur5_arm_evaluate(q0, x_traj, p, r, d);
-    e_ref = ur5_fp_norm(r, 6);
-    if (!isfinite(e_ref)) {
+    for (j = 0; j < 6; ++j) {
+        q[j] = q0[j];
+    }
+    ur5_arm_kinematics(q, p, &st);
+    if (!ur5_fp_finite(st.pos, 6)) {
         return UR5_FP_BAD_INPUT;
+    }
+    /* divergence scale: the larger of the error at q0 and the largest jump between targets */
+    {
+        ur5_real r[6];
+        ur5_real d[6];
+        ur5_arm_direction(&st, x_traj, r, d);
+        e_ref = ur5_fp_norm(r, 6);
     }
     for (k = 1; k < steps; ++k) {
         ur5_real jump[6];
@@ -378,16 +453,10 @@ int ur5_arm_track_report(size_t steps, const ur5_real *x_traj, const ur5_real q0
             e_ref = size;
         }
     }
-    limit = ur5_fp_limit(e_ref);
-    for (j = 0; j < 6; ++j) {
-        q[j] = q0[j];
-    }
+    /* step k starts from step k-1's result, whose kinematics st still holds */
     for (k = 0; k < steps; ++k) {
-        const ur5_real *x = x_traj + k * 6;
         ur5_fp_report rep;
-        int status;
-        ur5_arm_evaluate(q, x, p, r, d);
-        status = ur5_arm_iterate(x, q, p, cfg, limit, d, ur5_fp_norm(r, 6), &rep);
+        const int status = ur5_arm_iterate(x_traj + k * 6, q, p, cfg, ur5_fp_limit(e_ref), &st, &rep);
         for (j = 0; j < 6; ++j) {
             q_traj[k * 6 + j] = q[j];
         }
