@@ -4,10 +4,13 @@ CasADi's generated C, and batched throughput from Python.
 Part 1 (C, ns per call): generates examples/paper_arm.yaml into a temporary folder, then for each
 compiler and optimisation level builds, in one run and with the same flags, the generated
 ``paper_arm_kinematics.c``, ``benchmarks/handwritten/paper_arm_handwritten.c`` (eqs. 2-3 by
-hand) and ``paper_arm_casadi.c`` (CasADi's ``Function.generate``), each in its own unit, linked
-with ``benchmarks/handwritten/bench_harness.c``. It reports the minimum and median ns per call over
-repeated sweeps over 65536 random configurations, and the ratios generated/hand-written and
-generated/CasADi. The implementations' results are compared as well.
+hand), ``paper_arm_casadi.c`` (CasADi's ``Function.generate`` of the same functions) and CasADi's
+C of the tool position with its Jacobian by CasADi's own AD (how a CasADi user would derive it),
+each in its own translation unit, linked with ``benchmarks/handwritten/bench_harness.c``. It
+reports ns per call over repeated sweeps of 65536 random configurations (min: the fastest
+repetition of each chunk of 1024, summed, robust against other load; median: of whole sweeps),
+the ratios of the generated C to the others, the time of the six sin/cos calls alone (a floor all
+of them share) and what each spends beyond it; and checks that all results agree to 1e-12.
 
 Part 2 (Python, configurations per second, 1e6 configurations in one batch): the generated NumPy
 module, a hand-written vectorised NumPy version, the C backend through ``load(OUT, "c")`` (one C
@@ -34,23 +37,41 @@ import casadi
 import numpy as np
 
 import fpik_codegen
+from fpik_codegen.backends.casadi_backend import function_outputs, symbolic_inputs
 from fpik_codegen.loader import load_arm
 from fpik_codegen.output import write_output
-from fpik_codegen.pipeline import generate
+from fpik_codegen.pipeline import arm_context, generate
 
 ROOT = Path(__file__).resolve().parent.parent
 HANDWRITTEN = ROOT / "benchmarks" / "handwritten"
-SOURCES = {
-    "paper_arm_kinematics.c": "generated",
-    "paper_arm_handwritten.c": "hand-written",
-    "paper_arm_casadi.c": "CasADi",
-}
+SOURCES = ("paper_arm_kinematics.c", "paper_arm_handwritten.c", "paper_arm_casadi.c")
+AD = "paper_arm_casadi_ad"
+
+
+def write_casadi_ad(out: Path) -> None:
+    """CasADi C of the tool position and its Jacobian by CasADi's AD (``casadi.jacobian``), the
+    way a CasADi user would derive it, for comparison with the sympy-derived functions."""
+    context = arm_context(load_arm(ROOT / "examples" / "paper_arm.yaml"))
+    q, p, binding = symbolic_inputs(context)
+    (pos,) = function_outputs(
+        next(f for f in context.functions if f.name == "position_tool"), binding
+    )
+    function = casadi.Function(
+        f"{AD}_position_jacobian_tool",
+        [q, p],
+        [pos, casadi.densify(casadi.jacobian(pos, q))],
+        ["q", "p"],
+        ["pos", "jac"],
+    )
+    generator = casadi.CodeGenerator(AD, {"with_header": True, "prefix": AD})
+    generator.add(function)
+    generator.generate(str(out) + "/")
 
 
 def build_and_time(cc: str, opt: str, out: Path, work: Path, reps: int) -> dict[str, Any]:
     flags = ["-std=c99", opt]
     objects = []
-    for source in (*SOURCES, "bench_harness.c"):
+    for source in (*SOURCES, f"{AD}.c", "bench_harness.c"):
         folder = HANDWRITTEN if (HANDWRITTEN / source).is_file() else out
         obj = work / f"{Path(source).stem}-{cc}{opt}.o"
         subprocess.run(
@@ -148,26 +169,36 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(tmp) / "paper_arm"
         write_output(generate(load_arm(ROOT / "examples" / "paper_arm.yaml")), out)
         sweeps = f"{args.reps} sweeps over 65536 configurations"
-        print(f"\n## C, ns per call (min / median of {sweeps})\n")
-        print("| compiler | flags | generated | hand-written | CasADi C | gen/hand | gen/CasADi |")
-        print("|---|---|---|---|---|---|---|")
+        print(f"\n## C, ns per call (min / median, {sweeps}; see bench_harness.c)\n")
+        write_casadi_ad(out)
+        print(
+            "| compiler | flags | generated | hand-written | CasADi C | CasADi C (own AD) "
+            "| gen/hand | gen/CasADi | gen/CasADi AD | 3 x sin+cos alone "
+            "| beyond trig (min): gen / hand / CasADi / AD |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         for cc in args.cc:
             if shutil.which(cc) is None:
-                print(f"| {cc} | (not installed) | | | | | |")
+                print(f"| {cc} | (not installed) |" + " |" * 9)
                 continue
             version = subprocess.run([cc, "--version"], capture_output=True, text=True)
             for opt in args.opt:
                 r = build_and_time(cc, opt, out, Path(tmp), args.reps)
-                gen, hand, cas = (r[k] for k in ("generated", "handwritten", "casadi"))
-                print(
-                    f"| {version.stdout.splitlines()[0]} | -std=c99 {opt} "
-                    f"| {gen['min']:.1f} / {gen['median']:.1f} "
-                    f"| {hand['min']:.1f} / {hand['median']:.1f} "
-                    f"| {cas['min']:.1f} / {cas['median']:.1f} "
-                    f"| {gen['min'] / hand['min']:.3f} / {gen['median'] / hand['median']:.3f} "
-                    f"| {gen['min'] / cas['min']:.3f} / {gen['median'] / cas['median']:.3f} |"
+                gen, hand, cas, ad, trig = (
+                    r[k] for k in ("generated", "handwritten", "casadi", "casadi_ad", "trig_only")
                 )
-                if max(r["max_diff_handwritten"], r["max_diff_casadi"]) > 1e-12:
+                cells = [version.stdout.splitlines()[0], f"-std=c99 {opt}"]
+                cells += [f"{t['min']:.1f} / {t['median']:.1f}" for t in (gen, hand, cas, ad)]
+                cells += [
+                    f"{gen['min'] / t['min']:.3f} / {gen['median'] / t['median']:.3f}"
+                    for t in (hand, cas, ad)
+                ]
+                cells.append(f"{trig['min']:.1f}")
+                beyond = [t["min"] - trig["min"] for t in (gen, hand, cas, ad)]
+                cells.append(" / ".join(f"{b:.1f}" for b in beyond))
+                print("| " + " | ".join(cells) + " |")
+                diffs = ("max_diff_handwritten", "max_diff_casadi", "max_diff_casadi_ad")
+                if max(r[k] for k in diffs) > 1e-12:
                     print(f"  results differ: {r}", file=sys.stderr)
                     return 1
 
