@@ -107,6 +107,8 @@ class CPrinter(C99CodePrinter):
     def _print_Pow(self, expr: sympy.Pow, rational: bool = False) -> str:
         base, exponent = expr.args
         one = self.literal(1.0)
+        if exponent.is_Float and float(exponent) in (0.5, -0.5):  # constants folded to floats
+            exponent = sympy.S.Half if float(exponent) > 0 else -sympy.S.Half
         if exponent == sympy.S.Half:
             return f"sqrt{self.suffix}({self._print(base)})"
         if exponent == -sympy.S.Half:

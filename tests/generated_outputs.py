@@ -37,8 +37,54 @@ def float_output(name: str) -> Path:
 
 
 @cache
-def numpy_kinematics(name: str) -> fpik_codegen.Kinematics:
-    return fpik_codegen.load(GENERATED / name, backend="numpy")
+def numpy_kinematics(name: str, folder: Path | None = None) -> fpik_codegen.Kinematics:
+    """The NumPy backend of ``folder`` (default: the checked-in generated/<name>)."""
+    return fpik_codegen.load(folder or output_folder(name), backend="numpy")
+
+
+EDGE_ARM = """
+# Exercises what the example arms do not: modified DH with a prismatic joint whose offset and
+# link length are parameter expressions, sqrt, a rotated base, a tool rotation, a point on the
+# base frame (no joint moves it) and a parameter no function reads.
+name: edge_arm
+convention: modified
+parameters: {h: 0.4, kk: 2.0, unused: 3.0}
+base: {xyz: [0.1, -0.2, h], rpy: [0.1, 0.2, 0.3]}
+joints:
+  - {name: a1, type: revolute, d: sqrt(kk)/4, a: 0.1, alpha: pi/3, offset: 0.25}
+  - {name: s2, type: prismatic, theta: pi/7, a: h**2, alpha: -pi/2, offset: h/kk}
+  - {name: a3, type: revolute, d: 0, a: 0.3, alpha: 0}
+tool: {xyz: [0.01, 0.02, 0.03], rpy: [0, pi/2, 0]}
+points:
+  tool: {frame: tool}
+  base_pt: {frame: 0, offset: [0.1, 0.2, 0.3]}
+  mid: {frame: 1, offset: [0, 0, kk]}
+"""
+
+
+def arm_file(name: str) -> Path:
+    """The arm file of an example, or of EDGE_ARM (written on first use)."""
+    if name != "edge_arm":
+        return EXAMPLES_DIR / f"{name}.yaml"
+    path = _scratch() / "edge_arm.yaml"
+    if not path.is_file():
+        path.write_text(EDGE_ARM)
+    return path
+
+
+@cache
+def edge_output(precision: str = "double") -> Path:
+    """EDGE_ARM generated with ``precision`` (once per session)."""
+    out = _scratch() / f"edge_arm-{precision}"
+    assert (
+        fpik_gen([str(arm_file("edge_arm")), "-o", str(out), "-q", "--precision", precision]) == 0
+    )
+    return out
+
+
+def output_folder(name: str) -> Path:
+    """Where the double-precision output of an example (checked in) or EDGE_ARM is."""
+    return edge_output() if name == "edge_arm" else GENERATED / name
 
 
 def sample_configs(manifest: dict[str, Any], count: int, seed: int) -> np.ndarray:
@@ -65,9 +111,11 @@ def call(kin: fpik_codegen.Kinematics, function: str, q: np.ndarray, **kw: Any) 
     raise ValueError(function)
 
 
-def reference(manifest: dict[str, Any], q: np.ndarray) -> dict[str, np.ndarray]:
+def reference(
+    manifest: dict[str, Any], q: np.ndarray, folder: Path | None = None
+) -> dict[str, np.ndarray]:
     """``"<function>.<output>"`` -> (count, size) NumPy results, outputs flattened row-major."""
-    kin = numpy_kinematics(manifest["name"])
+    kin = numpy_kinematics(manifest["name"], folder)
     values: dict[str, np.ndarray] = {}
     for function, outputs in output_sizes(manifest).items():
         result = call(kin, function, q)

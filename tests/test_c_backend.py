@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from c_harness import have, output_sizes
 from conftest import EXAMPLE_NAMES, GENERATED
-from generated_outputs import call, float_output, numpy_kinematics, sample_configs
+from generated_outputs import call, float_output, numpy_kinematics, output_folder, sample_configs
 
 import fpik_codegen
 from fpik_codegen import cbuild
@@ -46,9 +46,9 @@ def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
         os.environ["FPIK_CACHE_DIR"] = before
 
 
-@pytest.fixture(scope="module", params=EXAMPLE_NAMES)
+@pytest.fixture(scope="module", params=[*EXAMPLE_NAMES, "edge_arm"])
 def arm(request: pytest.FixtureRequest, cache_dir: Path) -> tuple[str, fpik_codegen.Kinematics]:
-    return request.param, fpik_codegen.load(GENERATED / request.param, backend="c")
+    return request.param, fpik_codegen.load(output_folder(request.param), backend="c")
 
 
 def _manifest(folder: Path) -> dict:
@@ -61,7 +61,7 @@ def _as_tuple(value: object) -> tuple[np.ndarray, ...]:
 
 def test_every_function_equals_numpy_to_1e_12(arm: tuple[str, fpik_codegen.Kinematics]) -> None:
     name, kin = arm
-    manifest = _manifest(GENERATED / name)
+    manifest = _manifest(output_folder(name))
     q = sample_configs(manifest, 40, seed=11).reshape(4, 10, -1)
     for function in manifest["functions"]:
         got = _as_tuple(call(kin, function, q))
@@ -76,7 +76,7 @@ def test_parameters_override_the_defaults(arm: tuple[str, fpik_codegen.Kinematic
     if not kin.parameters:
         pytest.skip(f"{name} has no parameters")
     params = {p: 1.25 * v + 0.1 for p, v in kin.parameters.items()}
-    q = sample_configs(_manifest(GENERATED / name), 7, seed=2)
+    q = sample_configs(_manifest(output_folder(name)), 7, seed=2)
     for got, expected in zip(
         kin.position_jacobian(q, params=params),
         numpy_kinematics(name).position_jacobian(q, params=params),

@@ -17,8 +17,8 @@ import casadi
 import numpy as np
 import pytest
 from c_harness import have
-from conftest import EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED
-from generated_outputs import call, numpy_kinematics, sample_configs
+from conftest import EXAMPLE_NAMES, GENERATED
+from generated_outputs import arm_file, call, numpy_kinematics, output_folder, sample_configs
 
 import fpik_codegen
 from fpik_codegen import cbuild
@@ -26,18 +26,20 @@ from fpik_codegen.backends.casadi_backend import function_outputs, symbolic_inpu
 from fpik_codegen.loader import load_arm
 from fpik_codegen.pipeline import arm_context
 
+ARMS = [*EXAMPLE_NAMES, "edge_arm"]
+
 
 def _manifest(name: str) -> dict:
-    return json.loads((GENERATED / name / "manifest.json").read_text())
+    return json.loads((output_folder(name) / "manifest.json").read_text())
 
 
 def _as_tuple(value: object) -> tuple[np.ndarray, ...]:
     return value if isinstance(value, tuple) else (value,)  # type: ignore[return-value]
 
 
-@pytest.fixture(scope="module", params=EXAMPLE_NAMES)
+@pytest.fixture(scope="module", params=ARMS)
 def arm(request: pytest.FixtureRequest) -> tuple[str, fpik_codegen.Kinematics]:
-    return request.param, fpik_codegen.load(GENERATED / request.param, backend="casadi")
+    return request.param, fpik_codegen.load(output_folder(request.param), backend="casadi")
 
 
 def test_every_function_equals_numpy_to_1e_12(arm: tuple[str, fpik_codegen.Kinematics]) -> None:
@@ -59,7 +61,7 @@ def test_parameters_are_the_second_input_in_file_order(
     arm: tuple[str, fpik_codegen.Kinematics],
 ) -> None:
     name, kin = arm
-    functions = casadi.FileDeserializer(str(GENERATED / name / f"{name}.casadi")).unpack()
+    functions = casadi.FileDeserializer(str(output_folder(name) / f"{name}.casadi")).unpack()
     assert [f.name() for f in functions] == _manifest(name)["functions"]
     for f in functions:
         assert f.name_in() == ["q", "p"]
@@ -80,9 +82,9 @@ def test_parameters_are_the_second_input_in_file_order(
     )
 
 
-@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+@pytest.mark.parametrize("name", ARMS)
 def test_sympy_jacobians_equal_casadi_algorithmic_differentiation(name: str) -> None:
-    context = arm_context(load_arm(EXAMPLES_DIR / f"{name}.yaml"))
+    context = arm_context(load_arm(arm_file(name)))
     q, p, binding = symbolic_inputs(context)
     by_name = {f.name: f for f in context.functions}
     configs = sample_configs(_manifest(name), 10, seed=8)

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from c_harness import SANITIZE, STRICT, compile_c, harness_source, have, run_harness
 from conftest import EXAMPLE_NAMES, GENERATED
-from generated_outputs import float_output, reference, sample_configs
+from generated_outputs import edge_output, float_output, reference, sample_configs
 
 PRECISIONS = ("double", "float")
 COMPILERS = ("gcc", "clang")
@@ -29,13 +29,18 @@ LIBM = {"sin", "cos", "tan", "atan2", "sqrt", "pow"}
 FORBIDDEN = re.compile(r"malloc|calloc|realloc|free|printf|puts|fopen|fwrite|exit|abort|errno")
 
 
+ARMS = [*EXAMPLE_NAMES, "edge_arm"]
+
+
 @pytest.fixture(
     scope="module",
-    params=[(a, p) for a in EXAMPLE_NAMES for p in PRECISIONS],
-    ids=[f"{a}-{p}" for a in EXAMPLE_NAMES for p in PRECISIONS],
+    params=[(a, p) for a in ARMS for p in PRECISIONS],
+    ids=[f"{a}-{p}" for a in ARMS for p in PRECISIONS],
 )
-def folder(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
+def folder(request: pytest.FixtureRequest) -> Path:
     name, precision = request.param
+    if name == "edge_arm":
+        return edge_output(precision)
     if precision == "double":
         return GENERATED / name
     return float_output(name)
@@ -79,13 +84,17 @@ def test_sanitized_run_matches_numpy(folder: Path, compiler: str, tmp_path: Path
     assert result.returncode == 0, result.stderr
     configs = sample_configs(manifest, 24, seed=3)
     values = run_harness([str(tmp_path / "harness")], configs, tmp_path)
-    check_against_numpy(manifest, configs, values)
+    check_against_numpy(manifest, configs, values, folder)
 
 
-def check_against_numpy(manifest: dict, configs: np.ndarray, values: dict) -> None:
+def check_against_numpy(
+    manifest: dict, configs: np.ndarray, values: dict, folder: Path | None = None
+) -> None:
+    """``values`` from a harness run against NumPy (of ``folder`` for an arm not checked in)."""
     float_build = manifest["precision"] == "float"
     q = configs.astype(np.float32).astype(np.float64) if float_build else configs
-    expected = reference(manifest, q)
+    numpy_folder = folder if manifest["name"] not in EXAMPLE_NAMES else None
+    expected = reference(manifest, q, numpy_folder)
     assert set(values) == set(expected)
     for key, ref in expected.items():
         got = values[key]

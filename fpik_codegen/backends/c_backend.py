@@ -95,6 +95,8 @@ def _count(expr: sympy.Expr, ops: OpCount, absorbed: bool = False) -> None:
         return
     if expr.is_Pow:
         base, exponent = expr.args
+        if exponent.is_Float and float(exponent) in (0.5, -0.5):  # printed as sqrt
+            exponent = sympy.S.Half if float(exponent) > 0 else -sympy.S.Half
         if exponent == sympy.S.Half:
             ops.sqrt += 1
         elif exponent == -sympy.S.Half:
@@ -244,8 +246,7 @@ def _trig_first(
 def _body(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter) -> list[str]:
     spec = context.spec
     body: list[str] = []
-    if not f.joints_used:
-        body.append("(void)q;")
+    unused = [] if f.joints_used else ["(void)q;"]
     for i in f.joints_used:
         body.append(f"const {names.real} {spec.joints[i].name} = q[{i}];")
     trig, rest = _trig_first(context, f)
@@ -257,9 +258,10 @@ def _body(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter)
             for param in f.parameters_used:
                 body.append(f"const {names.real} {param} = params->{param};")
         else:
-            body.append("(void)p;")
+            unused.append("(void)p;")
     for symbol, expr in rest:
         body.append(f"const {names.real} {symbol.name} = {printer.doprint(expr)};")
+    body += unused  # after the declarations, so the body also reads as C90
     for out in f.outputs:
         for index, expr in enumerate(out.entries):
             body.append(f"{out.name}[{index}] = {printer.doprint(expr)};")

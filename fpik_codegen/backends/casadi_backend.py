@@ -71,7 +71,7 @@ def to_casadi(expr: sympy.Expr, symbols: Mapping[sympy.Symbol, Any]) -> Any:
     if expr.is_Pow:
         base, exponent = expr.args
         value = to_casadi(base, symbols)
-        if exponent == sympy.S.Half:
+        if exponent == sympy.S.Half or (exponent.is_Float and float(exponent) == 0.5):
             return casadi.sqrt(value)
         if exponent == -1:
             return 1.0 / value

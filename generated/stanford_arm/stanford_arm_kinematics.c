@@ -65,7 +65,6 @@ void stanford_arm_jacobian_tool(const stanford_arm_real q[6], const stanford_arm
     const stanford_arm_real x2 = sin(q5);
     const stanford_arm_real x8 = cos(q2);
     const stanford_arm_real x10 = sin(q2);
-    (void)p;
     const stanford_arm_real x3 = 0.263*x2;
     const stanford_arm_real x4 = x1*x3;
     const stanford_arm_real x5 = 0.1337 - x4;
@@ -79,6 +78,7 @@ void stanford_arm_jacobian_tool(const stanford_arm_real q[6], const stanford_arm
     const stanford_arm_real x18 = x13*x8 - x17*x7;
     const stanford_arm_real x19 = x3*x7;
     const stanford_arm_real x20 = 0.263*x11*x7*x8 - x17;
+    (void)p;
     jac[0] = -x16;
     jac[1] = -x18*x6;
     jac[2] = -x10*x6;
@@ -209,12 +209,12 @@ void stanford_arm_jacobian_wrist(const stanford_arm_real q[6], const stanford_ar
     const stanford_arm_real x1 = sin(q1);
     const stanford_arm_real x7 = cos(q2);
     const stanford_arm_real x2 = sin(q2);
-    (void)p;
     const stanford_arm_real x3 = x1*x2;
     const stanford_arm_real x4 = -d3*x3 - 0.1337*x0;
     const stanford_arm_real x5 = x0*x2;
     const stanford_arm_real x6 = d3*x5 - 0.1337*x1;
     const stanford_arm_real x8 = d3*x7;
+    (void)p;
     jac[0] = -x6;
     jac[1] = -x1*x8;
     jac[2] = -x3;
@@ -382,7 +382,6 @@ void stanford_arm_geometric_jacobian(const stanford_arm_real q[6], const stanfor
     const stanford_arm_real x11 = sin(q2);
     const stanford_arm_real x13 = cos(q5);
     const stanford_arm_real x10 = sin(q5);
-    (void)p;
     const stanford_arm_real x3 = x1*x2;
     const stanford_arm_real x7 = x5*x6;
     const stanford_arm_real x8 = -x3 - x4*x7;
@@ -411,6 +410,7 @@ void stanford_arm_geometric_jacobian(const stanford_arm_real q[6], const stanfor
     const stanford_arm_real x38 = -x12;
     const stanford_arm_real x39 = 0.263*x13*x4 - x36;
     const stanford_arm_real x40 = 0.263*x18 - x20;
+    (void)p;
     J[0] = -x30;
     J[1] = -x37*x5;
     J[2] = x38;
