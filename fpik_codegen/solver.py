@@ -23,7 +23,7 @@ The loop of one solve (one target x, start q, budget ``max_iter``, tolerance ``t
         if err <= tol:        status CONVERGED, stop
         if k == max_iter:     status MAX_ITER, stop
         q' = q + dq(q);  r', err' = residual at q'
-        if q' or f(q') has a non-finite entry, or not (err' <= limit):
+        if q' or f(q') has a non-finite entry (err' is then NaN or inf), or err' > limit:
                               status DIVERGED, stop (q, err stay those of the last accepted iterate)
         q, r, err = q', r', err';  k = k + 1          (k counts accepted iterations)
 
@@ -196,11 +196,12 @@ class GainCheck:
     ok: bool
 
 
-def _variant(value: SolverVariant | str) -> SolverVariant:
+def _variant(value: SolverVariant | str | Enum) -> SolverVariant:
     if isinstance(value, SolverVariant):
         return value
+    name = value.value if isinstance(value, Enum) else value  # e.g. spec.Variant.TRANSPOSED
     for member in SolverVariant:
-        if value == member.value:
+        if name == member.value:
             return member
     names = ", ".join(repr(m.value) for m in SolverVariant)
     raise ValueError(f"unknown variant {value!r}, expected one of {names}")
@@ -280,7 +281,7 @@ class FixedPointSolver:
         self,
         kin: KinematicsLike,
         points: Sequence[str] = ("tool",),
-        variant: SolverVariant | str = "transposed",
+        variant: SolverVariant | str | Enum = "transposed",
         deform: Deformation | Callable[..., object] | None = None,
         A: float = -1.0,  # noqa: N803
         weights: Sequence[float] | None = None,
@@ -406,7 +407,7 @@ class FixedPointSolver:
         None for the error at the start q.
 
         Returns q (B, n), err (B,), accepted iterations (B,) and status codes (B,). A NaN or
-        infinite position makes err' NaN or inf, which fails ``err' <= limit``.
+        infinite position makes err' NaN or inf, which is caught as non-finite.
         """
         size = len(q)
         q = q.copy()
@@ -436,7 +437,7 @@ class FixedPointSolver:
             q_eval = q_new if all_finite else np.where(finite[:, None], q_new, qa)
             r_new = self.task_position(q_eval) - xa
             err_new: FloatArray = np.sqrt((r_new * r_new).sum(-1))
-            good: BoolArray = err_new <= la
+            good: BoolArray = np.isfinite(err_new) & (err_new <= la)
             if not all_finite:
                 good &= finite
             done: BoolArray = err_new <= tol

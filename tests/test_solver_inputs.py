@@ -270,3 +270,26 @@ def test_check_gain_is_only_for_the_fixed_point_variants() -> None:
 def test_deformation_and_repr_are_visible() -> None:
     text = repr(FixedPointSolver(ARM, deform=linear(D=0.2)))
     assert "linear(D=0.2)" in text and "transposed" in text
+
+
+def test_infinite_position_is_diverged_even_without_a_divergence_limit() -> None:
+    class InfBeyondOne(NaNOutside):
+        def position(self, q: Any, point: str) -> Any:
+            q = np.asarray(q)
+            return np.where(np.abs(q) <= 1.0, q, np.inf)
+
+        def jacobian(self, q: Any, point: str) -> Any:
+            return np.broadcast_to(np.eye(3), np.shape(q)[:-1] + (3, 3)).copy()
+
+    solver = FixedPointSolver(InfBeyondOne(), A=-10.0, divergence_ratio=math.inf)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GainWarning)
+        result = solver.solve(np.array([0.9, 0.0, 0.0]), np.zeros(3), tol=1e-9, max_iter=100)
+    assert result.status is Status.DIVERGED
+    assert np.array_equal(result.q, np.zeros(3)) and result.error == pytest.approx(0.9)
+
+
+def test_variant_accepts_the_arm_files_variant_enum() -> None:
+    from fpik_codegen.spec import Variant
+
+    assert FixedPointSolver(ARM, variant=Variant.TRANSPOSED).variant.value == "transposed"
