@@ -45,25 +45,55 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from enum import Enum
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from .deform import Deformation, deformation, linear
+from .diagnostics import GainCheck, GainWarning, gain_checks, gain_message
+from .results import (
+    CONVERGED_CODE,
+    DIVERGED_CODE,
+    MAX_ITER_CODE,
+    STATUS_CODES,
+    BatchSolveResult,
+    BoolArray,
+    FloatArray,
+    IntArray,
+    Predictor,
+    SolveResult,
+    Status,
+    TrackResult,
+)
 from .steps import SolverVariant, step
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
-BoolArray = NDArray[np.bool_]
+__all__ = [
+    "DIVERGENCE_FLOOR",
+    "DIVERGENCE_RATIO",
+    "PAPER_DEFORM",
+    "BatchSolveResult",
+    "FixedPointSolver",
+    "GainCheck",
+    "GainWarning",
+    "KinematicsLike",
+    "Predictor",
+    "SolveResult",
+    "SolverVariant",
+    "Status",
+    "TrackResult",
+]
 
+#: Default divergence limit, in units of the reference error e_ref (module docstring).
 DIVERGENCE_RATIO = 100.0
 #: Lower bound on the divergence reference scale e_ref [m], so that a start at the target does not
 #: make every rounding error count as divergence.
 DIVERGENCE_FLOOR = 1e-9
+#: Default DLS damping lambda [m].
 DEFAULT_DAMPING = 0.05
+#: The paper's F (Table 1: D = 0.3), the default deformation.
+PAPER_DEFORM = linear(D=0.3)
 
 
 @runtime_checkable
@@ -77,123 +107,6 @@ class KinematicsLike(Protocol):
     def position(self, q: Any, point: str) -> Any: ...
 
     def jacobian(self, q: Any, point: str) -> Any: ...
-
-
-class Status(Enum):
-    CONVERGED = "converged"  # error <= tol
-    MAX_ITER = "max_iter"  # iteration budget used up, error > tol, nothing diverged
-    DIVERGED = "diverged"  # non-finite iterate or error past the divergence limit
-
-
-class Predictor(Enum):
-    """Warm start of track step k: NONE from q[k-1]; LINEAR from 2 q[k-1] - q[k-2] (k >= 2)."""
-
-    NONE = "none"
-    LINEAR = "linear"
-
-
-_CODES = (Status.CONVERGED, Status.MAX_ITER, Status.DIVERGED)
-_CONVERGED, _MAX_ITER, _DIVERGED = 0, 1, 2
-
-
-class GainWarning(UserWarning):
-    """The effective gain -A F'(xi*) is outside the local convergence bound at the start q."""
-
-
-@dataclass(frozen=True)
-class SolveResult:
-    """One solve. ``q`` (n,) [rad]; ``error`` = ||f(q) - x|| [m]; ``converged`` = error <= tol."""
-
-    q: FloatArray
-    converged: bool
-    iterations: int
-    error: float
-    status: Status
-
-
-@dataclass(frozen=True)
-class BatchSolveResult:
-    """B independent solves: ``q`` (B, n); ``converged``, ``iterations``, ``error`` (B,)."""
-
-    q: FloatArray
-    converged: BoolArray
-    iterations: IntArray
-    error: FloatArray
-    status: tuple[Status, ...]
-
-    def __len__(self) -> int:
-        return len(self.status)
-
-    def __getitem__(self, index: int) -> SolveResult:
-        return SolveResult(
-            self.q[index].copy(),
-            bool(self.converged[index]),
-            int(self.iterations[index]),
-            float(self.error[index]),
-            self.status[index],
-        )
-
-    @property
-    def all_converged(self) -> bool:
-        return bool(np.all(self.converged))
-
-
-@dataclass(frozen=True)
-class TrackResult:
-    """A tracked trajectory of N steps: ``q`` (N, n) [rad], ``error`` (N,) [m] after each step,
-    ``iterations`` (N,), ``converged`` (N,) (error <= tol), ``status`` (N,), and the divergence
-    limit [m] that was used. Summary properties: max/RMS error, iteration count, divergence."""
-
-    q: FloatArray
-    error: FloatArray
-    iterations: IntArray
-    converged: BoolArray
-    status: tuple[Status, ...]
-    divergence_limit: float
-
-    @property
-    def max_error(self) -> float:
-        return float(np.max(self.error))
-
-    @property
-    def rms_error(self) -> float:
-        return float(np.sqrt(np.mean(self.error**2)))
-
-    @property
-    def total_iterations(self) -> int:
-        return int(np.sum(self.iterations))
-
-    @property
-    def all_converged(self) -> bool:
-        return bool(np.all(self.converged))
-
-    @property
-    def diverged(self) -> bool:
-        return Status.DIVERGED in self.status
-
-    @property
-    def first_divergence(self) -> int | None:
-        """Index of the first DIVERGED step, or None."""
-        return self.status.index(Status.DIVERGED) if self.diverged else None
-
-
-@dataclass(frozen=True)
-class GainCheck:
-    """Local stability of a fixed-point variant at one q.
-
-    ``gain`` = -A F'(xi*); ``gain_limit``: converges locally iff 0 < gain < gain_limit (transposed:
-    2 / sigma_max^2 [rad^2/m^2]; plain: min over eigenvalues lambda of J_w of 2 Re(lambda) /
-    |lambda|^2); ``a_limit`` = gain_limit / |F'(xi*)|, the bound on |A| (4 / sigma_max^2 for the
-    linear F); ``contraction``: spectral radius of the linearised iteration matrix (I - gain J_w^T
-    J_w or I - gain J_w); ``sigma_max`` of J_w [m/rad].
-    """
-
-    gain: float
-    gain_limit: float
-    a_limit: float
-    sigma_max: float
-    contraction: float
-    ok: bool
 
 
 def _variant(value: SolverVariant | str | Enum) -> SolverVariant:
@@ -282,7 +195,7 @@ class FixedPointSolver:
         kin: KinematicsLike,
         points: Sequence[str] = ("tool",),
         variant: SolverVariant | str | Enum = "transposed",
-        deform: Deformation | Callable[..., object] | None = None,
+        deform: Deformation | Callable[..., object] = PAPER_DEFORM,
         A: float = -1.0,  # noqa: N803
         weights: Sequence[float] | None = None,
         *,
@@ -309,7 +222,7 @@ class FixedPointSolver:
                     f"unknown point {point!r} (the kinematics has: {', '.join(known)})"
                 )
         self.variant = _variant(variant)
-        self.deform = linear(0.3) if deform is None else deformation(deform)
+        self.deform = deformation(deform)
         self.A = _number(A, "A")
         if self.A == 0.0:
             raise ValueError("A must be non-zero (A = 0 makes every fixed-point step zero)")
@@ -416,10 +329,10 @@ class FixedPointSolver:
         if not np.all(np.isfinite(err)):
             raise ValueError("kin.position returned non-finite values at the start q")
         limit = self._limit(err if e_ref is None else e_ref)
-        status = np.full(size, _MAX_ITER, dtype=np.int64)
+        status = np.full(size, MAX_ITER_CODE, dtype=np.int64)
         iterations = np.zeros(size, dtype=np.int64)
         active = err > tol
-        status[~active] = _CONVERGED
+        status[~active] = CONVERGED_CODE
         rows = np.flatnonzero(active)
         for _ in range(max_iter):
             if rows.size == 0:
@@ -446,14 +359,14 @@ class FixedPointSolver:
                 iterations += 1
                 if not done.any():
                     continue
-                status[done] = _CONVERGED
+                status[done] = CONVERGED_CODE
                 rows = np.flatnonzero(~done)
                 continue
             keep = rows[good]
             q[keep], r[keep], err[keep] = q_new[good], r_new[good], err_new[good]
             iterations[keep] += 1
-            status[rows[~good]] = _DIVERGED
-            status[rows[good & done]] = _CONVERGED
+            status[rows[~good]] = DIVERGED_CODE
+            status[rows[good & done]] = CONVERGED_CODE
             rows = rows[good & ~done]
         return q, err, iterations, status
 
@@ -498,8 +411,8 @@ class FixedPointSolver:
         max_iter = _count(max_iter, "max_iter", 0)
         self._warn_gain(q)
         q, err, iterations, codes = self._iterate(x, q, tol, max_iter, None)
-        status = tuple(_CODES[c] for c in codes)
-        return BatchSolveResult(q, codes == _CONVERGED, iterations, err, status)
+        status = tuple(STATUS_CODES[c] for c in codes)
+        return BatchSolveResult(q, codes == CONVERGED_CODE, iterations, err, status)
 
     def track(
         self,
@@ -542,9 +455,9 @@ class FixedPointSolver:
             q_k, err_k, it_k, code_k = self._iterate(x[k : k + 1], start, tol, budget, reference)
             q_out[k], err_out[k], it_out[k], codes[k] = q_k[0], err_k[0], it_k[0], code_k[0]
             q_prev = q_k
-        status = tuple(_CODES[c] for c in codes)
+        status = tuple(STATUS_CODES[c] for c in codes)
         limit = float(self._limit(reference)[0])
-        return TrackResult(q_out, err_out, it_out, codes == _CONVERGED, status, limit)
+        return TrackResult(q_out, err_out, it_out, codes == CONVERGED_CODE, status, limit)
 
     # -- diagnostics -------------------------------------------------------------------------------
     def check_gain(self, q: ArrayLike, warn: bool = False) -> GainCheck:
@@ -557,55 +470,16 @@ class FixedPointSolver:
         q = self._joints(q, "q")
         check = self._gain_checks(q[None])[0]
         if warn and not check.ok:
-            warnings.warn(_gain_message(check, self.variant), GainWarning, stacklevel=2)
+            warnings.warn(gain_message(check, self.variant), GainWarning, stacklevel=2)
         return check
 
     def _gain_checks(self, q: FloatArray) -> list[GainCheck]:
-        gain = self.effective_gain
-        jac = self._weighted_jacobian(q)
-        sigma = np.linalg.svd(jac, compute_uv=False)
-        sigma_max = sigma[:, 0]
-        checks = []
-        for b in range(len(q)):
-            if self.variant is SolverVariant.TRANSPOSED:
-                curvatures = sigma[b] ** 2
-                limit = 2.0 / float(curvatures[0]) if curvatures[0] > 0 else math.inf
-                ok = 0.0 < gain < limit
-                contraction = float(np.max(np.abs(1.0 - gain * curvatures)))
-            else:
-                lam = np.linalg.eigvals(jac[b])
-                size = np.abs(lam)
-                live = size > 1e-12 * max(float(sigma_max[b]), 1e-300)
-                bounds = 2.0 * lam.real[live] / size[live] ** 2
-                limit = float(np.min(bounds, initial=math.inf))
-                limit = max(limit, 0.0)
-                ok = 0.0 < gain < limit
-                contraction = float(np.max(np.abs(1.0 - gain * lam)))
-            a_limit = limit / abs(self.deform.slope)
-            checks.append(GainCheck(gain, limit, a_limit, float(sigma_max[b]), contraction, ok))
-        return checks
+        jacobian_w = self._weighted_jacobian(q)
+        return gain_checks(jacobian_w, self.effective_gain, self.deform.slope, self.variant)
 
     def _warn_gain(self, q: FloatArray) -> None:
         if not self.variant.is_fixed_point:
             return
         failing = [c for c in self._gain_checks(q) if not c.ok]
         if failing:
-            warnings.warn(_gain_message(failing[0], self.variant), GainWarning, stacklevel=3)
-
-
-def _gain_message(check: GainCheck, variant: SolverVariant) -> str:
-    if check.gain_limit == 0.0:
-        return (
-            f"{variant.value} variant may not converge at the start q: an eigenvalue of the task "
-            f"Jacobian has a real part <= 0, so no gain -A F'(xi*) > 0 contracts (effective gain "
-            f"{check.gain:g}, contraction {check.contraction:g})"
-        )
-    if variant is SolverVariant.TRANSPOSED:
-        bound = "2 / sigma_max^2 of the weighted task Jacobian"
-    else:
-        bound = "min 2 Re(lambda)/|lambda|^2 over the eigenvalues of the task Jacobian"
-    return (
-        f"{variant.value} variant may not converge at the start q: effective gain -A F'(xi*) = "
-        f"{check.gain:g} is not in (0, {check.gain_limit:g}) ({bound}; |A| < {check.a_limit:g} "
-        f"for this F; sigma_max = {check.sigma_max:g} m/rad, contraction {check.contraction:g})"
-    )
+            warnings.warn(gain_message(failing[0], self.variant), GainWarning, stacklevel=3)
