@@ -1,8 +1,9 @@
 """The CasADi backend of :func:`fpik_codegen.load`: the serialized functions of ``<name>.casadi``.
 
-A batch of m configurations is evaluated in one call of ``Function.map(m)`` (cached per function
-and batch size); CasADi's column-major, horizontally concatenated results are reshaped to the
-same (..., rows, cols) arrays the NumPy backend returns.
+A batch is evaluated by ``Function.map`` over chunks of up to ``CHUNK`` configurations (building
+a map for a million configurations would take seconds; mapped functions are cached per function
+and chunk size). CasADi's column-major, horizontally concatenated results are reshaped to the same
+(..., rows, cols) arrays the NumPy backend returns.
 """
 
 from __future__ import annotations
@@ -18,7 +19,9 @@ import numpy as np
 from .backends.casadi_backend import serialized_file
 from .errors import GeneratedOutputError
 
-#: how many mapped functions (function, batch size) to keep
+#: configurations per call of a mapped function
+CHUNK = 8192
+#: how many mapped functions (function, chunk size) to keep
 MAP_CACHE_SIZE = 16
 
 
@@ -55,18 +58,18 @@ class CasadiBackend:
         count = flat.shape[0]
         p = np.array([params[name] for name in self.parameter_names], dtype=np.float64)
         shapes = [(f.size1_out(i), f.size2_out(i)) for i in range(f.n_out())]
-        if count == 0:
-            raw = [np.empty((0, rows, cols)) for rows, cols in shapes]
-        else:
-            values = self._mapped(function, count)(flat.T, p)
+        raw = [np.empty((count, rows, cols)) for rows, cols in shapes]
+        for start in range(0, count, CHUNK):
+            size = min(CHUNK, count - start)
+            values = self._mapped(function, size)(flat[start : start + size].T, p)
             if not isinstance(values, (list, tuple)):
                 values = [values]
-            raw = [
-                np.asarray(v.full() if hasattr(v, "full") else v, dtype=np.float64)
-                .reshape(rows, count, cols)
-                .transpose(1, 0, 2)
-                for v, (rows, cols) in zip(values, shapes, strict=True)
-            ]
+            for out, v, (rows, cols) in zip(raw, values, shapes, strict=True):
+                out[start : start + size] = (
+                    np.asarray(v.full(), dtype=np.float64)
+                    .reshape(rows, size, cols)
+                    .transpose(1, 0, 2)
+                )
         results = tuple(
             r.reshape(batch + (rows,)) if cols == 1 else r.reshape(batch + (rows, cols))
             for r, (rows, cols) in zip(raw, shapes, strict=True)

@@ -21,7 +21,7 @@ from conftest import EXAMPLE_NAMES, GENERATED
 from generated_outputs import arm_file, call, numpy_kinematics, output_folder, sample_configs
 
 import fpik_codegen
-from fpik_codegen import cbuild
+from fpik_codegen import casadi_kinematics, cbuild
 from fpik_codegen.backends.casadi_backend import function_outputs, symbolic_inputs
 from fpik_codegen.loader import load_arm
 from fpik_codegen.pipeline import arm_context
@@ -151,3 +151,12 @@ def test_missing_casadi_file_is_a_clear_error(tmp_path: Path) -> None:
     (out / "manifest.json").write_bytes((GENERATED / "paper_arm" / "manifest.json").read_bytes())
     with pytest.raises(fpik_codegen.GeneratedOutputError, match=r"paper_arm\.casadi: missing"):
         fpik_codegen.load(out, backend="casadi")
+
+
+def test_batches_are_evaluated_in_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(casadi_kinematics, "CHUNK", 7)
+    kin = fpik_codegen.load(GENERATED / "ur5", backend="casadi")
+    q = sample_configs(_manifest("ur5"), 23, seed=3).reshape(23, 1, -1)  # 3 full chunks + 2
+    np.testing.assert_allclose(
+        kin.jacobian(q), numpy_kinematics("ur5").jacobian(q), rtol=0, atol=1e-12
+    )
