@@ -14,6 +14,9 @@
  *   elbow: on frame 2
  *
  * Matrices are row-major: entry (i, j) of a matrix with c columns is at index c*i + j.
+ * "Cost" counts the floating-point operations of a function after common-subexpression
+ * elimination: add includes subtractions, trig counts sin/cos calls (compilers fuse the sine and
+ * cosine of one angle into a single sincos).
  * Only <stddef.h> and <math.h>; no heap, no mutable static state, no I/O: every function is
  * reentrant and thread-safe. The caller owns all memory.
  */
