@@ -191,7 +191,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{'solver':<30}{'us/step':>11}{'vs ik_LM':>10}{'max err [mm]':>14}{'RMS [mm]':>11}  note"
     )
     for r in rows:
-        ratio = f"{r.seconds_per_step / reference.seconds_per_step:.2f}x" if reference else "-"
+        ratio = f"{r.seconds_per_step / reference.seconds_per_step:.3g}x" if reference else "-"
         print(
             f"{r.label:<30}{r.seconds_per_step * 1e6:>11.1f}{ratio:>10}"
             f"{r.max_error * 1e3:>14.4g}{r.rms_error * 1e3:>11.4g}  {r.note}"
