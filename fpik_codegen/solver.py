@@ -245,8 +245,11 @@ class FixedPointSolver:
         self.damping = _number(damping, "damping")
         if self.damping <= 0.0:
             raise ValueError(f"damping must be > 0 (DLS lambda, m), got {damping!r}")
-        ratio = math.inf if divergence_ratio == math.inf else divergence_ratio
-        self.divergence_ratio = ratio if ratio == math.inf else _number(ratio, "divergence_ratio")
+        self.divergence_ratio = (
+            math.inf
+            if divergence_ratio == math.inf
+            else _number(divergence_ratio, "divergence_ratio")
+        )
         if not self.divergence_ratio > 1.0:
             raise ValueError(
                 f"divergence_ratio must be > 1 (or math.inf: detect only non-finite iterates), "
