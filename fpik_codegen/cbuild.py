@@ -108,7 +108,13 @@ def build_shared_library(
     library = folder / f"lib{name}{library_suffix()}"
     if library.is_file():
         return library
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CompileError(
+            f"cannot create the build cache {folder} ({exc.strerror}); set FPIK_CACHE_DIR to a "
+            "writable folder"
+        ) from None
     with tempfile.TemporaryDirectory(prefix="build-", dir=folder) as tmp:
         work = Path(tmp)
         for file_name, content in sources.items():
