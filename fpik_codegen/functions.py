@@ -38,22 +38,40 @@ class CseFunction:
     point: str | None = None
 
 
-def fold_constants(expr: sympy.Expr) -> sympy.Expr:
-    """Replace every non-integer numeric subexpression (``cos(3/10)``, ``pi/2``) by a Float."""
+def fold_constants(
+    expr: sympy.Expr, memo: dict[sympy.Expr, sympy.Expr] | None = None
+) -> sympy.Expr:
+    """Replace every non-integer numeric subexpression (``cos(3/10)``, ``pi/2``) by a Float.
+
+    ``memo`` caches results by subexpression: the nested kinematics share subtrees heavily, and
+    walking the expression as a tree instead of a DAG takes exponential time.
+    """
+    memo = {} if memo is None else memo
+    cached = memo.get(expr)
+    if cached is not None:
+        return cached
     if expr.is_Integer or expr.is_Symbol:
-        return expr
-    if expr.is_number:
-        return sympy.Float(float(sympy.N(expr, 30)), 17)
-    if not expr.args:
-        return expr
-    return expr.func(*(fold_constants(a) for a in expr.args))
+        result = expr
+    elif expr.is_Atom:  # Rational, Float, pi, E, ...
+        result = sympy.Float(float(sympy.N(expr, 30)), 17) if expr.is_number else expr
+    else:
+        args = [fold_constants(a, memo) for a in expr.args]
+        if all(a.is_Number for a in args):  # numeric subexpression: evaluate it exactly
+            result = sympy.Float(float(sympy.N(expr, 30)), 17)
+            if expr.is_Integer:
+                result = expr
+        else:
+            result = expr.func(*args)
+    memo[expr] = result
+    return result
 
 
 def cse_outputs(
     outputs: tuple[Output, ...],
 ) -> tuple[tuple[tuple[sympy.Symbol, sympy.Expr], ...], tuple[Output, ...]]:
     """Run CSE over all entries of all outputs together, so they share subexpressions."""
-    flat = [fold_constants(e) for out in outputs for e in out.entries]
+    memo: dict[sympy.Expr, sympy.Expr] = {}
+    flat = [fold_constants(e, memo) for out in outputs for e in out.entries]
     temporaries, reduced = sympy.cse(flat, symbols=sympy.numbered_symbols("x"), order="canonical")
     rebuilt = []
     position = 0

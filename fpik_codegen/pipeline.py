@@ -69,19 +69,31 @@ def arm_context(spec: ArmSpec) -> ArmContext:
     return ArmContext(spec, spec.sha256(), model, arm_functions(model))
 
 
-def generate(spec: ArmSpec, options: Options | None = None) -> tuple[RenderedFile, ...]:
-    """Every file of the output folder, manifest last, as bytes."""
+def generate(
+    spec: ArmSpec, options: Options | None = None, backends: Sequence[str] | None = None
+) -> tuple[RenderedFile, ...]:
+    """Every file of the output folder, manifest last, as bytes.
+
+    ``backends`` restricts the output to some of :data:`BACKENDS` by name (default: all), e.g.
+    ``("numpy",)`` when only the NumPy module is wanted.
+    """
     options = options or Options()
+    known = [name for name, _ in BACKENDS]
+    wanted = known if backends is None else list(backends)
+    unknown = sorted(set(wanted) - set(known))
+    if unknown:
+        raise ValueError(f"unknown backends {unknown} (available: {', '.join(known)})")
     context = arm_context(spec)
     files: list[RenderedFile] = []
-    backends = []
+    used = []
     for name, backend in BACKENDS:
-        files.extend(backend(context, options))
-        backends.append(name)
+        if name in wanted:
+            files.extend(backend(context, options))
+            used.append(name)
     names = [f.name for f in files]
     if len(set(names)) != len(names):
         raise RuntimeError(f"backends produced duplicate file names: {names}")
-    files.append(_manifest(context, options, files, backends))
+    files.append(_manifest(context, options, files, used))
     return tuple(files)
 
 
