@@ -39,9 +39,22 @@ IDENTIFIER = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,63}$")
 LOWER_IDENTIFIER = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
 #: Names the generated Python and C code uses itself (CSE temporaries are x0, x1, ...).
 RESERVED_NAMES = frozenset(
-    {"np", "q", "p", "pos", "jac", "out", "T", "J", "count", "i", "k", "params", "shape", "pi"}
-    | {"sqrt", "sin", "cos", "sinf", "cosf", "sqrtf", "math", "self", "real", "size_t"}
+    {"np", "q", "p", "pos", "jac", "out", "T", "J", "count", "i", "j", "k", "params", "shape"}
+    | {"batch", "pi", "math", "self", "real", "size_t", "ptrdiff_t", "wchar_t", "NULL"}
+    | {"NAN", "INFINITY", "HUGE_VAL", "HUGE_VALF", "HUGE_VALL", "errno", "EDOM", "ERANGE"}
+    | {"EILSEQ", "offsetof", "isfinite", "isnan", "isinf", "isnormal", "fpclassify", "signbit"}
+    | {"math_errhandling", "MATH_ERRNO", "MATH_ERREXCEPT", "assert"}
 )
+#: <math.h> functions: a local of that name shadows them (and -Wshadow -Werror rejects it).
+_MATH_FUNCTIONS = (
+    "acos asin atan atan2 cos sin tan acosh asinh atanh cosh sinh tanh exp exp2 expm1 frexp "
+    "ilogb ldexp log log10 log1p log2 logb modf scalbn scalbln cbrt fabs hypot pow sqrt erf "
+    "erfc lgamma tgamma ceil floor nearbyint rint lrint llrint round lround llround trunc fmod "
+    "remainder remquo copysign nan nextafter nexttoward fdim fmax fmin fma isgreater "
+    "isgreaterequal isless islessequal islessgreater isunordered"
+).split()
+C_LIBRARY_NAMES = frozenset(name + suffix for name in _MATH_FUNCTIONS for suffix in ("", "f", "l"))
+C_MACRO_PREFIX = re.compile(r"^(M_|FP_|E[A-Z0-9])")
 TEMPORARY = re.compile(r"^x[0-9]+$")
 C_KEYWORDS = frozenset(
     "auto break case char const continue default do double else enum extern float for goto if "
@@ -146,7 +159,40 @@ def parse_arm(data: object) -> ArmSpec:
     tool = _transform(top.get("tool"), "tool", symbols)
     points = _points(top.get("points"), len(joints), symbols)
     solvers = _solvers(top.get("solvers"), points, len(joints))
+    _check_generated_names(points, solvers)
     return ArmSpec(name, convention, parameters, base, joints, tool, points, solvers)
+
+
+def _check_generated_names(points: Sequence[Point], solvers: Sequence[SolverSpec]) -> None:
+    """Two points (or a point and a solver) must not produce the same generated name, e.g.
+    points ``x`` and ``jacobian_x`` both give ``position_jacobian_x``."""
+    fixed = ("pose", "geometric_jacobian", "params", "params_default", "real", "fp_config")
+    fixed += ("fp_report", "fp_norm", "fp_finite", "fp_inputs_ok", "fp_set_report", "fp_limit")
+    taken = dict.fromkeys(fixed, "a name of the generated code")
+    produced: list[tuple[str, str]] = []
+    for point in points:
+        for kind in ("position", "jacobian", "position_jacobian"):
+            for suffix in ("", "_batch"):
+                produced.append((f"{kind}_{point.name}{suffix}", f"points.{point.name}"))
+    for solver in solvers:
+        for part in (
+            "solve",
+            "track",
+            "track_report",
+            "state",
+            "kinematics",
+            "direction",
+            "iterate",
+        ):
+            produced.append((f"{solver.name}_{part}", f"solvers.{solver.name}"))
+    for name, owner in produced:
+        other = taken.get(name)
+        if other is not None and other != owner:
+            raise SpecError(
+                owner,
+                f"generated function name '{name}' collides with {other}; rename one of them",
+            )
+        taken[name] = owner
 
 
 # -- helpers ---------------------------------------------------------------------------------------
@@ -216,6 +262,8 @@ def _identifier(value: object, path: str, pattern: re.Pattern[str], shape: str) 
         raise SpecError(path, f"name {name!r} is a Python or C keyword")
     if name in RESERVED_NAMES or TEMPORARY.match(name):
         raise SpecError(path, f"name {name!r} is reserved by the generated code")
+    if name in C_LIBRARY_NAMES or C_MACRO_PREFIX.match(name):
+        raise SpecError(path, f"name {name!r} is reserved by the C library (<math.h>, <stddef.h>)")
     return name
 
 

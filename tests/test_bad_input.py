@@ -109,6 +109,25 @@ CASES = [
         BASE.replace("name: q1", "name: x0"),
         "joints[0].name: name 'x0' is reserved",
     ),
+    ("reserved batch", BASE.replace("name: q1", "name: batch"), "name 'batch' is reserved"),
+    (
+        "C math function name",
+        BASE.replace("{L1: 1.5, L2: 0.8}", "{L1: 1.5, L2: 0.8, exp: 1.0}"),
+        "parameters.exp: name 'exp' is reserved by the C library",
+    ),
+    ("C macro name", BASE.replace("name: q1", "name: M_PI"), "name 'M_PI' is reserved by the C"),
+    ("C NULL", BASE.replace("name: q1", "name: 'NULL'"), "joints[0].name: name 'NULL' is reserved"),
+    (
+        "point names collide",
+        BASE + "points:\n  x: {frame: 2}\n  jacobian_x: {frame: 1}\n",
+        "points.jacobian_x: generated function name 'position_jacobian_x' collides with points.x",
+    ),
+    (
+        "solver and point names collide",
+        BASE + "points:\n  tool_solve: {frame: 2}\nsolvers:\n  position_tool: {points: [tool]}\n",
+        "solvers.position_tool: generated function name 'position_tool_solve' collides with "
+        "points.tool_solve",
+    ),
     (
         "keyword name",
         BASE.replace("name: q1", "name: for"),
