@@ -2,14 +2,19 @@
 
 ``<name>_kinematics.c`` is compiled once into a cached shared library (:mod:`.cbuild`); each call
 passes the whole batch to the generated ``<name>_<function>_batch`` loop, so there is one C call per
-batch and no Python loop per configuration. A float build (``fpik-gen --precision float``) takes
+batch and no Python loop per configuration. Batches of at least 2 x 32768 configurations are
+split into contiguous chunks, one C call per thread (ctypes releases the GIL), as many threads as
+cores available (``FPIK_THREADS`` overrides). A float build (``fpik-gen --precision float``) takes
 float32 inputs and its results are returned as float64 arrays like every other backend's.
 """
 
 from __future__ import annotations
 
 import ctypes
+import os
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -79,16 +84,60 @@ class CBackend:
         count = flat.shape[0]
         shapes = self._shapes[function]
         outputs = [np.empty((count, *shape), dtype=self.dtype) for shape in shapes]
-        args: list[Any] = [count, flat.ctypes.data]
+        params_arg: list[Any] = []
         if self._params_type is not None:
-            args.append(ctypes.byref(self._params_type(*(params[p] for p in self.parameter_names))))
-        args += [out.ctypes.data for out in outputs]
-        c_function(*args)
+            values = self._params_type(*(params[p] for p in self.parameter_names))
+            params_arg.append(ctypes.byref(values))
+        q_stride = self.n * flat.itemsize
+        out_strides = [out[0].nbytes if count else 0 for out in outputs]
+
+        def run(start: int, stop: int) -> None:
+            c_function(
+                stop - start,
+                flat.ctypes.data + start * q_stride,
+                *params_arg,
+                *(
+                    out.ctypes.data + start * stride
+                    for out, stride in zip(outputs, out_strides, strict=True)
+                ),
+            )
+
+        chunks = _chunks(count)
+        if len(chunks) == 1:
+            run(0, count)
+        else:  # ctypes releases the GIL: the chunks run on the cores at once
+            list(_executor().map(lambda bounds: run(*bounds), chunks))
         results = tuple(
             out.reshape(batch + shape).astype(np.float64, copy=False)
             for out, shape in zip(outputs, shapes, strict=True)
         )
         return results if len(results) > 1 else results[0]
+
+
+#: Batches of at least this many configurations per thread are split across threads.
+PARALLEL_MIN = 1 << 15
+
+
+def _threads() -> int:
+    env = os.environ.get("FPIK_THREADS", "").strip()
+    if env.isdigit() and int(env) > 0:
+        return int(env)
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def _chunks(count: int) -> list[tuple[int, int]]:
+    """Contiguous ranges covering 0..count, one per thread, each >= PARALLEL_MIN (or just one)."""
+    parts = max(1, min(_threads(), count // PARALLEL_MIN))
+    bounds = [count * i // parts for i in range(parts + 1)]
+    return list(zip(bounds[:-1], bounds[1:], strict=True))
+
+
+@cache
+def _executor() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="fpik-c")
 
 
 def c_backend(folder: Path, manifest: Mapping[str, Any]) -> CBackend:

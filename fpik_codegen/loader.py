@@ -166,8 +166,8 @@ def parse_arm(data: object) -> ArmSpec:
 def _check_generated_names(points: Sequence[Point], solvers: Sequence[SolverSpec]) -> None:
     """Two points (or a point and a solver) must not produce the same generated name, e.g.
     points ``x`` and ``jacobian_x`` both give ``position_jacobian_x``."""
-    fixed = ("pose", "geometric_jacobian", "params", "params_default", "real", "fp_config")
-    fixed += ("fp_report", "fp_norm", "fp_finite", "fp_inputs_ok", "fp_set_report", "fp_limit")
+    fixed = ["pose", "geometric_jacobian", "params", "params_default", "real", "fp_config"]
+    fixed += ["fp_report", "fp_norm", "fp_finite", "fp_inputs_ok", "fp_set_report", "fp_limit"]
     taken = dict.fromkeys(fixed, "a name of the generated code")
     produced: list[tuple[str, str]] = []
     for point in points:
