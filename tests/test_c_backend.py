@@ -255,3 +255,23 @@ def test_paper_arm_operation_counts() -> None:
     counts = {f.name: str(operation_count(f)) for f in context.functions}
     assert counts["position_tool"] == "10 mul, 5 add, 6 trig"
     assert counts["position_jacobian_tool"] == "14 mul, 6 add, 4 neg, 6 trig"
+
+
+def test_large_batches_split_across_threads_give_the_same_numbers(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A batch of 3 x 32768 + 5 configurations runs as several C calls on threads; every chunk's
+    offsets must be right, so the result equals the NumPy module everywhere."""
+    from fpik_codegen import c_kinematics
+
+    monkeypatch.setenv("FPIK_THREADS", "3")
+    count = 3 * c_kinematics.PARALLEL_MIN + 5
+    assert len(c_kinematics._chunks(count)) == 3
+    q = np.random.default_rng(7).uniform(-np.pi, np.pi, size=(count, 3))
+    c = fpik_codegen.load(GENERATED / "paper_arm", backend="c")
+    reference = fpik_codegen.load(GENERATED / "paper_arm")
+    pos, jac = c.position_jacobian(q, "elbow")
+    ref_pos, ref_jac = reference.position_jacobian(q, "elbow")
+    np.testing.assert_allclose(pos, ref_pos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(jac, ref_jac, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(c.pose(q), reference.pose(q), rtol=0, atol=1e-12)
