@@ -17,7 +17,11 @@ Errors are ||f(q) - x|| of the tool [m] for every row, so the extended variant i
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -171,6 +175,43 @@ def parse(argv: Sequence[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+def c_floor(arm_dir: Path) -> None:
+    """Time the C tracker per step against its arithmetic floor, 10 generated
+    position_jacobian_tool calls, in one C program (benchmarks/c/bench_tracker.c, gcc -O2, each
+    part its own translation unit); prints the ratios."""
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None or not (arm_dir / "paper_arm_solver.c").is_file():
+        print("C floor comparison skipped: needs gcc and the paper arm's generated solver")
+        return
+    harness = Path(__file__).resolve().parent / "c" / "bench_tracker.c"
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "bench_tracker"
+        sources = [arm_dir / "paper_arm_kinematics.c", arm_dir / "paper_arm_solver.c", harness]
+        objects = []
+        for source in sources:
+            obj = Path(tmp) / (source.stem + ".o")
+            flags = ["-std=c99", "-O2", f"-I{arm_dir}"]
+            subprocess.run([compiler, *flags, "-c", str(source), "-o", str(obj)], check=True)
+            objects.append(str(obj))
+        subprocess.run([compiler, *objects, "-o", str(exe), "-lm"], check=True)
+        out = subprocess.run([str(exe), "30"], capture_output=True, text=True, check=True)
+    t = json.loads(out.stdout)
+    floor = 10 * t["position_jacobian_tool_ns"]
+    floor_ext = 10 * (t["position_jacobian_tool_ns"] + t["position_jacobian_elbow_ns"])
+    print()
+    print("C tracker vs its arithmetic floor (gcc -O2, ns, min of 30 runs of the 10 s scan):")
+    print(f"  position_jacobian_tool: {t['position_jacobian_tool_ns']:.1f} ns/call (independent)")
+    print(f"  10 dependent position_jacobian_tool calls: {t['chain_10_tool_ns']:.0f} ns")
+    print(
+        f"  tool tracker: {t['tool_step_ns']:.0f} ns/step = {t['tool_step_ns'] / floor:.2f}x "
+        f"10 calls, {t['tool_step_ns'] / t['chain_10_tool_ns']:.2f}x the dependent chain"
+    )
+    print(
+        f"  extended tracker: {t['extended_step_ns']:.0f} ns/step = "
+        f"{t['extended_step_ns'] / floor_ext:.2f}x 10 x (tool + elbow) calls"
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse(argv)
     if not (args.arm_dir / "manifest.json").is_file():
@@ -184,6 +225,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = python_rows(kin, q_nominal, args.iterations, args.repeat)
     if not args.no_c:
         rows += c_rows(args.arm_dir, kin, q_nominal, args.iterations, args.repeat)
+        c_floor(args.arm_dir)
     rows += rtb_rows(kin, q_nominal, args.repeat)
     reference = next((r for r in rows if r.label.startswith("roboticstoolbox")), None)
     print()

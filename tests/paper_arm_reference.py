@@ -88,6 +88,13 @@ class PaperArm:
         return jac
 
 
+def eq2_printed_z(q: ArrayLike, L1: float = L1, L2: float = L2) -> FloatArray:  # noqa: N803
+    """The z row of eq. 2 exactly as printed, ``-s22 L2 - s2 L2 + L1`` (s22 read as sin(q2 + q2)):
+    the misprint, kept to show that it is inconsistent with eq. 3."""
+    q2 = np.asarray(q, dtype=np.float64)[..., 1]
+    return -np.sin(q2 + q2) * L2 - np.sin(q2) * L2 + L1
+
+
 def scan_joints(rate: float = 1000.0, duration: float = 10.0) -> tuple[FloatArray, FloatArray]:
     """The nominal "scan" of PAPER-NOTES.md: times t (N,) [s] and joints q (N, 3) [rad].
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import EXAMPLES_DIR, GENERATED
+from paper_arm_reference import scan_joints
 
 import fpik_codegen
 from fpik_codegen.cbuild import find_compiler
@@ -26,16 +27,9 @@ RATE = 1000.0
 
 
 def scan(t0: float, t1: float) -> np.ndarray:
-    """The paper's scan through singularities (PAPER-NOTES): nominal joints at 1 kHz."""
-    t = np.arange(round(t0 * RATE), round(t1 * RATE)) / RATE
-    return np.stack(
-        [
-            0.9 * np.sin(2 * np.pi * 0.1 * t),
-            0.3 + 0.4 * np.sin(2 * np.pi * 0.15 * t),
-            0.8 * np.sin(2 * np.pi * 0.25 * t),
-        ],
-        axis=-1,
-    )
+    """The paper's scan through singularities (PAPER-NOTES) at 1 kHz, samples t0 <= t < t1."""
+    _, q = scan_joints(RATE, t1)
+    return q[round(t0 * RATE) : round(t1 * RATE)]
 
 
 @pytest.fixture(scope="module")

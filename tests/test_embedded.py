@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import EXAMPLES_DIR, GENERATED
+from paper_arm_reference import scan_joints
 
 import fpik_codegen
 
@@ -84,15 +85,7 @@ def test_float_solver_on_32bit_arm_under_qemu_matches_double_host(tmp_path: Path
     assert run.returncode == 0, run.stderr
     assert "status 1" in run.stdout  # MAX_ITER: tol 0 with a fixed budget, nothing diverged
     kin = fpik_codegen.load(GENERATED / "paper_arm")
-    t = np.arange(STEPS) / 1000.0
-    q_nominal = np.stack(
-        [
-            0.9 * np.sin(2 * np.pi * 0.1 * t),
-            0.3 + 0.4 * np.sin(2 * np.pi * 0.15 * t),
-            0.8 * np.sin(2 * np.pi * 0.25 * t),
-        ],
-        axis=-1,
-    )
+    _, q_nominal = scan_joints(1000.0, (STEPS - 1) / 1000.0)
     for solver, points in (("tool", ("tool",)), ("extended", ("tool", "elbow"))):
         q_float, err_float = parse(run.stdout, solver)
         assert q_float.shape == (STEPS, 3)

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import GENERATED
-from paper_equations import elbow, eq2_corrected, eq2_printed_z, eq3
+from paper_arm_reference import PaperArm, eq2_printed_z
 
 import fpik_codegen
 
 RNG = np.random.default_rng(20261214)
 CONFIGS = RNG.uniform(-np.pi, np.pi, size=(200, 3))
+HAND = PaperArm()  # eqs. 2 (z row corrected) and 3, typed in by hand
 
 
 @pytest.fixture(scope="module")
@@ -19,17 +20,17 @@ def kin() -> fpik_codegen.Kinematics:
 
 
 def test_forward_map_equals_eq2_with_corrected_z_row(kin: fpik_codegen.Kinematics) -> None:
-    expected = np.array([eq2_corrected(q) for q in CONFIGS])
+    expected = HAND.position(CONFIGS)
     np.testing.assert_allclose(kin.position(CONFIGS), expected, rtol=0, atol=1e-14)
 
 
 def test_jacobian_equals_eq3_entry_by_entry(kin: fpik_codegen.Kinematics) -> None:
-    expected = np.array([eq3(q) for q in CONFIGS])
+    expected = HAND.jacobian(CONFIGS)
     np.testing.assert_allclose(kin.jacobian(CONFIGS), expected, rtol=0, atol=1e-14)
 
 
 def test_elbow_is_the_end_point_of_the_second_link(kin: fpik_codegen.Kinematics) -> None:
-    expected = np.array([elbow(q) for q in CONFIGS])
+    expected = HAND.position(CONFIGS, "elbow")
     np.testing.assert_allclose(kin.position(CONFIGS, "elbow"), expected, rtol=0, atol=1e-14)
 
 
@@ -40,9 +41,9 @@ def test_printed_z_row_of_eq2_is_inconsistent_with_eq3() -> None:
     h = 1e-6
     printed = [(eq2_printed_z(q + h * e) - eq2_printed_z(q - h * e)) / (2 * h) for e in np.eye(3)]
     corrected = [
-        (eq2_corrected(q + h * e)[2] - eq2_corrected(q - h * e)[2]) / (2 * h) for e in np.eye(3)
+        (HAND.position(q + h * e)[2] - HAND.position(q - h * e)[2]) / (2 * h) for e in np.eye(3)
     ]
-    row = eq3(q)[2]
+    row = HAND.jacobian(q)[2]
     np.testing.assert_allclose(corrected, row, atol=1e-8)
     assert np.max(np.abs(np.array(printed) - row)) > 0.1
     # The printed row does not even depend on q3, while eq. 3 says dz/dq3 = -L3 c23 != 0.
@@ -51,9 +52,10 @@ def test_printed_z_row_of_eq2_is_inconsistent_with_eq3() -> None:
 
 def test_parameters_are_runtime_inputs(kin: fpik_codegen.Kinematics) -> None:
     params = {"L1": 1.0, "L2": 0.6, "L3": 0.4}
-    expected = np.array([eq2_corrected(q, 1.0, 0.6, 0.4) for q in CONFIGS[:20]])
+    other = PaperArm(1.0, 0.6, 0.4)
+    expected = other.position(CONFIGS[:20])
     np.testing.assert_allclose(kin.position(CONFIGS[:20], params=params), expected, atol=1e-14)
-    jac = np.array([eq3(q, 0.6, 0.4) for q in CONFIGS[:20]])
+    jac = other.jacobian(CONFIGS[:20])
     np.testing.assert_allclose(kin.jacobian(CONFIGS[:20], params=params), jac, atol=1e-14)
 
 
