@@ -25,6 +25,7 @@ from .kinematics import read_manifest
 from .solver import DIVERGENCE_FLOOR, DIVERGENCE_RATIO, SolveResult, Status, TrackResult
 
 _STATUS = {0: Status.CONVERGED, 1: Status.MAX_ITER, 2: Status.DIVERGED}
+_STATUS_BY_CODE = (Status.CONVERGED, Status.MAX_ITER, Status.DIVERGED)
 _BAD_INPUT = 3
 
 
@@ -97,6 +98,11 @@ class CTracker:
             _fields_ = [("iterations", ctypes.c_int), ("error", real), ("status", ctypes.c_int)]
 
         self._config, self._report = Config, Report
+        self._report_dtype = np.dtype(
+            [("iterations", np.int32), ("error", self._dtype), ("status", np.int32)], align=True
+        )
+        if self._report_dtype.itemsize != ctypes.sizeof(Report):
+            raise RuntimeError("report struct layout differs between numpy and ctypes")
         self._params: Any = None
         params_arg: list[Any] = []
         if self.parameters:
@@ -222,7 +228,7 @@ class CTracker:
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
         q_out = np.empty((steps, self.n_joints), dtype=self._dtype)
         err = np.empty(steps, dtype=self._dtype)
-        reports = (self._report * steps)()
+        reports = np.zeros(steps, dtype=self._report_dtype)  # the C struct's layout
         code = self._track(
             steps,
             xs.ctypes.data,
@@ -231,18 +237,20 @@ class CTracker:
             err.ctypes.data,
             *self._params_struct(params),
             ctypes.byref(cfg),
-            ctypes.addressof(reports),
+            reports.ctypes.data,
         )
         if code == _BAD_INPUT:
             raise ValueError("the C tracker rejected its input (non-finite kinematics at q0?)")
-        codes = [r.status for r in reports]
-        status = tuple(self._status(c) for c in codes)
-        its: NDArray[np.int64] = np.array([r.iterations for r in reports], dtype=np.int64)
+        codes = reports["status"]
+        if np.any(codes == _BAD_INPUT) or np.any((codes < 0) | (codes > _BAD_INPUT)):
+            raise ValueError("the C solver rejected its input as non-finite")
+        status = tuple(_STATUS_BY_CODE[c] for c in codes.tolist())
+        its: NDArray[np.int64] = reports["iterations"].astype(np.int64)
         return TrackResult(
             q_out.astype(np.float64),
             err.astype(np.float64),
             its,
-            np.array([s is Status.CONVERGED for s in status]),
+            codes == 0,
             status,
             self._divergence_limit(xs, q_start, self._params_struct(params)),
         )
