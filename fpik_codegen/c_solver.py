@@ -9,7 +9,6 @@ returns the same :class:`~fpik_codegen.solver.TrackResult` as the Python solver;
 from __future__ import annotations
 
 import ctypes
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from .backends.c_backend import header_file, source_file
 from .backends.c_solver_backend import solver_header, solver_source
 from .cbuild import build_shared_library
+from .checks import count, finite_array, finite_number
 from .errors import GeneratedOutputError
 from .kinematics import read_manifest
 from .solver import DIVERGENCE_FLOOR, DIVERGENCE_RATIO, SolveResult, Status, TrackResult
@@ -27,44 +27,6 @@ from .solver import DIVERGENCE_FLOOR, DIVERGENCE_RATIO, SolveResult, Status, Tra
 _STATUS = {0: Status.CONVERGED, 1: Status.MAX_ITER, 2: Status.DIVERGED}
 _STATUS_BY_CODE = (Status.CONVERGED, Status.MAX_ITER, Status.DIVERGED)
 _BAD_INPUT = 3
-
-
-def _finite_array(value: ArrayLike, name: str, shape: tuple[int | None, ...], meaning: str) -> Any:
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an array of numbers ({meaning})") from None
-    expected = (
-        "("
-        + ", ".join("N" if s is None else str(s) for s in shape)
-        + ("," if len(shape) == 1 else "")
-        + ")"
-    )
-    if array.ndim != len(shape) or any(
-        s is not None and s != a for s, a in zip(shape, array.shape, strict=True)
-    ):
-        raise ValueError(f"{name} must have shape {expected} ({meaning}), got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got non-finite entries")
-    return array
-
-
-def _finite_number(value: object, name: str) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return number
-
-
-def _count(value: object, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-        raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
-    if value > 2**31 - 1:
-        raise ValueError(f"{name} must fit a C int, got {value!r}")
-    return int(value)
 
 
 class CTracker:
@@ -156,14 +118,16 @@ class CTracker:
                 raise ValueError(
                     f"unknown parameter {key!r} for arm {self.arm!r} (known: {', '.join(values)})"
                 )
-            values[key] = _finite_number(value, f"parameter {key!r}")
+            values[key] = finite_number(value, f"parameter {key!r}")
         return [ctypes.byref(self._params(*(values[p] for p in self.parameters)))]
 
     def _cfg(self, A: float, D: float, tol: float, max_iter: int) -> Any:  # noqa: N803
-        tol = _finite_number(tol, "tol")
+        tol = finite_number(tol, "tol")
         if tol < 0.0:
             raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
-        return self._config(_finite_number(A, "A"), _finite_number(D, "D"), tol, max_iter)
+        if max_iter > 2**31 - 1:
+            raise ValueError(f"the iteration budget must fit a C int, got {max_iter}")
+        return self._config(finite_number(A, "A"), finite_number(D, "D"), tol, max_iter)
 
     def solve(
         self,
@@ -176,11 +140,11 @@ class CTracker:
         params: Mapping[str, float] | None = None,
     ) -> SolveResult:
         """Solve f(q) = x_target (dim,) [m] from q0 (n,) [rad] in one C call."""
-        x = _finite_array(
+        x = finite_array(
             x_target, "x_target", (self.dim,), f"stacked positions of {self.points}, m"
         )
-        q = _finite_array(q0, "q0", (self.n_joints,), "start joints").astype(self._dtype)
-        cfg = self._cfg(A, D, tol, _count(max_iter, "max_iter"))
+        q = finite_array(q0, "q0", (self.n_joints,), "start joints").astype(self._dtype)
+        cfg = self._cfg(A, D, tol, count(max_iter, "max_iter", 0))
         xs = np.ascontiguousarray(x, dtype=self._dtype)
         q = np.ascontiguousarray(q)
         report = self._report()
@@ -211,7 +175,7 @@ class CTracker:
         params: Mapping[str, float] | None = None,
     ) -> TrackResult:
         """Track x_traj (N, dim) [m] from q0 (n,) [rad]: the whole trajectory in one C call."""
-        x = _finite_array(
+        x = finite_array(
             x_traj,
             "x_traj",
             (None, self.dim),
@@ -221,8 +185,8 @@ class CTracker:
             raise ValueError(
                 f"x_traj must have at least one sample (shape (N, {self.dim}) with N >= 1)"
             )
-        q_start = _finite_array(q0, "q0", (self.n_joints,), "start joints")
-        cfg = self._cfg(A, D, tol, _count(iterations, "iterations"))
+        q_start = finite_array(q0, "q0", (self.n_joints,), "start joints")
+        cfg = self._cfg(A, D, tol, count(iterations, "iterations", 0))
         steps = len(x)
         xs = np.ascontiguousarray(x, dtype=self._dtype)
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)

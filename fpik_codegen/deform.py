@@ -27,6 +27,8 @@ from enum import Enum
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import finite_number
+
 FloatArray = NDArray[np.float64]
 #: A deformation function: maps an array of xi values elementwise to F(xi).
 DeformFunction = Callable[[FloatArray], FloatArray]
@@ -74,19 +76,9 @@ class Deformation:
         return f"{self.kind.value}({args})"
 
 
-def _finite(value: float, name: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return number
-
-
 def linear(D: float = 0.3) -> Deformation:  # noqa: N803
     """The paper's ``F(xi) = xi/2 + D`` (Table 1: D = 0.3); fixed point ``2 D``, slope 1/2."""
-    d = _finite(D, "D")
+    d = finite_number(D, "D")
 
     def function(xi: FloatArray) -> FloatArray:
         return xi * 0.5 + d
@@ -101,10 +93,10 @@ def saturating(max_step: float = 0.1, D: float = 0.3) -> Deformation:  # noqa: N
     no step of the solver is longer than ``max_step`` [rad] (plus rounding, ~1e-16) however large
     the error.
     """
-    s = _finite(max_step, "max_step")
+    s = finite_number(max_step, "max_step")
     if s <= 0.0:
         raise ValueError(f"max_step must be > 0 (the largest step length, rad), got {max_step!r}")
-    d = _finite(D, "D")
+    d = finite_number(D, "D")
 
     def function(xi: FloatArray) -> FloatArray:
         return d + s * np.tanh((xi - d) / (2.0 * s))
@@ -130,7 +122,7 @@ def find_fixed_point(F: DeformFunction, xi0: float = 0.0, max_iter: int = 10_000
 
     Raises ValueError if the iteration produces a non-finite value or does not settle.
     """
-    xi = _finite(xi0, "xi0")
+    xi = finite_number(xi0, "xi0")
     for _ in range(max_iter):
         with np.errstate(over="ignore", invalid="ignore"):
             nxt = float(F(np.array([xi]))[0])

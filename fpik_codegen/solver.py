@@ -51,6 +51,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .checks import count, finite_array, finite_number
 from .deform import Deformation, deformation, linear
 from .diagnostics import GainCheck, GainWarning, gain_checks, gain_message
 from .results import (
@@ -131,46 +132,6 @@ def _predictor(value: Predictor | str | None) -> Predictor:
     raise ValueError(f"unknown predictor {value!r}, expected None, 'none' or 'linear'")
 
 
-def _number(value: object, name: str) -> float:
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return number
-
-
-def _count(value: object, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def _array(value: ArrayLike, name: str, shape: tuple[int | None, ...], meaning: str) -> FloatArray:
-    """A finite float array of ``shape`` (None = any length), else ValueError naming it."""
-    try:
-        array = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"{name} must be an array of numbers, got {type(value).__name__}"
-        ) from None
-    wanted = (
-        "("
-        + ", ".join("N" if s is None else str(s) for s in shape)
-        + ("," if len(shape) == 1 else "")
-        + ")"
-    )
-    if array.ndim != len(shape) or any(
-        s is not None and a != s for a, s in zip(array.shape, shape, strict=True)
-    ):
-        raise ValueError(f"{name} must have shape {wanted} ({meaning}), got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        bad = np.argwhere(~np.isfinite(array))[0]
-        raise ValueError(f"{name} must be finite, got {array[tuple(bad)]} at index {tuple(bad)}")
-    return array
-
-
 class FixedPointSolver:
     """Inverse kinematics by eq. 1 of Faitli & Tar, or a baseline, over stacked task points.
 
@@ -223,7 +184,7 @@ class FixedPointSolver:
                 )
         self.variant = _variant(variant)
         self.deform = deformation(deform)
-        self.A = _number(A, "A")
+        self.A = finite_number(A, "A")
         if self.A == 0.0:
             raise ValueError("A must be non-zero (A = 0 makes every fixed-point step zero)")
         self.m = 3 * len(self.points)
@@ -237,18 +198,18 @@ class FixedPointSolver:
                     f"weights must have one entry per point ({len(self.points)}), "
                     f"got {len(weights)}"
                 )
-            self.weights = tuple(_number(w, "weights entry") for w in weights)
+            self.weights = tuple(finite_number(w, "weights entry") for w in weights)
             if any(w <= 0.0 for w in self.weights):
                 raise ValueError(f"weights must be > 0, got {self.weights}")
         self._row_weights = np.repeat(np.array(self.weights), 3)
         self._weighted = any(w != 1.0 for w in self.weights)
-        self.damping = _number(damping, "damping")
+        self.damping = finite_number(damping, "damping")
         if self.damping <= 0.0:
             raise ValueError(f"damping must be > 0 (DLS lambda, m), got {damping!r}")
         self.divergence_ratio = (
             math.inf
             if divergence_ratio == math.inf
-            else _number(divergence_ratio, "divergence_ratio")
+            else finite_number(divergence_ratio, "divergence_ratio")
         )
         if not self.divergence_ratio > 1.0:
             raise ValueError(
@@ -283,8 +244,8 @@ class FixedPointSolver:
         n = self.n if self.n is not None else (raw.shape[-1] if raw.ndim else 0)
         self._check_plain(n)
         if batch is not None and raw.ndim == 2:
-            return _array(q0, name, (batch, n), f"{batch} starts of {n} joints")
-        return _array(q0, name, (n,), f"{n} joint values, rad")
+            return finite_array(q0, name, (batch, n), f"{batch} starts of {n} joints")
+        return finite_array(q0, name, (n,), f"{n} joint values, rad")
 
     # -- kinematics of the stacked task ------------------------------------------------------------
     def task_position(self, q: ArrayLike) -> FloatArray:
@@ -393,7 +354,9 @@ class FixedPointSolver:
                 f"x_target must have shape ({self.m},); for a batch of targets (B, {self.m}) "
                 "use solve_batch()"
             )
-        x = _array(x_target, "x_target", (self.m,), f"3 coordinates per point of {self.points}, m")
+        x = finite_array(
+            x_target, "x_target", (self.m,), f"3 coordinates per point of {self.points}, m"
+        )
         batch = self.solve_batch(x[None], self._joints(q0, "q0"), tol, max_iter)
         return batch[0]
 
@@ -405,13 +368,15 @@ class FixedPointSolver:
         Each row runs the loop of the module docstring on its own (its own e_ref, stop and
         status); the arithmetic is vectorised over rows, never a Python loop over B.
         """
-        x = _array(x_targets, "x_targets", (None, self.m), f"B targets of {self.m} coordinates, m")
+        x = finite_array(
+            x_targets, "x_targets", (None, self.m), f"B targets of {self.m} coordinates, m"
+        )
         q = self._joints(q0, "q0", batch=len(x))
         q = np.broadcast_to(q, (len(x), q.shape[-1])).astype(np.float64)
-        tol = _number(tol, "tol")
+        tol = finite_number(tol, "tol")
         if tol < 0.0:
             raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
-        max_iter = _count(max_iter, "max_iter", 0)
+        max_iter = count(max_iter, "max_iter", 0)
         self._warn_gain(q)
         q, err, iterations, codes = self._iterate(x, q, tol, max_iter, None)
         status = tuple(STATUS_CODES[c] for c in codes)
@@ -432,12 +397,12 @@ class FixedPointSolver:
         once the error is <= tol [m]. The divergence reference is e_ref = max(error at q0,
         max_k ||x[k] - x[k-1]||) for the whole trajectory.
         """
-        x = _array(x_traj, "x_traj", (None, self.m), f"N samples of {self.m} coordinates, m")
+        x = finite_array(x_traj, "x_traj", (None, self.m), f"N samples of {self.m} coordinates, m")
         if len(x) == 0:
             raise ValueError("x_traj must have at least one sample (shape (N, m) with N >= 1)")
         q_prev = self._joints(q0, "q0")[None]
-        budget = _count(iterations, "iterations", 0)
-        tol = _number(tol, "tol")
+        budget = count(iterations, "iterations", 0)
+        tol = finite_number(tol, "tol")
         if tol < 0.0:
             raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
         mode = _predictor(predictor)
