@@ -126,15 +126,7 @@ def _manifest(
             for p in spec.points
         ],
         "parameters": {p.name: p.default for p in spec.parameters},
-        "solvers": [
-            {
-                "name": s.name,
-                "points": list(s.points),
-                "variant": s.variant.value,
-                "weights": list(s.weights) if s.weights else None,
-            }
-            for s in spec.solvers
-        ],
+        "solvers": [s.as_dict() for s in spec.solvers],
         "precision": options.precision.value,
         "backends": backends,
         "functions": [f.name for f in context.functions],

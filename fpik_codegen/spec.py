@@ -95,6 +95,15 @@ class SolverSpec:
     variant: Variant
     weights: tuple[float, ...] | None
 
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form (spec hash and manifest)."""
+        return {
+            "name": self.name,
+            "points": list(self.points),
+            "variant": self.variant.value,
+            "weights": list(self.weights) if self.weights else None,
+        }
+
 
 @dataclass(frozen=True)
 class ArmSpec:
@@ -149,15 +158,7 @@ class ArmSpec:
                 {"name": p.name, "frame": p.frame, "offset": [text(v) for v in p.offset]}
                 for p in self.points
             ],
-            "solvers": [
-                {
-                    "name": s.name,
-                    "points": list(s.points),
-                    "variant": s.variant.value,
-                    "weights": list(s.weights) if s.weights else None,
-                }
-                for s in self.solvers
-            ],
+            "solvers": [s.as_dict() for s in self.solvers],
         }
 
     def sha256(self) -> str:
