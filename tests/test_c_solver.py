@@ -187,3 +187,19 @@ def test_zero_error_start_takes_no_step(kin) -> None:
     result = fpik_codegen.load_solver(PAPER, "tool").solve(kin.position(q), q, tol=0.0)
     assert result.converged and result.iterations == 0
     np.testing.assert_array_equal(result.q, q)
+
+
+def test_seven_joint_arm_without_parameters_matches_python() -> None:
+    """Panda: 7 joints, modified DH, no parameter struct (no p argument), tool + elbow task."""
+    panda = fpik_codegen.load(GENERATED / "panda")
+    t = np.linspace(0.0, 0.5, 200)[:, None]
+    q_nominal = np.array([0.1, -0.3, 0.2, -1.8, 0.1, 1.6, 0.3]) + 0.3 * np.sin(2 * np.pi * t)
+    x = targets(panda, q_nominal, ("tool", "elbow"))
+    c = fpik_codegen.load_solver(GENERATED / "panda", "extended").track(x, q_nominal[0])
+    py = fpik_codegen.FixedPointSolver(panda, points=("tool", "elbow")).track(x, q_nominal[0])
+    assert np.max(np.abs(c.q - py.q)) < 1e-9
+    assert c.status == py.status
+    with pytest.raises(ValueError, match="has no parameters"):
+        fpik_codegen.load_solver(GENERATED / "panda", "tool").solve(
+            x[0, :3], q_nominal[0], params={"a": 1}
+        )
