@@ -248,6 +248,14 @@ def load_solver(out: str | Path, name: str) -> CTracker:
     if name not in solvers:
         known = ", ".join(solvers) or "none"
         raise ValueError(f"unknown solver {name!r} for arm {manifest['name']!r} (solvers: {known})")
+    sources, units = solver_sources(folder, manifest)
+    library = build_shared_library(f"{manifest['name']}_solver", sources, units)
+    return CTracker(library, manifest, solvers[name])
+
+
+def solver_sources(folder: Path, manifest: Mapping[str, Any]) -> tuple[dict[str, bytes], list[str]]:
+    """The kinematics and solver C of the arm in ``folder`` (name -> bytes) and the units to
+    compile."""
     arm = manifest["name"]
     sources: dict[str, bytes] = {}
     for file_name in (header_file(arm), source_file(arm), solver_header(arm), solver_source(arm)):
@@ -255,5 +263,4 @@ def load_solver(out: str | Path, name: str) -> CTracker:
         if not path.is_file():
             raise GeneratedOutputError(f"{path}: missing; regenerate with fpik-gen")
         sources[file_name] = path.read_bytes()
-    library = build_shared_library(f"{arm}_solver", sources, [source_file(arm), solver_source(arm)])
-    return CTracker(library, manifest, solvers[name])
+    return sources, [source_file(arm), solver_source(arm)]

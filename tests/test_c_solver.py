@@ -203,3 +203,28 @@ def test_seven_joint_arm_without_parameters_matches_python() -> None:
         fpik_codegen.load_solver(GENERATED / "panda", "tool").solve(
             x[0, :3], q_nominal[0], params={"a": 1}
         )
+
+
+def test_literal_f_build_reproduces_python_too(kin) -> None:
+    """Compiled with PAPER_ARM_FP_LITERAL_F the C evaluates F(A n + xi*) - xi* as written, like
+    the Python solver; the default uses the exact identity (A/2) d. Both reproduce Python."""
+    from fpik_codegen.c_solver import CTracker, solver_sources
+    from fpik_codegen.cbuild import SHARED_FLAGS, build_shared_library
+    from fpik_codegen.kinematics import read_manifest
+
+    manifest = read_manifest(PAPER)
+    sources, units = solver_sources(PAPER, manifest)
+    library = build_shared_library(
+        "paper_arm_solver_literal", sources, units, (*SHARED_FLAGS, "-DPAPER_ARM_FP_LITERAL_F")
+    )
+    solver = next(s for s in manifest["solvers"] if s["name"] == "tool")
+    literal = CTracker(library, manifest, solver)
+    q_nominal = scan(1.5, 2.6)
+    x = targets(kin, q_nominal, ("tool",))
+    py = fpik_codegen.FixedPointSolver(kin, points=("tool",)).track(x, q_nominal[0])
+    a = literal.track(x, q_nominal[0])
+    b = fpik_codegen.load_solver(PAPER, "tool").track(x, q_nominal[0])
+    assert np.max(np.abs(a.q - py.q)) < 1e-9
+    assert np.max(np.abs(b.q - py.q)) < 1e-9
+    # D only changes the literal form's rounding
+    assert np.max(np.abs(literal.track(x, q_nominal[0], D=5.0).q - a.q)) < 1e-9

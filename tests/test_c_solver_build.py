@@ -44,14 +44,19 @@ def test_solver_compiles_with_strict_warnings(generated, compiler: str, precisio
         folder = generated[(name, precision)]
         if not (folder / f"{name}_solver.c").exists():
             continue
-        for unit in (f"{name}_solver.c", f"{name}_kinematics.c"):
+        builds = [
+            (f"{name}_kinematics.c", ()),
+            (f"{name}_solver.c", ()),
+            (f"{name}_solver.c", (f"-D{name.upper()}_FP_LITERAL_F",)),
+        ]
+        for unit, defines in builds:
             result = subprocess.run(
-                [compiler, *STRICT, "-O2", "-c", str(folder / unit), "-o", os.devnull],
+                [compiler, *STRICT, *defines, "-O2", "-c", str(folder / unit), "-o", os.devnull],
                 capture_output=True,
                 text=True,
                 check=False,
             )
-            assert result.returncode == 0, f"{name} {unit}:\n{result.stderr}"
+            assert result.returncode == 0, f"{name} {unit} {defines}:\n{result.stderr}"
 
 
 @pytest.mark.parametrize("compiler", COMPILERS)

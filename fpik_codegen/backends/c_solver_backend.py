@@ -55,19 +55,18 @@ class CSolver:
 
 
 def _iteration_cost(context: ArmContext, dim: int, weighted: int, plain: bool, calls: str) -> str:
-    """Operation count of one iteration: the kinematics calls plus the solver's own arithmetic."""
+    """Operation count of one iteration: the kinematics calls plus the solver's own arithmetic
+    (the default (A/2) d step; the literal F adds a step norm, the length and a division)."""
     n = context.n
-    mul = dim + n + n  # error norm, step norm, update
-    add = (dim - 1) + (dim) + (n - 1) + n  # error norm, residual, step norm, update
-    mul += 2  # step length: A*n, *0.5
-    add += 3  # + xi*, + D, - xi*
-    div = 1  # scale = length / n
+    mul = dim + n  # error norm, step (A/2) d
+    add = (dim - 1) + dim + n  # error norm, residual, update
     if plain:
         mul += weighted * 3
     else:
         mul += weighted * (3 + 3 * n) + dim * n  # weights on e and J, then J_w^T e_w
-        add += dim * n
-    return f"{calls}; then {mul} mul, {add} add, {div} div, 2 sqrt"
+        add += dim * (n - 1) + (dim // 3 - 1) * n  # J^T e per point, summed over points
+    literal = f"{n + 2} mul, {n + 2} add, 1 sqrt, 1 div"
+    return f"{calls}; then {mul} mul, {add} add, 1 sqrt (literal F: {literal} more)"
 
 
 def c_solvers(context: ArmContext, printer: CPrinter) -> tuple[CSolver, ...]:

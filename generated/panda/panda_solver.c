@@ -89,13 +89,16 @@ static int panda_tool_iterate(const panda_real x[3], panda_real q[7], const pand
     panda_real q_new[7];
     panda_real d_new[7];
     panda_real err;
+#ifdef PANDA_FP_LITERAL_F
     const panda_real xi_star = 2.0 * cfg->D;
+#else
+    const panda_real half_a = cfg->A * 0.5;
+#endif
     int k = 0;
     int status;
     panda_tool_direction(st, x, r, d);
     err = panda_fp_norm(r, 3);
     for (;;) {
-        panda_real norm;
         panda_real err_new;
         if (err <= cfg->tol) {
             status = PANDA_FP_CONVERGED;
@@ -105,27 +108,41 @@ static int panda_tool_iterate(const panda_real x[3], panda_real q[7], const pand
             status = PANDA_FP_MAX_ITER;
             break;
         }
-        norm = panda_fp_norm(d, 7);
-        if (norm > 0.0) {
-            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
-            const panda_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
-            const panda_real scale = length / norm;
-            q_new[0] = q[0] + scale * d[0];
-            q_new[1] = q[1] + scale * d[1];
-            q_new[2] = q[2] + scale * d[2];
-            q_new[3] = q[3] + scale * d[3];
-            q_new[4] = q[4] + scale * d[4];
-            q_new[5] = q[5] + scale * d[5];
-            q_new[6] = q[6] + scale * d[6];
-        } else {
-            q_new[0] = q[0];
-            q_new[1] = q[1];
-            q_new[2] = q[2];
-            q_new[3] = q[3];
-            q_new[4] = q[4];
-            q_new[5] = q[5];
-            q_new[6] = q[6];
+#ifdef PANDA_FP_LITERAL_F
+        {
+            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
+            const panda_real norm = panda_fp_norm(d, 7);
+            if (norm > 0.0) {
+                const panda_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
+                const panda_real scale = length / norm;
+                q_new[0] = q[0] + scale * d[0];
+                q_new[1] = q[1] + scale * d[1];
+                q_new[2] = q[2] + scale * d[2];
+                q_new[3] = q[3] + scale * d[3];
+                q_new[4] = q[4] + scale * d[4];
+                q_new[5] = q[5] + scale * d[5];
+                q_new[6] = q[6] + scale * d[6];
+            } else {
+                q_new[0] = q[0];
+                q_new[1] = q[1];
+                q_new[2] = q[2];
+                q_new[3] = q[3];
+                q_new[4] = q[4];
+                q_new[5] = q[5];
+                q_new[6] = q[6];
+            }
         }
+#else
+        /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: the step is (A/2) d, zero
+         * when d = 0. No square root or division on the iteration's path, no cancellation. */
+        q_new[0] = q[0] + half_a * d[0];
+        q_new[1] = q[1] + half_a * d[1];
+        q_new[2] = q[2] + half_a * d[2];
+        q_new[3] = q[3] + half_a * d[3];
+        q_new[4] = q[4] + half_a * d[4];
+        q_new[5] = q[5] + half_a * d[5];
+        q_new[6] = q[6] + half_a * d[6];
+#endif
         if (!panda_fp_finite(q_new, 7)) {
             status = PANDA_FP_DIVERGED;
             break;
@@ -315,13 +332,16 @@ static int panda_extended_iterate(const panda_real x[6], panda_real q[7], const 
     panda_real q_new[7];
     panda_real d_new[7];
     panda_real err;
+#ifdef PANDA_FP_LITERAL_F
     const panda_real xi_star = 2.0 * cfg->D;
+#else
+    const panda_real half_a = cfg->A * 0.5;
+#endif
     int k = 0;
     int status;
     panda_extended_direction(st, x, r, d);
     err = panda_fp_norm(r, 6);
     for (;;) {
-        panda_real norm;
         panda_real err_new;
         if (err <= cfg->tol) {
             status = PANDA_FP_CONVERGED;
@@ -331,27 +351,41 @@ static int panda_extended_iterate(const panda_real x[6], panda_real q[7], const 
             status = PANDA_FP_MAX_ITER;
             break;
         }
-        norm = panda_fp_norm(d, 7);
-        if (norm > 0.0) {
-            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
-            const panda_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
-            const panda_real scale = length / norm;
-            q_new[0] = q[0] + scale * d[0];
-            q_new[1] = q[1] + scale * d[1];
-            q_new[2] = q[2] + scale * d[2];
-            q_new[3] = q[3] + scale * d[3];
-            q_new[4] = q[4] + scale * d[4];
-            q_new[5] = q[5] + scale * d[5];
-            q_new[6] = q[6] + scale * d[6];
-        } else {
-            q_new[0] = q[0];
-            q_new[1] = q[1];
-            q_new[2] = q[2];
-            q_new[3] = q[3];
-            q_new[4] = q[4];
-            q_new[5] = q[5];
-            q_new[6] = q[6];
+#ifdef PANDA_FP_LITERAL_F
+        {
+            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
+            const panda_real norm = panda_fp_norm(d, 7);
+            if (norm > 0.0) {
+                const panda_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
+                const panda_real scale = length / norm;
+                q_new[0] = q[0] + scale * d[0];
+                q_new[1] = q[1] + scale * d[1];
+                q_new[2] = q[2] + scale * d[2];
+                q_new[3] = q[3] + scale * d[3];
+                q_new[4] = q[4] + scale * d[4];
+                q_new[5] = q[5] + scale * d[5];
+                q_new[6] = q[6] + scale * d[6];
+            } else {
+                q_new[0] = q[0];
+                q_new[1] = q[1];
+                q_new[2] = q[2];
+                q_new[3] = q[3];
+                q_new[4] = q[4];
+                q_new[5] = q[5];
+                q_new[6] = q[6];
+            }
         }
+#else
+        /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: the step is (A/2) d, zero
+         * when d = 0. No square root or division on the iteration's path, no cancellation. */
+        q_new[0] = q[0] + half_a * d[0];
+        q_new[1] = q[1] + half_a * d[1];
+        q_new[2] = q[2] + half_a * d[2];
+        q_new[3] = q[3] + half_a * d[3];
+        q_new[4] = q[4] + half_a * d[4];
+        q_new[5] = q[5] + half_a * d[5];
+        q_new[6] = q[6] + half_a * d[6];
+#endif
         if (!panda_fp_finite(q_new, 7)) {
             status = PANDA_FP_DIVERGED;
             break;

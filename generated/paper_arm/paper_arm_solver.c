@@ -88,13 +88,16 @@ static int paper_arm_tool_iterate(const paper_arm_real x[3], paper_arm_real q[3]
     paper_arm_real q_new[3];
     paper_arm_real d_new[3];
     paper_arm_real err;
+#ifdef PAPER_ARM_FP_LITERAL_F
     const paper_arm_real xi_star = 2.0 * cfg->D;
+#else
+    const paper_arm_real half_a = cfg->A * 0.5;
+#endif
     int k = 0;
     int status;
     paper_arm_tool_direction(st, x, r, d);
     err = paper_arm_fp_norm(r, 3);
     for (;;) {
-        paper_arm_real norm;
         paper_arm_real err_new;
         if (err <= cfg->tol) {
             status = PAPER_ARM_FP_CONVERGED;
@@ -104,19 +107,29 @@ static int paper_arm_tool_iterate(const paper_arm_real x[3], paper_arm_real q[3]
             status = PAPER_ARM_FP_MAX_ITER;
             break;
         }
-        norm = paper_arm_fp_norm(d, 3);
-        if (norm > 0.0) {
-            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
-            const paper_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
-            const paper_arm_real scale = length / norm;
-            q_new[0] = q[0] + scale * d[0];
-            q_new[1] = q[1] + scale * d[1];
-            q_new[2] = q[2] + scale * d[2];
-        } else {
-            q_new[0] = q[0];
-            q_new[1] = q[1];
-            q_new[2] = q[2];
+#ifdef PAPER_ARM_FP_LITERAL_F
+        {
+            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
+            const paper_arm_real norm = paper_arm_fp_norm(d, 3);
+            if (norm > 0.0) {
+                const paper_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
+                const paper_arm_real scale = length / norm;
+                q_new[0] = q[0] + scale * d[0];
+                q_new[1] = q[1] + scale * d[1];
+                q_new[2] = q[2] + scale * d[2];
+            } else {
+                q_new[0] = q[0];
+                q_new[1] = q[1];
+                q_new[2] = q[2];
+            }
         }
+#else
+        /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: the step is (A/2) d, zero
+         * when d = 0. No square root or division on the iteration's path, no cancellation. */
+        q_new[0] = q[0] + half_a * d[0];
+        q_new[1] = q[1] + half_a * d[1];
+        q_new[2] = q[2] + half_a * d[2];
+#endif
         if (!paper_arm_fp_finite(q_new, 3)) {
             status = PAPER_ARM_FP_DIVERGED;
             break;
@@ -290,13 +303,16 @@ static int paper_arm_extended_iterate(const paper_arm_real x[6], paper_arm_real 
     paper_arm_real q_new[3];
     paper_arm_real d_new[3];
     paper_arm_real err;
+#ifdef PAPER_ARM_FP_LITERAL_F
     const paper_arm_real xi_star = 2.0 * cfg->D;
+#else
+    const paper_arm_real half_a = cfg->A * 0.5;
+#endif
     int k = 0;
     int status;
     paper_arm_extended_direction(st, x, r, d);
     err = paper_arm_fp_norm(r, 6);
     for (;;) {
-        paper_arm_real norm;
         paper_arm_real err_new;
         if (err <= cfg->tol) {
             status = PAPER_ARM_FP_CONVERGED;
@@ -306,19 +322,29 @@ static int paper_arm_extended_iterate(const paper_arm_real x[6], paper_arm_real 
             status = PAPER_ARM_FP_MAX_ITER;
             break;
         }
-        norm = paper_arm_fp_norm(d, 3);
-        if (norm > 0.0) {
-            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
-            const paper_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
-            const paper_arm_real scale = length / norm;
-            q_new[0] = q[0] + scale * d[0];
-            q_new[1] = q[1] + scale * d[1];
-            q_new[2] = q[2] + scale * d[2];
-        } else {
-            q_new[0] = q[0];
-            q_new[1] = q[1];
-            q_new[2] = q[2];
+#ifdef PAPER_ARM_FP_LITERAL_F
+        {
+            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
+            const paper_arm_real norm = paper_arm_fp_norm(d, 3);
+            if (norm > 0.0) {
+                const paper_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
+                const paper_arm_real scale = length / norm;
+                q_new[0] = q[0] + scale * d[0];
+                q_new[1] = q[1] + scale * d[1];
+                q_new[2] = q[2] + scale * d[2];
+            } else {
+                q_new[0] = q[0];
+                q_new[1] = q[1];
+                q_new[2] = q[2];
+            }
         }
+#else
+        /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: the step is (A/2) d, zero
+         * when d = 0. No square root or division on the iteration's path, no cancellation. */
+        q_new[0] = q[0] + half_a * d[0];
+        q_new[1] = q[1] + half_a * d[1];
+        q_new[2] = q[2] + half_a * d[2];
+#endif
         if (!paper_arm_fp_finite(q_new, 3)) {
             status = PAPER_ARM_FP_DIVERGED;
             break;

@@ -8,6 +8,10 @@
  *   d  = J_w^T e_w (transposed variant) or e_w (plain variant)
  *   q += [F(A ||d|| + xi*) - xi*] d / ||d||  with the paper's F(xi) = xi/2 + D, xi* = 2 D
  *        (no step when ||d|| = 0; nothing is inverted, nothing divides by zero)
+ * For this F, F(A n + xi*) - xi* = A n / 2 exactly, so the step is (A/2) d and D has no effect;
+ * the code uses that identity. Define PAPER_ARM_FP_LITERAL_F when compiling the solver
+ * source to evaluate F as written instead, rounding for rounding like the Python solver (one more
+ * square root and division per iteration).
  * Stop when ||f(q) - x|| <= tol [m] (CONVERGED) or after max_iter iterations (MAX_ITER).
  * DIVERGED: an iterate is not finite, or its error exceeds the divergence limit
  * 100 * max(e_ref, 1e-09 m), where e_ref is the error at the start (solve) or the
@@ -54,7 +58,7 @@ typedef struct {
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (14 mul, 6 add, 4 neg, 6 trig); then 20 mul, 22 add, 1 div, 2 sqrt.
+ * One iteration: position_jacobian_tool (14 mul, 6 add, 4 neg, 6 trig); then 15 mul, 14 add, 1 sqrt (literal F: 5 mul, 5 add, 1 sqrt, 1 div more).
  */
 #define PAPER_ARM_TOOL_DIM 3
 
@@ -79,7 +83,7 @@ int paper_arm_tool_track_report(size_t steps, const paper_arm_real *x_traj, cons
 /*
  * Solver 'extended': transposed variant, points tool (rows 0-2, weight 1), elbow (rows 3-5, weight 1).
  * Task dimension 6: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (14 mul, 6 add, 4 neg, 6 trig) + position_jacobian_elbow (6 mul, 1 add, 4 neg, 4 trig); then 32 mul, 37 add, 1 div, 2 sqrt.
+ * One iteration: position_jacobian_tool (14 mul, 6 add, 4 neg, 6 trig) + position_jacobian_elbow (6 mul, 1 add, 4 neg, 4 trig); then 27 mul, 29 add, 1 sqrt (literal F: 5 mul, 5 add, 1 sqrt, 1 div more).
  */
 #define PAPER_ARM_EXTENDED_DIM 6
 

@@ -91,13 +91,16 @@ static int stanford_arm_tool_iterate(const stanford_arm_real x[3], stanford_arm_
     stanford_arm_real q_new[6];
     stanford_arm_real d_new[6];
     stanford_arm_real err;
+#ifdef STANFORD_ARM_FP_LITERAL_F
     const stanford_arm_real xi_star = 2.0 * cfg->D;
+#else
+    const stanford_arm_real half_a = cfg->A * 0.5;
+#endif
     int k = 0;
     int status;
     stanford_arm_tool_direction(st, x, r, d);
     err = stanford_arm_fp_norm(r, 3);
     for (;;) {
-        stanford_arm_real norm;
         stanford_arm_real err_new;
         if (err <= cfg->tol) {
             status = STANFORD_ARM_FP_CONVERGED;
@@ -107,25 +110,38 @@ static int stanford_arm_tool_iterate(const stanford_arm_real x[3], stanford_arm_
             status = STANFORD_ARM_FP_MAX_ITER;
             break;
         }
-        norm = stanford_arm_fp_norm(d, 6);
-        if (norm > 0.0) {
-            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
-            const stanford_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
-            const stanford_arm_real scale = length / norm;
-            q_new[0] = q[0] + scale * d[0];
-            q_new[1] = q[1] + scale * d[1];
-            q_new[2] = q[2] + scale * d[2];
-            q_new[3] = q[3] + scale * d[3];
-            q_new[4] = q[4] + scale * d[4];
-            q_new[5] = q[5] + scale * d[5];
-        } else {
-            q_new[0] = q[0];
-            q_new[1] = q[1];
-            q_new[2] = q[2];
-            q_new[3] = q[3];
-            q_new[4] = q[4];
-            q_new[5] = q[5];
+#ifdef STANFORD_ARM_FP_LITERAL_F
+        {
+            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
+            const stanford_arm_real norm = stanford_arm_fp_norm(d, 6);
+            if (norm > 0.0) {
+                const stanford_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
+                const stanford_arm_real scale = length / norm;
+                q_new[0] = q[0] + scale * d[0];
+                q_new[1] = q[1] + scale * d[1];
+                q_new[2] = q[2] + scale * d[2];
+                q_new[3] = q[3] + scale * d[3];
+                q_new[4] = q[4] + scale * d[4];
+                q_new[5] = q[5] + scale * d[5];
+            } else {
+                q_new[0] = q[0];
+                q_new[1] = q[1];
+                q_new[2] = q[2];
+                q_new[3] = q[3];
+                q_new[4] = q[4];
+                q_new[5] = q[5];
+            }
         }
+#else
+        /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: the step is (A/2) d, zero
+         * when d = 0. No square root or division on the iteration's path, no cancellation. */
+        q_new[0] = q[0] + half_a * d[0];
+        q_new[1] = q[1] + half_a * d[1];
+        q_new[2] = q[2] + half_a * d[2];
+        q_new[3] = q[3] + half_a * d[3];
+        q_new[4] = q[4] + half_a * d[4];
+        q_new[5] = q[5] + half_a * d[5];
+#endif
         if (!stanford_arm_fp_finite(q_new, 6)) {
             status = STANFORD_ARM_FP_DIVERGED;
             break;

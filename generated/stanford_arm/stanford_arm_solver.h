@@ -8,6 +8,10 @@
  *   d  = J_w^T e_w (transposed variant) or e_w (plain variant)
  *   q += [F(A ||d|| + xi*) - xi*] d / ||d||  with the paper's F(xi) = xi/2 + D, xi* = 2 D
  *        (no step when ||d|| = 0; nothing is inverted, nothing divides by zero)
+ * For this F, F(A n + xi*) - xi* = A n / 2 exactly, so the step is (A/2) d and D has no effect;
+ * the code uses that identity. Define STANFORD_ARM_FP_LITERAL_F when compiling the solver
+ * source to evaluate F as written instead, rounding for rounding like the Python solver (one more
+ * square root and division per iteration).
  * Stop when ||f(q) - x|| <= tol [m] (CONVERGED) or after max_iter iterations (MAX_ITER).
  * DIVERGED: an iterate is not finite, or its error exceeds the divergence limit
  * 100 * max(e_ref, 1e-09 m), where e_ref is the error at the start (solve) or the
@@ -54,7 +58,7 @@ typedef struct {
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (39 mul, 14 add, 8 neg, 8 trig); then 35 mul, 37 add, 1 div, 2 sqrt.
+ * One iteration: position_jacobian_tool (39 mul, 14 add, 8 neg, 8 trig); then 27 mul, 26 add, 1 sqrt (literal F: 8 mul, 8 add, 1 sqrt, 1 div more).
  */
 #define STANFORD_ARM_TOOL_DIM 3
 

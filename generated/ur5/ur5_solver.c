@@ -91,13 +91,16 @@ static int ur5_tool_iterate(const ur5_real x[3], ur5_real q[6], const ur5_params
     ur5_real q_new[6];
     ur5_real d_new[6];
     ur5_real err;
+#ifdef UR5_FP_LITERAL_F
     const ur5_real xi_star = 2.0 * cfg->D;
+#else
+    const ur5_real half_a = cfg->A * 0.5;
+#endif
     int k = 0;
     int status;
     ur5_tool_direction(st, x, r, d);
     err = ur5_fp_norm(r, 3);
     for (;;) {
-        ur5_real norm;
         ur5_real err_new;
         if (err <= cfg->tol) {
             status = UR5_FP_CONVERGED;
@@ -107,25 +110,38 @@ static int ur5_tool_iterate(const ur5_real x[3], ur5_real q[6], const ur5_params
             status = UR5_FP_MAX_ITER;
             break;
         }
-        norm = ur5_fp_norm(d, 6);
-        if (norm > 0.0) {
-            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
-            const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
-            const ur5_real scale = length / norm;
-            q_new[0] = q[0] + scale * d[0];
-            q_new[1] = q[1] + scale * d[1];
-            q_new[2] = q[2] + scale * d[2];
-            q_new[3] = q[3] + scale * d[3];
-            q_new[4] = q[4] + scale * d[4];
-            q_new[5] = q[5] + scale * d[5];
-        } else {
-            q_new[0] = q[0];
-            q_new[1] = q[1];
-            q_new[2] = q[2];
-            q_new[3] = q[3];
-            q_new[4] = q[4];
-            q_new[5] = q[5];
+#ifdef UR5_FP_LITERAL_F
+        {
+            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
+            const ur5_real norm = ur5_fp_norm(d, 6);
+            if (norm > 0.0) {
+                const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
+                const ur5_real scale = length / norm;
+                q_new[0] = q[0] + scale * d[0];
+                q_new[1] = q[1] + scale * d[1];
+                q_new[2] = q[2] + scale * d[2];
+                q_new[3] = q[3] + scale * d[3];
+                q_new[4] = q[4] + scale * d[4];
+                q_new[5] = q[5] + scale * d[5];
+            } else {
+                q_new[0] = q[0];
+                q_new[1] = q[1];
+                q_new[2] = q[2];
+                q_new[3] = q[3];
+                q_new[4] = q[4];
+                q_new[5] = q[5];
+            }
         }
+#else
+        /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: the step is (A/2) d, zero
+         * when d = 0. No square root or division on the iteration's path, no cancellation. */
+        q_new[0] = q[0] + half_a * d[0];
+        q_new[1] = q[1] + half_a * d[1];
+        q_new[2] = q[2] + half_a * d[2];
+        q_new[3] = q[3] + half_a * d[3];
+        q_new[4] = q[4] + half_a * d[4];
+        q_new[5] = q[5] + half_a * d[5];
+#endif
         if (!ur5_fp_finite(q_new, 6)) {
             status = UR5_FP_DIVERGED;
             break;
@@ -311,13 +327,16 @@ static int ur5_arm_iterate(const ur5_real x[6], ur5_real q[6], const ur5_params 
     ur5_real q_new[6];
     ur5_real d_new[6];
     ur5_real err;
+#ifdef UR5_FP_LITERAL_F
     const ur5_real xi_star = 2.0 * cfg->D;
+#else
+    const ur5_real half_a = cfg->A * 0.5;
+#endif
     int k = 0;
     int status;
     ur5_arm_direction(st, x, r, d);
     err = ur5_fp_norm(r, 6);
     for (;;) {
-        ur5_real norm;
         ur5_real err_new;
         if (err <= cfg->tol) {
             status = UR5_FP_CONVERGED;
@@ -327,25 +346,38 @@ static int ur5_arm_iterate(const ur5_real x[6], ur5_real q[6], const ur5_params 
             status = UR5_FP_MAX_ITER;
             break;
         }
-        norm = ur5_fp_norm(d, 6);
-        if (norm > 0.0) {
-            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D */
-            const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
-            const ur5_real scale = length / norm;
-            q_new[0] = q[0] + scale * d[0];
-            q_new[1] = q[1] + scale * d[1];
-            q_new[2] = q[2] + scale * d[2];
-            q_new[3] = q[3] + scale * d[3];
-            q_new[4] = q[4] + scale * d[4];
-            q_new[5] = q[5] + scale * d[5];
-        } else {
-            q_new[0] = q[0];
-            q_new[1] = q[1];
-            q_new[2] = q[2];
-            q_new[3] = q[3];
-            q_new[4] = q[4];
-            q_new[5] = q[5];
+#ifdef UR5_FP_LITERAL_F
+        {
+            /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
+            const ur5_real norm = ur5_fp_norm(d, 6);
+            if (norm > 0.0) {
+                const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
+                const ur5_real scale = length / norm;
+                q_new[0] = q[0] + scale * d[0];
+                q_new[1] = q[1] + scale * d[1];
+                q_new[2] = q[2] + scale * d[2];
+                q_new[3] = q[3] + scale * d[3];
+                q_new[4] = q[4] + scale * d[4];
+                q_new[5] = q[5] + scale * d[5];
+            } else {
+                q_new[0] = q[0];
+                q_new[1] = q[1];
+                q_new[2] = q[2];
+                q_new[3] = q[3];
+                q_new[4] = q[4];
+                q_new[5] = q[5];
+            }
         }
+#else
+        /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: the step is (A/2) d, zero
+         * when d = 0. No square root or division on the iteration's path, no cancellation. */
+        q_new[0] = q[0] + half_a * d[0];
+        q_new[1] = q[1] + half_a * d[1];
+        q_new[2] = q[2] + half_a * d[2];
+        q_new[3] = q[3] + half_a * d[3];
+        q_new[4] = q[4] + half_a * d[4];
+        q_new[5] = q[5] + half_a * d[5];
+#endif
         if (!ur5_fp_finite(q_new, 6)) {
             status = UR5_FP_DIVERGED;
             break;

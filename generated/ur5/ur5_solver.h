@@ -8,6 +8,10 @@
  *   d  = J_w^T e_w (transposed variant) or e_w (plain variant)
  *   q += [F(A ||d|| + xi*) - xi*] d / ||d||  with the paper's F(xi) = xi/2 + D, xi* = 2 D
  *        (no step when ||d|| = 0; nothing is inverted, nothing divides by zero)
+ * For this F, F(A n + xi*) - xi* = A n / 2 exactly, so the step is (A/2) d and D has no effect;
+ * the code uses that identity. Define UR5_FP_LITERAL_F when compiling the solver
+ * source to evaluate F as written instead, rounding for rounding like the Python solver (one more
+ * square root and division per iteration).
  * Stop when ||f(q) - x|| <= tol [m] (CONVERGED) or after max_iter iterations (MAX_ITER).
  * DIVERGED: an iterate is not finite, or its error exceeds the divergence limit
  * 100 * max(e_ref, 1e-09 m), where e_ref is the error at the start (solve) or the
@@ -54,7 +58,7 @@ typedef struct {
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (50 mul, 26 add, 5 neg, 10 trig); then 35 mul, 37 add, 1 div, 2 sqrt.
+ * One iteration: position_jacobian_tool (50 mul, 26 add, 5 neg, 10 trig); then 27 mul, 26 add, 1 sqrt (literal F: 8 mul, 8 add, 1 sqrt, 1 div more).
  */
 #define UR5_TOOL_DIM 3
 
@@ -79,7 +83,7 @@ int ur5_tool_track_report(size_t steps, const ur5_real *x_traj, const ur5_real q
 /*
  * Solver 'arm': transposed variant, points tool (rows 0-2, weight 1), wrist (rows 3-5, weight 0.5).
  * Task dimension 6: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (50 mul, 26 add, 5 neg, 10 trig) + position_jacobian_wrist (16 mul, 6 add, 3 neg, 6 trig); then 77 mul, 61 add, 1 div, 2 sqrt.
+ * One iteration: position_jacobian_tool (50 mul, 26 add, 5 neg, 10 trig) + position_jacobian_wrist (16 mul, 6 add, 3 neg, 6 trig); then 69 mul, 53 add, 1 sqrt (literal F: 8 mul, 8 add, 1 sqrt, 1 div more).
  */
 #define UR5_ARM_DIM 6
 
