@@ -17,16 +17,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .backends.c_backend import header_file, source_file
+from .backends.c_solver_backend import STATUS_CODES as C_STATUS_CODES
 from .backends.c_solver_backend import solver_header, solver_source
 from .cbuild import build_shared_library
 from .checks import count, finite_array, finite_number
 from .errors import GeneratedOutputError
 from .kinematics import read_manifest
+from .results import CONVERGED_CODE, STATUS_CODES
 from .solver import DIVERGENCE_FLOOR, DIVERGENCE_RATIO, SolveResult, Status, TrackResult
 
-_STATUS = {0: Status.CONVERGED, 1: Status.MAX_ITER, 2: Status.DIVERGED}
-_STATUS_BY_CODE = (Status.CONVERGED, Status.MAX_ITER, Status.DIVERGED)
-_BAD_INPUT = 3
+#: The C status codes beyond the Python solver's (STATUS_CODES): only C can be handed NaN.
+_BAD_INPUT = dict(C_STATUS_CODES)["BAD_INPUT"]
 
 
 class CTracker:
@@ -208,13 +209,13 @@ class CTracker:
         codes = reports["status"]
         if np.any(codes == _BAD_INPUT) or np.any((codes < 0) | (codes > _BAD_INPUT)):
             raise ValueError("the C solver rejected its input as non-finite")
-        status = tuple(_STATUS_BY_CODE[c] for c in codes.tolist())
+        status = tuple(STATUS_CODES[c] for c in codes.tolist())
         its: NDArray[np.int64] = reports["iterations"].astype(np.int64)
         return TrackResult(
             q_out.astype(np.float64),
             err.astype(np.float64),
             its,
-            codes == 0,
+            codes == CONVERGED_CODE,
             status,
             self._divergence_limit(xs, q_start, self._params_struct(params)),
         )
@@ -237,7 +238,7 @@ class CTracker:
     def _status(code: int) -> Status:
         if code == _BAD_INPUT:
             raise ValueError("the C solver rejected its input as non-finite")
-        return _STATUS[code]
+        return STATUS_CODES[code]
 
 
 def load_solver(out: str | Path, name: str) -> CTracker:

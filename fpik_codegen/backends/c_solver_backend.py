@@ -15,13 +15,18 @@ from dataclasses import dataclass
 
 from ..printers import CPrinter
 from ..render import RenderedFile, render
+from ..results import STATUS_CODES as PYTHON_STATUS_CODES
 from ..solver import DIVERGENCE_FLOOR, DIVERGENCE_RATIO
 from ..spec import Variant
 from .c_backend import CNames, header_file, operation_count
 from .common import ArmContext, header_lines, joint_units
 
-#: Status codes shared by every solver of an arm (the order is the severity used by track).
-STATUS_CODES = (("CONVERGED", 0), ("MAX_ITER", 1), ("DIVERGED", 2), ("BAD_INPUT", 3))
+#: Status codes shared by every solver of an arm: the Python solver's codes, then BAD_INPUT (only C
+#: can be handed NaN); the order is the severity used by track.
+STATUS_CODES: tuple[tuple[str, int], ...] = (
+    *((status.name, code) for code, status in enumerate(PYTHON_STATUS_CODES)),
+    ("BAD_INPUT", len(PYTHON_STATUS_CODES)),
+)
 
 
 def solver_header(arm: str) -> str:
