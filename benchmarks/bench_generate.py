@@ -29,11 +29,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
-    baseline = time_command([sys.executable, "-c", "import fpik_codegen.cli"], args.repeat)
+    baseline = time_command([sys.executable, "-c", "import fpik_codegen.codegen.cli"], args.repeat)
     print(f"{'arm':<14} {'joints':>6} {'end-to-end [s]':>15} {'minus imports [s]':>18}")
     with tempfile.TemporaryDirectory() as tmp:
         for arm in sorted((ROOT / "examples").glob("*.yaml")):
-            command = [sys.executable, "-m", "fpik_codegen.cli", str(arm), "-q"]
+            command = [sys.executable, "-m", "fpik_codegen", str(arm), "-q"]
             command += ["-o", str(Path(tmp) / arm.stem)]
             seconds = time_command(command, args.repeat)
             joints = sum(1 for line in arm.read_text().splitlines() if "type:" in line)

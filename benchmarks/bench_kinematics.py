@@ -37,10 +37,10 @@ import casadi
 import numpy as np
 
 import fpik_codegen
-from fpik_codegen.backends.casadi_backend import function_outputs, symbolic_inputs
-from fpik_codegen.loader import load_arm
-from fpik_codegen.output import write_output
-from fpik_codegen.pipeline import arm_context, generate
+from fpik_codegen.codegen.emitters.casadi_functions import function_outputs, symbolic_inputs
+from fpik_codegen.codegen.output import write_output
+from fpik_codegen.codegen.pipeline import arm_context, generate
+from fpik_codegen.spec.loader import load_arm
 
 ROOT = Path(__file__).resolve().parent.parent
 HANDWRITTEN = ROOT / "benchmarks" / "handwritten"

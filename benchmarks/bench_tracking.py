@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import fpik_codegen
-from fpik_codegen.solver import FixedPointSolver, GainWarning
+from fpik_codegen.solver.loop import FixedPointSolver, GainWarning
 
 FloatArray = NDArray[np.float64]
 T = TypeVar("T")

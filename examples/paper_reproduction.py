@@ -32,8 +32,8 @@ import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 import fpik_codegen  # noqa: E402
-from fpik_codegen.deform import linear  # noqa: E402
-from fpik_codegen.solver import FixedPointSolver, GainWarning, KinematicsLike, TrackResult  # noqa: E402
+from fpik_codegen.solver.deform import linear  # noqa: E402
+from fpik_codegen.solver.loop import FixedPointSolver, GainWarning, KinematicsLike, TrackResult  # noqa: E402
 
 FloatArray = NDArray[np.float64]
 

@@ -15,7 +15,7 @@ from c_harness import output_sizes
 from conftest import EXAMPLES_DIR, GENERATED
 
 import fpik_codegen
-from fpik_codegen.cli import main as fpik_gen
+from fpik_codegen.codegen.cli import main as fpik_gen
 
 
 @cache

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from conftest import EXAMPLES_DIR
 
-from fpik_codegen.cli import main
+from fpik_codegen.codegen.cli import main
 
 GOOD = (EXAMPLES_DIR / "paper_arm.yaml").read_text()
 
@@ -282,7 +282,7 @@ def test_installed_command_prints_no_traceback(tmp_path: Path) -> None:
     arm = tmp_path / "arm.yaml"
     arm.write_text(BASE.replace("a: L2, alpha: 0}", "a: L2, alhpa: 0}"))
     result = subprocess.run(
-        [sys.executable, "-m", "fpik_codegen.cli", str(arm), "-o", str(tmp_path / "out")],
+        [sys.executable, "-m", "fpik_codegen", str(arm), "-o", str(tmp_path / "out")],
         capture_output=True,
         text=True,
         check=False,

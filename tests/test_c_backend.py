@@ -23,10 +23,10 @@ from conftest import EXAMPLE_NAMES, GENERATED
 from generated_outputs import call, float_output, numpy_kinematics, output_folder, sample_configs
 
 import fpik_codegen
-from fpik_codegen import cbuild
-from fpik_codegen.backends.c_backend import operation_count
-from fpik_codegen.loader import load_arm
-from fpik_codegen.pipeline import arm_context
+from fpik_codegen.codegen.emitters.c_kinematics import operation_count
+from fpik_codegen.codegen.pipeline import arm_context
+from fpik_codegen.runtime import cbuild as cbuild
+from fpik_codegen.spec.loader import load_arm
 
 pytestmark = pytest.mark.skipif(
     not (have("cc") or have("gcc") or have("clang")), reason="no C compiler installed"
@@ -124,12 +124,15 @@ def test_library_is_cached_by_content(tmp_path: Path, cache_dir: Path) -> None:
     assert first.is_relative_to(cache_dir)
     source = out / "paper_arm_kinematics.c"
     source.write_text(source.read_text().replace("pos[2] = L1 - x", "pos[2] = 1.0 + L1 - x"))
-    changed = fpik_codegen.load(out, backend="c")
-    assert changed._impl.library_path != first  # type: ignore[attr-defined]
-    q = np.array([0.1, 0.2, 0.3])
-    assert changed.position(q)[2] == pytest.approx(
-        1.0 + numpy_kinematics("paper_arm").position(q)[2]
-    )
+    with pytest.raises(fpik_codegen.GeneratedOutputError, match="differ from the sha256"):
+        fpik_codegen.load(out, backend="c")  # an edited folder is refused, not compiled
+
+
+def test_cache_key_is_the_source_content(tmp_path: Path, cache_dir: Path) -> None:
+    a = cbuild.build_shared_library("k", {"k.c": b"int f(void) { return 1; }\n"}, ["k.c"])
+    b = cbuild.build_shared_library("k", {"k.c": b"int f(void) { return 2; }\n"}, ["k.c"])
+    again = cbuild.build_shared_library("k", {"k.c": b"int f(void) { return 1; }\n"}, ["k.c"])
+    assert a != b and again == a
 
 
 def test_cache_location_follows_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -262,7 +265,7 @@ def test_large_batches_split_across_threads_give_the_same_numbers(
 ) -> None:
     """A batch of 3 x 32768 + 5 configurations runs as several C calls on threads; every chunk's
     offsets must be right, so the result equals the NumPy module everywhere."""
-    from fpik_codegen import c_kinematics
+    from fpik_codegen.runtime import c_backend as c_kinematics
 
     monkeypatch.setenv("FPIK_THREADS", "3")
     count = 3 * c_kinematics.PARALLEL_MIN + 5

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from conftest import EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED
 
-from fpik_codegen.cli import main
+from fpik_codegen.codegen.cli import main
 
 STRICT = (
     "-std=c99 -Wall -Wextra -Wpedantic -Werror -Wshadow -Wconversion -Wdouble-promotion "
@@ -71,7 +71,7 @@ def test_embedded_example_runs_clean_under_sanitizers(tmp_path: Path, compiler: 
             "-C",
             str(EXAMPLES_DIR / "embedded"),
             f"BUILD={tmp_path}",
-            f"FPIK_GEN={sys.executable} -m fpik_codegen.cli",
+            f"FPIK_GEN={sys.executable} -m fpik_codegen",
             f"HOST_CC={compiler} {flags}",
             "host",
         ],

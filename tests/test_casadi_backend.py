@@ -21,10 +21,11 @@ from conftest import EXAMPLE_NAMES, GENERATED
 from generated_outputs import arm_file, call, numpy_kinematics, output_folder, sample_configs
 
 import fpik_codegen
-from fpik_codegen import casadi_kinematics, cbuild
-from fpik_codegen.backends.casadi_backend import function_outputs, symbolic_inputs
-from fpik_codegen.loader import load_arm
-from fpik_codegen.pipeline import arm_context
+from fpik_codegen.codegen.emitters.casadi_functions import function_outputs, symbolic_inputs
+from fpik_codegen.codegen.pipeline import arm_context
+from fpik_codegen.runtime import casadi_backend as casadi_kinematics
+from fpik_codegen.runtime import cbuild as cbuild
+from fpik_codegen.spec.loader import load_arm
 
 ARMS = [*EXAMPLE_NAMES, "edge_arm"]
 

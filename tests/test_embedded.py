@@ -33,7 +33,7 @@ def make(build: Path, *targets: str) -> subprocess.CompletedProcess[str]:
         "-C",
         str(EMBEDDED),
         f"BUILD={build}",
-        f"FPIK_GEN={sys.executable} -m fpik_codegen.cli",
+        f"FPIK_GEN={sys.executable} -m fpik_codegen",
         *targets,
     ]
     result = subprocess.run(

@@ -6,7 +6,7 @@ import pytest
 import sympy
 
 from fpik_codegen.errors import SpecError
-from fpik_codegen.expr import parse_value
+from fpik_codegen.spec.expr import parse_value
 
 L1 = sympy.Symbol("L1")
 

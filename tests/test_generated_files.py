@@ -13,13 +13,13 @@ import pytest
 from conftest import EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED, ROOT
 
 from fpik_codegen import __version__
-from fpik_codegen.cli import main
+from fpik_codegen.codegen.cli import main
 
 
 def run_cli(*args: str, seed: str = "0", cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, PYTHONHASHSEED=seed)
     return subprocess.run(
-        [sys.executable, "-m", "fpik_codegen.cli", *args],
+        [sys.executable, "-m", "fpik_codegen", *args],
         capture_output=True,
         text=True,
         env=env,

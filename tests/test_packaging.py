@@ -10,9 +10,8 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-TEMPLATES = sorted(
-    p.relative_to(ROOT / "templates").as_posix() for p in (ROOT / "templates").rglob("*.jinja")
-)
+TEMPLATE_DIR = ROOT / "fpik_codegen" / "codegen" / "templates"
+TEMPLATES = sorted(p.relative_to(ROOT).as_posix() for p in TEMPLATE_DIR.rglob("*.jinja"))
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +33,7 @@ def test_wheel_contains_every_template(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
     assert TEMPLATES, "no templates found in the source tree"
     for template in TEMPLATES:
-        assert f"fpik_codegen/templates/{template}" in names
+        assert template in names
 
 
 def test_wheel_contains_every_module_and_the_command(wheel: Path) -> None:
@@ -43,4 +42,7 @@ def test_wheel_contains_every_module_and_the_command(wheel: Path) -> None:
     for source in sources:
         assert source in names
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
-    assert "fpik-gen = fpik_codegen.cli:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
+    assert (
+        "fpik-gen = fpik_codegen.codegen.cli:main"
+        in zipfile.ZipFile(wheel).read(entry_points).decode()
+    )

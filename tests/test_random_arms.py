@@ -13,9 +13,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import fpik_codegen
-from fpik_codegen.loader import parse_arm_text
-from fpik_codegen.output import write_output
-from fpik_codegen.pipeline import generate
+from fpik_codegen.codegen.output import write_output
+from fpik_codegen.codegen.pipeline import generate
+from fpik_codegen.spec.loader import parse_arm_text
 
 lengths = st.floats(-1.0, 1.0, allow_nan=False).map(lambda v: round(v, 3))
 angles = st.sampled_from([0.0, "pi/2", "-pi/2", "pi", 0.3, -1.2])

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fpik_codegen.deform import (
+from fpik_codegen.solver.deform import (
     DeformKind,
     deformation,
     find_fixed_point,

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from paper_arm_reference import TOOL_SIGMA_MAX_SQ, PaperArm
 
-from fpik_codegen.deform import linear
-from fpik_codegen.solver import FixedPointSolver, GainWarning, Status
+from fpik_codegen.solver.deform import linear
+from fpik_codegen.solver.loop import FixedPointSolver, GainWarning, Status
 
 ARM = PaperArm()
 Q0 = np.array([0.2, 0.5, 0.6])
@@ -289,7 +289,7 @@ def test_infinite_position_is_diverged_even_without_a_divergence_limit() -> None
     assert np.array_equal(result.q, np.zeros(3)) and result.error == pytest.approx(0.9)
 
 
-def test_variant_accepts_the_arm_files_variant_enum() -> None:
-    from fpik_codegen.spec import Variant
+def test_variant_accepts_the_variant_enum() -> None:
+    from fpik_codegen.settings import SolverVariant
 
-    assert FixedPointSolver(ARM, variant=Variant.TRANSPOSED).variant.value == "transposed"
+    assert FixedPointSolver(ARM, variant=SolverVariant.TRANSPOSED).variant.value == "transposed"

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from paper_arm_reference import TOOL_SIGMA_MAX_SQ, PaperArm, finite_difference_jacobian
 
-from fpik_codegen.deform import linear, saturating
-from fpik_codegen.solver import FixedPointSolver
+from fpik_codegen.solver.deform import linear, saturating
+from fpik_codegen.solver.loop import FixedPointSolver
 
 ARM = PaperArm()
 RNG = np.random.default_rng(20240601)
@@ -37,7 +37,7 @@ def test_reference_jacobian_is_the_derivative_of_the_reference_positions() -> No
             assert np.allclose(ARM.jacobian(q, point), fd, atol=1e-8)
 
 
-@pytest.mark.filterwarnings("ignore::fpik_codegen.solver.GainWarning")
+@pytest.mark.filterwarnings("ignore::fpik_codegen.solver.diagnostics.GainWarning")
 @pytest.mark.parametrize("A", [-1.0, -0.3, -1.9, 0.7])
 @pytest.mark.parametrize("points", [("tool",), ("tool", "elbow")])
 def test_transposed_step_with_linear_F_is_q_plus_half_A_JT_e(
@@ -55,7 +55,7 @@ def test_transposed_step_with_linear_F_is_q_plus_half_A_JT_e(
         assert np.max(np.abs(one_step(solver, x, q0) - expected)) < 1e-12
 
 
-@pytest.mark.filterwarnings("ignore::fpik_codegen.solver.GainWarning")
+@pytest.mark.filterwarnings("ignore::fpik_codegen.solver.diagnostics.GainWarning")
 @pytest.mark.parametrize("A", [-1.0, 0.4])
 def test_plain_step_with_linear_F_is_q_plus_half_A_e(A: float) -> None:  # noqa: N803
     solver = FixedPointSolver(
@@ -128,7 +128,7 @@ joint = st.floats(-math.pi, math.pi, allow_nan=False)
 singular_or_any = st.one_of(joint, st.sampled_from([0.0, math.pi, -math.pi]))
 
 
-@pytest.mark.filterwarnings("ignore::fpik_codegen.solver.GainWarning")
+@pytest.mark.filterwarnings("ignore::fpik_codegen.solver.diagnostics.GainWarning")
 @settings(max_examples=80, deadline=None)
 @given(
     q=st.tuples(joint, joint, singular_or_any),

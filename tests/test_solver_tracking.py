@@ -17,7 +17,7 @@ import pytest
 from paper_arm_reference import L2, L3, PaperArm, scan_joints
 
 import fpik_codegen
-from fpik_codegen.solver import FixedPointSolver, GainWarning, Status, TrackResult
+from fpik_codegen.solver.loop import FixedPointSolver, GainWarning, Status, TrackResult
 
 ARM = PaperArm()
 T, Q_NOMINAL = scan_joints(rate=1000.0, duration=3.0)

@@ -1,1 +1,0 @@
-"""Backends: each turns the language-neutral functions of an arm into rendered files."""

@@ -1,0 +1,104 @@
+"""What a generated folder holds, by name: file names, function names and output shapes.
+
+The one place that spells these out. The emitters (generation time) write files and functions
+under these names; the run-time loaders (``runtime/``) find them here. Importing this module loads
+nothing but the standard library.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+MANIFEST_FILE = "manifest.json"
+
+
+def numpy_module_file(arm: str) -> str:
+    return f"{arm}_kinematics.py"
+
+
+def c_header_file(arm: str) -> str:
+    return f"{arm}_kinematics.h"
+
+
+def c_source_file(arm: str) -> str:
+    return f"{arm}_kinematics.c"
+
+
+def solver_header_file(arm: str) -> str:
+    return f"{arm}_solver.h"
+
+
+def solver_source_file(arm: str) -> str:
+    return f"{arm}_solver.c"
+
+
+def casadi_serialized_file(arm: str) -> str:
+    return f"{arm}.casadi"
+
+
+def casadi_codegen_base(arm: str) -> str:
+    return f"{arm}_casadi"
+
+
+def batch_name(function: str) -> str:
+    """The name of the batched C variant of ``function``."""
+    return f"{function}_batch"
+
+
+@dataclass(frozen=True)
+class OutputShape:
+    """One output array of a generated function: C/NumPy argument name and shape (no batch)."""
+
+    name: str
+    shape: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class FunctionEntry:
+    """A generated function: its name, the point it belongs to (if any), and its outputs."""
+
+    name: str
+    point: str | None
+    outputs: tuple[OutputShape, ...]
+
+
+def point_functions(point: str, n: int) -> tuple[FunctionEntry, ...]:
+    """The three functions generated per task point, in output order."""
+    pos = OutputShape("pos", (3,))
+    jac = OutputShape("jac", (3, n))
+    return (
+        FunctionEntry(f"position_{point}", point, (pos,)),
+        FunctionEntry(f"jacobian_{point}", point, (jac,)),
+        FunctionEntry(f"position_jacobian_{point}", point, (pos, jac)),
+    )
+
+
+def tool_functions(n: int) -> tuple[FunctionEntry, ...]:
+    """The functions generated once per arm, after the point functions."""
+    return (
+        FunctionEntry("pose", None, (OutputShape("T", (4, 4)),)),
+        FunctionEntry("geometric_jacobian", None, (OutputShape("J", (6, n)),)),
+    )
+
+
+def catalogue(points: tuple[str, ...], n: int) -> tuple[FunctionEntry, ...]:
+    """Every generated kinematics function of an arm with these points and n joints, in order."""
+    entries: list[FunctionEntry] = []
+    for point in points:
+        entries.extend(point_functions(point, n))
+    entries.extend(tool_functions(n))
+    return tuple(entries)
+
+
+#: Name parts of every generated solver function ``<arm>_<solver>_<part>`` (name-collision checks).
+SOLVER_FUNCTION_PARTS = (
+    "solve",
+    "track",
+    "track_report",
+    "track_batch",
+    "target",
+    "state",
+    "kinematics",
+    "direction",
+    "iterate",
+)

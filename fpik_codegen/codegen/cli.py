@@ -1,0 +1,103 @@
+"""``fpik-gen``: generate kinematics code for an arm file.
+
+Exit status: 0 written (or up to date with --check), 1 stale (--check), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from fpik_codegen import __version__
+from fpik_codegen.codegen.output import check_output, write_output
+from fpik_codegen.codegen.pipeline import Options, Precision, generate
+from fpik_codegen.codegen.render import RenderedFile
+from fpik_codegen.errors import GeneratedOutputError, SpecError
+from fpik_codegen.spec.loader import load_arm
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="fpik-gen",
+        description=(
+            "Generate forward kinematics, Jacobians and fixed-point IK solvers for the arm "
+            "described in ARM.yaml (DH table). Writes a folder with a standalone NumPy module "
+            "and manifest.json."
+        ),
+        epilog="Exit status: 0 ok, 1 stale output (--check), 2 bad input.",
+    )
+    parser.add_argument("arm", metavar="ARM.yaml", help="arm description (YAML)")
+    parser.add_argument(
+        "-o",
+        "--out",
+        metavar="OUT",
+        type=Path,
+        help="output folder (default: generated/<name>/)",
+    )
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="write nothing; exit 1 listing the stale files if OUT is not what would be written",
+    )
+    parser.add_argument(
+        "--precision",
+        choices=[p.value for p in Precision],
+        default=Precision.DOUBLE.value,
+        help="scalar type of generated C code (default: double)",
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    parser.add_argument("--version", action="version", version=f"fpik-gen {__version__}")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        spec = load_arm(args.arm)
+        options = Options(precision=Precision(args.precision))
+        files = generate(spec, options)
+        out: Path = args.out if args.out is not None else Path("generated") / spec.name
+        if args.check:
+            staleness = check_output(files, out)
+            if staleness.up_to_date:
+                if not args.quiet:
+                    print(f"{out}: up to date ({len(files)} files)")
+                return 0
+            for line in staleness.lines():
+                print(f"{out}: {line}")
+            return 1
+        write_output(files, out)
+    except SpecError as exc:
+        print(exc.format(), file=sys.stderr)
+        return 2
+    except GeneratedOutputError as exc:
+        print(f"fpik-gen: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"fpik-gen: {exc.filename or ''}: {exc.strerror}", file=sys.stderr)
+        return 2
+    if not args.quiet:
+        _summary(
+            spec.name, out, files, spec.n_joints, [p.name for p in spec.points], len(spec.solvers)
+        )
+    return 0
+
+
+def _summary(
+    name: str, out: Path, files: Sequence[RenderedFile], n: int, points: list[str], solvers: int
+) -> None:
+    print(f"{name}: {n} joints, points {', '.join(points)}, {solvers} solver(s) -> {out}/")
+    for f in files:
+        print(f"  {f.name:<40} {len(f.content):>8} bytes")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

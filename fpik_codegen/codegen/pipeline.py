@@ -1,0 +1,122 @@
+"""spec -> symbolic model -> printable functions -> rendered files (in memory, no disk access)."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+from fpik_codegen import __version__
+from fpik_codegen.catalogue import MANIFEST_FILE
+from fpik_codegen.codegen.emitters.c_kinematics import render_c
+from fpik_codegen.codegen.emitters.c_solver import render_c_solvers
+from fpik_codegen.codegen.emitters.casadi_functions import render_casadi
+from fpik_codegen.codegen.emitters.common import ArmContext
+from fpik_codegen.codegen.emitters.numpy_module import render_numpy
+from fpik_codegen.codegen.functions import arm_functions
+from fpik_codegen.codegen.model import build_model
+from fpik_codegen.codegen.render import RenderedFile
+from fpik_codegen.manifest import FileEntry, JointEntry, Manifest, PointEntry
+from fpik_codegen.spec.arm import ArmSpec
+
+
+class Precision(Enum):
+    """Scalar type of generated C code."""
+
+    DOUBLE = "double"
+    FLOAT = "float"
+
+
+@dataclass(frozen=True)
+class Options:
+    precision: Precision = Precision.DOUBLE
+
+
+Backend = Callable[[ArmContext, Options], Sequence[RenderedFile]]
+
+
+def _numpy(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
+    return (render_numpy(context),)
+
+
+def _c(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
+    return render_c(context, options.precision.value)
+
+
+def _c_solver(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
+    return render_c_solvers(context, options.precision.value)
+
+
+def _casadi(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
+    return render_casadi(context)
+
+
+#: The backends that render files, in output order. Later backends register here.
+BACKENDS: list[tuple[str, Backend]] = [
+    ("numpy", _numpy),
+    ("c", _c),
+    ("c_solver", _c_solver),
+    ("casadi", _casadi),
+]
+
+
+def arm_context(spec: ArmSpec) -> ArmContext:
+    model = build_model(spec)
+    return ArmContext(spec, spec.sha256(), model, arm_functions(model))
+
+
+def generate(
+    spec: ArmSpec, options: Options | None = None, backends: Sequence[str] | None = None
+) -> tuple[RenderedFile, ...]:
+    """Every file of the output folder, manifest last, as bytes.
+
+    ``backends`` restricts the output to some of :data:`BACKENDS` by name (default: all), e.g.
+    ``("numpy",)`` when only the NumPy module is wanted.
+    """
+    options = options or Options()
+    known = [name for name, _ in BACKENDS]
+    wanted = known if backends is None else list(backends)
+    unknown = sorted(set(wanted) - set(known))
+    if unknown:
+        raise ValueError(f"unknown backends {unknown} (available: {', '.join(known)})")
+    context = arm_context(spec)
+    files: list[RenderedFile] = []
+    used = []
+    for name, backend in BACKENDS:
+        if name in wanted:
+            files.extend(backend(context, options))
+            used.append(name)
+    names = [f.name for f in files]
+    if len(set(names)) != len(names):
+        raise RuntimeError(f"backends produced duplicate file names: {names}")
+    files.append(_manifest(context, options, files, used))
+    return tuple(files)
+
+
+def _manifest(
+    context: ArmContext, options: Options, files: Sequence[RenderedFile], emitters: list[str]
+) -> RenderedFile:
+    spec = context.spec
+    manifest = Manifest(
+        name=spec.name,
+        generator_version=__version__,
+        spec_sha256=context.spec_hash,
+        source=spec.source,
+        joints=tuple(
+            JointEntry(j.name, j.identifier, j.type.value, j.limits or (-math.inf, math.inf))
+            for j in spec.joints
+        ),
+        points=tuple(
+            PointEntry(p.name, p.frame, tuple(str(v) for v in p.offset))  # type: ignore[arg-type]
+            for p in spec.points
+        ),
+        parameters={p.name: p.default for p in spec.parameters},
+        solvers=tuple(s.manifest_entry() for s in spec.solvers),
+        precision=options.precision.value,
+        emitters=tuple(emitters),
+        functions=tuple(f.name for f in context.functions),
+        files=tuple(FileEntry(f.name, hashlib.sha256(f.content).hexdigest()) for f in files),
+    )
+    return RenderedFile(MANIFEST_FILE, manifest.to_json())

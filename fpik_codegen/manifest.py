@@ -1,0 +1,304 @@
+"""``manifest.json``: the typed record of a generated folder, written and read only here.
+
+The generator (:mod:`fpik_codegen.codegen.pipeline`) builds a :class:`Manifest` and serialises it
+with :meth:`Manifest.to_json`; the run-time loaders read it back with :func:`read_manifest`, which
+validates every field's type and shape and refuses anything else with a
+:class:`~fpik_codegen.errors.GeneratedOutputError`. :func:`read_verified` reads a file of the folder
+and checks it against the sha256 the manifest records, so a folder edited by hand is refused
+instead of evaluated. Importing this module loads only the standard library.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .catalogue import MANIFEST_FILE
+from .errors import GeneratedOutputError
+
+FORMAT = 2
+GENERATOR = "fpik-codegen"
+PRECISIONS = ("double", "float")
+JOINT_TYPES = ("revolute", "prismatic")
+
+
+@dataclass(frozen=True)
+class JointEntry:
+    name: str  #: as written in the arm file or URDF
+    identifier: str  #: the name used in generated code
+    type: str  #: "revolute" | "prismatic"
+    limits: tuple[float, float]  #: (-inf, inf) where unlimited
+
+
+@dataclass(frozen=True)
+class PointEntry:
+    name: str
+    frame: int | str
+    offset: tuple[str, str, str]
+
+
+@dataclass(frozen=True)
+class SolverEntry:
+    """A generated solver: its task and its default settings (all JSON-plain values)."""
+
+    name: str
+    points: tuple[str, ...]
+    variant: str
+    weights: tuple[float, ...] | None
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "points": list(self.points),
+            "variant": self.variant,
+            "weights": list(self.weights) if self.weights is not None else None,
+            **self.settings,
+        }
+
+
+@dataclass(frozen=True)
+class FileEntry:
+    name: str
+    sha256: str
+
+
+@dataclass(frozen=True)
+class Manifest:
+    name: str
+    generator_version: str
+    spec_sha256: str
+    source: str  #: "dh standard", "dh modified" or "urdf"
+    joints: tuple[JointEntry, ...]
+    points: tuple[PointEntry, ...]
+    parameters: dict[str, float]
+    solvers: tuple[SolverEntry, ...]
+    precision: str
+    emitters: tuple[str, ...]
+    functions: tuple[str, ...]
+    files: tuple[FileEntry, ...] = ()
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joints)
+
+    def solver(self, name: str) -> SolverEntry:
+        for entry in self.solvers:
+            if entry.name == name:
+                return entry
+        known = ", ".join(s.name for s in self.solvers) or "none"
+        raise ValueError(f"unknown solver {name!r} for arm {self.name!r} (solvers: {known})")
+
+    def file_hash(self, name: str) -> str | None:
+        for entry in self.files:
+            if entry.name == name:
+                return entry.sha256
+        return None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT,
+            "generator": GENERATOR,
+            "generator_version": self.generator_version,
+            "name": self.name,
+            "spec_sha256": self.spec_sha256,
+            "source": self.source,
+            "n_joints": self.n_joints,
+            "joints": [
+                {
+                    "name": j.name,
+                    "identifier": j.identifier,
+                    "type": j.type,
+                    "limits": [_json_limit(v) for v in j.limits],
+                }
+                for j in self.joints
+            ],
+            "points": [
+                {"name": p.name, "frame": p.frame, "offset": list(p.offset)} for p in self.points
+            ],
+            "parameters": dict(self.parameters),
+            "solvers": [s.as_dict() for s in self.solvers],
+            "precision": self.precision,
+            "emitters": list(self.emitters),
+            "functions": list(self.functions),
+            "files": [{"name": f.name, "sha256": f.sha256} for f in self.files],
+        }
+
+    def to_json(self) -> bytes:
+        return (json.dumps(self.as_dict(), indent=2) + "\n").encode("utf-8")
+
+
+def _json_limit(value: float) -> float | str:
+    return value if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+
+
+# -- reading ---------------------------------------------------------------------------------------
+
+
+class _Reader:
+    """Typed access to the decoded JSON, every failure a GeneratedOutputError naming the field."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def fail(self, where: str, problem: str) -> GeneratedOutputError:
+        return GeneratedOutputError(
+            f"{self.path}: {where}: {problem}; the folder is damaged or was edited, "
+            "regenerate it with fpik-gen"
+        )
+
+    def get(self, data: Any, key: str, kind: type | tuple[type, ...], where: str = "") -> Any:
+        where = f"{where}.{key}" if where else key
+        if not isinstance(data, dict) or key not in data:
+            raise self.fail(where, "missing")
+        value = data[key]
+        if isinstance(value, bool) and bool not in (kind if isinstance(kind, tuple) else (kind,)):
+            raise self.fail(where, f"expected {_kind_name(kind)}, got a boolean")
+        if not isinstance(value, kind):
+            raise self.fail(where, f"expected {_kind_name(kind)}, got {type(value).__name__}")
+        return value
+
+    def name(self, data: Any, key: str, where: str = "") -> str:
+        value: str = self.get(data, key, str, where)
+        if not value or not value.isprintable() or len(value) > 256:
+            raise self.fail(f"{where}.{key}" if where else key, "not a valid name")
+        return value
+
+    def number(self, value: Any, where: str) -> float:
+        if isinstance(value, str) and value in ("inf", "-inf"):
+            return float(value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(where, "expected a number")
+        return float(value)
+
+
+def _kind_name(kind: type | tuple[type, ...]) -> str:
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    return " or ".join(k.__name__ for k in kinds)
+
+
+def read_manifest(out: str | Path) -> Manifest:
+    """Read and validate ``OUT/manifest.json``."""
+    folder = Path(out)
+    path = folder / MANIFEST_FILE
+    if not path.is_file():
+        raise GeneratedOutputError(
+            f"{folder}: no {MANIFEST_FILE}; expected a folder written by fpik-gen ARM.yaml -o {out}"
+        )
+    try:
+        raw = path.read_bytes()
+        if len(raw) > 16 * 1024 * 1024:
+            raise GeneratedOutputError(f"{path}: too large for a manifest")
+        data = json.loads(raw.decode("utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
+        if isinstance(exc, GeneratedOutputError):
+            raise
+        raise GeneratedOutputError(f"{path}: not a readable JSON manifest ({exc})") from None
+    if not isinstance(data, dict) or data.get("generator") != GENERATOR:
+        raise GeneratedOutputError(f"{path}: not an fpik-codegen manifest")
+    if data.get("format") != FORMAT:
+        raise GeneratedOutputError(
+            f"{path}: manifest format {data.get('format')!r}, this fpik-codegen reads "
+            f"{FORMAT}; regenerate with fpik-gen"
+        )
+    return _parse(_Reader(path), data)
+
+
+def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
+    joints = []
+    for i, j in enumerate(r.get(data, "joints", list)):
+        where = f"joints[{i}]"
+        kind = r.get(j, "type", str, where)
+        if kind not in JOINT_TYPES:
+            raise r.fail(f"{where}.type", f"unknown joint type {kind!r}")
+        limits = r.get(j, "limits", list, where)
+        if len(limits) != 2:
+            raise r.fail(f"{where}.limits", "expected [lower, upper]")
+        lower, upper = (r.number(v, f"{where}.limits") for v in limits)
+        joints.append(
+            JointEntry(
+                r.name(j, "name", where), r.name(j, "identifier", where), kind, (lower, upper)
+            )
+        )
+    n = r.get(data, "n_joints", int)
+    if n != len(joints) or n < 1:
+        raise r.fail("n_joints", f"{n} does not match the {len(joints)} joints listed")
+    points = []
+    for i, p in enumerate(r.get(data, "points", list)):
+        where = f"points[{i}]"
+        offset = r.get(p, "offset", list, where)
+        if len(offset) != 3 or not all(isinstance(v, str) for v in offset):
+            raise r.fail(f"{where}.offset", "expected three strings")
+        points.append(
+            PointEntry(
+                r.name(p, "name", where), r.get(p, "frame", (int, str), where), tuple(offset)
+            )
+        )
+    parameters = {}
+    for key, value in r.get(data, "parameters", dict).items():
+        number = r.number(value, f"parameters.{key}")
+        if not math.isfinite(number):
+            raise r.fail(f"parameters.{key}", "not finite")
+        parameters[str(key)] = number
+    solvers = []
+    for i, s in enumerate(r.get(data, "solvers", list)):
+        where = f"solvers[{i}]"
+        names = tuple(r.get(s, "points", list, where))
+        if not all(isinstance(v, str) for v in names):
+            raise r.fail(f"{where}.points", "expected names")
+        weights = s.get("weights") if isinstance(s, dict) else None
+        if weights is not None:
+            if not isinstance(weights, list) or len(weights) != len(names):
+                raise r.fail(f"{where}.weights", "expected one number per point")
+            weights = tuple(r.number(w, f"{where}.weights") for w in weights)
+        settings = {k: v for k, v in s.items() if k not in ("name", "points", "variant", "weights")}
+        solvers.append(
+            SolverEntry(
+                r.name(s, "name", where), names, r.get(s, "variant", str, where), weights, settings
+            )
+        )
+    precision = r.get(data, "precision", str)
+    if precision not in PRECISIONS:
+        raise r.fail("precision", f"unknown precision {precision!r}")
+    files = []
+    for i, f in enumerate(r.get(data, "files", list)):
+        digest = r.get(f, "sha256", str, f"files[{i}]")
+        files.append(FileEntry(r.name(f, "name", f"files[{i}]"), digest))
+    return Manifest(
+        name=r.name(data, "name"),
+        generator_version=r.get(data, "generator_version", str),
+        spec_sha256=r.get(data, "spec_sha256", str),
+        source=r.get(data, "source", str),
+        joints=tuple(joints),
+        points=tuple(points),
+        parameters=parameters,
+        solvers=tuple(solvers),
+        precision=precision,
+        emitters=tuple(r.get(data, "emitters", list)),
+        functions=tuple(r.get(data, "functions", list)),
+        files=tuple(files),
+    )
+
+
+def read_verified(folder: str | Path, manifest: Manifest, name: str) -> bytes:
+    """The bytes of ``folder/name``, checked against the sha256 the manifest records."""
+    path = Path(folder) / name
+    expected = manifest.file_hash(name)
+    if expected is None:
+        raise GeneratedOutputError(f"{path}: not listed in the manifest; regenerate with fpik-gen")
+    try:
+        content = path.read_bytes()
+    except FileNotFoundError:
+        raise GeneratedOutputError(f"{path}: missing; regenerate with fpik-gen") from None
+    except OSError as exc:
+        raise GeneratedOutputError(f"{path}: cannot read ({exc.strerror})") from None
+    if hashlib.sha256(content).hexdigest() != expected:
+        raise GeneratedOutputError(
+            f"{path}: contents differ from the sha256 in {MANIFEST_FILE} (edited or damaged); "
+            "regenerate with fpik-gen"
+        )
+    return content

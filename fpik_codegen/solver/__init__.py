@@ -1,0 +1,1 @@
+"""The Python fixed-point solver: loop, step rules, deformations F, diagnostics, results."""

@@ -1,0 +1,456 @@
+"""The fixed-point IK solver of Faitli & Tar (eq. 1) and its baselines: the iteration loop.
+
+:class:`FixedPointSolver` drives any object with ``position(q, point)`` -> (..., 3) [m] and
+``jacobian(q, point)`` -> (..., 3, n) [m/rad] (:class:`KinematicsLike`); the step rules live in
+:mod:`.steps`, the deformations F in :mod:`.deform`.
+
+Per-iteration arithmetic (a generated C solver must reproduce it; all norms are Euclidean)::
+
+    f   = [position(q, p) for p in points]          stacked, m = 3 * len(points) rows [m]
+    r   = f - x                                       residual (m,) [m]
+    err = ||r||                                       the reported error [m], unweighted
+    e_w = w_p * r_p for each point's 3 rows           weights scale residual rows ...
+    J_w = w_p * J_p                                   ... and Jacobian rows, (m, n)
+    d   = e_w (plain)  or  J_w^T e_w (transposed)
+    n   = ||d||;  dq = [F(A n + xi*) - xi*] / n * d  if n > 0 else 0
+    q   = q + dq                                      (pseudoinverse / DLS: dq from .steps)
+
+The loop of one solve (one target x, start q, budget ``max_iter``, tolerance ``tol`` >= 0)::
+
+    limit = divergence_ratio * max(e_ref, DIVERGENCE_FLOOR)     fixed for the whole call
+    r, err = residual at q;  k = 0
+    repeat:
+        if err <= tol:        status CONVERGED, stop
+        if k == max_iter:     status MAX_ITER, stop
+        q' = q + dq(q);  r', err' = residual at q'
+        if q' or f(q') has a non-finite entry (err' is then NaN or inf), or err' > limit:
+                              status DIVERGED, stop (q, err stay those of the last accepted iterate)
+        q, r, err = q', r', err';  k = k + 1          (k counts accepted iterations)
+
+``e_ref`` is the error at the start q for :meth:`FixedPointSolver.solve`; for
+:meth:`FixedPointSolver.track` it is one number for the whole trajectory, the largest of the error
+at q0 and the target jumps ``||x[k] - x[k-1]||`` (the scale of a tracker's error). So "diverged"
+means: the iterate became non-finite, or the error grew past ``divergence_ratio`` (default 100)
+times that scale. The returned joints are always finite.
+
+Stability: for small errors the fixed-point step is ``-gain * d`` with the effective gain
+``gain = -A F'(xi*)``. Locally the transposed variant converges iff ``0 < gain < 2 / sigma_max^2``
+(sigma_max of J_w at the solution), i.e. ``|A| < 4 / sigma_max^2`` for the paper's F; the plain
+variant iff ``|1 - gain lambda| < 1`` for every eigenvalue lambda of J_w. :meth:`check_gain`
+computes this and ``solve``/``track`` warn (:class:`GainWarning`) when it fails at the start q.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Sequence
+from enum import Enum
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from fpik_codegen.settings import (
+    DEFAULT_ITERATIONS,
+    DIVERGENCE_FLOOR,
+    DIVERGENCE_RATIO,
+    PAPER_A,
+    PAPER_D,
+    Predictor,
+    SolverVariant,
+)
+from fpik_codegen.solver.checks import count, finite_array, finite_number
+from fpik_codegen.solver.deform import Deformation, deformation, linear
+from fpik_codegen.solver.diagnostics import GainCheck, GainWarning, gain_checks, gain_message
+from fpik_codegen.solver.results import (
+    CONVERGED_CODE,
+    DIVERGED_CODE,
+    MAX_ITER_CODE,
+    STATUS_CODES,
+    BatchSolveResult,
+    BoolArray,
+    FloatArray,
+    IntArray,
+    SolveResult,
+    Status,
+    TrackResult,
+)
+from fpik_codegen.solver.steps import step
+
+__all__ = [
+    "DIVERGENCE_FLOOR",
+    "DIVERGENCE_RATIO",
+    "PAPER_DEFORM",
+    "BatchSolveResult",
+    "FixedPointSolver",
+    "GainCheck",
+    "GainWarning",
+    "KinematicsLike",
+    "Predictor",
+    "SolveResult",
+    "SolverVariant",
+    "Status",
+    "TrackResult",
+]
+
+#: Default DLS damping lambda [m].
+DEFAULT_DAMPING = 0.05
+#: The paper's F (Table 1: D = 0.3), the default deformation.
+PAPER_DEFORM = linear(D=PAPER_D)
+
+
+@runtime_checkable
+class KinematicsLike(Protocol):
+    """What the solver needs: world positions and their Jacobians of named points.
+
+    ``q`` has shape (B, n) [rad or m]; ``position`` returns (B, 3) [m], ``jacobian`` (B, 3, n)
+    [m/rad]. Optional attributes used when present: ``n_joints`` (int), ``points`` (names).
+    """
+
+    def position(self, q: Any, point: str) -> Any: ...
+
+    def jacobian(self, q: Any, point: str) -> Any: ...
+
+
+def _variant(value: SolverVariant | str | Enum) -> SolverVariant:
+    if isinstance(value, SolverVariant):
+        return value
+    name = value.value if isinstance(value, Enum) else value  # e.g. spec.Variant.TRANSPOSED
+    for member in SolverVariant:
+        if name == member.value:
+            return member
+    names = ", ".join(repr(m.value) for m in SolverVariant)
+    raise ValueError(f"unknown variant {value!r}, expected one of {names}")
+
+
+def _predictor(value: Predictor | str | None) -> Predictor:
+    if value is None:
+        return Predictor.NONE
+    if isinstance(value, Predictor):
+        return value
+    for member in Predictor:
+        if value == member.value:
+            return member
+    raise ValueError(f"unknown predictor {value!r}, expected None, 'none' or 'linear'")
+
+
+class FixedPointSolver:
+    """Inverse kinematics by eq. 1 of Faitli & Tar, or a baseline, over stacked task points.
+
+    Args:
+        kin: a loaded kinematics object or any :class:`KinematicsLike`.
+        points: task point names, stacked in this order; ("tool", "elbow") is the paper's extended
+            x variant. Targets have m = 3 * len(points) entries [m].
+        variant: "transposed" (J^T at the current iterate), "plain" (eq. 1 as printed, needs
+            m == n), or the baselines "pseudoinverse" (Newton) and "dls" (damped least squares,
+            ``damping`` lambda [m]); the baselines ignore ``A`` and ``deform``.
+        deform: a :class:`~fpik_codegen.deform.Deformation` or any callable F with an attractive
+            fixed point (found by iteration; ValueError if not attractive).
+        A: the paper's signed constant (Table 1: -1.0); non-zero.
+        weights: None (all 1) or one positive weight per point, scaling that point's rows.
+        damping: DLS damping lambda [m], > 0.
+        divergence_ratio: the divergence limit in units of the reference error (module
+            docstring); ``math.inf`` flags only non-finite iterates.
+    """
+
+    def __init__(
+        self,
+        kin: KinematicsLike,
+        points: Sequence[str] = ("tool",),
+        variant: SolverVariant | str | Enum = "transposed",
+        deform: Deformation | Callable[..., object] = PAPER_DEFORM,
+        A: float = PAPER_A,  # noqa: N803
+        weights: Sequence[float] | None = None,
+        *,
+        damping: float = DEFAULT_DAMPING,
+        divergence_ratio: float = DIVERGENCE_RATIO,
+    ) -> None:
+        for method in ("position", "jacobian"):
+            if not callable(getattr(kin, method, None)):
+                raise ValueError(
+                    f"kin must have a {method}(q, point) method, got {type(kin).__name__}"
+                )
+        self.kin = kin
+        if isinstance(points, str) or not isinstance(points, Sequence) or not points:
+            raise ValueError(f"points must be a non-empty sequence of point names, got {points!r}")
+        self.points: tuple[str, ...] = tuple(points)
+        if len(set(self.points)) != len(self.points):
+            raise ValueError(f"points must not repeat a name, got {self.points}")
+        known = getattr(kin, "points", None)
+        for point in self.points:
+            if not isinstance(point, str):
+                raise ValueError(f"point names must be strings, got {point!r}")
+            if known is not None and point not in known:
+                raise ValueError(
+                    f"unknown point {point!r} (the kinematics has: {', '.join(known)})"
+                )
+        self.variant = _variant(variant)
+        self.deform = deformation(deform)
+        self.A = finite_number(A, "A")
+        if self.A == 0.0:
+            raise ValueError("A must be non-zero (A = 0 makes every fixed-point step zero)")
+        self.m = 3 * len(self.points)
+        if weights is None:
+            self.weights: tuple[float, ...] = (1.0,) * len(self.points)
+        else:
+            if isinstance(weights, str) or not isinstance(weights, Sequence):
+                raise ValueError(f"weights must be None or a sequence of numbers, got {weights!r}")
+            if len(weights) != len(self.points):
+                raise ValueError(
+                    f"weights must have one entry per point ({len(self.points)}), "
+                    f"got {len(weights)}"
+                )
+            self.weights = tuple(finite_number(w, "weights entry") for w in weights)
+            if any(w <= 0.0 for w in self.weights):
+                raise ValueError(f"weights must be > 0, got {self.weights}")
+        self._row_weights = np.repeat(np.array(self.weights), 3)
+        self._weighted = any(w != 1.0 for w in self.weights)
+        self.damping = finite_number(damping, "damping")
+        if self.damping <= 0.0:
+            raise ValueError(f"damping must be > 0 (DLS lambda, m), got {damping!r}")
+        self.divergence_ratio = (
+            math.inf
+            if divergence_ratio == math.inf
+            else finite_number(divergence_ratio, "divergence_ratio")
+        )
+        if not self.divergence_ratio > 1.0:
+            raise ValueError(
+                f"divergence_ratio must be > 1 (or math.inf: detect only non-finite iterates), "
+                f"got {divergence_ratio!r}"
+            )
+        n = getattr(kin, "n_joints", None)
+        self.n: int | None = int(n) if n is not None else None
+        if self.n is not None:
+            self._check_plain(self.n)
+
+    def __repr__(self) -> str:
+        return (
+            f"FixedPointSolver(points={self.points}, variant={self.variant.value!r}, "
+            f"deform={self.deform.describe()}, A={self.A}, weights={self.weights})"
+        )
+
+    @property
+    def effective_gain(self) -> float:
+        """``-A F'(xi*)``: the small-error step is ``-gain * d`` (fixed-point variants)."""
+        return -self.A * self.deform.slope
+
+    def _check_plain(self, n: int) -> None:
+        if self.variant is SolverVariant.PLAIN and self.m != n:
+            raise ValueError(
+                f"variant 'plain' needs a square task: 3 * len(points) = {self.m} must equal the "
+                f"number of joints n = {n}; use variant='transposed' for non-square tasks"
+            )
+
+    def _joints(self, q0: ArrayLike, name: str, batch: int | None = None) -> FloatArray:
+        raw = np.asarray(q0)
+        n = self.n if self.n is not None else (raw.shape[-1] if raw.ndim else 0)
+        self._check_plain(n)
+        if batch is not None and raw.ndim == 2:
+            return finite_array(q0, name, (batch, n), f"{batch} starts of {n} joints")
+        return finite_array(q0, name, (n,), f"{n} joint values, rad")
+
+    # -- kinematics of the stacked task ------------------------------------------------------------
+    def task_position(self, q: ArrayLike) -> FloatArray:
+        """Stacked positions of the task points, (..., n) -> (..., m) [m]; unweighted."""
+        q = np.asarray(q, dtype=np.float64)
+        parts = [np.asarray(self.kin.position(q, p), dtype=np.float64) for p in self.points]
+        for point, part in zip(self.points, parts, strict=True):
+            if part.shape != q.shape[:-1] + (3,):
+                raise ValueError(
+                    f"kin.position(q, {point!r}) returned shape {part.shape}, "
+                    f"expected {q.shape[:-1] + (3,)}"
+                )
+        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=-1)
+
+    def task_jacobian(self, q: ArrayLike) -> FloatArray:
+        """Stacked Jacobians of the task points, (..., n) -> (..., m, n) [m/rad]; unweighted."""
+        q = np.asarray(q, dtype=np.float64)
+        parts = [np.asarray(self.kin.jacobian(q, p), dtype=np.float64) for p in self.points]
+        for point, part in zip(self.points, parts, strict=True):
+            if part.shape != q.shape[:-1] + (3, q.shape[-1]):
+                raise ValueError(
+                    f"kin.jacobian(q, {point!r}) returned shape {part.shape}, "
+                    f"expected {q.shape[:-1] + (3, q.shape[-1])}"
+                )
+        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=-2)
+
+    def _weighted_jacobian(self, q: FloatArray) -> FloatArray:
+        jac = self.task_jacobian(q)
+        return jac * self._row_weights[:, None] if self._weighted else jac
+
+    # -- the loop ----------------------------------------------------------------------------------
+    def _iterate(
+        self, x: FloatArray, q: FloatArray, tol: float, max_iter: int, e_ref: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray, IntArray, IntArray]:
+        """The loop of the module docstring on a batch: x (B, m), q (B, n), e_ref (B,) [m] or
+        None for the error at the start q.
+
+        Returns q (B, n), err (B,), accepted iterations (B,) and status codes (B,). A NaN or
+        infinite position makes err' NaN or inf, which is caught as non-finite.
+        """
+        size = len(q)
+        q = q.copy()
+        r = self.task_position(q) - x
+        err = np.sqrt((r * r).sum(-1))
+        if not np.all(np.isfinite(err)):
+            raise ValueError("kin.position returned non-finite values at the start q")
+        limit = self._limit(err if e_ref is None else e_ref)
+        status = np.full(size, MAX_ITER_CODE, dtype=np.int64)
+        iterations = np.zeros(size, dtype=np.int64)
+        active = err > tol
+        status[~active] = CONVERGED_CODE
+        rows = np.flatnonzero(active)
+        for _ in range(max_iter):
+            if rows.size == 0:
+                break
+            whole = rows.size == size
+            if whole:
+                qa, ra, xa, la = q, r, x, limit
+            else:
+                qa, ra, xa, la = q[rows], r[rows], x[rows], limit[rows]
+            r_w = ra * self._row_weights if self._weighted else ra
+            jac = self._weighted_jacobian(qa) if self.variant.needs_jacobian else None
+            q_new = qa + step(self.variant, r_w, jac, self.A, self.deform, self.damping)
+            finite: BoolArray = np.all(np.isfinite(q_new), axis=-1)
+            all_finite = bool(finite.all())
+            q_eval = q_new if all_finite else np.where(finite[:, None], q_new, qa)
+            r_new = self.task_position(q_eval) - xa
+            err_new: FloatArray = np.sqrt((r_new * r_new).sum(-1))
+            good: BoolArray = np.isfinite(err_new) & (err_new <= la)
+            if not all_finite:
+                good &= finite
+            done: BoolArray = err_new <= tol
+            if whole and bool(good.all()):
+                q, r, err = q_new, r_new, err_new
+                iterations += 1
+                if not done.any():
+                    continue
+                status[done] = CONVERGED_CODE
+                rows = np.flatnonzero(~done)
+                continue
+            keep = rows[good]
+            q[keep], r[keep], err[keep] = q_new[good], r_new[good], err_new[good]
+            iterations[keep] += 1
+            status[rows[~good]] = DIVERGED_CODE
+            status[rows[good & done]] = CONVERGED_CODE
+            rows = rows[good & ~done]
+        return q, err, iterations, status
+
+    def _limit(self, e_ref: FloatArray) -> FloatArray:
+        return self.divergence_ratio * np.maximum(e_ref, DIVERGENCE_FLOOR)
+
+    def solve(
+        self, x_target: ArrayLike, q0: ArrayLike, tol: float = 1e-9, max_iter: int = 1000
+    ) -> SolveResult:
+        """Solve f(q) = x_target from q0.
+
+        Args:
+            x_target: (m,) stacked target positions of ``points`` [m]; for many targets at once
+                use :meth:`solve_batch`.
+            q0: (n,) start joints [rad].
+            tol: stop once ||f(q) - x|| <= tol [m], >= 0.
+            max_iter: iteration budget, >= 0.
+        """
+        if np.ndim(x_target) == 2:
+            raise ValueError(
+                f"x_target must have shape ({self.m},); for a batch of targets (B, {self.m}) "
+                "use solve_batch()"
+            )
+        x = finite_array(
+            x_target, "x_target", (self.m,), f"3 coordinates per point of {self.points}, m"
+        )
+        batch = self.solve_batch(x[None], self._joints(q0, "q0"), tol, max_iter)
+        return batch[0]
+
+    def solve_batch(
+        self, x_targets: ArrayLike, q0: ArrayLike, tol: float = 1e-9, max_iter: int = 1000
+    ) -> BatchSolveResult:
+        """Solve B independent targets x_targets (B, m) [m] at once from q0 (n,) or (B, n) [rad].
+
+        Each row runs the loop of the module docstring on its own (its own e_ref, stop and
+        status); the arithmetic is vectorised over rows, never a Python loop over B.
+        """
+        x = finite_array(
+            x_targets, "x_targets", (None, self.m), f"B targets of {self.m} coordinates, m"
+        )
+        q = self._joints(q0, "q0", batch=len(x))
+        q = np.broadcast_to(q, (len(x), q.shape[-1])).astype(np.float64)
+        tol = finite_number(tol, "tol")
+        if tol < 0.0:
+            raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
+        max_iter = count(max_iter, "max_iter", 0)
+        self._warn_gain(q)
+        q, err, iterations, codes = self._iterate(x, q, tol, max_iter, None)
+        status = tuple(STATUS_CODES[c] for c in codes)
+        return BatchSolveResult(q, codes == CONVERGED_CODE, iterations, err, status)
+
+    def track(
+        self,
+        x_traj: ArrayLike,
+        q0: ArrayLike,
+        iterations: int = DEFAULT_ITERATIONS,
+        tol: float = 0.0,
+        predictor: Predictor | str | None = None,
+    ) -> TrackResult:
+        """Track a trajectory x_traj (N, m) [m] from q0 (n,) [rad].
+
+        Step k starts from step k-1's result (step 0 from q0; with ``predictor="linear"`` from
+        ``2 q[k-1] - q[k-2]`` for k >= 2) and runs up to ``iterations`` iterations, stopping early
+        once the error is <= tol [m]. The divergence reference is e_ref = max(error at q0,
+        max_k ||x[k] - x[k-1]||) for the whole trajectory.
+        """
+        x = finite_array(x_traj, "x_traj", (None, self.m), f"N samples of {self.m} coordinates, m")
+        if len(x) == 0:
+            raise ValueError("x_traj must have at least one sample (shape (N, m) with N >= 1)")
+        q_prev = self._joints(q0, "q0")[None]
+        budget = count(iterations, "iterations", 0)
+        tol = finite_number(tol, "tol")
+        if tol < 0.0:
+            raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
+        mode = _predictor(predictor)
+        self._warn_gain(q_prev)
+        r0 = self.task_position(q_prev[0]) - x[0]
+        jumps = np.sqrt(np.sum(np.diff(x, axis=0) ** 2, axis=-1))
+        e_ref = max(float(np.sqrt(np.sum(r0 * r0))), float(np.max(jumps, initial=0.0)))
+        reference = np.array([e_ref])
+        n_steps, n = len(x), q_prev.shape[-1]
+        q_out = np.empty((n_steps, n))
+        err_out = np.empty(n_steps)
+        it_out = np.empty(n_steps, dtype=np.int64)
+        codes = np.empty(n_steps, dtype=np.int64)
+        for k in range(n_steps):
+            start = q_prev
+            if mode is Predictor.LINEAR and k >= 2:
+                start = 2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1]
+            q_k, err_k, it_k, code_k = self._iterate(x[k : k + 1], start, tol, budget, reference)
+            q_out[k], err_out[k], it_out[k], codes[k] = q_k[0], err_k[0], it_k[0], code_k[0]
+            q_prev = q_k
+        status = tuple(STATUS_CODES[c] for c in codes)
+        limit = float(self._limit(reference)[0])
+        return TrackResult(q_out, err_out, it_out, codes == CONVERGED_CODE, status, limit)
+
+    # -- diagnostics -------------------------------------------------------------------------------
+    def check_gain(self, q: ArrayLike, warn: bool = False) -> GainCheck:
+        """Local stability of the fixed-point iteration at joints q (n,) [rad] (class GainCheck)."""
+        if not self.variant.is_fixed_point:
+            raise ValueError(
+                f"check_gain applies to the fixed-point variants (plain, transposed), "
+                f"not {self.variant.value!r}"
+            )
+        q = self._joints(q, "q")
+        check = self._gain_checks(q[None])[0]
+        if warn and not check.ok:
+            warnings.warn(gain_message(check, self.variant), GainWarning, stacklevel=2)
+        return check
+
+    def _gain_checks(self, q: FloatArray) -> list[GainCheck]:
+        jacobian_w = self._weighted_jacobian(q)
+        return gain_checks(jacobian_w, self.effective_gain, self.deform.slope, self.variant)
+
+    def _warn_gain(self, q: FloatArray) -> None:
+        if not self.variant.is_fixed_point:
+            return
+        failing = [c for c in self._gain_checks(q) if not c.ok]
+        if failing:
+            warnings.warn(gain_message(failing[0], self.variant), GainWarning, stacklevel=3)

@@ -1,0 +1,1 @@
+"""Reading arm descriptions (DH arm files, URDFs) into the chain model ``ArmSpec``."""

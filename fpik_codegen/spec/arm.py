@@ -1,0 +1,173 @@
+"""The validated description of an arm: small frozen dataclasses, produced by :mod:`.loader`.
+
+Lengths are in metres and angles in radians. Every numeric field is an exact sympy expression
+over the arm's parameter symbols (see :mod:`.expr`); parameter defaults and joint limits are floats.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from enum import Enum
+
+import sympy
+
+from fpik_codegen.manifest import SolverEntry
+from fpik_codegen.settings import SolverVariant
+from fpik_codegen.spec.transforms import Matrix, Vector3, is_identity
+
+
+class Convention(Enum):
+    """DH convention of a joint table (the DH reader's input; the chain model has none)."""
+
+    STANDARD = "standard"  #: distal DH: A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)
+    MODIFIED = "modified"  #: proximal DH (Craig): A_i = Rx(alpha) Tx(a) Rz(theta) Tz(d)
+
+
+class JointType(Enum):
+    REVOLUTE = "revolute"  #: rotation by q + offset about the axis
+    PRISMATIC = "prismatic"  #: translation by q + offset along the axis
+
+
+TOOL_FRAME = "tool"
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    default: float
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One movable joint of the chain: frame i-1 -> frame i is ``before * M(q) * after``.
+
+    ``M`` is the rotation by ``q + offset`` about the unit ``axis`` (revolute) or the translation
+    by ``q + offset`` along it (prismatic). ``before`` and ``after`` are exact constant transforms,
+    at least one of them the identity, so the axis is fixed in frame i-1 (``after`` carries the
+    link: standard DH) or in frame i (``before`` carries the link: modified DH, URDF).
+
+    ``name`` is the joint's name as written (URDF names may hold any character); ``identifier``
+    is the name of its variable in generated code.
+    """
+
+    name: str
+    identifier: str
+    type: JointType
+    axis: Vector3
+    before: Matrix
+    after: Matrix
+    offset: sympy.Expr
+    limits: tuple[float, float] | None
+
+    @property
+    def axis_frame_is_parent(self) -> bool:
+        """True if the axis is fixed in frame i-1 (``before`` is the identity)."""
+        return is_identity(self.before)
+
+
+@dataclass(frozen=True)
+class Point:
+    """A task point: origin of ``frame`` (0..n or ``"tool"``) plus ``offset`` in that frame [m]."""
+
+    name: str
+    frame: int | str
+    offset: tuple[sympy.Expr, sympy.Expr, sympy.Expr]
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """A fixed-point solver to compile: task points (stacked in order), variant, point weights."""
+
+    name: str
+    points: tuple[str, ...]
+    variant: SolverVariant
+    weights: tuple[float, ...] | None
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form (spec hash and manifest)."""
+        return {
+            "name": self.name,
+            "points": list(self.points),
+            "variant": self.variant.value,
+            "weights": list(self.weights) if self.weights else None,
+        }
+
+    def manifest_entry(self) -> SolverEntry:
+        return SolverEntry(self.name, self.points, self.variant.value, self.weights)
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """An arm as a chain: world -> ``base`` -> joints -> ``tool`` (all transforms exact, 4 x 4).
+
+    ``source`` says which reader produced it ("dh standard", "dh modified", "urdf");
+    ``frame_names`` names frames 0..n (URDF link names, or "0".."n" for a DH table).
+    """
+
+    name: str
+    source: str
+    parameters: tuple[Parameter, ...]
+    base: Matrix
+    joints: tuple[Joint, ...]
+    tool: Matrix
+    points: tuple[Point, ...]
+    solvers: tuple[SolverSpec, ...]
+    frame_names: tuple[str, ...] = ()
+
+    @property
+    def description(self) -> str:
+        """How the chain was described: "standard DH", "modified DH" or "URDF"."""
+        if self.source.startswith("dh "):
+            return f"{self.source[3:]} DH"
+        return self.source.upper()
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joints)
+
+    def point(self, name: str) -> Point:
+        for point in self.points:
+            if point.name == name:
+                return point
+        raise KeyError(name)
+
+    def canonical(self) -> dict[str, object]:
+        """A JSON-ready, order-stable description of everything that affects generated output."""
+
+        def text(e: sympy.Expr) -> str:
+            return sympy.srepr(e)
+
+        def transform(t: Matrix) -> list[str]:
+            return [text(v) for v in t[:3, :]]
+
+        return {
+            "name": self.name,
+            "source": self.source,
+            "parameters": [[p.name, p.default] for p in self.parameters],
+            "base": transform(self.base),
+            "joints": [
+                {
+                    "name": j.name,
+                    "identifier": j.identifier,
+                    "type": j.type.value,
+                    "axis": [text(v) for v in j.axis],
+                    "before": transform(j.before),
+                    "after": transform(j.after),
+                    "offset": text(j.offset),
+                    "limits": list(j.limits) if j.limits else None,
+                }
+                for j in self.joints
+            ],
+            "tool": transform(self.tool),
+            "points": [
+                {"name": p.name, "frame": p.frame, "offset": [text(v) for v in p.offset]}
+                for p in self.points
+            ],
+            "solvers": [s.as_dict() for s in self.solvers],
+        }
+
+    def sha256(self) -> str:
+        blob = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()
