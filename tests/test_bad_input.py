@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import EXAMPLES_DIR
+from support.paths import EXAMPLES_DIR
 
 from fpik_codegen.codegen.cli import main
 

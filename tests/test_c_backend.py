@@ -18,9 +18,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from c_harness import have, output_sizes
-from conftest import EXAMPLE_NAMES, GENERATED
-from generated_outputs import call, float_output, numpy_kinematics, output_folder, sample_configs
+from support.c_harness import have, output_sizes
+from support.generated_outputs import (
+    call,
+    float_output,
+    numpy_kinematics,
+    output_folder,
+    sample_configs,
+)
+from support.paths import EXAMPLE_NAMES, GENERATED
 
 import fpik_codegen
 from fpik_codegen.codegen.emitters.c_kinematics import operation_count

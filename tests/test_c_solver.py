@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import EXAMPLES_DIR, GENERATED
-from paper_arm_reference import scan_joints
+from support.paper_arm_reference import scan_joints
+from support.paths import EXAMPLES_DIR, GENERATED
 
 import fpik_codegen
 from fpik_codegen.codegen.cli import main

@@ -16,9 +16,15 @@ from pathlib import Path
 import casadi
 import numpy as np
 import pytest
-from c_harness import have
-from conftest import EXAMPLE_NAMES, GENERATED
-from generated_outputs import arm_file, call, numpy_kinematics, output_folder, sample_configs
+from support.c_harness import have
+from support.generated_outputs import (
+    arm_file,
+    call,
+    numpy_kinematics,
+    output_folder,
+    sample_configs,
+)
+from support.paths import EXAMPLE_NAMES, GENERATED
 
 import fpik_codegen
 from fpik_codegen.codegen.emitters.casadi_functions import function_outputs, symbolic_inputs

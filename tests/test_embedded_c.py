@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from c_harness import SANITIZE, STRICT, compile_c, harness_source, have, run_harness
-from conftest import EXAMPLE_NAMES, GENERATED
-from generated_outputs import edge_output, float_output, reference, sample_configs
+from support.c_harness import SANITIZE, STRICT, compile_c, harness_source, have, run_harness
+from support.generated_outputs import edge_output, float_output, reference, sample_configs
+from support.paths import EXAMPLE_NAMES, GENERATED
 
 PRECISIONS = ("double", "float")
 COMPILERS = ("gcc", "clang")

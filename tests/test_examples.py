@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import EXAMPLE_NAMES, GENERATED
-from dh_reference import angular_velocity_jacobian, central_difference
-from example_arms import EXAMPLES
+from support.dh_reference import angular_velocity_jacobian, central_difference
+from support.example_arms import EXAMPLES
+from support.paths import EXAMPLE_NAMES, GENERATED
 
 import fpik_codegen
 

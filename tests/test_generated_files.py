@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED, ROOT
+from support.paths import EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED, ROOT
 
 from fpik_codegen import __version__
 from fpik_codegen.codegen.cli import main

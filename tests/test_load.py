@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import GENERATED
+from support.paths import GENERATED
 
 import fpik_codegen
 

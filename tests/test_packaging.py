@@ -8,7 +8,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
+from support.paths import ROOT
 
 TEMPLATE_DIR = ROOT / "fpik_codegen" / "codegen" / "templates"
 TEMPLATES = sorted(p.relative_to(ROOT).as_posix() for p in TEMPLATE_DIR.rglob("*.jinja"))

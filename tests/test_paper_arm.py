@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import GENERATED
-from paper_arm_reference import PaperArm, eq2_printed_z
+from support.paper_arm_reference import PaperArm, eq2_printed_z
+from support.paths import GENERATED
 
 import fpik_codegen
 

@@ -8,9 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from dh_reference import RefArm, RefJoint, angular_velocity_jacobian, central_difference, xyz_rpy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from support.dh_reference import (
+    RefArm,
+    RefJoint,
+    angular_velocity_jacobian,
+    central_difference,
+    xyz_rpy,
+)
 
 import fpik_codegen
 from fpik_codegen.codegen.output import write_output

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from paper_arm_reference import TOOL_SIGMA_MAX_SQ, PaperArm
+from support.paper_arm_reference import TOOL_SIGMA_MAX_SQ, PaperArm
 
 from fpik_codegen.solver.deform import linear
 from fpik_codegen.solver.loop import FixedPointSolver, GainWarning, Status

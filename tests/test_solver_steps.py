@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from paper_arm_reference import TOOL_SIGMA_MAX_SQ, PaperArm, finite_difference_jacobian
+from support.paper_arm_reference import TOOL_SIGMA_MAX_SQ, PaperArm, finite_difference_jacobian
 
 from fpik_codegen.solver.deform import linear, saturating
 from fpik_codegen.solver.loop import FixedPointSolver

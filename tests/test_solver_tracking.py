@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from paper_arm_reference import L2, L3, PaperArm, scan_joints
+from support.paper_arm_reference import L2, L3, PaperArm, scan_joints
 
 import fpik_codegen
 from fpik_codegen.solver.loop import FixedPointSolver, GainWarning, Status, TrackResult

@@ -11,11 +11,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from c_harness import output_sizes
-from conftest import EXAMPLES_DIR, GENERATED
 
 import fpik_codegen
 from fpik_codegen.codegen.cli import main as fpik_gen
+from support.c_harness import output_sizes
+from support.paths import EXAMPLES_DIR, GENERATED
 
 
 @cache

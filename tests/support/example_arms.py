@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from math import pi
 
-from dh_reference import RefArm, RefJoint, xyz_rpy
+from support.dh_reference import RefArm, RefJoint, xyz_rpy
 
 R, P = "revolute", "prismatic"
 
