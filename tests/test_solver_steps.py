@@ -101,7 +101,7 @@ def test_zero_JT_e_at_a_singularity_gives_zero_step_not_nan() -> None:
 
 
 def test_D_has_no_effect_on_the_iterates() -> None:  # noqa: N802
-    from paper_arm_reference import scan_joints
+    from support.paper_arm_reference import scan_joints
 
     _, q_nominal = scan_joints(rate=1000.0, duration=0.3)
     runs = []
