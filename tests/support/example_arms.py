@@ -59,10 +59,24 @@ STANFORD = RefArm(
 )
 STANFORD_POINTS = {"tool": ("tool", (0, 0, 0)), "wrist": (3, (0, 0, 0))}
 
+PUMA560 = RefArm(
+    "standard",
+    [
+        RefJoint(R, d=0.67183, alpha=pi / 2),
+        RefJoint(R, a=0.4318),
+        RefJoint(R, d=0.15005, a=0.0203, alpha=-pi / 2),
+        RefJoint(R, d=0.4318, alpha=pi / 2),
+        RefJoint(R, alpha=-pi / 2),
+        RefJoint(R),
+    ],
+)
+PUMA560_POINTS = {"tool": ("tool", (0, 0, 0)), "elbow": (2, (0, 0, 0))}
+
 #: example name -> (reference arm, points)
 EXAMPLES = {
     "paper_arm": (PAPER_ARM, PAPER_POINTS),
     "ur5": (UR5, UR5_POINTS),
     "panda": (PANDA, PANDA_POINTS),
     "stanford_arm": (STANFORD, STANFORD_POINTS),
+    "puma560": (PUMA560, PUMA560_POINTS),
 }
