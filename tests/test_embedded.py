@@ -4,26 +4,19 @@ qemu-arm and compared with the double tracker on the host."""
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 from support.paper_arm_reference import scan_joints
 from support.paths import EXAMPLES_DIR, GENERATED
+from support.tools import require
 
 import fpik_codegen
 
 EMBEDDED = EXAMPLES_DIR / "embedded"
 STEPS = 2000  # main.c's default: 2 s of the scan at 1 kHz, through the q3 = 0 crossing at 2 s
-
-
-def need(*tools: str) -> None:
-    missing = [t for t in tools if shutil.which(t) is None]
-    if missing:
-        pytest.skip(f"not installed: {', '.join(missing)} (apt-get install as in .ci/run)")
 
 
 def make(build: Path, *targets: str) -> subprocess.CompletedProcess[str]:
@@ -44,7 +37,7 @@ def make(build: Path, *targets: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_cortex_m4_build_links_and_uses_no_heap_or_stdio(tmp_path: Path) -> None:
-    need("make", "arm-none-eabi-gcc", "arm-none-eabi-nm", "arm-none-eabi-size")
+    require("make", "arm-none-eabi-gcc", "arm-none-eabi-nm", "arm-none-eabi-size")
     out = make(tmp_path, "m4", "size").stdout
     assert "paper_arm_solver.o" in out and "paper_arm_kinematics.o" in out
     for obj in ("paper_arm_solver.o", "paper_arm_kinematics.o"):
@@ -73,7 +66,7 @@ def test_float_solver_on_32bit_arm_under_qemu_matches_double_host(tmp_path: Path
     max |dq| 1.1e-6 rad (tool), 5e-7 rad (extended); error differs by < 2.2e-7 m. Float has
     eps = 6e-8, and each step contracts, so rounding does not accumulate over the 2000 steps: the
     bounds below leave 20x margin on the joints and 10x on the error."""
-    need("make", "arm-linux-gnueabihf-gcc", "qemu-arm")
+    require("make", "qemu-arm")
     make(tmp_path, "armhf")
     run = subprocess.run(
         ["qemu-arm", str(tmp_path / "armhf" / "tracker")],

@@ -1,6 +1,7 @@
-"""The generated C as an embedded user gets it: strict warnings with gcc and clang, double and
-float, clean under AddressSanitizer and UndefinedBehaviorSanitizer, cross-compiled for a
-Cortex-M4 without heap, stdio or double arithmetic, and usable from C++.
+"""The generated kinematics C of every example arm as an embedded user gets it: strict warnings
+with gcc and clang, double and float, clean under AddressSanitizer and UndefinedBehaviorSanitizer,
+cross-compiled for a Cortex-M4 without heap, stdio or double arithmetic, and usable from C++.
+(``test_embedded.py`` covers the examples/embedded program: the solver built by its Makefile.)
 
 Numbers: the harness's double results equal NumPy's to 1e-12 (absolute; every output is O(1) m or
 rad); float results equal NumPy's (evaluated at the float-rounded q) to a relative 1e-5 in the
@@ -17,9 +18,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.c_harness import SANITIZE, STRICT, compile_c, harness_source, have, run_harness
+from support.c_harness import SANITIZE, STRICT, compile_c, harness_source, run_harness
 from support.generated_outputs import edge_output, float_output, reference, sample_configs
 from support.paths import EXAMPLE_NAMES, GENERATED
+from support.tools import require
 
 PRECISIONS = ("double", "float")
 COMPILERS = ("gcc", "clang")
@@ -50,14 +52,9 @@ def _manifest(folder: Path) -> dict:
     return json.loads((folder / "manifest.json").read_text())
 
 
-def _need(tool: str) -> None:
-    if not have(tool):
-        pytest.skip(f"{tool} not installed (apt-get install {tool})")
-
-
 @pytest.mark.parametrize("compiler", COMPILERS)
 def test_compiles_with_strict_warnings(folder: Path, compiler: str, tmp_path: Path) -> None:
-    _need(compiler)
+    require(compiler)
     manifest = _manifest(folder)
     (tmp_path / "harness.c").write_text(harness_source(manifest))
     for source in (folder / f"{manifest['name']}_kinematics.c", tmp_path / "harness.c"):
@@ -71,7 +68,7 @@ def test_compiles_with_strict_warnings(folder: Path, compiler: str, tmp_path: Pa
 def test_sanitized_run_matches_numpy(folder: Path, compiler: str, tmp_path: Path) -> None:
     """Built with -fsanitize=address,undefined; also checks p == NULL means the defaults and that
     the batched variants equal the single calls bit for bit (inside the harness)."""
-    _need(compiler)
+    require(f"{compiler}+sanitizers")
     manifest = _manifest(folder)
     name = manifest["name"]
     (tmp_path / "harness.c").write_text(harness_source(manifest))
@@ -110,8 +107,7 @@ def check_against_numpy(
 def test_cross_compiles_for_cortex_m4_without_heap_stdio_or_state(
     folder: Path, tmp_path: Path
 ) -> None:
-    _need("arm-none-eabi-gcc")
-    _need("arm-none-eabi-nm")
+    require("arm-none-eabi-gcc", "arm-none-eabi-nm")
     manifest = _manifest(folder)
     name = manifest["name"]
     result = compile_c(
@@ -140,8 +136,8 @@ def test_cross_compiles_for_cortex_m4_without_heap_stdio_or_state(
 
 def test_header_links_from_cplusplus(folder: Path, tmp_path: Path) -> None:
     """The extern "C" guards: a C++ program calls the C-compiled functions."""
-    _need("g++")
-    _need("gcc")
+    require("g++")
+    require("gcc")
     manifest = _manifest(folder)
     name = manifest["name"]
     p = f"&{name}_params_default, " if manifest["parameters"] else ""
@@ -169,8 +165,7 @@ def test_header_links_from_cplusplus(folder: Path, tmp_path: Path) -> None:
 
 def test_float_runs_on_32_bit_arm_under_qemu(tmp_path: Path) -> None:
     """The paper arm's float C, built for ARMv7 with VFP (armhf) and run under qemu-arm."""
-    _need("arm-linux-gnueabihf-gcc")
-    _need("qemu-arm")
+    require("qemu-arm")
     folder = float_output("paper_arm")
     manifest = _manifest(folder)
     (tmp_path / "harness.c").write_text(harness_source(manifest))
