@@ -91,7 +91,7 @@ def test_random_arm_matches_dh_product_and_finite_differences(
 ) -> None:
     doc, ref, points = arm
     out = tmp_path / f"arm_{seed}"
-    write_output(generate(parse_arm_text(yaml.safe_dump(doc)), backends=("numpy",)), out)
+    write_output(generate(parse_arm_text(yaml.safe_dump(doc)), emitters=("numpy",)), out)
     kin = fpik_codegen.load(out)
     q = np.random.default_rng(seed).uniform(-np.pi, np.pi, size=(3, len(ref.joints)))
     np.testing.assert_allclose(kin.pose(q), [ref.tool_pose(x) for x in q], atol=1e-12)

@@ -34,7 +34,7 @@ class Options:
     precision: Precision = Precision.DOUBLE
 
 
-Backend = Callable[[ArmContext, Options], Sequence[RenderedFile]]
+Emitter = Callable[[ArmContext, Options], Sequence[RenderedFile]]
 
 
 def _numpy(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
@@ -53,8 +53,8 @@ def _casadi(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
     return render_casadi(context)
 
 
-#: The backends that render files, in output order. Later backends register here.
-BACKENDS: list[tuple[str, Backend]] = [
+#: The emitters that render files, in output order. A new emitter registers here.
+EMITTERS: list[tuple[str, Emitter]] = [
     ("numpy", _numpy),
     ("c", _c),
     ("c_solver", _c_solver),
@@ -68,29 +68,29 @@ def arm_context(spec: ArmSpec) -> ArmContext:
 
 
 def generate(
-    spec: ArmSpec, options: Options | None = None, backends: Sequence[str] | None = None
+    spec: ArmSpec, options: Options | None = None, emitters: Sequence[str] | None = None
 ) -> tuple[RenderedFile, ...]:
     """Every file of the output folder, manifest last, as bytes.
 
-    ``backends`` restricts the output to some of :data:`BACKENDS` by name (default: all), e.g.
+    ``emitters`` restricts the output to some of :data:`EMITTERS` by name (default: all), e.g.
     ``("numpy",)`` when only the NumPy module is wanted.
     """
     options = options or Options()
-    known = [name for name, _ in BACKENDS]
-    wanted = known if backends is None else list(backends)
+    known = [name for name, _ in EMITTERS]
+    wanted = known if emitters is None else list(emitters)
     unknown = sorted(set(wanted) - set(known))
     if unknown:
-        raise ValueError(f"unknown backends {unknown} (available: {', '.join(known)})")
+        raise ValueError(f"unknown emitters {unknown} (available: {', '.join(known)})")
     context = arm_context(spec)
     files: list[RenderedFile] = []
     used = []
-    for name, backend in BACKENDS:
+    for name, emit in EMITTERS:
         if name in wanted:
-            files.extend(backend(context, options))
+            files.extend(emit(context, options))
             used.append(name)
     names = [f.name for f in files]
     if len(set(names)) != len(names):
-        raise RuntimeError(f"backends produced duplicate file names: {names}")
+        raise RuntimeError(f"emitters produced duplicate file names: {names}")
     files.append(_manifest(context, options, files, used))
     return tuple(files)
 
