@@ -1,4 +1,8 @@
-"""``fpik-gen``: generate kinematics code for an arm file.
+"""``fpik-gen``: generate kinematics code for an arm file or a URDF.
+
+``ARM.yaml`` is an arm file (a DH table, or ``urdf:`` naming a URDF); a file ending in ``.urdf``
+or ``.xml`` is read as a URDF itself (``--base``/``--tip``/``--name`` apply to it only), and
+``.xacro`` is refused (run ``xacro`` first).
 
 Exit status: 0 written (or up to date with --check), 1 stale (--check), 2 bad input.
 """
@@ -15,7 +19,10 @@ from fpik_codegen.codegen.output import check_output, write_output
 from fpik_codegen.codegen.pipeline import Options, Precision, generate
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.errors import GeneratedOutputError, SpecError
+from fpik_codegen.spec.arm import ArmSpec
 from fpik_codegen.spec.loader import load_arm
+
+URDF_SUFFIXES = (".urdf", ".xml", ".xacro")  #: read as a URDF (a .xacro is refused there)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -29,12 +36,27 @@ def build_parser() -> argparse.ArgumentParser:
         prog="fpik-gen",
         description=(
             "Generate forward kinematics, Jacobians and fixed-point IK solvers for the arm "
-            "described in ARM.yaml (DH table). Writes a folder with a standalone NumPy module "
-            "and manifest.json."
+            "described in ARM.yaml (a DH table or a URDF chain) or in ROBOT.urdf. Writes a folder "
+            "with a standalone NumPy module, C, CasADi and manifest.json."
         ),
         epilog="Exit status: 0 ok, 1 stale output (--check), 2 bad input.",
     )
-    parser.add_argument("arm", metavar="ARM.yaml", help="arm description (YAML)")
+    parser.add_argument(
+        "arm", metavar="ARM.yaml|ROBOT.urdf", help="arm description (YAML) or a URDF file"
+    )
+    parser.add_argument(
+        "--base", metavar="LINK", help="URDF only: base link of the chain (default: the root link)"
+    )
+    parser.add_argument(
+        "--tip",
+        metavar="LINK",
+        help="URDF only: tip link of the chain (default: the single leaf link below the base)",
+    )
+    parser.add_argument(
+        "--name",
+        metavar="NAME",
+        help="URDF only: arm name (default: the robot's name, lower case, [a-z0-9_])",
+    )
     parser.add_argument(
         "-o",
         "--out",
@@ -61,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        spec = load_arm(args.arm)
+        spec = _load(args)
         options = Options(precision=Precision(args.precision))
         files = generate(spec, options)
         out: Path = args.out if args.out is not None else Path("generated") / spec.name
@@ -89,6 +111,23 @@ def main(argv: Sequence[str] | None = None) -> int:
             spec.name, out, files, spec.n_joints, [p.name for p in spec.points], len(spec.solvers)
         )
     return 0
+
+
+def _load(args: argparse.Namespace) -> ArmSpec:
+    """The arm of ``args.arm``: a URDF by its suffix, else an arm file."""
+    if Path(args.arm).name.lower().endswith(URDF_SUFFIXES):
+        from fpik_codegen.spec.urdf import load_urdf  # noqa: PLC0415 - only for URDF input
+
+        return load_urdf(args.arm, base=args.base, tip=args.tip, name=args.name)
+    for flag in ("base", "tip", "name"):
+        if getattr(args, flag) is not None:
+            where = "urdf: {base: ..., tip: ...}" if flag != "name" else "name:"
+            raise SpecError(
+                f"--{flag}",
+                f"only for a URDF input; an arm file gives it as {where}",
+                str(args.arm),
+            )
+    return load_arm(args.arm)
 
 
 def _summary(

@@ -15,7 +15,7 @@ import re
 from collections.abc import Mapping, Sequence
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import sympy
 import yaml
@@ -37,11 +37,15 @@ from fpik_codegen.spec.transforms import (
     IDENTITY,
     Matrix,
     compose,
+    multiply,
     rot_x,
     rot_z,
     translation,
     xyz_rpy,
 )
+
+if TYPE_CHECKING:
+    from fpik_codegen.spec.urdf import UrdfChain
 
 ZERO3 = (sympy.Integer(0), sympy.Integer(0), sympy.Integer(0))
 
@@ -82,7 +86,17 @@ class FileVariant(Enum):
     PLAIN = SolverVariant.PLAIN.value
 
 
-TOP_KEYS = ("name", "convention", "parameters", "base", "joints", "tool", "points", "solvers")
+TOP_KEYS = (
+    "name",
+    "convention",
+    "parameters",
+    "base",
+    "joints",
+    "tool",
+    "points",
+    "solvers",
+    "urdf",  # the chain from a URDF instead of convention/joints (see .urdf)
+)
 JOINT_KEYS = ("name", "type", "theta", "d", "a", "alpha", "offset", "limits")
 TRANSFORM_KEYS = ("xyz", "rpy")
 POINT_KEYS = ("frame", "offset")
@@ -132,13 +146,13 @@ def load_arm(path: str | Path) -> ArmSpec:
     except OSError as exc:
         raise SpecError("", f"cannot read file ({exc.strerror})", source) from None
     try:
-        return parse_arm_text(text)
+        return parse_arm_text(text, path.parent)
     except SpecError as exc:
         raise exc.with_source(source) from None
 
 
-def parse_arm_text(text: str) -> ArmSpec:
-    """Parse YAML text of an arm file."""
+def parse_arm_text(text: str, directory: Path | None = None) -> ArmSpec:
+    """Parse YAML text of an arm file (``directory``: where a ``urdf.file`` is looked up)."""
     if not text.strip():
         raise SpecError("", "empty file, expected an arm description (YAML mapping)")
     try:
@@ -150,23 +164,44 @@ def parse_arm_text(text: str) -> ArmSpec:
         raise SpecError("", f"not valid YAML{where}: {problem}") from None
     except yaml.YAMLError as exc:
         raise SpecError("", f"not valid YAML: {exc}") from None
-    return parse_arm(data)
+    return parse_arm(data, directory)
 
 
-def parse_arm(data: object) -> ArmSpec:
-    """Validate a decoded arm description (nested dicts/lists) into an ArmSpec."""
+def parse_arm(
+    data: object, directory: Path | None = None, chain: UrdfChain | None = None
+) -> ArmSpec:
+    """Validate a decoded arm description (nested dicts/lists) into an ArmSpec.
+
+    The chain is a DH table (``convention``, ``joints``) or a URDF (``urdf: {file, base, tip}``,
+    the file relative to ``directory``); ``chain`` is a URDF chain already read, for
+    ``fpik-gen ROBOT.urdf`` (:func:`fpik_codegen.spec.urdf.load_urdf`).
+    """
     if data is None:
         raise SpecError("", "empty file, expected an arm description (YAML mapping)")
     top = _mapping(data, "", "the arm description")
-    _check_keys(top, "", TOP_KEYS, required=("name", "convention", "joints"))
+    if chain is not None or "urdf" in top:
+        _check_keys(top, "", TOP_KEYS, required=("name",) if chain else ("name", "urdf"))
+        for key in ("convention", "joints"):
+            if key in top:
+                raise SpecError(key, "not allowed together with urdf: the URDF gives the chain")
+    else:
+        _check_keys(top, "", TOP_KEYS, required=("name", "convention", "joints"))
 
     name = _name(top["name"], "name", ARM_NAME, "[a-z][a-z0-9_]*")
-    convention = _enum(top["convention"], "convention", Convention)
+    if chain is None and "urdf" in top:
+        from fpik_codegen.spec.urdf import section_chain  # noqa: PLC0415 - urdf builds on this
+
+        chain = section_chain(top["urdf"], directory)
+    if chain is None:
+        convention = _enum(top["convention"], "convention", Convention)
+        source = f"dh {convention.value}"
+    else:
+        source = "urdf"
     parameters = _parameters(top.get("parameters"))
     symbols = {p.name: sympy.Symbol(p.name) for p in parameters}
 
-    joints = _joints(top["joints"], symbols, convention)
-    joint_names = {j.name for j in joints}
+    joints = chain.joints if chain else _joints(top["joints"], symbols, convention)
+    joint_names = {j.identifier for j in joints}
     for index, parameter in enumerate(parameters):
         if parameter.name in joint_names:
             raise SpecError(
@@ -176,11 +211,12 @@ def parse_arm(data: object) -> ArmSpec:
 
     base = _transform(top.get("base"), "base", symbols)
     tool = _transform(top.get("tool"), "tool", symbols)
-    points = _points(top.get("points"), len(joints), symbols)
+    if chain:  # tip link -> tool, after the fixed joints that end the chain
+        tool = multiply(chain.tip_transform, tool)
+    points = _points(top.get("points"), len(joints), symbols, chain)
     solvers = _solvers(top.get("solvers"), points, len(joints))
     _check_generated_names(points, solvers)
-    source = f"dh {convention.value}"
-    frames = tuple(str(i) for i in range(len(joints) + 1))
+    frames = chain.frame_names if chain else tuple(str(i) for i in range(len(joints) + 1))
     return ArmSpec(name, source, parameters, base, joints, tool, points, solvers, frames)
 
 
@@ -433,7 +469,12 @@ def _transform(value: object, path: str, symbols: Mapping[str, sympy.Symbol]) ->
     return xyz_rpy(xyz, rpy)
 
 
-def _points(value: object, n_joints: int, symbols: Mapping[str, sympy.Symbol]) -> tuple[Point, ...]:
+def _points(
+    value: object,
+    n_joints: int,
+    symbols: Mapping[str, sympy.Symbol],
+    chain: UrdfChain | None = None,
+) -> tuple[Point, ...]:
     zero = ZERO3
     if value is None:
         return (Point(TOOL_FRAME, TOOL_FRAME, zero),)
@@ -445,6 +486,10 @@ def _points(value: object, n_joints: int, symbols: Mapping[str, sympy.Symbol]) -
         row = _mapping(raw, path, "a point {frame: ..., offset: [x, y, z]}")
         _check_keys(row, path, POINT_KEYS, required=("frame",))
         frame = row["frame"]
+        if chain is not None and isinstance(frame, str) and frame != TOOL_FRAME:  # a URDF link
+            offset = _vector3(row["offset"], f"{path}.offset", symbols) if "offset" in row else zero
+            points.append(chain.point(name, frame, offset, f"{path}.frame"))
+            continue
         valid = f"0..{n_joints} or 'tool'"
         if isinstance(frame, bool) or not (isinstance(frame, int) or frame == TOOL_FRAME):
             raise SpecError(f"{path}.frame", f"expected a frame {valid}, got {frame!r}")
