@@ -17,6 +17,8 @@ points:
   tool: {frame: tool}
   elbow: {frame: 4}
   wrist: {frame: 5}
+# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the hand frame's pose.
 solvers:
-  tool: {points: [tool], variant: transposed}
+  pose: {pose: tool, length: 0.3, predictor: linear}
+  tool: {points: [tool], variant: transposed, predictor: linear}
   extended: {points: [tool, elbow], variant: transposed}

@@ -12,6 +12,7 @@ joints:
 points:
   tool: {frame: tool}     # end of the third link (the paper's x_3v)
   elbow: {frame: 2}       # end point of the second link, for the extended-x variant
+# Table 1's A and D explicitly; the paper iterates without joint limits (limits: ignore).
 solvers:
-  tool: {points: [tool], variant: transposed}
-  extended: {points: [tool, elbow], variant: transposed}
+  tool: {points: [tool], variant: transposed, A: -1, D: 0.3, limits: ignore}
+  extended: {points: [tool, elbow], variant: transposed, A: -1, D: 0.3, limits: ignore}

@@ -21,5 +21,7 @@ joints:
 points:
   tool: {frame: tool}         # the wrist centre (frames 4-6 share their origin)
   elbow: {frame: 2}           # origin of frame 2, at the elbow
+# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the wrist frame's pose.
 solvers:
-  tool: {points: [tool], variant: transposed}
+  pose: {pose: tool, length: 0.3, predictor: linear}
+  tool: {points: [tool], variant: transposed, predictor: linear}

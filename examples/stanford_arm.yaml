@@ -17,5 +17,7 @@ joints:
 points:
   tool: {frame: tool}
   wrist: {frame: 3}
+# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the tool frame's pose.
 solvers:
-  tool: {points: [tool], variant: transposed}
+  pose: {pose: tool, length: 0.3, predictor: linear}
+  tool: {points: [tool], variant: transposed, predictor: linear}

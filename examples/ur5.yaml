@@ -1,6 +1,7 @@
 # Universal Robots UR5, a 6-joint industrial arm in standard (distal) DH.
 # DH parameters as published by Universal Robots ("DH parameters for calculations of kinematics
-# and dynamics", UR support article; the same values are in roboticstoolbox-python's models.DH.UR5).
+# and dynamics", UR support article). roboticstoolbox-python's models.DH.UR5 differs in d1: it uses
+# 0.089459 m where UR publishes 0.089159 m (the other values agree).
 name: ur5
 convention: standard
 parameters:
@@ -20,6 +21,8 @@ joints:
 points:
   tool: {frame: tool}
   wrist: {frame: 3}           # wrist centre region, origin of frame 3
+# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the tool frame's pose.
 solvers:
-  tool: {points: [tool], variant: transposed}
+  pose: {pose: tool, length: 0.3, predictor: linear}
+  tool: {points: [tool], variant: transposed, predictor: linear}
   arm: {points: [tool, wrist], variant: transposed, weights: [1.0, 0.5]}

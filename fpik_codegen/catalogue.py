@@ -90,15 +90,39 @@ def catalogue(points: tuple[str, ...], n: int) -> tuple[FunctionEntry, ...]:
     return tuple(entries)
 
 
-#: Name parts of every generated solver function ``<arm>_<solver>_<part>`` (name-collision checks).
+#: Name parts of every generated solver function ``<arm>_<solver>_<part>`` (name-collision checks):
+#: the public ones, then the file-local helpers of ``<arm>_solver.c``.
 SOLVER_FUNCTION_PARTS = (
     "solve",
     "track",
     "track_report",
     "track_batch",
+    "track_batch_report",
     "target",
-    "state",
+    "lane",
     "kinematics",
+    "residual",
     "direction",
-    "iterate",
+    "clamp",
+    "limited",
+    "advance",
+    "begin",
+    "start_step",
+    "finish",
+    "run",
+    "config",
+)
+
+#: Arm-level names of the solver C ``<arm>_<name>`` (types and file-local helpers).
+ARM_SOLVER_NAMES = (
+    "fp_config",
+    "fp_report",
+    "fp_status",
+    "fp_config_default",
+    "fp_norm",
+    "fp_finite",
+    "fp_inputs_ok",
+    "fp_set_report",
+    "fp_limit",
+    "fp_e_ref",
 )

@@ -19,8 +19,9 @@ from typing import Any
 
 from .catalogue import MANIFEST_FILE
 from .errors import GeneratedOutputError
+from .settings import DEFAULT_ITERATIONS, PAPER_A, PAPER_D
 
-FORMAT = 2
+FORMAT = 3
 GENERATOR = "fpik-codegen"
 PRECISIONS = ("double", "float")
 JOINT_TYPES = ("revolute", "prismatic")
@@ -50,6 +51,56 @@ class SolverEntry:
     variant: str
     weights: tuple[float, ...] | None
     settings: dict[str, Any] = field(default_factory=dict)
+
+    # -- typed accessors of the settings (resolved at generation time) -----------------------------
+    @property
+    def task(self) -> str:
+        """ "points" or "pose"."""
+        return str(self.settings.get("task", "points"))
+
+    @property
+    def frame(self) -> int | str | None:
+        """Pose tasks: the frame as written in the arm file."""
+        value = self.settings.get("frame")
+        return value if isinstance(value, (int, str)) else None
+
+    @property
+    def length(self) -> float | None:
+        """Pose tasks: L [m], the distance of the axis points from the frame's origin."""
+        value = self.settings.get("length")
+        return float(value) if value is not None else None
+
+    @property
+    def A(self) -> float:  # noqa: N802 - the paper's name
+        return float(self.settings.get("A", PAPER_A))
+
+    @property
+    def D(self) -> float:  # noqa: N802
+        return float(self.settings.get("D", PAPER_D))
+
+    @property
+    def iterations(self) -> int:
+        return int(self.settings.get("iterations", DEFAULT_ITERATIONS))
+
+    @property
+    def predictor(self) -> str:
+        return str(self.settings.get("predictor", "none"))
+
+    @property
+    def limits(self) -> str:
+        return str(self.settings.get("limits", "ignore"))
+
+    @property
+    def sigma2_bound(self) -> float | None:
+        """S, the bound of sigma_max(J_w)^2 over the joint box (None: plain variant)."""
+        value = self.settings.get("sigma2_bound")
+        return float(value) if value is not None else None
+
+    @property
+    def a_max(self) -> float | None:
+        """4 / S: every 0 < -A < a_max is locally stable in the whole box."""
+        value = self.settings.get("a_max")
+        return float(value) if value is not None else None
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -256,6 +307,7 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
                 raise r.fail(f"{where}.weights", "expected one number per point")
             weights = tuple(r.number(w, f"{where}.weights") for w in weights)
         settings = {k: v for k, v in s.items() if k not in ("name", "points", "variant", "weights")}
+        _check_settings(r, settings, where)
         solvers.append(
             SolverEntry(
                 r.name(s, "name", where), names, r.get(s, "variant", str, where), weights, settings
@@ -282,6 +334,46 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
         functions=tuple(r.get(data, "functions", list)),
         files=tuple(files),
     )
+
+
+#: Solver settings of the manifest: key -> accepted JSON types (None allowed where listed).
+_SETTINGS: dict[str, tuple[type, ...]] = {
+    "task": (str,),
+    "frame": (int, str, type(None)),
+    "length": (int, float, type(None)),
+    "A": (int, float),
+    "A_source": (str,),
+    "D": (int, float),
+    "iterations": (int,),
+    "predictor": (str,),
+    "limits": (str,),
+    "sigma2_bound": (int, float, type(None)),
+    "a_max": (int, float, type(None)),
+}
+_CHOICES = {
+    "task": ("points", "pose"),
+    "predictor": ("none", "linear"),
+    "limits": ("clamp", "ignore"),
+    "A_source": ("file", "certified", "paper"),
+}
+
+
+def _check_settings(r: _Reader, settings: dict[str, Any], where: str) -> None:
+    for key, kinds in _SETTINGS.items():
+        if key not in settings:
+            raise r.fail(f"{where}.{key}", "missing")
+        value = settings[key]
+        if isinstance(value, bool) or not isinstance(value, kinds):
+            raise r.fail(f"{where}.{key}", f"unexpected value {value!r}")
+        if key in _CHOICES and value not in _CHOICES[key]:
+            raise r.fail(f"{where}.{key}", f"unknown value {value!r}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise r.fail(f"{where}.{key}", "not finite")
+    if settings["iterations"] < 1:
+        raise r.fail(f"{where}.iterations", "expected >= 1")
+    unknown = sorted(set(settings) - set(_SETTINGS))
+    if unknown:
+        raise r.fail(f"{where}.{unknown[0]}", "unknown key")
 
 
 def read_verified(folder: str | Path, manifest: Manifest, name: str) -> bytes:

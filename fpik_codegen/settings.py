@@ -16,6 +16,13 @@ DIVERGENCE_RATIO = 100.0
 #: Lower bound on e_ref [m], so that a start at the target does not make every rounding error
 #: count as divergence.
 DIVERGENCE_FLOOR = 1e-9
+#: Default ``length`` [m] of a ``pose`` task: its points sit at L along the frame's x and y axes.
+DEFAULT_POSE_LENGTH = 0.3
+#: The certified default gain is ``A = CERTIFIED_GAIN_FACTOR / S`` (S bounds sigma_max(J_w)^2 over
+#: the joint-limit box): -2/S critically damps the stiffest direction; the local bound is -4/S.
+CERTIFIED_GAIN_FACTOR = -2.0
+#: ``A_MAX = STABILITY_FACTOR / S``: every 0 < -A < 4/S is locally stable in the whole box.
+STABILITY_FACTOR = 4.0
 
 
 class SolverVariant(Enum):
@@ -41,3 +48,43 @@ class Predictor(Enum):
 
     NONE = "none"
     LINEAR = "linear"
+
+
+class Limits(Enum):
+    """Joint limits in the iteration: CLAMP projects every iterate (and a predicted start) onto
+    the limit box, ``q <- clip(q + dq, lower, upper)``; IGNORE iterates without limits."""
+
+    CLAMP = "clamp"
+    IGNORE = "ignore"
+
+
+class Task(Enum):
+    """What a generated solver tracks: stacked ``points``, or a frame's ``pose`` (its origin and
+    the points at ``length`` along its x and y axes, 9 rows)."""
+
+    POINTS = "points"
+    POSE = "pose"
+
+
+def predictor_of(value: object) -> Predictor:
+    """``value`` (a Predictor, its name, or None for NONE) as a Predictor; ValueError if unknown."""
+    if value is None:
+        return Predictor.NONE
+    if isinstance(value, Predictor):
+        return value
+    for member in Predictor:
+        if value == member.value:
+            return member
+    names = ", ".join(repr(m.value) for m in Predictor)
+    raise ValueError(f"unknown predictor {value!r}, expected None or one of {names}")
+
+
+def limits_of(value: object) -> Limits:
+    """``value`` (a Limits member or its name) as Limits; ValueError if unknown."""
+    if isinstance(value, Limits):
+        return value
+    for member in Limits:
+        if value == member.value:
+            return member
+    names = ", ".join(repr(m.value) for m in Limits)
+    raise ValueError(f"unknown limits mode {value!r}, expected one of {names}")

@@ -53,7 +53,7 @@ def test_c_tracker_reproduces_python_iterates_on_the_scan(kin, solver, points) -
     assert np.max(np.abs(c.q - py.q)) < 1e-9
     np.testing.assert_allclose(c.error, py.error, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(c.iterations, py.iterations)
-    assert c.status == py.status
+    np.testing.assert_array_equal(c.status, py.status)
     assert c.divergence_limit == pytest.approx(py.divergence_limit, rel=1e-12)
 
 
@@ -98,8 +98,9 @@ def variants_arm(tmp_path_factory: pytest.TempPathFactory) -> Path:
     text = (EXAMPLES_DIR / "paper_arm.yaml").read_text().split("solvers:")[0]
     text += (
         "solvers:\n"
-        "  plain: {points: [tool], variant: plain}\n"
-        "  weighted: {points: [tool, elbow], variant: transposed, weights: [1.0, 0.5]}\n"
+        "  plain: {points: [tool], variant: plain, limits: ignore}\n"
+        "  weighted: {points: [tool, elbow], variant: transposed, weights: [1.0, 0.5], A: -1,"
+        " limits: ignore}\n"
     )
     (folder / "arm.yaml").write_text(text)
     assert main([str(folder / "arm.yaml"), "-o", str(folder / "out"), "-q"]) == 0
@@ -169,7 +170,7 @@ def test_c_level_bad_input_leaves_q_unchanged_and_says_bad_input() -> None:
     q = np.array([0.1, 0.2, 0.3])
     x = np.array([np.nan, 0.0, 1.0])
     report = tracker._report()
-    cfg = tracker._cfg(-1.0, 0.3, 0.0, 10)
+    cfg = tracker._cfg(-1.0, 0.3, 0.0, 10, "none", "ignore")
     code = tracker._solve(
         x.ctypes.data, q.ctypes.data, None, ctypes.byref(cfg), ctypes.byref(report)
     )
@@ -196,9 +197,9 @@ def test_seven_joint_arm_without_parameters_matches_python() -> None:
     q_nominal = np.array([0.1, -0.3, 0.2, -1.8, 0.1, 1.6, 0.3]) + 0.3 * np.sin(2 * np.pi * t)
     x = targets(panda, q_nominal, ("tool", "elbow"))
     c = fpik_codegen.load_solver(GENERATED / "panda", "extended").track(x, q_nominal[0])
-    py = fpik_codegen.FixedPointSolver(panda, points=("tool", "elbow")).track(x, q_nominal[0])
+    py = fpik_codegen.FixedPointSolver.from_solver(panda, "extended").track(x, q_nominal[0])
     assert np.max(np.abs(c.q - py.q)) < 1e-9
-    assert c.status == py.status
+    np.testing.assert_array_equal(c.status, py.status)
     with pytest.raises(ValueError, match="has no parameters"):
         fpik_codegen.load_solver(GENERATED / "panda", "tool").solve(
             x[0, :3], q_nominal[0], params={"a": 1}

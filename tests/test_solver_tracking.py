@@ -115,7 +115,7 @@ def test_tol_stops_each_step_early_and_marks_it_converged() -> None:
     assert result.all_converged
     assert np.all(result.error <= 2e-4)
     assert np.all(result.iterations < 30)
-    assert set(result.status) == {Status.CONVERGED}
+    assert np.all(result.status == Status.CONVERGED)
 
 
 def test_plain_variant_diverges_on_this_arm_and_says_so_with_finite_joints() -> None:

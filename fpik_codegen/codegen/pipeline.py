@@ -16,6 +16,7 @@ from fpik_codegen.codegen.emitters.casadi_functions import render_casadi
 from fpik_codegen.codegen.emitters.common import ArmContext
 from fpik_codegen.codegen.emitters.numpy_module import render_numpy
 from fpik_codegen.codegen.functions import arm_functions
+from fpik_codegen.codegen.gain_bound import solver_bounds
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.manifest import FileEntry, JointEntry, Manifest, PointEntry
@@ -95,6 +96,11 @@ def generate(
     return tuple(files)
 
 
+def _bound(spec: ArmSpec, solver: str) -> float | None:
+    bound = solver_bounds(spec)[solver]
+    return bound.value if bound is not None else None
+
+
 def _manifest(
     context: ArmContext, options: Options, files: Sequence[RenderedFile], emitters: list[str]
 ) -> RenderedFile:
@@ -113,7 +119,7 @@ def _manifest(
             for p in spec.points
         ),
         parameters={p.name: p.default for p in spec.parameters},
-        solvers=tuple(s.manifest_entry() for s in spec.solvers),
+        solvers=tuple(s.manifest_entry(_bound(spec, s.name)) for s in spec.solvers),
         precision=options.precision.value,
         emitters=tuple(emitters),
         functions=tuple(f.name for f in context.functions),

@@ -3,13 +3,19 @@
 The arm's ``<name>_kinematics.c`` and ``<name>_solver.c`` are compiled together into one cached
 shared library (:mod:`.cbuild`). :meth:`CTracker.track` runs a whole trajectory in one C call and
 returns the same :class:`~fpik_codegen.solver.TrackResult` as the Python solver;
-:meth:`CTracker.solve` returns a :class:`~fpik_codegen.solver.SolveResult`.
+:meth:`CTracker.track_batch` runs many (interleaved in C, split across cores here);
+:meth:`CTracker.solve` returns a :class:`~fpik_codegen.solver.SolveResult`. Pose solvers add
+:meth:`CTracker.target`, :meth:`CTracker.track_pose` and :meth:`CTracker.solve_pose`.
+
+Every keyword left out (A, D, iterations, predictor, limits) comes from :attr:`CTracker.config`,
+the solver's settings in the arm file (A: the file's or the certified -2/S).
 """
 
 from __future__ import annotations
 
 import ctypes
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,19 +27,23 @@ from fpik_codegen.catalogue import c_source_file as source_file
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.manifest import Manifest, SolverEntry, read_manifest, read_verified
+from fpik_codegen.runtime.c_backend import _executor, _threads
 from fpik_codegen.runtime.cbuild import build_shared_library
 from fpik_codegen.settings import (
-    DEFAULT_ITERATIONS,
     DIVERGENCE_FLOOR,
     DIVERGENCE_RATIO,
-    PAPER_A,
-    PAPER_D,
+    Limits,
+    Predictor,
+    limits_of,
+    predictor_of,
 )
 from fpik_codegen.solver.checks import count, finite_array, finite_number
+from fpik_codegen.solver.pose import pose_errors, pose_target, poses
 from fpik_codegen.solver.results import (
     C_STATUS_CODES,
     CONVERGED_CODE,
-    STATUS_CODES,
+    PoseSolveResult,
+    PoseTrackResult,
     SolveResult,
     Status,
     TrackResult,
@@ -41,13 +51,37 @@ from fpik_codegen.solver.results import (
 
 #: The C status codes beyond the Python solver's (STATUS_CODES): only C can be handed NaN.
 _BAD_INPUT = dict(C_STATUS_CODES)["BAD_INPUT"]
+#: Trajectories per thread below which track_batch stays on one thread.
+BATCH_PER_THREAD = 4
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """A solver's settings: gain A (< 0), D, iterations per target (``max_iter`` of solve),
+    predictor ("none" | "linear") and limits ("clamp" | "ignore")."""
+
+    A: float  # noqa: N815 - the paper's name
+    D: float  # noqa: N815
+    iterations: int
+    predictor: str
+    limits: str
+
+
+def _bind(lib: Any, name: str, args: list[Any], restype: Any = ctypes.c_int) -> Any:
+    function = getattr(lib, name)
+    function.argtypes = args
+    function.restype = restype
+    return function
 
 
 class CTracker:
     """A compiled solver of an arm file's ``solvers:`` section.
 
     Attributes: ``arm``, ``name``, ``points`` (stacked in this order), ``variant``, ``weights``,
-    ``n_joints``, ``dim`` (3 x number of points), ``precision``, ``library`` (path).
+    ``n_joints``, ``dim`` (3 x number of points), ``precision``, ``library`` (path), ``config``
+    (:class:`TrackerConfig`), ``sigma2_bound`` (S, or None for the plain variant), ``a_max``
+    (4/S), ``task`` ("points" | "pose"), ``frame`` and ``length`` (pose tasks),
+    ``joint_limits`` (n, 2).
     """
 
     def __init__(self, library: Path, manifest: Manifest, solver: SolverEntry) -> None:
@@ -61,64 +95,61 @@ class CTracker:
         self.dim = 3 * len(self.points)
         self.precision: str = manifest.precision
         self.parameters: dict[str, float] = dict(manifest.parameters)
-        real: Any = ctypes.c_float if self.precision == "float" else ctypes.c_double
-        self._dtype = np.float32 if self.precision == "float" else np.float64
-        lib = ctypes.CDLL(str(library))
-
-        class Config(ctypes.Structure):
-            _fields_ = [("A", real), ("D", real), ("tol", real), ("max_iter", ctypes.c_int)]
-
-        class Report(ctypes.Structure):
-            _fields_ = [("iterations", ctypes.c_int), ("error", real), ("status", ctypes.c_int)]
-
-        self._config, self._report = Config, Report
-        self._report_dtype = np.dtype(
-            [("iterations", np.int32), ("error", self._dtype), ("status", np.int32)], align=True
+        self.config = TrackerConfig(
+            solver.A, solver.D, solver.iterations, solver.predictor, solver.limits
         )
-        if self._report_dtype.itemsize != ctypes.sizeof(Report):
+        self.sigma2_bound = solver.sigma2_bound
+        self.a_max = solver.a_max
+        self.task, self.frame, self.length = solver.task, solver.frame, solver.length
+        self.joint_limits = np.array([j.limits for j in manifest.joints], dtype=np.float64)
+        self._dtype = np.float32 if self.precision == "float" else np.float64
+        self._bind_library(ctypes.CDLL(str(library)))
+
+    def _bind_library(self, lib: Any) -> None:
+        real: Any = ctypes.c_float if self.precision == "float" else ctypes.c_double
+        fields = [(k, real) for k in ("A", "D", "tol")]
+        fields += [(k, ctypes.c_int) for k in ("max_iter", "predictor", "clamp")]
+        self._config = type("Config", (ctypes.Structure,), {"_fields_": fields})
+        report = [("iterations", ctypes.c_int), ("error", real), ("status", ctypes.c_int)]
+        report.append(("limited", ctypes.c_int))
+        self._report = type("Report", (ctypes.Structure,), {"_fields_": report})
+        self._report_dtype = np.dtype(
+            [("iterations", np.int32), ("error", self._dtype), ("status", np.int32)]
+            + [("limited", np.int32)],
+            align=True,
+        )
+        if self._report_dtype.itemsize != ctypes.sizeof(self._report):
             raise RuntimeError("report struct layout differs between numpy and ctypes")
         self._params: Any = None
         params_arg: list[Any] = []
         if self.parameters:
-            self._params = type(
-                "Params", (ctypes.Structure,), {"_fields_": [(p, real) for p in self.parameters]}
-            )
+            layout = {"_fields_": [(p, real) for p in self.parameters]}
+            self._params = type("Params", (ctypes.Structure,), layout)
             params_arg = [ctypes.POINTER(self._params)]
         prefix = f"{self.arm}_{self.name}"
-        self._solve = getattr(lib, f"{prefix}_solve")
-        self._solve.argtypes = [
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            *params_arg,
-            ctypes.POINTER(Config),
-            ctypes.POINTER(Report),
+        ptr, size = ctypes.c_void_p, ctypes.c_size_t
+        cfg: Any = ctypes.POINTER(self._config)
+        self._solve = _bind(lib, f"{prefix}_solve", [ptr, ptr, *params_arg, cfg, ptr])
+        self._track = _bind(
+            lib, f"{prefix}_track_report", [size, ptr, ptr, ptr, ptr, *params_arg, cfg, ptr]
+        )
+        self._track_batch = _bind(
+            lib,
+            f"{prefix}_track_batch_report",
+            [size, size, ptr, ptr, ptr, ptr, *params_arg, cfg, ptr],
+        )
+        self._positions = [
+            _bind(lib, f"{self.arm}_position_{point}_batch", [size, ptr, *params_arg, ptr], None)
+            for point in self.points
         ]
-        self._solve.restype = ctypes.c_int
-        self._track = getattr(lib, f"{prefix}_track_report")
-        self._track.argtypes = [
-            ctypes.c_size_t,
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            ctypes.c_void_p,
-            *params_arg,
-            ctypes.POINTER(Config),
-            ctypes.c_void_p,
-        ]
-        self._track.restype = ctypes.c_int
-        self._positions = []
-        for point in self.points:
-            position = getattr(lib, f"{self.arm}_position_{point}")
-            position.argtypes = [ctypes.c_void_p, *params_arg, ctypes.c_void_p]
-            position.restype = None
-            self._positions.append(position)
 
     def __repr__(self) -> str:
         return (
             f"<CTracker {self.arm}/{self.name}: {self.variant}, points {self.points}, "
-            f"{self.precision}>"
+            f"{self.precision}, A={self.config.A:g}>"
         )
 
+    # -- arguments -------------------------------------------------------------------------------
     def _params_struct(self, params: Mapping[str, float] | None) -> list[Any]:
         if self._params is None:
             if params:
@@ -133,30 +164,62 @@ class CTracker:
             values[key] = finite_number(value, f"parameter {key!r}")
         return [ctypes.byref(self._params(*(values[p] for p in self.parameters)))]
 
-    def _cfg(self, A: float, D: float, tol: float, max_iter: int) -> Any:  # noqa: N803
+    def _cfg(
+        self,
+        A: float | None,  # noqa: N803
+        D: float | None,  # noqa: N803
+        tol: float,
+        max_iter: int | None,
+        predictor: Predictor | str | None,
+        limits: Limits | str | None,
+    ) -> Any:
+        c = self.config
         tol = finite_number(tol, "tol")
         if tol < 0.0:
             raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
-        if max_iter > 2**31 - 1:
-            raise ValueError(f"the iteration budget must fit a C int, got {max_iter}")
-        return self._config(finite_number(A, "A"), finite_number(D, "D"), tol, max_iter)
+        budget = count(c.iterations if max_iter is None else max_iter, "iterations", 0)
+        if budget > 2**31 - 1:
+            raise ValueError(f"the iteration budget must fit a C int, got {budget}")
+        mode = predictor_of(c.predictor if predictor is None else predictor)
+        clamp = limits_of(c.limits if limits is None else limits)
+        return self._config(
+            finite_number(c.A if A is None else A, "A"),
+            finite_number(c.D if D is None else D, "D"),
+            tol,
+            budget,
+            1 if mode is Predictor.LINEAR else 0,
+            1 if clamp is Limits.CLAMP else 0,
+        )
 
+    def _targets(self, x: ArrayLike, name: str, batch: bool) -> NDArray[Any]:
+        shape: tuple[int | None, ...] = (None, None, self.dim) if batch else (None, self.dim)
+        what = "B trajectories of N samples" if batch else "N samples"
+        array = finite_array(x, name, shape, f"{what} of stacked positions of {self.points}, m")
+        if array.shape[-2] == 0:
+            raise ValueError(f"{name} must have at least one sample (N >= 1)")
+        return np.ascontiguousarray(array, dtype=self._dtype)
+
+    # -- solving ---------------------------------------------------------------------------------
     def solve(
         self,
         x_target: ArrayLike,
         q0: ArrayLike,
         tol: float = 1e-9,
-        max_iter: int = 1000,
-        A: float = PAPER_A,  # noqa: N803
-        D: float = PAPER_D,  # noqa: N803
+        max_iter: int | None = None,
+        A: float | None = None,  # noqa: N803
+        D: float | None = None,  # noqa: N803
         params: Mapping[str, float] | None = None,
+        predictor: Predictor | str | None = None,
+        limits: Limits | str | None = None,
     ) -> SolveResult:
-        """Solve f(q) = x_target (dim,) [m] from q0 (n,) [rad] in one C call."""
+        """Solve f(q) = x_target (dim,) [m] from q0 (n,) [rad] in one C call (``max_iter``
+        default: ``config.iterations``; ``predictor`` is accepted for symmetry, a solve has one
+        target)."""
         x = finite_array(
             x_target, "x_target", (self.dim,), f"stacked positions of {self.points}, m"
         )
         q = finite_array(q0, "q0", (self.n_joints,), "start joints").astype(self._dtype)
-        cfg = self._cfg(A, D, tol, count(max_iter, "max_iter", 0))
+        cfg = self._cfg(A, D, tol, max_iter, predictor, limits)
         xs = np.ascontiguousarray(x, dtype=self._dtype)
         q = np.ascontiguousarray(q)
         report = self._report()
@@ -174,82 +237,194 @@ class CTracker:
             int(report.iterations),
             float(report.error),
             status,
+            bool(report.limited),
         )
 
     def track(
         self,
         x_traj: ArrayLike,
         q0: ArrayLike,
-        iterations: int = DEFAULT_ITERATIONS,
+        iterations: int | None = None,
         tol: float = 0.0,
-        A: float = PAPER_A,  # noqa: N803
-        D: float = PAPER_D,  # noqa: N803
+        A: float | None = None,  # noqa: N803
+        D: float | None = None,  # noqa: N803
         params: Mapping[str, float] | None = None,
+        predictor: Predictor | str | None = None,
+        limits: Limits | str | None = None,
     ) -> TrackResult:
         """Track x_traj (N, dim) [m] from q0 (n,) [rad]: the whole trajectory in one C call."""
-        x = finite_array(
-            x_traj,
-            "x_traj",
-            (None, self.dim),
-            f"N samples of stacked positions of {self.points}, m",
-        )
-        if len(x) == 0:
-            raise ValueError(
-                f"x_traj must have at least one sample (shape (N, {self.dim}) with N >= 1)"
-            )
+        xs = self._targets(x_traj, "x_traj", batch=False)
         q_start = finite_array(q0, "q0", (self.n_joints,), "start joints")
-        cfg = self._cfg(A, D, tol, count(iterations, "iterations", 0))
-        steps = len(x)
-        xs = np.ascontiguousarray(x, dtype=self._dtype)
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
+        cfg = self._cfg(A, D, tol, iterations, predictor, limits)
+        steps = len(xs)
         q_out = np.empty((steps, self.n_joints), dtype=self._dtype)
         err = np.empty(steps, dtype=self._dtype)
         reports = np.zeros(steps, dtype=self._report_dtype)  # the C struct's layout
+        struct = self._params_struct(params)
         code = self._track(
             steps,
             xs.ctypes.data,
             q_start.ctypes.data,
             q_out.ctypes.data,
             err.ctypes.data,
-            *self._params_struct(params),
+            *struct,
             ctypes.byref(cfg),
             reports.ctypes.data,
         )
         if code == _BAD_INPUT:
             raise ValueError("the C tracker rejected its input (non-finite kinematics at q0?)")
-        codes = reports["status"]
-        if np.any(codes == _BAD_INPUT) or np.any((codes < 0) | (codes > _BAD_INPUT)):
+        limit = float(self._divergence_limits(xs[None], q_start[None], struct)[0])
+        return self._result(q_out, err, reports, limit)
+
+    def track_batch(
+        self,
+        x_trajs: ArrayLike,
+        q0s: ArrayLike,
+        iterations: int | None = None,
+        tol: float = 0.0,
+        A: float | None = None,  # noqa: N803
+        D: float | None = None,  # noqa: N803
+        params: Mapping[str, float] | None = None,
+        predictor: Predictor | str | None = None,
+        limits: Limits | str | None = None,
+        threads: int | None = None,
+    ) -> TrackResult:
+        """Track B trajectories x_trajs (B, N, dim) from q0s (B, n): each gets exactly what
+        :meth:`track` gives it; the result's arrays have a leading axis B. The C interleaves
+        trajectories; here they are split into one contiguous chunk per thread (``threads``:
+        default the kinematics backend's count, FPIK_THREADS or the cores)."""
+        xs = self._targets(x_trajs, "x_trajs", batch=True)
+        count_b, steps = xs.shape[0], xs.shape[1]
+        q_start = finite_array(q0s, "q0s", (count_b, self.n_joints), "B start joint vectors")
+        q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
+        cfg = self._cfg(A, D, tol, iterations, predictor, limits)
+        q_out = np.empty((count_b, steps, self.n_joints), dtype=self._dtype)
+        err = np.empty((count_b, steps), dtype=self._dtype)
+        reports = np.zeros((count_b, steps), dtype=self._report_dtype)
+        struct = self._params_struct(params)
+        workers = _threads() if threads is None else count(threads, "threads", 1)
+        parts = max(1, min(workers, count_b // BATCH_PER_THREAD))
+        bounds = [count_b * i // parts for i in range(parts + 1)]
+
+        def run(lo: int, hi: int) -> int:
+            return int(
+                self._track_batch(
+                    hi - lo,
+                    steps,
+                    xs[lo:hi].ctypes.data,
+                    q_start[lo:hi].ctypes.data,
+                    q_out[lo:hi].ctypes.data,
+                    err[lo:hi].ctypes.data,
+                    *struct,
+                    ctypes.byref(cfg),
+                    reports[lo:hi].ctypes.data,
+                )
+            )
+
+        chunks = list(zip(bounds[:-1], bounds[1:], strict=True))
+        if len(chunks) == 1:
+            codes = [run(*chunks[0])]
+        else:  # ctypes releases the GIL: the chunks run on the cores at once
+            codes = list(_executor().map(lambda c: run(*c), chunks))
+        if _BAD_INPUT in codes:
+            raise ValueError("the C tracker rejected a trajectory (non-finite kinematics at q0?)")
+        limit = self._divergence_limits(xs, q_start, struct)
+        return self._result(q_out, err, reports, limit)
+
+    def _result(self, q_out: Any, err: Any, reports: Any, limit: Any) -> TrackResult:
+        codes = reports["status"].astype(np.int64)
+        if np.any((codes < 0) | (codes >= _BAD_INPUT)):
             raise ValueError("the C solver rejected its input as non-finite")
-        status = tuple(STATUS_CODES[c] for c in codes.tolist())
-        its: NDArray[np.int64] = reports["iterations"].astype(np.int64)
         return TrackResult(
             q_out.astype(np.float64),
             err.astype(np.float64),
-            its,
+            reports["iterations"].astype(np.int64),
             codes == CONVERGED_CODE,
-            status,
-            self._divergence_limit(xs, q_start, self._params_struct(params)),
+            codes,
+            limit,
+            reports["limited"] != 0,
         )
 
-    def _divergence_limit(self, x: Any, q0: Any, params: list[Any]) -> float:
-        """The limit the C tracker used: ratio * max(e_ref, floor), e_ref = max(error at q0,
-        largest jump between consecutive targets) [m] (same rule, recomputed here)."""
-        f0 = np.empty(self.dim, dtype=self._dtype)
+    def _stacked_positions(self, q: Any, params: list[Any]) -> NDArray[np.float64]:
+        """f(q) of the task, (..., n) -> (..., dim), through the generated batched C."""
+        flat = np.ascontiguousarray(q.reshape(-1, self.n_joints), dtype=self._dtype)
+        out = np.empty((len(flat), self.dim), dtype=self._dtype)
         for index, position in enumerate(self._positions):
-            part = np.empty(3, dtype=self._dtype)
-            position(q0.ctypes.data, *params, part.ctypes.data)
-            f0[3 * index : 3 * index + 3] = part
+            part = np.empty((len(flat), 3), dtype=self._dtype)
+            position(len(flat), flat.ctypes.data, *params, part.ctypes.data)
+            out[:, 3 * index : 3 * index + 3] = part
+        return out.astype(np.float64).reshape(q.shape[:-1] + (self.dim,))
+
+    def _divergence_limits(self, x: Any, q0: Any, params: list[Any]) -> NDArray[np.float64]:
+        """The limits the C tracker used, per trajectory: ratio * max(e_ref, floor), e_ref =
+        max(error at q0, largest jump between consecutive targets) [m] (same rule, recomputed)."""
         wide = x.astype(np.float64)
-        e0 = float(np.sqrt(np.sum((f0.astype(np.float64) - wide[0]) ** 2)))
-        jumps = np.sqrt(np.sum(np.diff(wide, axis=0) ** 2, axis=-1))
-        e_ref = max(e0, float(np.max(jumps, initial=0.0)))
-        return DIVERGENCE_RATIO * max(e_ref, DIVERGENCE_FLOOR)
+        e0 = np.sqrt(np.sum((self._stacked_positions(q0, params) - wide[:, 0]) ** 2, axis=-1))
+        jumps = np.sqrt(np.sum(np.diff(wide, axis=1) ** 2, axis=-1))
+        e_ref = np.maximum(e0, np.max(jumps, axis=1, initial=0.0))
+        return DIVERGENCE_RATIO * np.maximum(e_ref, DIVERGENCE_FLOOR)
 
     @staticmethod
     def _status(code: int) -> Status:
         if code == _BAD_INPUT:
             raise ValueError("the C solver rejected its input as non-finite")
-        return STATUS_CODES[code]
+        return Status(code)
+
+    # -- pose tasks ------------------------------------------------------------------------------
+    def _pose_length(self) -> float:
+        if self.task != "pose" or self.length is None:
+            raise ValueError(
+                f"solver {self.name!r} tracks points {self.points}, not a pose; pose methods "
+                "need a solver with pose: FRAME in the arm file"
+            )
+        return self.length
+
+    def target(self, T: ArrayLike) -> NDArray[np.float64]:  # noqa: N803
+        """Pose(s) T (..., 4, 4) of the task frame -> stacked targets (..., dim) [m]."""
+        return pose_target(T, self._pose_length())
+
+    def track_pose(
+        self,
+        T_traj: ArrayLike,  # noqa: N803
+        q0: ArrayLike,
+        params: Mapping[str, float] | None = None,
+        **options: Any,
+    ) -> PoseTrackResult:
+        """Track poses T_traj (N, 4, 4) from q0 (n,): :meth:`track` on ``target(T_traj)``, plus
+        per step the frame origin's position error [m] and the orientation error [rad]."""
+        length = self._pose_length()
+        t = poses(T_traj, "T_traj")
+        if t.ndim != 3:
+            raise ValueError(f"T_traj must have shape (N, 4, 4), got {t.shape}")
+        result = self.track(pose_target(t, length), q0, params=params, **options)
+        reached = self._stacked_positions(result.q, self._params_struct(params))
+        position, orientation = pose_errors(reached, t, length)
+        return PoseTrackResult(
+            **vars(result), position_error=position, orientation_error=orientation
+        )
+
+    def solve_pose(
+        self,
+        T: ArrayLike,  # noqa: N803
+        q0: ArrayLike,
+        params: Mapping[str, float] | None = None,
+        **options: Any,
+    ) -> PoseSolveResult:
+        """Solve for the pose T (4, 4) from q0 (n,): :meth:`solve` on ``target(T)``, plus the
+        position error [m] and orientation error [rad] of the result."""
+        length = self._pose_length()
+        t = poses(T, "T")
+        if t.shape != (4, 4):
+            raise ValueError(f"T must have shape (4, 4), got {t.shape}")
+        result = self.solve(pose_target(t, length), q0, params=params, **options)
+        reached = self._stacked_positions(result.q, self._params_struct(params))
+        position, orientation = pose_errors(reached, t, length)
+        return PoseSolveResult(
+            **vars(result),
+            position_error=float(position),
+            orientation_error=float(orientation),
+        )
 
 
 def load_solver(out: str | Path, name: str) -> CTracker:

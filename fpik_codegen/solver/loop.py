@@ -42,6 +42,7 @@ computes this and ``solve``/``track`` warn (:class:`GainWarning`) when it fails 
 
 from __future__ import annotations
 
+import copy
 import math
 import warnings
 from collections.abc import Callable, Sequence
@@ -57,21 +58,26 @@ from fpik_codegen.settings import (
     DIVERGENCE_RATIO,
     PAPER_A,
     PAPER_D,
+    Limits,
     Predictor,
     SolverVariant,
+    limits_of,
+    predictor_of,
 )
 from fpik_codegen.solver.checks import count, finite_array, finite_number
 from fpik_codegen.solver.deform import Deformation, deformation, linear
 from fpik_codegen.solver.diagnostics import GainCheck, GainWarning, gain_checks, gain_message
+from fpik_codegen.solver.pose import pose_errors, pose_target, poses
 from fpik_codegen.solver.results import (
     CONVERGED_CODE,
     DIVERGED_CODE,
     MAX_ITER_CODE,
-    STATUS_CODES,
     BatchSolveResult,
     BoolArray,
     FloatArray,
     IntArray,
+    PoseSolveResult,
+    PoseTrackResult,
     SolveResult,
     Status,
     TrackResult,
@@ -124,17 +130,6 @@ def _variant(value: SolverVariant | str | Enum) -> SolverVariant:
     raise ValueError(f"unknown variant {value!r}, expected one of {names}")
 
 
-def _predictor(value: Predictor | str | None) -> Predictor:
-    if value is None:
-        return Predictor.NONE
-    if isinstance(value, Predictor):
-        return value
-    for member in Predictor:
-        if value == member.value:
-            return member
-    raise ValueError(f"unknown predictor {value!r}, expected None, 'none' or 'linear'")
-
-
 class FixedPointSolver:
     """Inverse kinematics by eq. 1 of Faitli & Tar, or a baseline, over stacked task points.
 
@@ -152,6 +147,13 @@ class FixedPointSolver:
         damping: DLS damping lambda [m], > 0.
         divergence_ratio: the divergence limit in units of the reference error (module
             docstring); ``math.inf`` flags only non-finite iterates.
+        limits: "clamp" projects every iterate (and a predicted start) onto the joint limits of
+            ``kin.joint_limits`` (n x 2, +-inf where none); "ignore" (default) does not.
+        predictor: default warm start of :meth:`track` ("none" or "linear").
+        iterations: default iterations per target of :meth:`track` (10) and ``max_iter`` of
+            :meth:`solve` (1000 when not given).
+        pose_length: L [m] of a pose task (points: origin, L along x, L along y), for
+            :meth:`track_pose` / :meth:`solve_pose`; :meth:`from_solver` sets it.
     """
 
     def __init__(
@@ -165,6 +167,10 @@ class FixedPointSolver:
         *,
         damping: float = DEFAULT_DAMPING,
         divergence_ratio: float = DIVERGENCE_RATIO,
+        limits: Limits | str = Limits.IGNORE,
+        predictor: Predictor | str | None = None,
+        iterations: int | None = None,
+        pose_length: float | None = None,
     ) -> None:
         for method in ("position", "jacobian"):
             if not callable(getattr(kin, method, None)):
@@ -172,62 +178,60 @@ class FixedPointSolver:
                     f"kin must have a {method}(q, point) method, got {type(kin).__name__}"
                 )
         self.kin = kin
-        if isinstance(points, str) or not isinstance(points, Sequence) or not points:
-            raise ValueError(f"points must be a non-empty sequence of point names, got {points!r}")
-        self.points: tuple[str, ...] = tuple(points)
-        if len(set(self.points)) != len(self.points):
-            raise ValueError(f"points must not repeat a name, got {self.points}")
-        known = getattr(kin, "points", None)
-        for point in self.points:
-            if not isinstance(point, str):
-                raise ValueError(f"point names must be strings, got {point!r}")
-            if known is not None and point not in known:
-                raise ValueError(
-                    f"unknown point {point!r} (the kinematics has: {', '.join(known)})"
-                )
+        self.points: tuple[str, ...] = _point_names(kin, points)
         self.variant = _variant(variant)
         self.deform = deformation(deform)
         self.A = finite_number(A, "A")
         if self.A == 0.0:
             raise ValueError("A must be non-zero (A = 0 makes every fixed-point step zero)")
         self.m = 3 * len(self.points)
-        if weights is None:
-            self.weights: tuple[float, ...] = (1.0,) * len(self.points)
-        else:
-            if isinstance(weights, str) or not isinstance(weights, Sequence):
-                raise ValueError(f"weights must be None or a sequence of numbers, got {weights!r}")
-            if len(weights) != len(self.points):
-                raise ValueError(
-                    f"weights must have one entry per point ({len(self.points)}), "
-                    f"got {len(weights)}"
-                )
-            self.weights = tuple(finite_number(w, "weights entry") for w in weights)
-            if any(w <= 0.0 for w in self.weights):
-                raise ValueError(f"weights must be > 0, got {self.weights}")
+        self.weights = _weights(weights, len(self.points))
         self._row_weights = np.repeat(np.array(self.weights), 3)
         self._weighted = any(w != 1.0 for w in self.weights)
         self.damping = finite_number(damping, "damping")
         if self.damping <= 0.0:
             raise ValueError(f"damping must be > 0 (DLS lambda, m), got {damping!r}")
-        self.divergence_ratio = (
-            math.inf
-            if divergence_ratio == math.inf
-            else finite_number(divergence_ratio, "divergence_ratio")
-        )
-        if not self.divergence_ratio > 1.0:
-            raise ValueError(
-                f"divergence_ratio must be > 1 (or math.inf: detect only non-finite iterates), "
-                f"got {divergence_ratio!r}"
-            )
+        self.divergence_ratio = _ratio(divergence_ratio)
         n = getattr(kin, "n_joints", None)
         self.n: int | None = int(n) if n is not None else None
         if self.n is not None:
             self._check_plain(self.n)
+        self.limits = limits_of(limits)
+        self.predictor = predictor_of(predictor)
+        self.iterations = None if iterations is None else count(iterations, "iterations", 0)
+        self.pose_length = None if pose_length is None else finite_number(pose_length, "length")
+        self.lower, self.upper = _limit_arrays(kin, self.n, self.limits)
+        combined = getattr(kin, "position_jacobian", None)
+        self._position_jacobian = combined if callable(combined) else None
+        self._verified = False  # output shapes of kin checked (on the first evaluation)
+
+    @classmethod
+    def from_solver(cls, kin: Any, name: str) -> FixedPointSolver:
+        """The Python solver of solver ``name`` of the arm file that ``kin`` was generated from:
+        the same task, variant, weights, A (the file's or the certified -2/S), D, iterations,
+        predictor, limits and, for a pose task, its length."""
+        manifest = getattr(kin, "manifest", None)
+        if manifest is None:
+            raise ValueError("from_solver needs a kinematics object from fpik_codegen.load()")
+        entry = manifest.solver(name)
+        return cls(
+            kin,
+            entry.points,
+            entry.variant,
+            linear(D=entry.D),
+            entry.A,
+            entry.weights,
+            limits=entry.limits,
+            predictor=entry.predictor,
+            iterations=entry.iterations,
+            pose_length=entry.length if entry.task == "pose" else None,
+        )
 
     def __repr__(self) -> str:
         return (
             f"FixedPointSolver(points={self.points}, variant={self.variant.value!r}, "
-            f"deform={self.deform.describe()}, A={self.A}, weights={self.weights})"
+            f"deform={self.deform.describe()}, A={self.A}, weights={self.weights}, "
+            f"limits={self.limits.value!r}, predictor={self.predictor.value!r})"
         )
 
     @property
@@ -279,6 +283,31 @@ class FixedPointSolver:
         jac = self.task_jacobian(q)
         return jac * self._row_weights[:, None] if self._weighted else jac
 
+    def _evaluate(self, q: FloatArray, checked: bool) -> tuple[FloatArray, FloatArray | None]:
+        """Task positions (B, m) and, for the Jacobian variants, the weighted task Jacobian
+        (B, m, n) at q (B, n): one ``position_jacobian`` call per point where the kinematics
+        has it. ``checked``: shapes were verified already (by the first call of a solve)."""
+        needs = self.variant.needs_jacobian
+        if not needs:
+            return self.task_position(q), None
+        if self._position_jacobian is None or not checked:
+            return self.task_position(q), self._weighted_jacobian(q)
+        if len(self.points) == 1:
+            pos, jac = self._position_jacobian(q, self.points[0])
+        else:
+            pairs = [self._position_jacobian(q, p) for p in self.points]
+            pos = np.concatenate([a for a, _ in pairs], axis=-1)
+            jac = np.concatenate([b for _, b in pairs], axis=-2)
+        return pos, (jac * self._row_weights[:, None] if self._weighted else jac)
+
+    def _project(self, q: FloatArray) -> FloatArray:
+        return np.clip(q, self.lower, self.upper) if self.limits is Limits.CLAMP else q
+
+    def _limited(self, q: FloatArray) -> BoolArray:
+        if self.lower is None or self.upper is None:
+            return np.zeros(q.shape[:-1], dtype=bool)
+        return np.asarray(np.any((q <= self.lower) | (q >= self.upper), axis=-1))
+
     # -- the loop ----------------------------------------------------------------------------------
     def _iterate(
         self, x: FloatArray, q: FloatArray, tol: float, max_iter: int, e_ref: FloatArray | None
@@ -287,11 +316,13 @@ class FixedPointSolver:
         None for the error at the start q.
 
         Returns q (B, n), err (B,), accepted iterations (B,) and status codes (B,). A NaN or
-        infinite position makes err' NaN or inf, which is caught as non-finite.
+        infinite position makes err' NaN or inf, which is caught as non-finite. The Jacobian of
+        an accepted iterate is evaluated with its position and carried to the next step.
         """
         size = len(q)
-        q = q.copy()
-        r = self.task_position(q) - x
+        pos, jac = self._evaluate(q, checked=self._verified)
+        self._verified = True
+        r = pos - x
         err = np.sqrt((r * r).sum(-1))
         if not np.all(np.isfinite(err)):
             raise ValueError("kin.position returned non-finite values at the start q")
@@ -306,23 +337,26 @@ class FixedPointSolver:
                 break
             whole = rows.size == size
             if whole:
-                qa, ra, xa, la = q, r, x, limit
+                qa, ra, xa, la, ja = q, r, x, limit, jac
             else:
                 qa, ra, xa, la = q[rows], r[rows], x[rows], limit[rows]
+                ja = jac[rows] if jac is not None else None
             r_w = ra * self._row_weights if self._weighted else ra
-            jac = self._weighted_jacobian(qa) if self.variant.needs_jacobian else None
-            q_new = qa + step(self.variant, r_w, jac, self.A, self.deform, self.damping)
+            q_new = self._project(
+                qa + step(self.variant, r_w, ja, self.A, self.deform, self.damping)
+            )
             finite: BoolArray = np.all(np.isfinite(q_new), axis=-1)
             all_finite = bool(finite.all())
             q_eval = q_new if all_finite else np.where(finite[:, None], q_new, qa)
-            r_new = self.task_position(q_eval) - xa
+            pos_new, jac_new = self._evaluate(q_eval, checked=True)
+            r_new = pos_new - xa
             err_new: FloatArray = np.sqrt((r_new * r_new).sum(-1))
             good: BoolArray = np.isfinite(err_new) & (err_new <= la)
             if not all_finite:
                 good &= finite
             done: BoolArray = err_new <= tol
             if whole and bool(good.all()):
-                q, r, err = q_new, r_new, err_new
+                q, r, err, jac = q_new, r_new, err_new, jac_new
                 iterations += 1
                 if not done.any():
                     continue
@@ -331,6 +365,8 @@ class FixedPointSolver:
                 continue
             keep = rows[good]
             q[keep], r[keep], err[keep] = q_new[good], r_new[good], err_new[good]
+            if jac is not None and jac_new is not None:
+                jac[keep] = jac_new[good]
             iterations[keep] += 1
             status[rows[~good]] = DIVERGED_CODE
             status[rows[good & done]] = CONVERGED_CODE
@@ -340,8 +376,26 @@ class FixedPointSolver:
     def _limit(self, e_ref: FloatArray) -> FloatArray:
         return self.divergence_ratio * np.maximum(e_ref, DIVERGENCE_FLOOR)
 
+    def _settings(
+        self, limits: Limits | str | None, predictor: Predictor | str | None = None
+    ) -> tuple[FixedPointSolver, Predictor]:
+        """This solver, or a copy with other limits; and the predictor to use."""
+        mode = self.predictor if predictor is None else predictor_of(predictor)
+        if limits is None or limits_of(limits) is self.limits:
+            return self, mode
+        other = copy.copy(self)
+        other.limits = limits_of(limits)
+        other.lower, other.upper = _limit_arrays(self.kin, self.n, other.limits)
+        return other, mode
+
     def solve(
-        self, x_target: ArrayLike, q0: ArrayLike, tol: float = 1e-9, max_iter: int = 1000
+        self,
+        x_target: ArrayLike,
+        q0: ArrayLike,
+        tol: float = 1e-9,
+        max_iter: int | None = None,
+        predictor: Predictor | str | None = None,
+        limits: Limits | str | None = None,
     ) -> SolveResult:
         """Solve f(q) = x_target from q0.
 
@@ -350,7 +404,9 @@ class FixedPointSolver:
                 use :meth:`solve_batch`.
             q0: (n,) start joints [rad].
             tol: stop once ||f(q) - x|| <= tol [m], >= 0.
-            max_iter: iteration budget, >= 0.
+            max_iter: iteration budget, >= 0 (default: ``iterations`` if set, else 1000).
+            predictor: accepted for symmetry with :meth:`track` (one target: no effect).
+            limits: "clamp" or "ignore" (default: the solver's).
         """
         if np.ndim(x_target) == 2:
             raise ValueError(
@@ -360,17 +416,24 @@ class FixedPointSolver:
         x = finite_array(
             x_target, "x_target", (self.m,), f"3 coordinates per point of {self.points}, m"
         )
-        batch = self.solve_batch(x[None], self._joints(q0, "q0"), tol, max_iter)
+        solver, _ = self._settings(limits, predictor)
+        batch = solver.solve_batch(x[None], self._joints(q0, "q0"), tol, max_iter)
         return batch[0]
 
     def solve_batch(
-        self, x_targets: ArrayLike, q0: ArrayLike, tol: float = 1e-9, max_iter: int = 1000
+        self,
+        x_targets: ArrayLike,
+        q0: ArrayLike,
+        tol: float = 1e-9,
+        max_iter: int | None = None,
+        limits: Limits | str | None = None,
     ) -> BatchSolveResult:
         """Solve B independent targets x_targets (B, m) [m] at once from q0 (n,) or (B, n) [rad].
 
         Each row runs the loop of the module docstring on its own (its own e_ref, stop and
         status); the arithmetic is vectorised over rows, never a Python loop over B.
         """
+        solver, _ = self._settings(limits)
         x = finite_array(
             x_targets, "x_targets", (None, self.m), f"B targets of {self.m} coordinates, m"
         )
@@ -379,36 +442,41 @@ class FixedPointSolver:
         tol = finite_number(tol, "tol")
         if tol < 0.0:
             raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
-        max_iter = count(max_iter, "max_iter", 0)
+        default = self.iterations if self.iterations is not None else 1000
+        budget = count(default if max_iter is None else max_iter, "max_iter", 0)
         self._warn_gain(q)
-        q, err, iterations, codes = self._iterate(x, q, tol, max_iter, None)
-        status = tuple(STATUS_CODES[c] for c in codes)
-        return BatchSolveResult(q, codes == CONVERGED_CODE, iterations, err, status)
+        q, err, iterations, codes = solver._iterate(x, q, tol, budget, None)
+        return BatchSolveResult(
+            q, codes == CONVERGED_CODE, iterations, err, codes, solver._limited(q)
+        )
 
     def track(
         self,
         x_traj: ArrayLike,
         q0: ArrayLike,
-        iterations: int = DEFAULT_ITERATIONS,
+        iterations: int | None = None,
         tol: float = 0.0,
         predictor: Predictor | str | None = None,
+        limits: Limits | str | None = None,
     ) -> TrackResult:
         """Track a trajectory x_traj (N, m) [m] from q0 (n,) [rad].
 
         Step k starts from step k-1's result (step 0 from q0; with ``predictor="linear"`` from
-        ``2 q[k-1] - q[k-2]`` for k >= 2) and runs up to ``iterations`` iterations, stopping early
-        once the error is <= tol [m]. The divergence reference is e_ref = max(error at q0,
-        max_k ||x[k] - x[k-1]||) for the whole trajectory.
+        ``2 q[k-1] - q[k-2]`` for k >= 2, projected onto the limits when clamping) and runs up
+        to ``iterations`` iterations, stopping early once the error is <= tol [m]. The
+        divergence reference is e_ref = max(error at q0, max_k ||x[k] - x[k-1]||) for the whole
+        trajectory. Omitted keywords come from the solver's settings.
         """
+        solver, mode = self._settings(limits, predictor)
         x = finite_array(x_traj, "x_traj", (None, self.m), f"N samples of {self.m} coordinates, m")
         if len(x) == 0:
             raise ValueError("x_traj must have at least one sample (shape (N, m) with N >= 1)")
         q_prev = self._joints(q0, "q0")[None]
-        budget = count(iterations, "iterations", 0)
+        default = self.iterations if self.iterations is not None else DEFAULT_ITERATIONS
+        budget = count(default if iterations is None else iterations, "iterations", 0)
         tol = finite_number(tol, "tol")
         if tol < 0.0:
             raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
-        mode = _predictor(predictor)
         self._warn_gain(q_prev)
         r0 = self.task_position(q_prev[0]) - x[0]
         jumps = np.sqrt(np.sum(np.diff(x, axis=0) ** 2, axis=-1))
@@ -422,13 +490,53 @@ class FixedPointSolver:
         for k in range(n_steps):
             start = q_prev
             if mode is Predictor.LINEAR and k >= 2:
-                start = 2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1]
-            q_k, err_k, it_k, code_k = self._iterate(x[k : k + 1], start, tol, budget, reference)
+                start = solver._project(2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1])
+            q_k, err_k, it_k, code_k = solver._iterate(x[k : k + 1], start, tol, budget, reference)
             q_out[k], err_out[k], it_out[k], codes[k] = q_k[0], err_k[0], it_k[0], code_k[0]
             q_prev = q_k
-        status = tuple(STATUS_CODES[c] for c in codes)
         limit = float(self._limit(reference)[0])
-        return TrackResult(q_out, err_out, it_out, codes == CONVERGED_CODE, status, limit)
+        return TrackResult(
+            q_out, err_out, it_out, codes == CONVERGED_CODE, codes, limit, solver._limited(q_out)
+        )
+
+    # -- pose tasks --------------------------------------------------------------------------------
+    def _pose(self) -> float:
+        if self.pose_length is None:
+            raise ValueError(
+                "pose methods need a pose task: FixedPointSolver.from_solver(kin, name) of a "
+                "pose solver, or pose_length= with points (origin, x point, y point)"
+            )
+        return self.pose_length
+
+    def target(self, T: ArrayLike) -> FloatArray:  # noqa: N803
+        """Pose(s) T (..., 4, 4) of the task frame -> stacked targets (..., m) [m]."""
+        return pose_target(T, self._pose())
+
+    def track_pose(self, T_traj: ArrayLike, q0: ArrayLike, **options: Any) -> PoseTrackResult:  # noqa: N803
+        """:meth:`track` of ``target(T_traj)`` (N, 4, 4), plus per step the frame origin's
+        position error [m] and the orientation error [rad]."""
+        length = self._pose()
+        t = poses(T_traj, "T_traj")
+        if t.ndim != 3:
+            raise ValueError(f"T_traj must have shape (N, 4, 4), got {t.shape}")
+        result = self.track(pose_target(t, length), q0, **options)
+        position, orientation = pose_errors(self.task_position(result.q), t, length)
+        return PoseTrackResult(
+            **vars(result), position_error=position, orientation_error=orientation
+        )
+
+    def solve_pose(self, T: ArrayLike, q0: ArrayLike, **options: Any) -> PoseSolveResult:  # noqa: N803
+        """:meth:`solve` of ``target(T)`` (4, 4), plus the position error [m] and the orientation
+        error [rad] of the result."""
+        length = self._pose()
+        t = poses(T, "T")
+        if t.shape != (4, 4):
+            raise ValueError(f"T must have shape (4, 4), got {t.shape}")
+        result = self.solve(pose_target(t, length), q0, **options)
+        position, orientation = pose_errors(self.task_position(result.q), t, length)
+        return PoseSolveResult(
+            **vars(result), position_error=float(position), orientation_error=float(orientation)
+        )
 
     # -- diagnostics -------------------------------------------------------------------------------
     def check_gain(self, q: ArrayLike, warn: bool = False) -> GainCheck:
@@ -454,3 +562,57 @@ class FixedPointSolver:
         failing = [c for c in self._gain_checks(q) if not c.ok]
         if failing:
             warnings.warn(gain_message(failing[0], self.variant), GainWarning, stacklevel=3)
+
+
+def _point_names(kin: Any, points: Sequence[str]) -> tuple[str, ...]:
+    if isinstance(points, str) or not isinstance(points, Sequence) or not points:
+        raise ValueError(f"points must be a non-empty sequence of point names, got {points!r}")
+    names = tuple(points)
+    if len(set(names)) != len(names):
+        raise ValueError(f"points must not repeat a name, got {names}")
+    known = getattr(kin, "points", None)
+    for point in names:
+        if not isinstance(point, str):
+            raise ValueError(f"point names must be strings, got {point!r}")
+        if known is not None and point not in known:
+            raise ValueError(f"unknown point {point!r} (the kinematics has: {', '.join(known)})")
+    return names
+
+
+def _weights(weights: Sequence[float] | None, size: int) -> tuple[float, ...]:
+    if weights is None:
+        return (1.0,) * size
+    if isinstance(weights, str) or not isinstance(weights, Sequence):
+        raise ValueError(f"weights must be None or a sequence of numbers, got {weights!r}")
+    if len(weights) != size:
+        raise ValueError(f"weights must have one entry per point ({size}), got {len(weights)}")
+    values = tuple(finite_number(w, "weights entry") for w in weights)
+    if any(w <= 0.0 for w in values):
+        raise ValueError(f"weights must be > 0, got {values}")
+    return values
+
+
+def _ratio(value: float) -> float:
+    ratio = math.inf if value == math.inf else finite_number(value, "divergence_ratio")
+    if not ratio > 1.0:
+        raise ValueError(
+            f"divergence_ratio must be > 1 (or math.inf: detect only non-finite iterates), "
+            f"got {value!r}"
+        )
+    return ratio
+
+
+def _limit_arrays(
+    kin: Any, n: int | None, limits: Limits
+) -> tuple[FloatArray | None, FloatArray | None]:
+    """Lower and upper joint limits (n,) from ``kin.joint_limits`` (None: the kinematics has
+    none); clamping without them is an error."""
+    table = getattr(kin, "joint_limits", None)
+    if table is None:
+        if limits is Limits.CLAMP:
+            raise ValueError("limits='clamp' needs kin.joint_limits (n x 2, +-inf where none)")
+        return None, None
+    array = np.asarray(table, dtype=np.float64)
+    if array.ndim != 2 or array.shape[1] != 2 or (n is not None and array.shape[0] != n):
+        raise ValueError(f"kin.joint_limits must have shape (n, 2), got {array.shape}")
+    return array[:, 0].copy(), array[:, 1].copy()

@@ -10,11 +10,22 @@ import hashlib
 import json
 from dataclasses import dataclass
 from enum import Enum
+from typing import Any
 
 import sympy
 
 from fpik_codegen.manifest import SolverEntry
-from fpik_codegen.settings import SolverVariant
+from fpik_codegen.settings import (
+    CERTIFIED_GAIN_FACTOR,
+    DEFAULT_ITERATIONS,
+    PAPER_A,
+    PAPER_D,
+    STABILITY_FACTOR,
+    Limits,
+    Predictor,
+    SolverVariant,
+    Task,
+)
 from fpik_codegen.spec.transforms import Matrix, Vector3, is_identity
 
 
@@ -78,24 +89,72 @@ class Point:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """A fixed-point solver to compile: task points (stacked in order), variant, point weights."""
+    """A fixed-point solver to compile, as the arm file's ``solvers:`` section states it.
+
+    ``points``: the task points, stacked in order (for a ``pose`` task: the frame's origin and the
+    points at ``length`` along its x and y axes, which the reader adds to the arm's points).
+    ``A`` is None when the file leaves it to the certified default ``-2 / S``
+    (:mod:`fpik_codegen.codegen.gain_bound`); ``limits`` is already resolved (clamp by default
+    when the arm has a finite limit).
+    """
 
     name: str
     points: tuple[str, ...]
     variant: SolverVariant
     weights: tuple[float, ...] | None
+    task: Task = Task.POINTS
+    frame: int | str | None = None  #: pose tasks: the frame as written (tool, 0..n, a link)
+    length: float | None = None  #: pose tasks: L [m]
+    A: float | None = None  # noqa: N815 - the paper's name
+    D: float = PAPER_D  # noqa: N815
+    iterations: int = DEFAULT_ITERATIONS
+    predictor: Predictor = Predictor.NONE
+    limits: Limits = Limits.IGNORE
 
     def as_dict(self) -> dict[str, object]:
-        """JSON-ready form (spec hash and manifest)."""
+        """JSON-ready form of what the file says (spec hash)."""
         return {
             "name": self.name,
             "points": list(self.points),
             "variant": self.variant.value,
             "weights": list(self.weights) if self.weights else None,
+            "task": self.task.value,
+            "frame": self.frame,
+            "length": self.length,
+            "A": self.A,
+            "D": self.D,
+            "iterations": self.iterations,
+            "predictor": self.predictor.value,
+            "limits": self.limits.value,
         }
 
-    def manifest_entry(self) -> SolverEntry:
-        return SolverEntry(self.name, self.points, self.variant.value, self.weights)
+    def resolved_a(self, sigma2_bound: float | None) -> float:
+        """The gain the solver uses: the file's A, else ``-2 / S``, else (no bound: plain
+        variant) the paper's A."""
+        if self.A is not None:
+            return self.A
+        if sigma2_bound is not None:
+            return CERTIFIED_GAIN_FACTOR / sigma2_bound
+        return PAPER_A
+
+    def manifest_entry(self, sigma2_bound: float | None) -> SolverEntry:
+        """The manifest's record: the task and every resolved default (``A_source`` says where A
+        came from: ``file``, ``certified`` or ``paper``)."""
+        source = "file" if self.A is not None else ("certified" if sigma2_bound else "paper")
+        settings: dict[str, Any] = {
+            "task": self.task.value,
+            "frame": self.frame,
+            "length": self.length,
+            "A": self.resolved_a(sigma2_bound),
+            "A_source": source,
+            "D": self.D,
+            "iterations": self.iterations,
+            "predictor": self.predictor.value,
+            "limits": self.limits.value,
+            "sigma2_bound": sigma2_bound,
+            "a_max": STABILITY_FACTOR / sigma2_bound if sigma2_bound else None,
+        }
+        return SolverEntry(self.name, self.points, self.variant.value, self.weights, settings)
 
 
 @dataclass(frozen=True)

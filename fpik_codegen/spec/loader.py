@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING, Any
 import sympy
 import yaml
 
+from fpik_codegen.catalogue import ARM_SOLVER_NAMES, SOLVER_FUNCTION_PARTS
 from fpik_codegen.errors import SpecError
-from fpik_codegen.settings import SolverVariant
 from fpik_codegen.spec.arm import (
     TOOL_FRAME,
     ArmSpec,
@@ -79,13 +79,6 @@ C_KEYWORDS = frozenset(
 MAX_JOINTS = 32
 
 
-class FileVariant(Enum):
-    """The variants an arm file may name: eq. 1's (the baselines are Python-only)."""
-
-    TRANSPOSED = SolverVariant.TRANSPOSED.value
-    PLAIN = SolverVariant.PLAIN.value
-
-
 TOP_KEYS = (
     "name",
     "convention",
@@ -100,7 +93,6 @@ TOP_KEYS = (
 JOINT_KEYS = ("name", "type", "theta", "d", "a", "alpha", "offset", "limits")
 TRANSFORM_KEYS = ("xyz", "rpy")
 POINT_KEYS = ("frame", "offset")
-SOLVER_KEYS = ("points", "variant", "weights")
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -214,17 +206,19 @@ def parse_arm(
     if chain:  # tip link -> tool, after the fixed joints that end the chain
         tool = multiply(chain.tip_transform, tool)
     points = _points(top.get("points"), len(joints), symbols, chain)
-    solvers = _solvers(top.get("solvers"), points, len(joints))
-    _check_generated_names(points, solvers)
     frames = chain.frame_names if chain else tuple(str(i) for i in range(len(joints) + 1))
+    # the solvers section reuses this module's helpers, so it is imported here, not at the top
+    from fpik_codegen.spec.solvers import parse_solvers  # noqa: PLC0415
+
+    solvers, points = parse_solvers(top.get("solvers"), points, joints, frames)
+    _check_generated_names(points, solvers)
     return ArmSpec(name, source, parameters, base, joints, tool, points, solvers, frames)
 
 
 def _check_generated_names(points: Sequence[Point], solvers: Sequence[SolverSpec]) -> None:
     """Two points (or a point and a solver) must not produce the same generated name, e.g.
     points ``x`` and ``jacobian_x`` both give ``position_jacobian_x``."""
-    fixed = ["pose", "geometric_jacobian", "params", "params_default", "real", "fp_config"]
-    fixed += ["fp_report", "fp_norm", "fp_finite", "fp_inputs_ok", "fp_set_report", "fp_limit"]
+    fixed = ["pose", "geometric_jacobian", "params", "params_default", "real", *ARM_SOLVER_NAMES]
     taken = dict.fromkeys(fixed, "a name of the generated code")
     produced: list[tuple[str, str]] = []
     for point in points:
@@ -232,15 +226,7 @@ def _check_generated_names(points: Sequence[Point], solvers: Sequence[SolverSpec
             for suffix in ("", "_batch"):
                 produced.append((f"{kind}_{point.name}{suffix}", f"points.{point.name}"))
     for solver in solvers:
-        for part in (
-            "solve",
-            "track",
-            "track_report",
-            "state",
-            "kinematics",
-            "direction",
-            "iterate",
-        ):
+        for part in SOLVER_FUNCTION_PARTS:
             produced.append((f"{solver.name}_{part}", f"solvers.{solver.name}"))
     for name, owner in produced:
         other = taken.get(name)
@@ -500,50 +486,3 @@ def _points(
     if all(p.name != TOOL_FRAME for p in points):
         points.insert(0, Point(TOOL_FRAME, TOOL_FRAME, zero))
     return tuple(points)
-
-
-def _solvers(value: object, points: Sequence[Point], n_joints: int) -> tuple[SolverSpec, ...]:
-    if value is None:
-        return ()
-    data = _mapping(value, "solvers", "solvers")
-    known = [p.name for p in points]
-    solvers = []
-    for key, raw in data.items():
-        path = f"solvers.{key}"
-        name = _identifier(key, path, LOWER_IDENTIFIER, "[a-z][a-z0-9_]*")
-        row = _mapping(raw, path, "a solver {points: [...], variant: ...}")
-        _check_keys(row, path, SOLVER_KEYS, required=("points",))
-        names = _sequence(row["points"], f"{path}.points", "point names")
-        if not names:
-            raise SpecError(f"{path}.points", "at least one point is required")
-        for i, point in enumerate(names):
-            if point not in known:
-                close = difflib.get_close_matches(str(point), known, n=1)
-                hint = (
-                    f" (did you mean {close[0]!r}?)" if close else f" (points: {', '.join(known)})"
-                )
-                raise SpecError(f"{path}.points[{i}]", f"unknown point {point!r}{hint}")
-        if len(set(names)) != len(names):
-            raise SpecError(f"{path}.points", "a point is listed twice")
-        variant = _enum(row.get("variant", "transposed"), f"{path}.variant", FileVariant)
-        variant = SolverVariant(variant.value)
-        if variant is SolverVariant.PLAIN and 3 * len(names) != n_joints:
-            raise SpecError(
-                f"{path}.variant",
-                f"the plain variant needs a square task (3 x {len(names)} point(s) = "
-                f"{3 * len(names)} rows for {n_joints} joints); use transposed",
-            )
-        weights = None
-        if "weights" in row:
-            raw_weights = _sequence(row["weights"], f"{path}.weights", "weights")
-            if len(raw_weights) != len(names):
-                raise SpecError(
-                    f"{path}.weights",
-                    f"expected one weight per point ({len(names)}), got {len(raw_weights)}",
-                )
-            weights = tuple(_constant(w, f"{path}.weights[{i}]") for i, w in enumerate(raw_weights))
-            for i, w in enumerate(weights):
-                if not w > 0:
-                    raise SpecError(f"{path}.weights[{i}]", f"weight must be positive, got {w:g}")
-        solvers.append(SolverSpec(name, tuple(str(n) for n in names), variant, weights))
-    return tuple(solvers)

@@ -28,7 +28,12 @@ UR5 = RefArm(
         RefJoint(R, d=0.0823),
     ],
 )
-UR5_POINTS = {"tool": ("tool", (0, 0, 0)), "wrist": (3, (0, 0, 0))}
+UR5_POINTS = {
+    "tool": ("tool", (0, 0, 0)),
+    "wrist": (3, (0, 0, 0)),
+    "pose_x": ("tool", (0.3, 0, 0)),
+    "pose_y": ("tool", (0, 0.3, 0)),
+}
 
 PANDA = RefArm(
     "modified",
@@ -43,7 +48,13 @@ PANDA = RefArm(
     ],
     tool=xyz_rpy((0, 0, 0.107), (0, 0, -pi / 4)),
 )
-PANDA_POINTS = {"tool": ("tool", (0, 0, 0)), "elbow": (4, (0, 0, 0)), "wrist": (5, (0, 0, 0))}
+PANDA_POINTS = {
+    "tool": ("tool", (0, 0, 0)),
+    "elbow": (4, (0, 0, 0)),
+    "wrist": (5, (0, 0, 0)),
+    "pose_x": ("tool", (0.3, 0, 0)),
+    "pose_y": ("tool", (0, 0.3, 0)),
+}
 
 STANFORD = RefArm(
     "standard",
@@ -57,7 +68,12 @@ STANFORD = RefArm(
     ],
     base=xyz_rpy((0, 0, 0.5), (0, 0, pi / 2)),
 )
-STANFORD_POINTS = {"tool": ("tool", (0, 0, 0)), "wrist": (3, (0, 0, 0))}
+STANFORD_POINTS = {
+    "tool": ("tool", (0, 0, 0)),
+    "wrist": (3, (0, 0, 0)),
+    "pose_x": ("tool", (0.3, 0, 0)),
+    "pose_y": ("tool", (0, 0.3, 0)),
+}
 
 PUMA560 = RefArm(
     "standard",
@@ -70,7 +86,12 @@ PUMA560 = RefArm(
         RefJoint(R),
     ],
 )
-PUMA560_POINTS = {"tool": ("tool", (0, 0, 0)), "elbow": (2, (0, 0, 0))}
+PUMA560_POINTS = {
+    "tool": ("tool", (0, 0, 0)),
+    "elbow": (2, (0, 0, 0)),
+    "pose_x": ("tool", (0.3, 0, 0)),
+    "pose_y": ("tool", (0, 0.3, 0)),
+}
 
 #: example name -> (reference arm, points)
 EXAMPLES = {

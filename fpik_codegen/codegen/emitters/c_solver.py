@@ -1,12 +1,19 @@
 """C fixed-point solvers: ``<name>_solver.h`` and ``<name>_solver.c``, one tracker per solver of the
 arm file's ``solvers:`` section.
 
-The C follows the loop documented in :mod:`fpik_codegen.solver` step for step (eq. 1 through the
-paper's linear F with runtime A and D, the transposed or plain variant and the file's weights), so
-that in double precision it reproduces the Python solver's iterates. It calls the generated
-``<name>_position_jacobian_<point>`` (or ``<name>_position_<point>`` for the plain variant) and
+The C follows the loop documented in :mod:`fpik_codegen.solver.loop` step for step (eq. 1 through
+the paper's linear F with runtime A and D, the transposed or plain variant, the file's weights,
+the projection onto the joint limits and the linear predictor), so that in double precision it
+reproduces the Python solver's iterates. It calls the generated
+``<name>_position_jacobian_<point>`` (``<name>_position_<point>`` for the plain variant) and
 accumulates ``J_w^T e_w`` row by row: nothing larger than one point's 3 x n Jacobian is formed.
-Python prepares every line; the templates only loop.
+
+One "lane" holds the state of one trajectory: two slots (accepted iterate, candidate) of joints,
+kinematics and residual, and the index of the accepted one, so accepting an iterate flips an
+index instead of copying. ``track_batch`` runs several lanes in lock step (their iterations are
+independent, so the CPU overlaps them); ``track`` is the same code with one lane.
+
+Every line of C is prepared here; the templates only loop over lines.
 """
 
 from __future__ import annotations
@@ -17,91 +24,895 @@ from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, header_file, operation_count
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
+from fpik_codegen.codegen.gain_bound import solver_bounds
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.render import RenderedFile, render
 from fpik_codegen.settings import (
+    DEFAULT_ITERATIONS,
     DIVERGENCE_FLOOR,
     DIVERGENCE_RATIO,
     PAPER_A,
     PAPER_D,
+    STABILITY_FACTOR,
+    Limits,
+    Predictor,
     SolverVariant,
+    Task,
 )
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
+from fpik_codegen.spec.arm import SolverSpec
+
+WIDTH = 100  #: at most this many columns in generated C
+LANES = 4  #: trajectories interleaved by track_batch
 
 
 @dataclass(frozen=True)
-class CPoint:
-    """One task point of a solver: the kinematics call and where its 3 rows sit in x."""
+class CFunctionText:
+    """One C function: comment lines, signature lines and body lines (indented relative to it)."""
 
-    name: str
-    call: str  #: C function computing pos (and jac) of the point
-    offset: int  #: first row of the point in the stacked task vector
-    weight: str | None  #: C literal, None for weight 1 (no multiplication emitted)
+    comment: tuple[str, ...]
+    signature: tuple[str, ...]
+    body: tuple[str, ...]
 
 
 @dataclass(frozen=True)
-class CSolver:
-    name: str  #: solver name from the arm file
-    prefix: str  #: <arm>_<solver>
-    macro: str  #: <ARM>_<SOLVER>
-    dim: int
-    variant: str
-    points: tuple[CPoint, ...]
-    doc_points: str
-    cost: str
+class CSolverHeader:
+    """What the header declares for one solver: comment + declaration blocks, and macros."""
+
+    blocks: tuple[tuple[str, ...], ...]
 
 
-def _iteration_cost(context: ArmContext, dim: int, weighted: int, plain: bool, calls: str) -> str:
-    """Operation count of one iteration: the kinematics calls plus the solver's own arithmetic
-    (the default (A/2) d step; the literal F adds a step norm, the length and a division)."""
-    n = context.n
-    mul = dim + n  # error norm, step (A/2) d
-    add = (dim - 1) + dim + n  # error norm, residual, update
-    if plain:
-        mul += weighted * 3
-    else:
-        mul += weighted * (3 + 3 * n) + dim * n  # weights on e and J, then J_w^T e_w
-        add += dim * (n - 1) + (dim // 3 - 1) * n  # J^T e per point, summed over points
-    literal = f"{n + 2} mul, {n + 2} add, 1 sqrt, 1 div"
-    return f"{calls}; then {mul} mul, {add} add, 1 sqrt (literal F: {literal} more)"
+def signature(head: str, args: list[str], end: str = "") -> list[str]:
+    """``head(args)end`` on one line, or one argument per line when it exceeds WIDTH."""
+    one = f"{head}({', '.join(args)}){end}"
+    if len(one) <= WIDTH:
+        return [one]
+    lines = [f"{head}("]
+    for i, arg in enumerate(args):
+        lines.append(f"    {arg}{',' if i < len(args) - 1 else ')' + end}")
+    return lines
 
 
-def c_solvers(context: ArmContext, printer: CPrinter) -> tuple[CSolver, ...]:
-    spec = context.spec
-    costs = {f.name: operation_count(f) for f in context.functions}
-    result = []
-    for solver in spec.solvers:
-        plain = solver.variant is SolverVariant.PLAIN
-        kind = "position" if plain else "position_jacobian"
-        weights = solver.weights or tuple(1.0 for _ in solver.points)
-        points = tuple(
-            CPoint(
-                name=point,
-                call=f"{spec.name}_{kind}_{point}",
-                offset=3 * index,
-                weight=None if weight == 1.0 else printer.literal(weight),
-            )
-            for index, (point, weight) in enumerate(zip(solver.points, weights, strict=True))
-        )
-        calls = " + ".join(f"{kind}_{p} ({costs[f'{kind}_{p}']})" for p in solver.points)
-        weighted = sum(1 for p in points if p.weight is not None)
-        described = ", ".join(
+def wrap_sum(lhs: str, terms: list[str], indent: str) -> list[str]:
+    """``lhs terms[0] + terms[1] ...;`` wrapped at WIDTH (continuation lines indented 4 more)."""
+    lines: list[str] = []
+    current = f"{indent}{lhs} {terms[0]}"
+    for term in terms[1:]:
+        if len(current) + len(term) + 4 > WIDTH:
+            lines.append(current)
+            current = f"{indent}    + {term}"
+        else:
+            current += f" + {term}"
+    lines.append(current + ";")
+    return lines
+
+
+def wrap_words(words: list[str], first: str, rest: str, joiner: str, end: str) -> list[str]:
+    """``first w0 joiner w1 ... end`` wrapped at WIDTH; a continuation line starts with ``rest``
+    (which carries the joiner's operator, if any) instead of the joiner."""
+    lines: list[str] = []
+    current = first + words[0]
+    for word in words[1:]:
+        piece = f"{joiner}{word}"
+        if len(current) + len(piece) + len(end) > WIDTH:
+            lines.append(current)
+            current = rest + word
+        else:
+            current += piece
+    lines.append(current + end)
+    return lines
+
+
+def comment_lines(texts: tuple[str, ...]) -> list[str]:
+    """Each text as a ``/* ... */`` comment of at most WIDTH columns (wrapped at spaces)."""
+    lines: list[str] = []
+    for text in texts:
+        if len(text) + 6 <= WIDTH:
+            lines.append(f"/* {text} */")
+            continue
+        body = wrap_words(text.split(), "/* ", " * ", " ", "")
+        lines += body[:-1]
+        lines.append(body[-1] + " */")
+    return lines
+
+
+class SolverWriter:
+    """Builds the C of one solver (header blocks and source functions)."""
+
+    def __init__(
+        self, context: ArmContext, printer: CPrinter, solver: SolverSpec, bound: float | None
+    ) -> None:
+        spec = context.spec
+        self.context = context
+        self.printer = printer
+        self.solver = solver
+        self.bound = bound
+        self.names = CNames(spec.name)
+        self.arm = spec.name
+        self.n = context.n
+        self.dim = 3 * len(solver.points)
+        self.prefix = f"{spec.name}_{solver.name}"
+        self.macro = self.prefix.upper()
+        self.real = self.names.real
+        self.plain = solver.variant is SolverVariant.PLAIN
+        self.has_params = bool(spec.parameters)
+        self.P = f"const {self.names.params} *p" if self.has_params else ""
+        self.PA = ", p" if self.has_params else ""
+        self.weights = solver.weights or tuple(1.0 for _ in solver.points)
+        self.limits = [(j, joint.limits) for j, joint in enumerate(spec.joints) if joint.limits]
+        self.status = f"{self.arm}_fp_status"
+        self.config = f"{self.arm}_fp_config"
+        self.report = f"{self.arm}_fp_report"
+        self.lane = f"{self.prefix}_lane"
+
+    # -- helpers ------------------------------------------------------------------------------
+    def lit(self, value: float) -> str:
+        return self.printer.literal(value)
+
+    def code(self, label: str) -> str:
+        return f"{self.names.macro}_FP_{label}"
+
+    def args(self, *items: str) -> list[str]:
+        """Arguments with the parameter pointer inserted where ``P`` stands (dropped if none)."""
+        return [a for a in (self.P if item == "P" else item for item in items) if a]
+
+    def weight(self, index: int) -> str | None:
+        w = self.weights[index]
+        return None if w == 1.0 else self.lit(w)
+
+    def config_default(self) -> str:
+        s = self.solver
+        a_value = s.resolved_a(self.bound)
+        predictor = 1 if s.predictor is Predictor.LINEAR else 0
+        clamp = 1 if s.limits is Limits.CLAMP else 0
+        fields = [self.lit(a_value), self.lit(s.D), self.lit(0.0), str(s.iterations)]
+        return "{" + ", ".join([*fields, str(predictor), str(clamp)]) + "}"
+
+    def cost(self) -> str:
+        costs = {f.name: operation_count(f) for f in self.context.functions}
+        kind = "position" if self.plain else "position_jacobian"
+        calls = " + ".join(f"{kind}_{p} ({costs[f'{kind}_{p}']})" for p in self.solver.points)
+        n, dim = self.n, self.dim
+        weighted = sum(1 for i in range(len(self.solver.points)) if self.weight(i))
+        mul, add = dim + n, (dim - 1) + dim + n
+        if self.plain:
+            mul += weighted * 3
+        else:
+            mul += weighted * (3 + 3 * n) + dim * n
+            add += dim * (n - 1) + (dim // 3 - 1) * n
+        return f"{calls}; then {mul} mul, {add} add, 1 sqrt"
+
+    # -- header --------------------------------------------------------------------------------
+    def header_blocks(self) -> list[list[str]]:
+        s, real, n, dim = self.solver, self.real, self.n, self.dim
+        where = ", ".join(
             f"{p} (rows {3 * i}-{3 * i + 2}, weight {w:g})"
-            for i, (p, w) in enumerate(zip(solver.points, weights, strict=True))
+            for i, (p, w) in enumerate(zip(s.points, self.weights, strict=True))
         )
-        result.append(
-            CSolver(
-                name=solver.name,
-                prefix=f"{spec.name}_{solver.name}",
-                macro=f"{spec.name}_{solver.name}".upper(),
-                dim=3 * len(points),
-                variant=solver.variant.value,
-                points=points,
-                doc_points=described,
-                cost=_iteration_cost(context, 3 * len(points), weighted, plain, calls),
+        intro = ["/*"]
+        intro += wrap_words(
+            f"Solver '{s.name}': {s.variant.value} variant, points {where}.".split(),
+            " * ",
+            " * ",
+            " ",
+            "",
+        )
+        if s.task is Task.POSE:
+            intro += wrap_words(
+                (
+                    f"A pose task on frame {s.frame}: its origin and the points at "
+                    f"{s.length:g} m along its x and y axes; {self.prefix}_target turns a "
+                    "pose into x."
+                ).split(),
+                " * ",
+                " * ",
+                " ",
+                "",
             )
+        intro += [f" * Task dimension {dim}: x = stacked world positions [m]."]
+        intro += wrap_words(f"One iteration: {self.cost()}.".split(), " * ", " * ", " ", "")
+        intro += [" */", f"#define {self.macro}_DIM {dim}"]
+        blocks = [intro]
+        if self.bound is not None:
+            a_max = STABILITY_FACTOR / self.bound
+            blocks.append(
+                [
+                    "/* S >= sigma_max(J_w(q))^2 over the joint-limit box (m^2/rad^2; how S is",
+                    " * found: fpik_codegen/codegen/gain_bound.py) and 4/S: every 0 < -A < 4/S is",
+                    " * locally stable in the whole box. The default A is -2/S unless the file",
+                    " * sets A. */",
+                    f"#define {self.macro}_SIGMA2_BOUND {self.lit(self.bound)}",
+                    f"#define {self.macro}_A_MAX {self.lit(a_max)}",
+                ]
+            )
+        a_text = (
+            "the file's A"
+            if s.A is not None
+            else ("A = -2/S" if self.bound is not None else "the paper's A")
         )
-    return tuple(result)
+        blocks.append(
+            [
+                f"/* This solver's defaults ({a_text}, D, tol 0, iterations, predictor, clamp);",
+                " * cfg == NULL means these. */",
+                f"#define {self.macro}_CONFIG_DEFAULT {self.config_default()}",
+            ]
+        )
+        if s.task is Task.POSE:
+            blocks.append(
+                [
+                    "/* The stacked target of a pose: T is the frame's row-major 4 x 4 transform in"
+                    " the world",
+                    " * frame (translation in m); x = origin, origin + L x-axis, origin + L"
+                    " y-axis. */",
+                    *signature(
+                        f"void {self.prefix}_target",
+                        [f"const {real} T[16]", f"{real} x[{self.macro}_DIM]"],
+                        ";",
+                    ),
+                ]
+            )
+        params = "p: parameters or NULL for the defaults; " if self.has_params else ""
+        blocks.append(
+            [
+                "/*",
+                f" * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)"
+                f" [{joint_units(self.context)}].",
+                f" * {params}cfg: NULL for {self.macro}_CONFIG_DEFAULT; rep may be NULL.",
+                " */",
+                *signature(
+                    f"{self.status} {self.prefix}_solve",
+                    self.args(
+                        f"const {real} x_target[{dim}]",
+                        f"{real} q[{n}]",
+                        "P",
+                        f"const {self.config} *cfg",
+                        f"{self.report} *rep",
+                    ),
+                    ";",
+                ),
+            ]
+        )
+        blocks.append(
+            [
+                "/*",
+                f" * Track steps targets x_traj[steps x {dim}] from q0[{n}]: step k starts from"
+                " step k-1's",
+                " * result (step 0 from q0; with cfg->predictor, step k >= 2 from 2 q[k-1] -"
+                " q[k-2], then",
+                " * clamped) and runs up to cfg->max_iter iterations. Writes q_traj[steps x"
+                f" {n}] and, when",
+                " * err is not NULL, err[steps] = ||f(q_k) - x_k|| [m]. Returns the most severe"
+                " status over",
+                " * the steps (CONVERGED for steps == 0); writes nothing on BAD_INPUT.",
+                " */",
+                *signature(
+                    f"{self.status} {self.prefix}_track",
+                    self.args(
+                        "size_t steps",
+                        f"const {real} *x_traj",
+                        f"const {real} q0[{n}]",
+                        f"{real} *q_traj",
+                        f"{real} *err",
+                        "P",
+                        f"const {self.config} *cfg",
+                    ),
+                    ";",
+                ),
+                "",
+                f"/* {self.prefix}_track, also writing one report per step into reports[steps]"
+                " (may be NULL). */",
+                *signature(
+                    f"{self.status} {self.prefix}_track_report",
+                    self.args(
+                        "size_t steps",
+                        f"const {real} *x_traj",
+                        f"const {real} q0[{n}]",
+                        f"{real} *q_traj",
+                        f"{real} *err",
+                        "P",
+                        f"const {self.config} *cfg",
+                        f"{self.report} *reports",
+                    ),
+                    ";",
+                ),
+                "",
+                "/*",
+                f" * count independent trajectories: x_trajs[count x steps x {dim}], q0s[count x"
+                f" {n}] ->",
+                f" * q_trajs[count x steps x {n}], err[count x steps] (may be NULL). Each gets"
+                " exactly what",
+                f" * {self.prefix}_track gives it (a trajectory with bad input gets BAD_INPUT and"
+                " nothing",
+                f" * written); {LANES} at a time run interleaved. Returns the most severe status.",
+                " */",
+                *signature(
+                    f"{self.status} {self.prefix}_track_batch",
+                    self.args(
+                        "size_t count",
+                        "size_t steps",
+                        f"const {real} *x_trajs",
+                        f"const {real} *q0s",
+                        f"{real} *q_trajs",
+                        f"{real} *err",
+                        "P",
+                        f"const {self.config} *cfg",
+                    ),
+                    ";",
+                ),
+                "",
+                f"/* {self.prefix}_track_batch with reports[count x steps] (may be NULL). */",
+                *signature(
+                    f"{self.status} {self.prefix}_track_batch_report",
+                    self.args(
+                        "size_t count",
+                        "size_t steps",
+                        f"const {real} *x_trajs",
+                        f"const {real} *q0s",
+                        f"{real} *q_trajs",
+                        f"{real} *err",
+                        "P",
+                        f"const {self.config} *cfg",
+                        f"{self.report} *reports",
+                    ),
+                    ";",
+                ),
+            ]
+        )
+        return blocks
+
+    # -- source --------------------------------------------------------------------------------
+    def lane_struct(self) -> list[str]:
+        real, n, dim = self.real, self.n, self.dim
+        lines = [
+            "/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */",
+            "typedef struct {",
+            f"    {real} q[2][{n}];",
+            f"    {real} pos[2][{dim}];",
+        ]
+        if not self.plain:
+            lines.append(f"    {real} jac[2][{dim * n}];")
+        lines += [
+            f"    {real} r[2][{dim}];",
+            f"    {real} err[2];",
+            f"    {real} limit;",
+            "    int cur;",
+            "    int k;",
+            "    int active;",
+            "    int valid;",
+            f"    {self.status} status;",
+            f"}} {self.lane};",
+        ]
+        return lines
+
+    def functions(self) -> list[CFunctionText]:
+        out = [self.kinematics(), self.residual(), self.direction()]
+        if self.limits:
+            out += [self.clamp(), self.limited()]
+        out += [self.advance(), self.begin(), self.start_step(), self.finish(), self.run()]
+        if self.solver.task is Task.POSE:
+            out.append(self.target())
+        out += [self.solve(), self.track_batch_report(), self.track_batch()]
+        out += [self.track_report(), self.track()]
+        return out
+
+    def kinematics(self) -> CFunctionText:
+        kind = "position" if self.plain else "position_jacobian"
+        body = []
+        for i, point in enumerate(self.solver.points):
+            call = f"{self.arm}_{kind}_{point}"
+            outs = [f"ln->pos[slot] + {3 * i}"]
+            if not self.plain:
+                outs.append(f"ln->jac[slot] + {3 * i * self.n}")
+            body += signature(call, ["ln->q[slot]" + self.PA, *outs], ";")
+        return CFunctionText(
+            (
+                f"/* Kinematics of the solver's points at ln->q[slot]: stacked positions"
+                f"{'' if self.plain else ' and Jacobians'}. */",
+            ),
+            tuple(
+                signature(
+                    f"static void {self.prefix}_kinematics",
+                    self.args(f"{self.lane} *ln", "int slot", "P"),
+                )
+            ),
+            tuple(body),
+        )
+
+    def residual(self) -> CFunctionText:
+        body = [f"{self.real} *r = ln->r[slot];", f"const {self.real} *pos = ln->pos[slot];"]
+        body += [f"r[{i}] = pos[{i}] - x[{i}];" for i in range(self.dim)]
+        body.append(f"return {self.arm}_fp_norm(r, {self.dim});")
+        return CFunctionText(
+            ("/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */",),
+            tuple(
+                signature(
+                    f"static {self.real} {self.prefix}_residual",
+                    [f"{self.lane} *ln", "int slot", f"const {self.real} x[{self.dim}]"],
+                )
+            ),
+            tuple(body),
+        )
+
+    def direction(self) -> CFunctionText:
+        real, n = self.real, self.n
+        body = [f"const {real} *r = ln->r[ln->cur];"]
+        if self.plain:
+            for i in range(self.dim):
+                w = self.weight(i // 3)
+                body.append(f"d[{i}] = r[{i}]{f' * {w}' if w else ''};")
+            what = "e_w"
+        else:
+            body.append(f"const {real} *jac = ln->jac[ln->cur];")
+            for i in range(self.dim):
+                w = self.weight(i // 3)
+                body.append(f"const {real} e{i} = r[{i}]{f' * {w}' if w else ''};")
+            for p in range(len(self.solver.points)):
+                w = self.weight(p)
+                body.append(f"/* point '{self.solver.points[p]}' */")
+                for j in range(n):
+                    terms = [
+                        f"jac[{(3 * p + i) * n + j}]{f' * {w}' if w else ''} * e{3 * p + i}"
+                        for i in range(3)
+                    ]
+                    body += wrap_sum(f"d[{j}] {'=' if p == 0 else '+='}", terms, "")
+            what = "J_w^T e_w"
+        return CFunctionText(
+            (f"/* The step direction d = {what} at the accepted iterate, unrolled. */",),
+            tuple(
+                signature(
+                    f"static void {self.prefix}_direction",
+                    [f"const {self.lane} *ln", f"{real} d[{n if not self.plain else self.dim}]"],
+                )
+            ),
+            tuple(body),
+        )
+
+    def clamp(self) -> CFunctionText:
+        body = []
+        for j, (lower, upper) in self.limits:
+            lo, hi = self.lit(lower), self.lit(upper)
+            body += [
+                f"if (q[{j}] < {lo}) {{",
+                f"    q[{j}] = {lo};",
+                f"}} else if (q[{j}] > {hi}) {{",
+                f"    q[{j}] = {hi};",
+                "}",
+            ]
+        return CFunctionText(
+            ("/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */",),
+            (f"static void {self.prefix}_clamp({self.real} q[{self.n}])",),
+            tuple(body),
+        )
+
+    def limited(self) -> CFunctionText:
+        tests = [
+            f"q[{j}] <= {self.lit(lo)} || q[{j}] >= {self.lit(hi)}" for j, (lo, hi) in self.limits
+        ]
+        body = wrap_words(tests, "return ", "    || ", " || ", ";")
+        return CFunctionText(
+            ("/* 1 if a joint is at or beyond one of its limits. */",),
+            (f"static int {self.prefix}_limited(const {self.real} q[{self.n}])",),
+            tuple(body),
+        )
+
+    def advance(self) -> CFunctionText:
+        real, n, m = self.real, self.n, self.names.macro
+        d_size = self.dim if self.plain else n
+        body = [
+            "const int c = ln->cur;",
+            "const int nx = 1 - c;",
+            f"{real} d[{d_size}];",
+            "if (ln->err[c] <= cfg->tol) {",
+            f"    ln->status = {self.code('CONVERGED')};",
+            "    ln->active = 0;",
+            "    return;",
+            "}",
+            "if (ln->k >= cfg->max_iter) {",
+            f"    ln->status = {self.code('MAX_ITER')};",
+            "    ln->active = 0;",
+            "    return;",
+            "}",
+            f"{self.prefix}_direction(ln, d);",
+            f"#ifdef {m}_FP_LITERAL_F",
+            "{",
+            "    /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */",
+            f"    const {real} norm = {self.arm}_fp_norm(d, {d_size});",
+            f"    {real} scale = {self.lit(0.0)};",
+            f"    if (norm > {self.lit(0.0)}) {{",
+            f"        const {real} xi_star = {self.lit(2.0)} * cfg->D;",
+            f"        const {real} length = ((cfg->A * norm + xi_star) * {self.lit(0.5)} + cfg->D)"
+            " - xi_star;",
+            "        scale = length / norm;",
+            "    }",
+            *(f"    ln->q[nx][{j}] = ln->q[c][{j}] + scale * d[{j}];" for j in range(n)),
+            "}",
+            "#else",
+            "{",
+            "    /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */",
+            f"    const {real} half_a = cfg->A * {self.lit(0.5)};",
+            *(f"    ln->q[nx][{j}] = ln->q[c][{j}] + half_a * d[{j}];" for j in range(n)),
+            "}",
+            "#endif",
+        ]
+        if self.limits:
+            body += ["if (cfg->clamp) {", f"    {self.prefix}_clamp(ln->q[nx]);", "}"]
+        body += [
+            f"if (!{self.arm}_fp_finite(ln->q[nx], {n})) {{",
+            f"    ln->status = {self.code('DIVERGED')};",
+            "    ln->active = 0;",
+            "    return;",
+            "}",
+            f"{self.prefix}_kinematics(ln, nx{self.PA});",
+            f"ln->err[nx] = {self.prefix}_residual(ln, nx, x);",
+            "if (!(ln->err[nx] <= ln->limit)) {",
+            f"    ln->status = {self.code('DIVERGED')};",
+            "    ln->active = 0;",
+            "    return;",
+            "}",
+            "ln->cur = nx;",
+            "ln->k += 1;",
+        ]
+        if self.plain and self.dim != n:
+            raise ValueError("the plain variant needs a square task")
+        return CFunctionText(
+            (
+                "/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A",
+                " * diverged candidate is dropped: the accepted iterate stays. */",
+            ),
+            tuple(
+                signature(
+                    f"static void {self.prefix}_advance",
+                    self.args(
+                        f"{self.lane} *ln",
+                        f"const {real} x[{self.dim}]",
+                        "P",
+                        f"const {self.config} *cfg",
+                    ),
+                )
+            ),
+            tuple(body),
+        )
+
+    def begin(self) -> CFunctionText:
+        n = self.n
+        body = ["size_t j;", f"for (j = 0; j < {n}; ++j) {{", "    ln->q[0][j] = q0[j];", "}"]
+        body += [
+            "ln->cur = 0;",
+            "ln->k = 0;",
+            "ln->active = 0;",
+            "ln->valid = 0;",
+            f"ln->limit = {self.lit(0.0)};",
+            f"ln->status = {self.code('BAD_INPUT')};",
+            f"{self.prefix}_kinematics(ln, 0{self.PA});",
+            f"if (!{self.arm}_fp_finite(ln->pos[0], {self.dim})) {{",
+            "    return 0;",
+            "}",
+            f"ln->err[0] = {self.prefix}_residual(ln, 0, x);",
+            "ln->valid = 1;",
+            "return 1;",
+        ]
+        return CFunctionText(
+            ("/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */",),
+            tuple(
+                signature(
+                    f"static int {self.prefix}_begin",
+                    self.args(
+                        f"{self.lane} *ln",
+                        f"const {self.real} q0[{n}]",
+                        f"const {self.real} x[{self.dim}]",
+                        "P",
+                    ),
+                )
+            ),
+            tuple(body),
+        )
+
+    def start_step(self) -> CFunctionText:
+        real, n = self.real, self.n
+        body = [
+            "ln->k = 0;",
+            "ln->active = 1;",
+            "if (cfg->predictor == 1 && k >= 2) {",
+            f"    const {real} *last = q_traj + (k - 1) * {n};",
+            f"    const {real} *before = q_traj + (k - 2) * {n};",
+            f"    {real} *q = ln->q[ln->cur];",
+            "    size_t j;",
+            f"    for (j = 0; j < {n}; ++j) {{",
+            f"        q[j] = {self.lit(2.0)} * last[j] - before[j];",
+            "    }",
+        ]
+        if self.limits:
+            body += ["    if (cfg->clamp) {", f"        {self.prefix}_clamp(q);", "    }"]
+        body += [
+            f"    {self.prefix}_kinematics(ln, ln->cur{self.PA});",
+            "}",
+            f"ln->err[ln->cur] = {self.prefix}_residual(ln, ln->cur, x);",
+        ]
+        return CFunctionText(
+            (
+                "/* Start track step k (target x): from the last result, or with the linear",
+                " * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */",
+            ),
+            tuple(
+                signature(
+                    f"static void {self.prefix}_start_step",
+                    self.args(
+                        f"{self.lane} *ln",
+                        "size_t k",
+                        f"const {real} x[{self.dim}]",
+                        f"const {real} *q_traj",
+                        "P",
+                        f"const {self.config} *cfg",
+                    ),
+                )
+            ),
+            tuple(body),
+        )
+
+    def finish(self) -> CFunctionText:
+        n = self.n
+        limited = f"{self.prefix}_limited(q)" if self.limits else "0"
+        body = [
+            f"const {self.real} *q = ln->q[ln->cur];",
+            "size_t j;",
+            f"for (j = 0; j < {n}; ++j) {{",
+            f"    q_traj[k * {n} + j] = q[j];",
+            "}",
+            "if (err != NULL) {",
+            "    err[k] = ln->err[ln->cur];",
+            "}",
+            f"{self.arm}_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,",
+            f"    {limited});",
+            "return ln->status;",
+        ]
+        return CFunctionText(
+            ("/* Write step k's result (joints, error, report) of a lane. */",),
+            tuple(
+                signature(
+                    f"static {self.status} {self.prefix}_finish",
+                    [
+                        f"const {self.lane} *ln",
+                        "size_t k",
+                        f"{self.real} *q_traj",
+                        f"{self.real} *err",
+                        f"{self.report} *reports",
+                    ],
+                )
+            ),
+            tuple(body),
+        )
+
+    def run(self) -> CFunctionText:
+        real, n, dim = self.real, self.n, self.dim
+        body = [
+            f"{self.status} worst = {self.code('CONVERGED')};",
+            "size_t first;",
+            "for (first = 0; first < count; first += width) {",
+            "    const size_t group = count - first < width ? count - first : width;",
+            "    size_t g;",
+            "    size_t k;",
+            "    for (g = 0; g < group; ++g) {",
+            f"        const {real} *x = x_trajs + (first + g) * steps * {dim};",
+            f"        const {real} *q0 = q0s + (first + g) * {n};",
+            f"        if ({self.arm}_fp_finite(q0, {n}) && {self.arm}_fp_finite(x, steps * {dim})",
+            f"            && {self.prefix}_begin(&lanes[g], q0, x{self.PA})) {{",
+            f"            const {real} e_ref = {self.arm}_fp_e_ref(steps, x, {dim},",
+            "                lanes[g].err[0]);",
+            f"            lanes[g].limit = {self.arm}_fp_limit(e_ref);",
+            "        } else {",
+            "            lanes[g].valid = 0;",
+            f"            worst = {self.code('BAD_INPUT')};",
+            "        }",
+            "    }",
+            "    for (k = 0; k < steps; ++k) {",
+            "        int busy = 1;",
+            "        for (g = 0; g < group; ++g) {",
+            "            if (lanes[g].valid) {",
+            "                const size_t b = first + g;",
+            f"                const {real} *x = x_trajs + (b * steps + k) * {dim};",
+            f"                {self.prefix}_start_step(&lanes[g], k, x,",
+            f"                    q_trajs + b * steps * {n}{self.PA}, cfg);",
+            "            }",
+            "        }",
+            "        while (busy) {",
+            "            busy = 0;",
+            "            for (g = 0; g < group; ++g) {",
+            "                if (lanes[g].valid && lanes[g].active) {",
+            f"                    const {real} *x = x_trajs + ((first + g) * steps + k) * {dim};",
+            f"                    {self.prefix}_advance(&lanes[g], x{self.PA}, cfg);",
+            "                    busy |= lanes[g].active;",
+            "                }",
+            "            }",
+            "        }",
+            "        for (g = 0; g < group; ++g) {",
+            "            if (lanes[g].valid) {",
+            "                const size_t b = first + g;",
+            f"                {self.report} *rep = reports != NULL ? reports + b * steps : NULL;",
+            f"                {real} *e = err != NULL ? err + b * steps : NULL;",
+            f"                const {self.status} status = {self.prefix}_finish(&lanes[g], k,",
+            f"                    q_trajs + b * steps * {n}, e, rep);",
+            "                if (status > worst) {",
+            "                    worst = status;",
+            "                }",
+            "            }",
+            "        }",
+            "    }",
+            "}",
+            "return worst;",
+        ]
+        return CFunctionText(
+            (
+                "/* Track count trajectories, `width` lanes at a time in lock step (inputs",
+                " * already checked except per-trajectory finiteness). */",
+            ),
+            tuple(
+                signature(
+                    f"static {self.status} {self.prefix}_run",
+                    self.args(
+                        f"{self.lane} *lanes",
+                        "size_t width",
+                        "size_t count",
+                        "size_t steps",
+                        f"const {real} *x_trajs",
+                        f"const {real} *q0s",
+                        f"{real} *q_trajs",
+                        f"{real} *err",
+                        "P",
+                        f"const {self.config} *cfg",
+                        f"{self.report} *reports",
+                    ),
+                )
+            ),
+            tuple(body),
+        )
+
+    def target(self) -> CFunctionText:
+        length = self.lit(float(self.solver.length or 0.0))
+        body = []
+        for i in range(3):
+            body.append(f"x[{i}] = T[{4 * i + 3}];")
+        for axis, base in ((0, 3), (1, 6)):
+            for i in range(3):
+                body.append(f"x[{base + i}] = T[{4 * i + 3}] + {length} * T[{4 * i + axis}];")
+        return CFunctionText(
+            (),
+            tuple(
+                signature(
+                    f"void {self.prefix}_target",
+                    [f"const {self.real} T[16]", f"{self.real} x[{self.macro}_DIM]"],
+                )
+            ),
+            tuple(body),
+        )
+
+    def _defaults(self) -> list[str]:
+        return ["if (cfg == NULL) {", f"    cfg = &{self.prefix}_config;", "}"]
+
+    def solve(self) -> CFunctionText:
+        n, dim = self.n, self.dim
+        limited = f"{self.prefix}_limited(q)" if self.limits else "0"
+        body = [
+            f"{self.lane} ln;",
+            "size_t j;",
+            *self._defaults(),
+            f"if (x_target == NULL || q == NULL || !{self.arm}_fp_finite(x_target, {dim})",
+            f"    || !{self.arm}_fp_finite(q, {n}) || !{self.arm}_fp_inputs_ok(cfg{self.PA})",
+            f"    || !{self.prefix}_begin(&ln, q, x_target{self.PA})) {{",
+            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
+            f"{self.code('BAD_INPUT')}, 0);",
+            f"    return {self.code('BAD_INPUT')};",
+            "}",
+            f"ln.limit = {self.arm}_fp_limit(ln.err[0]);",
+            "ln.active = 1;",
+            "while (ln.active) {",
+            f"    {self.prefix}_advance(&ln, x_target{self.PA}, cfg);",
+            "}",
+            f"for (j = 0; j < {n}; ++j) {{",
+            "    q[j] = ln.q[ln.cur][j];",
+            "}",
+            f"{self.arm}_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, {limited});",
+            "return ln.status;",
+        ]
+        return self._public(
+            "solve",
+            body,
+            [
+                f"const {self.real} x_target[{dim}]",
+                f"{self.real} q[{n}]",
+                "P",
+                f"const {self.config} *cfg",
+                f"{self.report} *rep",
+            ],
+        )
+
+    def _public(self, part: str, body: list[str], args: list[str]) -> CFunctionText:
+        return CFunctionText(
+            (),
+            tuple(signature(f"{self.status} {self.prefix}_{part}", self.args(*args))),
+            tuple(body),
+        )
+
+    def _batch_args(self, reports: bool) -> list[str]:
+        real = self.real
+        args = [
+            "size_t count",
+            "size_t steps",
+            f"const {real} *x_trajs",
+            f"const {real} *q0s",
+            f"{real} *q_trajs",
+            f"{real} *err",
+            "P",
+            f"const {self.config} *cfg",
+        ]
+        return args + ([f"{self.report} *reports"] if reports else [])
+
+    def _track_args(self, reports: bool) -> list[str]:
+        real = self.real
+        args = [
+            "size_t steps",
+            f"const {real} *x_traj",
+            f"const {real} q0[{self.n}]",
+            f"{real} *q_traj",
+            f"{real} *err",
+            "P",
+            f"const {self.config} *cfg",
+        ]
+        return args + ([f"{self.report} *reports"] if reports else [])
+
+    def _checked_run(self, count: str, names: str) -> list[str]:
+        return [
+            *self._defaults(),
+            f"if ({count} == 0 || steps == 0) {{",
+            f"    return {self.code('CONVERGED')};",
+            "}",
+            f"if ({names} == NULL || !{self.arm}_fp_inputs_ok(cfg{self.PA})) {{",
+            f"    return {self.code('BAD_INPUT')};",
+            "}",
+        ]
+
+    def track_batch_report(self) -> CFunctionText:
+        body = [f"{self.lane} lanes[{LANES}];"]
+        body += self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
+        body += wrap_words(
+            [
+                f"lanes, {LANES}, count, steps, x_trajs, q0s, q_trajs, err{self.PA}, cfg,",
+                "reports);",
+            ],
+            f"return {self.prefix}_run(",
+            "    ",
+            " ",
+            "",
+        )
+        return self._public("track_batch_report", body, self._batch_args(True))
+
+    def track_batch(self) -> CFunctionText:
+        body = wrap_words(
+            ["count, steps, x_trajs, q0s, q_trajs, err" + self.PA + ", cfg,", "NULL);"],
+            f"return {self.prefix}_track_batch_report(",
+            "    ",
+            " ",
+            "",
+        )
+        return self._public("track_batch", body, self._batch_args(False))
+
+    def track_report(self) -> CFunctionText:
+        body = [f"{self.lane} lane;"]
+        body += self._checked_run("1", "x_traj == NULL || q0 == NULL || q_traj")
+        body += wrap_words(
+            [f"&lane, 1, 1, steps, x_traj, q0, q_traj, err{self.PA}, cfg,", "reports);"],
+            f"return {self.prefix}_run(",
+            "    ",
+            " ",
+            "",
+        )
+        return self._public("track_report", body, self._track_args(True))
+
+    def track(self) -> CFunctionText:
+        body = [
+            f"return {self.prefix}_track_report(steps, x_traj, q0, q_traj, err{self.PA}, cfg,",
+            "    NULL);",
+        ]
+        return self._public("track", body, self._track_args(False))
 
 
 def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile, ...]:
@@ -111,40 +922,176 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         return ()
     names = CNames(spec.name)
     printer = CPrinter(precision=precision, real=names.real)
+    bounds = solver_bounds(spec)
+    writers = []
+    for s in spec.solvers:
+        bound = bounds[s.name]
+        writers.append(SolverWriter(context, printer, s, bound.value if bound else None))
+    lit = printer.literal
+    arm = spec.name
+    params = f", const {names.params} *p" if spec.parameters else ""
+    param_checks = [f"isfinite(p->{p.name})" for p in spec.parameters]
     common = {
-        "header": header_lines(context),
-        "arm": spec.name,
+        "header": comment_lines(header_lines(context)),
+        "arm": arm,
         "names": names,
-        "n": context.n,
         "precision": precision,
-        "units": joint_units(context),
-        "has_params": bool(spec.parameters),
-        "param_fields": [p.name for p in spec.parameters],
-        "solvers": c_solvers(context, printer),
         "status_codes": STATUS_CODES,
-        "kinematics_header": header_file(spec.name),
-        "lit": {
-            "zero": printer.literal(0.0),
-            "half": printer.literal(0.5),
-            "two": printer.literal(2.0),
-            "ratio": printer.literal(DIVERGENCE_RATIO),
-            "floor": printer.literal(DIVERGENCE_FLOOR),
-            "A": printer.literal(PAPER_A),
-            "D": printer.literal(PAPER_D),
-            "tol": printer.literal(0.0),
-        },
-        "sqrt": "sqrtf" if precision == "float" else "sqrt",
+        "kinematics_header": header_file(arm),
+        "config_default": "{"
+        + ", ".join([lit(PAPER_A), lit(PAPER_D), lit(0.0), str(DEFAULT_ITERATIONS), "0", "0"])
+        + "}",
         "ratio": f"{DIVERGENCE_RATIO:g}",
         "floor": f"{DIVERGENCE_FLOOR:g}",
     }
+    header_solvers = [w.header_blocks() for w in writers]
+    helpers = _helpers(names, lit, params, param_checks)
+    solvers = [
+        {
+            "name": w.solver.name,
+            "variant": w.solver.variant.value,
+            "dim": w.dim,
+            "lane": w.lane_struct(),
+            "config": (
+                f"static const {arm}_fp_config {w.prefix}_config = {w.macro}_CONFIG_DEFAULT;"
+            ),
+            "functions": w.functions(),
+        }
+        for w in writers
+    ]
     return (
         render(
             "c/solver.h.jinja",
-            solver_header(spec.name),
+            solver_header(arm),
             guard=f"{names.macro}_SOLVER_H",
+            solvers=header_solvers,
             **common,
         ),
         render(
-            "c/solver.c.jinja", solver_source(spec.name), include=solver_header(spec.name), **common
+            "c/solver.c.jinja",
+            solver_source(arm),
+            include=solver_header(arm),
+            helpers=helpers,
+            solvers=solvers,
+            **common,
         ),
     )
+
+
+def _helpers(names: CNames, lit: object, params: str, checks: list[str]) -> list[CFunctionText]:
+    """The arm-level static helpers shared by every solver of the file."""
+    literal = lit  # a CPrinter.literal
+    assert callable(literal)
+    arm, real = names.arm, names.real
+    sqrt = "sqrtf" if literal(1.0).endswith("f") else "sqrt"
+    ok = [
+        "isfinite(cfg->A)",
+        "isfinite(cfg->D)",
+        "isfinite(cfg->tol)",
+        f"cfg->tol >= {literal(0.0)}",
+        "cfg->max_iter >= 0",
+        "(cfg->predictor == 0 || cfg->predictor == 1)",
+        "(cfg->clamp == 0 || cfg->clamp == 1)",
+    ]
+    inputs = []
+    if checks:
+        inputs += ["if (p != NULL) {"]
+        inputs += wrap_words(checks, "    if (!(", "        && ", " && ", ")) {")
+        inputs += ["        return 0;", "    }", "}"]
+    inputs += wrap_words(ok, "return ", "    && ", " && ", ";")
+    return [
+        CFunctionText(
+            (),
+            (f"static {real} {arm}_fp_norm(const {real} *v, size_t count)",),
+            (
+                f"{real} sum = {literal(0.0)};",
+                "size_t i;",
+                "for (i = 0; i < count; ++i) {",
+                "    sum += v[i] * v[i];",
+                "}",
+                f"return {sqrt}(sum);",
+            ),
+        ),
+        CFunctionText(
+            (),
+            (f"static int {arm}_fp_finite(const {real} *v, size_t count)",),
+            (
+                "size_t i;",
+                "for (i = 0; i < count; ++i) {",
+                "    if (!isfinite(v[i])) {",
+                "        return 0;",
+                "    }",
+                "}",
+                "return 1;",
+            ),
+        ),
+        CFunctionText(
+            (),
+            (f"static int {arm}_fp_inputs_ok(const {arm}_fp_config *cfg{params})",),
+            tuple(inputs),
+        ),
+        CFunctionText(
+            ("/* Write report k of reports (if not NULL). */",),
+            tuple(
+                signature(
+                    f"static void {arm}_fp_set_report",
+                    [
+                        f"{arm}_fp_report *reports",
+                        "size_t k",
+                        "int iterations",
+                        f"{real} error",
+                        f"{arm}_fp_status status",
+                        "int limited",
+                    ],
+                )
+            ),
+            (
+                "if (reports != NULL) {",
+                "    reports[k].iterations = iterations;",
+                "    reports[k].error = error;",
+                "    reports[k].status = status;",
+                "    reports[k].limited = limited;",
+                "}",
+            ),
+        ),
+        CFunctionText(
+            (
+                f"/* The divergence limit {DIVERGENCE_RATIO:g} * max(e_ref, "
+                f"{DIVERGENCE_FLOOR:g} m). */",
+            ),
+            (f"static {real} {arm}_fp_limit({real} e_ref)",),
+            (
+                f"return {literal(DIVERGENCE_RATIO)} * (e_ref > {literal(DIVERGENCE_FLOOR)} ? e_ref"
+                f" : {literal(DIVERGENCE_FLOOR)});",
+            ),
+        ),
+        CFunctionText(
+            (
+                "/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump",
+                " * between consecutive targets of dim rows. */",
+            ),
+            (
+                f"static {real} {arm}_fp_e_ref(size_t steps, const {real} *x, size_t dim, "
+                f"{real} e0)",
+            ),
+            (
+                f"{real} e_ref = e0;",
+                "size_t k;",
+                "for (k = 1; k < steps; ++k) {",
+                f"    {real} sum = {literal(0.0)};",
+                "    size_t i;",
+                "    for (i = 0; i < dim; ++i) {",
+                f"        const {real} jump = x[k * dim + i] - x[(k - 1) * dim + i];",
+                "        sum += jump * jump;",
+                "    }",
+                "    {",
+                f"        const {real} size = {sqrt}(sum);",
+                "        if (size > e_ref) {",
+                "            e_ref = size;",
+                "        }",
+                "    }",
+                "}",
+                "return e_ref;",
+            ),
+        ),
+    ]
