@@ -26,7 +26,7 @@ from support.generated_outputs import (
     output_folder,
     sample_configs,
 )
-from support.paths import EXAMPLE_NAMES, GENERATED
+from support.paths import BACKEND_EXAMPLE_NAMES, GENERATED
 
 import fpik_codegen
 from fpik_codegen.codegen.emitters.c_kinematics import operation_count
@@ -52,7 +52,7 @@ def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
         os.environ["FPIK_CACHE_DIR"] = before
 
 
-@pytest.fixture(scope="module", params=[*EXAMPLE_NAMES, "edge_arm"])
+@pytest.fixture(scope="module", params=[*BACKEND_EXAMPLE_NAMES, "edge_arm"])
 def arm(request: pytest.FixtureRequest, cache_dir: Path) -> tuple[str, fpik_codegen.Kinematics]:
     return request.param, fpik_codegen.load(output_folder(request.param), backend="c")
 
@@ -103,7 +103,7 @@ def test_batch_shapes_follow_q(arm: tuple[str, fpik_codegen.Kinematics]) -> None
     np.testing.assert_array_equal(kin.position(q), kin.position(np.ascontiguousarray(q)))
 
 
-@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+@pytest.mark.parametrize("name", BACKEND_EXAMPLE_NAMES)
 def test_float_build_equals_numpy_to_relative_1e_5(name: str) -> None:
     folder = float_output(name)
     manifest = _manifest(folder)
@@ -189,7 +189,7 @@ def _source(name: str) -> str:
     return (GENERATED / name / f"{name}_kinematics.c").read_text()
 
 
-@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+@pytest.mark.parametrize("name", BACKEND_EXAMPLE_NAMES)
 def test_includes_only_math_and_stddef(name: str) -> None:
     includes = re.findall(r"#include\s+(\S+)", _header(name) + _source(name))
     assert sorted(includes) == sorted(["<stddef.h>", f'"{name}_kinematics.h"', "<math.h>"])
@@ -246,7 +246,7 @@ def test_float_header_uses_float_and_f_literals() -> None:
     assert literals and all(lit.endswith("f") for lit in literals), literals
 
 
-@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+@pytest.mark.parametrize("name", BACKEND_EXAMPLE_NAMES)
 def test_every_function_documents_its_operation_count(name: str) -> None:
     context = arm_context(load_arm(GENERATED.parent / "examples" / f"{name}.yaml"))
     header, source = _header(name), _source(name)

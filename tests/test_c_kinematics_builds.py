@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from support.c_harness import SANITIZE, STRICT, compile_c, harness_source, run_harness
 from support.generated_outputs import edge_output, float_output, reference, sample_configs
-from support.paths import EXAMPLE_NAMES, GENERATED
+from support.paths import BACKEND_EXAMPLE_NAMES, EXAMPLE_NAMES, GENERATED
 from support.tools import require
 
 PRECISIONS = ("double", "float")
@@ -31,7 +31,7 @@ LIBM = {"sin", "cos", "tan", "atan2", "sqrt", "pow"}
 FORBIDDEN = re.compile(r"malloc|calloc|realloc|free|printf|puts|fopen|fwrite|exit|abort|errno")
 
 
-ARMS = [*EXAMPLE_NAMES, "edge_arm"]
+ARMS = [*BACKEND_EXAMPLE_NAMES, "edge_arm"]
 
 
 @pytest.fixture(

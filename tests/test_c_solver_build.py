@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from support.paths import EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED
+from support.paths import BACKEND_EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED
 
 from fpik_codegen.codegen.cli import main
 
@@ -26,7 +26,7 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str],
     """Double: the checked-in output (kept fresh by its own test); float: generated here."""
     root = tmp_path_factory.mktemp("solvers")
     folders = {}
-    for name in EXAMPLE_NAMES:
+    for name in BACKEND_EXAMPLE_NAMES:
         folders[(name, "double")] = GENERATED / name
         out = root / f"{name}_float"
         arm = str(EXAMPLES_DIR / f"{name}.yaml")
@@ -40,7 +40,7 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str],
 def test_solver_compiles_with_strict_warnings(generated, compiler: str, precision: str) -> None:
     if shutil.which(compiler) is None:
         pytest.skip(f"{compiler} not installed (apt-get install {compiler})")
-    for name in EXAMPLE_NAMES:
+    for name in BACKEND_EXAMPLE_NAMES:
         folder = generated[(name, precision)]
         if not (folder / f"{name}_solver.c").exists():
             continue

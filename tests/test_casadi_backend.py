@@ -24,7 +24,7 @@ from support.generated_outputs import (
     output_folder,
     sample_configs,
 )
-from support.paths import EXAMPLE_NAMES, GENERATED
+from support.paths import BACKEND_EXAMPLE_NAMES, GENERATED
 
 import fpik_codegen
 from fpik_codegen.codegen.emitters.casadi_functions import function_outputs, symbolic_inputs
@@ -33,7 +33,7 @@ from fpik_codegen.runtime import casadi_backend as casadi_kinematics
 from fpik_codegen.runtime import cbuild as cbuild
 from fpik_codegen.spec.loader import load_arm
 
-ARMS = [*EXAMPLE_NAMES, "edge_arm"]
+ARMS = [*BACKEND_EXAMPLE_NAMES, "edge_arm"]
 
 
 def _manifest(name: str) -> dict:

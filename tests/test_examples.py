@@ -1,5 +1,5 @@
-"""Every example arm's generated NumPy module against the independent DH product and finite
-differences."""
+"""Every DH example arm's generated NumPy module against the independent DH product and finite
+differences (the URDF examples have their own oracles: tests/test_urdf.py)."""
 
 from __future__ import annotations
 
@@ -7,21 +7,21 @@ import numpy as np
 import pytest
 from support.dh_reference import angular_velocity_jacobian, central_difference
 from support.example_arms import EXAMPLES
-from support.paths import EXAMPLE_NAMES, GENERATED
+from support.paths import DH_EXAMPLE_NAMES, GENERATED
 
 import fpik_codegen
 
 
 def test_every_example_has_an_independent_reference() -> None:
-    assert sorted(EXAMPLES) == EXAMPLE_NAMES
+    assert sorted(EXAMPLES) == DH_EXAMPLE_NAMES
 
 
-@pytest.fixture(scope="module", params=EXAMPLE_NAMES)
+@pytest.fixture(scope="module", params=DH_EXAMPLE_NAMES)
 def example(request: pytest.FixtureRequest):
     name = request.param
     kin = fpik_codegen.load(GENERATED / name)
     ref, points = EXAMPLES[name]
-    rng = np.random.default_rng(EXAMPLE_NAMES.index(name))
+    rng = np.random.default_rng(DH_EXAMPLE_NAMES.index(name))
     configs = rng.uniform(-np.pi, np.pi, size=(25, kin.n_joints))
     return kin, ref, points, configs
 

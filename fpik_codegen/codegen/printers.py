@@ -14,6 +14,10 @@ from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
 
 _POW = PRECEDENCE["Pow"]
+#: Literals up to half the smallest float subnormal (2^-150) round to 0 in float. URDF angles kept
+#: as written give such constants: products of sin(3.14159265359) = -2.1e-13 and
+#: cos(1.57079632679) = 4.9e-12 reach 1e-46.
+FLOAT_ROUNDS_TO_ZERO = 2.0**-150
 
 
 def float_literal(value: float) -> str:
@@ -84,6 +88,8 @@ class CPrinter(C99CodePrinter):
         self.suffix = "f" if precision == "float" else ""
 
     def literal(self, value: float) -> str:
+        if self.precision == "float" and value != 0.0 and abs(value) <= FLOAT_ROUNDS_TO_ZERO:
+            value = 0.0  # what the compiler makes of it, written out (-Werror=overflow otherwise)
         text = float_literal(value)
         return f"{text}{self.suffix}"
 

@@ -59,6 +59,8 @@ MAX_NAME_LENGTH = 256
 """Longest link or joint name accepted [characters]."""
 MAX_NUMBER_LENGTH = 64
 """Longest number accepted [characters]; exponents have at most three digits."""
+MAX_IDENTIFIER_LENGTH = 64
+"""Longest identifier the loader accepts (its ``IDENTIFIER`` pattern)."""
 MAX_LISTED = 12
 """At most this many link names are listed in one error message."""
 
@@ -457,7 +459,8 @@ def joint_identifier(name: str) -> str:
     ``for`` -> ``q_for``, ``x0`` -> ``q_x0``.
     """
     candidate = _NOT_IDENTIFIER_CHAR.sub("_", name)
-    if not candidate[:1].isascii() or not candidate[:1].isalpha() or not _accepted(candidate):
+    letter = candidate[:1].isascii() and candidate[:1].isalpha()
+    if not letter or (len(candidate) <= MAX_IDENTIFIER_LENGTH and not _accepted(candidate)):
         candidate = "q_" + candidate
     return candidate
 
@@ -475,10 +478,13 @@ def arm_name(robot_name: str, fallback: str = "") -> str:
     it has none).
 
     Rule: lower case; every character outside ``[a-z0-9_]`` becomes ``_``; ``arm_`` in front if
-    it does not start with a letter; at most 64 characters. ``lbr_iiwa`` stays, ``UF_ROBOT`` ->
-    ``uf_robot``, ``KUKA LBR-iiwa`` -> ``kuka_lbr_iiwa``, ``6dof`` -> ``arm_6dof``.
+    it does not start with a letter (``arm`` if nothing is left); at most 64 characters.
+    ``lbr_iiwa`` stays, ``UF_ROBOT`` -> ``uf_robot``, ``KUKA LBR-iiwa`` -> ``kuka_lbr_iiwa``,
+    ``6dof`` -> ``arm_6dof``.
     """
     name = _NOT_ARM_NAME_CHAR.sub("_", (robot_name or fallback).lower())
+    if not name:
+        return "arm"
     if not name[:1].isalpha() or not name[:1].isascii():
         name = "arm_" + name
     return name[:64]
@@ -578,7 +584,8 @@ def build_chain(
         try:
             _identifier(identifier, "", IDENTIFIER, "[A-Za-z][A-Za-z0-9_]*")
         except SpecError as exc:
-            raise robot.error(joint.where, f"identifier {identifier!r}: {exc.message}") from None
+            problem = f"cannot be an identifier in generated code: {exc.message}"
+            raise robot.error(joint.where, problem) from None
         identifiers[identifier] = joint
         joints.append(
             Joint(
