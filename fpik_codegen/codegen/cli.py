@@ -110,6 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _summary(
             spec.name, out, files, spec.n_joints, [p.name for p in spec.points], len(spec.solvers)
         )
+        _solver_summary(spec)
     return 0
 
 
@@ -136,6 +137,21 @@ def _summary(
     print(f"{name}: {n} joints, points {', '.join(points)}, {solvers} solver(s) -> {out}/")
     for f in files:
         print(f"  {f.name:<40} {len(f.content):>8} bytes")
+
+
+def _solver_summary(spec: ArmSpec) -> None:
+    """Per solver: S (the bound of sigma_max(J_w)^2 over the joint box) and the A in use."""
+    from fpik_codegen.codegen.gain_bound import solver_bounds  # noqa: PLC0415
+
+    bounds = solver_bounds(spec)
+    for solver in spec.solvers:
+        bound = bounds[solver.name]
+        a_value = solver.resolved_a(bound.value if bound else None)
+        source = "file" if solver.A is not None else ("-2/S" if bound else "paper")
+        gain = f"A = {a_value:.6g} ({source})"
+        if bound is not None:
+            gain += f", S = {bound.value:.6g} m^2/rad^2, |A| < 4/S = {4.0 / bound.value:.6g}"
+        print(f"  solver {solver.name}: {gain}")
 
 
 if __name__ == "__main__":

@@ -373,6 +373,48 @@ class FixedPointSolver:
             rows = rows[good & ~done]
         return q, err, iterations, status
 
+    def _iterate_one(
+        self, x: FloatArray, q: FloatArray, tol: float, max_iter: int, limit: float
+    ) -> tuple[FloatArray, float, int, int]:
+        """:meth:`_iterate` for one row, x (m,) and q (n,), with the divergence limit [m] given:
+        the same arithmetic on 1-D arrays and Python floats, without the batch bookkeeping (the
+        per-step path of :meth:`track`). Returns q, err, accepted iterations, status code."""
+        pos, jac = self._evaluate(q[None], checked=self._verified)
+        self._verified = True
+        r = pos[0] - x
+        err = math.sqrt(float((r * r).sum()))
+        if not math.isfinite(err):
+            raise ValueError("kin.position returned non-finite values at the start q")
+        fixed = self.variant.is_fixed_point
+        lower, upper = self.lower, self.upper
+        clamp = self.limits is Limits.CLAMP and lower is not None and upper is not None
+        A, deform, weights = self.A, self.deform, self._row_weights  # noqa: N806
+        k = 0
+        while True:
+            if err <= tol:
+                return q, err, k, CONVERGED_CODE
+            if k >= max_iter:
+                return q, err, k, MAX_ITER_CODE
+            r_w = r * weights if self._weighted else r
+            if fixed:
+                d = r_w if jac is None else r_w @ jac[0]
+                norm = math.sqrt(float((d * d).sum()))
+                scale = float(deform.step_lengths(A, np.float64(norm))) / norm if norm > 0 else 0.0
+                q_new = q + scale * d
+            else:
+                q_new = q + step(self.variant, r_w[None], jac, A, deform, self.damping)[0]
+            if clamp:
+                q_new = np.minimum(np.maximum(q_new, lower), upper)  # type: ignore[arg-type]
+            if not np.isfinite(q_new).all():
+                return q, err, k, DIVERGED_CODE
+            pos, jac_new = self._evaluate(q_new[None], checked=True)
+            r_new = pos[0] - x
+            err_new = math.sqrt(float((r_new * r_new).sum()))
+            if not err_new <= limit:  # also NaN
+                return q, err, k, DIVERGED_CODE
+            q, r, err, jac = q_new, r_new, err_new, jac_new
+            k += 1
+
     def _limit(self, e_ref: FloatArray) -> FloatArray:
         return self.divergence_ratio * np.maximum(e_ref, DIVERGENCE_FLOOR)
 
@@ -481,7 +523,7 @@ class FixedPointSolver:
         r0 = self.task_position(q_prev[0]) - x[0]
         jumps = np.sqrt(np.sum(np.diff(x, axis=0) ** 2, axis=-1))
         e_ref = max(float(np.sqrt(np.sum(r0 * r0))), float(np.max(jumps, initial=0.0)))
-        reference = np.array([e_ref])
+        limit = float(self._limit(np.array([e_ref]))[0])
         n_steps, n = len(x), q_prev.shape[-1]
         q_out = np.empty((n_steps, n))
         err_out = np.empty(n_steps)
@@ -491,10 +533,11 @@ class FixedPointSolver:
             start = q_prev
             if mode is Predictor.LINEAR and k >= 2:
                 start = solver._project(2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1])
-            q_k, err_k, it_k, code_k = solver._iterate(x[k : k + 1], start, tol, budget, reference)
-            q_out[k], err_out[k], it_out[k], codes[k] = q_k[0], err_k[0], it_k[0], code_k[0]
-            q_prev = q_k
-        limit = float(self._limit(reference)[0])
+            q_k, err_out[k], it_out[k], codes[k] = solver._iterate_one(
+                x[k], start[0], tol, budget, limit
+            )
+            q_out[k] = q_k
+            q_prev = q_k[None]
         return TrackResult(
             q_out, err_out, it_out, codes == CONVERGED_CODE, codes, limit, solver._limited(q_out)
         )
