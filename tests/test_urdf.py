@@ -389,6 +389,8 @@ def test_base_tip_and_name_flags(tmp_path: Path) -> None:
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["name"] == "mid"
     assert [j["name"] for j in manifest["joints"]] == ["b", "c"]
+    assert main([*args, str(out), "-q", "--check"]) == 0
+    assert main([*args[:-3], "--name", "other", "-o", str(out), "-q", "--check"]) == 1
 
 
 def test_output_is_byte_identical_across_hash_seeds(tmp_path: Path) -> None:
