@@ -7,10 +7,13 @@ against roboticstoolbox-python's ``ik_LM`` (C++ Levenberg-Marquardt) warm-starte
 Python variants run ``FixedPointSolver.track`` on the generated NumPy kinematics (one Python
 loop iteration per solver iteration). If the arm folder has compiled solvers
 (``fpik_codegen.load_solver``), the generated C trackers are timed too (the whole trajectory in one
-C call). ``ik_LM`` is called once per sample from the previous sample's solution (``slimit=1``: no
-random restarts), position-only mask, with its default iteration limit 30 and ``tol=1e-12`` (on
-0.5 ||e||^2, i.e. ||e|| ~ 1.4 um); it is skipped with a message if roboticstoolbox is not importable
-(``pip install .[bench]``).
+C call). ``ik_LM`` is roboticstoolbox's C++ Levenberg-Marquardt through the ETS object
+(``robot.ets().ik_LM``: the DHRobot method adds a Python layer per call), called once per sample
+from the previous sample's solution, ``ilimit=30``, ``slimit=1`` (no random restarts),
+``mask=[1,1,1,0,0,0]`` (position task), ``joint_limits=False`` (the paper arm has none), and two
+tolerances on its residual 0.5 ||e||^2: ``tol=1e-12`` (||e|| ~ 1.4 um) and a tolerance for the
+same accuracy as the C extended tracker (0.5 e^2 with e its RMS error). It is skipped with a
+message if roboticstoolbox is not importable (``pip install .[bench]``).
 Errors are ||f(q) - x|| of the tool [m] for every row, so the extended variant is comparable.
 """
 
@@ -132,36 +135,45 @@ def c_rows(
     return rows
 
 
-def rtb_rows(kin: fpik_codegen.Kinematics, q_nominal: FloatArray, repeat: int) -> list[Row]:
+def rtb_rows(
+    kin: fpik_codegen.Kinematics, q_nominal: FloatArray, repeat: int, matched: float | None
+) -> list[Row]:
+    """ik_LM rows at tol 1e-12 and, if ``matched`` [m] is given, at 0.5 matched^2."""
     try:
         from roboticstoolbox import DHRobot, RevoluteDH
     except ImportError as exc:
         print(f"roboticstoolbox-python not importable ({exc}): ik_LM comparison skipped")
         return []
-    robot = DHRobot(
+    ets = DHRobot(
         [RevoluteDH(d=L1, a=0.0, alpha=-np.pi / 2), RevoluteDH(a=L2), RevoluteDH(a=L3)],
         name="paper_arm",
-    )
+    ).ets()
     targets = np.tile(np.eye(4), (len(q_nominal), 1, 1))
     targets[:, :3, 3] = kin.position(q_nominal)
     mask = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
     failures = [0]
 
-    def run() -> FloatArray:
+    def run(tol: float) -> FloatArray:
         q = np.empty_like(q_nominal)
         previous = q_nominal[0]
         failures[0] = 0
         for k in range(len(targets)):
-            solution = robot.ik_LM(
-                targets[k], q0=previous, mask=mask, slimit=1, tol=1e-12, joint_limits=False
-            )
+            solution = ets.ik_LM(
+                targets[k], q0=previous, ilimit=30, slimit=1, tol=tol, mask=mask,
+                joint_limits=False,
+            )  # fmt: skip
             failures[0] += not solution.success
             previous = q[k] = solution.q
         return q
 
-    seconds, q = best_of(repeat, run)
-    note = f"{failures[0]} steps not converged" if failures[0] else ""
-    return [row("roboticstoolbox ik_LM", seconds, kin, q, q_nominal, note)]
+    rows = []
+    tolerances = [1e-12] + ([0.5 * matched**2] if matched else [])
+    for tol in tolerances:
+        seconds, q = best_of(repeat, partial(run, tol))
+        note = f"ETS ik_LM, slimit=1, ilimit=30, tol={tol:.2g}"
+        note += f", {failures[0]} steps not converged" if failures[0] else ""
+        rows.append(row(f"roboticstoolbox ik_LM tol={tol:.1g}", seconds, kin, q, q_nominal, note))
+    return rows
 
 
 def parse(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -226,16 +238,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.no_c:
         rows += c_rows(args.arm_dir, kin, q_nominal, args.iterations, args.repeat)
         c_floor(args.arm_dir)
-    rows += rtb_rows(kin, q_nominal, args.repeat)
+    extended = next((r for r in rows if r.label == "C extended tracker"), None)
+    rows += rtb_rows(kin, q_nominal, args.repeat, extended.rms_error if extended else None)
     reference = next((r for r in rows if r.label.startswith("roboticstoolbox")), None)
     print()
+    print("ratios against ik_LM at tol=1e-12 (the first ik_LM row); the peer is more accurate")
+    print("where its error columns are smaller.")
     print(
-        f"{'solver':<30}{'us/step':>11}{'vs ik_LM':>10}{'max err [mm]':>14}{'RMS [mm]':>11}  note"
+        f"{'solver':<34}{'us/step':>11}{'vs ik_LM':>10}{'max err [mm]':>14}{'RMS [mm]':>11}  note"
     )
     for r in rows:
         ratio = f"{r.seconds_per_step / reference.seconds_per_step:.3g}x" if reference else "-"
         print(
-            f"{r.label:<30}{r.seconds_per_step * 1e6:>11.1f}{ratio:>10}"
+            f"{r.label:<34}{r.seconds_per_step * 1e6:>11.1f}{ratio:>10}"
             f"{r.max_error * 1e3:>14.4g}{r.rms_error * 1e3:>11.4g}  {r.note}"
         )
     return 0

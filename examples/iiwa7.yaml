@@ -7,5 +7,7 @@ points:
   tool: {frame: tool}
   elbow: {frame: lbr_iiwa_link_4}   # origin of link 4 (the elbow joint's frame)
   wrist: {frame: lbr_iiwa_link_6}
+# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the tool frame's pose.
 solvers:
-  tool: {points: [tool], variant: transposed}
+  pose: {pose: tool, length: 0.3, predictor: linear}
+  tool: {points: [tool], variant: transposed, predictor: linear}

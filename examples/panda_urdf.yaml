@@ -9,5 +9,7 @@ points:
   tool: {frame: tool}                # panda_hand_tcp
   elbow: {frame: panda_link4}
   hand: {frame: panda_hand}          # a link after fixed joints: frame 7 and a constant transform
+# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the tool frame's pose.
 solvers:
-  tool: {points: [tool], variant: transposed}
+  pose: {pose: tool, length: 0.3, predictor: linear}
+  tool: {points: [tool], variant: transposed, predictor: linear}

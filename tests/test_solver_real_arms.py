@@ -27,7 +27,7 @@ from fpik_codegen.codegen.cli import main
 from fpik_codegen.manifest import read_manifest
 from fpik_codegen.solver.results import Status
 
-REAL_ARMS = ("ur5", "panda", "puma560", "stanford_arm")
+REAL_ARMS = ("ur5", "panda", "puma560", "stanford_arm", "iiwa7")
 FloatArray = Any
 
 
@@ -37,6 +37,7 @@ HOME = {
     "panda": [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785],
     "puma560": [0.0, 0.785, -3.14, 0.0, 0.785, 0.0],
     "stanford_arm": [0.3, 0.8, 0.6, 0.2, 0.9, 0.1],
+    "iiwa7": [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0],
 }
 
 

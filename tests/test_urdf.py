@@ -41,6 +41,8 @@ URDF_EXAMPLES = {
             "tool": ("lbr_iiwa_link_7", (0.0, 0.0, 0.0)),
             "elbow": ("lbr_iiwa_link_4", (0.0, 0.0, 0.0)),
             "wrist": ("lbr_iiwa_link_6", (0.0, 0.0, 0.0)),
+            "pose_x": ("lbr_iiwa_link_7", (0.3, 0.0, 0.0)),  # the pose solver's axis points
+            "pose_y": ("lbr_iiwa_link_7", (0.0, 0.3, 0.0)),
         },
     ),
     "panda_urdf": (
@@ -51,6 +53,8 @@ URDF_EXAMPLES = {
             "tool": ("panda_hand_tcp", (0.0, 0.0, 0.0)),
             "elbow": ("panda_link4", (0.0, 0.0, 0.0)),
             "hand": ("panda_hand", (0.0, 0.0, 0.0)),
+            "pose_x": ("panda_hand_tcp", (0.3, 0.0, 0.0)),  # the pose solver's axis points
+            "pose_y": ("panda_hand_tcp", (0.0, 0.3, 0.0)),
         },
     ),
     "pr2_right_arm": (
