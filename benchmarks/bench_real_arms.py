@@ -344,6 +344,10 @@ def plot(path: Path, name: str, duration: float) -> None:
     top.semilogy(t, result.position_error * 1e3, label="fpik C tracker (pose, defaults)")
     top.semilogy(t, np.maximum(lm_pos, 1e-12) * 1e3, label="roboticstoolbox ik_LM", alpha=0.7)
     top.set_ylabel("position error [mm]")
+    top.set_ylim(bottom=1e-6)
+    bottom.set_ylim(bottom=1e-8)
+    for axes in (top, bottom):
+        axes.axvline(SETTLE, color="grey", linewidth=0.8, linestyle=":")
     top.legend(loc="upper right")
     bottom.semilogy(t, np.degrees(result.orientation_error), label="fpik C tracker")
     bottom.semilogy(t, np.degrees(np.maximum(lm_ori, 1e-12)), label="ik_LM", alpha=0.7)
@@ -372,6 +376,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--plot", type=Path, help="write the pose-tracking plot (PNG) here")
     parser.add_argument("--plot-arm", default="panda")
     parser.add_argument("--quick", action="store_true", help="10 iterations only, fewer samples")
+    parser.add_argument("--plot-only", action="store_true", help="only write the plot")
     args = parser.parse_args(argv)
     try:
         import roboticstoolbox  # noqa: F401
@@ -384,22 +389,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{args.duration:g} s at 1 kHz per arm; errors after {SETTLE:g} s; C trackers with the "
         "file's defaults (A = -2/S, clamp) unless stated"
     )
+    if args.plot_only:
+        arms = []
     verdicts: list[str] = []
     for name in arms:
         runs, facts = bench_arm(name, args.duration, args.repeat, args.quick)
         print_runs(f"{name} (pose A = {facts['pose_A']:.4g}, tool A = {facts['tool_A']:.4g})", runs)
         if not args.quick:
             verdicts += targets_check(name, runs)
-    print("\nbound S of sigma_max(J_w)^2 over the joint box:")
+    if arms:
+        print("\nbound S of sigma_max(J_w)^2 over the joint box:")
     for name in arms:
         for line in bound_check(name, 20000 if args.quick else 200000):
             print(line)
-    print("\ntrack_batch throughput (pose task):")
-    for name in arms[:2]:
-        print(batch_throughput(name))
-    print("\nPython solver (FixedPointSolver.from_solver, 10 iterations per step):")
-    for name in arms[:2]:
-        print(python_overhead(name))
+    if arms:
+        print("\ntrack_batch throughput (pose task):")
+        for name in arms[:2]:
+            print(batch_throughput(name))
+        print("\nPython solver (FixedPointSolver.from_solver, 10 iterations per step):")
+        for name in arms[:2]:
+            print(python_overhead(name))
     if verdicts:
         print("\nthe issue's targets (10 iterations, linear predictor, file defaults):")
         for line in verdicts:

@@ -184,7 +184,11 @@ class SolverWriter:
 
     # -- header --------------------------------------------------------------------------------
     def header_blocks(self) -> list[list[str]]:
-        s, real, n, dim = self.solver, self.real, self.n, self.dim
+        """The header's blocks for this solver: description, macros, declarations."""
+        return [self._intro(), *self._macros(), *self._declarations()]
+
+    def _intro(self) -> list[str]:
+        s, dim = self.solver, self.dim
         where = ", ".join(
             f"{p} (rows {3 * i}-{3 * i + 2}, weight {w:g})"
             for i, (p, w) in enumerate(zip(s.points, self.weights, strict=True))
@@ -212,7 +216,11 @@ class SolverWriter:
         intro += [f" * Task dimension {dim}: x = stacked world positions [m]."]
         intro += wrap_words(f"One iteration: {self.cost()}.".split(), " * ", " * ", " ", "")
         intro += [" */", f"#define {self.macro}_DIM {dim}"]
-        blocks = [intro]
+        return intro
+
+    def _macros(self) -> list[list[str]]:
+        s, real = self.solver, self.real
+        blocks = []
         if self.bound is not None:
             a_max = STABILITY_FACTOR / self.bound
             blocks.append(
@@ -251,6 +259,11 @@ class SolverWriter:
                     ),
                 ]
             )
+        return blocks
+
+    def _declarations(self) -> list[list[str]]:
+        real, n, dim = self.real, self.n, self.dim
+        blocks = []
         params = "p: parameters or NULL for the defaults; " if self.has_params else ""
         blocks.append(
             [
