@@ -498,7 +498,8 @@ def test_solver_c_fits_100_columns_and_has_no_assignment_in_expressions() -> Non
     for path in [*SOLVER_SOURCES, *(p.with_suffix(".h") for p in SOLVER_SOURCES)]:
         for number, line in enumerate(path.read_text().splitlines(), 1):
             assert len(line) <= 100, f"{path.name}:{number}"
-            if not line.lstrip().startswith("for ("):
+            code = line.lstrip()
+            if not code.startswith(("for (", "/*", "*")):
                 assert not ASSIGNMENT_IN_PARENTHESES.search(line), f"{path.name}:{number}: {line}"
 
 

@@ -466,7 +466,8 @@ iiwa7_fp_status iiwa7_pose_solve(
     for (j = 0; j < 7; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    iiwa7_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, iiwa7_pose_limited(q));
+    iiwa7_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        iiwa7_pose_limited(q));
     return ln.status;
 }
 
@@ -535,8 +536,7 @@ iiwa7_fp_status iiwa7_pose_track(
     iiwa7_real *err,
     const iiwa7_fp_config *cfg)
 {
-    return iiwa7_pose_track_report(steps, x_traj, q0, q_traj, err, cfg,
-        NULL);
+    return iiwa7_pose_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -881,7 +881,8 @@ iiwa7_fp_status iiwa7_tool_solve(
     for (j = 0; j < 7; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    iiwa7_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, iiwa7_tool_limited(q));
+    iiwa7_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        iiwa7_tool_limited(q));
     return ln.status;
 }
 
@@ -950,6 +951,5 @@ iiwa7_fp_status iiwa7_tool_track(
     iiwa7_real *err,
     const iiwa7_fp_config *cfg)
 {
-    return iiwa7_tool_track_report(steps, x_traj, q0, q_traj, err, cfg,
-        NULL);
+    return iiwa7_tool_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }

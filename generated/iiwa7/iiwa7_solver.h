@@ -99,8 +99,10 @@ typedef struct {
 void iiwa7_pose_target(const iiwa7_real T[16], iiwa7_real x[IIWA7_POSE_DIM]);
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * cfg: NULL for IIWA7_POSE_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * cfg: NULL for IIWA7_POSE_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 iiwa7_fp_status iiwa7_pose_solve(
     const iiwa7_real x_target[9],
@@ -179,8 +181,10 @@ iiwa7_fp_status iiwa7_pose_track_batch_report(
 #define IIWA7_TOOL_CONFIG_DEFAULT {-1.7316017316017316, 0.3, 0.0, 10, 1, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * cfg: NULL for IIWA7_TOOL_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * cfg: NULL for IIWA7_TOOL_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 iiwa7_fp_status iiwa7_tool_solve(
     const iiwa7_real x_target[3],

@@ -463,7 +463,8 @@ panda_fp_status panda_pose_solve(
     for (j = 0; j < 7; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    panda_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, panda_pose_limited(q));
+    panda_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        panda_pose_limited(q));
     return ln.status;
 }
 
@@ -532,8 +533,7 @@ panda_fp_status panda_pose_track(
     panda_real *err,
     const panda_fp_config *cfg)
 {
-    return panda_pose_track_report(steps, x_traj, q0, q_traj, err, cfg,
-        NULL);
+    return panda_pose_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -875,7 +875,8 @@ panda_fp_status panda_tool_solve(
     for (j = 0; j < 7; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    panda_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, panda_tool_limited(q));
+    panda_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        panda_tool_limited(q));
     return ln.status;
 }
 
@@ -944,8 +945,7 @@ panda_fp_status panda_tool_track(
     panda_real *err,
     const panda_fp_config *cfg)
 {
-    return panda_tool_track_report(steps, x_traj, q0, q_traj, err, cfg,
-        NULL);
+    return panda_tool_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }
 
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
@@ -1305,7 +1305,8 @@ panda_fp_status panda_extended_solve(
     for (j = 0; j < 7; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    panda_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, panda_extended_limited(q));
+    panda_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        panda_extended_limited(q));
     return ln.status;
 }
 
@@ -1374,6 +1375,5 @@ panda_fp_status panda_extended_track(
     panda_real *err,
     const panda_fp_config *cfg)
 {
-    return panda_extended_track_report(steps, x_traj, q0, q_traj, err, cfg,
-        NULL);
+    return panda_extended_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }

@@ -99,8 +99,10 @@ typedef struct {
 void panda_pose_target(const panda_real T[16], panda_real x[PANDA_POSE_DIM]);
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * cfg: NULL for PANDA_POSE_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * cfg: NULL for PANDA_POSE_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 panda_fp_status panda_pose_solve(
     const panda_real x_target[9],
@@ -179,8 +181,10 @@ panda_fp_status panda_pose_track_batch_report(
 #define PANDA_TOOL_CONFIG_DEFAULT {-1.7513134851138354, 0.3, 0.0, 10, 1, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * cfg: NULL for PANDA_TOOL_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * cfg: NULL for PANDA_TOOL_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 panda_fp_status panda_tool_solve(
     const panda_real x_target[3],
@@ -260,8 +264,10 @@ panda_fp_status panda_tool_track_batch_report(
 #define PANDA_EXTENDED_CONFIG_DEFAULT {-1.6299918500407498, 0.3, 0.0, 10, 0, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * cfg: NULL for PANDA_EXTENDED_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * cfg: NULL for PANDA_EXTENDED_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 panda_fp_status panda_extended_solve(
     const panda_real x_target[6],

@@ -60,7 +60,11 @@ static panda_urdf_real panda_urdf_fp_limit(panda_urdf_real e_ref)
 
 /* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
  * between consecutive targets of dim rows. */
-static panda_urdf_real panda_urdf_fp_e_ref(size_t steps, const panda_urdf_real *x, size_t dim, panda_urdf_real e0)
+static panda_urdf_real panda_urdf_fp_e_ref(
+    size_t steps,
+    const panda_urdf_real *x,
+    size_t dim,
+    panda_urdf_real e0)
 {
     panda_urdf_real e_ref = e0;
     size_t k;
@@ -469,7 +473,8 @@ panda_urdf_fp_status panda_urdf_pose_solve(
     for (j = 0; j < 7; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    panda_urdf_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, panda_urdf_pose_limited(q));
+    panda_urdf_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        panda_urdf_pose_limited(q));
     return ln.status;
 }
 
@@ -538,8 +543,7 @@ panda_urdf_fp_status panda_urdf_pose_track(
     panda_urdf_real *err,
     const panda_urdf_fp_config *cfg)
 {
-    return panda_urdf_pose_track_report(steps, x_traj, q0, q_traj, err, cfg,
-        NULL);
+    return panda_urdf_pose_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -887,7 +891,8 @@ panda_urdf_fp_status panda_urdf_tool_solve(
     for (j = 0; j < 7; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    panda_urdf_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, panda_urdf_tool_limited(q));
+    panda_urdf_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        panda_urdf_tool_limited(q));
     return ln.status;
 }
 
@@ -956,6 +961,5 @@ panda_urdf_fp_status panda_urdf_tool_track(
     panda_urdf_real *err,
     const panda_urdf_fp_config *cfg)
 {
-    return panda_urdf_tool_track_report(steps, x_traj, q0, q_traj, err, cfg,
-        NULL);
+    return panda_urdf_tool_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }

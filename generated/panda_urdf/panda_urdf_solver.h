@@ -99,8 +99,10 @@ typedef struct {
 void panda_urdf_pose_target(const panda_urdf_real T[16], panda_urdf_real x[PANDA_URDF_POSE_DIM]);
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * cfg: NULL for PANDA_URDF_POSE_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * cfg: NULL for PANDA_URDF_POSE_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 panda_urdf_fp_status panda_urdf_pose_solve(
     const panda_urdf_real x_target[9],
@@ -179,8 +181,10 @@ panda_urdf_fp_status panda_urdf_pose_track_batch_report(
 #define PANDA_URDF_TOOL_CONFIG_DEFAULT {-1.3614703880190606, 0.3, 0.0, 10, 1, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * cfg: NULL for PANDA_URDF_TOOL_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * cfg: NULL for PANDA_URDF_TOOL_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 panda_urdf_fp_status panda_urdf_tool_solve(
     const panda_urdf_real x_target[3],

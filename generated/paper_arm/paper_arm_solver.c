@@ -65,7 +65,11 @@ static paper_arm_real paper_arm_fp_limit(paper_arm_real e_ref)
 
 /* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
  * between consecutive targets of dim rows. */
-static paper_arm_real paper_arm_fp_e_ref(size_t steps, const paper_arm_real *x, size_t dim, paper_arm_real e0)
+static paper_arm_real paper_arm_fp_e_ref(
+    size_t steps,
+    const paper_arm_real *x,
+    size_t dim,
+    paper_arm_real e0)
 {
     paper_arm_real e_ref = e0;
     size_t k;
@@ -403,7 +407,8 @@ paper_arm_fp_status paper_arm_tool_solve(
     for (j = 0; j < 3; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    paper_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, paper_arm_tool_limited(q));
+    paper_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        paper_arm_tool_limited(q));
     return ln.status;
 }
 
@@ -441,7 +446,8 @@ paper_arm_fp_status paper_arm_tool_track_batch(
     const paper_arm_params *p,
     const paper_arm_fp_config *cfg)
 {
-    return paper_arm_tool_track_batch_report(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, NULL);
+    return paper_arm_tool_track_batch_report(count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        NULL);
 }
 
 paper_arm_fp_status paper_arm_tool_track_report(
@@ -476,8 +482,7 @@ paper_arm_fp_status paper_arm_tool_track(
     const paper_arm_params *p,
     const paper_arm_fp_config *cfg)
 {
-    return paper_arm_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return paper_arm_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
@@ -811,7 +816,8 @@ paper_arm_fp_status paper_arm_extended_solve(
     for (j = 0; j < 3; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    paper_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, paper_arm_extended_limited(q));
+    paper_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        paper_arm_extended_limited(q));
     return ln.status;
 }
 
@@ -836,7 +842,8 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    return paper_arm_extended_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return paper_arm_extended_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
 
 paper_arm_fp_status paper_arm_extended_track_batch(
@@ -885,6 +892,5 @@ paper_arm_fp_status paper_arm_extended_track(
     const paper_arm_params *p,
     const paper_arm_fp_config *cfg)
 {
-    return paper_arm_extended_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return paper_arm_extended_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }

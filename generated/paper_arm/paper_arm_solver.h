@@ -91,8 +91,10 @@ typedef struct {
 #define PAPER_ARM_TOOL_CONFIG_DEFAULT {-1.0, 0.3, 0.0, 10, 0, 0}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * p: parameters or NULL for the defaults; cfg: NULL for PAPER_ARM_TOOL_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * p: parameters or NULL for the defaults; cfg: NULL for PAPER_ARM_TOOL_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 paper_arm_fp_status paper_arm_tool_solve(
     const paper_arm_real x_target[3],
@@ -177,8 +179,10 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
 #define PAPER_ARM_EXTENDED_CONFIG_DEFAULT {-1.0, 0.3, 0.0, 10, 0, 0}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * p: parameters or NULL for the defaults; cfg: NULL for PAPER_ARM_EXTENDED_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * p: parameters or NULL for the defaults; cfg: NULL for PAPER_ARM_EXTENDED_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 paper_arm_fp_status paper_arm_extended_solve(
     const paper_arm_real x_target[6],

@@ -60,7 +60,11 @@ static pr2_right_arm_real pr2_right_arm_fp_limit(pr2_right_arm_real e_ref)
 
 /* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
  * between consecutive targets of dim rows. */
-static pr2_right_arm_real pr2_right_arm_fp_e_ref(size_t steps, const pr2_right_arm_real *x, size_t dim, pr2_right_arm_real e0)
+static pr2_right_arm_real pr2_right_arm_fp_e_ref(
+    size_t steps,
+    const pr2_right_arm_real *x,
+    size_t dim,
+    pr2_right_arm_real e0)
 {
     pr2_right_arm_real e_ref = e0;
     size_t k;
@@ -423,7 +427,8 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve(
     for (j = 0; j < 8; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    pr2_right_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, pr2_right_arm_tool_limited(q));
+    pr2_right_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        pr2_right_arm_tool_limited(q));
     return ln.status;
 }
 
@@ -459,7 +464,8 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_batch(
     pr2_right_arm_real *err,
     const pr2_right_arm_fp_config *cfg)
 {
-    return pr2_right_arm_tool_track_batch_report(count, steps, x_trajs, q0s, q_trajs, err, cfg, NULL);
+    return pr2_right_arm_tool_track_batch_report(count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        NULL);
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_track_report(
@@ -492,6 +498,5 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track(
     pr2_right_arm_real *err,
     const pr2_right_arm_fp_config *cfg)
 {
-    return pr2_right_arm_tool_track_report(steps, x_traj, q0, q_traj, err, cfg,
-        NULL);
+    return pr2_right_arm_tool_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }

@@ -91,8 +91,10 @@ typedef struct {
 #define PR2_RIGHT_ARM_TOOL_CONFIG_DEFAULT {-0.8676789587852494, 0.3, 0.0, 10, 0, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad for revolute, m for prismatic joints].
- * cfg: NULL for PR2_RIGHT_ARM_TOOL_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad for revolute, m for prismatic joints].
+ * cfg: NULL for PR2_RIGHT_ARM_TOOL_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 pr2_right_arm_fp_status pr2_right_arm_tool_solve(
     const pr2_right_arm_real x_target[3],

@@ -66,7 +66,11 @@ static puma560_real puma560_fp_limit(puma560_real e_ref)
 
 /* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
  * between consecutive targets of dim rows. */
-static puma560_real puma560_fp_e_ref(size_t steps, const puma560_real *x, size_t dim, puma560_real e0)
+static puma560_real puma560_fp_e_ref(
+    size_t steps,
+    const puma560_real *x,
+    size_t dim,
+    puma560_real e0)
 {
     puma560_real e_ref = e0;
     size_t k;
@@ -469,7 +473,8 @@ puma560_fp_status puma560_pose_solve(
     for (j = 0; j < 6; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    puma560_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, puma560_pose_limited(q));
+    puma560_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        puma560_pose_limited(q));
     return ln.status;
 }
 
@@ -542,8 +547,7 @@ puma560_fp_status puma560_pose_track(
     const puma560_params *p,
     const puma560_fp_config *cfg)
 {
-    return puma560_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return puma560_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -887,7 +891,8 @@ puma560_fp_status puma560_tool_solve(
     for (j = 0; j < 6; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    puma560_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, puma560_tool_limited(q));
+    puma560_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        puma560_tool_limited(q));
     return ln.status;
 }
 
@@ -960,6 +965,5 @@ puma560_fp_status puma560_tool_track(
     const puma560_params *p,
     const puma560_fp_config *cfg)
 {
-    return puma560_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return puma560_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }

@@ -99,8 +99,10 @@ typedef struct {
 void puma560_pose_target(const puma560_real T[16], puma560_real x[PUMA560_POSE_DIM]);
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * p: parameters or NULL for the defaults; cfg: NULL for PUMA560_POSE_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * p: parameters or NULL for the defaults; cfg: NULL for PUMA560_POSE_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 puma560_fp_status puma560_pose_solve(
     const puma560_real x_target[9],
@@ -184,8 +186,10 @@ puma560_fp_status puma560_pose_track_batch_report(
 #define PUMA560_TOOL_CONFIG_DEFAULT {-1.9011406844106462, 0.3, 0.0, 10, 1, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * p: parameters or NULL for the defaults; cfg: NULL for PUMA560_TOOL_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * p: parameters or NULL for the defaults; cfg: NULL for PUMA560_TOOL_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 puma560_fp_status puma560_tool_solve(
     const puma560_real x_target[3],

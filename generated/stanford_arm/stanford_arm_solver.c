@@ -28,7 +28,9 @@ static int stanford_arm_fp_finite(const stanford_arm_real *v, size_t count)
     return 1;
 }
 
-static int stanford_arm_fp_inputs_ok(const stanford_arm_fp_config *cfg, const stanford_arm_params *p)
+static int stanford_arm_fp_inputs_ok(
+    const stanford_arm_fp_config *cfg,
+    const stanford_arm_params *p)
 {
     if (p != NULL) {
         if (!(isfinite(p->pedestal))) {
@@ -65,7 +67,11 @@ static stanford_arm_real stanford_arm_fp_limit(stanford_arm_real e_ref)
 
 /* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
  * between consecutive targets of dim rows. */
-static stanford_arm_real stanford_arm_fp_e_ref(size_t steps, const stanford_arm_real *x, size_t dim, stanford_arm_real e0)
+static stanford_arm_real stanford_arm_fp_e_ref(
+    size_t steps,
+    const stanford_arm_real *x,
+    size_t dim,
+    stanford_arm_real e0)
 {
     stanford_arm_real e_ref = e0;
     size_t k;
@@ -212,7 +218,8 @@ static void stanford_arm_pose_clamp(stanford_arm_real q[6])
 static int stanford_arm_pose_limited(const stanford_arm_real q[6])
 {
     return q[0] <= -2.9670597283903604 || q[0] >= 2.9670597283903604
-        || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604 || q[2] <= 0.3048 || q[2] >= 1.27
+        || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604
+        || q[2] <= 0.3048 || q[2] >= 1.27
         || q[3] <= -2.9670597283903604 || q[3] >= 2.9670597283903604
         || q[4] <= -1.5707963267948966 || q[4] >= 1.5707963267948966
         || q[5] <= -2.9670597283903604 || q[5] >= 2.9670597283903604;
@@ -475,7 +482,8 @@ stanford_arm_fp_status stanford_arm_pose_solve(
     for (j = 0; j < 6; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    stanford_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, stanford_arm_pose_limited(q));
+    stanford_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        stanford_arm_pose_limited(q));
     return ln.status;
 }
 
@@ -500,7 +508,8 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    return stanford_arm_pose_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return stanford_arm_pose_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
 
 stanford_arm_fp_status stanford_arm_pose_track_batch(
@@ -513,7 +522,8 @@ stanford_arm_fp_status stanford_arm_pose_track_batch(
     const stanford_arm_params *p,
     const stanford_arm_fp_config *cfg)
 {
-    return stanford_arm_pose_track_batch_report(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, NULL);
+    return stanford_arm_pose_track_batch_report(count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        NULL);
 }
 
 stanford_arm_fp_status stanford_arm_pose_track_report(
@@ -548,8 +558,7 @@ stanford_arm_fp_status stanford_arm_pose_track(
     const stanford_arm_params *p,
     const stanford_arm_fp_config *cfg)
 {
-    return stanford_arm_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return stanford_arm_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -650,7 +659,8 @@ static void stanford_arm_tool_clamp(stanford_arm_real q[6])
 static int stanford_arm_tool_limited(const stanford_arm_real q[6])
 {
     return q[0] <= -2.9670597283903604 || q[0] >= 2.9670597283903604
-        || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604 || q[2] <= 0.3048 || q[2] >= 1.27
+        || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604
+        || q[2] <= 0.3048 || q[2] >= 1.27
         || q[3] <= -2.9670597283903604 || q[3] >= 2.9670597283903604
         || q[4] <= -1.5707963267948966 || q[4] >= 1.5707963267948966
         || q[5] <= -2.9670597283903604 || q[5] >= 2.9670597283903604;
@@ -898,7 +908,8 @@ stanford_arm_fp_status stanford_arm_tool_solve(
     for (j = 0; j < 6; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    stanford_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, stanford_arm_tool_limited(q));
+    stanford_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        stanford_arm_tool_limited(q));
     return ln.status;
 }
 
@@ -923,7 +934,8 @@ stanford_arm_fp_status stanford_arm_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    return stanford_arm_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return stanford_arm_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
 
 stanford_arm_fp_status stanford_arm_tool_track_batch(
@@ -936,7 +948,8 @@ stanford_arm_fp_status stanford_arm_tool_track_batch(
     const stanford_arm_params *p,
     const stanford_arm_fp_config *cfg)
 {
-    return stanford_arm_tool_track_batch_report(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, NULL);
+    return stanford_arm_tool_track_batch_report(count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        NULL);
 }
 
 stanford_arm_fp_status stanford_arm_tool_track_report(
@@ -971,6 +984,5 @@ stanford_arm_fp_status stanford_arm_tool_track(
     const stanford_arm_params *p,
     const stanford_arm_fp_config *cfg)
 {
-    return stanford_arm_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return stanford_arm_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }

@@ -101,8 +101,10 @@ void stanford_arm_pose_target(
     stanford_arm_real x[STANFORD_ARM_POSE_DIM]);
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad for revolute, m for prismatic joints].
- * p: parameters or NULL for the defaults; cfg: NULL for STANFORD_ARM_POSE_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad for revolute, m for prismatic joints].
+ * p: parameters or NULL for the defaults; cfg: NULL for STANFORD_ARM_POSE_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 stanford_arm_fp_status stanford_arm_pose_solve(
     const stanford_arm_real x_target[9],
@@ -186,8 +188,10 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
 #define STANFORD_ARM_TOOL_CONFIG_DEFAULT {-0.7382798080472499, 0.3, 0.0, 10, 1, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad for revolute, m for prismatic joints].
- * p: parameters or NULL for the defaults; cfg: NULL for STANFORD_ARM_TOOL_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad for revolute, m for prismatic joints].
+ * p: parameters or NULL for the defaults; cfg: NULL for STANFORD_ARM_TOOL_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 stanford_arm_fp_status stanford_arm_tool_solve(
     const stanford_arm_real x_target[3],

@@ -469,7 +469,8 @@ ur5_fp_status ur5_pose_solve(
     for (j = 0; j < 6; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, ur5_pose_limited(q));
+    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        ur5_pose_limited(q));
     return ln.status;
 }
 
@@ -542,8 +543,7 @@ ur5_fp_status ur5_pose_track(
     const ur5_params *p,
     const ur5_fp_config *cfg)
 {
-    return ur5_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return ur5_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -887,7 +887,8 @@ ur5_fp_status ur5_tool_solve(
     for (j = 0; j < 6; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, ur5_tool_limited(q));
+    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        ur5_tool_limited(q));
     return ln.status;
 }
 
@@ -960,8 +961,7 @@ ur5_fp_status ur5_tool_track(
     const ur5_params *p,
     const ur5_fp_config *cfg)
 {
-    return ur5_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return ur5_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
 /* ---- solver 'arm' (transposed, 6 task rows) ---- */
@@ -1319,7 +1319,8 @@ ur5_fp_status ur5_arm_solve(
     for (j = 0; j < 6; ++j) {
         q[j] = ln.q[ln.cur][j];
     }
-    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, ur5_arm_limited(q));
+    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
+        ur5_arm_limited(q));
     return ln.status;
 }
 
@@ -1392,6 +1393,5 @@ ur5_fp_status ur5_arm_track(
     const ur5_params *p,
     const ur5_fp_config *cfg)
 {
-    return ur5_arm_track_report(steps, x_traj, q0, q_traj, err, p, cfg,
-        NULL);
+    return ur5_arm_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }

@@ -99,8 +99,10 @@ typedef struct {
 void ur5_pose_target(const ur5_real T[16], ur5_real x[UR5_POSE_DIM]);
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * p: parameters or NULL for the defaults; cfg: NULL for UR5_POSE_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * p: parameters or NULL for the defaults; cfg: NULL for UR5_POSE_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 ur5_fp_status ur5_pose_solve(
     const ur5_real x_target[9],
@@ -184,8 +186,10 @@ ur5_fp_status ur5_pose_track_batch_report(
 #define UR5_TOOL_CONFIG_DEFAULT {-1.5337423312883436, 0.3, 0.0, 10, 1, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * p: parameters or NULL for the defaults; cfg: NULL for UR5_TOOL_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * p: parameters or NULL for the defaults; cfg: NULL for UR5_TOOL_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 ur5_fp_status ur5_tool_solve(
     const ur5_real x_target[3],
@@ -269,8 +273,10 @@ ur5_fp_status ur5_tool_track_batch_report(
 #define UR5_ARM_CONFIG_DEFAULT {-1.3114754098360657, 0.3, 0.0, 10, 0, 1}
 
 /*
- * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT) [rad].
- * p: parameters or NULL for the defaults; cfg: NULL for UR5_ARM_CONFIG_DEFAULT; rep may be NULL.
+ * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)
+ * [rad].
+ * p: parameters or NULL for the defaults; cfg: NULL for UR5_ARM_CONFIG_DEFAULT;
+ * rep may be NULL.
  */
 ur5_fp_status ur5_arm_solve(
     const ur5_real x_target[6],

@@ -43,6 +43,7 @@ from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
 from fpik_codegen.spec.arm import SolverSpec
 
 WIDTH = 100  #: at most this many columns in generated C
+BODY = WIDTH - 4  #: ... for a line of a function body (the template indents it by 4)
 LANES = 4  #: trajectories interleaved by track_batch
 
 
@@ -78,7 +79,7 @@ def wrap_sum(lhs: str, terms: list[str], indent: str) -> list[str]:
     lines: list[str] = []
     current = f"{indent}{lhs} {terms[0]}"
     for term in terms[1:]:
-        if len(current) + len(term) + 4 > WIDTH:
+        if len(current) + len(term) + 4 > BODY:
             lines.append(current)
             current = f"{indent}    + {term}"
         else:
@@ -87,14 +88,16 @@ def wrap_sum(lhs: str, terms: list[str], indent: str) -> list[str]:
     return lines
 
 
-def wrap_words(words: list[str], first: str, rest: str, joiner: str, end: str) -> list[str]:
+def wrap_words(
+    words: list[str], first: str, rest: str, joiner: str, end: str, width: int = WIDTH
+) -> list[str]:
     """``first w0 joiner w1 ... end`` wrapped at WIDTH; a continuation line starts with ``rest``
     (which carries the joiner's operator, if any) instead of the joiner."""
     lines: list[str] = []
     current = first + words[0]
     for word in words[1:]:
         piece = f"{joiner}{word}"
-        if len(current) + len(piece) + len(end) > WIDTH:
+        if len(current) + len(piece) + len(end) > width:
             lines.append(current)
             current = rest + word
         else:
@@ -268,9 +271,10 @@ class SolverWriter:
         blocks.append(
             [
                 "/*",
-                f" * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)"
-                f" [{joint_units(self.context)}].",
-                f" * {params}cfg: NULL for {self.macro}_CONFIG_DEFAULT; rep may be NULL.",
+                " * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)",
+                f" * [{joint_units(self.context)}].",
+                f" * {params}cfg: NULL for {self.macro}_CONFIG_DEFAULT;",
+                " * rep may be NULL.",
                 " */",
                 *signature(
                     f"{self.status} {self.prefix}_solve",
@@ -501,7 +505,7 @@ class SolverWriter:
         tests = [
             f"q[{j}] <= {self.lit(lo)} || q[{j}] >= {self.lit(hi)}" for j, (lo, hi) in self.limits
         ]
-        body = wrap_words(tests, "return ", "    || ", " || ", ";")
+        body = wrap_words(tests, "return ", "    || ", " || ", ";", BODY)
         return CFunctionText(
             ("/* 1 if a joint is at or beyond one of its limits. */",),
             (f"static int {self.prefix}_limited(const {self.real} q[{self.n}])",),
@@ -823,7 +827,8 @@ class SolverWriter:
             f"for (j = 0; j < {n}; ++j) {{",
             "    q[j] = ln.q[ln.cur][j];",
             "}",
-            f"{self.arm}_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status, {limited});",
+            f"{self.arm}_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,",
+            f"    {limited});",
             "return ln.status;",
         ]
         return self._public(
@@ -883,48 +888,39 @@ class SolverWriter:
             "}",
         ]
 
+    def _call(self, function: str, args: str) -> list[str]:
+        """``return function(args);`` wrapped at WIDTH (``args``: comma-separated, P dropped)."""
+        words = [w for w in args.replace(", P", self.PA).split(" ") if w]
+        return wrap_words(words, f"return {function}(", "    ", " ", ");", BODY)
+
     def track_batch_report(self) -> CFunctionText:
         body = [f"{self.lane} lanes[{LANES}];"]
         body += self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
-        body += wrap_words(
-            [
-                f"lanes, {LANES}, count, steps, x_trajs, q0s, q_trajs, err{self.PA}, cfg,",
-                "reports);",
-            ],
-            f"return {self.prefix}_run(",
-            "    ",
-            " ",
-            "",
+        body += self._call(
+            f"{self.prefix}_run",
+            f"lanes, {LANES}, count, steps, x_trajs, q0s, q_trajs, err, P, cfg, reports",
         )
         return self._public("track_batch_report", body, self._batch_args(True))
 
     def track_batch(self) -> CFunctionText:
-        body = wrap_words(
-            ["count, steps, x_trajs, q0s, q_trajs, err" + self.PA + ", cfg,", "NULL);"],
-            f"return {self.prefix}_track_batch_report(",
-            "    ",
-            " ",
-            "",
+        body = self._call(
+            f"{self.prefix}_track_batch_report",
+            "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, NULL",
         )
         return self._public("track_batch", body, self._batch_args(False))
 
     def track_report(self) -> CFunctionText:
         body = [f"{self.lane} lane;"]
         body += self._checked_run("1", "x_traj == NULL || q0 == NULL || q_traj")
-        body += wrap_words(
-            [f"&lane, 1, 1, steps, x_traj, q0, q_traj, err{self.PA}, cfg,", "reports);"],
-            f"return {self.prefix}_run(",
-            "    ",
-            " ",
-            "",
+        body += self._call(
+            f"{self.prefix}_run", "&lane, 1, 1, steps, x_traj, q0, q_traj, err, P, cfg, reports"
         )
         return self._public("track_report", body, self._track_args(True))
 
     def track(self) -> CFunctionText:
-        body = [
-            f"return {self.prefix}_track_report(steps, x_traj, q0, q_traj, err{self.PA}, cfg,",
-            "    NULL);",
-        ]
+        body = self._call(
+            f"{self.prefix}_track_report", "steps, x_traj, q0, q_traj, err, P, cfg, NULL"
+        )
         return self._public("track", body, self._track_args(False))
 
 
@@ -1009,13 +1005,13 @@ def _helpers(names: CNames, lit: object, params: str, checks: list[str]) -> list
     inputs = []
     if checks:
         inputs += ["if (p != NULL) {"]
-        inputs += wrap_words(checks, "    if (!(", "        && ", " && ", ")) {")
+        inputs += wrap_words(checks, "    if (!(", "        && ", " && ", ")) {", BODY)
         inputs += ["        return 0;", "    }", "}"]
-    inputs += wrap_words(ok, "return ", "    && ", " && ", ";")
+    inputs += wrap_words(ok, "return ", "    && ", " && ", ";", BODY)
     return [
         CFunctionText(
             (),
-            (f"static {real} {arm}_fp_norm(const {real} *v, size_t count)",),
+            tuple(signature(f"static {real} {arm}_fp_norm", [f"const {real} *v", "size_t count"])),
             (
                 f"{real} sum = {literal(0.0)};",
                 "size_t i;",
@@ -1027,7 +1023,7 @@ def _helpers(names: CNames, lit: object, params: str, checks: list[str]) -> list
         ),
         CFunctionText(
             (),
-            (f"static int {arm}_fp_finite(const {real} *v, size_t count)",),
+            tuple(signature(f"static int {arm}_fp_finite", [f"const {real} *v", "size_t count"])),
             (
                 "size_t i;",
                 "for (i = 0; i < count; ++i) {",
@@ -1040,7 +1036,12 @@ def _helpers(names: CNames, lit: object, params: str, checks: list[str]) -> list
         ),
         CFunctionText(
             (),
-            (f"static int {arm}_fp_inputs_ok(const {arm}_fp_config *cfg{params})",),
+            tuple(
+                signature(
+                    f"static int {arm}_fp_inputs_ok",
+                    [f"const {arm}_fp_config *cfg", *([params.lstrip(", ")] if params else [])],
+                )
+            ),
             tuple(inputs),
         ),
         CFunctionText(
@@ -1072,7 +1073,7 @@ def _helpers(names: CNames, lit: object, params: str, checks: list[str]) -> list
                 f"/* The divergence limit {DIVERGENCE_RATIO:g} * max(e_ref, "
                 f"{DIVERGENCE_FLOOR:g} m). */",
             ),
-            (f"static {real} {arm}_fp_limit({real} e_ref)",),
+            tuple(signature(f"static {real} {arm}_fp_limit", [f"{real} e_ref"])),
             (
                 f"return {literal(DIVERGENCE_RATIO)} * (e_ref > {literal(DIVERGENCE_FLOOR)} ? e_ref"
                 f" : {literal(DIVERGENCE_FLOOR)});",
@@ -1083,9 +1084,11 @@ def _helpers(names: CNames, lit: object, params: str, checks: list[str]) -> list
                 "/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump",
                 " * between consecutive targets of dim rows. */",
             ),
-            (
-                f"static {real} {arm}_fp_e_ref(size_t steps, const {real} *x, size_t dim, "
-                f"{real} e0)",
+            tuple(
+                signature(
+                    f"static {real} {arm}_fp_e_ref",
+                    ["size_t steps", f"const {real} *x", "size_t dim", f"{real} e0"],
+                )
             ),
             (
                 f"{real} e_ref = e0;",
