@@ -15,6 +15,7 @@ import json
 import re
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -40,6 +41,8 @@ ARMS = [*BACKEND_EXAMPLE_NAMES, "edge_arm"]
     ids=[f"{a}-{p}" for a in ARMS for p in PRECISIONS],
 )
 def folder(request: pytest.FixtureRequest) -> Path:
+    name: str
+    precision: str
     name, precision = request.param
     if name == "edge_arm":
         return edge_output(precision)
@@ -48,8 +51,9 @@ def folder(request: pytest.FixtureRequest) -> Path:
     return float_output(name)
 
 
-def _manifest(folder: Path) -> dict:
-    return json.loads((folder / "manifest.json").read_text())
+def _manifest(folder: Path) -> dict[str, Any]:
+    manifest: dict[str, Any] = json.loads((folder / "manifest.json").read_text())
+    return manifest
 
 
 @pytest.mark.parametrize("compiler", COMPILERS)
@@ -85,7 +89,10 @@ def test_sanitized_run_matches_numpy(folder: Path, compiler: str, tmp_path: Path
 
 
 def check_against_numpy(
-    manifest: dict, configs: np.ndarray, values: dict, folder: Path | None = None
+    manifest: dict[str, Any],
+    configs: np.ndarray,
+    values: dict[str, np.ndarray],
+    folder: Path | None = None,
 ) -> None:
     """``values`` from a harness run against NumPy (of ``folder`` for an arm not checked in)."""
     float_build = manifest["precision"] == "float"

@@ -5,11 +5,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from support.dh_reference import angular_velocity_jacobian, central_difference
+from support.dh_reference import (
+    FloatArray,
+    Points,
+    RefArm,
+    angular_velocity_jacobian,
+    central_difference,
+)
 from support.example_arms import EXAMPLES
 from support.paths import DH_EXAMPLE_NAMES, GENERATED
 
 import fpik_codegen
+
+#: the loaded module, its reference arm and points, and 25 random configurations
+Example = tuple[fpik_codegen.Kinematics, RefArm, Points, FloatArray]
 
 
 def test_every_example_has_an_independent_reference() -> None:
@@ -17,8 +26,8 @@ def test_every_example_has_an_independent_reference() -> None:
 
 
 @pytest.fixture(scope="module", params=DH_EXAMPLE_NAMES)
-def example(request: pytest.FixtureRequest):
-    name = request.param
+def example(request: pytest.FixtureRequest) -> Example:
+    name: str = request.param
     kin = fpik_codegen.load(GENERATED / name)
     ref, points = EXAMPLES[name]
     rng = np.random.default_rng(DH_EXAMPLE_NAMES.index(name))
@@ -26,33 +35,37 @@ def example(request: pytest.FixtureRequest):
     return kin, ref, points, configs
 
 
-def test_points_are_the_ones_of_the_reference(example) -> None:
+def test_points_are_the_ones_of_the_reference(example: Example) -> None:
     kin, _, points, _ = example
     assert set(kin.points) == set(points)
 
 
-def test_pose_equals_dh_product(example) -> None:
+def test_pose_equals_dh_product(example: Example) -> None:
     kin, ref, _, configs = example
     expected = np.array([ref.tool_pose(q) for q in configs])
     np.testing.assert_allclose(kin.pose(configs), expected, rtol=0, atol=1e-13)
 
 
-def test_point_positions_equal_dh_product(example) -> None:
+def test_point_positions_equal_dh_product(example: Example) -> None:
     kin, ref, points, configs = example
     for name, (frame, offset) in points.items():
         expected = np.array([ref.point(q, frame, offset) for q in configs])
         np.testing.assert_allclose(kin.position(configs, name), expected, rtol=0, atol=1e-13)
 
 
-def test_jacobians_equal_central_differences_of_positions(example) -> None:
+def test_jacobians_equal_central_differences_of_positions(example: Example) -> None:
     kin, _, points, configs = example
     for name in points:
+
+        def position(x: FloatArray, n: str = name) -> FloatArray:
+            return kin.position(x, n)
+
         for q in configs[:10]:
-            numeric = central_difference(lambda x, n=name: kin.position(x, n), q)
+            numeric = central_difference(position, q)
             np.testing.assert_allclose(kin.jacobian(q, name), numeric, rtol=0, atol=1e-8)
 
 
-def test_position_jacobian_returns_both_consistently(example) -> None:
+def test_position_jacobian_returns_both_consistently(example: Example) -> None:
     kin, _, points, configs = example
     for name in points:
         pos, jac = kin.position_jacobian(configs, name)
@@ -60,14 +73,14 @@ def test_position_jacobian_returns_both_consistently(example) -> None:
         np.testing.assert_allclose(jac, kin.jacobian(configs, name), rtol=0, atol=1e-15)
 
 
-def test_geometric_jacobian_linear_rows_are_tool_velocity(example) -> None:
+def test_geometric_jacobian_linear_rows_are_tool_velocity(example: Example) -> None:
     kin, ref, _, configs = example
     for q in configs[:10]:
         numeric = central_difference(lambda x: ref.tool_pose(x)[:3, 3], q)
         np.testing.assert_allclose(kin.geometric_jacobian(q)[:3], numeric, rtol=0, atol=1e-8)
 
 
-def test_geometric_jacobian_angular_rows_are_tool_angular_velocity(example) -> None:
+def test_geometric_jacobian_angular_rows_are_tool_angular_velocity(example: Example) -> None:
     kin, ref, _, configs = example
     for q in configs[:10]:
         numeric = angular_velocity_jacobian(ref.tool_pose, q)
@@ -75,7 +88,9 @@ def test_geometric_jacobian_angular_rows_are_tool_angular_velocity(example) -> N
 
 
 @pytest.mark.parametrize("batch", [(), (4,), (2, 3)])
-def test_functions_broadcast_over_leading_batch_dimensions(example, batch) -> None:
+def test_functions_broadcast_over_leading_batch_dimensions(
+    example: Example, batch: tuple[int, ...]
+) -> None:
     kin, _, _, configs = example
     n = kin.n_joints
     q = configs[: int(np.prod(batch, dtype=int))].reshape(*batch, n)

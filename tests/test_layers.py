@@ -95,5 +95,5 @@ def test_public_names_stay_importable_from_the_top_level() -> None:
         assert isinstance(getattr(fpik_codegen, name), type)
     assert sorted(fpik_codegen.__all__) == sorted(dir(fpik_codegen))
     with pytest.raises(AttributeError):
-        _ = fpik_codegen.no_such_name  # type: ignore[attr-defined]
+        _ = fpik_codegen.no_such_name
     assert json.dumps(fpik_codegen.__version__)

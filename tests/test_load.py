@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -49,7 +50,9 @@ def test_missing_limits_are_infinite() -> None:
         (lambda k: k.position(["a", "b", "c"]), "q must be an array of numbers"),
     ],
 )
-def test_bad_arguments_raise_value_error(kin: fpik_codegen.Kinematics, call, message: str) -> None:
+def test_bad_arguments_raise_value_error(
+    kin: fpik_codegen.Kinematics, call: Callable[[fpik_codegen.Kinematics], object], message: str
+) -> None:
     with pytest.raises(ValueError, match=message):
         call(kin)
 

@@ -14,12 +14,13 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
 import pytest
 import sympy
-from support.dh_reference import angular_velocity_jacobian, central_difference, tr
+from support.dh_reference import FloatArray, angular_velocity_jacobian, central_difference, tr
 from support.paths import EXAMPLES_DIR, GENERATED, ROOT, URDF_EXAMPLE_NAMES
 from support.urdf_reference import RefUrdfChain, joint, robot
 
@@ -30,9 +31,12 @@ from fpik_codegen.spec.urdf import arm_name, exact_decimal, joint_identifier, lo
 
 URDF_DIR = EXAMPLES_DIR / "urdf"
 
+#: point name -> (link, offset in the link's frame)
+UrdfPoints = dict[str, tuple[str, tuple[float, float, float]]]
+
 #: example -> (URDF file, base link, tip link, {point: (link, offset)}), typed in again here so a
 #: loader bug cannot hide in the oracle. No example has a base or tool transform of its own.
-URDF_EXAMPLES = {
+URDF_EXAMPLES: dict[str, tuple[str, str, str, UrdfPoints]] = {
     "iiwa7": (
         "kuka_iiwa.urdf",
         "lbr_iiwa_link_0",
@@ -84,8 +88,8 @@ class Pinocchio:
         self.chain = [self.model.joints[self.model.getJointId(n)] for n in joint_names]
         assert all(self.model.existJointName(n) for n in joint_names)
 
-    def configuration(self, q: np.ndarray) -> np.ndarray:
-        full = pin.neutral(self.model)
+    def configuration(self, q: FloatArray) -> FloatArray:
+        full = cast(FloatArray, pin.neutral(self.model))
         for model_joint, value in zip(self.chain, q, strict=True):
             start = model_joint.idx_q
             if model_joint.nq == 2:  # continuous: pinocchio stores (cos, sin)
@@ -94,29 +98,33 @@ class Pinocchio:
                 full[start] = value
         return full
 
-    def frames(self, q: np.ndarray) -> np.ndarray:
+    def frames(self, q: FloatArray) -> FloatArray:
         full = self.configuration(q)
         pin.forwardKinematics(self.model, self.data, full)
         pin.updateFramePlacements(self.model, self.data)
         return full
 
-    def placement(self, link: str) -> np.ndarray:
-        return self.data.oMf[self.model.getFrameId(link)].homogeneous
+    def placement(self, link: str) -> FloatArray:
+        return cast(FloatArray, self.data.oMf[self.model.getFrameId(link)].homogeneous)
 
-    def jacobian(self, full: np.ndarray, link: str) -> np.ndarray:
+    def jacobian(self, full: FloatArray, link: str) -> FloatArray:
         """6 x n (linear over angular) of the link frame's origin, world-aligned: jacob0's."""
         frame = self.model.getFrameId(link)
         jac = pin.computeFrameJacobian(self.model, self.data, full, frame, pin.LOCAL_WORLD_ALIGNED)
-        return jac[:, [j.idx_v for j in self.chain]]
+        return cast(FloatArray, jac[:, [j.idx_v for j in self.chain]])
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
+def _skew(v: FloatArray) -> FloatArray:
     return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
+#: name, loaded module, numeric reference, pinocchio oracle, points, 25 random configurations
+Example = tuple[str, fpik_codegen.Kinematics, RefUrdfChain, Pinocchio, UrdfPoints, FloatArray]
+
+
 @pytest.fixture(scope="module", params=URDF_EXAMPLE_NAMES)
-def example(request: pytest.FixtureRequest):
-    name = request.param
+def example(request: pytest.FixtureRequest) -> Example:
+    name: str = request.param
     file, base, tip, points = URDF_EXAMPLES[name]
     kin = fpik_codegen.load(GENERATED / name)
     ref = RefUrdfChain(URDF_DIR / file, base, tip)
@@ -128,7 +136,7 @@ def example(request: pytest.FixtureRequest):
     return name, kin, ref, oracle, points, configs
 
 
-def test_joints_names_types_and_limits_are_the_urdfs(example) -> None:
+def test_joints_names_types_and_limits_are_the_urdfs(example: Example) -> None:
     name, kin, ref, _, _, _ = example
     manifest = json.loads((GENERATED / name / "manifest.json").read_text())
     assert manifest["source"] == "urdf"
@@ -138,7 +146,7 @@ def test_joints_names_types_and_limits_are_the_urdfs(example) -> None:
     np.testing.assert_array_equal(kin.joint_limits, np.array([j.limits for j in ref.movable]))
 
 
-def test_pose_equals_pinocchio_and_the_numeric_product(example) -> None:
+def test_pose_equals_pinocchio_and_the_numeric_product(example: Example) -> None:
     _, kin, ref, oracle, _, configs = example
     tip = ref.tip
     for q in configs:
@@ -147,7 +155,7 @@ def test_pose_equals_pinocchio_and_the_numeric_product(example) -> None:
         np.testing.assert_allclose(kin.pose(q), ref.pose(q), rtol=0, atol=1e-12)
 
 
-def test_point_positions_equal_pinocchio_and_the_numeric_product(example) -> None:
+def test_point_positions_equal_pinocchio_and_the_numeric_product(example: Example) -> None:
     _, kin, ref, oracle, points, configs = example
     assert set(kin.points) == set(points)
     for q in configs:
@@ -159,7 +167,7 @@ def test_point_positions_equal_pinocchio_and_the_numeric_product(example) -> Non
             np.testing.assert_allclose(got, ref.position(q, link, offset), rtol=0, atol=1e-12)
 
 
-def test_geometric_jacobian_equals_pinocchio(example) -> None:
+def test_geometric_jacobian_equals_pinocchio(example: Example) -> None:
     _, kin, ref, oracle, _, configs = example
     for q in configs:
         full = oracle.frames(q)
@@ -167,7 +175,7 @@ def test_geometric_jacobian_equals_pinocchio(example) -> None:
         np.testing.assert_allclose(kin.geometric_jacobian(q), expected, rtol=0, atol=1e-12)
 
 
-def test_point_jacobians_equal_pinocchio(example) -> None:
+def test_point_jacobians_equal_pinocchio(example: Example) -> None:
     _, kin, _, oracle, points, configs = example
     for q in configs:
         full = oracle.frames(q)
@@ -179,11 +187,15 @@ def test_point_jacobians_equal_pinocchio(example) -> None:
             np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12, err_msg=point)
 
 
-def test_jacobians_equal_central_differences(example) -> None:
+def test_jacobians_equal_central_differences(example: Example) -> None:
     _, kin, _, _, points, configs = example
     for q in configs[:8]:
         for point in points:
-            numeric = central_difference(lambda x, p=point: kin.position(x, p), q)
+
+            def position(x: FloatArray, p: str = point) -> FloatArray:
+                return kin.position(x, p)
+
+            numeric = central_difference(position, q)
             np.testing.assert_allclose(kin.jacobian(q, point), numeric, rtol=0, atol=1e-8)
         geometric = kin.geometric_jacobian(q)
         linear = central_difference(lambda x: kin.pose(x)[:3, 3], q)
@@ -339,7 +351,11 @@ def test_fixed_joints_fold_into_the_neighbours(tmp_path: Path) -> None:
         }
         for point, value in expected.items():
             np.testing.assert_allclose(kin.position(q, point), value, rtol=0, atol=1e-14)
-            numeric = central_difference(lambda x, p=point: kin.position(x, p), q)
+
+            def position(x: FloatArray, p: str = point) -> FloatArray:
+                return kin.position(x, p)
+
+            numeric = central_difference(position, q)
             np.testing.assert_allclose(kin.jacobian(q, point), numeric, rtol=0, atol=1e-8)
         geometric = kin.geometric_jacobian(q)
         np.testing.assert_allclose(geometric[3:], angular_velocity_jacobian(kin.pose, q), atol=1e-8)

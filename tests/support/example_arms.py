@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from math import pi
 
-from support.dh_reference import RefArm, RefJoint, xyz_rpy
+from support.dh_reference import Points, RefArm, RefJoint, xyz_rpy
 
 R, P = "revolute", "prismatic"
 
@@ -15,7 +15,7 @@ PAPER_ARM = RefArm(
     "standard",
     [RefJoint(R, d=1.5, alpha=-pi / 2), RefJoint(R, a=0.8), RefJoint(R, a=0.5)],
 )
-PAPER_POINTS = {"tool": ("tool", (0, 0, 0)), "elbow": (2, (0, 0, 0))}
+PAPER_POINTS: Points = {"tool": ("tool", (0, 0, 0)), "elbow": (2, (0, 0, 0))}
 
 UR5 = RefArm(
     "standard",
@@ -28,7 +28,7 @@ UR5 = RefArm(
         RefJoint(R, d=0.0823),
     ],
 )
-UR5_POINTS = {
+UR5_POINTS: Points = {
     "tool": ("tool", (0, 0, 0)),
     "wrist": (3, (0, 0, 0)),
     "pose_x": ("tool", (0.3, 0, 0)),
@@ -48,7 +48,7 @@ PANDA = RefArm(
     ],
     tool=xyz_rpy((0, 0, 0.107), (0, 0, -pi / 4)),
 )
-PANDA_POINTS = {
+PANDA_POINTS: Points = {
     "tool": ("tool", (0, 0, 0)),
     "elbow": (4, (0, 0, 0)),
     "wrist": (5, (0, 0, 0)),
@@ -68,7 +68,7 @@ STANFORD = RefArm(
     ],
     base=xyz_rpy((0, 0, 0.5), (0, 0, pi / 2)),
 )
-STANFORD_POINTS = {
+STANFORD_POINTS: Points = {
     "tool": ("tool", (0, 0, 0)),
     "wrist": (3, (0, 0, 0)),
     "pose_x": ("tool", (0.3, 0, 0)),
@@ -86,7 +86,7 @@ PUMA560 = RefArm(
         RefJoint(R),
     ],
 )
-PUMA560_POINTS = {
+PUMA560_POINTS: Points = {
     "tool": ("tool", (0, 0, 0)),
     "elbow": (2, (0, 0, 0)),
     "pose_x": ("tool", (0.3, 0, 0)),
@@ -94,7 +94,7 @@ PUMA560_POINTS = {
 }
 
 #: example name -> (reference arm, points)
-EXAMPLES = {
+EXAMPLES: dict[str, tuple[RefArm, Points]] = {
     "paper_arm": (PAPER_ARM, PAPER_POINTS),
     "ur5": (UR5, UR5_POINTS),
     "panda": (PANDA, PANDA_POINTS),

@@ -8,12 +8,13 @@ with the axis rotation by Rodrigues' formula. Chain, limits and names are found 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from support.dh_reference import xyz_rpy
+from support.dh_reference import FloatArray, xyz_rpy
 
 MOVABLE = ("revolute", "continuous", "prismatic")
 
@@ -25,9 +26,20 @@ def _floats(text: str | None, default: tuple[float, float, float]) -> tuple[floa
     return (x, y, z)
 
 
-def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
+def _link(joint: ET.Element, tag: str) -> str:
+    """The ``link`` attribute of the joint's ``<parent>`` or ``<child>``."""
+    element = joint.find(tag)
+    link = None if element is None else element.get("link")
+    if link is None:
+        raise ValueError(f"joint {joint.get('name')!r} has no <{tag} link=...>")
+    return link
+
+
+def rotation_about(axis: FloatArray, angle: float) -> FloatArray:
     """4 x 4 rotation by ``angle`` about the unit vector ``axis`` (Rodrigues)."""
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    k = np.array(
+        [[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]], dtype=np.float64
+    )
     t = np.eye(4)
     t[:3, :3] = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
     return t
@@ -38,8 +50,8 @@ class RefUrdfJoint:
     name: str
     kind: str
     child: str
-    origin: np.ndarray
-    axis: np.ndarray
+    origin: FloatArray
+    axis: FloatArray
     limits: tuple[float, float]
 
 
@@ -48,13 +60,13 @@ class RefUrdfChain:
 
     def __init__(self, path: Path, base: str, tip: str) -> None:
         root = ET.parse(path).getroot()
-        by_child = {j.find("child").get("link"): j for j in root.findall("joint")}  # type: ignore[union-attr]
+        by_child = {_link(j, "child"): j for j in root.findall("joint")}
         chain = []
         link = tip
         while link != base:
             element = by_child[link]
             chain.append(element)
-            link = element.find("parent").get("link")  # type: ignore[union-attr]
+            link = _link(element, "parent")
         self.base, self.tip = base, tip
         self.joints: list[RefUrdfJoint] = []
         for element in reversed(chain):
@@ -75,7 +87,7 @@ class RefUrdfChain:
                 RefUrdfJoint(
                     name=element.get("name", ""),
                     kind=kind,
-                    child=element.find("child").get("link", ""),  # type: ignore[union-attr]
+                    child=_link(element, "child"),
                     origin=xyz_rpy(xyz, rpy),
                     axis=axis / np.linalg.norm(axis) if kind in MOVABLE else axis,
                     limits=limits,
@@ -86,7 +98,7 @@ class RefUrdfChain:
     def movable(self) -> list[RefUrdfJoint]:
         return [j for j in self.joints if j.kind in MOVABLE]
 
-    def link_poses(self, q: np.ndarray) -> dict[str, np.ndarray]:
+    def link_poses(self, q: FloatArray) -> dict[str, FloatArray]:
         """Every chain link's transform in the base link's frame."""
         values = iter(np.asarray(q, dtype=float))
         poses = {self.base: np.eye(4)}
@@ -102,11 +114,13 @@ class RefUrdfChain:
             poses[joint.child] = current
         return poses
 
-    def pose(self, q: np.ndarray, link: str | None = None) -> np.ndarray:
+    def pose(self, q: FloatArray, link: str | None = None) -> FloatArray:
         return self.link_poses(q)[link or self.tip]
 
-    def position(self, q: np.ndarray, link: str, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
-        return (self.pose(q, link) @ np.array([*offset, 1.0]))[:3]
+    def position(
+        self, q: FloatArray, link: str, offset: Sequence[float] = (0.0, 0.0, 0.0)
+    ) -> FloatArray:
+        return (self.pose(q, link) @ np.array([*offset, 1.0], dtype=np.float64))[:3]
 
 
 # -- small URDFs for the tests ---------------------------------------------------------------------
