@@ -9,7 +9,8 @@ configuration (inside the joint limits, away from singularities), the targets ta
 generated kinematics. Two tasks: ``pose`` (the arm file's pose solver: tool origin and points at
 L = 0.3 m along its x and y axes) and ``tool`` (position). The C tracker runs at 1, 3, 10 and 30
 iterations per step, with and without the linear predictor, otherwise the file's defaults
-(certified A = -2/S, clamp); time per step (best of ``--repeat`` whole-trajectory C calls),
+(certified A = -2/S, clamp); time per step (best of ``--repeat`` whole-trajectory C calls, CPU
+time of the process, as for ik_LM: the machine is shared),
 max and RMS position error of the tool origin and orientation error after the first 0.2 s,
 and whether a joint left its limits.
 
@@ -71,12 +72,17 @@ class Run:
     note: str = ""
 
 
-def best_of(repeat: int, run: Callable[[], T]) -> tuple[float, T]:
+def best_of(
+    repeat: int, run: Callable[[], T], clock: Callable[[], float] = time.process_time
+) -> tuple[float, T]:
+    """The shortest time of ``repeat`` runs [s] (CPU time of this process by default: the
+    machine is shared, and CPU time does not count the time other jobs hold the core; wall time
+    for the multi-threaded runs) and the last run's result."""
     best, result = float("inf"), None
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = clock()
         result = run()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     assert result is not None
     return best, result
 
@@ -252,14 +258,19 @@ def batch_throughput(name: str, count: int = 64, steps: int = 1000) -> str:
     trajectories = [trajectory(HOME[name], steps / 1000.0, seed=s) for s in range(count)]
     x = np.stack([tracker.target(kin.pose(q)) for q in trajectories])
     q0 = np.stack([q[0] for q in trajectories])
-    loop, _ = best_of(3, lambda: [tracker.track(x[b], q0[b]) for b in range(count)])
-    one, _ = best_of(3, lambda: tracker.track_batch(x, q0, threads=1))
-    two, _ = best_of(3, lambda: tracker.track_batch(x, q0, threads=2))
+    wall = time.perf_counter
+    loop, _ = best_of(3, lambda: [tracker.track(x[b], q0[b]) for b in range(count)], wall)
+    one, _ = best_of(3, lambda: tracker.track_batch(x, q0, threads=1), wall)
+    two, _ = best_of(3, lambda: tracker.track_batch(x, q0, threads=2), wall)
+    cpu_loop, _ = best_of(3, lambda: [tracker.track(x[b], q0[b]) for b in range(count)])
+    cpu_one, _ = best_of(3, lambda: tracker.track_batch(x, q0, threads=1))
     per = count * steps
     return (
         f"  {name}/pose, {count} trajectories x {steps} steps: loop of track {loop / per * 1e9:.0f}"
         f" ns/step, track_batch 1 thread {one / per * 1e9:.0f} ns/step ({loop / one:.2f}x), "
-        f"2 threads {two / per * 1e9:.0f} ns/step ({loop / two:.2f}x)"
+        f"2 threads {two / per * 1e9:.0f} ns/step ({loop / two:.2f}x); CPU time, one thread: "
+        f"loop {cpu_loop / per * 1e9:.0f}, track_batch {cpu_one / per * 1e9:.0f} ns/step "
+        f"({cpu_loop / cpu_one:.2f}x)"
     )
 
 

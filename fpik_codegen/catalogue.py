@@ -100,6 +100,7 @@ SOLVER_FUNCTION_PARTS = (
     "track_batch_report",
     "target",
     "lane",
+    "task",
     "kinematics",
     "residual",
     "direction",

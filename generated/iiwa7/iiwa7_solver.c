@@ -100,12 +100,525 @@ typedef struct {
 
 static const iiwa7_fp_config iiwa7_pose_config = IIWA7_POSE_CONFIG_DEFAULT;
 
+/* Positions and Jacobians of the points tool, pose_x, pose_y,
+ * stacked (pos[9], jac[9 x 7] row-major), CSE'd together:
+ * 963 mul, 758 add, 31 neg, 14 trig. */
+static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real jac[63])
+{
+    const iiwa7_real lbr_iiwa_joint_1 = q[0];
+    const iiwa7_real lbr_iiwa_joint_2 = q[1];
+    const iiwa7_real lbr_iiwa_joint_3 = q[2];
+    const iiwa7_real lbr_iiwa_joint_4 = q[3];
+    const iiwa7_real lbr_iiwa_joint_5 = q[4];
+    const iiwa7_real lbr_iiwa_joint_6 = q[5];
+    const iiwa7_real lbr_iiwa_joint_7 = q[6];
+    const iiwa7_real x0 = cos(lbr_iiwa_joint_1);
+    const iiwa7_real x1 = cos(lbr_iiwa_joint_6);
+    const iiwa7_real x2 = sin(lbr_iiwa_joint_5);
+    const iiwa7_real x3 = cos(lbr_iiwa_joint_5);
+    const iiwa7_real x4 = 2.0676153735661672e-13*x2 - 1.0*x3;
+    const iiwa7_real x5 = -x4;
+    const iiwa7_real x6 = sin(lbr_iiwa_joint_6);
+    const iiwa7_real x7 = 1.0*x2 + 2.0676153735661672e-13*x3;
+    const iiwa7_real x8 = cos(lbr_iiwa_joint_4);
+    const iiwa7_real x9 = 0.081*x1;
+    const iiwa7_real x10 = 3.966261577370571e-13*x6;
+    const iiwa7_real x11 = 1.9421272716205045e-24*x1;
+    const iiwa7_real x12 = -x10*x2 + x11*x3 + x9 + 0.4;
+    const iiwa7_real x13 = x12*x8;
+    const iiwa7_real x14 = sin(lbr_iiwa_joint_4);
+    const iiwa7_real x15 = 8.200703412956188e-26*x1;
+    const iiwa7_real x16 = 0.081*x6;
+    const iiwa7_real x17 = 3.966261577370571e-13*x1;
+    const iiwa7_real x18 = x17*x7;
+    const iiwa7_real x19 = -x18;
+    const iiwa7_real x20 = -x15 - x16*x4 - x19 - 2.1817920808543933e-25;
+    const iiwa7_real x21 = x14*x20;
+    const iiwa7_real x22 = x20*x8;
+    const iiwa7_real x23 = -x12*x14 + x22;
+    const iiwa7_real x24 = sin(lbr_iiwa_joint_3);
+    const iiwa7_real x25 = 2.0676153735661672e-13*x24;
+    const iiwa7_real x26 = x16*x7;
+    const iiwa7_real x27 = 4.896619231321692e-12*x13 + 4.896619231321692e-12*x21 +
+            1.0552214443498245e-12;
+    const iiwa7_real x28 = -x17*x5 + x17 + x26 + x27;
+    const iiwa7_real x29 = cos(lbr_iiwa_joint_3);
+    const iiwa7_real x30 = 2.0676153735661672e-13*x29;
+    const iiwa7_real x31 = sin(lbr_iiwa_joint_2);
+    const iiwa7_real x32 = cos(lbr_iiwa_joint_2);
+    const iiwa7_real x33 = 1.0*x32;
+    const iiwa7_real x34 = 1.012432520118048e-24*x31 - x33;
+    const iiwa7_real x35 = 4.015572204224671e-37*x1;
+    const iiwa7_real x36 = 8.200703412956188e-26*x6;
+    const iiwa7_real x37 = 1.0*x29;
+    const iiwa7_real x38 = 1.012432520118048e-24*x24 - x37;
+    const iiwa7_real x39 = 1.0*x24;
+    const iiwa7_real x40 = 1.012432520118048e-24*x29 + x39;
+    const iiwa7_real x41 = -2.0676153735661672e-13*x13 - 2.0676153735661672e-13*x21 + x23*x38 +
+            x28*x40 - x35*x5 + x35 + x36*x7 - 4.45571113003509e-14;
+    const iiwa7_real x42 = 1.0*x31;
+    const iiwa7_real x43 = 1.012432520118048e-24*x32 + x42;
+    const iiwa7_real x44 = 1.9421272716205045e-24*x1;
+    const iiwa7_real x45 = x10*x7;
+    const iiwa7_real x46 = 4.896619231321692e-12*x24;
+    const iiwa7_real x47 = -x30 - x46;
+    const iiwa7_real x48 = 4.896619231321692e-12*x29;
+    const iiwa7_real x49 = x25 - x48;
+    const iiwa7_real x50 = 1.0*x13 + 1.0*x21 + x23*x47 + x28*x49 + x44*x5 - x44 - x45 + 0.42;
+    const iiwa7_real x51 = -1.9662728079967358e-48*x1*x5 + 1.9662728079967358e-48*x1 -
+            1.012432520118048e-24*x13 - 1.012432520118048e-24*x21 - x23*x25 - x28*x30 + x34*x41 +
+            x43*x50 + 4.015572204224671e-37*x6*x7 - 2.1817920808543933e-25;
+    const iiwa7_real x52 = x0*x51;
+    const iiwa7_real x53 = sin(lbr_iiwa_joint_1);
+    const iiwa7_real x54 = 9.50985774789129e-36*x1;
+    const iiwa7_real x55 = 2.0676153735661672e-13*x31 - 4.896619231321692e-12*x32;
+    const iiwa7_real x56 = -4.896619231321692e-12*x31 - 2.0676153735661672e-13*x32;
+    const iiwa7_real x57 = 1.9421272716205045e-24*x6;
+    const iiwa7_real x58 = x23*x39 + x27 + x28*x37 + x41*x56 + x5*x54 + x50*x55 - x54 - x57*x7;
+    const iiwa7_real x59 = x51*x53;
+    const iiwa7_real x60 = 4.656615233545809e-47*x1;
+    const iiwa7_real x61 = 9.50985774789129e-36*x6;
+    const iiwa7_real x62 = sin(lbr_iiwa_joint_7);
+    const iiwa7_real x63 = 3.5659589798747114e-59*x62;
+    const iiwa7_real x64 = cos(lbr_iiwa_joint_7);
+    const iiwa7_real x65 = 7.37303160829528e-72*x64;
+    const iiwa7_real x66 = 1.4689857693965077e-12*x62;
+    const iiwa7_real x67 = x66 + 0.081;
+    const iiwa7_real x68 = 6.202846120698502e-14*x62 - 0.3*x64;
+    const iiwa7_real x69 = x1*x68;
+    const iiwa7_real x70 = -x6*x67 + x69;
+    const iiwa7_real x71 = x7*x70;
+    const iiwa7_real x72 = 0.3*x62;
+    const iiwa7_real x73 = 6.202846120698502e-14*x64;
+    const iiwa7_real x74 = x1*x67;
+    const iiwa7_real x75 = x6*x68;
+    const iiwa7_real x76 = 4.896619231321692e-12*x74 + 4.896619231321692e-12*x75;
+    const iiwa7_real x77 = -x72 - x73 + x76;
+    const iiwa7_real x78 = x5*x77;
+    const iiwa7_real x79 = 3.0372975603541433e-25*x64;
+    const iiwa7_real x80 = 4.896619231321692e-12*x2;
+    const iiwa7_real x81 = 4.896619231321692e-12*x77;
+    const iiwa7_real x82 = x3*x81 + x66 + x70*x80 + 1.0*x74 + 1.0*x75 + x79 + 0.4;
+    const iiwa7_real x83 = x8*x82;
+    const iiwa7_real x84 = 1.4872489645276556e-36*x62;
+    const iiwa7_real x85 = 3.075058823377744e-49*x64 + x84;
+    const iiwa7_real x86 = x4*x70 + x7*x77 - 1.012432520118048e-24*x74 - 1.012432520118048e-24*x75 -
+            x85 - 2.1817920808543933e-25;
+    const iiwa7_real x87 = x14*x86;
+    const iiwa7_real x88 = x8*x86;
+    const iiwa7_real x89 = -x14*x82 + x88;
+    const iiwa7_real x90 = 1.4872489645276556e-36*x64;
+    const iiwa7_real x91 = 7.193063968964831e-24*x62;
+    const iiwa7_real x92 = x90 + x91;
+    const iiwa7_real x93 = 4.896619231321692e-12*x83 + 4.896619231321692e-12*x87 +
+            1.0552214443498245e-12;
+    const iiwa7_real x94 = -1.0*x71 + x76 - 1.0*x78 + x92 + x93;
+    const iiwa7_real x95 = 7.282491881469392e-48*x62;
+    const iiwa7_real x96 = 1.5057392171996915e-60*x64 + x95;
+    const iiwa7_real x97 = x38*x89 + x40*x94 - 1.012432520118048e-24*x71 + 4.957496548425519e-36*x74
+            + 4.957496548425519e-36*x75 - 1.012432520118048e-24*x78 - 2.0676153735661672e-13*x83 -
+            2.0676153735661672e-13*x87 + x96 - 4.45571113003509e-14;
+    const iiwa7_real x98 = 3.522169536256033e-35*x62;
+    const iiwa7_real x99 = 7.282491881469392e-48*x64;
+    const iiwa7_real x100 = -x99;
+    const iiwa7_real x101 = x100 + x47*x89 + x49*x94 + x5*x81 + 4.896619231321692e-12*x71 -
+            2.3976879896549438e-23*x74 - 2.3976879896549438e-23*x75 + 1.0*x83 + 1.0*x87 - x98 +
+            0.42;
+    const iiwa7_real x102 = 2.4274972938231305e-47*x1*x67 + x101*x43 - x25*x89 - x30*x94 + x34*x97 +
+            2.4274972938231305e-47*x6*x68 + x63 + x65 - 4.957496548425519e-36*x71 -
+            4.957496548425519e-36*x78 - 1.012432520118048e-24*x83 - 1.012432520118048e-24*x87 -
+            2.1817920808543933e-25;
+    const iiwa7_real x103 = x0*x102;
+    const iiwa7_real x104 = 3.5659589798747114e-59*x64;
+    const iiwa7_real x105 = -x104;
+    const iiwa7_real x106 = 1.7246723087206698e-46*x62;
+    const iiwa7_real x107 = x101*x55 + x105 - x106 + x37*x94 + x39*x89 + x56*x97 +
+            2.3976879896549438e-23*x71 - 1.1740565120853445e-34*x74 - 1.1740565120853445e-34*x75 +
+            2.3976879896549438e-23*x78 + x93;
+    const iiwa7_real x108 = x102*x53;
+    const iiwa7_real x109 = 8.445063594609614e-58*x62;
+    const iiwa7_real x110 = 1.7461143318958796e-70*x64;
+    const iiwa7_real x111 = 1.4689857693965077e-12*x64;
+    const iiwa7_real x112 = x111 + 0.081;
+    const iiwa7_real x113 = x1*x112;
+    const iiwa7_real x114 = 4.896619231321692e-12*x113;
+    const iiwa7_real x115 = x72 + x73;
+    const iiwa7_real x116 = x115*x6;
+    const iiwa7_real x117 = 4.896619231321692e-12*x116;
+    const iiwa7_real x118 = x117 + x68;
+    const iiwa7_real x119 = x114 + x118;
+    const iiwa7_real x120 = x119*x5;
+    const iiwa7_real x121 = x1*x115;
+    const iiwa7_real x122 = -x112*x6 + x121;
+    const iiwa7_real x123 = x122*x7;
+    const iiwa7_real x124 = 7.193063968964831e-24*x64;
+    const iiwa7_real x125 = x117 + x124 - x84;
+    const iiwa7_real x126 = 4.896619231321692e-12*x119;
+    const iiwa7_real x127 = x111 + 1.0*x116 - 3.0372975603541433e-25*x62;
+    const iiwa7_real x128 = 1.0*x113 + x122*x80 + x126*x3 + x127 + 0.4;
+    const iiwa7_real x129 = x128*x8;
+    const iiwa7_real x130 = 1.012432520118048e-24*x116;
+    const iiwa7_real x131 = -1.012432520118048e-24*x113 + x119*x7 + x122*x4 - x130 +
+            3.075058823377744e-49*x62 - x90 - 2.1817920808543933e-25;
+    const iiwa7_real x132 = x131*x14;
+    const iiwa7_real x133 = 4.896619231321692e-12*x129 + 4.896619231321692e-12*x132 +
+            1.0552214443498245e-12;
+    const iiwa7_real x134 = x114 - 1.0*x120 - 1.0*x123 + x125 + x133;
+    const iiwa7_real x135 = x131*x8;
+    const iiwa7_real x136 = -x128*x14 + x135;
+    const iiwa7_real x137 = 3.522169536256033e-35*x64;
+    const iiwa7_real x138 = -2.3976879896549438e-23*x116 - x137 + x95;
+    const iiwa7_real x139 = -2.3976879896549438e-23*x113 + 4.896619231321692e-12*x123 + x126*x5 +
+            1.0*x129 + 1.0*x132 + x134*x49 + x136*x47 + x138 + 0.42;
+    const iiwa7_real x140 = x100 - 4.957496548425519e-36*x115*x6 + 1.5057392171996915e-60*x62;
+    const iiwa7_real x141 = 4.957496548425519e-36*x1*x112 - 1.012432520118048e-24*x120 -
+            1.012432520118048e-24*x123 - 2.0676153735661672e-13*x129 - 2.0676153735661672e-13*x132 +
+            x134*x40 + x136*x38 - x140 - 4.45571113003509e-14;
+    const iiwa7_real x142 = x105 - 2.4274972938231305e-47*x115*x6 + 7.37303160829528e-72*x62;
+    const iiwa7_real x143 = 2.4274972938231305e-47*x1*x112 - 4.957496548425519e-36*x120 -
+            4.957496548425519e-36*x123 - 1.012432520118048e-24*x129 - 1.012432520118048e-24*x132 -
+            x134*x30 - x136*x25 + x139*x43 + x141*x34 - x142 - 2.1817920808543933e-25;
+    const iiwa7_real x144 = x0*x143;
+    const iiwa7_real x145 = 1.7246723087206698e-46*x64;
+    const iiwa7_real x146 = -1.1740565120853445e-34*x116 - x145 + x63;
+    const iiwa7_real x147 = -1.1740565120853445e-34*x113 + 2.3976879896549438e-23*x120 +
+            2.3976879896549438e-23*x123 + x133 + x134*x37 + x136*x39 + x139*x55 + x141*x56 + x146;
+    const iiwa7_real x148 = x143*x53;
+    const iiwa7_real x149 = 8.445063594609614e-58*x64;
+    const iiwa7_real x150 = -5.748907695735566e-46*x116 - x149 + 1.7461143318958796e-70*x62;
+    const iiwa7_real x151 = -x58;
+    const iiwa7_real x152 = -x50;
+    const iiwa7_real x153 = x152*x56 + x41*x55;
+    const iiwa7_real x154 = x152*x34 + x41*x43;
+    const iiwa7_real x155 = -x28;
+    const iiwa7_real x156 = x155*x47 + x23*x49;
+    const iiwa7_real x157 = x155*x38 + x23*x40;
+    const iiwa7_real x158 = x155*x39 + x156*x55 + x157*x56 + x23*x37;
+    const iiwa7_real x159 = -x155*x25 + x156*x43 + x157*x34 - x23*x30;
+    const iiwa7_real x160 = -x12;
+    const iiwa7_real x161 = x14*x160;
+    const iiwa7_real x162 = x160*x8 - x21;
+    const iiwa7_real x163 = 4.896619231321692e-12*x161 + 4.896619231321692e-12*x22;
+    const iiwa7_real x164 = -2.0676153735661672e-13*x161 + x162*x38 + x163*x40 -
+            2.0676153735661672e-13*x22;
+    const iiwa7_real x165 = 1.0*x161 + x162*x47 + x163*x49 + 1.0*x22;
+    const iiwa7_real x166 = -1.012432520118048e-24*x161 - x162*x25 - x163*x30 + x164*x34 + x165*x43
+            - 1.012432520118048e-24*x22;
+    const iiwa7_real x167 = x162*x39 + x163*x37 + x163 + x164*x56 + x165*x55;
+    const iiwa7_real x168 = -x10*x3 - x11*x2;
+    const iiwa7_real x169 = x168*x8;
+    const iiwa7_real x170 = -x17*x4 - x26;
+    const iiwa7_real x171 = x14*x170;
+    const iiwa7_real x172 = -x14*x168 + x170*x8;
+    const iiwa7_real x173 = 4.896619231321692e-12*x169 + 4.896619231321692e-12*x171;
+    const iiwa7_real x174 = x16*x5 + x173 + x18;
+    const iiwa7_real x175 = -2.0676153735661672e-13*x169 - 2.0676153735661672e-13*x171 + x172*x38 +
+            x174*x40 + x35*x7 + x36*x5;
+    const iiwa7_real x176 = x10*x5;
+    const iiwa7_real x177 = -x44*x7;
+    const iiwa7_real x178 = 1.0*x169 + 1.0*x171 + x172*x47 + x174*x49 - x176 + x177;
+    const iiwa7_real x179 = 1.9662728079967358e-48*x1*x7 - 1.012432520118048e-24*x169 -
+            1.012432520118048e-24*x171 - x172*x25 - x174*x30 + x175*x34 + x178*x43 +
+            4.015572204224671e-37*x5*x6;
+    const iiwa7_real x180 = -x5*x57;
+    const iiwa7_real x181 = -x54*x7;
+    const iiwa7_real x182 = x172*x39 + x173 + x174*x37 + x175*x56 + x178*x55 + x180 + x181;
+    const iiwa7_real x183 = -x16 - x17*x2 - 1.9421272716205045e-24*x3*x6;
+    const iiwa7_real x184 = x183*x8;
+    const iiwa7_real x185 = -x4*x9 - x45 + 8.200703412956188e-26*x6;
+    const iiwa7_real x186 = x14*x185;
+    const iiwa7_real x187 = -x14*x183 + x185*x8;
+    const iiwa7_real x188 = 4.896619231321692e-12*x184 + 4.896619231321692e-12*x186;
+    const iiwa7_real x189 = -x10 + x176 + x188 + x7*x9;
+    const iiwa7_real x190 = 4.015572204224671e-37*x6;
+    const iiwa7_real x191 = x15*x7 - 2.0676153735661672e-13*x184 - 2.0676153735661672e-13*x186 +
+            x187*x38 + x189*x40 + x190*x5 - x190;
+    const iiwa7_real x192 = x180 + 1.0*x184 + 1.0*x186 + x187*x47 + x189*x49 + x19 + x57;
+    const iiwa7_real x193 = 4.015572204224671e-37*x1*x7 - 1.012432520118048e-24*x184 -
+            1.012432520118048e-24*x186 - x187*x25 - x189*x30 + x191*x34 + x192*x43 +
+            1.9662728079967358e-48*x5*x6 - 1.9662728079967358e-48*x6;
+    const iiwa7_real x194 = -x5*x61;
+    const iiwa7_real x195 = x177 + x187*x39 + x188 + x189*x37 + x191*x56 + x192*x55 + x194 + x61;
+    const iiwa7_real x196 = 4.656615233545809e-47*x6;
+    const iiwa7_real x197 = -x107;
+    const iiwa7_real x198 = -x101;
+    const iiwa7_real x199 = x198*x56 + x55*x97;
+    const iiwa7_real x200 = x198*x34 + x43*x97;
+    const iiwa7_real x201 = -x94;
+    const iiwa7_real x202 = x201*x47 + x49*x89;
+    const iiwa7_real x203 = x201*x38 + x40*x89;
+    const iiwa7_real x204 = x201*x39 + x202*x55 + x203*x56 + x37*x89;
+    const iiwa7_real x205 = -x201*x25 + x202*x43 + x203*x34 - x30*x89;
+    const iiwa7_real x206 = -x82;
+    const iiwa7_real x207 = x14*x206;
+    const iiwa7_real x208 = x206*x8 - x87;
+    const iiwa7_real x209 = 4.896619231321692e-12*x207 + 4.896619231321692e-12*x88;
+    const iiwa7_real x210 = -2.0676153735661672e-13*x207 + x208*x38 + x209*x40 -
+            2.0676153735661672e-13*x88;
+    const iiwa7_real x211 = 1.0*x207 + x208*x47 + x209*x49 + 1.0*x88;
+    const iiwa7_real x212 = -1.012432520118048e-24*x207 - x208*x25 - x209*x30 + x210*x34 + x211*x43
+            - 1.012432520118048e-24*x88;
+    const iiwa7_real x213 = x208*x39 + x209*x37 + x209 + x210*x56 + x211*x55;
+    const iiwa7_real x214 = x5*x70;
+    const iiwa7_real x215 = -x77;
+    const iiwa7_real x216 = x215*x7;
+    const iiwa7_real x217 = 4.896619231321692e-12*x70;
+    const iiwa7_real x218 = x215*x80 + x217*x3;
+    const iiwa7_real x219 = x218*x8;
+    const iiwa7_real x220 = x215*x4 + x71;
+    const iiwa7_real x221 = x14*x220;
+    const iiwa7_real x222 = -x14*x218 + x220*x8;
+    const iiwa7_real x223 = 4.896619231321692e-12*x219 + 4.896619231321692e-12*x221;
+    const iiwa7_real x224 = -1.0*x214 - 1.0*x216 + x223;
+    const iiwa7_real x225 = -1.012432520118048e-24*x214 - 1.012432520118048e-24*x216 -
+            2.0676153735661672e-13*x219 - 2.0676153735661672e-13*x221 + x222*x38 + x224*x40;
+    const iiwa7_real x226 = 4.896619231321692e-12*x216 + x217*x5 + 1.0*x219 + 1.0*x221 + x222*x47 +
+            x224*x49;
+    const iiwa7_real x227 = -4.957496548425519e-36*x214 - 4.957496548425519e-36*x216 -
+            1.012432520118048e-24*x219 - 1.012432520118048e-24*x221 - x222*x25 - x224*x30 + x225*x34
+            + x226*x43;
+    const iiwa7_real x228 = 2.3976879896549438e-23*x214 + 2.3976879896549438e-23*x216 + x222*x39 +
+            x223 + x224*x37 + x225*x56 + x226*x55;
+    const iiwa7_real x229 = -x67;
+    const iiwa7_real x230 = x229*x6;
+    const iiwa7_real x231 = 4.896619231321692e-12*x230 + 4.896619231321692e-12*x69;
+    const iiwa7_real x232 = x231*x5;
+    const iiwa7_real x233 = x1*x229 - x75;
+    const iiwa7_real x234 = x233*x7;
+    const iiwa7_real x235 = 4.896619231321692e-12*x231;
+    const iiwa7_real x236 = 1.0*x230 + x233*x80 + x235*x3 + 1.0*x69;
+    const iiwa7_real x237 = x236*x8;
+    const iiwa7_real x238 = -1.012432520118048e-24*x230 + x231*x7 + x233*x4 -
+            1.012432520118048e-24*x69;
+    const iiwa7_real x239 = x14*x238;
+    const iiwa7_real x240 = -x14*x236 + x238*x8;
+    const iiwa7_real x241 = 4.896619231321692e-12*x237 + 4.896619231321692e-12*x239;
+    const iiwa7_real x242 = x231 - 1.0*x232 - 1.0*x234 + x241;
+    const iiwa7_real x243 = 4.957496548425519e-36*x1*x68 + 4.957496548425519e-36*x229*x6 -
+            1.012432520118048e-24*x232 - 1.012432520118048e-24*x234 - 2.0676153735661672e-13*x237 -
+            2.0676153735661672e-13*x239 + x240*x38 + x242*x40;
+    const iiwa7_real x244 = -2.3976879896549438e-23*x230 + 4.896619231321692e-12*x234 + x235*x5 +
+            1.0*x237 + 1.0*x239 + x240*x47 + x242*x49 - 2.3976879896549438e-23*x69;
+    const iiwa7_real x245 = 2.4274972938231305e-47*x1*x68 + 2.4274972938231305e-47*x229*x6 -
+            4.957496548425519e-36*x232 - 4.957496548425519e-36*x234 - 1.012432520118048e-24*x237 -
+            1.012432520118048e-24*x239 - x240*x25 - x242*x30 + x243*x34 + x244*x43;
+    const iiwa7_real x246 = -1.1740565120853445e-34*x230 + 2.3976879896549438e-23*x232 +
+            2.3976879896549438e-23*x234 + x240*x39 + x241 + x242*x37 + x243*x56 + x244*x55 -
+            1.1740565120853445e-34*x69;
+    const iiwa7_real x247 = 7.193063968964831e-24*x1;
+    const iiwa7_real x248 = x118 + x247*x64;
+    const iiwa7_real x249 = x248*x5;
+    const iiwa7_real x250 = -x111*x6 + x121;
+    const iiwa7_real x251 = x250*x7;
+    const iiwa7_real x252 = 4.896619231321692e-12*x248;
+    const iiwa7_real x253 = x1*x111 + x127 + x250*x80 + x252*x3;
+    const iiwa7_real x254 = x253*x8;
+    const iiwa7_real x255 = -x1*x90 - x130 + x248*x7 + x250*x4 + 3.075058823377744e-49*x62 - x90;
+    const iiwa7_real x256 = x14*x255;
+    const iiwa7_real x257 = 4.896619231321692e-12*x254 + 4.896619231321692e-12*x256;
+    const iiwa7_real x258 = x1*x124 + x125 - 1.0*x249 - 1.0*x251 + x257;
+    const iiwa7_real x259 = -x14*x253 + x255*x8;
+    const iiwa7_real x260 = -x1*x137 + x138 + 4.896619231321692e-12*x251 + x252*x5 + 1.0*x254 +
+            1.0*x256 + x258*x49 + x259*x47;
+    const iiwa7_real x261 = 7.282491881469392e-48*x1*x64 - x140 - 1.012432520118048e-24*x249 -
+            1.012432520118048e-24*x251 - 2.0676153735661672e-13*x254 - 2.0676153735661672e-13*x256 +
+            x258*x40 + x259*x38;
+    const iiwa7_real x262 = 3.5659589798747114e-59*x1*x64 - x142 - 4.957496548425519e-36*x249 -
+            x25*x259 - 4.957496548425519e-36*x251 - 1.012432520118048e-24*x254 -
+            1.012432520118048e-24*x256 - x258*x30 + x260*x43 + x261*x34;
+    const iiwa7_real x263 = -x1*x145 + x146 + 2.3976879896549438e-23*x249 +
+            2.3976879896549438e-23*x251 + x257 + x258*x37 + x259*x39 + x260*x55 + x261*x56;
+    const iiwa7_real x264 = -x147;
+    const iiwa7_real x265 = -x139;
+    const iiwa7_real x266 = x141*x55 + x265*x56;
+    const iiwa7_real x267 = x141*x43 + x265*x34;
+    const iiwa7_real x268 = -x134;
+    const iiwa7_real x269 = x136*x49 + x268*x47;
+    const iiwa7_real x270 = x136*x40 + x268*x38;
+    const iiwa7_real x271 = x136*x37 + x268*x39 + x269*x55 + x270*x56;
+    const iiwa7_real x272 = -x136*x30 - x25*x268 + x269*x43 + x270*x34;
+    const iiwa7_real x273 = -x128;
+    const iiwa7_real x274 = x14*x273;
+    const iiwa7_real x275 = -x132 + x273*x8;
+    const iiwa7_real x276 = 4.896619231321692e-12*x135 + 4.896619231321692e-12*x274;
+    const iiwa7_real x277 = -2.0676153735661672e-13*x135 - 2.0676153735661672e-13*x274 + x275*x38 +
+            x276*x40;
+    const iiwa7_real x278 = 1.0*x135 + 1.0*x274 + x275*x47 + x276*x49;
+    const iiwa7_real x279 = -1.012432520118048e-24*x135 - x25*x275 - 1.012432520118048e-24*x274 -
+            x276*x30 + x277*x34 + x278*x43;
+    const iiwa7_real x280 = x275*x39 + x276*x37 + x276 + x277*x56 + x278*x55;
+    const iiwa7_real x281 = x122*x5;
+    const iiwa7_real x282 = -x119;
+    const iiwa7_real x283 = x282*x7;
+    const iiwa7_real x284 = 4.896619231321692e-12*x122;
+    const iiwa7_real x285 = x282*x80 + x284*x3;
+    const iiwa7_real x286 = x285*x8;
+    const iiwa7_real x287 = x123 + x282*x4;
+    const iiwa7_real x288 = x14*x287;
+    const iiwa7_real x289 = -x14*x285 + x287*x8;
+    const iiwa7_real x290 = 4.896619231321692e-12*x286 + 4.896619231321692e-12*x288;
+    const iiwa7_real x291 = -1.0*x281 - 1.0*x283 + x290;
+    const iiwa7_real x292 = -1.012432520118048e-24*x281 - 1.012432520118048e-24*x283 -
+            2.0676153735661672e-13*x286 - 2.0676153735661672e-13*x288 + x289*x38 + x291*x40;
+    const iiwa7_real x293 = 4.896619231321692e-12*x283 + x284*x5 + 1.0*x286 + 1.0*x288 + x289*x47 +
+            x291*x49;
+    const iiwa7_real x294 = -x25*x289 - 4.957496548425519e-36*x281 - 4.957496548425519e-36*x283 -
+            1.012432520118048e-24*x286 - 1.012432520118048e-24*x288 - x291*x30 + x292*x34 +
+            x293*x43;
+    const iiwa7_real x295 = 2.3976879896549438e-23*x281 + 2.3976879896549438e-23*x283 + x289*x39 +
+            x290 + x291*x37 + x292*x56 + x293*x55;
+    const iiwa7_real x296 = -x112;
+    const iiwa7_real x297 = x1*x296 - x116;
+    const iiwa7_real x298 = x297*x7;
+    const iiwa7_real x299 = x296*x6;
+    const iiwa7_real x300 = 4.896619231321692e-12*x121 + 4.896619231321692e-12*x299;
+    const iiwa7_real x301 = x300*x5;
+    const iiwa7_real x302 = 4.896619231321692e-12*x300;
+    const iiwa7_real x303 = 1.0*x121 + x297*x80 + 1.0*x299 + x3*x302;
+    const iiwa7_real x304 = x303*x8;
+    const iiwa7_real x305 = -1.012432520118048e-24*x121 + x297*x4 - 1.012432520118048e-24*x299 +
+            x300*x7;
+    const iiwa7_real x306 = x14*x305;
+    const iiwa7_real x307 = -x14*x303 + x305*x8;
+    const iiwa7_real x308 = 4.896619231321692e-12*x304 + 4.896619231321692e-12*x306;
+    const iiwa7_real x309 = -1.0*x298 + x300 - 1.0*x301 + x308;
+    const iiwa7_real x310 = 4.957496548425519e-36*x1*x115 + 4.957496548425519e-36*x296*x6 -
+            1.012432520118048e-24*x298 - 1.012432520118048e-24*x301 - 2.0676153735661672e-13*x304 -
+            2.0676153735661672e-13*x306 + x307*x38 + x309*x40;
+    const iiwa7_real x311 = -2.3976879896549438e-23*x121 + 4.896619231321692e-12*x298 -
+            2.3976879896549438e-23*x299 + x302*x5 + 1.0*x304 + 1.0*x306 + x307*x47 + x309*x49;
+    const iiwa7_real x312 = 2.4274972938231305e-47*x1*x115 - x25*x307 +
+            2.4274972938231305e-47*x296*x6 - 4.957496548425519e-36*x298 - x30*x309 -
+            4.957496548425519e-36*x301 - 1.012432520118048e-24*x304 - 1.012432520118048e-24*x306 +
+            x310*x34 + x311*x43;
+    const iiwa7_real x313 = -1.1740565120853445e-34*x121 + 2.3976879896549438e-23*x298 -
+            1.1740565120853445e-34*x299 + 2.3976879896549438e-23*x301 + x307*x39 + x308 + x309*x37 +
+            x310*x56 + x311*x55;
+    const iiwa7_real x314 = -x68;
+    const iiwa7_real x315 = x1*x314 + x6*x66;
+    const iiwa7_real x316 = x315*x7;
+    const iiwa7_real x317 = x314*x6;
+    const iiwa7_real x318 = x115 - x247*x62 + 4.896619231321692e-12*x317;
+    const iiwa7_real x319 = x318*x5;
+    const iiwa7_real x320 = 4.896619231321692e-12*x318;
+    const iiwa7_real x321 = -x1*x66 + x3*x320 + x315*x80 + 1.0*x317 - x66 - x79;
+    const iiwa7_real x322 = x321*x8;
+    const iiwa7_real x323 = x1*x84 + x315*x4 - 1.012432520118048e-24*x317 + x318*x7 + x85;
+    const iiwa7_real x324 = x14*x323;
+    const iiwa7_real x325 = -x14*x321 + x323*x8;
+    const iiwa7_real x326 = -x1*x91 + 4.896619231321692e-12*x14*x323 + 4.896619231321692e-12*x314*x6
+            - 1.0*x316 - 1.0*x319 + 4.896619231321692e-12*x321*x8 - x92;
+    const iiwa7_real x327 = -x1*x95 + 4.957496548425519e-36*x314*x6 - 1.012432520118048e-24*x316 -
+            1.012432520118048e-24*x319 - 2.0676153735661672e-13*x322 - 2.0676153735661672e-13*x324 +
+            x325*x38 + x326*x40 - x96;
+    const iiwa7_real x328 = x1*x98 + 4.896619231321692e-12*x316 - 2.3976879896549438e-23*x317 +
+            x320*x5 + 1.0*x322 + 1.0*x324 + x325*x47 + x326*x49 + x98 + x99;
+    const iiwa7_real x329 = -x1*x63 - x25*x325 - x30*x326 + 2.4274972938231305e-47*x314*x6 -
+            4.957496548425519e-36*x316 - 4.957496548425519e-36*x319 - 1.012432520118048e-24*x322 -
+            1.012432520118048e-24*x324 + x327*x34 + x328*x43 - x63 - x65;
+    const iiwa7_real x330 = x1*x106 + x104 + x106 + 2.3976879896549438e-23*x316 -
+            1.1740565120853445e-34*x317 + 2.3976879896549438e-23*x319 + 4.896619231321692e-12*x322 +
+            4.896619231321692e-12*x324 + x325*x39 + x326*x37 + x327*x56 + x328*x55;
+    pos[0] = x52 - x53*x58;
+    pos[1] = x0*x58 + x59;
+    pos[2] = 2.3976879896549438e-23*x13 + 2.3976879896549438e-23*x21 + x23*x46 + x28*x48 + x33*x50 +
+            x41*x42 + x5*x60 - x60 - x61*x7 + 0.36;
+    pos[3] = x103 - x107*x53;
+    pos[4] = x0*x107 + x108;
+    pos[5] = x101*x33 - x109 - x110 + x42*x97 + x46*x89 + x48*x94 + 1.1740565120853445e-34*x71 -
+            5.748907695735566e-46*x74 - 5.748907695735566e-46*x75 + 1.1740565120853445e-34*x78 +
+            2.3976879896549438e-23*x83 + 2.3976879896549438e-23*x87 + 0.36;
+    pos[6] = x144 - x147*x53;
+    pos[7] = x0*x147 + x148;
+    pos[8] = -5.748907695735566e-46*x113 + 1.1740565120853445e-34*x120 + 1.1740565120853445e-34*x123
+            + 2.3976879896549438e-23*x129 + 2.3976879896549438e-23*x132 + x134*x48 + x136*x46 +
+            x139*x33 + x141*x42 + x150 + 0.36;
+    jac[0] = x0*x151 - x59;
+    jac[1] = x0*x154 - x153*x53;
+    jac[2] = x0*x159 - x158*x53;
+    jac[3] = x0*x166 - x167*x53;
+    jac[4] = x0*x179 - x182*x53;
+    jac[5] = x0*x193 - x195*x53;
+    jac[6] = 0.0;
+    jac[7] = x151*x53 + x52;
+    jac[8] = x0*x153 + x154*x53;
+    jac[9] = x0*x158 + x159*x53;
+    jac[10] = x0*x167 + x166*x53;
+    jac[11] = x0*x182 + x179*x53;
+    jac[12] = x0*x195 + x193*x53;
+    jac[13] = 0.0;
+    jac[14] = 0.0;
+    jac[15] = x152*x42 + x33*x41;
+    jac[16] = x155*x46 + x156*x33 + x157*x42 + x23*x48;
+    jac[17] = 2.3976879896549438e-23*x161 + x162*x46 + x163*x48 + x164*x42 + x165*x33 +
+            2.3976879896549438e-23*x22;
+    jac[18] = 2.3976879896549438e-23*x169 + 2.3976879896549438e-23*x171 + x172*x46 + x174*x48 +
+            x175*x42 + x178*x33 + x194 - x60*x7;
+    jac[19] = x181 + 2.3976879896549438e-23*x184 + 2.3976879896549438e-23*x186 + x187*x46 + x189*x48
+            + x191*x42 + x192*x33 - x196*x5 + x196;
+    jac[20] = 0.0;
+    jac[21] = x0*x197 - x108;
+    jac[22] = x0*x200 - x199*x53;
+    jac[23] = x0*x205 - x204*x53;
+    jac[24] = x0*x212 - x213*x53;
+    jac[25] = x0*x227 - x228*x53;
+    jac[26] = x0*x245 - x246*x53;
+    jac[27] = x0*x262 - x263*x53;
+    jac[28] = x103 + x197*x53;
+    jac[29] = x0*x199 + x200*x53;
+    jac[30] = x0*x204 + x205*x53;
+    jac[31] = x0*x213 + x212*x53;
+    jac[32] = x0*x228 + x227*x53;
+    jac[33] = x0*x246 + x245*x53;
+    jac[34] = x0*x263 + x262*x53;
+    jac[35] = 0.0;
+    jac[36] = x198*x42 + x33*x97;
+    jac[37] = x201*x46 + x202*x33 + x203*x42 + x48*x89;
+    jac[38] = 2.3976879896549438e-23*x207 + x208*x46 + x209*x48 + x210*x42 + x211*x33 +
+            2.3976879896549438e-23*x88;
+    jac[39] = 1.1740565120853445e-34*x214 + 1.1740565120853445e-34*x216 +
+            2.3976879896549438e-23*x219 + 2.3976879896549438e-23*x221 + x222*x46 + x224*x48 +
+            x225*x42 + x226*x33;
+    jac[40] = -5.748907695735566e-46*x230 + 1.1740565120853445e-34*x232 +
+            1.1740565120853445e-34*x234 + 2.3976879896549438e-23*x237 + 2.3976879896549438e-23*x239
+            + x240*x46 + x242*x48 + x243*x42 + x244*x33 - 5.748907695735566e-46*x69;
+    jac[41] = -x1*x149 + x150 + 1.1740565120853445e-34*x249 + 1.1740565120853445e-34*x251 +
+            2.3976879896549438e-23*x254 + 2.3976879896549438e-23*x256 + x258*x48 + x259*x46 +
+            x260*x33 + x261*x42;
+    jac[42] = x0*x264 - x148;
+    jac[43] = x0*x267 - x266*x53;
+    jac[44] = x0*x272 - x271*x53;
+    jac[45] = x0*x279 - x280*x53;
+    jac[46] = x0*x294 - x295*x53;
+    jac[47] = x0*x312 - x313*x53;
+    jac[48] = x0*x329 - x330*x53;
+    jac[49] = x144 + x264*x53;
+    jac[50] = x0*x266 + x267*x53;
+    jac[51] = x0*x271 + x272*x53;
+    jac[52] = x0*x280 + x279*x53;
+    jac[53] = x0*x295 + x294*x53;
+    jac[54] = x0*x313 + x312*x53;
+    jac[55] = x0*x330 + x329*x53;
+    jac[56] = 0.0;
+    jac[57] = x141*x33 + x265*x42;
+    jac[58] = x136*x48 + x268*x46 + x269*x33 + x270*x42;
+    jac[59] = 2.3976879896549438e-23*x135 + 2.3976879896549438e-23*x274 + x275*x46 + x276*x48 +
+            x277*x42 + x278*x33;
+    jac[60] = 1.1740565120853445e-34*x281 + 1.1740565120853445e-34*x283 +
+            2.3976879896549438e-23*x286 + 2.3976879896549438e-23*x288 + x289*x46 + x291*x48 +
+            x292*x42 + x293*x33;
+    jac[61] = -5.748907695735566e-46*x121 + 1.1740565120853445e-34*x298 - 5.748907695735566e-46*x299
+            + 1.1740565120853445e-34*x301 + 2.3976879896549438e-23*x304 +
+            2.3976879896549438e-23*x306 + x307*x46 + x309*x48 + x310*x42 + x311*x33;
+    jac[62] = x1*x109 + x109 + x110 + 1.1740565120853445e-34*x316 - 5.748907695735566e-46*x317 +
+            1.1740565120853445e-34*x319 + 2.3976879896549438e-23*x322 + 2.3976879896549438e-23*x324
+            + x325*x46 + x326*x48 + x327*x42 + x328*x33;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void iiwa7_pose_kinematics(iiwa7_pose_lane *ln, int slot)
 {
-    iiwa7_position_jacobian_tool(ln->q[slot], ln->pos[slot] + 0, ln->jac[slot] + 0);
-    iiwa7_position_jacobian_pose_x(ln->q[slot], ln->pos[slot] + 3, ln->jac[slot] + 21);
-    iiwa7_position_jacobian_pose_y(ln->q[slot], ln->pos[slot] + 6, ln->jac[slot] + 42);
+    iiwa7_pose_task(ln->q[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */

@@ -77,9 +77,8 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * iiwa7_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (250 mul, 191 add, 16 neg, 12 trig) +
- * position_jacobian_pose_x (398 mul, 303 add, 11 neg, 14 trig) + position_jacobian_pose_y (405 mul,
- * 303 add, 10 neg, 14 trig); then 79 mul, 92 add, 1 sqrt.
+ * One iteration: iiwa7_pose_task, all points at once (963 mul, 758 add, 31 neg, 14 trig); then 79
+ * mul, 92 add, 1 sqrt.
  */
 #define IIWA7_POSE_DIM 9
 

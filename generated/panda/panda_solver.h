@@ -77,9 +77,8 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * panda_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (79 mul, 41 add, 12 neg, 12 trig) +
- * position_jacobian_pose_x (111 mul, 60 add, 15 neg, 14 trig) + position_jacobian_pose_y (110 mul,
- * 61 add, 14 neg, 14 trig); then 79 mul, 92 add, 1 sqrt.
+ * One iteration: panda_pose_task, all points at once (291 mul, 160 add, 41 neg, 14 trig); then 79
+ * mul, 92 add, 1 sqrt.
  */
 #define PANDA_POSE_DIM 9
 
@@ -247,8 +246,8 @@ panda_fp_status panda_tool_track_batch_report(
  * Solver 'extended': transposed variant, points tool (rows 0-2, weight 1), elbow (rows 3-5, weight
  * 1).
  * Task dimension 6: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (79 mul, 41 add, 12 neg, 12 trig) + position_jacobian_elbow
- * (19 mul, 8 add, 3 neg, 6 trig); then 55 mul, 61 add, 1 sqrt.
+ * One iteration: panda_extended_task, all points at once (98 mul, 49 add, 15 neg, 12 trig); then 55
+ * mul, 61 add, 1 sqrt.
  */
 #define PANDA_EXTENDED_DIM 6
 

@@ -104,12 +104,534 @@ typedef struct {
 
 static const panda_urdf_fp_config panda_urdf_pose_config = PANDA_URDF_POSE_CONFIG_DEFAULT;
 
+/* Positions and Jacobians of the points tool, pose_x, pose_y,
+ * stacked (pos[9], jac[9 x 7] row-major), CSE'd together:
+ * 769 mul, 568 add, 27 neg, 14 trig. */
+static void panda_urdf_pose_task(
+    const panda_urdf_real q[7],
+    panda_urdf_real pos[9],
+    panda_urdf_real jac[63])
+{
+    const panda_urdf_real panda_joint1 = q[0];
+    const panda_urdf_real panda_joint2 = q[1];
+    const panda_urdf_real panda_joint3 = q[2];
+    const panda_urdf_real panda_joint4 = q[3];
+    const panda_urdf_real panda_joint5 = q[4];
+    const panda_urdf_real panda_joint6 = q[5];
+    const panda_urdf_real panda_joint7 = q[6];
+    const panda_urdf_real x0 = cos(panda_joint1);
+    const panda_urdf_real x1 = cos(panda_joint2);
+    const panda_urdf_real x2 = cos(panda_joint3);
+    const panda_urdf_real x3 = cos(panda_joint4);
+    const panda_urdf_real x4 = sin(panda_joint5);
+    const panda_urdf_real x5 = cos(panda_joint6);
+    const panda_urdf_real x6 = sin(panda_joint6);
+    const panda_urdf_real x7 = 4.046270083921004e-18*x5 - 1.6923563088642982e-18*x6;
+    const panda_urdf_real x8 = x7 + 4.0462700839210035e-18;
+    const panda_urdf_real x9 = -x8;
+    const panda_urdf_real x10 = cos(panda_joint5);
+    const panda_urdf_real x11 = 0.088*x5 + 0.2104*x6;
+    const panda_urdf_real x12 = x10*x11 - x4*x9 - 0.0825;
+    const panda_urdf_real x13 = x12*x3;
+    const panda_urdf_real x14 = sin(panda_joint4);
+    const panda_urdf_real x15 = -0.2104*x5 + 0.088*x6;
+    const panda_urdf_real x16 = x11*x4;
+    const panda_urdf_real x17 = x10*x9;
+    const panda_urdf_real x18 = 1.9231321691639753e-17*x16 + 1.9231321691639753e-17*x17;
+    const panda_urdf_real x19 = x15 + x18 + 0.384;
+    const panda_urdf_real x20 = x13 - x14*x19 + 0.0825;
+    const panda_urdf_real x21 = x2*x20;
+    const panda_urdf_real x22 = sin(panda_joint3);
+    const panda_urdf_real x23 = x12*x14;
+    const panda_urdf_real x24 = x19*x3;
+    const panda_urdf_real x25 = 1.9231321691639753e-17*x23 + 1.9231321691639753e-17*x24;
+    const panda_urdf_real x26 = 1.0*x16 + 1.0*x17 + x25 + x7 - 1.4964876366395115e-51;
+    const panda_urdf_real x27 = x21 - x22*x26;
+    const panda_urdf_real x28 = x1*x27;
+    const panda_urdf_real x29 = sin(panda_joint2);
+    const panda_urdf_real x30 = x20*x22;
+    const panda_urdf_real x31 = x2*x26;
+    const panda_urdf_real x32 = 1.9231321691639753e-17*x30 + 1.9231321691639753e-17*x31;
+    const panda_urdf_real x33 = x18 - 1.0*x23 - 1.0*x24 + x32 + 7.781512163514301e-35*x5 -
+            3.254624859264536e-35*x6 - 0.316;
+    const panda_urdf_real x34 = x28 - x29*x33;
+    const panda_urdf_real x35 = x0*x34;
+    const panda_urdf_real x36 = sin(panda_joint1);
+    const panda_urdf_real x37 = x27*x29;
+    const panda_urdf_real x38 = x1*x33;
+    const panda_urdf_real x39 = -3.698437340073337e-34*x16 - 3.698437340073337e-34*x17 + x25 +
+            1.0*x30 + 1.0*x31 + 1.9231321691639753e-17*x37 + 1.9231321691639753e-17*x38 -
+            1.4964876366395115e-51*x5 + 6.259073765412405e-52*x6 + 5.534665754305669e-85;
+    const panda_urdf_real x40 = x34*x36;
+    const panda_urdf_real x41 = sin(panda_joint7);
+    const panda_urdf_real x42 = 4.0795793938015245e-18*x41;
+    const panda_urdf_real x43 = cos(panda_joint7);
+    const panda_urdf_real x44 = 4.0795793938015245e-18*x43;
+    const panda_urdf_real x45 = -x42 + x44 + 0.2104;
+    const panda_urdf_real x46 = -x45;
+    const panda_urdf_real x47 = 0.21213203435596426*x41;
+    const panda_urdf_real x48 = 0.21213203435596426*x43;
+    const panda_urdf_real x49 = x47 + x48;
+    const panda_urdf_real x50 = x49 + 0.088;
+    const panda_urdf_real x51 = -x46*x6 + x5*x50;
+    const panda_urdf_real x52 = x50*x6;
+    const panda_urdf_real x53 = 1.9231321691639753e-17*x52;
+    const panda_urdf_real x54 = x46*x5;
+    const panda_urdf_real x55 = 1.9231321691639753e-17*x54;
+    const panda_urdf_real x56 = -x47;
+    const panda_urdf_real x57 = x48 + x56;
+    const panda_urdf_real x58 = x53 + x55 + x57 - 4.0462700839210035e-18;
+    const panda_urdf_real x59 = x10*x51 - x4*x58 - 0.0825;
+    const panda_urdf_real x60 = x3*x59;
+    const panda_urdf_real x61 = 4.0795793938015245e-18*x41;
+    const panda_urdf_real x62 = 4.0795793938015245e-18*x43;
+    const panda_urdf_real x63 = x4*x51;
+    const panda_urdf_real x64 = 1.9231321691639753e-17*x63;
+    const panda_urdf_real x65 = x10*x58;
+    const panda_urdf_real x66 = 1.9231321691639753e-17*x65;
+    const panda_urdf_real x67 = 1.0*x52 + 1.0*x54 + x61 - x62 + x64 + x66 + 0.384;
+    const panda_urdf_real x68 = -x14*x67 + x60 + 0.0825;
+    const panda_urdf_real x69 = x2*x68;
+    const panda_urdf_real x70 = 7.845570368878181e-35*x41;
+    const panda_urdf_real x71 = -x70;
+    const panda_urdf_real x72 = 7.845570368878181e-35*x43;
+    const panda_urdf_real x73 = x14*x59;
+    const panda_urdf_real x74 = x3*x67;
+    const panda_urdf_real x75 = 1.9231321691639753e-17*x73 + 1.9231321691639753e-17*x74;
+    const panda_urdf_real x76 = -x53 - x55 + 1.0*x63 + 1.0*x65 + x71 + x72 + x75 -
+            1.4964876366395115e-51;
+    const panda_urdf_real x77 = -x22*x76 + x69;
+    const panda_urdf_real x78 = x1*x77;
+    const panda_urdf_real x79 = 1.508806876182931e-51*x41;
+    const panda_urdf_real x80 = 1.508806876182931e-51*x43;
+    const panda_urdf_real x81 = x79 - x80;
+    const panda_urdf_real x82 = -1.9231321691639753e-17*x2*x76 - 1.9231321691639753e-17*x22*x68 +
+            3.698437340073337e-34*x52 + 3.698437340073337e-34*x54 - x64 - x66 + 1.0*x73 + 1.0*x74 +
+            x81 + 0.316;
+    const panda_urdf_real x83 = -x82;
+    const panda_urdf_real x84 = -x29*x83 + x78;
+    const panda_urdf_real x85 = x0*x84;
+    const panda_urdf_real x86 = 2.901635040643201e-68*x41;
+    const panda_urdf_real x87 = 2.901635040643201e-68*x43;
+    const panda_urdf_real x88 = x22*x68;
+    const panda_urdf_real x89 = x2*x76;
+    const panda_urdf_real x90 = x29*x77;
+    const panda_urdf_real x91 = x1*x83;
+    const panda_urdf_real x92 = 7.112583824332279e-51*x52 + 7.112583824332279e-51*x54 -
+            3.698437340073337e-34*x63 - 3.698437340073337e-34*x65 + x75 + x86 - x87 + 1.0*x88 +
+            1.0*x89 + 1.9231321691639753e-17*x90 + 1.9231321691639753e-17*x91 +
+            5.534665754305669e-85;
+    const panda_urdf_real x93 = x36*x84;
+    const panda_urdf_real x94 = 5.58022768983436e-85*x41;
+    const panda_urdf_real x95 = 5.58022768983436e-85*x43;
+    const panda_urdf_real x96 = x57 + 0.088;
+    const panda_urdf_real x97 = x5*x96;
+    const panda_urdf_real x98 = x42 + x44;
+    const panda_urdf_real x99 = x98 - 0.2104;
+    const panda_urdf_real x100 = -x6*x99 + x97;
+    const panda_urdf_real x101 = x6*x96;
+    const panda_urdf_real x102 = 1.9231321691639753e-17*x101;
+    const panda_urdf_real x103 = x5*x99;
+    const panda_urdf_real x104 = 1.9231321691639753e-17*x103;
+    const panda_urdf_real x105 = -x102 - x104 + x49 + 4.0462700839210035e-18;
+    const panda_urdf_real x106 = -x105;
+    const panda_urdf_real x107 = x10*x100 - x106*x4 - 0.0825;
+    const panda_urdf_real x108 = x107*x3;
+    const panda_urdf_real x109 = x100*x4;
+    const panda_urdf_real x110 = 1.9231321691639753e-17*x109;
+    const panda_urdf_real x111 = x10*x106;
+    const panda_urdf_real x112 = 1.9231321691639753e-17*x111;
+    const panda_urdf_real x113 = x61 + x62;
+    const panda_urdf_real x114 = 1.0*x101 + 1.0*x103 + x110 + x112 + x113 + 0.384;
+    const panda_urdf_real x115 = x108 - x114*x14 + 0.0825;
+    const panda_urdf_real x116 = x115*x2;
+    const panda_urdf_real x117 = x107*x14;
+    const panda_urdf_real x118 = 1.9231321691639753e-17*x117;
+    const panda_urdf_real x119 = x114*x3;
+    const panda_urdf_real x120 = 1.9231321691639753e-17*x119;
+    const panda_urdf_real x121 = -1.0*x10*x106 - 1.0*x100*x4 + x102 + x104 - x118 - x120 + x70 + x72
+            + 1.4964876366395115e-51;
+    const panda_urdf_real x122 = -x121;
+    const panda_urdf_real x123 = x116 - x122*x22;
+    const panda_urdf_real x124 = x1*x123;
+    const panda_urdf_real x125 = x79 + x80;
+    const panda_urdf_real x126 = 3.698437340073337e-34*x101 + 3.698437340073337e-34*x103 - x110 -
+            x112 - 1.9231321691639753e-17*x115*x22 + 1.0*x117 + 1.0*x119 -
+            1.9231321691639753e-17*x122*x2 + x125 + 0.316;
+    const panda_urdf_real x127 = -x126;
+    const panda_urdf_real x128 = x124 - x127*x29;
+    const panda_urdf_real x129 = x0*x128;
+    const panda_urdf_real x130 = x115*x22;
+    const panda_urdf_real x131 = x122*x2;
+    const panda_urdf_real x132 = x123*x29;
+    const panda_urdf_real x133 = x1*x127;
+    const panda_urdf_real x134 = x86 + x87;
+    const panda_urdf_real x135 = 7.112583824332279e-51*x101 + 7.112583824332279e-51*x103 -
+            3.698437340073337e-34*x109 - 3.698437340073337e-34*x111 + x118 + x120 + 1.0*x130 +
+            1.0*x131 + 1.9231321691639753e-17*x132 + 1.9231321691639753e-17*x133 + x134 +
+            5.534665754305669e-85;
+    const panda_urdf_real x136 = x128*x36;
+    const panda_urdf_real x137 = x94 + x95;
+    const panda_urdf_real x138 = -x39;
+    const panda_urdf_real x139 = -x33;
+    const panda_urdf_real x140 = x1*x139 - x37;
+    const panda_urdf_real x141 = 1.9231321691639753e-17*x29;
+    const panda_urdf_real x142 = x139*x141 + 1.9231321691639753e-17*x28;
+    const panda_urdf_real x143 = -x26;
+    const panda_urdf_real x144 = x143*x2 - x30;
+    const panda_urdf_real x145 = x143*x22;
+    const panda_urdf_real x146 = 1.9231321691639753e-17*x145 + 1.9231321691639753e-17*x21;
+    const panda_urdf_real x147 = x1*x144 - x146*x29;
+    const panda_urdf_real x148 = 1.9231321691639753e-17*x1;
+    const panda_urdf_real x149 = x141*x144 + 1.0*x145 + x146*x148 + 1.0*x21;
+    const panda_urdf_real x150 = -x19;
+    const panda_urdf_real x151 = x150*x3 - x23;
+    const panda_urdf_real x152 = x14*x150;
+    const panda_urdf_real x153 = 1.9231321691639753e-17*x13 + 1.9231321691639753e-17*x152;
+    const panda_urdf_real x154 = x151*x2 - x153*x22;
+    const panda_urdf_real x155 = x151*x22;
+    const panda_urdf_real x156 = x153*x2;
+    const panda_urdf_real x157 = 1.9231321691639753e-17*x155 + 1.9231321691639753e-17*x156;
+    const panda_urdf_real x158 = -1.0*x13 - 1.0*x152 + x157;
+    const panda_urdf_real x159 = x1*x154 - x158*x29;
+    const panda_urdf_real x160 = x141*x154 + x148*x158 + x153 + 1.0*x155 + 1.0*x156;
+    const panda_urdf_real x161 = x10*x8 - x16;
+    const panda_urdf_real x162 = x10*x11;
+    const panda_urdf_real x163 = x4*x8;
+    const panda_urdf_real x164 = 1.9231321691639753e-17*x162 + 1.9231321691639753e-17*x163;
+    const panda_urdf_real x165 = -x14*x164 + x161*x3;
+    const panda_urdf_real x166 = x14*x161;
+    const panda_urdf_real x167 = x164*x3;
+    const panda_urdf_real x168 = 1.9231321691639753e-17*x166 + 1.9231321691639753e-17*x167;
+    const panda_urdf_real x169 = 1.0*x162 + 1.0*x163 + x168;
+    const panda_urdf_real x170 = x165*x2 - x169*x22;
+    const panda_urdf_real x171 = x165*x22;
+    const panda_urdf_real x172 = x169*x2;
+    const panda_urdf_real x173 = x164 - 1.0*x166 - 1.0*x167 + 1.9231321691639753e-17*x171 +
+            1.9231321691639753e-17*x172;
+    const panda_urdf_real x174 = x1*x170 - x173*x29;
+    const panda_urdf_real x175 = x141*x170 + x148*x173 - 3.698437340073337e-34*x162 -
+            3.698437340073337e-34*x163 + x168 + 1.0*x171 + 1.0*x172;
+    const panda_urdf_real x176 = -x15;
+    const panda_urdf_real x177 = 4.046270083921004e-18*x6;
+    const panda_urdf_real x178 = 1.6923563088642982e-18*x5;
+    const panda_urdf_real x179 = x177 + x178;
+    const panda_urdf_real x180 = x10*x176 - x179*x4;
+    const panda_urdf_real x181 = x176*x4;
+    const panda_urdf_real x182 = x10*x179;
+    const panda_urdf_real x183 = 1.9231321691639753e-17*x181 + 1.9231321691639753e-17*x182;
+    const panda_urdf_real x184 = x11 + x183;
+    const panda_urdf_real x185 = -x14*x184 + x180*x3;
+    const panda_urdf_real x186 = x14*x180;
+    const panda_urdf_real x187 = x184*x3;
+    const panda_urdf_real x188 = 1.9231321691639753e-17*x186 + 1.9231321691639753e-17*x187;
+    const panda_urdf_real x189 = -x177 - x178 + 1.0*x181 + 1.0*x182 + x188;
+    const panda_urdf_real x190 = x185*x2 - x189*x22;
+    const panda_urdf_real x191 = x185*x22;
+    const panda_urdf_real x192 = x189*x2;
+    const panda_urdf_real x193 = 1.9231321691639753e-17*x191 + 1.9231321691639753e-17*x192;
+    const panda_urdf_real x194 = x183 - 1.0*x186 - 1.0*x187 + x193 - 3.254624859264536e-35*x5 -
+            7.781512163514301e-35*x6;
+    const panda_urdf_real x195 = x1*x190 - x194*x29;
+    const panda_urdf_real x196 = x141*x190 + x148*x194 - 3.698437340073337e-34*x181 -
+            3.698437340073337e-34*x182 + x188 + 1.0*x191 + 1.0*x192 + 6.259073765412405e-52*x5 +
+            1.4964876366395115e-51*x6;
+    const panda_urdf_real x197 = 1.0*x29;
+    const panda_urdf_real x198 = 1.0*x1;
+    const panda_urdf_real x199 = -x92;
+    const panda_urdf_real x200 = x1*x82 - x90;
+    const panda_urdf_real x201 = x141*x82 + 1.9231321691639753e-17*x78;
+    const panda_urdf_real x202 = -x76;
+    const panda_urdf_real x203 = x2*x202 - x88;
+    const panda_urdf_real x204 = x202*x22;
+    const panda_urdf_real x205 = 1.9231321691639753e-17*x204 + 1.9231321691639753e-17*x69;
+    const panda_urdf_real x206 = x1*x203 - x205*x29;
+    const panda_urdf_real x207 = x141*x203 + x148*x205 + 1.0*x204 + 1.0*x69;
+    const panda_urdf_real x208 = -x67;
+    const panda_urdf_real x209 = x208*x3 - x73;
+    const panda_urdf_real x210 = x14*x208;
+    const panda_urdf_real x211 = 1.9231321691639753e-17*x210 + 1.9231321691639753e-17*x60;
+    const panda_urdf_real x212 = x2*x209 - x211*x22;
+    const panda_urdf_real x213 = x209*x22;
+    const panda_urdf_real x214 = x2*x211;
+    const panda_urdf_real x215 = 1.9231321691639753e-17*x213 + 1.9231321691639753e-17*x214;
+    const panda_urdf_real x216 = -1.0*x210 + x215 - 1.0*x60;
+    const panda_urdf_real x217 = x1*x212 - x216*x29;
+    const panda_urdf_real x218 = x141*x212 + x148*x216 + x211 + 1.0*x213 + 1.0*x214;
+    const panda_urdf_real x219 = -x58;
+    const panda_urdf_real x220 = x10*x219 - x63;
+    const panda_urdf_real x221 = x10*x51;
+    const panda_urdf_real x222 = x219*x4;
+    const panda_urdf_real x223 = 1.9231321691639753e-17*x221 + 1.9231321691639753e-17*x222;
+    const panda_urdf_real x224 = -x14*x223 + x220*x3;
+    const panda_urdf_real x225 = x14*x220;
+    const panda_urdf_real x226 = x223*x3;
+    const panda_urdf_real x227 = 1.9231321691639753e-17*x225 + 1.9231321691639753e-17*x226;
+    const panda_urdf_real x228 = 1.0*x221 + 1.0*x222 + x227;
+    const panda_urdf_real x229 = x2*x224 - x22*x228;
+    const panda_urdf_real x230 = x22*x224;
+    const panda_urdf_real x231 = x2*x228;
+    const panda_urdf_real x232 = x223 - 1.0*x225 - 1.0*x226 + 1.9231321691639753e-17*x230 +
+            1.9231321691639753e-17*x231;
+    const panda_urdf_real x233 = x1*x229 - x232*x29;
+    const panda_urdf_real x234 = x141*x229 + x148*x232 - 3.698437340073337e-34*x221 -
+            3.698437340073337e-34*x222 + x227 + 1.0*x230 + 1.0*x231;
+    const panda_urdf_real x235 = x45*x6;
+    const panda_urdf_real x236 = 1.9231321691639753e-17*x235;
+    const panda_urdf_real x237 = x5*x50;
+    const panda_urdf_real x238 = 1.9231321691639753e-17*x237;
+    const panda_urdf_real x239 = x236 + x238;
+    const panda_urdf_real x240 = x45*x5 - x52;
+    const panda_urdf_real x241 = x10*x240 - x239*x4;
+    const panda_urdf_real x242 = x240*x4;
+    const panda_urdf_real x243 = x10*x239;
+    const panda_urdf_real x244 = 1.9231321691639753e-17*x242 + 1.9231321691639753e-17*x243;
+    const panda_urdf_real x245 = 1.0*x235 + 1.0*x237 + x244;
+    const panda_urdf_real x246 = -x14*x245 + x241*x3;
+    const panda_urdf_real x247 = x14*x241;
+    const panda_urdf_real x248 = x245*x3;
+    const panda_urdf_real x249 = 1.9231321691639753e-17*x247 + 1.9231321691639753e-17*x248;
+    const panda_urdf_real x250 = -x236 - x238 + 1.0*x242 + 1.0*x243 + x249;
+    const panda_urdf_real x251 = x2*x246 - x22*x250;
+    const panda_urdf_real x252 = x22*x246;
+    const panda_urdf_real x253 = x2*x250;
+    const panda_urdf_real x254 = 1.9231321691639753e-17*x252 + 1.9231321691639753e-17*x253;
+    const panda_urdf_real x255 = -3.698437340073337e-34*x235 - 3.698437340073337e-34*x237 + x244 -
+            1.0*x247 - 1.0*x248 + x254;
+    const panda_urdf_real x256 = x1*x251 - x255*x29;
+    const panda_urdf_real x257 = x141*x251 + x148*x255 + 7.112583824332279e-51*x235 +
+            7.112583824332279e-51*x237 - 3.698437340073337e-34*x242 - 3.698437340073337e-34*x243 +
+            x249 + 1.0*x252 + 1.0*x253;
+    const panda_urdf_real x258 = -x48;
+    const panda_urdf_real x259 = x258 + x47;
+    const panda_urdf_real x260 = -x259;
+    const panda_urdf_real x261 = x260*x5 - x6*x98;
+    const panda_urdf_real x262 = x260*x6;
+    const panda_urdf_real x263 = 1.9231321691639753e-17*x262;
+    const panda_urdf_real x264 = x5*x98;
+    const panda_urdf_real x265 = 1.9231321691639753e-17*x264;
+    const panda_urdf_real x266 = x258 + x263 + x265 + x56;
+    const panda_urdf_real x267 = x10*x261 - x266*x4;
+    const panda_urdf_real x268 = x261*x4;
+    const panda_urdf_real x269 = x10*x266;
+    const panda_urdf_real x270 = x113 + 1.0*x262 + 1.0*x264 + 1.9231321691639753e-17*x268 +
+            1.9231321691639753e-17*x269;
+    const panda_urdf_real x271 = -x14*x270 + x267*x3;
+    const panda_urdf_real x272 = -x72;
+    const panda_urdf_real x273 = x14*x267;
+    const panda_urdf_real x274 = x270*x3;
+    const panda_urdf_real x275 = 1.9231321691639753e-17*x273 + 1.9231321691639753e-17*x274;
+    const panda_urdf_real x276 = -x263 - x265 + 1.0*x268 + 1.0*x269 + x272 + x275 + x71;
+    const panda_urdf_real x277 = x2*x271 - x22*x276;
+    const panda_urdf_real x278 = 1.9231321691639753e-17*x10*x266 - x125 +
+            1.9231321691639753e-17*x2*x276 + 1.9231321691639753e-17*x22*x271 +
+            1.9231321691639753e-17*x261*x4 - 3.698437340073337e-34*x262 - 3.698437340073337e-34*x264
+            - 1.0*x273 - 1.0*x274;
+    const panda_urdf_real x279 = x1*x277 - x278*x29;
+    const panda_urdf_real x280 = x22*x271;
+    const panda_urdf_real x281 = x2*x276;
+    const panda_urdf_real x282 = x134 + x141*x277 + x148*x278 + 7.112583824332279e-51*x262 +
+            7.112583824332279e-51*x264 - 3.698437340073337e-34*x268 - 3.698437340073337e-34*x269 +
+            x275 + 1.0*x280 + 1.0*x281;
+    const panda_urdf_real x283 = -x135;
+    const panda_urdf_real x284 = x1*x126 - x132;
+    const panda_urdf_real x285 = 1.9231321691639753e-17*x124 + x126*x141;
+    const panda_urdf_real x286 = x121*x2 - x130;
+    const panda_urdf_real x287 = x121*x22;
+    const panda_urdf_real x288 = 1.9231321691639753e-17*x116 + 1.9231321691639753e-17*x287;
+    const panda_urdf_real x289 = x1*x286 - x288*x29;
+    const panda_urdf_real x290 = 1.0*x116 + x141*x286 + x148*x288 + 1.0*x287;
+    const panda_urdf_real x291 = -x114;
+    const panda_urdf_real x292 = -x117 + x291*x3;
+    const panda_urdf_real x293 = x14*x291;
+    const panda_urdf_real x294 = 1.9231321691639753e-17*x108 + 1.9231321691639753e-17*x293;
+    const panda_urdf_real x295 = x2*x292 - x22*x294;
+    const panda_urdf_real x296 = x22*x292;
+    const panda_urdf_real x297 = x2*x294;
+    const panda_urdf_real x298 = 1.9231321691639753e-17*x296 + 1.9231321691639753e-17*x297;
+    const panda_urdf_real x299 = -1.0*x108 - 1.0*x293 + x298;
+    const panda_urdf_real x300 = x1*x295 - x29*x299;
+    const panda_urdf_real x301 = x141*x295 + x148*x299 + x294 + 1.0*x296 + 1.0*x297;
+    const panda_urdf_real x302 = x10*x105 - x109;
+    const panda_urdf_real x303 = x10*x100;
+    const panda_urdf_real x304 = x105*x4;
+    const panda_urdf_real x305 = 1.9231321691639753e-17*x303 + 1.9231321691639753e-17*x304;
+    const panda_urdf_real x306 = -x14*x305 + x3*x302;
+    const panda_urdf_real x307 = x14*x302;
+    const panda_urdf_real x308 = x3*x305;
+    const panda_urdf_real x309 = 1.9231321691639753e-17*x307 + 1.9231321691639753e-17*x308;
+    const panda_urdf_real x310 = 1.0*x303 + 1.0*x304 + x309;
+    const panda_urdf_real x311 = x2*x306 - x22*x310;
+    const panda_urdf_real x312 = x22*x306;
+    const panda_urdf_real x313 = x2*x310;
+    const panda_urdf_real x314 = x305 - 1.0*x307 - 1.0*x308 + 1.9231321691639753e-17*x312 +
+            1.9231321691639753e-17*x313;
+    const panda_urdf_real x315 = x1*x311 - x29*x314;
+    const panda_urdf_real x316 = x141*x311 + x148*x314 - 3.698437340073337e-34*x303 -
+            3.698437340073337e-34*x304 + x309 + 1.0*x312 + 1.0*x313;
+    const panda_urdf_real x317 = -x99;
+    const panda_urdf_real x318 = -x101 + x317*x5;
+    const panda_urdf_real x319 = 1.9231321691639753e-17*x97;
+    const panda_urdf_real x320 = x317*x6;
+    const panda_urdf_real x321 = 1.9231321691639753e-17*x320;
+    const panda_urdf_real x322 = x319 + x321;
+    const panda_urdf_real x323 = x10*x318 - x322*x4;
+    const panda_urdf_real x324 = x318*x4;
+    const panda_urdf_real x325 = x10*x322;
+    const panda_urdf_real x326 = 1.9231321691639753e-17*x324 + 1.9231321691639753e-17*x325;
+    const panda_urdf_real x327 = 1.0*x320 + x326 + 1.0*x97;
+    const panda_urdf_real x328 = -x14*x327 + x3*x323;
+    const panda_urdf_real x329 = x14*x323;
+    const panda_urdf_real x330 = x3*x327;
+    const panda_urdf_real x331 = 1.9231321691639753e-17*x329 + 1.9231321691639753e-17*x330;
+    const panda_urdf_real x332 = -x319 - x321 + 1.0*x324 + 1.0*x325 + x331;
+    const panda_urdf_real x333 = x2*x328 - x22*x332;
+    const panda_urdf_real x334 = x22*x328;
+    const panda_urdf_real x335 = x2*x332;
+    const panda_urdf_real x336 = 1.9231321691639753e-17*x334 + 1.9231321691639753e-17*x335;
+    const panda_urdf_real x337 = -3.698437340073337e-34*x320 + x326 - 1.0*x329 - 1.0*x330 + x336 -
+            3.698437340073337e-34*x97;
+    const panda_urdf_real x338 = x1*x333 - x29*x337;
+    const panda_urdf_real x339 = x141*x333 + x148*x337 + 7.112583824332279e-51*x320 -
+            3.698437340073337e-34*x324 - 3.698437340073337e-34*x325 + x331 + 1.0*x334 + 1.0*x335 +
+            7.112583824332279e-51*x97;
+    const panda_urdf_real x340 = -x49;
+    const panda_urdf_real x341 = -x42 + x44;
+    const panda_urdf_real x342 = x340*x5 - x341*x6;
+    const panda_urdf_real x343 = x341*x5;
+    const panda_urdf_real x344 = 1.9231321691639753e-17*x343;
+    const panda_urdf_real x345 = x340*x6;
+    const panda_urdf_real x346 = 1.9231321691639753e-17*x345;
+    const panda_urdf_real x347 = x259 + x344 + x346;
+    const panda_urdf_real x348 = x10*x342 - x347*x4;
+    const panda_urdf_real x349 = x342*x4;
+    const panda_urdf_real x350 = x10*x347;
+    const panda_urdf_real x351 = 1.9231321691639753e-17*x349 + 1.9231321691639753e-17*x350;
+    const panda_urdf_real x352 = 1.0*x343 + 1.0*x345 + x351 - x61 + x62;
+    const panda_urdf_real x353 = -x14*x352 + x3*x348;
+    const panda_urdf_real x354 = x14*x348;
+    const panda_urdf_real x355 = x3*x352;
+    const panda_urdf_real x356 = 1.9231321691639753e-17*x354 + 1.9231321691639753e-17*x355;
+    const panda_urdf_real x357 = x272 - x344 - x346 + 1.0*x349 + 1.0*x350 + x356 + x70;
+    const panda_urdf_real x358 = x2*x353 - x22*x357;
+    const panda_urdf_real x359 = x22*x353;
+    const panda_urdf_real x360 = x2*x357;
+    const panda_urdf_real x361 = 1.9231321691639753e-17*x359 + 1.9231321691639753e-17*x360;
+    const panda_urdf_real x362 = -3.698437340073337e-34*x343 - 3.698437340073337e-34*x345 + x351 -
+            1.0*x354 - 1.0*x355 + x361 + x81;
+    const panda_urdf_real x363 = x1*x358 - x29*x362;
+    const panda_urdf_real x364 = x141*x358 + x148*x362 + 7.112583824332279e-51*x343 +
+            7.112583824332279e-51*x345 - 3.698437340073337e-34*x349 - 3.698437340073337e-34*x350 +
+            x356 + 1.0*x359 + 1.0*x360 - x86 + x87;
+    pos[0] = x35 - x36*x39;
+    pos[1] = x0*x39 + x40;
+    pos[2] = -7.112583824332279e-51*x16 - 7.112583824332279e-51*x17 + 3.698437340073337e-34*x23 +
+            3.698437340073337e-34*x24 + x32 - 1.0*x37 - 1.0*x38 - 2.877943514777615e-68*x5 +
+            1.203702610743489e-68*x6 + 0.333;
+    pos[3] = -x36*x92 + x85;
+    pos[4] = x0*x92 + x93;
+    pos[5] = 1.3678438758448739e-67*x52 + 1.3678438758448739e-67*x54 - 7.112583824332279e-51*x63 -
+            7.112583824332279e-51*x65 + 3.698437340073337e-34*x73 + 3.698437340073337e-34*x74 +
+            1.9231321691639753e-17*x88 + 1.9231321691639753e-17*x89 - 1.0*x90 - 1.0*x91 + x94 - x95
+            + 0.333;
+    pos[6] = x129 - x135*x36;
+    pos[7] = x0*x135 + x136;
+    pos[8] = 1.3678438758448739e-67*x101 + 1.3678438758448739e-67*x103 - 7.112583824332279e-51*x109
+            - 7.112583824332279e-51*x111 + 3.698437340073337e-34*x117 + 3.698437340073337e-34*x119 +
+            1.9231321691639753e-17*x130 + 1.9231321691639753e-17*x131 - 1.0*x132 - 1.0*x133 + x137 +
+            0.333;
+    jac[0] = x0*x138 - x40;
+    jac[1] = x0*x140 - x142*x36;
+    jac[2] = x0*x147 - x149*x36;
+    jac[3] = x0*x159 - x160*x36;
+    jac[4] = x0*x174 - x175*x36;
+    jac[5] = x0*x195 - x196*x36;
+    jac[6] = 0.0;
+    jac[7] = x138*x36 + x35;
+    jac[8] = x0*x142 + x140*x36;
+    jac[9] = x0*x149 + x147*x36;
+    jac[10] = x0*x160 + x159*x36;
+    jac[11] = x0*x175 + x174*x36;
+    jac[12] = x0*x196 + x195*x36;
+    jac[13] = 0.0;
+    jac[14] = 0.0;
+    jac[15] = -x139*x197 - 1.0*x28;
+    jac[16] = 1.9231321691639753e-17*x143*x22 - x144*x197 - x146*x198 +
+            1.9231321691639753e-17*x2*x20;
+    jac[17] = 3.698437340073337e-34*x13 + 3.698437340073337e-34*x152 - x154*x197 + x157 - x158*x198;
+    jac[18] = 3.698437340073337e-34*x14*x161 - 7.112583824332279e-51*x162 -
+            7.112583824332279e-51*x163 + 3.698437340073337e-34*x164*x3 +
+            1.9231321691639753e-17*x165*x22 + 1.9231321691639753e-17*x169*x2 - x170*x197 -
+            x173*x198;
+    jac[19] = -7.112583824332279e-51*x181 - 7.112583824332279e-51*x182 + 3.698437340073337e-34*x186
+            + 3.698437340073337e-34*x187 - x190*x197 + x193 - x194*x198 + 1.203702610743489e-68*x5 +
+            2.877943514777615e-68*x6;
+    jac[20] = 0.0;
+    jac[21] = x0*x199 - x93;
+    jac[22] = x0*x200 - x201*x36;
+    jac[23] = x0*x206 - x207*x36;
+    jac[24] = x0*x217 - x218*x36;
+    jac[25] = x0*x233 - x234*x36;
+    jac[26] = x0*x256 - x257*x36;
+    jac[27] = x0*x279 - x282*x36;
+    jac[28] = x199*x36 + x85;
+    jac[29] = x0*x201 + x200*x36;
+    jac[30] = x0*x207 + x206*x36;
+    jac[31] = x0*x218 + x217*x36;
+    jac[32] = x0*x234 + x233*x36;
+    jac[33] = x0*x257 + x256*x36;
+    jac[34] = x0*x282 + x279*x36;
+    jac[35] = 0.0;
+    jac[36] = -x197*x82 - 1.0*x78;
+    jac[37] = -x197*x203 - x198*x205 + 1.9231321691639753e-17*x2*x68 +
+            1.9231321691639753e-17*x202*x22;
+    jac[38] = -x197*x212 - x198*x216 + 3.698437340073337e-34*x210 + x215 +
+            3.698437340073337e-34*x60;
+    jac[39] = 3.698437340073337e-34*x14*x220 - x197*x229 - x198*x232 +
+            1.9231321691639753e-17*x2*x228 + 1.9231321691639753e-17*x22*x224 -
+            7.112583824332279e-51*x221 - 7.112583824332279e-51*x222 + 3.698437340073337e-34*x223*x3;
+    jac[40] = -x197*x251 - x198*x255 + 1.3678438758448739e-67*x235 + 1.3678438758448739e-67*x237 -
+            7.112583824332279e-51*x242 - 7.112583824332279e-51*x243 + 3.698437340073337e-34*x247 +
+            3.698437340073337e-34*x248 + x254;
+    jac[41] = x137 - x197*x277 - x198*x278 + 1.3678438758448739e-67*x262 +
+            1.3678438758448739e-67*x264 - 7.112583824332279e-51*x268 - 7.112583824332279e-51*x269 +
+            3.698437340073337e-34*x273 + 3.698437340073337e-34*x274 + 1.9231321691639753e-17*x280 +
+            1.9231321691639753e-17*x281;
+    jac[42] = x0*x283 - x136;
+    jac[43] = x0*x284 - x285*x36;
+    jac[44] = x0*x289 - x290*x36;
+    jac[45] = x0*x300 - x301*x36;
+    jac[46] = x0*x315 - x316*x36;
+    jac[47] = x0*x338 - x339*x36;
+    jac[48] = x0*x363 - x36*x364;
+    jac[49] = x129 + x283*x36;
+    jac[50] = x0*x285 + x284*x36;
+    jac[51] = x0*x290 + x289*x36;
+    jac[52] = x0*x301 + x300*x36;
+    jac[53] = x0*x316 + x315*x36;
+    jac[54] = x0*x339 + x338*x36;
+    jac[55] = x0*x364 + x36*x363;
+    jac[56] = 0.0;
+    jac[57] = -1.0*x124 - x126*x197;
+    jac[58] = 1.9231321691639753e-17*x115*x2 + 1.9231321691639753e-17*x121*x22 - x197*x286 -
+            x198*x288;
+    jac[59] = 3.698437340073337e-34*x108 - x197*x295 - x198*x299 + 3.698437340073337e-34*x293 +
+            x298;
+    jac[60] = 3.698437340073337e-34*x14*x302 - x197*x311 - x198*x314 +
+            1.9231321691639753e-17*x2*x310 + 1.9231321691639753e-17*x22*x306 +
+            3.698437340073337e-34*x3*x305 - 7.112583824332279e-51*x303 - 7.112583824332279e-51*x304;
+    jac[61] = -x197*x333 - x198*x337 + 1.3678438758448739e-67*x320 - 7.112583824332279e-51*x324 -
+            7.112583824332279e-51*x325 + 3.698437340073337e-34*x329 + 3.698437340073337e-34*x330 +
+            x336 + 1.3678438758448739e-67*x97;
+    jac[62] = -x197*x358 - x198*x362 + 1.3678438758448739e-67*x343 + 1.3678438758448739e-67*x345 -
+            7.112583824332279e-51*x349 - 7.112583824332279e-51*x350 + 3.698437340073337e-34*x354 +
+            3.698437340073337e-34*x355 + x361 - x94 + x95;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void panda_urdf_pose_kinematics(panda_urdf_pose_lane *ln, int slot)
 {
-    panda_urdf_position_jacobian_tool(ln->q[slot], ln->pos[slot] + 0, ln->jac[slot] + 0);
-    panda_urdf_position_jacobian_pose_x(ln->q[slot], ln->pos[slot] + 3, ln->jac[slot] + 21);
-    panda_urdf_position_jacobian_pose_y(ln->q[slot], ln->pos[slot] + 6, ln->jac[slot] + 42);
+    panda_urdf_pose_task(ln->q[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */

@@ -77,9 +77,8 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * panda_urdf_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (208 mul, 143 add, 7 neg, 12 trig) +
- * position_jacobian_pose_x (296 mul, 218 add, 11 neg, 14 trig) + position_jacobian_pose_y (288 mul,
- * 216 add, 8 neg, 14 trig); then 79 mul, 92 add, 1 sqrt.
+ * One iteration: panda_urdf_pose_task, all points at once (769 mul, 568 add, 27 neg, 14 trig); then
+ * 79 mul, 92 add, 1 sqrt.
  */
 #define PANDA_URDF_POSE_DIM 9
 

@@ -504,14 +504,76 @@ typedef struct {
 
 static const paper_arm_fp_config paper_arm_extended_config = PAPER_ARM_EXTENDED_CONFIG_DEFAULT;
 
+/* Positions and Jacobians of the points tool, elbow,
+ * stacked (pos[6], jac[6 x 3] row-major), CSE'd together:
+ * 18 mul, 7 add, 8 neg, 6 trig. */
+static void paper_arm_extended_task(
+    const paper_arm_real q[3],
+    const paper_arm_params *p,
+    paper_arm_real pos[6],
+    paper_arm_real jac[18])
+{
+    const paper_arm_real q1 = q[0];
+    const paper_arm_real q2 = q[1];
+    const paper_arm_real q3 = q[2];
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
+    const paper_arm_real x0 = cos(q1);
+    const paper_arm_real x1 = cos(q2);
+    const paper_arm_real x2 = L2*x1;
+    const paper_arm_real x3 = cos(q3);
+    const paper_arm_real x4 = L3*x1;
+    const paper_arm_real x5 = x3*x4;
+    const paper_arm_real x6 = sin(q3);
+    const paper_arm_real x7 = sin(q2);
+    const paper_arm_real x8 = L3*x7;
+    const paper_arm_real x9 = x6*x8;
+    const paper_arm_real x10 = x2 + x5 - x9;
+    const paper_arm_real x11 = x0*x10;
+    const paper_arm_real x12 = sin(q1);
+    const paper_arm_real x13 = x10*x12;
+    const paper_arm_real x14 = L2*x7;
+    const paper_arm_real x15 = x3*x8 + x4*x6;
+    const paper_arm_real x16 = x14 + x15;
+    const paper_arm_real x17 = x0*x2;
+    const paper_arm_real x18 = x12*x2;
+    const paper_arm_real x19 = -x16;
+    const paper_arm_real x20 = -x15;
+    pos[0] = x11;
+    pos[1] = x13;
+    pos[2] = L1 - x16;
+    pos[3] = x17;
+    pos[4] = x18;
+    pos[5] = L1 - x14;
+    jac[0] = -x13;
+    jac[1] = x0*x19;
+    jac[2] = x0*x20;
+    jac[3] = x11;
+    jac[4] = x12*x19;
+    jac[5] = x12*x20;
+    jac[6] = 0.0;
+    jac[7] = -x10;
+    jac[8] = -x5 + x9;
+    jac[9] = -x18;
+    jac[10] = -x0*x14;
+    jac[11] = 0.0;
+    jac[12] = x17;
+    jac[13] = -x12*x14;
+    jac[14] = 0.0;
+    jac[15] = 0.0;
+    jac[16] = -x2;
+    jac[17] = 0.0;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void paper_arm_extended_kinematics(
     paper_arm_extended_lane *ln,
     int slot,
     const paper_arm_params *p)
 {
-    paper_arm_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
-    paper_arm_position_jacobian_elbow(ln->q[slot], p, ln->pos[slot] + 3, ln->jac[slot] + 9);
+    paper_arm_extended_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */

@@ -162,8 +162,8 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
  * Solver 'extended': transposed variant, points tool (rows 0-2, weight 1), elbow (rows 3-5, weight
  * 1).
  * Task dimension 6: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (14 mul, 6 add, 4 neg, 6 trig) + position_jacobian_elbow (6
- * mul, 1 add, 4 neg, 4 trig); then 27 mul, 29 add, 1 sqrt.
+ * One iteration: paper_arm_extended_task, all points at once (18 mul, 7 add, 8 neg, 6 trig); then
+ * 27 mul, 29 add, 1 sqrt.
  */
 #define PAPER_ARM_EXTENDED_DIM 6
 

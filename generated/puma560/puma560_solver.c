@@ -110,12 +110,186 @@ typedef struct {
 
 static const puma560_fp_config puma560_pose_config = PUMA560_POSE_CONFIG_DEFAULT;
 
+/* Positions and Jacobians of the points tool, pose_x, pose_y,
+ * stacked (pos[9], jac[9 x 6] row-major), CSE'd together:
+ * 145 mul, 77 add, 13 neg, 12 trig. */
+static void puma560_pose_task(
+    const puma560_real q[6],
+    const puma560_params *p,
+    puma560_real pos[9],
+    puma560_real jac[54])
+{
+    const puma560_real q1 = q[0];
+    const puma560_real q2 = q[1];
+    const puma560_real q3 = q[2];
+    const puma560_real q4 = q[3];
+    const puma560_real q5 = q[4];
+    const puma560_real q6 = q[5];
+    const puma560_params *const params = (p != NULL) ? p : &puma560_params_default;
+    const puma560_real d1 = params->d1;
+    const puma560_real a2 = params->a2;
+    const puma560_real d3 = params->d3;
+    const puma560_real a3 = params->a3;
+    const puma560_real d4 = params->d4;
+    const puma560_real x0 = sin(q1);
+    const puma560_real x1 = cos(q1);
+    const puma560_real x2 = cos(q2);
+    const puma560_real x3 = a2*x2;
+    const puma560_real x4 = sin(q2);
+    const puma560_real x5 = sin(q3);
+    const puma560_real x6 = a3*x5;
+    const puma560_real x7 = cos(q3);
+    const puma560_real x8 = d4*x7 + x6;
+    const puma560_real x9 = a3*x7;
+    const puma560_real x10 = -d4*x5 + x9;
+    const puma560_real x11 = x10*x2;
+    const puma560_real x12 = x11 + x3 - x4*x8;
+    const puma560_real x13 = d3*x0 + x1*x12;
+    const puma560_real x14 = d3*x1 - x0*x12;
+    const puma560_real x15 = a2*x4;
+    const puma560_real x16 = x10*x4;
+    const puma560_real x17 = x15 + x16 + x2*x8;
+    const puma560_real x18 = cos(q4);
+    const puma560_real x19 = 0.3*sin(q6);
+    const puma560_real x20 = x18*x19;
+    const puma560_real x21 = cos(q5);
+    const puma560_real x22 = sin(q4);
+    const puma560_real x23 = cos(q6);
+    const puma560_real x24 = 0.3*x23;
+    const puma560_real x25 = x22*x24;
+    const puma560_real x26 = x20 + x21*x25;
+    const puma560_real x27 = d3 - x26;
+    const puma560_real x28 = sin(q5);
+    const puma560_real x29 = x24*x28;
+    const puma560_real x30 = d4 + x29;
+    const puma560_real x31 = x19*x22;
+    const puma560_real x32 = -0.3*x18*x21*x23 + x31;
+    const puma560_real x33 = -x32;
+    const puma560_real x34 = x30*x7 + x33*x5 + x6;
+    const puma560_real x35 = -x30*x5 + x33*x7 + x9;
+    const puma560_real x36 = x2*x35;
+    const puma560_real x37 = x3 - x34*x4 + x36;
+    const puma560_real x38 = x0*x27 + x1*x37;
+    const puma560_real x39 = -x0*x37 + x1*x27;
+    const puma560_real x40 = x35*x4;
+    const puma560_real x41 = x15 + x2*x34 + x40;
+    const puma560_real x42 = -x18*x24 + x21*x31;
+    const puma560_real x43 = d3 + x42;
+    const puma560_real x44 = x19*x28;
+    const puma560_real x45 = d4 - x44;
+    const puma560_real x46 = x20*x21 + x25;
+    const puma560_real x47 = -x46;
+    const puma560_real x48 = x47*x5;
+    const puma560_real x49 = x45*x7 + x48 + x6;
+    const puma560_real x50 = x47*x7;
+    const puma560_real x51 = -x45*x5 + x50 + x9;
+    const puma560_real x52 = x2*x51;
+    const puma560_real x53 = x3 - x4*x49 + x52;
+    const puma560_real x54 = x0*x43 + x1*x53;
+    const puma560_real x55 = -x0*x53 + x1*x43;
+    const puma560_real x56 = x4*x51;
+    const puma560_real x57 = x15 + x2*x49 + x56;
+    const puma560_real x58 = -x17;
+    const puma560_real x59 = -x8;
+    const puma560_real x60 = -x16 + x2*x59;
+    const puma560_real x61 = -x41;
+    const puma560_real x62 = -x34;
+    const puma560_real x63 = x2*x62 - x40;
+    const puma560_real x64 = -x26;
+    const puma560_real x65 = x4*x64;
+    const puma560_real x66 = x2*x64*x7 - x5*x65;
+    const puma560_real x67 = x22*x29;
+    const puma560_real x68 = x29*x7;
+    const puma560_real x69 = -x18*x68 - x21*x24*x5;
+    const puma560_real x70 = x29*x5;
+    const puma560_real x71 = -x18*x70 + 0.3*x21*x23*x7;
+    const puma560_real x72 = x2*x69 - x4*x71;
+    const puma560_real x73 = -x44*x7 + x48;
+    const puma560_real x74 = x44*x5 + x50;
+    const puma560_real x75 = x2*x74 - x4*x73;
+    const puma560_real x76 = -x57;
+    const puma560_real x77 = -x49;
+    const puma560_real x78 = x2*x77 - x56;
+    const puma560_real x79 = x4*x42;
+    const puma560_real x80 = x2*x42*x7 - x5*x79;
+    const puma560_real x81 = x28*x31;
+    const puma560_real x82 = x19*x21;
+    const puma560_real x83 = x20*x28;
+    const puma560_real x84 = x5*x82 + x7*x83;
+    const puma560_real x85 = x5*x83 - x7*x82;
+    const puma560_real x86 = x2*x84 - x4*x85;
+    const puma560_real x87 = x32*x5 - x68;
+    const puma560_real x88 = x32*x7 + x70;
+    const puma560_real x89 = x2*x88 - x4*x87;
+    pos[0] = x13;
+    pos[1] = -x14;
+    pos[2] = d1 + x17;
+    pos[3] = x38;
+    pos[4] = -x39;
+    pos[5] = d1 + x41;
+    pos[6] = x54;
+    pos[7] = -x55;
+    pos[8] = d1 + x57;
+    jac[0] = x14;
+    jac[1] = x1*x58;
+    jac[2] = x1*x60;
+    jac[3] = 0.0;
+    jac[4] = 0.0;
+    jac[5] = 0.0;
+    jac[6] = x13;
+    jac[7] = x0*x58;
+    jac[8] = x0*x60;
+    jac[9] = 0.0;
+    jac[10] = 0.0;
+    jac[11] = 0.0;
+    jac[12] = 0.0;
+    jac[13] = x12;
+    jac[14] = x11 + x4*x59;
+    jac[15] = 0.0;
+    jac[16] = 0.0;
+    jac[17] = 0.0;
+    jac[18] = x39;
+    jac[19] = x1*x61;
+    jac[20] = x1*x63;
+    jac[21] = x0*x32 + x1*x66;
+    jac[22] = x0*x67 + x1*x72;
+    jac[23] = x0*x42 + x1*x75;
+    jac[24] = x38;
+    jac[25] = x0*x61;
+    jac[26] = x0*x63;
+    jac[27] = x0*x66 - x1*x32;
+    jac[28] = x0*x72 - x1*x67;
+    jac[29] = x0*x75 - x1*x42;
+    jac[30] = 0.0;
+    jac[31] = x37;
+    jac[32] = x36 + x4*x62;
+    jac[33] = x2*x5*x64 + x65*x7;
+    jac[34] = x2*x71 + x4*x69;
+    jac[35] = x2*x73 + x4*x74;
+    jac[36] = x55;
+    jac[37] = x1*x76;
+    jac[38] = x1*x78;
+    jac[39] = x0*x46 + x1*x80;
+    jac[40] = -x0*x81 + x1*x86;
+    jac[41] = x0*x26 + x1*x89;
+    jac[42] = x54;
+    jac[43] = x0*x76;
+    jac[44] = x0*x78;
+    jac[45] = x0*x80 - x1*x46;
+    jac[46] = x0*x86 + x1*x81;
+    jac[47] = x0*x89 - x1*x26;
+    jac[48] = 0.0;
+    jac[49] = x53;
+    jac[50] = x4*x77 + x52;
+    jac[51] = x2*x42*x5 + x7*x79;
+    jac[52] = x2*x85 + x4*x84;
+    jac[53] = x2*x87 + x4*x88;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void puma560_pose_kinematics(puma560_pose_lane *ln, int slot, const puma560_params *p)
 {
-    puma560_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
-    puma560_position_jacobian_pose_x(ln->q[slot], p, ln->pos[slot] + 3, ln->jac[slot] + 18);
-    puma560_position_jacobian_pose_y(ln->q[slot], p, ln->pos[slot] + 6, ln->jac[slot] + 36);
+    puma560_pose_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */

@@ -77,9 +77,8 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * puma560_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (20 mul, 11 add, 3 neg, 6 trig) + position_jacobian_pose_x
- * (76 mul, 35 add, 7 neg, 12 trig) + position_jacobian_pose_y (72 mul, 35 add, 4 neg, 12 trig);
- * then 69 mul, 80 add, 1 sqrt.
+ * One iteration: puma560_pose_task, all points at once (145 mul, 77 add, 13 neg, 12 trig); then 69
+ * mul, 80 add, 1 sqrt.
  */
 #define PUMA560_POSE_DIM 9
 

@@ -111,15 +111,167 @@ typedef struct {
 
 static const stanford_arm_fp_config stanford_arm_pose_config = STANFORD_ARM_POSE_CONFIG_DEFAULT;
 
+/* Positions and Jacobians of the points tool, pose_x, pose_y,
+ * stacked (pos[9], jac[9 x 6] row-major), CSE'd together:
+ * 138 mul, 64 add, 25 neg, 10 trig. */
+static void stanford_arm_pose_task(
+    const stanford_arm_real q[6],
+    const stanford_arm_params *p,
+    stanford_arm_real pos[9],
+    stanford_arm_real jac[54])
+{
+    const stanford_arm_real q1 = q[0];
+    const stanford_arm_real q2 = q[1];
+    const stanford_arm_real d3 = q[2];
+    const stanford_arm_real q4 = q[3];
+    const stanford_arm_real q5 = q[4];
+    const stanford_arm_real q6 = q[5];
+    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
+    const stanford_arm_real pedestal = params->pedestal;
+    const stanford_arm_real x0 = cos(q1);
+    const stanford_arm_real x1 = cos(q4);
+    const stanford_arm_real x2 = sin(q5);
+    const stanford_arm_real x3 = 0.263*x2;
+    const stanford_arm_real x4 = x1*x3;
+    const stanford_arm_real x5 = 0.1337 - x4;
+    const stanford_arm_real x6 = sin(q1);
+    const stanford_arm_real x7 = sin(q4);
+    const stanford_arm_real x8 = cos(q2);
+    const stanford_arm_real x9 = x3*x8;
+    const stanford_arm_real x10 = sin(q2);
+    const stanford_arm_real x11 = cos(q5);
+    const stanford_arm_real x12 = 0.263*x11;
+    const stanford_arm_real x13 = d3 + x12;
+    const stanford_arm_real x14 = x10*x13 + x7*x9;
+    const stanford_arm_real x15 = -x0*x5 - x14*x6;
+    const stanford_arm_real x16 = x0*x14 - x5*x6;
+    const stanford_arm_real x17 = x10*x3;
+    const stanford_arm_real x18 = x13*x8 - x17*x7;
+    const stanford_arm_real x19 = pedestal + 0.412;
+    const stanford_arm_real x20 = sin(q6);
+    const stanford_arm_real x21 = 0.3*x20;
+    const stanford_arm_real x22 = x21*x7;
+    const stanford_arm_real x23 = cos(q6);
+    const stanford_arm_real x24 = 0.3*x23;
+    const stanford_arm_real x25 = x11*x24;
+    const stanford_arm_real x26 = x25 + x3;
+    const stanford_arm_real x27 = x1*x26;
+    const stanford_arm_real x28 = x22 - x27 + 0.1337;
+    const stanford_arm_real x29 = x2*x24;
+    const stanford_arm_real x30 = x13 - x29;
+    const stanford_arm_real x31 = x1*x21;
+    const stanford_arm_real x32 = x26*x7 + x31;
+    const stanford_arm_real x33 = x10*x30 + x32*x8;
+    const stanford_arm_real x34 = -x0*x28 - x33*x6;
+    const stanford_arm_real x35 = x0*x33 - x28*x6;
+    const stanford_arm_real x36 = x10*x32;
+    const stanford_arm_real x37 = x24*x7;
+    const stanford_arm_real x38 = -x11*x21 + x3;
+    const stanford_arm_real x39 = x1*x38;
+    const stanford_arm_real x40 = x37 - x39 + 0.1337;
+    const stanford_arm_real x41 = x2*x21;
+    const stanford_arm_real x42 = x13 + x41;
+    const stanford_arm_real x43 = x1*x24 + x38*x7;
+    const stanford_arm_real x44 = x10*x42 + x43*x8;
+    const stanford_arm_real x45 = -x0*x40 - x44*x6;
+    const stanford_arm_real x46 = x0*x44 - x40*x6;
+    const stanford_arm_real x47 = x10*x43;
+    const stanford_arm_real x48 = -x10*x6;
+    const stanford_arm_real x49 = x3*x7;
+    const stanford_arm_real x50 = 0.263*x11*x7*x8 - x17;
+    const stanford_arm_real x51 = x0*x10;
+    const stanford_arm_real x52 = x30*x8 - x36;
+    const stanford_arm_real x53 = -x22 + x27;
+    const stanford_arm_real x54 = 0.263*x11 - x29;
+    const stanford_arm_real x55 = x1*x54;
+    const stanford_arm_real x56 = -x26;
+    const stanford_arm_real x57 = x54*x7;
+    const stanford_arm_real x58 = x10*x56 + x57*x8;
+    const stanford_arm_real x59 = x11*x31 + x37;
+    const stanford_arm_real x60 = 0.3*x1*x23 - x11*x22;
+    const stanford_arm_real x61 = x10*x41 + x60*x8;
+    const stanford_arm_real x62 = x42*x8 - x47;
+    const stanford_arm_real x63 = -x37 + x39;
+    const stanford_arm_real x64 = x12 + x41;
+    const stanford_arm_real x65 = x1*x64;
+    const stanford_arm_real x66 = -x38;
+    const stanford_arm_real x67 = x64*x7;
+    const stanford_arm_real x68 = x10*x66 + x67*x8;
+    const stanford_arm_real x69 = 0.3*x1*x11*x23 - x22;
+    const stanford_arm_real x70 = -x25*x7 - x31;
+    const stanford_arm_real x71 = x10*x29 + x70*x8;
+    pos[0] = x15;
+    pos[1] = x16;
+    pos[2] = x18 + x19;
+    pos[3] = x34;
+    pos[4] = x35;
+    pos[5] = x19 + x30*x8 - x36;
+    pos[6] = x45;
+    pos[7] = x46;
+    pos[8] = x19 + x42*x8 - x47;
+    jac[0] = -x16;
+    jac[1] = -x18*x6;
+    jac[2] = x48;
+    jac[3] = -x0*x49 - x4*x6*x8;
+    jac[4] = 0.263*x0*x1*x11 - x50*x6;
+    jac[5] = 0.0;
+    jac[6] = x15;
+    jac[7] = x0*x18;
+    jac[8] = x51;
+    jac[9] = 0.263*x0*x1*x2*x8 - x49*x6;
+    jac[10] = x0*x50 + x1*x12*x6;
+    jac[11] = 0.0;
+    jac[12] = 0.0;
+    jac[13] = -x14;
+    jac[14] = x8;
+    jac[15] = -x10*x4;
+    jac[16] = -x10*x12*x7 - x9;
+    jac[17] = 0.0;
+    jac[18] = -x35;
+    jac[19] = -x52*x6;
+    jac[20] = x48;
+    jac[21] = -x0*x32 - x53*x6*x8;
+    jac[22] = x0*x55 - x58*x6;
+    jac[23] = -x0*x59 - x6*x61;
+    jac[24] = x34;
+    jac[25] = x0*x52;
+    jac[26] = x51;
+    jac[27] = x0*x53*x8 - x32*x6;
+    jac[28] = x0*x58 + x55*x6;
+    jac[29] = x0*x61 - x59*x6;
+    jac[30] = 0.0;
+    jac[31] = -x33;
+    jac[32] = x8;
+    jac[33] = -x10*x53;
+    jac[34] = -x10*x57 + x56*x8;
+    jac[35] = -x10*x60 + 0.3*x2*x20*x8;
+    jac[36] = -x46;
+    jac[37] = -x6*x62;
+    jac[38] = x48;
+    jac[39] = -x0*x43 - x6*x63*x8;
+    jac[40] = x0*x65 - x6*x68;
+    jac[41] = -x0*x69 - x6*x71;
+    jac[42] = x45;
+    jac[43] = x0*x62;
+    jac[44] = x51;
+    jac[45] = x0*x63*x8 - x43*x6;
+    jac[46] = x0*x68 + x6*x65;
+    jac[47] = x0*x71 - x6*x69;
+    jac[48] = 0.0;
+    jac[49] = -x44;
+    jac[50] = x8;
+    jac[51] = -x10*x63;
+    jac[52] = -x10*x67 + x66*x8;
+    jac[53] = -x10*x70 + 0.3*x2*x23*x8;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void stanford_arm_pose_kinematics(
     stanford_arm_pose_lane *ln,
     int slot,
     const stanford_arm_params *p)
 {
-    stanford_arm_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
-    stanford_arm_position_jacobian_pose_x(ln->q[slot], p, ln->pos[slot] + 3, ln->jac[slot] + 18);
-    stanford_arm_position_jacobian_pose_y(ln->q[slot], p, ln->pos[slot] + 6, ln->jac[slot] + 36);
+    stanford_arm_pose_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */

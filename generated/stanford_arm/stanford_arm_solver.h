@@ -77,8 +77,7 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * stanford_arm_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (39 mul, 14 add, 8 neg, 8 trig) + position_jacobian_pose_x
- * (57 mul, 27 add, 9 neg, 10 trig) + position_jacobian_pose_y (57 mul, 26 add, 10 neg, 10 trig);
+ * One iteration: stanford_arm_pose_task, all points at once (138 mul, 64 add, 25 neg, 10 trig);
  * then 69 mul, 80 add, 1 sqrt.
  */
 #define STANFORD_ARM_POSE_DIM 9

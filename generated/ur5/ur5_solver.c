@@ -106,12 +106,210 @@ typedef struct {
 
 static const ur5_fp_config ur5_pose_config = UR5_POSE_CONFIG_DEFAULT;
 
+/* Positions and Jacobians of the points tool, pose_x, pose_y,
+ * stacked (pos[9], jac[9 x 6] row-major), CSE'd together:
+ * 181 mul, 100 add, 19 neg, 12 trig. */
+static void ur5_pose_task(
+    const ur5_real q[6],
+    const ur5_params *p,
+    ur5_real pos[9],
+    ur5_real jac[54])
+{
+    const ur5_real shoulder_pan = q[0];
+    const ur5_real shoulder_lift = q[1];
+    const ur5_real elbow = q[2];
+    const ur5_real wrist_1 = q[3];
+    const ur5_real wrist_2 = q[4];
+    const ur5_real wrist_3 = q[5];
+    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
+    const ur5_real d1 = params->d1;
+    const ur5_real a2 = params->a2;
+    const ur5_real a3 = params->a3;
+    const ur5_real d4 = params->d4;
+    const ur5_real d5 = params->d5;
+    const ur5_real d6 = params->d6;
+    const ur5_real x0 = sin(shoulder_pan);
+    const ur5_real x1 = cos(wrist_2);
+    const ur5_real x2 = d6*x1;
+    const ur5_real x3 = d4 + x2;
+    const ur5_real x4 = cos(shoulder_pan);
+    const ur5_real x5 = cos(shoulder_lift);
+    const ur5_real x6 = a2*x5;
+    const ur5_real x7 = sin(shoulder_lift);
+    const ur5_real x8 = sin(elbow);
+    const ur5_real x9 = a3*x8;
+    const ur5_real x10 = sin(wrist_1);
+    const ur5_real x11 = cos(wrist_1);
+    const ur5_real x12 = sin(wrist_2);
+    const ur5_real x13 = d6*x12;
+    const ur5_real x14 = d5*x10 - x11*x13;
+    const ur5_real x15 = x14*x8;
+    const ur5_real x16 = cos(elbow);
+    const ur5_real x17 = d5*x11 + x10*x13;
+    const ur5_real x18 = -x17;
+    const ur5_real x19 = x15 + x16*x18 + x9;
+    const ur5_real x20 = a3*x16;
+    const ur5_real x21 = x14*x16;
+    const ur5_real x22 = -x18*x8 + x20 + x21;
+    const ur5_real x23 = x22*x5;
+    const ur5_real x24 = -x19*x7 + x23 + x6;
+    const ur5_real x25 = x0*x3 + x24*x4;
+    const ur5_real x26 = -x0*x24 + x3*x4;
+    const ur5_real x27 = a2*x7;
+    const ur5_real x28 = x22*x7;
+    const ur5_real x29 = x19*x5 + x27 + x28;
+    const ur5_real x30 = cos(wrist_3);
+    const ur5_real x31 = 0.3*x30;
+    const ur5_real x32 = x12*x31;
+    const ur5_real x33 = x3 + x32;
+    const ur5_real x34 = 0.3*sin(wrist_3);
+    const ur5_real x35 = d5 - x34;
+    const ur5_real x36 = 0.3*x1*x30 - x13;
+    const ur5_real x37 = x10*x35 + x11*x36;
+    const ur5_real x38 = x37*x8;
+    const ur5_real x39 = -x10*x36 + x11*x35;
+    const ur5_real x40 = -x39;
+    const ur5_real x41 = x16*x40 + x38 + x9;
+    const ur5_real x42 = x16*x37;
+    const ur5_real x43 = x20 - x40*x8 + x42;
+    const ur5_real x44 = x43*x5;
+    const ur5_real x45 = -x41*x7 + x44 + x6;
+    const ur5_real x46 = x0*x33 + x4*x45;
+    const ur5_real x47 = -x0*x45 + x33*x4;
+    const ur5_real x48 = x43*x7;
+    const ur5_real x49 = x27 + x41*x5 + x48;
+    const ur5_real x50 = x12*x34;
+    const ur5_real x51 = -x50;
+    const ur5_real x52 = x3 + x51;
+    const ur5_real x53 = d5 - x31;
+    const ur5_real x54 = x1*x34;
+    const ur5_real x55 = -x13 - x54;
+    const ur5_real x56 = x10*x53 + x11*x55;
+    const ur5_real x57 = x56*x8;
+    const ur5_real x58 = -x10*x55 + x11*x53;
+    const ur5_real x59 = -x58;
+    const ur5_real x60 = x16*x59 + x57 + x9;
+    const ur5_real x61 = x16*x56;
+    const ur5_real x62 = x20 - x59*x8 + x61;
+    const ur5_real x63 = x5*x62;
+    const ur5_real x64 = x6 - x60*x7 + x63;
+    const ur5_real x65 = x0*x52 + x4*x64;
+    const ur5_real x66 = -x0*x64 + x4*x52;
+    const ur5_real x67 = x62*x7;
+    const ur5_real x68 = x27 + x5*x60 + x67;
+    const ur5_real x69 = -x29;
+    const ur5_real x70 = -x19;
+    const ur5_real x71 = -x28 + x5*x70;
+    const ur5_real x72 = -x15 + x16*x17;
+    const ur5_real x73 = x17*x8 + x21;
+    const ur5_real x74 = x5*x72 - x7*x73;
+    const ur5_real x75 = x10*x2;
+    const ur5_real x76 = x11*x2;
+    const ur5_real x77 = -x16*x76 + x75*x8;
+    const ur5_real x78 = -x16*x75 - x76*x8;
+    const ur5_real x79 = x5*x77 - x7*x78;
+    const ur5_real x80 = -x49;
+    const ur5_real x81 = -x41;
+    const ur5_real x82 = -x48 + x5*x81;
+    const ur5_real x83 = x16*x39 - x38;
+    const ur5_real x84 = x39*x8 + x42;
+    const ur5_real x85 = x5*x83 - x7*x84;
+    const ur5_real x86 = -x2 - x32;
+    const ur5_real x87 = x8*x86;
+    const ur5_real x88 = -x10*x87 + x11*x16*x86;
+    const ur5_real x89 = x10*x16*x86 + x11*x87;
+    const ur5_real x90 = x5*x88 - x7*x89;
+    const ur5_real x91 = -x10*x31 - x11*x54;
+    const ur5_real x92 = -x10*x54 + 0.3*x11*x30;
+    const ur5_real x93 = x16*x92 + x8*x91;
+    const ur5_real x94 = x16*x91 - x8*x92;
+    const ur5_real x95 = x5*x94 - x7*x93;
+    const ur5_real x96 = -x68;
+    const ur5_real x97 = -x60;
+    const ur5_real x98 = x5*x97 - x67;
+    const ur5_real x99 = x16*x58 - x57;
+    const ur5_real x100 = x58*x8 + x61;
+    const ur5_real x101 = -x100*x7 + x5*x99;
+    const ur5_real x102 = -x2 - x51;
+    const ur5_real x103 = x102*x8;
+    const ur5_real x104 = -x10*x103 + x102*x11*x16;
+    const ur5_real x105 = x10*x102*x16 + x103*x11;
+    const ur5_real x106 = x104*x5 - x105*x7;
+    const ur5_real x107 = x1*x31;
+    const ur5_real x108 = x10*x34 - x107*x11;
+    const ur5_real x109 = -x10*x107 - x11*x34;
+    const ur5_real x110 = x108*x8 + x109*x16;
+    const ur5_real x111 = x108*x16 - x109*x8;
+    const ur5_real x112 = -x110*x7 + x111*x5;
+    pos[0] = x25;
+    pos[1] = -x26;
+    pos[2] = d1 + x29;
+    pos[3] = x46;
+    pos[4] = -x47;
+    pos[5] = d1 + x49;
+    pos[6] = x65;
+    pos[7] = -x66;
+    pos[8] = d1 + x68;
+    jac[0] = x26;
+    jac[1] = x4*x69;
+    jac[2] = x4*x71;
+    jac[3] = x4*x74;
+    jac[4] = -x0*x13 + x4*x79;
+    jac[5] = 0.0;
+    jac[6] = x25;
+    jac[7] = x0*x69;
+    jac[8] = x0*x71;
+    jac[9] = x0*x74;
+    jac[10] = x0*x79 + x13*x4;
+    jac[11] = 0.0;
+    jac[12] = 0.0;
+    jac[13] = x24;
+    jac[14] = x23 + x7*x70;
+    jac[15] = x5*x73 + x7*x72;
+    jac[16] = x5*x78 + x7*x77;
+    jac[17] = 0.0;
+    jac[18] = x47;
+    jac[19] = x4*x80;
+    jac[20] = x4*x82;
+    jac[21] = x4*x85;
+    jac[22] = x0*x36 + x4*x90;
+    jac[23] = -x0*x50 + x4*x95;
+    jac[24] = x46;
+    jac[25] = x0*x80;
+    jac[26] = x0*x82;
+    jac[27] = x0*x85;
+    jac[28] = x0*x90 - x36*x4;
+    jac[29] = x0*x95 + x4*x50;
+    jac[30] = 0.0;
+    jac[31] = x45;
+    jac[32] = x44 + x7*x81;
+    jac[33] = x5*x84 + x7*x83;
+    jac[34] = x5*x89 + x7*x88;
+    jac[35] = x5*x93 + x7*x94;
+    jac[36] = x66;
+    jac[37] = x4*x96;
+    jac[38] = x4*x98;
+    jac[39] = x101*x4;
+    jac[40] = x0*x55 + x106*x4;
+    jac[41] = -x0*x32 + x112*x4;
+    jac[42] = x65;
+    jac[43] = x0*x96;
+    jac[44] = x0*x98;
+    jac[45] = x0*x101;
+    jac[46] = x0*x106 - x4*x55;
+    jac[47] = x0*x112 + x32*x4;
+    jac[48] = 0.0;
+    jac[49] = x64;
+    jac[50] = x63 + x7*x97;
+    jac[51] = x100*x5 + x7*x99;
+    jac[52] = x104*x7 + x105*x5;
+    jac[53] = x110*x5 + x111*x7;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void ur5_pose_kinematics(ur5_pose_lane *ln, int slot, const ur5_params *p)
 {
-    ur5_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
-    ur5_position_jacobian_pose_x(ln->q[slot], p, ln->pos[slot] + 3, ln->jac[slot] + 18);
-    ur5_position_jacobian_pose_y(ln->q[slot], p, ln->pos[slot] + 6, ln->jac[slot] + 36);
+    ur5_pose_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -983,11 +1181,122 @@ typedef struct {
 
 static const ur5_fp_config ur5_arm_config = UR5_ARM_CONFIG_DEFAULT;
 
+/* Positions and Jacobians of the points tool, wrist,
+ * stacked (pos[6], jac[6 x 6] row-major), CSE'd together:
+ * 62 mul, 32 add, 8 neg, 10 trig. */
+static void ur5_arm_task(
+    const ur5_real q[6],
+    const ur5_params *p,
+    ur5_real pos[6],
+    ur5_real jac[36])
+{
+    const ur5_real shoulder_pan = q[0];
+    const ur5_real shoulder_lift = q[1];
+    const ur5_real elbow = q[2];
+    const ur5_real wrist_1 = q[3];
+    const ur5_real wrist_2 = q[4];
+    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
+    const ur5_real d1 = params->d1;
+    const ur5_real a2 = params->a2;
+    const ur5_real a3 = params->a3;
+    const ur5_real d4 = params->d4;
+    const ur5_real d5 = params->d5;
+    const ur5_real d6 = params->d6;
+    const ur5_real x0 = sin(shoulder_pan);
+    const ur5_real x1 = d6*cos(wrist_2);
+    const ur5_real x2 = d4 + x1;
+    const ur5_real x3 = cos(shoulder_pan);
+    const ur5_real x4 = cos(shoulder_lift);
+    const ur5_real x5 = a2*x4;
+    const ur5_real x6 = sin(shoulder_lift);
+    const ur5_real x7 = sin(elbow);
+    const ur5_real x8 = a3*x7;
+    const ur5_real x9 = sin(wrist_1);
+    const ur5_real x10 = cos(wrist_1);
+    const ur5_real x11 = d6*sin(wrist_2);
+    const ur5_real x12 = d5*x9 - x10*x11;
+    const ur5_real x13 = x12*x7;
+    const ur5_real x14 = cos(elbow);
+    const ur5_real x15 = d5*x10 + x11*x9;
+    const ur5_real x16 = -x15;
+    const ur5_real x17 = x13 + x14*x16 + x8;
+    const ur5_real x18 = a3*x14;
+    const ur5_real x19 = x12*x14;
+    const ur5_real x20 = -x16*x7 + x18 + x19;
+    const ur5_real x21 = x20*x4;
+    const ur5_real x22 = -x17*x6 + x21 + x5;
+    const ur5_real x23 = x0*x2 + x22*x3;
+    const ur5_real x24 = -x0*x22 + x2*x3;
+    const ur5_real x25 = a2*x6;
+    const ur5_real x26 = x20*x6;
+    const ur5_real x27 = x17*x4 + x25 + x26;
+    const ur5_real x28 = x6*x8;
+    const ur5_real x29 = x18*x4 - x28 + x5;
+    const ur5_real x30 = x29*x3;
+    const ur5_real x31 = x0*x29;
+    const ur5_real x32 = x18*x6 + x4*x8;
+    const ur5_real x33 = x25 + x32;
+    const ur5_real x34 = -x27;
+    const ur5_real x35 = -x17;
+    const ur5_real x36 = -x26 + x35*x4;
+    const ur5_real x37 = -x13 + x14*x15;
+    const ur5_real x38 = x15*x7 + x19;
+    const ur5_real x39 = x37*x4 - x38*x6;
+    const ur5_real x40 = x1*x9;
+    const ur5_real x41 = x1*x10;
+    const ur5_real x42 = -x14*x41 + x40*x7;
+    const ur5_real x43 = -x14*x40 - x41*x7;
+    const ur5_real x44 = x4*x42 - x43*x6;
+    const ur5_real x45 = -x33;
+    const ur5_real x46 = -x32;
+    pos[0] = x23;
+    pos[1] = -x24;
+    pos[2] = d1 + x27;
+    pos[3] = x30;
+    pos[4] = x31;
+    pos[5] = d1 + x33;
+    jac[0] = x24;
+    jac[1] = x3*x34;
+    jac[2] = x3*x36;
+    jac[3] = x3*x39;
+    jac[4] = -x0*x11 + x3*x44;
+    jac[5] = 0.0;
+    jac[6] = x23;
+    jac[7] = x0*x34;
+    jac[8] = x0*x36;
+    jac[9] = x0*x39;
+    jac[10] = x0*x44 + x11*x3;
+    jac[11] = 0.0;
+    jac[12] = 0.0;
+    jac[13] = x22;
+    jac[14] = x21 + x35*x6;
+    jac[15] = x37*x6 + x38*x4;
+    jac[16] = x4*x43 + x42*x6;
+    jac[17] = 0.0;
+    jac[18] = -x31;
+    jac[19] = x3*x45;
+    jac[20] = x3*x46;
+    jac[21] = 0.0;
+    jac[22] = 0.0;
+    jac[23] = 0.0;
+    jac[24] = x30;
+    jac[25] = x0*x45;
+    jac[26] = x0*x46;
+    jac[27] = 0.0;
+    jac[28] = 0.0;
+    jac[29] = 0.0;
+    jac[30] = 0.0;
+    jac[31] = x29;
+    jac[32] = a3*x14*x4 - x28;
+    jac[33] = 0.0;
+    jac[34] = 0.0;
+    jac[35] = 0.0;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void ur5_arm_kinematics(ur5_arm_lane *ln, int slot, const ur5_params *p)
 {
-    ur5_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
-    ur5_position_jacobian_wrist(ln->q[slot], p, ln->pos[slot] + 3, ln->jac[slot] + 18);
+    ur5_arm_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */

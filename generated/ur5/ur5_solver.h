@@ -77,9 +77,8 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * ur5_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (50 mul, 26 add, 5 neg, 10 trig) + position_jacobian_pose_x
- * (75 mul, 37 add, 6 neg, 12 trig) + position_jacobian_pose_y (73 mul, 37 add, 7 neg, 12 trig);
- * then 69 mul, 80 add, 1 sqrt.
+ * One iteration: ur5_pose_task, all points at once (181 mul, 100 add, 19 neg, 12 trig); then 69
+ * mul, 80 add, 1 sqrt.
  */
 #define UR5_POSE_DIM 9
 
@@ -256,8 +255,8 @@ ur5_fp_status ur5_tool_track_batch_report(
 /*
  * Solver 'arm': transposed variant, points tool (rows 0-2, weight 1), wrist (rows 3-5, weight 0.5).
  * Task dimension 6: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (50 mul, 26 add, 5 neg, 10 trig) + position_jacobian_wrist
- * (16 mul, 6 add, 3 neg, 6 trig); then 69 mul, 53 add, 1 sqrt.
+ * One iteration: ur5_arm_task, all points at once (62 mul, 32 add, 8 neg, 10 trig); then 69 mul, 53
+ * add, 1 sqrt.
  */
 #define UR5_ARM_DIM 6
 

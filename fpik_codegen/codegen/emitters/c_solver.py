@@ -24,6 +24,7 @@ from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, header_file, operation_count
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
+from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
 from fpik_codegen.codegen.gain_bound import solver_bounds
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.render import RenderedFile, render
@@ -119,6 +120,31 @@ def comment_lines(texts: tuple[str, ...]) -> list[str]:
     return lines
 
 
+def wrap_expression(lhs: str, rhs: str) -> list[str]:
+    """``lhs rhs;`` broken at spaces (always between tokens) to fit a function body."""
+    words = f"{lhs} {rhs};".split(" ")
+    return wrap_words(words, "", "        ", " ", "", BODY)
+
+
+def task_function(context: ArmContext, solver: SolverSpec) -> CseFunction:
+    """The stacked positions (dim,) and Jacobian (dim, n) of a solver's points as one function,
+    CSE'd over all its entries (the generated per-point functions each recompute sin/cos)."""
+    n = context.n
+    positions, jacobians = dict(context.model.positions), dict(context.model.jacobians)
+    pos = tuple(positions[p][i] for p in solver.points for i in range(3))
+    jac = tuple(jacobians[p][i, j] for p in solver.points for i in range(3) for j in range(n))
+    dim = 3 * len(solver.points)
+    temporaries, outputs = cse_outputs(
+        (
+            Output("pos", (dim,), pos, "stacked positions [m]"),
+            Output("jac", (dim, n), jac, "stacked position Jacobians"),
+        )
+    )
+    return select(
+        f"{solver.name}_task", "The task's kinematics.", temporaries, outputs, context.model, None
+    )
+
+
 class SolverWriter:
     """Builds the C of one solver (header blocks and source functions)."""
 
@@ -147,6 +173,11 @@ class SolverWriter:
         self.config = f"{self.arm}_fp_config"
         self.report = f"{self.arm}_fp_report"
         self.lane = f"{self.prefix}_lane"
+        #: several points (transposed): one CSE'd function for the whole task, so the points
+        #: share their sin/cos and products instead of one generated call per point
+        self.task = (
+            task_function(context, solver) if len(solver.points) > 1 and not self.plain else None
+        )
 
     # -- helpers ------------------------------------------------------------------------------
     def lit(self, value: float) -> str:
@@ -175,6 +206,8 @@ class SolverWriter:
         costs = {f.name: operation_count(f) for f in self.context.functions}
         kind = "position" if self.plain else "position_jacobian"
         calls = " + ".join(f"{kind}_{p} ({costs[f'{kind}_{p}']})" for p in self.solver.points)
+        if self.task is not None:
+            calls = f"{self.prefix}_task, all points at once ({operation_count(self.task)})"
         n, dim = self.n, self.dim
         weighted = sum(1 for i in range(len(self.solver.points)) if self.weight(i))
         mul, add = dim + n, (dim - 1) + dim + n
@@ -402,7 +435,8 @@ class SolverWriter:
         return lines
 
     def functions(self) -> list[CFunctionText]:
-        out = [self.kinematics(), self.residual(), self.direction()]
+        out = [] if self.task is None else [self.task_text()]
+        out += [self.kinematics(), self.residual(), self.direction()]
         if self.limits:
             out += [self.clamp(), self.limited()]
         out += [self.advance(), self.begin(), self.start_step(), self.finish(), self.run()]
@@ -412,10 +446,50 @@ class SolverWriter:
         out += [self.track_report(), self.track()]
         return out
 
+    def task_text(self) -> CFunctionText:
+        """The task's positions and Jacobian in one function, printed from the CSE'd model."""
+        assert self.task is not None
+        f, real, names = self.task, self.real, self.names
+        spec = self.context.spec
+        body = [f"const {real} {spec.joints[i].identifier} = q[{i}];" for i in f.joints_used]
+        unused = []
+        if spec.parameters:
+            if f.parameters_used:
+                body.append(
+                    f"const {names.params} *const params = (p != NULL) ? p : &{names.default};"
+                )
+                body += [f"const {real} {name} = params->{name};" for name in f.parameters_used]
+            else:
+                unused.append("(void)p;")
+        for symbol, expr in f.temporaries:
+            body += wrap_expression(f"const {real} {symbol.name} =", self.printer.doprint(expr))
+        body += unused
+        for out in f.outputs:
+            for index, expr in enumerate(out.entries):
+                body += wrap_expression(f"{out.name}[{index}] =", self.printer.doprint(expr))
+        args = [
+            f"const {real} q[{self.n}]",
+            *([f"const {names.params} *p"] if spec.parameters else []),
+        ]
+        args += [f"{real} pos[{self.dim}]", f"{real} jac[{self.dim * self.n}]"]
+        return CFunctionText(
+            (
+                f"/* Positions and Jacobians of the points {', '.join(self.solver.points)},",
+                f" * stacked (pos[{self.dim}], jac[{self.dim} x {self.n}] row-major), CSE'd"
+                " together:",
+                f" * {operation_count(f)}. */",
+            ),
+            tuple(signature(f"static void {self.prefix}_task", args)),
+            tuple(body),
+        )
+
     def kinematics(self) -> CFunctionText:
         kind = "position" if self.plain else "position_jacobian"
         body = []
-        for i, point in enumerate(self.solver.points):
+        if self.task is not None:
+            outs = ["ln->pos[slot]", "ln->jac[slot]"]
+            body += signature(f"{self.prefix}_task", ["ln->q[slot]" + self.PA, *outs], ";")
+        for i, point in enumerate(self.solver.points if self.task is None else ()):
             call = f"{self.arm}_{kind}_{point}"
             outs = [f"ln->pos[slot] + {3 * i}"]
             if not self.plain:
