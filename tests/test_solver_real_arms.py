@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import pytest
 from support.paths import EXAMPLES_DIR, GENERATED
-from support.tools import problem
+from support.tools import require
 
 import fpik_codegen
 from fpik_codegen.codegen.cli import main
@@ -505,9 +505,7 @@ def test_solver_c_fits_100_columns_and_has_no_assignment_in_expressions() -> Non
 
 @pytest.mark.parametrize("source", SOLVER_SOURCES, ids=lambda p: p.parent.name)
 def test_cppcheck_finds_nothing_in_the_solver_c(source: Path) -> None:
-    reason = problem("cppcheck")
-    if reason is not None:
-        pytest.skip(reason)
+    require("cppcheck")
     kinematics = source.with_name(source.name.replace("_solver.c", "_kinematics.c"))
     result = subprocess.run(
         ["cppcheck", "--enable=warning,style,performance,portability", "--error-exitcode=1",
@@ -519,9 +517,7 @@ def test_cppcheck_finds_nothing_in_the_solver_c(source: Path) -> None:
 
 @pytest.mark.parametrize("source", SOLVER_SOURCES, ids=lambda p: p.parent.name)
 def test_solver_header_compiles_as_cpp(source: Path, tmp_path: Path) -> None:
-    reason = problem("g++")
-    if reason is not None:
-        pytest.skip(reason)
+    require("g++")
     (tmp_path / "use.cpp").write_text(
         f'#include "{source.with_suffix(".h").name}"\nint main() {{}}\n'
     )
