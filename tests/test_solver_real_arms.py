@@ -527,3 +527,26 @@ def test_solver_header_compiles_as_cpp(source: Path, tmp_path: Path) -> None:
         capture_output=True, text=True, check=False, timeout=120,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr
+
+
+def test_a_pose_frame_may_be_a_urdf_link(tmp_path: Path) -> None:
+    """FRAME as a URDF link name resolves to the same frame as its index, reusing a point at
+    that frame's origin."""
+    urdf = EXAMPLES_DIR / "urdf" / "kuka_iiwa.urdf"
+    (tmp_path / "arm.yaml").write_text(
+        "name: iiwa_link\n"
+        f"urdf: {{file: {urdf}, base: lbr_iiwa_link_0, tip: lbr_iiwa_link_7}}\n"
+        "points:\n  elbow: {frame: lbr_iiwa_link_4}\n"
+        "solvers:\n"
+        "  by_link: {pose: lbr_iiwa_link_4, length: 0.2}\n"
+        "  by_index: {pose: 4, length: 0.2}\n"
+    )
+    assert main([str(tmp_path / "arm.yaml"), "-o", str(tmp_path / "out"), "-q"]) == 0
+    kin = fpik_codegen.load(tmp_path / "out")
+    by_link = fpik_codegen.load_solver(tmp_path / "out", "by_link")
+    assert by_link.points == ("elbow", "by_link_x", "by_link_y")
+    assert by_link.frame == "lbr_iiwa_link_4"
+    q = smooth(kin, seconds=0.02)
+    np.testing.assert_array_equal(
+        stacked(kin, q, by_link.points), stacked(kin, q, ("elbow", "by_index_x", "by_index_y"))
+    )
