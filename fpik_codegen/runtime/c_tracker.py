@@ -354,7 +354,8 @@ class CTracker:
             part = np.empty((len(flat), 3), dtype=self._dtype)
             position(len(flat), flat.ctypes.data, *params, part.ctypes.data)
             out[:, 3 * index : 3 * index + 3] = part
-        return out.astype(np.float64).reshape(q.shape[:-1] + (self.dim,))
+        wide: NDArray[np.float64] = out.astype(np.float64)
+        return wide.reshape(tuple(q.shape[:-1]) + (self.dim,))
 
     def _divergence_limits(self, x: Any, q0: Any, params: list[Any]) -> NDArray[np.float64]:
         """The limits the C tracker used, per trajectory: ratio * max(e_ref, floor), e_ref =
@@ -363,7 +364,8 @@ class CTracker:
         e0 = np.sqrt(np.sum((self._stacked_positions(q0, params) - wide[:, 0]) ** 2, axis=-1))
         jumps = np.sqrt(np.sum(np.diff(wide, axis=1) ** 2, axis=-1))
         e_ref = np.maximum(e0, np.max(jumps, axis=1, initial=0.0))
-        return DIVERGENCE_RATIO * np.maximum(e_ref, DIVERGENCE_FLOOR)
+        limits: NDArray[np.float64] = DIVERGENCE_RATIO * np.maximum(e_ref, DIVERGENCE_FLOOR)
+        return limits
 
     @staticmethod
     def _status(code: int) -> Status:

@@ -20,9 +20,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
-from fpik_codegen.codegen.emitters.c_kinematics import CNames, header_file, operation_count
+from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
 from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
 from fpik_codegen.codegen.gain_bound import solver_bounds
