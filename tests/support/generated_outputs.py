@@ -1,11 +1,9 @@
 """Shared by the C and CasADi tests: float builds of the example arms (generated once per test
-session into a temporary folder), random configurations and the NumPy reference values."""
+session into the session's temporary folder, see conftest.py), random configurations and the NumPy
+reference values."""
 
 from __future__ import annotations
 
-import atexit
-import shutil
-import tempfile
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -17,12 +15,19 @@ from fpik_codegen.codegen.cli import main as fpik_gen
 from support.c_harness import output_sizes
 from support.paths import EXAMPLES_DIR, GENERATED
 
+_SCRATCH: list[Path] = []
 
-@cache
+
+def use_scratch(folder: Path) -> None:
+    """Set the session's scratch folder (conftest passes one from ``tmp_path_factory``, which
+    pytest cleans up like every other temporary folder)."""
+    _SCRATCH[:] = [folder]
+
+
 def _scratch() -> Path:
-    path = Path(tempfile.mkdtemp(prefix="fpik-test-outputs-"))
-    atexit.register(shutil.rmtree, path, ignore_errors=True)
-    return path
+    if not _SCRATCH:
+        raise RuntimeError("support.generated_outputs used outside pytest (no scratch folder)")
+    return _SCRATCH[0]
 
 
 @cache
