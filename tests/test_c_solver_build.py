@@ -4,13 +4,12 @@ float, the strict flags of the kinematics C) and runs clean under AddressSanitiz
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 from support.paths import BACKEND_EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED
+from support.tools import require
 
 from fpik_codegen.codegen.cli import main
 
@@ -38,8 +37,7 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str],
 @pytest.mark.parametrize("compiler", COMPILERS)
 @pytest.mark.parametrize("precision", ["double", "float"])
 def test_solver_compiles_with_strict_warnings(generated, compiler: str, precision: str) -> None:
-    if shutil.which(compiler) is None:
-        pytest.skip(f"{compiler} not installed (apt-get install {compiler})")
+    require(compiler)
     for name in BACKEND_EXAMPLE_NAMES:
         folder = generated[(name, precision)]
         if not (folder / f"{name}_solver.c").exists():
@@ -57,29 +55,3 @@ def test_solver_compiles_with_strict_warnings(generated, compiler: str, precisio
                 check=False,
             )
             assert result.returncode == 0, f"{name} {unit} {defines}:\n{result.stderr}"
-
-
-@pytest.mark.parametrize("compiler", COMPILERS)
-def test_embedded_example_runs_clean_under_sanitizers(tmp_path: Path, compiler: str) -> None:
-    if shutil.which(compiler) is None or shutil.which("make") is None:
-        pytest.skip(f"{compiler} or make not installed")
-    flags = "-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g"
-    result = subprocess.run(
-        [
-            "make",
-            "-s",
-            "-C",
-            str(EXAMPLES_DIR / "embedded"),
-            f"BUILD={tmp_path}",
-            f"FPIK_GEN={sys.executable} -m fpik_codegen",
-            f"HOST_CC={compiler} {flags}",
-            "host",
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert "ERROR: AddressSanitizer" not in result.stderr
-    assert "runtime error" not in result.stderr
-    assert result.stdout.rstrip().endswith("status 1")

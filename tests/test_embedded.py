@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from support.paper_arm_reference import scan_joints
 from support.paths import EXAMPLES_DIR, GENERATED
 from support.tools import require
@@ -86,3 +87,29 @@ def test_float_solver_on_32bit_arm_under_qemu_matches_double_host(tmp_path: Path
         double = fpik_codegen.load_solver(GENERATED / "paper_arm", solver).track(x, q_nominal[0])
         assert np.max(np.abs(q_float - double.q)) < 2e-5
         assert np.max(np.abs(err_float - double.error)) < 2e-6
+
+
+@pytest.mark.parametrize("compiler", ["gcc", "clang"])
+def test_host_build_runs_clean_under_sanitizers(tmp_path: Path, compiler: str) -> None:
+    """The example's host program (both trackers over the scan) under ASan and UBSan."""
+    require("make", f"{compiler}+sanitizers")
+    flags = "-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g"
+    result = subprocess.run(
+        [
+            "make",
+            "-s",
+            "-C",
+            str(EMBEDDED),
+            f"BUILD={tmp_path}",
+            f"FPIK_GEN={sys.executable} -m fpik_codegen",
+            f"HOST_CC={compiler} {flags}",
+            "host",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "ERROR: AddressSanitizer" not in result.stderr
+    assert "runtime error" not in result.stderr
+    assert result.stdout.rstrip().endswith("status 1")
