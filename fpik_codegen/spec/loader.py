@@ -1,27 +1,30 @@
 """Read and validate an arm file (YAML) into an :class:`~fpik_codegen.spec.ArmSpec`.
 
-This is the only module that reads arm files. YAML is read with a safe loader (no tags that build
-Python objects) that also rejects duplicate keys; every numeric field goes through the whitelist
-parser of :mod:`.expr`. Every problem raises :class:`~fpik_codegen.errors.SpecError` with the
-field path, e.g. ``joints[2].alhpa: unknown key (did you mean 'alpha'?)``.
+This is the only module that reads arm files. YAML is read by :mod:`.yaml_reader` (safe tags only,
+duplicate keys refused, size, nesting and alias expansion bounded before anything is built); names
+are checked by :mod:`.names` (full-match shapes, reserved tables); every numeric field goes through
+the whitelist parser of :mod:`.expr`, which also checks its value at the parameters' defaults.
+Every problem raises :class:`~fpik_codegen.errors.SpecError` with the field path, e.g.
+``joints[2].alhpa: unknown key (did you mean 'alpha'?)``, as one line (values from the file are
+quoted with :func:`~fpik_codegen.errors.quote`, bounded and escaped).
 """
 
 from __future__ import annotations
 
 import difflib
-import keyword
 import math
+import os
 import re
-from collections.abc import Mapping, Sequence
+import stat
+from collections.abc import Iterable, Mapping, Sequence
 from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import sympy
-import yaml
 
 from fpik_codegen.catalogue import ARM_SOLVER_NAMES, SOLVER_FUNCTION_PARTS
-from fpik_codegen.errors import SpecError
+from fpik_codegen.errors import SpecError, quote
 from fpik_codegen.spec.arm import (
     TOOL_FRAME,
     ArmSpec,
@@ -32,7 +35,17 @@ from fpik_codegen.spec.arm import (
     Point,
     SolverSpec,
 )
-from fpik_codegen.spec.expr import parse_value
+from fpik_codegen.spec.expr import Scope, parse_value
+from fpik_codegen.spec.names import (
+    ARM_NAME,
+    ARM_NAME_SHAPE,
+    IDENTIFIER,
+    IDENTIFIER_SHAPE,
+    LOWER_IDENTIFIER,
+    LOWER_IDENTIFIER_SHAPE,
+    check_identifier,
+    check_name,
+)
 from fpik_codegen.spec.transforms import (
     IDENTITY,
     Matrix,
@@ -43,39 +56,13 @@ from fpik_codegen.spec.transforms import (
     translation,
     xyz_rpy,
 )
+from fpik_codegen.spec.yaml_reader import MAX_CHARS, read_yaml
 
 if TYPE_CHECKING:
     from fpik_codegen.spec.urdf import UrdfChain
 
 ZERO3 = (sympy.Integer(0), sympy.Integer(0), sympy.Integer(0))
 
-ARM_NAME = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
-IDENTIFIER = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,63}$")
-LOWER_IDENTIFIER = re.compile(r"^[a-z][a-z0-9_]{0,63}$")
-#: Names the generated Python and C code uses itself (CSE temporaries are x0, x1, ...).
-RESERVED_NAMES = frozenset(
-    {"np", "q", "p", "pos", "jac", "out", "T", "J", "count", "i", "j", "k", "params", "shape"}
-    | {"batch", "pi", "math", "self", "real", "size_t", "ptrdiff_t", "wchar_t", "NULL"}
-    | {"NAN", "INFINITY", "HUGE_VAL", "HUGE_VALF", "HUGE_VALL", "errno", "EDOM", "ERANGE"}
-    | {"EILSEQ", "offsetof", "isfinite", "isnan", "isinf", "isnormal", "fpclassify", "signbit"}
-    | {"math_errhandling", "MATH_ERRNO", "MATH_ERREXCEPT", "assert"}
-)
-#: <math.h> functions: a local of that name shadows them (and -Wshadow -Werror rejects it).
-_MATH_FUNCTIONS = (
-    "acos asin atan atan2 cos sin tan acosh asinh atanh cosh sinh tanh exp exp2 expm1 frexp "
-    "ilogb ldexp log log10 log1p log2 logb modf scalbn scalbln cbrt fabs hypot pow sqrt erf "
-    "erfc lgamma tgamma ceil floor nearbyint rint lrint llrint round lround llround trunc fmod "
-    "remainder remquo copysign nan nextafter nexttoward fdim fmax fmin fma isgreater "
-    "isgreaterequal isless islessequal islessgreater isunordered"
-).split()
-C_LIBRARY_NAMES = frozenset(name + suffix for name in _MATH_FUNCTIONS for suffix in ("", "f", "l"))
-C_MACRO_PREFIX = re.compile(r"^(M_|FP_|E[A-Z0-9])")
-TEMPORARY = re.compile(r"^x[0-9]+$")
-C_KEYWORDS = frozenset(
-    "auto break case char const continue default do double else enum extern float for goto if "
-    "inline int long register restrict return short signed sizeof static struct switch typedef "
-    "union unsigned void volatile while _Bool _Complex _Imaginary".split()
-)
 MAX_JOINTS = 32
 
 
@@ -95,40 +82,14 @@ TRANSFORM_KEYS = ("xyz", "rpy")
 POINT_KEYS = ("frame", "offset")
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe loader that refuses duplicate mapping keys instead of keeping the last one."""
-
-
-def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
-    seen: set[Any] = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        try:
-            duplicate = key in seen
-        except TypeError:
-            raise yaml.constructor.ConstructorError(
-                None, None, "mapping key must be a plain value", key_node.start_mark
-            ) from None
-        if duplicate:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", key_node.start_mark
-            )
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
-
-
-_UniqueKeyLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
-    _construct_mapping,
-)
-
-
 def load_arm(path: str | Path) -> ArmSpec:
     """Read, parse and validate the arm file at ``path``; raise SpecError naming the problem."""
     path = Path(path)
     source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = _read_text(path)
+    except SpecError as exc:
+        raise exc.with_source(source) from None
     except FileNotFoundError:
         raise SpecError("", "file not found", source) from None
     except IsADirectoryError:
@@ -143,20 +104,26 @@ def load_arm(path: str | Path) -> ArmSpec:
         raise exc.with_source(source) from None
 
 
+def _read_text(path: Path) -> str:
+    """The text of the regular file ``path``, at most MAX_CHARS characters (never reads more
+    than it may keep: ``/dev/zero`` or a FIFO is not an arm file)."""
+    mode = os.stat(path).st_mode  # before opening: opening a FIFO would wait for a writer
+    if stat.S_ISDIR(mode):
+        raise IsADirectoryError(path)
+    if not stat.S_ISREG(mode):
+        raise SpecError("", "not a regular file, expected an arm file (YAML)")
+    with open(path, "rb") as handle:
+        raw = handle.read(4 * MAX_CHARS + 1)
+    if len(raw) > 4 * MAX_CHARS:
+        raise SpecError("", f"larger than {4 * MAX_CHARS >> 20} MiB, not an arm file")
+    return raw.decode("utf-8")
+
+
 def parse_arm_text(text: str, directory: Path | None = None) -> ArmSpec:
     """Parse YAML text of an arm file (``directory``: where a ``urdf.file`` is looked up)."""
     if not text.strip():
         raise SpecError("", "empty file, expected an arm description (YAML mapping)")
-    try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = exc.problem or exc.context or "invalid YAML"
-        raise SpecError("", f"not valid YAML{where}: {problem}") from None
-    except yaml.YAMLError as exc:
-        raise SpecError("", f"not valid YAML: {exc}") from None
-    return parse_arm(data, directory)
+    return parse_arm(read_yaml(text), directory)
 
 
 def parse_arm(
@@ -179,7 +146,7 @@ def parse_arm(
     else:
         _check_keys(top, "", TOP_KEYS, required=("name", "convention", "joints"))
 
-    name = _name(top["name"], "name", ARM_NAME, "[a-z][a-z0-9_]*")
+    name = _name(top["name"], "name", ARM_NAME, ARM_NAME_SHAPE)
     if chain is None and "urdf" in top:
         from fpik_codegen.spec.urdf import section_chain  # noqa: PLC0415 - urdf builds on this
 
@@ -190,7 +157,7 @@ def parse_arm(
     else:
         source = "urdf"
     parameters = _parameters(top.get("parameters"))
-    symbols = {p.name: sympy.Symbol(p.name) for p in parameters}
+    symbols = Scope({p.name: p.default for p in parameters})  # values are checked at defaults
 
     joints = chain.joints if chain else _joints(top["joints"], symbols, convention)
     joint_names = {j.identifier for j in joints}
@@ -211,13 +178,15 @@ def parse_arm(
     from fpik_codegen.spec.solvers import parse_solvers  # noqa: PLC0415
 
     solvers, points = parse_solvers(top.get("solvers"), points, joints, frames)
-    _check_generated_names(points, solvers)
+    produced = _check_generated_names(points, solvers)
+    _check_generated_symbols(name, produced, parameters, joints)
     return ArmSpec(name, source, parameters, base, joints, tool, points, solvers, frames)
 
 
-def _check_generated_names(points: Sequence[Point], solvers: Sequence[SolverSpec]) -> None:
+def _check_generated_names(points: Sequence[Point], solvers: Sequence[SolverSpec]) -> set[str]:
     """Two points (or a point and a solver) must not produce the same generated name, e.g.
-    points ``x`` and ``jacobian_x`` both give ``position_jacobian_x``."""
+    points ``x`` and ``jacobian_x`` both give ``position_jacobian_x``. Returns the names (each
+    becomes the C symbol ``<arm>_<name>``)."""
     fixed = ["pose", "geometric_jacobian", "params", "params_default", "real", *ARM_SOLVER_NAMES]
     taken = dict.fromkeys(fixed, "a name of the generated code")
     produced: list[tuple[str, str]] = []
@@ -236,6 +205,27 @@ def _check_generated_names(points: Sequence[Point], solvers: Sequence[SolverSpec
                 f"generated function name '{name}' collides with {other}; rename one of them",
             )
         taken[name] = owner
+    return set(taken)
+
+
+def _check_generated_symbols(
+    arm: str, produced: Iterable[str], parameters: Sequence[Parameter], joints: Sequence[Joint]
+) -> None:
+    """A joint or parameter name becomes a C identifier next to the generated symbols
+    ``<arm>_<name>`` (functions, ``<arm>_real``, ``<arm>_params``, the solvers' ``<arm>_<s>_*``
+    and ``<arm>_fp_*``) and macros ``<ARM>_*`` (``<ARM>_N_JOINTS``, ``<ARM>_PARAMS_DEFAULT``):
+    refuse one that equals or may equal such a symbol."""
+    symbols = {f"{arm}_{name}" for name in produced}
+    prefixes = (f"{arm.upper()}_", f"{arm}_fp_")
+    named = [(f"parameters.{p.name}", p.name) for p in parameters]
+    named += [(f"joints[{i}].name", j.identifier) for i, j in enumerate(joints)]
+    for path, identifier in named:
+        if identifier in symbols or identifier.startswith(prefixes):
+            raise SpecError(
+                path,
+                f"name {quote(identifier)} collides with the generated C symbols and macros of "
+                f"arm {arm!r} ({arm}_real, {arm.upper()}_N_JOINTS, {arm}_<function>, ...)",
+            )
 
 
 # -- helpers ---------------------------------------------------------------------------------------
@@ -262,7 +252,7 @@ def _mapping(value: object, path: str, what: str) -> Mapping[str, Any]:
         raise SpecError(path, f"expected {what} as a mapping, got {_type_name(value)}")
     for key in value:
         if not isinstance(key, str):
-            raise SpecError(path, f"keys must be strings, got {key!r}")
+            raise SpecError(path, f"keys must be strings, got {quote(key)}")
     return value
 
 
@@ -281,7 +271,7 @@ def _check_keys(
 ) -> None:
     for key in data:
         if key not in allowed:
-            close = difflib.get_close_matches(key, allowed, n=1)
+            close = difflib.get_close_matches(key, allowed, n=1) if len(key) <= 100 else []
             hint = (
                 f" (did you mean {close[0]!r}?)" if close else f" (allowed: {', '.join(allowed)})"
             )
@@ -292,39 +282,32 @@ def _check_keys(
 
 
 def _name(value: object, path: str, pattern: re.Pattern[str], shape: str) -> str:
-    if not isinstance(value, str):
-        raise SpecError(path, f"expected a name matching {shape}, got {_type_name(value)}")
-    if not pattern.match(value):
-        raise SpecError(path, f"invalid name {value!r}: must match {shape} (at most 64 characters)")
-    return value
+    """A string matching ``pattern`` in full (:func:`.names.check_name`)."""
+    return check_name(value, path, pattern, shape)
 
 
 def _identifier(value: object, path: str, pattern: re.Pattern[str], shape: str) -> str:
-    name = _name(value, path, pattern, shape)
-    if keyword.iskeyword(name) or name in C_KEYWORDS:
-        raise SpecError(path, f"name {name!r} is a Python or C keyword")
-    if name in RESERVED_NAMES or TEMPORARY.match(name):
-        raise SpecError(path, f"name {name!r} is reserved by the generated code")
-    if name in C_LIBRARY_NAMES or C_MACRO_PREFIX.match(name):
-        raise SpecError(path, f"name {name!r} is reserved by the C library (<math.h>, <stddef.h>)")
-    return name
+    """A name that may become an identifier of generated code (:func:`.names.check_identifier`)."""
+    return check_identifier(value, path, pattern, shape)
 
 
 def _enum(value: object, path: str, enum: type[Enum]) -> Any:
     choices = [member.value for member in enum]
     if not isinstance(value, str) or value not in choices:
-        close = difflib.get_close_matches(str(value), choices, n=1)
+        short = isinstance(value, str) and len(value) <= 100
+        close = difflib.get_close_matches(value, choices, n=1) if short else []
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise SpecError(path, f"expected one of {', '.join(choices)}, got {value!r}{hint}")
+        raise SpecError(path, f"expected one of {', '.join(choices)}, got {quote(value)}{hint}")
     return enum(value)
 
 
 def _constant(value: object, path: str) -> float:
-    """A number or expression without parameters, as a finite float."""
+    """A number or expression without parameters, as a finite float (parse_value has checked that
+    it is a finite real number)."""
     expr = parse_value(value, path)
     number = float(expr)
     if not math.isfinite(number):
-        raise SpecError(path, f"value must be finite, got {value!r}")
+        raise SpecError(path, f"value must be finite, got {quote(value)}")
     return number
 
 
@@ -335,7 +318,7 @@ def _parameters(value: object) -> tuple[Parameter, ...]:
     result = []
     for key, raw in data.items():
         path = f"parameters.{key}"
-        name = _identifier(key, path, IDENTIFIER, "[A-Za-z][A-Za-z0-9_]*")
+        name = _identifier(key, path, IDENTIFIER, IDENTIFIER_SHAPE)
         result.append(Parameter(name, _constant(raw, path)))
     return tuple(result)
 
@@ -382,7 +365,7 @@ def _joints(
         row = _mapping(raw, path, "a joint")
         _check_keys(row, path, JOINT_KEYS)
         name = _identifier(
-            row.get("name", f"q{index + 1}"), f"{path}.name", IDENTIFIER, "[A-Za-z][A-Za-z0-9_]*"
+            row.get("name", f"q{index + 1}"), f"{path}.name", IDENTIFIER, IDENTIFIER_SHAPE
         )
         if name in seen:
             raise SpecError(
@@ -468,7 +451,7 @@ def _points(
     points = []
     for key, raw in data.items():
         path = f"points.{key}"
-        name = _identifier(key, path, LOWER_IDENTIFIER, "[a-z][a-z0-9_]*")
+        name = _identifier(key, path, LOWER_IDENTIFIER, LOWER_IDENTIFIER_SHAPE)
         row = _mapping(raw, path, "a point {frame: ..., offset: [x, y, z]}")
         _check_keys(row, path, POINT_KEYS, required=("frame",))
         frame = row["frame"]
@@ -478,7 +461,7 @@ def _points(
             continue
         valid = f"0..{n_joints} or 'tool'"
         if isinstance(frame, bool) or not (isinstance(frame, int) or frame == TOOL_FRAME):
-            raise SpecError(f"{path}.frame", f"expected a frame {valid}, got {frame!r}")
+            raise SpecError(f"{path}.frame", f"expected a frame {valid}, got {quote(frame)}")
         if isinstance(frame, int) and not 0 <= frame <= n_joints:
             raise SpecError(f"{path}.frame", f"frame {frame} does not exist (frames: {valid})")
         offset = _vector3(row["offset"], f"{path}.offset", symbols) if "offset" in row else zero
