@@ -18,7 +18,7 @@ from fpik_codegen import __version__
 from fpik_codegen.codegen.output import check_output, write_output
 from fpik_codegen.codegen.pipeline import Options, Precision, generate
 from fpik_codegen.codegen.render import RenderedFile
-from fpik_codegen.errors import GeneratedOutputError, SpecError
+from fpik_codegen.errors import GeneratedOutputError, SpecError, one_line
 from fpik_codegen.spec.arm import ArmSpec
 from fpik_codegen.spec.loader import load_arm
 
@@ -97,14 +97,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(f"{out}: {line}")
             return 1
         write_output(files, out)
-    except SpecError as exc:
-        print(exc.format(), file=sys.stderr)
+    except SpecError as exc:  # generation's errors (the constants' range) name no file yet
+        print((exc if exc.source else exc.with_source(args.arm)).format(), file=sys.stderr)
         return 2
     except GeneratedOutputError as exc:
-        print(f"fpik-gen: {exc}", file=sys.stderr)
+        print(f"fpik-gen: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"fpik-gen: {exc.filename or ''}: {exc.strerror}", file=sys.stderr)
+        where = exc.filename or ""
+        print(f"fpik-gen: {one_line(f'{where}: {exc.strerror}')}", file=sys.stderr)
         return 2
     if not args.quiet:
         _summary(

@@ -17,6 +17,7 @@ from fpik_codegen.codegen.emitters.common import ArmContext
 from fpik_codegen.codegen.emitters.numpy_module import render_numpy
 from fpik_codegen.codegen.functions import arm_functions
 from fpik_codegen.codegen.gain_bound import solver_bounds
+from fpik_codegen.codegen.guards import check_constants
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.manifest import FileEntry, JointEntry, Manifest, PointEntry
@@ -83,6 +84,7 @@ def generate(
     if unknown:
         raise ValueError(f"unknown emitters {unknown} (available: {', '.join(known)})")
     context = arm_context(spec)
+    check_constants(spec, context.functions, options.precision.value)  # no inf in the code
     files: list[RenderedFile] = []
     used = []
     for name, emit in EMITTERS:
