@@ -198,6 +198,12 @@ def test_includes_only_math_and_stddef(name: str) -> None:
         assert not re.search(rf"\b{word}\b", code), word
 
 
+def _one_line(text: str) -> str:
+    """C text with each line break and the indentation after it read as one space, so that a
+    prototype wrapped at 100 columns compares as written on one line."""
+    return re.sub(r"\n\s*", " ", text)
+
+
 def test_paper_arm_api() -> None:
     header = _header("paper_arm")
     assert "typedef double paper_arm_real;" in header
@@ -210,6 +216,7 @@ def test_paper_arm_api() -> None:
     assert "#define PAPER_ARM_PARAMS_DEFAULT {1.5, 0.8, 0.5}" in header
     assert "extern const paper_arm_params paper_arm_params_default;" in header
     real, params = "const paper_arm_real", "const paper_arm_params *p"
+    flat = _one_line(header)
     for point in ("tool", "elbow"):
         for prototype in (
             f"void paper_arm_position_{point}({real} q[3], {params}, paper_arm_real pos[3]);",
@@ -219,10 +226,10 @@ def test_paper_arm_api() -> None:
             f"void paper_arm_position_jacobian_{point}_batch(size_t count, {real} *q, {params}, "
             "paper_arm_real *pos, paper_arm_real *jac);",
         ):
-            assert prototype in header
-    assert f"void paper_arm_pose({real} q[3], {params}, paper_arm_real T[16]);" in header
+            assert prototype in flat
+    assert f"void paper_arm_pose({real} q[3], {params}, paper_arm_real T[16]);" in flat
     assert f"void paper_arm_geometric_jacobian({real} q[3], {params}, paper_arm_real J[18]);" in (
-        header
+        flat
     )
     assert '#ifdef __cplusplus\nextern "C" {' in header
     assert header.count("#ifndef PAPER_ARM_KINEMATICS_H") == 1
@@ -231,7 +238,7 @@ def test_paper_arm_api() -> None:
 def test_arm_without_parameters_has_no_struct_and_no_p() -> None:
     header = _header("panda")
     assert "panda_params" not in header and "PANDA_PARAMS_DEFAULT" not in header
-    assert "void panda_pose(const panda_real q[7], panda_real T[16]);" in header
+    assert "void panda_pose(const panda_real q[7], panda_real T[16]);" in _one_line(header)
 
 
 def test_float_header_uses_float_and_f_literals() -> None:
@@ -262,8 +269,8 @@ def test_paper_arm_operation_counts() -> None:
     """The figures quoted in the README; a change here is a change in generated speed."""
     context = arm_context(load_arm(GENERATED.parent / "examples" / "paper_arm.yaml"))
     counts = {f.name: str(operation_count(f)) for f in context.functions}
-    assert counts["position_tool"] == "10 mul, 5 add, 6 trig"
-    assert counts["position_jacobian_tool"] == "14 mul, 6 add, 4 neg, 6 trig"
+    assert counts["position_tool"] == "6 mul, 4 add, 6 trig"
+    assert counts["position_jacobian_tool"] == "10 mul, 4 add, 4 neg, 6 trig"
 
 
 def test_large_batches_split_across_threads_give_the_same_numbers(

@@ -8,11 +8,13 @@ Printers for NumPy and C consume exactly this; nothing here knows a target langu
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import sympy
 
 from fpik_codegen.codegen.model import SymbolicModel
+from fpik_codegen.codegen.tidy import angles_first, share_pairs, tidy_signs
 
 
 @dataclass(frozen=True)
@@ -36,6 +38,7 @@ class CseFunction:
     joints_used: tuple[int, ...]  #: indices into the joint vector, ascending
     parameters_used: tuple[str, ...]  #: in file order
     point: str | None = None
+    hoisted: int = 0  #: the leading temporaries that read joint values only (angles, sin/cos)
 
 
 def fold_constants(
@@ -53,15 +56,44 @@ def fold_constants(
     if expr.is_Integer or expr.is_Symbol:
         result = expr
     elif expr.is_Atom:  # Rational, Float, pi, E, ...
-        result = sympy.Float(float(sympy.N(expr, 30)), 17) if expr.is_number else expr
+        result = _float(expr) if expr.is_number else expr
     else:
         args = [fold_constants(a, memo) for a in expr.args]
-        if all(a.is_Number for a in args):  # numeric subexpression: evaluate it exactly
-            result = sympy.Float(float(sympy.N(expr, 30)), 17)
-            if expr.is_Integer:
-                result = expr
-        else:
-            result = expr.func(*args)
+        numeric = all(a.is_Number for a in args)  # a numeric subexpression: evaluate it exactly
+        result = _float(expr) if numeric else expr.func(*args)
+    memo[expr] = result
+    return result
+
+
+def _float(expr: sympy.Expr) -> sympy.Expr:
+    """The double nearest to the exact constant ``expr``; +-1 as integers, so that a constant
+    that rounds to exactly one (``cos(3.14159265359)`` in a URDF) is not multiplied at run time
+    (``1.0*x`` is ``x`` bit for bit)."""
+    if expr.is_Integer:
+        return expr
+    value = float(sympy.N(expr, 30))
+    if value in (1.0, -1.0):
+        return sympy.Integer(int(value))
+    return sympy.Float(value, 17)
+
+
+def _hide_constants(
+    expr: sympy.Expr, memo: dict[sympy.Expr, sympy.Expr], names: dict[sympy.Float, sympy.Symbol]
+) -> sympy.Expr:
+    """``expr`` with every Float ``c`` replaced by ``sign(c) * k`` for a placeholder symbol ``k``
+    per magnitude, so that CSE sees ``-0.263*a*b`` and ``0.263*a`` as sharing ``k*a``: sympy
+    merges a sign into a numeric coefficient, and CSE then matches neither."""
+    cached = memo.get(expr)
+    if cached is not None:
+        return cached
+    if expr.is_Float:
+        magnitude = sympy.Float(abs(expr), 17)
+        symbol = names.setdefault(magnitude, sympy.Symbol(f"k#{len(names)}"))
+        result = symbol if expr > 0 else -symbol
+    elif expr.is_Atom:
+        result = expr
+    else:
+        result = expr.func(*(_hide_constants(a, memo, names) for a in expr.args))
     memo[expr] = result
     return result
 
@@ -71,8 +103,19 @@ def cse_outputs(
 ) -> tuple[tuple[tuple[sympy.Symbol, sympy.Expr], ...], tuple[Output, ...]]:
     """Run CSE over all entries of all outputs together, so they share subexpressions."""
     memo: dict[sympy.Expr, sympy.Expr] = {}
-    flat = [fold_constants(e, memo) for out in outputs for e in out.entries]
-    temporaries, reduced = sympy.cse(flat, symbols=sympy.numbered_symbols("x"), order="canonical")
+    folded = [fold_constants(e, memo) for out in outputs for e in out.entries]
+    hidden: dict[sympy.Expr, sympy.Expr] = {}
+    names: dict[sympy.Float, sympy.Symbol] = {}
+    flat = [_hide_constants(e, hidden, names) for e in folded]
+    symbols = sympy.numbered_symbols("x")
+    found, reduced = sympy.cse(flat, symbols=symbols, order="none")
+    found, reduced = share_pairs(found, reduced, symbols)
+    values = {symbol: value for value, symbol in names.items()}
+    temporaries = [(symbol, expr.xreplace(values)) for symbol, expr in found]
+    reduced = [expr.xreplace(values) for expr in reduced]
+    temporaries, reduced = tidy_signs(temporaries, reduced)
+    temporaries, reduced = share_pairs(temporaries, reduced, symbols)
+    temporaries, reduced = tidy_signs(temporaries, reduced)
     rebuilt = []
     position = 0
     for out in outputs:
@@ -92,7 +135,9 @@ def select(
     model: SymbolicModel,
     point: str | None,
 ) -> CseFunction:
-    """A function computing ``outputs`` with only the temporaries they need (dead code removed)."""
+    """A function computing ``outputs`` with only the temporaries they need (dead code removed),
+    signs tidied (:func:`tidy_signs`), the angles and their sin/cos first (:func:`angles_first`)
+    and the temporaries renumbered ``x0, x1, ...`` in the order they are computed."""
     needed: set[sympy.Symbol] = set()
     for out in outputs:
         for expr in out.entries:
@@ -103,9 +148,27 @@ def select(
             kept.append((symbol, expr))
             needed |= expr.free_symbols
     kept.reverse()
-    joints = tuple(i for i, s in enumerate(model.q) if s in needed)
-    params = tuple(str(s) for s in model.parameters if s in needed)
-    return CseFunction(name, summary, outputs, tuple(kept), joints, params, point)
+    results = [e for out in outputs for e in out.entries]
+    kept, results = tidy_signs(kept, results)  # exact: the printers' order ignores signs
+    fresh = (sympy.Symbol(f"t#{i}") for i in itertools.count())
+    ordered, results, hoisted = angles_first(kept, results, frozenset(model.q), fresh)
+    names = {old: sympy.Symbol(f"x{i}") for i, (old, _) in enumerate(ordered)}
+    numbered = tuple((names[old], expr.xreplace(names)) for old, expr in ordered)
+    rebuilt = []
+    position = 0
+    for out in outputs:
+        size = len(out.entries)
+        part = tuple(e.xreplace(names) for e in results[position : position + size])
+        rebuilt.append(Output(out.name, out.shape, part, out.doc))
+        position += size
+    used: set[sympy.Symbol] = set()
+    for _, expr in numbered:
+        used |= expr.free_symbols
+    for expr in results:
+        used |= expr.free_symbols
+    joints = tuple(i for i, s in enumerate(model.q) if s in used)
+    params = tuple(str(s) for s in model.parameters if s in used)
+    return CseFunction(name, summary, tuple(rebuilt), numbered, joints, params, point, hoisted)
 
 
 def _entries(matrix: sympy.Matrix) -> tuple[sympy.Expr, ...]:

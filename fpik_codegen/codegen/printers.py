@@ -1,23 +1,30 @@
-"""Expression printers: sympy ``CodePrinter`` subclasses, one per target language.
+"""Expression printers for the generated C and NumPy: one small printer for the expressions the
+generator emits (sums, products, integer and square-root powers, sin/cos/tan/atan2, symbols and
+numbers), with a table per target language.
 
-Dispatch is by sympy's ``_print_<Class>`` methods; known functions are tables on the class. Numbers
-are printed as round-trip float literals (``repr(float)``), so output is exact and deterministic.
+Written here rather than taken from sympy's code printers so that the text is exactly what the
+operation counts (:mod:`.opcount`) describe and what a reviewer expects:
+
+* Numbers are round-trip float literals (``repr(float)``), so output is exact and deterministic.
+* A sum's terms and a product's factors are printed in an order that does not depend on their
+  signs (sympy's monomial order; numeric coefficients aside), so changing the sign of a temporary
+  (:func:`~fpik_codegen.codegen.tidy.tidy_signs`) changes no rounding: ``-a + b`` and ``b - a``
+  are the same IEEE operation, and so are ``-(a*b)`` and ``(-a)*b``.
+* A minus sign is written once, where it is absorbed: ``a - b*c``, ``-0.263*x``; never ``-(-x)``.
+* NumPy text is already in ``ruff format`` style (spaces around ``*``, ``x**2`` hugged), so the
+  generated module needs no formatter at generation time.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import re
+from dataclasses import dataclass
 
+import numpy
 import sympy
-from sympy.printing.c import C99CodePrinter
-from sympy.printing.precedence import PRECEDENCE
-from sympy.printing.pycode import PythonCodePrinter
 
-_POW = PRECEDENCE["Pow"]
-#: Literals up to half the smallest float subnormal (2^-150) round to 0 in float. URDF angles kept
-#: as written give such constants: products of sin(3.14159265359) = -2.1e-13 and
-#: cos(1.57079632679) = 4.9e-12 reach 1e-46.
-FLOAT_ROUNDS_TO_ZERO = 2.0**-150
+ADD, MUL, NEG, POW, ATOM = 1, 2, 3, 4, 5  #: precedence of what a printed piece ends with
+_SIMPLE = re.compile(r"[A-Za-z_][A-Za-z0-9_.]*|[0-9.]+(e[-+]?[0-9]+)?")
 
 
 def float_literal(value: float) -> str:
@@ -28,103 +35,170 @@ def float_literal(value: float) -> str:
     return text
 
 
-class NumpyPrinter(PythonCodePrinter):
-    """Prints scalar expressions as NumPy code (``np.sin``, ``np.sqrt``); works on arrays too."""
+def _sign_free(term: sympy.Expr) -> tuple[sympy.Expr, bool]:
+    """``term`` without its sign, and whether it was negative (``-3*x`` -> ``3*x``, True)."""
+    coeff, rest = term.as_coeff_Mul()
+    if coeff.is_negative:
+        return -coeff * rest if coeff != -1 else rest, True
+    return term, False
 
-    FUNCTIONS = {"sin": "np.sin", "cos": "np.cos", "tan": "np.tan", "atan2": "np.arctan2"}
 
-    def __init__(self, settings: dict[str, Any] | None = None) -> None:
-        super().__init__({"fully_qualified_modules": False, **(settings or {})})
+def _ordered_terms(expr: sympy.Expr) -> list[sympy.Expr]:
+    """The terms of a sum in sympy's printing order of the same sum with every sign removed, so
+    the order is the same whatever the signs (sympy moves a leading minus: ``0.5 - x``)."""
+    signless = {_sign_free(term)[0]: term for term in expr.args}
+    return [signless[term] for term in sympy.Add(*signless).as_ordered_terms()]
 
-    def _print_Integer(self, expr: sympy.Integer) -> str:
-        return f"{int(expr)}.0" if abs(int(expr)) < 2**53 else float_literal(float(expr))
 
-    def _print_Rational(self, expr: sympy.Rational) -> str:
-        return float_literal(float(expr))
+@dataclass(frozen=True)
+class Piece:
+    """Printed text and the precedence of its outermost operation."""
 
-    def _print_Float(self, expr: sympy.Float) -> str:
-        return float_literal(float(expr))
+    text: str
+    level: int
 
-    def _print_Function(self, expr: sympy.Function) -> str:
-        name = self.FUNCTIONS.get(expr.func.__name__)
-        if name is None:
-            raise ValueError(f"no NumPy translation for function {expr.func.__name__}")
-        return f"{name}({', '.join(self._print(a) for a in expr.args)})"
 
-    _print_sin = _print_cos = _print_tan = _print_atan2 = _print_Function
+class ExpressionPrinter:
+    """The printer proper; subclasses set the language's tables."""
 
-    def _print_Pow(self, expr: sympy.Pow, rational: bool = False) -> str:
+    times = "*"  #: between factors
+    divide = "/"  #: before a denominator
+    functions: dict[str, str] = {}  #: sympy function name -> printed name
+
+    def literal(self, value: float) -> str:
+        return float_literal(value)
+
+    def doprint(self, expr: sympy.Expr) -> str:
+        return self.piece(sympy.sympify(expr)).text
+
+    def terms(self, expr: sympy.Expr) -> list[str]:
+        """The top-level operands of ``expr`` as printed, each but the first with its leading
+        operator (``["a*b", "+ c", "- d"]``), for breaking long lines between them."""
+        expr = sympy.sympify(expr)
+        if not expr.is_Add:
+            return [self.doprint(expr)]
+        ordered = _ordered_terms(expr)
+        parts = [self.piece(ordered[0]).text]
+        for term in ordered[1:]:
+            positive, negative = _sign_free(term)
+            parts.append(("- " if negative else "+ ") + self._operand(positive, ADD + 1))
+        return parts
+
+    # -- dispatch ------------------------------------------------------------------------------
+
+    def piece(self, expr: sympy.Expr) -> Piece:
+        if expr.is_Symbol:
+            return Piece(expr.name, ATOM)
+        if expr.is_Number:
+            value = float(expr)
+            text = self.literal(abs(value))
+            return Piece(f"-{text}", NEG) if value < 0 else Piece(text, ATOM)
+        if expr.is_Add:
+            return Piece(" ".join(self.terms(expr)), ADD)
+        if expr.is_Mul:
+            return self._mul(expr)
+        if expr.is_Pow:
+            return self._pow(expr)
+        name = expr.func.__name__
+        if name in self.functions:
+            args = ", ".join(self.doprint(a) for a in expr.args)
+            return Piece(f"{self.functions[name]}({args})", ATOM)
+        raise ValueError(f"cannot print {type(expr).__name__} ({name}) as code")
+
+    def _operand(self, expr: sympy.Expr, level: int) -> str:
+        piece = self.piece(expr)
+        return piece.text if piece.level >= level else f"({piece.text})"
+
+    def _mul(self, expr: sympy.Expr) -> Piece:
+        positive, negative = _sign_free(expr)
+        coeff, rest = positive.as_coeff_Mul()
+        factors = sympy.Mul.make_args(rest) if rest != 1 else ()
+        numerator: list[sympy.Expr] = []
+        denominator: list[sympy.Expr] = []
+        for factor in sorted(factors, key=sympy.default_sort_key):
+            if factor.is_Pow and factor.exp.is_Number and factor.exp < 0:
+                denominator.append(factor.base ** (-factor.exp))
+            else:
+                numerator.append(factor)
+        parts = [self.literal(float(coeff))] if coeff != 1 else []
+        parts += [self._operand(f, MUL) for f in numerator]
+        text = self.times.join(parts) if parts else self.literal(1.0)
+        if len(denominator) > 1:
+            under = self.times.join(self._operand(d, MUL) for d in denominator)
+            text = f"{text}{self.divide}({under})"
+        elif denominator:
+            text = f"{text}{self.divide}{self._operand(denominator[0], POW)}"
+        return Piece(f"-{text}", NEG) if negative else Piece(text, MUL)
+
+    def _pow(self, expr: sympy.Expr) -> Piece:
         base, exponent = expr.args
+        if exponent.is_Float and float(exponent) in (0.5, -0.5):  # constants folded to floats
+            exponent = sympy.S.Half if float(exponent) > 0 else -sympy.S.Half
         if exponent == sympy.S.Half:
-            return f"np.sqrt({self._print(base)})"
-        if exponent == -sympy.S.Half:
-            return f"1.0/np.sqrt({self._print(base)})"
-        if exponent == -1:
-            return f"1.0/{self.parenthesize(base, _POW)}"
+            return Piece(self.sqrt(self.doprint(base)), ATOM)
+        if exponent.is_Number and exponent < 0:
+            below = self._operand(base ** (-exponent), POW)
+            return Piece(f"{self.literal(1.0)}{self.divide}{below}", MUL)
         if exponent == 2:
-            b = self.parenthesize(base, _POW)
-            return f"{b}*{b}"
-        if exponent.is_Integer:
-            return f"{self.parenthesize(base, _POW)}**{int(exponent)}"
-        return f"{self.parenthesize(base, _POW)}**{self.parenthesize(exponent, _POW)}"
+            b = self._operand(base, MUL + 1)
+            return Piece(self.times.join([b, b]), MUL)
+        return self.power(self._operand(base, POW + 1), exponent)
 
-    def _print_Symbol(self, expr: sympy.Symbol) -> str:
-        return str(expr.name)
+    # -- language hooks ------------------------------------------------------------------------
+
+    def sqrt(self, argument: str) -> str:
+        raise NotImplementedError
+
+    def power(self, base: str, exponent: sympy.Expr) -> Piece:
+        raise NotImplementedError
 
 
-class CPrinter(C99CodePrinter):
-    """Prints scalar expressions as C99 for a ``real`` type that is double or float.
+class NumpyPrinter(ExpressionPrinter):
+    """Scalar expressions as NumPy code (``np.sin``, ``np.sqrt``); they work on arrays too."""
+
+    times = " * "
+    divide = " / "
+    functions = {"sin": "np.sin", "cos": "np.cos", "tan": "np.tan", "atan2": "np.arctan2"}
+
+    def sqrt(self, argument: str) -> str:
+        return f"np.sqrt({argument})"
+
+    def power(self, base: str, exponent: sympy.Expr) -> Piece:
+        power = self.literal(float(exponent)) if not exponent.is_Integer else str(int(exponent))
+        hug = _SIMPLE.fullmatch(base) and _SIMPLE.fullmatch(power)  # ruff's rule for **
+        return Piece(f"{base}**{power}" if hug else f"{base} ** {power}", POW)
+
+
+class CPrinter(ExpressionPrinter):
+    """Scalar expressions as C99 for a ``real`` type that is double or float.
 
     With ``precision="float"`` functions get the ``f`` suffix (``sinf``) and literals the ``f``
     suffix, so no expression is promoted to double.
     """
 
     def __init__(self, precision: str = "double", real: str = "double") -> None:
-        super().__init__({"math_macros": {}})
         if precision not in ("double", "float"):
             raise ValueError(f"precision must be 'double' or 'float', got {precision!r}")
         self.precision = precision
         self.real = real
         self.suffix = "f" if precision == "float" else ""
+        self.functions = {name: name + self.suffix for name in ("sin", "cos", "tan", "atan2")}
 
     def literal(self, value: float) -> str:
-        if self.precision == "float" and value != 0.0 and abs(value) <= FLOAT_ROUNDS_TO_ZERO:
-            value = 0.0  # what the compiler makes of it, written out (-Werror=overflow otherwise)
-        text = float_literal(value)
-        return f"{text}{self.suffix}"
+        """A double's round-trip literal; for float, the shortest literal of the float nearest to
+        ``value`` (what the compiler would round it to: ``3.1415927f``, and ``0.0f`` for a
+        constant below float's range, which the compiler would otherwise warn about)."""
+        if self.precision == "double":
+            return float_literal(value)
+        text = str(numpy.float32(value))
+        if "e" not in text and "." not in text and "inf" not in text and "nan" not in text:
+            text += ".0"
+        return f"{text}f"
 
-    def _print_Integer(self, expr: sympy.Integer) -> str:
-        return self.literal(float(expr))
+    def sqrt(self, argument: str) -> str:
+        return f"sqrt{self.suffix}({argument})"
 
-    def _print_Rational(self, expr: sympy.Rational) -> str:
-        return self.literal(float(expr))
-
-    def _print_Float(self, expr: sympy.Float) -> str:
-        return self.literal(float(expr))
-
-    def _print_Function(self, expr: sympy.Function) -> str:
-        name = expr.func.__name__
-        if name not in ("sin", "cos", "tan", "atan2"):
-            raise ValueError(f"no C translation for function {name}")
-        return f"{name}{self.suffix}({', '.join(self._print(a) for a in expr.args)})"
-
-    _print_sin = _print_cos = _print_tan = _print_atan2 = _print_Function
-
-    def _print_Pow(self, expr: sympy.Pow, rational: bool = False) -> str:
-        base, exponent = expr.args
-        one = self.literal(1.0)
-        if exponent.is_Float and float(exponent) in (0.5, -0.5):  # constants folded to floats
-            exponent = sympy.S.Half if float(exponent) > 0 else -sympy.S.Half
-        if exponent == sympy.S.Half:
-            return f"sqrt{self.suffix}({self._print(base)})"
-        if exponent == -sympy.S.Half:
-            return f"{one}/sqrt{self.suffix}({self._print(base)})"
-        if exponent == -1:
-            return f"{one}/{self.parenthesize(base, _POW)}"
+    def power(self, base: str, exponent: sympy.Expr) -> Piece:
         if exponent.is_Integer and 1 < int(exponent) <= 4:
-            b = self.parenthesize(base, _POW)
-            return "*".join([b] * int(exponent))
-        return f"pow{self.suffix}({self._print(base)}, {self._print(exponent)})"
-
-    def _print_Symbol(self, expr: sympy.Symbol) -> str:
-        return str(expr.name)
+            return Piece(self.times.join([base] * int(exponent)), MUL)
+        return Piece(f"pow{self.suffix}({base}, {self.doprint(exponent)})", ATOM)

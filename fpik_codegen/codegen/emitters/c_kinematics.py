@@ -16,132 +16,37 @@ import sympy
 from fpik_codegen.catalogue import batch_name
 from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import c_source_file as source_file
-from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
+from fpik_codegen.codegen.emitters.common import (
+    WIDTH,
+    ArmContext,
+    fill_items,
+    header_lines,
+    joint_units,
+    wrap_call,
+    wrap_terms,
+    wrap_text,
+)
 from fpik_codegen.codegen.functions import CseFunction, Output
+from fpik_codegen.codegen.opcount import operation_count
 from fpik_codegen.codegen.printers import CPrinter, float_literal
 from fpik_codegen.codegen.render import RenderedFile, render
 
-TRIG = frozenset({"sin", "cos", "tan", "atan2"})
-
-
-@dataclass
-class OpCount:
-    """Floating-point operations of a straight-line function, as the C printer writes them.
-
-    ``add`` counts additions and subtractions, ``neg`` unary minus signs that are not absorbed
-    into a subtraction, ``trig`` calls of sin/cos/tan/atan2.
-    """
-
-    mul: int = 0
-    add: int = 0
-    neg: int = 0
-    div: int = 0
-    sqrt: int = 0
-    pow: int = 0
-    trig: int = 0
-
-    def __str__(self) -> str:
-        parts = [
-            f"{value} {label}"
-            for label, value in (
-                ("mul", self.mul),
-                ("add", self.add),
-                ("neg", self.neg),
-                ("div", self.div),
-                ("sqrt", self.sqrt),
-                ("pow", self.pow),
-                ("trig", self.trig),
-            )
-            if value
-        ]
-        return ", ".join(parts) if parts else "no arithmetic"
-
-
-def _is_negative_term(expr: sympy.Expr) -> bool:
-    return bool(expr.is_Mul and expr.args[0].is_Number and expr.args[0] < 0) or bool(
-        expr.is_Number and expr < 0
-    )
-
-
-def _count(expr: sympy.Expr, ops: OpCount, absorbed: bool = False) -> None:
-    """Add the operations of ``expr`` to ``ops``; ``absorbed``: a leading minus costs nothing."""
-    if expr.is_Atom:  # symbols and literals (a negative literal is a constant, not an op)
-        return
-    if expr.is_Add:
-        terms = expr.args
-        ops.add += len(terms) - 1
-        if all(_is_negative_term(t) for t in terms):
-            ops.neg += 1
-        for term in terms:
-            _count(term, ops, absorbed=True)
-        return
-    if expr.is_Mul:
-        coeff, factors = expr.as_coeff_mul()
-        numerator: list[sympy.Expr] = []
-        denominator: list[sympy.Expr] = []
-        for factor in factors:
-            if factor.is_Pow and factor.exp.is_Number and factor.exp < 0:
-                denominator.append(factor.base ** (-factor.exp))
-            else:
-                numerator.append(factor)
-        if coeff == -1:
-            if not absorbed:
-                ops.neg += 1
-        elif coeff != 1:
-            numerator.append(abs(coeff))
-            if coeff < 0 and not absorbed:
-                ops.neg += 1
-        ops.mul += max(len(numerator) - 1, 0) + max(len(denominator) - 1, 0)
-        ops.div += 1 if denominator else 0
-        for factor in numerator + denominator:
-            _count(factor, ops)
-        return
-    if expr.is_Pow:
-        base, exponent = expr.args
-        if exponent.is_Float and float(exponent) in (0.5, -0.5):  # printed as sqrt
-            exponent = sympy.S.Half if float(exponent) > 0 else -sympy.S.Half
-        if exponent == sympy.S.Half:
-            ops.sqrt += 1
-        elif exponent == -sympy.S.Half:
-            ops.sqrt += 1
-            ops.div += 1
-        elif exponent == -1:
-            ops.div += 1
-        elif exponent.is_Integer and 1 < int(exponent) <= 4:
-            ops.mul += int(exponent) - 1
-        else:
-            ops.pow += 1
-            _count(exponent, ops)
-        _count(base, ops)
-        return
-    if expr.func.__name__ in TRIG:
-        ops.trig += 1
-    for arg in expr.args:
-        _count(arg, ops)
-
-
-def operation_count(f: CseFunction) -> OpCount:
-    """Operations of ``f`` counted on its CSE'd temporaries and outputs (each computed once)."""
-    ops = OpCount()
-    for _, expr in f.temporaries:
-        _count(expr, ops)
-    for out in f.outputs:
-        for expr in out.entries:
-            _count(expr, ops)
-    return ops
+#: A function body's lines are indented by four spaces in the templates.
+BODY = WIDTH - 4
 
 
 @dataclass(frozen=True)
 class CFunction:
-    """One C function and its batched variant, as lines ready for the templates."""
+    """One C function and its batched variant, as lines ready for the templates (prototypes
+    without their ``;``; every line fits :data:`WIDTH` columns with the template's indentation)."""
 
     name: str
     doc: tuple[str, ...]
-    prototype: str
+    prototype: tuple[str, ...]
     cost: str
     body: tuple[str, ...]
     batch_doc: tuple[str, ...]
-    batch_prototype: str
+    batch_prototype: tuple[str, ...]
     batch_body: tuple[str, ...]
 
 
@@ -198,7 +103,7 @@ def _doc(context: ArmContext, names: CNames, f: CseFunction, cost: str) -> tuple
         lines.append(f"  {out.name:<4} out {_layout(out)}")
         lines.append(f"            {out.doc}")
     lines.append(f"Cost: {cost} (CSE'd, each subexpression once).")
-    return tuple(lines)
+    return tuple(wrapped for line in lines for wrapped in wrap_text(line, WIDTH - 3))
 
 
 def _batch_doc(context: ArmContext, f: CseFunction, name: str) -> tuple[str, ...]:
@@ -210,51 +115,38 @@ def _batch_doc(context: ArmContext, f: CseFunction, name: str) -> tuple[str, ...
     ]
     if context.spec.parameters:
         lines.append("  The same parameters p (or NULL) apply to every configuration.")
-    return tuple(lines)
+    return tuple(wrapped for line in lines for wrapped in wrap_text(line, WIDTH - 3))
 
 
-def _trig_first(
-    context: ArmContext, f: CseFunction
-) -> tuple[list[tuple[sympy.Symbol, sympy.Expr]], list[tuple[sympy.Symbol, sympy.Expr]]]:
-    """Split the temporaries into the sin/cos/tan of joint values, hoisted to the top with the
-    sine and cosine of one angle adjacent (compilers fuse them into one ``sincos``), and the rest
-    in CSE order. Nothing else is live across the math calls then, so nothing is spilled."""
-    joints = set(context.model.q)
-    hoisted = [
-        (symbol, expr)
-        for symbol, expr in f.temporaries
-        if expr.func.__name__ in TRIG and len(expr.args) == 1 and expr.free_symbols <= joints
-    ]
-    first: dict[sympy.Expr, int] = {}
-    for index, (_, expr) in enumerate(hoisted):
-        first.setdefault(expr.args[0], index)
-    hoisted.sort(key=lambda item: (first[item[1].args[0]], item[1].func.__name__))
-    kept = {symbol for symbol, _ in hoisted}
-    return hoisted, [(s, e) for s, e in f.temporaries if s not in kept]
+def _statement(head: str, expr: sympy.Expr, printer: CPrinter) -> list[str]:
+    """``head expr;`` broken between the terms of a long sum, continuation lines 8 spaces in."""
+    return wrap_terms(head, printer.terms(expr), ";", BODY, "        ")
 
 
 def _body(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter) -> list[str]:
     spec = context.spec
+    real = names.real
     body: list[str] = []
     unused = [] if f.joints_used else ["(void)q;"]
     for i in f.joints_used:
-        body.append(f"const {names.real} {spec.joints[i].identifier} = q[{i}];")
-    trig, rest = _trig_first(context, f)
+        body.append(f"const {real} {spec.joints[i].identifier} = q[{i}];")
+    trig, rest = f.temporaries[: f.hoisted], f.temporaries[f.hoisted :]
     for symbol, expr in trig:
-        body.append(f"const {names.real} {symbol.name} = {printer.doprint(expr)};")
+        body += _statement(f"const {real} {symbol.name} =", expr, printer)
     if spec.parameters:
         if f.parameters_used:
-            body.append(f"const {names.params} *const params = (p != NULL) ? p : &{names.default};")
+            head = f"const {names.params} *const params ="
+            body += wrap_terms(head, [f"(p != NULL) ? p : &{names.default}"], ";", BODY, "    ")
             for param in f.parameters_used:
-                body.append(f"const {names.real} {param} = params->{param};")
+                body.append(f"const {real} {param} = params->{param};")
         else:
             unused.append("(void)p;")
     for symbol, expr in rest:
-        body.append(f"const {names.real} {symbol.name} = {printer.doprint(expr)};")
+        body += _statement(f"const {real} {symbol.name} =", expr, printer)
     body += unused  # after the declarations, so the body also reads as C90
     for out in f.outputs:
         for index, expr in enumerate(out.entries):
-            body.append(f"{out.name}[{index}] = {printer.doprint(expr)};")
+            body += _statement(f"{out.name}[{index}] =", expr, printer)
     return body
 
 
@@ -263,12 +155,8 @@ def _batch_body(context: ArmContext, names: CNames, f: CseFunction) -> list[str]
     args = [f"{name} + i * {stride}" for name, stride in strides]
     if context.spec.parameters:
         args.insert(1, "p")
-    return [
-        "size_t i;",
-        "for (i = 0; i < count; ++i) {",
-        f"    {names.arm}_{f.name}({', '.join(args)});",
-        "}",
-    ]
+    call = wrap_call(f"    {names.arm}_{f.name}", args, ";", BODY)
+    return ["size_t i;", "for (i = 0; i < count; ++i) {", *call, "}"]
 
 
 def c_function(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter) -> CFunction:
@@ -278,13 +166,26 @@ def c_function(context: ArmContext, names: CNames, f: CseFunction, printer: CPri
     return CFunction(
         name=name,
         doc=_doc(context, names, f, cost),
-        prototype=f"void {name}({', '.join(_arguments(context, names, f, batch=False))})",
+        prototype=tuple(
+            wrap_call(f"void {name}", _arguments(context, names, f, batch=False), "", WIDTH - 1)
+        ),
         cost=cost,
         body=tuple(_body(context, names, f, printer)),
         batch_doc=_batch_doc(context, f, name),
-        batch_prototype=f"void {batch}({', '.join(_arguments(context, names, f, batch=True))})",
+        batch_prototype=tuple(
+            wrap_call(f"void {batch}", _arguments(context, names, f, batch=True), "", WIDTH - 1)
+        ),
         batch_body=tuple(_batch_body(context, names, f)),
     )
+
+
+def _defaults_macro(macro: str, literals: list[str]) -> list[str]:
+    """``#define MACRO {a, b, c}``, continued with backslashes if it is long."""
+    one = f"#define {macro} {{{', '.join(literals)}}}"
+    if len(one) <= WIDTH:
+        return [one]
+    lines = fill_items(literals, "    {", "     ", "}", WIDTH - 2)
+    return [f"#define {macro} \\", *(line + " \\" for line in lines[:-1]), lines[-1]]
 
 
 def render_c(context: ArmContext, precision: str) -> tuple[RenderedFile, RenderedFile]:
@@ -293,9 +194,10 @@ def render_c(context: ArmContext, precision: str) -> tuple[RenderedFile, Rendere
     names = CNames(spec.name)
     printer = CPrinter(precision=precision, real=names.real)
     functions = [c_function(context, names, f, printer) for f in context.functions]
-    parameters = [
-        (p.name, printer.literal(p.default), float_literal(p.default)) for p in spec.parameters
-    ]
+    parameters = [(p.name, float_literal(p.default)) for p in spec.parameters]
+    defaults = _defaults_macro(
+        f"{names.macro}_PARAMS_DEFAULT", [printer.literal(p.default) for p in spec.parameters]
+    )
     common = {
         "header": header_lines(context),
         "arm": spec.name,
@@ -307,6 +209,7 @@ def render_c(context: ArmContext, precision: str) -> tuple[RenderedFile, Rendere
         "joints": [(j.identifier, j.type.value) for j in spec.joints],
         "points": [(p.name, str(p.frame)) for p in spec.points],
         "parameters": parameters,
+        "defaults": defaults,
         "functions": functions,
     }
     return (
