@@ -37,7 +37,15 @@ from fpik_codegen.settings import (
     limits_of,
     predictor_of,
 )
-from fpik_codegen.solver.checks import count, finite_array, finite_number
+from fpik_codegen.solver.checks import (
+    DOUBLE_MAX,
+    FLOAT_MAX,
+    count,
+    finite_array,
+    finite_number,
+    parameter_values,
+    reference_bound,
+)
 from fpik_codegen.solver.pose import pose_errors, pose_target, poses
 from fpik_codegen.solver.results import (
     C_STATUS_CODES,
@@ -150,18 +158,21 @@ class CTracker:
         )
 
     # -- arguments -------------------------------------------------------------------------------
+    @property
+    def _bad_input(self) -> str:
+        """What BAD_INPUT means, for the ValueError that reports it."""
+        largest = FLOAT_MAX if self.precision == "float" else DOUBLE_MAX
+        bound = reference_bound(self.dim, DIVERGENCE_RATIO, largest)
+        return (
+            f"the kinematics at q0 are not finite in {self.precision}, or the error at q0 or a "
+            f"jump between targets exceeds {bound:.3g} m (where squared errors could overflow)"
+        )
+
     def _params_struct(self, params: Mapping[str, float] | None) -> list[Any]:
+        largest = FLOAT_MAX if self.precision == "float" else None
+        values = parameter_values(params, self.parameters, f"arm {self.arm!r}", largest)
         if self._params is None:
-            if params:
-                raise ValueError(f"arm {self.arm!r} has no parameters, got {sorted(params)}")
             return []
-        values = dict(self.parameters)
-        for key, value in (params or {}).items():
-            if key not in values:
-                raise ValueError(
-                    f"unknown parameter {key!r} for arm {self.arm!r} (known: {', '.join(values)})"
-                )
-            values[key] = finite_number(value, f"parameter {key!r}")
         return [ctypes.byref(self._params(*(values[p] for p in self.parameters)))]
 
     def _cfg(
@@ -273,7 +284,7 @@ class CTracker:
             reports.ctypes.data,
         )
         if code == _BAD_INPUT:
-            raise ValueError("the C tracker rejected its input (non-finite kinematics at q0?)")
+            raise ValueError(f"the C tracker rejected its input: {self._bad_input}")
         limit = float(self._divergence_limits(xs[None], q_start[None], struct)[0])
         return self._result(q_out, err, reports, limit)
 
@@ -328,14 +339,14 @@ class CTracker:
         else:  # ctypes releases the GIL: the chunks run on the cores at once
             codes = list(_executor().map(lambda c: run(*c), chunks))
         if _BAD_INPUT in codes:
-            raise ValueError("the C tracker rejected a trajectory (non-finite kinematics at q0?)")
+            raise ValueError(f"the C tracker rejected a trajectory: {self._bad_input}")
         limit = self._divergence_limits(xs, q_start, struct)
         return self._result(q_out, err, reports, limit)
 
     def _result(self, q_out: Any, err: Any, reports: Any, limit: Any) -> TrackResult:
         codes = reports["status"].astype(np.int64)
         if np.any((codes < 0) | (codes >= _BAD_INPUT)):
-            raise ValueError("the C solver rejected its input as non-finite")
+            raise ValueError(f"the C solver rejected its input: {self._bad_input}")
         return TrackResult(
             q_out.astype(np.float64),
             err.astype(np.float64),
@@ -367,10 +378,9 @@ class CTracker:
         limits: NDArray[np.float64] = DIVERGENCE_RATIO * np.maximum(e_ref, DIVERGENCE_FLOOR)
         return limits
 
-    @staticmethod
-    def _status(code: int) -> Status:
+    def _status(self, code: int) -> Status:
         if code == _BAD_INPUT:
-            raise ValueError("the C solver rejected its input as non-finite")
+            raise ValueError(f"the C solver rejected its input: {self._bad_input}")
         return Status(code)
 
     # -- pose tasks ------------------------------------------------------------------------------

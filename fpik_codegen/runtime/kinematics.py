@@ -7,7 +7,6 @@ serialized CasADi functions). Solvers depend only on its ``position`` and ``jaco
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -19,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from fpik_codegen.catalogue import numpy_module_file
 from fpik_codegen.manifest import Manifest, read_manifest, read_verified
+from fpik_codegen.solver.checks import FLOAT_MAX, parameter_values, real_array
 
 FloatArray = NDArray[np.float64]
 
@@ -80,6 +80,8 @@ class Kinematics:
         self.solvers: tuple[dict[str, Any], ...] = tuple(s.as_dict() for s in manifest.solvers)
         self.backend = kind
         self._impl = backend
+        float_c = kind == "c" and manifest.precision == "float"
+        self._largest: float | None = FLOAT_MAX if float_c else None
 
     def __repr__(self) -> str:
         return (
@@ -89,10 +91,7 @@ class Kinematics:
 
     # -- argument checks ---------------------------------------------------------------------------
     def _q(self, q: ArrayLike) -> FloatArray:
-        try:
-            array = np.asarray(q, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"q must be an array of numbers, got {type(q).__name__}") from None
+        array = real_array(q, "q")  # real numbers only: complex q is refused, not truncated
         if array.ndim == 0 or array.shape[-1] != self.n_joints:
             raise ValueError(
                 f"q must have shape ({self.n_joints},) or (..., {self.n_joints}) for arm "
@@ -101,24 +100,9 @@ class Kinematics:
         return array
 
     def _params(self, params: Mapping[str, float] | None) -> dict[str, float]:
-        values = dict(self.parameters)
-        if params is None:
-            return values
-        if not isinstance(params, Mapping):
-            raise ValueError(
-                f"params must be a mapping of name -> value, got {type(params).__name__}"
-            )
-        for key, value in params.items():
-            if key not in values:
-                known = ", ".join(self.parameters) or "none"
-                raise ValueError(
-                    f"unknown parameter {key!r} for arm {self.name!r} (known: {known})"
-                )
-            number = float(value)
-            if not math.isfinite(number):
-                raise ValueError(f"parameter {key!r} must be finite, got {value!r}")
-            values[key] = number
-        return values
+        """Defaults overridden by ``params``: known names, finite real numbers (that fit the C
+        build's float, for a float build on the C backend)."""
+        return parameter_values(params, self.parameters, f"arm {self.name!r}", self._largest)
 
     def _point(self, point: str) -> str:
         if point not in self.points:

@@ -20,6 +20,7 @@ Presets:
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
@@ -28,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fpik_codegen.settings import PAPER_D
-from fpik_codegen.solver.checks import finite_number
+from fpik_codegen.solver.checks import finite_number, real_array, real_number
 
 FloatArray = NDArray[np.float64]
 #: A deformation function: maps an array of xi values elementwise to F(xi).
@@ -106,16 +107,37 @@ def saturating(max_step: float = 0.1, D: float = PAPER_D) -> Deformation:  # noq
 
 
 def _vectorized(F: Callable[..., object]) -> DeformFunction:  # noqa: N803
-    """F itself if it maps float arrays elementwise, else an elementwise wrapper around it."""
+    """F itself if it maps float arrays elementwise, else an elementwise wrapper around it.
+
+    Either way every value F returns is checked: real numbers of the shape of xi, else a
+    ValueError naming F (not a bare TypeError from inside the solver)."""
+    label = f"deform {getattr(F, '__name__', type(F).__name__)!r}"
     probe = np.array([0.0, 1.0])
     try:
-        out = np.asarray(F(probe), dtype=np.float64)
-        if out.shape == probe.shape:
-            return lambda xi: np.asarray(F(xi), dtype=np.float64)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            out = np.asarray(F(probe))
+        elementwise = out.shape == probe.shape
     except (TypeError, ValueError, ArithmeticError):
-        pass
-    scalar = np.vectorize(lambda v: float(F(float(v))), otypes=[np.float64])  # type: ignore[arg-type]
-    return lambda xi: np.asarray(scalar(xi), dtype=np.float64)
+        elementwise = False
+    if elementwise:
+
+        def function(xi: FloatArray) -> FloatArray:
+            value = real_array(F(xi), f"the value of {label}")  # type: ignore[arg-type]
+            if value.shape != np.shape(xi):
+                raise ValueError(
+                    f"{label} returned shape {value.shape} for xi of shape {np.shape(xi)}; "
+                    "F must map xi elementwise"
+                )
+            return value
+
+        return function
+
+    def scalar(v: float) -> float:
+        return real_number(F(float(v)), f"the value of {label} at xi={float(v):g}")
+
+    elementwise_scalar = np.vectorize(scalar, otypes=[np.float64])
+    return lambda xi: np.asarray(elementwise_scalar(xi), dtype=np.float64)
 
 
 def find_fixed_point(F: DeformFunction, xi0: float = 0.0, max_iter: int = 10_000) -> float:  # noqa: N803

@@ -64,7 +64,7 @@ from fpik_codegen.settings import (
     limits_of,
     predictor_of,
 )
-from fpik_codegen.solver.checks import count, finite_array, finite_number
+from fpik_codegen.solver.checks import check_reference, count, finite_array, finite_number
 from fpik_codegen.solver.deform import Deformation, deformation, linear
 from fpik_codegen.solver.diagnostics import GainCheck, GainWarning, gain_checks, gain_message
 from fpik_codegen.solver.pose import pose_errors, pose_target, poses
@@ -416,6 +416,7 @@ class FixedPointSolver:
             k += 1
 
     def _limit(self, e_ref: FloatArray) -> FloatArray:
+        check_reference(e_ref, self.m, self.divergence_ratio)  # the C trackers: BAD_INPUT
         return self.divergence_ratio * np.maximum(e_ref, DIVERGENCE_FLOOR)
 
     def _settings(

@@ -793,7 +793,8 @@ static void iiwa7_pose_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int iiwa7_pose_begin(iiwa7_pose_lane *ln, const iiwa7_real q0[7], const iiwa7_real x[9])
 {
     size_t j;
@@ -811,6 +812,9 @@ static int iiwa7_pose_begin(iiwa7_pose_lane *ln, const iiwa7_real q0[7], const i
         return 0;
     }
     ln->err[0] = iiwa7_pose_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.1173173274952164e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -891,6 +895,10 @@ static iiwa7_fp_status iiwa7_pose_run(
                 const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 9,
                     lanes[g].err[0]);
                 lanes[g].limit = iiwa7_fp_limit(e_ref);
+                if (!(e_ref <= 1.1173173274952164e+151)) {
+                    lanes[g].valid = 0;
+                    worst = IIWA7_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = IIWA7_FP_BAD_INPUT;
@@ -1221,7 +1229,8 @@ static void iiwa7_tool_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int iiwa7_tool_begin(iiwa7_tool_lane *ln, const iiwa7_real q0[7], const iiwa7_real x[3])
 {
     size_t j;
@@ -1239,6 +1248,9 @@ static int iiwa7_tool_begin(iiwa7_tool_lane *ln, const iiwa7_real q0[7], const i
         return 0;
     }
     ln->err[0] = iiwa7_tool_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -1319,6 +1331,10 @@ static iiwa7_fp_status iiwa7_tool_run(
                 const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 3,
                     lanes[g].err[0]);
                 lanes[g].limit = iiwa7_fp_limit(e_ref);
+                if (!(e_ref <= 1.9352503793987892e+151)) {
+                    lanes[g].valid = 0;
+                    worst = IIWA7_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = IIWA7_FP_BAD_INPUT;

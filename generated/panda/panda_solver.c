@@ -562,7 +562,8 @@ static void panda_pose_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int panda_pose_begin(panda_pose_lane *ln, const panda_real q0[7], const panda_real x[9])
 {
     size_t j;
@@ -580,6 +581,9 @@ static int panda_pose_begin(panda_pose_lane *ln, const panda_real q0[7], const p
         return 0;
     }
     ln->err[0] = panda_pose_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.1173173274952164e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -660,6 +664,10 @@ static panda_fp_status panda_pose_run(
                 const panda_real e_ref = panda_fp_e_ref(steps, x, 9,
                     lanes[g].err[0]);
                 lanes[g].limit = panda_fp_limit(e_ref);
+                if (!(e_ref <= 1.1173173274952164e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PANDA_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PANDA_FP_BAD_INPUT;
@@ -987,7 +995,8 @@ static void panda_tool_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int panda_tool_begin(panda_tool_lane *ln, const panda_real q0[7], const panda_real x[3])
 {
     size_t j;
@@ -1005,6 +1014,9 @@ static int panda_tool_begin(panda_tool_lane *ln, const panda_real q0[7], const p
         return 0;
     }
     ln->err[0] = panda_tool_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -1085,6 +1097,10 @@ static panda_fp_status panda_tool_run(
                 const panda_real e_ref = panda_fp_e_ref(steps, x, 3,
                     lanes[g].err[0]);
                 lanes[g].limit = panda_fp_limit(e_ref);
+                if (!(e_ref <= 1.9352503793987892e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PANDA_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PANDA_FP_BAD_INPUT;
@@ -1539,7 +1555,8 @@ static void panda_extended_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int panda_extended_begin(
     panda_extended_lane *ln,
     const panda_real q0[7],
@@ -1560,6 +1577,9 @@ static int panda_extended_begin(
         return 0;
     }
     ln->err[0] = panda_extended_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.3684286665667227e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -1640,6 +1660,10 @@ static panda_fp_status panda_extended_run(
                 const panda_real e_ref = panda_fp_e_ref(steps, x, 6,
                     lanes[g].err[0]);
                 lanes[g].limit = panda_fp_limit(e_ref);
+                if (!(e_ref <= 1.3684286665667227e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PANDA_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PANDA_FP_BAD_INPUT;

@@ -829,7 +829,8 @@ static void panda_urdf_pose_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int panda_urdf_pose_begin(
     panda_urdf_pose_lane *ln,
     const panda_urdf_real q0[7],
@@ -850,6 +851,9 @@ static int panda_urdf_pose_begin(
         return 0;
     }
     ln->err[0] = panda_urdf_pose_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.1173173274952164e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -930,6 +934,10 @@ static panda_urdf_fp_status panda_urdf_pose_run(
                 const panda_urdf_real e_ref = panda_urdf_fp_e_ref(steps, x, 9,
                     lanes[g].err[0]);
                 lanes[g].limit = panda_urdf_fp_limit(e_ref);
+                if (!(e_ref <= 1.1173173274952164e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PANDA_URDF_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PANDA_URDF_FP_BAD_INPUT;
@@ -1260,7 +1268,8 @@ static void panda_urdf_tool_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int panda_urdf_tool_begin(
     panda_urdf_tool_lane *ln,
     const panda_urdf_real q0[7],
@@ -1281,6 +1290,9 @@ static int panda_urdf_tool_begin(
         return 0;
     }
     ln->err[0] = panda_urdf_tool_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -1361,6 +1373,10 @@ static panda_urdf_fp_status panda_urdf_tool_run(
                 const panda_urdf_real e_ref = panda_urdf_fp_e_ref(steps, x, 3,
                     lanes[g].err[0]);
                 lanes[g].limit = panda_urdf_fp_limit(e_ref);
+                if (!(e_ref <= 1.9352503793987892e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PANDA_URDF_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PANDA_URDF_FP_BAD_INPUT;

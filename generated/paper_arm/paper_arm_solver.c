@@ -235,7 +235,8 @@ static void paper_arm_tool_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int paper_arm_tool_begin(
     paper_arm_tool_lane *ln,
     const paper_arm_real q0[3],
@@ -257,6 +258,9 @@ static int paper_arm_tool_begin(
         return 0;
     }
     ln->err[0] = paper_arm_tool_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -339,6 +343,10 @@ static paper_arm_fp_status paper_arm_tool_run(
                 const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 3,
                     lanes[g].err[0]);
                 lanes[g].limit = paper_arm_fp_limit(e_ref);
+                if (!(e_ref <= 1.9352503793987892e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PAPER_ARM_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PAPER_ARM_FP_BAD_INPUT;
@@ -702,7 +710,8 @@ static void paper_arm_extended_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int paper_arm_extended_begin(
     paper_arm_extended_lane *ln,
     const paper_arm_real q0[3],
@@ -724,6 +733,9 @@ static int paper_arm_extended_begin(
         return 0;
     }
     ln->err[0] = paper_arm_extended_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.3684286665667227e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -806,6 +818,10 @@ static paper_arm_fp_status paper_arm_extended_run(
                 const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 6,
                     lanes[g].err[0]);
                 lanes[g].limit = paper_arm_fp_limit(e_ref);
+                if (!(e_ref <= 1.3684286665667227e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PAPER_ARM_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PAPER_ARM_FP_BAD_INPUT;

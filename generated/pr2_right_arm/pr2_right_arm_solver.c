@@ -259,7 +259,8 @@ static void pr2_right_arm_tool_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int pr2_right_arm_tool_begin(
     pr2_right_arm_tool_lane *ln,
     const pr2_right_arm_real q0[8],
@@ -280,6 +281,9 @@ static int pr2_right_arm_tool_begin(
         return 0;
     }
     ln->err[0] = pr2_right_arm_tool_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -360,6 +364,10 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_run(
                 const pr2_right_arm_real e_ref = pr2_right_arm_fp_e_ref(steps, x, 3,
                     lanes[g].err[0]);
                 lanes[g].limit = pr2_right_arm_fp_limit(e_ref);
+                if (!(e_ref <= 1.9352503793987892e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PR2_RIGHT_ARM_FP_BAD_INPUT;

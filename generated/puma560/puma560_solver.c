@@ -450,7 +450,8 @@ static void puma560_pose_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int puma560_pose_begin(
     puma560_pose_lane *ln,
     const puma560_real q0[6],
@@ -472,6 +473,9 @@ static int puma560_pose_begin(
         return 0;
     }
     ln->err[0] = puma560_pose_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.1173173274952164e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -554,6 +558,10 @@ static puma560_fp_status puma560_pose_run(
                 const puma560_real e_ref = puma560_fp_e_ref(steps, x, 9,
                     lanes[g].err[0]);
                 lanes[g].limit = puma560_fp_limit(e_ref);
+                if (!(e_ref <= 1.1173173274952164e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PUMA560_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PUMA560_FP_BAD_INPUT;
@@ -881,7 +889,8 @@ static void puma560_tool_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int puma560_tool_begin(
     puma560_tool_lane *ln,
     const puma560_real q0[6],
@@ -903,6 +912,9 @@ static int puma560_tool_begin(
         return 0;
     }
     ln->err[0] = puma560_tool_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -985,6 +997,10 @@ static puma560_fp_status puma560_tool_run(
                 const puma560_real e_ref = puma560_fp_e_ref(steps, x, 3,
                     lanes[g].err[0]);
                 lanes[g].limit = puma560_fp_limit(e_ref);
+                if (!(e_ref <= 1.9352503793987892e+151)) {
+                    lanes[g].valid = 0;
+                    worst = PUMA560_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = PUMA560_FP_BAD_INPUT;

@@ -470,7 +470,8 @@ static void stanford_arm_pose_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int stanford_arm_pose_begin(
     stanford_arm_pose_lane *ln,
     const stanford_arm_real q0[6],
@@ -492,6 +493,9 @@ static int stanford_arm_pose_begin(
         return 0;
     }
     ln->err[0] = stanford_arm_pose_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.1173173274952164e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -574,6 +578,10 @@ static stanford_arm_fp_status stanford_arm_pose_run(
                 const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 9,
                     lanes[g].err[0]);
                 lanes[g].limit = stanford_arm_fp_limit(e_ref);
+                if (!(e_ref <= 1.1173173274952164e+151)) {
+                    lanes[g].valid = 0;
+                    worst = STANFORD_ARM_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = STANFORD_ARM_FP_BAD_INPUT;
@@ -911,7 +919,8 @@ static void stanford_arm_tool_advance(
     ln->k += 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */
+/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+ * error there is beyond the scale where squared errors overflow. */
 static int stanford_arm_tool_begin(
     stanford_arm_tool_lane *ln,
     const stanford_arm_real q0[6],
@@ -933,6 +942,9 @@ static int stanford_arm_tool_begin(
         return 0;
     }
     ln->err[0] = stanford_arm_tool_residual(ln, 0, x);
+    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
+        return 0;
+    }
     ln->valid = 1;
     return 1;
 }
@@ -1015,6 +1027,10 @@ static stanford_arm_fp_status stanford_arm_tool_run(
                 const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 3,
                     lanes[g].err[0]);
                 lanes[g].limit = stanford_arm_fp_limit(e_ref);
+                if (!(e_ref <= 1.9352503793987892e+151)) {
+                    lanes[g].valid = 0;
+                    worst = STANFORD_ARM_FP_BAD_INPUT;
+                }
             } else {
                 lanes[g].valid = 0;
                 worst = STANFORD_ARM_FP_BAD_INPUT;

@@ -20,8 +20,12 @@
  * larger of the error at q0 and the largest jump between consecutive targets (track). A diverged
  * step keeps the last accepted iterate, so outputs are always finite.
  * Non-finite input (targets, start, parameters, config), tol < 0, max_iter < 0, or predictor or
- * clamp not 0/1 give BAD_INPUT and write nothing. Time is bounded: at most max_iter iterations
- * per target.
+ * clamp not 0/1 give BAD_INPUT and write nothing; so does an e_ref beyond the scale at which a
+ * squared error could overflow (sqrt(max / task rows) / (4 * 100) m: 1.9e151 m for 3 rows
+ * in double, 2.7e16 m in float; the Python solver refuses the same inputs), so every reported
+ * error is finite. Time is bounded: at most max_iter iterations per target, each costing the
+ * operations "One iteration" states below, so a call costs at most steps * max_iter iterations
+ * (max_iter = INT_MAX with tol = 0 is 2.1e9 iterations: about 100 s for a 3-joint arm).
  *
  * Needs stanford_arm_kinematics.h and its source. No heap, no static mutable state, no I/O.
  */

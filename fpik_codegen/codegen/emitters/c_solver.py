@@ -41,6 +41,7 @@ from fpik_codegen.settings import (
     SolverVariant,
     Task,
 )
+from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
 from fpik_codegen.spec.arm import SolverSpec
 
@@ -183,6 +184,13 @@ class SolverWriter:
     # -- helpers ------------------------------------------------------------------------------
     def lit(self, value: float) -> str:
         return self.printer.literal(value)
+
+    def reference_bound(self) -> str:
+        """The largest divergence reference, as a literal (:func:`~fpik_codegen.solver.checks.
+        reference_bound`: beyond it a squared error could overflow; the Python solver and
+        load_solver refuse the same inputs)."""
+        largest = FLOAT_MAX if self.printer.precision == "float" else DOUBLE_MAX
+        return self.lit(reference_bound(self.dim, DIVERGENCE_RATIO, largest))
 
     def code(self, label: str) -> str:
         return f"{self.names.macro}_FP_{label}"
@@ -680,11 +688,17 @@ class SolverWriter:
             "    return 0;",
             "}",
             f"ln->err[0] = {self.prefix}_residual(ln, 0, x);",
+            f"if (!(ln->err[0] <= {self.reference_bound()})) {{",
+            "    return 0;",
+            "}",
             "ln->valid = 1;",
             "return 1;",
         ]
         return CFunctionText(
-            ("/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite. */",),
+            (
+                "/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the",
+                " * error there is beyond the scale where squared errors overflow. */",
+            ),
             tuple(
                 signature(
                     f"static int {self.prefix}_begin",
@@ -791,6 +805,10 @@ class SolverWriter:
             f"            const {real} e_ref = {self.arm}_fp_e_ref(steps, x, {dim},",
             "                lanes[g].err[0]);",
             f"            lanes[g].limit = {self.arm}_fp_limit(e_ref);",
+            f"            if (!(e_ref <= {self.reference_bound()})) {{",
+            "                lanes[g].valid = 0;",
+            f"                worst = {self.code('BAD_INPUT')};",
+            "            }",
             "        } else {",
             "            lanes[g].valid = 0;",
             f"            worst = {self.code('BAD_INPUT')};",
