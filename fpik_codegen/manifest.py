@@ -4,8 +4,10 @@ The generator (:mod:`fpik_codegen.codegen.pipeline`) builds a :class:`Manifest` 
 with :meth:`Manifest.to_json`; the run-time loaders read it back with :func:`read_manifest`, which
 validates every field's type and shape and refuses anything else with a
 :class:`~fpik_codegen.errors.GeneratedOutputError`. :func:`read_verified` reads a file of the folder
-and checks it against the sha256 the manifest records, so a folder edited by hand is refused
-instead of evaluated. Importing this module loads only the standard library.
+and checks it against the sha256 the manifest records, and the manifest itself against the
+sha256 of its content that every generated text file records in its header, so a folder edited by
+hand (a file or the manifest) is refused instead of evaluated. Importing this module loads only
+the standard library.
 """
 
 from __future__ import annotations
@@ -22,6 +24,10 @@ from .errors import GeneratedOutputError
 from .settings import DEFAULT_ITERATIONS, PAPER_A, PAPER_D
 
 FORMAT = 3
+#: The header line of every generated text file that ties it to its manifest's content.
+CONTENT_LINE = "manifest sha256 {}."
+#: Files whose header carries :data:`CONTENT_LINE` (the serialized CasADi functions do not).
+TEXT_SUFFIXES = (".py", ".c", ".h")
 GENERATOR = "fpik-codegen"
 PRECISIONS = ("double", "float")
 JOINT_TYPES = ("revolute", "prismatic")
@@ -181,6 +187,17 @@ class Manifest:
 
     def to_json(self) -> bytes:
         return (json.dumps(self.as_dict(), indent=2) + "\n").encode("utf-8")
+
+    def content_sha256(self) -> str:
+        """The sha256 of everything the manifest states except its list of files, in its own
+        order (so a reordering of the parameters counts). Every generated text file records it
+        in its header (:data:`CONTENT_LINE`), and :func:`read_verified` compares: an edit of
+        ``n_joints``, the precision, the parameters or their order, the functions or a solver's
+        settings makes the manifest disagree with the files it lists."""
+        record = self.as_dict()
+        del record["files"]
+        text = json.dumps(record, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+        return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 def _json_limit(value: float) -> float | str:
@@ -393,4 +410,12 @@ def read_verified(folder: str | Path, manifest: Manifest, name: str) -> bytes:
             f"{path}: contents differ from the sha256 in {MANIFEST_FILE} (edited or damaged); "
             "regenerate with fpik-gen"
         )
+    if name.endswith(TEXT_SUFFIXES):
+        line = CONTENT_LINE.format(manifest.content_sha256()).encode("ascii")
+        if line not in content[:2048]:
+            raise GeneratedOutputError(
+                f"{Path(folder) / MANIFEST_FILE}: does not match the files it lists ({name} was "
+                "generated with a manifest of other content: edited or damaged, or written by an "
+                "older fpik-gen); regenerate with fpik-gen"
+            )
     return content

@@ -145,8 +145,14 @@ def _identity(matrix: Matrix) -> bool:
 
 
 def sigma2_max(jacobian: FloatArray) -> FloatArray:
-    """sigma_max(J)^2 of each (m, n) matrix of a batch."""
-    return np.asarray(np.linalg.svd(jacobian, compute_uv=False)[:, 0] ** 2)
+    """sigma_max(J)^2 of each (m, n) matrix of a batch; inf where J is not finite or the square
+    overflows (lengths near the double range: the generator then refuses the arm)."""
+    values = np.full(len(jacobian), np.inf)
+    finite = np.all(np.isfinite(jacobian), axis=(-2, -1))
+    if np.any(finite):
+        with np.errstate(over="ignore", invalid="ignore"):
+            values[finite] = np.linalg.svd(jacobian[finite], compute_uv=False)[:, 0] ** 2
+    return values
 
 
 def joint_box(spec: ArmSpec) -> FloatArray:
@@ -166,7 +172,8 @@ def gain_bound(spec: ArmSpec, solver: SolverSpec) -> GainBound | None:
     """S for a transposed solver, None for the plain variant or an unbounded box (cached)."""
     key = (spec.sha256(), solver.name)
     if key not in _CACHE:
-        _CACHE[key] = _compute(spec, solver)
+        with np.errstate(all="ignore"):  # huge lengths overflow to inf: S = inf, refused later
+            _CACHE[key] = _compute(spec, solver)
     return _CACHE[key]
 
 
@@ -221,6 +228,8 @@ def _compute(spec: ArmSpec, solver: SolverSpec) -> GainBound | None:
     sampled_max = float(max(np.max(best), np.max(values)))
     if not sampled_max > 0.0:
         return None
+    if not math.isfinite(MARGIN * sampled_max):  # lengths near the double range: guards refuse
+        return GainBound(math.inf, sampled_max, evaluations, time.perf_counter() - started)
     bound = _round_up(MARGIN * sampled_max)
     return GainBound(bound, sampled_max, evaluations, time.perf_counter() - started)
 

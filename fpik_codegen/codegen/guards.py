@@ -19,6 +19,7 @@ from collections.abc import Iterable
 import sympy
 
 from fpik_codegen.codegen.functions import CseFunction
+from fpik_codegen.codegen.gain_bound import solver_bounds
 from fpik_codegen.errors import SpecError
 from fpik_codegen.spec.arm import ArmSpec
 
@@ -69,6 +70,20 @@ def check_constants(spec: ArmSpec, functions: Iterable[CseFunction], precision: 
                         if wanted != "double"
                         else ""
                     ),
+                )
+    bounds = solver_bounds(spec)
+    for s in spec.solvers:
+        bound = bounds.get(s.name)
+        if bound is None:
+            continue
+        gain = s.resolved_a(bound.value)
+        for wanted in precisions:
+            if not (_fits(bound.value, wanted) and _fits(gain, wanted) and gain != 0.0):
+                raise SpecError(
+                    f"solvers.{s.name}",
+                    f"the gain bound S = sigma_max(J)^2 over the joint box is {bound.value:g} "
+                    f"and the certified A = -2/S is {gain:g}: not a usable {wanted} (the arm's "
+                    "lengths are too large); scale them down",
                 )
     for f in functions:
         for number in _constants(f):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 from collections.abc import Callable, Sequence
@@ -85,16 +86,19 @@ def generate(
         raise ValueError(f"unknown emitters {unknown} (available: {', '.join(known)})")
     context = arm_context(spec)
     check_constants(spec, context.functions, options.precision.value)  # no inf in the code
+    used = [name for name, _ in EMITTERS if name in wanted]
+    record = _manifest(context, options, used)
+    # every header records the manifest's content hash: loaders refuse an edited manifest.json
+    context = dataclasses.replace(context, manifest_hash=record.content_sha256())
     files: list[RenderedFile] = []
-    used = []
     for name, emit in EMITTERS:
-        if name in wanted:
+        if name in used:
             files.extend(emit(context, options))
-            used.append(name)
     names = [f.name for f in files]
     if len(set(names)) != len(names):
         raise RuntimeError(f"emitters produced duplicate file names: {names}")
-    files.append(_manifest(context, options, files, used))
+    entries = tuple(FileEntry(f.name, hashlib.sha256(f.content).hexdigest()) for f in files)
+    files.append(RenderedFile(MANIFEST_FILE, dataclasses.replace(record, files=entries).to_json()))
     return tuple(files)
 
 
@@ -103,11 +107,10 @@ def _bound(spec: ArmSpec, solver: str) -> float | None:
     return bound.value if bound is not None else None
 
 
-def _manifest(
-    context: ArmContext, options: Options, files: Sequence[RenderedFile], emitters: list[str]
-) -> RenderedFile:
+def _manifest(context: ArmContext, options: Options, emitters: list[str]) -> Manifest:
+    """The manifest without its list of files (those are rendered with its content's hash)."""
     spec = context.spec
-    manifest = Manifest(
+    return Manifest(
         name=spec.name,
         generator_version=__version__,
         spec_sha256=context.spec_hash,
@@ -125,6 +128,4 @@ def _manifest(
         precision=options.precision.value,
         emitters=tuple(emitters),
         functions=tuple(f.name for f in context.functions),
-        files=tuple(FileEntry(f.name, hashlib.sha256(f.content).hexdigest()) for f in files),
     )
-    return RenderedFile(MANIFEST_FILE, manifest.to_json())

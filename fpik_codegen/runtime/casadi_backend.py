@@ -16,6 +16,7 @@ from typing import Any
 import casadi
 import numpy as np
 
+from fpik_codegen.catalogue import casadi_codegen_base as codegen_base
 from fpik_codegen.catalogue import casadi_serialized_file as serialized_file
 from fpik_codegen.errors import GeneratedOutputError
 from fpik_codegen.manifest import Manifest, read_verified
@@ -79,13 +80,24 @@ class CasadiBackend:
 
 
 def casadi_backend(folder: Path, manifest: Manifest) -> CasadiBackend:
-    """Read ``<name>.casadi`` in ``folder`` (checked against the manifest's sha256 first)."""
+    """Read ``<name>.casadi`` in ``folder`` (checked against the manifest's sha256 first; the
+    serialization has no header, so ``<name>_casadi.h`` is read too, to check the manifest's
+    content against the hash its header records)."""
     name = serialized_file(manifest.name)
     path = folder / name
     content = read_verified(folder, manifest, name)
+    read_verified(folder, manifest, f"{codegen_base(manifest.name)}.h")
     try:
         loaded = casadi.StringDeserializer(content.decode("ascii")).unpack()
     except (RuntimeError, UnicodeDecodeError) as exc:
         raise GeneratedOutputError(f"{path}: not a CasADi serialization ({exc})") from None
     functions = loaded if isinstance(loaded, list) else [loaded]
+    n, m = manifest.n_joints, len(manifest.parameters)
+    for f in functions:
+        sizes = [(f.size1_in(i), f.size2_in(i)) for i in range(f.n_in())]
+        if sizes[:1] != [(n, 1)] or (len(sizes) > 1 and sizes[1][0] * sizes[1][1] != m):
+            raise GeneratedOutputError(
+                f"{path}: function {f.name()} takes inputs of sizes {sizes}, the manifest "
+                f"describes {n} joints and {m} parameters; regenerate with fpik-gen"
+            )
     return CasadiBackend({f.name(): f for f in functions}, manifest)

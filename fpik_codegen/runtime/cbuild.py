@@ -94,6 +94,49 @@ def build_key(command: Sequence[str], flags: Sequence[str], sources: Mapping[str
     return digest.hexdigest()
 
 
+def _stamp(library: Path) -> Path:
+    """Beside each cached library: ``<size> <sha256>`` of its bytes, written once it is in place."""
+    return library.with_name(library.name + ".sha256")
+
+
+def _digest(path: Path) -> str | None:
+    try:
+        content = path.read_bytes()
+    except OSError:
+        return None
+    return f"{len(content)} {hashlib.sha256(content).hexdigest()}"
+
+
+def verified_library(library: Path) -> bool:
+    """True if ``library`` is in the cache whole: its size and sha256 are those recorded beside it
+    when it was built (a truncated or damaged file would crash the process that loads it)."""
+    try:
+        recorded = _stamp(library).read_text(encoding="ascii").strip()
+    except (OSError, UnicodeDecodeError):
+        return False
+    return recorded == _digest(library)
+
+
+def _write_synced(path: Path, content: bytes) -> None:
+    with open(path, "wb") as handle:
+        handle.write(content)
+        handle.flush()
+        os.fsync(handle.fileno())
+
+
+def _sync_folder(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
 def build_shared_library(
     name: str,
     sources: Mapping[str, bytes],
@@ -101,12 +144,18 @@ def build_shared_library(
     flags: Sequence[str] = SHARED_FLAGS,
 ) -> Path:
     """Compile ``compile_units`` (names in ``sources``, which also holds the headers they include)
-    into ``lib<name>`` and return its path, reusing a cached build of identical inputs."""
+    into ``lib<name>`` and return its path, reusing a cached build of identical inputs.
+
+    The cache is written atomically and checked before use: the library is compiled in a
+    temporary folder, fsynced and renamed into place, then its size and sha256 are recorded
+    beside it (also atomically). A cached library whose bytes do not match that record (cut
+    short by a full disk or a crash, damaged, or built by an older fpik-codegen without a record)
+    is rebuilt instead of loaded."""
     command = find_compiler()
     key = build_key(command, flags, sources)
     folder = cache_dir() / key[:32]
     library = folder / f"lib{name}{library_suffix()}"
-    if library.is_file():
+    if library.is_file() and verified_library(library):
         return library
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -131,5 +180,11 @@ def build_shared_library(
                 f"compiling {', '.join(compile_units)} failed (exit {result.returncode}):\n"
                 f"{shlex.join(argv)}\n{result.stderr.strip()}"
             )
+        built = target.read_bytes()
+        _write_synced(target, built)
+        stamp = work / _stamp(library).name
+        _write_synced(stamp, f"{len(built)} {hashlib.sha256(built).hexdigest()}\n".encode())
         os.replace(target, library)
+        os.replace(stamp, _stamp(library))
+        _sync_folder(folder)
     return library

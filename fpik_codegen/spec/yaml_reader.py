@@ -165,8 +165,9 @@ def read_yaml(text: str) -> Any:
     """The document in ``text`` (None if it holds none), read within this module's bounds."""
     if len(text) > MAX_CHARS:
         raise SpecError("", f"larger than {MAX_CHARS // (1 << 20)} MiB, not an arm file")
-    loader = BoundedLoader(text)
+    loader = None
     try:
+        loader = BoundedLoader(text)  # the reader checks the characters here already
         root = loader.get_single_node()
         if root is None:
             return None
@@ -187,4 +188,5 @@ def read_yaml(text: str) -> Any:
     except RecursionError:  # not reachable within MAX_DEPTH; a last guard
         raise SpecError("", "not valid YAML: nested too deeply") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()

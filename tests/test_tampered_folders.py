@@ -1,0 +1,197 @@
+"""A generated folder is checked before anything in it is evaluated: every listed file against its
+sha256 in the manifest, and the manifest's own content against the sha256 every generated header
+records. An edited manifest (joints, precision, parameter order or defaults, functions, solver
+settings) or an edited source is refused with a GeneratedOutputError (a ValueError) on every
+backend and by load_solver, never a segfault or silently wrong numbers. A truncated cached
+shared library is rebuilt, not loaded."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from support.c_harness import have
+
+import fpik_codegen
+from fpik_codegen.codegen.cli import main
+from fpik_codegen.errors import GeneratedOutputError
+from fpik_codegen.runtime import cbuild
+
+ARM = """\
+name: tamper
+convention: standard
+parameters: {L1: 1.5, L2: 0.8, L3: 0.5}
+joints:
+  - {name: q1, d: L1, alpha: -pi/2}
+  - {name: q2, a: L2}
+  - {name: q3, a: L3}
+points:
+  elbow: {frame: 2}
+solvers:
+  tool: {points: [tool]}
+"""
+Q = [0.1, 0.2, 0.3]
+needs_cc = pytest.mark.skipif(not (have("cc") or have("gcc")), reason="no C compiler")
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    path = tmp_path_factory.mktemp("fpik-cache")
+    before = os.environ.get("FPIK_CACHE_DIR")
+    os.environ["FPIK_CACHE_DIR"] = str(path)
+    yield path
+    if before is None:
+        del os.environ["FPIK_CACHE_DIR"]
+    else:
+        os.environ["FPIK_CACHE_DIR"] = before
+
+
+@pytest.fixture(scope="module")
+def pristine(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("arm")
+    (folder / "arm.yaml").write_text(ARM)
+    assert main([str(folder / "arm.yaml"), "-o", str(folder / "out"), "-q"]) == 0
+    return folder / "out"
+
+
+@pytest.fixture
+def copy(pristine: Path, tmp_path: Path) -> Path:
+    out = tmp_path / "out"
+    out.mkdir()
+    for f in pristine.iterdir():
+        (out / f.name).write_bytes(f.read_bytes())
+    return out
+
+
+def edit_manifest(folder: Path, change: Callable[[dict[str, Any]], None]) -> None:
+    path = folder / "manifest.json"
+    data = json.loads(path.read_text())
+    change(data)
+    path.write_text(json.dumps(data, indent=2))
+
+
+def fewer_joints(m: dict[str, Any]) -> None:
+    m["joints"] = m["joints"][:2]
+    m["n_joints"] = 2
+
+
+def swap_parameters(m: dict[str, Any]) -> None:
+    m["parameters"] = dict(reversed(list(m["parameters"].items())))
+
+
+EDITS: dict[str, Callable[[dict[str, Any]], None]] = {
+    "fewer joints": fewer_joints,
+    "precision float": lambda m: m.update(precision="float"),
+    "parameters reordered": swap_parameters,
+    "a parameter default": lambda m: m["parameters"].update(L2=9.0),
+    "a function dropped": lambda m: m["functions"].pop(),
+    "a point renamed": lambda m: m["points"][1].update(name="elbo"),
+    "a solver's gain": lambda m: m["solvers"][0].update(A=-123.0),
+    "a solver's points": lambda m: m["solvers"][0]["points"].append("elbow"),
+    "joint limits": lambda m: m["joints"][0].update(limits=[-1.0, 1.0]),
+}
+LOADERS: dict[str, Callable[[Path], object]] = {
+    "numpy": lambda f: fpik_codegen.load(f).position(Q),
+    "c": lambda f: fpik_codegen.load(f, backend="c").position(Q),
+    "casadi": lambda f: fpik_codegen.load(f, backend="casadi").position(Q),
+    "load_solver": lambda f: fpik_codegen.load_solver(f, "tool").solve([1.0, 0.0, 1.0], Q),
+}
+
+
+def test_the_pristine_folder_loads_everywhere(pristine: Path, cache: Path) -> None:
+    if not have("gcc") and not have("cc"):
+        pytest.skip("no C compiler")
+    reference = fpik_codegen.load(pristine).position(Q)
+    for name, loader in LOADERS.items():
+        if name != "load_solver":
+            assert np.allclose(loader(pristine), reference)  # type: ignore[arg-type]
+        else:
+            loader(pristine)
+
+
+@needs_cc
+@pytest.mark.parametrize("loader", list(LOADERS), ids=list(LOADERS))
+@pytest.mark.parametrize("edit", list(EDITS), ids=list(EDITS))
+def test_an_edited_manifest_is_refused(copy: Path, cache: Path, edit: str, loader: str) -> None:
+    edit_manifest(copy, EDITS[edit])
+    with pytest.raises(GeneratedOutputError) as exc:
+        LOADERS[loader](copy)
+    message = str(exc.value)
+    assert "regenerate with fpik-gen" in message and "\n" not in message
+
+
+@needs_cc
+@pytest.mark.parametrize(
+    ("file", "loaders"),
+    [
+        ("tamper_kinematics.py", ["numpy"]),
+        ("tamper_kinematics.c", ["c", "load_solver"]),
+        ("tamper_kinematics.h", ["c", "load_solver"]),
+        ("tamper_solver.c", ["load_solver"]),
+        ("tamper.casadi", ["casadi"]),
+        ("tamper_casadi.h", ["casadi"]),
+    ],
+)
+def test_an_edited_file_is_refused(copy: Path, cache: Path, file: str, loaders: list[str]) -> None:
+    path = copy / file
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0x01  # one bit
+    path.write_bytes(bytes(data))
+    for loader in loaders:
+        with pytest.raises(GeneratedOutputError, match="differ from the sha256"):
+            LOADERS[loader](copy)
+
+
+@needs_cc
+def test_a_manifest_edited_with_its_header_still_disagrees_with_the_file_hashes(
+    copy: Path, cache: Path
+) -> None:
+    """Editing the manifest and the header line of one file to match is caught by that file's
+    sha256 in the (edited) manifest."""
+    edit_manifest(copy, lambda m: m.update(precision="float"))
+    path = copy / "tamper_kinematics.c"
+    text = path.read_text()
+    start = text.index("manifest sha256 ") + len("manifest sha256 ")
+    path.write_text(text[:start] + "0" * 64 + text[start + 64 :])
+    with pytest.raises(GeneratedOutputError):
+        LOADERS["c"](copy)
+
+
+@needs_cc
+def test_a_truncated_cached_library_is_rebuilt_not_loaded(pristine: Path, tmp_path: Path) -> None:
+    """In fresh processes: the first builds the cache; the library is cut in half (and, in a second
+    round, its record removed); the next process must rebuild and compute the right numbers
+    instead of dying of SIGBUS."""
+    env = {**os.environ, "FPIK_CACHE_DIR": str(tmp_path / "cache")}
+    script = (
+        "import sys, fpik_codegen\n"
+        f"k = fpik_codegen.load({str(pristine)!r}, backend='c')\n"
+        f"print(repr(float(k.position({Q!r})[0])))\n"
+    )
+
+    def run() -> str:
+        result = subprocess.run(
+            [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=False
+        )
+        assert result.returncode == 0, result.stderr
+        return result.stdout
+
+    expected = run()
+    (library,) = (tmp_path / "cache").rglob("libtamper_kinematics*.so")
+    size = library.stat().st_size
+    for damage in ("truncate", "no record"):
+        if damage == "truncate":
+            with open(library, "r+b") as handle:
+                handle.truncate(size // 2)
+        else:
+            library.with_name(library.name + ".sha256").unlink()
+        assert not cbuild.verified_library(library)
+        assert run() == expected
+        assert library.stat().st_size == size and cbuild.verified_library(library)
