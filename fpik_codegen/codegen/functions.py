@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import sympy
 
 from fpik_codegen.codegen.model import SymbolicModel
+from fpik_codegen.codegen.opcount import operation_count
 from fpik_codegen.codegen.tidy import angles_first, share_pairs, tidy_signs
 
 
@@ -152,6 +153,9 @@ def select(
     kept, results = tidy_signs(kept, results)  # exact: the printers' order ignores signs
     fresh = (sympy.Symbol(f"t#{i}") for i in itertools.count())
     ordered, results, hoisted = angles_first(kept, results, frozenset(model.q), fresh)
+    leading = {symbol for symbol, _ in ordered[:hoisted]}
+    ordered, results = tidy_signs(ordered, results)  # a lifted call can leave x = -x6
+    hoisted = sum(1 for symbol, _ in ordered if symbol in leading)
     names = {old: sympy.Symbol(f"x{i}") for i, (old, _) in enumerate(ordered)}
     numbered = tuple((names[old], expr.xreplace(names)) for old, expr in ordered)
     rebuilt = []
@@ -175,84 +179,83 @@ def _entries(matrix: sympy.Matrix) -> tuple[sympy.Expr, ...]:
     return tuple(matrix[i, j] for i in range(matrix.rows) for j in range(matrix.cols))
 
 
+JACOBIAN_DOC = "d position / d q of point '{}' (m/rad for revolute, m/m for prismatic)"
+POSE_DOC = "homogeneous transform of the tool frame in the world frame (translation in m)"
+GEOMETRIC_DOC = (
+    "rows 0-2: linear velocity of the tool origin [m/s per joint rate], rows 3-5: angular "
+    "velocity [rad/s per joint rate], world frame"
+)
+
+
 def arm_functions(model: SymbolicModel) -> tuple[CseFunction, ...]:
     """All generated functions of an arm, in a fixed order: per point, then pose and geometric J.
 
     CSE runs once per group (a point's position with its Jacobian; the pose with the geometric
     Jacobian); each function then keeps just the temporaries its outputs need.
     """
-    n = len(model.q)
-    functions = []
+    functions: list[CseFunction] = []
     for (point, p), (_, jac) in zip(model.positions, model.jacobians, strict=True):
-        temporaries, (pos, jacobian) = cse_outputs(
-            (
-                Output(
-                    "pos", (3,), _entries(p), f"position of point '{point}' in the world frame [m]"
-                ),
-                Output(
-                    "jac",
-                    (3, n),
-                    _entries(jac),
-                    f"d position / d q of point '{point}' (m/rad for revolute, m/m for prismatic)",
-                ),
-            )
+        functions += point_functions(model, point, p, jac)
+    return (*functions, *tool_functions(model))
+
+
+def point_functions(
+    model: SymbolicModel, point: str, p: sympy.Matrix, jac: sympy.Matrix
+) -> list[CseFunction]:
+    """``position_<point>``, ``jacobian_<point>`` and ``position_jacobian_<point>``, from one CSE
+    (so the position is computed alike, bit for bit, in the first and the third)."""
+    doc = f"position of point '{point}' in the world frame [m]"
+    temporaries, (pos, jacobian) = cse_outputs(
+        (
+            Output("pos", (3,), _entries(p), doc),
+            Output("jac", jac.shape, _entries(jac), JACOBIAN_DOC.format(point)),
         )
-        functions += [
-            select(
-                f"position_{point}",
-                f"World position of point '{point}'.",
-                temporaries,
-                (pos,),
-                model,
-                point,
-            ),
-            select(
-                f"jacobian_{point}",
-                f"Position Jacobian of point '{point}'.",
-                temporaries,
-                (jacobian,),
-                model,
-                point,
-            ),
-            select(
-                f"position_jacobian_{point}",
-                f"Position and position Jacobian of point '{point}', sharing subexpressions.",
-                temporaries,
-                (pos, jacobian),
-                model,
-                point,
-            ),
-        ]
+    )
+    both = f"Position and position Jacobian of point '{point}', sharing subexpressions."
+    return [
+        select(
+            f"position_{point}",
+            f"World position of point '{point}'.",
+            temporaries,
+            (pos,),
+            model,
+            point,
+        ),
+        select(
+            f"jacobian_{point}",
+            f"Position Jacobian of point '{point}'.",
+            temporaries,
+            (jacobian,),
+            model,
+            point,
+        ),
+        select(f"position_jacobian_{point}", both, temporaries, (pos, jacobian), model, point),
+    ]
+
+
+def tool_functions(model: SymbolicModel) -> list[CseFunction]:
+    """``pose`` and ``geometric_jacobian``, CSE'd together. The pose's translation is derived two
+    ways (tip to base like the points, and base to tip with the rotations the pose multiplies
+    anyway, better where the constant rotations are dense, as in a URDF with rpy angles such as
+    1.5708); the one with fewer operations is emitted."""
+    n = len(model.q)
+    summary = "Pose of the tool frame in the world frame."
     temporaries, (pose, geometric) = cse_outputs(
         (
-            Output(
-                "T",
-                (4, 4),
-                _entries(model.tool_pose),
-                "homogeneous transform of the tool frame in the world frame (translation in m)",
-            ),
-            Output(
-                "J",
-                (6, n),
-                _entries(model.geometric_jacobian),
-                "rows 0-2: linear velocity of the tool origin [m/s per joint rate], rows 3-5: "
-                "angular velocity [rad/s per joint rate], world frame",
-            ),
+            Output("T", (4, 4), _entries(model.tool_pose), POSE_DOC),
+            Output("J", (6, n), _entries(model.geometric_jacobian), GEOMETRIC_DOC),
         )
     )
-    functions.append(
-        select(
-            "pose", "Pose of the tool frame in the world frame.", temporaries, (pose,), model, None
+    candidates = [select("pose", summary, temporaries, (pose,), model, None)]
+    if model.tool_pose_forward != model.tool_pose:
+        forward, (other,) = cse_outputs(
+            (Output("T", (4, 4), _entries(model.tool_pose_forward), POSE_DOC),)
         )
+        candidates.append(select("pose", summary, forward, (other,), model, None))
+    jacobian_summary = (
+        "Geometric Jacobian of the tool frame (the convention of roboticstoolbox's jacob0)."
     )
-    functions.append(
-        select(
-            "geometric_jacobian",
-            "Geometric Jacobian of the tool frame (the convention of roboticstoolbox's jacob0).",
-            temporaries,
-            (geometric,),
-            model,
-            None,
-        )
-    )
-    return tuple(functions)
+    return [
+        min(candidates, key=lambda f: operation_count(f).total),
+        select("geometric_jacobian", jacobian_summary, temporaries, (geometric,), model, None),
+    ]

@@ -73,7 +73,8 @@ class SymbolicModel:
     q: tuple[sympy.Symbol, ...]
     parameters: tuple[sympy.Symbol, ...]
     blocks: tuple[Block, ...]
-    tool_pose: Matrix  #: world transform of the tool frame (4 x 4)
+    tool_pose: Matrix  #: world transform of the tool frame (4 x 4), translation tip to base
+    tool_pose_forward: Matrix  #: the same, translation base to tip (see :func:`_orientation`)
     positions: tuple[tuple[str, sympy.Matrix], ...]  #: point name -> 3 x 1
     jacobians: tuple[tuple[str, sympy.Matrix], ...]  #: point name -> 3 x n
     geometric_jacobian: sympy.Matrix  #: 6 x n, tool origin, world frame
@@ -86,7 +87,7 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
     links = link_constants(spec)
     blocks = chain_blocks(spec, q, links)
 
-    rotation, axes, entries = _orientation(blocks, links[-1])
+    rotation, axes, entries, forward = _orientation(blocks, links)
     positions = []
     jacobians = []
     for point in spec.points:
@@ -108,6 +109,8 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
     pose[:3, :3] = rotation[:3, :3]
     pose[:3, 3] = position
     pose[3, 3] = 1
+    pose_forward = sympy.Matrix(pose)
+    pose_forward[:3, 3] = forward
 
     return SymbolicModel(
         spec=spec,
@@ -115,6 +118,7 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
         parameters=params,
         blocks=blocks,
         tool_pose=Matrix(pose),
+        tool_pose_forward=Matrix(pose_forward),
         positions=tuple(positions),
         jacobians=tuple(jacobians),
         geometric_jacobian=linear.col_join(angular),
@@ -306,13 +310,17 @@ def point_kinematics(
 
 
 def _orientation(
-    blocks: tuple[Block, ...], tool_link: Matrix
-) -> tuple[Matrix, list[sympy.Matrix], list[Matrix]]:
-    """World rotation of the tool frame (4 x 4, no translation) and each block's axis in the world,
-    multiplied base to tip. The last block's exit constant, if it is a rotation about the block's
-    axis (Panda's hand turned by -pi/4 about joint 7), is added to the last angle instead of being
-    multiplied in."""
+    blocks: tuple[Block, ...], links: tuple[Matrix, ...]
+) -> tuple[Matrix, list[sympy.Matrix], list[Matrix], sympy.Matrix]:
+    """Multiplied base to tip: the world rotation of the tool frame (4 x 4, no translation), each
+    block's axis in the world, the world rotation of each block's entry frame, and the tool
+    origin in the world (each block's offset rotated by the rotation reached so far).
+
+    The last block's exit constant, if it is a rotation about the block's axis (Panda's hand
+    turned by -pi/4 about joint 7), is added to the last angle instead of being multiplied in."""
+    tool_link = links[-1]
     rotation = _rotation(blocks[0].entry)
+    position = sympy.Matrix(blocks[0].entry[:3, 3])
     axes = []
     entries = []
     for index, block in enumerate(blocks):
@@ -321,6 +329,11 @@ def _orientation(
         last = block.members[-1]
         is_last = index + 1 == len(blocks)
         following = tool_link if is_last else blocks[index + 1].entry
+        offset = apply(last.turn, sympy.Matrix(following[:3, 3]), translate=False)
+        offset = apply(_motion(block, last), offset)  # + axis * angle for a prismatic joint
+        for member in block.members[:-1]:
+            offset += apply(_motion(block, member), _step(member, links), translate=False)
+        position = position + apply(rotation, offset, translate=False)
         constant = multiply(last.turn, _rotation(following))
         angle = last.angle
         if is_last and block.kind is JointType.REVOLUTE:
@@ -330,7 +343,7 @@ def _orientation(
         if block.kind is JointType.REVOLUTE:
             rotation = multiply(rotation, axis_rotation(tuple(block.axis), angle))
         rotation = multiply(rotation, constant)
-    return rotation, axes, entries
+    return rotation, axes, entries, position
 
 
 def _angle_about(rotation: Matrix, axis: sympy.Matrix) -> sympy.Expr | None:

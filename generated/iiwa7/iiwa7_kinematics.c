@@ -100,7 +100,7 @@ void iiwa7_position_tool_batch(size_t count, const iiwa7_real *q, iiwa7_real *po
     }
 }
 
-/* 213 mul, 178 add, 2 neg, 12 trig */
+/* 213 mul, 178 add, 1 neg, 12 trig */
 void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21])
 {
     const iiwa7_real lbr_iiwa_joint_1 = q[0];
@@ -124,133 +124,132 @@ void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21])
     const iiwa7_real x12 = -x2 + 1.012432520118048e-24*x3;
     const iiwa7_real x13 = -x4 + 1.012432520118048e-24*x5;
     const iiwa7_real x14 = 0.081*x0;
-    const iiwa7_real x15 = -x6;
-    const iiwa7_real x16 = 1.9421272716205045e-24*x0;
-    const iiwa7_real x17 = 3.966261577370571e-13*x1;
-    const iiwa7_real x18 = -x14 + x15*x16 + x17*x7 - 0.4;
-    const iiwa7_real x19 = 8.200703412956188e-26*x0;
-    const iiwa7_real x20 = -x15 - 2.0676153735661672e-13*x7;
-    const iiwa7_real x21 = 0.081*x1;
-    const iiwa7_real x22 = 2.0676153735661672e-13*x15 - x7;
-    const iiwa7_real x23 = 3.966261577370571e-13*x0;
-    const iiwa7_real x24 = x22*x23;
-    const iiwa7_real x25 = x20*x21;
-    const iiwa7_real x26 = -x24 + x25;
-    const iiwa7_real x27 = -x19 + x26 - 2.1817920808543933e-25;
-    const iiwa7_real x28 = x27*x8;
-    const iiwa7_real x29 = x18*x9;
-    const iiwa7_real x30 = x28 + x29;
-    const iiwa7_real x31 = 1.012432520118048e-24*x4 + x5;
-    const iiwa7_real x32 = x21*x22;
-    const iiwa7_real x33 = x18*x8;
-    const iiwa7_real x34 = x27*x9;
-    const iiwa7_real x35 = -4.896619231321692e-12*x33 + 4.896619231321692e-12*x34
+    const iiwa7_real x15 = -1.9421272716205045e-24*x0;
+    const iiwa7_real x16 = 3.966261577370571e-13*x1;
+    const iiwa7_real x17 = -x14 + x15*x6 + x16*x7 - 0.4;
+    const iiwa7_real x18 = 8.200703412956188e-26*x0;
+    const iiwa7_real x19 = x6 - 2.0676153735661672e-13*x7;
+    const iiwa7_real x20 = 0.081*x1;
+    const iiwa7_real x21 = -2.0676153735661672e-13*x6 - x7;
+    const iiwa7_real x22 = 3.966261577370571e-13*x0;
+    const iiwa7_real x23 = x21*x22;
+    const iiwa7_real x24 = x19*x20;
+    const iiwa7_real x25 = -x23 + x24;
+    const iiwa7_real x26 = -x18 + x25 - 2.1817920808543933e-25;
+    const iiwa7_real x27 = x26*x8;
+    const iiwa7_real x28 = x17*x9;
+    const iiwa7_real x29 = x27 + x28;
+    const iiwa7_real x30 = 1.012432520118048e-24*x4 + x5;
+    const iiwa7_real x31 = x20*x21;
+    const iiwa7_real x32 = x17*x8;
+    const iiwa7_real x33 = x26*x9;
+    const iiwa7_real x34 = -4.896619231321692e-12*x32 + 4.896619231321692e-12*x33
             + 1.0552214443498245e-12;
-    const iiwa7_real x36 = x20*x23;
-    const iiwa7_real x37 = x32 + x36;
-    const iiwa7_real x38 = x23 + x35 - x37;
-    const iiwa7_real x39 = 4.015572204224671e-37*x0;
-    const iiwa7_real x40 = 8.200703412956188e-26*x1;
-    const iiwa7_real x41 = x13*x30 - x20*x39 - x22*x40 + x31*x38 + 2.0676153735661672e-13*x33
-            - 2.0676153735661672e-13*x34 + x39 - 4.45571113003509e-14;
-    const iiwa7_real x42 = 1.012432520118048e-24*x2 + x3;
-    const iiwa7_real x43 = 4.896619231321692e-12*x4;
-    const iiwa7_real x44 = 2.0676153735661672e-13*x5;
-    const iiwa7_real x45 = -x43 + x44;
-    const iiwa7_real x46 = -4.896619231321692e-12*x5;
-    const iiwa7_real x47 = 2.0676153735661672e-13*x4;
-    const iiwa7_real x48 = x46 - x47;
-    const iiwa7_real x49 = 1.9421272716205045e-24*x0;
-    const iiwa7_real x50 = x17*x22;
-    const iiwa7_real x51 = -x20*x49 - x30*x48 + x33 - x34 - x38*x45 + x49 - x50 - 0.42;
-    const iiwa7_real x52 = 1.9662728079967358e-48*x0;
-    const iiwa7_real x53 = 4.015572204224671e-37*x1;
-    const iiwa7_real x54 = x12*x41 - x20*x52 - x22*x53 - x30*x44 + 1.012432520118048e-24*x33
-            - 1.012432520118048e-24*x34 - x38*x47 - x42*x51 + x52 - 2.1817920808543933e-25;
-    const iiwa7_real x55 = x10*x54;
-    const iiwa7_real x56 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
-    const iiwa7_real x57 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
-    const iiwa7_real x58 = 9.50985774789129e-36*x0;
-    const iiwa7_real x59 = -1.9421272716205045e-24*x1;
-    const iiwa7_real x60 = -x20*x58 + x22*x59 - x30*x5 - x35 - x38*x4 + x41*x57 + x51*x56 + x58;
-    const iiwa7_real x61 = x11*x54;
-    const iiwa7_real x62 = 4.656615233545809e-47*x0;
-    const iiwa7_real x63 = -9.50985774789129e-36*x1;
-    const iiwa7_real x64 = x41*x56 - x51*x57;
-    const iiwa7_real x65 = x12*x51 + x41*x42;
-    const iiwa7_real x66 = x30*x45 - x38*x48;
-    const iiwa7_real x67 = -x13*x38 + x30*x31;
-    const iiwa7_real x68 = x30*x4 - x38*x5 + x56*x66 - x57*x67;
-    const iiwa7_real x69 = x12*x67 - x30*x47 + x38*x44 + x42*x66;
-    const iiwa7_real x70 = 4.896619231321692e-12*x28 + 4.896619231321692e-12*x29;
-    const iiwa7_real x71 = x33 - x34;
-    const iiwa7_real x72 = x28 + x29 + x45*x70 + x48*x71;
-    const iiwa7_real x73 = x13*x71 - 2.0676153735661672e-13*x28 - 2.0676153735661672e-13*x29
-            + x31*x70;
-    const iiwa7_real x74 = x4*x70 + x5*x71 + x56*x72 - x57*x73 + x70;
-    const iiwa7_real x75 = x12*x73 - 1.012432520118048e-24*x28 - 1.012432520118048e-24*x29
-            + x42*x72 - x44*x71 - x47*x70;
-    const iiwa7_real x76 = x15*x17 - x16*x7;
-    const iiwa7_real x77 = x37*x8 - x76*x9;
-    const iiwa7_real x78 = x76*x8;
-    const iiwa7_real x79 = x37*x9;
-    const iiwa7_real x80 = 4.896619231321692e-12*x78 + 4.896619231321692e-12*x79;
-    const iiwa7_real x81 = x26 + x80;
-    const iiwa7_real x82 = x22*x39;
-    const iiwa7_real x83 = x13*x77 + x20*x40 + x31*x81 - 2.0676153735661672e-13*x78
-            - 2.0676153735661672e-13*x79 - x82;
-    const iiwa7_real x84 = x22*x49;
-    const iiwa7_real x85 = x17*x20;
-    const iiwa7_real x86 = x45*x81 + x48*x77 + x78 + x79 + x84 - x85;
-    const iiwa7_real x87 = x20*x53;
-    const iiwa7_real x88 = x12*x83 - x22*x52 + x42*x86 - x44*x77 - x47*x81
-            - 1.012432520118048e-24*x78 - 1.012432520118048e-24*x79 + x87;
-    const iiwa7_real x89 = x20*x59;
-    const iiwa7_real x90 = x22*x58;
-    const iiwa7_real x91 = x4*x81 + x5*x77 + x56*x86 - x57*x83 + x80 + x89 + x90;
-    const iiwa7_real x92 = x14*x20 + x40 + x50;
-    const iiwa7_real x93 = 1.9421272716205045e-24*x1*x15 - x21 - x23*x7;
-    const iiwa7_real x94 = x8*x92 - x9*x93;
-    const iiwa7_real x95 = x9*x92;
-    const iiwa7_real x96 = x8*x93;
-    const iiwa7_real x97 = 4.896619231321692e-12*x95 + 4.896619231321692e-12*x96;
-    const iiwa7_real x98 = -x14*x22 - x17 + x85 + x97;
-    const iiwa7_real x99 = x13*x94 - x19*x22 + x31*x98 - x53 + x87 - 2.0676153735661672e-13*x95
-            - 2.0676153735661672e-13*x96;
-    const iiwa7_real x100 = x24 + x45*x98 + x48*x94 - x59 + x89 + x95 + x96;
-    const iiwa7_real x101 = 1.9662728079967358e-48*x1;
-    const iiwa7_real x102 = x100*x42 + x101*x20 - x101 + x12*x99 - x44*x94 - x47*x98 - x82
-            - 1.012432520118048e-24*x95 - 1.012432520118048e-24*x96;
-    const iiwa7_real x103 = x20*x63;
-    const iiwa7_real x104 = x100*x56 + x103 + x4*x98 + x5*x94 - x57*x99 - x63 + x84 + x97;
-    const iiwa7_real x105 = 4.656615233545809e-47*x1;
-    const iiwa7_real x106 = x10*x60;
-    const iiwa7_real x107 = x11*x60;
-    const iiwa7_real x108 = x106 - x61;
-    const iiwa7_real x109 = x107 + x55;
-    jac[0] = x108;
-    jac[1] = x10*x65 - x11*x64;
-    jac[2] = x10*x69 - x11*x68;
-    jac[3] = x10*x75 - x11*x74;
-    jac[4] = x10*x88 - x11*x91;
-    jac[5] = x10*x102 - x104*x11;
+    const iiwa7_real x35 = x19*x22;
+    const iiwa7_real x36 = x31 + x35;
+    const iiwa7_real x37 = x22 + x34 - x36;
+    const iiwa7_real x38 = 4.015572204224671e-37*x0;
+    const iiwa7_real x39 = 8.200703412956188e-26*x1;
+    const iiwa7_real x40 = x13*x29 - x19*x38 - x21*x39 + x30*x37 + 2.0676153735661672e-13*x32
+            - 2.0676153735661672e-13*x33 + x38 - 4.45571113003509e-14;
+    const iiwa7_real x41 = 1.012432520118048e-24*x2 + x3;
+    const iiwa7_real x42 = 4.896619231321692e-12*x4;
+    const iiwa7_real x43 = 2.0676153735661672e-13*x5;
+    const iiwa7_real x44 = -x42 + x43;
+    const iiwa7_real x45 = -4.896619231321692e-12*x5;
+    const iiwa7_real x46 = 2.0676153735661672e-13*x4;
+    const iiwa7_real x47 = x45 - x46;
+    const iiwa7_real x48 = 1.9421272716205045e-24*x0;
+    const iiwa7_real x49 = x16*x21;
+    const iiwa7_real x50 = -x19*x48 - x29*x47 + x32 - x33 - x37*x44 + x48 - x49 - 0.42;
+    const iiwa7_real x51 = 1.9662728079967358e-48*x0;
+    const iiwa7_real x52 = 4.015572204224671e-37*x1;
+    const iiwa7_real x53 = x12*x40 - x19*x51 - x21*x52 - x29*x43 + 1.012432520118048e-24*x32
+            - 1.012432520118048e-24*x33 - x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
+    const iiwa7_real x54 = x10*x53;
+    const iiwa7_real x55 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
+    const iiwa7_real x56 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
+    const iiwa7_real x57 = 9.50985774789129e-36*x0;
+    const iiwa7_real x58 = -1.9421272716205045e-24*x1;
+    const iiwa7_real x59 = -x19*x57 + x21*x58 - x29*x5 - x34 - x37*x4 + x40*x56 + x50*x55 + x57;
+    const iiwa7_real x60 = x11*x53;
+    const iiwa7_real x61 = 4.656615233545809e-47*x0;
+    const iiwa7_real x62 = -9.50985774789129e-36*x1;
+    const iiwa7_real x63 = x40*x55 - x50*x56;
+    const iiwa7_real x64 = x12*x50 + x40*x41;
+    const iiwa7_real x65 = x29*x44 - x37*x47;
+    const iiwa7_real x66 = -x13*x37 + x29*x30;
+    const iiwa7_real x67 = x29*x4 - x37*x5 + x55*x65 - x56*x66;
+    const iiwa7_real x68 = x12*x66 - x29*x46 + x37*x43 + x41*x65;
+    const iiwa7_real x69 = 4.896619231321692e-12*x27 + 4.896619231321692e-12*x28;
+    const iiwa7_real x70 = x32 - x33;
+    const iiwa7_real x71 = x27 + x28 + x44*x69 + x47*x70;
+    const iiwa7_real x72 = x13*x70 - 2.0676153735661672e-13*x27 - 2.0676153735661672e-13*x28
+            + x30*x69;
+    const iiwa7_real x73 = x4*x69 + x5*x70 + x55*x71 - x56*x72 + x69;
+    const iiwa7_real x74 = x12*x72 - 1.012432520118048e-24*x27 - 1.012432520118048e-24*x28
+            + x41*x71 - x43*x70 - x46*x69;
+    const iiwa7_real x75 = x15*x7 - x16*x6;
+    const iiwa7_real x76 = x36*x8 - x75*x9;
+    const iiwa7_real x77 = x75*x8;
+    const iiwa7_real x78 = x36*x9;
+    const iiwa7_real x79 = 4.896619231321692e-12*x77 + 4.896619231321692e-12*x78;
+    const iiwa7_real x80 = x25 + x79;
+    const iiwa7_real x81 = x21*x38;
+    const iiwa7_real x82 = x13*x76 + x19*x39 + x30*x80 - 2.0676153735661672e-13*x77
+            - 2.0676153735661672e-13*x78 - x81;
+    const iiwa7_real x83 = x21*x48;
+    const iiwa7_real x84 = x16*x19;
+    const iiwa7_real x85 = x44*x80 + x47*x76 + x77 + x78 + x83 - x84;
+    const iiwa7_real x86 = x19*x52;
+    const iiwa7_real x87 = x12*x82 - x21*x51 + x41*x85 - x43*x76 - x46*x80
+            - 1.012432520118048e-24*x77 - 1.012432520118048e-24*x78 + x86;
+    const iiwa7_real x88 = x19*x58;
+    const iiwa7_real x89 = x21*x57;
+    const iiwa7_real x90 = x4*x80 + x5*x76 + x55*x85 - x56*x82 + x79 + x88 + x89;
+    const iiwa7_real x91 = x14*x19 + x39 + x49;
+    const iiwa7_real x92 = 1.9421272716205045e-24*x1*x6 + x20 + x22*x7;
+    const iiwa7_real x93 = x8*x91 + x9*x92;
+    const iiwa7_real x94 = x9*x91;
+    const iiwa7_real x95 = x8*x92;
+    const iiwa7_real x96 = 4.896619231321692e-12*x94 - 4.896619231321692e-12*x95;
+    const iiwa7_real x97 = -x14*x21 - x16 + x84 + x96;
+    const iiwa7_real x98 = x13*x93 - x18*x21 + x30*x97 - x52 + x86 - 2.0676153735661672e-13*x94
+            + 2.0676153735661672e-13*x95;
+    const iiwa7_real x99 = x23 + x44*x97 + x47*x93 - x58 + x88 + x94 - x95;
+    const iiwa7_real x100 = 1.9662728079967358e-48*x1;
+    const iiwa7_real x101 = x100*x19 - x100 + x12*x98 + x41*x99 - x43*x93 - x46*x97 - x81
+            - 1.012432520118048e-24*x94 + 1.012432520118048e-24*x95;
+    const iiwa7_real x102 = x19*x62;
+    const iiwa7_real x103 = x102 + x4*x97 + x5*x93 + x55*x99 - x56*x98 - x62 + x83 + x96;
+    const iiwa7_real x104 = 4.656615233545809e-47*x1;
+    const iiwa7_real x105 = x10*x59;
+    const iiwa7_real x106 = x11*x59;
+    const iiwa7_real x107 = x105 - x60;
+    const iiwa7_real x108 = x106 + x54;
+    jac[0] = x107;
+    jac[1] = x10*x64 - x11*x63;
+    jac[2] = x10*x68 - x11*x67;
+    jac[3] = x10*x74 - x11*x73;
+    jac[4] = x10*x87 - x11*x90;
+    jac[5] = x10*x101 - x103*x11;
     jac[6] = 0.0;
-    jac[7] = x109;
-    jac[8] = x10*x64 + x11*x65;
-    jac[9] = x10*x68 + x11*x69;
-    jac[10] = x10*x74 + x11*x75;
-    jac[11] = x10*x91 + x11*x88;
-    jac[12] = x10*x104 + x102*x11;
+    jac[7] = x108;
+    jac[8] = x10*x63 + x11*x64;
+    jac[9] = x10*x67 + x11*x68;
+    jac[10] = x10*x73 + x11*x74;
+    jac[11] = x10*x90 + x11*x87;
+    jac[12] = x10*x103 + x101*x11;
     jac[13] = 0.0;
     jac[14] = 0.0;
-    jac[15] = x2*x41 + x3*x51;
-    jac[16] = x2*x66 + x3*x67 + x30*x43 + x38*x46;
-    jac[17] = x2*x72 + 2.3976879896549438e-23*x28 + 2.3976879896549438e-23*x29 + x3*x73 + x43*x70
-            - x46*x71;
-    jac[18] = x103 + x2*x86 + x22*x62 + x3*x83 + x43*x81 - x46*x77 + 2.3976879896549438e-23*x78
-            + 2.3976879896549438e-23*x79;
-    jac[19] = x100*x2 - x105*x20 + x105 + x3*x99 + x43*x98 - x46*x94 + x90
-            + 2.3976879896549438e-23*x95 + 2.3976879896549438e-23*x96;
+    jac[15] = x2*x40 + x3*x50;
+    jac[16] = x2*x65 + x29*x42 + x3*x66 + x37*x45;
+    jac[17] = x2*x71 + 2.3976879896549438e-23*x27 + 2.3976879896549438e-23*x28 + x3*x72 + x42*x69
+            - x45*x70;
+    jac[18] = x102 + x2*x85 + x21*x61 + x3*x82 + x42*x80 - x45*x76 + 2.3976879896549438e-23*x77
+            + 2.3976879896549438e-23*x78;
+    jac[19] = -x104*x19 + x104 + x2*x99 + x3*x98 + x42*x97 - x45*x93 + x89
+            + 2.3976879896549438e-23*x94 - 2.3976879896549438e-23*x95;
     jac[20] = 0.0;
 }
 
@@ -262,7 +261,7 @@ void iiwa7_jacobian_tool_batch(size_t count, const iiwa7_real *q, iiwa7_real *ja
     }
 }
 
-/* 221 mul, 187 add, 3 neg, 12 trig */
+/* 221 mul, 187 add, 2 neg, 12 trig */
 void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa7_real jac[21])
 {
     const iiwa7_real lbr_iiwa_joint_1 = q[0];
@@ -286,137 +285,136 @@ void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa
     const iiwa7_real x12 = -x2 + 1.012432520118048e-24*x3;
     const iiwa7_real x13 = -x4 + 1.012432520118048e-24*x5;
     const iiwa7_real x14 = 0.081*x0;
-    const iiwa7_real x15 = -x6;
-    const iiwa7_real x16 = 1.9421272716205045e-24*x0;
-    const iiwa7_real x17 = 3.966261577370571e-13*x1;
-    const iiwa7_real x18 = -x14 + x15*x16 + x17*x7 - 0.4;
-    const iiwa7_real x19 = 8.200703412956188e-26*x0;
-    const iiwa7_real x20 = -x15 - 2.0676153735661672e-13*x7;
-    const iiwa7_real x21 = 0.081*x1;
-    const iiwa7_real x22 = 2.0676153735661672e-13*x15 - x7;
-    const iiwa7_real x23 = 3.966261577370571e-13*x0;
-    const iiwa7_real x24 = x22*x23;
-    const iiwa7_real x25 = x20*x21;
-    const iiwa7_real x26 = -x24 + x25;
-    const iiwa7_real x27 = -x19 + x26 - 2.1817920808543933e-25;
-    const iiwa7_real x28 = x27*x8;
-    const iiwa7_real x29 = x18*x9;
-    const iiwa7_real x30 = x28 + x29;
-    const iiwa7_real x31 = 1.012432520118048e-24*x4 + x5;
-    const iiwa7_real x32 = x21*x22;
-    const iiwa7_real x33 = x18*x8;
-    const iiwa7_real x34 = x27*x9;
-    const iiwa7_real x35 = -4.896619231321692e-12*x33 + 4.896619231321692e-12*x34
+    const iiwa7_real x15 = -1.9421272716205045e-24*x0;
+    const iiwa7_real x16 = 3.966261577370571e-13*x1;
+    const iiwa7_real x17 = -x14 + x15*x6 + x16*x7 - 0.4;
+    const iiwa7_real x18 = 8.200703412956188e-26*x0;
+    const iiwa7_real x19 = x6 - 2.0676153735661672e-13*x7;
+    const iiwa7_real x20 = 0.081*x1;
+    const iiwa7_real x21 = -2.0676153735661672e-13*x6 - x7;
+    const iiwa7_real x22 = 3.966261577370571e-13*x0;
+    const iiwa7_real x23 = x21*x22;
+    const iiwa7_real x24 = x19*x20;
+    const iiwa7_real x25 = -x23 + x24;
+    const iiwa7_real x26 = -x18 + x25 - 2.1817920808543933e-25;
+    const iiwa7_real x27 = x26*x8;
+    const iiwa7_real x28 = x17*x9;
+    const iiwa7_real x29 = x27 + x28;
+    const iiwa7_real x30 = 1.012432520118048e-24*x4 + x5;
+    const iiwa7_real x31 = x20*x21;
+    const iiwa7_real x32 = x17*x8;
+    const iiwa7_real x33 = x26*x9;
+    const iiwa7_real x34 = -4.896619231321692e-12*x32 + 4.896619231321692e-12*x33
             + 1.0552214443498245e-12;
-    const iiwa7_real x36 = x20*x23;
-    const iiwa7_real x37 = x32 + x36;
-    const iiwa7_real x38 = x23 + x35 - x37;
-    const iiwa7_real x39 = 4.015572204224671e-37*x0;
-    const iiwa7_real x40 = 8.200703412956188e-26*x1;
-    const iiwa7_real x41 = x13*x30 - x20*x39 - x22*x40 + x31*x38 + 2.0676153735661672e-13*x33
-            - 2.0676153735661672e-13*x34 + x39 - 4.45571113003509e-14;
-    const iiwa7_real x42 = 1.012432520118048e-24*x2 + x3;
-    const iiwa7_real x43 = 4.896619231321692e-12*x4;
-    const iiwa7_real x44 = 2.0676153735661672e-13*x5;
-    const iiwa7_real x45 = -x43 + x44;
-    const iiwa7_real x46 = -4.896619231321692e-12*x5;
-    const iiwa7_real x47 = 2.0676153735661672e-13*x4;
-    const iiwa7_real x48 = x46 - x47;
-    const iiwa7_real x49 = 1.9421272716205045e-24*x0;
-    const iiwa7_real x50 = x17*x22;
-    const iiwa7_real x51 = -x20*x49 - x30*x48 + x33 - x34 - x38*x45 + x49 - x50 - 0.42;
-    const iiwa7_real x52 = 1.9662728079967358e-48*x0;
-    const iiwa7_real x53 = 4.015572204224671e-37*x1;
-    const iiwa7_real x54 = x12*x41 - x20*x52 - x22*x53 - x30*x44 + 1.012432520118048e-24*x33
-            - 1.012432520118048e-24*x34 - x38*x47 - x42*x51 + x52 - 2.1817920808543933e-25;
-    const iiwa7_real x55 = x10*x54;
-    const iiwa7_real x56 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
-    const iiwa7_real x57 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
-    const iiwa7_real x58 = 9.50985774789129e-36*x0;
-    const iiwa7_real x59 = -1.9421272716205045e-24*x1;
-    const iiwa7_real x60 = -x20*x58 + x22*x59 - x30*x5 - x35 - x38*x4 + x41*x57 + x51*x56 + x58;
-    const iiwa7_real x61 = x11*x54;
-    const iiwa7_real x62 = 4.656615233545809e-47*x0;
-    const iiwa7_real x63 = -9.50985774789129e-36*x1;
-    const iiwa7_real x64 = x41*x56 - x51*x57;
-    const iiwa7_real x65 = x12*x51 + x41*x42;
-    const iiwa7_real x66 = x30*x45 - x38*x48;
-    const iiwa7_real x67 = -x13*x38 + x30*x31;
-    const iiwa7_real x68 = x30*x4 - x38*x5 + x56*x66 - x57*x67;
-    const iiwa7_real x69 = x12*x67 - x30*x47 + x38*x44 + x42*x66;
-    const iiwa7_real x70 = 4.896619231321692e-12*x28 + 4.896619231321692e-12*x29;
-    const iiwa7_real x71 = x33 - x34;
-    const iiwa7_real x72 = x28 + x29 + x45*x70 + x48*x71;
-    const iiwa7_real x73 = x13*x71 - 2.0676153735661672e-13*x28 - 2.0676153735661672e-13*x29
-            + x31*x70;
-    const iiwa7_real x74 = x4*x70 + x5*x71 + x56*x72 - x57*x73 + x70;
-    const iiwa7_real x75 = x12*x73 - 1.012432520118048e-24*x28 - 1.012432520118048e-24*x29
-            + x42*x72 - x44*x71 - x47*x70;
-    const iiwa7_real x76 = x15*x17 - x16*x7;
-    const iiwa7_real x77 = x37*x8 - x76*x9;
-    const iiwa7_real x78 = x76*x8;
-    const iiwa7_real x79 = x37*x9;
-    const iiwa7_real x80 = 4.896619231321692e-12*x78 + 4.896619231321692e-12*x79;
-    const iiwa7_real x81 = x26 + x80;
-    const iiwa7_real x82 = x22*x39;
-    const iiwa7_real x83 = x13*x77 + x20*x40 + x31*x81 - 2.0676153735661672e-13*x78
-            - 2.0676153735661672e-13*x79 - x82;
-    const iiwa7_real x84 = x22*x49;
-    const iiwa7_real x85 = x17*x20;
-    const iiwa7_real x86 = x45*x81 + x48*x77 + x78 + x79 + x84 - x85;
-    const iiwa7_real x87 = x20*x53;
-    const iiwa7_real x88 = x12*x83 - x22*x52 + x42*x86 - x44*x77 - x47*x81
-            - 1.012432520118048e-24*x78 - 1.012432520118048e-24*x79 + x87;
-    const iiwa7_real x89 = x20*x59;
-    const iiwa7_real x90 = x22*x58;
-    const iiwa7_real x91 = x4*x81 + x5*x77 + x56*x86 - x57*x83 + x80 + x89 + x90;
-    const iiwa7_real x92 = x14*x20 + x40 + x50;
-    const iiwa7_real x93 = 1.9421272716205045e-24*x1*x15 - x21 - x23*x7;
-    const iiwa7_real x94 = x8*x92 - x9*x93;
-    const iiwa7_real x95 = x9*x92;
-    const iiwa7_real x96 = x8*x93;
-    const iiwa7_real x97 = 4.896619231321692e-12*x95 + 4.896619231321692e-12*x96;
-    const iiwa7_real x98 = -x14*x22 - x17 + x85 + x97;
-    const iiwa7_real x99 = x13*x94 - x19*x22 + x31*x98 - x53 + x87 - 2.0676153735661672e-13*x95
-            - 2.0676153735661672e-13*x96;
-    const iiwa7_real x100 = x24 + x45*x98 + x48*x94 - x59 + x89 + x95 + x96;
-    const iiwa7_real x101 = 1.9662728079967358e-48*x1;
-    const iiwa7_real x102 = x100*x42 + x101*x20 - x101 + x12*x99 - x44*x94 - x47*x98 - x82
-            - 1.012432520118048e-24*x95 - 1.012432520118048e-24*x96;
-    const iiwa7_real x103 = x20*x63;
-    const iiwa7_real x104 = x100*x56 + x103 + x4*x98 + x5*x94 - x57*x99 - x63 + x84 + x97;
-    const iiwa7_real x105 = 4.656615233545809e-47*x1;
-    const iiwa7_real x106 = x10*x60;
-    const iiwa7_real x107 = x11*x60;
-    const iiwa7_real x108 = x106 - x61;
-    const iiwa7_real x109 = x107 + x55;
-    pos[0] = x109;
-    pos[1] = -x108;
-    pos[2] = -x2*x51 + x20*x62 - x22*x63 + x3*x41 - x30*x46 - 2.3976879896549438e-23*x33
-            + 2.3976879896549438e-23*x34 + x38*x43 - x62 + 0.36;
-    jac[0] = x108;
-    jac[1] = x10*x65 - x11*x64;
-    jac[2] = x10*x69 - x11*x68;
-    jac[3] = x10*x75 - x11*x74;
-    jac[4] = x10*x88 - x11*x91;
-    jac[5] = x10*x102 - x104*x11;
+    const iiwa7_real x35 = x19*x22;
+    const iiwa7_real x36 = x31 + x35;
+    const iiwa7_real x37 = x22 + x34 - x36;
+    const iiwa7_real x38 = 4.015572204224671e-37*x0;
+    const iiwa7_real x39 = 8.200703412956188e-26*x1;
+    const iiwa7_real x40 = x13*x29 - x19*x38 - x21*x39 + x30*x37 + 2.0676153735661672e-13*x32
+            - 2.0676153735661672e-13*x33 + x38 - 4.45571113003509e-14;
+    const iiwa7_real x41 = 1.012432520118048e-24*x2 + x3;
+    const iiwa7_real x42 = 4.896619231321692e-12*x4;
+    const iiwa7_real x43 = 2.0676153735661672e-13*x5;
+    const iiwa7_real x44 = -x42 + x43;
+    const iiwa7_real x45 = -4.896619231321692e-12*x5;
+    const iiwa7_real x46 = 2.0676153735661672e-13*x4;
+    const iiwa7_real x47 = x45 - x46;
+    const iiwa7_real x48 = 1.9421272716205045e-24*x0;
+    const iiwa7_real x49 = x16*x21;
+    const iiwa7_real x50 = -x19*x48 - x29*x47 + x32 - x33 - x37*x44 + x48 - x49 - 0.42;
+    const iiwa7_real x51 = 1.9662728079967358e-48*x0;
+    const iiwa7_real x52 = 4.015572204224671e-37*x1;
+    const iiwa7_real x53 = x12*x40 - x19*x51 - x21*x52 - x29*x43 + 1.012432520118048e-24*x32
+            - 1.012432520118048e-24*x33 - x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
+    const iiwa7_real x54 = x10*x53;
+    const iiwa7_real x55 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
+    const iiwa7_real x56 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
+    const iiwa7_real x57 = 9.50985774789129e-36*x0;
+    const iiwa7_real x58 = -1.9421272716205045e-24*x1;
+    const iiwa7_real x59 = -x19*x57 + x21*x58 - x29*x5 - x34 - x37*x4 + x40*x56 + x50*x55 + x57;
+    const iiwa7_real x60 = x11*x53;
+    const iiwa7_real x61 = 4.656615233545809e-47*x0;
+    const iiwa7_real x62 = -9.50985774789129e-36*x1;
+    const iiwa7_real x63 = x40*x55 - x50*x56;
+    const iiwa7_real x64 = x12*x50 + x40*x41;
+    const iiwa7_real x65 = x29*x44 - x37*x47;
+    const iiwa7_real x66 = -x13*x37 + x29*x30;
+    const iiwa7_real x67 = x29*x4 - x37*x5 + x55*x65 - x56*x66;
+    const iiwa7_real x68 = x12*x66 - x29*x46 + x37*x43 + x41*x65;
+    const iiwa7_real x69 = 4.896619231321692e-12*x27 + 4.896619231321692e-12*x28;
+    const iiwa7_real x70 = x32 - x33;
+    const iiwa7_real x71 = x27 + x28 + x44*x69 + x47*x70;
+    const iiwa7_real x72 = x13*x70 - 2.0676153735661672e-13*x27 - 2.0676153735661672e-13*x28
+            + x30*x69;
+    const iiwa7_real x73 = x4*x69 + x5*x70 + x55*x71 - x56*x72 + x69;
+    const iiwa7_real x74 = x12*x72 - 1.012432520118048e-24*x27 - 1.012432520118048e-24*x28
+            + x41*x71 - x43*x70 - x46*x69;
+    const iiwa7_real x75 = x15*x7 - x16*x6;
+    const iiwa7_real x76 = x36*x8 - x75*x9;
+    const iiwa7_real x77 = x75*x8;
+    const iiwa7_real x78 = x36*x9;
+    const iiwa7_real x79 = 4.896619231321692e-12*x77 + 4.896619231321692e-12*x78;
+    const iiwa7_real x80 = x25 + x79;
+    const iiwa7_real x81 = x21*x38;
+    const iiwa7_real x82 = x13*x76 + x19*x39 + x30*x80 - 2.0676153735661672e-13*x77
+            - 2.0676153735661672e-13*x78 - x81;
+    const iiwa7_real x83 = x21*x48;
+    const iiwa7_real x84 = x16*x19;
+    const iiwa7_real x85 = x44*x80 + x47*x76 + x77 + x78 + x83 - x84;
+    const iiwa7_real x86 = x19*x52;
+    const iiwa7_real x87 = x12*x82 - x21*x51 + x41*x85 - x43*x76 - x46*x80
+            - 1.012432520118048e-24*x77 - 1.012432520118048e-24*x78 + x86;
+    const iiwa7_real x88 = x19*x58;
+    const iiwa7_real x89 = x21*x57;
+    const iiwa7_real x90 = x4*x80 + x5*x76 + x55*x85 - x56*x82 + x79 + x88 + x89;
+    const iiwa7_real x91 = x14*x19 + x39 + x49;
+    const iiwa7_real x92 = 1.9421272716205045e-24*x1*x6 + x20 + x22*x7;
+    const iiwa7_real x93 = x8*x91 + x9*x92;
+    const iiwa7_real x94 = x9*x91;
+    const iiwa7_real x95 = x8*x92;
+    const iiwa7_real x96 = 4.896619231321692e-12*x94 - 4.896619231321692e-12*x95;
+    const iiwa7_real x97 = -x14*x21 - x16 + x84 + x96;
+    const iiwa7_real x98 = x13*x93 - x18*x21 + x30*x97 - x52 + x86 - 2.0676153735661672e-13*x94
+            + 2.0676153735661672e-13*x95;
+    const iiwa7_real x99 = x23 + x44*x97 + x47*x93 - x58 + x88 + x94 - x95;
+    const iiwa7_real x100 = 1.9662728079967358e-48*x1;
+    const iiwa7_real x101 = x100*x19 - x100 + x12*x98 + x41*x99 - x43*x93 - x46*x97 - x81
+            - 1.012432520118048e-24*x94 + 1.012432520118048e-24*x95;
+    const iiwa7_real x102 = x19*x62;
+    const iiwa7_real x103 = x102 + x4*x97 + x5*x93 + x55*x99 - x56*x98 - x62 + x83 + x96;
+    const iiwa7_real x104 = 4.656615233545809e-47*x1;
+    const iiwa7_real x105 = x10*x59;
+    const iiwa7_real x106 = x11*x59;
+    const iiwa7_real x107 = x105 - x60;
+    const iiwa7_real x108 = x106 + x54;
+    pos[0] = x108;
+    pos[1] = -x107;
+    pos[2] = x19*x61 - x2*x50 - x21*x62 - x29*x45 + x3*x40 - 2.3976879896549438e-23*x32
+            + 2.3976879896549438e-23*x33 + x37*x42 - x61 + 0.36;
+    jac[0] = x107;
+    jac[1] = x10*x64 - x11*x63;
+    jac[2] = x10*x68 - x11*x67;
+    jac[3] = x10*x74 - x11*x73;
+    jac[4] = x10*x87 - x11*x90;
+    jac[5] = x10*x101 - x103*x11;
     jac[6] = 0.0;
-    jac[7] = x109;
-    jac[8] = x10*x64 + x11*x65;
-    jac[9] = x10*x68 + x11*x69;
-    jac[10] = x10*x74 + x11*x75;
-    jac[11] = x10*x91 + x11*x88;
-    jac[12] = x10*x104 + x102*x11;
+    jac[7] = x108;
+    jac[8] = x10*x63 + x11*x64;
+    jac[9] = x10*x67 + x11*x68;
+    jac[10] = x10*x73 + x11*x74;
+    jac[11] = x10*x90 + x11*x87;
+    jac[12] = x10*x103 + x101*x11;
     jac[13] = 0.0;
     jac[14] = 0.0;
-    jac[15] = x2*x41 + x3*x51;
-    jac[16] = x2*x66 + x3*x67 + x30*x43 + x38*x46;
-    jac[17] = x2*x72 + 2.3976879896549438e-23*x28 + 2.3976879896549438e-23*x29 + x3*x73 + x43*x70
-            - x46*x71;
-    jac[18] = x103 + x2*x86 + x22*x62 + x3*x83 + x43*x81 - x46*x77 + 2.3976879896549438e-23*x78
-            + 2.3976879896549438e-23*x79;
-    jac[19] = x100*x2 - x105*x20 + x105 + x3*x99 + x43*x98 - x46*x94 + x90
-            + 2.3976879896549438e-23*x95 + 2.3976879896549438e-23*x96;
+    jac[15] = x2*x40 + x3*x50;
+    jac[16] = x2*x65 + x29*x42 + x3*x66 + x37*x45;
+    jac[17] = x2*x71 + 2.3976879896549438e-23*x27 + 2.3976879896549438e-23*x28 + x3*x72 + x42*x69
+            - x45*x70;
+    jac[18] = x102 + x2*x85 + x21*x61 + x3*x82 + x42*x80 - x45*x76 + 2.3976879896549438e-23*x77
+            + 2.3976879896549438e-23*x78;
+    jac[19] = -x104*x19 + x104 + x2*x99 + x3*x98 + x42*x97 - x45*x93 + x89
+            + 2.3976879896549438e-23*x94 - 2.3976879896549438e-23*x95;
     jac[20] = 0.0;
 }
 
@@ -1930,7 +1928,7 @@ void iiwa7_position_jacobian_pose_y_batch(size_t count, const iiwa7_real *q, iiw
     }
 }
 
-/* 352 mul, 328 add, 1 neg, 14 trig */
+/* 321 mul, 300 add, 1 neg, 14 trig */
 void iiwa7_pose(const iiwa7_real q[7], iiwa7_real T[16])
 {
     const iiwa7_real lbr_iiwa_joint_1 = q[0];
@@ -1954,253 +1952,200 @@ void iiwa7_pose(const iiwa7_real q[7], iiwa7_real T[16])
     const iiwa7_real x11 = sin(lbr_iiwa_joint_6);
     const iiwa7_real x12 = cos(lbr_iiwa_joint_7);
     const iiwa7_real x13 = sin(lbr_iiwa_joint_7);
-    const iiwa7_real x14 = -x1;
-    const iiwa7_real x15 = -2.0676153735661672e-13*x14;
-    const iiwa7_real x16 = -x0 + x15;
-    const iiwa7_real x17 = x16*x2;
-    const iiwa7_real x18 = 1.012432520118048e-24*x0 - 4.896619231321692e-12*x14;
-    const iiwa7_real x19 = x18*x3;
-    const iiwa7_real x20 = x18*x2;
-    const iiwa7_real x21 = 2.0676153735661672e-13*x3;
-    const iiwa7_real x22 = x16*x21 - x17 - x19 - 2.0676153735661672e-13*x20;
-    const iiwa7_real x23 = 4.896619231321692e-12*x20;
-    const iiwa7_real x24 = x16*x3;
-    const iiwa7_real x25 = 4.896619231321692e-12*x24;
-    const iiwa7_real x26 = 1.012432520118048e-24*x17;
-    const iiwa7_real x27 = 1.012432520118048e-24*x19;
-    const iiwa7_real x28 = -2.0676153735661672e-13*x0 + x14;
-    const iiwa7_real x29 = x23 - x25;
-    const iiwa7_real x30 = x26 + x27;
-    const iiwa7_real x31 = -x29 + x30;
-    const iiwa7_real x32 = x28 + x31;
-    const iiwa7_real x33 = x22*x4 + x32*x5;
-    const iiwa7_real x34 = x33*x6;
-    const iiwa7_real x35 = x22*x5;
-    const iiwa7_real x36 = 4.896619231321692e-12*x35;
-    const iiwa7_real x37 = -2.0676153735661672e-13*x17 - x18 - 2.0676153735661672e-13*x19 + x20
-            - x24;
-    const iiwa7_real x38 = 4.896619231321692e-12*x4;
-    const iiwa7_real x39 = x32*x38 - x36 + x37;
-    const iiwa7_real x40 = x39*x7;
-    const iiwa7_real x41 = x32*x4;
-    const iiwa7_real x42 = 2.0676153735661672e-13*x5;
-    const iiwa7_real x43 = 1.012432520118048e-24*x2;
-    const iiwa7_real x44 = -1.0250196077925813e-48*x0 + 4.957496548425519e-36*x14
-            - 2.0933210432944134e-37*x17 + x18*x43 - 2.0933210432944134e-37*x19 + x22*x42
-            - 1.012432520118048e-24*x24 - x34 - x40 - 2.0676153735661672e-13*x41;
-    const iiwa7_real x45 = x33*x7;
-    const iiwa7_real x46 = 4.896619231321692e-12*x45;
-    const iiwa7_real x47 = -4.957496548425519e-36*x0 + 2.3976879896549438e-23*x14 - x31 + x35 - x41;
-    const iiwa7_real x48 = x39*x6;
-    const iiwa7_real x49 = -x46 + 4.896619231321692e-12*x48;
-    const iiwa7_real x50 = 2.0676153735661672e-13*x34 + 2.0676153735661672e-13*x40 + x47 + x49;
-    const iiwa7_real x51 = x44*x8 + x50*x9;
-    const iiwa7_real x52 = x10*x51;
-    const iiwa7_real x53 = x50*x8;
-    const iiwa7_real x54 = x44*x9;
-    const iiwa7_real x55 = 4.896619231321692e-12*x54;
-    const iiwa7_real x56 = 2.4274972938231305e-47*x0 - 1.1740565120853445e-34*x14
-            + 4.957496548425519e-36*x17 + 4.957496548425519e-36*x19 - 2.3976879896549438e-23*x20
-            + 2.3976879896549438e-23*x24 - 1.012432520118048e-24*x34 - x36
-            - 1.012432520118048e-24*x40 + 4.896619231321692e-12*x41 - x45 + x48;
-    const iiwa7_real x57 = 4.896619231321692e-12*x53 - x55 + x56;
-    const iiwa7_real x58 = x11*x57;
-    const iiwa7_real x59 = 2.4576772027650932e-71*x0 - 1.1886529932915705e-58*x14
-            + 5.019130723998973e-60*x17 + 5.019130723998973e-60*x19 - 2.4274972938231305e-47*x20
-            + 2.4274972938231305e-47*x24 - 1.0250196077925813e-48*x34 - 4.957496548425519e-36*x35
-            - 1.0250196077925813e-48*x40 + 4.957496548425519e-36*x41 - 1.012432520118048e-24*x45
-            + 1.012432520118048e-24*x48 - x52 - 2.0676153735661672e-13*x53
-            + 2.0676153735661672e-13*x54 - x58;
-    const iiwa7_real x60 = x11*x51;
-    const iiwa7_real x61 = 1.1886529932915705e-58*x0 - 5.748907695735566e-46*x14
-            + 2.4274972938231305e-47*x17 + 2.4274972938231305e-47*x19 - 1.1740565120853445e-34*x20
-            + 1.1740565120853445e-34*x24 - 4.957496548425519e-36*x34 - 2.3976879896549438e-23*x35
-            - 4.957496548425519e-36*x40 + 2.3976879896549438e-23*x41 + x49 - x53 + x54;
-    const iiwa7_real x62 = 4.896619231321692e-12*x10;
-    const iiwa7_real x63 = 2.0676153735661672e-13*x52 + x57*x62 + 2.0676153735661672e-13*x58
-            - 4.896619231321692e-12*x60 + x61;
-    const iiwa7_real x64 = 5.748907695735566e-46*x2;
-    const iiwa7_real x65 = 4.896619231321692e-12*x8;
-    const iiwa7_real x66 = 2.3976879896549438e-23*x7;
-    const iiwa7_real x67 = -5.820381106319598e-70*x0 + x10*x57 + 2.815021198203205e-57*x14
-            - 1.1886529932915705e-58*x17 + x18*x64 - 1.1886529932915705e-58*x19
-            - 5.748907695735566e-46*x24 + x33*x66 + 2.4274972938231305e-47*x34
-            + 1.1740565120853445e-34*x35 + 2.4274972938231305e-47*x40 - 1.1740565120853445e-34*x41
-            - 2.3976879896549438e-23*x48 + x50*x65 - 1.012432520118048e-24*x52 - x55
-            - 1.012432520118048e-24*x58 - x60;
-    const iiwa7_real x68 = 1.012432520118048e-24*x3;
-    const iiwa7_real x69 = 2.0676153735661672e-13*x9;
-    const iiwa7_real x70 = -x69 + x8;
-    const iiwa7_real x71 = 0.081*x11;
-    const iiwa7_real x72 = 2.0676153735661672e-13*x8;
-    const iiwa7_real x73 = x72 + x9;
-    const iiwa7_real x74 = 3.966261577370571e-13*x10;
-    const iiwa7_real x75 = -8.200703412956188e-26*x10 + x70*x71 + x73*x74 - 2.1817920808543933e-25;
-    const iiwa7_real x76 = -0.081*x10;
-    const iiwa7_real x77 = 3.966261577370571e-13*x11;
-    const iiwa7_real x78 = 1.9421272716205045e-24*x10*x8 - x76 - x77*x9 + 0.4;
-    const iiwa7_real x79 = x6*x75 - x7*x78;
-    const iiwa7_real x80 = x6*x78;
-    const iiwa7_real x81 = x7*x75;
-    const iiwa7_real x82 = 4.896619231321692e-12*x80 + 4.896619231321692e-12*x81
-            + 1.0552214443498245e-12;
-    const iiwa7_real x83 = x70*x74 - x71*x73 - x74 - x82;
-    const iiwa7_real x84 = x11*x73;
-    const iiwa7_real x85 = 4.015572204224671e-37*x10;
-    const iiwa7_real x86 = -x70*x85 + x79*(-x4 + 1.012432520118048e-24*x5)
-            - 2.0676153735661672e-13*x80 - 2.0676153735661672e-13*x81
-            - x83*(1.012432520118048e-24*x4 + x5) + 8.200703412956188e-26*x84 + x85
-            - 4.45571113003509e-14;
-    const iiwa7_real x87 = -2.0676153735661672e-13*x4;
-    const iiwa7_real x88 = 4.896619231321692e-12*x5;
-    const iiwa7_real x89 = 1.9421272716205045e-24*x10;
-    const iiwa7_real x90 = x80 + x81;
-    const iiwa7_real x91 = -x70*x89 + x73*x77 - x79*(x87 - x88) + x83*(-x38 + x42) + x89 - x90
-            - 0.42;
-    const iiwa7_real x92 = 1.9662728079967358e-48*x10;
-    const iiwa7_real x93 = -x42*x79 - x70*x92 - 1.012432520118048e-24*x80
-            - 1.012432520118048e-24*x81 - x83*x87 + 4.015572204224671e-37*x84 + x86*(-x2 + x68)
-            - x91*(x3 + x43) + x92 - 2.1817920808543933e-25;
-    const iiwa7_real x94 = -4.896619231321692e-12*x2;
-    const iiwa7_real x95 = -2.0676153735661672e-13*x2;
-    const iiwa7_real x96 = 4.896619231321692e-12*x3;
-    const iiwa7_real x97 = 9.50985774789129e-36*x10;
-    const iiwa7_real x98 = x4*x83 - x5*x79;
-    const iiwa7_real x99 = x70*x97 + x82 - 1.9421272716205045e-24*x84 + x86*(x95 - x96)
-            - x91*(x21 + x94) - x97 - x98;
-    const iiwa7_real x100 = x0*x93 + x14*x99;
-    const iiwa7_real x101 = x2*x28;
-    const iiwa7_real x102 = 4.896619231321692e-12*x0;
-    const iiwa7_real x103 = -1.012432520118048e-24*x14;
-    const iiwa7_real x104 = -x102 + x103;
-    const iiwa7_real x105 = x104*x3;
-    const iiwa7_real x106 = -x101 + x104*x95 - x105 + x21*x28;
-    const iiwa7_real x107 = x28*x96;
-    const iiwa7_real x108 = x28*x43;
-    const iiwa7_real x109 = x104*x68;
-    const iiwa7_real x110 = x104*x94;
-    const iiwa7_real x111 = x109 + x110;
-    const iiwa7_real x112 = x107 + x111;
-    const iiwa7_real x113 = x108 + x112;
-    const iiwa7_real x114 = x113 - x16;
-    const iiwa7_real x115 = x106*x4 + x114*x5;
-    const iiwa7_real x116 = x115*x6;
-    const iiwa7_real x117 = x106*x88;
-    const iiwa7_real x118 = x28*x3;
-    const iiwa7_real x119 = x104*x2;
-    const iiwa7_real x120 = -x104*x21 - x104 - x118 + x119 + x28*x95;
-    const iiwa7_real x121 = x114*x38;
-    const iiwa7_real x122 = x117 - x121;
-    const iiwa7_real x123 = x120 - x122;
-    const iiwa7_real x124 = x123*x7;
-    const iiwa7_real x125 = 4.957496548425519e-36*x0 - 2.0933210432944134e-37*x101 + x104*x43
-            - 2.0933210432944134e-37*x105 + x106*x42 + x114*x87 - x116 - x124
-            + 1.0250196077925813e-48*x14 - x28*x68;
-    const iiwa7_real x126 = x106*x5;
-    const iiwa7_real x127 = -4.957496548425519e-36*x14;
-    const iiwa7_real x128 = x114*x4;
-    const iiwa7_real x129 = x123*x6;
-    const iiwa7_real x130 = x115*x7;
-    const iiwa7_real x131 = 4.896619231321692e-12*x129 - 4.896619231321692e-12*x130;
-    const iiwa7_real x132 = 2.3976879896549438e-23*x0;
-    const iiwa7_real x133 = x127 + x128;
-    const iiwa7_real x134 = x132 - x133;
-    const iiwa7_real x135 = x126 + x134;
-    const iiwa7_real x136 = -x113 + x135;
-    const iiwa7_real x137 = 2.0676153735661672e-13*x116 + 2.0676153735661672e-13*x124 + x131 + x136;
-    const iiwa7_real x138 = x125*x8 + x137*x9;
-    const iiwa7_real x139 = x10*x138;
-    const iiwa7_real x140 = x137*x8;
-    const iiwa7_real x141 = x125*x9;
-    const iiwa7_real x142 = 4.896619231321692e-12*x141;
-    const iiwa7_real x143 = -1.1740565120853445e-34*x0 + 4.957496548425519e-36*x101
-            + 4.957496548425519e-36*x105 - 1.012432520118048e-24*x116 + 2.3976879896549438e-23*x118
-            - 2.3976879896549438e-23*x119 - x122 - 1.012432520118048e-24*x124 + x129 - x130
-            - 2.4274972938231305e-47*x14;
-    const iiwa7_real x144 = 4.896619231321692e-12*x140 - x142 + x143;
-    const iiwa7_real x145 = x11*x144;
-    const iiwa7_real x146 = -2.4274972938231305e-47*x3;
-    const iiwa7_real x147 = 5.019130723998973e-60*x3;
-    const iiwa7_real x148 = -1.1886529932915705e-58*x0 + 5.019130723998973e-60*x101 + x104*x147
-            - 1.0250196077925813e-48*x116 - 2.4274972938231305e-47*x119
-            - 1.0250196077925813e-48*x124 + x125*x69 - 4.957496548425519e-36*x126
-            + 4.957496548425519e-36*x128 + 1.012432520118048e-24*x129 - 1.012432520118048e-24*x130
-            - x137*x72 - x139 - 2.4576772027650932e-71*x14 - x145 - x146*x28;
-    const iiwa7_real x149 = x11*x138;
-    const iiwa7_real x150 = -5.748907695735566e-46*x0 + 2.4274972938231305e-47*x101
-            + 2.4274972938231305e-47*x105 - 4.957496548425519e-36*x116
-            + 1.1740565120853445e-34*x118 - 1.1740565120853445e-34*x119
-            - 4.957496548425519e-36*x124 - 2.3976879896549438e-23*x126
-            + 2.3976879896549438e-23*x128 + x131 - 1.1886529932915705e-58*x14 - x140 + x141;
-    const iiwa7_real x151 = 2.0676153735661672e-13*x139 + x144*x62 + 2.0676153735661672e-13*x145
-            - 4.896619231321692e-12*x149 + x150;
-    const iiwa7_real x152 = 2.815021198203205e-57*x0 + x10*x144 - 1.1886529932915705e-58*x101
-            + x104*x64 - 1.1886529932915705e-58*x105 + x115*x66 + 2.4274972938231305e-47*x116
-            - 5.748907695735566e-46*x118 + 2.4274972938231305e-47*x124
-            + 1.1740565120853445e-34*x126 - 1.1740565120853445e-34*x128
-            - 2.3976879896549438e-23*x129 + x137*x65 - 1.012432520118048e-24*x139
-            + 5.820381106319598e-70*x14 - x142 - 1.012432520118048e-24*x145 - x149;
-    const iiwa7_real x153 = x0*x99 - x14*x93;
-    const iiwa7_real x154 = -x3 + x95;
-    const iiwa7_real x155 = x68 + x94;
-    const iiwa7_real x156 = x155 + 4.896619231321692e-12;
-    const iiwa7_real x157 = x154*x4 + x156*x5;
-    const iiwa7_real x158 = x157*x6;
-    const iiwa7_real x159 = x154*x88;
-    const iiwa7_real x160 = x2 - x21 + 2.3976879896549435e-23;
-    const iiwa7_real x161 = x156*x38;
-    const iiwa7_real x162 = x159 - x161;
-    const iiwa7_real x163 = x160 - x162;
-    const iiwa7_real x164 = x163*x7;
-    const iiwa7_real x165 = x154*x42 + x156*x87 - x158 - x164 - 2.0933210432944134e-37*x3 + x43
-            + 2.4274972938231305e-47;
-    const iiwa7_real x166 = x163*x6;
-    const iiwa7_real x167 = x157*x7;
-    const iiwa7_real x168 = 4.896619231321692e-12*x167;
-    const iiwa7_real x169 = x154*x5;
-    const iiwa7_real x170 = x156*x4;
-    const iiwa7_real x171 = -x155 + x169 - x170 + 1.1740565120853443e-34;
-    const iiwa7_real x172 = -4.896619231321692e-12*x166 + x168;
-    const iiwa7_real x173 = 2.0676153735661672e-13*x158 + 2.0676153735661672e-13*x164 + x171 - x172;
-    const iiwa7_real x174 = x165*x8 + x173*x9;
-    const iiwa7_real x175 = x10*x174;
-    const iiwa7_real x176 = x165*x9;
-    const iiwa7_real x177 = 4.896619231321692e-12*x176;
-    const iiwa7_real x178 = -1.012432520118048e-24*x158 - x162 - 1.012432520118048e-24*x164 + x166
-            - x167 - 2.3976879896549438e-23*x2 + 4.957496548425519e-36*x3 - 5.748907695735565e-46;
-    const iiwa7_real x179 = x173*x65 - x177 + x178;
-    const iiwa7_real x180 = x11*x179;
-    const iiwa7_real x181 = x147 - 1.0250196077925813e-48*x158 - 1.0250196077925813e-48*x164
-            + x165*x69 + 1.012432520118048e-24*x166 - 1.012432520118048e-24*x167
-            - 4.957496548425519e-36*x169 + 4.957496548425519e-36*x170 - x173*x72 - x175 - x180
-            - 2.4274972938231305e-47*x2 - 5.820381106319598e-70;
-    const iiwa7_real x182 = x11*x174;
-    const iiwa7_real x183 = x173*x8;
-    const iiwa7_real x184 = -x146 - 4.957496548425519e-36*x158 - 4.957496548425519e-36*x164
-            - 2.3976879896549438e-23*x169 + 2.3976879896549438e-23*x170 - x172 + x176 - x183
-            - 1.1740565120853445e-34*x2 - 2.8150211982032043e-57;
-    const iiwa7_real x185 = 2.0676153735661672e-13*x175 + x179*x62 + 2.0676153735661672e-13*x180
-            - 4.896619231321692e-12*x182 + x184;
-    const iiwa7_real x186 = x10*x179 + 2.4274972938231305e-47*x158 + 2.4274972938231305e-47*x164
-            - 2.3976879896549438e-23*x166 + 2.3976879896549438e-23*x167
-            + 1.1740565120853445e-34*x169 - 1.1740565120853445e-34*x170
-            - 1.012432520118048e-24*x175 - x177 - 1.012432520118048e-24*x180 - x182
-            + 4.896619231321692e-12*x183 - 1.1886529932915705e-58*x3 + x64 + 1.3784086935700044e-68;
-    const iiwa7_real x187 = 4.656615233545809e-47*x10;
-    const iiwa7_real x188 = x2*x91 - x3*x86;
-    T[0] = x12*x59 + x13*x63;
-    T[1] = x12*x63 - x13*x59;
-    T[2] = x67;
-    T[3] = x100;
-    T[4] = x12*x148 + x13*x151;
-    T[5] = x12*x151 - x13*x148;
-    T[6] = x152;
-    T[7] = x153;
-    T[8] = x12*x181 + x13*x185;
-    T[9] = x12*x185 - x13*x181;
-    T[10] = x186;
-    T[11] = x187*x70 - x187 - x188 - x38*x83 + x79*x88 + 2.3976879896549438e-23*x80
-            + 2.3976879896549438e-23*x81 - 9.50985774789129e-36*x84 + 0.36;
+    const iiwa7_real x14 = 2.0676153735661672e-13*x1;
+    const iiwa7_real x15 = -x0 + x14;
+    const iiwa7_real x16 = x15*x2;
+    const iiwa7_real x17 = 1.012432520118048e-24*x0 + 4.896619231321692e-12*x1;
+    const iiwa7_real x18 = x17*x3;
+    const iiwa7_real x19 = x17*x2;
+    const iiwa7_real x20 = 2.0676153735661672e-13*x3;
+    const iiwa7_real x21 = x15*x20 - x16 - x18 - 2.0676153735661672e-13*x19;
+    const iiwa7_real x22 = 4.896619231321692e-12*x19;
+    const iiwa7_real x23 = x15*x3;
+    const iiwa7_real x24 = 4.896619231321692e-12*x23;
+    const iiwa7_real x25 = 1.012432520118048e-24*x16;
+    const iiwa7_real x26 = 1.012432520118048e-24*x18;
+    const iiwa7_real x27 = -2.0676153735661672e-13*x0 - x1;
+    const iiwa7_real x28 = x22 - x24;
+    const iiwa7_real x29 = -x25 + x28;
+    const iiwa7_real x30 = -x26 + x29;
+    const iiwa7_real x31 = x27 - x30;
+    const iiwa7_real x32 = x21*x4 + x31*x5;
+    const iiwa7_real x33 = x32*x6;
+    const iiwa7_real x34 = x21*x5;
+    const iiwa7_real x35 = 4.896619231321692e-12*x34;
+    const iiwa7_real x36 = x31*x4;
+    const iiwa7_real x37 = -x35 + 4.896619231321692e-12*x36;
+    const iiwa7_real x38 = -2.0676153735661672e-13*x16 - x17 - 2.0676153735661672e-13*x18 + x19
+            - x23 + x37;
+    const iiwa7_real x39 = x38*x7;
+    const iiwa7_real x40 = -1.0250196077925813e-48*x0 - 4.957496548425519e-36*x1
+            - 2.0933210432944134e-37*x16 - 2.0933210432944134e-37*x18 + 1.012432520118048e-24*x19
+            - 1.012432520118048e-24*x23 - x33 + 2.0676153735661672e-13*x34
+            - 2.0676153735661672e-13*x36 - x39;
+    const iiwa7_real x41 = x32*x7;
+    const iiwa7_real x42 = 4.896619231321692e-12*x41;
+    const iiwa7_real x43 = x38*x6;
+    const iiwa7_real x44 = -x42 + 4.896619231321692e-12*x43;
+    const iiwa7_real x45 = -4.957496548425519e-36*x0 - 2.3976879896549438e-23*x1 + x30
+            + 2.0676153735661672e-13*x33 + x34 - x36 + 2.0676153735661672e-13*x39 + x44;
+    const iiwa7_real x46 = x40*x8 + x45*x9;
+    const iiwa7_real x47 = x10*x46;
+    const iiwa7_real x48 = x45*x8;
+    const iiwa7_real x49 = x40*x9;
+    const iiwa7_real x50 = 4.896619231321692e-12*x49;
+    const iiwa7_real x51 = 2.4274972938231305e-47*x0 + 1.1740565120853445e-34*x1
+            + 4.957496548425519e-36*x16 + 4.957496548425519e-36*x18 - 2.3976879896549438e-23*x19
+            + 2.3976879896549438e-23*x23 - 1.012432520118048e-24*x33 + x37
+            - 1.012432520118048e-24*x39 - x41 + x43 + 4.896619231321692e-12*x48 - x50;
+    const iiwa7_real x52 = x11*x51;
+    const iiwa7_real x53 = 2.4576772027650932e-71*x0 + 1.1886529932915705e-58*x1
+            + 5.019130723998973e-60*x16 + 5.019130723998973e-60*x18 - 2.4274972938231305e-47*x19
+            + 2.4274972938231305e-47*x23 - 1.0250196077925813e-48*x33 - 4.957496548425519e-36*x34
+            + 4.957496548425519e-36*x36 - 1.0250196077925813e-48*x39 - 1.012432520118048e-24*x41
+            + 1.012432520118048e-24*x43 - x47 - 2.0676153735661672e-13*x48
+            + 2.0676153735661672e-13*x49 - x52;
+    const iiwa7_real x54 = x11*x46;
+    const iiwa7_real x55 = 4.896619231321692e-12*x10;
+    const iiwa7_real x56 = 1.1886529932915705e-58*x0 + 5.748907695735566e-46*x1
+            + 2.4274972938231305e-47*x16 + 2.4274972938231305e-47*x18 - 1.1740565120853445e-34*x19
+            + 1.1740565120853445e-34*x23 - 4.957496548425519e-36*x33 - 2.3976879896549438e-23*x34
+            + 2.3976879896549438e-23*x36 - 4.957496548425519e-36*x39 + x44
+            + 2.0676153735661672e-13*x47 - x48 + x49 + x51*x55 + 2.0676153735661672e-13*x52
+            - 4.896619231321692e-12*x54;
+    const iiwa7_real x57 = x2*x27;
+    const iiwa7_real x58 = 4.896619231321692e-12*x0;
+    const iiwa7_real x59 = 1.012432520118048e-24*x1;
+    const iiwa7_real x60 = -x58 + x59;
+    const iiwa7_real x61 = x3*x60;
+    const iiwa7_real x62 = x2*x60;
+    const iiwa7_real x63 = x20*x27 - x57 - x61 - 2.0676153735661672e-13*x62;
+    const iiwa7_real x64 = x27*x3;
+    const iiwa7_real x65 = 4.896619231321692e-12*x64;
+    const iiwa7_real x66 = 1.012432520118048e-24*x57;
+    const iiwa7_real x67 = 1.012432520118048e-24*x61;
+    const iiwa7_real x68 = 4.896619231321692e-12*x62;
+    const iiwa7_real x69 = x65 + x66;
+    const iiwa7_real x70 = x67 + x69;
+    const iiwa7_real x71 = -x68 + x70;
+    const iiwa7_real x72 = -x15 + x71;
+    const iiwa7_real x73 = x4*x63 + x5*x72;
+    const iiwa7_real x74 = x6*x73;
+    const iiwa7_real x75 = x5*x63;
+    const iiwa7_real x76 = 4.896619231321692e-12*x75;
+    const iiwa7_real x77 = x4*x72;
+    const iiwa7_real x78 = -x76 + 4.896619231321692e-12*x77;
+    const iiwa7_real x79 = -2.0676153735661672e-13*x57 - x60 - 2.0676153735661672e-13*x61 + x62
+            - x64 + x78;
+    const iiwa7_real x80 = x7*x79;
+    const iiwa7_real x81 = 4.957496548425519e-36*x0 - 1.0250196077925813e-48*x1
+            - 2.0933210432944134e-37*x57 - 2.0933210432944134e-37*x61 + 1.012432520118048e-24*x62
+            - 1.012432520118048e-24*x64 - x74 + 2.0676153735661672e-13*x75
+            - 2.0676153735661672e-13*x77 - x80;
+    const iiwa7_real x82 = x6*x79;
+    const iiwa7_real x83 = x7*x73;
+    const iiwa7_real x84 = 4.896619231321692e-12*x82 - 4.896619231321692e-12*x83;
+    const iiwa7_real x85 = 2.3976879896549438e-23*x0 - 4.957496548425519e-36*x1 - x71
+            + 2.0676153735661672e-13*x74 + x75 - x77 + 2.0676153735661672e-13*x80 + x84;
+    const iiwa7_real x86 = x8*x81 + x85*x9;
+    const iiwa7_real x87 = x10*x86;
+    const iiwa7_real x88 = x8*x85;
+    const iiwa7_real x89 = x81*x9;
+    const iiwa7_real x90 = 4.896619231321692e-12*x89;
+    const iiwa7_real x91 = -1.1740565120853445e-34*x0 + 2.4274972938231305e-47*x1
+            + 4.957496548425519e-36*x57 + 4.957496548425519e-36*x61 - 2.3976879896549438e-23*x62
+            + 2.3976879896549438e-23*x64 - 1.012432520118048e-24*x74 + x78
+            - 1.012432520118048e-24*x80 + x82 - x83 + 4.896619231321692e-12*x88 - x90;
+    const iiwa7_real x92 = x11*x91;
+    const iiwa7_real x93 = 2.4274972938231305e-47*x3;
+    const iiwa7_real x94 = 5.019130723998973e-60*x3;
+    const iiwa7_real x95 = -1.1886529932915705e-58*x0 + 2.4576772027650932e-71*x1 + x27*x93
+            + 5.019130723998973e-60*x57 + x60*x94 - 2.4274972938231305e-47*x62
+            - 1.0250196077925813e-48*x74 - 4.957496548425519e-36*x75 + 4.957496548425519e-36*x77
+            - 1.0250196077925813e-48*x80 + 1.012432520118048e-24*x82 - 1.012432520118048e-24*x83
+            - x87 - 2.0676153735661672e-13*x88 + 2.0676153735661672e-13*x89 - x92;
+    const iiwa7_real x96 = x11*x86;
+    const iiwa7_real x97 = -5.748907695735566e-46*x0 + 1.1886529932915705e-58*x1 + x55*x91
+            + 2.4274972938231305e-47*x57 + 2.4274972938231305e-47*x61 - 1.1740565120853445e-34*x62
+            + 1.1740565120853445e-34*x64 - 4.957496548425519e-36*x74 - 2.3976879896549438e-23*x75
+            + 2.3976879896549438e-23*x77 - 4.957496548425519e-36*x80 + x84
+            + 2.0676153735661672e-13*x87 - x88 + x89 + 2.0676153735661672e-13*x92
+            - 4.896619231321692e-12*x96;
+    const iiwa7_real x98 = 2.0676153735661672e-13*x2 + x3;
+    const iiwa7_real x99 = 1.012432520118048e-24*x3;
+    const iiwa7_real x100 = 4.896619231321692e-12*x2;
+    const iiwa7_real x101 = -x100 + x99;
+    const iiwa7_real x102 = x101 + 4.896619231321692e-12;
+    const iiwa7_real x103 = x102*x5 - x4*x98;
+    const iiwa7_real x104 = x103*x6;
+    const iiwa7_real x105 = x102*x4;
+    const iiwa7_real x106 = x5*x98;
+    const iiwa7_real x107 = -4.896619231321692e-12*x106;
+    const iiwa7_real x108 = 4.896619231321692e-12*x105 - x107;
+    const iiwa7_real x109 = x108 + x2 - x20 + 2.3976879896549435e-23;
+    const iiwa7_real x110 = x109*x7;
+    const iiwa7_real x111 = -x104 - 2.0676153735661672e-13*x105 - 2.0676153735661672e-13*x106
+            - x110 + 1.012432520118048e-24*x2 - 2.0933210432944134e-37*x3 + 2.4274972938231305e-47;
+    const iiwa7_real x112 = x109*x6;
+    const iiwa7_real x113 = x103*x7;
+    const iiwa7_real x114 = 4.896619231321692e-12*x113;
+    const iiwa7_real x115 = -4.896619231321692e-12*x112 + x114;
+    const iiwa7_real x116 = -x101 + 2.0676153735661672e-13*x104 - x105 - x106
+            + 2.0676153735661672e-13*x110 - x115 + 1.1740565120853443e-34;
+    const iiwa7_real x117 = x111*x8 + x116*x9;
+    const iiwa7_real x118 = x10*x117;
+    const iiwa7_real x119 = x111*x9;
+    const iiwa7_real x120 = 4.896619231321692e-12*x119;
+    const iiwa7_real x121 = 4.896619231321692e-12*x8;
+    const iiwa7_real x122 = -1.012432520118048e-24*x104 + x108 - 1.012432520118048e-24*x110 + x112
+            - x113 + x116*x121 - x120 - 2.3976879896549438e-23*x2 + 4.957496548425519e-36*x3
+            - 5.748907695735565e-46;
+    const iiwa7_real x123 = x11*x122;
+    const iiwa7_real x124 = x116*x8;
+    const iiwa7_real x125 = -1.0250196077925813e-48*x104 + 4.957496548425519e-36*x105
+            + 4.957496548425519e-36*x106 - 1.0250196077925813e-48*x110 + 1.012432520118048e-24*x112
+            - 1.012432520118048e-24*x113 - x118 + 2.0676153735661672e-13*x119 - x123
+            - 2.0676153735661672e-13*x124 - 2.4274972938231305e-47*x2 + x94 - 5.820381106319598e-70;
+    const iiwa7_real x126 = x11*x117;
+    const iiwa7_real x127 = -4.957496548425519e-36*x104 + 2.3976879896549438e-23*x105
+            + 2.3976879896549438e-23*x106 - 4.957496548425519e-36*x110 - x115
+            + 2.0676153735661672e-13*x118 + x119 + x122*x55 + 2.0676153735661672e-13*x123 - x124
+            - 4.896619231321692e-12*x126 - 1.1740565120853445e-34*x2 + x93 - 2.8150211982032043e-57;
+    const iiwa7_real x128 = 0.081*x10;
+    const iiwa7_real x129 = 2.3976879896549438e-23*x7;
+    T[0] = x12*x53 + x13*x56;
+    T[1] = x12*x56 - x13*x53;
+    T[2] = -5.820381106319598e-70*x0 - 2.815021198203205e-57*x1 + x10*x51 + x121*x45 + x129*x32
+            - 1.1886529932915705e-58*x16 - 1.1886529932915705e-58*x18 + 5.748907695735566e-46*x19
+            - 5.748907695735566e-46*x23 + 2.4274972938231305e-47*x33 + 1.1740565120853445e-34*x34
+            - 1.1740565120853445e-34*x36 + 2.4274972938231305e-47*x39 - 2.3976879896549438e-23*x43
+            - 1.012432520118048e-24*x47 - x50 - 1.012432520118048e-24*x52 - x54;
+    T[3] = -2.1817920808543933e-25*x0 - 1.0552214443498245e-12*x1 + x128*x51
+            - 4.45571113003509e-14*x16 - 4.45571113003509e-14*x18 + 0.42*x19 - 0.42*x23
+            - 2.1817920808543933e-25*x33 - 1.0552214443498245e-12*x34 + 1.0552214443498245e-12*x36
+            - 2.1817920808543933e-25*x39 - 0.4*x41 + 0.4*x43 - 0.081*x54;
+    T[4] = x12*x95 + x13*x97;
+    T[5] = x12*x97 - x13*x95;
+    T[6] = 2.815021198203205e-57*x0 - 5.820381106319598e-70*x1 + x10*x91 + x121*x85 + x129*x73
+            - 1.1886529932915705e-58*x57 - 1.1886529932915705e-58*x61 + 5.748907695735566e-46*x62
+            - 5.748907695735566e-46*x64 + 2.4274972938231305e-47*x74 + 1.1740565120853445e-34*x75
+            - 1.1740565120853445e-34*x77 + 2.4274972938231305e-47*x80 - 2.3976879896549438e-23*x82
+            - 1.012432520118048e-24*x87 - x90 - 1.012432520118048e-24*x92 - x96;
+    T[7] = 1.0552214443498245e-12*x0 - 2.1817920808543933e-25*x1 + x128*x91
+            - 4.45571113003509e-14*x57 - 4.45571113003509e-14*x61 + 0.42*x62 - 0.42*x64
+            - 2.1817920808543933e-25*x74 - 1.0552214443498245e-12*x75 + 1.0552214443498245e-12*x77
+            - 2.1817920808543933e-25*x80 + 0.4*x82 - 0.4*x83 - 0.081*x96;
+    T[8] = x12*x125 + x127*x13;
+    T[9] = x12*x127 - x125*x13;
+    T[10] = x10*x122 + 2.4274972938231305e-47*x104 - 1.1740565120853445e-34*x105
+            - 1.1740565120853445e-34*x106 + 2.4274972938231305e-47*x110
+            - 2.3976879896549438e-23*x112 + 2.3976879896549438e-23*x113
+            - 1.012432520118048e-24*x118 - x120 - 1.012432520118048e-24*x123
+            + 4.896619231321692e-12*x124 - x126 + 5.748907695735566e-46*x2
+            - 1.1886529932915705e-58*x3 + 1.3784086935700044e-68;
+    T[11] = -2.1817920808543933e-25*x104 + 1.0552214443498245e-12*x105
+            + 1.0552214443498245e-12*x106 - 2.1817920808543933e-25*x110 + 0.4*x112 - 0.4*x113
+            + x122*x128 - 0.081*x126 + 0.42*x2 - 4.45571113003509e-14*x3 + 0.36;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
@@ -2236,262 +2181,261 @@ void iiwa7_geometric_jacobian(const iiwa7_real q[7], iiwa7_real J[42])
     const iiwa7_real x9 = sin(lbr_iiwa_joint_5);
     const iiwa7_real x10 = cos(lbr_iiwa_joint_6);
     const iiwa7_real x11 = sin(lbr_iiwa_joint_6);
-    const iiwa7_real x12 = -x1;
-    const iiwa7_real x13 = -2.0676153735661672e-13*x12;
-    const iiwa7_real x14 = -x0 + x13;
-    const iiwa7_real x15 = x14*x2;
-    const iiwa7_real x16 = 1.012432520118048e-24*x0 - 4.896619231321692e-12*x12;
-    const iiwa7_real x17 = x16*x3;
-    const iiwa7_real x18 = x16*x2;
-    const iiwa7_real x19 = 2.0676153735661672e-13*x3;
-    const iiwa7_real x20 = x14*x19 - x15 - x17 - 2.0676153735661672e-13*x18;
-    const iiwa7_real x21 = 4.896619231321692e-12*x18;
-    const iiwa7_real x22 = x14*x3;
-    const iiwa7_real x23 = 4.896619231321692e-12*x22;
-    const iiwa7_real x24 = 1.012432520118048e-24*x15;
-    const iiwa7_real x25 = 1.012432520118048e-24*x17;
-    const iiwa7_real x26 = -2.0676153735661672e-13*x0 + x12;
-    const iiwa7_real x27 = x21 - x23;
-    const iiwa7_real x28 = x24 + x25;
-    const iiwa7_real x29 = -x27 + x28;
-    const iiwa7_real x30 = x26 + x29;
-    const iiwa7_real x31 = x20*x4 + x30*x5;
-    const iiwa7_real x32 = x31*x6;
-    const iiwa7_real x33 = x20*x5;
-    const iiwa7_real x34 = 4.896619231321692e-12*x33;
-    const iiwa7_real x35 = -2.0676153735661672e-13*x15 - x16 - 2.0676153735661672e-13*x17 + x18
-            - x22;
-    const iiwa7_real x36 = 4.896619231321692e-12*x4;
-    const iiwa7_real x37 = x30*x36 - x34 + x35;
-    const iiwa7_real x38 = x37*x7;
-    const iiwa7_real x39 = x30*x4;
-    const iiwa7_real x40 = 2.0676153735661672e-13*x5;
-    const iiwa7_real x41 = 1.012432520118048e-24*x2;
-    const iiwa7_real x42 = -1.0250196077925813e-48*x0 + 4.957496548425519e-36*x12
-            - 2.0933210432944134e-37*x15 + x16*x41 - 2.0933210432944134e-37*x17 + x20*x40
-            - 1.012432520118048e-24*x22 - x32 - x38 - 2.0676153735661672e-13*x39;
-    const iiwa7_real x43 = x31*x7;
-    const iiwa7_real x44 = 4.896619231321692e-12*x43;
-    const iiwa7_real x45 = -4.957496548425519e-36*x0 + 2.3976879896549438e-23*x12 - x29 + x33 - x39;
-    const iiwa7_real x46 = x37*x6;
-    const iiwa7_real x47 = -x44 + 4.896619231321692e-12*x46;
-    const iiwa7_real x48 = 2.0676153735661672e-13*x32 + 2.0676153735661672e-13*x38 + x45 + x47;
-    const iiwa7_real x49 = x42*x8 + x48*x9;
-    const iiwa7_real x50 = x10*x49;
-    const iiwa7_real x51 = x48*x8;
-    const iiwa7_real x52 = x42*x9;
-    const iiwa7_real x53 = 4.896619231321692e-12*x52;
-    const iiwa7_real x54 = 2.4274972938231305e-47*x0 - 1.1740565120853445e-34*x12
-            + 4.957496548425519e-36*x15 + 4.957496548425519e-36*x17 - 2.3976879896549438e-23*x18
-            + 2.3976879896549438e-23*x22 - 1.012432520118048e-24*x32 - x34
-            - 1.012432520118048e-24*x38 + 4.896619231321692e-12*x39 - x43 + x46;
-    const iiwa7_real x55 = 4.896619231321692e-12*x51 - x53 + x54;
-    const iiwa7_real x56 = x11*x55;
-    const iiwa7_real x57 = x11*x49;
-    const iiwa7_real x58 = 1.1886529932915705e-58*x0 - 5.748907695735566e-46*x12
-            + 2.4274972938231305e-47*x15 + 2.4274972938231305e-47*x17 - 1.1740565120853445e-34*x18
-            + 1.1740565120853445e-34*x22 - 4.957496548425519e-36*x32 - 2.3976879896549438e-23*x33
-            - 4.957496548425519e-36*x38 + 2.3976879896549438e-23*x39 + x47 - x51 + x52;
-    const iiwa7_real x59 = 5.748907695735566e-46*x2;
-    const iiwa7_real x60 = 4.896619231321692e-12*x8;
-    const iiwa7_real x61 = 2.3976879896549438e-23*x7;
-    const iiwa7_real x62 = -5.820381106319598e-70*x0 + x10*x55 + 2.815021198203205e-57*x12
-            - 1.1886529932915705e-58*x15 + x16*x59 - 1.1886529932915705e-58*x17
-            - 5.748907695735566e-46*x22 + x31*x61 + 2.4274972938231305e-47*x32
-            + 1.1740565120853445e-34*x33 + 2.4274972938231305e-47*x38 - 1.1740565120853445e-34*x39
-            - 2.3976879896549438e-23*x46 + x48*x60 - 1.012432520118048e-24*x50 - x53
-            - 1.012432520118048e-24*x56 - x57;
-    const iiwa7_real x63 = 1.012432520118048e-24*x3;
-    const iiwa7_real x64 = 2.0676153735661672e-13*x9;
-    const iiwa7_real x65 = -x64 + x8;
-    const iiwa7_real x66 = 0.081*x11;
-    const iiwa7_real x67 = 2.0676153735661672e-13*x8;
-    const iiwa7_real x68 = x67 + x9;
-    const iiwa7_real x69 = 3.966261577370571e-13*x10;
-    const iiwa7_real x70 = -8.200703412956188e-26*x10 + x65*x66 + x68*x69 - 2.1817920808543933e-25;
-    const iiwa7_real x71 = -0.081*x10;
-    const iiwa7_real x72 = 3.966261577370571e-13*x11;
-    const iiwa7_real x73 = 1.9421272716205045e-24*x10*x8 - x71 - x72*x9 + 0.4;
-    const iiwa7_real x74 = x6*x70 - x7*x73;
-    const iiwa7_real x75 = x6*x73;
-    const iiwa7_real x76 = x7*x70;
-    const iiwa7_real x77 = 4.896619231321692e-12*x75 + 4.896619231321692e-12*x76
+    const iiwa7_real x12 = 2.0676153735661672e-13*x1;
+    const iiwa7_real x13 = -x0 + x12;
+    const iiwa7_real x14 = x13*x2;
+    const iiwa7_real x15 = 1.012432520118048e-24*x0 + 4.896619231321692e-12*x1;
+    const iiwa7_real x16 = x15*x3;
+    const iiwa7_real x17 = x15*x2;
+    const iiwa7_real x18 = 2.0676153735661672e-13*x3;
+    const iiwa7_real x19 = x13*x18 - x14 - x16 - 2.0676153735661672e-13*x17;
+    const iiwa7_real x20 = 4.896619231321692e-12*x17;
+    const iiwa7_real x21 = x13*x3;
+    const iiwa7_real x22 = 4.896619231321692e-12*x21;
+    const iiwa7_real x23 = 1.012432520118048e-24*x14;
+    const iiwa7_real x24 = 1.012432520118048e-24*x16;
+    const iiwa7_real x25 = -2.0676153735661672e-13*x0 - x1;
+    const iiwa7_real x26 = x20 - x22;
+    const iiwa7_real x27 = x23 + x24;
+    const iiwa7_real x28 = -x26 + x27;
+    const iiwa7_real x29 = x25 + x28;
+    const iiwa7_real x30 = x19*x4 + x29*x5;
+    const iiwa7_real x31 = x30*x6;
+    const iiwa7_real x32 = x19*x5;
+    const iiwa7_real x33 = 4.896619231321692e-12*x32;
+    const iiwa7_real x34 = -2.0676153735661672e-13*x14 - x15 - 2.0676153735661672e-13*x16 + x17
+            - x21;
+    const iiwa7_real x35 = 4.896619231321692e-12*x4;
+    const iiwa7_real x36 = x29*x35 - x33 + x34;
+    const iiwa7_real x37 = x36*x7;
+    const iiwa7_real x38 = x29*x4;
+    const iiwa7_real x39 = 2.0676153735661672e-13*x5;
+    const iiwa7_real x40 = 1.012432520118048e-24*x2;
+    const iiwa7_real x41 = -1.0250196077925813e-48*x0 - 4.957496548425519e-36*x1
+            - 2.0933210432944134e-37*x14 + x15*x40 - 2.0933210432944134e-37*x16 + x19*x39
+            - 1.012432520118048e-24*x21 - x31 - x37 - 2.0676153735661672e-13*x38;
+    const iiwa7_real x42 = x30*x7;
+    const iiwa7_real x43 = 4.896619231321692e-12*x42;
+    const iiwa7_real x44 = -4.957496548425519e-36*x0 - 2.3976879896549438e-23*x1 - x28 + x32 - x38;
+    const iiwa7_real x45 = x36*x6;
+    const iiwa7_real x46 = -x43 + 4.896619231321692e-12*x45;
+    const iiwa7_real x47 = 2.0676153735661672e-13*x31 + 2.0676153735661672e-13*x37 + x44 + x46;
+    const iiwa7_real x48 = x41*x8 + x47*x9;
+    const iiwa7_real x49 = x10*x48;
+    const iiwa7_real x50 = x47*x8;
+    const iiwa7_real x51 = x41*x9;
+    const iiwa7_real x52 = 4.896619231321692e-12*x51;
+    const iiwa7_real x53 = 2.4274972938231305e-47*x0 + 1.1740565120853445e-34*x1
+            + 4.957496548425519e-36*x14 + 4.957496548425519e-36*x16 - 2.3976879896549438e-23*x17
+            + 2.3976879896549438e-23*x21 - 1.012432520118048e-24*x31 - x33
+            - 1.012432520118048e-24*x37 + 4.896619231321692e-12*x38 - x42 + x45;
+    const iiwa7_real x54 = 4.896619231321692e-12*x50 - x52 + x53;
+    const iiwa7_real x55 = x11*x54;
+    const iiwa7_real x56 = x11*x48;
+    const iiwa7_real x57 = 1.1886529932915705e-58*x0 + 5.748907695735566e-46*x1
+            + 2.4274972938231305e-47*x14 + 2.4274972938231305e-47*x16 - 1.1740565120853445e-34*x17
+            + 1.1740565120853445e-34*x21 - 4.957496548425519e-36*x31 - 2.3976879896549438e-23*x32
+            - 4.957496548425519e-36*x37 + 2.3976879896549438e-23*x38 + x46 - x50 + x51;
+    const iiwa7_real x58 = 5.748907695735566e-46*x2;
+    const iiwa7_real x59 = 4.896619231321692e-12*x8;
+    const iiwa7_real x60 = 2.3976879896549438e-23*x7;
+    const iiwa7_real x61 = -5.820381106319598e-70*x0 - 2.815021198203205e-57*x1 + x10*x54
+            - 1.1886529932915705e-58*x14 + x15*x58 - 1.1886529932915705e-58*x16
+            - 5.748907695735566e-46*x21 + x30*x60 + 2.4274972938231305e-47*x31
+            + 1.1740565120853445e-34*x32 + 2.4274972938231305e-47*x37 - 1.1740565120853445e-34*x38
+            - 2.3976879896549438e-23*x45 + x47*x59 - 1.012432520118048e-24*x49 - x52
+            - 1.012432520118048e-24*x55 - x56;
+    const iiwa7_real x62 = 1.012432520118048e-24*x3;
+    const iiwa7_real x63 = 2.0676153735661672e-13*x9;
+    const iiwa7_real x64 = -x63 + x8;
+    const iiwa7_real x65 = 0.081*x11;
+    const iiwa7_real x66 = 2.0676153735661672e-13*x8;
+    const iiwa7_real x67 = x66 + x9;
+    const iiwa7_real x68 = 3.966261577370571e-13*x10;
+    const iiwa7_real x69 = -8.200703412956188e-26*x10 + x64*x65 + x67*x68 - 2.1817920808543933e-25;
+    const iiwa7_real x70 = -0.081*x10;
+    const iiwa7_real x71 = 3.966261577370571e-13*x11;
+    const iiwa7_real x72 = 1.9421272716205045e-24*x10*x8 - x70 - x71*x9 + 0.4;
+    const iiwa7_real x73 = x6*x69 - x7*x72;
+    const iiwa7_real x74 = x6*x72;
+    const iiwa7_real x75 = x69*x7;
+    const iiwa7_real x76 = 4.896619231321692e-12*x74 + 4.896619231321692e-12*x75
             + 1.0552214443498245e-12;
-    const iiwa7_real x78 = x65*x69 - x66*x68 - x69 - x77;
-    const iiwa7_real x79 = x11*x68;
-    const iiwa7_real x80 = 4.015572204224671e-37*x10;
-    const iiwa7_real x81 = -x65*x80 + x74*(-x4 + 1.012432520118048e-24*x5)
-            - 2.0676153735661672e-13*x75 - 2.0676153735661672e-13*x76
-            - x78*(1.012432520118048e-24*x4 + x5) + 8.200703412956188e-26*x79 + x80
+    const iiwa7_real x77 = x64*x68 - x65*x67 - x68 - x76;
+    const iiwa7_real x78 = x11*x67;
+    const iiwa7_real x79 = 4.015572204224671e-37*x10;
+    const iiwa7_real x80 = -x64*x79 + x73*(-x4 + 1.012432520118048e-24*x5)
+            - 2.0676153735661672e-13*x74 - 2.0676153735661672e-13*x75
+            - x77*(1.012432520118048e-24*x4 + x5) + 8.200703412956188e-26*x78 + x79
             - 4.45571113003509e-14;
-    const iiwa7_real x82 = -2.0676153735661672e-13*x4;
-    const iiwa7_real x83 = 4.896619231321692e-12*x5;
-    const iiwa7_real x84 = 1.9421272716205045e-24*x10;
-    const iiwa7_real x85 = x75 + x76;
-    const iiwa7_real x86 = -x65*x84 + x68*x72 - x74*(x82 - x83) + x78*(-x36 + x40) + x84 - x85
+    const iiwa7_real x81 = -2.0676153735661672e-13*x4;
+    const iiwa7_real x82 = 4.896619231321692e-12*x5;
+    const iiwa7_real x83 = 1.9421272716205045e-24*x10;
+    const iiwa7_real x84 = x74 + x75;
+    const iiwa7_real x85 = -x64*x83 + x67*x71 - x73*(x81 - x82) + x77*(-x35 + x39) + x83 - x84
             - 0.42;
-    const iiwa7_real x87 = 1.9662728079967358e-48*x10;
-    const iiwa7_real x88 = -x40*x74 - x65*x87 - 1.012432520118048e-24*x75
-            - 1.012432520118048e-24*x76 - x78*x82 + 4.015572204224671e-37*x79 + x81*(-x2 + x63)
-            - x86*(x3 + x41) + x87 - 2.1817920808543933e-25;
-    const iiwa7_real x89 = -4.896619231321692e-12*x2;
-    const iiwa7_real x90 = -2.0676153735661672e-13*x2;
-    const iiwa7_real x91 = 4.896619231321692e-12*x3;
-    const iiwa7_real x92 = 9.50985774789129e-36*x10;
-    const iiwa7_real x93 = x4*x78 - x5*x74;
-    const iiwa7_real x94 = -x65*x92 - x77 + 1.9421272716205045e-24*x79 - x81*(x90 - x91)
-            + x86*(x19 + x89) + x92 + x93;
-    const iiwa7_real x95 = x0*x88 - x12*x94;
-    const iiwa7_real x96 = x2*x26;
-    const iiwa7_real x97 = 4.896619231321692e-12*x0;
-    const iiwa7_real x98 = -1.012432520118048e-24*x12;
-    const iiwa7_real x99 = -x97 + x98;
-    const iiwa7_real x100 = x3*x99;
-    const iiwa7_real x101 = -x100 + x19*x26 + x90*x99 - x96;
-    const iiwa7_real x102 = x26*x91;
-    const iiwa7_real x103 = x26*x41;
-    const iiwa7_real x104 = x63*x99;
-    const iiwa7_real x105 = x89*x99;
-    const iiwa7_real x106 = x104 + x105;
+    const iiwa7_real x86 = 1.9662728079967358e-48*x10;
+    const iiwa7_real x87 = -x39*x73 - x64*x86 - 1.012432520118048e-24*x74
+            - 1.012432520118048e-24*x75 - x77*x81 + 4.015572204224671e-37*x78 + x80*(-x2 + x62)
+            - x85*(x3 + x40) + x86 - 2.1817920808543933e-25;
+    const iiwa7_real x88 = -4.896619231321692e-12*x2;
+    const iiwa7_real x89 = -2.0676153735661672e-13*x2;
+    const iiwa7_real x90 = 4.896619231321692e-12*x3;
+    const iiwa7_real x91 = 9.50985774789129e-36*x10;
+    const iiwa7_real x92 = x4*x77 - x5*x73;
+    const iiwa7_real x93 = -x64*x91 - x76 + 1.9421272716205045e-24*x78 - x80*(x89 - x90)
+            + x85*(x18 + x88) + x91 + x92;
+    const iiwa7_real x94 = x0*x87 + x1*x93;
+    const iiwa7_real x95 = x2*x25;
+    const iiwa7_real x96 = 4.896619231321692e-12*x0;
+    const iiwa7_real x97 = 1.012432520118048e-24*x1;
+    const iiwa7_real x98 = -x96 + x97;
+    const iiwa7_real x99 = x3*x98;
+    const iiwa7_real x100 = x18*x25 + x89*x98 - x95 - x99;
+    const iiwa7_real x101 = x25*x90;
+    const iiwa7_real x102 = x25*x40;
+    const iiwa7_real x103 = x62*x98;
+    const iiwa7_real x104 = x88*x98;
+    const iiwa7_real x105 = x103 + x104;
+    const iiwa7_real x106 = x101 + x105;
     const iiwa7_real x107 = x102 + x106;
-    const iiwa7_real x108 = x103 + x107;
-    const iiwa7_real x109 = x108 - x14;
-    const iiwa7_real x110 = x101*x4 + x109*x5;
-    const iiwa7_real x111 = x110*x6;
-    const iiwa7_real x112 = x101*x83;
-    const iiwa7_real x113 = x26*x3;
-    const iiwa7_real x114 = x2*x99;
-    const iiwa7_real x115 = -x113 + x114 - x19*x99 + x26*x90 - x99;
-    const iiwa7_real x116 = x109*x36;
-    const iiwa7_real x117 = x112 - x116;
-    const iiwa7_real x118 = x115 - x117;
-    const iiwa7_real x119 = x118*x7;
-    const iiwa7_real x120 = 4.957496548425519e-36*x0 - 2.0933210432944134e-37*x100 + x101*x40
-            + x109*x82 - x111 - x119 + 1.0250196077925813e-48*x12 - x26*x63 + x41*x99
-            - 2.0933210432944134e-37*x96;
-    const iiwa7_real x121 = x101*x5;
-    const iiwa7_real x122 = -4.957496548425519e-36*x12;
-    const iiwa7_real x123 = x109*x4;
-    const iiwa7_real x124 = x118*x6;
-    const iiwa7_real x125 = x110*x7;
-    const iiwa7_real x126 = 4.896619231321692e-12*x124 - 4.896619231321692e-12*x125;
-    const iiwa7_real x127 = 2.3976879896549438e-23*x0;
-    const iiwa7_real x128 = x122 + x123;
-    const iiwa7_real x129 = x127 - x128;
-    const iiwa7_real x130 = x121 + x129;
-    const iiwa7_real x131 = -x108 + x130;
-    const iiwa7_real x132 = 2.0676153735661672e-13*x111 + 2.0676153735661672e-13*x119 + x126 + x131;
-    const iiwa7_real x133 = x120*x8 + x132*x9;
-    const iiwa7_real x134 = x10*x133;
-    const iiwa7_real x135 = x132*x8;
-    const iiwa7_real x136 = x120*x9;
-    const iiwa7_real x137 = 4.896619231321692e-12*x136;
-    const iiwa7_real x138 = -1.1740565120853445e-34*x0 + 4.957496548425519e-36*x100
-            - 1.012432520118048e-24*x111 + 2.3976879896549438e-23*x113
-            - 2.3976879896549438e-23*x114 - x117 - 1.012432520118048e-24*x119
-            - 2.4274972938231305e-47*x12 + x124 - x125 + 4.957496548425519e-36*x96;
-    const iiwa7_real x139 = 4.896619231321692e-12*x135 - x137 + x138;
-    const iiwa7_real x140 = x11*x139;
-    const iiwa7_real x141 = -2.4274972938231305e-47*x3;
-    const iiwa7_real x142 = x11*x133;
-    const iiwa7_real x143 = -5.748907695735566e-46*x0 + 2.4274972938231305e-47*x100
-            - 4.957496548425519e-36*x111 + 1.1740565120853445e-34*x113
-            - 1.1740565120853445e-34*x114 - 4.957496548425519e-36*x119 - 1.1886529932915705e-58*x12
-            - 2.3976879896549438e-23*x121 + 2.3976879896549438e-23*x123 + x126 - x135 + x136
-            + 2.4274972938231305e-47*x96;
-    const iiwa7_real x144 = 2.815021198203205e-57*x0 + x10*x139 - 1.1886529932915705e-58*x100
-            + x110*x61 + 2.4274972938231305e-47*x111 - 5.748907695735566e-46*x113
-            + 2.4274972938231305e-47*x119 + 5.820381106319598e-70*x12 + 1.1740565120853445e-34*x121
-            - 1.1740565120853445e-34*x123 - 2.3976879896549438e-23*x124 + x132*x60
-            - 1.012432520118048e-24*x134 - x137 - 1.012432520118048e-24*x140 - x142 + x59*x99
-            - 1.1886529932915705e-58*x96;
-    const iiwa7_real x145 = x0*x94 + x12*x88;
-    const iiwa7_real x146 = -x3 + x90;
-    const iiwa7_real x147 = x63 + x89;
-    const iiwa7_real x148 = x147 + 4.896619231321692e-12;
-    const iiwa7_real x149 = x146*x4 + x148*x5;
-    const iiwa7_real x150 = x149*x6;
-    const iiwa7_real x151 = x146*x83;
-    const iiwa7_real x152 = -x19 + x2 + 2.3976879896549435e-23;
-    const iiwa7_real x153 = x148*x36;
+    const iiwa7_real x108 = x107 - x13;
+    const iiwa7_real x109 = x100*x4 + x108*x5;
+    const iiwa7_real x110 = x109*x6;
+    const iiwa7_real x111 = x100*x82;
+    const iiwa7_real x112 = x25*x3;
+    const iiwa7_real x113 = x2*x98;
+    const iiwa7_real x114 = -x112 + x113 - x18*x98 + x25*x89 - x98;
+    const iiwa7_real x115 = x108*x35;
+    const iiwa7_real x116 = x111 - x115;
+    const iiwa7_real x117 = x114 - x116;
+    const iiwa7_real x118 = x117*x7;
+    const iiwa7_real x119 = 4.957496548425519e-36*x0 - 1.0250196077925813e-48*x1 + x100*x39
+            + x108*x81 - x110 - x118 - x25*x62 + x40*x98 - 2.0933210432944134e-37*x95
+            - 2.0933210432944134e-37*x99;
+    const iiwa7_real x120 = x100*x5;
+    const iiwa7_real x121 = 4.957496548425519e-36*x1;
+    const iiwa7_real x122 = x108*x4;
+    const iiwa7_real x123 = x117*x6;
+    const iiwa7_real x124 = x109*x7;
+    const iiwa7_real x125 = 4.896619231321692e-12*x123 - 4.896619231321692e-12*x124;
+    const iiwa7_real x126 = 2.3976879896549438e-23*x0;
+    const iiwa7_real x127 = x121 + x122;
+    const iiwa7_real x128 = x126 - x127;
+    const iiwa7_real x129 = x120 + x128;
+    const iiwa7_real x130 = -x107 + x129;
+    const iiwa7_real x131 = 2.0676153735661672e-13*x110 + 2.0676153735661672e-13*x118 + x125 + x130;
+    const iiwa7_real x132 = x119*x8 + x131*x9;
+    const iiwa7_real x133 = x10*x132;
+    const iiwa7_real x134 = x131*x8;
+    const iiwa7_real x135 = x119*x9;
+    const iiwa7_real x136 = 4.896619231321692e-12*x135;
+    const iiwa7_real x137 = -1.1740565120853445e-34*x0 + 2.4274972938231305e-47*x1
+            - 1.012432520118048e-24*x110 + 2.3976879896549438e-23*x112
+            - 2.3976879896549438e-23*x113 - x116 - 1.012432520118048e-24*x118 + x123 - x124
+            + 4.957496548425519e-36*x95 + 4.957496548425519e-36*x99;
+    const iiwa7_real x138 = 4.896619231321692e-12*x134 - x136 + x137;
+    const iiwa7_real x139 = x11*x138;
+    const iiwa7_real x140 = -2.4274972938231305e-47*x3;
+    const iiwa7_real x141 = x11*x132;
+    const iiwa7_real x142 = -5.748907695735566e-46*x0 + 1.1886529932915705e-58*x1
+            - 4.957496548425519e-36*x110 + 1.1740565120853445e-34*x112
+            - 1.1740565120853445e-34*x113 - 4.957496548425519e-36*x118
+            - 2.3976879896549438e-23*x120 + 2.3976879896549438e-23*x122 + x125 - x134 + x135
+            + 2.4274972938231305e-47*x95 + 2.4274972938231305e-47*x99;
+    const iiwa7_real x143 = 2.815021198203205e-57*x0 - 5.820381106319598e-70*x1 + x10*x138
+            + x109*x60 + 2.4274972938231305e-47*x110 - 5.748907695735566e-46*x112
+            + 2.4274972938231305e-47*x118 + 1.1740565120853445e-34*x120
+            - 1.1740565120853445e-34*x122 - 2.3976879896549438e-23*x123 + x131*x59
+            - 1.012432520118048e-24*x133 - x136 - 1.012432520118048e-24*x139 - x141 + x58*x98
+            - 1.1886529932915705e-58*x95 - 1.1886529932915705e-58*x99;
+    const iiwa7_real x144 = x0*x93 - x1*x87;
+    const iiwa7_real x145 = -x3 + x89;
+    const iiwa7_real x146 = x62 + x88;
+    const iiwa7_real x147 = x146 + 4.896619231321692e-12;
+    const iiwa7_real x148 = x145*x4 + x147*x5;
+    const iiwa7_real x149 = x148*x6;
+    const iiwa7_real x150 = x145*x82;
+    const iiwa7_real x151 = -x18 + x2 + 2.3976879896549435e-23;
+    const iiwa7_real x152 = x147*x35;
+    const iiwa7_real x153 = x150 - x152;
     const iiwa7_real x154 = x151 - x153;
-    const iiwa7_real x155 = x152 - x154;
-    const iiwa7_real x156 = x155*x7;
-    const iiwa7_real x157 = x146*x40 + x148*x82 - x150 - x156 - 2.0933210432944134e-37*x3 + x41
+    const iiwa7_real x155 = x154*x7;
+    const iiwa7_real x156 = x145*x39 + x147*x81 - x149 - x155 - 2.0933210432944134e-37*x3 + x40
             + 2.4274972938231305e-47;
-    const iiwa7_real x158 = x155*x6;
-    const iiwa7_real x159 = x149*x7;
-    const iiwa7_real x160 = 4.896619231321692e-12*x159;
-    const iiwa7_real x161 = x146*x5;
-    const iiwa7_real x162 = x148*x4;
-    const iiwa7_real x163 = -x147 + x161 - x162 + 1.1740565120853443e-34;
-    const iiwa7_real x164 = -4.896619231321692e-12*x158 + x160;
-    const iiwa7_real x165 = 2.0676153735661672e-13*x150 + 2.0676153735661672e-13*x156 + x163 - x164;
-    const iiwa7_real x166 = x157*x8 + x165*x9;
-    const iiwa7_real x167 = x10*x166;
-    const iiwa7_real x168 = x157*x9;
-    const iiwa7_real x169 = 4.896619231321692e-12*x168;
-    const iiwa7_real x170 = -1.012432520118048e-24*x150 - x154 - 1.012432520118048e-24*x156 + x158
-            - x159 - 2.3976879896549438e-23*x2 + 4.957496548425519e-36*x3 - 5.748907695735565e-46;
-    const iiwa7_real x171 = x165*x60 - x169 + x170;
-    const iiwa7_real x172 = x11*x171;
-    const iiwa7_real x173 = x11*x166;
-    const iiwa7_real x174 = x165*x8;
-    const iiwa7_real x175 = -x141 - 4.957496548425519e-36*x150 - 4.957496548425519e-36*x156
-            - 2.3976879896549438e-23*x161 + 2.3976879896549438e-23*x162 - x164 + x168 - x174
+    const iiwa7_real x157 = x154*x6;
+    const iiwa7_real x158 = x148*x7;
+    const iiwa7_real x159 = 4.896619231321692e-12*x158;
+    const iiwa7_real x160 = x145*x5;
+    const iiwa7_real x161 = x147*x4;
+    const iiwa7_real x162 = -x146 + x160 - x161 + 1.1740565120853443e-34;
+    const iiwa7_real x163 = -4.896619231321692e-12*x157 + x159;
+    const iiwa7_real x164 = 2.0676153735661672e-13*x149 + 2.0676153735661672e-13*x155 + x162 - x163;
+    const iiwa7_real x165 = x156*x8 + x164*x9;
+    const iiwa7_real x166 = x10*x165;
+    const iiwa7_real x167 = x156*x9;
+    const iiwa7_real x168 = 4.896619231321692e-12*x167;
+    const iiwa7_real x169 = -1.012432520118048e-24*x149 - x153 - 1.012432520118048e-24*x155 + x157
+            - x158 - 2.3976879896549438e-23*x2 + 4.957496548425519e-36*x3 - 5.748907695735565e-46;
+    const iiwa7_real x170 = x164*x59 - x168 + x169;
+    const iiwa7_real x171 = x11*x170;
+    const iiwa7_real x172 = x11*x165;
+    const iiwa7_real x173 = x164*x8;
+    const iiwa7_real x174 = -x140 - 4.957496548425519e-36*x149 - 4.957496548425519e-36*x155
+            - 2.3976879896549438e-23*x160 + 2.3976879896549438e-23*x161 - x163 + x167 - x173
             - 1.1740565120853445e-34*x2 - 2.8150211982032043e-57;
-    const iiwa7_real x176 = x10*x171 + 2.4274972938231305e-47*x150 + 2.4274972938231305e-47*x156
-            - 2.3976879896549438e-23*x158 + 2.3976879896549438e-23*x159
-            + 1.1740565120853445e-34*x161 - 1.1740565120853445e-34*x162
-            - 1.012432520118048e-24*x167 - x169 - 1.012432520118048e-24*x172 - x173
-            + 4.896619231321692e-12*x174 - 1.1886529932915705e-58*x3 + x59 + 1.3784086935700044e-68;
-    const iiwa7_real x177 = x2*x86 - x3*x81;
-    const iiwa7_real x178 = x2*x81 + x3*x86;
-    const iiwa7_real x179 = x4*x74 + x5*x78;
-    const iiwa7_real x180 = x66*x9 - x69*x8;
-    const iiwa7_real x181 = x66*x8 + x69*x9;
-    J[0] = x145;
-    J[1] = x14*x177 + x16*x178;
-    J[2] = x179*x30 + x20*x93;
-    J[3] = -x31*x85 + x37*x74;
-    J[4] = x180*x42 - x181*x48;
-    J[5] = -0.081*x50 - 0.081*x56;
+    const iiwa7_real x175 = x10*x170 + 2.4274972938231305e-47*x149 + 2.4274972938231305e-47*x155
+            - 2.3976879896549438e-23*x157 + 2.3976879896549438e-23*x158
+            + 1.1740565120853445e-34*x160 - 1.1740565120853445e-34*x161
+            - 1.012432520118048e-24*x166 - x168 - 1.012432520118048e-24*x171 - x172
+            + 4.896619231321692e-12*x173 - 1.1886529932915705e-58*x3 + x58 + 1.3784086935700044e-68;
+    const iiwa7_real x176 = x2*x85 - x3*x80;
+    const iiwa7_real x177 = x2*x80 + x3*x85;
+    const iiwa7_real x178 = x4*x73 + x5*x77;
+    const iiwa7_real x179 = x65*x9 - x68*x8;
+    const iiwa7_real x180 = x65*x8 + x68*x9;
+    J[0] = x144;
+    J[1] = x13*x176 + x15*x177;
+    J[2] = x178*x29 + x19*x92;
+    J[3] = -x30*x84 + x36*x73;
+    J[4] = x179*x41 - x180*x47;
+    J[5] = -0.081*x49 - 0.081*x55;
     J[6] = 0.0;
-    J[7] = x95;
-    J[8] = x177*x26 + x178*x99;
-    J[9] = x101*x93 + x109*x179;
-    J[10] = -x110*x85 + x118*x74;
-    J[11] = x120*x180 - x132*x181;
-    J[12] = x133*x71 - 0.081*x140;
+    J[7] = x94;
+    J[8] = x176*x25 + x177*x98;
+    J[9] = x100*x92 + x108*x178;
+    J[10] = -x109*x84 + x117*x73;
+    J[11] = x119*x179 - x131*x180;
+    J[12] = x132*x70 - 0.081*x139;
     J[13] = 0.0;
     J[14] = 0.0;
-    J[15] = x178;
-    J[16] = x146*x93 + x148*x179;
-    J[17] = -x149*x85 + x155*x74;
-    J[18] = x157*x180 - x165*x181;
-    J[19] = x166*x71 - 0.081*x172;
+    J[15] = x177;
+    J[16] = x145*x92 + x147*x178;
+    J[17] = -x148*x84 + x154*x73;
+    J[18] = x156*x179 - x164*x180;
+    J[19] = x165*x70 - 0.081*x171;
     J[20] = 0.0;
     J[21] = 0.0;
-    J[22] = x26;
-    J[23] = x35;
-    J[24] = x45;
-    J[25] = x54;
-    J[26] = x58;
-    J[27] = x62;
+    J[22] = x25;
+    J[23] = x34;
+    J[24] = x44;
+    J[25] = x53;
+    J[26] = x57;
+    J[27] = x61;
     J[28] = 0.0;
-    J[29] = -x14;
-    J[30] = x115;
-    J[31] = x131;
-    J[32] = x138;
-    J[33] = x143;
-    J[34] = x144;
+    J[29] = -x13;
+    J[30] = x114;
+    J[31] = x130;
+    J[32] = x137;
+    J[33] = x142;
+    J[34] = x143;
     J[35] = 1.0;
     J[36] = 4.896619231321692e-12;
-    J[37] = x152;
-    J[38] = x163;
-    J[39] = x170;
-    J[40] = x175;
-    J[41] = x176;
+    J[37] = x151;
+    J[38] = x162;
+    J[39] = x169;
+    J[40] = x174;
+    J[41] = x175;
 }
 
 void iiwa7_geometric_jacobian_batch(size_t count, const iiwa7_real *q, iiwa7_real *J)

@@ -103,7 +103,7 @@ static const iiwa7_fp_config iiwa7_pose_config = IIWA7_POSE_CONFIG_DEFAULT;
 
 /* Positions and Jacobians of the points tool, pose_x, pose_y,
  * stacked (pos[9], jac[9 x 7] row-major), CSE'd together:
- * 841 mul, 740 add, 5 neg, 14 trig. */
+ * 841 mul, 740 add, 3 neg, 14 trig. */
 static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real jac[63])
 {
     const iiwa7_real lbr_iiwa_joint_1 = q[0];
@@ -130,482 +130,481 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x14 = -x2 + 1.012432520118048e-24*x3;
     const iiwa7_real x15 = -x4 + 1.012432520118048e-24*x5;
     const iiwa7_real x16 = 0.081*x0;
-    const iiwa7_real x17 = -x6;
-    const iiwa7_real x18 = 1.9421272716205045e-24*x0;
-    const iiwa7_real x19 = 3.966261577370571e-13*x1;
-    const iiwa7_real x20 = -x16 + x17*x18 + x19*x7 - 0.4;
-    const iiwa7_real x21 = 8.200703412956188e-26*x0;
-    const iiwa7_real x22 = -x17 - 2.0676153735661672e-13*x7;
-    const iiwa7_real x23 = 0.081*x1;
-    const iiwa7_real x24 = -2.0676153735661672e-13*x17 + x7;
-    const iiwa7_real x25 = 3.966261577370571e-13*x0;
-    const iiwa7_real x26 = x24*x25;
-    const iiwa7_real x27 = x22*x23;
-    const iiwa7_real x28 = x26 + x27;
-    const iiwa7_real x29 = -x21 + x28 - 2.1817920808543933e-25;
-    const iiwa7_real x30 = x29*x8;
-    const iiwa7_real x31 = x20*x9;
-    const iiwa7_real x32 = x30 + x31;
-    const iiwa7_real x33 = 1.012432520118048e-24*x4 + x5;
-    const iiwa7_real x34 = x23*x24;
-    const iiwa7_real x35 = x20*x8;
-    const iiwa7_real x36 = x29*x9;
-    const iiwa7_real x37 = 4.896619231321692e-12*x35 - 4.896619231321692e-12*x36 -
+    const iiwa7_real x17 = -1.9421272716205045e-24*x0;
+    const iiwa7_real x18 = 3.966261577370571e-13*x1;
+    const iiwa7_real x19 = -x16 + x17*x6 + x18*x7 - 0.4;
+    const iiwa7_real x20 = 8.200703412956188e-26*x0;
+    const iiwa7_real x21 = x6 - 2.0676153735661672e-13*x7;
+    const iiwa7_real x22 = 0.081*x1;
+    const iiwa7_real x23 = 2.0676153735661672e-13*x6 + x7;
+    const iiwa7_real x24 = 3.966261577370571e-13*x0;
+    const iiwa7_real x25 = x23*x24;
+    const iiwa7_real x26 = x21*x22;
+    const iiwa7_real x27 = x25 + x26;
+    const iiwa7_real x28 = -x20 + x27 - 2.1817920808543933e-25;
+    const iiwa7_real x29 = x28*x8;
+    const iiwa7_real x30 = x19*x9;
+    const iiwa7_real x31 = x29 + x30;
+    const iiwa7_real x32 = 1.012432520118048e-24*x4 + x5;
+    const iiwa7_real x33 = x22*x23;
+    const iiwa7_real x34 = x19*x8;
+    const iiwa7_real x35 = x28*x9;
+    const iiwa7_real x36 = 4.896619231321692e-12*x34 - 4.896619231321692e-12*x35 -
             1.0552214443498245e-12;
-    const iiwa7_real x38 = x22*x25;
-    const iiwa7_real x39 = -x34 + x38;
-    const iiwa7_real x40 = -x25 + x37 + x39;
-    const iiwa7_real x41 = 4.015572204224671e-37*x0;
-    const iiwa7_real x42 = 8.200703412956188e-26*x1;
-    const iiwa7_real x43 = -x15*x32 + x22*x41 - x24*x42 + x33*x40 - 2.0676153735661672e-13*x35 +
-            2.0676153735661672e-13*x36 - x41 + 4.45571113003509e-14;
-    const iiwa7_real x44 = 1.012432520118048e-24*x2 + x3;
-    const iiwa7_real x45 = 4.896619231321692e-12*x4;
-    const iiwa7_real x46 = 2.0676153735661672e-13*x5;
-    const iiwa7_real x47 = -x45 + x46;
-    const iiwa7_real x48 = -4.896619231321692e-12*x5;
-    const iiwa7_real x49 = 2.0676153735661672e-13*x4;
-    const iiwa7_real x50 = -x48 + x49;
-    const iiwa7_real x51 = -1.9421272716205045e-24*x0;
-    const iiwa7_real x52 = x19*x24;
-    const iiwa7_real x53 = x22*x51 + x32*x50 + x35 - x36 + x40*x47 - x51 + x52 - 0.42;
-    const iiwa7_real x54 = 1.9662728079967358e-48*x0;
-    const iiwa7_real x55 = 4.015572204224671e-37*x1;
-    const iiwa7_real x56 = -x14*x43 - x22*x54 + x24*x55 - x32*x46 + 1.012432520118048e-24*x35 -
-            1.012432520118048e-24*x36 + x40*x49 - x44*x53 + x54 - 2.1817920808543933e-25;
-    const iiwa7_real x57 = x10*x56;
-    const iiwa7_real x58 = 4.896619231321692e-12*x2 - 2.0676153735661672e-13*x3;
-    const iiwa7_real x59 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
-    const iiwa7_real x60 = -9.50985774789129e-36*x0;
-    const iiwa7_real x61 = -1.9421272716205045e-24*x1;
-    const iiwa7_real x62 = x22*x60 - x24*x61 - x32*x5 + x37 + x4*x40 - x43*x59 - x53*x58 - x60;
-    const iiwa7_real x63 = x11*x56;
-    const iiwa7_real x64 = 4.656615233545809e-47*x0;
-    const iiwa7_real x65 = -9.50985774789129e-36*x1;
-    const iiwa7_real x66 = 3.5659589798747114e-59*x13;
-    const iiwa7_real x67 = 7.37303160829528e-72*x12;
-    const iiwa7_real x68 = 1.4689857693965077e-12*x13;
-    const iiwa7_real x69 = 3.0372975603541433e-25*x12;
-    const iiwa7_real x70 = x68 + 0.081;
-    const iiwa7_real x71 = x0*x70;
-    const iiwa7_real x72 = -0.3*x12 + 6.202846120698502e-14*x13;
-    const iiwa7_real x73 = x1*x72;
-    const iiwa7_real x74 = x0*x72;
-    const iiwa7_real x75 = x1*x70;
-    const iiwa7_real x76 = x74 - x75;
-    const iiwa7_real x77 = 4.896619231321692e-12*x7;
-    const iiwa7_real x78 = 6.202846120698502e-14*x12;
-    const iiwa7_real x79 = 0.3*x13;
-    const iiwa7_real x80 = 4.896619231321692e-12*x71 + 4.896619231321692e-12*x73;
-    const iiwa7_real x81 = x78 + x79;
-    const iiwa7_real x82 = x80 - x81;
-    const iiwa7_real x83 = -4.896619231321692e-12*x17;
-    const iiwa7_real x84 = x68 + x69;
-    const iiwa7_real x85 = x71 + x73 + x76*x77 + x82*x83 + x84 + 0.4;
-    const iiwa7_real x86 = 1.4872489645276556e-36*x13;
-    const iiwa7_real x87 = 3.075058823377744e-49*x12 + x86;
-    const iiwa7_real x88 = x22*x76;
-    const iiwa7_real x89 = x24*x82;
-    const iiwa7_real x90 = -1.012432520118048e-24*x71 - 1.012432520118048e-24*x73 - x87 - x88 + x89
+    const iiwa7_real x37 = x21*x24;
+    const iiwa7_real x38 = -x33 + x37;
+    const iiwa7_real x39 = -x24 + x36 + x38;
+    const iiwa7_real x40 = 4.015572204224671e-37*x0;
+    const iiwa7_real x41 = 8.200703412956188e-26*x1;
+    const iiwa7_real x42 = -x15*x31 + x21*x40 - x23*x41 + x32*x39 - 2.0676153735661672e-13*x34 +
+            2.0676153735661672e-13*x35 - x40 + 4.45571113003509e-14;
+    const iiwa7_real x43 = 1.012432520118048e-24*x2 + x3;
+    const iiwa7_real x44 = 4.896619231321692e-12*x4;
+    const iiwa7_real x45 = 2.0676153735661672e-13*x5;
+    const iiwa7_real x46 = -x44 + x45;
+    const iiwa7_real x47 = -4.896619231321692e-12*x5;
+    const iiwa7_real x48 = 2.0676153735661672e-13*x4;
+    const iiwa7_real x49 = -x47 + x48;
+    const iiwa7_real x50 = -1.9421272716205045e-24*x0;
+    const iiwa7_real x51 = x18*x23;
+    const iiwa7_real x52 = x21*x50 + x31*x49 + x34 - x35 + x39*x46 - x50 + x51 - 0.42;
+    const iiwa7_real x53 = 1.9662728079967358e-48*x0;
+    const iiwa7_real x54 = 4.015572204224671e-37*x1;
+    const iiwa7_real x55 = -x14*x42 - x21*x53 + x23*x54 - x31*x45 + 1.012432520118048e-24*x34 -
+            1.012432520118048e-24*x35 + x39*x48 - x43*x52 + x53 - 2.1817920808543933e-25;
+    const iiwa7_real x56 = x10*x55;
+    const iiwa7_real x57 = 4.896619231321692e-12*x2 - 2.0676153735661672e-13*x3;
+    const iiwa7_real x58 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
+    const iiwa7_real x59 = -9.50985774789129e-36*x0;
+    const iiwa7_real x60 = -1.9421272716205045e-24*x1;
+    const iiwa7_real x61 = x21*x59 - x23*x60 - x31*x5 + x36 + x39*x4 - x42*x58 - x52*x57 - x59;
+    const iiwa7_real x62 = x11*x55;
+    const iiwa7_real x63 = 4.656615233545809e-47*x0;
+    const iiwa7_real x64 = -9.50985774789129e-36*x1;
+    const iiwa7_real x65 = 3.5659589798747114e-59*x13;
+    const iiwa7_real x66 = 7.37303160829528e-72*x12;
+    const iiwa7_real x67 = 1.4689857693965077e-12*x13;
+    const iiwa7_real x68 = 3.0372975603541433e-25*x12;
+    const iiwa7_real x69 = x67 + 0.081;
+    const iiwa7_real x70 = x0*x69;
+    const iiwa7_real x71 = -0.3*x12 + 6.202846120698502e-14*x13;
+    const iiwa7_real x72 = x1*x71;
+    const iiwa7_real x73 = x0*x71;
+    const iiwa7_real x74 = x1*x69;
+    const iiwa7_real x75 = x73 - x74;
+    const iiwa7_real x76 = 4.896619231321692e-12*x7;
+    const iiwa7_real x77 = 6.202846120698502e-14*x12;
+    const iiwa7_real x78 = 0.3*x13;
+    const iiwa7_real x79 = 4.896619231321692e-12*x70 + 4.896619231321692e-12*x72;
+    const iiwa7_real x80 = x77 + x78;
+    const iiwa7_real x81 = x79 - x80;
+    const iiwa7_real x82 = 4.896619231321692e-12*x6;
+    const iiwa7_real x83 = x67 + x68;
+    const iiwa7_real x84 = x70 + x72 + x75*x76 + x81*x82 + x83 + 0.4;
+    const iiwa7_real x85 = 1.4872489645276556e-36*x13;
+    const iiwa7_real x86 = 3.075058823377744e-49*x12 + x85;
+    const iiwa7_real x87 = x21*x75;
+    const iiwa7_real x88 = x23*x81;
+    const iiwa7_real x89 = -1.012432520118048e-24*x70 - 1.012432520118048e-24*x72 - x86 - x87 + x88
             - 2.1817920808543933e-25;
-    const iiwa7_real x91 = x8*x90;
-    const iiwa7_real x92 = x85*x9;
-    const iiwa7_real x93 = x91 - x92;
-    const iiwa7_real x94 = x24*x76;
-    const iiwa7_real x95 = x22*x82;
-    const iiwa7_real x96 = 1.4872489645276556e-36*x12;
-    const iiwa7_real x97 = 7.193063968964831e-24*x13;
-    const iiwa7_real x98 = x96 + x97;
-    const iiwa7_real x99 = x8*x85;
-    const iiwa7_real x100 = x9*x90;
-    const iiwa7_real x101 = 4.896619231321692e-12*x100 + 4.896619231321692e-12*x99 +
+    const iiwa7_real x90 = x8*x89;
+    const iiwa7_real x91 = x84*x9;
+    const iiwa7_real x92 = x90 - x91;
+    const iiwa7_real x93 = x23*x75;
+    const iiwa7_real x94 = x21*x81;
+    const iiwa7_real x95 = 1.4872489645276556e-36*x12;
+    const iiwa7_real x96 = 7.193063968964831e-24*x13;
+    const iiwa7_real x97 = x95 + x96;
+    const iiwa7_real x98 = x8*x84;
+    const iiwa7_real x99 = x89*x9;
+    const iiwa7_real x100 = 4.896619231321692e-12*x98 + 4.896619231321692e-12*x99 +
             1.0552214443498245e-12;
-    const iiwa7_real x102 = -x101 - x80 + x94 + x95 - x98;
-    const iiwa7_real x103 = 7.282491881469392e-48*x13;
-    const iiwa7_real x104 = x103 + 1.5057392171996915e-60*x12;
-    const iiwa7_real x105 = -2.0676153735661672e-13*x100 - x102*x33 + x104 + x15*x93 +
-            4.957496548425519e-36*x71 + 4.957496548425519e-36*x73 - 1.012432520118048e-24*x94 -
-            1.012432520118048e-24*x95 - 2.0676153735661672e-13*x99 - 4.45571113003509e-14;
-    const iiwa7_real x106 = 7.282491881469392e-48*x12;
-    const iiwa7_real x107 = 3.522169536256033e-35*x13;
-    const iiwa7_real x108 = x106 + x107;
-    const iiwa7_real x109 = -x100 + x102*x47 + x108 + x50*x93 + 2.3976879896549438e-23*x71 +
-            2.3976879896549438e-23*x73 - 4.896619231321692e-12*x94 - 4.896619231321692e-12*x95 - x99
-            - 0.42;
-    const iiwa7_real x110 = 2.4274972938231305e-47*x1;
-    const iiwa7_real x111 = 2.4274972938231305e-47*x0;
-    const iiwa7_real x112 = x66 + x67;
-    const iiwa7_real x113 = x110*x72;
-    const iiwa7_real x114 = x112 + x113;
-    const iiwa7_real x115 = -1.012432520118048e-24*x100 + x102*x49 + x105*x14 - x109*x44 + x111*x70
-            + x114 - x46*x93 - 4.957496548425519e-36*x94 - 4.957496548425519e-36*x95 -
+    const iiwa7_real x101 = -x100 - x79 + x93 + x94 - x97;
+    const iiwa7_real x102 = 7.282491881469392e-48*x13;
+    const iiwa7_real x103 = x102 + 1.5057392171996915e-60*x12;
+    const iiwa7_real x104 = -x101*x32 + x103 + x15*x92 + 4.957496548425519e-36*x70 +
+            4.957496548425519e-36*x72 - 1.012432520118048e-24*x93 - 1.012432520118048e-24*x94 -
+            2.0676153735661672e-13*x98 - 2.0676153735661672e-13*x99 - 4.45571113003509e-14;
+    const iiwa7_real x105 = 7.282491881469392e-48*x12;
+    const iiwa7_real x106 = 3.522169536256033e-35*x13;
+    const iiwa7_real x107 = x105 + x106;
+    const iiwa7_real x108 = x101*x46 + x107 + x49*x92 + 2.3976879896549438e-23*x70 +
+            2.3976879896549438e-23*x72 - 4.896619231321692e-12*x93 - 4.896619231321692e-12*x94 - x98
+            - x99 - 0.42;
+    const iiwa7_real x109 = 2.4274972938231305e-47*x1;
+    const iiwa7_real x110 = 2.4274972938231305e-47*x0;
+    const iiwa7_real x111 = x65 + x66;
+    const iiwa7_real x112 = x109*x71;
+    const iiwa7_real x113 = x111 + x112;
+    const iiwa7_real x114 = x101*x48 + x104*x14 - x108*x43 + x110*x69 + x113 - x45*x92 -
+            4.957496548425519e-36*x93 - 4.957496548425519e-36*x94 - 1.012432520118048e-24*x98 -
             1.012432520118048e-24*x99 - 2.1817920808543933e-25;
-    const iiwa7_real x116 = x10*x115;
-    const iiwa7_real x117 = 3.5659589798747114e-59*x12;
-    const iiwa7_real x118 = 1.7246723087206698e-46*x13;
-    const iiwa7_real x119 = x117 + x118;
-    const iiwa7_real x120 = -x101 + x102*x4 + x105*x59 - x109*x58 + x119 - x5*x93 +
-            1.1740565120853445e-34*x71 + 1.1740565120853445e-34*x73 - 2.3976879896549438e-23*x94 -
-            2.3976879896549438e-23*x95;
-    const iiwa7_real x121 = x11*x115;
-    const iiwa7_real x122 = 1.7461143318958796e-70*x12;
-    const iiwa7_real x123 = 8.445063594609614e-58*x13;
-    const iiwa7_real x124 = 1.4689857693965077e-12*x12;
-    const iiwa7_real x125 = x124 + 0.081;
-    const iiwa7_real x126 = x0*x125;
-    const iiwa7_real x127 = x0*x81;
-    const iiwa7_real x128 = x1*x125;
-    const iiwa7_real x129 = x127 - x128;
-    const iiwa7_real x130 = 4.896619231321692e-12*x126;
-    const iiwa7_real x131 = x1*x81;
-    const iiwa7_real x132 = 4.896619231321692e-12*x131;
-    const iiwa7_real x133 = x132 + x72;
-    const iiwa7_real x134 = x130 + x133;
-    const iiwa7_real x135 = x124 - 3.0372975603541433e-25*x13 + x131;
-    const iiwa7_real x136 = x126 + x129*x77 + x134*x83 + x135 + 0.4;
-    const iiwa7_real x137 = -3.075058823377744e-49*x13 + 1.012432520118048e-24*x131 + x96;
-    const iiwa7_real x138 = x129*x22;
-    const iiwa7_real x139 = x134*x24;
-    const iiwa7_real x140 = -1.012432520118048e-24*x126 - x137 - x138 + x139 -
+    const iiwa7_real x115 = x10*x114;
+    const iiwa7_real x116 = 3.5659589798747114e-59*x12;
+    const iiwa7_real x117 = 1.7246723087206698e-46*x13;
+    const iiwa7_real x118 = x116 + x117;
+    const iiwa7_real x119 = -x100 + x101*x4 + x104*x58 - x108*x57 + x118 - x5*x92 +
+            1.1740565120853445e-34*x70 + 1.1740565120853445e-34*x72 - 2.3976879896549438e-23*x93 -
+            2.3976879896549438e-23*x94;
+    const iiwa7_real x120 = x11*x114;
+    const iiwa7_real x121 = 1.7461143318958796e-70*x12;
+    const iiwa7_real x122 = 8.445063594609614e-58*x13;
+    const iiwa7_real x123 = 1.4689857693965077e-12*x12;
+    const iiwa7_real x124 = x123 + 0.081;
+    const iiwa7_real x125 = x0*x124;
+    const iiwa7_real x126 = x0*x80;
+    const iiwa7_real x127 = x1*x124;
+    const iiwa7_real x128 = x126 - x127;
+    const iiwa7_real x129 = 4.896619231321692e-12*x125;
+    const iiwa7_real x130 = x1*x80;
+    const iiwa7_real x131 = 4.896619231321692e-12*x130;
+    const iiwa7_real x132 = x131 + x71;
+    const iiwa7_real x133 = x129 + x132;
+    const iiwa7_real x134 = x123 - 3.0372975603541433e-25*x13 + x130;
+    const iiwa7_real x135 = x125 + x128*x76 + x133*x82 + x134 + 0.4;
+    const iiwa7_real x136 = -3.075058823377744e-49*x13 + 1.012432520118048e-24*x130 + x95;
+    const iiwa7_real x137 = x128*x21;
+    const iiwa7_real x138 = x133*x23;
+    const iiwa7_real x139 = -1.012432520118048e-24*x125 - x136 - x137 + x138 -
             2.1817920808543933e-25;
-    const iiwa7_real x141 = x140*x8;
-    const iiwa7_real x142 = x136*x9;
-    const iiwa7_real x143 = x141 - x142;
-    const iiwa7_real x144 = x129*x24;
-    const iiwa7_real x145 = x134*x22;
-    const iiwa7_real x146 = 7.193063968964831e-24*x12;
-    const iiwa7_real x147 = x132 + x146 - x86;
-    const iiwa7_real x148 = x136*x8;
-    const iiwa7_real x149 = x140*x9;
-    const iiwa7_real x150 = 4.896619231321692e-12*x148 + 4.896619231321692e-12*x149 +
+    const iiwa7_real x140 = x139*x8;
+    const iiwa7_real x141 = x135*x9;
+    const iiwa7_real x142 = x140 - x141;
+    const iiwa7_real x143 = x128*x23;
+    const iiwa7_real x144 = x133*x21;
+    const iiwa7_real x145 = 7.193063968964831e-24*x12;
+    const iiwa7_real x146 = x131 + x145 - x85;
+    const iiwa7_real x147 = x135*x8;
+    const iiwa7_real x148 = x139*x9;
+    const iiwa7_real x149 = 4.896619231321692e-12*x147 + 4.896619231321692e-12*x148 +
             1.0552214443498245e-12;
-    const iiwa7_real x151 = -x130 + x144 + x145 - x147 - x150;
-    const iiwa7_real x152 = 4.957496548425519e-36*x1;
-    const iiwa7_real x153 = -x106 + 1.5057392171996915e-60*x13 - x152*x81;
-    const iiwa7_real x154 = 4.957496548425519e-36*x0;
-    const iiwa7_real x155 = -x125*x154 - x143*x15 + 1.012432520118048e-24*x144 +
-            1.012432520118048e-24*x145 + 2.0676153735661672e-13*x148 + 2.0676153735661672e-13*x149 +
-            x151*x33 + x153 + 4.45571113003509e-14;
-    const iiwa7_real x156 = 3.522169536256033e-35*x12;
-    const iiwa7_real x157 = x103 - 2.3976879896549438e-23*x131 - x156;
-    const iiwa7_real x158 = 2.3976879896549438e-23*x126 + x143*x50 - 4.896619231321692e-12*x144 -
-            4.896619231321692e-12*x145 - x148 - x149 + x151*x47 - x157 - 0.42;
-    const iiwa7_real x159 = -x110*x81 - x117 + 7.37303160829528e-72*x13;
-    const iiwa7_real x160 = x111*x125 - x14*x155 - x143*x46 - 4.957496548425519e-36*x144 -
-            4.957496548425519e-36*x145 - 1.012432520118048e-24*x148 - 1.012432520118048e-24*x149 +
-            x151*x49 - x158*x44 - x159 - 2.1817920808543933e-25;
-    const iiwa7_real x161 = x10*x160;
-    const iiwa7_real x162 = 1.7246723087206698e-46*x12;
-    const iiwa7_real x163 = -1.1740565120853445e-34*x131 - x162 + x66;
-    const iiwa7_real x164 = 1.1740565120853445e-34*x126 - x143*x5 - 2.3976879896549438e-23*x144 -
-            2.3976879896549438e-23*x145 - x150 + x151*x4 - x155*x59 - x158*x58 - x163;
-    const iiwa7_real x165 = x11*x160;
-    const iiwa7_real x166 = 8.445063594609614e-58*x12;
-    const iiwa7_real x167 = 1.7461143318958796e-70*x13 - 5.748907695735566e-46*x131 - x166;
-    const iiwa7_real x168 = x43*x58 - x53*x59;
-    const iiwa7_real x169 = x14*x53 - x43*x44;
-    const iiwa7_real x170 = x32*x47 - x40*x50;
-    const iiwa7_real x171 = x15*x40 + x32*x33;
-    const iiwa7_real x172 = -x170*x58 - x171*x59 + x32*x4 + x40*x5;
-    const iiwa7_real x173 = x14*x171 + x170*x44 - x32*x49 - x40*x46;
-    const iiwa7_real x174 = 4.896619231321692e-12*x30 + 4.896619231321692e-12*x31;
-    const iiwa7_real x175 = x35 - x36;
-    const iiwa7_real x176 = x174*x47 - x175*x50 + x30 + x31;
-    const iiwa7_real x177 = x15*x175 + x174*x33 - 2.0676153735661672e-13*x30 -
-            2.0676153735661672e-13*x31;
-    const iiwa7_real x178 = x174*x4 + x174 + x175*x5 - x176*x58 - x177*x59;
-    const iiwa7_real x179 = x14*x177 - x174*x49 - x175*x46 + x176*x44 - 1.012432520118048e-24*x30 -
-            1.012432520118048e-24*x31;
-    const iiwa7_real x180 = x17*x19 - x18*x7;
-    const iiwa7_real x181 = -x180*x9 + x39*x8;
-    const iiwa7_real x182 = x180*x8;
-    const iiwa7_real x183 = x39*x9;
-    const iiwa7_real x184 = 4.896619231321692e-12*x182 + 4.896619231321692e-12*x183;
-    const iiwa7_real x185 = x184 + x28;
-    const iiwa7_real x186 = x24*x41;
-    const iiwa7_real x187 = x15*x181 - 2.0676153735661672e-13*x182 - 2.0676153735661672e-13*x183 +
-            x185*x33 + x186 + x22*x42;
-    const iiwa7_real x188 = x24*x51;
-    const iiwa7_real x189 = x19*x22;
-    const iiwa7_real x190 = -x181*x50 + x182 + x183 + x185*x47 + x188 - x189;
-    const iiwa7_real x191 = x22*x55;
-    const iiwa7_real x192 = x14*x187 - x181*x46 - 1.012432520118048e-24*x182 -
-            1.012432520118048e-24*x183 - x185*x49 + x190*x44 + x191 + x24*x54;
-    const iiwa7_real x193 = x22*x61;
-    const iiwa7_real x194 = x24*x60;
-    const iiwa7_real x195 = x181*x5 + x184 + x185*x4 - x187*x59 - x190*x58 + x193 + x194;
-    const iiwa7_real x196 = x16*x22 + x42 - x52;
-    const iiwa7_real x197 = 1.9421272716205045e-24*x1*x17 - x23 - x25*x7;
-    const iiwa7_real x198 = x196*x8 - x197*x9;
-    const iiwa7_real x199 = x196*x9;
-    const iiwa7_real x200 = x197*x8;
-    const iiwa7_real x201 = 4.896619231321692e-12*x199 + 4.896619231321692e-12*x200;
-    const iiwa7_real x202 = x16*x24 + x189 - x19 + x201;
-    const iiwa7_real x203 = x15*x198 + x191 - 2.0676153735661672e-13*x199 -
-            2.0676153735661672e-13*x200 + x202*x33 + x21*x24 - x55;
-    const iiwa7_real x204 = x193 - x198*x50 + x199 + x200 + x202*x47 - x26 - x61;
-    const iiwa7_real x205 = 1.9662728079967358e-48*x1;
-    const iiwa7_real x206 = x14*x203 + x186 - x198*x46 - 1.012432520118048e-24*x199 -
-            1.012432520118048e-24*x200 - x202*x49 + x204*x44 + x205*x22 - x205;
-    const iiwa7_real x207 = x22*x65;
-    const iiwa7_real x208 = x188 + x198*x5 + x201 + x202*x4 - x203*x59 - x204*x58 + x207 - x65;
-    const iiwa7_real x209 = 4.656615233545809e-47*x1;
-    const iiwa7_real x210 = x105*x58 + x109*x59;
-    const iiwa7_real x211 = x105*x44 + x109*x14;
-    const iiwa7_real x212 = -x102*x50 + x47*x93;
-    const iiwa7_real x213 = x102*x15 + x33*x93;
-    const iiwa7_real x214 = x102*x5 - x212*x58 - x213*x59 + x4*x93;
-    const iiwa7_real x215 = -x102*x46 + x14*x213 + x212*x44 - x49*x93;
-    const iiwa7_real x216 = 4.896619231321692e-12*x91 - 4.896619231321692e-12*x92;
-    const iiwa7_real x217 = x100 + x99;
-    const iiwa7_real x218 = x216*x47 + x217*x50 + x91 - x92;
-    const iiwa7_real x219 = -x15*x217 + x216*x33 - 2.0676153735661672e-13*x91 +
-            2.0676153735661672e-13*x92;
-    const iiwa7_real x220 = x216*x4 + x216 - x217*x5 - x218*x58 - x219*x59;
-    const iiwa7_real x221 = x14*x219 - x216*x49 + x217*x46 + x218*x44 - 1.012432520118048e-24*x91 +
-            1.012432520118048e-24*x92;
-    const iiwa7_real x222 = x94 + x95;
-    const iiwa7_real x223 = x222*x9;
-    const iiwa7_real x224 = x76*x83 - x77*x82;
-    const iiwa7_real x225 = x224*x8;
-    const iiwa7_real x226 = 4.896619231321692e-12*x223 + 4.896619231321692e-12*x225;
-    const iiwa7_real x227 = x226 - x88 + x89;
-    const iiwa7_real x228 = x222*x8 - x224*x9;
-    const iiwa7_real x229 = x223 + x225 + x227*x47 - x228*x50 + 4.896619231321692e-12*x88 -
-            4.896619231321692e-12*x89;
-    const iiwa7_real x230 = x15*x228 - 2.0676153735661672e-13*x223 - 2.0676153735661672e-13*x225 +
-            x227*x33 - 1.012432520118048e-24*x88 + 1.012432520118048e-24*x89;
-    const iiwa7_real x231 = x226 + x227*x4 + x228*x5 - x229*x58 - x230*x59 +
-            2.3976879896549438e-23*x88 - 2.3976879896549438e-23*x89;
-    const iiwa7_real x232 = x14*x230 - 1.012432520118048e-24*x223 - 1.012432520118048e-24*x225 -
-            x227*x49 - x228*x46 + x229*x44 - 4.957496548425519e-36*x88 + 4.957496548425519e-36*x89;
-    const iiwa7_real x233 = x71 + x73;
-    const iiwa7_real x234 = x233*x24;
-    const iiwa7_real x235 = 4.896619231321692e-12*x74 - 4.896619231321692e-12*x75;
-    const iiwa7_real x236 = x22*x235;
-    const iiwa7_real x237 = -x233*x77 + x235*x83 + x74 - x75;
-    const iiwa7_real x238 = x237*x8;
-    const iiwa7_real x239 = x22*x233 + x235*x24 - 1.012432520118048e-24*x74 +
-            1.012432520118048e-24*x75;
-    const iiwa7_real x240 = x239*x9;
-    const iiwa7_real x241 = 4.896619231321692e-12*x238 + 4.896619231321692e-12*x240;
-    const iiwa7_real x242 = x234 + x235 - x236 + x241;
-    const iiwa7_real x243 = -x237*x9 + x239*x8;
-    const iiwa7_real x244 = -4.896619231321692e-12*x234 + 4.896619231321692e-12*x236 + x238 + x240 +
-            x242*x47 - x243*x50 - 2.3976879896549438e-23*x74 + 2.3976879896549438e-23*x75;
-    const iiwa7_real x245 = x15*x243 - x152*x70 + x154*x72 + 1.012432520118048e-24*x234 -
-            1.012432520118048e-24*x236 - 2.0676153735661672e-13*x238 - 2.0676153735661672e-13*x240 +
-            x242*x33;
-    const iiwa7_real x246 = -2.3976879896549438e-23*x234 + 2.3976879896549438e-23*x236 + x241 +
-            x242*x4 + x243*x5 - x244*x58 - x245*x59 - 1.1740565120853445e-34*x74 +
-            1.1740565120853445e-34*x75;
-    const iiwa7_real x247 = -x110*x70 + x111*x72 + x14*x245 + 4.957496548425519e-36*x234 -
-            4.957496548425519e-36*x236 - 1.012432520118048e-24*x238 - 1.012432520118048e-24*x240 -
-            x242*x49 - x243*x46 + x244*x44;
-    const iiwa7_real x248 = -x1*x124 + x127;
-    const iiwa7_real x249 = x24*x248;
-    const iiwa7_real x250 = 7.193063968964831e-24*x0;
-    const iiwa7_real x251 = x12*x250 + x133;
-    const iiwa7_real x252 = x22*x251;
-    const iiwa7_real x253 = -x0*x96 - x137 - x22*x248 + x24*x251;
-    const iiwa7_real x254 = x253*x9;
-    const iiwa7_real x255 = x0*x124 + x135 + x248*x77 + x251*x83;
-    const iiwa7_real x256 = x255*x8;
-    const iiwa7_real x257 = 4.896619231321692e-12*x254 + 4.896619231321692e-12*x256;
-    const iiwa7_real x258 = x0*x146 + x147 - x249 - x252 + x257;
-    const iiwa7_real x259 = x253*x8 - x255*x9;
-    const iiwa7_real x260 = -x0*x156 + x157 + 4.896619231321692e-12*x249 +
-            4.896619231321692e-12*x252 + x254 + x256 + x258*x47 - x259*x50;
-    const iiwa7_real x261 = x0*x106 + x15*x259 - x153 - 1.012432520118048e-24*x249 -
-            1.012432520118048e-24*x252 - 2.0676153735661672e-13*x254 - 2.0676153735661672e-13*x256 +
-            x258*x33;
-    const iiwa7_real x262 = -x0*x162 + x163 + 2.3976879896549438e-23*x249 +
-            2.3976879896549438e-23*x252 + x257 + x258*x4 + x259*x5 - x260*x58 - x261*x59;
-    const iiwa7_real x263 = x0*x117 + x14*x261 - x159 - 4.957496548425519e-36*x249 -
-            4.957496548425519e-36*x252 - 1.012432520118048e-24*x254 - 1.012432520118048e-24*x256 -
-            x258*x49 - x259*x46 + x260*x44;
-    const iiwa7_real x264 = x155*x58 - x158*x59;
-    const iiwa7_real x265 = x14*x158 - x155*x44;
-    const iiwa7_real x266 = x143*x47 - x151*x50;
-    const iiwa7_real x267 = x143*x33 + x15*x151;
-    const iiwa7_real x268 = x143*x4 + x151*x5 - x266*x58 - x267*x59;
-    const iiwa7_real x269 = x14*x267 - x143*x49 - x151*x46 + x266*x44;
-    const iiwa7_real x270 = 4.896619231321692e-12*x141 - 4.896619231321692e-12*x142;
-    const iiwa7_real x271 = x148 + x149;
-    const iiwa7_real x272 = x141 - x142 + x270*x47 + x271*x50;
-    const iiwa7_real x273 = -2.0676153735661672e-13*x141 + 2.0676153735661672e-13*x142 - x15*x271 +
-            x270*x33;
-    const iiwa7_real x274 = x270*x4 + x270 - x271*x5 - x272*x58 - x273*x59;
-    const iiwa7_real x275 = x14*x273 - 1.012432520118048e-24*x141 + 1.012432520118048e-24*x142 -
-            x270*x49 + x271*x46 + x272*x44;
-    const iiwa7_real x276 = x144 + x145;
-    const iiwa7_real x277 = x276*x9;
-    const iiwa7_real x278 = x129*x83 - x134*x77;
-    const iiwa7_real x279 = x278*x8;
-    const iiwa7_real x280 = 4.896619231321692e-12*x277 + 4.896619231321692e-12*x279;
-    const iiwa7_real x281 = -x138 + x139 + x280;
-    const iiwa7_real x282 = x276*x8 - x278*x9;
-    const iiwa7_real x283 = 4.896619231321692e-12*x138 - 4.896619231321692e-12*x139 + x277 + x279 +
-            x281*x47 - x282*x50;
-    const iiwa7_real x284 = -1.012432520118048e-24*x138 + 1.012432520118048e-24*x139 + x15*x282 -
-            2.0676153735661672e-13*x277 - 2.0676153735661672e-13*x279 + x281*x33;
-    const iiwa7_real x285 = 2.3976879896549438e-23*x138 - 2.3976879896549438e-23*x139 + x280 +
-            x281*x4 + x282*x5 - x283*x58 - x284*x59;
-    const iiwa7_real x286 = -4.957496548425519e-36*x138 + 4.957496548425519e-36*x139 + x14*x284 -
-            1.012432520118048e-24*x277 - 1.012432520118048e-24*x279 - x281*x49 - x282*x46 +
-            x283*x44;
-    const iiwa7_real x287 = x126 + x131;
-    const iiwa7_real x288 = x24*x287;
-    const iiwa7_real x289 = 4.896619231321692e-12*x127 - 4.896619231321692e-12*x128;
-    const iiwa7_real x290 = x22*x289;
-    const iiwa7_real x291 = x127 - x128 - x287*x77 + x289*x83;
-    const iiwa7_real x292 = x291*x8;
-    const iiwa7_real x293 = -1.012432520118048e-24*x127 + 1.012432520118048e-24*x128 + x22*x287 +
-            x24*x289;
-    const iiwa7_real x294 = x293*x9;
-    const iiwa7_real x295 = 4.896619231321692e-12*x292 + 4.896619231321692e-12*x294;
-    const iiwa7_real x296 = x288 + x289 - x290 + x295;
-    const iiwa7_real x297 = -x291*x9 + x293*x8;
-    const iiwa7_real x298 = -2.3976879896549438e-23*x127 + 2.3976879896549438e-23*x128 -
-            4.896619231321692e-12*x288 + 4.896619231321692e-12*x290 + x292 + x294 + x296*x47 -
-            x297*x50;
-    const iiwa7_real x299 = -x125*x152 + x15*x297 + x154*x81 + 1.012432520118048e-24*x288 -
-            1.012432520118048e-24*x290 - 2.0676153735661672e-13*x292 - 2.0676153735661672e-13*x294 +
-            x296*x33;
-    const iiwa7_real x300 = -1.1740565120853445e-34*x127 + 1.1740565120853445e-34*x128 -
-            2.3976879896549438e-23*x288 + 2.3976879896549438e-23*x290 + x295 + x296*x4 + x297*x5 -
-            x298*x58 - x299*x59;
-    const iiwa7_real x301 = -x110*x125 + x111*x81 + x14*x299 + 4.957496548425519e-36*x288 -
-            4.957496548425519e-36*x290 - 1.012432520118048e-24*x292 - 1.012432520118048e-24*x294 -
-            x296*x49 - x297*x46 + x298*x44;
-    const iiwa7_real x302 = x1*x68 - x74;
-    const iiwa7_real x303 = x24*x302;
-    const iiwa7_real x304 = -x13*x250 - 4.896619231321692e-12*x73 + x81;
-    const iiwa7_real x305 = x22*x304;
-    const iiwa7_real x306 = x0*x86 - x22*x302 + x24*x304 + 1.012432520118048e-24*x73 + x87;
-    const iiwa7_real x307 = -x0*x68 + x302*x77 + x304*x83 - x73 - x84;
-    const iiwa7_real x308 = x306*x9;
-    const iiwa7_real x309 = x307*x8;
-    const iiwa7_real x310 = 4.896619231321692e-12*x308 + 4.896619231321692e-12*x309;
-    const iiwa7_real x311 = -x0*x97 - x303 - x305 + x310 - 4.896619231321692e-12*x73 - x98;
-    const iiwa7_real x312 = x306*x8 - x307*x9;
-    const iiwa7_real x313 = x0*x107 + x108 + 4.896619231321692e-12*x303 + 4.896619231321692e-12*x305
-            + x308 + x309 + x311*x47 - x312*x50 + 2.3976879896549438e-23*x73;
-    const iiwa7_real x314 = -x0*x103 - x104 + x15*x312 - x152*x72 - 1.012432520118048e-24*x303 -
-            1.012432520118048e-24*x305 - 2.0676153735661672e-13*x308 - 2.0676153735661672e-13*x309 +
-            x311*x33;
-    const iiwa7_real x315 = x0*x118 + x119 + 2.3976879896549438e-23*x303 +
-            2.3976879896549438e-23*x305 + x310 + x311*x4 + x312*x5 - x313*x58 - x314*x59 +
-            1.1740565120853445e-34*x73;
-    const iiwa7_real x316 = -x0*x66 - x114 + x14*x314 - 4.957496548425519e-36*x303 -
-            4.957496548425519e-36*x305 - 1.012432520118048e-24*x308 - 1.012432520118048e-24*x309 -
-            x311*x49 - x312*x46 + x313*x44;
-    const iiwa7_real x317 = x122 + x123;
-    const iiwa7_real x318 = x10*x120;
-    const iiwa7_real x319 = x11*x120;
-    const iiwa7_real x320 = x10*x164;
-    const iiwa7_real x321 = x11*x164;
-    const iiwa7_real x322 = x10*x62;
-    const iiwa7_real x323 = x11*x62;
-    const iiwa7_real x324 = x121 - x318;
-    const iiwa7_real x325 = x161 + x321;
-    const iiwa7_real x326 = x165 - x320;
-    const iiwa7_real x327 = x116 + x319;
-    const iiwa7_real x328 = x322 - x63;
-    const iiwa7_real x329 = x323 + x57;
-    pos[0] = x329;
-    pos[1] = -x328;
-    pos[2] = -x2*x53 + x22*x64 + x24*x65 - x3*x43 - x32*x48 - 2.3976879896549438e-23*x35 +
-            2.3976879896549438e-23*x36 - x40*x45 - x64 + 0.36;
-    pos[3] = x327;
-    pos[4] = x324;
-    pos[5] = 2.3976879896549438e-23*x100 - x102*x45 + x105*x3 - x109*x2 - x317 - x48*x93 -
-            5.748907695735566e-46*x71 - 5.748907695735566e-46*x73 + 1.1740565120853445e-34*x94 +
-            1.1740565120853445e-34*x95 + 2.3976879896549438e-23*x99 + 0.36;
-    pos[6] = x325;
-    pos[7] = x326;
-    pos[8] = -5.748907695735566e-46*x126 - x143*x48 + 1.1740565120853445e-34*x144 +
-            1.1740565120853445e-34*x145 + 2.3976879896549438e-23*x148 + 2.3976879896549438e-23*x149
-            - x151*x45 - x155*x3 - x158*x2 + x167 + 0.36;
-    jac[0] = x328;
-    jac[1] = x10*x169 - x11*x168;
-    jac[2] = x10*x173 - x11*x172;
-    jac[3] = x10*x179 - x11*x178;
-    jac[4] = x10*x192 - x11*x195;
-    jac[5] = x10*x206 - x11*x208;
+    const iiwa7_real x150 = -x129 + x143 + x144 - x146 - x149;
+    const iiwa7_real x151 = 4.957496548425519e-36*x1;
+    const iiwa7_real x152 = -x105 + 1.5057392171996915e-60*x13 - x151*x80;
+    const iiwa7_real x153 = 4.957496548425519e-36*x0;
+    const iiwa7_real x154 = -x124*x153 - x142*x15 + 1.012432520118048e-24*x143 +
+            1.012432520118048e-24*x144 + 2.0676153735661672e-13*x147 + 2.0676153735661672e-13*x148 +
+            x150*x32 + x152 + 4.45571113003509e-14;
+    const iiwa7_real x155 = 3.522169536256033e-35*x12;
+    const iiwa7_real x156 = x102 - 2.3976879896549438e-23*x130 - x155;
+    const iiwa7_real x157 = 2.3976879896549438e-23*x125 + x142*x49 - 4.896619231321692e-12*x143 -
+            4.896619231321692e-12*x144 - x147 - x148 + x150*x46 - x156 - 0.42;
+    const iiwa7_real x158 = -x109*x80 - x116 + 7.37303160829528e-72*x13;
+    const iiwa7_real x159 = x110*x124 - x14*x154 - x142*x45 - 4.957496548425519e-36*x143 -
+            4.957496548425519e-36*x144 - 1.012432520118048e-24*x147 - 1.012432520118048e-24*x148 +
+            x150*x48 - x157*x43 - x158 - 2.1817920808543933e-25;
+    const iiwa7_real x160 = x10*x159;
+    const iiwa7_real x161 = 1.7246723087206698e-46*x12;
+    const iiwa7_real x162 = -1.1740565120853445e-34*x130 - x161 + x65;
+    const iiwa7_real x163 = 1.1740565120853445e-34*x125 - x142*x5 - 2.3976879896549438e-23*x143 -
+            2.3976879896549438e-23*x144 - x149 + x150*x4 - x154*x58 - x157*x57 - x162;
+    const iiwa7_real x164 = x11*x159;
+    const iiwa7_real x165 = 8.445063594609614e-58*x12;
+    const iiwa7_real x166 = 1.7461143318958796e-70*x13 - 5.748907695735566e-46*x130 - x165;
+    const iiwa7_real x167 = x42*x57 - x52*x58;
+    const iiwa7_real x168 = x14*x52 - x42*x43;
+    const iiwa7_real x169 = x31*x46 - x39*x49;
+    const iiwa7_real x170 = x15*x39 + x31*x32;
+    const iiwa7_real x171 = -x169*x57 - x170*x58 + x31*x4 + x39*x5;
+    const iiwa7_real x172 = x14*x170 + x169*x43 - x31*x48 - x39*x45;
+    const iiwa7_real x173 = 4.896619231321692e-12*x29 + 4.896619231321692e-12*x30;
+    const iiwa7_real x174 = x34 - x35;
+    const iiwa7_real x175 = x173*x46 - x174*x49 + x29 + x30;
+    const iiwa7_real x176 = x15*x174 + x173*x32 - 2.0676153735661672e-13*x29 -
+            2.0676153735661672e-13*x30;
+    const iiwa7_real x177 = x173*x4 + x173 + x174*x5 - x175*x57 - x176*x58;
+    const iiwa7_real x178 = x14*x176 - x173*x48 - x174*x45 + x175*x43 - 1.012432520118048e-24*x29 -
+            1.012432520118048e-24*x30;
+    const iiwa7_real x179 = x17*x7 - x18*x6;
+    const iiwa7_real x180 = -x179*x9 + x38*x8;
+    const iiwa7_real x181 = x179*x8;
+    const iiwa7_real x182 = x38*x9;
+    const iiwa7_real x183 = 4.896619231321692e-12*x181 + 4.896619231321692e-12*x182;
+    const iiwa7_real x184 = x183 + x27;
+    const iiwa7_real x185 = x23*x40;
+    const iiwa7_real x186 = x15*x180 - 2.0676153735661672e-13*x181 - 2.0676153735661672e-13*x182 +
+            x184*x32 + x185 + x21*x41;
+    const iiwa7_real x187 = x23*x50;
+    const iiwa7_real x188 = x18*x21;
+    const iiwa7_real x189 = -x180*x49 + x181 + x182 + x184*x46 + x187 - x188;
+    const iiwa7_real x190 = x21*x54;
+    const iiwa7_real x191 = x14*x186 - x180*x45 - 1.012432520118048e-24*x181 -
+            1.012432520118048e-24*x182 - x184*x48 + x189*x43 + x190 + x23*x53;
+    const iiwa7_real x192 = x21*x60;
+    const iiwa7_real x193 = x23*x59;
+    const iiwa7_real x194 = x180*x5 + x183 + x184*x4 - x186*x58 - x189*x57 + x192 + x193;
+    const iiwa7_real x195 = x16*x21 + x41 - x51;
+    const iiwa7_real x196 = 1.9421272716205045e-24*x1*x6 + x22 + x24*x7;
+    const iiwa7_real x197 = x195*x8 + x196*x9;
+    const iiwa7_real x198 = x195*x9;
+    const iiwa7_real x199 = x196*x8;
+    const iiwa7_real x200 = 4.896619231321692e-12*x198 - 4.896619231321692e-12*x199;
+    const iiwa7_real x201 = x16*x23 - x18 + x188 + x200;
+    const iiwa7_real x202 = x15*x197 + x190 - 2.0676153735661672e-13*x198 +
+            2.0676153735661672e-13*x199 + x20*x23 + x201*x32 - x54;
+    const iiwa7_real x203 = x192 - x197*x49 + x198 - x199 + x201*x46 - x25 - x60;
+    const iiwa7_real x204 = 1.9662728079967358e-48*x1;
+    const iiwa7_real x205 = x14*x202 + x185 - x197*x45 - 1.012432520118048e-24*x198 +
+            1.012432520118048e-24*x199 - x201*x48 + x203*x43 + x204*x21 - x204;
+    const iiwa7_real x206 = x21*x64;
+    const iiwa7_real x207 = x187 + x197*x5 + x200 + x201*x4 - x202*x58 - x203*x57 + x206 - x64;
+    const iiwa7_real x208 = 4.656615233545809e-47*x1;
+    const iiwa7_real x209 = x104*x57 + x108*x58;
+    const iiwa7_real x210 = x104*x43 + x108*x14;
+    const iiwa7_real x211 = -x101*x49 + x46*x92;
+    const iiwa7_real x212 = x101*x15 + x32*x92;
+    const iiwa7_real x213 = x101*x5 - x211*x57 - x212*x58 + x4*x92;
+    const iiwa7_real x214 = -x101*x45 + x14*x212 + x211*x43 - x48*x92;
+    const iiwa7_real x215 = 4.896619231321692e-12*x90 - 4.896619231321692e-12*x91;
+    const iiwa7_real x216 = x98 + x99;
+    const iiwa7_real x217 = x215*x46 + x216*x49 + x90 - x91;
+    const iiwa7_real x218 = -x15*x216 + x215*x32 - 2.0676153735661672e-13*x90 +
+            2.0676153735661672e-13*x91;
+    const iiwa7_real x219 = x215*x4 + x215 - x216*x5 - x217*x57 - x218*x58;
+    const iiwa7_real x220 = x14*x218 - x215*x48 + x216*x45 + x217*x43 - 1.012432520118048e-24*x90 +
+            1.012432520118048e-24*x91;
+    const iiwa7_real x221 = x93 + x94;
+    const iiwa7_real x222 = x221*x9;
+    const iiwa7_real x223 = x75*x82 - x76*x81;
+    const iiwa7_real x224 = x223*x8;
+    const iiwa7_real x225 = 4.896619231321692e-12*x222 + 4.896619231321692e-12*x224;
+    const iiwa7_real x226 = x225 - x87 + x88;
+    const iiwa7_real x227 = x221*x8 - x223*x9;
+    const iiwa7_real x228 = x222 + x224 + x226*x46 - x227*x49 + 4.896619231321692e-12*x87 -
+            4.896619231321692e-12*x88;
+    const iiwa7_real x229 = x15*x227 - 2.0676153735661672e-13*x222 - 2.0676153735661672e-13*x224 +
+            x226*x32 - 1.012432520118048e-24*x87 + 1.012432520118048e-24*x88;
+    const iiwa7_real x230 = x225 + x226*x4 + x227*x5 - x228*x57 - x229*x58 +
+            2.3976879896549438e-23*x87 - 2.3976879896549438e-23*x88;
+    const iiwa7_real x231 = x14*x229 - 1.012432520118048e-24*x222 - 1.012432520118048e-24*x224 -
+            x226*x48 - x227*x45 + x228*x43 - 4.957496548425519e-36*x87 + 4.957496548425519e-36*x88;
+    const iiwa7_real x232 = x70 + x72;
+    const iiwa7_real x233 = x23*x232;
+    const iiwa7_real x234 = 4.896619231321692e-12*x73 - 4.896619231321692e-12*x74;
+    const iiwa7_real x235 = x21*x234;
+    const iiwa7_real x236 = -x232*x76 + x234*x82 + x73 - x74;
+    const iiwa7_real x237 = x236*x8;
+    const iiwa7_real x238 = x21*x232 + x23*x234 - 1.012432520118048e-24*x73 +
+            1.012432520118048e-24*x74;
+    const iiwa7_real x239 = x238*x9;
+    const iiwa7_real x240 = 4.896619231321692e-12*x237 + 4.896619231321692e-12*x239;
+    const iiwa7_real x241 = x233 + x234 - x235 + x240;
+    const iiwa7_real x242 = -x236*x9 + x238*x8;
+    const iiwa7_real x243 = -4.896619231321692e-12*x233 + 4.896619231321692e-12*x235 + x237 + x239 +
+            x241*x46 - x242*x49 - 2.3976879896549438e-23*x73 + 2.3976879896549438e-23*x74;
+    const iiwa7_real x244 = x15*x242 - x151*x69 + x153*x71 + 1.012432520118048e-24*x233 -
+            1.012432520118048e-24*x235 - 2.0676153735661672e-13*x237 - 2.0676153735661672e-13*x239 +
+            x241*x32;
+    const iiwa7_real x245 = -2.3976879896549438e-23*x233 + 2.3976879896549438e-23*x235 + x240 +
+            x241*x4 + x242*x5 - x243*x57 - x244*x58 - 1.1740565120853445e-34*x73 +
+            1.1740565120853445e-34*x74;
+    const iiwa7_real x246 = -x109*x69 + x110*x71 + x14*x244 + 4.957496548425519e-36*x233 -
+            4.957496548425519e-36*x235 - 1.012432520118048e-24*x237 - 1.012432520118048e-24*x239 -
+            x241*x48 - x242*x45 + x243*x43;
+    const iiwa7_real x247 = -x1*x123 + x126;
+    const iiwa7_real x248 = x23*x247;
+    const iiwa7_real x249 = 7.193063968964831e-24*x0;
+    const iiwa7_real x250 = x12*x249 + x132;
+    const iiwa7_real x251 = x21*x250;
+    const iiwa7_real x252 = -x0*x95 - x136 - x21*x247 + x23*x250;
+    const iiwa7_real x253 = x252*x9;
+    const iiwa7_real x254 = x0*x123 + x134 + x247*x76 + x250*x82;
+    const iiwa7_real x255 = x254*x8;
+    const iiwa7_real x256 = 4.896619231321692e-12*x253 + 4.896619231321692e-12*x255;
+    const iiwa7_real x257 = x0*x145 + x146 - x248 - x251 + x256;
+    const iiwa7_real x258 = x252*x8 - x254*x9;
+    const iiwa7_real x259 = -x0*x155 + x156 + 4.896619231321692e-12*x248 +
+            4.896619231321692e-12*x251 + x253 + x255 + x257*x46 - x258*x49;
+    const iiwa7_real x260 = x0*x105 + x15*x258 - x152 - 1.012432520118048e-24*x248 -
+            1.012432520118048e-24*x251 - 2.0676153735661672e-13*x253 - 2.0676153735661672e-13*x255 +
+            x257*x32;
+    const iiwa7_real x261 = -x0*x161 + x162 + 2.3976879896549438e-23*x248 +
+            2.3976879896549438e-23*x251 + x256 + x257*x4 + x258*x5 - x259*x57 - x260*x58;
+    const iiwa7_real x262 = x0*x116 + x14*x260 - x158 - 4.957496548425519e-36*x248 -
+            4.957496548425519e-36*x251 - 1.012432520118048e-24*x253 - 1.012432520118048e-24*x255 -
+            x257*x48 - x258*x45 + x259*x43;
+    const iiwa7_real x263 = x154*x57 - x157*x58;
+    const iiwa7_real x264 = x14*x157 - x154*x43;
+    const iiwa7_real x265 = x142*x46 - x150*x49;
+    const iiwa7_real x266 = x142*x32 + x15*x150;
+    const iiwa7_real x267 = x142*x4 + x150*x5 - x265*x57 - x266*x58;
+    const iiwa7_real x268 = x14*x266 - x142*x48 - x150*x45 + x265*x43;
+    const iiwa7_real x269 = 4.896619231321692e-12*x140 - 4.896619231321692e-12*x141;
+    const iiwa7_real x270 = x147 + x148;
+    const iiwa7_real x271 = x140 - x141 + x269*x46 + x270*x49;
+    const iiwa7_real x272 = -2.0676153735661672e-13*x140 + 2.0676153735661672e-13*x141 - x15*x270 +
+            x269*x32;
+    const iiwa7_real x273 = x269*x4 + x269 - x270*x5 - x271*x57 - x272*x58;
+    const iiwa7_real x274 = x14*x272 - 1.012432520118048e-24*x140 + 1.012432520118048e-24*x141 -
+            x269*x48 + x270*x45 + x271*x43;
+    const iiwa7_real x275 = x143 + x144;
+    const iiwa7_real x276 = x275*x9;
+    const iiwa7_real x277 = x128*x82 - x133*x76;
+    const iiwa7_real x278 = x277*x8;
+    const iiwa7_real x279 = 4.896619231321692e-12*x276 + 4.896619231321692e-12*x278;
+    const iiwa7_real x280 = -x137 + x138 + x279;
+    const iiwa7_real x281 = x275*x8 - x277*x9;
+    const iiwa7_real x282 = 4.896619231321692e-12*x137 - 4.896619231321692e-12*x138 + x276 + x278 +
+            x280*x46 - x281*x49;
+    const iiwa7_real x283 = -1.012432520118048e-24*x137 + 1.012432520118048e-24*x138 + x15*x281 -
+            2.0676153735661672e-13*x276 - 2.0676153735661672e-13*x278 + x280*x32;
+    const iiwa7_real x284 = 2.3976879896549438e-23*x137 - 2.3976879896549438e-23*x138 + x279 +
+            x280*x4 + x281*x5 - x282*x57 - x283*x58;
+    const iiwa7_real x285 = -4.957496548425519e-36*x137 + 4.957496548425519e-36*x138 + x14*x283 -
+            1.012432520118048e-24*x276 - 1.012432520118048e-24*x278 - x280*x48 - x281*x45 +
+            x282*x43;
+    const iiwa7_real x286 = x125 + x130;
+    const iiwa7_real x287 = x23*x286;
+    const iiwa7_real x288 = 4.896619231321692e-12*x126 - 4.896619231321692e-12*x127;
+    const iiwa7_real x289 = x21*x288;
+    const iiwa7_real x290 = x126 - x127 - x286*x76 + x288*x82;
+    const iiwa7_real x291 = x290*x8;
+    const iiwa7_real x292 = -1.012432520118048e-24*x126 + 1.012432520118048e-24*x127 + x21*x286 +
+            x23*x288;
+    const iiwa7_real x293 = x292*x9;
+    const iiwa7_real x294 = 4.896619231321692e-12*x291 + 4.896619231321692e-12*x293;
+    const iiwa7_real x295 = x287 + x288 - x289 + x294;
+    const iiwa7_real x296 = -x290*x9 + x292*x8;
+    const iiwa7_real x297 = -2.3976879896549438e-23*x126 + 2.3976879896549438e-23*x127 -
+            4.896619231321692e-12*x287 + 4.896619231321692e-12*x289 + x291 + x293 + x295*x46 -
+            x296*x49;
+    const iiwa7_real x298 = -x124*x151 + x15*x296 + x153*x80 + 1.012432520118048e-24*x287 -
+            1.012432520118048e-24*x289 - 2.0676153735661672e-13*x291 - 2.0676153735661672e-13*x293 +
+            x295*x32;
+    const iiwa7_real x299 = -1.1740565120853445e-34*x126 + 1.1740565120853445e-34*x127 -
+            2.3976879896549438e-23*x287 + 2.3976879896549438e-23*x289 + x294 + x295*x4 + x296*x5 -
+            x297*x57 - x298*x58;
+    const iiwa7_real x300 = -x109*x124 + x110*x80 + x14*x298 + 4.957496548425519e-36*x287 -
+            4.957496548425519e-36*x289 - 1.012432520118048e-24*x291 - 1.012432520118048e-24*x293 -
+            x295*x48 - x296*x45 + x297*x43;
+    const iiwa7_real x301 = x1*x67 - x73;
+    const iiwa7_real x302 = x23*x301;
+    const iiwa7_real x303 = -x13*x249 - 4.896619231321692e-12*x72 + x80;
+    const iiwa7_real x304 = x21*x303;
+    const iiwa7_real x305 = x0*x85 - x21*x301 + x23*x303 + 1.012432520118048e-24*x72 + x86;
+    const iiwa7_real x306 = -x0*x67 + x301*x76 + x303*x82 - x72 - x83;
+    const iiwa7_real x307 = x305*x9;
+    const iiwa7_real x308 = x306*x8;
+    const iiwa7_real x309 = 4.896619231321692e-12*x307 + 4.896619231321692e-12*x308;
+    const iiwa7_real x310 = -x0*x96 - x302 - x304 + x309 - 4.896619231321692e-12*x72 - x97;
+    const iiwa7_real x311 = x305*x8 - x306*x9;
+    const iiwa7_real x312 = x0*x106 + x107 + 4.896619231321692e-12*x302 + 4.896619231321692e-12*x304
+            + x307 + x308 + x310*x46 - x311*x49 + 2.3976879896549438e-23*x72;
+    const iiwa7_real x313 = -x0*x102 - x103 + x15*x311 - x151*x71 - 1.012432520118048e-24*x302 -
+            1.012432520118048e-24*x304 - 2.0676153735661672e-13*x307 - 2.0676153735661672e-13*x308 +
+            x310*x32;
+    const iiwa7_real x314 = x0*x117 + x118 + 2.3976879896549438e-23*x302 +
+            2.3976879896549438e-23*x304 + x309 + x310*x4 + x311*x5 - x312*x57 - x313*x58 +
+            1.1740565120853445e-34*x72;
+    const iiwa7_real x315 = -x0*x65 - x113 + x14*x313 - 4.957496548425519e-36*x302 -
+            4.957496548425519e-36*x304 - 1.012432520118048e-24*x307 - 1.012432520118048e-24*x308 -
+            x310*x48 - x311*x45 + x312*x43;
+    const iiwa7_real x316 = x121 + x122;
+    const iiwa7_real x317 = x10*x119;
+    const iiwa7_real x318 = x11*x119;
+    const iiwa7_real x319 = x10*x163;
+    const iiwa7_real x320 = x11*x163;
+    const iiwa7_real x321 = x10*x61;
+    const iiwa7_real x322 = x11*x61;
+    const iiwa7_real x323 = x120 - x317;
+    const iiwa7_real x324 = x160 + x320;
+    const iiwa7_real x325 = x164 - x319;
+    const iiwa7_real x326 = x115 + x318;
+    const iiwa7_real x327 = x321 - x62;
+    const iiwa7_real x328 = x322 + x56;
+    pos[0] = x328;
+    pos[1] = -x327;
+    pos[2] = -x2*x52 + x21*x63 + x23*x64 - x3*x42 - x31*x47 - 2.3976879896549438e-23*x34 +
+            2.3976879896549438e-23*x35 - x39*x44 - x63 + 0.36;
+    pos[3] = x326;
+    pos[4] = x323;
+    pos[5] = -x101*x44 + x104*x3 - x108*x2 - x316 - x47*x92 - 5.748907695735566e-46*x70 -
+            5.748907695735566e-46*x72 + 1.1740565120853445e-34*x93 + 1.1740565120853445e-34*x94 +
+            2.3976879896549438e-23*x98 + 2.3976879896549438e-23*x99 + 0.36;
+    pos[6] = x324;
+    pos[7] = x325;
+    pos[8] = -5.748907695735566e-46*x125 - x142*x47 + 1.1740565120853445e-34*x143 +
+            1.1740565120853445e-34*x144 + 2.3976879896549438e-23*x147 + 2.3976879896549438e-23*x148
+            - x150*x44 - x154*x3 - x157*x2 + x166 + 0.36;
+    jac[0] = x327;
+    jac[1] = x10*x168 - x11*x167;
+    jac[2] = x10*x172 - x11*x171;
+    jac[3] = x10*x178 - x11*x177;
+    jac[4] = x10*x191 - x11*x194;
+    jac[5] = x10*x205 - x11*x207;
     jac[6] = 0.0;
-    jac[7] = x329;
-    jac[8] = x10*x168 + x11*x169;
-    jac[9] = x10*x172 + x11*x173;
-    jac[10] = x10*x178 + x11*x179;
-    jac[11] = x10*x195 + x11*x192;
-    jac[12] = x10*x208 + x11*x206;
+    jac[7] = x328;
+    jac[8] = x10*x167 + x11*x168;
+    jac[9] = x10*x171 + x11*x172;
+    jac[10] = x10*x177 + x11*x178;
+    jac[11] = x10*x194 + x11*x191;
+    jac[12] = x10*x207 + x11*x205;
     jac[13] = 0.0;
     jac[14] = 0.0;
-    jac[15] = -x2*x43 + x3*x53;
-    jac[16] = x170*x2 + x171*x3 + x32*x45 - x40*x48;
-    jac[17] = x174*x45 - x175*x48 + x176*x2 + x177*x3 + 2.3976879896549438e-23*x30 +
-            2.3976879896549438e-23*x31;
-    jac[18] = -x181*x48 + 2.3976879896549438e-23*x182 + 2.3976879896549438e-23*x183 + x185*x45 +
-            x187*x3 + x190*x2 + x207 - x24*x64;
-    jac[19] = x194 - x198*x48 + 2.3976879896549438e-23*x199 + x2*x204 + 2.3976879896549438e-23*x200
-            + x202*x45 + x203*x3 - x209*x22 + x209;
+    jac[15] = -x2*x42 + x3*x52;
+    jac[16] = x169*x2 + x170*x3 + x31*x44 - x39*x47;
+    jac[17] = x173*x44 - x174*x47 + x175*x2 + x176*x3 + 2.3976879896549438e-23*x29 +
+            2.3976879896549438e-23*x30;
+    jac[18] = -x180*x47 + 2.3976879896549438e-23*x181 + 2.3976879896549438e-23*x182 + x184*x44 +
+            x186*x3 + x189*x2 + x206 - x23*x63;
+    jac[19] = x193 - x197*x47 + 2.3976879896549438e-23*x198 - 2.3976879896549438e-23*x199 + x2*x203
+            + x201*x44 + x202*x3 - x208*x21 + x208;
     jac[20] = 0.0;
-    jac[21] = -x324;
-    jac[22] = x10*x211 + x11*x210;
-    jac[23] = x10*x215 - x11*x214;
-    jac[24] = x10*x221 - x11*x220;
-    jac[25] = x10*x232 - x11*x231;
-    jac[26] = x10*x247 - x11*x246;
-    jac[27] = x10*x263 - x11*x262;
-    jac[28] = x327;
-    jac[29] = -x10*x210 + x11*x211;
-    jac[30] = x10*x214 + x11*x215;
-    jac[31] = x10*x220 + x11*x221;
-    jac[32] = x10*x231 + x11*x232;
-    jac[33] = x10*x246 + x11*x247;
-    jac[34] = x10*x262 + x11*x263;
+    jac[21] = -x323;
+    jac[22] = x10*x210 + x11*x209;
+    jac[23] = x10*x214 - x11*x213;
+    jac[24] = x10*x220 - x11*x219;
+    jac[25] = x10*x231 - x11*x230;
+    jac[26] = x10*x246 - x11*x245;
+    jac[27] = x10*x262 - x11*x261;
+    jac[28] = x326;
+    jac[29] = -x10*x209 + x11*x210;
+    jac[30] = x10*x213 + x11*x214;
+    jac[31] = x10*x219 + x11*x220;
+    jac[32] = x10*x230 + x11*x231;
+    jac[33] = x10*x245 + x11*x246;
+    jac[34] = x10*x261 + x11*x262;
     jac[35] = 0.0;
-    jac[36] = x105*x2 + x109*x3;
-    jac[37] = -x102*x48 + x2*x212 + x213*x3 + x45*x93;
-    jac[38] = x2*x218 + x216*x45 + x217*x48 + x219*x3 + 2.3976879896549438e-23*x91 -
-            2.3976879896549438e-23*x92;
-    jac[39] = x2*x229 + 2.3976879896549438e-23*x223 + 2.3976879896549438e-23*x225 + x227*x45 -
-            x228*x48 + x230*x3 + 1.1740565120853445e-34*x88 - 1.1740565120853445e-34*x89;
-    jac[40] = x2*x244 - 1.1740565120853445e-34*x234 + 1.1740565120853445e-34*x236 +
-            2.3976879896549438e-23*x238 + 2.3976879896549438e-23*x240 + x242*x45 - x243*x48 +
-            x245*x3 - 5.748907695735566e-46*x74 + 5.748907695735566e-46*x75;
-    jac[41] = -x0*x166 + x167 + x2*x260 + 1.1740565120853445e-34*x249 + 1.1740565120853445e-34*x252
-            + 2.3976879896549438e-23*x254 + 2.3976879896549438e-23*x256 + x258*x45 - x259*x48 +
-            x261*x3;
-    jac[42] = -x326;
-    jac[43] = x10*x265 - x11*x264;
-    jac[44] = x10*x269 - x11*x268;
-    jac[45] = x10*x275 - x11*x274;
-    jac[46] = x10*x286 - x11*x285;
-    jac[47] = x10*x301 - x11*x300;
-    jac[48] = x10*x316 - x11*x315;
-    jac[49] = x325;
-    jac[50] = x10*x264 + x11*x265;
-    jac[51] = x10*x268 + x11*x269;
-    jac[52] = x10*x274 + x11*x275;
-    jac[53] = x10*x285 + x11*x286;
-    jac[54] = x10*x300 + x11*x301;
-    jac[55] = x10*x315 + x11*x316;
+    jac[36] = x104*x2 + x108*x3;
+    jac[37] = -x101*x47 + x2*x211 + x212*x3 + x44*x92;
+    jac[38] = x2*x217 + x215*x44 + x216*x47 + x218*x3 + 2.3976879896549438e-23*x90 -
+            2.3976879896549438e-23*x91;
+    jac[39] = x2*x228 + 2.3976879896549438e-23*x222 + 2.3976879896549438e-23*x224 + x226*x44 -
+            x227*x47 + x229*x3 + 1.1740565120853445e-34*x87 - 1.1740565120853445e-34*x88;
+    jac[40] = x2*x243 - 1.1740565120853445e-34*x233 + 1.1740565120853445e-34*x235 +
+            2.3976879896549438e-23*x237 + 2.3976879896549438e-23*x239 + x241*x44 - x242*x47 +
+            x244*x3 - 5.748907695735566e-46*x73 + 5.748907695735566e-46*x74;
+    jac[41] = -x0*x165 + x166 + x2*x259 + 1.1740565120853445e-34*x248 + 1.1740565120853445e-34*x251
+            + 2.3976879896549438e-23*x253 + 2.3976879896549438e-23*x255 + x257*x44 - x258*x47 +
+            x260*x3;
+    jac[42] = -x325;
+    jac[43] = x10*x264 - x11*x263;
+    jac[44] = x10*x268 - x11*x267;
+    jac[45] = x10*x274 - x11*x273;
+    jac[46] = x10*x285 - x11*x284;
+    jac[47] = x10*x300 - x11*x299;
+    jac[48] = x10*x315 - x11*x314;
+    jac[49] = x324;
+    jac[50] = x10*x263 + x11*x264;
+    jac[51] = x10*x267 + x11*x268;
+    jac[52] = x10*x273 + x11*x274;
+    jac[53] = x10*x284 + x11*x285;
+    jac[54] = x10*x299 + x11*x300;
+    jac[55] = x10*x314 + x11*x315;
     jac[56] = 0.0;
-    jac[57] = -x155*x2 + x158*x3;
-    jac[58] = x143*x45 - x151*x48 + x2*x266 + x267*x3;
-    jac[59] = 2.3976879896549438e-23*x141 - 2.3976879896549438e-23*x142 + x2*x272 + x270*x45 +
-            x271*x48 + x273*x3;
-    jac[60] = 1.1740565120853445e-34*x138 - 1.1740565120853445e-34*x139 + x2*x283 +
-            2.3976879896549438e-23*x277 + 2.3976879896549438e-23*x279 + x281*x45 - x282*x48 +
-            x284*x3;
-    jac[61] = -5.748907695735566e-46*x127 + 5.748907695735566e-46*x128 + x2*x298 -
-            1.1740565120853445e-34*x288 + 1.1740565120853445e-34*x290 + 2.3976879896549438e-23*x292
-            + 2.3976879896549438e-23*x294 + x296*x45 - x297*x48 + x299*x3;
-    jac[62] = x0*x123 + x2*x313 + x3*x314 + 1.1740565120853445e-34*x303 +
-            1.1740565120853445e-34*x305 + 2.3976879896549438e-23*x308 + 2.3976879896549438e-23*x309
-            + x311*x45 - x312*x48 + x317 + 5.748907695735566e-46*x73;
+    jac[57] = -x154*x2 + x157*x3;
+    jac[58] = x142*x44 - x150*x47 + x2*x265 + x266*x3;
+    jac[59] = 2.3976879896549438e-23*x140 - 2.3976879896549438e-23*x141 + x2*x271 + x269*x44 +
+            x270*x47 + x272*x3;
+    jac[60] = 1.1740565120853445e-34*x137 - 1.1740565120853445e-34*x138 + x2*x282 +
+            2.3976879896549438e-23*x276 + 2.3976879896549438e-23*x278 + x280*x44 - x281*x47 +
+            x283*x3;
+    jac[61] = -5.748907695735566e-46*x126 + 5.748907695735566e-46*x127 + x2*x297 -
+            1.1740565120853445e-34*x287 + 1.1740565120853445e-34*x289 + 2.3976879896549438e-23*x291
+            + 2.3976879896549438e-23*x293 + x295*x44 - x296*x47 + x298*x3;
+    jac[62] = x0*x122 + x2*x312 + x3*x313 + 1.1740565120853445e-34*x302 +
+            1.1740565120853445e-34*x304 + 2.3976879896549438e-23*x307 + 2.3976879896549438e-23*x308
+            + x310*x44 - x311*x47 + x316 + 5.748907695735566e-46*x72;
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */

@@ -80,7 +80,7 @@ void panda_jacobian_tool_batch(size_t count, const panda_real *q, panda_real *ja
  *             position of point 'tool' in the world frame [m]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 71 mul, 37 add, 4 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 71 mul, 37 add, 3 neg, 12 trig (CSE'd, each subexpression once).
  */
 void panda_position_jacobian_tool(const panda_real q[7], panda_real pos[3], panda_real jac[21]);
 
@@ -224,7 +224,7 @@ void panda_jacobian_pose_x_batch(size_t count, const panda_real *q, panda_real *
  *             position of point 'pose_x' in the world frame [m]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'pose_x' (m/rad for revolute, m/m for prismatic)
- * Cost: 97 mul, 52 add, 3 neg, 14 trig (CSE'd, each subexpression once).
+ * Cost: 97 mul, 52 add, 4 neg, 14 trig (CSE'd, each subexpression once).
  */
 void panda_position_jacobian_pose_x(const panda_real q[7], panda_real pos[3], panda_real jac[21]);
 
@@ -272,7 +272,7 @@ void panda_jacobian_pose_y_batch(size_t count, const panda_real *q, panda_real *
  *             position of point 'pose_y' in the world frame [m]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'pose_y' (m/rad for revolute, m/m for prismatic)
- * Cost: 97 mul, 52 add, 3 neg, 14 trig (CSE'd, each subexpression once).
+ * Cost: 97 mul, 52 add, 4 neg, 14 trig (CSE'd, each subexpression once).
  */
 void panda_position_jacobian_pose_y(const panda_real q[7], panda_real pos[3], panda_real jac[21]);
 

@@ -168,7 +168,7 @@ panda_fp_status panda_pose_track_batch_report(
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (71 mul, 37 add, 4 neg, 12 trig); then 31 mul, 30 add, 1
+ * One iteration: position_jacobian_tool (71 mul, 37 add, 3 neg, 12 trig); then 31 mul, 30 add, 1
  * sqrt.
  */
 #define PANDA_TOOL_DIM 3

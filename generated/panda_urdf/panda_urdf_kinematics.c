@@ -2095,7 +2095,7 @@ void panda_urdf_position_jacobian_pose_y_batch(size_t count, const panda_urdf_re
     }
 }
 
-/* 187 mul, 171 add, 1 neg, 14 trig */
+/* 187 mul, 171 add, 14 trig */
 void panda_urdf_pose(const panda_urdf_real q[7], panda_urdf_real T[16])
 {
     const panda_urdf_real panda_joint1 = q[0];
@@ -2120,170 +2120,169 @@ void panda_urdf_pose(const panda_urdf_real q[7], panda_urdf_real T[16])
     const panda_urdf_real x12 = sin(panda_joint6);
     const panda_urdf_real x13 = cos(x0);
     const panda_urdf_real x14 = sin(x0);
-    const panda_urdf_real x15 = -x2;
-    const panda_urdf_real x16 = -1.9231321691639753e-17*x15;
-    const panda_urdf_real x17 = x16*x4;
-    const panda_urdf_real x18 = x1*x3;
-    const panda_urdf_real x19 = -x17 + x18;
-    const panda_urdf_real x20 = x1*x4;
-    const panda_urdf_real x21 = 1.9231321691639753e-17*x20;
-    const panda_urdf_real x22 = -3.698437340073337e-34*x15;
-    const panda_urdf_real x23 = x21 + x22*x3;
-    const panda_urdf_real x24 = x15 - x23;
-    const panda_urdf_real x25 = x19*x5 + x24*x6;
-    const panda_urdf_real x26 = x24*x5;
-    const panda_urdf_real x27 = 1.9231321691639753e-17*x26;
-    const panda_urdf_real x28 = x19*x6;
-    const panda_urdf_real x29 = 1.9231321691639753e-17*x28;
-    const panda_urdf_real x30 = x16*x3 - x16 + x20;
-    const panda_urdf_real x31 = x27 - x29;
-    const panda_urdf_real x32 = x30 + x31;
-    const panda_urdf_real x33 = x25*x7 + x32*x8;
-    const panda_urdf_real x34 = x25*x8;
-    const panda_urdf_real x35 = 1.9231321691639753e-17*x34;
-    const panda_urdf_real x36 = -x22 + x23 - x26 + x28;
-    const panda_urdf_real x37 = 1.9231321691639753e-17*x7;
-    const panda_urdf_real x38 = x32*x37 - x35 - x36;
-    const panda_urdf_real x39 = x10*x38 + x33*x9;
-    const panda_urdf_real x40 = x38*x9;
-    const panda_urdf_real x41 = 1.9231321691639753e-17*x40;
-    const panda_urdf_real x42 = x10*x33;
-    const panda_urdf_real x43 = 1.9231321691639753e-17*x42;
-    const panda_urdf_real x44 = x32*x7;
-    const panda_urdf_real x45 = -7.112583824332279e-51*x15;
-    const panda_urdf_real x46 = 3.698437340073337e-34*x20 + x3*x45 - x31 - x34 + x44 - x45;
-    const panda_urdf_real x47 = x41 - x43;
-    const panda_urdf_real x48 = x46 + x47;
-    const panda_urdf_real x49 = x11*x39 + x12*x48;
-    const panda_urdf_real x50 = x11*x48;
-    const panda_urdf_real x51 = x12*x39;
-    const panda_urdf_real x52 = -1.3678438758448739e-67*x15;
-    const panda_urdf_real x53 = 7.112583824332279e-51*x20 - 3.698437340073337e-34*x26
-            + 3.698437340073337e-34*x28 + x3*x52 - x35 - x40 + x42 + 1.9231321691639753e-17*x44
-            - x52;
-    const panda_urdf_real x54 = 1.9231321691639753e-17*x50 - 1.9231321691639753e-17*x51 + x53;
-    const panda_urdf_real x55 = -2.6305445600312117e-84*x15;
-    const panda_urdf_real x56 = 1.3678438758448739e-67*x20 - 7.112583824332279e-51*x26
-            + 7.112583824332279e-51*x28 + x3*x55 - 3.698437340073337e-34*x34
-            + 3.698437340073337e-34*x44 - x47 - x50 + x51 - x55;
-    const panda_urdf_real x57 = -4.046270083921004e-18*x11 + 1.6923563088642982e-18*x12;
-    const panda_urdf_real x58 = x57 - 4.0462700839210035e-18;
-    const panda_urdf_real x59 = x10*x58;
-    const panda_urdf_real x60 = 0.088*x11 + 0.2104*x12;
-    const panda_urdf_real x61 = x60*x9;
-    const panda_urdf_real x62 = -x59 + x61;
-    const panda_urdf_real x63 = x62 - 0.0825;
-    const panda_urdf_real x64 = 0.2104*x11 - 0.088*x12;
-    const panda_urdf_real x65 = x10*x60;
-    const panda_urdf_real x66 = x58*x9;
-    const panda_urdf_real x67 = 1.9231321691639753e-17*x65 + 1.9231321691639753e-17*x66;
-    const panda_urdf_real x68 = -x64 + x67 + 0.384;
-    const panda_urdf_real x69 = x63*x7 - x68*x8;
-    const panda_urdf_real x70 = x69 + 0.0825;
-    const panda_urdf_real x71 = x65 + x66;
-    const panda_urdf_real x72 = x63*x8;
-    const panda_urdf_real x73 = x68*x7;
-    const panda_urdf_real x74 = 1.9231321691639753e-17*x72 + 1.9231321691639753e-17*x73;
-    const panda_urdf_real x75 = -x57 + x71 + x74 - 1.4964876366395115e-51;
-    const panda_urdf_real x76 = x5*x70 - x6*x75;
-    const panda_urdf_real x77 = x6*x70;
-    const panda_urdf_real x78 = x5*x75;
-    const panda_urdf_real x79 = 1.9231321691639753e-17*x77 + 1.9231321691639753e-17*x78;
-    const panda_urdf_real x80 = x72 + x73;
-    const panda_urdf_real x81 = 7.781512163514301e-35*x11 - 3.254624859264536e-35*x12 + x67 + x79
-            - x80 - 0.316;
-    const panda_urdf_real x82 = -x3*x76 + x4*x81;
-    const panda_urdf_real x83 = x1*x82;
-    const panda_urdf_real x84 = x4*x76;
-    const panda_urdf_real x85 = 1.9231321691639753e-17*x3;
-    const panda_urdf_real x86 = x77 + x78;
-    const panda_urdf_real x87 = -1.4964876366395115e-51*x11 + 6.259073765412405e-52*x12
-            - 3.698437340073337e-34*x65 - 3.698437340073337e-34*x66 + x74 + x81*x85
-            + 1.9231321691639753e-17*x84 + x86 + 5.534665754305669e-85;
-    const panda_urdf_real x88 = x15*x87 - x83;
-    const panda_urdf_real x89 = -x15*x3 + x21;
-    const panda_urdf_real x90 = 3.698437340073337e-34*x18;
-    const panda_urdf_real x91 = x17 - x90;
-    const panda_urdf_real x92 = x1 - x91;
-    const panda_urdf_real x93 = x5*x89 + x6*x92;
-    const panda_urdf_real x94 = x5*x92;
-    const panda_urdf_real x95 = 1.9231321691639753e-17*x94;
-    const panda_urdf_real x96 = x6*x89;
-    const panda_urdf_real x97 = 1.9231321691639753e-17*x96;
-    const panda_urdf_real x98 = 1.9231321691639753e-17*x1 - x15*x4 - 1.9231321691639753e-17*x18;
-    const panda_urdf_real x99 = x95 - x97;
-    const panda_urdf_real x100 = x98 + x99;
-    const panda_urdf_real x101 = x100*x8 + x7*x93;
-    const panda_urdf_real x102 = x8*x93;
-    const panda_urdf_real x103 = 1.9231321691639753e-17*x102;
-    const panda_urdf_real x104 = 3.698437340073337e-34*x1 + x91 - x94 + x96;
-    const panda_urdf_real x105 = x100*x37 - x103 - x104;
-    const panda_urdf_real x106 = x10*x105 + x101*x9;
-    const panda_urdf_real x107 = x105*x9;
-    const panda_urdf_real x108 = 1.9231321691639753e-17*x107;
-    const panda_urdf_real x109 = x10*x101;
-    const panda_urdf_real x110 = 1.9231321691639753e-17*x109;
-    const panda_urdf_real x111 = x100*x7;
-    const panda_urdf_real x112 = 7.112583824332279e-51*x1 - x102 + x111 - 7.112583824332279e-51*x18
-            + x22*x4 - x99;
-    const panda_urdf_real x113 = -x108 + x110;
-    const panda_urdf_real x114 = x112 - x113;
-    const panda_urdf_real x115 = x106*x11 + x114*x12;
-    const panda_urdf_real x116 = x11*x114;
-    const panda_urdf_real x117 = x106*x12;
-    const panda_urdf_real x118 = 1.3678438758448739e-67*x1 - x103 - x107 + x109
-            + 1.9231321691639753e-17*x111 - 1.3678438758448739e-67*x18 + x4*x45
-            - 3.698437340073337e-34*x94 + 3.698437340073337e-34*x96;
-    const panda_urdf_real x119 = 1.9231321691639753e-17*x116 - 1.9231321691639753e-17*x117 + x118;
-    const panda_urdf_real x120 = 2.6305445600312117e-84*x1 - 3.698437340073337e-34*x102
-            + 3.698437340073337e-34*x111 + x113 - x116 + x117 - 2.6305445600312117e-84*x18 + x4*x52
-            - 7.112583824332279e-51*x94 + 7.112583824332279e-51*x96;
-    const panda_urdf_real x121 = x1*x87 + x15*x82;
-    const panda_urdf_real x122 = -x85 + 1.9231321691639753e-17;
-    const panda_urdf_real x123 = x122*x6 - x4*x5;
-    const panda_urdf_real x124 = x3 + 3.6984373400733364e-34;
-    const panda_urdf_real x125 = x122*x5;
-    const panda_urdf_real x126 = x4*x6;
-    const panda_urdf_real x127 = 1.9231321691639753e-17*x125 + 1.9231321691639753e-17*x126;
-    const panda_urdf_real x128 = x124 + x127;
-    const panda_urdf_real x129 = x123*x7 + x128*x8;
-    const panda_urdf_real x130 = -x125 - x126 + x85 + 7.112583824332279e-51;
-    const panda_urdf_real x131 = x123*x8;
-    const panda_urdf_real x132 = x128*x37 - 1.9231321691639753e-17*x131;
-    const panda_urdf_real x133 = -x130 + x132;
-    const panda_urdf_real x134 = x10*x133 + x129*x9;
-    const panda_urdf_real x135 = x128*x7;
-    const panda_urdf_real x136 = -x127 - x131 + x135 + 3.698437340073337e-34*x3
+    const panda_urdf_real x15 = 1.9231321691639753e-17*x2;
+    const panda_urdf_real x16 = x15*x4;
+    const panda_urdf_real x17 = x1*x3;
+    const panda_urdf_real x18 = -x16 + x17;
+    const panda_urdf_real x19 = x1*x4;
+    const panda_urdf_real x20 = 1.9231321691639753e-17*x19;
+    const panda_urdf_real x21 = -3.698437340073337e-34*x2;
+    const panda_urdf_real x22 = -x20 + x21*x3;
+    const panda_urdf_real x23 = -x2 + x22;
+    const panda_urdf_real x24 = x18*x5 + x23*x6;
+    const panda_urdf_real x25 = x23*x5;
+    const panda_urdf_real x26 = 1.9231321691639753e-17*x25;
+    const panda_urdf_real x27 = x18*x6;
+    const panda_urdf_real x28 = 1.9231321691639753e-17*x27;
+    const panda_urdf_real x29 = x15*x3 - x15 + x19;
+    const panda_urdf_real x30 = x26 - x28;
+    const panda_urdf_real x31 = x29 + x30;
+    const panda_urdf_real x32 = x24*x7 + x31*x8;
+    const panda_urdf_real x33 = x24*x8;
+    const panda_urdf_real x34 = 1.9231321691639753e-17*x33;
+    const panda_urdf_real x35 = x21 - x22 - x25 + x27;
+    const panda_urdf_real x36 = 1.9231321691639753e-17*x7;
+    const panda_urdf_real x37 = x31*x36 - x34 - x35;
+    const panda_urdf_real x38 = x10*x37 + x32*x9;
+    const panda_urdf_real x39 = x37*x9;
+    const panda_urdf_real x40 = 1.9231321691639753e-17*x39;
+    const panda_urdf_real x41 = x10*x32;
+    const panda_urdf_real x42 = 1.9231321691639753e-17*x41;
+    const panda_urdf_real x43 = x31*x7;
+    const panda_urdf_real x44 = 7.112583824332279e-51*x2;
+    const panda_urdf_real x45 = 3.698437340073337e-34*x19 + x3*x44 - x30 - x33 + x43 - x44;
+    const panda_urdf_real x46 = x40 - x42;
+    const panda_urdf_real x47 = x45 + x46;
+    const panda_urdf_real x48 = x11*x38 + x12*x47;
+    const panda_urdf_real x49 = x11*x47;
+    const panda_urdf_real x50 = x12*x38;
+    const panda_urdf_real x51 = 1.3678438758448739e-67*x2;
+    const panda_urdf_real x52 = 7.112583824332279e-51*x19 - 3.698437340073337e-34*x25
+            + 3.698437340073337e-34*x27 + x3*x51 - x34 - x39 + x41 + 1.9231321691639753e-17*x43
+            - x51;
+    const panda_urdf_real x53 = 1.9231321691639753e-17*x49 - 1.9231321691639753e-17*x50 + x52;
+    const panda_urdf_real x54 = 2.6305445600312117e-84*x2;
+    const panda_urdf_real x55 = 1.3678438758448739e-67*x19 - 7.112583824332279e-51*x25
+            + 7.112583824332279e-51*x27 + x3*x54 - 3.698437340073337e-34*x33
+            + 3.698437340073337e-34*x43 - x46 - x49 + x50 - x54;
+    const panda_urdf_real x56 = -4.046270083921004e-18*x11 + 1.6923563088642982e-18*x12;
+    const panda_urdf_real x57 = x56 - 4.0462700839210035e-18;
+    const panda_urdf_real x58 = x10*x57;
+    const panda_urdf_real x59 = 0.088*x11 + 0.2104*x12;
+    const panda_urdf_real x60 = x59*x9;
+    const panda_urdf_real x61 = -x58 + x60;
+    const panda_urdf_real x62 = x61 - 0.0825;
+    const panda_urdf_real x63 = 0.2104*x11 - 0.088*x12;
+    const panda_urdf_real x64 = x10*x59;
+    const panda_urdf_real x65 = x57*x9;
+    const panda_urdf_real x66 = 1.9231321691639753e-17*x64 + 1.9231321691639753e-17*x65;
+    const panda_urdf_real x67 = -x63 + x66 + 0.384;
+    const panda_urdf_real x68 = x62*x7 - x67*x8;
+    const panda_urdf_real x69 = x68 + 0.0825;
+    const panda_urdf_real x70 = x64 + x65;
+    const panda_urdf_real x71 = x62*x8;
+    const panda_urdf_real x72 = x67*x7;
+    const panda_urdf_real x73 = 1.9231321691639753e-17*x71 + 1.9231321691639753e-17*x72;
+    const panda_urdf_real x74 = -x56 + x70 + x73 - 1.4964876366395115e-51;
+    const panda_urdf_real x75 = x5*x69 - x6*x74;
+    const panda_urdf_real x76 = x6*x69;
+    const panda_urdf_real x77 = x5*x74;
+    const panda_urdf_real x78 = 1.9231321691639753e-17*x76 + 1.9231321691639753e-17*x77;
+    const panda_urdf_real x79 = x71 + x72;
+    const panda_urdf_real x80 = 7.781512163514301e-35*x11 - 3.254624859264536e-35*x12 + x66 + x78
+            - x79 - 0.316;
+    const panda_urdf_real x81 = x3*x75 - x4*x80;
+    const panda_urdf_real x82 = x1*x81;
+    const panda_urdf_real x83 = x4*x75;
+    const panda_urdf_real x84 = 1.9231321691639753e-17*x3;
+    const panda_urdf_real x85 = x76 + x77;
+    const panda_urdf_real x86 = -1.4964876366395115e-51*x11 + 6.259073765412405e-52*x12
+            - 3.698437340073337e-34*x64 - 3.698437340073337e-34*x65 + x73 + x80*x84
+            + 1.9231321691639753e-17*x83 + x85 + 5.534665754305669e-85;
+    const panda_urdf_real x87 = -x2*x86 + x82;
+    const panda_urdf_real x88 = x2*x3 + x20;
+    const panda_urdf_real x89 = 3.698437340073337e-34*x17;
+    const panda_urdf_real x90 = x16 - x89;
+    const panda_urdf_real x91 = x1 - x90;
+    const panda_urdf_real x92 = x5*x88 + x6*x91;
+    const panda_urdf_real x93 = x5*x91;
+    const panda_urdf_real x94 = 1.9231321691639753e-17*x93;
+    const panda_urdf_real x95 = x6*x88;
+    const panda_urdf_real x96 = 1.9231321691639753e-17*x95;
+    const panda_urdf_real x97 = 1.9231321691639753e-17*x1 - 1.9231321691639753e-17*x17 + x2*x4;
+    const panda_urdf_real x98 = x94 - x96;
+    const panda_urdf_real x99 = x97 + x98;
+    const panda_urdf_real x100 = x7*x92 + x8*x99;
+    const panda_urdf_real x101 = x8*x92;
+    const panda_urdf_real x102 = 1.9231321691639753e-17*x101;
+    const panda_urdf_real x103 = 3.698437340073337e-34*x1 + x90 - x93 + x95;
+    const panda_urdf_real x104 = -x102 - x103 + x36*x99;
+    const panda_urdf_real x105 = x10*x104 + x100*x9;
+    const panda_urdf_real x106 = x104*x9;
+    const panda_urdf_real x107 = 1.9231321691639753e-17*x106;
+    const panda_urdf_real x108 = x10*x100;
+    const panda_urdf_real x109 = 1.9231321691639753e-17*x108;
+    const panda_urdf_real x110 = x7*x99;
+    const panda_urdf_real x111 = 7.112583824332279e-51*x1 - x101 + x110 - 7.112583824332279e-51*x17
+            - x21*x4 - x98;
+    const panda_urdf_real x112 = -x107 + x109;
+    const panda_urdf_real x113 = x111 - x112;
+    const panda_urdf_real x114 = x105*x11 + x113*x12;
+    const panda_urdf_real x115 = x11*x113;
+    const panda_urdf_real x116 = x105*x12;
+    const panda_urdf_real x117 = 1.3678438758448739e-67*x1 - x102 - x106 + x108
+            + 1.9231321691639753e-17*x110 - 1.3678438758448739e-67*x17 + x4*x44
+            - 3.698437340073337e-34*x93 + 3.698437340073337e-34*x95;
+    const panda_urdf_real x118 = 1.9231321691639753e-17*x115 - 1.9231321691639753e-17*x116 + x117;
+    const panda_urdf_real x119 = 2.6305445600312117e-84*x1 - 3.698437340073337e-34*x101
+            + 3.698437340073337e-34*x110 + x112 - x115 + x116 - 2.6305445600312117e-84*x17 + x4*x51
+            - 7.112583824332279e-51*x93 + 7.112583824332279e-51*x95;
+    const panda_urdf_real x120 = x1*x86 + x2*x81;
+    const panda_urdf_real x121 = -x84 + 1.9231321691639753e-17;
+    const panda_urdf_real x122 = x121*x6 - x4*x5;
+    const panda_urdf_real x123 = x3 + 3.6984373400733364e-34;
+    const panda_urdf_real x124 = x121*x5;
+    const panda_urdf_real x125 = x4*x6;
+    const panda_urdf_real x126 = 1.9231321691639753e-17*x124 + 1.9231321691639753e-17*x125;
+    const panda_urdf_real x127 = x123 + x126;
+    const panda_urdf_real x128 = x122*x7 + x127*x8;
+    const panda_urdf_real x129 = -x124 - x125 + x84 + 7.112583824332279e-51;
+    const panda_urdf_real x130 = x122*x8;
+    const panda_urdf_real x131 = x127*x36 - 1.9231321691639753e-17*x130;
+    const panda_urdf_real x132 = -x129 + x131;
+    const panda_urdf_real x133 = x10*x132 + x128*x9;
+    const panda_urdf_real x134 = x127*x7;
+    const panda_urdf_real x135 = -x126 - x130 + x134 + 3.698437340073337e-34*x3
             + 1.3678438758448737e-67;
-    const panda_urdf_real x137 = x133*x9;
-    const panda_urdf_real x138 = x10*x129;
-    const panda_urdf_real x139 = -1.9231321691639753e-17*x137 + 1.9231321691639753e-17*x138;
-    const panda_urdf_real x140 = x136 - x139;
-    const panda_urdf_real x141 = x11*x134 + x12*x140;
-    const panda_urdf_real x142 = x12*x134;
-    const panda_urdf_real x143 = -3.698437340073337e-34*x125 - 3.698437340073337e-34*x126 + x132
-            - x137 + x138 + 7.112583824332279e-51*x3 + 2.6305445600312112e-84;
-    const panda_urdf_real x144 = x11*x140;
-    const panda_urdf_real x145 = -1.9231321691639753e-17*x142 + x143 + 1.9231321691639753e-17*x144;
-    const panda_urdf_real x146 = -7.112583824332279e-51*x125 - 7.112583824332279e-51*x126
-            - 3.698437340073337e-34*x131 + 3.698437340073337e-34*x135 + x139 + x142 - x144
+    const panda_urdf_real x136 = x132*x9;
+    const panda_urdf_real x137 = x10*x128;
+    const panda_urdf_real x138 = -1.9231321691639753e-17*x136 + 1.9231321691639753e-17*x137;
+    const panda_urdf_real x139 = x135 - x138;
+    const panda_urdf_real x140 = x11*x133 + x12*x139;
+    const panda_urdf_real x141 = x12*x133;
+    const panda_urdf_real x142 = -3.698437340073337e-34*x124 - 3.698437340073337e-34*x125 + x131
+            - x136 + x137 + 7.112583824332279e-51*x3 + 2.6305445600312112e-84;
+    const panda_urdf_real x143 = x11*x139;
+    const panda_urdf_real x144 = -1.9231321691639753e-17*x141 + x142 + 1.9231321691639753e-17*x143;
+    const panda_urdf_real x145 = -7.112583824332279e-51*x124 - 7.112583824332279e-51*x125
+            - 3.698437340073337e-34*x130 + 3.698437340073337e-34*x134 + x138 + x141 - x143
             + 1.3678438758448739e-67*x3 + 5.058884865815318e-101;
-    const panda_urdf_real x147 = x3*x81;
-    const panda_urdf_real x148 = x147 + x84;
-    T[0] = x13*x49 - x14*x54;
-    T[1] = x13*x54 + x14*x49;
-    T[2] = x56;
-    T[3] = x88;
-    T[4] = x115*x13 - x119*x14;
-    T[5] = x115*x14 + x119*x13;
-    T[6] = x120;
-    T[7] = x121;
-    T[8] = x13*x141 - x14*x145;
-    T[9] = x13*x145 + x14*x141;
-    T[10] = x146;
-    T[11] = -2.877943514777615e-68*x11 + 1.203702610743489e-68*x12 - x148
-            - 7.112583824332279e-51*x65 - 7.112583824332279e-51*x66 + 3.698437340073337e-34*x72
-            + 3.698437340073337e-34*x73 + x79 + 0.333;
+    const panda_urdf_real x146 = x3*x80;
+    const panda_urdf_real x147 = x146 + x83;
+    T[0] = x13*x48 - x14*x53;
+    T[1] = x13*x53 + x14*x48;
+    T[2] = x55;
+    T[3] = x87;
+    T[4] = x114*x13 - x118*x14;
+    T[5] = x114*x14 + x118*x13;
+    T[6] = x119;
+    T[7] = x120;
+    T[8] = x13*x140 - x14*x144;
+    T[9] = x13*x144 + x14*x140;
+    T[10] = x145;
+    T[11] = -2.877943514777615e-68*x11 + 1.203702610743489e-68*x12 - x147
+            - 7.112583824332279e-51*x64 - 7.112583824332279e-51*x65 + 3.698437340073337e-34*x71
+            + 3.698437340073337e-34*x72 + x78 + 0.333;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
@@ -2319,191 +2318,190 @@ void panda_urdf_geometric_jacobian(const panda_urdf_real q[7], panda_urdf_real J
     const panda_urdf_real x9 = sin(panda_joint5);
     const panda_urdf_real x10 = cos(panda_joint6);
     const panda_urdf_real x11 = sin(panda_joint6);
-    const panda_urdf_real x12 = -x1;
-    const panda_urdf_real x13 = -1.9231321691639753e-17*x12;
-    const panda_urdf_real x14 = x13*x3;
-    const panda_urdf_real x15 = x0*x2;
-    const panda_urdf_real x16 = -x14 + x15;
-    const panda_urdf_real x17 = x0*x3;
-    const panda_urdf_real x18 = 1.9231321691639753e-17*x17;
-    const panda_urdf_real x19 = -3.698437340073337e-34*x12;
-    const panda_urdf_real x20 = x18 + x19*x2;
-    const panda_urdf_real x21 = x12 - x20;
-    const panda_urdf_real x22 = x16*x4 + x21*x5;
-    const panda_urdf_real x23 = x21*x4;
-    const panda_urdf_real x24 = 1.9231321691639753e-17*x23;
-    const panda_urdf_real x25 = x16*x5;
-    const panda_urdf_real x26 = 1.9231321691639753e-17*x25;
-    const panda_urdf_real x27 = x13*x2 - x13 + x17;
-    const panda_urdf_real x28 = x24 - x26;
-    const panda_urdf_real x29 = x27 + x28;
-    const panda_urdf_real x30 = x22*x6 + x29*x7;
-    const panda_urdf_real x31 = x22*x7;
-    const panda_urdf_real x32 = 1.9231321691639753e-17*x31;
-    const panda_urdf_real x33 = -x19 + x20 - x23 + x25;
-    const panda_urdf_real x34 = 1.9231321691639753e-17*x6;
-    const panda_urdf_real x35 = x29*x34 - x32 - x33;
-    const panda_urdf_real x36 = x30*x8 + x35*x9;
-    const panda_urdf_real x37 = x35*x8;
-    const panda_urdf_real x38 = 1.9231321691639753e-17*x37;
-    const panda_urdf_real x39 = x30*x9;
-    const panda_urdf_real x40 = 1.9231321691639753e-17*x39;
-    const panda_urdf_real x41 = x29*x6;
-    const panda_urdf_real x42 = -7.112583824332279e-51*x12;
-    const panda_urdf_real x43 = 3.698437340073337e-34*x17 + x2*x42 - x28 - x31 + x41 - x42;
-    const panda_urdf_real x44 = x38 - x40;
-    const panda_urdf_real x45 = x43 + x44;
-    const panda_urdf_real x46 = x10*x45;
-    const panda_urdf_real x47 = x11*x36;
-    const panda_urdf_real x48 = -1.3678438758448739e-67*x12;
-    const panda_urdf_real x49 = 7.112583824332279e-51*x17 + x2*x48 - 3.698437340073337e-34*x23
-            + 3.698437340073337e-34*x25 - x32 - x37 + x39 + 1.9231321691639753e-17*x41 - x48;
-    const panda_urdf_real x50 = -2.6305445600312117e-84*x12;
-    const panda_urdf_real x51 = 1.3678438758448739e-67*x17 + x2*x50 - 7.112583824332279e-51*x23
-            + 7.112583824332279e-51*x25 - 3.698437340073337e-34*x31 + 3.698437340073337e-34*x41
-            - x44 - x46 + x47 - x50;
-    const panda_urdf_real x52 = -4.046270083921004e-18*x10 + 1.6923563088642982e-18*x11;
-    const panda_urdf_real x53 = x52 - 4.0462700839210035e-18;
-    const panda_urdf_real x54 = x53*x9;
-    const panda_urdf_real x55 = 0.088*x10 + 0.2104*x11;
-    const panda_urdf_real x56 = x55*x8;
-    const panda_urdf_real x57 = -x54 + x56;
-    const panda_urdf_real x58 = x57 - 0.0825;
-    const panda_urdf_real x59 = 0.2104*x10 - 0.088*x11;
-    const panda_urdf_real x60 = x55*x9;
-    const panda_urdf_real x61 = x53*x8;
-    const panda_urdf_real x62 = 1.9231321691639753e-17*x60 + 1.9231321691639753e-17*x61;
-    const panda_urdf_real x63 = -x59 + x62 + 0.384;
-    const panda_urdf_real x64 = x58*x6 - x63*x7;
-    const panda_urdf_real x65 = x64 + 0.0825;
-    const panda_urdf_real x66 = x60 + x61;
-    const panda_urdf_real x67 = x58*x7;
-    const panda_urdf_real x68 = x6*x63;
-    const panda_urdf_real x69 = 1.9231321691639753e-17*x67 + 1.9231321691639753e-17*x68;
-    const panda_urdf_real x70 = -x52 + x66 + x69 - 1.4964876366395115e-51;
-    const panda_urdf_real x71 = x4*x65 - x5*x70;
-    const panda_urdf_real x72 = x5*x65;
-    const panda_urdf_real x73 = x4*x70;
-    const panda_urdf_real x74 = 1.9231321691639753e-17*x72 + 1.9231321691639753e-17*x73;
-    const panda_urdf_real x75 = x67 + x68;
-    const panda_urdf_real x76 = 7.781512163514301e-35*x10 - 3.254624859264536e-35*x11 + x62 + x74
-            - x75 - 0.316;
-    const panda_urdf_real x77 = -x2*x71 + x3*x76;
-    const panda_urdf_real x78 = x0*x77;
-    const panda_urdf_real x79 = x3*x71;
-    const panda_urdf_real x80 = 1.9231321691639753e-17*x2;
-    const panda_urdf_real x81 = x72 + x73;
-    const panda_urdf_real x82 = -1.4964876366395115e-51*x10 + 6.259073765412405e-52*x11
-            - 3.698437340073337e-34*x60 - 3.698437340073337e-34*x61 + x69 + x76*x80
-            + 1.9231321691639753e-17*x79 + x81 + 5.534665754305669e-85;
-    const panda_urdf_real x83 = x12*x82 - x78;
-    const panda_urdf_real x84 = -x12*x2 + x18;
-    const panda_urdf_real x85 = 3.698437340073337e-34*x15;
-    const panda_urdf_real x86 = x14 - x85;
-    const panda_urdf_real x87 = x0 - x86;
-    const panda_urdf_real x88 = x4*x84 + x5*x87;
-    const panda_urdf_real x89 = x4*x87;
-    const panda_urdf_real x90 = 1.9231321691639753e-17*x89;
-    const panda_urdf_real x91 = x5*x84;
-    const panda_urdf_real x92 = 1.9231321691639753e-17*x91;
-    const panda_urdf_real x93 = 1.9231321691639753e-17*x0 - x12*x3 - 1.9231321691639753e-17*x15;
-    const panda_urdf_real x94 = x90 - x92;
-    const panda_urdf_real x95 = x93 + x94;
-    const panda_urdf_real x96 = x6*x88 + x7*x95;
-    const panda_urdf_real x97 = x7*x88;
-    const panda_urdf_real x98 = 1.9231321691639753e-17*x97;
-    const panda_urdf_real x99 = 3.698437340073337e-34*x0 + x86 - x89 + x91;
-    const panda_urdf_real x100 = x34*x95 - x98 - x99;
-    const panda_urdf_real x101 = x100*x9 + x8*x96;
-    const panda_urdf_real x102 = x100*x8;
-    const panda_urdf_real x103 = 1.9231321691639753e-17*x102;
-    const panda_urdf_real x104 = x9*x96;
-    const panda_urdf_real x105 = 1.9231321691639753e-17*x104;
-    const panda_urdf_real x106 = x6*x95;
-    const panda_urdf_real x107 = 7.112583824332279e-51*x0 + x106 - 7.112583824332279e-51*x15
-            + x19*x3 - x94 - x97;
-    const panda_urdf_real x108 = -x103 + x105;
-    const panda_urdf_real x109 = x107 - x108;
-    const panda_urdf_real x110 = x10*x109;
-    const panda_urdf_real x111 = x101*x11;
-    const panda_urdf_real x112 = 1.3678438758448739e-67*x0 - x102 + x104
-            + 1.9231321691639753e-17*x106 - 1.3678438758448739e-67*x15 + x3*x42
-            - 3.698437340073337e-34*x89 + 3.698437340073337e-34*x91 - x98;
-    const panda_urdf_real x113 = 2.6305445600312117e-84*x0 + 3.698437340073337e-34*x106 + x108
-            - x110 + x111 - 2.6305445600312117e-84*x15 + x3*x48 - 7.112583824332279e-51*x89
-            + 7.112583824332279e-51*x91 - 3.698437340073337e-34*x97;
-    const panda_urdf_real x114 = x0*x82 + x12*x77;
-    const panda_urdf_real x115 = -x80 + 1.9231321691639753e-17;
-    const panda_urdf_real x116 = x115*x5 - x3*x4;
-    const panda_urdf_real x117 = x2 + 3.6984373400733364e-34;
-    const panda_urdf_real x118 = x115*x4;
-    const panda_urdf_real x119 = x3*x5;
-    const panda_urdf_real x120 = 1.9231321691639753e-17*x118 + 1.9231321691639753e-17*x119;
-    const panda_urdf_real x121 = x117 + x120;
-    const panda_urdf_real x122 = x116*x6 + x121*x7;
-    const panda_urdf_real x123 = -x118 - x119 + x80 + 7.112583824332279e-51;
-    const panda_urdf_real x124 = x116*x7;
-    const panda_urdf_real x125 = x121*x34 - 1.9231321691639753e-17*x124;
-    const panda_urdf_real x126 = -x123 + x125;
-    const panda_urdf_real x127 = x122*x8 + x126*x9;
-    const panda_urdf_real x128 = x121*x6;
-    const panda_urdf_real x129 = -x120 - x124 + x128 + 3.698437340073337e-34*x2
+    const panda_urdf_real x12 = 1.9231321691639753e-17*x1;
+    const panda_urdf_real x13 = x12*x3;
+    const panda_urdf_real x14 = x0*x2;
+    const panda_urdf_real x15 = -x13 + x14;
+    const panda_urdf_real x16 = x0*x3;
+    const panda_urdf_real x17 = 1.9231321691639753e-17*x16;
+    const panda_urdf_real x18 = -3.698437340073337e-34*x1;
+    const panda_urdf_real x19 = -x17 + x18*x2;
+    const panda_urdf_real x20 = -x1 + x19;
+    const panda_urdf_real x21 = x15*x4 + x20*x5;
+    const panda_urdf_real x22 = x20*x4;
+    const panda_urdf_real x23 = 1.9231321691639753e-17*x22;
+    const panda_urdf_real x24 = x15*x5;
+    const panda_urdf_real x25 = 1.9231321691639753e-17*x24;
+    const panda_urdf_real x26 = x12*x2 - x12 + x16;
+    const panda_urdf_real x27 = x23 - x25;
+    const panda_urdf_real x28 = x26 + x27;
+    const panda_urdf_real x29 = x21*x6 + x28*x7;
+    const panda_urdf_real x30 = x21*x7;
+    const panda_urdf_real x31 = 1.9231321691639753e-17*x30;
+    const panda_urdf_real x32 = x18 - x19 - x22 + x24;
+    const panda_urdf_real x33 = 1.9231321691639753e-17*x6;
+    const panda_urdf_real x34 = x28*x33 - x31 - x32;
+    const panda_urdf_real x35 = x29*x8 + x34*x9;
+    const panda_urdf_real x36 = x34*x8;
+    const panda_urdf_real x37 = 1.9231321691639753e-17*x36;
+    const panda_urdf_real x38 = x29*x9;
+    const panda_urdf_real x39 = 1.9231321691639753e-17*x38;
+    const panda_urdf_real x40 = x28*x6;
+    const panda_urdf_real x41 = 7.112583824332279e-51*x1;
+    const panda_urdf_real x42 = 3.698437340073337e-34*x16 + x2*x41 - x27 - x30 + x40 - x41;
+    const panda_urdf_real x43 = x37 - x39;
+    const panda_urdf_real x44 = x42 + x43;
+    const panda_urdf_real x45 = x10*x44;
+    const panda_urdf_real x46 = x11*x35;
+    const panda_urdf_real x47 = 1.3678438758448739e-67*x1;
+    const panda_urdf_real x48 = 7.112583824332279e-51*x16 + x2*x47 - 3.698437340073337e-34*x22
+            + 3.698437340073337e-34*x24 - x31 - x36 + x38 + 1.9231321691639753e-17*x40 - x47;
+    const panda_urdf_real x49 = 2.6305445600312117e-84*x1;
+    const panda_urdf_real x50 = 1.3678438758448739e-67*x16 + x2*x49 - 7.112583824332279e-51*x22
+            + 7.112583824332279e-51*x24 - 3.698437340073337e-34*x30 + 3.698437340073337e-34*x40
+            - x43 - x45 + x46 - x49;
+    const panda_urdf_real x51 = -4.046270083921004e-18*x10 + 1.6923563088642982e-18*x11;
+    const panda_urdf_real x52 = x51 - 4.0462700839210035e-18;
+    const panda_urdf_real x53 = x52*x9;
+    const panda_urdf_real x54 = 0.088*x10 + 0.2104*x11;
+    const panda_urdf_real x55 = x54*x8;
+    const panda_urdf_real x56 = -x53 + x55;
+    const panda_urdf_real x57 = x56 - 0.0825;
+    const panda_urdf_real x58 = 0.2104*x10 - 0.088*x11;
+    const panda_urdf_real x59 = x54*x9;
+    const panda_urdf_real x60 = x52*x8;
+    const panda_urdf_real x61 = 1.9231321691639753e-17*x59 + 1.9231321691639753e-17*x60;
+    const panda_urdf_real x62 = -x58 + x61 + 0.384;
+    const panda_urdf_real x63 = x57*x6 - x62*x7;
+    const panda_urdf_real x64 = x63 + 0.0825;
+    const panda_urdf_real x65 = x59 + x60;
+    const panda_urdf_real x66 = x57*x7;
+    const panda_urdf_real x67 = x6*x62;
+    const panda_urdf_real x68 = 1.9231321691639753e-17*x66 + 1.9231321691639753e-17*x67;
+    const panda_urdf_real x69 = -x51 + x65 + x68 - 1.4964876366395115e-51;
+    const panda_urdf_real x70 = x4*x64 - x5*x69;
+    const panda_urdf_real x71 = x5*x64;
+    const panda_urdf_real x72 = x4*x69;
+    const panda_urdf_real x73 = 1.9231321691639753e-17*x71 + 1.9231321691639753e-17*x72;
+    const panda_urdf_real x74 = x66 + x67;
+    const panda_urdf_real x75 = 7.781512163514301e-35*x10 - 3.254624859264536e-35*x11 + x61 + x73
+            - x74 - 0.316;
+    const panda_urdf_real x76 = -x2*x70 + x3*x75;
+    const panda_urdf_real x77 = -x0*x76;
+    const panda_urdf_real x78 = x3*x70;
+    const panda_urdf_real x79 = 1.9231321691639753e-17*x2;
+    const panda_urdf_real x80 = x71 + x72;
+    const panda_urdf_real x81 = 1.4964876366395115e-51*x10 - 6.259073765412405e-52*x11
+            + 3.698437340073337e-34*x59 + 3.698437340073337e-34*x60 - x68 - x75*x79
+            - 1.9231321691639753e-17*x78 - x80 - 5.534665754305669e-85;
+    const panda_urdf_real x82 = x1*x81 + x77;
+    const panda_urdf_real x83 = x1*x2 + x17;
+    const panda_urdf_real x84 = 3.698437340073337e-34*x14;
+    const panda_urdf_real x85 = x13 - x84;
+    const panda_urdf_real x86 = x0 - x85;
+    const panda_urdf_real x87 = x4*x83 + x5*x86;
+    const panda_urdf_real x88 = x4*x86;
+    const panda_urdf_real x89 = 1.9231321691639753e-17*x88;
+    const panda_urdf_real x90 = x5*x83;
+    const panda_urdf_real x91 = 1.9231321691639753e-17*x90;
+    const panda_urdf_real x92 = 1.9231321691639753e-17*x0 + x1*x3 - 1.9231321691639753e-17*x14;
+    const panda_urdf_real x93 = x89 - x91;
+    const panda_urdf_real x94 = x92 + x93;
+    const panda_urdf_real x95 = x6*x87 + x7*x94;
+    const panda_urdf_real x96 = x7*x87;
+    const panda_urdf_real x97 = 1.9231321691639753e-17*x96;
+    const panda_urdf_real x98 = 3.698437340073337e-34*x0 + x85 - x88 + x90;
+    const panda_urdf_real x99 = x33*x94 - x97 - x98;
+    const panda_urdf_real x100 = x8*x95 + x9*x99;
+    const panda_urdf_real x101 = x8*x99;
+    const panda_urdf_real x102 = 1.9231321691639753e-17*x101;
+    const panda_urdf_real x103 = x9*x95;
+    const panda_urdf_real x104 = 1.9231321691639753e-17*x103;
+    const panda_urdf_real x105 = x6*x94;
+    const panda_urdf_real x106 = 7.112583824332279e-51*x0 + x105 - 7.112583824332279e-51*x14
+            - x18*x3 - x93 - x96;
+    const panda_urdf_real x107 = -x102 + x104;
+    const panda_urdf_real x108 = x106 - x107;
+    const panda_urdf_real x109 = x10*x108;
+    const panda_urdf_real x110 = x100*x11;
+    const panda_urdf_real x111 = 1.3678438758448739e-67*x0 - x101 + x103
+            + 1.9231321691639753e-17*x105 - 1.3678438758448739e-67*x14 + x3*x41
+            - 3.698437340073337e-34*x88 + 3.698437340073337e-34*x90 - x97;
+    const panda_urdf_real x112 = 2.6305445600312117e-84*x0 + 3.698437340073337e-34*x105 + x107
+            - x109 + x110 - 2.6305445600312117e-84*x14 + x3*x47 - 7.112583824332279e-51*x88
+            + 7.112583824332279e-51*x90 - 3.698437340073337e-34*x96;
+    const panda_urdf_real x113 = x0*x81 + x1*x76;
+    const panda_urdf_real x114 = -x79 + 1.9231321691639753e-17;
+    const panda_urdf_real x115 = x114*x5 - x3*x4;
+    const panda_urdf_real x116 = x2 + 3.6984373400733364e-34;
+    const panda_urdf_real x117 = x114*x4;
+    const panda_urdf_real x118 = x3*x5;
+    const panda_urdf_real x119 = 1.9231321691639753e-17*x117 + 1.9231321691639753e-17*x118;
+    const panda_urdf_real x120 = x116 + x119;
+    const panda_urdf_real x121 = x115*x6 + x120*x7;
+    const panda_urdf_real x122 = -x117 - x118 + x79 + 7.112583824332279e-51;
+    const panda_urdf_real x123 = x115*x7;
+    const panda_urdf_real x124 = x120*x33 - 1.9231321691639753e-17*x123;
+    const panda_urdf_real x125 = -x122 + x124;
+    const panda_urdf_real x126 = x121*x8 + x125*x9;
+    const panda_urdf_real x127 = x120*x6;
+    const panda_urdf_real x128 = -x119 - x123 + x127 + 3.698437340073337e-34*x2
             + 1.3678438758448737e-67;
-    const panda_urdf_real x130 = x126*x8;
-    const panda_urdf_real x131 = x122*x9;
-    const panda_urdf_real x132 = -1.9231321691639753e-17*x130 + 1.9231321691639753e-17*x131;
-    const panda_urdf_real x133 = x129 - x132;
-    const panda_urdf_real x134 = x11*x127;
-    const panda_urdf_real x135 = -3.698437340073337e-34*x118 - 3.698437340073337e-34*x119 + x125
-            - x130 + x131 + 7.112583824332279e-51*x2 + 2.6305445600312112e-84;
-    const panda_urdf_real x136 = x10*x133;
-    const panda_urdf_real x137 = -7.112583824332279e-51*x118 - 7.112583824332279e-51*x119
-            - 3.698437340073337e-34*x124 + 3.698437340073337e-34*x128 + x132 + x134 - x136
+    const panda_urdf_real x129 = x125*x8;
+    const panda_urdf_real x130 = x121*x9;
+    const panda_urdf_real x131 = -1.9231321691639753e-17*x129 + 1.9231321691639753e-17*x130;
+    const panda_urdf_real x132 = x128 - x131;
+    const panda_urdf_real x133 = x11*x126;
+    const panda_urdf_real x134 = -3.698437340073337e-34*x117 - 3.698437340073337e-34*x118 + x124
+            - x129 + x130 + 7.112583824332279e-51*x2 + 2.6305445600312112e-84;
+    const panda_urdf_real x135 = x10*x132;
+    const panda_urdf_real x136 = -7.112583824332279e-51*x117 - 7.112583824332279e-51*x118
+            - 3.698437340073337e-34*x123 + 3.698437340073337e-34*x127 + x131 + x133 - x135
             + 1.3678438758448739e-67*x2 + 5.058884865815318e-101;
-    const panda_urdf_real x138 = x2*x76;
-    const panda_urdf_real x139 = x138 + x79;
-    J[0] = -x114;
-    J[1] = -x0*x139 + x13*x77;
-    J[2] = -x16*x81 + x21*x71;
-    J[3] = -x22*x75 + x29*x64;
-    J[4] = -x30*x66 + x35*x57;
-    J[5] = x36*x59 + x45*x55;
+    const panda_urdf_real x137 = x2*x75;
+    const panda_urdf_real x138 = x137 + x78;
+    J[0] = x113;
+    J[1] = -x0*x138 + x12*x76;
+    J[2] = -x15*x80 + x20*x70;
+    J[3] = -x21*x74 + x28*x63;
+    J[4] = -x29*x65 + x34*x56;
+    J[5] = x35*x58 + x44*x54;
     J[6] = 0.0;
-    J[7] = x83;
-    J[8] = x12*x139 - 1.9231321691639753e-17*x78;
-    J[9] = x71*x87 - x81*x84;
-    J[10] = x64*x95 - x75*x88;
-    J[11] = x100*x57 - x66*x96;
-    J[12] = x101*x59 + x109*x55;
+    J[7] = x82;
+    J[8] = -x1*x138 + 1.9231321691639753e-17*x77;
+    J[9] = x70*x86 - x80*x83;
+    J[10] = x63*x94 - x74*x87;
+    J[11] = x56*x99 - x65*x95;
+    J[12] = x100*x58 + x108*x54;
     J[13] = 0.0;
     J[14] = 0.0;
-    J[15] = x77;
-    J[16] = x115*x71 + x3*x81;
-    J[17] = -x116*x75 + x121*x64;
-    J[18] = -x122*x66 + x126*x57;
-    J[19] = x127*x59 + x133*x55;
+    J[15] = x76;
+    J[16] = x114*x70 + x3*x80;
+    J[17] = -x115*x74 + x120*x63;
+    J[18] = -x121*x65 + x125*x56;
+    J[19] = x126*x58 + x132*x54;
     J[20] = 0.0;
     J[21] = 0.0;
-    J[22] = x12;
-    J[23] = x27;
-    J[24] = x33;
-    J[25] = x43;
-    J[26] = x49;
-    J[27] = x51;
+    J[22] = -x1;
+    J[23] = x26;
+    J[24] = x32;
+    J[25] = x42;
+    J[26] = x48;
+    J[27] = x50;
     J[28] = 0.0;
     J[29] = x0;
-    J[30] = x93;
-    J[31] = x99;
-    J[32] = x107;
-    J[33] = x112;
-    J[34] = x113;
+    J[30] = x92;
+    J[31] = x98;
+    J[32] = x106;
+    J[33] = x111;
+    J[34] = x112;
     J[35] = 1.0;
     J[36] = 1.9231321691639753e-17;
-    J[37] = x117;
-    J[38] = x123;
-    J[39] = x129;
-    J[40] = x135;
-    J[41] = x137;
+    J[37] = x116;
+    J[38] = x122;
+    J[39] = x128;
+    J[40] = x134;
+    J[41] = x136;
 }
 
 void panda_urdf_geometric_jacobian_batch(size_t count, const panda_urdf_real *q,

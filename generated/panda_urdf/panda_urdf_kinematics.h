@@ -309,7 +309,7 @@ void panda_urdf_position_jacobian_pose_y_batch(size_t count, const panda_urdf_re
  *   panda_joint5, panda_joint6, panda_joint7) [rad]
  *   T    out [4 x 4] row-major, T[4*i + j] is row i, column j
  *             homogeneous transform of the tool frame in the world frame (translation in m)
- * Cost: 187 mul, 171 add, 1 neg, 14 trig (CSE'd, each subexpression once).
+ * Cost: 187 mul, 171 add, 14 trig (CSE'd, each subexpression once).
  */
 void panda_urdf_pose(const panda_urdf_real q[7], panda_urdf_real T[16]);
 

@@ -256,33 +256,32 @@ void paper_arm_pose(const paper_arm_real q[3], const paper_arm_params *p, paper_
     const paper_arm_real x1 = cos(q1);
     const paper_arm_real x2 = sin(q1);
     const paper_arm_real x3 = cos(x0);
-    const paper_arm_real x4 = sin(x0);
+    const paper_arm_real x4 = -sin(x0);
     const paper_arm_real x5 = cos(q2);
     const paper_arm_real x6 = sin(q2);
     const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
     const paper_arm_real L1 = params->L1;
     const paper_arm_real L2 = params->L2;
     const paper_arm_real L3 = params->L3;
-    const paper_arm_real x7 = -x4;
-    const paper_arm_real x8 = x1*x7;
-    const paper_arm_real x9 = L3*x3;
-    const paper_arm_real x10 = L2*x5 + x9;
-    const paper_arm_real x11 = x1*x10;
-    const paper_arm_real x12 = x2*x7;
-    const paper_arm_real x13 = x10*x2;
-    const paper_arm_real x14 = -L2*x6 + L3*x7;
+    const paper_arm_real x7 = x1*x4;
+    const paper_arm_real x8 = L3*x3;
+    const paper_arm_real x9 = L2*x5 + x8;
+    const paper_arm_real x10 = x1*x9;
+    const paper_arm_real x11 = x2*x4;
+    const paper_arm_real x12 = x2*x9;
+    const paper_arm_real x13 = L2*x6 - L3*x4;
     T[0] = x1*x3;
-    T[1] = x8;
+    T[1] = x7;
     T[2] = -x2;
-    T[3] = x11;
+    T[3] = x10;
     T[4] = x2*x3;
-    T[5] = x12;
+    T[5] = x11;
     T[6] = x1;
-    T[7] = x13;
-    T[8] = x7;
+    T[7] = x12;
+    T[8] = x4;
     T[9] = -x3;
     T[10] = 0.0;
-    T[11] = L1 + x14;
+    T[11] = L1 - x13;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;
@@ -298,7 +297,7 @@ void paper_arm_pose_batch(size_t count, const paper_arm_real *q, const paper_arm
     }
 }
 
-/* 12 mul, 3 add, 6 neg, 6 trig */
+/* 12 mul, 3 add, 5 neg, 6 trig */
 void paper_arm_geometric_jacobian(const paper_arm_real q[3], const paper_arm_params *p,
                                   paper_arm_real J[18])
 {
@@ -307,7 +306,7 @@ void paper_arm_geometric_jacobian(const paper_arm_real q[3], const paper_arm_par
     const paper_arm_real q3 = q[2];
     const paper_arm_real x0 = q2 + q3;
     const paper_arm_real x1 = cos(q1);
-    const paper_arm_real x2 = sin(q1);
+    const paper_arm_real x2 = -sin(q1);
     const paper_arm_real x3 = cos(x0);
     const paper_arm_real x4 = sin(x0);
     const paper_arm_real x5 = cos(q2);
@@ -315,26 +314,25 @@ void paper_arm_geometric_jacobian(const paper_arm_real q[3], const paper_arm_par
     const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
     const paper_arm_real L2 = params->L2;
     const paper_arm_real L3 = params->L3;
-    const paper_arm_real x7 = -x4;
-    const paper_arm_real x8 = x1*x7;
-    const paper_arm_real x9 = L3*x3;
-    const paper_arm_real x10 = L2*x5 + x9;
-    const paper_arm_real x11 = x1*x10;
-    const paper_arm_real x12 = x2*x7;
-    const paper_arm_real x13 = x10*x2;
-    const paper_arm_real x14 = -L2*x6 + L3*x7;
-    J[0] = -x13;
-    J[1] = x1*x14;
-    J[2] = L3*x8;
-    J[3] = x11;
-    J[4] = x14*x2;
-    J[5] = L3*x12;
+    const paper_arm_real x7 = -x1*x4;
+    const paper_arm_real x8 = L3*x3;
+    const paper_arm_real x9 = L2*x5 + x8;
+    const paper_arm_real x10 = x1*x9;
+    const paper_arm_real x11 = x2*x4;
+    const paper_arm_real x12 = x2*x9;
+    const paper_arm_real x13 = L2*x6 + L3*x4;
+    J[0] = x12;
+    J[1] = -x1*x13;
+    J[2] = L3*x7;
+    J[3] = x10;
+    J[4] = x13*x2;
+    J[5] = L3*x11;
     J[6] = 0.0;
-    J[7] = -x10;
-    J[8] = -x9;
+    J[7] = -x9;
+    J[8] = -x8;
     J[9] = 0.0;
-    J[10] = -x2;
-    J[11] = -x2;
+    J[10] = x2;
+    J[11] = x2;
     J[12] = 0.0;
     J[13] = x1;
     J[14] = x1;

@@ -193,7 +193,7 @@ void paper_arm_pose_batch(size_t count, const paper_arm_real *q, const paper_arm
  *   J    out [6 x 3] row-major, J[3*i + j] is row i, column j
  *             rows 0-2: linear velocity of the tool origin [m/s per joint rate], rows 3-5: angular
  *             velocity [rad/s per joint rate], world frame
- * Cost: 12 mul, 3 add, 6 neg, 6 trig (CSE'd, each subexpression once).
+ * Cost: 12 mul, 3 add, 5 neg, 6 trig (CSE'd, each subexpression once).
  */
 void paper_arm_geometric_jacobian(const paper_arm_real q[3], const paper_arm_params *p,
                                   paper_arm_real J[18]);

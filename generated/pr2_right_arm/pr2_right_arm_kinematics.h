@@ -124,7 +124,7 @@ void pr2_right_arm_position_elbow_batch(size_t count, const pr2_right_arm_real *
  *   r_wrist_roll_joint) [rad for revolute, m for prismatic joints]
  *   jac  out [3 x 8] row-major, jac[8*i + j] is row i, column j
  *             d position / d q of point 'elbow' (m/rad for revolute, m/m for prismatic)
- * Cost: 6 mul, 1 add, 2 neg, 4 trig (CSE'd, each subexpression once).
+ * Cost: 6 mul, 1 add, 1 neg, 4 trig (CSE'd, each subexpression once).
  */
 void pr2_right_arm_jacobian_elbow(const pr2_right_arm_real q[8], pr2_right_arm_real jac[24]);
 
@@ -144,7 +144,7 @@ void pr2_right_arm_jacobian_elbow_batch(size_t count, const pr2_right_arm_real *
  *             position of point 'elbow' in the world frame [m]
  *   jac  out [3 x 8] row-major, jac[8*i + j] is row i, column j
  *             d position / d q of point 'elbow' (m/rad for revolute, m/m for prismatic)
- * Cost: 6 mul, 5 add, 3 neg, 4 trig (CSE'd, each subexpression once).
+ * Cost: 6 mul, 5 add, 1 neg, 4 trig (CSE'd, each subexpression once).
  */
 void pr2_right_arm_position_jacobian_elbow(const pr2_right_arm_real q[8],
                                            pr2_right_arm_real pos[3], pr2_right_arm_real jac[24]);
@@ -239,7 +239,7 @@ void pr2_right_arm_pose_batch(size_t count, const pr2_right_arm_real *q, pr2_rig
  *   J    out [6 x 8] row-major, J[8*i + j] is row i, column j
  *             rows 0-2: linear velocity of the tool origin [m/s per joint rate], rows 3-5: angular
  *             velocity [rad/s per joint rate], world frame
- * Cost: 92 mul, 41 add, 6 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 92 mul, 41 add, 4 neg, 12 trig (CSE'd, each subexpression once).
  */
 void pr2_right_arm_geometric_jacobian(const pr2_right_arm_real q[8], pr2_right_arm_real J[48]);
 

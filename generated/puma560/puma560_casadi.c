@@ -1959,18 +1959,18 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a06=(a06*a10);
   a07=(a07+a06);
   a06=(a07*a17);
-  a12=(a09*a03);
+  a12=(a03*a09);
   a20=(a12*a16);
   a06=(a06-a20);
   a20=(a06*a00);
   a13=(a13+a20);
   if (res[0]!=0) res[0][1]=a13;
-  a13=(a10*a16);
-  a05=(a09*a05);
-  a20=(a05*a17);
+  a05=(a05*a09);
+  a13=(a05*a17);
+  a20=(a10*a16);
   a13=(a13+a20);
   a20=(a13*a00);
-  a04=(a09*a04);
+  a04=(a04*a09);
   a21=(a01*a04);
   a20=(a20-a21);
   if (res[0]!=0) res[0][2]=a20;
@@ -2179,7 +2179,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a08=(a02*a06);
   a04=(-a08);
   if (res[0]!=0) res[0][21]=a04;
-  a04=(a06*a01);
+  a04=(a01*a06);
   a11=(-a04);
   if (res[0]!=0) res[0][22]=a11;
   if (res[0]!=0) res[0][23]=a07;
@@ -2199,7 +2199,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a02=(a02*a10);
   a03=(a03-a02);
   if (res[0]!=0) res[0][28]=a03;
-  a11=(a06*a11);
+  a11=(a11*a06);
   if (res[0]!=0) res[0][29]=a11;
   if (res[0]!=0) res[0][30]=a00;
   if (res[0]!=0) res[0][31]=a00;
@@ -2221,9 +2221,9 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a04=(-a04);
   if (res[0]!=0) res[0][34]=a04;
   a07=(a07*a02);
-  a06=(a06*a10);
-  a06=(a06*a00);
-  a07=(a07-a06);
+  a10=(a10*a06);
+  a10=(a10*a00);
+  a07=(a07-a10);
   if (res[0]!=0) res[0][35]=a07;
   return 0;
 }

@@ -295,7 +295,7 @@ void puma560_position_jacobian_pose_y_batch(size_t count, const puma560_real *q,
  *   p    in  parameters, or NULL for puma560_params_default
  *   T    out [4 x 4] row-major, T[4*i + j] is row i, column j
  *             homogeneous transform of the tool frame in the world frame (translation in m)
- * Cost: 46 mul, 24 add, 2 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 46 mul, 24 add, 3 neg, 12 trig (CSE'd, each subexpression once).
  */
 void puma560_pose(const puma560_real q[6], const puma560_params *p, puma560_real T[16]);
 

@@ -259,7 +259,7 @@ void stanford_arm_position_pose_y_batch(size_t count, const stanford_arm_real *q
  *   p    in  parameters, or NULL for stanford_arm_params_default
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'pose_y' (m/rad for revolute, m/m for prismatic)
- * Cost: 51 mul, 22 add, 4 neg, 10 trig (CSE'd, each subexpression once).
+ * Cost: 51 mul, 22 add, 2 neg, 10 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_jacobian_pose_y(const stanford_arm_real q[6], const stanford_arm_params *p,
                                   stanford_arm_real jac[18]);
@@ -280,7 +280,7 @@ void stanford_arm_jacobian_pose_y_batch(size_t count, const stanford_arm_real *q
  *             position of point 'pose_y' in the world frame [m]
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'pose_y' (m/rad for revolute, m/m for prismatic)
- * Cost: 51 mul, 24 add, 5 neg, 10 trig (CSE'd, each subexpression once).
+ * Cost: 51 mul, 24 add, 4 neg, 10 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_position_jacobian_pose_y(const stanford_arm_real q[6],
                                            const stanford_arm_params *p, stanford_arm_real pos[3],
@@ -301,7 +301,7 @@ void stanford_arm_position_jacobian_pose_y_batch(size_t count, const stanford_ar
  *   p    in  parameters, or NULL for stanford_arm_params_default
  *   T    out [4 x 4] row-major, T[4*i + j] is row i, column j
  *             homogeneous transform of the tool frame in the world frame (translation in m)
- * Cost: 48 mul, 24 add, 3 neg, 10 trig (CSE'd, each subexpression once).
+ * Cost: 48 mul, 24 add, 2 neg, 10 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_pose(const stanford_arm_real q[6], const stanford_arm_params *p,
                        stanford_arm_real T[16]);
@@ -321,7 +321,7 @@ void stanford_arm_pose_batch(size_t count, const stanford_arm_real *q,
  *   J    out [6 x 6] row-major, J[6*i + j] is row i, column j
  *             rows 0-2: linear velocity of the tool origin [m/s per joint rate], rows 3-5: angular
  *             velocity [rad/s per joint rate], world frame
- * Cost: 45 mul, 18 add, 6 neg, 8 trig (CSE'd, each subexpression once).
+ * Cost: 45 mul, 18 add, 4 neg, 8 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_geometric_jacobian(const stanford_arm_real q[6], const stanford_arm_params *p,
                                      stanford_arm_real J[36]);

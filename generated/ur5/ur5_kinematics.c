@@ -361,7 +361,7 @@ void ur5_position_jacobian_wrist_batch(size_t count, const ur5_real *q, const ur
     }
 }
 
-/* 18 mul, 15 add, 1 neg, 12 trig */
+/* 18 mul, 15 add, 12 trig */
 void ur5_position_pose_x(const ur5_real q[6], const ur5_params *p, ur5_real pos[3])
 {
     const ur5_real shoulder_pan = q[0];
@@ -391,30 +391,29 @@ void ur5_position_pose_x(const ur5_real q[6], const ur5_params *p, ur5_real pos[
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real x14 = -x2;
-    const ur5_real x15 = -0.3*x4;
-    const ur5_real x16 = d6*x14 + x15*x3;
-    const ur5_real x17 = d4 - x16;
-    const ur5_real x18 = -d6*x3 + x14*x15;
-    const ur5_real x19 = 0.3*x5;
-    const ur5_real x20 = d5 - x19;
-    const ur5_real x21 = x20*x9;
-    const ur5_real x22 = x18*x8;
-    const ur5_real x23 = x21 + x22;
-    const ur5_real x24 = a3*x10 + x23;
-    const ur5_real x25 = a2*x12 + x24;
-    const ur5_real x26 = x25*x7;
-    const ur5_real x27 = -x18*x9 + x20*x8;
-    const ur5_real x28 = -a3*x11 + x27;
-    const ur5_real x29 = -a2*x13 + x28;
-    const ur5_real x30 = x25*x6;
-    const ur5_real x31 = x17*x6;
-    const ur5_real x32 = x17*x7;
-    const ur5_real x33 = x26 - x31;
-    const ur5_real x34 = x30 + x32;
-    pos[0] = x34;
-    pos[1] = x33;
-    pos[2] = d1 - x29;
+    const ur5_real x14 = 0.3*x4;
+    const ur5_real x15 = d6*x2 + x14*x3;
+    const ur5_real x16 = d4 + x15;
+    const ur5_real x17 = -d6*x3 + x14*x2;
+    const ur5_real x18 = 0.3*x5;
+    const ur5_real x19 = d5 - x18;
+    const ur5_real x20 = x19*x9;
+    const ur5_real x21 = x17*x8;
+    const ur5_real x22 = x20 + x21;
+    const ur5_real x23 = a3*x10 + x22;
+    const ur5_real x24 = a2*x12 + x23;
+    const ur5_real x25 = x24*x7;
+    const ur5_real x26 = -x17*x9 + x19*x8;
+    const ur5_real x27 = -a3*x11 + x26;
+    const ur5_real x28 = -a2*x13 + x27;
+    const ur5_real x29 = x24*x6;
+    const ur5_real x30 = x16*x6;
+    const ur5_real x31 = x16*x7;
+    const ur5_real x32 = x25 - x30;
+    const ur5_real x33 = x29 + x31;
+    pos[0] = x33;
+    pos[1] = x32;
+    pos[2] = d1 - x28;
 }
 
 void ur5_position_pose_x_batch(size_t count, const ur5_real *q, const ur5_params *p, ur5_real *pos)
@@ -425,7 +424,7 @@ void ur5_position_pose_x_batch(size_t count, const ur5_real *q, const ur5_params
     }
 }
 
-/* 40 mul, 20 add, 1 neg, 12 trig */
+/* 40 mul, 20 add, 12 trig */
 void ur5_jacobian_pose_x(const ur5_real q[6], const ur5_params *p, ur5_real jac[18])
 {
     const ur5_real shoulder_pan = q[0];
@@ -454,49 +453,48 @@ void ur5_jacobian_pose_x(const ur5_real q[6], const ur5_params *p, ur5_real jac[
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real x14 = -x2;
-    const ur5_real x15 = -0.3*x4;
-    const ur5_real x16 = d6*x14 + x15*x3;
-    const ur5_real x17 = d4 - x16;
-    const ur5_real x18 = -d6*x3 + x14*x15;
-    const ur5_real x19 = 0.3*x5;
-    const ur5_real x20 = d5 - x19;
-    const ur5_real x21 = x20*x9;
-    const ur5_real x22 = x18*x8;
-    const ur5_real x23 = x21 + x22;
-    const ur5_real x24 = a3*x10 + x23;
-    const ur5_real x25 = a2*x12 + x24;
-    const ur5_real x26 = x25*x7;
-    const ur5_real x27 = -x18*x9 + x20*x8;
-    const ur5_real x28 = -a3*x11 + x27;
-    const ur5_real x29 = -a2*x13 + x28;
-    const ur5_real x30 = x14*x19;
-    const ur5_real x31 = x15*x9 + x30*x8;
-    const ur5_real x32 = x19*x3;
-    const ur5_real x33 = x16*x8;
-    const ur5_real x34 = x25*x6;
-    const ur5_real x35 = x17*x6;
-    const ur5_real x36 = x17*x7;
-    const ur5_real x37 = -x26 + x35;
-    const ur5_real x38 = x34 + x36;
-    jac[0] = x37;
-    jac[1] = x29*x6;
-    jac[2] = x28*x6;
-    jac[3] = x27*x6;
-    jac[4] = x18*x7 + x33*x6;
-    jac[5] = x31*x6 - x32*x7;
-    jac[6] = x38;
-    jac[7] = x29*x7;
-    jac[8] = x28*x7;
-    jac[9] = x27*x7;
-    jac[10] = -x18*x6 + x33*x7;
-    jac[11] = x31*x7 + x32*x6;
+    const ur5_real x14 = -0.3*x4;
+    const ur5_real x15 = -d6*x2 + x14*x3;
+    const ur5_real x16 = d4 - x15;
+    const ur5_real x17 = d6*x3 + x14*x2;
+    const ur5_real x18 = -0.3*x5;
+    const ur5_real x19 = d5 + x18;
+    const ur5_real x20 = x19*x9;
+    const ur5_real x21 = x17*x8;
+    const ur5_real x22 = x20 - x21;
+    const ur5_real x23 = a3*x10 + x22;
+    const ur5_real x24 = a2*x12 + x23;
+    const ur5_real x25 = x24*x7;
+    const ur5_real x26 = x17*x9 + x19*x8;
+    const ur5_real x27 = -a3*x11 + x26;
+    const ur5_real x28 = -a2*x13 + x27;
+    const ur5_real x29 = x18*x2;
+    const ur5_real x30 = x14*x9 + x29*x8;
+    const ur5_real x31 = x18*x3;
+    const ur5_real x32 = x15*x8;
+    const ur5_real x33 = x24*x6;
+    const ur5_real x34 = x16*x6;
+    const ur5_real x35 = x16*x7;
+    const ur5_real x36 = -x25 + x34;
+    const ur5_real x37 = x33 + x35;
+    jac[0] = x36;
+    jac[1] = x28*x6;
+    jac[2] = x27*x6;
+    jac[3] = x26*x6;
+    jac[4] = -x17*x7 + x32*x6;
+    jac[5] = x30*x6 + x31*x7;
+    jac[6] = x37;
+    jac[7] = x28*x7;
+    jac[8] = x27*x7;
+    jac[9] = x26*x7;
+    jac[10] = x17*x6 + x32*x7;
+    jac[11] = x30*x7 - x31*x6;
     jac[12] = 0.0;
-    jac[13] = x25;
-    jac[14] = x24;
-    jac[15] = x23;
-    jac[16] = x16*x9;
-    jac[17] = -x15*x8 + x30*x9;
+    jac[13] = x24;
+    jac[14] = x23;
+    jac[15] = x22;
+    jac[16] = x15*x9;
+    jac[17] = -x14*x8 + x29*x9;
 }
 
 void ur5_jacobian_pose_x_batch(size_t count, const ur5_real *q, const ur5_params *p, ur5_real *jac)
@@ -507,7 +505,7 @@ void ur5_jacobian_pose_x_batch(size_t count, const ur5_real *q, const ur5_params
     }
 }
 
-/* 40 mul, 21 add, 2 neg, 12 trig */
+/* 40 mul, 21 add, 1 neg, 12 trig */
 void ur5_position_jacobian_pose_x(const ur5_real q[6], const ur5_params *p, ur5_real pos[3],
                                   ur5_real jac[18])
 {
@@ -538,52 +536,51 @@ void ur5_position_jacobian_pose_x(const ur5_real q[6], const ur5_params *p, ur5_
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real x14 = -x2;
-    const ur5_real x15 = -0.3*x4;
-    const ur5_real x16 = d6*x14 + x15*x3;
-    const ur5_real x17 = d4 - x16;
-    const ur5_real x18 = -d6*x3 + x14*x15;
-    const ur5_real x19 = 0.3*x5;
-    const ur5_real x20 = d5 - x19;
-    const ur5_real x21 = x20*x9;
-    const ur5_real x22 = x18*x8;
-    const ur5_real x23 = x21 + x22;
-    const ur5_real x24 = a3*x10 + x23;
-    const ur5_real x25 = a2*x12 + x24;
-    const ur5_real x26 = x25*x7;
-    const ur5_real x27 = -x18*x9 + x20*x8;
-    const ur5_real x28 = -a3*x11 + x27;
-    const ur5_real x29 = -a2*x13 + x28;
-    const ur5_real x30 = x14*x19;
-    const ur5_real x31 = x15*x9 + x30*x8;
-    const ur5_real x32 = x19*x3;
-    const ur5_real x33 = x16*x8;
-    const ur5_real x34 = x25*x6;
-    const ur5_real x35 = x17*x6;
-    const ur5_real x36 = x17*x7;
-    const ur5_real x37 = x26 - x35;
-    const ur5_real x38 = x34 + x36;
-    pos[0] = x38;
-    pos[1] = x37;
-    pos[2] = d1 - x29;
-    jac[0] = -x37;
-    jac[1] = x29*x6;
-    jac[2] = x28*x6;
-    jac[3] = x27*x6;
-    jac[4] = x18*x7 + x33*x6;
-    jac[5] = x31*x6 - x32*x7;
-    jac[6] = x38;
-    jac[7] = x29*x7;
-    jac[8] = x28*x7;
-    jac[9] = x27*x7;
-    jac[10] = -x18*x6 + x33*x7;
-    jac[11] = x31*x7 + x32*x6;
+    const ur5_real x14 = -0.3*x4;
+    const ur5_real x15 = -d6*x2 + x14*x3;
+    const ur5_real x16 = d4 - x15;
+    const ur5_real x17 = d6*x3 + x14*x2;
+    const ur5_real x18 = -0.3*x5;
+    const ur5_real x19 = d5 + x18;
+    const ur5_real x20 = x19*x9;
+    const ur5_real x21 = x17*x8;
+    const ur5_real x22 = x20 - x21;
+    const ur5_real x23 = a3*x10 + x22;
+    const ur5_real x24 = a2*x12 + x23;
+    const ur5_real x25 = x24*x7;
+    const ur5_real x26 = x17*x9 + x19*x8;
+    const ur5_real x27 = -a3*x11 + x26;
+    const ur5_real x28 = -a2*x13 + x27;
+    const ur5_real x29 = x18*x2;
+    const ur5_real x30 = x14*x9 + x29*x8;
+    const ur5_real x31 = x18*x3;
+    const ur5_real x32 = x15*x8;
+    const ur5_real x33 = x24*x6;
+    const ur5_real x34 = x16*x6;
+    const ur5_real x35 = x16*x7;
+    const ur5_real x36 = x25 - x34;
+    const ur5_real x37 = x33 + x35;
+    pos[0] = x37;
+    pos[1] = x36;
+    pos[2] = d1 - x28;
+    jac[0] = -x36;
+    jac[1] = x28*x6;
+    jac[2] = x27*x6;
+    jac[3] = x26*x6;
+    jac[4] = -x17*x7 + x32*x6;
+    jac[5] = x30*x6 + x31*x7;
+    jac[6] = x37;
+    jac[7] = x28*x7;
+    jac[8] = x27*x7;
+    jac[9] = x26*x7;
+    jac[10] = x17*x6 + x32*x7;
+    jac[11] = x30*x7 - x31*x6;
     jac[12] = 0.0;
-    jac[13] = x25;
-    jac[14] = x24;
-    jac[15] = x23;
-    jac[16] = x16*x9;
-    jac[17] = -x15*x8 + x30*x9;
+    jac[13] = x24;
+    jac[14] = x23;
+    jac[15] = x22;
+    jac[16] = x15*x9;
+    jac[17] = -x14*x8 + x29*x9;
 }
 
 void ur5_position_jacobian_pose_x_batch(size_t count, const ur5_real *q, const ur5_params *p,
@@ -595,7 +592,7 @@ void ur5_position_jacobian_pose_x_batch(size_t count, const ur5_real *q, const u
     }
 }
 
-/* 18 mul, 15 add, 1 neg, 12 trig */
+/* 18 mul, 15 add, 12 trig */
 void ur5_position_pose_y(const ur5_real q[6], const ur5_params *p, ur5_real pos[3])
 {
     const ur5_real shoulder_pan = q[0];
@@ -629,26 +626,25 @@ void ur5_position_pose_y(const ur5_real q[6], const ur5_params *p, ur5_real pos[
     const ur5_real x15 = -d6*x2 + x14*x3;
     const ur5_real x16 = d4 - x15;
     const ur5_real x17 = d6*x3 + x14*x2;
-    const ur5_real x18 = -x8;
-    const ur5_real x19 = 0.3*x4;
-    const ur5_real x20 = -d5 + x19;
-    const ur5_real x21 = x20*x9;
-    const ur5_real x22 = x17*x18;
-    const ur5_real x23 = -x21 + x22;
-    const ur5_real x24 = a3*x10 + x23;
-    const ur5_real x25 = a2*x12 + x24;
-    const ur5_real x26 = x25*x7;
-    const ur5_real x27 = x17*x9 + x18*x20;
-    const ur5_real x28 = -a3*x11 + x27;
-    const ur5_real x29 = -a2*x13 + x28;
-    const ur5_real x30 = x25*x6;
-    const ur5_real x31 = x16*x6;
-    const ur5_real x32 = x16*x7;
-    const ur5_real x33 = x26 - x31;
-    const ur5_real x34 = x30 + x32;
-    pos[0] = x34;
-    pos[1] = x33;
-    pos[2] = d1 - x29;
+    const ur5_real x18 = 0.3*x4;
+    const ur5_real x19 = -d5 + x18;
+    const ur5_real x20 = x19*x9;
+    const ur5_real x21 = x17*x8;
+    const ur5_real x22 = x20 + x21;
+    const ur5_real x23 = a3*x10 - x22;
+    const ur5_real x24 = a2*x12 + x23;
+    const ur5_real x25 = x24*x7;
+    const ur5_real x26 = x17*x9 - x19*x8;
+    const ur5_real x27 = -a3*x11 + x26;
+    const ur5_real x28 = -a2*x13 + x27;
+    const ur5_real x29 = x24*x6;
+    const ur5_real x30 = x16*x6;
+    const ur5_real x31 = x16*x7;
+    const ur5_real x32 = x25 - x30;
+    const ur5_real x33 = x29 + x31;
+    pos[0] = x33;
+    pos[1] = x32;
+    pos[2] = d1 - x28;
 }
 
 void ur5_position_pose_y_batch(size_t count, const ur5_real *q, const ur5_params *p, ur5_real *pos)
@@ -692,45 +688,44 @@ void ur5_jacobian_pose_y(const ur5_real q[6], const ur5_params *p, ur5_real jac[
     const ur5_real x15 = -d6*x2 + x14*x3;
     const ur5_real x16 = d4 - x15;
     const ur5_real x17 = d6*x3 + x14*x2;
-    const ur5_real x18 = -x8;
-    const ur5_real x19 = 0.3*x4;
-    const ur5_real x20 = -d5 + x19;
-    const ur5_real x21 = x20*x9;
-    const ur5_real x22 = x17*x18;
-    const ur5_real x23 = -x21 + x22;
-    const ur5_real x24 = a3*x10 + x23;
-    const ur5_real x25 = a2*x12 + x24;
-    const ur5_real x26 = x25*x7;
-    const ur5_real x27 = x17*x9 + x18*x20;
-    const ur5_real x28 = -a3*x11 + x27;
-    const ur5_real x29 = -a2*x13 + x28;
-    const ur5_real x30 = x19*x2;
-    const ur5_real x31 = x14*x9 + x18*x30;
-    const ur5_real x32 = x19*x3;
-    const ur5_real x33 = -x15*x18;
-    const ur5_real x34 = x25*x6;
-    const ur5_real x35 = x16*x6;
-    const ur5_real x36 = x16*x7;
-    const ur5_real x37 = -x26 + x35;
-    const ur5_real x38 = x34 + x36;
-    jac[0] = x37;
-    jac[1] = x29*x6;
-    jac[2] = x28*x6;
-    jac[3] = x27*x6;
-    jac[4] = -x17*x7 + x33*x6;
-    jac[5] = x31*x6 - x32*x7;
-    jac[6] = x38;
-    jac[7] = x29*x7;
-    jac[8] = x28*x7;
-    jac[9] = x27*x7;
-    jac[10] = x17*x6 + x33*x7;
-    jac[11] = x31*x7 + x32*x6;
+    const ur5_real x18 = 0.3*x4;
+    const ur5_real x19 = -d5 + x18;
+    const ur5_real x20 = x19*x9;
+    const ur5_real x21 = -x17*x8;
+    const ur5_real x22 = -x20 + x21;
+    const ur5_real x23 = a3*x10 + x22;
+    const ur5_real x24 = a2*x12 + x23;
+    const ur5_real x25 = x24*x7;
+    const ur5_real x26 = x17*x9 - x19*x8;
+    const ur5_real x27 = -a3*x11 + x26;
+    const ur5_real x28 = -a2*x13 + x27;
+    const ur5_real x29 = x18*x2;
+    const ur5_real x30 = x14*x9 - x29*x8;
+    const ur5_real x31 = x18*x3;
+    const ur5_real x32 = x15*x8;
+    const ur5_real x33 = x24*x6;
+    const ur5_real x34 = x16*x6;
+    const ur5_real x35 = x16*x7;
+    const ur5_real x36 = -x25 + x34;
+    const ur5_real x37 = x33 + x35;
+    jac[0] = x36;
+    jac[1] = x28*x6;
+    jac[2] = x27*x6;
+    jac[3] = x26*x6;
+    jac[4] = -x17*x7 + x32*x6;
+    jac[5] = x30*x6 - x31*x7;
+    jac[6] = x37;
+    jac[7] = x28*x7;
+    jac[8] = x27*x7;
+    jac[9] = x26*x7;
+    jac[10] = x17*x6 + x32*x7;
+    jac[11] = x30*x7 + x31*x6;
     jac[12] = 0.0;
-    jac[13] = x25;
-    jac[14] = x24;
-    jac[15] = x23;
+    jac[13] = x24;
+    jac[14] = x23;
+    jac[15] = x22;
     jac[16] = x15*x9;
-    jac[17] = x14*x18 - x30*x9;
+    jac[17] = -x14*x8 - x29*x9;
 }
 
 void ur5_jacobian_pose_y_batch(size_t count, const ur5_real *q, const ur5_params *p, ur5_real *jac)
@@ -776,48 +771,47 @@ void ur5_position_jacobian_pose_y(const ur5_real q[6], const ur5_params *p, ur5_
     const ur5_real x15 = -d6*x2 + x14*x3;
     const ur5_real x16 = d4 - x15;
     const ur5_real x17 = d6*x3 + x14*x2;
-    const ur5_real x18 = -x8;
-    const ur5_real x19 = 0.3*x4;
-    const ur5_real x20 = -d5 + x19;
-    const ur5_real x21 = x20*x9;
-    const ur5_real x22 = x17*x18;
-    const ur5_real x23 = -x21 + x22;
-    const ur5_real x24 = a3*x10 + x23;
-    const ur5_real x25 = a2*x12 + x24;
-    const ur5_real x26 = x25*x7;
-    const ur5_real x27 = x17*x9 + x18*x20;
-    const ur5_real x28 = -a3*x11 + x27;
-    const ur5_real x29 = -a2*x13 + x28;
-    const ur5_real x30 = x19*x2;
-    const ur5_real x31 = x14*x9 + x18*x30;
-    const ur5_real x32 = x19*x3;
-    const ur5_real x33 = -x15*x18;
-    const ur5_real x34 = x25*x6;
-    const ur5_real x35 = x16*x6;
-    const ur5_real x36 = x16*x7;
-    const ur5_real x37 = x26 - x35;
-    const ur5_real x38 = x34 + x36;
-    pos[0] = x38;
-    pos[1] = x37;
-    pos[2] = d1 - x29;
-    jac[0] = -x37;
-    jac[1] = x29*x6;
-    jac[2] = x28*x6;
-    jac[3] = x27*x6;
-    jac[4] = -x17*x7 + x33*x6;
-    jac[5] = x31*x6 - x32*x7;
-    jac[6] = x38;
-    jac[7] = x29*x7;
-    jac[8] = x28*x7;
-    jac[9] = x27*x7;
-    jac[10] = x17*x6 + x33*x7;
-    jac[11] = x31*x7 + x32*x6;
+    const ur5_real x18 = 0.3*x4;
+    const ur5_real x19 = -d5 + x18;
+    const ur5_real x20 = x19*x9;
+    const ur5_real x21 = -x17*x8;
+    const ur5_real x22 = -x20 + x21;
+    const ur5_real x23 = a3*x10 + x22;
+    const ur5_real x24 = a2*x12 + x23;
+    const ur5_real x25 = x24*x7;
+    const ur5_real x26 = x17*x9 - x19*x8;
+    const ur5_real x27 = -a3*x11 + x26;
+    const ur5_real x28 = -a2*x13 + x27;
+    const ur5_real x29 = x18*x2;
+    const ur5_real x30 = x14*x9 - x29*x8;
+    const ur5_real x31 = x18*x3;
+    const ur5_real x32 = x15*x8;
+    const ur5_real x33 = x24*x6;
+    const ur5_real x34 = x16*x6;
+    const ur5_real x35 = x16*x7;
+    const ur5_real x36 = x25 - x34;
+    const ur5_real x37 = x33 + x35;
+    pos[0] = x37;
+    pos[1] = x36;
+    pos[2] = d1 - x28;
+    jac[0] = -x36;
+    jac[1] = x28*x6;
+    jac[2] = x27*x6;
+    jac[3] = x26*x6;
+    jac[4] = -x17*x7 + x32*x6;
+    jac[5] = x30*x6 - x31*x7;
+    jac[6] = x37;
+    jac[7] = x28*x7;
+    jac[8] = x27*x7;
+    jac[9] = x26*x7;
+    jac[10] = x17*x6 + x32*x7;
+    jac[11] = x30*x7 + x31*x6;
     jac[12] = 0.0;
-    jac[13] = x25;
-    jac[14] = x24;
-    jac[15] = x23;
+    jac[13] = x24;
+    jac[14] = x23;
+    jac[15] = x22;
     jac[16] = x15*x9;
-    jac[17] = x14*x18 - x30*x9;
+    jac[17] = -x14*x8 - x29*x9;
 }
 
 void ur5_position_jacobian_pose_y_batch(size_t count, const ur5_real *q, const ur5_params *p,
@@ -845,9 +839,9 @@ void ur5_pose(const ur5_real q[6], const ur5_params *p, ur5_real T[16])
     const ur5_real x4 = cos(x1);
     const ur5_real x5 = sin(x1);
     const ur5_real x6 = cos(wrist_2);
-    const ur5_real x7 = sin(wrist_2);
+    const ur5_real x7 = -sin(wrist_2);
     const ur5_real x8 = cos(wrist_3);
-    const ur5_real x9 = sin(wrist_3);
+    const ur5_real x9 = -sin(wrist_3);
     const ur5_real x10 = cos(x0);
     const ur5_real x11 = sin(x0);
     const ur5_real x12 = cos(shoulder_lift);
@@ -859,46 +853,44 @@ void ur5_pose(const ur5_real q[6], const ur5_params *p, ur5_real T[16])
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real x14 = -x7;
-    const ur5_real x15 = x14*x3;
-    const ur5_real x16 = x2*x6;
-    const ur5_real x17 = -x15 + x16*x4;
-    const ur5_real x18 = -x9;
-    const ur5_real x19 = x2*x5;
-    const ur5_real x20 = x3*x6;
-    const ur5_real x21 = x14*x2;
-    const ur5_real x22 = x20 + x21*x4;
-    const ur5_real x23 = d6*x6;
-    const ur5_real x24 = d4 + x23;
-    const ur5_real x25 = d6*x4;
-    const ur5_real x26 = d5*x5 + x14*x25;
-    const ur5_real x27 = a3*x10 + x26;
-    const ur5_real x28 = a2*x12 + x27;
-    const ur5_real x29 = x2*x28 + x24*x3;
-    const ur5_real x30 = x20*x4 + x21;
-    const ur5_real x31 = x3*x5;
-    const ur5_real x32 = x15*x4 - x16;
-    const ur5_real x33 = -x2*x24 + x28*x3;
-    const ur5_real x34 = x5*x6;
-    const ur5_real x35 = x14*x5;
-    const ur5_real x36 = a3*x11;
-    const ur5_real x37 = d5*x4;
-    const ur5_real x38 = d6*x35;
-    const ur5_real x39 = x37 - x38;
-    const ur5_real x40 = -x36 + x39;
-    const ur5_real x41 = -a2*x13 + x40;
-    T[0] = x17*x8 + x18*x19;
-    T[1] = x17*x18 - x19*x8;
-    T[2] = x22;
-    T[3] = x29;
-    T[4] = x18*x31 + x30*x8;
-    T[5] = x18*x30 - x31*x8;
-    T[6] = x32;
-    T[7] = x33;
-    T[8] = -x18*x4 + x34*x8;
-    T[9] = x18*x34 + x4*x8;
-    T[10] = x35;
-    T[11] = d1 - x41;
+    const ur5_real x14 = x3*x7;
+    const ur5_real x15 = x2*x6;
+    const ur5_real x16 = -x14 + x15*x4;
+    const ur5_real x17 = x2*x5;
+    const ur5_real x18 = x3*x6;
+    const ur5_real x19 = x2*x7;
+    const ur5_real x20 = x18 + x19*x4;
+    const ur5_real x21 = d6*x6;
+    const ur5_real x22 = d4 + x21;
+    const ur5_real x23 = d6*x4;
+    const ur5_real x24 = d5*x5 + x23*x7;
+    const ur5_real x25 = a3*x10 + x24;
+    const ur5_real x26 = a2*x12 + x25;
+    const ur5_real x27 = x2*x26 + x22*x3;
+    const ur5_real x28 = x18*x4 + x19;
+    const ur5_real x29 = x3*x5;
+    const ur5_real x30 = x14*x4 - x15;
+    const ur5_real x31 = -x2*x22 + x26*x3;
+    const ur5_real x32 = x5*x6;
+    const ur5_real x33 = x5*x7;
+    const ur5_real x34 = a3*x11;
+    const ur5_real x35 = d5*x4;
+    const ur5_real x36 = d6*x33;
+    const ur5_real x37 = x35 - x36;
+    const ur5_real x38 = -x34 + x37;
+    const ur5_real x39 = -a2*x13 + x38;
+    T[0] = x16*x8 + x17*x9;
+    T[1] = x16*x9 - x17*x8;
+    T[2] = x20;
+    T[3] = x27;
+    T[4] = x28*x8 + x29*x9;
+    T[5] = x28*x9 - x29*x8;
+    T[6] = x30;
+    T[7] = x31;
+    T[8] = x32*x8 - x4*x9;
+    T[9] = x32*x9 + x4*x8;
+    T[10] = x33;
+    T[11] = d1 - x39;
     T[12] = 0.0;
     T[13] = 0.0;
     T[14] = 0.0;

@@ -172,7 +172,7 @@ void ur5_position_jacobian_wrist_batch(size_t count, const ur5_real *q, const ur
  *   p    in  parameters, or NULL for ur5_params_default
  *   pos  out [3]
  *             position of point 'pose_x' in the world frame [m]
- * Cost: 18 mul, 15 add, 1 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 18 mul, 15 add, 12 trig (CSE'd, each subexpression once).
  */
 void ur5_position_pose_x(const ur5_real q[6], const ur5_params *p, ur5_real pos[3]);
 
@@ -189,7 +189,7 @@ void ur5_position_pose_x_batch(size_t count, const ur5_real *q, const ur5_params
  *   p    in  parameters, or NULL for ur5_params_default
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'pose_x' (m/rad for revolute, m/m for prismatic)
- * Cost: 40 mul, 20 add, 1 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 40 mul, 20 add, 12 trig (CSE'd, each subexpression once).
  */
 void ur5_jacobian_pose_x(const ur5_real q[6], const ur5_params *p, ur5_real jac[18]);
 
@@ -208,7 +208,7 @@ void ur5_jacobian_pose_x_batch(size_t count, const ur5_real *q, const ur5_params
  *             position of point 'pose_x' in the world frame [m]
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'pose_x' (m/rad for revolute, m/m for prismatic)
- * Cost: 40 mul, 21 add, 2 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 40 mul, 21 add, 1 neg, 12 trig (CSE'd, each subexpression once).
  */
 void ur5_position_jacobian_pose_x(const ur5_real q[6], const ur5_params *p, ur5_real pos[3],
                                   ur5_real jac[18]);
@@ -227,7 +227,7 @@ void ur5_position_jacobian_pose_x_batch(size_t count, const ur5_real *q, const u
  *   p    in  parameters, or NULL for ur5_params_default
  *   pos  out [3]
  *             position of point 'pose_y' in the world frame [m]
- * Cost: 18 mul, 15 add, 1 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 18 mul, 15 add, 12 trig (CSE'd, each subexpression once).
  */
 void ur5_position_pose_y(const ur5_real q[6], const ur5_params *p, ur5_real pos[3]);
 

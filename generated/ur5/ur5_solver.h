@@ -82,7 +82,7 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * ur5_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: ur5_pose_task, all points at once (88 mul, 52 add, 5 neg, 12 trig); then 69 mul,
+ * One iteration: ur5_pose_task, all points at once (88 mul, 52 add, 6 neg, 12 trig); then 69 mul,
  * 80 add, 1 sqrt.
  */
 #define UR5_POSE_DIM 9

@@ -138,7 +138,9 @@ def _body(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter)
             head = f"const {names.params} *const params ="
             body += wrap_terms(head, [f"(p != NULL) ? p : &{names.default}"], ";", BODY, "    ")
             for param in f.parameters_used:
-                body.append(f"const {real} {param} = params->{param};")
+                body += wrap_terms(
+                    f"const {real} {param} =", [f"params->{param}"], ";", BODY, "    "
+                )
         else:
             unused.append("(void)p;")
     for symbol, expr in rest:
@@ -198,8 +200,25 @@ def render_c(context: ArmContext, precision: str) -> tuple[RenderedFile, Rendere
     defaults = _defaults_macro(
         f"{names.macro}_PARAMS_DEFAULT", [printer.literal(p.default) for p in spec.parameters]
     )
+    header = header_file(spec.name)
+    default_head = f"const {names.params} {names.default} ="
     common = {
         "header": header_lines(context),
+        "intro": wrap_text(
+            f"Kinematics of the arm '{spec.name}' ({spec.description}, {context.n} joints), C99 "
+            f"in {precision}.",
+            WIDTH - 3,
+        ),
+        "source_intro": wrap_text(
+            f"Kinematics of the arm '{spec.name}' in {precision}: see {header} for the API.",
+            WIDTH - 6,
+        ),
+        "default_definition": wrap_terms(
+            "", [*default_head.split(), f"{names.macro}_PARAMS_DEFAULT"], ";", WIDTH, "    "
+        ),
+        "default_declaration": wrap_terms(
+            "", ["extern", "const", names.params, names.default], ";", WIDTH, "    "
+        ),
         "arm": spec.name,
         "names": names,
         "n": context.n,

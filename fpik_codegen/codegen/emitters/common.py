@@ -63,6 +63,9 @@ def wrap_terms(head: str, terms: list[str], tail: str, width: int, indent: str) 
     A single term longer than a line stays whole."""
     lines: list[str] = []
     current = f"{head} {terms[0]}" if head else terms[0]
+    if head and len(current) + (len(tail) if len(terms) == 1 else 0) > width:
+        lines.append(head)  # the first term does not fit after the head: start it below
+        current = indent + terms[0]
     for term in terms[1:]:
         if len(current) + 1 + len(term) + len(tail) > width:
             lines.append(current)

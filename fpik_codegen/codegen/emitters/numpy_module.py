@@ -149,7 +149,7 @@ def _summary(context: ArmContext) -> list[str]:
         f"frame i follows joint i, and the tool frame is frame {n} followed by the tool "
         "transform. Parameters are keyword-only floats with the arm file's defaults."
     )
-    return [first, "", *wrap_text(text, WIDTH)]
+    return [*wrap_text(first, WIDTH - 3), "", *wrap_text(text, WIDTH)]
 
 
 def render_numpy(context: ArmContext) -> RenderedFile:
