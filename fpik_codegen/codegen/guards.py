@@ -1,13 +1,23 @@
-"""The last check before anything is printed: every number the generated code will contain is a
-finite value of the target precision.
+"""The last checks before anything is printed: every number the generated code contains, and
+every number it computes, is a finite value of the target precision.
 
 The loader already refuses a field that is not a finite real number at the parameters' defaults.
-What it cannot see is what exact folding makes of several fields together (two joints with
-``d: 1.0e+308`` give a constant 2e308 = inf in the tool's position) and what ``--precision float``
-makes of a value (a default of ``1e39`` becomes ``1e+39f``, which is inf). A bare ``inf`` in the
-generated code is a NameError in NumPy and a compile error in C, and an infinite constant makes
-every output inf, so :func:`check_constants` refuses the arm with a SpecError (exit 2) naming the
-field, or the generated function and the constant, instead.
+What it cannot see is what several fields do together and what ``--precision float`` makes of a
+value: two joints with ``d: 1.0e+308`` give a folded constant 2e308 = inf (a bare ``inf`` in the
+generated code is a NameError in NumPy and a compile error in C), two with ``a: 1.0e+308`` an
+infinite position at q = 0, and a default of ``1e39`` becomes the float literal ``1e+39f``, which
+is inf. So, in two steps of the pipeline:
+
+- :func:`check_spec` (before the model is derived, so such files are refused at once): every
+  number printed as written (parameter defaults, joint limits, solver settings, the solvers'
+  gain bounds S and A = -2/S) fits the precision, and so does the arm's *reach*, the sum of the
+  lengths of all its translations at the defaults (base, links, constant joint offsets of
+  prismatic joints, tool, point offsets). Every position, pose entry and Jacobian entry of the
+  arm is at most the reach in magnitude (rotations have entries <= 1; a prismatic joint's own
+  value is run-time input), so none of them can overflow;
+- :func:`check_constants` (after exact folding): every constant of the CSE'd functions fits.
+
+Either raises a SpecError (exit 2) naming the field, or the function and the constant.
 """
 
 from __future__ import annotations
@@ -21,7 +31,8 @@ import sympy
 from fpik_codegen.codegen.functions import CseFunction
 from fpik_codegen.codegen.gain_bound import solver_bounds
 from fpik_codegen.errors import SpecError
-from fpik_codegen.spec.arm import ArmSpec
+from fpik_codegen.spec.arm import ArmSpec, JointType
+from fpik_codegen.spec.transforms import Matrix
 
 #: Largest finite value per precision of the generated C (NumPy is always double).
 LARGEST = {"double": sys.float_info.max, "float": 3.4028234663852886e38}
@@ -29,6 +40,10 @@ LARGEST = {"double": sys.float_info.max, "float": 3.4028234663852886e38}
 
 def _fits(value: float, precision: str) -> bool:
     return math.isfinite(value) and abs(value) <= LARGEST[precision]
+
+
+def _precisions(precision: str) -> tuple[str, ...]:
+    return ("double",) if precision == "double" else ("double", precision)
 
 
 def _spec_values(spec: ArmSpec) -> Iterable[tuple[str, float]]:
@@ -48,6 +63,70 @@ def _spec_values(spec: ArmSpec) -> Iterable[tuple[str, float]]:
                 yield f"{path}.{key}", float(setting)
 
 
+def reach(spec: ArmSpec) -> float:
+    """The sum of the lengths of every constant translation of the arm at the parameters'
+    defaults [m] (inf if it overflows): a bound of every position the arm can reach."""
+    defaults = {sympy.Symbol(p.name): sympy.Rational(repr(p.default)) for p in spec.parameters}
+
+    def length(vector: Iterable[sympy.Expr]) -> float:
+        total = 0.0
+        for value in vector:
+            try:
+                total += abs(float(sympy.N(sympy.sympify(value).xreplace(defaults), 20)))
+            except (TypeError, OverflowError):
+                return math.inf
+        return total
+
+    def shift(t: Matrix) -> float:
+        return length(t[i, 3] for i in range(3))
+
+    total = shift(spec.base) + shift(spec.tool)
+    for joint in spec.joints:
+        total += shift(joint.before) + shift(joint.after)
+        if joint.type is JointType.PRISMATIC:
+            total += length([joint.offset])
+    for point in spec.points:
+        total += length(point.offset)
+    return total
+
+
+def check_spec(spec: ArmSpec, precision: str) -> None:
+    """Refuse the arm unless its printed numbers and its reach fit ``precision`` (and double)."""
+    for path, value in _spec_values(spec):
+        for wanted in _precisions(precision):
+            if not _fits(value, wanted):
+                extra = ", the precision of the generated C (--precision)"
+                raise SpecError(
+                    path,
+                    f"{value:g} does not fit a {wanted} (|x| <= {LARGEST[wanted]:.4g})"
+                    + (extra if wanted != "double" else ""),
+                )
+    total = reach(spec)
+    for wanted in _precisions(precision):
+        if not _fits(total, wanted):
+            shown = f"{total:g} m" if math.isfinite(total) else "beyond the double range"
+            raise SpecError(
+                "joints",
+                f"the arm's reach (the sum of its lengths and offsets at the defaults) is "
+                f"{shown}: positions could overflow a {wanted} (|x| <= {LARGEST[wanted]:.4g}); "
+                "scale the lengths down",
+            )
+    bounds = solver_bounds(spec)
+    for s in spec.solvers:
+        bound = bounds.get(s.name)
+        if bound is None:
+            continue
+        gain = s.resolved_a(bound.value)
+        for wanted in _precisions(precision):
+            if not (_fits(bound.value, wanted) and _fits(gain, wanted) and gain != 0.0):
+                raise SpecError(
+                    f"solvers.{s.name}",
+                    f"the gain bound S = sigma_max(J)^2 over the joint box is {bound.value:g} "
+                    f"and the certified A = -2/S is {gain:g}: not a usable {wanted} (the arm's "
+                    "lengths are too large); scale them down",
+                )
+
+
 def _constants(f: CseFunction) -> Iterable[sympy.Expr]:
     for _, expr in f.temporaries:
         yield from expr.atoms(sympy.Number)
@@ -56,39 +135,12 @@ def _constants(f: CseFunction) -> Iterable[sympy.Expr]:
             yield from sympy.sympify(expr).atoms(sympy.Number)
 
 
-def check_constants(spec: ArmSpec, functions: Iterable[CseFunction], precision: str) -> None:
-    """Raise SpecError unless every printed number is finite in ``precision`` (and in double)."""
-    precisions = ("double",) if precision == "double" else ("double", precision)
-    for path, value in _spec_values(spec):
-        for wanted in precisions:
-            if not _fits(value, wanted):
-                raise SpecError(
-                    path,
-                    f"{value:g} does not fit a {wanted} (|x| <= {LARGEST[wanted]:.4g})"
-                    + (
-                        ", the precision of the generated C (--precision)"
-                        if wanted != "double"
-                        else ""
-                    ),
-                )
-    bounds = solver_bounds(spec)
-    for s in spec.solvers:
-        bound = bounds.get(s.name)
-        if bound is None:
-            continue
-        gain = s.resolved_a(bound.value)
-        for wanted in precisions:
-            if not (_fits(bound.value, wanted) and _fits(gain, wanted) and gain != 0.0):
-                raise SpecError(
-                    f"solvers.{s.name}",
-                    f"the gain bound S = sigma_max(J)^2 over the joint box is {bound.value:g} "
-                    f"and the certified A = -2/S is {gain:g}: not a usable {wanted} (the arm's "
-                    "lengths are too large); scale them down",
-                )
+def check_constants(functions: Iterable[CseFunction], precision: str) -> None:
+    """Refuse the arm unless every constant of the functions fits ``precision`` (and double)."""
     for f in functions:
         for number in _constants(f):
             value = float(number) if number.is_finite else math.inf
-            for wanted in precisions:
+            for wanted in _precisions(precision):
                 if not _fits(value, wanted):
                     shown = f"{value:g}" if math.isfinite(value) else "beyond the double range"
                     raise SpecError(

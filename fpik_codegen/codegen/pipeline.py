@@ -18,7 +18,7 @@ from fpik_codegen.codegen.emitters.common import ArmContext
 from fpik_codegen.codegen.emitters.numpy_module import render_numpy
 from fpik_codegen.codegen.functions import arm_functions
 from fpik_codegen.codegen.gain_bound import solver_bounds
-from fpik_codegen.codegen.guards import check_constants
+from fpik_codegen.codegen.guards import check_constants, check_spec
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.manifest import FileEntry, JointEntry, Manifest, PointEntry
@@ -84,8 +84,9 @@ def generate(
     unknown = sorted(set(wanted) - set(known))
     if unknown:
         raise ValueError(f"unknown emitters {unknown} (available: {', '.join(known)})")
+    check_spec(spec, options.precision.value)  # numbers and reach fit the precision
     context = arm_context(spec)
-    check_constants(spec, context.functions, options.precision.value)  # no inf in the code
+    check_constants(context.functions, options.precision.value)  # no inf in the code
     used = [name for name, _ in EMITTERS if name in wanted]
     record = _manifest(context, options, used)
     # every header records the manifest's content hash: loaders refuse an edited manifest.json
