@@ -1,22 +1,33 @@
-"""Benchmark of the paper arm's ``position_jacobian_tool``: generated C against hand-written C and
-CasADi's generated C, and batched throughput from Python.
+"""Benchmark of the generated ``position_jacobian_tool``: the current generator's C against the
+generator's C before the angle sums, hand-written eqs. 2-3 and CasADi's C, and batched throughput
+from Python.
 
-Part 1 (C, ns per call): generates examples/paper_arm.yaml into a temporary folder, then for each
-compiler and optimisation level builds, in one run and with the same flags, the generated
-``paper_arm_kinematics.c``, ``benchmarks/handwritten/paper_arm_handwritten.c`` (eqs. 2-3 by
-hand), ``paper_arm_casadi.c`` (CasADi's ``Function.generate`` of the same functions) and CasADi's
-C of the tool position with its Jacobian by CasADi's own AD (how a CasADi user would derive it),
-each in its own translation unit, linked with ``benchmarks/handwritten/bench_harness.c``. It
-reports ns per call over repeated sweeps of 65536 random configurations (min: the fastest
-repetition of each chunk of 1024, summed, robust against other load; median: of whole sweeps),
-the ratios of the generated C to the others, the time of the six sin/cos calls alone (a floor all
-of them share) and what each spends beyond it; and checks that all results agree to 1e-12.
+Part 1 (C, paper arm, ns per call): generates examples/paper_arm.yaml into a temporary folder;
+takes the generator's output before the angle sums from git (``--before``, default the commit
+before them; symbols renamed ``before_*``); and for each compiler and flag set builds, with the
+same flags and each in its own translation unit, the generated ``paper_arm_kinematics.c``, the
+one before, ``benchmarks/handwritten/paper_arm_handwritten.c`` (eqs. 2-3 by hand),
+``paper_arm_casadi.c`` (CasADi's ``Function.generate`` of the same functions) and CasADi's C of
+the tool position with its Jacobian by CasADi's own AD, linked with
+``benchmarks/handwritten/bench_harness.c``. Three workloads (see bench_harness.c): ``random``
+configurations (independent calls), ``smooth`` (a trajectory moving each joint about 1e-3 rad
+per call, as a tracking loop evaluates the kinematics) and ``dependent`` (that trajectory with
+each call waiting for the previous one's result: the latency inside an iteration). Flag sets
+include fused multiply-add (``-mfma -ffp-contract=fast``: gcc contracts nothing in ISO C mode
+unless told; clang contracts within a statement once FMA is available). It reports ns per call
+(min over repetitions of each chunk, summed: robust against other load; and the median of whole
+sweeps), the ratios, the sin/cos calls alone (the floor all share), and checks that all results
+agree to 1e-12.
 
-Part 2 (Python, configurations per second, 1e6 configurations in one batch): the generated NumPy
-module, a hand-written vectorised NumPy version, the C backend through ``load(OUT, "c")`` (one C
-call per batch; the library is built with ``-O2``) and CasADi's ``Function.map``.
+Part 2 (C, before/after for more arms): the same before/after comparison for the other example
+arms' ``position_jacobian_tool`` (``benchmarks/handwritten/bench_arm.c``).
 
-    python benchmarks/bench_kinematics.py [--cc gcc clang] [--opt -O2 -O3] [--reps 60]
+Part 3 (Python, configurations per second, 1e6 configurations in one batch): the generated NumPy
+module, a hand-written vectorised NumPy version, the C backend through ``load(OUT, "c")`` and
+CasADi's ``Function.map``.
+
+    python benchmarks/bench_kinematics.py [--cc gcc clang] [--flags "-O2" "-O3 -march=native"]
+        [--modes random smooth dependent] [--reps 40] [--arms ur5 puma560 panda]
 """
 
 from __future__ import annotations
@@ -24,6 +35,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import re
 import shutil
 import subprocess
 import sys
@@ -44,8 +56,12 @@ from fpik_codegen.spec.loader import load_arm
 
 ROOT = Path(__file__).resolve().parent.parent
 HANDWRITTEN = ROOT / "benchmarks" / "handwritten"
-SOURCES = ("paper_arm_kinematics.c", "paper_arm_handwritten.c", "paper_arm_casadi.c")
 AD = "paper_arm_casadi_ad"
+#: The last commit whose generator had no angle sums (its generated/ is the "before").
+BEFORE = "6139533"
+FLAGS = ["-O2", "-O2 -mfma -ffp-contract=fast", "-O3 -march=native"]
+MODES = ["random", "smooth", "dependent"]
+IMPLS = ["generated", "before", "handwritten", "casadi", "casadi_ad"]
 
 
 def write_casadi_ad(out: Path) -> None:
@@ -68,31 +84,78 @@ def write_casadi_ad(out: Path) -> None:
     generator.generate(str(out) + "/")
 
 
-def build_and_time(cc: str, opt: str, out: Path, work: Path, reps: int) -> dict[str, Any]:
-    flags = ["-std=c99", opt]
-    objects = []
-    for source in (*SOURCES, f"{AD}.c", "bench_harness.c"):
-        folder = HANDWRITTEN if (HANDWRITTEN / source).is_file() else out
-        obj = work / f"{Path(source).stem}-{cc}{opt}.o"
-        subprocess.run(
-            [
-                cc,
-                *flags,
-                f"-I{out}",
-                f"-I{HANDWRITTEN}",
-                "-c",
-                str(folder / source),
-                "-o",
-                str(obj),
-            ],
-            check=True,
+def write_before(arm: str, revision: str, out: Path) -> bool:
+    """``before_<arm>_kinematics.c/.h``: the checked-in C of ``revision``, every symbol of the arm
+    prefixed with ``before_``. False if git or the revision is not available."""
+    texts = {}
+    for suffix in ("c", "h"):
+        path = f"generated/{arm}/{arm}_kinematics.{suffix}"
+        result = subprocess.run(
+            ["git", "-C", str(ROOT), "show", f"{revision}:{path}"],
+            capture_output=True,
+            text=True,
+            check=False,
         )
+        if result.returncode != 0:
+            return False
+        text = re.sub(rf"\b{arm}_", f"before_{arm}_", result.stdout)
+        texts[suffix] = re.sub(rf"\b{arm.upper()}_", f"BEFORE_{arm.upper()}_", text)
+    for suffix, text in texts.items():
+        (out / f"before_{arm}_kinematics.{suffix}").write_text(text)
+    return True
+
+
+def _tag(flags: list[str]) -> str:
+    return re.sub(r"\W+", "_", "_".join(flags))
+
+
+def compile_objects(
+    cc: str, flags: list[str], sources: list[Path], work: Path, extra: list[str]
+) -> list[str]:
+    objects = []
+    for source in sources:
+        obj = work / f"{source.stem}-{cc}-{_tag(flags)}.o"
+        command = [cc, "-std=c99", *flags, *extra, "-c", str(source), "-o", str(obj)]
+        subprocess.run(command, check=True)
         objects.append(str(obj))
-    exe = work / f"bench-{cc}{opt}"
+    return objects
+
+
+def run_paper_arm(
+    cc: str, flags: list[str], out: Path, work: Path, reps: int, modes: list[str], before: bool
+) -> list[dict[str, Any]]:
+    sources = [out / "paper_arm_kinematics.c", HANDWRITTEN / "paper_arm_handwritten.c"]
+    sources += [out / "paper_arm_casadi.c", out / f"{AD}.c", HANDWRITTEN / "bench_harness.c"]
+    if before:
+        sources.append(out / "before_paper_arm_kinematics.c")
+    extra = [f"-I{out}", f"-I{HANDWRITTEN}", *(["-DHAVE_BEFORE"] if before else [])]
+    objects = compile_objects(cc, flags, sources, work, extra)
+    exe = work / f"bench-{cc}-{_tag(flags)}"
     subprocess.run([cc, *flags, *objects, "-o", str(exe), "-lm"], check=True)
-    result = subprocess.run([str(exe), str(reps)], check=True, capture_output=True, text=True)
-    data: dict[str, Any] = json.loads(result.stdout)
-    return data
+    results = []
+    for mode in modes:
+        run = subprocess.run([str(exe), str(reps), mode], check=True, capture_output=True)
+        results.append(json.loads(run.stdout))
+    return results
+
+
+def run_arm(
+    arm: str, cc: str, flags: list[str], out: Path, work: Path, reps: int, mode: str
+) -> dict[str, Any]:
+    spec = load_arm(ROOT / "examples" / f"{arm}.yaml")
+    defines = [f"-DARM={arm}", f"-DN_JOINTS={spec.n_joints}"]
+    defines += [f'-DHEADER="{arm}_kinematics.h"', f'-DBEFORE_HEADER="before_{arm}_kinematics.h"']
+    defines += ["-DHAS_PARAMS"] if spec.parameters else []
+    sources = [out / f"{arm}_kinematics.c", out / f"before_{arm}_kinematics.c"]
+    objects = compile_objects(cc, flags, sources, work, [f"-I{out}"])
+    objects += compile_objects(
+        cc, flags, [HANDWRITTEN / "bench_arm.c"], work, [f"-I{out}", *defines]
+    )
+    exe = work / f"bench-{arm}-{cc}-{_tag(flags)}"
+    subprocess.run([cc, *flags, *objects, "-o", str(exe), "-lm"], check=True)
+    run = subprocess.run([str(exe), str(reps), mode], check=True, capture_output=True)
+    result: dict[str, Any] = json.loads(run.stdout)
+    return result
 
 
 def handwritten_numpy(q: np.ndarray, L1: float = 1.5, L2: float = 0.8, L3: float = 0.5) -> Any:  # noqa: N803
@@ -155,61 +218,106 @@ def python_throughput(out: Path, count: int, runs: int) -> list[tuple[str, float
     return rows
 
 
+def _ratio(a: dict[str, Any] | None, b: dict[str, Any] | None) -> str:
+    if a is None or b is None:
+        return "n/a"
+    return f"{a['min'] / b['min']:.2f} / {a['median'] / b['median']:.2f}"
+
+
+def part1(args: argparse.Namespace, out: Path, work: Path, before: bool) -> bool:
+    print(f"\n## 1. C, paper arm, ns per call (min / median, {args.reps} sweeps of 65536)\n")
+    header = "| workload | compiler | flags | generated | before | hand-written | CasADi C "
+    header += "| CasADi AD | sin/cos alone | gen/before | gen/hand | gen/CasADi | gen/AD |"
+    print(header)
+    print("|" + "---|" * 13)
+    ok = True
+    rows: dict[str, list[str]] = {mode: [] for mode in args.modes}
+    for cc in args.cc:
+        if shutil.which(cc) is None:
+            print(f"| | {cc} | (not installed) |" + " |" * 11)
+            continue
+        version = subprocess.run([cc, "--version"], capture_output=True, text=True)
+        name = version.stdout.splitlines()[0]
+        for flags in args.flags:
+            results = run_paper_arm(cc, flags.split(), out, work, args.reps, args.modes, before)
+            for r in results:
+                got = {k: r.get(k) for k in IMPLS}
+                cells = [r["mode"], name, f"-std=c99 {flags}"]
+                cells += [
+                    f"{got[k]['min']:.1f} / {got[k]['median']:.1f}" if got[k] else "n/a"
+                    for k in IMPLS
+                ]
+                cells.append(f"{r['trig_only']['min']:.1f}")
+                cells += [_ratio(got["generated"], got[k]) for k in IMPLS[1:]]
+                rows[r["mode"]].append("| " + " | ".join(cells) + " |")
+                worst = max(got[k]["max_diff"] for k in IMPLS[1:] if got[k])
+                if worst > 1e-12:
+                    print(f"  results differ by {worst:.3g}: {r}", file=sys.stderr)
+                    ok = False
+    for mode in args.modes:
+        print("\n".join(rows[mode]))
+    return ok
+
+
+def part2(args: argparse.Namespace, out: Path, work: Path) -> bool:
+    print("\n## 2. C, other arms, position_jacobian_tool ns per call (min), generated vs before\n")
+    print("| arm | workload | compiler | flags | generated | before | gen/before |")
+    print("|---|---|---|---|---|---|---|")
+    ok = True
+    for arm in args.arms:
+        write_output(generate(load_arm(ROOT / "examples" / f"{arm}.yaml")), out / "arms")
+        for path in (out / "arms").glob(f"{arm}_kinematics.*"):
+            shutil.copy(path, out / path.name)
+        if not write_before(arm, args.before, out):
+            print(f"| {arm} | (no generated/{arm} at {args.before}) |" + " |" * 5)
+            continue
+        for cc in args.cc:
+            if shutil.which(cc) is None:
+                continue
+            for flags in args.flags:
+                for mode in args.modes:
+                    r = run_arm(arm, cc, flags.split(), out, work, args.reps, mode)
+                    ratio = r["generated"] / r["before"]
+                    cells = [arm, mode, cc, f"-std=c99 {flags}", f"{r['generated']:.1f}"]
+                    cells += [f"{r['before']:.1f}", f"{ratio:.2f}"]
+                    print("| " + " | ".join(cells) + " |")
+                    ok = ok and r["max_diff"] <= 1e-12
+    return ok
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cc", nargs="+", default=["gcc", "clang"], help="compilers to try")
-    parser.add_argument("--opt", nargs="+", default=["-O2", "-O3"], help="optimisation flags")
-    parser.add_argument("--reps", type=int, default=60, help="timed sweeps per implementation")
-    parser.add_argument("--count", type=int, default=1_000_000, help="batch size for part 2")
-    parser.add_argument("--runs", type=int, default=5, help="best-of runs for part 2")
+    parser.add_argument("--flags", nargs="+", default=FLAGS, help="flag sets (quoted)")
+    parser.add_argument("--modes", nargs="+", default=MODES, choices=MODES)
+    parser.add_argument("--reps", type=int, default=40, help="timed sweeps per implementation")
+    parser.add_argument("--arms", nargs="*", default=["ur5", "puma560", "panda"])
+    parser.add_argument("--before", default=BEFORE, help="git revision of the 'before' C")
+    parser.add_argument("--count", type=int, default=1_000_000, help="batch size for part 3")
+    parser.add_argument("--runs", type=int, default=5, help="best-of runs for part 3")
     args = parser.parse_args(argv)
 
-    print(f"# paper_arm position_jacobian_tool ({platform.machine()}, {platform.python_version()})")
+    print(f"# position_jacobian_tool ({platform.machine()}, {platform.python_version()})")
     with tempfile.TemporaryDirectory(prefix="fpik-bench-") as tmp:
         out = Path(tmp) / "paper_arm"
+        work = Path(tmp) / "work"
+        work.mkdir()
         write_output(generate(load_arm(ROOT / "examples" / "paper_arm.yaml")), out)
-        sweeps = f"{args.reps} sweeps over 65536 configurations"
-        print(f"\n## C, ns per call (min / median, {sweeps}; see bench_harness.c)\n")
         write_casadi_ad(out)
-        print(
-            "| compiler | flags | generated | hand-written | CasADi C | CasADi C (own AD) "
-            "| gen/hand | gen/CasADi | gen/CasADi AD | 3 x sin+cos alone "
-            "| beyond trig (min): gen / hand / CasADi / AD |"
-        )
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
-        for cc in args.cc:
-            if shutil.which(cc) is None:
-                print(f"| {cc} | (not installed) |" + " |" * 9)
-                continue
-            version = subprocess.run([cc, "--version"], capture_output=True, text=True)
-            for opt in args.opt:
-                r = build_and_time(cc, opt, out, Path(tmp), args.reps)
-                gen, hand, cas, ad, trig = (
-                    r[k] for k in ("generated", "handwritten", "casadi", "casadi_ad", "trig_only")
-                )
-                cells = [version.stdout.splitlines()[0], f"-std=c99 {opt}"]
-                cells += [f"{t['min']:.1f} / {t['median']:.1f}" for t in (gen, hand, cas, ad)]
-                cells += [
-                    f"{gen['min'] / t['min']:.3f} / {gen['median'] / t['median']:.3f}"
-                    for t in (hand, cas, ad)
-                ]
-                cells.append(f"{trig['min']:.1f}")
-                beyond = [t["min"] - trig["min"] for t in (gen, hand, cas, ad)]
-                cells.append(" / ".join(f"{b:.1f}" for b in beyond))
-                print("| " + " | ".join(cells) + " |")
-                diffs = ("max_diff_handwritten", "max_diff_casadi", "max_diff_casadi_ad")
-                if max(r[k] for k in diffs) > 1e-12:
-                    print(f"  results differ: {r}", file=sys.stderr)
-                    return 1
+        before = write_before("paper_arm", args.before, out)
+        if not before:
+            print(f"(no generated/paper_arm at {args.before}: the 'before' column is n/a)")
+        ok = part1(args, out, work, before)
+        ok = part2(args, out, work) and ok
 
-        print(f"\n## Python, one batch of {args.count:g} configurations (best of {args.runs})\n")
+        print(f"\n## 3. Python, one batch of {args.count:g} configurations (best of {args.runs})\n")
         rows = python_throughput(out, args.count, args.runs)
         base = rows[0][1]
         print("| implementation | configurations/s | vs generated NumPy | max diff |")
         print("|---|---|---|---|")
         for label, rate, error in rows:
             print(f"| {label} | {rate / 1e6:.2f} M | {rate / base:.1f}x | {error:.1e} |")
-    return 0
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -150,7 +150,8 @@ def select(
             needed |= expr.free_symbols
     kept.reverse()
     results = [e for out in outputs for e in out.entries]
-    kept, results = tidy_signs(kept, results)  # exact: the printers' order ignores signs
+    if len(kept) < len(temporaries):  # exact: the printers' order ignores signs
+        kept, results = tidy_signs(kept, results)
     fresh = (sympy.Symbol(f"t#{i}") for i in itertools.count())
     ordered, results, hoisted = angles_first(kept, results, frozenset(model.q), fresh)
     leading = {symbol for symbol, _ in ordered[:hoisted]}

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 from collections import Counter
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import sympy
 
@@ -121,8 +121,15 @@ def _replace(expr: sympy.Expr, key: PairKey, symbol: sympy.Symbol) -> sympy.Expr
     return expr.func(*args)
 
 
+#: Sweeps of :func:`tidy_signs` at most (a second one finds what the first one's flips enabled).
+PASSES = 2
+#: A temporary read by more expressions than this keeps its sign: weighing a flip rewrites every
+#: reader, and such temporaries (the sin/cos of an angle) rarely gain from one.
+MOST_READERS = 12
+
+
 def tidy_signs(
-    temporaries: Temporaries, results: list[sympy.Expr]
+    temporaries: Temporaries, results: list[sympy.Expr], flips: bool = True
 ) -> tuple[Temporaries, list[sympy.Expr]]:
     """Choose the sign of each temporary so that minus signs cost least.
 
@@ -130,100 +137,181 @@ def tidy_signs(
     ``x15 = -x14`` (a negation stored, then multiplied: ``x0*x15``) or ``x12 = -d3 - x11`` used as
     ``x9*x12``. In temporary order, a temporary that only renames or negates a symbol is inlined
     (``-x0*x14``, which a sum absorbs as a subtraction; the C compiler shares repeated ``-x14``),
-    and any other one is stored negated (``-e``, its uses then read ``-x``) when that lowers the
-    operation count of it and its uses, as :mod:`.opcount` counts them. Repeats until nothing
-    changes.
+    and any other one is stored negated (``-e``, its uses then read ``-x``), alone or together
+    with temporaries computed from it, when that lowers the operation count of them and their
+    uses, as :mod:`.opcount` counts them (``flips``; without it only the inlining).
     """
-    exprs: list[sympy.Expr] = [expr for _, expr in temporaries] + list(results)
-    symbols: list[sympy.Symbol | None] = [symbol for symbol, _ in temporaries]
-    users: dict[sympy.Symbol, set[int]] = {}
-    for index, expr in enumerate(exprs):
-        for symbol in expr.free_symbols:
-            users.setdefault(symbol, set()).add(index)
-    cost = _memoised(expression_cost)
-    changed = True
-    while changed:
+    state = _Signs(temporaries, results)
+    for _ in range(PASSES):
         changed = False
-        for index, symbol in enumerate(symbols):
-            if symbol is not None and _tidy_one(index, symbol, exprs, symbols, users, cost):
+        for index in range(len(temporaries)):
+            if state.symbols[index] is not None and state.tidy(index, flips):
                 changed = True
-    kept = [(symbol, exprs[i]) for i, symbol in enumerate(symbols) if symbol is not None]
-    return kept, exprs[len(temporaries) :]
+        if not changed:
+            break
+    kept = [(s, state.exprs[i]) for i, s in enumerate(state.symbols) if s is not None]
+    return kept, state.exprs[len(temporaries) :]
 
 
-def _memoised(f: Callable[[sympy.Expr], int]) -> Callable[[sympy.Expr], int]:
-    cache: dict[sympy.Expr, int] = {}
+class _Signs:
+    """The working state of :func:`tidy_signs`: expressions (temporaries, then results), which
+    expressions read each symbol, and caches of costs, free symbols and rewritten readers."""
 
-    def cached(expr: sympy.Expr) -> int:
-        value = cache.get(expr)
+    def __init__(self, temporaries: Temporaries, results: list[sympy.Expr]) -> None:
+        self.exprs: list[sympy.Expr] = [expr for _, expr in temporaries] + list(results)
+        self.symbols: list[sympy.Symbol | None] = [symbol for symbol, _ in temporaries]
+        self.users: dict[sympy.Symbol, set[int]] = {}
+        self._costs: dict[sympy.Expr, int] = {}
+        self._free: dict[sympy.Expr, frozenset[sympy.Symbol]] = {}
+        self._profiles: dict[sympy.Expr, Profile] = {}
+        self._flipped: dict[tuple[sympy.Expr, frozenset[sympy.Symbol]], sympy.Expr] = {}
+        for index, expr in enumerate(self.exprs):
+            for symbol in self.free(expr):
+                self.users.setdefault(symbol, set()).add(index)
+
+    def cost(self, expr: sympy.Expr) -> int:
+        value = self._costs.get(expr)
         if value is None:
-            value = cache[expr] = f(expr)
+            value = self._costs[expr] = expression_cost(expr)
         return value
 
-    return cached
+    def profile(self, expr: sympy.Expr) -> Profile:
+        value = self._profiles.get(expr)
+        if value is None:
+            value = self._profiles[expr] = sign_profile(expr)
+        return value
 
+    def free(self, expr: sympy.Expr) -> frozenset[sympy.Symbol]:
+        value = self._free.get(expr)
+        if value is None:
+            value = self._free[expr] = frozenset(expr.free_symbols)
+        return value
 
-def _tidy_one(
-    index: int,
-    symbol: sympy.Symbol,
-    exprs: list[sympy.Expr],
-    symbols: list[sympy.Symbol | None],
-    users: dict[sympy.Symbol, set[int]],
-    cost: Callable[[sympy.Expr], int],
-) -> bool:
-    """One move of :func:`tidy_signs` on temporary ``index``; True if it changed anything."""
-    expr = exprs[index]
-    uses = sorted(users.get(symbol, ()))
-    before = [exprs[u] for u in uses]
-    if expr.is_Symbol or _is_negated_symbol(expr):  # an alias or a stored negation: inline it
-        after = [e.xreplace({symbol: expr}) for e in before]
-        for u, e in zip(uses, after, strict=True):
-            exprs[u] = e
-        (inner,) = expr.free_symbols
-        users.setdefault(inner, set()).update(uses)
-        users[inner].discard(index)
-        symbols[index] = None
+    def tidy(self, index: int, flips: bool) -> bool:
+        """One move on temporary ``index``; True if it changed anything."""
+        symbol, expr = self.symbols[index], self.exprs[index]
+        assert symbol is not None
+        uses = sorted(self.users.get(symbol, ()))
+        if expr.is_Symbol or _is_negated_symbol(expr):  # an alias or a stored negation: inline
+            for u in uses:
+                self.exprs[u] = self.exprs[u].xreplace({symbol: expr})
+            (inner,) = expr.free_symbols
+            self.users.setdefault(inner, set()).update(uses)
+            self.users[inner].discard(index)
+            self.symbols[index] = None
+            return True
+        if not flips or len(uses) > MOST_READERS:
+            return False
+        readers = [self.exprs[u] for u in uses]
+        if not (expr.could_extract_minus_sign() or any(_negated_in(symbol, e) for e in readers)):
+            return False  # nothing to gain: no minus sign on either side
+        followers = [  # temporaries computed from this one: their signs can follow it
+            u for u in uses if u < len(self.symbols) and self.symbols[u] is not None
+        ]
+        named = {self.symbols[u] for u in followers}
+        followers = [u for u in followers if not (self.free(self.exprs[u]) & named)]
+        groups = [[index]] + [[index, u] for u in followers]
+        if len(followers) > 1:
+            groups.append([index, *followers])
+        best: tuple[int, list[int]] | None = None
+        for group in groups:
+            gain = self.gain(group)
+            if gain > 0 and (best is None or gain > best[0]):
+                best = (gain, group)
+        if best is None:
+            return False
+        for i, e in self.flip(best[1]).items():
+            self.exprs[i] = e
         return True
-    if not (expr.could_extract_minus_sign() or any(_negated_in(symbol, e) for e in before)):
-        return False  # nothing to gain: no minus sign on either side
-    followers = [  # temporaries computed from this one: their signs can follow it
-        u for u in uses if u < len(symbols) and symbols[u] is not None and u != index
-    ]
-    named = {symbols[u] for u in followers}
-    followers = [u for u in followers if not (exprs[u].free_symbols & named)]  # independent
-    groups = [[index]] + [[index, u] for u in followers]
-    if len(followers) > 1:
-        groups.append([index, *followers])
-    best: tuple[int, dict[int, sympy.Expr]] | None = None
-    for group in groups:
-        change = _flip(group, exprs, symbols, users)
-        gain = sum(cost(exprs[i]) - cost(e) for i, e in change.items())
-        if gain > 0 and (best is None or gain > best[0]):
-            best = (gain, change)
-    if best is None:
-        return False
-    for i, e in best[1].items():
-        exprs[i] = e
-    return True
+
+    def gain(self, group: list[int]) -> int:
+        """Operations saved if the temporaries ``group`` are stored negated (see :meth:`flip`);
+        the readers' change is counted without rebuilding them where :func:`_negation_change`
+        can (only minus signs change there)."""
+        first, *rest = group
+        names = frozenset(s for i in group if (s := self.symbols[i]) is not None)
+        saved = self.cost(self.exprs[first]) - self.cost(-self.exprs[first])
+        for i in rest:
+            expr = self.exprs[i]
+            saved += self.cost(expr) - self.cost(-self.rewrite(expr, names))
+        touched = {u for s in names for u in self.users.get(s, ())} - set(group)
+        for u in touched:
+            expr = self.exprs[u]
+            change = _negation_change(self.profile(expr), names)
+            if change is None:
+                change = self.cost(self.rewrite(expr, names)) - self.cost(expr)
+            saved -= change
+        return saved
+
+    def flip(self, group: list[int]) -> dict[int, sympy.Expr]:
+        """The expressions that change if the temporaries ``group`` (the first, then temporaries
+        that read only it of the group) are stored negated: index -> new expression."""
+        first, *rest = group
+        names = frozenset(s for i in group if (s := self.symbols[i]) is not None)
+        change = {first: -self.exprs[first]}
+        for i in rest:
+            change[i] = -self.rewrite(self.exprs[i], names)
+        touched = {u for s in names for u in self.users.get(s, ())} - set(group)
+        for u in sorted(touched):
+            change[u] = self.rewrite(self.exprs[u], names)
+        return change
+
+    def rewrite(self, expr: sympy.Expr, names: frozenset[sympy.Symbol]) -> sympy.Expr:
+        """``expr`` with the symbols ``names`` negated (cached: most readers are weighed again,
+        unchanged, in the next sweep)."""
+        key = (expr, names & self.free(expr))
+        value = self._flipped.get(key)
+        if value is None:
+            value = self._flipped[key] = expr.xreplace({s: -s for s in key[1]})
+        return value
 
 
-def _flip(
-    group: list[int],
-    exprs: list[sympy.Expr],
-    symbols: list[sympy.Symbol | None],
-    users: dict[sympy.Symbol, set[int]],
-) -> dict[int, sympy.Expr]:
-    """The expressions that change if the temporaries ``group`` (the first, then temporaries that
-    read only it of the group) are stored negated: index -> new expression."""
-    first, *rest = group
-    flip = {s: -s for i in group if (s := symbols[i]) is not None}
-    change = {first: -exprs[first]}
-    for i in rest:
-        change[i] = -exprs[i].xreplace(flip)
-    touched = {u for s in flip for u in users.get(s, ())} - set(group)
-    for u in sorted(touched):
-        change[u] = exprs[u].xreplace(flip)
-    return change
+#: A term's signs, for :func:`_negation_change`: whether it is negative, whether its coefficient
+#: is +-1, the symbols it is an odd product of, and the symbols sitting deeper in it (in a power,
+#: a function, a sum).
+Term = tuple[bool, bool, frozenset[sympy.Symbol], frozenset[sympy.Symbol]]
+Profile = tuple[bool, list[Term]]
+
+
+def sign_profile(expr: sympy.Expr) -> Profile:
+    """``expr`` as what its count of negations depends on: whether it is a sum, and its terms
+    (a product or a symbol is a sum of one term, but not absorbed into one)."""
+
+    def term(node: sympy.Expr) -> Term:
+        coeff, rest = node.as_coeff_Mul()
+        odd: set[sympy.Symbol] = set()
+        deep: set[sympy.Symbol] = set()
+        for factor in sympy.Mul.make_args(rest):
+            if factor.is_Symbol:
+                odd ^= {factor}
+            elif not factor.is_Number:
+                deep |= factor.free_symbols
+        return bool(coeff.is_negative), coeff in (1, -1), frozenset(odd), frozenset(deep)
+
+    if expr.is_Add:
+        return True, [term(t) for t in expr.args]
+    if expr.is_Mul or expr.is_Symbol:
+        return False, [term(expr)]
+    return False, [(False, False, frozenset(), frozenset(expr.free_symbols))]
+
+
+def _negation_change(profile: Profile, names: frozenset[sympy.Symbol]) -> int | None:
+    """How many more negations :mod:`.opcount` counts in an expression (given by its
+    :func:`sign_profile`) once the symbols ``names`` are replaced by their negatives, found
+    without rebuilding it (rebuilding is what makes weighing a sign slow). Then only signs
+    change: a product's (so whether it costs a unary minus outside a sum), and whether all of a
+    sum's terms are negative. None where a name sits deeper (a power's base, a function's
+    argument, a sum inside a product): the caller rebuilds instead."""
+    is_sum, terms = profile
+    turned = []
+    for negative, _, odd, deep in terms:
+        if deep & names:
+            return None
+        turned.append(negative != (len(odd & names) % 2 == 1))
+    if is_sum:
+        return int(all(turned)) - int(all(term[0] for term in terms))
+    negative, unit, _, _ = terms[0]
+    return int(turned[0] and unit) - int(negative and unit)
 
 
 def _is_negated_symbol(expr: sympy.Expr) -> bool:

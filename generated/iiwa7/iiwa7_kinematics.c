@@ -54,10 +54,10 @@ void iiwa7_position_tool(const iiwa7_real q[7], iiwa7_real pos[3])
             + 1.0552214443498245e-12;
     const iiwa7_real x35 = x19*x22;
     const iiwa7_real x36 = -x31 + x35;
-    const iiwa7_real x37 = x22 + x34 - x36;
+    const iiwa7_real x37 = -x22 - x34 + x36;
     const iiwa7_real x38 = 4.015572204224671e-37*x0;
     const iiwa7_real x39 = 8.200703412956188e-26*x1;
-    const iiwa7_real x40 = -x13*x29 + x19*x38 - x21*x39 - x30*x37 - 2.0676153735661672e-13*x32
+    const iiwa7_real x40 = -x13*x29 + x19*x38 - x21*x39 + x30*x37 - 2.0676153735661672e-13*x32
             + 2.0676153735661672e-13*x33 - x38 + 4.45571113003509e-14;
     const iiwa7_real x41 = 1.012432520118048e-24*x2 + x3;
     const iiwa7_real x42 = 4.896619231321692e-12*x4;
@@ -66,19 +66,19 @@ void iiwa7_position_tool(const iiwa7_real q[7], iiwa7_real pos[3])
     const iiwa7_real x45 = -4.896619231321692e-12*x5;
     const iiwa7_real x46 = 2.0676153735661672e-13*x4;
     const iiwa7_real x47 = x45 - x46;
-    const iiwa7_real x48 = 1.9421272716205045e-24*x0;
+    const iiwa7_real x48 = -1.9421272716205045e-24*x0;
     const iiwa7_real x49 = x16*x21;
-    const iiwa7_real x50 = -x19*x48 - x29*x47 + x32 - x33 - x37*x44 + x48 + x49 - 0.42;
+    const iiwa7_real x50 = x19*x48 - x29*x47 + x32 - x33 + x37*x44 - x48 + x49 - 0.42;
     const iiwa7_real x51 = 1.9662728079967358e-48*x0;
     const iiwa7_real x52 = 4.015572204224671e-37*x1;
     const iiwa7_real x53 = -x12*x40 - x19*x51 + x21*x52 - x29*x43 + 1.012432520118048e-24*x32
-            - 1.012432520118048e-24*x33 - x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
+            - 1.012432520118048e-24*x33 + x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
     const iiwa7_real x54 = x10*x53;
     const iiwa7_real x55 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
     const iiwa7_real x56 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
-    const iiwa7_real x57 = 9.50985774789129e-36*x0;
+    const iiwa7_real x57 = -9.50985774789129e-36*x0;
     const iiwa7_real x58 = -1.9421272716205045e-24*x1;
-    const iiwa7_real x59 = -x19*x57 - x21*x58 - x29*x5 - x34 - x37*x4 - x40*x56 + x50*x55 + x57;
+    const iiwa7_real x59 = x19*x57 - x21*x58 - x29*x5 - x34 + x37*x4 - x40*x56 + x50*x55 - x57;
     const iiwa7_real x60 = x11*x53;
     const iiwa7_real x61 = 4.656615233545809e-47*x0;
     const iiwa7_real x62 = -9.50985774789129e-36*x1;
@@ -89,7 +89,7 @@ void iiwa7_position_tool(const iiwa7_real q[7], iiwa7_real pos[3])
     pos[0] = x66;
     pos[1] = x65;
     pos[2] = x19*x61 - x2*x50 + x21*x62 - x29*x45 - x3*x40 - 2.3976879896549438e-23*x32
-            + 2.3976879896549438e-23*x33 + x37*x42 - x61 + 0.36;
+            + 2.3976879896549438e-23*x33 - x37*x42 - x61 + 0.36;
 }
 
 void iiwa7_position_tool_batch(size_t count, const iiwa7_real *q, iiwa7_real *pos)
@@ -100,7 +100,7 @@ void iiwa7_position_tool_batch(size_t count, const iiwa7_real *q, iiwa7_real *po
     }
 }
 
-/* 213 mul, 178 add, 1 neg, 12 trig */
+/* 213 mul, 178 add, 12 trig */
 void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21])
 {
     const iiwa7_real lbr_iiwa_joint_1 = q[0];
@@ -130,11 +130,11 @@ void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21])
     const iiwa7_real x18 = 8.200703412956188e-26*x0;
     const iiwa7_real x19 = x6 - 2.0676153735661672e-13*x7;
     const iiwa7_real x20 = 0.081*x1;
-    const iiwa7_real x21 = -2.0676153735661672e-13*x6 - x7;
+    const iiwa7_real x21 = 2.0676153735661672e-13*x6 + x7;
     const iiwa7_real x22 = 3.966261577370571e-13*x0;
     const iiwa7_real x23 = x21*x22;
     const iiwa7_real x24 = x19*x20;
-    const iiwa7_real x25 = -x23 + x24;
+    const iiwa7_real x25 = x23 + x24;
     const iiwa7_real x26 = -x18 + x25 - 2.1817920808543933e-25;
     const iiwa7_real x27 = x26*x8;
     const iiwa7_real x28 = x17*x9;
@@ -146,12 +146,12 @@ void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21])
     const iiwa7_real x34 = -4.896619231321692e-12*x32 + 4.896619231321692e-12*x33
             + 1.0552214443498245e-12;
     const iiwa7_real x35 = x19*x22;
-    const iiwa7_real x36 = x31 + x35;
-    const iiwa7_real x37 = x22 + x34 - x36;
+    const iiwa7_real x36 = -x31 + x35;
+    const iiwa7_real x37 = -x22 - x34 + x36;
     const iiwa7_real x38 = 4.015572204224671e-37*x0;
     const iiwa7_real x39 = 8.200703412956188e-26*x1;
-    const iiwa7_real x40 = x13*x29 - x19*x38 - x21*x39 + x30*x37 + 2.0676153735661672e-13*x32
-            - 2.0676153735661672e-13*x33 + x38 - 4.45571113003509e-14;
+    const iiwa7_real x40 = -x13*x29 + x19*x38 - x21*x39 + x30*x37 - 2.0676153735661672e-13*x32
+            + 2.0676153735661672e-13*x33 - x38 + 4.45571113003509e-14;
     const iiwa7_real x41 = 1.012432520118048e-24*x2 + x3;
     const iiwa7_real x42 = 4.896619231321692e-12*x4;
     const iiwa7_real x43 = 2.0676153735661672e-13*x5;
@@ -159,28 +159,28 @@ void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21])
     const iiwa7_real x45 = -4.896619231321692e-12*x5;
     const iiwa7_real x46 = 2.0676153735661672e-13*x4;
     const iiwa7_real x47 = x45 - x46;
-    const iiwa7_real x48 = 1.9421272716205045e-24*x0;
+    const iiwa7_real x48 = -1.9421272716205045e-24*x0;
     const iiwa7_real x49 = x16*x21;
-    const iiwa7_real x50 = -x19*x48 - x29*x47 + x32 - x33 - x37*x44 + x48 - x49 - 0.42;
+    const iiwa7_real x50 = x19*x48 - x29*x47 + x32 - x33 + x37*x44 - x48 + x49 - 0.42;
     const iiwa7_real x51 = 1.9662728079967358e-48*x0;
     const iiwa7_real x52 = 4.015572204224671e-37*x1;
-    const iiwa7_real x53 = x12*x40 - x19*x51 - x21*x52 - x29*x43 + 1.012432520118048e-24*x32
-            - 1.012432520118048e-24*x33 - x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
+    const iiwa7_real x53 = -x12*x40 - x19*x51 + x21*x52 - x29*x43 + 1.012432520118048e-24*x32
+            - 1.012432520118048e-24*x33 + x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
     const iiwa7_real x54 = x10*x53;
     const iiwa7_real x55 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
     const iiwa7_real x56 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
-    const iiwa7_real x57 = 9.50985774789129e-36*x0;
+    const iiwa7_real x57 = -9.50985774789129e-36*x0;
     const iiwa7_real x58 = -1.9421272716205045e-24*x1;
-    const iiwa7_real x59 = -x19*x57 + x21*x58 - x29*x5 - x34 - x37*x4 + x40*x56 + x50*x55 + x57;
+    const iiwa7_real x59 = x19*x57 - x21*x58 - x29*x5 - x34 + x37*x4 - x40*x56 + x50*x55 - x57;
     const iiwa7_real x60 = x11*x53;
     const iiwa7_real x61 = 4.656615233545809e-47*x0;
     const iiwa7_real x62 = -9.50985774789129e-36*x1;
-    const iiwa7_real x63 = x40*x55 - x50*x56;
-    const iiwa7_real x64 = x12*x50 + x40*x41;
-    const iiwa7_real x65 = x29*x44 - x37*x47;
-    const iiwa7_real x66 = -x13*x37 + x29*x30;
-    const iiwa7_real x67 = x29*x4 - x37*x5 + x55*x65 - x56*x66;
-    const iiwa7_real x68 = x12*x66 - x29*x46 + x37*x43 + x41*x65;
+    const iiwa7_real x63 = x40*x55 + x50*x56;
+    const iiwa7_real x64 = x12*x50 - x40*x41;
+    const iiwa7_real x65 = x29*x44 + x37*x47;
+    const iiwa7_real x66 = x13*x37 + x29*x30;
+    const iiwa7_real x67 = x29*x4 + x37*x5 + x55*x65 - x56*x66;
+    const iiwa7_real x68 = x12*x66 - x29*x46 - x37*x43 + x41*x65;
     const iiwa7_real x69 = 4.896619231321692e-12*x27 + 4.896619231321692e-12*x28;
     const iiwa7_real x70 = x32 - x33;
     const iiwa7_real x71 = x27 + x28 + x44*x69 + x47*x70;
@@ -197,28 +197,28 @@ void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21])
     const iiwa7_real x80 = x25 + x79;
     const iiwa7_real x81 = x21*x38;
     const iiwa7_real x82 = x13*x76 + x19*x39 + x30*x80 - 2.0676153735661672e-13*x77
-            - 2.0676153735661672e-13*x78 - x81;
+            - 2.0676153735661672e-13*x78 + x81;
     const iiwa7_real x83 = x21*x48;
     const iiwa7_real x84 = x16*x19;
     const iiwa7_real x85 = x44*x80 + x47*x76 + x77 + x78 + x83 - x84;
     const iiwa7_real x86 = x19*x52;
-    const iiwa7_real x87 = x12*x82 - x21*x51 + x41*x85 - x43*x76 - x46*x80
+    const iiwa7_real x87 = x12*x82 + x21*x51 + x41*x85 - x43*x76 - x46*x80
             - 1.012432520118048e-24*x77 - 1.012432520118048e-24*x78 + x86;
     const iiwa7_real x88 = x19*x58;
     const iiwa7_real x89 = x21*x57;
     const iiwa7_real x90 = x4*x80 + x5*x76 + x55*x85 - x56*x82 + x79 + x88 + x89;
-    const iiwa7_real x91 = x14*x19 + x39 + x49;
+    const iiwa7_real x91 = x14*x19 + x39 - x49;
     const iiwa7_real x92 = 1.9421272716205045e-24*x1*x6 + x20 + x22*x7;
     const iiwa7_real x93 = x8*x91 + x9*x92;
     const iiwa7_real x94 = x9*x91;
     const iiwa7_real x95 = x8*x92;
     const iiwa7_real x96 = 4.896619231321692e-12*x94 - 4.896619231321692e-12*x95;
-    const iiwa7_real x97 = -x14*x21 - x16 + x84 + x96;
-    const iiwa7_real x98 = x13*x93 - x18*x21 + x30*x97 - x52 + x86 - 2.0676153735661672e-13*x94
+    const iiwa7_real x97 = x14*x21 - x16 + x84 + x96;
+    const iiwa7_real x98 = x13*x93 + x18*x21 + x30*x97 - x52 + x86 - 2.0676153735661672e-13*x94
             + 2.0676153735661672e-13*x95;
-    const iiwa7_real x99 = x23 + x44*x97 + x47*x93 - x58 + x88 + x94 - x95;
+    const iiwa7_real x99 = -x23 + x44*x97 + x47*x93 - x58 + x88 + x94 - x95;
     const iiwa7_real x100 = 1.9662728079967358e-48*x1;
-    const iiwa7_real x101 = x100*x19 - x100 + x12*x98 + x41*x99 - x43*x93 - x46*x97 - x81
+    const iiwa7_real x101 = x100*x19 - x100 + x12*x98 + x41*x99 - x43*x93 - x46*x97 + x81
             - 1.012432520118048e-24*x94 + 1.012432520118048e-24*x95;
     const iiwa7_real x102 = x19*x62;
     const iiwa7_real x103 = x102 + x4*x97 + x5*x93 + x55*x99 - x56*x98 - x62 + x83 + x96;
@@ -228,25 +228,25 @@ void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21])
     const iiwa7_real x107 = x105 - x60;
     const iiwa7_real x108 = x106 + x54;
     jac[0] = x107;
-    jac[1] = x10*x64 - x11*x63;
+    jac[1] = x10*x64 + x11*x63;
     jac[2] = x10*x68 - x11*x67;
     jac[3] = x10*x74 - x11*x73;
     jac[4] = x10*x87 - x11*x90;
     jac[5] = x10*x101 - x103*x11;
     jac[6] = 0.0;
     jac[7] = x108;
-    jac[8] = x10*x63 + x11*x64;
+    jac[8] = -x10*x63 + x11*x64;
     jac[9] = x10*x67 + x11*x68;
     jac[10] = x10*x73 + x11*x74;
     jac[11] = x10*x90 + x11*x87;
     jac[12] = x10*x103 + x101*x11;
     jac[13] = 0.0;
     jac[14] = 0.0;
-    jac[15] = x2*x40 + x3*x50;
-    jac[16] = x2*x65 + x29*x42 + x3*x66 + x37*x45;
+    jac[15] = -x2*x40 + x3*x50;
+    jac[16] = x2*x65 + x29*x42 + x3*x66 - x37*x45;
     jac[17] = x2*x71 + 2.3976879896549438e-23*x27 + 2.3976879896549438e-23*x28 + x3*x72 + x42*x69
             - x45*x70;
-    jac[18] = x102 + x2*x85 + x21*x61 + x3*x82 + x42*x80 - x45*x76 + 2.3976879896549438e-23*x77
+    jac[18] = x102 + x2*x85 - x21*x61 + x3*x82 + x42*x80 - x45*x76 + 2.3976879896549438e-23*x77
             + 2.3976879896549438e-23*x78;
     jac[19] = -x104*x19 + x104 + x2*x99 + x3*x98 + x42*x97 - x45*x93 + x89
             + 2.3976879896549438e-23*x94 - 2.3976879896549438e-23*x95;
@@ -261,7 +261,7 @@ void iiwa7_jacobian_tool_batch(size_t count, const iiwa7_real *q, iiwa7_real *ja
     }
 }
 
-/* 221 mul, 187 add, 2 neg, 12 trig */
+/* 221 mul, 187 add, 1 neg, 12 trig */
 void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa7_real jac[21])
 {
     const iiwa7_real lbr_iiwa_joint_1 = q[0];
@@ -291,11 +291,11 @@ void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa
     const iiwa7_real x18 = 8.200703412956188e-26*x0;
     const iiwa7_real x19 = x6 - 2.0676153735661672e-13*x7;
     const iiwa7_real x20 = 0.081*x1;
-    const iiwa7_real x21 = -2.0676153735661672e-13*x6 - x7;
+    const iiwa7_real x21 = 2.0676153735661672e-13*x6 + x7;
     const iiwa7_real x22 = 3.966261577370571e-13*x0;
     const iiwa7_real x23 = x21*x22;
     const iiwa7_real x24 = x19*x20;
-    const iiwa7_real x25 = -x23 + x24;
+    const iiwa7_real x25 = x23 + x24;
     const iiwa7_real x26 = -x18 + x25 - 2.1817920808543933e-25;
     const iiwa7_real x27 = x26*x8;
     const iiwa7_real x28 = x17*x9;
@@ -307,12 +307,12 @@ void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa
     const iiwa7_real x34 = -4.896619231321692e-12*x32 + 4.896619231321692e-12*x33
             + 1.0552214443498245e-12;
     const iiwa7_real x35 = x19*x22;
-    const iiwa7_real x36 = x31 + x35;
-    const iiwa7_real x37 = x22 + x34 - x36;
+    const iiwa7_real x36 = -x31 + x35;
+    const iiwa7_real x37 = -x22 - x34 + x36;
     const iiwa7_real x38 = 4.015572204224671e-37*x0;
     const iiwa7_real x39 = 8.200703412956188e-26*x1;
-    const iiwa7_real x40 = x13*x29 - x19*x38 - x21*x39 + x30*x37 + 2.0676153735661672e-13*x32
-            - 2.0676153735661672e-13*x33 + x38 - 4.45571113003509e-14;
+    const iiwa7_real x40 = -x13*x29 + x19*x38 - x21*x39 + x30*x37 - 2.0676153735661672e-13*x32
+            + 2.0676153735661672e-13*x33 - x38 + 4.45571113003509e-14;
     const iiwa7_real x41 = 1.012432520118048e-24*x2 + x3;
     const iiwa7_real x42 = 4.896619231321692e-12*x4;
     const iiwa7_real x43 = 2.0676153735661672e-13*x5;
@@ -320,28 +320,28 @@ void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa
     const iiwa7_real x45 = -4.896619231321692e-12*x5;
     const iiwa7_real x46 = 2.0676153735661672e-13*x4;
     const iiwa7_real x47 = x45 - x46;
-    const iiwa7_real x48 = 1.9421272716205045e-24*x0;
+    const iiwa7_real x48 = -1.9421272716205045e-24*x0;
     const iiwa7_real x49 = x16*x21;
-    const iiwa7_real x50 = -x19*x48 - x29*x47 + x32 - x33 - x37*x44 + x48 - x49 - 0.42;
+    const iiwa7_real x50 = x19*x48 - x29*x47 + x32 - x33 + x37*x44 - x48 + x49 - 0.42;
     const iiwa7_real x51 = 1.9662728079967358e-48*x0;
     const iiwa7_real x52 = 4.015572204224671e-37*x1;
-    const iiwa7_real x53 = x12*x40 - x19*x51 - x21*x52 - x29*x43 + 1.012432520118048e-24*x32
-            - 1.012432520118048e-24*x33 - x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
+    const iiwa7_real x53 = -x12*x40 - x19*x51 + x21*x52 - x29*x43 + 1.012432520118048e-24*x32
+            - 1.012432520118048e-24*x33 + x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
     const iiwa7_real x54 = x10*x53;
     const iiwa7_real x55 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
     const iiwa7_real x56 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
-    const iiwa7_real x57 = 9.50985774789129e-36*x0;
+    const iiwa7_real x57 = -9.50985774789129e-36*x0;
     const iiwa7_real x58 = -1.9421272716205045e-24*x1;
-    const iiwa7_real x59 = -x19*x57 + x21*x58 - x29*x5 - x34 - x37*x4 + x40*x56 + x50*x55 + x57;
+    const iiwa7_real x59 = x19*x57 - x21*x58 - x29*x5 - x34 + x37*x4 - x40*x56 + x50*x55 - x57;
     const iiwa7_real x60 = x11*x53;
     const iiwa7_real x61 = 4.656615233545809e-47*x0;
     const iiwa7_real x62 = -9.50985774789129e-36*x1;
-    const iiwa7_real x63 = x40*x55 - x50*x56;
-    const iiwa7_real x64 = x12*x50 + x40*x41;
-    const iiwa7_real x65 = x29*x44 - x37*x47;
-    const iiwa7_real x66 = -x13*x37 + x29*x30;
-    const iiwa7_real x67 = x29*x4 - x37*x5 + x55*x65 - x56*x66;
-    const iiwa7_real x68 = x12*x66 - x29*x46 + x37*x43 + x41*x65;
+    const iiwa7_real x63 = x40*x55 + x50*x56;
+    const iiwa7_real x64 = x12*x50 - x40*x41;
+    const iiwa7_real x65 = x29*x44 + x37*x47;
+    const iiwa7_real x66 = x13*x37 + x29*x30;
+    const iiwa7_real x67 = x29*x4 + x37*x5 + x55*x65 - x56*x66;
+    const iiwa7_real x68 = x12*x66 - x29*x46 - x37*x43 + x41*x65;
     const iiwa7_real x69 = 4.896619231321692e-12*x27 + 4.896619231321692e-12*x28;
     const iiwa7_real x70 = x32 - x33;
     const iiwa7_real x71 = x27 + x28 + x44*x69 + x47*x70;
@@ -358,28 +358,28 @@ void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa
     const iiwa7_real x80 = x25 + x79;
     const iiwa7_real x81 = x21*x38;
     const iiwa7_real x82 = x13*x76 + x19*x39 + x30*x80 - 2.0676153735661672e-13*x77
-            - 2.0676153735661672e-13*x78 - x81;
+            - 2.0676153735661672e-13*x78 + x81;
     const iiwa7_real x83 = x21*x48;
     const iiwa7_real x84 = x16*x19;
     const iiwa7_real x85 = x44*x80 + x47*x76 + x77 + x78 + x83 - x84;
     const iiwa7_real x86 = x19*x52;
-    const iiwa7_real x87 = x12*x82 - x21*x51 + x41*x85 - x43*x76 - x46*x80
+    const iiwa7_real x87 = x12*x82 + x21*x51 + x41*x85 - x43*x76 - x46*x80
             - 1.012432520118048e-24*x77 - 1.012432520118048e-24*x78 + x86;
     const iiwa7_real x88 = x19*x58;
     const iiwa7_real x89 = x21*x57;
     const iiwa7_real x90 = x4*x80 + x5*x76 + x55*x85 - x56*x82 + x79 + x88 + x89;
-    const iiwa7_real x91 = x14*x19 + x39 + x49;
+    const iiwa7_real x91 = x14*x19 + x39 - x49;
     const iiwa7_real x92 = 1.9421272716205045e-24*x1*x6 + x20 + x22*x7;
     const iiwa7_real x93 = x8*x91 + x9*x92;
     const iiwa7_real x94 = x9*x91;
     const iiwa7_real x95 = x8*x92;
     const iiwa7_real x96 = 4.896619231321692e-12*x94 - 4.896619231321692e-12*x95;
-    const iiwa7_real x97 = -x14*x21 - x16 + x84 + x96;
-    const iiwa7_real x98 = x13*x93 - x18*x21 + x30*x97 - x52 + x86 - 2.0676153735661672e-13*x94
+    const iiwa7_real x97 = x14*x21 - x16 + x84 + x96;
+    const iiwa7_real x98 = x13*x93 + x18*x21 + x30*x97 - x52 + x86 - 2.0676153735661672e-13*x94
             + 2.0676153735661672e-13*x95;
-    const iiwa7_real x99 = x23 + x44*x97 + x47*x93 - x58 + x88 + x94 - x95;
+    const iiwa7_real x99 = -x23 + x44*x97 + x47*x93 - x58 + x88 + x94 - x95;
     const iiwa7_real x100 = 1.9662728079967358e-48*x1;
-    const iiwa7_real x101 = x100*x19 - x100 + x12*x98 + x41*x99 - x43*x93 - x46*x97 - x81
+    const iiwa7_real x101 = x100*x19 - x100 + x12*x98 + x41*x99 - x43*x93 - x46*x97 + x81
             - 1.012432520118048e-24*x94 + 1.012432520118048e-24*x95;
     const iiwa7_real x102 = x19*x62;
     const iiwa7_real x103 = x102 + x4*x97 + x5*x93 + x55*x99 - x56*x98 - x62 + x83 + x96;
@@ -390,28 +390,28 @@ void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa
     const iiwa7_real x108 = x106 + x54;
     pos[0] = x108;
     pos[1] = -x107;
-    pos[2] = x19*x61 - x2*x50 - x21*x62 - x29*x45 + x3*x40 - 2.3976879896549438e-23*x32
-            + 2.3976879896549438e-23*x33 + x37*x42 - x61 + 0.36;
+    pos[2] = x19*x61 - x2*x50 + x21*x62 - x29*x45 - x3*x40 - 2.3976879896549438e-23*x32
+            + 2.3976879896549438e-23*x33 - x37*x42 - x61 + 0.36;
     jac[0] = x107;
-    jac[1] = x10*x64 - x11*x63;
+    jac[1] = x10*x64 + x11*x63;
     jac[2] = x10*x68 - x11*x67;
     jac[3] = x10*x74 - x11*x73;
     jac[4] = x10*x87 - x11*x90;
     jac[5] = x10*x101 - x103*x11;
     jac[6] = 0.0;
     jac[7] = x108;
-    jac[8] = x10*x63 + x11*x64;
+    jac[8] = -x10*x63 + x11*x64;
     jac[9] = x10*x67 + x11*x68;
     jac[10] = x10*x73 + x11*x74;
     jac[11] = x10*x90 + x11*x87;
     jac[12] = x10*x103 + x101*x11;
     jac[13] = 0.0;
     jac[14] = 0.0;
-    jac[15] = x2*x40 + x3*x50;
-    jac[16] = x2*x65 + x29*x42 + x3*x66 + x37*x45;
+    jac[15] = -x2*x40 + x3*x50;
+    jac[16] = x2*x65 + x29*x42 + x3*x66 - x37*x45;
     jac[17] = x2*x71 + 2.3976879896549438e-23*x27 + 2.3976879896549438e-23*x28 + x3*x72 + x42*x69
             - x45*x70;
-    jac[18] = x102 + x2*x85 + x21*x61 + x3*x82 + x42*x80 - x45*x76 + 2.3976879896549438e-23*x77
+    jac[18] = x102 + x2*x85 - x21*x61 + x3*x82 + x42*x80 - x45*x76 + 2.3976879896549438e-23*x77
             + 2.3976879896549438e-23*x78;
     jac[19] = -x104*x19 + x104 + x2*x99 + x3*x98 + x42*x97 - x45*x93 + x89
             + 2.3976879896549438e-23*x94 - 2.3976879896549438e-23*x95;

@@ -65,7 +65,7 @@ void iiwa7_position_tool_batch(size_t count, const iiwa7_real *q, iiwa7_real *po
  *   lbr_iiwa_joint_4, lbr_iiwa_joint_5, lbr_iiwa_joint_6, lbr_iiwa_joint_7) [rad]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 213 mul, 178 add, 1 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 213 mul, 178 add, 12 trig (CSE'd, each subexpression once).
  */
 void iiwa7_jacobian_tool(const iiwa7_real q[7], iiwa7_real jac[21]);
 
@@ -83,7 +83,7 @@ void iiwa7_jacobian_tool_batch(size_t count, const iiwa7_real *q, iiwa7_real *ja
  *             position of point 'tool' in the world frame [m]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'tool' (m/rad for revolute, m/m for prismatic)
- * Cost: 221 mul, 187 add, 2 neg, 12 trig (CSE'd, each subexpression once).
+ * Cost: 221 mul, 187 add, 1 neg, 12 trig (CSE'd, each subexpression once).
  */
 void iiwa7_position_jacobian_tool(const iiwa7_real q[7], iiwa7_real pos[3], iiwa7_real jac[21]);
 

@@ -103,7 +103,7 @@ static const iiwa7_fp_config iiwa7_pose_config = IIWA7_POSE_CONFIG_DEFAULT;
 
 /* Positions and Jacobians of the points tool, pose_x, pose_y,
  * stacked (pos[9], jac[9 x 7] row-major), CSE'd together:
- * 841 mul, 740 add, 3 neg, 14 trig. */
+ * 841 mul, 740 add, 5 neg, 14 trig. */
 static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real jac[63])
 {
     const iiwa7_real lbr_iiwa_joint_1 = q[0];
@@ -162,22 +162,22 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x44 = 4.896619231321692e-12*x4;
     const iiwa7_real x45 = 2.0676153735661672e-13*x5;
     const iiwa7_real x46 = -x44 + x45;
-    const iiwa7_real x47 = -4.896619231321692e-12*x5;
+    const iiwa7_real x47 = 4.896619231321692e-12*x5;
     const iiwa7_real x48 = 2.0676153735661672e-13*x4;
-    const iiwa7_real x49 = -x47 + x48;
+    const iiwa7_real x49 = -x47 - x48;
     const iiwa7_real x50 = -1.9421272716205045e-24*x0;
     const iiwa7_real x51 = x18*x23;
-    const iiwa7_real x52 = x21*x50 + x31*x49 + x34 - x35 + x39*x46 - x50 + x51 - 0.42;
+    const iiwa7_real x52 = x21*x50 - x31*x49 + x34 - x35 + x39*x46 - x50 + x51 - 0.42;
     const iiwa7_real x53 = 1.9662728079967358e-48*x0;
     const iiwa7_real x54 = 4.015572204224671e-37*x1;
     const iiwa7_real x55 = -x14*x42 - x21*x53 + x23*x54 - x31*x45 + 1.012432520118048e-24*x34 -
             1.012432520118048e-24*x35 + x39*x48 - x43*x52 + x53 - 2.1817920808543933e-25;
     const iiwa7_real x56 = x10*x55;
-    const iiwa7_real x57 = 4.896619231321692e-12*x2 - 2.0676153735661672e-13*x3;
-    const iiwa7_real x58 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
+    const iiwa7_real x57 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
+    const iiwa7_real x58 = -2.0676153735661672e-13*x2 - 4.896619231321692e-12*x3;
     const iiwa7_real x59 = -9.50985774789129e-36*x0;
     const iiwa7_real x60 = -1.9421272716205045e-24*x1;
-    const iiwa7_real x61 = x21*x59 - x23*x60 - x31*x5 + x36 + x39*x4 - x42*x58 - x52*x57 - x59;
+    const iiwa7_real x61 = x21*x59 - x23*x60 - x31*x5 + x36 + x39*x4 + x42*x58 + x52*x57 - x59;
     const iiwa7_real x62 = x11*x55;
     const iiwa7_real x63 = 4.656615233545809e-47*x0;
     const iiwa7_real x64 = -9.50985774789129e-36*x1;
@@ -209,7 +209,7 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
             - 2.1817920808543933e-25;
     const iiwa7_real x90 = x8*x89;
     const iiwa7_real x91 = x84*x9;
-    const iiwa7_real x92 = x90 - x91;
+    const iiwa7_real x92 = -x90 + x91;
     const iiwa7_real x93 = x23*x75;
     const iiwa7_real x94 = x21*x81;
     const iiwa7_real x95 = 1.4872489645276556e-36*x12;
@@ -222,9 +222,9 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x101 = -x100 - x79 + x93 + x94 - x97;
     const iiwa7_real x102 = 7.282491881469392e-48*x13;
     const iiwa7_real x103 = x102 + 1.5057392171996915e-60*x12;
-    const iiwa7_real x104 = -x101*x32 + x103 + x15*x92 + 4.957496548425519e-36*x70 +
-            4.957496548425519e-36*x72 - 1.012432520118048e-24*x93 - 1.012432520118048e-24*x94 -
-            2.0676153735661672e-13*x98 - 2.0676153735661672e-13*x99 - 4.45571113003509e-14;
+    const iiwa7_real x104 = x101*x32 - x103 + x15*x92 - 4.957496548425519e-36*x70 -
+            4.957496548425519e-36*x72 + 1.012432520118048e-24*x93 + 1.012432520118048e-24*x94 +
+            2.0676153735661672e-13*x98 + 2.0676153735661672e-13*x99 + 4.45571113003509e-14;
     const iiwa7_real x105 = 7.282491881469392e-48*x12;
     const iiwa7_real x106 = 3.522169536256033e-35*x13;
     const iiwa7_real x107 = x105 + x106;
@@ -236,14 +236,14 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x111 = x65 + x66;
     const iiwa7_real x112 = x109*x71;
     const iiwa7_real x113 = x111 + x112;
-    const iiwa7_real x114 = x101*x48 + x104*x14 - x108*x43 + x110*x69 + x113 - x45*x92 -
+    const iiwa7_real x114 = x101*x48 - x104*x14 - x108*x43 + x110*x69 + x113 + x45*x92 -
             4.957496548425519e-36*x93 - 4.957496548425519e-36*x94 - 1.012432520118048e-24*x98 -
             1.012432520118048e-24*x99 - 2.1817920808543933e-25;
     const iiwa7_real x115 = x10*x114;
     const iiwa7_real x116 = 3.5659589798747114e-59*x12;
     const iiwa7_real x117 = 1.7246723087206698e-46*x13;
     const iiwa7_real x118 = x116 + x117;
-    const iiwa7_real x119 = -x100 + x101*x4 + x104*x58 - x108*x57 + x118 - x5*x92 +
+    const iiwa7_real x119 = -x100 + x101*x4 + x104*x58 + x108*x57 + x118 + x5*x92 +
             1.1740565120853445e-34*x70 + 1.1740565120853445e-34*x72 - 2.3976879896549438e-23*x93 -
             2.3976879896549438e-23*x94;
     const iiwa7_real x120 = x11*x114;
@@ -269,7 +269,7 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
             2.1817920808543933e-25;
     const iiwa7_real x140 = x139*x8;
     const iiwa7_real x141 = x135*x9;
-    const iiwa7_real x142 = x140 - x141;
+    const iiwa7_real x142 = -x140 + x141;
     const iiwa7_real x143 = x128*x23;
     const iiwa7_real x144 = x133*x21;
     const iiwa7_real x145 = 7.193063968964831e-24*x12;
@@ -282,7 +282,7 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x151 = 4.957496548425519e-36*x1;
     const iiwa7_real x152 = -x105 + 1.5057392171996915e-60*x13 - x151*x80;
     const iiwa7_real x153 = 4.957496548425519e-36*x0;
-    const iiwa7_real x154 = -x124*x153 - x142*x15 + 1.012432520118048e-24*x143 +
+    const iiwa7_real x154 = -x124*x153 + x142*x15 + 1.012432520118048e-24*x143 +
             1.012432520118048e-24*x144 + 2.0676153735661672e-13*x147 + 2.0676153735661672e-13*x148 +
             x150*x32 + x152 + 4.45571113003509e-14;
     const iiwa7_real x155 = 3.522169536256033e-35*x12;
@@ -290,29 +290,29 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x157 = 2.3976879896549438e-23*x125 + x142*x49 - 4.896619231321692e-12*x143 -
             4.896619231321692e-12*x144 - x147 - x148 + x150*x46 - x156 - 0.42;
     const iiwa7_real x158 = -x109*x80 - x116 + 7.37303160829528e-72*x13;
-    const iiwa7_real x159 = x110*x124 - x14*x154 - x142*x45 - 4.957496548425519e-36*x143 -
+    const iiwa7_real x159 = x110*x124 - x14*x154 + x142*x45 - 4.957496548425519e-36*x143 -
             4.957496548425519e-36*x144 - 1.012432520118048e-24*x147 - 1.012432520118048e-24*x148 +
             x150*x48 - x157*x43 - x158 - 2.1817920808543933e-25;
     const iiwa7_real x160 = x10*x159;
     const iiwa7_real x161 = 1.7246723087206698e-46*x12;
     const iiwa7_real x162 = -1.1740565120853445e-34*x130 - x161 + x65;
-    const iiwa7_real x163 = 1.1740565120853445e-34*x125 - x142*x5 - 2.3976879896549438e-23*x143 -
-            2.3976879896549438e-23*x144 - x149 + x150*x4 - x154*x58 - x157*x57 - x162;
+    const iiwa7_real x163 = 1.1740565120853445e-34*x125 + x142*x5 - 2.3976879896549438e-23*x143 -
+            2.3976879896549438e-23*x144 - x149 + x150*x4 + x154*x58 + x157*x57 - x162;
     const iiwa7_real x164 = x11*x159;
     const iiwa7_real x165 = 8.445063594609614e-58*x12;
     const iiwa7_real x166 = 1.7461143318958796e-70*x13 - 5.748907695735566e-46*x130 - x165;
-    const iiwa7_real x167 = x42*x57 - x52*x58;
+    const iiwa7_real x167 = -x42*x57 + x52*x58;
     const iiwa7_real x168 = x14*x52 - x42*x43;
-    const iiwa7_real x169 = x31*x46 - x39*x49;
+    const iiwa7_real x169 = x31*x46 + x39*x49;
     const iiwa7_real x170 = x15*x39 + x31*x32;
-    const iiwa7_real x171 = -x169*x57 - x170*x58 + x31*x4 + x39*x5;
+    const iiwa7_real x171 = x169*x57 + x170*x58 + x31*x4 + x39*x5;
     const iiwa7_real x172 = x14*x170 + x169*x43 - x31*x48 - x39*x45;
     const iiwa7_real x173 = 4.896619231321692e-12*x29 + 4.896619231321692e-12*x30;
     const iiwa7_real x174 = x34 - x35;
-    const iiwa7_real x175 = x173*x46 - x174*x49 + x29 + x30;
+    const iiwa7_real x175 = x173*x46 + x174*x49 + x29 + x30;
     const iiwa7_real x176 = x15*x174 + x173*x32 - 2.0676153735661672e-13*x29 -
             2.0676153735661672e-13*x30;
-    const iiwa7_real x177 = x173*x4 + x173 + x174*x5 - x175*x57 - x176*x58;
+    const iiwa7_real x177 = x173*x4 + x173 + x174*x5 + x175*x57 + x176*x58;
     const iiwa7_real x178 = x14*x176 - x173*x48 - x174*x45 + x175*x43 - 1.012432520118048e-24*x29 -
             1.012432520118048e-24*x30;
     const iiwa7_real x179 = x17*x7 - x18*x6;
@@ -326,13 +326,13 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
             x184*x32 + x185 + x21*x41;
     const iiwa7_real x187 = x23*x50;
     const iiwa7_real x188 = x18*x21;
-    const iiwa7_real x189 = -x180*x49 + x181 + x182 + x184*x46 + x187 - x188;
+    const iiwa7_real x189 = x180*x49 + x181 + x182 + x184*x46 + x187 - x188;
     const iiwa7_real x190 = x21*x54;
     const iiwa7_real x191 = x14*x186 - x180*x45 - 1.012432520118048e-24*x181 -
             1.012432520118048e-24*x182 - x184*x48 + x189*x43 + x190 + x23*x53;
     const iiwa7_real x192 = x21*x60;
     const iiwa7_real x193 = x23*x59;
-    const iiwa7_real x194 = x180*x5 + x183 + x184*x4 - x186*x58 - x189*x57 + x192 + x193;
+    const iiwa7_real x194 = x180*x5 + x183 + x184*x4 + x186*x58 + x189*x57 + x192 + x193;
     const iiwa7_real x195 = x16*x21 + x41 - x51;
     const iiwa7_real x196 = 1.9421272716205045e-24*x1*x6 + x22 + x24*x7;
     const iiwa7_real x197 = x195*x8 + x196*x9;
@@ -342,25 +342,25 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x201 = x16*x23 - x18 + x188 + x200;
     const iiwa7_real x202 = x15*x197 + x190 - 2.0676153735661672e-13*x198 +
             2.0676153735661672e-13*x199 + x20*x23 + x201*x32 - x54;
-    const iiwa7_real x203 = x192 - x197*x49 + x198 - x199 + x201*x46 - x25 - x60;
+    const iiwa7_real x203 = x192 + x197*x49 + x198 - x199 + x201*x46 - x25 - x60;
     const iiwa7_real x204 = 1.9662728079967358e-48*x1;
     const iiwa7_real x205 = x14*x202 + x185 - x197*x45 - 1.012432520118048e-24*x198 +
             1.012432520118048e-24*x199 - x201*x48 + x203*x43 + x204*x21 - x204;
     const iiwa7_real x206 = x21*x64;
-    const iiwa7_real x207 = x187 + x197*x5 + x200 + x201*x4 - x202*x58 - x203*x57 + x206 - x64;
+    const iiwa7_real x207 = x187 + x197*x5 + x200 + x201*x4 + x202*x58 + x203*x57 + x206 - x64;
     const iiwa7_real x208 = 4.656615233545809e-47*x1;
-    const iiwa7_real x209 = x104*x57 + x108*x58;
-    const iiwa7_real x210 = x104*x43 + x108*x14;
-    const iiwa7_real x211 = -x101*x49 + x46*x92;
-    const iiwa7_real x212 = x101*x15 + x32*x92;
-    const iiwa7_real x213 = x101*x5 - x211*x57 - x212*x58 + x4*x92;
-    const iiwa7_real x214 = -x101*x45 + x14*x212 + x211*x43 - x48*x92;
+    const iiwa7_real x209 = -x104*x57 + x108*x58;
+    const iiwa7_real x210 = -x104*x43 + x108*x14;
+    const iiwa7_real x211 = x101*x49 - x46*x92;
+    const iiwa7_real x212 = x101*x15 - x32*x92;
+    const iiwa7_real x213 = x101*x5 + x211*x57 + x212*x58 - x4*x92;
+    const iiwa7_real x214 = -x101*x45 + x14*x212 + x211*x43 + x48*x92;
     const iiwa7_real x215 = 4.896619231321692e-12*x90 - 4.896619231321692e-12*x91;
     const iiwa7_real x216 = x98 + x99;
-    const iiwa7_real x217 = x215*x46 + x216*x49 + x90 - x91;
+    const iiwa7_real x217 = x215*x46 - x216*x49 + x90 - x91;
     const iiwa7_real x218 = -x15*x216 + x215*x32 - 2.0676153735661672e-13*x90 +
             2.0676153735661672e-13*x91;
-    const iiwa7_real x219 = x215*x4 + x215 - x216*x5 - x217*x57 - x218*x58;
+    const iiwa7_real x219 = x215*x4 + x215 - x216*x5 + x217*x57 + x218*x58;
     const iiwa7_real x220 = x14*x218 - x215*x48 + x216*x45 + x217*x43 - 1.012432520118048e-24*x90 +
             1.012432520118048e-24*x91;
     const iiwa7_real x221 = x93 + x94;
@@ -370,11 +370,11 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x225 = 4.896619231321692e-12*x222 + 4.896619231321692e-12*x224;
     const iiwa7_real x226 = x225 - x87 + x88;
     const iiwa7_real x227 = x221*x8 - x223*x9;
-    const iiwa7_real x228 = x222 + x224 + x226*x46 - x227*x49 + 4.896619231321692e-12*x87 -
+    const iiwa7_real x228 = x222 + x224 + x226*x46 + x227*x49 + 4.896619231321692e-12*x87 -
             4.896619231321692e-12*x88;
     const iiwa7_real x229 = x15*x227 - 2.0676153735661672e-13*x222 - 2.0676153735661672e-13*x224 +
             x226*x32 - 1.012432520118048e-24*x87 + 1.012432520118048e-24*x88;
-    const iiwa7_real x230 = x225 + x226*x4 + x227*x5 - x228*x57 - x229*x58 +
+    const iiwa7_real x230 = x225 + x226*x4 + x227*x5 + x228*x57 + x229*x58 +
             2.3976879896549438e-23*x87 - 2.3976879896549438e-23*x88;
     const iiwa7_real x231 = x14*x229 - 1.012432520118048e-24*x222 - 1.012432520118048e-24*x224 -
             x226*x48 - x227*x45 + x228*x43 - 4.957496548425519e-36*x87 + 4.957496548425519e-36*x88;
@@ -391,12 +391,12 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x241 = x233 + x234 - x235 + x240;
     const iiwa7_real x242 = -x236*x9 + x238*x8;
     const iiwa7_real x243 = -4.896619231321692e-12*x233 + 4.896619231321692e-12*x235 + x237 + x239 +
-            x241*x46 - x242*x49 - 2.3976879896549438e-23*x73 + 2.3976879896549438e-23*x74;
+            x241*x46 + x242*x49 - 2.3976879896549438e-23*x73 + 2.3976879896549438e-23*x74;
     const iiwa7_real x244 = x15*x242 - x151*x69 + x153*x71 + 1.012432520118048e-24*x233 -
             1.012432520118048e-24*x235 - 2.0676153735661672e-13*x237 - 2.0676153735661672e-13*x239 +
             x241*x32;
     const iiwa7_real x245 = -2.3976879896549438e-23*x233 + 2.3976879896549438e-23*x235 + x240 +
-            x241*x4 + x242*x5 - x243*x57 - x244*x58 - 1.1740565120853445e-34*x73 +
+            x241*x4 + x242*x5 + x243*x57 + x244*x58 - 1.1740565120853445e-34*x73 +
             1.1740565120853445e-34*x74;
     const iiwa7_real x246 = -x109*x69 + x110*x71 + x14*x244 + 4.957496548425519e-36*x233 -
             4.957496548425519e-36*x235 - 1.012432520118048e-24*x237 - 1.012432520118048e-24*x239 -
@@ -414,27 +414,27 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x257 = x0*x145 + x146 - x248 - x251 + x256;
     const iiwa7_real x258 = x252*x8 - x254*x9;
     const iiwa7_real x259 = -x0*x155 + x156 + 4.896619231321692e-12*x248 +
-            4.896619231321692e-12*x251 + x253 + x255 + x257*x46 - x258*x49;
+            4.896619231321692e-12*x251 + x253 + x255 + x257*x46 + x258*x49;
     const iiwa7_real x260 = x0*x105 + x15*x258 - x152 - 1.012432520118048e-24*x248 -
             1.012432520118048e-24*x251 - 2.0676153735661672e-13*x253 - 2.0676153735661672e-13*x255 +
             x257*x32;
     const iiwa7_real x261 = -x0*x161 + x162 + 2.3976879896549438e-23*x248 +
-            2.3976879896549438e-23*x251 + x256 + x257*x4 + x258*x5 - x259*x57 - x260*x58;
+            2.3976879896549438e-23*x251 + x256 + x257*x4 + x258*x5 + x259*x57 + x260*x58;
     const iiwa7_real x262 = x0*x116 + x14*x260 - x158 - 4.957496548425519e-36*x248 -
             4.957496548425519e-36*x251 - 1.012432520118048e-24*x253 - 1.012432520118048e-24*x255 -
             x257*x48 - x258*x45 + x259*x43;
-    const iiwa7_real x263 = x154*x57 - x157*x58;
+    const iiwa7_real x263 = -x154*x57 + x157*x58;
     const iiwa7_real x264 = x14*x157 - x154*x43;
-    const iiwa7_real x265 = x142*x46 - x150*x49;
-    const iiwa7_real x266 = x142*x32 + x15*x150;
-    const iiwa7_real x267 = x142*x4 + x150*x5 - x265*x57 - x266*x58;
-    const iiwa7_real x268 = x14*x266 - x142*x48 - x150*x45 + x265*x43;
+    const iiwa7_real x265 = -x142*x46 + x150*x49;
+    const iiwa7_real x266 = -x142*x32 + x15*x150;
+    const iiwa7_real x267 = -x142*x4 + x150*x5 + x265*x57 + x266*x58;
+    const iiwa7_real x268 = x14*x266 + x142*x48 - x150*x45 + x265*x43;
     const iiwa7_real x269 = 4.896619231321692e-12*x140 - 4.896619231321692e-12*x141;
     const iiwa7_real x270 = x147 + x148;
-    const iiwa7_real x271 = x140 - x141 + x269*x46 + x270*x49;
+    const iiwa7_real x271 = x140 - x141 + x269*x46 - x270*x49;
     const iiwa7_real x272 = -2.0676153735661672e-13*x140 + 2.0676153735661672e-13*x141 - x15*x270 +
             x269*x32;
-    const iiwa7_real x273 = x269*x4 + x269 - x270*x5 - x271*x57 - x272*x58;
+    const iiwa7_real x273 = x269*x4 + x269 - x270*x5 + x271*x57 + x272*x58;
     const iiwa7_real x274 = x14*x272 - 1.012432520118048e-24*x140 + 1.012432520118048e-24*x141 -
             x269*x48 + x270*x45 + x271*x43;
     const iiwa7_real x275 = x143 + x144;
@@ -445,11 +445,11 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x280 = -x137 + x138 + x279;
     const iiwa7_real x281 = x275*x8 - x277*x9;
     const iiwa7_real x282 = 4.896619231321692e-12*x137 - 4.896619231321692e-12*x138 + x276 + x278 +
-            x280*x46 - x281*x49;
+            x280*x46 + x281*x49;
     const iiwa7_real x283 = -1.012432520118048e-24*x137 + 1.012432520118048e-24*x138 + x15*x281 -
             2.0676153735661672e-13*x276 - 2.0676153735661672e-13*x278 + x280*x32;
     const iiwa7_real x284 = 2.3976879896549438e-23*x137 - 2.3976879896549438e-23*x138 + x279 +
-            x280*x4 + x281*x5 - x282*x57 - x283*x58;
+            x280*x4 + x281*x5 + x282*x57 + x283*x58;
     const iiwa7_real x285 = -4.957496548425519e-36*x137 + 4.957496548425519e-36*x138 + x14*x283 -
             1.012432520118048e-24*x276 - 1.012432520118048e-24*x278 - x280*x48 - x281*x45 +
             x282*x43;
@@ -466,14 +466,14 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x295 = x287 + x288 - x289 + x294;
     const iiwa7_real x296 = -x290*x9 + x292*x8;
     const iiwa7_real x297 = -2.3976879896549438e-23*x126 + 2.3976879896549438e-23*x127 -
-            4.896619231321692e-12*x287 + 4.896619231321692e-12*x289 + x291 + x293 + x295*x46 -
+            4.896619231321692e-12*x287 + 4.896619231321692e-12*x289 + x291 + x293 + x295*x46 +
             x296*x49;
     const iiwa7_real x298 = -x124*x151 + x15*x296 + x153*x80 + 1.012432520118048e-24*x287 -
             1.012432520118048e-24*x289 - 2.0676153735661672e-13*x291 - 2.0676153735661672e-13*x293 +
             x295*x32;
     const iiwa7_real x299 = -1.1740565120853445e-34*x126 + 1.1740565120853445e-34*x127 -
-            2.3976879896549438e-23*x287 + 2.3976879896549438e-23*x289 + x294 + x295*x4 + x296*x5 -
-            x297*x57 - x298*x58;
+            2.3976879896549438e-23*x287 + 2.3976879896549438e-23*x289 + x294 + x295*x4 + x296*x5 +
+            x297*x57 + x298*x58;
     const iiwa7_real x300 = -x109*x124 + x110*x80 + x14*x298 + 4.957496548425519e-36*x287 -
             4.957496548425519e-36*x289 - 1.012432520118048e-24*x291 - 1.012432520118048e-24*x293 -
             x295*x48 - x296*x45 + x297*x43;
@@ -489,12 +489,12 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x310 = -x0*x96 - x302 - x304 + x309 - 4.896619231321692e-12*x72 - x97;
     const iiwa7_real x311 = x305*x8 - x306*x9;
     const iiwa7_real x312 = x0*x106 + x107 + 4.896619231321692e-12*x302 + 4.896619231321692e-12*x304
-            + x307 + x308 + x310*x46 - x311*x49 + 2.3976879896549438e-23*x72;
+            + x307 + x308 + x310*x46 + x311*x49 + 2.3976879896549438e-23*x72;
     const iiwa7_real x313 = -x0*x102 - x103 + x15*x311 - x151*x71 - 1.012432520118048e-24*x302 -
             1.012432520118048e-24*x304 - 2.0676153735661672e-13*x307 - 2.0676153735661672e-13*x308 +
             x310*x32;
     const iiwa7_real x314 = x0*x117 + x118 + 2.3976879896549438e-23*x302 +
-            2.3976879896549438e-23*x304 + x309 + x310*x4 + x311*x5 - x312*x57 - x313*x58 +
+            2.3976879896549438e-23*x304 + x309 + x310*x4 + x311*x5 + x312*x57 + x313*x58 +
             1.1740565120853445e-34*x72;
     const iiwa7_real x315 = -x0*x65 - x113 + x14*x313 - 4.957496548425519e-36*x302 -
             4.957496548425519e-36*x304 - 1.012432520118048e-24*x307 - 1.012432520118048e-24*x308 -
@@ -514,11 +514,11 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x328 = x322 + x56;
     pos[0] = x328;
     pos[1] = -x327;
-    pos[2] = -x2*x52 + x21*x63 + x23*x64 - x3*x42 - x31*x47 - 2.3976879896549438e-23*x34 +
+    pos[2] = -x2*x52 + x21*x63 + x23*x64 - x3*x42 + x31*x47 - 2.3976879896549438e-23*x34 +
             2.3976879896549438e-23*x35 - x39*x44 - x63 + 0.36;
     pos[3] = x326;
     pos[4] = x323;
-    pos[5] = -x101*x44 + x104*x3 - x108*x2 - x316 - x47*x92 - 5.748907695735566e-46*x70 -
+    pos[5] = -x101*x44 - x104*x3 - x108*x2 - x316 - x47*x92 - 5.748907695735566e-46*x70 -
             5.748907695735566e-46*x72 + 1.1740565120853445e-34*x93 + 1.1740565120853445e-34*x94 +
             2.3976879896549438e-23*x98 + 2.3976879896549438e-23*x99 + 0.36;
     pos[6] = x324;
@@ -542,40 +542,40 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     jac[13] = 0.0;
     jac[14] = 0.0;
     jac[15] = -x2*x42 + x3*x52;
-    jac[16] = x169*x2 + x170*x3 + x31*x44 - x39*x47;
-    jac[17] = x173*x44 - x174*x47 + x175*x2 + x176*x3 + 2.3976879896549438e-23*x29 +
+    jac[16] = x169*x2 + x170*x3 + x31*x44 + x39*x47;
+    jac[17] = x173*x44 + x174*x47 + x175*x2 + x176*x3 + 2.3976879896549438e-23*x29 +
             2.3976879896549438e-23*x30;
-    jac[18] = -x180*x47 + 2.3976879896549438e-23*x181 + 2.3976879896549438e-23*x182 + x184*x44 +
+    jac[18] = x180*x47 + 2.3976879896549438e-23*x181 + 2.3976879896549438e-23*x182 + x184*x44 +
             x186*x3 + x189*x2 + x206 - x23*x63;
-    jac[19] = x193 - x197*x47 + 2.3976879896549438e-23*x198 - 2.3976879896549438e-23*x199 + x2*x203
+    jac[19] = x193 + x197*x47 + 2.3976879896549438e-23*x198 - 2.3976879896549438e-23*x199 + x2*x203
             + x201*x44 + x202*x3 - x208*x21 + x208;
     jac[20] = 0.0;
     jac[21] = -x323;
-    jac[22] = x10*x210 + x11*x209;
+    jac[22] = x10*x210 - x11*x209;
     jac[23] = x10*x214 - x11*x213;
     jac[24] = x10*x220 - x11*x219;
     jac[25] = x10*x231 - x11*x230;
     jac[26] = x10*x246 - x11*x245;
     jac[27] = x10*x262 - x11*x261;
     jac[28] = x326;
-    jac[29] = -x10*x209 + x11*x210;
+    jac[29] = x10*x209 + x11*x210;
     jac[30] = x10*x213 + x11*x214;
     jac[31] = x10*x219 + x11*x220;
     jac[32] = x10*x230 + x11*x231;
     jac[33] = x10*x245 + x11*x246;
     jac[34] = x10*x261 + x11*x262;
     jac[35] = 0.0;
-    jac[36] = x104*x2 + x108*x3;
-    jac[37] = -x101*x47 + x2*x211 + x212*x3 + x44*x92;
-    jac[38] = x2*x217 + x215*x44 + x216*x47 + x218*x3 + 2.3976879896549438e-23*x90 -
+    jac[36] = -x104*x2 + x108*x3;
+    jac[37] = x101*x47 + x2*x211 + x212*x3 - x44*x92;
+    jac[38] = x2*x217 + x215*x44 - x216*x47 + x218*x3 + 2.3976879896549438e-23*x90 -
             2.3976879896549438e-23*x91;
-    jac[39] = x2*x228 + 2.3976879896549438e-23*x222 + 2.3976879896549438e-23*x224 + x226*x44 -
+    jac[39] = x2*x228 + 2.3976879896549438e-23*x222 + 2.3976879896549438e-23*x224 + x226*x44 +
             x227*x47 + x229*x3 + 1.1740565120853445e-34*x87 - 1.1740565120853445e-34*x88;
     jac[40] = x2*x243 - 1.1740565120853445e-34*x233 + 1.1740565120853445e-34*x235 +
-            2.3976879896549438e-23*x237 + 2.3976879896549438e-23*x239 + x241*x44 - x242*x47 +
+            2.3976879896549438e-23*x237 + 2.3976879896549438e-23*x239 + x241*x44 + x242*x47 +
             x244*x3 - 5.748907695735566e-46*x73 + 5.748907695735566e-46*x74;
     jac[41] = -x0*x165 + x166 + x2*x259 + 1.1740565120853445e-34*x248 + 1.1740565120853445e-34*x251
-            + 2.3976879896549438e-23*x253 + 2.3976879896549438e-23*x255 + x257*x44 - x258*x47 +
+            + 2.3976879896549438e-23*x253 + 2.3976879896549438e-23*x255 + x257*x44 + x258*x47 +
             x260*x3;
     jac[42] = -x325;
     jac[43] = x10*x264 - x11*x263;
@@ -593,18 +593,18 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     jac[55] = x10*x314 + x11*x315;
     jac[56] = 0.0;
     jac[57] = -x154*x2 + x157*x3;
-    jac[58] = x142*x44 - x150*x47 + x2*x265 + x266*x3;
-    jac[59] = 2.3976879896549438e-23*x140 - 2.3976879896549438e-23*x141 + x2*x271 + x269*x44 +
+    jac[58] = -x142*x44 + x150*x47 + x2*x265 + x266*x3;
+    jac[59] = 2.3976879896549438e-23*x140 - 2.3976879896549438e-23*x141 + x2*x271 + x269*x44 -
             x270*x47 + x272*x3;
     jac[60] = 1.1740565120853445e-34*x137 - 1.1740565120853445e-34*x138 + x2*x282 +
-            2.3976879896549438e-23*x276 + 2.3976879896549438e-23*x278 + x280*x44 - x281*x47 +
+            2.3976879896549438e-23*x276 + 2.3976879896549438e-23*x278 + x280*x44 + x281*x47 +
             x283*x3;
     jac[61] = -5.748907695735566e-46*x126 + 5.748907695735566e-46*x127 + x2*x297 -
             1.1740565120853445e-34*x287 + 1.1740565120853445e-34*x289 + 2.3976879896549438e-23*x291
-            + 2.3976879896549438e-23*x293 + x295*x44 - x296*x47 + x298*x3;
+            + 2.3976879896549438e-23*x293 + x295*x44 + x296*x47 + x298*x3;
     jac[62] = x0*x122 + x2*x312 + x3*x313 + 1.1740565120853445e-34*x302 +
             1.1740565120853445e-34*x304 + 2.3976879896549438e-23*x307 + 2.3976879896549438e-23*x308
-            + x310*x44 - x311*x47 + x316 + 5.748907695735566e-46*x72;
+            + x310*x44 + x311*x47 + x316 + 5.748907695735566e-46*x72;
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */

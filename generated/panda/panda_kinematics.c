@@ -85,7 +85,7 @@ void panda_jacobian_tool(const panda_real q[7], panda_real jac[21])
     const panda_real x6 = cos(q3);
     const panda_real x7 = sin(q3);
     const panda_real x8 = cos(q2);
-    const panda_real x9 = -sin(q2);
+    const panda_real x9 = sin(q2);
     const panda_real x10 = cos(q1);
     const panda_real x11 = sin(q1);
     const panda_real x12 = 0.088*x0 + 0.107*x1;
@@ -105,52 +105,52 @@ void panda_jacobian_tool(const panda_real q[7], panda_real jac[21])
     const panda_real x26 = x24 + x25;
     const panda_real x27 = -x26 + 0.316;
     const panda_real x28 = x27*x9;
-    const panda_real x29 = -x23 + x28;
+    const panda_real x29 = x23 + x28;
     const panda_real x30 = x10*x29;
-    const panda_real x31 = -x20*x7 - x21*x6;
+    const panda_real x31 = x20*x7 + x21*x6;
     const panda_real x32 = x11*x29;
     const panda_real x33 = x22*x9;
     const panda_real x34 = x27*x8;
-    const panda_real x35 = x33 + x34;
+    const panda_real x35 = -x33 + x34;
     const panda_real x36 = x26*x6;
-    const panda_real x37 = -x19*x9 + x36*x8;
+    const panda_real x37 = x19*x9 + x36*x8;
     const panda_real x38 = x26*x7;
     const panda_real x39 = x12*x4;
     const panda_real x40 = x3*x39;
     const panda_real x41 = x13*x7 + x40*x6;
     const panda_real x42 = x12*x5;
     const panda_real x43 = x3*x42;
-    const panda_real x44 = -x41*x8 + x43*x9;
+    const panda_real x44 = -x41*x8 - x43*x9;
     const panda_real x45 = x13*x6 - x40*x7;
     const panda_real x46 = x16*x2;
     const panda_real x47 = x4*x46 - x42;
     const panda_real x48 = x16*x3;
     const panda_real x49 = x47*x6 - x48*x7;
     const panda_real x50 = x39 + x46*x5;
-    const panda_real x51 = x49*x8 - x50*x9;
+    const panda_real x51 = x49*x8 + x50*x9;
     const panda_real x52 = x47*x7 + x48*x6;
     const panda_real x53 = x11*x31;
-    const panda_real x54 = x10*x31;
-    jac[0] = x32 + x54;
+    const panda_real x54 = -x10*x31;
+    jac[0] = -x32 + x54;
     jac[1] = x10*x35;
     jac[2] = -x11*x22 + x54*x8;
     jac[3] = x10*x37 - x11*x38;
     jac[4] = x10*x44 - x11*x45;
     jac[5] = x10*x51 - x11*x52;
     jac[6] = 0.0;
-    jac[7] = -x30 + x53;
+    jac[7] = x30 - x53;
     jac[8] = x11*x35;
-    jac[9] = x10*x22 + x53*x8;
+    jac[9] = x10*x22 - x53*x8;
     jac[10] = x10*x38 + x11*x37;
     jac[11] = x10*x45 + x11*x44;
     jac[12] = x10*x52 + x11*x51;
     jac[13] = 0.0;
     jac[14] = 0.0;
-    jac[15] = x29;
+    jac[15] = -x29;
     jac[16] = x31*x9;
-    jac[17] = x19*x8 + x36*x9;
-    jac[18] = -x41*x9 - x43*x8;
-    jac[19] = x49*x9 + x50*x8;
+    jac[17] = x19*x8 - x36*x9;
+    jac[18] = x41*x9 - x43*x8;
+    jac[19] = -x49*x9 + x50*x8;
     jac[20] = 0.0;
 }
 
@@ -400,7 +400,7 @@ void panda_position_jacobian_elbow_batch(size_t count, const panda_real *q, pand
     }
 }
 
-/* 14 mul, 9 add, 1 neg, 8 trig */
+/* 14 mul, 9 add, 8 trig */
 void panda_position_wrist(const panda_real q[7], panda_real pos[3])
 {
     const panda_real q1 = q[0];
@@ -424,12 +424,12 @@ void panda_position_wrist(const panda_real q[7], panda_real pos[3])
     const panda_real x14 = x13*x4;
     const panda_real x15 = x14*x2;
     const panda_real x16 = x11*x3;
-    const panda_real x17 = -x15 + x16;
+    const panda_real x17 = x15 - x16;
     const panda_real x18 = x13*x5;
-    const panda_real x19 = -x18*x7;
-    const panda_real x20 = -x17*x6 + x19;
+    const panda_real x19 = x18*x7;
+    const panda_real x20 = x17*x6 - x19;
     const panda_real x21 = x18*x6;
-    const panda_real x22 = -x17*x7 + x21;
+    const panda_real x22 = x17*x7 + x21;
     const panda_real x23 = x14*x3;
     const panda_real x24 = x11*x2;
     const panda_real x25 = x23 + x24;
@@ -663,7 +663,7 @@ void panda_position_pose_x_batch(size_t count, const panda_real *q, panda_real *
     }
 }
 
-/* 97 mul, 51 add, 1 neg, 14 trig */
+/* 97 mul, 51 add, 3 neg, 14 trig */
 void panda_jacobian_pose_x(const panda_real q[7], panda_real jac[21])
 {
     const panda_real q1 = q[0];
@@ -684,7 +684,7 @@ void panda_jacobian_pose_x(const panda_real q[7], panda_real jac[21])
     const panda_real x8 = cos(q1);
     const panda_real x9 = sin(q1);
     const panda_real x10 = cos(q2);
-    const panda_real x11 = -sin(q2);
+    const panda_real x11 = sin(q2);
     const panda_real x12 = cos(q7);
     const panda_real x13 = sin(q7);
     const panda_real x14 = -0.21213203435596426*x12;
@@ -719,27 +719,27 @@ void panda_jacobian_pose_x(const panda_real q[7], panda_real jac[21])
     const panda_real x43 = x41 + x42;
     const panda_real x44 = -x43 + 0.316;
     const panda_real x45 = x11*x44;
-    const panda_real x46 = -x40 + x45;
+    const panda_real x46 = x40 + x45;
     const panda_real x47 = x46*x9;
     const panda_real x48 = x11*x39;
     const panda_real x49 = x10*x44;
-    const panda_real x50 = x48 + x49;
+    const panda_real x50 = -x48 + x49;
     const panda_real x51 = x4*x43;
-    const panda_real x52 = x10*x51 - x11*x32;
+    const panda_real x52 = x10*x51 + x11*x32;
     const panda_real x53 = x43*x5;
     const panda_real x54 = x23 + x24;
     const panda_real x55 = -x19 + x21;
     const panda_real x56 = x55*x6;
     const panda_real x57 = x4*x56 - x5*x54;
     const panda_real x58 = x55*x7;
-    const panda_real x59 = x10*x57 - x11*x58;
+    const panda_real x59 = x10*x57 + x11*x58;
     const panda_real x60 = x4*x54 + x5*x56;
     const panda_real x61 = x2*x29;
     const panda_real x62 = x18*x6 + x61*x7;
     const panda_real x63 = -x18*x7 + x6*x61;
     const panda_real x64 = x29*x3;
     const panda_real x65 = x4*x63 - x5*x64;
-    const panda_real x66 = x10*x65 - x11*x62;
+    const panda_real x66 = x10*x65 + x11*x62;
     const panda_real x67 = x4*x64 + x5*x63;
     const panda_real x68 = -x0*x23 + x16*x2;
     const panda_real x69 = x0*x21 + x16*x3;
@@ -748,13 +748,13 @@ void panda_jacobian_pose_x(const panda_real q[7], panda_real jac[21])
     const panda_real x72 = x4*x68 + x5*x71;
     const panda_real x73 = x4*x71 - x5*x68;
     const panda_real x74 = x6*x70 + x69*x7;
-    const panda_real x75 = x10*x73 + x11*x74;
+    const panda_real x75 = x10*x73 - x11*x74;
     const panda_real x76 = x10*x36;
     const panda_real x77 = x46*x8;
     const panda_real x78 = x36*x9;
     const panda_real x79 = x36*x8;
-    const panda_real x80 = x47 + x79;
-    const panda_real x81 = -x77 + x78;
+    const panda_real x80 = -x47 + x79;
+    const panda_real x81 = x77 + x78;
     jac[0] = x80;
     jac[1] = x50*x8;
     jac[2] = -x39*x9 + x76*x8;
@@ -770,12 +770,12 @@ void panda_jacobian_pose_x(const panda_real q[7], panda_real jac[21])
     jac[12] = x66*x9 + x67*x8;
     jac[13] = x72*x8 + x75*x9;
     jac[14] = 0.0;
-    jac[15] = x46;
-    jac[16] = x11*x36;
-    jac[17] = x10*x32 + x11*x51;
-    jac[18] = x10*x58 + x11*x57;
-    jac[19] = x10*x62 + x11*x65;
-    jac[20] = -x10*x74 + x11*x73;
+    jac[15] = -x46;
+    jac[16] = -x11*x36;
+    jac[17] = x10*x32 - x11*x51;
+    jac[18] = x10*x58 - x11*x57;
+    jac[19] = x10*x62 - x11*x65;
+    jac[20] = -x10*x74 - x11*x73;
 }
 
 void panda_jacobian_pose_x_batch(size_t count, const panda_real *q, panda_real *jac)
@@ -992,7 +992,7 @@ void panda_position_pose_y_batch(size_t count, const panda_real *q, panda_real *
     }
 }
 
-/* 97 mul, 51 add, 1 neg, 14 trig */
+/* 97 mul, 51 add, 3 neg, 14 trig */
 void panda_jacobian_pose_y(const panda_real q[7], panda_real jac[21])
 {
     const panda_real q1 = q[0];
@@ -1013,7 +1013,7 @@ void panda_jacobian_pose_y(const panda_real q[7], panda_real jac[21])
     const panda_real x8 = cos(q1);
     const panda_real x9 = sin(q1);
     const panda_real x10 = cos(q2);
-    const panda_real x11 = -sin(q2);
+    const panda_real x11 = sin(q2);
     const panda_real x12 = cos(q7);
     const panda_real x13 = sin(q7);
     const panda_real x14 = 0.21213203435596426*x12;
@@ -1048,27 +1048,27 @@ void panda_jacobian_pose_y(const panda_real q[7], panda_real jac[21])
     const panda_real x43 = x41 + x42;
     const panda_real x44 = -x43 + 0.316;
     const panda_real x45 = x11*x44;
-    const panda_real x46 = -x40 + x45;
+    const panda_real x46 = x40 + x45;
     const panda_real x47 = x46*x9;
     const panda_real x48 = x11*x39;
     const panda_real x49 = x10*x44;
-    const panda_real x50 = x48 + x49;
+    const panda_real x50 = -x48 + x49;
     const panda_real x51 = x4*x43;
-    const panda_real x52 = x10*x51 - x11*x32;
+    const panda_real x52 = x10*x51 + x11*x32;
     const panda_real x53 = x43*x5;
     const panda_real x54 = x23 + x24;
     const panda_real x55 = -x19 + x21;
     const panda_real x56 = x55*x6;
     const panda_real x57 = x4*x56 - x5*x54;
     const panda_real x58 = x55*x7;
-    const panda_real x59 = x10*x57 - x11*x58;
+    const panda_real x59 = x10*x57 + x11*x58;
     const panda_real x60 = x4*x54 + x5*x56;
     const panda_real x61 = x2*x29;
     const panda_real x62 = x18*x6 + x61*x7;
     const panda_real x63 = -x18*x7 + x6*x61;
     const panda_real x64 = x29*x3;
     const panda_real x65 = x4*x63 - x5*x64;
-    const panda_real x66 = x10*x65 - x11*x62;
+    const panda_real x66 = x10*x65 + x11*x62;
     const panda_real x67 = x4*x64 + x5*x63;
     const panda_real x68 = x0*x21 + x16*x3;
     const panda_real x69 = x1*x20;
@@ -1076,14 +1076,14 @@ void panda_jacobian_pose_y(const panda_real q[7], panda_real jac[21])
     const panda_real x71 = -x0*x23 + x16*x2;
     const panda_real x72 = x4*x70 - x5*x71;
     const panda_real x73 = x6*x69 + x68*x7;
-    const panda_real x74 = x10*x72 + x11*x73;
+    const panda_real x74 = x10*x72 - x11*x73;
     const panda_real x75 = x4*x71 + x5*x70;
     const panda_real x76 = x10*x36;
     const panda_real x77 = x46*x8;
     const panda_real x78 = x36*x9;
     const panda_real x79 = x36*x8;
-    const panda_real x80 = x47 + x79;
-    const panda_real x81 = -x77 + x78;
+    const panda_real x80 = -x47 + x79;
+    const panda_real x81 = x77 + x78;
     jac[0] = x80;
     jac[1] = x50*x8;
     jac[2] = -x39*x9 + x76*x8;
@@ -1099,12 +1099,12 @@ void panda_jacobian_pose_y(const panda_real q[7], panda_real jac[21])
     jac[12] = x66*x9 + x67*x8;
     jac[13] = x74*x9 + x75*x8;
     jac[14] = 0.0;
-    jac[15] = x46;
-    jac[16] = x11*x36;
-    jac[17] = x10*x32 + x11*x51;
-    jac[18] = x10*x58 + x11*x57;
-    jac[19] = x10*x62 + x11*x65;
-    jac[20] = -x10*x73 + x11*x72;
+    jac[15] = -x46;
+    jac[16] = -x11*x36;
+    jac[17] = x10*x32 - x11*x51;
+    jac[18] = x10*x58 - x11*x57;
+    jac[19] = x10*x62 - x11*x65;
+    jac[20] = -x10*x73 - x11*x72;
 }
 
 void panda_jacobian_pose_y_batch(size_t count, const panda_real *q, panda_real *jac)

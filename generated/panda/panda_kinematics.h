@@ -144,7 +144,7 @@ void panda_position_jacobian_elbow_batch(size_t count, const panda_real *q, pand
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   pos  out [3]
  *             position of point 'wrist' in the world frame [m]
- * Cost: 14 mul, 9 add, 1 neg, 8 trig (CSE'd, each subexpression once).
+ * Cost: 14 mul, 9 add, 8 trig (CSE'd, each subexpression once).
  */
 void panda_position_wrist(const panda_real q[7], panda_real pos[3]);
 
@@ -207,7 +207,7 @@ void panda_position_pose_x_batch(size_t count, const panda_real *q, panda_real *
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'pose_x' (m/rad for revolute, m/m for prismatic)
- * Cost: 97 mul, 51 add, 1 neg, 14 trig (CSE'd, each subexpression once).
+ * Cost: 97 mul, 51 add, 3 neg, 14 trig (CSE'd, each subexpression once).
  */
 void panda_jacobian_pose_x(const panda_real q[7], panda_real jac[21]);
 
@@ -255,7 +255,7 @@ void panda_position_pose_y_batch(size_t count, const panda_real *q, panda_real *
  *   q    in  [7] joint values (q1, q2, q3, q4, q5, q6, q7) [rad]
  *   jac  out [3 x 7] row-major, jac[7*i + j] is row i, column j
  *             d position / d q of point 'pose_y' (m/rad for revolute, m/m for prismatic)
- * Cost: 97 mul, 51 add, 1 neg, 14 trig (CSE'd, each subexpression once).
+ * Cost: 97 mul, 51 add, 3 neg, 14 trig (CSE'd, each subexpression once).
  */
 void panda_jacobian_pose_y(const panda_real q[7], panda_real jac[21]);
 

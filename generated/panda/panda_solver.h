@@ -82,7 +82,7 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * panda_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: panda_pose_task, all points at once (255 mul, 139 add, 6 neg, 14 trig); then 79
+ * One iteration: panda_pose_task, all points at once (255 mul, 139 add, 12 neg, 14 trig); then 79
  * mul, 92 add, 1 sqrt.
  */
 #define PANDA_POSE_DIM 9

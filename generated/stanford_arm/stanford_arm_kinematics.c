@@ -395,7 +395,7 @@ void stanford_arm_position_pose_x_batch(size_t count, const stanford_arm_real *q
     }
 }
 
-/* 51 mul, 22 add, 4 neg, 10 trig */
+/* 51 mul, 22 add, 5 neg, 10 trig */
 void stanford_arm_jacobian_pose_x(const stanford_arm_real q[6], const stanford_arm_params *p,
                                   stanford_arm_real jac[18])
 {
@@ -427,8 +427,8 @@ void stanford_arm_jacobian_pose_x(const stanford_arm_real q[6], const stanford_a
     const stanford_arm_real x19 = x15 + x18;
     const stanford_arm_real x20 = x19*x9;
     const stanford_arm_real x21 = x12*x5;
-    const stanford_arm_real x22 = x11*x4 - x21;
-    const stanford_arm_real x23 = x22 - 0.1337;
+    const stanford_arm_real x22 = -x11*x4 + x21;
+    const stanford_arm_real x23 = -x22 - 0.1337;
     const stanford_arm_real x24 = x19*x8;
     const stanford_arm_real x25 = x14*x7;
     const stanford_arm_real x26 = x17*x6;
@@ -449,19 +449,19 @@ void stanford_arm_jacobian_pose_x(const stanford_arm_real q[6], const stanford_a
     jac[0] = x39;
     jac[1] = x27*x9;
     jac[2] = x7*x9;
-    jac[3] = -x14*x8 + x28*x9;
+    jac[3] = -x14*x8 - x28*x9;
     jac[4] = x30*x9 + x31*x8;
     jac[5] = x34*x9 - x35*x8;
     jac[6] = x38;
     jac[7] = x27*x8;
     jac[8] = x7*x8;
-    jac[9] = x14*x9 + x28*x8;
+    jac[9] = x14*x9 - x28*x8;
     jac[10] = x30*x8 - x31*x9;
     jac[11] = x34*x8 + x35*x9;
     jac[12] = 0.0;
     jac[13] = -x19;
     jac[14] = x6;
-    jac[15] = -x22*x7;
+    jac[15] = x22*x7;
     jac[16] = -x11*x6 - x29*x7;
     jac[17] = -x32*x7 + x33*x6;
 }

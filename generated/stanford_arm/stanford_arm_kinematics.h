@@ -198,7 +198,7 @@ void stanford_arm_position_pose_x_batch(size_t count, const stanford_arm_real *q
  *   p    in  parameters, or NULL for stanford_arm_params_default
  *   jac  out [3 x 6] row-major, jac[6*i + j] is row i, column j
  *             d position / d q of point 'pose_x' (m/rad for revolute, m/m for prismatic)
- * Cost: 51 mul, 22 add, 4 neg, 10 trig (CSE'd, each subexpression once).
+ * Cost: 51 mul, 22 add, 5 neg, 10 trig (CSE'd, each subexpression once).
  */
 void stanford_arm_jacobian_pose_x(const stanford_arm_real q[6], const stanford_arm_params *p,
                                   stanford_arm_real jac[18]);

@@ -114,7 +114,7 @@ static const stanford_arm_fp_config stanford_arm_pose_config = STANFORD_ARM_POSE
 
 /* Positions and Jacobians of the points tool, pose_x, pose_y,
  * stacked (pos[9], jac[9 x 6] row-major), CSE'd together:
- * 118 mul, 60 add, 13 neg, 10 trig. */
+ * 118 mul, 60 add, 14 neg, 10 trig. */
 static void stanford_arm_pose_task(
     const stanford_arm_real q[6],
     const stanford_arm_params *p,
@@ -153,19 +153,19 @@ static void stanford_arm_pose_task(
     const stanford_arm_real x21 = x10*x7;
     const stanford_arm_real x22 = x1*x21;
     const stanford_arm_real x23 = 0.3*x8;
-    const stanford_arm_real x24 = x2*x23;
-    const stanford_arm_real x25 = x10 + x24;
+    const stanford_arm_real x24 = -x2*x23;
+    const stanford_arm_real x25 = -x10 + x24;
     const stanford_arm_real x26 = 0.3*x9;
     const stanford_arm_real x27 = x0*x26;
-    const stanford_arm_real x28 = x1*x25 + x27;
+    const stanford_arm_real x28 = x1*x25 - x27;
     const stanford_arm_real x29 = x28*x6;
     const stanford_arm_real x30 = x23*x3;
     const stanford_arm_real x31 = x14 + x30;
     const stanford_arm_real x32 = x31*x7;
-    const stanford_arm_real x33 = -x29 + x32;
+    const stanford_arm_real x33 = x29 + x32;
     const stanford_arm_real x34 = x33*x5;
     const stanford_arm_real x35 = x1*x26;
-    const stanford_arm_real x36 = -x0*x25 + x35;
+    const stanford_arm_real x36 = x0*x25 + x35;
     const stanford_arm_real x37 = x36 + 0.1337;
     const stanford_arm_real x38 = x33*x4;
     const stanford_arm_real x39 = x28*x7;
@@ -180,8 +180,8 @@ static void stanford_arm_pose_task(
     const stanford_arm_real x48 = x44 + x47;
     const stanford_arm_real x49 = x48*x5;
     const stanford_arm_real x50 = -x1*x23;
-    const stanford_arm_real x51 = x0*x41 - x50;
-    const stanford_arm_real x52 = x51 + 0.1337;
+    const stanford_arm_real x51 = -x0*x41 + x50;
+    const stanford_arm_real x52 = x51 - 0.1337;
     const stanford_arm_real x53 = x4*x48;
     const stanford_arm_real x54 = x43*x7;
     const stanford_arm_real x55 = x14*x6;
@@ -193,10 +193,10 @@ static void stanford_arm_pose_task(
     const stanford_arm_real x61 = x0*x13;
     const stanford_arm_real x62 = x4*x7;
     const stanford_arm_real x63 = x31*x6;
-    const stanford_arm_real x64 = x39 + x63;
+    const stanford_arm_real x64 = x39 - x63;
     const stanford_arm_real x65 = x36*x6;
     const stanford_arm_real x66 = x13 - x30;
-    const stanford_arm_real x67 = -x25*x7 + x59*x66;
+    const stanford_arm_real x67 = x25*x7 + x59*x66;
     const stanford_arm_real x68 = x0*x66;
     const stanford_arm_real x69 = -x2*x35 + x42;
     const stanford_arm_real x70 = x45*x7 + x6*x69;
@@ -207,10 +207,10 @@ static void stanford_arm_pose_task(
     const stanford_arm_real x75 = x13 + x45;
     const stanford_arm_real x76 = x41*x7 + x59*x75;
     const stanford_arm_real x77 = x0*x75;
-    const stanford_arm_real x78 = x1*x24 + x27;
-    const stanford_arm_real x79 = x30*x7 - x6*x78;
+    const stanford_arm_real x78 = x1*x24 - x27;
+    const stanford_arm_real x79 = x30*x7 + x6*x78;
     const stanford_arm_real x80 = -x2*x42 + x35;
-    const stanford_arm_real x81 = -x1*x7;
+    const stanford_arm_real x81 = x1*x7;
     const stanford_arm_real x82 = x37*x5;
     const stanford_arm_real x83 = x12*x5;
     const stanford_arm_real x84 = x5*x52;
@@ -218,17 +218,17 @@ static void stanford_arm_pose_task(
     const stanford_arm_real x86 = x12*x4;
     const stanford_arm_real x87 = x4*x52;
     const stanford_arm_real x88 = x19 + x86;
-    const stanford_arm_real x89 = x49 - x87;
+    const stanford_arm_real x89 = x49 + x87;
     const stanford_arm_real x90 = x20 - x83;
     const stanford_arm_real x91 = x34 - x85;
     const stanford_arm_real x92 = x38 + x82;
-    const stanford_arm_real x93 = x53 + x84;
+    const stanford_arm_real x93 = x53 - x84;
     pos[0] = x88;
     pos[1] = -x90;
     pos[2] = x40 - x56;
     pos[3] = x91;
     pos[4] = -x92;
-    pos[5] = x40 - x64;
+    pos[5] = x40 + x64;
     pos[6] = x89;
     pos[7] = -x93;
     pos[8] = x40 + x73;
@@ -248,44 +248,44 @@ static void stanford_arm_pose_task(
     jac[13] = x18;
     jac[14] = x6;
     jac[15] = -x11*x7;
-    jac[16] = x13*x81 - x15;
+    jac[16] = -x13*x81 - x15;
     jac[17] = 0.0;
     jac[18] = x92;
-    jac[19] = x5*x64;
+    jac[19] = -x5*x64;
     jac[20] = x57;
-    jac[21] = -x28*x4 + x5*x65;
+    jac[21] = x28*x4 + x5*x65;
     jac[22] = x4*x68 - x5*x67;
     jac[23] = x4*x71 - x5*x70;
     jac[24] = x91;
-    jac[25] = -x4*x64;
+    jac[25] = x4*x64;
     jac[26] = x62;
-    jac[27] = -x28*x5 - x4*x65;
+    jac[27] = x28*x5 - x4*x65;
     jac[28] = x4*x67 + x5*x68;
     jac[29] = x4*x70 + x5*x71;
     jac[30] = 0.0;
     jac[31] = x33;
     jac[32] = x6;
     jac[33] = x36*x7;
-    jac[34] = -x25*x6 + x66*x81;
+    jac[34] = x25*x6 - x66*x81;
     jac[35] = x45*x6 - x69*x7;
     jac[36] = x93;
     jac[37] = -x5*x73;
     jac[38] = x57;
-    jac[39] = x4*x43 + x5*x74;
+    jac[39] = x4*x43 - x5*x74;
     jac[40] = x4*x77 - x5*x76;
     jac[41] = x4*x80 - x5*x79;
     jac[42] = x89;
     jac[43] = x4*x73;
     jac[44] = x62;
-    jac[45] = -x4*x74 + x43*x5;
+    jac[45] = x4*x74 + x43*x5;
     jac[46] = x4*x76 + x5*x77;
     jac[47] = x4*x79 + x5*x80;
     jac[48] = 0.0;
     jac[49] = x48;
     jac[50] = x6;
-    jac[51] = x51*x7;
-    jac[52] = x41*x6 + x75*x81;
-    jac[53] = x30*x6 + x7*x78;
+    jac[51] = -x51*x7;
+    jac[52] = x41*x6 - x75*x81;
+    jac[53] = x30*x6 - x7*x78;
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */

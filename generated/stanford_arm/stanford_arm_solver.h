@@ -82,7 +82,7 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * stanford_arm_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: stanford_arm_pose_task, all points at once (118 mul, 60 add, 13 neg, 10 trig);
+ * One iteration: stanford_arm_pose_task, all points at once (118 mul, 60 add, 14 neg, 10 trig);
  * then 69 mul, 80 add, 1 sqrt.
  */
 #define STANFORD_ARM_POSE_DIM 9

@@ -1984,7 +1984,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a19=(a18*a11);
   a17=(a17-a19);
   if (res[0]!=0) res[0][1]=a17;
-  a17=(a06*a02);
+  a17=(a02*a06);
   a19=(a17*a12);
   a20=(a09*a11);
   a19=(a19+a20);
@@ -2013,7 +2013,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a05+a04);
   a05=(-a05);
   if (res[0]!=0) res[0][9]=a05;
-  a05=(a06*a03);
+  a05=(a03*a06);
   a04=(-a05);
   if (res[0]!=0) res[0][10]=a04;
   if (res[0]!=0) res[0][11]=a19;
