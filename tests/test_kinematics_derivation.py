@@ -11,6 +11,7 @@ derivative evaluated at 50 significant digits.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -86,7 +87,8 @@ class ChainOracle:
     def point(self, q: FloatArray, name: str) -> FloatArray:
         frame, offset = self.points[name]
         t = self.pose(q) if frame == TOOL_FRAME else self.frames(q)[int(frame)]
-        return (t @ np.array([*offset, 1.0]))[:3]
+        point: FloatArray = (t @ np.array([*offset, 1.0]))[:3]
+        return point
 
 
 def _compiled(
@@ -112,7 +114,7 @@ def check_against_oracle(spec: ArmSpec, rng: np.random.Generator) -> SymbolicMod
             np.testing.assert_allclose(pose(q), oracle.pose(q), rtol=0, atol=1e-12)
         for name in positions:
             np.testing.assert_allclose(positions[name](q), oracle.point(q, name), atol=1e-12)
-            numeric = central_difference(lambda x, n=name: oracle.point(x, n), q)
+            numeric = central_difference(partial(oracle.point, name=name), q)
             np.testing.assert_allclose(jacobians[name](q), numeric, rtol=0, atol=1e-7)
         j = geometric(q)
         linear = central_difference(lambda x: oracle.pose(x)[:3, 3], q)

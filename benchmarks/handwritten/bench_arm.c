@@ -4,7 +4,8 @@
  *
  * Built with -DARM=<name> -DN_JOINTS=<n> [-DHAS_PARAMS] -DHEADER='"<name>_kinematics.h"'
  * -DBEFORE_HEADER='"before_<name>_kinematics.h"'. Usage: bench_arm REPETITIONS MODE, MODE
- * random | smooth | dependent as in bench_harness.c. Prints JSON.
+ * random | smooth | dependent as in bench_harness.c (dependent: every joint value waits for the
+ * previous call's jac[0]). Prints JSON.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -40,8 +41,7 @@ static int dependent;
         for (i = begin; i < end; ++i) {                                                           \
             const double *at = q + N * i;                                                         \
             if (dependent) {                                                                      \
-                memcpy(qi, at, sizeof qi);                                                        \
-                qi[0] += 1e-300 * carry;                                                          \
+                for (k = 0; k < N; ++k) qi[k] = at[k] + 1e-300 * carry;                           \
                 at = qi;                                                                          \
             }                                                                                     \
             CALL(F, at, pos[K] + 3 * i, jac[K] + 3 * N * i);                                      \
@@ -51,7 +51,7 @@ static int dependent;
 
 static void sweep(int impl, int begin, int end)
 {
-    int i;
+    int i, k;
     if (impl == 0)
         SWEEP(AFTER_F, 0);
     else

@@ -17,8 +17,9 @@
  *   smooth     a trajectory moving every joint by about 1e-3 rad per call, as a tracking loop
  *              evaluates the kinematics: still independent calls
  *   dependent  the same trajectory, each call's q waiting for the previous call's Jacobian
- *              (q + 1e-300 * jac[8], which changes no bit of q): the latency of one call, as in
- *              the fixed-point iteration, where each iteration needs the previous one's result
+ *              (q + 1e-300 * jac[0], which changes no bit of q; jac[0] = -s1 (L2 c2 + L3 c23)
+ *              reads all three joints): the latency of one call, as in the fixed-point
+ *              iteration, where each iteration needs the previous one's result
  * Each repetition sweeps the configurations once per implementation, chunk by chunk (see main);
  * ns per call are printed as JSON with the largest difference from the generated results.
  */
@@ -101,20 +102,20 @@ static int available(int impl)
 
 /* One call per configuration, the calls written out (no function pointer) so that every
  * implementation pays the same: a direct call into another translation unit. In dependent mode
- * q[0] waits for the previous call's jac[8]. */
+ * every joint value waits for the previous call's jac[0]. */
 #define SWEEP(CALL)                                                                               \
     do {                                                                                          \
-        double carry = j[9 * (begin > 0 ? begin - 1 : 0) + 8], qi[3];                             \
+        double carry = j[9 * (begin > 0 ? begin - 1 : 0)], qi[3];                                 \
         for (i = begin; i < end; ++i) {                                                           \
             const double *at = q + 3 * i;                                                         \
             if (dependent) {                                                                      \
                 qi[0] = at[0] + 1e-300 * carry;                                                   \
-                qi[1] = at[1];                                                                    \
-                qi[2] = at[2];                                                                    \
+                qi[1] = at[1] + 1e-300 * carry;                                                   \
+                qi[2] = at[2] + 1e-300 * carry;                                                   \
                 at = qi;                                                                          \
             }                                                                                     \
             CALL;                                                                                 \
-            carry = j[9 * i + 8];                                                                 \
+            carry = j[9 * i];                                                                     \
         }                                                                                         \
     } while (0)
 

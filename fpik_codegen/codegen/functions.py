@@ -102,7 +102,13 @@ def _hide_constants(
 def cse_outputs(
     outputs: tuple[Output, ...],
 ) -> tuple[tuple[tuple[sympy.Symbol, sympy.Expr], ...], tuple[Output, ...]]:
-    """Run CSE over all entries of all outputs together, so they share subexpressions."""
+    """Run CSE over all entries of all outputs together, so they share subexpressions.
+
+    Constants are folded to doubles, then hidden from sympy's ``cse`` behind a symbol per
+    magnitude (so ``-0.263*a*b`` shares ``k*a`` with ``0.263*a``); after it, pairs of factors or
+    terms still repeated get temporaries (:func:`~.tidy.share_pairs`), signs are tidied
+    (:func:`~.tidy.tidy_signs`), and pairs are shared once more where the signs now agree.
+    """
     memo: dict[sympy.Expr, sympy.Expr] = {}
     folded = [fold_constants(e, memo) for out in outputs for e in out.entries]
     hidden: dict[sympy.Expr, sympy.Expr] = {}
@@ -137,8 +143,11 @@ def select(
     point: str | None,
 ) -> CseFunction:
     """A function computing ``outputs`` with only the temporaries they need (dead code removed),
-    signs tidied (:func:`tidy_signs`), the angles and their sin/cos first (:func:`angles_first`)
-    and the temporaries renumbered ``x0, x1, ...`` in the order they are computed."""
+    signs tidied again for what is left (:func:`~.tidy.tidy_signs`; exact, as the printers'
+    order of terms ignores signs, so a point's position is the same bit for bit in
+    ``position_<point>`` and ``position_jacobian_<point>``), the angles and their sin/cos first
+    (:func:`~.tidy.angles_first`) and the temporaries renumbered ``x0, x1, ...`` in the order
+    they are computed."""
     needed: set[sympy.Symbol] = set()
     for out in outputs:
         for expr in out.entries:

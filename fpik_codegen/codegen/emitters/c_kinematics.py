@@ -27,7 +27,7 @@ from fpik_codegen.codegen.emitters.common import (
     wrap_text,
 )
 from fpik_codegen.codegen.functions import CseFunction, Output
-from fpik_codegen.codegen.opcount import operation_count
+from fpik_codegen.codegen.opcount import operation_count as operation_count  # c_solver's
 from fpik_codegen.codegen.printers import CPrinter, float_literal
 from fpik_codegen.codegen.render import RenderedFile, render
 
