@@ -184,44 +184,85 @@ def parse(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--repeat", type=int, default=1, help="best of this many runs")
     parser.add_argument("--arm-dir", type=Path, default=Path("generated/paper_arm"))
     parser.add_argument("--no-c", action="store_true", help="skip the generated C trackers")
+    parser.add_argument("--floor-rounds", type=int, default=3, help="rounds of the C floor runs")
     return parser.parse_args(argv)
 
 
-def c_floor(arm_dir: Path) -> None:
-    """Time the C tracker per step against its arithmetic floor, 10 generated
-    position_jacobian_tool calls, in one C program (benchmarks/c/bench_tracker.c, gcc -O2, each
-    part its own translation unit); prints the ratios."""
+def _build_harness(
+    compiler: str, arm_dir: Path, tmp: Path, tag: str, solver_flags: list[str]
+) -> Path:
+    """benchmarks/c/bench_tracker.c linked with the arm's kinematics and solver (gcc -O2, one
+    translation unit each; ``solver_flags`` for the solver's only)."""
+    harness = Path(__file__).resolve().parent / "c" / "bench_tracker.c"
+    objects = []
+    for source in (arm_dir / "paper_arm_kinematics.c", arm_dir / "paper_arm_solver.c", harness):
+        obj = tmp / f"{source.stem}_{tag}.o"
+        flags = ["-std=c99", "-O2", f"-I{arm_dir}"]
+        if source.name == "paper_arm_solver.c":
+            flags += solver_flags
+        subprocess.run([compiler, *flags, "-c", str(source), "-o", str(obj)], check=True)
+        objects.append(str(obj))
+    exe = tmp / f"bench_tracker_{tag}"
+    subprocess.run([compiler, *objects, "-o", str(exe), "-lm"], check=True)
+    return exe
+
+
+def c_floor(arm_dir: Path, rounds: int) -> dict[str, float] | None:
+    """Time the C tracker per step, as generated (sin/cos turned) and compiled with
+    PAPER_ARM_FP_TURN_MAX=0 (evaluated at every iterate), against the bare eq. 1 iteration both
+    ways and 10 generated position_jacobian_tool calls, in one C program
+    (benchmarks/c/bench_tracker.c); the two builds alternate ``rounds`` times, best of each.
+    Prints the ratios and returns the best figures [ns]."""
     compiler = shutil.which("gcc") or shutil.which("cc")
     if compiler is None or not (arm_dir / "paper_arm_solver.c").is_file():
         print("C floor comparison skipped: needs gcc and the paper arm's generated solver")
-        return
-    harness = Path(__file__).resolve().parent / "c" / "bench_tracker.c"
+        return None
+    best: dict[str, dict[str, float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        exe = Path(tmp) / "bench_tracker"
-        sources = [arm_dir / "paper_arm_kinematics.c", arm_dir / "paper_arm_solver.c", harness]
-        objects = []
-        for source in sources:
-            obj = Path(tmp) / (source.stem + ".o")
-            flags = ["-std=c99", "-O2", f"-I{arm_dir}"]
-            subprocess.run([compiler, *flags, "-c", str(source), "-o", str(obj)], check=True)
-            objects.append(str(obj))
-        subprocess.run([compiler, *objects, "-o", str(exe), "-lm"], check=True)
-        out = subprocess.run([str(exe), "30"], capture_output=True, text=True, check=True)
-    t = json.loads(out.stdout)
-    floor = 10 * t["position_jacobian_tool_ns"]
-    floor_ext = 10 * (t["position_jacobian_tool_ns"] + t["position_jacobian_elbow_ns"])
+        builds = {
+            "turned": _build_harness(compiler, arm_dir, Path(tmp), "turned", []),
+            "evaluated": _build_harness(
+                compiler, arm_dir, Path(tmp), "evaluated", ["-DPAPER_ARM_FP_TURN_MAX=0"]
+            ),
+        }
+        for _ in range(rounds):
+            for tag, exe in builds.items():
+                out = subprocess.run([str(exe), "10"], capture_output=True, text=True, check=True)
+                t = json.loads(out.stdout)
+                seen = best.setdefault(tag, t)
+                for key, value in t.items():
+                    if key.endswith("_ns"):
+                        seen[key] = min(seen[key], value)
+    turned, evaluated = best["turned"], best["evaluated"]
+    pj = min(turned["position_jacobian_tool_ns"], evaluated["position_jacobian_tool_ns"])
+    bare = min(turned["bare_step_ns"], evaluated["bare_step_ns"])
+    bare_turned = min(turned["bare_turned_step_ns"], evaluated["bare_turned_step_ns"])
+    chain = min(turned["chain_10_tool_ns"], evaluated["chain_10_tool_ns"])
+    step, step_evaluated = turned["tool_step_ns"], evaluated["tool_step_ns"]
     print()
-    print("C tracker vs its arithmetic floor (gcc -O2, ns, min of 30 runs of the 10 s scan):")
-    print(f"  position_jacobian_tool: {t['position_jacobian_tool_ns']:.1f} ns/call (independent)")
-    print(f"  10 dependent position_jacobian_tool calls: {t['chain_10_tool_ns']:.0f} ns")
     print(
-        f"  tool tracker: {t['tool_step_ns']:.0f} ns/step = {t['tool_step_ns'] / floor:.2f}x "
-        f"10 calls, {t['tool_step_ns'] / t['chain_10_tool_ns']:.2f}x the dependent chain"
+        f"C tracker per step of the 10 s scan, 10 iterations (gcc -O2, ns, best of {rounds} x 10"
+        " runs):"
+    )
+    print(f"  position_jacobian_tool: {pj:.1f} ns/call (independent calls)")
+    print(f"  10 dependent position_jacobian_tool calls: {chain:.0f} ns")
+    print(f"  bare eq. 1 iteration x 10, sin/cos evaluated (generated kinematics): {bare:.0f} ns")
+    print(f"  bare eq. 1 iteration x 10, sin/cos turned (eqs. 2-3 by hand): {bare_turned:.0f} ns")
+    print(
+        f"  tool tracker, sin/cos evaluated (TURN_MAX=0): {step_evaluated:.0f} ns/step ="
+        f" {step_evaluated / bare:.2f}x the bare iteration evaluated"
     )
     print(
-        f"  extended tracker: {t['extended_step_ns']:.0f} ns/step = "
-        f"{t['extended_step_ns'] / floor_ext:.2f}x 10 x (tool + elbow) calls"
+        f"  tool tracker, sin/cos turned (default): {step:.0f} ns/step = {step / bare_turned:.2f}x"
+        f" the bare iteration turned, {step / bare:.2f}x the bare iteration evaluated,"
+        f" {step / step_evaluated:.2f}x the tracker evaluated"
     )
+    ext, ext_evaluated = turned["extended_step_ns"], evaluated["extended_step_ns"]
+    print(
+        f"  extended tracker: {ext:.0f} ns/step turned, {ext_evaluated:.0f} evaluated"
+        f" ({ext / ext_evaluated:.2f}x)"
+    )
+    return {"tool_step_ns": step, "tool_step_evaluated_ns": step_evaluated, "bare_ns": bare}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -235,9 +276,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"sample for the fixed-point variants, A = -1, F(xi) = xi/2 + 0.3"
     )
     rows = python_rows(kin, q_nominal, args.iterations, args.repeat)
+    floor = None
     if not args.no_c:
         rows += c_rows(args.arm_dir, kin, q_nominal, args.iterations, args.repeat)
-        c_floor(args.arm_dir)
+        floor = c_floor(args.arm_dir, args.floor_rounds)
     extended = next((r for r in rows if r.label == "C extended tracker"), None)
     rows += rtb_rows(kin, q_nominal, args.repeat, extended.rms_error if extended else None)
     reference = next((r for r in rows if r.label.startswith("roboticstoolbox")), None)
@@ -252,6 +294,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(
             f"{r.label:<34}{r.seconds_per_step * 1e6:>11.1f}{ratio:>10}"
             f"{r.max_error * 1e3:>14.4g}{r.rms_error * 1e3:>11.4g}  {r.note}"
+        )
+    if reference is not None and floor is not None:
+        per_step = reference.seconds_per_step * 1e9
+        print(
+            f"ik_LM per step / C tool tracker per step inside one C program: "
+            f"{per_step / floor['tool_step_ns']:.1f}x (turned), "
+            f"{per_step / floor['tool_step_evaluated_ns']:.1f}x (evaluated)"
         )
     return 0
 

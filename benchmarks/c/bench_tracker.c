@@ -1,7 +1,12 @@
 /* Timing harness for benchmarks/bench_tracking.py: the generated C tracker of the paper arm per
  * trajectory step, next to its arithmetic floor, one generated position_jacobian call per
- * iteration. The kinematics, the solver and this file are separate translation units built with
- * the same flags, so nothing is inlined into the timing loops.
+ * iteration, and next to the bare eq. 1 iteration (no checks, no reports, no limits: q += (A/2)
+ * J^T (x - f(q)), 10 per step), written here twice: on the generated position_jacobian_tool
+ * (sin/cos evaluated at every iterate) and on eqs. 2-3 by hand from sin/cos turned by each
+ * iteration's step exactly as the generated tracker turns them. The kinematics, the solver and
+ * this file are separate translation units built with the same flags, so nothing is inlined
+ * into the timing loops except the hand-written turned kinematics (the generated tracker's own
+ * kinematics are static in its translation unit too).
  *
  * Usage: bench_tracker [repetitions]. Prints JSON: minimum ns per call / per step.
  */
@@ -18,6 +23,44 @@
 
 static double x_tool[STEPS * 3], x_ext[STEPS * 6], q_out[STEPS * 3], err[STEPS];
 static double q_rand[M * 3], pos[M * 3], jac[M * 9];
+
+/* eqs. 2-3 from sin/cos: sc = (s1, c1, s2, c2, s23, c23), Table 1 lengths */
+static void pj_from_sc(const double sc[6], double pos[3], double jac[9])
+{
+    const double l1 = 1.5, l2 = 0.8, l3 = 0.5;
+    const double r = l2 * sc[3] + l3 * sc[5];
+    const double z = l2 * sc[2] + l3 * sc[4];
+    pos[0] = sc[1] * r;
+    pos[1] = sc[0] * r;
+    pos[2] = l1 - z;
+    jac[0] = -pos[1];
+    jac[1] = -sc[1] * z;
+    jac[2] = -sc[1] * l3 * sc[4];
+    jac[3] = pos[0];
+    jac[4] = -sc[0] * z;
+    jac[5] = -sc[0] * l3 * sc[4];
+    jac[6] = 0.0;
+    jac[7] = -r;
+    jac[8] = -l3 * sc[5];
+}
+
+/* the generated tracker's turn: sin, cos of a + d from those of a (|d| < 1/16), else evaluated */
+static void turn(double sc[2], double d, double angle)
+{
+    if (fabs(d) < 0.0625) {
+        const double d2 = d * d;
+        const double sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333
+            + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const double cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889
+            + d2 * 2.48015873015873e-05)));
+        const double s0 = sc[0], c0 = sc[1];
+        sc[0] = s0 + (s0 * cm1 + c0 * sd);
+        sc[1] = c0 + (c0 * cm1 - s0 * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
 
 static double now(void)
 {
@@ -39,6 +82,7 @@ int main(int argc, char **argv)
     const int reps = argc > 1 ? atoi(argv[1]) : 20;
     const paper_arm_fp_config cfg = {-1.0, 0.3, 0.0, 10};
     double best_chain = 1e30, best_pj_tool = 1e30, best_pj_elbow = 1e30, best_tool = 1e30, best_ext = 1e30;
+    double best_bare = 1e30, best_bare_turned = 1e30, bare_check = 0.0;
     double q0[3], max_err_tool = 0.0, max_err_ext = 0.0;
     int i, r;
     for (i = 0; i < STEPS; ++i) {
@@ -84,6 +128,53 @@ int main(int argc, char **argv)
                 paper_arm_position_jacobian_elbow(q_rand + 3 * i, NULL, pos + 3 * i, jac + 9 * i);
         t1 = now();
         if ((t1 - t0) / (10.0 * M) < best_pj_elbow) best_pj_elbow = (t1 - t0) / (10.0 * M);
+        /* the bare iteration on the generated kinematics */
+        t0 = now();
+        {
+            double qc[3], pos_b[3], jac_b[9];
+            qc[0] = q0[0]; qc[1] = q0[1]; qc[2] = q0[2];
+            for (i = 0; i < STEPS; ++i) {
+                const double *x = x_tool + 3 * i;
+                for (k = 0; k < 10; ++k) {
+                    double e0, e1, e2;
+                    paper_arm_position_jacobian_tool(qc, NULL, pos_b, jac_b);
+                    e0 = pos_b[0] - x[0]; e1 = pos_b[1] - x[1]; e2 = pos_b[2] - x[2];
+                    qc[0] += -0.5 * (jac_b[0] * e0 + jac_b[3] * e1 + jac_b[6] * e2);
+                    qc[1] += -0.5 * (jac_b[1] * e0 + jac_b[4] * e1 + jac_b[7] * e2);
+                    qc[2] += -0.5 * (jac_b[2] * e0 + jac_b[5] * e1 + jac_b[8] * e2);
+                }
+            }
+            bare_check += qc[0];
+        }
+        t1 = now();
+        if ((t1 - t0) / STEPS < best_bare) best_bare = (t1 - t0) / STEPS;
+        /* the bare iteration on hand-written kinematics from turned sin/cos */
+        t0 = now();
+        {
+            double qc[3], pos_b[3], jac_b[9], sc[6];
+            qc[0] = q0[0]; qc[1] = q0[1]; qc[2] = q0[2];
+            for (i = 0; i < STEPS; ++i) {
+                const double *x = x_tool + 3 * i;
+                sc[0] = sin(qc[0]); sc[1] = cos(qc[0]);
+                sc[2] = sin(qc[1]); sc[3] = cos(qc[1]);
+                sc[4] = sin(qc[1] + qc[2]); sc[5] = cos(qc[1] + qc[2]);
+                for (k = 0; k < 10; ++k) {
+                    double e0, e1, e2, n0, n1, n2;
+                    pj_from_sc(sc, pos_b, jac_b);
+                    e0 = pos_b[0] - x[0]; e1 = pos_b[1] - x[1]; e2 = pos_b[2] - x[2];
+                    n0 = qc[0] - 0.5 * (jac_b[0] * e0 + jac_b[3] * e1 + jac_b[6] * e2);
+                    n1 = qc[1] - 0.5 * (jac_b[1] * e0 + jac_b[4] * e1 + jac_b[7] * e2);
+                    n2 = qc[2] - 0.5 * (jac_b[2] * e0 + jac_b[5] * e1 + jac_b[8] * e2);
+                    turn(sc + 0, n0 - qc[0], n0);
+                    turn(sc + 2, n1 - qc[1], n1);
+                    turn(sc + 4, (n1 - qc[1]) + (n2 - qc[2]), n1 + n2);
+                    qc[0] = n0; qc[1] = n1; qc[2] = n2;
+                }
+            }
+            bare_check += qc[0];
+        }
+        t1 = now();
+        if ((t1 - t0) / STEPS < best_bare_turned) best_bare_turned = (t1 - t0) / STEPS;
         t0 = now();
         paper_arm_tool_track(STEPS, x_tool, q0, q_out, err, NULL, &cfg);
         t1 = now();
@@ -99,8 +190,10 @@ int main(int argc, char **argv)
     }
     printf("{\"chain_10_tool_ns\": %.2f, \"position_jacobian_tool_ns\": %.2f, \"position_jacobian_elbow_ns\": %.2f, "
            "\"tool_step_ns\": %.2f, \"extended_step_ns\": %.2f, "
+           "\"bare_step_ns\": %.2f, \"bare_turned_step_ns\": %.2f, "
            "\"tool_max_error_m\": %.6g, \"extended_max_error_m\": %.6g, \"check\": %.6g}\n",
            1e9 * best_chain, 1e9 * best_pj_tool, 1e9 * best_pj_elbow, 1e9 * best_tool, 1e9 * best_ext,
-           max_err_tool, max_err_ext, pos[0] + jac[0]);
+           1e9 * best_bare, 1e9 * best_bare_turned,
+           max_err_tool, max_err_ext, pos[0] + jac[0] + bare_check);
     return 0;
 }

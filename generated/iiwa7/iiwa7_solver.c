@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* The largest change of an angle per iteration that is turned (see
+ * iiwa7_fp_turn); 0 evaluates sin and cos at every iterate. */
+#ifndef IIWA7_FP_TURN_MAX
+#define IIWA7_FP_TURN_MAX 0.0625
+#endif
+
 static iiwa7_real iiwa7_fp_norm(const iiwa7_real *v, size_t count)
 {
     iiwa7_real sum = 0.0;
@@ -82,6 +88,25 @@ static iiwa7_real iiwa7_fp_e_ref(size_t steps, const iiwa7_real *x, size_t dim, 
     return e_ref;
 }
 
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < IIWA7_FP_TURN_MAX,
+ * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
+ * evaluated. */
+static void iiwa7_fp_turn(const iiwa7_real sc0[2], iiwa7_real d, iiwa7_real angle, iiwa7_real sc[2])
+{
+    if (fabs(d) < IIWA7_FP_TURN_MAX) {
+        const iiwa7_real d2 = d * d;
+        const iiwa7_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333 +
+            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const iiwa7_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889
+            + d2 * 2.48015873015873e-05)));
+        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
+
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -97,36 +122,69 @@ typedef struct {
     int active;
     int valid;
     iiwa7_fp_status status;
+    iiwa7_real sc[2][14]; /* sin, cos of the task's angles */
 } iiwa7_pose_lane;
 
 static const iiwa7_fp_config iiwa7_pose_config = IIWA7_POSE_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, pose_x, pose_y,
- * stacked (pos[9], jac[9 x 7] row-major), CSE'd together:
- * 841 mul, 740 add, 5 neg, 14 trig. */
-static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real jac[63])
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
 {
-    const iiwa7_real lbr_iiwa_joint_1 = q[0];
-    const iiwa7_real lbr_iiwa_joint_2 = q[1];
-    const iiwa7_real lbr_iiwa_joint_3 = q[2];
-    const iiwa7_real lbr_iiwa_joint_4 = q[3];
-    const iiwa7_real lbr_iiwa_joint_5 = q[4];
-    const iiwa7_real lbr_iiwa_joint_6 = q[5];
-    const iiwa7_real lbr_iiwa_joint_7 = q[6];
-    const iiwa7_real x0 = cos(lbr_iiwa_joint_6);
-    const iiwa7_real x1 = sin(lbr_iiwa_joint_6);
-    const iiwa7_real x2 = cos(lbr_iiwa_joint_2);
-    const iiwa7_real x3 = sin(lbr_iiwa_joint_2);
-    const iiwa7_real x4 = cos(lbr_iiwa_joint_3);
-    const iiwa7_real x5 = sin(lbr_iiwa_joint_3);
-    const iiwa7_real x6 = cos(lbr_iiwa_joint_5);
-    const iiwa7_real x7 = sin(lbr_iiwa_joint_5);
-    const iiwa7_real x8 = cos(lbr_iiwa_joint_4);
-    const iiwa7_real x9 = sin(lbr_iiwa_joint_4);
-    const iiwa7_real x10 = cos(lbr_iiwa_joint_1);
-    const iiwa7_real x11 = sin(lbr_iiwa_joint_1);
-    const iiwa7_real x12 = cos(lbr_iiwa_joint_7);
-    const iiwa7_real x13 = sin(lbr_iiwa_joint_7);
+    sc[0] = sin(q[5]);
+    sc[1] = cos(q[5]);
+    sc[2] = sin(q[1]);
+    sc[3] = cos(q[1]);
+    sc[4] = sin(q[2]);
+    sc[5] = cos(q[2]);
+    sc[6] = sin(q[4]);
+    sc[7] = cos(q[4]);
+    sc[8] = sin(q[3]);
+    sc[9] = cos(q[3]);
+    sc[10] = sin(q[0]);
+    sc[11] = cos(q[0]);
+    sc[12] = sin(q[6]);
+    sc[13] = cos(q[6]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * iiwa7_fp_turn). */
+static void iiwa7_pose_turn(
+    const iiwa7_real q0[7],
+    const iiwa7_real q[7],
+    const iiwa7_real sc0[14],
+    iiwa7_real sc[14])
+{
+    iiwa7_fp_turn(sc0 + 0, q[5] - q0[5], q[5], sc + 0);
+    iiwa7_fp_turn(sc0 + 2, q[1] - q0[1], q[1], sc + 2);
+    iiwa7_fp_turn(sc0 + 4, q[2] - q0[2], q[2], sc + 4);
+    iiwa7_fp_turn(sc0 + 6, q[4] - q0[4], q[4], sc + 6);
+    iiwa7_fp_turn(sc0 + 8, q[3] - q0[3], q[3], sc + 8);
+    iiwa7_fp_turn(sc0 + 10, q[0] - q0[0], q[0], sc + 10);
+    iiwa7_fp_turn(sc0 + 12, q[6] - q0[6], q[6], sc + 12);
+}
+
+/* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
+static void iiwa7_pose_task(
+    const iiwa7_real q[7],
+    const iiwa7_real sc[14],
+    iiwa7_real pos[9],
+    iiwa7_real jac[63])
+{
+    const iiwa7_real x0 = sc[1];
+    const iiwa7_real x1 = sc[0];
+    const iiwa7_real x2 = sc[3];
+    const iiwa7_real x3 = sc[2];
+    const iiwa7_real x4 = sc[5];
+    const iiwa7_real x5 = sc[4];
+    const iiwa7_real x6 = sc[7];
+    const iiwa7_real x7 = sc[6];
+    const iiwa7_real x8 = sc[9];
+    const iiwa7_real x9 = sc[8];
+    const iiwa7_real x10 = sc[11];
+    const iiwa7_real x11 = sc[10];
+    const iiwa7_real x12 = sc[13];
+    const iiwa7_real x13 = sc[12];
     const iiwa7_real x14 = -x2 + 1.012432520118048e-24*x3;
     const iiwa7_real x15 = -x4 + 1.012432520118048e-24*x5;
     const iiwa7_real x16 = 0.081*x0;
@@ -512,6 +570,7 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
     const iiwa7_real x326 = x115 + x318;
     const iiwa7_real x327 = x321 - x62;
     const iiwa7_real x328 = x322 + x56;
+    (void)q;
     pos[0] = x328;
     pos[1] = -x327;
     pos[2] = -x2*x52 + x21*x63 + x23*x64 - x3*x42 + x31*x47 - 2.3976879896549438e-23*x34 +
@@ -610,7 +669,7 @@ static void iiwa7_pose_task(const iiwa7_real q[7], iiwa7_real pos[9], iiwa7_real
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void iiwa7_pose_kinematics(iiwa7_pose_lane *ln, int slot)
 {
-    iiwa7_pose_task(ln->q[slot], ln->pos[slot], ln->jac[slot]);
+    iiwa7_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -782,6 +841,11 @@ static void iiwa7_pose_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        iiwa7_pose_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        iiwa7_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     iiwa7_pose_kinematics(ln, nx);
     ln->err[nx] = iiwa7_pose_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -807,6 +871,7 @@ static int iiwa7_pose_begin(iiwa7_pose_lane *ln, const iiwa7_real q0[7], const i
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = IIWA7_FP_BAD_INPUT;
+    iiwa7_pose_trig(ln->q[0], ln->sc[0]);
     iiwa7_pose_kinematics(ln, 0);
     if (!iiwa7_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -841,7 +906,11 @@ static void iiwa7_pose_start_step(
         if (cfg->clamp) {
             iiwa7_pose_clamp(q);
         }
+        iiwa7_pose_trig(q, ln->sc[ln->cur]);
         iiwa7_pose_kinematics(ln, ln->cur);
+    } else {
+        /* exact sin/cos for every new target */
+        iiwa7_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = iiwa7_pose_residual(ln, ln->cur, x);
 }
@@ -1067,14 +1136,205 @@ typedef struct {
     int active;
     int valid;
     iiwa7_fp_status status;
+    iiwa7_real sc[2][12]; /* sin, cos of the task's angles */
 } iiwa7_tool_lane;
 
 static const iiwa7_fp_config iiwa7_tool_config = IIWA7_TOOL_CONFIG_DEFAULT;
 
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
+{
+    sc[0] = sin(q[5]);
+    sc[1] = cos(q[5]);
+    sc[2] = sin(q[1]);
+    sc[3] = cos(q[1]);
+    sc[4] = sin(q[2]);
+    sc[5] = cos(q[2]);
+    sc[6] = sin(q[4]);
+    sc[7] = cos(q[4]);
+    sc[8] = sin(q[3]);
+    sc[9] = cos(q[3]);
+    sc[10] = sin(q[0]);
+    sc[11] = cos(q[0]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * iiwa7_fp_turn). */
+static void iiwa7_tool_turn(
+    const iiwa7_real q0[7],
+    const iiwa7_real q[7],
+    const iiwa7_real sc0[12],
+    iiwa7_real sc[12])
+{
+    iiwa7_fp_turn(sc0 + 0, q[5] - q0[5], q[5], sc + 0);
+    iiwa7_fp_turn(sc0 + 2, q[1] - q0[1], q[1], sc + 2);
+    iiwa7_fp_turn(sc0 + 4, q[2] - q0[2], q[2], sc + 4);
+    iiwa7_fp_turn(sc0 + 6, q[4] - q0[4], q[4], sc + 6);
+    iiwa7_fp_turn(sc0 + 8, q[3] - q0[3], q[3], sc + 8);
+    iiwa7_fp_turn(sc0 + 10, q[0] - q0[0], q[0], sc + 10);
+}
+
+/* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+static void iiwa7_tool_task(
+    const iiwa7_real q[7],
+    const iiwa7_real sc[12],
+    iiwa7_real pos[3],
+    iiwa7_real jac[21])
+{
+    const iiwa7_real x0 = sc[1];
+    const iiwa7_real x1 = sc[0];
+    const iiwa7_real x2 = sc[3];
+    const iiwa7_real x3 = sc[2];
+    const iiwa7_real x4 = sc[5];
+    const iiwa7_real x5 = sc[4];
+    const iiwa7_real x6 = sc[7];
+    const iiwa7_real x7 = sc[6];
+    const iiwa7_real x8 = sc[9];
+    const iiwa7_real x9 = sc[8];
+    const iiwa7_real x10 = sc[11];
+    const iiwa7_real x11 = sc[10];
+    const iiwa7_real x12 = -x2 + 1.012432520118048e-24*x3;
+    const iiwa7_real x13 = -x4 + 1.012432520118048e-24*x5;
+    const iiwa7_real x14 = 0.081*x0;
+    const iiwa7_real x15 = -1.9421272716205045e-24*x0;
+    const iiwa7_real x16 = 3.966261577370571e-13*x1;
+    const iiwa7_real x17 = -x14 + x15*x6 + x16*x7 - 0.4;
+    const iiwa7_real x18 = 8.200703412956188e-26*x0;
+    const iiwa7_real x19 = x6 - 2.0676153735661672e-13*x7;
+    const iiwa7_real x20 = 0.081*x1;
+    const iiwa7_real x21 = 2.0676153735661672e-13*x6 + x7;
+    const iiwa7_real x22 = 3.966261577370571e-13*x0;
+    const iiwa7_real x23 = x21*x22;
+    const iiwa7_real x24 = x19*x20;
+    const iiwa7_real x25 = x23 + x24;
+    const iiwa7_real x26 = -x18 + x25 - 2.1817920808543933e-25;
+    const iiwa7_real x27 = x26*x8;
+    const iiwa7_real x28 = x17*x9;
+    const iiwa7_real x29 = x27 + x28;
+    const iiwa7_real x30 = 1.012432520118048e-24*x4 + x5;
+    const iiwa7_real x31 = x20*x21;
+    const iiwa7_real x32 = x17*x8;
+    const iiwa7_real x33 = x26*x9;
+    const iiwa7_real x34 = -4.896619231321692e-12*x32 + 4.896619231321692e-12*x33 +
+            1.0552214443498245e-12;
+    const iiwa7_real x35 = x19*x22;
+    const iiwa7_real x36 = -x31 + x35;
+    const iiwa7_real x37 = -x22 - x34 + x36;
+    const iiwa7_real x38 = 4.015572204224671e-37*x0;
+    const iiwa7_real x39 = 8.200703412956188e-26*x1;
+    const iiwa7_real x40 = -x13*x29 + x19*x38 - x21*x39 + x30*x37 - 2.0676153735661672e-13*x32 +
+            2.0676153735661672e-13*x33 - x38 + 4.45571113003509e-14;
+    const iiwa7_real x41 = 1.012432520118048e-24*x2 + x3;
+    const iiwa7_real x42 = 4.896619231321692e-12*x4;
+    const iiwa7_real x43 = 2.0676153735661672e-13*x5;
+    const iiwa7_real x44 = -x42 + x43;
+    const iiwa7_real x45 = -4.896619231321692e-12*x5;
+    const iiwa7_real x46 = 2.0676153735661672e-13*x4;
+    const iiwa7_real x47 = x45 - x46;
+    const iiwa7_real x48 = -1.9421272716205045e-24*x0;
+    const iiwa7_real x49 = x16*x21;
+    const iiwa7_real x50 = x19*x48 - x29*x47 + x32 - x33 + x37*x44 - x48 + x49 - 0.42;
+    const iiwa7_real x51 = 1.9662728079967358e-48*x0;
+    const iiwa7_real x52 = 4.015572204224671e-37*x1;
+    const iiwa7_real x53 = -x12*x40 - x19*x51 + x21*x52 - x29*x43 + 1.012432520118048e-24*x32 -
+            1.012432520118048e-24*x33 + x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
+    const iiwa7_real x54 = x10*x53;
+    const iiwa7_real x55 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
+    const iiwa7_real x56 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
+    const iiwa7_real x57 = -9.50985774789129e-36*x0;
+    const iiwa7_real x58 = -1.9421272716205045e-24*x1;
+    const iiwa7_real x59 = x19*x57 - x21*x58 - x29*x5 - x34 + x37*x4 - x40*x56 + x50*x55 - x57;
+    const iiwa7_real x60 = x11*x53;
+    const iiwa7_real x61 = 4.656615233545809e-47*x0;
+    const iiwa7_real x62 = -9.50985774789129e-36*x1;
+    const iiwa7_real x63 = x40*x55 + x50*x56;
+    const iiwa7_real x64 = x12*x50 - x40*x41;
+    const iiwa7_real x65 = x29*x44 + x37*x47;
+    const iiwa7_real x66 = x13*x37 + x29*x30;
+    const iiwa7_real x67 = x29*x4 + x37*x5 + x55*x65 - x56*x66;
+    const iiwa7_real x68 = x12*x66 - x29*x46 - x37*x43 + x41*x65;
+    const iiwa7_real x69 = 4.896619231321692e-12*x27 + 4.896619231321692e-12*x28;
+    const iiwa7_real x70 = x32 - x33;
+    const iiwa7_real x71 = x27 + x28 + x44*x69 + x47*x70;
+    const iiwa7_real x72 = x13*x70 - 2.0676153735661672e-13*x27 - 2.0676153735661672e-13*x28 +
+            x30*x69;
+    const iiwa7_real x73 = x4*x69 + x5*x70 + x55*x71 - x56*x72 + x69;
+    const iiwa7_real x74 = x12*x72 - 1.012432520118048e-24*x27 - 1.012432520118048e-24*x28 + x41*x71
+            - x43*x70 - x46*x69;
+    const iiwa7_real x75 = x15*x7 - x16*x6;
+    const iiwa7_real x76 = x36*x8 - x75*x9;
+    const iiwa7_real x77 = x75*x8;
+    const iiwa7_real x78 = x36*x9;
+    const iiwa7_real x79 = 4.896619231321692e-12*x77 + 4.896619231321692e-12*x78;
+    const iiwa7_real x80 = x25 + x79;
+    const iiwa7_real x81 = x21*x38;
+    const iiwa7_real x82 = x13*x76 + x19*x39 + x30*x80 - 2.0676153735661672e-13*x77 -
+            2.0676153735661672e-13*x78 + x81;
+    const iiwa7_real x83 = x21*x48;
+    const iiwa7_real x84 = x16*x19;
+    const iiwa7_real x85 = x44*x80 + x47*x76 + x77 + x78 + x83 - x84;
+    const iiwa7_real x86 = x19*x52;
+    const iiwa7_real x87 = x12*x82 + x21*x51 + x41*x85 - x43*x76 - x46*x80 -
+            1.012432520118048e-24*x77 - 1.012432520118048e-24*x78 + x86;
+    const iiwa7_real x88 = x19*x58;
+    const iiwa7_real x89 = x21*x57;
+    const iiwa7_real x90 = x4*x80 + x5*x76 + x55*x85 - x56*x82 + x79 + x88 + x89;
+    const iiwa7_real x91 = x14*x19 + x39 - x49;
+    const iiwa7_real x92 = 1.9421272716205045e-24*x1*x6 + x20 + x22*x7;
+    const iiwa7_real x93 = x8*x91 + x9*x92;
+    const iiwa7_real x94 = x9*x91;
+    const iiwa7_real x95 = x8*x92;
+    const iiwa7_real x96 = 4.896619231321692e-12*x94 - 4.896619231321692e-12*x95;
+    const iiwa7_real x97 = x14*x21 - x16 + x84 + x96;
+    const iiwa7_real x98 = x13*x93 + x18*x21 + x30*x97 - x52 + x86 - 2.0676153735661672e-13*x94 +
+            2.0676153735661672e-13*x95;
+    const iiwa7_real x99 = -x23 + x44*x97 + x47*x93 - x58 + x88 + x94 - x95;
+    const iiwa7_real x100 = 1.9662728079967358e-48*x1;
+    const iiwa7_real x101 = x100*x19 - x100 + x12*x98 + x41*x99 - x43*x93 - x46*x97 + x81 -
+            1.012432520118048e-24*x94 + 1.012432520118048e-24*x95;
+    const iiwa7_real x102 = x19*x62;
+    const iiwa7_real x103 = x102 + x4*x97 + x5*x93 + x55*x99 - x56*x98 - x62 + x83 + x96;
+    const iiwa7_real x104 = 4.656615233545809e-47*x1;
+    const iiwa7_real x105 = x10*x59;
+    const iiwa7_real x106 = x11*x59;
+    const iiwa7_real x107 = x105 - x60;
+    const iiwa7_real x108 = x106 + x54;
+    (void)q;
+    pos[0] = x108;
+    pos[1] = -x107;
+    pos[2] = x19*x61 - x2*x50 + x21*x62 - x29*x45 - x3*x40 - 2.3976879896549438e-23*x32 +
+            2.3976879896549438e-23*x33 - x37*x42 - x61 + 0.36;
+    jac[0] = x107;
+    jac[1] = x10*x64 + x11*x63;
+    jac[2] = x10*x68 - x11*x67;
+    jac[3] = x10*x74 - x11*x73;
+    jac[4] = x10*x87 - x11*x90;
+    jac[5] = x10*x101 - x103*x11;
+    jac[6] = 0.0;
+    jac[7] = x108;
+    jac[8] = -x10*x63 + x11*x64;
+    jac[9] = x10*x67 + x11*x68;
+    jac[10] = x10*x73 + x11*x74;
+    jac[11] = x10*x90 + x11*x87;
+    jac[12] = x10*x103 + x101*x11;
+    jac[13] = 0.0;
+    jac[14] = 0.0;
+    jac[15] = -x2*x40 + x3*x50;
+    jac[16] = x2*x65 + x29*x42 + x3*x66 - x37*x45;
+    jac[17] = x2*x71 + 2.3976879896549438e-23*x27 + 2.3976879896549438e-23*x28 + x3*x72 + x42*x69 -
+            x45*x70;
+    jac[18] = x102 + x2*x85 - x21*x61 + x3*x82 + x42*x80 - x45*x76 + 2.3976879896549438e-23*x77 +
+            2.3976879896549438e-23*x78;
+    jac[19] = -x104*x19 + x104 + x2*x99 + x3*x98 + x42*x97 - x45*x93 + x89 +
+            2.3976879896549438e-23*x94 - 2.3976879896549438e-23*x95;
+    jac[20] = 0.0;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void iiwa7_tool_kinematics(iiwa7_tool_lane *ln, int slot)
 {
-    iiwa7_position_jacobian_tool(ln->q[slot], ln->pos[slot] + 0, ln->jac[slot] + 0);
+    iiwa7_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -1218,6 +1478,11 @@ static void iiwa7_tool_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        iiwa7_tool_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        iiwa7_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     iiwa7_tool_kinematics(ln, nx);
     ln->err[nx] = iiwa7_tool_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -1243,6 +1508,7 @@ static int iiwa7_tool_begin(iiwa7_tool_lane *ln, const iiwa7_real q0[7], const i
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = IIWA7_FP_BAD_INPUT;
+    iiwa7_tool_trig(ln->q[0], ln->sc[0]);
     iiwa7_tool_kinematics(ln, 0);
     if (!iiwa7_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -1277,7 +1543,11 @@ static void iiwa7_tool_start_step(
         if (cfg->clamp) {
             iiwa7_tool_clamp(q);
         }
+        iiwa7_tool_trig(q, ln->sc[ln->cur]);
         iiwa7_tool_kinematics(ln, ln->cur);
+    } else {
+        /* exact sin/cos for every new target */
+        iiwa7_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = iiwa7_tool_residual(ln, ln->cur, x);
 }

@@ -82,8 +82,9 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * iiwa7_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: iiwa7_pose_task, all points at once (841 mul, 740 add, 5 neg, 14 trig); then 79
- * mul, 92 add, 1 sqrt.
+ * One iteration: iiwa7_pose_task (841 mul, 740 add, 5 neg, sin/cos read from sc) after turning its
+ * 7 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 79 mul, 92 add, 1 sqrt.
  */
 #define IIWA7_POSE_DIM 9
 
@@ -168,8 +169,9 @@ iiwa7_fp_status iiwa7_pose_track_batch_report(
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (221 mul, 187 add, 1 neg, 12 trig); then 31 mul, 30 add, 1
- * sqrt.
+ * One iteration: iiwa7_tool_task (221 mul, 187 add, 1 neg, sin/cos read from sc) after turning its
+ * 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 31 mul, 30 add, 1 sqrt.
  */
 #define IIWA7_TOOL_DIM 3
 

@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* The largest change of an angle per iteration that is turned (see
+ * panda_fp_turn); 0 evaluates sin and cos at every iterate. */
+#ifndef PANDA_FP_TURN_MAX
+#define PANDA_FP_TURN_MAX 0.0625
+#endif
+
 static panda_real panda_fp_norm(const panda_real *v, size_t count)
 {
     panda_real sum = 0.0;
@@ -82,6 +88,25 @@ static panda_real panda_fp_e_ref(size_t steps, const panda_real *x, size_t dim, 
     return e_ref;
 }
 
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < PANDA_FP_TURN_MAX,
+ * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
+ * evaluated. */
+static void panda_fp_turn(const panda_real sc0[2], panda_real d, panda_real angle, panda_real sc[2])
+{
+    if (fabs(d) < PANDA_FP_TURN_MAX) {
+        const panda_real d2 = d * d;
+        const panda_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333 +
+            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const panda_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889
+            + d2 * 2.48015873015873e-05)));
+        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
+
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -97,36 +122,69 @@ typedef struct {
     int active;
     int valid;
     panda_fp_status status;
+    panda_real sc[2][14]; /* sin, cos of the task's angles */
 } panda_pose_lane;
 
 static const panda_fp_config panda_pose_config = PANDA_POSE_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, pose_x, pose_y,
- * stacked (pos[9], jac[9 x 7] row-major), CSE'd together:
- * 255 mul, 139 add, 12 neg, 14 trig. */
-static void panda_pose_task(const panda_real q[7], panda_real pos[9], panda_real jac[63])
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void panda_pose_trig(const panda_real q[7], panda_real sc[14])
 {
-    const panda_real q1 = q[0];
-    const panda_real q2 = q[1];
-    const panda_real q3 = q[2];
-    const panda_real q4 = q[3];
-    const panda_real q5 = q[4];
-    const panda_real q6 = q[5];
-    const panda_real q7 = q[6];
-    const panda_real x0 = cos(q6);
-    const panda_real x1 = sin(q6);
-    const panda_real x2 = cos(q5);
-    const panda_real x3 = sin(q5);
-    const panda_real x4 = cos(q4);
-    const panda_real x5 = sin(q4);
-    const panda_real x6 = cos(q3);
-    const panda_real x7 = sin(q3);
-    const panda_real x8 = cos(q2);
-    const panda_real x9 = sin(q2);
-    const panda_real x10 = cos(q1);
-    const panda_real x11 = sin(q1);
-    const panda_real x12 = cos(q7);
-    const panda_real x13 = sin(q7);
+    sc[0] = sin(q[5]);
+    sc[1] = cos(q[5]);
+    sc[2] = sin(q[4]);
+    sc[3] = cos(q[4]);
+    sc[4] = sin(q[3]);
+    sc[5] = cos(q[3]);
+    sc[6] = sin(q[2]);
+    sc[7] = cos(q[2]);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+    sc[10] = sin(q[0]);
+    sc[11] = cos(q[0]);
+    sc[12] = sin(q[6]);
+    sc[13] = cos(q[6]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * panda_fp_turn). */
+static void panda_pose_turn(
+    const panda_real q0[7],
+    const panda_real q[7],
+    const panda_real sc0[14],
+    panda_real sc[14])
+{
+    panda_fp_turn(sc0 + 0, q[5] - q0[5], q[5], sc + 0);
+    panda_fp_turn(sc0 + 2, q[4] - q0[4], q[4], sc + 2);
+    panda_fp_turn(sc0 + 4, q[3] - q0[3], q[3], sc + 4);
+    panda_fp_turn(sc0 + 6, q[2] - q0[2], q[2], sc + 6);
+    panda_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+    panda_fp_turn(sc0 + 10, q[0] - q0[0], q[0], sc + 10);
+    panda_fp_turn(sc0 + 12, q[6] - q0[6], q[6], sc + 12);
+}
+
+/* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
+static void panda_pose_task(
+    const panda_real q[7],
+    const panda_real sc[14],
+    panda_real pos[9],
+    panda_real jac[63])
+{
+    const panda_real x0 = sc[1];
+    const panda_real x1 = sc[0];
+    const panda_real x2 = sc[3];
+    const panda_real x3 = sc[2];
+    const panda_real x4 = sc[5];
+    const panda_real x5 = sc[4];
+    const panda_real x6 = sc[7];
+    const panda_real x7 = sc[6];
+    const panda_real x8 = sc[9];
+    const panda_real x9 = sc[8];
+    const panda_real x10 = sc[11];
+    const panda_real x11 = sc[10];
+    const panda_real x12 = sc[13];
+    const panda_real x13 = sc[12];
     const panda_real x14 = 0.107*x1;
     const panda_real x15 = 0.088*x0 + x14;
     const panda_real x16 = x15*x2;
@@ -305,6 +363,7 @@ static void panda_pose_task(const panda_real q[7], panda_real pos[9], panda_real
     const panda_real x189 = x182 + x36;
     const panda_real x190 = x183 + x71;
     const panda_real x191 = x100 + x184;
+    (void)q;
     pos[0] = x121 - x34;
     pos[1] = -x189;
     pos[2] = x103 + x37;
@@ -382,7 +441,7 @@ static void panda_pose_task(const panda_real q[7], panda_real pos[9], panda_real
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void panda_pose_kinematics(panda_pose_lane *ln, int slot)
 {
-    panda_pose_task(ln->q[slot], ln->pos[slot], ln->jac[slot]);
+    panda_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -551,6 +610,11 @@ static void panda_pose_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        panda_pose_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        panda_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     panda_pose_kinematics(ln, nx);
     ln->err[nx] = panda_pose_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -576,6 +640,7 @@ static int panda_pose_begin(panda_pose_lane *ln, const panda_real q0[7], const p
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PANDA_FP_BAD_INPUT;
+    panda_pose_trig(ln->q[0], ln->sc[0]);
     panda_pose_kinematics(ln, 0);
     if (!panda_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -610,7 +675,11 @@ static void panda_pose_start_step(
         if (cfg->clamp) {
             panda_pose_clamp(q);
         }
+        panda_pose_trig(q, ln->sc[ln->cur]);
         panda_pose_kinematics(ln, ln->cur);
+    } else {
+        /* exact sin/cos for every new target */
+        panda_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = panda_pose_residual(ln, ln->cur, x);
 }
@@ -836,14 +905,138 @@ typedef struct {
     int active;
     int valid;
     panda_fp_status status;
+    panda_real sc[2][12]; /* sin, cos of the task's angles */
 } panda_tool_lane;
 
 static const panda_fp_config panda_tool_config = PANDA_TOOL_CONFIG_DEFAULT;
 
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void panda_tool_trig(const panda_real q[7], panda_real sc[12])
+{
+    sc[0] = sin(q[5]);
+    sc[1] = cos(q[5]);
+    sc[2] = sin(q[4]);
+    sc[3] = cos(q[4]);
+    sc[4] = sin(q[3]);
+    sc[5] = cos(q[3]);
+    sc[6] = sin(q[2]);
+    sc[7] = cos(q[2]);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+    sc[10] = sin(q[0]);
+    sc[11] = cos(q[0]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * panda_fp_turn). */
+static void panda_tool_turn(
+    const panda_real q0[7],
+    const panda_real q[7],
+    const panda_real sc0[12],
+    panda_real sc[12])
+{
+    panda_fp_turn(sc0 + 0, q[5] - q0[5], q[5], sc + 0);
+    panda_fp_turn(sc0 + 2, q[4] - q0[4], q[4], sc + 2);
+    panda_fp_turn(sc0 + 4, q[3] - q0[3], q[3], sc + 4);
+    panda_fp_turn(sc0 + 6, q[2] - q0[2], q[2], sc + 6);
+    panda_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+    panda_fp_turn(sc0 + 10, q[0] - q0[0], q[0], sc + 10);
+}
+
+/* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+static void panda_tool_task(
+    const panda_real q[7],
+    const panda_real sc[12],
+    panda_real pos[3],
+    panda_real jac[21])
+{
+    const panda_real x0 = sc[1];
+    const panda_real x1 = sc[0];
+    const panda_real x2 = sc[3];
+    const panda_real x3 = sc[2];
+    const panda_real x4 = sc[5];
+    const panda_real x5 = sc[4];
+    const panda_real x6 = sc[7];
+    const panda_real x7 = sc[6];
+    const panda_real x8 = sc[9];
+    const panda_real x9 = sc[8];
+    const panda_real x10 = sc[11];
+    const panda_real x11 = sc[10];
+    const panda_real x12 = 0.088*x0 + 0.107*x1;
+    const panda_real x13 = x12*x2;
+    const panda_real x14 = -x13 + 0.0825;
+    const panda_real x15 = x14*x4;
+    const panda_real x16 = 0.107*x0 - 0.088*x1;
+    const panda_real x17 = x16 - 0.384;
+    const panda_real x18 = x17*x5;
+    const panda_real x19 = -x15 + x18;
+    const panda_real x20 = x19 + 0.0825;
+    const panda_real x21 = x12*x3;
+    const panda_real x22 = x20*x6 - x21*x7;
+    const panda_real x23 = x22*x8;
+    const panda_real x24 = x14*x5;
+    const panda_real x25 = x17*x4;
+    const panda_real x26 = x24 + x25;
+    const panda_real x27 = -x26 + 0.316;
+    const panda_real x28 = x27*x9;
+    const panda_real x29 = x23 + x28;
+    const panda_real x30 = x10*x29;
+    const panda_real x31 = x20*x7 + x21*x6;
+    const panda_real x32 = x11*x29;
+    const panda_real x33 = x22*x9;
+    const panda_real x34 = x27*x8;
+    const panda_real x35 = -x33 + x34;
+    const panda_real x36 = x26*x6;
+    const panda_real x37 = x19*x9 + x36*x8;
+    const panda_real x38 = x26*x7;
+    const panda_real x39 = x12*x4;
+    const panda_real x40 = x3*x39;
+    const panda_real x41 = x13*x7 + x40*x6;
+    const panda_real x42 = x12*x5;
+    const panda_real x43 = x3*x42;
+    const panda_real x44 = -x41*x8 - x43*x9;
+    const panda_real x45 = x13*x6 - x40*x7;
+    const panda_real x46 = x16*x2;
+    const panda_real x47 = x4*x46 - x42;
+    const panda_real x48 = x16*x3;
+    const panda_real x49 = x47*x6 - x48*x7;
+    const panda_real x50 = x39 + x46*x5;
+    const panda_real x51 = x49*x8 + x50*x9;
+    const panda_real x52 = x47*x7 + x48*x6;
+    const panda_real x53 = x11*x31;
+    const panda_real x54 = -x10*x31;
+    (void)q;
+    pos[0] = x30 - x53;
+    pos[1] = x32 - x54;
+    pos[2] = x35 + 0.333;
+    jac[0] = -x32 + x54;
+    jac[1] = x10*x35;
+    jac[2] = -x11*x22 + x54*x8;
+    jac[3] = x10*x37 - x11*x38;
+    jac[4] = x10*x44 - x11*x45;
+    jac[5] = x10*x51 - x11*x52;
+    jac[6] = 0.0;
+    jac[7] = x30 - x53;
+    jac[8] = x11*x35;
+    jac[9] = x10*x22 - x53*x8;
+    jac[10] = x10*x38 + x11*x37;
+    jac[11] = x10*x45 + x11*x44;
+    jac[12] = x10*x52 + x11*x51;
+    jac[13] = 0.0;
+    jac[14] = 0.0;
+    jac[15] = -x29;
+    jac[16] = x31*x9;
+    jac[17] = x19*x8 - x36*x9;
+    jac[18] = x41*x9 - x43*x8;
+    jac[19] = -x49*x9 + x50*x8;
+    jac[20] = 0.0;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void panda_tool_kinematics(panda_tool_lane *ln, int slot)
 {
-    panda_position_jacobian_tool(ln->q[slot], ln->pos[slot] + 0, ln->jac[slot] + 0);
+    panda_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -984,6 +1177,11 @@ static void panda_tool_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        panda_tool_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        panda_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     panda_tool_kinematics(ln, nx);
     ln->err[nx] = panda_tool_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -1009,6 +1207,7 @@ static int panda_tool_begin(panda_tool_lane *ln, const panda_real q0[7], const p
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PANDA_FP_BAD_INPUT;
+    panda_tool_trig(ln->q[0], ln->sc[0]);
     panda_tool_kinematics(ln, 0);
     if (!panda_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -1043,7 +1242,11 @@ static void panda_tool_start_step(
         if (cfg->clamp) {
             panda_tool_clamp(q);
         }
+        panda_tool_trig(q, ln->sc[ln->cur]);
         panda_tool_kinematics(ln, ln->cur);
+    } else {
+        /* exact sin/cos for every new target */
+        panda_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = panda_tool_residual(ln, ln->cur, x);
 }
@@ -1256,33 +1459,64 @@ typedef struct {
     int active;
     int valid;
     panda_fp_status status;
+    panda_real sc[2][12]; /* sin, cos of the task's angles */
 } panda_extended_lane;
 
 static const panda_fp_config panda_extended_config = PANDA_EXTENDED_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, elbow,
- * stacked (pos[6], jac[6 x 7] row-major), CSE'd together:
- * 88 mul, 44 add, 7 neg, 12 trig. */
-static void panda_extended_task(const panda_real q[7], panda_real pos[6], panda_real jac[42])
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void panda_extended_trig(const panda_real q[7], panda_real sc[12])
 {
-    const panda_real q1 = q[0];
-    const panda_real q2 = q[1];
-    const panda_real q3 = q[2];
-    const panda_real q4 = q[3];
-    const panda_real q5 = q[4];
-    const panda_real q6 = q[5];
-    const panda_real x0 = cos(q6);
-    const panda_real x1 = sin(q6);
-    const panda_real x2 = cos(q5);
-    const panda_real x3 = sin(q5);
-    const panda_real x4 = cos(q4);
-    const panda_real x5 = sin(q4);
-    const panda_real x6 = cos(q3);
-    const panda_real x7 = sin(q3);
-    const panda_real x8 = cos(q2);
-    const panda_real x9 = sin(q2);
-    const panda_real x10 = cos(q1);
-    const panda_real x11 = sin(q1);
+    sc[0] = sin(q[5]);
+    sc[1] = cos(q[5]);
+    sc[2] = sin(q[4]);
+    sc[3] = cos(q[4]);
+    sc[4] = sin(q[3]);
+    sc[5] = cos(q[3]);
+    sc[6] = sin(q[2]);
+    sc[7] = cos(q[2]);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+    sc[10] = sin(q[0]);
+    sc[11] = cos(q[0]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * panda_fp_turn). */
+static void panda_extended_turn(
+    const panda_real q0[7],
+    const panda_real q[7],
+    const panda_real sc0[12],
+    panda_real sc[12])
+{
+    panda_fp_turn(sc0 + 0, q[5] - q0[5], q[5], sc + 0);
+    panda_fp_turn(sc0 + 2, q[4] - q0[4], q[4], sc + 2);
+    panda_fp_turn(sc0 + 4, q[3] - q0[3], q[3], sc + 4);
+    panda_fp_turn(sc0 + 6, q[2] - q0[2], q[2], sc + 6);
+    panda_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+    panda_fp_turn(sc0 + 10, q[0] - q0[0], q[0], sc + 10);
+}
+
+/* The task's stacked positions and Jacobians (jac[6 x 7] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
+static void panda_extended_task(
+    const panda_real q[7],
+    const panda_real sc[12],
+    panda_real pos[6],
+    panda_real jac[42])
+{
+    const panda_real x0 = sc[1];
+    const panda_real x1 = sc[0];
+    const panda_real x2 = sc[3];
+    const panda_real x3 = sc[2];
+    const panda_real x4 = sc[5];
+    const panda_real x5 = sc[4];
+    const panda_real x6 = sc[7];
+    const panda_real x7 = sc[6];
+    const panda_real x8 = sc[9];
+    const panda_real x9 = sc[8];
+    const panda_real x10 = sc[11];
+    const panda_real x11 = sc[10];
     const panda_real x12 = 0.088*x0 + 0.107*x1;
     const panda_real x13 = x12*x2;
     const panda_real x14 = -x13 + 0.0825;
@@ -1336,6 +1570,7 @@ static void panda_extended_task(const panda_real q[7], panda_real pos[6], panda_
     const panda_real x62 = 0.316*x8;
     const panda_real x63 = -x41 + x62;
     const panda_real x64 = x10*x31;
+    (void)q;
     pos[0] = x30 - x61;
     pos[1] = -x32 + x64;
     pos[2] = x43 + 0.333;
@@ -1389,7 +1624,7 @@ static void panda_extended_task(const panda_real q[7], panda_real pos[6], panda_
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void panda_extended_kinematics(panda_extended_lane *ln, int slot)
 {
-    panda_extended_task(ln->q[slot], ln->pos[slot], ln->jac[slot]);
+    panda_extended_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -1544,6 +1779,11 @@ static void panda_extended_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        panda_extended_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        panda_extended_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     panda_extended_kinematics(ln, nx);
     ln->err[nx] = panda_extended_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -1572,6 +1812,7 @@ static int panda_extended_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PANDA_FP_BAD_INPUT;
+    panda_extended_trig(ln->q[0], ln->sc[0]);
     panda_extended_kinematics(ln, 0);
     if (!panda_fp_finite(ln->pos[0], 6)) {
         return 0;
@@ -1606,7 +1847,11 @@ static void panda_extended_start_step(
         if (cfg->clamp) {
             panda_extended_clamp(q);
         }
+        panda_extended_trig(q, ln->sc[ln->cur]);
         panda_extended_kinematics(ln, ln->cur);
+    } else {
+        /* exact sin/cos for every new target */
+        panda_extended_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = panda_extended_residual(ln, ln->cur, x);
 }

@@ -82,8 +82,9 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * panda_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: panda_pose_task, all points at once (255 mul, 139 add, 12 neg, 14 trig); then 79
- * mul, 92 add, 1 sqrt.
+ * One iteration: panda_pose_task (255 mul, 139 add, 12 neg, sin/cos read from sc) after turning its
+ * 7 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 79 mul, 92 add, 1 sqrt.
  */
 #define PANDA_POSE_DIM 9
 
@@ -168,8 +169,9 @@ panda_fp_status panda_pose_track_batch_report(
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (71 mul, 37 add, 3 neg, 12 trig); then 31 mul, 30 add, 1
- * sqrt.
+ * One iteration: panda_tool_task (71 mul, 37 add, 3 neg, sin/cos read from sc) after turning its 6
+ * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 31 mul, 30 add, 1 sqrt.
  */
 #define PANDA_TOOL_DIM 3
 
@@ -251,8 +253,9 @@ panda_fp_status panda_tool_track_batch_report(
  * Solver 'extended': transposed variant, points tool (rows 0-2, weight 1), elbow (rows 3-5, weight
  * 1).
  * Task dimension 6: x = stacked world positions [m].
- * One iteration: panda_extended_task, all points at once (88 mul, 44 add, 7 neg, 12 trig); then 55
- * mul, 61 add, 1 sqrt.
+ * One iteration: panda_extended_task (88 mul, 44 add, 7 neg, sin/cos read from sc) after turning
+ * its 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX
+ * or more: sin + cos); then 55 mul, 61 add, 1 sqrt.
  */
 #define PANDA_EXTENDED_DIM 6
 

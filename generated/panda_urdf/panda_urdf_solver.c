@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* The largest change of an angle per iteration that is turned (see
+ * panda_urdf_fp_turn); 0 evaluates sin and cos at every iterate. */
+#ifndef PANDA_URDF_FP_TURN_MAX
+#define PANDA_URDF_FP_TURN_MAX 0.0625
+#endif
+
 static panda_urdf_real panda_urdf_fp_norm(const panda_urdf_real *v, size_t count)
 {
     panda_urdf_real sum = 0.0;
@@ -86,6 +92,29 @@ static panda_urdf_real panda_urdf_fp_e_ref(
     return e_ref;
 }
 
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
+ * PANDA_URDF_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19 for
+ * |d| < 1/16), else evaluated. */
+static void panda_urdf_fp_turn(
+    const panda_urdf_real sc0[2],
+    panda_urdf_real d,
+    panda_urdf_real angle,
+    panda_urdf_real sc[2])
+{
+    if (fabs(d) < PANDA_URDF_FP_TURN_MAX) {
+        const panda_urdf_real d2 = d * d;
+        const panda_urdf_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 *
+            (0.008333333333333333 + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const panda_urdf_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
+            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
+        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
+
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -101,39 +130,69 @@ typedef struct {
     int active;
     int valid;
     panda_urdf_fp_status status;
+    panda_urdf_real sc[2][14]; /* sin, cos of the task's angles */
 } panda_urdf_pose_lane;
 
 static const panda_urdf_fp_config panda_urdf_pose_config = PANDA_URDF_POSE_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, pose_x, pose_y,
- * stacked (pos[9], jac[9 x 7] row-major), CSE'd together:
- * 602 mul, 546 add, 6 neg, 14 trig. */
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void panda_urdf_pose_trig(const panda_urdf_real q[7], panda_urdf_real sc[14])
+{
+    sc[0] = sin(q[5]);
+    sc[1] = cos(q[5]);
+    sc[2] = sin(q[4]);
+    sc[3] = cos(q[4]);
+    sc[4] = sin(q[3]);
+    sc[5] = cos(q[3]);
+    sc[6] = sin(q[2]);
+    sc[7] = cos(q[2]);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+    sc[10] = sin(q[0]);
+    sc[11] = cos(q[0]);
+    sc[12] = sin(q[6]);
+    sc[13] = cos(q[6]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * panda_urdf_fp_turn). */
+static void panda_urdf_pose_turn(
+    const panda_urdf_real q0[7],
+    const panda_urdf_real q[7],
+    const panda_urdf_real sc0[14],
+    panda_urdf_real sc[14])
+{
+    panda_urdf_fp_turn(sc0 + 0, q[5] - q0[5], q[5], sc + 0);
+    panda_urdf_fp_turn(sc0 + 2, q[4] - q0[4], q[4], sc + 2);
+    panda_urdf_fp_turn(sc0 + 4, q[3] - q0[3], q[3], sc + 4);
+    panda_urdf_fp_turn(sc0 + 6, q[2] - q0[2], q[2], sc + 6);
+    panda_urdf_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+    panda_urdf_fp_turn(sc0 + 10, q[0] - q0[0], q[0], sc + 10);
+    panda_urdf_fp_turn(sc0 + 12, q[6] - q0[6], q[6], sc + 12);
+}
+
+/* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
 static void panda_urdf_pose_task(
     const panda_urdf_real q[7],
+    const panda_urdf_real sc[14],
     panda_urdf_real pos[9],
     panda_urdf_real jac[63])
 {
-    const panda_urdf_real panda_joint1 = q[0];
-    const panda_urdf_real panda_joint2 = q[1];
-    const panda_urdf_real panda_joint3 = q[2];
-    const panda_urdf_real panda_joint4 = q[3];
-    const panda_urdf_real panda_joint5 = q[4];
-    const panda_urdf_real panda_joint6 = q[5];
-    const panda_urdf_real panda_joint7 = q[6];
-    const panda_urdf_real x0 = cos(panda_joint6);
-    const panda_urdf_real x1 = sin(panda_joint6);
-    const panda_urdf_real x2 = cos(panda_joint5);
-    const panda_urdf_real x3 = sin(panda_joint5);
-    const panda_urdf_real x4 = cos(panda_joint4);
-    const panda_urdf_real x5 = sin(panda_joint4);
-    const panda_urdf_real x6 = cos(panda_joint3);
-    const panda_urdf_real x7 = sin(panda_joint3);
-    const panda_urdf_real x8 = cos(panda_joint2);
-    const panda_urdf_real x9 = sin(panda_joint2);
-    const panda_urdf_real x10 = cos(panda_joint1);
-    const panda_urdf_real x11 = sin(panda_joint1);
-    const panda_urdf_real x12 = cos(panda_joint7);
-    const panda_urdf_real x13 = sin(panda_joint7);
+    const panda_urdf_real x0 = sc[1];
+    const panda_urdf_real x1 = sc[0];
+    const panda_urdf_real x2 = sc[3];
+    const panda_urdf_real x3 = sc[2];
+    const panda_urdf_real x4 = sc[5];
+    const panda_urdf_real x5 = sc[4];
+    const panda_urdf_real x6 = sc[7];
+    const panda_urdf_real x7 = sc[6];
+    const panda_urdf_real x8 = sc[9];
+    const panda_urdf_real x9 = sc[8];
+    const panda_urdf_real x10 = sc[11];
+    const panda_urdf_real x11 = sc[10];
+    const panda_urdf_real x12 = sc[13];
+    const panda_urdf_real x13 = sc[12];
     const panda_urdf_real x14 = 4.046270083921004e-18*x0 - 1.6923563088642982e-18*x1;
     const panda_urdf_real x15 = x14 + 4.0462700839210035e-18;
     const panda_urdf_real x16 = 0.088*x0 + 0.2104*x1;
@@ -549,6 +608,7 @@ static void panda_urdf_pose_task(
     const panda_urdf_real x387 = -x380 + x46;
     const panda_urdf_real x388 = -x108 + x381;
     const panda_urdf_real x389 = x383 + x99;
+    (void)q;
     pos[0] = x386;
     pos[1] = x387;
     pos[2] = -2.877943514777615e-68*x0 + 1.203702610743489e-68*x1 - 7.112583824332279e-51*x22 +
@@ -647,7 +707,7 @@ static void panda_urdf_pose_task(
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void panda_urdf_pose_kinematics(panda_urdf_pose_lane *ln, int slot)
 {
-    panda_urdf_pose_task(ln->q[slot], ln->pos[slot], ln->jac[slot]);
+    panda_urdf_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -819,6 +879,11 @@ static void panda_urdf_pose_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        panda_urdf_pose_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        panda_urdf_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     panda_urdf_pose_kinematics(ln, nx);
     ln->err[nx] = panda_urdf_pose_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -847,6 +912,7 @@ static int panda_urdf_pose_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PANDA_URDF_FP_BAD_INPUT;
+    panda_urdf_pose_trig(ln->q[0], ln->sc[0]);
     panda_urdf_pose_kinematics(ln, 0);
     if (!panda_urdf_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -881,7 +947,11 @@ static void panda_urdf_pose_start_step(
         if (cfg->clamp) {
             panda_urdf_pose_clamp(q);
         }
+        panda_urdf_pose_trig(q, ln->sc[ln->cur]);
         panda_urdf_pose_kinematics(ln, ln->cur);
+    } else {
+        /* exact sin/cos for every new target */
+        panda_urdf_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = panda_urdf_pose_residual(ln, ln->cur, x);
 }
@@ -1107,14 +1177,202 @@ typedef struct {
     int active;
     int valid;
     panda_urdf_fp_status status;
+    panda_urdf_real sc[2][12]; /* sin, cos of the task's angles */
 } panda_urdf_tool_lane;
 
 static const panda_urdf_fp_config panda_urdf_tool_config = PANDA_URDF_TOOL_CONFIG_DEFAULT;
 
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void panda_urdf_tool_trig(const panda_urdf_real q[7], panda_urdf_real sc[12])
+{
+    sc[0] = sin(q[5]);
+    sc[1] = cos(q[5]);
+    sc[2] = sin(q[4]);
+    sc[3] = cos(q[4]);
+    sc[4] = sin(q[3]);
+    sc[5] = cos(q[3]);
+    sc[6] = sin(q[2]);
+    sc[7] = cos(q[2]);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+    sc[10] = sin(q[0]);
+    sc[11] = cos(q[0]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * panda_urdf_fp_turn). */
+static void panda_urdf_tool_turn(
+    const panda_urdf_real q0[7],
+    const panda_urdf_real q[7],
+    const panda_urdf_real sc0[12],
+    panda_urdf_real sc[12])
+{
+    panda_urdf_fp_turn(sc0 + 0, q[5] - q0[5], q[5], sc + 0);
+    panda_urdf_fp_turn(sc0 + 2, q[4] - q0[4], q[4], sc + 2);
+    panda_urdf_fp_turn(sc0 + 4, q[3] - q0[3], q[3], sc + 4);
+    panda_urdf_fp_turn(sc0 + 6, q[2] - q0[2], q[2], sc + 6);
+    panda_urdf_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+    panda_urdf_fp_turn(sc0 + 10, q[0] - q0[0], q[0], sc + 10);
+}
+
+/* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+static void panda_urdf_tool_task(
+    const panda_urdf_real q[7],
+    const panda_urdf_real sc[12],
+    panda_urdf_real pos[3],
+    panda_urdf_real jac[21])
+{
+    const panda_urdf_real x0 = sc[1];
+    const panda_urdf_real x1 = sc[0];
+    const panda_urdf_real x2 = sc[3];
+    const panda_urdf_real x3 = sc[2];
+    const panda_urdf_real x4 = sc[5];
+    const panda_urdf_real x5 = sc[4];
+    const panda_urdf_real x6 = sc[7];
+    const panda_urdf_real x7 = sc[6];
+    const panda_urdf_real x8 = sc[9];
+    const panda_urdf_real x9 = sc[8];
+    const panda_urdf_real x10 = sc[11];
+    const panda_urdf_real x11 = sc[10];
+    const panda_urdf_real x12 = 4.046270083921004e-18*x0 - 1.6923563088642982e-18*x1;
+    const panda_urdf_real x13 = x12 + 4.0462700839210035e-18;
+    const panda_urdf_real x14 = 0.088*x0 + 0.2104*x1;
+    const panda_urdf_real x15 = x14*x2;
+    const panda_urdf_real x16 = x13*x3;
+    const panda_urdf_real x17 = x15 + x16 - 0.0825;
+    const panda_urdf_real x18 = x17*x4;
+    const panda_urdf_real x19 = 0.2104*x0 - 0.088*x1;
+    const panda_urdf_real x20 = x14*x3;
+    const panda_urdf_real x21 = x13*x2;
+    const panda_urdf_real x22 = 1.9231321691639753e-17*x20 - 1.9231321691639753e-17*x21;
+    const panda_urdf_real x23 = x19 - x22 - 0.384;
+    const panda_urdf_real x24 = x23*x5;
+    const panda_urdf_real x25 = x18 + x24 + 0.0825;
+    const panda_urdf_real x26 = x25*x6;
+    const panda_urdf_real x27 = x17*x5;
+    const panda_urdf_real x28 = x23*x4;
+    const panda_urdf_real x29 = 1.9231321691639753e-17*x27 - 1.9231321691639753e-17*x28;
+    const panda_urdf_real x30 = -x12 - x20 + x21 - x29 + 1.4964876366395115e-51;
+    const panda_urdf_real x31 = x30*x7;
+    const panda_urdf_real x32 = x26 + x31;
+    const panda_urdf_real x33 = x32*x8;
+    const panda_urdf_real x34 = x25*x7;
+    const panda_urdf_real x35 = x30*x6;
+    const panda_urdf_real x36 = 1.9231321691639753e-17*x34 - 1.9231321691639753e-17*x35;
+    const panda_urdf_real x37 = -7.781512163514301e-35*x0 + 3.254624859264536e-35*x1 - x22 + x27 -
+            x28 - x36 + 0.316;
+    const panda_urdf_real x38 = x37*x9;
+    const panda_urdf_real x39 = x33 + x38;
+    const panda_urdf_real x40 = x10*x39;
+    const panda_urdf_real x41 = x32*x9;
+    const panda_urdf_real x42 = x37*x8;
+    const panda_urdf_real x43 = 1.4964876366395115e-51*x0 - 6.259073765412405e-52*x1 +
+            3.698437340073337e-34*x20 - 3.698437340073337e-34*x21 - x29 - x34 + x35 -
+            1.9231321691639753e-17*x41 + 1.9231321691639753e-17*x42 - 5.534665754305669e-85;
+    const panda_urdf_real x44 = x11*x39;
+    const panda_urdf_real x45 = -x41 + x42;
+    const panda_urdf_real x46 = 1.9231321691639753e-17*x33 + 1.9231321691639753e-17*x38;
+    const panda_urdf_real x47 = -x34 + x35;
+    const panda_urdf_real x48 = 1.9231321691639753e-17*x26 + 1.9231321691639753e-17*x31;
+    const panda_urdf_real x49 = x47*x8 - x48*x9;
+    const panda_urdf_real x50 = x47*x9;
+    const panda_urdf_real x51 = x48*x8;
+    const panda_urdf_real x52 = x26 + x31 + 1.9231321691639753e-17*x50 + 1.9231321691639753e-17*x51;
+    const panda_urdf_real x53 = -x27 + x28;
+    const panda_urdf_real x54 = 1.9231321691639753e-17*x18 + 1.9231321691639753e-17*x24;
+    const panda_urdf_real x55 = x53*x6 - x54*x7;
+    const panda_urdf_real x56 = x53*x7;
+    const panda_urdf_real x57 = x54*x6;
+    const panda_urdf_real x58 = 1.9231321691639753e-17*x56 + 1.9231321691639753e-17*x57;
+    const panda_urdf_real x59 = -x18 - x24 + x58;
+    const panda_urdf_real x60 = x55*x8 - x59*x9;
+    const panda_urdf_real x61 = x55*x9;
+    const panda_urdf_real x62 = x59*x8;
+    const panda_urdf_real x63 = x54 + x56 + x57 + 1.9231321691639753e-17*x61 +
+            1.9231321691639753e-17*x62;
+    const panda_urdf_real x64 = -x20 + x21;
+    const panda_urdf_real x65 = 1.9231321691639753e-17*x15 + 1.9231321691639753e-17*x16;
+    const panda_urdf_real x66 = x4*x64 - x5*x65;
+    const panda_urdf_real x67 = x5*x64;
+    const panda_urdf_real x68 = x4*x65;
+    const panda_urdf_real x69 = 1.9231321691639753e-17*x67 + 1.9231321691639753e-17*x68;
+    const panda_urdf_real x70 = x15 + x16 + x69;
+    const panda_urdf_real x71 = x6*x66 - x7*x70;
+    const panda_urdf_real x72 = x66*x7;
+    const panda_urdf_real x73 = x6*x70;
+    const panda_urdf_real x74 = 1.9231321691639753e-17*x72 + 1.9231321691639753e-17*x73;
+    const panda_urdf_real x75 = x65 - x67 - x68 + x74;
+    const panda_urdf_real x76 = x71*x8 - x75*x9;
+    const panda_urdf_real x77 = x71*x9;
+    const panda_urdf_real x78 = x75*x8;
+    const panda_urdf_real x79 = -3.698437340073337e-34*x15 - 3.698437340073337e-34*x16 + x69 + x72 +
+            x73 + 1.9231321691639753e-17*x77 + 1.9231321691639753e-17*x78;
+    const panda_urdf_real x80 = 1.6923563088642982e-18*x0;
+    const panda_urdf_real x81 = 4.046270083921004e-18*x1;
+    const panda_urdf_real x82 = x80 + x81;
+    const panda_urdf_real x83 = x19*x2 - x3*x82;
+    const panda_urdf_real x84 = x19*x3;
+    const panda_urdf_real x85 = x2*x82;
+    const panda_urdf_real x86 = 1.9231321691639753e-17*x84 + 1.9231321691639753e-17*x85;
+    const panda_urdf_real x87 = x14 + x86;
+    const panda_urdf_real x88 = x4*x83 - x5*x87;
+    const panda_urdf_real x89 = x5*x83;
+    const panda_urdf_real x90 = x4*x87;
+    const panda_urdf_real x91 = 1.9231321691639753e-17*x89 + 1.9231321691639753e-17*x90;
+    const panda_urdf_real x92 = -x82 + x84 + x85 + x91;
+    const panda_urdf_real x93 = x6*x88 - x7*x92;
+    const panda_urdf_real x94 = x6*x92;
+    const panda_urdf_real x95 = x7*x88;
+    const panda_urdf_real x96 = 1.9231321691639753e-17*x94 + 1.9231321691639753e-17*x95;
+    const panda_urdf_real x97 = -3.254624859264536e-35*x0 - 7.781512163514301e-35*x1 + x86 - x89 -
+            x90 + x96;
+    const panda_urdf_real x98 = x8*x93 - x9*x97;
+    const panda_urdf_real x99 = x9*x93;
+    const panda_urdf_real x100 = x8*x97;
+    const panda_urdf_real x101 = 6.259073765412405e-52*x0 + 1.4964876366395115e-51*x1 +
+            1.9231321691639753e-17*x100 - 3.698437340073337e-34*x84 - 3.698437340073337e-34*x85 +
+            x91 + x94 + x95 + 1.9231321691639753e-17*x99;
+    const panda_urdf_real x102 = x10*x43;
+    const panda_urdf_real x103 = x11*x43;
+    const panda_urdf_real x104 = x102 - x44;
+    const panda_urdf_real x105 = x103 + x40;
+    (void)q;
+    pos[0] = x105;
+    pos[1] = -x104;
+    pos[2] = -2.877943514777615e-68*x0 + 1.203702610743489e-68*x1 - 7.112583824332279e-51*x20 +
+            7.112583824332279e-51*x21 + 3.698437340073337e-34*x27 - 3.698437340073337e-34*x28 + x36
+            - x41 + x42 + 0.333;
+    jac[0] = x104;
+    jac[1] = x10*x45 - x11*x46;
+    jac[2] = x10*x49 - x11*x52;
+    jac[3] = x10*x60 - x11*x63;
+    jac[4] = x10*x76 - x11*x79;
+    jac[5] = x10*x98 - x101*x11;
+    jac[6] = 0.0;
+    jac[7] = x105;
+    jac[8] = x10*x46 + x11*x45;
+    jac[9] = x10*x52 + x11*x49;
+    jac[10] = x10*x63 + x11*x60;
+    jac[11] = x10*x79 + x11*x76;
+    jac[12] = x10*x101 + x11*x98;
+    jac[13] = 0.0;
+    jac[14] = 0.0;
+    jac[15] = -x33 - x38;
+    jac[16] = x48 - x50 - x51;
+    jac[17] = 3.698437340073337e-34*x18 + 3.698437340073337e-34*x24 + x58 - x61 - x62;
+    jac[18] = -7.112583824332279e-51*x15 - 7.112583824332279e-51*x16 + 3.698437340073337e-34*x67 +
+            3.698437340073337e-34*x68 + x74 - x77 - x78;
+    jac[19] = 1.203702610743489e-68*x0 + 2.877943514777615e-68*x1 - x100 - 7.112583824332279e-51*x84
+            - 7.112583824332279e-51*x85 + 3.698437340073337e-34*x89 + 3.698437340073337e-34*x90 +
+            x96 - x99;
+    jac[20] = 0.0;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void panda_urdf_tool_kinematics(panda_urdf_tool_lane *ln, int slot)
 {
-    panda_urdf_position_jacobian_tool(ln->q[slot], ln->pos[slot] + 0, ln->jac[slot] + 0);
+    panda_urdf_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -1258,6 +1516,11 @@ static void panda_urdf_tool_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        panda_urdf_tool_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        panda_urdf_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     panda_urdf_tool_kinematics(ln, nx);
     ln->err[nx] = panda_urdf_tool_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -1286,6 +1549,7 @@ static int panda_urdf_tool_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PANDA_URDF_FP_BAD_INPUT;
+    panda_urdf_tool_trig(ln->q[0], ln->sc[0]);
     panda_urdf_tool_kinematics(ln, 0);
     if (!panda_urdf_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -1320,7 +1584,11 @@ static void panda_urdf_tool_start_step(
         if (cfg->clamp) {
             panda_urdf_tool_clamp(q);
         }
+        panda_urdf_tool_trig(q, ln->sc[ln->cur]);
         panda_urdf_tool_kinematics(ln, ln->cur);
+    } else {
+        /* exact sin/cos for every new target */
+        panda_urdf_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = panda_urdf_tool_residual(ln, ln->cur, x);
 }

@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* The largest change of an angle per iteration that is turned (see
+ * paper_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
+#ifndef PAPER_ARM_FP_TURN_MAX
+#define PAPER_ARM_FP_TURN_MAX 0.0625
+#endif
+
 static paper_arm_real paper_arm_fp_norm(const paper_arm_real *v, size_t count)
 {
     paper_arm_real sum = 0.0;
@@ -91,6 +97,29 @@ static paper_arm_real paper_arm_fp_e_ref(
     return e_ref;
 }
 
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
+ * PAPER_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19 for
+ * |d| < 1/16), else evaluated. */
+static void paper_arm_fp_turn(
+    const paper_arm_real sc0[2],
+    paper_arm_real d,
+    paper_arm_real angle,
+    paper_arm_real sc[2])
+{
+    if (fabs(d) < PAPER_ARM_FP_TURN_MAX) {
+        const paper_arm_real d2 = d * d;
+        const paper_arm_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333
+            + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const paper_arm_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
+            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
+        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
+
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -106,14 +135,81 @@ typedef struct {
     int active;
     int valid;
     paper_arm_fp_status status;
+    paper_arm_real sc[2][6]; /* sin, cos of the task's angles */
 } paper_arm_tool_lane;
 
 static const paper_arm_fp_config paper_arm_tool_config = PAPER_ARM_TOOL_CONFIG_DEFAULT;
 
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
+{
+    const paper_arm_real x0 = q[1] + q[2];
+    sc[0] = sin(q[0]);
+    sc[1] = cos(q[0]);
+    sc[2] = sin(x0);
+    sc[3] = cos(x0);
+    sc[4] = sin(q[1]);
+    sc[5] = cos(q[1]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * paper_arm_fp_turn). */
+static void paper_arm_tool_turn(
+    const paper_arm_real q0[3],
+    const paper_arm_real q[3],
+    const paper_arm_real sc0[6],
+    paper_arm_real sc[6])
+{
+    const paper_arm_real x0 = q[1] + q[2];
+    paper_arm_fp_turn(sc0 + 0, q[0] - q0[0], q[0], sc + 0);
+    paper_arm_fp_turn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]), x0, sc + 2);
+    paper_arm_fp_turn(sc0 + 4, q[1] - q0[1], q[1], sc + 4);
+}
+
+/* The task's stacked positions and Jacobians (jac[3 x 3] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+static void paper_arm_tool_task(
+    const paper_arm_real q[3],
+    const paper_arm_real sc[6],
+    const paper_arm_params *p,
+    paper_arm_real pos[3],
+    paper_arm_real jac[9])
+{
+    const paper_arm_real x1 = sc[1];
+    const paper_arm_real x2 = sc[0];
+    const paper_arm_real x3 = sc[3];
+    const paper_arm_real x4 = sc[2];
+    const paper_arm_real x5 = sc[5];
+    const paper_arm_real x6 = sc[4];
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
+    const paper_arm_real x7 = L3*x3;
+    const paper_arm_real x8 = L2*x5 + x7;
+    const paper_arm_real x9 = x1*x8;
+    const paper_arm_real x10 = x2*x8;
+    const paper_arm_real x11 = -L3*x4;
+    const paper_arm_real x12 = -L2*x6 + x11;
+    (void)q;
+    pos[0] = x9;
+    pos[1] = x10;
+    pos[2] = L1 + x12;
+    jac[0] = -x10;
+    jac[1] = x1*x12;
+    jac[2] = x1*x11;
+    jac[3] = x9;
+    jac[4] = x12*x2;
+    jac[5] = x11*x2;
+    jac[6] = 0.0;
+    jac[7] = -x8;
+    jac[8] = -x7;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void paper_arm_tool_kinematics(paper_arm_tool_lane *ln, int slot, const paper_arm_params *p)
 {
-    paper_arm_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
+    paper_arm_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -225,6 +321,11 @@ static void paper_arm_tool_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        paper_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        paper_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     paper_arm_tool_kinematics(ln, nx, p);
     ln->err[nx] = paper_arm_tool_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -254,6 +355,7 @@ static int paper_arm_tool_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PAPER_ARM_FP_BAD_INPUT;
+    paper_arm_tool_trig(ln->q[0], ln->sc[0]);
     paper_arm_tool_kinematics(ln, 0, p);
     if (!paper_arm_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -289,7 +391,11 @@ static void paper_arm_tool_start_step(
         if (cfg->clamp) {
             paper_arm_tool_clamp(q);
         }
+        paper_arm_tool_trig(q, ln->sc[ln->cur]);
         paper_arm_tool_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        paper_arm_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = paper_arm_tool_residual(ln, ln->cur, x);
 }
@@ -509,33 +615,56 @@ typedef struct {
     int active;
     int valid;
     paper_arm_fp_status status;
+    paper_arm_real sc[2][6]; /* sin, cos of the task's angles */
 } paper_arm_extended_lane;
 
 static const paper_arm_fp_config paper_arm_extended_config = PAPER_ARM_EXTENDED_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, elbow,
- * stacked (pos[6], jac[6 x 3] row-major), CSE'd together:
- * 14 mul, 5 add, 7 neg, 6 trig. */
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc[6])
+{
+    const paper_arm_real x0 = q[1] + q[2];
+    sc[0] = sin(q[0]);
+    sc[1] = cos(q[0]);
+    sc[2] = sin(q[1]);
+    sc[3] = cos(q[1]);
+    sc[4] = sin(x0);
+    sc[5] = cos(x0);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * paper_arm_fp_turn). */
+static void paper_arm_extended_turn(
+    const paper_arm_real q0[3],
+    const paper_arm_real q[3],
+    const paper_arm_real sc0[6],
+    paper_arm_real sc[6])
+{
+    const paper_arm_real x0 = q[1] + q[2];
+    paper_arm_fp_turn(sc0 + 0, q[0] - q0[0], q[0], sc + 0);
+    paper_arm_fp_turn(sc0 + 2, q[1] - q0[1], q[1], sc + 2);
+    paper_arm_fp_turn(sc0 + 4, (q[1] - q0[1]) + (q[2] - q0[2]), x0, sc + 4);
+}
+
+/* The task's stacked positions and Jacobians (jac[6 x 3] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
 static void paper_arm_extended_task(
     const paper_arm_real q[3],
+    const paper_arm_real sc[6],
     const paper_arm_params *p,
     paper_arm_real pos[6],
     paper_arm_real jac[18])
 {
-    const paper_arm_real q1 = q[0];
-    const paper_arm_real q2 = q[1];
-    const paper_arm_real q3 = q[2];
+    const paper_arm_real x1 = sc[1];
+    const paper_arm_real x2 = sc[0];
+    const paper_arm_real x3 = sc[3];
+    const paper_arm_real x4 = sc[2];
+    const paper_arm_real x5 = sc[5];
+    const paper_arm_real x6 = sc[4];
     const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
     const paper_arm_real L1 = params->L1;
     const paper_arm_real L2 = params->L2;
     const paper_arm_real L3 = params->L3;
-    const paper_arm_real x0 = q2 + q3;
-    const paper_arm_real x1 = cos(q1);
-    const paper_arm_real x2 = sin(q1);
-    const paper_arm_real x3 = cos(q2);
-    const paper_arm_real x4 = sin(q2);
-    const paper_arm_real x5 = cos(x0);
-    const paper_arm_real x6 = sin(x0);
     const paper_arm_real x7 = L2*x3;
     const paper_arm_real x8 = L3*x5;
     const paper_arm_real x9 = x7 + x8;
@@ -546,6 +675,7 @@ static void paper_arm_extended_task(
     const paper_arm_real x14 = x12 + x13;
     const paper_arm_real x15 = x1*x7;
     const paper_arm_real x16 = x2*x7;
+    (void)q;
     pos[0] = x10;
     pos[1] = x11;
     pos[2] = L1 + x14;
@@ -578,7 +708,7 @@ static void paper_arm_extended_kinematics(
     int slot,
     const paper_arm_params *p)
 {
-    paper_arm_extended_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
+    paper_arm_extended_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -700,6 +830,11 @@ static void paper_arm_extended_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        paper_arm_extended_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        paper_arm_extended_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     paper_arm_extended_kinematics(ln, nx, p);
     ln->err[nx] = paper_arm_extended_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -729,6 +864,7 @@ static int paper_arm_extended_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PAPER_ARM_FP_BAD_INPUT;
+    paper_arm_extended_trig(ln->q[0], ln->sc[0]);
     paper_arm_extended_kinematics(ln, 0, p);
     if (!paper_arm_fp_finite(ln->pos[0], 6)) {
         return 0;
@@ -764,7 +900,11 @@ static void paper_arm_extended_start_step(
         if (cfg->clamp) {
             paper_arm_extended_clamp(q);
         }
+        paper_arm_extended_trig(q, ln->sc[ln->cur]);
         paper_arm_extended_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        paper_arm_extended_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = paper_arm_extended_residual(ln, ln->cur, x);
 }

@@ -79,8 +79,9 @@ typedef struct {
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (10 mul, 4 add, 4 neg, 6 trig); then 15 mul, 14 add, 1
- * sqrt.
+ * One iteration: paper_arm_tool_task (10 mul, 4 add, 4 neg, sin/cos read from sc) after turning its
+ * 3 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 15 mul, 14 add, 1 sqrt.
  */
 #define PAPER_ARM_TOOL_DIM 3
 
@@ -167,8 +168,9 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
  * Solver 'extended': transposed variant, points tool (rows 0-2, weight 1), elbow (rows 3-5, weight
  * 1).
  * Task dimension 6: x = stacked world positions [m].
- * One iteration: paper_arm_extended_task, all points at once (14 mul, 5 add, 7 neg, 6 trig); then
- * 27 mul, 29 add, 1 sqrt.
+ * One iteration: paper_arm_extended_task (14 mul, 5 add, 7 neg, sin/cos read from sc) after turning
+ * its 3 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX
+ * or more: sin + cos); then 27 mul, 29 add, 1 sqrt.
  */
 #define PAPER_ARM_EXTENDED_DIM 6
 

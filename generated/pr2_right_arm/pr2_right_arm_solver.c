@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* The largest change of an angle per iteration that is turned (see
+ * pr2_right_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
+#ifndef PR2_RIGHT_ARM_FP_TURN_MAX
+#define PR2_RIGHT_ARM_FP_TURN_MAX 0.0625
+#endif
+
 static pr2_right_arm_real pr2_right_arm_fp_norm(const pr2_right_arm_real *v, size_t count)
 {
     pr2_right_arm_real sum = 0.0;
@@ -86,6 +92,29 @@ static pr2_right_arm_real pr2_right_arm_fp_e_ref(
     return e_ref;
 }
 
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
+ * PR2_RIGHT_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19
+ * for |d| < 1/16), else evaluated. */
+static void pr2_right_arm_fp_turn(
+    const pr2_right_arm_real sc0[2],
+    pr2_right_arm_real d,
+    pr2_right_arm_real angle,
+    pr2_right_arm_real sc[2])
+{
+    if (fabs(d) < PR2_RIGHT_ARM_FP_TURN_MAX) {
+        const pr2_right_arm_real d2 = d * d;
+        const pr2_right_arm_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 *
+            (0.008333333333333333 + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const pr2_right_arm_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
+            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
+        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
+
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -101,14 +130,147 @@ typedef struct {
     int active;
     int valid;
     pr2_right_arm_fp_status status;
+    pr2_right_arm_real sc[2][12]; /* sin, cos of the task's angles */
 } pr2_right_arm_tool_lane;
 
 static const pr2_right_arm_fp_config pr2_right_arm_tool_config = PR2_RIGHT_ARM_TOOL_CONFIG_DEFAULT;
 
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void pr2_right_arm_tool_trig(const pr2_right_arm_real q[8], pr2_right_arm_real sc[12])
+{
+    sc[0] = sin(q[4]);
+    sc[1] = cos(q[4]);
+    sc[2] = sin(q[5]);
+    sc[3] = cos(q[5]);
+    sc[4] = sin(q[6]);
+    sc[5] = cos(q[6]);
+    sc[6] = sin(q[3]);
+    sc[7] = cos(q[3]);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+    sc[10] = sin(q[2]);
+    sc[11] = cos(q[2]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * pr2_right_arm_fp_turn). */
+static void pr2_right_arm_tool_turn(
+    const pr2_right_arm_real q0[8],
+    const pr2_right_arm_real q[8],
+    const pr2_right_arm_real sc0[12],
+    pr2_right_arm_real sc[12])
+{
+    pr2_right_arm_fp_turn(sc0 + 0, q[4] - q0[4], q[4], sc + 0);
+    pr2_right_arm_fp_turn(sc0 + 2, q[5] - q0[5], q[5], sc + 2);
+    pr2_right_arm_fp_turn(sc0 + 4, q[6] - q0[6], q[6], sc + 4);
+    pr2_right_arm_fp_turn(sc0 + 6, q[3] - q0[3], q[3], sc + 6);
+    pr2_right_arm_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+    pr2_right_arm_fp_turn(sc0 + 10, q[2] - q0[2], q[2], sc + 10);
+}
+
+/* The task's stacked positions and Jacobians (jac[3 x 8] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+static void pr2_right_arm_tool_task(
+    const pr2_right_arm_real q[8],
+    const pr2_right_arm_real sc[12],
+    pr2_right_arm_real pos[3],
+    pr2_right_arm_real jac[24])
+{
+    const pr2_right_arm_real torso_lift_joint = q[0];
+    const pr2_right_arm_real x0 = sc[1];
+    const pr2_right_arm_real x1 = sc[0];
+    const pr2_right_arm_real x2 = sc[3];
+    const pr2_right_arm_real x3 = sc[2];
+    const pr2_right_arm_real x4 = sc[5];
+    const pr2_right_arm_real x5 = sc[4];
+    const pr2_right_arm_real x6 = sc[7];
+    const pr2_right_arm_real x7 = sc[6];
+    const pr2_right_arm_real x8 = sc[9];
+    const pr2_right_arm_real x9 = sc[8];
+    const pr2_right_arm_real x10 = sc[11];
+    const pr2_right_arm_real x11 = sc[10];
+    const pr2_right_arm_real x12 = 0.18*x4;
+    const pr2_right_arm_real x13 = -x12 - 0.321;
+    const pr2_right_arm_real x14 = 0.18*x5;
+    const pr2_right_arm_real x15 = x0*x14;
+    const pr2_right_arm_real x16 = x15*x2;
+    const pr2_right_arm_real x17 = x1*x13;
+    const pr2_right_arm_real x18 = -x16 + x17;
+    const pr2_right_arm_real x19 = x14*x3;
+    const pr2_right_arm_real x20 = x19*x6;
+    const pr2_right_arm_real x21 = x18*x7;
+    const pr2_right_arm_real x22 = x20 - x21;
+    const pr2_right_arm_real x23 = x19*x7;
+    const pr2_right_arm_real x24 = x18*x6;
+    const pr2_right_arm_real x25 = x23 + x24;
+    const pr2_right_arm_real x26 = x11*x25;
+    const pr2_right_arm_real x27 = x1*x14;
+    const pr2_right_arm_real x28 = x2*x27;
+    const pr2_right_arm_real x29 = x0*x13;
+    const pr2_right_arm_real x30 = x28 + x29;
+    const pr2_right_arm_real x31 = x30 - 0.4;
+    const pr2_right_arm_real x32 = x10*x31;
+    const pr2_right_arm_real x33 = -x26 + x32;
+    const pr2_right_arm_real x34 = -x33 + 0.1;
+    const pr2_right_arm_real x35 = x34*x9;
+    const pr2_right_arm_real x36 = x10*x25;
+    const pr2_right_arm_real x37 = x11*x31;
+    const pr2_right_arm_real x38 = x36 + x37;
+    const pr2_right_arm_real x39 = x30*x6;
+    const pr2_right_arm_real x40 = x10*x18 + x11*x39;
+    const pr2_right_arm_real x41 = x30*x7;
+    const pr2_right_arm_real x42 = x15*x3;
+    const pr2_right_arm_real x43 = x14*x2;
+    const pr2_right_arm_real x44 = x42*x6 + x43*x7;
+    const pr2_right_arm_real x45 = x27*x3;
+    const pr2_right_arm_real x46 = x10*x45 + x11*x44;
+    const pr2_right_arm_real x47 = -x42*x7 + x43*x6;
+    const pr2_right_arm_real x48 = x12*x2;
+    const pr2_right_arm_real x49 = -x0*x48 + x27;
+    const pr2_right_arm_real x50 = x12*x3;
+    const pr2_right_arm_real x51 = x49*x6 + x50*x7;
+    const pr2_right_arm_real x52 = x1*x48 + x15;
+    const pr2_right_arm_real x53 = -x10*x52 + x11*x51;
+    const pr2_right_arm_real x54 = -x49*x7 + x50*x6;
+    const pr2_right_arm_real x55 = x11*x22;
+    const pr2_right_arm_real x56 = x34*x8;
+    const pr2_right_arm_real x57 = x22*x9;
+    const pr2_right_arm_real x58 = x22*x8;
+    const pr2_right_arm_real x59 = x35 + x58;
+    const pr2_right_arm_real x60 = x56 - x57;
+    pos[0] = x60 - 0.05;
+    pos[1] = x59 - 0.188;
+    pos[2] = torso_lift_joint + x38 + 0.790675;
+    jac[0] = 0.0;
+    jac[1] = -x59;
+    jac[2] = x38*x8;
+    jac[3] = x25*x9 + x55*x8;
+    jac[4] = x40*x8 + x41*x9;
+    jac[5] = x46*x8 - x47*x9;
+    jac[6] = x53*x8 - x54*x9;
+    jac[7] = 0.0;
+    jac[8] = 0.0;
+    jac[9] = x60;
+    jac[10] = x38*x9;
+    jac[11] = -x25*x8 + x55*x9;
+    jac[12] = x40*x9 - x41*x8;
+    jac[13] = x46*x9 + x47*x8;
+    jac[14] = x53*x9 + x54*x8;
+    jac[15] = 0.0;
+    jac[16] = 1.0;
+    jac[17] = 0.0;
+    jac[18] = x33;
+    jac[19] = x10*x22;
+    jac[20] = x10*x39 - x11*x18;
+    jac[21] = x10*x44 - x11*x45;
+    jac[22] = x10*x51 + x11*x52;
+    jac[23] = 0.0;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void pr2_right_arm_tool_kinematics(pr2_right_arm_tool_lane *ln, int slot)
 {
-    pr2_right_arm_position_jacobian_tool(ln->q[slot], ln->pos[slot] + 0, ln->jac[slot] + 0);
+    pr2_right_arm_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -249,6 +411,11 @@ static void pr2_right_arm_tool_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        pr2_right_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        pr2_right_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     pr2_right_arm_tool_kinematics(ln, nx);
     ln->err[nx] = pr2_right_arm_tool_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -277,6 +444,7 @@ static int pr2_right_arm_tool_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PR2_RIGHT_ARM_FP_BAD_INPUT;
+    pr2_right_arm_tool_trig(ln->q[0], ln->sc[0]);
     pr2_right_arm_tool_kinematics(ln, 0);
     if (!pr2_right_arm_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -311,7 +479,11 @@ static void pr2_right_arm_tool_start_step(
         if (cfg->clamp) {
             pr2_right_arm_tool_clamp(q);
         }
+        pr2_right_arm_tool_trig(q, ln->sc[ln->cur]);
         pr2_right_arm_tool_kinematics(ln, ln->cur);
+    } else {
+        /* exact sin/cos for every new target */
+        pr2_right_arm_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = pr2_right_arm_tool_residual(ln, ln->cur, x);
 }

@@ -79,8 +79,9 @@ typedef struct {
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (70 mul, 35 add, 2 neg, 12 trig); then 35 mul, 34 add, 1
- * sqrt.
+ * One iteration: pr2_right_arm_tool_task (70 mul, 35 add, 2 neg, sin/cos read from sc) after
+ * turning its 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of
+ * TURN_MAX or more: sin + cos); then 35 mul, 34 add, 1 sqrt.
  */
 #define PR2_RIGHT_ARM_TOOL_DIM 3
 

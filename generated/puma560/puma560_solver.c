@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* The largest change of an angle per iteration that is turned (see
+ * puma560_fp_turn); 0 evaluates sin and cos at every iterate. */
+#ifndef PUMA560_FP_TURN_MAX
+#define PUMA560_FP_TURN_MAX 0.0625
+#endif
+
 static puma560_real puma560_fp_norm(const puma560_real *v, size_t count)
 {
     puma560_real sum = 0.0;
@@ -92,6 +98,29 @@ static puma560_real puma560_fp_e_ref(
     return e_ref;
 }
 
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < PUMA560_FP_TURN_MAX,
+ * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
+ * evaluated. */
+static void puma560_fp_turn(
+    const puma560_real sc0[2],
+    puma560_real d,
+    puma560_real angle,
+    puma560_real sc[2])
+{
+    if (fabs(d) < PUMA560_FP_TURN_MAX) {
+        const puma560_real d2 = d * d;
+        const puma560_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333 +
+            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const puma560_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
+            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
+        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
+
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -107,44 +136,73 @@ typedef struct {
     int active;
     int valid;
     puma560_fp_status status;
+    puma560_real sc[2][12]; /* sin, cos of the task's angles */
 } puma560_pose_lane;
 
 static const puma560_fp_config puma560_pose_config = PUMA560_POSE_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, pose_x, pose_y,
- * stacked (pos[9], jac[9 x 6] row-major), CSE'd together:
- * 99 mul, 52 add, 7 neg, 12 trig. */
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void puma560_pose_trig(const puma560_real q[6], puma560_real sc[12])
+{
+    const puma560_real x0 = q[1] + q[2];
+    sc[0] = sin(q[0]);
+    sc[1] = cos(q[0]);
+    sc[2] = sin(x0);
+    sc[3] = cos(x0);
+    sc[4] = sin(q[3]);
+    sc[5] = cos(q[3]);
+    sc[6] = sin(q[4]);
+    sc[7] = cos(q[4]);
+    sc[8] = sin(q[5]);
+    sc[9] = cos(q[5]);
+    sc[10] = sin(q[1]);
+    sc[11] = cos(q[1]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * puma560_fp_turn). */
+static void puma560_pose_turn(
+    const puma560_real q0[6],
+    const puma560_real q[6],
+    const puma560_real sc0[12],
+    puma560_real sc[12])
+{
+    const puma560_real x0 = q[1] + q[2];
+    puma560_fp_turn(sc0 + 0, q[0] - q0[0], q[0], sc + 0);
+    puma560_fp_turn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]), x0, sc + 2);
+    puma560_fp_turn(sc0 + 4, q[3] - q0[3], q[3], sc + 4);
+    puma560_fp_turn(sc0 + 6, q[4] - q0[4], q[4], sc + 6);
+    puma560_fp_turn(sc0 + 8, q[5] - q0[5], q[5], sc + 8);
+    puma560_fp_turn(sc0 + 10, q[1] - q0[1], q[1], sc + 10);
+}
+
+/* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
 static void puma560_pose_task(
     const puma560_real q[6],
+    const puma560_real sc[12],
     const puma560_params *p,
     puma560_real pos[9],
     puma560_real jac[54])
 {
-    const puma560_real q1 = q[0];
-    const puma560_real q2 = q[1];
-    const puma560_real q3 = q[2];
-    const puma560_real q4 = q[3];
-    const puma560_real q5 = q[4];
-    const puma560_real q6 = q[5];
+    const puma560_real x1 = sc[1];
+    const puma560_real x2 = sc[0];
+    const puma560_real x3 = sc[3];
+    const puma560_real x4 = sc[2];
+    const puma560_real x5 = sc[5];
+    const puma560_real x6 = sc[4];
+    const puma560_real x7 = sc[7];
+    const puma560_real x8 = sc[6];
+    const puma560_real x9 = sc[9];
+    const puma560_real x10 = sc[8];
+    const puma560_real x11 = sc[11];
+    const puma560_real x12 = sc[10];
     const puma560_params *const params = (p != NULL) ? p : &puma560_params_default;
     const puma560_real d1 = params->d1;
     const puma560_real a2 = params->a2;
     const puma560_real d3 = params->d3;
     const puma560_real a3 = params->a3;
     const puma560_real d4 = params->d4;
-    const puma560_real x0 = q2 + q3;
-    const puma560_real x1 = cos(q1);
-    const puma560_real x2 = sin(q1);
-    const puma560_real x3 = cos(x0);
-    const puma560_real x4 = sin(x0);
-    const puma560_real x5 = cos(q4);
-    const puma560_real x6 = sin(q4);
-    const puma560_real x7 = cos(q5);
-    const puma560_real x8 = sin(q5);
-    const puma560_real x9 = cos(q6);
-    const puma560_real x10 = sin(q6);
-    const puma560_real x11 = cos(q2);
-    const puma560_real x12 = sin(q2);
     const puma560_real x13 = a2*x11;
     const puma560_real x14 = a3*x3 - d4*x4;
     const puma560_real x15 = x13 + x14;
@@ -210,6 +268,7 @@ static void puma560_pose_task(
     const puma560_real x75 = x51 - x73;
     const puma560_real x76 = x66 + x70;
     const puma560_real x77 = x68 + x71;
+    (void)q;
     pos[0] = x16;
     pos[1] = -x17;
     pos[2] = d1 - x20;
@@ -278,7 +337,7 @@ static void puma560_pose_task(
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void puma560_pose_kinematics(puma560_pose_lane *ln, int slot, const puma560_params *p)
 {
-    puma560_pose_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
+    puma560_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -440,6 +499,11 @@ static void puma560_pose_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        puma560_pose_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        puma560_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     puma560_pose_kinematics(ln, nx, p);
     ln->err[nx] = puma560_pose_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -469,6 +533,7 @@ static int puma560_pose_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PUMA560_FP_BAD_INPUT;
+    puma560_pose_trig(ln->q[0], ln->sc[0]);
     puma560_pose_kinematics(ln, 0, p);
     if (!puma560_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -504,7 +569,11 @@ static void puma560_pose_start_step(
         if (cfg->clamp) {
             puma560_pose_clamp(q);
         }
+        puma560_pose_trig(q, ln->sc[ln->cur]);
         puma560_pose_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        puma560_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = puma560_pose_residual(ln, ln->cur, x);
 }
@@ -736,14 +805,92 @@ typedef struct {
     int active;
     int valid;
     puma560_fp_status status;
+    puma560_real sc[2][6]; /* sin, cos of the task's angles */
 } puma560_tool_lane;
 
 static const puma560_fp_config puma560_tool_config = PUMA560_TOOL_CONFIG_DEFAULT;
 
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void puma560_tool_trig(const puma560_real q[6], puma560_real sc[6])
+{
+    const puma560_real x0 = q[1] + q[2];
+    sc[0] = sin(q[0]);
+    sc[1] = cos(q[0]);
+    sc[2] = sin(x0);
+    sc[3] = cos(x0);
+    sc[4] = sin(q[1]);
+    sc[5] = cos(q[1]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * puma560_fp_turn). */
+static void puma560_tool_turn(
+    const puma560_real q0[6],
+    const puma560_real q[6],
+    const puma560_real sc0[6],
+    puma560_real sc[6])
+{
+    const puma560_real x0 = q[1] + q[2];
+    puma560_fp_turn(sc0 + 0, q[0] - q0[0], q[0], sc + 0);
+    puma560_fp_turn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]), x0, sc + 2);
+    puma560_fp_turn(sc0 + 4, q[1] - q0[1], q[1], sc + 4);
+}
+
+/* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+static void puma560_tool_task(
+    const puma560_real q[6],
+    const puma560_real sc[6],
+    const puma560_params *p,
+    puma560_real pos[3],
+    puma560_real jac[18])
+{
+    const puma560_real x1 = sc[1];
+    const puma560_real x2 = sc[0];
+    const puma560_real x3 = sc[3];
+    const puma560_real x4 = sc[2];
+    const puma560_real x5 = sc[5];
+    const puma560_real x6 = sc[4];
+    const puma560_params *const params = (p != NULL) ? p : &puma560_params_default;
+    const puma560_real d1 = params->d1;
+    const puma560_real a2 = params->a2;
+    const puma560_real d3 = params->d3;
+    const puma560_real a3 = params->a3;
+    const puma560_real d4 = params->d4;
+    const puma560_real x7 = a3*x3 - d4*x4;
+    const puma560_real x8 = a2*x5 + x7;
+    const puma560_real x9 = d3*x2 + x1*x8;
+    const puma560_real x10 = d3*x1 - x2*x8;
+    const puma560_real x11 = -a3*x4 - d4*x3;
+    const puma560_real x12 = -a2*x6 + x11;
+    (void)q;
+    pos[0] = x9;
+    pos[1] = -x10;
+    pos[2] = d1 - x12;
+    jac[0] = x10;
+    jac[1] = x1*x12;
+    jac[2] = x1*x11;
+    jac[3] = 0.0;
+    jac[4] = 0.0;
+    jac[5] = 0.0;
+    jac[6] = x9;
+    jac[7] = x12*x2;
+    jac[8] = x11*x2;
+    jac[9] = 0.0;
+    jac[10] = 0.0;
+    jac[11] = 0.0;
+    jac[12] = 0.0;
+    jac[13] = x8;
+    jac[14] = x7;
+    jac[15] = 0.0;
+    jac[16] = 0.0;
+    jac[17] = 0.0;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void puma560_tool_kinematics(puma560_tool_lane *ln, int slot, const puma560_params *p)
 {
-    puma560_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
+    puma560_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -879,6 +1026,11 @@ static void puma560_tool_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        puma560_tool_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        puma560_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     puma560_tool_kinematics(ln, nx, p);
     ln->err[nx] = puma560_tool_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -908,6 +1060,7 @@ static int puma560_tool_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = PUMA560_FP_BAD_INPUT;
+    puma560_tool_trig(ln->q[0], ln->sc[0]);
     puma560_tool_kinematics(ln, 0, p);
     if (!puma560_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -943,7 +1096,11 @@ static void puma560_tool_start_step(
         if (cfg->clamp) {
             puma560_tool_clamp(q);
         }
+        puma560_tool_trig(q, ln->sc[ln->cur]);
         puma560_tool_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        puma560_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = puma560_tool_residual(ln, ln->cur, x);
 }

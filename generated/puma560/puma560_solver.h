@@ -82,8 +82,9 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * puma560_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: puma560_pose_task, all points at once (99 mul, 52 add, 7 neg, 12 trig); then 69
- * mul, 80 add, 1 sqrt.
+ * One iteration: puma560_pose_task (99 mul, 52 add, 7 neg, sin/cos read from sc) after turning its
+ * 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 69 mul, 80 add, 1 sqrt.
  */
 #define PUMA560_POSE_DIM 9
 
@@ -173,8 +174,9 @@ puma560_fp_status puma560_pose_track_batch_report(
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (14 mul, 8 add, 2 neg, 6 trig); then 27 mul, 26 add, 1
- * sqrt.
+ * One iteration: puma560_tool_task (14 mul, 8 add, 2 neg, sin/cos read from sc) after turning its 3
+ * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 27 mul, 26 add, 1 sqrt.
  */
 #define PUMA560_TOOL_DIM 3
 

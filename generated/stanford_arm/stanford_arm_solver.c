@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* The largest change of an angle per iteration that is turned (see
+ * stanford_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
+#ifndef STANFORD_ARM_FP_TURN_MAX
+#define STANFORD_ARM_FP_TURN_MAX 0.0625
+#endif
+
 static stanford_arm_real stanford_arm_fp_norm(const stanford_arm_real *v, size_t count)
 {
     stanford_arm_real sum = 0.0;
@@ -93,6 +99,29 @@ static stanford_arm_real stanford_arm_fp_e_ref(
     return e_ref;
 }
 
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
+ * STANFORD_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19
+ * for |d| < 1/16), else evaluated. */
+static void stanford_arm_fp_turn(
+    const stanford_arm_real sc0[2],
+    stanford_arm_real d,
+    stanford_arm_real angle,
+    stanford_arm_real sc[2])
+{
+    if (fabs(d) < STANFORD_ARM_FP_TURN_MAX) {
+        const stanford_arm_real d2 = d * d;
+        const stanford_arm_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 *
+            (0.008333333333333333 + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const stanford_arm_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
+            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
+        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
+
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -108,37 +137,63 @@ typedef struct {
     int active;
     int valid;
     stanford_arm_fp_status status;
+    stanford_arm_real sc[2][10]; /* sin, cos of the task's angles */
 } stanford_arm_pose_lane;
 
 static const stanford_arm_fp_config stanford_arm_pose_config = STANFORD_ARM_POSE_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, pose_x, pose_y,
- * stacked (pos[9], jac[9 x 6] row-major), CSE'd together:
- * 118 mul, 60 add, 14 neg, 10 trig. */
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void stanford_arm_pose_trig(const stanford_arm_real q[6], stanford_arm_real sc[10])
+{
+    sc[0] = sin(q[3]);
+    sc[1] = cos(q[3]);
+    sc[2] = sin(q[4]);
+    sc[3] = cos(q[4]);
+    sc[4] = sin(q[0]);
+    sc[5] = cos(q[0]);
+    sc[6] = sin(q[1]);
+    sc[7] = cos(q[1]);
+    sc[8] = sin(q[5]);
+    sc[9] = cos(q[5]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * stanford_arm_fp_turn). */
+static void stanford_arm_pose_turn(
+    const stanford_arm_real q0[6],
+    const stanford_arm_real q[6],
+    const stanford_arm_real sc0[10],
+    stanford_arm_real sc[10])
+{
+    stanford_arm_fp_turn(sc0 + 0, q[3] - q0[3], q[3], sc + 0);
+    stanford_arm_fp_turn(sc0 + 2, q[4] - q0[4], q[4], sc + 2);
+    stanford_arm_fp_turn(sc0 + 4, q[0] - q0[0], q[0], sc + 4);
+    stanford_arm_fp_turn(sc0 + 6, q[1] - q0[1], q[1], sc + 6);
+    stanford_arm_fp_turn(sc0 + 8, q[5] - q0[5], q[5], sc + 8);
+}
+
+/* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
 static void stanford_arm_pose_task(
     const stanford_arm_real q[6],
+    const stanford_arm_real sc[10],
     const stanford_arm_params *p,
     stanford_arm_real pos[9],
     stanford_arm_real jac[54])
 {
-    const stanford_arm_real q1 = q[0];
-    const stanford_arm_real q2 = q[1];
     const stanford_arm_real d3 = q[2];
-    const stanford_arm_real q4 = q[3];
-    const stanford_arm_real q5 = q[4];
-    const stanford_arm_real q6 = q[5];
+    const stanford_arm_real x0 = sc[1];
+    const stanford_arm_real x1 = sc[0];
+    const stanford_arm_real x2 = sc[3];
+    const stanford_arm_real x3 = sc[2];
+    const stanford_arm_real x4 = sc[5];
+    const stanford_arm_real x5 = sc[4];
+    const stanford_arm_real x6 = sc[7];
+    const stanford_arm_real x7 = sc[6];
+    const stanford_arm_real x8 = sc[9];
+    const stanford_arm_real x9 = sc[8];
     const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
     const stanford_arm_real pedestal = params->pedestal;
-    const stanford_arm_real x0 = cos(q4);
-    const stanford_arm_real x1 = sin(q4);
-    const stanford_arm_real x2 = cos(q5);
-    const stanford_arm_real x3 = sin(q5);
-    const stanford_arm_real x4 = cos(q1);
-    const stanford_arm_real x5 = sin(q1);
-    const stanford_arm_real x6 = cos(q2);
-    const stanford_arm_real x7 = sin(q2);
-    const stanford_arm_real x8 = cos(q6);
-    const stanford_arm_real x9 = sin(q6);
     const stanford_arm_real x10 = 0.263*x3;
     const stanford_arm_real x11 = x0*x10;
     const stanford_arm_real x12 = x11 - 0.1337;
@@ -294,7 +349,7 @@ static void stanford_arm_pose_kinematics(
     int slot,
     const stanford_arm_params *p)
 {
-    stanford_arm_pose_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
+    stanford_arm_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -459,6 +514,11 @@ static void stanford_arm_pose_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        stanford_arm_pose_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        stanford_arm_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     stanford_arm_pose_kinematics(ln, nx, p);
     ln->err[nx] = stanford_arm_pose_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -488,6 +548,7 @@ static int stanford_arm_pose_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = STANFORD_ARM_FP_BAD_INPUT;
+    stanford_arm_pose_trig(ln->q[0], ln->sc[0]);
     stanford_arm_pose_kinematics(ln, 0, p);
     if (!stanford_arm_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -523,7 +584,11 @@ static void stanford_arm_pose_start_step(
         if (cfg->clamp) {
             stanford_arm_pose_clamp(q);
         }
+        stanford_arm_pose_trig(q, ln->sc[ln->cur]);
         stanford_arm_pose_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        stanford_arm_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = stanford_arm_pose_residual(ln, ln->cur, x);
 }
@@ -759,9 +824,103 @@ typedef struct {
     int active;
     int valid;
     stanford_arm_fp_status status;
+    stanford_arm_real sc[2][8]; /* sin, cos of the task's angles */
 } stanford_arm_tool_lane;
 
 static const stanford_arm_fp_config stanford_arm_tool_config = STANFORD_ARM_TOOL_CONFIG_DEFAULT;
+
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void stanford_arm_tool_trig(const stanford_arm_real q[6], stanford_arm_real sc[8])
+{
+    sc[0] = sin(q[3]);
+    sc[1] = cos(q[3]);
+    sc[2] = sin(q[4]);
+    sc[3] = cos(q[4]);
+    sc[4] = sin(q[0]);
+    sc[5] = cos(q[0]);
+    sc[6] = sin(q[1]);
+    sc[7] = cos(q[1]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * stanford_arm_fp_turn). */
+static void stanford_arm_tool_turn(
+    const stanford_arm_real q0[6],
+    const stanford_arm_real q[6],
+    const stanford_arm_real sc0[8],
+    stanford_arm_real sc[8])
+{
+    stanford_arm_fp_turn(sc0 + 0, q[3] - q0[3], q[3], sc + 0);
+    stanford_arm_fp_turn(sc0 + 2, q[4] - q0[4], q[4], sc + 2);
+    stanford_arm_fp_turn(sc0 + 4, q[0] - q0[0], q[0], sc + 4);
+    stanford_arm_fp_turn(sc0 + 6, q[1] - q0[1], q[1], sc + 6);
+}
+
+/* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+static void stanford_arm_tool_task(
+    const stanford_arm_real q[6],
+    const stanford_arm_real sc[8],
+    const stanford_arm_params *p,
+    stanford_arm_real pos[3],
+    stanford_arm_real jac[18])
+{
+    const stanford_arm_real d3 = q[2];
+    const stanford_arm_real x0 = sc[1];
+    const stanford_arm_real x1 = sc[0];
+    const stanford_arm_real x2 = sc[3];
+    const stanford_arm_real x3 = sc[2];
+    const stanford_arm_real x4 = sc[5];
+    const stanford_arm_real x5 = sc[4];
+    const stanford_arm_real x6 = sc[7];
+    const stanford_arm_real x7 = sc[6];
+    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
+    const stanford_arm_real pedestal = params->pedestal;
+    const stanford_arm_real x8 = 0.263*x3;
+    const stanford_arm_real x9 = x0*x8;
+    const stanford_arm_real x10 = x9 - 0.1337;
+    const stanford_arm_real x11 = -0.263*x2;
+    const stanford_arm_real x12 = -d3 + x11;
+    const stanford_arm_real x13 = x6*x8;
+    const stanford_arm_real x14 = x1*x13;
+    const stanford_arm_real x15 = x12*x7;
+    const stanford_arm_real x16 = -x14 + x15;
+    const stanford_arm_real x17 = x16*x5;
+    const stanford_arm_real x18 = x16*x4;
+    const stanford_arm_real x19 = x7*x8;
+    const stanford_arm_real x20 = x1*x19;
+    const stanford_arm_real x21 = x12*x6;
+    const stanford_arm_real x22 = x20 + x21;
+    const stanford_arm_real x23 = x1*x8;
+    const stanford_arm_real x24 = x1*x11;
+    const stanford_arm_real x25 = x19 + x24*x6;
+    const stanford_arm_real x26 = -x0*x11;
+    const stanford_arm_real x27 = x10*x5;
+    const stanford_arm_real x28 = x10*x4;
+    const stanford_arm_real x29 = x17 + x28;
+    const stanford_arm_real x30 = x18 - x27;
+    pos[0] = x29;
+    pos[1] = -x30;
+    pos[2] = pedestal - x22 + 0.412;
+    jac[0] = x30;
+    jac[1] = x22*x5;
+    jac[2] = -x5*x7;
+    jac[3] = -x23*x4 - x5*x6*x9;
+    jac[4] = x25*x5 + x26*x4;
+    jac[5] = 0.0;
+    jac[6] = x29;
+    jac[7] = -x22*x4;
+    jac[8] = x4*x7;
+    jac[9] = -x23*x5 + x4*x6*x9;
+    jac[10] = -x25*x4 + x26*x5;
+    jac[11] = 0.0;
+    jac[12] = 0.0;
+    jac[13] = x16;
+    jac[14] = x6;
+    jac[15] = -x7*x9;
+    jac[16] = -x13 + x24*x7;
+    jac[17] = 0.0;
+}
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void stanford_arm_tool_kinematics(
@@ -769,7 +928,7 @@ static void stanford_arm_tool_kinematics(
     int slot,
     const stanford_arm_params *p)
 {
-    stanford_arm_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
+    stanford_arm_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -908,6 +1067,11 @@ static void stanford_arm_tool_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        stanford_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        stanford_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     stanford_arm_tool_kinematics(ln, nx, p);
     ln->err[nx] = stanford_arm_tool_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -937,6 +1101,7 @@ static int stanford_arm_tool_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = STANFORD_ARM_FP_BAD_INPUT;
+    stanford_arm_tool_trig(ln->q[0], ln->sc[0]);
     stanford_arm_tool_kinematics(ln, 0, p);
     if (!stanford_arm_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -972,7 +1137,11 @@ static void stanford_arm_tool_start_step(
         if (cfg->clamp) {
             stanford_arm_tool_clamp(q);
         }
+        stanford_arm_tool_trig(q, ln->sc[ln->cur]);
         stanford_arm_tool_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        stanford_arm_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = stanford_arm_tool_residual(ln, ln->cur, x);
 }

@@ -82,8 +82,9 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * stanford_arm_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: stanford_arm_pose_task, all points at once (118 mul, 60 add, 14 neg, 10 trig);
- * then 69 mul, 80 add, 1 sqrt.
+ * One iteration: stanford_arm_pose_task (118 mul, 60 add, 14 neg, sin/cos read from sc) after
+ * turning its 5 angles (14 mul, 11 add and the change each; every 16th iteration and a change of
+ * TURN_MAX or more: sin + cos); then 69 mul, 80 add, 1 sqrt.
  */
 #define STANFORD_ARM_POSE_DIM 9
 
@@ -175,8 +176,9 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (33 mul, 14 add, 6 neg, 8 trig); then 27 mul, 26 add, 1
- * sqrt.
+ * One iteration: stanford_arm_tool_task (33 mul, 14 add, 6 neg, sin/cos read from sc) after turning
+ * its 4 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX
+ * or more: sin + cos); then 27 mul, 26 add, 1 sqrt.
  */
 #define STANFORD_ARM_TOOL_DIM 3
 

@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* The largest change of an angle per iteration that is turned (see
+ * ur5_fp_turn); 0 evaluates sin and cos at every iterate. */
+#ifndef UR5_FP_TURN_MAX
+#define UR5_FP_TURN_MAX 0.0625
+#endif
+
 static ur5_real ur5_fp_norm(const ur5_real *v, size_t count)
 {
     ur5_real sum = 0.0;
@@ -88,6 +94,25 @@ static ur5_real ur5_fp_e_ref(size_t steps, const ur5_real *x, size_t dim, ur5_re
     return e_ref;
 }
 
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < UR5_FP_TURN_MAX,
+ * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
+ * evaluated. */
+static void ur5_fp_turn(const ur5_real sc0[2], ur5_real d, ur5_real angle, ur5_real sc[2])
+{
+    if (fabs(d) < UR5_FP_TURN_MAX) {
+        const ur5_real d2 = d * d;
+        const ur5_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2
+            * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+        const ur5_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 +
+            d2 * 2.48015873015873e-05)));
+        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    } else {
+        sc[0] = sin(angle);
+        sc[1] = cos(angle);
+    }
+}
+
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -103,25 +128,69 @@ typedef struct {
     int active;
     int valid;
     ur5_fp_status status;
+    ur5_real sc[2][12]; /* sin, cos of the task's angles */
 } ur5_pose_lane;
 
 static const ur5_fp_config ur5_pose_config = UR5_POSE_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, pose_x, pose_y,
- * stacked (pos[9], jac[9 x 6] row-major), CSE'd together:
- * 88 mul, 52 add, 6 neg, 12 trig. */
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
+{
+    const ur5_real x0 = q[2] + q[1];
+    const ur5_real x1 = q[3] + x0;
+    sc[0] = sin(q[0]);
+    sc[1] = cos(q[0]);
+    sc[2] = sin(x1);
+    sc[3] = cos(x1);
+    sc[4] = sin(q[4]);
+    sc[5] = cos(q[4]);
+    sc[6] = sin(q[5]);
+    sc[7] = cos(q[5]);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+    sc[10] = sin(x0);
+    sc[11] = cos(x0);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * ur5_fp_turn). */
+static void ur5_pose_turn(
+    const ur5_real q0[6],
+    const ur5_real q[6],
+    const ur5_real sc0[12],
+    ur5_real sc[12])
+{
+    const ur5_real x0 = q[2] + q[1];
+    const ur5_real x1 = q[3] + x0;
+    ur5_fp_turn(sc0 + 0, q[0] - q0[0], q[0], sc + 0);
+    ur5_fp_turn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]) + (q[3] - q0[3]), x1, sc + 2);
+    ur5_fp_turn(sc0 + 4, q[4] - q0[4], q[4], sc + 4);
+    ur5_fp_turn(sc0 + 6, q[5] - q0[5], q[5], sc + 6);
+    ur5_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+    ur5_fp_turn(sc0 + 10, (q[1] - q0[1]) + (q[2] - q0[2]), x0, sc + 10);
+}
+
+/* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
 static void ur5_pose_task(
     const ur5_real q[6],
+    const ur5_real sc[12],
     const ur5_params *p,
     ur5_real pos[9],
     ur5_real jac[54])
 {
-    const ur5_real shoulder_pan = q[0];
-    const ur5_real shoulder_lift = q[1];
-    const ur5_real elbow = q[2];
-    const ur5_real wrist_1 = q[3];
-    const ur5_real wrist_2 = q[4];
-    const ur5_real wrist_3 = q[5];
+    const ur5_real x2 = sc[1];
+    const ur5_real x3 = sc[0];
+    const ur5_real x4 = sc[3];
+    const ur5_real x5 = sc[2];
+    const ur5_real x6 = sc[5];
+    const ur5_real x7 = sc[4];
+    const ur5_real x8 = sc[7];
+    const ur5_real x9 = sc[6];
+    const ur5_real x10 = sc[9];
+    const ur5_real x11 = sc[8];
+    const ur5_real x12 = sc[11];
+    const ur5_real x13 = sc[10];
     const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
     const ur5_real d1 = params->d1;
     const ur5_real a2 = params->a2;
@@ -129,20 +198,6 @@ static void ur5_pose_task(
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real x0 = elbow + shoulder_lift;
-    const ur5_real x1 = wrist_1 + x0;
-    const ur5_real x2 = cos(shoulder_pan);
-    const ur5_real x3 = sin(shoulder_pan);
-    const ur5_real x4 = cos(x1);
-    const ur5_real x5 = sin(x1);
-    const ur5_real x6 = cos(wrist_2);
-    const ur5_real x7 = sin(wrist_2);
-    const ur5_real x8 = cos(wrist_3);
-    const ur5_real x9 = sin(wrist_3);
-    const ur5_real x10 = cos(shoulder_lift);
-    const ur5_real x11 = sin(shoulder_lift);
-    const ur5_real x12 = cos(x0);
-    const ur5_real x13 = sin(x0);
     const ur5_real x14 = -d6*x6;
     const ur5_real x15 = d4 - x14;
     const ur5_real x16 = a2*x10;
@@ -211,6 +266,7 @@ static void ur5_pose_task(
     const ur5_real x79 = x67 + x73;
     const ur5_real x80 = x68 + x74;
     const ur5_real x81 = x69 + x75;
+    (void)q;
     pos[0] = x79;
     pos[1] = x76;
     pos[2] = d1 - x29;
@@ -279,7 +335,7 @@ static void ur5_pose_task(
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void ur5_pose_kinematics(ur5_pose_lane *ln, int slot, const ur5_params *p)
 {
-    ur5_pose_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
+    ur5_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -441,6 +497,11 @@ static void ur5_pose_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        ur5_pose_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        ur5_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     ur5_pose_kinematics(ln, nx, p);
     ln->err[nx] = ur5_pose_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -470,6 +531,7 @@ static int ur5_pose_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = UR5_FP_BAD_INPUT;
+    ur5_pose_trig(ln->q[0], ln->sc[0]);
     ur5_pose_kinematics(ln, 0, p);
     if (!ur5_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -505,7 +567,11 @@ static void ur5_pose_start_step(
         if (cfg->clamp) {
             ur5_pose_clamp(q);
         }
+        ur5_pose_trig(q, ln->sc[ln->cur]);
         ur5_pose_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        ur5_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = ur5_pose_residual(ln, ln->cur, x);
 }
@@ -737,14 +803,118 @@ typedef struct {
     int active;
     int valid;
     ur5_fp_status status;
+    ur5_real sc[2][10]; /* sin, cos of the task's angles */
 } ur5_tool_lane;
 
 static const ur5_fp_config ur5_tool_config = UR5_TOOL_CONFIG_DEFAULT;
 
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
+{
+    const ur5_real x0 = q[2] + q[1];
+    const ur5_real x1 = q[3] + x0;
+    sc[0] = sin(q[0]);
+    sc[1] = cos(q[0]);
+    sc[2] = sin(x1);
+    sc[3] = cos(x1);
+    sc[4] = sin(q[4]);
+    sc[5] = cos(q[4]);
+    sc[6] = sin(x0);
+    sc[7] = cos(x0);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * ur5_fp_turn). */
+static void ur5_tool_turn(
+    const ur5_real q0[6],
+    const ur5_real q[6],
+    const ur5_real sc0[10],
+    ur5_real sc[10])
+{
+    const ur5_real x0 = q[2] + q[1];
+    const ur5_real x1 = q[3] + x0;
+    ur5_fp_turn(sc0 + 0, q[0] - q0[0], q[0], sc + 0);
+    ur5_fp_turn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]) + (q[3] - q0[3]), x1, sc + 2);
+    ur5_fp_turn(sc0 + 4, q[4] - q0[4], q[4], sc + 4);
+    ur5_fp_turn(sc0 + 6, (q[1] - q0[1]) + (q[2] - q0[2]), x0, sc + 6);
+    ur5_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+}
+
+/* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+static void ur5_tool_task(
+    const ur5_real q[6],
+    const ur5_real sc[10],
+    const ur5_params *p,
+    ur5_real pos[3],
+    ur5_real jac[18])
+{
+    const ur5_real x2 = sc[1];
+    const ur5_real x3 = sc[0];
+    const ur5_real x4 = sc[3];
+    const ur5_real x5 = sc[2];
+    const ur5_real x6 = sc[5];
+    const ur5_real x7 = sc[4];
+    const ur5_real x8 = sc[7];
+    const ur5_real x9 = sc[6];
+    const ur5_real x10 = sc[9];
+    const ur5_real x11 = sc[8];
+    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
+    const ur5_real d1 = params->d1;
+    const ur5_real a2 = params->a2;
+    const ur5_real a3 = params->a3;
+    const ur5_real d4 = params->d4;
+    const ur5_real d5 = params->d5;
+    const ur5_real d6 = params->d6;
+    const ur5_real x12 = -d6*x6;
+    const ur5_real x13 = d4 - x12;
+    const ur5_real x14 = d6*x7;
+    const ur5_real x15 = d5*x5 - x14*x4;
+    const ur5_real x16 = a3*x8 + x15;
+    const ur5_real x17 = a2*x10 + x16;
+    const ur5_real x18 = x17*x3;
+    const ur5_real x19 = a3*x9;
+    const ur5_real x20 = d5*x4;
+    const ur5_real x21 = x14*x5;
+    const ur5_real x22 = x20 + x21;
+    const ur5_real x23 = -x19 + x22;
+    const ur5_real x24 = -a2*x11 + x23;
+    const ur5_real x25 = x12*x4;
+    const ur5_real x26 = x17*x2;
+    const ur5_real x27 = x13*x2;
+    const ur5_real x28 = x13*x3;
+    const ur5_real x29 = x18 - x27;
+    const ur5_real x30 = x26 + x28;
+    (void)q;
+    pos[0] = x30;
+    pos[1] = x29;
+    pos[2] = d1 - x24;
+    jac[0] = -x29;
+    jac[1] = x2*x24;
+    jac[2] = x2*x23;
+    jac[3] = x2*x22;
+    jac[4] = -x14*x3 + x2*x25;
+    jac[5] = 0.0;
+    jac[6] = x30;
+    jac[7] = x24*x3;
+    jac[8] = x23*x3;
+    jac[9] = x22*x3;
+    jac[10] = x14*x2 + x25*x3;
+    jac[11] = 0.0;
+    jac[12] = 0.0;
+    jac[13] = x17;
+    jac[14] = x16;
+    jac[15] = x15;
+    jac[16] = x12*x5;
+    jac[17] = 0.0;
+}
+
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void ur5_tool_kinematics(ur5_tool_lane *ln, int slot, const ur5_params *p)
 {
-    ur5_position_jacobian_tool(ln->q[slot], p, ln->pos[slot] + 0, ln->jac[slot] + 0);
+    ur5_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -880,6 +1050,11 @@ static void ur5_tool_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        ur5_tool_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        ur5_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     ur5_tool_kinematics(ln, nx, p);
     ln->err[nx] = ur5_tool_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -909,6 +1084,7 @@ static int ur5_tool_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = UR5_FP_BAD_INPUT;
+    ur5_tool_trig(ln->q[0], ln->sc[0]);
     ur5_tool_kinematics(ln, 0, p);
     if (!ur5_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -944,7 +1120,11 @@ static void ur5_tool_start_step(
         if (cfg->clamp) {
             ur5_tool_clamp(q);
         }
+        ur5_tool_trig(q, ln->sc[ln->cur]);
         ur5_tool_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        ur5_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = ur5_tool_residual(ln, ln->cur, x);
 }
@@ -1163,24 +1343,64 @@ typedef struct {
     int active;
     int valid;
     ur5_fp_status status;
+    ur5_real sc[2][10]; /* sin, cos of the task's angles */
 } ur5_arm_lane;
 
 static const ur5_fp_config ur5_arm_config = UR5_ARM_CONFIG_DEFAULT;
 
-/* Positions and Jacobians of the points tool, wrist,
- * stacked (pos[6], jac[6 x 6] row-major), CSE'd together:
- * 32 mul, 17 add, 4 neg, 10 trig. */
+/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
+static void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
+{
+    const ur5_real x0 = q[2] + q[1];
+    const ur5_real x1 = q[3] + x0;
+    sc[0] = sin(q[0]);
+    sc[1] = cos(q[0]);
+    sc[2] = sin(x1);
+    sc[3] = cos(x1);
+    sc[4] = sin(q[4]);
+    sc[5] = cos(q[4]);
+    sc[6] = sin(x0);
+    sc[7] = cos(x0);
+    sc[8] = sin(q[1]);
+    sc[9] = cos(q[1]);
+}
+
+/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
+ * ur5_fp_turn). */
+static void ur5_arm_turn(
+    const ur5_real q0[6],
+    const ur5_real q[6],
+    const ur5_real sc0[10],
+    ur5_real sc[10])
+{
+    const ur5_real x0 = q[2] + q[1];
+    const ur5_real x1 = q[3] + x0;
+    ur5_fp_turn(sc0 + 0, q[0] - q0[0], q[0], sc + 0);
+    ur5_fp_turn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]) + (q[3] - q0[3]), x1, sc + 2);
+    ur5_fp_turn(sc0 + 4, q[4] - q0[4], q[4], sc + 4);
+    ur5_fp_turn(sc0 + 6, (q[1] - q0[1]) + (q[2] - q0[2]), x0, sc + 6);
+    ur5_fp_turn(sc0 + 8, q[1] - q0[1], q[1], sc + 8);
+}
+
+/* The task's stacked positions and Jacobians (jac[6 x 6] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
 static void ur5_arm_task(
     const ur5_real q[6],
+    const ur5_real sc[10],
     const ur5_params *p,
     ur5_real pos[6],
     ur5_real jac[36])
 {
-    const ur5_real shoulder_pan = q[0];
-    const ur5_real shoulder_lift = q[1];
-    const ur5_real elbow = q[2];
-    const ur5_real wrist_1 = q[3];
-    const ur5_real wrist_2 = q[4];
+    const ur5_real x2 = sc[1];
+    const ur5_real x3 = sc[0];
+    const ur5_real x4 = sc[3];
+    const ur5_real x5 = sc[2];
+    const ur5_real x6 = sc[5];
+    const ur5_real x7 = sc[4];
+    const ur5_real x8 = sc[7];
+    const ur5_real x9 = sc[6];
+    const ur5_real x10 = sc[9];
+    const ur5_real x11 = sc[8];
     const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
     const ur5_real d1 = params->d1;
     const ur5_real a2 = params->a2;
@@ -1188,18 +1408,6 @@ static void ur5_arm_task(
     const ur5_real d4 = params->d4;
     const ur5_real d5 = params->d5;
     const ur5_real d6 = params->d6;
-    const ur5_real x0 = elbow + shoulder_lift;
-    const ur5_real x1 = wrist_1 + x0;
-    const ur5_real x2 = cos(shoulder_pan);
-    const ur5_real x3 = sin(shoulder_pan);
-    const ur5_real x4 = cos(x1);
-    const ur5_real x5 = sin(x1);
-    const ur5_real x6 = cos(wrist_2);
-    const ur5_real x7 = sin(wrist_2);
-    const ur5_real x8 = cos(x0);
-    const ur5_real x9 = sin(x0);
-    const ur5_real x10 = cos(shoulder_lift);
-    const ur5_real x11 = sin(shoulder_lift);
     const ur5_real x12 = -d6*x6;
     const ur5_real x13 = d4 - x12;
     const ur5_real x14 = a3*x8;
@@ -1224,6 +1432,7 @@ static void ur5_arm_task(
     const ur5_real x33 = x13*x3;
     const ur5_real x34 = x19 - x32;
     const ur5_real x35 = x31 + x33;
+    (void)q;
     pos[0] = x35;
     pos[1] = x34;
     pos[2] = x22 - x25;
@@ -1271,7 +1480,7 @@ static void ur5_arm_task(
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
 static void ur5_arm_kinematics(ur5_arm_lane *ln, int slot, const ur5_params *p)
 {
-    ur5_arm_task(ln->q[slot], p, ln->pos[slot], ln->jac[slot]);
+    ur5_arm_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
@@ -1420,6 +1629,11 @@ static void ur5_arm_advance(
         ln->active = 0;
         return;
     }
+    if ((ln->k & 15) == 15) {
+        ur5_arm_trig(ln->q[nx], ln->sc[nx]);
+    } else {
+        ur5_arm_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+    }
     ur5_arm_kinematics(ln, nx, p);
     ln->err[nx] = ur5_arm_residual(ln, nx, x);
     if (!(ln->err[nx] <= ln->limit)) {
@@ -1449,6 +1663,7 @@ static int ur5_arm_begin(
     ln->valid = 0;
     ln->limit = 0.0;
     ln->status = UR5_FP_BAD_INPUT;
+    ur5_arm_trig(ln->q[0], ln->sc[0]);
     ur5_arm_kinematics(ln, 0, p);
     if (!ur5_fp_finite(ln->pos[0], 6)) {
         return 0;
@@ -1484,7 +1699,11 @@ static void ur5_arm_start_step(
         if (cfg->clamp) {
             ur5_arm_clamp(q);
         }
+        ur5_arm_trig(q, ln->sc[ln->cur]);
         ur5_arm_kinematics(ln, ln->cur, p);
+    } else {
+        /* exact sin/cos for every new target */
+        ur5_arm_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = ur5_arm_residual(ln, ln->cur, x);
 }

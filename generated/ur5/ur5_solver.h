@@ -82,8 +82,9 @@ typedef struct {
  * A pose task on frame tool: its origin and the points at 0.3 m along its x and y axes;
  * ur5_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
- * One iteration: ur5_pose_task, all points at once (88 mul, 52 add, 6 neg, 12 trig); then 69 mul,
- * 80 add, 1 sqrt.
+ * One iteration: ur5_pose_task (88 mul, 52 add, 6 neg, sin/cos read from sc) after turning its 6
+ * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 69 mul, 80 add, 1 sqrt.
  */
 #define UR5_POSE_DIM 9
 
@@ -173,8 +174,9 @@ ur5_fp_status ur5_pose_track_batch_report(
 /*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
- * One iteration: position_jacobian_tool (26 mul, 14 add, 2 neg, 10 trig); then 27 mul, 26 add, 1
- * sqrt.
+ * One iteration: ur5_tool_task (26 mul, 14 add, 2 neg, sin/cos read from sc) after turning its 5
+ * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 27 mul, 26 add, 1 sqrt.
  */
 #define UR5_TOOL_DIM 3
 
@@ -260,8 +262,9 @@ ur5_fp_status ur5_tool_track_batch_report(
 /*
  * Solver 'arm': transposed variant, points tool (rows 0-2, weight 1), wrist (rows 3-5, weight 0.5).
  * Task dimension 6: x = stacked world positions [m].
- * One iteration: ur5_arm_task, all points at once (32 mul, 17 add, 4 neg, 10 trig); then 69 mul, 53
- * add, 1 sqrt.
+ * One iteration: ur5_arm_task (32 mul, 17 add, 4 neg, sin/cos read from sc) after turning its 5
+ * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
+ * more: sin + cos); then 69 mul, 53 add, 1 sqrt.
  */
 #define UR5_ARM_DIM 6
 

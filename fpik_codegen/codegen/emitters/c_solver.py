@@ -18,12 +18,30 @@ Every line of C is prepared here; the templates only loop over lines.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import replace
 
 from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
+from fpik_codegen.codegen.emitters.c_solver_helpers import arm_helpers
+from fpik_codegen.codegen.emitters.c_text import (
+    BODY,
+    CFunctionText,
+    comment_lines,
+    signature,
+    wrap_expression,
+    wrap_sum,
+    wrap_words,
+)
+from fpik_codegen.codegen.emitters.c_turn import (
+    TURN_ADD,
+    TURN_MAX,
+    TURN_MUL,
+    TurnWriter,
+    turn_helper,
+    turn_plan,
+)
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
 from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
 from fpik_codegen.codegen.gain_bound import solver_bounds
@@ -45,87 +63,7 @@ from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
 from fpik_codegen.spec.arm import SolverSpec
 
-WIDTH = 100  #: at most this many columns in generated C
-BODY = WIDTH - 4  #: ... for a line of a function body (the template indents it by 4)
 LANES = 4  #: trajectories interleaved by track_batch
-
-
-@dataclass(frozen=True)
-class CFunctionText:
-    """One C function: comment lines, signature lines and body lines (indented relative to it)."""
-
-    comment: tuple[str, ...]
-    signature: tuple[str, ...]
-    body: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class CSolverHeader:
-    """What the header declares for one solver: comment + declaration blocks, and macros."""
-
-    blocks: tuple[tuple[str, ...], ...]
-
-
-def signature(head: str, args: list[str], end: str = "") -> list[str]:
-    """``head(args)end`` on one line, or one argument per line when it exceeds WIDTH."""
-    one = f"{head}({', '.join(args)}){end}"
-    if len(one) <= WIDTH:
-        return [one]
-    lines = [f"{head}("]
-    for i, arg in enumerate(args):
-        lines.append(f"    {arg}{',' if i < len(args) - 1 else ')' + end}")
-    return lines
-
-
-def wrap_sum(lhs: str, terms: list[str], indent: str) -> list[str]:
-    """``lhs terms[0] + terms[1] ...;`` wrapped at WIDTH (continuation lines indented 4 more)."""
-    lines: list[str] = []
-    current = f"{indent}{lhs} {terms[0]}"
-    for term in terms[1:]:
-        if len(current) + len(term) + 4 > BODY:
-            lines.append(current)
-            current = f"{indent}    + {term}"
-        else:
-            current += f" + {term}"
-    lines.append(current + ";")
-    return lines
-
-
-def wrap_words(
-    words: list[str], first: str, rest: str, joiner: str, end: str, width: int = WIDTH
-) -> list[str]:
-    """``first w0 joiner w1 ... end`` wrapped at WIDTH; a continuation line starts with ``rest``
-    (which carries the joiner's operator, if any) instead of the joiner."""
-    lines: list[str] = []
-    current = first + words[0]
-    for word in words[1:]:
-        piece = f"{joiner}{word}"
-        if len(current) + len(piece) + len(end) > width:
-            lines.append(current)
-            current = rest + word
-        else:
-            current += piece
-    lines.append(current + end)
-    return lines
-
-
-def comment_lines(texts: tuple[str, ...]) -> list[str]:
-    """Each text as a ``/* ... */`` comment of at most WIDTH columns (wrapped at spaces)."""
-    lines: list[str] = []
-    for text in texts:
-        if len(text) + 6 <= WIDTH:
-            lines.append(f"/* {text} */")
-            continue
-        body = wrap_words(text.split(), "/* ", " * ", " ", "")
-        lines += body[:-1]
-        lines.append(body[-1] + " */")
-    return lines
-
-
-def wrap_expression(lhs: str, rhs: str) -> list[str]:
-    """``lhs rhs;`` broken at spaces (always between tokens) to fit a function body."""
-    words = f"{lhs} {rhs};".split(" ")
-    return wrap_words(words, "", "        ", " ", "", BODY)
 
 
 def task_function(context: ArmContext, solver: SolverSpec) -> CseFunction:
@@ -180,6 +118,22 @@ class SolverWriter:
         self.task = (
             task_function(context, solver) if len(solver.points) > 1 and not self.plain else None
         )
+        #: the task's kinematics with turned sin/cos (None: call the kinematics as they are)
+        self.turning = self._turn_writer()
+
+    def _turn_writer(self) -> TurnWriter | None:
+        task = self.task
+        if task is None and len(self.solver.points) == 1:
+            kind = "position" if self.plain else "position_jacobian"
+            wanted = f"{kind}_{self.solver.points[0]}"
+            task = next(f for f in self.context.functions if f.name == wanted)
+        plan = None if task is None else turn_plan(task, self.context.model.q)
+        if plan is None:
+            return None
+        joints = tuple(j.identifier for j in self.context.spec.joints)
+        return TurnWriter(
+            plan, self.printer, self.prefix, self.arm, self.names.macro, self.real, joints
+        )
 
     # -- helpers ------------------------------------------------------------------------------
     def lit(self, value: float) -> str:
@@ -217,6 +171,15 @@ class SolverWriter:
         calls = " + ".join(f"{kind}_{p} ({costs[f'{kind}_{p}']})" for p in self.solver.points)
         if self.task is not None:
             calls = f"{self.prefix}_task, all points at once ({operation_count(self.task)})"
+        if self.turning is not None:
+            plan = self.turning.plan
+            ops = replace(operation_count(plan.function), trig=0)
+            angles = len(plan.angles)
+            calls = (
+                f"{self.prefix}_task ({ops}, sin/cos read from sc) after turning its {angles}"
+                f" angle{'s' if angles > 1 else ''} ({TURN_MUL} mul, {TURN_ADD} add and the"
+                " change each; every 16th iteration and a change of TURN_MAX or more: sin + cos)"
+            )
         n, dim = self.n, self.dim
         weighted = sum(1 for i in range(len(self.solver.points)) if self.weight(i))
         mul, add = dim + n, (dim - 1) + dim + n
@@ -441,10 +404,19 @@ class SolverWriter:
             f"    {self.status} status;",
             f"}} {self.lane};",
         ]
+        if self.turning is not None:
+            size = self.turning.plan.size
+            lines.insert(-1, f"    {real} sc[2][{size}]; /* sin, cos of the task's angles */")
         return lines
 
     def functions(self) -> list[CFunctionText]:
-        out = [] if self.task is None else [self.task_text()]
+        if self.turning is not None:
+            params = self.names.params if self.has_params else None
+            turning = self.turning
+            out = [turning.trig(), turning.turn()]
+            out.append(turning.task(params, self.names.default, self.dim, not self.plain))
+        else:
+            out = [] if self.task is None else [self.task_text()]
         out += [self.kinematics(), self.residual(), self.direction()]
         if self.limits:
             out += [self.clamp(), self.limited()]
@@ -495,10 +467,15 @@ class SolverWriter:
     def kinematics(self) -> CFunctionText:
         kind = "position" if self.plain else "position_jacobian"
         body = []
-        if self.task is not None:
+        if self.turning is not None:
+            outs = ["ln->pos[slot]"] + ([] if self.plain else ["ln->jac[slot]"])
+            args = ["ln->q[slot]", "ln->sc[slot]" + self.PA, *outs]
+            body += signature(f"{self.prefix}_task", args, ";")
+        elif self.task is not None:
             outs = ["ln->pos[slot]", "ln->jac[slot]"]
             body += signature(f"{self.prefix}_task", ["ln->q[slot]" + self.PA, *outs], ";")
-        for i, point in enumerate(self.solver.points if self.task is None else ()):
+        direct = self.task is None and self.turning is None
+        for i, point in enumerate(self.solver.points if direct else ()):
             call = f"{self.arm}_{kind}_{point}"
             outs = [f"ln->pos[slot] + {3 * i}"]
             if not self.plain:
@@ -642,6 +619,7 @@ class SolverWriter:
             "    ln->active = 0;",
             "    return;",
             "}",
+            *self._trig_update(),
             f"{self.prefix}_kinematics(ln, nx{self.PA});",
             f"ln->err[nx] = {self.prefix}_residual(ln, nx, x);",
             "if (!(ln->err[nx] <= ln->limit)) {",
@@ -673,6 +651,22 @@ class SolverWriter:
             tuple(body),
         )
 
+    def _trig(self, q: str, sc: str) -> list[str]:
+        """Exact sin/cos of the task's angles at ``q`` into ``sc`` (nothing without turning)."""
+        return [] if self.turning is None else [f"{self.prefix}_trig({q}, {sc});"]
+
+    def _trig_update(self) -> list[str]:
+        """The candidate's sin/cos: turned from the accepted iterate's, exact every 16th."""
+        if self.turning is None:
+            return []
+        return [
+            "if ((ln->k & 15) == 15) {",
+            f"    {self.prefix}_trig(ln->q[nx], ln->sc[nx]);",
+            "} else {",
+            f"    {self.prefix}_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);",
+            "}",
+        ]
+
     def begin(self) -> CFunctionText:
         n = self.n
         body = ["size_t j;", f"for (j = 0; j < {n}; ++j) {{", "    ln->q[0][j] = q0[j];", "}"]
@@ -683,6 +677,7 @@ class SolverWriter:
             "ln->valid = 0;",
             f"ln->limit = {self.lit(0.0)};",
             f"ln->status = {self.code('BAD_INPUT')};",
+            *self._trig("ln->q[0]", "ln->sc[0]"),
             f"{self.prefix}_kinematics(ln, 0{self.PA});",
             f"if (!{self.arm}_fp_finite(ln->pos[0], {self.dim})) {{",
             "    return 0;",
@@ -729,11 +724,14 @@ class SolverWriter:
         ]
         if self.limits:
             body += ["    if (cfg->clamp) {", f"        {self.prefix}_clamp(q);", "    }"]
-        body += [
-            f"    {self.prefix}_kinematics(ln, ln->cur{self.PA});",
-            "}",
-            f"ln->err[ln->cur] = {self.prefix}_residual(ln, ln->cur, x);",
-        ]
+        body += [f"    {line}" for line in self._trig("q", "ln->sc[ln->cur]")]
+        body += [f"    {self.prefix}_kinematics(ln, ln->cur{self.PA});", "}"]
+        if self.turning is not None:
+            body[-1] = "} else {"
+            body.append("    /* exact sin/cos for every new target */")
+            body += [f"    {line}" for line in self._trig("ln->q[ln->cur]", "ln->sc[ln->cur]")]
+            body.append("}")
+        body.append(f"ln->err[ln->cur] = {self.prefix}_residual(ln, ln->cur, x);")
         return CFunctionText(
             (
                 "/* Start track step k (target x): from the last result, or with the linear",
@@ -1047,7 +1045,17 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         "floor": f"{DIVERGENCE_FLOOR:g}",
     }
     header_solvers = [w.header_blocks() for w in writers]
-    helpers = _helpers(names, lit, params, param_checks)
+    helpers = arm_helpers(names, lit, params, param_checks)
+    defines: list[str] = []
+    if any(w.turning is not None for w in writers):
+        helpers.append(turn_helper(arm, names.macro, names.real, printer))
+        defines = [
+            "/* The largest change of an angle per iteration that is turned (see",
+            f" * {arm}_fp_turn); 0 evaluates sin and cos at every iterate. */",
+            f"#ifndef {names.macro}_FP_TURN_MAX",
+            f"#define {names.macro}_FP_TURN_MAX {lit(TURN_MAX)}",
+            "#endif",
+        ]
     solvers = [
         {
             "name": w.solver.name,
@@ -1074,133 +1082,8 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
             solver_source(arm),
             include=solver_header(arm),
             helpers=helpers,
+            defines=defines,
             solvers=solvers,
             **common,
         ),
     )
-
-
-def _helpers(names: CNames, lit: object, params: str, checks: list[str]) -> list[CFunctionText]:
-    """The arm-level static helpers shared by every solver of the file."""
-    literal = lit  # a CPrinter.literal
-    assert callable(literal)
-    arm, real = names.arm, names.real
-    sqrt = "sqrtf" if literal(1.0).endswith("f") else "sqrt"
-    ok = [
-        "isfinite(cfg->A)",
-        "isfinite(cfg->D)",
-        "isfinite(cfg->tol)",
-        f"cfg->tol >= {literal(0.0)}",
-        "cfg->max_iter >= 0",
-        "(cfg->predictor == 0 || cfg->predictor == 1)",
-        "(cfg->clamp == 0 || cfg->clamp == 1)",
-    ]
-    inputs = []
-    if checks:
-        inputs += ["if (p != NULL) {"]
-        inputs += wrap_words(checks, "    if (!(", "        && ", " && ", ")) {", BODY)
-        inputs += ["        return 0;", "    }", "}"]
-    inputs += wrap_words(ok, "return ", "    && ", " && ", ";", BODY)
-    return [
-        CFunctionText(
-            (),
-            tuple(signature(f"static {real} {arm}_fp_norm", [f"const {real} *v", "size_t count"])),
-            (
-                f"{real} sum = {literal(0.0)};",
-                "size_t i;",
-                "for (i = 0; i < count; ++i) {",
-                "    sum += v[i] * v[i];",
-                "}",
-                f"return {sqrt}(sum);",
-            ),
-        ),
-        CFunctionText(
-            (),
-            tuple(signature(f"static int {arm}_fp_finite", [f"const {real} *v", "size_t count"])),
-            (
-                "size_t i;",
-                "for (i = 0; i < count; ++i) {",
-                "    if (!isfinite(v[i])) {",
-                "        return 0;",
-                "    }",
-                "}",
-                "return 1;",
-            ),
-        ),
-        CFunctionText(
-            (),
-            tuple(
-                signature(
-                    f"static int {arm}_fp_inputs_ok",
-                    [f"const {arm}_fp_config *cfg", *([params.lstrip(", ")] if params else [])],
-                )
-            ),
-            tuple(inputs),
-        ),
-        CFunctionText(
-            ("/* Write report k of reports (if not NULL). */",),
-            tuple(
-                signature(
-                    f"static void {arm}_fp_set_report",
-                    [
-                        f"{arm}_fp_report *reports",
-                        "size_t k",
-                        "int iterations",
-                        f"{real} error",
-                        f"{arm}_fp_status status",
-                        "int limited",
-                    ],
-                )
-            ),
-            (
-                "if (reports != NULL) {",
-                "    reports[k].iterations = iterations;",
-                "    reports[k].error = error;",
-                "    reports[k].status = status;",
-                "    reports[k].limited = limited;",
-                "}",
-            ),
-        ),
-        CFunctionText(
-            (
-                f"/* The divergence limit {DIVERGENCE_RATIO:g} * max(e_ref, "
-                f"{DIVERGENCE_FLOOR:g} m). */",
-            ),
-            tuple(signature(f"static {real} {arm}_fp_limit", [f"{real} e_ref"])),
-            (
-                f"return {literal(DIVERGENCE_RATIO)} * (e_ref > {literal(DIVERGENCE_FLOOR)} ? e_ref"
-                f" : {literal(DIVERGENCE_FLOOR)});",
-            ),
-        ),
-        CFunctionText(
-            (
-                "/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump",
-                " * between consecutive targets of dim rows. */",
-            ),
-            tuple(
-                signature(
-                    f"static {real} {arm}_fp_e_ref",
-                    ["size_t steps", f"const {real} *x", "size_t dim", f"{real} e0"],
-                )
-            ),
-            (
-                f"{real} e_ref = e0;",
-                "size_t k;",
-                "for (k = 1; k < steps; ++k) {",
-                f"    {real} sum = {literal(0.0)};",
-                "    size_t i;",
-                "    for (i = 0; i < dim; ++i) {",
-                f"        const {real} jump = x[k * dim + i] - x[(k - 1) * dim + i];",
-                "        sum += jump * jump;",
-                "    }",
-                "    {",
-                f"        const {real} size = {sqrt}(sum);",
-                "        if (size > e_ref) {",
-                "            e_ref = size;",
-                "        }",
-                "    }",
-                "}",
-                "return e_ref;",
-            ),
-        ),
-    ]

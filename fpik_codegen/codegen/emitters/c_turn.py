@@ -1,0 +1,335 @@
+"""Turned sin/cos for the C trackers: the task's kinematics from sin and cos values that the
+tracker carries from one iterate to the next.
+
+Within a tracking step the joints move by small amounts per iteration, so instead of calling
+``sin``/``cos`` at every iterate (the longest stretch of an iteration's critical path), the
+tracker turns the previous iterate's values by each angle's change ``d``::
+
+    sin(a + d) = sin a + (sin a (cos d - 1) + cos a sin d)
+    cos(a + d) = cos a + (cos a (cos d - 1) - sin a sin d)
+
+with ``sin d`` and ``cos d - 1`` from their Taylor polynomials (to ``d**9`` and ``d**8``: below
+3e-19 for ``|d| < 1/16``); the correction in parentheses is of the order of d, so its rounding
+is d times smaller than the last addition's, and a turned value is within about half an ulp of
+the exact one. Larger changes, the start of every solve and every track step (a fresh
+target) evaluate ``sin``/``cos`` exactly, so rounding cannot accumulate beyond one step's
+iterations. ``<NAME>_FP_TURN_MAX`` (default 1/16) sets the largest change that is turned; 0
+evaluates ``sin``/``cos`` at every iterate, rounding for rounding like the kinematics functions.
+
+An angle is a joint value or one of the function's hoisted sums (``q2 + q3`` for parallel joints:
+:func:`~fpik_codegen.codegen.tidy.angles_first`), linear in the joints with constant
+coefficients, so its change is the same combination of the joints' changes. A function with a
+``tan`` or an angle that is not such a combination gets no plan (the tracker then calls the
+kinematics as it is).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import sympy
+
+from fpik_codegen.codegen.emitters.c_text import (
+    CFunctionText,
+    comment_lines,
+    signature,
+    wrap_expression,
+)
+from fpik_codegen.codegen.functions import CseFunction
+from fpik_codegen.codegen.printers import CPrinter
+
+#: The largest change of an angle that is turned rather than evaluated (a power of two).
+TURN_MAX = 0.0625
+#: Taylor coefficients of sin d / d and cos d in powers of d**2 (to d**9 and d**8).
+SIN_TAYLOR = (1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0)
+COS_TAYLOR = (1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0)
+#: Operations of one turn (d**2, both polynomials, the rotation), without the change itself.
+TURN_MUL = 1 + len(SIN_TAYLOR) + (len(COS_TAYLOR) - 1) + 4
+TURN_ADD = (len(SIN_TAYLOR) - 1) + (len(COS_TAYLOR) - 2) + 4
+
+
+@dataclass(frozen=True)
+class TurnAngle:
+    """One angle: how the function names it, and its coefficient per joint it reads."""
+
+    argument: sympy.Symbol  #: a joint symbol or a hoisted sum's temporary
+    coefficients: tuple[tuple[int, float], ...]  #: (joint index, d angle / d q_j), ascending
+
+
+@dataclass(frozen=True)
+class TurnPlan:
+    """The angles of ``function`` and where each of its sin/cos temporaries reads its value:
+    ``sc[2 i]`` is sin of angle i, ``sc[2 i + 1]`` its cosine."""
+
+    function: CseFunction
+    angles: tuple[TurnAngle, ...]
+    slots: tuple[tuple[sympy.Symbol, int], ...]  #: sin/cos temporary -> index into sc
+    sums: tuple[tuple[sympy.Symbol, sympy.Expr], ...]  #: the hoisted sums, in order
+
+    @property
+    def size(self) -> int:
+        """Length of the sc array."""
+        return 2 * len(self.angles)
+
+
+def turn_plan(function: CseFunction, joints: tuple[sympy.Symbol, ...]) -> TurnPlan | None:
+    """The plan of ``function`` (whose joint symbols are ``joints``), or None without angles, with
+    a ``tan``, or with an angle that is not a constant-coefficient combination of joints."""
+    hoisted = function.temporaries[: function.hoisted]
+    sums = tuple((s, e) for s, e in hoisted if e.is_Add)
+    calls = [(s, e) for s, e in hoisted if not e.is_Add]
+    if not calls or any(e.func not in (sympy.sin, sympy.cos) for _, e in calls):
+        return None
+    expanded: dict[sympy.Symbol, sympy.Expr] = {q: q for q in joints}
+    for symbol, expr in sums:
+        expanded[symbol] = sympy.expand(expr.xreplace(expanded))
+    arguments: list[sympy.Symbol] = []
+    for _, call in calls:
+        argument = call.args[0]
+        if argument not in expanded:
+            return None
+        if argument not in arguments:
+            arguments.append(argument)
+    angles = []
+    for argument in arguments:
+        coefficients = _coefficients(expanded[argument], joints)
+        if coefficients is None:
+            return None
+        angles.append(TurnAngle(argument, coefficients))
+    slots = tuple(
+        (symbol, 2 * arguments.index(call.args[0]) + (0 if call.func is sympy.sin else 1))
+        for symbol, call in calls
+    )
+    return TurnPlan(function, tuple(angles), slots, sums)
+
+
+def _coefficients(
+    expr: sympy.Expr, joints: tuple[sympy.Symbol, ...]
+) -> tuple[tuple[int, float], ...] | None:
+    """d expr / d q_j for the joints ``expr`` reads, if ``expr`` is linear with constant
+    coefficients; else None."""
+    result = []
+    for index, joint in enumerate(joints):
+        if joint not in expr.free_symbols:
+            continue
+        derivative = sympy.diff(expr, joint)
+        if not derivative.is_number:
+            return None
+        result.append((index, float(derivative)))
+    if not result or not (expr.free_symbols <= set(joints)):
+        return None
+    constant = sympy.sympify(expr.xreplace({joint: sympy.S.Zero for joint in joints}))
+    if not constant.is_number:
+        return None
+    return tuple(result)
+
+
+def _array_reads(text: str, names: dict[str, str]) -> str:
+    """``text`` with every identifier in ``names`` replaced (whole words only)."""
+    if not names:
+        return text
+    pattern = re.compile(r"\b(" + "|".join(re.escape(name) for name in names) + r")\b")
+    return pattern.sub(lambda match: names[match.group(1)], text)
+
+
+class TurnWriter:
+    """The C of one tracker's turned kinematics: ``<prefix>_trig`` (exact sin/cos at q),
+    ``<prefix>_turn`` (from the previous iterate's) and ``<prefix>_task`` (kinematics from sc)."""
+
+    def __init__(
+        self,
+        plan: TurnPlan,
+        printer: CPrinter,
+        prefix: str,
+        arm: str,
+        macro: str,
+        real: str,
+        joint_names: tuple[str, ...],
+    ) -> None:
+        self.plan = plan
+        self.printer = printer
+        self.prefix = prefix
+        self.arm = arm
+        self.macro = macro
+        self.real = real
+        self.joint_names = joint_names
+        self.n = len(joint_names)
+
+    def _sums(self, array: str) -> list[str]:
+        """The hoisted sums the angles need, at ``array`` (the joints read from it), as the
+        kinematics prints them, so an evaluated angle is the kinematics' angle bit for bit."""
+        reads = {name: f"{array}[{j}]" for j, name in enumerate(self.joint_names)}
+        needed = {angle.argument for angle in self.plan.angles}
+        for symbol, expr in reversed(self.plan.sums):
+            if symbol in needed:
+                needed |= expr.free_symbols
+        lines = []
+        for symbol, expr in self.plan.sums:
+            if symbol not in needed:
+                continue
+            rhs = _array_reads(self.printer.doprint(expr), reads)
+            lines += wrap_expression(f"const {self.real} {symbol.name} =", rhs)
+        return lines
+
+    def _argument(self, angle: TurnAngle, array: str) -> str:
+        name = angle.argument.name
+        return f"{array}[{self.joint_names.index(name)}]" if name in self.joint_names else name
+
+    def trig(self) -> CFunctionText:
+        size, fn = self.plan.size, self.printer.functions
+        body = self._sums("q")
+        for i, angle in enumerate(self.plan.angles):
+            argument = self._argument(angle, "q")
+            body += [
+                f"sc[{2 * i}] = {fn['sin']}({argument});",
+                f"sc[{2 * i + 1}] = {fn['cos']}({argument});",
+            ]
+        return CFunctionText(
+            ("/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */",),
+            tuple(
+                signature(
+                    f"static void {self.prefix}_trig",
+                    [f"const {self.real} q[{self.n}]", f"{self.real} sc[{size}]"],
+                )
+            ),
+            tuple(body),
+        )
+
+    def _change(self, angle: TurnAngle) -> str:
+        terms = []
+        for j, coefficient in angle.coefficients:
+            change = f"q[{j}] - q0[{j}]" if len(angle.coefficients) == 1 else f"(q[{j}] - q0[{j}])"
+            if coefficient == 1.0:
+                terms.append(("+", change))
+            elif coefficient == -1.0:
+                terms.append(("-", change))
+            else:
+                sign = "-" if coefficient < 0 else "+"
+                terms.append((sign, f"{self.printer.literal(abs(coefficient))} * {change}"))
+        text = ("-" if terms[0][0] == "-" else "") + terms[0][1]
+        return text + "".join(f" {sign} {term}" for sign, term in terms[1:])
+
+    def turn(self) -> CFunctionText:
+        size = self.plan.size
+        body = self._sums("q")
+        for i, angle in enumerate(self.plan.angles):
+            body += wrap_expression(
+                f"{self.arm}_fp_turn(sc0 + {2 * i}, {self._change(angle)},",
+                f"{self._argument(angle, 'q')}, sc + {2 * i})",
+            )
+        return CFunctionText(
+            (
+                "/* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see",
+                f" * {self.arm}_fp_turn). */",
+            ),
+            tuple(
+                signature(
+                    f"static void {self.prefix}_turn",
+                    [
+                        f"const {self.real} q0[{self.n}]",
+                        f"const {self.real} q[{self.n}]",
+                        f"const {self.real} sc0[{size}]",
+                        f"{self.real} sc[{size}]",
+                    ],
+                )
+            ),
+            tuple(body),
+        )
+
+    def task(self, params: str | None, default: str, dim: int, jacobian: bool) -> CFunctionText:
+        """The task's kinematics with its sin/cos read from ``sc``: the function's other
+        temporaries and outputs exactly as the kinematics prints them."""
+        f, real = self.plan.function, self.real
+        slots = dict(self.plan.slots)
+        rest = [(s, e) for s, e in f.temporaries if s not in slots]
+        used: set[sympy.Symbol] = set()
+        for out in f.outputs:
+            for expr in out.entries:
+                used |= expr.free_symbols
+        for symbol, expr in reversed(rest):
+            if symbol in used:
+                used |= expr.free_symbols
+        body = [
+            f"const {real} {name} = q[{j}];"
+            for j, name in enumerate(self.joint_names)
+            if sympy.Symbol(name) in used
+        ]
+        unused = [] if body else ["(void)q;"]
+        body += [f"const {real} {s.name} = sc[{slots[s]}];" for s, _ in f.temporaries if s in slots]
+        if params is not None:
+            if f.parameters_used:
+                body.append(f"const {params} *const params = (p != NULL) ? p : &{default};")
+                body += [f"const {real} {name} = params->{name};" for name in f.parameters_used]
+            else:
+                unused.append("(void)p;")
+        for symbol, expr in rest:
+            if symbol in used:
+                body += wrap_expression(f"const {real} {symbol.name} =", self.printer.doprint(expr))
+        body += unused
+        for out in f.outputs:
+            for index, expr in enumerate(out.entries):
+                body += wrap_expression(f"{out.name}[{index}] =", self.printer.doprint(expr))
+        args = [f"const {real} q[{self.n}]", f"const {real} sc[{self.plan.size}]"]
+        if params is not None:
+            args.append(f"const {params} *p")
+        args.append(f"{real} pos[{dim}]")
+        if jacobian:
+            args.append(f"{real} jac[{dim * self.n}]")
+        what = f" and Jacobians (jac[{dim} x {self.n}] row-major)" if jacobian else ""
+        return CFunctionText(
+            tuple(
+                comment_lines(
+                    (
+                        f"The task's stacked positions{what} with the sin and cos of its angles"
+                        f" read from sc ({f.summary[0].lower()}{f.summary[1:].rstrip('.')}).",
+                    )
+                )
+            ),
+            tuple(signature(f"static void {self.prefix}_task", args)),
+            tuple(body),
+        )
+
+
+def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunctionText:
+    """``<arm>_fp_turn``: one angle's sin and cos at a + d from those at a."""
+    lit = printer.literal
+    fn = printer.functions
+    fabs = "fabsf" if printer.precision == "float" else "fabs"
+
+    def horner(coefficients: tuple[float, ...]) -> str:
+        text = lit(coefficients[-1])
+        for c in reversed(coefficients[:-1]):
+            inner = text if text == lit(coefficients[-1]) else f"({text})"
+            text = f"{lit(c)} + d2 * {inner}"
+        return text
+
+    return CFunctionText(
+        tuple(
+            comment_lines(
+                (
+                    "sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <"
+                    f" {macro}_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials"
+                    " (error below 3e-19 for |d| < 1/16), else evaluated.",
+                )
+            )
+        ),
+        tuple(
+            signature(
+                f"static void {arm}_fp_turn",
+                [f"const {real} sc0[2]", f"{real} d", f"{real} angle", f"{real} sc[2]"],
+            )
+        ),
+        (
+            f"if ({fabs}(d) < {macro}_FP_TURN_MAX) {{",
+            f"    const {real} d2 = d * d;",
+            *wrap_expression(f"    const {real} sd =", f"d * ({horner(SIN_TAYLOR)})"),
+            *wrap_expression(f"    const {real} cm1 = d2 *", f"({horner(COS_TAYLOR[1:])})"),
+            "    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);",
+            "    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);",
+            "} else {",
+            f"    sc[0] = {fn['sin']}(angle);",
+            f"    sc[1] = {fn['cos']}(angle);",
+            "}",
+        ),
+    )

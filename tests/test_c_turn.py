@@ -1,0 +1,166 @@
+"""Turned sin/cos in the C trackers (codegen/emitters/c_turn.py): the default build carries each
+angle's sin and cos from one iterate to the next; compiled with ``<NAME>_FP_TURN_MAX=0`` it
+evaluates them at every iterate. The two must give the same iterates to 1e-12 on the paper's scan
+and on real arms' pose and position tasks (the task error to 1e-14 where a null space lets
+joints drift by rounding), with clamping, the predictor and large first steps
+(which fall back to evaluating); the Taylor polynomials must meet the bound the C states."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mpmath
+import numpy as np
+import pytest
+import sympy
+from numpy.typing import NDArray
+from support.paths import GENERATED
+
+import fpik_codegen
+from fpik_codegen.codegen.emitters.c_turn import COS_TAYLOR, SIN_TAYLOR, TURN_MAX, turn_plan
+from fpik_codegen.codegen.functions import CseFunction, Output
+from fpik_codegen.manifest import read_manifest
+from fpik_codegen.runtime.c_tracker import CTracker, solver_sources
+from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
+
+FloatArray = NDArray[np.float64]
+
+HOME = {
+    "ur5": [0.0, -1.57, 1.57, -1.57, -1.57, 0.0],
+    "iiwa7": [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0],
+    "puma560": [0.0, 0.785, -3.14, 0.0, 0.785, 0.0],
+    "panda": [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785],
+}
+
+
+def exact_tracker(arm: str, solver: str) -> CTracker:
+    """The solver compiled with <NAME>_FP_TURN_MAX=0: sin/cos evaluated at every iterate."""
+    folder = GENERATED / arm
+    manifest = read_manifest(folder)
+    sources, units = solver_sources(folder, manifest)
+    flag = f"-D{arm.upper()}_FP_TURN_MAX=0"
+    library = build_shared_library(f"{arm}_solver_exact_trig", sources, units, (*SHARED_FLAGS, flag))
+    return CTracker(library, manifest, manifest.solver(solver))
+
+
+def wave(home: list[float], seconds: float, seed: int, amp: float = 0.3) -> FloatArray:
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(seconds * 1000)) / 1000.0
+    freqs = rng.uniform(0.1, 0.3, len(home))
+    phase = rng.uniform(0.0, 2 * np.pi, len(home))
+    return np.asarray(np.array(home) + amp * np.sin(2 * np.pi * freqs * t[:, None] + phase))
+
+
+def test_taylor_polynomials_meet_the_stated_bound() -> None:
+    """sin d and cos d from the polynomials, in exact arithmetic, within 3e-19 for |d| < 1/16."""
+    mpmath.mp.dps = 40
+    worst = mpmath.mpf(0)
+    for d in mpmath.linspace(-TURN_MAX, TURN_MAX, 257):
+        d2 = d * d
+        sd = d * sum(mpmath.mpf(c) * d2**k for k, c in enumerate(SIN_TAYLOR))
+        cd = sum(mpmath.mpf(c) * d2**k for k, c in enumerate(COS_TAYLOR))
+        worst = max(worst, abs(sd - mpmath.sin(d)), abs(cd - mpmath.cos(d)))
+    assert worst < 3e-19
+    # the coefficients are the Taylor series' (rounded to doubles)
+    for k, c in enumerate(SIN_TAYLOR):
+        assert c == pytest.approx((-1) ** k / math.factorial(2 * k + 1), rel=1e-15)
+    for k, c in enumerate(COS_TAYLOR):
+        assert c == pytest.approx((-1) ** k / math.factorial(2 * k), rel=1e-15)
+
+
+def _function(temporaries: list[tuple[sympy.Symbol, sympy.Expr]], hoisted: int) -> CseFunction:
+    out = Output("pos", (1,), (temporaries[-1][0],), "")
+    return CseFunction("f", "", (out,), tuple(temporaries), (0, 1), (), None, hoisted)
+
+
+def test_plan_reads_angles_as_combinations_of_joints() -> None:
+    q1, q2, x0, x1, x2, x3 = sympy.symbols("q1 q2 x0 x1 x2 x3")
+    f = _function(
+        [(x0, q1 + q2 - sympy.Float(0.5)), (x1, sympy.cos(x0)), (x2, sympy.sin(q1)), (x3, x1 * x2)],
+        hoisted=3,
+    )
+    plan = turn_plan(f, (q1, q2))
+    assert plan is not None
+    assert [a.argument for a in plan.angles] == [x0, q1]
+    assert plan.angles[0].coefficients == ((0, 1.0), (1, 1.0))
+    assert dict(plan.slots) == {x1: 1, x2: 2}
+    assert plan.size == 4
+    # a tan, a product of joints, or no sin/cos at all: no plan
+    tan = _function([(x1, sympy.tan(q1)), (x3, x1)], hoisted=1)
+    product = _function([(x0, q1 * q2 + q1), (x1, sympy.cos(x0)), (x3, x1)], hoisted=2)
+    none = _function([(x3, q1 + q2)], hoisted=0)
+    assert turn_plan(tan, (q1, q2)) is None
+    assert turn_plan(product, (q1, q2)) is None
+    assert turn_plan(none, (q1, q2)) is None
+
+
+@pytest.fixture(scope="module")
+def paper() -> fpik_codegen.Kinematics:
+    return fpik_codegen.load(GENERATED / "paper_arm")
+
+
+@pytest.mark.parametrize("solver", ["tool", "extended"])
+def test_turned_tracker_equals_evaluated_on_the_paper_scan(paper, solver: str) -> None:
+    """2 s through the q3 = 0 crossing (where the tool variant switches elbows), 10 iterations
+    per step, and a solve from far away (first steps beyond TURN_MAX: evaluated)."""
+    points = ("tool",) if solver == "tool" else ("tool", "elbow")
+    t = np.arange(1000, 3000) / 1000.0
+    q = np.stack(
+        [
+            0.9 * np.sin(2 * np.pi * 0.1 * t),
+            0.3 + 0.4 * np.sin(2 * np.pi * 0.15 * t),
+            0.8 * np.sin(2 * np.pi * 0.25 * t),
+        ],
+        axis=1,
+    )
+    x = np.concatenate([paper.position(q, p) for p in points], axis=-1)
+    turned = fpik_codegen.load_solver(GENERATED / "paper_arm", solver)
+    exact = exact_tracker("paper_arm", solver)
+    a, b = turned.track(x, q[0]), exact.track(x, q[0])
+    assert np.max(np.abs(a.q - b.q)) < 1e-12
+    assert np.max(np.abs(a.error - b.error)) < 1e-12
+    np.testing.assert_array_equal(a.status, b.status)
+    far = turned.solve(x[0], q[0] + 0.6, tol=1e-12, max_iter=400)
+    far_exact = exact.solve(x[0], q[0] + 0.6, tol=1e-12, max_iter=400)
+    assert far.iterations == far_exact.iterations
+    assert np.max(np.abs(far.q - far_exact.q)) < 1e-12
+
+
+@pytest.mark.parametrize("arm", sorted(HOME))
+def test_turned_tracker_equals_evaluated_on_real_arms(arm: str) -> None:
+    """Pose and tool tasks, as configured, with the linear predictor and clamping, and with 40
+    iterations per step; 1 s at 1 kHz."""
+    kin = fpik_codegen.load(GENERATED / arm)
+    q_nominal = wave(HOME[arm], 1.0, seed=len(arm))
+    for solver in ("pose", "tool"):
+        turned = fpik_codegen.load_solver(GENERATED / arm, solver)
+        exact = exact_tracker(arm, solver)
+        if solver == "pose":
+            x = turned.target(kin.pose(q_nominal))
+        else:
+            x = kin.position(q_nominal, "tool")
+        # a task of fewer rows than joints leaves a null space in which rounding differences
+        # neither grow nor decay: the joints drift there by ~1e-12 (so does a build with
+        # -mfma -ffp-contract=fast and evaluated sin/cos: 1e-12 to 8e-12), the task does not
+        redundant = x.shape[1] < kin.n_joints
+        for options in ({}, {"limits": "clamp", "predictor": "linear"}, {"iterations": 40}):
+            a = turned.track(x, q_nominal[0], **options)
+            b = exact.track(x, q_nominal[0], **options)
+            assert np.max(np.abs(a.error - b.error)) < 1e-14, (solver, options)
+            bound = 1e-10 if redundant else 1e-12
+            assert np.max(np.abs(a.q - b.q)) < bound, (solver, options)
+
+
+def test_every_example_tracker_is_turned() -> None:
+    """Every solver of the example arms carries sin/cos (none has a tan or a nonlinear angle),
+    and its source states TURN_MAX's default."""
+    for folder in sorted(Path(GENERATED).iterdir()):
+        source = folder / f"{folder.name}_solver.c"
+        if not source.exists():
+            continue
+        text = source.read_text()
+        manifest = read_manifest(folder)
+        assert f"#define {folder.name.upper()}_FP_TURN_MAX 0.0625" in text
+        for solver in manifest.solvers:
+            assert f"static void {folder.name}_{solver.name}_turn(" in text
