@@ -10,7 +10,7 @@ import hashlib
 import json
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any
+from typing import Any, cast
 
 import sympy
 
@@ -196,7 +196,7 @@ class ArmSpec:
         """A JSON-ready, order-stable description of everything that affects generated output."""
 
         def text(e: sympy.Expr) -> str:
-            return sympy.srepr(e)
+            return cast(str, sympy.srepr(e))  # sympy ships no type information
 
         def transform(t: Matrix) -> list[str]:
             return [text(v) for v in t[:3, :]]

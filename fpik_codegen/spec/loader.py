@@ -11,13 +11,9 @@ quoted with :func:`~fpik_codegen.errors.quote`, bounded and escaped).
 
 from __future__ import annotations
 
-import difflib
-import math
 import os
-import re
 import stat
 from collections.abc import Iterable, Mapping, Sequence
-from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -36,6 +32,7 @@ from fpik_codegen.spec.arm import (
     SolverSpec,
 )
 from fpik_codegen.spec.expr import Scope, parse_value
+from fpik_codegen.spec.fields import as_constant, as_enum, as_mapping, as_sequence, check_keys
 from fpik_codegen.spec.names import (
     ARM_NAME,
     ARM_NAME_SHAPE,
@@ -46,6 +43,7 @@ from fpik_codegen.spec.names import (
     check_identifier,
     check_name,
 )
+from fpik_codegen.spec.solvers import parse_solvers
 from fpik_codegen.spec.transforms import (
     IDENTITY,
     Matrix,
@@ -137,22 +135,22 @@ def parse_arm(
     """
     if data is None:
         raise SpecError("", "empty file, expected an arm description (YAML mapping)")
-    top = _mapping(data, "", "the arm description")
+    top = as_mapping(data, "", "the arm description")
     if chain is not None or "urdf" in top:
-        _check_keys(top, "", TOP_KEYS, required=("name",) if chain else ("name", "urdf"))
+        check_keys(top, "", TOP_KEYS, required=("name",) if chain else ("name", "urdf"))
         for key in ("convention", "joints"):
             if key in top:
                 raise SpecError(key, "not allowed together with urdf: the URDF gives the chain")
     else:
-        _check_keys(top, "", TOP_KEYS, required=("name", "convention", "joints"))
+        check_keys(top, "", TOP_KEYS, required=("name", "convention", "joints"))
 
-    name = _name(top["name"], "name", ARM_NAME, ARM_NAME_SHAPE)
+    name = check_name(top["name"], "name", ARM_NAME, ARM_NAME_SHAPE)
     if chain is None and "urdf" in top:
         from fpik_codegen.spec.urdf import section_chain  # noqa: PLC0415 - urdf builds on this
 
         chain = section_chain(top["urdf"], directory)
     if chain is None:
-        convention = _enum(top["convention"], "convention", Convention)
+        convention = as_enum(top["convention"], "convention", Convention)
         source = f"dh {convention.value}"
     else:
         source = "urdf"
@@ -174,9 +172,6 @@ def parse_arm(
         tool = multiply(chain.tip_transform, tool)
     points = _points(top.get("points"), len(joints), symbols, chain)
     frames = chain.frame_names if chain else tuple(str(i) for i in range(len(joints) + 1))
-    # the solvers section reuses this module's helpers, so it is imported here, not at the top
-    from fpik_codegen.spec.solvers import parse_solvers  # noqa: PLC0415
-
     solvers, points = parse_solvers(top.get("solvers"), points, joints, frames)
     produced = _check_generated_names(points, solvers)
     _check_generated_symbols(name, produced, parameters, joints)
@@ -231,95 +226,15 @@ def _check_generated_symbols(
 # -- helpers ---------------------------------------------------------------------------------------
 
 
-def _type_name(value: object) -> str:
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, (int, float)):
-        return "a number"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    return type(value).__name__
-
-
-def _mapping(value: object, path: str, what: str) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise SpecError(path, f"expected {what} as a mapping, got {_type_name(value)}")
-    for key in value:
-        if not isinstance(key, str):
-            raise SpecError(path, f"keys must be strings, got {quote(key)}")
-    return value
-
-
-def _sequence(value: object, path: str, what: str) -> Sequence[Any]:
-    if not isinstance(value, list):
-        raise SpecError(path, f"expected {what} as a list, got {_type_name(value)}")
-    return value
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
-
-
-def _check_keys(
-    data: Mapping[str, Any], path: str, allowed: Sequence[str], required: Sequence[str] = ()
-) -> None:
-    for key in data:
-        if key not in allowed:
-            close = difflib.get_close_matches(key, allowed, n=1) if len(key) <= 100 else []
-            hint = (
-                f" (did you mean {close[0]!r}?)" if close else f" (allowed: {', '.join(allowed)})"
-            )
-            raise SpecError(_join(path, key), f"unknown key{hint}")
-    for key in required:
-        if key not in data:
-            raise SpecError(_join(path, key), "missing required key")
-
-
-def _name(value: object, path: str, pattern: re.Pattern[str], shape: str) -> str:
-    """A string matching ``pattern`` in full (:func:`.names.check_name`)."""
-    return check_name(value, path, pattern, shape)
-
-
-def _identifier(value: object, path: str, pattern: re.Pattern[str], shape: str) -> str:
-    """A name that may become an identifier of generated code (:func:`.names.check_identifier`)."""
-    return check_identifier(value, path, pattern, shape)
-
-
-def _enum(value: object, path: str, enum: type[Enum]) -> Any:
-    choices = [member.value for member in enum]
-    if not isinstance(value, str) or value not in choices:
-        short = isinstance(value, str) and len(value) <= 100
-        close = difflib.get_close_matches(value, choices, n=1) if short else []
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise SpecError(path, f"expected one of {', '.join(choices)}, got {quote(value)}{hint}")
-    return enum(value)
-
-
-def _constant(value: object, path: str) -> float:
-    """A number or expression without parameters, as a finite float (parse_value has checked that
-    it is a finite real number)."""
-    expr = parse_value(value, path)
-    number = float(expr)
-    if not math.isfinite(number):
-        raise SpecError(path, f"value must be finite, got {quote(value)}")
-    return number
-
-
 def _parameters(value: object) -> tuple[Parameter, ...]:
     if value is None:
         return ()
-    data = _mapping(value, "parameters", "parameters")
+    data = as_mapping(value, "parameters", "parameters")
     result = []
     for key, raw in data.items():
         path = f"parameters.{key}"
-        name = _identifier(key, path, IDENTIFIER, IDENTIFIER_SHAPE)
-        result.append(Parameter(name, _constant(raw, path)))
+        name = check_identifier(key, path, IDENTIFIER, IDENTIFIER_SHAPE)
+        result.append(Parameter(name, as_constant(raw, path)))
     return tuple(result)
 
 
@@ -353,7 +268,7 @@ def dh_transforms(
 def _joints(
     value: object, symbols: Mapping[str, sympy.Symbol], convention: Convention
 ) -> tuple[Joint, ...]:
-    rows = _sequence(value, "joints", "joints")
+    rows = as_sequence(value, "joints", "joints")
     if not rows:
         raise SpecError("joints", "at least one joint is required")
     if len(rows) > MAX_JOINTS:
@@ -362,9 +277,9 @@ def _joints(
     seen: dict[str, int] = {}
     for index, raw in enumerate(rows):
         path = f"joints[{index}]"
-        row = _mapping(raw, path, "a joint")
-        _check_keys(row, path, JOINT_KEYS)
-        name = _identifier(
+        row = as_mapping(raw, path, "a joint")
+        check_keys(row, path, JOINT_KEYS)
+        name = check_identifier(
             row.get("name", f"q{index + 1}"), f"{path}.name", IDENTIFIER, IDENTIFIER_SHAPE
         )
         if name in seen:
@@ -372,7 +287,7 @@ def _joints(
                 f"{path}.name", f"duplicate joint name {name!r} (also joints[{seen[name]}])"
             )
         seen[name] = index
-        joint_type = _enum(row.get("type", "revolute"), f"{path}.type", JointType)
+        joint_type = as_enum(row.get("type", "revolute"), f"{path}.type", JointType)
         if joint_type is JointType.REVOLUTE and "theta" in row:
             raise SpecError(
                 f"{path}.theta",
@@ -408,11 +323,11 @@ def _joints(
 def _limits(value: object, path: str) -> tuple[float, float] | None:
     if value is None:
         return None
-    pair = _sequence(value, path, "[lower, upper]")
+    pair = as_sequence(value, path, "[lower, upper]")
     if len(pair) != 2:
         raise SpecError(path, f"expected [lower, upper], got {len(pair)} values")
-    lower = _constant(pair[0], f"{path}[0]")
-    upper = _constant(pair[1], f"{path}[1]")
+    lower = as_constant(pair[0], f"{path}[0]")
+    upper = as_constant(pair[1], f"{path}[1]")
     if not lower < upper:
         raise SpecError(path, f"lower limit {lower:g} must be below upper limit {upper:g}")
     return (lower, upper)
@@ -421,7 +336,7 @@ def _limits(value: object, path: str) -> tuple[float, float] | None:
 def _vector3(
     value: object, path: str, symbols: Mapping[str, sympy.Symbol]
 ) -> tuple[sympy.Expr, sympy.Expr, sympy.Expr]:
-    items = _sequence(value, path, "[x, y, z]")
+    items = as_sequence(value, path, "[x, y, z]")
     if len(items) != 3:
         raise SpecError(path, f"expected 3 values, got {len(items)}")
     x, y, z = (parse_value(v, f"{path}[{i}]", symbols) for i, v in enumerate(items))
@@ -431,8 +346,8 @@ def _vector3(
 def _transform(value: object, path: str, symbols: Mapping[str, sympy.Symbol]) -> Matrix:
     if value is None:
         return IDENTITY
-    data = _mapping(value, path, "a transform {xyz: [x, y, z], rpy: [roll, pitch, yaw]}")
-    _check_keys(data, path, TRANSFORM_KEYS)
+    data = as_mapping(value, path, "a transform {xyz: [x, y, z], rpy: [roll, pitch, yaw]}")
+    check_keys(data, path, TRANSFORM_KEYS)
     xyz = _vector3(data["xyz"], f"{path}.xyz", symbols) if "xyz" in data else ZERO3
     rpy = _vector3(data["rpy"], f"{path}.rpy", symbols) if "rpy" in data else ZERO3
     return xyz_rpy(xyz, rpy)
@@ -447,13 +362,13 @@ def _points(
     zero = ZERO3
     if value is None:
         return (Point(TOOL_FRAME, TOOL_FRAME, zero),)
-    data = _mapping(value, "points", "task points")
+    data = as_mapping(value, "points", "task points")
     points = []
     for key, raw in data.items():
         path = f"points.{key}"
-        name = _identifier(key, path, LOWER_IDENTIFIER, LOWER_IDENTIFIER_SHAPE)
-        row = _mapping(raw, path, "a point {frame: ..., offset: [x, y, z]}")
-        _check_keys(row, path, POINT_KEYS, required=("frame",))
+        name = check_identifier(key, path, LOWER_IDENTIFIER, LOWER_IDENTIFIER_SHAPE)
+        row = as_mapping(raw, path, "a point {frame: ..., offset: [x, y, z]}")
+        check_keys(row, path, POINT_KEYS, required=("frame",))
         frame = row["frame"]
         if chain is not None and isinstance(frame, str) and frame != TOOL_FRAME:  # a URDF link
             offset = _vector3(row["offset"], f"{path}.offset", symbols) if "offset" in row else zero

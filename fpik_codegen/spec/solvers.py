@@ -13,8 +13,8 @@ default clamp when the arm has a finite limit). A pose task adds its points to t
 (``<solver>_origin`` unless a point already sits at the frame's origin, ``<solver>_x``,
 ``<solver>_y``), so every backend generates their kinematics like any other point's.
 
-Validation uses the arm reader's helpers (:mod:`.loader`); every problem is a SpecError naming
-the field.
+Validation uses the arm reader's field helpers (:mod:`.fields`); every problem is a SpecError
+naming the field.
 """
 
 from __future__ import annotations
@@ -37,16 +37,15 @@ from fpik_codegen.settings import (
     Task,
 )
 from fpik_codegen.spec.arm import TOOL_FRAME, Joint, JointType, Point, SolverSpec
-from fpik_codegen.spec.loader import (
-    LOWER_IDENTIFIER,
-    _check_keys,
-    _constant,
-    _enum,
-    _identifier,
-    _mapping,
-    _sequence,
-    _type_name,
+from fpik_codegen.spec.fields import (
+    as_constant,
+    as_enum,
+    as_mapping,
+    as_sequence,
+    check_keys,
+    type_name,
 )
+from fpik_codegen.spec.names import LOWER_IDENTIFIER, check_identifier
 
 SOLVER_KEYS = (
     "points",
@@ -83,14 +82,14 @@ def parse_solvers(
     all_points = list(points)
     if value is None:
         return (), tuple(all_points)
-    data = _mapping(value, "solvers", "solvers")
+    data = as_mapping(value, "solvers", "solvers")
     limited = any(j.limits is not None for j in joints)
     solvers = []
     for key, raw in data.items():
         path = f"solvers.{key}"
-        name = _identifier(key, path, LOWER_IDENTIFIER, "[a-z][a-z0-9_]*")
-        row = _mapping(raw, path, "a solver {points: [...]} or {pose: FRAME, length: L}")
-        _check_keys(row, path, SOLVER_KEYS)
+        name = check_identifier(key, path, LOWER_IDENTIFIER, "[a-z][a-z0-9_]*")
+        row = as_mapping(raw, path, "a solver {points: [...]} or {pose: FRAME, length: L}")
+        check_keys(row, path, SOLVER_KEYS)
         if ("points" in row) == ("pose" in row):
             raise SpecError(path, "give exactly one task: points: [...] or pose: FRAME")
         if "pose" in row:
@@ -102,7 +101,7 @@ def parse_solvers(
             task, frame, length = Task.POINTS, None, None
             names = _point_names(row["points"], f"{path}.points", all_points)
         variant = SolverVariant(
-            _enum(row.get("variant", "transposed"), f"{path}.variant", FileVariant).value
+            as_enum(row.get("variant", "transposed"), f"{path}.variant", FileVariant).value
         )
         if variant is SolverVariant.PLAIN and 3 * len(names) != len(joints):
             raise SpecError(
@@ -124,17 +123,17 @@ def parse_solvers(
                 frame=frame,
                 length=length,
                 A=a_value,
-                D=_constant(row["D"], f"{path}.D") if "D" in row else PAPER_D,
+                D=as_constant(row["D"], f"{path}.D") if "D" in row else PAPER_D,
                 iterations=_iterations(row.get("iterations", DEFAULT_ITERATIONS), path),
-                predictor=_enum(row.get("predictor", "none"), f"{path}.predictor", Predictor),
-                limits=_enum(row.get("limits", default_limits.value), f"{path}.limits", Limits),
+                predictor=as_enum(row.get("predictor", "none"), f"{path}.predictor", Predictor),
+                limits=as_enum(row.get("limits", default_limits.value), f"{path}.limits", Limits),
             )
         )
     return tuple(solvers), tuple(all_points)
 
 
 def _point_names(value: object, path: str, points: Sequence[Point]) -> tuple[str, ...]:
-    names = _sequence(value, path, "point names")
+    names = as_sequence(value, path, "point names")
     if not names:
         raise SpecError(path, "at least one point is required")
     known = [p.name for p in points]
@@ -161,7 +160,7 @@ def _resolve_frame(
         return value
     if isinstance(value, str) and value in frame_names and not value.isdigit():
         return list(frame_names).index(value)
-    raise SpecError(path, f"expected a frame {valid}, got {value!r} ({_type_name(value)})")
+    raise SpecError(path, f"expected a frame {valid}, got {value!r} ({type_name(value)})")
 
 
 def _pose_task(
@@ -174,7 +173,9 @@ def _pose_task(
 ) -> tuple[Task, float, tuple[str, ...]]:
     """Resolve ``pose: FRAME, length: L`` and add its three points to ``points`` (in place)."""
     frame = _resolve_frame(row["pose"], f"{path}.pose", n_joints, frame_names)
-    length = _constant(row["length"], f"{path}.length") if "length" in row else DEFAULT_POSE_LENGTH
+    length = (
+        as_constant(row["length"], f"{path}.length") if "length" in row else DEFAULT_POSE_LENGTH
+    )
     if not length > 0.0:
         raise SpecError(f"{path}.length", f"length must be > 0 (metres), got {length:g}")
     zero, size = sympy.Integer(0), sympy.Float(length, 17)
@@ -198,7 +199,7 @@ def _pose_task(
 def _gain(row: Mapping[str, Any], path: str) -> float | None:
     if "A" not in row:
         return None
-    a_value = _constant(row["A"], f"{path}.A")
+    a_value = as_constant(row["A"], f"{path}.A")
     if not a_value < 0.0:
         raise SpecError(
             f"{path}.A", f"A must be negative (eq. 1 contracts only for A < 0), got {a_value:g}"
@@ -219,12 +220,12 @@ def _iterations(value: object, path: str) -> int:
 def _weights(row: Mapping[str, Any], path: str, count: int) -> tuple[float, ...] | None:
     if "weights" not in row:
         return None
-    raw = _sequence(row["weights"], f"{path}.weights", "weights")
+    raw = as_sequence(row["weights"], f"{path}.weights", "weights")
     if len(raw) != count:
         raise SpecError(
             f"{path}.weights", f"expected one weight per point ({count}), got {len(raw)}"
         )
-    weights = tuple(_constant(w, f"{path}.weights[{i}]") for i, w in enumerate(raw))
+    weights = tuple(as_constant(w, f"{path}.weights[{i}]") for i, w in enumerate(raw))
     for i, w in enumerate(weights):
         if not w > 0:
             raise SpecError(f"{path}.weights[{i}]", f"weight must be positive, got {w:g}")

@@ -41,16 +41,9 @@ import sympy
 
 from fpik_codegen.errors import SpecError
 from fpik_codegen.spec.arm import ArmSpec, Joint, JointType, Point
-from fpik_codegen.spec.loader import (
-    ARM_NAME,
-    IDENTIFIER,
-    MAX_JOINTS,
-    _check_keys,
-    _identifier,
-    _mapping,
-    _name,
-    parse_arm,
-)
+from fpik_codegen.spec.fields import as_mapping, check_keys
+from fpik_codegen.spec.loader import MAX_JOINTS, parse_arm
+from fpik_codegen.spec.names import ARM_NAME, IDENTIFIER, check_identifier, check_name
 from fpik_codegen.spec.transforms import IDENTITY, Matrix, Vector3, apply, multiply, xyz_rpy
 
 MAX_URDF_BYTES = 8 * 1024 * 1024
@@ -467,7 +460,7 @@ def joint_identifier(name: str) -> str:
 
 def _accepted(candidate: str) -> bool:
     try:
-        _identifier(candidate, "", IDENTIFIER, "")
+        check_identifier(candidate, "", IDENTIFIER, "")
     except SpecError:
         return False
     return True
@@ -582,7 +575,7 @@ def build_chain(
                 f"become the identifier {identifier!r}; rename one",
             )
         try:
-            _identifier(identifier, "", IDENTIFIER, "[A-Za-z][A-Za-z0-9_]*")
+            check_identifier(identifier, "", IDENTIFIER, "[A-Za-z][A-Za-z0-9_]*")
         except SpecError as exc:
             problem = f"cannot be an identifier in generated code: {exc.message}"
             raise robot.error(joint.where, problem) from None
@@ -694,8 +687,8 @@ def section_chain(value: object, directory: Path | None) -> UrdfChain:
     """The chain of an arm file's ``urdf: {file: ..., base: ..., tip: ...}`` (``file`` relative
     to ``directory``, the arm file's folder). A problem inside the URDF is reported as
     ``urdf.file: <urdf path>: line ..: ...``."""
-    data = _mapping(value, "urdf", "urdf {file: ROBOT.urdf, base: LINK, tip: LINK}")
-    _check_keys(data, "urdf", URDF_SECTION_KEYS, required=("file",))
+    data = as_mapping(value, "urdf", "urdf {file: ROBOT.urdf, base: LINK, tip: LINK}")
+    check_keys(data, "urdf", URDF_SECTION_KEYS, required=("file",))
     file = data["file"]
     if not isinstance(file, str) or not file.strip():
         raise SpecError("urdf.file", f"expected a file name, got {file!r}")
@@ -721,7 +714,7 @@ def arm_data(chain: UrdfChain, name: str | None) -> dict[str, Any]:
     """The arm description ``fpik-gen ROBOT.urdf`` generates: the chain's tool point and one
     fixed-point solver on it (transposed variant), named ``name`` or after the robot."""
     chosen = name if name is not None else arm_name(chain.robot, Path(chain.source).stem)
-    _name(chosen, "--name", ARM_NAME, "[a-z][a-z0-9_]*")
+    check_name(chosen, "--name", ARM_NAME, "[a-z][a-z0-9_]*")
     return {"name": chosen, "solvers": {"tool": {"points": ["tool"], "variant": "transposed"}}}
 
 
