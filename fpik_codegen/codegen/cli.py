@@ -13,6 +13,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from fpik_codegen import __version__
 from fpik_codegen.codegen.output import check_output, write_output
@@ -26,7 +27,7 @@ URDF_SUFFIXES = (".urdf", ".xml", ".xacro")  #: read as a URDF (a .xacro is refu
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.print_usage(sys.stderr)
         self.exit(2, f"{self.prog}: error: {message}\n")
 

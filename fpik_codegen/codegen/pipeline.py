@@ -22,7 +22,7 @@ from fpik_codegen.codegen.guards import check_constants, check_spec
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.manifest import FileEntry, JointEntry, Manifest, PointEntry
-from fpik_codegen.spec.arm import ArmSpec
+from fpik_codegen.spec.arm import ArmSpec, Point
 
 
 class Precision(Enum):
@@ -108,6 +108,11 @@ def _bound(spec: ArmSpec, solver: str) -> float | None:
     return bound.value if bound is not None else None
 
 
+def _point_entry(point: Point) -> PointEntry:
+    x, y, z = point.offset
+    return PointEntry(point.name, point.frame, (str(x), str(y), str(z)))
+
+
 def _manifest(context: ArmContext, options: Options, emitters: list[str]) -> Manifest:
     """The manifest without its list of files (those are rendered with its content's hash)."""
     spec = context.spec
@@ -120,10 +125,7 @@ def _manifest(context: ArmContext, options: Options, emitters: list[str]) -> Man
             JointEntry(j.name, j.identifier, j.type.value, j.limits or (-math.inf, math.inf))
             for j in spec.joints
         ),
-        points=tuple(
-            PointEntry(p.name, p.frame, tuple(str(v) for v in p.offset))  # type: ignore[arg-type]
-            for p in spec.points
-        ),
+        points=tuple(_point_entry(p) for p in spec.points),
         parameters={p.name: p.default for p in spec.parameters},
         solvers=tuple(s.manifest_entry(_bound(spec, s.name)) for s in spec.solvers),
         precision=options.precision.value,

@@ -15,6 +15,7 @@ from typing import Any
 
 import casadi
 import numpy as np
+from numpy.typing import NDArray
 
 from fpik_codegen.catalogue import casadi_codegen_base as codegen_base
 from fpik_codegen.catalogue import casadi_serialized_file as serialized_file
@@ -25,6 +26,7 @@ from fpik_codegen.manifest import Manifest, read_verified
 CHUNK = 8192
 #: how many mapped functions (function, chunk size) to keep
 MAP_CACHE_SIZE = 16
+FloatArray = NDArray[np.float64]
 
 
 class CasadiBackend:
@@ -53,7 +55,7 @@ class CasadiBackend:
             self._maps.move_to_end(key)
         return mapped
 
-    def call(self, function: str, q: np.ndarray, params: Mapping[str, float]) -> Any:
+    def call(self, function: str, q: FloatArray, params: Mapping[str, float]) -> Any:
         f = self.functions[function]
         batch = q.shape[:-1]
         flat = q.reshape(-1, self.n)

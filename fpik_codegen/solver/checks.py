@@ -73,8 +73,9 @@ def count(value: object, name: str, minimum: int) -> int:
     return int(value)
 
 
-def real_array(value: ArrayLike, name: str) -> FloatArray:
-    """``value`` as a float64 array if it holds real numbers only (NaN and inf allowed)."""
+def real_array(value: object, name: str) -> FloatArray:
+    """``value`` (anything) as a float64 array if it holds real numbers only (NaN and inf
+    allowed)."""
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError, OverflowError):

@@ -123,7 +123,7 @@ def _vectorized(F: Callable[..., object]) -> DeformFunction:  # noqa: N803
     if elementwise:
 
         def function(xi: FloatArray) -> FloatArray:
-            value = real_array(F(xi), f"the value of {label}")  # type: ignore[arg-type]
+            value = real_array(F(xi), f"the value of {label}")
             if value.shape != np.shape(xi):
                 raise ValueError(
                     f"{label} returned shape {value.shape} for xi of shape {np.shape(xi)}; "

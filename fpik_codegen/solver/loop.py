@@ -386,8 +386,8 @@ class FixedPointSolver:
         if not math.isfinite(err):
             raise ValueError("kin.position returned non-finite values at the start q")
         fixed = self.variant.is_fixed_point
-        lower, upper = self.lower, self.upper
-        clamp = self.limits is Limits.CLAMP and lower is not None and upper is not None
+        # the clamp's bounds, None when the limits are ignored or the kinematics has none
+        lower, upper = (self.lower, self.upper) if self.limits is Limits.CLAMP else (None, None)
         A, deform, weights = self.A, self.deform, self._row_weights  # noqa: N806
         k = 0
         while True:
@@ -403,8 +403,8 @@ class FixedPointSolver:
                 q_new = q + scale * d
             else:
                 q_new = q + step(self.variant, r_w[None], jac, A, deform, self.damping)[0]
-            if clamp:
-                q_new = np.minimum(np.maximum(q_new, lower), upper)  # type: ignore[arg-type]
+            if lower is not None and upper is not None:
+                q_new = np.minimum(np.maximum(q_new, lower), upper)
             if not np.isfinite(q_new).all():
                 return q, err, k, DIVERGED_CODE
             pos, jac_new = self._evaluate(q_new[None], checked=True)

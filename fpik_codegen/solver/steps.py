@@ -35,7 +35,7 @@ def fixed_point_step(direction: FloatArray, A: float, deform: Deformation) -> Fl
     """Eq. 1's increment ``[F(A ||d|| + xi*) - xi*] d / ||d||`` per row d of (B, k); 0 if d = 0."""
     norms = np.sqrt((direction * direction).sum(-1))
     lengths = deform.step_lengths(A, norms)
-    scale = np.divide(lengths, norms, out=np.zeros(norms.shape), where=norms > 0.0)
+    scale: FloatArray = np.divide(lengths, norms, out=np.zeros(norms.shape), where=norms > 0.0)
     return scale[..., None] * direction
 
 
@@ -46,7 +46,8 @@ def transposed_direction(jacobian_w: FloatArray, residual_w: FloatArray) -> Floa
 
 def pseudoinverse_step(jacobian_w: FloatArray, residual_w: FloatArray) -> FloatArray:
     """Newton step ``-pinv(J_w) e_w``: (B, m, n), (B, m) -> (B, n)."""
-    return -np.einsum("bnm,bm->bn", np.linalg.pinv(jacobian_w), residual_w)
+    newton: FloatArray = np.einsum("bnm,bm->bn", np.linalg.pinv(jacobian_w), residual_w)
+    return -newton
 
 
 def dls_step(jacobian_w: FloatArray, residual_w: FloatArray, damping: float) -> FloatArray:

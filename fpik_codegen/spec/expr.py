@@ -23,13 +23,13 @@ from __future__ import annotations
 
 import ast
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import sympy
 
 from fpik_codegen.errors import SpecError, quote
 
-_FUNCTIONS: dict[str, type[sympy.Function] | object] = {
+_FUNCTIONS: dict[str, Callable[[sympy.Expr], object]] = {
     "sqrt": sympy.sqrt,
     "sin": sympy.sin,
     "cos": sympy.cos,
@@ -256,7 +256,7 @@ class _Translator:
             raise self.fail(f"{node.func.id}() takes exactly one argument")
         function = _FUNCTIONS[node.func.id]
         arg = self.visit(node.args[0], depth + 1)
-        result = function(arg)  # type: ignore[operator]
+        result = function(arg)
         assert isinstance(result, sympy.Expr)
         return result
 
