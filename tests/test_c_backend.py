@@ -15,11 +15,13 @@ import re
 import shutil
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 import pytest
 from support.c_harness import have, output_sizes
 from support.generated_outputs import (
+    as_tuple,
     call,
     float_output,
     numpy_kinematics,
@@ -32,6 +34,7 @@ import fpik_codegen
 from fpik_codegen.codegen.emitters.c_kinematics import operation_count
 from fpik_codegen.codegen.pipeline import arm_context
 from fpik_codegen.runtime import cbuild as cbuild
+from fpik_codegen.runtime.c_backend import CBackend
 from fpik_codegen.spec.loader import load_arm
 
 pytestmark = pytest.mark.skipif(
@@ -57,12 +60,8 @@ def arm(request: pytest.FixtureRequest, cache_dir: Path) -> tuple[str, fpik_code
     return request.param, fpik_codegen.load(output_folder(request.param), backend="c")
 
 
-def _manifest(folder: Path) -> dict:
-    return json.loads((folder / "manifest.json").read_text())
-
-
-def _as_tuple(value: object) -> tuple[np.ndarray, ...]:
-    return value if isinstance(value, tuple) else (value,)  # type: ignore[return-value]
+def _manifest(folder: Path) -> dict[str, Any]:
+    return cast(dict[str, Any], json.loads((folder / "manifest.json").read_text()))
 
 
 def test_every_function_equals_numpy_to_1e_12(arm: tuple[str, fpik_codegen.Kinematics]) -> None:
@@ -70,8 +69,8 @@ def test_every_function_equals_numpy_to_1e_12(arm: tuple[str, fpik_codegen.Kinem
     manifest = _manifest(output_folder(name))
     q = sample_configs(manifest, 40, seed=11).reshape(4, 10, -1)
     for function in manifest["functions"]:
-        got = _as_tuple(call(kin, function, q))
-        expected = _as_tuple(call(numpy_kinematics(name), function, q))
+        got = as_tuple(call(kin, function, q))
+        expected = as_tuple(call(numpy_kinematics(name), function, q))
         for g, e in zip(got, expected, strict=True):
             assert g.shape == e.shape and g.dtype == np.float64
             np.testing.assert_allclose(g, e, rtol=0, atol=1e-12, err_msg=function)
@@ -111,8 +110,8 @@ def test_float_build_equals_numpy_to_relative_1e_5(name: str) -> None:
     kin = fpik_codegen.load(folder, backend="c")
     q = sample_configs(manifest, 50, seed=4).astype(np.float32).astype(np.float64)
     for function in manifest["functions"]:
-        got = _as_tuple(call(kin, function, q))
-        expected = _as_tuple(call(numpy_kinematics(name), function, q))
+        got = as_tuple(call(kin, function, q))
+        expected = as_tuple(call(numpy_kinematics(name), function, q))
         for g, e in zip(got, expected, strict=True):
             assert g.dtype == np.float64
             g, e = g.reshape(len(q), -1), e.reshape(len(q), -1)
@@ -120,12 +119,18 @@ def test_float_build_equals_numpy_to_relative_1e_5(name: str) -> None:
             assert np.all(np.max(np.abs(g - e), axis=1) <= 1e-5 * scale), function
 
 
+def _library_path(kin: fpik_codegen.Kinematics) -> Path:
+    backend = kin.implementation
+    assert isinstance(backend, CBackend)
+    return backend.library_path
+
+
 def test_library_is_cached_by_content(tmp_path: Path, cache_dir: Path) -> None:
     out = tmp_path / "arm"
     shutil.copytree(GENERATED / "paper_arm", out)
-    first = fpik_codegen.load(out, backend="c")._impl.library_path  # type: ignore[attr-defined]
+    first = _library_path(fpik_codegen.load(out, backend="c"))
     stamp = first.stat().st_mtime_ns
-    again = fpik_codegen.load(out, backend="c")._impl.library_path  # type: ignore[attr-defined]
+    again = _library_path(fpik_codegen.load(out, backend="c"))
     assert again == first and first.stat().st_mtime_ns == stamp  # reused, not rebuilt
     assert first.is_relative_to(cache_dir)
     source = out / "paper_arm_kinematics.c"

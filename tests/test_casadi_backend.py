@@ -12,6 +12,7 @@ from __future__ import annotations
 import ctypes
 import json
 from pathlib import Path
+from typing import Any, cast
 
 import casadi
 import numpy as np
@@ -19,6 +20,7 @@ import pytest
 from support.c_harness import have
 from support.generated_outputs import (
     arm_file,
+    as_tuple,
     call,
     numpy_kinematics,
     output_folder,
@@ -36,12 +38,8 @@ from fpik_codegen.spec.loader import load_arm
 ARMS = [*BACKEND_EXAMPLE_NAMES, "edge_arm"]
 
 
-def _manifest(name: str) -> dict:
-    return json.loads((output_folder(name) / "manifest.json").read_text())
-
-
-def _as_tuple(value: object) -> tuple[np.ndarray, ...]:
-    return value if isinstance(value, tuple) else (value,)  # type: ignore[return-value]
+def _manifest(name: str) -> dict[str, Any]:
+    return cast(dict[str, Any], json.loads((output_folder(name) / "manifest.json").read_text()))
 
 
 @pytest.fixture(scope="module", params=ARMS)
@@ -54,8 +52,8 @@ def test_every_function_equals_numpy_to_1e_12(arm: tuple[str, fpik_codegen.Kinem
     manifest = _manifest(name)
     q = sample_configs(manifest, 30, seed=21).reshape(3, 10, -1)
     for function in manifest["functions"]:
-        got = _as_tuple(call(kin, function, q))
-        expected = _as_tuple(call(numpy_kinematics(name), function, q))
+        got = as_tuple(call(kin, function, q))
+        expected = as_tuple(call(numpy_kinematics(name), function, q))
         for g, e in zip(got, expected, strict=True):
             assert g.shape == e.shape, function
             np.testing.assert_allclose(g, e, rtol=0, atol=1e-12, err_msg=function)

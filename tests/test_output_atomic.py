@@ -12,6 +12,7 @@ import subprocess
 import sys
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -57,7 +58,7 @@ CHILD = textwrap.dedent(
     def die():
         os.kill(os.getpid(), signal.SIGKILL)
 
-    real_rename, real_exchange, real_write = os.rename, output.exchange, output._write_folder
+    real_rename, real_exchange, real_write = os.rename, output.exchange, output.write_folder
     renames = []
 
     def rename(a, b):
@@ -86,7 +87,7 @@ CHILD = textwrap.dedent(
 
     output.os.rename = rename
     output.exchange = exchange
-    output._write_folder = write_folder
+    output.write_folder = write_folder
     output.write_output(files, out)
     """
 )
@@ -153,11 +154,11 @@ def test_disk_full_while_writing_leaves_out_alone(
     real_open = open
     calls = []
 
-    def full(path: object, mode: str = "r", *args: object, **kwargs: object) -> object:
+    def full(path: Any, mode: str = "r", *args: Any, **kwargs: Any) -> Any:  # as open()
         calls.append(path)
         if "x" in mode and len(calls) == 3:
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
-        return real_open(path, mode, *args, **kwargs)  # type: ignore[call-overload]
+        return real_open(path, mode, *args, **kwargs)
 
     monkeypatch.setattr(output, "open", full, raising=False)
     with pytest.raises(OSError, match="No space left"):
@@ -173,10 +174,10 @@ def test_a_failing_rename_leaves_out_alone(
     write_output(OLD, out)
     real_rename = os.rename
 
-    def failing(a: object, b: object) -> None:
+    def failing(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> None:
         if Path(str(a)).name.startswith(".out.new-"):
             raise OSError(errno.EIO, "Input/output error", str(a))
-        real_rename(a, b)  # type: ignore[arg-type]
+        real_rename(a, b)
 
     def failing_exchange(a: Path, b: Path) -> bool:
         raise OSError(errno.EIO, "Input/output error", str(a))

@@ -26,6 +26,7 @@ from support.urdf_reference import RefUrdfChain, joint, robot
 
 import fpik_codegen
 from fpik_codegen.codegen.cli import main
+from fpik_codegen.runtime.kinematics import NumpyBackend
 from fpik_codegen.spec.loader import load_arm
 from fpik_codegen.spec.urdf import arm_name, exact_decimal, joint_identifier, load_urdf
 
@@ -388,7 +389,9 @@ def test_direct_urdf_run_writes_names_as_written(
     assert [s["name"] for s in manifest["solvers"]] == ["tool"]
     kin = fpik_codegen.load(out, backend="numpy")
     assert list(kin.joint_names) == written
-    module = kin._impl.module  # type: ignore[attr-defined]
+    backend = kin.implementation
+    assert isinstance(backend, NumpyBackend)
+    module = backend.module
     assert list(module.JOINT_NAMES) == written
     q = np.array([0.4, 0.3])
     expected = np.array([0.0, 0.0, 0.3])  # prismatic along the (normalised) z axis

@@ -176,7 +176,9 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
-def _write_folder(files: Sequence[RenderedFile], folder: Path) -> None:
+def write_folder(files: Sequence[RenderedFile], folder: Path) -> None:
+    """Create ``folder`` holding ``files``, each written and fsynced, then the folder fsynced
+    (the staging step of :func:`write_output`; tests replace it to inject faults)."""
     folder.mkdir(mode=0o755)
     for f in files:
         with open(folder / f.name, "xb") as handle:
@@ -196,7 +198,7 @@ def write_output(files: Sequence[RenderedFile], out: Path) -> None:
     _check_target(out)
     staging = _sibling(out, "new")
     try:
-        _write_folder(files, staging)
+        write_folder(files, staging)
         if not out.exists():
             os.rename(staging, out)
         elif exchange(staging, out):

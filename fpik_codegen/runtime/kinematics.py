@@ -89,6 +89,12 @@ class Kinematics:
             f"backend {self.backend!r}>"
         )
 
+    @property
+    def implementation(self) -> KinematicsBackend:
+        """The backend object that runs the generated code (NumpyBackend: its ``module``;
+        CBackend: its ``library_path``; CasadiBackend), for inspection."""
+        return self._impl
+
     # -- argument checks ---------------------------------------------------------------------------
     def _q(self, q: ArrayLike) -> FloatArray:
         array = real_array(q, "q")  # real numbers only: complex q is refused, not truncated

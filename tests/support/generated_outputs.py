@@ -9,11 +9,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 import fpik_codegen
 from fpik_codegen.codegen.cli import main as fpik_gen
 from support.c_harness import output_sizes
 from support.paths import EXAMPLES_DIR, GENERATED
+
+FloatArray = NDArray[np.float64]
+#: what a Kinematics method returns: one array, or a tuple of them (position_jacobian)
+Result = FloatArray | tuple[FloatArray, ...]
 
 _SCRATCH: list[Path] = []
 
@@ -92,7 +97,7 @@ def output_folder(name: str) -> Path:
     return edge_output() if name == "edge_arm" else GENERATED / name
 
 
-def sample_configs(manifest: dict[str, Any], count: int, seed: int) -> np.ndarray:
+def sample_configs(manifest: dict[str, Any], count: int, seed: int) -> FloatArray:
     """``count`` random joint vectors inside the joint limits ([-pi, pi] where unlimited)."""
     rng = np.random.default_rng(seed)
     limits = np.array([[float(v) for v in j["limits"]] for j in manifest["joints"]])
@@ -100,7 +105,7 @@ def sample_configs(manifest: dict[str, Any], count: int, seed: int) -> np.ndarra
     return rng.uniform(limits[:, 0], limits[:, 1], size=(count, len(limits)))
 
 
-def call(kin: fpik_codegen.Kinematics, function: str, q: np.ndarray, **kw: Any) -> Any:
+def call(kin: fpik_codegen.Kinematics, function: str, q: FloatArray, **kw: Any) -> Result:
     """Call generated ``function`` (a manifest name) through the public Kinematics API."""
     if function == "pose":
         return kin.pose(q, **kw)
@@ -116,15 +121,19 @@ def call(kin: fpik_codegen.Kinematics, function: str, q: np.ndarray, **kw: Any) 
     raise ValueError(function)
 
 
+def as_tuple(result: Result) -> tuple[FloatArray, ...]:
+    """The outputs of a :func:`call` result as a tuple (a single array is one output)."""
+    return result if isinstance(result, tuple) else (result,)
+
+
 def reference(
-    manifest: dict[str, Any], q: np.ndarray, folder: Path | None = None
-) -> dict[str, np.ndarray]:
+    manifest: dict[str, Any], q: FloatArray, folder: Path | None = None
+) -> dict[str, FloatArray]:
     """``"<function>.<output>"`` -> (count, size) NumPy results, outputs flattened row-major."""
     kin = numpy_kinematics(manifest["name"], folder)
-    values: dict[str, np.ndarray] = {}
+    values: dict[str, FloatArray] = {}
     for function, outputs in output_sizes(manifest).items():
-        result = call(kin, function, q)
-        results = result if isinstance(result, tuple) else (result,)
+        results = as_tuple(call(kin, function, q))
         for (out, size), array in zip(outputs, results, strict=True):
             values[f"{function}.{out}"] = array.reshape(len(q), size)
     return values
