@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 from support.c_harness import SANITIZE, STRICT, compile_c, harness_source, run_harness
 from support.generated_outputs import edge_output, float_output, reference, sample_configs
 from support.paths import BACKEND_EXAMPLE_NAMES, EXAMPLE_NAMES, GENERATED
@@ -33,6 +34,7 @@ FORBIDDEN = re.compile(r"malloc|calloc|realloc|free|printf|puts|fopen|fwrite|exi
 
 
 ARMS = [*BACKEND_EXAMPLE_NAMES, "edge_arm"]
+FloatArray = NDArray[np.float64]
 
 
 @pytest.fixture(
@@ -90,8 +92,8 @@ def test_sanitized_run_matches_numpy(folder: Path, compiler: str, tmp_path: Path
 
 def check_against_numpy(
     manifest: dict[str, Any],
-    configs: np.ndarray,
-    values: dict[str, np.ndarray],
+    configs: FloatArray,
+    values: dict[str, FloatArray],
     folder: Path | None = None,
 ) -> None:
     """``values`` from a harness run against NumPy (of ``folder`` for an arm not checked in)."""

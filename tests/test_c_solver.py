@@ -6,10 +6,12 @@ from __future__ import annotations
 import ctypes
 import math
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 from support.paper_arm_reference import scan_joints
 from support.paths import EXAMPLES_DIR, GENERATED
 
@@ -24,9 +26,10 @@ except RuntimeError as exc:  # pragma: no cover - depends on the machine
 
 PAPER = GENERATED / "paper_arm"
 RATE = 1000.0
+FloatArray = NDArray[np.float64]
 
 
-def scan(t0: float, t1: float) -> np.ndarray:
+def scan(t0: float, t1: float) -> FloatArray:
     """The paper's scan through singularities (PAPER-NOTES) at 1 kHz, samples t0 <= t < t1."""
     _, q = scan_joints(RATE, t1)
     return q[round(t0 * RATE) : round(t1 * RATE)]
@@ -37,14 +40,16 @@ def kin() -> fpik_codegen.Kinematics:
     return fpik_codegen.load(PAPER)
 
 
-def targets(kin: fpik_codegen.Kinematics, q: np.ndarray, points: tuple[str, ...]) -> np.ndarray:
+def targets(kin: fpik_codegen.Kinematics, q: FloatArray, points: tuple[str, ...]) -> FloatArray:
     return np.concatenate([kin.position(q, p) for p in points], axis=-1)
 
 
 @pytest.mark.parametrize(
     ("solver", "points"), [("tool", ("tool",)), ("extended", ("tool", "elbow"))]
 )
-def test_c_tracker_reproduces_python_iterates_on_the_scan(kin, solver, points) -> None:
+def test_c_tracker_reproduces_python_iterates_on_the_scan(
+    kin: fpik_codegen.Kinematics, solver: str, points: tuple[str, ...]
+) -> None:
     """1.1 s of the scan around the q3 = 0 crossing at t = 2 s, 10 iterations per step."""
     q_nominal = scan(1.5, 2.6)
     x = targets(kin, q_nominal, points)
@@ -57,7 +62,7 @@ def test_c_tracker_reproduces_python_iterates_on_the_scan(kin, solver, points) -
     assert c.divergence_limit == pytest.approx(py.divergence_limit, rel=1e-12)
 
 
-def test_c_solve_matches_python_solve(kin) -> None:
+def test_c_solve_matches_python_solve(kin: fpik_codegen.Kinematics) -> None:
     rng = np.random.default_rng(5)
     tracker = fpik_codegen.load_solver(PAPER, "tool")
     python = fpik_codegen.FixedPointSolver(kin, points=("tool",))
@@ -74,7 +79,7 @@ def test_c_solve_matches_python_solve(kin) -> None:
             assert c.error <= 1e-10
 
 
-def test_d_has_no_effect_on_the_c_iterates(kin) -> None:
+def test_d_has_no_effect_on_the_c_iterates(kin: fpik_codegen.Kinematics) -> None:
     q_nominal = scan(0.0, 0.3)
     x = targets(kin, q_nominal, ("tool",))
     tracker = fpik_codegen.load_solver(PAPER, "tool")
@@ -83,7 +88,7 @@ def test_d_has_no_effect_on_the_c_iterates(kin) -> None:
     np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-12)
 
 
-def test_a_changes_the_gain_like_python(kin) -> None:
+def test_a_changes_the_gain_like_python(kin: fpik_codegen.Kinematics) -> None:
     q_nominal = scan(0.0, 0.3)
     x = targets(kin, q_nominal, ("tool",))
     c = fpik_codegen.load_solver(PAPER, "tool").track(x, q_nominal[0], A=-1.5)
@@ -107,7 +112,9 @@ def variants_arm(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return folder / "out"
 
 
-def test_plain_variant_diverges_on_the_scan_and_reports_it(kin, variants_arm) -> None:
+def test_plain_variant_diverges_on_the_scan_and_reports_it(
+    kin: fpik_codegen.Kinematics, variants_arm: Path
+) -> None:
     """PAPER-NOTES: eq. 1 without J^T diverges on this arm for A = -1; the C tracker must say so
     (status DIVERGED), keep finite joints, and agree with the Python solver on where."""
     q_nominal = scan(0.0, 2.0)
@@ -123,7 +130,7 @@ def test_plain_variant_diverges_on_the_scan_and_reports_it(kin, variants_arm) ->
     assert np.max(np.abs(c.q - py.q)) < 1e-9
 
 
-def test_weights_are_compiled_in(kin, variants_arm) -> None:
+def test_weights_are_compiled_in(kin: fpik_codegen.Kinematics, variants_arm: Path) -> None:
     q_nominal = scan(1.8, 2.2)
     x = targets(kin, q_nominal, ("tool", "elbow"))
     c = fpik_codegen.load_solver(variants_arm, "weighted").track(x, q_nominal[0])
@@ -150,7 +157,9 @@ def test_weights_are_compiled_in(kin, variants_arm) -> None:
         (lambda s: s.solve([1, 0, 0], [0, 0, 0], params={"L9": 1.0}), "unknown parameter 'L9'"),
     ],
 )
-def test_bad_input_raises_value_error(call, message: str) -> None:
+def test_bad_input_raises_value_error(
+    call: Callable[[fpik_codegen.CTracker], object], message: str
+) -> None:
     with pytest.raises(ValueError, match=message):
         call(fpik_codegen.load_solver(PAPER, "tool"))
 
@@ -183,7 +192,7 @@ def test_c_level_bad_input_leaves_q_unchanged_and_says_bad_input() -> None:
     np.testing.assert_array_equal(q, [0.1, 0.2, 0.3])
 
 
-def test_zero_error_start_takes_no_step(kin) -> None:
+def test_zero_error_start_takes_no_step(kin: fpik_codegen.Kinematics) -> None:
     q = np.array([0.2, 0.1, 0.0])  # q3 = 0: singular, stretched arm
     result = fpik_codegen.load_solver(PAPER, "tool").solve(kin.position(q), q, tol=0.0)
     assert result.converged and result.iterations == 0
@@ -206,7 +215,7 @@ def test_seven_joint_arm_without_parameters_matches_python() -> None:
         )
 
 
-def test_literal_f_build_reproduces_python_too(kin) -> None:
+def test_literal_f_build_reproduces_python_too(kin: fpik_codegen.Kinematics) -> None:
     """Compiled with PAPER_ARM_FP_LITERAL_F the C evaluates F(A n + xi*) - xi* as written, like
     the Python solver; the default uses the exact identity (A/2) d. Both reproduce Python."""
     from fpik_codegen.manifest import read_manifest

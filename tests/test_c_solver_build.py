@@ -36,7 +36,9 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str],
 
 @pytest.mark.parametrize("compiler", COMPILERS)
 @pytest.mark.parametrize("precision", ["double", "float"])
-def test_solver_compiles_with_strict_warnings(generated, compiler: str, precision: str) -> None:
+def test_solver_compiles_with_strict_warnings(
+    generated: dict[tuple[str, str], Path], compiler: str, precision: str
+) -> None:
     require(compiler)
     for name in BACKEND_EXAMPLE_NAMES:
         folder = generated[(name, precision)]

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 from support.paper_arm_reference import scan_joints
 from support.paths import EXAMPLES_DIR, GENERATED
 from support.tools import require
@@ -17,6 +18,7 @@ from support.tools import require
 import fpik_codegen
 
 EMBEDDED = EXAMPLES_DIR / "embedded"
+FloatArray = NDArray[np.float64]
 STEPS = 2000  # main.c's default: 2 s of the scan at 1 kHz, through the q3 = 0 crossing at 2 s
 
 
@@ -55,7 +57,7 @@ def test_cortex_m4_build_links_and_uses_no_heap_or_stdio(tmp_path: Path) -> None
     assert (tmp_path / "m4" / "tracker.elf").is_file()
 
 
-def parse(output: str, solver: str) -> tuple[np.ndarray, np.ndarray]:
+def parse(output: str, solver: str) -> tuple[FloatArray, FloatArray]:
     rows = [line.split() for line in output.splitlines() if line.startswith(solver + " ")]
     q = np.array([[float(v) for v in row[2:5]] for row in rows])
     err = np.array([float(row[5]) for row in rows])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -79,7 +80,7 @@ def test_a_deformation_passes_through_unchanged() -> None:
 )
 def test_unusable_F_raises_value_error(F: object, message: str) -> None:  # noqa: N803
     with pytest.raises(ValueError, match=message):
-        deformation(F)  # type: ignore[arg-type]
+        deformation(F)  # type: ignore[arg-type]  # deliberately also a non-callable ("cos")
 
 
 @pytest.mark.parametrize(
@@ -91,6 +92,6 @@ def test_unusable_F_raises_value_error(F: object, message: str) -> None:  # noqa
         (lambda: find_fixed_point(np.cos, xi0=math.inf), "xi0 must be finite"),
     ],
 )
-def test_bad_preset_parameters_raise_value_error(make: object, message: str) -> None:
+def test_bad_preset_parameters_raise_value_error(make: Callable[[], object], message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        make()  # type: ignore[operator]
+        make()

@@ -54,7 +54,7 @@ def test_kinematics_without_a_jacobian_is_rejected() -> None:
             return ARM.position(q, point)
 
     with pytest.raises(ValueError, match="kin must have a jacobian"):
-        FixedPointSolver(PositionOnly())  # type: ignore[arg-type]
+        FixedPointSolver(PositionOnly())  # type: ignore[arg-type]  # deliberately no jacobian
 
 
 @pytest.mark.parametrize(

@@ -15,10 +15,10 @@ import re
 import subprocess
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 from support.paths import EXAMPLES_DIR, GENERATED
 from support.tools import require
 
@@ -28,7 +28,7 @@ from fpik_codegen.manifest import read_manifest
 from fpik_codegen.solver.results import Status
 
 REAL_ARMS = ("ur5", "panda", "puma560", "stanford_arm", "iiwa7")
-FloatArray = Any
+FloatArray = NDArray[np.float64]
 
 
 #: Working configurations away from singularities (UR5 and Puma: elbow bent, wrist not aligned).
@@ -52,7 +52,7 @@ def around(home: Sequence[float], seconds: float, seed: int, amp: float = 0.3) -
     return np.asarray(np.array(home) + amp * wave)
 
 
-def box(kin: Any) -> FloatArray:
+def box(kin: fpik_codegen.Kinematics) -> FloatArray:
     """The joint box S is taken over: limits, unlimited revolute joints over [-pi, pi]."""
     limits = np.array(kin.joint_limits, dtype=float)
     limits[~np.isfinite(limits[:, 0]), 0] = -math.pi
@@ -60,7 +60,9 @@ def box(kin: Any) -> FloatArray:
     return limits
 
 
-def smooth(kin: Any, seconds: float = 1.0, rate: float = 1000.0, seed: int = 0) -> FloatArray:
+def smooth(
+    kin: fpik_codegen.Kinematics, seconds: float = 1.0, rate: float = 1000.0, seed: int = 0
+) -> FloatArray:
     """Sums of sines inside the joint limits: (N, n) [rad or m]."""
     rng = np.random.default_rng(seed)
     limits = box(kin)
@@ -74,12 +76,12 @@ def smooth(kin: Any, seconds: float = 1.0, rate: float = 1000.0, seed: int = 0) 
     return np.asarray(mid + amp * wave)
 
 
-def stacked(kin: Any, q: FloatArray, points: Sequence[str]) -> FloatArray:
+def stacked(kin: fpik_codegen.Kinematics, q: FloatArray, points: Sequence[str]) -> FloatArray:
     return np.concatenate([kin.position(q, p) for p in points], axis=-1)
 
 
 def reference_track(
-    kin: Any,
+    kin: fpik_codegen.Kinematics,
     points: Sequence[str],
     weights: Sequence[float],
     A: float,  # noqa: N803
@@ -111,11 +113,11 @@ def reference_track(
 
 
 @pytest.fixture(scope="module")
-def panda() -> Any:
+def panda() -> fpik_codegen.Kinematics:
     return fpik_codegen.load(GENERATED / "panda")
 
 
-def beyond_limits(panda: Any, steps: int = 300) -> FloatArray:
+def beyond_limits(panda: fpik_codegen.Kinematics, steps: int = 300) -> FloatArray:
     """Panda nominal joints that push q4 past its upper limit (-0.0698) and q6 below its lower."""
     t = np.arange(steps) / 1000.0
     q = np.array([0.1, -0.3, 0.2, -0.4, 0.1, 0.3, 0.3]) + np.zeros((steps, 7))
@@ -126,7 +128,9 @@ def beyond_limits(panda: Any, steps: int = 300) -> FloatArray:
 
 # -- limits, predictor, parity --
 @pytest.mark.parametrize("predictor", [False, True])
-def test_clamp_is_the_projection_of_the_hand_written_loop(panda: Any, predictor: bool) -> None:
+def test_clamp_is_the_projection_of_the_hand_written_loop(
+    panda: fpik_codegen.Kinematics, predictor: bool
+) -> None:
     q_nominal = beyond_limits(panda)
     x = stacked(panda, q_nominal, ("tool",))
     q0 = np.clip(q_nominal[0], panda.joint_limits[:, 0], panda.joint_limits[:, 1])
@@ -146,7 +150,7 @@ def test_clamp_is_the_projection_of_the_hand_written_loop(panda: Any, predictor:
     np.testing.assert_array_equal(py.limited, at_limit)
 
 
-def test_limits_are_never_left_with_clamp_and_are_without(panda: Any) -> None:
+def test_limits_are_never_left_with_clamp_and_are_without(panda: fpik_codegen.Kinematics) -> None:
     q_nominal = beyond_limits(panda)
     q0 = np.clip(q_nominal[0], panda.joint_limits[:, 0], panda.joint_limits[:, 1])
     lower, upper = panda.joint_limits[:, 0], panda.joint_limits[:, 1]
@@ -160,7 +164,7 @@ def test_limits_are_never_left_with_clamp_and_are_without(panda: Any) -> None:
         assert np.any((free.q < lower) | (free.q > upper)), solver
 
 
-def test_predictor_c_and_python_agree_on_a_pose_task(panda: Any) -> None:
+def test_predictor_c_and_python_agree_on_a_pose_task(panda: fpik_codegen.Kinematics) -> None:
     q_nominal = smooth(panda, seconds=0.4)
     tracker = fpik_codegen.load_solver(GENERATED / "panda", "pose")
     python = fpik_codegen.FixedPointSolver.from_solver(panda, "pose")
@@ -194,8 +198,8 @@ def test_predictor_cuts_the_lag_error() -> None:
 
 # -- the certified gain --
 def weighted_jacobian(
-    kin: Any, q: FloatArray, points: Sequence[str], weights: Sequence[float]
-) -> Any:
+    kin: fpik_codegen.Kinematics, q: FloatArray, points: Sequence[str], weights: Sequence[float]
+) -> FloatArray:
     return np.concatenate(
         [w * kin.jacobian(q, p) for p, w in zip(points, weights, strict=True)], -2
     )

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from numpy.typing import NDArray
 from support.paper_arm_reference import TOOL_SIGMA_MAX_SQ, PaperArm, finite_difference_jacobian
 
 from fpik_codegen.solver.deform import linear, saturating
@@ -15,16 +16,17 @@ from fpik_codegen.solver.loop import FixedPointSolver
 
 ARM = PaperArm()
 RNG = np.random.default_rng(20240601)
+FloatArray = NDArray[np.float64]
 
 
-def one_step(solver: FixedPointSolver, x: np.ndarray, q0: np.ndarray) -> np.ndarray:
+def one_step(solver: FixedPointSolver, x: FloatArray, q0: FloatArray) -> FloatArray:
     """q after exactly one iteration of the solver (no stopping, no divergence cut-off)."""
     result = solver.solve(x, q0, tol=0.0, max_iter=1)
     assert result.iterations == 1 or result.error == 0.0  # no step at all when exactly on target
     return result.q
 
 
-def stacked(q: np.ndarray, points: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+def stacked(q: FloatArray, points: tuple[str, ...]) -> tuple[FloatArray, FloatArray]:
     f = np.concatenate([ARM.position(q, p) for p in points])
     jac = np.concatenate([ARM.jacobian(q, p) for p in points])
     return f, jac

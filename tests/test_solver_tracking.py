@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 from support.paper_arm_reference import L2, L3, PaperArm, scan_joints
 
 import fpik_codegen
@@ -22,23 +24,24 @@ from fpik_codegen.solver.loop import FixedPointSolver, GainWarning, Status, Trac
 ARM = PaperArm()
 T, Q_NOMINAL = scan_joints(rate=1000.0, duration=3.0)
 PAPER_ARM_DIR = Path(__file__).resolve().parents[1] / "generated" / "paper_arm"
+FloatArray = NDArray[np.float64]
 
 
-def mirror_elbow(q: np.ndarray) -> np.ndarray:
+def mirror_elbow(q: FloatArray) -> FloatArray:
     """The other solution with the same q1 and tool position: q3 -> -q3, q2 -> q2 + 2 phi."""
     phi = np.arctan2(L3 * np.sin(q[..., 2]), L2 + L3 * np.cos(q[..., 2]))
     return np.stack([q[..., 0], q[..., 1] + 2 * phi, -q[..., 2]], axis=-1)
 
 
-def window(a: float, b: float) -> np.ndarray:
+def window(a: float, b: float) -> NDArray[np.bool_]:
     t = T
     return (t >= a) & (t <= b)
 
 
-def track(points: tuple[str, ...], iterations: int = 10, **options: object) -> TrackResult:
+def track(points: tuple[str, ...], iterations: int = 10, **options: Any) -> TrackResult:
     solver = FixedPointSolver(ARM, points, "transposed", A=-1.0)
     x = solver.task_position(Q_NOMINAL)
-    return solver.track(x, Q_NOMINAL[0], iterations=iterations, **options)  # type: ignore[arg-type]
+    return solver.track(x, Q_NOMINAL[0], iterations=iterations, **options)
 
 
 @pytest.fixture(scope="module")

@@ -111,7 +111,7 @@ def test_the_pristine_folder_loads_everywhere(pristine: Path, cache: Path) -> No
     reference = fpik_codegen.load(pristine).position(Q)
     for name, loader in LOADERS.items():
         if name != "load_solver":
-            assert np.allclose(loader(pristine), reference)  # type: ignore[arg-type]
+            assert np.allclose(np.asarray(loader(pristine)), reference)
         else:
             loader(pristine)
 

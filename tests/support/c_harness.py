@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 #: exactly the flags of the issue
 STRICT = (
@@ -34,6 +35,7 @@ STRICT = (
 )
 SANITIZE = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O1")
 MAX_CONFIGS = 64
+FloatArray = NDArray[np.float64]
 
 
 def have(tool: str) -> bool:
@@ -134,7 +136,7 @@ def compile_c(
     )
 
 
-def run_harness(command: Sequence[str], configs: np.ndarray, cwd: Path) -> dict[str, np.ndarray]:
+def run_harness(command: Sequence[str], configs: FloatArray, cwd: Path) -> dict[str, FloatArray]:
     """Run a compiled harness on ``configs`` (count, n); output name -> (count, size) array."""
     text = f"{len(configs)}\n" + "\n".join(" ".join(repr(float(v)) for v in q) for q in configs)
     result = subprocess.run(
