@@ -8,6 +8,10 @@
 
 #include <math.h>
 
+/* Trajectories track_batch runs interleaved in one thread. */
+#ifndef IIWA7_FP_LANES
+#define IIWA7_FP_LANES 4
+#endif
 /* The largest change of an angle per iteration that is turned (see
  * iiwa7_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef IIWA7_FP_TURN_MAX
@@ -1063,7 +1067,7 @@ iiwa7_fp_status iiwa7_pose_track_batch_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    iiwa7_pose_lane lanes[4];
+    iiwa7_pose_lane lanes[IIWA7_FP_LANES];
     if (cfg == NULL) {
         cfg = &iiwa7_pose_config;
     }
@@ -1073,7 +1077,8 @@ iiwa7_fp_status iiwa7_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
-    return iiwa7_pose_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return iiwa7_pose_run(lanes, IIWA7_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
 
 iiwa7_fp_status iiwa7_pose_track_batch(
@@ -1687,7 +1692,7 @@ iiwa7_fp_status iiwa7_tool_track_batch_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    iiwa7_tool_lane lanes[4];
+    iiwa7_tool_lane lanes[IIWA7_FP_LANES];
     if (cfg == NULL) {
         cfg = &iiwa7_tool_config;
     }
@@ -1697,7 +1702,8 @@ iiwa7_fp_status iiwa7_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
-    return iiwa7_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return iiwa7_tool_run(lanes, IIWA7_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
 
 iiwa7_fp_status iiwa7_tool_track_batch(

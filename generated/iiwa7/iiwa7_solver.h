@@ -141,10 +141,10 @@ iiwa7_fp_status iiwa7_pose_track_report(
     iiwa7_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] ->
- * q_trajs[count x steps x 7], err[count x steps] (may be NULL). Each gets exactly what
- * iiwa7_pose_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] -> q_trajs[count x
+ * steps x 7], err[count x steps] (may be NULL). Each gets exactly what iiwa7_pose_track gives it (a
+ * trajectory with bad input gets BAD_INPUT and nothing written); IIWA7_FP_LANES (default 4, set
+ * when compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 iiwa7_fp_status iiwa7_pose_track_batch(
     size_t count,
@@ -224,10 +224,10 @@ iiwa7_fp_status iiwa7_tool_track_report(
     iiwa7_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] ->
- * q_trajs[count x steps x 7], err[count x steps] (may be NULL). Each gets exactly what
- * iiwa7_tool_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] -> q_trajs[count x
+ * steps x 7], err[count x steps] (may be NULL). Each gets exactly what iiwa7_tool_track gives it (a
+ * trajectory with bad input gets BAD_INPUT and nothing written); IIWA7_FP_LANES (default 4, set
+ * when compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 iiwa7_fp_status iiwa7_tool_track_batch(
     size_t count,

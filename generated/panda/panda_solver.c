@@ -8,6 +8,10 @@
 
 #include <math.h>
 
+/* Trajectories track_batch runs interleaved in one thread. */
+#ifndef PANDA_FP_LANES
+#define PANDA_FP_LANES 4
+#endif
 /* The largest change of an angle per iteration that is turned (see
  * panda_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PANDA_FP_TURN_MAX
@@ -832,7 +836,7 @@ panda_fp_status panda_pose_track_batch_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    panda_pose_lane lanes[4];
+    panda_pose_lane lanes[PANDA_FP_LANES];
     if (cfg == NULL) {
         cfg = &panda_pose_config;
     }
@@ -842,7 +846,8 @@ panda_fp_status panda_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
-    return panda_pose_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return panda_pose_run(lanes, PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
 
 panda_fp_status panda_pose_track_batch(
@@ -1386,7 +1391,7 @@ panda_fp_status panda_tool_track_batch_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    panda_tool_lane lanes[4];
+    panda_tool_lane lanes[PANDA_FP_LANES];
     if (cfg == NULL) {
         cfg = &panda_tool_config;
     }
@@ -1396,7 +1401,8 @@ panda_fp_status panda_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
-    return panda_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return panda_tool_run(lanes, PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
 
 panda_fp_status panda_tool_track_batch(
@@ -1991,7 +1997,7 @@ panda_fp_status panda_extended_track_batch_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    panda_extended_lane lanes[4];
+    panda_extended_lane lanes[PANDA_FP_LANES];
     if (cfg == NULL) {
         cfg = &panda_extended_config;
     }
@@ -2001,7 +2007,8 @@ panda_fp_status panda_extended_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
-    return panda_extended_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return panda_extended_run(lanes, PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err,
+        cfg, reports);
 }
 
 panda_fp_status panda_extended_track_batch(

@@ -141,10 +141,10 @@ panda_fp_status panda_pose_track_report(
     panda_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] ->
- * q_trajs[count x steps x 7], err[count x steps] (may be NULL). Each gets exactly what
- * panda_pose_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] -> q_trajs[count x
+ * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_pose_track gives it (a
+ * trajectory with bad input gets BAD_INPUT and nothing written); PANDA_FP_LANES (default 4, set
+ * when compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 panda_fp_status panda_pose_track_batch(
     size_t count,
@@ -224,10 +224,10 @@ panda_fp_status panda_tool_track_report(
     panda_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] ->
- * q_trajs[count x steps x 7], err[count x steps] (may be NULL). Each gets exactly what
- * panda_tool_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] -> q_trajs[count x
+ * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_tool_track gives it (a
+ * trajectory with bad input gets BAD_INPUT and nothing written); PANDA_FP_LANES (default 4, set
+ * when compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 panda_fp_status panda_tool_track_batch(
     size_t count,
@@ -308,10 +308,10 @@ panda_fp_status panda_extended_track_report(
     panda_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 7] ->
- * q_trajs[count x steps x 7], err[count x steps] (may be NULL). Each gets exactly what
- * panda_extended_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 7] -> q_trajs[count x
+ * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_extended_track gives
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written); PANDA_FP_LANES (default 4,
+ * set when compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 panda_fp_status panda_extended_track_batch(
     size_t count,

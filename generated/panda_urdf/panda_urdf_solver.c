@@ -8,6 +8,10 @@
 
 #include <math.h>
 
+/* Trajectories track_batch runs interleaved in one thread. */
+#ifndef PANDA_URDF_FP_LANES
+#define PANDA_URDF_FP_LANES 4
+#endif
 /* The largest change of an angle per iteration that is turned (see
  * panda_urdf_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PANDA_URDF_FP_TURN_MAX
@@ -1104,7 +1108,7 @@ panda_urdf_fp_status panda_urdf_pose_track_batch_report(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *reports)
 {
-    panda_urdf_pose_lane lanes[4];
+    panda_urdf_pose_lane lanes[PANDA_URDF_FP_LANES];
     if (cfg == NULL) {
         cfg = &panda_urdf_pose_config;
     }
@@ -1114,7 +1118,8 @@ panda_urdf_fp_status panda_urdf_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         return PANDA_URDF_FP_BAD_INPUT;
     }
-    return panda_urdf_pose_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return panda_urdf_pose_run(lanes, PANDA_URDF_FP_LANES, count, steps, x_trajs, q0s, q_trajs,
+        err, cfg, reports);
 }
 
 panda_urdf_fp_status panda_urdf_pose_track_batch(
@@ -1728,7 +1733,7 @@ panda_urdf_fp_status panda_urdf_tool_track_batch_report(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *reports)
 {
-    panda_urdf_tool_lane lanes[4];
+    panda_urdf_tool_lane lanes[PANDA_URDF_FP_LANES];
     if (cfg == NULL) {
         cfg = &panda_urdf_tool_config;
     }
@@ -1738,7 +1743,8 @@ panda_urdf_fp_status panda_urdf_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         return PANDA_URDF_FP_BAD_INPUT;
     }
-    return panda_urdf_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return panda_urdf_tool_run(lanes, PANDA_URDF_FP_LANES, count, steps, x_trajs, q0s, q_trajs,
+        err, cfg, reports);
 }
 
 panda_urdf_fp_status panda_urdf_tool_track_batch(

@@ -141,10 +141,11 @@ panda_urdf_fp_status panda_urdf_pose_track_report(
     panda_urdf_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] ->
- * q_trajs[count x steps x 7], err[count x steps] (may be NULL). Each gets exactly what
- * panda_urdf_pose_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] -> q_trajs[count x
+ * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_urdf_pose_track gives
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written); PANDA_URDF_FP_LANES (default
+ * 4, set when compiling the solver source) at a time run interleaved. Returns the most severe
+ * status.
  */
 panda_urdf_fp_status panda_urdf_pose_track_batch(
     size_t count,
@@ -224,10 +225,11 @@ panda_urdf_fp_status panda_urdf_tool_track_report(
     panda_urdf_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] ->
- * q_trajs[count x steps x 7], err[count x steps] (may be NULL). Each gets exactly what
- * panda_urdf_tool_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] -> q_trajs[count x
+ * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_urdf_tool_track gives
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written); PANDA_URDF_FP_LANES (default
+ * 4, set when compiling the solver source) at a time run interleaved. Returns the most severe
+ * status.
  */
 panda_urdf_fp_status panda_urdf_tool_track_batch(
     size_t count,

@@ -8,6 +8,10 @@
 
 #include <math.h>
 
+/* Trajectories track_batch runs interleaved in one thread. */
+#ifndef PAPER_ARM_FP_LANES
+#define PAPER_ARM_FP_LANES 4
+#endif
 /* The largest change of an angle per iteration that is turned (see
  * paper_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PAPER_ARM_FP_TURN_MAX
@@ -538,7 +542,7 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    paper_arm_tool_lane lanes[4];
+    paper_arm_tool_lane lanes[PAPER_ARM_FP_LANES];
     if (cfg == NULL) {
         cfg = &paper_arm_tool_config;
     }
@@ -548,7 +552,8 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    return paper_arm_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return paper_arm_tool_run(lanes, PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err,
+        p, cfg, reports);
 }
 
 paper_arm_fp_status paper_arm_tool_track_batch(
@@ -1047,7 +1052,7 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    paper_arm_extended_lane lanes[4];
+    paper_arm_extended_lane lanes[PAPER_ARM_FP_LANES];
     if (cfg == NULL) {
         cfg = &paper_arm_extended_config;
     }
@@ -1057,8 +1062,8 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    return paper_arm_extended_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
-        reports);
+    return paper_arm_extended_run(lanes, PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs,
+        err, p, cfg, reports);
 }
 
 paper_arm_fp_status paper_arm_extended_track_batch(

@@ -137,10 +137,11 @@ paper_arm_fp_status paper_arm_tool_track_report(
     paper_arm_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 3] ->
- * q_trajs[count x steps x 3], err[count x steps] (may be NULL). Each gets exactly what
- * paper_arm_tool_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 3] -> q_trajs[count x
+ * steps x 3], err[count x steps] (may be NULL). Each gets exactly what paper_arm_tool_track gives
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written); PAPER_ARM_FP_LANES (default
+ * 4, set when compiling the solver source) at a time run interleaved. Returns the most severe
+ * status.
  */
 paper_arm_fp_status paper_arm_tool_track_batch(
     size_t count,
@@ -226,10 +227,11 @@ paper_arm_fp_status paper_arm_extended_track_report(
     paper_arm_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 3] ->
- * q_trajs[count x steps x 3], err[count x steps] (may be NULL). Each gets exactly what
- * paper_arm_extended_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 3] -> q_trajs[count x
+ * steps x 3], err[count x steps] (may be NULL). Each gets exactly what paper_arm_extended_track
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written); PAPER_ARM_FP_LANES
+ * (default 4, set when compiling the solver source) at a time run interleaved. Returns the most
+ * severe status.
  */
 paper_arm_fp_status paper_arm_extended_track_batch(
     size_t count,

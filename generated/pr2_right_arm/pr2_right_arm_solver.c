@@ -8,6 +8,10 @@
 
 #include <math.h>
 
+/* Trajectories track_batch runs interleaved in one thread. */
+#ifndef PR2_RIGHT_ARM_FP_LANES
+#define PR2_RIGHT_ARM_FP_LANES 4
+#endif
 /* The largest change of an angle per iteration that is turned (see
  * pr2_right_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PR2_RIGHT_ARM_FP_TURN_MAX
@@ -623,7 +627,7 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(
     const pr2_right_arm_fp_config *cfg,
     pr2_right_arm_fp_report *reports)
 {
-    pr2_right_arm_tool_lane lanes[4];
+    pr2_right_arm_tool_lane lanes[PR2_RIGHT_ARM_FP_LANES];
     if (cfg == NULL) {
         cfg = &pr2_right_arm_tool_config;
     }
@@ -633,7 +637,8 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
-    return pr2_right_arm_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return pr2_right_arm_tool_run(lanes, PR2_RIGHT_ARM_FP_LANES, count, steps, x_trajs, q0s,
+        q_trajs, err, cfg, reports);
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_track_batch(

@@ -134,10 +134,11 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_report(
     pr2_right_arm_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 8] ->
- * q_trajs[count x steps x 8], err[count x steps] (may be NULL). Each gets exactly what
- * pr2_right_arm_tool_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 8] -> q_trajs[count x
+ * steps x 8], err[count x steps] (may be NULL). Each gets exactly what pr2_right_arm_tool_track
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written); PR2_RIGHT_ARM_FP_LANES
+ * (default 4, set when compiling the solver source) at a time run interleaved. Returns the most
+ * severe status.
  */
 pr2_right_arm_fp_status pr2_right_arm_tool_track_batch(
     size_t count,

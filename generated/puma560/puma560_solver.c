@@ -8,6 +8,10 @@
 
 #include <math.h>
 
+/* Trajectories track_batch runs interleaved in one thread. */
+#ifndef PUMA560_FP_LANES
+#define PUMA560_FP_LANES 4
+#endif
 /* The largest change of an angle per iteration that is turned (see
  * puma560_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PUMA560_FP_TURN_MAX
@@ -729,7 +733,7 @@ puma560_fp_status puma560_pose_track_batch_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    puma560_pose_lane lanes[4];
+    puma560_pose_lane lanes[PUMA560_FP_LANES];
     if (cfg == NULL) {
         cfg = &puma560_pose_config;
     }
@@ -739,7 +743,8 @@ puma560_fp_status puma560_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
-    return puma560_pose_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return puma560_pose_run(lanes, PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
+        cfg, reports);
 }
 
 puma560_fp_status puma560_pose_track_batch(
@@ -1243,7 +1248,7 @@ puma560_fp_status puma560_tool_track_batch_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    puma560_tool_lane lanes[4];
+    puma560_tool_lane lanes[PUMA560_FP_LANES];
     if (cfg == NULL) {
         cfg = &puma560_tool_config;
     }
@@ -1253,7 +1258,8 @@ puma560_fp_status puma560_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
-    return puma560_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return puma560_tool_run(lanes, PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
+        cfg, reports);
 }
 
 puma560_fp_status puma560_tool_track_batch(

@@ -8,6 +8,10 @@
 
 #include <math.h>
 
+/* Trajectories track_batch runs interleaved in one thread. */
+#ifndef STANFORD_ARM_FP_LANES
+#define STANFORD_ARM_FP_LANES 4
+#endif
 /* The largest change of an angle per iteration that is turned (see
  * stanford_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef STANFORD_ARM_FP_TURN_MAX
@@ -746,7 +750,7 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports)
 {
-    stanford_arm_pose_lane lanes[4];
+    stanford_arm_pose_lane lanes[STANFORD_ARM_FP_LANES];
     if (cfg == NULL) {
         cfg = &stanford_arm_pose_config;
     }
@@ -756,8 +760,8 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    return stanford_arm_pose_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
-        reports);
+    return stanford_arm_pose_run(lanes, STANFORD_ARM_FP_LANES, count, steps, x_trajs, q0s,
+        q_trajs, err, p, cfg, reports);
 }
 
 stanford_arm_fp_status stanford_arm_pose_track_batch(
@@ -1284,7 +1288,7 @@ stanford_arm_fp_status stanford_arm_tool_track_batch_report(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports)
 {
-    stanford_arm_tool_lane lanes[4];
+    stanford_arm_tool_lane lanes[STANFORD_ARM_FP_LANES];
     if (cfg == NULL) {
         cfg = &stanford_arm_tool_config;
     }
@@ -1294,8 +1298,8 @@ stanford_arm_fp_status stanford_arm_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    return stanford_arm_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
-        reports);
+    return stanford_arm_tool_run(lanes, STANFORD_ARM_FP_LANES, count, steps, x_trajs, q0s,
+        q_trajs, err, p, cfg, reports);
 }
 
 stanford_arm_fp_status stanford_arm_tool_track_batch(

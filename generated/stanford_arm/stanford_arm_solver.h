@@ -146,10 +146,11 @@ stanford_arm_fp_status stanford_arm_pose_track_report(
     stanford_arm_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] ->
- * q_trajs[count x steps x 6], err[count x steps] (may be NULL). Each gets exactly what
- * stanford_arm_pose_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
+ * steps x 6], err[count x steps] (may be NULL). Each gets exactly what stanford_arm_pose_track
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written); STANFORD_ARM_FP_LANES
+ * (default 4, set when compiling the solver source) at a time run interleaved. Returns the most
+ * severe status.
  */
 stanford_arm_fp_status stanford_arm_pose_track_batch(
     size_t count,
@@ -234,10 +235,11 @@ stanford_arm_fp_status stanford_arm_tool_track_report(
     stanford_arm_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] ->
- * q_trajs[count x steps x 6], err[count x steps] (may be NULL). Each gets exactly what
- * stanford_arm_tool_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] -> q_trajs[count x
+ * steps x 6], err[count x steps] (may be NULL). Each gets exactly what stanford_arm_tool_track
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written); STANFORD_ARM_FP_LANES
+ * (default 4, set when compiling the solver source) at a time run interleaved. Returns the most
+ * severe status.
  */
 stanford_arm_fp_status stanford_arm_tool_track_batch(
     size_t count,

@@ -8,6 +8,10 @@
 
 #include <math.h>
 
+/* Trajectories track_batch runs interleaved in one thread. */
+#ifndef UR5_FP_LANES
+#define UR5_FP_LANES 4
+#endif
 /* The largest change of an angle per iteration that is turned (see
  * ur5_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef UR5_FP_TURN_MAX
@@ -727,7 +731,7 @@ ur5_fp_status ur5_pose_track_batch_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    ur5_pose_lane lanes[4];
+    ur5_pose_lane lanes[UR5_FP_LANES];
     if (cfg == NULL) {
         cfg = &ur5_pose_config;
     }
@@ -737,7 +741,8 @@ ur5_fp_status ur5_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
-    return ur5_pose_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return ur5_pose_run(lanes, UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
 
 ur5_fp_status ur5_pose_track_batch(
@@ -1267,7 +1272,7 @@ ur5_fp_status ur5_tool_track_batch_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    ur5_tool_lane lanes[4];
+    ur5_tool_lane lanes[UR5_FP_LANES];
     if (cfg == NULL) {
         cfg = &ur5_tool_config;
     }
@@ -1277,7 +1282,8 @@ ur5_fp_status ur5_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
-    return ur5_tool_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return ur5_tool_run(lanes, UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
 
 ur5_fp_status ur5_tool_track_batch(
@@ -1846,7 +1852,7 @@ ur5_fp_status ur5_arm_track_batch_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    ur5_arm_lane lanes[4];
+    ur5_arm_lane lanes[UR5_FP_LANES];
     if (cfg == NULL) {
         cfg = &ur5_arm_config;
     }
@@ -1856,7 +1862,8 @@ ur5_fp_status ur5_arm_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
-    return ur5_arm_run(lanes, 4, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return ur5_arm_run(lanes, UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
 
 ur5_fp_status ur5_arm_track_batch(

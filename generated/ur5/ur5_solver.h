@@ -144,10 +144,10 @@ ur5_fp_status ur5_pose_track_report(
     ur5_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] ->
- * q_trajs[count x steps x 6], err[count x steps] (may be NULL). Each gets exactly what
- * ur5_pose_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
+ * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_pose_track gives it (a
+ * trajectory with bad input gets BAD_INPUT and nothing written); UR5_FP_LANES (default 4, set when
+ * compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 ur5_fp_status ur5_pose_track_batch(
     size_t count,
@@ -232,10 +232,10 @@ ur5_fp_status ur5_tool_track_report(
     ur5_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] ->
- * q_trajs[count x steps x 6], err[count x steps] (may be NULL). Each gets exactly what
- * ur5_tool_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] -> q_trajs[count x
+ * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_tool_track gives it (a
+ * trajectory with bad input gets BAD_INPUT and nothing written); UR5_FP_LANES (default 4, set when
+ * compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 ur5_fp_status ur5_tool_track_batch(
     size_t count,
@@ -320,10 +320,10 @@ ur5_fp_status ur5_arm_track_report(
     ur5_fp_report *reports);
 
 /*
- * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 6] ->
- * q_trajs[count x steps x 6], err[count x steps] (may be NULL). Each gets exactly what
- * ur5_arm_track gives it (a trajectory with bad input gets BAD_INPUT and nothing
- * written); 4 at a time run interleaved. Returns the most severe status.
+ * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 6] -> q_trajs[count x
+ * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_arm_track gives it (a
+ * trajectory with bad input gets BAD_INPUT and nothing written); UR5_FP_LANES (default 4, set when
+ * compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 ur5_fp_status ur5_arm_track_batch(
     size_t count,

@@ -18,6 +18,7 @@ Every line of C is prepared here; the templates only loop over lines.
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 from fpik_codegen.catalogue import c_header_file as header_file
@@ -339,13 +340,21 @@ class SolverWriter:
                 ),
                 "",
                 "/*",
-                f" * count independent trajectories: x_trajs[count x steps x {dim}], q0s[count x"
-                f" {n}] ->",
-                f" * q_trajs[count x steps x {n}], err[count x steps] (may be NULL). Each gets"
-                " exactly what",
-                f" * {self.prefix}_track gives it (a trajectory with bad input gets BAD_INPUT and"
-                " nothing",
-                f" * written); {LANES} at a time run interleaved. Returns the most severe status.",
+                *wrap_words(
+                    (
+                        f"count independent trajectories: x_trajs[count x steps x {dim}],"
+                        f" q0s[count x {n}] -> q_trajs[count x steps x {n}], err[count x steps]"
+                        " (may be NULL). Each gets exactly what"
+                        f" {self.prefix}_track gives it (a trajectory with bad input gets"
+                        f" BAD_INPUT and nothing written); {self.names.macro}_FP_LANES (default"
+                        f" {LANES}, set when compiling the solver source) at a time run"
+                        " interleaved. Returns the most severe status."
+                    ).split(),
+                    " * ",
+                    " * ",
+                    " ",
+                    "",
+                ),
                 " */",
                 *signature(
                     f"{self.status} {self.prefix}_track_batch",
@@ -981,15 +990,16 @@ class SolverWriter:
 
     def _call(self, function: str, args: str) -> list[str]:
         """``return function(args);`` wrapped at WIDTH (``args``: comma-separated, P dropped)."""
-        words = [w for w in args.replace(", P", self.PA).split(" ") if w]
+        words = [w for w in re.sub(r", P(?=,|$)", self.PA, args).split(" ") if w]
         return wrap_words(words, f"return {function}(", "    ", " ", ");", BODY)
 
     def track_batch_report(self) -> CFunctionText:
-        body = [f"{self.lane} lanes[{LANES}];"]
+        body = [f"{self.lane} lanes[{self.names.macro}_FP_LANES];"]
         body += self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
         body += self._call(
             f"{self.prefix}_run",
-            f"lanes, {LANES}, count, steps, x_trajs, q0s, q_trajs, err, P, cfg, reports",
+            f"lanes, {self.names.macro}_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, P, cfg,"
+            " reports",
         )
         return self._public("track_batch_report", body, self._batch_args(True))
 
@@ -1046,10 +1056,15 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
     }
     header_solvers = [w.header_blocks() for w in writers]
     helpers = arm_helpers(names, lit, params, param_checks)
-    defines: list[str] = []
+    defines = [
+        "/* Trajectories track_batch runs interleaved in one thread. */",
+        f"#ifndef {names.macro}_FP_LANES",
+        f"#define {names.macro}_FP_LANES {LANES}",
+        "#endif",
+    ]
     if any(w.turning is not None for w in writers):
         helpers.append(turn_helper(arm, names.macro, names.real, printer))
-        defines = [
+        defines += [
             "/* The largest change of an angle per iteration that is turned (see",
             f" * {arm}_fp_turn); 0 evaluates sin and cos at every iterate. */",
             f"#ifndef {names.macro}_FP_TURN_MAX",

@@ -1,0 +1,133 @@
+"""``track_batch`` throughput against a loop of ``track`` calls, side by side in one run.
+
+    python benchmarks/bench_batch.py [--count 64] [--steps 1000] [--repeat 5] [--lanes 1 2 4 8]
+
+For each arm and solver (the paper arm's tool and extended trackers, the UR5, Panda and iiwa7
+pose trackers): B trajectories of N steps (sums of sines at 1 kHz), tracked by
+
+- a loop of ``load_solver(...).track`` calls (one trajectory per call, one thread),
+- ``track_batch`` on one thread, the generated source compiled with ``<NAME>_FP_LANES`` = each
+  of ``--lanes`` (trajectories interleaved in lock step; the default build has 4),
+- ``track_batch`` on two threads (one chunk of trajectories per core), default lanes.
+
+Wall time, best of ``--repeat`` runs, reported as ns per trajectory step and as the ratio of the
+loop's time to each. Every batch result is checked to equal the loop's (``track_batch`` gives
+each trajectory exactly what ``track`` gives it). Needs a C compiler.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections.abc import Callable, Sequence
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+import fpik_codegen
+from fpik_codegen.manifest import read_manifest
+from fpik_codegen.runtime.c_tracker import CTracker, solver_sources
+from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
+
+ROOT = Path(__file__).resolve().parent.parent
+FloatArray = NDArray[np.float64]
+
+HOME = {
+    "paper_arm": [0.0, 0.3, 0.4],
+    "ur5": [0.0, -1.57, 1.57, -1.57, -1.57, 0.0],
+    "panda": [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785],
+    "iiwa7": [0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0],
+}
+CASES: tuple[tuple[str, str], ...] = (
+    ("paper_arm", "tool"),
+    ("paper_arm", "extended"),
+    ("ur5", "pose"),
+    ("panda", "pose"),
+    ("iiwa7", "pose"),
+)
+
+
+def trajectory(home: Sequence[float], steps: int, seed: int) -> FloatArray:
+    rng = np.random.default_rng(seed)
+    t = np.arange(steps) / 1000.0
+    freqs = rng.uniform(0.1, 0.3, len(home))
+    phase = rng.uniform(0.0, 2 * np.pi, len(home))
+    return np.asarray(np.array(home) + 0.3 * np.sin(2 * np.pi * freqs * t[:, None] + phase))
+
+
+def best(repeat: int, run: Callable[[], object]) -> float:
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def tracker_with_lanes(arm: str, solver: str, lanes: int) -> CTracker:
+    folder = ROOT / "generated" / arm
+    manifest = read_manifest(folder)
+    sources, units = solver_sources(folder, manifest)
+    flags = (*SHARED_FLAGS, f"-D{arm.upper()}_FP_LANES={lanes}")
+    library = build_shared_library(f"{arm}_solver_lanes{lanes}", sources, units, flags)
+    return CTracker(library, manifest, manifest.solver(solver))
+
+
+def targets(
+    kin: fpik_codegen.Kinematics, tracker: CTracker, q: FloatArray, points: Sequence[str]
+) -> FloatArray:
+    if tracker.task == "pose":
+        return np.asarray(tracker.target(kin.pose(q)))
+    return np.concatenate([kin.position(q, p) for p in points], axis=-1)
+
+
+def measure(arm: str, name: str, args: argparse.Namespace) -> list[str]:
+    """The figures of one arm's solver: loop of track, track_batch per lane count, 2 threads."""
+    kin = fpik_codegen.load(ROOT / "generated" / arm)
+    default = fpik_codegen.load_solver(ROOT / "generated" / arm, name)
+    trajectories = [trajectory(HOME[arm], args.steps, seed) for seed in range(args.count)]
+    x = np.stack([targets(kin, default, q, default.points) for q in trajectories])
+    q0 = np.stack([q[0] for q in trajectories])
+    per = args.count * args.steps
+
+    def loop_of_track() -> list[object]:
+        return [default.track(x[b], q0[b]) for b in range(args.count)]
+
+    loop = best(args.repeat, loop_of_track)
+    reference = np.stack([default.track(x[b], q0[b]).q for b in range(args.count)])
+    cells = [f"loop {loop / per * 1e9:.0f}"]
+    for lanes in args.lanes:
+        tracker = tracker_with_lanes(arm, name, lanes)
+        one = best(args.repeat, partial(tracker.track_batch, x, q0, threads=1))
+        if not np.array_equal(tracker.track_batch(x, q0, threads=1).q, reference):
+            raise SystemExit(f"{arm}/{name}: track_batch with {lanes} lanes != track")
+        cells.append(f"{lanes} lanes {one / per * 1e9:.0f} ({loop / one:.2f}x)")
+    two = best(args.repeat, partial(default.track_batch, x, q0, threads=2))
+    if not np.array_equal(default.track_batch(x, q0, threads=2).q, reference):
+        raise SystemExit(f"{arm}/{name}: track_batch on 2 threads != track")
+    cells.append(f"2 threads x 4 lanes {two / per * 1e9:.0f} ({loop / two:.2f}x)")
+    return cells
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--count", type=int, default=64, help="trajectories B")
+    parser.add_argument("--steps", type=int, default=1000, help="steps N per trajectory")
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--lanes", type=int, nargs="*", default=[1, 2, 4, 8])
+    args = parser.parse_args(argv)
+    print(
+        f"{args.count} trajectories x {args.steps} steps, 10 iterations per step (the solvers'"
+        f" defaults), wall time, best of {args.repeat}; {os.cpu_count()} CPUs; ns per step"
+        " (ratio: loop of track / this)"
+    )
+    for arm, name in CASES:
+        print(f"{arm}/{name}: " + ", ".join(measure(arm, name, args)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
