@@ -40,7 +40,9 @@ def exact_tracker(arm: str, solver: str) -> CTracker:
     manifest = read_manifest(folder)
     sources, units = solver_sources(folder, manifest)
     flag = f"-D{arm.upper()}_FP_TURN_MAX=0"
-    library = build_shared_library(f"{arm}_solver_exact_trig", sources, units, (*SHARED_FLAGS, flag))
+    library = build_shared_library(
+        f"{arm}_solver_exact_trig", sources, units, (*SHARED_FLAGS, flag)
+    )
     return CTracker(library, manifest, manifest.solver(solver))
 
 
@@ -101,7 +103,9 @@ def paper() -> fpik_codegen.Kinematics:
 
 
 @pytest.mark.parametrize("solver", ["tool", "extended"])
-def test_turned_tracker_equals_evaluated_on_the_paper_scan(paper, solver: str) -> None:
+def test_turned_tracker_equals_evaluated_on_the_paper_scan(
+    paper: fpik_codegen.Kinematics, solver: str
+) -> None:
     """2 s through the q3 = 0 crossing (where the tool variant switches elbows), 10 iterations
     per step, and a solve from far away (first steps beyond TURN_MAX: evaluated)."""
     points = ("tool",) if solver == "tool" else ("tool", "elbow")
