@@ -167,4 +167,4 @@ def test_every_example_tracker_is_turned() -> None:
         manifest = read_manifest(folder)
         assert f"#define {folder.name.upper()}_FP_TURN_MAX 0.0625" in text
         for solver in manifest.solvers:
-            assert f"static void {folder.name}_{solver.name}_turn(" in text
+            assert f"static inline void {folder.name}_{solver.name}_turn(" in text

@@ -18,7 +18,7 @@
 #define IIWA7_FP_TURN_MAX 0.0625
 #endif
 
-static iiwa7_real iiwa7_fp_norm(const iiwa7_real *v, size_t count)
+static inline iiwa7_real iiwa7_fp_norm(const iiwa7_real *v, size_t count)
 {
     iiwa7_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static iiwa7_real iiwa7_fp_norm(const iiwa7_real *v, size_t count)
     return sqrt(sum);
 }
 
-static int iiwa7_fp_finite(const iiwa7_real *v, size_t count)
+static inline int iiwa7_fp_finite(const iiwa7_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -95,7 +95,11 @@ static iiwa7_real iiwa7_fp_e_ref(size_t steps, const iiwa7_real *x, size_t dim, 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < IIWA7_FP_TURN_MAX,
  * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
  * evaluated. */
-static void iiwa7_fp_turn(const iiwa7_real sc0[2], iiwa7_real d, iiwa7_real angle, iiwa7_real sc[2])
+static inline void iiwa7_fp_turn(
+    const iiwa7_real sc0[2],
+    iiwa7_real d,
+    iiwa7_real angle,
+    iiwa7_real sc[2])
 {
     if (fabs(d) < IIWA7_FP_TURN_MAX) {
         const iiwa7_real d2 = d * d;
@@ -132,7 +136,7 @@ typedef struct {
 static const iiwa7_fp_config iiwa7_pose_config = IIWA7_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
+static inline void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -152,7 +156,7 @@ static void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * iiwa7_fp_turn). */
-static void iiwa7_pose_turn(
+static inline void iiwa7_pose_turn(
     const iiwa7_real q0[7],
     const iiwa7_real q[7],
     const iiwa7_real sc0[14],
@@ -169,7 +173,7 @@ static void iiwa7_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void iiwa7_pose_task(
+static inline void iiwa7_pose_task(
     const iiwa7_real q[7],
     const iiwa7_real sc[14],
     iiwa7_real pos[9],
@@ -671,13 +675,13 @@ static void iiwa7_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void iiwa7_pose_kinematics(iiwa7_pose_lane *ln, int slot)
+static inline void iiwa7_pose_kinematics(iiwa7_pose_lane *ln, int slot)
 {
     iiwa7_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static iiwa7_real iiwa7_pose_residual(iiwa7_pose_lane *ln, int slot, const iiwa7_real x[9])
+static inline iiwa7_real iiwa7_pose_residual(iiwa7_pose_lane *ln, int slot, const iiwa7_real x[9])
 {
     iiwa7_real *r = ln->r[slot];
     const iiwa7_real *pos = ln->pos[slot];
@@ -694,7 +698,7 @@ static iiwa7_real iiwa7_pose_residual(iiwa7_pose_lane *ln, int slot, const iiwa7
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void iiwa7_pose_direction(const iiwa7_pose_lane *ln, iiwa7_real d[7])
+static inline void iiwa7_pose_direction(const iiwa7_pose_lane *ln, iiwa7_real d[7])
 {
     const iiwa7_real *r = ln->r[ln->cur];
     const iiwa7_real *jac = ln->jac[ln->cur];
@@ -734,7 +738,7 @@ static void iiwa7_pose_direction(const iiwa7_pose_lane *ln, iiwa7_real d[7])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void iiwa7_pose_clamp(iiwa7_real q[7])
+static inline void iiwa7_pose_clamp(iiwa7_real q[7])
 {
     if (q[0] < -2.96705972839) {
         q[0] = -2.96705972839;
@@ -1147,7 +1151,7 @@ typedef struct {
 static const iiwa7_fp_config iiwa7_tool_config = IIWA7_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
+static inline void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -1165,7 +1169,7 @@ static void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * iiwa7_fp_turn). */
-static void iiwa7_tool_turn(
+static inline void iiwa7_tool_turn(
     const iiwa7_real q0[7],
     const iiwa7_real q[7],
     const iiwa7_real sc0[12],
@@ -1181,7 +1185,7 @@ static void iiwa7_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static void iiwa7_tool_task(
+static inline void iiwa7_tool_task(
     const iiwa7_real q[7],
     const iiwa7_real sc[12],
     iiwa7_real pos[3],
@@ -1337,13 +1341,13 @@ static void iiwa7_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void iiwa7_tool_kinematics(iiwa7_tool_lane *ln, int slot)
+static inline void iiwa7_tool_kinematics(iiwa7_tool_lane *ln, int slot)
 {
     iiwa7_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static iiwa7_real iiwa7_tool_residual(iiwa7_tool_lane *ln, int slot, const iiwa7_real x[3])
+static inline iiwa7_real iiwa7_tool_residual(iiwa7_tool_lane *ln, int slot, const iiwa7_real x[3])
 {
     iiwa7_real *r = ln->r[slot];
     const iiwa7_real *pos = ln->pos[slot];
@@ -1354,7 +1358,7 @@ static iiwa7_real iiwa7_tool_residual(iiwa7_tool_lane *ln, int slot, const iiwa7
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void iiwa7_tool_direction(const iiwa7_tool_lane *ln, iiwa7_real d[7])
+static inline void iiwa7_tool_direction(const iiwa7_tool_lane *ln, iiwa7_real d[7])
 {
     const iiwa7_real *r = ln->r[ln->cur];
     const iiwa7_real *jac = ln->jac[ln->cur];
@@ -1372,7 +1376,7 @@ static void iiwa7_tool_direction(const iiwa7_tool_lane *ln, iiwa7_real d[7])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void iiwa7_tool_clamp(iiwa7_real q[7])
+static inline void iiwa7_tool_clamp(iiwa7_real q[7])
 {
     if (q[0] < -2.96705972839) {
         q[0] = -2.96705972839;

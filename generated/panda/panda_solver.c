@@ -18,7 +18,7 @@
 #define PANDA_FP_TURN_MAX 0.0625
 #endif
 
-static panda_real panda_fp_norm(const panda_real *v, size_t count)
+static inline panda_real panda_fp_norm(const panda_real *v, size_t count)
 {
     panda_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static panda_real panda_fp_norm(const panda_real *v, size_t count)
     return sqrt(sum);
 }
 
-static int panda_fp_finite(const panda_real *v, size_t count)
+static inline int panda_fp_finite(const panda_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -95,7 +95,11 @@ static panda_real panda_fp_e_ref(size_t steps, const panda_real *x, size_t dim, 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < PANDA_FP_TURN_MAX,
  * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
  * evaluated. */
-static void panda_fp_turn(const panda_real sc0[2], panda_real d, panda_real angle, panda_real sc[2])
+static inline void panda_fp_turn(
+    const panda_real sc0[2],
+    panda_real d,
+    panda_real angle,
+    panda_real sc[2])
 {
     if (fabs(d) < PANDA_FP_TURN_MAX) {
         const panda_real d2 = d * d;
@@ -132,7 +136,7 @@ typedef struct {
 static const panda_fp_config panda_pose_config = PANDA_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void panda_pose_trig(const panda_real q[7], panda_real sc[14])
+static inline void panda_pose_trig(const panda_real q[7], panda_real sc[14])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -152,7 +156,7 @@ static void panda_pose_trig(const panda_real q[7], panda_real sc[14])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * panda_fp_turn). */
-static void panda_pose_turn(
+static inline void panda_pose_turn(
     const panda_real q0[7],
     const panda_real q[7],
     const panda_real sc0[14],
@@ -169,7 +173,7 @@ static void panda_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void panda_pose_task(
+static inline void panda_pose_task(
     const panda_real q[7],
     const panda_real sc[14],
     panda_real pos[9],
@@ -443,13 +447,13 @@ static void panda_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void panda_pose_kinematics(panda_pose_lane *ln, int slot)
+static inline void panda_pose_kinematics(panda_pose_lane *ln, int slot)
 {
     panda_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static panda_real panda_pose_residual(panda_pose_lane *ln, int slot, const panda_real x[9])
+static inline panda_real panda_pose_residual(panda_pose_lane *ln, int slot, const panda_real x[9])
 {
     panda_real *r = ln->r[slot];
     const panda_real *pos = ln->pos[slot];
@@ -466,7 +470,7 @@ static panda_real panda_pose_residual(panda_pose_lane *ln, int slot, const panda
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void panda_pose_direction(const panda_pose_lane *ln, panda_real d[7])
+static inline void panda_pose_direction(const panda_pose_lane *ln, panda_real d[7])
 {
     const panda_real *r = ln->r[ln->cur];
     const panda_real *jac = ln->jac[ln->cur];
@@ -506,7 +510,7 @@ static void panda_pose_direction(const panda_pose_lane *ln, panda_real d[7])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void panda_pose_clamp(panda_real q[7])
+static inline void panda_pose_clamp(panda_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;
@@ -916,7 +920,7 @@ typedef struct {
 static const panda_fp_config panda_tool_config = PANDA_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void panda_tool_trig(const panda_real q[7], panda_real sc[12])
+static inline void panda_tool_trig(const panda_real q[7], panda_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -934,7 +938,7 @@ static void panda_tool_trig(const panda_real q[7], panda_real sc[12])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * panda_fp_turn). */
-static void panda_tool_turn(
+static inline void panda_tool_turn(
     const panda_real q0[7],
     const panda_real q[7],
     const panda_real sc0[12],
@@ -950,7 +954,7 @@ static void panda_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static void panda_tool_task(
+static inline void panda_tool_task(
     const panda_real q[7],
     const panda_real sc[12],
     panda_real pos[3],
@@ -1039,13 +1043,13 @@ static void panda_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void panda_tool_kinematics(panda_tool_lane *ln, int slot)
+static inline void panda_tool_kinematics(panda_tool_lane *ln, int slot)
 {
     panda_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static panda_real panda_tool_residual(panda_tool_lane *ln, int slot, const panda_real x[3])
+static inline panda_real panda_tool_residual(panda_tool_lane *ln, int slot, const panda_real x[3])
 {
     panda_real *r = ln->r[slot];
     const panda_real *pos = ln->pos[slot];
@@ -1056,7 +1060,7 @@ static panda_real panda_tool_residual(panda_tool_lane *ln, int slot, const panda
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void panda_tool_direction(const panda_tool_lane *ln, panda_real d[7])
+static inline void panda_tool_direction(const panda_tool_lane *ln, panda_real d[7])
 {
     const panda_real *r = ln->r[ln->cur];
     const panda_real *jac = ln->jac[ln->cur];
@@ -1074,7 +1078,7 @@ static void panda_tool_direction(const panda_tool_lane *ln, panda_real d[7])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void panda_tool_clamp(panda_real q[7])
+static inline void panda_tool_clamp(panda_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;
@@ -1471,7 +1475,7 @@ typedef struct {
 static const panda_fp_config panda_extended_config = PANDA_EXTENDED_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void panda_extended_trig(const panda_real q[7], panda_real sc[12])
+static inline void panda_extended_trig(const panda_real q[7], panda_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -1489,7 +1493,7 @@ static void panda_extended_trig(const panda_real q[7], panda_real sc[12])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * panda_fp_turn). */
-static void panda_extended_turn(
+static inline void panda_extended_turn(
     const panda_real q0[7],
     const panda_real q[7],
     const panda_real sc0[12],
@@ -1505,7 +1509,7 @@ static void panda_extended_turn(
 
 /* The task's stacked positions and Jacobians (jac[6 x 7] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void panda_extended_task(
+static inline void panda_extended_task(
     const panda_real q[7],
     const panda_real sc[12],
     panda_real pos[6],
@@ -1628,13 +1632,16 @@ static void panda_extended_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void panda_extended_kinematics(panda_extended_lane *ln, int slot)
+static inline void panda_extended_kinematics(panda_extended_lane *ln, int slot)
 {
     panda_extended_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static panda_real panda_extended_residual(panda_extended_lane *ln, int slot, const panda_real x[6])
+static inline panda_real panda_extended_residual(
+    panda_extended_lane *ln,
+    int slot,
+    const panda_real x[6])
 {
     panda_real *r = ln->r[slot];
     const panda_real *pos = ln->pos[slot];
@@ -1648,7 +1655,7 @@ static panda_real panda_extended_residual(panda_extended_lane *ln, int slot, con
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void panda_extended_direction(const panda_extended_lane *ln, panda_real d[7])
+static inline void panda_extended_direction(const panda_extended_lane *ln, panda_real d[7])
 {
     const panda_real *r = ln->r[ln->cur];
     const panda_real *jac = ln->jac[ln->cur];
@@ -1677,7 +1684,7 @@ static void panda_extended_direction(const panda_extended_lane *ln, panda_real d
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void panda_extended_clamp(panda_real q[7])
+static inline void panda_extended_clamp(panda_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;

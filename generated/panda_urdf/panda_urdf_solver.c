@@ -18,7 +18,7 @@
 #define PANDA_URDF_FP_TURN_MAX 0.0625
 #endif
 
-static panda_urdf_real panda_urdf_fp_norm(const panda_urdf_real *v, size_t count)
+static inline panda_urdf_real panda_urdf_fp_norm(const panda_urdf_real *v, size_t count)
 {
     panda_urdf_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static panda_urdf_real panda_urdf_fp_norm(const panda_urdf_real *v, size_t count
     return sqrt(sum);
 }
 
-static int panda_urdf_fp_finite(const panda_urdf_real *v, size_t count)
+static inline int panda_urdf_fp_finite(const panda_urdf_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -99,7 +99,7 @@ static panda_urdf_real panda_urdf_fp_e_ref(
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
  * PANDA_URDF_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19 for
  * |d| < 1/16), else evaluated. */
-static void panda_urdf_fp_turn(
+static inline void panda_urdf_fp_turn(
     const panda_urdf_real sc0[2],
     panda_urdf_real d,
     panda_urdf_real angle,
@@ -140,7 +140,7 @@ typedef struct {
 static const panda_urdf_fp_config panda_urdf_pose_config = PANDA_URDF_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void panda_urdf_pose_trig(const panda_urdf_real q[7], panda_urdf_real sc[14])
+static inline void panda_urdf_pose_trig(const panda_urdf_real q[7], panda_urdf_real sc[14])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -160,7 +160,7 @@ static void panda_urdf_pose_trig(const panda_urdf_real q[7], panda_urdf_real sc[
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * panda_urdf_fp_turn). */
-static void panda_urdf_pose_turn(
+static inline void panda_urdf_pose_turn(
     const panda_urdf_real q0[7],
     const panda_urdf_real q[7],
     const panda_urdf_real sc0[14],
@@ -177,7 +177,7 @@ static void panda_urdf_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void panda_urdf_pose_task(
+static inline void panda_urdf_pose_task(
     const panda_urdf_real q[7],
     const panda_urdf_real sc[14],
     panda_urdf_real pos[9],
@@ -709,13 +709,13 @@ static void panda_urdf_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void panda_urdf_pose_kinematics(panda_urdf_pose_lane *ln, int slot)
+static inline void panda_urdf_pose_kinematics(panda_urdf_pose_lane *ln, int slot)
 {
     panda_urdf_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static panda_urdf_real panda_urdf_pose_residual(
+static inline panda_urdf_real panda_urdf_pose_residual(
     panda_urdf_pose_lane *ln,
     int slot,
     const panda_urdf_real x[9])
@@ -735,7 +735,7 @@ static panda_urdf_real panda_urdf_pose_residual(
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void panda_urdf_pose_direction(const panda_urdf_pose_lane *ln, panda_urdf_real d[7])
+static inline void panda_urdf_pose_direction(const panda_urdf_pose_lane *ln, panda_urdf_real d[7])
 {
     const panda_urdf_real *r = ln->r[ln->cur];
     const panda_urdf_real *jac = ln->jac[ln->cur];
@@ -775,7 +775,7 @@ static void panda_urdf_pose_direction(const panda_urdf_pose_lane *ln, panda_urdf
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void panda_urdf_pose_clamp(panda_urdf_real q[7])
+static inline void panda_urdf_pose_clamp(panda_urdf_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;
@@ -1188,7 +1188,7 @@ typedef struct {
 static const panda_urdf_fp_config panda_urdf_tool_config = PANDA_URDF_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void panda_urdf_tool_trig(const panda_urdf_real q[7], panda_urdf_real sc[12])
+static inline void panda_urdf_tool_trig(const panda_urdf_real q[7], panda_urdf_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -1206,7 +1206,7 @@ static void panda_urdf_tool_trig(const panda_urdf_real q[7], panda_urdf_real sc[
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * panda_urdf_fp_turn). */
-static void panda_urdf_tool_turn(
+static inline void panda_urdf_tool_turn(
     const panda_urdf_real q0[7],
     const panda_urdf_real q[7],
     const panda_urdf_real sc0[12],
@@ -1222,7 +1222,7 @@ static void panda_urdf_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static void panda_urdf_tool_task(
+static inline void panda_urdf_tool_task(
     const panda_urdf_real q[7],
     const panda_urdf_real sc[12],
     panda_urdf_real pos[3],
@@ -1375,13 +1375,13 @@ static void panda_urdf_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void panda_urdf_tool_kinematics(panda_urdf_tool_lane *ln, int slot)
+static inline void panda_urdf_tool_kinematics(panda_urdf_tool_lane *ln, int slot)
 {
     panda_urdf_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static panda_urdf_real panda_urdf_tool_residual(
+static inline panda_urdf_real panda_urdf_tool_residual(
     panda_urdf_tool_lane *ln,
     int slot,
     const panda_urdf_real x[3])
@@ -1395,7 +1395,7 @@ static panda_urdf_real panda_urdf_tool_residual(
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void panda_urdf_tool_direction(const panda_urdf_tool_lane *ln, panda_urdf_real d[7])
+static inline void panda_urdf_tool_direction(const panda_urdf_tool_lane *ln, panda_urdf_real d[7])
 {
     const panda_urdf_real *r = ln->r[ln->cur];
     const panda_urdf_real *jac = ln->jac[ln->cur];
@@ -1413,7 +1413,7 @@ static void panda_urdf_tool_direction(const panda_urdf_tool_lane *ln, panda_urdf
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void panda_urdf_tool_clamp(panda_urdf_real q[7])
+static inline void panda_urdf_tool_clamp(panda_urdf_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;

@@ -18,7 +18,7 @@
 #define PAPER_ARM_FP_TURN_MAX 0.0625
 #endif
 
-static paper_arm_real paper_arm_fp_norm(const paper_arm_real *v, size_t count)
+static inline paper_arm_real paper_arm_fp_norm(const paper_arm_real *v, size_t count)
 {
     paper_arm_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static paper_arm_real paper_arm_fp_norm(const paper_arm_real *v, size_t count)
     return sqrt(sum);
 }
 
-static int paper_arm_fp_finite(const paper_arm_real *v, size_t count)
+static inline int paper_arm_fp_finite(const paper_arm_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -104,7 +104,7 @@ static paper_arm_real paper_arm_fp_e_ref(
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
  * PAPER_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19 for
  * |d| < 1/16), else evaluated. */
-static void paper_arm_fp_turn(
+static inline void paper_arm_fp_turn(
     const paper_arm_real sc0[2],
     paper_arm_real d,
     paper_arm_real angle,
@@ -145,7 +145,7 @@ typedef struct {
 static const paper_arm_fp_config paper_arm_tool_config = PAPER_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
+static inline void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
 {
     const paper_arm_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -158,7 +158,7 @@ static void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * paper_arm_fp_turn). */
-static void paper_arm_tool_turn(
+static inline void paper_arm_tool_turn(
     const paper_arm_real q0[3],
     const paper_arm_real q[3],
     const paper_arm_real sc0[6],
@@ -172,7 +172,7 @@ static void paper_arm_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 3] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static void paper_arm_tool_task(
+static inline void paper_arm_tool_task(
     const paper_arm_real q[3],
     const paper_arm_real sc[6],
     const paper_arm_params *p,
@@ -211,13 +211,16 @@ static void paper_arm_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void paper_arm_tool_kinematics(paper_arm_tool_lane *ln, int slot, const paper_arm_params *p)
+static inline void paper_arm_tool_kinematics(
+    paper_arm_tool_lane *ln,
+    int slot,
+    const paper_arm_params *p)
 {
     paper_arm_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static paper_arm_real paper_arm_tool_residual(
+static inline paper_arm_real paper_arm_tool_residual(
     paper_arm_tool_lane *ln,
     int slot,
     const paper_arm_real x[3])
@@ -231,7 +234,7 @@ static paper_arm_real paper_arm_tool_residual(
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void paper_arm_tool_direction(const paper_arm_tool_lane *ln, paper_arm_real d[3])
+static inline void paper_arm_tool_direction(const paper_arm_tool_lane *ln, paper_arm_real d[3])
 {
     const paper_arm_real *r = ln->r[ln->cur];
     const paper_arm_real *jac = ln->jac[ln->cur];
@@ -245,7 +248,7 @@ static void paper_arm_tool_direction(const paper_arm_tool_lane *ln, paper_arm_re
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void paper_arm_tool_clamp(paper_arm_real q[3])
+static inline void paper_arm_tool_clamp(paper_arm_real q[3])
 {
     if (q[0] < -3.141592653589793) {
         q[0] = -3.141592653589793;
@@ -626,7 +629,7 @@ typedef struct {
 static const paper_arm_fp_config paper_arm_extended_config = PAPER_ARM_EXTENDED_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc[6])
+static inline void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc[6])
 {
     const paper_arm_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -639,7 +642,7 @@ static void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * paper_arm_fp_turn). */
-static void paper_arm_extended_turn(
+static inline void paper_arm_extended_turn(
     const paper_arm_real q0[3],
     const paper_arm_real q[3],
     const paper_arm_real sc0[6],
@@ -653,7 +656,7 @@ static void paper_arm_extended_turn(
 
 /* The task's stacked positions and Jacobians (jac[6 x 3] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void paper_arm_extended_task(
+static inline void paper_arm_extended_task(
     const paper_arm_real q[3],
     const paper_arm_real sc[6],
     const paper_arm_params *p,
@@ -708,7 +711,7 @@ static void paper_arm_extended_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void paper_arm_extended_kinematics(
+static inline void paper_arm_extended_kinematics(
     paper_arm_extended_lane *ln,
     int slot,
     const paper_arm_params *p)
@@ -717,7 +720,7 @@ static void paper_arm_extended_kinematics(
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static paper_arm_real paper_arm_extended_residual(
+static inline paper_arm_real paper_arm_extended_residual(
     paper_arm_extended_lane *ln,
     int slot,
     const paper_arm_real x[6])
@@ -734,7 +737,9 @@ static paper_arm_real paper_arm_extended_residual(
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void paper_arm_extended_direction(const paper_arm_extended_lane *ln, paper_arm_real d[3])
+static inline void paper_arm_extended_direction(
+    const paper_arm_extended_lane *ln,
+    paper_arm_real d[3])
 {
     const paper_arm_real *r = ln->r[ln->cur];
     const paper_arm_real *jac = ln->jac[ln->cur];
@@ -755,7 +760,7 @@ static void paper_arm_extended_direction(const paper_arm_extended_lane *ln, pape
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void paper_arm_extended_clamp(paper_arm_real q[3])
+static inline void paper_arm_extended_clamp(paper_arm_real q[3])
 {
     if (q[0] < -3.141592653589793) {
         q[0] = -3.141592653589793;

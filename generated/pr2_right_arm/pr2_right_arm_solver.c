@@ -18,7 +18,7 @@
 #define PR2_RIGHT_ARM_FP_TURN_MAX 0.0625
 #endif
 
-static pr2_right_arm_real pr2_right_arm_fp_norm(const pr2_right_arm_real *v, size_t count)
+static inline pr2_right_arm_real pr2_right_arm_fp_norm(const pr2_right_arm_real *v, size_t count)
 {
     pr2_right_arm_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static pr2_right_arm_real pr2_right_arm_fp_norm(const pr2_right_arm_real *v, siz
     return sqrt(sum);
 }
 
-static int pr2_right_arm_fp_finite(const pr2_right_arm_real *v, size_t count)
+static inline int pr2_right_arm_fp_finite(const pr2_right_arm_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -99,7 +99,7 @@ static pr2_right_arm_real pr2_right_arm_fp_e_ref(
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
  * PR2_RIGHT_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19
  * for |d| < 1/16), else evaluated. */
-static void pr2_right_arm_fp_turn(
+static inline void pr2_right_arm_fp_turn(
     const pr2_right_arm_real sc0[2],
     pr2_right_arm_real d,
     pr2_right_arm_real angle,
@@ -140,7 +140,7 @@ typedef struct {
 static const pr2_right_arm_fp_config pr2_right_arm_tool_config = PR2_RIGHT_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void pr2_right_arm_tool_trig(const pr2_right_arm_real q[8], pr2_right_arm_real sc[12])
+static inline void pr2_right_arm_tool_trig(const pr2_right_arm_real q[8], pr2_right_arm_real sc[12])
 {
     sc[0] = sin(q[4]);
     sc[1] = cos(q[4]);
@@ -158,7 +158,7 @@ static void pr2_right_arm_tool_trig(const pr2_right_arm_real q[8], pr2_right_arm
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * pr2_right_arm_fp_turn). */
-static void pr2_right_arm_tool_turn(
+static inline void pr2_right_arm_tool_turn(
     const pr2_right_arm_real q0[8],
     const pr2_right_arm_real q[8],
     const pr2_right_arm_real sc0[12],
@@ -174,7 +174,7 @@ static void pr2_right_arm_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 8] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static void pr2_right_arm_tool_task(
+static inline void pr2_right_arm_tool_task(
     const pr2_right_arm_real q[8],
     const pr2_right_arm_real sc[12],
     pr2_right_arm_real pos[3],
@@ -272,13 +272,13 @@ static void pr2_right_arm_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void pr2_right_arm_tool_kinematics(pr2_right_arm_tool_lane *ln, int slot)
+static inline void pr2_right_arm_tool_kinematics(pr2_right_arm_tool_lane *ln, int slot)
 {
     pr2_right_arm_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static pr2_right_arm_real pr2_right_arm_tool_residual(
+static inline pr2_right_arm_real pr2_right_arm_tool_residual(
     pr2_right_arm_tool_lane *ln,
     int slot,
     const pr2_right_arm_real x[3])
@@ -292,7 +292,9 @@ static pr2_right_arm_real pr2_right_arm_tool_residual(
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void pr2_right_arm_tool_direction(const pr2_right_arm_tool_lane *ln, pr2_right_arm_real d[8])
+static inline void pr2_right_arm_tool_direction(
+    const pr2_right_arm_tool_lane *ln,
+    pr2_right_arm_real d[8])
 {
     const pr2_right_arm_real *r = ln->r[ln->cur];
     const pr2_right_arm_real *jac = ln->jac[ln->cur];
@@ -311,7 +313,7 @@ static void pr2_right_arm_tool_direction(const pr2_right_arm_tool_lane *ln, pr2_
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void pr2_right_arm_tool_clamp(pr2_right_arm_real q[8])
+static inline void pr2_right_arm_tool_clamp(pr2_right_arm_real q[8])
 {
     if (q[0] < 0.0) {
         q[0] = 0.0;

@@ -18,7 +18,7 @@
 #define PUMA560_FP_TURN_MAX 0.0625
 #endif
 
-static puma560_real puma560_fp_norm(const puma560_real *v, size_t count)
+static inline puma560_real puma560_fp_norm(const puma560_real *v, size_t count)
 {
     puma560_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static puma560_real puma560_fp_norm(const puma560_real *v, size_t count)
     return sqrt(sum);
 }
 
-static int puma560_fp_finite(const puma560_real *v, size_t count)
+static inline int puma560_fp_finite(const puma560_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -105,7 +105,7 @@ static puma560_real puma560_fp_e_ref(
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < PUMA560_FP_TURN_MAX,
  * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
  * evaluated. */
-static void puma560_fp_turn(
+static inline void puma560_fp_turn(
     const puma560_real sc0[2],
     puma560_real d,
     puma560_real angle,
@@ -146,7 +146,7 @@ typedef struct {
 static const puma560_fp_config puma560_pose_config = PUMA560_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void puma560_pose_trig(const puma560_real q[6], puma560_real sc[12])
+static inline void puma560_pose_trig(const puma560_real q[6], puma560_real sc[12])
 {
     const puma560_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -165,7 +165,7 @@ static void puma560_pose_trig(const puma560_real q[6], puma560_real sc[12])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * puma560_fp_turn). */
-static void puma560_pose_turn(
+static inline void puma560_pose_turn(
     const puma560_real q0[6],
     const puma560_real q[6],
     const puma560_real sc0[12],
@@ -182,7 +182,7 @@ static void puma560_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void puma560_pose_task(
+static inline void puma560_pose_task(
     const puma560_real q[6],
     const puma560_real sc[12],
     const puma560_params *p,
@@ -339,13 +339,16 @@ static void puma560_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void puma560_pose_kinematics(puma560_pose_lane *ln, int slot, const puma560_params *p)
+static inline void puma560_pose_kinematics(puma560_pose_lane *ln, int slot, const puma560_params *p)
 {
     puma560_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static puma560_real puma560_pose_residual(puma560_pose_lane *ln, int slot, const puma560_real x[9])
+static inline puma560_real puma560_pose_residual(
+    puma560_pose_lane *ln,
+    int slot,
+    const puma560_real x[9])
 {
     puma560_real *r = ln->r[slot];
     const puma560_real *pos = ln->pos[slot];
@@ -362,7 +365,7 @@ static puma560_real puma560_pose_residual(puma560_pose_lane *ln, int slot, const
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void puma560_pose_direction(const puma560_pose_lane *ln, puma560_real d[6])
+static inline void puma560_pose_direction(const puma560_pose_lane *ln, puma560_real d[6])
 {
     const puma560_real *r = ln->r[ln->cur];
     const puma560_real *jac = ln->jac[ln->cur];
@@ -399,7 +402,7 @@ static void puma560_pose_direction(const puma560_pose_lane *ln, puma560_real d[6
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void puma560_pose_clamp(puma560_real q[6])
+static inline void puma560_pose_clamp(puma560_real q[6])
 {
     if (q[0] < -2.792526803190927) {
         q[0] = -2.792526803190927;
@@ -816,7 +819,7 @@ typedef struct {
 static const puma560_fp_config puma560_tool_config = PUMA560_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void puma560_tool_trig(const puma560_real q[6], puma560_real sc[6])
+static inline void puma560_tool_trig(const puma560_real q[6], puma560_real sc[6])
 {
     const puma560_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -829,7 +832,7 @@ static void puma560_tool_trig(const puma560_real q[6], puma560_real sc[6])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * puma560_fp_turn). */
-static void puma560_tool_turn(
+static inline void puma560_tool_turn(
     const puma560_real q0[6],
     const puma560_real q[6],
     const puma560_real sc0[6],
@@ -843,7 +846,7 @@ static void puma560_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static void puma560_tool_task(
+static inline void puma560_tool_task(
     const puma560_real q[6],
     const puma560_real sc[6],
     const puma560_params *p,
@@ -893,13 +896,16 @@ static void puma560_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void puma560_tool_kinematics(puma560_tool_lane *ln, int slot, const puma560_params *p)
+static inline void puma560_tool_kinematics(puma560_tool_lane *ln, int slot, const puma560_params *p)
 {
     puma560_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static puma560_real puma560_tool_residual(puma560_tool_lane *ln, int slot, const puma560_real x[3])
+static inline puma560_real puma560_tool_residual(
+    puma560_tool_lane *ln,
+    int slot,
+    const puma560_real x[3])
 {
     puma560_real *r = ln->r[slot];
     const puma560_real *pos = ln->pos[slot];
@@ -910,7 +916,7 @@ static puma560_real puma560_tool_residual(puma560_tool_lane *ln, int slot, const
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void puma560_tool_direction(const puma560_tool_lane *ln, puma560_real d[6])
+static inline void puma560_tool_direction(const puma560_tool_lane *ln, puma560_real d[6])
 {
     const puma560_real *r = ln->r[ln->cur];
     const puma560_real *jac = ln->jac[ln->cur];
@@ -927,7 +933,7 @@ static void puma560_tool_direction(const puma560_tool_lane *ln, puma560_real d[6
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void puma560_tool_clamp(puma560_real q[6])
+static inline void puma560_tool_clamp(puma560_real q[6])
 {
     if (q[0] < -2.792526803190927) {
         q[0] = -2.792526803190927;

@@ -18,7 +18,7 @@
 #define STANFORD_ARM_FP_TURN_MAX 0.0625
 #endif
 
-static stanford_arm_real stanford_arm_fp_norm(const stanford_arm_real *v, size_t count)
+static inline stanford_arm_real stanford_arm_fp_norm(const stanford_arm_real *v, size_t count)
 {
     stanford_arm_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static stanford_arm_real stanford_arm_fp_norm(const stanford_arm_real *v, size_t
     return sqrt(sum);
 }
 
-static int stanford_arm_fp_finite(const stanford_arm_real *v, size_t count)
+static inline int stanford_arm_fp_finite(const stanford_arm_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -106,7 +106,7 @@ static stanford_arm_real stanford_arm_fp_e_ref(
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
  * STANFORD_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19
  * for |d| < 1/16), else evaluated. */
-static void stanford_arm_fp_turn(
+static inline void stanford_arm_fp_turn(
     const stanford_arm_real sc0[2],
     stanford_arm_real d,
     stanford_arm_real angle,
@@ -147,7 +147,7 @@ typedef struct {
 static const stanford_arm_fp_config stanford_arm_pose_config = STANFORD_ARM_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void stanford_arm_pose_trig(const stanford_arm_real q[6], stanford_arm_real sc[10])
+static inline void stanford_arm_pose_trig(const stanford_arm_real q[6], stanford_arm_real sc[10])
 {
     sc[0] = sin(q[3]);
     sc[1] = cos(q[3]);
@@ -163,7 +163,7 @@ static void stanford_arm_pose_trig(const stanford_arm_real q[6], stanford_arm_re
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * stanford_arm_fp_turn). */
-static void stanford_arm_pose_turn(
+static inline void stanford_arm_pose_turn(
     const stanford_arm_real q0[6],
     const stanford_arm_real q[6],
     const stanford_arm_real sc0[10],
@@ -178,7 +178,7 @@ static void stanford_arm_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void stanford_arm_pose_task(
+static inline void stanford_arm_pose_task(
     const stanford_arm_real q[6],
     const stanford_arm_real sc[10],
     const stanford_arm_params *p,
@@ -348,7 +348,7 @@ static void stanford_arm_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void stanford_arm_pose_kinematics(
+static inline void stanford_arm_pose_kinematics(
     stanford_arm_pose_lane *ln,
     int slot,
     const stanford_arm_params *p)
@@ -357,7 +357,7 @@ static void stanford_arm_pose_kinematics(
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static stanford_arm_real stanford_arm_pose_residual(
+static inline stanford_arm_real stanford_arm_pose_residual(
     stanford_arm_pose_lane *ln,
     int slot,
     const stanford_arm_real x[9])
@@ -377,7 +377,9 @@ static stanford_arm_real stanford_arm_pose_residual(
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void stanford_arm_pose_direction(const stanford_arm_pose_lane *ln, stanford_arm_real d[6])
+static inline void stanford_arm_pose_direction(
+    const stanford_arm_pose_lane *ln,
+    stanford_arm_real d[6])
 {
     const stanford_arm_real *r = ln->r[ln->cur];
     const stanford_arm_real *jac = ln->jac[ln->cur];
@@ -414,7 +416,7 @@ static void stanford_arm_pose_direction(const stanford_arm_pose_lane *ln, stanfo
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void stanford_arm_pose_clamp(stanford_arm_real q[6])
+static inline void stanford_arm_pose_clamp(stanford_arm_real q[6])
 {
     if (q[0] < -2.9670597283903604) {
         q[0] = -2.9670597283903604;
@@ -834,7 +836,7 @@ typedef struct {
 static const stanford_arm_fp_config stanford_arm_tool_config = STANFORD_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void stanford_arm_tool_trig(const stanford_arm_real q[6], stanford_arm_real sc[8])
+static inline void stanford_arm_tool_trig(const stanford_arm_real q[6], stanford_arm_real sc[8])
 {
     sc[0] = sin(q[3]);
     sc[1] = cos(q[3]);
@@ -848,7 +850,7 @@ static void stanford_arm_tool_trig(const stanford_arm_real q[6], stanford_arm_re
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * stanford_arm_fp_turn). */
-static void stanford_arm_tool_turn(
+static inline void stanford_arm_tool_turn(
     const stanford_arm_real q0[6],
     const stanford_arm_real q[6],
     const stanford_arm_real sc0[8],
@@ -862,7 +864,7 @@ static void stanford_arm_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static void stanford_arm_tool_task(
+static inline void stanford_arm_tool_task(
     const stanford_arm_real q[6],
     const stanford_arm_real sc[8],
     const stanford_arm_params *p,
@@ -927,7 +929,7 @@ static void stanford_arm_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void stanford_arm_tool_kinematics(
+static inline void stanford_arm_tool_kinematics(
     stanford_arm_tool_lane *ln,
     int slot,
     const stanford_arm_params *p)
@@ -936,7 +938,7 @@ static void stanford_arm_tool_kinematics(
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static stanford_arm_real stanford_arm_tool_residual(
+static inline stanford_arm_real stanford_arm_tool_residual(
     stanford_arm_tool_lane *ln,
     int slot,
     const stanford_arm_real x[3])
@@ -950,7 +952,9 @@ static stanford_arm_real stanford_arm_tool_residual(
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void stanford_arm_tool_direction(const stanford_arm_tool_lane *ln, stanford_arm_real d[6])
+static inline void stanford_arm_tool_direction(
+    const stanford_arm_tool_lane *ln,
+    stanford_arm_real d[6])
 {
     const stanford_arm_real *r = ln->r[ln->cur];
     const stanford_arm_real *jac = ln->jac[ln->cur];
@@ -967,7 +971,7 @@ static void stanford_arm_tool_direction(const stanford_arm_tool_lane *ln, stanfo
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void stanford_arm_tool_clamp(stanford_arm_real q[6])
+static inline void stanford_arm_tool_clamp(stanford_arm_real q[6])
 {
     if (q[0] < -2.9670597283903604) {
         q[0] = -2.9670597283903604;

@@ -18,7 +18,7 @@
 #define UR5_FP_TURN_MAX 0.0625
 #endif
 
-static ur5_real ur5_fp_norm(const ur5_real *v, size_t count)
+static inline ur5_real ur5_fp_norm(const ur5_real *v, size_t count)
 {
     ur5_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static ur5_real ur5_fp_norm(const ur5_real *v, size_t count)
     return sqrt(sum);
 }
 
-static int ur5_fp_finite(const ur5_real *v, size_t count)
+static inline int ur5_fp_finite(const ur5_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -101,7 +101,7 @@ static ur5_real ur5_fp_e_ref(size_t steps, const ur5_real *x, size_t dim, ur5_re
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < UR5_FP_TURN_MAX,
  * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
  * evaluated. */
-static void ur5_fp_turn(const ur5_real sc0[2], ur5_real d, ur5_real angle, ur5_real sc[2])
+static inline void ur5_fp_turn(const ur5_real sc0[2], ur5_real d, ur5_real angle, ur5_real sc[2])
 {
     if (fabs(d) < UR5_FP_TURN_MAX) {
         const ur5_real d2 = d * d;
@@ -138,7 +138,7 @@ typedef struct {
 static const ur5_fp_config ur5_pose_config = UR5_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
+static inline void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -158,7 +158,7 @@ static void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * ur5_fp_turn). */
-static void ur5_pose_turn(
+static inline void ur5_pose_turn(
     const ur5_real q0[6],
     const ur5_real q[6],
     const ur5_real sc0[12],
@@ -176,7 +176,7 @@ static void ur5_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void ur5_pose_task(
+static inline void ur5_pose_task(
     const ur5_real q[6],
     const ur5_real sc[12],
     const ur5_params *p,
@@ -337,13 +337,13 @@ static void ur5_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void ur5_pose_kinematics(ur5_pose_lane *ln, int slot, const ur5_params *p)
+static inline void ur5_pose_kinematics(ur5_pose_lane *ln, int slot, const ur5_params *p)
 {
     ur5_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static ur5_real ur5_pose_residual(ur5_pose_lane *ln, int slot, const ur5_real x[9])
+static inline ur5_real ur5_pose_residual(ur5_pose_lane *ln, int slot, const ur5_real x[9])
 {
     ur5_real *r = ln->r[slot];
     const ur5_real *pos = ln->pos[slot];
@@ -360,7 +360,7 @@ static ur5_real ur5_pose_residual(ur5_pose_lane *ln, int slot, const ur5_real x[
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void ur5_pose_direction(const ur5_pose_lane *ln, ur5_real d[6])
+static inline void ur5_pose_direction(const ur5_pose_lane *ln, ur5_real d[6])
 {
     const ur5_real *r = ln->r[ln->cur];
     const ur5_real *jac = ln->jac[ln->cur];
@@ -397,7 +397,7 @@ static void ur5_pose_direction(const ur5_pose_lane *ln, ur5_real d[6])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void ur5_pose_clamp(ur5_real q[6])
+static inline void ur5_pose_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;
@@ -814,7 +814,7 @@ typedef struct {
 static const ur5_fp_config ur5_tool_config = UR5_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
+static inline void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -832,7 +832,7 @@ static void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * ur5_fp_turn). */
-static void ur5_tool_turn(
+static inline void ur5_tool_turn(
     const ur5_real q0[6],
     const ur5_real q[6],
     const ur5_real sc0[10],
@@ -849,7 +849,7 @@ static void ur5_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static void ur5_tool_task(
+static inline void ur5_tool_task(
     const ur5_real q[6],
     const ur5_real sc[10],
     const ur5_params *p,
@@ -917,13 +917,13 @@ static void ur5_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void ur5_tool_kinematics(ur5_tool_lane *ln, int slot, const ur5_params *p)
+static inline void ur5_tool_kinematics(ur5_tool_lane *ln, int slot, const ur5_params *p)
 {
     ur5_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static ur5_real ur5_tool_residual(ur5_tool_lane *ln, int slot, const ur5_real x[3])
+static inline ur5_real ur5_tool_residual(ur5_tool_lane *ln, int slot, const ur5_real x[3])
 {
     ur5_real *r = ln->r[slot];
     const ur5_real *pos = ln->pos[slot];
@@ -934,7 +934,7 @@ static ur5_real ur5_tool_residual(ur5_tool_lane *ln, int slot, const ur5_real x[
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void ur5_tool_direction(const ur5_tool_lane *ln, ur5_real d[6])
+static inline void ur5_tool_direction(const ur5_tool_lane *ln, ur5_real d[6])
 {
     const ur5_real *r = ln->r[ln->cur];
     const ur5_real *jac = ln->jac[ln->cur];
@@ -951,7 +951,7 @@ static void ur5_tool_direction(const ur5_tool_lane *ln, ur5_real d[6])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void ur5_tool_clamp(ur5_real q[6])
+static inline void ur5_tool_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;
@@ -1355,7 +1355,7 @@ typedef struct {
 static const ur5_fp_config ur5_arm_config = UR5_ARM_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
+static inline void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -1373,7 +1373,7 @@ static void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * ur5_fp_turn). */
-static void ur5_arm_turn(
+static inline void ur5_arm_turn(
     const ur5_real q0[6],
     const ur5_real q[6],
     const ur5_real sc0[10],
@@ -1390,7 +1390,7 @@ static void ur5_arm_turn(
 
 /* The task's stacked positions and Jacobians (jac[6 x 6] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static void ur5_arm_task(
+static inline void ur5_arm_task(
     const ur5_real q[6],
     const ur5_real sc[10],
     const ur5_params *p,
@@ -1484,13 +1484,13 @@ static void ur5_arm_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void ur5_arm_kinematics(ur5_arm_lane *ln, int slot, const ur5_params *p)
+static inline void ur5_arm_kinematics(ur5_arm_lane *ln, int slot, const ur5_params *p)
 {
     ur5_arm_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
 
 /* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static ur5_real ur5_arm_residual(ur5_arm_lane *ln, int slot, const ur5_real x[6])
+static inline ur5_real ur5_arm_residual(ur5_arm_lane *ln, int slot, const ur5_real x[6])
 {
     ur5_real *r = ln->r[slot];
     const ur5_real *pos = ln->pos[slot];
@@ -1504,7 +1504,7 @@ static ur5_real ur5_arm_residual(ur5_arm_lane *ln, int slot, const ur5_real x[6]
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static void ur5_arm_direction(const ur5_arm_lane *ln, ur5_real d[6])
+static inline void ur5_arm_direction(const ur5_arm_lane *ln, ur5_real d[6])
 {
     const ur5_real *r = ln->r[ln->cur];
     const ur5_real *jac = ln->jac[ln->cur];
@@ -1531,7 +1531,7 @@ static void ur5_arm_direction(const ur5_arm_lane *ln, ur5_real d[6])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void ur5_arm_clamp(ur5_real q[6])
+static inline void ur5_arm_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;

@@ -4,9 +4,12 @@ arm file's ``solvers:`` section.
 The C follows the loop documented in :mod:`fpik_codegen.solver.loop` step for step (eq. 1 through
 the paper's linear F with runtime A and D, the transposed or plain variant, the file's weights,
 the projection onto the joint limits and the linear predictor), so that in double precision it
-reproduces the Python solver's iterates. It calls the generated
-``<name>_position_jacobian_<point>`` (``<name>_position_<point>`` for the plain variant) and
-accumulates ``J_w^T e_w`` row by row: nothing larger than one point's 3 x n Jacobian is formed.
+reproduces the Python solver's iterates (to rounding: the sin/cos of the task's angles are
+turned from iterate to iterate, :mod:`.c_turn`, by the tracker's own copy of the task's
+kinematics; an arm whose task has no such plan calls the generated
+``<name>_position_jacobian_<point>``, ``<name>_position_<point>`` for the plain variant), and
+accumulates ``J_w^T e_w`` row by row: nothing larger than the task's Jacobian is formed. The small
+per-iteration helpers are ``static inline``, so the compiler keeps an iteration in registers.
 
 One "lane" holds the state of one trajectory: two slots (accepted iterate, candidate) of joints,
 kinematics and residual, and the index of the accepted one, so accepting an iterate flips an
@@ -469,7 +472,7 @@ class SolverWriter:
                 " together:",
                 f" * {operation_count(f)}. */",
             ),
-            tuple(signature(f"static void {self.prefix}_task", args)),
+            tuple(signature(f"static inline void {self.prefix}_task", args)),
             tuple(body),
         )
 
@@ -497,7 +500,7 @@ class SolverWriter:
             ),
             tuple(
                 signature(
-                    f"static void {self.prefix}_kinematics",
+                    f"static inline void {self.prefix}_kinematics",
                     self.args(f"{self.lane} *ln", "int slot", "P"),
                 )
             ),
@@ -512,7 +515,7 @@ class SolverWriter:
             ("/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */",),
             tuple(
                 signature(
-                    f"static {self.real} {self.prefix}_residual",
+                    f"static inline {self.real} {self.prefix}_residual",
                     [f"{self.lane} *ln", "int slot", f"const {self.real} x[{self.dim}]"],
                 )
             ),
@@ -546,7 +549,7 @@ class SolverWriter:
             (f"/* The step direction d = {what} at the accepted iterate, unrolled. */",),
             tuple(
                 signature(
-                    f"static void {self.prefix}_direction",
+                    f"static inline void {self.prefix}_direction",
                     [f"const {self.lane} *ln", f"{real} d[{n if not self.plain else self.dim}]"],
                 )
             ),
@@ -566,7 +569,7 @@ class SolverWriter:
             ]
         return CFunctionText(
             ("/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */",),
-            (f"static void {self.prefix}_clamp({self.real} q[{self.n}])",),
+            (f"static inline void {self.prefix}_clamp({self.real} q[{self.n}])",),
             tuple(body),
         )
 
