@@ -11,10 +11,7 @@ float32 inputs and its results are returned as float64 arrays like every other b
 from __future__ import annotations
 
 import ctypes
-import os
 from collections.abc import Mapping
-from concurrent.futures import ThreadPoolExecutor
-from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +23,7 @@ from fpik_codegen.catalogue import c_source_file as source_file
 from fpik_codegen.errors import GeneratedOutputError
 from fpik_codegen.manifest import Manifest, read_verified
 from fpik_codegen.runtime.cbuild import build_shared_library
+from fpik_codegen.runtime.threads import thread_pool, worker_count
 
 Shapes = tuple[tuple[int, ...], ...]
 
@@ -102,7 +100,7 @@ class CBackend:
         if len(chunks) == 1:
             run(0, count)
         else:  # ctypes releases the GIL: the chunks run on the cores at once
-            list(_executor().map(lambda bounds: run(*bounds), chunks))
+            list(thread_pool().map(lambda bounds: run(*bounds), chunks))
         results = tuple(
             out.reshape(batch + shape).astype(np.float64, copy=False)
             for out, shape in zip(outputs, shapes, strict=True)
@@ -114,26 +112,11 @@ class CBackend:
 PARALLEL_MIN = 1 << 15
 
 
-def _threads() -> int:
-    env = os.environ.get("FPIK_THREADS", "").strip()
-    if env.isdigit() and int(env) > 0:
-        return int(env)
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
-
-
 def _chunks(count: int) -> list[tuple[int, int]]:
     """Contiguous ranges covering 0..count, one per thread, each >= PARALLEL_MIN (or just one)."""
-    parts = max(1, min(_threads(), count // PARALLEL_MIN))
+    parts = max(1, min(worker_count(), count // PARALLEL_MIN))
     bounds = [count * i // parts for i in range(parts + 1)]
     return list(zip(bounds[:-1], bounds[1:], strict=True))
-
-
-@cache
-def _executor() -> ThreadPoolExecutor:
-    return ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="fpik-c")
 
 
 def c_backend(folder: Path, manifest: Manifest) -> CBackend:

@@ -27,8 +27,8 @@ from fpik_codegen.catalogue import c_source_file as source_file
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.manifest import Manifest, SolverEntry, read_manifest, read_verified
-from fpik_codegen.runtime.c_backend import _executor, _threads
 from fpik_codegen.runtime.cbuild import build_shared_library
+from fpik_codegen.runtime.threads import thread_pool, worker_count
 from fpik_codegen.settings import (
     DIVERGENCE_FLOOR,
     DIVERGENCE_RATIO,
@@ -314,7 +314,7 @@ class CTracker:
         err = np.empty((count_b, steps), dtype=self._dtype)
         reports = np.zeros((count_b, steps), dtype=self._report_dtype)
         struct = self._params_struct(params)
-        workers = _threads() if threads is None else count(threads, "threads", 1)
+        workers = worker_count() if threads is None else count(threads, "threads", 1)
         parts = max(1, min(workers, count_b // BATCH_PER_THREAD))
         bounds = [count_b * i // parts for i in range(parts + 1)]
 
@@ -337,7 +337,7 @@ class CTracker:
         if len(chunks) == 1:
             codes = [run(*chunks[0])]
         else:  # ctypes releases the GIL: the chunks run on the cores at once
-            codes = list(_executor().map(lambda c: run(*c), chunks))
+            codes = list(thread_pool().map(lambda c: run(*c), chunks))
         if _BAD_INPUT in codes:
             raise ValueError(f"the C tracker rejected a trajectory: {self._bad_input}")
         limit = self._divergence_limits(xs, q_start, struct)
