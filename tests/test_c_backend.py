@@ -287,7 +287,7 @@ def test_large_batches_split_across_threads_give_the_same_numbers(
 
     monkeypatch.setenv("FPIK_THREADS", "3")
     count = 3 * c_kinematics.PARALLEL_MIN + 5
-    assert len(c_kinematics._chunks(count)) == 3
+    assert len(c_kinematics.batch_chunks(count)) == 3
     q = np.random.default_rng(7).uniform(-np.pi, np.pi, size=(count, 3))
     c = fpik_codegen.load(GENERATED / "paper_arm", backend="c")
     reference = fpik_codegen.load(GENERATED / "paper_arm")

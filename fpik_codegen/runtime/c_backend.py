@@ -96,7 +96,7 @@ class CBackend:
                 ),
             )
 
-        chunks = _chunks(count)
+        chunks = batch_chunks(count)
         if len(chunks) == 1:
             run(0, count)
         else:  # ctypes releases the GIL: the chunks run on the cores at once
@@ -112,7 +112,7 @@ class CBackend:
 PARALLEL_MIN = 1 << 15
 
 
-def _chunks(count: int) -> list[tuple[int, int]]:
+def batch_chunks(count: int) -> list[tuple[int, int]]:
     """Contiguous ranges covering 0..count, one per thread, each >= PARALLEL_MIN (or just one)."""
     parts = max(1, min(worker_count(), count // PARALLEL_MIN))
     bounds = [count * i // parts for i in range(parts + 1)]

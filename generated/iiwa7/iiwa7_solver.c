@@ -18,7 +18,7 @@
 #define IIWA7_FP_TURN_MAX 0.0625
 #endif
 
-static inline iiwa7_real iiwa7_fp_norm(const iiwa7_real *v, size_t count)
+static iiwa7_real iiwa7_fp_norm(const iiwa7_real *v, size_t count)
 {
     iiwa7_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static inline iiwa7_real iiwa7_fp_norm(const iiwa7_real *v, size_t count)
     return sqrt(sum);
 }
 
-static inline int iiwa7_fp_finite(const iiwa7_real *v, size_t count)
+static int iiwa7_fp_finite(const iiwa7_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -136,7 +136,7 @@ typedef struct {
 static const iiwa7_fp_config iiwa7_pose_config = IIWA7_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
+static void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -675,7 +675,7 @@ static inline void iiwa7_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void iiwa7_pose_kinematics(iiwa7_pose_lane *ln, int slot)
+static void iiwa7_pose_kinematics(iiwa7_pose_lane *ln, int slot)
 {
     iiwa7_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
@@ -738,7 +738,7 @@ static inline void iiwa7_pose_direction(const iiwa7_pose_lane *ln, iiwa7_real d[
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void iiwa7_pose_clamp(iiwa7_real q[7])
+static void iiwa7_pose_clamp(iiwa7_real q[7])
 {
     if (q[0] < -2.96705972839) {
         q[0] = -2.96705972839;
@@ -1151,7 +1151,7 @@ typedef struct {
 static const iiwa7_fp_config iiwa7_tool_config = IIWA7_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
+static void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -1341,7 +1341,7 @@ static inline void iiwa7_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void iiwa7_tool_kinematics(iiwa7_tool_lane *ln, int slot)
+static void iiwa7_tool_kinematics(iiwa7_tool_lane *ln, int slot)
 {
     iiwa7_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
@@ -1376,7 +1376,7 @@ static inline void iiwa7_tool_direction(const iiwa7_tool_lane *ln, iiwa7_real d[
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void iiwa7_tool_clamp(iiwa7_real q[7])
+static void iiwa7_tool_clamp(iiwa7_real q[7])
 {
     if (q[0] < -2.96705972839) {
         q[0] = -2.96705972839;

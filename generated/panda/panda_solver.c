@@ -18,7 +18,7 @@
 #define PANDA_FP_TURN_MAX 0.0625
 #endif
 
-static inline panda_real panda_fp_norm(const panda_real *v, size_t count)
+static panda_real panda_fp_norm(const panda_real *v, size_t count)
 {
     panda_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static inline panda_real panda_fp_norm(const panda_real *v, size_t count)
     return sqrt(sum);
 }
 
-static inline int panda_fp_finite(const panda_real *v, size_t count)
+static int panda_fp_finite(const panda_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -136,7 +136,7 @@ typedef struct {
 static const panda_fp_config panda_pose_config = PANDA_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void panda_pose_trig(const panda_real q[7], panda_real sc[14])
+static void panda_pose_trig(const panda_real q[7], panda_real sc[14])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -447,7 +447,7 @@ static inline void panda_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void panda_pose_kinematics(panda_pose_lane *ln, int slot)
+static void panda_pose_kinematics(panda_pose_lane *ln, int slot)
 {
     panda_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
@@ -510,7 +510,7 @@ static inline void panda_pose_direction(const panda_pose_lane *ln, panda_real d[
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void panda_pose_clamp(panda_real q[7])
+static void panda_pose_clamp(panda_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;
@@ -920,7 +920,7 @@ typedef struct {
 static const panda_fp_config panda_tool_config = PANDA_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void panda_tool_trig(const panda_real q[7], panda_real sc[12])
+static void panda_tool_trig(const panda_real q[7], panda_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -1043,7 +1043,7 @@ static inline void panda_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void panda_tool_kinematics(panda_tool_lane *ln, int slot)
+static void panda_tool_kinematics(panda_tool_lane *ln, int slot)
 {
     panda_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
@@ -1078,7 +1078,7 @@ static inline void panda_tool_direction(const panda_tool_lane *ln, panda_real d[
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void panda_tool_clamp(panda_real q[7])
+static void panda_tool_clamp(panda_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;
@@ -1475,7 +1475,7 @@ typedef struct {
 static const panda_fp_config panda_extended_config = PANDA_EXTENDED_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void panda_extended_trig(const panda_real q[7], panda_real sc[12])
+static void panda_extended_trig(const panda_real q[7], panda_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -1632,7 +1632,7 @@ static inline void panda_extended_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void panda_extended_kinematics(panda_extended_lane *ln, int slot)
+static void panda_extended_kinematics(panda_extended_lane *ln, int slot)
 {
     panda_extended_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
@@ -1684,7 +1684,7 @@ static inline void panda_extended_direction(const panda_extended_lane *ln, panda
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void panda_extended_clamp(panda_real q[7])
+static void panda_extended_clamp(panda_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;

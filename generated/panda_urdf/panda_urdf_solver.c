@@ -18,7 +18,7 @@
 #define PANDA_URDF_FP_TURN_MAX 0.0625
 #endif
 
-static inline panda_urdf_real panda_urdf_fp_norm(const panda_urdf_real *v, size_t count)
+static panda_urdf_real panda_urdf_fp_norm(const panda_urdf_real *v, size_t count)
 {
     panda_urdf_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static inline panda_urdf_real panda_urdf_fp_norm(const panda_urdf_real *v, size_
     return sqrt(sum);
 }
 
-static inline int panda_urdf_fp_finite(const panda_urdf_real *v, size_t count)
+static int panda_urdf_fp_finite(const panda_urdf_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -140,7 +140,7 @@ typedef struct {
 static const panda_urdf_fp_config panda_urdf_pose_config = PANDA_URDF_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void panda_urdf_pose_trig(const panda_urdf_real q[7], panda_urdf_real sc[14])
+static void panda_urdf_pose_trig(const panda_urdf_real q[7], panda_urdf_real sc[14])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -709,7 +709,7 @@ static inline void panda_urdf_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void panda_urdf_pose_kinematics(panda_urdf_pose_lane *ln, int slot)
+static void panda_urdf_pose_kinematics(panda_urdf_pose_lane *ln, int slot)
 {
     panda_urdf_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
@@ -775,7 +775,7 @@ static inline void panda_urdf_pose_direction(const panda_urdf_pose_lane *ln, pan
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void panda_urdf_pose_clamp(panda_urdf_real q[7])
+static void panda_urdf_pose_clamp(panda_urdf_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;
@@ -1188,7 +1188,7 @@ typedef struct {
 static const panda_urdf_fp_config panda_urdf_tool_config = PANDA_URDF_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void panda_urdf_tool_trig(const panda_urdf_real q[7], panda_urdf_real sc[12])
+static void panda_urdf_tool_trig(const panda_urdf_real q[7], panda_urdf_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -1375,7 +1375,7 @@ static inline void panda_urdf_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void panda_urdf_tool_kinematics(panda_urdf_tool_lane *ln, int slot)
+static void panda_urdf_tool_kinematics(panda_urdf_tool_lane *ln, int slot)
 {
     panda_urdf_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
@@ -1413,7 +1413,7 @@ static inline void panda_urdf_tool_direction(const panda_urdf_tool_lane *ln, pan
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void panda_urdf_tool_clamp(panda_urdf_real q[7])
+static void panda_urdf_tool_clamp(panda_urdf_real q[7])
 {
     if (q[0] < -2.8973) {
         q[0] = -2.8973;

@@ -18,7 +18,7 @@
 #define PAPER_ARM_FP_TURN_MAX 0.0625
 #endif
 
-static inline paper_arm_real paper_arm_fp_norm(const paper_arm_real *v, size_t count)
+static paper_arm_real paper_arm_fp_norm(const paper_arm_real *v, size_t count)
 {
     paper_arm_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static inline paper_arm_real paper_arm_fp_norm(const paper_arm_real *v, size_t c
     return sqrt(sum);
 }
 
-static inline int paper_arm_fp_finite(const paper_arm_real *v, size_t count)
+static int paper_arm_fp_finite(const paper_arm_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -145,7 +145,7 @@ typedef struct {
 static const paper_arm_fp_config paper_arm_tool_config = PAPER_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
+static void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
 {
     const paper_arm_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -211,10 +211,7 @@ static inline void paper_arm_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void paper_arm_tool_kinematics(
-    paper_arm_tool_lane *ln,
-    int slot,
-    const paper_arm_params *p)
+static void paper_arm_tool_kinematics(paper_arm_tool_lane *ln, int slot, const paper_arm_params *p)
 {
     paper_arm_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
@@ -248,7 +245,7 @@ static inline void paper_arm_tool_direction(const paper_arm_tool_lane *ln, paper
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void paper_arm_tool_clamp(paper_arm_real q[3])
+static void paper_arm_tool_clamp(paper_arm_real q[3])
 {
     if (q[0] < -3.141592653589793) {
         q[0] = -3.141592653589793;
@@ -629,7 +626,7 @@ typedef struct {
 static const paper_arm_fp_config paper_arm_extended_config = PAPER_ARM_EXTENDED_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc[6])
+static void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc[6])
 {
     const paper_arm_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -711,7 +708,7 @@ static inline void paper_arm_extended_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void paper_arm_extended_kinematics(
+static void paper_arm_extended_kinematics(
     paper_arm_extended_lane *ln,
     int slot,
     const paper_arm_params *p)
@@ -760,7 +757,7 @@ static inline void paper_arm_extended_direction(
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void paper_arm_extended_clamp(paper_arm_real q[3])
+static void paper_arm_extended_clamp(paper_arm_real q[3])
 {
     if (q[0] < -3.141592653589793) {
         q[0] = -3.141592653589793;

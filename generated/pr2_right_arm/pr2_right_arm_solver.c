@@ -18,7 +18,7 @@
 #define PR2_RIGHT_ARM_FP_TURN_MAX 0.0625
 #endif
 
-static inline pr2_right_arm_real pr2_right_arm_fp_norm(const pr2_right_arm_real *v, size_t count)
+static pr2_right_arm_real pr2_right_arm_fp_norm(const pr2_right_arm_real *v, size_t count)
 {
     pr2_right_arm_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static inline pr2_right_arm_real pr2_right_arm_fp_norm(const pr2_right_arm_real 
     return sqrt(sum);
 }
 
-static inline int pr2_right_arm_fp_finite(const pr2_right_arm_real *v, size_t count)
+static int pr2_right_arm_fp_finite(const pr2_right_arm_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -140,7 +140,7 @@ typedef struct {
 static const pr2_right_arm_fp_config pr2_right_arm_tool_config = PR2_RIGHT_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void pr2_right_arm_tool_trig(const pr2_right_arm_real q[8], pr2_right_arm_real sc[12])
+static void pr2_right_arm_tool_trig(const pr2_right_arm_real q[8], pr2_right_arm_real sc[12])
 {
     sc[0] = sin(q[4]);
     sc[1] = cos(q[4]);
@@ -272,7 +272,7 @@ static inline void pr2_right_arm_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void pr2_right_arm_tool_kinematics(pr2_right_arm_tool_lane *ln, int slot)
+static void pr2_right_arm_tool_kinematics(pr2_right_arm_tool_lane *ln, int slot)
 {
     pr2_right_arm_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
 }
@@ -313,7 +313,7 @@ static inline void pr2_right_arm_tool_direction(
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void pr2_right_arm_tool_clamp(pr2_right_arm_real q[8])
+static void pr2_right_arm_tool_clamp(pr2_right_arm_real q[8])
 {
     if (q[0] < 0.0) {
         q[0] = 0.0;

@@ -18,7 +18,7 @@
 #define PUMA560_FP_TURN_MAX 0.0625
 #endif
 
-static inline puma560_real puma560_fp_norm(const puma560_real *v, size_t count)
+static puma560_real puma560_fp_norm(const puma560_real *v, size_t count)
 {
     puma560_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static inline puma560_real puma560_fp_norm(const puma560_real *v, size_t count)
     return sqrt(sum);
 }
 
-static inline int puma560_fp_finite(const puma560_real *v, size_t count)
+static int puma560_fp_finite(const puma560_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -146,7 +146,7 @@ typedef struct {
 static const puma560_fp_config puma560_pose_config = PUMA560_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void puma560_pose_trig(const puma560_real q[6], puma560_real sc[12])
+static void puma560_pose_trig(const puma560_real q[6], puma560_real sc[12])
 {
     const puma560_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -339,7 +339,7 @@ static inline void puma560_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void puma560_pose_kinematics(puma560_pose_lane *ln, int slot, const puma560_params *p)
+static void puma560_pose_kinematics(puma560_pose_lane *ln, int slot, const puma560_params *p)
 {
     puma560_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
@@ -402,7 +402,7 @@ static inline void puma560_pose_direction(const puma560_pose_lane *ln, puma560_r
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void puma560_pose_clamp(puma560_real q[6])
+static void puma560_pose_clamp(puma560_real q[6])
 {
     if (q[0] < -2.792526803190927) {
         q[0] = -2.792526803190927;
@@ -819,7 +819,7 @@ typedef struct {
 static const puma560_fp_config puma560_tool_config = PUMA560_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void puma560_tool_trig(const puma560_real q[6], puma560_real sc[6])
+static void puma560_tool_trig(const puma560_real q[6], puma560_real sc[6])
 {
     const puma560_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -896,7 +896,7 @@ static inline void puma560_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void puma560_tool_kinematics(puma560_tool_lane *ln, int slot, const puma560_params *p)
+static void puma560_tool_kinematics(puma560_tool_lane *ln, int slot, const puma560_params *p)
 {
     puma560_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
@@ -933,7 +933,7 @@ static inline void puma560_tool_direction(const puma560_tool_lane *ln, puma560_r
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void puma560_tool_clamp(puma560_real q[6])
+static void puma560_tool_clamp(puma560_real q[6])
 {
     if (q[0] < -2.792526803190927) {
         q[0] = -2.792526803190927;

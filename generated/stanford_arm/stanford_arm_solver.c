@@ -18,7 +18,7 @@
 #define STANFORD_ARM_FP_TURN_MAX 0.0625
 #endif
 
-static inline stanford_arm_real stanford_arm_fp_norm(const stanford_arm_real *v, size_t count)
+static stanford_arm_real stanford_arm_fp_norm(const stanford_arm_real *v, size_t count)
 {
     stanford_arm_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static inline stanford_arm_real stanford_arm_fp_norm(const stanford_arm_real *v,
     return sqrt(sum);
 }
 
-static inline int stanford_arm_fp_finite(const stanford_arm_real *v, size_t count)
+static int stanford_arm_fp_finite(const stanford_arm_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -147,7 +147,7 @@ typedef struct {
 static const stanford_arm_fp_config stanford_arm_pose_config = STANFORD_ARM_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void stanford_arm_pose_trig(const stanford_arm_real q[6], stanford_arm_real sc[10])
+static void stanford_arm_pose_trig(const stanford_arm_real q[6], stanford_arm_real sc[10])
 {
     sc[0] = sin(q[3]);
     sc[1] = cos(q[3]);
@@ -348,7 +348,7 @@ static inline void stanford_arm_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void stanford_arm_pose_kinematics(
+static void stanford_arm_pose_kinematics(
     stanford_arm_pose_lane *ln,
     int slot,
     const stanford_arm_params *p)
@@ -416,7 +416,7 @@ static inline void stanford_arm_pose_direction(
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void stanford_arm_pose_clamp(stanford_arm_real q[6])
+static void stanford_arm_pose_clamp(stanford_arm_real q[6])
 {
     if (q[0] < -2.9670597283903604) {
         q[0] = -2.9670597283903604;
@@ -836,7 +836,7 @@ typedef struct {
 static const stanford_arm_fp_config stanford_arm_tool_config = STANFORD_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void stanford_arm_tool_trig(const stanford_arm_real q[6], stanford_arm_real sc[8])
+static void stanford_arm_tool_trig(const stanford_arm_real q[6], stanford_arm_real sc[8])
 {
     sc[0] = sin(q[3]);
     sc[1] = cos(q[3]);
@@ -929,7 +929,7 @@ static inline void stanford_arm_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void stanford_arm_tool_kinematics(
+static void stanford_arm_tool_kinematics(
     stanford_arm_tool_lane *ln,
     int slot,
     const stanford_arm_params *p)
@@ -971,7 +971,7 @@ static inline void stanford_arm_tool_direction(
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void stanford_arm_tool_clamp(stanford_arm_real q[6])
+static void stanford_arm_tool_clamp(stanford_arm_real q[6])
 {
     if (q[0] < -2.9670597283903604) {
         q[0] = -2.9670597283903604;

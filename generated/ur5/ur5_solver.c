@@ -18,7 +18,7 @@
 #define UR5_FP_TURN_MAX 0.0625
 #endif
 
-static inline ur5_real ur5_fp_norm(const ur5_real *v, size_t count)
+static ur5_real ur5_fp_norm(const ur5_real *v, size_t count)
 {
     ur5_real sum = 0.0;
     size_t i;
@@ -28,7 +28,7 @@ static inline ur5_real ur5_fp_norm(const ur5_real *v, size_t count)
     return sqrt(sum);
 }
 
-static inline int ur5_fp_finite(const ur5_real *v, size_t count)
+static int ur5_fp_finite(const ur5_real *v, size_t count)
 {
     size_t i;
     for (i = 0; i < count; ++i) {
@@ -138,7 +138,7 @@ typedef struct {
 static const ur5_fp_config ur5_pose_config = UR5_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
+static void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -337,7 +337,7 @@ static inline void ur5_pose_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void ur5_pose_kinematics(ur5_pose_lane *ln, int slot, const ur5_params *p)
+static void ur5_pose_kinematics(ur5_pose_lane *ln, int slot, const ur5_params *p)
 {
     ur5_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
@@ -397,7 +397,7 @@ static inline void ur5_pose_direction(const ur5_pose_lane *ln, ur5_real d[6])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void ur5_pose_clamp(ur5_real q[6])
+static void ur5_pose_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;
@@ -814,7 +814,7 @@ typedef struct {
 static const ur5_fp_config ur5_tool_config = UR5_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
+static void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -917,7 +917,7 @@ static inline void ur5_tool_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void ur5_tool_kinematics(ur5_tool_lane *ln, int slot, const ur5_params *p)
+static void ur5_tool_kinematics(ur5_tool_lane *ln, int slot, const ur5_params *p)
 {
     ur5_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
@@ -951,7 +951,7 @@ static inline void ur5_tool_direction(const ur5_tool_lane *ln, ur5_real d[6])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void ur5_tool_clamp(ur5_real q[6])
+static void ur5_tool_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;
@@ -1355,7 +1355,7 @@ typedef struct {
 static const ur5_fp_config ur5_arm_config = UR5_ARM_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static inline void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
+static void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -1484,7 +1484,7 @@ static inline void ur5_arm_task(
 }
 
 /* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static inline void ur5_arm_kinematics(ur5_arm_lane *ln, int slot, const ur5_params *p)
+static void ur5_arm_kinematics(ur5_arm_lane *ln, int slot, const ur5_params *p)
 {
     ur5_arm_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
 }
@@ -1531,7 +1531,7 @@ static inline void ur5_arm_direction(const ur5_arm_lane *ln, ur5_real d[6])
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static inline void ur5_arm_clamp(ur5_real q[6])
+static void ur5_arm_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;

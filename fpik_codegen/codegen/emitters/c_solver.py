@@ -9,7 +9,9 @@ turned from iterate to iterate, :mod:`.c_turn`, by the tracker's own copy of the
 kinematics; an arm whose task has no such plan calls the generated
 ``<name>_position_jacobian_<point>``, ``<name>_position_<point>`` for the plain variant), and
 accumulates ``J_w^T e_w`` row by row: nothing larger than the task's Jacobian is formed. The small
-per-iteration helpers are ``static inline``, so the compiler keeps an iteration in registers.
+helpers on an iteration's path (turning, the task's kinematics, residual and direction) are
+``static inline``: gcc -O2 otherwise keeps them as calls (inlined: 3-5% faster steps, about 25%
+more code).
 
 One "lane" holds the state of one trajectory: two slots (accepted iterate, candidate) of joints,
 kinematics and residual, and the index of the accepted one, so accepting an iterate flips an
@@ -500,7 +502,7 @@ class SolverWriter:
             ),
             tuple(
                 signature(
-                    f"static inline void {self.prefix}_kinematics",
+                    f"static void {self.prefix}_kinematics",
                     self.args(f"{self.lane} *ln", "int slot", "P"),
                 )
             ),
@@ -569,7 +571,7 @@ class SolverWriter:
             ]
         return CFunctionText(
             ("/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */",),
-            (f"static inline void {self.prefix}_clamp({self.real} q[{self.n}])",),
+            (f"static void {self.prefix}_clamp({self.real} q[{self.n}])",),
             tuple(body),
         )
 

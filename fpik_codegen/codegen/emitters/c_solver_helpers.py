@@ -32,11 +32,7 @@ def arm_helpers(names: CNames, lit: object, params: str, checks: list[str]) -> l
     return [
         CFunctionText(
             (),
-            tuple(
-                signature(
-                    f"static inline {real} {arm}_fp_norm", [f"const {real} *v", "size_t count"]
-                )
-            ),
+            tuple(signature(f"static {real} {arm}_fp_norm", [f"const {real} *v", "size_t count"])),
             (
                 f"{real} sum = {literal(0.0)};",
                 "size_t i;",
@@ -48,11 +44,7 @@ def arm_helpers(names: CNames, lit: object, params: str, checks: list[str]) -> l
         ),
         CFunctionText(
             (),
-            tuple(
-                signature(
-                    f"static inline int {arm}_fp_finite", [f"const {real} *v", "size_t count"]
-                )
-            ),
+            tuple(signature(f"static int {arm}_fp_finite", [f"const {real} *v", "size_t count"])),
             (
                 "size_t i;",
                 "for (i = 0; i < count; ++i) {",

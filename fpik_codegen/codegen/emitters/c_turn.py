@@ -189,7 +189,7 @@ class TurnWriter:
             ("/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */",),
             tuple(
                 signature(
-                    f"static inline void {self.prefix}_trig",
+                    f"static void {self.prefix}_trig",
                     [f"const {self.real} q[{self.n}]", f"{self.real} sc[{size}]"],
                 )
             ),
