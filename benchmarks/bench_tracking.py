@@ -292,7 +292,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for r in rows:
         ratio = f"{r.seconds_per_step / reference.seconds_per_step:.3g}x" if reference else "-"
         print(
-            f"{r.label:<34}{r.seconds_per_step * 1e6:>11.1f}{ratio:>10}"
+            f"{r.label:<34}{r.seconds_per_step * 1e6:>11.3g}{ratio:>10}"
             f"{r.max_error * 1e3:>14.4g}{r.rms_error * 1e3:>11.4g}  {r.note}"
         )
     if reference is not None and floor is not None:

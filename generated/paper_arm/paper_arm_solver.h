@@ -13,8 +13,9 @@
  *   q  = clip(q, lower, upper)  when cfg->clamp (joints without limits are not touched)
  * For this F, F(A n + xi*) - xi* = A n / 2 exactly, so the step is (A/2) d and D has no effect;
  * the code uses that identity. Define PAPER_ARM_FP_LITERAL_F when compiling the solver
- * source to evaluate F as written instead, rounding for rounding like the Python solver (one more
- * square root and division per iteration).
+ * source to evaluate F as written instead (one more square root and division per iteration), and
+ * PAPER_ARM_FP_TURN_MAX=0 to evaluate sin/cos at every iterate instead of turning them
+ * (see the solver source), for rounding-for-rounding agreement with the Python solver.
  * Stop when ||f(q) - x|| <= tol [m] (CONVERGED) or after max_iter iterations (MAX_ITER).
  * DIVERGED: an iterate is not finite, or its error exceeds the divergence limit
  * 100 * max(e_ref, 1e-09 m), where e_ref is the error at the start (solve) or the
