@@ -1,4 +1,4 @@
-"""C99 backend: ``<name>_kinematics.h`` and ``<name>_kinematics.c`` for embedded targets.
+"""C99 kinematics emitter: ``<name>_kinematics.h`` and ``<name>_kinematics.c`` for embedded targets.
 
 The generated C includes only ``<stddef.h>`` and ``<math.h>``, allocates nothing, keeps no mutable
 static state and prints nothing; every symbol starts with the arm name. The scalar type is the

@@ -1,14 +1,14 @@
-"""CasADi backend: ``<name>.casadi`` (serialized ``casadi.Function`` objects) and CasADi's own C.
+"""CasADi emitter: ``<name>.casadi`` (serialized ``casadi.Function`` objects) and CasADi's own C.
 
 Every generated function becomes a ``casadi.Function`` named like it (``position_tool``, ``pose``,
 ...) with inputs ``q`` (n x 1 joint values) and ``p`` (the parameter vector in arm-file order,
 0 x 1 for an arm without parameters) and dense outputs ``pos`` (3 x 1), ``jac`` (3 x n), ``T``
 (4 x 4), ``J`` (6 x n). The SX graph is built from the same CSE'd temporaries as the other
-backends, so it shares subexpressions. ``<name>.casadi`` holds all of them in order; read them
+emitters, so it shares subexpressions. ``<name>.casadi`` holds all of them in order; read them
 with ``casadi.FileDeserializer(path).unpack()`` (a list). ``<name>_casadi.c/.h`` is
 ``casadi.CodeGenerator`` output for the same functions, named ``<name>_casadi_<function>``; it is
 always double precision (``casadi_real``), whatever ``--precision`` says (that option is for the
-C backend), and its matrices are column-major like every CasADi matrix.
+C emitter), and its matrices are column-major like every CasADi matrix.
 
 Serialization and code generation are deterministic for a given CasADi version (tests check
 byte-identical output across runs and hash seeds), which is why pyproject pins CasADi's minor

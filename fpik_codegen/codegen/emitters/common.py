@@ -1,4 +1,4 @@
-"""What every backend shares: the do-not-edit header and the per-arm context."""
+"""What every emitter shares: the do-not-edit header and the per-arm context."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from fpik_codegen.spec.arm import ArmSpec, JointType
 
 @dataclass(frozen=True)
 class ArmContext:
-    """Everything a backend needs about one arm, computed once."""
+    """Everything an emitter needs about one arm, computed once."""
 
     spec: ArmSpec
     spec_hash: str

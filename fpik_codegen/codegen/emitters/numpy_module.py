@@ -1,4 +1,4 @@
-"""NumPy backend: ``<name>_kinematics.py``, a standalone module that imports only numpy.
+"""NumPy emitter: ``<name>_kinematics.py``, a standalone module that imports only numpy.
 
 The module is written in ``ruff format`` style (line length 100) by the emitter itself, so
 generation needs no formatter: the printer spaces operators as ruff does, and :func:`assignment`
