@@ -1,4 +1,4 @@
-"""The functions every backend emits, as language-neutral data: outputs plus CSE'd assignments.
+"""The functions every emitter writes, as language-neutral data: outputs plus CSE'd assignments.
 
 :func:`arm_functions` turns a :class:`~fpik_codegen.model.SymbolicModel` into a tuple of
 :class:`CseFunction`: named outputs (row-major, shapes stated), the joint and parameter symbols
