@@ -176,11 +176,10 @@ class CPrinter(ExpressionPrinter):
     suffix, so no expression is promoted to double.
     """
 
-    def __init__(self, precision: str = "double", real: str = "double") -> None:
+    def __init__(self, precision: str = "double") -> None:
         if precision not in ("double", "float"):
             raise ValueError(f"precision must be 'double' or 'float', got {precision!r}")
         self.precision = precision
-        self.real = real
         self.suffix = "f" if precision == "float" else ""
         self.functions = {name: name + self.suffix for name in ("sin", "cos", "tan", "atan2")}
 

@@ -194,7 +194,7 @@ def render_c(context: ArmContext, precision: str) -> tuple[RenderedFile, Rendere
     """The header and the source of an arm's C kinematics, for ``precision`` double or float."""
     spec = context.spec
     names = CNames(spec.name)
-    printer = CPrinter(precision=precision, real=names.real)
+    printer = CPrinter(precision=precision)
     functions = [c_function(context, names, f, printer) for f in context.functions]
     parameters = [(p.name, float_literal(p.default)) for p in spec.parameters]
     defaults = _defaults_macro(

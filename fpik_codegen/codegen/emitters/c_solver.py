@@ -1036,7 +1036,7 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
     if not spec.solvers:
         return ()
     names = CNames(spec.name)
-    printer = CPrinter(precision=precision, real=names.real)
+    printer = CPrinter(precision=precision)
     bounds = solver_bounds(spec)
     writers = []
     for s in spec.solvers:
