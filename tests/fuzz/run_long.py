@@ -113,7 +113,7 @@ def main() -> int:
     if not args.skip_api:
         env = {**os.environ, "FPIK_FUZZ_SCALE": str(args.api_scale)}
         test = str(Path(__file__).with_name("test_fuzz_api.py"))
-        result = subprocess.run(
+        api_run = subprocess.run(
             [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", test],
             env=env,
             capture_output=True,
@@ -121,11 +121,11 @@ def main() -> int:
             check=False,
             cwd=TESTS.parent,
         )
-        summary = result.stdout.strip().splitlines()[-1] if result.stdout.strip() else ""
+        summary = api_run.stdout.strip().splitlines()[-1] if api_run.stdout.strip() else ""
         print(f"\nAPI fuzzer (test_fuzz_api.py, examples x{args.api_scale}): {summary}")
-        if result.returncode != 0:
+        if api_run.returncode != 0:
             api_failed = 1
-            print(result.stdout[-4000:])
+            print(api_run.stdout[-4000:])
     return 1 if failures or api_failed else 0
 
 

@@ -10,8 +10,9 @@ import os
 import warnings
 from collections.abc import Callable, Iterator
 from fractions import Fraction
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -106,7 +107,7 @@ def params_strategy() -> st.SearchStrategy[object]:
     key = st.sampled_from(["L1", "L2", "L3", "L4", "", "l1", "L1\n"]) | st.sampled_from(
         [1, None, ("L1",)]
     )
-    mapping = st.dictionaries(key, value, max_size=3)  # type: ignore[arg-type]
+    mapping = st.dictionaries(key, value, max_size=3)
     return st.one_of(st.none(), mapping, st.sampled_from([[1.0], "L1", 1.0, {"L1"}, (("L1", 1),)]))
 
 
@@ -187,7 +188,7 @@ def test_kinematics_takes_only_real_joints_and_known_real_parameters(
 
     run()
     for bad in (None, [1.0], 1j, 10**400, "x", True, np.array([1.0])):
-        kind, message = call(lambda bad=bad: kin.position(GOOD_Q, params={"L1": bad}))
+        kind, message = call(partial(kin.position, GOOD_Q, params=cast(Any, {"L1": bad})))
         assert kind == "value error" and "'L1'" in message, (bad, message)
     kind, message = call(lambda: kin.position(GOOD_Q, params=[1.0]))  # type: ignore[arg-type]
     assert kind == "value error" and "params" in message
@@ -313,12 +314,12 @@ def test_c_trackers_refuse_what_they_cannot_use(folder: Path) -> None:
     run()
     for bad in ([1.0], "L1", 1.0):
         kind, message = call(
-            lambda bad=bad: trackers["tool"].solve(good["tool"], GOOD_Q, params=bad)
+            partial(trackers["tool"].solve, good["tool"], GOOD_Q, params=cast(Any, bad))
         )
         assert kind == "value error" and "params" in message, message
     for value in (None, 1j, 10**400, "x", [1.0]):
         kind, message = call(
-            lambda value=value: trackers["tool"].solve(good["tool"], GOOD_Q, params={"L2": value})
+            partial(trackers["tool"].solve, good["tool"], GOOD_Q, params=cast(Any, {"L2": value}))
         )
         assert kind == "value error" and "'L2'" in message, message
 
