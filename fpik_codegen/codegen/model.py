@@ -88,18 +88,32 @@ def build_model(spec: ArmSpec) -> SymbolicModel:
     blocks = chain_blocks(spec, q, links)
 
     rotation, axes, entries, forward = _orientation(blocks, links)
+    # Derived once per (frame, local point, form): the tool point is often the tool origin of
+    # the geometric Jacobian. Deriving it again gives equal but distinct expression trees, and
+    # sympy compares such trees node by node (its cache, the memo of constant folding), which
+    # took most of the generation time of long chains without parallel joints.
+    derived: dict[tuple[int, tuple[sympy.Expr, ...], bool], tuple[sympy.Matrix, sympy.Matrix]] = {}
+
+    def kinematics(
+        frame: int, local: sympy.Matrix, deep: bool
+    ) -> tuple[sympy.Matrix, sympy.Matrix]:
+        key = (frame, tuple(local), deep)
+        if key not in derived:
+            world = entries if deep else None
+            derived[key] = point_kinematics(spec, blocks, links, frame, local, world)
+        return derived[key]
+
     positions = []
     jacobians = []
     for point in spec.points:
         frame = spec.n_joints if point.frame == TOOL_FRAME else int(point.frame)
         deep = len(_truncated(blocks, frame)) > NESTED_BLOCKS
-        local = _local_point(spec, links, point)
-        p, jac = point_kinematics(spec, blocks, links, frame, local, entries if deep else None)
+        p, jac = kinematics(frame, _local_point(spec, links, point), deep)
         positions.append((point.name, p))
         jacobians.append((point.name, jac))
 
     origin = sympy.Matrix(links[-1][:3, 3])  # the tool origin in the last joint's frame
-    position, linear = point_kinematics(spec, blocks, links, spec.n_joints, origin, entries)
+    position, linear = kinematics(spec.n_joints, origin, True)
     angular = sympy.zeros(3, spec.n_joints)
     for block, axis in zip(blocks, axes, strict=True):
         if block.kind is JointType.REVOLUTE:
