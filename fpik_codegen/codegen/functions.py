@@ -100,7 +100,7 @@ def _hide_constants(
 
 
 def cse_outputs(
-    outputs: tuple[Output, ...],
+    outputs: tuple[Output, ...], folded: dict[sympy.Expr, sympy.Expr] | None = None
 ) -> tuple[tuple[tuple[sympy.Symbol, sympy.Expr], ...], tuple[Output, ...]]:
     """Run CSE over all entries of all outputs together, so they share subexpressions.
 
@@ -108,12 +108,14 @@ def cse_outputs(
     magnitude (so ``-0.263*a*b`` shares ``k*a`` with ``0.263*a``); after it, pairs of factors or
     terms still repeated get temporaries (:func:`~.tidy.share_pairs`), signs are tidied
     (:func:`~.tidy.tidy_signs`), and pairs are shared once more where the signs now agree.
+    ``folded``: the memo of :func:`fold_constants`, shared by the groups of one arm (their
+    expressions share subtrees).
     """
-    memo: dict[sympy.Expr, sympy.Expr] = {}
-    folded = [fold_constants(e, memo) for out in outputs for e in out.entries]
+    memo: dict[sympy.Expr, sympy.Expr] = {} if folded is None else folded
+    constants = [fold_constants(e, memo) for out in outputs for e in out.entries]
     hidden: dict[sympy.Expr, sympy.Expr] = {}
     names: dict[sympy.Float, sympy.Symbol] = {}
-    flat = [_hide_constants(e, hidden, names) for e in folded]
+    flat = [_hide_constants(e, hidden, names) for e in constants]
     symbols = sympy.numbered_symbols("x")
     found, reduced = sympy.cse(flat, symbols=symbols, order="none")
     found, reduced = share_pairs(found, reduced, symbols)
@@ -204,13 +206,18 @@ def arm_functions(model: SymbolicModel) -> tuple[CseFunction, ...]:
     Jacobian); each function then keeps just the temporaries its outputs need.
     """
     functions: list[CseFunction] = []
+    folded: dict[sympy.Expr, sympy.Expr] = {}
     for (point, p), (_, jac) in zip(model.positions, model.jacobians, strict=True):
-        functions += point_functions(model, point, p, jac)
-    return (*functions, *tool_functions(model))
+        functions += point_functions(model, point, p, jac, folded)
+    return (*functions, *tool_functions(model, folded))
 
 
 def point_functions(
-    model: SymbolicModel, point: str, p: sympy.Matrix, jac: sympy.Matrix
+    model: SymbolicModel,
+    point: str,
+    p: sympy.Matrix,
+    jac: sympy.Matrix,
+    folded: dict[sympy.Expr, sympy.Expr] | None = None,
 ) -> list[CseFunction]:
     """``position_<point>``, ``jacobian_<point>`` and ``position_jacobian_<point>``, from one CSE
     (so the position is computed alike, bit for bit, in the first and the third)."""
@@ -219,7 +226,8 @@ def point_functions(
         (
             Output("pos", (3,), _entries(p), doc),
             Output("jac", jac.shape, _entries(jac), JACOBIAN_DOC.format(point)),
-        )
+        ),
+        folded,
     )
     both = f"Position and position Jacobian of point '{point}', sharing subexpressions."
     return [
@@ -243,7 +251,9 @@ def point_functions(
     ]
 
 
-def tool_functions(model: SymbolicModel) -> list[CseFunction]:
+def tool_functions(
+    model: SymbolicModel, folded: dict[sympy.Expr, sympy.Expr] | None = None
+) -> list[CseFunction]:
     """``pose`` and ``geometric_jacobian``, CSE'd together. The pose's translation is derived two
     ways (tip to base like the points, and base to tip with the rotations the pose multiplies
     anyway, better where the constant rotations are dense, as in a URDF with rpy angles such as
@@ -254,12 +264,13 @@ def tool_functions(model: SymbolicModel) -> list[CseFunction]:
         (
             Output("T", (4, 4), _entries(model.tool_pose), POSE_DOC),
             Output("J", (6, n), _entries(model.geometric_jacobian), GEOMETRIC_DOC),
-        )
+        ),
+        folded,
     )
     candidates = [select("pose", summary, temporaries, (pose,), model, None)]
     if model.tool_pose_forward != model.tool_pose:
         forward, (other,) = cse_outputs(
-            (Output("T", (4, 4), _entries(model.tool_pose_forward), POSE_DOC),)
+            (Output("T", (4, 4), _entries(model.tool_pose_forward), POSE_DOC),), folded
         )
         candidates.append(select("pose", summary, forward, (other,), model, None))
     jacobian_summary = (

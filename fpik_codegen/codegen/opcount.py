@@ -65,7 +65,7 @@ class OpCount:
         return self.mul + self.add + self.neg + self.div + self.sqrt + self.pow + self.trig
 
 
-def _is_negative_term(expr: sympy.Expr) -> bool:
+def is_negative_term(expr: sympy.Expr) -> bool:
     return bool(expr.is_Mul and expr.args[0].is_Number and expr.args[0] < 0) or bool(
         expr.is_Number and expr < 0
     )
@@ -78,7 +78,7 @@ def _count(expr: sympy.Expr, ops: OpCount, absorbed: bool = False) -> None:
     if expr.is_Add:
         terms = expr.args
         ops.add += len(terms) - 1
-        if all(_is_negative_term(t) for t in terms):
+        if all(is_negative_term(t) for t in terms):
             ops.neg += 1
         for term in terms:
             _count(term, ops, absorbed=True)

@@ -17,6 +17,7 @@ operation counts (:mod:`.opcount`) describe and what a reviewer expects:
 
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass
 
@@ -35,6 +36,13 @@ def float_literal(value: float) -> str:
     return text
 
 
+#: Entries remembered by :func:`_sign_free` and :func:`_ordered_terms`: the functions of an arm
+#: share temporaries and every backend prints them, so the same terms and sums come up again and
+#: again (ordering a sum builds and sorts another one, the slowest part of printing long chains).
+REMEMBERED = 1 << 15
+
+
+@functools.lru_cache(maxsize=REMEMBERED)
 def _sign_free(term: sympy.Expr) -> tuple[sympy.Expr, bool]:
     """``term`` without its sign, and whether it was negative (``-3*x`` -> ``3*x``, True)."""
     coeff, rest = term.as_coeff_Mul()
@@ -46,8 +54,13 @@ def _sign_free(term: sympy.Expr) -> tuple[sympy.Expr, bool]:
 def _ordered_terms(expr: sympy.Expr) -> list[sympy.Expr]:
     """The terms of a sum in sympy's printing order of the same sum with every sign removed, so
     the order is the same whatever the signs (sympy moves a leading minus: ``0.5 - x``)."""
+    return list(_ordered_terms_of(expr))
+
+
+@functools.lru_cache(maxsize=REMEMBERED)
+def _ordered_terms_of(expr: sympy.Expr) -> tuple[sympy.Expr, ...]:
     signless = {_sign_free(term)[0]: term for term in expr.args}
-    return [signless[term] for term in sympy.Add(*signless).as_ordered_terms()]
+    return tuple(signless[term] for term in sympy.Add(*signless).as_ordered_terms())
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,216 @@
+"""Generation time of long chains (issue class 8): the shortcuts that made it scale give exactly
+what the plain computations they replace give.
+
+* sign tidying weighs a negated temporary without building ``-expr`` (:func:`_negated_cost`) and
+  a negated follower from its sign profile (``_negation_change(..., negate=True)``);
+* sharing pairs keeps its counts incrementally (a heap of counts, the pairs a rewritten node lost
+  and gained): its result equals the plain algorithm's (re-count every rewritten expression,
+  scan every pair), kept here as the reference;
+* the model derives the tool point once when it is the tool origin of the geometric Jacobian.
+"""
+
+from __future__ import annotations
+
+import itertools
+import random
+from collections import Counter
+from collections.abc import Iterator
+
+import pytest
+import sympy
+
+from fpik_codegen.codegen.model import build_model
+from fpik_codegen.codegen.opcount import expression_cost
+from fpik_codegen.codegen.tidy import (
+    _negated_cost,
+    _negation_change,
+    share_pairs,
+    sign_profile,
+    tidy_signs,
+)
+from fpik_codegen.spec.loader import load_arm
+
+SYMBOLS = sympy.symbols("a b c d e f g h")
+
+
+def _random_term(rng: random.Random) -> sympy.Expr:
+    factors = rng.sample(SYMBOLS, rng.randint(1, 3))
+    coefficient = rng.choice([1, -1, 2, -3, sympy.Float(0.25), sympy.Float(-1.5)])
+    term = coefficient * sympy.Mul(*factors)
+    if rng.random() < 0.2:
+        term *= sympy.cos(rng.choice(SYMBOLS))
+    if rng.random() < 0.1:
+        term *= rng.choice(SYMBOLS) + rng.choice(SYMBOLS)
+    return term
+
+
+def _random_expr(rng: random.Random) -> sympy.Expr:
+    kind = rng.random()
+    if kind < 0.6:
+        return sympy.Add(*(_random_term(rng) for _ in range(rng.randint(2, 7))))
+    if kind < 0.9:
+        return _random_term(rng)
+    return rng.choice([rng.choice(SYMBOLS), sympy.sin(rng.choice(SYMBOLS)), sympy.Float(-0.5)])
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_negated_cost_is_the_cost_of_the_negation(seed: int) -> None:
+    rng = random.Random(seed)
+    for _ in range(300):
+        expr = _random_expr(rng)
+        assert _negated_cost(expr) == expression_cost(-expr) - expression_cost(expr), expr
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_negation_change_of_a_negated_follower_is_its_rebuilt_cost(seed: int) -> None:
+    rng = random.Random(seed)
+    for _ in range(300):
+        expr = _random_expr(rng)
+        names = frozenset(rng.sample(SYMBOLS, rng.randint(1, 3)))
+        rebuilt = expr.xreplace({s: -s for s in names})
+        for negate, target in ((False, rebuilt), (True, -rebuilt)):
+            change = _negation_change(sign_profile(expr), names, negate=negate)
+            if change is not None:
+                assert change == expression_cost(target) - expression_cost(expr), (expr, names)
+
+
+# -- the plain pair sharing, as it was before the incremental counts --
+
+
+def _reference_share_pairs(
+    temporaries: list[tuple[sympy.Symbol, sympy.Expr]],
+    results: list[sympy.Expr],
+    fresh: Iterator[sympy.Symbol],
+) -> tuple[list[tuple[sympy.Symbol, sympy.Expr]], list[sympy.Expr]]:
+    order = list(range(len(temporaries)))
+    exprs = {i: e for i, (_, e) in enumerate(temporaries)}
+    names = {i: s for i, (s, _) in enumerate(temporaries)}
+    for j, expr in enumerate(results):
+        exprs[len(temporaries) + j] = expr
+    result_ids = range(len(temporaries), len(temporaries) + len(results))
+    pairs = {i: _reference_pairs(e) for i, e in exprs.items()}
+    total: Counter[tuple[type, sympy.Expr, sympy.Expr]] = Counter()
+    where: dict[tuple[type, sympy.Expr, sympy.Expr], set[int]] = {}
+    for i, counted in pairs.items():
+        total.update(counted)
+        for key in counted:
+            where.setdefault(key, set()).add(i)
+    next_id = len(exprs)
+    while total:
+        best = max(total.values())
+        if best < 2:
+            break
+        key = min(
+            (k for k, c in total.items() if c == best),
+            key=lambda k: (k[0] is sympy.Add, sympy.default_sort_key(sympy.Tuple(k[1], k[2]))),
+        )
+        symbol = next(fresh)
+        users = where.pop(key)
+        for i in users:
+            old = pairs[i]
+            exprs[i] = _reference_replace(exprs[i], key, symbol)
+            new = _reference_pairs(exprs[i])
+            total.subtract(old)
+            total.update(new)
+            for k in old:
+                if k not in new and k in where:
+                    where[k].discard(i)
+            for k in new:
+                where.setdefault(k, set()).add(i)
+            pairs[i] = new
+        total = +total
+        func, a, b = key
+        definition = func(a, b)
+        exprs[next_id], names[next_id], pairs[next_id] = (
+            definition,
+            symbol,
+            _reference_pairs(definition),
+        )
+        total.update(pairs[next_id])
+        for k in pairs[next_id]:
+            where.setdefault(k, set()).add(next_id)
+        temporary_users = [position for position, i in enumerate(order) if i in users]
+        order.insert(temporary_users[0] if temporary_users else len(order), next_id)
+        next_id += 1
+    return [(names[i], exprs[i]) for i in order], [exprs[i] for i in result_ids]
+
+
+def _reference_pairs(expr: sympy.Expr) -> Counter[tuple[type, sympy.Expr, sympy.Expr]]:
+    counted: Counter[tuple[type, sympy.Expr, sympy.Expr]] = Counter()
+    for node in sympy.preorder_traversal(expr):
+        if node.is_Mul or node.is_Add:
+            ops = sorted((a for a in node.args if not a.is_Number), key=sympy.default_sort_key)
+            for a, b in itertools.combinations(ops, 2):
+                if node.is_Add and a.could_extract_minus_sign():
+                    a, b = -a, -b
+                counted[(node.func, a, b)] += 1
+    return counted
+
+
+def _reference_replace(
+    expr: sympy.Expr, key: tuple[type, sympy.Expr, sympy.Expr], symbol: sympy.Symbol
+) -> sympy.Expr:
+    if expr.is_Atom:
+        return expr
+    func, a, b = key
+    args = [_reference_replace(arg, key, symbol) for arg in expr.args]
+    if expr.func is func:
+        for x, y, sign in ((a, b, 1), (-a, -b, -1)):
+            if x in args and y in args:
+                args.remove(x)
+                args.remove(y)
+                args.append(sign * symbol)
+                break
+            if func is sympy.Mul:
+                break
+    return expr.func(*args)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_share_pairs_equals_the_plain_algorithm(seed: int) -> None:
+    rng = random.Random(seed)
+    entries = [_random_expr(rng) for _ in range(rng.randint(4, 14))]
+    found, reduced = sympy.cse(entries, symbols=sympy.numbered_symbols("x"), order="none")
+    got = share_pairs(list(found), list(reduced), sympy.numbered_symbols("y"))
+    expected = _reference_share_pairs(list(found), list(reduced), sympy.numbered_symbols("y"))
+    assert got == expected
+    # and what it returns still computes the entries
+    values = dict(got[0])
+    for entry, result in zip(entries, got[1], strict=True):
+        for symbol, value in reversed(list(values.items())):
+            result = result.xreplace({symbol: value})
+        for symbol, value in reversed(found):
+            result = result.xreplace({symbol: value})
+        assert sympy.expand(result - entry) == 0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_tidy_signs_keeps_the_values(seed: int) -> None:
+    """Aliases inlined lazily (several at once into a reader) and flips weighed without
+    rebuilding: every result still equals the entry it computes."""
+    rng = random.Random(seed)
+    entries = [_random_expr(rng) for _ in range(rng.randint(4, 14))]
+    found, reduced = sympy.cse(entries, symbols=sympy.numbered_symbols("x"), order="none")
+    temporaries, results = tidy_signs(list(found), list(reduced))
+    for entry, result in zip(entries, results, strict=True):
+        for symbol, value in reversed(temporaries):
+            result = result.xreplace({symbol: value})
+        assert sympy.expand(result - entry) == 0
+
+
+def test_tool_point_is_derived_once(tmp_path: object) -> None:
+    """A long chain's tool point (the tool origin) and the pose's translation are one derivation:
+    the same expression objects, not equal trees built twice (sympy compares those node by
+    node, which dominated generating chains without parallel joints)."""
+    rows = [f"  - {{name: r{i}, type: revolute, d: 0.1, a: 0.2, alpha: {i}/7}}" for i in range(12)]
+    text = "name: generic12\nconvention: standard\njoints:\n" + "\n".join(rows)
+    text += "\npoints:\n  tool: {frame: tool}\n  middle: {frame: 6}\n"
+    path = tmp_path / "generic12.yaml"  # type: ignore[operator]
+    path.write_text(text)
+    model = build_model(load_arm(path))
+    (_, position), _ = model.positions
+    (_, jacobian), _ = model.jacobians
+    assert all(position[k] is model.tool_pose[k, 3] for k in range(3))
+    assert all(
+        jacobian[r, c] is model.geometric_jacobian[r, c] for r in range(3) for c in range(12)
+    )
