@@ -39,7 +39,7 @@ def float_literal(value: float) -> str:
 #: Entries remembered by :func:`_sign_free` and :func:`_ordered_terms`: the functions of an arm
 #: share temporaries and every backend prints them, so the same terms and sums come up again and
 #: again (ordering a sum builds and sorts another one, the slowest part of printing long chains).
-REMEMBERED = 1 << 15
+REMEMBERED = 1 << 14
 
 
 @functools.lru_cache(maxsize=REMEMBERED)
