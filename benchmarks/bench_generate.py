@@ -17,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from fpik_codegen.spec.loader import load_arm
@@ -37,7 +38,7 @@ def time_command(args: list[str], repeat: int, timeout: float | None = None) -> 
     return best
 
 
-TWISTS = {
+TWISTS: dict[str, Callable[[int], str]] = {
     "cycle": lambda i: ("0", "pi/2", "0.3")[i % 3],
     "generic": lambda i: f"{i}/7",
 }

@@ -6,21 +6,25 @@ what the plain computations they replace give.
 * sharing pairs keeps its counts incrementally (a heap of counts, the pairs a rewritten node lost
   and gained): its result equals the plain algorithm's (re-count every rewritten expression,
   scan every pair), kept here as the reference;
-* the model derives the tool point once when it is the tool origin of the geometric Jacobian.
+* the model derives the tool point once when it is the tool origin of the geometric Jacobian;
+* a 16-joint chain without parallel joints generates within a bound of CPU time.
 """
 
 from __future__ import annotations
 
 import itertools
 import random
+import time
 from collections import Counter
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 import sympy
 
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.opcount import expression_cost
+from fpik_codegen.codegen.pipeline import generate
 from fpik_codegen.codegen.tidy import (
     _negated_cost,
     _negation_change,
@@ -198,14 +202,14 @@ def test_tidy_signs_keeps_the_values(seed: int) -> None:
         assert sympy.expand(result - entry) == 0
 
 
-def test_tool_point_is_derived_once(tmp_path: object) -> None:
+def test_tool_point_is_derived_once(tmp_path: Path) -> None:
     """A long chain's tool point (the tool origin) and the pose's translation are one derivation:
     the same expression objects, not equal trees built twice (sympy compares those node by
     node, which dominated generating chains without parallel joints)."""
     rows = [f"  - {{name: r{i}, type: revolute, d: 0.1, a: 0.2, alpha: {i}/7}}" for i in range(12)]
     text = "name: generic12\nconvention: standard\njoints:\n" + "\n".join(rows)
     text += "\npoints:\n  tool: {frame: tool}\n  middle: {frame: 6}\n"
-    path = tmp_path / "generic12.yaml"  # type: ignore[operator]
+    path = tmp_path / "generic12.yaml"
     path.write_text(text)
     model = build_model(load_arm(path))
     (_, position), _ = model.positions
@@ -214,3 +218,21 @@ def test_tool_point_is_derived_once(tmp_path: object) -> None:
     assert all(
         jacobian[r, c] is model.geometric_jacobian[r, c] for r in range(3) for c in range(12)
     )
+
+
+def test_a_generic_sixteen_joint_chain_generates_in_bounded_time(tmp_path: Path) -> None:
+    """Issue class 8: generation time of a chain without parallel joints (alpha_i = i/7 rad,
+    d 0.1, a 0.2, a tool and a mid-chain point) exploded with its length. 16 joints took 40 s
+    end to end before and 8 s after; the bound (CPU time, so other load on the machine does not
+    count) is loose enough not to flake and tight enough to catch the old behaviour coming
+    back."""
+    rows = [f"  - {{name: r{i}, type: revolute, d: 0.1, a: 0.2, alpha: {i}/7}}" for i in range(16)]
+    text = "name: generic16\nconvention: standard\njoints:\n" + "\n".join(rows)
+    text += "\npoints:\n  tool: {frame: tool}\n  middle: {frame: 8}\n"
+    path = tmp_path / "generic16.yaml"
+    path.write_text(text)
+    spec = load_arm(path)
+    start = time.process_time()
+    files = generate(spec)
+    assert time.process_time() - start < 30.0
+    assert any(f.name.endswith(".py") for f in files)
