@@ -14,17 +14,19 @@ from __future__ import annotations
 
 import itertools
 import random
-import time
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sympy
+from support.dh_reference import RefArm, RefJoint
 
+import fpik_codegen
+from fpik_codegen.codegen.cli import main
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.opcount import expression_cost
-from fpik_codegen.codegen.pipeline import generate
 from fpik_codegen.codegen.tidy import (
     _negated_cost,
     _negation_change,
@@ -220,19 +222,24 @@ def test_tool_point_is_derived_once(tmp_path: Path) -> None:
     )
 
 
-def test_a_generic_sixteen_joint_chain_generates_in_bounded_time(tmp_path: Path) -> None:
-    """Issue class 8: generation time of a chain without parallel joints (alpha_i = i/7 rad,
-    d 0.1, a 0.2, a tool and a mid-chain point) exploded with its length. 16 joints took 40 s
-    end to end before and 8 s after; the bound (CPU time, so other load on the machine does not
-    count) is loose enough not to flake and tight enough to catch the old behaviour coming
-    back."""
-    rows = [f"  - {{name: r{i}, type: revolute, d: 0.1, a: 0.2, alpha: {i}/7}}" for i in range(16)]
+def test_a_generic_sixteen_joint_chain_is_exact(tmp_path: Path) -> None:
+    """Issue class 8's chain: no parallel joints (alpha_i = i/7 rad, d 0.1, a 0.2), a tool and a
+    mid-chain point, the shape whose generation time exploded with its length (16 joints: 40 s
+    before the scaling fixes, 8-12 s after; the times are measured by
+    benchmarks/bench_generate.py, not here). The scaled-up CSE post-passes must keep it exact:
+    positions against the independent DH product, to 1e-12 m, at random configurations."""
+    n = 16
+    rows = [f"  - {{name: r{i}, type: revolute, d: 0.1, a: 0.2, alpha: {i}/7}}" for i in range(n)]
     text = "name: generic16\nconvention: standard\njoints:\n" + "\n".join(rows)
     text += "\npoints:\n  tool: {frame: tool}\n  middle: {frame: 8}\n"
     path = tmp_path / "generic16.yaml"
     path.write_text(text)
-    spec = load_arm(path)
-    start = time.process_time()
-    files = generate(spec)
-    assert time.process_time() - start < 30.0
-    assert any(f.name.endswith(".py") for f in files)
+    assert main([str(path), "-o", str(tmp_path / "out"), "-q"]) == 0
+    kin = fpik_codegen.load(tmp_path / "out")
+    reference = RefArm(
+        "standard", [RefJoint("revolute", d=0.1, a=0.2, alpha=i / 7) for i in range(n)]
+    )
+    rng = np.random.default_rng(16)
+    for q in rng.uniform(-np.pi, np.pi, (3, n)):
+        assert np.max(np.abs(kin.position(q, "tool") - reference.point(q, "tool"))) < 1e-12
+        assert np.max(np.abs(kin.position(q, "middle") - reference.point(q, 8))) < 1e-12
