@@ -19,7 +19,15 @@ from support.paths import GENERATED, ROOT
 from support.tools import require
 
 PACKAGE = ROOT / "fpik_codegen"
-RUNTIME_SIDE = ["runtime", "solver", "catalogue.py", "manifest.py", "settings.py", "errors.py"]
+RUNTIME_SIDE = [
+    "runtime",
+    "solver",
+    "catalogue.py",
+    "manifest.py",
+    "settings.py",
+    "errors.py",
+    "durable.py",
+]
 GENERATOR = ("fpik_codegen.codegen", "fpik_codegen.spec", "sympy", "jinja2", "yaml")
 HEAVY = ("sympy", "casadi", "jinja2", "yaml")
 

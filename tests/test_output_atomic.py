@@ -16,6 +16,7 @@ from typing import Any
 
 import pytest
 
+from fpik_codegen import durable
 from fpik_codegen.codegen import output
 from fpik_codegen.codegen.output import check_output, recover, write_output
 from fpik_codegen.codegen.render import RenderedFile
@@ -160,7 +161,7 @@ def test_disk_full_while_writing_leaves_out_alone(
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real_open(path, mode, *args, **kwargs)
 
-    monkeypatch.setattr(output, "open", full, raising=False)
+    monkeypatch.setattr(durable, "open", full, raising=False)  # where files are written
     with pytest.raises(OSError, match="No space left"):
         write_output(NEW, out)
     assert contents(out) == as_dict(OLD) and leftovers(out) == []

@@ -36,6 +36,7 @@ from pathlib import Path
 
 from fpik_codegen.catalogue import MANIFEST_FILE as MANIFEST
 from fpik_codegen.codegen.render import RenderedFile
+from fpik_codegen.durable import fsync_folder, write_synced
 from fpik_codegen.errors import GeneratedOutputError
 
 
@@ -163,30 +164,14 @@ def exchange(a: Path, b: Path) -> bool:
     raise OSError(code, os.strerror(code), str(a), None, str(b))
 
 
-def _fsync_folder(folder: Path) -> None:
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass  # not every file system syncs folders
-    finally:
-        os.close(fd)
-
-
 def write_folder(files: Sequence[RenderedFile], folder: Path) -> None:
     """Create ``folder`` holding ``files``, each written and fsynced, then the folder fsynced
     (the staging step of :func:`write_output`; tests replace it to inject faults)."""
     folder.mkdir(mode=0o755)
     for f in files:
-        with open(folder / f.name, "xb") as handle:
-            handle.write(f.content)
-            handle.flush()
-            os.fsync(handle.fileno())
+        write_synced(folder / f.name, f.content, exclusive=True)
     os.chmod(folder, 0o755)
-    _fsync_folder(folder)
+    fsync_folder(folder)
 
 
 def write_output(files: Sequence[RenderedFile], out: Path) -> None:
@@ -212,7 +197,7 @@ def write_output(files: Sequence[RenderedFile], out: Path) -> None:
                 os.rename(retired, out)
                 raise
             shutil.rmtree(retired, ignore_errors=True)
-        _fsync_folder(parent)
+        fsync_folder(parent)
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)

@@ -22,6 +22,8 @@ from collections.abc import Mapping, Sequence
 from functools import cache
 from pathlib import Path
 
+from fpik_codegen.durable import fsync_folder, write_synced
+
 COMPILERS = ("cc", "gcc", "clang")
 #: Flags of every shared-library build (before the sources); -lm comes after them.
 SHARED_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
@@ -117,26 +119,6 @@ def verified_library(library: Path) -> bool:
     return recorded == _digest(library)
 
 
-def _write_synced(path: Path, content: bytes) -> None:
-    with open(path, "wb") as handle:
-        handle.write(content)
-        handle.flush()
-        os.fsync(handle.fileno())
-
-
-def _sync_folder(folder: Path) -> None:
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 def build_shared_library(
     name: str,
     sources: Mapping[str, bytes],
@@ -181,10 +163,10 @@ def build_shared_library(
                 f"{shlex.join(argv)}\n{result.stderr.strip()}"
             )
         built = target.read_bytes()
-        _write_synced(target, built)
+        write_synced(target, built)
         stamp = work / _stamp(library).name
-        _write_synced(stamp, f"{len(built)} {hashlib.sha256(built).hexdigest()}\n".encode())
+        write_synced(stamp, f"{len(built)} {hashlib.sha256(built).hexdigest()}\n".encode())
         os.replace(target, library)
         os.replace(stamp, _stamp(library))
-        _sync_folder(folder)
+        fsync_folder(folder)
     return library
