@@ -15,6 +15,7 @@ than a few dozen characters of it, whatever its size (a YAML alias bomb expands 
 from __future__ import annotations
 
 import reprlib
+from collections.abc import Mapping
 
 #: Longest message :meth:`SpecError.format` prints (longer ones are cut with "...").
 MAX_MESSAGE = 600
@@ -94,3 +95,20 @@ class SpecError(ValueError):
 
 class GeneratedOutputError(ValueError):
     """A generated output folder is missing, incomplete or not produced by this generator."""
+
+
+def type_name(value: object) -> str:
+    """What ``value`` is, in the words of an error message (``a mapping``, ``a number``, ...)."""
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return type(value).__name__

@@ -10,27 +10,10 @@ from collections.abc import Mapping, Sequence
 from enum import Enum
 from typing import Any, TypeVar
 
-from fpik_codegen.errors import SpecError, quote
+from fpik_codegen.errors import SpecError, quote, type_name
 from fpik_codegen.spec.expr import parse_value
 
 E = TypeVar("E", bound=Enum)
-
-
-def type_name(value: object) -> str:
-    """What ``value`` is, in the words of an error message (``a mapping``, ``a number``, ...)."""
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, (int, float)):
-        return "a number"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    return type(value).__name__
 
 
 def as_mapping(value: object, path: str, what: str) -> Mapping[str, Any]:

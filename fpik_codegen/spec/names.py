@@ -27,7 +27,7 @@ from __future__ import annotations
 import keyword
 import re
 
-from fpik_codegen.errors import SpecError, quote
+from fpik_codegen.errors import SpecError, quote, type_name
 
 #: An arm name: lower case, prefixes file names and C symbols.
 ARM_NAME = re.compile(r"[a-z][a-z0-9_]*")
@@ -106,7 +106,7 @@ C_MACRO_PREFIX = re.compile(r"(M_|FP_|E[A-Z0-9]).*")
 def check_name(value: object, path: str, pattern: re.Pattern[str], shape: str) -> str:
     """``value`` if it is a string that matches ``pattern`` in full, else SpecError."""
     if not isinstance(value, str):
-        raise SpecError(path, f"expected a name matching {shape}, got {_kind(value)}")
+        raise SpecError(path, f"expected a name matching {shape}, got {type_name(value)}")
     if len(value) > MAX_NAME or pattern.fullmatch(value) is None:
         raise SpecError(
             path,
@@ -135,13 +135,3 @@ def check_identifier(value: object, path: str, pattern: re.Pattern[str], shape: 
     if reason is not None:
         raise SpecError(path, f"name {quote(name)} {reason}")
     return name
-
-
-def _kind(value: object) -> str:
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, (int, float)):
-        return "a number"
-    return f"a {type(value).__name__}"

@@ -26,7 +26,7 @@ from typing import Any
 
 import sympy
 
-from fpik_codegen.errors import SpecError
+from fpik_codegen.errors import SpecError, type_name
 from fpik_codegen.settings import (
     DEFAULT_ITERATIONS,
     DEFAULT_POSE_LENGTH,
@@ -43,7 +43,6 @@ from fpik_codegen.spec.fields import (
     as_mapping,
     as_sequence,
     check_keys,
-    type_name,
 )
 from fpik_codegen.spec.names import LOWER_IDENTIFIER, check_identifier
 
