@@ -10,7 +10,6 @@ q to a relative 1e-5 in the infinity norm per output array and configuration,
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 from collections.abc import Iterator
@@ -46,13 +45,9 @@ pytestmark = pytest.mark.skipif(
 def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """Build into a private cache, never the user's."""
     path = tmp_path_factory.mktemp("fpik-cache")
-    before = os.environ.get("FPIK_CACHE_DIR")
-    os.environ["FPIK_CACHE_DIR"] = str(path)
-    yield path
-    if before is None:
-        del os.environ["FPIK_CACHE_DIR"]
-    else:
-        os.environ["FPIK_CACHE_DIR"] = before
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("FPIK_CACHE_DIR", str(path))
+        yield path
 
 
 @pytest.fixture(scope="module", params=[*BACKEND_EXAMPLE_NAMES, "edge_arm"])

@@ -44,13 +44,9 @@ needs_cc = pytest.mark.skipif(not (have("cc") or have("gcc")), reason="no C comp
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     path = tmp_path_factory.mktemp("fpik-cache")
-    before = os.environ.get("FPIK_CACHE_DIR")
-    os.environ["FPIK_CACHE_DIR"] = str(path)
-    yield path
-    if before is None:
-        del os.environ["FPIK_CACHE_DIR"]
-    else:
-        os.environ["FPIK_CACHE_DIR"] = before
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("FPIK_CACHE_DIR", str(path))
+        yield path
 
 
 @pytest.fixture(scope="module")

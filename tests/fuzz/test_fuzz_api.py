@@ -138,15 +138,11 @@ def call(function: Callable[[], Any]) -> tuple[str, Any]:
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     root = tmp_path_factory.mktemp("api")
-    before = os.environ.get("FPIK_CACHE_DIR")
-    os.environ["FPIK_CACHE_DIR"] = str(root / "cache")
-    (root / "api.yaml").write_text(ARM)
-    assert main([str(root / "api.yaml"), "-o", str(root / "out"), "-q"]) == 0
-    yield root / "out"
-    if before is None:
-        del os.environ["FPIK_CACHE_DIR"]
-    else:
-        os.environ["FPIK_CACHE_DIR"] = before
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("FPIK_CACHE_DIR", str(root / "cache"))
+        (root / "api.yaml").write_text(ARM)
+        assert main([str(root / "api.yaml"), "-o", str(root / "out"), "-q"]) == 0
+        yield root / "out"
 
 
 BACKENDS = ["numpy", "casadi"] + (["c"] if have("gcc") or have("cc") else [])
