@@ -100,6 +100,8 @@ SOLVER_FUNCTION_PARTS = (
     "track_batch_report",
     "target",
     "lane",
+    "trig",
+    "turn",
     "task",
     "kinematics",
     "residual",
@@ -126,4 +128,5 @@ ARM_SOLVER_NAMES = (
     "fp_set_report",
     "fp_limit",
     "fp_e_ref",
+    "fp_turn",
 )

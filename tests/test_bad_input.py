@@ -129,6 +129,16 @@ CASES = [
         "points.tool_solve",
     ),
     (
+        "solver's turned sin/cos and point names collide",
+        BASE + "points:\n  trig: {frame: 2}\nsolvers:\n  position: {points: [tool]}\n",
+        "solvers.position: generated function name 'position_trig' collides with points.trig",
+    ),
+    (
+        "solver named like the arm-level turn helper",
+        BASE + "solvers:\n  fp: {points: [tool]}\n",
+        "solvers.fp: generated function name 'fp_turn' collides with a name of the generated code",
+    ),
+    (
         "keyword name",
         BASE.replace("name: q1", "name: for"),
         "joints[0].name: name 'for' is a Python",
