@@ -41,6 +41,7 @@ from fpik_codegen.codegen.emitters.c_text import (
     wrap_words,
 )
 from fpik_codegen.codegen.emitters.c_turn import (
+    REFRESH,
     TURN_ADD,
     TURN_MAX,
     TURN_MUL,
@@ -184,7 +185,8 @@ class SolverWriter:
             calls = (
                 f"{self.prefix}_task ({ops}, sin/cos read from sc) after turning its {angles}"
                 f" angle{'s' if angles > 1 else ''} ({TURN_MUL} mul, {TURN_ADD} add and the"
-                " change each; every 16th iteration and a change of TURN_MAX or more: sin + cos)"
+                f" change each; every {REFRESH}th iteration and a change of TURN_MAX or more:"
+                " sin + cos)"
             )
         n, dim = self.n, self.dim
         weighted = sum(1 for i in range(len(self.solver.points)) if self.weight(i))
@@ -670,11 +672,11 @@ class SolverWriter:
         return [] if self.turning is None else [f"{self.prefix}_trig({q}, {sc});"]
 
     def _trig_update(self) -> list[str]:
-        """The candidate's sin/cos: turned from the accepted iterate's, exact every 16th."""
+        """The candidate's sin/cos: turned from the accepted iterate's, exact every REFRESH-th."""
         if self.turning is None:
             return []
         return [
-            "if ((ln->k & 15) == 15) {",
+            f"if ((ln->k & {REFRESH - 1}) == {REFRESH - 1}) {{",
             f"    {self.prefix}_trig(ln->q[nx], ln->sc[nx]);",
             "} else {",
             f"    {self.prefix}_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);",

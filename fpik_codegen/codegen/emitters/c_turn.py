@@ -41,6 +41,9 @@ from fpik_codegen.codegen.printers import CPrinter
 
 #: The largest change of an angle that is turned rather than evaluated (a power of two).
 TURN_MAX = 0.0625
+#: sin/cos are evaluated at every this-many-th iteration of one target, so at most this many
+#: minus one turns accumulate (a power of two: the C tests the iteration count's low bits).
+REFRESH = 16
 #: Taylor coefficients of sin d / d and cos d in powers of d**2 (to d**9 and d**8).
 SIN_TAYLOR = (1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0)
 COS_TAYLOR = (1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0)
