@@ -28,9 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import fpik_codegen
-from fpik_codegen.manifest import read_manifest
-from fpik_codegen.runtime.c_tracker import CTracker, solver_sources
-from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
+from fpik_codegen.runtime.c_tracker import CTracker
 
 ROOT = Path(__file__).resolve().parent.parent
 FloatArray = NDArray[np.float64]
@@ -68,12 +66,9 @@ def best(repeat: int, run: Callable[[], object]) -> float:
 
 
 def tracker_with_lanes(arm: str, solver: str, lanes: int) -> CTracker:
-    folder = ROOT / "generated" / arm
-    manifest = read_manifest(folder)
-    sources, units = solver_sources(folder, manifest)
-    flags = (*SHARED_FLAGS, f"-D{arm.upper()}_FP_LANES={lanes}")
-    library = build_shared_library(f"{arm}_solver_lanes{lanes}", sources, units, flags)
-    return CTracker(library, manifest, manifest.solver(solver))
+    return fpik_codegen.load_solver(
+        ROOT / "generated" / arm, solver, build_options={"LANES": lanes}
+    )
 
 
 def targets(

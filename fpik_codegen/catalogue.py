@@ -130,3 +130,8 @@ ARM_SOLVER_NAMES = (
     "fp_e_ref",
     "fp_turn",
 )
+
+#: Compile-time options of the generated solver source, ``-D<ARM>_FP_<OPTION>``: evaluate F as
+#: written (a flag), the largest angle change turned rather than evaluated (0: evaluate every
+#: iterate), trajectories track_batch interleaves per thread.
+SOLVER_BUILD_OPTIONS = ("LITERAL_F", "TURN_MAX", "LANES")

@@ -218,16 +218,7 @@ def test_seven_joint_arm_without_parameters_matches_python() -> None:
 def test_literal_f_build_reproduces_python_too(kin: fpik_codegen.Kinematics) -> None:
     """Compiled with PAPER_ARM_FP_LITERAL_F the C evaluates F(A n + xi*) - xi* as written, like
     the Python solver; the default uses the exact identity (A/2) d. Both reproduce Python."""
-    from fpik_codegen.manifest import read_manifest
-    from fpik_codegen.runtime.c_tracker import CTracker, solver_sources
-    from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
-
-    manifest = read_manifest(PAPER)
-    sources, units = solver_sources(PAPER, manifest)
-    library = build_shared_library(
-        "paper_arm_solver_literal", sources, units, (*SHARED_FLAGS, "-DPAPER_ARM_FP_LITERAL_F")
-    )
-    literal = CTracker(library, manifest, manifest.solver("tool"))
+    literal = fpik_codegen.load_solver(PAPER, "tool", build_options={"LITERAL_F": True})
     q_nominal = scan(1.5, 2.6)
     x = targets(kin, q_nominal, ("tool",))
     py = fpik_codegen.FixedPointSolver(kin, points=("tool",)).track(x, q_nominal[0])

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any, cast
 
 import mpmath
 import numpy as np
@@ -21,8 +22,7 @@ import fpik_codegen
 from fpik_codegen.codegen.emitters.c_turn import COS_TAYLOR, SIN_TAYLOR, TURN_MAX, turn_plan
 from fpik_codegen.codegen.functions import CseFunction, Output
 from fpik_codegen.manifest import read_manifest
-from fpik_codegen.runtime.c_tracker import CTracker, solver_sources
-from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
+from fpik_codegen.runtime.c_tracker import CTracker
 
 FloatArray = NDArray[np.float64]
 
@@ -36,14 +36,7 @@ HOME = {
 
 def exact_tracker(arm: str, solver: str) -> CTracker:
     """The solver compiled with <NAME>_FP_TURN_MAX=0: sin/cos evaluated at every iterate."""
-    folder = GENERATED / arm
-    manifest = read_manifest(folder)
-    sources, units = solver_sources(folder, manifest)
-    flag = f"-D{arm.upper()}_FP_TURN_MAX=0"
-    library = build_shared_library(
-        f"{arm}_solver_exact_trig", sources, units, (*SHARED_FLAGS, flag)
-    )
-    return CTracker(library, manifest, manifest.solver(solver))
+    return fpik_codegen.load_solver(GENERATED / arm, solver, build_options={"TURN_MAX": 0})
 
 
 def wave(home: list[float], seconds: float, seed: int, amp: float = 0.3) -> FloatArray:
@@ -168,3 +161,41 @@ def test_every_example_tracker_is_turned() -> None:
         assert f"#define {folder.name.upper()}_FP_TURN_MAX 0.0625" in text
         for solver in manifest.solvers:
             assert f"static inline void {folder.name}_{solver.name}_turn(" in text
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"TURN": 0}, "unknown build option 'TURN' (options: LITERAL_F, TURN_MAX, LANES)"),
+        ({"TURN_MAX": -1.0}, "build_options['TURN_MAX'] must be >= 0, got -1"),
+        ({"TURN_MAX": float("nan")}, "build_options['TURN_MAX'] must be finite"),
+        ({"TURN_MAX": "0; int x"}, "build_options['TURN_MAX'] must be a real number"),
+        ({"LANES": 0}, "build_options['LANES'] must be an integer >= 1"),
+        ({"LANES": 65}, "build_options['LANES'] must be at most 64, got 65"),
+        ({"LANES": 2.0}, "build_options['LANES'] must be an integer >= 1"),
+        ({"LITERAL_F": 1}, "build_options['LITERAL_F'] must be True or False"),
+        ([("LANES", 2)], "build_options must be a mapping, got list"),
+    ],
+)
+def test_bad_build_options_are_refused_before_compiling(options: object, message: str) -> None:
+    with pytest.raises(ValueError) as error:
+        fpik_codegen.load_solver(GENERATED / "paper_arm", "tool", build_options=cast(Any, options))
+    assert message in str(error.value)
+
+
+def test_build_options_reach_the_compiler() -> None:
+    """Each option as the -D flag the generated source reads; LANES changes nothing but speed."""
+    from fpik_codegen.runtime.c_tracker import build_flags
+
+    assert build_flags("paper_arm", {"LITERAL_F": True, "TURN_MAX": 0, "LANES": 8}) == (
+        "-DPAPER_ARM_FP_LANES=8",
+        "-DPAPER_ARM_FP_LITERAL_F",
+        "-DPAPER_ARM_FP_TURN_MAX=0.0",
+    )
+    assert build_flags("paper_arm", {"LITERAL_F": False}) == ()
+    x = np.array([[1.2, 0.3, 1.1]] * 50)
+    q0 = np.array([0.1, 0.2, 0.3])
+    eight = fpik_codegen.load_solver(GENERATED / "paper_arm", "tool", build_options={"LANES": 8})
+    default = fpik_codegen.load_solver(GENERATED / "paper_arm", "tool")
+    batch = np.stack([x] * 5), np.stack([q0] * 5)
+    np.testing.assert_array_equal(eight.track_batch(*batch).q, default.track_batch(*batch).q)

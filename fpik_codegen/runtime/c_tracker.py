@@ -22,12 +22,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fpik_codegen.catalogue import SOLVER_BUILD_OPTIONS
 from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import c_source_file as source_file
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
+from fpik_codegen.errors import quote
 from fpik_codegen.manifest import Manifest, SolverEntry, read_manifest, read_verified
-from fpik_codegen.runtime.cbuild import build_shared_library
+from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
 from fpik_codegen.runtime.threads import thread_pool, worker_count
 from fpik_codegen.settings import (
     DIVERGENCE_FLOOR,
@@ -439,14 +441,58 @@ class CTracker:
         )
 
 
-def load_solver(out: str | Path, name: str) -> CTracker:
-    """Compile (cached) and bind the C solver ``name`` of the arm generated in folder ``out``."""
+def load_solver(
+    out: str | Path, name: str, build_options: Mapping[str, object] | None = None
+) -> CTracker:
+    """Compile (cached) and bind the C solver ``name`` of the arm generated in folder ``out``.
+
+    ``build_options`` sets the solver source's compile-time options (``-D<ARM>_FP_<OPTION>``):
+    ``LITERAL_F`` (bool: F as written), ``TURN_MAX`` (a real >= 0: the largest angle change
+    turned, 0 evaluates sin/cos at every iterate), ``LANES`` (1-64: trajectories track_batch
+    interleaves per thread)."""
     folder = Path(out)
     manifest = read_manifest(folder)
     solver = manifest.solver(name)
+    flags = build_flags(manifest.name, build_options)
     sources, units = solver_sources(folder, manifest)
-    library = build_shared_library(f"{manifest.name}_solver", sources, units)
+    library = build_shared_library(
+        f"{manifest.name}_solver", sources, units, (*SHARED_FLAGS, *flags)
+    )
     return CTracker(library, manifest, solver)
+
+
+def build_flags(arm: str, options: Mapping[str, object] | None) -> tuple[str, ...]:
+    """The ``-D`` flags of ``options`` (see :func:`load_solver`); ValueError names a bad one."""
+    if options is None:
+        return ()
+    if not isinstance(options, Mapping):
+        raise ValueError(f"build_options must be a mapping, got {type(options).__name__}")
+    macro = f"{arm.upper()}_FP_"
+    flags = []
+    for key, value in options.items():
+        if key not in SOLVER_BUILD_OPTIONS:
+            known = ", ".join(SOLVER_BUILD_OPTIONS)
+            raise ValueError(f"unknown build option {quote(key)} (options: {known})")
+        where = f"build_options[{key!r}]"
+        if key == "LITERAL_F":
+            if not isinstance(value, bool):
+                raise ValueError(f"{where} must be True or False, got {quote(value)}")
+            flags += [f"-D{macro}LITERAL_F"] if value else []
+        elif key == "TURN_MAX":
+            turn_max = finite_number(value, where)
+            if turn_max < 0.0:
+                raise ValueError(f"{where} must be >= 0, got {turn_max:g}")
+            flags.append(f"-D{macro}TURN_MAX={turn_max!r}")
+        else:
+            lanes = count(value, where, 1)
+            if lanes > MAX_LANES:
+                raise ValueError(f"{where} must be at most {MAX_LANES}, got {lanes}")
+            flags.append(f"-D{macro}LANES={lanes}")
+    return tuple(sorted(flags))
+
+
+#: The most lanes a build may interleave (each lane is a few hundred bytes of stack).
+MAX_LANES = 64
 
 
 def solver_sources(folder: Path, manifest: Manifest) -> tuple[dict[str, bytes], list[str]]:
