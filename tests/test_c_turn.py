@@ -19,7 +19,16 @@ from numpy.typing import NDArray
 from support.paths import GENERATED
 
 import fpik_codegen
-from fpik_codegen.codegen.emitters.c_turn import COS_TAYLOR, SIN_TAYLOR, TURN_MAX, turn_plan
+from fpik_codegen.codegen.emitters.c_turn import (
+    COS_TAYLOR,
+    SIN_TAYLOR,
+    SMALL_COS_TAYLOR,
+    SMALL_SIN_TAYLOR,
+    TURN_MAX,
+    TURN_SMALL,
+    turn_operations,
+    turn_plan,
+)
 from fpik_codegen.codegen.functions import CseFunction, Output
 from fpik_codegen.manifest import read_manifest
 from fpik_codegen.runtime.c_tracker import CTracker
@@ -47,21 +56,52 @@ def wave(home: list[float], seconds: float, seed: int, amp: float = 0.3) -> Floa
     return np.asarray(np.array(home) + amp * np.sin(2 * np.pi * freqs * t[:, None] + phase))
 
 
-def test_taylor_polynomials_meet_the_stated_bound() -> None:
-    """sin d and cos d from the polynomials, in exact arithmetic, within 3e-19 for |d| < 1/16."""
+def _worst_error(
+    sin_taylor: tuple[float, ...], cos_taylor: tuple[float, ...], bound: float
+) -> mpmath.mpf:
+    """The largest error of sin d and cos d from the polynomials, in exact arithmetic with the
+    double coefficients, over |d| <= bound."""
     mpmath.mp.dps = 40
     worst = mpmath.mpf(0)
-    for d in mpmath.linspace(-TURN_MAX, TURN_MAX, 257):
+    for d in mpmath.linspace(-bound, bound, 257):
         d2 = d * d
-        sd = d * sum(mpmath.mpf(c) * d2**k for k, c in enumerate(SIN_TAYLOR))
-        cd = sum(mpmath.mpf(c) * d2**k for k, c in enumerate(COS_TAYLOR))
+        sd = d * sum(mpmath.mpf(c) * d2**k for k, c in enumerate(sin_taylor))
+        cd = sum(mpmath.mpf(c) * d2**k for k, c in enumerate(cos_taylor))
         worst = max(worst, abs(sd - mpmath.sin(d)), abs(cd - mpmath.cos(d)))
-    assert worst < 3e-19
+    return worst
+
+
+def test_taylor_polynomials_meet_the_stated_bounds() -> None:
+    """The long polynomials within 3e-19 for |d| < 1/16, the short ones within 1e-19 for
+    |d| < 2^-9 (the bounds the generated comments state); the short ones would not do for the
+    long ones' range."""
+    assert _worst_error(SIN_TAYLOR, COS_TAYLOR, TURN_MAX) < 3e-19
+    assert _worst_error(SMALL_SIN_TAYLOR, SMALL_COS_TAYLOR, TURN_SMALL) < 1e-19
+    assert _worst_error(SMALL_SIN_TAYLOR, SMALL_COS_TAYLOR, 4 * TURN_SMALL) > 1e-17
     # the coefficients are the Taylor series' (rounded to doubles)
     for k, c in enumerate(SIN_TAYLOR):
         assert c == pytest.approx((-1) ** k / math.factorial(2 * k + 1), rel=1e-15)
     for k, c in enumerate(COS_TAYLOR):
         assert c == pytest.approx((-1) ** k / math.factorial(2 * k), rel=1e-15)
+
+
+def test_turn_operation_counts_match_the_emitted_helper() -> None:
+    """The header's cost text counts what paper_arm_fp_turn does: per tier, the * and + / - of
+    its polynomials and rotation (d**2 included)."""
+    text = (GENERATED / "paper_arm" / "paper_arm_solver.c").read_text()
+    body = text[text.index("static inline void paper_arm_fp_turn(") :]
+    body = body[: body.index("\n}\n")]
+    small = body[body.index("if (size <") : body.index("} else if")]
+    large = body[body.index("} else if") : body.index("} else {")]
+    rotation = body[body.index("sc[0] = sc0[0]") :]
+    for tier, (sin_taylor, cos_taylor) in (
+        (small, (SMALL_SIN_TAYLOR, SMALL_COS_TAYLOR)),
+        (large, (SIN_TAYLOR, COS_TAYLOR)),
+    ):
+        code = " ".join((tier[tier.index("d2 = d * d") :] + rotation).split())
+        mul, add = turn_operations(sin_taylor, cos_taylor)
+        assert code.count(" * ") == mul
+        assert code.count(" + ") + code.count(" - ") == add
 
 
 def _function(temporaries: list[tuple[sympy.Symbol, sympy.Expr]], hoisted: int) -> CseFunction:

@@ -32,7 +32,6 @@ from fpik_codegen.manifest import Manifest, SolverEntry, read_manifest, read_ver
 from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
 from fpik_codegen.runtime.threads import thread_pool, worker_count
 from fpik_codegen.settings import (
-    DIVERGENCE_FLOOR,
     DIVERGENCE_RATIO,
     Limits,
     Predictor,
@@ -63,6 +62,8 @@ from fpik_codegen.solver.results import (
 _BAD_INPUT = dict(C_STATUS_CODES)["BAD_INPUT"]
 #: Trajectories per thread below which track_batch stays on one thread.
 BATCH_PER_THREAD = 4
+#: Checked config structs a tracker keeps (one per combination of keywords seen).
+_KEPT_CONFIGS = 16
 
 
 @dataclass(frozen=True)
@@ -113,6 +114,8 @@ class CTracker:
         self.task, self.frame, self.length = solver.task, solver.frame, solver.length
         self.joint_limits = np.array([j.limits for j in manifest.joints], dtype=np.float64)
         self._dtype = np.float32 if self.precision == "float" else np.float64
+        self._configs: dict[tuple[tuple[type, object], ...], Any] = {}
+        self._default_params: list[Any] | None = None
         self._bind_library(ctypes.CDLL(str(library)))
 
     def _bind_library(self, lib: Any) -> None:
@@ -148,6 +151,7 @@ class CTracker:
             f"{prefix}_track_batch_report",
             [size, size, ptr, ptr, ptr, ptr, *params_arg, cfg, ptr],
         )
+        self._limits = _bind(lib, f"{prefix}_limits", [size, size, ptr, ptr, *params_arg, ptr])
         self._positions = [
             _bind(lib, f"{self.arm}_position_{point}_batch", [size, ptr, *params_arg, ptr], None)
             for point in self.points
@@ -171,11 +175,18 @@ class CTracker:
         )
 
     def _params_struct(self, params: Mapping[str, float] | None) -> list[Any]:
+        if params is None and self._default_params is not None:
+            return self._default_params
         largest = FLOAT_MAX if self.precision == "float" else None
         values = parameter_values(params, self.parameters, f"arm {self.arm!r}", largest)
-        if self._params is None:
-            return []
-        return [ctypes.byref(self._params(*(values[p] for p in self.parameters)))]
+        struct = (
+            []
+            if self._params is None
+            else [ctypes.byref(self._params(*(values[p] for p in self.parameters)))]
+        )
+        if params is None:
+            self._default_params = struct  # the C only reads it
+        return struct
 
     def _cfg(
         self,
@@ -186,6 +197,16 @@ class CTracker:
         predictor: Predictor | str | None,
         limits: Limits | str | None,
     ) -> Any:
+        # a call's keywords are mostly the same as the last call's: their checked C struct is
+        # kept (keyed with the types too, so a value that is refused, such as True for 1, is
+        # never taken for one that was accepted; NaN never equals itself, so is never a hit)
+        key = tuple((type(v), v) for v in (A, D, tol, max_iter, predictor, limits))
+        try:
+            known = self._configs.get(key)
+        except TypeError:  # an unhashable keyword: checked (and refused) below
+            known, key = None, ()
+        if known is not None:
+            return known
         c = self.config
         tol = finite_number(tol, "tol")
         if tol < 0.0:
@@ -195,7 +216,7 @@ class CTracker:
             raise ValueError(f"the iteration budget must fit a C int, got {budget}")
         mode = predictor_of(c.predictor if predictor is None else predictor)
         clamp = limits_of(c.limits if limits is None else limits)
-        return self._config(
+        struct = self._config(
             finite_number(c.A if A is None else A, "A"),
             finite_number(c.D if D is None else D, "D"),
             tol,
@@ -203,11 +224,17 @@ class CTracker:
             1 if mode is Predictor.LINEAR else 0,
             1 if clamp is Limits.CLAMP else 0,
         )
+        if key:
+            if len(self._configs) >= _KEPT_CONFIGS:
+                self._configs.clear()
+            self._configs[key] = struct  # the C only reads it
+        return struct
 
     def _targets(self, x: ArrayLike, name: str, batch: bool) -> NDArray[Any]:
         shape: tuple[int | None, ...] = (None, None, self.dim) if batch else (None, self.dim)
         what = "B trajectories of N samples" if batch else "N samples"
-        array = finite_array(x, name, shape, f"{what} of stacked positions of {self.points}, m")
+        meaning = f"{what} of stacked positions of {self.points}, m"
+        array = finite_array(x, name, shape, meaning, copy=False)
         if array.shape[-2] == 0:
             raise ValueError(f"{name} must have at least one sample (N >= 1)")
         return np.ascontiguousarray(array, dtype=self._dtype)
@@ -267,7 +294,7 @@ class CTracker:
     ) -> TrackResult:
         """Track x_traj (N, dim) [m] from q0 (n,) [rad]: the whole trajectory in one C call."""
         xs = self._targets(x_traj, "x_traj", batch=False)
-        q_start = finite_array(q0, "q0", (self.n_joints,), "start joints")
+        q_start = finite_array(q0, "q0", (self.n_joints,), "start joints", copy=False)
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
         cfg = self._cfg(A, D, tol, iterations, predictor, limits)
         steps = len(xs)
@@ -309,7 +336,9 @@ class CTracker:
         default the kinematics backend's count, FPIK_THREADS or the cores)."""
         xs = self._targets(x_trajs, "x_trajs", batch=True)
         count_b, steps = xs.shape[0], xs.shape[1]
-        q_start = finite_array(q0s, "q0s", (count_b, self.n_joints), "B start joint vectors")
+        q_start = finite_array(
+            q0s, "q0s", (count_b, self.n_joints), "B start joint vectors", copy=False
+        )
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
         cfg = self._cfg(A, D, tol, iterations, predictor, limits)
         q_out = np.empty((count_b, steps, self.n_joints), dtype=self._dtype)
@@ -350,8 +379,8 @@ class CTracker:
         if np.any((codes < 0) | (codes >= _BAD_INPUT)):
             raise ValueError(f"the C solver rejected its input: {self._bad_input}")
         return TrackResult(
-            q_out.astype(np.float64),
-            err.astype(np.float64),
+            q_out.astype(np.float64, copy=False),
+            err.astype(np.float64, copy=False),
             reports["iterations"].astype(np.int64),
             codes == CONVERGED_CODE,
             codes,
@@ -367,18 +396,20 @@ class CTracker:
             part = np.empty((len(flat), 3), dtype=self._dtype)
             position(len(flat), flat.ctypes.data, *params, part.ctypes.data)
             out[:, 3 * index : 3 * index + 3] = part
-        wide: NDArray[np.float64] = out.astype(np.float64)
+        wide: NDArray[np.float64] = out.astype(np.float64, copy=False)
         return wide.reshape(tuple(q.shape[:-1]) + (self.dim,))
 
     def _divergence_limits(self, x: Any, q0: Any, params: list[Any]) -> NDArray[np.float64]:
-        """The limits the C tracker used, per trajectory: ratio * max(e_ref, floor), e_ref =
-        max(error at q0, largest jump between consecutive targets) [m] (same rule, recomputed)."""
-        wide = x.astype(np.float64)
-        e0 = np.sqrt(np.sum((self._stacked_positions(q0, params) - wide[:, 0]) ** 2, axis=-1))
-        jumps = np.sqrt(np.sum(np.diff(wide, axis=1) ** 2, axis=-1))
-        e_ref = np.maximum(e0, np.max(jumps, axis=1, initial=0.0))
-        limits: NDArray[np.float64] = DIVERGENCE_RATIO * np.maximum(e_ref, DIVERGENCE_FLOOR)
-        return limits
+        """The limits the C tracker used, per trajectory (x (B, N, dim), q0 (B, n), both
+        checked and in the tracker's precision), from the C itself: ratio * max(e_ref, floor),
+        e_ref = max(error at q0, largest jump between consecutive targets) [m]."""
+        limits = np.empty(len(x), dtype=self._dtype)
+        code = self._limits(len(x), x.shape[1], x.ctypes.data, q0.ctypes.data, *params,
+                            limits.ctypes.data)  # fmt: skip
+        if code == _BAD_INPUT:
+            raise ValueError(f"the C tracker rejected a trajectory: {self._bad_input}")
+        wide: NDArray[np.float64] = limits.astype(np.float64, copy=False)
+        return wide
 
     def _status(self, code: int) -> Status:
         if code == _BAD_INPUT:

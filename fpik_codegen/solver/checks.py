@@ -100,21 +100,28 @@ def real_array(value: object, name: str) -> FloatArray:
 
 
 def finite_array(
-    value: ArrayLike, name: str, shape: tuple[int | None, ...], meaning: str
+    value: ArrayLike,
+    name: str,
+    shape: tuple[int | None, ...],
+    meaning: str,
+    copy: bool = True,
 ) -> FloatArray:
-    """A finite float64 array of ``shape`` (None = any length), else ValueError naming it."""
-    array = np.array(real_array(value, name), dtype=np.float64)  # a copy: callers may write
-    wanted = (
-        "("
-        + ", ".join("N" if s is None else str(s) for s in shape)
-        + ("," if len(shape) == 1 else "")
-        + ")"
-    )
+    """A finite float64 array of ``shape`` (None = any length), else ValueError naming it.
+    ``copy=False`` may return ``value`` itself (for callers that only read it)."""
+    array = real_array(value, name)
+    if copy:
+        array = np.array(array, dtype=np.float64)
     if array.ndim != len(shape) or any(
         s is not None and a != s for a, s in zip(array.shape, shape, strict=True)
     ):
+        wanted = (
+            "("
+            + ", ".join("N" if s is None else str(s) for s in shape)
+            + ("," if len(shape) == 1 else "")
+            + ")"
+        )
         raise ValueError(f"{name} must have shape {wanted} ({meaning}), got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         bad = np.argwhere(~np.isfinite(array))[0]
         raise ValueError(f"{name} must be finite, got {array[tuple(bad)]} at index {tuple(bad)}")
     return array

@@ -93,26 +93,34 @@ static iiwa7_real iiwa7_fp_e_ref(size_t steps, const iiwa7_real *x, size_t dim, 
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < IIWA7_FP_TURN_MAX,
- * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
- * evaluated. */
+ * with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for |d| < 2^-9, error
+ * below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else evaluated. */
 static inline void iiwa7_fp_turn(
     const iiwa7_real sc0[2],
     iiwa7_real d,
     iiwa7_real angle,
     iiwa7_real sc[2])
 {
-    if (fabs(d) < IIWA7_FP_TURN_MAX) {
+    const iiwa7_real size = fabs(d);
+    iiwa7_real sd;
+    iiwa7_real cm1;
+    if (size < 0.001953125 && size < IIWA7_FP_TURN_MAX) {
         const iiwa7_real d2 = d * d;
-        const iiwa7_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333 +
-            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-        const iiwa7_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889
-            + d2 * 2.48015873015873e-05)));
-        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * 0.008333333333333333);
+        cm1 = d2 * (-0.5 + d2 * 0.041666666666666664);
+    } else if (size < IIWA7_FP_TURN_MAX) {
+        const iiwa7_real d2 = d * d;
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2 *
+            (-0.0001984126984126984 + d2 * 2.7557319223985893e-06)));
+        cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05)));
     } else {
         sc[0] = sin(angle);
         sc[1] = cos(angle);
+        return;
     }
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
@@ -131,6 +139,7 @@ typedef struct {
     int valid;
     iiwa7_fp_status status;
     iiwa7_real sc[2][14]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } iiwa7_pose_lane;
 
 static const iiwa7_fp_config iiwa7_pose_config = IIWA7_POSE_CONFIG_DEFAULT;
@@ -849,10 +858,12 @@ static void iiwa7_pose_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         iiwa7_pose_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         iiwa7_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     iiwa7_pose_kinematics(ln, nx);
     ln->err[nx] = iiwa7_pose_residual(ln, nx, x);
@@ -880,6 +891,7 @@ static int iiwa7_pose_begin(iiwa7_pose_lane *ln, const iiwa7_real q0[7], const i
     ln->limit = 0.0;
     ln->status = IIWA7_FP_BAD_INPUT;
     iiwa7_pose_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     iiwa7_pose_kinematics(ln, 0);
     if (!iiwa7_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -890,6 +902,27 @@ static int iiwa7_pose_begin(iiwa7_pose_lane *ln, const iiwa7_real q0[7], const i
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int iiwa7_pose_open(
+    iiwa7_pose_lane *ln,
+    size_t steps,
+    const iiwa7_real *x,
+    const iiwa7_real q0[7])
+{
+    if (iiwa7_fp_finite(q0, 7) && iiwa7_fp_finite(x, steps * 9)
+        && iiwa7_pose_begin(ln, q0, x)) {
+        const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 9, ln->err[0]);
+        ln->limit = iiwa7_fp_limit(e_ref);
+        if (e_ref <= 1.1173173274952164e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -904,9 +937,10 @@ static void iiwa7_pose_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const iiwa7_real *last = q_traj + (k - 1) * 7;
         const iiwa7_real *before = q_traj + (k - 2) * 7;
-        iiwa7_real *q = ln->q[ln->cur];
+        iiwa7_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 7; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -914,11 +948,16 @@ static void iiwa7_pose_start_step(
         if (cfg->clamp) {
             iiwa7_pose_clamp(q);
         }
-        iiwa7_pose_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            iiwa7_pose_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            iiwa7_pose_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         iiwa7_pose_kinematics(ln, ln->cur);
-    } else {
-        /* exact sin/cos for every new target */
-        iiwa7_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = iiwa7_pose_residual(ln, ln->cur, x);
 }
@@ -965,19 +1004,8 @@ static iiwa7_fp_status iiwa7_pose_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const iiwa7_real *x = x_trajs + (first + g) * steps * 9;
-            const iiwa7_real *q0 = q0s + (first + g) * 7;
-            if (iiwa7_fp_finite(q0, 7) && iiwa7_fp_finite(x, steps * 9)
-                && iiwa7_pose_begin(&lanes[g], q0, x)) {
-                const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 9,
-                    lanes[g].err[0]);
-                lanes[g].limit = iiwa7_fp_limit(e_ref);
-                if (!(e_ref <= 1.1173173274952164e+151)) {
-                    lanes[g].valid = 0;
-                    worst = IIWA7_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!iiwa7_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
+                q0s + (first + g) * 7)) {
                 worst = IIWA7_FP_BAD_INPUT;
             }
         }
@@ -1130,6 +1158,35 @@ iiwa7_fp_status iiwa7_pose_track(
     return iiwa7_pose_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }
 
+iiwa7_fp_status iiwa7_pose_limits(
+    size_t count,
+    size_t steps,
+    const iiwa7_real *x_trajs,
+    const iiwa7_real *q0s,
+    iiwa7_real *limits)
+{
+    iiwa7_pose_lane lane;
+    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return IIWA7_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !iiwa7_fp_inputs_ok(&iiwa7_pose_config)) {
+        return IIWA7_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (iiwa7_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = IIWA7_FP_BAD_INPUT;
+        }
+    }
+    return worst;
+}
+
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -1146,6 +1203,7 @@ typedef struct {
     int valid;
     iiwa7_fp_status status;
     iiwa7_real sc[2][12]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } iiwa7_tool_lane;
 
 static const iiwa7_fp_config iiwa7_tool_config = IIWA7_TOOL_CONFIG_DEFAULT;
@@ -1487,10 +1545,12 @@ static void iiwa7_tool_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         iiwa7_tool_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         iiwa7_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     iiwa7_tool_kinematics(ln, nx);
     ln->err[nx] = iiwa7_tool_residual(ln, nx, x);
@@ -1518,6 +1578,7 @@ static int iiwa7_tool_begin(iiwa7_tool_lane *ln, const iiwa7_real q0[7], const i
     ln->limit = 0.0;
     ln->status = IIWA7_FP_BAD_INPUT;
     iiwa7_tool_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     iiwa7_tool_kinematics(ln, 0);
     if (!iiwa7_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -1528,6 +1589,27 @@ static int iiwa7_tool_begin(iiwa7_tool_lane *ln, const iiwa7_real q0[7], const i
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int iiwa7_tool_open(
+    iiwa7_tool_lane *ln,
+    size_t steps,
+    const iiwa7_real *x,
+    const iiwa7_real q0[7])
+{
+    if (iiwa7_fp_finite(q0, 7) && iiwa7_fp_finite(x, steps * 3)
+        && iiwa7_tool_begin(ln, q0, x)) {
+        const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 3, ln->err[0]);
+        ln->limit = iiwa7_fp_limit(e_ref);
+        if (e_ref <= 1.9352503793987892e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -1542,9 +1624,10 @@ static void iiwa7_tool_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const iiwa7_real *last = q_traj + (k - 1) * 7;
         const iiwa7_real *before = q_traj + (k - 2) * 7;
-        iiwa7_real *q = ln->q[ln->cur];
+        iiwa7_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 7; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -1552,11 +1635,16 @@ static void iiwa7_tool_start_step(
         if (cfg->clamp) {
             iiwa7_tool_clamp(q);
         }
-        iiwa7_tool_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            iiwa7_tool_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            iiwa7_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         iiwa7_tool_kinematics(ln, ln->cur);
-    } else {
-        /* exact sin/cos for every new target */
-        iiwa7_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = iiwa7_tool_residual(ln, ln->cur, x);
 }
@@ -1603,19 +1691,8 @@ static iiwa7_fp_status iiwa7_tool_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const iiwa7_real *x = x_trajs + (first + g) * steps * 3;
-            const iiwa7_real *q0 = q0s + (first + g) * 7;
-            if (iiwa7_fp_finite(q0, 7) && iiwa7_fp_finite(x, steps * 3)
-                && iiwa7_tool_begin(&lanes[g], q0, x)) {
-                const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 3,
-                    lanes[g].err[0]);
-                lanes[g].limit = iiwa7_fp_limit(e_ref);
-                if (!(e_ref <= 1.9352503793987892e+151)) {
-                    lanes[g].valid = 0;
-                    worst = IIWA7_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!iiwa7_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
+                q0s + (first + g) * 7)) {
                 worst = IIWA7_FP_BAD_INPUT;
             }
         }
@@ -1753,4 +1830,33 @@ iiwa7_fp_status iiwa7_tool_track(
     const iiwa7_fp_config *cfg)
 {
     return iiwa7_tool_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
+}
+
+iiwa7_fp_status iiwa7_tool_limits(
+    size_t count,
+    size_t steps,
+    const iiwa7_real *x_trajs,
+    const iiwa7_real *q0s,
+    iiwa7_real *limits)
+{
+    iiwa7_tool_lane lane;
+    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return IIWA7_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !iiwa7_fp_inputs_ok(&iiwa7_tool_config)) {
+        return IIWA7_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (iiwa7_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = IIWA7_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }

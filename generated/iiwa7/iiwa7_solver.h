@@ -84,8 +84,8 @@ typedef struct {
  * iiwa7_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: iiwa7_pose_task (841 mul, 740 add, 5 neg, sin/cos read from sc) after turning its
- * 7 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 79 mul, 92 add, 1 sqrt.
+ * 7 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 79 mul, 92 add, 1 sqrt.
  */
 #define IIWA7_POSE_DIM 9
 
@@ -168,11 +168,22 @@ iiwa7_fp_status iiwa7_pose_track_batch_report(
     iiwa7_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from iiwa7_pose_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+iiwa7_fp_status iiwa7_pose_limits(
+    size_t count,
+    size_t steps,
+    const iiwa7_real *x_trajs,
+    const iiwa7_real *q0s,
+    iiwa7_real *limits);
+
+/*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
  * One iteration: iiwa7_tool_task (221 mul, 187 add, 1 neg, sin/cos read from sc) after turning its
- * 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 31 mul, 30 add, 1 sqrt.
+ * 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 31 mul, 30 add, 1 sqrt.
  */
 #define IIWA7_TOOL_DIM 3
 
@@ -249,6 +260,17 @@ iiwa7_fp_status iiwa7_tool_track_batch_report(
     iiwa7_real *err,
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports);
+
+/*
+ * The divergence limit each of count trajectories gets from iiwa7_tool_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+iiwa7_fp_status iiwa7_tool_limits(
+    size_t count,
+    size_t steps,
+    const iiwa7_real *x_trajs,
+    const iiwa7_real *q0s,
+    iiwa7_real *limits);
 
 #ifdef __cplusplus
 } /* extern "C" */

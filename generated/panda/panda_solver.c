@@ -93,26 +93,34 @@ static panda_real panda_fp_e_ref(size_t steps, const panda_real *x, size_t dim, 
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < PANDA_FP_TURN_MAX,
- * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
- * evaluated. */
+ * with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for |d| < 2^-9, error
+ * below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else evaluated. */
 static inline void panda_fp_turn(
     const panda_real sc0[2],
     panda_real d,
     panda_real angle,
     panda_real sc[2])
 {
-    if (fabs(d) < PANDA_FP_TURN_MAX) {
+    const panda_real size = fabs(d);
+    panda_real sd;
+    panda_real cm1;
+    if (size < 0.001953125 && size < PANDA_FP_TURN_MAX) {
         const panda_real d2 = d * d;
-        const panda_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333 +
-            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-        const panda_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889
-            + d2 * 2.48015873015873e-05)));
-        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * 0.008333333333333333);
+        cm1 = d2 * (-0.5 + d2 * 0.041666666666666664);
+    } else if (size < PANDA_FP_TURN_MAX) {
+        const panda_real d2 = d * d;
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2 *
+            (-0.0001984126984126984 + d2 * 2.7557319223985893e-06)));
+        cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05)));
     } else {
         sc[0] = sin(angle);
         sc[1] = cos(angle);
+        return;
     }
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
@@ -131,6 +139,7 @@ typedef struct {
     int valid;
     panda_fp_status status;
     panda_real sc[2][14]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } panda_pose_lane;
 
 static const panda_fp_config panda_pose_config = PANDA_POSE_CONFIG_DEFAULT;
@@ -618,10 +627,12 @@ static void panda_pose_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         panda_pose_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         panda_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     panda_pose_kinematics(ln, nx);
     ln->err[nx] = panda_pose_residual(ln, nx, x);
@@ -649,6 +660,7 @@ static int panda_pose_begin(panda_pose_lane *ln, const panda_real q0[7], const p
     ln->limit = 0.0;
     ln->status = PANDA_FP_BAD_INPUT;
     panda_pose_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     panda_pose_kinematics(ln, 0);
     if (!panda_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -659,6 +671,27 @@ static int panda_pose_begin(panda_pose_lane *ln, const panda_real q0[7], const p
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int panda_pose_open(
+    panda_pose_lane *ln,
+    size_t steps,
+    const panda_real *x,
+    const panda_real q0[7])
+{
+    if (panda_fp_finite(q0, 7) && panda_fp_finite(x, steps * 9)
+        && panda_pose_begin(ln, q0, x)) {
+        const panda_real e_ref = panda_fp_e_ref(steps, x, 9, ln->err[0]);
+        ln->limit = panda_fp_limit(e_ref);
+        if (e_ref <= 1.1173173274952164e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -673,9 +706,10 @@ static void panda_pose_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const panda_real *last = q_traj + (k - 1) * 7;
         const panda_real *before = q_traj + (k - 2) * 7;
-        panda_real *q = ln->q[ln->cur];
+        panda_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 7; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -683,11 +717,16 @@ static void panda_pose_start_step(
         if (cfg->clamp) {
             panda_pose_clamp(q);
         }
-        panda_pose_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            panda_pose_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            panda_pose_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         panda_pose_kinematics(ln, ln->cur);
-    } else {
-        /* exact sin/cos for every new target */
-        panda_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = panda_pose_residual(ln, ln->cur, x);
 }
@@ -734,19 +773,8 @@ static panda_fp_status panda_pose_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const panda_real *x = x_trajs + (first + g) * steps * 9;
-            const panda_real *q0 = q0s + (first + g) * 7;
-            if (panda_fp_finite(q0, 7) && panda_fp_finite(x, steps * 9)
-                && panda_pose_begin(&lanes[g], q0, x)) {
-                const panda_real e_ref = panda_fp_e_ref(steps, x, 9,
-                    lanes[g].err[0]);
-                lanes[g].limit = panda_fp_limit(e_ref);
-                if (!(e_ref <= 1.1173173274952164e+151)) {
-                    lanes[g].valid = 0;
-                    worst = PANDA_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!panda_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
+                q0s + (first + g) * 7)) {
                 worst = PANDA_FP_BAD_INPUT;
             }
         }
@@ -899,6 +927,35 @@ panda_fp_status panda_pose_track(
     return panda_pose_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }
 
+panda_fp_status panda_pose_limits(
+    size_t count,
+    size_t steps,
+    const panda_real *x_trajs,
+    const panda_real *q0s,
+    panda_real *limits)
+{
+    panda_pose_lane lane;
+    panda_fp_status worst = PANDA_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PANDA_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !panda_fp_inputs_ok(&panda_pose_config)) {
+        return PANDA_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (panda_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = PANDA_FP_BAD_INPUT;
+        }
+    }
+    return worst;
+}
+
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -915,6 +972,7 @@ typedef struct {
     int valid;
     panda_fp_status status;
     panda_real sc[2][12]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } panda_tool_lane;
 
 static const panda_fp_config panda_tool_config = PANDA_TOOL_CONFIG_DEFAULT;
@@ -1186,10 +1244,12 @@ static void panda_tool_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         panda_tool_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         panda_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     panda_tool_kinematics(ln, nx);
     ln->err[nx] = panda_tool_residual(ln, nx, x);
@@ -1217,6 +1277,7 @@ static int panda_tool_begin(panda_tool_lane *ln, const panda_real q0[7], const p
     ln->limit = 0.0;
     ln->status = PANDA_FP_BAD_INPUT;
     panda_tool_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     panda_tool_kinematics(ln, 0);
     if (!panda_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -1227,6 +1288,27 @@ static int panda_tool_begin(panda_tool_lane *ln, const panda_real q0[7], const p
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int panda_tool_open(
+    panda_tool_lane *ln,
+    size_t steps,
+    const panda_real *x,
+    const panda_real q0[7])
+{
+    if (panda_fp_finite(q0, 7) && panda_fp_finite(x, steps * 3)
+        && panda_tool_begin(ln, q0, x)) {
+        const panda_real e_ref = panda_fp_e_ref(steps, x, 3, ln->err[0]);
+        ln->limit = panda_fp_limit(e_ref);
+        if (e_ref <= 1.9352503793987892e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -1241,9 +1323,10 @@ static void panda_tool_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const panda_real *last = q_traj + (k - 1) * 7;
         const panda_real *before = q_traj + (k - 2) * 7;
-        panda_real *q = ln->q[ln->cur];
+        panda_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 7; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -1251,11 +1334,16 @@ static void panda_tool_start_step(
         if (cfg->clamp) {
             panda_tool_clamp(q);
         }
-        panda_tool_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            panda_tool_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            panda_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         panda_tool_kinematics(ln, ln->cur);
-    } else {
-        /* exact sin/cos for every new target */
-        panda_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = panda_tool_residual(ln, ln->cur, x);
 }
@@ -1302,19 +1390,8 @@ static panda_fp_status panda_tool_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const panda_real *x = x_trajs + (first + g) * steps * 3;
-            const panda_real *q0 = q0s + (first + g) * 7;
-            if (panda_fp_finite(q0, 7) && panda_fp_finite(x, steps * 3)
-                && panda_tool_begin(&lanes[g], q0, x)) {
-                const panda_real e_ref = panda_fp_e_ref(steps, x, 3,
-                    lanes[g].err[0]);
-                lanes[g].limit = panda_fp_limit(e_ref);
-                if (!(e_ref <= 1.9352503793987892e+151)) {
-                    lanes[g].valid = 0;
-                    worst = PANDA_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!panda_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
+                q0s + (first + g) * 7)) {
                 worst = PANDA_FP_BAD_INPUT;
             }
         }
@@ -1454,6 +1531,35 @@ panda_fp_status panda_tool_track(
     return panda_tool_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
 }
 
+panda_fp_status panda_tool_limits(
+    size_t count,
+    size_t steps,
+    const panda_real *x_trajs,
+    const panda_real *q0s,
+    panda_real *limits)
+{
+    panda_tool_lane lane;
+    panda_fp_status worst = PANDA_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PANDA_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !panda_fp_inputs_ok(&panda_tool_config)) {
+        return PANDA_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (panda_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = PANDA_FP_BAD_INPUT;
+        }
+    }
+    return worst;
+}
+
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -1470,6 +1576,7 @@ typedef struct {
     int valid;
     panda_fp_status status;
     panda_real sc[2][12]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } panda_extended_lane;
 
 static const panda_fp_config panda_extended_config = PANDA_EXTENDED_CONFIG_DEFAULT;
@@ -1792,10 +1899,12 @@ static void panda_extended_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         panda_extended_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         panda_extended_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     panda_extended_kinematics(ln, nx);
     ln->err[nx] = panda_extended_residual(ln, nx, x);
@@ -1826,6 +1935,7 @@ static int panda_extended_begin(
     ln->limit = 0.0;
     ln->status = PANDA_FP_BAD_INPUT;
     panda_extended_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     panda_extended_kinematics(ln, 0);
     if (!panda_fp_finite(ln->pos[0], 6)) {
         return 0;
@@ -1836,6 +1946,27 @@ static int panda_extended_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int panda_extended_open(
+    panda_extended_lane *ln,
+    size_t steps,
+    const panda_real *x,
+    const panda_real q0[7])
+{
+    if (panda_fp_finite(q0, 7) && panda_fp_finite(x, steps * 6)
+        && panda_extended_begin(ln, q0, x)) {
+        const panda_real e_ref = panda_fp_e_ref(steps, x, 6, ln->err[0]);
+        ln->limit = panda_fp_limit(e_ref);
+        if (e_ref <= 1.3684286665667227e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -1850,9 +1981,10 @@ static void panda_extended_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const panda_real *last = q_traj + (k - 1) * 7;
         const panda_real *before = q_traj + (k - 2) * 7;
-        panda_real *q = ln->q[ln->cur];
+        panda_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 7; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -1860,11 +1992,16 @@ static void panda_extended_start_step(
         if (cfg->clamp) {
             panda_extended_clamp(q);
         }
-        panda_extended_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            panda_extended_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            panda_extended_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         panda_extended_kinematics(ln, ln->cur);
-    } else {
-        /* exact sin/cos for every new target */
-        panda_extended_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = panda_extended_residual(ln, ln->cur, x);
 }
@@ -1911,19 +2048,8 @@ static panda_fp_status panda_extended_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const panda_real *x = x_trajs + (first + g) * steps * 6;
-            const panda_real *q0 = q0s + (first + g) * 7;
-            if (panda_fp_finite(q0, 7) && panda_fp_finite(x, steps * 6)
-                && panda_extended_begin(&lanes[g], q0, x)) {
-                const panda_real e_ref = panda_fp_e_ref(steps, x, 6,
-                    lanes[g].err[0]);
-                lanes[g].limit = panda_fp_limit(e_ref);
-                if (!(e_ref <= 1.3684286665667227e+151)) {
-                    lanes[g].valid = 0;
-                    worst = PANDA_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!panda_extended_open(&lanes[g], steps, x_trajs + (first + g) * steps * 6,
+                q0s + (first + g) * 7)) {
                 worst = PANDA_FP_BAD_INPUT;
             }
         }
@@ -2061,4 +2187,33 @@ panda_fp_status panda_extended_track(
     const panda_fp_config *cfg)
 {
     return panda_extended_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
+}
+
+panda_fp_status panda_extended_limits(
+    size_t count,
+    size_t steps,
+    const panda_real *x_trajs,
+    const panda_real *q0s,
+    panda_real *limits)
+{
+    panda_extended_lane lane;
+    panda_fp_status worst = PANDA_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PANDA_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !panda_fp_inputs_ok(&panda_extended_config)) {
+        return PANDA_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (panda_extended_open(&lane, steps, x_trajs + b * steps * 6, q0s + b * 7)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = PANDA_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }

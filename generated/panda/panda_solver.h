@@ -84,8 +84,8 @@ typedef struct {
  * panda_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: panda_pose_task (255 mul, 139 add, 12 neg, sin/cos read from sc) after turning its
- * 7 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 79 mul, 92 add, 1 sqrt.
+ * 7 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 79 mul, 92 add, 1 sqrt.
  */
 #define PANDA_POSE_DIM 9
 
@@ -168,11 +168,22 @@ panda_fp_status panda_pose_track_batch_report(
     panda_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from panda_pose_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+panda_fp_status panda_pose_limits(
+    size_t count,
+    size_t steps,
+    const panda_real *x_trajs,
+    const panda_real *q0s,
+    panda_real *limits);
+
+/*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
  * One iteration: panda_tool_task (71 mul, 37 add, 3 neg, sin/cos read from sc) after turning its 6
- * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 31 mul, 30 add, 1 sqrt.
+ * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 31 mul, 30 add, 1 sqrt.
  */
 #define PANDA_TOOL_DIM 3
 
@@ -251,12 +262,23 @@ panda_fp_status panda_tool_track_batch_report(
     panda_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from panda_tool_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+panda_fp_status panda_tool_limits(
+    size_t count,
+    size_t steps,
+    const panda_real *x_trajs,
+    const panda_real *q0s,
+    panda_real *limits);
+
+/*
  * Solver 'extended': transposed variant, points tool (rows 0-2, weight 1), elbow (rows 3-5, weight
  * 1).
  * Task dimension 6: x = stacked world positions [m].
  * One iteration: panda_extended_task (88 mul, 44 add, 7 neg, sin/cos read from sc) after turning
- * its 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX
- * or more: sin + cos); then 55 mul, 61 add, 1 sqrt.
+ * its 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
+ * every 64th update and a change of TURN_MAX or more: sin + cos); then 55 mul, 61 add, 1 sqrt.
  */
 #define PANDA_EXTENDED_DIM 6
 
@@ -333,6 +355,18 @@ panda_fp_status panda_extended_track_batch_report(
     panda_real *err,
     const panda_fp_config *cfg,
     panda_fp_report *reports);
+
+/*
+ * The divergence limit each of count trajectories gets from panda_extended_track_batch (and
+ * _track): limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad
+ * input.
+ */
+panda_fp_status panda_extended_limits(
+    size_t count,
+    size_t steps,
+    const panda_real *x_trajs,
+    const panda_real *q0s,
+    panda_real *limits);
 
 #ifdef __cplusplus
 } /* extern "C" */

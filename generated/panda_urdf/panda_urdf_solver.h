@@ -84,8 +84,8 @@ typedef struct {
  * panda_urdf_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: panda_urdf_pose_task (602 mul, 546 add, 6 neg, sin/cos read from sc) after turning
- * its 7 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX
- * or more: sin + cos); then 79 mul, 92 add, 1 sqrt.
+ * its 7 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
+ * every 64th update and a change of TURN_MAX or more: sin + cos); then 79 mul, 92 add, 1 sqrt.
  */
 #define PANDA_URDF_POSE_DIM 9
 
@@ -169,11 +169,23 @@ panda_urdf_fp_status panda_urdf_pose_track_batch_report(
     panda_urdf_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from panda_urdf_pose_track_batch (and
+ * _track): limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad
+ * input.
+ */
+panda_urdf_fp_status panda_urdf_pose_limits(
+    size_t count,
+    size_t steps,
+    const panda_urdf_real *x_trajs,
+    const panda_urdf_real *q0s,
+    panda_urdf_real *limits);
+
+/*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
  * One iteration: panda_urdf_tool_task (156 mul, 138 add, 2 neg, sin/cos read from sc) after turning
- * its 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX
- * or more: sin + cos); then 31 mul, 30 add, 1 sqrt.
+ * its 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
+ * every 64th update and a change of TURN_MAX or more: sin + cos); then 31 mul, 30 add, 1 sqrt.
  */
 #define PANDA_URDF_TOOL_DIM 3
 
@@ -251,6 +263,18 @@ panda_urdf_fp_status panda_urdf_tool_track_batch_report(
     panda_urdf_real *err,
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *reports);
+
+/*
+ * The divergence limit each of count trajectories gets from panda_urdf_tool_track_batch (and
+ * _track): limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad
+ * input.
+ */
+panda_urdf_fp_status panda_urdf_tool_limits(
+    size_t count,
+    size_t steps,
+    const panda_urdf_real *x_trajs,
+    const panda_urdf_real *q0s,
+    panda_urdf_real *limits);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -102,26 +102,35 @@ static paper_arm_real paper_arm_fp_e_ref(
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
- * PAPER_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19 for
- * |d| < 1/16), else evaluated. */
+ * PAPER_ARM_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for
+ * |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else
+ * evaluated. */
 static inline void paper_arm_fp_turn(
     const paper_arm_real sc0[2],
     paper_arm_real d,
     paper_arm_real angle,
     paper_arm_real sc[2])
 {
-    if (fabs(d) < PAPER_ARM_FP_TURN_MAX) {
+    const paper_arm_real size = fabs(d);
+    paper_arm_real sd;
+    paper_arm_real cm1;
+    if (size < 0.001953125 && size < PAPER_ARM_FP_TURN_MAX) {
         const paper_arm_real d2 = d * d;
-        const paper_arm_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333
-            + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-        const paper_arm_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
-            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
-        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * 0.008333333333333333);
+        cm1 = d2 * (-0.5 + d2 * 0.041666666666666664);
+    } else if (size < PAPER_ARM_FP_TURN_MAX) {
+        const paper_arm_real d2 = d * d;
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2 *
+            (-0.0001984126984126984 + d2 * 2.7557319223985893e-06)));
+        cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05)));
     } else {
         sc[0] = sin(angle);
         sc[1] = cos(angle);
+        return;
     }
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -140,6 +149,7 @@ typedef struct {
     int valid;
     paper_arm_fp_status status;
     paper_arm_real sc[2][6]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } paper_arm_tool_lane;
 
 static const paper_arm_fp_config paper_arm_tool_config = PAPER_ARM_TOOL_CONFIG_DEFAULT;
@@ -325,10 +335,12 @@ static void paper_arm_tool_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         paper_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         paper_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     paper_arm_tool_kinematics(ln, nx, p);
     ln->err[nx] = paper_arm_tool_residual(ln, nx, x);
@@ -360,6 +372,7 @@ static int paper_arm_tool_begin(
     ln->limit = 0.0;
     ln->status = PAPER_ARM_FP_BAD_INPUT;
     paper_arm_tool_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     paper_arm_tool_kinematics(ln, 0, p);
     if (!paper_arm_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -370,6 +383,28 @@ static int paper_arm_tool_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int paper_arm_tool_open(
+    paper_arm_tool_lane *ln,
+    size_t steps,
+    const paper_arm_real *x,
+    const paper_arm_real q0[3],
+    const paper_arm_params *p)
+{
+    if (paper_arm_fp_finite(q0, 3) && paper_arm_fp_finite(x, steps * 3)
+        && paper_arm_tool_begin(ln, q0, x, p)) {
+        const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 3, ln->err[0]);
+        ln->limit = paper_arm_fp_limit(e_ref);
+        if (e_ref <= 1.9352503793987892e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -385,9 +420,10 @@ static void paper_arm_tool_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const paper_arm_real *last = q_traj + (k - 1) * 3;
         const paper_arm_real *before = q_traj + (k - 2) * 3;
-        paper_arm_real *q = ln->q[ln->cur];
+        paper_arm_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 3; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -395,11 +431,16 @@ static void paper_arm_tool_start_step(
         if (cfg->clamp) {
             paper_arm_tool_clamp(q);
         }
-        paper_arm_tool_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            paper_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            paper_arm_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         paper_arm_tool_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        paper_arm_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = paper_arm_tool_residual(ln, ln->cur, x);
 }
@@ -447,19 +488,8 @@ static paper_arm_fp_status paper_arm_tool_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const paper_arm_real *x = x_trajs + (first + g) * steps * 3;
-            const paper_arm_real *q0 = q0s + (first + g) * 3;
-            if (paper_arm_fp_finite(q0, 3) && paper_arm_fp_finite(x, steps * 3)
-                && paper_arm_tool_begin(&lanes[g], q0, x, p)) {
-                const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 3,
-                    lanes[g].err[0]);
-                lanes[g].limit = paper_arm_fp_limit(e_ref);
-                if (!(e_ref <= 1.9352503793987892e+151)) {
-                    lanes[g].valid = 0;
-                    worst = PAPER_ARM_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!paper_arm_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
+                q0s + (first + g) * 3, p)) {
                 worst = PAPER_ARM_FP_BAD_INPUT;
             }
         }
@@ -605,6 +635,36 @@ paper_arm_fp_status paper_arm_tool_track(
     return paper_arm_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
+paper_arm_fp_status paper_arm_tool_limits(
+    size_t count,
+    size_t steps,
+    const paper_arm_real *x_trajs,
+    const paper_arm_real *q0s,
+    const paper_arm_params *p,
+    paper_arm_real *limits)
+{
+    paper_arm_tool_lane lane;
+    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PAPER_ARM_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !paper_arm_fp_inputs_ok(&paper_arm_tool_config, p)) {
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (paper_arm_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 3, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = PAPER_ARM_FP_BAD_INPUT;
+        }
+    }
+    return worst;
+}
+
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -621,6 +681,7 @@ typedef struct {
     int valid;
     paper_arm_fp_status status;
     paper_arm_real sc[2][6]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } paper_arm_extended_lane;
 
 static const paper_arm_fp_config paper_arm_extended_config = PAPER_ARM_EXTENDED_CONFIG_DEFAULT;
@@ -837,10 +898,12 @@ static void paper_arm_extended_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         paper_arm_extended_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         paper_arm_extended_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     paper_arm_extended_kinematics(ln, nx, p);
     ln->err[nx] = paper_arm_extended_residual(ln, nx, x);
@@ -872,6 +935,7 @@ static int paper_arm_extended_begin(
     ln->limit = 0.0;
     ln->status = PAPER_ARM_FP_BAD_INPUT;
     paper_arm_extended_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     paper_arm_extended_kinematics(ln, 0, p);
     if (!paper_arm_fp_finite(ln->pos[0], 6)) {
         return 0;
@@ -882,6 +946,28 @@ static int paper_arm_extended_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int paper_arm_extended_open(
+    paper_arm_extended_lane *ln,
+    size_t steps,
+    const paper_arm_real *x,
+    const paper_arm_real q0[3],
+    const paper_arm_params *p)
+{
+    if (paper_arm_fp_finite(q0, 3) && paper_arm_fp_finite(x, steps * 6)
+        && paper_arm_extended_begin(ln, q0, x, p)) {
+        const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 6, ln->err[0]);
+        ln->limit = paper_arm_fp_limit(e_ref);
+        if (e_ref <= 1.3684286665667227e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -897,9 +983,10 @@ static void paper_arm_extended_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const paper_arm_real *last = q_traj + (k - 1) * 3;
         const paper_arm_real *before = q_traj + (k - 2) * 3;
-        paper_arm_real *q = ln->q[ln->cur];
+        paper_arm_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 3; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -907,11 +994,16 @@ static void paper_arm_extended_start_step(
         if (cfg->clamp) {
             paper_arm_extended_clamp(q);
         }
-        paper_arm_extended_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            paper_arm_extended_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            paper_arm_extended_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         paper_arm_extended_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        paper_arm_extended_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = paper_arm_extended_residual(ln, ln->cur, x);
 }
@@ -959,19 +1051,8 @@ static paper_arm_fp_status paper_arm_extended_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const paper_arm_real *x = x_trajs + (first + g) * steps * 6;
-            const paper_arm_real *q0 = q0s + (first + g) * 3;
-            if (paper_arm_fp_finite(q0, 3) && paper_arm_fp_finite(x, steps * 6)
-                && paper_arm_extended_begin(&lanes[g], q0, x, p)) {
-                const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 6,
-                    lanes[g].err[0]);
-                lanes[g].limit = paper_arm_fp_limit(e_ref);
-                if (!(e_ref <= 1.3684286665667227e+151)) {
-                    lanes[g].valid = 0;
-                    worst = PAPER_ARM_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!paper_arm_extended_open(&lanes[g], steps, x_trajs + (first + g) * steps * 6,
+                q0s + (first + g) * 3, p)) {
                 worst = PAPER_ARM_FP_BAD_INPUT;
             }
         }
@@ -1115,4 +1196,34 @@ paper_arm_fp_status paper_arm_extended_track(
     const paper_arm_fp_config *cfg)
 {
     return paper_arm_extended_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
+}
+
+paper_arm_fp_status paper_arm_extended_limits(
+    size_t count,
+    size_t steps,
+    const paper_arm_real *x_trajs,
+    const paper_arm_real *q0s,
+    const paper_arm_params *p,
+    paper_arm_real *limits)
+{
+    paper_arm_extended_lane lane;
+    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PAPER_ARM_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !paper_arm_fp_inputs_ok(&paper_arm_extended_config, p)) {
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (paper_arm_extended_open(&lane, steps, x_trajs + b * steps * 6, q0s + b * 3, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = PAPER_ARM_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }

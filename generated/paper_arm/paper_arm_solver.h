@@ -81,8 +81,8 @@ typedef struct {
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
  * One iteration: paper_arm_tool_task (10 mul, 4 add, 4 neg, sin/cos read from sc) after turning its
- * 3 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 15 mul, 14 add, 1 sqrt.
+ * 3 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 15 mul, 14 add, 1 sqrt.
  */
 #define PAPER_ARM_TOOL_DIM 3
 
@@ -167,12 +167,25 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
     paper_arm_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from paper_arm_tool_track_batch (and
+ * _track): limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad
+ * input.
+ */
+paper_arm_fp_status paper_arm_tool_limits(
+    size_t count,
+    size_t steps,
+    const paper_arm_real *x_trajs,
+    const paper_arm_real *q0s,
+    const paper_arm_params *p,
+    paper_arm_real *limits);
+
+/*
  * Solver 'extended': transposed variant, points tool (rows 0-2, weight 1), elbow (rows 3-5, weight
  * 1).
  * Task dimension 6: x = stacked world positions [m].
  * One iteration: paper_arm_extended_task (14 mul, 5 add, 7 neg, sin/cos read from sc) after turning
- * its 3 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX
- * or more: sin + cos); then 27 mul, 29 add, 1 sqrt.
+ * its 3 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
+ * every 64th update and a change of TURN_MAX or more: sin + cos); then 27 mul, 29 add, 1 sqrt.
  */
 #define PAPER_ARM_EXTENDED_DIM 6
 
@@ -255,6 +268,19 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     const paper_arm_params *p,
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports);
+
+/*
+ * The divergence limit each of count trajectories gets from paper_arm_extended_track_batch (and
+ * _track): limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad
+ * input.
+ */
+paper_arm_fp_status paper_arm_extended_limits(
+    size_t count,
+    size_t steps,
+    const paper_arm_real *x_trajs,
+    const paper_arm_real *q0s,
+    const paper_arm_params *p,
+    paper_arm_real *limits);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -97,26 +97,35 @@ static pr2_right_arm_real pr2_right_arm_fp_e_ref(
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
- * PR2_RIGHT_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19
- * for |d| < 1/16), else evaluated. */
+ * PR2_RIGHT_ARM_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4
+ * for |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else
+ * evaluated. */
 static inline void pr2_right_arm_fp_turn(
     const pr2_right_arm_real sc0[2],
     pr2_right_arm_real d,
     pr2_right_arm_real angle,
     pr2_right_arm_real sc[2])
 {
-    if (fabs(d) < PR2_RIGHT_ARM_FP_TURN_MAX) {
+    const pr2_right_arm_real size = fabs(d);
+    pr2_right_arm_real sd;
+    pr2_right_arm_real cm1;
+    if (size < 0.001953125 && size < PR2_RIGHT_ARM_FP_TURN_MAX) {
         const pr2_right_arm_real d2 = d * d;
-        const pr2_right_arm_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 *
-            (0.008333333333333333 + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-        const pr2_right_arm_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
-            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
-        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * 0.008333333333333333);
+        cm1 = d2 * (-0.5 + d2 * 0.041666666666666664);
+    } else if (size < PR2_RIGHT_ARM_FP_TURN_MAX) {
+        const pr2_right_arm_real d2 = d * d;
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2 *
+            (-0.0001984126984126984 + d2 * 2.7557319223985893e-06)));
+        cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05)));
     } else {
         sc[0] = sin(angle);
         sc[1] = cos(angle);
+        return;
     }
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -135,6 +144,7 @@ typedef struct {
     int valid;
     pr2_right_arm_fp_status status;
     pr2_right_arm_real sc[2][12]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } pr2_right_arm_tool_lane;
 
 static const pr2_right_arm_fp_config pr2_right_arm_tool_config = PR2_RIGHT_ARM_TOOL_CONFIG_DEFAULT;
@@ -417,10 +427,12 @@ static void pr2_right_arm_tool_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         pr2_right_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         pr2_right_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     pr2_right_arm_tool_kinematics(ln, nx);
     ln->err[nx] = pr2_right_arm_tool_residual(ln, nx, x);
@@ -451,6 +463,7 @@ static int pr2_right_arm_tool_begin(
     ln->limit = 0.0;
     ln->status = PR2_RIGHT_ARM_FP_BAD_INPUT;
     pr2_right_arm_tool_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     pr2_right_arm_tool_kinematics(ln, 0);
     if (!pr2_right_arm_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -461,6 +474,27 @@ static int pr2_right_arm_tool_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int pr2_right_arm_tool_open(
+    pr2_right_arm_tool_lane *ln,
+    size_t steps,
+    const pr2_right_arm_real *x,
+    const pr2_right_arm_real q0[8])
+{
+    if (pr2_right_arm_fp_finite(q0, 8) && pr2_right_arm_fp_finite(x, steps * 3)
+        && pr2_right_arm_tool_begin(ln, q0, x)) {
+        const pr2_right_arm_real e_ref = pr2_right_arm_fp_e_ref(steps, x, 3, ln->err[0]);
+        ln->limit = pr2_right_arm_fp_limit(e_ref);
+        if (e_ref <= 1.9352503793987892e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -475,9 +509,10 @@ static void pr2_right_arm_tool_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const pr2_right_arm_real *last = q_traj + (k - 1) * 8;
         const pr2_right_arm_real *before = q_traj + (k - 2) * 8;
-        pr2_right_arm_real *q = ln->q[ln->cur];
+        pr2_right_arm_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 8; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -485,11 +520,16 @@ static void pr2_right_arm_tool_start_step(
         if (cfg->clamp) {
             pr2_right_arm_tool_clamp(q);
         }
-        pr2_right_arm_tool_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            pr2_right_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            pr2_right_arm_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         pr2_right_arm_tool_kinematics(ln, ln->cur);
-    } else {
-        /* exact sin/cos for every new target */
-        pr2_right_arm_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = pr2_right_arm_tool_residual(ln, ln->cur, x);
 }
@@ -536,19 +576,8 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const pr2_right_arm_real *x = x_trajs + (first + g) * steps * 3;
-            const pr2_right_arm_real *q0 = q0s + (first + g) * 8;
-            if (pr2_right_arm_fp_finite(q0, 8) && pr2_right_arm_fp_finite(x, steps * 3)
-                && pr2_right_arm_tool_begin(&lanes[g], q0, x)) {
-                const pr2_right_arm_real e_ref = pr2_right_arm_fp_e_ref(steps, x, 3,
-                    lanes[g].err[0]);
-                lanes[g].limit = pr2_right_arm_fp_limit(e_ref);
-                if (!(e_ref <= 1.9352503793987892e+151)) {
-                    lanes[g].valid = 0;
-                    worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!pr2_right_arm_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
+                q0s + (first + g) * 8)) {
                 worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
             }
         }
@@ -687,4 +716,33 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track(
     const pr2_right_arm_fp_config *cfg)
 {
     return pr2_right_arm_tool_track_report(steps, x_traj, q0, q_traj, err, cfg, NULL);
+}
+
+pr2_right_arm_fp_status pr2_right_arm_tool_limits(
+    size_t count,
+    size_t steps,
+    const pr2_right_arm_real *x_trajs,
+    const pr2_right_arm_real *q0s,
+    pr2_right_arm_real *limits)
+{
+    pr2_right_arm_tool_lane lane;
+    pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PR2_RIGHT_ARM_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !pr2_right_arm_fp_inputs_ok(&pr2_right_arm_tool_config)) {
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (pr2_right_arm_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 8)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }

@@ -81,8 +81,8 @@ typedef struct {
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
  * One iteration: pr2_right_arm_tool_task (70 mul, 35 add, 2 neg, sin/cos read from sc) after
- * turning its 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of
- * TURN_MAX or more: sin + cos); then 35 mul, 34 add, 1 sqrt.
+ * turning its 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11
+ * add; every 64th update and a change of TURN_MAX or more: sin + cos); then 35 mul, 34 add, 1 sqrt.
  */
 #define PR2_RIGHT_ARM_TOOL_DIM 3
 
@@ -160,6 +160,18 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(
     pr2_right_arm_real *err,
     const pr2_right_arm_fp_config *cfg,
     pr2_right_arm_fp_report *reports);
+
+/*
+ * The divergence limit each of count trajectories gets from pr2_right_arm_tool_track_batch (and
+ * _track): limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad
+ * input.
+ */
+pr2_right_arm_fp_status pr2_right_arm_tool_limits(
+    size_t count,
+    size_t steps,
+    const pr2_right_arm_real *x_trajs,
+    const pr2_right_arm_real *q0s,
+    pr2_right_arm_real *limits);
 
 #ifdef __cplusplus
 } /* extern "C" */

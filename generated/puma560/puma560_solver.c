@@ -103,26 +103,34 @@ static puma560_real puma560_fp_e_ref(
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < PUMA560_FP_TURN_MAX,
- * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
- * evaluated. */
+ * with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for |d| < 2^-9, error
+ * below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else evaluated. */
 static inline void puma560_fp_turn(
     const puma560_real sc0[2],
     puma560_real d,
     puma560_real angle,
     puma560_real sc[2])
 {
-    if (fabs(d) < PUMA560_FP_TURN_MAX) {
+    const puma560_real size = fabs(d);
+    puma560_real sd;
+    puma560_real cm1;
+    if (size < 0.001953125 && size < PUMA560_FP_TURN_MAX) {
         const puma560_real d2 = d * d;
-        const puma560_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333 +
-            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-        const puma560_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
-            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
-        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * 0.008333333333333333);
+        cm1 = d2 * (-0.5 + d2 * 0.041666666666666664);
+    } else if (size < PUMA560_FP_TURN_MAX) {
+        const puma560_real d2 = d * d;
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2 *
+            (-0.0001984126984126984 + d2 * 2.7557319223985893e-06)));
+        cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05)));
     } else {
         sc[0] = sin(angle);
         sc[1] = cos(angle);
+        return;
     }
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
@@ -141,6 +149,7 @@ typedef struct {
     int valid;
     puma560_fp_status status;
     puma560_real sc[2][12]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } puma560_pose_lane;
 
 static const puma560_fp_config puma560_pose_config = PUMA560_POSE_CONFIG_DEFAULT;
@@ -506,10 +515,12 @@ static void puma560_pose_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         puma560_pose_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         puma560_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     puma560_pose_kinematics(ln, nx, p);
     ln->err[nx] = puma560_pose_residual(ln, nx, x);
@@ -541,6 +552,7 @@ static int puma560_pose_begin(
     ln->limit = 0.0;
     ln->status = PUMA560_FP_BAD_INPUT;
     puma560_pose_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     puma560_pose_kinematics(ln, 0, p);
     if (!puma560_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -551,6 +563,28 @@ static int puma560_pose_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int puma560_pose_open(
+    puma560_pose_lane *ln,
+    size_t steps,
+    const puma560_real *x,
+    const puma560_real q0[6],
+    const puma560_params *p)
+{
+    if (puma560_fp_finite(q0, 6) && puma560_fp_finite(x, steps * 9)
+        && puma560_pose_begin(ln, q0, x, p)) {
+        const puma560_real e_ref = puma560_fp_e_ref(steps, x, 9, ln->err[0]);
+        ln->limit = puma560_fp_limit(e_ref);
+        if (e_ref <= 1.1173173274952164e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -566,9 +600,10 @@ static void puma560_pose_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const puma560_real *last = q_traj + (k - 1) * 6;
         const puma560_real *before = q_traj + (k - 2) * 6;
-        puma560_real *q = ln->q[ln->cur];
+        puma560_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 6; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -576,11 +611,16 @@ static void puma560_pose_start_step(
         if (cfg->clamp) {
             puma560_pose_clamp(q);
         }
-        puma560_pose_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            puma560_pose_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            puma560_pose_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         puma560_pose_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        puma560_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = puma560_pose_residual(ln, ln->cur, x);
 }
@@ -628,19 +668,8 @@ static puma560_fp_status puma560_pose_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const puma560_real *x = x_trajs + (first + g) * steps * 9;
-            const puma560_real *q0 = q0s + (first + g) * 6;
-            if (puma560_fp_finite(q0, 6) && puma560_fp_finite(x, steps * 9)
-                && puma560_pose_begin(&lanes[g], q0, x, p)) {
-                const puma560_real e_ref = puma560_fp_e_ref(steps, x, 9,
-                    lanes[g].err[0]);
-                lanes[g].limit = puma560_fp_limit(e_ref);
-                if (!(e_ref <= 1.1173173274952164e+151)) {
-                    lanes[g].valid = 0;
-                    worst = PUMA560_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!puma560_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
+                q0s + (first + g) * 6, p)) {
                 worst = PUMA560_FP_BAD_INPUT;
             }
         }
@@ -798,6 +827,36 @@ puma560_fp_status puma560_pose_track(
     return puma560_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
+puma560_fp_status puma560_pose_limits(
+    size_t count,
+    size_t steps,
+    const puma560_real *x_trajs,
+    const puma560_real *q0s,
+    const puma560_params *p,
+    puma560_real *limits)
+{
+    puma560_pose_lane lane;
+    puma560_fp_status worst = PUMA560_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PUMA560_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !puma560_fp_inputs_ok(&puma560_pose_config, p)) {
+        return PUMA560_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (puma560_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = PUMA560_FP_BAD_INPUT;
+        }
+    }
+    return worst;
+}
+
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -814,6 +873,7 @@ typedef struct {
     int valid;
     puma560_fp_status status;
     puma560_real sc[2][6]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } puma560_tool_lane;
 
 static const puma560_fp_config puma560_tool_config = PUMA560_TOOL_CONFIG_DEFAULT;
@@ -1037,10 +1097,12 @@ static void puma560_tool_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         puma560_tool_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         puma560_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     puma560_tool_kinematics(ln, nx, p);
     ln->err[nx] = puma560_tool_residual(ln, nx, x);
@@ -1072,6 +1134,7 @@ static int puma560_tool_begin(
     ln->limit = 0.0;
     ln->status = PUMA560_FP_BAD_INPUT;
     puma560_tool_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     puma560_tool_kinematics(ln, 0, p);
     if (!puma560_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -1082,6 +1145,28 @@ static int puma560_tool_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int puma560_tool_open(
+    puma560_tool_lane *ln,
+    size_t steps,
+    const puma560_real *x,
+    const puma560_real q0[6],
+    const puma560_params *p)
+{
+    if (puma560_fp_finite(q0, 6) && puma560_fp_finite(x, steps * 3)
+        && puma560_tool_begin(ln, q0, x, p)) {
+        const puma560_real e_ref = puma560_fp_e_ref(steps, x, 3, ln->err[0]);
+        ln->limit = puma560_fp_limit(e_ref);
+        if (e_ref <= 1.9352503793987892e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -1097,9 +1182,10 @@ static void puma560_tool_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const puma560_real *last = q_traj + (k - 1) * 6;
         const puma560_real *before = q_traj + (k - 2) * 6;
-        puma560_real *q = ln->q[ln->cur];
+        puma560_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 6; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -1107,11 +1193,16 @@ static void puma560_tool_start_step(
         if (cfg->clamp) {
             puma560_tool_clamp(q);
         }
-        puma560_tool_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            puma560_tool_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            puma560_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         puma560_tool_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        puma560_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = puma560_tool_residual(ln, ln->cur, x);
 }
@@ -1159,19 +1250,8 @@ static puma560_fp_status puma560_tool_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const puma560_real *x = x_trajs + (first + g) * steps * 3;
-            const puma560_real *q0 = q0s + (first + g) * 6;
-            if (puma560_fp_finite(q0, 6) && puma560_fp_finite(x, steps * 3)
-                && puma560_tool_begin(&lanes[g], q0, x, p)) {
-                const puma560_real e_ref = puma560_fp_e_ref(steps, x, 3,
-                    lanes[g].err[0]);
-                lanes[g].limit = puma560_fp_limit(e_ref);
-                if (!(e_ref <= 1.9352503793987892e+151)) {
-                    lanes[g].valid = 0;
-                    worst = PUMA560_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!puma560_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
+                q0s + (first + g) * 6, p)) {
                 worst = PUMA560_FP_BAD_INPUT;
             }
         }
@@ -1314,4 +1394,34 @@ puma560_fp_status puma560_tool_track(
     const puma560_fp_config *cfg)
 {
     return puma560_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
+}
+
+puma560_fp_status puma560_tool_limits(
+    size_t count,
+    size_t steps,
+    const puma560_real *x_trajs,
+    const puma560_real *q0s,
+    const puma560_params *p,
+    puma560_real *limits)
+{
+    puma560_tool_lane lane;
+    puma560_fp_status worst = PUMA560_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PUMA560_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !puma560_fp_inputs_ok(&puma560_tool_config, p)) {
+        return PUMA560_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (puma560_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = PUMA560_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }

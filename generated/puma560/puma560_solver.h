@@ -84,8 +84,8 @@ typedef struct {
  * puma560_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: puma560_pose_task (99 mul, 52 add, 7 neg, sin/cos read from sc) after turning its
- * 6 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 69 mul, 80 add, 1 sqrt.
+ * 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 69 mul, 80 add, 1 sqrt.
  */
 #define PUMA560_POSE_DIM 9
 
@@ -173,11 +173,23 @@ puma560_fp_status puma560_pose_track_batch_report(
     puma560_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from puma560_pose_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+puma560_fp_status puma560_pose_limits(
+    size_t count,
+    size_t steps,
+    const puma560_real *x_trajs,
+    const puma560_real *q0s,
+    const puma560_params *p,
+    puma560_real *limits);
+
+/*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
  * One iteration: puma560_tool_task (14 mul, 8 add, 2 neg, sin/cos read from sc) after turning its 3
- * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 27 mul, 26 add, 1 sqrt.
+ * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 27 mul, 26 add, 1 sqrt.
  */
 #define PUMA560_TOOL_DIM 3
 
@@ -259,6 +271,18 @@ puma560_fp_status puma560_tool_track_batch_report(
     const puma560_params *p,
     const puma560_fp_config *cfg,
     puma560_fp_report *reports);
+
+/*
+ * The divergence limit each of count trajectories gets from puma560_tool_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+puma560_fp_status puma560_tool_limits(
+    size_t count,
+    size_t steps,
+    const puma560_real *x_trajs,
+    const puma560_real *q0s,
+    const puma560_params *p,
+    puma560_real *limits);
 
 #ifdef __cplusplus
 } /* extern "C" */

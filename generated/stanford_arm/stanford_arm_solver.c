@@ -104,26 +104,35 @@ static stanford_arm_real stanford_arm_fp_e_ref(
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
- * STANFORD_ARM_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials (error below 3e-19
- * for |d| < 1/16), else evaluated. */
+ * STANFORD_ARM_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4
+ * for |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else
+ * evaluated. */
 static inline void stanford_arm_fp_turn(
     const stanford_arm_real sc0[2],
     stanford_arm_real d,
     stanford_arm_real angle,
     stanford_arm_real sc[2])
 {
-    if (fabs(d) < STANFORD_ARM_FP_TURN_MAX) {
+    const stanford_arm_real size = fabs(d);
+    stanford_arm_real sd;
+    stanford_arm_real cm1;
+    if (size < 0.001953125 && size < STANFORD_ARM_FP_TURN_MAX) {
         const stanford_arm_real d2 = d * d;
-        const stanford_arm_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 *
-            (0.008333333333333333 + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-        const stanford_arm_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
-            (-0.001388888888888889 + d2 * 2.48015873015873e-05)));
-        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * 0.008333333333333333);
+        cm1 = d2 * (-0.5 + d2 * 0.041666666666666664);
+    } else if (size < STANFORD_ARM_FP_TURN_MAX) {
+        const stanford_arm_real d2 = d * d;
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2 *
+            (-0.0001984126984126984 + d2 * 2.7557319223985893e-06)));
+        cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05)));
     } else {
         sc[0] = sin(angle);
         sc[1] = cos(angle);
+        return;
     }
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
@@ -142,6 +151,7 @@ typedef struct {
     int valid;
     stanford_arm_fp_status status;
     stanford_arm_real sc[2][10]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } stanford_arm_pose_lane;
 
 static const stanford_arm_fp_config stanford_arm_pose_config = STANFORD_ARM_POSE_CONFIG_DEFAULT;
@@ -520,10 +530,12 @@ static void stanford_arm_pose_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         stanford_arm_pose_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         stanford_arm_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     stanford_arm_pose_kinematics(ln, nx, p);
     ln->err[nx] = stanford_arm_pose_residual(ln, nx, x);
@@ -555,6 +567,7 @@ static int stanford_arm_pose_begin(
     ln->limit = 0.0;
     ln->status = STANFORD_ARM_FP_BAD_INPUT;
     stanford_arm_pose_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     stanford_arm_pose_kinematics(ln, 0, p);
     if (!stanford_arm_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -565,6 +578,28 @@ static int stanford_arm_pose_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int stanford_arm_pose_open(
+    stanford_arm_pose_lane *ln,
+    size_t steps,
+    const stanford_arm_real *x,
+    const stanford_arm_real q0[6],
+    const stanford_arm_params *p)
+{
+    if (stanford_arm_fp_finite(q0, 6) && stanford_arm_fp_finite(x, steps * 9)
+        && stanford_arm_pose_begin(ln, q0, x, p)) {
+        const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 9, ln->err[0]);
+        ln->limit = stanford_arm_fp_limit(e_ref);
+        if (e_ref <= 1.1173173274952164e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -580,9 +615,10 @@ static void stanford_arm_pose_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const stanford_arm_real *last = q_traj + (k - 1) * 6;
         const stanford_arm_real *before = q_traj + (k - 2) * 6;
-        stanford_arm_real *q = ln->q[ln->cur];
+        stanford_arm_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 6; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -590,11 +626,16 @@ static void stanford_arm_pose_start_step(
         if (cfg->clamp) {
             stanford_arm_pose_clamp(q);
         }
-        stanford_arm_pose_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            stanford_arm_pose_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            stanford_arm_pose_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         stanford_arm_pose_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        stanford_arm_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = stanford_arm_pose_residual(ln, ln->cur, x);
 }
@@ -642,19 +683,8 @@ static stanford_arm_fp_status stanford_arm_pose_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const stanford_arm_real *x = x_trajs + (first + g) * steps * 9;
-            const stanford_arm_real *q0 = q0s + (first + g) * 6;
-            if (stanford_arm_fp_finite(q0, 6) && stanford_arm_fp_finite(x, steps * 9)
-                && stanford_arm_pose_begin(&lanes[g], q0, x, p)) {
-                const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 9,
-                    lanes[g].err[0]);
-                lanes[g].limit = stanford_arm_fp_limit(e_ref);
-                if (!(e_ref <= 1.1173173274952164e+151)) {
-                    lanes[g].valid = 0;
-                    worst = STANFORD_ARM_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!stanford_arm_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
+                q0s + (first + g) * 6, p)) {
                 worst = STANFORD_ARM_FP_BAD_INPUT;
             }
         }
@@ -815,6 +845,36 @@ stanford_arm_fp_status stanford_arm_pose_track(
     return stanford_arm_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
+stanford_arm_fp_status stanford_arm_pose_limits(
+    size_t count,
+    size_t steps,
+    const stanford_arm_real *x_trajs,
+    const stanford_arm_real *q0s,
+    const stanford_arm_params *p,
+    stanford_arm_real *limits)
+{
+    stanford_arm_pose_lane lane;
+    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return STANFORD_ARM_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !stanford_arm_fp_inputs_ok(&stanford_arm_pose_config, p)) {
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (stanford_arm_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = STANFORD_ARM_FP_BAD_INPUT;
+        }
+    }
+    return worst;
+}
+
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -831,6 +891,7 @@ typedef struct {
     int valid;
     stanford_arm_fp_status status;
     stanford_arm_real sc[2][8]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } stanford_arm_tool_lane;
 
 static const stanford_arm_fp_config stanford_arm_tool_config = STANFORD_ARM_TOOL_CONFIG_DEFAULT;
@@ -1075,10 +1136,12 @@ static void stanford_arm_tool_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         stanford_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         stanford_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     stanford_arm_tool_kinematics(ln, nx, p);
     ln->err[nx] = stanford_arm_tool_residual(ln, nx, x);
@@ -1110,6 +1173,7 @@ static int stanford_arm_tool_begin(
     ln->limit = 0.0;
     ln->status = STANFORD_ARM_FP_BAD_INPUT;
     stanford_arm_tool_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     stanford_arm_tool_kinematics(ln, 0, p);
     if (!stanford_arm_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -1120,6 +1184,28 @@ static int stanford_arm_tool_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int stanford_arm_tool_open(
+    stanford_arm_tool_lane *ln,
+    size_t steps,
+    const stanford_arm_real *x,
+    const stanford_arm_real q0[6],
+    const stanford_arm_params *p)
+{
+    if (stanford_arm_fp_finite(q0, 6) && stanford_arm_fp_finite(x, steps * 3)
+        && stanford_arm_tool_begin(ln, q0, x, p)) {
+        const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 3, ln->err[0]);
+        ln->limit = stanford_arm_fp_limit(e_ref);
+        if (e_ref <= 1.9352503793987892e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -1135,9 +1221,10 @@ static void stanford_arm_tool_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const stanford_arm_real *last = q_traj + (k - 1) * 6;
         const stanford_arm_real *before = q_traj + (k - 2) * 6;
-        stanford_arm_real *q = ln->q[ln->cur];
+        stanford_arm_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 6; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -1145,11 +1232,16 @@ static void stanford_arm_tool_start_step(
         if (cfg->clamp) {
             stanford_arm_tool_clamp(q);
         }
-        stanford_arm_tool_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            stanford_arm_tool_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            stanford_arm_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         stanford_arm_tool_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        stanford_arm_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = stanford_arm_tool_residual(ln, ln->cur, x);
 }
@@ -1197,19 +1289,8 @@ static stanford_arm_fp_status stanford_arm_tool_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const stanford_arm_real *x = x_trajs + (first + g) * steps * 3;
-            const stanford_arm_real *q0 = q0s + (first + g) * 6;
-            if (stanford_arm_fp_finite(q0, 6) && stanford_arm_fp_finite(x, steps * 3)
-                && stanford_arm_tool_begin(&lanes[g], q0, x, p)) {
-                const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 3,
-                    lanes[g].err[0]);
-                lanes[g].limit = stanford_arm_fp_limit(e_ref);
-                if (!(e_ref <= 1.9352503793987892e+151)) {
-                    lanes[g].valid = 0;
-                    worst = STANFORD_ARM_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!stanford_arm_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
+                q0s + (first + g) * 6, p)) {
                 worst = STANFORD_ARM_FP_BAD_INPUT;
             }
         }
@@ -1353,4 +1434,34 @@ stanford_arm_fp_status stanford_arm_tool_track(
     const stanford_arm_fp_config *cfg)
 {
     return stanford_arm_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
+}
+
+stanford_arm_fp_status stanford_arm_tool_limits(
+    size_t count,
+    size_t steps,
+    const stanford_arm_real *x_trajs,
+    const stanford_arm_real *q0s,
+    const stanford_arm_params *p,
+    stanford_arm_real *limits)
+{
+    stanford_arm_tool_lane lane;
+    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return STANFORD_ARM_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !stanford_arm_fp_inputs_ok(&stanford_arm_tool_config, p)) {
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (stanford_arm_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = STANFORD_ARM_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }

@@ -84,8 +84,8 @@ typedef struct {
  * stanford_arm_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: stanford_arm_pose_task (118 mul, 60 add, 14 neg, sin/cos read from sc) after
- * turning its 5 angles (14 mul, 11 add and the change each; every 16th iteration and a change of
- * TURN_MAX or more: sin + cos); then 69 mul, 80 add, 1 sqrt.
+ * turning its 5 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11
+ * add; every 64th update and a change of TURN_MAX or more: sin + cos); then 69 mul, 80 add, 1 sqrt.
  */
 #define STANFORD_ARM_POSE_DIM 9
 
@@ -176,11 +176,24 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
     stanford_arm_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from stanford_arm_pose_track_batch (and
+ * _track): limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad
+ * input.
+ */
+stanford_arm_fp_status stanford_arm_pose_limits(
+    size_t count,
+    size_t steps,
+    const stanford_arm_real *x_trajs,
+    const stanford_arm_real *q0s,
+    const stanford_arm_params *p,
+    stanford_arm_real *limits);
+
+/*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
  * One iteration: stanford_arm_tool_task (33 mul, 14 add, 6 neg, sin/cos read from sc) after turning
- * its 4 angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX
- * or more: sin + cos); then 27 mul, 26 add, 1 sqrt.
+ * its 4 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
+ * every 64th update and a change of TURN_MAX or more: sin + cos); then 27 mul, 26 add, 1 sqrt.
  */
 #define STANFORD_ARM_TOOL_DIM 3
 
@@ -263,6 +276,19 @@ stanford_arm_fp_status stanford_arm_tool_track_batch_report(
     const stanford_arm_params *p,
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports);
+
+/*
+ * The divergence limit each of count trajectories gets from stanford_arm_tool_track_batch (and
+ * _track): limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad
+ * input.
+ */
+stanford_arm_fp_status stanford_arm_tool_limits(
+    size_t count,
+    size_t steps,
+    const stanford_arm_real *x_trajs,
+    const stanford_arm_real *q0s,
+    const stanford_arm_params *p,
+    stanford_arm_real *limits);
 
 #ifdef __cplusplus
 } /* extern "C" */

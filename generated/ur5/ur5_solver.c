@@ -99,22 +99,30 @@ static ur5_real ur5_fp_e_ref(size_t steps, const ur5_real *x, size_t dim, ur5_re
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < UR5_FP_TURN_MAX,
- * with sin d and cos d from their Taylor polynomials (error below 3e-19 for |d| < 1/16), else
- * evaluated. */
+ * with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for |d| < 2^-9, error
+ * below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else evaluated. */
 static inline void ur5_fp_turn(const ur5_real sc0[2], ur5_real d, ur5_real angle, ur5_real sc[2])
 {
-    if (fabs(d) < UR5_FP_TURN_MAX) {
+    const ur5_real size = fabs(d);
+    ur5_real sd;
+    ur5_real cm1;
+    if (size < 0.001953125 && size < UR5_FP_TURN_MAX) {
         const ur5_real d2 = d * d;
-        const ur5_real sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2
-            * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-        const ur5_real cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 +
-            d2 * 2.48015873015873e-05)));
-        sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-        sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * 0.008333333333333333);
+        cm1 = d2 * (-0.5 + d2 * 0.041666666666666664);
+    } else if (size < UR5_FP_TURN_MAX) {
+        const ur5_real d2 = d * d;
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 + d2 *
+            (-0.0001984126984126984 + d2 * 2.7557319223985893e-06)));
+        cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05)));
     } else {
         sc[0] = sin(angle);
         sc[1] = cos(angle);
+        return;
     }
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
@@ -133,6 +141,7 @@ typedef struct {
     int valid;
     ur5_fp_status status;
     ur5_real sc[2][12]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } ur5_pose_lane;
 
 static const ur5_fp_config ur5_pose_config = UR5_POSE_CONFIG_DEFAULT;
@@ -501,10 +510,12 @@ static void ur5_pose_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         ur5_pose_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         ur5_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     ur5_pose_kinematics(ln, nx, p);
     ln->err[nx] = ur5_pose_residual(ln, nx, x);
@@ -536,6 +547,7 @@ static int ur5_pose_begin(
     ln->limit = 0.0;
     ln->status = UR5_FP_BAD_INPUT;
     ur5_pose_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     ur5_pose_kinematics(ln, 0, p);
     if (!ur5_fp_finite(ln->pos[0], 9)) {
         return 0;
@@ -546,6 +558,28 @@ static int ur5_pose_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int ur5_pose_open(
+    ur5_pose_lane *ln,
+    size_t steps,
+    const ur5_real *x,
+    const ur5_real q0[6],
+    const ur5_params *p)
+{
+    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 9)
+        && ur5_pose_begin(ln, q0, x, p)) {
+        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 9, ln->err[0]);
+        ln->limit = ur5_fp_limit(e_ref);
+        if (e_ref <= 1.1173173274952164e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -561,9 +595,10 @@ static void ur5_pose_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const ur5_real *last = q_traj + (k - 1) * 6;
         const ur5_real *before = q_traj + (k - 2) * 6;
-        ur5_real *q = ln->q[ln->cur];
+        ur5_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 6; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -571,11 +606,16 @@ static void ur5_pose_start_step(
         if (cfg->clamp) {
             ur5_pose_clamp(q);
         }
-        ur5_pose_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            ur5_pose_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            ur5_pose_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         ur5_pose_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        ur5_pose_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = ur5_pose_residual(ln, ln->cur, x);
 }
@@ -623,19 +663,8 @@ static ur5_fp_status ur5_pose_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const ur5_real *x = x_trajs + (first + g) * steps * 9;
-            const ur5_real *q0 = q0s + (first + g) * 6;
-            if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 9)
-                && ur5_pose_begin(&lanes[g], q0, x, p)) {
-                const ur5_real e_ref = ur5_fp_e_ref(steps, x, 9,
-                    lanes[g].err[0]);
-                lanes[g].limit = ur5_fp_limit(e_ref);
-                if (!(e_ref <= 1.1173173274952164e+151)) {
-                    lanes[g].valid = 0;
-                    worst = UR5_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!ur5_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
+                q0s + (first + g) * 6, p)) {
                 worst = UR5_FP_BAD_INPUT;
             }
         }
@@ -793,6 +822,36 @@ ur5_fp_status ur5_pose_track(
     return ur5_pose_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
+ur5_fp_status ur5_pose_limits(
+    size_t count,
+    size_t steps,
+    const ur5_real *x_trajs,
+    const ur5_real *q0s,
+    const ur5_params *p,
+    ur5_real *limits)
+{
+    ur5_pose_lane lane;
+    ur5_fp_status worst = UR5_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return UR5_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !ur5_fp_inputs_ok(&ur5_pose_config, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (ur5_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = UR5_FP_BAD_INPUT;
+        }
+    }
+    return worst;
+}
+
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -809,6 +868,7 @@ typedef struct {
     int valid;
     ur5_fp_status status;
     ur5_real sc[2][10]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } ur5_tool_lane;
 
 static const ur5_fp_config ur5_tool_config = UR5_TOOL_CONFIG_DEFAULT;
@@ -1055,10 +1115,12 @@ static void ur5_tool_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         ur5_tool_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         ur5_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     ur5_tool_kinematics(ln, nx, p);
     ln->err[nx] = ur5_tool_residual(ln, nx, x);
@@ -1090,6 +1152,7 @@ static int ur5_tool_begin(
     ln->limit = 0.0;
     ln->status = UR5_FP_BAD_INPUT;
     ur5_tool_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     ur5_tool_kinematics(ln, 0, p);
     if (!ur5_fp_finite(ln->pos[0], 3)) {
         return 0;
@@ -1100,6 +1163,28 @@ static int ur5_tool_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int ur5_tool_open(
+    ur5_tool_lane *ln,
+    size_t steps,
+    const ur5_real *x,
+    const ur5_real q0[6],
+    const ur5_params *p)
+{
+    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 3)
+        && ur5_tool_begin(ln, q0, x, p)) {
+        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 3, ln->err[0]);
+        ln->limit = ur5_fp_limit(e_ref);
+        if (e_ref <= 1.9352503793987892e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -1115,9 +1200,10 @@ static void ur5_tool_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const ur5_real *last = q_traj + (k - 1) * 6;
         const ur5_real *before = q_traj + (k - 2) * 6;
-        ur5_real *q = ln->q[ln->cur];
+        ur5_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 6; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -1125,11 +1211,16 @@ static void ur5_tool_start_step(
         if (cfg->clamp) {
             ur5_tool_clamp(q);
         }
-        ur5_tool_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            ur5_tool_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            ur5_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         ur5_tool_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        ur5_tool_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = ur5_tool_residual(ln, ln->cur, x);
 }
@@ -1177,19 +1268,8 @@ static ur5_fp_status ur5_tool_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const ur5_real *x = x_trajs + (first + g) * steps * 3;
-            const ur5_real *q0 = q0s + (first + g) * 6;
-            if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 3)
-                && ur5_tool_begin(&lanes[g], q0, x, p)) {
-                const ur5_real e_ref = ur5_fp_e_ref(steps, x, 3,
-                    lanes[g].err[0]);
-                lanes[g].limit = ur5_fp_limit(e_ref);
-                if (!(e_ref <= 1.9352503793987892e+151)) {
-                    lanes[g].valid = 0;
-                    worst = UR5_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!ur5_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
+                q0s + (first + g) * 6, p)) {
                 worst = UR5_FP_BAD_INPUT;
             }
         }
@@ -1334,6 +1414,36 @@ ur5_fp_status ur5_tool_track(
     return ur5_tool_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
 }
 
+ur5_fp_status ur5_tool_limits(
+    size_t count,
+    size_t steps,
+    const ur5_real *x_trajs,
+    const ur5_real *q0s,
+    const ur5_params *p,
+    ur5_real *limits)
+{
+    ur5_tool_lane lane;
+    ur5_fp_status worst = UR5_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return UR5_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !ur5_fp_inputs_ok(&ur5_tool_config, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (ur5_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = UR5_FP_BAD_INPUT;
+        }
+    }
+    return worst;
+}
+
 /* ---- solver 'arm' (transposed, 6 task rows) ---- */
 
 /* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
@@ -1350,6 +1460,7 @@ typedef struct {
     int valid;
     ur5_fp_status status;
     ur5_real sc[2][10]; /* sin, cos of the task's angles */
+    int turns; /* turns of sc since its last evaluation */
 } ur5_arm_lane;
 
 static const ur5_fp_config ur5_arm_config = UR5_ARM_CONFIG_DEFAULT;
@@ -1635,10 +1746,12 @@ static void ur5_arm_advance(
         ln->active = 0;
         return;
     }
-    if ((ln->k & 15) == 15) {
+    if (ln->turns == 63) {
         ur5_arm_trig(ln->q[nx], ln->sc[nx]);
+        ln->turns = 0;
     } else {
         ur5_arm_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
+        ln->turns += 1;
     }
     ur5_arm_kinematics(ln, nx, p);
     ln->err[nx] = ur5_arm_residual(ln, nx, x);
@@ -1670,6 +1783,7 @@ static int ur5_arm_begin(
     ln->limit = 0.0;
     ln->status = UR5_FP_BAD_INPUT;
     ur5_arm_trig(ln->q[0], ln->sc[0]);
+    ln->turns = 0;
     ur5_arm_kinematics(ln, 0, p);
     if (!ur5_fp_finite(ln->pos[0], 6)) {
         return 0;
@@ -1680,6 +1794,28 @@ static int ur5_arm_begin(
     }
     ln->valid = 1;
     return 1;
+}
+
+/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
+ * 0 (lane not valid) for non-finite input or an error beyond the overflow
+ * scale. */
+static int ur5_arm_open(
+    ur5_arm_lane *ln,
+    size_t steps,
+    const ur5_real *x,
+    const ur5_real q0[6],
+    const ur5_params *p)
+{
+    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 6)
+        && ur5_arm_begin(ln, q0, x, p)) {
+        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 6, ln->err[0]);
+        ln->limit = ur5_fp_limit(e_ref);
+        if (e_ref <= 1.3684286665667227e+151) {
+            return 1;
+        }
+    }
+    ln->valid = 0;
+    return 0;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
@@ -1695,9 +1831,10 @@ static void ur5_arm_start_step(
     ln->k = 0;
     ln->active = 1;
     if (cfg->predictor == 1 && k >= 2) {
+        const int nx = 1 - ln->cur;
         const ur5_real *last = q_traj + (k - 1) * 6;
         const ur5_real *before = q_traj + (k - 2) * 6;
-        ur5_real *q = ln->q[ln->cur];
+        ur5_real *q = ln->q[nx];
         size_t j;
         for (j = 0; j < 6; ++j) {
             q[j] = 2.0 * last[j] - before[j];
@@ -1705,11 +1842,16 @@ static void ur5_arm_start_step(
         if (cfg->clamp) {
             ur5_arm_clamp(q);
         }
-        ur5_arm_trig(q, ln->sc[ln->cur]);
+        /* the jump from the last result (ln->q[ln->cur]) is turned */
+        if (ln->turns == 63) {
+            ur5_arm_trig(ln->q[nx], ln->sc[nx]);
+            ln->turns = 0;
+        } else {
+            ur5_arm_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
+            ln->turns += 1;
+        }
+        ln->cur = nx;
         ur5_arm_kinematics(ln, ln->cur, p);
-    } else {
-        /* exact sin/cos for every new target */
-        ur5_arm_trig(ln->q[ln->cur], ln->sc[ln->cur]);
     }
     ln->err[ln->cur] = ur5_arm_residual(ln, ln->cur, x);
 }
@@ -1757,19 +1899,8 @@ static ur5_fp_status ur5_arm_run(
         size_t g;
         size_t k;
         for (g = 0; g < group; ++g) {
-            const ur5_real *x = x_trajs + (first + g) * steps * 6;
-            const ur5_real *q0 = q0s + (first + g) * 6;
-            if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 6)
-                && ur5_arm_begin(&lanes[g], q0, x, p)) {
-                const ur5_real e_ref = ur5_fp_e_ref(steps, x, 6,
-                    lanes[g].err[0]);
-                lanes[g].limit = ur5_fp_limit(e_ref);
-                if (!(e_ref <= 1.3684286665667227e+151)) {
-                    lanes[g].valid = 0;
-                    worst = UR5_FP_BAD_INPUT;
-                }
-            } else {
-                lanes[g].valid = 0;
+            if (!ur5_arm_open(&lanes[g], steps, x_trajs + (first + g) * steps * 6,
+                q0s + (first + g) * 6, p)) {
                 worst = UR5_FP_BAD_INPUT;
             }
         }
@@ -1912,4 +2043,34 @@ ur5_fp_status ur5_arm_track(
     const ur5_fp_config *cfg)
 {
     return ur5_arm_track_report(steps, x_traj, q0, q_traj, err, p, cfg, NULL);
+}
+
+ur5_fp_status ur5_arm_limits(
+    size_t count,
+    size_t steps,
+    const ur5_real *x_trajs,
+    const ur5_real *q0s,
+    const ur5_params *p,
+    ur5_real *limits)
+{
+    ur5_arm_lane lane;
+    ur5_fp_status worst = UR5_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return UR5_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL
+        || !ur5_fp_inputs_ok(&ur5_arm_config, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (ur5_arm_open(&lane, steps, x_trajs + b * steps * 6, q0s + b * 6, p)) {
+            limits[b] = lane.limit;
+        } else {
+            limits[b] = 0.0;
+            worst = UR5_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }

@@ -84,8 +84,8 @@ typedef struct {
  * ur5_pose_target turns a pose into x.
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: ur5_pose_task (88 mul, 52 add, 6 neg, sin/cos read from sc) after turning its 6
- * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 69 mul, 80 add, 1 sqrt.
+ * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 69 mul, 80 add, 1 sqrt.
  */
 #define UR5_POSE_DIM 9
 
@@ -173,11 +173,23 @@ ur5_fp_status ur5_pose_track_batch_report(
     ur5_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from ur5_pose_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+ur5_fp_status ur5_pose_limits(
+    size_t count,
+    size_t steps,
+    const ur5_real *x_trajs,
+    const ur5_real *q0s,
+    const ur5_params *p,
+    ur5_real *limits);
+
+/*
  * Solver 'tool': transposed variant, points tool (rows 0-2, weight 1).
  * Task dimension 3: x = stacked world positions [m].
  * One iteration: ur5_tool_task (26 mul, 14 add, 2 neg, sin/cos read from sc) after turning its 5
- * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 27 mul, 26 add, 1 sqrt.
+ * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 27 mul, 26 add, 1 sqrt.
  */
 #define UR5_TOOL_DIM 3
 
@@ -261,11 +273,23 @@ ur5_fp_status ur5_tool_track_batch_report(
     ur5_fp_report *reports);
 
 /*
+ * The divergence limit each of count trajectories gets from ur5_tool_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+ur5_fp_status ur5_tool_limits(
+    size_t count,
+    size_t steps,
+    const ur5_real *x_trajs,
+    const ur5_real *q0s,
+    const ur5_params *p,
+    ur5_real *limits);
+
+/*
  * Solver 'arm': transposed variant, points tool (rows 0-2, weight 1), wrist (rows 3-5, weight 0.5).
  * Task dimension 6: x = stacked world positions [m].
  * One iteration: ur5_arm_task (32 mul, 17 add, 4 neg, sin/cos read from sc) after turning its 5
- * angles (14 mul, 11 add and the change each; every 16th iteration and a change of TURN_MAX or
- * more: sin + cos); then 69 mul, 53 add, 1 sqrt.
+ * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
+ * 64th update and a change of TURN_MAX or more: sin + cos); then 69 mul, 53 add, 1 sqrt.
  */
 #define UR5_ARM_DIM 6
 
@@ -347,6 +371,18 @@ ur5_fp_status ur5_arm_track_batch_report(
     const ur5_params *p,
     const ur5_fp_config *cfg,
     ur5_fp_report *reports);
+
+/*
+ * The divergence limit each of count trajectories gets from ur5_arm_track_batch (and _track):
+ * limits[count] [m], 0 for a trajectory with bad input. Returns BAD_INPUT if any has bad input.
+ */
+ur5_fp_status ur5_arm_limits(
+    size_t count,
+    size_t steps,
+    const ur5_real *x_trajs,
+    const ur5_real *q0s,
+    const ur5_params *p,
+    ur5_real *limits);
 
 #ifdef __cplusplus
 } /* extern "C" */

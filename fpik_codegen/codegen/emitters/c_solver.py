@@ -41,12 +41,15 @@ from fpik_codegen.codegen.emitters.c_text import (
     wrap_words,
 )
 from fpik_codegen.codegen.emitters.c_turn import (
+    COS_TAYLOR,
     REFRESH,
-    TURN_ADD,
+    SIN_TAYLOR,
+    SMALL_COS_TAYLOR,
+    SMALL_SIN_TAYLOR,
     TURN_MAX,
-    TURN_MUL,
     TurnWriter,
     turn_helper,
+    turn_operations,
     turn_plan,
 )
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
@@ -182,11 +185,13 @@ class SolverWriter:
             plan = self.turning.plan
             ops = replace(operation_count(plan.function), trig=0)
             angles = len(plan.angles)
+            small_mul, small_add = turn_operations(SMALL_SIN_TAYLOR, SMALL_COS_TAYLOR)
+            mul, add = turn_operations(SIN_TAYLOR, COS_TAYLOR)
             calls = (
                 f"{self.prefix}_task ({ops}, sin/cos read from sc) after turning its {angles}"
-                f" angle{'s' if angles > 1 else ''} ({TURN_MUL} mul, {TURN_ADD} add and the"
-                f" change each; every {REFRESH}th iteration and a change of TURN_MAX or more:"
-                " sin + cos)"
+                f" angle{'s' if angles > 1 else ''} ({small_mul} mul, {small_add} add and the"
+                f" change each for a change below 2^-9, else {mul} mul, {add} add; every"
+                f" {REFRESH}th update and a change of TURN_MAX or more: sin + cos)"
             )
         n, dim = self.n, self.dim
         weighted = sum(1 for i in range(len(self.solver.points)) if self.weight(i))
@@ -394,6 +399,23 @@ class SolverWriter:
                     ),
                     ";",
                 ),
+                "",
+                "/*",
+                *wrap_words(
+                    (
+                        "The divergence limit each of count trajectories gets from"
+                        f" {self.prefix}_track_batch (and _track): limits[count] [m], 0 for a"
+                        " trajectory with bad input. Returns BAD_INPUT if any has bad input."
+                    ).split(),
+                    " * ",
+                    " * ",
+                    " ",
+                    "",
+                ),
+                " */",
+                *signature(
+                    f"{self.status} {self.prefix}_limits", self.args(*self._limits_args()), ";"
+                ),
             ]
         )
         return blocks
@@ -423,6 +445,7 @@ class SolverWriter:
         if self.turning is not None:
             size = self.turning.plan.size
             lines.insert(-1, f"    {real} sc[2][{size}]; /* sin, cos of the task's angles */")
+            lines.insert(-1, "    int turns; /* turns of sc since its last evaluation */")
         return lines
 
     def functions(self) -> list[CFunctionText]:
@@ -436,11 +459,12 @@ class SolverWriter:
         out += [self.kinematics(), self.residual(), self.direction()]
         if self.limits:
             out += [self.clamp(), self.limited()]
-        out += [self.advance(), self.begin(), self.start_step(), self.finish(), self.run()]
+        out += [self.advance(), self.begin(), self.open(), self.start_step(), self.finish()]
+        out.append(self.run())
         if self.solver.task is Task.POSE:
             out.append(self.target())
         out += [self.solve(), self.track_batch_report(), self.track_batch()]
-        out += [self.track_report(), self.track()]
+        out += [self.track_report(), self.track(), self.divergence_limits()]
         return out
 
     def task_text(self) -> CFunctionText:
@@ -671,15 +695,17 @@ class SolverWriter:
         """Exact sin/cos of the task's angles at ``q`` into ``sc`` (nothing without turning)."""
         return [] if self.turning is None else [f"{self.prefix}_trig({q}, {sc});"]
 
-    def _trig_update(self) -> list[str]:
-        """The candidate's sin/cos: turned from the accepted iterate's, exact every REFRESH-th."""
+    def _trig_update(self, c: str = "c", nx: str = "nx") -> list[str]:
+        """Slot ``nx``'s sin/cos: turned from slot ``c``'s, exact at every REFRESH-th update."""
         if self.turning is None:
             return []
         return [
-            f"if ((ln->k & {REFRESH - 1}) == {REFRESH - 1}) {{",
-            f"    {self.prefix}_trig(ln->q[nx], ln->sc[nx]);",
+            f"if (ln->turns == {REFRESH - 1}) {{",
+            f"    {self.prefix}_trig(ln->q[{nx}], ln->sc[{nx}]);",
+            "    ln->turns = 0;",
             "} else {",
-            f"    {self.prefix}_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);",
+            f"    {self.prefix}_turn(ln->q[{c}], ln->q[{nx}], ln->sc[{c}], ln->sc[{nx}]);",
+            "    ln->turns += 1;",
             "}",
         ]
 
@@ -694,6 +720,7 @@ class SolverWriter:
             f"ln->limit = {self.lit(0.0)};",
             f"ln->status = {self.code('BAD_INPUT')};",
             *self._trig("ln->q[0]", "ln->sc[0]"),
+            *(["ln->turns = 0;"] if self.turning is not None else []),
             f"{self.prefix}_kinematics(ln, 0{self.PA});",
             f"if (!{self.arm}_fp_finite(ln->pos[0], {self.dim})) {{",
             "    return 0;",
@@ -730,9 +757,10 @@ class SolverWriter:
             "ln->k = 0;",
             "ln->active = 1;",
             "if (cfg->predictor == 1 && k >= 2) {",
+            "    const int nx = 1 - ln->cur;",
             f"    const {real} *last = q_traj + (k - 1) * {n};",
             f"    const {real} *before = q_traj + (k - 2) * {n};",
-            f"    {real} *q = ln->q[ln->cur];",
+            f"    {real} *q = ln->q[nx];",
             "    size_t j;",
             f"    for (j = 0; j < {n}; ++j) {{",
             f"        q[j] = {self.lit(2.0)} * last[j] - before[j];",
@@ -740,13 +768,10 @@ class SolverWriter:
         ]
         if self.limits:
             body += ["    if (cfg->clamp) {", f"        {self.prefix}_clamp(q);", "    }"]
-        body += [f"    {line}" for line in self._trig("q", "ln->sc[ln->cur]")]
-        body += [f"    {self.prefix}_kinematics(ln, ln->cur{self.PA});", "}"]
         if self.turning is not None:
-            body[-1] = "} else {"
-            body.append("    /* exact sin/cos for every new target */")
-            body += [f"    {line}" for line in self._trig("ln->q[ln->cur]", "ln->sc[ln->cur]")]
-            body.append("}")
+            body.append("    /* the jump from the last result (ln->q[ln->cur]) is turned */")
+        body += [f"    {line}" for line in self._trig_update("ln->cur", "nx")]
+        body += ["    ln->cur = nx;", f"    {self.prefix}_kinematics(ln, ln->cur{self.PA});", "}"]
         body.append(f"ln->err[ln->cur] = {self.prefix}_residual(ln, ln->cur, x);")
         return CFunctionText(
             (
@@ -802,6 +827,79 @@ class SolverWriter:
             tuple(body),
         )
 
+    def open(self) -> CFunctionText:
+        real, n, dim = self.real, self.n, self.dim
+        body = [
+            f"if ({self.arm}_fp_finite(q0, {n}) && {self.arm}_fp_finite(x, steps * {dim})",
+            f"    && {self.prefix}_begin(ln, q0, x{self.PA})) {{",
+            f"    const {real} e_ref = {self.arm}_fp_e_ref(steps, x, {dim}, ln->err[0]);",
+            f"    ln->limit = {self.arm}_fp_limit(e_ref);",
+            f"    if (e_ref <= {self.reference_bound()}) {{",
+            "        return 1;",
+            "    }",
+            "}",
+            "ln->valid = 0;",
+            "return 0;",
+        ]
+        return CFunctionText(
+            (
+                "/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;",
+                " * 0 (lane not valid) for non-finite input or an error beyond the overflow",
+                " * scale. */",
+            ),
+            tuple(
+                signature(
+                    f"static int {self.prefix}_open",
+                    self.args(
+                        f"{self.lane} *ln",
+                        "size_t steps",
+                        f"const {real} *x",
+                        f"const {real} q0[{n}]",
+                        "P",
+                    ),
+                )
+            ),
+            tuple(body),
+        )
+
+    def divergence_limits(self) -> CFunctionText:
+        n, dim = self.n, self.dim
+        body = [
+            f"{self.lane} lane;",
+            f"{self.status} worst = {self.code('CONVERGED')};",
+            "size_t b;",
+            "if (count == 0 || steps == 0) {",
+            f"    return {self.code('CONVERGED')};",
+            "}",
+            "/* the solver's own defaults pass the config checks: this checks the parameters */",
+            "if (x_trajs == NULL || q0s == NULL || limits == NULL",
+            f"    || !{self.arm}_fp_inputs_ok(&{self.prefix}_config{self.PA})) {{",
+            f"    return {self.code('BAD_INPUT')};",
+            "}",
+            "for (b = 0; b < count; ++b) {",
+            f"    if ({self.prefix}_open(&lane, steps, x_trajs + b * steps * {dim}, q0s + b * {n}"
+            f"{self.PA})) {{",
+            "        limits[b] = lane.limit;",
+            "    } else {",
+            f"        limits[b] = {self.lit(0.0)};",
+            f"        worst = {self.code('BAD_INPUT')};",
+            "    }",
+            "}",
+            "return worst;",
+        ]
+        return self._public("limits", body, self._limits_args())
+
+    def _limits_args(self) -> list[str]:
+        real = self.real
+        return [
+            "size_t count",
+            "size_t steps",
+            f"const {real} *x_trajs",
+            f"const {real} *q0s",
+            "P",
+            f"{real} *limits",
+        ]
+
     def run(self) -> CFunctionText:
         real, n, dim = self.real, self.n, self.dim
         body = [
@@ -812,19 +910,9 @@ class SolverWriter:
             "    size_t g;",
             "    size_t k;",
             "    for (g = 0; g < group; ++g) {",
-            f"        const {real} *x = x_trajs + (first + g) * steps * {dim};",
-            f"        const {real} *q0 = q0s + (first + g) * {n};",
-            f"        if ({self.arm}_fp_finite(q0, {n}) && {self.arm}_fp_finite(x, steps * {dim})",
-            f"            && {self.prefix}_begin(&lanes[g], q0, x{self.PA})) {{",
-            f"            const {real} e_ref = {self.arm}_fp_e_ref(steps, x, {dim},",
-            "                lanes[g].err[0]);",
-            f"            lanes[g].limit = {self.arm}_fp_limit(e_ref);",
-            f"            if (!(e_ref <= {self.reference_bound()})) {{",
-            "                lanes[g].valid = 0;",
-            f"                worst = {self.code('BAD_INPUT')};",
-            "            }",
-            "        } else {",
-            "            lanes[g].valid = 0;",
+            f"        if (!{self.prefix}_open(&lanes[g], steps, x_trajs + (first + g) * steps *"
+            f" {dim},",
+            f"            q0s + (first + g) * {n}{self.PA})) {{",
             f"            worst = {self.code('BAD_INPUT')};",
             "        }",
             "    }",

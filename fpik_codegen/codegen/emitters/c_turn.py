@@ -8,13 +8,17 @@ tracker turns the previous iterate's values by each angle's change ``d``::
     sin(a + d) = sin a + (sin a (cos d - 1) + cos a sin d)
     cos(a + d) = cos a + (cos a (cos d - 1) - sin a sin d)
 
-with ``sin d`` and ``cos d - 1`` from their Taylor polynomials (to ``d**9`` and ``d**8``: below
-3e-19 for ``|d| < 1/16``); the correction in parentheses is of the order of d, so its rounding
-is d times smaller than the last addition's, and a turned value is within about half an ulp of
-the exact one. Larger changes, the start of every solve and every track step (a fresh
-target) evaluate ``sin``/``cos`` exactly, so rounding cannot accumulate beyond one step's
-iterations. ``<NAME>_FP_TURN_MAX`` (default 1/16) sets the largest change that is turned; 0
-evaluates ``sin``/``cos`` at every iterate, rounding for rounding like the kinematics functions.
+with ``sin d`` and ``cos d - 1`` from their Taylor polynomials: to ``d**5`` and ``d**4`` for
+``|d| < 2**-9`` (below 1e-19 there; a tracker's iterations are mostly this small, and the short
+polynomials shorten the iteration's critical path), else to ``d**9`` and ``d**8`` (below 3e-19 for
+``|d| < 1/16``). The correction in parentheses is of the order of d, so its rounding is d times
+smaller than the last addition's, and a turned value is within about half an ulp of the exact
+one. Larger changes, the start of every solve and every ``REFRESH``-th update of a trajectory's
+sin/cos (counted across its track steps) evaluate ``sin``/``cos`` exactly, so at most
+``REFRESH - 1`` turns accumulate. The linear predictor's jump to a new step's start is turned
+like an iteration's change. ``<NAME>_FP_TURN_MAX`` (default 1/16) sets the largest change that
+is turned; 0 evaluates ``sin``/``cos`` at every iterate, rounding for rounding like the
+kinematics functions.
 
 An angle is a joint value or one of the function's hoisted sums (``q2 + q3`` for parallel joints:
 :func:`~fpik_codegen.codegen.tidy.angles_first`), linear in the joints with constant
@@ -41,15 +45,27 @@ from fpik_codegen.codegen.printers import CPrinter
 
 #: The largest change of an angle that is turned rather than evaluated (a power of two).
 TURN_MAX = 0.0625
-#: sin/cos are evaluated at every this-many-th iteration of one target, so at most this many
-#: minus one turns accumulate (a power of two: the C tests the iteration count's low bits).
-REFRESH = 16
+#: Changes below this are turned with the short polynomials (a power of two).
+TURN_SMALL = 2.0**-9
+#: sin/cos are evaluated at every this-many-th update of a trajectory's values (counted across
+#: its track steps), so at most this many minus one turns accumulate.
+REFRESH = 64
 #: Taylor coefficients of sin d / d and cos d in powers of d**2 (to d**9 and d**8).
 SIN_TAYLOR = (1.0, -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0)
 COS_TAYLOR = (1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0)
-#: Operations of one turn (d**2, both polynomials, the rotation), without the change itself.
-TURN_MUL = 1 + len(SIN_TAYLOR) + (len(COS_TAYLOR) - 1) + 4
-TURN_ADD = (len(SIN_TAYLOR) - 1) + (len(COS_TAYLOR) - 2) + 4
+#: The short polynomials, for |d| < TURN_SMALL (to d**5 and d**4).
+SMALL_SIN_TAYLOR = SIN_TAYLOR[:3]
+SMALL_COS_TAYLOR = COS_TAYLOR[:3]
+
+
+def turn_operations(
+    sin_taylor: tuple[float, ...], cos_taylor: tuple[float, ...]
+) -> tuple[int, int]:
+    """(mul, add) of one turn with these polynomials: d**2, ``d + d**2 d (...)``,
+    ``d**2 (...)`` and the rotation (4 mul, 4 add); without the change itself."""
+    return 1 + len(sin_taylor) + (len(cos_taylor) - 1) + 4, (len(sin_taylor) - 1) + (
+        len(cos_taylor) - 2
+    ) + 4
 
 
 @dataclass(frozen=True)
@@ -307,13 +323,22 @@ def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunction
             text = f"{lit(c)} + d2 * {inner}"
         return text
 
+    def tier(sin_taylor: tuple[float, ...], cos_taylor: tuple[float, ...]) -> list[str]:
+        return [
+            "    const " + real + " d2 = d * d;",
+            *wrap_expression("    sd =", f"d + d2 * d * ({horner(sin_taylor[1:])})"),
+            *wrap_expression("    cm1 =", f"d2 * ({horner(cos_taylor[1:])})"),
+        ]
+
+    small = lit(TURN_SMALL)
     return CFunctionText(
         tuple(
             comment_lines(
                 (
                     "sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <"
-                    f" {macro}_FP_TURN_MAX, with sin d and cos d from their Taylor polynomials"
-                    " (error below 3e-19 for |d| < 1/16), else evaluated.",
+                    f" {macro}_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor"
+                    " polynomials (to d^5 and d^4 for |d| < 2^-9, error below 1e-19; else to d^9"
+                    " and d^8, error below 3e-19 for |d| < 1/16), else evaluated.",
                 )
             )
         ),
@@ -324,15 +349,19 @@ def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunction
             )
         ),
         (
-            f"if ({fabs}(d) < {macro}_FP_TURN_MAX) {{",
-            f"    const {real} d2 = d * d;",
-            *wrap_expression(f"    const {real} sd =", f"d * ({horner(SIN_TAYLOR)})"),
-            *wrap_expression(f"    const {real} cm1 = d2 *", f"({horner(COS_TAYLOR[1:])})"),
-            "    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);",
-            "    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);",
+            f"const {real} size = {fabs}(d);",
+            f"{real} sd;",
+            f"{real} cm1;",
+            f"if (size < {small} && size < {macro}_FP_TURN_MAX) {{",
+            *tier(SMALL_SIN_TAYLOR, SMALL_COS_TAYLOR),
+            f"}} else if (size < {macro}_FP_TURN_MAX) {{",
+            *tier(SIN_TAYLOR, COS_TAYLOR),
             "} else {",
             f"    sc[0] = {fn['sin']}(angle);",
             f"    sc[1] = {fn['cos']}(angle);",
+            "    return;",
             "}",
+            "sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);",
+            "sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);",
         ),
     )
