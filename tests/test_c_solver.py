@@ -228,3 +228,44 @@ def test_literal_f_build_reproduces_python_too(kin: fpik_codegen.Kinematics) -> 
     assert np.max(np.abs(b.q - py.q)) < 1e-9
     # D only changes the literal form's rounding
     assert np.max(np.abs(literal.track(x, q_nominal[0], D=5.0).q - a.q)) < 1e-9
+
+
+def test_c_divergence_limits_follow_the_rule_and_mark_bad_trajectories(
+    kin: fpik_codegen.Kinematics,
+) -> None:
+    """<arm>_<solver>_limits against the rule written out here: 100 max(e0, largest jump, 1e-9)
+    with e0 the error at q0 from the NumPy kinematics; a trajectory with a NaN target gets 0 and
+    the call says BAD_INPUT (3)."""
+    tracker = fpik_codegen.load_solver(PAPER, "tool")
+    q = scan(1.0, 1.2)
+    x = np.stack([kin.position(q), kin.position(q[::-1])])
+    q0 = np.stack([q[0] + 0.05, q[-1]])
+    limits = np.empty(2)
+    code = tracker._limits(2, x.shape[1], x.ctypes.data, q0.ctypes.data, None, limits.ctypes.data)
+    assert code == 0
+    for b in range(2):
+        e0 = np.linalg.norm(kin.position(q0[b]) - x[b, 0])
+        jump = np.max(np.linalg.norm(np.diff(x[b], axis=0), axis=1))
+        assert limits[b] == pytest.approx(100.0 * max(e0, jump, 1e-9), rel=1e-14)
+    x[1, 7, 2] = np.nan
+    code = tracker._limits(2, x.shape[1], x.ctypes.data, q0.ctypes.data, None, limits.ctypes.data)
+    assert code == 3 and limits[1] == 0.0 and limits[0] > 0.0
+
+
+def test_kept_config_never_admits_a_refused_equal_value() -> None:
+    """The checked config struct is kept per combination of keywords; values equal to an
+    accepted one but refused (True for 1, NaN) are still refused after it."""
+    tracker = fpik_codegen.load_solver(PAPER, "tool")
+    x = np.array([[1.0, 0.0, 1.0]])
+    tracker.track(x, [0.1, 0.2, 0.3], iterations=1, A=-1.0)
+    with pytest.raises(ValueError, match="iterations must be an integer"):
+        tracker.track(x, [0.1, 0.2, 0.3], iterations=True, A=-1.0)
+    for _ in range(2):
+        with pytest.raises(ValueError, match="A must be finite"):
+            tracker.track(x, [0.1, 0.2, 0.3], iterations=1, A=float("nan"))
+    with pytest.raises(ValueError, match="predictor"):
+        tracker.track(x, [0.1, 0.2, 0.3], predictor=["linear"])  # type: ignore[arg-type]
+    # the kept struct is the accepted call's: the same call gives the same result again
+    first = tracker.track(x, [0.1, 0.2, 0.3], iterations=3)
+    again = tracker.track(x, [0.1, 0.2, 0.3], iterations=3)
+    np.testing.assert_array_equal(first.q, again.q)

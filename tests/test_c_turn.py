@@ -89,7 +89,7 @@ def test_turn_operation_counts_match_the_emitted_helper() -> None:
     """The header's cost text counts what paper_arm_fp_turn does: per tier, the * and + / - of
     its polynomials and rotation (d**2 included)."""
     text = (GENERATED / "paper_arm" / "paper_arm_solver.c").read_text()
-    body = text[text.index("static inline void paper_arm_fp_turn(") :]
+    body = text[text.index("PAPER_ARM_FP_INLINE void paper_arm_fp_turn(") :]
     body = body[: body.index("\n}\n")]
     small = body[body.index("if (size <") : body.index("} else if")]
     large = body[body.index("} else if") : body.index("} else {")]
@@ -200,7 +200,7 @@ def test_every_example_tracker_is_turned() -> None:
         manifest = read_manifest(folder)
         assert f"#define {folder.name.upper()}_FP_TURN_MAX 0.0625" in text
         for solver in manifest.solvers:
-            assert f"static inline void {folder.name}_{solver.name}_turn(" in text
+            assert f"_FP_INLINE void {folder.name}_{solver.name}_turn(" in text
 
 
 @pytest.mark.parametrize(

@@ -3,10 +3,11 @@
  * iteration, and next to the bare eq. 1 iteration (no checks, no reports, no limits: q += (A/2)
  * J^T (x - f(q)), 10 per step), written here twice: on the generated position_jacobian_tool
  * (sin/cos evaluated at every iterate) and on eqs. 2-3 by hand from sin/cos turned by each
- * iteration's step exactly as the generated tracker turns them. The kinematics, the solver and
- * this file are separate translation units built with the same flags, so nothing is inlined
- * into the timing loops except the hand-written turned kinematics (the generated tracker's own
- * kinematics are static in its translation unit too).
+ * iteration's step exactly as the generated tracker turns them (short or long polynomials by
+ * the change, evaluated every 64th update). The kinematics, the solver and this file are
+ * separate translation units built with the same flags, so nothing is inlined into the timing
+ * loops except the hand-written turned kinematics, forced inline (the generated tracker's own
+ * kinematics are static inline in its translation unit too).
  *
  * Usage: bench_tracker [repetitions]. Prints JSON: minimum ns per call / per step.
  */
@@ -25,7 +26,10 @@ static double x_tool[STEPS * 3], x_ext[STEPS * 6], q_out[STEPS * 3], err[STEPS];
 static double q_rand[M * 3], pos[M * 3], jac[M * 9];
 
 /* eqs. 2-3 from sin/cos: sc = (s1, c1, s2, c2, s23, c23), Table 1 lengths */
-static void pj_from_sc(const double sc[6], double pos[3], double jac[9])
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void pj_from_sc(const double sc[6], double pos[3], double jac[9])
 {
     const double l1 = 1.5, l2 = 0.8, l3 = 0.5;
     const double r = l2 * sc[3] + l3 * sc[5];
@@ -44,21 +48,31 @@ static void pj_from_sc(const double sc[6], double pos[3], double jac[9])
     jac[8] = -l3 * sc[5];
 }
 
-/* the generated tracker's turn: sin, cos of a + d from those of a (|d| < 1/16), else evaluated */
-static void turn(double sc[2], double d, double angle)
+/* the generated tracker's turn: sin, cos of a + d from those of a (short polynomials for
+ * |d| < 2^-9, long ones for |d| < 1/16), else evaluated */
+static inline void turn(double sc[2], double d, double angle)
 {
-    if (fabs(d) < 0.0625) {
+    const double size = fabs(d);
+    double sd, cm1;
+    if (size < 0.001953125) {
         const double d2 = d * d;
-        const double sd = d * (1.0 + d2 * (-0.16666666666666666 + d2 * (0.008333333333333333
-            + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-        const double cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * 0.008333333333333333);
+        cm1 = d2 * (-0.5 + d2 * 0.041666666666666664);
+    } else if (size < 0.0625) {
+        const double d2 = d * d;
+        sd = d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333
+            + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06)));
+        cm1 = d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889
             + d2 * 2.48015873015873e-05)));
-        const double s0 = sc[0], c0 = sc[1];
-        sc[0] = s0 + (s0 * cm1 + c0 * sd);
-        sc[1] = c0 + (c0 * cm1 - s0 * sd);
     } else {
         sc[0] = sin(angle);
         sc[1] = cos(angle);
+        return;
+    }
+    {
+        const double s0 = sc[0], c0 = sc[1];
+        sc[0] = s0 + (s0 * cm1 + c0 * sd);
+        sc[1] = c0 + (c0 * cm1 - s0 * sd);
     }
 }
 
@@ -152,12 +166,13 @@ int main(int argc, char **argv)
         t0 = now();
         {
             double qc[3], pos_b[3], jac_b[9], sc[6];
+            int turns = 0;
             qc[0] = q0[0]; qc[1] = q0[1]; qc[2] = q0[2];
+            sc[0] = sin(qc[0]); sc[1] = cos(qc[0]);
+            sc[2] = sin(qc[1]); sc[3] = cos(qc[1]);
+            sc[4] = sin(qc[1] + qc[2]); sc[5] = cos(qc[1] + qc[2]);
             for (i = 0; i < STEPS; ++i) {
                 const double *x = x_tool + 3 * i;
-                sc[0] = sin(qc[0]); sc[1] = cos(qc[0]);
-                sc[2] = sin(qc[1]); sc[3] = cos(qc[1]);
-                sc[4] = sin(qc[1] + qc[2]); sc[5] = cos(qc[1] + qc[2]);
                 for (k = 0; k < 10; ++k) {
                     double e0, e1, e2, n0, n1, n2;
                     pj_from_sc(sc, pos_b, jac_b);
@@ -165,9 +180,17 @@ int main(int argc, char **argv)
                     n0 = qc[0] - 0.5 * (jac_b[0] * e0 + jac_b[3] * e1 + jac_b[6] * e2);
                     n1 = qc[1] - 0.5 * (jac_b[1] * e0 + jac_b[4] * e1 + jac_b[7] * e2);
                     n2 = qc[2] - 0.5 * (jac_b[2] * e0 + jac_b[5] * e1 + jac_b[8] * e2);
-                    turn(sc + 0, n0 - qc[0], n0);
-                    turn(sc + 2, n1 - qc[1], n1);
-                    turn(sc + 4, (n1 - qc[1]) + (n2 - qc[2]), n1 + n2);
+                    if (turns == 63) { /* evaluated every 64th update, as the tracker does */
+                        sc[0] = sin(n0); sc[1] = cos(n0);
+                        sc[2] = sin(n1); sc[3] = cos(n1);
+                        sc[4] = sin(n1 + n2); sc[5] = cos(n1 + n2);
+                        turns = 0;
+                    } else {
+                        turn(sc + 0, n0 - qc[0], n0);
+                        turn(sc + 2, n1 - qc[1], n1);
+                        turn(sc + 4, (n1 - qc[1]) + (n2 - qc[2]), n1 + n2);
+                        turns += 1;
+                    }
                     qc[0] = n0; qc[1] = n1; qc[2] = n2;
                 }
             }

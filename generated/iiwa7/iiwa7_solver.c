@@ -8,6 +8,13 @@
 
 #include <math.h>
 
+/* The iteration's helpers are inlined, forced where the compiler allows it, so that
+ * one trajectory's state can stay in registers. */
+#if defined(__GNUC__)
+#define IIWA7_FP_INLINE static inline __attribute__((always_inline))
+#else
+#define IIWA7_FP_INLINE static inline
+#endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef IIWA7_FP_LANES
 #define IIWA7_FP_LANES 4
@@ -17,16 +24,6 @@
 #ifndef IIWA7_FP_TURN_MAX
 #define IIWA7_FP_TURN_MAX 0.0625
 #endif
-
-static iiwa7_real iiwa7_fp_norm(const iiwa7_real *v, size_t count)
-{
-    iiwa7_real sum = 0.0;
-    size_t i;
-    for (i = 0; i < count; ++i) {
-        sum += v[i] * v[i];
-    }
-    return sqrt(sum);
-}
 
 static int iiwa7_fp_finite(const iiwa7_real *v, size_t count)
 {
@@ -95,7 +92,7 @@ static iiwa7_real iiwa7_fp_e_ref(size_t steps, const iiwa7_real *x, size_t dim, 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < IIWA7_FP_TURN_MAX,
  * with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for |d| < 2^-9, error
  * below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else evaluated. */
-static inline void iiwa7_fp_turn(
+IIWA7_FP_INLINE void iiwa7_fp_turn(
     const iiwa7_real sc0[2],
     iiwa7_real d,
     iiwa7_real angle,
@@ -125,27 +122,31 @@ static inline void iiwa7_fp_turn(
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    iiwa7_real q[2][7];
-    iiwa7_real pos[2][9];
-    iiwa7_real jac[2][63];
-    iiwa7_real r[2][9];
-    iiwa7_real err[2];
+    iiwa7_real q[7];
+    iiwa7_real sc[14]; /* sin, cos of the task's angles */
+    iiwa7_real pos[9];
+    iiwa7_real jac[63];
+    iiwa7_real r[9]; /* f(q) - x [m] */
+    iiwa7_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} iiwa7_pose_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    iiwa7_pose_state st;
     iiwa7_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     iiwa7_fp_status status;
-    iiwa7_real sc[2][14]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } iiwa7_pose_lane;
 
 static const iiwa7_fp_config iiwa7_pose_config = IIWA7_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
+IIWA7_FP_INLINE void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -165,7 +166,7 @@ static void iiwa7_pose_trig(const iiwa7_real q[7], iiwa7_real sc[14])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * iiwa7_fp_turn). */
-static inline void iiwa7_pose_turn(
+IIWA7_FP_INLINE void iiwa7_pose_turn(
     const iiwa7_real q0[7],
     const iiwa7_real q[7],
     const iiwa7_real sc0[14],
@@ -182,7 +183,7 @@ static inline void iiwa7_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static inline void iiwa7_pose_task(
+IIWA7_FP_INLINE void iiwa7_pose_task(
     const iiwa7_real q[7],
     const iiwa7_real sc[14],
     iiwa7_real pos[9],
@@ -683,71 +684,69 @@ static inline void iiwa7_pose_task(
             + x310*x44 + x311*x47 + x316 + 5.748907695735566e-46*x72;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void iiwa7_pose_kinematics(iiwa7_pose_lane *ln, int slot)
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+IIWA7_FP_INLINE void iiwa7_pose_kinematics(iiwa7_pose_state *st)
 {
-    iiwa7_pose_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
+    iiwa7_pose_task(st->q, st->sc, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline iiwa7_real iiwa7_pose_residual(iiwa7_pose_lane *ln, int slot, const iiwa7_real x[9])
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+IIWA7_FP_INLINE iiwa7_real iiwa7_pose_residual(iiwa7_pose_state *st, const iiwa7_real x[9])
 {
-    iiwa7_real *r = ln->r[slot];
-    const iiwa7_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    return iiwa7_fp_norm(r, 9);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    st->r[3] = st->pos[3] - x[3];
+    st->r[4] = st->pos[4] - x[4];
+    st->r[5] = st->pos[5] - x[5];
+    st->r[6] = st->pos[6] - x[6];
+    st->r[7] = st->pos[7] - x[7];
+    st->r[8] = st->pos[8] - x[8];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]
+        + st->r[3] * st->r[3] + st->r[4] * st->r[4] + st->r[5] * st->r[5] + st->r[6] * st->r[6]
+        + st->r[7] * st->r[7] + st->r[8] * st->r[8]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void iiwa7_pose_direction(const iiwa7_pose_lane *ln, iiwa7_real d[7])
+IIWA7_FP_INLINE void iiwa7_pose_direction(const iiwa7_pose_state *st, iiwa7_real d[7])
 {
-    const iiwa7_real *r = ln->r[ln->cur];
-    const iiwa7_real *jac = ln->jac[ln->cur];
-    const iiwa7_real e0 = r[0];
-    const iiwa7_real e1 = r[1];
-    const iiwa7_real e2 = r[2];
-    const iiwa7_real e3 = r[3];
-    const iiwa7_real e4 = r[4];
-    const iiwa7_real e5 = r[5];
-    const iiwa7_real e6 = r[6];
-    const iiwa7_real e7 = r[7];
-    const iiwa7_real e8 = r[8];
+    const iiwa7_real e0 = st->r[0];
+    const iiwa7_real e1 = st->r[1];
+    const iiwa7_real e2 = st->r[2];
+    const iiwa7_real e3 = st->r[3];
+    const iiwa7_real e4 = st->r[4];
+    const iiwa7_real e5 = st->r[5];
+    const iiwa7_real e6 = st->r[6];
+    const iiwa7_real e7 = st->r[7];
+    const iiwa7_real e8 = st->r[8];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[7] * e1 + jac[14] * e2;
-    d[1] = jac[1] * e0 + jac[8] * e1 + jac[15] * e2;
-    d[2] = jac[2] * e0 + jac[9] * e1 + jac[16] * e2;
-    d[3] = jac[3] * e0 + jac[10] * e1 + jac[17] * e2;
-    d[4] = jac[4] * e0 + jac[11] * e1 + jac[18] * e2;
-    d[5] = jac[5] * e0 + jac[12] * e1 + jac[19] * e2;
-    d[6] = jac[6] * e0 + jac[13] * e1 + jac[20] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[7] * e1 + st->jac[14] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[8] * e1 + st->jac[15] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[9] * e1 + st->jac[16] * e2;
+    d[3] = st->jac[3] * e0 + st->jac[10] * e1 + st->jac[17] * e2;
+    d[4] = st->jac[4] * e0 + st->jac[11] * e1 + st->jac[18] * e2;
+    d[5] = st->jac[5] * e0 + st->jac[12] * e1 + st->jac[19] * e2;
+    d[6] = st->jac[6] * e0 + st->jac[13] * e1 + st->jac[20] * e2;
     /* point 'pose_x' */
-    d[0] += jac[21] * e3 + jac[28] * e4 + jac[35] * e5;
-    d[1] += jac[22] * e3 + jac[29] * e4 + jac[36] * e5;
-    d[2] += jac[23] * e3 + jac[30] * e4 + jac[37] * e5;
-    d[3] += jac[24] * e3 + jac[31] * e4 + jac[38] * e5;
-    d[4] += jac[25] * e3 + jac[32] * e4 + jac[39] * e5;
-    d[5] += jac[26] * e3 + jac[33] * e4 + jac[40] * e5;
-    d[6] += jac[27] * e3 + jac[34] * e4 + jac[41] * e5;
+    d[0] += st->jac[21] * e3 + st->jac[28] * e4 + st->jac[35] * e5;
+    d[1] += st->jac[22] * e3 + st->jac[29] * e4 + st->jac[36] * e5;
+    d[2] += st->jac[23] * e3 + st->jac[30] * e4 + st->jac[37] * e5;
+    d[3] += st->jac[24] * e3 + st->jac[31] * e4 + st->jac[38] * e5;
+    d[4] += st->jac[25] * e3 + st->jac[32] * e4 + st->jac[39] * e5;
+    d[5] += st->jac[26] * e3 + st->jac[33] * e4 + st->jac[40] * e5;
+    d[6] += st->jac[27] * e3 + st->jac[34] * e4 + st->jac[41] * e5;
     /* point 'pose_y' */
-    d[0] += jac[42] * e6 + jac[49] * e7 + jac[56] * e8;
-    d[1] += jac[43] * e6 + jac[50] * e7 + jac[57] * e8;
-    d[2] += jac[44] * e6 + jac[51] * e7 + jac[58] * e8;
-    d[3] += jac[45] * e6 + jac[52] * e7 + jac[59] * e8;
-    d[4] += jac[46] * e6 + jac[53] * e7 + jac[60] * e8;
-    d[5] += jac[47] * e6 + jac[54] * e7 + jac[61] * e8;
-    d[6] += jac[48] * e6 + jac[55] * e7 + jac[62] * e8;
+    d[0] += st->jac[42] * e6 + st->jac[49] * e7 + st->jac[56] * e8;
+    d[1] += st->jac[43] * e6 + st->jac[50] * e7 + st->jac[57] * e8;
+    d[2] += st->jac[44] * e6 + st->jac[51] * e7 + st->jac[58] * e8;
+    d[3] += st->jac[45] * e6 + st->jac[52] * e7 + st->jac[59] * e8;
+    d[4] += st->jac[46] * e6 + st->jac[53] * e7 + st->jac[60] * e8;
+    d[5] += st->jac[47] * e6 + st->jac[54] * e7 + st->jac[61] * e8;
+    d[6] += st->jac[48] * e6 + st->jac[55] * e7 + st->jac[62] * e8;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void iiwa7_pose_clamp(iiwa7_real q[7])
+IIWA7_FP_INLINE void iiwa7_pose_clamp(iiwa7_real q[7])
 {
     if (q[0] < -2.96705972839) {
         q[0] = -2.96705972839;
@@ -787,7 +786,7 @@ static void iiwa7_pose_clamp(iiwa7_real q[7])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int iiwa7_pose_limited(const iiwa7_real q[7])
+IIWA7_FP_INLINE int iiwa7_pose_limited(const iiwa7_real q[7])
 {
     return q[0] <= -2.96705972839 || q[0] >= 2.96705972839
         || q[1] <= -2.09439510239 || q[1] >= 2.09439510239
@@ -798,110 +797,160 @@ static int iiwa7_pose_limited(const iiwa7_real q[7])
         || q[6] <= -3.05432619099 || q[6] >= 3.05432619099;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void iiwa7_pose_advance(
-    iiwa7_pose_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+IIWA7_FP_INLINE int iiwa7_pose_iterate(
+    iiwa7_pose_state *st,
     const iiwa7_real x[9],
-    const iiwa7_fp_config *cfg)
+    iiwa7_real limit,
+    const iiwa7_fp_config *cfg,
+    iiwa7_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     iiwa7_real d[7];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = IIWA7_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    iiwa7_real q0[7];
+    iiwa7_real sc0[14];
+    iiwa7_real err;
+    if (st->err <= cfg->tol) {
+        *stop = IIWA7_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = IIWA7_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = IIWA7_FP_MAX_ITER;
+        return 0;
     }
-    iiwa7_pose_direction(ln, d);
+    iiwa7_pose_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
+    q0[3] = st->q[3];
+    q0[4] = st->q[4];
+    q0[5] = st->q[5];
+    q0[6] = st->q[6];
     #ifdef IIWA7_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const iiwa7_real norm = iiwa7_fp_norm(d, 7);
+        const iiwa7_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+            + d[4] * d[4] + d[5] * d[5] + d[6] * d[6]);
         iiwa7_real scale = 0.0;
         if (norm > 0.0) {
             const iiwa7_real xi_star = 2.0 * cfg->D;
             const iiwa7_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
-        ln->q[nx][3] = ln->q[c][3] + scale * d[3];
-        ln->q[nx][4] = ln->q[c][4] + scale * d[4];
-        ln->q[nx][5] = ln->q[c][5] + scale * d[5];
-        ln->q[nx][6] = ln->q[c][6] + scale * d[6];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
+        st->q[3] = q0[3] + scale * d[3];
+        st->q[4] = q0[4] + scale * d[4];
+        st->q[5] = q0[5] + scale * d[5];
+        st->q[6] = q0[6] + scale * d[6];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const iiwa7_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
-        ln->q[nx][3] = ln->q[c][3] + half_a * d[3];
-        ln->q[nx][4] = ln->q[c][4] + half_a * d[4];
-        ln->q[nx][5] = ln->q[c][5] + half_a * d[5];
-        ln->q[nx][6] = ln->q[c][6] + half_a * d[6];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
+        st->q[3] = q0[3] + half_a * d[3];
+        st->q[4] = q0[4] + half_a * d[4];
+        st->q[5] = q0[5] + half_a * d[5];
+        st->q[6] = q0[6] + half_a * d[6];
     }
     #endif
     if (cfg->clamp) {
-        iiwa7_pose_clamp(ln->q[nx]);
+        iiwa7_pose_clamp(st->q);
     }
-    if (!iiwa7_fp_finite(ln->q[nx], 7)) {
-        ln->status = IIWA7_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
+        && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->q[6] = q0[6];
+        *stop = IIWA7_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        iiwa7_pose_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    sc0[6] = st->sc[6];
+    sc0[7] = st->sc[7];
+    sc0[8] = st->sc[8];
+    sc0[9] = st->sc[9];
+    sc0[10] = st->sc[10];
+    sc0[11] = st->sc[11];
+    sc0[12] = st->sc[12];
+    sc0[13] = st->sc[13];
+    if (st->turns == 63) {
+        iiwa7_pose_trig(st->q, st->sc);
     } else {
-        iiwa7_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        iiwa7_pose_turn(q0, st->q, sc0, st->sc);
     }
-    iiwa7_pose_kinematics(ln, nx);
-    ln->err[nx] = iiwa7_pose_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = IIWA7_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    iiwa7_pose_kinematics(st);
+    err = iiwa7_pose_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->q[6] = q0[6];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        st->sc[6] = sc0[6];
+        st->sc[7] = sc0[7];
+        st->sc[8] = sc0[8];
+        st->sc[9] = sc0[9];
+        st->sc[10] = sc0[10];
+        st->sc[11] = sc0[11];
+        st->sc[12] = sc0[12];
+        st->sc[13] = sc0[13];
+        iiwa7_pose_kinematics(st);
+        (void)iiwa7_pose_residual(st, x);
+        *stop = IIWA7_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
-static int iiwa7_pose_begin(iiwa7_pose_lane *ln, const iiwa7_real q0[7], const iiwa7_real x[9])
+static int iiwa7_pose_begin(iiwa7_pose_state *st, const iiwa7_real q0[7], const iiwa7_real x[9])
 {
-    size_t j;
-    for (j = 0; j < 7; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = IIWA7_FP_BAD_INPUT;
-    iiwa7_pose_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    iiwa7_pose_kinematics(ln, 0);
-    if (!iiwa7_fp_finite(ln->pos[0], 9)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->q[3] = q0[3];
+    st->q[4] = q0[4];
+    st->q[5] = q0[5];
+    st->q[6] = q0[6];
+    st->k = 0;
+    st->turns = 0;
+    iiwa7_pose_trig(st->q, st->sc);
+    iiwa7_pose_kinematics(st);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2])
+        && isfinite(st->pos[3]) && isfinite(st->pos[4]) && isfinite(st->pos[5])
+        && isfinite(st->pos[6]) && isfinite(st->pos[7]) && isfinite(st->pos[8]))) {
         return 0;
     }
-    ln->err[0] = iiwa7_pose_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.1173173274952164e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = iiwa7_pose_residual(st, x);
+    return st->err <= 1.1173173274952164e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -913,74 +962,97 @@ static int iiwa7_pose_open(
     const iiwa7_real *x,
     const iiwa7_real q0[7])
 {
-    if (iiwa7_fp_finite(q0, 7) && iiwa7_fp_finite(x, steps * 9)
-        && iiwa7_pose_begin(ln, q0, x)) {
-        const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 9, ln->err[0]);
-        ln->limit = iiwa7_fp_limit(e_ref);
-        if (e_ref <= 1.1173173274952164e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = IIWA7_FP_BAD_INPUT;
+    if (iiwa7_fp_finite(q0, 7) && iiwa7_fp_finite(x, steps * 9)
+        && iiwa7_pose_begin(&ln->st, q0, x)) {
+        const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 9, ln->st.err);
+        ln->limit = iiwa7_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.1173173274952164e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void iiwa7_pose_start_step(
-    iiwa7_pose_lane *ln,
+IIWA7_FP_INLINE void iiwa7_pose_start_step(
+    iiwa7_pose_state *st,
     size_t k,
     const iiwa7_real x[9],
     const iiwa7_real *q_traj,
     const iiwa7_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const iiwa7_real *last = q_traj + (k - 1) * 7;
         const iiwa7_real *before = q_traj + (k - 2) * 7;
-        iiwa7_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 7; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        iiwa7_real q0[7];
+        iiwa7_real sc0[14];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        q0[3] = st->q[3];
+        q0[4] = st->q[4];
+        q0[5] = st->q[5];
+        q0[6] = st->q[6];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        sc0[6] = st->sc[6];
+        sc0[7] = st->sc[7];
+        sc0[8] = st->sc[8];
+        sc0[9] = st->sc[9];
+        sc0[10] = st->sc[10];
+        sc0[11] = st->sc[11];
+        sc0[12] = st->sc[12];
+        sc0[13] = st->sc[13];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
+        st->q[3] = 2.0 * last[3] - before[3];
+        st->q[4] = 2.0 * last[4] - before[4];
+        st->q[5] = 2.0 * last[5] - before[5];
+        st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            iiwa7_pose_clamp(q);
+            iiwa7_pose_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            iiwa7_pose_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            iiwa7_pose_trig(st->q, st->sc);
         } else {
-            iiwa7_pose_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            iiwa7_pose_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        iiwa7_pose_kinematics(ln, ln->cur);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        iiwa7_pose_kinematics(st);
     }
-    ln->err[ln->cur] = iiwa7_pose_residual(ln, ln->cur, x);
+    st->err = iiwa7_pose_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static iiwa7_fp_status iiwa7_pose_finish(
-    const iiwa7_pose_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+IIWA7_FP_INLINE void iiwa7_pose_finish(
+    const iiwa7_pose_state *st,
     size_t k,
     iiwa7_real *q_traj,
     iiwa7_real *err,
-    iiwa7_fp_report *reports)
+    iiwa7_fp_report *reports,
+    iiwa7_fp_status status)
 {
-    const iiwa7_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 7; ++j) {
-        q_traj[k * 7 + j] = q[j];
-    }
+    q_traj[k * 7 + 0] = st->q[0];
+    q_traj[k * 7 + 1] = st->q[1];
+    q_traj[k * 7 + 2] = st->q[2];
+    q_traj[k * 7 + 3] = st->q[3];
+    q_traj[k * 7 + 4] = st->q[4];
+    q_traj[k * 7 + 5] = st->q[5];
+    q_traj[k * 7 + 6] = st->q[6];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    iiwa7_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        iiwa7_pose_limited(q));
-    return ln->status;
+    iiwa7_fp_set_report(reports, k, st->k, st->err, status, iiwa7_pose_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -1015,17 +1087,20 @@ static iiwa7_fp_status iiwa7_pose_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const iiwa7_real *x = x_trajs + (b * steps + k) * 9;
-                    iiwa7_pose_start_step(&lanes[g], k, x,
+                    iiwa7_pose_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 7, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    iiwa7_pose_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const iiwa7_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        iiwa7_pose_advance(&lanes[g], x, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = iiwa7_pose_iterate(&ln->st, x, ln->limit,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -1034,13 +1109,46 @@ static iiwa7_fp_status iiwa7_pose_run(
                     const size_t b = first + g;
                     iiwa7_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     iiwa7_real *e = err != NULL ? err + b * steps : NULL;
-                    const iiwa7_fp_status status = iiwa7_pose_finish(&lanes[g], k,
-                        q_trajs + b * steps * 7, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    iiwa7_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static iiwa7_fp_status iiwa7_pose_follow(
+    size_t steps,
+    const iiwa7_real *x_traj,
+    const iiwa7_real q0[7],
+    iiwa7_real *q_traj,
+    iiwa7_real *err,
+    const iiwa7_fp_config *cfg,
+    iiwa7_fp_report *reports)
+{
+    iiwa7_pose_lane lane;
+    iiwa7_pose_state st;
+    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
+    size_t k;
+    if (!iiwa7_pose_open(&lane, steps, x_traj, q0)) {
+        return IIWA7_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const iiwa7_real *x = x_traj + k * 9;
+        iiwa7_fp_status stop = IIWA7_FP_CONVERGED;
+        iiwa7_pose_start_step(&st, k, x, q_traj, cfg);
+        while (iiwa7_pose_iterate(&st, x, lane.limit, cfg, &stop)) {
+        }
+        iiwa7_pose_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -1065,28 +1173,30 @@ iiwa7_fp_status iiwa7_pose_solve(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *rep)
 {
-    iiwa7_pose_lane ln;
-    size_t j;
+    iiwa7_pose_state st;
+    iiwa7_fp_status stop = IIWA7_FP_CONVERGED;
+    iiwa7_real limit;
     if (cfg == NULL) {
         cfg = &iiwa7_pose_config;
     }
     if (x_target == NULL || q == NULL || !iiwa7_fp_finite(x_target, 9)
         || !iiwa7_fp_finite(q, 7) || !iiwa7_fp_inputs_ok(cfg)
-        || !iiwa7_pose_begin(&ln, q, x_target)) {
+        || !iiwa7_pose_begin(&st, q, x_target)) {
         iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
         return IIWA7_FP_BAD_INPUT;
     }
-    ln.limit = iiwa7_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        iiwa7_pose_advance(&ln, x_target, cfg);
+    limit = iiwa7_fp_limit(st.err);
+    while (iiwa7_pose_iterate(&st, x_target, limit, cfg, &stop)) {
     }
-    for (j = 0; j < 7; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    iiwa7_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        iiwa7_pose_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    q[3] = st.q[3];
+    q[4] = st.q[4];
+    q[5] = st.q[5];
+    q[6] = st.q[6];
+    iiwa7_fp_set_report(rep, 0, st.k, st.err, stop, iiwa7_pose_limited(st.q));
+    return stop;
 }
 
 iiwa7_fp_status iiwa7_pose_track_batch_report(
@@ -1134,7 +1244,6 @@ iiwa7_fp_status iiwa7_pose_track_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    iiwa7_pose_lane lane;
     if (cfg == NULL) {
         cfg = &iiwa7_pose_config;
     }
@@ -1144,7 +1253,7 @@ iiwa7_fp_status iiwa7_pose_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
-    return iiwa7_pose_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, cfg, reports);
+    return iiwa7_pose_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 iiwa7_fp_status iiwa7_pose_track(
@@ -1189,27 +1298,31 @@ iiwa7_fp_status iiwa7_pose_limits(
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    iiwa7_real q[2][7];
-    iiwa7_real pos[2][3];
-    iiwa7_real jac[2][21];
-    iiwa7_real r[2][3];
-    iiwa7_real err[2];
+    iiwa7_real q[7];
+    iiwa7_real sc[12]; /* sin, cos of the task's angles */
+    iiwa7_real pos[3];
+    iiwa7_real jac[21];
+    iiwa7_real r[3]; /* f(q) - x [m] */
+    iiwa7_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} iiwa7_tool_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    iiwa7_tool_state st;
     iiwa7_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     iiwa7_fp_status status;
-    iiwa7_real sc[2][12]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } iiwa7_tool_lane;
 
 static const iiwa7_fp_config iiwa7_tool_config = IIWA7_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
+IIWA7_FP_INLINE void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
 {
     sc[0] = sin(q[5]);
     sc[1] = cos(q[5]);
@@ -1227,7 +1340,7 @@ static void iiwa7_tool_trig(const iiwa7_real q[7], iiwa7_real sc[12])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * iiwa7_fp_turn). */
-static inline void iiwa7_tool_turn(
+IIWA7_FP_INLINE void iiwa7_tool_turn(
     const iiwa7_real q0[7],
     const iiwa7_real q[7],
     const iiwa7_real sc0[12],
@@ -1243,7 +1356,7 @@ static inline void iiwa7_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static inline void iiwa7_tool_task(
+IIWA7_FP_INLINE void iiwa7_tool_task(
     const iiwa7_real q[7],
     const iiwa7_real sc[12],
     iiwa7_real pos[3],
@@ -1398,43 +1511,39 @@ static inline void iiwa7_tool_task(
     jac[20] = 0.0;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void iiwa7_tool_kinematics(iiwa7_tool_lane *ln, int slot)
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+IIWA7_FP_INLINE void iiwa7_tool_kinematics(iiwa7_tool_state *st)
 {
-    iiwa7_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
+    iiwa7_tool_task(st->q, st->sc, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline iiwa7_real iiwa7_tool_residual(iiwa7_tool_lane *ln, int slot, const iiwa7_real x[3])
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+IIWA7_FP_INLINE iiwa7_real iiwa7_tool_residual(iiwa7_tool_state *st, const iiwa7_real x[3])
 {
-    iiwa7_real *r = ln->r[slot];
-    const iiwa7_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    return iiwa7_fp_norm(r, 3);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void iiwa7_tool_direction(const iiwa7_tool_lane *ln, iiwa7_real d[7])
+IIWA7_FP_INLINE void iiwa7_tool_direction(const iiwa7_tool_state *st, iiwa7_real d[7])
 {
-    const iiwa7_real *r = ln->r[ln->cur];
-    const iiwa7_real *jac = ln->jac[ln->cur];
-    const iiwa7_real e0 = r[0];
-    const iiwa7_real e1 = r[1];
-    const iiwa7_real e2 = r[2];
+    const iiwa7_real e0 = st->r[0];
+    const iiwa7_real e1 = st->r[1];
+    const iiwa7_real e2 = st->r[2];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[7] * e1 + jac[14] * e2;
-    d[1] = jac[1] * e0 + jac[8] * e1 + jac[15] * e2;
-    d[2] = jac[2] * e0 + jac[9] * e1 + jac[16] * e2;
-    d[3] = jac[3] * e0 + jac[10] * e1 + jac[17] * e2;
-    d[4] = jac[4] * e0 + jac[11] * e1 + jac[18] * e2;
-    d[5] = jac[5] * e0 + jac[12] * e1 + jac[19] * e2;
-    d[6] = jac[6] * e0 + jac[13] * e1 + jac[20] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[7] * e1 + st->jac[14] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[8] * e1 + st->jac[15] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[9] * e1 + st->jac[16] * e2;
+    d[3] = st->jac[3] * e0 + st->jac[10] * e1 + st->jac[17] * e2;
+    d[4] = st->jac[4] * e0 + st->jac[11] * e1 + st->jac[18] * e2;
+    d[5] = st->jac[5] * e0 + st->jac[12] * e1 + st->jac[19] * e2;
+    d[6] = st->jac[6] * e0 + st->jac[13] * e1 + st->jac[20] * e2;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void iiwa7_tool_clamp(iiwa7_real q[7])
+IIWA7_FP_INLINE void iiwa7_tool_clamp(iiwa7_real q[7])
 {
     if (q[0] < -2.96705972839) {
         q[0] = -2.96705972839;
@@ -1474,7 +1583,7 @@ static void iiwa7_tool_clamp(iiwa7_real q[7])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int iiwa7_tool_limited(const iiwa7_real q[7])
+IIWA7_FP_INLINE int iiwa7_tool_limited(const iiwa7_real q[7])
 {
     return q[0] <= -2.96705972839 || q[0] >= 2.96705972839
         || q[1] <= -2.09439510239 || q[1] >= 2.09439510239
@@ -1485,110 +1594,154 @@ static int iiwa7_tool_limited(const iiwa7_real q[7])
         || q[6] <= -3.05432619099 || q[6] >= 3.05432619099;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void iiwa7_tool_advance(
-    iiwa7_tool_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+IIWA7_FP_INLINE int iiwa7_tool_iterate(
+    iiwa7_tool_state *st,
     const iiwa7_real x[3],
-    const iiwa7_fp_config *cfg)
+    iiwa7_real limit,
+    const iiwa7_fp_config *cfg,
+    iiwa7_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     iiwa7_real d[7];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = IIWA7_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    iiwa7_real q0[7];
+    iiwa7_real sc0[12];
+    iiwa7_real err;
+    if (st->err <= cfg->tol) {
+        *stop = IIWA7_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = IIWA7_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = IIWA7_FP_MAX_ITER;
+        return 0;
     }
-    iiwa7_tool_direction(ln, d);
+    iiwa7_tool_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
+    q0[3] = st->q[3];
+    q0[4] = st->q[4];
+    q0[5] = st->q[5];
+    q0[6] = st->q[6];
     #ifdef IIWA7_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const iiwa7_real norm = iiwa7_fp_norm(d, 7);
+        const iiwa7_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+            + d[4] * d[4] + d[5] * d[5] + d[6] * d[6]);
         iiwa7_real scale = 0.0;
         if (norm > 0.0) {
             const iiwa7_real xi_star = 2.0 * cfg->D;
             const iiwa7_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
-        ln->q[nx][3] = ln->q[c][3] + scale * d[3];
-        ln->q[nx][4] = ln->q[c][4] + scale * d[4];
-        ln->q[nx][5] = ln->q[c][5] + scale * d[5];
-        ln->q[nx][6] = ln->q[c][6] + scale * d[6];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
+        st->q[3] = q0[3] + scale * d[3];
+        st->q[4] = q0[4] + scale * d[4];
+        st->q[5] = q0[5] + scale * d[5];
+        st->q[6] = q0[6] + scale * d[6];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const iiwa7_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
-        ln->q[nx][3] = ln->q[c][3] + half_a * d[3];
-        ln->q[nx][4] = ln->q[c][4] + half_a * d[4];
-        ln->q[nx][5] = ln->q[c][5] + half_a * d[5];
-        ln->q[nx][6] = ln->q[c][6] + half_a * d[6];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
+        st->q[3] = q0[3] + half_a * d[3];
+        st->q[4] = q0[4] + half_a * d[4];
+        st->q[5] = q0[5] + half_a * d[5];
+        st->q[6] = q0[6] + half_a * d[6];
     }
     #endif
     if (cfg->clamp) {
-        iiwa7_tool_clamp(ln->q[nx]);
+        iiwa7_tool_clamp(st->q);
     }
-    if (!iiwa7_fp_finite(ln->q[nx], 7)) {
-        ln->status = IIWA7_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
+        && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->q[6] = q0[6];
+        *stop = IIWA7_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        iiwa7_tool_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    sc0[6] = st->sc[6];
+    sc0[7] = st->sc[7];
+    sc0[8] = st->sc[8];
+    sc0[9] = st->sc[9];
+    sc0[10] = st->sc[10];
+    sc0[11] = st->sc[11];
+    if (st->turns == 63) {
+        iiwa7_tool_trig(st->q, st->sc);
     } else {
-        iiwa7_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        iiwa7_tool_turn(q0, st->q, sc0, st->sc);
     }
-    iiwa7_tool_kinematics(ln, nx);
-    ln->err[nx] = iiwa7_tool_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = IIWA7_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    iiwa7_tool_kinematics(st);
+    err = iiwa7_tool_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->q[6] = q0[6];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        st->sc[6] = sc0[6];
+        st->sc[7] = sc0[7];
+        st->sc[8] = sc0[8];
+        st->sc[9] = sc0[9];
+        st->sc[10] = sc0[10];
+        st->sc[11] = sc0[11];
+        iiwa7_tool_kinematics(st);
+        (void)iiwa7_tool_residual(st, x);
+        *stop = IIWA7_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
-static int iiwa7_tool_begin(iiwa7_tool_lane *ln, const iiwa7_real q0[7], const iiwa7_real x[3])
+static int iiwa7_tool_begin(iiwa7_tool_state *st, const iiwa7_real q0[7], const iiwa7_real x[3])
 {
-    size_t j;
-    for (j = 0; j < 7; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = IIWA7_FP_BAD_INPUT;
-    iiwa7_tool_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    iiwa7_tool_kinematics(ln, 0);
-    if (!iiwa7_fp_finite(ln->pos[0], 3)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->q[3] = q0[3];
+    st->q[4] = q0[4];
+    st->q[5] = q0[5];
+    st->q[6] = q0[6];
+    st->k = 0;
+    st->turns = 0;
+    iiwa7_tool_trig(st->q, st->sc);
+    iiwa7_tool_kinematics(st);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2]))) {
         return 0;
     }
-    ln->err[0] = iiwa7_tool_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = iiwa7_tool_residual(st, x);
+    return st->err <= 1.9352503793987892e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -1600,74 +1753,95 @@ static int iiwa7_tool_open(
     const iiwa7_real *x,
     const iiwa7_real q0[7])
 {
-    if (iiwa7_fp_finite(q0, 7) && iiwa7_fp_finite(x, steps * 3)
-        && iiwa7_tool_begin(ln, q0, x)) {
-        const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 3, ln->err[0]);
-        ln->limit = iiwa7_fp_limit(e_ref);
-        if (e_ref <= 1.9352503793987892e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = IIWA7_FP_BAD_INPUT;
+    if (iiwa7_fp_finite(q0, 7) && iiwa7_fp_finite(x, steps * 3)
+        && iiwa7_tool_begin(&ln->st, q0, x)) {
+        const iiwa7_real e_ref = iiwa7_fp_e_ref(steps, x, 3, ln->st.err);
+        ln->limit = iiwa7_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.9352503793987892e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void iiwa7_tool_start_step(
-    iiwa7_tool_lane *ln,
+IIWA7_FP_INLINE void iiwa7_tool_start_step(
+    iiwa7_tool_state *st,
     size_t k,
     const iiwa7_real x[3],
     const iiwa7_real *q_traj,
     const iiwa7_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const iiwa7_real *last = q_traj + (k - 1) * 7;
         const iiwa7_real *before = q_traj + (k - 2) * 7;
-        iiwa7_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 7; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        iiwa7_real q0[7];
+        iiwa7_real sc0[12];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        q0[3] = st->q[3];
+        q0[4] = st->q[4];
+        q0[5] = st->q[5];
+        q0[6] = st->q[6];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        sc0[6] = st->sc[6];
+        sc0[7] = st->sc[7];
+        sc0[8] = st->sc[8];
+        sc0[9] = st->sc[9];
+        sc0[10] = st->sc[10];
+        sc0[11] = st->sc[11];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
+        st->q[3] = 2.0 * last[3] - before[3];
+        st->q[4] = 2.0 * last[4] - before[4];
+        st->q[5] = 2.0 * last[5] - before[5];
+        st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            iiwa7_tool_clamp(q);
+            iiwa7_tool_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            iiwa7_tool_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            iiwa7_tool_trig(st->q, st->sc);
         } else {
-            iiwa7_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            iiwa7_tool_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        iiwa7_tool_kinematics(ln, ln->cur);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        iiwa7_tool_kinematics(st);
     }
-    ln->err[ln->cur] = iiwa7_tool_residual(ln, ln->cur, x);
+    st->err = iiwa7_tool_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static iiwa7_fp_status iiwa7_tool_finish(
-    const iiwa7_tool_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+IIWA7_FP_INLINE void iiwa7_tool_finish(
+    const iiwa7_tool_state *st,
     size_t k,
     iiwa7_real *q_traj,
     iiwa7_real *err,
-    iiwa7_fp_report *reports)
+    iiwa7_fp_report *reports,
+    iiwa7_fp_status status)
 {
-    const iiwa7_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 7; ++j) {
-        q_traj[k * 7 + j] = q[j];
-    }
+    q_traj[k * 7 + 0] = st->q[0];
+    q_traj[k * 7 + 1] = st->q[1];
+    q_traj[k * 7 + 2] = st->q[2];
+    q_traj[k * 7 + 3] = st->q[3];
+    q_traj[k * 7 + 4] = st->q[4];
+    q_traj[k * 7 + 5] = st->q[5];
+    q_traj[k * 7 + 6] = st->q[6];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    iiwa7_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        iiwa7_tool_limited(q));
-    return ln->status;
+    iiwa7_fp_set_report(reports, k, st->k, st->err, status, iiwa7_tool_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -1702,17 +1876,20 @@ static iiwa7_fp_status iiwa7_tool_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const iiwa7_real *x = x_trajs + (b * steps + k) * 3;
-                    iiwa7_tool_start_step(&lanes[g], k, x,
+                    iiwa7_tool_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 7, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    iiwa7_tool_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const iiwa7_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        iiwa7_tool_advance(&lanes[g], x, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = iiwa7_tool_iterate(&ln->st, x, ln->limit,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -1721,13 +1898,46 @@ static iiwa7_fp_status iiwa7_tool_run(
                     const size_t b = first + g;
                     iiwa7_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     iiwa7_real *e = err != NULL ? err + b * steps : NULL;
-                    const iiwa7_fp_status status = iiwa7_tool_finish(&lanes[g], k,
-                        q_trajs + b * steps * 7, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    iiwa7_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static iiwa7_fp_status iiwa7_tool_follow(
+    size_t steps,
+    const iiwa7_real *x_traj,
+    const iiwa7_real q0[7],
+    iiwa7_real *q_traj,
+    iiwa7_real *err,
+    const iiwa7_fp_config *cfg,
+    iiwa7_fp_report *reports)
+{
+    iiwa7_tool_lane lane;
+    iiwa7_tool_state st;
+    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
+    size_t k;
+    if (!iiwa7_tool_open(&lane, steps, x_traj, q0)) {
+        return IIWA7_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const iiwa7_real *x = x_traj + k * 3;
+        iiwa7_fp_status stop = IIWA7_FP_CONVERGED;
+        iiwa7_tool_start_step(&st, k, x, q_traj, cfg);
+        while (iiwa7_tool_iterate(&st, x, lane.limit, cfg, &stop)) {
+        }
+        iiwa7_tool_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -1739,28 +1949,30 @@ iiwa7_fp_status iiwa7_tool_solve(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *rep)
 {
-    iiwa7_tool_lane ln;
-    size_t j;
+    iiwa7_tool_state st;
+    iiwa7_fp_status stop = IIWA7_FP_CONVERGED;
+    iiwa7_real limit;
     if (cfg == NULL) {
         cfg = &iiwa7_tool_config;
     }
     if (x_target == NULL || q == NULL || !iiwa7_fp_finite(x_target, 3)
         || !iiwa7_fp_finite(q, 7) || !iiwa7_fp_inputs_ok(cfg)
-        || !iiwa7_tool_begin(&ln, q, x_target)) {
+        || !iiwa7_tool_begin(&st, q, x_target)) {
         iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
         return IIWA7_FP_BAD_INPUT;
     }
-    ln.limit = iiwa7_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        iiwa7_tool_advance(&ln, x_target, cfg);
+    limit = iiwa7_fp_limit(st.err);
+    while (iiwa7_tool_iterate(&st, x_target, limit, cfg, &stop)) {
     }
-    for (j = 0; j < 7; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    iiwa7_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        iiwa7_tool_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    q[3] = st.q[3];
+    q[4] = st.q[4];
+    q[5] = st.q[5];
+    q[6] = st.q[6];
+    iiwa7_fp_set_report(rep, 0, st.k, st.err, stop, iiwa7_tool_limited(st.q));
+    return stop;
 }
 
 iiwa7_fp_status iiwa7_tool_track_batch_report(
@@ -1808,7 +2020,6 @@ iiwa7_fp_status iiwa7_tool_track_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    iiwa7_tool_lane lane;
     if (cfg == NULL) {
         cfg = &iiwa7_tool_config;
     }
@@ -1818,7 +2029,7 @@ iiwa7_fp_status iiwa7_tool_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
-    return iiwa7_tool_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, cfg, reports);
+    return iiwa7_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 iiwa7_fp_status iiwa7_tool_track(

@@ -8,6 +8,13 @@
 
 #include <math.h>
 
+/* The iteration's helpers are inlined, forced where the compiler allows it, so that
+ * one trajectory's state can stay in registers. */
+#if defined(__GNUC__)
+#define PAPER_ARM_FP_INLINE static inline __attribute__((always_inline))
+#else
+#define PAPER_ARM_FP_INLINE static inline
+#endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef PAPER_ARM_FP_LANES
 #define PAPER_ARM_FP_LANES 4
@@ -17,16 +24,6 @@
 #ifndef PAPER_ARM_FP_TURN_MAX
 #define PAPER_ARM_FP_TURN_MAX 0.0625
 #endif
-
-static paper_arm_real paper_arm_fp_norm(const paper_arm_real *v, size_t count)
-{
-    paper_arm_real sum = 0.0;
-    size_t i;
-    for (i = 0; i < count; ++i) {
-        sum += v[i] * v[i];
-    }
-    return sqrt(sum);
-}
 
 static int paper_arm_fp_finite(const paper_arm_real *v, size_t count)
 {
@@ -105,7 +102,7 @@ static paper_arm_real paper_arm_fp_e_ref(
  * PAPER_ARM_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for
  * |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else
  * evaluated. */
-static inline void paper_arm_fp_turn(
+PAPER_ARM_FP_INLINE void paper_arm_fp_turn(
     const paper_arm_real sc0[2],
     paper_arm_real d,
     paper_arm_real angle,
@@ -135,27 +132,31 @@ static inline void paper_arm_fp_turn(
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    paper_arm_real q[2][3];
-    paper_arm_real pos[2][3];
-    paper_arm_real jac[2][9];
-    paper_arm_real r[2][3];
-    paper_arm_real err[2];
+    paper_arm_real q[3];
+    paper_arm_real sc[6]; /* sin, cos of the task's angles */
+    paper_arm_real pos[3];
+    paper_arm_real jac[9];
+    paper_arm_real r[3]; /* f(q) - x [m] */
+    paper_arm_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} paper_arm_tool_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    paper_arm_tool_state st;
     paper_arm_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     paper_arm_fp_status status;
-    paper_arm_real sc[2][6]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } paper_arm_tool_lane;
 
 static const paper_arm_fp_config paper_arm_tool_config = PAPER_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
+PAPER_ARM_FP_INLINE void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
 {
     const paper_arm_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -168,7 +169,7 @@ static void paper_arm_tool_trig(const paper_arm_real q[3], paper_arm_real sc[6])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * paper_arm_fp_turn). */
-static inline void paper_arm_tool_turn(
+PAPER_ARM_FP_INLINE void paper_arm_tool_turn(
     const paper_arm_real q0[3],
     const paper_arm_real q[3],
     const paper_arm_real sc0[6],
@@ -182,7 +183,7 @@ static inline void paper_arm_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 3] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static inline void paper_arm_tool_task(
+PAPER_ARM_FP_INLINE void paper_arm_tool_task(
     const paper_arm_real q[3],
     const paper_arm_real sc[6],
     const paper_arm_params *p,
@@ -220,42 +221,41 @@ static inline void paper_arm_tool_task(
     jac[8] = -x7;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void paper_arm_tool_kinematics(paper_arm_tool_lane *ln, int slot, const paper_arm_params *p)
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+PAPER_ARM_FP_INLINE void paper_arm_tool_kinematics(
+    paper_arm_tool_state *st,
+    const paper_arm_params *p)
 {
-    paper_arm_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
+    paper_arm_tool_task(st->q, st->sc, p, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline paper_arm_real paper_arm_tool_residual(
-    paper_arm_tool_lane *ln,
-    int slot,
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+PAPER_ARM_FP_INLINE paper_arm_real paper_arm_tool_residual(
+    paper_arm_tool_state *st,
     const paper_arm_real x[3])
 {
-    paper_arm_real *r = ln->r[slot];
-    const paper_arm_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    return paper_arm_fp_norm(r, 3);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void paper_arm_tool_direction(const paper_arm_tool_lane *ln, paper_arm_real d[3])
+PAPER_ARM_FP_INLINE void paper_arm_tool_direction(
+    const paper_arm_tool_state *st,
+    paper_arm_real d[3])
 {
-    const paper_arm_real *r = ln->r[ln->cur];
-    const paper_arm_real *jac = ln->jac[ln->cur];
-    const paper_arm_real e0 = r[0];
-    const paper_arm_real e1 = r[1];
-    const paper_arm_real e2 = r[2];
+    const paper_arm_real e0 = st->r[0];
+    const paper_arm_real e1 = st->r[1];
+    const paper_arm_real e2 = st->r[2];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[3] * e1 + jac[6] * e2;
-    d[1] = jac[1] * e0 + jac[4] * e1 + jac[7] * e2;
-    d[2] = jac[2] * e0 + jac[5] * e1 + jac[8] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[3] * e1 + st->jac[6] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[4] * e1 + st->jac[7] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[5] * e1 + st->jac[8] * e2;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void paper_arm_tool_clamp(paper_arm_real q[3])
+PAPER_ARM_FP_INLINE void paper_arm_tool_clamp(paper_arm_real q[3])
 {
     if (q[0] < -3.141592653589793) {
         q[0] = -3.141592653589793;
@@ -275,114 +275,128 @@ static void paper_arm_tool_clamp(paper_arm_real q[3])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int paper_arm_tool_limited(const paper_arm_real q[3])
+PAPER_ARM_FP_INLINE int paper_arm_tool_limited(const paper_arm_real q[3])
 {
     return q[0] <= -3.141592653589793 || q[0] >= 3.141592653589793
         || q[1] <= -3.141592653589793 || q[1] >= 3.141592653589793
         || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void paper_arm_tool_advance(
-    paper_arm_tool_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+PAPER_ARM_FP_INLINE int paper_arm_tool_iterate(
+    paper_arm_tool_state *st,
     const paper_arm_real x[3],
+    paper_arm_real limit,
     const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     paper_arm_real d[3];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = PAPER_ARM_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    paper_arm_real q0[3];
+    paper_arm_real sc0[6];
+    paper_arm_real err;
+    if (st->err <= cfg->tol) {
+        *stop = PAPER_ARM_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = PAPER_ARM_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = PAPER_ARM_FP_MAX_ITER;
+        return 0;
     }
-    paper_arm_tool_direction(ln, d);
+    paper_arm_tool_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
     #ifdef PAPER_ARM_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const paper_arm_real norm = paper_arm_fp_norm(d, 3);
+        const paper_arm_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         paper_arm_real scale = 0.0;
         if (norm > 0.0) {
             const paper_arm_real xi_star = 2.0 * cfg->D;
             const paper_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const paper_arm_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
     }
     #endif
     if (cfg->clamp) {
-        paper_arm_tool_clamp(ln->q[nx]);
+        paper_arm_tool_clamp(st->q);
     }
-    if (!paper_arm_fp_finite(ln->q[nx], 3)) {
-        ln->status = PAPER_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        *stop = PAPER_ARM_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        paper_arm_tool_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    if (st->turns == 63) {
+        paper_arm_tool_trig(st->q, st->sc);
     } else {
-        paper_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        paper_arm_tool_turn(q0, st->q, sc0, st->sc);
     }
-    paper_arm_tool_kinematics(ln, nx, p);
-    ln->err[nx] = paper_arm_tool_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = PAPER_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    paper_arm_tool_kinematics(st, p);
+    err = paper_arm_tool_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        paper_arm_tool_kinematics(st, p);
+        (void)paper_arm_tool_residual(st, x);
+        *stop = PAPER_ARM_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int paper_arm_tool_begin(
-    paper_arm_tool_lane *ln,
+    paper_arm_tool_state *st,
     const paper_arm_real q0[3],
     const paper_arm_real x[3],
     const paper_arm_params *p)
 {
-    size_t j;
-    for (j = 0; j < 3; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = PAPER_ARM_FP_BAD_INPUT;
-    paper_arm_tool_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    paper_arm_tool_kinematics(ln, 0, p);
-    if (!paper_arm_fp_finite(ln->pos[0], 3)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->k = 0;
+    st->turns = 0;
+    paper_arm_tool_trig(st->q, st->sc);
+    paper_arm_tool_kinematics(st, p);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2]))) {
         return 0;
     }
-    ln->err[0] = paper_arm_tool_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = paper_arm_tool_residual(st, x);
+    return st->err <= 1.9352503793987892e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -395,75 +409,78 @@ static int paper_arm_tool_open(
     const paper_arm_real q0[3],
     const paper_arm_params *p)
 {
-    if (paper_arm_fp_finite(q0, 3) && paper_arm_fp_finite(x, steps * 3)
-        && paper_arm_tool_begin(ln, q0, x, p)) {
-        const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 3, ln->err[0]);
-        ln->limit = paper_arm_fp_limit(e_ref);
-        if (e_ref <= 1.9352503793987892e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = PAPER_ARM_FP_BAD_INPUT;
+    if (paper_arm_fp_finite(q0, 3) && paper_arm_fp_finite(x, steps * 3)
+        && paper_arm_tool_begin(&ln->st, q0, x, p)) {
+        const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 3, ln->st.err);
+        ln->limit = paper_arm_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.9352503793987892e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void paper_arm_tool_start_step(
-    paper_arm_tool_lane *ln,
+PAPER_ARM_FP_INLINE void paper_arm_tool_start_step(
+    paper_arm_tool_state *st,
     size_t k,
     const paper_arm_real x[3],
     const paper_arm_real *q_traj,
     const paper_arm_params *p,
     const paper_arm_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const paper_arm_real *last = q_traj + (k - 1) * 3;
         const paper_arm_real *before = q_traj + (k - 2) * 3;
-        paper_arm_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 3; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        paper_arm_real q0[3];
+        paper_arm_real sc0[6];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
         if (cfg->clamp) {
-            paper_arm_tool_clamp(q);
+            paper_arm_tool_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            paper_arm_tool_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            paper_arm_tool_trig(st->q, st->sc);
         } else {
-            paper_arm_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            paper_arm_tool_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        paper_arm_tool_kinematics(ln, ln->cur, p);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        paper_arm_tool_kinematics(st, p);
     }
-    ln->err[ln->cur] = paper_arm_tool_residual(ln, ln->cur, x);
+    st->err = paper_arm_tool_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static paper_arm_fp_status paper_arm_tool_finish(
-    const paper_arm_tool_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+PAPER_ARM_FP_INLINE void paper_arm_tool_finish(
+    const paper_arm_tool_state *st,
     size_t k,
     paper_arm_real *q_traj,
     paper_arm_real *err,
-    paper_arm_fp_report *reports)
+    paper_arm_fp_report *reports,
+    paper_arm_fp_status status)
 {
-    const paper_arm_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 3; ++j) {
-        q_traj[k * 3 + j] = q[j];
-    }
+    q_traj[k * 3 + 0] = st->q[0];
+    q_traj[k * 3 + 1] = st->q[1];
+    q_traj[k * 3 + 2] = st->q[2];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    paper_arm_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        paper_arm_tool_limited(q));
-    return ln->status;
+    paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_tool_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -499,17 +516,20 @@ static paper_arm_fp_status paper_arm_tool_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const paper_arm_real *x = x_trajs + (b * steps + k) * 3;
-                    paper_arm_tool_start_step(&lanes[g], k, x,
+                    paper_arm_tool_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 3, p, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    paper_arm_tool_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const paper_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        paper_arm_tool_advance(&lanes[g], x, p, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = paper_arm_tool_iterate(&ln->st, x, ln->limit, p,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -518,13 +538,47 @@ static paper_arm_fp_status paper_arm_tool_run(
                     const size_t b = first + g;
                     paper_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     paper_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    const paper_arm_fp_status status = paper_arm_tool_finish(&lanes[g], k,
-                        q_trajs + b * steps * 3, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    paper_arm_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 3, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static paper_arm_fp_status paper_arm_tool_follow(
+    size_t steps,
+    const paper_arm_real *x_traj,
+    const paper_arm_real q0[3],
+    paper_arm_real *q_traj,
+    paper_arm_real *err,
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_report *reports)
+{
+    paper_arm_tool_lane lane;
+    paper_arm_tool_state st;
+    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+    size_t k;
+    if (!paper_arm_tool_open(&lane, steps, x_traj, q0, p)) {
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const paper_arm_real *x = x_traj + k * 3;
+        paper_arm_fp_status stop = PAPER_ARM_FP_CONVERGED;
+        paper_arm_tool_start_step(&st, k, x, q_traj, p, cfg);
+        while (paper_arm_tool_iterate(&st, x, lane.limit, p, cfg, &stop)) {
+        }
+        paper_arm_tool_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -537,28 +591,26 @@ paper_arm_fp_status paper_arm_tool_solve(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *rep)
 {
-    paper_arm_tool_lane ln;
-    size_t j;
+    paper_arm_tool_state st;
+    paper_arm_fp_status stop = PAPER_ARM_FP_CONVERGED;
+    paper_arm_real limit;
     if (cfg == NULL) {
         cfg = &paper_arm_tool_config;
     }
     if (x_target == NULL || q == NULL || !paper_arm_fp_finite(x_target, 3)
         || !paper_arm_fp_finite(q, 3) || !paper_arm_fp_inputs_ok(cfg, p)
-        || !paper_arm_tool_begin(&ln, q, x_target, p)) {
+        || !paper_arm_tool_begin(&st, q, x_target, p)) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    ln.limit = paper_arm_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        paper_arm_tool_advance(&ln, x_target, p, cfg);
+    limit = paper_arm_fp_limit(st.err);
+    while (paper_arm_tool_iterate(&st, x_target, limit, p, cfg, &stop)) {
     }
-    for (j = 0; j < 3; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    paper_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        paper_arm_tool_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    paper_arm_fp_set_report(rep, 0, st.k, st.err, stop, paper_arm_tool_limited(st.q));
+    return stop;
 }
 
 paper_arm_fp_status paper_arm_tool_track_batch_report(
@@ -610,7 +662,6 @@ paper_arm_fp_status paper_arm_tool_track_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    paper_arm_tool_lane lane;
     if (cfg == NULL) {
         cfg = &paper_arm_tool_config;
     }
@@ -620,7 +671,7 @@ paper_arm_fp_status paper_arm_tool_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    return paper_arm_tool_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return paper_arm_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 paper_arm_fp_status paper_arm_tool_track(
@@ -667,27 +718,31 @@ paper_arm_fp_status paper_arm_tool_limits(
 
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    paper_arm_real q[2][3];
-    paper_arm_real pos[2][6];
-    paper_arm_real jac[2][18];
-    paper_arm_real r[2][6];
-    paper_arm_real err[2];
+    paper_arm_real q[3];
+    paper_arm_real sc[6]; /* sin, cos of the task's angles */
+    paper_arm_real pos[6];
+    paper_arm_real jac[18];
+    paper_arm_real r[6]; /* f(q) - x [m] */
+    paper_arm_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} paper_arm_extended_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    paper_arm_extended_state st;
     paper_arm_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     paper_arm_fp_status status;
-    paper_arm_real sc[2][6]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } paper_arm_extended_lane;
 
 static const paper_arm_fp_config paper_arm_extended_config = PAPER_ARM_EXTENDED_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc[6])
+PAPER_ARM_FP_INLINE void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc[6])
 {
     const paper_arm_real x0 = q[1] + q[2];
     sc[0] = sin(q[0]);
@@ -700,7 +755,7 @@ static void paper_arm_extended_trig(const paper_arm_real q[3], paper_arm_real sc
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * paper_arm_fp_turn). */
-static inline void paper_arm_extended_turn(
+PAPER_ARM_FP_INLINE void paper_arm_extended_turn(
     const paper_arm_real q0[3],
     const paper_arm_real q[3],
     const paper_arm_real sc0[6],
@@ -714,7 +769,7 @@ static inline void paper_arm_extended_turn(
 
 /* The task's stacked positions and Jacobians (jac[6 x 3] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static inline void paper_arm_extended_task(
+PAPER_ARM_FP_INLINE void paper_arm_extended_task(
     const paper_arm_real q[3],
     const paper_arm_real sc[6],
     const paper_arm_params *p,
@@ -768,57 +823,52 @@ static inline void paper_arm_extended_task(
     jac[17] = 0.0;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void paper_arm_extended_kinematics(
-    paper_arm_extended_lane *ln,
-    int slot,
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+PAPER_ARM_FP_INLINE void paper_arm_extended_kinematics(
+    paper_arm_extended_state *st,
     const paper_arm_params *p)
 {
-    paper_arm_extended_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
+    paper_arm_extended_task(st->q, st->sc, p, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline paper_arm_real paper_arm_extended_residual(
-    paper_arm_extended_lane *ln,
-    int slot,
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+PAPER_ARM_FP_INLINE paper_arm_real paper_arm_extended_residual(
+    paper_arm_extended_state *st,
     const paper_arm_real x[6])
 {
-    paper_arm_real *r = ln->r[slot];
-    const paper_arm_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    return paper_arm_fp_norm(r, 6);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    st->r[3] = st->pos[3] - x[3];
+    st->r[4] = st->pos[4] - x[4];
+    st->r[5] = st->pos[5] - x[5];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]
+        + st->r[3] * st->r[3] + st->r[4] * st->r[4] + st->r[5] * st->r[5]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void paper_arm_extended_direction(
-    const paper_arm_extended_lane *ln,
+PAPER_ARM_FP_INLINE void paper_arm_extended_direction(
+    const paper_arm_extended_state *st,
     paper_arm_real d[3])
 {
-    const paper_arm_real *r = ln->r[ln->cur];
-    const paper_arm_real *jac = ln->jac[ln->cur];
-    const paper_arm_real e0 = r[0];
-    const paper_arm_real e1 = r[1];
-    const paper_arm_real e2 = r[2];
-    const paper_arm_real e3 = r[3];
-    const paper_arm_real e4 = r[4];
-    const paper_arm_real e5 = r[5];
+    const paper_arm_real e0 = st->r[0];
+    const paper_arm_real e1 = st->r[1];
+    const paper_arm_real e2 = st->r[2];
+    const paper_arm_real e3 = st->r[3];
+    const paper_arm_real e4 = st->r[4];
+    const paper_arm_real e5 = st->r[5];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[3] * e1 + jac[6] * e2;
-    d[1] = jac[1] * e0 + jac[4] * e1 + jac[7] * e2;
-    d[2] = jac[2] * e0 + jac[5] * e1 + jac[8] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[3] * e1 + st->jac[6] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[4] * e1 + st->jac[7] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[5] * e1 + st->jac[8] * e2;
     /* point 'elbow' */
-    d[0] += jac[9] * e3 + jac[12] * e4 + jac[15] * e5;
-    d[1] += jac[10] * e3 + jac[13] * e4 + jac[16] * e5;
-    d[2] += jac[11] * e3 + jac[14] * e4 + jac[17] * e5;
+    d[0] += st->jac[9] * e3 + st->jac[12] * e4 + st->jac[15] * e5;
+    d[1] += st->jac[10] * e3 + st->jac[13] * e4 + st->jac[16] * e5;
+    d[2] += st->jac[11] * e3 + st->jac[14] * e4 + st->jac[17] * e5;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void paper_arm_extended_clamp(paper_arm_real q[3])
+PAPER_ARM_FP_INLINE void paper_arm_extended_clamp(paper_arm_real q[3])
 {
     if (q[0] < -3.141592653589793) {
         q[0] = -3.141592653589793;
@@ -838,114 +888,129 @@ static void paper_arm_extended_clamp(paper_arm_real q[3])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int paper_arm_extended_limited(const paper_arm_real q[3])
+PAPER_ARM_FP_INLINE int paper_arm_extended_limited(const paper_arm_real q[3])
 {
     return q[0] <= -3.141592653589793 || q[0] >= 3.141592653589793
         || q[1] <= -3.141592653589793 || q[1] >= 3.141592653589793
         || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void paper_arm_extended_advance(
-    paper_arm_extended_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+PAPER_ARM_FP_INLINE int paper_arm_extended_iterate(
+    paper_arm_extended_state *st,
     const paper_arm_real x[6],
+    paper_arm_real limit,
     const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     paper_arm_real d[3];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = PAPER_ARM_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    paper_arm_real q0[3];
+    paper_arm_real sc0[6];
+    paper_arm_real err;
+    if (st->err <= cfg->tol) {
+        *stop = PAPER_ARM_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = PAPER_ARM_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = PAPER_ARM_FP_MAX_ITER;
+        return 0;
     }
-    paper_arm_extended_direction(ln, d);
+    paper_arm_extended_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
     #ifdef PAPER_ARM_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const paper_arm_real norm = paper_arm_fp_norm(d, 3);
+        const paper_arm_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         paper_arm_real scale = 0.0;
         if (norm > 0.0) {
             const paper_arm_real xi_star = 2.0 * cfg->D;
             const paper_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const paper_arm_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
     }
     #endif
     if (cfg->clamp) {
-        paper_arm_extended_clamp(ln->q[nx]);
+        paper_arm_extended_clamp(st->q);
     }
-    if (!paper_arm_fp_finite(ln->q[nx], 3)) {
-        ln->status = PAPER_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        *stop = PAPER_ARM_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        paper_arm_extended_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    if (st->turns == 63) {
+        paper_arm_extended_trig(st->q, st->sc);
     } else {
-        paper_arm_extended_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        paper_arm_extended_turn(q0, st->q, sc0, st->sc);
     }
-    paper_arm_extended_kinematics(ln, nx, p);
-    ln->err[nx] = paper_arm_extended_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = PAPER_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    paper_arm_extended_kinematics(st, p);
+    err = paper_arm_extended_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        paper_arm_extended_kinematics(st, p);
+        (void)paper_arm_extended_residual(st, x);
+        *stop = PAPER_ARM_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int paper_arm_extended_begin(
-    paper_arm_extended_lane *ln,
+    paper_arm_extended_state *st,
     const paper_arm_real q0[3],
     const paper_arm_real x[6],
     const paper_arm_params *p)
 {
-    size_t j;
-    for (j = 0; j < 3; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = PAPER_ARM_FP_BAD_INPUT;
-    paper_arm_extended_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    paper_arm_extended_kinematics(ln, 0, p);
-    if (!paper_arm_fp_finite(ln->pos[0], 6)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->k = 0;
+    st->turns = 0;
+    paper_arm_extended_trig(st->q, st->sc);
+    paper_arm_extended_kinematics(st, p);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2])
+        && isfinite(st->pos[3]) && isfinite(st->pos[4]) && isfinite(st->pos[5]))) {
         return 0;
     }
-    ln->err[0] = paper_arm_extended_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.3684286665667227e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = paper_arm_extended_residual(st, x);
+    return st->err <= 1.3684286665667227e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -958,75 +1023,78 @@ static int paper_arm_extended_open(
     const paper_arm_real q0[3],
     const paper_arm_params *p)
 {
-    if (paper_arm_fp_finite(q0, 3) && paper_arm_fp_finite(x, steps * 6)
-        && paper_arm_extended_begin(ln, q0, x, p)) {
-        const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 6, ln->err[0]);
-        ln->limit = paper_arm_fp_limit(e_ref);
-        if (e_ref <= 1.3684286665667227e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = PAPER_ARM_FP_BAD_INPUT;
+    if (paper_arm_fp_finite(q0, 3) && paper_arm_fp_finite(x, steps * 6)
+        && paper_arm_extended_begin(&ln->st, q0, x, p)) {
+        const paper_arm_real e_ref = paper_arm_fp_e_ref(steps, x, 6, ln->st.err);
+        ln->limit = paper_arm_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.3684286665667227e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void paper_arm_extended_start_step(
-    paper_arm_extended_lane *ln,
+PAPER_ARM_FP_INLINE void paper_arm_extended_start_step(
+    paper_arm_extended_state *st,
     size_t k,
     const paper_arm_real x[6],
     const paper_arm_real *q_traj,
     const paper_arm_params *p,
     const paper_arm_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const paper_arm_real *last = q_traj + (k - 1) * 3;
         const paper_arm_real *before = q_traj + (k - 2) * 3;
-        paper_arm_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 3; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        paper_arm_real q0[3];
+        paper_arm_real sc0[6];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
         if (cfg->clamp) {
-            paper_arm_extended_clamp(q);
+            paper_arm_extended_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            paper_arm_extended_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            paper_arm_extended_trig(st->q, st->sc);
         } else {
-            paper_arm_extended_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            paper_arm_extended_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        paper_arm_extended_kinematics(ln, ln->cur, p);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        paper_arm_extended_kinematics(st, p);
     }
-    ln->err[ln->cur] = paper_arm_extended_residual(ln, ln->cur, x);
+    st->err = paper_arm_extended_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static paper_arm_fp_status paper_arm_extended_finish(
-    const paper_arm_extended_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+PAPER_ARM_FP_INLINE void paper_arm_extended_finish(
+    const paper_arm_extended_state *st,
     size_t k,
     paper_arm_real *q_traj,
     paper_arm_real *err,
-    paper_arm_fp_report *reports)
+    paper_arm_fp_report *reports,
+    paper_arm_fp_status status)
 {
-    const paper_arm_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 3; ++j) {
-        q_traj[k * 3 + j] = q[j];
-    }
+    q_traj[k * 3 + 0] = st->q[0];
+    q_traj[k * 3 + 1] = st->q[1];
+    q_traj[k * 3 + 2] = st->q[2];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    paper_arm_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        paper_arm_extended_limited(q));
-    return ln->status;
+    paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_extended_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -1062,17 +1130,20 @@ static paper_arm_fp_status paper_arm_extended_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const paper_arm_real *x = x_trajs + (b * steps + k) * 6;
-                    paper_arm_extended_start_step(&lanes[g], k, x,
+                    paper_arm_extended_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 3, p, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    paper_arm_extended_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const paper_arm_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        paper_arm_extended_advance(&lanes[g], x, p, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = paper_arm_extended_iterate(&ln->st, x, ln->limit, p,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -1081,13 +1152,47 @@ static paper_arm_fp_status paper_arm_extended_run(
                     const size_t b = first + g;
                     paper_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     paper_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    const paper_arm_fp_status status = paper_arm_extended_finish(&lanes[g], k,
-                        q_trajs + b * steps * 3, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    paper_arm_extended_finish(&lanes[g].st, k, q_trajs + b * steps * 3, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static paper_arm_fp_status paper_arm_extended_follow(
+    size_t steps,
+    const paper_arm_real *x_traj,
+    const paper_arm_real q0[3],
+    paper_arm_real *q_traj,
+    paper_arm_real *err,
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_report *reports)
+{
+    paper_arm_extended_lane lane;
+    paper_arm_extended_state st;
+    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+    size_t k;
+    if (!paper_arm_extended_open(&lane, steps, x_traj, q0, p)) {
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const paper_arm_real *x = x_traj + k * 6;
+        paper_arm_fp_status stop = PAPER_ARM_FP_CONVERGED;
+        paper_arm_extended_start_step(&st, k, x, q_traj, p, cfg);
+        while (paper_arm_extended_iterate(&st, x, lane.limit, p, cfg, &stop)) {
+        }
+        paper_arm_extended_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -1100,28 +1205,26 @@ paper_arm_fp_status paper_arm_extended_solve(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *rep)
 {
-    paper_arm_extended_lane ln;
-    size_t j;
+    paper_arm_extended_state st;
+    paper_arm_fp_status stop = PAPER_ARM_FP_CONVERGED;
+    paper_arm_real limit;
     if (cfg == NULL) {
         cfg = &paper_arm_extended_config;
     }
     if (x_target == NULL || q == NULL || !paper_arm_fp_finite(x_target, 6)
         || !paper_arm_fp_finite(q, 3) || !paper_arm_fp_inputs_ok(cfg, p)
-        || !paper_arm_extended_begin(&ln, q, x_target, p)) {
+        || !paper_arm_extended_begin(&st, q, x_target, p)) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    ln.limit = paper_arm_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        paper_arm_extended_advance(&ln, x_target, p, cfg);
+    limit = paper_arm_fp_limit(st.err);
+    while (paper_arm_extended_iterate(&st, x_target, limit, p, cfg, &stop)) {
     }
-    for (j = 0; j < 3; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    paper_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        paper_arm_extended_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    paper_arm_fp_set_report(rep, 0, st.k, st.err, stop, paper_arm_extended_limited(st.q));
+    return stop;
 }
 
 paper_arm_fp_status paper_arm_extended_track_batch_report(
@@ -1173,7 +1276,6 @@ paper_arm_fp_status paper_arm_extended_track_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    paper_arm_extended_lane lane;
     if (cfg == NULL) {
         cfg = &paper_arm_extended_config;
     }
@@ -1183,7 +1285,7 @@ paper_arm_fp_status paper_arm_extended_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    return paper_arm_extended_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return paper_arm_extended_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 paper_arm_fp_status paper_arm_extended_track(

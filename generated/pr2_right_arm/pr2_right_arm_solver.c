@@ -8,6 +8,13 @@
 
 #include <math.h>
 
+/* The iteration's helpers are inlined, forced where the compiler allows it, so that
+ * one trajectory's state can stay in registers. */
+#if defined(__GNUC__)
+#define PR2_RIGHT_ARM_FP_INLINE static inline __attribute__((always_inline))
+#else
+#define PR2_RIGHT_ARM_FP_INLINE static inline
+#endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef PR2_RIGHT_ARM_FP_LANES
 #define PR2_RIGHT_ARM_FP_LANES 4
@@ -17,16 +24,6 @@
 #ifndef PR2_RIGHT_ARM_FP_TURN_MAX
 #define PR2_RIGHT_ARM_FP_TURN_MAX 0.0625
 #endif
-
-static pr2_right_arm_real pr2_right_arm_fp_norm(const pr2_right_arm_real *v, size_t count)
-{
-    pr2_right_arm_real sum = 0.0;
-    size_t i;
-    for (i = 0; i < count; ++i) {
-        sum += v[i] * v[i];
-    }
-    return sqrt(sum);
-}
 
 static int pr2_right_arm_fp_finite(const pr2_right_arm_real *v, size_t count)
 {
@@ -100,7 +97,7 @@ static pr2_right_arm_real pr2_right_arm_fp_e_ref(
  * PR2_RIGHT_ARM_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4
  * for |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else
  * evaluated. */
-static inline void pr2_right_arm_fp_turn(
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_fp_turn(
     const pr2_right_arm_real sc0[2],
     pr2_right_arm_real d,
     pr2_right_arm_real angle,
@@ -130,27 +127,33 @@ static inline void pr2_right_arm_fp_turn(
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    pr2_right_arm_real q[2][8];
-    pr2_right_arm_real pos[2][3];
-    pr2_right_arm_real jac[2][24];
-    pr2_right_arm_real r[2][3];
-    pr2_right_arm_real err[2];
+    pr2_right_arm_real q[8];
+    pr2_right_arm_real sc[12]; /* sin, cos of the task's angles */
+    pr2_right_arm_real pos[3];
+    pr2_right_arm_real jac[24];
+    pr2_right_arm_real r[3]; /* f(q) - x [m] */
+    pr2_right_arm_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} pr2_right_arm_tool_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    pr2_right_arm_tool_state st;
     pr2_right_arm_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     pr2_right_arm_fp_status status;
-    pr2_right_arm_real sc[2][12]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } pr2_right_arm_tool_lane;
 
 static const pr2_right_arm_fp_config pr2_right_arm_tool_config = PR2_RIGHT_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void pr2_right_arm_tool_trig(const pr2_right_arm_real q[8], pr2_right_arm_real sc[12])
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_trig(
+    const pr2_right_arm_real q[8],
+    pr2_right_arm_real sc[12])
 {
     sc[0] = sin(q[4]);
     sc[1] = cos(q[4]);
@@ -168,7 +171,7 @@ static void pr2_right_arm_tool_trig(const pr2_right_arm_real q[8], pr2_right_arm
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * pr2_right_arm_fp_turn). */
-static inline void pr2_right_arm_tool_turn(
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_turn(
     const pr2_right_arm_real q0[8],
     const pr2_right_arm_real q[8],
     const pr2_right_arm_real sc0[12],
@@ -184,7 +187,7 @@ static inline void pr2_right_arm_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 8] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static inline void pr2_right_arm_tool_task(
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_task(
     const pr2_right_arm_real q[8],
     const pr2_right_arm_real sc[12],
     pr2_right_arm_real pos[3],
@@ -281,49 +284,44 @@ static inline void pr2_right_arm_tool_task(
     jac[23] = 0.0;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void pr2_right_arm_tool_kinematics(pr2_right_arm_tool_lane *ln, int slot)
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_kinematics(pr2_right_arm_tool_state *st)
 {
-    pr2_right_arm_tool_task(ln->q[slot], ln->sc[slot], ln->pos[slot], ln->jac[slot]);
+    pr2_right_arm_tool_task(st->q, st->sc, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline pr2_right_arm_real pr2_right_arm_tool_residual(
-    pr2_right_arm_tool_lane *ln,
-    int slot,
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+PR2_RIGHT_ARM_FP_INLINE pr2_right_arm_real pr2_right_arm_tool_residual(
+    pr2_right_arm_tool_state *st,
     const pr2_right_arm_real x[3])
 {
-    pr2_right_arm_real *r = ln->r[slot];
-    const pr2_right_arm_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    return pr2_right_arm_fp_norm(r, 3);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void pr2_right_arm_tool_direction(
-    const pr2_right_arm_tool_lane *ln,
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_direction(
+    const pr2_right_arm_tool_state *st,
     pr2_right_arm_real d[8])
 {
-    const pr2_right_arm_real *r = ln->r[ln->cur];
-    const pr2_right_arm_real *jac = ln->jac[ln->cur];
-    const pr2_right_arm_real e0 = r[0];
-    const pr2_right_arm_real e1 = r[1];
-    const pr2_right_arm_real e2 = r[2];
+    const pr2_right_arm_real e0 = st->r[0];
+    const pr2_right_arm_real e1 = st->r[1];
+    const pr2_right_arm_real e2 = st->r[2];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[8] * e1 + jac[16] * e2;
-    d[1] = jac[1] * e0 + jac[9] * e1 + jac[17] * e2;
-    d[2] = jac[2] * e0 + jac[10] * e1 + jac[18] * e2;
-    d[3] = jac[3] * e0 + jac[11] * e1 + jac[19] * e2;
-    d[4] = jac[4] * e0 + jac[12] * e1 + jac[20] * e2;
-    d[5] = jac[5] * e0 + jac[13] * e1 + jac[21] * e2;
-    d[6] = jac[6] * e0 + jac[14] * e1 + jac[22] * e2;
-    d[7] = jac[7] * e0 + jac[15] * e1 + jac[23] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[8] * e1 + st->jac[16] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[9] * e1 + st->jac[17] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[10] * e1 + st->jac[18] * e2;
+    d[3] = st->jac[3] * e0 + st->jac[11] * e1 + st->jac[19] * e2;
+    d[4] = st->jac[4] * e0 + st->jac[12] * e1 + st->jac[20] * e2;
+    d[5] = st->jac[5] * e0 + st->jac[13] * e1 + st->jac[21] * e2;
+    d[6] = st->jac[6] * e0 + st->jac[14] * e1 + st->jac[22] * e2;
+    d[7] = st->jac[7] * e0 + st->jac[15] * e1 + st->jac[23] * e2;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void pr2_right_arm_tool_clamp(pr2_right_arm_real q[8])
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_clamp(pr2_right_arm_real q[8])
 {
     if (q[0] < 0.0) {
         q[0] = 0.0;
@@ -358,122 +356,170 @@ static void pr2_right_arm_tool_clamp(pr2_right_arm_real q[8])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int pr2_right_arm_tool_limited(const pr2_right_arm_real q[8])
+PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_tool_limited(const pr2_right_arm_real q[8])
 {
     return q[0] <= 0.0 || q[0] >= 0.31 || q[1] <= -2.2853981634 || q[1] >= 0.714601836603
         || q[2] <= -0.5236 || q[2] >= 1.3963 || q[3] <= -3.9 || q[3] >= 0.8
         || q[4] <= -2.3213 || q[4] >= 0.0 || q[6] <= -2.094 || q[6] >= 0.0;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void pr2_right_arm_tool_advance(
-    pr2_right_arm_tool_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_tool_iterate(
+    pr2_right_arm_tool_state *st,
     const pr2_right_arm_real x[3],
-    const pr2_right_arm_fp_config *cfg)
+    pr2_right_arm_real limit,
+    const pr2_right_arm_fp_config *cfg,
+    pr2_right_arm_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     pr2_right_arm_real d[8];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = PR2_RIGHT_ARM_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    pr2_right_arm_real q0[8];
+    pr2_right_arm_real sc0[12];
+    pr2_right_arm_real err;
+    if (st->err <= cfg->tol) {
+        *stop = PR2_RIGHT_ARM_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = PR2_RIGHT_ARM_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = PR2_RIGHT_ARM_FP_MAX_ITER;
+        return 0;
     }
-    pr2_right_arm_tool_direction(ln, d);
+    pr2_right_arm_tool_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
+    q0[3] = st->q[3];
+    q0[4] = st->q[4];
+    q0[5] = st->q[5];
+    q0[6] = st->q[6];
+    q0[7] = st->q[7];
     #ifdef PR2_RIGHT_ARM_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const pr2_right_arm_real norm = pr2_right_arm_fp_norm(d, 8);
+        const pr2_right_arm_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+            + d[4] * d[4] + d[5] * d[5] + d[6] * d[6] + d[7] * d[7]);
         pr2_right_arm_real scale = 0.0;
         if (norm > 0.0) {
             const pr2_right_arm_real xi_star = 2.0 * cfg->D;
             const pr2_right_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
-        ln->q[nx][3] = ln->q[c][3] + scale * d[3];
-        ln->q[nx][4] = ln->q[c][4] + scale * d[4];
-        ln->q[nx][5] = ln->q[c][5] + scale * d[5];
-        ln->q[nx][6] = ln->q[c][6] + scale * d[6];
-        ln->q[nx][7] = ln->q[c][7] + scale * d[7];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
+        st->q[3] = q0[3] + scale * d[3];
+        st->q[4] = q0[4] + scale * d[4];
+        st->q[5] = q0[5] + scale * d[5];
+        st->q[6] = q0[6] + scale * d[6];
+        st->q[7] = q0[7] + scale * d[7];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const pr2_right_arm_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
-        ln->q[nx][3] = ln->q[c][3] + half_a * d[3];
-        ln->q[nx][4] = ln->q[c][4] + half_a * d[4];
-        ln->q[nx][5] = ln->q[c][5] + half_a * d[5];
-        ln->q[nx][6] = ln->q[c][6] + half_a * d[6];
-        ln->q[nx][7] = ln->q[c][7] + half_a * d[7];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
+        st->q[3] = q0[3] + half_a * d[3];
+        st->q[4] = q0[4] + half_a * d[4];
+        st->q[5] = q0[5] + half_a * d[5];
+        st->q[6] = q0[6] + half_a * d[6];
+        st->q[7] = q0[7] + half_a * d[7];
     }
     #endif
     if (cfg->clamp) {
-        pr2_right_arm_tool_clamp(ln->q[nx]);
+        pr2_right_arm_tool_clamp(st->q);
     }
-    if (!pr2_right_arm_fp_finite(ln->q[nx], 8)) {
-        ln->status = PR2_RIGHT_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
+        && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]) && isfinite(st->q[7]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->q[6] = q0[6];
+        st->q[7] = q0[7];
+        *stop = PR2_RIGHT_ARM_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        pr2_right_arm_tool_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    sc0[6] = st->sc[6];
+    sc0[7] = st->sc[7];
+    sc0[8] = st->sc[8];
+    sc0[9] = st->sc[9];
+    sc0[10] = st->sc[10];
+    sc0[11] = st->sc[11];
+    if (st->turns == 63) {
+        pr2_right_arm_tool_trig(st->q, st->sc);
     } else {
-        pr2_right_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        pr2_right_arm_tool_turn(q0, st->q, sc0, st->sc);
     }
-    pr2_right_arm_tool_kinematics(ln, nx);
-    ln->err[nx] = pr2_right_arm_tool_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = PR2_RIGHT_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    pr2_right_arm_tool_kinematics(st);
+    err = pr2_right_arm_tool_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->q[6] = q0[6];
+        st->q[7] = q0[7];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        st->sc[6] = sc0[6];
+        st->sc[7] = sc0[7];
+        st->sc[8] = sc0[8];
+        st->sc[9] = sc0[9];
+        st->sc[10] = sc0[10];
+        st->sc[11] = sc0[11];
+        pr2_right_arm_tool_kinematics(st);
+        (void)pr2_right_arm_tool_residual(st, x);
+        *stop = PR2_RIGHT_ARM_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int pr2_right_arm_tool_begin(
-    pr2_right_arm_tool_lane *ln,
+    pr2_right_arm_tool_state *st,
     const pr2_right_arm_real q0[8],
     const pr2_right_arm_real x[3])
 {
-    size_t j;
-    for (j = 0; j < 8; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = PR2_RIGHT_ARM_FP_BAD_INPUT;
-    pr2_right_arm_tool_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    pr2_right_arm_tool_kinematics(ln, 0);
-    if (!pr2_right_arm_fp_finite(ln->pos[0], 3)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->q[3] = q0[3];
+    st->q[4] = q0[4];
+    st->q[5] = q0[5];
+    st->q[6] = q0[6];
+    st->q[7] = q0[7];
+    st->k = 0;
+    st->turns = 0;
+    pr2_right_arm_tool_trig(st->q, st->sc);
+    pr2_right_arm_tool_kinematics(st);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2]))) {
         return 0;
     }
-    ln->err[0] = pr2_right_arm_tool_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = pr2_right_arm_tool_residual(st, x);
+    return st->err <= 1.9352503793987892e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -485,74 +531,99 @@ static int pr2_right_arm_tool_open(
     const pr2_right_arm_real *x,
     const pr2_right_arm_real q0[8])
 {
-    if (pr2_right_arm_fp_finite(q0, 8) && pr2_right_arm_fp_finite(x, steps * 3)
-        && pr2_right_arm_tool_begin(ln, q0, x)) {
-        const pr2_right_arm_real e_ref = pr2_right_arm_fp_e_ref(steps, x, 3, ln->err[0]);
-        ln->limit = pr2_right_arm_fp_limit(e_ref);
-        if (e_ref <= 1.9352503793987892e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = PR2_RIGHT_ARM_FP_BAD_INPUT;
+    if (pr2_right_arm_fp_finite(q0, 8) && pr2_right_arm_fp_finite(x, steps * 3)
+        && pr2_right_arm_tool_begin(&ln->st, q0, x)) {
+        const pr2_right_arm_real e_ref = pr2_right_arm_fp_e_ref(steps, x, 3, ln->st.err);
+        ln->limit = pr2_right_arm_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.9352503793987892e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void pr2_right_arm_tool_start_step(
-    pr2_right_arm_tool_lane *ln,
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_start_step(
+    pr2_right_arm_tool_state *st,
     size_t k,
     const pr2_right_arm_real x[3],
     const pr2_right_arm_real *q_traj,
     const pr2_right_arm_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const pr2_right_arm_real *last = q_traj + (k - 1) * 8;
         const pr2_right_arm_real *before = q_traj + (k - 2) * 8;
-        pr2_right_arm_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 8; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        pr2_right_arm_real q0[8];
+        pr2_right_arm_real sc0[12];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        q0[3] = st->q[3];
+        q0[4] = st->q[4];
+        q0[5] = st->q[5];
+        q0[6] = st->q[6];
+        q0[7] = st->q[7];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        sc0[6] = st->sc[6];
+        sc0[7] = st->sc[7];
+        sc0[8] = st->sc[8];
+        sc0[9] = st->sc[9];
+        sc0[10] = st->sc[10];
+        sc0[11] = st->sc[11];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
+        st->q[3] = 2.0 * last[3] - before[3];
+        st->q[4] = 2.0 * last[4] - before[4];
+        st->q[5] = 2.0 * last[5] - before[5];
+        st->q[6] = 2.0 * last[6] - before[6];
+        st->q[7] = 2.0 * last[7] - before[7];
         if (cfg->clamp) {
-            pr2_right_arm_tool_clamp(q);
+            pr2_right_arm_tool_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            pr2_right_arm_tool_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            pr2_right_arm_tool_trig(st->q, st->sc);
         } else {
-            pr2_right_arm_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            pr2_right_arm_tool_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        pr2_right_arm_tool_kinematics(ln, ln->cur);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        pr2_right_arm_tool_kinematics(st);
     }
-    ln->err[ln->cur] = pr2_right_arm_tool_residual(ln, ln->cur, x);
+    st->err = pr2_right_arm_tool_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static pr2_right_arm_fp_status pr2_right_arm_tool_finish(
-    const pr2_right_arm_tool_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_finish(
+    const pr2_right_arm_tool_state *st,
     size_t k,
     pr2_right_arm_real *q_traj,
     pr2_right_arm_real *err,
-    pr2_right_arm_fp_report *reports)
+    pr2_right_arm_fp_report *reports,
+    pr2_right_arm_fp_status status)
 {
-    const pr2_right_arm_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 8; ++j) {
-        q_traj[k * 8 + j] = q[j];
-    }
+    q_traj[k * 8 + 0] = st->q[0];
+    q_traj[k * 8 + 1] = st->q[1];
+    q_traj[k * 8 + 2] = st->q[2];
+    q_traj[k * 8 + 3] = st->q[3];
+    q_traj[k * 8 + 4] = st->q[4];
+    q_traj[k * 8 + 5] = st->q[5];
+    q_traj[k * 8 + 6] = st->q[6];
+    q_traj[k * 8 + 7] = st->q[7];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    pr2_right_arm_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        pr2_right_arm_tool_limited(q));
-    return ln->status;
+    pr2_right_arm_fp_set_report(reports, k, st->k, st->err, status,
+        pr2_right_arm_tool_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -587,17 +658,20 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const pr2_right_arm_real *x = x_trajs + (b * steps + k) * 3;
-                    pr2_right_arm_tool_start_step(&lanes[g], k, x,
+                    pr2_right_arm_tool_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 8, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    pr2_right_arm_tool_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const pr2_right_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        pr2_right_arm_tool_advance(&lanes[g], x, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = pr2_right_arm_tool_iterate(&ln->st, x, ln->limit,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -606,13 +680,46 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_run(
                     const size_t b = first + g;
                     pr2_right_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     pr2_right_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    const pr2_right_arm_fp_status status = pr2_right_arm_tool_finish(&lanes[g], k,
-                        q_trajs + b * steps * 8, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    pr2_right_arm_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 8, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static pr2_right_arm_fp_status pr2_right_arm_tool_follow(
+    size_t steps,
+    const pr2_right_arm_real *x_traj,
+    const pr2_right_arm_real q0[8],
+    pr2_right_arm_real *q_traj,
+    pr2_right_arm_real *err,
+    const pr2_right_arm_fp_config *cfg,
+    pr2_right_arm_fp_report *reports)
+{
+    pr2_right_arm_tool_lane lane;
+    pr2_right_arm_tool_state st;
+    pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
+    size_t k;
+    if (!pr2_right_arm_tool_open(&lane, steps, x_traj, q0)) {
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const pr2_right_arm_real *x = x_traj + k * 3;
+        pr2_right_arm_fp_status stop = PR2_RIGHT_ARM_FP_CONVERGED;
+        pr2_right_arm_tool_start_step(&st, k, x, q_traj, cfg);
+        while (pr2_right_arm_tool_iterate(&st, x, lane.limit, cfg, &stop)) {
+        }
+        pr2_right_arm_tool_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -624,28 +731,31 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve(
     const pr2_right_arm_fp_config *cfg,
     pr2_right_arm_fp_report *rep)
 {
-    pr2_right_arm_tool_lane ln;
-    size_t j;
+    pr2_right_arm_tool_state st;
+    pr2_right_arm_fp_status stop = PR2_RIGHT_ARM_FP_CONVERGED;
+    pr2_right_arm_real limit;
     if (cfg == NULL) {
         cfg = &pr2_right_arm_tool_config;
     }
     if (x_target == NULL || q == NULL || !pr2_right_arm_fp_finite(x_target, 3)
         || !pr2_right_arm_fp_finite(q, 8) || !pr2_right_arm_fp_inputs_ok(cfg)
-        || !pr2_right_arm_tool_begin(&ln, q, x_target)) {
+        || !pr2_right_arm_tool_begin(&st, q, x_target)) {
         pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
-    ln.limit = pr2_right_arm_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        pr2_right_arm_tool_advance(&ln, x_target, cfg);
+    limit = pr2_right_arm_fp_limit(st.err);
+    while (pr2_right_arm_tool_iterate(&st, x_target, limit, cfg, &stop)) {
     }
-    for (j = 0; j < 8; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    pr2_right_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        pr2_right_arm_tool_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    q[3] = st.q[3];
+    q[4] = st.q[4];
+    q[5] = st.q[5];
+    q[6] = st.q[6];
+    q[7] = st.q[7];
+    pr2_right_arm_fp_set_report(rep, 0, st.k, st.err, stop, pr2_right_arm_tool_limited(st.q));
+    return stop;
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(
@@ -694,7 +804,6 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_report(
     const pr2_right_arm_fp_config *cfg,
     pr2_right_arm_fp_report *reports)
 {
-    pr2_right_arm_tool_lane lane;
     if (cfg == NULL) {
         cfg = &pr2_right_arm_tool_config;
     }
@@ -704,7 +813,7 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
-    return pr2_right_arm_tool_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, cfg, reports);
+    return pr2_right_arm_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_track(

@@ -8,6 +8,13 @@
 
 #include <math.h>
 
+/* The iteration's helpers are inlined, forced where the compiler allows it, so that
+ * one trajectory's state can stay in registers. */
+#if defined(__GNUC__)
+#define STANFORD_ARM_FP_INLINE static inline __attribute__((always_inline))
+#else
+#define STANFORD_ARM_FP_INLINE static inline
+#endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef STANFORD_ARM_FP_LANES
 #define STANFORD_ARM_FP_LANES 4
@@ -17,16 +24,6 @@
 #ifndef STANFORD_ARM_FP_TURN_MAX
 #define STANFORD_ARM_FP_TURN_MAX 0.0625
 #endif
-
-static stanford_arm_real stanford_arm_fp_norm(const stanford_arm_real *v, size_t count)
-{
-    stanford_arm_real sum = 0.0;
-    size_t i;
-    for (i = 0; i < count; ++i) {
-        sum += v[i] * v[i];
-    }
-    return sqrt(sum);
-}
 
 static int stanford_arm_fp_finite(const stanford_arm_real *v, size_t count)
 {
@@ -107,7 +104,7 @@ static stanford_arm_real stanford_arm_fp_e_ref(
  * STANFORD_ARM_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4
  * for |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else
  * evaluated. */
-static inline void stanford_arm_fp_turn(
+STANFORD_ARM_FP_INLINE void stanford_arm_fp_turn(
     const stanford_arm_real sc0[2],
     stanford_arm_real d,
     stanford_arm_real angle,
@@ -137,27 +134,33 @@ static inline void stanford_arm_fp_turn(
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    stanford_arm_real q[2][6];
-    stanford_arm_real pos[2][9];
-    stanford_arm_real jac[2][54];
-    stanford_arm_real r[2][9];
-    stanford_arm_real err[2];
+    stanford_arm_real q[6];
+    stanford_arm_real sc[10]; /* sin, cos of the task's angles */
+    stanford_arm_real pos[9];
+    stanford_arm_real jac[54];
+    stanford_arm_real r[9]; /* f(q) - x [m] */
+    stanford_arm_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} stanford_arm_pose_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    stanford_arm_pose_state st;
     stanford_arm_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     stanford_arm_fp_status status;
-    stanford_arm_real sc[2][10]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } stanford_arm_pose_lane;
 
 static const stanford_arm_fp_config stanford_arm_pose_config = STANFORD_ARM_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void stanford_arm_pose_trig(const stanford_arm_real q[6], stanford_arm_real sc[10])
+STANFORD_ARM_FP_INLINE void stanford_arm_pose_trig(
+    const stanford_arm_real q[6],
+    stanford_arm_real sc[10])
 {
     sc[0] = sin(q[3]);
     sc[1] = cos(q[3]);
@@ -173,7 +176,7 @@ static void stanford_arm_pose_trig(const stanford_arm_real q[6], stanford_arm_re
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * stanford_arm_fp_turn). */
-static inline void stanford_arm_pose_turn(
+STANFORD_ARM_FP_INLINE void stanford_arm_pose_turn(
     const stanford_arm_real q0[6],
     const stanford_arm_real q[6],
     const stanford_arm_real sc0[10],
@@ -188,7 +191,7 @@ static inline void stanford_arm_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static inline void stanford_arm_pose_task(
+STANFORD_ARM_FP_INLINE void stanford_arm_pose_task(
     const stanford_arm_real q[6],
     const stanford_arm_real sc[10],
     const stanford_arm_params *p,
@@ -357,76 +360,72 @@ static inline void stanford_arm_pose_task(
     jac[53] = x30*x6 - x7*x78;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void stanford_arm_pose_kinematics(
-    stanford_arm_pose_lane *ln,
-    int slot,
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+STANFORD_ARM_FP_INLINE void stanford_arm_pose_kinematics(
+    stanford_arm_pose_state *st,
     const stanford_arm_params *p)
 {
-    stanford_arm_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
+    stanford_arm_pose_task(st->q, st->sc, p, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline stanford_arm_real stanford_arm_pose_residual(
-    stanford_arm_pose_lane *ln,
-    int slot,
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+STANFORD_ARM_FP_INLINE stanford_arm_real stanford_arm_pose_residual(
+    stanford_arm_pose_state *st,
     const stanford_arm_real x[9])
 {
-    stanford_arm_real *r = ln->r[slot];
-    const stanford_arm_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    return stanford_arm_fp_norm(r, 9);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    st->r[3] = st->pos[3] - x[3];
+    st->r[4] = st->pos[4] - x[4];
+    st->r[5] = st->pos[5] - x[5];
+    st->r[6] = st->pos[6] - x[6];
+    st->r[7] = st->pos[7] - x[7];
+    st->r[8] = st->pos[8] - x[8];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]
+        + st->r[3] * st->r[3] + st->r[4] * st->r[4] + st->r[5] * st->r[5] + st->r[6] * st->r[6]
+        + st->r[7] * st->r[7] + st->r[8] * st->r[8]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void stanford_arm_pose_direction(
-    const stanford_arm_pose_lane *ln,
+STANFORD_ARM_FP_INLINE void stanford_arm_pose_direction(
+    const stanford_arm_pose_state *st,
     stanford_arm_real d[6])
 {
-    const stanford_arm_real *r = ln->r[ln->cur];
-    const stanford_arm_real *jac = ln->jac[ln->cur];
-    const stanford_arm_real e0 = r[0];
-    const stanford_arm_real e1 = r[1];
-    const stanford_arm_real e2 = r[2];
-    const stanford_arm_real e3 = r[3];
-    const stanford_arm_real e4 = r[4];
-    const stanford_arm_real e5 = r[5];
-    const stanford_arm_real e6 = r[6];
-    const stanford_arm_real e7 = r[7];
-    const stanford_arm_real e8 = r[8];
+    const stanford_arm_real e0 = st->r[0];
+    const stanford_arm_real e1 = st->r[1];
+    const stanford_arm_real e2 = st->r[2];
+    const stanford_arm_real e3 = st->r[3];
+    const stanford_arm_real e4 = st->r[4];
+    const stanford_arm_real e5 = st->r[5];
+    const stanford_arm_real e6 = st->r[6];
+    const stanford_arm_real e7 = st->r[7];
+    const stanford_arm_real e8 = st->r[8];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[6] * e1 + jac[12] * e2;
-    d[1] = jac[1] * e0 + jac[7] * e1 + jac[13] * e2;
-    d[2] = jac[2] * e0 + jac[8] * e1 + jac[14] * e2;
-    d[3] = jac[3] * e0 + jac[9] * e1 + jac[15] * e2;
-    d[4] = jac[4] * e0 + jac[10] * e1 + jac[16] * e2;
-    d[5] = jac[5] * e0 + jac[11] * e1 + jac[17] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[6] * e1 + st->jac[12] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[7] * e1 + st->jac[13] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[8] * e1 + st->jac[14] * e2;
+    d[3] = st->jac[3] * e0 + st->jac[9] * e1 + st->jac[15] * e2;
+    d[4] = st->jac[4] * e0 + st->jac[10] * e1 + st->jac[16] * e2;
+    d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
     /* point 'pose_x' */
-    d[0] += jac[18] * e3 + jac[24] * e4 + jac[30] * e5;
-    d[1] += jac[19] * e3 + jac[25] * e4 + jac[31] * e5;
-    d[2] += jac[20] * e3 + jac[26] * e4 + jac[32] * e5;
-    d[3] += jac[21] * e3 + jac[27] * e4 + jac[33] * e5;
-    d[4] += jac[22] * e3 + jac[28] * e4 + jac[34] * e5;
-    d[5] += jac[23] * e3 + jac[29] * e4 + jac[35] * e5;
+    d[0] += st->jac[18] * e3 + st->jac[24] * e4 + st->jac[30] * e5;
+    d[1] += st->jac[19] * e3 + st->jac[25] * e4 + st->jac[31] * e5;
+    d[2] += st->jac[20] * e3 + st->jac[26] * e4 + st->jac[32] * e5;
+    d[3] += st->jac[21] * e3 + st->jac[27] * e4 + st->jac[33] * e5;
+    d[4] += st->jac[22] * e3 + st->jac[28] * e4 + st->jac[34] * e5;
+    d[5] += st->jac[23] * e3 + st->jac[29] * e4 + st->jac[35] * e5;
     /* point 'pose_y' */
-    d[0] += jac[36] * e6 + jac[42] * e7 + jac[48] * e8;
-    d[1] += jac[37] * e6 + jac[43] * e7 + jac[49] * e8;
-    d[2] += jac[38] * e6 + jac[44] * e7 + jac[50] * e8;
-    d[3] += jac[39] * e6 + jac[45] * e7 + jac[51] * e8;
-    d[4] += jac[40] * e6 + jac[46] * e7 + jac[52] * e8;
-    d[5] += jac[41] * e6 + jac[47] * e7 + jac[53] * e8;
+    d[0] += st->jac[36] * e6 + st->jac[42] * e7 + st->jac[48] * e8;
+    d[1] += st->jac[37] * e6 + st->jac[43] * e7 + st->jac[49] * e8;
+    d[2] += st->jac[38] * e6 + st->jac[44] * e7 + st->jac[50] * e8;
+    d[3] += st->jac[39] * e6 + st->jac[45] * e7 + st->jac[51] * e8;
+    d[4] += st->jac[40] * e6 + st->jac[46] * e7 + st->jac[52] * e8;
+    d[5] += st->jac[41] * e6 + st->jac[47] * e7 + st->jac[53] * e8;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void stanford_arm_pose_clamp(stanford_arm_real q[6])
+STANFORD_ARM_FP_INLINE void stanford_arm_pose_clamp(stanford_arm_real q[6])
 {
     if (q[0] < -2.9670597283903604) {
         q[0] = -2.9670597283903604;
@@ -461,7 +460,7 @@ static void stanford_arm_pose_clamp(stanford_arm_real q[6])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int stanford_arm_pose_limited(const stanford_arm_real q[6])
+STANFORD_ARM_FP_INLINE int stanford_arm_pose_limited(const stanford_arm_real q[6])
 {
     return q[0] <= -2.9670597283903604 || q[0] >= 2.9670597283903604
         || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604
@@ -471,113 +470,151 @@ static int stanford_arm_pose_limited(const stanford_arm_real q[6])
         || q[5] <= -2.9670597283903604 || q[5] >= 2.9670597283903604;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void stanford_arm_pose_advance(
-    stanford_arm_pose_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+STANFORD_ARM_FP_INLINE int stanford_arm_pose_iterate(
+    stanford_arm_pose_state *st,
     const stanford_arm_real x[9],
+    stanford_arm_real limit,
     const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg)
+    const stanford_arm_fp_config *cfg,
+    stanford_arm_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     stanford_arm_real d[6];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = STANFORD_ARM_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    stanford_arm_real q0[6];
+    stanford_arm_real sc0[10];
+    stanford_arm_real err;
+    if (st->err <= cfg->tol) {
+        *stop = STANFORD_ARM_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = STANFORD_ARM_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = STANFORD_ARM_FP_MAX_ITER;
+        return 0;
     }
-    stanford_arm_pose_direction(ln, d);
+    stanford_arm_pose_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
+    q0[3] = st->q[3];
+    q0[4] = st->q[4];
+    q0[5] = st->q[5];
     #ifdef STANFORD_ARM_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const stanford_arm_real norm = stanford_arm_fp_norm(d, 6);
+        const stanford_arm_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+            + d[4] * d[4] + d[5] * d[5]);
         stanford_arm_real scale = 0.0;
         if (norm > 0.0) {
             const stanford_arm_real xi_star = 2.0 * cfg->D;
             const stanford_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
-        ln->q[nx][3] = ln->q[c][3] + scale * d[3];
-        ln->q[nx][4] = ln->q[c][4] + scale * d[4];
-        ln->q[nx][5] = ln->q[c][5] + scale * d[5];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
+        st->q[3] = q0[3] + scale * d[3];
+        st->q[4] = q0[4] + scale * d[4];
+        st->q[5] = q0[5] + scale * d[5];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const stanford_arm_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
-        ln->q[nx][3] = ln->q[c][3] + half_a * d[3];
-        ln->q[nx][4] = ln->q[c][4] + half_a * d[4];
-        ln->q[nx][5] = ln->q[c][5] + half_a * d[5];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
+        st->q[3] = q0[3] + half_a * d[3];
+        st->q[4] = q0[4] + half_a * d[4];
+        st->q[5] = q0[5] + half_a * d[5];
     }
     #endif
     if (cfg->clamp) {
-        stanford_arm_pose_clamp(ln->q[nx]);
+        stanford_arm_pose_clamp(st->q);
     }
-    if (!stanford_arm_fp_finite(ln->q[nx], 6)) {
-        ln->status = STANFORD_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
+        && isfinite(st->q[4]) && isfinite(st->q[5]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        *stop = STANFORD_ARM_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        stanford_arm_pose_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    sc0[6] = st->sc[6];
+    sc0[7] = st->sc[7];
+    sc0[8] = st->sc[8];
+    sc0[9] = st->sc[9];
+    if (st->turns == 63) {
+        stanford_arm_pose_trig(st->q, st->sc);
     } else {
-        stanford_arm_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        stanford_arm_pose_turn(q0, st->q, sc0, st->sc);
     }
-    stanford_arm_pose_kinematics(ln, nx, p);
-    ln->err[nx] = stanford_arm_pose_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = STANFORD_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    stanford_arm_pose_kinematics(st, p);
+    err = stanford_arm_pose_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        st->sc[6] = sc0[6];
+        st->sc[7] = sc0[7];
+        st->sc[8] = sc0[8];
+        st->sc[9] = sc0[9];
+        stanford_arm_pose_kinematics(st, p);
+        (void)stanford_arm_pose_residual(st, x);
+        *stop = STANFORD_ARM_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int stanford_arm_pose_begin(
-    stanford_arm_pose_lane *ln,
+    stanford_arm_pose_state *st,
     const stanford_arm_real q0[6],
     const stanford_arm_real x[9],
     const stanford_arm_params *p)
 {
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = STANFORD_ARM_FP_BAD_INPUT;
-    stanford_arm_pose_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    stanford_arm_pose_kinematics(ln, 0, p);
-    if (!stanford_arm_fp_finite(ln->pos[0], 9)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->q[3] = q0[3];
+    st->q[4] = q0[4];
+    st->q[5] = q0[5];
+    st->k = 0;
+    st->turns = 0;
+    stanford_arm_pose_trig(st->q, st->sc);
+    stanford_arm_pose_kinematics(st, p);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2])
+        && isfinite(st->pos[3]) && isfinite(st->pos[4]) && isfinite(st->pos[5])
+        && isfinite(st->pos[6]) && isfinite(st->pos[7]) && isfinite(st->pos[8]))) {
         return 0;
     }
-    ln->err[0] = stanford_arm_pose_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.1173173274952164e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = stanford_arm_pose_residual(st, x);
+    return st->err <= 1.1173173274952164e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -590,75 +627,92 @@ static int stanford_arm_pose_open(
     const stanford_arm_real q0[6],
     const stanford_arm_params *p)
 {
-    if (stanford_arm_fp_finite(q0, 6) && stanford_arm_fp_finite(x, steps * 9)
-        && stanford_arm_pose_begin(ln, q0, x, p)) {
-        const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 9, ln->err[0]);
-        ln->limit = stanford_arm_fp_limit(e_ref);
-        if (e_ref <= 1.1173173274952164e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = STANFORD_ARM_FP_BAD_INPUT;
+    if (stanford_arm_fp_finite(q0, 6) && stanford_arm_fp_finite(x, steps * 9)
+        && stanford_arm_pose_begin(&ln->st, q0, x, p)) {
+        const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 9, ln->st.err);
+        ln->limit = stanford_arm_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.1173173274952164e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void stanford_arm_pose_start_step(
-    stanford_arm_pose_lane *ln,
+STANFORD_ARM_FP_INLINE void stanford_arm_pose_start_step(
+    stanford_arm_pose_state *st,
     size_t k,
     const stanford_arm_real x[9],
     const stanford_arm_real *q_traj,
     const stanford_arm_params *p,
     const stanford_arm_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const stanford_arm_real *last = q_traj + (k - 1) * 6;
         const stanford_arm_real *before = q_traj + (k - 2) * 6;
-        stanford_arm_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 6; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        stanford_arm_real q0[6];
+        stanford_arm_real sc0[10];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        q0[3] = st->q[3];
+        q0[4] = st->q[4];
+        q0[5] = st->q[5];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        sc0[6] = st->sc[6];
+        sc0[7] = st->sc[7];
+        sc0[8] = st->sc[8];
+        sc0[9] = st->sc[9];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
+        st->q[3] = 2.0 * last[3] - before[3];
+        st->q[4] = 2.0 * last[4] - before[4];
+        st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            stanford_arm_pose_clamp(q);
+            stanford_arm_pose_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            stanford_arm_pose_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            stanford_arm_pose_trig(st->q, st->sc);
         } else {
-            stanford_arm_pose_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            stanford_arm_pose_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        stanford_arm_pose_kinematics(ln, ln->cur, p);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        stanford_arm_pose_kinematics(st, p);
     }
-    ln->err[ln->cur] = stanford_arm_pose_residual(ln, ln->cur, x);
+    st->err = stanford_arm_pose_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static stanford_arm_fp_status stanford_arm_pose_finish(
-    const stanford_arm_pose_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+STANFORD_ARM_FP_INLINE void stanford_arm_pose_finish(
+    const stanford_arm_pose_state *st,
     size_t k,
     stanford_arm_real *q_traj,
     stanford_arm_real *err,
-    stanford_arm_fp_report *reports)
+    stanford_arm_fp_report *reports,
+    stanford_arm_fp_status status)
 {
-    const stanford_arm_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        q_traj[k * 6 + j] = q[j];
-    }
+    q_traj[k * 6 + 0] = st->q[0];
+    q_traj[k * 6 + 1] = st->q[1];
+    q_traj[k * 6 + 2] = st->q[2];
+    q_traj[k * 6 + 3] = st->q[3];
+    q_traj[k * 6 + 4] = st->q[4];
+    q_traj[k * 6 + 5] = st->q[5];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    stanford_arm_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        stanford_arm_pose_limited(q));
-    return ln->status;
+    stanford_arm_fp_set_report(reports, k, st->k, st->err, status,
+        stanford_arm_pose_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -694,17 +748,20 @@ static stanford_arm_fp_status stanford_arm_pose_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const stanford_arm_real *x = x_trajs + (b * steps + k) * 9;
-                    stanford_arm_pose_start_step(&lanes[g], k, x,
+                    stanford_arm_pose_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 6, p, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    stanford_arm_pose_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const stanford_arm_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        stanford_arm_pose_advance(&lanes[g], x, p, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = stanford_arm_pose_iterate(&ln->st, x, ln->limit, p,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -713,13 +770,47 @@ static stanford_arm_fp_status stanford_arm_pose_run(
                     const size_t b = first + g;
                     stanford_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     stanford_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    const stanford_arm_fp_status status = stanford_arm_pose_finish(&lanes[g], k,
-                        q_trajs + b * steps * 6, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    stanford_arm_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static stanford_arm_fp_status stanford_arm_pose_follow(
+    size_t steps,
+    const stanford_arm_real *x_traj,
+    const stanford_arm_real q0[6],
+    stanford_arm_real *q_traj,
+    stanford_arm_real *err,
+    const stanford_arm_params *p,
+    const stanford_arm_fp_config *cfg,
+    stanford_arm_fp_report *reports)
+{
+    stanford_arm_pose_lane lane;
+    stanford_arm_pose_state st;
+    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
+    size_t k;
+    if (!stanford_arm_pose_open(&lane, steps, x_traj, q0, p)) {
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const stanford_arm_real *x = x_traj + k * 9;
+        stanford_arm_fp_status stop = STANFORD_ARM_FP_CONVERGED;
+        stanford_arm_pose_start_step(&st, k, x, q_traj, p, cfg);
+        while (stanford_arm_pose_iterate(&st, x, lane.limit, p, cfg, &stop)) {
+        }
+        stanford_arm_pose_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -747,28 +838,29 @@ stanford_arm_fp_status stanford_arm_pose_solve(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *rep)
 {
-    stanford_arm_pose_lane ln;
-    size_t j;
+    stanford_arm_pose_state st;
+    stanford_arm_fp_status stop = STANFORD_ARM_FP_CONVERGED;
+    stanford_arm_real limit;
     if (cfg == NULL) {
         cfg = &stanford_arm_pose_config;
     }
     if (x_target == NULL || q == NULL || !stanford_arm_fp_finite(x_target, 9)
         || !stanford_arm_fp_finite(q, 6) || !stanford_arm_fp_inputs_ok(cfg, p)
-        || !stanford_arm_pose_begin(&ln, q, x_target, p)) {
+        || !stanford_arm_pose_begin(&st, q, x_target, p)) {
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    ln.limit = stanford_arm_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        stanford_arm_pose_advance(&ln, x_target, p, cfg);
+    limit = stanford_arm_fp_limit(st.err);
+    while (stanford_arm_pose_iterate(&st, x_target, limit, p, cfg, &stop)) {
     }
-    for (j = 0; j < 6; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    stanford_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        stanford_arm_pose_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    q[3] = st.q[3];
+    q[4] = st.q[4];
+    q[5] = st.q[5];
+    stanford_arm_fp_set_report(rep, 0, st.k, st.err, stop, stanford_arm_pose_limited(st.q));
+    return stop;
 }
 
 stanford_arm_fp_status stanford_arm_pose_track_batch_report(
@@ -820,7 +912,6 @@ stanford_arm_fp_status stanford_arm_pose_track_report(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports)
 {
-    stanford_arm_pose_lane lane;
     if (cfg == NULL) {
         cfg = &stanford_arm_pose_config;
     }
@@ -830,7 +921,7 @@ stanford_arm_fp_status stanford_arm_pose_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    return stanford_arm_pose_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return stanford_arm_pose_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 stanford_arm_fp_status stanford_arm_pose_track(
@@ -877,27 +968,33 @@ stanford_arm_fp_status stanford_arm_pose_limits(
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    stanford_arm_real q[2][6];
-    stanford_arm_real pos[2][3];
-    stanford_arm_real jac[2][18];
-    stanford_arm_real r[2][3];
-    stanford_arm_real err[2];
+    stanford_arm_real q[6];
+    stanford_arm_real sc[8]; /* sin, cos of the task's angles */
+    stanford_arm_real pos[3];
+    stanford_arm_real jac[18];
+    stanford_arm_real r[3]; /* f(q) - x [m] */
+    stanford_arm_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} stanford_arm_tool_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    stanford_arm_tool_state st;
     stanford_arm_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     stanford_arm_fp_status status;
-    stanford_arm_real sc[2][8]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } stanford_arm_tool_lane;
 
 static const stanford_arm_fp_config stanford_arm_tool_config = STANFORD_ARM_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void stanford_arm_tool_trig(const stanford_arm_real q[6], stanford_arm_real sc[8])
+STANFORD_ARM_FP_INLINE void stanford_arm_tool_trig(
+    const stanford_arm_real q[6],
+    stanford_arm_real sc[8])
 {
     sc[0] = sin(q[3]);
     sc[1] = cos(q[3]);
@@ -911,7 +1008,7 @@ static void stanford_arm_tool_trig(const stanford_arm_real q[6], stanford_arm_re
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * stanford_arm_fp_turn). */
-static inline void stanford_arm_tool_turn(
+STANFORD_ARM_FP_INLINE void stanford_arm_tool_turn(
     const stanford_arm_real q0[6],
     const stanford_arm_real q[6],
     const stanford_arm_real sc0[8],
@@ -925,7 +1022,7 @@ static inline void stanford_arm_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static inline void stanford_arm_tool_task(
+STANFORD_ARM_FP_INLINE void stanford_arm_tool_task(
     const stanford_arm_real q[6],
     const stanford_arm_real sc[8],
     const stanford_arm_params *p,
@@ -989,50 +1086,44 @@ static inline void stanford_arm_tool_task(
     jac[17] = 0.0;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void stanford_arm_tool_kinematics(
-    stanford_arm_tool_lane *ln,
-    int slot,
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+STANFORD_ARM_FP_INLINE void stanford_arm_tool_kinematics(
+    stanford_arm_tool_state *st,
     const stanford_arm_params *p)
 {
-    stanford_arm_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
+    stanford_arm_tool_task(st->q, st->sc, p, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline stanford_arm_real stanford_arm_tool_residual(
-    stanford_arm_tool_lane *ln,
-    int slot,
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+STANFORD_ARM_FP_INLINE stanford_arm_real stanford_arm_tool_residual(
+    stanford_arm_tool_state *st,
     const stanford_arm_real x[3])
 {
-    stanford_arm_real *r = ln->r[slot];
-    const stanford_arm_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    return stanford_arm_fp_norm(r, 3);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void stanford_arm_tool_direction(
-    const stanford_arm_tool_lane *ln,
+STANFORD_ARM_FP_INLINE void stanford_arm_tool_direction(
+    const stanford_arm_tool_state *st,
     stanford_arm_real d[6])
 {
-    const stanford_arm_real *r = ln->r[ln->cur];
-    const stanford_arm_real *jac = ln->jac[ln->cur];
-    const stanford_arm_real e0 = r[0];
-    const stanford_arm_real e1 = r[1];
-    const stanford_arm_real e2 = r[2];
+    const stanford_arm_real e0 = st->r[0];
+    const stanford_arm_real e1 = st->r[1];
+    const stanford_arm_real e2 = st->r[2];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[6] * e1 + jac[12] * e2;
-    d[1] = jac[1] * e0 + jac[7] * e1 + jac[13] * e2;
-    d[2] = jac[2] * e0 + jac[8] * e1 + jac[14] * e2;
-    d[3] = jac[3] * e0 + jac[9] * e1 + jac[15] * e2;
-    d[4] = jac[4] * e0 + jac[10] * e1 + jac[16] * e2;
-    d[5] = jac[5] * e0 + jac[11] * e1 + jac[17] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[6] * e1 + st->jac[12] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[7] * e1 + st->jac[13] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[8] * e1 + st->jac[14] * e2;
+    d[3] = st->jac[3] * e0 + st->jac[9] * e1 + st->jac[15] * e2;
+    d[4] = st->jac[4] * e0 + st->jac[10] * e1 + st->jac[16] * e2;
+    d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void stanford_arm_tool_clamp(stanford_arm_real q[6])
+STANFORD_ARM_FP_INLINE void stanford_arm_tool_clamp(stanford_arm_real q[6])
 {
     if (q[0] < -2.9670597283903604) {
         q[0] = -2.9670597283903604;
@@ -1067,7 +1158,7 @@ static void stanford_arm_tool_clamp(stanford_arm_real q[6])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int stanford_arm_tool_limited(const stanford_arm_real q[6])
+STANFORD_ARM_FP_INLINE int stanford_arm_tool_limited(const stanford_arm_real q[6])
 {
     return q[0] <= -2.9670597283903604 || q[0] >= 2.9670597283903604
         || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604
@@ -1077,113 +1168,145 @@ static int stanford_arm_tool_limited(const stanford_arm_real q[6])
         || q[5] <= -2.9670597283903604 || q[5] >= 2.9670597283903604;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void stanford_arm_tool_advance(
-    stanford_arm_tool_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+STANFORD_ARM_FP_INLINE int stanford_arm_tool_iterate(
+    stanford_arm_tool_state *st,
     const stanford_arm_real x[3],
+    stanford_arm_real limit,
     const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg)
+    const stanford_arm_fp_config *cfg,
+    stanford_arm_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     stanford_arm_real d[6];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = STANFORD_ARM_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    stanford_arm_real q0[6];
+    stanford_arm_real sc0[8];
+    stanford_arm_real err;
+    if (st->err <= cfg->tol) {
+        *stop = STANFORD_ARM_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = STANFORD_ARM_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = STANFORD_ARM_FP_MAX_ITER;
+        return 0;
     }
-    stanford_arm_tool_direction(ln, d);
+    stanford_arm_tool_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
+    q0[3] = st->q[3];
+    q0[4] = st->q[4];
+    q0[5] = st->q[5];
     #ifdef STANFORD_ARM_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const stanford_arm_real norm = stanford_arm_fp_norm(d, 6);
+        const stanford_arm_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+            + d[4] * d[4] + d[5] * d[5]);
         stanford_arm_real scale = 0.0;
         if (norm > 0.0) {
             const stanford_arm_real xi_star = 2.0 * cfg->D;
             const stanford_arm_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
-        ln->q[nx][3] = ln->q[c][3] + scale * d[3];
-        ln->q[nx][4] = ln->q[c][4] + scale * d[4];
-        ln->q[nx][5] = ln->q[c][5] + scale * d[5];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
+        st->q[3] = q0[3] + scale * d[3];
+        st->q[4] = q0[4] + scale * d[4];
+        st->q[5] = q0[5] + scale * d[5];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const stanford_arm_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
-        ln->q[nx][3] = ln->q[c][3] + half_a * d[3];
-        ln->q[nx][4] = ln->q[c][4] + half_a * d[4];
-        ln->q[nx][5] = ln->q[c][5] + half_a * d[5];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
+        st->q[3] = q0[3] + half_a * d[3];
+        st->q[4] = q0[4] + half_a * d[4];
+        st->q[5] = q0[5] + half_a * d[5];
     }
     #endif
     if (cfg->clamp) {
-        stanford_arm_tool_clamp(ln->q[nx]);
+        stanford_arm_tool_clamp(st->q);
     }
-    if (!stanford_arm_fp_finite(ln->q[nx], 6)) {
-        ln->status = STANFORD_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
+        && isfinite(st->q[4]) && isfinite(st->q[5]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        *stop = STANFORD_ARM_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        stanford_arm_tool_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    sc0[6] = st->sc[6];
+    sc0[7] = st->sc[7];
+    if (st->turns == 63) {
+        stanford_arm_tool_trig(st->q, st->sc);
     } else {
-        stanford_arm_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        stanford_arm_tool_turn(q0, st->q, sc0, st->sc);
     }
-    stanford_arm_tool_kinematics(ln, nx, p);
-    ln->err[nx] = stanford_arm_tool_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = STANFORD_ARM_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    stanford_arm_tool_kinematics(st, p);
+    err = stanford_arm_tool_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        st->sc[6] = sc0[6];
+        st->sc[7] = sc0[7];
+        stanford_arm_tool_kinematics(st, p);
+        (void)stanford_arm_tool_residual(st, x);
+        *stop = STANFORD_ARM_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int stanford_arm_tool_begin(
-    stanford_arm_tool_lane *ln,
+    stanford_arm_tool_state *st,
     const stanford_arm_real q0[6],
     const stanford_arm_real x[3],
     const stanford_arm_params *p)
 {
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = STANFORD_ARM_FP_BAD_INPUT;
-    stanford_arm_tool_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    stanford_arm_tool_kinematics(ln, 0, p);
-    if (!stanford_arm_fp_finite(ln->pos[0], 3)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->q[3] = q0[3];
+    st->q[4] = q0[4];
+    st->q[5] = q0[5];
+    st->k = 0;
+    st->turns = 0;
+    stanford_arm_tool_trig(st->q, st->sc);
+    stanford_arm_tool_kinematics(st, p);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2]))) {
         return 0;
     }
-    ln->err[0] = stanford_arm_tool_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = stanford_arm_tool_residual(st, x);
+    return st->err <= 1.9352503793987892e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -1196,75 +1319,90 @@ static int stanford_arm_tool_open(
     const stanford_arm_real q0[6],
     const stanford_arm_params *p)
 {
-    if (stanford_arm_fp_finite(q0, 6) && stanford_arm_fp_finite(x, steps * 3)
-        && stanford_arm_tool_begin(ln, q0, x, p)) {
-        const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 3, ln->err[0]);
-        ln->limit = stanford_arm_fp_limit(e_ref);
-        if (e_ref <= 1.9352503793987892e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = STANFORD_ARM_FP_BAD_INPUT;
+    if (stanford_arm_fp_finite(q0, 6) && stanford_arm_fp_finite(x, steps * 3)
+        && stanford_arm_tool_begin(&ln->st, q0, x, p)) {
+        const stanford_arm_real e_ref = stanford_arm_fp_e_ref(steps, x, 3, ln->st.err);
+        ln->limit = stanford_arm_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.9352503793987892e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void stanford_arm_tool_start_step(
-    stanford_arm_tool_lane *ln,
+STANFORD_ARM_FP_INLINE void stanford_arm_tool_start_step(
+    stanford_arm_tool_state *st,
     size_t k,
     const stanford_arm_real x[3],
     const stanford_arm_real *q_traj,
     const stanford_arm_params *p,
     const stanford_arm_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const stanford_arm_real *last = q_traj + (k - 1) * 6;
         const stanford_arm_real *before = q_traj + (k - 2) * 6;
-        stanford_arm_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 6; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        stanford_arm_real q0[6];
+        stanford_arm_real sc0[8];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        q0[3] = st->q[3];
+        q0[4] = st->q[4];
+        q0[5] = st->q[5];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        sc0[6] = st->sc[6];
+        sc0[7] = st->sc[7];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
+        st->q[3] = 2.0 * last[3] - before[3];
+        st->q[4] = 2.0 * last[4] - before[4];
+        st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            stanford_arm_tool_clamp(q);
+            stanford_arm_tool_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            stanford_arm_tool_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            stanford_arm_tool_trig(st->q, st->sc);
         } else {
-            stanford_arm_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            stanford_arm_tool_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        stanford_arm_tool_kinematics(ln, ln->cur, p);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        stanford_arm_tool_kinematics(st, p);
     }
-    ln->err[ln->cur] = stanford_arm_tool_residual(ln, ln->cur, x);
+    st->err = stanford_arm_tool_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static stanford_arm_fp_status stanford_arm_tool_finish(
-    const stanford_arm_tool_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+STANFORD_ARM_FP_INLINE void stanford_arm_tool_finish(
+    const stanford_arm_tool_state *st,
     size_t k,
     stanford_arm_real *q_traj,
     stanford_arm_real *err,
-    stanford_arm_fp_report *reports)
+    stanford_arm_fp_report *reports,
+    stanford_arm_fp_status status)
 {
-    const stanford_arm_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        q_traj[k * 6 + j] = q[j];
-    }
+    q_traj[k * 6 + 0] = st->q[0];
+    q_traj[k * 6 + 1] = st->q[1];
+    q_traj[k * 6 + 2] = st->q[2];
+    q_traj[k * 6 + 3] = st->q[3];
+    q_traj[k * 6 + 4] = st->q[4];
+    q_traj[k * 6 + 5] = st->q[5];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    stanford_arm_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        stanford_arm_tool_limited(q));
-    return ln->status;
+    stanford_arm_fp_set_report(reports, k, st->k, st->err, status,
+        stanford_arm_tool_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -1300,17 +1438,20 @@ static stanford_arm_fp_status stanford_arm_tool_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const stanford_arm_real *x = x_trajs + (b * steps + k) * 3;
-                    stanford_arm_tool_start_step(&lanes[g], k, x,
+                    stanford_arm_tool_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 6, p, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    stanford_arm_tool_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const stanford_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        stanford_arm_tool_advance(&lanes[g], x, p, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = stanford_arm_tool_iterate(&ln->st, x, ln->limit, p,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -1319,13 +1460,47 @@ static stanford_arm_fp_status stanford_arm_tool_run(
                     const size_t b = first + g;
                     stanford_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     stanford_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    const stanford_arm_fp_status status = stanford_arm_tool_finish(&lanes[g], k,
-                        q_trajs + b * steps * 6, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    stanford_arm_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static stanford_arm_fp_status stanford_arm_tool_follow(
+    size_t steps,
+    const stanford_arm_real *x_traj,
+    const stanford_arm_real q0[6],
+    stanford_arm_real *q_traj,
+    stanford_arm_real *err,
+    const stanford_arm_params *p,
+    const stanford_arm_fp_config *cfg,
+    stanford_arm_fp_report *reports)
+{
+    stanford_arm_tool_lane lane;
+    stanford_arm_tool_state st;
+    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
+    size_t k;
+    if (!stanford_arm_tool_open(&lane, steps, x_traj, q0, p)) {
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const stanford_arm_real *x = x_traj + k * 3;
+        stanford_arm_fp_status stop = STANFORD_ARM_FP_CONVERGED;
+        stanford_arm_tool_start_step(&st, k, x, q_traj, p, cfg);
+        while (stanford_arm_tool_iterate(&st, x, lane.limit, p, cfg, &stop)) {
+        }
+        stanford_arm_tool_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -1338,28 +1513,29 @@ stanford_arm_fp_status stanford_arm_tool_solve(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *rep)
 {
-    stanford_arm_tool_lane ln;
-    size_t j;
+    stanford_arm_tool_state st;
+    stanford_arm_fp_status stop = STANFORD_ARM_FP_CONVERGED;
+    stanford_arm_real limit;
     if (cfg == NULL) {
         cfg = &stanford_arm_tool_config;
     }
     if (x_target == NULL || q == NULL || !stanford_arm_fp_finite(x_target, 3)
         || !stanford_arm_fp_finite(q, 6) || !stanford_arm_fp_inputs_ok(cfg, p)
-        || !stanford_arm_tool_begin(&ln, q, x_target, p)) {
+        || !stanford_arm_tool_begin(&st, q, x_target, p)) {
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    ln.limit = stanford_arm_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        stanford_arm_tool_advance(&ln, x_target, p, cfg);
+    limit = stanford_arm_fp_limit(st.err);
+    while (stanford_arm_tool_iterate(&st, x_target, limit, p, cfg, &stop)) {
     }
-    for (j = 0; j < 6; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    stanford_arm_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        stanford_arm_tool_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    q[3] = st.q[3];
+    q[4] = st.q[4];
+    q[5] = st.q[5];
+    stanford_arm_fp_set_report(rep, 0, st.k, st.err, stop, stanford_arm_tool_limited(st.q));
+    return stop;
 }
 
 stanford_arm_fp_status stanford_arm_tool_track_batch_report(
@@ -1411,7 +1587,6 @@ stanford_arm_fp_status stanford_arm_tool_track_report(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports)
 {
-    stanford_arm_tool_lane lane;
     if (cfg == NULL) {
         cfg = &stanford_arm_tool_config;
     }
@@ -1421,7 +1596,7 @@ stanford_arm_fp_status stanford_arm_tool_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    return stanford_arm_tool_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return stanford_arm_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 stanford_arm_fp_status stanford_arm_tool_track(

@@ -8,6 +8,13 @@
 
 #include <math.h>
 
+/* The iteration's helpers are inlined, forced where the compiler allows it, so that
+ * one trajectory's state can stay in registers. */
+#if defined(__GNUC__)
+#define UR5_FP_INLINE static inline __attribute__((always_inline))
+#else
+#define UR5_FP_INLINE static inline
+#endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef UR5_FP_LANES
 #define UR5_FP_LANES 4
@@ -17,16 +24,6 @@
 #ifndef UR5_FP_TURN_MAX
 #define UR5_FP_TURN_MAX 0.0625
 #endif
-
-static ur5_real ur5_fp_norm(const ur5_real *v, size_t count)
-{
-    ur5_real sum = 0.0;
-    size_t i;
-    for (i = 0; i < count; ++i) {
-        sum += v[i] * v[i];
-    }
-    return sqrt(sum);
-}
 
 static int ur5_fp_finite(const ur5_real *v, size_t count)
 {
@@ -101,7 +98,7 @@ static ur5_real ur5_fp_e_ref(size_t steps, const ur5_real *x, size_t dim, ur5_re
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < UR5_FP_TURN_MAX,
  * with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for |d| < 2^-9, error
  * below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else evaluated. */
-static inline void ur5_fp_turn(const ur5_real sc0[2], ur5_real d, ur5_real angle, ur5_real sc[2])
+UR5_FP_INLINE void ur5_fp_turn(const ur5_real sc0[2], ur5_real d, ur5_real angle, ur5_real sc[2])
 {
     const ur5_real size = fabs(d);
     ur5_real sd;
@@ -127,27 +124,31 @@ static inline void ur5_fp_turn(const ur5_real sc0[2], ur5_real d, ur5_real angle
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    ur5_real q[2][6];
-    ur5_real pos[2][9];
-    ur5_real jac[2][54];
-    ur5_real r[2][9];
-    ur5_real err[2];
+    ur5_real q[6];
+    ur5_real sc[12]; /* sin, cos of the task's angles */
+    ur5_real pos[9];
+    ur5_real jac[54];
+    ur5_real r[9]; /* f(q) - x [m] */
+    ur5_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} ur5_pose_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    ur5_pose_state st;
     ur5_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     ur5_fp_status status;
-    ur5_real sc[2][12]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } ur5_pose_lane;
 
 static const ur5_fp_config ur5_pose_config = UR5_POSE_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
+UR5_FP_INLINE void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -167,7 +168,7 @@ static void ur5_pose_trig(const ur5_real q[6], ur5_real sc[12])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * ur5_fp_turn). */
-static inline void ur5_pose_turn(
+UR5_FP_INLINE void ur5_pose_turn(
     const ur5_real q0[6],
     const ur5_real q[6],
     const ur5_real sc0[12],
@@ -185,7 +186,7 @@ static inline void ur5_pose_turn(
 
 /* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static inline void ur5_pose_task(
+UR5_FP_INLINE void ur5_pose_task(
     const ur5_real q[6],
     const ur5_real sc[12],
     const ur5_params *p,
@@ -345,68 +346,66 @@ static inline void ur5_pose_task(
     jac[53] = x33*x5 - x35*x4;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void ur5_pose_kinematics(ur5_pose_lane *ln, int slot, const ur5_params *p)
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+UR5_FP_INLINE void ur5_pose_kinematics(ur5_pose_state *st, const ur5_params *p)
 {
-    ur5_pose_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
+    ur5_pose_task(st->q, st->sc, p, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline ur5_real ur5_pose_residual(ur5_pose_lane *ln, int slot, const ur5_real x[9])
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+UR5_FP_INLINE ur5_real ur5_pose_residual(ur5_pose_state *st, const ur5_real x[9])
 {
-    ur5_real *r = ln->r[slot];
-    const ur5_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    return ur5_fp_norm(r, 9);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    st->r[3] = st->pos[3] - x[3];
+    st->r[4] = st->pos[4] - x[4];
+    st->r[5] = st->pos[5] - x[5];
+    st->r[6] = st->pos[6] - x[6];
+    st->r[7] = st->pos[7] - x[7];
+    st->r[8] = st->pos[8] - x[8];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]
+        + st->r[3] * st->r[3] + st->r[4] * st->r[4] + st->r[5] * st->r[5] + st->r[6] * st->r[6]
+        + st->r[7] * st->r[7] + st->r[8] * st->r[8]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void ur5_pose_direction(const ur5_pose_lane *ln, ur5_real d[6])
+UR5_FP_INLINE void ur5_pose_direction(const ur5_pose_state *st, ur5_real d[6])
 {
-    const ur5_real *r = ln->r[ln->cur];
-    const ur5_real *jac = ln->jac[ln->cur];
-    const ur5_real e0 = r[0];
-    const ur5_real e1 = r[1];
-    const ur5_real e2 = r[2];
-    const ur5_real e3 = r[3];
-    const ur5_real e4 = r[4];
-    const ur5_real e5 = r[5];
-    const ur5_real e6 = r[6];
-    const ur5_real e7 = r[7];
-    const ur5_real e8 = r[8];
+    const ur5_real e0 = st->r[0];
+    const ur5_real e1 = st->r[1];
+    const ur5_real e2 = st->r[2];
+    const ur5_real e3 = st->r[3];
+    const ur5_real e4 = st->r[4];
+    const ur5_real e5 = st->r[5];
+    const ur5_real e6 = st->r[6];
+    const ur5_real e7 = st->r[7];
+    const ur5_real e8 = st->r[8];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[6] * e1 + jac[12] * e2;
-    d[1] = jac[1] * e0 + jac[7] * e1 + jac[13] * e2;
-    d[2] = jac[2] * e0 + jac[8] * e1 + jac[14] * e2;
-    d[3] = jac[3] * e0 + jac[9] * e1 + jac[15] * e2;
-    d[4] = jac[4] * e0 + jac[10] * e1 + jac[16] * e2;
-    d[5] = jac[5] * e0 + jac[11] * e1 + jac[17] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[6] * e1 + st->jac[12] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[7] * e1 + st->jac[13] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[8] * e1 + st->jac[14] * e2;
+    d[3] = st->jac[3] * e0 + st->jac[9] * e1 + st->jac[15] * e2;
+    d[4] = st->jac[4] * e0 + st->jac[10] * e1 + st->jac[16] * e2;
+    d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
     /* point 'pose_x' */
-    d[0] += jac[18] * e3 + jac[24] * e4 + jac[30] * e5;
-    d[1] += jac[19] * e3 + jac[25] * e4 + jac[31] * e5;
-    d[2] += jac[20] * e3 + jac[26] * e4 + jac[32] * e5;
-    d[3] += jac[21] * e3 + jac[27] * e4 + jac[33] * e5;
-    d[4] += jac[22] * e3 + jac[28] * e4 + jac[34] * e5;
-    d[5] += jac[23] * e3 + jac[29] * e4 + jac[35] * e5;
+    d[0] += st->jac[18] * e3 + st->jac[24] * e4 + st->jac[30] * e5;
+    d[1] += st->jac[19] * e3 + st->jac[25] * e4 + st->jac[31] * e5;
+    d[2] += st->jac[20] * e3 + st->jac[26] * e4 + st->jac[32] * e5;
+    d[3] += st->jac[21] * e3 + st->jac[27] * e4 + st->jac[33] * e5;
+    d[4] += st->jac[22] * e3 + st->jac[28] * e4 + st->jac[34] * e5;
+    d[5] += st->jac[23] * e3 + st->jac[29] * e4 + st->jac[35] * e5;
     /* point 'pose_y' */
-    d[0] += jac[36] * e6 + jac[42] * e7 + jac[48] * e8;
-    d[1] += jac[37] * e6 + jac[43] * e7 + jac[49] * e8;
-    d[2] += jac[38] * e6 + jac[44] * e7 + jac[50] * e8;
-    d[3] += jac[39] * e6 + jac[45] * e7 + jac[51] * e8;
-    d[4] += jac[40] * e6 + jac[46] * e7 + jac[52] * e8;
-    d[5] += jac[41] * e6 + jac[47] * e7 + jac[53] * e8;
+    d[0] += st->jac[36] * e6 + st->jac[42] * e7 + st->jac[48] * e8;
+    d[1] += st->jac[37] * e6 + st->jac[43] * e7 + st->jac[49] * e8;
+    d[2] += st->jac[38] * e6 + st->jac[44] * e7 + st->jac[50] * e8;
+    d[3] += st->jac[39] * e6 + st->jac[45] * e7 + st->jac[51] * e8;
+    d[4] += st->jac[40] * e6 + st->jac[46] * e7 + st->jac[52] * e8;
+    d[5] += st->jac[41] * e6 + st->jac[47] * e7 + st->jac[53] * e8;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void ur5_pose_clamp(ur5_real q[6])
+UR5_FP_INLINE void ur5_pose_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;
@@ -441,7 +440,7 @@ static void ur5_pose_clamp(ur5_real q[6])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int ur5_pose_limited(const ur5_real q[6])
+UR5_FP_INLINE int ur5_pose_limited(const ur5_real q[6])
 {
     return q[0] <= -6.283185307179586 || q[0] >= 6.283185307179586
         || q[1] <= -6.283185307179586 || q[1] >= 6.283185307179586
@@ -451,113 +450,155 @@ static int ur5_pose_limited(const ur5_real q[6])
         || q[5] <= -6.283185307179586 || q[5] >= 6.283185307179586;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void ur5_pose_advance(
-    ur5_pose_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+UR5_FP_INLINE int ur5_pose_iterate(
+    ur5_pose_state *st,
     const ur5_real x[9],
+    ur5_real limit,
     const ur5_params *p,
-    const ur5_fp_config *cfg)
+    const ur5_fp_config *cfg,
+    ur5_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     ur5_real d[6];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = UR5_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    ur5_real q0[6];
+    ur5_real sc0[12];
+    ur5_real err;
+    if (st->err <= cfg->tol) {
+        *stop = UR5_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = UR5_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = UR5_FP_MAX_ITER;
+        return 0;
     }
-    ur5_pose_direction(ln, d);
+    ur5_pose_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
+    q0[3] = st->q[3];
+    q0[4] = st->q[4];
+    q0[5] = st->q[5];
     #ifdef UR5_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const ur5_real norm = ur5_fp_norm(d, 6);
+        const ur5_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+            + d[4] * d[4] + d[5] * d[5]);
         ur5_real scale = 0.0;
         if (norm > 0.0) {
             const ur5_real xi_star = 2.0 * cfg->D;
             const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
-        ln->q[nx][3] = ln->q[c][3] + scale * d[3];
-        ln->q[nx][4] = ln->q[c][4] + scale * d[4];
-        ln->q[nx][5] = ln->q[c][5] + scale * d[5];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
+        st->q[3] = q0[3] + scale * d[3];
+        st->q[4] = q0[4] + scale * d[4];
+        st->q[5] = q0[5] + scale * d[5];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const ur5_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
-        ln->q[nx][3] = ln->q[c][3] + half_a * d[3];
-        ln->q[nx][4] = ln->q[c][4] + half_a * d[4];
-        ln->q[nx][5] = ln->q[c][5] + half_a * d[5];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
+        st->q[3] = q0[3] + half_a * d[3];
+        st->q[4] = q0[4] + half_a * d[4];
+        st->q[5] = q0[5] + half_a * d[5];
     }
     #endif
     if (cfg->clamp) {
-        ur5_pose_clamp(ln->q[nx]);
+        ur5_pose_clamp(st->q);
     }
-    if (!ur5_fp_finite(ln->q[nx], 6)) {
-        ln->status = UR5_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
+        && isfinite(st->q[4]) && isfinite(st->q[5]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        *stop = UR5_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        ur5_pose_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    sc0[6] = st->sc[6];
+    sc0[7] = st->sc[7];
+    sc0[8] = st->sc[8];
+    sc0[9] = st->sc[9];
+    sc0[10] = st->sc[10];
+    sc0[11] = st->sc[11];
+    if (st->turns == 63) {
+        ur5_pose_trig(st->q, st->sc);
     } else {
-        ur5_pose_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        ur5_pose_turn(q0, st->q, sc0, st->sc);
     }
-    ur5_pose_kinematics(ln, nx, p);
-    ln->err[nx] = ur5_pose_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = UR5_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    ur5_pose_kinematics(st, p);
+    err = ur5_pose_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        st->sc[6] = sc0[6];
+        st->sc[7] = sc0[7];
+        st->sc[8] = sc0[8];
+        st->sc[9] = sc0[9];
+        st->sc[10] = sc0[10];
+        st->sc[11] = sc0[11];
+        ur5_pose_kinematics(st, p);
+        (void)ur5_pose_residual(st, x);
+        *stop = UR5_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int ur5_pose_begin(
-    ur5_pose_lane *ln,
+    ur5_pose_state *st,
     const ur5_real q0[6],
     const ur5_real x[9],
     const ur5_params *p)
 {
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = UR5_FP_BAD_INPUT;
-    ur5_pose_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    ur5_pose_kinematics(ln, 0, p);
-    if (!ur5_fp_finite(ln->pos[0], 9)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->q[3] = q0[3];
+    st->q[4] = q0[4];
+    st->q[5] = q0[5];
+    st->k = 0;
+    st->turns = 0;
+    ur5_pose_trig(st->q, st->sc);
+    ur5_pose_kinematics(st, p);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2])
+        && isfinite(st->pos[3]) && isfinite(st->pos[4]) && isfinite(st->pos[5])
+        && isfinite(st->pos[6]) && isfinite(st->pos[7]) && isfinite(st->pos[8]))) {
         return 0;
     }
-    ln->err[0] = ur5_pose_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.1173173274952164e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = ur5_pose_residual(st, x);
+    return st->err <= 1.1173173274952164e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -570,75 +611,93 @@ static int ur5_pose_open(
     const ur5_real q0[6],
     const ur5_params *p)
 {
-    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 9)
-        && ur5_pose_begin(ln, q0, x, p)) {
-        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 9, ln->err[0]);
-        ln->limit = ur5_fp_limit(e_ref);
-        if (e_ref <= 1.1173173274952164e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = UR5_FP_BAD_INPUT;
+    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 9)
+        && ur5_pose_begin(&ln->st, q0, x, p)) {
+        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 9, ln->st.err);
+        ln->limit = ur5_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.1173173274952164e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void ur5_pose_start_step(
-    ur5_pose_lane *ln,
+UR5_FP_INLINE void ur5_pose_start_step(
+    ur5_pose_state *st,
     size_t k,
     const ur5_real x[9],
     const ur5_real *q_traj,
     const ur5_params *p,
     const ur5_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const ur5_real *last = q_traj + (k - 1) * 6;
         const ur5_real *before = q_traj + (k - 2) * 6;
-        ur5_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 6; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        ur5_real q0[6];
+        ur5_real sc0[12];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        q0[3] = st->q[3];
+        q0[4] = st->q[4];
+        q0[5] = st->q[5];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        sc0[6] = st->sc[6];
+        sc0[7] = st->sc[7];
+        sc0[8] = st->sc[8];
+        sc0[9] = st->sc[9];
+        sc0[10] = st->sc[10];
+        sc0[11] = st->sc[11];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
+        st->q[3] = 2.0 * last[3] - before[3];
+        st->q[4] = 2.0 * last[4] - before[4];
+        st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            ur5_pose_clamp(q);
+            ur5_pose_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            ur5_pose_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            ur5_pose_trig(st->q, st->sc);
         } else {
-            ur5_pose_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            ur5_pose_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        ur5_pose_kinematics(ln, ln->cur, p);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        ur5_pose_kinematics(st, p);
     }
-    ln->err[ln->cur] = ur5_pose_residual(ln, ln->cur, x);
+    st->err = ur5_pose_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static ur5_fp_status ur5_pose_finish(
-    const ur5_pose_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+UR5_FP_INLINE void ur5_pose_finish(
+    const ur5_pose_state *st,
     size_t k,
     ur5_real *q_traj,
     ur5_real *err,
-    ur5_fp_report *reports)
+    ur5_fp_report *reports,
+    ur5_fp_status status)
 {
-    const ur5_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        q_traj[k * 6 + j] = q[j];
-    }
+    q_traj[k * 6 + 0] = st->q[0];
+    q_traj[k * 6 + 1] = st->q[1];
+    q_traj[k * 6 + 2] = st->q[2];
+    q_traj[k * 6 + 3] = st->q[3];
+    q_traj[k * 6 + 4] = st->q[4];
+    q_traj[k * 6 + 5] = st->q[5];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    ur5_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        ur5_pose_limited(q));
-    return ln->status;
+    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_pose_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -674,17 +733,20 @@ static ur5_fp_status ur5_pose_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const ur5_real *x = x_trajs + (b * steps + k) * 9;
-                    ur5_pose_start_step(&lanes[g], k, x,
+                    ur5_pose_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 6, p, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    ur5_pose_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const ur5_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ur5_pose_advance(&lanes[g], x, p, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = ur5_pose_iterate(&ln->st, x, ln->limit, p,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -693,13 +755,47 @@ static ur5_fp_status ur5_pose_run(
                     const size_t b = first + g;
                     ur5_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     ur5_real *e = err != NULL ? err + b * steps : NULL;
-                    const ur5_fp_status status = ur5_pose_finish(&lanes[g], k,
-                        q_trajs + b * steps * 6, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    ur5_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static ur5_fp_status ur5_pose_follow(
+    size_t steps,
+    const ur5_real *x_traj,
+    const ur5_real q0[6],
+    ur5_real *q_traj,
+    ur5_real *err,
+    const ur5_params *p,
+    const ur5_fp_config *cfg,
+    ur5_fp_report *reports)
+{
+    ur5_pose_lane lane;
+    ur5_pose_state st;
+    ur5_fp_status worst = UR5_FP_CONVERGED;
+    size_t k;
+    if (!ur5_pose_open(&lane, steps, x_traj, q0, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const ur5_real *x = x_traj + k * 9;
+        ur5_fp_status stop = UR5_FP_CONVERGED;
+        ur5_pose_start_step(&st, k, x, q_traj, p, cfg);
+        while (ur5_pose_iterate(&st, x, lane.limit, p, cfg, &stop)) {
+        }
+        ur5_pose_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -725,28 +821,29 @@ ur5_fp_status ur5_pose_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_pose_lane ln;
-    size_t j;
+    ur5_pose_state st;
+    ur5_fp_status stop = UR5_FP_CONVERGED;
+    ur5_real limit;
     if (cfg == NULL) {
         cfg = &ur5_pose_config;
     }
     if (x_target == NULL || q == NULL || !ur5_fp_finite(x_target, 9)
         || !ur5_fp_finite(q, 6) || !ur5_fp_inputs_ok(cfg, p)
-        || !ur5_pose_begin(&ln, q, x_target, p)) {
+        || !ur5_pose_begin(&st, q, x_target, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    ln.limit = ur5_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        ur5_pose_advance(&ln, x_target, p, cfg);
+    limit = ur5_fp_limit(st.err);
+    while (ur5_pose_iterate(&st, x_target, limit, p, cfg, &stop)) {
     }
-    for (j = 0; j < 6; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        ur5_pose_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    q[3] = st.q[3];
+    q[4] = st.q[4];
+    q[5] = st.q[5];
+    ur5_fp_set_report(rep, 0, st.k, st.err, stop, ur5_pose_limited(st.q));
+    return stop;
 }
 
 ur5_fp_status ur5_pose_track_batch_report(
@@ -797,7 +894,6 @@ ur5_fp_status ur5_pose_track_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    ur5_pose_lane lane;
     if (cfg == NULL) {
         cfg = &ur5_pose_config;
     }
@@ -807,7 +903,7 @@ ur5_fp_status ur5_pose_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
-    return ur5_pose_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return ur5_pose_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 ur5_fp_status ur5_pose_track(
@@ -854,27 +950,31 @@ ur5_fp_status ur5_pose_limits(
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    ur5_real q[2][6];
-    ur5_real pos[2][3];
-    ur5_real jac[2][18];
-    ur5_real r[2][3];
-    ur5_real err[2];
+    ur5_real q[6];
+    ur5_real sc[10]; /* sin, cos of the task's angles */
+    ur5_real pos[3];
+    ur5_real jac[18];
+    ur5_real r[3]; /* f(q) - x [m] */
+    ur5_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} ur5_tool_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    ur5_tool_state st;
     ur5_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     ur5_fp_status status;
-    ur5_real sc[2][10]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } ur5_tool_lane;
 
 static const ur5_fp_config ur5_tool_config = UR5_TOOL_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
+UR5_FP_INLINE void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -892,7 +992,7 @@ static void ur5_tool_trig(const ur5_real q[6], ur5_real sc[10])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * ur5_fp_turn). */
-static inline void ur5_tool_turn(
+UR5_FP_INLINE void ur5_tool_turn(
     const ur5_real q0[6],
     const ur5_real q[6],
     const ur5_real sc0[10],
@@ -909,7 +1009,7 @@ static inline void ur5_tool_turn(
 
 /* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
  * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-static inline void ur5_tool_task(
+UR5_FP_INLINE void ur5_tool_task(
     const ur5_real q[6],
     const ur5_real sc[10],
     const ur5_params *p,
@@ -976,42 +1076,38 @@ static inline void ur5_tool_task(
     jac[17] = 0.0;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void ur5_tool_kinematics(ur5_tool_lane *ln, int slot, const ur5_params *p)
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+UR5_FP_INLINE void ur5_tool_kinematics(ur5_tool_state *st, const ur5_params *p)
 {
-    ur5_tool_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
+    ur5_tool_task(st->q, st->sc, p, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline ur5_real ur5_tool_residual(ur5_tool_lane *ln, int slot, const ur5_real x[3])
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+UR5_FP_INLINE ur5_real ur5_tool_residual(ur5_tool_state *st, const ur5_real x[3])
 {
-    ur5_real *r = ln->r[slot];
-    const ur5_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    return ur5_fp_norm(r, 3);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void ur5_tool_direction(const ur5_tool_lane *ln, ur5_real d[6])
+UR5_FP_INLINE void ur5_tool_direction(const ur5_tool_state *st, ur5_real d[6])
 {
-    const ur5_real *r = ln->r[ln->cur];
-    const ur5_real *jac = ln->jac[ln->cur];
-    const ur5_real e0 = r[0];
-    const ur5_real e1 = r[1];
-    const ur5_real e2 = r[2];
+    const ur5_real e0 = st->r[0];
+    const ur5_real e1 = st->r[1];
+    const ur5_real e2 = st->r[2];
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[6] * e1 + jac[12] * e2;
-    d[1] = jac[1] * e0 + jac[7] * e1 + jac[13] * e2;
-    d[2] = jac[2] * e0 + jac[8] * e1 + jac[14] * e2;
-    d[3] = jac[3] * e0 + jac[9] * e1 + jac[15] * e2;
-    d[4] = jac[4] * e0 + jac[10] * e1 + jac[16] * e2;
-    d[5] = jac[5] * e0 + jac[11] * e1 + jac[17] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[6] * e1 + st->jac[12] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[7] * e1 + st->jac[13] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[8] * e1 + st->jac[14] * e2;
+    d[3] = st->jac[3] * e0 + st->jac[9] * e1 + st->jac[15] * e2;
+    d[4] = st->jac[4] * e0 + st->jac[10] * e1 + st->jac[16] * e2;
+    d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void ur5_tool_clamp(ur5_real q[6])
+UR5_FP_INLINE void ur5_tool_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;
@@ -1046,7 +1142,7 @@ static void ur5_tool_clamp(ur5_real q[6])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int ur5_tool_limited(const ur5_real q[6])
+UR5_FP_INLINE int ur5_tool_limited(const ur5_real q[6])
 {
     return q[0] <= -6.283185307179586 || q[0] >= 6.283185307179586
         || q[1] <= -6.283185307179586 || q[1] >= 6.283185307179586
@@ -1056,113 +1152,149 @@ static int ur5_tool_limited(const ur5_real q[6])
         || q[5] <= -6.283185307179586 || q[5] >= 6.283185307179586;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void ur5_tool_advance(
-    ur5_tool_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+UR5_FP_INLINE int ur5_tool_iterate(
+    ur5_tool_state *st,
     const ur5_real x[3],
+    ur5_real limit,
     const ur5_params *p,
-    const ur5_fp_config *cfg)
+    const ur5_fp_config *cfg,
+    ur5_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     ur5_real d[6];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = UR5_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    ur5_real q0[6];
+    ur5_real sc0[10];
+    ur5_real err;
+    if (st->err <= cfg->tol) {
+        *stop = UR5_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = UR5_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = UR5_FP_MAX_ITER;
+        return 0;
     }
-    ur5_tool_direction(ln, d);
+    ur5_tool_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
+    q0[3] = st->q[3];
+    q0[4] = st->q[4];
+    q0[5] = st->q[5];
     #ifdef UR5_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const ur5_real norm = ur5_fp_norm(d, 6);
+        const ur5_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+            + d[4] * d[4] + d[5] * d[5]);
         ur5_real scale = 0.0;
         if (norm > 0.0) {
             const ur5_real xi_star = 2.0 * cfg->D;
             const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
-        ln->q[nx][3] = ln->q[c][3] + scale * d[3];
-        ln->q[nx][4] = ln->q[c][4] + scale * d[4];
-        ln->q[nx][5] = ln->q[c][5] + scale * d[5];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
+        st->q[3] = q0[3] + scale * d[3];
+        st->q[4] = q0[4] + scale * d[4];
+        st->q[5] = q0[5] + scale * d[5];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const ur5_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
-        ln->q[nx][3] = ln->q[c][3] + half_a * d[3];
-        ln->q[nx][4] = ln->q[c][4] + half_a * d[4];
-        ln->q[nx][5] = ln->q[c][5] + half_a * d[5];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
+        st->q[3] = q0[3] + half_a * d[3];
+        st->q[4] = q0[4] + half_a * d[4];
+        st->q[5] = q0[5] + half_a * d[5];
     }
     #endif
     if (cfg->clamp) {
-        ur5_tool_clamp(ln->q[nx]);
+        ur5_tool_clamp(st->q);
     }
-    if (!ur5_fp_finite(ln->q[nx], 6)) {
-        ln->status = UR5_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
+        && isfinite(st->q[4]) && isfinite(st->q[5]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        *stop = UR5_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        ur5_tool_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    sc0[6] = st->sc[6];
+    sc0[7] = st->sc[7];
+    sc0[8] = st->sc[8];
+    sc0[9] = st->sc[9];
+    if (st->turns == 63) {
+        ur5_tool_trig(st->q, st->sc);
     } else {
-        ur5_tool_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        ur5_tool_turn(q0, st->q, sc0, st->sc);
     }
-    ur5_tool_kinematics(ln, nx, p);
-    ln->err[nx] = ur5_tool_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = UR5_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    ur5_tool_kinematics(st, p);
+    err = ur5_tool_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        st->sc[6] = sc0[6];
+        st->sc[7] = sc0[7];
+        st->sc[8] = sc0[8];
+        st->sc[9] = sc0[9];
+        ur5_tool_kinematics(st, p);
+        (void)ur5_tool_residual(st, x);
+        *stop = UR5_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int ur5_tool_begin(
-    ur5_tool_lane *ln,
+    ur5_tool_state *st,
     const ur5_real q0[6],
     const ur5_real x[3],
     const ur5_params *p)
 {
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = UR5_FP_BAD_INPUT;
-    ur5_tool_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    ur5_tool_kinematics(ln, 0, p);
-    if (!ur5_fp_finite(ln->pos[0], 3)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->q[3] = q0[3];
+    st->q[4] = q0[4];
+    st->q[5] = q0[5];
+    st->k = 0;
+    st->turns = 0;
+    ur5_tool_trig(st->q, st->sc);
+    ur5_tool_kinematics(st, p);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2]))) {
         return 0;
     }
-    ln->err[0] = ur5_tool_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.9352503793987892e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = ur5_tool_residual(st, x);
+    return st->err <= 1.9352503793987892e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -1175,75 +1307,91 @@ static int ur5_tool_open(
     const ur5_real q0[6],
     const ur5_params *p)
 {
-    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 3)
-        && ur5_tool_begin(ln, q0, x, p)) {
-        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 3, ln->err[0]);
-        ln->limit = ur5_fp_limit(e_ref);
-        if (e_ref <= 1.9352503793987892e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = UR5_FP_BAD_INPUT;
+    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 3)
+        && ur5_tool_begin(&ln->st, q0, x, p)) {
+        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 3, ln->st.err);
+        ln->limit = ur5_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.9352503793987892e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void ur5_tool_start_step(
-    ur5_tool_lane *ln,
+UR5_FP_INLINE void ur5_tool_start_step(
+    ur5_tool_state *st,
     size_t k,
     const ur5_real x[3],
     const ur5_real *q_traj,
     const ur5_params *p,
     const ur5_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const ur5_real *last = q_traj + (k - 1) * 6;
         const ur5_real *before = q_traj + (k - 2) * 6;
-        ur5_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 6; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        ur5_real q0[6];
+        ur5_real sc0[10];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        q0[3] = st->q[3];
+        q0[4] = st->q[4];
+        q0[5] = st->q[5];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        sc0[6] = st->sc[6];
+        sc0[7] = st->sc[7];
+        sc0[8] = st->sc[8];
+        sc0[9] = st->sc[9];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
+        st->q[3] = 2.0 * last[3] - before[3];
+        st->q[4] = 2.0 * last[4] - before[4];
+        st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            ur5_tool_clamp(q);
+            ur5_tool_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            ur5_tool_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            ur5_tool_trig(st->q, st->sc);
         } else {
-            ur5_tool_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            ur5_tool_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        ur5_tool_kinematics(ln, ln->cur, p);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        ur5_tool_kinematics(st, p);
     }
-    ln->err[ln->cur] = ur5_tool_residual(ln, ln->cur, x);
+    st->err = ur5_tool_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static ur5_fp_status ur5_tool_finish(
-    const ur5_tool_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+UR5_FP_INLINE void ur5_tool_finish(
+    const ur5_tool_state *st,
     size_t k,
     ur5_real *q_traj,
     ur5_real *err,
-    ur5_fp_report *reports)
+    ur5_fp_report *reports,
+    ur5_fp_status status)
 {
-    const ur5_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        q_traj[k * 6 + j] = q[j];
-    }
+    q_traj[k * 6 + 0] = st->q[0];
+    q_traj[k * 6 + 1] = st->q[1];
+    q_traj[k * 6 + 2] = st->q[2];
+    q_traj[k * 6 + 3] = st->q[3];
+    q_traj[k * 6 + 4] = st->q[4];
+    q_traj[k * 6 + 5] = st->q[5];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    ur5_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        ur5_tool_limited(q));
-    return ln->status;
+    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_tool_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -1279,17 +1427,20 @@ static ur5_fp_status ur5_tool_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const ur5_real *x = x_trajs + (b * steps + k) * 3;
-                    ur5_tool_start_step(&lanes[g], k, x,
+                    ur5_tool_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 6, p, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    ur5_tool_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const ur5_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ur5_tool_advance(&lanes[g], x, p, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = ur5_tool_iterate(&ln->st, x, ln->limit, p,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -1298,13 +1449,47 @@ static ur5_fp_status ur5_tool_run(
                     const size_t b = first + g;
                     ur5_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     ur5_real *e = err != NULL ? err + b * steps : NULL;
-                    const ur5_fp_status status = ur5_tool_finish(&lanes[g], k,
-                        q_trajs + b * steps * 6, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    ur5_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static ur5_fp_status ur5_tool_follow(
+    size_t steps,
+    const ur5_real *x_traj,
+    const ur5_real q0[6],
+    ur5_real *q_traj,
+    ur5_real *err,
+    const ur5_params *p,
+    const ur5_fp_config *cfg,
+    ur5_fp_report *reports)
+{
+    ur5_tool_lane lane;
+    ur5_tool_state st;
+    ur5_fp_status worst = UR5_FP_CONVERGED;
+    size_t k;
+    if (!ur5_tool_open(&lane, steps, x_traj, q0, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const ur5_real *x = x_traj + k * 3;
+        ur5_fp_status stop = UR5_FP_CONVERGED;
+        ur5_tool_start_step(&st, k, x, q_traj, p, cfg);
+        while (ur5_tool_iterate(&st, x, lane.limit, p, cfg, &stop)) {
+        }
+        ur5_tool_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -1317,28 +1502,29 @@ ur5_fp_status ur5_tool_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_tool_lane ln;
-    size_t j;
+    ur5_tool_state st;
+    ur5_fp_status stop = UR5_FP_CONVERGED;
+    ur5_real limit;
     if (cfg == NULL) {
         cfg = &ur5_tool_config;
     }
     if (x_target == NULL || q == NULL || !ur5_fp_finite(x_target, 3)
         || !ur5_fp_finite(q, 6) || !ur5_fp_inputs_ok(cfg, p)
-        || !ur5_tool_begin(&ln, q, x_target, p)) {
+        || !ur5_tool_begin(&st, q, x_target, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    ln.limit = ur5_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        ur5_tool_advance(&ln, x_target, p, cfg);
+    limit = ur5_fp_limit(st.err);
+    while (ur5_tool_iterate(&st, x_target, limit, p, cfg, &stop)) {
     }
-    for (j = 0; j < 6; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        ur5_tool_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    q[3] = st.q[3];
+    q[4] = st.q[4];
+    q[5] = st.q[5];
+    ur5_fp_set_report(rep, 0, st.k, st.err, stop, ur5_tool_limited(st.q));
+    return stop;
 }
 
 ur5_fp_status ur5_tool_track_batch_report(
@@ -1389,7 +1575,6 @@ ur5_fp_status ur5_tool_track_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    ur5_tool_lane lane;
     if (cfg == NULL) {
         cfg = &ur5_tool_config;
     }
@@ -1399,7 +1584,7 @@ ur5_fp_status ur5_tool_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
-    return ur5_tool_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return ur5_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 ur5_fp_status ur5_tool_track(
@@ -1446,27 +1631,31 @@ ur5_fp_status ur5_tool_limits(
 
 /* ---- solver 'arm' (transposed, 6 task rows) ---- */
 
-/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */
+/* One trajectory's accepted iterate, its kinematics and its residual. */
 typedef struct {
-    ur5_real q[2][6];
-    ur5_real pos[2][6];
-    ur5_real jac[2][36];
-    ur5_real r[2][6];
-    ur5_real err[2];
+    ur5_real q[6];
+    ur5_real sc[10]; /* sin, cos of the task's angles */
+    ur5_real pos[6];
+    ur5_real jac[36];
+    ur5_real r[6]; /* f(q) - x [m] */
+    ur5_real err; /* ||r|| */
+    int k; /* iterations of this target */
+    int turns; /* turns of sc since its last evaluation */
+} ur5_arm_state;
+
+/* A trajectory of track_batch: its state, divergence limit and stop. */
+typedef struct {
+    ur5_arm_state st;
     ur5_real limit;
-    int cur;
-    int k;
     int active;
     int valid;
     ur5_fp_status status;
-    ur5_real sc[2][10]; /* sin, cos of the task's angles */
-    int turns; /* turns of sc since its last evaluation */
 } ur5_arm_lane;
 
 static const ur5_fp_config ur5_arm_config = UR5_ARM_CONFIG_DEFAULT;
 
 /* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */
-static void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
+UR5_FP_INLINE void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
 {
     const ur5_real x0 = q[2] + q[1];
     const ur5_real x1 = q[3] + x0;
@@ -1484,7 +1673,7 @@ static void ur5_arm_trig(const ur5_real q[6], ur5_real sc[10])
 
 /* sc at q from sc0 at q0: each angle's sin and cos turned by its change (see
  * ur5_fp_turn). */
-static inline void ur5_arm_turn(
+UR5_FP_INLINE void ur5_arm_turn(
     const ur5_real q0[6],
     const ur5_real q[6],
     const ur5_real sc0[10],
@@ -1501,7 +1690,7 @@ static inline void ur5_arm_turn(
 
 /* The task's stacked positions and Jacobians (jac[6 x 6] row-major) with the sin and cos of its
  * angles read from sc (the task's kinematics). */
-static inline void ur5_arm_task(
+UR5_FP_INLINE void ur5_arm_task(
     const ur5_real q[6],
     const ur5_real sc[10],
     const ur5_params *p,
@@ -1594,55 +1783,52 @@ static inline void ur5_arm_task(
     jac[35] = 0.0;
 }
 
-/* Kinematics of the solver's points at ln->q[slot]: stacked positions and Jacobians. */
-static void ur5_arm_kinematics(ur5_arm_lane *ln, int slot, const ur5_params *p)
+/* Kinematics of the solver's points at st->q: stacked positions and Jacobians. */
+UR5_FP_INLINE void ur5_arm_kinematics(ur5_arm_state *st, const ur5_params *p)
 {
-    ur5_arm_task(ln->q[slot], ln->sc[slot], p, ln->pos[slot], ln->jac[slot]);
+    ur5_arm_task(st->q, st->sc, p, st->pos, st->jac);
 }
 
-/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */
-static inline ur5_real ur5_arm_residual(ur5_arm_lane *ln, int slot, const ur5_real x[6])
+/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */
+UR5_FP_INLINE ur5_real ur5_arm_residual(ur5_arm_state *st, const ur5_real x[6])
 {
-    ur5_real *r = ln->r[slot];
-    const ur5_real *pos = ln->pos[slot];
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    return ur5_fp_norm(r, 6);
+    st->r[0] = st->pos[0] - x[0];
+    st->r[1] = st->pos[1] - x[1];
+    st->r[2] = st->pos[2] - x[2];
+    st->r[3] = st->pos[3] - x[3];
+    st->r[4] = st->pos[4] - x[4];
+    st->r[5] = st->pos[5] - x[5];
+    return sqrt(st->r[0] * st->r[0] + st->r[1] * st->r[1] + st->r[2] * st->r[2]
+        + st->r[3] * st->r[3] + st->r[4] * st->r[4] + st->r[5] * st->r[5]);
 }
 
 /* The step direction d = J_w^T e_w at the accepted iterate, unrolled. */
-static inline void ur5_arm_direction(const ur5_arm_lane *ln, ur5_real d[6])
+UR5_FP_INLINE void ur5_arm_direction(const ur5_arm_state *st, ur5_real d[6])
 {
-    const ur5_real *r = ln->r[ln->cur];
-    const ur5_real *jac = ln->jac[ln->cur];
-    const ur5_real e0 = r[0];
-    const ur5_real e1 = r[1];
-    const ur5_real e2 = r[2];
-    const ur5_real e3 = r[3] * 0.5;
-    const ur5_real e4 = r[4] * 0.5;
-    const ur5_real e5 = r[5] * 0.5;
+    const ur5_real e0 = st->r[0];
+    const ur5_real e1 = st->r[1];
+    const ur5_real e2 = st->r[2];
+    const ur5_real e3 = st->r[3] * 0.5;
+    const ur5_real e4 = st->r[4] * 0.5;
+    const ur5_real e5 = st->r[5] * 0.5;
     /* point 'tool' */
-    d[0] = jac[0] * e0 + jac[6] * e1 + jac[12] * e2;
-    d[1] = jac[1] * e0 + jac[7] * e1 + jac[13] * e2;
-    d[2] = jac[2] * e0 + jac[8] * e1 + jac[14] * e2;
-    d[3] = jac[3] * e0 + jac[9] * e1 + jac[15] * e2;
-    d[4] = jac[4] * e0 + jac[10] * e1 + jac[16] * e2;
-    d[5] = jac[5] * e0 + jac[11] * e1 + jac[17] * e2;
+    d[0] = st->jac[0] * e0 + st->jac[6] * e1 + st->jac[12] * e2;
+    d[1] = st->jac[1] * e0 + st->jac[7] * e1 + st->jac[13] * e2;
+    d[2] = st->jac[2] * e0 + st->jac[8] * e1 + st->jac[14] * e2;
+    d[3] = st->jac[3] * e0 + st->jac[9] * e1 + st->jac[15] * e2;
+    d[4] = st->jac[4] * e0 + st->jac[10] * e1 + st->jac[16] * e2;
+    d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
     /* point 'wrist' */
-    d[0] += jac[18] * 0.5 * e3 + jac[24] * 0.5 * e4 + jac[30] * 0.5 * e5;
-    d[1] += jac[19] * 0.5 * e3 + jac[25] * 0.5 * e4 + jac[31] * 0.5 * e5;
-    d[2] += jac[20] * 0.5 * e3 + jac[26] * 0.5 * e4 + jac[32] * 0.5 * e5;
-    d[3] += jac[21] * 0.5 * e3 + jac[27] * 0.5 * e4 + jac[33] * 0.5 * e5;
-    d[4] += jac[22] * 0.5 * e3 + jac[28] * 0.5 * e4 + jac[34] * 0.5 * e5;
-    d[5] += jac[23] * 0.5 * e3 + jac[29] * 0.5 * e4 + jac[35] * 0.5 * e5;
+    d[0] += st->jac[18] * 0.5 * e3 + st->jac[24] * 0.5 * e4 + st->jac[30] * 0.5 * e5;
+    d[1] += st->jac[19] * 0.5 * e3 + st->jac[25] * 0.5 * e4 + st->jac[31] * 0.5 * e5;
+    d[2] += st->jac[20] * 0.5 * e3 + st->jac[26] * 0.5 * e4 + st->jac[32] * 0.5 * e5;
+    d[3] += st->jac[21] * 0.5 * e3 + st->jac[27] * 0.5 * e4 + st->jac[33] * 0.5 * e5;
+    d[4] += st->jac[22] * 0.5 * e3 + st->jac[28] * 0.5 * e4 + st->jac[34] * 0.5 * e5;
+    d[5] += st->jac[23] * 0.5 * e3 + st->jac[29] * 0.5 * e4 + st->jac[35] * 0.5 * e5;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-static void ur5_arm_clamp(ur5_real q[6])
+UR5_FP_INLINE void ur5_arm_clamp(ur5_real q[6])
 {
     if (q[0] < -6.283185307179586) {
         q[0] = -6.283185307179586;
@@ -1677,7 +1863,7 @@ static void ur5_arm_clamp(ur5_real q[6])
 }
 
 /* 1 if a joint is at or beyond one of its limits. */
-static int ur5_arm_limited(const ur5_real q[6])
+UR5_FP_INLINE int ur5_arm_limited(const ur5_real q[6])
 {
     return q[0] <= -6.283185307179586 || q[0] >= 6.283185307179586
         || q[1] <= -6.283185307179586 || q[1] >= 6.283185307179586
@@ -1687,113 +1873,150 @@ static int ur5_arm_limited(const ur5_real q[6])
         || q[5] <= -6.283185307179586 || q[5] >= 6.283185307179586;
 }
 
-/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A
- * diverged candidate is dropped: the accepted iterate stays. */
-static void ur5_arm_advance(
-    ur5_arm_lane *ln,
+/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
+ * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
+ * the accepted iterate. */
+UR5_FP_INLINE int ur5_arm_iterate(
+    ur5_arm_state *st,
     const ur5_real x[6],
+    ur5_real limit,
     const ur5_params *p,
-    const ur5_fp_config *cfg)
+    const ur5_fp_config *cfg,
+    ur5_fp_status *stop)
 {
-    const int c = ln->cur;
-    const int nx = 1 - c;
     ur5_real d[6];
-    if (ln->err[c] <= cfg->tol) {
-        ln->status = UR5_FP_CONVERGED;
-        ln->active = 0;
-        return;
+    ur5_real q0[6];
+    ur5_real sc0[10];
+    ur5_real err;
+    if (st->err <= cfg->tol) {
+        *stop = UR5_FP_CONVERGED;
+        return 0;
     }
-    if (ln->k >= cfg->max_iter) {
-        ln->status = UR5_FP_MAX_ITER;
-        ln->active = 0;
-        return;
+    if (st->k >= cfg->max_iter) {
+        *stop = UR5_FP_MAX_ITER;
+        return 0;
     }
-    ur5_arm_direction(ln, d);
+    ur5_arm_direction(st, d);
+    q0[0] = st->q[0];
+    q0[1] = st->q[1];
+    q0[2] = st->q[2];
+    q0[3] = st->q[3];
+    q0[4] = st->q[4];
+    q0[5] = st->q[5];
     #ifdef UR5_FP_LITERAL_F
     {
         /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */
-        const ur5_real norm = ur5_fp_norm(d, 6);
+        const ur5_real norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3]
+            + d[4] * d[4] + d[5] * d[5]);
         ur5_real scale = 0.0;
         if (norm > 0.0) {
             const ur5_real xi_star = 2.0 * cfg->D;
             const ur5_real length = ((cfg->A * norm + xi_star) * 0.5 + cfg->D) - xi_star;
             scale = length / norm;
         }
-        ln->q[nx][0] = ln->q[c][0] + scale * d[0];
-        ln->q[nx][1] = ln->q[c][1] + scale * d[1];
-        ln->q[nx][2] = ln->q[c][2] + scale * d[2];
-        ln->q[nx][3] = ln->q[c][3] + scale * d[3];
-        ln->q[nx][4] = ln->q[c][4] + scale * d[4];
-        ln->q[nx][5] = ln->q[c][5] + scale * d[5];
+        st->q[0] = q0[0] + scale * d[0];
+        st->q[1] = q0[1] + scale * d[1];
+        st->q[2] = q0[2] + scale * d[2];
+        st->q[3] = q0[3] + scale * d[3];
+        st->q[4] = q0[4] + scale * d[4];
+        st->q[5] = q0[5] + scale * d[5];
     }
     #else
     {
         /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */
         const ur5_real half_a = cfg->A * 0.5;
-        ln->q[nx][0] = ln->q[c][0] + half_a * d[0];
-        ln->q[nx][1] = ln->q[c][1] + half_a * d[1];
-        ln->q[nx][2] = ln->q[c][2] + half_a * d[2];
-        ln->q[nx][3] = ln->q[c][3] + half_a * d[3];
-        ln->q[nx][4] = ln->q[c][4] + half_a * d[4];
-        ln->q[nx][5] = ln->q[c][5] + half_a * d[5];
+        st->q[0] = q0[0] + half_a * d[0];
+        st->q[1] = q0[1] + half_a * d[1];
+        st->q[2] = q0[2] + half_a * d[2];
+        st->q[3] = q0[3] + half_a * d[3];
+        st->q[4] = q0[4] + half_a * d[4];
+        st->q[5] = q0[5] + half_a * d[5];
     }
     #endif
     if (cfg->clamp) {
-        ur5_arm_clamp(ln->q[nx]);
+        ur5_arm_clamp(st->q);
     }
-    if (!ur5_fp_finite(ln->q[nx], 6)) {
-        ln->status = UR5_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
+        && isfinite(st->q[4]) && isfinite(st->q[5]))) {
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        *stop = UR5_FP_DIVERGED;
+        return 0;
     }
-    if (ln->turns == 63) {
-        ur5_arm_trig(ln->q[nx], ln->sc[nx]);
-        ln->turns = 0;
+    sc0[0] = st->sc[0];
+    sc0[1] = st->sc[1];
+    sc0[2] = st->sc[2];
+    sc0[3] = st->sc[3];
+    sc0[4] = st->sc[4];
+    sc0[5] = st->sc[5];
+    sc0[6] = st->sc[6];
+    sc0[7] = st->sc[7];
+    sc0[8] = st->sc[8];
+    sc0[9] = st->sc[9];
+    if (st->turns == 63) {
+        ur5_arm_trig(st->q, st->sc);
     } else {
-        ur5_arm_turn(ln->q[c], ln->q[nx], ln->sc[c], ln->sc[nx]);
-        ln->turns += 1;
+        ur5_arm_turn(q0, st->q, sc0, st->sc);
     }
-    ur5_arm_kinematics(ln, nx, p);
-    ln->err[nx] = ur5_arm_residual(ln, nx, x);
-    if (!(ln->err[nx] <= ln->limit)) {
-        ln->status = UR5_FP_DIVERGED;
-        ln->active = 0;
-        return;
+    ur5_arm_kinematics(st, p);
+    err = ur5_arm_residual(st, x);
+    if (!(err <= limit)) {
+        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        st->q[0] = q0[0];
+        st->q[1] = q0[1];
+        st->q[2] = q0[2];
+        st->q[3] = q0[3];
+        st->q[4] = q0[4];
+        st->q[5] = q0[5];
+        st->sc[0] = sc0[0];
+        st->sc[1] = sc0[1];
+        st->sc[2] = sc0[2];
+        st->sc[3] = sc0[3];
+        st->sc[4] = sc0[4];
+        st->sc[5] = sc0[5];
+        st->sc[6] = sc0[6];
+        st->sc[7] = sc0[7];
+        st->sc[8] = sc0[8];
+        st->sc[9] = sc0[9];
+        ur5_arm_kinematics(st, p);
+        (void)ur5_arm_residual(st, x);
+        *stop = UR5_FP_DIVERGED;
+        return 0;
     }
-    ln->cur = nx;
-    ln->k += 1;
+    st->err = err;
+    st->k += 1;
+    st->turns = st->turns == 63 ? 0 : st->turns + 1;
+    return 1;
 }
 
-/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the
+/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int ur5_arm_begin(
-    ur5_arm_lane *ln,
+    ur5_arm_state *st,
     const ur5_real q0[6],
     const ur5_real x[6],
     const ur5_params *p)
 {
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        ln->q[0][j] = q0[j];
-    }
-    ln->cur = 0;
-    ln->k = 0;
-    ln->active = 0;
-    ln->valid = 0;
-    ln->limit = 0.0;
-    ln->status = UR5_FP_BAD_INPUT;
-    ur5_arm_trig(ln->q[0], ln->sc[0]);
-    ln->turns = 0;
-    ur5_arm_kinematics(ln, 0, p);
-    if (!ur5_fp_finite(ln->pos[0], 6)) {
+    st->q[0] = q0[0];
+    st->q[1] = q0[1];
+    st->q[2] = q0[2];
+    st->q[3] = q0[3];
+    st->q[4] = q0[4];
+    st->q[5] = q0[5];
+    st->k = 0;
+    st->turns = 0;
+    ur5_arm_trig(st->q, st->sc);
+    ur5_arm_kinematics(st, p);
+    if (!(isfinite(st->pos[0]) && isfinite(st->pos[1]) && isfinite(st->pos[2])
+        && isfinite(st->pos[3]) && isfinite(st->pos[4]) && isfinite(st->pos[5]))) {
         return 0;
     }
-    ln->err[0] = ur5_arm_residual(ln, 0, x);
-    if (!(ln->err[0] <= 1.3684286665667227e+151)) {
-        return 0;
-    }
-    ln->valid = 1;
-    return 1;
+    st->err = ur5_arm_residual(st, x);
+    return st->err <= 1.3684286665667227e+151;
 }
 
 /* Start a lane on trajectory x[steps] from q0 and set its divergence limit;
@@ -1806,75 +2029,91 @@ static int ur5_arm_open(
     const ur5_real q0[6],
     const ur5_params *p)
 {
-    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 6)
-        && ur5_arm_begin(ln, q0, x, p)) {
-        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 6, ln->err[0]);
-        ln->limit = ur5_fp_limit(e_ref);
-        if (e_ref <= 1.3684286665667227e+151) {
-            return 1;
-        }
-    }
+    ln->active = 0;
     ln->valid = 0;
-    return 0;
+    ln->limit = 0.0;
+    ln->status = UR5_FP_BAD_INPUT;
+    if (ur5_fp_finite(q0, 6) && ur5_fp_finite(x, steps * 6)
+        && ur5_arm_begin(&ln->st, q0, x, p)) {
+        const ur5_real e_ref = ur5_fp_e_ref(steps, x, 6, ln->st.err);
+        ln->limit = ur5_fp_limit(e_ref);
+        ln->valid = e_ref <= 1.3684286665667227e+151;
+    }
+    return ln->valid;
 }
 
 /* Start track step k (target x): from the last result, or with the linear
  * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */
-static void ur5_arm_start_step(
-    ur5_arm_lane *ln,
+UR5_FP_INLINE void ur5_arm_start_step(
+    ur5_arm_state *st,
     size_t k,
     const ur5_real x[6],
     const ur5_real *q_traj,
     const ur5_params *p,
     const ur5_fp_config *cfg)
 {
-    ln->k = 0;
-    ln->active = 1;
+    st->k = 0;
     if (cfg->predictor == 1 && k >= 2) {
-        const int nx = 1 - ln->cur;
         const ur5_real *last = q_traj + (k - 1) * 6;
         const ur5_real *before = q_traj + (k - 2) * 6;
-        ur5_real *q = ln->q[nx];
-        size_t j;
-        for (j = 0; j < 6; ++j) {
-            q[j] = 2.0 * last[j] - before[j];
-        }
+        ur5_real q0[6];
+        ur5_real sc0[10];
+        q0[0] = st->q[0];
+        q0[1] = st->q[1];
+        q0[2] = st->q[2];
+        q0[3] = st->q[3];
+        q0[4] = st->q[4];
+        q0[5] = st->q[5];
+        sc0[0] = st->sc[0];
+        sc0[1] = st->sc[1];
+        sc0[2] = st->sc[2];
+        sc0[3] = st->sc[3];
+        sc0[4] = st->sc[4];
+        sc0[5] = st->sc[5];
+        sc0[6] = st->sc[6];
+        sc0[7] = st->sc[7];
+        sc0[8] = st->sc[8];
+        sc0[9] = st->sc[9];
+        st->q[0] = 2.0 * last[0] - before[0];
+        st->q[1] = 2.0 * last[1] - before[1];
+        st->q[2] = 2.0 * last[2] - before[2];
+        st->q[3] = 2.0 * last[3] - before[3];
+        st->q[4] = 2.0 * last[4] - before[4];
+        st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            ur5_arm_clamp(q);
+            ur5_arm_clamp(st->q);
         }
-        /* the jump from the last result (ln->q[ln->cur]) is turned */
-        if (ln->turns == 63) {
-            ur5_arm_trig(ln->q[nx], ln->sc[nx]);
-            ln->turns = 0;
+        /* the jump from the last result is turned like an iteration's */
+        if (st->turns == 63) {
+            ur5_arm_trig(st->q, st->sc);
         } else {
-            ur5_arm_turn(ln->q[ln->cur], ln->q[nx], ln->sc[ln->cur], ln->sc[nx]);
-            ln->turns += 1;
+            ur5_arm_turn(q0, st->q, sc0, st->sc);
         }
-        ln->cur = nx;
-        ur5_arm_kinematics(ln, ln->cur, p);
+        st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        ur5_arm_kinematics(st, p);
     }
-    ln->err[ln->cur] = ur5_arm_residual(ln, ln->cur, x);
+    st->err = ur5_arm_residual(st, x);
 }
 
-/* Write step k's result (joints, error, report) of a lane. */
-static ur5_fp_status ur5_arm_finish(
-    const ur5_arm_lane *ln,
+/* Write step k's result (joints, error, report with its stop `status`). */
+UR5_FP_INLINE void ur5_arm_finish(
+    const ur5_arm_state *st,
     size_t k,
     ur5_real *q_traj,
     ur5_real *err,
-    ur5_fp_report *reports)
+    ur5_fp_report *reports,
+    ur5_fp_status status)
 {
-    const ur5_real *q = ln->q[ln->cur];
-    size_t j;
-    for (j = 0; j < 6; ++j) {
-        q_traj[k * 6 + j] = q[j];
-    }
+    q_traj[k * 6 + 0] = st->q[0];
+    q_traj[k * 6 + 1] = st->q[1];
+    q_traj[k * 6 + 2] = st->q[2];
+    q_traj[k * 6 + 3] = st->q[3];
+    q_traj[k * 6 + 4] = st->q[4];
+    q_traj[k * 6 + 5] = st->q[5];
     if (err != NULL) {
-        err[k] = ln->err[ln->cur];
+        err[k] = st->err;
     }
-    ur5_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,
-        ur5_arm_limited(q));
-    return ln->status;
+    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_arm_limited(st->q));
 }
 
 /* Track count trajectories, `width` lanes at a time in lock step (inputs
@@ -1910,17 +2149,20 @@ static ur5_fp_status ur5_arm_run(
                 if (lanes[g].valid) {
                     const size_t b = first + g;
                     const ur5_real *x = x_trajs + (b * steps + k) * 6;
-                    ur5_arm_start_step(&lanes[g], k, x,
+                    ur5_arm_start_step(&lanes[g].st, k, x,
                         q_trajs + b * steps * 6, p, cfg);
+                    lanes[g].active = 1;
                 }
             }
             while (busy) {
                 busy = 0;
                 for (g = 0; g < group; ++g) {
-                    if (lanes[g].valid && lanes[g].active) {
+                    ur5_arm_lane *ln = &lanes[g];
+                    if (ln->valid && ln->active) {
                         const ur5_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        ur5_arm_advance(&lanes[g], x, p, cfg);
-                        busy |= lanes[g].active;
+                        ln->active = ur5_arm_iterate(&ln->st, x, ln->limit, p,
+                            cfg, &ln->status);
+                        busy |= ln->active;
                     }
                 }
             }
@@ -1929,13 +2171,47 @@ static ur5_fp_status ur5_arm_run(
                     const size_t b = first + g;
                     ur5_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
                     ur5_real *e = err != NULL ? err + b * steps : NULL;
-                    const ur5_fp_status status = ur5_arm_finish(&lanes[g], k,
-                        q_trajs + b * steps * 6, e, rep);
-                    if (status > worst) {
-                        worst = status;
+                    ur5_arm_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
+                        lanes[g].status);
+                    if (lanes[g].status > worst) {
+                        worst = lanes[g].status;
                     }
                 }
             }
+        }
+    }
+    return worst;
+}
+
+/* Track one trajectory (inputs already checked except finiteness): the lanes'
+ * steps on a state of its own, which the compiler keeps in registers. */
+static ur5_fp_status ur5_arm_follow(
+    size_t steps,
+    const ur5_real *x_traj,
+    const ur5_real q0[6],
+    ur5_real *q_traj,
+    ur5_real *err,
+    const ur5_params *p,
+    const ur5_fp_config *cfg,
+    ur5_fp_report *reports)
+{
+    ur5_arm_lane lane;
+    ur5_arm_state st;
+    ur5_fp_status worst = UR5_FP_CONVERGED;
+    size_t k;
+    if (!ur5_arm_open(&lane, steps, x_traj, q0, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    st = lane.st;
+    for (k = 0; k < steps; ++k) {
+        const ur5_real *x = x_traj + k * 6;
+        ur5_fp_status stop = UR5_FP_CONVERGED;
+        ur5_arm_start_step(&st, k, x, q_traj, p, cfg);
+        while (ur5_arm_iterate(&st, x, lane.limit, p, cfg, &stop)) {
+        }
+        ur5_arm_finish(&st, k, q_traj, err, reports, stop);
+        if (stop > worst) {
+            worst = stop;
         }
     }
     return worst;
@@ -1948,28 +2224,29 @@ ur5_fp_status ur5_arm_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_arm_lane ln;
-    size_t j;
+    ur5_arm_state st;
+    ur5_fp_status stop = UR5_FP_CONVERGED;
+    ur5_real limit;
     if (cfg == NULL) {
         cfg = &ur5_arm_config;
     }
     if (x_target == NULL || q == NULL || !ur5_fp_finite(x_target, 6)
         || !ur5_fp_finite(q, 6) || !ur5_fp_inputs_ok(cfg, p)
-        || !ur5_arm_begin(&ln, q, x_target, p)) {
+        || !ur5_arm_begin(&st, q, x_target, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    ln.limit = ur5_fp_limit(ln.err[0]);
-    ln.active = 1;
-    while (ln.active) {
-        ur5_arm_advance(&ln, x_target, p, cfg);
+    limit = ur5_fp_limit(st.err);
+    while (ur5_arm_iterate(&st, x_target, limit, p, cfg, &stop)) {
     }
-    for (j = 0; j < 6; ++j) {
-        q[j] = ln.q[ln.cur][j];
-    }
-    ur5_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,
-        ur5_arm_limited(q));
-    return ln.status;
+    q[0] = st.q[0];
+    q[1] = st.q[1];
+    q[2] = st.q[2];
+    q[3] = st.q[3];
+    q[4] = st.q[4];
+    q[5] = st.q[5];
+    ur5_fp_set_report(rep, 0, st.k, st.err, stop, ur5_arm_limited(st.q));
+    return stop;
 }
 
 ur5_fp_status ur5_arm_track_batch_report(
@@ -2020,7 +2297,6 @@ ur5_fp_status ur5_arm_track_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    ur5_arm_lane lane;
     if (cfg == NULL) {
         cfg = &ur5_arm_config;
     }
@@ -2030,7 +2306,7 @@ ur5_fp_status ur5_arm_track_report(
     if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
-    return ur5_arm_run(&lane, 1, 1, steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return ur5_arm_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 ur5_fp_status ur5_arm_track(

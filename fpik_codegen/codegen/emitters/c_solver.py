@@ -421,32 +421,53 @@ class SolverWriter:
         return blocks
 
     # -- source --------------------------------------------------------------------------------
-    def lane_struct(self) -> list[str]:
+    @property
+    def inline(self) -> str:
+        """The storage of the iteration's helpers: inlined (forced where the compiler allows) so
+        that one trajectory's state stays in registers."""
+        return f"{self.names.macro}_FP_INLINE"
+
+    def state_struct(self) -> list[str]:
         real, n, dim = self.real, self.n, self.dim
         lines = [
-            "/* One trajectory's state: slots [cur] (accepted iterate), [1 - cur] (candidate). */",
+            "/* One trajectory's accepted iterate, its kinematics and its residual. */",
             "typedef struct {",
-            f"    {real} q[2][{n}];",
-            f"    {real} pos[2][{dim}];",
+            f"    {real} q[{n}];",
         ]
+        if self.turning is not None:
+            lines.append(
+                f"    {real} sc[{self.turning.plan.size}]; /* sin, cos of the task's angles */"
+            )
+        lines.append(f"    {real} pos[{dim}];")
         if not self.plain:
-            lines.append(f"    {real} jac[2][{dim * n}];")
+            lines.append(f"    {real} jac[{dim * n}];")
         lines += [
-            f"    {real} r[2][{dim}];",
-            f"    {real} err[2];",
-            f"    {real} limit;",
-            "    int cur;",
-            "    int k;",
+            f"    {real} r[{dim}]; /* f(q) - x [m] */",
+            f"    {real} err; /* ||r|| */",
+            "    int k; /* iterations of this target */",
+        ]
+        if self.turning is not None:
+            lines.append("    int turns; /* turns of sc since its last evaluation */")
+        lines.append(f"}} {self.state};")
+        return lines
+
+    def lane_struct(self) -> list[str]:
+        return [
+            *self.state_struct(),
+            "",
+            "/* A trajectory of track_batch: its state, divergence limit and stop. */",
+            "typedef struct {",
+            f"    {self.state} st;",
+            f"    {self.real} limit;",
             "    int active;",
             "    int valid;",
             f"    {self.status} status;",
             f"}} {self.lane};",
         ]
-        if self.turning is not None:
-            size = self.turning.plan.size
-            lines.insert(-1, f"    {real} sc[2][{size}]; /* sin, cos of the task's angles */")
-            lines.insert(-1, "    int turns; /* turns of sc since its last evaluation */")
-        return lines
+
+    @property
+    def state(self) -> str:
+        return f"{self.prefix}_state"
 
     def functions(self) -> list[CFunctionText]:
         if self.turning is not None:
@@ -459,8 +480,8 @@ class SolverWriter:
         out += [self.kinematics(), self.residual(), self.direction()]
         if self.limits:
             out += [self.clamp(), self.limited()]
-        out += [self.advance(), self.begin(), self.open(), self.start_step(), self.finish()]
-        out.append(self.run())
+        out += [self.iterate(), self.begin(), self.open(), self.start_step(), self.finish()]
+        out += [self.run(), self.follow()]
         if self.solver.task is Task.POSE:
             out.append(self.target())
         out += [self.solve(), self.track_batch_report(), self.track_batch()]
@@ -500,51 +521,52 @@ class SolverWriter:
                 " together:",
                 f" * {operation_count(f)}. */",
             ),
-            tuple(signature(f"static inline void {self.prefix}_task", args)),
+            tuple(signature(f"{self.inline} void {self.prefix}_task", args)),
             tuple(body),
         )
 
     def kinematics(self) -> CFunctionText:
         kind = "position" if self.plain else "position_jacobian"
         body = []
+        jac = [] if self.plain else ["st->jac"]
         if self.turning is not None:
-            outs = ["ln->pos[slot]"] + ([] if self.plain else ["ln->jac[slot]"])
-            args = ["ln->q[slot]", "ln->sc[slot]" + self.PA, *outs]
-            body += signature(f"{self.prefix}_task", args, ";")
+            body += signature(
+                f"{self.prefix}_task", ["st->q", "st->sc" + self.PA, "st->pos", *jac], ";"
+            )
         elif self.task is not None:
-            outs = ["ln->pos[slot]", "ln->jac[slot]"]
-            body += signature(f"{self.prefix}_task", ["ln->q[slot]" + self.PA, *outs], ";")
+            body += signature(f"{self.prefix}_task", ["st->q" + self.PA, "st->pos", *jac], ";")
         direct = self.task is None and self.turning is None
         for i, point in enumerate(self.solver.points if direct else ()):
             call = f"{self.arm}_{kind}_{point}"
-            outs = [f"ln->pos[slot] + {3 * i}"]
+            outs = [f"st->pos + {3 * i}"]
             if not self.plain:
-                outs.append(f"ln->jac[slot] + {3 * i * self.n}")
-            body += signature(call, ["ln->q[slot]" + self.PA, *outs], ";")
+                outs.append(f"st->jac + {3 * i * self.n}")
+            body += signature(call, ["st->q" + self.PA, *outs], ";")
         return CFunctionText(
             (
-                f"/* Kinematics of the solver's points at ln->q[slot]: stacked positions"
+                f"/* Kinematics of the solver's points at st->q: stacked positions"
                 f"{'' if self.plain else ' and Jacobians'}. */",
             ),
             tuple(
                 signature(
-                    f"static void {self.prefix}_kinematics",
-                    self.args(f"{self.lane} *ln", "int slot", "P"),
+                    f"{self.inline} void {self.prefix}_kinematics",
+                    self.args(f"{self.state} *st", "P"),
                 )
             ),
             tuple(body),
         )
 
     def residual(self) -> CFunctionText:
-        body = [f"{self.real} *r = ln->r[slot];", f"const {self.real} *pos = ln->pos[slot];"]
-        body += [f"r[{i}] = pos[{i}] - x[{i}];" for i in range(self.dim)]
-        body.append(f"return {self.arm}_fp_norm(r, {self.dim});")
+        body = [f"st->r[{i}] = st->pos[{i}] - x[{i}];" for i in range(self.dim)]
+        squares = [f"st->r[{i}] * st->r[{i}]" for i in range(self.dim)]
+        sqrt = "sqrtf" if self.printer.precision == "float" else "sqrt"
+        body += wrap_words(squares, f"return {sqrt}(", "    + ", " + ", ");", BODY)
         return CFunctionText(
-            ("/* r = f(q) - x in slot `slot` (unweighted, [m]); returns ||r||. */",),
+            ("/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */",),
             tuple(
                 signature(
-                    f"static inline {self.real} {self.prefix}_residual",
-                    [f"{self.lane} *ln", "int slot", f"const {self.real} x[{self.dim}]"],
+                    f"{self.inline} {self.real} {self.prefix}_residual",
+                    [f"{self.state} *st", f"const {self.real} x[{self.dim}]"],
                 )
             ),
             tuple(body),
@@ -552,23 +574,22 @@ class SolverWriter:
 
     def direction(self) -> CFunctionText:
         real, n = self.real, self.n
-        body = [f"const {real} *r = ln->r[ln->cur];"]
+        body: list[str] = []
         if self.plain:
             for i in range(self.dim):
                 w = self.weight(i // 3)
-                body.append(f"d[{i}] = r[{i}]{f' * {w}' if w else ''};")
+                body.append(f"d[{i}] = st->r[{i}]{f' * {w}' if w else ''};")
             what = "e_w"
         else:
-            body.append(f"const {real} *jac = ln->jac[ln->cur];")
             for i in range(self.dim):
                 w = self.weight(i // 3)
-                body.append(f"const {real} e{i} = r[{i}]{f' * {w}' if w else ''};")
+                body.append(f"const {real} e{i} = st->r[{i}]{f' * {w}' if w else ''};")
             for p in range(len(self.solver.points)):
                 w = self.weight(p)
                 body.append(f"/* point '{self.solver.points[p]}' */")
                 for j in range(n):
                     terms = [
-                        f"jac[{(3 * p + i) * n + j}]{f' * {w}' if w else ''} * e{3 * p + i}"
+                        f"st->jac[{(3 * p + i) * n + j}]{f' * {w}' if w else ''} * e{3 * p + i}"
                         for i in range(3)
                     ]
                     body += wrap_sum(f"d[{j}] {'=' if p == 0 else '+='}", terms, "")
@@ -577,8 +598,8 @@ class SolverWriter:
             (f"/* The step direction d = {what} at the accepted iterate, unrolled. */",),
             tuple(
                 signature(
-                    f"static inline void {self.prefix}_direction",
-                    [f"const {self.lane} *ln", f"{real} d[{n if not self.plain else self.dim}]"],
+                    f"{self.inline} void {self.prefix}_direction",
+                    [f"const {self.state} *st", f"{real} d[{n if not self.plain else self.dim}]"],
                 )
             ),
             tuple(body),
@@ -597,7 +618,7 @@ class SolverWriter:
             ]
         return CFunctionText(
             ("/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */",),
-            (f"static void {self.prefix}_clamp({self.real} q[{self.n}])",),
+            (f"{self.inline} void {self.prefix}_clamp({self.real} q[{self.n}])",),
             tuple(body),
         )
 
@@ -608,32 +629,68 @@ class SolverWriter:
         body = wrap_words(tests, "return ", "    || ", " || ", ";", BODY)
         return CFunctionText(
             ("/* 1 if a joint is at or beyond one of its limits. */",),
-            (f"static int {self.prefix}_limited(const {self.real} q[{self.n}])",),
+            (f"{self.inline} int {self.prefix}_limited(const {self.real} q[{self.n}])",),
             tuple(body),
         )
 
-    def advance(self) -> CFunctionText:
+    def _copy(self, target: str, source: str, count: int) -> list[str]:
+        """``target[i] = source[i];`` for every i, unrolled (so the arrays can live in
+        registers)."""
+        return [f"{target}[{i}] = {source}[{i}];" for i in range(count)]
+
+    def _finite(self, array: str, count: int, then: list[str]) -> list[str]:
+        """``if (!(every entry of array is finite)) { then }``, unrolled."""
+        tests = [f"isfinite({array}[{i}])" for i in range(count)]
+        return [
+            *wrap_words(tests, "if (!(", "    && ", " && ", ")) {", BODY),
+            *("    " + line for line in then),
+            "}",
+        ]
+
+    def _trig_update(self, indent: str = "") -> list[str]:
+        """st->sc at st->q from sc0 at q0: exact at every REFRESH-th update, else turned."""
+        if self.turning is None:
+            return []
+        lines = [
+            f"if (st->turns == {REFRESH - 1}) {{",
+            f"    {self.prefix}_trig(st->q, st->sc);",
+            "} else {",
+            f"    {self.prefix}_turn(q0, st->q, sc0, st->sc);",
+            "}",
+        ]
+        return [indent + line for line in lines]
+
+    def iterate(self) -> CFunctionText:
         real, n, m = self.real, self.n, self.names.macro
         d_size = self.dim if self.plain else n
-        body = [
-            "const int c = ln->cur;",
-            "const int nx = 1 - c;",
-            f"{real} d[{d_size}];",
-            "if (ln->err[c] <= cfg->tol) {",
-            f"    ln->status = {self.code('CONVERGED')};",
-            "    ln->active = 0;",
-            "    return;",
+        size = 0 if self.turning is None else self.turning.plan.size
+        sqrt = "sqrtf" if self.printer.precision == "float" else "sqrt"
+        body = [f"{real} d[{d_size}];", f"{real} q0[{n}];"]
+        if size:
+            body.append(f"{real} sc0[{size}];")
+        body += [
+            f"{real} err;",
+            "if (st->err <= cfg->tol) {",
+            f"    *stop = {self.code('CONVERGED')};",
+            "    return 0;",
             "}",
-            "if (ln->k >= cfg->max_iter) {",
-            f"    ln->status = {self.code('MAX_ITER')};",
-            "    ln->active = 0;",
-            "    return;",
+            "if (st->k >= cfg->max_iter) {",
+            f"    *stop = {self.code('MAX_ITER')};",
+            "    return 0;",
             "}",
-            f"{self.prefix}_direction(ln, d);",
+            f"{self.prefix}_direction(st, d);",
+            *self._copy("q0", "st->q", n),
             f"#ifdef {m}_FP_LITERAL_F",
             "{",
             "    /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */",
-            f"    const {real} norm = {self.arm}_fp_norm(d, {d_size});",
+            *wrap_words(
+                [f"d[{j}] * d[{j}]" for j in range(d_size)],
+                f"    const {real} norm = {sqrt}(",
+                "        + ",
+                " + ",
+                ");",
+                BODY,
+            ),
             f"    {real} scale = {self.lit(0.0)};",
             f"    if (norm > {self.lit(0.0)}) {{",
             f"        const {real} xi_star = {self.lit(2.0)} * cfg->D;",
@@ -641,107 +698,88 @@ class SolverWriter:
             " - xi_star;",
             "        scale = length / norm;",
             "    }",
-            *(f"    ln->q[nx][{j}] = ln->q[c][{j}] + scale * d[{j}];" for j in range(n)),
+            *(f"    st->q[{j}] = q0[{j}] + scale * d[{j}];" for j in range(n)),
             "}",
             "#else",
             "{",
             "    /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */",
             f"    const {real} half_a = cfg->A * {self.lit(0.5)};",
-            *(f"    ln->q[nx][{j}] = ln->q[c][{j}] + half_a * d[{j}];" for j in range(n)),
+            *(f"    st->q[{j}] = q0[{j}] + half_a * d[{j}];" for j in range(n)),
             "}",
             "#endif",
         ]
         if self.limits:
-            body += ["if (cfg->clamp) {", f"    {self.prefix}_clamp(ln->q[nx]);", "}"]
+            body += ["if (cfg->clamp) {", f"    {self.prefix}_clamp(st->q);", "}"]
         body += [
-            f"if (!{self.arm}_fp_finite(ln->q[nx], {n})) {{",
-            f"    ln->status = {self.code('DIVERGED')};",
-            "    ln->active = 0;",
-            "    return;",
-            "}",
+            *self._finite(
+                "st->q",
+                n,
+                [*self._copy("st->q", "q0", n), f"*stop = {self.code('DIVERGED')};", "return 0;"],
+            ),
+            *self._copy("sc0", "st->sc", size),
             *self._trig_update(),
-            f"{self.prefix}_kinematics(ln, nx{self.PA});",
-            f"ln->err[nx] = {self.prefix}_residual(ln, nx, x);",
-            "if (!(ln->err[nx] <= ln->limit)) {",
-            f"    ln->status = {self.code('DIVERGED')};",
-            "    ln->active = 0;",
-            "    return;",
+            f"{self.prefix}_kinematics(st{self.PA});",
+            f"err = {self.prefix}_residual(st, x);",
+            "if (!(err <= limit)) {",
+            "    /* drop the candidate: the accepted iterate's kinematics again, bit for bit */",
+            *("    " + line for line in self._copy("st->q", "q0", n)),
+            *("    " + line for line in self._copy("st->sc", "sc0", size)),
+            f"    {self.prefix}_kinematics(st{self.PA});",
+            f"    (void){self.prefix}_residual(st, x);",
+            f"    *stop = {self.code('DIVERGED')};",
+            "    return 0;",
             "}",
-            "ln->cur = nx;",
-            "ln->k += 1;",
+            "st->err = err;",
+            "st->k += 1;",
         ]
+        if self.turning is not None:
+            body.append(f"st->turns = st->turns == {REFRESH - 1} ? 0 : st->turns + 1;")
+        body.append("return 1;")
         if self.plain and self.dim != n:
             raise ValueError("the plain variant needs a square task")
         return CFunctionText(
             (
-                "/* One iteration of the loop (or its stop: CONVERGED, MAX_ITER, DIVERGED). A",
-                " * diverged candidate is dropped: the accepted iterate stays. */",
+                "/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop",
+                " * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps",
+                " * the accepted iterate. */",
             ),
             tuple(
                 signature(
-                    f"static void {self.prefix}_advance",
+                    f"{self.inline} int {self.prefix}_iterate",
                     self.args(
-                        f"{self.lane} *ln",
+                        f"{self.state} *st",
                         f"const {real} x[{self.dim}]",
+                        f"{real} limit",
                         "P",
                         f"const {self.config} *cfg",
+                        f"{self.status} *stop",
                     ),
                 )
             ),
             tuple(body),
         )
 
-    def _trig(self, q: str, sc: str) -> list[str]:
-        """Exact sin/cos of the task's angles at ``q`` into ``sc`` (nothing without turning)."""
-        return [] if self.turning is None else [f"{self.prefix}_trig({q}, {sc});"]
-
-    def _trig_update(self, c: str = "c", nx: str = "nx") -> list[str]:
-        """Slot ``nx``'s sin/cos: turned from slot ``c``'s, exact at every REFRESH-th update."""
-        if self.turning is None:
-            return []
-        return [
-            f"if (ln->turns == {REFRESH - 1}) {{",
-            f"    {self.prefix}_trig(ln->q[{nx}], ln->sc[{nx}]);",
-            "    ln->turns = 0;",
-            "} else {",
-            f"    {self.prefix}_turn(ln->q[{c}], ln->q[{nx}], ln->sc[{c}], ln->sc[{nx}]);",
-            "    ln->turns += 1;",
-            "}",
-        ]
-
     def begin(self) -> CFunctionText:
         n = self.n
-        body = ["size_t j;", f"for (j = 0; j < {n}; ++j) {{", "    ln->q[0][j] = q0[j];", "}"]
+        body = [*self._copy("st->q", "q0", n), "st->k = 0;"]
+        if self.turning is not None:
+            body += ["st->turns = 0;", f"{self.prefix}_trig(st->q, st->sc);"]
         body += [
-            "ln->cur = 0;",
-            "ln->k = 0;",
-            "ln->active = 0;",
-            "ln->valid = 0;",
-            f"ln->limit = {self.lit(0.0)};",
-            f"ln->status = {self.code('BAD_INPUT')};",
-            *self._trig("ln->q[0]", "ln->sc[0]"),
-            *(["ln->turns = 0;"] if self.turning is not None else []),
-            f"{self.prefix}_kinematics(ln, 0{self.PA});",
-            f"if (!{self.arm}_fp_finite(ln->pos[0], {self.dim})) {{",
-            "    return 0;",
-            "}",
-            f"ln->err[0] = {self.prefix}_residual(ln, 0, x);",
-            f"if (!(ln->err[0] <= {self.reference_bound()})) {{",
-            "    return 0;",
-            "}",
-            "ln->valid = 1;",
-            "return 1;",
+            f"{self.prefix}_kinematics(st{self.PA});",
+            *self._finite("st->pos", self.dim, ["return 0;"]),
+            f"st->err = {self.prefix}_residual(st, x);",
+            f"return st->err <= {self.reference_bound()};",
         ]
         return CFunctionText(
             (
-                "/* Start a lane at q0 (target x); 0 if the kinematics at q0 are not finite or the",
+                "/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the",
                 " * error there is beyond the scale where squared errors overflow. */",
             ),
             tuple(
                 signature(
                     f"static int {self.prefix}_begin",
                     self.args(
-                        f"{self.lane} *ln",
+                        f"{self.state} *st",
                         f"const {self.real} q0[{n}]",
                         f"const {self.real} x[{self.dim}]",
                         "P",
@@ -751,95 +789,20 @@ class SolverWriter:
             tuple(body),
         )
 
-    def start_step(self) -> CFunctionText:
-        real, n = self.real, self.n
-        body = [
-            "ln->k = 0;",
-            "ln->active = 1;",
-            "if (cfg->predictor == 1 && k >= 2) {",
-            "    const int nx = 1 - ln->cur;",
-            f"    const {real} *last = q_traj + (k - 1) * {n};",
-            f"    const {real} *before = q_traj + (k - 2) * {n};",
-            f"    {real} *q = ln->q[nx];",
-            "    size_t j;",
-            f"    for (j = 0; j < {n}; ++j) {{",
-            f"        q[j] = {self.lit(2.0)} * last[j] - before[j];",
-            "    }",
-        ]
-        if self.limits:
-            body += ["    if (cfg->clamp) {", f"        {self.prefix}_clamp(q);", "    }"]
-        if self.turning is not None:
-            body.append("    /* the jump from the last result (ln->q[ln->cur]) is turned */")
-        body += [f"    {line}" for line in self._trig_update("ln->cur", "nx")]
-        body += ["    ln->cur = nx;", f"    {self.prefix}_kinematics(ln, ln->cur{self.PA});", "}"]
-        body.append(f"ln->err[ln->cur] = {self.prefix}_residual(ln, ln->cur, x);")
-        return CFunctionText(
-            (
-                "/* Start track step k (target x): from the last result, or with the linear",
-                " * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */",
-            ),
-            tuple(
-                signature(
-                    f"static void {self.prefix}_start_step",
-                    self.args(
-                        f"{self.lane} *ln",
-                        "size_t k",
-                        f"const {real} x[{self.dim}]",
-                        f"const {real} *q_traj",
-                        "P",
-                        f"const {self.config} *cfg",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
-    def finish(self) -> CFunctionText:
-        n = self.n
-        limited = f"{self.prefix}_limited(q)" if self.limits else "0"
-        body = [
-            f"const {self.real} *q = ln->q[ln->cur];",
-            "size_t j;",
-            f"for (j = 0; j < {n}; ++j) {{",
-            f"    q_traj[k * {n} + j] = q[j];",
-            "}",
-            "if (err != NULL) {",
-            "    err[k] = ln->err[ln->cur];",
-            "}",
-            f"{self.arm}_fp_set_report(reports, k, ln->k, ln->err[ln->cur], ln->status,",
-            f"    {limited});",
-            "return ln->status;",
-        ]
-        return CFunctionText(
-            ("/* Write step k's result (joints, error, report) of a lane. */",),
-            tuple(
-                signature(
-                    f"static {self.status} {self.prefix}_finish",
-                    [
-                        f"const {self.lane} *ln",
-                        "size_t k",
-                        f"{self.real} *q_traj",
-                        f"{self.real} *err",
-                        f"{self.report} *reports",
-                    ],
-                )
-            ),
-            tuple(body),
-        )
-
     def open(self) -> CFunctionText:
         real, n, dim = self.real, self.n, self.dim
         body = [
-            f"if ({self.arm}_fp_finite(q0, {n}) && {self.arm}_fp_finite(x, steps * {dim})",
-            f"    && {self.prefix}_begin(ln, q0, x{self.PA})) {{",
-            f"    const {real} e_ref = {self.arm}_fp_e_ref(steps, x, {dim}, ln->err[0]);",
-            f"    ln->limit = {self.arm}_fp_limit(e_ref);",
-            f"    if (e_ref <= {self.reference_bound()}) {{",
-            "        return 1;",
-            "    }",
-            "}",
+            "ln->active = 0;",
             "ln->valid = 0;",
-            "return 0;",
+            f"ln->limit = {self.lit(0.0)};",
+            f"ln->status = {self.code('BAD_INPUT')};",
+            f"if ({self.arm}_fp_finite(q0, {n}) && {self.arm}_fp_finite(x, steps * {dim})",
+            f"    && {self.prefix}_begin(&ln->st, q0, x{self.PA})) {{",
+            f"    const {real} e_ref = {self.arm}_fp_e_ref(steps, x, {dim}, ln->st.err);",
+            f"    ln->limit = {self.arm}_fp_limit(e_ref);",
+            f"    ln->valid = e_ref <= {self.reference_bound()};",
+            "}",
+            "return ln->valid;",
         ]
         return CFunctionText(
             (
@@ -900,6 +863,87 @@ class SolverWriter:
             f"{real} *limits",
         ]
 
+    def start_step(self) -> CFunctionText:
+        real, n = self.real, self.n
+        size = 0 if self.turning is None else self.turning.plan.size
+        body = [
+            "st->k = 0;",
+            "if (cfg->predictor == 1 && k >= 2) {",
+            f"    const {real} *last = q_traj + (k - 1) * {n};",
+            f"    const {real} *before = q_traj + (k - 2) * {n};",
+        ]
+        if size:
+            body += [
+                f"    {real} q0[{n}];",
+                f"    {real} sc0[{size}];",
+                *("    " + line for line in self._copy("q0", "st->q", n)),
+                *("    " + line for line in self._copy("sc0", "st->sc", size)),
+            ]
+        body += [f"    st->q[{j}] = {self.lit(2.0)} * last[{j}] - before[{j}];" for j in range(n)]
+        if self.limits:
+            body += ["    if (cfg->clamp) {", f"        {self.prefix}_clamp(st->q);", "    }"]
+        if self.turning is not None:
+            body.append("    /* the jump from the last result is turned like an iteration's */")
+            body += self._trig_update("    ")
+            body.append(f"    st->turns = st->turns == {REFRESH - 1} ? 0 : st->turns + 1;")
+        body += [f"    {self.prefix}_kinematics(st{self.PA});", "}"]
+        body.append(f"st->err = {self.prefix}_residual(st, x);")
+        return CFunctionText(
+            (
+                "/* Start track step k (target x): from the last result, or with the linear",
+                " * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */",
+            ),
+            tuple(
+                signature(
+                    f"{self.inline} void {self.prefix}_start_step",
+                    self.args(
+                        f"{self.state} *st",
+                        "size_t k",
+                        f"const {real} x[{self.dim}]",
+                        f"const {real} *q_traj",
+                        "P",
+                        f"const {self.config} *cfg",
+                    ),
+                )
+            ),
+            tuple(body),
+        )
+
+    def finish(self) -> CFunctionText:
+        n = self.n
+        limited = f"{self.prefix}_limited(st->q)" if self.limits else "0"
+        body = [
+            *(f"q_traj[k * {n} + {j}] = st->q[{j}];" for j in range(n)),
+            "if (err != NULL) {",
+            "    err[k] = st->err;",
+            "}",
+            *wrap_words(
+                ["reports,", "k,", "st->k,", "st->err,", "status,", f"{limited});"],
+                f"{self.arm}_fp_set_report(",
+                "    ",
+                " ",
+                "",
+                BODY,
+            ),
+        ]
+        return CFunctionText(
+            ("/* Write step k's result (joints, error, report with its stop `status`). */",),
+            tuple(
+                signature(
+                    f"{self.inline} void {self.prefix}_finish",
+                    [
+                        f"const {self.state} *st",
+                        "size_t k",
+                        f"{self.real} *q_traj",
+                        f"{self.real} *err",
+                        f"{self.report} *reports",
+                        f"{self.status} status",
+                    ],
+                )
+            ),
+            tuple(body),
+        )
+
     def run(self) -> CFunctionText:
         real, n, dim = self.real, self.n, self.dim
         body = [
@@ -922,17 +966,21 @@ class SolverWriter:
             "            if (lanes[g].valid) {",
             "                const size_t b = first + g;",
             f"                const {real} *x = x_trajs + (b * steps + k) * {dim};",
-            f"                {self.prefix}_start_step(&lanes[g], k, x,",
+            f"                {self.prefix}_start_step(&lanes[g].st, k, x,",
             f"                    q_trajs + b * steps * {n}{self.PA}, cfg);",
+            "                lanes[g].active = 1;",
             "            }",
             "        }",
             "        while (busy) {",
             "            busy = 0;",
             "            for (g = 0; g < group; ++g) {",
-            "                if (lanes[g].valid && lanes[g].active) {",
+            f"                {self.lane} *ln = &lanes[g];",
+            "                if (ln->valid && ln->active) {",
             f"                    const {real} *x = x_trajs + ((first + g) * steps + k) * {dim};",
-            f"                    {self.prefix}_advance(&lanes[g], x{self.PA}, cfg);",
-            "                    busy |= lanes[g].active;",
+            f"                    ln->active = {self.prefix}_iterate(&ln->st, x, ln->limit"
+            f"{self.PA},",
+            "                        cfg, &ln->status);",
+            "                    busy |= ln->active;",
             "                }",
             "            }",
             "        }",
@@ -941,10 +989,11 @@ class SolverWriter:
             "                const size_t b = first + g;",
             f"                {self.report} *rep = reports != NULL ? reports + b * steps : NULL;",
             f"                {real} *e = err != NULL ? err + b * steps : NULL;",
-            f"                const {self.status} status = {self.prefix}_finish(&lanes[g], k,",
-            f"                    q_trajs + b * steps * {n}, e, rep);",
-            "                if (status > worst) {",
-            "                    worst = status;",
+            f"                {self.prefix}_finish(&lanes[g].st, k, q_trajs + b * steps * {n}, e,"
+            " rep,",
+            "                    lanes[g].status);",
+            "                if (lanes[g].status > worst) {",
+            "                    worst = lanes[g].status;",
             "                }",
             "            }",
             "        }",
@@ -968,6 +1017,54 @@ class SolverWriter:
                         f"const {real} *x_trajs",
                         f"const {real} *q0s",
                         f"{real} *q_trajs",
+                        f"{real} *err",
+                        "P",
+                        f"const {self.config} *cfg",
+                        f"{self.report} *reports",
+                    ),
+                )
+            ),
+            tuple(body),
+        )
+
+    def follow(self) -> CFunctionText:
+        """One trajectory with its state in a local (registers), the lanes' steps otherwise."""
+        real, dim = self.real, self.dim
+        body = [
+            f"{self.lane} lane;",
+            f"{self.state} st;",
+            f"{self.status} worst = {self.code('CONVERGED')};",
+            "size_t k;",
+            f"if (!{self.prefix}_open(&lane, steps, x_traj, q0{self.PA})) {{",
+            f"    return {self.code('BAD_INPUT')};",
+            "}",
+            "st = lane.st;",
+            "for (k = 0; k < steps; ++k) {",
+            f"    const {real} *x = x_traj + k * {dim};",
+            f"    {self.status} stop = {self.code('CONVERGED')};",
+            f"    {self.prefix}_start_step(&st, k, x, q_traj{self.PA}, cfg);",
+            f"    while ({self.prefix}_iterate(&st, x, lane.limit{self.PA}, cfg, &stop)) {{",
+            "    }",
+            f"    {self.prefix}_finish(&st, k, q_traj, err, reports, stop);",
+            "    if (stop > worst) {",
+            "        worst = stop;",
+            "    }",
+            "}",
+            "return worst;",
+        ]
+        return CFunctionText(
+            (
+                "/* Track one trajectory (inputs already checked except finiteness): the lanes'",
+                " * steps on a state of its own, which the compiler keeps in registers. */",
+            ),
+            tuple(
+                signature(
+                    f"static {self.status} {self.prefix}_follow",
+                    self.args(
+                        "size_t steps",
+                        f"const {real} *x_traj",
+                        f"const {real} q0[{self.n}]",
+                        f"{real} *q_traj",
                         f"{real} *err",
                         "P",
                         f"const {self.config} *cfg",
@@ -1002,29 +1099,25 @@ class SolverWriter:
 
     def solve(self) -> CFunctionText:
         n, dim = self.n, self.dim
-        limited = f"{self.prefix}_limited(q)" if self.limits else "0"
+        limited = f"{self.prefix}_limited(st.q)" if self.limits else "0"
         body = [
-            f"{self.lane} ln;",
-            "size_t j;",
+            f"{self.state} st;",
+            f"{self.status} stop = {self.code('CONVERGED')};",
+            f"{self.real} limit;",
             *self._defaults(),
             f"if (x_target == NULL || q == NULL || !{self.arm}_fp_finite(x_target, {dim})",
             f"    || !{self.arm}_fp_finite(q, {n}) || !{self.arm}_fp_inputs_ok(cfg{self.PA})",
-            f"    || !{self.prefix}_begin(&ln, q, x_target{self.PA})) {{",
+            f"    || !{self.prefix}_begin(&st, q, x_target{self.PA})) {{",
             f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
             f"{self.code('BAD_INPUT')}, 0);",
             f"    return {self.code('BAD_INPUT')};",
             "}",
-            f"ln.limit = {self.arm}_fp_limit(ln.err[0]);",
-            "ln.active = 1;",
-            "while (ln.active) {",
-            f"    {self.prefix}_advance(&ln, x_target{self.PA}, cfg);",
+            f"limit = {self.arm}_fp_limit(st.err);",
+            f"while ({self.prefix}_iterate(&st, x_target, limit{self.PA}, cfg, &stop)) {{",
             "}",
-            f"for (j = 0; j < {n}; ++j) {{",
-            "    q[j] = ln.q[ln.cur][j];",
-            "}",
-            f"{self.arm}_fp_set_report(rep, 0, ln.k, ln.err[ln.cur], ln.status,",
-            f"    {limited});",
-            "return ln.status;",
+            *self._copy("q", "st.q", n),
+            f"{self.arm}_fp_set_report(rep, 0, st.k, st.err, stop, {limited});",
+            "return stop;",
         ]
         return self._public(
             "solve",
@@ -1106,10 +1199,9 @@ class SolverWriter:
         return self._public("track_batch", body, self._batch_args(False))
 
     def track_report(self) -> CFunctionText:
-        body = [f"{self.lane} lane;"]
-        body += self._checked_run("1", "x_traj == NULL || q0 == NULL || q_traj")
+        body = self._checked_run("1", "x_traj == NULL || q0 == NULL || q_traj")
         body += self._call(
-            f"{self.prefix}_run", "&lane, 1, 1, steps, x_traj, q0, q_traj, err, P, cfg, reports"
+            f"{self.prefix}_follow", "steps, x_traj, q0, q_traj, err, P, cfg, reports"
         )
         return self._public("track_report", body, self._track_args(True))
 
@@ -1152,6 +1244,13 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
     header_solvers = [w.header_blocks() for w in writers]
     helpers = arm_helpers(names, lit, params, param_checks)
     defines = [
+        "/* The iteration's helpers are inlined, forced where the compiler allows it, so that",
+        " * one trajectory's state can stay in registers. */",
+        "#if defined(__GNUC__)",
+        f"#define {names.macro}_FP_INLINE static inline __attribute__((always_inline))",
+        "#else",
+        f"#define {names.macro}_FP_INLINE static inline",
+        "#endif",
         "/* Trajectories track_batch runs interleaved in one thread. */",
         f"#ifndef {names.macro}_FP_LANES",
         f"#define {names.macro}_FP_LANES {LANES}",

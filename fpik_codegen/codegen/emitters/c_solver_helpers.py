@@ -1,5 +1,5 @@
 """The arm-level static helpers of the C solver source, shared by every solver of the arm file:
-the norm, the finiteness and input checks, the report writer, the divergence limit and e_ref."""
+the finiteness and input checks, the report writer, the divergence limit and e_ref."""
 
 from __future__ import annotations
 
@@ -30,18 +30,6 @@ def arm_helpers(names: CNames, lit: object, params: str, checks: list[str]) -> l
         inputs += ["        return 0;", "    }", "}"]
     inputs += wrap_words(ok, "return ", "    && ", " && ", ";", BODY)
     return [
-        CFunctionText(
-            (),
-            tuple(signature(f"static {real} {arm}_fp_norm", [f"const {real} *v", "size_t count"])),
-            (
-                f"{real} sum = {literal(0.0)};",
-                "size_t i;",
-                "for (i = 0; i < count; ++i) {",
-                "    sum += v[i] * v[i];",
-                "}",
-                f"return {sqrt}(sum);",
-            ),
-        ),
         CFunctionText(
             (),
             tuple(signature(f"static int {arm}_fp_finite", [f"const {real} *v", "size_t count"])),

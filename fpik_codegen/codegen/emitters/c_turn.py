@@ -208,7 +208,7 @@ class TurnWriter:
             ("/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */",),
             tuple(
                 signature(
-                    f"static void {self.prefix}_trig",
+                    f"{self.macro}_FP_INLINE void {self.prefix}_trig",
                     [f"const {self.real} q[{self.n}]", f"{self.real} sc[{size}]"],
                 )
             ),
@@ -244,7 +244,7 @@ class TurnWriter:
             ),
             tuple(
                 signature(
-                    f"static inline void {self.prefix}_turn",
+                    f"{self.macro}_FP_INLINE void {self.prefix}_turn",
                     [
                         f"const {self.real} q0[{self.n}]",
                         f"const {self.real} q[{self.n}]",
@@ -305,7 +305,7 @@ class TurnWriter:
                     )
                 )
             ),
-            tuple(signature(f"static inline void {self.prefix}_task", args)),
+            tuple(signature(f"{self.macro}_FP_INLINE void {self.prefix}_task", args)),
             tuple(body),
         )
 
@@ -344,7 +344,7 @@ def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunction
         ),
         tuple(
             signature(
-                f"static inline void {arm}_fp_turn",
+                f"{macro}_FP_INLINE void {arm}_fp_turn",
                 [f"const {real} sc0[2]", f"{real} d", f"{real} angle", f"{real} sc[2]"],
             )
         ),
