@@ -42,6 +42,7 @@ from fpik_codegen.solver.loop import FixedPointSolver, GainWarning
 FloatArray = NDArray[np.float64]
 T = TypeVar("T")
 L1, L2, L3 = 1.5, 0.8, 0.5  # Table 1 [m], for the roboticstoolbox model
+C_REPEAT = 5  # the C trackers take milliseconds per scan: always the best of at least this many
 
 
 @dataclass(frozen=True)
@@ -130,7 +131,7 @@ def c_rows(
         solver = FixedPointSolver(kin, tracker.points)
         x = solver.task_position(q_nominal)
         track = partial(tracker.track, x, q_nominal[0], iterations=iterations)
-        seconds, result = best_of(repeat, track)
+        seconds, result = best_of(max(repeat, C_REPEAT), track)
         rows.append(row(f"C {name} tracker", seconds, kin, result.q, q_nominal))
     return rows
 

@@ -1219,6 +1219,20 @@ iiwa7_fp_status iiwa7_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
+    if (IIWA7_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const iiwa7_fp_status status = iiwa7_pose_follow(steps, x_trajs + b * steps * 9,
+                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
+    }
     return iiwa7_pose_run(lanes, IIWA7_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
         reports);
 }
@@ -1994,6 +2008,20 @@ iiwa7_fp_status iiwa7_tool_track_batch_report(
     }
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
+    }
+    if (IIWA7_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const iiwa7_fp_status status = iiwa7_tool_follow(steps, x_trajs + b * steps * 3,
+                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
     }
     return iiwa7_tool_run(lanes, IIWA7_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
         reports);

@@ -988,6 +988,20 @@ panda_fp_status panda_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
+    if (PANDA_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        panda_fp_status worst = PANDA_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const panda_fp_status status = panda_pose_follow(steps, x_trajs + b * steps * 9,
+                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
+    }
     return panda_pose_run(lanes, PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
         reports);
 }
@@ -1693,6 +1707,20 @@ panda_fp_status panda_tool_track_batch_report(
     }
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
+    }
+    if (PANDA_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        panda_fp_status worst = PANDA_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const panda_fp_status status = panda_tool_follow(steps, x_trajs + b * steps * 3,
+                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
     }
     return panda_tool_run(lanes, PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
         reports);
@@ -2452,6 +2480,20 @@ panda_fp_status panda_extended_track_batch_report(
     }
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
+    }
+    if (PANDA_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        panda_fp_status worst = PANDA_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const panda_fp_status status = panda_extended_follow(steps, x_trajs + b * steps * 6,
+                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
     }
     return panda_extended_run(lanes, PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err,
         cfg, reports);

@@ -634,6 +634,20 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
+    if (PAPER_ARM_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const paper_arm_fp_status status = paper_arm_tool_follow(steps, x_trajs + b * steps * 3,
+                q0s + b * 3, q_trajs + b * steps * 3, err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
+    }
     return paper_arm_tool_run(lanes, PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err,
         p, cfg, reports);
 }
@@ -1247,6 +1261,21 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     }
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
+    }
+    if (PAPER_ARM_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const paper_arm_fp_status status = paper_arm_extended_follow(steps,
+                x_trajs + b * steps * 6, q0s + b * 3, q_trajs + b * steps * 3,
+                err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
     }
     return paper_arm_extended_run(lanes, PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs,
         err, p, cfg, reports);

@@ -778,6 +778,21 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
+    if (PR2_RIGHT_ARM_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const pr2_right_arm_fp_status status = pr2_right_arm_tool_follow(steps,
+                x_trajs + b * steps * 3, q0s + b * 8, q_trajs + b * steps * 8,
+                err != NULL ? err + b * steps : NULL, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
+    }
     return pr2_right_arm_tool_run(lanes, PR2_RIGHT_ARM_FP_LANES, count, steps, x_trajs, q0s,
         q_trajs, err, cfg, reports);
 }

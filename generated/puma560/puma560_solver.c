@@ -871,6 +871,20 @@ puma560_fp_status puma560_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
+    if (PUMA560_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        puma560_fp_status worst = PUMA560_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const puma560_fp_status status = puma560_pose_follow(steps, x_trajs + b * steps * 9,
+                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
+    }
     return puma560_pose_run(lanes, PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
         cfg, reports);
 }
@@ -1515,6 +1529,20 @@ puma560_fp_status puma560_tool_track_batch_report(
     }
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
+    }
+    if (PUMA560_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        puma560_fp_status worst = PUMA560_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const puma560_fp_status status = puma560_tool_follow(steps, x_trajs + b * steps * 3,
+                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
     }
     return puma560_tool_run(lanes, PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
         cfg, reports);

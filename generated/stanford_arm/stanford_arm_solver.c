@@ -884,6 +884,21 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
+    if (STANFORD_ARM_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const stanford_arm_fp_status status = stanford_arm_pose_follow(steps,
+                x_trajs + b * steps * 9, q0s + b * 6, q_trajs + b * steps * 6,
+                err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
+    }
     return stanford_arm_pose_run(lanes, STANFORD_ARM_FP_LANES, count, steps, x_trajs, q0s,
         q_trajs, err, p, cfg, reports);
 }
@@ -1558,6 +1573,21 @@ stanford_arm_fp_status stanford_arm_tool_track_batch_report(
     }
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    if (STANFORD_ARM_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const stanford_arm_fp_status status = stanford_arm_tool_follow(steps,
+                x_trajs + b * steps * 3, q0s + b * 6, q_trajs + b * steps * 6,
+                err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
     }
     return stanford_arm_tool_run(lanes, STANFORD_ARM_FP_LANES, count, steps, x_trajs, q0s,
         q_trajs, err, p, cfg, reports);

@@ -867,6 +867,20 @@ ur5_fp_status ur5_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
+    if (UR5_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        ur5_fp_status worst = UR5_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const ur5_fp_status status = ur5_pose_follow(steps, x_trajs + b * steps * 9,
+                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
+    }
     return ur5_pose_run(lanes, UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
         reports);
 }
@@ -1547,6 +1561,20 @@ ur5_fp_status ur5_tool_track_batch_report(
     }
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
+    }
+    if (UR5_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        ur5_fp_status worst = UR5_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const ur5_fp_status status = ur5_tool_follow(steps, x_trajs + b * steps * 3,
+                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
     }
     return ur5_tool_run(lanes, UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
         reports);
@@ -2269,6 +2297,20 @@ ur5_fp_status ur5_arm_track_batch_report(
     }
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
+    }
+    if (UR5_FP_LANES == 1) {
+        /* one at a time: each trajectory's state in registers */
+        ur5_fp_status worst = UR5_FP_CONVERGED;
+        size_t b;
+        for (b = 0; b < count; ++b) {
+            const ur5_fp_status status = ur5_arm_follow(steps, x_trajs + b * steps * 6, q0s + b * 6,
+                q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
+                reports != NULL ? reports + b * steps : NULL);
+            if (status > worst) {
+                worst = status;
+            }
+        }
+        return worst;
     }
     return ur5_arm_run(lanes, UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
         reports);

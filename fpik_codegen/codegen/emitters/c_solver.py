@@ -1182,8 +1182,39 @@ class SolverWriter:
         return wrap_words(words, f"return {function}(", "    ", " ", ");", BODY)
 
     def track_batch_report(self) -> CFunctionText:
+        n, dim = self.n, self.dim
         body = [f"{self.lane} lanes[{self.names.macro}_FP_LANES];"]
         body += self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
+        body += [
+            f"if ({self.names.macro}_FP_LANES == 1) {{",
+            "    /* one at a time: each trajectory's state in registers */",
+            f"    {self.status} worst = {self.code('CONVERGED')};",
+            "    size_t b;",
+            "    for (b = 0; b < count; ++b) {",
+            *wrap_words(
+                [
+                    "steps,",
+                    f"x_trajs + b * steps * {dim},",
+                    f"q0s + b * {n},",
+                    f"q_trajs + b * steps * {n},",
+                    "err != NULL ? err + b * steps : NULL,",
+                    *(["p,"] if self.has_params else []),
+                    "cfg,",
+                    "reports != NULL ? reports + b * steps : NULL);",
+                ],
+                f"        const {self.status} status = {self.prefix}_follow(",
+                "            ",
+                " ",
+                "",
+                BODY,
+            ),
+            "        if (status > worst) {",
+            "            worst = status;",
+            "        }",
+            "    }",
+            "    return worst;",
+            "}",
+        ]
         body += self._call(
             f"{self.prefix}_run",
             f"lanes, {self.names.macro}_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, P, cfg,"
