@@ -235,7 +235,17 @@ def test_build_options_reach_the_compiler() -> None:
     assert build_flags("paper_arm", {"LITERAL_F": False}) == ()
     x = np.array([[1.2, 0.3, 1.1]] * 50)
     q0 = np.array([0.1, 0.2, 0.3])
-    eight = fpik_codegen.load_solver(GENERATED / "paper_arm", "tool", build_options={"LANES": 8})
     default = fpik_codegen.load_solver(GENERATED / "paper_arm", "tool")
-    batch = np.stack([x] * 5), np.stack([q0] * 5)
-    np.testing.assert_array_equal(eight.track_batch(*batch).q, default.track_batch(*batch).q)
+    batch = np.stack([x] * 5), np.stack([q0 + 0.01 * b for b in range(5)])
+    expected = default.track_batch(*batch)
+    for b in range(5):
+        np.testing.assert_array_equal(expected.q[b], default.track(x, batch[1][b]).q)
+    # one lane runs each trajectory on its own (state in registers), eight interleave
+    for lanes in (1, 8):
+        build = fpik_codegen.load_solver(
+            GENERATED / "paper_arm", "tool", build_options={"LANES": lanes}
+        )
+        result = build.track_batch(*batch)
+        np.testing.assert_array_equal(result.q, expected.q)
+        np.testing.assert_array_equal(result.iterations, expected.iterations)
+        np.testing.assert_array_equal(result.divergence_limit, expected.divergence_limit)
