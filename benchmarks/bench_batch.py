@@ -10,9 +10,10 @@ pose trackers): B trajectories of N steps (sums of sines at 1 kHz), tracked by
   of ``--lanes`` (trajectories interleaved in lock step; the default build has 4),
 - ``track_batch`` on two threads (one chunk of trajectories per core), default lanes.
 
-Wall time, best of ``--repeat`` runs, reported as ns per trajectory step and as the ratio of the
-loop's time to each. Every batch result is checked to equal the loop's (``track_batch`` gives
-each trajectory exactly what ``track`` gives it). Needs a C compiler.
+Wall time, best of ``--repeat`` rounds (each round runs every variant once, in turn), reported as
+ns per trajectory step and as the ratio of the loop's time to each. Every batch result is checked
+to equal the loop's (``track_batch`` gives each trajectory exactly what ``track`` gives it). Needs
+a C compiler.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import fpik_codegen
 from fpik_codegen.runtime.c_tracker import CTracker
 
 ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_LANES = 4  # the generated source's <NAME>_FP_LANES
 FloatArray = NDArray[np.float64]
 
 HOME = {
@@ -56,13 +58,16 @@ def trajectory(home: Sequence[float], steps: int, seed: int) -> FloatArray:
     return np.asarray(np.array(home) + 0.3 * np.sin(2 * np.pi * freqs * t[:, None] + phase))
 
 
-def best(repeat: int, run: Callable[[], object]) -> float:
-    times = []
+def interleaved_best(repeat: int, runs: dict[str, Callable[[], object]]) -> dict[str, float]:
+    """The best wall time of each run over ``repeat`` rounds, every round running each once in
+    turn (so a slow spell of a shared machine spreads over all of them, not over one)."""
+    best = dict.fromkeys(runs, float("inf"))
     for _ in range(repeat):
-        start = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - start)
-    return min(times)
+        for label, run in runs.items():
+            start = time.perf_counter()
+            run()
+            best[label] = min(best[label], time.perf_counter() - start)
+    return best
 
 
 def tracker_with_lanes(arm: str, solver: str, lanes: int) -> CTracker:
@@ -91,19 +96,21 @@ def measure(arm: str, name: str, args: argparse.Namespace) -> list[str]:
     def loop_of_track() -> list[object]:
         return [default.track(x[b], q0[b]) for b in range(args.count)]
 
-    loop = best(args.repeat, loop_of_track)
     reference = np.stack([default.track(x[b], q0[b]).q for b in range(args.count)])
-    cells = [f"loop {loop / per * 1e9:.0f}"]
+    runs: dict[str, Callable[[], object]] = {"loop": loop_of_track}
     for lanes in args.lanes:
         tracker = tracker_with_lanes(arm, name, lanes)
-        one = best(args.repeat, partial(tracker.track_batch, x, q0, threads=1))
         if not np.array_equal(tracker.track_batch(x, q0, threads=1).q, reference):
             raise SystemExit(f"{arm}/{name}: track_batch with {lanes} lanes != track")
-        cells.append(f"{lanes} lanes {one / per * 1e9:.0f} ({loop / one:.2f}x)")
-    two = best(args.repeat, partial(default.track_batch, x, q0, threads=2))
+        runs[f"{lanes} lanes"] = partial(tracker.track_batch, x, q0, threads=1)
     if not np.array_equal(default.track_batch(x, q0, threads=2).q, reference):
         raise SystemExit(f"{arm}/{name}: track_batch on 2 threads != track")
-    cells.append(f"2 threads x 4 lanes {two / per * 1e9:.0f} ({loop / two:.2f}x)")
+    runs[f"2 threads x {DEFAULT_LANES} lanes"] = partial(default.track_batch, x, q0, threads=2)
+    best = interleaved_best(args.repeat, runs)
+    loop = best["loop"]
+    cells = [f"loop {loop / per * 1e9:.0f}"]
+    for label, seconds in list(best.items())[1:]:
+        cells.append(f"{label} {seconds / per * 1e9:.0f} ({loop / seconds:.2f}x)")
     return cells
 
 

@@ -78,6 +78,19 @@ class TrackerConfig:
     limits: str
 
 
+@dataclass(frozen=True)
+class _Outputs:
+    """What the C writes for B trajectories of N steps, and the arrays of the result."""
+
+    q: NDArray[Any]  #: (B, N, n), in the tracker's precision
+    err: NDArray[Any]  #: (B, N)
+    reports: NDArray[Any]  #: (B, N), the C report struct
+    iterations: NDArray[np.int64]  #: (B, N), from the reports
+    status: NDArray[np.int64]  #: (B, N), from the reports
+    limited: NDArray[np.bool_]  #: (B, N), from the reports
+    limits: NDArray[Any]  #: (B,), the divergence limits, from the C
+
+
 def _bind(lib: Any, name: str, args: list[Any], restype: Any = ctypes.c_int) -> Any:
     function = getattr(lib, name)
     function.argtypes = args
@@ -298,24 +311,23 @@ class CTracker:
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
         cfg = self._cfg(A, D, tol, iterations, predictor, limits)
         steps = len(xs)
-        q_out = np.empty((steps, self.n_joints), dtype=self._dtype)
-        err = np.empty(steps, dtype=self._dtype)
-        reports = np.zeros(steps, dtype=self._report_dtype)  # the C struct's layout
+        out = self._outputs(1, steps)
         struct = self._params_struct(params)
         code = self._track(
             steps,
             xs.ctypes.data,
             q_start.ctypes.data,
-            q_out.ctypes.data,
-            err.ctypes.data,
+            out.q.ctypes.data,
+            out.err.ctypes.data,
             *struct,
             ctypes.byref(cfg),
-            reports.ctypes.data,
+            out.reports.ctypes.data,
         )
         if code == _BAD_INPUT:
             raise ValueError(f"the C tracker rejected its input: {self._bad_input}")
-        limit = float(self._divergence_limits(xs[None], q_start[None], struct)[0])
-        return self._result(q_out, err, reports, limit)
+        if not self._unpack(out, 0, 1, xs[None], q_start[None], struct):
+            raise ValueError(f"the C solver rejected its input: {self._bad_input}")
+        return self._result(out, 0)
 
     def track_batch(
         self,
@@ -341,51 +353,85 @@ class CTracker:
         )
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
         cfg = self._cfg(A, D, tol, iterations, predictor, limits)
-        q_out = np.empty((count_b, steps, self.n_joints), dtype=self._dtype)
-        err = np.empty((count_b, steps), dtype=self._dtype)
-        reports = np.zeros((count_b, steps), dtype=self._report_dtype)
+        out = self._outputs(count_b, steps)
         struct = self._params_struct(params)
         workers = worker_count() if threads is None else count(threads, "threads", 1)
         parts = max(1, min(workers, count_b // BATCH_PER_THREAD))
         bounds = [count_b * i // parts for i in range(parts + 1)]
 
-        def run(lo: int, hi: int) -> int:
-            return int(
-                self._track_batch(
-                    hi - lo,
-                    steps,
-                    xs[lo:hi].ctypes.data,
-                    q_start[lo:hi].ctypes.data,
-                    q_out[lo:hi].ctypes.data,
-                    err[lo:hi].ctypes.data,
-                    *struct,
-                    ctypes.byref(cfg),
-                    reports[lo:hi].ctypes.data,
-                )
+        def run(lo: int, hi: int) -> bool:
+            """One chunk in C, then its result arrays (numpy and ctypes release the GIL)."""
+            code = self._track_batch(
+                hi - lo,
+                steps,
+                xs[lo:hi].ctypes.data,
+                q_start[lo:hi].ctypes.data,
+                out.q[lo:hi].ctypes.data,
+                out.err[lo:hi].ctypes.data,
+                *struct,
+                ctypes.byref(cfg),
+                out.reports[lo:hi].ctypes.data,
             )
+            return code != _BAD_INPUT and self._unpack(out, lo, hi, xs, q_start, struct)
 
         chunks = list(zip(bounds[:-1], bounds[1:], strict=True))
         if len(chunks) == 1:
-            codes = [run(*chunks[0])]
-        else:  # ctypes releases the GIL: the chunks run on the cores at once
-            codes = list(thread_pool().map(lambda c: run(*c), chunks))
-        if _BAD_INPUT in codes:
+            accepted = [run(*chunks[0])]
+        else:  # the chunks run on the cores at once
+            accepted = list(thread_pool().map(lambda c: run(*c), chunks))
+        if not all(accepted):
             raise ValueError(f"the C tracker rejected a trajectory: {self._bad_input}")
-        limit = self._divergence_limits(xs, q_start, struct)
-        return self._result(q_out, err, reports, limit)
+        return self._result(out, None)
 
-    def _result(self, q_out: Any, err: Any, reports: Any, limit: Any) -> TrackResult:
-        codes = reports["status"].astype(np.int64)
-        if np.any((codes < 0) | (codes >= _BAD_INPUT)):
-            raise ValueError(f"the C solver rejected its input: {self._bad_input}")
+    def _outputs(self, count_b: int, steps: int) -> _Outputs:
+        return _Outputs(
+            np.empty((count_b, steps, self.n_joints), dtype=self._dtype),
+            np.empty((count_b, steps), dtype=self._dtype),
+            np.zeros((count_b, steps), dtype=self._report_dtype),  # the C struct's layout
+            np.empty((count_b, steps), dtype=np.int64),
+            np.empty((count_b, steps), dtype=np.int64),
+            np.empty((count_b, steps), dtype=bool),
+            np.empty(count_b, dtype=self._dtype),
+        )
+
+    def _unpack(
+        self,
+        out: _Outputs,
+        lo: int,
+        hi: int,
+        xs: NDArray[Any],
+        q0s: NDArray[Any],
+        struct: list[Any],
+    ) -> bool:
+        """Trajectories lo:hi of ``out`` from their C reports, and their divergence limits from
+        the C (the limits each used); False if a report holds no status the C can end with."""
+        code = self._limits(
+            hi - lo,
+            xs.shape[1],
+            xs[lo:hi].ctypes.data,
+            q0s[lo:hi].ctypes.data,
+            *struct,
+            out.limits[lo:hi].ctypes.data,
+        )
+        reports = out.reports[lo:hi]
+        status = out.status[lo:hi]
+        status[...] = reports["status"]
+        out.iterations[lo:hi] = reports["iterations"]
+        np.not_equal(reports["limited"], 0, out=out.limited[lo:hi])
+        return code != _BAD_INPUT and not np.any((status < 0) | (status >= _BAD_INPUT))
+
+    def _result(self, out: _Outputs, index: int | None) -> TrackResult:
+        """The TrackResult of trajectory ``index``, or of all of them (None: leading axis B)."""
+        pick = slice(None) if index is None else index
+        limits = out.limits.astype(np.float64, copy=False)
         return TrackResult(
-            q_out.astype(np.float64, copy=False),
-            err.astype(np.float64, copy=False),
-            reports["iterations"].astype(np.int64),
-            codes == CONVERGED_CODE,
-            codes,
-            limit,
-            reports["limited"] != 0,
+            out.q[pick].astype(np.float64, copy=False),
+            out.err[pick].astype(np.float64, copy=False),
+            out.iterations[pick],
+            out.status[pick] == CONVERGED_CODE,
+            out.status[pick],
+            limits if index is None else float(limits[index]),
+            out.limited[pick],
         )
 
     def _stacked_positions(self, q: Any, params: list[Any]) -> NDArray[np.float64]:
@@ -398,18 +444,6 @@ class CTracker:
             out[:, 3 * index : 3 * index + 3] = part
         wide: NDArray[np.float64] = out.astype(np.float64, copy=False)
         return wide.reshape(tuple(q.shape[:-1]) + (self.dim,))
-
-    def _divergence_limits(self, x: Any, q0: Any, params: list[Any]) -> NDArray[np.float64]:
-        """The limits the C tracker used, per trajectory (x (B, N, dim), q0 (B, n), both
-        checked and in the tracker's precision), from the C itself: ratio * max(e_ref, floor),
-        e_ref = max(error at q0, largest jump between consecutive targets) [m]."""
-        limits = np.empty(len(x), dtype=self._dtype)
-        code = self._limits(len(x), x.shape[1], x.ctypes.data, q0.ctypes.data, *params,
-                            limits.ctypes.data)  # fmt: skip
-        if code == _BAD_INPUT:
-            raise ValueError(f"the C tracker rejected a trajectory: {self._bad_input}")
-        wide: NDArray[np.float64] = limits.astype(np.float64, copy=False)
-        return wide
 
     def _status(self, code: int) -> Status:
         if code == _BAD_INPUT:
