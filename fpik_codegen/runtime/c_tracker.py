@@ -424,13 +424,15 @@ class CTracker:
         """The TrackResult of trajectory ``index``, or of all of them (None: leading axis B)."""
         pick = slice(None) if index is None else index
         limits = out.limits.astype(np.float64, copy=False)
+        # a batch's limit is an array (B,): TrackResult's docstring says so
+        limit: Any = limits if index is None else float(limits[index])
         return TrackResult(
             out.q[pick].astype(np.float64, copy=False),
             out.err[pick].astype(np.float64, copy=False),
             out.iterations[pick],
             out.status[pick] == CONVERGED_CODE,
             out.status[pick],
-            limits if index is None else float(limits[index]),
+            limit,
             out.limited[pick],
         )
 
