@@ -351,74 +351,44 @@ class SolverWriter:
                     ";",
                 ),
                 "",
-                "/*",
-                *wrap_words(
-                    (
-                        f"count independent trajectories: x_trajs[count x steps x {dim}],"
-                        f" q0s[count x {n}] -> q_trajs[count x steps x {n}], err[count x steps]"
-                        " (may be NULL). Each gets exactly what"
-                        f" {self.prefix}_track gives it (a trajectory with bad input gets"
-                        f" BAD_INPUT and nothing written); {self.names.macro}_FP_LANES (default"
-                        f" {LANES}, set when compiling the solver source) at a time run"
-                        " interleaved. Returns the most severe status."
-                    ).split(),
-                    " * ",
-                    " * ",
-                    " ",
-                    "",
+                *self._doc(
+                    f"count independent trajectories: x_trajs[count x steps x {dim}],"
+                    f" q0s[count x {n}] -> q_trajs[count x steps x {n}], err[count x steps]"
+                    " (may be NULL). Each gets exactly what"
+                    f" {self.prefix}_track gives it (a trajectory with bad input gets"
+                    f" BAD_INPUT and nothing written); {self.names.macro}_FP_LANES (default"
+                    f" {LANES}, set when compiling the solver source) at a time run"
+                    " interleaved. Returns the most severe status."
                 ),
-                " */",
                 *signature(
                     f"{self.status} {self.prefix}_track_batch",
-                    self.args(
-                        "size_t count",
-                        "size_t steps",
-                        f"const {real} *x_trajs",
-                        f"const {real} *q0s",
-                        f"{real} *q_trajs",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                    ),
+                    self.args(*self._batch_args(False)),
                     ";",
                 ),
                 "",
                 f"/* {self.prefix}_track_batch with reports[count x steps] (may be NULL). */",
                 *signature(
                     f"{self.status} {self.prefix}_track_batch_report",
-                    self.args(
-                        "size_t count",
-                        "size_t steps",
-                        f"const {real} *x_trajs",
-                        f"const {real} *q0s",
-                        f"{real} *q_trajs",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *reports",
-                    ),
+                    self.args(*self._batch_args(True)),
                     ";",
                 ),
                 "",
-                "/*",
-                *wrap_words(
-                    (
-                        "The divergence limit each of count trajectories gets from"
-                        f" {self.prefix}_track_batch (and _track): limits[count] [m], 0 for a"
-                        " trajectory with bad input. Returns BAD_INPUT if any has bad input."
-                    ).split(),
-                    " * ",
-                    " * ",
-                    " ",
-                    "",
+                *self._doc(
+                    "The divergence limit each of count trajectories gets from"
+                    f" {self.prefix}_track_batch (and _track): limits[count] [m], 0 for a"
+                    " trajectory with bad input. Returns BAD_INPUT if any has bad input."
                 ),
-                " */",
                 *signature(
                     f"{self.status} {self.prefix}_limits", self.args(*self._limits_args()), ";"
                 ),
             ]
         )
         return blocks
+
+    @staticmethod
+    def _doc(text: str) -> list[str]:
+        """A header comment block of ``text``, wrapped."""
+        return ["/*", *wrap_words(text.split(), " * ", " * ", " ", ""), " */"]
 
     # -- source --------------------------------------------------------------------------------
     @property
