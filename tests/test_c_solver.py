@@ -4,6 +4,7 @@ reference implementation of the same loop (fpik_codegen.solver's module docstrin
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import math
 import shutil
 from collections.abc import Callable
@@ -269,3 +270,19 @@ def test_kept_config_never_admits_a_refused_equal_value() -> None:
     first = tracker.track(x, [0.1, 0.2, 0.3], iterations=3)
     again = tracker.track(x, [0.1, 0.2, 0.3], iterations=3)
     np.testing.assert_array_equal(first.q, again.q)
+
+
+def test_kept_structs_follow_the_trackers_settings(kin: fpik_codegen.Kinematics) -> None:
+    """Replacing ``tracker.config`` or changing ``tracker.parameters`` takes effect on the next
+    call, as before the checked structs were kept."""
+    tracker = fpik_codegen.load_solver(PAPER, "tool")
+    q = scan(1.0, 1.05)
+    x = kin.position(q)
+    first = tracker.track(x, q[0])
+    tracker.config = dataclasses.replace(tracker.config, iterations=1)
+    # (step 0 starts on its target: no iteration)
+    assert np.all(tracker.track(x, q[0]).iterations[1:] == 1)
+    assert np.all(first.iterations[1:] == 10)
+    tracker.parameters["L3"] = 0.6
+    moved = tracker.track(x, q[0])
+    assert not np.array_equal(moved.q, tracker.track(x, q[0], params={"L3": 0.5}).q)

@@ -127,8 +127,8 @@ class CTracker:
         self.task, self.frame, self.length = solver.task, solver.frame, solver.length
         self.joint_limits = np.array([j.limits for j in manifest.joints], dtype=np.float64)
         self._dtype = np.float32 if self.precision == "float" else np.float64
-        self._configs: dict[tuple[tuple[type, object], ...], Any] = {}
-        self._default_params: list[Any] | None = None
+        self._configs: dict[tuple[object, ...], Any] = {}
+        self._default_params: tuple[tuple[tuple[str, float], ...], list[Any]] | None = None
         self._bind_library(ctypes.CDLL(str(library)))
 
     def _bind_library(self, lib: Any) -> None:
@@ -188,8 +188,11 @@ class CTracker:
         )
 
     def _params_struct(self, params: Mapping[str, float] | None) -> list[Any]:
+        defaults = tuple(self.parameters.items())  # the struct is kept for these values only
         if params is None and self._default_params is not None:
-            return self._default_params
+            kept_for, kept = self._default_params
+            if kept_for == defaults:
+                return kept
         largest = FLOAT_MAX if self.precision == "float" else None
         values = parameter_values(params, self.parameters, f"arm {self.arm!r}", largest)
         struct = (
@@ -198,7 +201,7 @@ class CTracker:
             else [ctypes.byref(self._params(*(values[p] for p in self.parameters)))]
         )
         if params is None:
-            self._default_params = struct  # the C only reads it
+            self._default_params = (defaults, struct)  # the C only reads it
         return struct
 
     def _cfg(
@@ -211,9 +214,10 @@ class CTracker:
         limits: Limits | str | None,
     ) -> Any:
         # a call's keywords are mostly the same as the last call's: their checked C struct is
-        # kept (keyed with the types too, so a value that is refused, such as True for 1, is
-        # never taken for one that was accepted; NaN never equals itself, so is never a hit)
-        key = tuple((type(v), v) for v in (A, D, tol, max_iter, predictor, limits))
+        # kept, keyed with the config the omitted ones come from and with the types too, so a
+        # value that is refused, such as True for 1, is never taken for one that was accepted
+        # (NaN never equals itself, so is never a hit)
+        key = (self.config, *((type(v), v) for v in (A, D, tol, max_iter, predictor, limits)))
         try:
             known = self._configs.get(key)
         except TypeError:  # an unhashable keyword: checked (and refused) below
