@@ -113,6 +113,7 @@ SOLVER_FUNCTION_PARTS = (
     "open",
     "state",
     "iterate",
+    "advance",
     "follow",
     "start_step",
     "finish",

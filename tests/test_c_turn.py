@@ -249,3 +249,25 @@ def test_build_options_reach_the_compiler() -> None:
         np.testing.assert_array_equal(result.q, expected.q)
         np.testing.assert_array_equal(result.iterations, expected.iterations)
         np.testing.assert_array_equal(result.divergence_limit, expected.divergence_limit)
+
+
+def test_inlining_left_to_the_compiler_gives_the_same_iterates() -> None:
+    """-D<NAME>_FP_INLINE='static inline' (the compiler weighs speed against code size: the
+    choice for a small flash) builds, and tracks bit for bit as the default build, one trajectory
+    and a batch."""
+    from fpik_codegen.manifest import read_manifest
+    from fpik_codegen.runtime.c_tracker import CTracker, solver_sources
+    from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
+
+    folder = GENERATED / "paper_arm"
+    manifest = read_manifest(folder)
+    sources, units = solver_sources(folder, manifest)
+    flags = (*SHARED_FLAGS, "-DPAPER_ARM_FP_INLINE=static inline")
+    library = build_shared_library("paper_arm_solver", sources, units, flags)
+    plain = CTracker(library, manifest, manifest.solver("tool"))
+    default = fpik_codegen.load_solver(folder, "tool")
+    q = wave([0.0, 0.3, 0.4], 0.5, seed=5)
+    x = fpik_codegen.load(folder).position(q)
+    np.testing.assert_array_equal(plain.track(x, q[0]).q, default.track(x, q[0]).q)
+    batch = np.stack([x, x[::-1]]), np.stack([q[0], q[-1]])
+    np.testing.assert_array_equal(plain.track_batch(*batch).q, default.track_batch(*batch).q)

@@ -9,11 +9,14 @@
 #include <math.h>
 
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
- * one trajectory's state can stay in registers. */
+ * one trajectory's state can stay in registers (track, solve); define it as
+ * 'static inline' to let the compiler weigh speed against code size. */
+#ifndef IIWA7_FP_INLINE
 #if defined(__GNUC__)
 #define IIWA7_FP_INLINE static inline __attribute__((always_inline))
 #else
 #define IIWA7_FP_INLINE static inline
+#endif
 #endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef IIWA7_FP_LANES
@@ -929,6 +932,16 @@ IIWA7_FP_INLINE int iiwa7_pose_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void iiwa7_pose_advance(
+    iiwa7_pose_lane *ln,
+    const iiwa7_real x[9],
+    const iiwa7_fp_config *cfg)
+{
+    ln->active = iiwa7_pose_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int iiwa7_pose_begin(iiwa7_pose_state *st, const iiwa7_real q0[7], const iiwa7_real x[9])
@@ -1098,8 +1111,7 @@ static iiwa7_fp_status iiwa7_pose_run(
                     iiwa7_pose_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const iiwa7_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ln->active = iiwa7_pose_iterate(&ln->st, x, ln->limit,
-                            cfg, &ln->status);
+                        iiwa7_pose_advance(ln, x, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -1736,6 +1748,16 @@ IIWA7_FP_INLINE int iiwa7_tool_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void iiwa7_tool_advance(
+    iiwa7_tool_lane *ln,
+    const iiwa7_real x[3],
+    const iiwa7_fp_config *cfg)
+{
+    ln->active = iiwa7_tool_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int iiwa7_tool_begin(iiwa7_tool_state *st, const iiwa7_real q0[7], const iiwa7_real x[3])
@@ -1901,8 +1923,7 @@ static iiwa7_fp_status iiwa7_tool_run(
                     iiwa7_tool_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const iiwa7_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ln->active = iiwa7_tool_iterate(&ln->st, x, ln->limit,
-                            cfg, &ln->status);
+                        iiwa7_tool_advance(ln, x, cfg);
                         busy |= ln->active;
                     }
                 }

@@ -9,11 +9,14 @@
 #include <math.h>
 
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
- * one trajectory's state can stay in registers. */
+ * one trajectory's state can stay in registers (track, solve); define it as
+ * 'static inline' to let the compiler weigh speed against code size. */
+#ifndef PANDA_FP_INLINE
 #if defined(__GNUC__)
 #define PANDA_FP_INLINE static inline __attribute__((always_inline))
 #else
 #define PANDA_FP_INLINE static inline
+#endif
 #endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef PANDA_FP_LANES
@@ -698,6 +701,16 @@ PANDA_FP_INLINE int panda_pose_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void panda_pose_advance(
+    panda_pose_lane *ln,
+    const panda_real x[9],
+    const panda_fp_config *cfg)
+{
+    ln->active = panda_pose_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int panda_pose_begin(panda_pose_state *st, const panda_real q0[7], const panda_real x[9])
@@ -867,8 +880,7 @@ static panda_fp_status panda_pose_run(
                     panda_pose_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const panda_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ln->active = panda_pose_iterate(&ln->st, x, ln->limit,
-                            cfg, &ln->status);
+                        panda_pose_advance(ln, x, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -1435,6 +1447,16 @@ PANDA_FP_INLINE int panda_tool_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void panda_tool_advance(
+    panda_tool_lane *ln,
+    const panda_real x[3],
+    const panda_fp_config *cfg)
+{
+    ln->active = panda_tool_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int panda_tool_begin(panda_tool_state *st, const panda_real q0[7], const panda_real x[3])
@@ -1600,8 +1622,7 @@ static panda_fp_status panda_tool_run(
                     panda_tool_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const panda_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ln->active = panda_tool_iterate(&ln->st, x, ln->limit,
-                            cfg, &ln->status);
+                        panda_tool_advance(ln, x, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -2204,6 +2225,16 @@ PANDA_FP_INLINE int panda_extended_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void panda_extended_advance(
+    panda_extended_lane *ln,
+    const panda_real x[6],
+    const panda_fp_config *cfg)
+{
+    ln->active = panda_extended_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int panda_extended_begin(
@@ -2373,8 +2404,7 @@ static panda_fp_status panda_extended_run(
                     panda_extended_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const panda_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        ln->active = panda_extended_iterate(&ln->st, x, ln->limit,
-                            cfg, &ln->status);
+                        panda_extended_advance(ln, x, cfg);
                         busy |= ln->active;
                     }
                 }

@@ -9,11 +9,14 @@
 #include <math.h>
 
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
- * one trajectory's state can stay in registers. */
+ * one trajectory's state can stay in registers (track, solve); define it as
+ * 'static inline' to let the compiler weigh speed against code size. */
+#ifndef PANDA_URDF_FP_INLINE
 #if defined(__GNUC__)
 #define PANDA_URDF_FP_INLINE static inline __attribute__((always_inline))
 #else
 #define PANDA_URDF_FP_INLINE static inline
+#endif
 #endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef PANDA_URDF_FP_LANES
@@ -965,6 +968,16 @@ PANDA_URDF_FP_INLINE int panda_urdf_pose_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void panda_urdf_pose_advance(
+    panda_urdf_pose_lane *ln,
+    const panda_urdf_real x[9],
+    const panda_urdf_fp_config *cfg)
+{
+    ln->active = panda_urdf_pose_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int panda_urdf_pose_begin(
@@ -1137,8 +1150,7 @@ static panda_urdf_fp_status panda_urdf_pose_run(
                     panda_urdf_pose_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const panda_urdf_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ln->active = panda_urdf_pose_iterate(&ln->st, x, ln->limit,
-                            cfg, &ln->status);
+                        panda_urdf_pose_advance(ln, x, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -1774,6 +1786,16 @@ PANDA_URDF_FP_INLINE int panda_urdf_tool_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void panda_urdf_tool_advance(
+    panda_urdf_tool_lane *ln,
+    const panda_urdf_real x[3],
+    const panda_urdf_fp_config *cfg)
+{
+    ln->active = panda_urdf_tool_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int panda_urdf_tool_begin(
@@ -1942,8 +1964,7 @@ static panda_urdf_fp_status panda_urdf_tool_run(
                     panda_urdf_tool_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const panda_urdf_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ln->active = panda_urdf_tool_iterate(&ln->st, x, ln->limit,
-                            cfg, &ln->status);
+                        panda_urdf_tool_advance(ln, x, cfg);
                         busy |= ln->active;
                     }
                 }

@@ -9,11 +9,14 @@
 #include <math.h>
 
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
- * one trajectory's state can stay in registers. */
+ * one trajectory's state can stay in registers (track, solve); define it as
+ * 'static inline' to let the compiler weigh speed against code size. */
+#ifndef PAPER_ARM_FP_INLINE
 #if defined(__GNUC__)
 #define PAPER_ARM_FP_INLINE static inline __attribute__((always_inline))
 #else
 #define PAPER_ARM_FP_INLINE static inline
+#endif
 #endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef PAPER_ARM_FP_LANES
@@ -377,6 +380,17 @@ PAPER_ARM_FP_INLINE int paper_arm_tool_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void paper_arm_tool_advance(
+    paper_arm_tool_lane *ln,
+    const paper_arm_real x[3],
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg)
+{
+    ln->active = paper_arm_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int paper_arm_tool_begin(
@@ -527,8 +541,7 @@ static paper_arm_fp_status paper_arm_tool_run(
                     paper_arm_tool_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const paper_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ln->active = paper_arm_tool_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        paper_arm_tool_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -1004,6 +1017,17 @@ PAPER_ARM_FP_INLINE int paper_arm_extended_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void paper_arm_extended_advance(
+    paper_arm_extended_lane *ln,
+    const paper_arm_real x[6],
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg)
+{
+    ln->active = paper_arm_extended_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int paper_arm_extended_begin(
@@ -1155,8 +1179,7 @@ static paper_arm_fp_status paper_arm_extended_run(
                     paper_arm_extended_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const paper_arm_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        ln->active = paper_arm_extended_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        paper_arm_extended_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }

@@ -9,11 +9,14 @@
 #include <math.h>
 
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
- * one trajectory's state can stay in registers. */
+ * one trajectory's state can stay in registers (track, solve); define it as
+ * 'static inline' to let the compiler weigh speed against code size. */
+#ifndef PR2_RIGHT_ARM_FP_INLINE
 #if defined(__GNUC__)
 #define PR2_RIGHT_ARM_FP_INLINE static inline __attribute__((always_inline))
 #else
 #define PR2_RIGHT_ARM_FP_INLINE static inline
+#endif
 #endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef PR2_RIGHT_ARM_FP_LANES
@@ -496,6 +499,16 @@ PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_tool_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void pr2_right_arm_tool_advance(
+    pr2_right_arm_tool_lane *ln,
+    const pr2_right_arm_real x[3],
+    const pr2_right_arm_fp_config *cfg)
+{
+    ln->active = pr2_right_arm_tool_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int pr2_right_arm_tool_begin(
@@ -669,8 +682,7 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_run(
                     pr2_right_arm_tool_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const pr2_right_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ln->active = pr2_right_arm_tool_iterate(&ln->st, x, ln->limit,
-                            cfg, &ln->status);
+                        pr2_right_arm_tool_advance(ln, x, cfg);
                         busy |= ln->active;
                     }
                 }

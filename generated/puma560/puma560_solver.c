@@ -9,11 +9,14 @@
 #include <math.h>
 
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
- * one trajectory's state can stay in registers. */
+ * one trajectory's state can stay in registers (track, solve); define it as
+ * 'static inline' to let the compiler weigh speed against code size. */
+#ifndef PUMA560_FP_INLINE
 #if defined(__GNUC__)
 #define PUMA560_FP_INLINE static inline __attribute__((always_inline))
 #else
 #define PUMA560_FP_INLINE static inline
+#endif
 #endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef PUMA560_FP_LANES
@@ -578,6 +581,17 @@ PUMA560_FP_INLINE int puma560_pose_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void puma560_pose_advance(
+    puma560_pose_lane *ln,
+    const puma560_real x[9],
+    const puma560_params *p,
+    const puma560_fp_config *cfg)
+{
+    ln->active = puma560_pose_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int puma560_pose_begin(
@@ -748,8 +762,7 @@ static puma560_fp_status puma560_pose_run(
                     puma560_pose_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const puma560_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ln->active = puma560_pose_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        puma560_pose_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -1258,6 +1271,17 @@ PUMA560_FP_INLINE int puma560_tool_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void puma560_tool_advance(
+    puma560_tool_lane *ln,
+    const puma560_real x[3],
+    const puma560_params *p,
+    const puma560_fp_config *cfg)
+{
+    ln->active = puma560_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int puma560_tool_begin(
@@ -1420,8 +1444,7 @@ static puma560_fp_status puma560_tool_run(
                     puma560_tool_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const puma560_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ln->active = puma560_tool_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        puma560_tool_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }

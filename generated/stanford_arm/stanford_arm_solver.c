@@ -9,11 +9,14 @@
 #include <math.h>
 
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
- * one trajectory's state can stay in registers. */
+ * one trajectory's state can stay in registers (track, solve); define it as
+ * 'static inline' to let the compiler weigh speed against code size. */
+#ifndef STANFORD_ARM_FP_INLINE
 #if defined(__GNUC__)
 #define STANFORD_ARM_FP_INLINE static inline __attribute__((always_inline))
 #else
 #define STANFORD_ARM_FP_INLINE static inline
+#endif
 #endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef STANFORD_ARM_FP_LANES
@@ -590,6 +593,17 @@ STANFORD_ARM_FP_INLINE int stanford_arm_pose_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void stanford_arm_pose_advance(
+    stanford_arm_pose_lane *ln,
+    const stanford_arm_real x[9],
+    const stanford_arm_params *p,
+    const stanford_arm_fp_config *cfg)
+{
+    ln->active = stanford_arm_pose_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int stanford_arm_pose_begin(
@@ -759,8 +773,7 @@ static stanford_arm_fp_status stanford_arm_pose_run(
                     stanford_arm_pose_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const stanford_arm_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ln->active = stanford_arm_pose_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        stanford_arm_pose_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -1299,6 +1312,17 @@ STANFORD_ARM_FP_INLINE int stanford_arm_tool_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void stanford_arm_tool_advance(
+    stanford_arm_tool_lane *ln,
+    const stanford_arm_real x[3],
+    const stanford_arm_params *p,
+    const stanford_arm_fp_config *cfg)
+{
+    ln->active = stanford_arm_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int stanford_arm_tool_begin(
@@ -1464,8 +1488,7 @@ static stanford_arm_fp_status stanford_arm_tool_run(
                     stanford_arm_tool_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const stanford_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ln->active = stanford_arm_tool_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        stanford_arm_tool_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }

@@ -9,11 +9,14 @@
 #include <math.h>
 
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
- * one trajectory's state can stay in registers. */
+ * one trajectory's state can stay in registers (track, solve); define it as
+ * 'static inline' to let the compiler weigh speed against code size. */
+#ifndef UR5_FP_INLINE
 #if defined(__GNUC__)
 #define UR5_FP_INLINE static inline __attribute__((always_inline))
 #else
 #define UR5_FP_INLINE static inline
+#endif
 #endif
 /* Trajectories track_batch runs interleaved in one thread. */
 #ifndef UR5_FP_LANES
@@ -574,6 +577,17 @@ UR5_FP_INLINE int ur5_pose_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void ur5_pose_advance(
+    ur5_pose_lane *ln,
+    const ur5_real x[9],
+    const ur5_params *p,
+    const ur5_fp_config *cfg)
+{
+    ln->active = ur5_pose_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int ur5_pose_begin(
@@ -744,8 +758,7 @@ static ur5_fp_status ur5_pose_run(
                     ur5_pose_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const ur5_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ln->active = ur5_pose_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        ur5_pose_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -1286,6 +1299,17 @@ UR5_FP_INLINE int ur5_tool_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void ur5_tool_advance(
+    ur5_tool_lane *ln,
+    const ur5_real x[3],
+    const ur5_params *p,
+    const ur5_fp_config *cfg)
+{
+    ln->active = ur5_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int ur5_tool_begin(
@@ -1452,8 +1476,7 @@ static ur5_fp_status ur5_tool_run(
                     ur5_tool_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const ur5_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ln->active = ur5_tool_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        ur5_tool_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }
@@ -2021,6 +2044,17 @@ UR5_FP_INLINE int ur5_arm_iterate(
     return 1;
 }
 
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void ur5_arm_advance(
+    ur5_arm_lane *ln,
+    const ur5_real x[6],
+    const ur5_params *p,
+    const ur5_fp_config *cfg)
+{
+    ln->active = ur5_arm_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int ur5_arm_begin(
@@ -2188,8 +2222,7 @@ static ur5_fp_status ur5_arm_run(
                     ur5_arm_lane *ln = &lanes[g];
                     if (ln->valid && ln->active) {
                         const ur5_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        ln->active = ur5_arm_iterate(&ln->st, x, ln->limit, p,
-                            cfg, &ln->status);
+                        ur5_arm_advance(ln, x, p, cfg);
                         busy |= ln->active;
                     }
                 }

@@ -450,7 +450,8 @@ class SolverWriter:
         out += [self.kinematics(), self.residual(), self.direction()]
         if self.limits:
             out += [self.clamp(), self.limited()]
-        out += [self.iterate(), self.begin(), self.open(), self.start_step(), self.finish()]
+        out += [self.iterate(), self.advance(), self.begin(), self.open(), self.start_step()]
+        out.append(self.finish())
         out += [self.run(), self.follow()]
         if self.solver.task is Task.POSE:
             out.append(self.target())
@@ -729,6 +730,42 @@ class SolverWriter:
             tuple(body),
         )
 
+    def advance(self) -> CFunctionText:
+        return CFunctionText(
+            (
+                "/* One iteration of a lane (its state in memory; one copy of the iteration for",
+                " * all lanes). */",
+            ),
+            tuple(
+                signature(
+                    f"static void {self.prefix}_advance",
+                    self.args(
+                        f"{self.lane} *ln",
+                        f"const {self.real} x[{self.dim}]",
+                        "P",
+                        f"const {self.config} *cfg",
+                    ),
+                )
+            ),
+            tuple(
+                wrap_words(
+                    [
+                        "&ln->st,",
+                        "x,",
+                        "ln->limit,",
+                        *(["p,"] if self.has_params else []),
+                        "cfg,",
+                        "&ln->status);",
+                    ],
+                    f"ln->active = {self.prefix}_iterate(",
+                    "    ",
+                    " ",
+                    "",
+                    BODY,
+                )
+            ),
+        )
+
     def begin(self) -> CFunctionText:
         n = self.n
         body = [*self._copy("st->q", "q0", n), "st->k = 0;"]
@@ -947,9 +984,7 @@ class SolverWriter:
             f"                {self.lane} *ln = &lanes[g];",
             "                if (ln->valid && ln->active) {",
             f"                    const {real} *x = x_trajs + ((first + g) * steps + k) * {dim};",
-            f"                    ln->active = {self.prefix}_iterate(&ln->st, x, ln->limit"
-            f"{self.PA},",
-            "                        cfg, &ln->status);",
+            f"                    {self.prefix}_advance(ln, x{self.PA}, cfg);",
             "                    busy |= ln->active;",
             "                }",
             "            }",
@@ -1246,11 +1281,14 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
     helpers = arm_helpers(names, lit, params, param_checks)
     defines = [
         "/* The iteration's helpers are inlined, forced where the compiler allows it, so that",
-        " * one trajectory's state can stay in registers. */",
+        " * one trajectory's state can stay in registers (track, solve); define it as",
+        " * 'static inline' to let the compiler weigh speed against code size. */",
+        f"#ifndef {names.macro}_FP_INLINE",
         "#if defined(__GNUC__)",
         f"#define {names.macro}_FP_INLINE static inline __attribute__((always_inline))",
         "#else",
         f"#define {names.macro}_FP_INLINE static inline",
+        "#endif",
         "#endif",
         "/* Trajectories track_batch runs interleaved in one thread. */",
         f"#ifndef {names.macro}_FP_LANES",
