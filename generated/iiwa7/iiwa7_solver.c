@@ -134,6 +134,7 @@ typedef struct {
     iiwa7_real r[9]; /* f(q) - x [m] */
     iiwa7_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } iiwa7_pose_state;
 
@@ -899,7 +900,8 @@ IIWA7_FP_INLINE int iiwa7_pose_iterate(
     iiwa7_pose_kinematics(st);
     err = iiwa7_pose_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -921,8 +923,7 @@ IIWA7_FP_INLINE int iiwa7_pose_iterate(
         st->sc[11] = sc0[11];
         st->sc[12] = sc0[12];
         st->sc[13] = sc0[13];
-        iiwa7_pose_kinematics(st);
-        (void)iiwa7_pose_residual(st, x);
+        st->stale = 1;
         *stop = IIWA7_FP_DIVERGED;
         return 0;
     }
@@ -954,6 +955,7 @@ static int iiwa7_pose_begin(iiwa7_pose_state *st, const iiwa7_real q0[7], const 
     st->q[5] = q0[5];
     st->q[6] = q0[6];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     iiwa7_pose_trig(st->q, st->sc);
     iiwa7_pose_kinematics(st);
@@ -1041,7 +1043,11 @@ IIWA7_FP_INLINE void iiwa7_pose_start_step(
             iiwa7_pose_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         iiwa7_pose_kinematics(st);
+        st->stale = 0;
     }
     st->err = iiwa7_pose_residual(st, x);
 }
@@ -1185,30 +1191,29 @@ iiwa7_fp_status iiwa7_pose_solve(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *rep)
 {
-    iiwa7_pose_state st;
-    iiwa7_fp_status stop = IIWA7_FP_CONVERGED;
-    iiwa7_real limit;
+    iiwa7_real q_out[7];
+    iiwa7_fp_status status;
     if (cfg == NULL) {
         cfg = &iiwa7_pose_config;
     }
-    if (x_target == NULL || q == NULL || !iiwa7_fp_finite(x_target, 9)
-        || !iiwa7_fp_finite(q, 7) || !iiwa7_fp_inputs_ok(cfg)
-        || !iiwa7_pose_begin(&st, q, x_target)) {
+    if (x_target == NULL || q == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
         return IIWA7_FP_BAD_INPUT;
     }
-    limit = iiwa7_fp_limit(st.err);
-    while (iiwa7_pose_iterate(&st, x_target, limit, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = iiwa7_pose_follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == IIWA7_FP_BAD_INPUT) {
+        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
+        return IIWA7_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    q[6] = st.q[6];
-    iiwa7_fp_set_report(rep, 0, st.k, st.err, stop, iiwa7_pose_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    q[6] = q_out[6];
+    return status;
 }
 
 iiwa7_fp_status iiwa7_pose_track_batch_report(
@@ -1333,6 +1338,7 @@ typedef struct {
     iiwa7_real r[3]; /* f(q) - x [m] */
     iiwa7_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } iiwa7_tool_state;
 
@@ -1717,7 +1723,8 @@ IIWA7_FP_INLINE int iiwa7_tool_iterate(
     iiwa7_tool_kinematics(st);
     err = iiwa7_tool_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -1737,8 +1744,7 @@ IIWA7_FP_INLINE int iiwa7_tool_iterate(
         st->sc[9] = sc0[9];
         st->sc[10] = sc0[10];
         st->sc[11] = sc0[11];
-        iiwa7_tool_kinematics(st);
-        (void)iiwa7_tool_residual(st, x);
+        st->stale = 1;
         *stop = IIWA7_FP_DIVERGED;
         return 0;
     }
@@ -1770,6 +1776,7 @@ static int iiwa7_tool_begin(iiwa7_tool_state *st, const iiwa7_real q0[7], const 
     st->q[5] = q0[5];
     st->q[6] = q0[6];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     iiwa7_tool_trig(st->q, st->sc);
     iiwa7_tool_kinematics(st);
@@ -1853,7 +1860,11 @@ IIWA7_FP_INLINE void iiwa7_tool_start_step(
             iiwa7_tool_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         iiwa7_tool_kinematics(st);
+        st->stale = 0;
     }
     st->err = iiwa7_tool_residual(st, x);
 }
@@ -1984,30 +1995,29 @@ iiwa7_fp_status iiwa7_tool_solve(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *rep)
 {
-    iiwa7_tool_state st;
-    iiwa7_fp_status stop = IIWA7_FP_CONVERGED;
-    iiwa7_real limit;
+    iiwa7_real q_out[7];
+    iiwa7_fp_status status;
     if (cfg == NULL) {
         cfg = &iiwa7_tool_config;
     }
-    if (x_target == NULL || q == NULL || !iiwa7_fp_finite(x_target, 3)
-        || !iiwa7_fp_finite(q, 7) || !iiwa7_fp_inputs_ok(cfg)
-        || !iiwa7_tool_begin(&st, q, x_target)) {
+    if (x_target == NULL || q == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
         return IIWA7_FP_BAD_INPUT;
     }
-    limit = iiwa7_fp_limit(st.err);
-    while (iiwa7_tool_iterate(&st, x_target, limit, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = iiwa7_tool_follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == IIWA7_FP_BAD_INPUT) {
+        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
+        return IIWA7_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    q[6] = st.q[6];
-    iiwa7_fp_set_report(rep, 0, st.k, st.err, stop, iiwa7_tool_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    q[6] = q_out[6];
+    return status;
 }
 
 iiwa7_fp_status iiwa7_tool_track_batch_report(

@@ -134,6 +134,7 @@ typedef struct {
     panda_real r[9]; /* f(q) - x [m] */
     panda_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } panda_pose_state;
 
@@ -668,7 +669,8 @@ PANDA_FP_INLINE int panda_pose_iterate(
     panda_pose_kinematics(st);
     err = panda_pose_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -690,8 +692,7 @@ PANDA_FP_INLINE int panda_pose_iterate(
         st->sc[11] = sc0[11];
         st->sc[12] = sc0[12];
         st->sc[13] = sc0[13];
-        panda_pose_kinematics(st);
-        (void)panda_pose_residual(st, x);
+        st->stale = 1;
         *stop = PANDA_FP_DIVERGED;
         return 0;
     }
@@ -723,6 +724,7 @@ static int panda_pose_begin(panda_pose_state *st, const panda_real q0[7], const 
     st->q[5] = q0[5];
     st->q[6] = q0[6];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     panda_pose_trig(st->q, st->sc);
     panda_pose_kinematics(st);
@@ -810,7 +812,11 @@ PANDA_FP_INLINE void panda_pose_start_step(
             panda_pose_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         panda_pose_kinematics(st);
+        st->stale = 0;
     }
     st->err = panda_pose_residual(st, x);
 }
@@ -954,30 +960,29 @@ panda_fp_status panda_pose_solve(
     const panda_fp_config *cfg,
     panda_fp_report *rep)
 {
-    panda_pose_state st;
-    panda_fp_status stop = PANDA_FP_CONVERGED;
-    panda_real limit;
+    panda_real q_out[7];
+    panda_fp_status status;
     if (cfg == NULL) {
         cfg = &panda_pose_config;
     }
-    if (x_target == NULL || q == NULL || !panda_fp_finite(x_target, 9)
-        || !panda_fp_finite(q, 7) || !panda_fp_inputs_ok(cfg)
-        || !panda_pose_begin(&st, q, x_target)) {
+    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    limit = panda_fp_limit(st.err);
-    while (panda_pose_iterate(&st, x_target, limit, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = panda_pose_follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PANDA_FP_BAD_INPUT) {
+        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
+        return PANDA_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    q[6] = st.q[6];
-    panda_fp_set_report(rep, 0, st.k, st.err, stop, panda_pose_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    q[6] = q_out[6];
+    return status;
 }
 
 panda_fp_status panda_pose_track_batch_report(
@@ -1102,6 +1107,7 @@ typedef struct {
     panda_real r[3]; /* f(q) - x [m] */
     panda_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } panda_tool_state;
 
@@ -1416,7 +1422,8 @@ PANDA_FP_INLINE int panda_tool_iterate(
     panda_tool_kinematics(st);
     err = panda_tool_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -1436,8 +1443,7 @@ PANDA_FP_INLINE int panda_tool_iterate(
         st->sc[9] = sc0[9];
         st->sc[10] = sc0[10];
         st->sc[11] = sc0[11];
-        panda_tool_kinematics(st);
-        (void)panda_tool_residual(st, x);
+        st->stale = 1;
         *stop = PANDA_FP_DIVERGED;
         return 0;
     }
@@ -1469,6 +1475,7 @@ static int panda_tool_begin(panda_tool_state *st, const panda_real q0[7], const 
     st->q[5] = q0[5];
     st->q[6] = q0[6];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     panda_tool_trig(st->q, st->sc);
     panda_tool_kinematics(st);
@@ -1552,7 +1559,11 @@ PANDA_FP_INLINE void panda_tool_start_step(
             panda_tool_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         panda_tool_kinematics(st);
+        st->stale = 0;
     }
     st->err = panda_tool_residual(st, x);
 }
@@ -1683,30 +1694,29 @@ panda_fp_status panda_tool_solve(
     const panda_fp_config *cfg,
     panda_fp_report *rep)
 {
-    panda_tool_state st;
-    panda_fp_status stop = PANDA_FP_CONVERGED;
-    panda_real limit;
+    panda_real q_out[7];
+    panda_fp_status status;
     if (cfg == NULL) {
         cfg = &panda_tool_config;
     }
-    if (x_target == NULL || q == NULL || !panda_fp_finite(x_target, 3)
-        || !panda_fp_finite(q, 7) || !panda_fp_inputs_ok(cfg)
-        || !panda_tool_begin(&st, q, x_target)) {
+    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    limit = panda_fp_limit(st.err);
-    while (panda_tool_iterate(&st, x_target, limit, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = panda_tool_follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PANDA_FP_BAD_INPUT) {
+        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
+        return PANDA_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    q[6] = st.q[6];
-    panda_fp_set_report(rep, 0, st.k, st.err, stop, panda_tool_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    q[6] = q_out[6];
+    return status;
 }
 
 panda_fp_status panda_tool_track_batch_report(
@@ -1831,6 +1841,7 @@ typedef struct {
     panda_real r[6]; /* f(q) - x [m] */
     panda_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } panda_extended_state;
 
@@ -2194,7 +2205,8 @@ PANDA_FP_INLINE int panda_extended_iterate(
     panda_extended_kinematics(st);
     err = panda_extended_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -2214,8 +2226,7 @@ PANDA_FP_INLINE int panda_extended_iterate(
         st->sc[9] = sc0[9];
         st->sc[10] = sc0[10];
         st->sc[11] = sc0[11];
-        panda_extended_kinematics(st);
-        (void)panda_extended_residual(st, x);
+        st->stale = 1;
         *stop = PANDA_FP_DIVERGED;
         return 0;
     }
@@ -2250,6 +2261,7 @@ static int panda_extended_begin(
     st->q[5] = q0[5];
     st->q[6] = q0[6];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     panda_extended_trig(st->q, st->sc);
     panda_extended_kinematics(st);
@@ -2334,7 +2346,11 @@ PANDA_FP_INLINE void panda_extended_start_step(
             panda_extended_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         panda_extended_kinematics(st);
+        st->stale = 0;
     }
     st->err = panda_extended_residual(st, x);
 }
@@ -2465,30 +2481,29 @@ panda_fp_status panda_extended_solve(
     const panda_fp_config *cfg,
     panda_fp_report *rep)
 {
-    panda_extended_state st;
-    panda_fp_status stop = PANDA_FP_CONVERGED;
-    panda_real limit;
+    panda_real q_out[7];
+    panda_fp_status status;
     if (cfg == NULL) {
         cfg = &panda_extended_config;
     }
-    if (x_target == NULL || q == NULL || !panda_fp_finite(x_target, 6)
-        || !panda_fp_finite(q, 7) || !panda_fp_inputs_ok(cfg)
-        || !panda_extended_begin(&st, q, x_target)) {
+    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    limit = panda_fp_limit(st.err);
-    while (panda_extended_iterate(&st, x_target, limit, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = panda_extended_follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PANDA_FP_BAD_INPUT) {
+        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
+        return PANDA_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    q[6] = st.q[6];
-    panda_fp_set_report(rep, 0, st.k, st.err, stop, panda_extended_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    q[6] = q_out[6];
+    return status;
 }
 
 panda_fp_status panda_extended_track_batch_report(

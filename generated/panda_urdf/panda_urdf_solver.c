@@ -139,6 +139,7 @@ typedef struct {
     panda_urdf_real r[9]; /* f(q) - x [m] */
     panda_urdf_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } panda_urdf_pose_state;
 
@@ -935,7 +936,8 @@ PANDA_URDF_FP_INLINE int panda_urdf_pose_iterate(
     panda_urdf_pose_kinematics(st);
     err = panda_urdf_pose_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -957,8 +959,7 @@ PANDA_URDF_FP_INLINE int panda_urdf_pose_iterate(
         st->sc[11] = sc0[11];
         st->sc[12] = sc0[12];
         st->sc[13] = sc0[13];
-        panda_urdf_pose_kinematics(st);
-        (void)panda_urdf_pose_residual(st, x);
+        st->stale = 1;
         *stop = PANDA_URDF_FP_DIVERGED;
         return 0;
     }
@@ -993,6 +994,7 @@ static int panda_urdf_pose_begin(
     st->q[5] = q0[5];
     st->q[6] = q0[6];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     panda_urdf_pose_trig(st->q, st->sc);
     panda_urdf_pose_kinematics(st);
@@ -1080,7 +1082,11 @@ PANDA_URDF_FP_INLINE void panda_urdf_pose_start_step(
             panda_urdf_pose_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         panda_urdf_pose_kinematics(st);
+        st->stale = 0;
     }
     st->err = panda_urdf_pose_residual(st, x);
 }
@@ -1224,30 +1230,29 @@ panda_urdf_fp_status panda_urdf_pose_solve(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *rep)
 {
-    panda_urdf_pose_state st;
-    panda_urdf_fp_status stop = PANDA_URDF_FP_CONVERGED;
-    panda_urdf_real limit;
+    panda_urdf_real q_out[7];
+    panda_urdf_fp_status status;
     if (cfg == NULL) {
         cfg = &panda_urdf_pose_config;
     }
-    if (x_target == NULL || q == NULL || !panda_urdf_fp_finite(x_target, 9)
-        || !panda_urdf_fp_finite(q, 7) || !panda_urdf_fp_inputs_ok(cfg)
-        || !panda_urdf_pose_begin(&st, q, x_target)) {
+    if (x_target == NULL || q == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
         return PANDA_URDF_FP_BAD_INPUT;
     }
-    limit = panda_urdf_fp_limit(st.err);
-    while (panda_urdf_pose_iterate(&st, x_target, limit, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = panda_urdf_pose_follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PANDA_URDF_FP_BAD_INPUT) {
+        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
+        return PANDA_URDF_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    q[6] = st.q[6];
-    panda_urdf_fp_set_report(rep, 0, st.k, st.err, stop, panda_urdf_pose_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    q[6] = q_out[6];
+    return status;
 }
 
 panda_urdf_fp_status panda_urdf_pose_track_batch_report(
@@ -1373,6 +1378,7 @@ typedef struct {
     panda_urdf_real r[3]; /* f(q) - x [m] */
     panda_urdf_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } panda_urdf_tool_state;
 
@@ -1755,7 +1761,8 @@ PANDA_URDF_FP_INLINE int panda_urdf_tool_iterate(
     panda_urdf_tool_kinematics(st);
     err = panda_urdf_tool_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -1775,8 +1782,7 @@ PANDA_URDF_FP_INLINE int panda_urdf_tool_iterate(
         st->sc[9] = sc0[9];
         st->sc[10] = sc0[10];
         st->sc[11] = sc0[11];
-        panda_urdf_tool_kinematics(st);
-        (void)panda_urdf_tool_residual(st, x);
+        st->stale = 1;
         *stop = PANDA_URDF_FP_DIVERGED;
         return 0;
     }
@@ -1811,6 +1817,7 @@ static int panda_urdf_tool_begin(
     st->q[5] = q0[5];
     st->q[6] = q0[6];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     panda_urdf_tool_trig(st->q, st->sc);
     panda_urdf_tool_kinematics(st);
@@ -1894,7 +1901,11 @@ PANDA_URDF_FP_INLINE void panda_urdf_tool_start_step(
             panda_urdf_tool_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         panda_urdf_tool_kinematics(st);
+        st->stale = 0;
     }
     st->err = panda_urdf_tool_residual(st, x);
 }
@@ -2025,30 +2036,29 @@ panda_urdf_fp_status panda_urdf_tool_solve(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *rep)
 {
-    panda_urdf_tool_state st;
-    panda_urdf_fp_status stop = PANDA_URDF_FP_CONVERGED;
-    panda_urdf_real limit;
+    panda_urdf_real q_out[7];
+    panda_urdf_fp_status status;
     if (cfg == NULL) {
         cfg = &panda_urdf_tool_config;
     }
-    if (x_target == NULL || q == NULL || !panda_urdf_fp_finite(x_target, 3)
-        || !panda_urdf_fp_finite(q, 7) || !panda_urdf_fp_inputs_ok(cfg)
-        || !panda_urdf_tool_begin(&st, q, x_target)) {
+    if (x_target == NULL || q == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
         return PANDA_URDF_FP_BAD_INPUT;
     }
-    limit = panda_urdf_fp_limit(st.err);
-    while (panda_urdf_tool_iterate(&st, x_target, limit, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = panda_urdf_tool_follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PANDA_URDF_FP_BAD_INPUT) {
+        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
+        return PANDA_URDF_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    q[6] = st.q[6];
-    panda_urdf_fp_set_report(rep, 0, st.k, st.err, stop, panda_urdf_tool_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    q[6] = q_out[6];
+    return status;
 }
 
 panda_urdf_fp_status panda_urdf_tool_track_batch_report(

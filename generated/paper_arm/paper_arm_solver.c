@@ -144,6 +144,7 @@ typedef struct {
     paper_arm_real r[3]; /* f(q) - x [m] */
     paper_arm_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } paper_arm_tool_state;
 
@@ -359,7 +360,8 @@ PAPER_ARM_FP_INLINE int paper_arm_tool_iterate(
     paper_arm_tool_kinematics(st, p);
     err = paper_arm_tool_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -369,8 +371,7 @@ PAPER_ARM_FP_INLINE int paper_arm_tool_iterate(
         st->sc[3] = sc0[3];
         st->sc[4] = sc0[4];
         st->sc[5] = sc0[5];
-        paper_arm_tool_kinematics(st, p);
-        (void)paper_arm_tool_residual(st, x);
+        st->stale = 1;
         *stop = PAPER_ARM_FP_DIVERGED;
         return 0;
     }
@@ -403,6 +404,7 @@ static int paper_arm_tool_begin(
     st->q[1] = q0[1];
     st->q[2] = q0[2];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     paper_arm_tool_trig(st->q, st->sc);
     paper_arm_tool_kinematics(st, p);
@@ -474,7 +476,11 @@ PAPER_ARM_FP_INLINE void paper_arm_tool_start_step(
             paper_arm_tool_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         paper_arm_tool_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = paper_arm_tool_residual(st, x);
 }
@@ -604,26 +610,25 @@ paper_arm_fp_status paper_arm_tool_solve(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *rep)
 {
-    paper_arm_tool_state st;
-    paper_arm_fp_status stop = PAPER_ARM_FP_CONVERGED;
-    paper_arm_real limit;
+    paper_arm_real q_out[3];
+    paper_arm_fp_status status;
     if (cfg == NULL) {
         cfg = &paper_arm_tool_config;
     }
-    if (x_target == NULL || q == NULL || !paper_arm_fp_finite(x_target, 3)
-        || !paper_arm_fp_finite(q, 3) || !paper_arm_fp_inputs_ok(cfg, p)
-        || !paper_arm_tool_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    limit = paper_arm_fp_limit(st.err);
-    while (paper_arm_tool_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = paper_arm_tool_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == PAPER_ARM_FP_BAD_INPUT) {
+        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
+        return PAPER_ARM_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    paper_arm_fp_set_report(rep, 0, st.k, st.err, stop, paper_arm_tool_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    return status;
 }
 
 paper_arm_fp_status paper_arm_tool_track_batch_report(
@@ -754,6 +759,7 @@ typedef struct {
     paper_arm_real r[6]; /* f(q) - x [m] */
     paper_arm_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } paper_arm_extended_state;
 
@@ -996,7 +1002,8 @@ PAPER_ARM_FP_INLINE int paper_arm_extended_iterate(
     paper_arm_extended_kinematics(st, p);
     err = paper_arm_extended_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -1006,8 +1013,7 @@ PAPER_ARM_FP_INLINE int paper_arm_extended_iterate(
         st->sc[3] = sc0[3];
         st->sc[4] = sc0[4];
         st->sc[5] = sc0[5];
-        paper_arm_extended_kinematics(st, p);
-        (void)paper_arm_extended_residual(st, x);
+        st->stale = 1;
         *stop = PAPER_ARM_FP_DIVERGED;
         return 0;
     }
@@ -1040,6 +1046,7 @@ static int paper_arm_extended_begin(
     st->q[1] = q0[1];
     st->q[2] = q0[2];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     paper_arm_extended_trig(st->q, st->sc);
     paper_arm_extended_kinematics(st, p);
@@ -1112,7 +1119,11 @@ PAPER_ARM_FP_INLINE void paper_arm_extended_start_step(
             paper_arm_extended_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         paper_arm_extended_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = paper_arm_extended_residual(st, x);
 }
@@ -1242,26 +1253,25 @@ paper_arm_fp_status paper_arm_extended_solve(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *rep)
 {
-    paper_arm_extended_state st;
-    paper_arm_fp_status stop = PAPER_ARM_FP_CONVERGED;
-    paper_arm_real limit;
+    paper_arm_real q_out[3];
+    paper_arm_fp_status status;
     if (cfg == NULL) {
         cfg = &paper_arm_extended_config;
     }
-    if (x_target == NULL || q == NULL || !paper_arm_fp_finite(x_target, 6)
-        || !paper_arm_fp_finite(q, 3) || !paper_arm_fp_inputs_ok(cfg, p)
-        || !paper_arm_extended_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    limit = paper_arm_fp_limit(st.err);
-    while (paper_arm_extended_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = paper_arm_extended_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == PAPER_ARM_FP_BAD_INPUT) {
+        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
+        return PAPER_ARM_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    paper_arm_fp_set_report(rep, 0, st.k, st.err, stop, paper_arm_extended_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    return status;
 }
 
 paper_arm_fp_status paper_arm_extended_track_batch_report(

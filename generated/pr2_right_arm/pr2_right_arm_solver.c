@@ -139,6 +139,7 @@ typedef struct {
     pr2_right_arm_real r[3]; /* f(q) - x [m] */
     pr2_right_arm_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } pr2_right_arm_tool_state;
 
@@ -467,7 +468,8 @@ PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_tool_iterate(
     pr2_right_arm_tool_kinematics(st);
     err = pr2_right_arm_tool_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -488,8 +490,7 @@ PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_tool_iterate(
         st->sc[9] = sc0[9];
         st->sc[10] = sc0[10];
         st->sc[11] = sc0[11];
-        pr2_right_arm_tool_kinematics(st);
-        (void)pr2_right_arm_tool_residual(st, x);
+        st->stale = 1;
         *stop = PR2_RIGHT_ARM_FP_DIVERGED;
         return 0;
     }
@@ -525,6 +526,7 @@ static int pr2_right_arm_tool_begin(
     st->q[6] = q0[6];
     st->q[7] = q0[7];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     pr2_right_arm_tool_trig(st->q, st->sc);
     pr2_right_arm_tool_kinematics(st);
@@ -610,7 +612,11 @@ PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_start_step(
             pr2_right_arm_tool_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         pr2_right_arm_tool_kinematics(st);
+        st->stale = 0;
     }
     st->err = pr2_right_arm_tool_residual(st, x);
 }
@@ -743,31 +749,30 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve(
     const pr2_right_arm_fp_config *cfg,
     pr2_right_arm_fp_report *rep)
 {
-    pr2_right_arm_tool_state st;
-    pr2_right_arm_fp_status stop = PR2_RIGHT_ARM_FP_CONVERGED;
-    pr2_right_arm_real limit;
+    pr2_right_arm_real q_out[8];
+    pr2_right_arm_fp_status status;
     if (cfg == NULL) {
         cfg = &pr2_right_arm_tool_config;
     }
-    if (x_target == NULL || q == NULL || !pr2_right_arm_fp_finite(x_target, 3)
-        || !pr2_right_arm_fp_finite(q, 8) || !pr2_right_arm_fp_inputs_ok(cfg)
-        || !pr2_right_arm_tool_begin(&st, q, x_target)) {
+    if (x_target == NULL || q == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
         pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
-    limit = pr2_right_arm_fp_limit(st.err);
-    while (pr2_right_arm_tool_iterate(&st, x_target, limit, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = pr2_right_arm_tool_follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PR2_RIGHT_ARM_FP_BAD_INPUT) {
+        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    q[6] = st.q[6];
-    q[7] = st.q[7];
-    pr2_right_arm_fp_set_report(rep, 0, st.k, st.err, stop, pr2_right_arm_tool_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    q[6] = q_out[6];
+    q[7] = q_out[7];
+    return status;
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(

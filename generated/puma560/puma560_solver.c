@@ -144,6 +144,7 @@ typedef struct {
     puma560_real r[9]; /* f(q) - x [m] */
     puma560_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } puma560_pose_state;
 
@@ -551,7 +552,8 @@ PUMA560_FP_INLINE int puma560_pose_iterate(
     puma560_pose_kinematics(st, p);
     err = puma560_pose_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -570,8 +572,7 @@ PUMA560_FP_INLINE int puma560_pose_iterate(
         st->sc[9] = sc0[9];
         st->sc[10] = sc0[10];
         st->sc[11] = sc0[11];
-        puma560_pose_kinematics(st, p);
-        (void)puma560_pose_residual(st, x);
+        st->stale = 1;
         *stop = PUMA560_FP_DIVERGED;
         return 0;
     }
@@ -607,6 +608,7 @@ static int puma560_pose_begin(
     st->q[4] = q0[4];
     st->q[5] = q0[5];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     puma560_pose_trig(st->q, st->sc);
     puma560_pose_kinematics(st, p);
@@ -692,7 +694,11 @@ PUMA560_FP_INLINE void puma560_pose_start_step(
             puma560_pose_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         puma560_pose_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = puma560_pose_residual(st, x);
 }
@@ -838,29 +844,28 @@ puma560_fp_status puma560_pose_solve(
     const puma560_fp_config *cfg,
     puma560_fp_report *rep)
 {
-    puma560_pose_state st;
-    puma560_fp_status stop = PUMA560_FP_CONVERGED;
-    puma560_real limit;
+    puma560_real q_out[6];
+    puma560_fp_status status;
     if (cfg == NULL) {
         cfg = &puma560_pose_config;
     }
-    if (x_target == NULL || q == NULL || !puma560_fp_finite(x_target, 9)
-        || !puma560_fp_finite(q, 6) || !puma560_fp_inputs_ok(cfg, p)
-        || !puma560_pose_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
         return PUMA560_FP_BAD_INPUT;
     }
-    limit = puma560_fp_limit(st.err);
-    while (puma560_pose_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = puma560_pose_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == PUMA560_FP_BAD_INPUT) {
+        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
+        return PUMA560_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    puma560_fp_set_report(rep, 0, st.k, st.err, stop, puma560_pose_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    return status;
 }
 
 puma560_fp_status puma560_pose_track_batch_report(
@@ -990,6 +995,7 @@ typedef struct {
     puma560_real r[3]; /* f(q) - x [m] */
     puma560_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } puma560_tool_state;
 
@@ -1247,7 +1253,8 @@ PUMA560_FP_INLINE int puma560_tool_iterate(
     puma560_tool_kinematics(st, p);
     err = puma560_tool_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -1260,8 +1267,7 @@ PUMA560_FP_INLINE int puma560_tool_iterate(
         st->sc[3] = sc0[3];
         st->sc[4] = sc0[4];
         st->sc[5] = sc0[5];
-        puma560_tool_kinematics(st, p);
-        (void)puma560_tool_residual(st, x);
+        st->stale = 1;
         *stop = PUMA560_FP_DIVERGED;
         return 0;
     }
@@ -1297,6 +1303,7 @@ static int puma560_tool_begin(
     st->q[4] = q0[4];
     st->q[5] = q0[5];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     puma560_tool_trig(st->q, st->sc);
     puma560_tool_kinematics(st, p);
@@ -1374,7 +1381,11 @@ PUMA560_FP_INLINE void puma560_tool_start_step(
             puma560_tool_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         puma560_tool_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = puma560_tool_residual(st, x);
 }
@@ -1507,29 +1518,28 @@ puma560_fp_status puma560_tool_solve(
     const puma560_fp_config *cfg,
     puma560_fp_report *rep)
 {
-    puma560_tool_state st;
-    puma560_fp_status stop = PUMA560_FP_CONVERGED;
-    puma560_real limit;
+    puma560_real q_out[6];
+    puma560_fp_status status;
     if (cfg == NULL) {
         cfg = &puma560_tool_config;
     }
-    if (x_target == NULL || q == NULL || !puma560_fp_finite(x_target, 3)
-        || !puma560_fp_finite(q, 6) || !puma560_fp_inputs_ok(cfg, p)
-        || !puma560_tool_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
         return PUMA560_FP_BAD_INPUT;
     }
-    limit = puma560_fp_limit(st.err);
-    while (puma560_tool_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = puma560_tool_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == PUMA560_FP_BAD_INPUT) {
+        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
+        return PUMA560_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    puma560_fp_set_report(rep, 0, st.k, st.err, stop, puma560_tool_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    return status;
 }
 
 puma560_fp_status puma560_tool_track_batch_report(

@@ -146,6 +146,7 @@ typedef struct {
     stanford_arm_real r[9]; /* f(q) - x [m] */
     stanford_arm_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } stanford_arm_pose_state;
 
@@ -565,7 +566,8 @@ STANFORD_ARM_FP_INLINE int stanford_arm_pose_iterate(
     stanford_arm_pose_kinematics(st, p);
     err = stanford_arm_pose_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -582,8 +584,7 @@ STANFORD_ARM_FP_INLINE int stanford_arm_pose_iterate(
         st->sc[7] = sc0[7];
         st->sc[8] = sc0[8];
         st->sc[9] = sc0[9];
-        stanford_arm_pose_kinematics(st, p);
-        (void)stanford_arm_pose_residual(st, x);
+        st->stale = 1;
         *stop = STANFORD_ARM_FP_DIVERGED;
         return 0;
     }
@@ -619,6 +620,7 @@ static int stanford_arm_pose_begin(
     st->q[4] = q0[4];
     st->q[5] = q0[5];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     stanford_arm_pose_trig(st->q, st->sc);
     stanford_arm_pose_kinematics(st, p);
@@ -702,7 +704,11 @@ STANFORD_ARM_FP_INLINE void stanford_arm_pose_start_step(
             stanford_arm_pose_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         stanford_arm_pose_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = stanford_arm_pose_residual(st, x);
 }
@@ -851,29 +857,28 @@ stanford_arm_fp_status stanford_arm_pose_solve(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *rep)
 {
-    stanford_arm_pose_state st;
-    stanford_arm_fp_status stop = STANFORD_ARM_FP_CONVERGED;
-    stanford_arm_real limit;
+    stanford_arm_real q_out[6];
+    stanford_arm_fp_status status;
     if (cfg == NULL) {
         cfg = &stanford_arm_pose_config;
     }
-    if (x_target == NULL || q == NULL || !stanford_arm_fp_finite(x_target, 9)
-        || !stanford_arm_fp_finite(q, 6) || !stanford_arm_fp_inputs_ok(cfg, p)
-        || !stanford_arm_pose_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    limit = stanford_arm_fp_limit(st.err);
-    while (stanford_arm_pose_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = stanford_arm_pose_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == STANFORD_ARM_FP_BAD_INPUT) {
+        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
+        return STANFORD_ARM_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    stanford_arm_fp_set_report(rep, 0, st.k, st.err, stop, stanford_arm_pose_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    return status;
 }
 
 stanford_arm_fp_status stanford_arm_pose_track_batch_report(
@@ -1005,6 +1010,7 @@ typedef struct {
     stanford_arm_real r[3]; /* f(q) - x [m] */
     stanford_arm_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } stanford_arm_tool_state;
 
@@ -1286,7 +1292,8 @@ STANFORD_ARM_FP_INLINE int stanford_arm_tool_iterate(
     stanford_arm_tool_kinematics(st, p);
     err = stanford_arm_tool_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -1301,8 +1308,7 @@ STANFORD_ARM_FP_INLINE int stanford_arm_tool_iterate(
         st->sc[5] = sc0[5];
         st->sc[6] = sc0[6];
         st->sc[7] = sc0[7];
-        stanford_arm_tool_kinematics(st, p);
-        (void)stanford_arm_tool_residual(st, x);
+        st->stale = 1;
         *stop = STANFORD_ARM_FP_DIVERGED;
         return 0;
     }
@@ -1338,6 +1344,7 @@ static int stanford_arm_tool_begin(
     st->q[4] = q0[4];
     st->q[5] = q0[5];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     stanford_arm_tool_trig(st->q, st->sc);
     stanford_arm_tool_kinematics(st, p);
@@ -1417,7 +1424,11 @@ STANFORD_ARM_FP_INLINE void stanford_arm_tool_start_step(
             stanford_arm_tool_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         stanford_arm_tool_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = stanford_arm_tool_residual(st, x);
 }
@@ -1551,29 +1562,28 @@ stanford_arm_fp_status stanford_arm_tool_solve(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *rep)
 {
-    stanford_arm_tool_state st;
-    stanford_arm_fp_status stop = STANFORD_ARM_FP_CONVERGED;
-    stanford_arm_real limit;
+    stanford_arm_real q_out[6];
+    stanford_arm_fp_status status;
     if (cfg == NULL) {
         cfg = &stanford_arm_tool_config;
     }
-    if (x_target == NULL || q == NULL || !stanford_arm_fp_finite(x_target, 3)
-        || !stanford_arm_fp_finite(q, 6) || !stanford_arm_fp_inputs_ok(cfg, p)
-        || !stanford_arm_tool_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    limit = stanford_arm_fp_limit(st.err);
-    while (stanford_arm_tool_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = stanford_arm_tool_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == STANFORD_ARM_FP_BAD_INPUT) {
+        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
+        return STANFORD_ARM_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    stanford_arm_fp_set_report(rep, 0, st.k, st.err, stop, stanford_arm_tool_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    return status;
 }
 
 stanford_arm_fp_status stanford_arm_tool_track_batch_report(

@@ -136,6 +136,7 @@ typedef struct {
     ur5_real r[9]; /* f(q) - x [m] */
     ur5_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } ur5_pose_state;
 
@@ -547,7 +548,8 @@ UR5_FP_INLINE int ur5_pose_iterate(
     ur5_pose_kinematics(st, p);
     err = ur5_pose_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -566,8 +568,7 @@ UR5_FP_INLINE int ur5_pose_iterate(
         st->sc[9] = sc0[9];
         st->sc[10] = sc0[10];
         st->sc[11] = sc0[11];
-        ur5_pose_kinematics(st, p);
-        (void)ur5_pose_residual(st, x);
+        st->stale = 1;
         *stop = UR5_FP_DIVERGED;
         return 0;
     }
@@ -603,6 +604,7 @@ static int ur5_pose_begin(
     st->q[4] = q0[4];
     st->q[5] = q0[5];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     ur5_pose_trig(st->q, st->sc);
     ur5_pose_kinematics(st, p);
@@ -688,7 +690,11 @@ UR5_FP_INLINE void ur5_pose_start_step(
             ur5_pose_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         ur5_pose_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = ur5_pose_residual(st, x);
 }
@@ -834,29 +840,28 @@ ur5_fp_status ur5_pose_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_pose_state st;
-    ur5_fp_status stop = UR5_FP_CONVERGED;
-    ur5_real limit;
+    ur5_real q_out[6];
+    ur5_fp_status status;
     if (cfg == NULL) {
         cfg = &ur5_pose_config;
     }
-    if (x_target == NULL || q == NULL || !ur5_fp_finite(x_target, 9)
-        || !ur5_fp_finite(q, 6) || !ur5_fp_inputs_ok(cfg, p)
-        || !ur5_pose_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    limit = ur5_fp_limit(st.err);
-    while (ur5_pose_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = ur5_pose_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == UR5_FP_BAD_INPUT) {
+        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
+        return UR5_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    ur5_fp_set_report(rep, 0, st.k, st.err, stop, ur5_pose_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    return status;
 }
 
 ur5_fp_status ur5_pose_track_batch_report(
@@ -986,6 +991,7 @@ typedef struct {
     ur5_real r[3]; /* f(q) - x [m] */
     ur5_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } ur5_tool_state;
 
@@ -1271,7 +1277,8 @@ UR5_FP_INLINE int ur5_tool_iterate(
     ur5_tool_kinematics(st, p);
     err = ur5_tool_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -1288,8 +1295,7 @@ UR5_FP_INLINE int ur5_tool_iterate(
         st->sc[7] = sc0[7];
         st->sc[8] = sc0[8];
         st->sc[9] = sc0[9];
-        ur5_tool_kinematics(st, p);
-        (void)ur5_tool_residual(st, x);
+        st->stale = 1;
         *stop = UR5_FP_DIVERGED;
         return 0;
     }
@@ -1325,6 +1331,7 @@ static int ur5_tool_begin(
     st->q[4] = q0[4];
     st->q[5] = q0[5];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     ur5_tool_trig(st->q, st->sc);
     ur5_tool_kinematics(st, p);
@@ -1406,7 +1413,11 @@ UR5_FP_INLINE void ur5_tool_start_step(
             ur5_tool_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         ur5_tool_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = ur5_tool_residual(st, x);
 }
@@ -1539,29 +1550,28 @@ ur5_fp_status ur5_tool_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_tool_state st;
-    ur5_fp_status stop = UR5_FP_CONVERGED;
-    ur5_real limit;
+    ur5_real q_out[6];
+    ur5_fp_status status;
     if (cfg == NULL) {
         cfg = &ur5_tool_config;
     }
-    if (x_target == NULL || q == NULL || !ur5_fp_finite(x_target, 3)
-        || !ur5_fp_finite(q, 6) || !ur5_fp_inputs_ok(cfg, p)
-        || !ur5_tool_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    limit = ur5_fp_limit(st.err);
-    while (ur5_tool_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = ur5_tool_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == UR5_FP_BAD_INPUT) {
+        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
+        return UR5_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    ur5_fp_set_report(rep, 0, st.k, st.err, stop, ur5_tool_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    return status;
 }
 
 ur5_fp_status ur5_tool_track_batch_report(
@@ -1691,6 +1701,7 @@ typedef struct {
     ur5_real r[6]; /* f(q) - x [m] */
     ur5_real err; /* ||r|| */
     int k; /* iterations of this target */
+    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */
     int turns; /* turns of sc since its last evaluation */
 } ur5_arm_state;
 
@@ -2016,7 +2027,8 @@ UR5_FP_INLINE int ur5_arm_iterate(
     ur5_arm_kinematics(st, p);
     err = ur5_arm_residual(st, x);
     if (!(err <= limit)) {
-        /* drop the candidate: the accepted iterate's kinematics again, bit for bit */
+        /* drop the candidate: the accepted joints and sin/cos; their kinematics are
+         * recomputed, bit for bit, before they are used again (start_step) */
         st->q[0] = q0[0];
         st->q[1] = q0[1];
         st->q[2] = q0[2];
@@ -2033,8 +2045,7 @@ UR5_FP_INLINE int ur5_arm_iterate(
         st->sc[7] = sc0[7];
         st->sc[8] = sc0[8];
         st->sc[9] = sc0[9];
-        ur5_arm_kinematics(st, p);
-        (void)ur5_arm_residual(st, x);
+        st->stale = 1;
         *stop = UR5_FP_DIVERGED;
         return 0;
     }
@@ -2070,6 +2081,7 @@ static int ur5_arm_begin(
     st->q[4] = q0[4];
     st->q[5] = q0[5];
     st->k = 0;
+    st->stale = 0;
     st->turns = 0;
     ur5_arm_trig(st->q, st->sc);
     ur5_arm_kinematics(st, p);
@@ -2152,7 +2164,11 @@ UR5_FP_INLINE void ur5_arm_start_step(
             ur5_arm_turn(q0, st->q, sc0, st->sc);
         }
         st->turns = st->turns == 63 ? 0 : st->turns + 1;
+        st->stale = 1;
+    }
+    if (st->stale) {
         ur5_arm_kinematics(st, p);
+        st->stale = 0;
     }
     st->err = ur5_arm_residual(st, x);
 }
@@ -2285,29 +2301,28 @@ ur5_fp_status ur5_arm_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_arm_state st;
-    ur5_fp_status stop = UR5_FP_CONVERGED;
-    ur5_real limit;
+    ur5_real q_out[6];
+    ur5_fp_status status;
     if (cfg == NULL) {
         cfg = &ur5_arm_config;
     }
-    if (x_target == NULL || q == NULL || !ur5_fp_finite(x_target, 6)
-        || !ur5_fp_finite(q, 6) || !ur5_fp_inputs_ok(cfg, p)
-        || !ur5_arm_begin(&st, q, x_target, p)) {
+    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    limit = ur5_fp_limit(st.err);
-    while (ur5_arm_iterate(&st, x_target, limit, p, cfg, &stop)) {
+    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
+    status = ur5_arm_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == UR5_FP_BAD_INPUT) {
+        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
+        return UR5_FP_BAD_INPUT;
     }
-    q[0] = st.q[0];
-    q[1] = st.q[1];
-    q[2] = st.q[2];
-    q[3] = st.q[3];
-    q[4] = st.q[4];
-    q[5] = st.q[5];
-    ur5_fp_set_report(rep, 0, st.k, st.err, stop, ur5_arm_limited(st.q));
-    return stop;
+    q[0] = q_out[0];
+    q[1] = q_out[1];
+    q[2] = q_out[2];
+    q[3] = q_out[3];
+    q[4] = q_out[4];
+    q[5] = q_out[5];
+    return status;
 }
 
 ur5_fp_status ur5_arm_track_batch_report(

@@ -415,6 +415,7 @@ class SolverWriter:
             f"    {real} r[{dim}]; /* f(q) - x [m] */",
             f"    {real} err; /* ||r|| */",
             "    int k; /* iterations of this target */",
+            "    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */",
         ]
         if self.turning is not None:
             lines.append("    int turns; /* turns of sc since its last evaluation */")
@@ -692,11 +693,11 @@ class SolverWriter:
             f"{self.prefix}_kinematics(st{self.PA});",
             f"err = {self.prefix}_residual(st, x);",
             "if (!(err <= limit)) {",
-            "    /* drop the candidate: the accepted iterate's kinematics again, bit for bit */",
+            "    /* drop the candidate: the accepted joints and sin/cos; their kinematics are",
+            "     * recomputed, bit for bit, before they are used again (start_step) */",
             *("    " + line for line in self._copy("st->q", "q0", n)),
             *("    " + line for line in self._copy("st->sc", "sc0", size)),
-            f"    {self.prefix}_kinematics(st{self.PA});",
-            f"    (void){self.prefix}_residual(st, x);",
+            "    st->stale = 1;",
             f"    *stop = {self.code('DIVERGED')};",
             "    return 0;",
             "}",
@@ -768,7 +769,7 @@ class SolverWriter:
 
     def begin(self) -> CFunctionText:
         n = self.n
-        body = [*self._copy("st->q", "q0", n), "st->k = 0;"]
+        body = [*self._copy("st->q", "q0", n), "st->k = 0;", "st->stale = 0;"]
         if self.turning is not None:
             body += ["st->turns = 0;", f"{self.prefix}_trig(st->q, st->sc);"]
         body += [
@@ -893,8 +894,15 @@ class SolverWriter:
             body.append("    /* the jump from the last result is turned like an iteration's */")
             body += self._trig_update("    ")
             body.append(f"    st->turns = st->turns == {REFRESH - 1} ? 0 : st->turns + 1;")
-        body += [f"    {self.prefix}_kinematics(st{self.PA});", "}"]
-        body.append(f"st->err = {self.prefix}_residual(st, x);")
+        body += [
+            "    st->stale = 1;",
+            "}",
+            "if (st->stale) {",
+            f"    {self.prefix}_kinematics(st{self.PA});",
+            "    st->stale = 0;",
+            "}",
+            f"st->err = {self.prefix}_residual(st, x);",
+        ]
         return CFunctionText(
             (
                 "/* Start track step k (target x): from the last result, or with the linear",
@@ -1104,25 +1112,24 @@ class SolverWriter:
 
     def solve(self) -> CFunctionText:
         n, dim = self.n, self.dim
-        limited = f"{self.prefix}_limited(st.q)" if self.limits else "0"
         body = [
-            f"{self.state} st;",
-            f"{self.status} stop = {self.code('CONVERGED')};",
-            f"{self.real} limit;",
+            f"{self.real} q_out[{n}];",
+            f"{self.status} status;",
             *self._defaults(),
-            f"if (x_target == NULL || q == NULL || !{self.arm}_fp_finite(x_target, {dim})",
-            f"    || !{self.arm}_fp_finite(q, {n}) || !{self.arm}_fp_inputs_ok(cfg{self.PA})",
-            f"    || !{self.prefix}_begin(&st, q, x_target{self.PA})) {{",
+            f"if (x_target == NULL || q == NULL || !{self.arm}_fp_inputs_ok(cfg{self.PA})) {{",
             f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
             f"{self.code('BAD_INPUT')}, 0);",
             f"    return {self.code('BAD_INPUT')};",
             "}",
-            f"limit = {self.arm}_fp_limit(st.err);",
-            f"while ({self.prefix}_iterate(&st, x_target, limit{self.PA}, cfg, &stop)) {{",
+            "/* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */",
+            f"status = {self.prefix}_follow(1, x_target, q, q_out, NULL{self.PA}, cfg, rep);",
+            f"if (status == {self.code('BAD_INPUT')}) {{",
+            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
+            f"{self.code('BAD_INPUT')}, 0);",
+            f"    return {self.code('BAD_INPUT')};",
             "}",
-            *self._copy("q", "st.q", n),
-            f"{self.arm}_fp_set_report(rep, 0, st.k, st.err, stop, {limited});",
-            "return stop;",
+            *self._copy("q", "q_out", n),
+            "return status;",
         ]
         return self._public(
             "solve",
