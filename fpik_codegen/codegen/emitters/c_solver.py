@@ -632,6 +632,12 @@ class SolverWriter:
         ]
         return [indent + line for line in lines]
 
+    @staticmethod
+    def _count_turn() -> str:
+        """One more update of st->sc: back to 0 after the REFRESH-th (which _trig_update
+        evaluated)."""
+        return f"st->turns = st->turns == {REFRESH - 1} ? 0 : st->turns + 1;"
+
     def iterate(self) -> CFunctionText:
         real, n, m = self.real, self.n, self.names.macro
         d_size = self.dim if self.plain else n
@@ -705,7 +711,7 @@ class SolverWriter:
             "st->k += 1;",
         ]
         if self.turning is not None:
-            body.append(f"st->turns = st->turns == {REFRESH - 1} ? 0 : st->turns + 1;")
+            body.append(self._count_turn())
         body.append("return 1;")
         if self.plain and self.dim != n:
             raise ValueError("the plain variant needs a square task")
@@ -893,7 +899,7 @@ class SolverWriter:
         if self.turning is not None:
             body.append("    /* the jump from the last result is turned like an iteration's */")
             body += self._trig_update("    ")
-            body.append(f"    st->turns = st->turns == {REFRESH - 1} ? 0 : st->turns + 1;")
+            body.append(f"    {self._count_turn()}")
         body += [
             "    st->stale = 1;",
             "}",
