@@ -1,19 +1,21 @@
 """``track_batch`` throughput against a loop of ``track`` calls, side by side in one run.
 
-    python benchmarks/bench_batch.py [--count 64] [--steps 1000] [--repeat 5] [--lanes 1 2 4 8]
+    python benchmarks/bench_batch.py [--count 64] [--steps 1000] [--repeat 9]
 
 For each arm and solver (the paper arm's tool and extended trackers, the UR5, Panda and iiwa7
 pose trackers): B trajectories of N steps (sums of sines at 1 kHz), tracked by
 
 - a loop of ``load_solver(...).track`` calls (one trajectory per call, one thread),
-- ``track_batch`` on one thread, the generated source compiled with ``<NAME>_FP_LANES`` = each
-  of ``--lanes`` (trajectories interleaved in lock step; the default build has 4),
-- ``track_batch`` on two threads (one chunk of trajectories per core), default lanes.
+- ``track_batch`` on one thread and on two (one chunk of trajectories per core), as
+  ``load_solver`` builds it: for this machine's CPU (``-march=native -ffp-contract=off``), so
+  with AVX it runs ``<NAME>_FP_PACKS`` = 2 packs of 4 trajectories (doubles in 32-byte vectors),
+- the same on the scalar lanes (``build_options={"SIMD": False}``: 4 trajectories interleaved,
+  the previous round's ``track_batch``).
 
-Wall time, best of ``--repeat`` rounds (each round runs every variant once, in turn), reported as
-ns per trajectory step and as the ratio of the loop's time to each. Every batch result is checked
-to equal the loop's (``track_batch`` gives each trajectory exactly what ``track`` gives it). Needs
-a C compiler.
+Wall time, best of ``--repeat`` rounds (each round runs every variant once, in turn, so a slow
+spell of a shared machine falls on all of them), reported as ns per trajectory step and as the
+ratio of the loop's time to each. Every batch result is checked to equal the loop's
+(``track_batch`` gives each trajectory exactly what ``track`` gives it). Needs a C compiler.
 """
 
 from __future__ import annotations
@@ -30,9 +32,9 @@ from numpy.typing import NDArray
 
 import fpik_codegen
 from fpik_codegen.runtime.c_tracker import CTracker
+from fpik_codegen.runtime.cbuild import find_compiler, native_target
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_LANES = 4  # the generated source's <NAME>_FP_LANES
 FloatArray = NDArray[np.float64]
 
 HOME = {
@@ -70,12 +72,6 @@ def interleaved_best(repeat: int, runs: dict[str, Callable[[], object]]) -> dict
     return best
 
 
-def tracker_with_lanes(arm: str, solver: str, lanes: int) -> CTracker:
-    return fpik_codegen.load_solver(
-        ROOT / "generated" / arm, solver, build_options={"LANES": lanes}
-    )
-
-
 def targets(
     kin: fpik_codegen.Kinematics, tracker: CTracker, q: FloatArray, points: Sequence[str]
 ) -> FloatArray:
@@ -85,9 +81,12 @@ def targets(
 
 
 def measure(arm: str, name: str, args: argparse.Namespace) -> list[str]:
-    """The figures of one arm's solver: loop of track, track_batch per lane count, 2 threads."""
-    kin = fpik_codegen.load(ROOT / "generated" / arm)
-    default = fpik_codegen.load_solver(ROOT / "generated" / arm, name)
+    """The figures of one arm's solver: the loop of track, then track_batch on vectors and on
+    scalar lanes, one thread and two."""
+    folder = ROOT / "generated" / arm
+    kin = fpik_codegen.load(folder)
+    default = fpik_codegen.load_solver(folder, name)
+    scalar = fpik_codegen.load_solver(folder, name, build_options={"SIMD": False})
     trajectories = [trajectory(HOME[arm], args.steps, seed) for seed in range(args.count)]
     x = np.stack([targets(kin, default, q, default.points) for q in trajectories])
     q0 = np.stack([q[0] for q in trajectories])
@@ -98,14 +97,11 @@ def measure(arm: str, name: str, args: argparse.Namespace) -> list[str]:
 
     reference = np.stack([default.track(x[b], q0[b]).q for b in range(args.count)])
     runs: dict[str, Callable[[], object]] = {"loop": loop_of_track}
-    for lanes in args.lanes:
-        tracker = tracker_with_lanes(arm, name, lanes)
-        if not np.array_equal(tracker.track_batch(x, q0, threads=1).q, reference):
-            raise SystemExit(f"{arm}/{name}: track_batch with {lanes} lanes != track")
-        runs[f"{lanes} lanes"] = partial(tracker.track_batch, x, q0, threads=1)
-    if not np.array_equal(default.track_batch(x, q0, threads=2).q, reference):
-        raise SystemExit(f"{arm}/{name}: track_batch on 2 threads != track")
-    runs[f"2 threads x {DEFAULT_LANES} lanes"] = partial(default.track_batch, x, q0, threads=2)
+    for label, tracker in (("vectors", default), ("scalar lanes", scalar)):
+        for threads in (1, 2):
+            if not np.array_equal(tracker.track_batch(x, q0, threads=threads).q, reference):
+                raise SystemExit(f"{arm}/{name}: track_batch ({label}, {threads} threads) != track")
+            runs[f"{label} {threads}T"] = partial(tracker.track_batch, x, q0, threads=threads)
     best = interleaved_best(args.repeat, runs)
     loop = best["loop"]
     cells = [f"loop {loop / per * 1e9:.0f}"]
@@ -114,17 +110,25 @@ def measure(arm: str, name: str, args: argparse.Namespace) -> list[str]:
     return cells
 
 
+def machine() -> str:
+    """What load_solver compiles for here: -march=native's target, whether it has AVX."""
+    command = tuple(find_compiler())
+    target = native_target(command) or "(no -march=native: portable build)"
+    avx = any(word in ("-mavx", "+avx") for word in target.split())
+    cpu = target.split()[0] if target else "?"
+    return f"{' '.join(command)} {cpu}, AVX {'yes: vectors' if avx else 'no: scalar lanes'}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=64, help="trajectories B")
     parser.add_argument("--steps", type=int, default=1000, help="steps N per trajectory")
-    parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--lanes", type=int, nargs="*", default=[1, 2, 4, 8])
+    parser.add_argument("--repeat", type=int, default=9)
     args = parser.parse_args(argv)
     print(
         f"{args.count} trajectories x {args.steps} steps, 10 iterations per step (the solvers'"
-        f" defaults), wall time, best of {args.repeat}; {os.cpu_count()} CPUs; ns per step"
-        " (ratio: loop of track / this)"
+        f" defaults), wall time, best of {args.repeat}; {os.cpu_count()} CPUs; {machine()}; ns per"
+        " step (ratio: loop of track / this; 1T, 2T: threads)"
     )
     for arm, name in CASES:
         print(f"{arm}/{name}: " + ", ".join(measure(arm, name, args)))

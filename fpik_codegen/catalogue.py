@@ -119,6 +119,17 @@ SOLVER_FUNCTION_PARTS = (
     "finish",
     "run",
     "config",
+    "pack",
+    "vtask",
+    "vturn",
+    "vresidual",
+    "vdirection",
+    "vclamp",
+    "pack_stop",
+    "pack_iterate",
+    "pack_load",
+    "pack_start",
+    "pack_run",
 )
 
 #: Arm-level names of the solver C ``<arm>_<name>`` (types and file-local helpers).
@@ -134,9 +145,17 @@ ARM_SOLVER_NAMES = (
     "fp_limit",
     "fp_e_ref",
     "fp_turn",
+    "fp_vec",
+    "fp_mask",
+    "fp_splat",
+    "fp_blend",
+    "fp_any",
+    "fp_sqrt",
+    "fp_vturn",
 )
 
 #: Compile-time options of the generated solver source, ``-D<ARM>_FP_<OPTION>``: evaluate F as
 #: written (a flag), the largest angle change turned rather than evaluated (0: evaluate every
-#: iterate), trajectories track_batch interleaves per thread.
-SOLVER_BUILD_OPTIONS = ("LITERAL_F", "TURN_MAX", "LANES")
+#: iterate), trajectories track_batch interleaves per thread on scalars, track_batch on vectors
+#: (1, where the compiler offers them) or on scalars (0).
+SOLVER_BUILD_OPTIONS = ("LITERAL_F", "TURN_MAX", "LANES", "SIMD")

@@ -206,7 +206,8 @@ def test_every_example_tracker_is_turned() -> None:
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"TURN": 0}, "unknown build option 'TURN' (options: LITERAL_F, TURN_MAX, LANES)"),
+        ({"TURN": 0}, "unknown build option 'TURN' (options: LITERAL_F, TURN_MAX, LANES, SIMD)"),
+        ({"SIMD": 1}, "build_options['SIMD'] must be True or False"),
         ({"TURN_MAX": -1.0}, "build_options['TURN_MAX'] must be >= 0, got -1"),
         ({"TURN_MAX": float("nan")}, "build_options['TURN_MAX'] must be finite"),
         ({"TURN_MAX": "0; int x"}, "build_options['TURN_MAX'] must be a real number"),
@@ -227,12 +228,16 @@ def test_build_options_reach_the_compiler() -> None:
     """Each option as the -D flag the generated source reads; LANES changes nothing but speed."""
     from fpik_codegen.runtime.c_tracker import build_flags
 
-    assert build_flags("paper_arm", {"LITERAL_F": True, "TURN_MAX": 0, "LANES": 8}) == (
+    assert build_flags(
+        "paper_arm", {"LITERAL_F": True, "TURN_MAX": 0, "LANES": 8, "SIMD": False}
+    ) == (
         "-DPAPER_ARM_FP_LANES=8",
         "-DPAPER_ARM_FP_LITERAL_F",
+        "-DPAPER_ARM_FP_SIMD=0",
         "-DPAPER_ARM_FP_TURN_MAX=0.0",
     )
     assert build_flags("paper_arm", {"LITERAL_F": False}) == ()
+    assert build_flags("paper_arm", {"SIMD": True}) == ("-DPAPER_ARM_FP_SIMD=1",)
     x = np.array([[1.2, 0.3, 1.1]] * 50)
     q0 = np.array([0.1, 0.2, 0.3])
     default = fpik_codegen.load_solver(GENERATED / "paper_arm", "tool")
@@ -240,10 +245,11 @@ def test_build_options_reach_the_compiler() -> None:
     expected = default.track_batch(*batch)
     for b in range(5):
         np.testing.assert_array_equal(expected.q[b], default.track(x, batch[1][b]).q)
-    # one lane runs each trajectory on its own (state in registers), eight interleave
+    # on scalars, one lane runs each trajectory on its own (state in registers), eight
+    # interleave (the vector packs: test_c_pack.py)
     for lanes in (1, 8):
         build = fpik_codegen.load_solver(
-            GENERATED / "paper_arm", "tool", build_options={"LANES": lanes}
+            GENERATED / "paper_arm", "tool", build_options={"LANES": lanes, "SIMD": False}
         )
         result = build.track_batch(*batch)
         np.testing.assert_array_equal(result.q, expected.q)

@@ -515,19 +515,22 @@ class CTracker:
 def load_solver(
     out: str | Path, name: str, build_options: Mapping[str, object] | None = None
 ) -> CTracker:
-    """Compile (cached) and bind the C solver ``name`` of the arm generated in folder ``out``.
+    """Compile (cached) and bind the C solver ``name`` of the arm generated in folder ``out``,
+    for this machine's CPU (``-march=native -ffp-contract=off`` where the compiler takes them:
+    AVX where the CPU has it, no fused multiply-adds, so results are the portable build's).
 
     ``build_options`` sets the solver source's compile-time options (``-D<ARM>_FP_<OPTION>``):
     ``LITERAL_F`` (bool: F as written), ``TURN_MAX`` (a real >= 0: the largest angle change
     turned, 0 evaluates sin/cos at every iterate), ``LANES`` (1-64: trajectories track_batch
-    interleaves per thread)."""
+    interleaves per thread on scalars), ``SIMD`` (bool: track_batch on vectors, the default
+    where the CPU has AVX; False runs the scalar lanes)."""
     folder = Path(out)
     manifest = read_manifest(folder)
     solver = manifest.solver(name)
     flags = build_flags(manifest.name, build_options)
     sources, units = solver_sources(folder, manifest)
     library = build_shared_library(
-        f"{manifest.name}_solver", sources, units, (*SHARED_FLAGS, *flags)
+        f"{manifest.name}_solver", sources, units, (*SHARED_FLAGS, *flags), native=True
     )
     return CTracker(library, manifest, solver)
 
@@ -545,10 +548,13 @@ def build_flags(arm: str, options: Mapping[str, object] | None) -> tuple[str, ..
             known = ", ".join(SOLVER_BUILD_OPTIONS)
             raise ValueError(f"unknown build option {quote(key)} (options: {known})")
         where = f"build_options[{key!r}]"
-        if key == "LITERAL_F":
+        if key in ("LITERAL_F", "SIMD"):
             if not isinstance(value, bool):
                 raise ValueError(f"{where} must be True or False, got {quote(value)}")
-            flags += [f"-D{macro}LITERAL_F"] if value else []
+            if key == "SIMD":
+                flags.append(f"-D{macro}SIMD={int(value)}")
+            elif value:
+                flags.append(f"-D{macro}LITERAL_F")
         elif key == "TURN_MAX":
             turn_max = finite_number(value, where)
             if turn_max < 0.0:

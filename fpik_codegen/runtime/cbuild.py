@@ -27,6 +27,13 @@ from fpik_codegen.durable import fsync_folder, write_synced
 COMPILERS = ("cc", "gcc", "clang")
 #: Flags of every shared-library build (before the sources); -lm comes after them.
 SHARED_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
+#: Added to a build for the machine it runs on (``native=True``): its instruction set (AVX where
+#: the CPU has it: the trackers' track_batch runs on vectors there) and no fused multiply-adds,
+#: so every result stays the portable build's, rounding for rounding. Not contracting is not
+#: enough: gcc 12's SLP vectorizer still pairs ``a * b + c * d`` and ``a * d - c * b`` of scalar
+#: code into one fused ``vfmsubadd`` when the CPU has FMA (seen in the trackers' turn), so SLP is
+#: off too (the trackers' vectors are written out, :mod:`fpik_codegen.codegen.emitters.c_pack`).
+NATIVE_FLAGS = ("-march=native", "-ffp-contract=off", "-fno-tree-slp-vectorize")
 
 
 class CompilerNotFoundError(RuntimeError):
@@ -68,6 +75,31 @@ def compiler_version(command: tuple[str, ...]) -> str:
     return lines[0] if lines else ""
 
 
+@cache
+def native_target(command: tuple[str, ...]) -> str | None:
+    """What ``-march=native`` selects on this machine (the target options the compiler driver
+    passes on: gcc's ``-m...``, clang's target CPU and features), or None if the compiler does not
+    take NATIVE_FLAGS. Part of a native build's cache key, so a cache shared between machines
+    never hands one a library built for another's CPU."""
+    probe = [*command, *NATIVE_FLAGS, "-###", "-x", "c", "-c", os.devnull]
+    try:
+        result = subprocess.run(probe, capture_output=True, text=True, check=False, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if result.returncode != 0:
+        return None
+    options: list[str] = []
+    for line in result.stderr.splitlines():
+        try:
+            words = shlex.split(line)
+        except ValueError:
+            continue
+        for before, word in zip(["", *words], words, strict=False):
+            if word.startswith("-m") or before in ("-target-cpu", "-target-feature"):
+                options.append(word)
+    return " ".join(options)
+
+
 def cache_dir() -> Path:
     """Where compiled libraries are kept (created on demand)."""
     env = os.environ.get("FPIK_CACHE_DIR")
@@ -88,7 +120,8 @@ def library_suffix() -> str:
 
 def build_key(command: Sequence[str], flags: Sequence[str], sources: Mapping[str, bytes]) -> str:
     digest = hashlib.sha256()
-    for part in (*command, compiler_version(tuple(command)), *flags):
+    target = native_target(tuple(command)) if "-march=native" in flags else ""
+    for part in (*command, compiler_version(tuple(command)), *flags, target or ""):
         digest.update(part.encode("utf-8") + b"\0")
     for name in sorted(sources):
         digest.update(name.encode("utf-8") + b"\0")
@@ -124,9 +157,12 @@ def build_shared_library(
     sources: Mapping[str, bytes],
     compile_units: Sequence[str],
     flags: Sequence[str] = SHARED_FLAGS,
+    native: bool = False,
 ) -> Path:
     """Compile ``compile_units`` (names in ``sources``, which also holds the headers they include)
     into ``lib<name>`` and return its path, reusing a cached build of identical inputs.
+    ``native``: for this machine's CPU too (NATIVE_FLAGS after ``flags``, where the compiler
+    takes them).
 
     The cache is written atomically and checked before use: the library is compiled in a
     temporary folder, fsynced and renamed into place, then its size and sha256 are recorded
@@ -134,6 +170,8 @@ def build_shared_library(
     short by a full disk or a crash, damaged, or built by an older fpik-codegen without a record)
     is rebuilt instead of loaded."""
     command = find_compiler()
+    if native and native_target(tuple(command)) is not None:
+        flags = (*flags, *NATIVE_FLAGS)
     key = build_key(command, flags, sources)
     folder = cache_dir() / key[:32]
     library = folder / f"lib{name}{library_suffix()}"

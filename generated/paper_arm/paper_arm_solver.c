@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* No fused multiply-adds unless asked for: clang would contract a * b + c where the CPU
+ * has FMA (gcc does not under -std=c99), and the vector and scalar paths (track_batch,
+ * track) are to round alike. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
  * one trajectory's state can stay in registers (track, solve); define it as
  * 'static inline' to let the compiler weigh speed against code size. */
@@ -26,6 +32,36 @@
  * paper_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PAPER_ARM_FP_TURN_MAX
 #define PAPER_ARM_FP_TURN_MAX 0.0625
+#endif
+/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
+ * vector, each bit for bit as track; 0 runs the scalar lanes. */
+#ifndef PAPER_ARM_FP_SIMD
+#if defined(__GNUC__) && defined(__AVX__)
+#define PAPER_ARM_FP_SIMD 1
+#else
+#define PAPER_ARM_FP_SIMD 0
+#endif
+#endif
+#ifdef PAPER_ARM_FP_LITERAL_F
+#undef PAPER_ARM_FP_SIMD
+#define PAPER_ARM_FP_SIMD 0
+#endif
+#if PAPER_ARM_FP_SIMD
+#if defined(__AVX__)
+#define PAPER_ARM_FP_VEC_BYTES 32
+#else
+#define PAPER_ARM_FP_VEC_BYTES 16
+#endif
+#define PAPER_ARM_FP_PACK ((int)(PAPER_ARM_FP_VEC_BYTES / sizeof(paper_arm_real)))
+/* Packs track_batch runs interleaved in one thread. */
+#ifndef PAPER_ARM_FP_PACKS
+#define PAPER_ARM_FP_PACKS 2
+#endif
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+typedef paper_arm_real paper_arm_fp_vec __attribute__((vector_size(PAPER_ARM_FP_VEC_BYTES)));
+typedef __INT64_TYPE__ paper_arm_fp_mask __attribute__((vector_size(PAPER_ARM_FP_VEC_BYTES)));
 #endif
 
 static int paper_arm_fp_finite(const paper_arm_real *v, size_t count)
@@ -75,14 +111,16 @@ static paper_arm_real paper_arm_fp_limit(paper_arm_real e_ref)
 }
 
 /* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows. */
+ * between consecutive targets of dim rows (the root of the largest squared jump:
+ * sqrt is correctly rounded, so monotonic, and this is the largest root). */
 static paper_arm_real paper_arm_fp_e_ref(
     size_t steps,
     const paper_arm_real *x,
     size_t dim,
     paper_arm_real e0)
 {
-    paper_arm_real e_ref = e0;
+    paper_arm_real largest = 0.0;
+    paper_arm_real size;
     size_t k;
     for (k = 1; k < steps; ++k) {
         paper_arm_real sum = 0.0;
@@ -91,20 +129,18 @@ static paper_arm_real paper_arm_fp_e_ref(
             const paper_arm_real jump = x[k * dim + i] - x[(k - 1) * dim + i];
             sum += jump * jump;
         }
-        {
-            const paper_arm_real size = sqrt(sum);
-            if (size > e_ref) {
-                e_ref = size;
-            }
+        if (sum > largest) {
+            largest = sum;
         }
     }
-    return e_ref;
+    size = sqrt(largest);
+    return size > e0 ? size : e0;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
- * PAPER_ARM_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for
- * |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else
- * evaluated. */
+ * PAPER_ARM_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4
+ * for |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16),
+ * else evaluated. */
 PAPER_ARM_FP_INLINE void paper_arm_fp_turn(
     const paper_arm_real sc0[2],
     paper_arm_real d,
@@ -132,6 +168,79 @@ PAPER_ARM_FP_INLINE void paper_arm_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
+
+#if PAPER_ARM_FP_SIMD
+/* c in every lane (c - 0 is c, -0 included). */
+PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_fp_splat(paper_arm_real c)
+{
+    return c - (paper_arm_fp_vec){0};
+}
+
+/* Lane by lane: a where m is set, else b. */
+PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_fp_blend(
+    paper_arm_fp_mask m,
+    paper_arm_fp_vec a,
+    paper_arm_fp_vec b)
+{
+    return (paper_arm_fp_vec)((m & (paper_arm_fp_mask)a) | (~m & (paper_arm_fp_mask)b));
+}
+
+/* 1 if a lane of m is set. */
+PAPER_ARM_FP_INLINE int paper_arm_fp_any(paper_arm_fp_mask m)
+{
+    #if PAPER_ARM_FP_VEC_BYTES == 32
+    return _mm256_movemask_pd((__m256d)m) != 0;
+    #elif defined(__SSE2__)
+    return _mm_movemask_pd((__m128d)m) != 0;
+    #else
+    int l;
+    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+        if (m[l]) {
+            return 1;
+        }
+    }
+    return 0;
+    #endif
+}
+
+/* The square root of every lane (correctly rounded, as the scalar sqrt). */
+PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_fp_sqrt(paper_arm_fp_vec v)
+{
+    #if PAPER_ARM_FP_VEC_BYTES == 32
+    return (paper_arm_fp_vec)_mm256_sqrt_pd((__m256d)v);
+    #elif defined(__SSE2__)
+    return (paper_arm_fp_vec)_mm_sqrt_pd((__m128d)v);
+    #else
+    paper_arm_fp_vec out = v;
+    int l;
+    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+        out[l] = sqrt(v[l]);
+    }
+    return out;
+    #endif
+}
+
+/* paper_arm_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d < c);
+ * returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
+PAPER_ARM_FP_INLINE paper_arm_fp_mask paper_arm_fp_vturn(
+    const paper_arm_fp_vec sc0[2],
+    paper_arm_fp_vec d,
+    paper_arm_fp_vec sc[2])
+{
+    const paper_arm_fp_mask turned = (d < PAPER_ARM_FP_TURN_MAX) & (-d < PAPER_ARM_FP_TURN_MAX);
+    const paper_arm_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
+    const paper_arm_fp_vec d2 = d * d;
+    const paper_arm_fp_vec sd = paper_arm_fp_blend(small, d + d2 * d * (-0.16666666666666666 + d2 *
+            0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 +
+            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+    const paper_arm_fp_vec cm1 = paper_arm_fp_blend(small, d2 * (-0.5 + d2 * 0.041666666666666664),
+            d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05))));
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    return ~turned;
+}
+#endif
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
@@ -381,17 +490,6 @@ PAPER_ARM_FP_INLINE int paper_arm_tool_iterate(
     return 1;
 }
 
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void paper_arm_tool_advance(
-    paper_arm_tool_lane *ln,
-    const paper_arm_real x[3],
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    ln->active = paper_arm_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int paper_arm_tool_begin(
@@ -503,10 +601,21 @@ PAPER_ARM_FP_INLINE void paper_arm_tool_finish(
     paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_tool_limited(st->q));
 }
 
-/* Track count trajectories, `width` lanes at a time in lock step (inputs
- * already checked except per-trajectory finiteness). */
+#if !PAPER_ARM_FP_SIMD
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void paper_arm_tool_advance(
+    paper_arm_tool_lane *ln,
+    const paper_arm_real x[3],
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg)
+{
+    ln->active = paper_arm_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
+/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
+ * step (inputs already checked except per-trajectory finiteness). */
 static paper_arm_fp_status paper_arm_tool_run(
-    paper_arm_tool_lane *lanes,
     size_t width,
     size_t count,
     size_t steps,
@@ -518,6 +627,7 @@ static paper_arm_fp_status paper_arm_tool_run(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
+    paper_arm_tool_lane lanes[PAPER_ARM_FP_LANES];
     paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += width) {
@@ -568,6 +678,7 @@ static paper_arm_fp_status paper_arm_tool_run(
     }
     return worst;
 }
+#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -602,6 +713,453 @@ static paper_arm_fp_status paper_arm_tool_follow(
     }
     return worst;
 }
+
+#if PAPER_ARM_FP_SIMD
+/* PAPER_ARM_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
+ * mask's lanes: -1 set, 0 clear). */
+typedef struct {
+    paper_arm_fp_vec q[3];
+    paper_arm_fp_vec sc[6];
+    paper_arm_fp_vec pos[3];
+    paper_arm_fp_vec jac[9];
+    paper_arm_fp_vec r[3];
+    paper_arm_fp_vec err;
+    paper_arm_fp_vec limit;
+    paper_arm_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
+    paper_arm_fp_mask live; /* iterating this step */
+    paper_arm_fp_mask valid; /* a trajectory, opened */
+    int k[PAPER_ARM_FP_PACK]; /* iterations of this target, at its stop */
+    paper_arm_fp_status status[PAPER_ARM_FP_PACK]; /* its stop */
+    int it; /* iterations of this step so far: every live lane's k */
+    int stale; /* 1: some lane's pos, jac and r are not its q's */
+} paper_arm_tool_pack;
+
+/* The task's stacked positions and Jacobians (jac[3 x 3] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+PAPER_ARM_FP_INLINE void paper_arm_tool_vtask(
+    const paper_arm_fp_vec q[3],
+    const paper_arm_fp_vec sc[6],
+    const paper_arm_params *p,
+    paper_arm_fp_vec pos[3],
+    paper_arm_fp_vec jac[9])
+{
+    const paper_arm_fp_vec x1 = sc[1];
+    const paper_arm_fp_vec x2 = sc[0];
+    const paper_arm_fp_vec x3 = sc[3];
+    const paper_arm_fp_vec x4 = sc[2];
+    const paper_arm_fp_vec x5 = sc[5];
+    const paper_arm_fp_vec x6 = sc[4];
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
+    const paper_arm_fp_vec x7 = L3*x3;
+    const paper_arm_fp_vec x8 = L2*x5 + x7;
+    const paper_arm_fp_vec x9 = x1*x8;
+    const paper_arm_fp_vec x10 = x2*x8;
+    const paper_arm_fp_vec x11 = -L3*x4;
+    const paper_arm_fp_vec x12 = -L2*x6 + x11;
+    (void)q;
+    pos[0] = x9;
+    pos[1] = x10;
+    pos[2] = L1 + x12;
+    jac[0] = -x10;
+    jac[1] = x1*x12;
+    jac[2] = x1*x11;
+    jac[3] = x9;
+    jac[4] = x12*x2;
+    jac[5] = x11*x2;
+    jac[6] = paper_arm_fp_splat(0.0);
+    jac[7] = -x8;
+    jac[8] = -x7;
+}
+
+/* sc at q from sc0 at q0, lane by lane as paper_arm_tool_turn and paper_arm_tool_trig: the lanes
+ * of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh
+ * is set. */
+PAPER_ARM_FP_INLINE void paper_arm_tool_vturn(
+    const paper_arm_fp_vec q0[3],
+    const paper_arm_fp_vec q[3],
+    const paper_arm_fp_vec sc0[6],
+    paper_arm_fp_vec sc[6],
+    paper_arm_fp_mask go,
+    paper_arm_fp_mask refresh)
+{
+    const paper_arm_fp_vec x0 = q[1] + q[2];
+    const paper_arm_fp_mask e0 = paper_arm_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
+    const paper_arm_fp_mask e1 = paper_arm_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]),
+        sc + 2);
+    const paper_arm_fp_mask e2 = paper_arm_fp_vturn(sc0 + 4, q[1] - q0[1], sc + 4);
+    const paper_arm_fp_mask exact = go & (refresh | e0 | e1 | e2);
+    if (paper_arm_fp_any(exact)) {
+        int l;
+        for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+            if (!exact[l]) {
+                continue;
+            }
+            if (refresh[l]) {
+                paper_arm_real ql[3];
+                paper_arm_real scl[6];
+                ql[0] = q[0][l];
+                ql[1] = q[1][l];
+                ql[2] = q[2][l];
+                paper_arm_tool_trig(ql, scl);
+                sc[0][l] = scl[0];
+                sc[1][l] = scl[1];
+                sc[2][l] = scl[2];
+                sc[3][l] = scl[3];
+                sc[4][l] = scl[4];
+                sc[5][l] = scl[5];
+            } else {
+                if (e0[l]) {
+                    sc[0][l] = sin(q[0][l]);
+                    sc[1][l] = cos(q[0][l]);
+                }
+                if (e1[l]) {
+                    sc[2][l] = sin(x0[l]);
+                    sc[3][l] = cos(x0[l]);
+                }
+                if (e2[l]) {
+                    sc[4][l] = sin(q[1][l]);
+                    sc[5][l] = cos(q[1][l]);
+                }
+            }
+        }
+    }
+}
+
+/* r = pos - x and ||r|| per lane (as the scalar residual). */
+PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_tool_vresidual(
+    const paper_arm_fp_vec pos[3],
+    const paper_arm_fp_vec x[3],
+    paper_arm_fp_vec r[3])
+{
+    r[0] = pos[0] - x[0];
+    r[1] = pos[1] - x[1];
+    r[2] = pos[2] - x[2];
+    const paper_arm_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    return paper_arm_fp_sqrt(sum);
+}
+
+/* The step direction of every lane (as the scalar direction). */
+PAPER_ARM_FP_INLINE void paper_arm_tool_vdirection(
+    const paper_arm_tool_pack *pk,
+    paper_arm_fp_vec d[3])
+{
+    const paper_arm_fp_vec e0 = pk->r[0];
+    const paper_arm_fp_vec e1 = pk->r[1];
+    const paper_arm_fp_vec e2 = pk->r[2];
+    /* point 'tool' */
+    d[0] = pk->jac[0] * e0 + pk->jac[3] * e1 + pk->jac[6] * e2;
+    d[1] = pk->jac[1] * e0 + pk->jac[4] * e1 + pk->jac[7] * e2;
+    d[2] = pk->jac[2] * e0 + pk->jac[5] * e1 + pk->jac[8] * e2;
+}
+
+/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
+PAPER_ARM_FP_INLINE void paper_arm_tool_vclamp(paper_arm_fp_vec q[3])
+{
+    q[0] = paper_arm_fp_blend(q[0] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
+            paper_arm_fp_blend(q[0] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
+            q[0]));
+    q[1] = paper_arm_fp_blend(q[1] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
+            paper_arm_fp_blend(q[1] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
+            q[1]));
+    q[2] = paper_arm_fp_blend(q[2] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
+            paper_arm_fp_blend(q[2] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
+            q[2]));
+}
+
+/* The lanes of m stop with `status` after pk->it iterations. */
+PAPER_ARM_FP_INLINE void paper_arm_tool_pack_stop(
+    paper_arm_tool_pack *pk,
+    paper_arm_fp_mask m,
+    paper_arm_fp_status status)
+{
+    int l;
+    if (!paper_arm_fp_any(m)) {
+        return;
+    }
+    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+        if (m[l]) {
+            pk->status[l] = status;
+            pk->k[l] = pk->it;
+        }
+    }
+}
+
+/* One iteration of every live lane of pk (targets x), lane by lane the operations of
+ * paper_arm_tool_iterate; 1 while a lane goes on. */
+PAPER_ARM_FP_INLINE int paper_arm_tool_pack_iterate(
+    paper_arm_tool_pack *pk,
+    const paper_arm_fp_vec x[3],
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg)
+{
+    paper_arm_fp_vec d[3];
+    paper_arm_fp_vec q0[3];
+    paper_arm_fp_vec sc0[6];
+    paper_arm_fp_vec err;
+    const paper_arm_fp_mask converged = pk->live & (pk->err <= cfg->tol);
+    paper_arm_fp_mask go = pk->live & ~converged;
+    paper_arm_fp_mask failed;
+    paper_arm_fp_mask accepted;
+    paper_arm_tool_pack_stop(pk, converged, PAPER_ARM_FP_CONVERGED);
+    if (pk->it >= cfg->max_iter) {
+        paper_arm_tool_pack_stop(pk, go, PAPER_ARM_FP_MAX_ITER);
+        go = (paper_arm_fp_mask){0};
+    }
+    pk->live = go;
+    if (!paper_arm_fp_any(go)) {
+        return 0;
+    }
+    paper_arm_tool_vdirection(pk, d);
+    q0[0] = pk->q[0];
+    q0[1] = pk->q[1];
+    q0[2] = pk->q[2];
+    {
+        const paper_arm_real half_a = cfg->A * 0.5;
+        pk->q[0] = q0[0] + half_a * d[0];
+        pk->q[1] = q0[1] + half_a * d[1];
+        pk->q[2] = q0[2] + half_a * d[2];
+    }
+    if (cfg->clamp) {
+        paper_arm_tool_vclamp(pk->q);
+    }
+    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
+        & (pk->q[2] - pk->q[2] == 0.0));
+    paper_arm_tool_pack_stop(pk, failed, PAPER_ARM_FP_DIVERGED);
+    go &= ~failed;
+    sc0[0] = pk->sc[0];
+    sc0[1] = pk->sc[1];
+    sc0[2] = pk->sc[2];
+    sc0[3] = pk->sc[3];
+    sc0[4] = pk->sc[4];
+    sc0[5] = pk->sc[5];
+    paper_arm_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
+    paper_arm_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
+    err = paper_arm_tool_vresidual(pk->pos, x, pk->r);
+    accepted = go & (err <= pk->limit);
+    failed = go & ~accepted;
+    pk->q[0] = paper_arm_fp_blend(accepted, pk->q[0], q0[0]);
+    pk->q[1] = paper_arm_fp_blend(accepted, pk->q[1], q0[1]);
+    pk->q[2] = paper_arm_fp_blend(accepted, pk->q[2], q0[2]);
+    pk->sc[0] = paper_arm_fp_blend(accepted, pk->sc[0], sc0[0]);
+    pk->sc[1] = paper_arm_fp_blend(accepted, pk->sc[1], sc0[1]);
+    pk->sc[2] = paper_arm_fp_blend(accepted, pk->sc[2], sc0[2]);
+    pk->sc[3] = paper_arm_fp_blend(accepted, pk->sc[3], sc0[3]);
+    pk->sc[4] = paper_arm_fp_blend(accepted, pk->sc[4], sc0[4]);
+    pk->sc[5] = paper_arm_fp_blend(accepted, pk->sc[5], sc0[5]);
+    pk->err = paper_arm_fp_blend(accepted, err, pk->err);
+    paper_arm_tool_pack_stop(pk, failed, PAPER_ARM_FP_DIVERGED);
+    pk->turns = paper_arm_fp_blend(accepted, paper_arm_fp_blend(pk->turns == 63.0,
+            paper_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
+    pk->live = accepted;
+    pk->it += 1;
+    if (paper_arm_fp_any(pk->valid & ~accepted)) {
+        /* their kinematics are the candidate's: recomputed by the next start */
+        pk->stale = 1;
+    }
+    return paper_arm_fp_any(accepted);
+}
+
+/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
+static void paper_arm_tool_pack_load(paper_arm_tool_pack *pk, int l, const paper_arm_tool_lane *ln)
+{
+    int i;
+    pk->k[l] = 0;
+    pk->live[l] = 0;
+    if (ln != NULL && ln->valid) {
+        for (i = 0; i < 3; ++i) {
+            pk->q[i][l] = ln->st.q[i];
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->sc[i][l] = ln->st.sc[i];
+        }
+        for (i = 0; i < 3; ++i) {
+            pk->pos[i][l] = ln->st.pos[i];
+        }
+        for (i = 0; i < 9; ++i) {
+            pk->jac[i][l] = ln->st.jac[i];
+        }
+        for (i = 0; i < 3; ++i) {
+            pk->r[i][l] = ln->st.r[i];
+        }
+        pk->err[l] = ln->st.err;
+        pk->limit[l] = ln->limit;
+        pk->turns[l] = (paper_arm_real)ln->st.turns;
+        pk->valid[l] = -1;
+        pk->status[l] = ln->status;
+    } else {
+        for (i = 0; i < 3; ++i) {
+            pk->q[i][l] = 0.0;
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->sc[i][l] = 0.0;
+        }
+        for (i = 0; i < 3; ++i) {
+            pk->pos[i][l] = 0.0;
+        }
+        for (i = 0; i < 9; ++i) {
+            pk->jac[i][l] = 0.0;
+        }
+        for (i = 0; i < 3; ++i) {
+            pk->r[i][l] = 0.0;
+        }
+        pk->err[l] = 0.0;
+        pk->limit[l] = 0.0;
+        pk->turns[l] = 0.0;
+        pk->valid[l] = 0;
+        pk->status[l] = PAPER_ARM_FP_BAD_INPUT;
+    }
+}
+
+/* Start step k of every valid lane (targets x) as paper_arm_tool_start_step (lane l: trajectory
+ * first + l of q_trajs[count][steps], its results so far). */
+PAPER_ARM_FP_INLINE void paper_arm_tool_pack_start(
+    paper_arm_tool_pack *pk,
+    size_t k,
+    const paper_arm_fp_vec x[3],
+    const paper_arm_real *q_trajs,
+    size_t first,
+    size_t steps,
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg)
+{
+    if (cfg->predictor == 1 && k >= 2) {
+        paper_arm_fp_vec q0[3];
+        paper_arm_fp_vec sc0[6];
+        int l;
+        q0[0] = pk->q[0];
+        q0[1] = pk->q[1];
+        q0[2] = pk->q[2];
+        sc0[0] = pk->sc[0];
+        sc0[1] = pk->sc[1];
+        sc0[2] = pk->sc[2];
+        sc0[3] = pk->sc[3];
+        sc0[4] = pk->sc[4];
+        sc0[5] = pk->sc[5];
+        for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+            if (pk->valid[l]) {
+                const paper_arm_real *traj = q_trajs + (first + (size_t)l) * steps * 3;
+                const paper_arm_real *last = traj + (k - 1) * 3;
+                const paper_arm_real *before = traj + (k - 2) * 3;
+                pk->q[0][l] = 2.0 * last[0] - before[0];
+                pk->q[1][l] = 2.0 * last[1] - before[1];
+                pk->q[2][l] = 2.0 * last[2] - before[2];
+            }
+        }
+        if (cfg->clamp) {
+            paper_arm_tool_vclamp(pk->q);
+        }
+        /* the jump from the last result is turned like an iteration's */
+        paper_arm_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
+        pk->turns = paper_arm_fp_blend(pk->valid, paper_arm_fp_blend(pk->turns == 63.0,
+                paper_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
+        pk->stale = 1;
+    }
+    if (pk->stale) {
+        paper_arm_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
+        pk->stale = 0;
+    }
+    pk->err = paper_arm_tool_vresidual(pk->pos, x, pk->r);
+    pk->it = 0;
+    pk->live = pk->valid;
+}
+
+/* Track count trajectories, PAPER_ARM_FP_PACKS packs of PAPER_ARM_FP_PACK at a time in lock step
+ * (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
+static paper_arm_fp_status paper_arm_tool_pack_run(
+    size_t count,
+    size_t steps,
+    const paper_arm_real *x_trajs,
+    const paper_arm_real *q0s,
+    paper_arm_real *q_trajs,
+    paper_arm_real *err,
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_report *reports)
+{
+    paper_arm_tool_lane ln;
+    paper_arm_tool_pack pk[PAPER_ARM_FP_PACKS];
+    const size_t group = (size_t)(PAPER_ARM_FP_PACKS * PAPER_ARM_FP_PACK);
+    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+    size_t first;
+    for (first = 0; first < count; first += group) {
+        const paper_arm_real *xs[PAPER_ARM_FP_PACKS][PAPER_ARM_FP_PACK];
+        paper_arm_real *qs[PAPER_ARM_FP_PACKS][PAPER_ARM_FP_PACK];
+        size_t k;
+        int g;
+        int l;
+        for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
+            for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+                const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
+                xs[g][l] = NULL;
+                qs[g][l] = NULL;
+                if (b >= count) {
+                    paper_arm_tool_pack_load(&pk[g], l, NULL);
+                    continue;
+                }
+                if (paper_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 3, p)) {
+                    xs[g][l] = x_trajs + b * steps * 3;
+                    qs[g][l] = q_trajs + b * steps * 3;
+                } else {
+                    worst = PAPER_ARM_FP_BAD_INPUT;
+                }
+                paper_arm_tool_pack_load(&pk[g], l, &ln);
+            }
+            pk[g].stale = 0;
+        }
+        for (k = 0; k < steps; ++k) {
+            paper_arm_fp_vec x[PAPER_ARM_FP_PACKS][3];
+            int busy[PAPER_ARM_FP_PACKS];
+            int more = 1;
+            int i;
+            for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
+                for (i = 0; i < 3; ++i) {
+                    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                    }
+                }
+                paper_arm_tool_pack_start(&pk[g], k, x[g], q_trajs,
+                    first + (size_t)(g * PAPER_ARM_FP_PACK), steps, p, cfg);
+                busy[g] = 1;
+            }
+            while (more) {
+                more = 0;
+                for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
+                    if (busy[g]) {
+                        busy[g] = paper_arm_tool_pack_iterate(&pk[g], x[g], p, cfg);
+                        more |= busy[g];
+                    }
+                }
+            }
+            for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
+                for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+                    if (xs[g][l] != NULL) {
+                        const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
+                        paper_arm_real ql[3];
+                        ql[0] = pk[g].q[0][l];
+                        ql[1] = pk[g].q[1][l];
+                        ql[2] = pk[g].q[2][l];
+                        qs[g][l][k * 3 + 0] = ql[0];
+                        qs[g][l][k * 3 + 1] = ql[1];
+                        qs[g][l][k * 3 + 2] = ql[2];
+                        if (err != NULL) {
+                            err[b * steps + k] = pk[g].err[l];
+                        }
+                        paper_arm_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
+                            pk[g].k[l], pk[g].err[l], pk[g].status[l], paper_arm_tool_limited(ql));
+                        if (pk[g].status[l] > worst) {
+                            worst = pk[g].status[l];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    return worst;
+}
+#endif
 
 paper_arm_fp_status paper_arm_tool_solve(
     const paper_arm_real x_target[3],
@@ -642,7 +1200,6 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    paper_arm_tool_lane lanes[PAPER_ARM_FP_LANES];
     if (cfg == NULL) {
         cfg = &paper_arm_tool_config;
     }
@@ -652,6 +1209,9 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
+    #if PAPER_ARM_FP_SIMD
+    return paper_arm_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    #else
     if (PAPER_ARM_FP_LANES == 1) {
         /* one at a time: each trajectory's state in registers */
         paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
@@ -666,8 +1226,9 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
         }
         return worst;
     }
-    return paper_arm_tool_run(lanes, PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err,
-        p, cfg, reports);
+    return paper_arm_tool_run(PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
+        cfg, reports);
+    #endif
 }
 
 paper_arm_fp_status paper_arm_tool_track_batch(
@@ -1023,17 +1584,6 @@ PAPER_ARM_FP_INLINE int paper_arm_extended_iterate(
     return 1;
 }
 
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void paper_arm_extended_advance(
-    paper_arm_extended_lane *ln,
-    const paper_arm_real x[6],
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    ln->active = paper_arm_extended_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int paper_arm_extended_begin(
@@ -1146,10 +1696,21 @@ PAPER_ARM_FP_INLINE void paper_arm_extended_finish(
     paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_extended_limited(st->q));
 }
 
-/* Track count trajectories, `width` lanes at a time in lock step (inputs
- * already checked except per-trajectory finiteness). */
+#if !PAPER_ARM_FP_SIMD
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void paper_arm_extended_advance(
+    paper_arm_extended_lane *ln,
+    const paper_arm_real x[6],
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg)
+{
+    ln->active = paper_arm_extended_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
+/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
+ * step (inputs already checked except per-trajectory finiteness). */
 static paper_arm_fp_status paper_arm_extended_run(
-    paper_arm_extended_lane *lanes,
     size_t width,
     size_t count,
     size_t steps,
@@ -1161,6 +1722,7 @@ static paper_arm_fp_status paper_arm_extended_run(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
+    paper_arm_extended_lane lanes[PAPER_ARM_FP_LANES];
     paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += width) {
@@ -1211,6 +1773,7 @@ static paper_arm_fp_status paper_arm_extended_run(
     }
     return worst;
 }
+#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -1245,6 +1808,484 @@ static paper_arm_fp_status paper_arm_extended_follow(
     }
     return worst;
 }
+
+#if PAPER_ARM_FP_SIMD
+/* PAPER_ARM_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
+ * mask's lanes: -1 set, 0 clear). */
+typedef struct {
+    paper_arm_fp_vec q[3];
+    paper_arm_fp_vec sc[6];
+    paper_arm_fp_vec pos[6];
+    paper_arm_fp_vec jac[18];
+    paper_arm_fp_vec r[6];
+    paper_arm_fp_vec err;
+    paper_arm_fp_vec limit;
+    paper_arm_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
+    paper_arm_fp_mask live; /* iterating this step */
+    paper_arm_fp_mask valid; /* a trajectory, opened */
+    int k[PAPER_ARM_FP_PACK]; /* iterations of this target, at its stop */
+    paper_arm_fp_status status[PAPER_ARM_FP_PACK]; /* its stop */
+    int it; /* iterations of this step so far: every live lane's k */
+    int stale; /* 1: some lane's pos, jac and r are not its q's */
+} paper_arm_extended_pack;
+
+/* The task's stacked positions and Jacobians (jac[6 x 3] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
+PAPER_ARM_FP_INLINE void paper_arm_extended_vtask(
+    const paper_arm_fp_vec q[3],
+    const paper_arm_fp_vec sc[6],
+    const paper_arm_params *p,
+    paper_arm_fp_vec pos[6],
+    paper_arm_fp_vec jac[18])
+{
+    const paper_arm_fp_vec x1 = sc[1];
+    const paper_arm_fp_vec x2 = sc[0];
+    const paper_arm_fp_vec x3 = sc[3];
+    const paper_arm_fp_vec x4 = sc[2];
+    const paper_arm_fp_vec x5 = sc[5];
+    const paper_arm_fp_vec x6 = sc[4];
+    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
+    const paper_arm_real L1 = params->L1;
+    const paper_arm_real L2 = params->L2;
+    const paper_arm_real L3 = params->L3;
+    const paper_arm_fp_vec x7 = L2*x3;
+    const paper_arm_fp_vec x8 = L3*x5;
+    const paper_arm_fp_vec x9 = x7 + x8;
+    const paper_arm_fp_vec x10 = x1*x9;
+    const paper_arm_fp_vec x11 = x2*x9;
+    const paper_arm_fp_vec x12 = -L2*x4;
+    const paper_arm_fp_vec x13 = -L3*x6;
+    const paper_arm_fp_vec x14 = x12 + x13;
+    const paper_arm_fp_vec x15 = x1*x7;
+    const paper_arm_fp_vec x16 = x2*x7;
+    (void)q;
+    pos[0] = x10;
+    pos[1] = x11;
+    pos[2] = L1 + x14;
+    pos[3] = x15;
+    pos[4] = x16;
+    pos[5] = L1 + x12;
+    jac[0] = -x11;
+    jac[1] = x1*x14;
+    jac[2] = x1*x13;
+    jac[3] = x10;
+    jac[4] = x14*x2;
+    jac[5] = x13*x2;
+    jac[6] = paper_arm_fp_splat(0.0);
+    jac[7] = -x9;
+    jac[8] = -x8;
+    jac[9] = -x16;
+    jac[10] = x1*x12;
+    jac[11] = paper_arm_fp_splat(0.0);
+    jac[12] = x15;
+    jac[13] = x12*x2;
+    jac[14] = paper_arm_fp_splat(0.0);
+    jac[15] = paper_arm_fp_splat(0.0);
+    jac[16] = -x7;
+    jac[17] = paper_arm_fp_splat(0.0);
+}
+
+/* sc at q from sc0 at q0, lane by lane as paper_arm_extended_turn and paper_arm_extended_trig:
+ * the lanes of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly
+ * where refresh is set. */
+PAPER_ARM_FP_INLINE void paper_arm_extended_vturn(
+    const paper_arm_fp_vec q0[3],
+    const paper_arm_fp_vec q[3],
+    const paper_arm_fp_vec sc0[6],
+    paper_arm_fp_vec sc[6],
+    paper_arm_fp_mask go,
+    paper_arm_fp_mask refresh)
+{
+    const paper_arm_fp_vec x0 = q[1] + q[2];
+    const paper_arm_fp_mask e0 = paper_arm_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
+    const paper_arm_fp_mask e1 = paper_arm_fp_vturn(sc0 + 2, q[1] - q0[1], sc + 2);
+    const paper_arm_fp_mask e2 = paper_arm_fp_vturn(sc0 + 4, (q[1] - q0[1]) + (q[2] - q0[2]),
+        sc + 4);
+    const paper_arm_fp_mask exact = go & (refresh | e0 | e1 | e2);
+    if (paper_arm_fp_any(exact)) {
+        int l;
+        for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+            if (!exact[l]) {
+                continue;
+            }
+            if (refresh[l]) {
+                paper_arm_real ql[3];
+                paper_arm_real scl[6];
+                ql[0] = q[0][l];
+                ql[1] = q[1][l];
+                ql[2] = q[2][l];
+                paper_arm_extended_trig(ql, scl);
+                sc[0][l] = scl[0];
+                sc[1][l] = scl[1];
+                sc[2][l] = scl[2];
+                sc[3][l] = scl[3];
+                sc[4][l] = scl[4];
+                sc[5][l] = scl[5];
+            } else {
+                if (e0[l]) {
+                    sc[0][l] = sin(q[0][l]);
+                    sc[1][l] = cos(q[0][l]);
+                }
+                if (e1[l]) {
+                    sc[2][l] = sin(q[1][l]);
+                    sc[3][l] = cos(q[1][l]);
+                }
+                if (e2[l]) {
+                    sc[4][l] = sin(x0[l]);
+                    sc[5][l] = cos(x0[l]);
+                }
+            }
+        }
+    }
+}
+
+/* r = pos - x and ||r|| per lane (as the scalar residual). */
+PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_extended_vresidual(
+    const paper_arm_fp_vec pos[6],
+    const paper_arm_fp_vec x[6],
+    paper_arm_fp_vec r[6])
+{
+    r[0] = pos[0] - x[0];
+    r[1] = pos[1] - x[1];
+    r[2] = pos[2] - x[2];
+    r[3] = pos[3] - x[3];
+    r[4] = pos[4] - x[4];
+    r[5] = pos[5] - x[5];
+    const paper_arm_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]
+        + r[4] * r[4] + r[5] * r[5];
+    return paper_arm_fp_sqrt(sum);
+}
+
+/* The step direction of every lane (as the scalar direction). */
+PAPER_ARM_FP_INLINE void paper_arm_extended_vdirection(
+    const paper_arm_extended_pack *pk,
+    paper_arm_fp_vec d[3])
+{
+    const paper_arm_fp_vec e0 = pk->r[0];
+    const paper_arm_fp_vec e1 = pk->r[1];
+    const paper_arm_fp_vec e2 = pk->r[2];
+    const paper_arm_fp_vec e3 = pk->r[3];
+    const paper_arm_fp_vec e4 = pk->r[4];
+    const paper_arm_fp_vec e5 = pk->r[5];
+    /* point 'tool' */
+    d[0] = pk->jac[0] * e0 + pk->jac[3] * e1 + pk->jac[6] * e2;
+    d[1] = pk->jac[1] * e0 + pk->jac[4] * e1 + pk->jac[7] * e2;
+    d[2] = pk->jac[2] * e0 + pk->jac[5] * e1 + pk->jac[8] * e2;
+    /* point 'elbow' */
+    d[0] += pk->jac[9] * e3 + pk->jac[12] * e4 + pk->jac[15] * e5;
+    d[1] += pk->jac[10] * e3 + pk->jac[13] * e4 + pk->jac[16] * e5;
+    d[2] += pk->jac[11] * e3 + pk->jac[14] * e4 + pk->jac[17] * e5;
+}
+
+/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
+PAPER_ARM_FP_INLINE void paper_arm_extended_vclamp(paper_arm_fp_vec q[3])
+{
+    q[0] = paper_arm_fp_blend(q[0] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
+            paper_arm_fp_blend(q[0] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
+            q[0]));
+    q[1] = paper_arm_fp_blend(q[1] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
+            paper_arm_fp_blend(q[1] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
+            q[1]));
+    q[2] = paper_arm_fp_blend(q[2] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
+            paper_arm_fp_blend(q[2] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
+            q[2]));
+}
+
+/* The lanes of m stop with `status` after pk->it iterations. */
+PAPER_ARM_FP_INLINE void paper_arm_extended_pack_stop(
+    paper_arm_extended_pack *pk,
+    paper_arm_fp_mask m,
+    paper_arm_fp_status status)
+{
+    int l;
+    if (!paper_arm_fp_any(m)) {
+        return;
+    }
+    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+        if (m[l]) {
+            pk->status[l] = status;
+            pk->k[l] = pk->it;
+        }
+    }
+}
+
+/* One iteration of every live lane of pk (targets x), lane by lane the operations of
+ * paper_arm_extended_iterate; 1 while a lane goes on. */
+PAPER_ARM_FP_INLINE int paper_arm_extended_pack_iterate(
+    paper_arm_extended_pack *pk,
+    const paper_arm_fp_vec x[6],
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg)
+{
+    paper_arm_fp_vec d[3];
+    paper_arm_fp_vec q0[3];
+    paper_arm_fp_vec sc0[6];
+    paper_arm_fp_vec err;
+    const paper_arm_fp_mask converged = pk->live & (pk->err <= cfg->tol);
+    paper_arm_fp_mask go = pk->live & ~converged;
+    paper_arm_fp_mask failed;
+    paper_arm_fp_mask accepted;
+    paper_arm_extended_pack_stop(pk, converged, PAPER_ARM_FP_CONVERGED);
+    if (pk->it >= cfg->max_iter) {
+        paper_arm_extended_pack_stop(pk, go, PAPER_ARM_FP_MAX_ITER);
+        go = (paper_arm_fp_mask){0};
+    }
+    pk->live = go;
+    if (!paper_arm_fp_any(go)) {
+        return 0;
+    }
+    paper_arm_extended_vdirection(pk, d);
+    q0[0] = pk->q[0];
+    q0[1] = pk->q[1];
+    q0[2] = pk->q[2];
+    {
+        const paper_arm_real half_a = cfg->A * 0.5;
+        pk->q[0] = q0[0] + half_a * d[0];
+        pk->q[1] = q0[1] + half_a * d[1];
+        pk->q[2] = q0[2] + half_a * d[2];
+    }
+    if (cfg->clamp) {
+        paper_arm_extended_vclamp(pk->q);
+    }
+    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
+        & (pk->q[2] - pk->q[2] == 0.0));
+    paper_arm_extended_pack_stop(pk, failed, PAPER_ARM_FP_DIVERGED);
+    go &= ~failed;
+    sc0[0] = pk->sc[0];
+    sc0[1] = pk->sc[1];
+    sc0[2] = pk->sc[2];
+    sc0[3] = pk->sc[3];
+    sc0[4] = pk->sc[4];
+    sc0[5] = pk->sc[5];
+    paper_arm_extended_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
+    paper_arm_extended_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
+    err = paper_arm_extended_vresidual(pk->pos, x, pk->r);
+    accepted = go & (err <= pk->limit);
+    failed = go & ~accepted;
+    pk->q[0] = paper_arm_fp_blend(accepted, pk->q[0], q0[0]);
+    pk->q[1] = paper_arm_fp_blend(accepted, pk->q[1], q0[1]);
+    pk->q[2] = paper_arm_fp_blend(accepted, pk->q[2], q0[2]);
+    pk->sc[0] = paper_arm_fp_blend(accepted, pk->sc[0], sc0[0]);
+    pk->sc[1] = paper_arm_fp_blend(accepted, pk->sc[1], sc0[1]);
+    pk->sc[2] = paper_arm_fp_blend(accepted, pk->sc[2], sc0[2]);
+    pk->sc[3] = paper_arm_fp_blend(accepted, pk->sc[3], sc0[3]);
+    pk->sc[4] = paper_arm_fp_blend(accepted, pk->sc[4], sc0[4]);
+    pk->sc[5] = paper_arm_fp_blend(accepted, pk->sc[5], sc0[5]);
+    pk->err = paper_arm_fp_blend(accepted, err, pk->err);
+    paper_arm_extended_pack_stop(pk, failed, PAPER_ARM_FP_DIVERGED);
+    pk->turns = paper_arm_fp_blend(accepted, paper_arm_fp_blend(pk->turns == 63.0,
+            paper_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
+    pk->live = accepted;
+    pk->it += 1;
+    if (paper_arm_fp_any(pk->valid & ~accepted)) {
+        /* their kinematics are the candidate's: recomputed by the next start */
+        pk->stale = 1;
+    }
+    return paper_arm_fp_any(accepted);
+}
+
+/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
+static void paper_arm_extended_pack_load(
+    paper_arm_extended_pack *pk,
+    int l,
+    const paper_arm_extended_lane *ln)
+{
+    int i;
+    pk->k[l] = 0;
+    pk->live[l] = 0;
+    if (ln != NULL && ln->valid) {
+        for (i = 0; i < 3; ++i) {
+            pk->q[i][l] = ln->st.q[i];
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->sc[i][l] = ln->st.sc[i];
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->pos[i][l] = ln->st.pos[i];
+        }
+        for (i = 0; i < 18; ++i) {
+            pk->jac[i][l] = ln->st.jac[i];
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->r[i][l] = ln->st.r[i];
+        }
+        pk->err[l] = ln->st.err;
+        pk->limit[l] = ln->limit;
+        pk->turns[l] = (paper_arm_real)ln->st.turns;
+        pk->valid[l] = -1;
+        pk->status[l] = ln->status;
+    } else {
+        for (i = 0; i < 3; ++i) {
+            pk->q[i][l] = 0.0;
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->sc[i][l] = 0.0;
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->pos[i][l] = 0.0;
+        }
+        for (i = 0; i < 18; ++i) {
+            pk->jac[i][l] = 0.0;
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->r[i][l] = 0.0;
+        }
+        pk->err[l] = 0.0;
+        pk->limit[l] = 0.0;
+        pk->turns[l] = 0.0;
+        pk->valid[l] = 0;
+        pk->status[l] = PAPER_ARM_FP_BAD_INPUT;
+    }
+}
+
+/* Start step k of every valid lane (targets x) as paper_arm_extended_start_step (lane l:
+ * trajectory first + l of q_trajs[count][steps], its results so far). */
+PAPER_ARM_FP_INLINE void paper_arm_extended_pack_start(
+    paper_arm_extended_pack *pk,
+    size_t k,
+    const paper_arm_fp_vec x[6],
+    const paper_arm_real *q_trajs,
+    size_t first,
+    size_t steps,
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg)
+{
+    if (cfg->predictor == 1 && k >= 2) {
+        paper_arm_fp_vec q0[3];
+        paper_arm_fp_vec sc0[6];
+        int l;
+        q0[0] = pk->q[0];
+        q0[1] = pk->q[1];
+        q0[2] = pk->q[2];
+        sc0[0] = pk->sc[0];
+        sc0[1] = pk->sc[1];
+        sc0[2] = pk->sc[2];
+        sc0[3] = pk->sc[3];
+        sc0[4] = pk->sc[4];
+        sc0[5] = pk->sc[5];
+        for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+            if (pk->valid[l]) {
+                const paper_arm_real *traj = q_trajs + (first + (size_t)l) * steps * 3;
+                const paper_arm_real *last = traj + (k - 1) * 3;
+                const paper_arm_real *before = traj + (k - 2) * 3;
+                pk->q[0][l] = 2.0 * last[0] - before[0];
+                pk->q[1][l] = 2.0 * last[1] - before[1];
+                pk->q[2][l] = 2.0 * last[2] - before[2];
+            }
+        }
+        if (cfg->clamp) {
+            paper_arm_extended_vclamp(pk->q);
+        }
+        /* the jump from the last result is turned like an iteration's */
+        paper_arm_extended_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
+        pk->turns = paper_arm_fp_blend(pk->valid, paper_arm_fp_blend(pk->turns == 63.0,
+                paper_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
+        pk->stale = 1;
+    }
+    if (pk->stale) {
+        paper_arm_extended_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
+        pk->stale = 0;
+    }
+    pk->err = paper_arm_extended_vresidual(pk->pos, x, pk->r);
+    pk->it = 0;
+    pk->live = pk->valid;
+}
+
+/* Track count trajectories, PAPER_ARM_FP_PACKS packs of PAPER_ARM_FP_PACK at a time in lock step
+ * (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
+static paper_arm_fp_status paper_arm_extended_pack_run(
+    size_t count,
+    size_t steps,
+    const paper_arm_real *x_trajs,
+    const paper_arm_real *q0s,
+    paper_arm_real *q_trajs,
+    paper_arm_real *err,
+    const paper_arm_params *p,
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_report *reports)
+{
+    paper_arm_extended_lane ln;
+    paper_arm_extended_pack pk[PAPER_ARM_FP_PACKS];
+    const size_t group = (size_t)(PAPER_ARM_FP_PACKS * PAPER_ARM_FP_PACK);
+    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+    size_t first;
+    for (first = 0; first < count; first += group) {
+        const paper_arm_real *xs[PAPER_ARM_FP_PACKS][PAPER_ARM_FP_PACK];
+        paper_arm_real *qs[PAPER_ARM_FP_PACKS][PAPER_ARM_FP_PACK];
+        size_t k;
+        int g;
+        int l;
+        for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
+            for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+                const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
+                xs[g][l] = NULL;
+                qs[g][l] = NULL;
+                if (b >= count) {
+                    paper_arm_extended_pack_load(&pk[g], l, NULL);
+                    continue;
+                }
+                if (paper_arm_extended_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 3, p)) {
+                    xs[g][l] = x_trajs + b * steps * 6;
+                    qs[g][l] = q_trajs + b * steps * 3;
+                } else {
+                    worst = PAPER_ARM_FP_BAD_INPUT;
+                }
+                paper_arm_extended_pack_load(&pk[g], l, &ln);
+            }
+            pk[g].stale = 0;
+        }
+        for (k = 0; k < steps; ++k) {
+            paper_arm_fp_vec x[PAPER_ARM_FP_PACKS][6];
+            int busy[PAPER_ARM_FP_PACKS];
+            int more = 1;
+            int i;
+            for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
+                for (i = 0; i < 6; ++i) {
+                    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 6 + (size_t)i] : 0.0;
+                    }
+                }
+                paper_arm_extended_pack_start(&pk[g], k, x[g], q_trajs,
+                    first + (size_t)(g * PAPER_ARM_FP_PACK), steps, p, cfg);
+                busy[g] = 1;
+            }
+            while (more) {
+                more = 0;
+                for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
+                    if (busy[g]) {
+                        busy[g] = paper_arm_extended_pack_iterate(&pk[g], x[g], p, cfg);
+                        more |= busy[g];
+                    }
+                }
+            }
+            for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
+                for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+                    if (xs[g][l] != NULL) {
+                        const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
+                        paper_arm_real ql[3];
+                        ql[0] = pk[g].q[0][l];
+                        ql[1] = pk[g].q[1][l];
+                        ql[2] = pk[g].q[2][l];
+                        qs[g][l][k * 3 + 0] = ql[0];
+                        qs[g][l][k * 3 + 1] = ql[1];
+                        qs[g][l][k * 3 + 2] = ql[2];
+                        if (err != NULL) {
+                            err[b * steps + k] = pk[g].err[l];
+                        }
+                        paper_arm_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
+                            pk[g].k[l], pk[g].err[l], pk[g].status[l],
+                            paper_arm_extended_limited(ql));
+                        if (pk[g].status[l] > worst) {
+                            worst = pk[g].status[l];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    return worst;
+}
+#endif
 
 paper_arm_fp_status paper_arm_extended_solve(
     const paper_arm_real x_target[6],
@@ -1285,7 +2326,6 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    paper_arm_extended_lane lanes[PAPER_ARM_FP_LANES];
     if (cfg == NULL) {
         cfg = &paper_arm_extended_config;
     }
@@ -1295,6 +2335,9 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
+    #if PAPER_ARM_FP_SIMD
+    return paper_arm_extended_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    #else
     if (PAPER_ARM_FP_LANES == 1) {
         /* one at a time: each trajectory's state in registers */
         paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
@@ -1310,8 +2353,9 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
         }
         return worst;
     }
-    return paper_arm_extended_run(lanes, PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs,
-        err, p, cfg, reports);
+    return paper_arm_extended_run(PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
+        cfg, reports);
+    #endif
 }
 
 paper_arm_fp_status paper_arm_extended_track_batch(

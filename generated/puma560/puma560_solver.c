@@ -8,6 +8,12 @@
 
 #include <math.h>
 
+/* No fused multiply-adds unless asked for: clang would contract a * b + c where the CPU
+ * has FMA (gcc does not under -std=c99), and the vector and scalar paths (track_batch,
+ * track) are to round alike. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
 /* The iteration's helpers are inlined, forced where the compiler allows it, so that
  * one trajectory's state can stay in registers (track, solve); define it as
  * 'static inline' to let the compiler weigh speed against code size. */
@@ -26,6 +32,36 @@
  * puma560_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PUMA560_FP_TURN_MAX
 #define PUMA560_FP_TURN_MAX 0.0625
+#endif
+/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
+ * vector, each bit for bit as track; 0 runs the scalar lanes. */
+#ifndef PUMA560_FP_SIMD
+#if defined(__GNUC__) && defined(__AVX__)
+#define PUMA560_FP_SIMD 1
+#else
+#define PUMA560_FP_SIMD 0
+#endif
+#endif
+#ifdef PUMA560_FP_LITERAL_F
+#undef PUMA560_FP_SIMD
+#define PUMA560_FP_SIMD 0
+#endif
+#if PUMA560_FP_SIMD
+#if defined(__AVX__)
+#define PUMA560_FP_VEC_BYTES 32
+#else
+#define PUMA560_FP_VEC_BYTES 16
+#endif
+#define PUMA560_FP_PACK ((int)(PUMA560_FP_VEC_BYTES / sizeof(puma560_real)))
+/* Packs track_batch runs interleaved in one thread. */
+#ifndef PUMA560_FP_PACKS
+#define PUMA560_FP_PACKS 2
+#endif
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+typedef puma560_real puma560_fp_vec __attribute__((vector_size(PUMA560_FP_VEC_BYTES)));
+typedef __INT64_TYPE__ puma560_fp_mask __attribute__((vector_size(PUMA560_FP_VEC_BYTES)));
 #endif
 
 static int puma560_fp_finite(const puma560_real *v, size_t count)
@@ -76,14 +112,16 @@ static puma560_real puma560_fp_limit(puma560_real e_ref)
 }
 
 /* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows. */
+ * between consecutive targets of dim rows (the root of the largest squared jump:
+ * sqrt is correctly rounded, so monotonic, and this is the largest root). */
 static puma560_real puma560_fp_e_ref(
     size_t steps,
     const puma560_real *x,
     size_t dim,
     puma560_real e0)
 {
-    puma560_real e_ref = e0;
+    puma560_real largest = 0.0;
+    puma560_real size;
     size_t k;
     for (k = 1; k < steps; ++k) {
         puma560_real sum = 0.0;
@@ -92,19 +130,18 @@ static puma560_real puma560_fp_e_ref(
             const puma560_real jump = x[k * dim + i] - x[(k - 1) * dim + i];
             sum += jump * jump;
         }
-        {
-            const puma560_real size = sqrt(sum);
-            if (size > e_ref) {
-                e_ref = size;
-            }
+        if (sum > largest) {
+            largest = sum;
         }
     }
-    return e_ref;
+    size = sqrt(largest);
+    return size > e0 ? size : e0;
 }
 
-/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < PUMA560_FP_TURN_MAX,
- * with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4 for |d| < 2^-9, error
- * below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16), else evaluated. */
+/* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
+ * PUMA560_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor polynomials (to d^5 and d^4
+ * for |d| < 2^-9, error below 1e-19; else to d^9 and d^8, error below 3e-19 for |d| < 1/16),
+ * else evaluated. */
 PUMA560_FP_INLINE void puma560_fp_turn(
     const puma560_real sc0[2],
     puma560_real d,
@@ -132,6 +169,79 @@ PUMA560_FP_INLINE void puma560_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
+
+#if PUMA560_FP_SIMD
+/* c in every lane (c - 0 is c, -0 included). */
+PUMA560_FP_INLINE puma560_fp_vec puma560_fp_splat(puma560_real c)
+{
+    return c - (puma560_fp_vec){0};
+}
+
+/* Lane by lane: a where m is set, else b. */
+PUMA560_FP_INLINE puma560_fp_vec puma560_fp_blend(
+    puma560_fp_mask m,
+    puma560_fp_vec a,
+    puma560_fp_vec b)
+{
+    return (puma560_fp_vec)((m & (puma560_fp_mask)a) | (~m & (puma560_fp_mask)b));
+}
+
+/* 1 if a lane of m is set. */
+PUMA560_FP_INLINE int puma560_fp_any(puma560_fp_mask m)
+{
+    #if PUMA560_FP_VEC_BYTES == 32
+    return _mm256_movemask_pd((__m256d)m) != 0;
+    #elif defined(__SSE2__)
+    return _mm_movemask_pd((__m128d)m) != 0;
+    #else
+    int l;
+    for (l = 0; l < PUMA560_FP_PACK; ++l) {
+        if (m[l]) {
+            return 1;
+        }
+    }
+    return 0;
+    #endif
+}
+
+/* The square root of every lane (correctly rounded, as the scalar sqrt). */
+PUMA560_FP_INLINE puma560_fp_vec puma560_fp_sqrt(puma560_fp_vec v)
+{
+    #if PUMA560_FP_VEC_BYTES == 32
+    return (puma560_fp_vec)_mm256_sqrt_pd((__m256d)v);
+    #elif defined(__SSE2__)
+    return (puma560_fp_vec)_mm_sqrt_pd((__m128d)v);
+    #else
+    puma560_fp_vec out = v;
+    int l;
+    for (l = 0; l < PUMA560_FP_PACK; ++l) {
+        out[l] = sqrt(v[l]);
+    }
+    return out;
+    #endif
+}
+
+/* puma560_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d < c);
+ * returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
+PUMA560_FP_INLINE puma560_fp_mask puma560_fp_vturn(
+    const puma560_fp_vec sc0[2],
+    puma560_fp_vec d,
+    puma560_fp_vec sc[2])
+{
+    const puma560_fp_mask turned = (d < PUMA560_FP_TURN_MAX) & (-d < PUMA560_FP_TURN_MAX);
+    const puma560_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
+    const puma560_fp_vec d2 = d * d;
+    const puma560_fp_vec sd = puma560_fp_blend(small, d + d2 * d * (-0.16666666666666666 + d2 *
+            0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 +
+            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
+    const puma560_fp_vec cm1 = puma560_fp_blend(small, d2 * (-0.5 + d2 * 0.041666666666666664), d2 *
+            (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
+            2.48015873015873e-05))));
+    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
+    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
+    return ~turned;
+}
+#endif
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
@@ -582,17 +692,6 @@ PUMA560_FP_INLINE int puma560_pose_iterate(
     return 1;
 }
 
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void puma560_pose_advance(
-    puma560_pose_lane *ln,
-    const puma560_real x[9],
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    ln->active = puma560_pose_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int puma560_pose_begin(
@@ -724,10 +823,21 @@ PUMA560_FP_INLINE void puma560_pose_finish(
     puma560_fp_set_report(reports, k, st->k, st->err, status, puma560_pose_limited(st->q));
 }
 
-/* Track count trajectories, `width` lanes at a time in lock step (inputs
- * already checked except per-trajectory finiteness). */
+#if !PUMA560_FP_SIMD
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void puma560_pose_advance(
+    puma560_pose_lane *ln,
+    const puma560_real x[9],
+    const puma560_params *p,
+    const puma560_fp_config *cfg)
+{
+    ln->active = puma560_pose_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
+/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
+ * step (inputs already checked except per-trajectory finiteness). */
 static puma560_fp_status puma560_pose_run(
-    puma560_pose_lane *lanes,
     size_t width,
     size_t count,
     size_t steps,
@@ -739,6 +849,7 @@ static puma560_fp_status puma560_pose_run(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
+    puma560_pose_lane lanes[PUMA560_FP_LANES];
     puma560_fp_status worst = PUMA560_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += width) {
@@ -789,6 +900,7 @@ static puma560_fp_status puma560_pose_run(
     }
     return worst;
 }
+#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -823,6 +935,669 @@ static puma560_fp_status puma560_pose_follow(
     }
     return worst;
 }
+
+#if PUMA560_FP_SIMD
+/* PUMA560_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
+ * mask's lanes: -1 set, 0 clear). */
+typedef struct {
+    puma560_fp_vec q[6];
+    puma560_fp_vec sc[12];
+    puma560_fp_vec pos[9];
+    puma560_fp_vec jac[54];
+    puma560_fp_vec r[9];
+    puma560_fp_vec err;
+    puma560_fp_vec limit;
+    puma560_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
+    puma560_fp_mask live; /* iterating this step */
+    puma560_fp_mask valid; /* a trajectory, opened */
+    int k[PUMA560_FP_PACK]; /* iterations of this target, at its stop */
+    puma560_fp_status status[PUMA560_FP_PACK]; /* its stop */
+    int it; /* iterations of this step so far: every live lane's k */
+    int stale; /* 1: some lane's pos, jac and r are not its q's */
+} puma560_pose_pack;
+
+/* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
+ * angles read from sc (the task's kinematics). */
+PUMA560_FP_INLINE void puma560_pose_vtask(
+    const puma560_fp_vec q[6],
+    const puma560_fp_vec sc[12],
+    const puma560_params *p,
+    puma560_fp_vec pos[9],
+    puma560_fp_vec jac[54])
+{
+    const puma560_fp_vec x1 = sc[1];
+    const puma560_fp_vec x2 = sc[0];
+    const puma560_fp_vec x3 = sc[3];
+    const puma560_fp_vec x4 = sc[2];
+    const puma560_fp_vec x5 = sc[5];
+    const puma560_fp_vec x6 = sc[4];
+    const puma560_fp_vec x7 = sc[7];
+    const puma560_fp_vec x8 = sc[6];
+    const puma560_fp_vec x9 = sc[9];
+    const puma560_fp_vec x10 = sc[8];
+    const puma560_fp_vec x11 = sc[11];
+    const puma560_fp_vec x12 = sc[10];
+    const puma560_params *const params = (p != NULL) ? p : &puma560_params_default;
+    const puma560_real d1 = params->d1;
+    const puma560_real a2 = params->a2;
+    const puma560_real d3 = params->d3;
+    const puma560_real a3 = params->a3;
+    const puma560_real d4 = params->d4;
+    const puma560_fp_vec x13 = a2*x11;
+    const puma560_fp_vec x14 = a3*x3 - d4*x4;
+    const puma560_fp_vec x15 = x13 + x14;
+    const puma560_fp_vec x16 = d3*x2 + x1*x15;
+    const puma560_fp_vec x17 = d3*x1 - x15*x2;
+    const puma560_fp_vec x18 = a2*x12;
+    const puma560_fp_vec x19 = -a3*x4 - d4*x3;
+    const puma560_fp_vec x20 = -x18 + x19;
+    const puma560_fp_vec x21 = 0.3*x10;
+    const puma560_fp_vec x22 = x21*x5;
+    const puma560_fp_vec x23 = 0.3*x9;
+    const puma560_fp_vec x24 = -x23*x6;
+    const puma560_fp_vec x25 = -x22 + x24*x7;
+    const puma560_fp_vec x26 = d3 + x25;
+    const puma560_fp_vec x27 = x21*x6;
+    const puma560_fp_vec x28 = x5*x7;
+    const puma560_fp_vec x29 = x23*x28;
+    const puma560_fp_vec x30 = x27 - x29;
+    const puma560_fp_vec x31 = a3 - x30;
+    const puma560_fp_vec x32 = x23*x8;
+    const puma560_fp_vec x33 = d4 + x32;
+    const puma560_fp_vec x34 = x33*x4;
+    const puma560_fp_vec x35 = x3*x31;
+    const puma560_fp_vec x36 = -x34 + x35;
+    const puma560_fp_vec x37 = x13 + x36;
+    const puma560_fp_vec x38 = x2*x37;
+    const puma560_fp_vec x39 = -x3*x33 - x31*x4;
+    const puma560_fp_vec x40 = -x18 + x39;
+    const puma560_fp_vec x41 = -x23*x5 + x27*x7;
+    const puma560_fp_vec x42 = d3 + x41;
+    const puma560_fp_vec x43 = -x22*x7 + x24;
+    const puma560_fp_vec x44 = a3 + x43;
+    const puma560_fp_vec x45 = x21*x8;
+    const puma560_fp_vec x46 = -d4 + x45;
+    const puma560_fp_vec x47 = x4*x46;
+    const puma560_fp_vec x48 = x3*x44;
+    const puma560_fp_vec x49 = x47 + x48;
+    const puma560_fp_vec x50 = x13 + x49;
+    const puma560_fp_vec x51 = x2*x50;
+    const puma560_fp_vec x52 = x3*x46 - x4*x44;
+    const puma560_fp_vec x53 = -x18 + x52;
+    const puma560_fp_vec x54 = x3*x32;
+    const puma560_fp_vec x55 = x23*x7;
+    const puma560_fp_vec x56 = -x4*x55 - x5*x54;
+    const puma560_fp_vec x57 = x32*x6;
+    const puma560_fp_vec x58 = x3*x43 + x4*x45;
+    const puma560_fp_vec x59 = x2*x25;
+    const puma560_fp_vec x60 = x32*x4;
+    const puma560_fp_vec x61 = x21*x7;
+    const puma560_fp_vec x62 = x22*x8;
+    const puma560_fp_vec x63 = x3*x62 + x4*x61;
+    const puma560_fp_vec x64 = x27*x8;
+    const puma560_fp_vec x65 = x3*x30 + x60;
+    const puma560_fp_vec x66 = x1*x37;
+    const puma560_fp_vec x67 = x3*x41;
+    const puma560_fp_vec x68 = x1*x50;
+    const puma560_fp_vec x69 = x1*x25;
+    const puma560_fp_vec x70 = x2*x26;
+    const puma560_fp_vec x71 = x2*x42;
+    const puma560_fp_vec x72 = x1*x26;
+    const puma560_fp_vec x73 = x1*x42;
+    const puma560_fp_vec x74 = x38 - x72;
+    const puma560_fp_vec x75 = x51 - x73;
+    const puma560_fp_vec x76 = x66 + x70;
+    const puma560_fp_vec x77 = x68 + x71;
+    (void)q;
+    pos[0] = x16;
+    pos[1] = -x17;
+    pos[2] = d1 - x20;
+    pos[3] = x76;
+    pos[4] = x74;
+    pos[5] = d1 - x40;
+    pos[6] = x77;
+    pos[7] = x75;
+    pos[8] = d1 - x53;
+    jac[0] = x17;
+    jac[1] = x1*x20;
+    jac[2] = x1*x19;
+    jac[3] = puma560_fp_splat(0.0);
+    jac[4] = puma560_fp_splat(0.0);
+    jac[5] = puma560_fp_splat(0.0);
+    jac[6] = x16;
+    jac[7] = x2*x20;
+    jac[8] = x19*x2;
+    jac[9] = puma560_fp_splat(0.0);
+    jac[10] = puma560_fp_splat(0.0);
+    jac[11] = puma560_fp_splat(0.0);
+    jac[12] = puma560_fp_splat(0.0);
+    jac[13] = x15;
+    jac[14] = x14;
+    jac[15] = puma560_fp_splat(0.0);
+    jac[16] = puma560_fp_splat(0.0);
+    jac[17] = puma560_fp_splat(0.0);
+    jac[18] = -x74;
+    jac[19] = x1*x40;
+    jac[20] = x1*x39;
+    jac[21] = x2*x30 + x3*x69;
+    jac[22] = x1*x56 + x2*x57;
+    jac[23] = x1*x58 + x2*x41;
+    jac[24] = x76;
+    jac[25] = x2*x40;
+    jac[26] = x2*x39;
+    jac[27] = -x1*x30 + x3*x59;
+    jac[28] = -x1*x57 + x2*x56;
+    jac[29] = -x1*x41 + x2*x58;
+    jac[30] = puma560_fp_splat(0.0);
+    jac[31] = x37;
+    jac[32] = x36;
+    jac[33] = x25*x4;
+    jac[34] = x3*x55 - x5*x60;
+    jac[35] = -x3*x45 + x4*x43;
+    jac[36] = -x75;
+    jac[37] = x1*x53;
+    jac[38] = x1*x52;
+    jac[39] = x1*x67 - x2*x43;
+    jac[40] = x1*x63 - x2*x64;
+    jac[41] = x1*x65 - x59;
+    jac[42] = x77;
+    jac[43] = x2*x53;
+    jac[44] = x2*x52;
+    jac[45] = x1*x43 + x2*x67;
+    jac[46] = x1*x64 + x2*x63;
+    jac[47] = x2*x65 + x69;
+    jac[48] = puma560_fp_splat(0.0);
+    jac[49] = x50;
+    jac[50] = x49;
+    jac[51] = x4*x41;
+    jac[52] = -x3*x61 + x4*x62;
+    jac[53] = x30*x4 - x54;
+}
+
+/* sc at q from sc0 at q0, lane by lane as puma560_pose_turn and puma560_pose_trig: the lanes of
+ * go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
+ * set. */
+PUMA560_FP_INLINE void puma560_pose_vturn(
+    const puma560_fp_vec q0[6],
+    const puma560_fp_vec q[6],
+    const puma560_fp_vec sc0[12],
+    puma560_fp_vec sc[12],
+    puma560_fp_mask go,
+    puma560_fp_mask refresh)
+{
+    const puma560_fp_vec x0 = q[1] + q[2];
+    const puma560_fp_mask e0 = puma560_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
+    const puma560_fp_mask e1 = puma560_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]), sc + 2);
+    const puma560_fp_mask e2 = puma560_fp_vturn(sc0 + 4, q[3] - q0[3], sc + 4);
+    const puma560_fp_mask e3 = puma560_fp_vturn(sc0 + 6, q[4] - q0[4], sc + 6);
+    const puma560_fp_mask e4 = puma560_fp_vturn(sc0 + 8, q[5] - q0[5], sc + 8);
+    const puma560_fp_mask e5 = puma560_fp_vturn(sc0 + 10, q[1] - q0[1], sc + 10);
+    const puma560_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5);
+    if (puma560_fp_any(exact)) {
+        int l;
+        for (l = 0; l < PUMA560_FP_PACK; ++l) {
+            if (!exact[l]) {
+                continue;
+            }
+            if (refresh[l]) {
+                puma560_real ql[6];
+                puma560_real scl[12];
+                ql[0] = q[0][l];
+                ql[1] = q[1][l];
+                ql[2] = q[2][l];
+                ql[3] = q[3][l];
+                ql[4] = q[4][l];
+                ql[5] = q[5][l];
+                puma560_pose_trig(ql, scl);
+                sc[0][l] = scl[0];
+                sc[1][l] = scl[1];
+                sc[2][l] = scl[2];
+                sc[3][l] = scl[3];
+                sc[4][l] = scl[4];
+                sc[5][l] = scl[5];
+                sc[6][l] = scl[6];
+                sc[7][l] = scl[7];
+                sc[8][l] = scl[8];
+                sc[9][l] = scl[9];
+                sc[10][l] = scl[10];
+                sc[11][l] = scl[11];
+            } else {
+                if (e0[l]) {
+                    sc[0][l] = sin(q[0][l]);
+                    sc[1][l] = cos(q[0][l]);
+                }
+                if (e1[l]) {
+                    sc[2][l] = sin(x0[l]);
+                    sc[3][l] = cos(x0[l]);
+                }
+                if (e2[l]) {
+                    sc[4][l] = sin(q[3][l]);
+                    sc[5][l] = cos(q[3][l]);
+                }
+                if (e3[l]) {
+                    sc[6][l] = sin(q[4][l]);
+                    sc[7][l] = cos(q[4][l]);
+                }
+                if (e4[l]) {
+                    sc[8][l] = sin(q[5][l]);
+                    sc[9][l] = cos(q[5][l]);
+                }
+                if (e5[l]) {
+                    sc[10][l] = sin(q[1][l]);
+                    sc[11][l] = cos(q[1][l]);
+                }
+            }
+        }
+    }
+}
+
+/* r = pos - x and ||r|| per lane (as the scalar residual). */
+PUMA560_FP_INLINE puma560_fp_vec puma560_pose_vresidual(
+    const puma560_fp_vec pos[9],
+    const puma560_fp_vec x[9],
+    puma560_fp_vec r[9])
+{
+    r[0] = pos[0] - x[0];
+    r[1] = pos[1] - x[1];
+    r[2] = pos[2] - x[2];
+    r[3] = pos[3] - x[3];
+    r[4] = pos[4] - x[4];
+    r[5] = pos[5] - x[5];
+    r[6] = pos[6] - x[6];
+    r[7] = pos[7] - x[7];
+    r[8] = pos[8] - x[8];
+    const puma560_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3] + r[4] * r[4]
+        + r[5] * r[5] + r[6] * r[6] + r[7] * r[7] + r[8] * r[8];
+    return puma560_fp_sqrt(sum);
+}
+
+/* The step direction of every lane (as the scalar direction). */
+PUMA560_FP_INLINE void puma560_pose_vdirection(const puma560_pose_pack *pk, puma560_fp_vec d[6])
+{
+    const puma560_fp_vec e0 = pk->r[0];
+    const puma560_fp_vec e1 = pk->r[1];
+    const puma560_fp_vec e2 = pk->r[2];
+    const puma560_fp_vec e3 = pk->r[3];
+    const puma560_fp_vec e4 = pk->r[4];
+    const puma560_fp_vec e5 = pk->r[5];
+    const puma560_fp_vec e6 = pk->r[6];
+    const puma560_fp_vec e7 = pk->r[7];
+    const puma560_fp_vec e8 = pk->r[8];
+    /* point 'tool' */
+    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
+    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
+    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
+    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
+    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
+    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
+    /* point 'pose_x' */
+    d[0] += pk->jac[18] * e3 + pk->jac[24] * e4 + pk->jac[30] * e5;
+    d[1] += pk->jac[19] * e3 + pk->jac[25] * e4 + pk->jac[31] * e5;
+    d[2] += pk->jac[20] * e3 + pk->jac[26] * e4 + pk->jac[32] * e5;
+    d[3] += pk->jac[21] * e3 + pk->jac[27] * e4 + pk->jac[33] * e5;
+    d[4] += pk->jac[22] * e3 + pk->jac[28] * e4 + pk->jac[34] * e5;
+    d[5] += pk->jac[23] * e3 + pk->jac[29] * e4 + pk->jac[35] * e5;
+    /* point 'pose_y' */
+    d[0] += pk->jac[36] * e6 + pk->jac[42] * e7 + pk->jac[48] * e8;
+    d[1] += pk->jac[37] * e6 + pk->jac[43] * e7 + pk->jac[49] * e8;
+    d[2] += pk->jac[38] * e6 + pk->jac[44] * e7 + pk->jac[50] * e8;
+    d[3] += pk->jac[39] * e6 + pk->jac[45] * e7 + pk->jac[51] * e8;
+    d[4] += pk->jac[40] * e6 + pk->jac[46] * e7 + pk->jac[52] * e8;
+    d[5] += pk->jac[41] * e6 + pk->jac[47] * e7 + pk->jac[53] * e8;
+}
+
+/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
+PUMA560_FP_INLINE void puma560_pose_vclamp(puma560_fp_vec q[6])
+{
+    q[0] = puma560_fp_blend(q[0] < -2.792526803190927, puma560_fp_splat(-2.792526803190927),
+            puma560_fp_blend(q[0] > 2.792526803190927, puma560_fp_splat(2.792526803190927), q[0]));
+    q[1] = puma560_fp_blend(q[1] < -0.7853981633974483, puma560_fp_splat(-0.7853981633974483),
+            puma560_fp_blend(q[1] > 3.9269908169872414, puma560_fp_splat(3.9269908169872414),
+            q[1]));
+    q[2] = puma560_fp_blend(q[2] < -3.9269908169872414, puma560_fp_splat(-3.9269908169872414),
+            puma560_fp_blend(q[2] > 0.7853981633974483, puma560_fp_splat(0.7853981633974483),
+            q[2]));
+    q[3] = puma560_fp_blend(q[3] < -1.9198621771937625, puma560_fp_splat(-1.9198621771937625),
+            puma560_fp_blend(q[3] > 2.9670597283903604, puma560_fp_splat(2.9670597283903604),
+            q[3]));
+    q[4] = puma560_fp_blend(q[4] < -1.7453292519943295, puma560_fp_splat(-1.7453292519943295),
+            puma560_fp_blend(q[4] > 1.7453292519943295, puma560_fp_splat(1.7453292519943295),
+            q[4]));
+    q[5] = puma560_fp_blend(q[5] < -4.642575810304916, puma560_fp_splat(-4.642575810304916),
+            puma560_fp_blend(q[5] > 4.642575810304916, puma560_fp_splat(4.642575810304916), q[5]));
+}
+
+/* The lanes of m stop with `status` after pk->it iterations. */
+PUMA560_FP_INLINE void puma560_pose_pack_stop(
+    puma560_pose_pack *pk,
+    puma560_fp_mask m,
+    puma560_fp_status status)
+{
+    int l;
+    if (!puma560_fp_any(m)) {
+        return;
+    }
+    for (l = 0; l < PUMA560_FP_PACK; ++l) {
+        if (m[l]) {
+            pk->status[l] = status;
+            pk->k[l] = pk->it;
+        }
+    }
+}
+
+/* One iteration of every live lane of pk (targets x), lane by lane the operations of
+ * puma560_pose_iterate; 1 while a lane goes on. */
+PUMA560_FP_INLINE int puma560_pose_pack_iterate(
+    puma560_pose_pack *pk,
+    const puma560_fp_vec x[9],
+    const puma560_params *p,
+    const puma560_fp_config *cfg)
+{
+    puma560_fp_vec d[6];
+    puma560_fp_vec q0[6];
+    puma560_fp_vec sc0[12];
+    puma560_fp_vec err;
+    const puma560_fp_mask converged = pk->live & (pk->err <= cfg->tol);
+    puma560_fp_mask go = pk->live & ~converged;
+    puma560_fp_mask failed;
+    puma560_fp_mask accepted;
+    puma560_pose_pack_stop(pk, converged, PUMA560_FP_CONVERGED);
+    if (pk->it >= cfg->max_iter) {
+        puma560_pose_pack_stop(pk, go, PUMA560_FP_MAX_ITER);
+        go = (puma560_fp_mask){0};
+    }
+    pk->live = go;
+    if (!puma560_fp_any(go)) {
+        return 0;
+    }
+    puma560_pose_vdirection(pk, d);
+    q0[0] = pk->q[0];
+    q0[1] = pk->q[1];
+    q0[2] = pk->q[2];
+    q0[3] = pk->q[3];
+    q0[4] = pk->q[4];
+    q0[5] = pk->q[5];
+    {
+        const puma560_real half_a = cfg->A * 0.5;
+        pk->q[0] = q0[0] + half_a * d[0];
+        pk->q[1] = q0[1] + half_a * d[1];
+        pk->q[2] = q0[2] + half_a * d[2];
+        pk->q[3] = q0[3] + half_a * d[3];
+        pk->q[4] = q0[4] + half_a * d[4];
+        pk->q[5] = q0[5] + half_a * d[5];
+    }
+    if (cfg->clamp) {
+        puma560_pose_vclamp(pk->q);
+    }
+    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
+        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
+        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
+    puma560_pose_pack_stop(pk, failed, PUMA560_FP_DIVERGED);
+    go &= ~failed;
+    sc0[0] = pk->sc[0];
+    sc0[1] = pk->sc[1];
+    sc0[2] = pk->sc[2];
+    sc0[3] = pk->sc[3];
+    sc0[4] = pk->sc[4];
+    sc0[5] = pk->sc[5];
+    sc0[6] = pk->sc[6];
+    sc0[7] = pk->sc[7];
+    sc0[8] = pk->sc[8];
+    sc0[9] = pk->sc[9];
+    sc0[10] = pk->sc[10];
+    sc0[11] = pk->sc[11];
+    puma560_pose_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
+    puma560_pose_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
+    err = puma560_pose_vresidual(pk->pos, x, pk->r);
+    accepted = go & (err <= pk->limit);
+    failed = go & ~accepted;
+    pk->q[0] = puma560_fp_blend(accepted, pk->q[0], q0[0]);
+    pk->q[1] = puma560_fp_blend(accepted, pk->q[1], q0[1]);
+    pk->q[2] = puma560_fp_blend(accepted, pk->q[2], q0[2]);
+    pk->q[3] = puma560_fp_blend(accepted, pk->q[3], q0[3]);
+    pk->q[4] = puma560_fp_blend(accepted, pk->q[4], q0[4]);
+    pk->q[5] = puma560_fp_blend(accepted, pk->q[5], q0[5]);
+    pk->sc[0] = puma560_fp_blend(accepted, pk->sc[0], sc0[0]);
+    pk->sc[1] = puma560_fp_blend(accepted, pk->sc[1], sc0[1]);
+    pk->sc[2] = puma560_fp_blend(accepted, pk->sc[2], sc0[2]);
+    pk->sc[3] = puma560_fp_blend(accepted, pk->sc[3], sc0[3]);
+    pk->sc[4] = puma560_fp_blend(accepted, pk->sc[4], sc0[4]);
+    pk->sc[5] = puma560_fp_blend(accepted, pk->sc[5], sc0[5]);
+    pk->sc[6] = puma560_fp_blend(accepted, pk->sc[6], sc0[6]);
+    pk->sc[7] = puma560_fp_blend(accepted, pk->sc[7], sc0[7]);
+    pk->sc[8] = puma560_fp_blend(accepted, pk->sc[8], sc0[8]);
+    pk->sc[9] = puma560_fp_blend(accepted, pk->sc[9], sc0[9]);
+    pk->sc[10] = puma560_fp_blend(accepted, pk->sc[10], sc0[10]);
+    pk->sc[11] = puma560_fp_blend(accepted, pk->sc[11], sc0[11]);
+    pk->err = puma560_fp_blend(accepted, err, pk->err);
+    puma560_pose_pack_stop(pk, failed, PUMA560_FP_DIVERGED);
+    pk->turns = puma560_fp_blend(accepted, puma560_fp_blend(pk->turns == 63.0,
+            puma560_fp_splat(0.0), pk->turns + 1.0), pk->turns);
+    pk->live = accepted;
+    pk->it += 1;
+    if (puma560_fp_any(pk->valid & ~accepted)) {
+        /* their kinematics are the candidate's: recomputed by the next start */
+        pk->stale = 1;
+    }
+    return puma560_fp_any(accepted);
+}
+
+/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
+static void puma560_pose_pack_load(puma560_pose_pack *pk, int l, const puma560_pose_lane *ln)
+{
+    int i;
+    pk->k[l] = 0;
+    pk->live[l] = 0;
+    if (ln != NULL && ln->valid) {
+        for (i = 0; i < 6; ++i) {
+            pk->q[i][l] = ln->st.q[i];
+        }
+        for (i = 0; i < 12; ++i) {
+            pk->sc[i][l] = ln->st.sc[i];
+        }
+        for (i = 0; i < 9; ++i) {
+            pk->pos[i][l] = ln->st.pos[i];
+        }
+        for (i = 0; i < 54; ++i) {
+            pk->jac[i][l] = ln->st.jac[i];
+        }
+        for (i = 0; i < 9; ++i) {
+            pk->r[i][l] = ln->st.r[i];
+        }
+        pk->err[l] = ln->st.err;
+        pk->limit[l] = ln->limit;
+        pk->turns[l] = (puma560_real)ln->st.turns;
+        pk->valid[l] = -1;
+        pk->status[l] = ln->status;
+    } else {
+        for (i = 0; i < 6; ++i) {
+            pk->q[i][l] = 0.0;
+        }
+        for (i = 0; i < 12; ++i) {
+            pk->sc[i][l] = 0.0;
+        }
+        for (i = 0; i < 9; ++i) {
+            pk->pos[i][l] = 0.0;
+        }
+        for (i = 0; i < 54; ++i) {
+            pk->jac[i][l] = 0.0;
+        }
+        for (i = 0; i < 9; ++i) {
+            pk->r[i][l] = 0.0;
+        }
+        pk->err[l] = 0.0;
+        pk->limit[l] = 0.0;
+        pk->turns[l] = 0.0;
+        pk->valid[l] = 0;
+        pk->status[l] = PUMA560_FP_BAD_INPUT;
+    }
+}
+
+/* Start step k of every valid lane (targets x) as puma560_pose_start_step (lane l: trajectory
+ * first + l of q_trajs[count][steps], its results so far). */
+PUMA560_FP_INLINE void puma560_pose_pack_start(
+    puma560_pose_pack *pk,
+    size_t k,
+    const puma560_fp_vec x[9],
+    const puma560_real *q_trajs,
+    size_t first,
+    size_t steps,
+    const puma560_params *p,
+    const puma560_fp_config *cfg)
+{
+    if (cfg->predictor == 1 && k >= 2) {
+        puma560_fp_vec q0[6];
+        puma560_fp_vec sc0[12];
+        int l;
+        q0[0] = pk->q[0];
+        q0[1] = pk->q[1];
+        q0[2] = pk->q[2];
+        q0[3] = pk->q[3];
+        q0[4] = pk->q[4];
+        q0[5] = pk->q[5];
+        sc0[0] = pk->sc[0];
+        sc0[1] = pk->sc[1];
+        sc0[2] = pk->sc[2];
+        sc0[3] = pk->sc[3];
+        sc0[4] = pk->sc[4];
+        sc0[5] = pk->sc[5];
+        sc0[6] = pk->sc[6];
+        sc0[7] = pk->sc[7];
+        sc0[8] = pk->sc[8];
+        sc0[9] = pk->sc[9];
+        sc0[10] = pk->sc[10];
+        sc0[11] = pk->sc[11];
+        for (l = 0; l < PUMA560_FP_PACK; ++l) {
+            if (pk->valid[l]) {
+                const puma560_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
+                const puma560_real *last = traj + (k - 1) * 6;
+                const puma560_real *before = traj + (k - 2) * 6;
+                pk->q[0][l] = 2.0 * last[0] - before[0];
+                pk->q[1][l] = 2.0 * last[1] - before[1];
+                pk->q[2][l] = 2.0 * last[2] - before[2];
+                pk->q[3][l] = 2.0 * last[3] - before[3];
+                pk->q[4][l] = 2.0 * last[4] - before[4];
+                pk->q[5][l] = 2.0 * last[5] - before[5];
+            }
+        }
+        if (cfg->clamp) {
+            puma560_pose_vclamp(pk->q);
+        }
+        /* the jump from the last result is turned like an iteration's */
+        puma560_pose_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
+        pk->turns = puma560_fp_blend(pk->valid, puma560_fp_blend(pk->turns == 63.0,
+                puma560_fp_splat(0.0), pk->turns + 1.0), pk->turns);
+        pk->stale = 1;
+    }
+    if (pk->stale) {
+        puma560_pose_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
+        pk->stale = 0;
+    }
+    pk->err = puma560_pose_vresidual(pk->pos, x, pk->r);
+    pk->it = 0;
+    pk->live = pk->valid;
+}
+
+/* Track count trajectories, PUMA560_FP_PACKS packs of PUMA560_FP_PACK at a time in lock step
+ * (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
+static puma560_fp_status puma560_pose_pack_run(
+    size_t count,
+    size_t steps,
+    const puma560_real *x_trajs,
+    const puma560_real *q0s,
+    puma560_real *q_trajs,
+    puma560_real *err,
+    const puma560_params *p,
+    const puma560_fp_config *cfg,
+    puma560_fp_report *reports)
+{
+    puma560_pose_lane ln;
+    puma560_pose_pack pk[PUMA560_FP_PACKS];
+    const size_t group = (size_t)(PUMA560_FP_PACKS * PUMA560_FP_PACK);
+    puma560_fp_status worst = PUMA560_FP_CONVERGED;
+    size_t first;
+    for (first = 0; first < count; first += group) {
+        const puma560_real *xs[PUMA560_FP_PACKS][PUMA560_FP_PACK];
+        puma560_real *qs[PUMA560_FP_PACKS][PUMA560_FP_PACK];
+        size_t k;
+        int g;
+        int l;
+        for (g = 0; g < PUMA560_FP_PACKS; ++g) {
+            for (l = 0; l < PUMA560_FP_PACK; ++l) {
+                const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
+                xs[g][l] = NULL;
+                qs[g][l] = NULL;
+                if (b >= count) {
+                    puma560_pose_pack_load(&pk[g], l, NULL);
+                    continue;
+                }
+                if (puma560_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
+                    xs[g][l] = x_trajs + b * steps * 9;
+                    qs[g][l] = q_trajs + b * steps * 6;
+                } else {
+                    worst = PUMA560_FP_BAD_INPUT;
+                }
+                puma560_pose_pack_load(&pk[g], l, &ln);
+            }
+            pk[g].stale = 0;
+        }
+        for (k = 0; k < steps; ++k) {
+            puma560_fp_vec x[PUMA560_FP_PACKS][9];
+            int busy[PUMA560_FP_PACKS];
+            int more = 1;
+            int i;
+            for (g = 0; g < PUMA560_FP_PACKS; ++g) {
+                for (i = 0; i < 9; ++i) {
+                    for (l = 0; l < PUMA560_FP_PACK; ++l) {
+                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 9 + (size_t)i] : 0.0;
+                    }
+                }
+                puma560_pose_pack_start(&pk[g], k, x[g], q_trajs,
+                    first + (size_t)(g * PUMA560_FP_PACK), steps, p, cfg);
+                busy[g] = 1;
+            }
+            while (more) {
+                more = 0;
+                for (g = 0; g < PUMA560_FP_PACKS; ++g) {
+                    if (busy[g]) {
+                        busy[g] = puma560_pose_pack_iterate(&pk[g], x[g], p, cfg);
+                        more |= busy[g];
+                    }
+                }
+            }
+            for (g = 0; g < PUMA560_FP_PACKS; ++g) {
+                for (l = 0; l < PUMA560_FP_PACK; ++l) {
+                    if (xs[g][l] != NULL) {
+                        const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
+                        puma560_real ql[6];
+                        ql[0] = pk[g].q[0][l];
+                        ql[1] = pk[g].q[1][l];
+                        ql[2] = pk[g].q[2][l];
+                        ql[3] = pk[g].q[3][l];
+                        ql[4] = pk[g].q[4][l];
+                        ql[5] = pk[g].q[5][l];
+                        qs[g][l][k * 6 + 0] = ql[0];
+                        qs[g][l][k * 6 + 1] = ql[1];
+                        qs[g][l][k * 6 + 2] = ql[2];
+                        qs[g][l][k * 6 + 3] = ql[3];
+                        qs[g][l][k * 6 + 4] = ql[4];
+                        qs[g][l][k * 6 + 5] = ql[5];
+                        if (err != NULL) {
+                            err[b * steps + k] = pk[g].err[l];
+                        }
+                        puma560_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
+                            pk[g].k[l], pk[g].err[l], pk[g].status[l], puma560_pose_limited(ql));
+                        if (pk[g].status[l] > worst) {
+                            worst = pk[g].status[l];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    return worst;
+}
+#endif
 
 void puma560_pose_target(const puma560_real T[16], puma560_real x[PUMA560_POSE_DIM])
 {
@@ -879,7 +1654,6 @@ puma560_fp_status puma560_pose_track_batch_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    puma560_pose_lane lanes[PUMA560_FP_LANES];
     if (cfg == NULL) {
         cfg = &puma560_pose_config;
     }
@@ -889,6 +1663,9 @@ puma560_fp_status puma560_pose_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
+    #if PUMA560_FP_SIMD
+    return puma560_pose_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    #else
     if (PUMA560_FP_LANES == 1) {
         /* one at a time: each trajectory's state in registers */
         puma560_fp_status worst = PUMA560_FP_CONVERGED;
@@ -903,8 +1680,9 @@ puma560_fp_status puma560_pose_track_batch_report(
         }
         return worst;
     }
-    return puma560_pose_run(lanes, PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
-        cfg, reports);
+    return puma560_pose_run(PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
+    #endif
 }
 
 puma560_fp_status puma560_pose_track_batch(
@@ -1277,17 +2055,6 @@ PUMA560_FP_INLINE int puma560_tool_iterate(
     return 1;
 }
 
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void puma560_tool_advance(
-    puma560_tool_lane *ln,
-    const puma560_real x[3],
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    ln->active = puma560_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
 /* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the
  * error there is beyond the scale where squared errors overflow. */
 static int puma560_tool_begin(
@@ -1411,10 +2178,21 @@ PUMA560_FP_INLINE void puma560_tool_finish(
     puma560_fp_set_report(reports, k, st->k, st->err, status, puma560_tool_limited(st->q));
 }
 
-/* Track count trajectories, `width` lanes at a time in lock step (inputs
- * already checked except per-trajectory finiteness). */
+#if !PUMA560_FP_SIMD
+/* One iteration of a lane (its state in memory; one copy of the iteration for
+ * all lanes). */
+static void puma560_tool_advance(
+    puma560_tool_lane *ln,
+    const puma560_real x[3],
+    const puma560_params *p,
+    const puma560_fp_config *cfg)
+{
+    ln->active = puma560_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
+}
+
+/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
+ * step (inputs already checked except per-trajectory finiteness). */
 static puma560_fp_status puma560_tool_run(
-    puma560_tool_lane *lanes,
     size_t width,
     size_t count,
     size_t steps,
@@ -1426,6 +2204,7 @@ static puma560_fp_status puma560_tool_run(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
+    puma560_tool_lane lanes[PUMA560_FP_LANES];
     puma560_fp_status worst = PUMA560_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += width) {
@@ -1476,6 +2255,7 @@ static puma560_fp_status puma560_tool_run(
     }
     return worst;
 }
+#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -1510,6 +2290,496 @@ static puma560_fp_status puma560_tool_follow(
     }
     return worst;
 }
+
+#if PUMA560_FP_SIMD
+/* PUMA560_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
+ * mask's lanes: -1 set, 0 clear). */
+typedef struct {
+    puma560_fp_vec q[6];
+    puma560_fp_vec sc[6];
+    puma560_fp_vec pos[3];
+    puma560_fp_vec jac[18];
+    puma560_fp_vec r[3];
+    puma560_fp_vec err;
+    puma560_fp_vec limit;
+    puma560_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
+    puma560_fp_mask live; /* iterating this step */
+    puma560_fp_mask valid; /* a trajectory, opened */
+    int k[PUMA560_FP_PACK]; /* iterations of this target, at its stop */
+    puma560_fp_status status[PUMA560_FP_PACK]; /* its stop */
+    int it; /* iterations of this step so far: every live lane's k */
+    int stale; /* 1: some lane's pos, jac and r are not its q's */
+} puma560_tool_pack;
+
+/* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
+ * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
+PUMA560_FP_INLINE void puma560_tool_vtask(
+    const puma560_fp_vec q[6],
+    const puma560_fp_vec sc[6],
+    const puma560_params *p,
+    puma560_fp_vec pos[3],
+    puma560_fp_vec jac[18])
+{
+    const puma560_fp_vec x1 = sc[1];
+    const puma560_fp_vec x2 = sc[0];
+    const puma560_fp_vec x3 = sc[3];
+    const puma560_fp_vec x4 = sc[2];
+    const puma560_fp_vec x5 = sc[5];
+    const puma560_fp_vec x6 = sc[4];
+    const puma560_params *const params = (p != NULL) ? p : &puma560_params_default;
+    const puma560_real d1 = params->d1;
+    const puma560_real a2 = params->a2;
+    const puma560_real d3 = params->d3;
+    const puma560_real a3 = params->a3;
+    const puma560_real d4 = params->d4;
+    const puma560_fp_vec x7 = a3*x3 - d4*x4;
+    const puma560_fp_vec x8 = a2*x5 + x7;
+    const puma560_fp_vec x9 = d3*x2 + x1*x8;
+    const puma560_fp_vec x10 = d3*x1 - x2*x8;
+    const puma560_fp_vec x11 = -a3*x4 - d4*x3;
+    const puma560_fp_vec x12 = -a2*x6 + x11;
+    (void)q;
+    pos[0] = x9;
+    pos[1] = -x10;
+    pos[2] = d1 - x12;
+    jac[0] = x10;
+    jac[1] = x1*x12;
+    jac[2] = x1*x11;
+    jac[3] = puma560_fp_splat(0.0);
+    jac[4] = puma560_fp_splat(0.0);
+    jac[5] = puma560_fp_splat(0.0);
+    jac[6] = x9;
+    jac[7] = x12*x2;
+    jac[8] = x11*x2;
+    jac[9] = puma560_fp_splat(0.0);
+    jac[10] = puma560_fp_splat(0.0);
+    jac[11] = puma560_fp_splat(0.0);
+    jac[12] = puma560_fp_splat(0.0);
+    jac[13] = x8;
+    jac[14] = x7;
+    jac[15] = puma560_fp_splat(0.0);
+    jac[16] = puma560_fp_splat(0.0);
+    jac[17] = puma560_fp_splat(0.0);
+}
+
+/* sc at q from sc0 at q0, lane by lane as puma560_tool_turn and puma560_tool_trig: the lanes of
+ * go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
+ * set. */
+PUMA560_FP_INLINE void puma560_tool_vturn(
+    const puma560_fp_vec q0[6],
+    const puma560_fp_vec q[6],
+    const puma560_fp_vec sc0[6],
+    puma560_fp_vec sc[6],
+    puma560_fp_mask go,
+    puma560_fp_mask refresh)
+{
+    const puma560_fp_vec x0 = q[1] + q[2];
+    const puma560_fp_mask e0 = puma560_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
+    const puma560_fp_mask e1 = puma560_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]), sc + 2);
+    const puma560_fp_mask e2 = puma560_fp_vturn(sc0 + 4, q[1] - q0[1], sc + 4);
+    const puma560_fp_mask exact = go & (refresh | e0 | e1 | e2);
+    if (puma560_fp_any(exact)) {
+        int l;
+        for (l = 0; l < PUMA560_FP_PACK; ++l) {
+            if (!exact[l]) {
+                continue;
+            }
+            if (refresh[l]) {
+                puma560_real ql[6];
+                puma560_real scl[6];
+                ql[0] = q[0][l];
+                ql[1] = q[1][l];
+                ql[2] = q[2][l];
+                ql[3] = q[3][l];
+                ql[4] = q[4][l];
+                ql[5] = q[5][l];
+                puma560_tool_trig(ql, scl);
+                sc[0][l] = scl[0];
+                sc[1][l] = scl[1];
+                sc[2][l] = scl[2];
+                sc[3][l] = scl[3];
+                sc[4][l] = scl[4];
+                sc[5][l] = scl[5];
+            } else {
+                if (e0[l]) {
+                    sc[0][l] = sin(q[0][l]);
+                    sc[1][l] = cos(q[0][l]);
+                }
+                if (e1[l]) {
+                    sc[2][l] = sin(x0[l]);
+                    sc[3][l] = cos(x0[l]);
+                }
+                if (e2[l]) {
+                    sc[4][l] = sin(q[1][l]);
+                    sc[5][l] = cos(q[1][l]);
+                }
+            }
+        }
+    }
+}
+
+/* r = pos - x and ||r|| per lane (as the scalar residual). */
+PUMA560_FP_INLINE puma560_fp_vec puma560_tool_vresidual(
+    const puma560_fp_vec pos[3],
+    const puma560_fp_vec x[3],
+    puma560_fp_vec r[3])
+{
+    r[0] = pos[0] - x[0];
+    r[1] = pos[1] - x[1];
+    r[2] = pos[2] - x[2];
+    const puma560_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    return puma560_fp_sqrt(sum);
+}
+
+/* The step direction of every lane (as the scalar direction). */
+PUMA560_FP_INLINE void puma560_tool_vdirection(const puma560_tool_pack *pk, puma560_fp_vec d[6])
+{
+    const puma560_fp_vec e0 = pk->r[0];
+    const puma560_fp_vec e1 = pk->r[1];
+    const puma560_fp_vec e2 = pk->r[2];
+    /* point 'tool' */
+    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
+    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
+    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
+    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
+    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
+    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
+}
+
+/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
+PUMA560_FP_INLINE void puma560_tool_vclamp(puma560_fp_vec q[6])
+{
+    q[0] = puma560_fp_blend(q[0] < -2.792526803190927, puma560_fp_splat(-2.792526803190927),
+            puma560_fp_blend(q[0] > 2.792526803190927, puma560_fp_splat(2.792526803190927), q[0]));
+    q[1] = puma560_fp_blend(q[1] < -0.7853981633974483, puma560_fp_splat(-0.7853981633974483),
+            puma560_fp_blend(q[1] > 3.9269908169872414, puma560_fp_splat(3.9269908169872414),
+            q[1]));
+    q[2] = puma560_fp_blend(q[2] < -3.9269908169872414, puma560_fp_splat(-3.9269908169872414),
+            puma560_fp_blend(q[2] > 0.7853981633974483, puma560_fp_splat(0.7853981633974483),
+            q[2]));
+    q[3] = puma560_fp_blend(q[3] < -1.9198621771937625, puma560_fp_splat(-1.9198621771937625),
+            puma560_fp_blend(q[3] > 2.9670597283903604, puma560_fp_splat(2.9670597283903604),
+            q[3]));
+    q[4] = puma560_fp_blend(q[4] < -1.7453292519943295, puma560_fp_splat(-1.7453292519943295),
+            puma560_fp_blend(q[4] > 1.7453292519943295, puma560_fp_splat(1.7453292519943295),
+            q[4]));
+    q[5] = puma560_fp_blend(q[5] < -4.642575810304916, puma560_fp_splat(-4.642575810304916),
+            puma560_fp_blend(q[5] > 4.642575810304916, puma560_fp_splat(4.642575810304916), q[5]));
+}
+
+/* The lanes of m stop with `status` after pk->it iterations. */
+PUMA560_FP_INLINE void puma560_tool_pack_stop(
+    puma560_tool_pack *pk,
+    puma560_fp_mask m,
+    puma560_fp_status status)
+{
+    int l;
+    if (!puma560_fp_any(m)) {
+        return;
+    }
+    for (l = 0; l < PUMA560_FP_PACK; ++l) {
+        if (m[l]) {
+            pk->status[l] = status;
+            pk->k[l] = pk->it;
+        }
+    }
+}
+
+/* One iteration of every live lane of pk (targets x), lane by lane the operations of
+ * puma560_tool_iterate; 1 while a lane goes on. */
+PUMA560_FP_INLINE int puma560_tool_pack_iterate(
+    puma560_tool_pack *pk,
+    const puma560_fp_vec x[3],
+    const puma560_params *p,
+    const puma560_fp_config *cfg)
+{
+    puma560_fp_vec d[6];
+    puma560_fp_vec q0[6];
+    puma560_fp_vec sc0[6];
+    puma560_fp_vec err;
+    const puma560_fp_mask converged = pk->live & (pk->err <= cfg->tol);
+    puma560_fp_mask go = pk->live & ~converged;
+    puma560_fp_mask failed;
+    puma560_fp_mask accepted;
+    puma560_tool_pack_stop(pk, converged, PUMA560_FP_CONVERGED);
+    if (pk->it >= cfg->max_iter) {
+        puma560_tool_pack_stop(pk, go, PUMA560_FP_MAX_ITER);
+        go = (puma560_fp_mask){0};
+    }
+    pk->live = go;
+    if (!puma560_fp_any(go)) {
+        return 0;
+    }
+    puma560_tool_vdirection(pk, d);
+    q0[0] = pk->q[0];
+    q0[1] = pk->q[1];
+    q0[2] = pk->q[2];
+    q0[3] = pk->q[3];
+    q0[4] = pk->q[4];
+    q0[5] = pk->q[5];
+    {
+        const puma560_real half_a = cfg->A * 0.5;
+        pk->q[0] = q0[0] + half_a * d[0];
+        pk->q[1] = q0[1] + half_a * d[1];
+        pk->q[2] = q0[2] + half_a * d[2];
+        pk->q[3] = q0[3] + half_a * d[3];
+        pk->q[4] = q0[4] + half_a * d[4];
+        pk->q[5] = q0[5] + half_a * d[5];
+    }
+    if (cfg->clamp) {
+        puma560_tool_vclamp(pk->q);
+    }
+    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
+        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
+        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
+    puma560_tool_pack_stop(pk, failed, PUMA560_FP_DIVERGED);
+    go &= ~failed;
+    sc0[0] = pk->sc[0];
+    sc0[1] = pk->sc[1];
+    sc0[2] = pk->sc[2];
+    sc0[3] = pk->sc[3];
+    sc0[4] = pk->sc[4];
+    sc0[5] = pk->sc[5];
+    puma560_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
+    puma560_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
+    err = puma560_tool_vresidual(pk->pos, x, pk->r);
+    accepted = go & (err <= pk->limit);
+    failed = go & ~accepted;
+    pk->q[0] = puma560_fp_blend(accepted, pk->q[0], q0[0]);
+    pk->q[1] = puma560_fp_blend(accepted, pk->q[1], q0[1]);
+    pk->q[2] = puma560_fp_blend(accepted, pk->q[2], q0[2]);
+    pk->q[3] = puma560_fp_blend(accepted, pk->q[3], q0[3]);
+    pk->q[4] = puma560_fp_blend(accepted, pk->q[4], q0[4]);
+    pk->q[5] = puma560_fp_blend(accepted, pk->q[5], q0[5]);
+    pk->sc[0] = puma560_fp_blend(accepted, pk->sc[0], sc0[0]);
+    pk->sc[1] = puma560_fp_blend(accepted, pk->sc[1], sc0[1]);
+    pk->sc[2] = puma560_fp_blend(accepted, pk->sc[2], sc0[2]);
+    pk->sc[3] = puma560_fp_blend(accepted, pk->sc[3], sc0[3]);
+    pk->sc[4] = puma560_fp_blend(accepted, pk->sc[4], sc0[4]);
+    pk->sc[5] = puma560_fp_blend(accepted, pk->sc[5], sc0[5]);
+    pk->err = puma560_fp_blend(accepted, err, pk->err);
+    puma560_tool_pack_stop(pk, failed, PUMA560_FP_DIVERGED);
+    pk->turns = puma560_fp_blend(accepted, puma560_fp_blend(pk->turns == 63.0,
+            puma560_fp_splat(0.0), pk->turns + 1.0), pk->turns);
+    pk->live = accepted;
+    pk->it += 1;
+    if (puma560_fp_any(pk->valid & ~accepted)) {
+        /* their kinematics are the candidate's: recomputed by the next start */
+        pk->stale = 1;
+    }
+    return puma560_fp_any(accepted);
+}
+
+/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
+static void puma560_tool_pack_load(puma560_tool_pack *pk, int l, const puma560_tool_lane *ln)
+{
+    int i;
+    pk->k[l] = 0;
+    pk->live[l] = 0;
+    if (ln != NULL && ln->valid) {
+        for (i = 0; i < 6; ++i) {
+            pk->q[i][l] = ln->st.q[i];
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->sc[i][l] = ln->st.sc[i];
+        }
+        for (i = 0; i < 3; ++i) {
+            pk->pos[i][l] = ln->st.pos[i];
+        }
+        for (i = 0; i < 18; ++i) {
+            pk->jac[i][l] = ln->st.jac[i];
+        }
+        for (i = 0; i < 3; ++i) {
+            pk->r[i][l] = ln->st.r[i];
+        }
+        pk->err[l] = ln->st.err;
+        pk->limit[l] = ln->limit;
+        pk->turns[l] = (puma560_real)ln->st.turns;
+        pk->valid[l] = -1;
+        pk->status[l] = ln->status;
+    } else {
+        for (i = 0; i < 6; ++i) {
+            pk->q[i][l] = 0.0;
+        }
+        for (i = 0; i < 6; ++i) {
+            pk->sc[i][l] = 0.0;
+        }
+        for (i = 0; i < 3; ++i) {
+            pk->pos[i][l] = 0.0;
+        }
+        for (i = 0; i < 18; ++i) {
+            pk->jac[i][l] = 0.0;
+        }
+        for (i = 0; i < 3; ++i) {
+            pk->r[i][l] = 0.0;
+        }
+        pk->err[l] = 0.0;
+        pk->limit[l] = 0.0;
+        pk->turns[l] = 0.0;
+        pk->valid[l] = 0;
+        pk->status[l] = PUMA560_FP_BAD_INPUT;
+    }
+}
+
+/* Start step k of every valid lane (targets x) as puma560_tool_start_step (lane l: trajectory
+ * first + l of q_trajs[count][steps], its results so far). */
+PUMA560_FP_INLINE void puma560_tool_pack_start(
+    puma560_tool_pack *pk,
+    size_t k,
+    const puma560_fp_vec x[3],
+    const puma560_real *q_trajs,
+    size_t first,
+    size_t steps,
+    const puma560_params *p,
+    const puma560_fp_config *cfg)
+{
+    if (cfg->predictor == 1 && k >= 2) {
+        puma560_fp_vec q0[6];
+        puma560_fp_vec sc0[6];
+        int l;
+        q0[0] = pk->q[0];
+        q0[1] = pk->q[1];
+        q0[2] = pk->q[2];
+        q0[3] = pk->q[3];
+        q0[4] = pk->q[4];
+        q0[5] = pk->q[5];
+        sc0[0] = pk->sc[0];
+        sc0[1] = pk->sc[1];
+        sc0[2] = pk->sc[2];
+        sc0[3] = pk->sc[3];
+        sc0[4] = pk->sc[4];
+        sc0[5] = pk->sc[5];
+        for (l = 0; l < PUMA560_FP_PACK; ++l) {
+            if (pk->valid[l]) {
+                const puma560_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
+                const puma560_real *last = traj + (k - 1) * 6;
+                const puma560_real *before = traj + (k - 2) * 6;
+                pk->q[0][l] = 2.0 * last[0] - before[0];
+                pk->q[1][l] = 2.0 * last[1] - before[1];
+                pk->q[2][l] = 2.0 * last[2] - before[2];
+                pk->q[3][l] = 2.0 * last[3] - before[3];
+                pk->q[4][l] = 2.0 * last[4] - before[4];
+                pk->q[5][l] = 2.0 * last[5] - before[5];
+            }
+        }
+        if (cfg->clamp) {
+            puma560_tool_vclamp(pk->q);
+        }
+        /* the jump from the last result is turned like an iteration's */
+        puma560_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
+        pk->turns = puma560_fp_blend(pk->valid, puma560_fp_blend(pk->turns == 63.0,
+                puma560_fp_splat(0.0), pk->turns + 1.0), pk->turns);
+        pk->stale = 1;
+    }
+    if (pk->stale) {
+        puma560_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
+        pk->stale = 0;
+    }
+    pk->err = puma560_tool_vresidual(pk->pos, x, pk->r);
+    pk->it = 0;
+    pk->live = pk->valid;
+}
+
+/* Track count trajectories, PUMA560_FP_PACKS packs of PUMA560_FP_PACK at a time in lock step
+ * (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
+static puma560_fp_status puma560_tool_pack_run(
+    size_t count,
+    size_t steps,
+    const puma560_real *x_trajs,
+    const puma560_real *q0s,
+    puma560_real *q_trajs,
+    puma560_real *err,
+    const puma560_params *p,
+    const puma560_fp_config *cfg,
+    puma560_fp_report *reports)
+{
+    puma560_tool_lane ln;
+    puma560_tool_pack pk[PUMA560_FP_PACKS];
+    const size_t group = (size_t)(PUMA560_FP_PACKS * PUMA560_FP_PACK);
+    puma560_fp_status worst = PUMA560_FP_CONVERGED;
+    size_t first;
+    for (first = 0; first < count; first += group) {
+        const puma560_real *xs[PUMA560_FP_PACKS][PUMA560_FP_PACK];
+        puma560_real *qs[PUMA560_FP_PACKS][PUMA560_FP_PACK];
+        size_t k;
+        int g;
+        int l;
+        for (g = 0; g < PUMA560_FP_PACKS; ++g) {
+            for (l = 0; l < PUMA560_FP_PACK; ++l) {
+                const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
+                xs[g][l] = NULL;
+                qs[g][l] = NULL;
+                if (b >= count) {
+                    puma560_tool_pack_load(&pk[g], l, NULL);
+                    continue;
+                }
+                if (puma560_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
+                    xs[g][l] = x_trajs + b * steps * 3;
+                    qs[g][l] = q_trajs + b * steps * 6;
+                } else {
+                    worst = PUMA560_FP_BAD_INPUT;
+                }
+                puma560_tool_pack_load(&pk[g], l, &ln);
+            }
+            pk[g].stale = 0;
+        }
+        for (k = 0; k < steps; ++k) {
+            puma560_fp_vec x[PUMA560_FP_PACKS][3];
+            int busy[PUMA560_FP_PACKS];
+            int more = 1;
+            int i;
+            for (g = 0; g < PUMA560_FP_PACKS; ++g) {
+                for (i = 0; i < 3; ++i) {
+                    for (l = 0; l < PUMA560_FP_PACK; ++l) {
+                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                    }
+                }
+                puma560_tool_pack_start(&pk[g], k, x[g], q_trajs,
+                    first + (size_t)(g * PUMA560_FP_PACK), steps, p, cfg);
+                busy[g] = 1;
+            }
+            while (more) {
+                more = 0;
+                for (g = 0; g < PUMA560_FP_PACKS; ++g) {
+                    if (busy[g]) {
+                        busy[g] = puma560_tool_pack_iterate(&pk[g], x[g], p, cfg);
+                        more |= busy[g];
+                    }
+                }
+            }
+            for (g = 0; g < PUMA560_FP_PACKS; ++g) {
+                for (l = 0; l < PUMA560_FP_PACK; ++l) {
+                    if (xs[g][l] != NULL) {
+                        const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
+                        puma560_real ql[6];
+                        ql[0] = pk[g].q[0][l];
+                        ql[1] = pk[g].q[1][l];
+                        ql[2] = pk[g].q[2][l];
+                        ql[3] = pk[g].q[3][l];
+                        ql[4] = pk[g].q[4][l];
+                        ql[5] = pk[g].q[5][l];
+                        qs[g][l][k * 6 + 0] = ql[0];
+                        qs[g][l][k * 6 + 1] = ql[1];
+                        qs[g][l][k * 6 + 2] = ql[2];
+                        qs[g][l][k * 6 + 3] = ql[3];
+                        qs[g][l][k * 6 + 4] = ql[4];
+                        qs[g][l][k * 6 + 5] = ql[5];
+                        if (err != NULL) {
+                            err[b * steps + k] = pk[g].err[l];
+                        }
+                        puma560_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
+                            pk[g].k[l], pk[g].err[l], pk[g].status[l], puma560_tool_limited(ql));
+                        if (pk[g].status[l] > worst) {
+                            worst = pk[g].status[l];
+                        }
+                    }
+                }
+            }
+        }
+    }
+    return worst;
+}
+#endif
 
 puma560_fp_status puma560_tool_solve(
     const puma560_real x_target[3],
@@ -1553,7 +2823,6 @@ puma560_fp_status puma560_tool_track_batch_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    puma560_tool_lane lanes[PUMA560_FP_LANES];
     if (cfg == NULL) {
         cfg = &puma560_tool_config;
     }
@@ -1563,6 +2832,9 @@ puma560_fp_status puma560_tool_track_batch_report(
     if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
+    #if PUMA560_FP_SIMD
+    return puma560_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    #else
     if (PUMA560_FP_LANES == 1) {
         /* one at a time: each trajectory's state in registers */
         puma560_fp_status worst = PUMA560_FP_CONVERGED;
@@ -1577,8 +2849,9 @@ puma560_fp_status puma560_tool_track_batch_report(
         }
         return worst;
     }
-    return puma560_tool_run(lanes, PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
-        cfg, reports);
+    return puma560_tool_run(PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
+    #endif
 }
 
 puma560_fp_status puma560_tool_track_batch(

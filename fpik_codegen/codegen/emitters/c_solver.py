@@ -13,10 +13,12 @@ helpers on an iteration's path (turning, the task's kinematics, residual and dir
 ``static inline``: gcc -O2 otherwise keeps them as calls (inlined: 3-5% faster steps, about 25%
 more code).
 
-One "lane" holds the state of one trajectory: two slots (accepted iterate, candidate) of joints,
-kinematics and residual, and the index of the accepted one, so accepting an iterate flips an
-index instead of copying. ``track_batch`` runs several lanes in lock step (their iterations are
-independent, so the CPU overlaps them); ``track`` is the same code with one lane.
+One trajectory's state (``<prefix>_state``: joints, sin/cos, kinematics, residual, counters) is
+updated in place by ``<prefix>_iterate``; ``track`` and ``solve`` run it on a local the compiler
+keeps in registers (``<prefix>_follow``). ``track_batch`` runs packs of trajectories on vectors
+where the compiler and CPU offer them (:mod:`.c_pack`, ``<NAME>_FP_SIMD``), else
+``<NAME>_FP_LANES`` scalar lanes in lock step (their iterations are independent, so the CPU
+overlaps them); every path gives each trajectory the same iterates, bit for bit.
 
 Every line of C is prepared here; the templates only loop over lines.
 """
@@ -30,6 +32,7 @@ from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
+from fpik_codegen.codegen.emitters.c_pack import PackWriter, simd_defines, simd_helpers
 from fpik_codegen.codegen.emitters.c_solver_helpers import arm_helpers
 from fpik_codegen.codegen.emitters.c_text import (
     BODY,
@@ -51,6 +54,7 @@ from fpik_codegen.codegen.emitters.c_turn import (
     turn_helper,
     turn_operations,
     turn_plan,
+    vector_turn_helper,
 )
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
 from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
@@ -130,6 +134,8 @@ class SolverWriter:
         )
         #: the task's kinematics with turned sin/cos (None: call the kinematics as they are)
         self.turning = self._turn_writer()
+        #: track_batch on vectors (turned solvers only)
+        self.pack = None if self.turning is None else PackWriter(self)
 
     def _turn_writer(self) -> TurnWriter | None:
         task = self.task
@@ -451,9 +457,18 @@ class SolverWriter:
         out += [self.kinematics(), self.residual(), self.direction()]
         if self.limits:
             out += [self.clamp(), self.limited()]
-        out += [self.iterate(), self.advance(), self.begin(), self.open(), self.start_step()]
-        out.append(self.finish())
-        out += [self.run(), self.follow()]
+        out += [self.iterate(), self.begin(), self.open(), self.start_step(), self.finish()]
+        lanes = [self.advance(), self.run()]
+        if self.pack is not None:
+            # the scalar lanes are compiled where the pack path is not
+            first, last = lanes
+            lanes = [
+                replace(first, before=(f"#if !{self.pack.guard}",)),
+                replace(last, after=("#endif",)),
+            ]
+            out += [*lanes, self.follow(), *self.pack.functions()]
+        else:
+            out += [*lanes, self.follow()]
         if self.solver.task is Task.POSE:
             out.append(self.target())
         out += [self.solve(), self.track_batch_report(), self.track_batch()]
@@ -544,28 +559,34 @@ class SolverWriter:
             tuple(body),
         )
 
-    def direction(self) -> CFunctionText:
-        real, n = self.real, self.n
+    def direction_lines(self, real: str, state: str) -> list[str]:
+        """d = e_w (plain) or J_w^T e_w, unrolled, from ``state``'s r and jac (values of type
+        ``real``: the scalar type, or a vector of lanes)."""
+        n = self.n
         body: list[str] = []
         if self.plain:
             for i in range(self.dim):
                 w = self.weight(i // 3)
-                body.append(f"d[{i}] = st->r[{i}]{f' * {w}' if w else ''};")
-            what = "e_w"
-        else:
-            for i in range(self.dim):
-                w = self.weight(i // 3)
-                body.append(f"const {real} e{i} = st->r[{i}]{f' * {w}' if w else ''};")
-            for p in range(len(self.solver.points)):
-                w = self.weight(p)
-                body.append(f"/* point '{self.solver.points[p]}' */")
-                for j in range(n):
-                    terms = [
-                        f"st->jac[{(3 * p + i) * n + j}]{f' * {w}' if w else ''} * e{3 * p + i}"
-                        for i in range(3)
-                    ]
-                    body += wrap_sum(f"d[{j}] {'=' if p == 0 else '+='}", terms, "")
-            what = "J_w^T e_w"
+                body.append(f"d[{i}] = {state}->r[{i}]{f' * {w}' if w else ''};")
+            return body
+        for i in range(self.dim):
+            w = self.weight(i // 3)
+            body.append(f"const {real} e{i} = {state}->r[{i}]{f' * {w}' if w else ''};")
+        for p in range(len(self.solver.points)):
+            w = self.weight(p)
+            body.append(f"/* point '{self.solver.points[p]}' */")
+            for j in range(n):
+                terms = [
+                    f"{state}->jac[{(3 * p + i) * n + j}]{f' * {w}' if w else ''} * e{3 * p + i}"
+                    for i in range(3)
+                ]
+                body += wrap_sum(f"d[{j}] {'=' if p == 0 else '+='}", terms, "")
+        return body
+
+    def direction(self) -> CFunctionText:
+        real, n = self.real, self.n
+        body = self.direction_lines(real, "st")
+        what = "e_w" if self.plain else "J_w^T e_w"
         return CFunctionText(
             (f"/* The step direction d = {what} at the accepted iterate, unrolled. */",),
             tuple(
@@ -968,6 +989,7 @@ class SolverWriter:
     def run(self) -> CFunctionText:
         real, n, dim = self.real, self.n, self.dim
         body = [
+            f"{self.lane} lanes[{self.names.macro}_FP_LANES];",
             f"{self.status} worst = {self.code('CONVERGED')};",
             "size_t first;",
             "for (first = 0; first < count; first += width) {",
@@ -1022,14 +1044,13 @@ class SolverWriter:
         ]
         return CFunctionText(
             (
-                "/* Track count trajectories, `width` lanes at a time in lock step (inputs",
-                " * already checked except per-trajectory finiteness). */",
+                "/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock",
+                " * step (inputs already checked except per-trajectory finiteness). */",
             ),
             tuple(
                 signature(
                     f"static {self.status} {self.prefix}_run",
                     self.args(
-                        f"{self.lane} *lanes",
                         "size_t width",
                         "size_t count",
                         "size_t steps",
@@ -1201,9 +1222,26 @@ class SolverWriter:
 
     def track_batch_report(self) -> CFunctionText:
         n, dim = self.n, self.dim
-        body = [f"{self.lane} lanes[{self.names.macro}_FP_LANES];"]
-        body += self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
-        body += [
+        body = self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
+        scalar = self._scalar_batch(n, dim)
+        if self.pack is None:
+            body += scalar
+        else:
+            body += [
+                f"#if {self.pack.guard}",
+                *self._call(
+                    f"{self.prefix}_pack_run",
+                    "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, reports",
+                ),
+                "#else",
+                *scalar,
+                "#endif",
+            ]
+        return self._public("track_batch_report", body, self._batch_args(True))
+
+    def _scalar_batch(self, n: int, dim: int) -> list[str]:
+        """track_batch on scalars: one trajectory at a time with 1 lane, else interleaved."""
+        body = [
             f"if ({self.names.macro}_FP_LANES == 1) {{",
             "    /* one at a time: each trajectory's state in registers */",
             f"    {self.status} worst = {self.code('CONVERGED')};",
@@ -1235,10 +1273,10 @@ class SolverWriter:
         ]
         body += self._call(
             f"{self.prefix}_run",
-            f"lanes, {self.names.macro}_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, P, cfg,"
+            f"{self.names.macro}_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, P, cfg,"
             " reports",
         )
-        return self._public("track_batch_report", body, self._batch_args(True))
+        return body
 
     def track_batch(self) -> CFunctionText:
         body = self._call(
@@ -1293,6 +1331,12 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
     header_solvers = [w.header_blocks() for w in writers]
     helpers = arm_helpers(names, lit, params, param_checks)
     defines = [
+        "/* No fused multiply-adds unless asked for: clang would contract a * b + c where the CPU",
+        " * has FMA (gcc does not under -std=c99), and the vector and scalar paths (track_batch,",
+        " * track) are to round alike. */",
+        "#if defined(__clang__)",
+        "#pragma STDC FP_CONTRACT OFF",
+        "#endif",
         "/* The iteration's helpers are inlined, forced where the compiler allows it, so that",
         " * one trajectory's state can stay in registers (track, solve); define it as",
         " * 'static inline' to let the compiler weigh speed against code size. */",
@@ -1316,7 +1360,10 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
             f"#ifndef {names.macro}_FP_TURN_MAX",
             f"#define {names.macro}_FP_TURN_MAX {lit(TURN_MAX)}",
             "#endif",
+            *simd_defines(arm, names.macro, names.real, precision),
         ]
+        vturn = vector_turn_helper(arm, names.macro, names.real, printer)
+        helpers += simd_helpers(arm, names.macro, names.real, precision, vturn)
     solvers = [
         {
             "name": w.solver.name,

@@ -91,7 +91,8 @@ def arm_helpers(names: CNames, lit: object, params: str, checks: list[str]) -> l
         CFunctionText(
             (
                 "/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump",
-                " * between consecutive targets of dim rows. */",
+                " * between consecutive targets of dim rows (the root of the largest squared jump:",
+                " * sqrt is correctly rounded, so monotonic, and this is the largest root). */",
             ),
             tuple(
                 signature(
@@ -100,7 +101,8 @@ def arm_helpers(names: CNames, lit: object, params: str, checks: list[str]) -> l
                 )
             ),
             (
-                f"{real} e_ref = e0;",
+                f"{real} largest = {literal(0.0)};",
+                f"{real} size;",
                 "size_t k;",
                 "for (k = 1; k < steps; ++k) {",
                 f"    {real} sum = {literal(0.0)};",
@@ -109,14 +111,12 @@ def arm_helpers(names: CNames, lit: object, params: str, checks: list[str]) -> l
                 f"        const {real} jump = x[k * dim + i] - x[(k - 1) * dim + i];",
                 "        sum += jump * jump;",
                 "    }",
-                "    {",
-                f"        const {real} size = {sqrt}(sum);",
-                "        if (size > e_ref) {",
-                "            e_ref = size;",
-                "        }",
+                "    if (sum > largest) {",
+                "        largest = sum;",
                 "    }",
                 "}",
-                "return e_ref;",
+                f"size = {sqrt}(largest);",
+                "return size > e0 ? size : e0;",
             ),
         ),
     ]

@@ -11,11 +11,14 @@ BODY = WIDTH - 4  #: ... for a line of a function body (the template indents it 
 
 @dataclass(frozen=True)
 class CFunctionText:
-    """One C function: comment lines, signature lines and body lines (indented relative to it)."""
+    """One C function: comment lines, signature lines and body lines (indented relative to it),
+    and lines printed as they are before and after it (preprocessor guards, a type)."""
 
     comment: tuple[str, ...]
     signature: tuple[str, ...]
     body: tuple[str, ...]
+    before: tuple[str, ...] = ()
+    after: tuple[str, ...] = ()
 
 
 def signature(head: str, args: list[str], end: str = "") -> list[str]:
@@ -68,9 +71,7 @@ def comment_lines(texts: tuple[str, ...]) -> list[str]:
         if len(text) + 6 <= WIDTH:
             lines.append(f"/* {text} */")
             continue
-        body = wrap_words(text.split(), "/* ", " * ", " ", "")
-        lines += body[:-1]
-        lines.append(body[-1] + " */")
+        lines += wrap_words(text.split(), "/* ", " * ", " ", " */")
     return lines
 
 

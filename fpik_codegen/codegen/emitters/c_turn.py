@@ -144,6 +144,18 @@ def _coefficients(
     return tuple(result)
 
 
+def vector_symbols(
+    temporaries: list[tuple[sympy.Symbol, sympy.Expr]], vectors: set[sympy.Symbol]
+) -> set[sympy.Symbol]:
+    """``vectors`` and every temporary that reads one (in order): the per-lane values of a
+    function printed on vectors."""
+    out = set(vectors)
+    for symbol, expr in temporaries:
+        if expr.free_symbols & out:
+            out.add(symbol)
+    return out
+
+
 def _array_reads(text: str, names: dict[str, str]) -> str:
     """``text`` with every identifier in ``names`` replaced (whole words only)."""
     if not names:
@@ -175,9 +187,10 @@ class TurnWriter:
         self.joint_names = joint_names
         self.n = len(joint_names)
 
-    def _sums(self, array: str) -> list[str]:
+    def sums(self, array: str, real: str | None = None) -> list[str]:
         """The hoisted sums the angles need, at ``array`` (the joints read from it), as the
-        kinematics prints them, so an evaluated angle is the kinematics' angle bit for bit."""
+        kinematics prints them, so an evaluated angle is the kinematics' angle bit for bit
+        (declared as ``real``, the scalar type unless given)."""
         reads = {name: f"{array}[{j}]" for j, name in enumerate(self.joint_names)}
         needed = {angle.argument for angle in self.plan.angles}
         for symbol, expr in reversed(self.plan.sums):
@@ -188,18 +201,18 @@ class TurnWriter:
             if symbol not in needed:
                 continue
             rhs = _array_reads(self.printer.doprint(expr), reads)
-            lines += wrap_expression(f"const {self.real} {symbol.name} =", rhs)
+            lines += wrap_expression(f"const {real or self.real} {symbol.name} =", rhs)
         return lines
 
-    def _argument(self, angle: TurnAngle, array: str) -> str:
+    def argument(self, angle: TurnAngle, array: str) -> str:
         name = angle.argument.name
         return f"{array}[{self.joint_names.index(name)}]" if name in self.joint_names else name
 
     def trig(self) -> CFunctionText:
         size, fn = self.plan.size, self.printer.functions
-        body = self._sums("q")
+        body = self.sums("q")
         for i, angle in enumerate(self.plan.angles):
-            argument = self._argument(angle, "q")
+            argument = self.argument(angle, "q")
             body += [
                 f"sc[{2 * i}] = {fn['sin']}({argument});",
                 f"sc[{2 * i + 1}] = {fn['cos']}({argument});",
@@ -215,7 +228,7 @@ class TurnWriter:
             tuple(body),
         )
 
-    def _change(self, angle: TurnAngle) -> str:
+    def change(self, angle: TurnAngle) -> str:
         terms = []
         for j, coefficient in angle.coefficients:
             change = f"q[{j}] - q0[{j}]" if len(angle.coefficients) == 1 else f"(q[{j}] - q0[{j}])"
@@ -231,11 +244,11 @@ class TurnWriter:
 
     def turn(self) -> CFunctionText:
         size = self.plan.size
-        body = self._sums("q")
+        body = self.sums("q")
         for i, angle in enumerate(self.plan.angles):
             body += wrap_expression(
-                f"{self.arm}_fp_turn(sc0 + {2 * i}, {self._change(angle)},",
-                f"{self._argument(angle, 'q')}, sc + {2 * i})",
+                f"{self.arm}_fp_turn(sc0 + {2 * i}, {self.change(angle)},",
+                f"{self.argument(angle, 'q')}, sc + {2 * i})",
             )
         return CFunctionText(
             (
@@ -256,10 +269,21 @@ class TurnWriter:
             tuple(body),
         )
 
-    def task(self, params: str | None, default: str, dim: int, jacobian: bool) -> CFunctionText:
+    def task(
+        self,
+        params: str | None,
+        default: str,
+        dim: int,
+        jacobian: bool,
+        vector: tuple[str, str, str] | None = None,
+    ) -> CFunctionText:
         """The task's kinematics with its sin/cos read from ``sc``: the function's other
-        temporaries and outputs exactly as the kinematics prints them."""
-        f, real = self.plan.function, self.real
+        temporaries and outputs exactly as the kinematics prints them. With ``vector`` =
+        (vector type, splat function, function name): the same on vectors, one lane per
+        trajectory (a value that reads no joint stays scalar, an output of such values is
+        splat)."""
+        f = self.plan.function
+        real = self.real if vector is None else vector[0]
         slots = dict(self.plan.slots)
         rest = [(s, e) for s, e in f.temporaries if s not in slots]
         used: set[sympy.Symbol] = set()
@@ -279,16 +303,23 @@ class TurnWriter:
         if params is not None:
             if f.parameters_used:
                 body.append(f"const {params} *const params = (p != NULL) ? p : &{default};")
-                body += [f"const {real} {name} = params->{name};" for name in f.parameters_used]
+                scalar = self.real
+                body += [f"const {scalar} {name} = params->{name};" for name in f.parameters_used]
             else:
                 unused.append("(void)p;")
+        lanes = {sympy.Symbol(name) for name in self.joint_names} | set(slots)
+        lanes = vector_symbols(rest, lanes)
         for symbol, expr in rest:
             if symbol in used:
-                body += wrap_expression(f"const {real} {symbol.name} =", self.printer.doprint(expr))
+                kind = real if symbol in lanes else self.real
+                body += wrap_expression(f"const {kind} {symbol.name} =", self.printer.doprint(expr))
         body += unused
         for out in f.outputs:
             for index, expr in enumerate(out.entries):
-                body += wrap_expression(f"{out.name}[{index}] =", self.printer.doprint(expr))
+                text = self.printer.doprint(expr)
+                if vector is not None and not (expr.free_symbols & lanes):
+                    text = f"{vector[1]}({text})"
+                body += wrap_expression(f"{out.name}[{index}] =", text)
         args = [f"const {real} q[{self.n}]", f"const {real} sc[{self.plan.size}]"]
         if params is not None:
             args.append(f"const {params} *p")
@@ -305,9 +336,79 @@ class TurnWriter:
                     )
                 )
             ),
-            tuple(signature(f"{self.macro}_FP_INLINE void {self.prefix}_task", args)),
+            tuple(
+                signature(
+                    f"{self.macro}_FP_INLINE void "
+                    + (f"{self.prefix}_task" if vector is None else vector[2]),
+                    args,
+                )
+            ),
             tuple(body),
         )
+
+
+def _horner(printer: CPrinter, coefficients: tuple[float, ...]) -> str:
+    """``c0 + d2 * (c1 + d2 * (...))`` in the printer's literals."""
+    lit = printer.literal
+    text = lit(coefficients[-1])
+    for c in reversed(coefficients[:-1]):
+        inner = text if text == lit(coefficients[-1]) else f"({text})"
+        text = f"{lit(c)} + d2 * {inner}"
+    return text
+
+
+def _sin_d(printer: CPrinter, sin_taylor: tuple[float, ...]) -> str:
+    """sin d from its Taylor polynomial, given d and d2 = d * d."""
+    return f"d + d2 * d * ({_horner(printer, sin_taylor[1:])})"
+
+
+def _cos_d_minus_1(printer: CPrinter, cos_taylor: tuple[float, ...]) -> str:
+    """cos d - 1 from its Taylor polynomial, given d2 = d * d."""
+    return f"d2 * ({_horner(printer, cos_taylor[1:])})"
+
+
+def vector_turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunctionText:
+    """``<arm>_fp_vturn``: ``<arm>_fp_turn`` lane by lane on vectors (both polynomials computed,
+    each lane's tier selected); returns the lanes whose change is too large to turn."""
+    vec, mask = f"{arm}_fp_vec", f"{arm}_fp_mask"
+    small = printer.literal(TURN_SMALL)
+    blend = f"{arm}_fp_blend"
+    return CFunctionText(
+        tuple(
+            comment_lines(
+                (
+                    f"{arm}_fp_turn on every lane of d, with the same operations (|d| < c as d < c"
+                    " and -d < c); returns the lanes whose |d| is TURN_MAX or more, whose sc is"
+                    " to be evaluated.",
+                )
+            )
+        ),
+        tuple(
+            signature(
+                f"{macro}_FP_INLINE {mask} {arm}_fp_vturn",
+                [f"const {vec} sc0[2]", f"{vec} d", f"{vec} sc[2]"],
+            )
+        ),
+        (
+            *wrap_expression(
+                f"const {mask} turned =", f"(d < {macro}_FP_TURN_MAX) & (-d < {macro}_FP_TURN_MAX)"
+            ),
+            *wrap_expression(f"const {mask} small =", f"turned & (d < {small}) & (-d < {small})"),
+            f"const {vec} d2 = d * d;",
+            *wrap_expression(
+                f"const {vec} sd = {blend}(small,",
+                f"{_sin_d(printer, SMALL_SIN_TAYLOR)}, {_sin_d(printer, SIN_TAYLOR)})",
+            ),
+            *wrap_expression(
+                f"const {vec} cm1 = {blend}(small,",
+                f"{_cos_d_minus_1(printer, SMALL_COS_TAYLOR)},"
+                f" {_cos_d_minus_1(printer, COS_TAYLOR)})",
+            ),
+            "sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);",
+            "sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);",
+            "return ~turned;",
+        ),
+    )
 
 
 def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunctionText:
@@ -316,18 +417,11 @@ def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunction
     fn = printer.functions
     fabs = "fabsf" if printer.precision == "float" else "fabs"
 
-    def horner(coefficients: tuple[float, ...]) -> str:
-        text = lit(coefficients[-1])
-        for c in reversed(coefficients[:-1]):
-            inner = text if text == lit(coefficients[-1]) else f"({text})"
-            text = f"{lit(c)} + d2 * {inner}"
-        return text
-
     def tier(sin_taylor: tuple[float, ...], cos_taylor: tuple[float, ...]) -> list[str]:
         return [
             "    const " + real + " d2 = d * d;",
-            *wrap_expression("    sd =", f"d + d2 * d * ({horner(sin_taylor[1:])})"),
-            *wrap_expression("    cm1 =", f"d2 * ({horner(cos_taylor[1:])})"),
+            *wrap_expression("    sd =", _sin_d(printer, sin_taylor)),
+            *wrap_expression("    cm1 =", _cos_d_minus_1(printer, cos_taylor)),
         ]
 
     small = lit(TURN_SMALL)
