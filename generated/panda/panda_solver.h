@@ -144,8 +144,10 @@ panda_fp_status panda_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_pose_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written); PANDA_FP_LANES (default 4, set
- * when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
+ * they run in packs on vectors (PANDA_FP_PACKS, default 2, packs of PANDA_FP_PACK: 4 doubles or 8
+ * floats; PANDA_FP_SIMD=0: scalar lanes), else PANDA_FP_LANES (default 4, set when compiling the
+ * solver source) at a time run interleaved. Returns the most severe status.
  */
 panda_fp_status panda_pose_track_batch(
     size_t count,
@@ -238,8 +240,10 @@ panda_fp_status panda_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_tool_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written); PANDA_FP_LANES (default 4, set
- * when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
+ * they run in packs on vectors (PANDA_FP_PACKS, default 2, packs of PANDA_FP_PACK: 4 doubles or 8
+ * floats; PANDA_FP_SIMD=0: scalar lanes), else PANDA_FP_LANES (default 4, set when compiling the
+ * solver source) at a time run interleaved. Returns the most severe status.
  */
 panda_fp_status panda_tool_track_batch(
     size_t count,
@@ -333,8 +337,10 @@ panda_fp_status panda_extended_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_extended_track gives
- * it (a trajectory with bad input gets BAD_INPUT and nothing written); PANDA_FP_LANES (default 4,
- * set when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
+ * target they run in packs on vectors (PANDA_FP_PACKS, default 2, packs of PANDA_FP_PACK: 4 doubles
+ * or 8 floats; PANDA_FP_SIMD=0: scalar lanes), else PANDA_FP_LANES (default 4, set when compiling
+ * the solver source) at a time run interleaved. Returns the most severe status.
  */
 panda_fp_status panda_extended_track_batch(
     size_t count,

@@ -144,9 +144,10 @@ panda_urdf_fp_status panda_urdf_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_urdf_pose_track gives
- * it (a trajectory with bad input gets BAD_INPUT and nothing written); PANDA_URDF_FP_LANES (default
- * 4, set when compiling the solver source) at a time run interleaved. Returns the most severe
- * status.
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
+ * target they run in packs on vectors (PANDA_URDF_FP_PACKS, default 2, packs of PANDA_URDF_FP_PACK:
+ * 4 doubles or 8 floats; PANDA_URDF_FP_SIMD=0: scalar lanes), else PANDA_URDF_FP_LANES (default 4,
+ * set when compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 panda_urdf_fp_status panda_urdf_pose_track_batch(
     size_t count,
@@ -240,9 +241,10 @@ panda_urdf_fp_status panda_urdf_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_urdf_tool_track gives
- * it (a trajectory with bad input gets BAD_INPUT and nothing written); PANDA_URDF_FP_LANES (default
- * 4, set when compiling the solver source) at a time run interleaved. Returns the most severe
- * status.
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
+ * target they run in packs on vectors (PANDA_URDF_FP_PACKS, default 2, packs of PANDA_URDF_FP_PACK:
+ * 4 doubles or 8 floats; PANDA_URDF_FP_SIMD=0: scalar lanes), else PANDA_URDF_FP_LANES (default 4,
+ * set when compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 panda_urdf_fp_status panda_urdf_tool_track_batch(
     size_t count,

@@ -140,9 +140,10 @@ paper_arm_fp_status paper_arm_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 3] -> q_trajs[count x
  * steps x 3], err[count x steps] (may be NULL). Each gets exactly what paper_arm_tool_track gives
- * it (a trajectory with bad input gets BAD_INPUT and nothing written); PAPER_ARM_FP_LANES (default
- * 4, set when compiling the solver source) at a time run interleaved. Returns the most severe
- * status.
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
+ * target they run in packs on vectors (PAPER_ARM_FP_PACKS, default 2, packs of PAPER_ARM_FP_PACK: 4
+ * doubles or 8 floats; PAPER_ARM_FP_SIMD=0: scalar lanes), else PAPER_ARM_FP_LANES (default 4, set
+ * when compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 paper_arm_fp_status paper_arm_tool_track_batch(
     size_t count,
@@ -243,9 +244,11 @@ paper_arm_fp_status paper_arm_extended_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 3] -> q_trajs[count x
  * steps x 3], err[count x steps] (may be NULL). Each gets exactly what paper_arm_extended_track
- * gives it (a trajectory with bad input gets BAD_INPUT and nothing written); PAPER_ARM_FP_LANES
- * (default 4, set when compiling the solver source) at a time run interleaved. Returns the most
- * severe status.
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on
+ * an AVX target they run in packs on vectors (PAPER_ARM_FP_PACKS, default 2, packs of
+ * PAPER_ARM_FP_PACK: 4 doubles or 8 floats; PAPER_ARM_FP_SIMD=0: scalar lanes), else
+ * PAPER_ARM_FP_LANES (default 4, set when compiling the solver source) at a time run interleaved.
+ * Returns the most severe status.
  */
 paper_arm_fp_status paper_arm_extended_track_batch(
     size_t count,

@@ -137,9 +137,11 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 8] -> q_trajs[count x
  * steps x 8], err[count x steps] (may be NULL). Each gets exactly what pr2_right_arm_tool_track
- * gives it (a trajectory with bad input gets BAD_INPUT and nothing written); PR2_RIGHT_ARM_FP_LANES
- * (default 4, set when compiling the solver source) at a time run interleaved. Returns the most
- * severe status.
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on
+ * an AVX target they run in packs on vectors (PR2_RIGHT_ARM_FP_PACKS, default 2, packs of
+ * PR2_RIGHT_ARM_FP_PACK: 4 doubles or 8 floats; PR2_RIGHT_ARM_FP_SIMD=0: scalar lanes), else
+ * PR2_RIGHT_ARM_FP_LANES (default 4, set when compiling the solver source) at a time run
+ * interleaved. Returns the most severe status.
  */
 pr2_right_arm_fp_status pr2_right_arm_tool_track_batch(
     size_t count,

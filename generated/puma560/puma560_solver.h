@@ -147,8 +147,10 @@ puma560_fp_status puma560_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what puma560_pose_track gives it
- * (a trajectory with bad input gets BAD_INPUT and nothing written); PUMA560_FP_LANES (default 4,
- * set when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
+ * target they run in packs on vectors (PUMA560_FP_PACKS, default 2, packs of PUMA560_FP_PACK: 4
+ * doubles or 8 floats; PUMA560_FP_SIMD=0: scalar lanes), else PUMA560_FP_LANES (default 4, set when
+ * compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 puma560_fp_status puma560_pose_track_batch(
     size_t count,
@@ -247,8 +249,10 @@ puma560_fp_status puma560_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what puma560_tool_track gives it
- * (a trajectory with bad input gets BAD_INPUT and nothing written); PUMA560_FP_LANES (default 4,
- * set when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
+ * target they run in packs on vectors (PUMA560_FP_PACKS, default 2, packs of PUMA560_FP_PACK: 4
+ * doubles or 8 floats; PUMA560_FP_SIMD=0: scalar lanes), else PUMA560_FP_LANES (default 4, set when
+ * compiling the solver source) at a time run interleaved. Returns the most severe status.
  */
 puma560_fp_status puma560_tool_track_batch(
     size_t count,

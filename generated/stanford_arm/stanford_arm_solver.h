@@ -149,9 +149,11 @@ stanford_arm_fp_status stanford_arm_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what stanford_arm_pose_track
- * gives it (a trajectory with bad input gets BAD_INPUT and nothing written); STANFORD_ARM_FP_LANES
- * (default 4, set when compiling the solver source) at a time run interleaved. Returns the most
- * severe status.
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on
+ * an AVX target they run in packs on vectors (STANFORD_ARM_FP_PACKS, default 2, packs of
+ * STANFORD_ARM_FP_PACK: 4 doubles or 8 floats; STANFORD_ARM_FP_SIMD=0: scalar lanes), else
+ * STANFORD_ARM_FP_LANES (default 4, set when compiling the solver source) at a time run
+ * interleaved. Returns the most severe status.
  */
 stanford_arm_fp_status stanford_arm_pose_track_batch(
     size_t count,
@@ -251,9 +253,11 @@ stanford_arm_fp_status stanford_arm_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what stanford_arm_tool_track
- * gives it (a trajectory with bad input gets BAD_INPUT and nothing written); STANFORD_ARM_FP_LANES
- * (default 4, set when compiling the solver source) at a time run interleaved. Returns the most
- * severe status.
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on
+ * an AVX target they run in packs on vectors (STANFORD_ARM_FP_PACKS, default 2, packs of
+ * STANFORD_ARM_FP_PACK: 4 doubles or 8 floats; STANFORD_ARM_FP_SIMD=0: scalar lanes), else
+ * STANFORD_ARM_FP_LANES (default 4, set when compiling the solver source) at a time run
+ * interleaved. Returns the most severe status.
  */
 stanford_arm_fp_status stanford_arm_tool_track_batch(
     size_t count,

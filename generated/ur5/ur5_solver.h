@@ -147,8 +147,10 @@ ur5_fp_status ur5_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_pose_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written); UR5_FP_LANES (default 4, set when
- * compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
+ * they run in packs on vectors (UR5_FP_PACKS, default 2, packs of UR5_FP_PACK: 4 doubles or 8
+ * floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4, set when compiling the solver
+ * source) at a time run interleaved. Returns the most severe status.
  */
 ur5_fp_status ur5_pose_track_batch(
     size_t count,
@@ -247,8 +249,10 @@ ur5_fp_status ur5_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_tool_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written); UR5_FP_LANES (default 4, set when
- * compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
+ * they run in packs on vectors (UR5_FP_PACKS, default 2, packs of UR5_FP_PACK: 4 doubles or 8
+ * floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4, set when compiling the solver
+ * source) at a time run interleaved. Returns the most severe status.
  */
 ur5_fp_status ur5_tool_track_batch(
     size_t count,
@@ -347,8 +351,10 @@ ur5_fp_status ur5_arm_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_arm_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written); UR5_FP_LANES (default 4, set when
- * compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
+ * they run in packs on vectors (UR5_FP_PACKS, default 2, packs of UR5_FP_PACK: 4 doubles or 8
+ * floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4, set when compiling the solver
+ * source) at a time run interleaved. Returns the most severe status.
  */
 ur5_fp_status ur5_arm_track_batch(
     size_t count,

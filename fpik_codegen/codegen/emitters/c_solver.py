@@ -32,7 +32,7 @@ from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
-from fpik_codegen.codegen.emitters.c_pack import PackWriter, simd_defines, simd_helpers
+from fpik_codegen.codegen.emitters.c_pack import PACKS, PackWriter, simd_defines, simd_helpers
 from fpik_codegen.codegen.emitters.c_solver_helpers import arm_helpers
 from fpik_codegen.codegen.emitters.c_text import (
     BODY,
@@ -362,9 +362,18 @@ class SolverWriter:
                     f" q0s[count x {n}] -> q_trajs[count x steps x {n}], err[count x steps]"
                     " (may be NULL). Each gets exactly what"
                     f" {self.prefix}_track gives it (a trajectory with bad input gets"
-                    f" BAD_INPUT and nothing written); {self.names.macro}_FP_LANES (default"
-                    f" {LANES}, set when compiling the solver source) at a time run"
-                    " interleaved. Returns the most severe status."
+                    " BAD_INPUT and nothing written)."
+                    + (
+                        f" With gcc or clang on an AVX target they run in packs on vectors"
+                        f" ({self.names.macro}_FP_PACKS, default {PACKS}, packs of"
+                        f" {self.names.macro}_FP_PACK: 4 doubles or 8 floats;"
+                        f" {self.names.macro}_FP_SIMD=0: scalar lanes), else"
+                        if self.pack is not None
+                        else ""
+                    )
+                    + f" {self.names.macro}_FP_LANES (default {LANES}, set when compiling the"
+                    " solver source) at a time run interleaved. Returns the most severe"
+                    " status."
                 ),
                 *signature(
                     f"{self.status} {self.prefix}_track_batch",
