@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -39,21 +40,34 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str],
 def test_solver_compiles_with_strict_warnings(
     generated: dict[tuple[str, str], Path], compiler: str, precision: str
 ) -> None:
+    """The default build, the literal-F build and the vector packs of track_batch: forced on the
+    portable target (16-byte vectors) and on AVX (32 bytes, the native default where the CPU has
+    it). The compilers run side by side, one per core."""
     require(compiler)
+    builds: list[tuple[str, Path, tuple[str, ...]]] = []
     for name in BACKEND_EXAMPLE_NAMES:
         folder = generated[(name, precision)]
         if not (folder / f"{name}_solver.c").exists():
             continue
-        builds = [
-            (f"{name}_kinematics.c", ()),
-            (f"{name}_solver.c", ()),
-            (f"{name}_solver.c", (f"-D{name.upper()}_FP_LITERAL_F",)),
+        macro = name.upper()
+        builds += [
+            (name, folder / f"{name}_kinematics.c", ()),
+            (name, folder / f"{name}_solver.c", ()),
+            (name, folder / f"{name}_solver.c", (f"-D{macro}_FP_LITERAL_F",)),
+            (name, folder / f"{name}_solver.c", (f"-D{macro}_FP_SIMD=1",)),
+            (name, folder / f"{name}_solver.c", ("-mavx2",)),
         ]
-        for unit, defines in builds:
-            result = subprocess.run(
-                [compiler, *STRICT, *defines, "-O2", "-c", str(folder / unit), "-o", os.devnull],
-                capture_output=True,
-                text=True,
-                check=False,
-            )
-            assert result.returncode == 0, f"{name} {unit} {defines}:\n{result.stderr}"
+
+    def build(item: tuple[str, Path, tuple[str, ...]]) -> str | None:
+        name, unit, flags = item
+        result = subprocess.run(
+            [compiler, *STRICT, *flags, "-O2", "-c", str(unit), "-o", os.devnull],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        return None if result.returncode == 0 else f"{name} {unit.name} {flags}:\n{result.stderr}"
+
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        failures = [f for f in pool.map(build, builds) if f is not None]
+    assert not failures, "\n".join(failures)
