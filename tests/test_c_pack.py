@@ -71,10 +71,12 @@ def joint_paths(kin: fpik_codegen.Kinematics, steps: int, count: int) -> FloatAr
     return np.stack(paths)
 
 
-def batch(arm: str, tracker: CTracker, steps: int = 150) -> tuple[FloatArray, FloatArray]:
+def batch(
+    arm: str, tracker: CTracker, steps: int = 150, root: Path = GENERATED
+) -> tuple[FloatArray, FloatArray]:
     """Targets (COUNT, steps, dim) and starts (COUNT, n) of the solver's task, with a start off
     its trajectory (large first changes) and a target jump half way (large changes again)."""
-    kin = fpik_codegen.load(GENERATED / arm)
+    kin = fpik_codegen.load(root / arm)
     q = joint_paths(kin, steps, COUNT)
     if tracker.task == "pose":
         x = np.asarray(tracker.target(kin.pose(q)))
@@ -126,20 +128,26 @@ def option_sets(tracker: CTracker) -> list[dict[str, Any]]:
     return sets
 
 
+def check_every_lane(arm: str, root: Path = GENERATED) -> None:
+    """Every solver of the arm generated under ``root``, this machine's build, every option set
+    (tests/pack_mutants.py runs it on mutated sources)."""
+    manifest = read_manifest(root / arm)
+    stops: set[int] = set()
+    for info in manifest.solvers:
+        tracker = fpik_codegen.load_solver(root / arm, info.name)
+        x, q0 = batch(arm, tracker, root=root)
+        for options in option_sets(tracker):
+            stops |= assert_batch_is_track(tracker, tracker, x, q0, options)
+    # the batches reach the stops the pack decides lane by lane
+    assert {int(Status.MAX_ITER), int(Status.DIVERGED)} <= stops
+
+
 @pytest.mark.parametrize("arm", ARMS)
 def test_every_lane_gets_what_track_gives_it(arm: str) -> None:
     """This machine's build, every solver of the arm: the vector pack where the CPU has AVX (else
     the scalar lanes, which the next tests also cover)."""
     require("cc")
-    manifest = read_manifest(GENERATED / arm)
-    stops: set[int] = set()
-    for info in manifest.solvers:
-        tracker = fpik_codegen.load_solver(GENERATED / arm, info.name)
-        x, q0 = batch(arm, tracker)
-        for options in option_sets(tracker):
-            stops |= assert_batch_is_track(tracker, tracker, x, q0, options)
-    # the batches reach the stops the pack decides lane by lane
-    assert {int(Status.MAX_ITER), int(Status.DIVERGED)} <= stops
+    check_every_lane(arm)
 
 
 def test_the_pack_path_is_the_one_tested_here() -> None:
