@@ -233,3 +233,27 @@ def test_native_builds_are_keyed_on_the_cpu(monkeypatch: pytest.MonkeyPatch) -> 
     assert cbuild.build_key(list(command), SHARED_FLAGS, sources) == build_key(
         list(command), SHARED_FLAGS, sources
     )
+
+
+def test_plain_and_weighted_packs(tmp_path: Path) -> None:
+    """The plain variant (d = e_w: no Jacobian in the pack; it diverges on this arm) and a
+    weighted extended solver, which no example has: every lane as track."""
+    require("cc")
+    text = (EXAMPLES_DIR / "paper_arm.yaml").read_text().split("solvers:")[0]
+    text += (
+        "solvers:\n"
+        "  plain: {points: [tool], variant: plain, limits: ignore}\n"
+        "  weighted: {points: [tool, elbow], variant: transposed, weights: [1.0, 0.5], A: -1,"
+        " limits: ignore}\n"
+    )
+    (tmp_path / "arm.yaml").write_text(text)
+    assert main([str(tmp_path / "arm.yaml"), "-o", str(tmp_path / "paper_arm"), "-q"]) == 0
+    source = (tmp_path / "paper_arm" / "paper_arm_solver.c").read_text()
+    assert "paper_arm_plain_pack_run(" in source and "paper_arm_weighted_pack_run(" in source
+    stops: set[int] = set()
+    for name in ("plain", "weighted"):
+        tracker = fpik_codegen.load_solver(tmp_path / "paper_arm", name)
+        x, q0 = batch("paper_arm", tracker, steps=120, root=tmp_path)
+        for options in ({}, {"A": 0.2 * tracker.config.A}, {"tol": 2e-4, "iterations": 30}):
+            stops |= assert_batch_is_track(tracker, tracker, x, q0, options)
+    assert int(Status.DIVERGED) in stops
