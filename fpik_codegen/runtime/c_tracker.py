@@ -516,8 +516,9 @@ def load_solver(
     out: str | Path, name: str, build_options: Mapping[str, object] | None = None
 ) -> CTracker:
     """Compile (cached) and bind the C solver ``name`` of the arm generated in folder ``out``,
-    for this machine's CPU (``-march=native -ffp-contract=off`` where the compiler takes them:
-    AVX where the CPU has it, no fused multiply-adds, so results are the portable build's).
+    for this machine's CPU (:data:`~fpik_codegen.runtime.cbuild.NATIVE_FLAGS` where the compiler
+    takes them: AVX where the CPU has it, no fused multiply-adds, so results are the portable
+    build's).
 
     ``build_options`` sets the solver source's compile-time options (``-D<ARM>_FP_<OPTION>``):
     ``LITERAL_F`` (bool: F as written), ``TURN_MAX`` (a real >= 0: the largest angle change
