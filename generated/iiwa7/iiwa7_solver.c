@@ -2093,6 +2093,7 @@ static void iiwa7_pose_pack_load(iiwa7_pose_pack *pk, int l, const iiwa7_pose_la
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = IIWA7_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 7; ++i) {
@@ -2114,7 +2115,6 @@ static void iiwa7_pose_pack_load(iiwa7_pose_pack *pk, int l, const iiwa7_pose_la
         pk->limit[l] = ln->limit;
         pk->turns[l] = (iiwa7_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 7; ++i) {
             pk->q[i][l] = 0.0;
@@ -2135,7 +2135,6 @@ static void iiwa7_pose_pack_load(iiwa7_pose_pack *pk, int l, const iiwa7_pose_la
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = IIWA7_FP_BAD_INPUT;
     }
 }
 
@@ -2225,24 +2224,17 @@ static iiwa7_fp_status iiwa7_pose_pack_run(
     iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const iiwa7_real *xs[IIWA7_FP_PACKS][IIWA7_FP_PACK];
-        iiwa7_real *qs[IIWA7_FP_PACKS][IIWA7_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < IIWA7_FP_PACKS; ++g) {
             for (l = 0; l < IIWA7_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     iiwa7_pose_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (iiwa7_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-                    xs[g][l] = x_trajs + b * steps * 9;
-                    qs[g][l] = q_trajs + b * steps * 7;
-                } else {
+                if (!iiwa7_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
                     worst = IIWA7_FP_BAD_INPUT;
                 }
                 iiwa7_pose_pack_load(&pk[g], l, &ln);
@@ -2255,9 +2247,17 @@ static iiwa7_fp_status iiwa7_pose_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-                for (i = 0; i < 9; ++i) {
-                    for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 9 + (size_t)i] : 0.0;
+                for (l = 0; l < IIWA7_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
+                        const iiwa7_real *target = x_trajs + (b * steps + k) * 9;
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 iiwa7_pose_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * IIWA7_FP_PACK),
@@ -2275,8 +2275,9 @@ static iiwa7_fp_status iiwa7_pose_pack_run(
             }
             for (g = 0; g < IIWA7_FP_PACKS; ++g) {
                 for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
+                        iiwa7_real *q_out = q_trajs + (b * steps + k) * 7;
                         iiwa7_real ql[7];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -2285,13 +2286,13 @@ static iiwa7_fp_status iiwa7_pose_pack_run(
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
                         ql[6] = pk[g].q[6][l];
-                        qs[g][l][k * 7 + 0] = ql[0];
-                        qs[g][l][k * 7 + 1] = ql[1];
-                        qs[g][l][k * 7 + 2] = ql[2];
-                        qs[g][l][k * 7 + 3] = ql[3];
-                        qs[g][l][k * 7 + 4] = ql[4];
-                        qs[g][l][k * 7 + 5] = ql[5];
-                        qs[g][l][k * 7 + 6] = ql[6];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
+                        q_out[6] = ql[6];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -3555,6 +3556,7 @@ static void iiwa7_tool_pack_load(iiwa7_tool_pack *pk, int l, const iiwa7_tool_la
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = IIWA7_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 7; ++i) {
@@ -3576,7 +3578,6 @@ static void iiwa7_tool_pack_load(iiwa7_tool_pack *pk, int l, const iiwa7_tool_la
         pk->limit[l] = ln->limit;
         pk->turns[l] = (iiwa7_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 7; ++i) {
             pk->q[i][l] = 0.0;
@@ -3597,7 +3598,6 @@ static void iiwa7_tool_pack_load(iiwa7_tool_pack *pk, int l, const iiwa7_tool_la
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = IIWA7_FP_BAD_INPUT;
     }
 }
 
@@ -3685,24 +3685,17 @@ static iiwa7_fp_status iiwa7_tool_pack_run(
     iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const iiwa7_real *xs[IIWA7_FP_PACKS][IIWA7_FP_PACK];
-        iiwa7_real *qs[IIWA7_FP_PACKS][IIWA7_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < IIWA7_FP_PACKS; ++g) {
             for (l = 0; l < IIWA7_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     iiwa7_tool_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (iiwa7_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-                    xs[g][l] = x_trajs + b * steps * 3;
-                    qs[g][l] = q_trajs + b * steps * 7;
-                } else {
+                if (!iiwa7_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
                     worst = IIWA7_FP_BAD_INPUT;
                 }
                 iiwa7_tool_pack_load(&pk[g], l, &ln);
@@ -3715,9 +3708,17 @@ static iiwa7_fp_status iiwa7_tool_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-                for (i = 0; i < 3; ++i) {
-                    for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                for (l = 0; l < IIWA7_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
+                        const iiwa7_real *target = x_trajs + (b * steps + k) * 3;
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 iiwa7_tool_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * IIWA7_FP_PACK),
@@ -3735,8 +3736,9 @@ static iiwa7_fp_status iiwa7_tool_pack_run(
             }
             for (g = 0; g < IIWA7_FP_PACKS; ++g) {
                 for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
+                        iiwa7_real *q_out = q_trajs + (b * steps + k) * 7;
                         iiwa7_real ql[7];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -3745,13 +3747,13 @@ static iiwa7_fp_status iiwa7_tool_pack_run(
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
                         ql[6] = pk[g].q[6][l];
-                        qs[g][l][k * 7 + 0] = ql[0];
-                        qs[g][l][k * 7 + 1] = ql[1];
-                        qs[g][l][k * 7 + 2] = ql[2];
-                        qs[g][l][k * 7 + 3] = ql[3];
-                        qs[g][l][k * 7 + 4] = ql[4];
-                        qs[g][l][k * 7 + 5] = ql[5];
-                        qs[g][l][k * 7 + 6] = ql[6];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
+                        q_out[6] = ql[6];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }

@@ -1633,6 +1633,7 @@ static void panda_pose_pack_load(panda_pose_pack *pk, int l, const panda_pose_la
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PANDA_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 7; ++i) {
@@ -1654,7 +1655,6 @@ static void panda_pose_pack_load(panda_pose_pack *pk, int l, const panda_pose_la
         pk->limit[l] = ln->limit;
         pk->turns[l] = (panda_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 7; ++i) {
             pk->q[i][l] = 0.0;
@@ -1675,7 +1675,6 @@ static void panda_pose_pack_load(panda_pose_pack *pk, int l, const panda_pose_la
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PANDA_FP_BAD_INPUT;
     }
 }
 
@@ -1765,24 +1764,17 @@ static panda_fp_status panda_pose_pack_run(
     panda_fp_status worst = PANDA_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const panda_real *xs[PANDA_FP_PACKS][PANDA_FP_PACK];
-        panda_real *qs[PANDA_FP_PACKS][PANDA_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PANDA_FP_PACKS; ++g) {
             for (l = 0; l < PANDA_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     panda_pose_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (panda_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-                    xs[g][l] = x_trajs + b * steps * 9;
-                    qs[g][l] = q_trajs + b * steps * 7;
-                } else {
+                if (!panda_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
                     worst = PANDA_FP_BAD_INPUT;
                 }
                 panda_pose_pack_load(&pk[g], l, &ln);
@@ -1795,9 +1787,17 @@ static panda_fp_status panda_pose_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (i = 0; i < 9; ++i) {
-                    for (l = 0; l < PANDA_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 9 + (size_t)i] : 0.0;
+                for (l = 0; l < PANDA_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
+                        const panda_real *target = x_trajs + (b * steps + k) * 9;
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 panda_pose_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * PANDA_FP_PACK),
@@ -1815,8 +1815,9 @@ static panda_fp_status panda_pose_pack_run(
             }
             for (g = 0; g < PANDA_FP_PACKS; ++g) {
                 for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
+                        panda_real *q_out = q_trajs + (b * steps + k) * 7;
                         panda_real ql[7];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -1825,13 +1826,13 @@ static panda_fp_status panda_pose_pack_run(
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
                         ql[6] = pk[g].q[6][l];
-                        qs[g][l][k * 7 + 0] = ql[0];
-                        qs[g][l][k * 7 + 1] = ql[1];
-                        qs[g][l][k * 7 + 2] = ql[2];
-                        qs[g][l][k * 7 + 3] = ql[3];
-                        qs[g][l][k * 7 + 4] = ql[4];
-                        qs[g][l][k * 7 + 5] = ql[5];
-                        qs[g][l][k * 7 + 6] = ql[6];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
+                        q_out[6] = ql[6];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -2958,6 +2959,7 @@ static void panda_tool_pack_load(panda_tool_pack *pk, int l, const panda_tool_la
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PANDA_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 7; ++i) {
@@ -2979,7 +2981,6 @@ static void panda_tool_pack_load(panda_tool_pack *pk, int l, const panda_tool_la
         pk->limit[l] = ln->limit;
         pk->turns[l] = (panda_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 7; ++i) {
             pk->q[i][l] = 0.0;
@@ -3000,7 +3001,6 @@ static void panda_tool_pack_load(panda_tool_pack *pk, int l, const panda_tool_la
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PANDA_FP_BAD_INPUT;
     }
 }
 
@@ -3088,24 +3088,17 @@ static panda_fp_status panda_tool_pack_run(
     panda_fp_status worst = PANDA_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const panda_real *xs[PANDA_FP_PACKS][PANDA_FP_PACK];
-        panda_real *qs[PANDA_FP_PACKS][PANDA_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PANDA_FP_PACKS; ++g) {
             for (l = 0; l < PANDA_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     panda_tool_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (panda_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-                    xs[g][l] = x_trajs + b * steps * 3;
-                    qs[g][l] = q_trajs + b * steps * 7;
-                } else {
+                if (!panda_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
                     worst = PANDA_FP_BAD_INPUT;
                 }
                 panda_tool_pack_load(&pk[g], l, &ln);
@@ -3118,9 +3111,17 @@ static panda_fp_status panda_tool_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (i = 0; i < 3; ++i) {
-                    for (l = 0; l < PANDA_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                for (l = 0; l < PANDA_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
+                        const panda_real *target = x_trajs + (b * steps + k) * 3;
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 panda_tool_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * PANDA_FP_PACK),
@@ -3138,8 +3139,9 @@ static panda_fp_status panda_tool_pack_run(
             }
             for (g = 0; g < PANDA_FP_PACKS; ++g) {
                 for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
+                        panda_real *q_out = q_trajs + (b * steps + k) * 7;
                         panda_real ql[7];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -3148,13 +3150,13 @@ static panda_fp_status panda_tool_pack_run(
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
                         ql[6] = pk[g].q[6][l];
-                        qs[g][l][k * 7 + 0] = ql[0];
-                        qs[g][l][k * 7 + 1] = ql[1];
-                        qs[g][l][k * 7 + 2] = ql[2];
-                        qs[g][l][k * 7 + 3] = ql[3];
-                        qs[g][l][k * 7 + 4] = ql[4];
-                        qs[g][l][k * 7 + 5] = ql[5];
-                        qs[g][l][k * 7 + 6] = ql[6];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
+                        q_out[6] = ql[6];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -4370,6 +4372,7 @@ static void panda_extended_pack_load(panda_extended_pack *pk, int l, const panda
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PANDA_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 7; ++i) {
@@ -4391,7 +4394,6 @@ static void panda_extended_pack_load(panda_extended_pack *pk, int l, const panda
         pk->limit[l] = ln->limit;
         pk->turns[l] = (panda_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 7; ++i) {
             pk->q[i][l] = 0.0;
@@ -4412,7 +4414,6 @@ static void panda_extended_pack_load(panda_extended_pack *pk, int l, const panda
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PANDA_FP_BAD_INPUT;
     }
 }
 
@@ -4500,24 +4501,17 @@ static panda_fp_status panda_extended_pack_run(
     panda_fp_status worst = PANDA_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const panda_real *xs[PANDA_FP_PACKS][PANDA_FP_PACK];
-        panda_real *qs[PANDA_FP_PACKS][PANDA_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PANDA_FP_PACKS; ++g) {
             for (l = 0; l < PANDA_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     panda_extended_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (panda_extended_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 7)) {
-                    xs[g][l] = x_trajs + b * steps * 6;
-                    qs[g][l] = q_trajs + b * steps * 7;
-                } else {
+                if (!panda_extended_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 7)) {
                     worst = PANDA_FP_BAD_INPUT;
                 }
                 panda_extended_pack_load(&pk[g], l, &ln);
@@ -4530,9 +4524,17 @@ static panda_fp_status panda_extended_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (i = 0; i < 6; ++i) {
-                    for (l = 0; l < PANDA_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 6 + (size_t)i] : 0.0;
+                for (l = 0; l < PANDA_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
+                        const panda_real *target = x_trajs + (b * steps + k) * 6;
+                        for (i = 0; i < 6; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 6; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 panda_extended_pack_start(&pk[g], k, x[g], q_trajs,
@@ -4550,8 +4552,9 @@ static panda_fp_status panda_extended_pack_run(
             }
             for (g = 0; g < PANDA_FP_PACKS; ++g) {
                 for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
+                        panda_real *q_out = q_trajs + (b * steps + k) * 7;
                         panda_real ql[7];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -4560,13 +4563,13 @@ static panda_fp_status panda_extended_pack_run(
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
                         ql[6] = pk[g].q[6][l];
-                        qs[g][l][k * 7 + 0] = ql[0];
-                        qs[g][l][k * 7 + 1] = ql[1];
-                        qs[g][l][k * 7 + 2] = ql[2];
-                        qs[g][l][k * 7 + 3] = ql[3];
-                        qs[g][l][k * 7 + 4] = ql[4];
-                        qs[g][l][k * 7 + 5] = ql[5];
-                        qs[g][l][k * 7 + 6] = ql[6];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
+                        q_out[6] = ql[6];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }

@@ -2168,6 +2168,7 @@ static void panda_urdf_pose_pack_load(
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PANDA_URDF_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 7; ++i) {
@@ -2189,7 +2190,6 @@ static void panda_urdf_pose_pack_load(
         pk->limit[l] = ln->limit;
         pk->turns[l] = (panda_urdf_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 7; ++i) {
             pk->q[i][l] = 0.0;
@@ -2210,7 +2210,6 @@ static void panda_urdf_pose_pack_load(
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PANDA_URDF_FP_BAD_INPUT;
     }
 }
 
@@ -2300,24 +2299,17 @@ static panda_urdf_fp_status panda_urdf_pose_pack_run(
     panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const panda_urdf_real *xs[PANDA_URDF_FP_PACKS][PANDA_URDF_FP_PACK];
-        panda_urdf_real *qs[PANDA_URDF_FP_PACKS][PANDA_URDF_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
             for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     panda_urdf_pose_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (panda_urdf_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-                    xs[g][l] = x_trajs + b * steps * 9;
-                    qs[g][l] = q_trajs + b * steps * 7;
-                } else {
+                if (!panda_urdf_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
                     worst = PANDA_URDF_FP_BAD_INPUT;
                 }
                 panda_urdf_pose_pack_load(&pk[g], l, &ln);
@@ -2330,9 +2322,17 @@ static panda_urdf_fp_status panda_urdf_pose_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-                for (i = 0; i < 9; ++i) {
-                    for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 9 + (size_t)i] : 0.0;
+                for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
+                        const panda_urdf_real *target = x_trajs + (b * steps + k) * 9;
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 panda_urdf_pose_pack_start(&pk[g], k, x[g], q_trajs,
@@ -2350,8 +2350,9 @@ static panda_urdf_fp_status panda_urdf_pose_pack_run(
             }
             for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
                 for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
+                        panda_urdf_real *q_out = q_trajs + (b * steps + k) * 7;
                         panda_urdf_real ql[7];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -2360,13 +2361,13 @@ static panda_urdf_fp_status panda_urdf_pose_pack_run(
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
                         ql[6] = pk[g].q[6][l];
-                        qs[g][l][k * 7 + 0] = ql[0];
-                        qs[g][l][k * 7 + 1] = ql[1];
-                        qs[g][l][k * 7 + 2] = ql[2];
-                        qs[g][l][k * 7 + 3] = ql[3];
-                        qs[g][l][k * 7 + 4] = ql[4];
-                        qs[g][l][k * 7 + 5] = ql[5];
-                        qs[g][l][k * 7 + 6] = ql[6];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
+                        q_out[6] = ql[6];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -3636,6 +3637,7 @@ static void panda_urdf_tool_pack_load(
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PANDA_URDF_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 7; ++i) {
@@ -3657,7 +3659,6 @@ static void panda_urdf_tool_pack_load(
         pk->limit[l] = ln->limit;
         pk->turns[l] = (panda_urdf_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 7; ++i) {
             pk->q[i][l] = 0.0;
@@ -3678,7 +3679,6 @@ static void panda_urdf_tool_pack_load(
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PANDA_URDF_FP_BAD_INPUT;
     }
 }
 
@@ -3766,24 +3766,17 @@ static panda_urdf_fp_status panda_urdf_tool_pack_run(
     panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const panda_urdf_real *xs[PANDA_URDF_FP_PACKS][PANDA_URDF_FP_PACK];
-        panda_urdf_real *qs[PANDA_URDF_FP_PACKS][PANDA_URDF_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
             for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     panda_urdf_tool_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (panda_urdf_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-                    xs[g][l] = x_trajs + b * steps * 3;
-                    qs[g][l] = q_trajs + b * steps * 7;
-                } else {
+                if (!panda_urdf_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
                     worst = PANDA_URDF_FP_BAD_INPUT;
                 }
                 panda_urdf_tool_pack_load(&pk[g], l, &ln);
@@ -3796,9 +3789,17 @@ static panda_urdf_fp_status panda_urdf_tool_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-                for (i = 0; i < 3; ++i) {
-                    for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
+                        const panda_urdf_real *target = x_trajs + (b * steps + k) * 3;
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 panda_urdf_tool_pack_start(&pk[g], k, x[g], q_trajs,
@@ -3816,8 +3817,9 @@ static panda_urdf_fp_status panda_urdf_tool_pack_run(
             }
             for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
                 for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
+                        panda_urdf_real *q_out = q_trajs + (b * steps + k) * 7;
                         panda_urdf_real ql[7];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -3826,13 +3828,13 @@ static panda_urdf_fp_status panda_urdf_tool_pack_run(
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
                         ql[6] = pk[g].q[6][l];
-                        qs[g][l][k * 7 + 0] = ql[0];
-                        qs[g][l][k * 7 + 1] = ql[1];
-                        qs[g][l][k * 7 + 2] = ql[2];
-                        qs[g][l][k * 7 + 3] = ql[3];
-                        qs[g][l][k * 7 + 4] = ql[4];
-                        qs[g][l][k * 7 + 5] = ql[5];
-                        qs[g][l][k * 7 + 6] = ql[6];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
+                        q_out[6] = ql[6];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }

@@ -967,6 +967,7 @@ static void paper_arm_tool_pack_load(paper_arm_tool_pack *pk, int l, const paper
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PAPER_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 3; ++i) {
@@ -988,7 +989,6 @@ static void paper_arm_tool_pack_load(paper_arm_tool_pack *pk, int l, const paper
         pk->limit[l] = ln->limit;
         pk->turns[l] = (paper_arm_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 3; ++i) {
             pk->q[i][l] = 0.0;
@@ -1009,7 +1009,6 @@ static void paper_arm_tool_pack_load(paper_arm_tool_pack *pk, int l, const paper
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PAPER_ARM_FP_BAD_INPUT;
     }
 }
 
@@ -1085,24 +1084,17 @@ static paper_arm_fp_status paper_arm_tool_pack_run(
     paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const paper_arm_real *xs[PAPER_ARM_FP_PACKS][PAPER_ARM_FP_PACK];
-        paper_arm_real *qs[PAPER_ARM_FP_PACKS][PAPER_ARM_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
             for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     paper_arm_tool_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (paper_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 3, p)) {
-                    xs[g][l] = x_trajs + b * steps * 3;
-                    qs[g][l] = q_trajs + b * steps * 3;
-                } else {
+                if (!paper_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 3, p)) {
                     worst = PAPER_ARM_FP_BAD_INPUT;
                 }
                 paper_arm_tool_pack_load(&pk[g], l, &ln);
@@ -1115,9 +1107,17 @@ static paper_arm_fp_status paper_arm_tool_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-                for (i = 0; i < 3; ++i) {
-                    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
+                        const paper_arm_real *target = x_trajs + (b * steps + k) * 3;
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 paper_arm_tool_pack_start(&pk[g], k, x[g], q_trajs,
@@ -1135,15 +1135,16 @@ static paper_arm_fp_status paper_arm_tool_pack_run(
             }
             for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
                 for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
+                        paper_arm_real *q_out = q_trajs + (b * steps + k) * 3;
                         paper_arm_real ql[3];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
                         ql[2] = pk[g].q[2][l];
-                        qs[g][l][k * 3 + 0] = ql[0];
-                        qs[g][l][k * 3 + 1] = ql[1];
-                        qs[g][l][k * 3 + 2] = ql[2];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -2092,6 +2093,7 @@ static void paper_arm_extended_pack_load(
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PAPER_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 3; ++i) {
@@ -2113,7 +2115,6 @@ static void paper_arm_extended_pack_load(
         pk->limit[l] = ln->limit;
         pk->turns[l] = (paper_arm_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 3; ++i) {
             pk->q[i][l] = 0.0;
@@ -2134,7 +2135,6 @@ static void paper_arm_extended_pack_load(
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PAPER_ARM_FP_BAD_INPUT;
     }
 }
 
@@ -2210,24 +2210,17 @@ static paper_arm_fp_status paper_arm_extended_pack_run(
     paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const paper_arm_real *xs[PAPER_ARM_FP_PACKS][PAPER_ARM_FP_PACK];
-        paper_arm_real *qs[PAPER_ARM_FP_PACKS][PAPER_ARM_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
             for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     paper_arm_extended_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (paper_arm_extended_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 3, p)) {
-                    xs[g][l] = x_trajs + b * steps * 6;
-                    qs[g][l] = q_trajs + b * steps * 3;
-                } else {
+                if (!paper_arm_extended_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 3, p)) {
                     worst = PAPER_ARM_FP_BAD_INPUT;
                 }
                 paper_arm_extended_pack_load(&pk[g], l, &ln);
@@ -2240,9 +2233,17 @@ static paper_arm_fp_status paper_arm_extended_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-                for (i = 0; i < 6; ++i) {
-                    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 6 + (size_t)i] : 0.0;
+                for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
+                        const paper_arm_real *target = x_trajs + (b * steps + k) * 6;
+                        for (i = 0; i < 6; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 6; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 paper_arm_extended_pack_start(&pk[g], k, x[g], q_trajs,
@@ -2260,15 +2261,16 @@ static paper_arm_fp_status paper_arm_extended_pack_run(
             }
             for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
                 for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
+                        paper_arm_real *q_out = q_trajs + (b * steps + k) * 3;
                         paper_arm_real ql[3];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
                         ql[2] = pk[g].q[2][l];
-                        qs[g][l][k * 3 + 0] = ql[0];
-                        qs[g][l][k * 3 + 1] = ql[1];
-                        qs[g][l][k * 3 + 2] = ql[2];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }

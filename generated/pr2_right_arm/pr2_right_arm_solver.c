@@ -1233,6 +1233,7 @@ static void pr2_right_arm_tool_pack_load(
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PR2_RIGHT_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 8; ++i) {
@@ -1254,7 +1255,6 @@ static void pr2_right_arm_tool_pack_load(
         pk->limit[l] = ln->limit;
         pk->turns[l] = (pr2_right_arm_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 8; ++i) {
             pk->q[i][l] = 0.0;
@@ -1275,7 +1275,6 @@ static void pr2_right_arm_tool_pack_load(
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
 }
 
@@ -1366,24 +1365,17 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_pack_run(
     pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const pr2_right_arm_real *xs[PR2_RIGHT_ARM_FP_PACKS][PR2_RIGHT_ARM_FP_PACK];
-        pr2_right_arm_real *qs[PR2_RIGHT_ARM_FP_PACKS][PR2_RIGHT_ARM_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PR2_RIGHT_ARM_FP_PACKS; ++g) {
             for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PR2_RIGHT_ARM_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     pr2_right_arm_tool_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (pr2_right_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 8)) {
-                    xs[g][l] = x_trajs + b * steps * 3;
-                    qs[g][l] = q_trajs + b * steps * 8;
-                } else {
+                if (!pr2_right_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 8)) {
                     worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
                 }
                 pr2_right_arm_tool_pack_load(&pk[g], l, &ln);
@@ -1396,9 +1388,17 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PR2_RIGHT_ARM_FP_PACKS; ++g) {
-                for (i = 0; i < 3; ++i) {
-                    for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PR2_RIGHT_ARM_FP_PACK + l);
+                        const pr2_right_arm_real *target = x_trajs + (b * steps + k) * 3;
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 pr2_right_arm_tool_pack_start(&pk[g], k, x[g], q_trajs,
@@ -1416,8 +1416,9 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_pack_run(
             }
             for (g = 0; g < PR2_RIGHT_ARM_FP_PACKS; ++g) {
                 for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PR2_RIGHT_ARM_FP_PACK + l);
+                        pr2_right_arm_real *q_out = q_trajs + (b * steps + k) * 8;
                         pr2_right_arm_real ql[8];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -1427,14 +1428,14 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_pack_run(
                         ql[5] = pk[g].q[5][l];
                         ql[6] = pk[g].q[6][l];
                         ql[7] = pk[g].q[7][l];
-                        qs[g][l][k * 8 + 0] = ql[0];
-                        qs[g][l][k * 8 + 1] = ql[1];
-                        qs[g][l][k * 8 + 2] = ql[2];
-                        qs[g][l][k * 8 + 3] = ql[3];
-                        qs[g][l][k * 8 + 4] = ql[4];
-                        qs[g][l][k * 8 + 5] = ql[5];
-                        qs[g][l][k * 8 + 6] = ql[6];
-                        qs[g][l][k * 8 + 7] = ql[7];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
+                        q_out[6] = ql[6];
+                        q_out[7] = ql[7];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }

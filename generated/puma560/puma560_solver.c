@@ -1387,6 +1387,7 @@ static void puma560_pose_pack_load(puma560_pose_pack *pk, int l, const puma560_p
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PUMA560_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 6; ++i) {
@@ -1408,7 +1409,6 @@ static void puma560_pose_pack_load(puma560_pose_pack *pk, int l, const puma560_p
         pk->limit[l] = ln->limit;
         pk->turns[l] = (puma560_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 6; ++i) {
             pk->q[i][l] = 0.0;
@@ -1429,7 +1429,6 @@ static void puma560_pose_pack_load(puma560_pose_pack *pk, int l, const puma560_p
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PUMA560_FP_BAD_INPUT;
     }
 }
 
@@ -1517,24 +1516,17 @@ static puma560_fp_status puma560_pose_pack_run(
     puma560_fp_status worst = PUMA560_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const puma560_real *xs[PUMA560_FP_PACKS][PUMA560_FP_PACK];
-        puma560_real *qs[PUMA560_FP_PACKS][PUMA560_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PUMA560_FP_PACKS; ++g) {
             for (l = 0; l < PUMA560_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     puma560_pose_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (puma560_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-                    xs[g][l] = x_trajs + b * steps * 9;
-                    qs[g][l] = q_trajs + b * steps * 6;
-                } else {
+                if (!puma560_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
                     worst = PUMA560_FP_BAD_INPUT;
                 }
                 puma560_pose_pack_load(&pk[g], l, &ln);
@@ -1547,9 +1539,17 @@ static puma560_fp_status puma560_pose_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-                for (i = 0; i < 9; ++i) {
-                    for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 9 + (size_t)i] : 0.0;
+                for (l = 0; l < PUMA560_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
+                        const puma560_real *target = x_trajs + (b * steps + k) * 9;
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 puma560_pose_pack_start(&pk[g], k, x[g], q_trajs,
@@ -1567,8 +1567,9 @@ static puma560_fp_status puma560_pose_pack_run(
             }
             for (g = 0; g < PUMA560_FP_PACKS; ++g) {
                 for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
+                        puma560_real *q_out = q_trajs + (b * steps + k) * 6;
                         puma560_real ql[6];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -1576,12 +1577,12 @@ static puma560_fp_status puma560_pose_pack_run(
                         ql[3] = pk[g].q[3][l];
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
-                        qs[g][l][k * 6 + 0] = ql[0];
-                        qs[g][l][k * 6 + 1] = ql[1];
-                        qs[g][l][k * 6 + 2] = ql[2];
-                        qs[g][l][k * 6 + 3] = ql[3];
-                        qs[g][l][k * 6 + 4] = ql[4];
-                        qs[g][l][k * 6 + 5] = ql[5];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -2575,6 +2576,7 @@ static void puma560_tool_pack_load(puma560_tool_pack *pk, int l, const puma560_t
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = PUMA560_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 6; ++i) {
@@ -2596,7 +2598,6 @@ static void puma560_tool_pack_load(puma560_tool_pack *pk, int l, const puma560_t
         pk->limit[l] = ln->limit;
         pk->turns[l] = (puma560_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 6; ++i) {
             pk->q[i][l] = 0.0;
@@ -2617,7 +2618,6 @@ static void puma560_tool_pack_load(puma560_tool_pack *pk, int l, const puma560_t
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = PUMA560_FP_BAD_INPUT;
     }
 }
 
@@ -2699,24 +2699,17 @@ static puma560_fp_status puma560_tool_pack_run(
     puma560_fp_status worst = PUMA560_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const puma560_real *xs[PUMA560_FP_PACKS][PUMA560_FP_PACK];
-        puma560_real *qs[PUMA560_FP_PACKS][PUMA560_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < PUMA560_FP_PACKS; ++g) {
             for (l = 0; l < PUMA560_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     puma560_tool_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (puma560_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-                    xs[g][l] = x_trajs + b * steps * 3;
-                    qs[g][l] = q_trajs + b * steps * 6;
-                } else {
+                if (!puma560_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
                     worst = PUMA560_FP_BAD_INPUT;
                 }
                 puma560_tool_pack_load(&pk[g], l, &ln);
@@ -2729,9 +2722,17 @@ static puma560_fp_status puma560_tool_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-                for (i = 0; i < 3; ++i) {
-                    for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                for (l = 0; l < PUMA560_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
+                        const puma560_real *target = x_trajs + (b * steps + k) * 3;
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 puma560_tool_pack_start(&pk[g], k, x[g], q_trajs,
@@ -2749,8 +2750,9 @@ static puma560_fp_status puma560_tool_pack_run(
             }
             for (g = 0; g < PUMA560_FP_PACKS; ++g) {
                 for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
+                        puma560_real *q_out = q_trajs + (b * steps + k) * 6;
                         puma560_real ql[6];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -2758,12 +2760,12 @@ static puma560_fp_status puma560_tool_pack_run(
                         ql[3] = pk[g].q[3][l];
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
-                        qs[g][l][k * 6 + 0] = ql[0];
-                        qs[g][l][k * 6 + 1] = ql[1];
-                        qs[g][l][k * 6 + 2] = ql[2];
-                        qs[g][l][k * 6 + 3] = ql[3];
-                        qs[g][l][k * 6 + 4] = ql[4];
-                        qs[g][l][k * 6 + 5] = ql[5];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }

@@ -1406,6 +1406,7 @@ static void stanford_arm_pose_pack_load(
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = STANFORD_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 6; ++i) {
@@ -1427,7 +1428,6 @@ static void stanford_arm_pose_pack_load(
         pk->limit[l] = ln->limit;
         pk->turns[l] = (stanford_arm_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 6; ++i) {
             pk->q[i][l] = 0.0;
@@ -1448,7 +1448,6 @@ static void stanford_arm_pose_pack_load(
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = STANFORD_ARM_FP_BAD_INPUT;
     }
 }
 
@@ -1535,24 +1534,17 @@ static stanford_arm_fp_status stanford_arm_pose_pack_run(
     stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const stanford_arm_real *xs[STANFORD_ARM_FP_PACKS][STANFORD_ARM_FP_PACK];
-        stanford_arm_real *qs[STANFORD_ARM_FP_PACKS][STANFORD_ARM_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
             for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     stanford_arm_pose_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (stanford_arm_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-                    xs[g][l] = x_trajs + b * steps * 9;
-                    qs[g][l] = q_trajs + b * steps * 6;
-                } else {
+                if (!stanford_arm_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
                     worst = STANFORD_ARM_FP_BAD_INPUT;
                 }
                 stanford_arm_pose_pack_load(&pk[g], l, &ln);
@@ -1565,9 +1557,17 @@ static stanford_arm_fp_status stanford_arm_pose_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-                for (i = 0; i < 9; ++i) {
-                    for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 9 + (size_t)i] : 0.0;
+                for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
+                        const stanford_arm_real *target = x_trajs + (b * steps + k) * 9;
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 stanford_arm_pose_pack_start(&pk[g], k, x[g], q_trajs,
@@ -1585,8 +1585,9 @@ static stanford_arm_fp_status stanford_arm_pose_pack_run(
             }
             for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
                 for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
+                        stanford_arm_real *q_out = q_trajs + (b * steps + k) * 6;
                         stanford_arm_real ql[6];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -1594,12 +1595,12 @@ static stanford_arm_fp_status stanford_arm_pose_pack_run(
                         ql[3] = pk[g].q[3][l];
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
-                        qs[g][l][k * 6 + 0] = ql[0];
-                        qs[g][l][k * 6 + 1] = ql[1];
-                        qs[g][l][k * 6 + 2] = ql[2];
-                        qs[g][l][k * 6 + 3] = ql[3];
-                        qs[g][l][k * 6 + 4] = ql[4];
-                        qs[g][l][k * 6 + 5] = ql[5];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -2658,6 +2659,7 @@ static void stanford_arm_tool_pack_load(
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = STANFORD_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 6; ++i) {
@@ -2679,7 +2681,6 @@ static void stanford_arm_tool_pack_load(
         pk->limit[l] = ln->limit;
         pk->turns[l] = (stanford_arm_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 6; ++i) {
             pk->q[i][l] = 0.0;
@@ -2700,7 +2701,6 @@ static void stanford_arm_tool_pack_load(
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = STANFORD_ARM_FP_BAD_INPUT;
     }
 }
 
@@ -2785,24 +2785,17 @@ static stanford_arm_fp_status stanford_arm_tool_pack_run(
     stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const stanford_arm_real *xs[STANFORD_ARM_FP_PACKS][STANFORD_ARM_FP_PACK];
-        stanford_arm_real *qs[STANFORD_ARM_FP_PACKS][STANFORD_ARM_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
             for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     stanford_arm_tool_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (stanford_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-                    xs[g][l] = x_trajs + b * steps * 3;
-                    qs[g][l] = q_trajs + b * steps * 6;
-                } else {
+                if (!stanford_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
                     worst = STANFORD_ARM_FP_BAD_INPUT;
                 }
                 stanford_arm_tool_pack_load(&pk[g], l, &ln);
@@ -2815,9 +2808,17 @@ static stanford_arm_fp_status stanford_arm_tool_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-                for (i = 0; i < 3; ++i) {
-                    for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
+                        const stanford_arm_real *target = x_trajs + (b * steps + k) * 3;
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 stanford_arm_tool_pack_start(&pk[g], k, x[g], q_trajs,
@@ -2835,8 +2836,9 @@ static stanford_arm_fp_status stanford_arm_tool_pack_run(
             }
             for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
                 for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
+                        stanford_arm_real *q_out = q_trajs + (b * steps + k) * 6;
                         stanford_arm_real ql[6];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -2844,12 +2846,12 @@ static stanford_arm_fp_status stanford_arm_tool_pack_run(
                         ql[3] = pk[g].q[3][l];
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
-                        qs[g][l][k * 6 + 0] = ql[0];
-                        qs[g][l][k * 6 + 1] = ql[1];
-                        qs[g][l][k * 6 + 2] = ql[2];
-                        qs[g][l][k * 6 + 3] = ql[3];
-                        qs[g][l][k * 6 + 4] = ql[4];
-                        qs[g][l][k * 6 + 5] = ql[5];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }

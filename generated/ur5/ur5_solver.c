@@ -1375,6 +1375,7 @@ static void ur5_pose_pack_load(ur5_pose_pack *pk, int l, const ur5_pose_lane *ln
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = UR5_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 6; ++i) {
@@ -1396,7 +1397,6 @@ static void ur5_pose_pack_load(ur5_pose_pack *pk, int l, const ur5_pose_lane *ln
         pk->limit[l] = ln->limit;
         pk->turns[l] = (ur5_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 6; ++i) {
             pk->q[i][l] = 0.0;
@@ -1417,7 +1417,6 @@ static void ur5_pose_pack_load(ur5_pose_pack *pk, int l, const ur5_pose_lane *ln
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = UR5_FP_BAD_INPUT;
     }
 }
 
@@ -1505,24 +1504,17 @@ static ur5_fp_status ur5_pose_pack_run(
     ur5_fp_status worst = UR5_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const ur5_real *xs[UR5_FP_PACKS][UR5_FP_PACK];
-        ur5_real *qs[UR5_FP_PACKS][UR5_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < UR5_FP_PACKS; ++g) {
             for (l = 0; l < UR5_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     ur5_pose_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (ur5_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-                    xs[g][l] = x_trajs + b * steps * 9;
-                    qs[g][l] = q_trajs + b * steps * 6;
-                } else {
+                if (!ur5_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
                     worst = UR5_FP_BAD_INPUT;
                 }
                 ur5_pose_pack_load(&pk[g], l, &ln);
@@ -1535,9 +1527,17 @@ static ur5_fp_status ur5_pose_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (i = 0; i < 9; ++i) {
-                    for (l = 0; l < UR5_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 9 + (size_t)i] : 0.0;
+                for (l = 0; l < UR5_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
+                        const ur5_real *target = x_trajs + (b * steps + k) * 9;
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 9; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 ur5_pose_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * UR5_FP_PACK),
@@ -1555,8 +1555,9 @@ static ur5_fp_status ur5_pose_pack_run(
             }
             for (g = 0; g < UR5_FP_PACKS; ++g) {
                 for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
+                        ur5_real *q_out = q_trajs + (b * steps + k) * 6;
                         ur5_real ql[6];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -1564,12 +1565,12 @@ static ur5_fp_status ur5_pose_pack_run(
                         ql[3] = pk[g].q[3][l];
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
-                        qs[g][l][k * 6 + 0] = ql[0];
-                        qs[g][l][k * 6 + 1] = ql[1];
-                        qs[g][l][k * 6 + 2] = ql[2];
-                        qs[g][l][k * 6 + 3] = ql[3];
-                        qs[g][l][k * 6 + 4] = ql[4];
-                        qs[g][l][k * 6 + 5] = ql[5];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -2633,6 +2634,7 @@ static void ur5_tool_pack_load(ur5_tool_pack *pk, int l, const ur5_tool_lane *ln
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = UR5_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 6; ++i) {
@@ -2654,7 +2656,6 @@ static void ur5_tool_pack_load(ur5_tool_pack *pk, int l, const ur5_tool_lane *ln
         pk->limit[l] = ln->limit;
         pk->turns[l] = (ur5_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 6; ++i) {
             pk->q[i][l] = 0.0;
@@ -2675,7 +2676,6 @@ static void ur5_tool_pack_load(ur5_tool_pack *pk, int l, const ur5_tool_lane *ln
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = UR5_FP_BAD_INPUT;
     }
 }
 
@@ -2761,24 +2761,17 @@ static ur5_fp_status ur5_tool_pack_run(
     ur5_fp_status worst = UR5_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const ur5_real *xs[UR5_FP_PACKS][UR5_FP_PACK];
-        ur5_real *qs[UR5_FP_PACKS][UR5_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < UR5_FP_PACKS; ++g) {
             for (l = 0; l < UR5_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     ur5_tool_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (ur5_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-                    xs[g][l] = x_trajs + b * steps * 3;
-                    qs[g][l] = q_trajs + b * steps * 6;
-                } else {
+                if (!ur5_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
                     worst = UR5_FP_BAD_INPUT;
                 }
                 ur5_tool_pack_load(&pk[g], l, &ln);
@@ -2791,9 +2784,17 @@ static ur5_fp_status ur5_tool_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (i = 0; i < 3; ++i) {
-                    for (l = 0; l < UR5_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 3 + (size_t)i] : 0.0;
+                for (l = 0; l < UR5_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
+                        const ur5_real *target = x_trajs + (b * steps + k) * 3;
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 3; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 ur5_tool_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * UR5_FP_PACK),
@@ -2811,8 +2812,9 @@ static ur5_fp_status ur5_tool_pack_run(
             }
             for (g = 0; g < UR5_FP_PACKS; ++g) {
                 for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
+                        ur5_real *q_out = q_trajs + (b * steps + k) * 6;
                         ur5_real ql[6];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -2820,12 +2822,12 @@ static ur5_fp_status ur5_tool_pack_run(
                         ql[3] = pk[g].q[3][l];
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
-                        qs[g][l][k * 6 + 0] = ql[0];
-                        qs[g][l][k * 6 + 1] = ql[1];
-                        qs[g][l][k * 6 + 2] = ql[2];
-                        qs[g][l][k * 6 + 3] = ql[3];
-                        qs[g][l][k * 6 + 4] = ql[4];
-                        qs[g][l][k * 6 + 5] = ql[5];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }
@@ -3956,6 +3958,7 @@ static void ur5_arm_pack_load(ur5_arm_pack *pk, int l, const ur5_arm_lane *ln)
 {
     int i;
     pk->k[l] = 0;
+    pk->status[l] = UR5_FP_BAD_INPUT; /* an opened lane's, until its first stop */
     pk->live[l] = 0;
     if (ln != NULL && ln->valid) {
         for (i = 0; i < 6; ++i) {
@@ -3977,7 +3980,6 @@ static void ur5_arm_pack_load(ur5_arm_pack *pk, int l, const ur5_arm_lane *ln)
         pk->limit[l] = ln->limit;
         pk->turns[l] = (ur5_real)ln->st.turns;
         pk->valid[l] = -1;
-        pk->status[l] = ln->status;
     } else {
         for (i = 0; i < 6; ++i) {
             pk->q[i][l] = 0.0;
@@ -3998,7 +4000,6 @@ static void ur5_arm_pack_load(ur5_arm_pack *pk, int l, const ur5_arm_lane *ln)
         pk->limit[l] = 0.0;
         pk->turns[l] = 0.0;
         pk->valid[l] = 0;
-        pk->status[l] = UR5_FP_BAD_INPUT;
     }
 }
 
@@ -4084,24 +4085,17 @@ static ur5_fp_status ur5_arm_pack_run(
     ur5_fp_status worst = UR5_FP_CONVERGED;
     size_t first;
     for (first = 0; first < count; first += group) {
-        const ur5_real *xs[UR5_FP_PACKS][UR5_FP_PACK];
-        ur5_real *qs[UR5_FP_PACKS][UR5_FP_PACK];
         size_t k;
         int g;
         int l;
         for (g = 0; g < UR5_FP_PACKS; ++g) {
             for (l = 0; l < UR5_FP_PACK; ++l) {
                 const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                xs[g][l] = NULL;
-                qs[g][l] = NULL;
                 if (b >= count) {
                     ur5_arm_pack_load(&pk[g], l, NULL);
                     continue;
                 }
-                if (ur5_arm_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 6, p)) {
-                    xs[g][l] = x_trajs + b * steps * 6;
-                    qs[g][l] = q_trajs + b * steps * 6;
-                } else {
+                if (!ur5_arm_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 6, p)) {
                     worst = UR5_FP_BAD_INPUT;
                 }
                 ur5_arm_pack_load(&pk[g], l, &ln);
@@ -4114,9 +4108,17 @@ static ur5_fp_status ur5_arm_pack_run(
             int more = 1;
             int i;
             for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (i = 0; i < 6; ++i) {
-                    for (l = 0; l < UR5_FP_PACK; ++l) {
-                        x[g][i][l] = xs[g][l] != NULL ? xs[g][l][k * 6 + (size_t)i] : 0.0;
+                for (l = 0; l < UR5_FP_PACK; ++l) {
+                    if (pk[g].valid[l]) {
+                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
+                        const ur5_real *target = x_trajs + (b * steps + k) * 6;
+                        for (i = 0; i < 6; ++i) {
+                            x[g][i][l] = target[i];
+                        }
+                    } else {
+                        for (i = 0; i < 6; ++i) {
+                            x[g][i][l] = 0.0;
+                        }
                     }
                 }
                 ur5_arm_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * UR5_FP_PACK),
@@ -4134,8 +4136,9 @@ static ur5_fp_status ur5_arm_pack_run(
             }
             for (g = 0; g < UR5_FP_PACKS; ++g) {
                 for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (xs[g][l] != NULL) {
+                    if (pk[g].valid[l]) {
                         const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
+                        ur5_real *q_out = q_trajs + (b * steps + k) * 6;
                         ur5_real ql[6];
                         ql[0] = pk[g].q[0][l];
                         ql[1] = pk[g].q[1][l];
@@ -4143,12 +4146,12 @@ static ur5_fp_status ur5_arm_pack_run(
                         ql[3] = pk[g].q[3][l];
                         ql[4] = pk[g].q[4][l];
                         ql[5] = pk[g].q[5][l];
-                        qs[g][l][k * 6 + 0] = ql[0];
-                        qs[g][l][k * 6 + 1] = ql[1];
-                        qs[g][l][k * 6 + 2] = ql[2];
-                        qs[g][l][k * 6 + 3] = ql[3];
-                        qs[g][l][k * 6 + 4] = ql[4];
-                        qs[g][l][k * 6 + 5] = ql[5];
+                        q_out[0] = ql[0];
+                        q_out[1] = ql[1];
+                        q_out[2] = ql[2];
+                        q_out[3] = ql[3];
+                        q_out[4] = ql[4];
+                        q_out[5] = ql[5];
                         if (err != NULL) {
                             err[b * steps + k] = pk[g].err[l];
                         }

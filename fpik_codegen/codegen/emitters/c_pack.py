@@ -530,18 +530,17 @@ class PackWriter:
             "pk->limit[l] = ln->limit;",
             f"pk->turns[l] = ({w.real})ln->st.turns;",
             "pk->valid[l] = -1;",
-            "pk->status[l] = ln->status;",
         ]
         clear += [
             f"pk->err[l] = {zero};",
             f"pk->limit[l] = {zero};",
             f"pk->turns[l] = {zero};",
             "pk->valid[l] = 0;",
-            f"pk->status[l] = {w.code('BAD_INPUT')};",
         ]
         body = [
             "int i;",
             "pk->k[l] = 0;",
+            f"pk->status[l] = {w.code('BAD_INPUT')}; /* an opened lane's, until its first stop */",
             "pk->live[l] = 0;",
             "if (ln != NULL && ln->valid) {",
             *("    " + line for line in copy),
@@ -637,11 +636,12 @@ class PackWriter:
         if w.limits:
             limited = f"{self.prefix}_limited(ql)"
         finish = [
-            "if (xs[g][l] != NULL) {",
+            "if (pk[g].valid[l]) {",
             f"    const size_t b = first + (size_t)(g * {width} + l);",
+            f"    {real} *q_out = q_trajs + (b * steps + k) * {n};",
             f"    {real} ql[{n}];",
             *(f"    ql[{j}] = pk[g].q[{j}][l];" for j in range(n)),
-            *(f"    qs[g][l][k * {n} + {j}] = ql[{j}];" for j in range(n)),
+            *(f"    q_out[{j}] = ql[{j}];" for j in range(n)),
             "    if (err != NULL) {",
             "        err[b * steps + k] = pk[g].err[l];",
             "    }",
@@ -667,33 +667,32 @@ class PackWriter:
         ]
         open_lane = [
             f"const size_t b = first + (size_t)(g * {width} + l);",
-            "xs[g][l] = NULL;",
-            "qs[g][l] = NULL;",
             "if (b >= count) {",
             f"    {self.prefix}_pack_load(&pk[g], l, NULL);",
             "    continue;",
             "}",
-            f"if ({self.prefix}_open(&ln, steps, x_trajs + b * steps * {dim},"
+            f"if (!{self.prefix}_open(&ln, steps, x_trajs + b * steps * {dim},"
             f" q0s + b * {n}{w.PA})) {{",
-            f"    xs[g][l] = x_trajs + b * steps * {dim};",
-            f"    qs[g][l] = q_trajs + b * steps * {n};",
-            "} else {",
             f"    worst = {w.code('BAD_INPUT')};",
             "}",
             f"{self.prefix}_pack_load(&pk[g], l, &ln);",
         ]
         gather = [
-            f"for (i = 0; i < {dim}; ++i) {{",
-            *(
-                "    " + line
-                for line in self._lanes(
-                    [
-                        "x[g][i][l] = xs[g][l] != NULL ?"
-                        f" xs[g][l][k * {dim} + (size_t)i] : {w.lit(0.0)};"
-                    ]
-                )
+            *self._lanes(
+                [
+                    "if (pk[g].valid[l]) {",
+                    f"    const size_t b = first + (size_t)(g * {width} + l);",
+                    f"    const {real} *target = x_trajs + (b * steps + k) * {dim};",
+                    f"    for (i = 0; i < {dim}; ++i) {{",
+                    "        x[g][i][l] = target[i];",
+                    "    }",
+                    "} else {",
+                    f"    for (i = 0; i < {dim}; ++i) {{",
+                    f"        x[g][i][l] = {w.lit(0.0)};",
+                    "    }",
+                    "}",
+                ]
             ),
-            "}",
             *wrap_words(
                 [
                     "&pk[g],",
@@ -720,8 +719,6 @@ class PackWriter:
             f"{w.status} worst = {w.code('CONVERGED')};",
             "size_t first;",
             "for (first = 0; first < count; first += group) {",
-            f"    const {real} *xs[{packs}][{width}];",
-            f"    {real} *qs[{packs}][{width}];",
             "    size_t k;",
             "    int g;",
             "    int l;",

@@ -347,6 +347,14 @@ class TurnWriter:
         )
 
 
+#: sc at a + d from sc0 at a, sd = sin d and cm1 = cos d - 1: the scalar and the vector turn
+#: round alike because they are these same lines.
+_ROTATION = (
+    "sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);",
+    "sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);",
+)
+
+
 def _horner(printer: CPrinter, coefficients: tuple[float, ...]) -> str:
     """``c0 + d2 * (c1 + d2 * (...))`` in the printer's literals."""
     lit = printer.literal
@@ -404,8 +412,7 @@ def vector_turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CF
                 f"{_cos_d_minus_1(printer, SMALL_COS_TAYLOR)},"
                 f" {_cos_d_minus_1(printer, COS_TAYLOR)})",
             ),
-            "sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);",
-            "sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);",
+            *_ROTATION,
             "return ~turned;",
         ),
     )
@@ -455,7 +462,6 @@ def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunction
             f"    sc[1] = {fn['cos']}(angle);",
             "    return;",
             "}",
-            "sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);",
-            "sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);",
+            *_ROTATION,
         ),
     )
