@@ -7,7 +7,11 @@ points:
   tool: {frame: tool}
   elbow: {frame: lbr_iiwa_link_4}   # origin of link 4 (the elbow joint's frame)
   wrist: {frame: lbr_iiwa_link_6}
-# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the tool frame's pose.
+# Eq. 1 solvers: the certified default A (-2/S), 10 iterations, joint limits clamped; pose and ik:
+# the tool frame's pose.
 solvers:
   pose: {pose: tool, length: 0.3, predictor: linear}
+  # The Gauss-Newton method (the default of a solver that names only its task): one damped
+  # Gauss-Newton step per trajectory step, solved by conjugate gradients (no matrix inverted).
+  ik: {pose: tool}
   tool: {points: [tool], variant: transposed, predictor: linear}

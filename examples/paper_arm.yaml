@@ -14,5 +14,6 @@ points:
   elbow: {frame: 2}       # end point of the second link, for the extended-x variant
 # Table 1's A and D explicitly; the paper iterates without joint limits (limits: ignore).
 solvers:
-  tool: {points: [tool], variant: transposed, A: -1, D: 0.3, limits: ignore}
-  extended: {points: [tool, elbow], variant: transposed, A: -1, D: 0.3, limits: ignore}
+  tool: {points: [tool], method: fixed_point, variant: transposed, A: -1, D: 0.3, limits: ignore}
+  extended: {points: [tool, elbow], method: fixed_point, variant: transposed, A: -1, D: 0.3,
+             limits: ignore}

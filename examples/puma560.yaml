@@ -21,7 +21,11 @@ joints:
 points:
   tool: {frame: tool}         # the wrist centre (frames 4-6 share their origin)
   elbow: {frame: 2}           # origin of frame 2, at the elbow
-# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the wrist frame's pose.
+# Eq. 1 solvers: the certified default A (-2/S), 10 iterations, joint limits clamped; pose and ik:
+# the wrist frame's pose.
 solvers:
   pose: {pose: tool, length: 0.3, predictor: linear}
+  # The Gauss-Newton method (the default of a solver that names only its task): one damped
+  # Gauss-Newton step per trajectory step, solved by conjugate gradients (no matrix inverted).
+  ik: {pose: tool}
   tool: {points: [tool], variant: transposed, predictor: linear}

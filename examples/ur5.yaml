@@ -21,8 +21,12 @@ joints:
 points:
   tool: {frame: tool}
   wrist: {frame: 3}           # wrist centre region, origin of frame 3
-# Certified default A (-2/S), 10 iterations, joint limits clamped; pose: the tool frame's pose.
+# Eq. 1 solvers: the certified default A (-2/S), 10 iterations, joint limits clamped; pose and ik:
+# the tool frame's pose.
 solvers:
   pose: {pose: tool, length: 0.3, predictor: linear}
+  # The Gauss-Newton method (the default of a solver that names only its task): one damped
+  # Gauss-Newton step per trajectory step, solved by conjugate gradients (no matrix inverted).
+  ik: {pose: tool}
   tool: {points: [tool], variant: transposed, predictor: linear}
   arm: {points: [tool, wrist], variant: transposed, weights: [1.0, 0.5]}

@@ -21,7 +21,14 @@ from typing import Any
 
 from .catalogue import MANIFEST_FILE
 from .errors import GeneratedOutputError
-from .settings import DEFAULT_ITERATIONS, PAPER_A, PAPER_D
+from .settings import (
+    DEFAULT_ITERATIONS,
+    GN_DAMPING,
+    GN_LIMIT_AVOIDANCE,
+    GN_MAX_STEP,
+    PAPER_A,
+    PAPER_D,
+)
 
 FORMAT = 3
 #: The header line of every generated text file that ties it to its manifest's content.
@@ -95,6 +102,36 @@ class SolverEntry:
     @property
     def limits(self) -> str:
         return str(self.settings.get("limits", "ignore"))
+
+    @property
+    def method(self) -> str:
+        """ "fixed_point" (eq. 1) or "gauss_newton"."""
+        return str(self.settings.get("method", "fixed_point"))
+
+    @property
+    def damping(self) -> float:
+        """Gauss-Newton: lambda_0 [m/rad]."""
+        return float(self.settings.get("damping", GN_DAMPING))
+
+    @property
+    def max_step(self) -> float:
+        """Gauss-Newton: the largest ||dq|| of one iteration [rad]."""
+        return float(self.settings.get("max_step", GN_MAX_STEP))
+
+    @property
+    def cg_steps(self) -> int:
+        """Gauss-Newton: CGLS steps of an iteration's solve (the projection takes twice as many)."""
+        return int(self.settings.get("cg_steps", 1))
+
+    @property
+    def limit_avoidance(self) -> float:
+        """Gauss-Newton: the weight of the joint-limit avoidance in the null space."""
+        return float(self.settings.get("limit_avoidance", GN_LIMIT_AVOIDANCE))
+
+    @property
+    def null_space(self) -> bool:
+        """Gauss-Newton: the task leaves a null space (more joints than task rank)."""
+        return bool(self.settings.get("null_space", False))
 
     @property
     def sigma2_bound(self) -> float | None:
@@ -353,21 +390,33 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
     )
 
 
-#: Solver settings of the manifest: key -> accepted JSON types (None allowed where listed).
-_SETTINGS: dict[str, tuple[type, ...]] = {
+#: Solver settings of the manifest: key -> accepted JSON types (None allowed where listed):
+#: those of every solver, then those of each method.
+_COMMON: dict[str, tuple[type, ...]] = {
+    "method": (str,),
     "task": (str,),
     "frame": (int, str, type(None)),
     "length": (int, float, type(None)),
-    "A": (int, float),
-    "A_source": (str,),
-    "D": (int, float),
     "iterations": (int,),
     "predictor": (str,),
     "limits": (str,),
+}
+_FIXED_POINT: dict[str, tuple[type, ...]] = {
+    "A": (int, float),
+    "A_source": (str,),
+    "D": (int, float),
     "sigma2_bound": (int, float, type(None)),
     "a_max": (int, float, type(None)),
 }
+_GAUSS_NEWTON: dict[str, tuple[type, ...]] = {
+    "damping": (int, float),
+    "max_step": (int, float),
+    "cg_steps": (int,),
+    "limit_avoidance": (int, float),
+    "null_space": (bool,),
+}
 _CHOICES = {
+    "method": ("fixed_point", "gauss_newton"),
     "task": ("points", "pose"),
     "predictor": ("none", "linear"),
     "limits": ("clamp", "ignore"),
@@ -376,11 +425,16 @@ _CHOICES = {
 
 
 def _check_settings(r: _Reader, settings: dict[str, Any], where: str) -> None:
-    for key, kinds in _SETTINGS.items():
+    method = settings.get("method")
+    own = _GAUSS_NEWTON if method == "gauss_newton" else _FIXED_POINT
+    expected = {**_COMMON, **own}
+    for key, kinds in expected.items():
+        if key == "method" and key not in settings:
+            continue  # folders written before the Gauss-Newton method: eq. 1
         if key not in settings:
             raise r.fail(f"{where}.{key}", "missing")
         value = settings[key]
-        if isinstance(value, bool) or not isinstance(value, kinds):
+        if isinstance(value, bool) is not (kinds == (bool,)) or not isinstance(value, kinds):
             raise r.fail(f"{where}.{key}", f"unexpected value {value!r}")
         if key in _CHOICES and value not in _CHOICES[key]:
             raise r.fail(f"{where}.{key}", f"unknown value {value!r}")
@@ -388,7 +442,11 @@ def _check_settings(r: _Reader, settings: dict[str, Any], where: str) -> None:
             raise r.fail(f"{where}.{key}", "not finite")
     if settings["iterations"] < 1:
         raise r.fail(f"{where}.iterations", "expected >= 1")
-    unknown = sorted(set(settings) - set(_SETTINGS))
+    if method == "gauss_newton" and not (
+        settings["damping"] >= 0 and settings["max_step"] > 0 and settings["cg_steps"] >= 1
+    ):
+        raise r.fail(f"{where}.damping", "expected damping >= 0, max_step > 0, cg_steps >= 1")
+    unknown = sorted(set(settings) - set(expected))
     if unknown:
         raise r.fail(f"{where}.{unknown[0]}", "unknown key")
 

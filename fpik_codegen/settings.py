@@ -24,6 +24,56 @@ CERTIFIED_GAIN_FACTOR = -2.0
 #: ``A_MAX = STABILITY_FACTOR / S``: every 0 < -A < 4/S is locally stable in the whole box.
 STABILITY_FACTOR = 4.0
 
+# -- the Gauss-Newton method (fpik_codegen.solver.newton) ----------------------------------------
+#: Damping floor lambda_0 [m/rad] of a Gauss-Newton step: the step minimises
+#: ||J_w dq + e_w||^2 + lambda^2 ||dq - dq_0||^2 with lambda^2 = lambda_0^2 + ||e_w||^2.
+GN_DAMPING = 0.01
+#: ... and mu of the error term: lambda^2 = lambda_0^2 + mu ||e_w||^2 [1/rad^2].
+GN_ERROR_DAMPING = 1.0
+#: Largest joint step of one Gauss-Newton iteration, ||dq|| [rad].
+GN_MAX_STEP = 0.5
+#: Weight of the joint-limit avoidance in the null space [rad per iteration at a limit, per rad
+#: of zone]; the default of solvers whose task leaves a null space (more joints than task rank).
+GN_LIMIT_AVOIDANCE = 0.01
+#: The avoidance acts within this fraction of a joint's range of either limit ...
+GN_ZONE_FRACTION = 0.2
+#: ... clipped to [GN_ZONE_MIN, GN_ZONE_MAX] rad (m for prismatic joints).
+GN_ZONE_MIN = 0.05
+GN_ZONE_MAX = 0.5
+#: Iterations per track step of a Gauss-Newton solver.
+GN_ITERATIONS = 1
+#: Iteration budget of one attempt of a cold ``solve`` (Gauss-Newton), and restarts after it.
+GN_SOLVE_ITERATIONS = 50
+GN_RESTARTS = 16
+#: Restart seeds tried at once (one batch) by a cold solve.
+RESTART_CHUNK = 4
+#: Iteration budget of a cold ``solve`` of the fixed-point method when the solver sets none.
+FP_SOLVE_ITERATIONS = 1000
+
+
+class Method(Enum):
+    """How an iteration computes its joint step.
+
+    ``FIXED_POINT`` is eq. 1 of the paper (settings ``variant``, ``A``, ``D``). ``GAUSS_NEWTON``
+    takes one damped Gauss-Newton step per iteration, solved without forming or inverting a
+    matrix by conjugate-gradient steps that use products with J and J^T only (settings
+    ``damping``, ``max_step``, ``cg_steps``, ``limit_avoidance``).
+    """
+
+    FIXED_POINT = "fixed_point"
+    GAUSS_NEWTON = "gauss_newton"
+
+
+def method_of(value: object) -> Method:
+    """``value`` (a Method or its name) as a Method; ValueError if unknown."""
+    if isinstance(value, Method):
+        return value
+    for member in Method:
+        if value == member.value:
+            return member
+    names = ", ".join(repr(m.value) for m in Method)
+    raise ValueError(f"unknown method {value!r}, expected one of {names}")
+
 
 class SolverVariant(Enum):
     """The step rule. ``PLAIN`` and ``TRANSPOSED`` are eq. 1; the others are baselines."""

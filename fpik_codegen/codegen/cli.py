@@ -20,6 +20,7 @@ from fpik_codegen.codegen.output import check_output, write_output
 from fpik_codegen.codegen.pipeline import Options, Precision, generate
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.errors import GeneratedOutputError, SpecError, one_line
+from fpik_codegen.settings import Method
 from fpik_codegen.spec.arm import ArmSpec
 from fpik_codegen.spec.loader import load_arm
 
@@ -148,6 +149,12 @@ def _solver_summary(spec: ArmSpec) -> None:
     bounds = solver_bounds(spec)
     for solver in spec.solvers:
         bound = bounds[solver.name]
+        if solver.method is Method.GAUSS_NEWTON:
+            print(
+                f"  solver {solver.name}: gauss_newton, damping {solver.damping:g} m/rad, "
+                f"max_step {solver.max_step:g} rad, {solver.iterations} iteration(s) per step"
+            )
+            continue
         a_value = solver.resolved_a(bound.value if bound else None)
         source = "file" if solver.A is not None else ("-2/S" if bound else "paper")
         gain = f"A = {a_value:.6g} ({source})"

@@ -40,7 +40,8 @@ import numpy as np
 import sympy
 from numpy.typing import NDArray
 
-from fpik_codegen.settings import SolverVariant
+from fpik_codegen.settings import Method, SolverVariant
+from fpik_codegen.solver.newton import has_null_space, rank_samples
 from fpik_codegen.spec.arm import TOOL_FRAME, ArmSpec, JointType, SolverSpec
 from fpik_codegen.spec.transforms import Matrix
 
@@ -182,8 +183,23 @@ def solver_bounds(spec: ArmSpec) -> dict[str, GainBound | None]:
     return {s.name: gain_bound(spec, s) for s in spec.solvers}
 
 
+def task_null_space(spec: ArmSpec, solver: SolverSpec) -> bool:
+    """Whether a solver's weighted task Jacobian, evaluated by the independent numeric chain at
+    seeded configurations of the joint box, has rank below n everywhere sampled (the task leaves
+    a null space: a Gauss-Newton solver then projects its predictor and avoids the limits there).
+    The Python solver decides the same from the generated kinematics at the same samples."""
+    box = joint_box(spec)
+    lower = np.where(np.isfinite(box[:, 0]), box[:, 0], -math.pi)
+    upper = np.where(np.isfinite(box[:, 1]), box[:, 1], math.pi)
+    samples = rank_samples(lower, upper, spec.n_joints)
+    weights = solver.weights or (1.0,) * len(solver.points)
+    with np.errstate(all="ignore"):
+        jacobian = NumericChain(spec).task_jacobian(samples, solver.points, weights)
+    return has_null_space(jacobian)
+
+
 def _compute(spec: ArmSpec, solver: SolverSpec) -> GainBound | None:
-    if solver.variant is not SolverVariant.TRANSPOSED:
+    if solver.variant is not SolverVariant.TRANSPOSED or solver.method is Method.GAUSS_NEWTON:
         return None
     box = joint_box(spec)
     if not np.all(np.isfinite(box)):

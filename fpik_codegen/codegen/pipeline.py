@@ -17,7 +17,7 @@ from fpik_codegen.codegen.emitters.casadi_functions import render_casadi
 from fpik_codegen.codegen.emitters.common import ArmContext
 from fpik_codegen.codegen.emitters.numpy_module import render_numpy
 from fpik_codegen.codegen.functions import arm_functions
-from fpik_codegen.codegen.gain_bound import solver_bounds
+from fpik_codegen.codegen.gain_bound import solver_bounds, task_null_space
 from fpik_codegen.codegen.guards import check_constants, check_spec
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.render import RenderedFile
@@ -127,7 +127,10 @@ def _manifest(context: ArmContext, options: Options, emitters: list[str]) -> Man
         ),
         points=tuple(_point_entry(p) for p in spec.points),
         parameters={p.name: p.default for p in spec.parameters},
-        solvers=tuple(s.manifest_entry(_bound(spec, s.name)) for s in spec.solvers),
+        solvers=tuple(
+            s.manifest_entry(_bound(spec, s.name), spec.n_joints, task_null_space(spec, s))
+            for s in spec.solvers
+        ),
         precision=options.precision.value,
         emitters=tuple(emitters),
         functions=tuple(f.name for f in context.functions),

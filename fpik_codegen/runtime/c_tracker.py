@@ -33,9 +33,16 @@ from fpik_codegen.runtime.cbuild import SHARED_FLAGS, build_shared_library
 from fpik_codegen.runtime.threads import thread_pool, worker_count
 from fpik_codegen.settings import (
     DIVERGENCE_RATIO,
+    FP_SOLVE_ITERATIONS,
+    GN_DAMPING,
+    GN_MAX_STEP,
+    GN_RESTARTS,
+    GN_SOLVE_ITERATIONS,
     Limits,
+    Method,
     Predictor,
     limits_of,
+    method_of,
     predictor_of,
 )
 from fpik_codegen.solver.checks import (
@@ -68,14 +75,19 @@ _KEPT_CONFIGS = 16
 
 @dataclass(frozen=True)
 class TrackerConfig:
-    """A solver's settings: gain A (< 0), D, iterations per target (``max_iter`` of solve),
-    predictor ("none" | "linear") and limits ("clamp" | "ignore")."""
+    """A solver's settings: gain A (< 0) and D (method "fixed_point"), iterations per track
+    step, predictor ("none" | "linear"), limits ("clamp" | "ignore"), and the Gauss-Newton
+    method's damping [m/rad], max_step [rad] and limit_avoidance."""
 
     A: float  # noqa: N815 - the paper's name
     D: float  # noqa: N815
     iterations: int
     predictor: str
     limits: str
+    method: str = Method.FIXED_POINT.value
+    damping: float = GN_DAMPING
+    max_step: float = GN_MAX_STEP
+    limit_avoidance: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -119,9 +131,20 @@ class CTracker:
         self.dim = 3 * len(self.points)
         self.precision: str = manifest.precision
         self.parameters: dict[str, float] = dict(manifest.parameters)
+        newton = solver.method == Method.GAUSS_NEWTON.value
+        self.method = method_of(solver.method)
         self.config = TrackerConfig(
-            solver.A, solver.D, solver.iterations, solver.predictor, solver.limits
+            0.0 if newton else solver.A,
+            0.0 if newton else solver.D,
+            solver.iterations,
+            solver.predictor,
+            solver.limits,
+            solver.method,
+            solver.damping if newton else GN_DAMPING,
+            solver.max_step if newton else GN_MAX_STEP,
+            solver.limit_avoidance if newton else 0.0,
         )
+        self.null_space = solver.null_space if newton else False
         self.sigma2_bound = solver.sigma2_bound
         self.a_max = solver.a_max
         self.task, self.frame, self.length = solver.task, solver.frame, solver.length
@@ -135,6 +158,7 @@ class CTracker:
         real: Any = ctypes.c_float if self.precision == "float" else ctypes.c_double
         fields = [(k, real) for k in ("A", "D", "tol")]
         fields += [(k, ctypes.c_int) for k in ("max_iter", "predictor", "clamp")]
+        fields += [(k, real) for k in ("damping", "max_step", "avoid")]
         self._config = type("Config", (ctypes.Structure,), {"_fields_": fields})
         report = [("iterations", ctypes.c_int), ("error", real), ("status", ctypes.c_int)]
         report.append(("limited", ctypes.c_int))
@@ -156,6 +180,11 @@ class CTracker:
         ptr, size = ctypes.c_void_p, ctypes.c_size_t
         cfg: Any = ctypes.POINTER(self._config)
         self._solve = _bind(lib, f"{prefix}_solve", [ptr, ptr, *params_arg, cfg, ptr])
+        self._solve_restarts = _bind(
+            lib,
+            f"{prefix}_solve_restarts",
+            [ptr, ptr, ctypes.c_int, *params_arg, cfg, ptr, ptr],
+        )
         self._track = _bind(
             lib, f"{prefix}_track_report", [size, ptr, ptr, ptr, ptr, *params_arg, cfg, ptr]
         )
@@ -171,6 +200,11 @@ class CTracker:
         ]
 
     def __repr__(self) -> str:
+        if self.method is Method.GAUSS_NEWTON:
+            return (
+                f"<CTracker {self.arm}/{self.name}: gauss_newton, points {self.points}, "
+                f"{self.precision}, damping={self.config.damping:g}>"
+            )
         return (
             f"<CTracker {self.arm}/{self.name}: {self.variant}, points {self.points}, "
             f"{self.precision}, A={self.config.A:g}>"
@@ -212,12 +246,16 @@ class CTracker:
         max_iter: int | None,
         predictor: Predictor | str | None,
         limits: Limits | str | None,
+        newton: Mapping[str, object] | None = None,
     ) -> Any:
         # a call's keywords are mostly the same as the last call's: their checked C struct is
         # kept, keyed with the config the omitted ones come from and with the types too, so a
         # value that is refused, such as True for 1, is never taken for one that was accepted
         # (NaN never equals itself, so is never a hit)
-        key = (self.config, *((type(v), v) for v in (A, D, tol, max_iter, predictor, limits)))
+        extra = dict(newton or {})
+        self._check_method(A, D, extra)
+        values = (A, D, tol, max_iter, predictor, limits, *sorted(extra.items()))
+        key = (self.config, *((type(v), v) for v in values))
         try:
             known = self._configs.get(key)
         except TypeError:  # an unhashable keyword: checked (and refused) below
@@ -233,6 +271,16 @@ class CTracker:
             raise ValueError(f"the iteration budget must fit a C int, got {budget}")
         mode = predictor_of(c.predictor if predictor is None else predictor)
         clamp = limits_of(c.limits if limits is None else limits)
+        damping = finite_number(_given(extra, "damping", c.damping), "damping")
+        max_step = finite_number(_given(extra, "max_step", c.max_step), "max_step")
+        avoid = finite_number(
+            _given(extra, "limit_avoidance", c.limit_avoidance), "limit_avoidance"
+        )
+        if damping < 0.0 or not max_step > 0.0 or avoid < 0.0:
+            raise ValueError(
+                f"expected damping >= 0 (m/rad), max_step > 0 (rad) and limit_avoidance >= 0, "
+                f"got {damping!r}, {max_step!r}, {avoid!r}"
+            )
         struct = self._config(
             finite_number(c.A if A is None else A, "A"),
             finite_number(c.D if D is None else D, "D"),
@@ -240,12 +288,34 @@ class CTracker:
             budget,
             1 if mode is Predictor.LINEAR else 0,
             1 if clamp is Limits.CLAMP else 0,
+            damping,
+            max_step,
+            avoid,
         )
         if key:
             if len(self._configs) >= _KEPT_CONFIGS:
                 self._configs.clear()
             self._configs[key] = struct  # the C only reads it
         return struct
+
+    def _check_method(
+        self,
+        A: float | None,  # noqa: N803
+        D: float | None,  # noqa: N803
+        newton: Mapping[str, object],
+    ) -> None:
+        """Settings of the other method: ValueError naming them."""
+        if self.method is Method.GAUSS_NEWTON:
+            wrong = [name for name, value in (("A", A), ("D", D)) if value is not None]
+            other = Method.FIXED_POINT
+        else:
+            wrong = [name for name, value in newton.items() if value is not None]
+            other = Method.GAUSS_NEWTON
+        if wrong:
+            raise ValueError(
+                f"{', '.join(wrong)} {'is a setting' if len(wrong) == 1 else 'are settings'} of "
+                f"method {other.value!r}; solver {self.name!r} uses {self.method.value!r}"
+            )
 
     def _targets(self, x: ArrayLike, name: str, batch: bool) -> NDArray[Any]:
         shape: tuple[int | None, ...] = (None, None, self.dim) if batch else (None, self.dim)
@@ -257,6 +327,17 @@ class CTracker:
         return np.ascontiguousarray(array, dtype=self._dtype)
 
     # -- solving ---------------------------------------------------------------------------------
+    @property
+    def solve_iterations(self) -> int:
+        """The iteration budget of one attempt of :meth:`solve` when ``max_iter`` is not given
+        (its own, not the per-step ``config.iterations``): 50 (Gauss-Newton), 1000 (eq. 1)."""
+        return GN_SOLVE_ITERATIONS if self.method is Method.GAUSS_NEWTON else FP_SOLVE_ITERATIONS
+
+    @property
+    def default_restarts(self) -> int:
+        """Restarts of :meth:`solve` when ``restarts`` is not given: 16 (Gauss-Newton), 0."""
+        return GN_RESTARTS if self.method is Method.GAUSS_NEWTON else 0
+
     def solve(
         self,
         x_target: ArrayLike,
@@ -268,24 +349,40 @@ class CTracker:
         params: Mapping[str, float] | None = None,
         predictor: Predictor | str | None = None,
         limits: Limits | str | None = None,
+        restarts: int | None = None,
+        damping: float | None = None,
+        max_step: float | None = None,
+        limit_avoidance: float | None = None,
     ) -> SolveResult:
-        """Solve f(q) = x_target (dim,) [m] from q0 (n,) [rad] in one C call (``max_iter``
-        default: ``config.iterations``; ``predictor`` is accepted for symmetry, a solve has one
-        target)."""
+        """Solve f(q) = x_target (dim,) [m] from q0 (n,) [rad]: one C call from q0 and, if that
+        does not reach ``tol``, up to ``restarts`` attempts from the deterministic seeds of
+        :func:`~fpik_codegen.solver.seeds.restart_seeds` in order until one converges, all in
+        one call of the generated ``<name>_<solver>_solve_restarts`` (the Python solver's
+        :meth:`~fpik_codegen.FixedPointSolver.solve` tries the same seeds in the same order).
+        ``max_iter``: each attempt's budget (default :attr:`solve_iterations`); ``predictor``
+        is accepted for symmetry (one target)."""
         x = finite_array(
             x_target, "x_target", (self.dim,), f"stacked positions of {self.points}, m"
         )
-        q = finite_array(q0, "q0", (self.n_joints,), "start joints").astype(self._dtype)
-        cfg = self._cfg(A, D, tol, max_iter, predictor, limits)
+        q_start = finite_array(q0, "q0", (self.n_joints,), "start joints")
+        budget = self.solve_iterations if max_iter is None else max_iter
+        newton = {"damping": damping, "max_step": max_step, "limit_avoidance": limit_avoidance}
+        cfg = self._cfg(A, D, tol, budget, predictor, limits, newton)
+        tries = count(self.default_restarts if restarts is None else restarts, "restarts", 0)
+        if tries > 2**31 - 1:
+            raise ValueError(f"restarts must fit a C int, got {tries}")
         xs = np.ascontiguousarray(x, dtype=self._dtype)
-        q = np.ascontiguousarray(q)
+        q = np.ascontiguousarray(q_start.astype(self._dtype))
         report = self._report()
-        code = self._solve(
+        used = ctypes.c_int(0)
+        code = self._solve_restarts(
             xs.ctypes.data,
             q.ctypes.data,
+            tries,
             *self._params_struct(params),
             ctypes.byref(cfg),
             ctypes.byref(report),
+            ctypes.byref(used),
         )
         status = self._status(code)
         return SolveResult(
@@ -295,6 +392,7 @@ class CTracker:
             float(report.error),
             status,
             bool(report.limited),
+            int(used.value),
         )
 
     def track(
@@ -308,12 +406,16 @@ class CTracker:
         params: Mapping[str, float] | None = None,
         predictor: Predictor | str | None = None,
         limits: Limits | str | None = None,
+        damping: float | None = None,
+        max_step: float | None = None,
+        limit_avoidance: float | None = None,
     ) -> TrackResult:
         """Track x_traj (N, dim) [m] from q0 (n,) [rad]: the whole trajectory in one C call."""
         xs = self._targets(x_traj, "x_traj", batch=False)
         q_start = finite_array(q0, "q0", (self.n_joints,), "start joints", copy=False)
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
-        cfg = self._cfg(A, D, tol, iterations, predictor, limits)
+        newton = {"damping": damping, "max_step": max_step, "limit_avoidance": limit_avoidance}
+        cfg = self._cfg(A, D, tol, iterations, predictor, limits, newton)
         steps = len(xs)
         out = self._outputs(1, steps)
         struct = self._params_struct(params)
@@ -345,6 +447,9 @@ class CTracker:
         predictor: Predictor | str | None = None,
         limits: Limits | str | None = None,
         threads: int | None = None,
+        damping: float | None = None,
+        max_step: float | None = None,
+        limit_avoidance: float | None = None,
     ) -> TrackResult:
         """Track B trajectories x_trajs (B, N, dim) from q0s (B, n): each gets exactly what
         :meth:`track` gives it; the result's arrays have a leading axis B. The C interleaves
@@ -356,7 +461,8 @@ class CTracker:
             q0s, "q0s", (count_b, self.n_joints), "B start joint vectors", copy=False
         )
         q_start = np.ascontiguousarray(q_start, dtype=self._dtype)
-        cfg = self._cfg(A, D, tol, iterations, predictor, limits)
+        newton = {"damping": damping, "max_step": max_step, "limit_avoidance": limit_avoidance}
+        cfg = self._cfg(A, D, tol, iterations, predictor, limits, newton)
         out = self._outputs(count_b, steps)
         struct = self._params_struct(params)
         workers = worker_count() if threads is None else count(threads, "threads", 1)
@@ -581,3 +687,9 @@ def solver_sources(folder: Path, manifest: Manifest) -> tuple[dict[str, bytes], 
     for file_name in (header_file(arm), source_file(arm), solver_header(arm), solver_source(arm)):
         sources[file_name] = read_verified(folder, manifest, file_name)
     return sources, [source_file(arm), solver_source(arm)]
+
+
+def _given(values: Mapping[str, object], key: str, default: float) -> object:
+    """``values[key]`` unless it is absent or None."""
+    value = values.get(key)
+    return default if value is None else value

@@ -45,7 +45,8 @@ from __future__ import annotations
 import copy
 import math
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 from enum import Enum
 from typing import Any, Protocol, runtime_checkable
 
@@ -56,17 +57,34 @@ from fpik_codegen.settings import (
     DEFAULT_ITERATIONS,
     DIVERGENCE_FLOOR,
     DIVERGENCE_RATIO,
+    FP_SOLVE_ITERATIONS,
+    GN_DAMPING,
+    GN_ITERATIONS,
+    GN_LIMIT_AVOIDANCE,
+    GN_MAX_STEP,
+    GN_RESTARTS,
+    GN_SOLVE_ITERATIONS,
     PAPER_A,
     PAPER_D,
+    RESTART_CHUNK,
     Limits,
+    Method,
     Predictor,
     SolverVariant,
     limits_of,
+    method_of,
     predictor_of,
 )
 from fpik_codegen.solver.checks import check_reference, count, finite_array, finite_number
 from fpik_codegen.solver.deform import Deformation, deformation, linear
 from fpik_codegen.solver.diagnostics import GainCheck, GainWarning, gain_checks, gain_message
+from fpik_codegen.solver.newton import (
+    GaussNewtonSettings,
+    avoidance_zones,
+    gauss_newton_step,
+    has_null_space,
+    rank_samples,
+)
 from fpik_codegen.solver.pose import pose_errors, pose_target, poses
 from fpik_codegen.solver.results import (
     CONVERGED_CODE,
@@ -82,6 +100,7 @@ from fpik_codegen.solver.results import (
     Status,
     TrackResult,
 )
+from fpik_codegen.solver.seeds import restart_seeds
 from fpik_codegen.solver.steps import step
 
 __all__ = [
@@ -160,74 +179,129 @@ class FixedPointSolver:
         self,
         kin: KinematicsLike,
         points: Sequence[str] = ("tool",),
-        variant: SolverVariant | str | Enum = "transposed",
-        deform: Deformation | Callable[..., object] = PAPER_DEFORM,
-        A: float = PAPER_A,  # noqa: N803
+        variant: SolverVariant | str | Enum | None = None,
+        deform: Deformation | Callable[..., object] | None = None,
+        A: float | None = None,  # noqa: N803
         weights: Sequence[float] | None = None,
         *,
-        damping: float = DEFAULT_DAMPING,
+        method: Method | str = Method.FIXED_POINT,
+        damping: float | None = None,
         divergence_ratio: float = DIVERGENCE_RATIO,
         limits: Limits | str = Limits.IGNORE,
         predictor: Predictor | str | None = None,
         iterations: int | None = None,
         pose_length: float | None = None,
+        max_step: float | None = None,
+        cg_steps: int | None = None,
+        limit_avoidance: float | None = None,
+        null_space: bool | None = None,
     ) -> None:
-        for method in ("position", "jacobian"):
-            if not callable(getattr(kin, method, None)):
+        for name in ("position", "jacobian"):
+            if not callable(getattr(kin, name, None)):
                 raise ValueError(
-                    f"kin must have a {method}(q, point) method, got {type(kin).__name__}"
+                    f"kin must have a {name}(q, point) method, got {type(kin).__name__}"
                 )
         self.kin = kin
+        self.method = method_of(method)
+        gauss_newton = self.method is Method.GAUSS_NEWTON
+        _check_method_settings(
+            self.method,
+            {"variant": variant, "deform": deform, "A": A},
+            {
+                "max_step": max_step,
+                "cg_steps": cg_steps,
+                "limit_avoidance": limit_avoidance,
+                "null_space": null_space,
+            },
+        )
         self.points: tuple[str, ...] = _point_names(kin, points)
-        self.variant = _variant(variant)
-        self.deform = deformation(deform)
-        self.A = finite_number(A, "A")
+        self.variant = SolverVariant.TRANSPOSED if variant is None else _variant(variant)
+        self.deform = deformation(PAPER_DEFORM if deform is None else deform)
+        self.A = finite_number(PAPER_A if A is None else A, "A")
         if self.A == 0.0:
             raise ValueError("A must be non-zero (A = 0 makes every fixed-point step zero)")
         self.m = 3 * len(self.points)
         self.weights = _weights(weights, len(self.points))
         self._row_weights = np.repeat(np.array(self.weights), 3)
         self._weighted = any(w != 1.0 for w in self.weights)
-        self.damping = finite_number(damping, "damping")
-        if self.damping <= 0.0:
+        default_damping = GN_DAMPING if gauss_newton else DEFAULT_DAMPING
+        self.damping = finite_number(default_damping if damping is None else damping, "damping")
+        if gauss_newton and self.damping < 0.0:
+            raise ValueError(f"damping must be >= 0 (lambda_0, m/rad), got {damping!r}")
+        if not gauss_newton and self.damping <= 0.0:
             raise ValueError(f"damping must be > 0 (DLS lambda, m), got {damping!r}")
+        self.max_step = finite_number(GN_MAX_STEP if max_step is None else max_step, "max_step")
+        if not self.max_step > 0.0:
+            raise ValueError(f"max_step must be > 0 (rad), got {max_step!r}")
+        self.cg_steps = None if cg_steps is None else count(cg_steps, "cg_steps", 1)
+        avoidance = GN_LIMIT_AVOIDANCE if limit_avoidance is None else limit_avoidance
+        self.limit_avoidance = finite_number(avoidance, "limit_avoidance")
+        if self.limit_avoidance < 0.0:
+            raise ValueError(f"limit_avoidance must be >= 0, got {limit_avoidance!r}")
+        if null_space is not None and not isinstance(null_space, bool):
+            raise ValueError(f"null_space must be True, False or None, got {null_space!r}")
+        self._null_space = null_space
         self.divergence_ratio = _ratio(divergence_ratio)
         n = getattr(kin, "n_joints", None)
         self.n: int | None = int(n) if n is not None else None
         if self.n is not None:
             self._check_plain(self.n)
         self.limits = limits_of(limits)
+        if predictor is None and gauss_newton:
+            predictor = Predictor.LINEAR
         self.predictor = predictor_of(predictor)
         self.iterations = None if iterations is None else count(iterations, "iterations", 0)
         self.pose_length = None if pose_length is None else finite_number(pose_length, "length")
         self.lower, self.upper = _limit_arrays(kin, self.n, self.limits)
+        self._box = _limit_arrays(kin, self.n, Limits.IGNORE)  # the avoidance's limits
         combined = getattr(kin, "position_jacobian", None)
         self._position_jacobian = combined if callable(combined) else None
         self._verified = False  # output shapes of kin checked (on the first evaluation)
+        self._gn: GaussNewtonSettings | None = None  # resolved on first use (needs n)
+        self._zones = np.zeros(0)  # the limit avoidance's zones, with _gn
 
     @classmethod
     def from_solver(cls, kin: Any, name: str) -> FixedPointSolver:
         """The Python solver of solver ``name`` of the arm file that ``kin`` was generated from:
-        the same task, variant, weights, A (the file's or the certified -2/S), D, iterations,
-        predictor, limits and, for a pose task, its length."""
+        the same method, task, weights and settings (fixed point: variant, A -- the file's or
+        the certified -2/S --, D; Gauss-Newton: damping, max_step, cg_steps, limit avoidance and
+        whether the task leaves a null space), iterations, predictor, limits and, for a pose
+        task, its length."""
         manifest = getattr(kin, "manifest", None)
         if manifest is None:
             raise ValueError("from_solver needs a kinematics object from fpik_codegen.load()")
         entry = manifest.solver(name)
+        pose_length = entry.length if entry.task == "pose" else None
+        common: dict[str, Any] = {
+            "limits": entry.limits,
+            "predictor": entry.predictor,
+            "iterations": entry.iterations,
+            "pose_length": pose_length,
+        }
+        if entry.method == Method.GAUSS_NEWTON.value:
+            return cls(
+                kin,
+                entry.points,
+                weights=entry.weights,
+                method=Method.GAUSS_NEWTON,
+                damping=entry.damping,
+                max_step=entry.max_step,
+                cg_steps=entry.cg_steps,
+                limit_avoidance=entry.limit_avoidance,
+                null_space=entry.null_space,
+                **common,
+            )
         return cls(
-            kin,
-            entry.points,
-            entry.variant,
-            linear(D=entry.D),
-            entry.A,
-            entry.weights,
-            limits=entry.limits,
-            predictor=entry.predictor,
-            iterations=entry.iterations,
-            pose_length=entry.length if entry.task == "pose" else None,
+            kin, entry.points, entry.variant, linear(D=entry.D), entry.A, entry.weights, **common
         )
 
     def __repr__(self) -> str:
+        if self.method is Method.GAUSS_NEWTON:
+            return (
+                f"FixedPointSolver(points={self.points}, method='gauss_newton', "
+                f"damping={self.damping}, max_step={self.max_step}, weights={self.weights}, "
+                f"limits={self.limits.value!r}, predictor={self.predictor.value!r})"
+            )
         return (
             f"FixedPointSolver(points={self.points}, variant={self.variant.value!r}, "
             f"deform={self.deform.describe()}, A={self.A}, weights={self.weights}, "
@@ -342,9 +416,7 @@ class FixedPointSolver:
                 qa, ra, xa, la = q[rows], r[rows], x[rows], limit[rows]
                 ja = jac[rows] if jac is not None else None
             r_w = ra * self._row_weights if self._weighted else ra
-            q_new = self._project(
-                qa + step(self.variant, r_w, ja, self.A, self.deform, self.damping)
-            )
+            q_new = self._project(qa + self._step(r_w, ja, qa, None))
             finite: BoolArray = np.all(np.isfinite(q_new), axis=-1)
             all_finite = bool(finite.all())
             q_eval = q_new if all_finite else np.where(finite[:, None], q_new, qa)
@@ -373,19 +445,69 @@ class FixedPointSolver:
             rows = rows[good & ~done]
         return q, err, iterations, status
 
+    def _step(
+        self,
+        r_w: FloatArray,
+        jac: FloatArray | None,
+        q: FloatArray,
+        momentum: FloatArray | None,
+    ) -> FloatArray:
+        """The joint increment (B, n) of one iteration of this solver's method."""
+        if self.method is Method.GAUSS_NEWTON:
+            assert jac is not None
+            lower, upper = self._box
+            settings = self._gauss_newton(q.shape[-1])
+            return gauss_newton_step(r_w, jac, q, momentum, settings, lower, upper, self._zones)
+        return step(self.variant, r_w, jac, self.A, self.deform, self.damping)
+
+    def _gauss_newton(self, n: int) -> GaussNewtonSettings:
+        """The Gauss-Newton settings for n joints (cg_steps: default n; the null space: found
+        from the task Jacobian at seeded configurations unless given)."""
+        if self._gn is None:
+            null_space = self._null_space
+            if null_space is None:
+                samples = rank_samples(self._box[0], self._box[1], n)
+                null_space = has_null_space(self._weighted_jacobian(samples))
+            self._gn = GaussNewtonSettings(
+                self.damping,
+                self.max_step,
+                n if self.cg_steps is None else self.cg_steps,
+                self.limit_avoidance,
+                null_space,
+            )
+            self._zones = avoidance_zones(self._box[0], self._box[1], n)
+        return self._gn
+
+    @property
+    def null_space(self) -> bool:
+        """Gauss-Newton: whether the task leaves a null space (more joints than task rank), where
+        the limit avoidance acts and the predictor's motion is projected out."""
+        if self.method is not Method.GAUSS_NEWTON:
+            raise ValueError("null_space is a setting of method 'gauss_newton'")
+        if self.n is None:
+            raise ValueError("null_space needs kin.n_joints")
+        return self._gauss_newton(self.n).null_space
+
     def _iterate_one(
-        self, x: FloatArray, q: FloatArray, tol: float, max_iter: int, limit: float
+        self,
+        x: FloatArray,
+        q: FloatArray,
+        tol: float,
+        max_iter: int,
+        limit: float,
+        momentum: FloatArray | None = None,
     ) -> tuple[FloatArray, float, int, int]:
         """:meth:`_iterate` for one row, x (m,) and q (n,), with the divergence limit [m] given:
         the same arithmetic on 1-D arrays and Python floats, without the batch bookkeeping (the
-        per-step path of :meth:`track`). Returns q, err, accepted iterations, status code."""
+        per-step path of :meth:`track`). ``momentum`` (n,): the Gauss-Newton first iteration's
+        predicted motion. Returns q, err, accepted iterations, status code."""
         pos, jac = self._evaluate(q[None], checked=self._verified)
         self._verified = True
         r = pos[0] - x
         err = math.sqrt(float((r * r).sum()))
         if not math.isfinite(err):
             raise ValueError("kin.position returned non-finite values at the start q")
-        fixed = self.variant.is_fixed_point
+        fixed = self.variant.is_fixed_point and self.method is Method.FIXED_POINT
         # the clamp's bounds, None when the limits are ignored or the kinematics has none
         lower, upper = (self.lower, self.upper) if self.limits is Limits.CLAMP else (None, None)
         A, deform, weights = self.A, self.deform, self._row_weights  # noqa: N806
@@ -402,7 +524,8 @@ class FixedPointSolver:
                 scale = float(deform.step_lengths(A, np.float64(norm))) / norm if norm > 0 else 0.0
                 q_new = q + scale * d
             else:
-                q_new = q + step(self.variant, r_w[None], jac, A, deform, self.damping)[0]
+                v = None if momentum is None or k > 0 else momentum[None]
+                q_new = q + self._step(r_w[None], jac, q[None], v)[0]
             if lower is not None and upper is not None:
                 q_new = np.minimum(np.maximum(q_new, lower), upper)
             if not np.isfinite(q_new).all():
@@ -419,6 +542,17 @@ class FixedPointSolver:
         check_reference(e_ref, self.m, self.divergence_ratio)  # the C trackers: BAD_INPUT
         return self.divergence_ratio * np.maximum(e_ref, DIVERGENCE_FLOOR)
 
+    def _cold(self) -> FixedPointSolver:
+        """This solver for a cold solve: the Gauss-Newton limit avoidance is a tracking aid
+        (from far starts it lowers the rate of success), so a solve runs without it."""
+        if self.method is not Method.GAUSS_NEWTON or self.limit_avoidance == 0.0:
+            return self
+        other = copy.copy(self)
+        other.limit_avoidance = 0.0
+        if self._gn is not None:
+            other._gn = replace(self._gn, limit_avoidance=0.0)
+        return other
+
     def _settings(
         self, limits: Limits | str | None, predictor: Predictor | str | None = None
     ) -> tuple[FixedPointSolver, Predictor]:
@@ -431,6 +565,24 @@ class FixedPointSolver:
         other.lower, other.upper = _limit_arrays(self.kin, self.n, other.limits)
         return other, mode
 
+    @property
+    def _track_iterations(self) -> int:
+        """Iterations per track step when the solver sets none."""
+        return GN_ITERATIONS if self.method is Method.GAUSS_NEWTON else DEFAULT_ITERATIONS
+
+    @property
+    def solve_iterations(self) -> int:
+        """The iteration budget of one attempt of :meth:`solve` when ``max_iter`` is not given:
+        its own, independent of the per-step ``iterations`` of :meth:`track` (50 for the
+        Gauss-Newton method, 1000 for the fixed-point method)."""
+        return GN_SOLVE_ITERATIONS if self.method is Method.GAUSS_NEWTON else FP_SOLVE_ITERATIONS
+
+    @property
+    def default_restarts(self) -> int:
+        """Restarts of :meth:`solve` when ``restarts`` is not given (16 for the Gauss-Newton
+        method, 0 for the fixed-point method, whose solves are slow)."""
+        return GN_RESTARTS if self.method is Method.GAUSS_NEWTON else 0
+
     def solve(
         self,
         x_target: ArrayLike,
@@ -439,17 +591,28 @@ class FixedPointSolver:
         max_iter: int | None = None,
         predictor: Predictor | str | None = None,
         limits: Limits | str | None = None,
+        restarts: int | None = None,
     ) -> SolveResult:
-        """Solve f(q) = x_target from q0.
+        """Solve f(q) = x_target from q0, restarting from seeds if that fails.
+
+        The attempt from q0 runs up to ``max_iter`` iterations. If it does not reach ``tol``,
+        up to ``restarts`` attempts follow from deterministic seeds spread over the joint box
+        (:func:`~fpik_codegen.solver.seeds.restart_seeds`, solved RESTART_CHUNK = 4 at a time),
+        taken in order: the first that converges is the result, as in the generated C's
+        ``<name>_<solver>_solve_restarts``. The result says whether it converged, the
+        iterations of every attempt up to it, the restarts tried and the error reached (the
+        smallest over the attempts when none converged).
 
         Args:
             x_target: (m,) stacked target positions of ``points`` [m]; for many targets at once
                 use :meth:`solve_batch`.
             q0: (n,) start joints [rad].
             tol: stop once ||f(q) - x|| <= tol [m], >= 0.
-            max_iter: iteration budget, >= 0 (default: ``iterations`` if set, else 1000).
+            max_iter: iteration budget of each attempt, >= 0 (default :attr:`solve_iterations`;
+                the per-step ``iterations`` of :meth:`track` are not a solve's budget).
             predictor: accepted for symmetry with :meth:`track` (one target: no effect).
             limits: "clamp" or "ignore" (default: the solver's).
+            restarts: attempts from seeds after q0's, >= 0 (default :attr:`default_restarts`).
         """
         if np.ndim(x_target) == 2:
             raise ValueError(
@@ -460,8 +623,26 @@ class FixedPointSolver:
             x_target, "x_target", (self.m,), f"3 coordinates per point of {self.points}, m"
         )
         solver, _ = self._settings(limits, predictor)
-        batch = solver.solve_batch(x[None], self._joints(q0, "q0"), tol, max_iter)
-        return batch[0]
+        tries = count(self.default_restarts if restarts is None else restarts, "restarts", 0)
+        q_start = self._joints(q0, "q0")
+        first = solver.solve_batch(x[None], q_start, tol, max_iter)[0]
+        if first.converged or tries == 0:
+            return first
+        lower, upper = self._box
+        used, total, best = 0, first.iterations, first
+        while used < tries:
+            chunk = min(RESTART_CHUNK, tries - used)
+            seeds = restart_seeds(lower, upper, len(q_start), used + 1, chunk)
+            batch = solver.solve_batch(np.repeat(x[None], chunk, axis=0), seeds, tol, max_iter)
+            for index in range(chunk):  # in order, as the C solve_restarts tries them
+                attempt = batch[index]
+                total += attempt.iterations
+                used += 1
+                if attempt.converged or attempt.error < best.error:
+                    best = attempt
+                if attempt.converged:
+                    return replace(best, iterations=total, restarts=used)
+        return replace(best, iterations=total, restarts=used)
 
     def solve_batch(
         self,
@@ -474,7 +655,8 @@ class FixedPointSolver:
         """Solve B independent targets x_targets (B, m) [m] at once from q0 (n,) or (B, n) [rad].
 
         Each row runs the loop of the module docstring on its own (its own e_ref, stop and
-        status); the arithmetic is vectorised over rows, never a Python loop over B.
+        status); the arithmetic is vectorised over rows, never a Python loop over B. No
+        restarts: ``max_iter`` (default :attr:`solve_iterations`) is each row's budget.
         """
         solver, _ = self._settings(limits)
         x = finite_array(
@@ -485,10 +667,9 @@ class FixedPointSolver:
         tol = finite_number(tol, "tol")
         if tol < 0.0:
             raise ValueError(f"tol must be >= 0 (metres), got {tol!r}")
-        default = self.iterations if self.iterations is not None else 1000
-        budget = count(default if max_iter is None else max_iter, "max_iter", 0)
+        budget = count(self.solve_iterations if max_iter is None else max_iter, "max_iter", 0)
         self._warn_gain(q)
-        q, err, iterations, codes = solver._iterate(x, q, tol, budget, None)
+        q, err, iterations, codes = solver._cold()._iterate(x, q, tol, budget, None)
         return BatchSolveResult(
             q, codes == CONVERGED_CODE, iterations, err, codes, solver._limited(q)
         )
@@ -515,7 +696,7 @@ class FixedPointSolver:
         if len(x) == 0:
             raise ValueError("x_traj must have at least one sample (shape (N, m) with N >= 1)")
         q_prev = self._joints(q0, "q0")[None]
-        default = self.iterations if self.iterations is not None else DEFAULT_ITERATIONS
+        default = self.iterations if self.iterations is not None else self._track_iterations
         budget = count(default if iterations is None else iterations, "iterations", 0)
         tol = finite_number(tol, "tol")
         if tol < 0.0:
@@ -530,12 +711,16 @@ class FixedPointSolver:
         err_out = np.empty(n_steps)
         it_out = np.empty(n_steps, dtype=np.int64)
         codes = np.empty(n_steps, dtype=np.int64)
+        newton = self.method is Method.GAUSS_NEWTON
         for k in range(n_steps):
-            start = q_prev
+            start, momentum = q_prev, None
             if mode is Predictor.LINEAR and k >= 2:
-                start = solver._project(2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1])
+                if newton:  # the predicted motion is the first iteration's damping target
+                    momentum = q_out[k - 1] - q_out[k - 2]
+                else:
+                    start = solver._project(2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1])
             q_k, err_out[k], it_out[k], codes[k] = solver._iterate_one(
-                x[k], start[0], tol, budget, limit
+                x[k], start[0], tol, budget, limit, momentum
             )
             q_out[k] = q_k
             q_prev = q_k[None]
@@ -585,6 +770,8 @@ class FixedPointSolver:
     # -- diagnostics -------------------------------------------------------------------------------
     def check_gain(self, q: ArrayLike, warn: bool = False) -> GainCheck:
         """Local stability of the fixed-point iteration at joints q (n,) [rad] (class GainCheck)."""
+        if self.method is not Method.FIXED_POINT:
+            raise ValueError("check_gain applies to method 'fixed_point' (eq. 1): it checks A")
         if not self.variant.is_fixed_point:
             raise ValueError(
                 f"check_gain applies to the fixed-point variants (plain, transposed), "
@@ -601,7 +788,7 @@ class FixedPointSolver:
         return gain_checks(jacobian_w, self.effective_gain, self.deform.slope, self.variant)
 
     def _warn_gain(self, q: FloatArray) -> None:
-        if not self.variant.is_fixed_point:
+        if not self.variant.is_fixed_point or self.method is not Method.FIXED_POINT:
             return
         failing = [c for c in self._gain_checks(q) if not c.ok]
         if failing:
@@ -660,3 +847,20 @@ def _limit_arrays(
     if array.ndim != 2 or array.shape[1] != 2 or (n is not None and array.shape[0] != n):
         raise ValueError(f"kin.joint_limits must have shape (n, 2), got {array.shape}")
     return array[:, 0].copy(), array[:, 1].copy()
+
+
+def _check_method_settings(
+    method: Method, fixed_point: Mapping[str, object], gauss_newton: Mapping[str, object]
+) -> None:
+    """Settings of one method given to a solver of the other: ValueError naming them."""
+    other, wrong = (
+        (Method.GAUSS_NEWTON, gauss_newton)
+        if method is Method.FIXED_POINT
+        else (Method.FIXED_POINT, fixed_point)
+    )
+    given = [name for name, value in wrong.items() if value is not None]
+    if given:
+        raise ValueError(
+            f"{', '.join(given)} {'is a setting' if len(given) == 1 else 'are settings'} of "
+            f"method {other.value!r}, not of {method.value!r}"
+        )

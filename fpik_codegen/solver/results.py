@@ -39,8 +39,10 @@ C_STATUS_CODES: tuple[tuple[str, int], ...] = (
 
 @dataclass(frozen=True)
 class SolveResult:
-    """One solve. ``q`` (n,) [rad]; ``error`` = ||f(q) - x|| [m]; ``converged`` = error <= tol;
-    ``limited``: a joint is at or beyond one of its limits at the result."""
+    """One solve. ``q`` (n,) [rad]; ``error`` = ||f(q) - x|| [m]; ``converged`` = error <= tol
+    (the solve succeeded); ``iterations``: accepted iterations over every attempt;
+    ``limited``: a joint is at or beyond one of its limits at the result; ``restarts``: the
+    restarts from seeds tried after the attempt from q0 failed (0: q0's attempt decided)."""
 
     q: FloatArray
     converged: bool
@@ -48,6 +50,7 @@ class SolveResult:
     error: float
     status: Status
     limited: bool = False
+    restarts: int = 0
 
 
 @dataclass(frozen=True)

@@ -18,10 +18,14 @@ from fpik_codegen.manifest import SolverEntry
 from fpik_codegen.settings import (
     CERTIFIED_GAIN_FACTOR,
     DEFAULT_ITERATIONS,
+    GN_DAMPING,
+    GN_LIMIT_AVOIDANCE,
+    GN_MAX_STEP,
     PAPER_A,
     PAPER_D,
     STABILITY_FACTOR,
     Limits,
+    Method,
     Predictor,
     SolverVariant,
     Task,
@@ -110,10 +114,25 @@ class SolverSpec:
     iterations: int = DEFAULT_ITERATIONS
     predictor: Predictor = Predictor.NONE
     limits: Limits = Limits.IGNORE
+    method: Method = Method.FIXED_POINT
+    damping: float = GN_DAMPING  #: Gauss-Newton: lambda_0 [m/rad]
+    max_step: float = GN_MAX_STEP  #: Gauss-Newton: the largest ||dq|| of an iteration [rad]
+    cg_steps: int | None = None  #: Gauss-Newton: CGLS steps (None: the number of joints)
+    limit_avoidance: float = GN_LIMIT_AVOIDANCE  #: Gauss-Newton: beta of the avoidance
 
     def as_dict(self) -> dict[str, object]:
         """JSON-ready form of what the file says (spec hash)."""
+        newton: dict[str, object] = {}
+        if self.method is Method.GAUSS_NEWTON:
+            newton = {
+                "damping": self.damping,
+                "max_step": self.max_step,
+                "cg_steps": self.cg_steps,
+                "limit_avoidance": self.limit_avoidance,
+            }
         return {
+            "method": self.method.value,
+            **newton,
             "name": self.name,
             "points": list(self.points),
             "variant": self.variant.value,
@@ -137,11 +156,35 @@ class SolverSpec:
             return CERTIFIED_GAIN_FACTOR / sigma2_bound
         return PAPER_A
 
-    def manifest_entry(self, sigma2_bound: float | None) -> SolverEntry:
+    def resolved_cg_steps(self, n_joints: int) -> int:
+        """Gauss-Newton: the CGLS steps of an iteration (the file's, else the number of joints)."""
+        return n_joints if self.cg_steps is None else self.cg_steps
+
+    def manifest_entry(
+        self, sigma2_bound: float | None, n_joints: int = 0, null_space: bool = False
+    ) -> SolverEntry:
         """The manifest's record: the task and every resolved default (``A_source`` says where A
-        came from: ``file``, ``certified`` or ``paper``)."""
+        came from: ``file``, ``certified`` or ``paper``; a Gauss-Newton solver records its
+        settings and whether its task leaves a null space instead of A and D)."""
+        if self.method is Method.GAUSS_NEWTON:
+            newton: dict[str, Any] = {
+                "method": self.method.value,
+                "task": self.task.value,
+                "frame": self.frame,
+                "length": self.length,
+                "damping": self.damping,
+                "max_step": self.max_step,
+                "cg_steps": self.resolved_cg_steps(n_joints),
+                "limit_avoidance": self.limit_avoidance,
+                "null_space": null_space,
+                "iterations": self.iterations,
+                "predictor": self.predictor.value,
+                "limits": self.limits.value,
+            }
+            return SolverEntry(self.name, self.points, self.variant.value, self.weights, newton)
         source = "file" if self.A is not None else ("certified" if sigma2_bound else "paper")
         settings: dict[str, Any] = {
+            "method": self.method.value,
             "task": self.task.value,
             "frame": self.frame,
             "length": self.length,

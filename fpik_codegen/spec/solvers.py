@@ -7,9 +7,18 @@ Each entry names one task, either stacked points or a frame's pose::
       tool: {points: [tool]}
       arm:  {points: [tool, wrist], weights: [1, 0.5]}
 
-and optionally ``variant`` (transposed | plain), ``A`` (< 0; default: the certified ``-2 / S``),
-``D`` (0.3), ``iterations`` (10), ``predictor`` (none | linear) and ``limits`` (clamp | ignore;
-default clamp when the arm has a finite limit). A pose task adds its points to the arm's points
+and optionally ``method`` (gauss_newton | fixed_point), ``iterations``, ``predictor`` (none |
+linear) and ``limits`` (clamp | ignore; default clamp when the arm has a finite limit).
+
+The method's own settings: ``fixed_point`` (eq. 1 of the paper) takes ``variant`` (transposed |
+plain), ``A`` (< 0; default: the certified ``-2 / S``) and ``D`` (0.3), and defaults to 10
+iterations per step and no predictor; ``gauss_newton`` takes ``damping`` (lambda_0 [m/rad], 0.01),
+``max_step`` ([rad], 0.5), ``cg_steps`` (default: the number of joints) and ``limit_avoidance``
+(0.01; acts where the task leaves a null space), and defaults to 1 iteration per step and the
+linear predictor. A solver that names no method is ``gauss_newton``, unless it names a setting
+that only eq. 1 has (``variant``, ``A``, ``D``) or ``iterations`` or ``predictor`` (the files
+written before the Gauss-Newton method existed), which make it ``fixed_point``. A setting of the
+other method is an error. A pose task adds its points to the arm's points
 (``<solver>_origin`` unless a point already sits at the frame's origin, ``<solver>_x``,
 ``<solver>_y``), so every backend generates their kinematics like any other point's.
 
@@ -30,8 +39,13 @@ from fpik_codegen.errors import SpecError, type_name
 from fpik_codegen.settings import (
     DEFAULT_ITERATIONS,
     DEFAULT_POSE_LENGTH,
+    GN_DAMPING,
+    GN_ITERATIONS,
+    GN_LIMIT_AVOIDANCE,
+    GN_MAX_STEP,
     PAPER_D,
     Limits,
+    Method,
     Predictor,
     SolverVariant,
     Task,
@@ -50,15 +64,26 @@ SOLVER_KEYS = (
     "points",
     "pose",
     "length",
+    "method",
     "variant",
     "weights",
     "A",
     "D",
+    "damping",
+    "max_step",
+    "cg_steps",
+    "limit_avoidance",
     "iterations",
     "predictor",
     "limits",
 )
 MAX_ITERATIONS = 2**31 - 1
+#: Settings that belong to one method only.
+FIXED_POINT_KEYS = ("variant", "A", "D")
+GAUSS_NEWTON_KEYS = ("damping", "max_step", "cg_steps", "limit_avoidance")
+#: Keys that, without ``method``, make a solver ``fixed_point`` (files written for eq. 1).
+LEGACY_KEYS = (*FIXED_POINT_KEYS, "iterations", "predictor")
+MAX_CG_STEPS = 1000
 
 
 class FileVariant(Enum):
@@ -99,6 +124,7 @@ def parse_solvers(
                 raise SpecError(f"{path}.length", "length belongs to a pose task (pose: FRAME)")
             task, frame, length = Task.POINTS, None, None
             names = _point_names(row["points"], f"{path}.points", all_points)
+        method = _method(row, path)
         variant = SolverVariant(
             as_enum(row.get("variant", "transposed"), f"{path}.variant", FileVariant).value
         )
@@ -109,9 +135,12 @@ def parse_solvers(
                 f"{3 * len(names)} rows for {len(joints)} joints); use transposed",
             )
         a_value = _gain(row, path)
-        if a_value is None and variant is SolverVariant.TRANSPOSED:
+        newton = method is Method.GAUSS_NEWTON
+        if a_value is None and variant is SolverVariant.TRANSPOSED and not newton:
             _check_bounded(joints, names, all_points, path)
         default_limits = Limits.CLAMP if limited else Limits.IGNORE
+        default_iterations = GN_ITERATIONS if newton else DEFAULT_ITERATIONS
+        default_predictor = Predictor.LINEAR if newton else Predictor.NONE
         solvers.append(
             SolverSpec(
                 name=name,
@@ -123,12 +152,66 @@ def parse_solvers(
                 length=length,
                 A=a_value,
                 D=as_constant(row["D"], f"{path}.D") if "D" in row else PAPER_D,
-                iterations=_iterations(row.get("iterations", DEFAULT_ITERATIONS), path),
-                predictor=as_enum(row.get("predictor", "none"), f"{path}.predictor", Predictor),
+                iterations=_iterations(row.get("iterations", default_iterations), path),
+                predictor=as_enum(
+                    row.get("predictor", default_predictor.value), f"{path}.predictor", Predictor
+                ),
                 limits=as_enum(row.get("limits", default_limits.value), f"{path}.limits", Limits),
+                method=method,
+                damping=_number(row, path, "damping", GN_DAMPING, 0.0, True),
+                max_step=_number(row, path, "max_step", GN_MAX_STEP, 0.0, False),
+                cg_steps=_cg_steps(row, path),
+                limit_avoidance=_number(
+                    row, path, "limit_avoidance", GN_LIMIT_AVOIDANCE, 0.0, True
+                ),
             )
         )
     return tuple(solvers), tuple(all_points)
+
+
+def _method(row: Mapping[str, Any], path: str) -> Method:
+    """The solver's method: as written, else inferred (module docstring); a setting of the other
+    method is an error naming it."""
+    if "method" in row:
+        method = as_enum(row["method"], f"{path}.method", Method)
+    elif any(key in row for key in LEGACY_KEYS):
+        method = Method.FIXED_POINT
+    else:
+        method = Method.GAUSS_NEWTON
+    wrong = GAUSS_NEWTON_KEYS if method is Method.FIXED_POINT else FIXED_POINT_KEYS
+    other = Method.GAUSS_NEWTON if method is Method.FIXED_POINT else Method.FIXED_POINT
+    for key in wrong:
+        if key in row:
+            raise SpecError(
+                f"{path}.{key}",
+                f"{key} is a setting of method {other.value}, and this solver's method is "
+                f"{method.value}; remove {key} or set method: {other.value}",
+            )
+    return method
+
+
+def _number(
+    row: Mapping[str, Any], path: str, key: str, default: float, least: float, inclusive: bool
+) -> float:
+    """A finite number setting, > least (or >= least when ``inclusive``)."""
+    if key not in row:
+        return default
+    value = as_constant(row[key], f"{path}.{key}")
+    if not (value >= least if inclusive else value > least):
+        relation = ">=" if inclusive else ">"
+        raise SpecError(f"{path}.{key}", f"{key} must be {relation} {least:g}, got {value:g}")
+    return value
+
+
+def _cg_steps(row: Mapping[str, Any], path: str) -> int | None:
+    if "cg_steps" not in row:
+        return None
+    value = row["cg_steps"]
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_CG_STEPS:
+        raise SpecError(
+            f"{path}.cg_steps", f"expected an integer in 1..{MAX_CG_STEPS}, got {value!r}"
+        )
+    return value
 
 
 def _point_names(value: object, path: str, points: Sequence[Point]) -> tuple[str, ...]:

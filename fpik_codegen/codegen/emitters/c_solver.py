@@ -25,6 +25,7 @@ Every line of C is prepared here; the templates only loop over lines.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import replace
 
@@ -32,6 +33,7 @@ from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
+from fpik_codegen.codegen.emitters.c_newton import NewtonPlan, NewtonWriter, wrapped_checks
 from fpik_codegen.codegen.emitters.c_pack import PACKS, PackWriter, simd_defines, simd_helpers
 from fpik_codegen.codegen.emitters.c_solver_helpers import arm_helpers
 from fpik_codegen.codegen.emitters.c_text import (
@@ -58,17 +60,20 @@ from fpik_codegen.codegen.emitters.c_turn import (
 )
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
 from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
-from fpik_codegen.codegen.gain_bound import solver_bounds
+from fpik_codegen.codegen.gain_bound import solver_bounds, task_null_space
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.render import RenderedFile, render
 from fpik_codegen.settings import (
     DEFAULT_ITERATIONS,
     DIVERGENCE_FLOOR,
     DIVERGENCE_RATIO,
+    GN_DAMPING,
+    GN_MAX_STEP,
     PAPER_A,
     PAPER_D,
     STABILITY_FACTOR,
     Limits,
+    Method,
     Predictor,
     SolverVariant,
     Task,
@@ -103,7 +108,12 @@ class SolverWriter:
     """Builds the C of one solver (header blocks and source functions)."""
 
     def __init__(
-        self, context: ArmContext, printer: CPrinter, solver: SolverSpec, bound: float | None
+        self,
+        context: ArmContext,
+        printer: CPrinter,
+        solver: SolverSpec,
+        bound: float | None,
+        null_space: bool = False,
     ) -> None:
         spec = context.spec
         self.context = context
@@ -134,8 +144,49 @@ class SolverWriter:
         )
         #: the task's kinematics with turned sin/cos (None: call the kinematics as they are)
         self.turning = self._turn_writer()
-        #: track_batch on vectors (turned solvers only)
-        self.pack = None if self.turning is None else PackWriter(self)
+        #: the Gauss-Newton step (method: gauss_newton), else None (eq. 1)
+        self.newton = (
+            NewtonWriter(self._newton_plan(null_space))
+            if solver.method is Method.GAUSS_NEWTON
+            else None
+        )
+        #: track_batch on vectors (turned eq. 1 solvers; Gauss-Newton lanes are scalar)
+        self.pack = None if self.turning is None or self.newton else PackWriter(self)
+
+    def _newton_plan(self, null_space: bool) -> NewtonPlan:
+        rows = tuple(w for w in self.weights for _ in range(3))
+        limits = tuple((j, float(lo), float(hi)) for j, (lo, hi) in self.limits)
+        return NewtonPlan(
+            prefix=self.prefix,
+            inline=self.inline,
+            real=self.real,
+            state=self.state,
+            config=self.config,
+            n=self.n,
+            dim=self.dim,
+            cg_steps=self.solver.resolved_cg_steps(self.n),
+            null_space=null_space,
+            row_weights=rows,
+            limits=limits,
+            literal=self.lit,
+            sqrt="sqrtf" if self.printer.precision == "float" else "sqrt",
+        )
+
+    def inputs_ok(self, cfg: str) -> str:
+        """The C condition that the inputs of a public function are valid (``cfg``: the config
+        pointer's expression)."""
+        test = f"{self.arm}_fp_inputs_ok({cfg}{self.PA})"
+        if self.newton is None:
+            return test
+        return f"{test} && {self.prefix}_gn_ok({cfg})"
+
+    def gn_ok(self) -> CFunctionText:
+        assert self.newton is not None
+        return CFunctionText(
+            ("/* The Gauss-Newton settings of cfg are valid (finite, damping >= 0, ...). */",),
+            (f"static int {self.prefix}_gn_ok(const {self.config} *cfg)",),
+            tuple(wrapped_checks(self.newton.checks())),
+        )
 
     def _turn_writer(self) -> TurnWriter | None:
         task = self.task
@@ -175,11 +226,18 @@ class SolverWriter:
 
     def config_default(self) -> str:
         s = self.solver
-        a_value = s.resolved_a(self.bound)
+        newton = self.newton is not None
+        a_value = 0.0 if newton else s.resolved_a(self.bound)
+        d_value = 0.0 if newton else s.D
         predictor = 1 if s.predictor is Predictor.LINEAR else 0
         clamp = 1 if s.limits is Limits.CLAMP else 0
-        fields = [self.lit(a_value), self.lit(s.D), self.lit(0.0), str(s.iterations)]
-        return "{" + ", ".join([*fields, str(predictor), str(clamp)]) + "}"
+        fields = [self.lit(a_value), self.lit(d_value), self.lit(0.0), str(s.iterations)]
+        fields += [str(predictor), str(clamp)]
+        if newton:
+            fields += [self.lit(s.damping), self.lit(s.max_step), self.lit(s.limit_avoidance)]
+        else:
+            fields += [self.lit(GN_DAMPING), self.lit(GN_MAX_STEP), self.lit(0.0)]
+        return "{" + ", ".join(fields) + "}"
 
     def cost(self) -> str:
         costs = {f.name: operation_count(f) for f in self.context.functions}
@@ -200,6 +258,11 @@ class SolverWriter:
                 f" {REFRESH}th update and a change of TURN_MAX or more: sin + cos)"
             )
         n, dim = self.n, self.dim
+        if self.newton is not None:
+            # the step, q0 + dq (n add), the residual (dim sub, dim squares, dim - 1 add, sqrt)
+            mul, add, div, sqrt = self.newton.operations()
+            total = f"{mul + dim} mul, {add + n + 2 * dim - 1} add, {div} div, {sqrt + 1} sqrt"
+            return f"{calls}; then {total} ({self.newton.cost()})"
         weighted = sum(1 for i in range(len(self.solver.points)) if self.weight(i))
         mul, add = dim + n, (dim - 1) + dim + n
         if self.plain:
@@ -221,8 +284,16 @@ class SolverWriter:
             for i, (p, w) in enumerate(zip(s.points, self.weights, strict=True))
         )
         intro = ["/*"]
+        method = (
+            f"{s.variant.value} variant"
+            if self.newton is None
+            else (
+                "Gauss-Newton method"
+                + (" (the task has a null space)" if self.newton.plan.null_space else "")
+            )
+        )
         intro += wrap_words(
-            f"Solver '{s.name}': {s.variant.value} variant, points {where}.".split(),
+            f"Solver '{s.name}': {method}, points {where}.".split(),
             " * ",
             " * ",
             " ",
@@ -265,10 +336,15 @@ class SolverWriter:
             if s.A is not None
             else ("A = -2/S" if self.bound is not None else "the paper's A")
         )
+        first = f"/* This solver's defaults ({a_text}, D, tol 0, iterations, predictor, clamp);"
+        if self.newton is not None:
+            first = "/* This solver's defaults (A, D unused, tol 0, iterations, predictor, clamp,"
         blocks.append(
             [
-                f"/* This solver's defaults ({a_text}, D, tol 0, iterations, predictor, clamp);",
-                " * cfg == NULL means these. */",
+                first,
+                " * Gauss-Newton damping, max_step, avoid); cfg == NULL means these. */"
+                if self.newton is not None
+                else " * cfg == NULL means these. */",
                 f"#define {self.macro}_CONFIG_DEFAULT {self.config_default()}",
             ]
         )
@@ -308,6 +384,33 @@ class SolverWriter:
                         "P",
                         f"const {self.config} *cfg",
                         f"{self.report} *rep",
+                    ),
+                    ";",
+                ),
+            ]
+        )
+        blocks.append(
+            [
+                "/*",
+                *self._doc(
+                    f"{self.prefix}_solve from q, then, until one converges, from up to "
+                    "`restarts` seeds (seed i = 1, 2, ...: point i of the Halton sequence in "
+                    "bases 2, 3, 5, ... over the joint limits, [-pi, pi] where a joint has "
+                    "none). q: the first converged attempt's result, else the one with the "
+                    "smallest error; rep: its error and status with the iterations of every "
+                    "attempt; *used (may be NULL): the seeds tried. The work is at most "
+                    "(1 + restarts) * cfg->max_iter iterations."
+                )[1:-1],
+                *signature(
+                    f"{self.status} {self.prefix}_solve_restarts",
+                    self.args(
+                        f"const {real} x_target[{dim}]",
+                        f"{real} q[{n}]",
+                        "int restarts",
+                        "P",
+                        f"const {self.config} *cfg",
+                        f"{self.report} *rep",
+                        "int *used",
                     ),
                     ";",
                 ),
@@ -426,6 +529,8 @@ class SolverWriter:
         lines.append(f"    {real} pos[{dim}];")
         if not self.plain:
             lines.append(f"    {real} jac[{dim * n}];")
+        if self.newton is not None:
+            lines.append(f"    {real} v[{n}]; /* the predicted motion: first iteration's target */")
         lines += [
             f"    {real} r[{dim}]; /* f(q) - x [m] */",
             f"    {real} err; /* ||r|| */",
@@ -463,7 +568,11 @@ class SolverWriter:
             out.append(turning.task(params, self.names.default, self.dim, not self.plain))
         else:
             out = [] if self.task is None else [self.task_text()]
-        out += [self.kinematics(), self.residual(), self.direction()]
+        out += [self.kinematics(), self.residual()]
+        if self.newton is None:
+            out.append(self.direction())
+        else:
+            out += [*self.newton.functions(), self.gn_ok()]
         if self.limits:
             out += [self.clamp(), self.limited()]
         out += [self.iterate(), self.begin(), self.open(), self.start_step(), self.finish()]
@@ -480,7 +589,8 @@ class SolverWriter:
             out += [*lanes, self.follow()]
         if self.solver.task is Task.POSE:
             out.append(self.target())
-        out += [self.solve(), self.track_batch_report(), self.track_batch()]
+        out += [self.solve(), self.seed(), self.solve_restarts()]
+        out += [self.track_batch_report(), self.track_batch()]
         out += [self.track_report(), self.track(), self.divergence_limits()]
         return out
 
@@ -668,24 +778,17 @@ class SolverWriter:
         evaluated)."""
         return f"st->turns = st->turns == {REFRESH - 1} ? 0 : st->turns + 1;"
 
-    def iterate(self) -> CFunctionText:
-        real, n, m = self.real, self.n, self.names.macro
-        d_size = self.dim if self.plain else n
-        size = 0 if self.turning is None else self.turning.plan.size
-        sqrt = "sqrtf" if self.printer.precision == "float" else "sqrt"
-        body = [f"{real} d[{d_size}];", f"{real} q0[{n}];"]
-        if size:
-            body.append(f"{real} sc0[{size}];")
-        body += [
-            f"{real} err;",
-            "if (st->err <= cfg->tol) {",
-            f"    *stop = {self.code('CONVERGED')};",
-            "    return 0;",
-            "}",
-            "if (st->k >= cfg->max_iter) {",
-            f"    *stop = {self.code('MAX_ITER')};",
-            "    return 0;",
-            "}",
+    def _step_lines(self, real: str, n: int, m: str, d_size: int, sqrt: str) -> list[str]:
+        """The iteration's step from the accepted iterate (q0: its copy) to the candidate st->q:
+        eq. 1 through F, or the Gauss-Newton step (the predicted motion used once)."""
+        if self.newton is not None:
+            return [
+                f"{self.prefix}_gn_step(st, cfg, d);",
+                *self._copy("q0", "st->q", n),
+                *(f"st->q[{j}] = q0[{j}] + d[{j}];" for j in range(n)),
+                *(f"st->v[{j}] = {self.lit(0.0)};" for j in range(n)),
+            ]
+        return [
             f"{self.prefix}_direction(st, d);",
             *self._copy("q0", "st->q", n),
             f"#ifdef {m}_FP_LITERAL_F",
@@ -715,6 +818,27 @@ class SolverWriter:
             *(f"    st->q[{j}] = q0[{j}] + half_a * d[{j}];" for j in range(n)),
             "}",
             "#endif",
+        ]
+
+    def iterate(self) -> CFunctionText:
+        real, n, m = self.real, self.n, self.names.macro
+        d_size = self.dim if self.plain else n
+        size = 0 if self.turning is None else self.turning.plan.size
+        sqrt = "sqrtf" if self.printer.precision == "float" else "sqrt"
+        body = [f"{real} d[{d_size}];", f"{real} q0[{n}];"]
+        if size:
+            body.append(f"{real} sc0[{size}];")
+        body += [
+            f"{real} err;",
+            "if (st->err <= cfg->tol) {",
+            f"    *stop = {self.code('CONVERGED')};",
+            "    return 0;",
+            "}",
+            "if (st->k >= cfg->max_iter) {",
+            f"    *stop = {self.code('MAX_ITER')};",
+            "    return 0;",
+            "}",
+            *self._step_lines(real, n, m, d_size, sqrt),
         ]
         if self.limits:
             body += ["if (cfg->clamp) {", f"    {self.prefix}_clamp(st->q);", "}"]
@@ -806,6 +930,8 @@ class SolverWriter:
     def begin(self) -> CFunctionText:
         n = self.n
         body = [*self._copy("st->q", "q0", n), "st->k = 0;", "st->stale = 0;"]
+        if self.newton is not None:
+            body += [f"st->v[{j}] = {self.lit(0.0)};" for j in range(n)]
         if self.turning is not None:
             body += ["st->turns = 0;", f"{self.prefix}_trig(st->q, st->sc);"]
         body += [
@@ -880,7 +1006,7 @@ class SolverWriter:
             "}",
             "/* the solver's own defaults pass the config checks: this checks the parameters */",
             "if (x_trajs == NULL || q0s == NULL || limits == NULL",
-            f"    || !{self.arm}_fp_inputs_ok(&{self.prefix}_config{self.PA})) {{",
+            f"    || !({self.inputs_ok(f'&{self.prefix}_config')})) {{",
             f"    return {self.code('BAD_INPUT')};",
             "}",
             "for (b = 0; b < count; ++b) {",
@@ -910,6 +1036,8 @@ class SolverWriter:
     def start_step(self) -> CFunctionText:
         real, n = self.real, self.n
         size = 0 if self.turning is None else self.turning.plan.size
+        if self.newton is not None:
+            return self._newton_start_step()
         body = [
             "st->k = 0;",
             "if (cfg->predictor == 1 && k >= 2) {",
@@ -943,6 +1071,46 @@ class SolverWriter:
             (
                 "/* Start track step k (target x): from the last result, or with the linear",
                 " * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */",
+            ),
+            tuple(
+                signature(
+                    f"{self.inline} void {self.prefix}_start_step",
+                    self.args(
+                        f"{self.state} *st",
+                        "size_t k",
+                        f"const {real} x[{self.dim}]",
+                        f"const {real} *q_traj",
+                        "P",
+                        f"const {self.config} *cfg",
+                    ),
+                )
+            ),
+            tuple(body),
+        )
+
+    def _newton_start_step(self) -> CFunctionText:
+        """Gauss-Newton: step k starts from the last result; the linear predictor's motion
+        q[k-1] - q[k-2] (k >= 2) becomes the first iteration's damping target st->v."""
+        real, n, zero = self.real, self.n, self.lit(0.0)
+        body = [
+            "st->k = 0;",
+            "if (cfg->predictor == 1 && k >= 2) {",
+            f"    const {real} *last = q_traj + (k - 1) * {n};",
+            f"    const {real} *before = q_traj + (k - 2) * {n};",
+            *(f"    st->v[{j}] = last[{j}] - before[{j}];" for j in range(n)),
+            "} else {",
+            *(f"    st->v[{j}] = {zero};" for j in range(n)),
+            "}",
+            "if (st->stale) {",
+            f"    {self.prefix}_kinematics(st{self.PA});",
+            "    st->stale = 0;",
+            "}",
+            f"st->err = {self.prefix}_residual(st, x);",
+        ]
+        return CFunctionText(
+            (
+                "/* Start track step k (target x) from the last result; with the linear predictor",
+                " * (k >= 2) the first iteration is damped towards the motion q[k-1] - q[k-2]. */",
             ),
             tuple(
                 signature(
@@ -1152,11 +1320,12 @@ class SolverWriter:
             f"{self.real} q_out[{n}];",
             f"{self.status} status;",
             *self._defaults(),
-            f"if (x_target == NULL || q == NULL || !{self.arm}_fp_inputs_ok(cfg{self.PA})) {{",
+            f"if (x_target == NULL || q == NULL || !({self.inputs_ok('cfg')})) {{",
             f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
             f"{self.code('BAD_INPUT')}, 0);",
             f"    return {self.code('BAD_INPUT')};",
             "}",
+            *self._cold_config(),
             "/* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */",
             f"status = {self.prefix}_follow(1, x_target, q, q_out, NULL{self.PA}, cfg, rep);",
             f"if (status == {self.code('BAD_INPUT')}) {{",
@@ -1178,6 +1347,95 @@ class SolverWriter:
                 f"{self.report} *rep",
             ],
         )
+
+    def seed(self) -> CFunctionText:
+        """Restart seed ``index`` (>= 1): the Halton point over the joint box."""
+        box = {j: limits for j, limits in self.limits}
+        primes = _primes(self.n)
+        body = []
+        for j in range(self.n):
+            lo, hi = box.get(j, (-math.pi, math.pi))
+            body.append(
+                f"q[{j}] = {self.lit(lo)} + ({self.lit(hi)} - {self.lit(lo)})"
+                f" * {self.arm}_fp_halton(index, {primes[j]});"
+            )
+        return CFunctionText(
+            ("/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */",),
+            (f"static void {self.prefix}_seed(int index, {self.real} q[{self.n}])",),
+            tuple(body),
+        )
+
+    def solve_restarts(self) -> CFunctionText:
+        n, real = self.n, self.real
+        solve = f"{self.prefix}_solve"
+        body = [
+            f"{self.report} now;",
+            f"{self.report} best;",
+            f"{real} start[{n}];",
+            f"{real} kept[{n}];",
+            f"{self.status} status;",
+            "int total;",
+            "int tried = 0;",
+            "int i;",
+            "if (used != NULL) {",
+            "    *used = 0;",
+            "}",
+            "if (q == NULL || restarts < 0) {",
+            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
+            f"{self.code('BAD_INPUT')}, 0);",
+            f"    return {self.code('BAD_INPUT')};",
+            "}",
+            f"status = {solve}(x_target, q{self.PA}, cfg, &best);",
+            f"if (status == {self.code('BAD_INPUT')}) {{",
+            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
+            f"{self.code('BAD_INPUT')}, 0);",
+            f"    return {self.code('BAD_INPUT')};",
+            "}",
+            "total = best.iterations;",
+            *self._copy("kept", "q", n),
+            f"for (i = 1; i <= restarts && status != {self.code('CONVERGED')}; ++i) {{",
+            f"    {self.status} attempt;",
+            f"    {self.prefix}_seed(i, start);",
+            f"    attempt = {solve}(x_target, start{self.PA}, cfg, &now);",
+            "    total += now.iterations;",
+            "    tried = i;",
+            f"    if (attempt == {self.code('CONVERGED')} || now.error < best.error) {{",
+            "        best = now;",
+            "        status = attempt;",
+            *("        " + line for line in self._copy("kept", "start", n)),
+            "    }",
+            "}",
+            *self._copy("q", "kept", n),
+            "if (used != NULL) {",
+            "    *used = tried;",
+            "}",
+            f"{self.arm}_fp_set_report(rep, 0, total, best.error, status, best.limited);",
+            "return status;",
+        ]
+        return self._public(
+            "solve_restarts",
+            body,
+            [
+                f"const {real} x_target[{self.dim}]",
+                f"{real} q[{n}]",
+                "int restarts",
+                "P",
+                f"const {self.config} *cfg",
+                f"{self.report} *rep",
+                "int *used",
+            ],
+        )
+
+    def _cold_config(self) -> list[str]:
+        """Gauss-Newton: a solve (a cold start) runs without the limit avoidance, a tracking aid
+        that lowers the rate of success from far starts; cfg then points at a copy."""
+        if self.newton is None:
+            return []
+        return [
+            f"{self.config} cold = *cfg;",
+            f"cold.avoid = {self.lit(0.0)};",
+            "cfg = &cold;",
+        ]
 
     def _public(self, part: str, body: list[str], args: list[str]) -> CFunctionText:
         return CFunctionText(
@@ -1219,7 +1477,7 @@ class SolverWriter:
             f"if ({count} == 0 || steps == 0) {{",
             f"    return {self.code('CONVERGED')};",
             "}",
-            f"if ({names} == NULL || !{self.arm}_fp_inputs_ok(cfg{self.PA})) {{",
+            f"if ({names} == NULL || !({self.inputs_ok('cfg')})) {{",
             f"    return {self.code('BAD_INPUT')};",
             "}",
         ]
@@ -1319,7 +1577,10 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
     writers = []
     for s in spec.solvers:
         bound = bounds[s.name]
-        writers.append(SolverWriter(context, printer, s, bound.value if bound else None))
+        null_space = s.method is Method.GAUSS_NEWTON and task_null_space(spec, s)
+        writers.append(
+            SolverWriter(context, printer, s, bound.value if bound else None, null_space)
+        )
     lit = printer.literal
     arm = spec.name
     params = f", const {names.params} *p" if spec.parameters else ""
@@ -1332,8 +1593,12 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         "status_codes": STATUS_CODES,
         "kinematics_header": header_file(arm),
         "config_default": "{"
-        + ", ".join([lit(PAPER_A), lit(PAPER_D), lit(0.0), str(DEFAULT_ITERATIONS), "0", "0"])
+        + ", ".join(
+            [lit(PAPER_A), lit(PAPER_D), lit(0.0), str(DEFAULT_ITERATIONS), "0", "0"]
+            + [lit(GN_DAMPING), lit(GN_MAX_STEP), lit(0.0)]
+        )
         + "}",
+        "newton": any(w.newton is not None for w in writers),
         "ratio": f"{DIVERGENCE_RATIO:g}",
         "floor": f"{DIVERGENCE_FLOOR:g}",
     }
@@ -1404,3 +1669,14 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
             **common,
         ),
     )
+
+
+def _primes(count: int) -> list[int]:
+    """The first ``count`` primes (the Halton bases of the restart seeds, one per joint)."""
+    found: list[int] = []
+    candidate = 2
+    while len(found) < count:
+        if all(candidate % p for p in found):
+            found.append(candidate)
+        candidate += 1
+    return found

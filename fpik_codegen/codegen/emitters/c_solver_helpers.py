@@ -79,6 +79,24 @@ def arm_helpers(names: CNames, lit: object, params: str, checks: list[str]) -> l
         ),
         CFunctionText(
             (
+                "/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate",
+                " * of the restart seeds), in [0, 1). */",
+            ),
+            tuple(signature(f"static {real} {arm}_fp_halton", ["int index", "int base"])),
+            (
+                f"{real} value = {literal(0.0)};",
+                f"{real} scale = {literal(1.0)} / ({real})base;",
+                "while (index > 0) {",
+                "    const int digit = index % base;",
+                "    index /= base;",
+                f"    value += ({real})digit * scale;",
+                f"    scale /= ({real})base;",
+                "}",
+                "return value;",
+            ),
+        ),
+        CFunctionText(
+            (
                 f"/* The divergence limit {DIVERGENCE_RATIO:g} * max(e_ref, "
                 f"{DIVERGENCE_FLOOR:g} m). */",
             ),

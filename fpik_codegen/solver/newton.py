@@ -1,0 +1,210 @@
+"""The Gauss-Newton method: one damped Gauss-Newton step per iteration, matrix-free.
+
+Eq. 1 with ``x~ = J^T x`` shrinks the error along a direction of singular value sigma by about
+``(|A| / 2) sigma^2`` per iteration, so near a singularity the weak directions are never
+corrected. This method instead solves, at every iteration, the damped linearised problem
+
+    minimise  ||J_w dq + e_w||^2 + lambda^2 ||dq - dq_0||^2,   lambda^2 = lambda_0^2 + ||e_w||^2
+
+by ``cg_steps`` steps of the conjugate-gradient method on its normal equations (CGLS), which
+needs only products with J_w and J_w^T: no matrix is formed, factorised or inverted, the work
+per iteration is fixed (no early exit), and the memory is a few vectors. ``dq_0`` is what the
+step falls back to in directions the task does not see (the damping pulls towards it):
+
+- tracking, first iteration of a step with the linear predictor: the last step's joint motion
+  ``v = q[k-1] - q[k-2]``, so the arm keeps its momentum through a singular crossing instead of
+  stopping in the weak direction;
+- a task with a null space (more joints than task rank, e.g. a 7-joint arm's pose): the null-space
+  part of ``v`` is removed and replaced by the null-space part of a joint-limit avoidance step
+  ``s``: ``dq_0 = P v + (I - P) s`` with ``P = J_w^+ J_w``, computed as ``s + P (v - s)`` by
+  ``2 cg_steps`` undamped CGLS steps on ``J_w u = J_w (v - s)`` from 0 (their minimum-norm
+  solution is ``P (v - s)``);
+- otherwise 0.
+
+Then ``dq = dq_0 + delta`` with ``delta`` from CGLS on ``J_w delta = -(e_w + J_w dq_0)`` with
+damping ``lambda^2``, and ``dq`` is scaled down to ``||dq|| <= max_step``. Near the solution
+``lambda`` is ``lambda_0`` (0.01 m/rad): directions with sigma >> lambda_0 are solved exactly,
+directions with sigma << lambda_0 (at a singularity) follow ``dq_0`` and move by at most
+``||e|| / (2 lambda)``: no "yank". Far from it (a cold start) the ``||e||^2`` term makes the
+step a short, safe one, as in Levenberg-Marquardt with Sugihara's damping.
+
+The avoidance step of joint j with limits [lo, hi]: within the zone ``m_j = clip(0.2 (hi - lo),
+0.05, 0.5)`` of a limit it pushes away, ``s_j = beta m_j (max(0, 1 - (q_j - lo)/m_j)^2 -
+max(0, 1 - (hi - q_j)/m_j)^2)`` [rad], elsewhere 0 (a one-sided limit uses m_j = 0.5).
+
+Every function works on a batch (leading axis B). The generated C computes the same, in the
+same order of operations (:mod:`fpik_codegen.codegen.emitters.c_newton`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fpik_codegen.settings import (
+    GN_DAMPING,
+    GN_ERROR_DAMPING,
+    GN_LIMIT_AVOIDANCE,
+    GN_MAX_STEP,
+    GN_ZONE_FRACTION,
+    GN_ZONE_MAX,
+    GN_ZONE_MIN,
+)
+
+FloatArray = NDArray[np.float64]
+
+#: Configurations sampled (seeded) to decide whether a task leaves a null space.
+RANK_SAMPLES = 16
+#: A singular value below this fraction of the largest counts as zero in that rank test.
+RANK_TOLERANCE = 1e-8
+RANK_SEED = 20261218
+
+
+@dataclass(frozen=True)
+class GaussNewtonSettings:
+    """The settings of a Gauss-Newton step (see the module docstring).
+
+    ``damping``: lambda_0 [m/rad], >= 0. ``max_step``: the largest ||dq|| [rad], > 0.
+    ``cg_steps``: CGLS steps of the main solve (the null-space projection takes twice as many).
+    ``limit_avoidance``: beta, >= 0 (0: off). ``null_space``: the task leaves a null space, so the
+    predictor's motion is projected and the avoidance acts (only) in the null space.
+    """
+
+    damping: float = GN_DAMPING
+    max_step: float = GN_MAX_STEP
+    cg_steps: int = 1
+    limit_avoidance: float = GN_LIMIT_AVOIDANCE
+    null_space: bool = False
+
+
+def matvec(jacobian: FloatArray, vector: FloatArray) -> FloatArray:
+    """``J p``: (B, m, n), (B, n) -> (B, m)."""
+    out: FloatArray = np.einsum("bmn,bn->bm", jacobian, vector)
+    return out
+
+
+def rmatvec(jacobian: FloatArray, vector: FloatArray) -> FloatArray:
+    """``J^T r``: (B, m, n), (B, m) -> (B, n)."""
+    out: FloatArray = np.einsum("bmn,bm->bn", jacobian, vector)
+    return out
+
+
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    out: FloatArray = np.einsum("bi,bi->b", a, b)
+    return out
+
+
+def cgls(jacobian: FloatArray, rhs: FloatArray, lam2: FloatArray, steps: int) -> FloatArray:
+    """``steps`` CGLS steps from 0 on ``min ||J x - b||^2 + lam2 ||x||^2``: (B, m, n), (B, m),
+    (B,) -> x (B, n). Branch-free: a step whose curvature or residual is zero adds nothing."""
+    x = np.zeros(jacobian.shape[:1] + jacobian.shape[2:])
+    r = rhs.copy()
+    s = rmatvec(jacobian, r)
+    p = s.copy()
+    gamma = _dot(s, s)
+    for _ in range(steps):
+        t = matvec(jacobian, p)
+        curvature = _dot(t, t) + lam2 * _dot(p, p)
+        alpha = np.divide(gamma, curvature, out=np.zeros_like(gamma), where=curvature > 0.0)
+        x += alpha[:, None] * p
+        r -= alpha[:, None] * t
+        s = rmatvec(jacobian, r) - lam2[:, None] * x
+        gamma_next = _dot(s, s)
+        beta = np.divide(gamma_next, gamma, out=np.zeros_like(gamma), where=gamma > 0.0)
+        p = s + beta[:, None] * p
+        gamma = gamma_next
+    return x
+
+
+def avoidance_zones(lower: FloatArray | None, upper: FloatArray | None, n: int) -> FloatArray:
+    """The zone m_j [rad or m] of each joint's avoidance (module docstring); 0 where a joint has
+    no limit at all."""
+    zones = np.zeros(n)
+    if lower is None or upper is None:
+        return zones
+    for j in range(n):
+        lo, hi = float(lower[j]), float(upper[j])
+        if np.isfinite(lo) and np.isfinite(hi):
+            zones[j] = min(max(GN_ZONE_FRACTION * (hi - lo), GN_ZONE_MIN), GN_ZONE_MAX)
+        elif np.isfinite(lo) or np.isfinite(hi):
+            zones[j] = GN_ZONE_MAX
+    return zones
+
+
+def avoidance_step(
+    q: FloatArray, lower: FloatArray, upper: FloatArray, zones: FloatArray, weight: float
+) -> FloatArray:
+    """The joint-limit avoidance step s (B, n) [rad] at q (B, n) (module docstring)."""
+    s = np.zeros_like(q)
+    for j in np.flatnonzero(zones > 0.0):
+        m = zones[j]
+        push = np.zeros(len(q))
+        if np.isfinite(lower[j]):
+            near_lower = np.maximum(0.0, 1.0 - (q[:, j] - lower[j]) / m)
+            push = push + near_lower * near_lower
+        if np.isfinite(upper[j]):
+            near_upper = np.maximum(0.0, 1.0 - (upper[j] - q[:, j]) / m)
+            push = push - near_upper * near_upper
+        s[:, j] = (weight * m) * push
+    return s
+
+
+def gauss_newton_step(
+    residual_w: FloatArray,
+    jacobian_w: FloatArray,
+    q: FloatArray,
+    momentum: FloatArray | None,
+    settings: GaussNewtonSettings,
+    lower: FloatArray | None,
+    upper: FloatArray | None,
+    zones: FloatArray,
+) -> FloatArray:
+    """The joint increment dq (B, n) [rad] of one Gauss-Newton iteration (module docstring).
+
+    ``momentum``: the last track step's joint motion v (B, n), or None (no predictor, later
+    iterations of a step, or a solve).
+    """
+    lam2 = settings.damping * settings.damping + GN_ERROR_DAMPING * _dot(residual_w, residual_w)
+    steps = settings.cg_steps
+    avoid = (
+        settings.null_space and settings.limit_avoidance > 0.0 and lower is not None
+    ) and upper is not None
+    if settings.null_space:
+        s = (
+            avoidance_step(q, lower, upper, zones, settings.limit_avoidance)  # type: ignore[arg-type]
+            if avoid
+            else np.zeros_like(q)
+        )
+        w = -s if momentum is None else momentum - s
+        start = s + cgls(jacobian_w, matvec(jacobian_w, w), np.zeros(len(q)), 2 * steps)
+    else:
+        start = np.zeros_like(q) if momentum is None else momentum.copy()
+    rhs = -(residual_w + matvec(jacobian_w, start))
+    dq = start + cgls(jacobian_w, rhs, lam2, steps)
+    norm = np.sqrt(_dot(dq, dq))
+    scale = np.where(norm > settings.max_step, settings.max_step / np.maximum(norm, 1e-300), 1.0)
+    return dq * scale[:, None]
+
+
+def has_null_space(jacobian: FloatArray) -> bool:
+    """Whether a task whose Jacobians at sampled configurations are ``jacobian`` (S, m, n) leaves
+    a null space: its largest numerical rank over the samples is below n."""
+    n = jacobian.shape[-1]
+    finite = np.all(np.isfinite(jacobian), axis=(-2, -1))
+    if not np.any(finite):
+        return False
+    values = np.linalg.svd(jacobian[finite], compute_uv=False)
+    ranks = np.sum(values > RANK_TOLERANCE * np.maximum(values[:, :1], 1e-300), axis=-1)
+    return bool(np.max(ranks) < n)
+
+
+def rank_samples(lower: FloatArray | None, upper: FloatArray | None, n: int) -> FloatArray:
+    """RANK_SAMPLES seeded configurations (RANK_SAMPLES, n) in the joint box (unlimited joints:
+    [-pi, pi])."""
+    lo = np.full(n, -np.pi) if lower is None else np.where(np.isfinite(lower), lower, -np.pi)
+    hi = np.full(n, np.pi) if upper is None else np.where(np.isfinite(upper), upper, np.pi)
+    rng = np.random.default_rng(RANK_SEED)
+    samples: FloatArray = lo + (hi - lo) * rng.random((RANK_SAMPLES, n))
+    return samples
