@@ -17,3 +17,6 @@ solvers:
   tool: {points: [tool], method: fixed_point, variant: transposed, A: -1, D: 0.3, limits: ignore}
   extended: {points: [tool, elbow], method: fixed_point, variant: transposed, A: -1, D: 0.3,
              limits: ignore}
+  # Beside the paper's method: the Gauss-Newton method on the extended task (damped Gauss-Newton
+  # steps solved by conjugate gradients, one per trajectory step, no matrix inverted).
+  newton: {points: [tool, elbow]}

@@ -82,7 +82,8 @@ def test_float_solver_on_32bit_arm_under_qemu_matches_double_host(tmp_path: Path
     assert "status 1" in run.stdout  # MAX_ITER: tol 0 with a fixed budget, nothing diverged
     kin = fpik_codegen.load(GENERATED / "paper_arm")
     _, q_nominal = scan_joints(1000.0, (STEPS - 1) / 1000.0)
-    for solver, points in (("tool", ("tool",)), ("extended", ("tool", "elbow"))):
+    solvers = (("tool", ("tool",)), ("extended", ("tool", "elbow")), ("newton", ("tool", "elbow")))
+    for solver, points in solvers:
         q_float, err_float = parse(run.stdout, solver)
         assert q_float.shape == (STEPS, 3)
         x = np.concatenate([kin.position(q_nominal, p) for p in points], axis=-1)

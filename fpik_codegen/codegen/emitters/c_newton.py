@@ -282,7 +282,8 @@ class NewtonWriter:
 
     # -- what the header states ------------------------------------------------------------------
     def operations(self) -> tuple[int, int, int, int]:
-        """mul, add, div, sqrt of one step (exact counts of the emitted arithmetic)."""
+        """mul, add, div, sqrt of one step, counted from the emitted arithmetic (the compiler
+        may fold a few)."""
         p = self.plan
         n, dim, k = p.n, p.dim, p.cg_steps
         weighted = len(self._weighted_rows())
@@ -331,7 +332,7 @@ class NewtonWriter:
             else ""
         )
         return (
-            f"the Gauss-Newton step ({what}{p.cg_steps} CGLS steps): at most {mul} mul, {add} add,"
+            f"the Gauss-Newton step ({what}{p.cg_steps} CGLS steps): about {mul} mul, {add} add,"
             f" {div} div, {sqrt} sqrt"
         )
 

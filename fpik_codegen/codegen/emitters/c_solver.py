@@ -261,7 +261,9 @@ class SolverWriter:
         if self.newton is not None:
             # the step, q0 + dq (n add), the residual (dim sub, dim squares, dim - 1 add, sqrt)
             mul, add, div, sqrt = self.newton.operations()
-            total = f"{mul + dim} mul, {add + n + 2 * dim - 1} add, {div} div, {sqrt + 1} sqrt"
+            total = (
+                f"about {mul + dim} mul, {add + n + 2 * dim - 1} add, {div} div, {sqrt + 1} sqrt"
+            )
             return f"{calls}; then {total} ({self.newton.cost()})"
         weighted = sum(1 for i in range(len(self.solver.points)) if self.weight(i))
         mul, add = dim + n, (dim - 1) + dim + n
