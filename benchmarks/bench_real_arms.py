@@ -119,6 +119,30 @@ def summary(
     return Run(label, seconds, float(p.max()), rms[0], float(a.max()), rms[1], inside, note)
 
 
+def z_joint(chain: NumericChain, i: int) -> tuple[FloatArray, FloatArray]:
+    """Joint ``i`` of ``chain`` as a motion along z: a rotation C (4 x 4) taking z to its axis u,
+    so that its motion about u is C Rz(q) C^T (identity for u = z), and its offset as a constant
+    motion along z (4 x 4), to be applied before the joint variable's."""
+    u = chain.axis[i]
+    z = np.array([0.0, 0.0, 1.0])
+    c = np.eye(4)
+    if not np.allclose(u, z):
+        v = np.cross(z, u)
+        s, cos = np.linalg.norm(v), float(z @ u)
+        if s < 1e-12:  # u = -z: half turn about x
+            c[:3, :3] = np.diag([1.0, -1.0, -1.0])
+        else:
+            k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+            c[:3, :3] = np.eye(3) + k + k @ k * ((1 - cos) / s**2)
+    offset = np.eye(4)
+    if chain.revolute[i]:
+        co, so = np.cos(chain.offset[i]), np.sin(chain.offset[i])
+        offset[:2, :2] = [[co, -so], [so, co]]
+    else:
+        offset[2, 3] = chain.offset[i]
+    return c, offset
+
+
 def rtb_chain(spec: Any) -> Any:
     """The arm's chain as a roboticstoolbox ETS (constant SE3 links, variable Rz / tz)."""
     from roboticstoolbox import ET, ETS
@@ -126,24 +150,7 @@ def rtb_chain(spec: Any) -> Any:
     chain = NumericChain(spec)
     elements = [ET.SE3(chain.base)]
     for i in range(chain.n):
-        u = chain.axis[i]
-        # a rotation C taking z to u: R_u(q) = C Rz(q) C^T (identity for u = z)
-        z = np.array([0.0, 0.0, 1.0])
-        c = np.eye(4)
-        if not np.allclose(u, z):
-            v = np.cross(z, u)
-            s, cos = np.linalg.norm(v), float(z @ u)
-            if s < 1e-12:  # u = -z: half turn about x
-                c[:3, :3] = np.diag([1.0, -1.0, -1.0])
-            else:
-                k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-                c[:3, :3] = np.eye(3) + k + k @ k * ((1 - cos) / s**2)
-        offset = np.eye(4)
-        if chain.revolute[i]:
-            co, so = np.cos(chain.offset[i]), np.sin(chain.offset[i])
-            offset[:2, :2] = [[co, -so], [so, co]]
-        else:
-            offset[2, 3] = chain.offset[i]
+        c, offset = z_joint(chain, i)
         elements += [ET.SE3(chain.before[i] @ c @ offset)]
         lower, upper = spec.joints[i].limits or (-100.0, 100.0)
         qlim = np.array([lower, upper])
