@@ -57,7 +57,7 @@ SINGULARITIES: dict[str, tuple[Singularity, ...]] = {
             "wrist", "q5 = 0: wrist axes 4 and 6 parallel", (0, -1.57, 1.57, -1.57, 0.1, 0), (4,)
         ),
         Singularity(
-            "elbow", "q3 = 0: upper arm and forearm in line", (0, -1.57, 0.1, -1.57, -1.57, 0), (2,)
+            "elbow", "q3 = 0: upper arm and forearm in line", (0, -0.5, 0.1, -1.57, -1.57, 0), (2,)
         ),
         Singularity(
             "shoulder", "wrist over the base axis (q2)", (0, -0.25, 2.8, -1.57, -1.57, 0), (1,)
@@ -154,7 +154,7 @@ def crossing_case(
     arm: str, s: Singularity, seconds: float = 6.0, period: float = 4.0, seed: int = 0
 ) -> Case:
     """``s`` crossed at t0 = 1 s and every period / 2 after (see the module docstring); joint
-    amplitudes 0.15-0.3 rad (a) and 0.05-0.1 rad (b), scaled down on a joint whose limit is
+    amplitudes 0.15-0.3 rad (a) and 0.1-0.25 times that (b), scaled down on a joint whose limit is
     nearer than that plus MARGIN."""
     kin = kinematics(arm)
     q_s = singular_configuration(kin, s)
@@ -164,7 +164,9 @@ def crossing_case(
     kinds = [x.kind for x in SINGULARITIES[arm]]
     rng = np.random.default_rng([seed, ARMS.index(arm), kinds.index(s.kind)])
     a = rng.uniform(0.15, 0.3, n) * rng.choice([-1.0, 1.0], n)
-    b = rng.uniform(0.05, 0.1, n) * rng.choice([-1.0, 1.0], n)
+    # |b| <= |a| / 4: every joint's velocity a w +- 2 b w keeps its sign and half its size at
+    # the crossings, so the path crosses the singular set, never just touches it
+    b = a * rng.uniform(0.1, 0.25, n) * rng.choice([-1.0, 1.0], n)
     # a joint close to a limit moves less, so that the path keeps MARGIN
     lower, upper = kin.joint_limits[:, 0], kin.joint_limits[:, 1]
     room = np.minimum(q_s - lower, upper - q_s) - MARGIN - 1e-3
