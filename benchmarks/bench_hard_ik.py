@@ -75,14 +75,26 @@ PEER_TRACKERS: list[tuple[str, str, Callable[..., tuple[FloatArray, str]]]] = [
         lambda c, t, q0: peers.rtb_track(c.ets, "ik_GN", t, q0, {**_RTB_WARM, "pinv": True}),
     ),
     (
+        "ik_LM no limits",
+        "rtb ETS ik_LM as above but joint_limits=False (solutions past a limit accepted)",
+        lambda c, t, q0: peers.rtb_track(
+            c.ets, "ik_LM", t, q0, {**_RTB_WARM, "k": 1.0, "joint_limits": False}
+        ),
+    ),
+    (
         "CLIK 1 it",
         "pinocchio DLS CLIK, damp 1e-12, DT 1, 1 iteration per step, clipped to the limits, warm",
         lambda c, t, q0: peers.clik_track(c.pin, t, q0, 1, 1.0, 1e-12),
     ),
     (
-        "CLIK 3 it",
-        "pinocchio DLS CLIK, damp 1e-12, DT 1, 3 iterations per step, clipped to the limits, warm",
-        lambda c, t, q0: peers.clik_track(c.pin, t, q0, 3, 1.0, 1e-12),
+        "CLIK 1 it d1e-6",
+        "pinocchio DLS CLIK, damp 1e-6, DT 1, 1 iteration per step, clipped to the limits, warm",
+        lambda c, t, q0: peers.clik_track(c.pin, t, q0, 1, 1.0, 1e-6),
+    ),
+    (
+        "CLIK 3 it d1e-6",
+        "pinocchio DLS CLIK, damp 1e-6, DT 1, 3 iterations per step, clipped to the limits, warm",
+        lambda c, t, q0: peers.clik_track(c.pin, t, q0, 3, 1.0, 1e-6),
     ),
 ]
 #: Peers for the cold start: label, configuration, solver(context, T, q0) -> q.
