@@ -57,8 +57,9 @@ COLD_POSITION, COLD_ORIENTATION = 1e-5, np.radians(0.005)
 
 _RTB_WARM = {"ilimit": 30, "slimit": 1, "tol": 1e-14, "joint_limits": True}
 _RTB_COLD = {"ilimit": 30, "slimit": 100, "tol": 1e-14, "joint_limits": True}
-#: Peers for tracking: label, configuration (printed), runner(context, targets, q0) -> (q, note).
-PEER_TRACKERS: list[tuple[str, str, Callable[..., tuple[FloatArray, str]]]] = [
+#: Peers for tracking: label, configuration (printed), runner(context, targets, q0) -> (q, number
+#: of failed steps, each holding the previous solution).
+PEER_TRACKERS: list[tuple[str, str, Callable[..., tuple[FloatArray, int]]]] = [
     (
         "ik_LM",
         "rtb ETS ik_LM, method chan, k 1.0, ilimit 30, slimit 1, tol 1e-14, joint_limits, warm",
@@ -148,8 +149,8 @@ class Row:
     qdd_max: float  #: [rad/s^2]
     at_limit: int  #: steps with a joint within AT_LIMIT of a limit
     outside: int  #: steps with a joint beyond a limit by more than AT_LIMIT
-    note: str = ""
-    runs_at_limit: int = 0  #: (groups) runs with a step at a limit
+    failed: int = 0  #: steps the peer failed (the previous solution held)
+    runs_at_limit: int = 0  #: runs with a step at or past a limit
 
 
 @dataclass
@@ -190,7 +191,7 @@ def self_check(ctx: ArmContext) -> str:
 
 
 def metrics(
-    ctx: ArmContext, case: hard_cases.Case, method: str, seconds: float, q: FloatArray, note: str
+    ctx: ArmContext, case: hard_cases.Case, method: str, seconds: float, q: FloatArray, failed: int
 ) -> tuple[Row, FloatArray, FloatArray]:
     targets = ctx.kin.pose(case.q)
     position, angle = pose_error(ctx.kin.pose(q), targets)
@@ -221,7 +222,7 @@ def metrics(
         float(np.abs(qdd).max()),
         int(np.sum(at & ~outside)),
         int(np.sum(outside)),
-        note,
+        failed,
         int(np.any(at | outside)),
     )
     return row, position, accel
@@ -236,10 +237,10 @@ def run_case(
     for label, tracker in ctx.ours.items():
         x = tracker.target(targets)
         seconds, result = best_of(repeat, lambda t=tracker, x=x: t.track(x, q0))
-        rows.append(metrics(ctx, case, label, seconds, result.q, ""))
+        rows.append(metrics(ctx, case, label, seconds, result.q, 0))
     for label, _, runner in PEER_TRACKERS:
-        seconds, (q, note) = best_of(repeat, lambda r=runner: r(ctx, targets, q0))
-        rows.append(metrics(ctx, case, label, seconds, q, note))
+        seconds, (q, failed) = best_of(repeat, lambda r=runner: r(ctx, targets, q0))
+        rows.append(metrics(ctx, case, label, seconds, q, failed))
     if trace is not None:
         for row, position, accel in rows:
             trace.position[row.method], trace.accel[row.method] = position, accel
@@ -248,22 +249,21 @@ def run_case(
 
 def aggregate(name: str, rows: list[Row]) -> Row:
     """Rows of the same method over several runs: maxima, RMS over all steps, sums."""
-    steps_weight = np.ones(len(rows))
-    return Row(
+    return Row(  # the runs have the same length: the mean of their mean squares is the total's
         name,
         rows[0].method,
         float(np.mean([r.seconds_per_step for r in rows])),
         max(r.pos_max for r in rows),
-        float(np.sqrt(np.average([r.pos_rms**2 for r in rows], weights=steps_weight))),
+        float(np.sqrt(np.mean([r.pos_rms**2 for r in rows]))),
         max(r.ori_max for r in rows),
-        float(np.sqrt(np.average([r.ori_rms**2 for r in rows], weights=steps_weight))),
+        float(np.sqrt(np.mean([r.ori_rms**2 for r in rows]))),
         float("nan"),
         float("nan"),
         max(r.qd_max for r in rows),
         max(r.qdd_max for r in rows),
         sum(r.at_limit for r in rows),
         sum(r.outside for r in rows),
-        "; ".join(sorted({r.note for r in rows if r.note}))[:60],
+        sum(r.failed for r in rows),
         sum(r.runs_at_limit for r in rows),
     )
 
@@ -275,18 +275,17 @@ class ColdRow:
     count: int
     seconds: float  #: total CPU time
     pos_median: float
-    note: str = ""
 
 
 def cold(ctx: ArmContext, count: int) -> list[ColdRow]:
     problems = hard_cases.cold_problems(ctx.name, count)
     lower, upper = ctx.kin.joint_limits[:, 0], ctx.kin.joint_limits[:, 1]
 
-    def judge(label: str, seconds: float, q: FloatArray, note: str = "") -> ColdRow:
+    def judge(label: str, seconds: float, q: FloatArray) -> ColdRow:
         position, angle = pose_error(ctx.kin.pose(q), problems.targets)
         inside = np.all((q >= lower) & (q <= upper), axis=1)
         ok = (position <= COLD_POSITION) & (angle <= COLD_ORIENTATION) & inside
-        return ColdRow(label, int(ok.sum()), count, seconds, float(np.median(position)), note)
+        return ColdRow(label, int(ok.sum()), count, seconds, float(np.median(position)))
 
     rows = []
     for label, tracker in ctx.ours.items():
@@ -322,7 +321,7 @@ def table(rows: list[Row], reference: dict[str, float], long: bool = False) -> l
     head = (
         "| case | method | us/step | x ours | pos max [mm] | pos RMS [mm] | ori max [deg] "
         "| ori RMS [deg] | near crossing [mm / deg] | qd max [rad/s] | qdd max [rad/s^2] "
-        f"| {'runs at limit' if long else 'steps at limit'} | steps outside | note |"
+        f"| {'runs at limit' if long else 'steps at limit'} | steps outside | failed steps held |"
     )
     lines = [head, "|" + "---|" * 14]
     deg = float(np.degrees(1.0))
@@ -334,7 +333,7 @@ def table(rows: list[Row], reference: dict[str, float], long: bool = False) -> l
             f"{r.seconds_per_step / ref:.1f} | {_g(r.pos_max, 1e3)} | {_g(r.pos_rms, 1e3)} | "
             f"{_g(r.ori_max, deg)} | {_g(r.ori_rms, deg)} | "
             f"{_g(r.cross_pos, 1e3)} / {_g(r.cross_ori, deg)} | {r.qd_max:.3g} | "
-            f"{r.qdd_max:.4g} | {limit} | {r.outside} | {r.note} |"
+            f"{r.qdd_max:.4g} | {limit} | {r.outside} | {r.failed or ''} |"
         )
     return lines
 
@@ -403,6 +402,48 @@ def checks(
                 f"{ok[not lm_t >= 5 * mine_t]} {tag} {arm} tracking step >= 5x faster than warm "
                 f"ik_LM ({mine_t * 1e6:.2f} us vs {lm_t * 1e6:.2f} us: {lm_t / mine_t:.1f}x)"
             )
+    for label, _ in OURS[:1]:
+        mine = [r for rows in crossing_rows.values() for r in rows if r.method == label]
+        worst = max(r.pos_max for r in mine)
+        lines.append(
+            f"{ok[not worst <= 1e-7]} moonshot {label}: crossings <= 1e-4 mm "
+            f"(worst {worst * 1e3:.3g} mm)"
+        )
+        for arm in ("ur5", "panda"):
+            if arm in cold_rows:
+                rows_c = {r.method: r for r in cold_rows[arm]}
+                good = rows_c[label].seconds <= rows_c["ik_LM"].seconds / 3
+                lines.append(
+                    f"{ok[not good]} moonshot {label} {arm}: cold start in <= 1/3 of ik_LM's "
+                    f"total time ({rows_c[label].seconds:.3f} s vs {rows_c['ik_LM'].seconds:.3f} s)"
+                )
+        for arm, rows in crossing_rows.items():
+            if arm in ("ur5", "puma560"):
+                step = float(np.mean([r.seconds_per_step for r in rows if r.method == label]))
+                lines.append(
+                    f"{ok[not step <= 1e-6]} moonshot {label} {arm}: 6-joint pose step <= 1 us "
+                    f"({step * 1e6:.2f} us)"
+                )
+    return lines
+
+
+def best_peers(rows: list[Row]) -> list[str]:
+    """Per case: the peer with the smallest max position error among those that stay inside
+    the limits, and the one with the smallest max joint acceleration among those within
+    0.01 mm."""
+    peer_labels = {label for label, _, _ in PEER_TRACKERS}
+    lines = []
+    for case in dict.fromkeys(r.case for r in rows):
+        mine = [r for r in rows if r.case == case and r.method in peer_labels]
+        inside = [r for r in mine if r.outside == 0] or mine
+        accurate = min(inside, key=lambda r: r.pos_max)
+        good = [r for r in inside if r.pos_max <= 1e-5]
+        smooth = min(good, key=lambda r: r.qdd_max) if good else None
+        lines.append(
+            f"- {case}: most accurate peer inside the limits {accurate.method} "
+            f"({accurate.pos_max * 1e3:.3g} mm, qdd {accurate.qdd_max:.4g}); smoothest within "
+            + (f"0.01 mm {smooth.method} (qdd {smooth.qdd_max:.4g})" if smooth else "0.01 mm: none")
+        )
     return lines
 
 
@@ -503,7 +544,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 plots.append(plot(args.plots, arm, case, trace))
         crossing_rows[arm] = rows
         reference = {r.case: r.seconds_per_step for r in rows if r.method == OURS[0][0]}
-        sections += [""] + table(rows, reference)
+        sections += [""] + table(rows, reference) + [""] + best_peers(rows)
         if len(ctx.kin.joint_limits) > 6:
             runs = hard_cases.long_runs(arm, long_count, long_seconds)
             per_run = [run_case(ctx, case, repeat) for case in runs]
@@ -532,7 +573,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "",
             ]
             ref = {group: grouped[0].seconds_per_step}
-            sections += table(grouped, ref, long=True)
+            sections += table(grouped, ref, long=True) + [""] + best_peers(grouped)
         cold_rows[arm] = cold(ctx, cold_count)
         sections += ["", f"### Cold start ({cold_count} random reachable poses)", ""]
         sections += cold_table(cold_rows[arm])

@@ -98,7 +98,8 @@ def clik_step(
 
 def clik_track(
     arm: PinocchioArm, targets: FloatArray, q0: FloatArray, iterations: int, dt: float, damp: float
-) -> tuple[FloatArray, str]:
+) -> tuple[FloatArray, int]:
+    """``iterations`` CLIK iterations per step; the joints and 0 (no step is refused)."""
     import pinocchio as pin
 
     q = np.empty((len(targets), len(q0)))
@@ -108,7 +109,7 @@ def clik_track(
         for _ in range(iterations):
             current, _ = clik_step(arm, current, goal, dt, damp)
         q[k] = current
-    return q, ""
+    return q, 0
 
 
 def clik_solve(
@@ -134,8 +135,9 @@ def clik_solve(
 
 def rtb_track(
     ets: Any, method: str, targets: FloatArray, q0: FloatArray, options: dict[str, Any]
-) -> tuple[FloatArray, str]:
-    """ets.<method> per step from the previous solution; a failed step holds the previous one."""
+) -> tuple[FloatArray, int]:
+    """ets.<method> per step from the previous solution; a failed step holds the previous one.
+    The joints and the number of failed steps."""
     solve: Callable[..., Any] = getattr(ets, method)
     q = np.empty((len(targets), len(q0)))
     previous = np.array(q0, dtype=float)
@@ -147,7 +149,7 @@ def rtb_track(
         else:
             failures += 1
         q[k] = previous
-    return q, f"{failures} failed steps held" if failures else ""
+    return q, failures
 
 
 def rtb_solve(
