@@ -495,9 +495,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"roboticstoolbox-python and pin are needed ({exc})", file=sys.stderr)
         return 2
     quick = args.quick
-    seconds = 2.0 if quick else 6.0
-    long_count, long_seconds = (2, 3.0) if quick else (10, 10.0)
-    cold_count = 20 if quick else 200
+    seconds = 1.5 if quick else 6.0  # one crossing (at 1 s) in a quick run, else three
+    long_count, long_seconds = (1, 2.0) if quick else (10, 10.0)
+    cold_count = 10 if quick else 200
     repeat = 1 if quick else args.repeat
     report = [
         "# Hard IK cases: singular crossings, 7-joint arms near their limits, cold start",

@@ -11,9 +11,9 @@ targets are its poses, so an exact solution always exists.
   q(t) = q_s + a sin(w (t - t0)) + b sin(2 w (t - t0)) with seeded direction vectors a, b: the
   path goes through q_s at t0, t0 + pi/w, ... (each time in a different direction), so every
   crossing is exact and falls on a sample. Kinds: ``wrist`` (wrist axes aligned), ``elbow``
-  (arm stretched), ``shoulder`` (wrist centre over the base axis on the 6-joint arms; the first
-  and third axes aligned with the elbow axis across them on the 7-joint arms, where the wrist
-  centre over the base axis is no singularity).
+  (arm stretched), ``shoulder`` (on the 6-joint arms the wrist centre over the base axis, at the
+  shoulder's offset from it; on the 7-joint arms, whose spherical shoulder is redundant there,
+  axes 1 and 3 in line with axis 2 in the arm's plane).
 * :func:`long_runs`: 10 s sums of sines whose joints come to 0.15-0.3 rad of a limit (some of
   them each run) and never closer.
 * :func:`cold_problems`: random joints inside the limits (their poses are the targets) and
@@ -60,7 +60,10 @@ SINGULARITIES: dict[str, tuple[Singularity, ...]] = {
             "elbow", "q3 = 0: upper arm and forearm in line", (0, -0.5, 0.1, -1.57, -1.57, 0), (2,)
         ),
         Singularity(
-            "shoulder", "wrist over the base axis (q2)", (0, -0.25, 2.8, -1.57, -1.57, 0), (1,)
+            "shoulder",
+            "wrist (frame 5) over the base axis, at offset d4 (q2)",
+            (0, -0.25, 2.8, -1.57, -1.57, 0),
+            (1,),
         ),
     ),
     "puma560": (
@@ -69,7 +72,10 @@ SINGULARITIES: dict[str, tuple[Singularity, ...]] = {
         ),
         Singularity("elbow", "arm stretched (q3)", (0, 0.785, -1.45, 0, 0.785, 0), (2,)),
         Singularity(
-            "shoulder", "wrist centre over the base axis (q2)", (0, 2.0, -2.5, 0, 0.785, 0), (1,)
+            "shoulder",
+            "wrist centre over the base axis, at offset d3 (q2)",
+            (0, 2.0, -2.5, 0, 0.785, 0),
+            (1,),
         ),
     ),
     "panda": (
@@ -82,7 +88,7 @@ SINGULARITIES: dict[str, tuple[Singularity, ...]] = {
         Singularity("elbow", "arm stretched (q4)", (0, -0.3, 0, -0.5, 0, 2.0, 0.785), (3,)),
         Singularity(
             "shoulder",
-            "q2 = 0 (axes 1 and 3 in line), q3 = -pi/2",
+            "q2 = 0 (axes 1, 3 in line), q3 = -pi/2 (axis 2 in the arm plane)",
             (0, 0.1, -1.5, -2.2, 0, 2.0, 0.785),
             (1, 2),
         ),
@@ -97,7 +103,7 @@ SINGULARITIES: dict[str, tuple[Singularity, ...]] = {
         Singularity("elbow", "q4 = 0: arm stretched", (0, 0.6, 0, 0.1, 0, 0.8, 0), (3,)),
         Singularity(
             "shoulder",
-            "q2 = 0 (axes 1 and 3 in line), q3 = pi/2",
+            "q2 = 0 (axes 1, 3 in line), q3 = pi/2 (axis 2 in the arm plane)",
             (0, 0.1, 1.5, -1.2, 0, 0.8, 0),
             (1, 2),
         ),
