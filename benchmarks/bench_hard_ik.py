@@ -41,13 +41,18 @@ ROOT = Path(__file__).resolve().parent.parent
 
 #: Our solver configurations: label and the arm file's solver entry (one line each).
 OURS: list[tuple[str, dict[str, Any]]] = [
-    ("ours pose", {"pose": "tool", "length": 0.3}),
-    ("ours pose+linear", {"pose": "tool", "length": 0.3, "predictor": "linear"}),
+    ("ours gauss_newton", {"pose": "tool", "length": 0.3}),
+    (
+        "ours gauss_newton 2 it",
+        {"pose": "tool", "length": 0.3, "iterations": 2, "method": "gauss_newton"},
+    ),
+    ("ours fixed_point+linear", {"pose": "tool", "length": 0.3, "predictor": "linear"}),
+    ("ours fixed_point", {"pose": "tool", "length": 0.3, "method": "fixed_point"}),
 ]
-#: The configuration the issue's targets are for: a solver declared with only its task.
-TARGET_CONFIG = "ours pose"
-#: Cold start of our solvers: solve_pose with this budget and tolerance (stacked error, m).
-OURS_COLD = {"max_iter": 20000, "tol": 1e-9}
+#: The configuration the targets are for: a solver declared with only its task.
+TARGET_CONFIG = "ours gauss_newton"
+#: Cold start of our solvers: solve_pose with its defaults (its own budget and restarts).
+OURS_COLD: dict[str, Any] = {}
 
 SETTLE = 0.2  #: errors are taken after this many seconds
 WINDOW = 0.05  #: half width of the window around a crossing [s]
@@ -293,7 +298,7 @@ def cold(ctx: ArmContext, count: int) -> list[ColdRow]:
         def solve_all(t: Any = tracker) -> FloatArray:
             return np.array(
                 [
-                    t.solve_pose(T, q0, **OURS_COLD).q
+                    t.solve(t.target(T), q0, **OURS_COLD).q
                     for T, q0 in zip(problems.targets, problems.q0, strict=True)
                 ]
             )
@@ -515,8 +520,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ]
     report += [f"- {label}: {text}" for label, text, _ in PEER_TRACKERS]
     report += [
-        f"- cold start, ours: `solve_pose(T, q0, max_iter={OURS_COLD['max_iter']}, "
-        f"tol={OURS_COLD['tol']:g})` (the C solver), one start, no restarts"
+        "- cold start, ours: the C solver's `solve(target(T), q0)` with its defaults (each "
+        "attempt 50 iterations for gauss_newton, 1000 for fixed_point; up to 16 deterministic "
+        "restarts for gauss_newton, none for fixed_point; tol 1e-9 m on the stacked error)"
+        + (f", options {OURS_COLD}" if OURS_COLD else "")
     ]
     report += [f"- cold start, {label}: {text}" for label, text, _ in PEER_SOLVERS]
     report += ["", "## Self-check", ""]

@@ -150,7 +150,8 @@ def _variant(value: SolverVariant | str | Enum) -> SolverVariant:
 
 
 class FixedPointSolver:
-    """Inverse kinematics by eq. 1 of Faitli & Tar, or a baseline, over stacked task points.
+    """Inverse kinematics by eq. 1 of Faitli & Tar (or a baseline), or by the Gauss-Newton
+    method (:mod:`.newton`), over stacked task points.
 
     Args:
         kin: a loaded kinematics object or any :class:`KinematicsLike`.
@@ -163,16 +164,25 @@ class FixedPointSolver:
             fixed point (found by iteration; ValueError if not attractive).
         A: the paper's signed constant (Table 1: -1.0); non-zero.
         weights: None (all 1) or one positive weight per point, scaling that point's rows.
-        damping: DLS damping lambda [m], > 0.
+        damping: DLS damping lambda [m], > 0 (default 0.05), or the Gauss-Newton lambda_0.
         divergence_ratio: the divergence limit in units of the reference error (module
             docstring); ``math.inf`` flags only non-finite iterates.
         limits: "clamp" projects every iterate (and a predicted start) onto the joint limits of
             ``kin.joint_limits`` (n x 2, +-inf where none); "ignore" (default) does not.
         predictor: default warm start of :meth:`track` ("none" or "linear").
-        iterations: default iterations per target of :meth:`track` (10) and ``max_iter`` of
-            :meth:`solve` (1000 when not given).
+        iterations: default iterations per step of :meth:`track` (10 for eq. 1, 1 for
+            Gauss-Newton); not the budget of :meth:`solve`, which has its own
+            (:attr:`solve_iterations`).
         pose_length: L [m] of a pose task (points: origin, L along x, L along y), for
             :meth:`track_pose` / :meth:`solve_pose`; :meth:`from_solver` sets it.
+        method: "fixed_point" (default: eq. 1; ``variant``, ``A`` and ``deform`` are its
+            settings) or "gauss_newton" (``damping`` lambda_0 [m/rad], default 0.01,
+            ``max_step`` [rad], ``cg_steps``, ``limit_avoidance`` and ``null_space`` are its
+            settings; its default predictor is "linear" and its default iterations per track
+            step 1). A setting of the other method is a ValueError.
+        max_step, cg_steps, limit_avoidance, null_space: the Gauss-Newton settings (module
+            :mod:`.newton`); ``null_space`` None: decided from the task Jacobian at seeded
+            configurations.
     """
 
     def __init__(

@@ -140,6 +140,7 @@ iiwa7_fp_status iiwa7_pose_solve(
  * a joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 iiwa7_fp_status iiwa7_pose_solve_restarts(
     const iiwa7_real x_target[9],
     iiwa7_real q[7],
@@ -220,9 +221,9 @@ iiwa7_fp_status iiwa7_pose_limits(
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: iiwa7_ik_task (841 mul, 740 add, 5 neg, sin/cos read from sc) after turning its 7
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
- * 64th update and a change of TURN_MAX or more: sin + cos); then 4100 mul, 4152 add, 57 div, 2 sqrt
- * (the Gauss-Newton step (14 CGLS steps projecting the predictor and the limit avoidance, then 7
- * CGLS steps): at most 4091 mul, 4128 add, 57 div, 1 sqrt).
+ * 64th update and a change of TURN_MAX or more: sin + cos); then about 4100 mul, 4152 add, 57 div,
+ * 2 sqrt (the Gauss-Newton step (14 CGLS steps projecting the predictor and the limit avoidance,
+ * then 7 CGLS steps): about 4091 mul, 4128 add, 57 div, 1 sqrt).
  */
 #define IIWA7_IK_DIM 9
 
@@ -252,6 +253,7 @@ iiwa7_fp_status iiwa7_ik_solve(
  * a joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 iiwa7_fp_status iiwa7_ik_solve_restarts(
     const iiwa7_real x_target[9],
     iiwa7_real q[7],
@@ -360,6 +362,7 @@ iiwa7_fp_status iiwa7_tool_solve(
  * a joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 iiwa7_fp_status iiwa7_tool_solve_restarts(
     const iiwa7_real x_target[3],
     iiwa7_real q[7],

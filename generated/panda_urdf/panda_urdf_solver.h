@@ -132,6 +132,7 @@ panda_urdf_fp_status panda_urdf_pose_solve(
  * where a joint has none). q: the first converged attempt's result, else the one with the smallest
  * error; rep: its error and status with the iterations of every attempt; *used (may be NULL): the
  * seeds tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 panda_urdf_fp_status panda_urdf_pose_solve_restarts(
     const panda_urdf_real x_target[9],
     panda_urdf_real q[7],
@@ -243,6 +244,7 @@ panda_urdf_fp_status panda_urdf_tool_solve(
  * where a joint has none). q: the first converged attempt's result, else the one with the smallest
  * error; rep: its error and status with the iterations of every attempt; *used (may be NULL): the
  * seeds tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 panda_urdf_fp_status panda_urdf_tool_solve_restarts(
     const panda_urdf_real x_target[3],
     panda_urdf_real q[7],

@@ -134,6 +134,7 @@ paper_arm_fp_status paper_arm_tool_solve(
  * where a joint has none). q: the first converged attempt's result, else the one with the smallest
  * error; rep: its error and status with the iterations of every attempt; *used (may be NULL): the
  * seeds tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 paper_arm_fp_status paper_arm_tool_solve_restarts(
     const paper_arm_real x_target[3],
     paper_arm_real q[3],
@@ -253,6 +254,7 @@ paper_arm_fp_status paper_arm_extended_solve(
  * where a joint has none). q: the first converged attempt's result, else the one with the smallest
  * error; rep: its error and status with the iterations of every attempt; *used (may be NULL): the
  * seeds tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 paper_arm_fp_status paper_arm_extended_solve_restarts(
     const paper_arm_real x_target[6],
     paper_arm_real q[3],
@@ -339,8 +341,8 @@ paper_arm_fp_status paper_arm_extended_limits(
  * Task dimension 6: x = stacked world positions [m].
  * One iteration: paper_arm_newton_task (14 mul, 5 add, 7 neg, sin/cos read from sc) after turning
  * its 3 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
- * every 64th update and a change of TURN_MAX or more: sin + cos); then 250 mul, 264 add, 7 div, 2
- * sqrt (the Gauss-Newton step (3 CGLS steps): at most 244 mul, 250 add, 7 div, 1 sqrt).
+ * every 64th update and a change of TURN_MAX or more: sin + cos); then about 250 mul, 264 add, 7
+ * div, 2 sqrt (the Gauss-Newton step (3 CGLS steps): about 244 mul, 250 add, 7 div, 1 sqrt).
  */
 #define PAPER_ARM_NEWTON_DIM 6
 
@@ -367,6 +369,7 @@ paper_arm_fp_status paper_arm_newton_solve(
  * where a joint has none). q: the first converged attempt's result, else the one with the smallest
  * error; rep: its error and status with the iterations of every attempt; *used (may be NULL): the
  * seeds tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 paper_arm_fp_status paper_arm_newton_solve_restarts(
     const paper_arm_real x_target[6],
     paper_arm_real q[3],

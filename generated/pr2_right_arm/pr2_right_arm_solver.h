@@ -125,6 +125,7 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve(
  * where a joint has none). q: the first converged attempt's result, else the one with the smallest
  * error; rep: its error and status with the iterations of every attempt; *used (may be NULL): the
  * seeds tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 pr2_right_arm_fp_status pr2_right_arm_tool_solve_restarts(
     const pr2_right_arm_real x_target[3],
     pr2_right_arm_real q[8],

@@ -141,6 +141,7 @@ puma560_fp_status puma560_pose_solve(
  * a joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 puma560_fp_status puma560_pose_solve_restarts(
     const puma560_real x_target[9],
     puma560_real q[6],
@@ -227,8 +228,8 @@ puma560_fp_status puma560_pose_limits(
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: puma560_ik_task (99 mul, 52 add, 7 neg, sin/cos read from sc) after turning its 6
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
- * 64th update and a change of TURN_MAX or more: sin + cos); then 1087 mul, 1110 add, 13 div, 2 sqrt
- * (the Gauss-Newton step (6 CGLS steps): at most 1078 mul, 1087 add, 13 div, 1 sqrt).
+ * 64th update and a change of TURN_MAX or more: sin + cos); then about 1087 mul, 1110 add, 13 div,
+ * 2 sqrt (the Gauss-Newton step (6 CGLS steps): about 1078 mul, 1087 add, 13 div, 1 sqrt).
  */
 #define PUMA560_IK_DIM 9
 
@@ -259,6 +260,7 @@ puma560_fp_status puma560_ik_solve(
  * a joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 puma560_fp_status puma560_ik_solve_restarts(
     const puma560_real x_target[9],
     puma560_real q[6],
@@ -374,6 +376,7 @@ puma560_fp_status puma560_tool_solve(
  * a joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 puma560_fp_status puma560_tool_solve_restarts(
     const puma560_real x_target[3],
     puma560_real q[6],

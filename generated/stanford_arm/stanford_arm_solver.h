@@ -135,6 +135,7 @@ stanford_arm_fp_status stanford_arm_pose_solve(
  * where a joint has none). q: the first converged attempt's result, else the one with the smallest
  * error; rep: its error and status with the iterations of every attempt; *used (may be NULL): the
  * seeds tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 stanford_arm_fp_status stanford_arm_pose_solve_restarts(
     const stanford_arm_real x_target[9],
     stanford_arm_real q[6],
@@ -254,6 +255,7 @@ stanford_arm_fp_status stanford_arm_tool_solve(
  * where a joint has none). q: the first converged attempt's result, else the one with the smallest
  * error; rep: its error and status with the iterations of every attempt; *used (may be NULL): the
  * seeds tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 stanford_arm_fp_status stanford_arm_tool_solve_restarts(
     const stanford_arm_real x_target[3],
     stanford_arm_real q[6],

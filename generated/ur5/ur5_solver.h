@@ -141,6 +141,7 @@ ur5_fp_status ur5_pose_solve(
  * a joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 ur5_fp_status ur5_pose_solve_restarts(
     const ur5_real x_target[9],
     ur5_real q[6],
@@ -227,8 +228,8 @@ ur5_fp_status ur5_pose_limits(
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: ur5_ik_task (88 mul, 52 add, 6 neg, sin/cos read from sc) after turning its 6
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
- * 64th update and a change of TURN_MAX or more: sin + cos); then 1087 mul, 1110 add, 13 div, 2 sqrt
- * (the Gauss-Newton step (6 CGLS steps): at most 1078 mul, 1087 add, 13 div, 1 sqrt).
+ * 64th update and a change of TURN_MAX or more: sin + cos); then about 1087 mul, 1110 add, 13 div,
+ * 2 sqrt (the Gauss-Newton step (6 CGLS steps): about 1078 mul, 1087 add, 13 div, 1 sqrt).
  */
 #define UR5_IK_DIM 9
 
@@ -259,6 +260,7 @@ ur5_fp_status ur5_ik_solve(
  * joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 ur5_fp_status ur5_ik_solve_restarts(
     const ur5_real x_target[9],
     ur5_real q[6],
@@ -374,6 +376,7 @@ ur5_fp_status ur5_tool_solve(
  * a joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 ur5_fp_status ur5_tool_solve_restarts(
     const ur5_real x_target[3],
     ur5_real q[6],
@@ -491,6 +494,7 @@ ur5_fp_status ur5_arm_solve(
  * joint has none). q: the first converged attempt's result, else the one with the smallest error;
  * rep: its error and status with the iterations of every attempt; *used (may be NULL): the seeds
  * tried. The work is at most (1 + restarts) * cfg->max_iter iterations.
+ */
 ur5_fp_status ur5_arm_solve_restarts(
     const ur5_real x_target[6],
     ur5_real q[6],

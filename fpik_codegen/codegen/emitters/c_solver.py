@@ -393,7 +393,6 @@ class SolverWriter:
         )
         blocks.append(
             [
-                "/*",
                 *self._doc(
                     f"{self.prefix}_solve from q, then, until one converges, from up to "
                     "`restarts` seeds (seed i = 1, 2, ...: point i of the Halton sequence in "
@@ -402,7 +401,7 @@ class SolverWriter:
                     "smallest error; rep: its error and status with the iterations of every "
                     "attempt; *used (may be NULL): the seeds tried. The work is at most "
                     "(1 + restarts) * cfg->max_iter iterations."
-                )[1:-1],
+                ),
                 *signature(
                     f"{self.status} {self.prefix}_solve_restarts",
                     self.args(
