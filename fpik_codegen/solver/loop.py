@@ -384,6 +384,23 @@ class FixedPointSolver:
             jac = np.concatenate([b for _, b in pairs], axis=-2)
         return pos, (jac * self._row_weights[:, None] if self._weighted else jac)
 
+    def _evaluate_one(self, q: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """:meth:`_evaluate` at one configuration q (n,): positions (m,) and the weighted
+        Jacobian (m, n), by 1-D kinematics calls once shapes were verified."""
+        if not self._verified or self._position_jacobian is None:
+            pos, jac = self._evaluate(q[None], checked=self._verified)
+            self._verified = True
+            return pos[0], None if jac is None else jac[0]
+        if not self.variant.needs_jacobian:
+            return self.task_position(q), None
+        if len(self.points) == 1:
+            pos, jac = self._position_jacobian(q, self.points[0])
+        else:
+            pairs = [self._position_jacobian(q, p) for p in self.points]
+            pos = np.concatenate([a for a, _ in pairs])
+            jac = np.concatenate([b for _, b in pairs])
+        return pos, (jac * self._row_weights[:, None] if self._weighted else jac)
+
     def _project(self, q: FloatArray) -> FloatArray:
         return np.clip(q, self.lower, self.upper) if self.limits is Limits.CLAMP else q
 
@@ -511,9 +528,8 @@ class FixedPointSolver:
         the same arithmetic on 1-D arrays and Python floats, without the batch bookkeeping (the
         per-step path of :meth:`track`). ``momentum`` (n,): the Gauss-Newton first iteration's
         predicted motion. Returns q, err, accepted iterations, status code."""
-        pos, jac = self._evaluate(q[None], checked=self._verified)
-        self._verified = True
-        r = pos[0] - x
+        pos, jac = self._evaluate_one(q)
+        r = pos - x
         err = math.sqrt(float((r * r).sum()))
         if not math.isfinite(err):
             raise ValueError("kin.position returned non-finite values at the start q")
@@ -529,19 +545,23 @@ class FixedPointSolver:
                 return q, err, k, MAX_ITER_CODE
             r_w = r * weights if self._weighted else r
             if fixed:
-                d = r_w if jac is None else r_w @ jac[0]
+                d = r_w if jac is None else r_w @ jac
                 norm = math.sqrt(float((d * d).sum()))
                 scale = float(deform.step_lengths(A, np.float64(norm))) / norm if norm > 0 else 0.0
                 q_new = q + scale * d
+            elif self.method is Method.GAUSS_NEWTON:
+                v = None if momentum is None or k > 0 else momentum
+                q_new = q + self._step(r_w, jac, q, v)
             else:
-                v = None if momentum is None or k > 0 else momentum[None]
-                q_new = q + self._step(r_w[None], jac, q[None], v)[0]
+                q_new = (
+                    q + self._step(r_w[None], None if jac is None else jac[None], q[None], None)[0]
+                )
             if lower is not None and upper is not None:
                 q_new = np.minimum(np.maximum(q_new, lower), upper)
             if not np.isfinite(q_new).all():
                 return q, err, k, DIVERGED_CODE
-            pos, jac_new = self._evaluate(q_new[None], checked=True)
-            r_new = pos[0] - x
+            pos, jac_new = self._evaluate_one(q_new)
+            r_new = pos - x
             err_new = math.sqrt(float((r_new * r_new).sum()))
             if not err_new <= limit:  # also NaN
                 return q, err, k, DIVERGED_CODE

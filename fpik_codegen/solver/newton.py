@@ -32,8 +32,9 @@ The avoidance step of joint j with limits [lo, hi]: within the zone ``m_j = clip
 0.05, 0.5)`` of a limit it pushes away, ``s_j = beta m_j (max(0, 1 - (q_j - lo)/m_j)^2 -
 max(0, 1 - (hi - q_j)/m_j)^2)`` [rad], elsewhere 0 (a one-sided limit uses m_j = 0.5).
 
-Every function works on a batch (leading axis B). The generated C computes the same, in the
-same order of operations (:mod:`fpik_codegen.codegen.emitters.c_newton`).
+Every function works on one problem (1-D vectors) or a batch (a leading axis B). The generated
+C computes the same, in the same order of operations
+(:mod:`fpik_codegen.codegen.emitters.c_newton`).
 """
 
 from __future__ import annotations
@@ -80,40 +81,58 @@ class GaussNewtonSettings:
 
 
 def matvec(jacobian: FloatArray, vector: FloatArray) -> FloatArray:
-    """``J p``: (B, m, n), (B, n) -> (B, m)."""
-    out: FloatArray = np.einsum("bmn,bn->bm", jacobian, vector)
+    """``J p``: (..., m, n), (..., n) -> (..., m)."""
+    if vector.ndim == 1:
+        one: FloatArray = jacobian @ vector
+        return one
+    out: FloatArray = np.matmul(jacobian, vector[..., None])[..., 0]
     return out
 
 
 def rmatvec(jacobian: FloatArray, vector: FloatArray) -> FloatArray:
-    """``J^T r``: (B, m, n), (B, m) -> (B, n)."""
-    out: FloatArray = np.einsum("bmn,bm->bn", jacobian, vector)
+    """``J^T r``: (..., m, n), (..., m) -> (..., n)."""
+    if vector.ndim == 1:
+        one: FloatArray = vector @ jacobian
+        return one
+    out: FloatArray = np.matmul(vector[..., None, :], jacobian)[..., 0, :]
     return out
 
 
 def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    if a.ndim == 1:
+        return np.asarray(a @ b)
     out: FloatArray = np.einsum("bi,bi->b", a, b)
     return out
 
 
+def _ratio(top: FloatArray, bottom: FloatArray) -> FloatArray:
+    """top / bottom where bottom > 0, else 0 (no division by zero)."""
+    if np.ndim(top) == 0:
+        return np.asarray(float(top) / float(bottom) if bottom > 0.0 else 0.0)
+    out: FloatArray = np.divide(top, bottom, out=np.zeros(np.shape(top)), where=bottom > 0.0)
+    return out
+
+
 def cgls(jacobian: FloatArray, rhs: FloatArray, lam2: FloatArray, steps: int) -> FloatArray:
-    """``steps`` CGLS steps from 0 on ``min ||J x - b||^2 + lam2 ||x||^2``: (B, m, n), (B, m),
-    (B,) -> x (B, n). Branch-free: a step whose curvature or residual is zero adds nothing."""
-    x = np.zeros(jacobian.shape[:1] + jacobian.shape[2:])
+    """``steps`` CGLS steps from 0 on ``min ||J x - b||^2 + lam2 ||x||^2``: (..., m, n),
+    (..., m), (...) -> x (..., n), for one problem (1-D b) or a batch. Branch-free: a step whose
+    curvature or residual is zero adds nothing."""
+    x = np.zeros(rhs.shape[:-1] + jacobian.shape[-1:])
+    lam = np.asarray(lam2)[..., None]
     r = rhs.copy()
     s = rmatvec(jacobian, r)
     p = s.copy()
     gamma = _dot(s, s)
     for _ in range(steps):
         t = matvec(jacobian, p)
-        curvature = _dot(t, t) + lam2 * _dot(p, p)
-        alpha = np.divide(gamma, curvature, out=np.zeros_like(gamma), where=curvature > 0.0)
-        x += alpha[:, None] * p
-        r -= alpha[:, None] * t
-        s = rmatvec(jacobian, r) - lam2[:, None] * x
+        curvature = _dot(t, t) + np.asarray(lam2) * _dot(p, p)
+        alpha = _ratio(gamma, curvature)[..., None]
+        x += alpha * p
+        r -= alpha * t
+        s = rmatvec(jacobian, r) - lam * x
         gamma_next = _dot(s, s)
-        beta = np.divide(gamma_next, gamma, out=np.zeros_like(gamma), where=gamma > 0.0)
-        p = s + beta[:, None] * p
+        beta = _ratio(gamma_next, gamma)[..., None]
+        p = s + beta * p
         gamma = gamma_next
     return x
 
@@ -140,14 +159,14 @@ def avoidance_step(
     s = np.zeros_like(q)
     for j in np.flatnonzero(zones > 0.0):
         m = zones[j]
-        push = np.zeros(len(q))
+        push = np.zeros(q.shape[:-1])
         if np.isfinite(lower[j]):
-            near_lower = np.maximum(0.0, 1.0 - (q[:, j] - lower[j]) / m)
+            near_lower = np.maximum(0.0, 1.0 - (q[..., j] - lower[j]) / m)
             push = push + near_lower * near_lower
         if np.isfinite(upper[j]):
-            near_upper = np.maximum(0.0, 1.0 - (upper[j] - q[:, j]) / m)
+            near_upper = np.maximum(0.0, 1.0 - (upper[j] - q[..., j]) / m)
             push = push - near_upper * near_upper
-        s[:, j] = (weight * m) * push
+        s[..., j] = (weight * m) * push
     return s
 
 
@@ -161,7 +180,7 @@ def gauss_newton_step(
     upper: FloatArray | None,
     zones: FloatArray,
 ) -> FloatArray:
-    """The joint increment dq (B, n) [rad] of one Gauss-Newton iteration (module docstring).
+    """The joint increment dq (..., n) [rad] of one Gauss-Newton iteration (module docstring).
 
     ``momentum``: the last track step's joint motion v (B, n), or None (no predictor, later
     iterations of a step, or a solve).
@@ -178,14 +197,15 @@ def gauss_newton_step(
             else np.zeros_like(q)
         )
         w = -s if momentum is None else momentum - s
-        start = s + cgls(jacobian_w, matvec(jacobian_w, w), np.zeros(len(q)), 2 * steps)
+        start = s + cgls(jacobian_w, matvec(jacobian_w, w), np.zeros(q.shape[:-1]), 2 * steps)
     else:
         start = np.zeros_like(q) if momentum is None else momentum.copy()
     rhs = -(residual_w + matvec(jacobian_w, start))
     dq = start + cgls(jacobian_w, rhs, lam2, steps)
     norm = np.sqrt(_dot(dq, dq))
     scale = np.where(norm > settings.max_step, settings.max_step / np.maximum(norm, 1e-300), 1.0)
-    return dq * scale[:, None]
+    out: FloatArray = dq * scale[..., None]
+    return out
 
 
 def has_null_space(jacobian: FloatArray) -> bool:
