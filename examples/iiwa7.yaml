@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../fpik_codegen/spec/arm.schema.json
 # KUKA LBR iiwa 7 R800, a 7-joint arm, read from its URDF (examples/urdf/kuka_iiwa.urdf, as shipped
 # in pybullet_data; licence and source in examples/urdf/README.md). Seven revolute joints, no
 # fixed joints; the URDF's rpy values such as 1.57079632679 are kept exactly as written.

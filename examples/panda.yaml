@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../fpik_codegen/spec/arm.schema.json
 # Franka Emika Panda, a 7-joint arm in modified (proximal, Craig) DH, with the flange and hand
 # rotation as a tool transform. Parameters from Franka's "Robot and interface specifications"
 # (Denavit-Hartenberg parameters table of the FCI documentation): flange d = 0.107 m, and the

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../fpik_codegen/spec/arm.schema.json
 # Franka Emika Panda read from its URDF (examples/urdf/panda.urdf, from example-robot-data; licence
 # and source in examples/urdf/README.md), the same arm as examples/panda.yaml's DH table. The chain
 # ends in three fixed joints (panda_joint8: the flange, panda_hand_joint: the hand turned by -pi/4,

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../fpik_codegen/spec/arm.schema.json
 # The 3-DOF arm of Faitli & Tar, "Solution of the inverse kinematic task of a robot-arm based on a
 # 'quasi-differential' fixed-point transformation method" (Figure 1, eqs. 2-3, Table 1).
 # Standard DH table that reproduces eq. 3 (and eq. 2 with its z-row misprint corrected):

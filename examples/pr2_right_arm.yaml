@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../fpik_codegen/spec/arm.schema.json
 # The PR2's torso and right arm read from its URDF (examples/urdf/pr2.urdf, from example-robot-data;
 # licence and source in examples/urdf/README.md): 8 joints, the first one prismatic (the torso
 # lift), two of them continuous (forearm and wrist roll, no limits). Fixed joints sit before the

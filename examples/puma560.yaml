@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../fpik_codegen/spec/arm.schema.json
 # Unimation Puma 560, a 6-joint arm with a spherical wrist, in standard (distal) DH.
 # Kinematic parameters and joint limits as in P. Corke's Robotics Toolbox (roboticstoolbox-python
 # models.DH.Puma560, after Corke & Armstrong-Helouvry, "A search for consensus among model

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../fpik_codegen/spec/arm.schema.json
 # The Stanford arm (Scheinman, 1969): 6 joints, standard DH, the third joint prismatic.
 # DH table as given by Corke, "Robotics, Vision and Control" and roboticstoolbox-python's
 # models.DH.Stanford (after Paul's and Kane's papers). Here it is mounted on a 0.5 m pedestal and

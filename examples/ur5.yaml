@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../fpik_codegen/spec/arm.schema.json
 # Universal Robots UR5, a 6-joint industrial arm in standard (distal) DH.
 # DH parameters as published by Universal Robots ("DH parameters for calculations of kinematics
 # and dynamics", UR support article). roboticstoolbox-python's models.DH.UR5 differs in d1: it uses

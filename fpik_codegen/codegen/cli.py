@@ -4,12 +4,16 @@
 or ``.xml`` is read as a URDF itself (``--base``/``--tip``/``--name`` apply to it only), and
 ``.xacro`` is refused (run ``xacro`` first).
 
+``--inspect ROBOT.urdf`` prints the URDF's tree, leaves and chains instead of generating;
+``--schema`` prints the arm files' JSON Schema; ``-v`` prints each stage with its time.
+
 Exit status: 0 written (or up to date with --check), 1 stale (--check), 2 bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,11 +23,14 @@ from fpik_codegen import __version__
 from fpik_codegen.codegen.output import check_output, write_output
 from fpik_codegen.codegen.pipeline import Options, Precision, generate
 from fpik_codegen.codegen.render import RenderedFile
+from fpik_codegen.codegen.stages import Stages
 from fpik_codegen.errors import GeneratedOutputError, SpecError, one_line
 from fpik_codegen.spec.arm import ArmSpec
 from fpik_codegen.spec.loader import load_arm
 
 URDF_SUFFIXES = (".urdf", ".xml", ".xacro")  #: read as a URDF (a .xacro is refused there)
+#: ``--solver`` choices for a URDF: the tool point's position, or the tool frame's pose
+URDF_SOLVERS = ("tool", "pose")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -43,7 +50,10 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="Exit status: 0 ok, 1 stale output (--check), 2 bad input.",
     )
     parser.add_argument(
-        "arm", metavar="ARM.yaml|ROBOT.urdf", help="arm description (YAML) or a URDF file"
+        "arm",
+        nargs="?",
+        metavar="ARM.yaml|ROBOT.urdf",
+        help="arm description (YAML) or a URDF file",
     )
     parser.add_argument(
         "--base", metavar="LINK", help="URDF only: base link of the chain (default: the root link)"
@@ -57,6 +67,33 @@ def build_parser() -> argparse.ArgumentParser:
         "--name",
         metavar="NAME",
         help="URDF only: arm name (default: the robot's name, lower case, [a-z0-9_])",
+    )
+    parser.add_argument(
+        "--solver",
+        action="append",
+        choices=URDF_SOLVERS,
+        metavar="{tool,pose}",
+        help=(
+            "URDF only: add a solver: 'pose' tracks the tool frame's pose (9 rows), 'tool' its "
+            "position (always generated); may be repeated"
+        ),
+    )
+    parser.add_argument(
+        "--snap-angles",
+        metavar="TOL",
+        type=_tolerance,
+        help=(
+            "URDF only: snap every constant angle within TOL rad of a multiple of pi/2 to it "
+            '(e.g. rpy="1.5708" -> pi/2) and print the largest frame deviation this causes'
+        ),
+    )
+    parser.add_argument(
+        "--inspect",
+        action="store_true",
+        help="URDF only: print the tree, leaves and chains (--base/--tip) and generate nothing",
+    )
+    parser.add_argument(
+        "--schema", action="store_true", help="print the JSON Schema of arm files and exit"
     )
     parser.add_argument(
         "-o",
@@ -77,16 +114,46 @@ def build_parser() -> argparse.ArgumentParser:
         help="scalar type of generated C code (default: double)",
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    parser.add_argument(
+        "-v", "--verbose", action="store_true", help="print each stage and its time (stderr)"
+    )
     parser.add_argument("--version", action="version", version=f"fpik-gen {__version__}")
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def _tolerance(text: str) -> float:
     try:
-        spec = _load(args)
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of radians, got {text!r}") from None
+    if not (math.isfinite(value) and 0 <= value < math.pi / 4):
+        raise argparse.ArgumentTypeError(f"expected 0 <= TOL < pi/4 rad, got {text!r}")
+    return value
+
+
+def _stage_printer(name: str, seconds: float) -> None:
+    print(f"fpik-gen: {name:<16} {seconds:8.3f} s", file=sys.stderr, flush=True)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.schema:
+        from fpik_codegen.spec.schema import schema_text  # noqa: PLC0415
+
+        sys.stdout.write(schema_text())
+        return 0
+    if args.arm is None:
+        parser.error("the following arguments are required: ARM.yaml|ROBOT.urdf")
+    stages = Stages(_stage_printer if args.verbose else None)
+    notes: list[str] = []
+    try:
+        if args.inspect:
+            return _inspect(args)
+        with stages("parse"):
+            spec = _load(args, notes)
         options = Options(precision=Precision(args.precision))
-        files = generate(spec, options)
+        files = generate(spec, options, stages=stages)
         out: Path = args.out if args.out is not None else Path("generated") / spec.name
         if args.check:
             staleness = check_output(files, out)
@@ -97,7 +164,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for line in staleness.lines():
                 print(f"{out}: {line}")
             return 1
-        write_output(files, out)
+        with stages("write"):
+            write_output(files, out)
     except SpecError as exc:  # generation's errors (the constants' range) name no file yet
         print((exc if exc.source else exc.with_source(args.arm)).format(), file=sys.stderr)
         return 2
@@ -113,20 +181,67 @@ def main(argv: Sequence[str] | None = None) -> int:
             spec.name, out, files, spec.n_joints, [p.name for p in spec.points], len(spec.solvers)
         )
         _solver_summary(spec)
+        for note in notes:
+            print(f"  {note}")
+    if args.verbose:
+        total = sum(seconds for _, seconds in stages.done)
+        _stage_printer("total", total)
     return 0
 
 
-def _load(args: argparse.Namespace) -> ArmSpec:
-    """The arm of ``args.arm``: a URDF by its suffix, else an arm file."""
-    if Path(args.arm).name.lower().endswith(URDF_SUFFIXES):
-        from fpik_codegen.spec.urdf import load_urdf  # noqa: PLC0415 - only for URDF input
+def _is_urdf(arm: str) -> bool:
+    return Path(arm).name.lower().endswith(URDF_SUFFIXES)
 
-        return load_urdf(args.arm, base=args.base, tip=args.tip, name=args.name)
-    for flag in ("base", "tip", "name"):
+
+def _inspect(args: argparse.Namespace) -> int:
+    from fpik_codegen.spec.urdf_inspect import inspect_text  # noqa: PLC0415
+
+    if not _is_urdf(args.arm):
+        raise SpecError("--inspect", "only for a URDF input (ROBOT.urdf)", str(args.arm))
+    sys.stdout.write(inspect_text(args.arm, base=args.base, tip=args.tip))
+    return 0
+
+
+def _load_urdf(args: argparse.Namespace, notes: list[str]) -> ArmSpec:
+    """``fpik-gen ROBOT.urdf``: the chain, optionally snapped, its tool point, the ``tool``
+    solver and the ``--solver`` ones (``pose``: the tool frame's pose, the default settings)."""
+    # only for URDF input:
+    from fpik_codegen.spec.loader import parse_arm  # noqa: PLC0415
+    from fpik_codegen.spec.urdf import arm_data, read_chain  # noqa: PLC0415
+    from fpik_codegen.spec.urdf_inspect import default_tip_warning  # noqa: PLC0415
+
+    chain = read_chain(args.arm, args.base, args.tip)
+    if args.tip is None:
+        warning = default_tip_warning(args.arm, args.base)
+        if warning is not None:
+            print(warning, file=sys.stderr)
+    if args.snap_angles is not None:
+        from fpik_codegen.spec.urdf_snap import snap_chain  # noqa: PLC0415
+
+        chain, report = snap_chain(chain, args.snap_angles)
+        notes.append(report.summary())
+    data = arm_data(chain, args.name)
+    if "pose" in (args.solver or ()):
+        data["solvers"]["pose"] = {"pose": "tool"}
+    try:
+        return parse_arm(data, chain=chain)
+    except SpecError as exc:
+        raise exc.with_source(str(args.arm)) from None
+
+
+def _load(args: argparse.Namespace, notes: list[str]) -> ArmSpec:
+    """The arm of ``args.arm``: a URDF by its suffix, else an arm file."""
+    if _is_urdf(args.arm):
+        return _load_urdf(args, notes)
+    for flag in ("base", "tip", "name", "solver", "snap_angles"):
         if getattr(args, flag) is not None:
-            where = "urdf: {base: ..., tip: ...}" if flag != "name" else "name:"
+            where = {
+                "name": "name:",
+                "solver": "solvers:",
+                "snap_angles": "angles in the DH table",
+            }.get(flag, "urdf: {base: ..., tip: ...}")
             raise SpecError(
-                f"--{flag}",
+                f"--{flag.replace('_', '-')}",
                 f"only for a URDF input; an arm file gives it as {where}",
                 str(args.arm),
             )

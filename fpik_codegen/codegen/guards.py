@@ -8,9 +8,9 @@ generated code is a NameError in NumPy and a compile error in C), two with ``a: 
 infinite position at q = 0, and a default of ``1e39`` becomes the float literal ``1e+39f``, which
 is inf. So, in two steps of the pipeline:
 
-- :func:`check_spec` (before the model is derived, so such files are refused at once): every
-  number printed as written (parameter defaults, joint limits, solver settings, the solvers'
-  gain bounds S and A = -2/S) fits the precision, and so does the arm's *reach*, the sum of the
+- :func:`check_spec` and :func:`check_gain_bounds` (before the model is derived, so such files
+  are refused at once): every number printed as written (parameter defaults, joint limits,
+  solver settings, the solvers' gain bounds S and A = -2/S) fits the precision, and so does the arm's *reach*, the sum of the
   lengths of all its translations at the defaults (base, links, constant joint offsets of
   prismatic joints, tool, point offsets). Every position, pose entry and Jacobian entry of the
   arm is at most the reach in magnitude (rotations have entries <= 1; a prismatic joint's own
@@ -111,6 +111,11 @@ def check_spec(spec: ArmSpec, precision: str) -> None:
                 f"{shown}: positions could overflow a {wanted} (|x| <= {LARGEST[wanted]:.4g}); "
                 "scale the lengths down",
             )
+
+
+def check_gain_bounds(spec: ArmSpec, precision: str) -> None:
+    """Compute every solver's gain bound S (cached) and refuse the arm unless S and the
+    certified A = -2/S fit ``precision`` (after :func:`check_spec`)."""
     bounds = solver_bounds(spec)
     for s in spec.solvers:
         bound = bounds.get(s.name)

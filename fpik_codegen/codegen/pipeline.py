@@ -18,9 +18,10 @@ from fpik_codegen.codegen.emitters.common import ArmContext
 from fpik_codegen.codegen.emitters.numpy_module import render_numpy
 from fpik_codegen.codegen.functions import arm_functions
 from fpik_codegen.codegen.gain_bound import solver_bounds
-from fpik_codegen.codegen.guards import check_constants, check_spec
+from fpik_codegen.codegen.guards import check_constants, check_gain_bounds, check_spec
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.render import RenderedFile
+from fpik_codegen.codegen.stages import Stages
 from fpik_codegen.manifest import FileEntry, JointEntry, Manifest, PointEntry
 from fpik_codegen.spec.arm import ArmSpec, Point
 
@@ -71,22 +72,34 @@ def arm_context(spec: ArmSpec) -> ArmContext:
 
 
 def generate(
-    spec: ArmSpec, options: Options | None = None, emitters: Sequence[str] | None = None
+    spec: ArmSpec,
+    options: Options | None = None,
+    emitters: Sequence[str] | None = None,
+    stages: Stages | None = None,
 ) -> tuple[RenderedFile, ...]:
     """Every file of the output folder, manifest last, as bytes.
 
     ``emitters`` restricts the output to some of :data:`EMITTERS` by name (default: all), e.g.
-    ``("numpy",)`` when only the NumPy module is wanted.
+    ``("numpy",)`` when only the NumPy module is wanted. ``stages`` times each stage (checks,
+    derive, CSE, gain bound, one per emitter: ``fpik-gen -v``).
     """
     options = options or Options()
+    stage = stages if stages is not None else Stages()
     known = [name for name, _ in EMITTERS]
     wanted = known if emitters is None else list(emitters)
     unknown = sorted(set(wanted) - set(known))
     if unknown:
         raise ValueError(f"unknown emitters {unknown} (available: {', '.join(known)})")
-    check_spec(spec, options.precision.value)  # numbers and reach fit the precision
-    context = arm_context(spec)
-    check_constants(context.functions, options.precision.value)  # no inf in the code
+    with stage("check numbers"):
+        check_spec(spec, options.precision.value)  # numbers and reach fit the precision
+    with stage("gain bound"):  # each solver's S, computed once and cached for the manifest, C
+        check_gain_bounds(spec, options.precision.value)
+    with stage("derive"):
+        model = build_model(spec)
+    with stage("CSE"):
+        context = ArmContext(spec, spec.sha256(), model, arm_functions(model))
+    with stage("check constants"):
+        check_constants(context.functions, options.precision.value)  # no inf in the code
     used = [name for name, _ in EMITTERS if name in wanted]
     record = _manifest(context, options, used)
     # every header records the manifest's content hash: loaders refuse an edited manifest.json
@@ -94,7 +107,8 @@ def generate(
     files: list[RenderedFile] = []
     for name, emit in EMITTERS:
         if name in used:
-            files.extend(emit(context, options))
+            with stage(f"emit {name}"):
+                files.extend(emit(context, options))
     names = [f.name for f in files]
     if len(set(names)) != len(names):
         raise RuntimeError(f"emitters produced duplicate file names: {names}")

@@ -20,6 +20,10 @@ like an iteration's change. ``<NAME>_FP_TURN_MAX`` (default 1/16) sets the large
 is turned; 0 evaluates ``sin``/``cos`` at every iterate, rounding for rounding like the
 kinematics functions.
 
+A hoisted temporary may also be a negated sine or cosine (CSE keeps ``-sin(q)`` as its own
+temporary when several products share the sign): it reads its slot negated, ``-sc[k]``, so one
+such temporary does not make the whole task evaluate its sin/cos at every iterate.
+
 An angle is a joint value or one of the function's hoisted sums (``q2 + q3`` for parallel joints:
 :func:`~fpik_codegen.codegen.tidy.angles_first`), linear in the joints with constant
 coefficients, so its change is the same combination of the joints' changes. A function with a
@@ -85,6 +89,7 @@ class TurnPlan:
     angles: tuple[TurnAngle, ...]
     slots: tuple[tuple[sympy.Symbol, int], ...]  #: sin/cos temporary -> index into sc
     sums: tuple[tuple[sympy.Symbol, sympy.Expr], ...]  #: the hoisted sums, in order
+    negated: frozenset[sympy.Symbol] = frozenset()  #: slots holding -sin or -cos: read -sc[k]
 
     @property
     def size(self) -> int:
@@ -97,7 +102,8 @@ def turn_plan(function: CseFunction, joints: tuple[sympy.Symbol, ...]) -> TurnPl
     a ``tan``, or with an angle that is not a constant-coefficient combination of joints."""
     hoisted = function.temporaries[: function.hoisted]
     sums = tuple((s, e) for s, e in hoisted if e.is_Add)
-    calls = [(s, e) for s, e in hoisted if not e.is_Add]
+    calls = [(s, _unsigned_call(e)) for s, e in hoisted if not e.is_Add]
+    negated = frozenset(s for s, e in hoisted if not e.is_Add and _unsigned_call(e) != e)
     if not calls or any(e.func not in (sympy.sin, sympy.cos) for _, e in calls):
         return None
     expanded: dict[sympy.Symbol, sympy.Expr] = {q: q for q in joints}
@@ -120,7 +126,16 @@ def turn_plan(function: CseFunction, joints: tuple[sympy.Symbol, ...]) -> TurnPl
         (symbol, 2 * arguments.index(call.args[0]) + (0 if call.func is sympy.sin else 1))
         for symbol, call in calls
     )
-    return TurnPlan(function, tuple(angles), slots, sums)
+    return TurnPlan(function, tuple(angles), slots, sums, negated)
+
+
+def _unsigned_call(expr: sympy.Expr) -> sympy.Expr:
+    """``sin(a)`` for ``-sin(a)`` (likewise cos); any other expression as it is."""
+    if expr.is_Mul and len(expr.args) == 2 and expr.args[0] == sympy.S.NegativeOne:
+        inner = expr.args[1]
+        if inner.func in (sympy.sin, sympy.cos):
+            return inner
+    return expr
 
 
 def _coefficients(
@@ -299,7 +314,11 @@ class TurnWriter:
             if sympy.Symbol(name) in used
         ]
         unused = [] if body else ["(void)q;"]
-        body += [f"const {real} {s.name} = sc[{slots[s]}];" for s, _ in f.temporaries if s in slots]
+        body += [
+            f"const {real} {s.name} = {'-' if s in self.plan.negated else ''}sc[{slots[s]}];"
+            for s, _ in f.temporaries
+            if s in slots
+        ]
         if params is not None:
             if f.parameters_used:
                 body.append(f"const {params} *const params = (p != NULL) ? p : &{default};")
