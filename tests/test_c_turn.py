@@ -277,3 +277,33 @@ def test_inlining_left_to_the_compiler_gives_the_same_iterates() -> None:
     np.testing.assert_array_equal(plain.track(x, q[0]).q, default.track(x, q[0]).q)
     batch = np.stack([x, x[::-1]]), np.stack([q[0], q[-1]])
     np.testing.assert_array_equal(plain.track_batch(*batch).q, default.track_batch(*batch).q)
+
+
+def test_a_negated_sine_temporary_reads_its_slot_negated() -> None:
+    """CSE may hoist ``-sin(q)`` as a temporary of its own (the SO-101 URDF's tool Jacobian
+    does): the plan keeps turning, and the task reads that temporary as ``-sc[k]``."""
+    from fpik_codegen.codegen.emitters.c_turn import TurnWriter  # noqa: PLC0415
+    from fpik_codegen.codegen.printers import CPrinter  # noqa: PLC0415
+
+    q1, q2, x0, x1, x2, x3 = sympy.symbols("q1 q2 x0 x1 x2 x3")
+    temporaries = (
+        (x0, -sympy.sin(q1)),
+        (x1, sympy.cos(q1)),
+        (x2, -sympy.cos(q2)),
+        (x3, x0 * x1 + x2),
+    )
+    out = Output("pos", (1,), (x3,), "")
+    f = CseFunction("f", "The test.", (out,), temporaries, (0, 1), (), None, 3)
+    plan = turn_plan(f, (q1, q2))
+    assert plan is not None
+    assert [a.argument for a in plan.angles] == [q1, q2]
+    assert dict(plan.slots) == {x0: 0, x1: 1, x2: 3}
+    assert plan.negated == frozenset({x0, x2})
+    writer = TurnWriter(plan, CPrinter("double"), "arm_s", "arm", "ARM", "double", ("q1", "q2"))
+    body = writer.task(None, "", 1, jacobian=False).body
+    assert "const double x0 = -sc[0];" in body
+    assert "const double x1 = sc[1];" in body
+    assert "const double x2 = -sc[3];" in body
+    # a product that is not a sign keeps the plan off, as before
+    g = _function([(x0, 2 * sympy.sin(q1)), (x1, x0 * q2)], hoisted=1)
+    assert turn_plan(g, (q1, q2)) is None

@@ -46,3 +46,19 @@ def test_wheel_contains_every_module_and_the_command(wheel: Path) -> None:
         "fpik-gen = fpik_codegen.codegen.cli:main"
         in zipfile.ZipFile(wheel).read(entry_points).decode()
     )
+
+
+def test_wheel_ships_the_type_marker_the_schema_the_licence_and_the_metadata(wheel: Path) -> None:
+    archive = zipfile.ZipFile(wheel)
+    names = set(archive.namelist())
+    assert "fpik_codegen/py.typed" in names
+    assert "fpik_codegen/spec/arm.schema.json" in names
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
+    metadata = archive.read(next(n for n in names if n.endswith(".dist-info/METADATA"))).decode()
+    import fpik_codegen  # noqa: PLC0415
+
+    assert f"Version: {fpik_codegen.__version__}\n" in metadata
+    assert "License-Expression: MIT" in metadata
+    assert "Classifier: Typing :: Typed" in metadata
+    assert "Author: fpik-codegen maintainers" in metadata
+    assert "Project-URL: Documentation, " in metadata

@@ -172,10 +172,36 @@ FIELDS: Mapping[tuple[str, str], Schema] = {
 }
 
 
+#: The optional fields for which the loader reads ``null`` as "not given".
+NULLABLE = frozenset(
+    {
+        ("arm", "parameters"),
+        ("arm", "base"),
+        ("arm", "tool"),
+        ("arm", "points"),
+        ("arm", "solvers"),
+        ("joint", "limits"),
+        ("urdf", "base"),
+        ("urdf", "tip"),
+    }
+)
+
+
+def _field(section: str, key: str) -> Schema:
+    field = dict(FIELDS.get((section, key), ANY_SCALAR))
+    if (section, key) not in NULLABLE:
+        return field
+    description = field.pop("description", None)
+    out: Schema = {"anyOf": [field, {"type": "null"}]}
+    if description is not None:
+        out["description"] = f"{description} (null: not given)"
+    return out
+
+
 def _section(
     section: str, keys: Sequence[str], required: Sequence[str] = (), extra: Schema | None = None
 ) -> Schema:
-    properties = {key: dict(FIELDS.get((section, key), ANY_SCALAR)) for key in keys}
+    properties = {key: _field(section, key) for key in keys}
     out: Schema = {"type": "object", "properties": properties, "additionalProperties": False}
     if required:
         out["required"] = list(required)
