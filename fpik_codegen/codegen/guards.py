@@ -12,9 +12,10 @@ is inf. So, in two steps of the pipeline:
   are refused at once): every number printed as written (parameter defaults, joint limits,
   solver settings, the solvers' gain bounds S and A = -2/S) fits the precision, and so does
   the arm's *reach*, the sum of the lengths of all its translations at the defaults (base,
-  links, constant joint offsets of prismatic joints, tool, point offsets). Every position, pose entry and Jacobian entry of the
-  arm is at most the reach in magnitude (rotations have entries <= 1; a prismatic joint's own
-  value is run-time input), so none of them can overflow;
+  links, constant joint offsets of prismatic joints, tool, point offsets). Every position,
+  pose entry and Jacobian entry of the arm is at most the reach in magnitude (rotations have
+  entries <= 1; a prismatic joint's own value is run-time input), so none of them can
+  overflow;
 - :func:`check_constants` (after exact folding): every constant of the CSE'd functions fits.
 
 Either raises a SpecError (exit 2) naming the field, or the function and the constant.
