@@ -34,7 +34,7 @@ VALIDATOR = jsonschema.Draft202012Validator(arm_schema())
 
 
 def valid(document: object) -> bool:
-    return VALIDATOR.is_valid(document)
+    return bool(VALIDATOR.is_valid(document))
 
 
 def loads(document: dict[str, Any]) -> bool:
@@ -101,7 +101,9 @@ MINIMAL: dict[str, Any] = {
 
 def _sections() -> list[tuple[str, tuple[Any, ...], str]]:
     """(section, path of a mapping in MINIMAL or a variant, key) for every key of every section."""
-    out = [("arm", (), k) for k in TOP_KEYS if k not in ("name", "convention", "joints", "urdf")]
+    out: list[tuple[str, tuple[Any, ...], str]] = [
+        ("arm", (), k) for k in TOP_KEYS if k not in ("name", "convention", "joints", "urdf")
+    ]
     out += [("joint", ("joints", 0), k) for k in JOINT_KEYS]
     out += [("transform", ("tool",), k) for k in TRANSFORM_KEYS]
     out += [("point", ("points", "mid"), k) for k in POINT_KEYS]
