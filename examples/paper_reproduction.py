@@ -1,15 +1,17 @@
 """Reproduce the experiment of Faitli & Tar (Figs. 2-6) with the generated paper arm.
 
-A sinusoidal "scan" through the singularities (PAPER-NOTES.md) gives nominal joints q(t) and the
-targets x(t) = f(q(t)); each variant tracks x from the known start q(0), warm-starting every sample
-from the previous result, with the parameters of Table 1 (A = -1, F(xi) = xi/2 + D, D = 0.3).
+A sinusoidal "scan" through the singularities (docs/theory.md, "The paper's experiment")
+gives nominal joints q(t) and the targets x(t) = f(q(t)); each variant tracks x from the known
+start q(0), warm-starting every sample from the previous result, with the parameters of Table 1
+(A = -1, F(xi) = xi/2 + D, D = 0.3).
 
     python examples/paper_reproduction.py --out figures/ [--rate 1000] [--duration 10]
         [--iterations 10] [-A -1.0] [-D 0.3] [--arm-dir generated/paper_arm]
 
 Writes PNGs for the tool-only ("transposed") and the tool + elbow ("extended") variants:
 fig2 3D nominal vs calculated tool path, fig3 tracking error, fig4/fig5 nominal vs calculated q2/q3,
-fig6 real parts of the eigenvalues of the tool Jacobian along the calculated motion; and
+fig6 real parts of the eigenvalues of the tool Jacobian along the calculated motion, the joints
+against their limits and the singular values of the tool Jacobian (fpik_codegen.plotting); and
 fig_errors_all_variants.png. Prints max/RMS error for plain, transposed, extended, pseudoinverse and
 DLS. Exit status 2 when the arm folder is missing or is not the paper arm.
 """
@@ -29,9 +31,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 import fpik_codegen  # noqa: E402
+from fpik_codegen import plotting  # noqa: E402
 from fpik_codegen.solver.deform import linear  # noqa: E402
 from fpik_codegen.solver.loop import FixedPointSolver, GainWarning, KinematicsLike, TrackResult  # noqa: E402
 
@@ -58,7 +62,7 @@ FIGURE_VARIANTS = ("transposed", "extended")
 
 
 def scan(rate: float, duration: float) -> tuple[FloatArray, FloatArray]:
-    """Times (N,) [s] and nominal joints (N, 3) [rad] of the scan in PAPER-NOTES.md."""
+    """Times (N,) [s] and nominal joints (N, 3) [rad] of the scan (docs/theory.md)."""
     t = np.arange(round(rate * duration) + 1) / rate
     q = np.stack(
         [
@@ -138,10 +142,8 @@ def figures(
     written.append(_save(fig, out / f"fig2_path_{label}.png"))
 
     fig, ax = plt.subplots(figsize=(7, 3.6))
-    ax.plot(t, result.error * 1e3, linewidth=0.8)
+    plotting.tracking_error(t, result.error, ax=ax, log=False)
     mark(ax, crossings)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("||f(q) - x|| [mm]")
     ax.set_title(f"Fig. 3: tracking error ({title}; dotted: nominal q3 = 0)")
     written.append(_save(fig, out / f"fig3_error_{label}.png"))
 
@@ -173,10 +175,7 @@ def figures(
 
 def comparison_figure(out: Path, t: FloatArray, results: dict[str, TrackResult]) -> Path:
     fig, ax = plt.subplots(figsize=(7, 4))
-    for label, result in results.items():
-        ax.semilogy(t, np.maximum(result.error, 1e-12) * 1e3, linewidth=0.8, label=label)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("||f(q) - x|| [mm]")
+    plotting.tracking_error(t, {label: r.error for label, r in results.items()}, ax=ax)
     ax.set_title(
         "Tracking error of every variant (errors below 1e-9 mm drawn at 1e-9)", fontsize=10
     )
@@ -184,8 +183,24 @@ def comparison_figure(out: Path, t: FloatArray, results: dict[str, TrackResult])
     return _save(fig, out / "fig_errors_all_variants.png")
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
+def limits_and_singular_values(
+    out: Path, label: str, t: FloatArray, result: TrackResult, kin: KinematicsLike
+) -> list[Path]:
+    """The calculated joints against the arm's limits, and the singular values of the tool
+    Jacobian along the calculated motion (0 at a singularity)."""
+    limits = np.array([[-np.pi, np.pi]] * 3)
+    fig = plotting.joint_limits(t, result.q, limits, names=["q1", "q2", "q3"])
+    fig.suptitle(f"Joints against their limits ({label} variant)", fontsize=10)
+    written = [_save(fig, out / f"fig_joints_{label}.png")]
+    fig = plotting.singular_values_along(kin, t, result.q)  # type: ignore[arg-type]
+    fig.suptitle(f"Singular values of the tool Jacobian ({label} variant)", fontsize=10)
+    written.append(_save(fig, out / f"fig_singular_values_{label}.png"))
+    return written
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    if fig.get_layout_engine() is None:
+        fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -240,6 +255,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     written = []
     for label in FIGURE_VARIANTS:
         written += figures(args.out, label, t, q_nominal, results[label], kin)
+        written += limits_and_singular_values(args.out, label, t, results[label], kin)
     written.append(comparison_figure(args.out, t, results))
     print()
     print(table(results, q_nominal, seconds))

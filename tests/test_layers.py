@@ -27,6 +27,7 @@ RUNTIME_SIDE = [
     "settings.py",
     "errors.py",
     "durable.py",
+    "plotting.py",
 ]
 GENERATOR = ("fpik_codegen.codegen", "fpik_codegen.spec", "sympy", "jinja2", "yaml")
 HEAVY = ("sympy", "casadi", "jinja2", "yaml")

@@ -32,8 +32,9 @@ def test_reproduction_writes_the_figures_and_the_table(tmp_path: Path) -> None:
     for label in ("plain", "transposed", "extended", "pseudoinverse", "dls"):
         assert f"\n{label} " in done.stdout
     names = sorted(p.name for p in tmp_path.glob("*.png"))
-    assert len(names) == 11
+    assert len(names) == 15
     assert "fig6_eigenvalues_extended.png" in names and "fig2_path_transposed.png" in names
+    assert "fig_joints_transposed.png" in names and "fig_singular_values_extended.png" in names
 
 
 def test_reproduction_without_the_arm_folder_says_how_to_make_it(tmp_path: Path) -> None:
