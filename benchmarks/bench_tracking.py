@@ -55,7 +55,7 @@ class Row:
 
 
 def scan(rate: float, duration: float) -> FloatArray:
-    """Nominal joints (N, 3) [rad] of the scan in PAPER-NOTES.md."""
+    """Nominal joints (N, 3) [rad] of the scan in docs/theory.md."""
     t = np.arange(round(rate * duration) + 1) / rate
     return np.stack(
         [

@@ -7,7 +7,7 @@ from enum import Enum
 
 #: Table 1 of the paper: the gain A of eq. 1 ...
 PAPER_A = -1.0
-#: ... and D of the paper's F(xi) = xi/2 + D (no effect on the iterates; PAPER-NOTES.md).
+#: ... and D of the paper's F(xi) = xi/2 + D (no effect on the iterates; docs/theory.md).
 PAPER_D = 0.3
 #: Iterations per target of ``track`` (and the ``max_iter`` of a generated solver's ``solve``).
 DEFAULT_ITERATIONS = 10

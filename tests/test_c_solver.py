@@ -31,7 +31,7 @@ FloatArray = NDArray[np.float64]
 
 
 def scan(t0: float, t1: float) -> FloatArray:
-    """The paper's scan through singularities (PAPER-NOTES) at 1 kHz, samples t0 <= t < t1."""
+    """The paper's scan through singularities (docs/theory.md) at 1 kHz, samples t0 <= t < t1."""
     _, q = scan_joints(RATE, t1)
     return q[round(t0 * RATE) : round(t1 * RATE)]
 
@@ -116,7 +116,7 @@ def variants_arm(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_plain_variant_diverges_on_the_scan_and_reports_it(
     kin: fpik_codegen.Kinematics, variants_arm: Path
 ) -> None:
-    """PAPER-NOTES: eq. 1 without J^T diverges on this arm for A = -1; the C tracker must say so
+    """docs/theory.md: eq. 1 without J^T diverges on this arm for A = -1; the C tracker must say so
     (status DIVERGED), keep finite joints, and agree with the Python solver on where."""
     q_nominal = scan(0.0, 2.0)
     x = targets(kin, q_nominal, ("tool",))

@@ -60,7 +60,7 @@ def test_parameters_are_runtime_inputs(kin: fpik_codegen.Kinematics) -> None:
 
 
 def test_determinant_vanishes_at_the_stretched_arm(kin: fpik_codegen.Kinematics) -> None:
-    """det J = L2 L3 s3 (L2 c2 + L3 c23) (PAPER-NOTES): zero at q3 = 0."""
+    """det J = L2 L3 s3 (L2 c2 + L3 c23) (docs/theory.md): zero at q3 = 0."""
     for q in CONFIGS[:50]:
         q1, q2, q3 = q
         det = 0.8 * 0.5 * np.sin(q3) * (0.8 * np.cos(q2) + 0.5 * np.cos(q2 + q3))

@@ -225,11 +225,11 @@ def test_effective_gain_is_minus_A_times_the_slope_of_F() -> None:  # noqa: N802
 def test_gain_limit_of_the_tool_task_is_4_over_sigma_max_squared_in_A() -> None:  # noqa: N802
     stretched = np.array([0.0, 0.1, 0.0])
     check = FixedPointSolver(ARM, A=-1.0).check_gain(stretched)
-    assert check.a_limit == pytest.approx(4 / TOOL_SIGMA_MAX_SQ, rel=1e-12)  # 2.06 (PAPER-NOTES)
+    assert check.a_limit == pytest.approx(4 / TOOL_SIGMA_MAX_SQ, rel=1e-12)  # 2.06 (docs/theory.md)
     assert check.gain_limit == pytest.approx(2 / TOOL_SIGMA_MAX_SQ, rel=1e-12)
     assert check.ok and check.contraction == pytest.approx(1.0)  # singular: one mode stalls
     extended = FixedPointSolver(ARM, ("tool", "elbow"), A=-1.0).check_gain(stretched)
-    assert extended.a_limit == pytest.approx(1.59, abs=0.01)  # PAPER-NOTES.md: |A| < 1.59
+    assert extended.a_limit == pytest.approx(1.59, abs=0.01)  # docs/theory.md: |A| < 1.59
 
 
 def test_gain_above_the_limit_warns_and_the_iteration_really_fails_to_converge() -> None:

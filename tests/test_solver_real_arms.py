@@ -225,7 +225,7 @@ def test_the_bound_is_never_exceeded_and_is_tight(arm: str) -> None:
 
 
 def test_paper_arm_bounds_against_the_closed_form() -> None:
-    """PAPER-NOTES: sigma_max^2 = (L2 + L3)^2 + L3^2 = 1.94 for the tool (|A| < 2.06); with the
+    """docs/theory.md: sigma_max^2 = (L2 + L3)^2 + L3^2 = 1.94 for the tool (|A| < 2.06); with the
     elbow |A| < 1.59. S is within the documented 1.1 margin of these."""
     manifest = read_manifest(GENERATED / "paper_arm")
     tool, extended = manifest.solver("tool"), manifest.solver("extended")

@@ -162,6 +162,6 @@ def test_each_transposed_step_obeys_the_sigma_max_bound(
 
 
 def test_sigma_max_of_the_tool_jacobian_peaks_at_q3_zero() -> None:
-    # The constant used for the gain limit in PAPER-NOTES.md: (L2 + L3)^2 + L3^2 = 1.94 m^2.
+    # The constant used for the gain limit in docs/theory.md: (L2 + L3)^2 + L3^2 = 1.94 m^2.
     s = np.linalg.svd(ARM.jacobian(np.array([0.4, 0.1, 0.0])), compute_uv=False)
     assert s[0] ** 2 == pytest.approx(TOOL_SIGMA_MAX_SQ, rel=1e-12)

@@ -1,4 +1,4 @@
-"""Tracking the paper's scan (PAPER-NOTES.md) at 1 kHz with A = -1, F(xi) = xi/2 + 0.3 (Table 1).
+"""Tracking the paper's scan (docs/theory.md) at 1 kHz with A = -1, F(xi) = xi/2 + 0.3 (Table 1).
 
 The scan is cut to 3 s: it starts at the singularity q3 = 0 and crosses it again at t = 2 s, where
 the tool-only variant switches to the mirror elbow (the paper's Figs. 4-5). Bounds were measured

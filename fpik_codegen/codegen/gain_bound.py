@@ -1,7 +1,7 @@
 """The gain bound S of a transposed solver: sigma_max(J_w(q))^2 over the joint-limit box.
 
 Locally, eq. 1 with ``x~ = J^T x`` converges wherever ``0 < -A < 4 / sigma_max(J_w)^2``
-(PAPER-NOTES.md), so an S with ``sigma_max(J_w(q))^2 <= S`` on the whole box makes every
+(docs/theory.md), so an S with ``sigma_max(J_w(q))^2 <= S`` on the whole box makes every
 ``0 < -A < 4 / S`` stable everywhere in it; the default ``A = -2 / S`` critically damps the
 stiffest direction.
 

@@ -1,13 +1,13 @@
 """Hand-written kinematics of the paper's 3-DOF arm: an independent oracle for the solver tests.
 
-Faitli & Tar, eqs. 2-3 with the z-row misprint of eq. 2 corrected (see PAPER-NOTES.md):
+Faitli & Tar, eqs. 2-3 with the z-row misprint of eq. 2 corrected (see docs/theory.md):
 
     tool  = (c1 (L2 c2 + L3 c23), s1 (L2 c2 + L3 c23), L1 - L2 s2 - L3 s23)
     elbow = (L2 c1 c2, L2 s1 c2, L1 - L2 s2)      (end point of the second link)
 
 with Table 1's link lengths L1 = 1.5, L2 = 0.8, L3 = 0.5 m. Joints q [rad] have shape (3,) or
 (..., 3); positions are (..., 3) [m], Jacobians (..., 3, 3) [m/rad]. Also the paper's "scan"
-trajectory through the singularities (PAPER-NOTES.md).
+trajectory through the singularities (docs/theory.md).
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def eq2_printed_z(q: ArrayLike, L1: float = L1, L2: float = L2) -> FloatArray:  
 
 
 def scan_joints(rate: float = 1000.0, duration: float = 10.0) -> tuple[FloatArray, FloatArray]:
-    """The nominal "scan" of PAPER-NOTES.md: times t (N,) [s] and joints q (N, 3) [rad].
+    """The nominal "scan" of docs/theory.md: times t (N,) [s] and joints q (N, 3) [rad].
 
     q1 = 0.9 sin(2 pi 0.1 t), q2 = 0.3 + 0.4 sin(2 pi 0.15 t), q3 = 0.8 sin(2 pi 0.25 t), sampled at
     ``rate`` Hz from t = 0 to ``duration`` s inclusive. q3 crosses 0 at t = 0, 2, 4, ... s.
