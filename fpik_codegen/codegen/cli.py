@@ -157,6 +157,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         out: Path = args.out if args.out is not None else Path("generated") / spec.name
         if args.check:
             staleness = check_output(files, out)
+            _total(stages, args.verbose)
             if staleness.up_to_date:
                 if not args.quiet:
                     print(f"{out}: up to date ({len(files)} files)")
@@ -183,10 +184,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         _solver_summary(spec)
         for note in notes:
             print(f"  {note}")
-    if args.verbose:
-        total = sum(seconds for _, seconds in stages.done)
-        _stage_printer("total", total)
+    _total(stages, args.verbose)
     return 0
+
+
+def _total(stages: Stages, verbose: bool) -> None:
+    if verbose:
+        _stage_printer("total", sum(seconds for _, seconds in stages.done))
 
 
 def _is_urdf(arm: str) -> bool:

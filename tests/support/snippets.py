@@ -196,6 +196,7 @@ def pycon(block: Block, namespace: dict[str, object]) -> None:
 
     runner = Collect(optionflags=flags, verbose=False)
     runner.run(test, clear_globs=False)
+    namespace.update(test.globs)  # doctest ran on a copy: later blocks see its names
     if failures:
         raise AssertionError(f"{block.where}:\n" + "\n".join(failures))
 
