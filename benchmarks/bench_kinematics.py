@@ -86,7 +86,10 @@ def write_casadi_ad(out: Path) -> None:
 
 def write_before(arm: str, revision: str, out: Path) -> bool:
     """``before_<arm>_kinematics.c/.h``: the checked-in C of ``revision``, every symbol of the arm
-    prefixed with ``before_``. False if git or the revision is not available."""
+    prefixed with ``before_``. False if git or the revision is not available, or no revision
+    is given (``--before ''``: no 'before' column)."""
+    if not revision:
+        return False
     texts = {}
     for suffix in ("c", "h"):
         path = f"generated/{arm}/{arm}_kinematics.{suffix}"
@@ -305,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         write_output(generate(load_arm(ROOT / "examples" / "paper_arm.yaml")), out)
         write_casadi_ad(out)
         before = write_before("paper_arm", args.before, out)
-        if not before:
+        if not before and args.before:
             print(f"(no generated/paper_arm at {args.before}: the 'before' column is n/a)")
         ok = part1(args, out, work, before)
         ok = part2(args, out, work) and ok

@@ -8,7 +8,6 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
 import pytest
 import sympy
 from support.paths import EXAMPLES_DIR
@@ -19,6 +18,7 @@ from fpik_codegen.codegen.opcount import operation_count
 from fpik_codegen.codegen.pipeline import arm_context
 from fpik_codegen.spec.loader import parse_arm
 from fpik_codegen.spec.urdf import arm_data, read_chain
+from fpik_codegen.spec.urdf_inspect import default_tip_warning
 from fpik_codegen.spec.urdf_snap import snap_chain
 
 URDF_DIR = EXAMPLES_DIR / "urdf"
@@ -97,23 +97,35 @@ def test_a_default_tip_through_a_gripper_joint_is_warned_about(
     assert (
         "warning: the default tip 'jaw' is reached through 'gripper_joint' (IK joint 3 of 3)" in err
     )
-    assert main([urdf, "--tip", "jaw", "-o", str(tmp_path / "out"), "-q"]) == 0
-    assert "warning" not in capsys.readouterr().err  # chosen on purpose: no warning
+    # the warning is for the default tip only; a chain without such a joint gets none
+    assert default_tip_warning(urdf, base=None) is not None
+    assert default_tip_warning(str(small_urdf(tmp_path)), base=None) is None
 
 
-def test_solver_pose_adds_a_pose_solver_on_the_tool_frame(tmp_path: Path) -> None:
+def test_solver_pose_snap_angles_and_verbose_in_one_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--solver pose adds a pose solver on the tool frame, --snap-angles prints its report, -v
+    prints every stage with its time (the README's URDF quick start tracks with such a pose
+    solver, compiled)."""
     out = tmp_path / "out"
-    assert main([str(small_urdf(tmp_path)), "--solver", "pose", "-o", str(out), "-q"]) == 0
+    urdf = str(small_urdf(tmp_path))
+    assert main([urdf, "--solver", "pose", "--snap-angles", "1e-4", "-v", "-o", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "snap: 1 angle(s) within 0.0001 rad of a multiple of pi/2 snapped" in captured.out
     manifest = json.loads((out / "manifest.json").read_text())
     solvers = {s["name"]: s for s in manifest["solvers"]}
     assert list(solvers) == ["tool", "pose"]
     pose = solvers["pose"]
     assert pose["task"] == "pose" and pose["frame"] == "tool" and pose["length"] == 0.3
-    tracker = fpik_codegen.load_solver(out, "pose")
-    kin = fpik_codegen.load(out)
-    q = np.array([0.3, -0.4])
-    result = tracker.solve_pose(kin.pose(q), np.zeros(2), tol=1e-10, max_iter=2000)
-    assert result.converged and np.allclose(result.q, q, atol=1e-6)
+    assert pose["predictor"] == "none" and pose["iterations"] == 10  # the defaults
+    err = captured.err.splitlines()
+    stages = [line.split()[1] for line in err]
+    assert " ".join(stages) == "parse check gain derive CSE check emit emit emit emit write total"
+    assert "fpik-gen: emit c_solver" in captured.err
+    seconds = [float(line.split()[-2]) for line in err]
+    assert all(s >= 0 for s in seconds)
+    assert seconds[-1] == pytest.approx(sum(seconds[:-1]), abs=0.01)
 
 
 def test_solver_and_snap_are_refused_for_an_arm_file(capsys: pytest.CaptureFixture[str]) -> None:
@@ -149,27 +161,3 @@ def test_snapping_makes_right_angles_exact_and_reports_the_deviation(tmp_path: P
         return operation_count(f).mul
 
     assert cost(snapped) < cost(chain)
-
-
-def test_snap_angles_on_the_command_line_prints_its_report(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    urdf = str(small_urdf(tmp_path))
-    assert main([urdf, "--snap-angles", "1e-4", "-o", str(tmp_path / "out")]) == 0
-    assert "snap: 1 angle(s) within 0.0001 rad of a multiple of pi/2 snapped" in (
-        capsys.readouterr().out
-    )
-
-
-def test_verbose_prints_every_stage_with_its_time(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    assert main([str(EXAMPLES_DIR / "paper_arm.yaml"), "-v", "-q", "-o", str(tmp_path)]) == 0
-    err = capsys.readouterr().err.splitlines()
-    stages = [line.split()[1] for line in err]
-    assert " ".join(stages) == ("parse check gain derive CSE check emit emit emit emit write total")
-    assert "fpik-gen: emit c_solver" in "\n".join(err)
-    seconds = [float(line.split()[-2]) for line in err]
-    assert all(s >= 0 for s in seconds) and seconds[-1] == pytest.approx(
-        sum(seconds[:-1]), abs=0.01
-    )

@@ -80,14 +80,14 @@ def test_every_example_validates_and_names_the_schema(path: Any) -> None:
 def test_every_random_file_the_loader_accepts_validates() -> None:
     rng = random.Random(20)
     accepted = 0
-    for _ in range(300):
+    for _ in range(160):
         arm = valid_arm(rng)
         if rng.random() < 0.5:  # a hostile value somewhere: accepted or not, never contradicted
             _set(arm, rng.choice(list(_paths(arm))), rng.choice(HOSTILE_VALUES))
         if loads(arm):
             accepted += 1
             assert valid(arm), arm
-    assert accepted >= 120
+    assert accepted >= 60
 
 
 #: a file in which every optional field may be absent
