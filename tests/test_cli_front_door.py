@@ -13,7 +13,7 @@ import sympy
 from support.paths import EXAMPLES_DIR
 
 import fpik_codegen
-from fpik_codegen.codegen.cli import main
+from fpik_codegen.codegen.cli import _urdf_section_warning, main
 from fpik_codegen.codegen.opcount import operation_count
 from fpik_codegen.codegen.pipeline import arm_context
 from fpik_codegen.spec.loader import parse_arm
@@ -100,6 +100,20 @@ def test_a_default_tip_through_a_gripper_joint_is_warned_about(
     # the warning is for the default tip only; a chain without such a joint gets none
     assert default_tip_warning(urdf, base=None) is not None
     assert default_tip_warning(str(small_urdf(tmp_path)), base=None) is None
+
+
+def test_an_arm_files_urdf_section_without_a_tip_is_warned_about_too(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    small_urdf(tmp_path, jaw=True)
+    arm = tmp_path / "arm.yaml"
+    arm.write_text("name: jaw_arm\nurdf: {file: jaw.urdf}\n")
+    _urdf_section_warning(arm)
+    err = capsys.readouterr().err
+    assert err.startswith(f"{arm}: urdf.tip: ") and "reached through 'gripper_joint'" in err
+    arm.write_text("name: jaw_arm\nurdf: {file: jaw.urdf, tip: l2}\n")
+    _urdf_section_warning(arm)
+    assert capsys.readouterr().err == ""
 
 
 def test_solver_pose_snap_angles_and_verbose_in_one_run(

@@ -249,7 +249,22 @@ def _load(args: argparse.Namespace, notes: list[str]) -> ArmSpec:
                 f"only for a URDF input; an arm file gives it as {where}",
                 str(args.arm),
             )
-    return load_arm(args.arm)
+    spec = load_arm(args.arm)
+    if spec.source == "urdf":
+        _urdf_section_warning(Path(args.arm))
+    return spec
+
+
+def _urdf_section_warning(path: Path) -> None:
+    """The default-tip warning for an arm file whose ``urdf:`` section gives no ``tip``."""
+    from fpik_codegen.spec.urdf_inspect import default_tip_warning  # noqa: PLC0415
+    from fpik_codegen.spec.yaml_reader import read_yaml  # noqa: PLC0415
+
+    section = read_yaml(path.read_text(encoding="utf-8")).get("urdf", {})  # loaded above
+    if section.get("tip") is None:
+        warning = default_tip_warning(path.parent / section["file"], section.get("base"))
+        if warning is not None:
+            print(f"{path}: urdf.tip: {warning}", file=sys.stderr)
 
 
 def _summary(
