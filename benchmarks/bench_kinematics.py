@@ -311,7 +311,7 @@ def main(argv: list[str] | None = None) -> int:
         if not before and args.before:
             print(f"(no generated/paper_arm at {args.before}: the 'before' column is n/a)")
         ok = part1(args, out, work, before)
-        ok = part2(args, out, work) and ok
+        ok = (part2(args, out, work) if args.arms else True) and ok
 
         print(f"\n## 3. Python, one batch of {args.count:g} configurations (best of {args.runs})\n")
         rows = python_throughput(out, args.count, args.runs)

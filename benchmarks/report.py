@@ -164,8 +164,8 @@ def machine() -> str:
         cpu = found.group(1).strip() if found else cpu
     return (
         f"{platform.machine()}, {cpu}, {os.cpu_count()} cores; Python "
-        f"{platform.python_version()}; {first(['gcc', '--version'])}; "
-        f"{first(['clang', '--version'])}"
+        f"{platform.python_version()}; gcc: {first(['gcc', '--version'])}; "
+        f"clang: {first(['clang', '--version'])}"
     )
 
 
