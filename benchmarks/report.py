@@ -1,12 +1,13 @@
 """Run the benchmarks and write the performance page, ``docs/performance.md``, with its figures.
 
-    .venv/bin/python benchmarks/report.py [--only NAME ...] [--out docs/performance.md]
+    .venv/bin/python benchmarks/report.py [--only [NAME ...]] [--out docs/performance.md]
 
 Each entry of :data:`SECTIONS` is one benchmark script with its arguments, what it measures and
 how every peer in it is configured; the page gets, per section, that text and the script's
-output of this run, dated, with the machine it ran on. Adding a benchmark to the page is one
+output of its last run, dated, with the machine it ran on. Adding a benchmark to the page is one
 entry in the list. ``--only`` reruns some sections and keeps the others' last output (read back
-from the page), so one benchmark can be refreshed without rerunning all of them.
+from the page, with its date), so one benchmark can be refreshed without rerunning all of them;
+``--only`` alone reruns none and rewrites the page around the outputs it has.
 
 The benchmarks measure every contender side by side in one run and report ratios; timings on a
 shared machine vary by tens of percent between runs, the ratios much less.
@@ -169,6 +170,10 @@ def machine() -> str:
     )
 
 
+def now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+
+
 def run(section: Section) -> str:
     command = [sys.executable, str(ROOT / "benchmarks" / section.script), *section.args]
     print(f"running {' '.join(command[1:])}", file=sys.stderr, flush=True)
@@ -190,55 +195,73 @@ def run(section: Section) -> str:
 
 
 def previous_outputs(page: Path) -> dict[str, str]:
+    """Each section's last output block on ``page``, with the machine it ran on in its date
+    line (a page that named the machine once, above the sections, gets it moved there)."""
     if not page.is_file():
         return {}
     text = page.read_text()
+    header = re.search(r"^Machine: (.+)\.$", text, flags=re.MULTILINE)
     out = {}
     for section in SECTIONS:
         begin, end = BEGIN.format(name=section.name), END.format(name=section.name)
         if begin in text and end in text:
-            out[section.name] = text.split(begin, 1)[1].split(end, 1)[0]
+            block = text.split(begin, 1)[1].split(end, 1)[0]
+            if header is not None:
+                block = re.sub(r"_Run on ([^_;]+?)\._", rf"_Run on \1; {header.group(1)}._", block)
+            out[section.name] = block
     return out
 
 
 def render(section: Section, block: str) -> str:
     lines = [f"## {section.title}", "", section.measures, "", "Peers and their configuration:", ""]
     lines += [f"- {peer}" for peer in section.peers]
-    command = " ".join(("benchmarks/" + section.script, *(a or "''" for a in section.args)))
+    command = " ".join(
+        (".venv/bin/python benchmarks/" + section.script, *(a or "''" for a in section.args))
+    )
     lines += ["", f"Run as `{command}`:", ""]
     lines += [BEGIN.format(name=section.name) + block + END.format(name=section.name), ""]
     lines += [f"![{section.title}](figures/{figure})" for figure in section.figures]
     return "\n".join(lines).rstrip() + "\n"
 
 
-def output_block(text: str, date: str) -> str:
-    return f"\n\n_Run on {date}._\n\n```text\n{text}\n```\n\n"
+def output_block(text: str, date: str, where: str) -> str:
+    return f"\n\n_Run on {date}; {where}._\n\n```text\n{text}\n```\n\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     names = [s.name for s in SECTIONS]
-    parser.add_argument("--only", nargs="+", choices=names, help="rerun only these sections")
+    parser.add_argument(
+        "--only",
+        nargs="*",
+        choices=names,
+        help="rerun only these sections (none: rewrite the page from its last outputs)",
+    )
     parser.add_argument("--out", type=Path, default=PAGE)
     args = parser.parse_args(argv)
     kept = previous_outputs(args.out)
-    today = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    today = now()
     parts = [
         "# Performance",
         "",
         "Written by `benchmarks/report.py`, which runs every benchmark below and writes this "
         "page and its figures; each section says when it last ran. Every benchmark measures "
         "its contenders side by side in one run and reports ratios; timings on a shared "
-        "machine vary by tens of percent between runs, the ratios much less.",
-        "",
-        f"Machine: {machine()}.",
+        "machine vary by tens of percent between runs, the ratios much less. The peers come "
+        'with the `bench` extra: `.venv/bin/pip install ".[bench]"`.',
         "",
     ]
     for section in SECTIONS:
         if args.only is None or section.name in args.only:
-            block = output_block(run(section), today)
+            started, where = now(), machine()
+            load = (
+                f"; load average {os.getloadavg()[0]:.1f} at the start"
+                if os.name == "posix"
+                else ""
+            )
+            block = output_block(run(section), started, where + load)
         else:
-            block = kept.get(section.name, output_block("(not run yet)", today))
+            block = kept.get(section.name, output_block("(not run yet)", today, machine()))
         parts.append(render(section, block))
     args.out.write_text("\n".join(parts))
     print(f"wrote {args.out}", file=sys.stderr)
