@@ -45,3 +45,36 @@ def test_the_page_speaks_of_the_software_not_of_its_history(page: Path) -> None:
     text = page.read_text()
     for word in BANNED:
         assert word not in text, word
+
+
+@pytest.mark.parametrize(
+    ("page", "problem"),
+    [
+        ("```pycon\n>>> 1 + 1\n3\n```\n", "expected:\n3"),
+        ("```console\n$ echo hello\ngoodbye\n```\n", "printed\nhello"),
+        ("```console\n$ false\n```\n", "exited 1, expected 0"),
+        ("<!-- excerpt: LICENSE -->\n```c\nint not_in_the_licence;\n```\n", "not in LICENSE"),
+        ("```python\nraise RuntimeError('boom')\n```\n", "boom"),
+        ("```yaml\nname: arm\n```\n", "convention"),
+        ("```rust\nfn main() {}\n```\n", "unknown block language 'rust'"),
+    ],
+)
+def test_the_runner_fails_a_block_that_does_not_do_what_the_page_says(
+    page: str, problem: str, tmp_path: Path
+) -> None:
+    path = tmp_path / "page.md"
+    path.write_text(page)
+    with pytest.raises(Exception, match=re.escape(problem)):
+        run_page(path, scratch(tmp_path / "scratch"))
+
+
+def test_the_runner_passes_output_with_ellipses_and_a_shown_exit_status(tmp_path: Path) -> None:
+    path = tmp_path / "page.md"
+    path.write_text(
+        "<!-- file: a.txt -->\n```text\nhello world\n```\n"
+        "```console\n$ echo one two three\none ... three\n$ exit 3\n[exit 3]\n```\n"
+        "```python\nx = 41\n```\n```pycon\n>>> x + 1\n42\n```\n"
+    )
+    folder = scratch(tmp_path / "scratch")
+    run_page(path, folder)
+    assert (folder / "a.txt").read_text() == "hello world\n"

@@ -56,7 +56,8 @@ class Block:
 
     @property
     def where(self) -> str:
-        return f"{self.page.relative_to(ROOT)}:{self.line}"
+        page = self.page.relative_to(ROOT) if self.page.is_relative_to(ROOT) else self.page
+        return f"{page}:{self.line}"
 
 
 def pages() -> list[Path]:
@@ -89,6 +90,7 @@ def blocks(page: Path) -> list[Block]:
 
 
 def scratch(folder: Path) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
     (folder / "examples").symlink_to(EXAMPLES_DIR)
     shutil.copytree(GENERATED, folder / "generated")
     (folder / ".venv").symlink_to(Path(sys.prefix))
