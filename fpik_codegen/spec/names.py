@@ -19,7 +19,18 @@ any of these is refused (exit 2 naming the field), by one rule per source of ide
 - macros compilers predefine outside strict ISO modes (``linux``, ``unix``, ``i386``, ...);
 - names of the arm's own generated C symbols and macros (``<arm>_real``, ``<ARM>_N_JOINTS``,
   ``<ARM>_PARAMS_DEFAULT``, ``<arm>_<function>``): checked by the loader once the points and
-  solvers, which name the functions, are known.
+  solvers, which name the functions, are known;
+- every identifier the generated NumPy and C code itself declares or uses (its locals, struct
+  fields, helper names: ``sc``, ``e0``..., ``st``, ``cfg``): :data:`GENERATED_IDENTIFIERS`, derived
+  from the generated code (:mod:`.generated_identifiers`, checked by a test against freshly
+  generated output), not listed by hand.
+
+The arm, point and solver names are parts of composed names: ``<arm>_<function>`` in C and
+``<arm>_casadi_position_<point>`` in CasADi, whose function names must be letters, digits and
+single underscores between them (CasADi's ``Function::check_name``: no ``__``, a letter first).
+So these names are lower-case words joined by single underscores (:data:`WORDS`): no ``__``, no
+``_`` at the end (``bot_`` + ``_`` + ``pose`` would be ``bot__pose``), which every backend
+accepts in every composition the generator makes.
 """
 
 from __future__ import annotations
@@ -28,16 +39,22 @@ import keyword
 import re
 
 from fpik_codegen.errors import SpecError, quote, type_name
+from fpik_codegen.spec.generated_identifiers import IDENTIFIERS, NUMBERED
 
-#: An arm name: lower case, prefixes file names and C symbols.
-ARM_NAME = re.compile(r"[a-z][a-z0-9_]*")
-ARM_NAME_SHAPE = "[a-z][a-z0-9_]*"
-#: A joint or parameter name.
+#: Lower-case words joined by single underscores: the shape of every name that is composed with
+#: others into function and file names (arm, point and solver names), ASCII only.
+WORDS = re.compile(r"[a-z][a-z0-9]*(?:_[a-z0-9]+)*")
+WORDS_SHAPE = "lower-case words joined by single underscores, [a-z][a-z0-9]*(_[a-z0-9]+)*"
+#: An arm name: prefixes file names, C symbols and CasADi function names.
+ARM_NAME = WORDS
+ARM_NAME_SHAPE = WORDS_SHAPE
+#: A joint or parameter name (a local variable and a struct field, never part of a composed
+#: name), ASCII only.
 IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 IDENTIFIER_SHAPE = "[A-Za-z][A-Za-z0-9_]*"
 #: A point or solver name (part of function names).
-LOWER_IDENTIFIER = re.compile(r"[a-z][a-z0-9_]*")
-LOWER_IDENTIFIER_SHAPE = "[a-z][a-z0-9_]*"
+LOWER_IDENTIFIER = WORDS
+LOWER_IDENTIFIER_SHAPE = WORDS_SHAPE
 #: Longest name.
 MAX_NAME = 64
 
@@ -49,6 +66,10 @@ GENERATED_NAMES = frozenset(
     | {"NAME", "N_JOINTS", "JOINT_NAMES", "JOINT_TYPES", "POINTS", "PARAMETERS", "JOINT_LIMITS"}
 )
 TEMPORARY = re.compile(r"x[0-9]+")
+#: Every identifier of the generated code (outside the arm's own ``<arm>_``/``<ARM>_`` prefix),
+#: derived from generated output, and the families ``<prefix><k>`` it numbers (``e0``, ``e1``...).
+GENERATED_IDENTIFIERS = IDENTIFIERS
+NUMBERED_FAMILY = re.compile("(?:" + "|".join(map(re.escape, NUMBERED)) + ")[0-9]+")
 
 #: C keywords, C89 to C23, and GNU C's.
 C_KEYWORDS = frozenset(
@@ -107,7 +128,7 @@ def check_name(value: object, path: str, pattern: re.Pattern[str], shape: str) -
     """``value`` if it is a string that matches ``pattern`` in full, else SpecError."""
     if not isinstance(value, str):
         raise SpecError(path, f"expected a name matching {shape}, got {type_name(value)}")
-    if len(value) > MAX_NAME or pattern.fullmatch(value) is None:
+    if len(value) > MAX_NAME or not value.isascii() or pattern.fullmatch(value) is None:
         raise SpecError(
             path,
             f"invalid name {quote(value)}: must match {shape} (at most {MAX_NAME} characters)",
@@ -115,12 +136,17 @@ def check_name(value: object, path: str, pattern: re.Pattern[str], shape: str) -
     return value
 
 
-def reserved(name: str) -> str | None:
-    """Why ``name`` cannot be a joint or parameter name, or None if it can."""
+def reserved(name: str, bare: bool = True) -> str | None:
+    """Why ``name`` cannot be a joint or parameter name, or None if it can. ``bare=False``: a
+    point or solver name, which the code uses only inside composed names (``position_<point>``,
+    ``<arm>_<solver>_track``), so the identifiers of the generated code do not apply to it."""
     if keyword.iskeyword(name) or name in C_KEYWORDS or name in CXX_KEYWORDS:
         return "is a Python, C or C++ keyword"
     if name in GENERATED_NAMES or TEMPORARY.fullmatch(name):
         return "is reserved by the generated code"
+    generated = name in GENERATED_IDENTIFIERS or (NUMBERED and NUMBERED_FAMILY.fullmatch(name))
+    if bare and generated:
+        return "is an identifier of the generated code"
     if name in C_LIBRARY_NAMES or C_MACRO_PREFIX.fullmatch(name):
         return "is reserved by the C library (<math.h>, <stddef.h>)"
     if name in PREDEFINED_MACROS:
@@ -129,9 +155,10 @@ def reserved(name: str) -> str | None:
 
 
 def check_identifier(value: object, path: str, pattern: re.Pattern[str], shape: str) -> str:
-    """A name that may become an identifier of generated code, else SpecError naming why."""
+    """A name that may become an identifier of generated code, else SpecError naming why (a
+    name of the :data:`WORDS` shape, a point or solver, is only ever part of composed names)."""
     name = check_name(value, path, pattern, shape)
-    reason = reserved(name)
+    reason = reserved(name, bare=pattern is not WORDS)
     if reason is not None:
         raise SpecError(path, f"name {quote(name)} {reason}")
     return name

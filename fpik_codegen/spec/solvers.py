@@ -44,7 +44,7 @@ from fpik_codegen.spec.fields import (
     as_sequence,
     check_keys,
 )
-from fpik_codegen.spec.names import LOWER_IDENTIFIER, check_identifier
+from fpik_codegen.spec.names import LOWER_IDENTIFIER, LOWER_IDENTIFIER_SHAPE, check_identifier
 
 SOLVER_KEYS = (
     "points",
@@ -86,7 +86,7 @@ def parse_solvers(
     solvers = []
     for key, raw in data.items():
         path = f"solvers.{key}"
-        name = check_identifier(key, path, LOWER_IDENTIFIER, "[a-z][a-z0-9_]*")
+        name = check_identifier(key, path, LOWER_IDENTIFIER, LOWER_IDENTIFIER_SHAPE)
         row = as_mapping(raw, path, "a solver {points: [...]} or {pose: FRAME, length: L}")
         check_keys(row, path, SOLVER_KEYS)
         if ("points" in row) == ("pose" in row):

@@ -66,6 +66,37 @@ def multiply(left: Matrix, right: Matrix) -> Matrix:
     return Matrix(out)
 
 
+#: An entry of a folded transform larger than this (sympy operations) is evaluated (:func:`compact`).
+MAX_EXACT_OPS = 60
+#: Significant digits of an evaluated entry: far beyond a double's 17.
+COMPACT_DIGITS = 40
+
+
+def compact(t: Matrix) -> Matrix:
+    """``t`` with entries of bounded size, for products of many constant transforms.
+
+    A product of k rotated transforms, kept exact, has entries with ~4^k terms (each product
+    entry sums three products of sums of sines and cosines), and everything after it (hashing,
+    the gain bound, constant folding) walks them as trees. When an entry of a constant ``t`` has
+    more than :data:`MAX_EXACT_OPS` operations, every entry that is not an exact rational becomes
+    a :data:`COMPACT_DIGITS`-digit number: its value to far more digits than the generated code
+    holds, and a size that no longer grows with the chain. Small entries and entries with
+    symbols (parameters) stay as they are, so short chains stay exact.
+    """
+    entries = [t[i, j] for i in range(3) for j in range(4)]
+    if any(e.free_symbols for e in entries):
+        return t
+    if all(sympy.count_ops(e) <= MAX_EXACT_OPS for e in entries):
+        return t
+    out = sympy.Matrix(t)
+    for i in range(3):
+        for j in range(4):
+            entry = t[i, j]
+            if not entry.is_Rational:
+                out[i, j] = sympy.Float(sympy.N(entry, COMPACT_DIGITS), COMPACT_DIGITS)
+    return Matrix(out)
+
+
 def xyz_rpy(xyz: Vector3, rpy: Vector3) -> Matrix:
     """Translate by ``xyz``, then rotate by ``Rz(yaw) Ry(pitch) Rx(roll)`` (URDF's ``<origin>``)."""
     roll, pitch, yaw = rpy

@@ -13,8 +13,21 @@ but plain elements and attributes gets through:
 * ``.xacro`` files (and ``xacro:`` elements) are refused: xacro evaluates expressions, run the
   ``xacro`` tool first.
 
+The file must be UTF-8: an XML declaration naming any other encoding is refused (expat would
+look the name up, or refuse multi-byte encodings, with an exception of its own). Number lists are
+split on XML whitespace only (space, tab, CR, LF), so a non-breaking space or U+2028 inside a
+list is a malformed number, not a separator.
+
 Numbers stay exactly as written: ``"1.57079632679"`` is the rational 157079632679/10^11, not
-``pi/2``, and ``"0.2025"`` is 81/400. Every problem is a one-line
+``pi/2``, and ``"0.2025"`` is 81/400. A number that is not zero but smaller in magnitude than the
+smallest normal double (2.2e-308, ``1e-400``) is refused: as written it is an exact rational no
+double can hold, and read as a double it would silently be 0. Link and joint names must be
+printable (no newline, U+2028, U+0085 or other control or separator characters): the manifest
+records them and its reader refuses anything else. Work is bounded before it starts: the movable
+joints of the chosen chain are counted before any transform is built, "did you mean" hints look
+at most :data:`MAX_SUGGEST` names, and the fixed joints between two movable ones are folded into
+one transform whose entries stay of bounded size (:func:`~.transforms.compact`), so folding is
+linear in the chain. Every problem is a one-line
 :class:`~fpik_codegen.errors.SpecError` naming the file, the line and element, and the problem.
 
 The chain from ``base`` to ``tip`` becomes the model's joints: each revolute, continuous
@@ -39,12 +52,21 @@ from typing import Any
 
 import sympy
 
-from fpik_codegen.errors import SpecError
+from fpik_codegen.errors import SpecError, quote
 from fpik_codegen.spec.arm import ArmSpec, Joint, JointType, Point
 from fpik_codegen.spec.fields import as_mapping, check_keys
 from fpik_codegen.spec.loader import MAX_JOINTS, parse_arm
-from fpik_codegen.spec.names import ARM_NAME, IDENTIFIER, check_identifier, check_name
-from fpik_codegen.spec.transforms import IDENTITY, Matrix, Vector3, apply, multiply, xyz_rpy
+from fpik_codegen.spec.names import ARM_NAME, ARM_NAME_SHAPE, IDENTIFIER, check_identifier, check_name
+from fpik_codegen.spec.numbers import below_normal
+from fpik_codegen.spec.transforms import (
+    IDENTITY,
+    Matrix,
+    Vector3,
+    apply,
+    compact,
+    multiply,
+    xyz_rpy,
+)
 
 MAX_URDF_BYTES = 8 * 1024 * 1024
 """Largest URDF read [bytes]; real arms are 10-200 kB, humanoids with everything about 1 MB."""
@@ -56,6 +78,8 @@ MAX_IDENTIFIER_LENGTH = 64
 """Longest identifier the loader accepts (its ``IDENTIFIER`` pattern)."""
 MAX_LISTED = 12
 """At most this many link names are listed in one error message."""
+MAX_SUGGEST = 2000
+"""A "did you mean" hint compares with at most this many names (difflib is quadratic per name)."""
 
 #: URDF joint types: movable ones map to the model's joint types, the rest must stay off the chain.
 MOVABLE = {
@@ -69,7 +93,15 @@ XACRO_HINT = "expand it first, e.g. `xacro robot.urdf.xacro > robot.urdf`"
 
 _NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]{1,3})?")
 _NOT_IDENTIFIER_CHAR = re.compile(r"[^A-Za-z0-9_]")
-_NOT_ARM_NAME_CHAR = re.compile(r"[^a-z0-9_]")
+_NOT_ARM_NAME_CHAR = re.compile(r"[^a-z0-9]+")
+#: XML's whitespace (its S production): what separates the numbers of a list.
+_XML_SPACE = re.compile(r"[ \t\r\n]+")
+#: The encoding of an XML declaration (at the very start of the document).
+_DECLARED_ENCODING = re.compile(
+    rb"<\?xml[ \t\r\n]+version[ \t\r\n]*=[ \t\r\n]*[\"'][^\"']*[\"']"
+    rb"[ \t\r\n]+encoding[ \t\r\n]*=[ \t\r\n]*[\"']([^\"']*)[\"']"
+)
+_UTF8_NAMES = ("utf-8", "utf8")
 _ZERO3 = (sympy.Integer(0), sympy.Integer(0), sympy.Integer(0))
 #: Deepest element kept: robot (1) / joint (2) / origin (3). Deeper ones are only checked for xacro.
 _KEPT_DEPTH = 3
@@ -100,8 +132,32 @@ class _Refused(Exception):
         self.message = message
 
 
+def _check_encoding(data: bytes, source: str) -> None:
+    """``data`` is UTF-8 (with or without a BOM) and declares no other encoding."""
+    body = data[3:] if data.startswith(b"\xef\xbb\xbf") else data
+    declared = _DECLARED_ENCODING.match(body)
+    if declared is not None:
+        name = declared.group(1).decode("ascii", errors="replace")
+        if name.lower() not in _UTF8_NAMES:
+            raise SpecError(
+                "line 1",
+                f"the XML declaration names the encoding {quote(name)}; a URDF is read as UTF-8 "
+                "only (convert it, e.g. `iconv -t UTF-8`, and declare encoding=\"UTF-8\")",
+                source,
+            )
+    try:
+        body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = body.count(b"\n", 0, exc.start) + 1
+        raise SpecError(
+            f"line {line}", "not UTF-8 text (a URDF is read as UTF-8 only)", source
+        ) from None
+
+
 def parse_xml(data: bytes, source: str) -> Element:
-    """The root element of ``data``: no DTD, no entities, no external references, no xacro."""
+    """The root element of ``data``: UTF-8, no DTD, no entities, no external references, no
+    xacro."""
+    _check_encoding(data, source)
     parser = expat.ParserCreate()  # no namespace processing: a xacro tag stays "xacro:macro"
     parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
     stack: list[Element] = []
@@ -155,6 +211,8 @@ def parse_xml(data: bytes, source: str) -> Element:
     except expat.ExpatError as exc:
         problem = expat.ErrorString(exc.code)
         raise SpecError(f"line {exc.lineno}", f"not well-formed XML: {problem}", source) from None
+    except (LookupError, ValueError) as exc:  # an encoding expat cannot use; a last guard
+        raise SpecError("", f"cannot read the XML ({exc})", source) from None
     if not roots:
         raise SpecError("", "no XML element found", source)
     return roots[0]
@@ -307,6 +365,13 @@ def _element_name(element: Element, what: str, source: str) -> str:
             f"name longer than {MAX_NAME_LENGTH} characters",
             source,
         )
+    if not name.isprintable():
+        raise SpecError(
+            f"line {element.line}: <{what}>",
+            f"name {quote(name)} contains a control character or a line break (the "
+            "generated manifest and code record names as printable text)",
+            source,
+        )
     return name
 
 
@@ -337,6 +402,8 @@ def _check_acyclic(
 
 
 def _did_you_mean(name: str, known: Mapping[str, object] | tuple[str, ...]) -> str:
+    if len(known) > MAX_SUGGEST or len(name) > MAX_NAME_LENGTH:
+        return ""
     close = difflib.get_close_matches(name, list(known), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
@@ -360,6 +427,13 @@ def exact_decimal(text: str, where: str, source: str) -> sympy.Rational:
         float(value)
     except OverflowError:
         raise SpecError(where, f"number {text!r} is too large", source) from None
+    if below_normal(value):
+        raise SpecError(
+            where,
+            f"number {text!r} is not zero but smaller than the smallest double (2.2e-308): "
+            "write 0 if it means zero",
+            source,
+        )
     return sympy.Rational(value.numerator, value.denominator)
 
 
@@ -368,7 +442,7 @@ def _triple(element: Element, attr: str, default: Vector3, where: str, source: s
     if text is None:
         return default
     here = f"{where} <{element.tag} {attr}>"
-    parts = text.split()
+    parts = [part for part in _XML_SPACE.split(text) if part]
     if len(parts) != 3:
         raise SpecError(here, f"expected 3 numbers, got {text[:80]!r}", source)
     x, y, z = (exact_decimal(p, here, source) for p in parts)
@@ -470,17 +544,19 @@ def arm_name(robot_name: str, fallback: str = "") -> str:
     """A valid arm name from a URDF's ``<robot name>`` (or ``fallback``, e.g. the file's stem, if
     it has none).
 
-    Rule: lower case; every character outside ``[a-z0-9_]`` becomes ``_``; ``arm_`` in front if
-    it does not start with a letter (``arm`` if nothing is left); at most 64 characters.
-    ``lbr_iiwa`` stays, ``UF_ROBOT`` -> ``uf_robot``, ``KUKA LBR-iiwa`` -> ``kuka_lbr_iiwa``,
-    ``6dof`` -> ``arm_6dof``.
+    Rule: lower case; every run of characters outside ``[a-z0-9]`` becomes one ``_``, and
+    ``_`` at either end is dropped (an arm name is lower-case words joined by single
+    underscores, :data:`~.names.WORDS`); ``arm_`` in front if it does not start with a letter
+    (``arm`` if nothing is left); at most 64 characters, cut at a word. ``lbr_iiwa`` stays,
+    ``UF_ROBOT`` -> ``uf_robot``, ``KUKA  LBR-iiwa`` -> ``kuka_lbr_iiwa``, ``6dof`` ->
+    ``arm_6dof``, ``\u00e9\u00e9`` -> ``arm``.
     """
-    name = _NOT_ARM_NAME_CHAR.sub("_", (robot_name or fallback).lower())
+    name = _NOT_ARM_NAME_CHAR.sub("_", (robot_name or fallback).lower()).strip("_")
     if not name:
         return "arm"
-    if not name[:1].isalpha() or not name[:1].isascii():
+    if not ("a" <= name[0] <= "z"):
         name = "arm_" + name
-    return name[:64]
+    return name[:64].rstrip("_")
 
 
 # -- the chain -------------------------------------------------------------------------------------
@@ -542,6 +618,11 @@ def build_chain(
     tip = _choose_tip(robot, base, tip, base_label, tip_label)
     path = _path(robot, base, tip, tip_label)
     source = robot.source
+    movable = sum(1 for joint in path if joint.type in MOVABLE)
+    if movable > MAX_JOINTS:  # counted before any transform is built
+        raise robot.error(
+            tip_label, f"at most {MAX_JOINTS} movable joints are supported, got {movable}"
+        )
 
     joints: list[Joint] = []
     identifiers: dict[str, UrdfJoint] = {}
@@ -557,7 +638,7 @@ def build_chain(
             )
         origin = origin_transform(joint, source)
         if joint.type == "fixed":
-            pending = multiply(pending, origin)
+            pending = compact(multiply(pending, origin))
             links[joint.child] = (len(joints), pending)
             continue
         if _one(joint, "mimic", source) is not None:
@@ -586,7 +667,7 @@ def build_chain(
                 identifier=identifier,
                 type=MOVABLE[joint.type],
                 axis=unit_axis(joint, source),
-                before=multiply(pending, origin),
+                before=compact(multiply(pending, origin)),
                 after=IDENTITY,
                 offset=sympy.Integer(0),
                 limits=joint_limits(joint, source),
@@ -714,7 +795,7 @@ def arm_data(chain: UrdfChain, name: str | None) -> dict[str, Any]:
     """The arm description ``fpik-gen ROBOT.urdf`` generates: the chain's tool point and one
     fixed-point solver on it (transposed variant), named ``name`` or after the robot."""
     chosen = name if name is not None else arm_name(chain.robot, Path(chain.source).stem)
-    check_name(chosen, "--name", ARM_NAME, "[a-z][a-z0-9_]*")
+    check_name(chosen, "--name", ARM_NAME, ARM_NAME_SHAPE)
     return {"name": chosen, "solvers": {"tool": {"points": ["tool"], "variant": "transposed"}}}
 
 
