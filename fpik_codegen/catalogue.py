@@ -10,6 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 MANIFEST_FILE = "manifest.json"
+#: The shape of an arm name (and of point and solver names): lower-case words joined by single
+#: underscores. Every file of a folder is named after the arm, so a manifest whose name has this
+#: shape names files inside its folder only.
+WORDS_PATTERN = r"[a-z][a-z0-9]*(?:_[a-z0-9]+)*"
 
 
 def numpy_module_file(arm: str) -> str:

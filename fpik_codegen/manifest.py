@@ -5,9 +5,19 @@ with :meth:`Manifest.to_json`; the run-time loaders read it back with :func:`rea
 validates every field's type and shape and refuses anything else with a
 :class:`~fpik_codegen.errors.GeneratedOutputError`. :func:`read_verified` reads a file of the folder
 and checks it against the sha256 the manifest records, and the manifest itself against the
-sha256 of its content that every generated text file records in its header, so a folder edited by
-hand (a file or the manifest) is refused instead of evaluated. Importing this module loads only
-the standard library.
+sha256 of its content that every generated text file records in its header, so a stale folder
+(a file from another run) or one damaged or edited by accident is refused instead of evaluated.
+
+What the check is not: a signature. Anyone who can write the folder can also write matching
+hashes into ``manifest.json`` and the headers, and the folder then loads whatever it holds (a
+generated folder is code: the NumPy module is executed, the C is compiled and called). Load only
+folders you trust, as you would import only Python packages you trust.
+
+Every file is read by :func:`read_file`: opened without following a symbolic link and without
+blocking, then checked to be a regular file (not a FIFO, a device or a socket) of at most
+:data:`MAX_FILE_BYTES`, and read with that bound. The names of the files come from the catalogue
+and the arm name, which must have the shape of an arm name (:data:`~.catalogue.WORDS_PATTERN`),
+so every file opened is inside the folder. Importing this module loads only the standard library.
 """
 
 from __future__ import annotations
@@ -15,11 +25,14 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import re
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .catalogue import MANIFEST_FILE
+from .catalogue import MANIFEST_FILE, WORDS_PATTERN
 from .errors import GeneratedOutputError
 from .settings import DEFAULT_ITERATIONS, PAPER_A, PAPER_D
 
@@ -31,6 +44,53 @@ TEXT_SUFFIXES = (".py", ".c", ".h")
 GENERATOR = "fpik-codegen"
 PRECISIONS = ("double", "float")
 JOINT_TYPES = ("revolute", "prismatic")
+#: Largest generated file read [bytes] (the largest real arm's is below 1 MB).
+MAX_FILE_BYTES = 256 * 1024 * 1024
+#: Largest manifest read [bytes].
+MAX_MANIFEST_BYTES = 16 * 1024 * 1024
+_ARM_NAME = re.compile(WORDS_PATTERN)
+_IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+_FILE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+class _NotRegular(OSError):
+    """A path of the folder that is not a regular file (a FIFO, a device, a symbolic link)."""
+
+
+def read_file(path: Path, limit: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` of them: never follows a
+    symbolic link (``O_NOFOLLOW``), never waits for a FIFO's writer (``O_NONBLOCK``), refuses
+    anything but a regular file, and never reads more than ``limit + 1`` bytes.
+    ``FileNotFoundError``, ``_NotRegular`` (an ``OSError``) or another ``OSError`` on failure."""
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    flags |= getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
+    if os.path.islink(path):  # O_NOFOLLOW's ELOOP, where the platform lacks it
+        raise _NotRegular(f"{path}: a symbolic link, not a generated file")
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        if exc.errno in (getattr(os, "ELOOP", -1), getattr(os, "EMLINK", -1)):
+            raise _NotRegular(f"{path}: a symbolic link, not a generated file") from None
+        raise
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise _NotRegular(f"{path}: not a regular file (a FIFO, device or socket)")
+        if info.st_size > limit:
+            raise _NotRegular(f"{path}: larger than {limit >> 20} MiB, not a generated file")
+        chunks: list[bytes] = []
+        size = 0
+        while size <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    finally:
+        os.close(fd)
+    if size > limit:
+        raise _NotRegular(f"{path}: larger than {limit >> 20} MiB, not a generated file")
+    return b"".join(chunks)
 
 
 @dataclass(frozen=True)
@@ -230,9 +290,12 @@ class _Reader:
             raise self.fail(where, f"expected {_kind_name(kind)}, got {type(value).__name__}")
         return value
 
-    def name(self, data: Any, key: str, where: str = "") -> str:
+    def name(
+        self, data: Any, key: str, where: str = "", shape: re.Pattern[str] | None = None
+    ) -> str:
         value: str = self.get(data, key, str, where)
-        if not value or not value.isprintable() or len(value) > 256:
+        valid = bool(value) and value.isprintable() and len(value) <= 256
+        if not valid or (shape is not None and shape.fullmatch(value) is None):
             raise self.fail(f"{where}.{key}" if where else key, "not a valid name")
         return value
 
@@ -253,18 +316,19 @@ def read_manifest(out: str | Path) -> Manifest:
     """Read and validate ``OUT/manifest.json``."""
     folder = Path(out)
     path = folder / MANIFEST_FILE
-    if not path.is_file():
+    try:
+        raw = read_file(path, MAX_MANIFEST_BYTES)
+    except FileNotFoundError:
         raise GeneratedOutputError(
             f"{folder}: no {MANIFEST_FILE}; expected a folder written by fpik-gen ARM.yaml -o {out}"
-        )
+        ) from None
+    except _NotRegular as exc:
+        raise GeneratedOutputError(f"{exc}; regenerate the folder with fpik-gen") from None
+    except OSError as exc:
+        raise GeneratedOutputError(f"{path}: cannot read ({exc.strerror or exc})") from None
     try:
-        raw = path.read_bytes()
-        if len(raw) > 16 * 1024 * 1024:
-            raise GeneratedOutputError(f"{path}: too large for a manifest")
         data = json.loads(raw.decode("utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
-        if isinstance(exc, GeneratedOutputError):
-            raise
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise GeneratedOutputError(f"{path}: not a readable JSON manifest ({exc})") from None
     if not isinstance(data, dict) or data.get("generator") != GENERATOR:
         raise GeneratedOutputError(f"{path}: not an fpik-codegen manifest")
@@ -289,7 +353,10 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
         lower, upper = (r.number(v, f"{where}.limits") for v in limits)
         joints.append(
             JointEntry(
-                r.name(j, "name", where), r.name(j, "identifier", where), kind, (lower, upper)
+                r.name(j, "name", where),
+                r.name(j, "identifier", where, _IDENTIFIER),
+                kind,
+                (lower, upper),
             )
         )
     n = r.get(data, "n_joints", int)
@@ -303,11 +370,15 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
             raise r.fail(f"{where}.offset", "expected three strings")
         points.append(
             PointEntry(
-                r.name(p, "name", where), r.get(p, "frame", (int, str), where), tuple(offset)
+                r.name(p, "name", where, _ARM_NAME),
+                r.get(p, "frame", (int, str), where),
+                tuple(offset),
             )
         )
     parameters = {}
     for key, value in r.get(data, "parameters", dict).items():
+        if _IDENTIFIER.fullmatch(key) is None:
+            raise r.fail(f"parameters.{key[:60]!r}", "not a valid name")
         number = r.number(value, f"parameters.{key}")
         if not math.isfinite(number):
             raise r.fail(f"parameters.{key}", "not finite")
@@ -327,7 +398,11 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
         _check_settings(r, settings, where)
         solvers.append(
             SolverEntry(
-                r.name(s, "name", where), names, r.get(s, "variant", str, where), weights, settings
+                r.name(s, "name", where, _ARM_NAME),
+                names,
+                r.get(s, "variant", str, where),
+                weights,
+                settings,
             )
         )
     precision = r.get(data, "precision", str)
@@ -336,9 +411,9 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
     files = []
     for i, f in enumerate(r.get(data, "files", list)):
         digest = r.get(f, "sha256", str, f"files[{i}]")
-        files.append(FileEntry(r.name(f, "name", f"files[{i}]"), digest))
+        files.append(FileEntry(r.name(f, "name", f"files[{i}]", _FILE_NAME), digest))
     return Manifest(
-        name=r.name(data, "name"),
+        name=r.name(data, "name", "", _ARM_NAME),
         generator_version=r.get(data, "generator_version", str),
         spec_sha256=r.get(data, "spec_sha256", str),
         source=r.get(data, "source", str),
@@ -396,15 +471,19 @@ def _check_settings(r: _Reader, settings: dict[str, Any], where: str) -> None:
 def read_verified(folder: str | Path, manifest: Manifest, name: str) -> bytes:
     """The bytes of ``folder/name``, checked against the sha256 the manifest records."""
     path = Path(folder) / name
+    if _FILE_NAME.fullmatch(name) is None:  # a plain name: the file is inside the folder
+        raise GeneratedOutputError(f"{path}: not a file name of a generated folder")
     expected = manifest.file_hash(name)
     if expected is None:
         raise GeneratedOutputError(f"{path}: not listed in the manifest; regenerate with fpik-gen")
     try:
-        content = path.read_bytes()
+        content = read_file(path)
     except FileNotFoundError:
         raise GeneratedOutputError(f"{path}: missing; regenerate with fpik-gen") from None
+    except _NotRegular as exc:
+        raise GeneratedOutputError(f"{exc}; regenerate the folder with fpik-gen") from None
     except OSError as exc:
-        raise GeneratedOutputError(f"{path}: cannot read ({exc.strerror})") from None
+        raise GeneratedOutputError(f"{path}: cannot read ({exc.strerror or exc})") from None
     if hashlib.sha256(content).hexdigest() != expected:
         raise GeneratedOutputError(
             f"{path}: contents differ from the sha256 in {MANIFEST_FILE} (edited or damaged); "

@@ -61,9 +61,21 @@ def fold_constants(
     else:
         args = [fold_constants(a, memo) for a in expr.args]
         numeric = all(a.is_Number for a in args)  # a numeric subexpression: evaluate it exactly
-        result = _float(expr) if numeric else expr.func(*args)
+        result = _float_or_folded(expr, args) if numeric else expr.func(*args)
     memo[expr] = result
     return result
+
+
+def _float_or_folded(expr: sympy.Expr, args: list[sympy.Expr]) -> sympy.Expr:
+    """The exact value of ``expr`` rounded once, if ``expr`` is a constant. Its arguments fold to
+    numbers also when a factor underflows to 0.0 and absorbs a symbol (``1e-600 * cos(q)`` is
+    ``0.0 * cos(q)`` = 0 in double, as in the generated code): then the folded arguments give
+    the value."""
+    try:
+        return _float(expr)
+    except TypeError:  # expr has a symbol: not a constant, only its folded form is
+        folded = expr.func(*args)
+        return _float(folded) if folded.is_Number else folded
 
 
 def _float(expr: sympy.Expr) -> sympy.Expr:

@@ -15,7 +15,15 @@ is inf. So, in two steps of the pipeline:
   prismatic joints, tool, point offsets). Every position, pose entry and Jacobian entry of the
   arm is at most the reach in magnitude (rotations have entries <= 1; a prismatic joint's own
   value is run-time input), so none of them can overflow;
-- :func:`check_constants` (after exact folding): every constant of the CSE'd functions fits.
+- :func:`check_constants` (after exact folding): every constant of the CSE'd functions fits;
+- :func:`check_tasks` (part of :func:`check_spec`): no solver's task is fixed in the base
+  (a pose of frame 0, points on frame 0: a zero Jacobian, nothing to solve).
+
+A pose task's length L must also be resolvable in the precision: its axis points sit L from the
+frame's origin, and the orientation part of the error is their difference, so L must be at least
+``sqrt(eps) * max(1 m, reach)`` (:func:`shortest_pose_length`, 1.5e-8 m per metre of reach in
+double, 3.5e-4 m in float); a shorter L (``1e-320``) would vanish in the sums and leave the
+orientation unchecked.
 
 Either raises a SpecError (exit 2) naming the field, or the function and the constant.
 """
@@ -36,6 +44,14 @@ from fpik_codegen.spec.transforms import Matrix
 
 #: Largest finite value per precision of the generated C (NumPy is always double).
 LARGEST = {"double": sys.float_info.max, "float": 3.4028234663852886e38}
+#: Machine epsilon per precision.
+EPSILON = {"double": sys.float_info.epsilon, "float": 2.0**-23}
+
+
+def shortest_pose_length(precision: str, arm_reach: float) -> float:
+    """The shortest pose length L [m] whose axis points stay apart from the origin by more than
+    rounding, in ``precision``, for an arm of reach ``arm_reach``."""
+    return math.sqrt(EPSILON[precision]) * max(1.0, arm_reach)
 
 
 def _fits(value: float, precision: str) -> bool:
@@ -92,6 +108,7 @@ def reach(spec: ArmSpec) -> float:
 
 def check_spec(spec: ArmSpec, precision: str) -> None:
     """Refuse the arm unless its printed numbers and its reach fit ``precision`` (and double)."""
+    check_tasks(spec)
     for path, value in _spec_values(spec):
         for wanted in _precisions(precision):
             if not _fits(value, wanted):
@@ -111,6 +128,18 @@ def check_spec(spec: ArmSpec, precision: str) -> None:
                 f"{shown}: positions could overflow a {wanted} (|x| <= {LARGEST[wanted]:.4g}); "
                 "scale the lengths down",
             )
+    for s in spec.solvers:
+        if s.length is None:
+            continue
+        for wanted in _precisions(precision):
+            shortest = shortest_pose_length(wanted, total)
+            if not s.length >= shortest:
+                raise SpecError(
+                    f"solvers.{s.name}.length",
+                    f"{s.length:g} m is too short for {wanted} precision: the axis points must "
+                    f"be at least sqrt(eps) * max(1 m, reach) = {shortest:.3g} m from the origin "
+                    f"(reach {total:.3g} m), else the orientation is lost to rounding",
+                )
     bounds = solver_bounds(spec)
     for s in spec.solvers:
         bound = bounds.get(s.name)
@@ -149,3 +178,16 @@ def check_constants(functions: Iterable[CseFunction], precision: str) -> None:
                         f"sums and products of the arm's lengths and angles), which does not fit "
                         f"a {wanted} (|x| <= {LARGEST[wanted]:.4g}); scale the lengths down",
                     )
+
+
+def check_tasks(spec: ArmSpec) -> None:
+    """Refuse a solver whose every task point is fixed in frame 0, the base (``pose: 0``): its
+    Jacobian is zero everywhere, there is nothing to solve."""
+    frames = {p.name: p.frame for p in spec.points}
+    for s in spec.solvers:
+        if all(frames.get(point) == 0 for point in s.points):
+            raise SpecError(
+                f"solvers.{s.name}",
+                f"the task ({', '.join(s.points)}) is fixed in frame 0, the base: no joint moves "
+                "it, there is nothing to solve; choose a frame or points the joints move",
+            )

@@ -184,6 +184,26 @@ def build_shared_library(
             f"cannot create the build cache {folder} ({exc.strerror}); set FPIK_CACHE_DIR to a "
             "writable folder"
         ) from None
+    try:
+        _build(command, flags, sources, compile_units, folder, library)
+    except OSError as exc:  # a full disk or a read-only cache: the documented compile error
+        raise CompileError(
+            f"cannot write the build cache {folder} ({exc.strerror or exc}); free space there or "
+            "set FPIK_CACHE_DIR to a writable folder with space"
+        ) from None
+    return library
+
+
+def _build(
+    command: Sequence[str],
+    flags: Sequence[str],
+    sources: Mapping[str, bytes],
+    compile_units: Sequence[str],
+    folder: Path,
+    library: Path,
+) -> None:
+    """Compile into a temporary folder of ``folder`` and move the library and its record into
+    place (OSError if the cache cannot be written)."""
     with tempfile.TemporaryDirectory(prefix="build-", dir=folder) as tmp:
         work = Path(tmp)
         for file_name, content in sources.items():
@@ -207,4 +227,3 @@ def build_shared_library(
         os.replace(target, library)
         os.replace(stamp, _stamp(library))
         fsync_folder(folder)
-    return library

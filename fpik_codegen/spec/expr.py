@@ -28,6 +28,7 @@ from collections.abc import Callable, Mapping
 import sympy
 
 from fpik_codegen.errors import SpecError, quote
+from fpik_codegen.spec.numbers import below_normal, literal_below_normal
 
 _FUNCTIONS: dict[str, Callable[[sympy.Expr], object]] = {
     "sqrt": sympy.sqrt,
@@ -75,7 +76,13 @@ def exact_number(value: float | int, path: str) -> sympy.Expr:
         return sympy.Integer(value)
     if not math.isfinite(value):
         raise SpecError(path, f"number must be finite, got {value!r}")
+    if below_normal(value):
+        raise SpecError(path, f"number {value!r} is {TINY}")
     return sympy.Rational(repr(float(value)))
+
+
+#: Why a tiny number is refused (:mod:`.numbers`).
+TINY = "not zero but smaller than the smallest double (2.2e-308); write 0 if it means zero"
 
 
 def parse_value(
@@ -146,6 +153,8 @@ def value_problem(expr: sympy.Expr) -> str | None:
         return "is not a finite real number"
     if not math.isfinite(real):
         return "is too large for a float"
+    if below_normal(real):
+        return f"is {TINY}"
     if not math.isfinite(imaginary) or abs(imaginary) > 1e-20 * max(1.0, abs(real)):
         return "is not a finite real number (complex)"
     return None
@@ -177,6 +186,9 @@ class _Translator:
         if isinstance(node, ast.Constant):
             if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
                 raise self.fail(f"constant {quote(node.value)} not allowed")
+            literal = ast.get_source_segment(self.text, node) or ""
+            if node.value == 0 and literal_below_normal(literal):  # 1e-400: 0.0 in Python
+                raise self.fail(f"number {quote(literal)} is {TINY}")
             return exact_number(node.value, self.path)
         if isinstance(node, ast.Name):
             if node.id in self.symbols:

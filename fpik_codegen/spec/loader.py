@@ -62,6 +62,12 @@ if TYPE_CHECKING:
 ZERO3 = (sympy.Integer(0), sympy.Integer(0), sympy.Integer(0))
 
 MAX_JOINTS = 32
+#: Most parameters, task points (with the points pose tasks add) and solvers: every one costs
+#: generation time (a solver about 0.1-0.5 s, a point its kinematics), so each is bounded, and
+#: counted before anything is derived.
+MAX_PARAMETERS = 64
+MAX_POINTS = 64
+MAX_SOLVERS = 16
 
 
 TOP_KEYS = (
@@ -145,6 +151,7 @@ def parse_arm(
         check_keys(top, "", TOP_KEYS, required=("name", "convention", "joints"))
 
     name = check_name(top["name"], "name", ARM_NAME, ARM_NAME_SHAPE)
+    _check_counts(top)
     if chain is None and "urdf" in top:
         from fpik_codegen.spec.urdf import section_chain  # noqa: PLC0415 - urdf builds on this
 
@@ -173,9 +180,27 @@ def parse_arm(
     points = _points(top.get("points"), len(joints), symbols, chain)
     frames = chain.frame_names if chain else tuple(str(i) for i in range(len(joints) + 1))
     solvers, points = parse_solvers(top.get("solvers"), points, joints, frames)
+    if len(points) > MAX_POINTS:
+        raise SpecError(
+            "solvers",
+            f"at most {MAX_POINTS} task points are supported, got {len(points)} with the points "
+            "the pose tasks add (3 each)",
+        )
     produced = _check_generated_names(points, solvers)
     _check_generated_symbols(name, produced, parameters, joints)
     return ArmSpec(name, source, parameters, base, joints, tool, points, solvers, frames)
+
+
+def _check_counts(top: Mapping[str, Any]) -> None:
+    """Refuse more parameters, points or solvers than supported, before any is read."""
+    for key, most, what in (
+        ("parameters", MAX_PARAMETERS, "parameters"),
+        ("points", MAX_POINTS, "task points"),
+        ("solvers", MAX_SOLVERS, "solvers"),
+    ):
+        value = top.get(key)
+        if isinstance(value, (Mapping, list)) and len(value) > most:
+            raise SpecError(key, f"at most {most} {what} are supported, got {len(value)}")
 
 
 def _check_generated_names(points: Sequence[Point], solvers: Sequence[SolverSpec]) -> set[str]:

@@ -38,12 +38,13 @@ from __future__ import annotations
 import keyword
 import re
 
+from fpik_codegen.catalogue import WORDS_PATTERN
 from fpik_codegen.errors import SpecError, quote, type_name
 from fpik_codegen.spec.generated_identifiers import IDENTIFIERS, NUMBERED
 
 #: Lower-case words joined by single underscores: the shape of every name that is composed with
 #: others into function and file names (arm, point and solver names), ASCII only.
-WORDS = re.compile(r"[a-z][a-z0-9]*(?:_[a-z0-9]+)*")
+WORDS = re.compile(WORDS_PATTERN)
 WORDS_SHAPE = "lower-case words joined by single underscores, [a-z][a-z0-9]*(_[a-z0-9]+)*"
 #: An arm name: prefixes file names, C symbols and CasADi function names.
 ARM_NAME = WORDS
@@ -144,13 +145,13 @@ def reserved(name: str, bare: bool = True) -> str | None:
         return "is a Python, C or C++ keyword"
     if name in GENERATED_NAMES or TEMPORARY.fullmatch(name):
         return "is reserved by the generated code"
-    generated = name in GENERATED_IDENTIFIERS or (NUMBERED and NUMBERED_FAMILY.fullmatch(name))
-    if bare and generated:
-        return "is an identifier of the generated code"
     if name in C_LIBRARY_NAMES or C_MACRO_PREFIX.fullmatch(name):
         return "is reserved by the C library (<math.h>, <stddef.h>)"
     if name in PREDEFINED_MACROS:
         return "is a macro predefined by C compilers (gnu modes)"
+    generated = name in GENERATED_IDENTIFIERS or (NUMBERED and NUMBERED_FAMILY.fullmatch(name))
+    if bare and generated:
+        return "is an identifier of the generated code"
     return None
 
 

@@ -10,6 +10,7 @@ silently vanish. Every reader refuses such a number (naming the field) instead o
 
 from __future__ import annotations
 
+import math
 import sys
 from fractions import Fraction
 
@@ -19,6 +20,8 @@ SMALLEST_NORMAL = Fraction(sys.float_info.min)
 
 def below_normal(value: Fraction | float | int) -> bool:
     """True if ``value`` is not zero but smaller in magnitude than the smallest normal double."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return False
     exact = value if isinstance(value, Fraction) else Fraction(value)
     return exact != 0 and abs(exact) < SMALLEST_NORMAL
 

@@ -66,7 +66,7 @@ def multiply(left: Matrix, right: Matrix) -> Matrix:
     return Matrix(out)
 
 
-#: An entry of a folded transform larger than this (sympy operations) is evaluated (:func:`compact`).
+#: An entry of a folded transform with more sympy operations is evaluated (:func:`compact`).
 MAX_EXACT_OPS = 60
 #: Significant digits of an evaluated entry: far beyond a double's 17.
 COMPACT_DIGITS = 40

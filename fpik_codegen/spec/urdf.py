@@ -56,7 +56,13 @@ from fpik_codegen.errors import SpecError, quote
 from fpik_codegen.spec.arm import ArmSpec, Joint, JointType, Point
 from fpik_codegen.spec.fields import as_mapping, check_keys
 from fpik_codegen.spec.loader import MAX_JOINTS, parse_arm
-from fpik_codegen.spec.names import ARM_NAME, ARM_NAME_SHAPE, IDENTIFIER, check_identifier, check_name
+from fpik_codegen.spec.names import (
+    ARM_NAME,
+    ARM_NAME_SHAPE,
+    IDENTIFIER,
+    check_identifier,
+    check_name,
+)
 from fpik_codegen.spec.numbers import below_normal
 from fpik_codegen.spec.transforms import (
     IDENTITY,
@@ -101,7 +107,7 @@ _DECLARED_ENCODING = re.compile(
     rb"<\?xml[ \t\r\n]+version[ \t\r\n]*=[ \t\r\n]*[\"'][^\"']*[\"']"
     rb"[ \t\r\n]+encoding[ \t\r\n]*=[ \t\r\n]*[\"']([^\"']*)[\"']"
 )
-_UTF8_NAMES = ("utf-8", "utf8")
+_UTF8_NAMES = ("utf-8", "utf8", "us-ascii", "ascii")  # ASCII is UTF-8
 _ZERO3 = (sympy.Integer(0), sympy.Integer(0), sympy.Integer(0))
 #: Deepest element kept: robot (1) / joint (2) / origin (3). Deeper ones are only checked for xacro.
 _KEPT_DEPTH = 3
@@ -142,7 +148,7 @@ def _check_encoding(data: bytes, source: str) -> None:
             raise SpecError(
                 "line 1",
                 f"the XML declaration names the encoding {quote(name)}; a URDF is read as UTF-8 "
-                "only (convert it, e.g. `iconv -t UTF-8`, and declare encoding=\"UTF-8\")",
+                'only (convert it, e.g. `iconv -t UTF-8`, and declare encoding="UTF-8")',
                 source,
             )
     try:

@@ -5,7 +5,9 @@
 nothing later has to guard against the document's size:
 
 - safe tags only (``yaml.SafeLoader``: no tag builds a Python object), duplicate keys refused;
-- at most :data:`MAX_CHARS` characters, nodes nested at most :data:`MAX_DEPTH` deep (PyYAML's
+- at most :data:`MAX_CHARS` characters and :data:`MAX_TOKENS` line breaks and flow indicators,
+  counted before PyYAML reads anything (so any file is read or refused within about a second),
+  nodes nested at most :data:`MAX_DEPTH` deep (PyYAML's
   composer recurses once per level: 10,000 levels would be a RecursionError);
 - aliases are counted on the composed node graph *before* anything is constructed: the document
   with every alias expanded may have at most :data:`MAX_NODES` nodes and :data:`MAX_SCALAR_CHARS`
@@ -14,19 +16,36 @@ nothing later has to guard against the document's size:
 - a scalar is at most :data:`MAX_SCALAR` characters, a number literal at most
   :data:`MAX_NUMBER_CHARS` (Python refuses to convert integers of more than 4300 digits);
 - a value PyYAML cannot construct (``2001-13-45`` as a timestamp) and PyYAML's reader errors
-  (NUL bytes, control characters) become one-line messages with line and column.
+  (NUL bytes, control characters) become one-line messages with line and column;
+- numbers are YAML 1.2's: a plain decimal integer, or a decimal float with a point or an
+  exponent (``1e-3``, ``.5``, ``.inf``). YAML 1.1's other forms are not numbers here: ``1:30``
+  (sexagesimal, 90 in YAML 1.1), ``017`` (octal), ``0x1f``, ``0b11``, ``1_000`` stay strings, which
+  a numeric field then reads as an expression (``0x1f`` is 31 there, ``017`` and ``1:30`` are
+  refused as unparsable), so nothing is silently converted;
+- a float literal that is not zero but below the smallest normal double (``1.0e-400``, which
+  PyYAML would make 0.0) is refused (:mod:`.numbers`);
+- merge keys (``<<: *defaults``) merge as YAML defines them (explicit keys win); duplicate
+  explicit keys are refused.
 """
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import yaml
 
 from fpik_codegen.errors import SpecError, quote
+from fpik_codegen.spec.numbers import below_normal, literal_below_normal
 
-#: Longest arm file, in characters.
-MAX_CHARS = 1 << 20
+#: Longest arm file, in characters (the largest example is 1.5 KB; a 32-joint arm with comments
+#: about 10 KB).
+MAX_CHARS = 1 << 18
+#: Most line breaks and flow indicators (``, [ ] { }``) before PyYAML reads anything: PyYAML is
+#: pure Python (about 35 us per token here), so this bounds the time a file takes to be read or
+#: refused (8,192 tokens: well under a second) whatever it holds.
+MAX_TOKENS = 1 << 13
+_TOKEN_CHARS = ",[]{}\n"
 #: Deepest nesting of mappings and sequences (an arm file needs 4).
 MAX_DEPTH = 32
 #: Most nodes of the document with every alias expanded (an arm file of 32 joints has ~1,000).
@@ -39,6 +58,14 @@ MAX_SCALAR = 10_000
 MAX_NUMBER_CHARS = 400
 
 _NUMBER_TAGS = ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")
+_INT_TAG, _FLOAT_TAG = _NUMBER_TAGS
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+#: YAML 1.2 core schema numbers (no sexagesimal, octal, hex, binary or underscores).
+_INT = re.compile(r"[-+]?(?:0|[1-9][0-9]*)\Z")
+_FLOAT = re.compile(
+    r"[-+]?(?:(?:[0-9]+\.[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|[0-9]+[eE][-+]?[0-9]+)\Z"
+    r"|[-+]?\.(?:inf|Inf|INF)\Z|\.(?:nan|NaN|NAN)\Z"
+)
 
 
 class _Limit(yaml.MarkedYAMLError):
@@ -46,7 +73,13 @@ class _Limit(yaml.MarkedYAMLError):
 
 
 class BoundedLoader(yaml.SafeLoader):
-    """SafeLoader that bounds nesting while composing and refuses duplicate mapping keys."""
+    """SafeLoader that bounds nesting while composing, refuses duplicate mapping keys and reads
+    numbers as YAML 1.2 does."""
+
+    yaml_implicit_resolvers = {
+        first: [(tag, regexp) for tag, regexp in resolvers if tag not in _NUMBER_TAGS]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
 
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
@@ -72,9 +105,33 @@ class BoundedLoader(yaml.SafeLoader):
             ) from None
 
 
+for _first in "-+0123456789.":
+    BoundedLoader.add_implicit_resolver(_INT_TAG, _INT, list(_first))
+    BoundedLoader.add_implicit_resolver(_FLOAT_TAG, _FLOAT, list(_first))
+
+
+def _construct_float(loader: BoundedLoader, node: yaml.ScalarNode) -> float:
+    value = loader.construct_yaml_float(node)
+    text = str(node.value)
+    if below_normal(value) or (value == 0.0 and literal_below_normal(text)):
+        raise yaml.constructor.ConstructorError(
+            None,
+            None,
+            f"the number {quote(text)} is not zero but smaller than the smallest double "
+            "(2.2e-308); write 0 if it means zero",
+            node.start_mark,
+        )
+    return float(value)
+
+
+BoundedLoader.add_constructor(_FLOAT_TAG, _construct_float)
+
+
 def _construct_mapping(loader: BoundedLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
     seen: set[Any] = set()
     for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:  # merged by construct_mapping, explicit keys win
+            continue
         key = loader.construct_object(key_node, deep=deep)
         try:
             duplicate = key in seen
@@ -165,7 +222,14 @@ def _reader_position(text: str, position: int) -> str:
 def read_yaml(text: str) -> Any:
     """The document in ``text`` (None if it holds none), read within this module's bounds."""
     if len(text) > MAX_CHARS:
-        raise SpecError("", f"larger than {MAX_CHARS // (1 << 20)} MiB, not an arm file")
+        raise SpecError("", f"longer than {MAX_CHARS // 1024} Ki characters, not an arm file")
+    tokens = sum(text.count(char) for char in _TOKEN_CHARS)
+    if tokens > MAX_TOKENS:
+        raise SpecError(
+            "",
+            f"more than {MAX_TOKENS} lines and flow items (, [ ] {{ }}): {tokens}, not an arm "
+            "file (an arm of 32 joints has about 1,000)",
+        )
     loader = None
     try:
         loader = BoundedLoader(text)  # the reader checks the characters here already

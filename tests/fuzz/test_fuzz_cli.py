@@ -17,6 +17,11 @@ from support import fuzz
 
 #: examples per class: the slow classes (that generate code) get fewer
 EXAMPLES = {kind: 25 for kind in fuzz.CLASSES} | {"valid": 6, "urdf": 10, "overflow": 10}
+EXAMPLES |= {"odd-names": 3, "encoding": 8, "underflow": 8, "fixed-chain": 2, "oversized": 6}
+EXAMPLES |= {"folder": 8}
+#: classes whose every case must be refused
+ALWAYS_REJECTED: tuple[str, ...] = ("complex", "newline-name", "control", "deep-huge")
+ALWAYS_REJECTED += ("bomb-tower", "collision", "oversized", "folder")
 
 
 def _check(kind: str, rng: random.Random, compile_c: bool) -> None:
@@ -25,10 +30,10 @@ def _check(kind: str, rng: random.Random, compile_c: bool) -> None:
         folder = Path(tmp)
         outcome = fuzz.judge(fuzz.run_cli(case, folder, limit=60), folder, compile_c=compile_c)
     assert outcome.clean, f"{kind}: {outcome.detail}\n--- note: {case.note}\n{case.text[:2000]}"
-    if kind in ("complex", "newline-name", "control", "deep-huge", "bomb-tower", "collision"):
+    if kind in ALWAYS_REJECTED:
         assert outcome.status == "rejected", f"{kind} accepted: {case.note}\n{case.text[:2000]}"
-    if kind == "valid":
-        assert outcome.status == "generated", outcome.detail
+    if kind in ("valid", "odd-names", "fixed-chain"):
+        assert outcome.status == "generated", f"{kind}: {outcome.detail} ({case.note})"
 
 
 @pytest.mark.parametrize("kind", fuzz.CLASSES)

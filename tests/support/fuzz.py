@@ -20,6 +20,22 @@ collision        names that collide with generated C (<arm>_real, <ARM>_N_JOINTS
                  C++ keywords
 textual          random byte-level damage of a valid file (flips, cuts, insertions)
 urdf             a small valid URDF mutated attribute by attribute, structurally or textually
+odd-names        names the rule accepts but that are odd (one letter, 64 characters, digits and
+                 underscores, URDF robot names the reader maps): must generate code that every
+                 backend accepts and that compiles strict
+encoding         URDFs with XML encoding declarations (unknown, multi-byte, UTF-7, UTF-16,
+                 Latin-1, a BOM), directly and through an arm file's ``urdf: {file: ...}``
+underflow        numbers that round to 0 or a subnormal in double (``1e-400``, ``5e-324``) in
+                 every reader, and tiny ones that do not (axis ``1 1e-300 0``)
+fixed-chain      URDFs with up to 12 fixed joints, each translated and rotated, between and after
+                 2-3 movable ones: must generate in time, with poses equal to a numeric product
+                 of the URDF's transforms (support/urdf_reference.py)
+oversized        every input dimension beyond its bound (joints, movable URDF joints, solvers,
+                 points, parameters, file size, names): refused within 2 s
+folder           a generated folder with a file replaced by a FIFO, a symbolic link (to
+                 /dev/zero, outside the folder), a directory or a huge file, or a manifest naming
+                 files outside the folder: ``load``/``load_solver`` refuse it
+                 (GeneratedOutputError) without hanging or reading without bound
 ===============  ===================================================================================
 
 :func:`run_cli` runs the real entry point (:func:`fpik_codegen.codegen.cli.main`) in-process and
@@ -59,6 +75,12 @@ CLASSES = (
     "collision",
     "textual",
     "urdf",
+    "odd-names",
+    "encoding",
+    "underflow",
+    "fixed-chain",
+    "oversized",
+    "folder",
 )
 
 
@@ -71,6 +93,12 @@ class Case:
     suffix: str = ".yaml"
     flags: list[str] = field(default_factory=list)
     note: str = ""
+    #: other files beside the input (name -> bytes), e.g. the URDF an arm file names
+    extra: dict[str, bytes] = field(default_factory=dict)
+    #: raw bytes of the input instead of ``text`` (a URDF in another encoding)
+    raw: bytes | None = None
+    #: fixed-chain: compare the generated pose with the numeric URDF product
+    oracle: bool = False
 
 
 # -- valid arms ------------------------------------------------------------------------------------
@@ -605,6 +633,200 @@ def case_urdf(rng: random.Random) -> Case:
     return Case("urdf", text, suffix=".urdf", flags=flags)
 
 
+# -- odd names, encodings, underflow, fixed-joint chains, bounds, folders --------------------------
+
+ODD_ARM_NAMES = ["a", "z9", "a1_b2_c3", "x" + "y" * 63, "r2_d2", "arm_6dof", "q"]
+ODD_BARE_NAMES = ["Q", "z", "L_", "j__k", "A1_", "zz9", "Lq", "X_Y_Z", "w" * 64, "k9_"]
+ODD_WORDS = ["p2", "a_b", "z" * 30, "tip_2", "m1_x", "v"]
+ODD_ROBOT_NAMES = ["KUKA  LBR", "\u00e9\u00e9", "bot_", "a__b", "6dof", "__x__", "R2-D2 (v2)", ""]
+
+
+def case_odd_names(rng: random.Random) -> Case:
+    if rng.random() < 0.3:  # a URDF whose robot name the reader maps, or --name
+        text = valid_urdf(rng).replace('name="fuzzbot"', f'name="{rng.choice(ODD_ROBOT_NAMES)}"')
+        flags = ["--name", rng.choice(ODD_ARM_NAMES)] if rng.random() < 0.3 else []
+        return Case("odd-names", text, suffix=".urdf", flags=flags, note="robot name")
+    arm = valid_arm(rng, joints=rng.randint(2, 3))
+    arm["name"] = rng.choice(ODD_ARM_NAMES)
+    bare = rng.sample(ODD_BARE_NAMES, len(arm["joints"]) + 1)
+    for row, name in zip(arm["joints"], bare, strict=False):
+        row["name"] = name
+    if arm.get("parameters"):
+        old = next(iter(arm["parameters"]))
+        arm = json.loads(json.dumps(arm).replace(f'"{old}"', f'"{bare[-1]}"'))
+        arm = json.loads(json.dumps(arm).replace(old, bare[-1]))
+    point = rng.choice(ODD_WORDS)
+    arm["points"] = {"tool": {"frame": "tool"}, point: {"frame": 1, "offset": [0.1, 0.1, 0]}}
+    solver = rng.choice([w for w in ODD_WORDS if w != point])
+    task: dict[str, Any] = (
+        {"pose": "tool", "length": 0.2} if rng.random() < 0.5 else {"points": ["tool", point]}
+    )
+    arm["solvers"] = {solver: task}
+    return Case("odd-names", dump(arm), note=f"{arm['name']} {bare} {point} {solver}")
+
+
+ENCODINGS = [
+    "UTF-8",
+    "utf-8",
+    "utf8",
+    "x-nonsense",
+    "shift_jis",
+    "utf-7",
+    "UTF-16",
+    "ISO-8859-1",
+    "latin-1",
+    "ascii",
+    "",
+    "EBCDIC",
+]
+
+
+def case_encoding(rng: random.Random) -> Case:
+    encoding = rng.choice(ENCODINGS)
+    text = valid_urdf(rng)
+    declaration = f' encoding="{encoding}"' if encoding else ""
+    text = text.replace('<?xml version="1.0"?>', f'<?xml version="1.0"{declaration}?>', 1)
+    if rng.random() < 0.3:
+        text = text.replace("fuzzbot", "fuzzbot\u00e9", 1)  # a non-ASCII character
+    how = rng.randrange(3)
+    if how == 0:
+        raw = text.encode("utf-8")
+    elif how == 1:
+        raw = b"\xef\xbb\xbf" + text.encode("utf-8")  # a BOM
+    else:
+        codec = rng.choice(["utf-16", "latin-1", "utf-8"])
+        raw = text.encode(codec)
+    if rng.random() < 0.4:  # through an arm file's urdf: section
+        arm = "name: via_file\nurdf: {file: robot.urdf}\nsolvers:\n  tool: {points: [tool]}\n"
+        return Case("encoding", arm, extra={"robot.urdf": raw}, note=f"{encoding} via urdf:")
+    return Case("encoding", "", suffix=".urdf", raw=raw, note=f"{encoding} how {how}")
+
+
+TINY_TEXT = ["1e-400", "1.0e-400", "5e-324", "-2e-310", "1E-999", "4.9e-324", "1e-308"]
+TINY_EXPRESSIONS = ["0.1 + 1e-400", "1e-200*1e-200", "1e-400*L", "sqrt(1e-700)", "1e-300"]
+
+
+def case_underflow(rng: random.Random) -> Case:
+    how = rng.randrange(3)
+    if how == 0:  # an arm file: a plain YAML number or an expression
+        arm = valid_arm(rng)
+        arm["parameters"] = {"L": 0.5, **arm.get("parameters", {})}
+        path = rng.choice([*_numeric_paths(arm), ("parameters", "L")])
+        value = rng.choice(TINY_TEXT + TINY_EXPRESSIONS)
+        _set(arm, path, "PLACEHOLDER")
+        text = dump(arm).replace("PLACEHOLDER", value if rng.random() < 0.5 else f"'{value}'")
+        return Case("underflow", text, note=f"{path} = {value}")
+    if how == 1:  # a pose length
+        arm = valid_arm(rng, joints=2)
+        length = rng.choice([*TINY_TEXT, "1e-9", "1e-6", "3e-4", "1e-3"])
+        arm["solvers"] = {"hand": {"pose": "tool", "length": "PLACEHOLDER"}}
+        flags = ["--precision", "float"] if rng.random() < 0.5 else []
+        text = dump(arm).replace("PLACEHOLDER", length)
+        return Case("underflow", text, flags=flags, note=f"length {length} {flags}")
+    text = valid_urdf(rng)  # a URDF number: xyz, rpy, axis or a limit
+    tiny = rng.choice([*TINY_TEXT, "1e-300", "1e-200"])
+    target = rng.choice(
+        [
+            (' xyz="', f"{tiny} 0 0.1"),
+            (' rpy="', f"0 {tiny} 0"),
+            ('<axis xyz="', f"1 {tiny} 0"),
+            (' lower="', f"-{tiny}"),
+        ]
+    )
+    at = text.find(target[0])
+    if at < 0:
+        return Case("underflow", text, suffix=".urdf", note="no such attribute")
+    start = at + len(target[0])
+    end = text.index('"', start)
+    return Case("underflow", text[:start] + target[1] + text[end:], suffix=".urdf", note=tiny)
+
+
+def fixed_chain_urdf(rng: random.Random) -> tuple[str, str]:
+    """2-3 movable joints with up to 12 rotated fixed joints between and after them; returns the
+    URDF and a note."""
+    movable = rng.randint(2, 3)
+    links = ['  <link name="l0"/>']
+    joints = []
+    counts = []
+    count = 0
+    for m in range(movable):
+        kind = rng.choice(["revolute", "continuous", "prismatic"])
+        limit = "" if kind == "continuous" else '<limit lower="-1" upper="1"/>'
+        axis = rng.choice(["0 0 1", "0 1 0", "1 0 0", "0 0.6 0.8"])
+        count += 1
+        links.append(f'  <link name="l{count}"/>')
+        joints.append(
+            f'  <joint name="j{m}" type="{kind}"><parent link="l{count - 1}"/>'
+            f'<child link="l{count}"/><origin xyz="0.1 0 0.05" rpy="0.1 0.2 0.3"/>'
+            f'<axis xyz="{axis}"/>{limit}</joint>'
+        )
+        fixed = rng.randint(0, 12 if m == 0 else 4)
+        counts.append(fixed)
+        for f in range(fixed):
+            count += 1
+            links.append(f'  <link name="l{count}"/>')
+            rpy = " ".join(f"{rng.uniform(-3.1, 3.1):.6f}" for _ in range(3))
+            xyz = " ".join(f"{rng.uniform(-0.2, 0.2):.4f}" for _ in range(3))
+            joints.append(
+                f'  <joint name="f{m}_{f}" type="fixed"><parent link="l{count - 1}"/>'
+                f'<child link="l{count}"/><origin xyz="{xyz}" rpy="{rpy}"/></joint>'
+            )
+    body = "\n".join(links + joints)
+    return f'<?xml version="1.0"?>\n<robot name="fixed_chain">\n{body}\n</robot>\n', f"{counts}"
+
+
+def case_fixed_chain(rng: random.Random) -> Case:
+    text, note = fixed_chain_urdf(rng)
+    return Case("fixed-chain", text, suffix=".urdf", note=f"fixed joints {note}", oracle=True)
+
+
+def case_oversized(rng: random.Random) -> Case:
+    how = rng.randrange(7)
+    if how == 0:  # movable URDF joints
+        count = rng.choice([33, 200, 8000])
+        links = "".join(f'<link name="l{i}"/>' for i in range(count + 1))
+        joints = "".join(
+            f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+            '<origin xyz="0.1 0 0" rpy="0.1 0 0"/><axis xyz="0 0 1"/>'
+            '<limit lower="-1" upper="1"/></joint>'
+            for i in range(count)
+        )
+        return Case("oversized", f'<robot name="big">{links}{joints}</robot>', suffix=".urdf")
+    arm = valid_arm(rng, joints=2)
+    if how == 1:
+        arm["joints"] = [{"name": f"j{i}", "a": 0.1} for i in range(rng.choice([33, 5000]))]
+    elif how == 2:
+        arm["solvers"] = {f"s{i}": {"points": ["tool"]} for i in range(rng.choice([17, 200]))}
+    elif how == 3:
+        arm["points"] = {f"p{i}": {"frame": 1} for i in range(rng.choice([65, 1000]))}
+    elif how == 4:
+        arm["parameters"] = {f"L{i}": 0.1 for i in range(rng.choice([65, 2000]))}
+    elif how == 5:  # beyond the file's cap, or a name beyond 64 characters
+        if rng.random() < 0.5:
+            return Case("oversized", dump(arm) + "#" + "x" * (1 << 20) + "\n", note="file cap")
+        arm["joints"][0]["name"] = "j" * rng.choice([65, 9000])
+    else:  # an unknown link among many (the did-you-mean lookup)
+        count = rng.choice([3000, 20000])
+        links = "".join(f'<link name="link_number_{i:06d}"/>' for i in range(count))
+        joint = (
+            '<joint name="j" type="revolute"><parent link="link_number_000000"/>'
+            '<child link="link_number_00001x"/><axis xyz="0 0 1"/>'
+            '<limit lower="-1" upper="1"/></joint>'
+        )
+        return Case("oversized", f'<robot name="big">{links}{joint}</robot>', suffix=".urdf")
+    return Case("oversized", dump(arm), note=f"how {how}")
+
+
+FOLDER_DAMAGE = ["fifo", "dev-zero", "outside", "directory", "huge", "manifest-name", "file-name"]
+FOLDER_TARGETS = ["numpy", "c", "casadi", "solver"]
+
+
+def case_folder(rng: random.Random) -> Case:
+    damage = rng.choice(FOLDER_DAMAGE)
+    target = rng.choice(FOLDER_TARGETS)
+    return Case("folder", json.dumps({"damage": damage, "target": target, "pick": rng.random()}))
+
+
 GENERATORS: dict[str, Callable[[random.Random], Case]] = {
     "valid": case_valid,
     "field": case_field,
@@ -617,6 +839,12 @@ GENERATORS: dict[str, Callable[[random.Random], Case]] = {
     "collision": case_collision,
     "textual": case_textual,
     "urdf": case_urdf,
+    "odd-names": case_odd_names,
+    "encoding": case_encoding,
+    "underflow": case_underflow,
+    "fixed-chain": case_fixed_chain,
+    "oversized": case_oversized,
+    "folder": case_folder,
 }
 
 
@@ -665,8 +893,13 @@ def run_cli(case: Case, folder: Path, limit: float = 60.0) -> Outcome:
     """Write the case to ``folder`` and run ``fpik-gen`` on it in-process (no interpreter start)."""
     from fpik_codegen.codegen.cli import main
 
+    if case.kind == "folder":
+        return run_folder(case, folder, limit)
     path = folder / f"input{case.suffix}"
-    path.write_bytes(case.text.encode("utf-8", errors="surrogatepass"))
+    raw = case.raw if case.raw is not None else case.text.encode("utf-8", errors="surrogatepass")
+    path.write_bytes(raw)
+    for name, content in case.extra.items():
+        (folder / name).write_bytes(content)
     out = folder / "out"
     args = [str(path), "-o", str(out), "-q", *case.flags]
     stdout, stderr = io.StringIO(), io.StringIO()
@@ -700,7 +933,7 @@ def judge(
     evaluate: bool = True,
 ) -> Outcome:
     """Decide whether a finished run kept the promise (module docstring)."""
-    if outcome.status == "FAIL":
+    if outcome.status in ("FAIL", "rejected"):  # a folder case decides itself
         return outcome
     text, path = outcome.stderr, folder / f"input{outcome.case.suffix}"
     if outcome.code == 2:
@@ -719,7 +952,14 @@ def judge(
         return _fail(outcome, f"exit {outcome.code}: {text[:300]!r}")
     if text:
         return _fail(outcome, f"output on success with -q: {text[:200]!r}")
-    problem = check_folder(folder / "out", compile_c=compile_c, evaluate=evaluate)
+    if outcome.case.kind == "folder":
+        return _fail(outcome, f"damaged folder loaded: {text[:200]}")
+    odd = outcome.case.kind == "odd-names"
+    problem = check_folder(folder / "out", compile_c=compile_c or odd, evaluate=evaluate)
+    if problem is None and odd:
+        problem = check_casadi(folder / "out")
+    if problem is None and outcome.case.oracle:
+        problem = check_urdf_poses(folder / "out", folder / f"input{outcome.case.suffix}")
     if problem:
         return _fail(outcome, problem)
     outcome.status = "generated"
@@ -758,6 +998,152 @@ def check_folder(out: Path, *, compile_c: bool, evaluate: bool = True) -> str | 
     if compile_c:
         return compile_folder(out, manifest.name)
     return None
+
+
+def check_casadi(out: Path) -> str | None:
+    """The CasADi backend loads the folder and agrees with NumPy at a random-ish q."""
+    import fpik_codegen
+
+    try:
+        numpy_kin = fpik_codegen.load(out)
+        casadi_kin = fpik_codegen.load(out, backend="casadi")
+        q = np.linspace(0.1, 0.4, numpy_kin.n_joints)
+        if not np.allclose(numpy_kin.pose(q), casadi_kin.pose(q), atol=1e-12):
+            return "CasADi and NumPy poses differ"
+    except Exception as exc:  # noqa: BLE001
+        return f"CasADi backend: {type(exc).__name__}: {str(exc)[:300]}"
+    return None
+
+
+def check_urdf_poses(out: Path, urdf: Path) -> str | None:
+    """The generated tool pose equals the numeric product of the URDF's transforms."""
+    import fpik_codegen
+    from support.urdf_reference import RefUrdfChain
+
+    kin = fpik_codegen.load(out)
+    reference = RefUrdfChain(urdf, "l0", _leaf(urdf))
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        q = rng.uniform(-1, 1, kin.n_joints)
+        got, want = kin.pose(q), reference.pose(q)
+        if not np.allclose(got, want, atol=1e-12):
+            return f"pose differs from the URDF product by {np.max(np.abs(got - want)):.3g}"
+    return None
+
+
+def _leaf(urdf: Path) -> str:
+    import xml.etree.ElementTree as ET
+
+    joints = ET.parse(urdf).getroot().findall("joint")
+    parents = {p.get("link") for j in joints if (p := j.find("parent")) is not None}
+    children = [c.get("link") for j in joints if (c := j.find("child")) is not None]
+    return str(next(c for c in children if c not in parents))
+
+
+#: A pristine generated folder per process (generated once, copied per case).
+_PRISTINE: dict[int, Path] = {}
+_FOLDER_ARM = """\
+name: tamper
+convention: standard
+parameters: {L1: 0.5}
+joints:
+  - {name: q1, d: L1, alpha: -pi/2, limits: [-2, 2]}
+  - {name: q2, a: 0.4, limits: [-2, 2]}
+solvers:
+  tool: {points: [tool]}
+"""
+
+
+def _pristine() -> Path:
+    import os
+    import tempfile
+
+    from fpik_codegen.codegen.cli import main
+
+    folder = _PRISTINE.get(os.getpid())
+    if folder is None or not folder.is_dir():
+        work = Path(tempfile.mkdtemp(prefix="fpik-fuzz-pristine-"))
+        (work / "arm.yaml").write_text(_FOLDER_ARM)
+        with contextlib.redirect_stderr(io.StringIO()):
+            code = main([str(work / "arm.yaml"), "-o", str(work / "out"), "-q"])
+        assert code == 0
+        folder = _PRISTINE[os.getpid()] = work / "out"
+    return folder
+
+
+#: The files each target opens (one of them is damaged).
+FOLDER_FILES = {
+    "numpy": "manifest.json {arm}_kinematics.py",
+    "c": "manifest.json {arm}_kinematics.c {arm}_kinematics.h",
+    "casadi": "manifest.json {arm}.casadi {arm}_casadi.h",
+    "solver": "manifest.json {arm}_kinematics.h {arm}_solver.c {arm}_solver.h",
+}
+
+
+def damage_folder(out: Path, damage: str, pick: float, target: str) -> str:
+    """Damage a file ``target`` opens in the generated folder ``out`` in the way ``damage`` names;
+    returns what was done."""
+    import os
+
+    files = sorted(FOLDER_FILES[target].format(arm="tamper").split())
+    victim = out / files[int(pick * len(files)) % len(files)]
+    if damage in ("fifo", "dev-zero", "outside", "directory", "huge"):
+        content = victim.read_bytes()
+        victim.unlink()
+        if damage == "fifo":
+            os.mkfifo(victim)
+        elif damage == "dev-zero":
+            victim.symlink_to("/dev/zero")
+        elif damage == "outside":  # the same bytes, outside the folder
+            outside = out.parent / f"outside-{victim.name}"
+            outside.write_bytes(content)
+            victim.symlink_to(outside)
+        elif damage == "directory":
+            victim.mkdir()
+        else:  # sparse: 1 GiB without writing it
+            with open(victim, "wb") as handle:
+                handle.truncate(1 << 30)
+        return f"{damage}: {victim.name}"
+    manifest = json.loads((out / "manifest.json").read_text())
+    outside = out.parent / "elsewhere"
+    shutil.copytree(out, outside, dirs_exist_ok=True)
+    if damage == "manifest-name":
+        manifest["name"] = "../elsewhere/tamper"
+    else:
+        entry = manifest["files"][int(pick * len(manifest["files"])) % len(manifest["files"])]
+        entry["name"] = "../elsewhere/" + entry["name"]
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    return damage
+
+
+def run_folder(case: Case, folder: Path, limit: float) -> Outcome:
+    """Damage a copy of a pristine folder, then load it with the case's target: it must be
+    refused with a GeneratedOutputError (a ValueError) in time."""
+    import fpik_codegen
+    from fpik_codegen.errors import GeneratedOutputError
+
+    spec = json.loads(case.text)
+    out = folder / "out"
+    shutil.copytree(_pristine(), out)
+    done = damage_folder(out, spec["damage"], spec["pick"], spec["target"])
+    case.note = f"{done} -> {spec['target']}"
+    start = time.perf_counter()
+    try:
+        with time_limit(limit):
+            if spec["target"] == "solver":
+                fpik_codegen.load_solver(out, "tool")
+            else:
+                kin = fpik_codegen.load(out, backend=spec["target"])
+                kin.position(np.zeros(kin.n_joints))
+    except GeneratedOutputError as exc:
+        seconds = time.perf_counter() - start
+        return Outcome(case, "rejected", str(exc)[:300], seconds, 2)
+    except Timeout as exc:
+        return Outcome(case, "FAIL", f"hang: {exc}", time.perf_counter() - start)
+    except BaseException as exc:  # noqa: BLE001
+        detail = f"{type(exc).__name__}: {str(exc)[:300]}"
+        return Outcome(case, "FAIL", detail, time.perf_counter() - start)
+    return Outcome(case, "FAIL", "loaded a damaged folder", time.perf_counter() - start)
 
 
 def compile_folder(out: Path, arm: str) -> str | None:

@@ -15,7 +15,7 @@ string. A prefix numbered with three or more distinct suffixes in one file (``e0
 the CSE temporaries ``x<k>``) is a family: every ``<prefix><k>`` is reserved.
 
     python tests/support/identifiers.py          # print the table
-    python tests/support/identifiers.py --write  # rewrite fpik_codegen/spec/generated_identifiers.py
+    python tests/support/identifiers.py --write  # rewrite the table
 """
 
 from __future__ import annotations

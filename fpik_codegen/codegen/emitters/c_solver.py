@@ -490,7 +490,7 @@ class SolverWriter:
         f, real, names = self.task, self.real, self.names
         spec = self.context.spec
         body = [f"const {real} {spec.joints[i].identifier} = q[{i}];" for i in f.joints_used]
-        unused = []
+        unused = [] if f.joints_used else ["(void)q;"]
         if spec.parameters:
             if f.parameters_used:
                 body.append(

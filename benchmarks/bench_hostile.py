@@ -1,0 +1,170 @@
+"""The bounds on hostile input, measured end to end (`fpik-gen` as a user runs it, interpreter
+start-up and imports included, best of a few runs), side by side in one run:
+
+* refusals at the size caps: an 8 MiB URDF naming an unknown link among ~19,000 (the "did you
+  mean" lookup), an 8 MiB URDF of 8,000 movable joints, an arm file at its 1 Mi-character cap
+  with 40,000 joints, an arm file of 200 solvers; each must be refused within 2 s;
+* the fixed joints between two movable joints (every one rotated by rpy): generation time against
+  their number, which must stay flat or linear (folding is bounded per joint);
+* generation time against the number of solvers on one arm (1 to the cap, 16), which must grow
+  linearly;
+* the "did you mean" lookup over the most names it compares with (in-process).
+
+    python benchmarks/bench_hostile.py [--repeat 3] [--fixed 0 3 6 12 24] [--solvers 1 4 16]
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from fpik_codegen.spec.loader import MAX_SOLVERS
+from fpik_codegen.spec.urdf import MAX_SUGGEST, MAX_URDF_BYTES, _did_you_mean
+
+
+def run(args: list[str], repeat: int, timeout: float = 600.0) -> tuple[float, int]:
+    """Best wall time of ``repeat`` runs and the exit status."""
+    best, code = float("inf"), -1
+    for _ in range(repeat):
+        start = time.perf_counter()
+        try:
+            done = subprocess.run(args, capture_output=True, timeout=timeout, check=False)
+        except subprocess.TimeoutExpired:
+            return float("inf"), -1
+        best = min(best, time.perf_counter() - start)
+        code = done.returncode
+    return best, code
+
+
+def fixed_chain_urdf(fixed: int) -> str:
+    """Two revolute joints with ``fixed`` fixed joints between them, each translated and rotated
+    about all three axes (rpy), as real URDFs' sensor and adapter frames are."""
+    links = [f'<link name="l{i}"/>' for i in range(fixed + 3)]
+    joints = [
+        '<joint name="j0" type="revolute"><parent link="l0"/><child link="l1"/>'
+        '<origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/>'
+        '<limit lower="-2" upper="2"/></joint>'
+    ]
+    for f in range(fixed):
+        joints.append(
+            f'<joint name="f{f}" type="fixed"><parent link="l{f + 1}"/><child link="l{f + 2}"/>'
+            f'<origin xyz="0.01 0.02 0.03" rpy="0.1{f} 0.2{f} 0.3{f}"/></joint>'
+        )
+    joints.append(
+        f'<joint name="j1" type="revolute"><parent link="l{fixed + 1}"/>'
+        f'<child link="l{fixed + 2}"/><origin xyz="0.1 0 0" rpy="0.1 0.2 0.3"/>'
+        '<axis xyz="0 1 0"/><limit lower="-2" upper="2"/></joint>'
+    )
+    return '<robot name="fixed_chain">\n' + "\n".join(links + joints) + "\n</robot>\n"
+
+
+def unknown_link_urdf() -> str:
+    """An ~8 MiB URDF: a chain of ~19,000 long link names, the last joint's child unknown."""
+    name = "link_with_a_rather_long_descriptive_name_number_{:06d}"
+    parts = ['<robot name="big">']
+    size, i = 0, 0
+    while size < MAX_URDF_BYTES - 600:
+        link = f'<link name="{name.format(i)}"/>\n'
+        joint = (
+            f'<joint name="j{i}" type="fixed"><parent link="{name.format(i)}"/>'
+            f'<child link="{name.format(i + 1)}"/></joint>\n'
+        )
+        parts += [link, joint]
+        size += len(link) + len(joint)
+        i += 1
+    parts[-1] = parts[-1].replace(name.format(i), name.format(i) + "_typo")
+    parts.append("</robot>\n")
+    return "".join(parts)
+
+
+def many_joints_urdf(count: int) -> str:
+    links = [f'<link name="l{i}"/>' for i in range(count + 1)]
+    joints = [
+        f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+        f'<origin xyz="0.1 0 0" rpy="0.1 0 0"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1"/></joint>'
+        for i in range(count)
+    ]
+    return '<robot name="many">\n' + "\n".join(links + joints) + "\n</robot>\n"
+
+
+def huge_arm_file() -> str:
+    """An arm file just below the 1 Mi-character cap: 40,000 joint rows."""
+    rows = []
+    size = 0
+    i = 0
+    while size < (1 << 20) - 200:
+        row = f"  - {{name: j{i}, a: 0.1}}\n"
+        rows.append(row)
+        size += len(row)
+        i += 1
+    return "name: huge\nconvention: standard\njoints:\n" + "".join(rows)
+
+
+def solvers_arm(count: int) -> str:
+    solvers = "".join(f"  s{i}: {{points: [tool]}}\n" for i in range(count))
+    return (
+        "name: many\nconvention: standard\njoints:\n"
+        "  - {name: j1, d: 0.3, alpha: pi/2, limits: [-2, 2]}\n"
+        "  - {name: j2, a: 0.4, limits: [-2, 2]}\n"
+        "  - {name: j3, a: 0.3, limits: [-2, 2]}\n"
+        f"solvers:\n{solvers}"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--fixed", type=int, nargs="*", default=[0, 3, 6, 12, 24])
+    parser.add_argument("--solvers", type=int, nargs="*", default=[1, 2, 4, 8, MAX_SOLVERS])
+    args = parser.parse_args()
+    gen = [sys.executable, "-m", "fpik_codegen"]
+    imports, _ = run([sys.executable, "-c", "import fpik_codegen.codegen.cli"], args.repeat)
+    print(f"interpreter start-up and imports: {imports:.2f} s (included below)\n")
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        print(f"{'refused input':<48} {'size':>9} {'exit':>5} {'time [s]':>9}")
+        refused = [
+            ("8 MiB URDF, unknown link among ~19k", "unknown.urdf", unknown_link_urdf()),
+            ("URDF of 8,000 movable joints", "many.urdf", many_joints_urdf(8000)),
+            ("arm file at the 1 Mi-character cap", "huge.yaml", huge_arm_file()),
+            ("arm file of 200 solvers", "solvers.yaml", solvers_arm(200)),
+        ]
+        for label, file_name, text in refused:
+            path = work / file_name
+            path.write_text(text)
+            seconds, code = run([*gen, str(path), "-q", "-o", str(work / "out")], args.repeat)
+            size = f"{len(text.encode()) / (1 << 20):.2f} MiB"
+            print(f"{label:<48} {size:>9} {code:>5} {seconds:>9.2f}")
+
+        print(f"\n{'fixed rotated joints between 2 movable':<48} {'exit':>5} {'time [s]':>9}")
+        for fixed in args.fixed:
+            path = work / f"fixed{fixed}.urdf"
+            path.write_text(fixed_chain_urdf(fixed))
+            seconds, code = run([*gen, str(path), "-q", "-o", str(work / "out")], args.repeat)
+            print(f"{fixed:<48} {code:>5} {seconds:>9.2f}")
+
+        print(f"\n{'solvers on a 3-joint arm':<48} {'exit':>5} {'time [s]':>9} {'per solver':>11}")
+        base = None
+        for count in args.solvers:
+            path = work / f"solvers{count}.yaml"
+            path.write_text(solvers_arm(count))
+            seconds, code = run([*gen, str(path), "-q", "-o", str(work / "out")], args.repeat)
+            base = seconds if base is None else base
+            extra = (seconds - base) / (count - args.solvers[0]) if count > args.solvers[0] else 0
+            print(f"{count:<48} {code:>5} {seconds:>9.2f} {extra:>11.3f}")
+
+    names = tuple(f"link_with_a_rather_long_descriptive_name_{i:06d}" for i in range(MAX_SUGGEST))
+    start = time.perf_counter()
+    hint = _did_you_mean("link_with_a_rather_long_descriptive_name_00017x", names)
+    lookup = time.perf_counter() - start
+    print(f"\n'did you mean' over {MAX_SUGGEST} names (the most it compares): {lookup:.3f} s")
+    print(f"  hint: {hint}")
+
+
+if __name__ == "__main__":
+    main()
