@@ -7,6 +7,8 @@ shared library is rebuilt, not loaded."""
 
 from __future__ import annotations
 
+import errno
+import hashlib
 import json
 import os
 import subprocess
@@ -191,3 +193,125 @@ def test_a_truncated_cached_library_is_rebuilt_not_loaded(pristine: Path, tmp_pa
         assert not cbuild.verified_library(library)
         assert run() == expected
         assert library.stat().st_size == size and cbuild.verified_library(library)
+
+
+# -- files that are not what they claim ----------------------------------------------------------
+
+#: a file each loader opens (the one damaged for it)
+OPENED = {
+    "numpy": "tamper_kinematics.py",
+    "c": "tamper_kinematics.c",
+    "casadi": "tamper.casadi",
+    "load_solver": "tamper_solver.h",
+}
+
+
+def _fifo(path: Path) -> None:
+    path.unlink()
+    os.mkfifo(path)
+
+
+def _dev_zero(path: Path) -> None:
+    path.unlink()
+    path.symlink_to("/dev/zero")
+
+
+def _outside(path: Path) -> None:
+    """The same bytes, but from a file outside the folder (a symbolic link to it)."""
+    outside = path.parent.parent / f"outside-{path.name}"
+    outside.write_bytes(path.read_bytes())
+    path.unlink()
+    path.symlink_to(outside)
+
+
+def _directory(path: Path) -> None:
+    path.unlink()
+    path.mkdir()
+
+
+def _huge(path: Path) -> None:
+    with open(path, "r+b") as handle:  # sparse: nothing written
+        handle.truncate(1 << 30)
+
+
+NOT_REGULAR: dict[str, tuple[Callable[[Path], None], str]] = {
+    "a FIFO": (_fifo, "not a regular file"),
+    "a symbolic link to /dev/zero": (_dev_zero, "a symbolic link"),
+    "a symbolic link out of the folder": (_outside, "a symbolic link"),
+    "a directory": (_directory, "not a regular file"),
+    "1 GiB": (_huge, "larger than 256 MiB"),
+}
+
+
+@needs_cc
+@pytest.mark.parametrize("loader", list(OPENED), ids=list(OPENED))
+@pytest.mark.parametrize("kind", list(NOT_REGULAR), ids=list(NOT_REGULAR))
+def test_a_file_that_is_not_a_regular_file_of_the_folder_is_refused(
+    copy: Path, cache: Path, loader: str, kind: str
+) -> None:
+    """Opened without following a link and without waiting for a FIFO's writer, checked to be
+    a regular file and read with a size bound: refused at once instead of hanging or reading
+    /dev/zero without end, and never read from outside the folder."""
+    damage, message = NOT_REGULAR[kind]
+    damage(copy / OPENED[loader])
+    with pytest.raises(GeneratedOutputError, match=message):
+        LOADERS[loader](copy)
+
+
+@pytest.mark.parametrize("kind", ["a FIFO", "a symbolic link out of the folder"])
+def test_a_manifest_that_is_not_a_regular_file_is_refused(copy: Path, kind: str) -> None:
+    NOT_REGULAR[kind][0](copy / "manifest.json")
+    with pytest.raises(GeneratedOutputError, match=NOT_REGULAR[kind][1]):
+        fpik_codegen.load(copy)
+
+
+def test_a_manifest_naming_files_outside_its_folder_is_refused(copy: Path) -> None:
+    """A manifest whose name is ``../elsewhere/tamper`` would name files of another folder; a
+    file entry with a path likewise: both are refused as not names of the manifest's shape."""
+    elsewhere = copy.parent / "elsewhere"
+    elsewhere.mkdir()
+    for f in copy.iterdir():
+        (elsewhere / f.name).write_bytes(f.read_bytes())
+    for f in list(copy.iterdir()):
+        if f.name != "manifest.json":
+            f.unlink()
+    edit_manifest(copy, lambda m: m.update(name="../elsewhere/tamper"))
+    with pytest.raises(GeneratedOutputError, match="name: not a valid name"):
+        fpik_codegen.load(copy)
+    edit_manifest(copy, lambda m: m.update(name="tamper"))
+    edit_manifest(
+        copy, lambda m: m["files"][0].update(name="../elsewhere/" + m["files"][0]["name"])
+    )
+    with pytest.raises(GeneratedOutputError, match=r"files\[0\]\.name: not a valid name"):
+        fpik_codegen.load(copy)
+
+
+@needs_cc
+def test_a_full_cache_disk_is_the_documented_compile_error(
+    copy: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No space left while the library is written into the cache: CompileError (a RuntimeError,
+    the documented build failure) naming the cache and FPIK_CACHE_DIR, not a raw OSError."""
+    monkeypatch.setenv("FPIK_CACHE_DIR", str(tmp_path / "full-cache"))
+
+    def full(path: Path, content: bytes) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(cbuild, "write_synced", full)
+    with pytest.raises(cbuild.CompileError, match="No space left on device.*FPIK_CACHE_DIR"):
+        fpik_codegen.load(copy, backend="c")
+
+
+def test_the_check_is_not_a_signature(copy: Path) -> None:
+    """What the documentation says the check does not do: a consistent edit (new bytes and their
+    sha256 written into the manifest) loads. The check catches stale and accidentally edited
+    output; a generated folder is code, to be loaded only from someone you trust."""
+    path = copy / "tamper_kinematics.py"
+    path.write_bytes(path.read_bytes() + b"\nEDITED = True\n")
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    edit_manifest(
+        copy,
+        lambda m: [f.update(sha256=digest) for f in m["files"] if f["name"] == path.name],
+    )
+    kinematics = fpik_codegen.load(copy)
+    assert kinematics.implementation.module.EDITED is True  # type: ignore[attr-defined]

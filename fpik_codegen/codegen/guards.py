@@ -131,15 +131,14 @@ def check_spec(spec: ArmSpec, precision: str) -> None:
     for s in spec.solvers:
         if s.length is None:
             continue
-        for wanted in _precisions(precision):
-            shortest = shortest_pose_length(wanted, total)
-            if not s.length >= shortest:
-                raise SpecError(
-                    f"solvers.{s.name}.length",
-                    f"{s.length:g} m is too short for {wanted} precision: the axis points must "
-                    f"be at least sqrt(eps) * max(1 m, reach) = {shortest:.3g} m from the origin "
-                    f"(reach {total:.3g} m), else the orientation is lost to rounding",
-                )
+        shortest = shortest_pose_length(precision, total)  # float's bound is the larger
+        if not s.length >= shortest:
+            raise SpecError(
+                f"solvers.{s.name}.length",
+                f"{s.length:g} m is too short for {precision} precision: the axis points must be "
+                f"at least sqrt(eps) * max(1 m, reach) = {shortest:.3g} m from the origin (reach "
+                f"{total:.3g} m), else the orientation is lost to rounding",
+            )
     bounds = solver_bounds(spec)
     for s in spec.solvers:
         bound = bounds.get(s.name)

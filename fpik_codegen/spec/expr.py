@@ -49,6 +49,7 @@ MAX_BITS = 4096
 #: Digits the value of an expression is evaluated with to check it is finite and real.
 _DIGITS = 30
 _MAX_POWER = MAX_POWER  # the old name
+_SMALLEST_NORMAL = sympy.Float(2.2250738585072014e-308)
 
 
 class Scope(dict[str, sympy.Symbol]):
@@ -147,6 +148,9 @@ def value_problem(expr: sympy.Expr) -> str | None:
         return "is not a finite real number (undefined)"
     if not value.is_number:
         return "is not a number"
+    exact_real = value.as_real_imag()[0]  # 30 digits, any exponent: 1e-400 is not 0 here
+    if exact_real != 0 and abs(exact_real) < _SMALLEST_NORMAL:
+        return f"is {TINY}"
     try:
         real, imaginary = (float(part) for part in value.as_real_imag())
     except (TypeError, OverflowError):
