@@ -309,9 +309,12 @@ def test_the_check_is_not_a_signature(copy: Path) -> None:
     path = copy / "tamper_kinematics.py"
     path.write_bytes(path.read_bytes() + b"\nEDITED = True\n")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    edit_manifest(
-        copy,
-        lambda m: [f.update(sha256=digest) for f in m["files"] if f["name"] == path.name],
-    )
+
+    def rehash(manifest: dict[str, Any]) -> None:
+        for entry in manifest["files"]:
+            if entry["name"] == path.name:
+                entry["sha256"] = digest
+
+    edit_manifest(copy, rehash)
     kinematics = fpik_codegen.load(copy)
     assert kinematics.implementation.module.EDITED is True  # type: ignore[attr-defined]
