@@ -38,6 +38,7 @@ from fpik_codegen.catalogue import MANIFEST_FILE as MANIFEST
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.durable import fsync_folder, write_synced
 from fpik_codegen.errors import GeneratedOutputError
+from fpik_codegen.manifest import MAX_MANIFEST_BYTES, read_file
 
 
 @dataclass(frozen=True)
@@ -60,12 +61,21 @@ class Staleness:
         )
 
 
+def _existing(path: Path, size: int) -> bytes | None:
+    """The bytes of an existing output file, or None if it is not a regular file of the folder
+    (a symbolic link, a FIFO) or longer than ``size`` (then it differs anyway)."""
+    try:
+        return read_file(path, size)
+    except OSError:
+        return None
+
+
 def _owned(out: Path) -> bool:
     manifest = out / MANIFEST
     if not manifest.is_file():
         return False
     try:
-        data = json.loads(manifest.read_text(encoding="utf-8"))
+        data = json.loads(read_file(manifest, MAX_MANIFEST_BYTES).decode("utf-8"))
     except (OSError, ValueError, RecursionError):
         return False
     return isinstance(data, dict) and data.get("generator") == "fpik-codegen"
@@ -212,7 +222,7 @@ def check_output(files: Sequence[RenderedFile], out: Path) -> Staleness:
         path = out / f.name
         if not path.is_file():
             missing.append(f.name)
-        elif path.read_bytes() != f.content:
+        elif _existing(path, len(f.content)) != f.content:
             changed.append(f.name)
     expected = {f.name for f in files}
     unexpected = []

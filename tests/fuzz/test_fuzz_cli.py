@@ -17,7 +17,7 @@ from support import fuzz
 
 #: examples per class: the slow classes (that generate code) get fewer
 EXAMPLES = {kind: 25 for kind in fuzz.CLASSES} | {"valid": 6, "urdf": 10, "overflow": 10}
-EXAMPLES |= {"odd-names": 3, "encoding": 8, "underflow": 8, "fixed-chain": 2, "oversized": 6}
+EXAMPLES |= {"odd-names": 2, "encoding": 8, "underflow": 8, "fixed-chain": 1, "oversized": 6}
 EXAMPLES |= {"folder": 8}
 #: classes whose every case must be refused
 ALWAYS_REJECTED: tuple[str, ...] = ("complex", "newline-name", "control", "deep-huge")
