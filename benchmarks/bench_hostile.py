@@ -1,9 +1,10 @@
 """The bounds on hostile input, measured end to end (`fpik-gen` as a user runs it, interpreter
 start-up and imports included, best of a few runs), side by side in one run:
 
-* refusals at the size caps: an 8 MiB URDF naming an unknown link among ~19,000 (the "did you
-  mean" lookup), an 8 MiB URDF of 8,000 movable joints, an arm file at its 1 Mi-character cap
-  with 40,000 joints, an arm file of 200 solvers; each must be refused within 2 s;
+* refusals at the caps: an 8 MiB URDF (beyond the element bound), a URDF at the element bound
+  naming an unknown link among ~25,000 (parsed, then the "did you mean" lookup skipped), a URDF
+  of 8,000 movable joints, an arm file at the character cap and one at the token bound (parsed,
+  then too many joints), an arm file of 200 solvers; each must be refused within 2 s;
 * the fixed joints between two movable joints (every one rotated by rpy): generation time against
   their number, which must stay flat or linear (folding is bounded per joint);
 * generation time against the number of solvers on one arm (1 to the cap, 16), which must grow
@@ -23,7 +24,8 @@ import time
 from pathlib import Path
 
 from fpik_codegen.spec.loader import MAX_SOLVERS
-from fpik_codegen.spec.urdf import MAX_SUGGEST, MAX_URDF_BYTES, _did_you_mean
+from fpik_codegen.spec.urdf import MAX_ELEMENTS, MAX_SUGGEST, MAX_URDF_BYTES, _did_you_mean
+from fpik_codegen.spec.yaml_reader import MAX_CHARS, MAX_TOKENS
 
 
 def run(args: list[str], repeat: int, timeout: float = 600.0) -> tuple[float, int]:
@@ -62,12 +64,13 @@ def fixed_chain_urdf(fixed: int) -> str:
     return '<robot name="fixed_chain">\n' + "\n".join(links + joints) + "\n</robot>\n"
 
 
-def unknown_link_urdf() -> str:
-    """An ~8 MiB URDF: a chain of ~19,000 long link names, the last joint's child unknown."""
+def unknown_link_urdf(size_cap: int = MAX_URDF_BYTES, tag_cap: int = 1 << 62) -> str:
+    """A chain of long link names up to ``size_cap`` bytes or ``tag_cap`` tags, the last
+    joint's child unknown."""
     name = "link_with_a_rather_long_descriptive_name_number_{:06d}"
     parts = ['<robot name="big">']
     size, i = 0, 0
-    while size < MAX_URDF_BYTES - 600:
+    while size < size_cap - 600 and 4 * (i + 1) < tag_cap - 10:
         link = f'<link name="{name.format(i)}"/>\n'
         joint = (
             f'<joint name="j{i}" type="fixed"><parent link="{name.format(i)}"/>'
@@ -92,12 +95,12 @@ def many_joints_urdf(count: int) -> str:
     return '<robot name="many">\n' + "\n".join(links + joints) + "\n</robot>\n"
 
 
-def huge_arm_file() -> str:
-    """An arm file just below the 1 Mi-character cap: 40,000 joint rows."""
+def huge_arm_file(size_cap: int = MAX_CHARS, line_cap: int = 1 << 62) -> str:
+    """An arm file of joint rows up to ``size_cap`` characters or ``line_cap`` lines."""
     rows = []
     size = 0
     i = 0
-    while size < (1 << 20) - 200:
+    while size < size_cap - 200 and i < line_cap - 10:
         row = f"  - {{name: j{i}, a: 0.1}}\n"
         rows.append(row)
         size += len(row)
@@ -129,9 +132,19 @@ def main() -> None:
         work = Path(tmp)
         print(f"{'refused input':<48} {'size':>9} {'exit':>5} {'time [s]':>9}")
         refused = [
-            ("8 MiB URDF, unknown link among ~19k", "unknown.urdf", unknown_link_urdf()),
+            ("8 MiB URDF (over the element bound)", "big.urdf", unknown_link_urdf()),
+            (
+                "URDF at the element bound, unknown link",
+                "unknown.urdf",
+                unknown_link_urdf(tag_cap=MAX_ELEMENTS),
+            ),
             ("URDF of 8,000 movable joints", "many.urdf", many_joints_urdf(8000)),
-            ("arm file at the 1 Mi-character cap", "huge.yaml", huge_arm_file()),
+            ("arm file at the character cap (over tokens)", "huge.yaml", huge_arm_file()),
+            (
+                "arm file at the token bound (too many joints)",
+                "rows.yaml",
+                huge_arm_file(line_cap=MAX_TOKENS),
+            ),
             ("arm file of 200 solvers", "solvers.yaml", solvers_arm(200)),
         ]
         for label, file_name, text in refused:

@@ -7,8 +7,9 @@ but plain elements and attributes gets through:
   declared, let alone expanded: a "billion laughs" file fails in microseconds, and external
   entities (``SYSTEM "file:///..."``) can neither be read nor fetched; parameter-entity parsing is
   off and an entity declaration or external reference, should one slip past, is refused too;
-* files are at most :data:`MAX_URDF_BYTES` and must be regular files; only elements up to the
-  depth URDF needs (``robot/joint/origin``) are kept;
+* files are at most :data:`MAX_URDF_BYTES`, must be regular files and hold at most
+  :data:`MAX_ELEMENTS` tags (counted before parsing); only elements up to the depth URDF needs
+  (``robot/joint/origin``) are kept;
 * mesh files, ``package://`` URIs and everything else a URDF points to are never opened;
 * ``.xacro`` files (and ``xacro:`` elements) are refused: xacro evaluates expressions, run the
   ``xacro`` tool first.
@@ -76,6 +77,9 @@ from fpik_codegen.spec.transforms import (
 
 MAX_URDF_BYTES = 8 * 1024 * 1024
 """Largest URDF read [bytes]; real arms are 10-200 kB, humanoids with everything about 1 MB."""
+MAX_ELEMENTS = 100_000
+"""Most tags (``<``) in a URDF, counted before parsing: a 200-link arm with visuals, collisions and
+inertials has about 3,000; parsing 100,000 elements takes about half a second."""
 MAX_NAME_LENGTH = 256
 """Longest link or joint name accepted [characters]."""
 MAX_NUMBER_LENGTH = 64
@@ -282,6 +286,11 @@ def read_robot(path: str | Path) -> Robot:
 
 def parse_robot(data: bytes, source: str) -> Robot:
     """Parse URDF text (bytes) and check its tree."""
+    tags = data.count(b"<")
+    if tags > MAX_ELEMENTS:
+        raise SpecError(
+            "", f"more than {MAX_ELEMENTS} elements ({tags} tags), not a robot arm's URDF", source
+        )
     root = parse_xml(data, source)
     if root.tag != "robot":
         raise SpecError(
