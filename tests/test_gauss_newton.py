@@ -83,25 +83,29 @@ def test_undamped_cgls_from_zero_is_the_range_projection() -> None:
     assert np.allclose(u[0], projector @ w[0], atol=1e-9)
 
 
-def test_step_keeps_the_null_space_part_of_the_avoidance_only() -> None:
-    """With a null space the step's null-space part is N s (s: the avoidance), whatever the
-    predicted motion's null-space part was; the task part is the damped Gauss-Newton step."""
+def test_step_with_a_null_space_falls_back_to_the_prediction_plus_the_avoidance() -> None:
+    """With a null space the step's null-space part is that of dq_0 = v + s (v: the prediction,
+    s: the avoidance, pushing joint 0 away from its upper limit by the zone formula), and its
+    task part the damped Gauss-Newton step of lstsq."""
     rng = np.random.default_rng(2)
-    jac = rng.normal(size=(1, 6, 7))
-    residual = 1e-4 * rng.normal(size=(1, 6))
-    q = np.array([[2.7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])  # joint 0 near its upper limit 2.8973
+    jac = rng.normal(size=(6, 7))
+    residual = 1e-4 * rng.normal(size=6)
+    q = np.array([2.7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # joint 0 near its upper limit 2.8973
     lower, upper = np.full(7, -2.8973), np.full(7, 2.8973)
     zones = avoidance_zones(lower, upper, 7)
-    momentum = 1e-3 * rng.normal(size=(1, 7))
+    momentum = 1e-3 * rng.normal(size=7)
     settings = GaussNewtonSettings(0.01, 0.5, 7, 0.01, True)
-    dq = gauss_newton_step(residual, jac, q, momentum, settings, lower, upper, zones)
-    null = np.eye(7) - np.linalg.pinv(jac[0]) @ jac[0]
+    dq, s = gauss_newton_step(residual, jac, q, momentum, settings, lower, upper, zones)
     zone = zones[0]
-    push = -(0.01 * zone) * (1.0 - (upper[0] - q[0, 0]) / zone) ** 2  # away from the upper limit
-    expected = np.zeros(7)
-    expected[0] = push
-    assert push < 0.0
-    assert np.allclose(null @ dq[0], null @ expected, atol=1e-9)
+    push = -(0.01 * zone) * (1.0 - (upper[0] - q[0]) / zone) ** 2  # away from the upper limit
+    assert push < 0.0 and np.allclose(s, np.eye(7)[0] * push, atol=1e-15)
+    start = momentum + s
+    lam2 = 0.01**2 + residual @ residual
+    stacked = np.vstack([jac, math.sqrt(lam2) * np.eye(7)])
+    delta = np.linalg.lstsq(stacked, np.concatenate([-(residual + jac @ start), np.zeros(7)]))[0]
+    assert np.allclose(dq, start + delta, atol=1e-12)
+    null = np.eye(7) - np.linalg.pinv(jac) @ jac
+    assert np.allclose(null @ dq, null @ start, atol=1e-5)  # lambda pulls only weakly in range
 
 
 def test_step_is_bounded_and_finite_at_a_singularity_and_far_from_the_target() -> None:
@@ -109,7 +113,9 @@ def test_step_is_bounded_and_finite_at_a_singularity_and_far_from_the_target() -
     jac[0, :6, :6] = np.diag([1.0, 1.0, 1.0, 1.0, 1.0, 0.0])  # one direction exactly singular
     residual = np.full((1, 9), 5.0)  # metres away
     settings = GaussNewtonSettings(0.01, 0.5, 6, 0.0, False)
-    dq = gauss_newton_step(residual, jac, np.zeros((1, 6)), None, settings, None, None, np.zeros(6))
+    dq, _ = gauss_newton_step(
+        residual, jac, np.zeros((1, 6)), None, settings, None, None, np.zeros(6)
+    )
     assert np.all(np.isfinite(dq)) and np.linalg.norm(dq) <= 0.5 + 1e-15
     assert dq[0, 5] == 0.0  # the singular direction is not moved
 
@@ -359,5 +365,5 @@ def test_header_states_the_method_and_its_cost() -> None:
     block = block[: block.index("#define PANDA_IK_DIM")]
     block = " ".join(line.strip().lstrip("*/ ") for line in block.splitlines())
     assert "Gauss-Newton method (the task has a null space)" in block
-    assert "14 CGLS steps" in block and "7 CGLS steps" in block
+    assert "the limit avoidance, 7 CGLS steps" in block
     assert "PANDA_IK_CONFIG_DEFAULT" in header

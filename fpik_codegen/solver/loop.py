@@ -83,6 +83,7 @@ from fpik_codegen.solver.newton import (
     avoidance_zones,
     gauss_newton_step,
     has_null_space,
+    next_momentum,
     rank_samples,
 )
 from fpik_codegen.solver.pose import pose_errors, pose_target, poses
@@ -443,7 +444,7 @@ class FixedPointSolver:
                 qa, ra, xa, la = q[rows], r[rows], x[rows], limit[rows]
                 ja = jac[rows] if jac is not None else None
             r_w = ra * self._row_weights if self._weighted else ra
-            q_new = self._project(qa + self._step(r_w, ja, qa, None))
+            q_new = self._project(qa + self._step(r_w, ja, qa, None)[0])
             finite: BoolArray = np.all(np.isfinite(q_new), axis=-1)
             all_finite = bool(finite.all())
             q_eval = q_new if all_finite else np.where(finite[:, None], q_new, qa)
@@ -478,14 +479,15 @@ class FixedPointSolver:
         jac: FloatArray | None,
         q: FloatArray,
         momentum: FloatArray | None,
-    ) -> FloatArray:
-        """The joint increment (B, n) of one iteration of this solver's method."""
+    ) -> tuple[FloatArray, FloatArray | None]:
+        """The joint increment (..., n) of one iteration of this solver's method, and the
+        Gauss-Newton limit avoidance step it contains (None for the other methods)."""
         if self.method is Method.GAUSS_NEWTON:
             assert jac is not None
             lower, upper = self._box
             settings = self._gauss_newton(q.shape[-1])
             return gauss_newton_step(r_w, jac, q, momentum, settings, lower, upper, self._zones)
-        return step(self.variant, r_w, jac, self.A, self.deform, self.damping)
+        return step(self.variant, r_w, jac, self.A, self.deform, self.damping), None
 
     def _gauss_newton(self, n: int) -> GaussNewtonSettings:
         """The Gauss-Newton settings for n joints (cg_steps: default n; the null space: found
@@ -523,11 +525,12 @@ class FixedPointSolver:
         max_iter: int,
         limit: float,
         momentum: FloatArray | None = None,
-    ) -> tuple[FloatArray, float, int, int]:
+    ) -> tuple[FloatArray, float, int, int, FloatArray]:
         """:meth:`_iterate` for one row, x (m,) and q (n,), with the divergence limit [m] given:
         the same arithmetic on 1-D arrays and Python floats, without the batch bookkeeping (the
         per-step path of :meth:`track`). ``momentum`` (n,): the Gauss-Newton first iteration's
-        predicted motion. Returns q, err, accepted iterations, status code."""
+        predicted motion. Returns q, err, accepted iterations, status code and the sum of the
+        Gauss-Newton avoidance steps taken (zeros for the other methods)."""
         pos, jac = self._evaluate_one(q)
         r = pos - x
         err = math.sqrt(float((r * r).sum()))
@@ -538,11 +541,12 @@ class FixedPointSolver:
         lower, upper = (self.lower, self.upper) if self.limits is Limits.CLAMP else (None, None)
         A, deform, weights = self.A, self.deform, self._row_weights  # noqa: N806
         k = 0
+        avoided = np.zeros_like(q)
         while True:
             if err <= tol:
-                return q, err, k, CONVERGED_CODE
+                return q, err, k, CONVERGED_CODE, avoided
             if k >= max_iter:
-                return q, err, k, MAX_ITER_CODE
+                return q, err, k, MAX_ITER_CODE, avoided
             r_w = r * weights if self._weighted else r
             if fixed:
                 d = r_w if jac is None else r_w @ jac
@@ -551,20 +555,22 @@ class FixedPointSolver:
                 q_new = q + scale * d
             elif self.method is Method.GAUSS_NEWTON:
                 v = None if momentum is None or k > 0 else momentum
-                q_new = q + self._step(r_w, jac, q, v)
+                dq, avoid = self._step(r_w, jac, q, v)
+                q_new = q + dq
+                if avoid is not None:
+                    avoided = avoided + avoid
             else:
-                q_new = (
-                    q + self._step(r_w[None], None if jac is None else jac[None], q[None], None)[0]
-                )
+                batch = None if jac is None else jac[None]
+                q_new = q + self._step(r_w[None], batch, q[None], None)[0][0]
             if lower is not None and upper is not None:
                 q_new = np.minimum(np.maximum(q_new, lower), upper)
             if not np.isfinite(q_new).all():
-                return q, err, k, DIVERGED_CODE
+                return q, err, k, DIVERGED_CODE, avoided
             pos, jac_new = self._evaluate_one(q_new)
             r_new = pos - x
             err_new = math.sqrt(float((r_new * r_new).sum()))
             if not err_new <= limit:  # also NaN
-                return q, err, k, DIVERGED_CODE
+                return q, err, k, DIVERGED_CODE, avoided
             q, r, err, jac = q_new, r_new, err_new, jac_new
             k += 1
 
@@ -742,14 +748,20 @@ class FixedPointSolver:
         it_out = np.empty(n_steps, dtype=np.int64)
         codes = np.empty(n_steps, dtype=np.int64)
         newton = self.method is Method.GAUSS_NEWTON
+        null_space = newton and solver._gauss_newton(n).null_space
+        predicted, avoided = np.zeros(n), np.zeros(n)
         for k in range(n_steps):
             start, momentum = q_prev, None
             if mode is Predictor.LINEAR and k >= 2:
                 if newton:  # the predicted motion is the first iteration's damping target
-                    momentum = q_out[k - 1] - q_out[k - 2]
+                    motion = q_out[k - 1] - q_out[k - 2]
+                    predicted = next_momentum(motion, avoided, predicted, null_space)
+                    momentum = predicted
                 else:
                     start = solver._project(2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1])
-            q_k, err_out[k], it_out[k], codes[k] = solver._iterate_one(
+            else:
+                predicted = np.zeros(n)
+            q_k, err_out[k], it_out[k], codes[k], avoided = solver._iterate_one(
                 x[k], start[0], tol, budget, limit, momentum
             )
             q_out[k] = q_k

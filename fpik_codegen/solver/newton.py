@@ -14,11 +14,14 @@ step falls back to in directions the task does not see (the damping pulls toward
 - tracking, first iteration of a step with the linear predictor: the last step's joint motion
   ``v = q[k-1] - q[k-2]``, so the arm keeps its momentum through a singular crossing instead of
   stopping in the weak direction;
-- a task with a null space (more joints than task rank, e.g. a 7-joint arm's pose): the null-space
-  part of ``v`` is removed and replaced by the null-space part of a joint-limit avoidance step
-  ``s``: ``dq_0 = P v + (I - P) s`` with ``P = J_w^+ J_w``, computed as ``s + P (v - s)`` by
-  ``2 cg_steps`` undamped CGLS steps on ``J_w u = J_w (v - s)`` from 0 (their minimum-norm
-  solution is ``P (v - s)``);
+- a task with a null space (more joints than task rank, e.g. a 7-joint arm's pose): kept as it
+  is, that motion would carry the self-motion forward undamped and drift the arm into a limit.
+  So the prediction ``m`` forgets: ``m_k = v - S - (1 - rho) m_{k-1}`` (rho = 0.98, S: the
+  avoidance steps of the last step), which is ``rho m_{k-1} + delta`` (the task's own
+  corrections, below) when nothing was clamped: the self-motion the task does not drive decays
+  with a time constant of 50 steps, while a singular crossing (where the weak direction is
+  unobservable for a few steps) keeps its momentum. A joint-limit avoidance step ``s`` is added:
+  ``dq_0 = m + s``; later iterations of a step and solves use ``dq_0 = s``;
 - otherwise 0.
 
 Then ``dq = dq_0 + delta`` with ``delta`` from CGLS on ``J_w delta = -(e_w + J_w dq_0)`` with
@@ -61,6 +64,8 @@ RANK_SAMPLES = 16
 #: A singular value below this fraction of the largest counts as zero in that rank test.
 RANK_TOLERANCE = 1e-8
 RANK_SEED = 20261218
+#: rho: the share of the predicted motion a task with a null space keeps from step to step.
+MOMENTUM_DECAY = 0.98
 
 
 @dataclass(frozen=True)
@@ -68,9 +73,9 @@ class GaussNewtonSettings:
     """The settings of a Gauss-Newton step (see the module docstring).
 
     ``damping``: lambda_0 [m/rad], >= 0. ``max_step``: the largest ||dq|| [rad], > 0.
-    ``cg_steps``: CGLS steps of the main solve (the null-space projection takes twice as many).
-    ``limit_avoidance``: beta, >= 0 (0: off). ``null_space``: the task leaves a null space, so the
-    predictor's motion is projected and the avoidance acts (only) in the null space.
+    ``cg_steps``: CGLS steps of an iteration's solve.
+    ``limit_avoidance``: beta, >= 0 (0: off). ``null_space``: the task leaves a null space, so
+    the predicted motion decays (MOMENTUM_DECAY) and the avoidance acts.
     """
 
     damping: float = GN_DAMPING
@@ -179,32 +184,39 @@ def gauss_newton_step(
     lower: FloatArray | None,
     upper: FloatArray | None,
     zones: FloatArray,
-) -> FloatArray:
-    """The joint increment dq (..., n) [rad] of one Gauss-Newton iteration (module docstring).
+) -> tuple[FloatArray, FloatArray]:
+    """The joint increment dq (..., n) [rad] of one Gauss-Newton iteration and the avoidance
+    step s it contains (module docstring).
 
-    ``momentum``: the last track step's joint motion v (B, n), or None (no predictor, later
-    iterations of a step, or a solve).
+    ``momentum``: the first iteration's predicted motion (:func:`next_momentum`), or None (no
+    predictor, later iterations of a step, or a solve).
     """
     lam2 = settings.damping * settings.damping + GN_ERROR_DAMPING * _dot(residual_w, residual_w)
-    steps = settings.cg_steps
-    avoid = (
-        settings.null_space and settings.limit_avoidance > 0.0 and lower is not None
-    ) and upper is not None
-    if settings.null_space:
-        s = (
-            avoidance_step(q, lower, upper, zones, settings.limit_avoidance)  # type: ignore[arg-type]
-            if avoid
-            else np.zeros_like(q)
-        )
-        w = -s if momentum is None else momentum - s
-        start = s + cgls(jacobian_w, matvec(jacobian_w, w), np.zeros(q.shape[:-1]), 2 * steps)
+    avoid = settings.null_space and settings.limit_avoidance > 0.0
+    if avoid and lower is not None and upper is not None:
+        s = avoidance_step(q, lower, upper, zones, settings.limit_avoidance)
     else:
-        start = np.zeros_like(q) if momentum is None else momentum.copy()
+        s = np.zeros_like(q)
+    start = s if momentum is None else momentum + s
     rhs = -(residual_w + matvec(jacobian_w, start))
-    dq = start + cgls(jacobian_w, rhs, lam2, steps)
+    dq = start + cgls(jacobian_w, rhs, lam2, settings.cg_steps)
     norm = np.sqrt(_dot(dq, dq))
     scale = np.where(norm > settings.max_step, settings.max_step / np.maximum(norm, 1e-300), 1.0)
     out: FloatArray = dq * scale[..., None]
+    return out, s
+
+
+def next_momentum(
+    motion: FloatArray, avoided: FloatArray, previous: FloatArray, null_space: bool
+) -> FloatArray:
+    """The predicted motion of the next track step's first iteration from the last step's joint
+    motion q[k-1] - q[k-2]: that motion itself, or, for a task with a null space, the motion
+    without the avoidance steps it took (``avoided``) and with the previous prediction
+    (``previous``) decayed by MOMENTUM_DECAY, ``motion - avoided - (1 - rho) previous``
+    (module docstring)."""
+    if not null_space:
+        return motion
+    out: FloatArray = motion - avoided - (1.0 - MOMENTUM_DECAY) * previous
     return out
 
 

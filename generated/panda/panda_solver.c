@@ -101,17 +101,17 @@ static void panda_fp_set_report(
 
 /* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
  * of the restart seeds), in [0, 1). */
-static panda_real panda_fp_halton(int index, int base)
+static panda_real panda_fp_halton(int gn_index, int gn_base)
 {
-    panda_real value = 0.0;
-    panda_real scale = 1.0 / (panda_real)base;
-    while (index > 0) {
-        const int digit = index % base;
-        index /= base;
-        value += (panda_real)digit * scale;
-        scale /= (panda_real)base;
+    panda_real gn_value = 0.0;
+    panda_real scale = 1.0 / (panda_real)gn_base;
+    while (gn_index > 0) {
+        const int gn_digit = gn_index % gn_base;
+        gn_index /= gn_base;
+        gn_value += (panda_real)gn_digit * scale;
+        scale /= (panda_real)gn_base;
     }
-    return value;
+    return gn_value;
 }
 
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
@@ -1910,15 +1910,15 @@ panda_fp_status panda_pose_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_pose_seed(int index, panda_real q[7])
+static void panda_pose_seed(int gn_index, panda_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 17);
+    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 17);
 }
 
 panda_fp_status panda_pose_solve_restarts(
@@ -1929,13 +1929,13 @@ panda_fp_status panda_pose_solve_restarts(
     panda_fp_report *rep,
     int *used)
 {
-    panda_fp_report now;
-    panda_fp_report best;
-    panda_real start[7];
-    panda_real kept[7];
+    panda_fp_report gn_now;
+    panda_fp_report gn_best;
+    panda_real gn_start[7];
+    panda_real gn_kept[7];
     panda_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -1944,48 +1944,48 @@ panda_fp_status panda_pose_solve_restarts(
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    status = panda_pose_solve(x_target, q, cfg, &best);
+    status = panda_pose_solve(x_target, q, cfg, &gn_best);
     if (status == PANDA_FP_BAD_INPUT) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
-    kept[6] = q[6];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
+    gn_kept[6] = q[6];
     for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
-        panda_fp_status attempt;
-        panda_pose_seed(i, start);
-        attempt = panda_pose_solve(x_target, start, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PANDA_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
-            kept[6] = start[6];
+        panda_fp_status gn_attempt;
+        panda_pose_seed(i, gn_start);
+        gn_attempt = panda_pose_solve(x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
+            gn_kept[6] = gn_start[6];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
-    q[6] = kept[6];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
+    q[6] = gn_kept[6];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    panda_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -2111,6 +2111,8 @@ typedef struct {
     panda_real pos[9];
     panda_real jac[63];
     panda_real v[7]; /* the predicted motion: first iteration's target */
+    panda_real m[7]; /* the last prediction (it decays, null space) */
+    panda_real avoided[7]; /* the avoidance steps of this step */
     panda_real r[9]; /* f(q) - x [m] */
     panda_real err; /* ||r|| */
     int k; /* iterations of this target */
@@ -2464,25 +2466,28 @@ PANDA_FP_INLINE panda_real panda_ik_residual(panda_ik_state *st, const panda_rea
 }
 
 /* t = J_w v: the Jacobian's rows times v, each row scaled by its weight. */
-PANDA_FP_INLINE void panda_ik_jmul(const panda_real jac[63], const panda_real v[7], panda_real t[9])
+PANDA_FP_INLINE void panda_ik_jmul(
+    const panda_real jac[63],
+    const panda_real v[7],
+    panda_real gn_t[9])
 {
-    t[0] = jac[0] * v[0] + jac[1] * v[1] + jac[2] * v[2] + jac[3] * v[3] + jac[4] * v[4]
+    gn_t[0] = jac[0] * v[0] + jac[1] * v[1] + jac[2] * v[2] + jac[3] * v[3] + jac[4] * v[4]
         + jac[5] * v[5] + jac[6] * v[6];
-    t[1] = jac[7] * v[0] + jac[8] * v[1] + jac[9] * v[2] + jac[10] * v[3] + jac[11] * v[4]
+    gn_t[1] = jac[7] * v[0] + jac[8] * v[1] + jac[9] * v[2] + jac[10] * v[3] + jac[11] * v[4]
         + jac[12] * v[5] + jac[13] * v[6];
-    t[2] = jac[14] * v[0] + jac[15] * v[1] + jac[16] * v[2] + jac[17] * v[3] + jac[18] * v[4]
+    gn_t[2] = jac[14] * v[0] + jac[15] * v[1] + jac[16] * v[2] + jac[17] * v[3] + jac[18] * v[4]
         + jac[19] * v[5] + jac[20] * v[6];
-    t[3] = jac[21] * v[0] + jac[22] * v[1] + jac[23] * v[2] + jac[24] * v[3] + jac[25] * v[4]
+    gn_t[3] = jac[21] * v[0] + jac[22] * v[1] + jac[23] * v[2] + jac[24] * v[3] + jac[25] * v[4]
         + jac[26] * v[5] + jac[27] * v[6];
-    t[4] = jac[28] * v[0] + jac[29] * v[1] + jac[30] * v[2] + jac[31] * v[3] + jac[32] * v[4]
+    gn_t[4] = jac[28] * v[0] + jac[29] * v[1] + jac[30] * v[2] + jac[31] * v[3] + jac[32] * v[4]
         + jac[33] * v[5] + jac[34] * v[6];
-    t[5] = jac[35] * v[0] + jac[36] * v[1] + jac[37] * v[2] + jac[38] * v[3] + jac[39] * v[4]
+    gn_t[5] = jac[35] * v[0] + jac[36] * v[1] + jac[37] * v[2] + jac[38] * v[3] + jac[39] * v[4]
         + jac[40] * v[5] + jac[41] * v[6];
-    t[6] = jac[42] * v[0] + jac[43] * v[1] + jac[44] * v[2] + jac[45] * v[3] + jac[46] * v[4]
+    gn_t[6] = jac[42] * v[0] + jac[43] * v[1] + jac[44] * v[2] + jac[45] * v[3] + jac[46] * v[4]
         + jac[47] * v[5] + jac[48] * v[6];
-    t[7] = jac[49] * v[0] + jac[50] * v[1] + jac[51] * v[2] + jac[52] * v[3] + jac[53] * v[4]
+    gn_t[7] = jac[49] * v[0] + jac[50] * v[1] + jac[51] * v[2] + jac[52] * v[3] + jac[53] * v[4]
         + jac[54] * v[5] + jac[55] * v[6];
-    t[8] = jac[56] * v[0] + jac[57] * v[1] + jac[58] * v[2] + jac[59] * v[3] + jac[60] * v[4]
+    gn_t[8] = jac[56] * v[0] + jac[57] * v[1] + jac[58] * v[2] + jac[59] * v[3] + jac[60] * v[4]
         + jac[61] * v[5] + jac[62] * v[6];
 }
 
@@ -2490,7 +2495,7 @@ PANDA_FP_INLINE void panda_ik_jmul(const panda_real jac[63], const panda_real v[
 PANDA_FP_INLINE void panda_ik_jtmul(
     const panda_real jac[63],
     const panda_real r[9],
-    panda_real s[7])
+    panda_real gn_s[7])
 {
     const panda_real rw0 = r[0];
     const panda_real rw1 = r[1];
@@ -2501,19 +2506,19 @@ PANDA_FP_INLINE void panda_ik_jtmul(
     const panda_real rw6 = r[6];
     const panda_real rw7 = r[7];
     const panda_real rw8 = r[8];
-    s[0] = jac[0] * rw0 + jac[7] * rw1 + jac[14] * rw2 + jac[21] * rw3 + jac[28] * rw4
+    gn_s[0] = jac[0] * rw0 + jac[7] * rw1 + jac[14] * rw2 + jac[21] * rw3 + jac[28] * rw4
         + jac[35] * rw5 + jac[42] * rw6 + jac[49] * rw7 + jac[56] * rw8;
-    s[1] = jac[1] * rw0 + jac[8] * rw1 + jac[15] * rw2 + jac[22] * rw3 + jac[29] * rw4
+    gn_s[1] = jac[1] * rw0 + jac[8] * rw1 + jac[15] * rw2 + jac[22] * rw3 + jac[29] * rw4
         + jac[36] * rw5 + jac[43] * rw6 + jac[50] * rw7 + jac[57] * rw8;
-    s[2] = jac[2] * rw0 + jac[9] * rw1 + jac[16] * rw2 + jac[23] * rw3 + jac[30] * rw4
+    gn_s[2] = jac[2] * rw0 + jac[9] * rw1 + jac[16] * rw2 + jac[23] * rw3 + jac[30] * rw4
         + jac[37] * rw5 + jac[44] * rw6 + jac[51] * rw7 + jac[58] * rw8;
-    s[3] = jac[3] * rw0 + jac[10] * rw1 + jac[17] * rw2 + jac[24] * rw3 + jac[31] * rw4
+    gn_s[3] = jac[3] * rw0 + jac[10] * rw1 + jac[17] * rw2 + jac[24] * rw3 + jac[31] * rw4
         + jac[38] * rw5 + jac[45] * rw6 + jac[52] * rw7 + jac[59] * rw8;
-    s[4] = jac[4] * rw0 + jac[11] * rw1 + jac[18] * rw2 + jac[25] * rw3 + jac[32] * rw4
+    gn_s[4] = jac[4] * rw0 + jac[11] * rw1 + jac[18] * rw2 + jac[25] * rw3 + jac[32] * rw4
         + jac[39] * rw5 + jac[46] * rw6 + jac[53] * rw7 + jac[60] * rw8;
-    s[5] = jac[5] * rw0 + jac[12] * rw1 + jac[19] * rw2 + jac[26] * rw3 + jac[33] * rw4
+    gn_s[5] = jac[5] * rw0 + jac[12] * rw1 + jac[19] * rw2 + jac[26] * rw3 + jac[33] * rw4
         + jac[40] * rw5 + jac[47] * rw6 + jac[54] * rw7 + jac[61] * rw8;
-    s[6] = jac[6] * rw0 + jac[13] * rw1 + jac[20] * rw2 + jac[27] * rw3 + jac[34] * rw4
+    gn_s[6] = jac[6] * rw0 + jac[13] * rw1 + jac[20] * rw2 + jac[27] * rw3 + jac[34] * rw4
         + jac[41] * rw5 + jac[48] * rw6 + jac[55] * rw7 + jac[62] * rw8;
 }
 
@@ -2523,15 +2528,15 @@ PANDA_FP_INLINE void panda_ik_jtmul(
 PANDA_FP_INLINE void panda_ik_cgls(
     const panda_real jac[63],
     const panda_real b[9],
-    panda_real lam2,
+    panda_real gn_lam2,
     int steps,
     panda_real x[7])
 {
     panda_real r[9];
-    panda_real t[9];
-    panda_real s[7];
+    panda_real gn_t[9];
+    panda_real gn_s[7];
     panda_real d[7];
-    panda_real gamma;
+    panda_real gn_gamma;
     int k;
     r[0] = b[0];
     r[1] = b[1];
@@ -2542,7 +2547,7 @@ PANDA_FP_INLINE void panda_ik_cgls(
     r[6] = b[6];
     r[7] = b[7];
     r[8] = b[8];
-    panda_ik_jtmul(jac, r, s);
+    panda_ik_jtmul(jac, r, gn_s);
     x[0] = 0.0;
     x[1] = 0.0;
     x[2] = 0.0;
@@ -2550,126 +2555,126 @@ PANDA_FP_INLINE void panda_ik_cgls(
     x[4] = 0.0;
     x[5] = 0.0;
     x[6] = 0.0;
-    d[0] = s[0];
-    d[1] = s[1];
-    d[2] = s[2];
-    d[3] = s[3];
-    d[4] = s[4];
-    d[5] = s[5];
-    d[6] = s[6];
-    gamma = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3] + s[4] * s[4] + s[5] * s[5]
-        + s[6] * s[6];
+    d[0] = gn_s[0];
+    d[1] = gn_s[1];
+    d[2] = gn_s[2];
+    d[3] = gn_s[3];
+    d[4] = gn_s[4];
+    d[5] = gn_s[5];
+    d[6] = gn_s[6];
+    gn_gamma = gn_s[0] * gn_s[0] + gn_s[1] * gn_s[1] + gn_s[2] * gn_s[2] + gn_s[3] * gn_s[3]
+        + gn_s[4] * gn_s[4] + gn_s[5] * gn_s[5] + gn_s[6] * gn_s[6];
     for (k = 0; k < steps; ++k) {
-        panda_real tt;
-        panda_real dd;
-        panda_real curvature;
-        panda_real alpha;
-        panda_real gamma_next;
-        panda_real beta;
-        panda_ik_jmul(jac, d, t);
-        tt = t[0] * t[0] + t[1] * t[1] + t[2] * t[2] + t[3] * t[3] + t[4] * t[4] + t[5] * t[5]
-            + t[6] * t[6] + t[7] * t[7] + t[8] * t[8];
-        dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3] + d[4] * d[4] + d[5] * d[5]
+        panda_real gn_tt;
+        panda_real gn_dd;
+        panda_real gn_curvature;
+        panda_real gn_alpha;
+        panda_real gn_gamma_next;
+        panda_real gn_beta;
+        panda_ik_jmul(jac, d, gn_t);
+        gn_tt = gn_t[0] * gn_t[0] + gn_t[1] * gn_t[1] + gn_t[2] * gn_t[2] + gn_t[3] * gn_t[3]
+            + gn_t[4] * gn_t[4] + gn_t[5] * gn_t[5] + gn_t[6] * gn_t[6] + gn_t[7] * gn_t[7]
+            + gn_t[8] * gn_t[8];
+        gn_dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3] + d[4] * d[4] + d[5] * d[5]
             + d[6] * d[6];
-        curvature = tt + lam2 * dd;
-        alpha = curvature > 0.0 ? gamma / curvature : 0.0;
-        x[0] += alpha * d[0];
-        x[1] += alpha * d[1];
-        x[2] += alpha * d[2];
-        x[3] += alpha * d[3];
-        x[4] += alpha * d[4];
-        x[5] += alpha * d[5];
-        x[6] += alpha * d[6];
-        r[0] -= alpha * t[0];
-        r[1] -= alpha * t[1];
-        r[2] -= alpha * t[2];
-        r[3] -= alpha * t[3];
-        r[4] -= alpha * t[4];
-        r[5] -= alpha * t[5];
-        r[6] -= alpha * t[6];
-        r[7] -= alpha * t[7];
-        r[8] -= alpha * t[8];
-        panda_ik_jtmul(jac, r, s);
-        s[0] -= lam2 * x[0];
-        s[1] -= lam2 * x[1];
-        s[2] -= lam2 * x[2];
-        s[3] -= lam2 * x[3];
-        s[4] -= lam2 * x[4];
-        s[5] -= lam2 * x[5];
-        s[6] -= lam2 * x[6];
-        gamma_next = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3] + s[4] * s[4]
-            + s[5] * s[5] + s[6] * s[6];
-        beta = gamma > 0.0 ? gamma_next / gamma : 0.0;
-        d[0] = s[0] + beta * d[0];
-        d[1] = s[1] + beta * d[1];
-        d[2] = s[2] + beta * d[2];
-        d[3] = s[3] + beta * d[3];
-        d[4] = s[4] + beta * d[4];
-        d[5] = s[5] + beta * d[5];
-        d[6] = s[6] + beta * d[6];
-        gamma = gamma_next;
+        gn_curvature = gn_tt + gn_lam2 * gn_dd;
+        gn_alpha = gn_curvature > 0.0 ? gn_gamma / gn_curvature : 0.0;
+        x[0] += gn_alpha * d[0];
+        x[1] += gn_alpha * d[1];
+        x[2] += gn_alpha * d[2];
+        x[3] += gn_alpha * d[3];
+        x[4] += gn_alpha * d[4];
+        x[5] += gn_alpha * d[5];
+        x[6] += gn_alpha * d[6];
+        r[0] -= gn_alpha * gn_t[0];
+        r[1] -= gn_alpha * gn_t[1];
+        r[2] -= gn_alpha * gn_t[2];
+        r[3] -= gn_alpha * gn_t[3];
+        r[4] -= gn_alpha * gn_t[4];
+        r[5] -= gn_alpha * gn_t[5];
+        r[6] -= gn_alpha * gn_t[6];
+        r[7] -= gn_alpha * gn_t[7];
+        r[8] -= gn_alpha * gn_t[8];
+        panda_ik_jtmul(jac, r, gn_s);
+        gn_s[0] -= gn_lam2 * x[0];
+        gn_s[1] -= gn_lam2 * x[1];
+        gn_s[2] -= gn_lam2 * x[2];
+        gn_s[3] -= gn_lam2 * x[3];
+        gn_s[4] -= gn_lam2 * x[4];
+        gn_s[5] -= gn_lam2 * x[5];
+        gn_s[6] -= gn_lam2 * x[6];
+        gn_gamma_next = gn_s[0] * gn_s[0] + gn_s[1] * gn_s[1] + gn_s[2] * gn_s[2]
+            + gn_s[3] * gn_s[3] + gn_s[4] * gn_s[4] + gn_s[5] * gn_s[5] + gn_s[6] * gn_s[6];
+        gn_beta = gn_gamma > 0.0 ? gn_gamma_next / gn_gamma : 0.0;
+        d[0] = gn_s[0] + gn_beta * d[0];
+        d[1] = gn_s[1] + gn_beta * d[1];
+        d[2] = gn_s[2] + gn_beta * d[2];
+        d[3] = gn_s[3] + gn_beta * d[3];
+        d[4] = gn_s[4] + gn_beta * d[4];
+        d[5] = gn_s[5] + gn_beta * d[5];
+        d[6] = gn_s[6] + gn_beta * d[6];
+        gn_gamma = gn_gamma_next;
     }
 }
 
 /* The joint-limit avoidance step s [rad]: within a joint's zone of a limit it
  * pushes away, (weight m) ((1 - (q - lo)/m)^2 - (1 - (hi - q)/m)^2), else 0. */
-PANDA_FP_INLINE void panda_ik_avoid(const panda_real q[7], panda_real weight, panda_real s[7])
+PANDA_FP_INLINE void panda_ik_avoid(const panda_real q[7], panda_real gn_weight, panda_real gn_s[7])
 {
-    panda_real near;
-    panda_real push;
-    near = 1.0 - (q[0] - -2.8973) / 0.5;
-    push = near > 0.0 ? near * near : 0.0;
-    near = 1.0 - (2.8973 - q[0]) / 0.5;
-    push -= near > 0.0 ? near * near : 0.0;
-    s[0] = (weight * 0.5) * push;
-    near = 1.0 - (q[1] - -1.7628) / 0.5;
-    push = near > 0.0 ? near * near : 0.0;
-    near = 1.0 - (1.7628 - q[1]) / 0.5;
-    push -= near > 0.0 ? near * near : 0.0;
-    s[1] = (weight * 0.5) * push;
-    near = 1.0 - (q[2] - -2.8973) / 0.5;
-    push = near > 0.0 ? near * near : 0.0;
-    near = 1.0 - (2.8973 - q[2]) / 0.5;
-    push -= near > 0.0 ? near * near : 0.0;
-    s[2] = (weight * 0.5) * push;
-    near = 1.0 - (q[3] - -3.0718) / 0.5;
-    push = near > 0.0 ? near * near : 0.0;
-    near = 1.0 - (-0.0698 - q[3]) / 0.5;
-    push -= near > 0.0 ? near * near : 0.0;
-    s[3] = (weight * 0.5) * push;
-    near = 1.0 - (q[4] - -2.8973) / 0.5;
-    push = near > 0.0 ? near * near : 0.0;
-    near = 1.0 - (2.8973 - q[4]) / 0.5;
-    push -= near > 0.0 ? near * near : 0.0;
-    s[4] = (weight * 0.5) * push;
-    near = 1.0 - (q[5] - -0.0175) / 0.5;
-    push = near > 0.0 ? near * near : 0.0;
-    near = 1.0 - (3.7525 - q[5]) / 0.5;
-    push -= near > 0.0 ? near * near : 0.0;
-    s[5] = (weight * 0.5) * push;
-    near = 1.0 - (q[6] - -2.8973) / 0.5;
-    push = near > 0.0 ? near * near : 0.0;
-    near = 1.0 - (2.8973 - q[6]) / 0.5;
-    push -= near > 0.0 ? near * near : 0.0;
-    s[6] = (weight * 0.5) * push;
+    panda_real gn_near;
+    panda_real gn_push;
+    gn_near = 1.0 - (q[0] - -2.8973) / 0.5;
+    gn_push = gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_near = 1.0 - (2.8973 - q[0]) / 0.5;
+    gn_push -= gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_s[0] = (gn_weight * 0.5) * gn_push;
+    gn_near = 1.0 - (q[1] - -1.7628) / 0.5;
+    gn_push = gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_near = 1.0 - (1.7628 - q[1]) / 0.5;
+    gn_push -= gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_s[1] = (gn_weight * 0.5) * gn_push;
+    gn_near = 1.0 - (q[2] - -2.8973) / 0.5;
+    gn_push = gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_near = 1.0 - (2.8973 - q[2]) / 0.5;
+    gn_push -= gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_s[2] = (gn_weight * 0.5) * gn_push;
+    gn_near = 1.0 - (q[3] - -3.0718) / 0.5;
+    gn_push = gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_near = 1.0 - (-0.0698 - q[3]) / 0.5;
+    gn_push -= gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_s[3] = (gn_weight * 0.5) * gn_push;
+    gn_near = 1.0 - (q[4] - -2.8973) / 0.5;
+    gn_push = gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_near = 1.0 - (2.8973 - q[4]) / 0.5;
+    gn_push -= gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_s[4] = (gn_weight * 0.5) * gn_push;
+    gn_near = 1.0 - (q[5] - -0.0175) / 0.5;
+    gn_push = gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_near = 1.0 - (3.7525 - q[5]) / 0.5;
+    gn_push -= gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_s[5] = (gn_weight * 0.5) * gn_push;
+    gn_near = 1.0 - (q[6] - -2.8973) / 0.5;
+    gn_push = gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_near = 1.0 - (2.8973 - q[6]) / 0.5;
+    gn_push -= gn_near > 0.0 ? gn_near * gn_near : 0.0;
+    gn_s[6] = (gn_weight * 0.5) * gn_push;
 }
 
 /* The Gauss-Newton step dq [rad] at the accepted iterate: the damped linearised
  * problem, solved by conjugate gradients, its length capped at cfg->max_step. */
 PANDA_FP_INLINE void panda_ik_gn_step(
-    const panda_ik_state *st,
+    panda_ik_state *st,
     const panda_fp_config *cfg,
-    panda_real dq[7])
+    panda_real gn_dq[7])
 {
     panda_real e[9];
     panda_real b[9];
     panda_real x0[7];
-    panda_real s[7];
-    panda_real u[7];
-    panda_real lam2;
+    panda_real gn_s[7];
+    panda_real gn_lam2;
     panda_real norm;
     int i;
-    int j;
+    int gn_j;
     e[0] = st->r[0];
     e[1] = st->r[1];
     e[2] = st->r[2];
@@ -2679,36 +2684,31 @@ PANDA_FP_INLINE void panda_ik_gn_step(
     e[6] = st->r[6];
     e[7] = st->r[7];
     e[8] = st->r[8];
-    lam2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
+    gn_lam2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
         + e[6] * e[6] + e[7] * e[7] + e[8] * e[8];
-    lam2 = cfg->damping * cfg->damping + lam2;
-    panda_ik_avoid(st->q, cfg->avoid, s);
-    /* x0 = s + P (v - s): the predictor's motion without its null-space part, the
-     * avoidance's null-space part added (P = J_w^+ J_w by undamped CGLS from 0) */
-    for (j = 0; j < 7; ++j) {
-        u[j] = st->v[j] - s[j];
-    }
-    panda_ik_jmul(st->jac, u, b);
-    panda_ik_cgls(st->jac, b, 0.0, 14, x0);
-    for (j = 0; j < 7; ++j) {
-        x0[j] = s[j] + x0[j];
+    gn_lam2 = cfg->damping * cfg->damping + gn_lam2;
+    panda_ik_avoid(st->q, cfg->avoid, gn_s);
+    /* x0 = v + s: the (decaying) predicted motion and the limit avoidance */
+    for (gn_j = 0; gn_j < 7; ++gn_j) {
+        x0[gn_j] = st->v[gn_j] + gn_s[gn_j];
+        st->avoided[gn_j] += gn_s[gn_j];
     }
     /* dq = x0 + argmin ||J_w d + e_w + J_w x0||^2 + lam2 ||d||^2 */
     panda_ik_jmul(st->jac, x0, b);
     for (i = 0; i < 9; ++i) {
         b[i] = -(e[i] + b[i]);
     }
-    panda_ik_cgls(st->jac, b, lam2, 7, dq);
-    for (j = 0; j < 7; ++j) {
-        dq[j] = x0[j] + dq[j];
+    panda_ik_cgls(st->jac, b, gn_lam2, 7, gn_dq);
+    for (gn_j = 0; gn_j < 7; ++gn_j) {
+        gn_dq[gn_j] = x0[gn_j] + gn_dq[gn_j];
     }
-    norm = dq[0] * dq[0] + dq[1] * dq[1] + dq[2] * dq[2] + dq[3] * dq[3] + dq[4] * dq[4]
-        + dq[5] * dq[5] + dq[6] * dq[6];
+    norm = gn_dq[0] * gn_dq[0] + gn_dq[1] * gn_dq[1] + gn_dq[2] * gn_dq[2] + gn_dq[3] * gn_dq[3]
+        + gn_dq[4] * gn_dq[4] + gn_dq[5] * gn_dq[5] + gn_dq[6] * gn_dq[6];
     norm = sqrt(norm);
     if (norm > cfg->max_step) {
         const panda_real scale = cfg->max_step / norm;
-        for (j = 0; j < 7; ++j) {
-            dq[j] = dq[j] * scale;
+        for (gn_j = 0; gn_j < 7; ++gn_j) {
+            gn_dq[gn_j] = gn_dq[gn_j] * scale;
         }
     }
 }
@@ -2903,6 +2903,20 @@ static int panda_ik_begin(panda_ik_state *st, const panda_real q0[7], const pand
     st->v[4] = 0.0;
     st->v[5] = 0.0;
     st->v[6] = 0.0;
+    st->m[0] = 0.0;
+    st->m[1] = 0.0;
+    st->m[2] = 0.0;
+    st->m[3] = 0.0;
+    st->m[4] = 0.0;
+    st->m[5] = 0.0;
+    st->m[6] = 0.0;
+    st->avoided[0] = 0.0;
+    st->avoided[1] = 0.0;
+    st->avoided[2] = 0.0;
+    st->avoided[3] = 0.0;
+    st->avoided[4] = 0.0;
+    st->avoided[5] = 0.0;
+    st->avoided[6] = 0.0;
     st->turns = 0;
     panda_ik_trig(st->q, st->sc);
     panda_ik_kinematics(st);
@@ -2950,14 +2964,28 @@ PANDA_FP_INLINE void panda_ik_start_step(
     if (cfg->predictor == 1 && k >= 2) {
         const panda_real *last = q_traj + (k - 1) * 7;
         const panda_real *before = q_traj + (k - 2) * 7;
-        st->v[0] = last[0] - before[0];
-        st->v[1] = last[1] - before[1];
-        st->v[2] = last[2] - before[2];
-        st->v[3] = last[3] - before[3];
-        st->v[4] = last[4] - before[4];
-        st->v[5] = last[5] - before[5];
-        st->v[6] = last[6] - before[6];
+        st->m[0] = last[0] - before[0] - st->avoided[0] - 0.020000000000000018 * st->m[0];
+        st->m[1] = last[1] - before[1] - st->avoided[1] - 0.020000000000000018 * st->m[1];
+        st->m[2] = last[2] - before[2] - st->avoided[2] - 0.020000000000000018 * st->m[2];
+        st->m[3] = last[3] - before[3] - st->avoided[3] - 0.020000000000000018 * st->m[3];
+        st->m[4] = last[4] - before[4] - st->avoided[4] - 0.020000000000000018 * st->m[4];
+        st->m[5] = last[5] - before[5] - st->avoided[5] - 0.020000000000000018 * st->m[5];
+        st->m[6] = last[6] - before[6] - st->avoided[6] - 0.020000000000000018 * st->m[6];
+        st->v[0] = st->m[0];
+        st->v[1] = st->m[1];
+        st->v[2] = st->m[2];
+        st->v[3] = st->m[3];
+        st->v[4] = st->m[4];
+        st->v[5] = st->m[5];
+        st->v[6] = st->m[6];
     } else {
+        st->m[0] = 0.0;
+        st->m[1] = 0.0;
+        st->m[2] = 0.0;
+        st->m[3] = 0.0;
+        st->m[4] = 0.0;
+        st->m[5] = 0.0;
+        st->m[6] = 0.0;
         st->v[0] = 0.0;
         st->v[1] = 0.0;
         st->v[2] = 0.0;
@@ -2966,6 +2994,13 @@ PANDA_FP_INLINE void panda_ik_start_step(
         st->v[5] = 0.0;
         st->v[6] = 0.0;
     }
+    st->avoided[0] = 0.0;
+    st->avoided[1] = 0.0;
+    st->avoided[2] = 0.0;
+    st->avoided[3] = 0.0;
+    st->avoided[4] = 0.0;
+    st->avoided[5] = 0.0;
+    st->avoided[6] = 0.0;
     if (st->stale) {
         panda_ik_kinematics(st);
         st->stale = 0;
@@ -3128,9 +3163,9 @@ panda_fp_status panda_ik_solve(
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    panda_fp_config cold = *cfg;
-    cold.avoid = 0.0;
-    cfg = &cold;
+    panda_fp_config gn_cold = *cfg;
+    gn_cold.avoid = 0.0;
+    cfg = &gn_cold;
     /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
     status = panda_ik_follow(1, x_target, q, q_out, NULL, cfg, rep);
     if (status == PANDA_FP_BAD_INPUT) {
@@ -3148,15 +3183,15 @@ panda_fp_status panda_ik_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_ik_seed(int index, panda_real q[7])
+static void panda_ik_seed(int gn_index, panda_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 17);
+    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 17);
 }
 
 panda_fp_status panda_ik_solve_restarts(
@@ -3167,13 +3202,13 @@ panda_fp_status panda_ik_solve_restarts(
     panda_fp_report *rep,
     int *used)
 {
-    panda_fp_report now;
-    panda_fp_report best;
-    panda_real start[7];
-    panda_real kept[7];
+    panda_fp_report gn_now;
+    panda_fp_report gn_best;
+    panda_real gn_start[7];
+    panda_real gn_kept[7];
     panda_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -3182,48 +3217,48 @@ panda_fp_status panda_ik_solve_restarts(
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    status = panda_ik_solve(x_target, q, cfg, &best);
+    status = panda_ik_solve(x_target, q, cfg, &gn_best);
     if (status == PANDA_FP_BAD_INPUT) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
-    kept[6] = q[6];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
+    gn_kept[6] = q[6];
     for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
-        panda_fp_status attempt;
-        panda_ik_seed(i, start);
-        attempt = panda_ik_solve(x_target, start, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PANDA_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
-            kept[6] = start[6];
+        panda_fp_status gn_attempt;
+        panda_ik_seed(i, gn_start);
+        gn_attempt = panda_ik_solve(x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
+            gn_kept[6] = gn_start[6];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
-    q[6] = kept[6];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
+    q[6] = gn_kept[6];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    panda_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -4535,15 +4570,15 @@ panda_fp_status panda_tool_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_tool_seed(int index, panda_real q[7])
+static void panda_tool_seed(int gn_index, panda_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 17);
+    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 17);
 }
 
 panda_fp_status panda_tool_solve_restarts(
@@ -4554,13 +4589,13 @@ panda_fp_status panda_tool_solve_restarts(
     panda_fp_report *rep,
     int *used)
 {
-    panda_fp_report now;
-    panda_fp_report best;
-    panda_real start[7];
-    panda_real kept[7];
+    panda_fp_report gn_now;
+    panda_fp_report gn_best;
+    panda_real gn_start[7];
+    panda_real gn_kept[7];
     panda_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -4569,48 +4604,48 @@ panda_fp_status panda_tool_solve_restarts(
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    status = panda_tool_solve(x_target, q, cfg, &best);
+    status = panda_tool_solve(x_target, q, cfg, &gn_best);
     if (status == PANDA_FP_BAD_INPUT) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
-    kept[6] = q[6];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
+    gn_kept[6] = q[6];
     for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
-        panda_fp_status attempt;
-        panda_tool_seed(i, start);
-        attempt = panda_tool_solve(x_target, start, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PANDA_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
-            kept[6] = start[6];
+        panda_fp_status gn_attempt;
+        panda_tool_seed(i, gn_start);
+        gn_attempt = panda_tool_solve(x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
+            gn_kept[6] = gn_start[6];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
-    q[6] = kept[6];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
+    q[6] = gn_kept[6];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    panda_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -6028,15 +6063,15 @@ panda_fp_status panda_extended_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_extended_seed(int index, panda_real q[7])
+static void panda_extended_seed(int gn_index, panda_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(index, 17);
+    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 17);
 }
 
 panda_fp_status panda_extended_solve_restarts(
@@ -6047,13 +6082,13 @@ panda_fp_status panda_extended_solve_restarts(
     panda_fp_report *rep,
     int *used)
 {
-    panda_fp_report now;
-    panda_fp_report best;
-    panda_real start[7];
-    panda_real kept[7];
+    panda_fp_report gn_now;
+    panda_fp_report gn_best;
+    panda_real gn_start[7];
+    panda_real gn_kept[7];
     panda_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -6062,48 +6097,48 @@ panda_fp_status panda_extended_solve_restarts(
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    status = panda_extended_solve(x_target, q, cfg, &best);
+    status = panda_extended_solve(x_target, q, cfg, &gn_best);
     if (status == PANDA_FP_BAD_INPUT) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
-    kept[6] = q[6];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
+    gn_kept[6] = q[6];
     for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
-        panda_fp_status attempt;
-        panda_extended_seed(i, start);
-        attempt = panda_extended_solve(x_target, start, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PANDA_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
-            kept[6] = start[6];
+        panda_fp_status gn_attempt;
+        panda_extended_seed(i, gn_start);
+        gn_attempt = panda_extended_solve(x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
+            gn_kept[6] = gn_start[6];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
-    q[6] = kept[6];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
+    q[6] = gn_kept[6];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    panda_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 

@@ -221,9 +221,9 @@ panda_fp_status panda_pose_limits(
  * Task dimension 9: x = stacked world positions [m].
  * One iteration: panda_ik_task (255 mul, 139 add, 12 neg, sin/cos read from sc) after turning its 7
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
- * 64th update and a change of TURN_MAX or more: sin + cos); then about 4100 mul, 4152 add, 57 div,
- * 2 sqrt (the Gauss-Newton step (14 CGLS steps projecting the predictor and the limit avoidance,
- * then 7 CGLS steps): about 4091 mul, 4128 add, 57 div, 1 sqrt).
+ * 64th update and a change of TURN_MAX or more: sin + cos); then about 1447 mul, 1499 add, 29 div,
+ * 2 sqrt (the Gauss-Newton step (the limit avoidance, 7 CGLS steps): about 1438 mul, 1475 add, 29
+ * div, 1 sqrt).
  */
 #define PANDA_IK_DIM 9
 

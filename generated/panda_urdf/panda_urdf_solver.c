@@ -101,17 +101,17 @@ static void panda_urdf_fp_set_report(
 
 /* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
  * of the restart seeds), in [0, 1). */
-static panda_urdf_real panda_urdf_fp_halton(int index, int base)
+static panda_urdf_real panda_urdf_fp_halton(int gn_index, int gn_base)
 {
-    panda_urdf_real value = 0.0;
-    panda_urdf_real scale = 1.0 / (panda_urdf_real)base;
-    while (index > 0) {
-        const int digit = index % base;
-        index /= base;
-        value += (panda_urdf_real)digit * scale;
-        scale /= (panda_urdf_real)base;
+    panda_urdf_real gn_value = 0.0;
+    panda_urdf_real scale = 1.0 / (panda_urdf_real)gn_base;
+    while (gn_index > 0) {
+        const int gn_digit = gn_index % gn_base;
+        gn_index /= gn_base;
+        gn_value += (panda_urdf_real)gn_digit * scale;
+        scale /= (panda_urdf_real)gn_base;
     }
-    return value;
+    return gn_value;
 }
 
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
@@ -2445,15 +2445,15 @@ panda_urdf_fp_status panda_urdf_pose_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_urdf_pose_seed(int index, panda_urdf_real q[7])
+static void panda_urdf_pose_seed(int gn_index, panda_urdf_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_urdf_fp_halton(index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_urdf_fp_halton(index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_urdf_fp_halton(index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(index, 17);
+    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_urdf_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_urdf_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_urdf_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 17);
 }
 
 panda_urdf_fp_status panda_urdf_pose_solve_restarts(
@@ -2464,13 +2464,13 @@ panda_urdf_fp_status panda_urdf_pose_solve_restarts(
     panda_urdf_fp_report *rep,
     int *used)
 {
-    panda_urdf_fp_report now;
-    panda_urdf_fp_report best;
-    panda_urdf_real start[7];
-    panda_urdf_real kept[7];
+    panda_urdf_fp_report gn_now;
+    panda_urdf_fp_report gn_best;
+    panda_urdf_real gn_start[7];
+    panda_urdf_real gn_kept[7];
     panda_urdf_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -2479,48 +2479,48 @@ panda_urdf_fp_status panda_urdf_pose_solve_restarts(
         panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
         return PANDA_URDF_FP_BAD_INPUT;
     }
-    status = panda_urdf_pose_solve(x_target, q, cfg, &best);
+    status = panda_urdf_pose_solve(x_target, q, cfg, &gn_best);
     if (status == PANDA_URDF_FP_BAD_INPUT) {
         panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
         return PANDA_URDF_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
-    kept[6] = q[6];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
+    gn_kept[6] = q[6];
     for (i = 1; i <= restarts && status != PANDA_URDF_FP_CONVERGED; ++i) {
-        panda_urdf_fp_status attempt;
-        panda_urdf_pose_seed(i, start);
-        attempt = panda_urdf_pose_solve(x_target, start, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PANDA_URDF_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
-            kept[6] = start[6];
+        panda_urdf_fp_status gn_attempt;
+        panda_urdf_pose_seed(i, gn_start);
+        gn_attempt = panda_urdf_pose_solve(x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PANDA_URDF_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
+            gn_kept[6] = gn_start[6];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
-    q[6] = kept[6];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
+    q[6] = gn_kept[6];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    panda_urdf_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    panda_urdf_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -3979,15 +3979,15 @@ panda_urdf_fp_status panda_urdf_tool_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_urdf_tool_seed(int index, panda_urdf_real q[7])
+static void panda_urdf_tool_seed(int gn_index, panda_urdf_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_urdf_fp_halton(index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_urdf_fp_halton(index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_urdf_fp_halton(index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(index, 17);
+    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_urdf_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_urdf_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_urdf_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 17);
 }
 
 panda_urdf_fp_status panda_urdf_tool_solve_restarts(
@@ -3998,13 +3998,13 @@ panda_urdf_fp_status panda_urdf_tool_solve_restarts(
     panda_urdf_fp_report *rep,
     int *used)
 {
-    panda_urdf_fp_report now;
-    panda_urdf_fp_report best;
-    panda_urdf_real start[7];
-    panda_urdf_real kept[7];
+    panda_urdf_fp_report gn_now;
+    panda_urdf_fp_report gn_best;
+    panda_urdf_real gn_start[7];
+    panda_urdf_real gn_kept[7];
     panda_urdf_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -4013,48 +4013,48 @@ panda_urdf_fp_status panda_urdf_tool_solve_restarts(
         panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
         return PANDA_URDF_FP_BAD_INPUT;
     }
-    status = panda_urdf_tool_solve(x_target, q, cfg, &best);
+    status = panda_urdf_tool_solve(x_target, q, cfg, &gn_best);
     if (status == PANDA_URDF_FP_BAD_INPUT) {
         panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
         return PANDA_URDF_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
-    kept[6] = q[6];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
+    gn_kept[6] = q[6];
     for (i = 1; i <= restarts && status != PANDA_URDF_FP_CONVERGED; ++i) {
-        panda_urdf_fp_status attempt;
-        panda_urdf_tool_seed(i, start);
-        attempt = panda_urdf_tool_solve(x_target, start, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PANDA_URDF_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
-            kept[6] = start[6];
+        panda_urdf_fp_status gn_attempt;
+        panda_urdf_tool_seed(i, gn_start);
+        gn_attempt = panda_urdf_tool_solve(x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PANDA_URDF_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
+            gn_kept[6] = gn_start[6];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
-    q[6] = kept[6];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
+    q[6] = gn_kept[6];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    panda_urdf_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    panda_urdf_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 

@@ -106,17 +106,17 @@ static void paper_arm_fp_set_report(
 
 /* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
  * of the restart seeds), in [0, 1). */
-static paper_arm_real paper_arm_fp_halton(int index, int base)
+static paper_arm_real paper_arm_fp_halton(int gn_index, int gn_base)
 {
-    paper_arm_real value = 0.0;
-    paper_arm_real scale = 1.0 / (paper_arm_real)base;
-    while (index > 0) {
-        const int digit = index % base;
-        index /= base;
-        value += (paper_arm_real)digit * scale;
-        scale /= (paper_arm_real)base;
+    paper_arm_real gn_value = 0.0;
+    paper_arm_real scale = 1.0 / (paper_arm_real)gn_base;
+    while (gn_index > 0) {
+        const int gn_digit = gn_index % gn_base;
+        gn_index /= gn_base;
+        gn_value += (paper_arm_real)gn_digit * scale;
+        scale /= (paper_arm_real)gn_base;
     }
-    return value;
+    return gn_value;
 }
 
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
@@ -1206,11 +1206,11 @@ paper_arm_fp_status paper_arm_tool_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void paper_arm_tool_seed(int index, paper_arm_real q[3])
+static void paper_arm_tool_seed(int gn_index, paper_arm_real q[3])
 {
-    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 2);
-    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 5);
+    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 2);
+    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 5);
 }
 
 paper_arm_fp_status paper_arm_tool_solve_restarts(
@@ -1222,13 +1222,13 @@ paper_arm_fp_status paper_arm_tool_solve_restarts(
     paper_arm_fp_report *rep,
     int *used)
 {
-    paper_arm_fp_report now;
-    paper_arm_fp_report best;
-    paper_arm_real start[3];
-    paper_arm_real kept[3];
+    paper_arm_fp_report gn_now;
+    paper_arm_fp_report gn_best;
+    paper_arm_real gn_start[3];
+    paper_arm_real gn_kept[3];
     paper_arm_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -1237,36 +1237,36 @@ paper_arm_fp_status paper_arm_tool_solve_restarts(
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    status = paper_arm_tool_solve(x_target, q, p, cfg, &best);
+    status = paper_arm_tool_solve(x_target, q, p, cfg, &gn_best);
     if (status == PAPER_ARM_FP_BAD_INPUT) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
     for (i = 1; i <= restarts && status != PAPER_ARM_FP_CONVERGED; ++i) {
-        paper_arm_fp_status attempt;
-        paper_arm_tool_seed(i, start);
-        attempt = paper_arm_tool_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PAPER_ARM_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
+        paper_arm_fp_status gn_attempt;
+        paper_arm_tool_seed(i, gn_start);
+        gn_attempt = paper_arm_tool_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PAPER_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    paper_arm_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    paper_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -2398,11 +2398,11 @@ paper_arm_fp_status paper_arm_extended_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void paper_arm_extended_seed(int index, paper_arm_real q[3])
+static void paper_arm_extended_seed(int gn_index, paper_arm_real q[3])
 {
-    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 2);
-    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 5);
+    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 2);
+    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 5);
 }
 
 paper_arm_fp_status paper_arm_extended_solve_restarts(
@@ -2414,13 +2414,13 @@ paper_arm_fp_status paper_arm_extended_solve_restarts(
     paper_arm_fp_report *rep,
     int *used)
 {
-    paper_arm_fp_report now;
-    paper_arm_fp_report best;
-    paper_arm_real start[3];
-    paper_arm_real kept[3];
+    paper_arm_fp_report gn_now;
+    paper_arm_fp_report gn_best;
+    paper_arm_real gn_start[3];
+    paper_arm_real gn_kept[3];
     paper_arm_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -2429,36 +2429,36 @@ paper_arm_fp_status paper_arm_extended_solve_restarts(
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    status = paper_arm_extended_solve(x_target, q, p, cfg, &best);
+    status = paper_arm_extended_solve(x_target, q, p, cfg, &gn_best);
     if (status == PAPER_ARM_FP_BAD_INPUT) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
     for (i = 1; i <= restarts && status != PAPER_ARM_FP_CONVERGED; ++i) {
-        paper_arm_fp_status attempt;
-        paper_arm_extended_seed(i, start);
-        attempt = paper_arm_extended_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PAPER_ARM_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
+        paper_arm_fp_status gn_attempt;
+        paper_arm_extended_seed(i, gn_start);
+        gn_attempt = paper_arm_extended_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PAPER_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    paper_arm_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    paper_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -2719,21 +2719,21 @@ PAPER_ARM_FP_INLINE paper_arm_real paper_arm_newton_residual(
 PAPER_ARM_FP_INLINE void paper_arm_newton_jmul(
     const paper_arm_real jac[18],
     const paper_arm_real v[3],
-    paper_arm_real t[6])
+    paper_arm_real gn_t[6])
 {
-    t[0] = jac[0] * v[0] + jac[1] * v[1] + jac[2] * v[2];
-    t[1] = jac[3] * v[0] + jac[4] * v[1] + jac[5] * v[2];
-    t[2] = jac[6] * v[0] + jac[7] * v[1] + jac[8] * v[2];
-    t[3] = jac[9] * v[0] + jac[10] * v[1] + jac[11] * v[2];
-    t[4] = jac[12] * v[0] + jac[13] * v[1] + jac[14] * v[2];
-    t[5] = jac[15] * v[0] + jac[16] * v[1] + jac[17] * v[2];
+    gn_t[0] = jac[0] * v[0] + jac[1] * v[1] + jac[2] * v[2];
+    gn_t[1] = jac[3] * v[0] + jac[4] * v[1] + jac[5] * v[2];
+    gn_t[2] = jac[6] * v[0] + jac[7] * v[1] + jac[8] * v[2];
+    gn_t[3] = jac[9] * v[0] + jac[10] * v[1] + jac[11] * v[2];
+    gn_t[4] = jac[12] * v[0] + jac[13] * v[1] + jac[14] * v[2];
+    gn_t[5] = jac[15] * v[0] + jac[16] * v[1] + jac[17] * v[2];
 }
 
 /* s = J_w^T r: the weighted rows of r through the Jacobian's columns. */
 PAPER_ARM_FP_INLINE void paper_arm_newton_jtmul(
     const paper_arm_real jac[18],
     const paper_arm_real r[6],
-    paper_arm_real s[3])
+    paper_arm_real gn_s[3])
 {
     const paper_arm_real rw0 = r[0];
     const paper_arm_real rw1 = r[1];
@@ -2741,11 +2741,11 @@ PAPER_ARM_FP_INLINE void paper_arm_newton_jtmul(
     const paper_arm_real rw3 = r[3];
     const paper_arm_real rw4 = r[4];
     const paper_arm_real rw5 = r[5];
-    s[0] = jac[0] * rw0 + jac[3] * rw1 + jac[6] * rw2 + jac[9] * rw3 + jac[12] * rw4
+    gn_s[0] = jac[0] * rw0 + jac[3] * rw1 + jac[6] * rw2 + jac[9] * rw3 + jac[12] * rw4
         + jac[15] * rw5;
-    s[1] = jac[1] * rw0 + jac[4] * rw1 + jac[7] * rw2 + jac[10] * rw3 + jac[13] * rw4
+    gn_s[1] = jac[1] * rw0 + jac[4] * rw1 + jac[7] * rw2 + jac[10] * rw3 + jac[13] * rw4
         + jac[16] * rw5;
-    s[2] = jac[2] * rw0 + jac[5] * rw1 + jac[8] * rw2 + jac[11] * rw3 + jac[14] * rw4
+    gn_s[2] = jac[2] * rw0 + jac[5] * rw1 + jac[8] * rw2 + jac[11] * rw3 + jac[14] * rw4
         + jac[17] * rw5;
 }
 
@@ -2755,15 +2755,15 @@ PAPER_ARM_FP_INLINE void paper_arm_newton_jtmul(
 PAPER_ARM_FP_INLINE void paper_arm_newton_cgls(
     const paper_arm_real jac[18],
     const paper_arm_real b[6],
-    paper_arm_real lam2,
+    paper_arm_real gn_lam2,
     int steps,
     paper_arm_real x[3])
 {
     paper_arm_real r[6];
-    paper_arm_real t[6];
-    paper_arm_real s[3];
+    paper_arm_real gn_t[6];
+    paper_arm_real gn_s[3];
     paper_arm_real d[3];
-    paper_arm_real gamma;
+    paper_arm_real gn_gamma;
     int k;
     r[0] = b[0];
     r[1] = b[1];
@@ -2771,45 +2771,46 @@ PAPER_ARM_FP_INLINE void paper_arm_newton_cgls(
     r[3] = b[3];
     r[4] = b[4];
     r[5] = b[5];
-    paper_arm_newton_jtmul(jac, r, s);
+    paper_arm_newton_jtmul(jac, r, gn_s);
     x[0] = 0.0;
     x[1] = 0.0;
     x[2] = 0.0;
-    d[0] = s[0];
-    d[1] = s[1];
-    d[2] = s[2];
-    gamma = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+    d[0] = gn_s[0];
+    d[1] = gn_s[1];
+    d[2] = gn_s[2];
+    gn_gamma = gn_s[0] * gn_s[0] + gn_s[1] * gn_s[1] + gn_s[2] * gn_s[2];
     for (k = 0; k < steps; ++k) {
-        paper_arm_real tt;
-        paper_arm_real dd;
-        paper_arm_real curvature;
-        paper_arm_real alpha;
-        paper_arm_real gamma_next;
-        paper_arm_real beta;
-        paper_arm_newton_jmul(jac, d, t);
-        tt = t[0] * t[0] + t[1] * t[1] + t[2] * t[2] + t[3] * t[3] + t[4] * t[4] + t[5] * t[5];
-        dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        curvature = tt + lam2 * dd;
-        alpha = curvature > 0.0 ? gamma / curvature : 0.0;
-        x[0] += alpha * d[0];
-        x[1] += alpha * d[1];
-        x[2] += alpha * d[2];
-        r[0] -= alpha * t[0];
-        r[1] -= alpha * t[1];
-        r[2] -= alpha * t[2];
-        r[3] -= alpha * t[3];
-        r[4] -= alpha * t[4];
-        r[5] -= alpha * t[5];
-        paper_arm_newton_jtmul(jac, r, s);
-        s[0] -= lam2 * x[0];
-        s[1] -= lam2 * x[1];
-        s[2] -= lam2 * x[2];
-        gamma_next = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
-        beta = gamma > 0.0 ? gamma_next / gamma : 0.0;
-        d[0] = s[0] + beta * d[0];
-        d[1] = s[1] + beta * d[1];
-        d[2] = s[2] + beta * d[2];
-        gamma = gamma_next;
+        paper_arm_real gn_tt;
+        paper_arm_real gn_dd;
+        paper_arm_real gn_curvature;
+        paper_arm_real gn_alpha;
+        paper_arm_real gn_gamma_next;
+        paper_arm_real gn_beta;
+        paper_arm_newton_jmul(jac, d, gn_t);
+        gn_tt = gn_t[0] * gn_t[0] + gn_t[1] * gn_t[1] + gn_t[2] * gn_t[2] + gn_t[3] * gn_t[3]
+            + gn_t[4] * gn_t[4] + gn_t[5] * gn_t[5];
+        gn_dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        gn_curvature = gn_tt + gn_lam2 * gn_dd;
+        gn_alpha = gn_curvature > 0.0 ? gn_gamma / gn_curvature : 0.0;
+        x[0] += gn_alpha * d[0];
+        x[1] += gn_alpha * d[1];
+        x[2] += gn_alpha * d[2];
+        r[0] -= gn_alpha * gn_t[0];
+        r[1] -= gn_alpha * gn_t[1];
+        r[2] -= gn_alpha * gn_t[2];
+        r[3] -= gn_alpha * gn_t[3];
+        r[4] -= gn_alpha * gn_t[4];
+        r[5] -= gn_alpha * gn_t[5];
+        paper_arm_newton_jtmul(jac, r, gn_s);
+        gn_s[0] -= gn_lam2 * x[0];
+        gn_s[1] -= gn_lam2 * x[1];
+        gn_s[2] -= gn_lam2 * x[2];
+        gn_gamma_next = gn_s[0] * gn_s[0] + gn_s[1] * gn_s[1] + gn_s[2] * gn_s[2];
+        gn_beta = gn_gamma > 0.0 ? gn_gamma_next / gn_gamma : 0.0;
+        d[0] = gn_s[0] + gn_beta * d[0];
+        d[1] = gn_s[1] + gn_beta * d[1];
+        d[2] = gn_s[2] + gn_beta * d[2];
+        gn_gamma = gn_gamma_next;
     }
 }
 
@@ -2818,41 +2819,41 @@ PAPER_ARM_FP_INLINE void paper_arm_newton_cgls(
 PAPER_ARM_FP_INLINE void paper_arm_newton_gn_step(
     const paper_arm_newton_state *st,
     const paper_arm_fp_config *cfg,
-    paper_arm_real dq[3])
+    paper_arm_real gn_dq[3])
 {
     paper_arm_real e[6];
     paper_arm_real b[6];
     paper_arm_real x0[3];
-    paper_arm_real lam2;
+    paper_arm_real gn_lam2;
     paper_arm_real norm;
     int i;
-    int j;
+    int gn_j;
     e[0] = st->r[0];
     e[1] = st->r[1];
     e[2] = st->r[2];
     e[3] = st->r[3];
     e[4] = st->r[4];
     e[5] = st->r[5];
-    lam2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3] + e[4] * e[4] + e[5] * e[5];
-    lam2 = cfg->damping * cfg->damping + lam2;
-    for (j = 0; j < 3; ++j) {
-        x0[j] = st->v[j];
+    gn_lam2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3] + e[4] * e[4] + e[5] * e[5];
+    gn_lam2 = cfg->damping * cfg->damping + gn_lam2;
+    for (gn_j = 0; gn_j < 3; ++gn_j) {
+        x0[gn_j] = st->v[gn_j];
     }
     /* dq = x0 + argmin ||J_w d + e_w + J_w x0||^2 + lam2 ||d||^2 */
     paper_arm_newton_jmul(st->jac, x0, b);
     for (i = 0; i < 6; ++i) {
         b[i] = -(e[i] + b[i]);
     }
-    paper_arm_newton_cgls(st->jac, b, lam2, 3, dq);
-    for (j = 0; j < 3; ++j) {
-        dq[j] = x0[j] + dq[j];
+    paper_arm_newton_cgls(st->jac, b, gn_lam2, 3, gn_dq);
+    for (gn_j = 0; gn_j < 3; ++gn_j) {
+        gn_dq[gn_j] = x0[gn_j] + gn_dq[gn_j];
     }
-    norm = dq[0] * dq[0] + dq[1] * dq[1] + dq[2] * dq[2];
+    norm = gn_dq[0] * gn_dq[0] + gn_dq[1] * gn_dq[1] + gn_dq[2] * gn_dq[2];
     norm = sqrt(norm);
     if (norm > cfg->max_step) {
         const paper_arm_real scale = cfg->max_step / norm;
-        for (j = 0; j < 3; ++j) {
-            dq[j] = dq[j] * scale;
+        for (gn_j = 0; gn_j < 3; ++gn_j) {
+            gn_dq[gn_j] = gn_dq[gn_j] * scale;
         }
     }
 }
@@ -3194,9 +3195,9 @@ paper_arm_fp_status paper_arm_newton_solve(
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    paper_arm_fp_config cold = *cfg;
-    cold.avoid = 0.0;
-    cfg = &cold;
+    paper_arm_fp_config gn_cold = *cfg;
+    gn_cold.avoid = 0.0;
+    cfg = &gn_cold;
     /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
     status = paper_arm_newton_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
     if (status == PAPER_ARM_FP_BAD_INPUT) {
@@ -3210,11 +3211,11 @@ paper_arm_fp_status paper_arm_newton_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void paper_arm_newton_seed(int index, paper_arm_real q[3])
+static void paper_arm_newton_seed(int gn_index, paper_arm_real q[3])
 {
-    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 2);
-    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(index, 5);
+    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 2);
+    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 5);
 }
 
 paper_arm_fp_status paper_arm_newton_solve_restarts(
@@ -3226,13 +3227,13 @@ paper_arm_fp_status paper_arm_newton_solve_restarts(
     paper_arm_fp_report *rep,
     int *used)
 {
-    paper_arm_fp_report now;
-    paper_arm_fp_report best;
-    paper_arm_real start[3];
-    paper_arm_real kept[3];
+    paper_arm_fp_report gn_now;
+    paper_arm_fp_report gn_best;
+    paper_arm_real gn_start[3];
+    paper_arm_real gn_kept[3];
     paper_arm_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -3241,36 +3242,36 @@ paper_arm_fp_status paper_arm_newton_solve_restarts(
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    status = paper_arm_newton_solve(x_target, q, p, cfg, &best);
+    status = paper_arm_newton_solve(x_target, q, p, cfg, &gn_best);
     if (status == PAPER_ARM_FP_BAD_INPUT) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
     for (i = 1; i <= restarts && status != PAPER_ARM_FP_CONVERGED; ++i) {
-        paper_arm_fp_status attempt;
-        paper_arm_newton_seed(i, start);
-        attempt = paper_arm_newton_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PAPER_ARM_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
+        paper_arm_fp_status gn_attempt;
+        paper_arm_newton_seed(i, gn_start);
+        gn_attempt = paper_arm_newton_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PAPER_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    paper_arm_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    paper_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 

@@ -103,17 +103,17 @@ static void pr2_right_arm_fp_set_report(
 
 /* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
  * of the restart seeds), in [0, 1). */
-static pr2_right_arm_real pr2_right_arm_fp_halton(int index, int base)
+static pr2_right_arm_real pr2_right_arm_fp_halton(int gn_index, int gn_base)
 {
-    pr2_right_arm_real value = 0.0;
-    pr2_right_arm_real scale = 1.0 / (pr2_right_arm_real)base;
-    while (index > 0) {
-        const int digit = index % base;
-        index /= base;
-        value += (pr2_right_arm_real)digit * scale;
-        scale /= (pr2_right_arm_real)base;
+    pr2_right_arm_real gn_value = 0.0;
+    pr2_right_arm_real scale = 1.0 / (pr2_right_arm_real)gn_base;
+    while (gn_index > 0) {
+        const int gn_digit = gn_index % gn_base;
+        gn_index /= gn_base;
+        gn_value += (pr2_right_arm_real)gn_digit * scale;
+        scale /= (pr2_right_arm_real)gn_base;
     }
-    return value;
+    return gn_value;
 }
 
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
@@ -1502,16 +1502,16 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void pr2_right_arm_tool_seed(int index, pr2_right_arm_real q[8])
+static void pr2_right_arm_tool_seed(int gn_index, pr2_right_arm_real q[8])
 {
-    q[0] = 0.0 + (0.31 - 0.0) * pr2_right_arm_fp_halton(index, 2);
-    q[1] = -2.2853981634 + (0.714601836603 - -2.2853981634) * pr2_right_arm_fp_halton(index, 3);
-    q[2] = -0.5236 + (1.3963 - -0.5236) * pr2_right_arm_fp_halton(index, 5);
-    q[3] = -3.9 + (0.8 - -3.9) * pr2_right_arm_fp_halton(index, 7);
-    q[4] = -2.3213 + (0.0 - -2.3213) * pr2_right_arm_fp_halton(index, 11);
-    q[5] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * pr2_right_arm_fp_halton(index, 13);
-    q[6] = -2.094 + (0.0 - -2.094) * pr2_right_arm_fp_halton(index, 17);
-    q[7] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * pr2_right_arm_fp_halton(index, 19);
+    q[0] = 0.0 + (0.31 - 0.0) * pr2_right_arm_fp_halton(gn_index, 2);
+    q[1] = -2.2853981634 + (0.714601836603 - -2.2853981634) * pr2_right_arm_fp_halton(gn_index, 3);
+    q[2] = -0.5236 + (1.3963 - -0.5236) * pr2_right_arm_fp_halton(gn_index, 5);
+    q[3] = -3.9 + (0.8 - -3.9) * pr2_right_arm_fp_halton(gn_index, 7);
+    q[4] = -2.3213 + (0.0 - -2.3213) * pr2_right_arm_fp_halton(gn_index, 11);
+    q[5] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * pr2_right_arm_fp_halton(gn_index, 13);
+    q[6] = -2.094 + (0.0 - -2.094) * pr2_right_arm_fp_halton(gn_index, 17);
+    q[7] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * pr2_right_arm_fp_halton(gn_index, 19);
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_solve_restarts(
@@ -1522,13 +1522,13 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve_restarts(
     pr2_right_arm_fp_report *rep,
     int *used)
 {
-    pr2_right_arm_fp_report now;
-    pr2_right_arm_fp_report best;
-    pr2_right_arm_real start[8];
-    pr2_right_arm_real kept[8];
+    pr2_right_arm_fp_report gn_now;
+    pr2_right_arm_fp_report gn_best;
+    pr2_right_arm_real gn_start[8];
+    pr2_right_arm_real gn_kept[8];
     pr2_right_arm_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -1537,51 +1537,51 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve_restarts(
         pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
-    status = pr2_right_arm_tool_solve(x_target, q, cfg, &best);
+    status = pr2_right_arm_tool_solve(x_target, q, cfg, &gn_best);
     if (status == PR2_RIGHT_ARM_FP_BAD_INPUT) {
         pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
-    kept[6] = q[6];
-    kept[7] = q[7];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
+    gn_kept[6] = q[6];
+    gn_kept[7] = q[7];
     for (i = 1; i <= restarts && status != PR2_RIGHT_ARM_FP_CONVERGED; ++i) {
-        pr2_right_arm_fp_status attempt;
-        pr2_right_arm_tool_seed(i, start);
-        attempt = pr2_right_arm_tool_solve(x_target, start, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == PR2_RIGHT_ARM_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
-            kept[6] = start[6];
-            kept[7] = start[7];
+        pr2_right_arm_fp_status gn_attempt;
+        pr2_right_arm_tool_seed(i, gn_start);
+        gn_attempt = pr2_right_arm_tool_solve(x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PR2_RIGHT_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
+            gn_kept[6] = gn_start[6];
+            gn_kept[7] = gn_start[7];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
-    q[6] = kept[6];
-    q[7] = kept[7];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
+    q[6] = gn_kept[6];
+    q[7] = gn_kept[7];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    pr2_right_arm_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    pr2_right_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 

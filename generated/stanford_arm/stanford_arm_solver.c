@@ -109,17 +109,17 @@ static void stanford_arm_fp_set_report(
 
 /* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
  * of the restart seeds), in [0, 1). */
-static stanford_arm_real stanford_arm_fp_halton(int index, int base)
+static stanford_arm_real stanford_arm_fp_halton(int gn_index, int gn_base)
 {
-    stanford_arm_real value = 0.0;
-    stanford_arm_real scale = 1.0 / (stanford_arm_real)base;
-    while (index > 0) {
-        const int digit = index % base;
-        index /= base;
-        value += (stanford_arm_real)digit * scale;
-        scale /= (stanford_arm_real)base;
+    stanford_arm_real gn_value = 0.0;
+    stanford_arm_real scale = 1.0 / (stanford_arm_real)gn_base;
+    while (gn_index > 0) {
+        const int gn_digit = gn_index % gn_base;
+        gn_index /= gn_base;
+        gn_value += (stanford_arm_real)gn_digit * scale;
+        scale /= (stanford_arm_real)gn_base;
     }
-    return value;
+    return gn_value;
 }
 
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
@@ -1681,14 +1681,14 @@ stanford_arm_fp_status stanford_arm_pose_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void stanford_arm_pose_seed(int index, stanford_arm_real q[6])
+static void stanford_arm_pose_seed(int gn_index, stanford_arm_real q[6])
 {
-    q[0] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(index, 2);
-    q[1] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(index, 3);
-    q[2] = 0.3048 + (1.27 - 0.3048) * stanford_arm_fp_halton(index, 5);
-    q[3] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(index, 7);
-    q[4] = -1.5707963267948966 + (1.5707963267948966 - -1.5707963267948966) * stanford_arm_fp_halton(index, 11);
-    q[5] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(index, 13);
+    q[0] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 2);
+    q[1] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 3);
+    q[2] = 0.3048 + (1.27 - 0.3048) * stanford_arm_fp_halton(gn_index, 5);
+    q[3] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 7);
+    q[4] = -1.5707963267948966 + (1.5707963267948966 - -1.5707963267948966) * stanford_arm_fp_halton(gn_index, 11);
+    q[5] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 13);
 }
 
 stanford_arm_fp_status stanford_arm_pose_solve_restarts(
@@ -1700,13 +1700,13 @@ stanford_arm_fp_status stanford_arm_pose_solve_restarts(
     stanford_arm_fp_report *rep,
     int *used)
 {
-    stanford_arm_fp_report now;
-    stanford_arm_fp_report best;
-    stanford_arm_real start[6];
-    stanford_arm_real kept[6];
+    stanford_arm_fp_report gn_now;
+    stanford_arm_fp_report gn_best;
+    stanford_arm_real gn_start[6];
+    stanford_arm_real gn_kept[6];
     stanford_arm_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -1715,45 +1715,45 @@ stanford_arm_fp_status stanford_arm_pose_solve_restarts(
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    status = stanford_arm_pose_solve(x_target, q, p, cfg, &best);
+    status = stanford_arm_pose_solve(x_target, q, p, cfg, &gn_best);
     if (status == STANFORD_ARM_FP_BAD_INPUT) {
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
     for (i = 1; i <= restarts && status != STANFORD_ARM_FP_CONVERGED; ++i) {
-        stanford_arm_fp_status attempt;
-        stanford_arm_pose_seed(i, start);
-        attempt = stanford_arm_pose_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == STANFORD_ARM_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
+        stanford_arm_fp_status gn_attempt;
+        stanford_arm_pose_seed(i, gn_start);
+        gn_attempt = stanford_arm_pose_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == STANFORD_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    stanford_arm_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    stanford_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -2994,14 +2994,14 @@ stanford_arm_fp_status stanford_arm_tool_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void stanford_arm_tool_seed(int index, stanford_arm_real q[6])
+static void stanford_arm_tool_seed(int gn_index, stanford_arm_real q[6])
 {
-    q[0] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(index, 2);
-    q[1] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(index, 3);
-    q[2] = 0.3048 + (1.27 - 0.3048) * stanford_arm_fp_halton(index, 5);
-    q[3] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(index, 7);
-    q[4] = -1.5707963267948966 + (1.5707963267948966 - -1.5707963267948966) * stanford_arm_fp_halton(index, 11);
-    q[5] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(index, 13);
+    q[0] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 2);
+    q[1] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 3);
+    q[2] = 0.3048 + (1.27 - 0.3048) * stanford_arm_fp_halton(gn_index, 5);
+    q[3] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 7);
+    q[4] = -1.5707963267948966 + (1.5707963267948966 - -1.5707963267948966) * stanford_arm_fp_halton(gn_index, 11);
+    q[5] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 13);
 }
 
 stanford_arm_fp_status stanford_arm_tool_solve_restarts(
@@ -3013,13 +3013,13 @@ stanford_arm_fp_status stanford_arm_tool_solve_restarts(
     stanford_arm_fp_report *rep,
     int *used)
 {
-    stanford_arm_fp_report now;
-    stanford_arm_fp_report best;
-    stanford_arm_real start[6];
-    stanford_arm_real kept[6];
+    stanford_arm_fp_report gn_now;
+    stanford_arm_fp_report gn_best;
+    stanford_arm_real gn_start[6];
+    stanford_arm_real gn_kept[6];
     stanford_arm_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -3028,45 +3028,45 @@ stanford_arm_fp_status stanford_arm_tool_solve_restarts(
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    status = stanford_arm_tool_solve(x_target, q, p, cfg, &best);
+    status = stanford_arm_tool_solve(x_target, q, p, cfg, &gn_best);
     if (status == STANFORD_ARM_FP_BAD_INPUT) {
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
     for (i = 1; i <= restarts && status != STANFORD_ARM_FP_CONVERGED; ++i) {
-        stanford_arm_fp_status attempt;
-        stanford_arm_tool_seed(i, start);
-        attempt = stanford_arm_tool_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == STANFORD_ARM_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
+        stanford_arm_fp_status gn_attempt;
+        stanford_arm_tool_seed(i, gn_start);
+        gn_attempt = stanford_arm_tool_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == STANFORD_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    stanford_arm_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    stanford_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 

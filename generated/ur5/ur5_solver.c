@@ -107,17 +107,17 @@ static void ur5_fp_set_report(
 
 /* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
  * of the restart seeds), in [0, 1). */
-static ur5_real ur5_fp_halton(int index, int base)
+static ur5_real ur5_fp_halton(int gn_index, int gn_base)
 {
-    ur5_real value = 0.0;
-    ur5_real scale = 1.0 / (ur5_real)base;
-    while (index > 0) {
-        const int digit = index % base;
-        index /= base;
-        value += (ur5_real)digit * scale;
-        scale /= (ur5_real)base;
+    ur5_real gn_value = 0.0;
+    ur5_real scale = 1.0 / (ur5_real)gn_base;
+    while (gn_index > 0) {
+        const int gn_digit = gn_index % gn_base;
+        gn_index /= gn_base;
+        gn_value += (ur5_real)gn_digit * scale;
+        scale /= (ur5_real)gn_base;
     }
-    return value;
+    return gn_value;
 }
 
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
@@ -1648,14 +1648,14 @@ ur5_fp_status ur5_pose_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void ur5_pose_seed(int index, ur5_real q[6])
+static void ur5_pose_seed(int gn_index, ur5_real q[6])
 {
-    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 2);
-    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(index, 5);
-    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 7);
-    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 11);
-    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 13);
+    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 13);
 }
 
 ur5_fp_status ur5_pose_solve_restarts(
@@ -1667,13 +1667,13 @@ ur5_fp_status ur5_pose_solve_restarts(
     ur5_fp_report *rep,
     int *used)
 {
-    ur5_fp_report now;
-    ur5_fp_report best;
-    ur5_real start[6];
-    ur5_real kept[6];
+    ur5_fp_report gn_now;
+    ur5_fp_report gn_best;
+    ur5_real gn_start[6];
+    ur5_real gn_kept[6];
     ur5_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -1682,45 +1682,45 @@ ur5_fp_status ur5_pose_solve_restarts(
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    status = ur5_pose_solve(x_target, q, p, cfg, &best);
+    status = ur5_pose_solve(x_target, q, p, cfg, &gn_best);
     if (status == UR5_FP_BAD_INPUT) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
     for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
-        ur5_fp_status attempt;
-        ur5_pose_seed(i, start);
-        attempt = ur5_pose_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == UR5_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
+        ur5_fp_status gn_attempt;
+        ur5_pose_seed(i, gn_start);
+        gn_attempt = ur5_pose_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    ur5_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -2092,30 +2092,30 @@ UR5_FP_INLINE ur5_real ur5_ik_residual(ur5_ik_state *st, const ur5_real x[9])
 }
 
 /* t = J_w v: the Jacobian's rows times v, each row scaled by its weight. */
-UR5_FP_INLINE void ur5_ik_jmul(const ur5_real jac[54], const ur5_real v[6], ur5_real t[9])
+UR5_FP_INLINE void ur5_ik_jmul(const ur5_real jac[54], const ur5_real v[6], ur5_real gn_t[9])
 {
-    t[0] = jac[0] * v[0] + jac[1] * v[1] + jac[2] * v[2] + jac[3] * v[3] + jac[4] * v[4]
+    gn_t[0] = jac[0] * v[0] + jac[1] * v[1] + jac[2] * v[2] + jac[3] * v[3] + jac[4] * v[4]
         + jac[5] * v[5];
-    t[1] = jac[6] * v[0] + jac[7] * v[1] + jac[8] * v[2] + jac[9] * v[3] + jac[10] * v[4]
+    gn_t[1] = jac[6] * v[0] + jac[7] * v[1] + jac[8] * v[2] + jac[9] * v[3] + jac[10] * v[4]
         + jac[11] * v[5];
-    t[2] = jac[12] * v[0] + jac[13] * v[1] + jac[14] * v[2] + jac[15] * v[3] + jac[16] * v[4]
+    gn_t[2] = jac[12] * v[0] + jac[13] * v[1] + jac[14] * v[2] + jac[15] * v[3] + jac[16] * v[4]
         + jac[17] * v[5];
-    t[3] = jac[18] * v[0] + jac[19] * v[1] + jac[20] * v[2] + jac[21] * v[3] + jac[22] * v[4]
+    gn_t[3] = jac[18] * v[0] + jac[19] * v[1] + jac[20] * v[2] + jac[21] * v[3] + jac[22] * v[4]
         + jac[23] * v[5];
-    t[4] = jac[24] * v[0] + jac[25] * v[1] + jac[26] * v[2] + jac[27] * v[3] + jac[28] * v[4]
+    gn_t[4] = jac[24] * v[0] + jac[25] * v[1] + jac[26] * v[2] + jac[27] * v[3] + jac[28] * v[4]
         + jac[29] * v[5];
-    t[5] = jac[30] * v[0] + jac[31] * v[1] + jac[32] * v[2] + jac[33] * v[3] + jac[34] * v[4]
+    gn_t[5] = jac[30] * v[0] + jac[31] * v[1] + jac[32] * v[2] + jac[33] * v[3] + jac[34] * v[4]
         + jac[35] * v[5];
-    t[6] = jac[36] * v[0] + jac[37] * v[1] + jac[38] * v[2] + jac[39] * v[3] + jac[40] * v[4]
+    gn_t[6] = jac[36] * v[0] + jac[37] * v[1] + jac[38] * v[2] + jac[39] * v[3] + jac[40] * v[4]
         + jac[41] * v[5];
-    t[7] = jac[42] * v[0] + jac[43] * v[1] + jac[44] * v[2] + jac[45] * v[3] + jac[46] * v[4]
+    gn_t[7] = jac[42] * v[0] + jac[43] * v[1] + jac[44] * v[2] + jac[45] * v[3] + jac[46] * v[4]
         + jac[47] * v[5];
-    t[8] = jac[48] * v[0] + jac[49] * v[1] + jac[50] * v[2] + jac[51] * v[3] + jac[52] * v[4]
+    gn_t[8] = jac[48] * v[0] + jac[49] * v[1] + jac[50] * v[2] + jac[51] * v[3] + jac[52] * v[4]
         + jac[53] * v[5];
 }
 
 /* s = J_w^T r: the weighted rows of r through the Jacobian's columns. */
-UR5_FP_INLINE void ur5_ik_jtmul(const ur5_real jac[54], const ur5_real r[9], ur5_real s[6])
+UR5_FP_INLINE void ur5_ik_jtmul(const ur5_real jac[54], const ur5_real r[9], ur5_real gn_s[6])
 {
     const ur5_real rw0 = r[0];
     const ur5_real rw1 = r[1];
@@ -2126,17 +2126,17 @@ UR5_FP_INLINE void ur5_ik_jtmul(const ur5_real jac[54], const ur5_real r[9], ur5
     const ur5_real rw6 = r[6];
     const ur5_real rw7 = r[7];
     const ur5_real rw8 = r[8];
-    s[0] = jac[0] * rw0 + jac[6] * rw1 + jac[12] * rw2 + jac[18] * rw3 + jac[24] * rw4
+    gn_s[0] = jac[0] * rw0 + jac[6] * rw1 + jac[12] * rw2 + jac[18] * rw3 + jac[24] * rw4
         + jac[30] * rw5 + jac[36] * rw6 + jac[42] * rw7 + jac[48] * rw8;
-    s[1] = jac[1] * rw0 + jac[7] * rw1 + jac[13] * rw2 + jac[19] * rw3 + jac[25] * rw4
+    gn_s[1] = jac[1] * rw0 + jac[7] * rw1 + jac[13] * rw2 + jac[19] * rw3 + jac[25] * rw4
         + jac[31] * rw5 + jac[37] * rw6 + jac[43] * rw7 + jac[49] * rw8;
-    s[2] = jac[2] * rw0 + jac[8] * rw1 + jac[14] * rw2 + jac[20] * rw3 + jac[26] * rw4
+    gn_s[2] = jac[2] * rw0 + jac[8] * rw1 + jac[14] * rw2 + jac[20] * rw3 + jac[26] * rw4
         + jac[32] * rw5 + jac[38] * rw6 + jac[44] * rw7 + jac[50] * rw8;
-    s[3] = jac[3] * rw0 + jac[9] * rw1 + jac[15] * rw2 + jac[21] * rw3 + jac[27] * rw4
+    gn_s[3] = jac[3] * rw0 + jac[9] * rw1 + jac[15] * rw2 + jac[21] * rw3 + jac[27] * rw4
         + jac[33] * rw5 + jac[39] * rw6 + jac[45] * rw7 + jac[51] * rw8;
-    s[4] = jac[4] * rw0 + jac[10] * rw1 + jac[16] * rw2 + jac[22] * rw3 + jac[28] * rw4
+    gn_s[4] = jac[4] * rw0 + jac[10] * rw1 + jac[16] * rw2 + jac[22] * rw3 + jac[28] * rw4
         + jac[34] * rw5 + jac[40] * rw6 + jac[46] * rw7 + jac[52] * rw8;
-    s[5] = jac[5] * rw0 + jac[11] * rw1 + jac[17] * rw2 + jac[23] * rw3 + jac[29] * rw4
+    gn_s[5] = jac[5] * rw0 + jac[11] * rw1 + jac[17] * rw2 + jac[23] * rw3 + jac[29] * rw4
         + jac[35] * rw5 + jac[41] * rw6 + jac[47] * rw7 + jac[53] * rw8;
 }
 
@@ -2146,15 +2146,15 @@ UR5_FP_INLINE void ur5_ik_jtmul(const ur5_real jac[54], const ur5_real r[9], ur5
 UR5_FP_INLINE void ur5_ik_cgls(
     const ur5_real jac[54],
     const ur5_real b[9],
-    ur5_real lam2,
+    ur5_real gn_lam2,
     int steps,
     ur5_real x[6])
 {
     ur5_real r[9];
-    ur5_real t[9];
-    ur5_real s[6];
+    ur5_real gn_t[9];
+    ur5_real gn_s[6];
     ur5_real d[6];
-    ur5_real gamma;
+    ur5_real gn_gamma;
     int k;
     r[0] = b[0];
     r[1] = b[1];
@@ -2165,79 +2165,84 @@ UR5_FP_INLINE void ur5_ik_cgls(
     r[6] = b[6];
     r[7] = b[7];
     r[8] = b[8];
-    ur5_ik_jtmul(jac, r, s);
+    ur5_ik_jtmul(jac, r, gn_s);
     x[0] = 0.0;
     x[1] = 0.0;
     x[2] = 0.0;
     x[3] = 0.0;
     x[4] = 0.0;
     x[5] = 0.0;
-    d[0] = s[0];
-    d[1] = s[1];
-    d[2] = s[2];
-    d[3] = s[3];
-    d[4] = s[4];
-    d[5] = s[5];
-    gamma = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3] + s[4] * s[4] + s[5] * s[5];
+    d[0] = gn_s[0];
+    d[1] = gn_s[1];
+    d[2] = gn_s[2];
+    d[3] = gn_s[3];
+    d[4] = gn_s[4];
+    d[5] = gn_s[5];
+    gn_gamma = gn_s[0] * gn_s[0] + gn_s[1] * gn_s[1] + gn_s[2] * gn_s[2] + gn_s[3] * gn_s[3]
+        + gn_s[4] * gn_s[4] + gn_s[5] * gn_s[5];
     for (k = 0; k < steps; ++k) {
-        ur5_real tt;
-        ur5_real dd;
-        ur5_real curvature;
-        ur5_real alpha;
-        ur5_real gamma_next;
-        ur5_real beta;
-        ur5_ik_jmul(jac, d, t);
-        tt = t[0] * t[0] + t[1] * t[1] + t[2] * t[2] + t[3] * t[3] + t[4] * t[4] + t[5] * t[5]
-            + t[6] * t[6] + t[7] * t[7] + t[8] * t[8];
-        dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3] + d[4] * d[4] + d[5] * d[5];
-        curvature = tt + lam2 * dd;
-        alpha = curvature > 0.0 ? gamma / curvature : 0.0;
-        x[0] += alpha * d[0];
-        x[1] += alpha * d[1];
-        x[2] += alpha * d[2];
-        x[3] += alpha * d[3];
-        x[4] += alpha * d[4];
-        x[5] += alpha * d[5];
-        r[0] -= alpha * t[0];
-        r[1] -= alpha * t[1];
-        r[2] -= alpha * t[2];
-        r[3] -= alpha * t[3];
-        r[4] -= alpha * t[4];
-        r[5] -= alpha * t[5];
-        r[6] -= alpha * t[6];
-        r[7] -= alpha * t[7];
-        r[8] -= alpha * t[8];
-        ur5_ik_jtmul(jac, r, s);
-        s[0] -= lam2 * x[0];
-        s[1] -= lam2 * x[1];
-        s[2] -= lam2 * x[2];
-        s[3] -= lam2 * x[3];
-        s[4] -= lam2 * x[4];
-        s[5] -= lam2 * x[5];
-        gamma_next = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3] + s[4] * s[4]
-            + s[5] * s[5];
-        beta = gamma > 0.0 ? gamma_next / gamma : 0.0;
-        d[0] = s[0] + beta * d[0];
-        d[1] = s[1] + beta * d[1];
-        d[2] = s[2] + beta * d[2];
-        d[3] = s[3] + beta * d[3];
-        d[4] = s[4] + beta * d[4];
-        d[5] = s[5] + beta * d[5];
-        gamma = gamma_next;
+        ur5_real gn_tt;
+        ur5_real gn_dd;
+        ur5_real gn_curvature;
+        ur5_real gn_alpha;
+        ur5_real gn_gamma_next;
+        ur5_real gn_beta;
+        ur5_ik_jmul(jac, d, gn_t);
+        gn_tt = gn_t[0] * gn_t[0] + gn_t[1] * gn_t[1] + gn_t[2] * gn_t[2] + gn_t[3] * gn_t[3]
+            + gn_t[4] * gn_t[4] + gn_t[5] * gn_t[5] + gn_t[6] * gn_t[6] + gn_t[7] * gn_t[7]
+            + gn_t[8] * gn_t[8];
+        gn_dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + d[3] * d[3] + d[4] * d[4] + d[5] * d[5];
+        gn_curvature = gn_tt + gn_lam2 * gn_dd;
+        gn_alpha = gn_curvature > 0.0 ? gn_gamma / gn_curvature : 0.0;
+        x[0] += gn_alpha * d[0];
+        x[1] += gn_alpha * d[1];
+        x[2] += gn_alpha * d[2];
+        x[3] += gn_alpha * d[3];
+        x[4] += gn_alpha * d[4];
+        x[5] += gn_alpha * d[5];
+        r[0] -= gn_alpha * gn_t[0];
+        r[1] -= gn_alpha * gn_t[1];
+        r[2] -= gn_alpha * gn_t[2];
+        r[3] -= gn_alpha * gn_t[3];
+        r[4] -= gn_alpha * gn_t[4];
+        r[5] -= gn_alpha * gn_t[5];
+        r[6] -= gn_alpha * gn_t[6];
+        r[7] -= gn_alpha * gn_t[7];
+        r[8] -= gn_alpha * gn_t[8];
+        ur5_ik_jtmul(jac, r, gn_s);
+        gn_s[0] -= gn_lam2 * x[0];
+        gn_s[1] -= gn_lam2 * x[1];
+        gn_s[2] -= gn_lam2 * x[2];
+        gn_s[3] -= gn_lam2 * x[3];
+        gn_s[4] -= gn_lam2 * x[4];
+        gn_s[5] -= gn_lam2 * x[5];
+        gn_gamma_next = gn_s[0] * gn_s[0] + gn_s[1] * gn_s[1] + gn_s[2] * gn_s[2]
+            + gn_s[3] * gn_s[3] + gn_s[4] * gn_s[4] + gn_s[5] * gn_s[5];
+        gn_beta = gn_gamma > 0.0 ? gn_gamma_next / gn_gamma : 0.0;
+        d[0] = gn_s[0] + gn_beta * d[0];
+        d[1] = gn_s[1] + gn_beta * d[1];
+        d[2] = gn_s[2] + gn_beta * d[2];
+        d[3] = gn_s[3] + gn_beta * d[3];
+        d[4] = gn_s[4] + gn_beta * d[4];
+        d[5] = gn_s[5] + gn_beta * d[5];
+        gn_gamma = gn_gamma_next;
     }
 }
 
 /* The Gauss-Newton step dq [rad] at the accepted iterate: the damped linearised
  * problem, solved by conjugate gradients, its length capped at cfg->max_step. */
-UR5_FP_INLINE void ur5_ik_gn_step(const ur5_ik_state *st, const ur5_fp_config *cfg, ur5_real dq[6])
+UR5_FP_INLINE void ur5_ik_gn_step(
+    const ur5_ik_state *st,
+    const ur5_fp_config *cfg,
+    ur5_real gn_dq[6])
 {
     ur5_real e[9];
     ur5_real b[9];
     ur5_real x0[6];
-    ur5_real lam2;
+    ur5_real gn_lam2;
     ur5_real norm;
     int i;
-    int j;
+    int gn_j;
     e[0] = st->r[0];
     e[1] = st->r[1];
     e[2] = st->r[2];
@@ -2247,28 +2252,28 @@ UR5_FP_INLINE void ur5_ik_gn_step(const ur5_ik_state *st, const ur5_fp_config *c
     e[6] = st->r[6];
     e[7] = st->r[7];
     e[8] = st->r[8];
-    lam2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
+    gn_lam2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
         + e[6] * e[6] + e[7] * e[7] + e[8] * e[8];
-    lam2 = cfg->damping * cfg->damping + lam2;
-    for (j = 0; j < 6; ++j) {
-        x0[j] = st->v[j];
+    gn_lam2 = cfg->damping * cfg->damping + gn_lam2;
+    for (gn_j = 0; gn_j < 6; ++gn_j) {
+        x0[gn_j] = st->v[gn_j];
     }
     /* dq = x0 + argmin ||J_w d + e_w + J_w x0||^2 + lam2 ||d||^2 */
     ur5_ik_jmul(st->jac, x0, b);
     for (i = 0; i < 9; ++i) {
         b[i] = -(e[i] + b[i]);
     }
-    ur5_ik_cgls(st->jac, b, lam2, 6, dq);
-    for (j = 0; j < 6; ++j) {
-        dq[j] = x0[j] + dq[j];
+    ur5_ik_cgls(st->jac, b, gn_lam2, 6, gn_dq);
+    for (gn_j = 0; gn_j < 6; ++gn_j) {
+        gn_dq[gn_j] = x0[gn_j] + gn_dq[gn_j];
     }
-    norm = dq[0] * dq[0] + dq[1] * dq[1] + dq[2] * dq[2] + dq[3] * dq[3] + dq[4] * dq[4]
-        + dq[5] * dq[5];
+    norm = gn_dq[0] * gn_dq[0] + gn_dq[1] * gn_dq[1] + gn_dq[2] * gn_dq[2] + gn_dq[3] * gn_dq[3]
+        + gn_dq[4] * gn_dq[4] + gn_dq[5] * gn_dq[5];
     norm = sqrt(norm);
     if (norm > cfg->max_step) {
         const ur5_real scale = cfg->max_step / norm;
-        for (j = 0; j < 6; ++j) {
-            dq[j] = dq[j] * scale;
+        for (gn_j = 0; gn_j < 6; ++gn_j) {
+            gn_dq[gn_j] = gn_dq[gn_j] * scale;
         }
     }
 }
@@ -2685,9 +2690,9 @@ ur5_fp_status ur5_ik_solve(
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    ur5_fp_config cold = *cfg;
-    cold.avoid = 0.0;
-    cfg = &cold;
+    ur5_fp_config gn_cold = *cfg;
+    gn_cold.avoid = 0.0;
+    cfg = &gn_cold;
     /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
     status = ur5_ik_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
     if (status == UR5_FP_BAD_INPUT) {
@@ -2704,14 +2709,14 @@ ur5_fp_status ur5_ik_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void ur5_ik_seed(int index, ur5_real q[6])
+static void ur5_ik_seed(int gn_index, ur5_real q[6])
 {
-    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 2);
-    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(index, 5);
-    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 7);
-    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 11);
-    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 13);
+    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 13);
 }
 
 ur5_fp_status ur5_ik_solve_restarts(
@@ -2723,13 +2728,13 @@ ur5_fp_status ur5_ik_solve_restarts(
     ur5_fp_report *rep,
     int *used)
 {
-    ur5_fp_report now;
-    ur5_fp_report best;
-    ur5_real start[6];
-    ur5_real kept[6];
+    ur5_fp_report gn_now;
+    ur5_fp_report gn_best;
+    ur5_real gn_start[6];
+    ur5_real gn_kept[6];
     ur5_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -2738,45 +2743,45 @@ ur5_fp_status ur5_ik_solve_restarts(
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    status = ur5_ik_solve(x_target, q, p, cfg, &best);
+    status = ur5_ik_solve(x_target, q, p, cfg, &gn_best);
     if (status == UR5_FP_BAD_INPUT) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
     for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
-        ur5_fp_status attempt;
-        ur5_ik_seed(i, start);
-        attempt = ur5_ik_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == UR5_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
+        ur5_fp_status gn_attempt;
+        ur5_ik_seed(i, gn_start);
+        gn_attempt = ur5_ik_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    ur5_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -4021,14 +4026,14 @@ ur5_fp_status ur5_tool_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void ur5_tool_seed(int index, ur5_real q[6])
+static void ur5_tool_seed(int gn_index, ur5_real q[6])
 {
-    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 2);
-    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(index, 5);
-    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 7);
-    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 11);
-    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 13);
+    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 13);
 }
 
 ur5_fp_status ur5_tool_solve_restarts(
@@ -4040,13 +4045,13 @@ ur5_fp_status ur5_tool_solve_restarts(
     ur5_fp_report *rep,
     int *used)
 {
-    ur5_fp_report now;
-    ur5_fp_report best;
-    ur5_real start[6];
-    ur5_real kept[6];
+    ur5_fp_report gn_now;
+    ur5_fp_report gn_best;
+    ur5_real gn_start[6];
+    ur5_real gn_kept[6];
     ur5_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -4055,45 +4060,45 @@ ur5_fp_status ur5_tool_solve_restarts(
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    status = ur5_tool_solve(x_target, q, p, cfg, &best);
+    status = ur5_tool_solve(x_target, q, p, cfg, &gn_best);
     if (status == UR5_FP_BAD_INPUT) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
     for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
-        ur5_fp_status attempt;
-        ur5_tool_seed(i, start);
-        attempt = ur5_tool_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == UR5_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
+        ur5_fp_status gn_attempt;
+        ur5_tool_seed(i, gn_start);
+        gn_attempt = ur5_tool_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    ur5_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 
@@ -5422,14 +5427,14 @@ ur5_fp_status ur5_arm_solve(
 }
 
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void ur5_arm_seed(int index, ur5_real q[6])
+static void ur5_arm_seed(int gn_index, ur5_real q[6])
 {
-    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 2);
-    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(index, 5);
-    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 7);
-    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 11);
-    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(index, 13);
+    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 13);
 }
 
 ur5_fp_status ur5_arm_solve_restarts(
@@ -5441,13 +5446,13 @@ ur5_fp_status ur5_arm_solve_restarts(
     ur5_fp_report *rep,
     int *used)
 {
-    ur5_fp_report now;
-    ur5_fp_report best;
-    ur5_real start[6];
-    ur5_real kept[6];
+    ur5_fp_report gn_now;
+    ur5_fp_report gn_best;
+    ur5_real gn_start[6];
+    ur5_real gn_kept[6];
     ur5_fp_status status;
-    int total;
-    int tried = 0;
+    int gn_total;
+    int gn_tried = 0;
     int i;
     if (used != NULL) {
         *used = 0;
@@ -5456,45 +5461,45 @@ ur5_fp_status ur5_arm_solve_restarts(
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    status = ur5_arm_solve(x_target, q, p, cfg, &best);
+    status = ur5_arm_solve(x_target, q, p, cfg, &gn_best);
     if (status == UR5_FP_BAD_INPUT) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
-    total = best.iterations;
-    kept[0] = q[0];
-    kept[1] = q[1];
-    kept[2] = q[2];
-    kept[3] = q[3];
-    kept[4] = q[4];
-    kept[5] = q[5];
+    gn_total = gn_best.iterations;
+    gn_kept[0] = q[0];
+    gn_kept[1] = q[1];
+    gn_kept[2] = q[2];
+    gn_kept[3] = q[3];
+    gn_kept[4] = q[4];
+    gn_kept[5] = q[5];
     for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
-        ur5_fp_status attempt;
-        ur5_arm_seed(i, start);
-        attempt = ur5_arm_solve(x_target, start, p, cfg, &now);
-        total += now.iterations;
-        tried = i;
-        if (attempt == UR5_FP_CONVERGED || now.error < best.error) {
-            best = now;
-            status = attempt;
-            kept[0] = start[0];
-            kept[1] = start[1];
-            kept[2] = start[2];
-            kept[3] = start[3];
-            kept[4] = start[4];
-            kept[5] = start[5];
+        ur5_fp_status gn_attempt;
+        ur5_arm_seed(i, gn_start);
+        gn_attempt = ur5_arm_solve(x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            gn_kept[0] = gn_start[0];
+            gn_kept[1] = gn_start[1];
+            gn_kept[2] = gn_start[2];
+            gn_kept[3] = gn_start[3];
+            gn_kept[4] = gn_start[4];
+            gn_kept[5] = gn_start[5];
         }
     }
-    q[0] = kept[0];
-    q[1] = kept[1];
-    q[2] = kept[2];
-    q[3] = kept[3];
-    q[4] = kept[4];
-    q[5] = kept[5];
+    q[0] = gn_kept[0];
+    q[1] = gn_kept[1];
+    q[2] = gn_kept[2];
+    q[3] = gn_kept[3];
+    q[4] = gn_kept[4];
+    q[5] = gn_kept[5];
     if (used != NULL) {
-        *used = tried;
+        *used = gn_tried;
     }
-    ur5_fp_set_report(rep, 0, total, best.error, status, best.limited);
+    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
     return status;
 }
 

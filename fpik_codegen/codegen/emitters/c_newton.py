@@ -2,12 +2,13 @@
 
 The C computes what :mod:`fpik_codegen.solver.newton` documents, in the same order of
 operations: the weighted residual and the damping ``lambda^2 = lambda_0^2 + mu ||e_w||^2``; for a
-task with a null space the joint-limit avoidance step s and the projected start ``x0 = s +
-P (v - s)`` by ``2 K`` undamped CGLS steps; else ``x0 = v``; then ``dq = x0 + CGLS_K(J_w,
--(e_w + J_w x0), lambda^2)`` and the cap ``||dq|| <= max_step``. Products with J_w are two
-loops over the stored (unweighted) Jacobian with the point weights applied to the rows, so
-nothing larger than the Jacobian is stored and nothing is inverted or factorised. Every loop
-has a fixed trip count (no early exit): the work of an iteration is the same every time.
+task with a null space the joint-limit avoidance step s and ``x0 = v + s`` (v: the predicted
+motion, which decays from step to step for such a task); else ``x0 = v``; then
+``dq = x0 + CGLS_K(J_w, -(e_w + J_w x0), lambda^2)`` and the cap ``||dq|| <= max_step``.
+Products with J_w are two loops over the stored (unweighted) Jacobian with the point weights
+applied to the rows, so nothing larger than the Jacobian is stored and nothing is inverted or
+factorised. Every loop has a fixed trip count (no early exit): the work of an iteration is
+the same every time.
 
 Per solver this emits ``<prefix>_jmul`` (J_w p), ``<prefix>_jtmul`` (J_w^T r), ``<prefix>_cgls``,
 ``<prefix>_avoid`` (null-space solvers) and ``<prefix>_gn_step``; the writer of the iteration
@@ -87,16 +88,16 @@ class NewtonWriter:
         for i in range(dim):
             terms = [f"jac[{i * n + j}] * v[{j}]" for j in range(n)]
             if i in weighted:
-                body += wrap_sum(f"t[{i}] = {weighted[i]} * (", terms, "")
+                body += wrap_sum(f"gn_t[{i}] = {weighted[i]} * (", terms, "")
                 body[-1] = body[-1][:-1] + ");"
             else:
-                body += wrap_sum(f"t[{i}] =", terms, "")
+                body += wrap_sum(f"gn_t[{i}] =", terms, "")
         return CFunctionText(
             ("/* t = J_w v: the Jacobian's rows times v, each row scaled by its weight. */",),
             self._head(
                 "void",
                 "jmul",
-                [f"const {real} jac[{dim * n}]", f"const {real} v[{n}]", f"{real} t[{dim}]"],
+                [f"const {real} jac[{dim * n}]", f"const {real} v[{n}]", f"{real} gn_t[{dim}]"],
             ),
             tuple(body),
         )
@@ -113,13 +114,13 @@ class NewtonWriter:
         ]
         for j in range(n):
             terms = [f"jac[{i * n + j}] * rw{i}" for i in range(dim)]
-            body += wrap_sum(f"s[{j}] =", terms, "")
+            body += wrap_sum(f"gn_s[{j}] =", terms, "")
         return CFunctionText(
             ("/* s = J_w^T r: the weighted rows of r through the Jacobian's columns. */",),
             self._head(
                 "void",
                 "jtmul",
-                [f"const {real} jac[{dim * n}]", f"const {real} r[{dim}]", f"{real} s[{n}]"],
+                [f"const {real} jac[{dim * n}]", f"const {real} r[{dim}]", f"{real} gn_s[{n}]"],
             ),
             tuple(body),
         )
@@ -136,36 +137,36 @@ class NewtonWriter:
         inner = "    "
         body = [
             f"{real} r[{dim}];",
-            f"{real} t[{dim}];",
-            f"{real} s[{n}];",
+            f"{real} gn_t[{dim}];",
+            f"{real} gn_s[{n}];",
             f"{real} d[{n}];",
-            f"{real} gamma;",
+            f"{real} gn_gamma;",
             "int k;",
             *(f"r[{i}] = b[{i}];" for i in range(dim)),
-            f"{p.prefix}_jtmul(jac, r, s);",
+            f"{p.prefix}_jtmul(jac, r, gn_s);",
             *(f"x[{j}] = {zero};" for j in range(n)),
-            *(f"d[{j}] = s[{j}];" for j in range(n)),
-            *self._sum("gamma =", self._dot_terms("s", "s", n)),
+            *(f"d[{j}] = gn_s[{j}];" for j in range(n)),
+            *self._sum("gn_gamma =", self._dot_terms("gn_s", "gn_s", n)),
             "for (k = 0; k < steps; ++k) {",
-            f"    {real} tt;",
-            f"    {real} dd;",
-            f"    {real} curvature;",
-            f"    {real} alpha;",
-            f"    {real} gamma_next;",
-            f"    {real} beta;",
-            f"    {p.prefix}_jmul(jac, d, t);",
-            *self._sum("tt =", self._dot_terms("t", "t", dim), inner),
-            *self._sum("dd =", self._dot_terms("d", "d", n), inner),
-            "    curvature = tt + lam2 * dd;",
-            f"    alpha = curvature > {zero} ? gamma / curvature : {zero};",
-            *(f"    x[{j}] += alpha * d[{j}];" for j in range(n)),
-            *(f"    r[{i}] -= alpha * t[{i}];" for i in range(dim)),
-            f"    {p.prefix}_jtmul(jac, r, s);",
-            *(f"    s[{j}] -= lam2 * x[{j}];" for j in range(n)),
-            *self._sum("gamma_next =", self._dot_terms("s", "s", n), inner),
-            f"    beta = gamma > {zero} ? gamma_next / gamma : {zero};",
-            *(f"    d[{j}] = s[{j}] + beta * d[{j}];" for j in range(n)),
-            "    gamma = gamma_next;",
+            f"    {real} gn_tt;",
+            f"    {real} gn_dd;",
+            f"    {real} gn_curvature;",
+            f"    {real} gn_alpha;",
+            f"    {real} gn_gamma_next;",
+            f"    {real} gn_beta;",
+            f"    {p.prefix}_jmul(jac, d, gn_t);",
+            *self._sum("gn_tt =", self._dot_terms("gn_t", "gn_t", dim), inner),
+            *self._sum("gn_dd =", self._dot_terms("d", "d", n), inner),
+            "    gn_curvature = gn_tt + gn_lam2 * gn_dd;",
+            f"    gn_alpha = gn_curvature > {zero} ? gn_gamma / gn_curvature : {zero};",
+            *(f"    x[{j}] += gn_alpha * d[{j}];" for j in range(n)),
+            *(f"    r[{i}] -= gn_alpha * gn_t[{i}];" for i in range(dim)),
+            f"    {p.prefix}_jtmul(jac, r, gn_s);",
+            *(f"    gn_s[{j}] -= gn_lam2 * x[{j}];" for j in range(n)),
+            *self._sum("gn_gamma_next =", self._dot_terms("gn_s", "gn_s", n), inner),
+            f"    gn_beta = gn_gamma > {zero} ? gn_gamma_next / gn_gamma : {zero};",
+            *(f"    d[{j}] = gn_s[{j}] + gn_beta * d[{j}];" for j in range(n)),
+            "    gn_gamma = gn_gamma_next;",
             "}",
         ]
         return CFunctionText(
@@ -180,7 +181,7 @@ class NewtonWriter:
                 [
                     f"const {real} jac[{dim * n}]",
                     f"const {real} b[{dim}]",
-                    f"{real} lam2",
+                    f"{real} gn_lam2",
                     "int steps",
                     f"{real} x[{n}]",
                 ],
@@ -191,17 +192,17 @@ class NewtonWriter:
     def avoid(self) -> CFunctionText:
         p = self.plan
         real, zero, one = p.real, self._lit(0.0), self._lit(1.0)
-        body = [f"{real} near;", f"{real} push;"]
+        body = [f"{real} gn_near;", f"{real} gn_push;"]
         limited = {j for j, _, _ in p.limits}
-        body += [f"s[{j}] = {zero};" for j in range(p.n) if j not in limited]
+        body += [f"gn_s[{j}] = {zero};" for j in range(p.n) if j not in limited]
         for j, lower, upper in p.limits:
             m = zone(lower, upper)
             body += [
-                f"near = {one} - (q[{j}] - {self._lit(lower)}) / {self._lit(m)};",
-                f"push = near > {zero} ? near * near : {zero};",
-                f"near = {one} - ({self._lit(upper)} - q[{j}]) / {self._lit(m)};",
-                f"push -= near > {zero} ? near * near : {zero};",
-                f"s[{j}] = (weight * {self._lit(m)}) * push;",
+                f"gn_near = {one} - (q[{j}] - {self._lit(lower)}) / {self._lit(m)};",
+                f"gn_push = gn_near > {zero} ? gn_near * gn_near : {zero};",
+                f"gn_near = {one} - ({self._lit(upper)} - q[{j}]) / {self._lit(m)};",
+                f"gn_push -= gn_near > {zero} ? gn_near * gn_near : {zero};",
+                f"gn_s[{j}] = (gn_weight * {self._lit(m)}) * gn_push;",
             ]
         return CFunctionText(
             (
@@ -209,7 +210,9 @@ class NewtonWriter:
                 " * pushes away, (weight m) ((1 - (q - lo)/m)^2 - (1 - (hi - q)/m)^2), else 0. */",
             ),
             self._head(
-                "void", "avoid", [f"const {real} q[{p.n}]", f"{real} weight", f"{real} s[{p.n}]"]
+                "void",
+                "avoid",
+                [f"const {real} q[{p.n}]", f"{real} gn_weight", f"{real} gn_s[{p.n}]"],
             ),
             tuple(body),
         )
@@ -219,51 +222,46 @@ class NewtonWriter:
         real, n, dim, zero = p.real, p.n, p.dim, self._lit(0.0)
         body = [f"{real} e[{dim}];", f"{real} b[{dim}];", f"{real} x0[{n}];"]
         if p.null_space:
-            body += [f"{real} s[{n}];", f"{real} u[{n}];"]
-        body += [f"{real} lam2;", f"{real} norm;", "int i;", "int j;"]
+            body.append(f"{real} gn_s[{n}];")
+        body += [f"{real} gn_lam2;", f"{real} norm;", "int i;", "int gn_j;"]
         weighted = dict(self._weighted_rows())
         body += [
             f"e[{i}] = st->r[{i}] * {weighted[i]};" if i in weighted else f"e[{i}] = st->r[{i}];"
             for i in range(dim)
         ]
-        body += self._sum("lam2 =", self._dot_terms("e", "e", dim))
-        error = "lam2" if GN_ERROR_DAMPING == 1.0 else f"{self._lit(GN_ERROR_DAMPING)} * lam2"
-        body.append(f"lam2 = cfg->damping * cfg->damping + {error};")
+        body += self._sum("gn_lam2 =", self._dot_terms("e", "e", dim))
+        error = "gn_lam2" if GN_ERROR_DAMPING == 1.0 else f"{self._lit(GN_ERROR_DAMPING)} * gn_lam2"
+        body.append(f"gn_lam2 = cfg->damping * cfg->damping + {error};")
         if p.null_space:
             if p.limits:
-                body.append(f"{p.prefix}_avoid(st->q, cfg->avoid, s);")
+                body.append(f"{p.prefix}_avoid(st->q, cfg->avoid, gn_s);")
             else:
-                body += [f"for (j = 0; j < {n}; ++j) {{", f"    s[j] = {zero};", "}"]
+                body += [f"for (gn_j = 0; gn_j < {n}; ++gn_j) {{", f"    gn_s[gn_j] = {zero};", "}"]
             body += [
-                "/* x0 = s + P (v - s): the predictor's motion without its null-space part, the",
-                " * avoidance's null-space part added (P = J_w^+ J_w by undamped CGLS from 0) */",
-                f"for (j = 0; j < {n}; ++j) {{",
-                "    u[j] = st->v[j] - s[j];",
-                "}",
-                f"{p.prefix}_jmul(st->jac, u, b);",
-                f"{p.prefix}_cgls(st->jac, b, {zero}, {2 * p.cg_steps}, x0);",
-                f"for (j = 0; j < {n}; ++j) {{",
-                "    x0[j] = s[j] + x0[j];",
+                "/* x0 = v + s: the (decaying) predicted motion and the limit avoidance */",
+                f"for (gn_j = 0; gn_j < {n}; ++gn_j) {{",
+                "    x0[gn_j] = st->v[gn_j] + gn_s[gn_j];",
+                "    st->avoided[gn_j] += gn_s[gn_j];",
                 "}",
             ]
         else:
-            body += [f"for (j = 0; j < {n}; ++j) {{", "    x0[j] = st->v[j];", "}"]
+            body += [f"for (gn_j = 0; gn_j < {n}; ++gn_j) {{", "    x0[gn_j] = st->v[gn_j];", "}"]
         body += [
             "/* dq = x0 + argmin ||J_w d + e_w + J_w x0||^2 + lam2 ||d||^2 */",
             f"{p.prefix}_jmul(st->jac, x0, b);",
             f"for (i = 0; i < {dim}; ++i) {{",
             "    b[i] = -(e[i] + b[i]);",
             "}",
-            f"{p.prefix}_cgls(st->jac, b, lam2, {p.cg_steps}, dq);",
-            f"for (j = 0; j < {n}; ++j) {{",
-            "    dq[j] = x0[j] + dq[j];",
+            f"{p.prefix}_cgls(st->jac, b, gn_lam2, {p.cg_steps}, gn_dq);",
+            f"for (gn_j = 0; gn_j < {n}; ++gn_j) {{",
+            "    gn_dq[gn_j] = x0[gn_j] + gn_dq[gn_j];",
             "}",
-            *self._sum("norm =", self._dot_terms("dq", "dq", n)),
+            *self._sum("norm =", self._dot_terms("gn_dq", "gn_dq", n)),
             f"norm = {p.sqrt}(norm);",
             "if (norm > cfg->max_step) {",
             f"    const {real} scale = cfg->max_step / norm;",
-            f"    for (j = 0; j < {n}; ++j) {{",
-            "        dq[j] = dq[j] * scale;",
+            f"    for (gn_j = 0; gn_j < {n}; ++gn_j) {{",
+            "        gn_dq[gn_j] = gn_dq[gn_j] * scale;",
             "    }",
             "}",
         ]
@@ -275,7 +273,11 @@ class NewtonWriter:
             self._head(
                 "void",
                 "gn_step",
-                [f"const {p.state} *st", f"const {p.config} *cfg", f"{real} dq[{n}]"],
+                [
+                    f"{'' if p.null_space else 'const '}{p.state} *st",
+                    f"const {p.config} *cfg",
+                    f"{real} gn_dq[{n}]",
+                ],
             ),
             tuple(body),
         )
@@ -313,10 +315,7 @@ class NewtonWriter:
                 mul += 3 * len(p.limits)
                 add += 5 * len(p.limits)
                 div += 2 * len(p.limits)
-            add += n
-            m1, a1 = jmul()
-            m2, a2, d2 = cgls(2 * k)
-            mul, add, div = mul + m1 + m2, add + a1 + a2 + n, div + d2
+            add += 2 * n
         m1, a1 = jmul()
         m2, a2, d2 = cgls(k)
         mul, add, div = mul + m1 + m2, add + a1 + a2 + dim + n, div + d2
@@ -326,11 +325,7 @@ class NewtonWriter:
     def cost(self) -> str:
         mul, add, div, sqrt = self.operations()
         p = self.plan
-        what = (
-            f"{2 * p.cg_steps} CGLS steps projecting the predictor and the limit avoidance, then "
-            if p.null_space
-            else ""
-        )
+        what = "the limit avoidance, " if p.null_space and p.limits else ""
         return (
             f"the Gauss-Newton step ({what}{p.cg_steps} CGLS steps): about {mul} mul, {add} add,"
             f" {div} div, {sqrt} sqrt"

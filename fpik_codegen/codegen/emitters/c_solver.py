@@ -79,6 +79,7 @@ from fpik_codegen.settings import (
     Task,
 )
 from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
+from fpik_codegen.solver.newton import MOMENTUM_DECAY
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
 from fpik_codegen.spec.arm import SolverSpec
 
@@ -532,6 +533,11 @@ class SolverWriter:
             lines.append(f"    {real} jac[{dim * n}];")
         if self.newton is not None:
             lines.append(f"    {real} v[{n}]; /* the predicted motion: first iteration's target */")
+            if self.newton.plan.null_space:
+                lines += [
+                    f"    {real} m[{n}]; /* the last prediction (it decays, null space) */",
+                    f"    {real} avoided[{n}]; /* the avoidance steps of this step */",
+                ]
         lines += [
             f"    {real} r[{dim}]; /* f(q) - x [m] */",
             f"    {real} err; /* ||r|| */",
@@ -933,6 +939,9 @@ class SolverWriter:
         body = [*self._copy("st->q", "q0", n), "st->k = 0;", "st->stale = 0;"]
         if self.newton is not None:
             body += [f"st->v[{j}] = {self.lit(0.0)};" for j in range(n)]
+            if self.newton.plan.null_space:
+                body += [f"st->m[{j}] = {self.lit(0.0)};" for j in range(n)]
+                body += [f"st->avoided[{j}] = {self.lit(0.0)};" for j in range(n)]
         if self.turning is not None:
             body += ["st->turns = 0;", f"{self.prefix}_trig(st->q, st->sc);"]
         body += [
@@ -1093,15 +1102,31 @@ class SolverWriter:
         """Gauss-Newton: step k starts from the last result; the linear predictor's motion
         q[k-1] - q[k-2] (k >= 2) becomes the first iteration's damping target st->v."""
         real, n, zero = self.real, self.n, self.lit(0.0)
+        assert self.newton is not None
+        if self.newton.plan.null_space:
+            forget = self.lit(1.0 - MOMENTUM_DECAY)
+            predict = [
+                f"    st->m[{j}] = last[{j}] - before[{j}] - st->avoided[{j}]"
+                f" - {forget} * st->m[{j}];"
+                for j in range(n)
+            ] + [f"    st->v[{j}] = st->m[{j}];" for j in range(n)]
+            reset = [f"    st->m[{j}] = {zero};" for j in range(n)]
+            reset += [f"    st->v[{j}] = {zero};" for j in range(n)]
+            after = [f"st->avoided[{j}] = {zero};" for j in range(n)]
+        else:
+            predict = [f"    st->v[{j}] = last[{j}] - before[{j}];" for j in range(n)]
+            reset = [f"    st->v[{j}] = {zero};" for j in range(n)]
+            after = []
         body = [
             "st->k = 0;",
             "if (cfg->predictor == 1 && k >= 2) {",
             f"    const {real} *last = q_traj + (k - 1) * {n};",
             f"    const {real} *before = q_traj + (k - 2) * {n};",
-            *(f"    st->v[{j}] = last[{j}] - before[{j}];" for j in range(n)),
+            *predict,
             "} else {",
-            *(f"    st->v[{j}] = {zero};" for j in range(n)),
+            *reset,
             "}",
+            *after,
             "if (st->stale) {",
             f"    {self.prefix}_kinematics(st{self.PA});",
             "    st->stale = 0;",
@@ -1358,11 +1383,11 @@ class SolverWriter:
             lo, hi = box.get(j, (-math.pi, math.pi))
             body.append(
                 f"q[{j}] = {self.lit(lo)} + ({self.lit(hi)} - {self.lit(lo)})"
-                f" * {self.arm}_fp_halton(index, {primes[j]});"
+                f" * {self.arm}_fp_halton(gn_index, {primes[j]});"
             )
         return CFunctionText(
             ("/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */",),
-            (f"static void {self.prefix}_seed(int index, {self.real} q[{self.n}])",),
+            (f"static void {self.prefix}_seed(int gn_index, {self.real} q[{self.n}])",),
             tuple(body),
         )
 
@@ -1370,13 +1395,13 @@ class SolverWriter:
         n, real = self.n, self.real
         solve = f"{self.prefix}_solve"
         body = [
-            f"{self.report} now;",
-            f"{self.report} best;",
-            f"{real} start[{n}];",
-            f"{real} kept[{n}];",
+            f"{self.report} gn_now;",
+            f"{self.report} gn_best;",
+            f"{real} gn_start[{n}];",
+            f"{real} gn_kept[{n}];",
             f"{self.status} status;",
-            "int total;",
-            "int tried = 0;",
+            "int gn_total;",
+            "int gn_tried = 0;",
             "int i;",
             "if (used != NULL) {",
             "    *used = 0;",
@@ -1386,31 +1411,31 @@ class SolverWriter:
             f"{self.code('BAD_INPUT')}, 0);",
             f"    return {self.code('BAD_INPUT')};",
             "}",
-            f"status = {solve}(x_target, q{self.PA}, cfg, &best);",
+            f"status = {solve}(x_target, q{self.PA}, cfg, &gn_best);",
             f"if (status == {self.code('BAD_INPUT')}) {{",
             f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
             f"{self.code('BAD_INPUT')}, 0);",
             f"    return {self.code('BAD_INPUT')};",
             "}",
-            "total = best.iterations;",
-            *self._copy("kept", "q", n),
+            "gn_total = gn_best.iterations;",
+            *self._copy("gn_kept", "q", n),
             f"for (i = 1; i <= restarts && status != {self.code('CONVERGED')}; ++i) {{",
-            f"    {self.status} attempt;",
-            f"    {self.prefix}_seed(i, start);",
-            f"    attempt = {solve}(x_target, start{self.PA}, cfg, &now);",
-            "    total += now.iterations;",
-            "    tried = i;",
-            f"    if (attempt == {self.code('CONVERGED')} || now.error < best.error) {{",
-            "        best = now;",
-            "        status = attempt;",
-            *("        " + line for line in self._copy("kept", "start", n)),
+            f"    {self.status} gn_attempt;",
+            f"    {self.prefix}_seed(i, gn_start);",
+            f"    gn_attempt = {solve}(x_target, gn_start{self.PA}, cfg, &gn_now);",
+            "    gn_total += gn_now.iterations;",
+            "    gn_tried = i;",
+            f"    if (gn_attempt == {self.code('CONVERGED')} || gn_now.error < gn_best.error) {{",
+            "        gn_best = gn_now;",
+            "        status = gn_attempt;",
+            *("        " + line for line in self._copy("gn_kept", "gn_start", n)),
             "    }",
             "}",
-            *self._copy("q", "kept", n),
+            *self._copy("q", "gn_kept", n),
             "if (used != NULL) {",
-            "    *used = tried;",
+            "    *used = gn_tried;",
             "}",
-            f"{self.arm}_fp_set_report(rep, 0, total, best.error, status, best.limited);",
+            f"{self.arm}_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);",
             "return status;",
         ]
         return self._public(
@@ -1433,9 +1458,9 @@ class SolverWriter:
         if self.newton is None:
             return []
         return [
-            f"{self.config} cold = *cfg;",
-            f"cold.avoid = {self.lit(0.0)};",
-            "cfg = &cold;",
+            f"{self.config} gn_cold = *cfg;",
+            f"gn_cold.avoid = {self.lit(0.0)};",
+            "cfg = &gn_cold;",
         ]
 
     def _public(self, part: str, body: list[str], args: list[str]) -> CFunctionText:
