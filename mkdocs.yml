@@ -39,6 +39,7 @@ nav:
       - The command line: guide/cli.md
       - Generated files and their APIs: guide/generated-files.md
       - Solvers and settings: guide/solvers.md
+      - The Gauss-Newton method: guide/gauss-newton.md
       - Embedded use: guide/embedded.md
       - Hostile input and limits: hostile-input.md
   - Theory: theory.md

@@ -128,6 +128,39 @@ SECTIONS: list[Section] = [
         figures=("pose_tracking_panda.png",),
     ),
     Section(
+        name="hard-ik",
+        title="Hard cases: singular crossings, 7-joint arms near their limits, cold starts",
+        script="bench_hard_ik.py",
+        args=("--plots", "docs/figures"),
+        measures=(
+            "Exact singular crossings (sigma_min <= 6e-12 at each) of the wrist, elbow and "
+            "shoulder of the UR5, Puma 560, Panda and KUKA iiwa 7, 6 s at 1 kHz; ten 10 s runs "
+            "per 7-joint arm whose nominal comes within 0.15-0.3 rad of its limits; 200 random "
+            "reachable poses per arm from random starts. Errors after the first 0.2 s; joint "
+            "speed and acceleration by finite differences of the solution; CPU time per step, "
+            "best of 2, every method in the same run. The targets of a solver declared with "
+            "only its task (the Gauss-Newton method) are checked at the end, PASS or FAIL."
+        ),
+        peers=(
+            "our C pose trackers (`load_solver`): the Gauss-Newton default (1 iteration per "
+            "step), the same with 2, and eq. 1 (10 iterations, certified A = -2/S) with and "
+            "without the linear predictor",
+            "roboticstoolbox-python's ETS `ik_LM` (method chan, k 1.0, ilimit 30, slimit 1, "
+            "tol 1e-14, joint_limits), warm from the previous step, which it keeps when a step "
+            "fails; `ik_NR` and `ik_GN` with pinv; for the cold start slimit 100 (its random "
+            "restarts)",
+            "pinocchio's damped-least-squares CLIK loop (log6 error, frame Jacobian, damp 1e-12 "
+            "or 1e-6, DT 1, 1 or 3 iterations per step, clipped to the limits); cold: the "
+            "documented loop (DT 0.1, IT_MAX 1000, eps 1e-7)",
+        ),
+        figures=(
+            "hard_ur5_wrist_crossing.png",
+            "hard_puma560_wrist_crossing.png",
+            "hard_panda_wrist_crossing.png",
+            "hard_iiwa7_wrist_crossing.png",
+        ),
+    ),
+    Section(
         name="batch",
         title="`track_batch` throughput",
         script="bench_batch.py",

@@ -121,8 +121,12 @@ def option_sets(tracker: CTracker) -> list[dict[str, Any]]:
         {"tol": 2e-4, "iterations": 30},
         {"iterations": 3, "predictor": "none"},
         {"tol": 2e-4, "iterations": 30, "predictor": "none"},
-        {"A": 8.0 * tracker.config.A},
     ]
+    if tracker.method.value == "gauss_newton":
+        # its own settings: heavy damping, short capped steps, a strong limit avoidance
+        sets += [{"damping": 0.3}, {"max_step": 1e-3}, {"limit_avoidance": 0.5}]
+    else:
+        sets.append({"A": 8.0 * tracker.config.A})
     if tracker.config.limits != "clamp":
         sets.append({"limits": "clamp", "predictor": "linear"})
     return sets

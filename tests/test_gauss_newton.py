@@ -274,6 +274,27 @@ def test_unreachable_target_is_reported_honestly(ur5: Any) -> None:
     assert not python.converged and python.restarts == 3
 
 
+def test_target_exactly_at_a_singularity_is_solved_with_bounded_steps(ur5: Any) -> None:
+    """A target at the wrist singularity (q5 = 0) and an elbow-stretched one (q3 = 0): the solve
+    stays finite and close, and says honestly whether it reached tol (at a singular solution
+    Gauss-Newton converges only linearly: the stretched elbow stops at a few um, MAX_ITER); a
+    track onto it moves by at most max_step per step."""
+    require("cc")
+    c = fpik_codegen.load_solver(GENERATED / "ur5", "ik")
+    for joint in (4, 2):
+        singular = np.array(UR5_HOME)
+        singular[joint] = 0.0
+        start = singular + 0.05
+        r = c.solve_pose(ur5.pose(singular), start)
+        assert np.all(np.isfinite(r.q)) and r.position_error < 1e-4
+        assert r.converged == (r.error <= 1e-9)
+        assert r.converged or r.status is fpik_codegen.Status.MAX_ITER
+        track = c.track_pose(ur5.pose(np.linspace(start, singular, 50)), start)
+        assert np.all(np.isfinite(track.q))
+        steps = np.linalg.norm(np.diff(track.q, axis=0), axis=1)
+        assert np.max(steps) <= c.config.max_step + 1e-12
+
+
 def test_start_outside_the_limits_is_clamped_into_them(panda: Any) -> None:
     require("cc")
     c = fpik_codegen.load_solver(GENERATED / "panda", "ik")
