@@ -586,7 +586,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sections += cold_table(cold_rows[arm])
         print(f"[{arm} done]", file=sys.stderr, flush=True)
     report += sections
-    report += ["", "## Targets", "", "```"] + checks(crossing_rows, long_rows, cold_rows) + ["```"]
+    report += ["", "## Targets", ""] + checks(crossing_rows, long_rows, cold_rows)
     if plots:
         report += ["", "Plots: " + ", ".join(str(p) for p in plots)]
     text = "\n".join(report) + "\n"

@@ -132,7 +132,9 @@ def test_solver_pose_snap_angles_and_verbose_in_one_run(
     assert list(solvers) == ["tool", "pose"]
     pose = solvers["pose"]
     assert pose["task"] == "pose" and pose["frame"] == "tool" and pose["length"] == 0.3
-    assert pose["predictor"] == "none" and pose["iterations"] == 10  # the defaults
+    # the defaults of a solver that names only its task: the Gauss-Newton method
+    assert pose["method"] == "gauss_newton"
+    assert pose["predictor"] == "linear" and pose["iterations"] == 1
     err = captured.err.splitlines()
     stages = [line.split()[1] for line in err]
     assert " ".join(stages) == "parse check gain derive CSE check emit emit emit emit write total"

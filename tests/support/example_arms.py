@@ -33,6 +33,8 @@ UR5_POINTS: Points = {
     "wrist": (3, (0, 0, 0)),
     "pose_x": ("tool", (0.3, 0, 0)),
     "pose_y": ("tool", (0, 0.3, 0)),
+    "ik_x": ("tool", (0.3, 0, 0)),
+    "ik_y": ("tool", (0, 0.3, 0)),
 }
 
 PANDA = RefArm(
@@ -54,6 +56,8 @@ PANDA_POINTS: Points = {
     "wrist": (5, (0, 0, 0)),
     "pose_x": ("tool", (0.3, 0, 0)),
     "pose_y": ("tool", (0, 0.3, 0)),
+    "ik_x": ("tool", (0.3, 0, 0)),
+    "ik_y": ("tool", (0, 0.3, 0)),
 }
 
 STANFORD = RefArm(
@@ -91,6 +95,8 @@ PUMA560_POINTS: Points = {
     "elbow": (2, (0, 0, 0)),
     "pose_x": ("tool", (0.3, 0, 0)),
     "pose_y": ("tool", (0, 0.3, 0)),
+    "ik_x": ("tool", (0.3, 0, 0)),
+    "ik_y": ("tool", (0, 0.3, 0)),
 }
 
 #: example name -> (reference arm, points)
