@@ -90,7 +90,7 @@ def test_manifest_describes_the_arm_and_its_files() -> None:
     assert [j["name"] for j in manifest["joints"]] == ["q1", "q2", "q3"]
     assert manifest["parameters"] == {"L1": 1.5, "L2": 0.8, "L3": 0.5}
     assert [p["name"] for p in manifest["points"]] == ["tool", "elbow"]
-    assert [s["name"] for s in manifest["solvers"]] == ["tool", "extended"]
+    assert [s["name"] for s in manifest["solvers"]] == ["tool", "extended", "newton"]
     assert "paper_arm_kinematics.py" in [f["name"] for f in manifest["files"]]
     text = (GENERATED / "paper_arm" / "manifest.json").read_text()
     assert str(ROOT) not in text and "/tmp" not in text

@@ -114,5 +114,6 @@ def test_arm_text_replaces_only_the_solvers(arm: str) -> None:
     assert [s.name for s in spec.solvers] == ["pose"]
     assert spec.solvers[0].predictor.value == "linear"
     assert spec.joints == original.joints
-    assert spec.points == original.points
+    # the arm's own points and the pose task's; the example's other pose solver (ik) is gone
+    assert spec.points == tuple(p for p in original.points if not p.name.startswith("ik_"))
     assert (spec.base, spec.tool) == (original.base, original.tool)
