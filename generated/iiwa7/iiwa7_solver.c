@@ -3349,11 +3349,9 @@ IIWA7_FP_INLINE void iiwa7_ik_avoid(const iiwa7_real q[7], iiwa7_real gn_weight,
 }
 
 /* The Gauss-Newton step dq [rad] at the accepted iterate: the damped linearised
- * problem, solved by conjugate gradients, its length capped at cfg->max_step. */
-IIWA7_FP_INLINE void iiwa7_ik_gn_step(
-    iiwa7_ik_state *st,
-    const iiwa7_fp_config *cfg,
-    iiwa7_real gn_dq[7])
+ * problem, solved by conjugate gradients, its length capped at cfg->max_step
+ * (one copy, called by every copy of the iteration: its work dwarfs a call). */
+static void iiwa7_ik_gn_step(iiwa7_ik_state *st, const iiwa7_fp_config *cfg, iiwa7_real gn_dq[7])
 {
     iiwa7_real e[9];
     iiwa7_real b[9];

@@ -2661,11 +2661,9 @@ PANDA_FP_INLINE void panda_ik_avoid(const panda_real q[7], panda_real gn_weight,
 }
 
 /* The Gauss-Newton step dq [rad] at the accepted iterate: the damped linearised
- * problem, solved by conjugate gradients, its length capped at cfg->max_step. */
-PANDA_FP_INLINE void panda_ik_gn_step(
-    panda_ik_state *st,
-    const panda_fp_config *cfg,
-    panda_real gn_dq[7])
+ * problem, solved by conjugate gradients, its length capped at cfg->max_step
+ * (one copy, called by every copy of the iteration: its work dwarfs a call). */
+static void panda_ik_gn_step(panda_ik_state *st, const panda_fp_config *cfg, panda_real gn_dq[7])
 {
     panda_real e[9];
     panda_real b[9];

@@ -2815,8 +2815,9 @@ PAPER_ARM_FP_INLINE void paper_arm_newton_cgls(
 }
 
 /* The Gauss-Newton step dq [rad] at the accepted iterate: the damped linearised
- * problem, solved by conjugate gradients, its length capped at cfg->max_step. */
-PAPER_ARM_FP_INLINE void paper_arm_newton_gn_step(
+ * problem, solved by conjugate gradients, its length capped at cfg->max_step
+ * (one copy, called by every copy of the iteration: its work dwarfs a call). */
+static void paper_arm_newton_gn_step(
     const paper_arm_newton_state *st,
     const paper_arm_fp_config *cfg,
     paper_arm_real gn_dq[3])

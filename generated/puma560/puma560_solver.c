@@ -2243,8 +2243,9 @@ PUMA560_FP_INLINE void puma560_ik_cgls(
 }
 
 /* The Gauss-Newton step dq [rad] at the accepted iterate: the damped linearised
- * problem, solved by conjugate gradients, its length capped at cfg->max_step. */
-PUMA560_FP_INLINE void puma560_ik_gn_step(
+ * problem, solved by conjugate gradients, its length capped at cfg->max_step
+ * (one copy, called by every copy of the iteration: its work dwarfs a call). */
+static void puma560_ik_gn_step(
     const puma560_ik_state *st,
     const puma560_fp_config *cfg,
     puma560_real gn_dq[6])

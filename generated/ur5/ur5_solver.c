@@ -2230,11 +2230,9 @@ UR5_FP_INLINE void ur5_ik_cgls(
 }
 
 /* The Gauss-Newton step dq [rad] at the accepted iterate: the damped linearised
- * problem, solved by conjugate gradients, its length capped at cfg->max_step. */
-UR5_FP_INLINE void ur5_ik_gn_step(
-    const ur5_ik_state *st,
-    const ur5_fp_config *cfg,
-    ur5_real gn_dq[6])
+ * problem, solved by conjugate gradients, its length capped at cfg->max_step
+ * (one copy, called by every copy of the iteration: its work dwarfs a call). */
+static void ur5_ik_gn_step(const ur5_ik_state *st, const ur5_fp_config *cfg, ur5_real gn_dq[6])
 {
     ur5_real e[9];
     ur5_real b[9];

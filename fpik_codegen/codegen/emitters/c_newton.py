@@ -68,9 +68,11 @@ class NewtonWriter:
         """(row, literal) of the rows whose weight is not 1."""
         return [(i, self._lit(w)) for i, w in enumerate(self.plan.row_weights) if w != 1.0]
 
-    def _head(self, result: str, name: str, args: list[str]) -> tuple[str, ...]:
+    def _head(
+        self, result: str, name: str, args: list[str], storage: str | None = None
+    ) -> tuple[str, ...]:
         p = self.plan
-        return tuple(signature(f"{p.inline} {result} {p.prefix}_{name}", args))
+        return tuple(signature(f"{storage or p.inline} {result} {p.prefix}_{name}", args))
 
     # -- functions -------------------------------------------------------------------------------
     def functions(self) -> list[CFunctionText]:
@@ -268,7 +270,8 @@ class NewtonWriter:
         return CFunctionText(
             (
                 "/* The Gauss-Newton step dq [rad] at the accepted iterate: the damped linearised",
-                " * problem, solved by conjugate gradients, its length capped at cfg->max_step. */",
+                " * problem, solved by conjugate gradients, its length capped at cfg->max_step",
+                " * (one copy, called by every copy of the iteration: its work dwarfs a call). */",
             ),
             self._head(
                 "void",
@@ -278,6 +281,7 @@ class NewtonWriter:
                     f"const {p.config} *cfg",
                     f"{real} gn_dq[{n}]",
                 ],
+                "static",
             ),
             tuple(body),
         )
