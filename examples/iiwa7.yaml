@@ -8,7 +8,7 @@ points:
   tool: {frame: tool}
   elbow: {frame: lbr_iiwa_link_4}   # origin of link 4 (the elbow joint's frame)
   wrist: {frame: lbr_iiwa_link_6}
-# Eq. 1 solvers: the certified default A (-2/S), 10 iterations, joint limits clamped; pose and ik:
+# Eq. 1 (pose, tool, ...): the certified default A (-2/S), 10 iterations, limits clamped; pose, ik:
 # the tool frame's pose.
 solvers:
   pose: {pose: tool, length: 0.3, predictor: linear}

@@ -18,7 +18,7 @@ points:
   tool: {frame: tool}
   elbow: {frame: 4}
   wrist: {frame: 5}
-# Eq. 1 solvers: the certified default A (-2/S), 10 iterations, joint limits clamped; pose and ik:
+# Eq. 1 (pose, tool, ...): the certified default A (-2/S), 10 iterations, limits clamped; pose, ik:
 # the hand frame's pose.
 solvers:
   pose: {pose: tool, length: 0.3, predictor: linear}

@@ -22,7 +22,7 @@ joints:
 points:
   tool: {frame: tool}         # the wrist centre (frames 4-6 share their origin)
   elbow: {frame: 2}           # origin of frame 2, at the elbow
-# Eq. 1 solvers: the certified default A (-2/S), 10 iterations, joint limits clamped; pose and ik:
+# Eq. 1 (pose, tool, ...): the certified default A (-2/S), 10 iterations, limits clamped; pose, ik:
 # the wrist frame's pose.
 solvers:
   pose: {pose: tool, length: 0.3, predictor: linear}

@@ -22,7 +22,7 @@ joints:
 points:
   tool: {frame: tool}
   wrist: {frame: 3}           # wrist centre region, origin of frame 3
-# Eq. 1 solvers: the certified default A (-2/S), 10 iterations, joint limits clamped; pose and ik:
+# Eq. 1 (pose, tool, ...): the certified default A (-2/S), 10 iterations, limits clamped; pose, ik:
 # the tool frame's pose.
 solvers:
   pose: {pose: tool, length: 0.3, predictor: linear}

@@ -213,6 +213,9 @@ def test_the_bound_is_never_exceeded_and_is_tight(arm: str) -> None:
     limits = box(kin)
     q = limits[:, 0] + (limits[:, 1] - limits[:, 0]) * rng.random((40000, kin.n_joints))
     for entry in manifest.solvers:
+        if entry.method == "gauss_newton":  # no gain to certify
+            assert entry.sigma2_bound is None and entry.a_max is None
+            continue
         bound = entry.sigma2_bound
         assert bound is not None and entry.a_max == pytest.approx(4.0 / bound, rel=1e-15)
         weights = entry.weights or (1.0,) * len(entry.points)
@@ -243,7 +246,8 @@ def test_the_default_gain_tracks_without_divergence(arm: str) -> None:
     q_nominal = smooth(kin, seconds=1.0, seed=3)
     for entry in read_manifest(GENERATED / arm).solvers:
         tracker = fpik_codegen.load_solver(GENERATED / arm, entry.name)
-        assert tracker.config.A == entry.A and tracker.sigma2_bound == entry.sigma2_bound
+        if entry.method == "fixed_point":
+            assert tracker.config.A == entry.A and tracker.sigma2_bound == entry.sigma2_bound
         result = tracker.track(stacked(kin, q_nominal, tracker.points), q_nominal[0])
         assert not result.diverged, (arm, entry.name)
         assert not np.any(result.status == Status.DIVERGED)
@@ -449,10 +453,14 @@ def test_unlimited_prismatic_joint_needs_a_or_limits(
 ) -> None:
     text = (EXAMPLES_DIR / "stanford_arm.yaml").read_text().split("solvers:")[0]
     text = text.replace("limits: [0.3048, 1.27]", "offset: 0")
-    (tmp_path / "arm.yaml").write_text(text + "solvers:\n  s: {points: [tool]}\n")
+    eq1 = "solvers:\n  s: {points: [tool], method: fixed_point}\n"
+    (tmp_path / "arm.yaml").write_text(text + eq1)
     assert main([str(tmp_path / "arm.yaml"), "-o", str(tmp_path / "out"), "-q"]) == 2
     assert "joint 'd3' is prismatic without limits" in capsys.readouterr().err
     (tmp_path / "arm.yaml").write_text(text + "solvers:\n  s: {points: [tool], A: -0.5}\n")
+    assert main([str(tmp_path / "arm.yaml"), "-o", str(tmp_path / "out"), "-q"]) == 0
+    # the Gauss-Newton method (the default of a solver naming only its task) certifies no gain
+    (tmp_path / "arm.yaml").write_text(text + "solvers:\n  s: {points: [tool]}\n")
     assert main([str(tmp_path / "arm.yaml"), "-o", str(tmp_path / "out"), "-q"]) == 0
 
 
@@ -464,7 +472,7 @@ def test_settings_reach_the_header_the_manifest_and_the_summary(
         "solvers:\n"
         "  po: {pose: 3, length: 0.2, A: -0.25, D: 0.1, iterations: 4, predictor: linear,"
         " limits: ignore}\n"
-        "  o: {pose: 2}\n"
+        "  o: {pose: 2, method: fixed_point}\n"
     )
     (tmp_path / "arm.yaml").write_text(text)
     assert main([str(tmp_path / "arm.yaml"), "-o", str(tmp_path / "out")]) == 0
@@ -481,7 +489,7 @@ def test_settings_reach_the_header_the_manifest_and_the_summary(
     assert other.config.predictor == "none" and other.config.limits == "clamp"
     assert other.sigma2_bound is not None and -2.0 / other.sigma2_bound == other.config.A
     header = (tmp_path / "out" / "ur5_solver.h").read_text()
-    assert "#define UR5_PO_CONFIG_DEFAULT {-0.25, 0.1, 0.0, 4, 1, 0}" in header
+    assert "#define UR5_PO_CONFIG_DEFAULT {-0.25, 0.1, 0.0, 4, 1, 0, 0.01, 0.5, 0.0}" in header
     assert f"#define UR5_PO_SIGMA2_BOUND {tracker.sigma2_bound!r}" in header
     kin = fpik_codegen.load(tmp_path / "out")
     x = stacked(kin, smooth(kin, seconds=0.01), tracker.points)

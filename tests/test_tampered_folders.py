@@ -37,7 +37,7 @@ joints:
 points:
   elbow: {frame: 2}
 solvers:
-  tool: {points: [tool]}
+  tool: {points: [tool], method: fixed_point}
 """
 Q = [0.1, 0.2, 0.3]
 needs_cc = pytest.mark.skipif(not (have("cc") or have("gcc")), reason="no C compiler")

@@ -28,7 +28,8 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
-from fpik_codegen.settings import Limits, Predictor
+from fpik_codegen.catalogue import WORDS_PATTERN
+from fpik_codegen.settings import Limits, Method, Predictor
 from fpik_codegen.spec.arm import Convention, JointType
 from fpik_codegen.spec.expr import MAX_LENGTH
 from fpik_codegen.spec.loader import (
@@ -38,13 +39,8 @@ from fpik_codegen.spec.loader import (
     TOP_KEYS,
     TRANSFORM_KEYS,
 )
-from fpik_codegen.spec.names import (
-    ARM_NAME_SHAPE,
-    IDENTIFIER_SHAPE,
-    LOWER_IDENTIFIER_SHAPE,
-    MAX_NAME,
-)
-from fpik_codegen.spec.solvers import MAX_ITERATIONS, SOLVER_KEYS, FileVariant
+from fpik_codegen.spec.names import IDENTIFIER_SHAPE, MAX_NAME
+from fpik_codegen.spec.solvers import MAX_CG_STEPS, MAX_ITERATIONS, SOLVER_KEYS, FileVariant
 from fpik_codegen.spec.urdf import URDF_SECTION_KEYS
 
 Schema = dict[str, Any]
@@ -83,7 +79,7 @@ VECTOR3 = _vector(NUMBER, 3)
 #: (section, key) -> schema of the value, with its description.
 FIELDS: Mapping[tuple[str, str], Schema] = {
     ("arm", "name"): {
-        **_name(ARM_NAME_SHAPE),
+        **_name(WORDS_PATTERN),
         "description": "the arm's name; prefixes file names and C symbols",
     },
     ("arm", "convention"): {
@@ -107,13 +103,13 @@ FIELDS: Mapping[tuple[str, str], Schema] = {
     ("arm", "tool"): {"$ref": "#/$defs/transform", "description": "frame n -> tool frame"},
     ("arm", "points"): {
         "type": "object",
-        "propertyNames": _name(LOWER_IDENTIFIER_SHAPE),
+        "propertyNames": _name(WORDS_PATTERN),
         "additionalProperties": {"$ref": "#/$defs/point"},
         "description": "named task points",
     },
     ("arm", "solvers"): {
         "type": "object",
-        "propertyNames": _name(LOWER_IDENTIFIER_SHAPE),
+        "propertyNames": _name(WORDS_PATTERN),
         "additionalProperties": {"$ref": "#/$defs/solver"},
         "description": "fixed-point IK solvers, generated as C trackers",
     },
@@ -142,22 +138,44 @@ FIELDS: Mapping[tuple[str, str], Schema] = {
     },
     ("solver", "pose"): {**FRAME, "description": "the frame whose pose is tracked"},
     ("solver", "length"): {**NUMBER, "description": "pose task: L > 0 [m], default 0.3"},
-    ("solver", "variant"): {**_choice(FileVariant), "description": "default transposed"},
+    ("solver", "method"): {
+        **_choice(Method),
+        "description": "gauss_newton unless variant, A, D, iterations or predictor is given",
+    },
+    ("solver", "variant"): {
+        **_choice(FileVariant),
+        "description": "fixed_point: default transposed",
+    },
+    ("solver", "damping"): {**NUMBER, "description": "gauss_newton: lambda_0 >= 0 [m/rad], 0.01"},
+    ("solver", "max_step"): {**NUMBER, "description": "gauss_newton: largest step > 0 [rad], 0.5"},
+    ("solver", "cg_steps"): {
+        "type": "integer",
+        "minimum": 1,
+        "maximum": MAX_CG_STEPS,
+        "description": "gauss_newton: CGLS steps per iteration; default the number of joints",
+    },
+    ("solver", "limit_avoidance"): {
+        **NUMBER,
+        "description": "gauss_newton: joint-limit avoidance weight >= 0, 0.01 (null space)",
+    },
     ("solver", "weights"): {
         "type": "array",
         "items": NUMBER,
         "minItems": 1,
         "description": "one positive weight per point",
     },
-    ("solver", "A"): {**NUMBER, "description": "gain, < 0; default the certified -2/S"},
-    ("solver", "D"): {**NUMBER, "description": "F's constant; no effect on the iterates"},
+    ("solver", "A"): {**NUMBER, "description": "fixed_point: gain < 0; default -2/S"},
+    ("solver", "D"): {**NUMBER, "description": "fixed_point: F's constant (no effect)"},
     ("solver", "iterations"): {
         "type": "integer",
         "minimum": 1,
         "maximum": MAX_ITERATIONS,
-        "description": "per target of track, max_iter of solve; default 10",
+        "description": "per step of track; default 10 (fixed_point), 1 (gauss_newton)",
     },
-    ("solver", "predictor"): {**_choice(Predictor), "description": "default none"},
+    ("solver", "predictor"): {
+        **_choice(Predictor),
+        "description": "default none (fixed_point), linear (gauss_newton)",
+    },
     ("solver", "limits"): {
         **_choice(Limits),
         "description": "default clamp when the arm has a finite limit",

@@ -2349,7 +2349,7 @@ iiwa7_fp_status iiwa7_pose_solve(
     if (cfg == NULL) {
         cfg = &iiwa7_pose_config;
     }
-    if (x_target == NULL || q == NULL || !(iiwa7_fp_inputs_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
         return IIWA7_FP_BAD_INPUT;
     }
@@ -2372,13 +2372,13 @@ iiwa7_fp_status iiwa7_pose_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void iiwa7_pose_seed(int gn_index, iiwa7_real q[7])
 {
-    q[0] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 2);
-    q[1] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 3);
-    q[2] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 5);
-    q[3] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 7);
-    q[4] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 11);
-    q[5] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 13);
-    q[6] = -3.05432619099 + (3.05432619099 - -3.05432619099) * iiwa7_fp_halton(gn_index, 17);
+    q[0] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 2);
+    q[1] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 3);
+    q[2] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 5);
+    q[3] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 7);
+    q[4] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 11);
+    q[5] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 13);
+    q[6] = -3.05432619099 + 6.10865238198 * iiwa7_fp_halton(gn_index, 17);
 }
 
 iiwa7_fp_status iiwa7_pose_solve_restarts(
@@ -2465,7 +2465,7 @@ iiwa7_fp_status iiwa7_pose_track_batch_report(
     if (count == 0 || steps == 0) {
         return IIWA7_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(iiwa7_fp_inputs_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
     #if IIWA7_FP_SIMD
@@ -2516,7 +2516,7 @@ iiwa7_fp_status iiwa7_pose_track_report(
     if (1 == 0 || steps == 0) {
         return IIWA7_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(iiwa7_fp_inputs_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
     return iiwa7_pose_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -2548,7 +2548,7 @@ iiwa7_fp_status iiwa7_pose_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(iiwa7_fp_inputs_ok(&iiwa7_pose_config))) {
+        || !iiwa7_fp_inputs_ok(&iiwa7_pose_config)) {
         return IIWA7_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -3399,11 +3399,13 @@ static void iiwa7_ik_gn_step(iiwa7_ik_state *st, const iiwa7_fp_config *cfg, iiw
     }
 }
 
-/* The Gauss-Newton settings of cfg are valid (finite, damping >= 0, ...). */
-static int iiwa7_ik_gn_ok(const iiwa7_fp_config *cfg)
+/* The arm's input checks and this solver's Gauss-Newton settings (finite,
+ * damping >= 0, max_step > 0, avoid >= 0). */
+static int iiwa7_ik_inputs_ok(const iiwa7_fp_config *cfg)
 {
-    return isfinite(cfg->damping) && cfg->damping >= 0.0 && isfinite(cfg->max_step)
-        && cfg->max_step > 0.0 && isfinite(cfg->avoid) && cfg->avoid >= 0.0;
+    return iiwa7_fp_inputs_ok(cfg) && isfinite(cfg->damping) && cfg->damping >= 0.0
+        && isfinite(cfg->max_step) && cfg->max_step > 0.0 && isfinite(cfg->avoid)
+        && cfg->avoid >= 0.0;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
@@ -3848,7 +3850,7 @@ iiwa7_fp_status iiwa7_ik_solve(
     if (cfg == NULL) {
         cfg = &iiwa7_ik_config;
     }
-    if (x_target == NULL || q == NULL || !(iiwa7_fp_inputs_ok(cfg) && iiwa7_ik_gn_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !iiwa7_ik_inputs_ok(cfg)) {
         iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
         return IIWA7_FP_BAD_INPUT;
     }
@@ -3874,13 +3876,13 @@ iiwa7_fp_status iiwa7_ik_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void iiwa7_ik_seed(int gn_index, iiwa7_real q[7])
 {
-    q[0] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 2);
-    q[1] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 3);
-    q[2] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 5);
-    q[3] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 7);
-    q[4] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 11);
-    q[5] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 13);
-    q[6] = -3.05432619099 + (3.05432619099 - -3.05432619099) * iiwa7_fp_halton(gn_index, 17);
+    q[0] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 2);
+    q[1] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 3);
+    q[2] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 5);
+    q[3] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 7);
+    q[4] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 11);
+    q[5] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 13);
+    q[6] = -3.05432619099 + 6.10865238198 * iiwa7_fp_halton(gn_index, 17);
 }
 
 iiwa7_fp_status iiwa7_ik_solve_restarts(
@@ -3967,7 +3969,7 @@ iiwa7_fp_status iiwa7_ik_track_batch_report(
     if (count == 0 || steps == 0) {
         return IIWA7_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(iiwa7_fp_inputs_ok(cfg) && iiwa7_ik_gn_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_ik_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
     if (IIWA7_FP_LANES == 1) {
@@ -4014,7 +4016,7 @@ iiwa7_fp_status iiwa7_ik_track_report(
     if (1 == 0 || steps == 0) {
         return IIWA7_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(iiwa7_fp_inputs_ok(cfg) && iiwa7_ik_gn_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !iiwa7_ik_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
     return iiwa7_ik_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -4046,7 +4048,7 @@ iiwa7_fp_status iiwa7_ik_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(iiwa7_fp_inputs_ok(&iiwa7_ik_config) && iiwa7_ik_gn_ok(&iiwa7_ik_config))) {
+        || !iiwa7_ik_inputs_ok(&iiwa7_ik_config)) {
         return IIWA7_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -5375,7 +5377,7 @@ iiwa7_fp_status iiwa7_tool_solve(
     if (cfg == NULL) {
         cfg = &iiwa7_tool_config;
     }
-    if (x_target == NULL || q == NULL || !(iiwa7_fp_inputs_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
         return IIWA7_FP_BAD_INPUT;
     }
@@ -5398,13 +5400,13 @@ iiwa7_fp_status iiwa7_tool_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void iiwa7_tool_seed(int gn_index, iiwa7_real q[7])
 {
-    q[0] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 2);
-    q[1] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 3);
-    q[2] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 5);
-    q[3] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 7);
-    q[4] = -2.96705972839 + (2.96705972839 - -2.96705972839) * iiwa7_fp_halton(gn_index, 11);
-    q[5] = -2.09439510239 + (2.09439510239 - -2.09439510239) * iiwa7_fp_halton(gn_index, 13);
-    q[6] = -3.05432619099 + (3.05432619099 - -3.05432619099) * iiwa7_fp_halton(gn_index, 17);
+    q[0] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 2);
+    q[1] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 3);
+    q[2] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 5);
+    q[3] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 7);
+    q[4] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 11);
+    q[5] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 13);
+    q[6] = -3.05432619099 + 6.10865238198 * iiwa7_fp_halton(gn_index, 17);
 }
 
 iiwa7_fp_status iiwa7_tool_solve_restarts(
@@ -5491,7 +5493,7 @@ iiwa7_fp_status iiwa7_tool_track_batch_report(
     if (count == 0 || steps == 0) {
         return IIWA7_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(iiwa7_fp_inputs_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
     #if IIWA7_FP_SIMD
@@ -5542,7 +5544,7 @@ iiwa7_fp_status iiwa7_tool_track_report(
     if (1 == 0 || steps == 0) {
         return IIWA7_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(iiwa7_fp_inputs_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !iiwa7_fp_inputs_ok(cfg)) {
         return IIWA7_FP_BAD_INPUT;
     }
     return iiwa7_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -5574,7 +5576,7 @@ iiwa7_fp_status iiwa7_tool_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(iiwa7_fp_inputs_ok(&iiwa7_tool_config))) {
+        || !iiwa7_fp_inputs_ok(&iiwa7_tool_config)) {
         return IIWA7_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {

@@ -1889,7 +1889,7 @@ panda_fp_status panda_pose_solve(
     if (cfg == NULL) {
         cfg = &panda_pose_config;
     }
-    if (x_target == NULL || q == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
@@ -1912,13 +1912,13 @@ panda_fp_status panda_pose_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void panda_pose_seed(int gn_index, panda_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 17);
+    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
 }
 
 panda_fp_status panda_pose_solve_restarts(
@@ -2005,7 +2005,7 @@ panda_fp_status panda_pose_track_batch_report(
     if (count == 0 || steps == 0) {
         return PANDA_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
     #if PANDA_FP_SIMD
@@ -2056,7 +2056,7 @@ panda_fp_status panda_pose_track_report(
     if (1 == 0 || steps == 0) {
         return PANDA_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
     return panda_pose_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -2088,7 +2088,7 @@ panda_fp_status panda_pose_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(panda_fp_inputs_ok(&panda_pose_config))) {
+        || !panda_fp_inputs_ok(&panda_pose_config)) {
         return PANDA_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -2711,11 +2711,13 @@ static void panda_ik_gn_step(panda_ik_state *st, const panda_fp_config *cfg, pan
     }
 }
 
-/* The Gauss-Newton settings of cfg are valid (finite, damping >= 0, ...). */
-static int panda_ik_gn_ok(const panda_fp_config *cfg)
+/* The arm's input checks and this solver's Gauss-Newton settings (finite,
+ * damping >= 0, max_step > 0, avoid >= 0). */
+static int panda_ik_inputs_ok(const panda_fp_config *cfg)
 {
-    return isfinite(cfg->damping) && cfg->damping >= 0.0 && isfinite(cfg->max_step)
-        && cfg->max_step > 0.0 && isfinite(cfg->avoid) && cfg->avoid >= 0.0;
+    return panda_fp_inputs_ok(cfg) && isfinite(cfg->damping) && cfg->damping >= 0.0
+        && isfinite(cfg->max_step) && cfg->max_step > 0.0 && isfinite(cfg->avoid)
+        && cfg->avoid >= 0.0;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
@@ -3157,7 +3159,7 @@ panda_fp_status panda_ik_solve(
     if (cfg == NULL) {
         cfg = &panda_ik_config;
     }
-    if (x_target == NULL || q == NULL || !(panda_fp_inputs_ok(cfg) && panda_ik_gn_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !panda_ik_inputs_ok(cfg)) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
@@ -3183,13 +3185,13 @@ panda_fp_status panda_ik_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void panda_ik_seed(int gn_index, panda_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 17);
+    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
 }
 
 panda_fp_status panda_ik_solve_restarts(
@@ -3276,7 +3278,7 @@ panda_fp_status panda_ik_track_batch_report(
     if (count == 0 || steps == 0) {
         return PANDA_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(panda_fp_inputs_ok(cfg) && panda_ik_gn_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_ik_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
     if (PANDA_FP_LANES == 1) {
@@ -3323,7 +3325,7 @@ panda_fp_status panda_ik_track_report(
     if (1 == 0 || steps == 0) {
         return PANDA_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(panda_fp_inputs_ok(cfg) && panda_ik_gn_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_ik_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
     return panda_ik_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -3355,7 +3357,7 @@ panda_fp_status panda_ik_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(panda_fp_inputs_ok(&panda_ik_config) && panda_ik_gn_ok(&panda_ik_config))) {
+        || !panda_ik_inputs_ok(&panda_ik_config)) {
         return PANDA_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -4547,7 +4549,7 @@ panda_fp_status panda_tool_solve(
     if (cfg == NULL) {
         cfg = &panda_tool_config;
     }
-    if (x_target == NULL || q == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
@@ -4570,13 +4572,13 @@ panda_fp_status panda_tool_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void panda_tool_seed(int gn_index, panda_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 17);
+    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
 }
 
 panda_fp_status panda_tool_solve_restarts(
@@ -4663,7 +4665,7 @@ panda_fp_status panda_tool_track_batch_report(
     if (count == 0 || steps == 0) {
         return PANDA_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
     #if PANDA_FP_SIMD
@@ -4714,7 +4716,7 @@ panda_fp_status panda_tool_track_report(
     if (1 == 0 || steps == 0) {
         return PANDA_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
     return panda_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -4746,7 +4748,7 @@ panda_fp_status panda_tool_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(panda_fp_inputs_ok(&panda_tool_config))) {
+        || !panda_fp_inputs_ok(&panda_tool_config)) {
         return PANDA_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -6040,7 +6042,7 @@ panda_fp_status panda_extended_solve(
     if (cfg == NULL) {
         cfg = &panda_extended_config;
     }
-    if (x_target == NULL || q == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
         panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
         return PANDA_FP_BAD_INPUT;
     }
@@ -6063,13 +6065,13 @@ panda_fp_status panda_extended_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void panda_extended_seed(int gn_index, panda_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_fp_halton(gn_index, 17);
+    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
 }
 
 panda_fp_status panda_extended_solve_restarts(
@@ -6156,7 +6158,7 @@ panda_fp_status panda_extended_track_batch_report(
     if (count == 0 || steps == 0) {
         return PANDA_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
     #if PANDA_FP_SIMD
@@ -6208,7 +6210,7 @@ panda_fp_status panda_extended_track_report(
     if (1 == 0 || steps == 0) {
         return PANDA_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(panda_fp_inputs_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_fp_inputs_ok(cfg)) {
         return PANDA_FP_BAD_INPUT;
     }
     return panda_extended_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -6240,7 +6242,7 @@ panda_fp_status panda_extended_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(panda_fp_inputs_ok(&panda_extended_config))) {
+        || !panda_fp_inputs_ok(&panda_extended_config)) {
         return PANDA_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {

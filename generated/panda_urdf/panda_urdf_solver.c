@@ -2424,7 +2424,7 @@ panda_urdf_fp_status panda_urdf_pose_solve(
     if (cfg == NULL) {
         cfg = &panda_urdf_pose_config;
     }
-    if (x_target == NULL || q == NULL || !(panda_urdf_fp_inputs_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
         return PANDA_URDF_FP_BAD_INPUT;
     }
@@ -2447,13 +2447,13 @@ panda_urdf_fp_status panda_urdf_pose_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void panda_urdf_pose_seed(int gn_index, panda_urdf_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_urdf_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_urdf_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_urdf_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 17);
+    q[0] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + 3.5256 * panda_urdf_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + 3.0020000000000002 * panda_urdf_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + 3.77 * panda_urdf_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 17);
 }
 
 panda_urdf_fp_status panda_urdf_pose_solve_restarts(
@@ -2540,7 +2540,7 @@ panda_urdf_fp_status panda_urdf_pose_track_batch_report(
     if (count == 0 || steps == 0) {
         return PANDA_URDF_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(panda_urdf_fp_inputs_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         return PANDA_URDF_FP_BAD_INPUT;
     }
     #if PANDA_URDF_FP_SIMD
@@ -2593,7 +2593,7 @@ panda_urdf_fp_status panda_urdf_pose_track_report(
     if (1 == 0 || steps == 0) {
         return PANDA_URDF_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(panda_urdf_fp_inputs_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         return PANDA_URDF_FP_BAD_INPUT;
     }
     return panda_urdf_pose_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -2625,7 +2625,7 @@ panda_urdf_fp_status panda_urdf_pose_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(panda_urdf_fp_inputs_ok(&panda_urdf_pose_config))) {
+        || !panda_urdf_fp_inputs_ok(&panda_urdf_pose_config)) {
         return PANDA_URDF_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -3958,7 +3958,7 @@ panda_urdf_fp_status panda_urdf_tool_solve(
     if (cfg == NULL) {
         cfg = &panda_urdf_tool_config;
     }
-    if (x_target == NULL || q == NULL || !(panda_urdf_fp_inputs_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
         return PANDA_URDF_FP_BAD_INPUT;
     }
@@ -3981,13 +3981,13 @@ panda_urdf_fp_status panda_urdf_tool_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void panda_urdf_tool_seed(int gn_index, panda_urdf_real q[7])
 {
-    q[0] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + (1.7628 - -1.7628) * panda_urdf_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + (-0.0698 - -3.0718) * panda_urdf_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + (3.7525 - -0.0175) * panda_urdf_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + (2.8973 - -2.8973) * panda_urdf_fp_halton(gn_index, 17);
+    q[0] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + 3.5256 * panda_urdf_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + 3.0020000000000002 * panda_urdf_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + 3.77 * panda_urdf_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 17);
 }
 
 panda_urdf_fp_status panda_urdf_tool_solve_restarts(
@@ -4074,7 +4074,7 @@ panda_urdf_fp_status panda_urdf_tool_track_batch_report(
     if (count == 0 || steps == 0) {
         return PANDA_URDF_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(panda_urdf_fp_inputs_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         return PANDA_URDF_FP_BAD_INPUT;
     }
     #if PANDA_URDF_FP_SIMD
@@ -4127,7 +4127,7 @@ panda_urdf_fp_status panda_urdf_tool_track_report(
     if (1 == 0 || steps == 0) {
         return PANDA_URDF_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(panda_urdf_fp_inputs_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
         return PANDA_URDF_FP_BAD_INPUT;
     }
     return panda_urdf_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -4159,7 +4159,7 @@ panda_urdf_fp_status panda_urdf_tool_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(panda_urdf_fp_inputs_ok(&panda_urdf_tool_config))) {
+        || !panda_urdf_fp_inputs_ok(&panda_urdf_tool_config)) {
         return PANDA_URDF_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {

@@ -1189,7 +1189,7 @@ paper_arm_fp_status paper_arm_tool_solve(
     if (cfg == NULL) {
         cfg = &paper_arm_tool_config;
     }
-    if (x_target == NULL || q == NULL || !(paper_arm_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
@@ -1208,9 +1208,9 @@ paper_arm_fp_status paper_arm_tool_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void paper_arm_tool_seed(int gn_index, paper_arm_real q[3])
 {
-    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 2);
-    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 5);
+    q[0] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 2);
+    q[1] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 5);
 }
 
 paper_arm_fp_status paper_arm_tool_solve_restarts(
@@ -1287,7 +1287,7 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
     if (count == 0 || steps == 0) {
         return PAPER_ARM_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(paper_arm_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     #if PAPER_ARM_FP_SIMD
@@ -1342,7 +1342,7 @@ paper_arm_fp_status paper_arm_tool_track_report(
     if (1 == 0 || steps == 0) {
         return PAPER_ARM_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(paper_arm_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     return paper_arm_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -1376,7 +1376,7 @@ paper_arm_fp_status paper_arm_tool_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(paper_arm_fp_inputs_ok(&paper_arm_tool_config, p))) {
+        || !paper_arm_fp_inputs_ok(&paper_arm_tool_config, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -2381,7 +2381,7 @@ paper_arm_fp_status paper_arm_extended_solve(
     if (cfg == NULL) {
         cfg = &paper_arm_extended_config;
     }
-    if (x_target == NULL || q == NULL || !(paper_arm_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
@@ -2400,9 +2400,9 @@ paper_arm_fp_status paper_arm_extended_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void paper_arm_extended_seed(int gn_index, paper_arm_real q[3])
 {
-    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 2);
-    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 5);
+    q[0] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 2);
+    q[1] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 5);
 }
 
 paper_arm_fp_status paper_arm_extended_solve_restarts(
@@ -2479,7 +2479,7 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     if (count == 0 || steps == 0) {
         return PAPER_ARM_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(paper_arm_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     #if PAPER_ARM_FP_SIMD
@@ -2535,7 +2535,7 @@ paper_arm_fp_status paper_arm_extended_track_report(
     if (1 == 0 || steps == 0) {
         return PAPER_ARM_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(paper_arm_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     return paper_arm_extended_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -2569,7 +2569,7 @@ paper_arm_fp_status paper_arm_extended_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(paper_arm_fp_inputs_ok(&paper_arm_extended_config, p))) {
+        || !paper_arm_fp_inputs_ok(&paper_arm_extended_config, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -2859,11 +2859,13 @@ static void paper_arm_newton_gn_step(
     }
 }
 
-/* The Gauss-Newton settings of cfg are valid (finite, damping >= 0, ...). */
-static int paper_arm_newton_gn_ok(const paper_arm_fp_config *cfg)
+/* The arm's input checks and this solver's Gauss-Newton settings (finite,
+ * damping >= 0, max_step > 0, avoid >= 0). */
+static int paper_arm_newton_inputs_ok(const paper_arm_fp_config *cfg, const paper_arm_params *p)
 {
-    return isfinite(cfg->damping) && cfg->damping >= 0.0 && isfinite(cfg->max_step)
-        && cfg->max_step > 0.0 && isfinite(cfg->avoid) && cfg->avoid >= 0.0;
+    return paper_arm_fp_inputs_ok(cfg, p) && isfinite(cfg->damping) && cfg->damping >= 0.0
+        && isfinite(cfg->max_step) && cfg->max_step > 0.0 && isfinite(cfg->avoid)
+        && cfg->avoid >= 0.0;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
@@ -3192,7 +3194,7 @@ paper_arm_fp_status paper_arm_newton_solve(
     if (cfg == NULL) {
         cfg = &paper_arm_newton_config;
     }
-    if (x_target == NULL || q == NULL || !(paper_arm_fp_inputs_ok(cfg, p) && paper_arm_newton_gn_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !paper_arm_newton_inputs_ok(cfg, p)) {
         paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
         return PAPER_ARM_FP_BAD_INPUT;
     }
@@ -3214,9 +3216,9 @@ paper_arm_fp_status paper_arm_newton_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void paper_arm_newton_seed(int gn_index, paper_arm_real q[3])
 {
-    q[0] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 2);
-    q[1] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * paper_arm_fp_halton(gn_index, 5);
+    q[0] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 2);
+    q[1] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 5);
 }
 
 paper_arm_fp_status paper_arm_newton_solve_restarts(
@@ -3293,7 +3295,7 @@ paper_arm_fp_status paper_arm_newton_track_batch_report(
     if (count == 0 || steps == 0) {
         return PAPER_ARM_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(paper_arm_fp_inputs_ok(cfg, p) && paper_arm_newton_gn_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_newton_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     if (PAPER_ARM_FP_LANES == 1) {
@@ -3345,7 +3347,7 @@ paper_arm_fp_status paper_arm_newton_track_report(
     if (1 == 0 || steps == 0) {
         return PAPER_ARM_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(paper_arm_fp_inputs_ok(cfg, p) && paper_arm_newton_gn_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !paper_arm_newton_inputs_ok(cfg, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     return paper_arm_newton_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -3379,7 +3381,7 @@ paper_arm_fp_status paper_arm_newton_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(paper_arm_fp_inputs_ok(&paper_arm_newton_config, p) && paper_arm_newton_gn_ok(&paper_arm_newton_config))) {
+        || !paper_arm_newton_inputs_ok(&paper_arm_newton_config, p)) {
         return PAPER_ARM_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {

@@ -1480,7 +1480,7 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve(
     if (cfg == NULL) {
         cfg = &pr2_right_arm_tool_config;
     }
-    if (x_target == NULL || q == NULL || !(pr2_right_arm_fp_inputs_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
         pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
@@ -1504,14 +1504,14 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void pr2_right_arm_tool_seed(int gn_index, pr2_right_arm_real q[8])
 {
-    q[0] = 0.0 + (0.31 - 0.0) * pr2_right_arm_fp_halton(gn_index, 2);
-    q[1] = -2.2853981634 + (0.714601836603 - -2.2853981634) * pr2_right_arm_fp_halton(gn_index, 3);
-    q[2] = -0.5236 + (1.3963 - -0.5236) * pr2_right_arm_fp_halton(gn_index, 5);
-    q[3] = -3.9 + (0.8 - -3.9) * pr2_right_arm_fp_halton(gn_index, 7);
-    q[4] = -2.3213 + (0.0 - -2.3213) * pr2_right_arm_fp_halton(gn_index, 11);
-    q[5] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * pr2_right_arm_fp_halton(gn_index, 13);
-    q[6] = -2.094 + (0.0 - -2.094) * pr2_right_arm_fp_halton(gn_index, 17);
-    q[7] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * pr2_right_arm_fp_halton(gn_index, 19);
+    q[0] = 0.0 + 0.31 * pr2_right_arm_fp_halton(gn_index, 2);
+    q[1] = -2.2853981634 + 3.0000000000030003 * pr2_right_arm_fp_halton(gn_index, 3);
+    q[2] = -0.5236 + 1.9199000000000002 * pr2_right_arm_fp_halton(gn_index, 5);
+    q[3] = -3.9 + 4.7 * pr2_right_arm_fp_halton(gn_index, 7);
+    q[4] = -2.3213 + 2.3213 * pr2_right_arm_fp_halton(gn_index, 11);
+    q[5] = -3.141592653589793 + 6.283185307179586 * pr2_right_arm_fp_halton(gn_index, 13);
+    q[6] = -2.094 + 2.094 * pr2_right_arm_fp_halton(gn_index, 17);
+    q[7] = -3.141592653589793 + 6.283185307179586 * pr2_right_arm_fp_halton(gn_index, 19);
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_solve_restarts(
@@ -1601,7 +1601,7 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(
     if (count == 0 || steps == 0) {
         return PR2_RIGHT_ARM_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(pr2_right_arm_fp_inputs_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
     #if PR2_RIGHT_ARM_FP_SIMD
@@ -1655,7 +1655,7 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_report(
     if (1 == 0 || steps == 0) {
         return PR2_RIGHT_ARM_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(pr2_right_arm_fp_inputs_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
     return pr2_right_arm_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
@@ -1687,7 +1687,7 @@ pr2_right_arm_fp_status pr2_right_arm_tool_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(pr2_right_arm_fp_inputs_ok(&pr2_right_arm_tool_config))) {
+        || !pr2_right_arm_fp_inputs_ok(&pr2_right_arm_tool_config)) {
         return PR2_RIGHT_ARM_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {

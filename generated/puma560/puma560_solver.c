@@ -1640,7 +1640,7 @@ puma560_fp_status puma560_pose_solve(
     if (cfg == NULL) {
         cfg = &puma560_pose_config;
     }
-    if (x_target == NULL || q == NULL || !(puma560_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
         return PUMA560_FP_BAD_INPUT;
     }
@@ -1662,12 +1662,12 @@ puma560_fp_status puma560_pose_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void puma560_pose_seed(int gn_index, puma560_real q[6])
 {
-    q[0] = -2.792526803190927 + (2.792526803190927 - -2.792526803190927) * puma560_fp_halton(gn_index, 2);
-    q[1] = -0.7853981633974483 + (3.9269908169872414 - -0.7853981633974483) * puma560_fp_halton(gn_index, 3);
-    q[2] = -3.9269908169872414 + (0.7853981633974483 - -3.9269908169872414) * puma560_fp_halton(gn_index, 5);
-    q[3] = -1.9198621771937625 + (2.9670597283903604 - -1.9198621771937625) * puma560_fp_halton(gn_index, 7);
-    q[4] = -1.7453292519943295 + (1.7453292519943295 - -1.7453292519943295) * puma560_fp_halton(gn_index, 11);
-    q[5] = -4.642575810304916 + (4.642575810304916 - -4.642575810304916) * puma560_fp_halton(gn_index, 13);
+    q[0] = -2.792526803190927 + 5.585053606381854 * puma560_fp_halton(gn_index, 2);
+    q[1] = -0.7853981633974483 + 4.71238898038469 * puma560_fp_halton(gn_index, 3);
+    q[2] = -3.9269908169872414 + 4.71238898038469 * puma560_fp_halton(gn_index, 5);
+    q[3] = -1.9198621771937625 + 4.886921905584122 * puma560_fp_halton(gn_index, 7);
+    q[4] = -1.7453292519943295 + 3.490658503988659 * puma560_fp_halton(gn_index, 11);
+    q[5] = -4.642575810304916 + 9.285151620609833 * puma560_fp_halton(gn_index, 13);
 }
 
 puma560_fp_status puma560_pose_solve_restarts(
@@ -1753,7 +1753,7 @@ puma560_fp_status puma560_pose_track_batch_report(
     if (count == 0 || steps == 0) {
         return PUMA560_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(puma560_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     #if PUMA560_FP_SIMD
@@ -1807,7 +1807,7 @@ puma560_fp_status puma560_pose_track_report(
     if (1 == 0 || steps == 0) {
         return PUMA560_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(puma560_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     return puma560_pose_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -1841,7 +1841,7 @@ puma560_fp_status puma560_pose_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(puma560_fp_inputs_ok(&puma560_pose_config, p))) {
+        || !puma560_fp_inputs_ok(&puma560_pose_config, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -2292,11 +2292,13 @@ static void puma560_ik_gn_step(
     }
 }
 
-/* The Gauss-Newton settings of cfg are valid (finite, damping >= 0, ...). */
-static int puma560_ik_gn_ok(const puma560_fp_config *cfg)
+/* The arm's input checks and this solver's Gauss-Newton settings (finite,
+ * damping >= 0, max_step > 0, avoid >= 0). */
+static int puma560_ik_inputs_ok(const puma560_fp_config *cfg, const puma560_params *p)
 {
-    return isfinite(cfg->damping) && cfg->damping >= 0.0 && isfinite(cfg->max_step)
-        && cfg->max_step > 0.0 && isfinite(cfg->avoid) && cfg->avoid >= 0.0;
+    return puma560_fp_inputs_ok(cfg, p) && isfinite(cfg->damping) && cfg->damping >= 0.0
+        && isfinite(cfg->max_step) && cfg->max_step > 0.0 && isfinite(cfg->avoid)
+        && cfg->avoid >= 0.0;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
@@ -2700,7 +2702,7 @@ puma560_fp_status puma560_ik_solve(
     if (cfg == NULL) {
         cfg = &puma560_ik_config;
     }
-    if (x_target == NULL || q == NULL || !(puma560_fp_inputs_ok(cfg, p) && puma560_ik_gn_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !puma560_ik_inputs_ok(cfg, p)) {
         puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
         return PUMA560_FP_BAD_INPUT;
     }
@@ -2725,12 +2727,12 @@ puma560_fp_status puma560_ik_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void puma560_ik_seed(int gn_index, puma560_real q[6])
 {
-    q[0] = -2.792526803190927 + (2.792526803190927 - -2.792526803190927) * puma560_fp_halton(gn_index, 2);
-    q[1] = -0.7853981633974483 + (3.9269908169872414 - -0.7853981633974483) * puma560_fp_halton(gn_index, 3);
-    q[2] = -3.9269908169872414 + (0.7853981633974483 - -3.9269908169872414) * puma560_fp_halton(gn_index, 5);
-    q[3] = -1.9198621771937625 + (2.9670597283903604 - -1.9198621771937625) * puma560_fp_halton(gn_index, 7);
-    q[4] = -1.7453292519943295 + (1.7453292519943295 - -1.7453292519943295) * puma560_fp_halton(gn_index, 11);
-    q[5] = -4.642575810304916 + (4.642575810304916 - -4.642575810304916) * puma560_fp_halton(gn_index, 13);
+    q[0] = -2.792526803190927 + 5.585053606381854 * puma560_fp_halton(gn_index, 2);
+    q[1] = -0.7853981633974483 + 4.71238898038469 * puma560_fp_halton(gn_index, 3);
+    q[2] = -3.9269908169872414 + 4.71238898038469 * puma560_fp_halton(gn_index, 5);
+    q[3] = -1.9198621771937625 + 4.886921905584122 * puma560_fp_halton(gn_index, 7);
+    q[4] = -1.7453292519943295 + 3.490658503988659 * puma560_fp_halton(gn_index, 11);
+    q[5] = -4.642575810304916 + 9.285151620609833 * puma560_fp_halton(gn_index, 13);
 }
 
 puma560_fp_status puma560_ik_solve_restarts(
@@ -2816,7 +2818,7 @@ puma560_fp_status puma560_ik_track_batch_report(
     if (count == 0 || steps == 0) {
         return PUMA560_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(puma560_fp_inputs_ok(cfg, p) && puma560_ik_gn_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_ik_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     if (PUMA560_FP_LANES == 1) {
@@ -2866,7 +2868,7 @@ puma560_fp_status puma560_ik_track_report(
     if (1 == 0 || steps == 0) {
         return PUMA560_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(puma560_fp_inputs_ok(cfg, p) && puma560_ik_gn_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !puma560_ik_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     return puma560_ik_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -2900,7 +2902,7 @@ puma560_fp_status puma560_ik_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(puma560_fp_inputs_ok(&puma560_ik_config, p) && puma560_ik_gn_ok(&puma560_ik_config))) {
+        || !puma560_ik_inputs_ok(&puma560_ik_config, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -3946,7 +3948,7 @@ puma560_fp_status puma560_tool_solve(
     if (cfg == NULL) {
         cfg = &puma560_tool_config;
     }
-    if (x_target == NULL || q == NULL || !(puma560_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
         return PUMA560_FP_BAD_INPUT;
     }
@@ -3968,12 +3970,12 @@ puma560_fp_status puma560_tool_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void puma560_tool_seed(int gn_index, puma560_real q[6])
 {
-    q[0] = -2.792526803190927 + (2.792526803190927 - -2.792526803190927) * puma560_fp_halton(gn_index, 2);
-    q[1] = -0.7853981633974483 + (3.9269908169872414 - -0.7853981633974483) * puma560_fp_halton(gn_index, 3);
-    q[2] = -3.9269908169872414 + (0.7853981633974483 - -3.9269908169872414) * puma560_fp_halton(gn_index, 5);
-    q[3] = -1.9198621771937625 + (2.9670597283903604 - -1.9198621771937625) * puma560_fp_halton(gn_index, 7);
-    q[4] = -1.7453292519943295 + (1.7453292519943295 - -1.7453292519943295) * puma560_fp_halton(gn_index, 11);
-    q[5] = -4.642575810304916 + (4.642575810304916 - -4.642575810304916) * puma560_fp_halton(gn_index, 13);
+    q[0] = -2.792526803190927 + 5.585053606381854 * puma560_fp_halton(gn_index, 2);
+    q[1] = -0.7853981633974483 + 4.71238898038469 * puma560_fp_halton(gn_index, 3);
+    q[2] = -3.9269908169872414 + 4.71238898038469 * puma560_fp_halton(gn_index, 5);
+    q[3] = -1.9198621771937625 + 4.886921905584122 * puma560_fp_halton(gn_index, 7);
+    q[4] = -1.7453292519943295 + 3.490658503988659 * puma560_fp_halton(gn_index, 11);
+    q[5] = -4.642575810304916 + 9.285151620609833 * puma560_fp_halton(gn_index, 13);
 }
 
 puma560_fp_status puma560_tool_solve_restarts(
@@ -4059,7 +4061,7 @@ puma560_fp_status puma560_tool_track_batch_report(
     if (count == 0 || steps == 0) {
         return PUMA560_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(puma560_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     #if PUMA560_FP_SIMD
@@ -4113,7 +4115,7 @@ puma560_fp_status puma560_tool_track_report(
     if (1 == 0 || steps == 0) {
         return PUMA560_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(puma560_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !puma560_fp_inputs_ok(cfg, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     return puma560_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -4147,7 +4149,7 @@ puma560_fp_status puma560_tool_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(puma560_fp_inputs_ok(&puma560_tool_config, p))) {
+        || !puma560_fp_inputs_ok(&puma560_tool_config, p)) {
         return PUMA560_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {

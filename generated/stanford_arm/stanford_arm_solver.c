@@ -1661,7 +1661,7 @@ stanford_arm_fp_status stanford_arm_pose_solve(
     if (cfg == NULL) {
         cfg = &stanford_arm_pose_config;
     }
-    if (x_target == NULL || q == NULL || !(stanford_arm_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
@@ -1683,12 +1683,12 @@ stanford_arm_fp_status stanford_arm_pose_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void stanford_arm_pose_seed(int gn_index, stanford_arm_real q[6])
 {
-    q[0] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 2);
-    q[1] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 3);
-    q[2] = 0.3048 + (1.27 - 0.3048) * stanford_arm_fp_halton(gn_index, 5);
-    q[3] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 7);
-    q[4] = -1.5707963267948966 + (1.5707963267948966 - -1.5707963267948966) * stanford_arm_fp_halton(gn_index, 11);
-    q[5] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 13);
+    q[0] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 2);
+    q[1] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 3);
+    q[2] = 0.3048 + 0.9652000000000001 * stanford_arm_fp_halton(gn_index, 5);
+    q[3] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 7);
+    q[4] = -1.5707963267948966 + 3.141592653589793 * stanford_arm_fp_halton(gn_index, 11);
+    q[5] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 13);
 }
 
 stanford_arm_fp_status stanford_arm_pose_solve_restarts(
@@ -1774,7 +1774,7 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
     if (count == 0 || steps == 0) {
         return STANFORD_ARM_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(stanford_arm_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
     #if STANFORD_ARM_FP_SIMD
@@ -1830,7 +1830,7 @@ stanford_arm_fp_status stanford_arm_pose_track_report(
     if (1 == 0 || steps == 0) {
         return STANFORD_ARM_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(stanford_arm_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
     return stanford_arm_pose_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -1864,7 +1864,7 @@ stanford_arm_fp_status stanford_arm_pose_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(stanford_arm_fp_inputs_ok(&stanford_arm_pose_config, p))) {
+        || !stanford_arm_fp_inputs_ok(&stanford_arm_pose_config, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -2974,7 +2974,7 @@ stanford_arm_fp_status stanford_arm_tool_solve(
     if (cfg == NULL) {
         cfg = &stanford_arm_tool_config;
     }
-    if (x_target == NULL || q == NULL || !(stanford_arm_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
         return STANFORD_ARM_FP_BAD_INPUT;
     }
@@ -2996,12 +2996,12 @@ stanford_arm_fp_status stanford_arm_tool_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void stanford_arm_tool_seed(int gn_index, stanford_arm_real q[6])
 {
-    q[0] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 2);
-    q[1] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 3);
-    q[2] = 0.3048 + (1.27 - 0.3048) * stanford_arm_fp_halton(gn_index, 5);
-    q[3] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 7);
-    q[4] = -1.5707963267948966 + (1.5707963267948966 - -1.5707963267948966) * stanford_arm_fp_halton(gn_index, 11);
-    q[5] = -2.9670597283903604 + (2.9670597283903604 - -2.9670597283903604) * stanford_arm_fp_halton(gn_index, 13);
+    q[0] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 2);
+    q[1] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 3);
+    q[2] = 0.3048 + 0.9652000000000001 * stanford_arm_fp_halton(gn_index, 5);
+    q[3] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 7);
+    q[4] = -1.5707963267948966 + 3.141592653589793 * stanford_arm_fp_halton(gn_index, 11);
+    q[5] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 13);
 }
 
 stanford_arm_fp_status stanford_arm_tool_solve_restarts(
@@ -3087,7 +3087,7 @@ stanford_arm_fp_status stanford_arm_tool_track_batch_report(
     if (count == 0 || steps == 0) {
         return STANFORD_ARM_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(stanford_arm_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
     #if STANFORD_ARM_FP_SIMD
@@ -3143,7 +3143,7 @@ stanford_arm_fp_status stanford_arm_tool_track_report(
     if (1 == 0 || steps == 0) {
         return STANFORD_ARM_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(stanford_arm_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
     return stanford_arm_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -3177,7 +3177,7 @@ stanford_arm_fp_status stanford_arm_tool_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(stanford_arm_fp_inputs_ok(&stanford_arm_tool_config, p))) {
+        || !stanford_arm_fp_inputs_ok(&stanford_arm_tool_config, p)) {
         return STANFORD_ARM_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {

@@ -1628,7 +1628,7 @@ ur5_fp_status ur5_pose_solve(
     if (cfg == NULL) {
         cfg = &ur5_pose_config;
     }
-    if (x_target == NULL || q == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
@@ -1650,12 +1650,12 @@ ur5_fp_status ur5_pose_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void ur5_pose_seed(int gn_index, ur5_real q[6])
 {
-    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 2);
-    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(gn_index, 5);
-    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 7);
-    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 11);
-    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 13);
+    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
 }
 
 ur5_fp_status ur5_pose_solve_restarts(
@@ -1741,7 +1741,7 @@ ur5_fp_status ur5_pose_track_batch_report(
     if (count == 0 || steps == 0) {
         return UR5_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
     #if UR5_FP_SIMD
@@ -1794,7 +1794,7 @@ ur5_fp_status ur5_pose_track_report(
     if (1 == 0 || steps == 0) {
         return UR5_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
     return ur5_pose_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -1828,7 +1828,7 @@ ur5_fp_status ur5_pose_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(ur5_fp_inputs_ok(&ur5_pose_config, p))) {
+        || !ur5_fp_inputs_ok(&ur5_pose_config, p)) {
         return UR5_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -2276,11 +2276,13 @@ static void ur5_ik_gn_step(const ur5_ik_state *st, const ur5_fp_config *cfg, ur5
     }
 }
 
-/* The Gauss-Newton settings of cfg are valid (finite, damping >= 0, ...). */
-static int ur5_ik_gn_ok(const ur5_fp_config *cfg)
+/* The arm's input checks and this solver's Gauss-Newton settings (finite,
+ * damping >= 0, max_step > 0, avoid >= 0). */
+static int ur5_ik_inputs_ok(const ur5_fp_config *cfg, const ur5_params *p)
 {
-    return isfinite(cfg->damping) && cfg->damping >= 0.0 && isfinite(cfg->max_step)
-        && cfg->max_step > 0.0 && isfinite(cfg->avoid) && cfg->avoid >= 0.0;
+    return ur5_fp_inputs_ok(cfg, p) && isfinite(cfg->damping) && cfg->damping >= 0.0
+        && isfinite(cfg->max_step) && cfg->max_step > 0.0 && isfinite(cfg->avoid)
+        && cfg->avoid >= 0.0;
 }
 
 /* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
@@ -2684,7 +2686,7 @@ ur5_fp_status ur5_ik_solve(
     if (cfg == NULL) {
         cfg = &ur5_ik_config;
     }
-    if (x_target == NULL || q == NULL || !(ur5_fp_inputs_ok(cfg, p) && ur5_ik_gn_ok(cfg))) {
+    if (x_target == NULL || q == NULL || !ur5_ik_inputs_ok(cfg, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
@@ -2709,12 +2711,12 @@ ur5_fp_status ur5_ik_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void ur5_ik_seed(int gn_index, ur5_real q[6])
 {
-    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 2);
-    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(gn_index, 5);
-    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 7);
-    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 11);
-    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 13);
+    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
 }
 
 ur5_fp_status ur5_ik_solve_restarts(
@@ -2800,7 +2802,7 @@ ur5_fp_status ur5_ik_track_batch_report(
     if (count == 0 || steps == 0) {
         return UR5_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(ur5_fp_inputs_ok(cfg, p) && ur5_ik_gn_ok(cfg))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_ik_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
     if (UR5_FP_LANES == 1) {
@@ -2849,7 +2851,7 @@ ur5_fp_status ur5_ik_track_report(
     if (1 == 0 || steps == 0) {
         return UR5_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(ur5_fp_inputs_ok(cfg, p) && ur5_ik_gn_ok(cfg))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_ik_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
     return ur5_ik_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -2883,7 +2885,7 @@ ur5_fp_status ur5_ik_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(ur5_fp_inputs_ok(&ur5_ik_config, p) && ur5_ik_gn_ok(&ur5_ik_config))) {
+        || !ur5_ik_inputs_ok(&ur5_ik_config, p)) {
         return UR5_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -4004,7 +4006,7 @@ ur5_fp_status ur5_tool_solve(
     if (cfg == NULL) {
         cfg = &ur5_tool_config;
     }
-    if (x_target == NULL || q == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
@@ -4026,12 +4028,12 @@ ur5_fp_status ur5_tool_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void ur5_tool_seed(int gn_index, ur5_real q[6])
 {
-    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 2);
-    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(gn_index, 5);
-    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 7);
-    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 11);
-    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 13);
+    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
 }
 
 ur5_fp_status ur5_tool_solve_restarts(
@@ -4117,7 +4119,7 @@ ur5_fp_status ur5_tool_track_batch_report(
     if (count == 0 || steps == 0) {
         return UR5_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
     #if UR5_FP_SIMD
@@ -4170,7 +4172,7 @@ ur5_fp_status ur5_tool_track_report(
     if (1 == 0 || steps == 0) {
         return UR5_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
     return ur5_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -4204,7 +4206,7 @@ ur5_fp_status ur5_tool_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(ur5_fp_inputs_ok(&ur5_tool_config, p))) {
+        || !ur5_fp_inputs_ok(&ur5_tool_config, p)) {
         return UR5_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {
@@ -5405,7 +5407,7 @@ ur5_fp_status ur5_arm_solve(
     if (cfg == NULL) {
         cfg = &ur5_arm_config;
     }
-    if (x_target == NULL || q == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
         return UR5_FP_BAD_INPUT;
     }
@@ -5427,12 +5429,12 @@ ur5_fp_status ur5_arm_solve(
 /* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
 static void ur5_arm_seed(int gn_index, ur5_real q[6])
 {
-    q[0] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 2);
-    q[1] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + (3.141592653589793 - -3.141592653589793) * ur5_fp_halton(gn_index, 5);
-    q[3] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 7);
-    q[4] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 11);
-    q[5] = -6.283185307179586 + (6.283185307179586 - -6.283185307179586) * ur5_fp_halton(gn_index, 13);
+    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
 }
 
 ur5_fp_status ur5_arm_solve_restarts(
@@ -5518,7 +5520,7 @@ ur5_fp_status ur5_arm_track_batch_report(
     if (count == 0 || steps == 0) {
         return UR5_FP_CONVERGED;
     }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
     #if UR5_FP_SIMD
@@ -5571,7 +5573,7 @@ ur5_fp_status ur5_arm_track_report(
     if (1 == 0 || steps == 0) {
         return UR5_FP_CONVERGED;
     }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !(ur5_fp_inputs_ok(cfg, p))) {
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
         return UR5_FP_BAD_INPUT;
     }
     return ur5_arm_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
@@ -5605,7 +5607,7 @@ ur5_fp_status ur5_arm_limits(
     }
     /* the solver's own defaults pass the config checks: this checks the parameters */
     if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !(ur5_fp_inputs_ok(&ur5_arm_config, p))) {
+        || !ur5_fp_inputs_ok(&ur5_arm_config, p)) {
         return UR5_FP_BAD_INPUT;
     }
     for (b = 0; b < count; ++b) {

@@ -174,19 +174,27 @@ class SolverWriter:
         )
 
     def inputs_ok(self, cfg: str) -> str:
-        """The C condition that the inputs of a public function are valid (``cfg``: the config
-        pointer's expression)."""
-        test = f"{self.arm}_fp_inputs_ok({cfg}{self.PA})"
+        """The C call that checks the inputs of a public function (``cfg``: the config
+        pointer's expression): the arm's checks, and a Gauss-Newton solver's own settings."""
         if self.newton is None:
-            return test
-        return f"{test} && {self.prefix}_gn_ok({cfg})"
+            return f"{self.arm}_fp_inputs_ok({cfg}{self.PA})"
+        return f"{self.prefix}_inputs_ok({cfg}{self.PA})"
 
     def gn_ok(self) -> CFunctionText:
         assert self.newton is not None
+        checks = [f"{self.arm}_fp_inputs_ok(cfg{self.PA})", *self.newton.checks()]
         return CFunctionText(
-            ("/* The Gauss-Newton settings of cfg are valid (finite, damping >= 0, ...). */",),
-            (f"static int {self.prefix}_gn_ok(const {self.config} *cfg)",),
-            tuple(wrapped_checks(self.newton.checks())),
+            (
+                "/* The arm's input checks and this solver's Gauss-Newton settings (finite,",
+                " * damping >= 0, max_step > 0, avoid >= 0). */",
+            ),
+            tuple(
+                signature(
+                    f"static int {self.prefix}_inputs_ok",
+                    self.args(f"const {self.config} *cfg", "P"),
+                )
+            ),
+            tuple(wrapped_checks(checks)),
         )
 
     def _turn_writer(self) -> TurnWriter | None:
@@ -1016,7 +1024,7 @@ class SolverWriter:
             "}",
             "/* the solver's own defaults pass the config checks: this checks the parameters */",
             "if (x_trajs == NULL || q0s == NULL || limits == NULL",
-            f"    || !({self.inputs_ok(f'&{self.prefix}_config')})) {{",
+            f"    || !{self.inputs_ok(f'&{self.prefix}_config')}) {{",
             f"    return {self.code('BAD_INPUT')};",
             "}",
             "for (b = 0; b < count; ++b) {",
@@ -1346,7 +1354,7 @@ class SolverWriter:
             f"{self.real} q_out[{n}];",
             f"{self.status} status;",
             *self._defaults(),
-            f"if (x_target == NULL || q == NULL || !({self.inputs_ok('cfg')})) {{",
+            f"if (x_target == NULL || q == NULL || !{self.inputs_ok('cfg')}) {{",
             f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
             f"{self.code('BAD_INPUT')}, 0);",
             f"    return {self.code('BAD_INPUT')};",
@@ -1381,9 +1389,10 @@ class SolverWriter:
         body = []
         for j in range(self.n):
             lo, hi = box.get(j, (-math.pi, math.pi))
-            body.append(
-                f"q[{j}] = {self.lit(lo)} + ({self.lit(hi)} - {self.lit(lo)})"
-                f" * {self.arm}_fp_halton(gn_index, {primes[j]});"
+            body += wrap_expression(
+                f"q[{j}] =",
+                f"{self.lit(lo)} + {self.lit(hi - lo)}"
+                f" * {self.arm}_fp_halton(gn_index, {primes[j]})",
             )
         return CFunctionText(
             ("/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */",),
@@ -1503,7 +1512,7 @@ class SolverWriter:
             f"if ({count} == 0 || steps == 0) {{",
             f"    return {self.code('CONVERGED')};",
             "}",
-            f"if ({names} == NULL || !({self.inputs_ok('cfg')})) {{",
+            f"if ({names} == NULL || !{self.inputs_ok('cfg')}) {{",
             f"    return {self.code('BAD_INPUT')};",
             "}",
         ]
