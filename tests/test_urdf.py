@@ -48,6 +48,8 @@ URDF_EXAMPLES: dict[str, tuple[str, str, str, UrdfPoints]] = {
             "wrist": ("lbr_iiwa_link_6", (0.0, 0.0, 0.0)),
             "pose_x": ("lbr_iiwa_link_7", (0.3, 0.0, 0.0)),  # the pose solver's axis points
             "pose_y": ("lbr_iiwa_link_7", (0.0, 0.3, 0.0)),
+            "ik_x": ("lbr_iiwa_link_7", (0.3, 0.0, 0.0)),  # the ik solver's
+            "ik_y": ("lbr_iiwa_link_7", (0.0, 0.3, 0.0)),
         },
     ),
     "panda_urdf": (
