@@ -510,7 +510,7 @@ class FixedPointSolver:
     @property
     def null_space(self) -> bool:
         """Gauss-Newton: whether the task leaves a null space (more joints than task rank), where
-        the limit avoidance acts and the predictor's motion is projected out."""
+        the limit avoidance acts and the predicted motion decays (MOMENTUM_DECAY)."""
         if self.method is not Method.GAUSS_NEWTON:
             raise ValueError("null_space is a setting of method 'gauss_newton'")
         if self.n is None:

@@ -42,7 +42,7 @@ class NewtonPlan:
     n: int  #: joints
     dim: int  #: task rows
     cg_steps: int  #: K
-    null_space: bool  #: the task leaves a null space (projection and avoidance)
+    null_space: bool  #: the task leaves a null space (decaying prediction and avoidance)
     row_weights: tuple[float, ...]  #: one weight per task row
     limits: tuple[tuple[int, float, float], ...]  #: (joint, lower, upper), finite limits only
     literal: Callable[[float], str]  #: the printer's literal of a number
