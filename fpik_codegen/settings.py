@@ -3,6 +3,7 @@ reader, the emitters, the Python solver and the C tracker wrapper. Standard libr
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from enum import Enum
 
 #: Table 1 of the paper: the gain A of eq. 1 ...
@@ -138,3 +139,20 @@ def limits_of(value: object) -> Limits:
             return member
     names = ", ".join(repr(m.value) for m in Limits)
     raise ValueError(f"unknown limits mode {value!r}, expected one of {names}")
+
+
+def check_method_settings(
+    method: Method, fixed_point: Mapping[str, object], gauss_newton: Mapping[str, object]
+) -> None:
+    """Settings of one method given to a solver of the other: ValueError naming them."""
+    other, wrong = (
+        (Method.GAUSS_NEWTON, gauss_newton)
+        if method is Method.FIXED_POINT
+        else (Method.FIXED_POINT, fixed_point)
+    )
+    given = [name for name, value in wrong.items() if value is not None]
+    if given:
+        raise ValueError(
+            f"{', '.join(given)} {'is a setting' if len(given) == 1 else 'are settings'} of "
+            f"method {other.value!r}, not of {method.value!r}"
+        )

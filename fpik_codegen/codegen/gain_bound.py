@@ -188,10 +188,8 @@ def task_null_space(spec: ArmSpec, solver: SolverSpec) -> bool:
     seeded configurations of the joint box, has rank below n everywhere sampled (the task leaves
     a null space: a Gauss-Newton solver then projects its predictor and avoids the limits there).
     The Python solver decides the same from the generated kinematics at the same samples."""
-    box = joint_box(spec)
-    lower = np.where(np.isfinite(box[:, 0]), box[:, 0], -math.pi)
-    upper = np.where(np.isfinite(box[:, 1]), box[:, 1], math.pi)
-    samples = rank_samples(lower, upper, spec.n_joints)
+    box = joint_box(spec)  # rank_samples puts [-pi, pi] where it is not finite
+    samples = rank_samples(box[:, 0], box[:, 1], spec.n_joints)
     weights = solver.weights or (1.0,) * len(solver.points)
     with np.errstate(all="ignore"):
         jacobian = NumericChain(spec).task_jacobian(samples, solver.points, weights)

@@ -41,6 +41,7 @@ from fpik_codegen.settings import (
     Limits,
     Method,
     Predictor,
+    check_method_settings,
     limits_of,
     method_of,
     predictor_of,
@@ -305,17 +306,7 @@ class CTracker:
         newton: Mapping[str, object],
     ) -> None:
         """Settings of the other method: ValueError naming them."""
-        if self.method is Method.GAUSS_NEWTON:
-            wrong = [name for name, value in (("A", A), ("D", D)) if value is not None]
-            other = Method.FIXED_POINT
-        else:
-            wrong = [name for name, value in newton.items() if value is not None]
-            other = Method.GAUSS_NEWTON
-        if wrong:
-            raise ValueError(
-                f"{', '.join(wrong)} {'is a setting' if len(wrong) == 1 else 'are settings'} of "
-                f"method {other.value!r}; solver {self.name!r} uses {self.method.value!r}"
-            )
+        check_method_settings(self.method, {"A": A, "D": D}, newton)
 
     def _targets(self, x: ArrayLike, name: str, batch: bool) -> NDArray[Any]:
         shape: tuple[int | None, ...] = (None, None, self.dim) if batch else (None, self.dim)

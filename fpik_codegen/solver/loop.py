@@ -45,7 +45,7 @@ from __future__ import annotations
 import copy
 import math
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from enum import Enum
 from typing import Any, Protocol, runtime_checkable
@@ -71,6 +71,7 @@ from fpik_codegen.settings import (
     Method,
     Predictor,
     SolverVariant,
+    check_method_settings,
     limits_of,
     method_of,
     predictor_of,
@@ -215,7 +216,7 @@ class FixedPointSolver:
         self.kin = kin
         self.method = method_of(method)
         gauss_newton = self.method is Method.GAUSS_NEWTON
-        _check_method_settings(
+        check_method_settings(
             self.method,
             {"variant": variant, "deform": deform, "A": A},
             {
@@ -889,20 +890,3 @@ def _limit_arrays(
     if array.ndim != 2 or array.shape[1] != 2 or (n is not None and array.shape[0] != n):
         raise ValueError(f"kin.joint_limits must have shape (n, 2), got {array.shape}")
     return array[:, 0].copy(), array[:, 1].copy()
-
-
-def _check_method_settings(
-    method: Method, fixed_point: Mapping[str, object], gauss_newton: Mapping[str, object]
-) -> None:
-    """Settings of one method given to a solver of the other: ValueError naming them."""
-    other, wrong = (
-        (Method.GAUSS_NEWTON, gauss_newton)
-        if method is Method.FIXED_POINT
-        else (Method.FIXED_POINT, fixed_point)
-    )
-    given = [name for name, value in wrong.items() if value is not None]
-    if given:
-        raise ValueError(
-            f"{', '.join(given)} {'is a setting' if len(given) == 1 else 'are settings'} of "
-            f"method {other.value!r}, not of {method.value!r}"
-        )

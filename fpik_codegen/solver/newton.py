@@ -56,6 +56,7 @@ from fpik_codegen.settings import (
     GN_ZONE_MAX,
     GN_ZONE_MIN,
 )
+from fpik_codegen.solver.seeds import joint_box
 
 FloatArray = NDArray[np.float64]
 
@@ -235,8 +236,7 @@ def has_null_space(jacobian: FloatArray) -> bool:
 def rank_samples(lower: FloatArray | None, upper: FloatArray | None, n: int) -> FloatArray:
     """RANK_SAMPLES seeded configurations (RANK_SAMPLES, n) in the joint box (unlimited joints:
     [-pi, pi])."""
-    lo = np.full(n, -np.pi) if lower is None else np.where(np.isfinite(lower), lower, -np.pi)
-    hi = np.full(n, np.pi) if upper is None else np.where(np.isfinite(upper), upper, np.pi)
+    lo, hi = joint_box(lower, upper, n)
     rng = np.random.default_rng(RANK_SEED)
     samples: FloatArray = lo + (hi - lo) * rng.random((RANK_SAMPLES, n))
     return samples

@@ -16,7 +16,8 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 
 
-def _primes(count: int) -> list[int]:
+def primes(count: int) -> list[int]:
+    """The first ``count`` primes: the Halton bases, one per joint."""
     found: list[int] = []
     candidate = 2
     while len(found) < count:
@@ -35,14 +36,22 @@ def _radical_inverse(index: int, base: int) -> float:
     return value
 
 
+def joint_box(
+    lower: FloatArray | None, upper: FloatArray | None, n: int
+) -> tuple[FloatArray, FloatArray]:
+    """The limits (n,) each, [-pi, pi] where a joint has none (or no limits are given)."""
+    lo = np.full(n, -math.pi) if lower is None else np.where(np.isfinite(lower), lower, -math.pi)
+    hi = np.full(n, math.pi) if upper is None else np.where(np.isfinite(upper), upper, math.pi)
+    return lo, hi
+
+
 def restart_seeds(
     lower: FloatArray | None, upper: FloatArray | None, n: int, first: int, count: int
 ) -> FloatArray:
     """Seeds ``first .. first + count - 1`` (count, n) of the box [lower, upper] (module
     docstring); ``first`` >= 1."""
-    lo = np.full(n, -math.pi) if lower is None else np.where(np.isfinite(lower), lower, -math.pi)
-    hi = np.full(n, math.pi) if upper is None else np.where(np.isfinite(upper), upper, math.pi)
-    bases = _primes(n)
+    lo, hi = joint_box(lower, upper, n)
+    bases = primes(n)
     unit = np.array(
         [[_radical_inverse(i, b) for b in bases] for i in range(first, first + count)]
     ).reshape(count, n)

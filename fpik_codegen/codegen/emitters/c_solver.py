@@ -81,6 +81,7 @@ from fpik_codegen.settings import (
 from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
 from fpik_codegen.solver.newton import MOMENTUM_DECAY
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
+from fpik_codegen.solver.seeds import primes
 from fpik_codegen.spec.arm import SolverSpec
 
 LANES = 4  #: trajectories interleaved by track_batch
@@ -1385,14 +1386,14 @@ class SolverWriter:
     def seed(self) -> CFunctionText:
         """Restart seed ``index`` (>= 1): the Halton point over the joint box."""
         box = {j: limits for j, limits in self.limits}
-        primes = _primes(self.n)
+        bases = primes(self.n)
         body = []
         for j in range(self.n):
             lo, hi = box.get(j, (-math.pi, math.pi))
             body += wrap_expression(
                 f"q[{j}] =",
                 f"{self.lit(lo)} + {self.lit(hi - lo)}"
-                f" * {self.arm}_fp_halton(gn_index, {primes[j]})",
+                f" * {self.arm}_fp_halton(gn_index, {bases[j]})",
             )
         return CFunctionText(
             ("/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */",),
@@ -1704,14 +1705,3 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
             **common,
         ),
     )
-
-
-def _primes(count: int) -> list[int]:
-    """The first ``count`` primes (the Halton bases of the restart seeds, one per joint)."""
-    found: list[int] = []
-    candidate = 2
-    while len(found) < count:
-        if all(candidate % p for p in found):
-            found.append(candidate)
-        candidate += 1
-    return found
