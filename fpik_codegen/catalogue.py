@@ -16,6 +16,29 @@ MANIFEST_FILE = "manifest.json"
 WORDS_PATTERN = r"[a-z][a-z0-9]*(?:_[a-z0-9]+)*"
 
 
+#: The emitters of the generator, in output order (the manifest's ``emitters`` names those run).
+EMITTER_NAMES = ("numpy", "c", "c_solver", "casadi")
+#: What ``fpik-gen --emit`` chooses from -- the backends -- and the emitters each one runs: ``c``
+#: is the C kinematics and the C solvers (the trackers), in output order.
+BACKEND_EMITTERS: dict[str, tuple[str, ...]] = {
+    "numpy": ("numpy",),
+    "c": ("c", "c_solver"),
+    "casadi": ("casadi",),
+}
+BACKEND_NAMES = tuple(BACKEND_EMITTERS)
+
+
+def emitters_of(backends: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """The emitters that ``backends`` (names of :data:`BACKEND_NAMES`) run, in output order."""
+    wanted = {e for b in backends for e in BACKEND_EMITTERS[b]}
+    return tuple(e for e in EMITTER_NAMES if e in wanted)
+
+
+def backends_of(emitters: tuple[str, ...]) -> tuple[str, ...]:
+    """The backends whose every emitter is among ``emitters``, in :data:`BACKEND_NAMES` order."""
+    return tuple(b for b, own in BACKEND_EMITTERS.items() if set(own) <= set(emitters))
+
+
 def numpy_module_file(arm: str) -> str:
     return f"{arm}_kinematics.py"
 

@@ -22,6 +22,7 @@ so every file opened is inside the folder. Importing this module loads only the 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -32,16 +33,30 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .catalogue import MANIFEST_FILE, WORDS_PATTERN
-from .errors import GeneratedOutputError
-from .settings import (
-    DEFAULT_ITERATIONS,
-    GN_DAMPING,
-    GN_LIMIT_AVOIDANCE,
-    GN_MAX_STEP,
-    PAPER_A,
-    PAPER_D,
+from .catalogue import (
+    BACKEND_EMITTERS,
+    EMITTER_NAMES,
+    MANIFEST_FILE,
+    WORDS_PATTERN,
+    backends_of,
 )
+from .errors import GeneratedOutputError
+from .manifest_solver import FixedPointEntry, GaussNewtonEntry, SolverEntry, parse_solver
+from .settings import Precision
+
+__all__ = [
+    "FileEntry",
+    "FixedPointEntry",
+    "GaussNewtonEntry",
+    "JointEntry",
+    "Manifest",
+    "PointEntry",
+    "SolverEntry",
+    "parse_manifest",
+    "read_file",
+    "read_manifest",
+    "read_verified",
+]
 
 FORMAT = 3
 #: The header line of every generated text file that ties it to its manifest's content.
@@ -49,7 +64,6 @@ CONTENT_LINE = "manifest sha256 {}."
 #: Files whose header carries :data:`CONTENT_LINE` (the serialized CasADi functions do not).
 TEXT_SUFFIXES = (".py", ".c", ".h")
 GENERATOR = "fpik-codegen"
-PRECISIONS = ("double", "float")
 JOINT_TYPES = ("revolute", "prismatic")
 #: Largest generated file read [bytes] (the largest real arm's is below 1 MB).
 MAX_FILE_BYTES = 256 * 1024 * 1024
@@ -116,106 +130,6 @@ class PointEntry:
 
 
 @dataclass(frozen=True)
-class SolverEntry:
-    """A generated solver: its task and its default settings (all JSON-plain values)."""
-
-    name: str
-    points: tuple[str, ...]
-    variant: str
-    weights: tuple[float, ...] | None
-    settings: dict[str, Any] = field(default_factory=dict)
-
-    # -- typed accessors of the settings (resolved at generation time) -----------------------------
-    @property
-    def task(self) -> str:
-        """ "points" or "pose"."""
-        return str(self.settings.get("task", "points"))
-
-    @property
-    def frame(self) -> int | str | None:
-        """Pose tasks: the frame as written in the arm file."""
-        value = self.settings.get("frame")
-        return value if isinstance(value, (int, str)) else None
-
-    @property
-    def length(self) -> float | None:
-        """Pose tasks: L [m], the distance of the axis points from the frame's origin."""
-        value = self.settings.get("length")
-        return float(value) if value is not None else None
-
-    @property
-    def A(self) -> float:  # noqa: N802 - the paper's name
-        return float(self.settings.get("A", PAPER_A))
-
-    @property
-    def D(self) -> float:  # noqa: N802
-        return float(self.settings.get("D", PAPER_D))
-
-    @property
-    def iterations(self) -> int:
-        return int(self.settings.get("iterations", DEFAULT_ITERATIONS))
-
-    @property
-    def predictor(self) -> str:
-        return str(self.settings.get("predictor", "none"))
-
-    @property
-    def limits(self) -> str:
-        return str(self.settings.get("limits", "ignore"))
-
-    @property
-    def method(self) -> str:
-        """ "fixed_point" (eq. 1) or "gauss_newton"."""
-        return str(self.settings.get("method", "fixed_point"))
-
-    @property
-    def damping(self) -> float:
-        """Gauss-Newton: lambda_0 [m/rad]."""
-        return float(self.settings.get("damping", GN_DAMPING))
-
-    @property
-    def max_step(self) -> float:
-        """Gauss-Newton: the largest ||dq|| of one iteration [rad]."""
-        return float(self.settings.get("max_step", GN_MAX_STEP))
-
-    @property
-    def cg_steps(self) -> int:
-        """Gauss-Newton: CGLS steps of an iteration's solve (the projection takes twice as many)."""
-        return int(self.settings.get("cg_steps", 1))
-
-    @property
-    def limit_avoidance(self) -> float:
-        """Gauss-Newton: the weight of the joint-limit avoidance in the null space."""
-        return float(self.settings.get("limit_avoidance", GN_LIMIT_AVOIDANCE))
-
-    @property
-    def null_space(self) -> bool:
-        """Gauss-Newton: the task leaves a null space (more joints than task rank)."""
-        return bool(self.settings.get("null_space", False))
-
-    @property
-    def sigma2_bound(self) -> float | None:
-        """S, the bound of sigma_max(J_w)^2 over the joint box (None: plain variant)."""
-        value = self.settings.get("sigma2_bound")
-        return float(value) if value is not None else None
-
-    @property
-    def a_max(self) -> float | None:
-        """4 / S: every 0 < -A < a_max is locally stable in the whole box."""
-        value = self.settings.get("a_max")
-        return float(value) if value is not None else None
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "points": list(self.points),
-            "variant": self.variant,
-            "weights": list(self.weights) if self.weights is not None else None,
-            **self.settings,
-        }
-
-
-@dataclass(frozen=True)
 class FileEntry:
     name: str
     sha256: str
@@ -231,10 +145,13 @@ class Manifest:
     points: tuple[PointEntry, ...]
     parameters: dict[str, float]
     solvers: tuple[SolverEntry, ...]
-    precision: str
+    precision: Precision
+    #: the emitters run (:data:`~.catalogue.EMITTER_NAMES`, in that order; ``fpik-gen --emit``)
     emitters: tuple[str, ...]
     functions: tuple[str, ...]
     files: tuple[FileEntry, ...] = ()
+    #: the content's sha256 as read (:func:`read_manifest`): what the headers must record
+    recorded_sha256: str | None = field(default=None, compare=False, repr=False)
 
     @property
     def n_joints(self) -> int:
@@ -246,6 +163,27 @@ class Manifest:
                 return entry
         known = ", ".join(s.name for s in self.solvers) or "none"
         raise ValueError(f"unknown solver {name!r} for arm {self.name!r} (solvers: {known})")
+
+    @property
+    def backends(self) -> tuple[str, ...]:
+        """The ``fpik-gen --emit`` backends whose every emitter ran, in output order."""
+        return backends_of(self.emitters)
+
+    def require(self, emitter: str, folder: str | Path, what: str | None = None) -> None:
+        """ValueError unless the emitter ``emitter`` (:data:`~.catalogue.EMITTER_NAMES`) ran for
+        ``folder``: it names what is missing (``what``, default: the backend) and the
+        ``fpik-gen --emit`` that writes it."""
+        if emitter in self.emitters:
+            return
+        backend = next(b for b, own in BACKEND_EMITTERS.items() if emitter in own)
+        chosen = self.backends
+        wanted = [b for b in BACKEND_EMITTERS if b in chosen or b == backend]
+        held = f"--emit {','.join(chosen)}" if chosen else "no backend"
+        raise ValueError(
+            f"{Path(folder)}: no {what or f'{backend} backend'} here: arm {self.name!r} was "
+            f"generated with {held}; regenerate it with fpik-gen ARM.yaml --emit "
+            f"{','.join(wanted)}"
+        )
 
     def file_hash(self, name: str) -> str | None:
         for entry in self.files:
@@ -276,7 +214,7 @@ class Manifest:
             ],
             "parameters": dict(self.parameters),
             "solvers": [s.as_dict() for s in self.solvers],
-            "precision": self.precision,
+            "precision": self.precision.value,
             "emitters": list(self.emitters),
             "functions": list(self.functions),
             "files": [{"name": f.name, "sha256": f.sha256} for f in self.files],
@@ -290,11 +228,18 @@ class Manifest:
         order (so a reordering of the parameters counts). Every generated text file records it
         in its header (:data:`CONTENT_LINE`), and :func:`read_verified` compares: an edit of
         ``n_joints``, the precision, the parameters or their order, the functions or a solver's
-        settings makes the manifest disagree with the files it lists."""
-        record = self.as_dict()
-        del record["files"]
-        text = json.dumps(record, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
-        return hashlib.sha256(text.encode("ascii")).hexdigest()
+        settings makes the manifest disagree with the files it lists. A manifest read from a
+        folder gives the hash of what it holds as written (:attr:`recorded_sha256`)."""
+        if self.recorded_sha256 is not None:
+            return self.recorded_sha256
+        return _content_sha256(self.as_dict())
+
+
+def _content_sha256(data: dict[str, Any]) -> str:
+    """The sha256 of a manifest's JSON record without its list of files."""
+    record = {key: value for key, value in data.items() if key != "files"}
+    text = json.dumps(record, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 def _json_limit(value: float) -> float | str:
@@ -374,7 +319,17 @@ def read_manifest(out: str | Path) -> Manifest:
             f"{path}: manifest format {data.get('format')!r}, this fpik-codegen reads "
             f"{FORMAT}; regenerate with fpik-gen"
         )
-    return _parse(_Reader(path), data)
+    return parse_manifest(data, path)
+
+
+def parse_manifest(data: dict[str, Any], path: str | Path) -> Manifest:
+    """The manifest of the decoded JSON ``data`` (read from ``path``), every field validated."""
+    manifest = _parse(_Reader(Path(path)), data)
+    try:
+        recorded = _content_sha256(data)
+    except ValueError as exc:  # a NaN anywhere: not what fpik-gen writes
+        raise GeneratedOutputError(f"{path}: not a valid manifest ({exc})") from None
+    return dataclasses.replace(manifest, recorded_sha256=recorded)
 
 
 def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
@@ -431,19 +386,10 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
             if not isinstance(weights, list) or len(weights) != len(names):
                 raise r.fail(f"{where}.weights", "expected one number per point")
             weights = tuple(r.number(w, f"{where}.weights") for w in weights)
-        settings = {k: v for k, v in s.items() if k not in ("name", "points", "variant", "weights")}
-        _check_settings(r, settings, where)
-        solvers.append(
-            SolverEntry(
-                r.name(s, "name", where, _ARM_NAME),
-                names,
-                r.get(s, "variant", str, where),
-                weights,
-                settings,
-            )
-        )
+        name = r.name(s, "name", where, _ARM_NAME)
+        solvers.append(parse_solver(r.fail, s, where, name, names, weights))
     precision = r.get(data, "precision", str)
-    if precision not in PRECISIONS:
+    if precision not in [p.value for p in Precision]:
         raise r.fail("precision", f"unknown precision {precision!r}")
     files = []
     for i, f in enumerate(r.get(data, "files", list)):
@@ -458,72 +404,24 @@ def _parse(r: _Reader, data: dict[str, Any]) -> Manifest:
         points=tuple(points),
         parameters=parameters,
         solvers=tuple(solvers),
-        precision=precision,
-        emitters=tuple(r.get(data, "emitters", list)),
+        precision=Precision(precision),
+        emitters=_emitters(r, data),
         functions=tuple(r.get(data, "functions", list)),
         files=tuple(files),
     )
 
 
-#: Solver settings of the manifest: key -> accepted JSON types (None allowed where listed):
-#: those of every solver, then those of each method.
-_COMMON: dict[str, tuple[type, ...]] = {
-    "method": (str,),
-    "task": (str,),
-    "frame": (int, str, type(None)),
-    "length": (int, float, type(None)),
-    "iterations": (int,),
-    "predictor": (str,),
-    "limits": (str,),
-}
-_FIXED_POINT: dict[str, tuple[type, ...]] = {
-    "A": (int, float),
-    "A_source": (str,),
-    "D": (int, float),
-    "sigma2_bound": (int, float, type(None)),
-    "a_max": (int, float, type(None)),
-}
-_GAUSS_NEWTON: dict[str, tuple[type, ...]] = {
-    "damping": (int, float),
-    "max_step": (int, float),
-    "cg_steps": (int,),
-    "limit_avoidance": (int, float),
-    "null_space": (bool,),
-}
-_CHOICES = {
-    "method": ("fixed_point", "gauss_newton"),
-    "task": ("points", "pose"),
-    "predictor": ("none", "linear"),
-    "limits": ("clamp", "ignore"),
-    "A_source": ("file", "certified", "paper"),
-}
-
-
-def _check_settings(r: _Reader, settings: dict[str, Any], where: str) -> None:
-    method = settings.get("method")
-    own = _GAUSS_NEWTON if method == "gauss_newton" else _FIXED_POINT
-    expected = {**_COMMON, **own}
-    for key, kinds in expected.items():
-        if key == "method" and key not in settings:
-            continue  # folders written before the Gauss-Newton method: eq. 1
-        if key not in settings:
-            raise r.fail(f"{where}.{key}", "missing")
-        value = settings[key]
-        if isinstance(value, bool) is not (kinds == (bool,)) or not isinstance(value, kinds):
-            raise r.fail(f"{where}.{key}", f"unexpected value {value!r}")
-        if key in _CHOICES and value not in _CHOICES[key]:
-            raise r.fail(f"{where}.{key}", f"unknown value {value!r}")
-        if isinstance(value, float) and not math.isfinite(value):
-            raise r.fail(f"{where}.{key}", "not finite")
-    if settings["iterations"] < 1:
-        raise r.fail(f"{where}.iterations", "expected >= 1")
-    if method == "gauss_newton" and not (
-        settings["damping"] >= 0 and settings["max_step"] > 0 and settings["cg_steps"] >= 1
-    ):
-        raise r.fail(f"{where}.damping", "expected damping >= 0, max_step > 0, cg_steps >= 1")
-    unknown = sorted(set(settings) - set(expected))
-    if unknown:
-        raise r.fail(f"{where}.{unknown[0]}", "unknown key")
+def _emitters(r: _Reader, data: dict[str, Any]) -> tuple[str, ...]:
+    """The emitters run; all of them where the manifest does not say (the field is older)."""
+    if "emitters" not in data:
+        return EMITTER_NAMES
+    names = r.get(data, "emitters", list)
+    for i, name in enumerate(names):
+        if name not in EMITTER_NAMES:
+            raise r.fail(f"emitters[{i}]", f"unknown emitter {name!r}")
+    if len(set(names)) != len(names):
+        raise r.fail("emitters", "an emitter is listed twice")
+    return tuple(e for e in EMITTER_NAMES if e in names)
 
 
 def read_verified(folder: str | Path, manifest: Manifest, name: str) -> bytes:

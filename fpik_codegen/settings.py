@@ -52,6 +52,24 @@ RESTART_CHUNK = 4
 FP_SOLVE_ITERATIONS = 1000
 
 
+class Precision(Enum):
+    """Scalar type of the generated C (``fpik-gen --precision``) and of a C build's results."""
+
+    DOUBLE = "double"
+    FLOAT = "float"
+
+
+def precision_of(value: object) -> Precision:
+    """``value`` (a Precision or its name) as a Precision; ValueError if unknown."""
+    if isinstance(value, Precision):
+        return value
+    for member in Precision:
+        if value == member.value:
+            return member
+    names = ", ".join(repr(p.value) for p in Precision)
+    raise ValueError(f"unknown precision {value!r}, expected one of {names}")
+
+
 class Method(Enum):
     """How an iteration computes its joint step.
 
@@ -115,6 +133,15 @@ class Task(Enum):
 
     POINTS = "points"
     POSE = "pose"
+
+
+class GainSource(Enum):
+    """Where a fixed-point solver's gain A comes from: the arm ``FILE``, the ``CERTIFIED``
+    default -2/S, or (no bound: the plain variant) the ``PAPER``'s A."""
+
+    FILE = "file"
+    CERTIFIED = "certified"
+    PAPER = "paper"
 
 
 def predictor_of(value: object) -> Predictor:

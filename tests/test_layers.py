@@ -24,6 +24,7 @@ RUNTIME_SIDE = [
     "solver",
     "catalogue.py",
     "manifest.py",
+    "manifest_solver.py",
     "settings.py",
     "errors.py",
     "durable.py",

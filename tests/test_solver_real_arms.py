@@ -25,6 +25,7 @@ from support.tools import require
 import fpik_codegen
 from fpik_codegen.codegen.cli import main
 from fpik_codegen.manifest import read_manifest
+from fpik_codegen.settings import GainSource
 from fpik_codegen.solver.results import Status
 
 REAL_ARMS = ("ur5", "panda", "puma560", "stanford_arm", "iiwa7")
@@ -213,7 +214,7 @@ def test_the_bound_is_never_exceeded_and_is_tight(arm: str) -> None:
     limits = box(kin)
     q = limits[:, 0] + (limits[:, 1] - limits[:, 0]) * rng.random((40000, kin.n_joints))
     for entry in manifest.solvers:
-        if entry.method == "gauss_newton":  # no gain to certify
+        if entry.fixed_point is None:  # Gauss-Newton: no gain to certify
             assert entry.sigma2_bound is None and entry.a_max is None
             continue
         bound = entry.sigma2_bound
@@ -223,8 +224,8 @@ def test_the_bound_is_never_exceeded_and_is_tight(arm: str) -> None:
         sampled = float(np.max(sigma2[:, 0] ** 2))
         assert sampled <= bound, (arm, entry.name)
         assert bound <= 1.5 * sampled, (arm, entry.name, bound, sampled)
-        if entry.settings["A_source"] == "certified":
-            assert pytest.approx(-2.0 / bound, rel=1e-15) == entry.A
+        if entry.fixed_point.A_source is GainSource.CERTIFIED:
+            assert pytest.approx(-2.0 / bound, rel=1e-15) == entry.fixed_point.A
 
 
 def test_paper_arm_bounds_against_the_closed_form() -> None:
@@ -235,7 +236,9 @@ def test_paper_arm_bounds_against_the_closed_form() -> None:
     assert tool.sigma2_bound is not None and extended.sigma2_bound is not None
     assert 1.94 <= tool.sigma2_bound <= 1.1 * 1.94 + 1e-3
     assert 4 / 1.59 - 0.01 <= extended.sigma2_bound <= 1.1 * 4 / 1.59 + 0.01
-    assert tool.A == -1.0 and tool.D == 0.3 and tool.settings["A_source"] == "file"
+    fixed = tool.fixed_point
+    assert fixed is not None and fixed.A == -1.0 and fixed.D == 0.3
+    assert fixed.A_source is GainSource.FILE
 
 
 @pytest.mark.parametrize("arm", REAL_ARMS)
@@ -246,8 +249,9 @@ def test_the_default_gain_tracks_without_divergence(arm: str) -> None:
     q_nominal = smooth(kin, seconds=1.0, seed=3)
     for entry in read_manifest(GENERATED / arm).solvers:
         tracker = fpik_codegen.load_solver(GENERATED / arm, entry.name)
-        if entry.method == "fixed_point":
-            assert tracker.config.A == entry.A and tracker.sigma2_bound == entry.sigma2_bound
+        if entry.fixed_point is not None:
+            assert tracker.config.A == entry.fixed_point.A
+            assert tracker.sigma2_bound == entry.sigma2_bound
         result = tracker.track(stacked(kin, q_nominal, tracker.points), q_nominal[0])
         assert not result.diverged, (arm, entry.name)
         assert not np.any(result.status == Status.DIVERGED)

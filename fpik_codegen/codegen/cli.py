@@ -4,6 +4,10 @@
 or ``.xml`` is read as a URDF itself (``--base``/``--tip``/``--name`` apply to it only), and
 ``.xacro`` is refused (run ``xacro`` first).
 
+``--emit numpy,c`` writes only some of the backends (``numpy``, ``c``: the C kinematics and
+solvers, ``casadi``; default all), recorded in the manifest; the folder holds exactly what is
+written (files of backends left out are removed, and printed).
+
 ``--inspect ROBOT.urdf`` prints the URDF's tree, leaves and chains instead of generating;
 ``--schema`` prints the arm files' JSON Schema; ``-v`` prints each stage with its time.
 
@@ -13,6 +17,7 @@ Exit status: 0 written (or up to date with --check), 1 stale (--check), 2 bad in
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections.abc import Sequence
@@ -20,12 +25,14 @@ from pathlib import Path
 from typing import NoReturn
 
 from fpik_codegen import __version__
+from fpik_codegen.catalogue import BACKEND_NAMES, MANIFEST_FILE, emitters_of
 from fpik_codegen.codegen.output import check_output, write_output
-from fpik_codegen.codegen.pipeline import Options, Precision, generate
+from fpik_codegen.codegen.pipeline import Options, generate
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.codegen.stages import Stages
 from fpik_codegen.errors import GeneratedOutputError, SpecError, one_line
-from fpik_codegen.settings import Method
+from fpik_codegen.manifest import GaussNewtonEntry, Manifest, parse_manifest, read_manifest
+from fpik_codegen.settings import GainSource, Precision
 from fpik_codegen.spec.arm import ArmSpec
 from fpik_codegen.spec.loader import load_arm
 
@@ -46,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
         description=(
             "Generate forward kinematics, Jacobians and fixed-point IK solvers for the arm "
             "described in ARM.yaml (a DH table or a URDF chain) or in ROBOT.urdf. Writes a folder "
-            "with a standalone NumPy module, C, CasADi and manifest.json."
+            "with a standalone NumPy module, C, CasADi (or those --emit names) and manifest.json."
         ),
         epilog="Exit status: 0 ok, 1 stale output (--check), 2 bad input.",
     )
@@ -110,9 +117,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--precision",
-        choices=[p.value for p in Precision],
-        default=Precision.DOUBLE.value,
+        type=_precision,
+        metavar="{double,float}",
+        default=Precision.DOUBLE,
         help="scalar type of generated C code (default: double)",
+    )
+    parser.add_argument(
+        "--emit",
+        type=_backends,
+        metavar="LIST",
+        default=BACKEND_NAMES,
+        help=(
+            f"comma-separated backends to write, of {', '.join(BACKEND_NAMES)} ('c': the C "
+            "kinematics and solvers; default: all); files of the others are removed from OUT"
+        ),
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     parser.add_argument(
@@ -130,6 +148,30 @@ def _tolerance(text: str) -> float:
     if not (math.isfinite(value) and 0 <= value < math.pi / 4):
         raise argparse.ArgumentTypeError(f"expected 0 <= TOL < pi/4 rad, got {text!r}")
     return value
+
+
+def _precision(text: str) -> Precision:
+    for member in Precision:
+        if text == member.value:
+            return member
+    choices = ", ".join(repr(p.value) for p in Precision)
+    raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from {choices})")
+
+
+def _backends(text: str) -> tuple[str, ...]:
+    """``--emit``: a comma-separated list of distinct backend names, in output order."""
+    names = [part.strip() for part in text.split(",")]
+    known = ", ".join(BACKEND_NAMES)
+    if not any(names):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {known}, got ''")
+    for name in names:
+        if not name:
+            raise argparse.ArgumentTypeError(f"an empty name in {text!r} (a stray comma?)")
+        if name not in BACKEND_NAMES:
+            raise argparse.ArgumentTypeError(f"unknown backend {name!r} (choose from {known})")
+        if names.count(name) > 1:
+            raise argparse.ArgumentTypeError(f"{name!r} is given twice in {text!r}")
+    return tuple(b for b in BACKEND_NAMES if b in names)
 
 
 def _stage_printer(name: str, seconds: float) -> None:
@@ -153,8 +195,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _inspect(args)
         with stages("parse"):
             spec = _load(args, notes)
-        options = Options(precision=Precision(args.precision))
-        files = generate(spec, options, stages=stages)
+        options = Options(precision=args.precision)
+        files = generate(spec, options, emitters_of(args.emit), stages=stages)
         out: Path = args.out if args.out is not None else Path("generated") / spec.name
         if args.check:
             staleness = check_output(files, out)
@@ -165,7 +207,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return 0
             for line in staleness.lines():
                 print(f"{out}: {line}")
+            _selection_note(out, args.emit)
             return 1
+        removed = _left_over(out, files)
         with stages("write"):
             write_output(files, out)
     except SpecError as exc:  # generation's errors (the constants' range) name no file yet
@@ -182,7 +226,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         _summary(
             spec.name, out, files, spec.n_joints, [p.name for p in spec.points], len(spec.solvers)
         )
-        _solver_summary(spec)
+        for name in removed:
+            print(f"  removed {name} (not emitted)")
+        _solver_summary(_written_manifest(files, out))
         for note in notes:
             print(f"  {note}")
     _total(stages, args.verbose)
@@ -192,6 +238,38 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _total(stages: Stages, verbose: bool) -> None:
     if verbose:
         _stage_printer("total", sum(seconds for _, seconds in stages.done))
+
+
+def _left_over(out: Path, files: Sequence[RenderedFile]) -> list[str]:
+    """The files of an existing ``out`` that the new folder will not hold (the write removes
+    them: files of backends no longer emitted, or anything else put there)."""
+    if not out.is_dir():
+        return []
+    names = {f.name for f in files}
+    try:
+        return sorted(p.name for p in out.iterdir() if p.name not in names)
+    except OSError:
+        return []
+
+
+def _selection_note(out: Path, backends: tuple[str, ...]) -> None:
+    """After a stale ``--check``: name the folder's own ``--emit`` if it differs from the one
+    checked, the likely cause."""
+    try:
+        held = read_manifest(out).backends
+    except GeneratedOutputError:
+        return
+    if held != backends:
+        print(
+            f"{out}: note: the folder was generated with --emit {','.join(held) or '(none)'}, "
+            f"checked against --emit {','.join(backends)}"
+        )
+
+
+def _written_manifest(files: Sequence[RenderedFile], out: Path) -> Manifest:
+    """The manifest just written (the last of ``files``)."""
+    (manifest,) = [f for f in files if f.name == MANIFEST_FILE]
+    return parse_manifest(json.loads(manifest.content), out / MANIFEST_FILE)
 
 
 def _is_urdf(arm: str) -> bool:
@@ -276,24 +354,21 @@ def _summary(
         print(f"  {f.name:<40} {len(f.content):>8} bytes")
 
 
-def _solver_summary(spec: ArmSpec) -> None:
-    """Per solver: S (the bound of sigma_max(J_w)^2 over the joint box) and the A in use."""
-    from fpik_codegen.codegen.gain_bound import solver_bounds  # noqa: PLC0415
-
-    bounds = solver_bounds(spec)
-    for solver in spec.solvers:
-        bound = bounds[solver.name]
-        if solver.method is Method.GAUSS_NEWTON:
+def _solver_summary(manifest: Manifest) -> None:
+    """Per solver as the manifest records it: S (the bound of sigma_max(J_w)^2 over the joint
+    box) and the A in use, or the Gauss-Newton settings."""
+    sources = {GainSource.FILE: "file", GainSource.CERTIFIED: "-2/S", GainSource.PAPER: "paper"}
+    for solver in manifest.solvers:
+        s = solver.method_settings
+        if isinstance(s, GaussNewtonEntry):
             print(
-                f"  solver {solver.name}: gauss_newton, damping {solver.damping:g} m/rad, "
-                f"max_step {solver.max_step:g} rad, {solver.iterations} iteration(s) per step"
+                f"  solver {solver.name}: gauss_newton, damping {s.damping:g} m/rad, "
+                f"max_step {s.max_step:g} rad, {solver.iterations} iteration(s) per step"
             )
             continue
-        a_value = solver.resolved_a(bound.value if bound else None)
-        source = "file" if solver.A is not None else ("-2/S" if bound else "paper")
-        gain = f"A = {a_value:.6g} ({source})"
-        if bound is not None:
-            gain += f", S = {bound.value:.6g} m^2/rad^2, |A| < 4/S = {4.0 / bound.value:.6g}"
+        gain = f"A = {s.A:.6g} ({sources[s.A_source]})"
+        if s.sigma2_bound is not None and s.a_max is not None:
+            gain += f", S = {s.sigma2_bound:.6g} m^2/rad^2, |A| < 4/S = {s.a_max:.6g}"
         print(f"  solver {solver.name}: {gain}")
 
 

@@ -52,7 +52,6 @@ STARTS = 16
 ASCENT_STEPS = 150
 MARGIN = 1.1
 SEED = 20240601
-_CACHE: dict[tuple[str, str], GainBound | None] = {}
 
 
 @dataclass(frozen=True)
@@ -170,16 +169,15 @@ def joint_box(spec: ArmSpec) -> FloatArray:
 
 
 def gain_bound(spec: ArmSpec, solver: SolverSpec) -> GainBound | None:
-    """S for a transposed solver, None for the plain variant or an unbounded box (cached)."""
-    key = (spec.sha256(), solver.name)
-    if key not in _CACHE:
-        with np.errstate(all="ignore"):  # huge lengths overflow to inf: S = inf, refused later
-            _CACHE[key] = _compute(spec, solver)
-    return _CACHE[key]
+    """S for a transposed solver, None for the plain variant, a Gauss-Newton solver or an
+    unbounded box. Computed on every call (about a second for a 7-joint arm): the pipeline
+    computes it once per generation and carries it in the arm's context."""
+    with np.errstate(all="ignore"):  # huge lengths overflow to inf: S = inf, refused later
+        return _compute(spec, solver)
 
 
 def solver_bounds(spec: ArmSpec) -> dict[str, GainBound | None]:
-    """:func:`gain_bound` of every solver of the arm, by name."""
+    """:func:`gain_bound` of every solver of the arm, by name (computed, not cached)."""
     return {s.name: gain_bound(spec, s) for s in spec.solvers}
 
 

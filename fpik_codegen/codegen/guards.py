@@ -33,34 +33,37 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import sympy
 
 from fpik_codegen.codegen.functions import CseFunction
-from fpik_codegen.codegen.gain_bound import solver_bounds
+from fpik_codegen.codegen.gain_bound import GainBound
 from fpik_codegen.errors import SpecError
+from fpik_codegen.settings import Precision
 from fpik_codegen.spec.arm import ArmSpec, JointType
 from fpik_codegen.spec.transforms import Matrix
 
 #: Largest finite value per precision of the generated C (NumPy is always double).
-LARGEST = {"double": sys.float_info.max, "float": 3.4028234663852886e38}
+LARGEST = {Precision.DOUBLE: sys.float_info.max, Precision.FLOAT: 3.4028234663852886e38}
 #: Machine epsilon per precision.
-EPSILON = {"double": sys.float_info.epsilon, "float": 2.0**-23}
+EPSILON = {Precision.DOUBLE: sys.float_info.epsilon, Precision.FLOAT: 2.0**-23}
 
 
-def shortest_pose_length(precision: str, arm_reach: float) -> float:
+def shortest_pose_length(precision: Precision, arm_reach: float) -> float:
     """The shortest pose length L [m] whose axis points stay apart from the origin by more than
     rounding, in ``precision``, for an arm of reach ``arm_reach``."""
     return math.sqrt(EPSILON[precision]) * max(1.0, arm_reach)
 
 
-def _fits(value: float, precision: str) -> bool:
+def _fits(value: float, precision: Precision) -> bool:
     return math.isfinite(value) and abs(value) <= LARGEST[precision]
 
 
-def _precisions(precision: str) -> tuple[str, ...]:
-    return ("double",) if precision == "double" else ("double", precision)
+def _precisions(precision: Precision) -> tuple[Precision, ...]:
+    if precision is Precision.DOUBLE:
+        return (Precision.DOUBLE,)
+    return (Precision.DOUBLE, precision)
 
 
 def _spec_values(spec: ArmSpec) -> Iterable[tuple[str, float]]:
@@ -107,7 +110,7 @@ def reach(spec: ArmSpec) -> float:
     return total
 
 
-def check_spec(spec: ArmSpec, precision: str) -> None:
+def check_spec(spec: ArmSpec, precision: Precision) -> None:
     """Refuse the arm unless its printed numbers and its reach fit ``precision`` (and double)."""
     check_tasks(spec)
     for path, value in _spec_values(spec):
@@ -116,8 +119,8 @@ def check_spec(spec: ArmSpec, precision: str) -> None:
                 extra = ", the precision of the generated C (--precision)"
                 raise SpecError(
                     path,
-                    f"{value:g} does not fit a {wanted} (|x| <= {LARGEST[wanted]:.4g})"
-                    + (extra if wanted != "double" else ""),
+                    f"{value:g} does not fit a {wanted.value} (|x| <= {LARGEST[wanted]:.4g})"
+                    + (extra if wanted is not Precision.DOUBLE else ""),
                 )
     total = reach(spec)
     for wanted in _precisions(precision):
@@ -126,8 +129,8 @@ def check_spec(spec: ArmSpec, precision: str) -> None:
             raise SpecError(
                 "joints",
                 f"the arm's reach (the sum of its lengths and offsets at the defaults) is "
-                f"{shown}: positions could overflow a {wanted} (|x| <= {LARGEST[wanted]:.4g}); "
-                "scale the lengths down",
+                f"{shown}: positions could overflow a {wanted.value} "
+                f"(|x| <= {LARGEST[wanted]:.4g}); scale the lengths down",
             )
     for s in spec.solvers:
         if s.length is None:
@@ -136,16 +139,17 @@ def check_spec(spec: ArmSpec, precision: str) -> None:
         if not s.length >= shortest:
             raise SpecError(
                 f"solvers.{s.name}.length",
-                f"{s.length:g} m is too short for {precision} precision: the axis points must be "
-                f"at least sqrt(eps) * max(1 m, reach) = {shortest:.3g} m from the origin (reach "
-                f"{total:.3g} m), else the orientation is lost to rounding",
+                f"{s.length:g} m is too short for {precision.value} precision: the axis points "
+                f"must be at least sqrt(eps) * max(1 m, reach) = {shortest:.3g} m from the "
+                f"origin (reach {total:.3g} m), else the orientation is lost to rounding",
             )
 
 
-def check_gain_bounds(spec: ArmSpec, precision: str) -> None:
-    """Compute every solver's gain bound S (cached) and refuse the arm unless S and the
+def check_gain_bounds(
+    spec: ArmSpec, bounds: Mapping[str, GainBound | None], precision: Precision
+) -> None:
+    """Refuse the arm unless every solver's gain bound S (``bounds``, by solver name) and the
     certified A = -2/S fit ``precision`` (after :func:`check_spec`)."""
-    bounds = solver_bounds(spec)
     for s in spec.solvers:
         bound = bounds.get(s.name)
         if bound is None:
@@ -156,8 +160,8 @@ def check_gain_bounds(spec: ArmSpec, precision: str) -> None:
                 raise SpecError(
                     f"solvers.{s.name}",
                     f"the gain bound S = sigma_max(J)^2 over the joint box is {bound.value:g} "
-                    f"and the certified A = -2/S is {gain:g}: not a usable {wanted} (the arm's "
-                    "lengths are too large); scale them down",
+                    f"and the certified A = -2/S is {gain:g}: not a usable {wanted.value} (the "
+                    "arm's lengths are too large); scale them down",
                 )
 
 
@@ -169,7 +173,7 @@ def _constants(f: CseFunction) -> Iterable[sympy.Expr]:
             yield from sympy.sympify(expr).atoms(sympy.Number)
 
 
-def check_constants(functions: Iterable[CseFunction], precision: str) -> None:
+def check_constants(functions: Iterable[CseFunction], precision: Precision) -> None:
     """Refuse the arm unless every constant of the functions fits ``precision`` (and double)."""
     for f in functions:
         for number in _constants(f):
@@ -181,7 +185,7 @@ def check_constants(functions: Iterable[CseFunction], precision: str) -> None:
                         "",
                         f"the generated function {f.name} needs the constant {shown} (exact "
                         f"sums and products of the arm's lengths and angles), which does not fit "
-                        f"a {wanted} (|x| <= {LARGEST[wanted]:.4g}); scale the lengths down",
+                        f"a {wanted.value} (|x| <= {LARGEST[wanted]:.4g}); scale the lengths down",
                     )
 
 

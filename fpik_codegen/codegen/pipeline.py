@@ -7,10 +7,9 @@ import hashlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from enum import Enum
 
 from fpik_codegen import __version__
-from fpik_codegen.catalogue import MANIFEST_FILE
+from fpik_codegen.catalogue import EMITTER_NAMES, MANIFEST_FILE
 from fpik_codegen.codegen.emitters.c_kinematics import render_c
 from fpik_codegen.codegen.emitters.c_solver import render_c_solvers
 from fpik_codegen.codegen.emitters.casadi_functions import render_casadi
@@ -23,14 +22,8 @@ from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.codegen.stages import Stages
 from fpik_codegen.manifest import FileEntry, JointEntry, Manifest, PointEntry
+from fpik_codegen.settings import Precision
 from fpik_codegen.spec.arm import ArmSpec, Point
-
-
-class Precision(Enum):
-    """Scalar type of generated C code."""
-
-    DOUBLE = "double"
-    FLOAT = "float"
 
 
 @dataclass(frozen=True)
@@ -57,7 +50,8 @@ def _casadi(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
     return render_casadi(context)
 
 
-#: The emitters that render files, in output order. A new emitter registers here.
+#: The emitters that render files, in output order (their names: catalogue.EMITTER_NAMES, which
+#: the manifest and the loaders know). A new emitter registers here and there.
 EMITTERS: list[tuple[str, Emitter]] = [
     ("numpy", _numpy),
     ("c", _c),
@@ -67,6 +61,7 @@ EMITTERS: list[tuple[str, Emitter]] = [
 
 
 def arm_context(spec: ArmSpec) -> ArmContext:
+    """The kinematics' context of ``spec`` (no gain bounds: :func:`generate` computes those)."""
     model = build_model(spec)
     return ArmContext(spec, spec.sha256(), model, arm_functions(model))
 
@@ -80,26 +75,28 @@ def generate(
     """Every file of the output folder, manifest last, as bytes.
 
     ``emitters`` restricts the output to some of :data:`EMITTERS` by name (default: all), e.g.
-    ``("numpy",)`` when only the NumPy module is wanted. ``stages`` times each stage (checks,
+    ``("numpy",)`` when only the NumPy module is wanted (``catalogue.emitters_of`` gives those of
+    ``fpik-gen --emit``); the manifest records them. ``stages`` times each stage (checks,
     derive, CSE, gain bound, one per emitter: ``fpik-gen -v``).
     """
     options = options or Options()
     stage = stages if stages is not None else Stages()
-    known = [name for name, _ in EMITTERS]
+    known = list(EMITTER_NAMES)
     wanted = known if emitters is None else list(emitters)
     unknown = sorted(set(wanted) - set(known))
     if unknown:
         raise ValueError(f"unknown emitters {unknown} (available: {', '.join(known)})")
     with stage("check numbers"):
-        check_spec(spec, options.precision.value)  # numbers and reach fit the precision
-    with stage("gain bound"):  # each solver's S, computed once and cached for the manifest, C
-        check_gain_bounds(spec, options.precision.value)
+        check_spec(spec, options.precision)  # numbers and reach fit the precision
+    with stage("gain bound"):  # each solver's S, computed once: the context carries it
+        bounds = solver_bounds(spec)
+        check_gain_bounds(spec, bounds, options.precision)
     with stage("derive"):
         model = build_model(spec)
     with stage("CSE"):
-        context = ArmContext(spec, spec.sha256(), model, arm_functions(model))
+        context = ArmContext(spec, spec.sha256(), model, arm_functions(model), bounds=bounds)
     with stage("check constants"):
-        check_constants(context.functions, options.precision.value)  # no inf in the code
+        check_constants(context.functions, options.precision)  # no inf in the code
     used = [name for name, _ in EMITTERS if name in wanted]
     record = _manifest(context, options, used)
     # every header records the manifest's content hash: loaders refuse an edited manifest.json
@@ -117,8 +114,8 @@ def generate(
     return tuple(files)
 
 
-def _bound(spec: ArmSpec, solver: str) -> float | None:
-    bound = solver_bounds(spec)[solver]
+def _bound(context: ArmContext, solver: str) -> float | None:
+    bound = context.bounds[solver]
     return bound.value if bound is not None else None
 
 
@@ -142,10 +139,10 @@ def _manifest(context: ArmContext, options: Options, emitters: list[str]) -> Man
         points=tuple(_point_entry(p) for p in spec.points),
         parameters={p.name: p.default for p in spec.parameters},
         solvers=tuple(
-            s.manifest_entry(_bound(spec, s.name), spec.n_joints, task_null_space(spec, s))
+            s.manifest_entry(_bound(context, s.name), spec.n_joints, task_null_space(spec, s))
             for s in spec.solvers
         ),
-        precision=options.precision.value,
+        precision=options.precision,
         emitters=tuple(emitters),
         functions=tuple(f.name for f in context.functions),
     )

@@ -24,6 +24,7 @@ from fpik_codegen.errors import GeneratedOutputError
 from fpik_codegen.manifest import Manifest, read_verified
 from fpik_codegen.runtime.cbuild import build_shared_library
 from fpik_codegen.runtime.threads import thread_pool, worker_count
+from fpik_codegen.settings import Precision
 
 Shapes = tuple[tuple[int, ...], ...]
 
@@ -40,9 +41,10 @@ class CBackend:
         self.library_path = library
         self.name: str = manifest.name
         self.n = manifest.n_joints
-        self.precision: str = manifest.precision
-        real: Any = ctypes.c_float if self.precision == "float" else ctypes.c_double
-        self.dtype = np.float32 if self.precision == "float" else np.float64
+        self.precision = manifest.precision
+        single = self.precision is Precision.FLOAT
+        real: Any = ctypes.c_float if single else ctypes.c_double
+        self.dtype = np.float32 if single else np.float64
         self.parameter_names = tuple(manifest.parameters)
         self._lib = ctypes.CDLL(str(library))
         self._params_type: Any = None

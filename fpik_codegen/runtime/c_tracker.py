@@ -43,7 +43,6 @@ from fpik_codegen.settings import (
     Predictor,
     check_method_settings,
     limits_of,
-    method_of,
     predictor_of,
 )
 from fpik_codegen.solver.checks import (
@@ -126,29 +125,29 @@ class CTracker:
         self.arm: str = manifest.name
         self.name: str = solver.name
         self.points: tuple[str, ...] = solver.points
-        self.variant: str = solver.variant
+        self.variant: str = solver.variant.value
         self.weights: tuple[float, ...] = solver.weights or (1.0,) * len(self.points)
         self.n_joints = manifest.n_joints
         self.dim = 3 * len(self.points)
-        self.precision: str = manifest.precision
+        self.precision: str = manifest.precision.value
         self.parameters: dict[str, float] = dict(manifest.parameters)
-        newton = solver.method == Method.GAUSS_NEWTON.value
-        self.method = method_of(solver.method)
+        newton, fixed = solver.gauss_newton, solver.fixed_point
+        self.method = solver.method
         self.config = TrackerConfig(
-            0.0 if newton else solver.A,
-            0.0 if newton else solver.D,
+            fixed.A if fixed else 0.0,
+            fixed.D if fixed else 0.0,
             solver.iterations,
-            solver.predictor,
-            solver.limits,
-            solver.method,
-            solver.damping if newton else GN_DAMPING,
-            solver.max_step if newton else GN_MAX_STEP,
-            solver.limit_avoidance if newton else 0.0,
+            solver.predictor.value,
+            solver.limits.value,
+            solver.method.value,
+            newton.damping if newton else GN_DAMPING,
+            newton.max_step if newton else GN_MAX_STEP,
+            newton.limit_avoidance if newton else 0.0,
         )
-        self.null_space = solver.null_space if newton else False
+        self.null_space = newton.null_space if newton else False
         self.sigma2_bound = solver.sigma2_bound
         self.a_max = solver.a_max
-        self.task, self.frame, self.length = solver.task, solver.frame, solver.length
+        self.task, self.frame, self.length = solver.task.value, solver.frame, solver.length
         self.joint_limits = np.array([j.limits for j in manifest.joints], dtype=np.float64)
         self._dtype = np.float32 if self.precision == "float" else np.float64
         self._configs: dict[tuple[object, ...], Any] = {}
@@ -624,6 +623,8 @@ def load_solver(
     where the CPU has AVX; False runs the scalar lanes)."""
     folder = Path(out)
     manifest = read_manifest(folder)
+    manifest.require("c_solver", folder, "C solvers")
+    manifest.require("c", folder, "C kinematics")
     solver = manifest.solver(name)
     flags = build_flags(manifest.name, build_options)
     sources, units = solver_sources(folder, manifest)

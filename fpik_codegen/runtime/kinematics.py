@@ -16,8 +16,9 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpik_codegen.catalogue import numpy_module_file
+from fpik_codegen.catalogue import BACKEND_NAMES, numpy_module_file
 from fpik_codegen.manifest import Manifest, read_manifest, read_verified
+from fpik_codegen.settings import Precision
 from fpik_codegen.solver.checks import FLOAT_MAX, parameter_values, real_array
 
 FloatArray = NDArray[np.float64]
@@ -80,7 +81,7 @@ class Kinematics:
         self.solvers: tuple[dict[str, Any], ...] = tuple(s.as_dict() for s in manifest.solvers)
         self.backend = kind
         self._impl = backend
-        float_c = kind == "c" and manifest.precision == "float"
+        float_c = kind == "c" and manifest.precision is Precision.FLOAT
         self._largest: float | None = FLOAT_MAX if float_c else None
 
     def __repr__(self) -> str:
@@ -151,18 +152,20 @@ class Kinematics:
         return np.asarray(self._impl.call("geometric_jacobian", self._q(q), self._params(params)))
 
 
-BACKEND_NAMES = ("numpy", "c", "casadi")
-
-
 def load(out: str | Path, backend: str = "numpy") -> Kinematics:
     """Load the generated kinematics in folder ``out`` (written by ``fpik-gen``).
 
     ``backend``: ``"numpy"`` imports the generated module; ``"c"`` compiles the generated C into a
     cached shared library (CompilerNotFoundError, a RuntimeError, if there is no C compiler) and
     evaluates each batch in one C call; ``"casadi"`` reads the serialized CasADi functions.
+    A backend that was not emitted into the folder (``fpik-gen --emit``) is a ValueError naming
+    it and the ``--emit`` that writes it.
     """
     folder = Path(out)
+    if backend not in BACKEND_NAMES:
+        raise ValueError(f"unknown backend {backend!r} (available: {', '.join(BACKEND_NAMES)})")
     manifest = read_manifest(folder)
+    manifest.require(backend, folder)
     if backend == "numpy":
         return Kinematics(manifest, NumpyBackend(_import_module(folder, manifest)), backend)
     if backend == "c":  # compiled with the system compiler, cached (see fpik_codegen.cbuild)

@@ -53,6 +53,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from fpik_codegen.manifest_solver import GaussNewtonEntry
 from fpik_codegen.settings import (
     DEFAULT_ITERATIONS,
     DIVERGENCE_FLOOR,
@@ -71,6 +72,7 @@ from fpik_codegen.settings import (
     Method,
     Predictor,
     SolverVariant,
+    Task,
     check_method_settings,
     limits_of,
     method_of,
@@ -283,28 +285,35 @@ class FixedPointSolver:
         if manifest is None:
             raise ValueError("from_solver needs a kinematics object from fpik_codegen.load()")
         entry = manifest.solver(name)
-        pose_length = entry.length if entry.task == "pose" else None
+        pose_length = entry.length if entry.task is Task.POSE else None
         common: dict[str, Any] = {
             "limits": entry.limits,
             "predictor": entry.predictor,
             "iterations": entry.iterations,
             "pose_length": pose_length,
         }
-        if entry.method == Method.GAUSS_NEWTON.value:
+        settings = entry.method_settings
+        if isinstance(settings, GaussNewtonEntry):
             return cls(
                 kin,
                 entry.points,
                 weights=entry.weights,
                 method=Method.GAUSS_NEWTON,
-                damping=entry.damping,
-                max_step=entry.max_step,
-                cg_steps=entry.cg_steps,
-                limit_avoidance=entry.limit_avoidance,
-                null_space=entry.null_space,
+                damping=settings.damping,
+                max_step=settings.max_step,
+                cg_steps=settings.cg_steps,
+                limit_avoidance=settings.limit_avoidance,
+                null_space=settings.null_space,
                 **common,
             )
         return cls(
-            kin, entry.points, entry.variant, linear(D=entry.D), entry.A, entry.weights, **common
+            kin,
+            entry.points,
+            entry.variant,
+            linear(D=settings.D),
+            settings.A,
+            entry.weights,
+            **common,
         )
 
     def __repr__(self) -> str:

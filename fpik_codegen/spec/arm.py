@@ -10,11 +10,11 @@ import hashlib
 import json
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any, cast
+from typing import cast
 
 import sympy
 
-from fpik_codegen.manifest import SolverEntry
+from fpik_codegen.manifest_solver import FixedPointEntry, GaussNewtonEntry, SolverEntry
 from fpik_codegen.settings import (
     CERTIFIED_GAIN_FACTOR,
     DEFAULT_ITERATIONS,
@@ -24,6 +24,7 @@ from fpik_codegen.settings import (
     PAPER_A,
     PAPER_D,
     STABILITY_FACTOR,
+    GainSource,
     Limits,
     Method,
     Predictor,
@@ -163,41 +164,44 @@ class SolverSpec:
     def manifest_entry(
         self, sigma2_bound: float | None, n_joints: int = 0, null_space: bool = False
     ) -> SolverEntry:
-        """The manifest's record: the task and every resolved default (``A_source`` says where A
-        came from: ``file``, ``certified`` or ``paper``; a Gauss-Newton solver records its
+        """The manifest's record: the task and every resolved default (the gain's source:
+        the ``file``, the ``certified`` -2/S or the ``paper``; a Gauss-Newton solver records its
         settings and whether its task leaves a null space instead of A and D)."""
+        settings: FixedPointEntry | GaussNewtonEntry
         if self.method is Method.GAUSS_NEWTON:
-            newton: dict[str, Any] = {
-                "method": self.method.value,
-                "task": self.task.value,
-                "frame": self.frame,
-                "length": self.length,
-                "damping": self.damping,
-                "max_step": self.max_step,
-                "cg_steps": self.resolved_cg_steps(n_joints),
-                "limit_avoidance": self.limit_avoidance,
-                "null_space": null_space,
-                "iterations": self.iterations,
-                "predictor": self.predictor.value,
-                "limits": self.limits.value,
-            }
-            return SolverEntry(self.name, self.points, self.variant.value, self.weights, newton)
-        source = "file" if self.A is not None else ("certified" if sigma2_bound else "paper")
-        settings: dict[str, Any] = {
-            "method": self.method.value,
-            "task": self.task.value,
-            "frame": self.frame,
-            "length": self.length,
-            "A": self.resolved_a(sigma2_bound),
-            "A_source": source,
-            "D": self.D,
-            "iterations": self.iterations,
-            "predictor": self.predictor.value,
-            "limits": self.limits.value,
-            "sigma2_bound": sigma2_bound,
-            "a_max": STABILITY_FACTOR / sigma2_bound if sigma2_bound else None,
-        }
-        return SolverEntry(self.name, self.points, self.variant.value, self.weights, settings)
+            settings = GaussNewtonEntry(
+                self.damping,
+                self.max_step,
+                self.resolved_cg_steps(n_joints),
+                self.limit_avoidance,
+                null_space,
+            )
+        else:
+            source = (
+                GainSource.FILE
+                if self.A is not None
+                else (GainSource.CERTIFIED if sigma2_bound else GainSource.PAPER)
+            )
+            settings = FixedPointEntry(
+                self.resolved_a(sigma2_bound),
+                source,
+                self.D,
+                sigma2_bound,
+                STABILITY_FACTOR / sigma2_bound if sigma2_bound else None,
+            )
+        return SolverEntry(
+            name=self.name,
+            points=self.points,
+            variant=self.variant,
+            weights=self.weights,
+            task=self.task,
+            frame=self.frame,
+            length=self.length,
+            iterations=self.iterations,
+            predictor=self.predictor,
+            limits=self.limits,
+            method_settings=settings,
+        )
 
 
 @dataclass(frozen=True)

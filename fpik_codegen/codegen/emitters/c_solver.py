@@ -60,7 +60,7 @@ from fpik_codegen.codegen.emitters.c_turn import (
 )
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
 from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
-from fpik_codegen.codegen.gain_bound import solver_bounds, task_null_space
+from fpik_codegen.codegen.gain_bound import task_null_space
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.render import RenderedFile, render
 from fpik_codegen.settings import (
@@ -1609,7 +1609,7 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         return ()
     names = CNames(spec.name)
     printer = CPrinter(precision=precision)
-    bounds = solver_bounds(spec)
+    bounds = context.bounds  # computed once by the pipeline
     writers = []
     for s in spec.solvers:
         bound = bounds[s.name]

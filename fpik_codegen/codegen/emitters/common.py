@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import textwrap
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 from fpik_codegen import __version__
 from fpik_codegen.codegen.functions import CseFunction
+from fpik_codegen.codegen.gain_bound import GainBound
 from fpik_codegen.codegen.model import SymbolicModel
 from fpik_codegen.manifest import CONTENT_LINE
 from fpik_codegen.spec.arm import ArmSpec, JointType
@@ -23,6 +25,9 @@ class ArmContext:
     #: sha256 of the manifest's content (:meth:`~fpik_codegen.manifest.Manifest.content_sha256`),
     #: recorded in every header so that loaders see an edited manifest.json
     manifest_hash: str = ""
+    #: every solver's gain bound S by solver name (None: none to certify), computed once by
+    #: :func:`~fpik_codegen.codegen.pipeline.generate` for the guards, the manifest and the C
+    bounds: Mapping[str, GainBound | None] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
