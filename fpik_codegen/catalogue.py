@@ -117,16 +117,22 @@ def catalogue(points: tuple[str, ...], n: int) -> tuple[FunctionEntry, ...]:
     return tuple(entries)
 
 
-#: Name parts of every generated solver function ``<arm>_<solver>_<part>`` (name-collision checks):
-#: the public ones, then the file-local helpers of ``<arm>_solver.c``.
-SOLVER_FUNCTION_PARTS = (
+#: The functions ``<arm>_<solver>_<part>`` that ``<arm>_solver.h`` declares for every solver
+#: (``target``: pose tasks only).
+SOLVER_PUBLIC_PARTS = (
     "solve",
+    "solve_restarts",
     "track",
     "track_report",
     "track_batch",
     "track_batch_report",
     "limits",
     "target",
+)
+#: Name parts of every generated solver function ``<arm>_<solver>_<part>`` (name-collision checks):
+#: the public ones, then the file-local helpers of ``<arm>_solver.c``.
+SOLVER_FUNCTION_PARTS = (
+    *SOLVER_PUBLIC_PARTS,
     "lane",
     "trig",
     "turn",
