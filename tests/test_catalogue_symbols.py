@@ -24,8 +24,10 @@ from fpik_codegen.catalogue import (
     numpy_module_file,
     solver_header_file,
 )
+from fpik_codegen.errors import SpecError
 from fpik_codegen.manifest import Manifest, read_manifest
 from fpik_codegen.settings import Task
+from fpik_codegen.spec.loader import parse_arm_text
 
 
 def _catalogued(manifest: Manifest) -> list[str]:
@@ -94,3 +96,15 @@ def test_the_casadi_functions_are_exactly_the_catalogued_ones(arm: str) -> None:
         rf"^int {base}_(\w+)\(const casadi_real\*\* arg, casadi_real\*\* res", header, re.M
     )
     assert entry_points == names
+
+
+def test_a_point_named_after_a_solver_function_is_refused() -> None:
+    """Every public solver function takes part in the arm file's name-collision check: a solver
+    ``position`` and a point ``solve_restarts`` would both define
+    ``<arm>_position_solve_restarts``."""
+    text = (
+        "name: arm\nconvention: standard\njoints:\n  - {name: q1, a: 1}\n  - {name: q2, a: 1}\n"
+        "points:\n  solve_restarts: {frame: 1}\nsolvers:\n  position: {points: [tool]}\n"
+    )
+    with pytest.raises(SpecError, match="'position_solve_restarts' collides with points"):
+        parse_arm_text(text)

@@ -129,8 +129,8 @@ def test_halton_seeds_by_hand() -> None:
 
 
 def test_null_space_found_from_the_task(ur5: Any, panda: Any) -> None:
-    assert ur5.manifest.solver("ik").null_space is False  # 6 joints, pose rank 6
-    assert panda.manifest.solver("ik").null_space is True  # 7 joints
+    assert ur5.manifest.solver("ik").gauss_newton.null_space is False  # 6 joints, pose rank 6
+    assert panda.manifest.solver("ik").gauss_newton.null_space is True  # 7 joints
     # the Python solver decides the same from the generated kinematics
     for kin, expected in ((ur5, False), (panda, True)):
         points = kin.manifest.solver("ik").points
