@@ -13,7 +13,7 @@ import sympy
 from support.paths import EXAMPLES_DIR
 
 import fpik_codegen
-from fpik_codegen.codegen.cli import _urdf_section_warning, main
+from fpik_codegen.codegen.cli import _urdf_section_warning, build_parser, main
 from fpik_codegen.codegen.opcount import operation_count
 from fpik_codegen.codegen.pipeline import arm_context
 from fpik_codegen.spec.loader import parse_arm
@@ -177,3 +177,15 @@ def test_snapping_makes_right_angles_exact_and_reports_the_deviation(tmp_path: P
         return operation_count(f).mul
 
     assert cost(snapped) < cost(chain)
+
+
+def test_the_cli_guide_lists_every_flag() -> None:
+    """docs/guide/cli.md's synopsis and flag table name every option of the parser."""
+    text = (EXAMPLES_DIR.parent / "docs" / "guide" / "cli.md").read_text()
+    table = [line for line in text.splitlines() if line.startswith("| `")]
+    synopsis = text.split("```")[1]
+    for action in build_parser()._actions:
+        options = [o for o in action.option_strings if o not in ("-h", "--help")]
+        if options:
+            assert any(f"`{o}" in row for o in options for row in table), options
+            assert any(o in synopsis for o in options), options
