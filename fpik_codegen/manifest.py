@@ -7,6 +7,8 @@ validates every field's type and shape and refuses anything else with a
 and checks it against the sha256 the manifest records, and the manifest itself against the
 sha256 of its content that every generated text file records in its header, so a stale folder
 (a file from another run) or one damaged or edited by accident is refused instead of evaluated.
+The solver entries are typed once, when read (:mod:`.manifest_solver`); ``emitters`` records
+what ``fpik-gen --emit`` chose, and :meth:`Manifest.require` refuses a backend left out.
 
 What the check is not: a signature. Anyone who can write the folder can also write matching
 hashes into ``manifest.json`` and the headers, and the folder then loads whatever it holds (a
@@ -175,7 +177,7 @@ class Manifest:
         ``fpik-gen --emit`` that writes it."""
         if emitter in self.emitters:
             return
-        backend = next(b for b, own in BACKEND_EMITTERS.items() if emitter in own)
+        backend = next((b for b, own in BACKEND_EMITTERS.items() if emitter in own), emitter)
         chosen = self.backends
         wanted = [b for b in BACKEND_EMITTERS if b in chosen or b == backend]
         held = f"--emit {','.join(chosen)}" if chosen else "no backend"
