@@ -8,7 +8,7 @@ serialized CasADi functions). Solvers depend only on its ``position`` and ``jaco
 from __future__ import annotations
 
 import sys
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import ModuleType
 from typing import Any, Protocol
@@ -16,7 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpik_codegen.catalogue import numpy_module_file
+from fpik_codegen.catalogue import catalogue, numpy_module_file
 from fpik_codegen.manifest import Manifest, read_manifest, read_verified
 from fpik_codegen.solver.checks import FLOAT_MAX, parameter_values, real_array
 
@@ -139,6 +139,22 @@ class Kinematics:
         name = f"position_jacobian_{self._point(point)}"
         pos, jac = self._impl.call(name, self._q(q), self._params(params))
         return np.asarray(pos), np.asarray(jac)
+
+    def unchecked(self, function: str) -> Callable[[FloatArray], Any]:
+        """The generated function ``function`` (e.g. ``"position_jacobian_tool"``) with the
+        arm's default parameters, without the argument checks of the methods above: for a hot
+        loop that checked its joints once, such as the solver's iteration. The callable takes a
+        float64 array q of shape (n,) or (..., n) and returns the function's outputs as the
+        backend writes them (NumPy: the generated module's function itself). ValueError for a
+        name the arm's catalogue does not have."""
+        names = {entry.name for entry in catalogue(self.points, self.n_joints)}
+        if function not in names:
+            raise ValueError(f"arm {self.name!r} has no generated function {function!r}")
+        if isinstance(self._impl, NumpyBackend):  # the module's keyword defaults are the arm's
+            found: Callable[[FloatArray], Any] = getattr(self._impl.module, function)
+            return found
+        impl, defaults = self._impl, self._params(None)
+        return lambda q: impl.call(function, q, defaults)
 
     def pose(self, q: ArrayLike, params: Mapping[str, float] | None = None) -> FloatArray:
         """Homogeneous transform of the tool frame in the world frame, shape (..., 4, 4)."""

@@ -48,6 +48,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from enum import Enum
+from functools import partial
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -77,7 +78,7 @@ from fpik_codegen.settings import (
     predictor_of,
 )
 from fpik_codegen.solver.checks import check_reference, count, finite_array, finite_number
-from fpik_codegen.solver.deform import Deformation, deformation, linear
+from fpik_codegen.solver.deform import Deformation, DeformKind, deformation, linear
 from fpik_codegen.solver.diagnostics import GainCheck, GainWarning, gain_checks, gain_message
 from fpik_codegen.solver.newton import (
     GaussNewtonSettings,
@@ -87,6 +88,7 @@ from fpik_codegen.solver.newton import (
     next_momentum,
     rank_samples,
 )
+from fpik_codegen.solver.newton_floats import gauss_newton_step as gauss_newton_one
 from fpik_codegen.solver.pose import pose_errors, pose_target, poses
 from fpik_codegen.solver.results import (
     CONVERGED_CODE,
@@ -120,6 +122,9 @@ __all__ = [
     "Status",
     "TrackResult",
 ]
+
+#: Positions (m,) and the weighted Jacobian (m, n) (None for the plain variant) at one q.
+Evaluation = tuple[FloatArray, FloatArray | None]
 
 #: Default DLS damping lambda [m].
 DEFAULT_DAMPING = 0.05
@@ -269,8 +274,10 @@ class FixedPointSolver:
         combined = getattr(kin, "position_jacobian", None)
         self._position_jacobian = combined if callable(combined) else None
         self._verified = False  # output shapes of kin checked (on the first evaluation)
+        self._one: Callable[[FloatArray], Evaluation] | None = None  # _evaluate_one's calls
         self._gn: GaussNewtonSettings | None = None  # resolved on first use (needs n)
         self._zones = np.zeros(0)  # the limit avoidance's zones, with _gn
+        self._box_lists: tuple[list[float], list[float], list[float]] | None = None
 
     @classmethod
     def from_solver(cls, kin: Any, name: str) -> FixedPointSolver:
@@ -386,22 +393,52 @@ class FixedPointSolver:
             jac = np.concatenate([b for _, b in pairs], axis=-2)
         return pos, (jac * self._row_weights[:, None] if self._weighted else jac)
 
-    def _evaluate_one(self, q: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+    def _evaluate_one(self, q: FloatArray) -> Evaluation:
         """:meth:`_evaluate` at one configuration q (n,): positions (m,) and the weighted
-        Jacobian (m, n), by 1-D kinematics calls once shapes were verified."""
+        Jacobian (m, n), by 1-D kinematics calls once shapes were verified (without the loaded
+        object's argument checks where it offers :meth:`~fpik_codegen.Kinematics.unchecked`:
+        q is a float64 (n,) array the solver made)."""
         if not self._verified or self._position_jacobian is None:
             pos, jac = self._evaluate(q[None], checked=self._verified)
             self._verified = True
             return pos[0], None if jac is None else jac[0]
+        if self._one is None:
+            self._one = self._one_evaluator()
+        return self._one(q)
+
+    def _one_evaluator(self) -> Callable[[FloatArray], Evaluation]:
+        """The function of :meth:`_evaluate_one` once shapes were verified: one call per task
+        point (``position_jacobian_<point>``, or ``position_<point>`` for the plain variant)."""
+        unchecked = getattr(self.kin, "unchecked", None)
+        points = self.points
         if not self.variant.needs_jacobian:
-            return self.task_position(q), None
-        if len(self.points) == 1:
-            pos, jac = self._position_jacobian(q, self.points[0])
+            if callable(unchecked):
+                positions = [unchecked(f"position_{p}") for p in points]
+            else:
+                positions = [partial(self.kin.position, point=p) for p in points]
+            if len(positions) == 1:
+                return lambda q: (positions[0](q), None)
+            return lambda q: (np.concatenate([f(q) for f in positions]), None)
+        assert self._position_jacobian is not None
+        if callable(unchecked):
+            both = [unchecked(f"position_jacobian_{p}") for p in points]
         else:
-            pairs = [self._position_jacobian(q, p) for p in self.points]
-            pos = np.concatenate([a for a, _ in pairs])
-            jac = np.concatenate([b for _, b in pairs])
-        return pos, (jac * self._row_weights[:, None] if self._weighted else jac)
+            both = [partial(self._position_jacobian, point=p) for p in points]
+        weights = self._row_weights[:, None] if self._weighted else None
+        if len(both) == 1 and weights is None:
+            single: Callable[[FloatArray], Evaluation] = both[0]
+            return single
+
+        def evaluate(q: FloatArray) -> Evaluation:
+            if len(both) == 1:
+                pos, jac = both[0](q)
+            else:
+                pairs = [f(q) for f in both]
+                pos = np.concatenate([a for a, _ in pairs])
+                jac = np.concatenate([b for _, b in pairs])
+            return pos, (jac if weights is None else jac * weights)
+
+        return evaluate
 
     def _project(self, q: FloatArray) -> FloatArray:
         return np.clip(q, self.lower, self.upper) if self.limits is Limits.CLAMP else q
@@ -526,54 +563,84 @@ class FixedPointSolver:
         max_iter: int,
         limit: float,
         momentum: FloatArray | None = None,
-    ) -> tuple[FloatArray, float, int, int, FloatArray]:
+        evaluation: Evaluation | None = None,
+    ) -> tuple[FloatArray, float, int, int, FloatArray, Evaluation]:
         """:meth:`_iterate` for one row, x (m,) and q (n,), with the divergence limit [m] given:
-        the same arithmetic on 1-D arrays and Python floats, without the batch bookkeeping (the
-        per-step path of :meth:`track`). ``momentum`` (n,): the Gauss-Newton first iteration's
-        predicted motion. Returns q, err, accepted iterations, status code and the sum of the
-        Gauss-Newton avoidance steps taken (zeros for the other methods)."""
-        pos, jac = self._evaluate_one(q)
+        the same arithmetic on 1-D arrays and Python floats (the Gauss-Newton step on lists of
+        floats, :mod:`.newton_floats`), without the batch bookkeeping (the per-step path of
+        :meth:`track`). ``momentum`` (n,): the Gauss-Newton first iteration's predicted motion.
+        ``evaluation``: the positions and weighted Jacobian at q when the caller has them (the
+        previous track step ended at q). Returns q, err, accepted iterations, status code, the
+        sum of the Gauss-Newton avoidance steps taken (zeros for the other methods) and the
+        evaluation at the returned q."""
+        if evaluation is None:
+            evaluation = self._evaluate_one(q)
+        pos, jac = evaluation
         r = pos - x
-        err = math.sqrt(float((r * r).sum()))
+        err = math.sqrt(float(r @ r))
         if not math.isfinite(err):
             raise ValueError("kin.position returned non-finite values at the start q")
         fixed = self.variant.is_fixed_point and self.method is Method.FIXED_POINT
+        newton = self.method is Method.GAUSS_NEWTON
         # the clamp's bounds, None when the limits are ignored or the kinematics has none
         lower, upper = (self.lower, self.upper) if self.limits is Limits.CLAMP else (None, None)
         A, deform, weights = self.A, self.deform, self._row_weights  # noqa: N806
+        xi_star, function = deform.xi_star, deform.function
+        floats = deform.kind is DeformKind.LINEAR  # F(xi) = xi/2 + D: exact on Python floats
+        settings = self._gauss_newton(len(q)) if newton else None
+        box = self._float_box() if newton else None
         k = 0
         avoided = np.zeros_like(q)
         while True:
             if err <= tol:
-                return q, err, k, CONVERGED_CODE, avoided
+                return q, err, k, CONVERGED_CODE, avoided, evaluation
             if k >= max_iter:
-                return q, err, k, MAX_ITER_CODE, avoided
+                return q, err, k, MAX_ITER_CODE, avoided, evaluation
             r_w = r * weights if self._weighted else r
             if fixed:
                 d = r_w if jac is None else r_w @ jac
-                norm = math.sqrt(float((d * d).sum()))
-                scale = float(deform.step_lengths(A, np.float64(norm))) / norm if norm > 0 else 0.0
-                q_new = q + scale * d
-            elif self.method is Method.GAUSS_NEWTON:
-                v = None if momentum is None or k > 0 else momentum
-                dq, avoid = self._step(r_w, jac, q, v)
-                q_new = q + dq
+                norm = math.sqrt(float(d @ d))
+                if norm > 0:
+                    xi = A * norm + xi_star
+                    length = function(xi) if floats else function(np.float64(xi))  # type: ignore[arg-type]
+                    q_new = q + (float(length - xi_star) / norm) * d
+                else:
+                    q_new = q + 0.0 * d
+            elif settings is not None:
+                assert jac is not None
+                v = None if momentum is None or k > 0 else momentum.tolist()
+                step, avoid = gauss_newton_one(
+                    r_w.tolist(), jac.tolist(), q.tolist(), v, settings, box
+                )
+                q_new = q + np.array(step)
                 if avoid is not None:
-                    avoided = avoided + avoid
+                    avoided = avoided + np.array(avoid)
             else:
                 batch = None if jac is None else jac[None]
                 q_new = q + self._step(r_w[None], batch, q[None], None)[0][0]
             if lower is not None and upper is not None:
                 q_new = np.minimum(np.maximum(q_new, lower), upper)
-            if not np.isfinite(q_new).all():
-                return q, err, k, DIVERGED_CODE, avoided
-            pos, jac_new = self._evaluate_one(q_new)
-            r_new = pos - x
-            err_new = math.sqrt(float((r_new * r_new).sum()))
+            # a finite sum means finite entries; an infinite one may be an overflow: look closer
+            if not math.isfinite(float(q_new.sum())) and not np.isfinite(q_new).all():
+                return q, err, k, DIVERGED_CODE, avoided, evaluation
+            candidate = self._evaluate_one(q_new)
+            r_new = candidate[0] - x
+            err_new = math.sqrt(float(r_new @ r_new))
             if not err_new <= limit:  # also NaN
-                return q, err, k, DIVERGED_CODE, avoided
-            q, r, err, jac = q_new, r_new, err_new, jac_new
+                return q, err, k, DIVERGED_CODE, avoided, evaluation
+            q, r, err, evaluation = q_new, r_new, err_new, candidate
+            jac = candidate[1]
             k += 1
+
+    def _float_box(self) -> tuple[list[float], list[float], list[float]] | None:
+        """The joint limits and avoidance zones as lists (the Gauss-Newton step on floats), or
+        None when the kinematics has no limits; made once."""
+        lower, upper = self._box
+        if lower is None or upper is None:
+            return None
+        if self._box_lists is None:
+            self._box_lists = lower.tolist(), upper.tolist(), self._zones.tolist()
+        return self._box_lists
 
     def _limit(self, e_ref: FloatArray) -> FloatArray:
         check_reference(e_ref, self.m, self.divergence_ratio)  # the C trackers: BAD_INPUT
@@ -751,22 +818,25 @@ class FixedPointSolver:
         newton = self.method is Method.GAUSS_NEWTON
         null_space = newton and solver._gauss_newton(n).null_space
         predicted, avoided = np.zeros(n), np.zeros(n)
+        start = q_prev[0]
+        evaluation: Evaluation | None = None  # at start, when the last step ended there
         for k in range(n_steps):
-            start, momentum = q_prev, None
+            momentum = None
             if mode is Predictor.LINEAR and k >= 2:
                 if newton:  # the predicted motion is the first iteration's damping target
                     motion = q_out[k - 1] - q_out[k - 2]
                     predicted = next_momentum(motion, avoided, predicted, null_space)
                     momentum = predicted
                 else:
-                    start = solver._project(2.0 * q_out[k - 1 : k] - q_out[k - 2 : k - 1])
+                    start = solver._project(2.0 * q_out[k - 1] - q_out[k - 2])
+                    evaluation = None
             else:
                 predicted = np.zeros(n)
-            q_k, err_out[k], it_out[k], codes[k], avoided = solver._iterate_one(
-                x[k], start[0], tol, budget, limit, momentum
+            q_k, err_out[k], it_out[k], codes[k], avoided, evaluation = solver._iterate_one(
+                x[k], start, tol, budget, limit, momentum, evaluation
             )
             q_out[k] = q_k
-            q_prev = q_k[None]
+            start = q_k
         return TrackResult(
             q_out, err_out, it_out, codes == CONVERGED_CODE, codes, limit, solver._limited(q_out)
         )
