@@ -84,11 +84,12 @@ from fpik_codegen.solver.newton import (
     GaussNewtonSettings,
     avoidance_zones,
     gauss_newton_step,
+    gauss_newton_step_one,
     has_null_space,
     next_momentum,
     rank_samples,
 )
-from fpik_codegen.solver.newton_floats import gauss_newton_step as gauss_newton_one
+from fpik_codegen.solver.newton_floats import gauss_newton_step as gauss_newton_floats
 from fpik_codegen.solver.pose import pose_errors, pose_target, poses
 from fpik_codegen.solver.results import (
     CONVERGED_CODE,
@@ -125,6 +126,13 @@ __all__ = [
 
 #: Positions (m,) and the weighted Jacobian (m, n) (None for the plain variant) at one q.
 Evaluation = tuple[FloatArray, FloatArray | None]
+
+#: The Gauss-Newton step of a track iteration runs on lists of floats
+#: (:mod:`.newton_floats`) for a task Jacobian of at most this many entries, on 1-D NumPy
+#: arrays (:func:`~.newton.gauss_newton_step_one`) above: NumPy's cost per call is fixed, that
+#: of the floats grows with the entries (they break even near 30 entries, measured in
+#: benchmarks/bench_python_solver.py).
+FLOAT_STEP_ENTRIES = 24
 
 #: Default DLS damping lambda [m].
 DEFAULT_DAMPING = 0.05
@@ -588,7 +596,8 @@ class FixedPointSolver:
         xi_star, function = deform.xi_star, deform.function
         floats = deform.kind is DeformKind.LINEAR  # F(xi) = xi/2 + D: exact on Python floats
         settings = self._gauss_newton(len(q)) if newton else None
-        box = self._float_box() if newton else None
+        floats_step = newton and self.m * len(q) <= FLOAT_STEP_ENTRIES
+        box = self._float_box() if floats_step else None
         k = 0
         avoided = np.zeros_like(q)
         while True:
@@ -608,13 +617,19 @@ class FixedPointSolver:
                     q_new = q + 0.0 * d
             elif settings is not None:
                 assert jac is not None
-                v = None if momentum is None or k > 0 else momentum.tolist()
-                step, avoid = gauss_newton_one(
-                    r_w.tolist(), jac.tolist(), q.tolist(), v, settings, box
-                )
-                q_new = q + np.array(step)
+                v = None if momentum is None or k > 0 else momentum
+                if floats_step:  # a small Jacobian: lists of floats beat NumPy's calls
+                    listed, avoid_listed = gauss_newton_floats(
+                        r_w.tolist(), jac.tolist(), q.tolist(), _listed(v), settings, box
+                    )
+                    step, avoid = np.array(listed), _array(avoid_listed)
+                else:
+                    step, avoid = gauss_newton_step_one(
+                        r_w, jac, q, v, settings, self._box[0], self._box[1], self._zones
+                    )
+                q_new = q + step
                 if avoid is not None:
-                    avoided = avoided + np.array(avoid)
+                    avoided = avoided + avoid
             else:
                 batch = None if jac is None else jac[None]
                 q_new = q + self._step(r_w[None], batch, q[None], None)[0][0]
@@ -906,6 +921,14 @@ class FixedPointSolver:
         failing = [c for c in self._gain_checks(q) if not c.ok]
         if failing:
             warnings.warn(gain_message(failing[0], self.variant), GainWarning, stacklevel=3)
+
+
+def _listed(vector: FloatArray | None) -> list[float] | None:
+    return None if vector is None else vector.tolist()
+
+
+def _array(values: list[float] | None) -> FloatArray | None:
+    return None if values is None else np.array(values)
 
 
 def _point_names(kin: Any, points: Sequence[str]) -> tuple[str, ...]:

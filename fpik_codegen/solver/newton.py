@@ -42,6 +42,8 @@ C computes the same, in the same order of operations
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -143,6 +145,29 @@ def cgls(jacobian: FloatArray, rhs: FloatArray, lam2: FloatArray, steps: int) ->
     return x
 
 
+def cgls_one(jacobian: FloatArray, rhs: FloatArray, lam2: float, steps: int) -> FloatArray:
+    """:func:`cgls` of one problem, (m, n), (m,), a float -> x (n,): the same steps on 1-D
+    arrays with the scalars as Python floats (thirteen NumPy calls per step)."""
+    transposed = jacobian.T
+    r = rhs
+    s = transposed @ r
+    x = np.zeros(jacobian.shape[-1])
+    p = s
+    gamma = float(s @ s)
+    for _ in range(steps):
+        t = jacobian @ p
+        curvature = float(t @ t) + lam2 * float(p @ p)
+        alpha = gamma / curvature if curvature > 0.0 else 0.0
+        x = x + alpha * p
+        r = r - alpha * t
+        s = transposed @ r - lam2 * x
+        gamma_next = float(s @ s)
+        beta = gamma_next / gamma if gamma > 0.0 else 0.0
+        p = s + beta * p
+        gamma = gamma_next
+    return x
+
+
 def avoidance_zones(lower: FloatArray | None, upper: FloatArray | None, n: int) -> FloatArray:
     """The zone m_j [rad or m] of each joint's avoidance (module docstring); 0 where a joint has
     no limit at all."""
@@ -176,6 +201,29 @@ def avoidance_step(
     return s
 
 
+def avoidance_step_one(
+    q: Sequence[float],
+    lower: Sequence[float],
+    upper: Sequence[float],
+    zones: Sequence[float],
+    weight: float,
+) -> list[float]:
+    """:func:`avoidance_step` of one configuration, on Python floats (sequences of n)."""
+    s = [0.0] * len(q)
+    for j, m in enumerate(zones):
+        if not m > 0.0:
+            continue
+        push = 0.0
+        if math.isfinite(lower[j]):
+            near_lower = max(0.0, 1.0 - (q[j] - lower[j]) / m)
+            push = push + near_lower * near_lower
+        if math.isfinite(upper[j]):
+            near_upper = max(0.0, 1.0 - (upper[j] - q[j]) / m)
+            push = push - near_upper * near_upper
+        s[j] = (weight * m) * push
+    return s
+
+
 def gauss_newton_step(
     residual_w: FloatArray,
     jacobian_w: FloatArray,
@@ -205,6 +253,38 @@ def gauss_newton_step(
     scale = np.where(norm > settings.max_step, settings.max_step / np.maximum(norm, 1e-300), 1.0)
     out: FloatArray = dq * scale[..., None]
     return out, s
+
+
+def gauss_newton_step_one(
+    residual_w: FloatArray,
+    jacobian_w: FloatArray,
+    q: FloatArray,
+    momentum: FloatArray | None,
+    settings: GaussNewtonSettings,
+    lower: FloatArray | None,
+    upper: FloatArray | None,
+    zones: FloatArray,
+) -> tuple[FloatArray, FloatArray | None]:
+    """:func:`gauss_newton_step` of one problem (1-D residual (m,), Jacobian (m, n), q (n,)),
+    on 1-D arrays with :func:`cgls_one`; the avoidance step is None where it does not act."""
+    lam2 = settings.damping * settings.damping + GN_ERROR_DAMPING * float(residual_w @ residual_w)
+    s = None
+    avoid = settings.null_space and settings.limit_avoidance > 0.0
+    if avoid and lower is not None and upper is not None:
+        listed = avoidance_step_one(
+            q.tolist(), lower.tolist(), upper.tolist(), zones.tolist(), settings.limit_avoidance
+        )
+        s = np.array(listed)
+    start = s if momentum is None else (momentum if s is None else momentum + s)
+    if start is None:
+        dq = cgls_one(jacobian_w, -residual_w, lam2, settings.cg_steps)
+    else:
+        rhs = -(residual_w + jacobian_w @ start)
+        dq = start + cgls_one(jacobian_w, rhs, lam2, settings.cg_steps)
+    norm = math.sqrt(float(dq @ dq))
+    if norm > settings.max_step:
+        dq = dq * (settings.max_step / max(norm, 1e-300))
+    return dq, s
 
 
 def next_momentum(

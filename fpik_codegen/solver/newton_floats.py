@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from operator import mul
 
 from fpik_codegen.settings import GN_ERROR_DAMPING
-from fpik_codegen.solver.newton import GaussNewtonSettings
+from fpik_codegen.solver.newton import GaussNewtonSettings, avoidance_step_one
 
 Vector = list[float]
 Rows = Sequence[Sequence[float]]
@@ -29,47 +29,26 @@ def dot(a: Sequence[float], b: Sequence[float]) -> float:
 
 def cgls(rows: Rows, columns: Rows, rhs: Vector, lam2: float, steps: int) -> Vector:
     """:func:`~fpik_codegen.solver.newton.cgls` on floats: ``steps`` CGLS steps from 0 on
-    ``min ||J x - b||^2 + lam2 ||x||^2``, with J given by its ``rows`` and its ``columns``."""
-    r = list(rhs)
-    s = [dot(column, r) for column in columns]
+    ``min ||J x - b||^2 + lam2 ||x||^2``, with J given by its ``rows`` and its ``columns``.
+    (The dot products are written out, ``sum(map(mul, a, b))``: a call of :func:`dot` per
+    product would cost a third of the time.)"""
+    r = rhs
+    s = [sum(map(mul, column, r)) for column in columns]
     x = [0.0] * len(columns)
     p = s
-    gamma = dot(s, s)
+    gamma = sum(map(mul, s, s))
     for _ in range(steps):
-        t = [dot(row, p) for row in rows]
-        curvature = dot(t, t) + lam2 * dot(p, p)
+        t = [sum(map(mul, row, p)) for row in rows]
+        curvature = sum(map(mul, t, t)) + lam2 * sum(map(mul, p, p))
         alpha = gamma / curvature if curvature > 0.0 else 0.0
         x = [xj + alpha * pj for xj, pj in zip(x, p, strict=True)]
         r = [ri - alpha * ti for ri, ti in zip(r, t, strict=True)]
-        s = [dot(column, r) - lam2 * xj for column, xj in zip(columns, x, strict=True)]
-        gamma_next = dot(s, s)
+        s = [sum(map(mul, column, r)) - lam2 * xj for column, xj in zip(columns, x, strict=True)]
+        gamma_next = sum(map(mul, s, s))
         beta = gamma_next / gamma if gamma > 0.0 else 0.0
         p = [sj + beta * pj for sj, pj in zip(s, p, strict=True)]
         gamma = gamma_next
     return x
-
-
-def avoidance_step(
-    q: Sequence[float],
-    lower: Sequence[float],
-    upper: Sequence[float],
-    zones: Sequence[float],
-    weight: float,
-) -> Vector:
-    """:func:`~fpik_codegen.solver.newton.avoidance_step` of one configuration."""
-    s = [0.0] * len(q)
-    for j, m in enumerate(zones):
-        if not m > 0.0:
-            continue
-        push = 0.0
-        if math.isfinite(lower[j]):
-            near_lower = max(0.0, 1.0 - (q[j] - lower[j]) / m)
-            push = push + near_lower * near_lower
-        if math.isfinite(upper[j]):
-            near_upper = max(0.0, 1.0 - (upper[j] - q[j]) / m)
-            push = push - near_upper * near_upper
-        s[j] = (weight * m) * push
-    return s
 
 
 def gauss_newton_step(
@@ -89,7 +68,7 @@ def gauss_newton_step(
     lam2 = settings.damping * settings.damping + GN_ERROR_DAMPING * dot(residual_w, residual_w)
     s: Vector | None = None
     if settings.null_space and settings.limit_avoidance > 0.0 and box is not None:
-        s = avoidance_step(q, box[0], box[1], box[2], settings.limit_avoidance)
+        s = avoidance_step_one(q, box[0], box[1], box[2], settings.limit_avoidance)
     if momentum is None:
         start = s
     else:
