@@ -611,8 +611,10 @@ class FixedPointSolver:
                 norm = math.sqrt(float(d @ d))
                 if norm > 0:
                     xi = A * norm + xi_star
-                    length = function(xi) if floats else function(np.float64(xi))  # type: ignore[arg-type]
-                    q_new = q + (float(length - xi_star) / norm) * d
+                    # F on a Python float where it is the linear F, else on a NumPy scalar
+                    value = xi if floats else np.float64(xi)
+                    length = float(function(value) - xi_star)  # type: ignore[arg-type]
+                    q_new = q + (length / norm) * d
                 else:
                     q_new = q + 0.0 * d
             elif settings is not None:
@@ -635,8 +637,8 @@ class FixedPointSolver:
                 q_new = q + self._step(r_w[None], batch, q[None], None)[0][0]
             if lower is not None and upper is not None:
                 q_new = np.minimum(np.maximum(q_new, lower), upper)
-            # a finite sum means finite entries; an infinite one may be an overflow: look closer
-            if not math.isfinite(float(q_new.sum())) and not np.isfinite(q_new).all():
+            # a finite sum of squares means finite entries; an infinite one may be an overflow
+            if not math.isfinite(float(q_new @ q_new)) and not np.isfinite(q_new).all():
                 return q, err, k, DIVERGED_CODE, avoided, evaluation
             candidate = self._evaluate_one(q_new)
             r_new = candidate[0] - x
