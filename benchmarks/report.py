@@ -128,6 +128,28 @@ SECTIONS: list[Section] = [
         figures=("pose_tracking_panda.png",),
     ),
     Section(
+        name="python-solver",
+        title="The Python solver: a tracking step against its kinematics calls",
+        script="bench_python_solver.py",
+        args=("--steps", "1000", "--repeat", "5"),
+        measures=(
+            "`FixedPointSolver.from_solver(kin, name).track` on the NumPy kinematics, 1000 "
+            "steps at 1 kHz (the paper arm: its scan; the real arms: sums of sines around a "
+            "working configuration; the SO-101 generated from its URDF with `--solver pose "
+            "--snap-angles 1e-4`), with each solver's own settings: CPU time per step, best "
+            "of 5 rounds in which the track and the two kinds of kinematics calls run in turn. "
+            "The ratio is the step over the kinematics calls its iterations need when a user "
+            "makes them: the share of a step that is the solver's own work."
+        ),
+        peers=(
+            "a user's calls for the same iterations: `kin.position_jacobian(q, point)` with a "
+            "1-D `q` through `fpik_codegen.load`, once per task point per iteration, at the "
+            "joints the solver visited",
+            "the generated module's `position_jacobian_<point>(q)` called directly (no "
+            "argument checks)",
+        ),
+    ),
+    Section(
         name="hard-ik",
         title="Hard cases: singular crossings, 7-joint arms near their limits, cold starts",
         script="bench_hard_ik.py",

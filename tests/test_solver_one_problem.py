@@ -128,7 +128,8 @@ def test_avoidance_of_one_configuration_equals_the_batch_by_hand() -> None:
 
 
 class Counting:
-    """A KinematicsLike that counts the evaluations of the generated kinematics behind it."""
+    """A KinematicsLike that counts the evaluations of the generated kinematics behind it (its
+    methods name the point ``name``: the solver passes it by position)."""
 
     def __init__(self, kin: Any) -> None:
         self.kin = kin
@@ -137,17 +138,17 @@ class Counting:
         self.joint_limits = kin.joint_limits
         self.calls = 0
 
-    def position(self, q: Any, point: str) -> Any:
+    def position(self, q: Any, name: str) -> Any:
         self.calls += 1
-        return self.kin.position(q, point)
+        return self.kin.position(q, name)
 
-    def jacobian(self, q: Any, point: str) -> Any:
+    def jacobian(self, q: Any, name: str) -> Any:
         self.calls += 1
-        return self.kin.jacobian(q, point)
+        return self.kin.jacobian(q, name)
 
-    def position_jacobian(self, q: Any, point: str) -> Any:
+    def position_jacobian(self, q: Any, name: str) -> Any:
         self.calls += 1
-        return self.kin.position_jacobian(q, point)
+        return self.kin.position_jacobian(q, name)
 
 
 @pytest.mark.parametrize(("arm", "solver"), [("paper_arm", "tool"), ("ur5", "ik")])

@@ -48,7 +48,6 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from enum import Enum
-from functools import partial
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -423,7 +422,7 @@ class FixedPointSolver:
             if callable(unchecked):
                 positions = [unchecked(f"position_{p}") for p in points]
             else:
-                positions = [partial(self.kin.position, point=p) for p in points]
+                positions = [_at_point(self.kin.position, p) for p in points]
             if len(positions) == 1:
                 return lambda q: (positions[0](q), None)
             return lambda q: (np.concatenate([f(q) for f in positions]), None)
@@ -431,7 +430,7 @@ class FixedPointSolver:
         if callable(unchecked):
             both = [unchecked(f"position_jacobian_{p}") for p in points]
         else:
-            both = [partial(self._position_jacobian, point=p) for p in points]
+            both = [_at_point(self._position_jacobian, p) for p in points]
         weights = self._row_weights[:, None] if self._weighted else None
         if len(both) == 1 and weights is None:
             single: Callable[[FloatArray], Evaluation] = both[0]
@@ -923,6 +922,12 @@ class FixedPointSolver:
         failing = [c for c in self._gain_checks(q) if not c.ok]
         if failing:
             warnings.warn(gain_message(failing[0], self.variant), GainWarning, stacklevel=3)
+
+
+def _at_point(method: Callable[[FloatArray, str], Any], point: str) -> Callable[[FloatArray], Any]:
+    """``method(q, point)`` as a function of q (the point passed by position, as the protocol
+    names no keyword)."""
+    return lambda q: method(q, point)
 
 
 def _listed(vector: FloatArray | None) -> list[float] | None:
