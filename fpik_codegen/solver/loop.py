@@ -571,7 +571,7 @@ class FixedPointSolver:
         limit: float,
         momentum: FloatArray | None = None,
         evaluation: Evaluation | None = None,
-    ) -> tuple[FloatArray, float, int, int, FloatArray, Evaluation]:
+    ) -> tuple[FloatArray, float, int, int, FloatArray, Evaluation | None]:
         """:meth:`_iterate` for one row, x (m,) and q (n,), with the divergence limit [m] given:
         the same arithmetic on 1-D arrays and Python floats (the Gauss-Newton step on lists of
         floats, :mod:`.newton_floats`), without the batch bookkeeping (the per-step path of
@@ -579,7 +579,7 @@ class FixedPointSolver:
         ``evaluation``: the positions and weighted Jacobian at q when the caller has them (the
         previous track step ended at q). Returns q, err, accepted iterations, status code, the
         sum of the Gauss-Newton avoidance steps taken (zeros for the other methods) and the
-        evaluation at the returned q."""
+        evaluation at the returned q (None after a rejected evaluation)."""
         if evaluation is None:
             evaluation = self._evaluate_one(q)
         pos, jac = evaluation
@@ -643,7 +643,8 @@ class FixedPointSolver:
             r_new = candidate[0] - x
             err_new = math.sqrt(float(r_new @ r_new))
             if not err_new <= limit:  # also NaN
-                return q, err, k, DIVERGED_CODE, avoided, evaluation
+                # no evaluation handed on: a kinematics object may reuse its output arrays
+                return q, err, k, DIVERGED_CODE, avoided, None
             q, r, err, evaluation = q_new, r_new, err_new, candidate
             jac = candidate[1]
             k += 1
