@@ -35,8 +35,10 @@ The avoidance step of joint j with limits [lo, hi]: within the zone ``m_j = clip
 0.05, 0.5)`` of a limit it pushes away, ``s_j = beta m_j (max(0, 1 - (q_j - lo)/m_j)^2 -
 max(0, 1 - (hi - q_j)/m_j)^2)`` [rad], elsewhere 0 (a one-sided limit uses m_j = 0.5).
 
-Every function works on one problem (1-D vectors) or a batch (a leading axis B). The generated
-C computes the same, in the same order of operations
+Every function works on one problem (1-D vectors) or a batch (a leading axis B); those named
+``..._one`` take one problem only and keep its scalars as Python floats, with fewer NumPy calls
+(the per-step path of ``track``; :mod:`.newton_floats` has the step on lists of floats). The
+generated C computes the same, in the same order of operations
 (:mod:`fpik_codegen.codegen.emitters.c_newton`).
 """
 
