@@ -1,10 +1,11 @@
 """The bounds on hostile input, measured end to end (`fpik-gen` as a user runs it, interpreter
 start-up and imports included, best of a few runs), side by side in one run:
 
-* refusals at the caps: an 8 MiB URDF (beyond the element bound), a URDF at the element bound
-  naming an unknown link among ~25,000 (parsed, then the "did you mean" lookup skipped), a URDF
-  of 8,000 movable joints, an arm file at the character cap and one at the token bound (parsed,
-  then too many joints), an arm file of 200 solvers; each must be refused within 2 s;
+* refusals at the caps: a URDF entity bomb (10^11 characters if it were expanded), an 8 MiB URDF
+  (beyond the element bound), a URDF at the element bound naming an unknown link among ~25,000
+  (parsed, then the "did you mean" lookup skipped), a URDF of 8,000 movable joints, an arm file
+  at the character cap and one at the token bound (parsed, then too many joints), an arm file of
+  200 solvers; each must be refused within 2 s;
 * the fixed joints between two movable joints (every one rotated by rpy): generation time against
   their number, which must stay flat or linear (folding is bounded per joint);
 * generation time against the number of solvers on one arm (1 to the cap, 16), which must grow
@@ -84,6 +85,17 @@ def unknown_link_urdf(size_cap: int = MAX_URDF_BYTES, tag_cap: int = 1 << 62) ->
     return "".join(parts)
 
 
+def entity_bomb_urdf(levels: int = 12) -> str:
+    """Nested XML entities: ``levels`` of ten-fold references (refused at the DOCTYPE)."""
+    lines = ['<!ENTITY lol0 "lol">']
+    lines += [f'<!ENTITY lol{i} "{f"&lol{i - 1};" * 10}">' for i in range(1, levels)]
+    subset = "\n  ".join(lines)
+    return (
+        f'<?xml version="1.0"?>\n<!DOCTYPE robot [\n  {subset}\n]>\n'
+        f'<robot name="&lol{levels - 1};"><link name="l0"/></robot>\n'
+    )
+
+
 def many_joints_urdf(count: int) -> str:
     links = [f'<link name="l{i}"/>' for i in range(count + 1)]
     joints = [
@@ -132,6 +144,7 @@ def main() -> None:
         work = Path(tmp)
         print(f"{'refused input':<48} {'size':>9} {'exit':>5} {'time [s]':>9}")
         refused = [
+            ("URDF entity bomb (12 levels)", "bomb.urdf", entity_bomb_urdf()),
             ("8 MiB URDF (over the element bound)", "big.urdf", unknown_link_urdf()),
             (
                 "URDF at the element bound, unknown link",

@@ -5,18 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from support.paper_arm_reference import PaperArm, eq2_printed_z
-from support.paths import GENERATED
 
 import fpik_codegen
 
 RNG = np.random.default_rng(20261214)
 CONFIGS = RNG.uniform(-np.pi, np.pi, size=(200, 3))
 HAND = PaperArm()  # eqs. 2 (z row corrected) and 3, typed in by hand
-
-
-@pytest.fixture(scope="module")
-def kin() -> fpik_codegen.Kinematics:
-    return fpik_codegen.load(GENERATED / "paper_arm")
 
 
 def test_forward_map_equals_eq2_with_corrected_z_row(kin: fpik_codegen.Kinematics) -> None:

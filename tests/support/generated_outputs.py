@@ -137,3 +137,12 @@ def reference(
         for (out, size), array in zip(outputs, results, strict=True):
             values[f"{function}.{out}"] = array.reshape(len(q), size)
     return values
+
+
+def generate_good(tmp_path_factory: Any, file_name: str, text: str) -> Path:
+    """A good input file ``file_name`` (an arm file or a URDF) generated into a fresh temporary
+    folder: the output folder a refused run must leave byte for byte as it was."""
+    folder = Path(tmp_path_factory.mktemp("good"))
+    (folder / file_name).write_text(text)
+    assert fpik_gen([str(folder / file_name), "-o", str(folder / "out"), "-q"]) == 0
+    return folder / "out"

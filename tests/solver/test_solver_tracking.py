@@ -23,7 +23,7 @@ from fpik_codegen.solver.loop import FixedPointSolver, GainWarning, Status, Trac
 
 ARM = PaperArm()
 T, Q_NOMINAL = scan_joints(rate=1000.0, duration=3.0)
-PAPER_ARM_DIR = Path(__file__).resolve().parents[1] / "generated" / "paper_arm"
+PAPER_ARM_DIR = Path(__file__).resolve().parents[2] / "generated" / "paper_arm"
 FloatArray = NDArray[np.float64]
 
 

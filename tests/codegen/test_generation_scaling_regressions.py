@@ -7,7 +7,8 @@ what the plain computations they replace give.
   and gained): its result equals the plain algorithm's (re-count every rewritten expression,
   scan every pair), kept here as the reference;
 * the model derives the tool point once when it is the tool origin of the geometric Jacobian;
-* a 16-joint chain without parallel joints generates within a bound of CPU time.
+* a 16-joint chain without parallel joints stays exact (its generation time is measured by
+  benchmarks/bench_generate.py).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Mutants of the vector pack: a copy of generated/ur5 with one line of the pack path changed must
-fail test_c_pack.py's lane check, one mutant per decision the pack takes lane by lane.
+fail tests/codegen/test_c_pack.py's lane check, one mutant per decision the pack takes lane by lane.
 
-    python tests/pack_mutants.py
+    python tests/support/pack_mutants.py
 
 Needs a CPU with AVX (the pack path is compiled there). A script, not a test: each mutant is a
 fresh build (about 5 s). Prints each mutant and whether the check caught it; exit status 1 if one
@@ -17,11 +17,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-TESTS = Path(__file__).resolve().parent
-sys.path.insert(0, str(TESTS))  # a script, not a test: support/ is not on its path otherwise
+TESTS = Path(__file__).resolve().parents[1]
+# a script, not a test: support/ and the pack test are not on its path otherwise
+sys.path[:0] = [str(TESTS), str(TESTS / "codegen")]
+
+from test_c_pack import check_every_lane, native_has_avx  # noqa: E402
 
 from support.paths import GENERATED  # noqa: E402
-from test_c_pack import check_every_lane, native_has_avx  # noqa: E402
 
 #: (what the mutant breaks, the line as generated, the mutant's line), in ur5_pose's pack
 MUTANTS = (

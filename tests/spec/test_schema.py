@@ -12,9 +12,9 @@ from typing import Any
 import jsonschema
 import pytest
 import yaml
+from support.bad_arm_files import CASES
 from support.fuzz import HOSTILE_VALUES, _paths, _rename_key, _set, valid_arm
 from support.paths import EXAMPLES_DIR
-from test_bad_input import CASES
 
 from fpik_codegen.codegen.cli import main
 from fpik_codegen.errors import SpecError

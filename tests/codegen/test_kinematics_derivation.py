@@ -485,12 +485,10 @@ def test_temporaries_are_numbered_in_order_and_none_only_renames_or_negates(name
             assert not (expr.is_Symbol or negated and expr.args[1].is_Symbol), (f.name, symbol)
 
 
-def test_generation_of_a_long_chain_stays_fast(tmp_path: Path) -> None:
-    """A 24-joint chain (runs of parallel joints, tilted links) generates in well under a minute
-    (it took over half an hour before the block derivation); its tool Jacobian takes the
-    base-to-tip columns."""
-    import time
-
+def test_a_long_chain_takes_the_base_to_tip_columns(tmp_path: Path) -> None:
+    """A 24-joint chain (runs of parallel joints, tilted links): its tool Jacobian takes the
+    base-to-tip columns, two sin/cos pairs per joint. (Its generation time is measured by
+    benchmarks/bench_generate.py, not asserted here.)"""
     rows = [
         f"  - {{name: r{i}, type: revolute, d: 0.1, a: 0.2, alpha: {('0', 'pi/2', '0.3')[i % 3]}}}"
         for i in range(24)
@@ -500,8 +498,6 @@ def test_generation_of_a_long_chain_stays_fast(tmp_path: Path) -> None:
         "name: chain24\nconvention: standard\njoints:\n" + "\n".join(rows) + "\n"
         "points:\n  tool: {frame: tool}\n"
     )
-    start = time.process_time()
     context = arm_context(load_arm(arm))
-    assert time.process_time() - start < 60
     counts = {f.name: operation_count(f) for f in context.functions}
     assert counts["position_jacobian_tool"].trig == 48

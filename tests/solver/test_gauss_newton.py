@@ -55,11 +55,6 @@ def ur5() -> Any:
     return fpik_codegen.load(GENERATED / "ur5")
 
 
-@pytest.fixture(scope="module")
-def panda() -> Any:
-    return fpik_codegen.load(GENERATED / "panda")
-
-
 # -- the step against oracles -------------------------------------------------------------------
 def test_cgls_with_n_steps_is_the_damped_least_squares_solution() -> None:
     rng = np.random.default_rng(0)

@@ -15,11 +15,6 @@ from support.paths import GENERATED
 import fpik_codegen
 
 
-@pytest.fixture(scope="module")
-def kin() -> fpik_codegen.Kinematics:
-    return fpik_codegen.load(GENERATED / "paper_arm", backend="numpy")
-
-
 def test_describes_the_arm(kin: fpik_codegen.Kinematics) -> None:
     assert kin.name == "paper_arm"
     assert kin.n_joints == 3

@@ -134,7 +134,7 @@ def option_sets(tracker: CTracker) -> list[dict[str, Any]]:
 
 def check_every_lane(arm: str, root: Path = GENERATED) -> None:
     """Every solver of the arm generated under ``root``, this machine's build, every option set
-    (tests/pack_mutants.py runs it on mutated sources)."""
+    (tests/support/pack_mutants.py runs it on mutated sources)."""
     manifest = read_manifest(root / arm)
     stops: set[int] = set()
     for info in manifest.solvers:

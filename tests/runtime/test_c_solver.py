@@ -36,11 +36,6 @@ def scan(t0: float, t1: float) -> FloatArray:
     return q[round(t0 * RATE) : round(t1 * RATE)]
 
 
-@pytest.fixture(scope="module")
-def kin() -> fpik_codegen.Kinematics:
-    return fpik_codegen.load(PAPER)
-
-
 def targets(kin: fpik_codegen.Kinematics, q: FloatArray, points: tuple[str, ...]) -> FloatArray:
     return np.concatenate([kin.position(q, p) for p in points], axis=-1)
 
@@ -67,8 +62,11 @@ def test_c_solve_matches_python_solve(kin: fpik_codegen.Kinematics) -> None:
     rng = np.random.default_rng(5)
     tracker = fpik_codegen.load_solver(PAPER, "tool")
     python = fpik_codegen.FixedPointSolver(kin, points=("tool",))
+    converged = 0
     for _ in range(10):
+        # goals away from the stretched elbow (q3 = 0), the singularity
         q_goal = rng.uniform(-1.0, 1.0, 3)
+        q_goal[2] = rng.choice([-1.0, 1.0]) * rng.uniform(0.3, 1.0)
         q0 = q_goal + rng.normal(0, 0.05, 3)
         x = kin.position(q_goal)
         c = tracker.solve(x, q0, tol=1e-10, max_iter=2000)
@@ -76,8 +74,14 @@ def test_c_solve_matches_python_solve(kin: fpik_codegen.Kinematics) -> None:
         assert c.status is p.status
         assert c.iterations == p.iterations
         assert np.max(np.abs(c.q - p.q)) < 1e-9
-        if c.converged:
-            assert c.error <= 1e-10
+        # the error it reports is the distance of its answer by the NumPy forward map, and its
+        # status says whether that is within tol (eq. 1 converges linearly: some starts need
+        # more than 2000 iterations; with these seeds 6 of the 10 converge)
+        reached = float(np.linalg.norm(kin.position(c.q) - x))
+        assert abs(c.error - reached) <= 1e-14
+        assert c.converged == (reached <= 1e-10)
+        converged += c.converged
+    assert converged >= 5
 
 
 def test_d_has_no_effect_on_the_c_iterates(kin: fpik_codegen.Kinematics) -> None:

@@ -112,11 +112,6 @@ def reference_track(
     return np.array(out)
 
 
-@pytest.fixture(scope="module")
-def panda() -> fpik_codegen.Kinematics:
-    return fpik_codegen.load(GENERATED / "panda")
-
-
 def beyond_limits(panda: fpik_codegen.Kinematics, steps: int = 300) -> FloatArray:
     """Panda nominal joints that push q4 past its upper limit (-0.0698) and q6 below its lower."""
     t = np.arange(steps) / 1000.0

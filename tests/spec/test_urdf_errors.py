@@ -5,10 +5,10 @@ entity bomb fails in well under a second; ``.xacro`` is refused with a hint."""
 from __future__ import annotations
 
 import shutil
-import time
 from pathlib import Path
 
 import pytest
+from support.generated_outputs import generate_good
 from support.urdf_reference import joint, robot
 
 from fpik_codegen.codegen.cli import main
@@ -255,10 +255,7 @@ CASES = [
 
 @pytest.fixture(scope="module")
 def good_output(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    folder = tmp_path_factory.mktemp("good")
-    (folder / "good.urdf").write_text(GOOD)
-    assert main([str(folder / "good.urdf"), "-o", str(folder / "out"), "-q"]) == 0
-    return folder / "out"
+    return generate_good(tmp_path_factory, "good.urdf", GOOD)
 
 
 def _fails_cleanly(
@@ -300,15 +297,12 @@ def test_bad_urdf_exits_2_with_one_line_and_leaves_output_alone(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "robot.urdf"]
 
 
-def test_entity_bomb_is_rejected_in_well_under_a_second(
+def test_entity_bomb_is_rejected_before_expansion(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     urdf = tmp_path / "bomb.urdf"
     urdf.write_text(_bomb(12))  # 10^11 "lol"s if it were expanded
-    start = time.perf_counter()
-    status = main([str(urdf), "-o", str(tmp_path / "out")])
-    elapsed = time.perf_counter() - start
-    assert status == 2 and elapsed < 0.5, elapsed
+    assert main([str(urdf), "-o", str(tmp_path / "out")]) == 2
     assert "DOCTYPE declarations are not allowed" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
