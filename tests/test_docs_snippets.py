@@ -13,6 +13,9 @@ from support.snippets import blocks, pages, run_page, scratch
 README = ROOT / "README.md"
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 @pytest.mark.parametrize("page", pages(), ids=lambda p: p.relative_to(ROOT).as_posix())
 def test_every_code_block_of_the_page_runs_as_written(page: Path, tmp_path: Path) -> None:
     run_page(page, scratch(tmp_path))

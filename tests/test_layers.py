@@ -68,6 +68,8 @@ def test_generator_side_exists_and_is_not_empty() -> None:
     assert any("sympy" in _imports(p) for p in (PACKAGE / "codegen").rglob("*.py"))
 
 
+@pytest.mark.compiler
+@pytest.mark.slow
 def test_loading_generated_code_imports_no_generator(tmp_path: Path) -> None:
     require("gcc")
     script = f"""

@@ -14,6 +14,9 @@ TEMPLATE_DIR = ROOT / "fpik_codegen" / "codegen" / "templates"
 TEMPLATES = sorted(p.relative_to(ROOT).as_posix() for p in TEMPLATE_DIR.rglob("*.jinja"))
 
 
+pytestmark = [pytest.mark.slow]
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("wheel")

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -31,6 +32,9 @@ angles: st.SearchStrategy[float | str] = st.sampled_from([0.0, "pi/2", "-pi/2", 
 
 #: the arm file's document, the reference arm and its points
 RandomArm = tuple[dict[str, object], RefArm, Points]
+
+
+pytestmark = [pytest.mark.slow]
 
 
 def angle_value(a: float | str) -> float:

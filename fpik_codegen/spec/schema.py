@@ -11,7 +11,7 @@ The schema is structural: it says which keys exist, which are required, and the 
 and choices of each value. What needs the arm itself (an expression's value, a point naming an
 existing frame, a reserved name) is left to the loader, so every file the loader accepts
 validates, and the structural errors it rejects (an unknown or missing key, a wrong type, an
-unknown choice) are rejected by the schema too (``tests/test_schema.py``).
+unknown choice) are rejected by the schema too (``tests/spec/test_schema.py``).
 
 ``fpik-gen --schema`` prints it, and the package ships it as ``fpik_codegen/spec/arm.schema.json``
 (:data:`SCHEMA_FILE`, kept equal to :func:`schema_text` by a test). Editors that speak the YAML

@@ -37,6 +37,9 @@ ARMS = [*BACKEND_EXAMPLE_NAMES, "edge_arm"]
 FloatArray = NDArray[np.float64]
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 @pytest.fixture(
     scope="module",
     params=[(a, p) for a in ARMS for p in PRECISIONS],

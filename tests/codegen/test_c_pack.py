@@ -45,6 +45,9 @@ ARMS = ("paper_arm", "ur5", "panda", "puma560", "iiwa7", "stanford_arm", "pr2_ri
 COUNT = 11  # not a multiple of any pack: the last pack has empty lanes
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 @cache
 def native_has_avx() -> bool:
     """True if this machine's build (load_solver's -march=native) defines __AVX__."""

@@ -21,6 +21,9 @@ STRICT = (
 COMPILERS = ("gcc", "clang")
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 @pytest.fixture(scope="module")
 def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], Path]:
     """Double: the checked-in output (kept fresh by its own test); float: generated here."""

@@ -43,6 +43,9 @@ HOME = {
 }
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 def exact_tracker(arm: str, solver: str) -> CTracker:
     """The solver compiled with <NAME>_FP_TURN_MAX=0: sin/cos evaluated at every iterate."""
     return fpik_codegen.load_solver(GENERATED / arm, solver, build_options={"TURN_MAX": 0})

@@ -25,6 +25,9 @@ URDF_DIR = EXAMPLES_DIR / "urdf"
 DELTA = 1.5708 - math.pi / 2  # how far an exporter's "1.5708" is from pi/2
 
 
+pytestmark = [pytest.mark.slow]
+
+
 def small_urdf(tmp_path: Path, jaw: bool = False, rpy: str = "1.5708 0 0") -> Path:
     """Two revolute joints (the first with origin rpy ``rpy``) and a fixed tool 1 m along z; with
     ``jaw`` a third joint named like a gripper's after them, its child the only leaf."""

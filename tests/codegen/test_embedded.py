@@ -22,6 +22,9 @@ FloatArray = NDArray[np.float64]
 STEPS = 2000  # main.c's default: 2 s of the scan at 1 kHz, through the q3 = 0 crossing at 2 s
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 def make(build: Path, *targets: str) -> subprocess.CompletedProcess[str]:
     command = [
         "make",

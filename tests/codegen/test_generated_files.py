@@ -15,6 +15,8 @@ from support.paths import EXAMPLE_NAMES, EXAMPLES_DIR, GENERATED, ROOT
 from fpik_codegen import __version__
 from fpik_codegen.codegen.cli import main
 
+pytestmark = [pytest.mark.slow]
+
 
 def run_cli(*args: str, seed: str = "0", cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, PYTHONHASHSEED=seed)

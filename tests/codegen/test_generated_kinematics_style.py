@@ -77,6 +77,7 @@ def _code(text: str) -> str:
     return re.sub(r'"[^"\n]*"', '""', text)
 
 
+@pytest.mark.slow
 def test_every_line_fits_100_columns(wide: Path) -> None:
     for folder in _folders(wide):
         for path in [*_kinematics_c(folder), *folder.glob("*_kinematics.py")]:
@@ -119,17 +120,22 @@ def _cppcheck(paths: list[Path]) -> None:
     assert not result.stderr.strip(), result.stderr
 
 
+@pytest.mark.compiler
+@pytest.mark.slow
 def test_cppcheck_finds_nothing_in_the_kinematics_c(wide: Path) -> None:
     require("cppcheck")
     _cppcheck([path for folder in _folders(wide) for path in folder.glob("*_kinematics.c")])
 
 
+@pytest.mark.compiler
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_arm", "ur5", "pr2_right_arm"])
 def test_cppcheck_finds_nothing_in_the_float_kinematics_c(name: str) -> None:
     require("cppcheck")
     _cppcheck(list(float_output(name).glob("*_kinematics.c")))
 
 
+@pytest.mark.compiler
 def test_headers_compile_as_strict_cplusplus(wide: Path, tmp_path: Path) -> None:
     """Each kinematics header included by C++ (g++ -std=c++11, warnings as errors, including
     old-style casts and zero-as-null), so a C++ firmware can include it as is."""

@@ -40,6 +40,9 @@ from fpik_codegen.spec.loader import load_arm
 SYMBOLS = sympy.symbols("a b c d e f g h")
 
 
+pytestmark = [pytest.mark.slow]
+
+
 def _random_term(rng: random.Random) -> sympy.Expr:
     factors = rng.sample(SYMBOLS, rng.randint(1, 3))
     coefficient = rng.choice([1, -1, 2, -3, sympy.Float(0.25), sympy.Float(-1.5)])

@@ -199,6 +199,7 @@ def chains(draw: st.DrawFn) -> ArmSpec:
     )
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(spec=chains(), seed=st.integers(0, 2**32 - 1))
 def test_random_chains_with_parallel_runs_match_the_numeric_product(
@@ -207,6 +208,7 @@ def test_random_chains_with_parallel_runs_match_the_numeric_product(
     check_against_oracle(spec, np.random.default_rng(seed))
 
 
+@pytest.mark.slow
 def test_the_random_chains_do_exercise_runs() -> None:
     """The strategy above reaches what it is meant to test: runs, parallel and antiparallel."""
     found: list[tuple[int, ...]] = []
@@ -229,6 +231,7 @@ def _example(name: str) -> ArmSpec:
     return load_arm(EXAMPLES_DIR / f"{name}.yaml")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", EXAMPLE_NAMES)
 def test_example_models_match_the_numeric_product(name: str) -> None:
     """Both pose derivations and every point of every example, through the same oracle."""
@@ -275,6 +278,7 @@ def _model_at_50_digits(
     return model, pose, points
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper_arm", "ur5", "puma560", "stanford_arm"])
 def test_angle_sums_are_exact_to_50_digits(name: str) -> None:
     """The block derivation is the chain product exactly, not to double precision: at 50
@@ -443,6 +447,7 @@ def _counts(name: str) -> dict[str, Any]:
     return {f.name: operation_count(f) for f in arm_context(_example(name)).functions}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(set(BEFORE) & set(EXAMPLE_NAMES)))
 def test_no_function_costs_more_than_before(name: str) -> None:
     now = _counts(name)
@@ -476,6 +481,7 @@ def test_paper_arm_evaluates_the_summed_angle() -> None:
     assert arguments == {q1, q2, q2 + q3}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", EXAMPLE_NAMES)
 def test_temporaries_are_numbered_in_order_and_none_only_renames_or_negates(name: str) -> None:
     for f in arm_context(_example(name)).functions:
@@ -485,6 +491,7 @@ def test_temporaries_are_numbered_in_order_and_none_only_renames_or_negates(name
             assert not (expr.is_Symbol or negated and expr.args[1].is_Symbol), (f.name, symbol)
 
 
+@pytest.mark.slow
 def test_a_long_chain_takes_the_base_to_tip_columns(tmp_path: Path) -> None:
     """A 24-joint chain (runs of parallel joints, tilted links): its tool Jacobian takes the
     base-to-tip columns, two sin/cos pairs per joint. (Its generation time is measured by

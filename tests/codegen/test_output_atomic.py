@@ -21,6 +21,8 @@ from fpik_codegen.codegen import output
 from fpik_codegen.codegen.output import check_output, recover, write_output
 from fpik_codegen.codegen.render import RenderedFile
 
+pytestmark = [pytest.mark.slow]
+
 
 def version(tag: str) -> list[RenderedFile]:
     """A complete folder: a few files and an fpik-codegen manifest (written last)."""

@@ -102,6 +102,9 @@ QS: list[object] = [
 ]
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 def params_strategy() -> st.SearchStrategy[object]:
     value = st.sampled_from(SCALARS)
     key = st.sampled_from(["L1", "L2", "L3", "L4", "", "l1", "L1\n"]) | st.sampled_from(

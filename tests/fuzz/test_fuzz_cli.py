@@ -24,6 +24,9 @@ ALWAYS_REJECTED: tuple[str, ...] = ("complex", "newline-name", "control", "deep-
 ALWAYS_REJECTED += ("bomb-tower", "collision", "oversized", "folder")
 
 
+pytestmark = [pytest.mark.slow]
+
+
 def _check(kind: str, rng: random.Random, compile_c: bool) -> None:
     case = fuzz.make_case(kind, rng)
     with tempfile.TemporaryDirectory() as tmp:

@@ -41,6 +41,9 @@ pytestmark = pytest.mark.skipif(
 )
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 @pytest.fixture(scope="module", autouse=True)
 def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """Build into a private cache, never the user's."""

@@ -30,6 +30,9 @@ RATE = 1000.0
 FloatArray = NDArray[np.float64]
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 def scan(t0: float, t1: float) -> FloatArray:
     """The paper's scan through singularities (docs/theory.md) at 1 kHz, samples t0 <= t < t1."""
     _, q = scan_joints(RATE, t1)

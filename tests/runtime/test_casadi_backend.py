@@ -87,6 +87,7 @@ def test_parameters_are_the_second_input_in_file_order(
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ARMS)
 def test_sympy_jacobians_equal_casadi_algorithmic_differentiation(name: str) -> None:
     context = arm_context(load_arm(arm_file(name)))
@@ -115,6 +116,7 @@ def test_sympy_jacobians_equal_casadi_algorithmic_differentiation(name: str) -> 
         np.testing.assert_allclose(geometric[3:], np.asarray(angular(config, defaults)), atol=1e-12)
 
 
+@pytest.mark.compiler
 @pytest.mark.skipif(not (have("cc") or have("gcc") or have("clang")), reason="no C compiler")
 def test_casadi_generated_c_computes_the_same(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch

@@ -43,6 +43,9 @@ Q = [0.1, 0.2, 0.3]
 needs_cc = pytest.mark.skipif(not (have("cc") or have("gcc")), reason="no C compiler")
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     path = tmp_path_factory.mktemp("fpik-cache")

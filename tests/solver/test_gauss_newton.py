@@ -136,6 +136,7 @@ def test_null_space_found_from_the_task(ur5: Any, panda: Any) -> None:
 
 
 # -- C against Python, lanes against track ----------------------------------------------------
+@pytest.mark.compiler
 @pytest.mark.parametrize(("arm", "home", "joint", "centre"), [("ur5", UR5_HOME, 4, 0.0)])
 def test_c_tracks_like_python_through_a_singular_crossing(
     arm: str, home: list[float], joint: int, centre: float
@@ -152,6 +153,7 @@ def test_c_tracks_like_python_through_a_singular_crossing(
     assert np.array_equal(a.iterations, b.iterations)
 
 
+@pytest.mark.compiler
 def test_panda_c_equals_python_with_the_null_space_objective(panda: Any) -> None:
     require("cc")
     c = fpik_codegen.load_solver(GENERATED / "panda", "ik")
@@ -163,6 +165,7 @@ def test_panda_c_equals_python_with_the_null_space_objective(panda: Any) -> None
     assert np.max(np.abs(a.q - b.q)) < 1e-9
 
 
+@pytest.mark.compiler
 def test_track_batch_lanes_equal_track_bit_for_bit(ur5: Any) -> None:
     require("cc")
     c = fpik_codegen.load_solver(GENERATED / "ur5", "ik")
@@ -178,6 +181,7 @@ def test_track_batch_lanes_equal_track_bit_for_bit(ur5: Any) -> None:
         assert np.array_equal(batch.status[b], one.status)
 
 
+@pytest.mark.compiler
 def test_solve_restarts_are_deterministic_and_agree_with_python(ur5: Any) -> None:
     require("cc")
     c = fpik_codegen.load_solver(GENERATED / "ur5", "ik")
@@ -199,6 +203,7 @@ def test_solve_restarts_are_deterministic_and_agree_with_python(ur5: Any) -> Non
 
 
 # -- what the method is for ------------------------------------------------------------------------
+@pytest.mark.compiler
 def test_singular_crossing_accuracy_and_smoothness(ur5: Any) -> None:
     """UR5 wrist (q5 through 0) and elbow (q3 through 0) crossings with the file's defaults:
     after 0.2 s the pose stays within 0.01 mm / 0.005 deg and the joint acceleration under
@@ -219,6 +224,7 @@ def test_singular_crossing_accuracy_and_smoothness(ur5: Any) -> None:
         assert np.max(old.position_error[SETTLE:]) > 10 * np.max(r.position_error[SETTLE:])
 
 
+@pytest.mark.compiler
 def test_null_space_objective_keeps_a_redundant_arm_off_its_limits(panda: Any) -> None:
     """A Panda trajectory whose nominal stays 0.15 rad inside the limits but near them: the
     default limit avoidance keeps every joint off its limits and the pose accurate."""
@@ -240,6 +246,7 @@ def test_null_space_objective_keeps_a_redundant_arm_off_its_limits(panda: Any) -
     assert np.max(r.position_error[SETTLE:]) < 1e-5
 
 
+@pytest.mark.compiler
 def test_cold_start_success_rate(ur5: Any) -> None:
     require("cc")
     c = fpik_codegen.load_solver(GENERATED / "ur5", "ik")
@@ -255,6 +262,7 @@ def test_cold_start_success_rate(ur5: Any) -> None:
     assert solved >= 38
 
 
+@pytest.mark.compiler
 def test_unreachable_target_is_reported_honestly(ur5: Any) -> None:
     require("cc")
     c = fpik_codegen.load_solver(GENERATED / "ur5", "ik")
@@ -269,6 +277,7 @@ def test_unreachable_target_is_reported_honestly(ur5: Any) -> None:
     assert not python.converged and python.restarts == 3
 
 
+@pytest.mark.compiler
 def test_target_exactly_at_a_singularity_is_solved_with_bounded_steps(ur5: Any) -> None:
     """A target at the wrist singularity (q5 = 0) and an elbow-stretched one (q3 = 0): the solve
     stays finite and close, and says honestly whether it reached tol (at a singular solution
@@ -290,6 +299,7 @@ def test_target_exactly_at_a_singularity_is_solved_with_bounded_steps(ur5: Any) 
         assert np.max(steps) <= c.config.max_step + 1e-12
 
 
+@pytest.mark.compiler
 def test_start_outside_the_limits_is_clamped_into_them(panda: Any) -> None:
     require("cc")
     c = fpik_codegen.load_solver(GENERATED / "panda", "ik")
@@ -303,6 +313,7 @@ def test_start_outside_the_limits_is_clamped_into_them(panda: Any) -> None:
 
 
 # -- settings and errors ---------------------------------------------------------------------------
+@pytest.mark.compiler
 def test_settings_of_the_other_method_are_errors(ur5: Any) -> None:
     with pytest.raises(ValueError, match="A is a setting of method 'fixed_point'"):
         fpik_codegen.FixedPointSolver(ur5, ("tool",), A=-1.0, method="gauss_newton")

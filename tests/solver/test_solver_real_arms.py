@@ -122,6 +122,7 @@ def beyond_limits(panda: fpik_codegen.Kinematics, steps: int = 300) -> FloatArra
 
 
 # -- limits, predictor, parity --
+@pytest.mark.compiler
 @pytest.mark.parametrize("predictor", [False, True])
 def test_clamp_is_the_projection_of_the_hand_written_loop(
     panda: fpik_codegen.Kinematics, predictor: bool
@@ -145,6 +146,7 @@ def test_clamp_is_the_projection_of_the_hand_written_loop(
     np.testing.assert_array_equal(py.limited, at_limit)
 
 
+@pytest.mark.compiler
 def test_limits_are_never_left_with_clamp_and_are_without(panda: fpik_codegen.Kinematics) -> None:
     q_nominal = beyond_limits(panda)
     q0 = np.clip(q_nominal[0], panda.joint_limits[:, 0], panda.joint_limits[:, 1])
@@ -159,6 +161,7 @@ def test_limits_are_never_left_with_clamp_and_are_without(panda: fpik_codegen.Ki
         assert np.any((free.q < lower) | (free.q > upper)), solver
 
 
+@pytest.mark.compiler
 def test_predictor_c_and_python_agree_on_a_pose_task(panda: fpik_codegen.Kinematics) -> None:
     q_nominal = smooth(panda, seconds=0.4)
     tracker = fpik_codegen.load_solver(GENERATED / "panda", "pose")
@@ -180,6 +183,7 @@ def test_predictor_c_and_python_agree_on_a_pose_task(panda: fpik_codegen.Kinemat
     assert np.max(np.abs(c3.q - ref)) < 1e-9
 
 
+@pytest.mark.compiler
 def test_predictor_cuts_the_lag_error() -> None:
     kin = fpik_codegen.load(GENERATED / "ur5")
     q_nominal = smooth(kin, seconds=1.0)
@@ -233,6 +237,7 @@ def test_paper_arm_bounds_against_the_closed_form() -> None:
     assert tool.A == -1.0 and tool.D == 0.3 and tool.settings["A_source"] == "file"
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("arm", REAL_ARMS)
 def test_the_default_gain_tracks_without_divergence(arm: str) -> None:
     """Every solver with the file's defaults, on sines over the middle of the joint ranges (which
@@ -249,6 +254,7 @@ def test_the_default_gain_tracks_without_divergence(arm: str) -> None:
         assert result.error[200:].max() < 0.01, (arm, entry.name, result.error[200:].max())
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("arm", REAL_ARMS)
 def test_the_issue_targets_hold_around_a_working_configuration(arm: str) -> None:
     """Defaults from the file (certified A, linear predictor, 10 iterations, clamp), 1 kHz sines
@@ -270,6 +276,7 @@ def test_the_issue_targets_hold_around_a_working_configuration(arm: str) -> None
             assert np.all((result.q >= lower) & (result.q <= upper))
 
 
+@pytest.mark.compiler
 def test_gain_near_the_limit_breaks_the_predictor_and_the_default_does_not() -> None:
     """The issue: with A near -4/S the linear predictor blows up at 1 or 3 iterations per step;
     with -2/S it does not. The paper's scan reaches sigma_max^2 (q3 crosses 0)."""
@@ -293,6 +300,7 @@ def test_gain_near_the_limit_breaks_the_predictor_and_the_default_does_not() -> 
 
 
 # -- pose targets --
+@pytest.mark.compiler
 @pytest.mark.parametrize("arm", REAL_ARMS)
 def test_pose_targets_equal_the_three_points(arm: str) -> None:
     kin = fpik_codegen.load(GENERATED / arm)
@@ -312,6 +320,7 @@ def test_pose_targets_equal_the_three_points(arm: str) -> None:
         np.testing.assert_array_equal(out, expected)
 
 
+@pytest.mark.compiler
 def test_pose_errors_against_the_generated_pose() -> None:
     kin = fpik_codegen.load(GENERATED / "ur5")
     tracker = fpik_codegen.load_solver(GENERATED / "ur5", "pose")
@@ -329,6 +338,7 @@ def test_pose_errors_against_the_generated_pose() -> None:
     assert one.converged and one.position_error < 1e-9 and one.orientation_error < 1e-8
 
 
+@pytest.mark.compiler
 def test_pose_methods_need_a_pose_solver() -> None:
     tracker = fpik_codegen.load_solver(GENERATED / "ur5", "tool")
     with pytest.raises(ValueError, match="not a pose"):
@@ -336,6 +346,7 @@ def test_pose_methods_need_a_pose_solver() -> None:
 
 
 # -- track_batch --
+@pytest.mark.compiler
 @pytest.mark.parametrize("threads", [1, 2])
 def test_track_batch_equals_track(threads: int) -> None:
     kin = fpik_codegen.load(GENERATED / "panda")
@@ -357,6 +368,7 @@ def test_track_batch_equals_track(threads: int) -> None:
             assert one.divergence_limit == pytest.approx(single.divergence_limit, rel=1e-15)
 
 
+@pytest.mark.compiler
 def test_track_batch_in_c_skips_a_bad_trajectory_and_keeps_the_others() -> None:
     kin = fpik_codegen.load(GENERATED / "ur5")
     tracker = fpik_codegen.load_solver(GENERATED / "ur5", "tool")
@@ -459,6 +471,8 @@ def test_unlimited_prismatic_joint_needs_a_or_limits(
     assert main([str(tmp_path / "arm.yaml"), "-o", str(tmp_path / "out"), "-q"]) == 0
 
 
+@pytest.mark.compiler
+@pytest.mark.slow
 def test_settings_reach_the_header_the_manifest_and_the_summary(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -510,6 +524,8 @@ def test_solver_c_fits_100_columns_and_has_no_assignment_in_expressions() -> Non
                 assert not ASSIGNMENT_IN_PARENTHESES.search(line), f"{path.name}:{number}: {line}"
 
 
+@pytest.mark.compiler
+@pytest.mark.slow
 @pytest.mark.parametrize("source", SOLVER_SOURCES, ids=lambda p: p.parent.name)
 def test_cppcheck_finds_nothing_in_the_solver_c(source: Path) -> None:
     require("cppcheck")
@@ -522,6 +538,7 @@ def test_cppcheck_finds_nothing_in_the_solver_c(source: Path) -> None:
     assert result.returncode == 0, result.stderr + result.stdout
 
 
+@pytest.mark.compiler
 @pytest.mark.parametrize("source", SOLVER_SOURCES, ids=lambda p: p.parent.name)
 def test_solver_header_compiles_as_cpp(source: Path, tmp_path: Path) -> None:
     require("g++")
@@ -536,6 +553,8 @@ def test_solver_header_compiles_as_cpp(source: Path, tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
 
 
+@pytest.mark.compiler
+@pytest.mark.slow
 def test_a_pose_frame_may_be_a_urdf_link(tmp_path: Path) -> None:
     """FRAME as a URDF link name resolves to the same frame as its index, reusing a point at
     that frame's origin."""

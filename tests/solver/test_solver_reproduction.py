@@ -13,6 +13,9 @@ SCRIPT = ROOT / "examples" / "paper_reproduction.py"
 ARM_DIR = ROOT / "generated" / "paper_arm"
 
 
+pytestmark = [pytest.mark.slow]
+
+
 def run(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, str(SCRIPT), *args],

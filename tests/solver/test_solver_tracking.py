@@ -58,6 +58,7 @@ def test_mirror_elbow_reaches_the_same_tool_position() -> None:
     assert np.allclose(ARM.position(mirror_elbow(Q_NOMINAL)), ARM.position(Q_NOMINAL), atol=1e-12)
 
 
+@pytest.mark.slow
 def test_tool_only_tracks_the_scan_within_10_mm(tool_only: TrackResult) -> None:
     # Measured: max 8.77 mm (just after the q3 = 0 crossing at t = 2 s), RMS 2.9 mm.
     assert tool_only.max_error < 10e-3
@@ -82,6 +83,7 @@ def test_tool_only_switches_to_the_mirror_elbow_after_the_q3_zero_crossing(
     assert np.min(Q_NOMINAL[window(2.5, 3.0), 2]) < -0.5
 
 
+@pytest.mark.slow
 def test_extended_variant_tracks_within_1_mm_and_keeps_the_nominal_configuration(
     extended: TrackResult,
 ) -> None:
@@ -101,6 +103,7 @@ def test_track_error_is_the_unweighted_distance_to_the_target(extended: TrackRes
     assert np.allclose(extended.error, np.linalg.norm(f - x, axis=1), rtol=1e-12, atol=1e-18)
 
 
+@pytest.mark.slow
 def test_linear_predictor_cuts_the_lag_error_several_times() -> None:
     # One iteration per step, extended variant. Measured: max 9.00 -> 1.34 mm (6.7x),
     # RMS 6.1 -> 0.12 mm.
@@ -110,6 +113,7 @@ def test_linear_predictor_cuts_the_lag_error_several_times() -> None:
     assert predicted.rms_error < plain.rms_error / 10
 
 
+@pytest.mark.slow
 def test_tol_stops_each_step_early_and_marks_it_converged() -> None:
     solver = FixedPointSolver(ARM, ("tool", "elbow"), "transposed", A=-1.0)
     x = solver.task_position(Q_NOMINAL[:1000])

@@ -148,6 +148,7 @@ def test_dash_dash_name_outside_the_rule_is_refused(
     assert "--name: invalid name 'bot_'" in err
 
 
+@pytest.mark.slow
 def test_every_identifier_of_the_generated_code_is_reserved_for_joints_and_parameters() -> None:
     """The table the rule refuses is the generated code's own identifiers, derived from
     generated output and probes (tests/support/identifiers.py): it is up to date, and every one
@@ -202,6 +203,7 @@ solvers:
     return folder / "out"
 
 
+@pytest.mark.compiler
 def test_odd_valid_names_give_code_every_backend_loads(odd_folder: Path) -> None:
     q = np.array([0.1, -0.2, 0.3])
     reference = fpik_codegen.load(odd_folder).pose(q)
@@ -210,6 +212,7 @@ def test_odd_valid_names_give_code_every_backend_loads(odd_folder: Path) -> None
         np.testing.assert_allclose(fpik_codegen.load(odd_folder, "c").pose(q), reference)
 
 
+@pytest.mark.compiler
 @pytest.mark.skipif(not have("gcc"), reason="no gcc")
 def test_odd_valid_names_give_c_that_compiles_strict(odd_folder: Path) -> None:
     sources = sorted(str(p) for p in odd_folder.glob("z9_*.c") if "casadi" not in p.name)

@@ -315,6 +315,7 @@ FOLDED = robot(
 )
 
 
+@pytest.mark.slow
 def test_fixed_joints_fold_into_the_neighbours(tmp_path: Path) -> None:
     """Fixed joints before the first, between and after the movable ones; a point on a link
     after fixed joints; an oblique axis; the URDF defaults (no origin, no axis)."""
@@ -418,6 +419,7 @@ def test_base_tip_and_name_flags(tmp_path: Path) -> None:
     assert main([*args[:-3], "--name", "other", "-o", str(out), "-q", "--check"]) == 1
 
 
+@pytest.mark.slow
 def test_output_is_byte_identical_across_hash_seeds(tmp_path: Path) -> None:
     outputs = []
     for seed in ("0", "777"):
