@@ -7,7 +7,9 @@ from collections.abc import Iterator
 
 import pytest
 from support import generated_outputs
+from support.paths import GENERATED
 
+import fpik_codegen
 from fpik_codegen.codegen import gain_bound, pipeline
 from fpik_codegen.codegen.gain_bound import GainBound
 from fpik_codegen.spec.arm import ArmSpec
@@ -36,3 +38,16 @@ def gain_bounds_once_per_arm() -> Iterator[None]:
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(pipeline, "solver_bounds", bounds)
         yield
+
+
+@pytest.fixture(scope="session")
+def kin() -> fpik_codegen.Kinematics:
+    """The paper arm's generated NumPy kinematics (generated/paper_arm), shared by the tests that
+    check the method on the paper's own arm."""
+    return fpik_codegen.load(GENERATED / "paper_arm", backend="numpy")
+
+
+@pytest.fixture(scope="session")
+def panda() -> fpik_codegen.Kinematics:
+    """The Panda's generated NumPy kinematics (generated/panda): the 7-joint arm with limits."""
+    return fpik_codegen.load(GENERATED / "panda", backend="numpy")

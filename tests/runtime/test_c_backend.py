@@ -36,9 +36,13 @@ from fpik_codegen.runtime import cbuild as cbuild
 from fpik_codegen.runtime.c_backend import CBackend
 from fpik_codegen.spec.loader import load_arm
 
-pytestmark = pytest.mark.skipif(
-    not (have("cc") or have("gcc") or have("clang")), reason="no C compiler installed"
-)
+pytestmark = [
+    pytest.mark.compiler,
+    pytest.mark.slow,
+    pytest.mark.skipif(
+        not (have("cc") or have("gcc") or have("clang")), reason="no C compiler installed"
+    ),
+]
 
 
 @pytest.fixture(scope="module", autouse=True)

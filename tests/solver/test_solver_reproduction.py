@@ -8,9 +8,12 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "examples" / "paper_reproduction.py"
 ARM_DIR = ROOT / "generated" / "paper_arm"
+
+
+pytestmark = [pytest.mark.slow]
 
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:

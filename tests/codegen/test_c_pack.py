@@ -45,6 +45,9 @@ ARMS = ("paper_arm", "ur5", "panda", "puma560", "iiwa7", "stanford_arm", "pr2_ri
 COUNT = 11  # not a multiple of any pack: the last pack has empty lanes
 
 
+pytestmark = [pytest.mark.compiler, pytest.mark.slow]
+
+
 @cache
 def native_has_avx() -> bool:
     """True if this machine's build (load_solver's -march=native) defines __AVX__."""
@@ -134,7 +137,7 @@ def option_sets(tracker: CTracker) -> list[dict[str, Any]]:
 
 def check_every_lane(arm: str, root: Path = GENERATED) -> None:
     """Every solver of the arm generated under ``root``, this machine's build, every option set
-    (tests/pack_mutants.py runs it on mutated sources)."""
+    (tests/support/pack_mutants.py runs it on mutated sources)."""
     manifest = read_manifest(root / arm)
     stops: set[int] = set()
     for info in manifest.solvers:

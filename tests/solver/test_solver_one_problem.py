@@ -200,6 +200,7 @@ def test_unchecked_returns_the_generated_functions() -> None:
         kin.unchecked("position_jacobian_nowhere")
 
 
+@pytest.mark.compiler
 def test_unchecked_on_the_c_backend_equals_the_checked_call() -> None:
     require("cc")
     kin = fpik_codegen.load(GENERATED / "paper_arm", backend="c")
