@@ -36,6 +36,12 @@ def solver_source_file(arm: str) -> str:
     return f"{arm}_solver.c"
 
 
+def solver_batch_file(arm: str) -> str:
+    """track_batch's packs and lanes (host target): compiled instead of the solver source, which
+    it includes."""
+    return f"{arm}_solver_batch.c"
+
+
 def casadi_serialized_file(arm: str) -> str:
     return f"{arm}.casadi"
 
@@ -111,8 +117,6 @@ SOLVER_FUNCTION_PARTS = (
     "kinematics",
     "residual",
     "direction",
-    "clamp",
-    "limited",
     "begin",
     "open",
     "state",
@@ -134,6 +138,10 @@ SOLVER_FUNCTION_PARTS = (
     "pack_load",
     "pack_start",
     "pack_run",
+    "solve_restarts",
+    "inputs_ok",
+    "limit",
+    "solver",
 )
 
 #: Arm-level names of the solver C ``<arm>_<name>`` (types and file-local helpers).
@@ -156,6 +164,16 @@ ARM_SOLVER_NAMES = (
     "fp_any",
     "fp_sqrt",
     "fp_vturn",
+    "fp_halton",
+    "fp_seed",
+    "fp_clamp",
+    "fp_limited",
+    "fp_solver",
+    "fp_solve",
+    "fp_solve_restarts",
+    "fp_track",
+    "fp_track_batch",
+    "fp_limits",
 )
 
 #: Compile-time options of the generated solver source, ``-D<ARM>_FP_<OPTION>``: evaluate F as

@@ -47,9 +47,10 @@ MUTANTS = (
 
 
 def mutant(root: Path, original: str, changed: str) -> None:
-    """generated/ copied to root with ur5_solver.c's pack changed and its manifest hash updated."""
+    """generated/ copied to root with ur5_solver_batch.c's pack changed and its manifest hash
+    updated."""
     shutil.copytree(GENERATED, root)
-    source = root / "ur5" / "ur5_solver.c"
+    source = root / "ur5" / "ur5_solver_batch.c"
     text = source.read_text()
     start = text.index("ur5_pose_pack")
     at = text.index(original, start)

@@ -159,7 +159,7 @@ def test_the_pack_path_is_the_one_tested_here() -> None:
     pack and the build enables it (so the test above is not testing the scalar lanes only)."""
     if not native_has_avx():
         pytest.skip("this CPU has no AVX: track_batch runs the scalar lanes here")
-    source = (GENERATED / "ur5" / "ur5_solver.c").read_text()
+    source = (GENERATED / "ur5" / "ur5_solver_batch.c").read_text()
     assert "static ur5_fp_status ur5_pose_pack_run(" in source
     assert "#if defined(__GNUC__) && defined(__AVX__)" in source
     target = native_target(tuple(find_compiler()))
@@ -252,7 +252,7 @@ def test_plain_and_weighted_packs(tmp_path: Path) -> None:
     )
     (tmp_path / "arm.yaml").write_text(text)
     assert main([str(tmp_path / "arm.yaml"), "-o", str(tmp_path / "paper_arm"), "-q"]) == 0
-    source = (tmp_path / "paper_arm" / "paper_arm_solver.c").read_text()
+    source = (tmp_path / "paper_arm" / "paper_arm_solver_batch.c").read_text()
     assert "paper_arm_plain_pack_run(" in source and "paper_arm_weighted_pack_run(" in source
     stops: set[int] = set()
     for name in ("plain", "weighted"):

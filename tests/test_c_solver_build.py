@@ -40,9 +40,10 @@ def generated(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str],
 def test_solver_compiles_with_strict_warnings(
     generated: dict[tuple[str, str], Path], compiler: str, precision: str
 ) -> None:
-    """The default build, the literal-F build and the vector packs of track_batch: on AVX (32
-    bytes, the native default where the CPU has it) and forced on the portable target (16-byte
-    vectors, front end only). The compilers run side by side, one per core."""
+    """The solver source alone (the embedded drop-in's build), and through the batch source: the
+    default build, the literal-F build and the vector packs of track_batch on AVX (32 bytes, the
+    native default where the CPU has it) and forced on the portable target (16-byte vectors,
+    front end only). The compilers run side by side, one per core."""
     require(compiler)
     builds: list[tuple[str, Path, tuple[str, ...]]] = []
     for name in BACKEND_EXAMPLE_NAMES:
@@ -50,14 +51,16 @@ def test_solver_compiles_with_strict_warnings(
         if not (folder / f"{name}_solver.c").exists():
             continue
         macro = name.upper()
+        solver, batch = folder / f"{name}_solver.c", folder / f"{name}_solver_batch.c"
         builds += [
             (name, folder / f"{name}_kinematics.c", ()),
-            (name, folder / f"{name}_solver.c", ()),
-            (name, folder / f"{name}_solver.c", (f"-D{macro}_FP_LITERAL_F",)),
-            (name, folder / f"{name}_solver.c", ("-mavx2",)),
+            (name, solver, ()),
+            (name, batch, ()),
+            (name, batch, (f"-D{macro}_FP_LITERAL_F",)),
+            (name, batch, ("-mavx2",)),
             # the same packs on 16-byte vectors differ only in which intrinsics they name: the
             # front end's warnings are the ones to check
-            (name, folder / f"{name}_solver.c", (f"-D{macro}_FP_SIMD=1", "-fsyntax-only")),
+            (name, batch, (f"-D{macro}_FP_SIMD=1", "-fsyntax-only")),
         ]
 
     def build(item: tuple[str, Path, tuple[str, ...]]) -> str | None:

@@ -10,8 +10,12 @@ from pathlib import Path
 import pytest
 from support.paths import ROOT
 
-TEMPLATE_DIR = ROOT / "fpik_codegen" / "codegen" / "templates"
-TEMPLATES = sorted(p.relative_to(ROOT).as_posix() for p in TEMPLATE_DIR.rglob("*.jinja"))
+TEMPLATE_DIR = ROOT / "templates"
+#: each template's path in the wheel: the top-level templates/ installed as fpik_codegen/templates
+TEMPLATES = sorted(
+    "fpik_codegen/templates/" + p.relative_to(TEMPLATE_DIR).as_posix()
+    for p in TEMPLATE_DIR.rglob("*.jinja")
+)
 
 
 @pytest.fixture(scope="module")

@@ -501,13 +501,16 @@ def test_settings_reach_the_header_the_manifest_and_the_summary(
 
 # -- the generated solver C --
 SOLVER_SOURCES = sorted(GENERATED.glob("*/*_solver.c"))
+#: track_batch's packs and lanes (host target), each including its folder's solver source
+BATCH_SOURCES = sorted(GENERATED.glob("*/*_solver_batch.c"))
 #: ``(r[0] = ...)``: an assignment inside parentheses (comparisons ==, <=, >=, != excluded)
 ASSIGNMENT_IN_PARENTHESES = re.compile(r"\([^()]*[^=!<>]=[^=][^()]*\)")
 
 
 def test_solver_c_fits_100_columns_and_has_no_assignment_in_expressions() -> None:
     assert SOLVER_SOURCES
-    for path in [*SOLVER_SOURCES, *(p.with_suffix(".h") for p in SOLVER_SOURCES)]:
+    assert len(BATCH_SOURCES) == len(SOLVER_SOURCES)
+    for path in [*SOLVER_SOURCES, *BATCH_SOURCES, *(p.with_suffix(".h") for p in SOLVER_SOURCES)]:
         for number, line in enumerate(path.read_text().splitlines(), 1):
             assert len(line) <= 100, f"{path.name}:{number}"
             code = line.lstrip()
@@ -519,12 +522,15 @@ def test_solver_c_fits_100_columns_and_has_no_assignment_in_expressions() -> Non
 def test_cppcheck_finds_nothing_in_the_solver_c(source: Path) -> None:
     require("cppcheck")
     kinematics = source.with_name(source.name.replace("_solver.c", "_kinematics.c"))
-    result = subprocess.run(
-        ["cppcheck", "--enable=warning,style,performance,portability", "--error-exitcode=1",
-         "--inline-suppr", "--quiet", "--std=c99", str(source), str(kinematics)],
-        capture_output=True, text=True, check=False, timeout=300,
-    )  # fmt: skip
-    assert result.returncode == 0, result.stderr + result.stdout
+    batch = source.with_name(source.name.replace("_solver.c", "_solver_batch.c"))
+    # the solver source alone (the embedded drop-in), then through the batch source
+    for units in ((source, kinematics), (batch,)):
+        result = subprocess.run(
+            ["cppcheck", "--enable=warning,style,performance,portability", "--error-exitcode=1",
+             "--inline-suppr", "--quiet", "--std=c99", f"-I{source.parent}", *map(str, units)],
+            capture_output=True, text=True, check=False, timeout=300,
+        )  # fmt: skip
+        assert result.returncode == 0, result.stderr + result.stdout
 
 
 @pytest.mark.parametrize("source", SOLVER_SOURCES, ids=lambda p: p.parent.name)

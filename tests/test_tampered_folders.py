@@ -133,6 +133,7 @@ def test_an_edited_manifest_is_refused(copy: Path, cache: Path, edit: str, loade
         ("tamper_kinematics.c", ["c", "load_solver"]),
         ("tamper_kinematics.h", ["c", "load_solver"]),
         ("tamper_solver.c", ["load_solver"]),
+        ("tamper_solver_batch.c", ["load_solver"]),
         ("tamper.casadi", ["casadi"]),
         ("tamper_casadi.h", ["casadi"]),
     ],

@@ -24,6 +24,7 @@ from fpik_codegen.codegen.output import check_output, write_output
 from fpik_codegen.codegen.pipeline import Options, Precision, generate
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.codegen.stages import Stages
+from fpik_codegen.codegen.target import Target
 from fpik_codegen.errors import GeneratedOutputError, SpecError, one_line
 from fpik_codegen.settings import Method
 from fpik_codegen.spec.arm import ArmSpec
@@ -114,6 +115,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=Precision.DOUBLE.value,
         help="scalar type of generated C code (default: double)",
     )
+    parser.add_argument(
+        "--target",
+        choices=[t.value for t in Target],
+        default=Target.HOST.value,
+        help="the C tracker's machine: host (default; track_batch on vectors in "
+        "<name>_solver_batch.c) or embedded (the two-file drop-in <name>_kinematics.c + "
+        "<name>_solver.c, inlining left to the compiler)",
+    )
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     parser.add_argument(
         "-v", "--verbose", action="store_true", help="print each stage and its time (stderr)"
@@ -153,7 +162,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _inspect(args)
         with stages("parse"):
             spec = _load(args, notes)
-        options = Options(precision=Precision(args.precision))
+        options = Options(precision=Precision(args.precision), target=Target(args.target))
         files = generate(spec, options, stages=stages)
         out: Path = args.out if args.out is not None else Path("generated") / spec.name
         if args.check:

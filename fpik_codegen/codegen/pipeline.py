@@ -22,6 +22,7 @@ from fpik_codegen.codegen.guards import check_constants, check_gain_bounds, chec
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.codegen.stages import Stages
+from fpik_codegen.codegen.target import Target
 from fpik_codegen.manifest import FileEntry, JointEntry, Manifest, PointEntry
 from fpik_codegen.spec.arm import ArmSpec, Point
 
@@ -36,6 +37,7 @@ class Precision(Enum):
 @dataclass(frozen=True)
 class Options:
     precision: Precision = Precision.DOUBLE
+    target: Target = Target.HOST
 
 
 Emitter = Callable[[ArmContext, Options], Sequence[RenderedFile]]
@@ -50,7 +52,7 @@ def _c(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
 
 
 def _c_solver(context: ArmContext, options: Options) -> Sequence[RenderedFile]:
-    return render_c_solvers(context, options.precision.value)
+    return render_c_solvers(context, options.precision.value, options.target)
 
 
 def _casadi(context: ArmContext, options: Options) -> Sequence[RenderedFile]:

@@ -207,8 +207,13 @@ class CPrinter(ExpressionPrinter):
             text += ".0"
         return f"{text}f"
 
+    def function(self, name: str) -> str:
+        """The C math function ``name`` of this precision (``sqrt`` -> ``sqrtf`` for float):
+        the one place the emitters get a function's float or double spelling."""
+        return name + self.suffix
+
     def sqrt(self, argument: str) -> str:
-        return f"sqrt{self.suffix}({argument})"
+        return f"{self.function('sqrt')}({argument})"
 
     def power(self, base: str, exponent: sympy.Expr) -> Piece:
         if exponent.is_Integer and 1 < int(exponent) <= 4:

@@ -1,8 +1,9 @@
 """The jinja2 environment and the rendered-file record.
 
-Templates live in ``fpik_codegen/codegen/templates/`` (one folder per target language), shipped as
-package data. The environment is strict (undefined names are errors) and keeps
-whitespace predictable, so templates stay thin loops over lists prepared in Python.
+Templates live in the repository's top-level ``templates/`` (one folder per target language),
+installed as the package data ``fpik_codegen/templates`` (a mapping in pyproject.toml). The
+environment is strict (undefined names are errors) and keeps whitespace predictable, so templates
+stay thin loops over lists prepared in Python.
 """
 
 from __future__ import annotations
@@ -26,8 +27,11 @@ class RenderedFile:
 
 
 def template_dir() -> Path:
-    """The templates folder, ``fpik_codegen/codegen/templates`` (shipped as package data)."""
-    return Path(__file__).resolve().parent / "templates"
+    """The templates folder: ``fpik_codegen/templates`` where the package is installed, else
+    (a source checkout, an editable install) the repository's ``templates/``."""
+    package = Path(__file__).resolve().parent.parent
+    installed = package / "templates"
+    return installed if installed.is_dir() else package.parent / "templates"
 
 
 @cache

@@ -1,6 +1,7 @@
 """``load_solver(OUT, name)``: a generated C fixed-point tracker, called from Python.
 
-The arm's ``<name>_kinematics.c`` and ``<name>_solver.c`` are compiled together into one cached
+The arm's ``<name>_kinematics.c`` and ``<name>_solver.c`` (through ``<name>_solver_batch.c``, which
+includes it, where the folder has one) are compiled together into one cached
 shared library (:mod:`.cbuild`). :meth:`CTracker.track` runs a whole trajectory in one C call and
 returns the same :class:`~fpik_codegen.solver.TrackResult` as the Python solver;
 :meth:`CTracker.track_batch` runs many (interleaved in C, split across cores here);
@@ -25,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from fpik_codegen.catalogue import SOLVER_BUILD_OPTIONS
 from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import c_source_file as source_file
+from fpik_codegen.catalogue import solver_batch_file as solver_batch
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.errors import quote
@@ -672,12 +674,19 @@ MAX_LANES = 64
 
 def solver_sources(folder: Path, manifest: Manifest) -> tuple[dict[str, bytes], list[str]]:
     """The kinematics and solver C of the arm in ``folder`` (name -> bytes, each checked against
-    the manifest's sha256) and the units to compile."""
+    the manifest's sha256) and the units to compile: the kinematics and the batch source (which
+    includes the solver source) where the manifest lists one (``--target host``), else the
+    solver source itself (``--target embedded``)."""
     arm = manifest.name
+    names = [header_file(arm), source_file(arm), solver_header(arm), solver_source(arm)]
+    listed = {entry.name for entry in manifest.files}
+    batch = solver_batch(arm)
+    if batch in listed:
+        names.append(batch)
     sources: dict[str, bytes] = {}
-    for file_name in (header_file(arm), source_file(arm), solver_header(arm), solver_source(arm)):
+    for file_name in names:
         sources[file_name] = read_verified(folder, manifest, file_name)
-    return sources, [source_file(arm), solver_source(arm)]
+    return sources, [source_file(arm), batch if batch in listed else solver_source(arm)]
 
 
 def _given(values: Mapping[str, object], key: str, default: float) -> object:

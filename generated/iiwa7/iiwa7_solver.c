@@ -3,7 +3,11 @@
 /* DO NOT EDIT: edit the arm file and run fpik-gen again. */
 /* manifest sha256 a0a3e247a161a67ec1d3fc9d92a2a919d0124532f56d40b3850b0aa2b2ac7ac0. */
 /* Fixed-point IK trackers of the arm 'iiwa7' in double.
- * See iiwa7_solver.h for the API. */
+ * See iiwa7_solver.h for the API.
+ * Compile this file alone (track_batch one trajectory at a time) or, instead of it,
+ *   iiwa7_solver_batch.c
+ * which includes it (track_batch on vectors and interleaved lanes); not both.
+ */
 #include "iiwa7_solver.h"
 
 #include <math.h>
@@ -24,45 +28,13 @@
 #define IIWA7_FP_INLINE static inline
 #endif
 #endif
-/* Trajectories track_batch runs interleaved in one thread. */
-#ifndef IIWA7_FP_LANES
-#define IIWA7_FP_LANES 4
-#endif
 /* The largest change of an angle per iteration that is turned (see
  * iiwa7_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef IIWA7_FP_TURN_MAX
 #define IIWA7_FP_TURN_MAX 0.0625
 #endif
-/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
- * vector, each bit for bit as track; 0 runs the scalar lanes. */
-#ifndef IIWA7_FP_SIMD
-#if defined(__GNUC__) && defined(__AVX__)
-#define IIWA7_FP_SIMD 1
-#else
-#define IIWA7_FP_SIMD 0
-#endif
-#endif
-#ifdef IIWA7_FP_LITERAL_F
-#undef IIWA7_FP_SIMD
-#define IIWA7_FP_SIMD 0
-#endif
-#if IIWA7_FP_SIMD
-#if defined(__AVX__)
-#define IIWA7_FP_VEC_BYTES 32
-#else
-#define IIWA7_FP_VEC_BYTES 16
-#endif
-#define IIWA7_FP_PACK ((int)(IIWA7_FP_VEC_BYTES / sizeof(iiwa7_real)))
-/* Packs track_batch runs interleaved in one thread. */
-#ifndef IIWA7_FP_PACKS
-#define IIWA7_FP_PACKS 2
-#endif
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-typedef iiwa7_real iiwa7_fp_vec __attribute__((vector_size(IIWA7_FP_VEC_BYTES)));
-typedef __INT64_TYPE__ iiwa7_fp_mask __attribute__((vector_size(IIWA7_FP_VEC_BYTES)));
-#endif
+
+/* ---- the arm's runtime: every solver's bookkeeping, over the solver's table ---- */
 
 static int iiwa7_fp_finite(const iiwa7_real *v, size_t count)
 {
@@ -75,7 +47,8 @@ static int iiwa7_fp_finite(const iiwa7_real *v, size_t count)
     return 1;
 }
 
-static int iiwa7_fp_inputs_ok(const iiwa7_fp_config *cfg)
+static int iiwa7_fp_inputs_ok(
+    const iiwa7_fp_config *cfg)
 {
     return isfinite(cfg->A) && isfinite(cfg->D) && isfinite(cfg->tol) && cfg->tol >= 0.0
         && cfg->max_iter >= 0 && (cfg->predictor == 0 || cfg->predictor == 1)
@@ -99,8 +72,8 @@ static void iiwa7_fp_set_report(
     }
 }
 
-/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
- * of the restart seeds), in [0, 1). */
+/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate of the restart
+ * seeds), in [0, 1). */
 static iiwa7_real iiwa7_fp_halton(int gn_index, int gn_base)
 {
     iiwa7_real gn_value = 0.0;
@@ -114,16 +87,32 @@ static iiwa7_real iiwa7_fp_halton(int gn_index, int gn_base)
     return gn_value;
 }
 
+/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the joint box. */
+static void iiwa7_fp_seed(int gn_index, iiwa7_real q[7])
+{
+    q[0] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 2);
+    q[1] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 3);
+    q[2] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 5);
+    q[3] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 7);
+    q[4] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 11);
+    q[5] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 13);
+    q[6] = -3.05432619099 + 6.10865238198 * iiwa7_fp_halton(gn_index, 17);
+}
+
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
 static iiwa7_real iiwa7_fp_limit(iiwa7_real e_ref)
 {
     return 100.0 * (e_ref > 1e-09 ? e_ref : 1e-09);
 }
 
-/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows (the root of the largest squared jump:
- * sqrt is correctly rounded, so monotonic, and this is the largest root). */
-static iiwa7_real iiwa7_fp_e_ref(size_t steps, const iiwa7_real *x, size_t dim, iiwa7_real e0)
+/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump between
+ * consecutive targets of dim rows (the root of the largest squared jump: sqrt is correctly
+ * rounded, so monotonic, and this is the largest root). */
+static iiwa7_real iiwa7_fp_e_ref(
+    size_t steps,
+    const iiwa7_real *x,
+    size_t dim,
+    iiwa7_real e0)
 {
     iiwa7_real largest = 0.0;
     iiwa7_real size;
@@ -141,6 +130,266 @@ static iiwa7_real iiwa7_fp_e_ref(size_t steps, const iiwa7_real *x, size_t dim, 
     }
     size = sqrt(largest);
     return size > e0 ? size : e0;
+}
+
+/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
+IIWA7_FP_INLINE void iiwa7_fp_clamp(iiwa7_real q[7])
+{
+    if (q[0] < -2.96705972839) {
+        q[0] = -2.96705972839;
+    } else if (q[0] > 2.96705972839) {
+        q[0] = 2.96705972839;
+    }
+    if (q[1] < -2.09439510239) {
+        q[1] = -2.09439510239;
+    } else if (q[1] > 2.09439510239) {
+        q[1] = 2.09439510239;
+    }
+    if (q[2] < -2.96705972839) {
+        q[2] = -2.96705972839;
+    } else if (q[2] > 2.96705972839) {
+        q[2] = 2.96705972839;
+    }
+    if (q[3] < -2.09439510239) {
+        q[3] = -2.09439510239;
+    } else if (q[3] > 2.09439510239) {
+        q[3] = 2.09439510239;
+    }
+    if (q[4] < -2.96705972839) {
+        q[4] = -2.96705972839;
+    } else if (q[4] > 2.96705972839) {
+        q[4] = 2.96705972839;
+    }
+    if (q[5] < -2.09439510239) {
+        q[5] = -2.09439510239;
+    } else if (q[5] > 2.09439510239) {
+        q[5] = 2.09439510239;
+    }
+    if (q[6] < -3.05432619099) {
+        q[6] = -3.05432619099;
+    } else if (q[6] > 3.05432619099) {
+        q[6] = 3.05432619099;
+    }
+}
+
+/* 1 if a joint is at or beyond one of its limits. */
+IIWA7_FP_INLINE int iiwa7_fp_limited(const iiwa7_real q[7])
+{
+    return q[0] <= -2.96705972839 || q[0] >= 2.96705972839
+        || q[1] <= -2.09439510239 || q[1] >= 2.09439510239
+        || q[2] <= -2.96705972839 || q[2] >= 2.96705972839
+        || q[3] <= -2.09439510239 || q[3] >= 2.09439510239
+        || q[4] <= -2.96705972839 || q[4] >= 2.96705972839
+        || q[5] <= -2.09439510239 || q[5] >= 2.09439510239
+        || q[6] <= -3.05432619099 || q[6] >= 3.05432619099;
+}
+
+/* What the runtime needs of one solver: its task rows, its defaults, its input check, whether
+ * it is a Gauss-Newton solver (whose solve runs without the limit avoidance), its tracker of
+ * one trajectory (inputs checked except finiteness) and its divergence limit (0: bad input). */
+typedef struct {
+    size_t dim;
+    const iiwa7_fp_config *defaults;
+    int gauss_newton;
+    int (*inputs_ok)(
+        const iiwa7_fp_config *cfg);
+    iiwa7_fp_status (*follow)(
+        size_t steps,
+        const iiwa7_real *x_traj,
+        const iiwa7_real *q0,
+        iiwa7_real *q_traj,
+        iiwa7_real *err,
+        const iiwa7_fp_config *cfg,
+        iiwa7_fp_report *reports);
+    int (*limit)(
+        size_t steps,
+        const iiwa7_real *x,
+        const iiwa7_real *q0,
+        iiwa7_real *limit);
+} iiwa7_fp_solver;
+
+/* <solver>_solve: one step of track (the same loop, limit 100 max(e0, 1e-09 m): no
+ * target jumps); q is written unless the input is bad. */
+static iiwa7_fp_status iiwa7_fp_solve(
+    const iiwa7_fp_solver *s,
+    const iiwa7_real *x_target,
+    iiwa7_real q[7],
+    const iiwa7_fp_config *cfg,
+    iiwa7_fp_report *rep)
+{
+    iiwa7_real q_out[7];
+    iiwa7_fp_config cold;
+    iiwa7_fp_status status;
+    size_t j;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (x_target == NULL || q == NULL || !s->inputs_ok(cfg)) {
+        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
+        return IIWA7_FP_BAD_INPUT;
+    }
+    if (s->gauss_newton) {
+        /* a cold start runs without the limit avoidance (a tracking aid) */
+        cold = *cfg;
+        cold.avoid = 0.0;
+        cfg = &cold;
+    }
+    status = s->follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == IIWA7_FP_BAD_INPUT) {
+        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
+        return IIWA7_FP_BAD_INPUT;
+    }
+    for (j = 0; j < 7; ++j) {
+        q[j] = q_out[j];
+    }
+    return status;
+}
+
+/* <solver>_solve_restarts: solve from q, then from the seeds until one converges. */
+static iiwa7_fp_status iiwa7_fp_solve_restarts(
+    const iiwa7_fp_solver *s,
+    const iiwa7_real *x_target,
+    iiwa7_real q[7],
+    int restarts,
+    const iiwa7_fp_config *cfg,
+    iiwa7_fp_report *rep,
+    int *used)
+{
+    iiwa7_fp_report gn_now;
+    iiwa7_fp_report gn_best;
+    iiwa7_real gn_start[7];
+    iiwa7_real gn_kept[7];
+    iiwa7_fp_status status;
+    int gn_total;
+    int gn_tried = 0;
+    int i;
+    size_t j;
+    if (used != NULL) {
+        *used = 0;
+    }
+    if (q == NULL || restarts < 0) {
+        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
+        return IIWA7_FP_BAD_INPUT;
+    }
+    status = iiwa7_fp_solve(s, x_target, q, cfg, &gn_best);
+    if (status == IIWA7_FP_BAD_INPUT) {
+        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
+        return IIWA7_FP_BAD_INPUT;
+    }
+    gn_total = gn_best.iterations;
+    for (j = 0; j < 7; ++j) {
+        gn_kept[j] = q[j];
+    }
+    for (i = 1; i <= restarts && status != IIWA7_FP_CONVERGED; ++i) {
+        iiwa7_fp_status gn_attempt;
+        iiwa7_fp_seed(i, gn_start);
+        gn_attempt = iiwa7_fp_solve(s, x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == IIWA7_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            for (j = 0; j < 7; ++j) {
+                gn_kept[j] = gn_start[j];
+            }
+        }
+    }
+    for (j = 0; j < 7; ++j) {
+        q[j] = gn_kept[j];
+    }
+    if (used != NULL) {
+        *used = gn_tried;
+    }
+    iiwa7_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
+    return status;
+}
+
+/* <solver>_track_report: the checks, then the solver's tracker. */
+static iiwa7_fp_status iiwa7_fp_track(
+    const iiwa7_fp_solver *s,
+    size_t steps,
+    const iiwa7_real *x_traj,
+    const iiwa7_real *q0,
+    iiwa7_real *q_traj,
+    iiwa7_real *err,
+    const iiwa7_fp_config *cfg,
+    iiwa7_fp_report *reports)
+{
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (steps == 0) {
+        return IIWA7_FP_CONVERGED;
+    }
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !s->inputs_ok(cfg)) {
+        return IIWA7_FP_BAD_INPUT;
+    }
+    return s->follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+}
+
+#ifndef IIWA7_FP_BATCH
+
+/* <solver>_track_batch_report, one trajectory at a time (the batch source runs
+ * them interleaved). */
+static iiwa7_fp_status iiwa7_fp_track_batch(
+    const iiwa7_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const iiwa7_real *x_trajs,
+    const iiwa7_real *q0s,
+    iiwa7_real *q_trajs,
+    iiwa7_real *err,
+    const iiwa7_fp_config *cfg,
+    iiwa7_fp_report *reports)
+{
+    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
+    size_t b;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (count == 0 || steps == 0) {
+        return IIWA7_FP_CONVERGED;
+    }
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !s->inputs_ok(cfg)) {
+        return IIWA7_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        const iiwa7_fp_status status = s->follow(steps, x_trajs + b * steps * s->dim,
+            q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL,
+            cfg, reports != NULL ? reports + b * steps : NULL);
+        if (status > worst) {
+            worst = status;
+        }
+    }
+    return worst;
+}
+#endif
+
+/* <solver>_limits: each trajectory's divergence limit (0 for bad input). */
+static iiwa7_fp_status iiwa7_fp_limits(
+    const iiwa7_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const iiwa7_real *x_trajs,
+    const iiwa7_real *q0s,
+    iiwa7_real *limits)
+{
+    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return IIWA7_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL || !s->inputs_ok(s->defaults)) {
+        return IIWA7_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (!s->limit(steps, x_trajs + b * steps * s->dim, q0s + b * 7, &limits[b])) {
+            limits[b] = 0.0;
+            worst = IIWA7_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
@@ -174,76 +423,6 @@ IIWA7_FP_INLINE void iiwa7_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
-
-#if IIWA7_FP_SIMD
-/* c in every lane (c - 0 is c, -0 included). */
-IIWA7_FP_INLINE iiwa7_fp_vec iiwa7_fp_splat(iiwa7_real c)
-{
-    return c - (iiwa7_fp_vec){0};
-}
-
-/* Lane by lane: a where m is set, else b. */
-IIWA7_FP_INLINE iiwa7_fp_vec iiwa7_fp_blend(iiwa7_fp_mask m, iiwa7_fp_vec a, iiwa7_fp_vec b)
-{
-    return (iiwa7_fp_vec)((m & (iiwa7_fp_mask)a) | (~m & (iiwa7_fp_mask)b));
-}
-
-/* 1 if a lane of m is set. */
-IIWA7_FP_INLINE int iiwa7_fp_any(iiwa7_fp_mask m)
-{
-    #if IIWA7_FP_VEC_BYTES == 32
-    return _mm256_movemask_pd((__m256d)m) != 0;
-    #elif defined(__SSE2__)
-    return _mm_movemask_pd((__m128d)m) != 0;
-    #else
-    int l;
-    for (l = 0; l < IIWA7_FP_PACK; ++l) {
-        if (m[l]) {
-            return 1;
-        }
-    }
-    return 0;
-    #endif
-}
-
-/* The square root of every lane (correctly rounded, as the scalar sqrt). */
-IIWA7_FP_INLINE iiwa7_fp_vec iiwa7_fp_sqrt(iiwa7_fp_vec v)
-{
-    #if IIWA7_FP_VEC_BYTES == 32
-    return (iiwa7_fp_vec)_mm256_sqrt_pd((__m256d)v);
-    #elif defined(__SSE2__)
-    return (iiwa7_fp_vec)_mm_sqrt_pd((__m128d)v);
-    #else
-    iiwa7_fp_vec out = v;
-    int l;
-    for (l = 0; l < IIWA7_FP_PACK; ++l) {
-        out[l] = sqrt(v[l]);
-    }
-    return out;
-    #endif
-}
-
-/* iiwa7_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d < c);
- * returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
-IIWA7_FP_INLINE iiwa7_fp_mask iiwa7_fp_vturn(
-    const iiwa7_fp_vec sc0[2],
-    iiwa7_fp_vec d,
-    iiwa7_fp_vec sc[2])
-{
-    const iiwa7_fp_mask turned = (d < IIWA7_FP_TURN_MAX) & (-d < IIWA7_FP_TURN_MAX);
-    const iiwa7_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
-    const iiwa7_fp_vec d2 = d * d;
-    const iiwa7_fp_vec sd = iiwa7_fp_blend(small, d + d2 * d * (-0.16666666666666666 + d2 *
-            0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 +
-            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-    const iiwa7_fp_vec cm1 = iiwa7_fp_blend(small, d2 * (-0.5 + d2 * 0.041666666666666664), d2 *
-            (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
-            2.48015873015873e-05))));
-    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
-    return ~turned;
-}
-#endif
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
@@ -871,58 +1050,6 @@ IIWA7_FP_INLINE void iiwa7_pose_direction(const iiwa7_pose_state *st, iiwa7_real
     d[6] += st->jac[48] * e6 + st->jac[55] * e7 + st->jac[62] * e8;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-IIWA7_FP_INLINE void iiwa7_pose_clamp(iiwa7_real q[7])
-{
-    if (q[0] < -2.96705972839) {
-        q[0] = -2.96705972839;
-    } else if (q[0] > 2.96705972839) {
-        q[0] = 2.96705972839;
-    }
-    if (q[1] < -2.09439510239) {
-        q[1] = -2.09439510239;
-    } else if (q[1] > 2.09439510239) {
-        q[1] = 2.09439510239;
-    }
-    if (q[2] < -2.96705972839) {
-        q[2] = -2.96705972839;
-    } else if (q[2] > 2.96705972839) {
-        q[2] = 2.96705972839;
-    }
-    if (q[3] < -2.09439510239) {
-        q[3] = -2.09439510239;
-    } else if (q[3] > 2.09439510239) {
-        q[3] = 2.09439510239;
-    }
-    if (q[4] < -2.96705972839) {
-        q[4] = -2.96705972839;
-    } else if (q[4] > 2.96705972839) {
-        q[4] = 2.96705972839;
-    }
-    if (q[5] < -2.09439510239) {
-        q[5] = -2.09439510239;
-    } else if (q[5] > 2.09439510239) {
-        q[5] = 2.09439510239;
-    }
-    if (q[6] < -3.05432619099) {
-        q[6] = -3.05432619099;
-    } else if (q[6] > 3.05432619099) {
-        q[6] = 3.05432619099;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-IIWA7_FP_INLINE int iiwa7_pose_limited(const iiwa7_real q[7])
-{
-    return q[0] <= -2.96705972839 || q[0] >= 2.96705972839
-        || q[1] <= -2.09439510239 || q[1] >= 2.09439510239
-        || q[2] <= -2.96705972839 || q[2] >= 2.96705972839
-        || q[3] <= -2.09439510239 || q[3] >= 2.09439510239
-        || q[4] <= -2.96705972839 || q[4] >= 2.96705972839
-        || q[5] <= -2.09439510239 || q[5] >= 2.09439510239
-        || q[6] <= -3.05432619099 || q[6] >= 3.05432619099;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -986,7 +1113,7 @@ IIWA7_FP_INLINE int iiwa7_pose_iterate(
     }
     #endif
     if (cfg->clamp) {
-        iiwa7_pose_clamp(st->q);
+        iiwa7_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -1146,7 +1273,7 @@ IIWA7_FP_INLINE void iiwa7_pose_start_step(
         st->q[5] = 2.0 * last[5] - before[5];
         st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            iiwa7_pose_clamp(st->q);
+            iiwa7_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -1183,85 +1310,8 @@ IIWA7_FP_INLINE void iiwa7_pose_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    iiwa7_fp_set_report(reports, k, st->k, st->err, status, iiwa7_pose_limited(st->q));
+    iiwa7_fp_set_report(reports, k, st->k, st->err, status, iiwa7_fp_limited(st->q));
 }
-
-#if !IIWA7_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void iiwa7_pose_advance(
-    iiwa7_pose_lane *ln,
-    const iiwa7_real x[9],
-    const iiwa7_fp_config *cfg)
-{
-    ln->active = iiwa7_pose_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static iiwa7_fp_status iiwa7_pose_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const iiwa7_real *x_trajs,
-    const iiwa7_real *q0s,
-    iiwa7_real *q_trajs,
-    iiwa7_real *err,
-    const iiwa7_fp_config *cfg,
-    iiwa7_fp_report *reports)
-{
-    iiwa7_pose_lane lanes[IIWA7_FP_LANES];
-    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!iiwa7_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 7)) {
-                worst = IIWA7_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const iiwa7_real *x = x_trajs + (b * steps + k) * 9;
-                    iiwa7_pose_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    iiwa7_pose_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const iiwa7_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        iiwa7_pose_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    iiwa7_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    iiwa7_real *e = err != NULL ? err + b * steps : NULL;
-                    iiwa7_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -1296,1034 +1346,29 @@ static iiwa7_fp_status iiwa7_pose_follow(
     return worst;
 }
 
-#if IIWA7_FP_SIMD
-/* IIWA7_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    iiwa7_fp_vec q[7];
-    iiwa7_fp_vec sc[14];
-    iiwa7_fp_vec pos[9];
-    iiwa7_fp_vec jac[63];
-    iiwa7_fp_vec r[9];
-    iiwa7_fp_vec err;
-    iiwa7_fp_vec limit;
-    iiwa7_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    iiwa7_fp_mask live; /* iterating this step */
-    iiwa7_fp_mask valid; /* a trajectory, opened */
-    int k[IIWA7_FP_PACK]; /* iterations of this target, at its stop */
-    iiwa7_fp_status status[IIWA7_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} iiwa7_pose_pack;
-
-/* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-IIWA7_FP_INLINE void iiwa7_pose_vtask(
-    const iiwa7_fp_vec q[7],
-    const iiwa7_fp_vec sc[14],
-    iiwa7_fp_vec pos[9],
-    iiwa7_fp_vec jac[63])
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int iiwa7_pose_limit(
+    size_t steps,
+    const iiwa7_real *x,
+    const iiwa7_real *q0,
+    iiwa7_real *limit)
 {
-    const iiwa7_fp_vec x0 = sc[1];
-    const iiwa7_fp_vec x1 = sc[0];
-    const iiwa7_fp_vec x2 = sc[3];
-    const iiwa7_fp_vec x3 = sc[2];
-    const iiwa7_fp_vec x4 = sc[5];
-    const iiwa7_fp_vec x5 = sc[4];
-    const iiwa7_fp_vec x6 = sc[7];
-    const iiwa7_fp_vec x7 = sc[6];
-    const iiwa7_fp_vec x8 = sc[9];
-    const iiwa7_fp_vec x9 = sc[8];
-    const iiwa7_fp_vec x10 = sc[11];
-    const iiwa7_fp_vec x11 = sc[10];
-    const iiwa7_fp_vec x12 = sc[13];
-    const iiwa7_fp_vec x13 = sc[12];
-    const iiwa7_fp_vec x14 = -x2 + 1.012432520118048e-24*x3;
-    const iiwa7_fp_vec x15 = -x4 + 1.012432520118048e-24*x5;
-    const iiwa7_fp_vec x16 = 0.081*x0;
-    const iiwa7_fp_vec x17 = -1.9421272716205045e-24*x0;
-    const iiwa7_fp_vec x18 = 3.966261577370571e-13*x1;
-    const iiwa7_fp_vec x19 = -x16 + x17*x6 + x18*x7 - 0.4;
-    const iiwa7_fp_vec x20 = 8.200703412956188e-26*x0;
-    const iiwa7_fp_vec x21 = x6 - 2.0676153735661672e-13*x7;
-    const iiwa7_fp_vec x22 = 0.081*x1;
-    const iiwa7_fp_vec x23 = 2.0676153735661672e-13*x6 + x7;
-    const iiwa7_fp_vec x24 = 3.966261577370571e-13*x0;
-    const iiwa7_fp_vec x25 = x23*x24;
-    const iiwa7_fp_vec x26 = x21*x22;
-    const iiwa7_fp_vec x27 = x25 + x26;
-    const iiwa7_fp_vec x28 = -x20 + x27 - 2.1817920808543933e-25;
-    const iiwa7_fp_vec x29 = x28*x8;
-    const iiwa7_fp_vec x30 = x19*x9;
-    const iiwa7_fp_vec x31 = x29 + x30;
-    const iiwa7_fp_vec x32 = 1.012432520118048e-24*x4 + x5;
-    const iiwa7_fp_vec x33 = x22*x23;
-    const iiwa7_fp_vec x34 = x19*x8;
-    const iiwa7_fp_vec x35 = x28*x9;
-    const iiwa7_fp_vec x36 = 4.896619231321692e-12*x34 - 4.896619231321692e-12*x35 -
-            1.0552214443498245e-12;
-    const iiwa7_fp_vec x37 = x21*x24;
-    const iiwa7_fp_vec x38 = -x33 + x37;
-    const iiwa7_fp_vec x39 = -x24 + x36 + x38;
-    const iiwa7_fp_vec x40 = 4.015572204224671e-37*x0;
-    const iiwa7_fp_vec x41 = 8.200703412956188e-26*x1;
-    const iiwa7_fp_vec x42 = -x15*x31 + x21*x40 - x23*x41 + x32*x39 - 2.0676153735661672e-13*x34 +
-            2.0676153735661672e-13*x35 - x40 + 4.45571113003509e-14;
-    const iiwa7_fp_vec x43 = 1.012432520118048e-24*x2 + x3;
-    const iiwa7_fp_vec x44 = 4.896619231321692e-12*x4;
-    const iiwa7_fp_vec x45 = 2.0676153735661672e-13*x5;
-    const iiwa7_fp_vec x46 = -x44 + x45;
-    const iiwa7_fp_vec x47 = 4.896619231321692e-12*x5;
-    const iiwa7_fp_vec x48 = 2.0676153735661672e-13*x4;
-    const iiwa7_fp_vec x49 = -x47 - x48;
-    const iiwa7_fp_vec x50 = -1.9421272716205045e-24*x0;
-    const iiwa7_fp_vec x51 = x18*x23;
-    const iiwa7_fp_vec x52 = x21*x50 - x31*x49 + x34 - x35 + x39*x46 - x50 + x51 - 0.42;
-    const iiwa7_fp_vec x53 = 1.9662728079967358e-48*x0;
-    const iiwa7_fp_vec x54 = 4.015572204224671e-37*x1;
-    const iiwa7_fp_vec x55 = -x14*x42 - x21*x53 + x23*x54 - x31*x45 + 1.012432520118048e-24*x34 -
-            1.012432520118048e-24*x35 + x39*x48 - x43*x52 + x53 - 2.1817920808543933e-25;
-    const iiwa7_fp_vec x56 = x10*x55;
-    const iiwa7_fp_vec x57 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
-    const iiwa7_fp_vec x58 = -2.0676153735661672e-13*x2 - 4.896619231321692e-12*x3;
-    const iiwa7_fp_vec x59 = -9.50985774789129e-36*x0;
-    const iiwa7_fp_vec x60 = -1.9421272716205045e-24*x1;
-    const iiwa7_fp_vec x61 = x21*x59 - x23*x60 - x31*x5 + x36 + x39*x4 + x42*x58 + x52*x57 - x59;
-    const iiwa7_fp_vec x62 = x11*x55;
-    const iiwa7_fp_vec x63 = 4.656615233545809e-47*x0;
-    const iiwa7_fp_vec x64 = -9.50985774789129e-36*x1;
-    const iiwa7_fp_vec x65 = 3.5659589798747114e-59*x13;
-    const iiwa7_fp_vec x66 = 7.37303160829528e-72*x12;
-    const iiwa7_fp_vec x67 = 1.4689857693965077e-12*x13;
-    const iiwa7_fp_vec x68 = 3.0372975603541433e-25*x12;
-    const iiwa7_fp_vec x69 = x67 + 0.081;
-    const iiwa7_fp_vec x70 = x0*x69;
-    const iiwa7_fp_vec x71 = -0.3*x12 + 6.202846120698502e-14*x13;
-    const iiwa7_fp_vec x72 = x1*x71;
-    const iiwa7_fp_vec x73 = x0*x71;
-    const iiwa7_fp_vec x74 = x1*x69;
-    const iiwa7_fp_vec x75 = x73 - x74;
-    const iiwa7_fp_vec x76 = 4.896619231321692e-12*x7;
-    const iiwa7_fp_vec x77 = 6.202846120698502e-14*x12;
-    const iiwa7_fp_vec x78 = 0.3*x13;
-    const iiwa7_fp_vec x79 = 4.896619231321692e-12*x70 + 4.896619231321692e-12*x72;
-    const iiwa7_fp_vec x80 = x77 + x78;
-    const iiwa7_fp_vec x81 = x79 - x80;
-    const iiwa7_fp_vec x82 = 4.896619231321692e-12*x6;
-    const iiwa7_fp_vec x83 = x67 + x68;
-    const iiwa7_fp_vec x84 = x70 + x72 + x75*x76 + x81*x82 + x83 + 0.4;
-    const iiwa7_fp_vec x85 = 1.4872489645276556e-36*x13;
-    const iiwa7_fp_vec x86 = 3.075058823377744e-49*x12 + x85;
-    const iiwa7_fp_vec x87 = x21*x75;
-    const iiwa7_fp_vec x88 = x23*x81;
-    const iiwa7_fp_vec x89 = -1.012432520118048e-24*x70 - 1.012432520118048e-24*x72 - x86 - x87 +
-            x88 - 2.1817920808543933e-25;
-    const iiwa7_fp_vec x90 = x8*x89;
-    const iiwa7_fp_vec x91 = x84*x9;
-    const iiwa7_fp_vec x92 = -x90 + x91;
-    const iiwa7_fp_vec x93 = x23*x75;
-    const iiwa7_fp_vec x94 = x21*x81;
-    const iiwa7_fp_vec x95 = 1.4872489645276556e-36*x12;
-    const iiwa7_fp_vec x96 = 7.193063968964831e-24*x13;
-    const iiwa7_fp_vec x97 = x95 + x96;
-    const iiwa7_fp_vec x98 = x8*x84;
-    const iiwa7_fp_vec x99 = x89*x9;
-    const iiwa7_fp_vec x100 = 4.896619231321692e-12*x98 + 4.896619231321692e-12*x99 +
-            1.0552214443498245e-12;
-    const iiwa7_fp_vec x101 = -x100 - x79 + x93 + x94 - x97;
-    const iiwa7_fp_vec x102 = 7.282491881469392e-48*x13;
-    const iiwa7_fp_vec x103 = x102 + 1.5057392171996915e-60*x12;
-    const iiwa7_fp_vec x104 = x101*x32 - x103 + x15*x92 - 4.957496548425519e-36*x70 -
-            4.957496548425519e-36*x72 + 1.012432520118048e-24*x93 + 1.012432520118048e-24*x94 +
-            2.0676153735661672e-13*x98 + 2.0676153735661672e-13*x99 + 4.45571113003509e-14;
-    const iiwa7_fp_vec x105 = 7.282491881469392e-48*x12;
-    const iiwa7_fp_vec x106 = 3.522169536256033e-35*x13;
-    const iiwa7_fp_vec x107 = x105 + x106;
-    const iiwa7_fp_vec x108 = x101*x46 + x107 + x49*x92 + 2.3976879896549438e-23*x70 +
-            2.3976879896549438e-23*x72 - 4.896619231321692e-12*x93 - 4.896619231321692e-12*x94 - x98
-            - x99 - 0.42;
-    const iiwa7_fp_vec x109 = 2.4274972938231305e-47*x1;
-    const iiwa7_fp_vec x110 = 2.4274972938231305e-47*x0;
-    const iiwa7_fp_vec x111 = x65 + x66;
-    const iiwa7_fp_vec x112 = x109*x71;
-    const iiwa7_fp_vec x113 = x111 + x112;
-    const iiwa7_fp_vec x114 = x101*x48 - x104*x14 - x108*x43 + x110*x69 + x113 + x45*x92 -
-            4.957496548425519e-36*x93 - 4.957496548425519e-36*x94 - 1.012432520118048e-24*x98 -
-            1.012432520118048e-24*x99 - 2.1817920808543933e-25;
-    const iiwa7_fp_vec x115 = x10*x114;
-    const iiwa7_fp_vec x116 = 3.5659589798747114e-59*x12;
-    const iiwa7_fp_vec x117 = 1.7246723087206698e-46*x13;
-    const iiwa7_fp_vec x118 = x116 + x117;
-    const iiwa7_fp_vec x119 = -x100 + x101*x4 + x104*x58 + x108*x57 + x118 + x5*x92 +
-            1.1740565120853445e-34*x70 + 1.1740565120853445e-34*x72 - 2.3976879896549438e-23*x93 -
-            2.3976879896549438e-23*x94;
-    const iiwa7_fp_vec x120 = x11*x114;
-    const iiwa7_fp_vec x121 = 1.7461143318958796e-70*x12;
-    const iiwa7_fp_vec x122 = 8.445063594609614e-58*x13;
-    const iiwa7_fp_vec x123 = 1.4689857693965077e-12*x12;
-    const iiwa7_fp_vec x124 = x123 + 0.081;
-    const iiwa7_fp_vec x125 = x0*x124;
-    const iiwa7_fp_vec x126 = x0*x80;
-    const iiwa7_fp_vec x127 = x1*x124;
-    const iiwa7_fp_vec x128 = x126 - x127;
-    const iiwa7_fp_vec x129 = 4.896619231321692e-12*x125;
-    const iiwa7_fp_vec x130 = x1*x80;
-    const iiwa7_fp_vec x131 = 4.896619231321692e-12*x130;
-    const iiwa7_fp_vec x132 = x131 + x71;
-    const iiwa7_fp_vec x133 = x129 + x132;
-    const iiwa7_fp_vec x134 = x123 - 3.0372975603541433e-25*x13 + x130;
-    const iiwa7_fp_vec x135 = x125 + x128*x76 + x133*x82 + x134 + 0.4;
-    const iiwa7_fp_vec x136 = -3.075058823377744e-49*x13 + 1.012432520118048e-24*x130 + x95;
-    const iiwa7_fp_vec x137 = x128*x21;
-    const iiwa7_fp_vec x138 = x133*x23;
-    const iiwa7_fp_vec x139 = -1.012432520118048e-24*x125 - x136 - x137 + x138 -
-            2.1817920808543933e-25;
-    const iiwa7_fp_vec x140 = x139*x8;
-    const iiwa7_fp_vec x141 = x135*x9;
-    const iiwa7_fp_vec x142 = -x140 + x141;
-    const iiwa7_fp_vec x143 = x128*x23;
-    const iiwa7_fp_vec x144 = x133*x21;
-    const iiwa7_fp_vec x145 = 7.193063968964831e-24*x12;
-    const iiwa7_fp_vec x146 = x131 + x145 - x85;
-    const iiwa7_fp_vec x147 = x135*x8;
-    const iiwa7_fp_vec x148 = x139*x9;
-    const iiwa7_fp_vec x149 = 4.896619231321692e-12*x147 + 4.896619231321692e-12*x148 +
-            1.0552214443498245e-12;
-    const iiwa7_fp_vec x150 = -x129 + x143 + x144 - x146 - x149;
-    const iiwa7_fp_vec x151 = 4.957496548425519e-36*x1;
-    const iiwa7_fp_vec x152 = -x105 + 1.5057392171996915e-60*x13 - x151*x80;
-    const iiwa7_fp_vec x153 = 4.957496548425519e-36*x0;
-    const iiwa7_fp_vec x154 = -x124*x153 + x142*x15 + 1.012432520118048e-24*x143 +
-            1.012432520118048e-24*x144 + 2.0676153735661672e-13*x147 + 2.0676153735661672e-13*x148 +
-            x150*x32 + x152 + 4.45571113003509e-14;
-    const iiwa7_fp_vec x155 = 3.522169536256033e-35*x12;
-    const iiwa7_fp_vec x156 = x102 - 2.3976879896549438e-23*x130 - x155;
-    const iiwa7_fp_vec x157 = 2.3976879896549438e-23*x125 + x142*x49 - 4.896619231321692e-12*x143 -
-            4.896619231321692e-12*x144 - x147 - x148 + x150*x46 - x156 - 0.42;
-    const iiwa7_fp_vec x158 = -x109*x80 - x116 + 7.37303160829528e-72*x13;
-    const iiwa7_fp_vec x159 = x110*x124 - x14*x154 + x142*x45 - 4.957496548425519e-36*x143 -
-            4.957496548425519e-36*x144 - 1.012432520118048e-24*x147 - 1.012432520118048e-24*x148 +
-            x150*x48 - x157*x43 - x158 - 2.1817920808543933e-25;
-    const iiwa7_fp_vec x160 = x10*x159;
-    const iiwa7_fp_vec x161 = 1.7246723087206698e-46*x12;
-    const iiwa7_fp_vec x162 = -1.1740565120853445e-34*x130 - x161 + x65;
-    const iiwa7_fp_vec x163 = 1.1740565120853445e-34*x125 + x142*x5 - 2.3976879896549438e-23*x143 -
-            2.3976879896549438e-23*x144 - x149 + x150*x4 + x154*x58 + x157*x57 - x162;
-    const iiwa7_fp_vec x164 = x11*x159;
-    const iiwa7_fp_vec x165 = 8.445063594609614e-58*x12;
-    const iiwa7_fp_vec x166 = 1.7461143318958796e-70*x13 - 5.748907695735566e-46*x130 - x165;
-    const iiwa7_fp_vec x167 = -x42*x57 + x52*x58;
-    const iiwa7_fp_vec x168 = x14*x52 - x42*x43;
-    const iiwa7_fp_vec x169 = x31*x46 + x39*x49;
-    const iiwa7_fp_vec x170 = x15*x39 + x31*x32;
-    const iiwa7_fp_vec x171 = x169*x57 + x170*x58 + x31*x4 + x39*x5;
-    const iiwa7_fp_vec x172 = x14*x170 + x169*x43 - x31*x48 - x39*x45;
-    const iiwa7_fp_vec x173 = 4.896619231321692e-12*x29 + 4.896619231321692e-12*x30;
-    const iiwa7_fp_vec x174 = x34 - x35;
-    const iiwa7_fp_vec x175 = x173*x46 + x174*x49 + x29 + x30;
-    const iiwa7_fp_vec x176 = x15*x174 + x173*x32 - 2.0676153735661672e-13*x29 -
-            2.0676153735661672e-13*x30;
-    const iiwa7_fp_vec x177 = x173*x4 + x173 + x174*x5 + x175*x57 + x176*x58;
-    const iiwa7_fp_vec x178 = x14*x176 - x173*x48 - x174*x45 + x175*x43 - 1.012432520118048e-24*x29
-            - 1.012432520118048e-24*x30;
-    const iiwa7_fp_vec x179 = x17*x7 - x18*x6;
-    const iiwa7_fp_vec x180 = -x179*x9 + x38*x8;
-    const iiwa7_fp_vec x181 = x179*x8;
-    const iiwa7_fp_vec x182 = x38*x9;
-    const iiwa7_fp_vec x183 = 4.896619231321692e-12*x181 + 4.896619231321692e-12*x182;
-    const iiwa7_fp_vec x184 = x183 + x27;
-    const iiwa7_fp_vec x185 = x23*x40;
-    const iiwa7_fp_vec x186 = x15*x180 - 2.0676153735661672e-13*x181 - 2.0676153735661672e-13*x182 +
-            x184*x32 + x185 + x21*x41;
-    const iiwa7_fp_vec x187 = x23*x50;
-    const iiwa7_fp_vec x188 = x18*x21;
-    const iiwa7_fp_vec x189 = x180*x49 + x181 + x182 + x184*x46 + x187 - x188;
-    const iiwa7_fp_vec x190 = x21*x54;
-    const iiwa7_fp_vec x191 = x14*x186 - x180*x45 - 1.012432520118048e-24*x181 -
-            1.012432520118048e-24*x182 - x184*x48 + x189*x43 + x190 + x23*x53;
-    const iiwa7_fp_vec x192 = x21*x60;
-    const iiwa7_fp_vec x193 = x23*x59;
-    const iiwa7_fp_vec x194 = x180*x5 + x183 + x184*x4 + x186*x58 + x189*x57 + x192 + x193;
-    const iiwa7_fp_vec x195 = x16*x21 + x41 - x51;
-    const iiwa7_fp_vec x196 = 1.9421272716205045e-24*x1*x6 + x22 + x24*x7;
-    const iiwa7_fp_vec x197 = x195*x8 + x196*x9;
-    const iiwa7_fp_vec x198 = x195*x9;
-    const iiwa7_fp_vec x199 = x196*x8;
-    const iiwa7_fp_vec x200 = 4.896619231321692e-12*x198 - 4.896619231321692e-12*x199;
-    const iiwa7_fp_vec x201 = x16*x23 - x18 + x188 + x200;
-    const iiwa7_fp_vec x202 = x15*x197 + x190 - 2.0676153735661672e-13*x198 +
-            2.0676153735661672e-13*x199 + x20*x23 + x201*x32 - x54;
-    const iiwa7_fp_vec x203 = x192 + x197*x49 + x198 - x199 + x201*x46 - x25 - x60;
-    const iiwa7_fp_vec x204 = 1.9662728079967358e-48*x1;
-    const iiwa7_fp_vec x205 = x14*x202 + x185 - x197*x45 - 1.012432520118048e-24*x198 +
-            1.012432520118048e-24*x199 - x201*x48 + x203*x43 + x204*x21 - x204;
-    const iiwa7_fp_vec x206 = x21*x64;
-    const iiwa7_fp_vec x207 = x187 + x197*x5 + x200 + x201*x4 + x202*x58 + x203*x57 + x206 - x64;
-    const iiwa7_fp_vec x208 = 4.656615233545809e-47*x1;
-    const iiwa7_fp_vec x209 = -x104*x57 + x108*x58;
-    const iiwa7_fp_vec x210 = -x104*x43 + x108*x14;
-    const iiwa7_fp_vec x211 = x101*x49 - x46*x92;
-    const iiwa7_fp_vec x212 = x101*x15 - x32*x92;
-    const iiwa7_fp_vec x213 = x101*x5 + x211*x57 + x212*x58 - x4*x92;
-    const iiwa7_fp_vec x214 = -x101*x45 + x14*x212 + x211*x43 + x48*x92;
-    const iiwa7_fp_vec x215 = 4.896619231321692e-12*x90 - 4.896619231321692e-12*x91;
-    const iiwa7_fp_vec x216 = x98 + x99;
-    const iiwa7_fp_vec x217 = x215*x46 - x216*x49 + x90 - x91;
-    const iiwa7_fp_vec x218 = -x15*x216 + x215*x32 - 2.0676153735661672e-13*x90 +
-            2.0676153735661672e-13*x91;
-    const iiwa7_fp_vec x219 = x215*x4 + x215 - x216*x5 + x217*x57 + x218*x58;
-    const iiwa7_fp_vec x220 = x14*x218 - x215*x48 + x216*x45 + x217*x43 - 1.012432520118048e-24*x90
-            + 1.012432520118048e-24*x91;
-    const iiwa7_fp_vec x221 = x93 + x94;
-    const iiwa7_fp_vec x222 = x221*x9;
-    const iiwa7_fp_vec x223 = x75*x82 - x76*x81;
-    const iiwa7_fp_vec x224 = x223*x8;
-    const iiwa7_fp_vec x225 = 4.896619231321692e-12*x222 + 4.896619231321692e-12*x224;
-    const iiwa7_fp_vec x226 = x225 - x87 + x88;
-    const iiwa7_fp_vec x227 = x221*x8 - x223*x9;
-    const iiwa7_fp_vec x228 = x222 + x224 + x226*x46 + x227*x49 + 4.896619231321692e-12*x87 -
-            4.896619231321692e-12*x88;
-    const iiwa7_fp_vec x229 = x15*x227 - 2.0676153735661672e-13*x222 - 2.0676153735661672e-13*x224 +
-            x226*x32 - 1.012432520118048e-24*x87 + 1.012432520118048e-24*x88;
-    const iiwa7_fp_vec x230 = x225 + x226*x4 + x227*x5 + x228*x57 + x229*x58 +
-            2.3976879896549438e-23*x87 - 2.3976879896549438e-23*x88;
-    const iiwa7_fp_vec x231 = x14*x229 - 1.012432520118048e-24*x222 - 1.012432520118048e-24*x224 -
-            x226*x48 - x227*x45 + x228*x43 - 4.957496548425519e-36*x87 + 4.957496548425519e-36*x88;
-    const iiwa7_fp_vec x232 = x70 + x72;
-    const iiwa7_fp_vec x233 = x23*x232;
-    const iiwa7_fp_vec x234 = 4.896619231321692e-12*x73 - 4.896619231321692e-12*x74;
-    const iiwa7_fp_vec x235 = x21*x234;
-    const iiwa7_fp_vec x236 = -x232*x76 + x234*x82 + x73 - x74;
-    const iiwa7_fp_vec x237 = x236*x8;
-    const iiwa7_fp_vec x238 = x21*x232 + x23*x234 - 1.012432520118048e-24*x73 +
-            1.012432520118048e-24*x74;
-    const iiwa7_fp_vec x239 = x238*x9;
-    const iiwa7_fp_vec x240 = 4.896619231321692e-12*x237 + 4.896619231321692e-12*x239;
-    const iiwa7_fp_vec x241 = x233 + x234 - x235 + x240;
-    const iiwa7_fp_vec x242 = -x236*x9 + x238*x8;
-    const iiwa7_fp_vec x243 = -4.896619231321692e-12*x233 + 4.896619231321692e-12*x235 + x237 + x239
-            + x241*x46 + x242*x49 - 2.3976879896549438e-23*x73 + 2.3976879896549438e-23*x74;
-    const iiwa7_fp_vec x244 = x15*x242 - x151*x69 + x153*x71 + 1.012432520118048e-24*x233 -
-            1.012432520118048e-24*x235 - 2.0676153735661672e-13*x237 - 2.0676153735661672e-13*x239 +
-            x241*x32;
-    const iiwa7_fp_vec x245 = -2.3976879896549438e-23*x233 + 2.3976879896549438e-23*x235 + x240 +
-            x241*x4 + x242*x5 + x243*x57 + x244*x58 - 1.1740565120853445e-34*x73 +
-            1.1740565120853445e-34*x74;
-    const iiwa7_fp_vec x246 = -x109*x69 + x110*x71 + x14*x244 + 4.957496548425519e-36*x233 -
-            4.957496548425519e-36*x235 - 1.012432520118048e-24*x237 - 1.012432520118048e-24*x239 -
-            x241*x48 - x242*x45 + x243*x43;
-    const iiwa7_fp_vec x247 = -x1*x123 + x126;
-    const iiwa7_fp_vec x248 = x23*x247;
-    const iiwa7_fp_vec x249 = 7.193063968964831e-24*x0;
-    const iiwa7_fp_vec x250 = x12*x249 + x132;
-    const iiwa7_fp_vec x251 = x21*x250;
-    const iiwa7_fp_vec x252 = -x0*x95 - x136 - x21*x247 + x23*x250;
-    const iiwa7_fp_vec x253 = x252*x9;
-    const iiwa7_fp_vec x254 = x0*x123 + x134 + x247*x76 + x250*x82;
-    const iiwa7_fp_vec x255 = x254*x8;
-    const iiwa7_fp_vec x256 = 4.896619231321692e-12*x253 + 4.896619231321692e-12*x255;
-    const iiwa7_fp_vec x257 = x0*x145 + x146 - x248 - x251 + x256;
-    const iiwa7_fp_vec x258 = x252*x8 - x254*x9;
-    const iiwa7_fp_vec x259 = -x0*x155 + x156 + 4.896619231321692e-12*x248 +
-            4.896619231321692e-12*x251 + x253 + x255 + x257*x46 + x258*x49;
-    const iiwa7_fp_vec x260 = x0*x105 + x15*x258 - x152 - 1.012432520118048e-24*x248 -
-            1.012432520118048e-24*x251 - 2.0676153735661672e-13*x253 - 2.0676153735661672e-13*x255 +
-            x257*x32;
-    const iiwa7_fp_vec x261 = -x0*x161 + x162 + 2.3976879896549438e-23*x248 +
-            2.3976879896549438e-23*x251 + x256 + x257*x4 + x258*x5 + x259*x57 + x260*x58;
-    const iiwa7_fp_vec x262 = x0*x116 + x14*x260 - x158 - 4.957496548425519e-36*x248 -
-            4.957496548425519e-36*x251 - 1.012432520118048e-24*x253 - 1.012432520118048e-24*x255 -
-            x257*x48 - x258*x45 + x259*x43;
-    const iiwa7_fp_vec x263 = -x154*x57 + x157*x58;
-    const iiwa7_fp_vec x264 = x14*x157 - x154*x43;
-    const iiwa7_fp_vec x265 = -x142*x46 + x150*x49;
-    const iiwa7_fp_vec x266 = -x142*x32 + x15*x150;
-    const iiwa7_fp_vec x267 = -x142*x4 + x150*x5 + x265*x57 + x266*x58;
-    const iiwa7_fp_vec x268 = x14*x266 + x142*x48 - x150*x45 + x265*x43;
-    const iiwa7_fp_vec x269 = 4.896619231321692e-12*x140 - 4.896619231321692e-12*x141;
-    const iiwa7_fp_vec x270 = x147 + x148;
-    const iiwa7_fp_vec x271 = x140 - x141 + x269*x46 - x270*x49;
-    const iiwa7_fp_vec x272 = -2.0676153735661672e-13*x140 + 2.0676153735661672e-13*x141 - x15*x270
-            + x269*x32;
-    const iiwa7_fp_vec x273 = x269*x4 + x269 - x270*x5 + x271*x57 + x272*x58;
-    const iiwa7_fp_vec x274 = x14*x272 - 1.012432520118048e-24*x140 + 1.012432520118048e-24*x141 -
-            x269*x48 + x270*x45 + x271*x43;
-    const iiwa7_fp_vec x275 = x143 + x144;
-    const iiwa7_fp_vec x276 = x275*x9;
-    const iiwa7_fp_vec x277 = x128*x82 - x133*x76;
-    const iiwa7_fp_vec x278 = x277*x8;
-    const iiwa7_fp_vec x279 = 4.896619231321692e-12*x276 + 4.896619231321692e-12*x278;
-    const iiwa7_fp_vec x280 = -x137 + x138 + x279;
-    const iiwa7_fp_vec x281 = x275*x8 - x277*x9;
-    const iiwa7_fp_vec x282 = 4.896619231321692e-12*x137 - 4.896619231321692e-12*x138 + x276 + x278
-            + x280*x46 + x281*x49;
-    const iiwa7_fp_vec x283 = -1.012432520118048e-24*x137 + 1.012432520118048e-24*x138 + x15*x281 -
-            2.0676153735661672e-13*x276 - 2.0676153735661672e-13*x278 + x280*x32;
-    const iiwa7_fp_vec x284 = 2.3976879896549438e-23*x137 - 2.3976879896549438e-23*x138 + x279 +
-            x280*x4 + x281*x5 + x282*x57 + x283*x58;
-    const iiwa7_fp_vec x285 = -4.957496548425519e-36*x137 + 4.957496548425519e-36*x138 + x14*x283 -
-            1.012432520118048e-24*x276 - 1.012432520118048e-24*x278 - x280*x48 - x281*x45 +
-            x282*x43;
-    const iiwa7_fp_vec x286 = x125 + x130;
-    const iiwa7_fp_vec x287 = x23*x286;
-    const iiwa7_fp_vec x288 = 4.896619231321692e-12*x126 - 4.896619231321692e-12*x127;
-    const iiwa7_fp_vec x289 = x21*x288;
-    const iiwa7_fp_vec x290 = x126 - x127 - x286*x76 + x288*x82;
-    const iiwa7_fp_vec x291 = x290*x8;
-    const iiwa7_fp_vec x292 = -1.012432520118048e-24*x126 + 1.012432520118048e-24*x127 + x21*x286 +
-            x23*x288;
-    const iiwa7_fp_vec x293 = x292*x9;
-    const iiwa7_fp_vec x294 = 4.896619231321692e-12*x291 + 4.896619231321692e-12*x293;
-    const iiwa7_fp_vec x295 = x287 + x288 - x289 + x294;
-    const iiwa7_fp_vec x296 = -x290*x9 + x292*x8;
-    const iiwa7_fp_vec x297 = -2.3976879896549438e-23*x126 + 2.3976879896549438e-23*x127 -
-            4.896619231321692e-12*x287 + 4.896619231321692e-12*x289 + x291 + x293 + x295*x46 +
-            x296*x49;
-    const iiwa7_fp_vec x298 = -x124*x151 + x15*x296 + x153*x80 + 1.012432520118048e-24*x287 -
-            1.012432520118048e-24*x289 - 2.0676153735661672e-13*x291 - 2.0676153735661672e-13*x293 +
-            x295*x32;
-    const iiwa7_fp_vec x299 = -1.1740565120853445e-34*x126 + 1.1740565120853445e-34*x127 -
-            2.3976879896549438e-23*x287 + 2.3976879896549438e-23*x289 + x294 + x295*x4 + x296*x5 +
-            x297*x57 + x298*x58;
-    const iiwa7_fp_vec x300 = -x109*x124 + x110*x80 + x14*x298 + 4.957496548425519e-36*x287 -
-            4.957496548425519e-36*x289 - 1.012432520118048e-24*x291 - 1.012432520118048e-24*x293 -
-            x295*x48 - x296*x45 + x297*x43;
-    const iiwa7_fp_vec x301 = x1*x67 - x73;
-    const iiwa7_fp_vec x302 = x23*x301;
-    const iiwa7_fp_vec x303 = -x13*x249 - 4.896619231321692e-12*x72 + x80;
-    const iiwa7_fp_vec x304 = x21*x303;
-    const iiwa7_fp_vec x305 = x0*x85 - x21*x301 + x23*x303 + 1.012432520118048e-24*x72 + x86;
-    const iiwa7_fp_vec x306 = -x0*x67 + x301*x76 + x303*x82 - x72 - x83;
-    const iiwa7_fp_vec x307 = x305*x9;
-    const iiwa7_fp_vec x308 = x306*x8;
-    const iiwa7_fp_vec x309 = 4.896619231321692e-12*x307 + 4.896619231321692e-12*x308;
-    const iiwa7_fp_vec x310 = -x0*x96 - x302 - x304 + x309 - 4.896619231321692e-12*x72 - x97;
-    const iiwa7_fp_vec x311 = x305*x8 - x306*x9;
-    const iiwa7_fp_vec x312 = x0*x106 + x107 + 4.896619231321692e-12*x302 +
-            4.896619231321692e-12*x304 + x307 + x308 + x310*x46 + x311*x49 +
-            2.3976879896549438e-23*x72;
-    const iiwa7_fp_vec x313 = -x0*x102 - x103 + x15*x311 - x151*x71 - 1.012432520118048e-24*x302 -
-            1.012432520118048e-24*x304 - 2.0676153735661672e-13*x307 - 2.0676153735661672e-13*x308 +
-            x310*x32;
-    const iiwa7_fp_vec x314 = x0*x117 + x118 + 2.3976879896549438e-23*x302 +
-            2.3976879896549438e-23*x304 + x309 + x310*x4 + x311*x5 + x312*x57 + x313*x58 +
-            1.1740565120853445e-34*x72;
-    const iiwa7_fp_vec x315 = -x0*x65 - x113 + x14*x313 - 4.957496548425519e-36*x302 -
-            4.957496548425519e-36*x304 - 1.012432520118048e-24*x307 - 1.012432520118048e-24*x308 -
-            x310*x48 - x311*x45 + x312*x43;
-    const iiwa7_fp_vec x316 = x121 + x122;
-    const iiwa7_fp_vec x317 = x10*x119;
-    const iiwa7_fp_vec x318 = x11*x119;
-    const iiwa7_fp_vec x319 = x10*x163;
-    const iiwa7_fp_vec x320 = x11*x163;
-    const iiwa7_fp_vec x321 = x10*x61;
-    const iiwa7_fp_vec x322 = x11*x61;
-    const iiwa7_fp_vec x323 = x120 - x317;
-    const iiwa7_fp_vec x324 = x160 + x320;
-    const iiwa7_fp_vec x325 = x164 - x319;
-    const iiwa7_fp_vec x326 = x115 + x318;
-    const iiwa7_fp_vec x327 = x321 - x62;
-    const iiwa7_fp_vec x328 = x322 + x56;
-    (void)q;
-    pos[0] = x328;
-    pos[1] = -x327;
-    pos[2] = -x2*x52 + x21*x63 + x23*x64 - x3*x42 + x31*x47 - 2.3976879896549438e-23*x34 +
-            2.3976879896549438e-23*x35 - x39*x44 - x63 + 0.36;
-    pos[3] = x326;
-    pos[4] = x323;
-    pos[5] = -x101*x44 - x104*x3 - x108*x2 - x316 - x47*x92 - 5.748907695735566e-46*x70 -
-            5.748907695735566e-46*x72 + 1.1740565120853445e-34*x93 + 1.1740565120853445e-34*x94 +
-            2.3976879896549438e-23*x98 + 2.3976879896549438e-23*x99 + 0.36;
-    pos[6] = x324;
-    pos[7] = x325;
-    pos[8] = -5.748907695735566e-46*x125 - x142*x47 + 1.1740565120853445e-34*x143 +
-            1.1740565120853445e-34*x144 + 2.3976879896549438e-23*x147 + 2.3976879896549438e-23*x148
-            - x150*x44 - x154*x3 - x157*x2 + x166 + 0.36;
-    jac[0] = x327;
-    jac[1] = x10*x168 - x11*x167;
-    jac[2] = x10*x172 - x11*x171;
-    jac[3] = x10*x178 - x11*x177;
-    jac[4] = x10*x191 - x11*x194;
-    jac[5] = x10*x205 - x11*x207;
-    jac[6] = iiwa7_fp_splat(0.0);
-    jac[7] = x328;
-    jac[8] = x10*x167 + x11*x168;
-    jac[9] = x10*x171 + x11*x172;
-    jac[10] = x10*x177 + x11*x178;
-    jac[11] = x10*x194 + x11*x191;
-    jac[12] = x10*x207 + x11*x205;
-    jac[13] = iiwa7_fp_splat(0.0);
-    jac[14] = iiwa7_fp_splat(0.0);
-    jac[15] = -x2*x42 + x3*x52;
-    jac[16] = x169*x2 + x170*x3 + x31*x44 + x39*x47;
-    jac[17] = x173*x44 + x174*x47 + x175*x2 + x176*x3 + 2.3976879896549438e-23*x29 +
-            2.3976879896549438e-23*x30;
-    jac[18] = x180*x47 + 2.3976879896549438e-23*x181 + 2.3976879896549438e-23*x182 + x184*x44 +
-            x186*x3 + x189*x2 + x206 - x23*x63;
-    jac[19] = x193 + x197*x47 + 2.3976879896549438e-23*x198 - 2.3976879896549438e-23*x199 + x2*x203
-            + x201*x44 + x202*x3 - x208*x21 + x208;
-    jac[20] = iiwa7_fp_splat(0.0);
-    jac[21] = -x323;
-    jac[22] = x10*x210 - x11*x209;
-    jac[23] = x10*x214 - x11*x213;
-    jac[24] = x10*x220 - x11*x219;
-    jac[25] = x10*x231 - x11*x230;
-    jac[26] = x10*x246 - x11*x245;
-    jac[27] = x10*x262 - x11*x261;
-    jac[28] = x326;
-    jac[29] = x10*x209 + x11*x210;
-    jac[30] = x10*x213 + x11*x214;
-    jac[31] = x10*x219 + x11*x220;
-    jac[32] = x10*x230 + x11*x231;
-    jac[33] = x10*x245 + x11*x246;
-    jac[34] = x10*x261 + x11*x262;
-    jac[35] = iiwa7_fp_splat(0.0);
-    jac[36] = -x104*x2 + x108*x3;
-    jac[37] = x101*x47 + x2*x211 + x212*x3 - x44*x92;
-    jac[38] = x2*x217 + x215*x44 - x216*x47 + x218*x3 + 2.3976879896549438e-23*x90 -
-            2.3976879896549438e-23*x91;
-    jac[39] = x2*x228 + 2.3976879896549438e-23*x222 + 2.3976879896549438e-23*x224 + x226*x44 +
-            x227*x47 + x229*x3 + 1.1740565120853445e-34*x87 - 1.1740565120853445e-34*x88;
-    jac[40] = x2*x243 - 1.1740565120853445e-34*x233 + 1.1740565120853445e-34*x235 +
-            2.3976879896549438e-23*x237 + 2.3976879896549438e-23*x239 + x241*x44 + x242*x47 +
-            x244*x3 - 5.748907695735566e-46*x73 + 5.748907695735566e-46*x74;
-    jac[41] = -x0*x165 + x166 + x2*x259 + 1.1740565120853445e-34*x248 + 1.1740565120853445e-34*x251
-            + 2.3976879896549438e-23*x253 + 2.3976879896549438e-23*x255 + x257*x44 + x258*x47 +
-            x260*x3;
-    jac[42] = -x325;
-    jac[43] = x10*x264 - x11*x263;
-    jac[44] = x10*x268 - x11*x267;
-    jac[45] = x10*x274 - x11*x273;
-    jac[46] = x10*x285 - x11*x284;
-    jac[47] = x10*x300 - x11*x299;
-    jac[48] = x10*x315 - x11*x314;
-    jac[49] = x324;
-    jac[50] = x10*x263 + x11*x264;
-    jac[51] = x10*x267 + x11*x268;
-    jac[52] = x10*x273 + x11*x274;
-    jac[53] = x10*x284 + x11*x285;
-    jac[54] = x10*x299 + x11*x300;
-    jac[55] = x10*x314 + x11*x315;
-    jac[56] = iiwa7_fp_splat(0.0);
-    jac[57] = -x154*x2 + x157*x3;
-    jac[58] = -x142*x44 + x150*x47 + x2*x265 + x266*x3;
-    jac[59] = 2.3976879896549438e-23*x140 - 2.3976879896549438e-23*x141 + x2*x271 + x269*x44 -
-            x270*x47 + x272*x3;
-    jac[60] = 1.1740565120853445e-34*x137 - 1.1740565120853445e-34*x138 + x2*x282 +
-            2.3976879896549438e-23*x276 + 2.3976879896549438e-23*x278 + x280*x44 + x281*x47 +
-            x283*x3;
-    jac[61] = -5.748907695735566e-46*x126 + 5.748907695735566e-46*x127 + x2*x297 -
-            1.1740565120853445e-34*x287 + 1.1740565120853445e-34*x289 + 2.3976879896549438e-23*x291
-            + 2.3976879896549438e-23*x293 + x295*x44 + x296*x47 + x298*x3;
-    jac[62] = x0*x122 + x2*x312 + x3*x313 + 1.1740565120853445e-34*x302 +
-            1.1740565120853445e-34*x304 + 2.3976879896549438e-23*x307 + 2.3976879896549438e-23*x308
-            + x310*x44 + x311*x47 + x316 + 5.748907695735566e-46*x72;
-}
-
-/* sc at q from sc0 at q0, lane by lane as iiwa7_pose_turn and iiwa7_pose_trig: the lanes of go
- * turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
- * set. */
-IIWA7_FP_INLINE void iiwa7_pose_vturn(
-    const iiwa7_fp_vec q0[7],
-    const iiwa7_fp_vec q[7],
-    const iiwa7_fp_vec sc0[14],
-    iiwa7_fp_vec sc[14],
-    iiwa7_fp_mask go,
-    iiwa7_fp_mask refresh)
-{
-    const iiwa7_fp_mask e0 = iiwa7_fp_vturn(sc0 + 0, q[5] - q0[5], sc + 0);
-    const iiwa7_fp_mask e1 = iiwa7_fp_vturn(sc0 + 2, q[1] - q0[1], sc + 2);
-    const iiwa7_fp_mask e2 = iiwa7_fp_vturn(sc0 + 4, q[2] - q0[2], sc + 4);
-    const iiwa7_fp_mask e3 = iiwa7_fp_vturn(sc0 + 6, q[4] - q0[4], sc + 6);
-    const iiwa7_fp_mask e4 = iiwa7_fp_vturn(sc0 + 8, q[3] - q0[3], sc + 8);
-    const iiwa7_fp_mask e5 = iiwa7_fp_vturn(sc0 + 10, q[0] - q0[0], sc + 10);
-    const iiwa7_fp_mask e6 = iiwa7_fp_vturn(sc0 + 12, q[6] - q0[6], sc + 12);
-    const iiwa7_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5 | e6);
-    if (iiwa7_fp_any(exact)) {
-        int l;
-        for (l = 0; l < IIWA7_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                iiwa7_real ql[7];
-                iiwa7_real scl[14];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ql[6] = q[6][l];
-                iiwa7_pose_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-                sc[12][l] = scl[12];
-                sc[13][l] = scl[13];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[5][l]);
-                    sc[1][l] = cos(q[5][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[1][l]);
-                    sc[3][l] = cos(q[1][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[2][l]);
-                    sc[5][l] = cos(q[2][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[4][l]);
-                    sc[7][l] = cos(q[4][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[3][l]);
-                    sc[9][l] = cos(q[3][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[0][l]);
-                    sc[11][l] = cos(q[0][l]);
-                }
-                if (e6[l]) {
-                    sc[12][l] = sin(q[6][l]);
-                    sc[13][l] = cos(q[6][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-IIWA7_FP_INLINE iiwa7_fp_vec iiwa7_pose_vresidual(
-    const iiwa7_fp_vec pos[9],
-    const iiwa7_fp_vec x[9],
-    iiwa7_fp_vec r[9])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    const iiwa7_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3] + r[4] * r[4]
-        + r[5] * r[5] + r[6] * r[6] + r[7] * r[7] + r[8] * r[8];
-    return iiwa7_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-IIWA7_FP_INLINE void iiwa7_pose_vdirection(const iiwa7_pose_pack *pk, iiwa7_fp_vec d[7])
-{
-    const iiwa7_fp_vec e0 = pk->r[0];
-    const iiwa7_fp_vec e1 = pk->r[1];
-    const iiwa7_fp_vec e2 = pk->r[2];
-    const iiwa7_fp_vec e3 = pk->r[3];
-    const iiwa7_fp_vec e4 = pk->r[4];
-    const iiwa7_fp_vec e5 = pk->r[5];
-    const iiwa7_fp_vec e6 = pk->r[6];
-    const iiwa7_fp_vec e7 = pk->r[7];
-    const iiwa7_fp_vec e8 = pk->r[8];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[7] * e1 + pk->jac[14] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[8] * e1 + pk->jac[15] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[9] * e1 + pk->jac[16] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[10] * e1 + pk->jac[17] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[11] * e1 + pk->jac[18] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[12] * e1 + pk->jac[19] * e2;
-    d[6] = pk->jac[6] * e0 + pk->jac[13] * e1 + pk->jac[20] * e2;
-    /* point 'pose_x' */
-    d[0] += pk->jac[21] * e3 + pk->jac[28] * e4 + pk->jac[35] * e5;
-    d[1] += pk->jac[22] * e3 + pk->jac[29] * e4 + pk->jac[36] * e5;
-    d[2] += pk->jac[23] * e3 + pk->jac[30] * e4 + pk->jac[37] * e5;
-    d[3] += pk->jac[24] * e3 + pk->jac[31] * e4 + pk->jac[38] * e5;
-    d[4] += pk->jac[25] * e3 + pk->jac[32] * e4 + pk->jac[39] * e5;
-    d[5] += pk->jac[26] * e3 + pk->jac[33] * e4 + pk->jac[40] * e5;
-    d[6] += pk->jac[27] * e3 + pk->jac[34] * e4 + pk->jac[41] * e5;
-    /* point 'pose_y' */
-    d[0] += pk->jac[42] * e6 + pk->jac[49] * e7 + pk->jac[56] * e8;
-    d[1] += pk->jac[43] * e6 + pk->jac[50] * e7 + pk->jac[57] * e8;
-    d[2] += pk->jac[44] * e6 + pk->jac[51] * e7 + pk->jac[58] * e8;
-    d[3] += pk->jac[45] * e6 + pk->jac[52] * e7 + pk->jac[59] * e8;
-    d[4] += pk->jac[46] * e6 + pk->jac[53] * e7 + pk->jac[60] * e8;
-    d[5] += pk->jac[47] * e6 + pk->jac[54] * e7 + pk->jac[61] * e8;
-    d[6] += pk->jac[48] * e6 + pk->jac[55] * e7 + pk->jac[62] * e8;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-IIWA7_FP_INLINE void iiwa7_pose_vclamp(iiwa7_fp_vec q[7])
-{
-    q[0] = iiwa7_fp_blend(q[0] < -2.96705972839, iiwa7_fp_splat(-2.96705972839), iiwa7_fp_blend(q[0]
-            > 2.96705972839, iiwa7_fp_splat(2.96705972839), q[0]));
-    q[1] = iiwa7_fp_blend(q[1] < -2.09439510239, iiwa7_fp_splat(-2.09439510239), iiwa7_fp_blend(q[1]
-            > 2.09439510239, iiwa7_fp_splat(2.09439510239), q[1]));
-    q[2] = iiwa7_fp_blend(q[2] < -2.96705972839, iiwa7_fp_splat(-2.96705972839), iiwa7_fp_blend(q[2]
-            > 2.96705972839, iiwa7_fp_splat(2.96705972839), q[2]));
-    q[3] = iiwa7_fp_blend(q[3] < -2.09439510239, iiwa7_fp_splat(-2.09439510239), iiwa7_fp_blend(q[3]
-            > 2.09439510239, iiwa7_fp_splat(2.09439510239), q[3]));
-    q[4] = iiwa7_fp_blend(q[4] < -2.96705972839, iiwa7_fp_splat(-2.96705972839), iiwa7_fp_blend(q[4]
-            > 2.96705972839, iiwa7_fp_splat(2.96705972839), q[4]));
-    q[5] = iiwa7_fp_blend(q[5] < -2.09439510239, iiwa7_fp_splat(-2.09439510239), iiwa7_fp_blend(q[5]
-            > 2.09439510239, iiwa7_fp_splat(2.09439510239), q[5]));
-    q[6] = iiwa7_fp_blend(q[6] < -3.05432619099, iiwa7_fp_splat(-3.05432619099), iiwa7_fp_blend(q[6]
-            > 3.05432619099, iiwa7_fp_splat(3.05432619099), q[6]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-IIWA7_FP_INLINE void iiwa7_pose_pack_stop(
-    iiwa7_pose_pack *pk,
-    iiwa7_fp_mask m,
-    iiwa7_fp_status status)
-{
-    int l;
-    if (!iiwa7_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < IIWA7_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * iiwa7_pose_iterate; 1 while a lane goes on. */
-IIWA7_FP_INLINE int iiwa7_pose_pack_iterate(
-    iiwa7_pose_pack *pk,
-    const iiwa7_fp_vec x[9],
-    const iiwa7_fp_config *cfg)
-{
-    iiwa7_fp_vec d[7];
-    iiwa7_fp_vec q0[7];
-    iiwa7_fp_vec sc0[14];
-    iiwa7_fp_vec err;
-    const iiwa7_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    iiwa7_fp_mask go = pk->live & ~converged;
-    iiwa7_fp_mask failed;
-    iiwa7_fp_mask accepted;
-    iiwa7_pose_pack_stop(pk, converged, IIWA7_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        iiwa7_pose_pack_stop(pk, go, IIWA7_FP_MAX_ITER);
-        go = (iiwa7_fp_mask){0};
-    }
-    pk->live = go;
-    if (!iiwa7_fp_any(go)) {
+    iiwa7_pose_lane lane;
+    if (!iiwa7_pose_open(&lane, steps, x, q0)) {
         return 0;
     }
-    iiwa7_pose_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    q0[6] = pk->q[6];
-    {
-        const iiwa7_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-        pk->q[6] = q0[6] + half_a * d[6];
-    }
-    if (cfg->clamp) {
-        iiwa7_pose_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0)
-        & (pk->q[6] - pk->q[6] == 0.0));
-    iiwa7_pose_pack_stop(pk, failed, IIWA7_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    sc0[12] = pk->sc[12];
-    sc0[13] = pk->sc[13];
-    iiwa7_pose_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    iiwa7_pose_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-    err = iiwa7_pose_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = iiwa7_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = iiwa7_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = iiwa7_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = iiwa7_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = iiwa7_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = iiwa7_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->q[6] = iiwa7_fp_blend(accepted, pk->q[6], q0[6]);
-    pk->sc[0] = iiwa7_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = iiwa7_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = iiwa7_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = iiwa7_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = iiwa7_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = iiwa7_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = iiwa7_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = iiwa7_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = iiwa7_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = iiwa7_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = iiwa7_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = iiwa7_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->sc[12] = iiwa7_fp_blend(accepted, pk->sc[12], sc0[12]);
-    pk->sc[13] = iiwa7_fp_blend(accepted, pk->sc[13], sc0[13]);
-    pk->err = iiwa7_fp_blend(accepted, err, pk->err);
-    iiwa7_pose_pack_stop(pk, failed, IIWA7_FP_DIVERGED);
-    pk->turns = iiwa7_fp_blend(accepted, iiwa7_fp_blend(pk->turns == 63.0, iiwa7_fp_splat(0.0),
-            pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (iiwa7_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return iiwa7_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void iiwa7_pose_pack_load(iiwa7_pose_pack *pk, int l, const iiwa7_pose_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = IIWA7_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 14; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 63; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (iiwa7_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 14; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 63; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as iiwa7_pose_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-IIWA7_FP_INLINE void iiwa7_pose_pack_start(
-    iiwa7_pose_pack *pk,
-    size_t k,
-    const iiwa7_fp_vec x[9],
-    const iiwa7_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const iiwa7_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        iiwa7_fp_vec q0[7];
-        iiwa7_fp_vec sc0[14];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        q0[6] = pk->q[6];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        sc0[12] = pk->sc[12];
-        sc0[13] = pk->sc[13];
-        for (l = 0; l < IIWA7_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const iiwa7_real *traj = q_trajs + (first + (size_t)l) * steps * 7;
-                const iiwa7_real *last = traj + (k - 1) * 7;
-                const iiwa7_real *before = traj + (k - 2) * 7;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-                pk->q[6][l] = 2.0 * last[6] - before[6];
-            }
-        }
-        if (cfg->clamp) {
-            iiwa7_pose_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        iiwa7_pose_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = iiwa7_fp_blend(pk->valid, iiwa7_fp_blend(pk->turns == 63.0, iiwa7_fp_splat(0.0),
-                pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        iiwa7_pose_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = iiwa7_pose_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, IIWA7_FP_PACKS packs of IIWA7_FP_PACK at a time in lock step (inputs
- * already checked except per-trajectory finiteness); each gets what track gives it. */
-static iiwa7_fp_status iiwa7_pose_pack_run(
-    size_t count,
-    size_t steps,
-    const iiwa7_real *x_trajs,
-    const iiwa7_real *q0s,
-    iiwa7_real *q_trajs,
-    iiwa7_real *err,
-    const iiwa7_fp_config *cfg,
-    iiwa7_fp_report *reports)
-{
-    iiwa7_pose_lane ln;
-    iiwa7_pose_pack pk[IIWA7_FP_PACKS];
-    const size_t group = (size_t)(IIWA7_FP_PACKS * IIWA7_FP_PACK);
-    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-            for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
-                if (b >= count) {
-                    iiwa7_pose_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!iiwa7_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-                    worst = IIWA7_FP_BAD_INPUT;
-                }
-                iiwa7_pose_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            iiwa7_fp_vec x[IIWA7_FP_PACKS][9];
-            int busy[IIWA7_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-                for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
-                        const iiwa7_real *target = x_trajs + (b * steps + k) * 9;
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                iiwa7_pose_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * IIWA7_FP_PACK),
-                    steps, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = iiwa7_pose_pack_iterate(&pk[g], x[g], cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-                for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
-                        iiwa7_real *q_out = q_trajs + (b * steps + k) * 7;
-                        iiwa7_real ql[7];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        ql[6] = pk[g].q[6][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        q_out[6] = ql[6];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        iiwa7_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], iiwa7_pose_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const iiwa7_fp_solver iiwa7_pose_solver = {
+    9,
+    &iiwa7_pose_config,
+    0,
+    iiwa7_fp_inputs_ok,
+    iiwa7_pose_follow,
+    iiwa7_pose_limit,
+};
 
 void iiwa7_pose_target(const iiwa7_real T[16], iiwa7_real x[IIWA7_POSE_DIM])
 {
@@ -2344,41 +1389,7 @@ iiwa7_fp_status iiwa7_pose_solve(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *rep)
 {
-    iiwa7_real q_out[7];
-    iiwa7_fp_status status;
-    if (cfg == NULL) {
-        cfg = &iiwa7_pose_config;
-    }
-    if (x_target == NULL || q == NULL || !iiwa7_fp_inputs_ok(cfg)) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = iiwa7_pose_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == IIWA7_FP_BAD_INPUT) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void iiwa7_pose_seed(int gn_index, iiwa7_real q[7])
-{
-    q[0] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 2);
-    q[1] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 3);
-    q[2] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 5);
-    q[3] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 7);
-    q[4] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 11);
-    q[5] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 13);
-    q[6] = -3.05432619099 + 6.10865238198 * iiwa7_fp_halton(gn_index, 17);
+    return iiwa7_fp_solve(&iiwa7_pose_solver, x_target, q, cfg, rep);
 }
 
 iiwa7_fp_status iiwa7_pose_solve_restarts(
@@ -2389,66 +1400,10 @@ iiwa7_fp_status iiwa7_pose_solve_restarts(
     iiwa7_fp_report *rep,
     int *used)
 {
-    iiwa7_fp_report gn_now;
-    iiwa7_fp_report gn_best;
-    iiwa7_real gn_start[7];
-    iiwa7_real gn_kept[7];
-    iiwa7_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    status = iiwa7_pose_solve(x_target, q, cfg, &gn_best);
-    if (status == IIWA7_FP_BAD_INPUT) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != IIWA7_FP_CONVERGED; ++i) {
-        iiwa7_fp_status gn_attempt;
-        iiwa7_pose_seed(i, gn_start);
-        gn_attempt = iiwa7_pose_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == IIWA7_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    iiwa7_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return iiwa7_fp_solve_restarts(&iiwa7_pose_solver, x_target, q, restarts, cfg, rep, used);
 }
 
+#ifndef IIWA7_FP_BATCH
 iiwa7_fp_status iiwa7_pose_track_batch_report(
     size_t count,
     size_t steps,
@@ -2459,35 +1414,10 @@ iiwa7_fp_status iiwa7_pose_track_batch_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &iiwa7_pose_config;
-    }
-    if (count == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_fp_inputs_ok(cfg)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    #if IIWA7_FP_SIMD
-    return iiwa7_pose_pack_run(count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #else
-    if (IIWA7_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const iiwa7_fp_status status = iiwa7_pose_follow(steps, x_trajs + b * steps * 9,
-                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return iiwa7_pose_run(IIWA7_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #endif
+    return iiwa7_fp_track_batch(&iiwa7_pose_solver, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
+#endif
 
 iiwa7_fp_status iiwa7_pose_track_batch(
     size_t count,
@@ -2510,16 +1440,7 @@ iiwa7_fp_status iiwa7_pose_track_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &iiwa7_pose_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !iiwa7_fp_inputs_ok(cfg)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    return iiwa7_pose_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return iiwa7_fp_track(&iiwa7_pose_solver, steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 iiwa7_fp_status iiwa7_pose_track(
@@ -2540,26 +1461,7 @@ iiwa7_fp_status iiwa7_pose_limits(
     const iiwa7_real *q0s,
     iiwa7_real *limits)
 {
-    iiwa7_pose_lane lane;
-    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !iiwa7_fp_inputs_ok(&iiwa7_pose_config)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (iiwa7_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = IIWA7_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return iiwa7_fp_limits(&iiwa7_pose_solver, count, steps, x_trajs, q0s, limits);
 }
 
 /* ---- solver 'ik' (transposed, 9 task rows) ---- */
@@ -3408,58 +2310,6 @@ static int iiwa7_ik_inputs_ok(const iiwa7_fp_config *cfg)
         && cfg->avoid >= 0.0;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-IIWA7_FP_INLINE void iiwa7_ik_clamp(iiwa7_real q[7])
-{
-    if (q[0] < -2.96705972839) {
-        q[0] = -2.96705972839;
-    } else if (q[0] > 2.96705972839) {
-        q[0] = 2.96705972839;
-    }
-    if (q[1] < -2.09439510239) {
-        q[1] = -2.09439510239;
-    } else if (q[1] > 2.09439510239) {
-        q[1] = 2.09439510239;
-    }
-    if (q[2] < -2.96705972839) {
-        q[2] = -2.96705972839;
-    } else if (q[2] > 2.96705972839) {
-        q[2] = 2.96705972839;
-    }
-    if (q[3] < -2.09439510239) {
-        q[3] = -2.09439510239;
-    } else if (q[3] > 2.09439510239) {
-        q[3] = 2.09439510239;
-    }
-    if (q[4] < -2.96705972839) {
-        q[4] = -2.96705972839;
-    } else if (q[4] > 2.96705972839) {
-        q[4] = 2.96705972839;
-    }
-    if (q[5] < -2.09439510239) {
-        q[5] = -2.09439510239;
-    } else if (q[5] > 2.09439510239) {
-        q[5] = 2.09439510239;
-    }
-    if (q[6] < -3.05432619099) {
-        q[6] = -3.05432619099;
-    } else if (q[6] > 3.05432619099) {
-        q[6] = 3.05432619099;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-IIWA7_FP_INLINE int iiwa7_ik_limited(const iiwa7_real q[7])
-{
-    return q[0] <= -2.96705972839 || q[0] >= 2.96705972839
-        || q[1] <= -2.09439510239 || q[1] >= 2.09439510239
-        || q[2] <= -2.96705972839 || q[2] >= 2.96705972839
-        || q[3] <= -2.09439510239 || q[3] >= 2.09439510239
-        || q[4] <= -2.96705972839 || q[4] >= 2.96705972839
-        || q[5] <= -2.09439510239 || q[5] >= 2.09439510239
-        || q[6] <= -3.05432619099 || q[6] >= 3.05432619099;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -3505,7 +2355,7 @@ IIWA7_FP_INLINE int iiwa7_ik_iterate(
     st->v[5] = 0.0;
     st->v[6] = 0.0;
     if (cfg->clamp) {
-        iiwa7_ik_clamp(st->q);
+        iiwa7_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -3718,79 +2568,7 @@ IIWA7_FP_INLINE void iiwa7_ik_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    iiwa7_fp_set_report(reports, k, st->k, st->err, status, iiwa7_ik_limited(st->q));
-}
-
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void iiwa7_ik_advance(iiwa7_ik_lane *ln, const iiwa7_real x[9], const iiwa7_fp_config *cfg)
-{
-    ln->active = iiwa7_ik_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static iiwa7_fp_status iiwa7_ik_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const iiwa7_real *x_trajs,
-    const iiwa7_real *q0s,
-    iiwa7_real *q_trajs,
-    iiwa7_real *err,
-    const iiwa7_fp_config *cfg,
-    iiwa7_fp_report *reports)
-{
-    iiwa7_ik_lane lanes[IIWA7_FP_LANES];
-    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!iiwa7_ik_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 7)) {
-                worst = IIWA7_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const iiwa7_real *x = x_trajs + (b * steps + k) * 9;
-                    iiwa7_ik_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    iiwa7_ik_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const iiwa7_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        iiwa7_ik_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    iiwa7_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    iiwa7_real *e = err != NULL ? err + b * steps : NULL;
-                    iiwa7_ik_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
+    iiwa7_fp_set_report(reports, k, st->k, st->err, status, iiwa7_fp_limited(st->q));
 }
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
@@ -3826,6 +2604,30 @@ static iiwa7_fp_status iiwa7_ik_follow(
     return worst;
 }
 
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int iiwa7_ik_limit(
+    size_t steps,
+    const iiwa7_real *x,
+    const iiwa7_real *q0,
+    iiwa7_real *limit)
+{
+    iiwa7_ik_lane lane;
+    if (!iiwa7_ik_open(&lane, steps, x, q0)) {
+        return 0;
+    }
+    *limit = lane.limit;
+    return 1;
+}
+
+static const iiwa7_fp_solver iiwa7_ik_solver = {
+    9,
+    &iiwa7_ik_config,
+    1,
+    iiwa7_ik_inputs_ok,
+    iiwa7_ik_follow,
+    iiwa7_ik_limit,
+};
+
 void iiwa7_ik_target(const iiwa7_real T[16], iiwa7_real x[IIWA7_IK_DIM])
 {
     x[0] = T[3];
@@ -3845,44 +2647,7 @@ iiwa7_fp_status iiwa7_ik_solve(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *rep)
 {
-    iiwa7_real q_out[7];
-    iiwa7_fp_status status;
-    if (cfg == NULL) {
-        cfg = &iiwa7_ik_config;
-    }
-    if (x_target == NULL || q == NULL || !iiwa7_ik_inputs_ok(cfg)) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    iiwa7_fp_config gn_cold = *cfg;
-    gn_cold.avoid = 0.0;
-    cfg = &gn_cold;
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = iiwa7_ik_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == IIWA7_FP_BAD_INPUT) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void iiwa7_ik_seed(int gn_index, iiwa7_real q[7])
-{
-    q[0] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 2);
-    q[1] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 3);
-    q[2] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 5);
-    q[3] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 7);
-    q[4] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 11);
-    q[5] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 13);
-    q[6] = -3.05432619099 + 6.10865238198 * iiwa7_fp_halton(gn_index, 17);
+    return iiwa7_fp_solve(&iiwa7_ik_solver, x_target, q, cfg, rep);
 }
 
 iiwa7_fp_status iiwa7_ik_solve_restarts(
@@ -3893,66 +2658,10 @@ iiwa7_fp_status iiwa7_ik_solve_restarts(
     iiwa7_fp_report *rep,
     int *used)
 {
-    iiwa7_fp_report gn_now;
-    iiwa7_fp_report gn_best;
-    iiwa7_real gn_start[7];
-    iiwa7_real gn_kept[7];
-    iiwa7_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    status = iiwa7_ik_solve(x_target, q, cfg, &gn_best);
-    if (status == IIWA7_FP_BAD_INPUT) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != IIWA7_FP_CONVERGED; ++i) {
-        iiwa7_fp_status gn_attempt;
-        iiwa7_ik_seed(i, gn_start);
-        gn_attempt = iiwa7_ik_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == IIWA7_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    iiwa7_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return iiwa7_fp_solve_restarts(&iiwa7_ik_solver, x_target, q, restarts, cfg, rep, used);
 }
 
+#ifndef IIWA7_FP_BATCH
 iiwa7_fp_status iiwa7_ik_track_batch_report(
     size_t count,
     size_t steps,
@@ -3963,31 +2672,10 @@ iiwa7_fp_status iiwa7_ik_track_batch_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &iiwa7_ik_config;
-    }
-    if (count == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_ik_inputs_ok(cfg)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    if (IIWA7_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const iiwa7_fp_status status = iiwa7_ik_follow(steps, x_trajs + b * steps * 9,
-                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return iiwa7_ik_run(IIWA7_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return iiwa7_fp_track_batch(&iiwa7_ik_solver, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
+#endif
 
 iiwa7_fp_status iiwa7_ik_track_batch(
     size_t count,
@@ -4010,16 +2698,7 @@ iiwa7_fp_status iiwa7_ik_track_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &iiwa7_ik_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !iiwa7_ik_inputs_ok(cfg)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    return iiwa7_ik_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return iiwa7_fp_track(&iiwa7_ik_solver, steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 iiwa7_fp_status iiwa7_ik_track(
@@ -4040,26 +2719,7 @@ iiwa7_fp_status iiwa7_ik_limits(
     const iiwa7_real *q0s,
     iiwa7_real *limits)
 {
-    iiwa7_ik_lane lane;
-    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !iiwa7_ik_inputs_ok(&iiwa7_ik_config)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (iiwa7_ik_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = IIWA7_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return iiwa7_fp_limits(&iiwa7_ik_solver, count, steps, x_trajs, q0s, limits);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -4309,58 +2969,6 @@ IIWA7_FP_INLINE void iiwa7_tool_direction(const iiwa7_tool_state *st, iiwa7_real
     d[6] = st->jac[6] * e0 + st->jac[13] * e1 + st->jac[20] * e2;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-IIWA7_FP_INLINE void iiwa7_tool_clamp(iiwa7_real q[7])
-{
-    if (q[0] < -2.96705972839) {
-        q[0] = -2.96705972839;
-    } else if (q[0] > 2.96705972839) {
-        q[0] = 2.96705972839;
-    }
-    if (q[1] < -2.09439510239) {
-        q[1] = -2.09439510239;
-    } else if (q[1] > 2.09439510239) {
-        q[1] = 2.09439510239;
-    }
-    if (q[2] < -2.96705972839) {
-        q[2] = -2.96705972839;
-    } else if (q[2] > 2.96705972839) {
-        q[2] = 2.96705972839;
-    }
-    if (q[3] < -2.09439510239) {
-        q[3] = -2.09439510239;
-    } else if (q[3] > 2.09439510239) {
-        q[3] = 2.09439510239;
-    }
-    if (q[4] < -2.96705972839) {
-        q[4] = -2.96705972839;
-    } else if (q[4] > 2.96705972839) {
-        q[4] = 2.96705972839;
-    }
-    if (q[5] < -2.09439510239) {
-        q[5] = -2.09439510239;
-    } else if (q[5] > 2.09439510239) {
-        q[5] = 2.09439510239;
-    }
-    if (q[6] < -3.05432619099) {
-        q[6] = -3.05432619099;
-    } else if (q[6] > 3.05432619099) {
-        q[6] = 3.05432619099;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-IIWA7_FP_INLINE int iiwa7_tool_limited(const iiwa7_real q[7])
-{
-    return q[0] <= -2.96705972839 || q[0] >= 2.96705972839
-        || q[1] <= -2.09439510239 || q[1] >= 2.09439510239
-        || q[2] <= -2.96705972839 || q[2] >= 2.96705972839
-        || q[3] <= -2.09439510239 || q[3] >= 2.09439510239
-        || q[4] <= -2.96705972839 || q[4] >= 2.96705972839
-        || q[5] <= -2.09439510239 || q[5] >= 2.09439510239
-        || q[6] <= -3.05432619099 || q[6] >= 3.05432619099;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -4424,7 +3032,7 @@ IIWA7_FP_INLINE int iiwa7_tool_iterate(
     }
     #endif
     if (cfg->clamp) {
-        iiwa7_tool_clamp(st->q);
+        iiwa7_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -4576,7 +3184,7 @@ IIWA7_FP_INLINE void iiwa7_tool_start_step(
         st->q[5] = 2.0 * last[5] - before[5];
         st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            iiwa7_tool_clamp(st->q);
+            iiwa7_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -4613,85 +3221,8 @@ IIWA7_FP_INLINE void iiwa7_tool_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    iiwa7_fp_set_report(reports, k, st->k, st->err, status, iiwa7_tool_limited(st->q));
+    iiwa7_fp_set_report(reports, k, st->k, st->err, status, iiwa7_fp_limited(st->q));
 }
-
-#if !IIWA7_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void iiwa7_tool_advance(
-    iiwa7_tool_lane *ln,
-    const iiwa7_real x[3],
-    const iiwa7_fp_config *cfg)
-{
-    ln->active = iiwa7_tool_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static iiwa7_fp_status iiwa7_tool_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const iiwa7_real *x_trajs,
-    const iiwa7_real *q0s,
-    iiwa7_real *q_trajs,
-    iiwa7_real *err,
-    const iiwa7_fp_config *cfg,
-    iiwa7_fp_report *reports)
-{
-    iiwa7_tool_lane lanes[IIWA7_FP_LANES];
-    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!iiwa7_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
-                q0s + (first + g) * 7)) {
-                worst = IIWA7_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const iiwa7_real *x = x_trajs + (b * steps + k) * 3;
-                    iiwa7_tool_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    iiwa7_tool_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const iiwa7_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        iiwa7_tool_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    iiwa7_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    iiwa7_real *e = err != NULL ? err + b * steps : NULL;
-                    iiwa7_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -4726,645 +3257,29 @@ static iiwa7_fp_status iiwa7_tool_follow(
     return worst;
 }
 
-#if IIWA7_FP_SIMD
-/* IIWA7_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    iiwa7_fp_vec q[7];
-    iiwa7_fp_vec sc[12];
-    iiwa7_fp_vec pos[3];
-    iiwa7_fp_vec jac[21];
-    iiwa7_fp_vec r[3];
-    iiwa7_fp_vec err;
-    iiwa7_fp_vec limit;
-    iiwa7_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    iiwa7_fp_mask live; /* iterating this step */
-    iiwa7_fp_mask valid; /* a trajectory, opened */
-    int k[IIWA7_FP_PACK]; /* iterations of this target, at its stop */
-    iiwa7_fp_status status[IIWA7_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} iiwa7_tool_pack;
-
-/* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
- * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-IIWA7_FP_INLINE void iiwa7_tool_vtask(
-    const iiwa7_fp_vec q[7],
-    const iiwa7_fp_vec sc[12],
-    iiwa7_fp_vec pos[3],
-    iiwa7_fp_vec jac[21])
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int iiwa7_tool_limit(
+    size_t steps,
+    const iiwa7_real *x,
+    const iiwa7_real *q0,
+    iiwa7_real *limit)
 {
-    const iiwa7_fp_vec x0 = sc[1];
-    const iiwa7_fp_vec x1 = sc[0];
-    const iiwa7_fp_vec x2 = sc[3];
-    const iiwa7_fp_vec x3 = sc[2];
-    const iiwa7_fp_vec x4 = sc[5];
-    const iiwa7_fp_vec x5 = sc[4];
-    const iiwa7_fp_vec x6 = sc[7];
-    const iiwa7_fp_vec x7 = sc[6];
-    const iiwa7_fp_vec x8 = sc[9];
-    const iiwa7_fp_vec x9 = sc[8];
-    const iiwa7_fp_vec x10 = sc[11];
-    const iiwa7_fp_vec x11 = sc[10];
-    const iiwa7_fp_vec x12 = -x2 + 1.012432520118048e-24*x3;
-    const iiwa7_fp_vec x13 = -x4 + 1.012432520118048e-24*x5;
-    const iiwa7_fp_vec x14 = 0.081*x0;
-    const iiwa7_fp_vec x15 = -1.9421272716205045e-24*x0;
-    const iiwa7_fp_vec x16 = 3.966261577370571e-13*x1;
-    const iiwa7_fp_vec x17 = -x14 + x15*x6 + x16*x7 - 0.4;
-    const iiwa7_fp_vec x18 = 8.200703412956188e-26*x0;
-    const iiwa7_fp_vec x19 = x6 - 2.0676153735661672e-13*x7;
-    const iiwa7_fp_vec x20 = 0.081*x1;
-    const iiwa7_fp_vec x21 = 2.0676153735661672e-13*x6 + x7;
-    const iiwa7_fp_vec x22 = 3.966261577370571e-13*x0;
-    const iiwa7_fp_vec x23 = x21*x22;
-    const iiwa7_fp_vec x24 = x19*x20;
-    const iiwa7_fp_vec x25 = x23 + x24;
-    const iiwa7_fp_vec x26 = -x18 + x25 - 2.1817920808543933e-25;
-    const iiwa7_fp_vec x27 = x26*x8;
-    const iiwa7_fp_vec x28 = x17*x9;
-    const iiwa7_fp_vec x29 = x27 + x28;
-    const iiwa7_fp_vec x30 = 1.012432520118048e-24*x4 + x5;
-    const iiwa7_fp_vec x31 = x20*x21;
-    const iiwa7_fp_vec x32 = x17*x8;
-    const iiwa7_fp_vec x33 = x26*x9;
-    const iiwa7_fp_vec x34 = -4.896619231321692e-12*x32 + 4.896619231321692e-12*x33 +
-            1.0552214443498245e-12;
-    const iiwa7_fp_vec x35 = x19*x22;
-    const iiwa7_fp_vec x36 = -x31 + x35;
-    const iiwa7_fp_vec x37 = -x22 - x34 + x36;
-    const iiwa7_fp_vec x38 = 4.015572204224671e-37*x0;
-    const iiwa7_fp_vec x39 = 8.200703412956188e-26*x1;
-    const iiwa7_fp_vec x40 = -x13*x29 + x19*x38 - x21*x39 + x30*x37 - 2.0676153735661672e-13*x32 +
-            2.0676153735661672e-13*x33 - x38 + 4.45571113003509e-14;
-    const iiwa7_fp_vec x41 = 1.012432520118048e-24*x2 + x3;
-    const iiwa7_fp_vec x42 = 4.896619231321692e-12*x4;
-    const iiwa7_fp_vec x43 = 2.0676153735661672e-13*x5;
-    const iiwa7_fp_vec x44 = -x42 + x43;
-    const iiwa7_fp_vec x45 = -4.896619231321692e-12*x5;
-    const iiwa7_fp_vec x46 = 2.0676153735661672e-13*x4;
-    const iiwa7_fp_vec x47 = x45 - x46;
-    const iiwa7_fp_vec x48 = -1.9421272716205045e-24*x0;
-    const iiwa7_fp_vec x49 = x16*x21;
-    const iiwa7_fp_vec x50 = x19*x48 - x29*x47 + x32 - x33 + x37*x44 - x48 + x49 - 0.42;
-    const iiwa7_fp_vec x51 = 1.9662728079967358e-48*x0;
-    const iiwa7_fp_vec x52 = 4.015572204224671e-37*x1;
-    const iiwa7_fp_vec x53 = -x12*x40 - x19*x51 + x21*x52 - x29*x43 + 1.012432520118048e-24*x32 -
-            1.012432520118048e-24*x33 + x37*x46 - x41*x50 + x51 - 2.1817920808543933e-25;
-    const iiwa7_fp_vec x54 = x10*x53;
-    const iiwa7_fp_vec x55 = -4.896619231321692e-12*x2 + 2.0676153735661672e-13*x3;
-    const iiwa7_fp_vec x56 = 2.0676153735661672e-13*x2 + 4.896619231321692e-12*x3;
-    const iiwa7_fp_vec x57 = -9.50985774789129e-36*x0;
-    const iiwa7_fp_vec x58 = -1.9421272716205045e-24*x1;
-    const iiwa7_fp_vec x59 = x19*x57 - x21*x58 - x29*x5 - x34 + x37*x4 - x40*x56 + x50*x55 - x57;
-    const iiwa7_fp_vec x60 = x11*x53;
-    const iiwa7_fp_vec x61 = 4.656615233545809e-47*x0;
-    const iiwa7_fp_vec x62 = -9.50985774789129e-36*x1;
-    const iiwa7_fp_vec x63 = x40*x55 + x50*x56;
-    const iiwa7_fp_vec x64 = x12*x50 - x40*x41;
-    const iiwa7_fp_vec x65 = x29*x44 + x37*x47;
-    const iiwa7_fp_vec x66 = x13*x37 + x29*x30;
-    const iiwa7_fp_vec x67 = x29*x4 + x37*x5 + x55*x65 - x56*x66;
-    const iiwa7_fp_vec x68 = x12*x66 - x29*x46 - x37*x43 + x41*x65;
-    const iiwa7_fp_vec x69 = 4.896619231321692e-12*x27 + 4.896619231321692e-12*x28;
-    const iiwa7_fp_vec x70 = x32 - x33;
-    const iiwa7_fp_vec x71 = x27 + x28 + x44*x69 + x47*x70;
-    const iiwa7_fp_vec x72 = x13*x70 - 2.0676153735661672e-13*x27 - 2.0676153735661672e-13*x28 +
-            x30*x69;
-    const iiwa7_fp_vec x73 = x4*x69 + x5*x70 + x55*x71 - x56*x72 + x69;
-    const iiwa7_fp_vec x74 = x12*x72 - 1.012432520118048e-24*x27 - 1.012432520118048e-24*x28 +
-            x41*x71 - x43*x70 - x46*x69;
-    const iiwa7_fp_vec x75 = x15*x7 - x16*x6;
-    const iiwa7_fp_vec x76 = x36*x8 - x75*x9;
-    const iiwa7_fp_vec x77 = x75*x8;
-    const iiwa7_fp_vec x78 = x36*x9;
-    const iiwa7_fp_vec x79 = 4.896619231321692e-12*x77 + 4.896619231321692e-12*x78;
-    const iiwa7_fp_vec x80 = x25 + x79;
-    const iiwa7_fp_vec x81 = x21*x38;
-    const iiwa7_fp_vec x82 = x13*x76 + x19*x39 + x30*x80 - 2.0676153735661672e-13*x77 -
-            2.0676153735661672e-13*x78 + x81;
-    const iiwa7_fp_vec x83 = x21*x48;
-    const iiwa7_fp_vec x84 = x16*x19;
-    const iiwa7_fp_vec x85 = x44*x80 + x47*x76 + x77 + x78 + x83 - x84;
-    const iiwa7_fp_vec x86 = x19*x52;
-    const iiwa7_fp_vec x87 = x12*x82 + x21*x51 + x41*x85 - x43*x76 - x46*x80 -
-            1.012432520118048e-24*x77 - 1.012432520118048e-24*x78 + x86;
-    const iiwa7_fp_vec x88 = x19*x58;
-    const iiwa7_fp_vec x89 = x21*x57;
-    const iiwa7_fp_vec x90 = x4*x80 + x5*x76 + x55*x85 - x56*x82 + x79 + x88 + x89;
-    const iiwa7_fp_vec x91 = x14*x19 + x39 - x49;
-    const iiwa7_fp_vec x92 = 1.9421272716205045e-24*x1*x6 + x20 + x22*x7;
-    const iiwa7_fp_vec x93 = x8*x91 + x9*x92;
-    const iiwa7_fp_vec x94 = x9*x91;
-    const iiwa7_fp_vec x95 = x8*x92;
-    const iiwa7_fp_vec x96 = 4.896619231321692e-12*x94 - 4.896619231321692e-12*x95;
-    const iiwa7_fp_vec x97 = x14*x21 - x16 + x84 + x96;
-    const iiwa7_fp_vec x98 = x13*x93 + x18*x21 + x30*x97 - x52 + x86 - 2.0676153735661672e-13*x94 +
-            2.0676153735661672e-13*x95;
-    const iiwa7_fp_vec x99 = -x23 + x44*x97 + x47*x93 - x58 + x88 + x94 - x95;
-    const iiwa7_fp_vec x100 = 1.9662728079967358e-48*x1;
-    const iiwa7_fp_vec x101 = x100*x19 - x100 + x12*x98 + x41*x99 - x43*x93 - x46*x97 + x81 -
-            1.012432520118048e-24*x94 + 1.012432520118048e-24*x95;
-    const iiwa7_fp_vec x102 = x19*x62;
-    const iiwa7_fp_vec x103 = x102 + x4*x97 + x5*x93 + x55*x99 - x56*x98 - x62 + x83 + x96;
-    const iiwa7_fp_vec x104 = 4.656615233545809e-47*x1;
-    const iiwa7_fp_vec x105 = x10*x59;
-    const iiwa7_fp_vec x106 = x11*x59;
-    const iiwa7_fp_vec x107 = x105 - x60;
-    const iiwa7_fp_vec x108 = x106 + x54;
-    (void)q;
-    pos[0] = x108;
-    pos[1] = -x107;
-    pos[2] = x19*x61 - x2*x50 + x21*x62 - x29*x45 - x3*x40 - 2.3976879896549438e-23*x32 +
-            2.3976879896549438e-23*x33 - x37*x42 - x61 + 0.36;
-    jac[0] = x107;
-    jac[1] = x10*x64 + x11*x63;
-    jac[2] = x10*x68 - x11*x67;
-    jac[3] = x10*x74 - x11*x73;
-    jac[4] = x10*x87 - x11*x90;
-    jac[5] = x10*x101 - x103*x11;
-    jac[6] = iiwa7_fp_splat(0.0);
-    jac[7] = x108;
-    jac[8] = -x10*x63 + x11*x64;
-    jac[9] = x10*x67 + x11*x68;
-    jac[10] = x10*x73 + x11*x74;
-    jac[11] = x10*x90 + x11*x87;
-    jac[12] = x10*x103 + x101*x11;
-    jac[13] = iiwa7_fp_splat(0.0);
-    jac[14] = iiwa7_fp_splat(0.0);
-    jac[15] = -x2*x40 + x3*x50;
-    jac[16] = x2*x65 + x29*x42 + x3*x66 - x37*x45;
-    jac[17] = x2*x71 + 2.3976879896549438e-23*x27 + 2.3976879896549438e-23*x28 + x3*x72 + x42*x69 -
-            x45*x70;
-    jac[18] = x102 + x2*x85 - x21*x61 + x3*x82 + x42*x80 - x45*x76 + 2.3976879896549438e-23*x77 +
-            2.3976879896549438e-23*x78;
-    jac[19] = -x104*x19 + x104 + x2*x99 + x3*x98 + x42*x97 - x45*x93 + x89 +
-            2.3976879896549438e-23*x94 - 2.3976879896549438e-23*x95;
-    jac[20] = iiwa7_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as iiwa7_tool_turn and iiwa7_tool_trig: the lanes of go
- * turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
- * set. */
-IIWA7_FP_INLINE void iiwa7_tool_vturn(
-    const iiwa7_fp_vec q0[7],
-    const iiwa7_fp_vec q[7],
-    const iiwa7_fp_vec sc0[12],
-    iiwa7_fp_vec sc[12],
-    iiwa7_fp_mask go,
-    iiwa7_fp_mask refresh)
-{
-    const iiwa7_fp_mask e0 = iiwa7_fp_vturn(sc0 + 0, q[5] - q0[5], sc + 0);
-    const iiwa7_fp_mask e1 = iiwa7_fp_vturn(sc0 + 2, q[1] - q0[1], sc + 2);
-    const iiwa7_fp_mask e2 = iiwa7_fp_vturn(sc0 + 4, q[2] - q0[2], sc + 4);
-    const iiwa7_fp_mask e3 = iiwa7_fp_vturn(sc0 + 6, q[4] - q0[4], sc + 6);
-    const iiwa7_fp_mask e4 = iiwa7_fp_vturn(sc0 + 8, q[3] - q0[3], sc + 8);
-    const iiwa7_fp_mask e5 = iiwa7_fp_vturn(sc0 + 10, q[0] - q0[0], sc + 10);
-    const iiwa7_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5);
-    if (iiwa7_fp_any(exact)) {
-        int l;
-        for (l = 0; l < IIWA7_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                iiwa7_real ql[7];
-                iiwa7_real scl[12];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ql[6] = q[6][l];
-                iiwa7_tool_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[5][l]);
-                    sc[1][l] = cos(q[5][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[1][l]);
-                    sc[3][l] = cos(q[1][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[2][l]);
-                    sc[5][l] = cos(q[2][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[4][l]);
-                    sc[7][l] = cos(q[4][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[3][l]);
-                    sc[9][l] = cos(q[3][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[0][l]);
-                    sc[11][l] = cos(q[0][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-IIWA7_FP_INLINE iiwa7_fp_vec iiwa7_tool_vresidual(
-    const iiwa7_fp_vec pos[3],
-    const iiwa7_fp_vec x[3],
-    iiwa7_fp_vec r[3])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    const iiwa7_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    return iiwa7_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-IIWA7_FP_INLINE void iiwa7_tool_vdirection(const iiwa7_tool_pack *pk, iiwa7_fp_vec d[7])
-{
-    const iiwa7_fp_vec e0 = pk->r[0];
-    const iiwa7_fp_vec e1 = pk->r[1];
-    const iiwa7_fp_vec e2 = pk->r[2];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[7] * e1 + pk->jac[14] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[8] * e1 + pk->jac[15] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[9] * e1 + pk->jac[16] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[10] * e1 + pk->jac[17] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[11] * e1 + pk->jac[18] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[12] * e1 + pk->jac[19] * e2;
-    d[6] = pk->jac[6] * e0 + pk->jac[13] * e1 + pk->jac[20] * e2;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-IIWA7_FP_INLINE void iiwa7_tool_vclamp(iiwa7_fp_vec q[7])
-{
-    q[0] = iiwa7_fp_blend(q[0] < -2.96705972839, iiwa7_fp_splat(-2.96705972839), iiwa7_fp_blend(q[0]
-            > 2.96705972839, iiwa7_fp_splat(2.96705972839), q[0]));
-    q[1] = iiwa7_fp_blend(q[1] < -2.09439510239, iiwa7_fp_splat(-2.09439510239), iiwa7_fp_blend(q[1]
-            > 2.09439510239, iiwa7_fp_splat(2.09439510239), q[1]));
-    q[2] = iiwa7_fp_blend(q[2] < -2.96705972839, iiwa7_fp_splat(-2.96705972839), iiwa7_fp_blend(q[2]
-            > 2.96705972839, iiwa7_fp_splat(2.96705972839), q[2]));
-    q[3] = iiwa7_fp_blend(q[3] < -2.09439510239, iiwa7_fp_splat(-2.09439510239), iiwa7_fp_blend(q[3]
-            > 2.09439510239, iiwa7_fp_splat(2.09439510239), q[3]));
-    q[4] = iiwa7_fp_blend(q[4] < -2.96705972839, iiwa7_fp_splat(-2.96705972839), iiwa7_fp_blend(q[4]
-            > 2.96705972839, iiwa7_fp_splat(2.96705972839), q[4]));
-    q[5] = iiwa7_fp_blend(q[5] < -2.09439510239, iiwa7_fp_splat(-2.09439510239), iiwa7_fp_blend(q[5]
-            > 2.09439510239, iiwa7_fp_splat(2.09439510239), q[5]));
-    q[6] = iiwa7_fp_blend(q[6] < -3.05432619099, iiwa7_fp_splat(-3.05432619099), iiwa7_fp_blend(q[6]
-            > 3.05432619099, iiwa7_fp_splat(3.05432619099), q[6]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-IIWA7_FP_INLINE void iiwa7_tool_pack_stop(
-    iiwa7_tool_pack *pk,
-    iiwa7_fp_mask m,
-    iiwa7_fp_status status)
-{
-    int l;
-    if (!iiwa7_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < IIWA7_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * iiwa7_tool_iterate; 1 while a lane goes on. */
-IIWA7_FP_INLINE int iiwa7_tool_pack_iterate(
-    iiwa7_tool_pack *pk,
-    const iiwa7_fp_vec x[3],
-    const iiwa7_fp_config *cfg)
-{
-    iiwa7_fp_vec d[7];
-    iiwa7_fp_vec q0[7];
-    iiwa7_fp_vec sc0[12];
-    iiwa7_fp_vec err;
-    const iiwa7_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    iiwa7_fp_mask go = pk->live & ~converged;
-    iiwa7_fp_mask failed;
-    iiwa7_fp_mask accepted;
-    iiwa7_tool_pack_stop(pk, converged, IIWA7_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        iiwa7_tool_pack_stop(pk, go, IIWA7_FP_MAX_ITER);
-        go = (iiwa7_fp_mask){0};
-    }
-    pk->live = go;
-    if (!iiwa7_fp_any(go)) {
+    iiwa7_tool_lane lane;
+    if (!iiwa7_tool_open(&lane, steps, x, q0)) {
         return 0;
     }
-    iiwa7_tool_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    q0[6] = pk->q[6];
-    {
-        const iiwa7_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-        pk->q[6] = q0[6] + half_a * d[6];
-    }
-    if (cfg->clamp) {
-        iiwa7_tool_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0)
-        & (pk->q[6] - pk->q[6] == 0.0));
-    iiwa7_tool_pack_stop(pk, failed, IIWA7_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    iiwa7_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    iiwa7_tool_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-    err = iiwa7_tool_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = iiwa7_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = iiwa7_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = iiwa7_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = iiwa7_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = iiwa7_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = iiwa7_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->q[6] = iiwa7_fp_blend(accepted, pk->q[6], q0[6]);
-    pk->sc[0] = iiwa7_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = iiwa7_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = iiwa7_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = iiwa7_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = iiwa7_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = iiwa7_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = iiwa7_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = iiwa7_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = iiwa7_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = iiwa7_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = iiwa7_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = iiwa7_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->err = iiwa7_fp_blend(accepted, err, pk->err);
-    iiwa7_tool_pack_stop(pk, failed, IIWA7_FP_DIVERGED);
-    pk->turns = iiwa7_fp_blend(accepted, iiwa7_fp_blend(pk->turns == 63.0, iiwa7_fp_splat(0.0),
-            pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (iiwa7_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return iiwa7_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void iiwa7_tool_pack_load(iiwa7_tool_pack *pk, int l, const iiwa7_tool_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = IIWA7_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 21; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (iiwa7_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 21; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as iiwa7_tool_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-IIWA7_FP_INLINE void iiwa7_tool_pack_start(
-    iiwa7_tool_pack *pk,
-    size_t k,
-    const iiwa7_fp_vec x[3],
-    const iiwa7_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const iiwa7_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        iiwa7_fp_vec q0[7];
-        iiwa7_fp_vec sc0[12];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        q0[6] = pk->q[6];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        for (l = 0; l < IIWA7_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const iiwa7_real *traj = q_trajs + (first + (size_t)l) * steps * 7;
-                const iiwa7_real *last = traj + (k - 1) * 7;
-                const iiwa7_real *before = traj + (k - 2) * 7;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-                pk->q[6][l] = 2.0 * last[6] - before[6];
-            }
-        }
-        if (cfg->clamp) {
-            iiwa7_tool_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        iiwa7_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = iiwa7_fp_blend(pk->valid, iiwa7_fp_blend(pk->turns == 63.0, iiwa7_fp_splat(0.0),
-                pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        iiwa7_tool_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = iiwa7_tool_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, IIWA7_FP_PACKS packs of IIWA7_FP_PACK at a time in lock step (inputs
- * already checked except per-trajectory finiteness); each gets what track gives it. */
-static iiwa7_fp_status iiwa7_tool_pack_run(
-    size_t count,
-    size_t steps,
-    const iiwa7_real *x_trajs,
-    const iiwa7_real *q0s,
-    iiwa7_real *q_trajs,
-    iiwa7_real *err,
-    const iiwa7_fp_config *cfg,
-    iiwa7_fp_report *reports)
-{
-    iiwa7_tool_lane ln;
-    iiwa7_tool_pack pk[IIWA7_FP_PACKS];
-    const size_t group = (size_t)(IIWA7_FP_PACKS * IIWA7_FP_PACK);
-    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-            for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
-                if (b >= count) {
-                    iiwa7_tool_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!iiwa7_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-                    worst = IIWA7_FP_BAD_INPUT;
-                }
-                iiwa7_tool_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            iiwa7_fp_vec x[IIWA7_FP_PACKS][3];
-            int busy[IIWA7_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-                for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
-                        const iiwa7_real *target = x_trajs + (b * steps + k) * 3;
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                iiwa7_tool_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * IIWA7_FP_PACK),
-                    steps, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = iiwa7_tool_pack_iterate(&pk[g], x[g], cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < IIWA7_FP_PACKS; ++g) {
-                for (l = 0; l < IIWA7_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * IIWA7_FP_PACK + l);
-                        iiwa7_real *q_out = q_trajs + (b * steps + k) * 7;
-                        iiwa7_real ql[7];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        ql[6] = pk[g].q[6][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        q_out[6] = ql[6];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        iiwa7_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], iiwa7_tool_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const iiwa7_fp_solver iiwa7_tool_solver = {
+    3,
+    &iiwa7_tool_config,
+    0,
+    iiwa7_fp_inputs_ok,
+    iiwa7_tool_follow,
+    iiwa7_tool_limit,
+};
 
 iiwa7_fp_status iiwa7_tool_solve(
     const iiwa7_real x_target[3],
@@ -5372,41 +3287,7 @@ iiwa7_fp_status iiwa7_tool_solve(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *rep)
 {
-    iiwa7_real q_out[7];
-    iiwa7_fp_status status;
-    if (cfg == NULL) {
-        cfg = &iiwa7_tool_config;
-    }
-    if (x_target == NULL || q == NULL || !iiwa7_fp_inputs_ok(cfg)) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = iiwa7_tool_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == IIWA7_FP_BAD_INPUT) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void iiwa7_tool_seed(int gn_index, iiwa7_real q[7])
-{
-    q[0] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 2);
-    q[1] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 3);
-    q[2] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 5);
-    q[3] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 7);
-    q[4] = -2.96705972839 + 5.93411945678 * iiwa7_fp_halton(gn_index, 11);
-    q[5] = -2.09439510239 + 4.18879020478 * iiwa7_fp_halton(gn_index, 13);
-    q[6] = -3.05432619099 + 6.10865238198 * iiwa7_fp_halton(gn_index, 17);
+    return iiwa7_fp_solve(&iiwa7_tool_solver, x_target, q, cfg, rep);
 }
 
 iiwa7_fp_status iiwa7_tool_solve_restarts(
@@ -5417,66 +3298,10 @@ iiwa7_fp_status iiwa7_tool_solve_restarts(
     iiwa7_fp_report *rep,
     int *used)
 {
-    iiwa7_fp_report gn_now;
-    iiwa7_fp_report gn_best;
-    iiwa7_real gn_start[7];
-    iiwa7_real gn_kept[7];
-    iiwa7_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    status = iiwa7_tool_solve(x_target, q, cfg, &gn_best);
-    if (status == IIWA7_FP_BAD_INPUT) {
-        iiwa7_fp_set_report(rep, 0, 0, 0.0, IIWA7_FP_BAD_INPUT, 0);
-        return IIWA7_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != IIWA7_FP_CONVERGED; ++i) {
-        iiwa7_fp_status gn_attempt;
-        iiwa7_tool_seed(i, gn_start);
-        gn_attempt = iiwa7_tool_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == IIWA7_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    iiwa7_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return iiwa7_fp_solve_restarts(&iiwa7_tool_solver, x_target, q, restarts, cfg, rep, used);
 }
 
+#ifndef IIWA7_FP_BATCH
 iiwa7_fp_status iiwa7_tool_track_batch_report(
     size_t count,
     size_t steps,
@@ -5487,35 +3312,10 @@ iiwa7_fp_status iiwa7_tool_track_batch_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &iiwa7_tool_config;
-    }
-    if (count == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !iiwa7_fp_inputs_ok(cfg)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    #if IIWA7_FP_SIMD
-    return iiwa7_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #else
-    if (IIWA7_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const iiwa7_fp_status status = iiwa7_tool_follow(steps, x_trajs + b * steps * 3,
-                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return iiwa7_tool_run(IIWA7_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #endif
+    return iiwa7_fp_track_batch(&iiwa7_tool_solver, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
+#endif
 
 iiwa7_fp_status iiwa7_tool_track_batch(
     size_t count,
@@ -5538,16 +3338,7 @@ iiwa7_fp_status iiwa7_tool_track_report(
     const iiwa7_fp_config *cfg,
     iiwa7_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &iiwa7_tool_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !iiwa7_fp_inputs_ok(cfg)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    return iiwa7_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return iiwa7_fp_track(&iiwa7_tool_solver, steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 iiwa7_fp_status iiwa7_tool_track(
@@ -5568,24 +3359,5 @@ iiwa7_fp_status iiwa7_tool_limits(
     const iiwa7_real *q0s,
     iiwa7_real *limits)
 {
-    iiwa7_tool_lane lane;
-    iiwa7_fp_status worst = IIWA7_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return IIWA7_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !iiwa7_fp_inputs_ok(&iiwa7_tool_config)) {
-        return IIWA7_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (iiwa7_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = IIWA7_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return iiwa7_fp_limits(&iiwa7_tool_solver, count, steps, x_trajs, q0s, limits);
 }

@@ -104,6 +104,10 @@ typedef struct {
  * One iteration: iiwa7_pose_task (841 mul, 740 add, 5 neg, sin/cos read from sc) after turning its
  * 7 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then 79 mul, 92 add, 1 sqrt.
+ * One track step: the residual at its start (9 mul, 17 add, 1 sqrt; with the linear predictor also
+ * 7 mul, 7 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define IIWA7_POSE_DIM 9
 
@@ -177,10 +181,12 @@ iiwa7_fp_status iiwa7_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what iiwa7_pose_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
- * they run in packs on vectors (IIWA7_FP_PACKS, default 2, packs of IIWA7_FP_PACK: 4 doubles or 8
- * floats; IIWA7_FP_SIMD=0: scalar lanes), else IIWA7_FP_LANES (default 4, set when compiling the
- * solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from iiwa7_solver_batch.c (which includes iiwa7_solver.c: compile one of the two): With gcc
+ * or clang on an AVX target they run in packs on vectors (IIWA7_FP_PACKS, default 2, packs of
+ * IIWA7_FP_PACK: 4 doubles or 8 floats; IIWA7_FP_SIMD=0: scalar lanes), else IIWA7_FP_LANES
+ * (default 4, set when compiling it) at a time run interleaved; built from iiwa7_solver.c alone,
+ * one at a time.
  */
 iiwa7_fp_status iiwa7_pose_track_batch(
     size_t count,
@@ -224,6 +230,10 @@ iiwa7_fp_status iiwa7_pose_limits(
  * 64th update and a change of TURN_MAX or more: sin + cos); then about 1447 mul, 1499 add, 29 div,
  * 2 sqrt (the Gauss-Newton step (the limit avoidance, 7 CGLS steps): about 1438 mul, 1475 add, 29
  * div, 1 sqrt).
+ * One track step: the residual at its start (9 mul, 17 add, 1 sqrt; with the linear predictor also
+ * 7 mul, 21 add for its damping target), then up to cfg->max_iter iterations (1 by default), each
+ * costing the operations above; a rejected candidate costs one evaluation of the task's kinematics
+ * at the next start.
  */
 #define IIWA7_IK_DIM 9
 
@@ -290,8 +300,10 @@ iiwa7_fp_status iiwa7_ik_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what iiwa7_ik_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written). IIWA7_FP_LANES (default 4, set
- * when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from iiwa7_solver_batch.c (which includes iiwa7_solver.c: compile one of the two):
+ * IIWA7_FP_LANES (default 4, set when compiling it) at a time run interleaved; built from
+ * iiwa7_solver.c alone, one at a time.
  */
 iiwa7_fp_status iiwa7_ik_track_batch(
     size_t count,
@@ -330,6 +342,10 @@ iiwa7_fp_status iiwa7_ik_limits(
  * One iteration: iiwa7_tool_task (221 mul, 187 add, 1 neg, sin/cos read from sc) after turning its
  * 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then 31 mul, 30 add, 1 sqrt.
+ * One track step: the residual at its start (3 mul, 5 add, 1 sqrt; with the linear predictor also 7
+ * mul, 7 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define IIWA7_TOOL_DIM 3
 
@@ -399,10 +415,12 @@ iiwa7_fp_status iiwa7_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what iiwa7_tool_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
- * they run in packs on vectors (IIWA7_FP_PACKS, default 2, packs of IIWA7_FP_PACK: 4 doubles or 8
- * floats; IIWA7_FP_SIMD=0: scalar lanes), else IIWA7_FP_LANES (default 4, set when compiling the
- * solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from iiwa7_solver_batch.c (which includes iiwa7_solver.c: compile one of the two): With gcc
+ * or clang on an AVX target they run in packs on vectors (IIWA7_FP_PACKS, default 2, packs of
+ * IIWA7_FP_PACK: 4 doubles or 8 floats; IIWA7_FP_SIMD=0: scalar lanes), else IIWA7_FP_LANES
+ * (default 4, set when compiling it) at a time run interleaved; built from iiwa7_solver.c alone,
+ * one at a time.
  */
 iiwa7_fp_status iiwa7_tool_track_batch(
     size_t count,

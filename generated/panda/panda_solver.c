@@ -3,7 +3,11 @@
 /* DO NOT EDIT: edit the arm file and run fpik-gen again. */
 /* manifest sha256 8d5b92c5ba76dbfc568daabb4a98964112fa9a85a22779d9cebc403655e29c12. */
 /* Fixed-point IK trackers of the arm 'panda' in double.
- * See panda_solver.h for the API. */
+ * See panda_solver.h for the API.
+ * Compile this file alone (track_batch one trajectory at a time) or, instead of it,
+ *   panda_solver_batch.c
+ * which includes it (track_batch on vectors and interleaved lanes); not both.
+ */
 #include "panda_solver.h"
 
 #include <math.h>
@@ -24,45 +28,13 @@
 #define PANDA_FP_INLINE static inline
 #endif
 #endif
-/* Trajectories track_batch runs interleaved in one thread. */
-#ifndef PANDA_FP_LANES
-#define PANDA_FP_LANES 4
-#endif
 /* The largest change of an angle per iteration that is turned (see
  * panda_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PANDA_FP_TURN_MAX
 #define PANDA_FP_TURN_MAX 0.0625
 #endif
-/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
- * vector, each bit for bit as track; 0 runs the scalar lanes. */
-#ifndef PANDA_FP_SIMD
-#if defined(__GNUC__) && defined(__AVX__)
-#define PANDA_FP_SIMD 1
-#else
-#define PANDA_FP_SIMD 0
-#endif
-#endif
-#ifdef PANDA_FP_LITERAL_F
-#undef PANDA_FP_SIMD
-#define PANDA_FP_SIMD 0
-#endif
-#if PANDA_FP_SIMD
-#if defined(__AVX__)
-#define PANDA_FP_VEC_BYTES 32
-#else
-#define PANDA_FP_VEC_BYTES 16
-#endif
-#define PANDA_FP_PACK ((int)(PANDA_FP_VEC_BYTES / sizeof(panda_real)))
-/* Packs track_batch runs interleaved in one thread. */
-#ifndef PANDA_FP_PACKS
-#define PANDA_FP_PACKS 2
-#endif
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-typedef panda_real panda_fp_vec __attribute__((vector_size(PANDA_FP_VEC_BYTES)));
-typedef __INT64_TYPE__ panda_fp_mask __attribute__((vector_size(PANDA_FP_VEC_BYTES)));
-#endif
+
+/* ---- the arm's runtime: every solver's bookkeeping, over the solver's table ---- */
 
 static int panda_fp_finite(const panda_real *v, size_t count)
 {
@@ -75,7 +47,8 @@ static int panda_fp_finite(const panda_real *v, size_t count)
     return 1;
 }
 
-static int panda_fp_inputs_ok(const panda_fp_config *cfg)
+static int panda_fp_inputs_ok(
+    const panda_fp_config *cfg)
 {
     return isfinite(cfg->A) && isfinite(cfg->D) && isfinite(cfg->tol) && cfg->tol >= 0.0
         && cfg->max_iter >= 0 && (cfg->predictor == 0 || cfg->predictor == 1)
@@ -99,8 +72,8 @@ static void panda_fp_set_report(
     }
 }
 
-/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
- * of the restart seeds), in [0, 1). */
+/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate of the restart
+ * seeds), in [0, 1). */
 static panda_real panda_fp_halton(int gn_index, int gn_base)
 {
     panda_real gn_value = 0.0;
@@ -114,16 +87,32 @@ static panda_real panda_fp_halton(int gn_index, int gn_base)
     return gn_value;
 }
 
+/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the joint box. */
+static void panda_fp_seed(int gn_index, panda_real q[7])
+{
+    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
+}
+
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
 static panda_real panda_fp_limit(panda_real e_ref)
 {
     return 100.0 * (e_ref > 1e-09 ? e_ref : 1e-09);
 }
 
-/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows (the root of the largest squared jump:
- * sqrt is correctly rounded, so monotonic, and this is the largest root). */
-static panda_real panda_fp_e_ref(size_t steps, const panda_real *x, size_t dim, panda_real e0)
+/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump between
+ * consecutive targets of dim rows (the root of the largest squared jump: sqrt is correctly
+ * rounded, so monotonic, and this is the largest root). */
+static panda_real panda_fp_e_ref(
+    size_t steps,
+    const panda_real *x,
+    size_t dim,
+    panda_real e0)
 {
     panda_real largest = 0.0;
     panda_real size;
@@ -141,6 +130,263 @@ static panda_real panda_fp_e_ref(size_t steps, const panda_real *x, size_t dim, 
     }
     size = sqrt(largest);
     return size > e0 ? size : e0;
+}
+
+/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
+PANDA_FP_INLINE void panda_fp_clamp(panda_real q[7])
+{
+    if (q[0] < -2.8973) {
+        q[0] = -2.8973;
+    } else if (q[0] > 2.8973) {
+        q[0] = 2.8973;
+    }
+    if (q[1] < -1.7628) {
+        q[1] = -1.7628;
+    } else if (q[1] > 1.7628) {
+        q[1] = 1.7628;
+    }
+    if (q[2] < -2.8973) {
+        q[2] = -2.8973;
+    } else if (q[2] > 2.8973) {
+        q[2] = 2.8973;
+    }
+    if (q[3] < -3.0718) {
+        q[3] = -3.0718;
+    } else if (q[3] > -0.0698) {
+        q[3] = -0.0698;
+    }
+    if (q[4] < -2.8973) {
+        q[4] = -2.8973;
+    } else if (q[4] > 2.8973) {
+        q[4] = 2.8973;
+    }
+    if (q[5] < -0.0175) {
+        q[5] = -0.0175;
+    } else if (q[5] > 3.7525) {
+        q[5] = 3.7525;
+    }
+    if (q[6] < -2.8973) {
+        q[6] = -2.8973;
+    } else if (q[6] > 2.8973) {
+        q[6] = 2.8973;
+    }
+}
+
+/* 1 if a joint is at or beyond one of its limits. */
+PANDA_FP_INLINE int panda_fp_limited(const panda_real q[7])
+{
+    return q[0] <= -2.8973 || q[0] >= 2.8973 || q[1] <= -1.7628 || q[1] >= 1.7628
+        || q[2] <= -2.8973 || q[2] >= 2.8973 || q[3] <= -3.0718 || q[3] >= -0.0698
+        || q[4] <= -2.8973 || q[4] >= 2.8973 || q[5] <= -0.0175 || q[5] >= 3.7525
+        || q[6] <= -2.8973 || q[6] >= 2.8973;
+}
+
+/* What the runtime needs of one solver: its task rows, its defaults, its input check, whether
+ * it is a Gauss-Newton solver (whose solve runs without the limit avoidance), its tracker of
+ * one trajectory (inputs checked except finiteness) and its divergence limit (0: bad input). */
+typedef struct {
+    size_t dim;
+    const panda_fp_config *defaults;
+    int gauss_newton;
+    int (*inputs_ok)(
+        const panda_fp_config *cfg);
+    panda_fp_status (*follow)(
+        size_t steps,
+        const panda_real *x_traj,
+        const panda_real *q0,
+        panda_real *q_traj,
+        panda_real *err,
+        const panda_fp_config *cfg,
+        panda_fp_report *reports);
+    int (*limit)(
+        size_t steps,
+        const panda_real *x,
+        const panda_real *q0,
+        panda_real *limit);
+} panda_fp_solver;
+
+/* <solver>_solve: one step of track (the same loop, limit 100 max(e0, 1e-09 m): no
+ * target jumps); q is written unless the input is bad. */
+static panda_fp_status panda_fp_solve(
+    const panda_fp_solver *s,
+    const panda_real *x_target,
+    panda_real q[7],
+    const panda_fp_config *cfg,
+    panda_fp_report *rep)
+{
+    panda_real q_out[7];
+    panda_fp_config cold;
+    panda_fp_status status;
+    size_t j;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (x_target == NULL || q == NULL || !s->inputs_ok(cfg)) {
+        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
+        return PANDA_FP_BAD_INPUT;
+    }
+    if (s->gauss_newton) {
+        /* a cold start runs without the limit avoidance (a tracking aid) */
+        cold = *cfg;
+        cold.avoid = 0.0;
+        cfg = &cold;
+    }
+    status = s->follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PANDA_FP_BAD_INPUT) {
+        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
+        return PANDA_FP_BAD_INPUT;
+    }
+    for (j = 0; j < 7; ++j) {
+        q[j] = q_out[j];
+    }
+    return status;
+}
+
+/* <solver>_solve_restarts: solve from q, then from the seeds until one converges. */
+static panda_fp_status panda_fp_solve_restarts(
+    const panda_fp_solver *s,
+    const panda_real *x_target,
+    panda_real q[7],
+    int restarts,
+    const panda_fp_config *cfg,
+    panda_fp_report *rep,
+    int *used)
+{
+    panda_fp_report gn_now;
+    panda_fp_report gn_best;
+    panda_real gn_start[7];
+    panda_real gn_kept[7];
+    panda_fp_status status;
+    int gn_total;
+    int gn_tried = 0;
+    int i;
+    size_t j;
+    if (used != NULL) {
+        *used = 0;
+    }
+    if (q == NULL || restarts < 0) {
+        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
+        return PANDA_FP_BAD_INPUT;
+    }
+    status = panda_fp_solve(s, x_target, q, cfg, &gn_best);
+    if (status == PANDA_FP_BAD_INPUT) {
+        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
+        return PANDA_FP_BAD_INPUT;
+    }
+    gn_total = gn_best.iterations;
+    for (j = 0; j < 7; ++j) {
+        gn_kept[j] = q[j];
+    }
+    for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
+        panda_fp_status gn_attempt;
+        panda_fp_seed(i, gn_start);
+        gn_attempt = panda_fp_solve(s, x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            for (j = 0; j < 7; ++j) {
+                gn_kept[j] = gn_start[j];
+            }
+        }
+    }
+    for (j = 0; j < 7; ++j) {
+        q[j] = gn_kept[j];
+    }
+    if (used != NULL) {
+        *used = gn_tried;
+    }
+    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
+    return status;
+}
+
+/* <solver>_track_report: the checks, then the solver's tracker. */
+static panda_fp_status panda_fp_track(
+    const panda_fp_solver *s,
+    size_t steps,
+    const panda_real *x_traj,
+    const panda_real *q0,
+    panda_real *q_traj,
+    panda_real *err,
+    const panda_fp_config *cfg,
+    panda_fp_report *reports)
+{
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (steps == 0) {
+        return PANDA_FP_CONVERGED;
+    }
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !s->inputs_ok(cfg)) {
+        return PANDA_FP_BAD_INPUT;
+    }
+    return s->follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+}
+
+#ifndef PANDA_FP_BATCH
+
+/* <solver>_track_batch_report, one trajectory at a time (the batch source runs
+ * them interleaved). */
+static panda_fp_status panda_fp_track_batch(
+    const panda_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const panda_real *x_trajs,
+    const panda_real *q0s,
+    panda_real *q_trajs,
+    panda_real *err,
+    const panda_fp_config *cfg,
+    panda_fp_report *reports)
+{
+    panda_fp_status worst = PANDA_FP_CONVERGED;
+    size_t b;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (count == 0 || steps == 0) {
+        return PANDA_FP_CONVERGED;
+    }
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !s->inputs_ok(cfg)) {
+        return PANDA_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        const panda_fp_status status = s->follow(steps, x_trajs + b * steps * s->dim,
+            q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL,
+            cfg, reports != NULL ? reports + b * steps : NULL);
+        if (status > worst) {
+            worst = status;
+        }
+    }
+    return worst;
+}
+#endif
+
+/* <solver>_limits: each trajectory's divergence limit (0 for bad input). */
+static panda_fp_status panda_fp_limits(
+    const panda_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const panda_real *x_trajs,
+    const panda_real *q0s,
+    panda_real *limits)
+{
+    panda_fp_status worst = PANDA_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PANDA_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL || !s->inputs_ok(s->defaults)) {
+        return PANDA_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (!s->limit(steps, x_trajs + b * steps * s->dim, q0s + b * 7, &limits[b])) {
+            limits[b] = 0.0;
+            worst = PANDA_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
@@ -174,76 +420,6 @@ PANDA_FP_INLINE void panda_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
-
-#if PANDA_FP_SIMD
-/* c in every lane (c - 0 is c, -0 included). */
-PANDA_FP_INLINE panda_fp_vec panda_fp_splat(panda_real c)
-{
-    return c - (panda_fp_vec){0};
-}
-
-/* Lane by lane: a where m is set, else b. */
-PANDA_FP_INLINE panda_fp_vec panda_fp_blend(panda_fp_mask m, panda_fp_vec a, panda_fp_vec b)
-{
-    return (panda_fp_vec)((m & (panda_fp_mask)a) | (~m & (panda_fp_mask)b));
-}
-
-/* 1 if a lane of m is set. */
-PANDA_FP_INLINE int panda_fp_any(panda_fp_mask m)
-{
-    #if PANDA_FP_VEC_BYTES == 32
-    return _mm256_movemask_pd((__m256d)m) != 0;
-    #elif defined(__SSE2__)
-    return _mm_movemask_pd((__m128d)m) != 0;
-    #else
-    int l;
-    for (l = 0; l < PANDA_FP_PACK; ++l) {
-        if (m[l]) {
-            return 1;
-        }
-    }
-    return 0;
-    #endif
-}
-
-/* The square root of every lane (correctly rounded, as the scalar sqrt). */
-PANDA_FP_INLINE panda_fp_vec panda_fp_sqrt(panda_fp_vec v)
-{
-    #if PANDA_FP_VEC_BYTES == 32
-    return (panda_fp_vec)_mm256_sqrt_pd((__m256d)v);
-    #elif defined(__SSE2__)
-    return (panda_fp_vec)_mm_sqrt_pd((__m128d)v);
-    #else
-    panda_fp_vec out = v;
-    int l;
-    for (l = 0; l < PANDA_FP_PACK; ++l) {
-        out[l] = sqrt(v[l]);
-    }
-    return out;
-    #endif
-}
-
-/* panda_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d < c);
- * returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
-PANDA_FP_INLINE panda_fp_mask panda_fp_vturn(
-    const panda_fp_vec sc0[2],
-    panda_fp_vec d,
-    panda_fp_vec sc[2])
-{
-    const panda_fp_mask turned = (d < PANDA_FP_TURN_MAX) & (-d < PANDA_FP_TURN_MAX);
-    const panda_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
-    const panda_fp_vec d2 = d * d;
-    const panda_fp_vec sd = panda_fp_blend(small, d + d2 * d * (-0.16666666666666666 + d2 *
-            0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 +
-            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-    const panda_fp_vec cm1 = panda_fp_blend(small, d2 * (-0.5 + d2 * 0.041666666666666664), d2 *
-            (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
-            2.48015873015873e-05))));
-    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
-    return ~turned;
-}
-#endif
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
@@ -643,55 +819,6 @@ PANDA_FP_INLINE void panda_pose_direction(const panda_pose_state *st, panda_real
     d[6] += st->jac[48] * e6 + st->jac[55] * e7 + st->jac[62] * e8;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PANDA_FP_INLINE void panda_pose_clamp(panda_real q[7])
-{
-    if (q[0] < -2.8973) {
-        q[0] = -2.8973;
-    } else if (q[0] > 2.8973) {
-        q[0] = 2.8973;
-    }
-    if (q[1] < -1.7628) {
-        q[1] = -1.7628;
-    } else if (q[1] > 1.7628) {
-        q[1] = 1.7628;
-    }
-    if (q[2] < -2.8973) {
-        q[2] = -2.8973;
-    } else if (q[2] > 2.8973) {
-        q[2] = 2.8973;
-    }
-    if (q[3] < -3.0718) {
-        q[3] = -3.0718;
-    } else if (q[3] > -0.0698) {
-        q[3] = -0.0698;
-    }
-    if (q[4] < -2.8973) {
-        q[4] = -2.8973;
-    } else if (q[4] > 2.8973) {
-        q[4] = 2.8973;
-    }
-    if (q[5] < -0.0175) {
-        q[5] = -0.0175;
-    } else if (q[5] > 3.7525) {
-        q[5] = 3.7525;
-    }
-    if (q[6] < -2.8973) {
-        q[6] = -2.8973;
-    } else if (q[6] > 2.8973) {
-        q[6] = 2.8973;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PANDA_FP_INLINE int panda_pose_limited(const panda_real q[7])
-{
-    return q[0] <= -2.8973 || q[0] >= 2.8973 || q[1] <= -1.7628 || q[1] >= 1.7628
-        || q[2] <= -2.8973 || q[2] >= 2.8973 || q[3] <= -3.0718 || q[3] >= -0.0698
-        || q[4] <= -2.8973 || q[4] >= 2.8973 || q[5] <= -0.0175 || q[5] >= 3.7525
-        || q[6] <= -2.8973 || q[6] >= 2.8973;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -755,7 +882,7 @@ PANDA_FP_INLINE int panda_pose_iterate(
     }
     #endif
     if (cfg->clamp) {
-        panda_pose_clamp(st->q);
+        panda_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -915,7 +1042,7 @@ PANDA_FP_INLINE void panda_pose_start_step(
         st->q[5] = 2.0 * last[5] - before[5];
         st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            panda_pose_clamp(st->q);
+            panda_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -952,85 +1079,8 @@ PANDA_FP_INLINE void panda_pose_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    panda_fp_set_report(reports, k, st->k, st->err, status, panda_pose_limited(st->q));
+    panda_fp_set_report(reports, k, st->k, st->err, status, panda_fp_limited(st->q));
 }
-
-#if !PANDA_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void panda_pose_advance(
-    panda_pose_lane *ln,
-    const panda_real x[9],
-    const panda_fp_config *cfg)
-{
-    ln->active = panda_pose_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static panda_fp_status panda_pose_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const panda_real *x_trajs,
-    const panda_real *q0s,
-    panda_real *q_trajs,
-    panda_real *err,
-    const panda_fp_config *cfg,
-    panda_fp_report *reports)
-{
-    panda_pose_lane lanes[PANDA_FP_LANES];
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!panda_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 7)) {
-                worst = PANDA_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const panda_real *x = x_trajs + (b * steps + k) * 9;
-                    panda_pose_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    panda_pose_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const panda_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        panda_pose_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    panda_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    panda_real *e = err != NULL ? err + b * steps : NULL;
-                    panda_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -1065,805 +1115,29 @@ static panda_fp_status panda_pose_follow(
     return worst;
 }
 
-#if PANDA_FP_SIMD
-/* PANDA_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    panda_fp_vec q[7];
-    panda_fp_vec sc[14];
-    panda_fp_vec pos[9];
-    panda_fp_vec jac[63];
-    panda_fp_vec r[9];
-    panda_fp_vec err;
-    panda_fp_vec limit;
-    panda_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    panda_fp_mask live; /* iterating this step */
-    panda_fp_mask valid; /* a trajectory, opened */
-    int k[PANDA_FP_PACK]; /* iterations of this target, at its stop */
-    panda_fp_status status[PANDA_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} panda_pose_pack;
-
-/* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-PANDA_FP_INLINE void panda_pose_vtask(
-    const panda_fp_vec q[7],
-    const panda_fp_vec sc[14],
-    panda_fp_vec pos[9],
-    panda_fp_vec jac[63])
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int panda_pose_limit(
+    size_t steps,
+    const panda_real *x,
+    const panda_real *q0,
+    panda_real *limit)
 {
-    const panda_fp_vec x0 = sc[1];
-    const panda_fp_vec x1 = sc[0];
-    const panda_fp_vec x2 = sc[3];
-    const panda_fp_vec x3 = sc[2];
-    const panda_fp_vec x4 = sc[5];
-    const panda_fp_vec x5 = sc[4];
-    const panda_fp_vec x6 = sc[7];
-    const panda_fp_vec x7 = sc[6];
-    const panda_fp_vec x8 = sc[9];
-    const panda_fp_vec x9 = sc[8];
-    const panda_fp_vec x10 = sc[11];
-    const panda_fp_vec x11 = sc[10];
-    const panda_fp_vec x12 = sc[13];
-    const panda_fp_vec x13 = sc[12];
-    const panda_fp_vec x14 = 0.107*x1;
-    const panda_fp_vec x15 = 0.088*x0 + x14;
-    const panda_fp_vec x16 = x15*x2;
-    const panda_fp_vec x17 = -x16 + 0.0825;
-    const panda_fp_vec x18 = x17*x4;
-    const panda_fp_vec x19 = 0.107*x0;
-    const panda_fp_vec x20 = -0.088*x1 + x19;
-    const panda_fp_vec x21 = x20 - 0.384;
-    const panda_fp_vec x22 = x21*x5;
-    const panda_fp_vec x23 = -x18 + x22;
-    const panda_fp_vec x24 = -x23 - 0.0825;
-    const panda_fp_vec x25 = x15*x3;
-    const panda_fp_vec x26 = x24*x6 + x25*x7;
-    const panda_fp_vec x27 = x26*x8;
-    const panda_fp_vec x28 = x17*x5;
-    const panda_fp_vec x29 = x21*x4;
-    const panda_fp_vec x30 = x28 + x29;
-    const panda_fp_vec x31 = -x30 + 0.316;
-    const panda_fp_vec x32 = x31*x9;
-    const panda_fp_vec x33 = x27 - x32;
-    const panda_fp_vec x34 = x10*x33;
-    const panda_fp_vec x35 = x24*x7 - x25*x6;
-    const panda_fp_vec x36 = x11*x33;
-    const panda_real x37 = 0.333;
-    const panda_fp_vec x38 = x26*x9;
-    const panda_fp_vec x39 = 0.21213203435596426*x12;
-    const panda_fp_vec x40 = 0.21213203435596426*x13;
-    const panda_fp_vec x41 = x39 + x40;
-    const panda_fp_vec x42 = x41 + 0.088;
-    const panda_fp_vec x43 = x0*x42 + x14;
-    const panda_fp_vec x44 = x3*x43;
-    const panda_fp_vec x45 = -x39 + x40;
-    const panda_fp_vec x46 = x2*x45;
-    const panda_fp_vec x47 = -x44 + x46;
-    const panda_fp_vec x48 = x3*x45;
-    const panda_fp_vec x49 = x2*x43;
-    const panda_fp_vec x50 = -x48 - x49 + 0.0825;
-    const panda_fp_vec x51 = x4*x50;
-    const panda_fp_vec x52 = x1*x42;
-    const panda_fp_vec x53 = x19 - 0.384;
-    const panda_fp_vec x54 = -x52 + x53;
-    const panda_fp_vec x55 = x5*x54;
-    const panda_fp_vec x56 = -x51 + x55;
-    const panda_fp_vec x57 = x56 + 0.0825;
-    const panda_fp_vec x58 = x57*x7;
-    const panda_fp_vec x59 = x47*x6;
-    const panda_fp_vec x60 = -x58 + x59;
-    const panda_fp_vec x61 = x57*x6;
-    const panda_fp_vec x62 = x47*x7;
-    const panda_fp_vec x63 = x61 + x62;
-    const panda_fp_vec x64 = x63*x8;
-    const panda_fp_vec x65 = x5*x50;
-    const panda_fp_vec x66 = x4*x54;
-    const panda_fp_vec x67 = x65 + x66;
-    const panda_fp_vec x68 = x67 - 0.316;
-    const panda_fp_vec x69 = x68*x9;
-    const panda_fp_vec x70 = -x64 + x69;
-    const panda_fp_vec x71 = x11*x70;
-    const panda_fp_vec x72 = x63*x9;
-    const panda_fp_vec x73 = -x45 + 0.088;
-    const panda_fp_vec x74 = x0*x73 + x14;
-    const panda_fp_vec x75 = x3*x74;
-    const panda_fp_vec x76 = x2*x41;
-    const panda_fp_vec x77 = -x75 + x76;
-    const panda_fp_vec x78 = x3*x41;
-    const panda_fp_vec x79 = x2*x74;
-    const panda_fp_vec x80 = -x78 - x79 + 0.0825;
-    const panda_fp_vec x81 = x4*x80;
-    const panda_fp_vec x82 = x1*x73;
-    const panda_fp_vec x83 = x53 - x82;
-    const panda_fp_vec x84 = x5*x83;
-    const panda_fp_vec x85 = -x81 + x84;
-    const panda_fp_vec x86 = x85 + 0.0825;
-    const panda_fp_vec x87 = x7*x86;
-    const panda_fp_vec x88 = x6*x77;
-    const panda_fp_vec x89 = -x87 + x88;
-    const panda_fp_vec x90 = x6*x86;
-    const panda_fp_vec x91 = x7*x77;
-    const panda_fp_vec x92 = x90 + x91;
-    const panda_fp_vec x93 = x8*x92;
-    const panda_fp_vec x94 = x5*x80;
-    const panda_fp_vec x95 = x4*x83;
-    const panda_fp_vec x96 = x94 + x95;
-    const panda_fp_vec x97 = x96 - 0.316;
-    const panda_fp_vec x98 = x9*x97;
-    const panda_fp_vec x99 = -x93 + x98;
-    const panda_fp_vec x100 = x11*x99;
-    const panda_fp_vec x101 = x9*x92;
-    const panda_fp_vec x102 = x31*x8;
-    const panda_fp_vec x103 = x102 + x38;
-    const panda_fp_vec x104 = x30*x6;
-    const panda_fp_vec x105 = x104*x8 + x23*x9;
-    const panda_fp_vec x106 = x30*x7;
-    const panda_fp_vec x107 = -x15*x4;
-    const panda_fp_vec x108 = x107*x3;
-    const panda_fp_vec x109 = x108*x6 - x16*x7;
-    const panda_fp_vec x110 = x15*x5;
-    const panda_fp_vec x111 = x110*x3;
-    const panda_fp_vec x112 = x109*x8 - x111*x9;
-    const panda_fp_vec x113 = x108*x7 + x16*x6;
-    const panda_fp_vec x114 = x2*x20;
-    const panda_fp_vec x115 = -x110 + x114*x4;
-    const panda_fp_vec x116 = x20*x3;
-    const panda_fp_vec x117 = x115*x6 - x116*x7;
-    const panda_fp_vec x118 = -x107 + x114*x5;
-    const panda_fp_vec x119 = x117*x8 + x118*x9;
-    const panda_fp_vec x120 = x115*x7 + x116*x6;
-    const panda_fp_vec x121 = x11*x35;
-    const panda_fp_vec x122 = x68*x8;
-    const panda_fp_vec x123 = -x122 - x72;
-    const panda_fp_vec x124 = x6*x67;
-    const panda_fp_vec x125 = x124*x8 + x56*x9;
-    const panda_fp_vec x126 = x67*x7;
-    const panda_fp_vec x127 = x48 + x49;
-    const panda_fp_vec x128 = -x44 + x46;
-    const panda_fp_vec x129 = x128*x4;
-    const panda_fp_vec x130 = -x127*x7 + x129*x6;
-    const panda_fp_vec x131 = x128*x5;
-    const panda_fp_vec x132 = x130*x8 + x131*x9;
-    const panda_fp_vec x133 = x127*x6 + x129*x7;
-    const panda_fp_vec x134 = -x19 + x52;
-    const panda_fp_vec x135 = x2*x5;
-    const panda_fp_vec x136 = -x134*x135 + x4*x43;
-    const panda_fp_vec x137 = x2*x4;
-    const panda_fp_vec x138 = x134*x137 + x43*x5;
-    const panda_fp_vec x139 = x134*x3;
-    const panda_fp_vec x140 = -x138*x6 + x139*x7;
-    const panda_fp_vec x141 = x136*x9 + x140*x8;
-    const panda_fp_vec x142 = x138*x7 + x139*x6;
-    const panda_fp_vec x143 = x0*x48 + x76;
-    const panda_fp_vec x144 = -x0*x46 + x78;
-    const panda_fp_vec x145 = x1*x45;
-    const panda_fp_vec x146 = x144*x4 + x145*x5;
-    const panda_fp_vec x147 = -x143*x6 + x146*x7;
-    const panda_fp_vec x148 = x143*x7 + x146*x6;
-    const panda_fp_vec x149 = x144*x5 - x145*x4;
-    const panda_fp_vec x150 = x148*x8 + x149*x9;
-    const panda_fp_vec x151 = x8*x97;
-    const panda_fp_vec x152 = -x101 - x151;
-    const panda_fp_vec x153 = x6*x96;
-    const panda_fp_vec x154 = x153*x8 + x85*x9;
-    const panda_fp_vec x155 = x7*x96;
-    const panda_fp_vec x156 = x78 + x79;
-    const panda_fp_vec x157 = -x75 + x76;
-    const panda_fp_vec x158 = x157*x4;
-    const panda_fp_vec x159 = -x156*x7 + x158*x6;
-    const panda_fp_vec x160 = x157*x5;
-    const panda_fp_vec x161 = x159*x8 + x160*x9;
-    const panda_fp_vec x162 = x156*x6 + x158*x7;
-    const panda_fp_vec x163 = x19 - x82;
-    const panda_fp_vec x164 = x135*x163 + x4*x74;
-    const panda_fp_vec x165 = x137*x163 - x5*x74;
-    const panda_fp_vec x166 = x163*x3;
-    const panda_fp_vec x167 = x165*x6 - x166*x7;
-    const panda_fp_vec x168 = x164*x9 + x167*x8;
-    const panda_fp_vec x169 = x165*x7 + x166*x6;
-    const panda_fp_vec x170 = -x0*x76 - x48;
-    const panda_fp_vec x171 = x1*x41;
-    const panda_fp_vec x172 = x170*x4 + x171*x5;
-    const panda_fp_vec x173 = -x0*x78 + x46;
-    const panda_fp_vec x174 = x172*x6 - x173*x7;
-    const panda_fp_vec x175 = x170*x5 - x171*x4;
-    const panda_fp_vec x176 = x174*x8 + x175*x9;
-    const panda_fp_vec x177 = x172*x7 + x173*x6;
-    const panda_fp_vec x178 = x10*x8;
-    const panda_fp_vec x179 = x11*x8;
-    const panda_fp_vec x180 = x10*x70;
-    const panda_fp_vec x181 = x10*x99;
-    const panda_fp_vec x182 = x10*x35;
-    const panda_fp_vec x183 = x10*x60;
-    const panda_fp_vec x184 = x10*x89;
-    const panda_fp_vec x185 = x11*x60;
-    const panda_fp_vec x186 = x11*x89;
-    const panda_fp_vec x187 = -x180 + x185;
-    const panda_fp_vec x188 = -x181 + x186;
-    const panda_fp_vec x189 = x182 + x36;
-    const panda_fp_vec x190 = x183 + x71;
-    const panda_fp_vec x191 = x100 + x184;
-    (void)q;
-    pos[0] = x121 - x34;
-    pos[1] = -x189;
-    pos[2] = x103 + x37;
-    pos[3] = x187;
-    pos[4] = -x190;
-    pos[5] = x123 + x37;
-    pos[6] = x188;
-    pos[7] = -x191;
-    pos[8] = x152 + x37;
-    jac[0] = x189;
-    jac[1] = x10*x103;
-    jac[2] = x11*x26 + x178*x35;
-    jac[3] = x10*x105 - x106*x11;
-    jac[4] = x10*x112 - x11*x113;
-    jac[5] = x10*x119 - x11*x120;
-    jac[6] = panda_fp_splat(0.0);
-    jac[7] = x121 - x34;
-    jac[8] = x103*x11;
-    jac[9] = -x10*x26 + x121*x8;
-    jac[10] = x10*x106 + x105*x11;
-    jac[11] = x10*x113 + x11*x112;
-    jac[12] = x10*x120 + x11*x119;
-    jac[13] = panda_fp_splat(0.0);
-    jac[14] = panda_fp_splat(0.0);
-    jac[15] = x33;
-    jac[16] = -x35*x9;
-    jac[17] = -x104*x9 + x23*x8;
-    jac[18] = -x109*x9 - x111*x8;
-    jac[19] = -x117*x9 + x118*x8;
-    jac[20] = panda_fp_splat(0.0);
-    jac[21] = x190;
-    jac[22] = x10*x123;
-    jac[23] = -x11*x63 + x178*x60;
-    jac[24] = x10*x125 - x11*x126;
-    jac[25] = x10*x132 - x11*x133;
-    jac[26] = x10*x141 + x11*x142;
-    jac[27] = x10*x150 - x11*x147;
-    jac[28] = x187;
-    jac[29] = x11*x123;
-    jac[30] = x10*x63 + x179*x60;
-    jac[31] = x10*x126 + x11*x125;
-    jac[32] = x10*x133 + x11*x132;
-    jac[33] = -x10*x142 + x11*x141;
-    jac[34] = x10*x147 + x11*x150;
-    jac[35] = panda_fp_splat(0.0);
-    jac[36] = x70;
-    jac[37] = -x60*x9;
-    jac[38] = -x124*x9 + x56*x8;
-    jac[39] = -x130*x9 + x131*x8;
-    jac[40] = x136*x8 - x140*x9;
-    jac[41] = -x148*x9 + x149*x8;
-    jac[42] = x191;
-    jac[43] = x10*x152;
-    jac[44] = -x11*x92 + x178*x89;
-    jac[45] = x10*x154 - x11*x155;
-    jac[46] = x10*x161 - x11*x162;
-    jac[47] = x10*x168 - x11*x169;
-    jac[48] = x10*x176 - x11*x177;
-    jac[49] = x188;
-    jac[50] = x11*x152;
-    jac[51] = x10*x92 + x179*x89;
-    jac[52] = x10*x155 + x11*x154;
-    jac[53] = x10*x162 + x11*x161;
-    jac[54] = x10*x169 + x11*x168;
-    jac[55] = x10*x177 + x11*x176;
-    jac[56] = panda_fp_splat(0.0);
-    jac[57] = x99;
-    jac[58] = -x89*x9;
-    jac[59] = -x153*x9 + x8*x85;
-    jac[60] = -x159*x9 + x160*x8;
-    jac[61] = x164*x8 - x167*x9;
-    jac[62] = -x174*x9 + x175*x8;
-}
-
-/* sc at q from sc0 at q0, lane by lane as panda_pose_turn and panda_pose_trig: the lanes of go
- * turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
- * set. */
-PANDA_FP_INLINE void panda_pose_vturn(
-    const panda_fp_vec q0[7],
-    const panda_fp_vec q[7],
-    const panda_fp_vec sc0[14],
-    panda_fp_vec sc[14],
-    panda_fp_mask go,
-    panda_fp_mask refresh)
-{
-    const panda_fp_mask e0 = panda_fp_vturn(sc0 + 0, q[5] - q0[5], sc + 0);
-    const panda_fp_mask e1 = panda_fp_vturn(sc0 + 2, q[4] - q0[4], sc + 2);
-    const panda_fp_mask e2 = panda_fp_vturn(sc0 + 4, q[3] - q0[3], sc + 4);
-    const panda_fp_mask e3 = panda_fp_vturn(sc0 + 6, q[2] - q0[2], sc + 6);
-    const panda_fp_mask e4 = panda_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const panda_fp_mask e5 = panda_fp_vturn(sc0 + 10, q[0] - q0[0], sc + 10);
-    const panda_fp_mask e6 = panda_fp_vturn(sc0 + 12, q[6] - q0[6], sc + 12);
-    const panda_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5 | e6);
-    if (panda_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PANDA_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                panda_real ql[7];
-                panda_real scl[14];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ql[6] = q[6][l];
-                panda_pose_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-                sc[12][l] = scl[12];
-                sc[13][l] = scl[13];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[5][l]);
-                    sc[1][l] = cos(q[5][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[4][l]);
-                    sc[3][l] = cos(q[4][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[3][l]);
-                    sc[5][l] = cos(q[3][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[2][l]);
-                    sc[7][l] = cos(q[2][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[0][l]);
-                    sc[11][l] = cos(q[0][l]);
-                }
-                if (e6[l]) {
-                    sc[12][l] = sin(q[6][l]);
-                    sc[13][l] = cos(q[6][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PANDA_FP_INLINE panda_fp_vec panda_pose_vresidual(
-    const panda_fp_vec pos[9],
-    const panda_fp_vec x[9],
-    panda_fp_vec r[9])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    const panda_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3] + r[4] * r[4]
-        + r[5] * r[5] + r[6] * r[6] + r[7] * r[7] + r[8] * r[8];
-    return panda_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PANDA_FP_INLINE void panda_pose_vdirection(const panda_pose_pack *pk, panda_fp_vec d[7])
-{
-    const panda_fp_vec e0 = pk->r[0];
-    const panda_fp_vec e1 = pk->r[1];
-    const panda_fp_vec e2 = pk->r[2];
-    const panda_fp_vec e3 = pk->r[3];
-    const panda_fp_vec e4 = pk->r[4];
-    const panda_fp_vec e5 = pk->r[5];
-    const panda_fp_vec e6 = pk->r[6];
-    const panda_fp_vec e7 = pk->r[7];
-    const panda_fp_vec e8 = pk->r[8];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[7] * e1 + pk->jac[14] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[8] * e1 + pk->jac[15] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[9] * e1 + pk->jac[16] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[10] * e1 + pk->jac[17] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[11] * e1 + pk->jac[18] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[12] * e1 + pk->jac[19] * e2;
-    d[6] = pk->jac[6] * e0 + pk->jac[13] * e1 + pk->jac[20] * e2;
-    /* point 'pose_x' */
-    d[0] += pk->jac[21] * e3 + pk->jac[28] * e4 + pk->jac[35] * e5;
-    d[1] += pk->jac[22] * e3 + pk->jac[29] * e4 + pk->jac[36] * e5;
-    d[2] += pk->jac[23] * e3 + pk->jac[30] * e4 + pk->jac[37] * e5;
-    d[3] += pk->jac[24] * e3 + pk->jac[31] * e4 + pk->jac[38] * e5;
-    d[4] += pk->jac[25] * e3 + pk->jac[32] * e4 + pk->jac[39] * e5;
-    d[5] += pk->jac[26] * e3 + pk->jac[33] * e4 + pk->jac[40] * e5;
-    d[6] += pk->jac[27] * e3 + pk->jac[34] * e4 + pk->jac[41] * e5;
-    /* point 'pose_y' */
-    d[0] += pk->jac[42] * e6 + pk->jac[49] * e7 + pk->jac[56] * e8;
-    d[1] += pk->jac[43] * e6 + pk->jac[50] * e7 + pk->jac[57] * e8;
-    d[2] += pk->jac[44] * e6 + pk->jac[51] * e7 + pk->jac[58] * e8;
-    d[3] += pk->jac[45] * e6 + pk->jac[52] * e7 + pk->jac[59] * e8;
-    d[4] += pk->jac[46] * e6 + pk->jac[53] * e7 + pk->jac[60] * e8;
-    d[5] += pk->jac[47] * e6 + pk->jac[54] * e7 + pk->jac[61] * e8;
-    d[6] += pk->jac[48] * e6 + pk->jac[55] * e7 + pk->jac[62] * e8;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PANDA_FP_INLINE void panda_pose_vclamp(panda_fp_vec q[7])
-{
-    q[0] = panda_fp_blend(q[0] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[0] > 2.8973,
-            panda_fp_splat(2.8973), q[0]));
-    q[1] = panda_fp_blend(q[1] < -1.7628, panda_fp_splat(-1.7628), panda_fp_blend(q[1] > 1.7628,
-            panda_fp_splat(1.7628), q[1]));
-    q[2] = panda_fp_blend(q[2] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[2] > 2.8973,
-            panda_fp_splat(2.8973), q[2]));
-    q[3] = panda_fp_blend(q[3] < -3.0718, panda_fp_splat(-3.0718), panda_fp_blend(q[3] > -0.0698,
-            panda_fp_splat(-0.0698), q[3]));
-    q[4] = panda_fp_blend(q[4] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[4] > 2.8973,
-            panda_fp_splat(2.8973), q[4]));
-    q[5] = panda_fp_blend(q[5] < -0.0175, panda_fp_splat(-0.0175), panda_fp_blend(q[5] > 3.7525,
-            panda_fp_splat(3.7525), q[5]));
-    q[6] = panda_fp_blend(q[6] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[6] > 2.8973,
-            panda_fp_splat(2.8973), q[6]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PANDA_FP_INLINE void panda_pose_pack_stop(
-    panda_pose_pack *pk,
-    panda_fp_mask m,
-    panda_fp_status status)
-{
-    int l;
-    if (!panda_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PANDA_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * panda_pose_iterate; 1 while a lane goes on. */
-PANDA_FP_INLINE int panda_pose_pack_iterate(
-    panda_pose_pack *pk,
-    const panda_fp_vec x[9],
-    const panda_fp_config *cfg)
-{
-    panda_fp_vec d[7];
-    panda_fp_vec q0[7];
-    panda_fp_vec sc0[14];
-    panda_fp_vec err;
-    const panda_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    panda_fp_mask go = pk->live & ~converged;
-    panda_fp_mask failed;
-    panda_fp_mask accepted;
-    panda_pose_pack_stop(pk, converged, PANDA_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        panda_pose_pack_stop(pk, go, PANDA_FP_MAX_ITER);
-        go = (panda_fp_mask){0};
-    }
-    pk->live = go;
-    if (!panda_fp_any(go)) {
+    panda_pose_lane lane;
+    if (!panda_pose_open(&lane, steps, x, q0)) {
         return 0;
     }
-    panda_pose_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    q0[6] = pk->q[6];
-    {
-        const panda_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-        pk->q[6] = q0[6] + half_a * d[6];
-    }
-    if (cfg->clamp) {
-        panda_pose_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0)
-        & (pk->q[6] - pk->q[6] == 0.0));
-    panda_pose_pack_stop(pk, failed, PANDA_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    sc0[12] = pk->sc[12];
-    sc0[13] = pk->sc[13];
-    panda_pose_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    panda_pose_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-    err = panda_pose_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = panda_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = panda_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = panda_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = panda_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = panda_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = panda_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->q[6] = panda_fp_blend(accepted, pk->q[6], q0[6]);
-    pk->sc[0] = panda_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = panda_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = panda_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = panda_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = panda_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = panda_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = panda_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = panda_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = panda_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = panda_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = panda_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = panda_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->sc[12] = panda_fp_blend(accepted, pk->sc[12], sc0[12]);
-    pk->sc[13] = panda_fp_blend(accepted, pk->sc[13], sc0[13]);
-    pk->err = panda_fp_blend(accepted, err, pk->err);
-    panda_pose_pack_stop(pk, failed, PANDA_FP_DIVERGED);
-    pk->turns = panda_fp_blend(accepted, panda_fp_blend(pk->turns == 63.0, panda_fp_splat(0.0),
-            pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (panda_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return panda_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void panda_pose_pack_load(panda_pose_pack *pk, int l, const panda_pose_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PANDA_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 14; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 63; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (panda_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 14; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 63; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as panda_pose_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-PANDA_FP_INLINE void panda_pose_pack_start(
-    panda_pose_pack *pk,
-    size_t k,
-    const panda_fp_vec x[9],
-    const panda_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const panda_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        panda_fp_vec q0[7];
-        panda_fp_vec sc0[14];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        q0[6] = pk->q[6];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        sc0[12] = pk->sc[12];
-        sc0[13] = pk->sc[13];
-        for (l = 0; l < PANDA_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const panda_real *traj = q_trajs + (first + (size_t)l) * steps * 7;
-                const panda_real *last = traj + (k - 1) * 7;
-                const panda_real *before = traj + (k - 2) * 7;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-                pk->q[6][l] = 2.0 * last[6] - before[6];
-            }
-        }
-        if (cfg->clamp) {
-            panda_pose_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        panda_pose_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = panda_fp_blend(pk->valid, panda_fp_blend(pk->turns == 63.0, panda_fp_splat(0.0),
-                pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        panda_pose_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = panda_pose_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PANDA_FP_PACKS packs of PANDA_FP_PACK at a time in lock step (inputs
- * already checked except per-trajectory finiteness); each gets what track gives it. */
-static panda_fp_status panda_pose_pack_run(
-    size_t count,
-    size_t steps,
-    const panda_real *x_trajs,
-    const panda_real *q0s,
-    panda_real *q_trajs,
-    panda_real *err,
-    const panda_fp_config *cfg,
-    panda_fp_report *reports)
-{
-    panda_pose_lane ln;
-    panda_pose_pack pk[PANDA_FP_PACKS];
-    const size_t group = (size_t)(PANDA_FP_PACKS * PANDA_FP_PACK);
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PANDA_FP_PACKS; ++g) {
-            for (l = 0; l < PANDA_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                if (b >= count) {
-                    panda_pose_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!panda_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-                    worst = PANDA_FP_BAD_INPUT;
-                }
-                panda_pose_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            panda_fp_vec x[PANDA_FP_PACKS][9];
-            int busy[PANDA_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                        const panda_real *target = x_trajs + (b * steps + k) * 9;
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                panda_pose_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * PANDA_FP_PACK),
-                    steps, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = panda_pose_pack_iterate(&pk[g], x[g], cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                        panda_real *q_out = q_trajs + (b * steps + k) * 7;
-                        panda_real ql[7];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        ql[6] = pk[g].q[6][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        q_out[6] = ql[6];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        panda_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], panda_pose_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const panda_fp_solver panda_pose_solver = {
+    9,
+    &panda_pose_config,
+    0,
+    panda_fp_inputs_ok,
+    panda_pose_follow,
+    panda_pose_limit,
+};
 
 void panda_pose_target(const panda_real T[16], panda_real x[PANDA_POSE_DIM])
 {
@@ -1884,41 +1158,7 @@ panda_fp_status panda_pose_solve(
     const panda_fp_config *cfg,
     panda_fp_report *rep)
 {
-    panda_real q_out[7];
-    panda_fp_status status;
-    if (cfg == NULL) {
-        cfg = &panda_pose_config;
-    }
-    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = panda_pose_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == PANDA_FP_BAD_INPUT) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_pose_seed(int gn_index, panda_real q[7])
-{
-    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
+    return panda_fp_solve(&panda_pose_solver, x_target, q, cfg, rep);
 }
 
 panda_fp_status panda_pose_solve_restarts(
@@ -1929,66 +1169,10 @@ panda_fp_status panda_pose_solve_restarts(
     panda_fp_report *rep,
     int *used)
 {
-    panda_fp_report gn_now;
-    panda_fp_report gn_best;
-    panda_real gn_start[7];
-    panda_real gn_kept[7];
-    panda_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    status = panda_pose_solve(x_target, q, cfg, &gn_best);
-    if (status == PANDA_FP_BAD_INPUT) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
-        panda_fp_status gn_attempt;
-        panda_pose_seed(i, gn_start);
-        gn_attempt = panda_pose_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return panda_fp_solve_restarts(&panda_pose_solver, x_target, q, restarts, cfg, rep, used);
 }
 
+#ifndef PANDA_FP_BATCH
 panda_fp_status panda_pose_track_batch_report(
     size_t count,
     size_t steps,
@@ -1999,35 +1183,10 @@ panda_fp_status panda_pose_track_batch_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_pose_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    #if PANDA_FP_SIMD
-    return panda_pose_pack_run(count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #else
-    if (PANDA_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        panda_fp_status worst = PANDA_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const panda_fp_status status = panda_pose_follow(steps, x_trajs + b * steps * 9,
-                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return panda_pose_run(PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #endif
+    return panda_fp_track_batch(&panda_pose_solver, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
+#endif
 
 panda_fp_status panda_pose_track_batch(
     size_t count,
@@ -2050,16 +1209,7 @@ panda_fp_status panda_pose_track_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_pose_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_fp_inputs_ok(cfg)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    return panda_pose_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return panda_fp_track(&panda_pose_solver, steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 panda_fp_status panda_pose_track(
@@ -2080,26 +1230,7 @@ panda_fp_status panda_pose_limits(
     const panda_real *q0s,
     panda_real *limits)
 {
-    panda_pose_lane lane;
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !panda_fp_inputs_ok(&panda_pose_config)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (panda_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PANDA_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return panda_fp_limits(&panda_pose_solver, count, steps, x_trajs, q0s, limits);
 }
 
 /* ---- solver 'ik' (transposed, 9 task rows) ---- */
@@ -2720,55 +1851,6 @@ static int panda_ik_inputs_ok(const panda_fp_config *cfg)
         && cfg->avoid >= 0.0;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PANDA_FP_INLINE void panda_ik_clamp(panda_real q[7])
-{
-    if (q[0] < -2.8973) {
-        q[0] = -2.8973;
-    } else if (q[0] > 2.8973) {
-        q[0] = 2.8973;
-    }
-    if (q[1] < -1.7628) {
-        q[1] = -1.7628;
-    } else if (q[1] > 1.7628) {
-        q[1] = 1.7628;
-    }
-    if (q[2] < -2.8973) {
-        q[2] = -2.8973;
-    } else if (q[2] > 2.8973) {
-        q[2] = 2.8973;
-    }
-    if (q[3] < -3.0718) {
-        q[3] = -3.0718;
-    } else if (q[3] > -0.0698) {
-        q[3] = -0.0698;
-    }
-    if (q[4] < -2.8973) {
-        q[4] = -2.8973;
-    } else if (q[4] > 2.8973) {
-        q[4] = 2.8973;
-    }
-    if (q[5] < -0.0175) {
-        q[5] = -0.0175;
-    } else if (q[5] > 3.7525) {
-        q[5] = 3.7525;
-    }
-    if (q[6] < -2.8973) {
-        q[6] = -2.8973;
-    } else if (q[6] > 2.8973) {
-        q[6] = 2.8973;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PANDA_FP_INLINE int panda_ik_limited(const panda_real q[7])
-{
-    return q[0] <= -2.8973 || q[0] >= 2.8973 || q[1] <= -1.7628 || q[1] >= 1.7628
-        || q[2] <= -2.8973 || q[2] >= 2.8973 || q[3] <= -3.0718 || q[3] >= -0.0698
-        || q[4] <= -2.8973 || q[4] >= 2.8973 || q[5] <= -0.0175 || q[5] >= 3.7525
-        || q[6] <= -2.8973 || q[6] >= 2.8973;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -2814,7 +1896,7 @@ PANDA_FP_INLINE int panda_ik_iterate(
     st->v[5] = 0.0;
     st->v[6] = 0.0;
     if (cfg->clamp) {
-        panda_ik_clamp(st->q);
+        panda_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -3027,79 +2109,7 @@ PANDA_FP_INLINE void panda_ik_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    panda_fp_set_report(reports, k, st->k, st->err, status, panda_ik_limited(st->q));
-}
-
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void panda_ik_advance(panda_ik_lane *ln, const panda_real x[9], const panda_fp_config *cfg)
-{
-    ln->active = panda_ik_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static panda_fp_status panda_ik_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const panda_real *x_trajs,
-    const panda_real *q0s,
-    panda_real *q_trajs,
-    panda_real *err,
-    const panda_fp_config *cfg,
-    panda_fp_report *reports)
-{
-    panda_ik_lane lanes[PANDA_FP_LANES];
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!panda_ik_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 7)) {
-                worst = PANDA_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const panda_real *x = x_trajs + (b * steps + k) * 9;
-                    panda_ik_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    panda_ik_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const panda_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        panda_ik_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    panda_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    panda_real *e = err != NULL ? err + b * steps : NULL;
-                    panda_ik_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
+    panda_fp_set_report(reports, k, st->k, st->err, status, panda_fp_limited(st->q));
 }
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
@@ -3135,6 +2145,30 @@ static panda_fp_status panda_ik_follow(
     return worst;
 }
 
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int panda_ik_limit(
+    size_t steps,
+    const panda_real *x,
+    const panda_real *q0,
+    panda_real *limit)
+{
+    panda_ik_lane lane;
+    if (!panda_ik_open(&lane, steps, x, q0)) {
+        return 0;
+    }
+    *limit = lane.limit;
+    return 1;
+}
+
+static const panda_fp_solver panda_ik_solver = {
+    9,
+    &panda_ik_config,
+    1,
+    panda_ik_inputs_ok,
+    panda_ik_follow,
+    panda_ik_limit,
+};
+
 void panda_ik_target(const panda_real T[16], panda_real x[PANDA_IK_DIM])
 {
     x[0] = T[3];
@@ -3154,44 +2188,7 @@ panda_fp_status panda_ik_solve(
     const panda_fp_config *cfg,
     panda_fp_report *rep)
 {
-    panda_real q_out[7];
-    panda_fp_status status;
-    if (cfg == NULL) {
-        cfg = &panda_ik_config;
-    }
-    if (x_target == NULL || q == NULL || !panda_ik_inputs_ok(cfg)) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    panda_fp_config gn_cold = *cfg;
-    gn_cold.avoid = 0.0;
-    cfg = &gn_cold;
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = panda_ik_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == PANDA_FP_BAD_INPUT) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_ik_seed(int gn_index, panda_real q[7])
-{
-    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
+    return panda_fp_solve(&panda_ik_solver, x_target, q, cfg, rep);
 }
 
 panda_fp_status panda_ik_solve_restarts(
@@ -3202,66 +2199,10 @@ panda_fp_status panda_ik_solve_restarts(
     panda_fp_report *rep,
     int *used)
 {
-    panda_fp_report gn_now;
-    panda_fp_report gn_best;
-    panda_real gn_start[7];
-    panda_real gn_kept[7];
-    panda_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    status = panda_ik_solve(x_target, q, cfg, &gn_best);
-    if (status == PANDA_FP_BAD_INPUT) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
-        panda_fp_status gn_attempt;
-        panda_ik_seed(i, gn_start);
-        gn_attempt = panda_ik_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return panda_fp_solve_restarts(&panda_ik_solver, x_target, q, restarts, cfg, rep, used);
 }
 
+#ifndef PANDA_FP_BATCH
 panda_fp_status panda_ik_track_batch_report(
     size_t count,
     size_t steps,
@@ -3272,31 +2213,10 @@ panda_fp_status panda_ik_track_batch_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_ik_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_ik_inputs_ok(cfg)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    if (PANDA_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        panda_fp_status worst = PANDA_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const panda_fp_status status = panda_ik_follow(steps, x_trajs + b * steps * 9,
-                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return panda_ik_run(PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
+    return panda_fp_track_batch(&panda_ik_solver, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
+#endif
 
 panda_fp_status panda_ik_track_batch(
     size_t count,
@@ -3319,16 +2239,7 @@ panda_fp_status panda_ik_track_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_ik_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_ik_inputs_ok(cfg)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    return panda_ik_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return panda_fp_track(&panda_ik_solver, steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 panda_fp_status panda_ik_track(
@@ -3349,26 +2260,7 @@ panda_fp_status panda_ik_limits(
     const panda_real *q0s,
     panda_real *limits)
 {
-    panda_ik_lane lane;
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !panda_ik_inputs_ok(&panda_ik_config)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (panda_ik_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PANDA_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return panda_fp_limits(&panda_ik_solver, count, steps, x_trajs, q0s, limits);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -3551,55 +2443,6 @@ PANDA_FP_INLINE void panda_tool_direction(const panda_tool_state *st, panda_real
     d[6] = st->jac[6] * e0 + st->jac[13] * e1 + st->jac[20] * e2;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PANDA_FP_INLINE void panda_tool_clamp(panda_real q[7])
-{
-    if (q[0] < -2.8973) {
-        q[0] = -2.8973;
-    } else if (q[0] > 2.8973) {
-        q[0] = 2.8973;
-    }
-    if (q[1] < -1.7628) {
-        q[1] = -1.7628;
-    } else if (q[1] > 1.7628) {
-        q[1] = 1.7628;
-    }
-    if (q[2] < -2.8973) {
-        q[2] = -2.8973;
-    } else if (q[2] > 2.8973) {
-        q[2] = 2.8973;
-    }
-    if (q[3] < -3.0718) {
-        q[3] = -3.0718;
-    } else if (q[3] > -0.0698) {
-        q[3] = -0.0698;
-    }
-    if (q[4] < -2.8973) {
-        q[4] = -2.8973;
-    } else if (q[4] > 2.8973) {
-        q[4] = 2.8973;
-    }
-    if (q[5] < -0.0175) {
-        q[5] = -0.0175;
-    } else if (q[5] > 3.7525) {
-        q[5] = 3.7525;
-    }
-    if (q[6] < -2.8973) {
-        q[6] = -2.8973;
-    } else if (q[6] > 2.8973) {
-        q[6] = 2.8973;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PANDA_FP_INLINE int panda_tool_limited(const panda_real q[7])
-{
-    return q[0] <= -2.8973 || q[0] >= 2.8973 || q[1] <= -1.7628 || q[1] >= 1.7628
-        || q[2] <= -2.8973 || q[2] >= 2.8973 || q[3] <= -3.0718 || q[3] >= -0.0698
-        || q[4] <= -2.8973 || q[4] >= 2.8973 || q[5] <= -0.0175 || q[5] >= 3.7525
-        || q[6] <= -2.8973 || q[6] >= 2.8973;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -3663,7 +2506,7 @@ PANDA_FP_INLINE int panda_tool_iterate(
     }
     #endif
     if (cfg->clamp) {
-        panda_tool_clamp(st->q);
+        panda_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -3815,7 +2658,7 @@ PANDA_FP_INLINE void panda_tool_start_step(
         st->q[5] = 2.0 * last[5] - before[5];
         st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            panda_tool_clamp(st->q);
+            panda_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -3852,85 +2695,8 @@ PANDA_FP_INLINE void panda_tool_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    panda_fp_set_report(reports, k, st->k, st->err, status, panda_tool_limited(st->q));
+    panda_fp_set_report(reports, k, st->k, st->err, status, panda_fp_limited(st->q));
 }
-
-#if !PANDA_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void panda_tool_advance(
-    panda_tool_lane *ln,
-    const panda_real x[3],
-    const panda_fp_config *cfg)
-{
-    ln->active = panda_tool_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static panda_fp_status panda_tool_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const panda_real *x_trajs,
-    const panda_real *q0s,
-    panda_real *q_trajs,
-    panda_real *err,
-    const panda_fp_config *cfg,
-    panda_fp_report *reports)
-{
-    panda_tool_lane lanes[PANDA_FP_LANES];
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!panda_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
-                q0s + (first + g) * 7)) {
-                worst = PANDA_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const panda_real *x = x_trajs + (b * steps + k) * 3;
-                    panda_tool_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    panda_tool_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const panda_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        panda_tool_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    panda_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    panda_real *e = err != NULL ? err + b * steps : NULL;
-                    panda_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -3965,578 +2731,29 @@ static panda_fp_status panda_tool_follow(
     return worst;
 }
 
-#if PANDA_FP_SIMD
-/* PANDA_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    panda_fp_vec q[7];
-    panda_fp_vec sc[12];
-    panda_fp_vec pos[3];
-    panda_fp_vec jac[21];
-    panda_fp_vec r[3];
-    panda_fp_vec err;
-    panda_fp_vec limit;
-    panda_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    panda_fp_mask live; /* iterating this step */
-    panda_fp_mask valid; /* a trajectory, opened */
-    int k[PANDA_FP_PACK]; /* iterations of this target, at its stop */
-    panda_fp_status status[PANDA_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} panda_tool_pack;
-
-/* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
- * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-PANDA_FP_INLINE void panda_tool_vtask(
-    const panda_fp_vec q[7],
-    const panda_fp_vec sc[12],
-    panda_fp_vec pos[3],
-    panda_fp_vec jac[21])
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int panda_tool_limit(
+    size_t steps,
+    const panda_real *x,
+    const panda_real *q0,
+    panda_real *limit)
 {
-    const panda_fp_vec x0 = sc[1];
-    const panda_fp_vec x1 = sc[0];
-    const panda_fp_vec x2 = sc[3];
-    const panda_fp_vec x3 = sc[2];
-    const panda_fp_vec x4 = sc[5];
-    const panda_fp_vec x5 = sc[4];
-    const panda_fp_vec x6 = sc[7];
-    const panda_fp_vec x7 = sc[6];
-    const panda_fp_vec x8 = sc[9];
-    const panda_fp_vec x9 = sc[8];
-    const panda_fp_vec x10 = sc[11];
-    const panda_fp_vec x11 = sc[10];
-    const panda_fp_vec x12 = 0.088*x0 + 0.107*x1;
-    const panda_fp_vec x13 = x12*x2;
-    const panda_fp_vec x14 = -x13 + 0.0825;
-    const panda_fp_vec x15 = x14*x4;
-    const panda_fp_vec x16 = 0.107*x0 - 0.088*x1;
-    const panda_fp_vec x17 = x16 - 0.384;
-    const panda_fp_vec x18 = x17*x5;
-    const panda_fp_vec x19 = -x15 + x18;
-    const panda_fp_vec x20 = x19 + 0.0825;
-    const panda_fp_vec x21 = x12*x3;
-    const panda_fp_vec x22 = x20*x6 - x21*x7;
-    const panda_fp_vec x23 = x22*x8;
-    const panda_fp_vec x24 = x14*x5;
-    const panda_fp_vec x25 = x17*x4;
-    const panda_fp_vec x26 = x24 + x25;
-    const panda_fp_vec x27 = -x26 + 0.316;
-    const panda_fp_vec x28 = x27*x9;
-    const panda_fp_vec x29 = x23 + x28;
-    const panda_fp_vec x30 = x10*x29;
-    const panda_fp_vec x31 = x20*x7 + x21*x6;
-    const panda_fp_vec x32 = x11*x29;
-    const panda_fp_vec x33 = x22*x9;
-    const panda_fp_vec x34 = x27*x8;
-    const panda_fp_vec x35 = -x33 + x34;
-    const panda_fp_vec x36 = x26*x6;
-    const panda_fp_vec x37 = x19*x9 + x36*x8;
-    const panda_fp_vec x38 = x26*x7;
-    const panda_fp_vec x39 = x12*x4;
-    const panda_fp_vec x40 = x3*x39;
-    const panda_fp_vec x41 = x13*x7 + x40*x6;
-    const panda_fp_vec x42 = x12*x5;
-    const panda_fp_vec x43 = x3*x42;
-    const panda_fp_vec x44 = -x41*x8 - x43*x9;
-    const panda_fp_vec x45 = x13*x6 - x40*x7;
-    const panda_fp_vec x46 = x16*x2;
-    const panda_fp_vec x47 = x4*x46 - x42;
-    const panda_fp_vec x48 = x16*x3;
-    const panda_fp_vec x49 = x47*x6 - x48*x7;
-    const panda_fp_vec x50 = x39 + x46*x5;
-    const panda_fp_vec x51 = x49*x8 + x50*x9;
-    const panda_fp_vec x52 = x47*x7 + x48*x6;
-    const panda_fp_vec x53 = x11*x31;
-    const panda_fp_vec x54 = -x10*x31;
-    (void)q;
-    pos[0] = x30 - x53;
-    pos[1] = x32 - x54;
-    pos[2] = x35 + 0.333;
-    jac[0] = -x32 + x54;
-    jac[1] = x10*x35;
-    jac[2] = -x11*x22 + x54*x8;
-    jac[3] = x10*x37 - x11*x38;
-    jac[4] = x10*x44 - x11*x45;
-    jac[5] = x10*x51 - x11*x52;
-    jac[6] = panda_fp_splat(0.0);
-    jac[7] = x30 - x53;
-    jac[8] = x11*x35;
-    jac[9] = x10*x22 - x53*x8;
-    jac[10] = x10*x38 + x11*x37;
-    jac[11] = x10*x45 + x11*x44;
-    jac[12] = x10*x52 + x11*x51;
-    jac[13] = panda_fp_splat(0.0);
-    jac[14] = panda_fp_splat(0.0);
-    jac[15] = -x29;
-    jac[16] = x31*x9;
-    jac[17] = x19*x8 - x36*x9;
-    jac[18] = x41*x9 - x43*x8;
-    jac[19] = -x49*x9 + x50*x8;
-    jac[20] = panda_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as panda_tool_turn and panda_tool_trig: the lanes of go
- * turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
- * set. */
-PANDA_FP_INLINE void panda_tool_vturn(
-    const panda_fp_vec q0[7],
-    const panda_fp_vec q[7],
-    const panda_fp_vec sc0[12],
-    panda_fp_vec sc[12],
-    panda_fp_mask go,
-    panda_fp_mask refresh)
-{
-    const panda_fp_mask e0 = panda_fp_vturn(sc0 + 0, q[5] - q0[5], sc + 0);
-    const panda_fp_mask e1 = panda_fp_vturn(sc0 + 2, q[4] - q0[4], sc + 2);
-    const panda_fp_mask e2 = panda_fp_vturn(sc0 + 4, q[3] - q0[3], sc + 4);
-    const panda_fp_mask e3 = panda_fp_vturn(sc0 + 6, q[2] - q0[2], sc + 6);
-    const panda_fp_mask e4 = panda_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const panda_fp_mask e5 = panda_fp_vturn(sc0 + 10, q[0] - q0[0], sc + 10);
-    const panda_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5);
-    if (panda_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PANDA_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                panda_real ql[7];
-                panda_real scl[12];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ql[6] = q[6][l];
-                panda_tool_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[5][l]);
-                    sc[1][l] = cos(q[5][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[4][l]);
-                    sc[3][l] = cos(q[4][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[3][l]);
-                    sc[5][l] = cos(q[3][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[2][l]);
-                    sc[7][l] = cos(q[2][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[0][l]);
-                    sc[11][l] = cos(q[0][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PANDA_FP_INLINE panda_fp_vec panda_tool_vresidual(
-    const panda_fp_vec pos[3],
-    const panda_fp_vec x[3],
-    panda_fp_vec r[3])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    const panda_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    return panda_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PANDA_FP_INLINE void panda_tool_vdirection(const panda_tool_pack *pk, panda_fp_vec d[7])
-{
-    const panda_fp_vec e0 = pk->r[0];
-    const panda_fp_vec e1 = pk->r[1];
-    const panda_fp_vec e2 = pk->r[2];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[7] * e1 + pk->jac[14] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[8] * e1 + pk->jac[15] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[9] * e1 + pk->jac[16] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[10] * e1 + pk->jac[17] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[11] * e1 + pk->jac[18] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[12] * e1 + pk->jac[19] * e2;
-    d[6] = pk->jac[6] * e0 + pk->jac[13] * e1 + pk->jac[20] * e2;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PANDA_FP_INLINE void panda_tool_vclamp(panda_fp_vec q[7])
-{
-    q[0] = panda_fp_blend(q[0] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[0] > 2.8973,
-            panda_fp_splat(2.8973), q[0]));
-    q[1] = panda_fp_blend(q[1] < -1.7628, panda_fp_splat(-1.7628), panda_fp_blend(q[1] > 1.7628,
-            panda_fp_splat(1.7628), q[1]));
-    q[2] = panda_fp_blend(q[2] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[2] > 2.8973,
-            panda_fp_splat(2.8973), q[2]));
-    q[3] = panda_fp_blend(q[3] < -3.0718, panda_fp_splat(-3.0718), panda_fp_blend(q[3] > -0.0698,
-            panda_fp_splat(-0.0698), q[3]));
-    q[4] = panda_fp_blend(q[4] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[4] > 2.8973,
-            panda_fp_splat(2.8973), q[4]));
-    q[5] = panda_fp_blend(q[5] < -0.0175, panda_fp_splat(-0.0175), panda_fp_blend(q[5] > 3.7525,
-            panda_fp_splat(3.7525), q[5]));
-    q[6] = panda_fp_blend(q[6] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[6] > 2.8973,
-            panda_fp_splat(2.8973), q[6]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PANDA_FP_INLINE void panda_tool_pack_stop(
-    panda_tool_pack *pk,
-    panda_fp_mask m,
-    panda_fp_status status)
-{
-    int l;
-    if (!panda_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PANDA_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * panda_tool_iterate; 1 while a lane goes on. */
-PANDA_FP_INLINE int panda_tool_pack_iterate(
-    panda_tool_pack *pk,
-    const panda_fp_vec x[3],
-    const panda_fp_config *cfg)
-{
-    panda_fp_vec d[7];
-    panda_fp_vec q0[7];
-    panda_fp_vec sc0[12];
-    panda_fp_vec err;
-    const panda_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    panda_fp_mask go = pk->live & ~converged;
-    panda_fp_mask failed;
-    panda_fp_mask accepted;
-    panda_tool_pack_stop(pk, converged, PANDA_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        panda_tool_pack_stop(pk, go, PANDA_FP_MAX_ITER);
-        go = (panda_fp_mask){0};
-    }
-    pk->live = go;
-    if (!panda_fp_any(go)) {
+    panda_tool_lane lane;
+    if (!panda_tool_open(&lane, steps, x, q0)) {
         return 0;
     }
-    panda_tool_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    q0[6] = pk->q[6];
-    {
-        const panda_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-        pk->q[6] = q0[6] + half_a * d[6];
-    }
-    if (cfg->clamp) {
-        panda_tool_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0)
-        & (pk->q[6] - pk->q[6] == 0.0));
-    panda_tool_pack_stop(pk, failed, PANDA_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    panda_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    panda_tool_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-    err = panda_tool_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = panda_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = panda_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = panda_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = panda_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = panda_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = panda_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->q[6] = panda_fp_blend(accepted, pk->q[6], q0[6]);
-    pk->sc[0] = panda_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = panda_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = panda_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = panda_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = panda_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = panda_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = panda_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = panda_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = panda_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = panda_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = panda_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = panda_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->err = panda_fp_blend(accepted, err, pk->err);
-    panda_tool_pack_stop(pk, failed, PANDA_FP_DIVERGED);
-    pk->turns = panda_fp_blend(accepted, panda_fp_blend(pk->turns == 63.0, panda_fp_splat(0.0),
-            pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (panda_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return panda_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void panda_tool_pack_load(panda_tool_pack *pk, int l, const panda_tool_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PANDA_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 21; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (panda_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 21; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as panda_tool_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-PANDA_FP_INLINE void panda_tool_pack_start(
-    panda_tool_pack *pk,
-    size_t k,
-    const panda_fp_vec x[3],
-    const panda_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const panda_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        panda_fp_vec q0[7];
-        panda_fp_vec sc0[12];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        q0[6] = pk->q[6];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        for (l = 0; l < PANDA_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const panda_real *traj = q_trajs + (first + (size_t)l) * steps * 7;
-                const panda_real *last = traj + (k - 1) * 7;
-                const panda_real *before = traj + (k - 2) * 7;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-                pk->q[6][l] = 2.0 * last[6] - before[6];
-            }
-        }
-        if (cfg->clamp) {
-            panda_tool_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        panda_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = panda_fp_blend(pk->valid, panda_fp_blend(pk->turns == 63.0, panda_fp_splat(0.0),
-                pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        panda_tool_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = panda_tool_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PANDA_FP_PACKS packs of PANDA_FP_PACK at a time in lock step (inputs
- * already checked except per-trajectory finiteness); each gets what track gives it. */
-static panda_fp_status panda_tool_pack_run(
-    size_t count,
-    size_t steps,
-    const panda_real *x_trajs,
-    const panda_real *q0s,
-    panda_real *q_trajs,
-    panda_real *err,
-    const panda_fp_config *cfg,
-    panda_fp_report *reports)
-{
-    panda_tool_lane ln;
-    panda_tool_pack pk[PANDA_FP_PACKS];
-    const size_t group = (size_t)(PANDA_FP_PACKS * PANDA_FP_PACK);
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PANDA_FP_PACKS; ++g) {
-            for (l = 0; l < PANDA_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                if (b >= count) {
-                    panda_tool_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!panda_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-                    worst = PANDA_FP_BAD_INPUT;
-                }
-                panda_tool_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            panda_fp_vec x[PANDA_FP_PACKS][3];
-            int busy[PANDA_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                        const panda_real *target = x_trajs + (b * steps + k) * 3;
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                panda_tool_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * PANDA_FP_PACK),
-                    steps, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = panda_tool_pack_iterate(&pk[g], x[g], cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                        panda_real *q_out = q_trajs + (b * steps + k) * 7;
-                        panda_real ql[7];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        ql[6] = pk[g].q[6][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        q_out[6] = ql[6];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        panda_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], panda_tool_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const panda_fp_solver panda_tool_solver = {
+    3,
+    &panda_tool_config,
+    0,
+    panda_fp_inputs_ok,
+    panda_tool_follow,
+    panda_tool_limit,
+};
 
 panda_fp_status panda_tool_solve(
     const panda_real x_target[3],
@@ -4544,41 +2761,7 @@ panda_fp_status panda_tool_solve(
     const panda_fp_config *cfg,
     panda_fp_report *rep)
 {
-    panda_real q_out[7];
-    panda_fp_status status;
-    if (cfg == NULL) {
-        cfg = &panda_tool_config;
-    }
-    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = panda_tool_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == PANDA_FP_BAD_INPUT) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_tool_seed(int gn_index, panda_real q[7])
-{
-    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
+    return panda_fp_solve(&panda_tool_solver, x_target, q, cfg, rep);
 }
 
 panda_fp_status panda_tool_solve_restarts(
@@ -4589,66 +2772,10 @@ panda_fp_status panda_tool_solve_restarts(
     panda_fp_report *rep,
     int *used)
 {
-    panda_fp_report gn_now;
-    panda_fp_report gn_best;
-    panda_real gn_start[7];
-    panda_real gn_kept[7];
-    panda_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    status = panda_tool_solve(x_target, q, cfg, &gn_best);
-    if (status == PANDA_FP_BAD_INPUT) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
-        panda_fp_status gn_attempt;
-        panda_tool_seed(i, gn_start);
-        gn_attempt = panda_tool_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return panda_fp_solve_restarts(&panda_tool_solver, x_target, q, restarts, cfg, rep, used);
 }
 
+#ifndef PANDA_FP_BATCH
 panda_fp_status panda_tool_track_batch_report(
     size_t count,
     size_t steps,
@@ -4659,35 +2786,10 @@ panda_fp_status panda_tool_track_batch_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_tool_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    #if PANDA_FP_SIMD
-    return panda_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #else
-    if (PANDA_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        panda_fp_status worst = PANDA_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const panda_fp_status status = panda_tool_follow(steps, x_trajs + b * steps * 3,
-                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return panda_tool_run(PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #endif
+    return panda_fp_track_batch(&panda_tool_solver, count, steps, x_trajs, q0s, q_trajs, err, cfg,
+        reports);
 }
+#endif
 
 panda_fp_status panda_tool_track_batch(
     size_t count,
@@ -4710,16 +2812,7 @@ panda_fp_status panda_tool_track_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_tool_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_fp_inputs_ok(cfg)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    return panda_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return panda_fp_track(&panda_tool_solver, steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 panda_fp_status panda_tool_track(
@@ -4740,26 +2833,7 @@ panda_fp_status panda_tool_limits(
     const panda_real *q0s,
     panda_real *limits)
 {
-    panda_tool_lane lane;
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !panda_fp_inputs_ok(&panda_tool_config)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (panda_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PANDA_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return panda_fp_limits(&panda_tool_solver, count, steps, x_trajs, q0s, limits);
 }
 
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
@@ -4991,55 +3065,6 @@ PANDA_FP_INLINE void panda_extended_direction(const panda_extended_state *st, pa
     d[6] += st->jac[27] * e3 + st->jac[34] * e4 + st->jac[41] * e5;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PANDA_FP_INLINE void panda_extended_clamp(panda_real q[7])
-{
-    if (q[0] < -2.8973) {
-        q[0] = -2.8973;
-    } else if (q[0] > 2.8973) {
-        q[0] = 2.8973;
-    }
-    if (q[1] < -1.7628) {
-        q[1] = -1.7628;
-    } else if (q[1] > 1.7628) {
-        q[1] = 1.7628;
-    }
-    if (q[2] < -2.8973) {
-        q[2] = -2.8973;
-    } else if (q[2] > 2.8973) {
-        q[2] = 2.8973;
-    }
-    if (q[3] < -3.0718) {
-        q[3] = -3.0718;
-    } else if (q[3] > -0.0698) {
-        q[3] = -0.0698;
-    }
-    if (q[4] < -2.8973) {
-        q[4] = -2.8973;
-    } else if (q[4] > 2.8973) {
-        q[4] = 2.8973;
-    }
-    if (q[5] < -0.0175) {
-        q[5] = -0.0175;
-    } else if (q[5] > 3.7525) {
-        q[5] = 3.7525;
-    }
-    if (q[6] < -2.8973) {
-        q[6] = -2.8973;
-    } else if (q[6] > 2.8973) {
-        q[6] = 2.8973;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PANDA_FP_INLINE int panda_extended_limited(const panda_real q[7])
-{
-    return q[0] <= -2.8973 || q[0] >= 2.8973 || q[1] <= -1.7628 || q[1] >= 1.7628
-        || q[2] <= -2.8973 || q[2] >= 2.8973 || q[3] <= -3.0718 || q[3] >= -0.0698
-        || q[4] <= -2.8973 || q[4] >= 2.8973 || q[5] <= -0.0175 || q[5] >= 3.7525
-        || q[6] <= -2.8973 || q[6] >= 2.8973;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -5103,7 +3128,7 @@ PANDA_FP_INLINE int panda_extended_iterate(
     }
     #endif
     if (cfg->clamp) {
-        panda_extended_clamp(st->q);
+        panda_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -5259,7 +3284,7 @@ PANDA_FP_INLINE void panda_extended_start_step(
         st->q[5] = 2.0 * last[5] - before[5];
         st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            panda_extended_clamp(st->q);
+            panda_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -5296,85 +3321,8 @@ PANDA_FP_INLINE void panda_extended_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    panda_fp_set_report(reports, k, st->k, st->err, status, panda_extended_limited(st->q));
+    panda_fp_set_report(reports, k, st->k, st->err, status, panda_fp_limited(st->q));
 }
-
-#if !PANDA_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void panda_extended_advance(
-    panda_extended_lane *ln,
-    const panda_real x[6],
-    const panda_fp_config *cfg)
-{
-    ln->active = panda_extended_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static panda_fp_status panda_extended_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const panda_real *x_trajs,
-    const panda_real *q0s,
-    panda_real *q_trajs,
-    panda_real *err,
-    const panda_fp_config *cfg,
-    panda_fp_report *reports)
-{
-    panda_extended_lane lanes[PANDA_FP_LANES];
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!panda_extended_open(&lanes[g], steps, x_trajs + (first + g) * steps * 6,
-                q0s + (first + g) * 7)) {
-                worst = PANDA_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const panda_real *x = x_trajs + (b * steps + k) * 6;
-                    panda_extended_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    panda_extended_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const panda_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        panda_extended_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    panda_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    panda_real *e = err != NULL ? err + b * steps : NULL;
-                    panda_extended_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -5409,627 +3357,29 @@ static panda_fp_status panda_extended_follow(
     return worst;
 }
 
-#if PANDA_FP_SIMD
-/* PANDA_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    panda_fp_vec q[7];
-    panda_fp_vec sc[12];
-    panda_fp_vec pos[6];
-    panda_fp_vec jac[42];
-    panda_fp_vec r[6];
-    panda_fp_vec err;
-    panda_fp_vec limit;
-    panda_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    panda_fp_mask live; /* iterating this step */
-    panda_fp_mask valid; /* a trajectory, opened */
-    int k[PANDA_FP_PACK]; /* iterations of this target, at its stop */
-    panda_fp_status status[PANDA_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} panda_extended_pack;
-
-/* The task's stacked positions and Jacobians (jac[6 x 7] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-PANDA_FP_INLINE void panda_extended_vtask(
-    const panda_fp_vec q[7],
-    const panda_fp_vec sc[12],
-    panda_fp_vec pos[6],
-    panda_fp_vec jac[42])
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int panda_extended_limit(
+    size_t steps,
+    const panda_real *x,
+    const panda_real *q0,
+    panda_real *limit)
 {
-    const panda_fp_vec x0 = sc[1];
-    const panda_fp_vec x1 = sc[0];
-    const panda_fp_vec x2 = sc[3];
-    const panda_fp_vec x3 = sc[2];
-    const panda_fp_vec x4 = sc[5];
-    const panda_fp_vec x5 = sc[4];
-    const panda_fp_vec x6 = sc[7];
-    const panda_fp_vec x7 = sc[6];
-    const panda_fp_vec x8 = sc[9];
-    const panda_fp_vec x9 = sc[8];
-    const panda_fp_vec x10 = sc[11];
-    const panda_fp_vec x11 = sc[10];
-    const panda_fp_vec x12 = 0.088*x0 + 0.107*x1;
-    const panda_fp_vec x13 = x12*x2;
-    const panda_fp_vec x14 = -x13 + 0.0825;
-    const panda_fp_vec x15 = x14*x4;
-    const panda_fp_vec x16 = 0.107*x0 - 0.088*x1;
-    const panda_fp_vec x17 = x16 - 0.384;
-    const panda_fp_vec x18 = x17*x5;
-    const panda_fp_vec x19 = -x15 + x18;
-    const panda_fp_vec x20 = x19 + 0.0825;
-    const panda_fp_vec x21 = x12*x3;
-    const panda_fp_vec x22 = -x20*x6 + x21*x7;
-    const panda_fp_vec x23 = x22*x8;
-    const panda_fp_vec x24 = x14*x5;
-    const panda_fp_vec x25 = x17*x4;
-    const panda_fp_vec x26 = x24 + x25;
-    const panda_fp_vec x27 = x26 - 0.316;
-    const panda_fp_vec x28 = x27*x9;
-    const panda_fp_vec x29 = x23 + x28;
-    const panda_fp_vec x30 = -x10*x29;
-    const panda_fp_vec x31 = x20*x7 + x21*x6;
-    const panda_fp_vec x32 = x11*x29;
-    const panda_fp_vec x33 = x22*x9;
-    const panda_fp_vec x34 = 0.0825*x6;
-    const panda_fp_vec x35 = x34*x8 + 0.316*x9;
-    const panda_fp_vec x36 = 0.0825*x7;
-    const panda_fp_vec x37 = x11*x36;
-    const panda_fp_vec x38 = x10*x35 - x37;
-    const panda_fp_vec x39 = x10*x36;
-    const panda_fp_vec x40 = x11*x35 + x39;
-    const panda_fp_vec x41 = x34*x9;
-    const panda_fp_vec x42 = x27*x8;
-    const panda_fp_vec x43 = x33 - x42;
-    const panda_fp_vec x44 = x26*x6;
-    const panda_fp_vec x45 = x19*x9 + x44*x8;
-    const panda_fp_vec x46 = x26*x7;
-    const panda_fp_vec x47 = -x12*x4;
-    const panda_fp_vec x48 = x3*x47;
-    const panda_fp_vec x49 = -x13*x7 + x48*x6;
-    const panda_fp_vec x50 = x12*x5;
-    const panda_fp_vec x51 = x3*x50;
-    const panda_fp_vec x52 = x49*x8 - x51*x9;
-    const panda_fp_vec x53 = x13*x6 + x48*x7;
-    const panda_fp_vec x54 = x16*x2;
-    const panda_fp_vec x55 = x4*x54 - x50;
-    const panda_fp_vec x56 = x16*x3;
-    const panda_fp_vec x57 = x55*x6 - x56*x7;
-    const panda_fp_vec x58 = -x47 + x5*x54;
-    const panda_fp_vec x59 = x57*x8 + x58*x9;
-    const panda_fp_vec x60 = x55*x7 + x56*x6;
-    const panda_fp_vec x61 = x11*x31;
-    const panda_fp_vec x62 = 0.316*x8;
-    const panda_fp_vec x63 = -x41 + x62;
-    const panda_fp_vec x64 = x10*x31;
-    (void)q;
-    pos[0] = x30 - x61;
-    pos[1] = -x32 + x64;
-    pos[2] = x43 + 0.333;
-    pos[3] = x38;
-    pos[4] = x40;
-    pos[5] = x63 + 0.333;
-    jac[0] = x32 - x64;
-    jac[1] = x10*x43;
-    jac[2] = x11*x22 - x64*x8;
-    jac[3] = x10*x45 - x11*x46;
-    jac[4] = x10*x52 - x11*x53;
-    jac[5] = x10*x59 - x11*x60;
-    jac[6] = panda_fp_splat(0.0);
-    jac[7] = x30 - x61;
-    jac[8] = x11*x43;
-    jac[9] = -x10*x22 - x61*x8;
-    jac[10] = x10*x46 + x11*x45;
-    jac[11] = x10*x53 + x11*x52;
-    jac[12] = x10*x60 + x11*x59;
-    jac[13] = panda_fp_splat(0.0);
-    jac[14] = panda_fp_splat(0.0);
-    jac[15] = x29;
-    jac[16] = x31*x9;
-    jac[17] = x19*x8 - x44*x9;
-    jac[18] = -x49*x9 - x51*x8;
-    jac[19] = -x57*x9 + x58*x8;
-    jac[20] = panda_fp_splat(0.0);
-    jac[21] = -x40;
-    jac[22] = x10*x63;
-    jac[23] = -x11*x34 - x39*x8;
-    jac[24] = panda_fp_splat(0.0);
-    jac[25] = panda_fp_splat(0.0);
-    jac[26] = panda_fp_splat(0.0);
-    jac[27] = panda_fp_splat(0.0);
-    jac[28] = x38;
-    jac[29] = x11*x63;
-    jac[30] = x10*x34 - x37*x8;
-    jac[31] = panda_fp_splat(0.0);
-    jac[32] = panda_fp_splat(0.0);
-    jac[33] = panda_fp_splat(0.0);
-    jac[34] = panda_fp_splat(0.0);
-    jac[35] = panda_fp_splat(0.0);
-    jac[36] = -x35;
-    jac[37] = x36*x9;
-    jac[38] = panda_fp_splat(0.0);
-    jac[39] = panda_fp_splat(0.0);
-    jac[40] = panda_fp_splat(0.0);
-    jac[41] = panda_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as panda_extended_turn and panda_extended_trig: the lanes
- * of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh
- * is set. */
-PANDA_FP_INLINE void panda_extended_vturn(
-    const panda_fp_vec q0[7],
-    const panda_fp_vec q[7],
-    const panda_fp_vec sc0[12],
-    panda_fp_vec sc[12],
-    panda_fp_mask go,
-    panda_fp_mask refresh)
-{
-    const panda_fp_mask e0 = panda_fp_vturn(sc0 + 0, q[5] - q0[5], sc + 0);
-    const panda_fp_mask e1 = panda_fp_vturn(sc0 + 2, q[4] - q0[4], sc + 2);
-    const panda_fp_mask e2 = panda_fp_vturn(sc0 + 4, q[3] - q0[3], sc + 4);
-    const panda_fp_mask e3 = panda_fp_vturn(sc0 + 6, q[2] - q0[2], sc + 6);
-    const panda_fp_mask e4 = panda_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const panda_fp_mask e5 = panda_fp_vturn(sc0 + 10, q[0] - q0[0], sc + 10);
-    const panda_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5);
-    if (panda_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PANDA_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                panda_real ql[7];
-                panda_real scl[12];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ql[6] = q[6][l];
-                panda_extended_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[5][l]);
-                    sc[1][l] = cos(q[5][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[4][l]);
-                    sc[3][l] = cos(q[4][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[3][l]);
-                    sc[5][l] = cos(q[3][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[2][l]);
-                    sc[7][l] = cos(q[2][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[0][l]);
-                    sc[11][l] = cos(q[0][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PANDA_FP_INLINE panda_fp_vec panda_extended_vresidual(
-    const panda_fp_vec pos[6],
-    const panda_fp_vec x[6],
-    panda_fp_vec r[6])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    const panda_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3] + r[4] * r[4]
-        + r[5] * r[5];
-    return panda_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PANDA_FP_INLINE void panda_extended_vdirection(const panda_extended_pack *pk, panda_fp_vec d[7])
-{
-    const panda_fp_vec e0 = pk->r[0];
-    const panda_fp_vec e1 = pk->r[1];
-    const panda_fp_vec e2 = pk->r[2];
-    const panda_fp_vec e3 = pk->r[3];
-    const panda_fp_vec e4 = pk->r[4];
-    const panda_fp_vec e5 = pk->r[5];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[7] * e1 + pk->jac[14] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[8] * e1 + pk->jac[15] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[9] * e1 + pk->jac[16] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[10] * e1 + pk->jac[17] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[11] * e1 + pk->jac[18] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[12] * e1 + pk->jac[19] * e2;
-    d[6] = pk->jac[6] * e0 + pk->jac[13] * e1 + pk->jac[20] * e2;
-    /* point 'elbow' */
-    d[0] += pk->jac[21] * e3 + pk->jac[28] * e4 + pk->jac[35] * e5;
-    d[1] += pk->jac[22] * e3 + pk->jac[29] * e4 + pk->jac[36] * e5;
-    d[2] += pk->jac[23] * e3 + pk->jac[30] * e4 + pk->jac[37] * e5;
-    d[3] += pk->jac[24] * e3 + pk->jac[31] * e4 + pk->jac[38] * e5;
-    d[4] += pk->jac[25] * e3 + pk->jac[32] * e4 + pk->jac[39] * e5;
-    d[5] += pk->jac[26] * e3 + pk->jac[33] * e4 + pk->jac[40] * e5;
-    d[6] += pk->jac[27] * e3 + pk->jac[34] * e4 + pk->jac[41] * e5;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PANDA_FP_INLINE void panda_extended_vclamp(panda_fp_vec q[7])
-{
-    q[0] = panda_fp_blend(q[0] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[0] > 2.8973,
-            panda_fp_splat(2.8973), q[0]));
-    q[1] = panda_fp_blend(q[1] < -1.7628, panda_fp_splat(-1.7628), panda_fp_blend(q[1] > 1.7628,
-            panda_fp_splat(1.7628), q[1]));
-    q[2] = panda_fp_blend(q[2] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[2] > 2.8973,
-            panda_fp_splat(2.8973), q[2]));
-    q[3] = panda_fp_blend(q[3] < -3.0718, panda_fp_splat(-3.0718), panda_fp_blend(q[3] > -0.0698,
-            panda_fp_splat(-0.0698), q[3]));
-    q[4] = panda_fp_blend(q[4] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[4] > 2.8973,
-            panda_fp_splat(2.8973), q[4]));
-    q[5] = panda_fp_blend(q[5] < -0.0175, panda_fp_splat(-0.0175), panda_fp_blend(q[5] > 3.7525,
-            panda_fp_splat(3.7525), q[5]));
-    q[6] = panda_fp_blend(q[6] < -2.8973, panda_fp_splat(-2.8973), panda_fp_blend(q[6] > 2.8973,
-            panda_fp_splat(2.8973), q[6]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PANDA_FP_INLINE void panda_extended_pack_stop(
-    panda_extended_pack *pk,
-    panda_fp_mask m,
-    panda_fp_status status)
-{
-    int l;
-    if (!panda_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PANDA_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * panda_extended_iterate; 1 while a lane goes on. */
-PANDA_FP_INLINE int panda_extended_pack_iterate(
-    panda_extended_pack *pk,
-    const panda_fp_vec x[6],
-    const panda_fp_config *cfg)
-{
-    panda_fp_vec d[7];
-    panda_fp_vec q0[7];
-    panda_fp_vec sc0[12];
-    panda_fp_vec err;
-    const panda_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    panda_fp_mask go = pk->live & ~converged;
-    panda_fp_mask failed;
-    panda_fp_mask accepted;
-    panda_extended_pack_stop(pk, converged, PANDA_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        panda_extended_pack_stop(pk, go, PANDA_FP_MAX_ITER);
-        go = (panda_fp_mask){0};
-    }
-    pk->live = go;
-    if (!panda_fp_any(go)) {
+    panda_extended_lane lane;
+    if (!panda_extended_open(&lane, steps, x, q0)) {
         return 0;
     }
-    panda_extended_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    q0[6] = pk->q[6];
-    {
-        const panda_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-        pk->q[6] = q0[6] + half_a * d[6];
-    }
-    if (cfg->clamp) {
-        panda_extended_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0)
-        & (pk->q[6] - pk->q[6] == 0.0));
-    panda_extended_pack_stop(pk, failed, PANDA_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    panda_extended_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    panda_extended_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-    err = panda_extended_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = panda_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = panda_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = panda_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = panda_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = panda_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = panda_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->q[6] = panda_fp_blend(accepted, pk->q[6], q0[6]);
-    pk->sc[0] = panda_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = panda_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = panda_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = panda_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = panda_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = panda_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = panda_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = panda_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = panda_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = panda_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = panda_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = panda_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->err = panda_fp_blend(accepted, err, pk->err);
-    panda_extended_pack_stop(pk, failed, PANDA_FP_DIVERGED);
-    pk->turns = panda_fp_blend(accepted, panda_fp_blend(pk->turns == 63.0, panda_fp_splat(0.0),
-            pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (panda_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return panda_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void panda_extended_pack_load(panda_extended_pack *pk, int l, const panda_extended_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PANDA_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 42; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (panda_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 42; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as panda_extended_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-PANDA_FP_INLINE void panda_extended_pack_start(
-    panda_extended_pack *pk,
-    size_t k,
-    const panda_fp_vec x[6],
-    const panda_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const panda_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        panda_fp_vec q0[7];
-        panda_fp_vec sc0[12];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        q0[6] = pk->q[6];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        for (l = 0; l < PANDA_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const panda_real *traj = q_trajs + (first + (size_t)l) * steps * 7;
-                const panda_real *last = traj + (k - 1) * 7;
-                const panda_real *before = traj + (k - 2) * 7;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-                pk->q[6][l] = 2.0 * last[6] - before[6];
-            }
-        }
-        if (cfg->clamp) {
-            panda_extended_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        panda_extended_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = panda_fp_blend(pk->valid, panda_fp_blend(pk->turns == 63.0, panda_fp_splat(0.0),
-                pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        panda_extended_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = panda_extended_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PANDA_FP_PACKS packs of PANDA_FP_PACK at a time in lock step (inputs
- * already checked except per-trajectory finiteness); each gets what track gives it. */
-static panda_fp_status panda_extended_pack_run(
-    size_t count,
-    size_t steps,
-    const panda_real *x_trajs,
-    const panda_real *q0s,
-    panda_real *q_trajs,
-    panda_real *err,
-    const panda_fp_config *cfg,
-    panda_fp_report *reports)
-{
-    panda_extended_lane ln;
-    panda_extended_pack pk[PANDA_FP_PACKS];
-    const size_t group = (size_t)(PANDA_FP_PACKS * PANDA_FP_PACK);
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PANDA_FP_PACKS; ++g) {
-            for (l = 0; l < PANDA_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                if (b >= count) {
-                    panda_extended_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!panda_extended_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 7)) {
-                    worst = PANDA_FP_BAD_INPUT;
-                }
-                panda_extended_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            panda_fp_vec x[PANDA_FP_PACKS][6];
-            int busy[PANDA_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                        const panda_real *target = x_trajs + (b * steps + k) * 6;
-                        for (i = 0; i < 6; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 6; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                panda_extended_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * PANDA_FP_PACK), steps, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = panda_extended_pack_iterate(&pk[g], x[g], cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PANDA_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_FP_PACK + l);
-                        panda_real *q_out = q_trajs + (b * steps + k) * 7;
-                        panda_real ql[7];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        ql[6] = pk[g].q[6][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        q_out[6] = ql[6];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        panda_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], panda_extended_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const panda_fp_solver panda_extended_solver = {
+    6,
+    &panda_extended_config,
+    0,
+    panda_fp_inputs_ok,
+    panda_extended_follow,
+    panda_extended_limit,
+};
 
 panda_fp_status panda_extended_solve(
     const panda_real x_target[6],
@@ -6037,41 +3387,7 @@ panda_fp_status panda_extended_solve(
     const panda_fp_config *cfg,
     panda_fp_report *rep)
 {
-    panda_real q_out[7];
-    panda_fp_status status;
-    if (cfg == NULL) {
-        cfg = &panda_extended_config;
-    }
-    if (x_target == NULL || q == NULL || !panda_fp_inputs_ok(cfg)) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = panda_extended_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == PANDA_FP_BAD_INPUT) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_extended_seed(int gn_index, panda_real q[7])
-{
-    q[0] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + 3.5256 * panda_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + 3.0020000000000002 * panda_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + 3.77 * panda_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + 5.7946 * panda_fp_halton(gn_index, 17);
+    return panda_fp_solve(&panda_extended_solver, x_target, q, cfg, rep);
 }
 
 panda_fp_status panda_extended_solve_restarts(
@@ -6082,66 +3398,10 @@ panda_fp_status panda_extended_solve_restarts(
     panda_fp_report *rep,
     int *used)
 {
-    panda_fp_report gn_now;
-    panda_fp_report gn_best;
-    panda_real gn_start[7];
-    panda_real gn_kept[7];
-    panda_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    status = panda_extended_solve(x_target, q, cfg, &gn_best);
-    if (status == PANDA_FP_BAD_INPUT) {
-        panda_fp_set_report(rep, 0, 0, 0.0, PANDA_FP_BAD_INPUT, 0);
-        return PANDA_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != PANDA_FP_CONVERGED; ++i) {
-        panda_fp_status gn_attempt;
-        panda_extended_seed(i, gn_start);
-        gn_attempt = panda_extended_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PANDA_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    panda_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return panda_fp_solve_restarts(&panda_extended_solver, x_target, q, restarts, cfg, rep, used);
 }
 
+#ifndef PANDA_FP_BATCH
 panda_fp_status panda_extended_track_batch_report(
     size_t count,
     size_t steps,
@@ -6152,36 +3412,10 @@ panda_fp_status panda_extended_track_batch_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_extended_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_fp_inputs_ok(cfg)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    #if PANDA_FP_SIMD
-    return panda_extended_pack_run(count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #else
-    if (PANDA_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        panda_fp_status worst = PANDA_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const panda_fp_status status = panda_extended_follow(steps, x_trajs + b * steps * 6,
-                q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return panda_extended_run(PANDA_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
-        reports);
-    #endif
+    return panda_fp_track_batch(&panda_extended_solver, count, steps, x_trajs, q0s, q_trajs, err,
+        cfg, reports);
 }
+#endif
 
 panda_fp_status panda_extended_track_batch(
     size_t count,
@@ -6204,16 +3438,7 @@ panda_fp_status panda_extended_track_report(
     const panda_fp_config *cfg,
     panda_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_extended_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_fp_inputs_ok(cfg)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    return panda_extended_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return panda_fp_track(&panda_extended_solver, steps, x_traj, q0, q_traj, err, cfg, reports);
 }
 
 panda_fp_status panda_extended_track(
@@ -6234,24 +3459,5 @@ panda_fp_status panda_extended_limits(
     const panda_real *q0s,
     panda_real *limits)
 {
-    panda_extended_lane lane;
-    panda_fp_status worst = PANDA_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PANDA_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !panda_fp_inputs_ok(&panda_extended_config)) {
-        return PANDA_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (panda_extended_open(&lane, steps, x_trajs + b * steps * 6, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PANDA_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return panda_fp_limits(&panda_extended_solver, count, steps, x_trajs, q0s, limits);
 }

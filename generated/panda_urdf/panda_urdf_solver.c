@@ -3,7 +3,11 @@
 /* DO NOT EDIT: edit the arm file and run fpik-gen again. */
 /* manifest sha256 44e3d115cd960be8990596184d5aa6e0e55027c15dc3f48286ed3e4a5b03e802. */
 /* Fixed-point IK trackers of the arm 'panda_urdf' in double.
- * See panda_urdf_solver.h for the API. */
+ * See panda_urdf_solver.h for the API.
+ * Compile this file alone (track_batch one trajectory at a time) or, instead of it,
+ *   panda_urdf_solver_batch.c
+ * which includes it (track_batch on vectors and interleaved lanes); not both.
+ */
 #include "panda_urdf_solver.h"
 
 #include <math.h>
@@ -24,45 +28,13 @@
 #define PANDA_URDF_FP_INLINE static inline
 #endif
 #endif
-/* Trajectories track_batch runs interleaved in one thread. */
-#ifndef PANDA_URDF_FP_LANES
-#define PANDA_URDF_FP_LANES 4
-#endif
 /* The largest change of an angle per iteration that is turned (see
  * panda_urdf_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PANDA_URDF_FP_TURN_MAX
 #define PANDA_URDF_FP_TURN_MAX 0.0625
 #endif
-/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
- * vector, each bit for bit as track; 0 runs the scalar lanes. */
-#ifndef PANDA_URDF_FP_SIMD
-#if defined(__GNUC__) && defined(__AVX__)
-#define PANDA_URDF_FP_SIMD 1
-#else
-#define PANDA_URDF_FP_SIMD 0
-#endif
-#endif
-#ifdef PANDA_URDF_FP_LITERAL_F
-#undef PANDA_URDF_FP_SIMD
-#define PANDA_URDF_FP_SIMD 0
-#endif
-#if PANDA_URDF_FP_SIMD
-#if defined(__AVX__)
-#define PANDA_URDF_FP_VEC_BYTES 32
-#else
-#define PANDA_URDF_FP_VEC_BYTES 16
-#endif
-#define PANDA_URDF_FP_PACK ((int)(PANDA_URDF_FP_VEC_BYTES / sizeof(panda_urdf_real)))
-/* Packs track_batch runs interleaved in one thread. */
-#ifndef PANDA_URDF_FP_PACKS
-#define PANDA_URDF_FP_PACKS 2
-#endif
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-typedef panda_urdf_real panda_urdf_fp_vec __attribute__((vector_size(PANDA_URDF_FP_VEC_BYTES)));
-typedef __INT64_TYPE__ panda_urdf_fp_mask __attribute__((vector_size(PANDA_URDF_FP_VEC_BYTES)));
-#endif
+
+/* ---- the arm's runtime: every solver's bookkeeping, over the solver's table ---- */
 
 static int panda_urdf_fp_finite(const panda_urdf_real *v, size_t count)
 {
@@ -75,7 +47,8 @@ static int panda_urdf_fp_finite(const panda_urdf_real *v, size_t count)
     return 1;
 }
 
-static int panda_urdf_fp_inputs_ok(const panda_urdf_fp_config *cfg)
+static int panda_urdf_fp_inputs_ok(
+    const panda_urdf_fp_config *cfg)
 {
     return isfinite(cfg->A) && isfinite(cfg->D) && isfinite(cfg->tol) && cfg->tol >= 0.0
         && cfg->max_iter >= 0 && (cfg->predictor == 0 || cfg->predictor == 1)
@@ -99,8 +72,8 @@ static void panda_urdf_fp_set_report(
     }
 }
 
-/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
- * of the restart seeds), in [0, 1). */
+/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate of the restart
+ * seeds), in [0, 1). */
 static panda_urdf_real panda_urdf_fp_halton(int gn_index, int gn_base)
 {
     panda_urdf_real gn_value = 0.0;
@@ -114,15 +87,27 @@ static panda_urdf_real panda_urdf_fp_halton(int gn_index, int gn_base)
     return gn_value;
 }
 
+/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the joint box. */
+static void panda_urdf_fp_seed(int gn_index, panda_urdf_real q[7])
+{
+    q[0] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 2);
+    q[1] = -1.7628 + 3.5256 * panda_urdf_fp_halton(gn_index, 3);
+    q[2] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 5);
+    q[3] = -3.0718 + 3.0020000000000002 * panda_urdf_fp_halton(gn_index, 7);
+    q[4] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 11);
+    q[5] = -0.0175 + 3.77 * panda_urdf_fp_halton(gn_index, 13);
+    q[6] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 17);
+}
+
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
 static panda_urdf_real panda_urdf_fp_limit(panda_urdf_real e_ref)
 {
     return 100.0 * (e_ref > 1e-09 ? e_ref : 1e-09);
 }
 
-/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows (the root of the largest squared jump:
- * sqrt is correctly rounded, so monotonic, and this is the largest root). */
+/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump between
+ * consecutive targets of dim rows (the root of the largest squared jump: sqrt is correctly
+ * rounded, so monotonic, and this is the largest root). */
 static panda_urdf_real panda_urdf_fp_e_ref(
     size_t steps,
     const panda_urdf_real *x,
@@ -145,6 +130,263 @@ static panda_urdf_real panda_urdf_fp_e_ref(
     }
     size = sqrt(largest);
     return size > e0 ? size : e0;
+}
+
+/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
+PANDA_URDF_FP_INLINE void panda_urdf_fp_clamp(panda_urdf_real q[7])
+{
+    if (q[0] < -2.8973) {
+        q[0] = -2.8973;
+    } else if (q[0] > 2.8973) {
+        q[0] = 2.8973;
+    }
+    if (q[1] < -1.7628) {
+        q[1] = -1.7628;
+    } else if (q[1] > 1.7628) {
+        q[1] = 1.7628;
+    }
+    if (q[2] < -2.8973) {
+        q[2] = -2.8973;
+    } else if (q[2] > 2.8973) {
+        q[2] = 2.8973;
+    }
+    if (q[3] < -3.0718) {
+        q[3] = -3.0718;
+    } else if (q[3] > -0.0698) {
+        q[3] = -0.0698;
+    }
+    if (q[4] < -2.8973) {
+        q[4] = -2.8973;
+    } else if (q[4] > 2.8973) {
+        q[4] = 2.8973;
+    }
+    if (q[5] < -0.0175) {
+        q[5] = -0.0175;
+    } else if (q[5] > 3.7525) {
+        q[5] = 3.7525;
+    }
+    if (q[6] < -2.8973) {
+        q[6] = -2.8973;
+    } else if (q[6] > 2.8973) {
+        q[6] = 2.8973;
+    }
+}
+
+/* 1 if a joint is at or beyond one of its limits. */
+PANDA_URDF_FP_INLINE int panda_urdf_fp_limited(const panda_urdf_real q[7])
+{
+    return q[0] <= -2.8973 || q[0] >= 2.8973 || q[1] <= -1.7628 || q[1] >= 1.7628
+        || q[2] <= -2.8973 || q[2] >= 2.8973 || q[3] <= -3.0718 || q[3] >= -0.0698
+        || q[4] <= -2.8973 || q[4] >= 2.8973 || q[5] <= -0.0175 || q[5] >= 3.7525
+        || q[6] <= -2.8973 || q[6] >= 2.8973;
+}
+
+/* What the runtime needs of one solver: its task rows, its defaults, its input check, whether
+ * it is a Gauss-Newton solver (whose solve runs without the limit avoidance), its tracker of
+ * one trajectory (inputs checked except finiteness) and its divergence limit (0: bad input). */
+typedef struct {
+    size_t dim;
+    const panda_urdf_fp_config *defaults;
+    int gauss_newton;
+    int (*inputs_ok)(
+        const panda_urdf_fp_config *cfg);
+    panda_urdf_fp_status (*follow)(
+        size_t steps,
+        const panda_urdf_real *x_traj,
+        const panda_urdf_real *q0,
+        panda_urdf_real *q_traj,
+        panda_urdf_real *err,
+        const panda_urdf_fp_config *cfg,
+        panda_urdf_fp_report *reports);
+    int (*limit)(
+        size_t steps,
+        const panda_urdf_real *x,
+        const panda_urdf_real *q0,
+        panda_urdf_real *limit);
+} panda_urdf_fp_solver;
+
+/* <solver>_solve: one step of track (the same loop, limit 100 max(e0, 1e-09 m): no
+ * target jumps); q is written unless the input is bad. */
+static panda_urdf_fp_status panda_urdf_fp_solve(
+    const panda_urdf_fp_solver *s,
+    const panda_urdf_real *x_target,
+    panda_urdf_real q[7],
+    const panda_urdf_fp_config *cfg,
+    panda_urdf_fp_report *rep)
+{
+    panda_urdf_real q_out[7];
+    panda_urdf_fp_config cold;
+    panda_urdf_fp_status status;
+    size_t j;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (x_target == NULL || q == NULL || !s->inputs_ok(cfg)) {
+        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
+        return PANDA_URDF_FP_BAD_INPUT;
+    }
+    if (s->gauss_newton) {
+        /* a cold start runs without the limit avoidance (a tracking aid) */
+        cold = *cfg;
+        cold.avoid = 0.0;
+        cfg = &cold;
+    }
+    status = s->follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PANDA_URDF_FP_BAD_INPUT) {
+        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
+        return PANDA_URDF_FP_BAD_INPUT;
+    }
+    for (j = 0; j < 7; ++j) {
+        q[j] = q_out[j];
+    }
+    return status;
+}
+
+/* <solver>_solve_restarts: solve from q, then from the seeds until one converges. */
+static panda_urdf_fp_status panda_urdf_fp_solve_restarts(
+    const panda_urdf_fp_solver *s,
+    const panda_urdf_real *x_target,
+    panda_urdf_real q[7],
+    int restarts,
+    const panda_urdf_fp_config *cfg,
+    panda_urdf_fp_report *rep,
+    int *used)
+{
+    panda_urdf_fp_report gn_now;
+    panda_urdf_fp_report gn_best;
+    panda_urdf_real gn_start[7];
+    panda_urdf_real gn_kept[7];
+    panda_urdf_fp_status status;
+    int gn_total;
+    int gn_tried = 0;
+    int i;
+    size_t j;
+    if (used != NULL) {
+        *used = 0;
+    }
+    if (q == NULL || restarts < 0) {
+        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
+        return PANDA_URDF_FP_BAD_INPUT;
+    }
+    status = panda_urdf_fp_solve(s, x_target, q, cfg, &gn_best);
+    if (status == PANDA_URDF_FP_BAD_INPUT) {
+        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
+        return PANDA_URDF_FP_BAD_INPUT;
+    }
+    gn_total = gn_best.iterations;
+    for (j = 0; j < 7; ++j) {
+        gn_kept[j] = q[j];
+    }
+    for (i = 1; i <= restarts && status != PANDA_URDF_FP_CONVERGED; ++i) {
+        panda_urdf_fp_status gn_attempt;
+        panda_urdf_fp_seed(i, gn_start);
+        gn_attempt = panda_urdf_fp_solve(s, x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PANDA_URDF_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            for (j = 0; j < 7; ++j) {
+                gn_kept[j] = gn_start[j];
+            }
+        }
+    }
+    for (j = 0; j < 7; ++j) {
+        q[j] = gn_kept[j];
+    }
+    if (used != NULL) {
+        *used = gn_tried;
+    }
+    panda_urdf_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
+    return status;
+}
+
+/* <solver>_track_report: the checks, then the solver's tracker. */
+static panda_urdf_fp_status panda_urdf_fp_track(
+    const panda_urdf_fp_solver *s,
+    size_t steps,
+    const panda_urdf_real *x_traj,
+    const panda_urdf_real *q0,
+    panda_urdf_real *q_traj,
+    panda_urdf_real *err,
+    const panda_urdf_fp_config *cfg,
+    panda_urdf_fp_report *reports)
+{
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (steps == 0) {
+        return PANDA_URDF_FP_CONVERGED;
+    }
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !s->inputs_ok(cfg)) {
+        return PANDA_URDF_FP_BAD_INPUT;
+    }
+    return s->follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+}
+
+#ifndef PANDA_URDF_FP_BATCH
+
+/* <solver>_track_batch_report, one trajectory at a time (the batch source runs
+ * them interleaved). */
+static panda_urdf_fp_status panda_urdf_fp_track_batch(
+    const panda_urdf_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const panda_urdf_real *x_trajs,
+    const panda_urdf_real *q0s,
+    panda_urdf_real *q_trajs,
+    panda_urdf_real *err,
+    const panda_urdf_fp_config *cfg,
+    panda_urdf_fp_report *reports)
+{
+    panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
+    size_t b;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (count == 0 || steps == 0) {
+        return PANDA_URDF_FP_CONVERGED;
+    }
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !s->inputs_ok(cfg)) {
+        return PANDA_URDF_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        const panda_urdf_fp_status status = s->follow(steps, x_trajs + b * steps * s->dim,
+            q0s + b * 7, q_trajs + b * steps * 7, err != NULL ? err + b * steps : NULL,
+            cfg, reports != NULL ? reports + b * steps : NULL);
+        if (status > worst) {
+            worst = status;
+        }
+    }
+    return worst;
+}
+#endif
+
+/* <solver>_limits: each trajectory's divergence limit (0 for bad input). */
+static panda_urdf_fp_status panda_urdf_fp_limits(
+    const panda_urdf_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const panda_urdf_real *x_trajs,
+    const panda_urdf_real *q0s,
+    panda_urdf_real *limits)
+{
+    panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PANDA_URDF_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL || !s->inputs_ok(s->defaults)) {
+        return PANDA_URDF_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (!s->limit(steps, x_trajs + b * steps * s->dim, q0s + b * 7, &limits[b])) {
+            limits[b] = 0.0;
+            worst = PANDA_URDF_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
@@ -178,79 +420,6 @@ PANDA_URDF_FP_INLINE void panda_urdf_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
-
-#if PANDA_URDF_FP_SIMD
-/* c in every lane (c - 0 is c, -0 included). */
-PANDA_URDF_FP_INLINE panda_urdf_fp_vec panda_urdf_fp_splat(panda_urdf_real c)
-{
-    return c - (panda_urdf_fp_vec){0};
-}
-
-/* Lane by lane: a where m is set, else b. */
-PANDA_URDF_FP_INLINE panda_urdf_fp_vec panda_urdf_fp_blend(
-    panda_urdf_fp_mask m,
-    panda_urdf_fp_vec a,
-    panda_urdf_fp_vec b)
-{
-    return (panda_urdf_fp_vec)((m & (panda_urdf_fp_mask)a) | (~m & (panda_urdf_fp_mask)b));
-}
-
-/* 1 if a lane of m is set. */
-PANDA_URDF_FP_INLINE int panda_urdf_fp_any(panda_urdf_fp_mask m)
-{
-    #if PANDA_URDF_FP_VEC_BYTES == 32
-    return _mm256_movemask_pd((__m256d)m) != 0;
-    #elif defined(__SSE2__)
-    return _mm_movemask_pd((__m128d)m) != 0;
-    #else
-    int l;
-    for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-        if (m[l]) {
-            return 1;
-        }
-    }
-    return 0;
-    #endif
-}
-
-/* The square root of every lane (correctly rounded, as the scalar sqrt). */
-PANDA_URDF_FP_INLINE panda_urdf_fp_vec panda_urdf_fp_sqrt(panda_urdf_fp_vec v)
-{
-    #if PANDA_URDF_FP_VEC_BYTES == 32
-    return (panda_urdf_fp_vec)_mm256_sqrt_pd((__m256d)v);
-    #elif defined(__SSE2__)
-    return (panda_urdf_fp_vec)_mm_sqrt_pd((__m128d)v);
-    #else
-    panda_urdf_fp_vec out = v;
-    int l;
-    for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-        out[l] = sqrt(v[l]);
-    }
-    return out;
-    #endif
-}
-
-/* panda_urdf_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d < c);
- * returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
-PANDA_URDF_FP_INLINE panda_urdf_fp_mask panda_urdf_fp_vturn(
-    const panda_urdf_fp_vec sc0[2],
-    panda_urdf_fp_vec d,
-    panda_urdf_fp_vec sc[2])
-{
-    const panda_urdf_fp_mask turned = (d < PANDA_URDF_FP_TURN_MAX) & (-d < PANDA_URDF_FP_TURN_MAX);
-    const panda_urdf_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
-    const panda_urdf_fp_vec d2 = d * d;
-    const panda_urdf_fp_vec sd = panda_urdf_fp_blend(small, d + d2 * d * (-0.16666666666666666 + d2
-            * 0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333
-            + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-    const panda_urdf_fp_vec cm1 = panda_urdf_fp_blend(small, d2 * (-0.5 + d2 *
-            0.041666666666666664), d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
-            (-0.001388888888888889 + d2 * 2.48015873015873e-05))));
-    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
-    return ~turned;
-}
-#endif
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
@@ -912,55 +1081,6 @@ PANDA_URDF_FP_INLINE void panda_urdf_pose_direction(
     d[6] += st->jac[48] * e6 + st->jac[55] * e7 + st->jac[62] * e8;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PANDA_URDF_FP_INLINE void panda_urdf_pose_clamp(panda_urdf_real q[7])
-{
-    if (q[0] < -2.8973) {
-        q[0] = -2.8973;
-    } else if (q[0] > 2.8973) {
-        q[0] = 2.8973;
-    }
-    if (q[1] < -1.7628) {
-        q[1] = -1.7628;
-    } else if (q[1] > 1.7628) {
-        q[1] = 1.7628;
-    }
-    if (q[2] < -2.8973) {
-        q[2] = -2.8973;
-    } else if (q[2] > 2.8973) {
-        q[2] = 2.8973;
-    }
-    if (q[3] < -3.0718) {
-        q[3] = -3.0718;
-    } else if (q[3] > -0.0698) {
-        q[3] = -0.0698;
-    }
-    if (q[4] < -2.8973) {
-        q[4] = -2.8973;
-    } else if (q[4] > 2.8973) {
-        q[4] = 2.8973;
-    }
-    if (q[5] < -0.0175) {
-        q[5] = -0.0175;
-    } else if (q[5] > 3.7525) {
-        q[5] = 3.7525;
-    }
-    if (q[6] < -2.8973) {
-        q[6] = -2.8973;
-    } else if (q[6] > 2.8973) {
-        q[6] = 2.8973;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PANDA_URDF_FP_INLINE int panda_urdf_pose_limited(const panda_urdf_real q[7])
-{
-    return q[0] <= -2.8973 || q[0] >= 2.8973 || q[1] <= -1.7628 || q[1] >= 1.7628
-        || q[2] <= -2.8973 || q[2] >= 2.8973 || q[3] <= -3.0718 || q[3] >= -0.0698
-        || q[4] <= -2.8973 || q[4] >= 2.8973 || q[5] <= -0.0175 || q[5] >= 3.7525
-        || q[6] <= -2.8973 || q[6] >= 2.8973;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -1024,7 +1144,7 @@ PANDA_URDF_FP_INLINE int panda_urdf_pose_iterate(
     }
     #endif
     if (cfg->clamp) {
-        panda_urdf_pose_clamp(st->q);
+        panda_urdf_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -1187,7 +1307,7 @@ PANDA_URDF_FP_INLINE void panda_urdf_pose_start_step(
         st->q[5] = 2.0 * last[5] - before[5];
         st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            panda_urdf_pose_clamp(st->q);
+            panda_urdf_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -1224,85 +1344,8 @@ PANDA_URDF_FP_INLINE void panda_urdf_pose_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    panda_urdf_fp_set_report(reports, k, st->k, st->err, status, panda_urdf_pose_limited(st->q));
+    panda_urdf_fp_set_report(reports, k, st->k, st->err, status, panda_urdf_fp_limited(st->q));
 }
-
-#if !PANDA_URDF_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void panda_urdf_pose_advance(
-    panda_urdf_pose_lane *ln,
-    const panda_urdf_real x[9],
-    const panda_urdf_fp_config *cfg)
-{
-    ln->active = panda_urdf_pose_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static panda_urdf_fp_status panda_urdf_pose_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const panda_urdf_real *x_trajs,
-    const panda_urdf_real *q0s,
-    panda_urdf_real *q_trajs,
-    panda_urdf_real *err,
-    const panda_urdf_fp_config *cfg,
-    panda_urdf_fp_report *reports)
-{
-    panda_urdf_pose_lane lanes[PANDA_URDF_FP_LANES];
-    panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!panda_urdf_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 7)) {
-                worst = PANDA_URDF_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const panda_urdf_real *x = x_trajs + (b * steps + k) * 9;
-                    panda_urdf_pose_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    panda_urdf_pose_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const panda_urdf_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        panda_urdf_pose_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    panda_urdf_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    panda_urdf_real *e = err != NULL ? err + b * steps : NULL;
-                    panda_urdf_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -1337,1068 +1380,29 @@ static panda_urdf_fp_status panda_urdf_pose_follow(
     return worst;
 }
 
-#if PANDA_URDF_FP_SIMD
-/* PANDA_URDF_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    panda_urdf_fp_vec q[7];
-    panda_urdf_fp_vec sc[14];
-    panda_urdf_fp_vec pos[9];
-    panda_urdf_fp_vec jac[63];
-    panda_urdf_fp_vec r[9];
-    panda_urdf_fp_vec err;
-    panda_urdf_fp_vec limit;
-    panda_urdf_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    panda_urdf_fp_mask live; /* iterating this step */
-    panda_urdf_fp_mask valid; /* a trajectory, opened */
-    int k[PANDA_URDF_FP_PACK]; /* iterations of this target, at its stop */
-    panda_urdf_fp_status status[PANDA_URDF_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} panda_urdf_pose_pack;
-
-/* The task's stacked positions and Jacobians (jac[9 x 7] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-PANDA_URDF_FP_INLINE void panda_urdf_pose_vtask(
-    const panda_urdf_fp_vec q[7],
-    const panda_urdf_fp_vec sc[14],
-    panda_urdf_fp_vec pos[9],
-    panda_urdf_fp_vec jac[63])
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int panda_urdf_pose_limit(
+    size_t steps,
+    const panda_urdf_real *x,
+    const panda_urdf_real *q0,
+    panda_urdf_real *limit)
 {
-    const panda_urdf_fp_vec x0 = sc[1];
-    const panda_urdf_fp_vec x1 = sc[0];
-    const panda_urdf_fp_vec x2 = sc[3];
-    const panda_urdf_fp_vec x3 = sc[2];
-    const panda_urdf_fp_vec x4 = sc[5];
-    const panda_urdf_fp_vec x5 = sc[4];
-    const panda_urdf_fp_vec x6 = sc[7];
-    const panda_urdf_fp_vec x7 = sc[6];
-    const panda_urdf_fp_vec x8 = sc[9];
-    const panda_urdf_fp_vec x9 = sc[8];
-    const panda_urdf_fp_vec x10 = sc[11];
-    const panda_urdf_fp_vec x11 = sc[10];
-    const panda_urdf_fp_vec x12 = sc[13];
-    const panda_urdf_fp_vec x13 = sc[12];
-    const panda_urdf_fp_vec x14 = 4.046270083921004e-18*x0 - 1.6923563088642982e-18*x1;
-    const panda_urdf_fp_vec x15 = x14 + 4.0462700839210035e-18;
-    const panda_urdf_fp_vec x16 = 0.088*x0 + 0.2104*x1;
-    const panda_urdf_fp_vec x17 = x16*x2;
-    const panda_urdf_fp_vec x18 = x15*x3;
-    const panda_urdf_fp_vec x19 = x17 + x18 - 0.0825;
-    const panda_urdf_fp_vec x20 = x19*x4;
-    const panda_urdf_fp_vec x21 = 0.2104*x0 - 0.088*x1;
-    const panda_urdf_fp_vec x22 = x16*x3;
-    const panda_urdf_fp_vec x23 = x15*x2;
-    const panda_urdf_fp_vec x24 = 1.9231321691639753e-17*x22 - 1.9231321691639753e-17*x23;
-    const panda_urdf_fp_vec x25 = x21 - x24 - 0.384;
-    const panda_urdf_fp_vec x26 = x25*x5;
-    const panda_urdf_fp_vec x27 = x20 + x26 + 0.0825;
-    const panda_urdf_fp_vec x28 = x27*x6;
-    const panda_urdf_fp_vec x29 = x19*x5;
-    const panda_urdf_fp_vec x30 = x25*x4;
-    const panda_urdf_fp_vec x31 = 1.9231321691639753e-17*x29 - 1.9231321691639753e-17*x30;
-    const panda_urdf_fp_vec x32 = -x14 - x22 + x23 - x31 + 1.4964876366395115e-51;
-    const panda_urdf_fp_vec x33 = x32*x7;
-    const panda_urdf_fp_vec x34 = x28 + x33;
-    const panda_urdf_fp_vec x35 = x34*x8;
-    const panda_urdf_fp_vec x36 = x27*x7;
-    const panda_urdf_fp_vec x37 = x32*x6;
-    const panda_urdf_fp_vec x38 = 1.9231321691639753e-17*x36 - 1.9231321691639753e-17*x37;
-    const panda_urdf_fp_vec x39 = -7.781512163514301e-35*x0 + 3.254624859264536e-35*x1 - x24 + x29 -
-            x30 - x38 + 0.316;
-    const panda_urdf_fp_vec x40 = x39*x9;
-    const panda_urdf_fp_vec x41 = x35 + x40;
-    const panda_urdf_fp_vec x42 = x10*x41;
-    const panda_urdf_fp_vec x43 = x34*x9;
-    const panda_urdf_fp_vec x44 = x39*x8;
-    const panda_urdf_fp_vec x45 = 1.4964876366395115e-51*x0 - 6.259073765412405e-52*x1 +
-            3.698437340073337e-34*x22 - 3.698437340073337e-34*x23 - x31 - x36 + x37 -
-            1.9231321691639753e-17*x43 + 1.9231321691639753e-17*x44 - 5.534665754305669e-85;
-    const panda_urdf_fp_vec x46 = x11*x41;
-    const panda_urdf_fp_vec x47 = 0.21213203435596426*x12;
-    const panda_urdf_fp_vec x48 = -0.21213203435596426*x13;
-    const panda_urdf_fp_vec x49 = -x47 + x48;
-    const panda_urdf_fp_vec x50 = -x49 + 0.088;
-    const panda_urdf_fp_vec x51 = x1*x50;
-    const panda_urdf_fp_vec x52 = 1.9231321691639753e-17*x51;
-    const panda_urdf_fp_vec x53 = 4.0795793938015245e-18*x12;
-    const panda_urdf_fp_vec x54 = 4.0795793938015245e-18*x13;
-    const panda_urdf_fp_vec x55 = x53 - x54;
-    const panda_urdf_fp_vec x56 = x55 + 0.2104;
-    const panda_urdf_fp_vec x57 = x0*x56;
-    const panda_urdf_fp_vec x58 = -1.9231321691639753e-17*x57;
-    const panda_urdf_fp_vec x59 = x47 + x48;
-    const panda_urdf_fp_vec x60 = x52 + x58;
-    const panda_urdf_fp_vec x61 = -x59 - x60 + 4.0462700839210035e-18;
-    const panda_urdf_fp_vec x62 = x0*x50;
-    const panda_urdf_fp_vec x63 = x1*x56;
-    const panda_urdf_fp_vec x64 = x62 + x63;
-    const panda_urdf_fp_vec x65 = x2*x64;
-    const panda_urdf_fp_vec x66 = x3*x61;
-    const panda_urdf_fp_vec x67 = x65 + x66 - 0.0825;
-    const panda_urdf_fp_vec x68 = x4*x67;
-    const panda_urdf_fp_vec x69 = 4.0795793938015245e-18*x13;
-    const panda_urdf_fp_vec x70 = 4.0795793938015245e-18*x12;
-    const panda_urdf_fp_vec x71 = x3*x64;
-    const panda_urdf_fp_vec x72 = 1.9231321691639753e-17*x71;
-    const panda_urdf_fp_vec x73 = x2*x61;
-    const panda_urdf_fp_vec x74 = -1.9231321691639753e-17*x73;
-    const panda_urdf_fp_vec x75 = x69 - x70;
-    const panda_urdf_fp_vec x76 = x72 + x74;
-    const panda_urdf_fp_vec x77 = -x51 + x57 - x75 - x76 - 0.384;
-    const panda_urdf_fp_vec x78 = x5*x77;
-    const panda_urdf_fp_vec x79 = x68 + x78 + 0.0825;
-    const panda_urdf_fp_vec x80 = x6*x79;
-    const panda_urdf_fp_vec x81 = 7.845570368878181e-35*x12;
-    const panda_urdf_fp_vec x82 = 7.845570368878181e-35*x13;
-    const panda_urdf_fp_vec x83 = x5*x67;
-    const panda_urdf_fp_vec x84 = x4*x77;
-    const panda_urdf_fp_vec x85 = 1.9231321691639753e-17*x83 - 1.9231321691639753e-17*x84;
-    const panda_urdf_fp_vec x86 = x81 - x82;
-    const panda_urdf_fp_vec x87 = x60 - x71 + x73 - x85 - x86 + 1.4964876366395115e-51;
-    const panda_urdf_fp_vec x88 = x7*x87;
-    const panda_urdf_fp_vec x89 = x80 + x88;
-    const panda_urdf_fp_vec x90 = x8*x89;
-    const panda_urdf_fp_vec x91 = 1.508806876182931e-51*x13;
-    const panda_urdf_fp_vec x92 = 1.508806876182931e-51*x12;
-    const panda_urdf_fp_vec x93 = 1.9231321691639753e-17*x6;
-    const panda_urdf_fp_vec x94 = 1.9231321691639753e-17*x7;
-    const panda_urdf_fp_vec x95 = x91 - x92;
-    const panda_urdf_fp_vec x96 = -3.698437340073337e-34*x51 + 3.698437340073337e-34*x57 + x76 +
-            x79*x94 - x83 + x84 - x87*x93 - x95 - 0.316;
-    const panda_urdf_fp_vec x97 = x9*x96;
-    const panda_urdf_fp_vec x98 = x90 - x97;
-    const panda_urdf_fp_vec x99 = x10*x98;
-    const panda_urdf_fp_vec x100 = x7*x79;
-    const panda_urdf_fp_vec x101 = 2.901635040643201e-68*x13;
-    const panda_urdf_fp_vec x102 = x6*x87;
-    const panda_urdf_fp_vec x103 = 2.901635040643201e-68*x12;
-    const panda_urdf_fp_vec x104 = x89*x9;
-    const panda_urdf_fp_vec x105 = x8*x96;
-    const panda_urdf_fp_vec x106 = x101 - x103;
-    const panda_urdf_fp_vec x107 = -x100 + x102 - 1.9231321691639753e-17*x104 -
-            1.9231321691639753e-17*x105 - x106 - 7.112583824332279e-51*x51 +
-            7.112583824332279e-51*x57 + 3.698437340073337e-34*x71 - 3.698437340073337e-34*x73 - x85
-            - 5.534665754305669e-85;
-    const panda_urdf_fp_vec x108 = x11*x98;
-    const panda_urdf_fp_vec x109 = 5.58022768983436e-85*x13;
-    const panda_urdf_fp_vec x110 = 5.58022768983436e-85*x12;
-    const panda_urdf_fp_vec x111 = x59 + 0.088;
-    const panda_urdf_fp_vec x112 = x1*x111;
-    const panda_urdf_fp_vec x113 = 1.9231321691639753e-17*x112;
-    const panda_urdf_fp_vec x114 = x53 + x54;
-    const panda_urdf_fp_vec x115 = -x114 + 0.2104;
-    const panda_urdf_fp_vec x116 = x0*x115;
-    const panda_urdf_fp_vec x117 = -1.9231321691639753e-17*x116;
-    const panda_urdf_fp_vec x118 = x113 + x117;
-    const panda_urdf_fp_vec x119 = -x118 - x49 + 4.0462700839210035e-18;
-    const panda_urdf_fp_vec x120 = x0*x111;
-    const panda_urdf_fp_vec x121 = x1*x115;
-    const panda_urdf_fp_vec x122 = x120 + x121;
-    const panda_urdf_fp_vec x123 = x122*x2;
-    const panda_urdf_fp_vec x124 = x119*x3;
-    const panda_urdf_fp_vec x125 = x123 + x124 - 0.0825;
-    const panda_urdf_fp_vec x126 = x125*x4;
-    const panda_urdf_fp_vec x127 = x122*x3;
-    const panda_urdf_fp_vec x128 = 1.9231321691639753e-17*x127;
-    const panda_urdf_fp_vec x129 = x119*x2;
-    const panda_urdf_fp_vec x130 = -1.9231321691639753e-17*x129;
-    const panda_urdf_fp_vec x131 = x69 + x70;
-    const panda_urdf_fp_vec x132 = x128 + x130;
-    const panda_urdf_fp_vec x133 = -x112 + x116 - x131 - x132 - 0.384;
-    const panda_urdf_fp_vec x134 = x133*x5;
-    const panda_urdf_fp_vec x135 = x126 + x134 + 0.0825;
-    const panda_urdf_fp_vec x136 = x135*x6;
-    const panda_urdf_fp_vec x137 = x125*x5;
-    const panda_urdf_fp_vec x138 = 1.9231321691639753e-17*x137;
-    const panda_urdf_fp_vec x139 = x133*x4;
-    const panda_urdf_fp_vec x140 = -1.9231321691639753e-17*x139;
-    const panda_urdf_fp_vec x141 = x81 + x82;
-    const panda_urdf_fp_vec x142 = x138 + x140;
-    const panda_urdf_fp_vec x143 = x118 - x127 + x129 + x141 - x142 + 1.4964876366395115e-51;
-    const panda_urdf_fp_vec x144 = x143*x7;
-    const panda_urdf_fp_vec x145 = x136 + x144;
-    const panda_urdf_fp_vec x146 = x145*x8;
-    const panda_urdf_fp_vec x147 = x91 + x92;
-    const panda_urdf_fp_vec x148 = -3.698437340073337e-34*x112 + 3.698437340073337e-34*x116 + x132 +
-            x135*x94 - x137 + x139 - x143*x93 - x147 - 0.316;
-    const panda_urdf_fp_vec x149 = x148*x9;
-    const panda_urdf_fp_vec x150 = x146 - x149;
-    const panda_urdf_fp_vec x151 = x10*x150;
-    const panda_urdf_fp_vec x152 = x135*x7;
-    const panda_urdf_fp_vec x153 = x143*x6;
-    const panda_urdf_fp_vec x154 = x145*x9;
-    const panda_urdf_fp_vec x155 = x148*x8;
-    const panda_urdf_fp_vec x156 = x101 + x103;
-    const panda_urdf_fp_vec x157 = -7.112583824332279e-51*x112 + 7.112583824332279e-51*x116 +
-            3.698437340073337e-34*x127 - 3.698437340073337e-34*x129 - x142 - x152 + x153 -
-            1.9231321691639753e-17*x154 - 1.9231321691639753e-17*x155 - x156 -
-            5.534665754305669e-85;
-    const panda_urdf_fp_vec x158 = x11*x150;
-    const panda_urdf_fp_vec x159 = x109 + x110;
-    const panda_urdf_fp_vec x160 = -x43 + x44;
-    const panda_urdf_fp_vec x161 = 1.9231321691639753e-17*x35 + 1.9231321691639753e-17*x40;
-    const panda_urdf_fp_vec x162 = -x36 + x37;
-    const panda_urdf_fp_vec x163 = 1.9231321691639753e-17*x28 + 1.9231321691639753e-17*x33;
-    const panda_urdf_fp_vec x164 = x162*x8 - x163*x9;
-    const panda_urdf_fp_vec x165 = x162*x9;
-    const panda_urdf_fp_vec x166 = x163*x8;
-    const panda_urdf_fp_vec x167 = 1.9231321691639753e-17*x165 + 1.9231321691639753e-17*x166 + x28 +
-            x33;
-    const panda_urdf_fp_vec x168 = -x29 + x30;
-    const panda_urdf_fp_vec x169 = 1.9231321691639753e-17*x20 + 1.9231321691639753e-17*x26;
-    const panda_urdf_fp_vec x170 = x168*x6 - x169*x7;
-    const panda_urdf_fp_vec x171 = x168*x7;
-    const panda_urdf_fp_vec x172 = x169*x6;
-    const panda_urdf_fp_vec x173 = 1.9231321691639753e-17*x171 + 1.9231321691639753e-17*x172;
-    const panda_urdf_fp_vec x174 = x173 - x20 - x26;
-    const panda_urdf_fp_vec x175 = x170*x8 - x174*x9;
-    const panda_urdf_fp_vec x176 = x170*x9;
-    const panda_urdf_fp_vec x177 = x174*x8;
-    const panda_urdf_fp_vec x178 = x169 + x171 + x172 + 1.9231321691639753e-17*x176 +
-            1.9231321691639753e-17*x177;
-    const panda_urdf_fp_vec x179 = -x22 + x23;
-    const panda_urdf_fp_vec x180 = 1.9231321691639753e-17*x17 + 1.9231321691639753e-17*x18;
-    const panda_urdf_fp_vec x181 = x179*x4 - x180*x5;
-    const panda_urdf_fp_vec x182 = x179*x5;
-    const panda_urdf_fp_vec x183 = x180*x4;
-    const panda_urdf_fp_vec x184 = 1.9231321691639753e-17*x182 + 1.9231321691639753e-17*x183;
-    const panda_urdf_fp_vec x185 = x17 + x18 + x184;
-    const panda_urdf_fp_vec x186 = x181*x6 - x185*x7;
-    const panda_urdf_fp_vec x187 = x181*x7;
-    const panda_urdf_fp_vec x188 = x185*x6;
-    const panda_urdf_fp_vec x189 = 1.9231321691639753e-17*x187 + 1.9231321691639753e-17*x188;
-    const panda_urdf_fp_vec x190 = x180 - x182 - x183 + x189;
-    const panda_urdf_fp_vec x191 = x186*x8 - x190*x9;
-    const panda_urdf_fp_vec x192 = x186*x9;
-    const panda_urdf_fp_vec x193 = x190*x8;
-    const panda_urdf_fp_vec x194 = -3.698437340073337e-34*x17 - 3.698437340073337e-34*x18 + x184 +
-            x187 + x188 + 1.9231321691639753e-17*x192 + 1.9231321691639753e-17*x193;
-    const panda_urdf_fp_vec x195 = 1.6923563088642982e-18*x0;
-    const panda_urdf_fp_vec x196 = 4.046270083921004e-18*x1;
-    const panda_urdf_fp_vec x197 = x195 + x196;
-    const panda_urdf_fp_vec x198 = -x197*x3 + x2*x21;
-    const panda_urdf_fp_vec x199 = x21*x3;
-    const panda_urdf_fp_vec x200 = x197*x2;
-    const panda_urdf_fp_vec x201 = x16 + 1.9231321691639753e-17*x199 + 1.9231321691639753e-17*x200;
-    const panda_urdf_fp_vec x202 = x198*x4 - x201*x5;
-    const panda_urdf_fp_vec x203 = x198*x5;
-    const panda_urdf_fp_vec x204 = x201*x4;
-    const panda_urdf_fp_vec x205 = 1.9231321691639753e-17*x203 + 1.9231321691639753e-17*x204;
-    const panda_urdf_fp_vec x206 = -x197 + x199 + x200 + x205;
-    const panda_urdf_fp_vec x207 = x202*x6 - x206*x7;
-    const panda_urdf_fp_vec x208 = 1.9231321691639753e-17*x3;
-    const panda_urdf_fp_vec x209 = 1.9231321691639753e-17*x2;
-    const panda_urdf_fp_vec x210 = -3.254624859264536e-35*x0 - 7.781512163514301e-35*x1 + x197*x209
-            + x202*x94 - x203 - x204 + x206*x93 + x208*x21;
-    const panda_urdf_fp_vec x211 = x207*x8 - x210*x9;
-    const panda_urdf_fp_vec x212 = x202*x7;
-    const panda_urdf_fp_vec x213 = x206*x6;
-    const panda_urdf_fp_vec x214 = x207*x9;
-    const panda_urdf_fp_vec x215 = x210*x8;
-    const panda_urdf_fp_vec x216 = 6.259073765412405e-52*x0 + 1.4964876366395115e-51*x1 -
-            3.698437340073337e-34*x199 - 3.698437340073337e-34*x200 + x205 + x212 + x213 +
-            1.9231321691639753e-17*x214 + 1.9231321691639753e-17*x215;
-    const panda_urdf_fp_vec x217 = -x104 - x105;
-    const panda_urdf_fp_vec x218 = 1.9231321691639753e-17*x90 - 1.9231321691639753e-17*x97;
-    const panda_urdf_fp_vec x219 = -x100 + x102;
-    const panda_urdf_fp_vec x220 = 1.9231321691639753e-17*x80 + 1.9231321691639753e-17*x88;
-    const panda_urdf_fp_vec x221 = x219*x8 - x220*x9;
-    const panda_urdf_fp_vec x222 = x219*x9;
-    const panda_urdf_fp_vec x223 = x220*x8;
-    const panda_urdf_fp_vec x224 = 1.9231321691639753e-17*x222 + 1.9231321691639753e-17*x223 + x80 +
-            x88;
-    const panda_urdf_fp_vec x225 = -x83 + x84;
-    const panda_urdf_fp_vec x226 = 1.9231321691639753e-17*x68 + 1.9231321691639753e-17*x78;
-    const panda_urdf_fp_vec x227 = x225*x6 - x226*x7;
-    const panda_urdf_fp_vec x228 = x225*x7;
-    const panda_urdf_fp_vec x229 = x226*x6;
-    const panda_urdf_fp_vec x230 = 1.9231321691639753e-17*x228 + 1.9231321691639753e-17*x229;
-    const panda_urdf_fp_vec x231 = x230 - x68 - x78;
-    const panda_urdf_fp_vec x232 = x227*x8 - x231*x9;
-    const panda_urdf_fp_vec x233 = x227*x9;
-    const panda_urdf_fp_vec x234 = x231*x8;
-    const panda_urdf_fp_vec x235 = x226 + x228 + x229 + 1.9231321691639753e-17*x233 +
-            1.9231321691639753e-17*x234;
-    const panda_urdf_fp_vec x236 = -x71 + x73;
-    const panda_urdf_fp_vec x237 = 1.9231321691639753e-17*x65 + 1.9231321691639753e-17*x66;
-    const panda_urdf_fp_vec x238 = x236*x4 - x237*x5;
-    const panda_urdf_fp_vec x239 = x236*x5;
-    const panda_urdf_fp_vec x240 = x237*x4;
-    const panda_urdf_fp_vec x241 = 1.9231321691639753e-17*x239 + 1.9231321691639753e-17*x240;
-    const panda_urdf_fp_vec x242 = x241 + x65 + x66;
-    const panda_urdf_fp_vec x243 = x238*x6 - x242*x7;
-    const panda_urdf_fp_vec x244 = x238*x7;
-    const panda_urdf_fp_vec x245 = x242*x6;
-    const panda_urdf_fp_vec x246 = 1.9231321691639753e-17*x244 + 1.9231321691639753e-17*x245;
-    const panda_urdf_fp_vec x247 = x237 - x239 - x240 + x246;
-    const panda_urdf_fp_vec x248 = x243*x8 - x247*x9;
-    const panda_urdf_fp_vec x249 = x243*x9;
-    const panda_urdf_fp_vec x250 = x247*x8;
-    const panda_urdf_fp_vec x251 = x241 + x244 + x245 + 1.9231321691639753e-17*x249 +
-            1.9231321691639753e-17*x250 - 3.698437340073337e-34*x65 - 3.698437340073337e-34*x66;
-    const panda_urdf_fp_vec x252 = -x51 + x57;
-    const panda_urdf_fp_vec x253 = 1.9231321691639753e-17*x62;
-    const panda_urdf_fp_vec x254 = 1.9231321691639753e-17*x63;
-    const panda_urdf_fp_vec x255 = x253 + x254;
-    const panda_urdf_fp_vec x256 = x2*x252 - x255*x3;
-    const panda_urdf_fp_vec x257 = x252*x3;
-    const panda_urdf_fp_vec x258 = x2*x255;
-    const panda_urdf_fp_vec x259 = 1.9231321691639753e-17*x257 + 1.9231321691639753e-17*x258 + x62 +
-            x63;
-    const panda_urdf_fp_vec x260 = x256*x4 - x259*x5;
-    const panda_urdf_fp_vec x261 = x256*x5;
-    const panda_urdf_fp_vec x262 = x259*x4;
-    const panda_urdf_fp_vec x263 = 1.9231321691639753e-17*x261 + 1.9231321691639753e-17*x262;
-    const panda_urdf_fp_vec x264 = -x255 + x257 + x258 + x263;
-    const panda_urdf_fp_vec x265 = x260*x6 - x264*x7;
-    const panda_urdf_fp_vec x266 = x208*x252 + x209*x255 + x260*x94 - x261 - x262 + x264*x93 -
-            3.698437340073337e-34*x62 - 3.698437340073337e-34*x63;
-    const panda_urdf_fp_vec x267 = x265*x8 - x266*x9;
-    const panda_urdf_fp_vec x268 = x260*x7;
-    const panda_urdf_fp_vec x269 = x264*x6;
-    const panda_urdf_fp_vec x270 = x265*x9;
-    const panda_urdf_fp_vec x271 = x266*x8;
-    const panda_urdf_fp_vec x272 = -3.698437340073337e-34*x257 - 3.698437340073337e-34*x258 + x263 +
-            x268 + x269 + 1.9231321691639753e-17*x270 + 1.9231321691639753e-17*x271 +
-            7.112583824332279e-51*x62 + 7.112583824332279e-51*x63;
-    const panda_urdf_fp_vec x273 = x0*x59 - x1*x114;
-    const panda_urdf_fp_vec x274 = x1*x59;
-    const panda_urdf_fp_vec x275 = 1.9231321691639753e-17*x274;
-    const panda_urdf_fp_vec x276 = x0*x114;
-    const panda_urdf_fp_vec x277 = 1.9231321691639753e-17*x276;
-    const panda_urdf_fp_vec x278 = x275 + x277;
-    const panda_urdf_fp_vec x279 = x278 + x49;
-    const panda_urdf_fp_vec x280 = x2*x273 - x279*x3;
-    const panda_urdf_fp_vec x281 = x273*x3;
-    const panda_urdf_fp_vec x282 = x2*x279;
-    const panda_urdf_fp_vec x283 = x131 + x274 + x276 + 1.9231321691639753e-17*x281 +
-            1.9231321691639753e-17*x282;
-    const panda_urdf_fp_vec x284 = x280*x4 - x283*x5;
-    const panda_urdf_fp_vec x285 = x280*x5;
-    const panda_urdf_fp_vec x286 = x283*x4;
-    const panda_urdf_fp_vec x287 = 1.9231321691639753e-17*x285 + 1.9231321691639753e-17*x286;
-    const panda_urdf_fp_vec x288 = -x141 - x278 + x281 + x282 + x287;
-    const panda_urdf_fp_vec x289 = x284*x6 - x288*x7;
-    const panda_urdf_fp_vec x290 = -x147 + x208*x273 + x209*x279 - 3.698437340073337e-34*x274 -
-            3.698437340073337e-34*x276 + x284*x94 - x285 - x286 + x288*x93;
-    const panda_urdf_fp_vec x291 = x289*x8 - x290*x9;
-    const panda_urdf_fp_vec x292 = x284*x7;
-    const panda_urdf_fp_vec x293 = x288*x6;
-    const panda_urdf_fp_vec x294 = x289*x9;
-    const panda_urdf_fp_vec x295 = x290*x8;
-    const panda_urdf_fp_vec x296 = x156 + 7.112583824332279e-51*x274 + 7.112583824332279e-51*x276 -
-            3.698437340073337e-34*x281 - 3.698437340073337e-34*x282 + x287 + x292 + x293 +
-            1.9231321691639753e-17*x294 + 1.9231321691639753e-17*x295;
-    const panda_urdf_fp_vec x297 = -x154 - x155;
-    const panda_urdf_fp_vec x298 = 1.9231321691639753e-17*x146 - 1.9231321691639753e-17*x149;
-    const panda_urdf_fp_vec x299 = -x152 + x153;
-    const panda_urdf_fp_vec x300 = 1.9231321691639753e-17*x136 + 1.9231321691639753e-17*x144;
-    const panda_urdf_fp_vec x301 = x299*x8 - x300*x9;
-    const panda_urdf_fp_vec x302 = x299*x9;
-    const panda_urdf_fp_vec x303 = x300*x8;
-    const panda_urdf_fp_vec x304 = x136 + x144 + 1.9231321691639753e-17*x302 +
-            1.9231321691639753e-17*x303;
-    const panda_urdf_fp_vec x305 = -x137 + x139;
-    const panda_urdf_fp_vec x306 = 1.9231321691639753e-17*x126 + 1.9231321691639753e-17*x134;
-    const panda_urdf_fp_vec x307 = x305*x6 - x306*x7;
-    const panda_urdf_fp_vec x308 = x305*x7;
-    const panda_urdf_fp_vec x309 = x306*x6;
-    const panda_urdf_fp_vec x310 = 1.9231321691639753e-17*x308 + 1.9231321691639753e-17*x309;
-    const panda_urdf_fp_vec x311 = -x126 - x134 + x310;
-    const panda_urdf_fp_vec x312 = x307*x8 - x311*x9;
-    const panda_urdf_fp_vec x313 = x307*x9;
-    const panda_urdf_fp_vec x314 = x311*x8;
-    const panda_urdf_fp_vec x315 = x306 + x308 + x309 + 1.9231321691639753e-17*x313 +
-            1.9231321691639753e-17*x314;
-    const panda_urdf_fp_vec x316 = -x127 + x129;
-    const panda_urdf_fp_vec x317 = 1.9231321691639753e-17*x123 + 1.9231321691639753e-17*x124;
-    const panda_urdf_fp_vec x318 = x316*x4 - x317*x5;
-    const panda_urdf_fp_vec x319 = x316*x5;
-    const panda_urdf_fp_vec x320 = x317*x4;
-    const panda_urdf_fp_vec x321 = 1.9231321691639753e-17*x319 + 1.9231321691639753e-17*x320;
-    const panda_urdf_fp_vec x322 = x123 + x124 + x321;
-    const panda_urdf_fp_vec x323 = x318*x6 - x322*x7;
-    const panda_urdf_fp_vec x324 = x318*x7;
-    const panda_urdf_fp_vec x325 = x322*x6;
-    const panda_urdf_fp_vec x326 = 1.9231321691639753e-17*x324 + 1.9231321691639753e-17*x325;
-    const panda_urdf_fp_vec x327 = x317 - x319 - x320 + x326;
-    const panda_urdf_fp_vec x328 = x323*x8 - x327*x9;
-    const panda_urdf_fp_vec x329 = x323*x9;
-    const panda_urdf_fp_vec x330 = x327*x8;
-    const panda_urdf_fp_vec x331 = -3.698437340073337e-34*x123 - 3.698437340073337e-34*x124 + x321 +
-            x324 + x325 + 1.9231321691639753e-17*x329 + 1.9231321691639753e-17*x330;
-    const panda_urdf_fp_vec x332 = -x112 + x116;
-    const panda_urdf_fp_vec x333 = 1.9231321691639753e-17*x120;
-    const panda_urdf_fp_vec x334 = 1.9231321691639753e-17*x121;
-    const panda_urdf_fp_vec x335 = x333 + x334;
-    const panda_urdf_fp_vec x336 = x2*x332 - x3*x335;
-    const panda_urdf_fp_vec x337 = x3*x332;
-    const panda_urdf_fp_vec x338 = x2*x335;
-    const panda_urdf_fp_vec x339 = x120 + x121 + 1.9231321691639753e-17*x337 +
-            1.9231321691639753e-17*x338;
-    const panda_urdf_fp_vec x340 = x336*x4 - x339*x5;
-    const panda_urdf_fp_vec x341 = x336*x5;
-    const panda_urdf_fp_vec x342 = x339*x4;
-    const panda_urdf_fp_vec x343 = 1.9231321691639753e-17*x341 + 1.9231321691639753e-17*x342;
-    const panda_urdf_fp_vec x344 = -x335 + x337 + x338 + x343;
-    const panda_urdf_fp_vec x345 = x340*x6 - x344*x7;
-    const panda_urdf_fp_vec x346 = -3.698437340073337e-34*x120 - 3.698437340073337e-34*x121 +
-            x208*x332 + x209*x335 + x340*x94 - x341 - x342 + x344*x93;
-    const panda_urdf_fp_vec x347 = x345*x8 - x346*x9;
-    const panda_urdf_fp_vec x348 = x340*x7;
-    const panda_urdf_fp_vec x349 = x344*x6;
-    const panda_urdf_fp_vec x350 = x345*x9;
-    const panda_urdf_fp_vec x351 = x346*x8;
-    const panda_urdf_fp_vec x352 = 7.112583824332279e-51*x120 + 7.112583824332279e-51*x121 -
-            3.698437340073337e-34*x337 - 3.698437340073337e-34*x338 + x343 + x348 + x349 +
-            1.9231321691639753e-17*x350 + 1.9231321691639753e-17*x351;
-    const panda_urdf_fp_vec x353 = x0*x49 - x1*x55;
-    const panda_urdf_fp_vec x354 = x0*x55;
-    const panda_urdf_fp_vec x355 = 1.9231321691639753e-17*x354;
-    const panda_urdf_fp_vec x356 = x1*x49;
-    const panda_urdf_fp_vec x357 = 1.9231321691639753e-17*x356;
-    const panda_urdf_fp_vec x358 = x355 + x357;
-    const panda_urdf_fp_vec x359 = x358 - x59;
-    const panda_urdf_fp_vec x360 = x2*x353 - x3*x359;
-    const panda_urdf_fp_vec x361 = x3*x353;
-    const panda_urdf_fp_vec x362 = x2*x359;
-    const panda_urdf_fp_vec x363 = x354 + x356 + 1.9231321691639753e-17*x361 +
-            1.9231321691639753e-17*x362 - x75;
-    const panda_urdf_fp_vec x364 = x360*x4 - x363*x5;
-    const panda_urdf_fp_vec x365 = x360*x5;
-    const panda_urdf_fp_vec x366 = x363*x4;
-    const panda_urdf_fp_vec x367 = 1.9231321691639753e-17*x365 + 1.9231321691639753e-17*x366;
-    const panda_urdf_fp_vec x368 = -x358 + x361 + x362 + x367 - x86;
-    const panda_urdf_fp_vec x369 = x364*x6 - x368*x7;
-    const panda_urdf_fp_vec x370 = x208*x353 + x209*x359 - 3.698437340073337e-34*x354 -
-            3.698437340073337e-34*x356 + x364*x94 - x365 - x366 + x368*x93 + x95;
-    const panda_urdf_fp_vec x371 = x369*x8 - x370*x9;
-    const panda_urdf_fp_vec x372 = x364*x7;
-    const panda_urdf_fp_vec x373 = x368*x6;
-    const panda_urdf_fp_vec x374 = x369*x9;
-    const panda_urdf_fp_vec x375 = x370*x8;
-    const panda_urdf_fp_vec x376 = -x106 + 7.112583824332279e-51*x354 + 7.112583824332279e-51*x356 -
-            3.698437340073337e-34*x361 - 3.698437340073337e-34*x362 + x367 + x372 + x373 +
-            1.9231321691639753e-17*x374 + 1.9231321691639753e-17*x375;
-    const panda_urdf_fp_vec x377 = x109 - x110;
-    const panda_urdf_fp_vec x378 = x10*x157;
-    const panda_urdf_fp_vec x379 = x11*x157;
-    const panda_urdf_fp_vec x380 = x10*x45;
-    const panda_urdf_fp_vec x381 = x10*x107;
-    const panda_urdf_fp_vec x382 = x11*x45;
-    const panda_urdf_fp_vec x383 = x107*x11;
-    const panda_urdf_fp_vec x384 = x151 + x379;
-    const panda_urdf_fp_vec x385 = x158 - x378;
-    const panda_urdf_fp_vec x386 = x382 + x42;
-    const panda_urdf_fp_vec x387 = -x380 + x46;
-    const panda_urdf_fp_vec x388 = -x108 + x381;
-    const panda_urdf_fp_vec x389 = x383 + x99;
-    (void)q;
-    pos[0] = x386;
-    pos[1] = x387;
-    pos[2] = -2.877943514777615e-68*x0 + 1.203702610743489e-68*x1 - 7.112583824332279e-51*x22 +
-            7.112583824332279e-51*x23 + 3.698437340073337e-34*x29 - 3.698437340073337e-34*x30 + x38
-            - x43 + x44 + 0.333;
-    pos[3] = x389;
-    pos[4] = -x388;
-    pos[5] = 1.9231321691639753e-17*x100 - 1.9231321691639753e-17*x102 - x104 - x105 + x377 +
-            1.3678438758448739e-67*x51 - 1.3678438758448739e-67*x57 - 7.112583824332279e-51*x71 +
-            7.112583824332279e-51*x73 + 3.698437340073337e-34*x83 - 3.698437340073337e-34*x84 +
-            0.333;
-    pos[6] = x384;
-    pos[7] = x385;
-    pos[8] = 1.3678438758448739e-67*x112 - 1.3678438758448739e-67*x116 - 7.112583824332279e-51*x127
-            + 7.112583824332279e-51*x129 + 3.698437340073337e-34*x137 - 3.698437340073337e-34*x139 +
-            1.9231321691639753e-17*x152 - 1.9231321691639753e-17*x153 - x154 - x155 + x159 + 0.333;
-    jac[0] = -x387;
-    jac[1] = x10*x160 - x11*x161;
-    jac[2] = x10*x164 - x11*x167;
-    jac[3] = x10*x175 - x11*x178;
-    jac[4] = x10*x191 - x11*x194;
-    jac[5] = x10*x211 - x11*x216;
-    jac[6] = panda_urdf_fp_splat(0.0);
-    jac[7] = x386;
-    jac[8] = x10*x161 + x11*x160;
-    jac[9] = x10*x167 + x11*x164;
-    jac[10] = x10*x178 + x11*x175;
-    jac[11] = x10*x194 + x11*x191;
-    jac[12] = x10*x216 + x11*x211;
-    jac[13] = panda_urdf_fp_splat(0.0);
-    jac[14] = panda_urdf_fp_splat(0.0);
-    jac[15] = -x35 - x40;
-    jac[16] = x163 - x165 - x166;
-    jac[17] = x173 - x176 - x177 + 3.698437340073337e-34*x20 + 3.698437340073337e-34*x26;
-    jac[18] = -7.112583824332279e-51*x17 - 7.112583824332279e-51*x18 + 3.698437340073337e-34*x182 +
-            3.698437340073337e-34*x183 + x189 - x192 - x193;
-    jac[19] = 1.203702610743489e-68*x0 + 2.877943514777615e-68*x1 - 7.112583824332279e-51*x199 -
-            7.112583824332279e-51*x200 + 3.698437340073337e-34*x203 + 3.698437340073337e-34*x204 +
-            1.9231321691639753e-17*x212 + 1.9231321691639753e-17*x213 - x214 - x215;
-    jac[20] = panda_urdf_fp_splat(0.0);
-    jac[21] = x388;
-    jac[22] = x10*x217 - x11*x218;
-    jac[23] = x10*x221 - x11*x224;
-    jac[24] = x10*x232 - x11*x235;
-    jac[25] = x10*x248 - x11*x251;
-    jac[26] = x10*x267 - x11*x272;
-    jac[27] = x10*x291 - x11*x296;
-    jac[28] = x389;
-    jac[29] = x10*x218 + x11*x217;
-    jac[30] = x10*x224 + x11*x221;
-    jac[31] = x10*x235 + x11*x232;
-    jac[32] = x10*x251 + x11*x248;
-    jac[33] = x10*x272 + x11*x267;
-    jac[34] = x10*x296 + x11*x291;
-    jac[35] = panda_urdf_fp_splat(0.0);
-    jac[36] = -x90 + x97;
-    jac[37] = x220 - x222 - x223;
-    jac[38] = x230 - x233 - x234 + 3.698437340073337e-34*x68 + 3.698437340073337e-34*x78;
-    jac[39] = 3.698437340073337e-34*x239 + 3.698437340073337e-34*x240 + x246 - x249 - x250 -
-            7.112583824332279e-51*x65 - 7.112583824332279e-51*x66;
-    jac[40] = -7.112583824332279e-51*x257 - 7.112583824332279e-51*x258 + 3.698437340073337e-34*x261
-            + 3.698437340073337e-34*x262 + 1.9231321691639753e-17*x268 + 1.9231321691639753e-17*x269
-            - x270 - x271 + 1.3678438758448739e-67*x62 + 1.3678438758448739e-67*x63;
-    jac[41] = x159 + 1.3678438758448739e-67*x274 + 1.3678438758448739e-67*x276 -
-            7.112583824332279e-51*x281 - 7.112583824332279e-51*x282 + 3.698437340073337e-34*x285 +
-            3.698437340073337e-34*x286 + 1.9231321691639753e-17*x292 + 1.9231321691639753e-17*x293 -
-            x294 - x295;
-    jac[42] = -x385;
-    jac[43] = x10*x297 - x11*x298;
-    jac[44] = x10*x301 - x11*x304;
-    jac[45] = x10*x312 - x11*x315;
-    jac[46] = x10*x328 - x11*x331;
-    jac[47] = x10*x347 - x11*x352;
-    jac[48] = x10*x371 - x11*x376;
-    jac[49] = x384;
-    jac[50] = x10*x298 + x11*x297;
-    jac[51] = x10*x304 + x11*x301;
-    jac[52] = x10*x315 + x11*x312;
-    jac[53] = x10*x331 + x11*x328;
-    jac[54] = x10*x352 + x11*x347;
-    jac[55] = x10*x376 + x11*x371;
-    jac[56] = panda_urdf_fp_splat(0.0);
-    jac[57] = -x146 + x149;
-    jac[58] = x300 - x302 - x303;
-    jac[59] = 3.698437340073337e-34*x126 + 3.698437340073337e-34*x134 + x310 - x313 - x314;
-    jac[60] = -7.112583824332279e-51*x123 - 7.112583824332279e-51*x124 + 3.698437340073337e-34*x319
-            + 3.698437340073337e-34*x320 + x326 - x329 - x330;
-    jac[61] = 1.3678438758448739e-67*x120 + 1.3678438758448739e-67*x121 - 7.112583824332279e-51*x337
-            - 7.112583824332279e-51*x338 + 3.698437340073337e-34*x341 + 3.698437340073337e-34*x342 +
-            1.9231321691639753e-17*x348 + 1.9231321691639753e-17*x349 - x350 - x351;
-    jac[62] = 1.3678438758448739e-67*x354 + 1.3678438758448739e-67*x356 - 7.112583824332279e-51*x361
-            - 7.112583824332279e-51*x362 + 3.698437340073337e-34*x365 + 3.698437340073337e-34*x366 +
-            1.9231321691639753e-17*x372 + 1.9231321691639753e-17*x373 - x374 - x375 - x377;
-}
-
-/* sc at q from sc0 at q0, lane by lane as panda_urdf_pose_turn and panda_urdf_pose_trig: the
- * lanes of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where
- * refresh is set. */
-PANDA_URDF_FP_INLINE void panda_urdf_pose_vturn(
-    const panda_urdf_fp_vec q0[7],
-    const panda_urdf_fp_vec q[7],
-    const panda_urdf_fp_vec sc0[14],
-    panda_urdf_fp_vec sc[14],
-    panda_urdf_fp_mask go,
-    panda_urdf_fp_mask refresh)
-{
-    const panda_urdf_fp_mask e0 = panda_urdf_fp_vturn(sc0 + 0, q[5] - q0[5], sc + 0);
-    const panda_urdf_fp_mask e1 = panda_urdf_fp_vturn(sc0 + 2, q[4] - q0[4], sc + 2);
-    const panda_urdf_fp_mask e2 = panda_urdf_fp_vturn(sc0 + 4, q[3] - q0[3], sc + 4);
-    const panda_urdf_fp_mask e3 = panda_urdf_fp_vturn(sc0 + 6, q[2] - q0[2], sc + 6);
-    const panda_urdf_fp_mask e4 = panda_urdf_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const panda_urdf_fp_mask e5 = panda_urdf_fp_vturn(sc0 + 10, q[0] - q0[0], sc + 10);
-    const panda_urdf_fp_mask e6 = panda_urdf_fp_vturn(sc0 + 12, q[6] - q0[6], sc + 12);
-    const panda_urdf_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5 | e6);
-    if (panda_urdf_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                panda_urdf_real ql[7];
-                panda_urdf_real scl[14];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ql[6] = q[6][l];
-                panda_urdf_pose_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-                sc[12][l] = scl[12];
-                sc[13][l] = scl[13];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[5][l]);
-                    sc[1][l] = cos(q[5][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[4][l]);
-                    sc[3][l] = cos(q[4][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[3][l]);
-                    sc[5][l] = cos(q[3][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[2][l]);
-                    sc[7][l] = cos(q[2][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[0][l]);
-                    sc[11][l] = cos(q[0][l]);
-                }
-                if (e6[l]) {
-                    sc[12][l] = sin(q[6][l]);
-                    sc[13][l] = cos(q[6][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PANDA_URDF_FP_INLINE panda_urdf_fp_vec panda_urdf_pose_vresidual(
-    const panda_urdf_fp_vec pos[9],
-    const panda_urdf_fp_vec x[9],
-    panda_urdf_fp_vec r[9])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    const panda_urdf_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]
-        + r[4] * r[4] + r[5] * r[5] + r[6] * r[6] + r[7] * r[7] + r[8] * r[8];
-    return panda_urdf_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PANDA_URDF_FP_INLINE void panda_urdf_pose_vdirection(
-    const panda_urdf_pose_pack *pk,
-    panda_urdf_fp_vec d[7])
-{
-    const panda_urdf_fp_vec e0 = pk->r[0];
-    const panda_urdf_fp_vec e1 = pk->r[1];
-    const panda_urdf_fp_vec e2 = pk->r[2];
-    const panda_urdf_fp_vec e3 = pk->r[3];
-    const panda_urdf_fp_vec e4 = pk->r[4];
-    const panda_urdf_fp_vec e5 = pk->r[5];
-    const panda_urdf_fp_vec e6 = pk->r[6];
-    const panda_urdf_fp_vec e7 = pk->r[7];
-    const panda_urdf_fp_vec e8 = pk->r[8];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[7] * e1 + pk->jac[14] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[8] * e1 + pk->jac[15] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[9] * e1 + pk->jac[16] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[10] * e1 + pk->jac[17] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[11] * e1 + pk->jac[18] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[12] * e1 + pk->jac[19] * e2;
-    d[6] = pk->jac[6] * e0 + pk->jac[13] * e1 + pk->jac[20] * e2;
-    /* point 'pose_x' */
-    d[0] += pk->jac[21] * e3 + pk->jac[28] * e4 + pk->jac[35] * e5;
-    d[1] += pk->jac[22] * e3 + pk->jac[29] * e4 + pk->jac[36] * e5;
-    d[2] += pk->jac[23] * e3 + pk->jac[30] * e4 + pk->jac[37] * e5;
-    d[3] += pk->jac[24] * e3 + pk->jac[31] * e4 + pk->jac[38] * e5;
-    d[4] += pk->jac[25] * e3 + pk->jac[32] * e4 + pk->jac[39] * e5;
-    d[5] += pk->jac[26] * e3 + pk->jac[33] * e4 + pk->jac[40] * e5;
-    d[6] += pk->jac[27] * e3 + pk->jac[34] * e4 + pk->jac[41] * e5;
-    /* point 'pose_y' */
-    d[0] += pk->jac[42] * e6 + pk->jac[49] * e7 + pk->jac[56] * e8;
-    d[1] += pk->jac[43] * e6 + pk->jac[50] * e7 + pk->jac[57] * e8;
-    d[2] += pk->jac[44] * e6 + pk->jac[51] * e7 + pk->jac[58] * e8;
-    d[3] += pk->jac[45] * e6 + pk->jac[52] * e7 + pk->jac[59] * e8;
-    d[4] += pk->jac[46] * e6 + pk->jac[53] * e7 + pk->jac[60] * e8;
-    d[5] += pk->jac[47] * e6 + pk->jac[54] * e7 + pk->jac[61] * e8;
-    d[6] += pk->jac[48] * e6 + pk->jac[55] * e7 + pk->jac[62] * e8;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PANDA_URDF_FP_INLINE void panda_urdf_pose_vclamp(panda_urdf_fp_vec q[7])
-{
-    q[0] = panda_urdf_fp_blend(q[0] < -2.8973, panda_urdf_fp_splat(-2.8973),
-            panda_urdf_fp_blend(q[0] > 2.8973, panda_urdf_fp_splat(2.8973), q[0]));
-    q[1] = panda_urdf_fp_blend(q[1] < -1.7628, panda_urdf_fp_splat(-1.7628),
-            panda_urdf_fp_blend(q[1] > 1.7628, panda_urdf_fp_splat(1.7628), q[1]));
-    q[2] = panda_urdf_fp_blend(q[2] < -2.8973, panda_urdf_fp_splat(-2.8973),
-            panda_urdf_fp_blend(q[2] > 2.8973, panda_urdf_fp_splat(2.8973), q[2]));
-    q[3] = panda_urdf_fp_blend(q[3] < -3.0718, panda_urdf_fp_splat(-3.0718),
-            panda_urdf_fp_blend(q[3] > -0.0698, panda_urdf_fp_splat(-0.0698), q[3]));
-    q[4] = panda_urdf_fp_blend(q[4] < -2.8973, panda_urdf_fp_splat(-2.8973),
-            panda_urdf_fp_blend(q[4] > 2.8973, panda_urdf_fp_splat(2.8973), q[4]));
-    q[5] = panda_urdf_fp_blend(q[5] < -0.0175, panda_urdf_fp_splat(-0.0175),
-            panda_urdf_fp_blend(q[5] > 3.7525, panda_urdf_fp_splat(3.7525), q[5]));
-    q[6] = panda_urdf_fp_blend(q[6] < -2.8973, panda_urdf_fp_splat(-2.8973),
-            panda_urdf_fp_blend(q[6] > 2.8973, panda_urdf_fp_splat(2.8973), q[6]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PANDA_URDF_FP_INLINE void panda_urdf_pose_pack_stop(
-    panda_urdf_pose_pack *pk,
-    panda_urdf_fp_mask m,
-    panda_urdf_fp_status status)
-{
-    int l;
-    if (!panda_urdf_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * panda_urdf_pose_iterate; 1 while a lane goes on. */
-PANDA_URDF_FP_INLINE int panda_urdf_pose_pack_iterate(
-    panda_urdf_pose_pack *pk,
-    const panda_urdf_fp_vec x[9],
-    const panda_urdf_fp_config *cfg)
-{
-    panda_urdf_fp_vec d[7];
-    panda_urdf_fp_vec q0[7];
-    panda_urdf_fp_vec sc0[14];
-    panda_urdf_fp_vec err;
-    const panda_urdf_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    panda_urdf_fp_mask go = pk->live & ~converged;
-    panda_urdf_fp_mask failed;
-    panda_urdf_fp_mask accepted;
-    panda_urdf_pose_pack_stop(pk, converged, PANDA_URDF_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        panda_urdf_pose_pack_stop(pk, go, PANDA_URDF_FP_MAX_ITER);
-        go = (panda_urdf_fp_mask){0};
-    }
-    pk->live = go;
-    if (!panda_urdf_fp_any(go)) {
+    panda_urdf_pose_lane lane;
+    if (!panda_urdf_pose_open(&lane, steps, x, q0)) {
         return 0;
     }
-    panda_urdf_pose_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    q0[6] = pk->q[6];
-    {
-        const panda_urdf_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-        pk->q[6] = q0[6] + half_a * d[6];
-    }
-    if (cfg->clamp) {
-        panda_urdf_pose_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0)
-        & (pk->q[6] - pk->q[6] == 0.0));
-    panda_urdf_pose_pack_stop(pk, failed, PANDA_URDF_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    sc0[12] = pk->sc[12];
-    sc0[13] = pk->sc[13];
-    panda_urdf_pose_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    panda_urdf_pose_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-    err = panda_urdf_pose_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = panda_urdf_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = panda_urdf_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = panda_urdf_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = panda_urdf_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = panda_urdf_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = panda_urdf_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->q[6] = panda_urdf_fp_blend(accepted, pk->q[6], q0[6]);
-    pk->sc[0] = panda_urdf_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = panda_urdf_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = panda_urdf_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = panda_urdf_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = panda_urdf_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = panda_urdf_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = panda_urdf_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = panda_urdf_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = panda_urdf_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = panda_urdf_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = panda_urdf_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = panda_urdf_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->sc[12] = panda_urdf_fp_blend(accepted, pk->sc[12], sc0[12]);
-    pk->sc[13] = panda_urdf_fp_blend(accepted, pk->sc[13], sc0[13]);
-    pk->err = panda_urdf_fp_blend(accepted, err, pk->err);
-    panda_urdf_pose_pack_stop(pk, failed, PANDA_URDF_FP_DIVERGED);
-    pk->turns = panda_urdf_fp_blend(accepted, panda_urdf_fp_blend(pk->turns == 63.0,
-            panda_urdf_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (panda_urdf_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return panda_urdf_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void panda_urdf_pose_pack_load(
-    panda_urdf_pose_pack *pk,
-    int l,
-    const panda_urdf_pose_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PANDA_URDF_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 14; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 63; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (panda_urdf_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 14; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 63; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as panda_urdf_pose_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-PANDA_URDF_FP_INLINE void panda_urdf_pose_pack_start(
-    panda_urdf_pose_pack *pk,
-    size_t k,
-    const panda_urdf_fp_vec x[9],
-    const panda_urdf_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const panda_urdf_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        panda_urdf_fp_vec q0[7];
-        panda_urdf_fp_vec sc0[14];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        q0[6] = pk->q[6];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        sc0[12] = pk->sc[12];
-        sc0[13] = pk->sc[13];
-        for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const panda_urdf_real *traj = q_trajs + (first + (size_t)l) * steps * 7;
-                const panda_urdf_real *last = traj + (k - 1) * 7;
-                const panda_urdf_real *before = traj + (k - 2) * 7;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-                pk->q[6][l] = 2.0 * last[6] - before[6];
-            }
-        }
-        if (cfg->clamp) {
-            panda_urdf_pose_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        panda_urdf_pose_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = panda_urdf_fp_blend(pk->valid, panda_urdf_fp_blend(pk->turns == 63.0,
-                panda_urdf_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        panda_urdf_pose_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = panda_urdf_pose_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PANDA_URDF_FP_PACKS packs of PANDA_URDF_FP_PACK at a time in lock
- * step (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
-static panda_urdf_fp_status panda_urdf_pose_pack_run(
-    size_t count,
-    size_t steps,
-    const panda_urdf_real *x_trajs,
-    const panda_urdf_real *q0s,
-    panda_urdf_real *q_trajs,
-    panda_urdf_real *err,
-    const panda_urdf_fp_config *cfg,
-    panda_urdf_fp_report *reports)
-{
-    panda_urdf_pose_lane ln;
-    panda_urdf_pose_pack pk[PANDA_URDF_FP_PACKS];
-    const size_t group = (size_t)(PANDA_URDF_FP_PACKS * PANDA_URDF_FP_PACK);
-    panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-            for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
-                if (b >= count) {
-                    panda_urdf_pose_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!panda_urdf_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-                    worst = PANDA_URDF_FP_BAD_INPUT;
-                }
-                panda_urdf_pose_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            panda_urdf_fp_vec x[PANDA_URDF_FP_PACKS][9];
-            int busy[PANDA_URDF_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
-                        const panda_urdf_real *target = x_trajs + (b * steps + k) * 9;
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                panda_urdf_pose_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * PANDA_URDF_FP_PACK), steps, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = panda_urdf_pose_pack_iterate(&pk[g], x[g], cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
-                        panda_urdf_real *q_out = q_trajs + (b * steps + k) * 7;
-                        panda_urdf_real ql[7];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        ql[6] = pk[g].q[6][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        q_out[6] = ql[6];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        panda_urdf_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], panda_urdf_pose_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const panda_urdf_fp_solver panda_urdf_pose_solver = {
+    9,
+    &panda_urdf_pose_config,
+    0,
+    panda_urdf_fp_inputs_ok,
+    panda_urdf_pose_follow,
+    panda_urdf_pose_limit,
+};
 
 void panda_urdf_pose_target(const panda_urdf_real T[16], panda_urdf_real x[PANDA_URDF_POSE_DIM])
 {
@@ -2419,41 +1423,7 @@ panda_urdf_fp_status panda_urdf_pose_solve(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *rep)
 {
-    panda_urdf_real q_out[7];
-    panda_urdf_fp_status status;
-    if (cfg == NULL) {
-        cfg = &panda_urdf_pose_config;
-    }
-    if (x_target == NULL || q == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
-        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = panda_urdf_pose_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == PANDA_URDF_FP_BAD_INPUT) {
-        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_urdf_pose_seed(int gn_index, panda_urdf_real q[7])
-{
-    q[0] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + 3.5256 * panda_urdf_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + 3.0020000000000002 * panda_urdf_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + 3.77 * panda_urdf_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 17);
+    return panda_urdf_fp_solve(&panda_urdf_pose_solver, x_target, q, cfg, rep);
 }
 
 panda_urdf_fp_status panda_urdf_pose_solve_restarts(
@@ -2464,66 +1434,11 @@ panda_urdf_fp_status panda_urdf_pose_solve_restarts(
     panda_urdf_fp_report *rep,
     int *used)
 {
-    panda_urdf_fp_report gn_now;
-    panda_urdf_fp_report gn_best;
-    panda_urdf_real gn_start[7];
-    panda_urdf_real gn_kept[7];
-    panda_urdf_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    status = panda_urdf_pose_solve(x_target, q, cfg, &gn_best);
-    if (status == PANDA_URDF_FP_BAD_INPUT) {
-        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != PANDA_URDF_FP_CONVERGED; ++i) {
-        panda_urdf_fp_status gn_attempt;
-        panda_urdf_pose_seed(i, gn_start);
-        gn_attempt = panda_urdf_pose_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PANDA_URDF_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    panda_urdf_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return panda_urdf_fp_solve_restarts(&panda_urdf_pose_solver, x_target, q, restarts, cfg, rep,
+        used);
 }
 
+#ifndef PANDA_URDF_FP_BATCH
 panda_urdf_fp_status panda_urdf_pose_track_batch_report(
     size_t count,
     size_t steps,
@@ -2534,37 +1449,10 @@ panda_urdf_fp_status panda_urdf_pose_track_batch_report(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_urdf_pose_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PANDA_URDF_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    #if PANDA_URDF_FP_SIMD
-    return panda_urdf_pose_pack_run(count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #else
-    if (PANDA_URDF_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const panda_urdf_fp_status status = panda_urdf_pose_follow(steps,
-                x_trajs + b * steps * 9, q0s + b * 7, q_trajs + b * steps * 7,
-                err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return panda_urdf_pose_run(PANDA_URDF_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
-        reports);
-    #endif
+    return panda_urdf_fp_track_batch(&panda_urdf_pose_solver, count, steps, x_trajs, q0s, q_trajs,
+        err, cfg, reports);
 }
+#endif
 
 panda_urdf_fp_status panda_urdf_pose_track_batch(
     size_t count,
@@ -2587,16 +1475,8 @@ panda_urdf_fp_status panda_urdf_pose_track_report(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_urdf_pose_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PANDA_URDF_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    return panda_urdf_pose_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return panda_urdf_fp_track(&panda_urdf_pose_solver, steps, x_traj, q0, q_traj, err, cfg,
+        reports);
 }
 
 panda_urdf_fp_status panda_urdf_pose_track(
@@ -2617,26 +1497,7 @@ panda_urdf_fp_status panda_urdf_pose_limits(
     const panda_urdf_real *q0s,
     panda_urdf_real *limits)
 {
-    panda_urdf_pose_lane lane;
-    panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PANDA_URDF_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !panda_urdf_fp_inputs_ok(&panda_urdf_pose_config)) {
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (panda_urdf_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PANDA_URDF_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return panda_urdf_fp_limits(&panda_urdf_pose_solver, count, steps, x_trajs, q0s, limits);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -2887,55 +1748,6 @@ PANDA_URDF_FP_INLINE void panda_urdf_tool_direction(
     d[6] = st->jac[6] * e0 + st->jac[13] * e1 + st->jac[20] * e2;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PANDA_URDF_FP_INLINE void panda_urdf_tool_clamp(panda_urdf_real q[7])
-{
-    if (q[0] < -2.8973) {
-        q[0] = -2.8973;
-    } else if (q[0] > 2.8973) {
-        q[0] = 2.8973;
-    }
-    if (q[1] < -1.7628) {
-        q[1] = -1.7628;
-    } else if (q[1] > 1.7628) {
-        q[1] = 1.7628;
-    }
-    if (q[2] < -2.8973) {
-        q[2] = -2.8973;
-    } else if (q[2] > 2.8973) {
-        q[2] = 2.8973;
-    }
-    if (q[3] < -3.0718) {
-        q[3] = -3.0718;
-    } else if (q[3] > -0.0698) {
-        q[3] = -0.0698;
-    }
-    if (q[4] < -2.8973) {
-        q[4] = -2.8973;
-    } else if (q[4] > 2.8973) {
-        q[4] = 2.8973;
-    }
-    if (q[5] < -0.0175) {
-        q[5] = -0.0175;
-    } else if (q[5] > 3.7525) {
-        q[5] = 3.7525;
-    }
-    if (q[6] < -2.8973) {
-        q[6] = -2.8973;
-    } else if (q[6] > 2.8973) {
-        q[6] = 2.8973;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PANDA_URDF_FP_INLINE int panda_urdf_tool_limited(const panda_urdf_real q[7])
-{
-    return q[0] <= -2.8973 || q[0] >= 2.8973 || q[1] <= -1.7628 || q[1] >= 1.7628
-        || q[2] <= -2.8973 || q[2] >= 2.8973 || q[3] <= -3.0718 || q[3] >= -0.0698
-        || q[4] <= -2.8973 || q[4] >= 2.8973 || q[5] <= -0.0175 || q[5] >= 3.7525
-        || q[6] <= -2.8973 || q[6] >= 2.8973;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -2999,7 +1811,7 @@ PANDA_URDF_FP_INLINE int panda_urdf_tool_iterate(
     }
     #endif
     if (cfg->clamp) {
-        panda_urdf_tool_clamp(st->q);
+        panda_urdf_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]))) {
@@ -3154,7 +1966,7 @@ PANDA_URDF_FP_INLINE void panda_urdf_tool_start_step(
         st->q[5] = 2.0 * last[5] - before[5];
         st->q[6] = 2.0 * last[6] - before[6];
         if (cfg->clamp) {
-            panda_urdf_tool_clamp(st->q);
+            panda_urdf_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -3191,85 +2003,8 @@ PANDA_URDF_FP_INLINE void panda_urdf_tool_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    panda_urdf_fp_set_report(reports, k, st->k, st->err, status, panda_urdf_tool_limited(st->q));
+    panda_urdf_fp_set_report(reports, k, st->k, st->err, status, panda_urdf_fp_limited(st->q));
 }
-
-#if !PANDA_URDF_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void panda_urdf_tool_advance(
-    panda_urdf_tool_lane *ln,
-    const panda_urdf_real x[3],
-    const panda_urdf_fp_config *cfg)
-{
-    ln->active = panda_urdf_tool_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static panda_urdf_fp_status panda_urdf_tool_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const panda_urdf_real *x_trajs,
-    const panda_urdf_real *q0s,
-    panda_urdf_real *q_trajs,
-    panda_urdf_real *err,
-    const panda_urdf_fp_config *cfg,
-    panda_urdf_fp_report *reports)
-{
-    panda_urdf_tool_lane lanes[PANDA_URDF_FP_LANES];
-    panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!panda_urdf_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
-                q0s + (first + g) * 7)) {
-                worst = PANDA_URDF_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const panda_urdf_real *x = x_trajs + (b * steps + k) * 3;
-                    panda_urdf_tool_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 7, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    panda_urdf_tool_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const panda_urdf_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        panda_urdf_tool_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    panda_urdf_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    panda_urdf_real *e = err != NULL ? err + b * steps : NULL;
-                    panda_urdf_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 7, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -3304,648 +2039,29 @@ static panda_urdf_fp_status panda_urdf_tool_follow(
     return worst;
 }
 
-#if PANDA_URDF_FP_SIMD
-/* PANDA_URDF_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    panda_urdf_fp_vec q[7];
-    panda_urdf_fp_vec sc[12];
-    panda_urdf_fp_vec pos[3];
-    panda_urdf_fp_vec jac[21];
-    panda_urdf_fp_vec r[3];
-    panda_urdf_fp_vec err;
-    panda_urdf_fp_vec limit;
-    panda_urdf_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    panda_urdf_fp_mask live; /* iterating this step */
-    panda_urdf_fp_mask valid; /* a trajectory, opened */
-    int k[PANDA_URDF_FP_PACK]; /* iterations of this target, at its stop */
-    panda_urdf_fp_status status[PANDA_URDF_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} panda_urdf_tool_pack;
-
-/* The task's stacked positions and Jacobians (jac[3 x 7] row-major) with the sin and cos of its
- * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-PANDA_URDF_FP_INLINE void panda_urdf_tool_vtask(
-    const panda_urdf_fp_vec q[7],
-    const panda_urdf_fp_vec sc[12],
-    panda_urdf_fp_vec pos[3],
-    panda_urdf_fp_vec jac[21])
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int panda_urdf_tool_limit(
+    size_t steps,
+    const panda_urdf_real *x,
+    const panda_urdf_real *q0,
+    panda_urdf_real *limit)
 {
-    const panda_urdf_fp_vec x0 = sc[1];
-    const panda_urdf_fp_vec x1 = sc[0];
-    const panda_urdf_fp_vec x2 = sc[3];
-    const panda_urdf_fp_vec x3 = sc[2];
-    const panda_urdf_fp_vec x4 = sc[5];
-    const panda_urdf_fp_vec x5 = sc[4];
-    const panda_urdf_fp_vec x6 = sc[7];
-    const panda_urdf_fp_vec x7 = sc[6];
-    const panda_urdf_fp_vec x8 = sc[9];
-    const panda_urdf_fp_vec x9 = sc[8];
-    const panda_urdf_fp_vec x10 = sc[11];
-    const panda_urdf_fp_vec x11 = sc[10];
-    const panda_urdf_fp_vec x12 = 4.046270083921004e-18*x0 - 1.6923563088642982e-18*x1;
-    const panda_urdf_fp_vec x13 = x12 + 4.0462700839210035e-18;
-    const panda_urdf_fp_vec x14 = 0.088*x0 + 0.2104*x1;
-    const panda_urdf_fp_vec x15 = x14*x2;
-    const panda_urdf_fp_vec x16 = x13*x3;
-    const panda_urdf_fp_vec x17 = x15 + x16 - 0.0825;
-    const panda_urdf_fp_vec x18 = x17*x4;
-    const panda_urdf_fp_vec x19 = 0.2104*x0 - 0.088*x1;
-    const panda_urdf_fp_vec x20 = x14*x3;
-    const panda_urdf_fp_vec x21 = x13*x2;
-    const panda_urdf_fp_vec x22 = 1.9231321691639753e-17*x20 - 1.9231321691639753e-17*x21;
-    const panda_urdf_fp_vec x23 = x19 - x22 - 0.384;
-    const panda_urdf_fp_vec x24 = x23*x5;
-    const panda_urdf_fp_vec x25 = x18 + x24 + 0.0825;
-    const panda_urdf_fp_vec x26 = x25*x6;
-    const panda_urdf_fp_vec x27 = x17*x5;
-    const panda_urdf_fp_vec x28 = x23*x4;
-    const panda_urdf_fp_vec x29 = 1.9231321691639753e-17*x27 - 1.9231321691639753e-17*x28;
-    const panda_urdf_fp_vec x30 = -x12 - x20 + x21 - x29 + 1.4964876366395115e-51;
-    const panda_urdf_fp_vec x31 = x30*x7;
-    const panda_urdf_fp_vec x32 = x26 + x31;
-    const panda_urdf_fp_vec x33 = x32*x8;
-    const panda_urdf_fp_vec x34 = x25*x7;
-    const panda_urdf_fp_vec x35 = x30*x6;
-    const panda_urdf_fp_vec x36 = 1.9231321691639753e-17*x34 - 1.9231321691639753e-17*x35;
-    const panda_urdf_fp_vec x37 = -7.781512163514301e-35*x0 + 3.254624859264536e-35*x1 - x22 + x27 -
-            x28 - x36 + 0.316;
-    const panda_urdf_fp_vec x38 = x37*x9;
-    const panda_urdf_fp_vec x39 = x33 + x38;
-    const panda_urdf_fp_vec x40 = x10*x39;
-    const panda_urdf_fp_vec x41 = x32*x9;
-    const panda_urdf_fp_vec x42 = x37*x8;
-    const panda_urdf_fp_vec x43 = 1.4964876366395115e-51*x0 - 6.259073765412405e-52*x1 +
-            3.698437340073337e-34*x20 - 3.698437340073337e-34*x21 - x29 - x34 + x35 -
-            1.9231321691639753e-17*x41 + 1.9231321691639753e-17*x42 - 5.534665754305669e-85;
-    const panda_urdf_fp_vec x44 = x11*x39;
-    const panda_urdf_fp_vec x45 = -x41 + x42;
-    const panda_urdf_fp_vec x46 = 1.9231321691639753e-17*x33 + 1.9231321691639753e-17*x38;
-    const panda_urdf_fp_vec x47 = -x34 + x35;
-    const panda_urdf_fp_vec x48 = 1.9231321691639753e-17*x26 + 1.9231321691639753e-17*x31;
-    const panda_urdf_fp_vec x49 = x47*x8 - x48*x9;
-    const panda_urdf_fp_vec x50 = x47*x9;
-    const panda_urdf_fp_vec x51 = x48*x8;
-    const panda_urdf_fp_vec x52 = x26 + x31 + 1.9231321691639753e-17*x50 +
-            1.9231321691639753e-17*x51;
-    const panda_urdf_fp_vec x53 = -x27 + x28;
-    const panda_urdf_fp_vec x54 = 1.9231321691639753e-17*x18 + 1.9231321691639753e-17*x24;
-    const panda_urdf_fp_vec x55 = x53*x6 - x54*x7;
-    const panda_urdf_fp_vec x56 = x53*x7;
-    const panda_urdf_fp_vec x57 = x54*x6;
-    const panda_urdf_fp_vec x58 = 1.9231321691639753e-17*x56 + 1.9231321691639753e-17*x57;
-    const panda_urdf_fp_vec x59 = -x18 - x24 + x58;
-    const panda_urdf_fp_vec x60 = x55*x8 - x59*x9;
-    const panda_urdf_fp_vec x61 = x55*x9;
-    const panda_urdf_fp_vec x62 = x59*x8;
-    const panda_urdf_fp_vec x63 = x54 + x56 + x57 + 1.9231321691639753e-17*x61 +
-            1.9231321691639753e-17*x62;
-    const panda_urdf_fp_vec x64 = -x20 + x21;
-    const panda_urdf_fp_vec x65 = 1.9231321691639753e-17*x15 + 1.9231321691639753e-17*x16;
-    const panda_urdf_fp_vec x66 = x4*x64 - x5*x65;
-    const panda_urdf_fp_vec x67 = x5*x64;
-    const panda_urdf_fp_vec x68 = x4*x65;
-    const panda_urdf_fp_vec x69 = 1.9231321691639753e-17*x67 + 1.9231321691639753e-17*x68;
-    const panda_urdf_fp_vec x70 = x15 + x16 + x69;
-    const panda_urdf_fp_vec x71 = x6*x66 - x7*x70;
-    const panda_urdf_fp_vec x72 = x66*x7;
-    const panda_urdf_fp_vec x73 = x6*x70;
-    const panda_urdf_fp_vec x74 = 1.9231321691639753e-17*x72 + 1.9231321691639753e-17*x73;
-    const panda_urdf_fp_vec x75 = x65 - x67 - x68 + x74;
-    const panda_urdf_fp_vec x76 = x71*x8 - x75*x9;
-    const panda_urdf_fp_vec x77 = x71*x9;
-    const panda_urdf_fp_vec x78 = x75*x8;
-    const panda_urdf_fp_vec x79 = -3.698437340073337e-34*x15 - 3.698437340073337e-34*x16 + x69 + x72
-            + x73 + 1.9231321691639753e-17*x77 + 1.9231321691639753e-17*x78;
-    const panda_urdf_fp_vec x80 = 1.6923563088642982e-18*x0;
-    const panda_urdf_fp_vec x81 = 4.046270083921004e-18*x1;
-    const panda_urdf_fp_vec x82 = x80 + x81;
-    const panda_urdf_fp_vec x83 = x19*x2 - x3*x82;
-    const panda_urdf_fp_vec x84 = x19*x3;
-    const panda_urdf_fp_vec x85 = x2*x82;
-    const panda_urdf_fp_vec x86 = 1.9231321691639753e-17*x84 + 1.9231321691639753e-17*x85;
-    const panda_urdf_fp_vec x87 = x14 + x86;
-    const panda_urdf_fp_vec x88 = x4*x83 - x5*x87;
-    const panda_urdf_fp_vec x89 = x5*x83;
-    const panda_urdf_fp_vec x90 = x4*x87;
-    const panda_urdf_fp_vec x91 = 1.9231321691639753e-17*x89 + 1.9231321691639753e-17*x90;
-    const panda_urdf_fp_vec x92 = -x82 + x84 + x85 + x91;
-    const panda_urdf_fp_vec x93 = x6*x88 - x7*x92;
-    const panda_urdf_fp_vec x94 = x6*x92;
-    const panda_urdf_fp_vec x95 = x7*x88;
-    const panda_urdf_fp_vec x96 = 1.9231321691639753e-17*x94 + 1.9231321691639753e-17*x95;
-    const panda_urdf_fp_vec x97 = -3.254624859264536e-35*x0 - 7.781512163514301e-35*x1 + x86 - x89 -
-            x90 + x96;
-    const panda_urdf_fp_vec x98 = x8*x93 - x9*x97;
-    const panda_urdf_fp_vec x99 = x9*x93;
-    const panda_urdf_fp_vec x100 = x8*x97;
-    const panda_urdf_fp_vec x101 = 6.259073765412405e-52*x0 + 1.4964876366395115e-51*x1 +
-            1.9231321691639753e-17*x100 - 3.698437340073337e-34*x84 - 3.698437340073337e-34*x85 +
-            x91 + x94 + x95 + 1.9231321691639753e-17*x99;
-    const panda_urdf_fp_vec x102 = x10*x43;
-    const panda_urdf_fp_vec x103 = x11*x43;
-    const panda_urdf_fp_vec x104 = x102 - x44;
-    const panda_urdf_fp_vec x105 = x103 + x40;
-    (void)q;
-    pos[0] = x105;
-    pos[1] = -x104;
-    pos[2] = -2.877943514777615e-68*x0 + 1.203702610743489e-68*x1 - 7.112583824332279e-51*x20 +
-            7.112583824332279e-51*x21 + 3.698437340073337e-34*x27 - 3.698437340073337e-34*x28 + x36
-            - x41 + x42 + 0.333;
-    jac[0] = x104;
-    jac[1] = x10*x45 - x11*x46;
-    jac[2] = x10*x49 - x11*x52;
-    jac[3] = x10*x60 - x11*x63;
-    jac[4] = x10*x76 - x11*x79;
-    jac[5] = x10*x98 - x101*x11;
-    jac[6] = panda_urdf_fp_splat(0.0);
-    jac[7] = x105;
-    jac[8] = x10*x46 + x11*x45;
-    jac[9] = x10*x52 + x11*x49;
-    jac[10] = x10*x63 + x11*x60;
-    jac[11] = x10*x79 + x11*x76;
-    jac[12] = x10*x101 + x11*x98;
-    jac[13] = panda_urdf_fp_splat(0.0);
-    jac[14] = panda_urdf_fp_splat(0.0);
-    jac[15] = -x33 - x38;
-    jac[16] = x48 - x50 - x51;
-    jac[17] = 3.698437340073337e-34*x18 + 3.698437340073337e-34*x24 + x58 - x61 - x62;
-    jac[18] = -7.112583824332279e-51*x15 - 7.112583824332279e-51*x16 + 3.698437340073337e-34*x67 +
-            3.698437340073337e-34*x68 + x74 - x77 - x78;
-    jac[19] = 1.203702610743489e-68*x0 + 2.877943514777615e-68*x1 - x100 - 7.112583824332279e-51*x84
-            - 7.112583824332279e-51*x85 + 3.698437340073337e-34*x89 + 3.698437340073337e-34*x90 +
-            x96 - x99;
-    jac[20] = panda_urdf_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as panda_urdf_tool_turn and panda_urdf_tool_trig: the
- * lanes of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where
- * refresh is set. */
-PANDA_URDF_FP_INLINE void panda_urdf_tool_vturn(
-    const panda_urdf_fp_vec q0[7],
-    const panda_urdf_fp_vec q[7],
-    const panda_urdf_fp_vec sc0[12],
-    panda_urdf_fp_vec sc[12],
-    panda_urdf_fp_mask go,
-    panda_urdf_fp_mask refresh)
-{
-    const panda_urdf_fp_mask e0 = panda_urdf_fp_vturn(sc0 + 0, q[5] - q0[5], sc + 0);
-    const panda_urdf_fp_mask e1 = panda_urdf_fp_vturn(sc0 + 2, q[4] - q0[4], sc + 2);
-    const panda_urdf_fp_mask e2 = panda_urdf_fp_vturn(sc0 + 4, q[3] - q0[3], sc + 4);
-    const panda_urdf_fp_mask e3 = panda_urdf_fp_vturn(sc0 + 6, q[2] - q0[2], sc + 6);
-    const panda_urdf_fp_mask e4 = panda_urdf_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const panda_urdf_fp_mask e5 = panda_urdf_fp_vturn(sc0 + 10, q[0] - q0[0], sc + 10);
-    const panda_urdf_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5);
-    if (panda_urdf_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                panda_urdf_real ql[7];
-                panda_urdf_real scl[12];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ql[6] = q[6][l];
-                panda_urdf_tool_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[5][l]);
-                    sc[1][l] = cos(q[5][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[4][l]);
-                    sc[3][l] = cos(q[4][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[3][l]);
-                    sc[5][l] = cos(q[3][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[2][l]);
-                    sc[7][l] = cos(q[2][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[0][l]);
-                    sc[11][l] = cos(q[0][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PANDA_URDF_FP_INLINE panda_urdf_fp_vec panda_urdf_tool_vresidual(
-    const panda_urdf_fp_vec pos[3],
-    const panda_urdf_fp_vec x[3],
-    panda_urdf_fp_vec r[3])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    const panda_urdf_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    return panda_urdf_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PANDA_URDF_FP_INLINE void panda_urdf_tool_vdirection(
-    const panda_urdf_tool_pack *pk,
-    panda_urdf_fp_vec d[7])
-{
-    const panda_urdf_fp_vec e0 = pk->r[0];
-    const panda_urdf_fp_vec e1 = pk->r[1];
-    const panda_urdf_fp_vec e2 = pk->r[2];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[7] * e1 + pk->jac[14] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[8] * e1 + pk->jac[15] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[9] * e1 + pk->jac[16] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[10] * e1 + pk->jac[17] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[11] * e1 + pk->jac[18] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[12] * e1 + pk->jac[19] * e2;
-    d[6] = pk->jac[6] * e0 + pk->jac[13] * e1 + pk->jac[20] * e2;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PANDA_URDF_FP_INLINE void panda_urdf_tool_vclamp(panda_urdf_fp_vec q[7])
-{
-    q[0] = panda_urdf_fp_blend(q[0] < -2.8973, panda_urdf_fp_splat(-2.8973),
-            panda_urdf_fp_blend(q[0] > 2.8973, panda_urdf_fp_splat(2.8973), q[0]));
-    q[1] = panda_urdf_fp_blend(q[1] < -1.7628, panda_urdf_fp_splat(-1.7628),
-            panda_urdf_fp_blend(q[1] > 1.7628, panda_urdf_fp_splat(1.7628), q[1]));
-    q[2] = panda_urdf_fp_blend(q[2] < -2.8973, panda_urdf_fp_splat(-2.8973),
-            panda_urdf_fp_blend(q[2] > 2.8973, panda_urdf_fp_splat(2.8973), q[2]));
-    q[3] = panda_urdf_fp_blend(q[3] < -3.0718, panda_urdf_fp_splat(-3.0718),
-            panda_urdf_fp_blend(q[3] > -0.0698, panda_urdf_fp_splat(-0.0698), q[3]));
-    q[4] = panda_urdf_fp_blend(q[4] < -2.8973, panda_urdf_fp_splat(-2.8973),
-            panda_urdf_fp_blend(q[4] > 2.8973, panda_urdf_fp_splat(2.8973), q[4]));
-    q[5] = panda_urdf_fp_blend(q[5] < -0.0175, panda_urdf_fp_splat(-0.0175),
-            panda_urdf_fp_blend(q[5] > 3.7525, panda_urdf_fp_splat(3.7525), q[5]));
-    q[6] = panda_urdf_fp_blend(q[6] < -2.8973, panda_urdf_fp_splat(-2.8973),
-            panda_urdf_fp_blend(q[6] > 2.8973, panda_urdf_fp_splat(2.8973), q[6]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PANDA_URDF_FP_INLINE void panda_urdf_tool_pack_stop(
-    panda_urdf_tool_pack *pk,
-    panda_urdf_fp_mask m,
-    panda_urdf_fp_status status)
-{
-    int l;
-    if (!panda_urdf_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * panda_urdf_tool_iterate; 1 while a lane goes on. */
-PANDA_URDF_FP_INLINE int panda_urdf_tool_pack_iterate(
-    panda_urdf_tool_pack *pk,
-    const panda_urdf_fp_vec x[3],
-    const panda_urdf_fp_config *cfg)
-{
-    panda_urdf_fp_vec d[7];
-    panda_urdf_fp_vec q0[7];
-    panda_urdf_fp_vec sc0[12];
-    panda_urdf_fp_vec err;
-    const panda_urdf_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    panda_urdf_fp_mask go = pk->live & ~converged;
-    panda_urdf_fp_mask failed;
-    panda_urdf_fp_mask accepted;
-    panda_urdf_tool_pack_stop(pk, converged, PANDA_URDF_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        panda_urdf_tool_pack_stop(pk, go, PANDA_URDF_FP_MAX_ITER);
-        go = (panda_urdf_fp_mask){0};
-    }
-    pk->live = go;
-    if (!panda_urdf_fp_any(go)) {
+    panda_urdf_tool_lane lane;
+    if (!panda_urdf_tool_open(&lane, steps, x, q0)) {
         return 0;
     }
-    panda_urdf_tool_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    q0[6] = pk->q[6];
-    {
-        const panda_urdf_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-        pk->q[6] = q0[6] + half_a * d[6];
-    }
-    if (cfg->clamp) {
-        panda_urdf_tool_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0)
-        & (pk->q[6] - pk->q[6] == 0.0));
-    panda_urdf_tool_pack_stop(pk, failed, PANDA_URDF_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    panda_urdf_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    panda_urdf_tool_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-    err = panda_urdf_tool_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = panda_urdf_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = panda_urdf_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = panda_urdf_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = panda_urdf_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = panda_urdf_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = panda_urdf_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->q[6] = panda_urdf_fp_blend(accepted, pk->q[6], q0[6]);
-    pk->sc[0] = panda_urdf_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = panda_urdf_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = panda_urdf_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = panda_urdf_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = panda_urdf_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = panda_urdf_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = panda_urdf_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = panda_urdf_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = panda_urdf_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = panda_urdf_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = panda_urdf_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = panda_urdf_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->err = panda_urdf_fp_blend(accepted, err, pk->err);
-    panda_urdf_tool_pack_stop(pk, failed, PANDA_URDF_FP_DIVERGED);
-    pk->turns = panda_urdf_fp_blend(accepted, panda_urdf_fp_blend(pk->turns == 63.0,
-            panda_urdf_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (panda_urdf_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return panda_urdf_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void panda_urdf_tool_pack_load(
-    panda_urdf_tool_pack *pk,
-    int l,
-    const panda_urdf_tool_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PANDA_URDF_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 21; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (panda_urdf_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 7; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 21; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as panda_urdf_tool_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-PANDA_URDF_FP_INLINE void panda_urdf_tool_pack_start(
-    panda_urdf_tool_pack *pk,
-    size_t k,
-    const panda_urdf_fp_vec x[3],
-    const panda_urdf_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const panda_urdf_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        panda_urdf_fp_vec q0[7];
-        panda_urdf_fp_vec sc0[12];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        q0[6] = pk->q[6];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const panda_urdf_real *traj = q_trajs + (first + (size_t)l) * steps * 7;
-                const panda_urdf_real *last = traj + (k - 1) * 7;
-                const panda_urdf_real *before = traj + (k - 2) * 7;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-                pk->q[6][l] = 2.0 * last[6] - before[6];
-            }
-        }
-        if (cfg->clamp) {
-            panda_urdf_tool_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        panda_urdf_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = panda_urdf_fp_blend(pk->valid, panda_urdf_fp_blend(pk->turns == 63.0,
-                panda_urdf_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        panda_urdf_tool_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = panda_urdf_tool_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PANDA_URDF_FP_PACKS packs of PANDA_URDF_FP_PACK at a time in lock
- * step (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
-static panda_urdf_fp_status panda_urdf_tool_pack_run(
-    size_t count,
-    size_t steps,
-    const panda_urdf_real *x_trajs,
-    const panda_urdf_real *q0s,
-    panda_urdf_real *q_trajs,
-    panda_urdf_real *err,
-    const panda_urdf_fp_config *cfg,
-    panda_urdf_fp_report *reports)
-{
-    panda_urdf_tool_lane ln;
-    panda_urdf_tool_pack pk[PANDA_URDF_FP_PACKS];
-    const size_t group = (size_t)(PANDA_URDF_FP_PACKS * PANDA_URDF_FP_PACK);
-    panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-            for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
-                if (b >= count) {
-                    panda_urdf_tool_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!panda_urdf_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-                    worst = PANDA_URDF_FP_BAD_INPUT;
-                }
-                panda_urdf_tool_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            panda_urdf_fp_vec x[PANDA_URDF_FP_PACKS][3];
-            int busy[PANDA_URDF_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
-                        const panda_urdf_real *target = x_trajs + (b * steps + k) * 3;
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                panda_urdf_tool_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * PANDA_URDF_FP_PACK), steps, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = panda_urdf_tool_pack_iterate(&pk[g], x[g], cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PANDA_URDF_FP_PACKS; ++g) {
-                for (l = 0; l < PANDA_URDF_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PANDA_URDF_FP_PACK + l);
-                        panda_urdf_real *q_out = q_trajs + (b * steps + k) * 7;
-                        panda_urdf_real ql[7];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        ql[6] = pk[g].q[6][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        q_out[6] = ql[6];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        panda_urdf_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], panda_urdf_tool_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const panda_urdf_fp_solver panda_urdf_tool_solver = {
+    3,
+    &panda_urdf_tool_config,
+    0,
+    panda_urdf_fp_inputs_ok,
+    panda_urdf_tool_follow,
+    panda_urdf_tool_limit,
+};
 
 panda_urdf_fp_status panda_urdf_tool_solve(
     const panda_urdf_real x_target[3],
@@ -3953,41 +2069,7 @@ panda_urdf_fp_status panda_urdf_tool_solve(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *rep)
 {
-    panda_urdf_real q_out[7];
-    panda_urdf_fp_status status;
-    if (cfg == NULL) {
-        cfg = &panda_urdf_tool_config;
-    }
-    if (x_target == NULL || q == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
-        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = panda_urdf_tool_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == PANDA_URDF_FP_BAD_INPUT) {
-        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void panda_urdf_tool_seed(int gn_index, panda_urdf_real q[7])
-{
-    q[0] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 2);
-    q[1] = -1.7628 + 3.5256 * panda_urdf_fp_halton(gn_index, 3);
-    q[2] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 5);
-    q[3] = -3.0718 + 3.0020000000000002 * panda_urdf_fp_halton(gn_index, 7);
-    q[4] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 11);
-    q[5] = -0.0175 + 3.77 * panda_urdf_fp_halton(gn_index, 13);
-    q[6] = -2.8973 + 5.7946 * panda_urdf_fp_halton(gn_index, 17);
+    return panda_urdf_fp_solve(&panda_urdf_tool_solver, x_target, q, cfg, rep);
 }
 
 panda_urdf_fp_status panda_urdf_tool_solve_restarts(
@@ -3998,66 +2080,11 @@ panda_urdf_fp_status panda_urdf_tool_solve_restarts(
     panda_urdf_fp_report *rep,
     int *used)
 {
-    panda_urdf_fp_report gn_now;
-    panda_urdf_fp_report gn_best;
-    panda_urdf_real gn_start[7];
-    panda_urdf_real gn_kept[7];
-    panda_urdf_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    status = panda_urdf_tool_solve(x_target, q, cfg, &gn_best);
-    if (status == PANDA_URDF_FP_BAD_INPUT) {
-        panda_urdf_fp_set_report(rep, 0, 0, 0.0, PANDA_URDF_FP_BAD_INPUT, 0);
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    for (i = 1; i <= restarts && status != PANDA_URDF_FP_CONVERGED; ++i) {
-        panda_urdf_fp_status gn_attempt;
-        panda_urdf_tool_seed(i, gn_start);
-        gn_attempt = panda_urdf_tool_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PANDA_URDF_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    panda_urdf_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return panda_urdf_fp_solve_restarts(&panda_urdf_tool_solver, x_target, q, restarts, cfg, rep,
+        used);
 }
 
+#ifndef PANDA_URDF_FP_BATCH
 panda_urdf_fp_status panda_urdf_tool_track_batch_report(
     size_t count,
     size_t steps,
@@ -4068,37 +2095,10 @@ panda_urdf_fp_status panda_urdf_tool_track_batch_report(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_urdf_tool_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PANDA_URDF_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    #if PANDA_URDF_FP_SIMD
-    return panda_urdf_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #else
-    if (PANDA_URDF_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const panda_urdf_fp_status status = panda_urdf_tool_follow(steps,
-                x_trajs + b * steps * 3, q0s + b * 7, q_trajs + b * steps * 7,
-                err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return panda_urdf_tool_run(PANDA_URDF_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, cfg,
-        reports);
-    #endif
+    return panda_urdf_fp_track_batch(&panda_urdf_tool_solver, count, steps, x_trajs, q0s, q_trajs,
+        err, cfg, reports);
 }
+#endif
 
 panda_urdf_fp_status panda_urdf_tool_track_batch(
     size_t count,
@@ -4121,16 +2121,8 @@ panda_urdf_fp_status panda_urdf_tool_track_report(
     const panda_urdf_fp_config *cfg,
     panda_urdf_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &panda_urdf_tool_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PANDA_URDF_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !panda_urdf_fp_inputs_ok(cfg)) {
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    return panda_urdf_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return panda_urdf_fp_track(&panda_urdf_tool_solver, steps, x_traj, q0, q_traj, err, cfg,
+        reports);
 }
 
 panda_urdf_fp_status panda_urdf_tool_track(
@@ -4151,24 +2143,5 @@ panda_urdf_fp_status panda_urdf_tool_limits(
     const panda_urdf_real *q0s,
     panda_urdf_real *limits)
 {
-    panda_urdf_tool_lane lane;
-    panda_urdf_fp_status worst = PANDA_URDF_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PANDA_URDF_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !panda_urdf_fp_inputs_ok(&panda_urdf_tool_config)) {
-        return PANDA_URDF_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (panda_urdf_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 7)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PANDA_URDF_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return panda_urdf_fp_limits(&panda_urdf_tool_solver, count, steps, x_trajs, q0s, limits);
 }

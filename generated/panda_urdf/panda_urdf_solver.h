@@ -96,6 +96,10 @@ typedef struct {
  * One iteration: panda_urdf_pose_task (602 mul, 546 add, 6 neg, sin/cos read from sc) after turning
  * its 7 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
  * every 64th update and a change of TURN_MAX or more: sin + cos); then 79 mul, 92 add, 1 sqrt.
+ * One track step: the residual at its start (9 mul, 17 add, 1 sqrt; with the linear predictor also
+ * 7 mul, 7 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define PANDA_URDF_POSE_DIM 9
 
@@ -169,10 +173,12 @@ panda_urdf_fp_status panda_urdf_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_urdf_pose_track gives
- * it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
- * target they run in packs on vectors (PANDA_URDF_FP_PACKS, default 2, packs of PANDA_URDF_FP_PACK:
- * 4 doubles or 8 floats; PANDA_URDF_FP_SIMD=0: scalar lanes), else PANDA_URDF_FP_LANES (default 4,
- * set when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe
+ * status. Built from panda_urdf_solver_batch.c (which includes panda_urdf_solver.c: compile one of
+ * the two): With gcc or clang on an AVX target they run in packs on vectors (PANDA_URDF_FP_PACKS,
+ * default 2, packs of PANDA_URDF_FP_PACK: 4 doubles or 8 floats; PANDA_URDF_FP_SIMD=0: scalar
+ * lanes), else PANDA_URDF_FP_LANES (default 4, set when compiling it) at a time run interleaved;
+ * built from panda_urdf_solver.c alone, one at a time.
  */
 panda_urdf_fp_status panda_urdf_pose_track_batch(
     size_t count,
@@ -212,6 +218,10 @@ panda_urdf_fp_status panda_urdf_pose_limits(
  * One iteration: panda_urdf_tool_task (156 mul, 138 add, 2 neg, sin/cos read from sc) after turning
  * its 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
  * every 64th update and a change of TURN_MAX or more: sin + cos); then 31 mul, 30 add, 1 sqrt.
+ * One track step: the residual at its start (3 mul, 5 add, 1 sqrt; with the linear predictor also 7
+ * mul, 7 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define PANDA_URDF_TOOL_DIM 3
 
@@ -281,10 +291,12 @@ panda_urdf_fp_status panda_urdf_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 7] -> q_trajs[count x
  * steps x 7], err[count x steps] (may be NULL). Each gets exactly what panda_urdf_tool_track gives
- * it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
- * target they run in packs on vectors (PANDA_URDF_FP_PACKS, default 2, packs of PANDA_URDF_FP_PACK:
- * 4 doubles or 8 floats; PANDA_URDF_FP_SIMD=0: scalar lanes), else PANDA_URDF_FP_LANES (default 4,
- * set when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe
+ * status. Built from panda_urdf_solver_batch.c (which includes panda_urdf_solver.c: compile one of
+ * the two): With gcc or clang on an AVX target they run in packs on vectors (PANDA_URDF_FP_PACKS,
+ * default 2, packs of PANDA_URDF_FP_PACK: 4 doubles or 8 floats; PANDA_URDF_FP_SIMD=0: scalar
+ * lanes), else PANDA_URDF_FP_LANES (default 4, set when compiling it) at a time run interleaved;
+ * built from panda_urdf_solver.c alone, one at a time.
  */
 panda_urdf_fp_status panda_urdf_tool_track_batch(
     size_t count,

@@ -3,7 +3,11 @@
 /* DO NOT EDIT: edit the arm file and run fpik-gen again. */
 /* manifest sha256 fc308c05a2602f20a72c3271a013a4fd8b48266f0d8ad2a7547f6b9bd2c45217. */
 /* Fixed-point IK trackers of the arm 'paper_arm' in double.
- * See paper_arm_solver.h for the API. */
+ * See paper_arm_solver.h for the API.
+ * Compile this file alone (track_batch one trajectory at a time) or, instead of it,
+ *   paper_arm_solver_batch.c
+ * which includes it (track_batch on vectors and interleaved lanes); not both.
+ */
 #include "paper_arm_solver.h"
 
 #include <math.h>
@@ -24,45 +28,13 @@
 #define PAPER_ARM_FP_INLINE static inline
 #endif
 #endif
-/* Trajectories track_batch runs interleaved in one thread. */
-#ifndef PAPER_ARM_FP_LANES
-#define PAPER_ARM_FP_LANES 4
-#endif
 /* The largest change of an angle per iteration that is turned (see
  * paper_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PAPER_ARM_FP_TURN_MAX
 #define PAPER_ARM_FP_TURN_MAX 0.0625
 #endif
-/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
- * vector, each bit for bit as track; 0 runs the scalar lanes. */
-#ifndef PAPER_ARM_FP_SIMD
-#if defined(__GNUC__) && defined(__AVX__)
-#define PAPER_ARM_FP_SIMD 1
-#else
-#define PAPER_ARM_FP_SIMD 0
-#endif
-#endif
-#ifdef PAPER_ARM_FP_LITERAL_F
-#undef PAPER_ARM_FP_SIMD
-#define PAPER_ARM_FP_SIMD 0
-#endif
-#if PAPER_ARM_FP_SIMD
-#if defined(__AVX__)
-#define PAPER_ARM_FP_VEC_BYTES 32
-#else
-#define PAPER_ARM_FP_VEC_BYTES 16
-#endif
-#define PAPER_ARM_FP_PACK ((int)(PAPER_ARM_FP_VEC_BYTES / sizeof(paper_arm_real)))
-/* Packs track_batch runs interleaved in one thread. */
-#ifndef PAPER_ARM_FP_PACKS
-#define PAPER_ARM_FP_PACKS 2
-#endif
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-typedef paper_arm_real paper_arm_fp_vec __attribute__((vector_size(PAPER_ARM_FP_VEC_BYTES)));
-typedef __INT64_TYPE__ paper_arm_fp_mask __attribute__((vector_size(PAPER_ARM_FP_VEC_BYTES)));
-#endif
+
+/* ---- the arm's runtime: every solver's bookkeeping, over the solver's table ---- */
 
 static int paper_arm_fp_finite(const paper_arm_real *v, size_t count)
 {
@@ -75,7 +47,8 @@ static int paper_arm_fp_finite(const paper_arm_real *v, size_t count)
     return 1;
 }
 
-static int paper_arm_fp_inputs_ok(const paper_arm_fp_config *cfg, const paper_arm_params *p)
+static int paper_arm_fp_inputs_ok(
+    const paper_arm_fp_config *cfg, const paper_arm_params *p)
 {
     if (p != NULL) {
         if (!(isfinite(p->L1) && isfinite(p->L2) && isfinite(p->L3))) {
@@ -104,8 +77,8 @@ static void paper_arm_fp_set_report(
     }
 }
 
-/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
- * of the restart seeds), in [0, 1). */
+/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate of the restart
+ * seeds), in [0, 1). */
 static paper_arm_real paper_arm_fp_halton(int gn_index, int gn_base)
 {
     paper_arm_real gn_value = 0.0;
@@ -119,15 +92,23 @@ static paper_arm_real paper_arm_fp_halton(int gn_index, int gn_base)
     return gn_value;
 }
 
+/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the joint box. */
+static void paper_arm_fp_seed(int gn_index, paper_arm_real q[3])
+{
+    q[0] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 2);
+    q[1] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 5);
+}
+
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
 static paper_arm_real paper_arm_fp_limit(paper_arm_real e_ref)
 {
     return 100.0 * (e_ref > 1e-09 ? e_ref : 1e-09);
 }
 
-/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows (the root of the largest squared jump:
- * sqrt is correctly rounded, so monotonic, and this is the largest root). */
+/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump between
+ * consecutive targets of dim rows (the root of the largest squared jump: sqrt is correctly
+ * rounded, so monotonic, and this is the largest root). */
 static paper_arm_real paper_arm_fp_e_ref(
     size_t steps,
     const paper_arm_real *x,
@@ -150,6 +131,242 @@ static paper_arm_real paper_arm_fp_e_ref(
     }
     size = sqrt(largest);
     return size > e0 ? size : e0;
+}
+
+/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
+PAPER_ARM_FP_INLINE void paper_arm_fp_clamp(paper_arm_real q[3])
+{
+    if (q[0] < -3.141592653589793) {
+        q[0] = -3.141592653589793;
+    } else if (q[0] > 3.141592653589793) {
+        q[0] = 3.141592653589793;
+    }
+    if (q[1] < -3.141592653589793) {
+        q[1] = -3.141592653589793;
+    } else if (q[1] > 3.141592653589793) {
+        q[1] = 3.141592653589793;
+    }
+    if (q[2] < -3.141592653589793) {
+        q[2] = -3.141592653589793;
+    } else if (q[2] > 3.141592653589793) {
+        q[2] = 3.141592653589793;
+    }
+}
+
+/* 1 if a joint is at or beyond one of its limits. */
+PAPER_ARM_FP_INLINE int paper_arm_fp_limited(const paper_arm_real q[3])
+{
+    return q[0] <= -3.141592653589793 || q[0] >= 3.141592653589793
+        || q[1] <= -3.141592653589793 || q[1] >= 3.141592653589793
+        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793;
+}
+
+/* What the runtime needs of one solver: its task rows, its defaults, its input check, whether
+ * it is a Gauss-Newton solver (whose solve runs without the limit avoidance), its tracker of
+ * one trajectory (inputs checked except finiteness) and its divergence limit (0: bad input). */
+typedef struct {
+    size_t dim;
+    const paper_arm_fp_config *defaults;
+    int gauss_newton;
+    int (*inputs_ok)(
+        const paper_arm_fp_config *cfg, const paper_arm_params *p);
+    paper_arm_fp_status (*follow)(
+        size_t steps,
+        const paper_arm_real *x_traj,
+        const paper_arm_real *q0,
+        paper_arm_real *q_traj,
+        paper_arm_real *err, const paper_arm_params *p,
+        const paper_arm_fp_config *cfg,
+        paper_arm_fp_report *reports);
+    int (*limit)(
+        size_t steps,
+        const paper_arm_real *x,
+        const paper_arm_real *q0, const paper_arm_params *p,
+        paper_arm_real *limit);
+} paper_arm_fp_solver;
+
+/* <solver>_solve: one step of track (the same loop, limit 100 max(e0, 1e-09 m): no
+ * target jumps); q is written unless the input is bad. */
+static paper_arm_fp_status paper_arm_fp_solve(
+    const paper_arm_fp_solver *s,
+    const paper_arm_real *x_target,
+    paper_arm_real q[3], const paper_arm_params *p,
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_report *rep)
+{
+    paper_arm_real q_out[3];
+    paper_arm_fp_config cold;
+    paper_arm_fp_status status;
+    size_t j;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (x_target == NULL || q == NULL || !s->inputs_ok(cfg, p)) {
+        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    if (s->gauss_newton) {
+        /* a cold start runs without the limit avoidance (a tracking aid) */
+        cold = *cfg;
+        cold.avoid = 0.0;
+        cfg = &cold;
+    }
+    status = s->follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == PAPER_ARM_FP_BAD_INPUT) {
+        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    for (j = 0; j < 3; ++j) {
+        q[j] = q_out[j];
+    }
+    return status;
+}
+
+/* <solver>_solve_restarts: solve from q, then from the seeds until one converges. */
+static paper_arm_fp_status paper_arm_fp_solve_restarts(
+    const paper_arm_fp_solver *s,
+    const paper_arm_real *x_target,
+    paper_arm_real q[3],
+    int restarts, const paper_arm_params *p,
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_report *rep,
+    int *used)
+{
+    paper_arm_fp_report gn_now;
+    paper_arm_fp_report gn_best;
+    paper_arm_real gn_start[3];
+    paper_arm_real gn_kept[3];
+    paper_arm_fp_status status;
+    int gn_total;
+    int gn_tried = 0;
+    int i;
+    size_t j;
+    if (used != NULL) {
+        *used = 0;
+    }
+    if (q == NULL || restarts < 0) {
+        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    status = paper_arm_fp_solve(s, x_target, q, p, cfg, &gn_best);
+    if (status == PAPER_ARM_FP_BAD_INPUT) {
+        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    gn_total = gn_best.iterations;
+    for (j = 0; j < 3; ++j) {
+        gn_kept[j] = q[j];
+    }
+    for (i = 1; i <= restarts && status != PAPER_ARM_FP_CONVERGED; ++i) {
+        paper_arm_fp_status gn_attempt;
+        paper_arm_fp_seed(i, gn_start);
+        gn_attempt = paper_arm_fp_solve(s, x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PAPER_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            for (j = 0; j < 3; ++j) {
+                gn_kept[j] = gn_start[j];
+            }
+        }
+    }
+    for (j = 0; j < 3; ++j) {
+        q[j] = gn_kept[j];
+    }
+    if (used != NULL) {
+        *used = gn_tried;
+    }
+    paper_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
+    return status;
+}
+
+/* <solver>_track_report: the checks, then the solver's tracker. */
+static paper_arm_fp_status paper_arm_fp_track(
+    const paper_arm_fp_solver *s,
+    size_t steps,
+    const paper_arm_real *x_traj,
+    const paper_arm_real *q0,
+    paper_arm_real *q_traj,
+    paper_arm_real *err, const paper_arm_params *p,
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_report *reports)
+{
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (steps == 0) {
+        return PAPER_ARM_FP_CONVERGED;
+    }
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !s->inputs_ok(cfg, p)) {
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    return s->follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+}
+
+#ifndef PAPER_ARM_FP_BATCH
+
+/* <solver>_track_batch_report, one trajectory at a time (the batch source runs
+ * them interleaved). */
+static paper_arm_fp_status paper_arm_fp_track_batch(
+    const paper_arm_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const paper_arm_real *x_trajs,
+    const paper_arm_real *q0s,
+    paper_arm_real *q_trajs,
+    paper_arm_real *err, const paper_arm_params *p,
+    const paper_arm_fp_config *cfg,
+    paper_arm_fp_report *reports)
+{
+    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+    size_t b;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (count == 0 || steps == 0) {
+        return PAPER_ARM_FP_CONVERGED;
+    }
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !s->inputs_ok(cfg, p)) {
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        const paper_arm_fp_status status = s->follow(steps, x_trajs + b * steps * s->dim,
+            q0s + b * 3, q_trajs + b * steps * 3, err != NULL ? err + b * steps : NULL, p,
+            cfg, reports != NULL ? reports + b * steps : NULL);
+        if (status > worst) {
+            worst = status;
+        }
+    }
+    return worst;
+}
+#endif
+
+/* <solver>_limits: each trajectory's divergence limit (0 for bad input). */
+static paper_arm_fp_status paper_arm_fp_limits(
+    const paper_arm_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const paper_arm_real *x_trajs,
+    const paper_arm_real *q0s, const paper_arm_params *p,
+    paper_arm_real *limits)
+{
+    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PAPER_ARM_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL || !s->inputs_ok(s->defaults, p)) {
+        return PAPER_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (!s->limit(steps, x_trajs + b * steps * s->dim, q0s + b * 3, p, &limits[b])) {
+            limits[b] = 0.0;
+            worst = PAPER_ARM_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
@@ -183,79 +400,6 @@ PAPER_ARM_FP_INLINE void paper_arm_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
-
-#if PAPER_ARM_FP_SIMD
-/* c in every lane (c - 0 is c, -0 included). */
-PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_fp_splat(paper_arm_real c)
-{
-    return c - (paper_arm_fp_vec){0};
-}
-
-/* Lane by lane: a where m is set, else b. */
-PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_fp_blend(
-    paper_arm_fp_mask m,
-    paper_arm_fp_vec a,
-    paper_arm_fp_vec b)
-{
-    return (paper_arm_fp_vec)((m & (paper_arm_fp_mask)a) | (~m & (paper_arm_fp_mask)b));
-}
-
-/* 1 if a lane of m is set. */
-PAPER_ARM_FP_INLINE int paper_arm_fp_any(paper_arm_fp_mask m)
-{
-    #if PAPER_ARM_FP_VEC_BYTES == 32
-    return _mm256_movemask_pd((__m256d)m) != 0;
-    #elif defined(__SSE2__)
-    return _mm_movemask_pd((__m128d)m) != 0;
-    #else
-    int l;
-    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-        if (m[l]) {
-            return 1;
-        }
-    }
-    return 0;
-    #endif
-}
-
-/* The square root of every lane (correctly rounded, as the scalar sqrt). */
-PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_fp_sqrt(paper_arm_fp_vec v)
-{
-    #if PAPER_ARM_FP_VEC_BYTES == 32
-    return (paper_arm_fp_vec)_mm256_sqrt_pd((__m256d)v);
-    #elif defined(__SSE2__)
-    return (paper_arm_fp_vec)_mm_sqrt_pd((__m128d)v);
-    #else
-    paper_arm_fp_vec out = v;
-    int l;
-    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-        out[l] = sqrt(v[l]);
-    }
-    return out;
-    #endif
-}
-
-/* paper_arm_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d < c);
- * returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
-PAPER_ARM_FP_INLINE paper_arm_fp_mask paper_arm_fp_vturn(
-    const paper_arm_fp_vec sc0[2],
-    paper_arm_fp_vec d,
-    paper_arm_fp_vec sc[2])
-{
-    const paper_arm_fp_mask turned = (d < PAPER_ARM_FP_TURN_MAX) & (-d < PAPER_ARM_FP_TURN_MAX);
-    const paper_arm_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
-    const paper_arm_fp_vec d2 = d * d;
-    const paper_arm_fp_vec sd = paper_arm_fp_blend(small, d + d2 * d * (-0.16666666666666666 + d2 *
-            0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 +
-            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-    const paper_arm_fp_vec cm1 = paper_arm_fp_blend(small, d2 * (-0.5 + d2 * 0.041666666666666664),
-            d2 * (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
-            2.48015873015873e-05))));
-    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
-    return ~turned;
-}
-#endif
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
@@ -382,34 +526,6 @@ PAPER_ARM_FP_INLINE void paper_arm_tool_direction(
     d[2] = st->jac[2] * e0 + st->jac[5] * e1 + st->jac[8] * e2;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PAPER_ARM_FP_INLINE void paper_arm_tool_clamp(paper_arm_real q[3])
-{
-    if (q[0] < -3.141592653589793) {
-        q[0] = -3.141592653589793;
-    } else if (q[0] > 3.141592653589793) {
-        q[0] = 3.141592653589793;
-    }
-    if (q[1] < -3.141592653589793) {
-        q[1] = -3.141592653589793;
-    } else if (q[1] > 3.141592653589793) {
-        q[1] = 3.141592653589793;
-    }
-    if (q[2] < -3.141592653589793) {
-        q[2] = -3.141592653589793;
-    } else if (q[2] > 3.141592653589793) {
-        q[2] = 3.141592653589793;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PAPER_ARM_FP_INLINE int paper_arm_tool_limited(const paper_arm_real q[3])
-{
-    return q[0] <= -3.141592653589793 || q[0] >= 3.141592653589793
-        || q[1] <= -3.141592653589793 || q[1] >= 3.141592653589793
-        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -461,7 +577,7 @@ PAPER_ARM_FP_INLINE int paper_arm_tool_iterate(
     }
     #endif
     if (cfg->clamp) {
-        paper_arm_tool_clamp(st->q);
+        paper_arm_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]))) {
         st->q[0] = q0[0];
@@ -580,7 +696,7 @@ PAPER_ARM_FP_INLINE void paper_arm_tool_start_step(
         st->q[1] = 2.0 * last[1] - before[1];
         st->q[2] = 2.0 * last[2] - before[2];
         if (cfg->clamp) {
-            paper_arm_tool_clamp(st->q);
+            paper_arm_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -613,87 +729,8 @@ PAPER_ARM_FP_INLINE void paper_arm_tool_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_tool_limited(st->q));
+    paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_fp_limited(st->q));
 }
-
-#if !PAPER_ARM_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void paper_arm_tool_advance(
-    paper_arm_tool_lane *ln,
-    const paper_arm_real x[3],
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    ln->active = paper_arm_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static paper_arm_fp_status paper_arm_tool_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const paper_arm_real *x_trajs,
-    const paper_arm_real *q0s,
-    paper_arm_real *q_trajs,
-    paper_arm_real *err,
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg,
-    paper_arm_fp_report *reports)
-{
-    paper_arm_tool_lane lanes[PAPER_ARM_FP_LANES];
-    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!paper_arm_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
-                q0s + (first + g) * 3, p)) {
-                worst = PAPER_ARM_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const paper_arm_real *x = x_trajs + (b * steps + k) * 3;
-                    paper_arm_tool_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 3, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    paper_arm_tool_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const paper_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        paper_arm_tool_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    paper_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    paper_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    paper_arm_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 3, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -729,453 +766,30 @@ static paper_arm_fp_status paper_arm_tool_follow(
     return worst;
 }
 
-#if PAPER_ARM_FP_SIMD
-/* PAPER_ARM_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    paper_arm_fp_vec q[3];
-    paper_arm_fp_vec sc[6];
-    paper_arm_fp_vec pos[3];
-    paper_arm_fp_vec jac[9];
-    paper_arm_fp_vec r[3];
-    paper_arm_fp_vec err;
-    paper_arm_fp_vec limit;
-    paper_arm_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    paper_arm_fp_mask live; /* iterating this step */
-    paper_arm_fp_mask valid; /* a trajectory, opened */
-    int k[PAPER_ARM_FP_PACK]; /* iterations of this target, at its stop */
-    paper_arm_fp_status status[PAPER_ARM_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} paper_arm_tool_pack;
-
-/* The task's stacked positions and Jacobians (jac[3 x 3] row-major) with the sin and cos of its
- * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-PAPER_ARM_FP_INLINE void paper_arm_tool_vtask(
-    const paper_arm_fp_vec q[3],
-    const paper_arm_fp_vec sc[6],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int paper_arm_tool_limit(
+    size_t steps,
+    const paper_arm_real *x,
+    const paper_arm_real *q0,
     const paper_arm_params *p,
-    paper_arm_fp_vec pos[3],
-    paper_arm_fp_vec jac[9])
+    paper_arm_real *limit)
 {
-    const paper_arm_fp_vec x1 = sc[1];
-    const paper_arm_fp_vec x2 = sc[0];
-    const paper_arm_fp_vec x3 = sc[3];
-    const paper_arm_fp_vec x4 = sc[2];
-    const paper_arm_fp_vec x5 = sc[5];
-    const paper_arm_fp_vec x6 = sc[4];
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L1 = params->L1;
-    const paper_arm_real L2 = params->L2;
-    const paper_arm_real L3 = params->L3;
-    const paper_arm_fp_vec x7 = L3*x3;
-    const paper_arm_fp_vec x8 = L2*x5 + x7;
-    const paper_arm_fp_vec x9 = x1*x8;
-    const paper_arm_fp_vec x10 = x2*x8;
-    const paper_arm_fp_vec x11 = -L3*x4;
-    const paper_arm_fp_vec x12 = -L2*x6 + x11;
-    (void)q;
-    pos[0] = x9;
-    pos[1] = x10;
-    pos[2] = L1 + x12;
-    jac[0] = -x10;
-    jac[1] = x1*x12;
-    jac[2] = x1*x11;
-    jac[3] = x9;
-    jac[4] = x12*x2;
-    jac[5] = x11*x2;
-    jac[6] = paper_arm_fp_splat(0.0);
-    jac[7] = -x8;
-    jac[8] = -x7;
-}
-
-/* sc at q from sc0 at q0, lane by lane as paper_arm_tool_turn and paper_arm_tool_trig: the lanes
- * of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh
- * is set. */
-PAPER_ARM_FP_INLINE void paper_arm_tool_vturn(
-    const paper_arm_fp_vec q0[3],
-    const paper_arm_fp_vec q[3],
-    const paper_arm_fp_vec sc0[6],
-    paper_arm_fp_vec sc[6],
-    paper_arm_fp_mask go,
-    paper_arm_fp_mask refresh)
-{
-    const paper_arm_fp_vec x0 = q[1] + q[2];
-    const paper_arm_fp_mask e0 = paper_arm_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
-    const paper_arm_fp_mask e1 = paper_arm_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]),
-        sc + 2);
-    const paper_arm_fp_mask e2 = paper_arm_fp_vturn(sc0 + 4, q[1] - q0[1], sc + 4);
-    const paper_arm_fp_mask exact = go & (refresh | e0 | e1 | e2);
-    if (paper_arm_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                paper_arm_real ql[3];
-                paper_arm_real scl[6];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                paper_arm_tool_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[0][l]);
-                    sc[1][l] = cos(q[0][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(x0[l]);
-                    sc[3][l] = cos(x0[l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[1][l]);
-                    sc[5][l] = cos(q[1][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_tool_vresidual(
-    const paper_arm_fp_vec pos[3],
-    const paper_arm_fp_vec x[3],
-    paper_arm_fp_vec r[3])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    const paper_arm_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    return paper_arm_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PAPER_ARM_FP_INLINE void paper_arm_tool_vdirection(
-    const paper_arm_tool_pack *pk,
-    paper_arm_fp_vec d[3])
-{
-    const paper_arm_fp_vec e0 = pk->r[0];
-    const paper_arm_fp_vec e1 = pk->r[1];
-    const paper_arm_fp_vec e2 = pk->r[2];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[3] * e1 + pk->jac[6] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[4] * e1 + pk->jac[7] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[5] * e1 + pk->jac[8] * e2;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PAPER_ARM_FP_INLINE void paper_arm_tool_vclamp(paper_arm_fp_vec q[3])
-{
-    q[0] = paper_arm_fp_blend(q[0] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
-            paper_arm_fp_blend(q[0] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
-            q[0]));
-    q[1] = paper_arm_fp_blend(q[1] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
-            paper_arm_fp_blend(q[1] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
-            q[1]));
-    q[2] = paper_arm_fp_blend(q[2] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
-            paper_arm_fp_blend(q[2] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
-            q[2]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PAPER_ARM_FP_INLINE void paper_arm_tool_pack_stop(
-    paper_arm_tool_pack *pk,
-    paper_arm_fp_mask m,
-    paper_arm_fp_status status)
-{
-    int l;
-    if (!paper_arm_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * paper_arm_tool_iterate; 1 while a lane goes on. */
-PAPER_ARM_FP_INLINE int paper_arm_tool_pack_iterate(
-    paper_arm_tool_pack *pk,
-    const paper_arm_fp_vec x[3],
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    paper_arm_fp_vec d[3];
-    paper_arm_fp_vec q0[3];
-    paper_arm_fp_vec sc0[6];
-    paper_arm_fp_vec err;
-    const paper_arm_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    paper_arm_fp_mask go = pk->live & ~converged;
-    paper_arm_fp_mask failed;
-    paper_arm_fp_mask accepted;
-    paper_arm_tool_pack_stop(pk, converged, PAPER_ARM_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        paper_arm_tool_pack_stop(pk, go, PAPER_ARM_FP_MAX_ITER);
-        go = (paper_arm_fp_mask){0};
-    }
-    pk->live = go;
-    if (!paper_arm_fp_any(go)) {
+    paper_arm_tool_lane lane;
+    if (!paper_arm_tool_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    paper_arm_tool_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    {
-        const paper_arm_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-    }
-    if (cfg->clamp) {
-        paper_arm_tool_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0));
-    paper_arm_tool_pack_stop(pk, failed, PAPER_ARM_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    paper_arm_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    paper_arm_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = paper_arm_tool_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = paper_arm_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = paper_arm_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = paper_arm_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->sc[0] = paper_arm_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = paper_arm_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = paper_arm_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = paper_arm_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = paper_arm_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = paper_arm_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->err = paper_arm_fp_blend(accepted, err, pk->err);
-    paper_arm_tool_pack_stop(pk, failed, PAPER_ARM_FP_DIVERGED);
-    pk->turns = paper_arm_fp_blend(accepted, paper_arm_fp_blend(pk->turns == 63.0,
-            paper_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (paper_arm_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return paper_arm_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void paper_arm_tool_pack_load(paper_arm_tool_pack *pk, int l, const paper_arm_tool_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PAPER_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 3; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (paper_arm_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 3; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as paper_arm_tool_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-PAPER_ARM_FP_INLINE void paper_arm_tool_pack_start(
-    paper_arm_tool_pack *pk,
-    size_t k,
-    const paper_arm_fp_vec x[3],
-    const paper_arm_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        paper_arm_fp_vec q0[3];
-        paper_arm_fp_vec sc0[6];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const paper_arm_real *traj = q_trajs + (first + (size_t)l) * steps * 3;
-                const paper_arm_real *last = traj + (k - 1) * 3;
-                const paper_arm_real *before = traj + (k - 2) * 3;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-            }
-        }
-        if (cfg->clamp) {
-            paper_arm_tool_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        paper_arm_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = paper_arm_fp_blend(pk->valid, paper_arm_fp_blend(pk->turns == 63.0,
-                paper_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        paper_arm_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = paper_arm_tool_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PAPER_ARM_FP_PACKS packs of PAPER_ARM_FP_PACK at a time in lock step
- * (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
-static paper_arm_fp_status paper_arm_tool_pack_run(
-    size_t count,
-    size_t steps,
-    const paper_arm_real *x_trajs,
-    const paper_arm_real *q0s,
-    paper_arm_real *q_trajs,
-    paper_arm_real *err,
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg,
-    paper_arm_fp_report *reports)
-{
-    paper_arm_tool_lane ln;
-    paper_arm_tool_pack pk[PAPER_ARM_FP_PACKS];
-    const size_t group = (size_t)(PAPER_ARM_FP_PACKS * PAPER_ARM_FP_PACK);
-    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-            for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
-                if (b >= count) {
-                    paper_arm_tool_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!paper_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 3, p)) {
-                    worst = PAPER_ARM_FP_BAD_INPUT;
-                }
-                paper_arm_tool_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            paper_arm_fp_vec x[PAPER_ARM_FP_PACKS][3];
-            int busy[PAPER_ARM_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
-                        const paper_arm_real *target = x_trajs + (b * steps + k) * 3;
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                paper_arm_tool_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * PAPER_ARM_FP_PACK), steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = paper_arm_tool_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
-                        paper_arm_real *q_out = q_trajs + (b * steps + k) * 3;
-                        paper_arm_real ql[3];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        paper_arm_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], paper_arm_tool_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const paper_arm_fp_solver paper_arm_tool_solver = {
+    3,
+    &paper_arm_tool_config,
+    0,
+    paper_arm_fp_inputs_ok,
+    paper_arm_tool_follow,
+    paper_arm_tool_limit,
+};
 
 paper_arm_fp_status paper_arm_tool_solve(
     const paper_arm_real x_target[3],
@@ -1184,33 +798,7 @@ paper_arm_fp_status paper_arm_tool_solve(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *rep)
 {
-    paper_arm_real q_out[3];
-    paper_arm_fp_status status;
-    if (cfg == NULL) {
-        cfg = &paper_arm_tool_config;
-    }
-    if (x_target == NULL || q == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = paper_arm_tool_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == PAPER_ARM_FP_BAD_INPUT) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void paper_arm_tool_seed(int gn_index, paper_arm_real q[3])
-{
-    q[0] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 2);
-    q[1] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 5);
+    return paper_arm_fp_solve(&paper_arm_tool_solver, x_target, q, p, cfg, rep);
 }
 
 paper_arm_fp_status paper_arm_tool_solve_restarts(
@@ -1222,54 +810,11 @@ paper_arm_fp_status paper_arm_tool_solve_restarts(
     paper_arm_fp_report *rep,
     int *used)
 {
-    paper_arm_fp_report gn_now;
-    paper_arm_fp_report gn_best;
-    paper_arm_real gn_start[3];
-    paper_arm_real gn_kept[3];
-    paper_arm_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    status = paper_arm_tool_solve(x_target, q, p, cfg, &gn_best);
-    if (status == PAPER_ARM_FP_BAD_INPUT) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    for (i = 1; i <= restarts && status != PAPER_ARM_FP_CONVERGED; ++i) {
-        paper_arm_fp_status gn_attempt;
-        paper_arm_tool_seed(i, gn_start);
-        gn_attempt = paper_arm_tool_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PAPER_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    paper_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return paper_arm_fp_solve_restarts(&paper_arm_tool_solver, x_target, q, restarts, p, cfg, rep,
+        used);
 }
 
+#ifndef PAPER_ARM_FP_BATCH
 paper_arm_fp_status paper_arm_tool_track_batch_report(
     size_t count,
     size_t steps,
@@ -1281,36 +826,10 @@ paper_arm_fp_status paper_arm_tool_track_batch_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &paper_arm_tool_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    #if PAPER_ARM_FP_SIMD
-    return paper_arm_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (PAPER_ARM_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const paper_arm_fp_status status = paper_arm_tool_follow(steps, x_trajs + b * steps * 3,
-                q0s + b * 3, q_trajs + b * steps * 3, err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return paper_arm_tool_run(PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
-        cfg, reports);
-    #endif
+    return paper_arm_fp_track_batch(&paper_arm_tool_solver, count, steps, x_trajs, q0s, q_trajs,
+        err, p, cfg, reports);
 }
+#endif
 
 paper_arm_fp_status paper_arm_tool_track_batch(
     size_t count,
@@ -1336,16 +855,8 @@ paper_arm_fp_status paper_arm_tool_track_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &paper_arm_tool_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    return paper_arm_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return paper_arm_fp_track(&paper_arm_tool_solver, steps, x_traj, q0, q_traj, err, p, cfg,
+        reports);
 }
 
 paper_arm_fp_status paper_arm_tool_track(
@@ -1368,26 +879,7 @@ paper_arm_fp_status paper_arm_tool_limits(
     const paper_arm_params *p,
     paper_arm_real *limits)
 {
-    paper_arm_tool_lane lane;
-    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !paper_arm_fp_inputs_ok(&paper_arm_tool_config, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (paper_arm_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 3, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PAPER_ARM_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return paper_arm_fp_limits(&paper_arm_tool_solver, count, steps, x_trajs, q0s, p, limits);
 }
 
 /* ---- solver 'extended' (transposed, 6 task rows) ---- */
@@ -1542,34 +1034,6 @@ PAPER_ARM_FP_INLINE void paper_arm_extended_direction(
     d[2] += st->jac[11] * e3 + st->jac[14] * e4 + st->jac[17] * e5;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PAPER_ARM_FP_INLINE void paper_arm_extended_clamp(paper_arm_real q[3])
-{
-    if (q[0] < -3.141592653589793) {
-        q[0] = -3.141592653589793;
-    } else if (q[0] > 3.141592653589793) {
-        q[0] = 3.141592653589793;
-    }
-    if (q[1] < -3.141592653589793) {
-        q[1] = -3.141592653589793;
-    } else if (q[1] > 3.141592653589793) {
-        q[1] = 3.141592653589793;
-    }
-    if (q[2] < -3.141592653589793) {
-        q[2] = -3.141592653589793;
-    } else if (q[2] > 3.141592653589793) {
-        q[2] = 3.141592653589793;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PAPER_ARM_FP_INLINE int paper_arm_extended_limited(const paper_arm_real q[3])
-{
-    return q[0] <= -3.141592653589793 || q[0] >= 3.141592653589793
-        || q[1] <= -3.141592653589793 || q[1] >= 3.141592653589793
-        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -1621,7 +1085,7 @@ PAPER_ARM_FP_INLINE int paper_arm_extended_iterate(
     }
     #endif
     if (cfg->clamp) {
-        paper_arm_extended_clamp(st->q);
+        paper_arm_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]))) {
         st->q[0] = q0[0];
@@ -1741,7 +1205,7 @@ PAPER_ARM_FP_INLINE void paper_arm_extended_start_step(
         st->q[1] = 2.0 * last[1] - before[1];
         st->q[2] = 2.0 * last[2] - before[2];
         if (cfg->clamp) {
-            paper_arm_extended_clamp(st->q);
+            paper_arm_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -1774,87 +1238,8 @@ PAPER_ARM_FP_INLINE void paper_arm_extended_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_extended_limited(st->q));
+    paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_fp_limited(st->q));
 }
-
-#if !PAPER_ARM_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void paper_arm_extended_advance(
-    paper_arm_extended_lane *ln,
-    const paper_arm_real x[6],
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    ln->active = paper_arm_extended_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static paper_arm_fp_status paper_arm_extended_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const paper_arm_real *x_trajs,
-    const paper_arm_real *q0s,
-    paper_arm_real *q_trajs,
-    paper_arm_real *err,
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg,
-    paper_arm_fp_report *reports)
-{
-    paper_arm_extended_lane lanes[PAPER_ARM_FP_LANES];
-    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!paper_arm_extended_open(&lanes[g], steps, x_trajs + (first + g) * steps * 6,
-                q0s + (first + g) * 3, p)) {
-                worst = PAPER_ARM_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const paper_arm_real *x = x_trajs + (b * steps + k) * 6;
-                    paper_arm_extended_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 3, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    paper_arm_extended_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const paper_arm_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        paper_arm_extended_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    paper_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    paper_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    paper_arm_extended_finish(&lanes[g].st, k, q_trajs + b * steps * 3, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -1890,484 +1275,30 @@ static paper_arm_fp_status paper_arm_extended_follow(
     return worst;
 }
 
-#if PAPER_ARM_FP_SIMD
-/* PAPER_ARM_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    paper_arm_fp_vec q[3];
-    paper_arm_fp_vec sc[6];
-    paper_arm_fp_vec pos[6];
-    paper_arm_fp_vec jac[18];
-    paper_arm_fp_vec r[6];
-    paper_arm_fp_vec err;
-    paper_arm_fp_vec limit;
-    paper_arm_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    paper_arm_fp_mask live; /* iterating this step */
-    paper_arm_fp_mask valid; /* a trajectory, opened */
-    int k[PAPER_ARM_FP_PACK]; /* iterations of this target, at its stop */
-    paper_arm_fp_status status[PAPER_ARM_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} paper_arm_extended_pack;
-
-/* The task's stacked positions and Jacobians (jac[6 x 3] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-PAPER_ARM_FP_INLINE void paper_arm_extended_vtask(
-    const paper_arm_fp_vec q[3],
-    const paper_arm_fp_vec sc[6],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int paper_arm_extended_limit(
+    size_t steps,
+    const paper_arm_real *x,
+    const paper_arm_real *q0,
     const paper_arm_params *p,
-    paper_arm_fp_vec pos[6],
-    paper_arm_fp_vec jac[18])
+    paper_arm_real *limit)
 {
-    const paper_arm_fp_vec x1 = sc[1];
-    const paper_arm_fp_vec x2 = sc[0];
-    const paper_arm_fp_vec x3 = sc[3];
-    const paper_arm_fp_vec x4 = sc[2];
-    const paper_arm_fp_vec x5 = sc[5];
-    const paper_arm_fp_vec x6 = sc[4];
-    const paper_arm_params *const params = (p != NULL) ? p : &paper_arm_params_default;
-    const paper_arm_real L1 = params->L1;
-    const paper_arm_real L2 = params->L2;
-    const paper_arm_real L3 = params->L3;
-    const paper_arm_fp_vec x7 = L2*x3;
-    const paper_arm_fp_vec x8 = L3*x5;
-    const paper_arm_fp_vec x9 = x7 + x8;
-    const paper_arm_fp_vec x10 = x1*x9;
-    const paper_arm_fp_vec x11 = x2*x9;
-    const paper_arm_fp_vec x12 = -L2*x4;
-    const paper_arm_fp_vec x13 = -L3*x6;
-    const paper_arm_fp_vec x14 = x12 + x13;
-    const paper_arm_fp_vec x15 = x1*x7;
-    const paper_arm_fp_vec x16 = x2*x7;
-    (void)q;
-    pos[0] = x10;
-    pos[1] = x11;
-    pos[2] = L1 + x14;
-    pos[3] = x15;
-    pos[4] = x16;
-    pos[5] = L1 + x12;
-    jac[0] = -x11;
-    jac[1] = x1*x14;
-    jac[2] = x1*x13;
-    jac[3] = x10;
-    jac[4] = x14*x2;
-    jac[5] = x13*x2;
-    jac[6] = paper_arm_fp_splat(0.0);
-    jac[7] = -x9;
-    jac[8] = -x8;
-    jac[9] = -x16;
-    jac[10] = x1*x12;
-    jac[11] = paper_arm_fp_splat(0.0);
-    jac[12] = x15;
-    jac[13] = x12*x2;
-    jac[14] = paper_arm_fp_splat(0.0);
-    jac[15] = paper_arm_fp_splat(0.0);
-    jac[16] = -x7;
-    jac[17] = paper_arm_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as paper_arm_extended_turn and paper_arm_extended_trig:
- * the lanes of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly
- * where refresh is set. */
-PAPER_ARM_FP_INLINE void paper_arm_extended_vturn(
-    const paper_arm_fp_vec q0[3],
-    const paper_arm_fp_vec q[3],
-    const paper_arm_fp_vec sc0[6],
-    paper_arm_fp_vec sc[6],
-    paper_arm_fp_mask go,
-    paper_arm_fp_mask refresh)
-{
-    const paper_arm_fp_vec x0 = q[1] + q[2];
-    const paper_arm_fp_mask e0 = paper_arm_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
-    const paper_arm_fp_mask e1 = paper_arm_fp_vturn(sc0 + 2, q[1] - q0[1], sc + 2);
-    const paper_arm_fp_mask e2 = paper_arm_fp_vturn(sc0 + 4, (q[1] - q0[1]) + (q[2] - q0[2]),
-        sc + 4);
-    const paper_arm_fp_mask exact = go & (refresh | e0 | e1 | e2);
-    if (paper_arm_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                paper_arm_real ql[3];
-                paper_arm_real scl[6];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                paper_arm_extended_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[0][l]);
-                    sc[1][l] = cos(q[0][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[1][l]);
-                    sc[3][l] = cos(q[1][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(x0[l]);
-                    sc[5][l] = cos(x0[l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PAPER_ARM_FP_INLINE paper_arm_fp_vec paper_arm_extended_vresidual(
-    const paper_arm_fp_vec pos[6],
-    const paper_arm_fp_vec x[6],
-    paper_arm_fp_vec r[6])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    const paper_arm_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]
-        + r[4] * r[4] + r[5] * r[5];
-    return paper_arm_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PAPER_ARM_FP_INLINE void paper_arm_extended_vdirection(
-    const paper_arm_extended_pack *pk,
-    paper_arm_fp_vec d[3])
-{
-    const paper_arm_fp_vec e0 = pk->r[0];
-    const paper_arm_fp_vec e1 = pk->r[1];
-    const paper_arm_fp_vec e2 = pk->r[2];
-    const paper_arm_fp_vec e3 = pk->r[3];
-    const paper_arm_fp_vec e4 = pk->r[4];
-    const paper_arm_fp_vec e5 = pk->r[5];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[3] * e1 + pk->jac[6] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[4] * e1 + pk->jac[7] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[5] * e1 + pk->jac[8] * e2;
-    /* point 'elbow' */
-    d[0] += pk->jac[9] * e3 + pk->jac[12] * e4 + pk->jac[15] * e5;
-    d[1] += pk->jac[10] * e3 + pk->jac[13] * e4 + pk->jac[16] * e5;
-    d[2] += pk->jac[11] * e3 + pk->jac[14] * e4 + pk->jac[17] * e5;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PAPER_ARM_FP_INLINE void paper_arm_extended_vclamp(paper_arm_fp_vec q[3])
-{
-    q[0] = paper_arm_fp_blend(q[0] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
-            paper_arm_fp_blend(q[0] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
-            q[0]));
-    q[1] = paper_arm_fp_blend(q[1] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
-            paper_arm_fp_blend(q[1] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
-            q[1]));
-    q[2] = paper_arm_fp_blend(q[2] < -3.141592653589793, paper_arm_fp_splat(-3.141592653589793),
-            paper_arm_fp_blend(q[2] > 3.141592653589793, paper_arm_fp_splat(3.141592653589793),
-            q[2]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PAPER_ARM_FP_INLINE void paper_arm_extended_pack_stop(
-    paper_arm_extended_pack *pk,
-    paper_arm_fp_mask m,
-    paper_arm_fp_status status)
-{
-    int l;
-    if (!paper_arm_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * paper_arm_extended_iterate; 1 while a lane goes on. */
-PAPER_ARM_FP_INLINE int paper_arm_extended_pack_iterate(
-    paper_arm_extended_pack *pk,
-    const paper_arm_fp_vec x[6],
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    paper_arm_fp_vec d[3];
-    paper_arm_fp_vec q0[3];
-    paper_arm_fp_vec sc0[6];
-    paper_arm_fp_vec err;
-    const paper_arm_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    paper_arm_fp_mask go = pk->live & ~converged;
-    paper_arm_fp_mask failed;
-    paper_arm_fp_mask accepted;
-    paper_arm_extended_pack_stop(pk, converged, PAPER_ARM_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        paper_arm_extended_pack_stop(pk, go, PAPER_ARM_FP_MAX_ITER);
-        go = (paper_arm_fp_mask){0};
-    }
-    pk->live = go;
-    if (!paper_arm_fp_any(go)) {
+    paper_arm_extended_lane lane;
+    if (!paper_arm_extended_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    paper_arm_extended_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    {
-        const paper_arm_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-    }
-    if (cfg->clamp) {
-        paper_arm_extended_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0));
-    paper_arm_extended_pack_stop(pk, failed, PAPER_ARM_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    paper_arm_extended_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    paper_arm_extended_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = paper_arm_extended_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = paper_arm_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = paper_arm_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = paper_arm_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->sc[0] = paper_arm_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = paper_arm_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = paper_arm_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = paper_arm_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = paper_arm_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = paper_arm_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->err = paper_arm_fp_blend(accepted, err, pk->err);
-    paper_arm_extended_pack_stop(pk, failed, PAPER_ARM_FP_DIVERGED);
-    pk->turns = paper_arm_fp_blend(accepted, paper_arm_fp_blend(pk->turns == 63.0,
-            paper_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (paper_arm_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return paper_arm_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void paper_arm_extended_pack_load(
-    paper_arm_extended_pack *pk,
-    int l,
-    const paper_arm_extended_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PAPER_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 3; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 18; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (paper_arm_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 3; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 18; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as paper_arm_extended_start_step (lane l:
- * trajectory first + l of q_trajs[count][steps], its results so far). */
-PAPER_ARM_FP_INLINE void paper_arm_extended_pack_start(
-    paper_arm_extended_pack *pk,
-    size_t k,
-    const paper_arm_fp_vec x[6],
-    const paper_arm_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        paper_arm_fp_vec q0[3];
-        paper_arm_fp_vec sc0[6];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const paper_arm_real *traj = q_trajs + (first + (size_t)l) * steps * 3;
-                const paper_arm_real *last = traj + (k - 1) * 3;
-                const paper_arm_real *before = traj + (k - 2) * 3;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-            }
-        }
-        if (cfg->clamp) {
-            paper_arm_extended_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        paper_arm_extended_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = paper_arm_fp_blend(pk->valid, paper_arm_fp_blend(pk->turns == 63.0,
-                paper_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        paper_arm_extended_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = paper_arm_extended_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PAPER_ARM_FP_PACKS packs of PAPER_ARM_FP_PACK at a time in lock step
- * (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
-static paper_arm_fp_status paper_arm_extended_pack_run(
-    size_t count,
-    size_t steps,
-    const paper_arm_real *x_trajs,
-    const paper_arm_real *q0s,
-    paper_arm_real *q_trajs,
-    paper_arm_real *err,
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg,
-    paper_arm_fp_report *reports)
-{
-    paper_arm_extended_lane ln;
-    paper_arm_extended_pack pk[PAPER_ARM_FP_PACKS];
-    const size_t group = (size_t)(PAPER_ARM_FP_PACKS * PAPER_ARM_FP_PACK);
-    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-            for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
-                if (b >= count) {
-                    paper_arm_extended_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!paper_arm_extended_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 3, p)) {
-                    worst = PAPER_ARM_FP_BAD_INPUT;
-                }
-                paper_arm_extended_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            paper_arm_fp_vec x[PAPER_ARM_FP_PACKS][6];
-            int busy[PAPER_ARM_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
-                        const paper_arm_real *target = x_trajs + (b * steps + k) * 6;
-                        for (i = 0; i < 6; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 6; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                paper_arm_extended_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * PAPER_ARM_FP_PACK), steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = paper_arm_extended_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PAPER_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < PAPER_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PAPER_ARM_FP_PACK + l);
-                        paper_arm_real *q_out = q_trajs + (b * steps + k) * 3;
-                        paper_arm_real ql[3];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        paper_arm_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l],
-                            paper_arm_extended_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const paper_arm_fp_solver paper_arm_extended_solver = {
+    6,
+    &paper_arm_extended_config,
+    0,
+    paper_arm_fp_inputs_ok,
+    paper_arm_extended_follow,
+    paper_arm_extended_limit,
+};
 
 paper_arm_fp_status paper_arm_extended_solve(
     const paper_arm_real x_target[6],
@@ -2376,33 +1307,7 @@ paper_arm_fp_status paper_arm_extended_solve(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *rep)
 {
-    paper_arm_real q_out[3];
-    paper_arm_fp_status status;
-    if (cfg == NULL) {
-        cfg = &paper_arm_extended_config;
-    }
-    if (x_target == NULL || q == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = paper_arm_extended_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == PAPER_ARM_FP_BAD_INPUT) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void paper_arm_extended_seed(int gn_index, paper_arm_real q[3])
-{
-    q[0] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 2);
-    q[1] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 5);
+    return paper_arm_fp_solve(&paper_arm_extended_solver, x_target, q, p, cfg, rep);
 }
 
 paper_arm_fp_status paper_arm_extended_solve_restarts(
@@ -2414,54 +1319,11 @@ paper_arm_fp_status paper_arm_extended_solve_restarts(
     paper_arm_fp_report *rep,
     int *used)
 {
-    paper_arm_fp_report gn_now;
-    paper_arm_fp_report gn_best;
-    paper_arm_real gn_start[3];
-    paper_arm_real gn_kept[3];
-    paper_arm_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    status = paper_arm_extended_solve(x_target, q, p, cfg, &gn_best);
-    if (status == PAPER_ARM_FP_BAD_INPUT) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    for (i = 1; i <= restarts && status != PAPER_ARM_FP_CONVERGED; ++i) {
-        paper_arm_fp_status gn_attempt;
-        paper_arm_extended_seed(i, gn_start);
-        gn_attempt = paper_arm_extended_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PAPER_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    paper_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return paper_arm_fp_solve_restarts(&paper_arm_extended_solver, x_target, q, restarts, p, cfg,
+        rep, used);
 }
 
+#ifndef PAPER_ARM_FP_BATCH
 paper_arm_fp_status paper_arm_extended_track_batch_report(
     size_t count,
     size_t steps,
@@ -2473,37 +1335,10 @@ paper_arm_fp_status paper_arm_extended_track_batch_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &paper_arm_extended_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    #if PAPER_ARM_FP_SIMD
-    return paper_arm_extended_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (PAPER_ARM_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const paper_arm_fp_status status = paper_arm_extended_follow(steps,
-                x_trajs + b * steps * 6, q0s + b * 3, q_trajs + b * steps * 3,
-                err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return paper_arm_extended_run(PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
-        cfg, reports);
-    #endif
+    return paper_arm_fp_track_batch(&paper_arm_extended_solver, count, steps, x_trajs, q0s,
+        q_trajs, err, p, cfg, reports);
 }
+#endif
 
 paper_arm_fp_status paper_arm_extended_track_batch(
     size_t count,
@@ -2529,16 +1364,8 @@ paper_arm_fp_status paper_arm_extended_track_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &paper_arm_extended_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !paper_arm_fp_inputs_ok(cfg, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    return paper_arm_extended_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return paper_arm_fp_track(&paper_arm_extended_solver, steps, x_traj, q0, q_traj, err, p, cfg,
+        reports);
 }
 
 paper_arm_fp_status paper_arm_extended_track(
@@ -2561,26 +1388,7 @@ paper_arm_fp_status paper_arm_extended_limits(
     const paper_arm_params *p,
     paper_arm_real *limits)
 {
-    paper_arm_extended_lane lane;
-    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !paper_arm_fp_inputs_ok(&paper_arm_extended_config, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (paper_arm_extended_open(&lane, steps, x_trajs + b * steps * 6, q0s + b * 3, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PAPER_ARM_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return paper_arm_fp_limits(&paper_arm_extended_solver, count, steps, x_trajs, q0s, p, limits);
 }
 
 /* ---- solver 'newton' (transposed, 6 task rows) ---- */
@@ -2868,34 +1676,6 @@ static int paper_arm_newton_inputs_ok(const paper_arm_fp_config *cfg, const pape
         && cfg->avoid >= 0.0;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PAPER_ARM_FP_INLINE void paper_arm_newton_clamp(paper_arm_real q[3])
-{
-    if (q[0] < -3.141592653589793) {
-        q[0] = -3.141592653589793;
-    } else if (q[0] > 3.141592653589793) {
-        q[0] = 3.141592653589793;
-    }
-    if (q[1] < -3.141592653589793) {
-        q[1] = -3.141592653589793;
-    } else if (q[1] > 3.141592653589793) {
-        q[1] = 3.141592653589793;
-    }
-    if (q[2] < -3.141592653589793) {
-        q[2] = -3.141592653589793;
-    } else if (q[2] > 3.141592653589793) {
-        q[2] = 3.141592653589793;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PAPER_ARM_FP_INLINE int paper_arm_newton_limited(const paper_arm_real q[3])
-{
-    return q[0] <= -3.141592653589793 || q[0] >= 3.141592653589793
-        || q[1] <= -3.141592653589793 || q[1] >= 3.141592653589793
-        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -2930,7 +1710,7 @@ PAPER_ARM_FP_INLINE int paper_arm_newton_iterate(
     st->v[1] = 0.0;
     st->v[2] = 0.0;
     if (cfg->clamp) {
-        paper_arm_newton_clamp(st->q);
+        paper_arm_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]))) {
         st->q[0] = q0[0];
@@ -3068,84 +1848,7 @@ PAPER_ARM_FP_INLINE void paper_arm_newton_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_newton_limited(st->q));
-}
-
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void paper_arm_newton_advance(
-    paper_arm_newton_lane *ln,
-    const paper_arm_real x[6],
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg)
-{
-    ln->active = paper_arm_newton_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static paper_arm_fp_status paper_arm_newton_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const paper_arm_real *x_trajs,
-    const paper_arm_real *q0s,
-    paper_arm_real *q_trajs,
-    paper_arm_real *err,
-    const paper_arm_params *p,
-    const paper_arm_fp_config *cfg,
-    paper_arm_fp_report *reports)
-{
-    paper_arm_newton_lane lanes[PAPER_ARM_FP_LANES];
-    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!paper_arm_newton_open(&lanes[g], steps, x_trajs + (first + g) * steps * 6,
-                q0s + (first + g) * 3, p)) {
-                worst = PAPER_ARM_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const paper_arm_real *x = x_trajs + (b * steps + k) * 6;
-                    paper_arm_newton_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 3, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    paper_arm_newton_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const paper_arm_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        paper_arm_newton_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    paper_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    paper_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    paper_arm_newton_finish(&lanes[g].st, k, q_trajs + b * steps * 3, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
+    paper_arm_fp_set_report(reports, k, st->k, st->err, status, paper_arm_fp_limited(st->q));
 }
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
@@ -3182,6 +1885,31 @@ static paper_arm_fp_status paper_arm_newton_follow(
     return worst;
 }
 
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int paper_arm_newton_limit(
+    size_t steps,
+    const paper_arm_real *x,
+    const paper_arm_real *q0,
+    const paper_arm_params *p,
+    paper_arm_real *limit)
+{
+    paper_arm_newton_lane lane;
+    if (!paper_arm_newton_open(&lane, steps, x, q0, p)) {
+        return 0;
+    }
+    *limit = lane.limit;
+    return 1;
+}
+
+static const paper_arm_fp_solver paper_arm_newton_solver = {
+    6,
+    &paper_arm_newton_config,
+    1,
+    paper_arm_newton_inputs_ok,
+    paper_arm_newton_follow,
+    paper_arm_newton_limit,
+};
+
 paper_arm_fp_status paper_arm_newton_solve(
     const paper_arm_real x_target[6],
     paper_arm_real q[3],
@@ -3189,36 +1917,7 @@ paper_arm_fp_status paper_arm_newton_solve(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *rep)
 {
-    paper_arm_real q_out[3];
-    paper_arm_fp_status status;
-    if (cfg == NULL) {
-        cfg = &paper_arm_newton_config;
-    }
-    if (x_target == NULL || q == NULL || !paper_arm_newton_inputs_ok(cfg, p)) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    paper_arm_fp_config gn_cold = *cfg;
-    gn_cold.avoid = 0.0;
-    cfg = &gn_cold;
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = paper_arm_newton_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == PAPER_ARM_FP_BAD_INPUT) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void paper_arm_newton_seed(int gn_index, paper_arm_real q[3])
-{
-    q[0] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 2);
-    q[1] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + 6.283185307179586 * paper_arm_fp_halton(gn_index, 5);
+    return paper_arm_fp_solve(&paper_arm_newton_solver, x_target, q, p, cfg, rep);
 }
 
 paper_arm_fp_status paper_arm_newton_solve_restarts(
@@ -3230,54 +1929,11 @@ paper_arm_fp_status paper_arm_newton_solve_restarts(
     paper_arm_fp_report *rep,
     int *used)
 {
-    paper_arm_fp_report gn_now;
-    paper_arm_fp_report gn_best;
-    paper_arm_real gn_start[3];
-    paper_arm_real gn_kept[3];
-    paper_arm_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    status = paper_arm_newton_solve(x_target, q, p, cfg, &gn_best);
-    if (status == PAPER_ARM_FP_BAD_INPUT) {
-        paper_arm_fp_set_report(rep, 0, 0, 0.0, PAPER_ARM_FP_BAD_INPUT, 0);
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    for (i = 1; i <= restarts && status != PAPER_ARM_FP_CONVERGED; ++i) {
-        paper_arm_fp_status gn_attempt;
-        paper_arm_newton_seed(i, gn_start);
-        gn_attempt = paper_arm_newton_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PAPER_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    paper_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return paper_arm_fp_solve_restarts(&paper_arm_newton_solver, x_target, q, restarts, p, cfg,
+        rep, used);
 }
 
+#ifndef PAPER_ARM_FP_BATCH
 paper_arm_fp_status paper_arm_newton_track_batch_report(
     size_t count,
     size_t steps,
@@ -3289,33 +1945,10 @@ paper_arm_fp_status paper_arm_newton_track_batch_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &paper_arm_newton_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !paper_arm_newton_inputs_ok(cfg, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    if (PAPER_ARM_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const paper_arm_fp_status status = paper_arm_newton_follow(steps,
-                x_trajs + b * steps * 6, q0s + b * 3, q_trajs + b * steps * 3,
-                err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return paper_arm_newton_run(PAPER_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p,
-        cfg, reports);
+    return paper_arm_fp_track_batch(&paper_arm_newton_solver, count, steps, x_trajs, q0s, q_trajs,
+        err, p, cfg, reports);
 }
+#endif
 
 paper_arm_fp_status paper_arm_newton_track_batch(
     size_t count,
@@ -3341,16 +1974,8 @@ paper_arm_fp_status paper_arm_newton_track_report(
     const paper_arm_fp_config *cfg,
     paper_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &paper_arm_newton_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !paper_arm_newton_inputs_ok(cfg, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    return paper_arm_newton_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return paper_arm_fp_track(&paper_arm_newton_solver, steps, x_traj, q0, q_traj, err, p, cfg,
+        reports);
 }
 
 paper_arm_fp_status paper_arm_newton_track(
@@ -3373,24 +1998,5 @@ paper_arm_fp_status paper_arm_newton_limits(
     const paper_arm_params *p,
     paper_arm_real *limits)
 {
-    paper_arm_newton_lane lane;
-    paper_arm_fp_status worst = PAPER_ARM_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PAPER_ARM_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !paper_arm_newton_inputs_ok(&paper_arm_newton_config, p)) {
-        return PAPER_ARM_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (paper_arm_newton_open(&lane, steps, x_trajs + b * steps * 6, q0s + b * 3, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PAPER_ARM_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return paper_arm_fp_limits(&paper_arm_newton_solver, count, steps, x_trajs, q0s, p, limits);
 }

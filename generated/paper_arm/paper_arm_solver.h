@@ -101,6 +101,10 @@ typedef struct {
  * One iteration: paper_arm_tool_task (10 mul, 4 add, 4 neg, sin/cos read from sc) after turning its
  * 3 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then 15 mul, 14 add, 1 sqrt.
+ * One track step: the residual at its start (3 mul, 5 add, 1 sqrt; with the linear predictor also 3
+ * mul, 3 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define PAPER_ARM_TOOL_DIM 3
 
@@ -174,10 +178,12 @@ paper_arm_fp_status paper_arm_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 3] -> q_trajs[count x
  * steps x 3], err[count x steps] (may be NULL). Each gets exactly what paper_arm_tool_track gives
- * it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
- * target they run in packs on vectors (PAPER_ARM_FP_PACKS, default 2, packs of PAPER_ARM_FP_PACK: 4
- * doubles or 8 floats; PAPER_ARM_FP_SIMD=0: scalar lanes), else PAPER_ARM_FP_LANES (default 4, set
- * when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe
+ * status. Built from paper_arm_solver_batch.c (which includes paper_arm_solver.c: compile one of
+ * the two): With gcc or clang on an AVX target they run in packs on vectors (PAPER_ARM_FP_PACKS,
+ * default 2, packs of PAPER_ARM_FP_PACK: 4 doubles or 8 floats; PAPER_ARM_FP_SIMD=0: scalar lanes),
+ * else PAPER_ARM_FP_LANES (default 4, set when compiling it) at a time run interleaved; built from
+ * paper_arm_solver.c alone, one at a time.
  */
 paper_arm_fp_status paper_arm_tool_track_batch(
     size_t count,
@@ -221,6 +227,10 @@ paper_arm_fp_status paper_arm_tool_limits(
  * One iteration: paper_arm_extended_task (14 mul, 5 add, 7 neg, sin/cos read from sc) after turning
  * its 3 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
  * every 64th update and a change of TURN_MAX or more: sin + cos); then 27 mul, 29 add, 1 sqrt.
+ * One track step: the residual at its start (6 mul, 11 add, 1 sqrt; with the linear predictor also
+ * 3 mul, 3 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define PAPER_ARM_EXTENDED_DIM 6
 
@@ -294,11 +304,12 @@ paper_arm_fp_status paper_arm_extended_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 3] -> q_trajs[count x
  * steps x 3], err[count x steps] (may be NULL). Each gets exactly what paper_arm_extended_track
- * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on
- * an AVX target they run in packs on vectors (PAPER_ARM_FP_PACKS, default 2, packs of
- * PAPER_ARM_FP_PACK: 4 doubles or 8 floats; PAPER_ARM_FP_SIMD=0: scalar lanes), else
- * PAPER_ARM_FP_LANES (default 4, set when compiling the solver source) at a time run interleaved.
- * Returns the most severe status.
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most
+ * severe status. Built from paper_arm_solver_batch.c (which includes paper_arm_solver.c: compile
+ * one of the two): With gcc or clang on an AVX target they run in packs on vectors
+ * (PAPER_ARM_FP_PACKS, default 2, packs of PAPER_ARM_FP_PACK: 4 doubles or 8 floats;
+ * PAPER_ARM_FP_SIMD=0: scalar lanes), else PAPER_ARM_FP_LANES (default 4, set when compiling it) at
+ * a time run interleaved; built from paper_arm_solver.c alone, one at a time.
  */
 paper_arm_fp_status paper_arm_extended_track_batch(
     size_t count,
@@ -343,6 +354,10 @@ paper_arm_fp_status paper_arm_extended_limits(
  * its 3 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
  * every 64th update and a change of TURN_MAX or more: sin + cos); then about 250 mul, 264 add, 7
  * div, 2 sqrt (the Gauss-Newton step (3 CGLS steps): about 244 mul, 250 add, 7 div, 1 sqrt).
+ * One track step: the residual at its start (6 mul, 11 add, 1 sqrt; with the linear predictor also
+ * 3 add for its damping target), then up to cfg->max_iter iterations (1 by default), each costing
+ * the operations above; a rejected candidate costs one evaluation of the task's kinematics at the
+ * next start.
  */
 #define PAPER_ARM_NEWTON_DIM 6
 
@@ -409,9 +424,10 @@ paper_arm_fp_status paper_arm_newton_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 3] -> q_trajs[count x
  * steps x 3], err[count x steps] (may be NULL). Each gets exactly what paper_arm_newton_track gives
- * it (a trajectory with bad input gets BAD_INPUT and nothing written). PAPER_ARM_FP_LANES (default
- * 4, set when compiling the solver source) at a time run interleaved. Returns the most severe
- * status.
+ * it (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe
+ * status. Built from paper_arm_solver_batch.c (which includes paper_arm_solver.c: compile one of
+ * the two): PAPER_ARM_FP_LANES (default 4, set when compiling it) at a time run interleaved; built
+ * from paper_arm_solver.c alone, one at a time.
  */
 paper_arm_fp_status paper_arm_newton_track_batch(
     size_t count,

@@ -3,7 +3,11 @@
 /* DO NOT EDIT: edit the arm file and run fpik-gen again. */
 /* manifest sha256 4fbb764f29f337a6707d66c412785bd2662610a798b1c609dd91e023c1fdc83c. */
 /* Fixed-point IK trackers of the arm 'pr2_right_arm' in double.
- * See pr2_right_arm_solver.h for the API. */
+ * See pr2_right_arm_solver.h for the API.
+ * Compile this file alone (track_batch one trajectory at a time) or, instead of it,
+ *   pr2_right_arm_solver_batch.c
+ * which includes it (track_batch on vectors and interleaved lanes); not both.
+ */
 #include "pr2_right_arm_solver.h"
 
 #include <math.h>
@@ -24,47 +28,13 @@
 #define PR2_RIGHT_ARM_FP_INLINE static inline
 #endif
 #endif
-/* Trajectories track_batch runs interleaved in one thread. */
-#ifndef PR2_RIGHT_ARM_FP_LANES
-#define PR2_RIGHT_ARM_FP_LANES 4
-#endif
 /* The largest change of an angle per iteration that is turned (see
  * pr2_right_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PR2_RIGHT_ARM_FP_TURN_MAX
 #define PR2_RIGHT_ARM_FP_TURN_MAX 0.0625
 #endif
-/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
- * vector, each bit for bit as track; 0 runs the scalar lanes. */
-#ifndef PR2_RIGHT_ARM_FP_SIMD
-#if defined(__GNUC__) && defined(__AVX__)
-#define PR2_RIGHT_ARM_FP_SIMD 1
-#else
-#define PR2_RIGHT_ARM_FP_SIMD 0
-#endif
-#endif
-#ifdef PR2_RIGHT_ARM_FP_LITERAL_F
-#undef PR2_RIGHT_ARM_FP_SIMD
-#define PR2_RIGHT_ARM_FP_SIMD 0
-#endif
-#if PR2_RIGHT_ARM_FP_SIMD
-#if defined(__AVX__)
-#define PR2_RIGHT_ARM_FP_VEC_BYTES 32
-#else
-#define PR2_RIGHT_ARM_FP_VEC_BYTES 16
-#endif
-#define PR2_RIGHT_ARM_FP_PACK ((int)(PR2_RIGHT_ARM_FP_VEC_BYTES / sizeof(pr2_right_arm_real)))
-/* Packs track_batch runs interleaved in one thread. */
-#ifndef PR2_RIGHT_ARM_FP_PACKS
-#define PR2_RIGHT_ARM_FP_PACKS 2
-#endif
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-typedef pr2_right_arm_real pr2_right_arm_fp_vec
-    __attribute__((vector_size(PR2_RIGHT_ARM_FP_VEC_BYTES)));
-typedef __INT64_TYPE__ pr2_right_arm_fp_mask
-    __attribute__((vector_size(PR2_RIGHT_ARM_FP_VEC_BYTES)));
-#endif
+
+/* ---- the arm's runtime: every solver's bookkeeping, over the solver's table ---- */
 
 static int pr2_right_arm_fp_finite(const pr2_right_arm_real *v, size_t count)
 {
@@ -77,7 +47,8 @@ static int pr2_right_arm_fp_finite(const pr2_right_arm_real *v, size_t count)
     return 1;
 }
 
-static int pr2_right_arm_fp_inputs_ok(const pr2_right_arm_fp_config *cfg)
+static int pr2_right_arm_fp_inputs_ok(
+    const pr2_right_arm_fp_config *cfg)
 {
     return isfinite(cfg->A) && isfinite(cfg->D) && isfinite(cfg->tol) && cfg->tol >= 0.0
         && cfg->max_iter >= 0 && (cfg->predictor == 0 || cfg->predictor == 1)
@@ -101,8 +72,8 @@ static void pr2_right_arm_fp_set_report(
     }
 }
 
-/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
- * of the restart seeds), in [0, 1). */
+/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate of the restart
+ * seeds), in [0, 1). */
 static pr2_right_arm_real pr2_right_arm_fp_halton(int gn_index, int gn_base)
 {
     pr2_right_arm_real gn_value = 0.0;
@@ -116,15 +87,28 @@ static pr2_right_arm_real pr2_right_arm_fp_halton(int gn_index, int gn_base)
     return gn_value;
 }
 
+/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the joint box. */
+static void pr2_right_arm_fp_seed(int gn_index, pr2_right_arm_real q[8])
+{
+    q[0] = 0.0 + 0.31 * pr2_right_arm_fp_halton(gn_index, 2);
+    q[1] = -2.2853981634 + 3.0000000000030003 * pr2_right_arm_fp_halton(gn_index, 3);
+    q[2] = -0.5236 + 1.9199000000000002 * pr2_right_arm_fp_halton(gn_index, 5);
+    q[3] = -3.9 + 4.7 * pr2_right_arm_fp_halton(gn_index, 7);
+    q[4] = -2.3213 + 2.3213 * pr2_right_arm_fp_halton(gn_index, 11);
+    q[5] = -3.141592653589793 + 6.283185307179586 * pr2_right_arm_fp_halton(gn_index, 13);
+    q[6] = -2.094 + 2.094 * pr2_right_arm_fp_halton(gn_index, 17);
+    q[7] = -3.141592653589793 + 6.283185307179586 * pr2_right_arm_fp_halton(gn_index, 19);
+}
+
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
 static pr2_right_arm_real pr2_right_arm_fp_limit(pr2_right_arm_real e_ref)
 {
     return 100.0 * (e_ref > 1e-09 ? e_ref : 1e-09);
 }
 
-/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows (the root of the largest squared jump:
- * sqrt is correctly rounded, so monotonic, and this is the largest root). */
+/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump between
+ * consecutive targets of dim rows (the root of the largest squared jump: sqrt is correctly
+ * rounded, so monotonic, and this is the largest root). */
 static pr2_right_arm_real pr2_right_arm_fp_e_ref(
     size_t steps,
     const pr2_right_arm_real *x,
@@ -147,6 +131,257 @@ static pr2_right_arm_real pr2_right_arm_fp_e_ref(
     }
     size = sqrt(largest);
     return size > e0 ? size : e0;
+}
+
+/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
+PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_fp_clamp(pr2_right_arm_real q[8])
+{
+    if (q[0] < 0.0) {
+        q[0] = 0.0;
+    } else if (q[0] > 0.31) {
+        q[0] = 0.31;
+    }
+    if (q[1] < -2.2853981634) {
+        q[1] = -2.2853981634;
+    } else if (q[1] > 0.714601836603) {
+        q[1] = 0.714601836603;
+    }
+    if (q[2] < -0.5236) {
+        q[2] = -0.5236;
+    } else if (q[2] > 1.3963) {
+        q[2] = 1.3963;
+    }
+    if (q[3] < -3.9) {
+        q[3] = -3.9;
+    } else if (q[3] > 0.8) {
+        q[3] = 0.8;
+    }
+    if (q[4] < -2.3213) {
+        q[4] = -2.3213;
+    } else if (q[4] > 0.0) {
+        q[4] = 0.0;
+    }
+    if (q[6] < -2.094) {
+        q[6] = -2.094;
+    } else if (q[6] > 0.0) {
+        q[6] = 0.0;
+    }
+}
+
+/* 1 if a joint is at or beyond one of its limits. */
+PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_fp_limited(const pr2_right_arm_real q[8])
+{
+    return q[0] <= 0.0 || q[0] >= 0.31 || q[1] <= -2.2853981634 || q[1] >= 0.714601836603
+        || q[2] <= -0.5236 || q[2] >= 1.3963 || q[3] <= -3.9 || q[3] >= 0.8
+        || q[4] <= -2.3213 || q[4] >= 0.0 || q[6] <= -2.094 || q[6] >= 0.0;
+}
+
+/* What the runtime needs of one solver: its task rows, its defaults, its input check, whether
+ * it is a Gauss-Newton solver (whose solve runs without the limit avoidance), its tracker of
+ * one trajectory (inputs checked except finiteness) and its divergence limit (0: bad input). */
+typedef struct {
+    size_t dim;
+    const pr2_right_arm_fp_config *defaults;
+    int gauss_newton;
+    int (*inputs_ok)(
+        const pr2_right_arm_fp_config *cfg);
+    pr2_right_arm_fp_status (*follow)(
+        size_t steps,
+        const pr2_right_arm_real *x_traj,
+        const pr2_right_arm_real *q0,
+        pr2_right_arm_real *q_traj,
+        pr2_right_arm_real *err,
+        const pr2_right_arm_fp_config *cfg,
+        pr2_right_arm_fp_report *reports);
+    int (*limit)(
+        size_t steps,
+        const pr2_right_arm_real *x,
+        const pr2_right_arm_real *q0,
+        pr2_right_arm_real *limit);
+} pr2_right_arm_fp_solver;
+
+/* <solver>_solve: one step of track (the same loop, limit 100 max(e0, 1e-09 m): no
+ * target jumps); q is written unless the input is bad. */
+static pr2_right_arm_fp_status pr2_right_arm_fp_solve(
+    const pr2_right_arm_fp_solver *s,
+    const pr2_right_arm_real *x_target,
+    pr2_right_arm_real q[8],
+    const pr2_right_arm_fp_config *cfg,
+    pr2_right_arm_fp_report *rep)
+{
+    pr2_right_arm_real q_out[8];
+    pr2_right_arm_fp_config cold;
+    pr2_right_arm_fp_status status;
+    size_t j;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (x_target == NULL || q == NULL || !s->inputs_ok(cfg)) {
+        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    if (s->gauss_newton) {
+        /* a cold start runs without the limit avoidance (a tracking aid) */
+        cold = *cfg;
+        cold.avoid = 0.0;
+        cfg = &cold;
+    }
+    status = s->follow(1, x_target, q, q_out, NULL, cfg, rep);
+    if (status == PR2_RIGHT_ARM_FP_BAD_INPUT) {
+        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    for (j = 0; j < 8; ++j) {
+        q[j] = q_out[j];
+    }
+    return status;
+}
+
+/* <solver>_solve_restarts: solve from q, then from the seeds until one converges. */
+static pr2_right_arm_fp_status pr2_right_arm_fp_solve_restarts(
+    const pr2_right_arm_fp_solver *s,
+    const pr2_right_arm_real *x_target,
+    pr2_right_arm_real q[8],
+    int restarts,
+    const pr2_right_arm_fp_config *cfg,
+    pr2_right_arm_fp_report *rep,
+    int *used)
+{
+    pr2_right_arm_fp_report gn_now;
+    pr2_right_arm_fp_report gn_best;
+    pr2_right_arm_real gn_start[8];
+    pr2_right_arm_real gn_kept[8];
+    pr2_right_arm_fp_status status;
+    int gn_total;
+    int gn_tried = 0;
+    int i;
+    size_t j;
+    if (used != NULL) {
+        *used = 0;
+    }
+    if (q == NULL || restarts < 0) {
+        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    status = pr2_right_arm_fp_solve(s, x_target, q, cfg, &gn_best);
+    if (status == PR2_RIGHT_ARM_FP_BAD_INPUT) {
+        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    gn_total = gn_best.iterations;
+    for (j = 0; j < 8; ++j) {
+        gn_kept[j] = q[j];
+    }
+    for (i = 1; i <= restarts && status != PR2_RIGHT_ARM_FP_CONVERGED; ++i) {
+        pr2_right_arm_fp_status gn_attempt;
+        pr2_right_arm_fp_seed(i, gn_start);
+        gn_attempt = pr2_right_arm_fp_solve(s, x_target, gn_start, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PR2_RIGHT_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            for (j = 0; j < 8; ++j) {
+                gn_kept[j] = gn_start[j];
+            }
+        }
+    }
+    for (j = 0; j < 8; ++j) {
+        q[j] = gn_kept[j];
+    }
+    if (used != NULL) {
+        *used = gn_tried;
+    }
+    pr2_right_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
+    return status;
+}
+
+/* <solver>_track_report: the checks, then the solver's tracker. */
+static pr2_right_arm_fp_status pr2_right_arm_fp_track(
+    const pr2_right_arm_fp_solver *s,
+    size_t steps,
+    const pr2_right_arm_real *x_traj,
+    const pr2_right_arm_real *q0,
+    pr2_right_arm_real *q_traj,
+    pr2_right_arm_real *err,
+    const pr2_right_arm_fp_config *cfg,
+    pr2_right_arm_fp_report *reports)
+{
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (steps == 0) {
+        return PR2_RIGHT_ARM_FP_CONVERGED;
+    }
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !s->inputs_ok(cfg)) {
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    return s->follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+}
+
+#ifndef PR2_RIGHT_ARM_FP_BATCH
+
+/* <solver>_track_batch_report, one trajectory at a time (the batch source runs
+ * them interleaved). */
+static pr2_right_arm_fp_status pr2_right_arm_fp_track_batch(
+    const pr2_right_arm_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const pr2_right_arm_real *x_trajs,
+    const pr2_right_arm_real *q0s,
+    pr2_right_arm_real *q_trajs,
+    pr2_right_arm_real *err,
+    const pr2_right_arm_fp_config *cfg,
+    pr2_right_arm_fp_report *reports)
+{
+    pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
+    size_t b;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (count == 0 || steps == 0) {
+        return PR2_RIGHT_ARM_FP_CONVERGED;
+    }
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !s->inputs_ok(cfg)) {
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        const pr2_right_arm_fp_status status = s->follow(steps, x_trajs + b * steps * s->dim,
+            q0s + b * 8, q_trajs + b * steps * 8, err != NULL ? err + b * steps : NULL,
+            cfg, reports != NULL ? reports + b * steps : NULL);
+        if (status > worst) {
+            worst = status;
+        }
+    }
+    return worst;
+}
+#endif
+
+/* <solver>_limits: each trajectory's divergence limit (0 for bad input). */
+static pr2_right_arm_fp_status pr2_right_arm_fp_limits(
+    const pr2_right_arm_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const pr2_right_arm_real *x_trajs,
+    const pr2_right_arm_real *q0s,
+    pr2_right_arm_real *limits)
+{
+    pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PR2_RIGHT_ARM_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL || !s->inputs_ok(s->defaults)) {
+        return PR2_RIGHT_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (!s->limit(steps, x_trajs + b * steps * s->dim, q0s + b * 8, &limits[b])) {
+            limits[b] = 0.0;
+            worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
@@ -180,80 +415,6 @@ PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
-
-#if PR2_RIGHT_ARM_FP_SIMD
-/* c in every lane (c - 0 is c, -0 included). */
-PR2_RIGHT_ARM_FP_INLINE pr2_right_arm_fp_vec pr2_right_arm_fp_splat(pr2_right_arm_real c)
-{
-    return c - (pr2_right_arm_fp_vec){0};
-}
-
-/* Lane by lane: a where m is set, else b. */
-PR2_RIGHT_ARM_FP_INLINE pr2_right_arm_fp_vec pr2_right_arm_fp_blend(
-    pr2_right_arm_fp_mask m,
-    pr2_right_arm_fp_vec a,
-    pr2_right_arm_fp_vec b)
-{
-    return (pr2_right_arm_fp_vec)((m & (pr2_right_arm_fp_mask)a) | (~m & (pr2_right_arm_fp_mask)b));
-}
-
-/* 1 if a lane of m is set. */
-PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_fp_any(pr2_right_arm_fp_mask m)
-{
-    #if PR2_RIGHT_ARM_FP_VEC_BYTES == 32
-    return _mm256_movemask_pd((__m256d)m) != 0;
-    #elif defined(__SSE2__)
-    return _mm_movemask_pd((__m128d)m) != 0;
-    #else
-    int l;
-    for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-        if (m[l]) {
-            return 1;
-        }
-    }
-    return 0;
-    #endif
-}
-
-/* The square root of every lane (correctly rounded, as the scalar sqrt). */
-PR2_RIGHT_ARM_FP_INLINE pr2_right_arm_fp_vec pr2_right_arm_fp_sqrt(pr2_right_arm_fp_vec v)
-{
-    #if PR2_RIGHT_ARM_FP_VEC_BYTES == 32
-    return (pr2_right_arm_fp_vec)_mm256_sqrt_pd((__m256d)v);
-    #elif defined(__SSE2__)
-    return (pr2_right_arm_fp_vec)_mm_sqrt_pd((__m128d)v);
-    #else
-    pr2_right_arm_fp_vec out = v;
-    int l;
-    for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-        out[l] = sqrt(v[l]);
-    }
-    return out;
-    #endif
-}
-
-/* pr2_right_arm_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d <
- * c); returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
-PR2_RIGHT_ARM_FP_INLINE pr2_right_arm_fp_mask pr2_right_arm_fp_vturn(
-    const pr2_right_arm_fp_vec sc0[2],
-    pr2_right_arm_fp_vec d,
-    pr2_right_arm_fp_vec sc[2])
-{
-    const pr2_right_arm_fp_mask turned = (d < PR2_RIGHT_ARM_FP_TURN_MAX) & (-d <
-            PR2_RIGHT_ARM_FP_TURN_MAX);
-    const pr2_right_arm_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
-    const pr2_right_arm_fp_vec d2 = d * d;
-    const pr2_right_arm_fp_vec sd = pr2_right_arm_fp_blend(small, d + d2 * d * (-0.16666666666666666
-            + d2 * 0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 *
-            (0.008333333333333333 + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-    const pr2_right_arm_fp_vec cm1 = pr2_right_arm_fp_blend(small, d2 * (-0.5 + d2 *
-            0.041666666666666664), d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
-            (-0.001388888888888889 + d2 * 2.48015873015873e-05))));
-    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
-    return ~turned;
-}
-#endif
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
 
@@ -451,49 +612,6 @@ PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_direction(
     d[7] = st->jac[7] * e0 + st->jac[15] * e1 + st->jac[23] * e2;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_clamp(pr2_right_arm_real q[8])
-{
-    if (q[0] < 0.0) {
-        q[0] = 0.0;
-    } else if (q[0] > 0.31) {
-        q[0] = 0.31;
-    }
-    if (q[1] < -2.2853981634) {
-        q[1] = -2.2853981634;
-    } else if (q[1] > 0.714601836603) {
-        q[1] = 0.714601836603;
-    }
-    if (q[2] < -0.5236) {
-        q[2] = -0.5236;
-    } else if (q[2] > 1.3963) {
-        q[2] = 1.3963;
-    }
-    if (q[3] < -3.9) {
-        q[3] = -3.9;
-    } else if (q[3] > 0.8) {
-        q[3] = 0.8;
-    }
-    if (q[4] < -2.3213) {
-        q[4] = -2.3213;
-    } else if (q[4] > 0.0) {
-        q[4] = 0.0;
-    }
-    if (q[6] < -2.094) {
-        q[6] = -2.094;
-    } else if (q[6] > 0.0) {
-        q[6] = 0.0;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_tool_limited(const pr2_right_arm_real q[8])
-{
-    return q[0] <= 0.0 || q[0] >= 0.31 || q[1] <= -2.2853981634 || q[1] >= 0.714601836603
-        || q[2] <= -0.5236 || q[2] >= 1.3963 || q[3] <= -3.9 || q[3] >= 0.8
-        || q[4] <= -2.3213 || q[4] >= 0.0 || q[6] <= -2.094 || q[6] >= 0.0;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -560,7 +678,7 @@ PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_tool_iterate(
     }
     #endif
     if (cfg->clamp) {
-        pr2_right_arm_tool_clamp(st->q);
+        pr2_right_arm_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]) && isfinite(st->q[6]) && isfinite(st->q[7]))) {
@@ -720,7 +838,7 @@ PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_start_step(
         st->q[6] = 2.0 * last[6] - before[6];
         st->q[7] = 2.0 * last[7] - before[7];
         if (cfg->clamp) {
-            pr2_right_arm_tool_clamp(st->q);
+            pr2_right_arm_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -759,85 +877,8 @@ PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_finish(
         err[k] = st->err;
     }
     pr2_right_arm_fp_set_report(reports, k, st->k, st->err, status,
-        pr2_right_arm_tool_limited(st->q));
+        pr2_right_arm_fp_limited(st->q));
 }
-
-#if !PR2_RIGHT_ARM_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void pr2_right_arm_tool_advance(
-    pr2_right_arm_tool_lane *ln,
-    const pr2_right_arm_real x[3],
-    const pr2_right_arm_fp_config *cfg)
-{
-    ln->active = pr2_right_arm_tool_iterate(&ln->st, x, ln->limit, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static pr2_right_arm_fp_status pr2_right_arm_tool_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const pr2_right_arm_real *x_trajs,
-    const pr2_right_arm_real *q0s,
-    pr2_right_arm_real *q_trajs,
-    pr2_right_arm_real *err,
-    const pr2_right_arm_fp_config *cfg,
-    pr2_right_arm_fp_report *reports)
-{
-    pr2_right_arm_tool_lane lanes[PR2_RIGHT_ARM_FP_LANES];
-    pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!pr2_right_arm_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
-                q0s + (first + g) * 8)) {
-                worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const pr2_right_arm_real *x = x_trajs + (b * steps + k) * 3;
-                    pr2_right_arm_tool_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 8, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    pr2_right_arm_tool_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const pr2_right_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        pr2_right_arm_tool_advance(ln, x, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    pr2_right_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    pr2_right_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    pr2_right_arm_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 8, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -872,602 +913,29 @@ static pr2_right_arm_fp_status pr2_right_arm_tool_follow(
     return worst;
 }
 
-#if PR2_RIGHT_ARM_FP_SIMD
-/* PR2_RIGHT_ARM_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    pr2_right_arm_fp_vec q[8];
-    pr2_right_arm_fp_vec sc[12];
-    pr2_right_arm_fp_vec pos[3];
-    pr2_right_arm_fp_vec jac[24];
-    pr2_right_arm_fp_vec r[3];
-    pr2_right_arm_fp_vec err;
-    pr2_right_arm_fp_vec limit;
-    pr2_right_arm_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    pr2_right_arm_fp_mask live; /* iterating this step */
-    pr2_right_arm_fp_mask valid; /* a trajectory, opened */
-    int k[PR2_RIGHT_ARM_FP_PACK]; /* iterations of this target, at its stop */
-    pr2_right_arm_fp_status status[PR2_RIGHT_ARM_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} pr2_right_arm_tool_pack;
-
-/* The task's stacked positions and Jacobians (jac[3 x 8] row-major) with the sin and cos of its
- * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_vtask(
-    const pr2_right_arm_fp_vec q[8],
-    const pr2_right_arm_fp_vec sc[12],
-    pr2_right_arm_fp_vec pos[3],
-    pr2_right_arm_fp_vec jac[24])
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int pr2_right_arm_tool_limit(
+    size_t steps,
+    const pr2_right_arm_real *x,
+    const pr2_right_arm_real *q0,
+    pr2_right_arm_real *limit)
 {
-    const pr2_right_arm_fp_vec torso_lift_joint = q[0];
-    const pr2_right_arm_fp_vec x0 = sc[1];
-    const pr2_right_arm_fp_vec x1 = sc[0];
-    const pr2_right_arm_fp_vec x2 = sc[3];
-    const pr2_right_arm_fp_vec x3 = sc[2];
-    const pr2_right_arm_fp_vec x4 = sc[5];
-    const pr2_right_arm_fp_vec x5 = sc[4];
-    const pr2_right_arm_fp_vec x6 = sc[7];
-    const pr2_right_arm_fp_vec x7 = sc[6];
-    const pr2_right_arm_fp_vec x8 = sc[9];
-    const pr2_right_arm_fp_vec x9 = sc[8];
-    const pr2_right_arm_fp_vec x10 = sc[11];
-    const pr2_right_arm_fp_vec x11 = sc[10];
-    const pr2_right_arm_fp_vec x12 = 0.18*x4;
-    const pr2_right_arm_fp_vec x13 = -x12 - 0.321;
-    const pr2_right_arm_fp_vec x14 = 0.18*x5;
-    const pr2_right_arm_fp_vec x15 = x0*x14;
-    const pr2_right_arm_fp_vec x16 = x15*x2;
-    const pr2_right_arm_fp_vec x17 = x1*x13;
-    const pr2_right_arm_fp_vec x18 = -x16 + x17;
-    const pr2_right_arm_fp_vec x19 = x14*x3;
-    const pr2_right_arm_fp_vec x20 = x19*x6;
-    const pr2_right_arm_fp_vec x21 = x18*x7;
-    const pr2_right_arm_fp_vec x22 = x20 - x21;
-    const pr2_right_arm_fp_vec x23 = x19*x7;
-    const pr2_right_arm_fp_vec x24 = x18*x6;
-    const pr2_right_arm_fp_vec x25 = x23 + x24;
-    const pr2_right_arm_fp_vec x26 = x11*x25;
-    const pr2_right_arm_fp_vec x27 = x1*x14;
-    const pr2_right_arm_fp_vec x28 = x2*x27;
-    const pr2_right_arm_fp_vec x29 = x0*x13;
-    const pr2_right_arm_fp_vec x30 = x28 + x29;
-    const pr2_right_arm_fp_vec x31 = x30 - 0.4;
-    const pr2_right_arm_fp_vec x32 = x10*x31;
-    const pr2_right_arm_fp_vec x33 = -x26 + x32;
-    const pr2_right_arm_fp_vec x34 = -x33 + 0.1;
-    const pr2_right_arm_fp_vec x35 = x34*x9;
-    const pr2_right_arm_fp_vec x36 = x10*x25;
-    const pr2_right_arm_fp_vec x37 = x11*x31;
-    const pr2_right_arm_fp_vec x38 = x36 + x37;
-    const pr2_right_arm_fp_vec x39 = x30*x6;
-    const pr2_right_arm_fp_vec x40 = x10*x18 + x11*x39;
-    const pr2_right_arm_fp_vec x41 = x30*x7;
-    const pr2_right_arm_fp_vec x42 = x15*x3;
-    const pr2_right_arm_fp_vec x43 = x14*x2;
-    const pr2_right_arm_fp_vec x44 = x42*x6 + x43*x7;
-    const pr2_right_arm_fp_vec x45 = x27*x3;
-    const pr2_right_arm_fp_vec x46 = x10*x45 + x11*x44;
-    const pr2_right_arm_fp_vec x47 = -x42*x7 + x43*x6;
-    const pr2_right_arm_fp_vec x48 = x12*x2;
-    const pr2_right_arm_fp_vec x49 = -x0*x48 + x27;
-    const pr2_right_arm_fp_vec x50 = x12*x3;
-    const pr2_right_arm_fp_vec x51 = x49*x6 + x50*x7;
-    const pr2_right_arm_fp_vec x52 = x1*x48 + x15;
-    const pr2_right_arm_fp_vec x53 = -x10*x52 + x11*x51;
-    const pr2_right_arm_fp_vec x54 = -x49*x7 + x50*x6;
-    const pr2_right_arm_fp_vec x55 = x11*x22;
-    const pr2_right_arm_fp_vec x56 = x34*x8;
-    const pr2_right_arm_fp_vec x57 = x22*x9;
-    const pr2_right_arm_fp_vec x58 = x22*x8;
-    const pr2_right_arm_fp_vec x59 = x35 + x58;
-    const pr2_right_arm_fp_vec x60 = x56 - x57;
-    pos[0] = x60 - 0.05;
-    pos[1] = x59 - 0.188;
-    pos[2] = torso_lift_joint + x38 + 0.790675;
-    jac[0] = pr2_right_arm_fp_splat(0.0);
-    jac[1] = -x59;
-    jac[2] = x38*x8;
-    jac[3] = x25*x9 + x55*x8;
-    jac[4] = x40*x8 + x41*x9;
-    jac[5] = x46*x8 - x47*x9;
-    jac[6] = x53*x8 - x54*x9;
-    jac[7] = pr2_right_arm_fp_splat(0.0);
-    jac[8] = pr2_right_arm_fp_splat(0.0);
-    jac[9] = x60;
-    jac[10] = x38*x9;
-    jac[11] = -x25*x8 + x55*x9;
-    jac[12] = x40*x9 - x41*x8;
-    jac[13] = x46*x9 + x47*x8;
-    jac[14] = x53*x9 + x54*x8;
-    jac[15] = pr2_right_arm_fp_splat(0.0);
-    jac[16] = pr2_right_arm_fp_splat(1.0);
-    jac[17] = pr2_right_arm_fp_splat(0.0);
-    jac[18] = x33;
-    jac[19] = x10*x22;
-    jac[20] = x10*x39 - x11*x18;
-    jac[21] = x10*x44 - x11*x45;
-    jac[22] = x10*x51 + x11*x52;
-    jac[23] = pr2_right_arm_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as pr2_right_arm_tool_turn and pr2_right_arm_tool_trig:
- * the lanes of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly
- * where refresh is set. */
-PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_vturn(
-    const pr2_right_arm_fp_vec q0[8],
-    const pr2_right_arm_fp_vec q[8],
-    const pr2_right_arm_fp_vec sc0[12],
-    pr2_right_arm_fp_vec sc[12],
-    pr2_right_arm_fp_mask go,
-    pr2_right_arm_fp_mask refresh)
-{
-    const pr2_right_arm_fp_mask e0 = pr2_right_arm_fp_vturn(sc0 + 0, q[4] - q0[4], sc + 0);
-    const pr2_right_arm_fp_mask e1 = pr2_right_arm_fp_vturn(sc0 + 2, q[5] - q0[5], sc + 2);
-    const pr2_right_arm_fp_mask e2 = pr2_right_arm_fp_vturn(sc0 + 4, q[6] - q0[6], sc + 4);
-    const pr2_right_arm_fp_mask e3 = pr2_right_arm_fp_vturn(sc0 + 6, q[3] - q0[3], sc + 6);
-    const pr2_right_arm_fp_mask e4 = pr2_right_arm_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const pr2_right_arm_fp_mask e5 = pr2_right_arm_fp_vturn(sc0 + 10, q[2] - q0[2], sc + 10);
-    const pr2_right_arm_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5);
-    if (pr2_right_arm_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                pr2_right_arm_real ql[8];
-                pr2_right_arm_real scl[12];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ql[6] = q[6][l];
-                ql[7] = q[7][l];
-                pr2_right_arm_tool_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[4][l]);
-                    sc[1][l] = cos(q[4][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[5][l]);
-                    sc[3][l] = cos(q[5][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[6][l]);
-                    sc[5][l] = cos(q[6][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[3][l]);
-                    sc[7][l] = cos(q[3][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[2][l]);
-                    sc[11][l] = cos(q[2][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PR2_RIGHT_ARM_FP_INLINE pr2_right_arm_fp_vec pr2_right_arm_tool_vresidual(
-    const pr2_right_arm_fp_vec pos[3],
-    const pr2_right_arm_fp_vec x[3],
-    pr2_right_arm_fp_vec r[3])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    const pr2_right_arm_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    return pr2_right_arm_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_vdirection(
-    const pr2_right_arm_tool_pack *pk,
-    pr2_right_arm_fp_vec d[8])
-{
-    const pr2_right_arm_fp_vec e0 = pk->r[0];
-    const pr2_right_arm_fp_vec e1 = pk->r[1];
-    const pr2_right_arm_fp_vec e2 = pk->r[2];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[8] * e1 + pk->jac[16] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[9] * e1 + pk->jac[17] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[10] * e1 + pk->jac[18] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[11] * e1 + pk->jac[19] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[12] * e1 + pk->jac[20] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[13] * e1 + pk->jac[21] * e2;
-    d[6] = pk->jac[6] * e0 + pk->jac[14] * e1 + pk->jac[22] * e2;
-    d[7] = pk->jac[7] * e0 + pk->jac[15] * e1 + pk->jac[23] * e2;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_vclamp(pr2_right_arm_fp_vec q[8])
-{
-    q[0] = pr2_right_arm_fp_blend(q[0] < 0.0, pr2_right_arm_fp_splat(0.0),
-            pr2_right_arm_fp_blend(q[0] > 0.31, pr2_right_arm_fp_splat(0.31), q[0]));
-    q[1] = pr2_right_arm_fp_blend(q[1] < -2.2853981634, pr2_right_arm_fp_splat(-2.2853981634),
-            pr2_right_arm_fp_blend(q[1] > 0.714601836603, pr2_right_arm_fp_splat(0.714601836603),
-            q[1]));
-    q[2] = pr2_right_arm_fp_blend(q[2] < -0.5236, pr2_right_arm_fp_splat(-0.5236),
-            pr2_right_arm_fp_blend(q[2] > 1.3963, pr2_right_arm_fp_splat(1.3963), q[2]));
-    q[3] = pr2_right_arm_fp_blend(q[3] < -3.9, pr2_right_arm_fp_splat(-3.9),
-            pr2_right_arm_fp_blend(q[3] > 0.8, pr2_right_arm_fp_splat(0.8), q[3]));
-    q[4] = pr2_right_arm_fp_blend(q[4] < -2.3213, pr2_right_arm_fp_splat(-2.3213),
-            pr2_right_arm_fp_blend(q[4] > 0.0, pr2_right_arm_fp_splat(0.0), q[4]));
-    q[6] = pr2_right_arm_fp_blend(q[6] < -2.094, pr2_right_arm_fp_splat(-2.094),
-            pr2_right_arm_fp_blend(q[6] > 0.0, pr2_right_arm_fp_splat(0.0), q[6]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_pack_stop(
-    pr2_right_arm_tool_pack *pk,
-    pr2_right_arm_fp_mask m,
-    pr2_right_arm_fp_status status)
-{
-    int l;
-    if (!pr2_right_arm_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * pr2_right_arm_tool_iterate; 1 while a lane goes on. */
-PR2_RIGHT_ARM_FP_INLINE int pr2_right_arm_tool_pack_iterate(
-    pr2_right_arm_tool_pack *pk,
-    const pr2_right_arm_fp_vec x[3],
-    const pr2_right_arm_fp_config *cfg)
-{
-    pr2_right_arm_fp_vec d[8];
-    pr2_right_arm_fp_vec q0[8];
-    pr2_right_arm_fp_vec sc0[12];
-    pr2_right_arm_fp_vec err;
-    const pr2_right_arm_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    pr2_right_arm_fp_mask go = pk->live & ~converged;
-    pr2_right_arm_fp_mask failed;
-    pr2_right_arm_fp_mask accepted;
-    pr2_right_arm_tool_pack_stop(pk, converged, PR2_RIGHT_ARM_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        pr2_right_arm_tool_pack_stop(pk, go, PR2_RIGHT_ARM_FP_MAX_ITER);
-        go = (pr2_right_arm_fp_mask){0};
-    }
-    pk->live = go;
-    if (!pr2_right_arm_fp_any(go)) {
+    pr2_right_arm_tool_lane lane;
+    if (!pr2_right_arm_tool_open(&lane, steps, x, q0)) {
         return 0;
     }
-    pr2_right_arm_tool_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    q0[6] = pk->q[6];
-    q0[7] = pk->q[7];
-    {
-        const pr2_right_arm_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-        pk->q[6] = q0[6] + half_a * d[6];
-        pk->q[7] = q0[7] + half_a * d[7];
-    }
-    if (cfg->clamp) {
-        pr2_right_arm_tool_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0)
-        & (pk->q[6] - pk->q[6] == 0.0) & (pk->q[7] - pk->q[7] == 0.0));
-    pr2_right_arm_tool_pack_stop(pk, failed, PR2_RIGHT_ARM_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    pr2_right_arm_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    pr2_right_arm_tool_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-    err = pr2_right_arm_tool_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = pr2_right_arm_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = pr2_right_arm_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = pr2_right_arm_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = pr2_right_arm_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = pr2_right_arm_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = pr2_right_arm_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->q[6] = pr2_right_arm_fp_blend(accepted, pk->q[6], q0[6]);
-    pk->q[7] = pr2_right_arm_fp_blend(accepted, pk->q[7], q0[7]);
-    pk->sc[0] = pr2_right_arm_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = pr2_right_arm_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = pr2_right_arm_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = pr2_right_arm_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = pr2_right_arm_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = pr2_right_arm_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = pr2_right_arm_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = pr2_right_arm_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = pr2_right_arm_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = pr2_right_arm_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = pr2_right_arm_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = pr2_right_arm_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->err = pr2_right_arm_fp_blend(accepted, err, pk->err);
-    pr2_right_arm_tool_pack_stop(pk, failed, PR2_RIGHT_ARM_FP_DIVERGED);
-    pk->turns = pr2_right_arm_fp_blend(accepted, pr2_right_arm_fp_blend(pk->turns == 63.0,
-            pr2_right_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (pr2_right_arm_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return pr2_right_arm_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void pr2_right_arm_tool_pack_load(
-    pr2_right_arm_tool_pack *pk,
-    int l,
-    const pr2_right_arm_tool_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PR2_RIGHT_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 8; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 24; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (pr2_right_arm_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 8; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 24; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as pr2_right_arm_tool_start_step (lane l:
- * trajectory first + l of q_trajs[count][steps], its results so far). */
-PR2_RIGHT_ARM_FP_INLINE void pr2_right_arm_tool_pack_start(
-    pr2_right_arm_tool_pack *pk,
-    size_t k,
-    const pr2_right_arm_fp_vec x[3],
-    const pr2_right_arm_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const pr2_right_arm_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        pr2_right_arm_fp_vec q0[8];
-        pr2_right_arm_fp_vec sc0[12];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        q0[6] = pk->q[6];
-        q0[7] = pk->q[7];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const pr2_right_arm_real *traj = q_trajs + (first + (size_t)l) * steps * 8;
-                const pr2_right_arm_real *last = traj + (k - 1) * 8;
-                const pr2_right_arm_real *before = traj + (k - 2) * 8;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-                pk->q[6][l] = 2.0 * last[6] - before[6];
-                pk->q[7][l] = 2.0 * last[7] - before[7];
-            }
-        }
-        if (cfg->clamp) {
-            pr2_right_arm_tool_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        pr2_right_arm_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = pr2_right_arm_fp_blend(pk->valid, pr2_right_arm_fp_blend(pk->turns == 63.0,
-                pr2_right_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        pr2_right_arm_tool_vtask(pk->q, pk->sc, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = pr2_right_arm_tool_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PR2_RIGHT_ARM_FP_PACKS packs of PR2_RIGHT_ARM_FP_PACK at a time in
- * lock step (inputs already checked except per-trajectory finiteness); each gets what track
- * gives it. */
-static pr2_right_arm_fp_status pr2_right_arm_tool_pack_run(
-    size_t count,
-    size_t steps,
-    const pr2_right_arm_real *x_trajs,
-    const pr2_right_arm_real *q0s,
-    pr2_right_arm_real *q_trajs,
-    pr2_right_arm_real *err,
-    const pr2_right_arm_fp_config *cfg,
-    pr2_right_arm_fp_report *reports)
-{
-    pr2_right_arm_tool_lane ln;
-    pr2_right_arm_tool_pack pk[PR2_RIGHT_ARM_FP_PACKS];
-    const size_t group = (size_t)(PR2_RIGHT_ARM_FP_PACKS * PR2_RIGHT_ARM_FP_PACK);
-    pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PR2_RIGHT_ARM_FP_PACKS; ++g) {
-            for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PR2_RIGHT_ARM_FP_PACK + l);
-                if (b >= count) {
-                    pr2_right_arm_tool_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!pr2_right_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 8)) {
-                    worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
-                }
-                pr2_right_arm_tool_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            pr2_right_arm_fp_vec x[PR2_RIGHT_ARM_FP_PACKS][3];
-            int busy[PR2_RIGHT_ARM_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PR2_RIGHT_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PR2_RIGHT_ARM_FP_PACK + l);
-                        const pr2_right_arm_real *target = x_trajs + (b * steps + k) * 3;
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                pr2_right_arm_tool_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * PR2_RIGHT_ARM_FP_PACK), steps, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PR2_RIGHT_ARM_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = pr2_right_arm_tool_pack_iterate(&pk[g], x[g], cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PR2_RIGHT_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < PR2_RIGHT_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PR2_RIGHT_ARM_FP_PACK + l);
-                        pr2_right_arm_real *q_out = q_trajs + (b * steps + k) * 8;
-                        pr2_right_arm_real ql[8];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        ql[6] = pk[g].q[6][l];
-                        ql[7] = pk[g].q[7][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        q_out[6] = ql[6];
-                        q_out[7] = ql[7];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        pr2_right_arm_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l],
-                            pr2_right_arm_tool_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const pr2_right_arm_fp_solver pr2_right_arm_tool_solver = {
+    3,
+    &pr2_right_arm_tool_config,
+    0,
+    pr2_right_arm_fp_inputs_ok,
+    pr2_right_arm_tool_follow,
+    pr2_right_arm_tool_limit,
+};
 
 pr2_right_arm_fp_status pr2_right_arm_tool_solve(
     const pr2_right_arm_real x_target[3],
@@ -1475,43 +943,7 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve(
     const pr2_right_arm_fp_config *cfg,
     pr2_right_arm_fp_report *rep)
 {
-    pr2_right_arm_real q_out[8];
-    pr2_right_arm_fp_status status;
-    if (cfg == NULL) {
-        cfg = &pr2_right_arm_tool_config;
-    }
-    if (x_target == NULL || q == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
-        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
-        return PR2_RIGHT_ARM_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = pr2_right_arm_tool_follow(1, x_target, q, q_out, NULL, cfg, rep);
-    if (status == PR2_RIGHT_ARM_FP_BAD_INPUT) {
-        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
-        return PR2_RIGHT_ARM_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    q[6] = q_out[6];
-    q[7] = q_out[7];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void pr2_right_arm_tool_seed(int gn_index, pr2_right_arm_real q[8])
-{
-    q[0] = 0.0 + 0.31 * pr2_right_arm_fp_halton(gn_index, 2);
-    q[1] = -2.2853981634 + 3.0000000000030003 * pr2_right_arm_fp_halton(gn_index, 3);
-    q[2] = -0.5236 + 1.9199000000000002 * pr2_right_arm_fp_halton(gn_index, 5);
-    q[3] = -3.9 + 4.7 * pr2_right_arm_fp_halton(gn_index, 7);
-    q[4] = -2.3213 + 2.3213 * pr2_right_arm_fp_halton(gn_index, 11);
-    q[5] = -3.141592653589793 + 6.283185307179586 * pr2_right_arm_fp_halton(gn_index, 13);
-    q[6] = -2.094 + 2.094 * pr2_right_arm_fp_halton(gn_index, 17);
-    q[7] = -3.141592653589793 + 6.283185307179586 * pr2_right_arm_fp_halton(gn_index, 19);
+    return pr2_right_arm_fp_solve(&pr2_right_arm_tool_solver, x_target, q, cfg, rep);
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_solve_restarts(
@@ -1522,69 +954,11 @@ pr2_right_arm_fp_status pr2_right_arm_tool_solve_restarts(
     pr2_right_arm_fp_report *rep,
     int *used)
 {
-    pr2_right_arm_fp_report gn_now;
-    pr2_right_arm_fp_report gn_best;
-    pr2_right_arm_real gn_start[8];
-    pr2_right_arm_real gn_kept[8];
-    pr2_right_arm_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
-        return PR2_RIGHT_ARM_FP_BAD_INPUT;
-    }
-    status = pr2_right_arm_tool_solve(x_target, q, cfg, &gn_best);
-    if (status == PR2_RIGHT_ARM_FP_BAD_INPUT) {
-        pr2_right_arm_fp_set_report(rep, 0, 0, 0.0, PR2_RIGHT_ARM_FP_BAD_INPUT, 0);
-        return PR2_RIGHT_ARM_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    gn_kept[6] = q[6];
-    gn_kept[7] = q[7];
-    for (i = 1; i <= restarts && status != PR2_RIGHT_ARM_FP_CONVERGED; ++i) {
-        pr2_right_arm_fp_status gn_attempt;
-        pr2_right_arm_tool_seed(i, gn_start);
-        gn_attempt = pr2_right_arm_tool_solve(x_target, gn_start, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PR2_RIGHT_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-            gn_kept[6] = gn_start[6];
-            gn_kept[7] = gn_start[7];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    q[6] = gn_kept[6];
-    q[7] = gn_kept[7];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    pr2_right_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return pr2_right_arm_fp_solve_restarts(&pr2_right_arm_tool_solver, x_target, q, restarts, cfg,
+        rep, used);
 }
 
+#ifndef PR2_RIGHT_ARM_FP_BATCH
 pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(
     size_t count,
     size_t steps,
@@ -1595,37 +969,10 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_batch_report(
     const pr2_right_arm_fp_config *cfg,
     pr2_right_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &pr2_right_arm_tool_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PR2_RIGHT_ARM_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
-        return PR2_RIGHT_ARM_FP_BAD_INPUT;
-    }
-    #if PR2_RIGHT_ARM_FP_SIMD
-    return pr2_right_arm_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, cfg, reports);
-    #else
-    if (PR2_RIGHT_ARM_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const pr2_right_arm_fp_status status = pr2_right_arm_tool_follow(steps,
-                x_trajs + b * steps * 3, q0s + b * 8, q_trajs + b * steps * 8,
-                err != NULL ? err + b * steps : NULL, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return pr2_right_arm_tool_run(PR2_RIGHT_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs,
-        err, cfg, reports);
-    #endif
+    return pr2_right_arm_fp_track_batch(&pr2_right_arm_tool_solver, count, steps, x_trajs, q0s,
+        q_trajs, err, cfg, reports);
 }
+#endif
 
 pr2_right_arm_fp_status pr2_right_arm_tool_track_batch(
     size_t count,
@@ -1649,16 +996,8 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_report(
     const pr2_right_arm_fp_config *cfg,
     pr2_right_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &pr2_right_arm_tool_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PR2_RIGHT_ARM_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !pr2_right_arm_fp_inputs_ok(cfg)) {
-        return PR2_RIGHT_ARM_FP_BAD_INPUT;
-    }
-    return pr2_right_arm_tool_follow(steps, x_traj, q0, q_traj, err, cfg, reports);
+    return pr2_right_arm_fp_track(&pr2_right_arm_tool_solver, steps, x_traj, q0, q_traj, err, cfg,
+        reports);
 }
 
 pr2_right_arm_fp_status pr2_right_arm_tool_track(
@@ -1679,24 +1018,5 @@ pr2_right_arm_fp_status pr2_right_arm_tool_limits(
     const pr2_right_arm_real *q0s,
     pr2_right_arm_real *limits)
 {
-    pr2_right_arm_tool_lane lane;
-    pr2_right_arm_fp_status worst = PR2_RIGHT_ARM_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PR2_RIGHT_ARM_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !pr2_right_arm_fp_inputs_ok(&pr2_right_arm_tool_config)) {
-        return PR2_RIGHT_ARM_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (pr2_right_arm_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 8)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PR2_RIGHT_ARM_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return pr2_right_arm_fp_limits(&pr2_right_arm_tool_solver, count, steps, x_trajs, q0s, limits);
 }

@@ -93,6 +93,10 @@ typedef struct {
  * One iteration: pr2_right_arm_tool_task (70 mul, 35 add, 2 neg, sin/cos read from sc) after
  * turning its 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11
  * add; every 64th update and a change of TURN_MAX or more: sin + cos); then 35 mul, 34 add, 1 sqrt.
+ * One track step: the residual at its start (3 mul, 5 add, 1 sqrt; with the linear predictor also 8
+ * mul, 8 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define PR2_RIGHT_ARM_TOOL_DIM 3
 
@@ -162,11 +166,12 @@ pr2_right_arm_fp_status pr2_right_arm_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 8] -> q_trajs[count x
  * steps x 8], err[count x steps] (may be NULL). Each gets exactly what pr2_right_arm_tool_track
- * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on
- * an AVX target they run in packs on vectors (PR2_RIGHT_ARM_FP_PACKS, default 2, packs of
- * PR2_RIGHT_ARM_FP_PACK: 4 doubles or 8 floats; PR2_RIGHT_ARM_FP_SIMD=0: scalar lanes), else
- * PR2_RIGHT_ARM_FP_LANES (default 4, set when compiling the solver source) at a time run
- * interleaved. Returns the most severe status.
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most
+ * severe status. Built from pr2_right_arm_solver_batch.c (which includes pr2_right_arm_solver.c:
+ * compile one of the two): With gcc or clang on an AVX target they run in packs on vectors
+ * (PR2_RIGHT_ARM_FP_PACKS, default 2, packs of PR2_RIGHT_ARM_FP_PACK: 4 doubles or 8 floats;
+ * PR2_RIGHT_ARM_FP_SIMD=0: scalar lanes), else PR2_RIGHT_ARM_FP_LANES (default 4, set when
+ * compiling it) at a time run interleaved; built from pr2_right_arm_solver.c alone, one at a time.
  */
 pr2_right_arm_fp_status pr2_right_arm_tool_track_batch(
     size_t count,

@@ -3,7 +3,11 @@
 /* DO NOT EDIT: edit the arm file and run fpik-gen again. */
 /* manifest sha256 eb0b7705826c76fd776758658918b1f49d5cc3618cb2b3ca90fc5adcdf127755. */
 /* Fixed-point IK trackers of the arm 'puma560' in double.
- * See puma560_solver.h for the API. */
+ * See puma560_solver.h for the API.
+ * Compile this file alone (track_batch one trajectory at a time) or, instead of it,
+ *   puma560_solver_batch.c
+ * which includes it (track_batch on vectors and interleaved lanes); not both.
+ */
 #include "puma560_solver.h"
 
 #include <math.h>
@@ -24,45 +28,13 @@
 #define PUMA560_FP_INLINE static inline
 #endif
 #endif
-/* Trajectories track_batch runs interleaved in one thread. */
-#ifndef PUMA560_FP_LANES
-#define PUMA560_FP_LANES 4
-#endif
 /* The largest change of an angle per iteration that is turned (see
  * puma560_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef PUMA560_FP_TURN_MAX
 #define PUMA560_FP_TURN_MAX 0.0625
 #endif
-/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
- * vector, each bit for bit as track; 0 runs the scalar lanes. */
-#ifndef PUMA560_FP_SIMD
-#if defined(__GNUC__) && defined(__AVX__)
-#define PUMA560_FP_SIMD 1
-#else
-#define PUMA560_FP_SIMD 0
-#endif
-#endif
-#ifdef PUMA560_FP_LITERAL_F
-#undef PUMA560_FP_SIMD
-#define PUMA560_FP_SIMD 0
-#endif
-#if PUMA560_FP_SIMD
-#if defined(__AVX__)
-#define PUMA560_FP_VEC_BYTES 32
-#else
-#define PUMA560_FP_VEC_BYTES 16
-#endif
-#define PUMA560_FP_PACK ((int)(PUMA560_FP_VEC_BYTES / sizeof(puma560_real)))
-/* Packs track_batch runs interleaved in one thread. */
-#ifndef PUMA560_FP_PACKS
-#define PUMA560_FP_PACKS 2
-#endif
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-typedef puma560_real puma560_fp_vec __attribute__((vector_size(PUMA560_FP_VEC_BYTES)));
-typedef __INT64_TYPE__ puma560_fp_mask __attribute__((vector_size(PUMA560_FP_VEC_BYTES)));
-#endif
+
+/* ---- the arm's runtime: every solver's bookkeeping, over the solver's table ---- */
 
 static int puma560_fp_finite(const puma560_real *v, size_t count)
 {
@@ -75,7 +47,8 @@ static int puma560_fp_finite(const puma560_real *v, size_t count)
     return 1;
 }
 
-static int puma560_fp_inputs_ok(const puma560_fp_config *cfg, const puma560_params *p)
+static int puma560_fp_inputs_ok(
+    const puma560_fp_config *cfg, const puma560_params *p)
 {
     if (p != NULL) {
         if (!(isfinite(p->d1) && isfinite(p->a2) && isfinite(p->d3) && isfinite(p->a3)
@@ -105,8 +78,8 @@ static void puma560_fp_set_report(
     }
 }
 
-/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
- * of the restart seeds), in [0, 1). */
+/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate of the restart
+ * seeds), in [0, 1). */
 static puma560_real puma560_fp_halton(int gn_index, int gn_base)
 {
     puma560_real gn_value = 0.0;
@@ -120,15 +93,26 @@ static puma560_real puma560_fp_halton(int gn_index, int gn_base)
     return gn_value;
 }
 
+/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the joint box. */
+static void puma560_fp_seed(int gn_index, puma560_real q[6])
+{
+    q[0] = -2.792526803190927 + 5.585053606381854 * puma560_fp_halton(gn_index, 2);
+    q[1] = -0.7853981633974483 + 4.71238898038469 * puma560_fp_halton(gn_index, 3);
+    q[2] = -3.9269908169872414 + 4.71238898038469 * puma560_fp_halton(gn_index, 5);
+    q[3] = -1.9198621771937625 + 4.886921905584122 * puma560_fp_halton(gn_index, 7);
+    q[4] = -1.7453292519943295 + 3.490658503988659 * puma560_fp_halton(gn_index, 11);
+    q[5] = -4.642575810304916 + 9.285151620609833 * puma560_fp_halton(gn_index, 13);
+}
+
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
 static puma560_real puma560_fp_limit(puma560_real e_ref)
 {
     return 100.0 * (e_ref > 1e-09 ? e_ref : 1e-09);
 }
 
-/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows (the root of the largest squared jump:
- * sqrt is correctly rounded, so monotonic, and this is the largest root). */
+/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump between
+ * consecutive targets of dim rows (the root of the largest squared jump: sqrt is correctly
+ * rounded, so monotonic, and this is the largest root). */
 static puma560_real puma560_fp_e_ref(
     size_t steps,
     const puma560_real *x,
@@ -151,6 +135,260 @@ static puma560_real puma560_fp_e_ref(
     }
     size = sqrt(largest);
     return size > e0 ? size : e0;
+}
+
+/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
+PUMA560_FP_INLINE void puma560_fp_clamp(puma560_real q[6])
+{
+    if (q[0] < -2.792526803190927) {
+        q[0] = -2.792526803190927;
+    } else if (q[0] > 2.792526803190927) {
+        q[0] = 2.792526803190927;
+    }
+    if (q[1] < -0.7853981633974483) {
+        q[1] = -0.7853981633974483;
+    } else if (q[1] > 3.9269908169872414) {
+        q[1] = 3.9269908169872414;
+    }
+    if (q[2] < -3.9269908169872414) {
+        q[2] = -3.9269908169872414;
+    } else if (q[2] > 0.7853981633974483) {
+        q[2] = 0.7853981633974483;
+    }
+    if (q[3] < -1.9198621771937625) {
+        q[3] = -1.9198621771937625;
+    } else if (q[3] > 2.9670597283903604) {
+        q[3] = 2.9670597283903604;
+    }
+    if (q[4] < -1.7453292519943295) {
+        q[4] = -1.7453292519943295;
+    } else if (q[4] > 1.7453292519943295) {
+        q[4] = 1.7453292519943295;
+    }
+    if (q[5] < -4.642575810304916) {
+        q[5] = -4.642575810304916;
+    } else if (q[5] > 4.642575810304916) {
+        q[5] = 4.642575810304916;
+    }
+}
+
+/* 1 if a joint is at or beyond one of its limits. */
+PUMA560_FP_INLINE int puma560_fp_limited(const puma560_real q[6])
+{
+    return q[0] <= -2.792526803190927 || q[0] >= 2.792526803190927
+        || q[1] <= -0.7853981633974483 || q[1] >= 3.9269908169872414
+        || q[2] <= -3.9269908169872414 || q[2] >= 0.7853981633974483
+        || q[3] <= -1.9198621771937625 || q[3] >= 2.9670597283903604
+        || q[4] <= -1.7453292519943295 || q[4] >= 1.7453292519943295
+        || q[5] <= -4.642575810304916 || q[5] >= 4.642575810304916;
+}
+
+/* What the runtime needs of one solver: its task rows, its defaults, its input check, whether
+ * it is a Gauss-Newton solver (whose solve runs without the limit avoidance), its tracker of
+ * one trajectory (inputs checked except finiteness) and its divergence limit (0: bad input). */
+typedef struct {
+    size_t dim;
+    const puma560_fp_config *defaults;
+    int gauss_newton;
+    int (*inputs_ok)(
+        const puma560_fp_config *cfg, const puma560_params *p);
+    puma560_fp_status (*follow)(
+        size_t steps,
+        const puma560_real *x_traj,
+        const puma560_real *q0,
+        puma560_real *q_traj,
+        puma560_real *err, const puma560_params *p,
+        const puma560_fp_config *cfg,
+        puma560_fp_report *reports);
+    int (*limit)(
+        size_t steps,
+        const puma560_real *x,
+        const puma560_real *q0, const puma560_params *p,
+        puma560_real *limit);
+} puma560_fp_solver;
+
+/* <solver>_solve: one step of track (the same loop, limit 100 max(e0, 1e-09 m): no
+ * target jumps); q is written unless the input is bad. */
+static puma560_fp_status puma560_fp_solve(
+    const puma560_fp_solver *s,
+    const puma560_real *x_target,
+    puma560_real q[6], const puma560_params *p,
+    const puma560_fp_config *cfg,
+    puma560_fp_report *rep)
+{
+    puma560_real q_out[6];
+    puma560_fp_config cold;
+    puma560_fp_status status;
+    size_t j;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (x_target == NULL || q == NULL || !s->inputs_ok(cfg, p)) {
+        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
+        return PUMA560_FP_BAD_INPUT;
+    }
+    if (s->gauss_newton) {
+        /* a cold start runs without the limit avoidance (a tracking aid) */
+        cold = *cfg;
+        cold.avoid = 0.0;
+        cfg = &cold;
+    }
+    status = s->follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == PUMA560_FP_BAD_INPUT) {
+        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
+        return PUMA560_FP_BAD_INPUT;
+    }
+    for (j = 0; j < 6; ++j) {
+        q[j] = q_out[j];
+    }
+    return status;
+}
+
+/* <solver>_solve_restarts: solve from q, then from the seeds until one converges. */
+static puma560_fp_status puma560_fp_solve_restarts(
+    const puma560_fp_solver *s,
+    const puma560_real *x_target,
+    puma560_real q[6],
+    int restarts, const puma560_params *p,
+    const puma560_fp_config *cfg,
+    puma560_fp_report *rep,
+    int *used)
+{
+    puma560_fp_report gn_now;
+    puma560_fp_report gn_best;
+    puma560_real gn_start[6];
+    puma560_real gn_kept[6];
+    puma560_fp_status status;
+    int gn_total;
+    int gn_tried = 0;
+    int i;
+    size_t j;
+    if (used != NULL) {
+        *used = 0;
+    }
+    if (q == NULL || restarts < 0) {
+        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
+        return PUMA560_FP_BAD_INPUT;
+    }
+    status = puma560_fp_solve(s, x_target, q, p, cfg, &gn_best);
+    if (status == PUMA560_FP_BAD_INPUT) {
+        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
+        return PUMA560_FP_BAD_INPUT;
+    }
+    gn_total = gn_best.iterations;
+    for (j = 0; j < 6; ++j) {
+        gn_kept[j] = q[j];
+    }
+    for (i = 1; i <= restarts && status != PUMA560_FP_CONVERGED; ++i) {
+        puma560_fp_status gn_attempt;
+        puma560_fp_seed(i, gn_start);
+        gn_attempt = puma560_fp_solve(s, x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == PUMA560_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            for (j = 0; j < 6; ++j) {
+                gn_kept[j] = gn_start[j];
+            }
+        }
+    }
+    for (j = 0; j < 6; ++j) {
+        q[j] = gn_kept[j];
+    }
+    if (used != NULL) {
+        *used = gn_tried;
+    }
+    puma560_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
+    return status;
+}
+
+/* <solver>_track_report: the checks, then the solver's tracker. */
+static puma560_fp_status puma560_fp_track(
+    const puma560_fp_solver *s,
+    size_t steps,
+    const puma560_real *x_traj,
+    const puma560_real *q0,
+    puma560_real *q_traj,
+    puma560_real *err, const puma560_params *p,
+    const puma560_fp_config *cfg,
+    puma560_fp_report *reports)
+{
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (steps == 0) {
+        return PUMA560_FP_CONVERGED;
+    }
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !s->inputs_ok(cfg, p)) {
+        return PUMA560_FP_BAD_INPUT;
+    }
+    return s->follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+}
+
+#ifndef PUMA560_FP_BATCH
+
+/* <solver>_track_batch_report, one trajectory at a time (the batch source runs
+ * them interleaved). */
+static puma560_fp_status puma560_fp_track_batch(
+    const puma560_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const puma560_real *x_trajs,
+    const puma560_real *q0s,
+    puma560_real *q_trajs,
+    puma560_real *err, const puma560_params *p,
+    const puma560_fp_config *cfg,
+    puma560_fp_report *reports)
+{
+    puma560_fp_status worst = PUMA560_FP_CONVERGED;
+    size_t b;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (count == 0 || steps == 0) {
+        return PUMA560_FP_CONVERGED;
+    }
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !s->inputs_ok(cfg, p)) {
+        return PUMA560_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        const puma560_fp_status status = s->follow(steps, x_trajs + b * steps * s->dim,
+            q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p,
+            cfg, reports != NULL ? reports + b * steps : NULL);
+        if (status > worst) {
+            worst = status;
+        }
+    }
+    return worst;
+}
+#endif
+
+/* <solver>_limits: each trajectory's divergence limit (0 for bad input). */
+static puma560_fp_status puma560_fp_limits(
+    const puma560_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const puma560_real *x_trajs,
+    const puma560_real *q0s, const puma560_params *p,
+    puma560_real *limits)
+{
+    puma560_fp_status worst = PUMA560_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return PUMA560_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL || !s->inputs_ok(s->defaults, p)) {
+        return PUMA560_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (!s->limit(steps, x_trajs + b * steps * s->dim, q0s + b * 6, p, &limits[b])) {
+            limits[b] = 0.0;
+            worst = PUMA560_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
@@ -184,79 +422,6 @@ PUMA560_FP_INLINE void puma560_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
-
-#if PUMA560_FP_SIMD
-/* c in every lane (c - 0 is c, -0 included). */
-PUMA560_FP_INLINE puma560_fp_vec puma560_fp_splat(puma560_real c)
-{
-    return c - (puma560_fp_vec){0};
-}
-
-/* Lane by lane: a where m is set, else b. */
-PUMA560_FP_INLINE puma560_fp_vec puma560_fp_blend(
-    puma560_fp_mask m,
-    puma560_fp_vec a,
-    puma560_fp_vec b)
-{
-    return (puma560_fp_vec)((m & (puma560_fp_mask)a) | (~m & (puma560_fp_mask)b));
-}
-
-/* 1 if a lane of m is set. */
-PUMA560_FP_INLINE int puma560_fp_any(puma560_fp_mask m)
-{
-    #if PUMA560_FP_VEC_BYTES == 32
-    return _mm256_movemask_pd((__m256d)m) != 0;
-    #elif defined(__SSE2__)
-    return _mm_movemask_pd((__m128d)m) != 0;
-    #else
-    int l;
-    for (l = 0; l < PUMA560_FP_PACK; ++l) {
-        if (m[l]) {
-            return 1;
-        }
-    }
-    return 0;
-    #endif
-}
-
-/* The square root of every lane (correctly rounded, as the scalar sqrt). */
-PUMA560_FP_INLINE puma560_fp_vec puma560_fp_sqrt(puma560_fp_vec v)
-{
-    #if PUMA560_FP_VEC_BYTES == 32
-    return (puma560_fp_vec)_mm256_sqrt_pd((__m256d)v);
-    #elif defined(__SSE2__)
-    return (puma560_fp_vec)_mm_sqrt_pd((__m128d)v);
-    #else
-    puma560_fp_vec out = v;
-    int l;
-    for (l = 0; l < PUMA560_FP_PACK; ++l) {
-        out[l] = sqrt(v[l]);
-    }
-    return out;
-    #endif
-}
-
-/* puma560_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d < c);
- * returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
-PUMA560_FP_INLINE puma560_fp_mask puma560_fp_vturn(
-    const puma560_fp_vec sc0[2],
-    puma560_fp_vec d,
-    puma560_fp_vec sc[2])
-{
-    const puma560_fp_mask turned = (d < PUMA560_FP_TURN_MAX) & (-d < PUMA560_FP_TURN_MAX);
-    const puma560_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
-    const puma560_fp_vec d2 = d * d;
-    const puma560_fp_vec sd = puma560_fp_blend(small, d + d2 * d * (-0.16666666666666666 + d2 *
-            0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 +
-            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-    const puma560_fp_vec cm1 = puma560_fp_blend(small, d2 * (-0.5 + d2 * 0.041666666666666664), d2 *
-            (-0.5 + d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
-            2.48015873015873e-05))));
-    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
-    return ~turned;
-}
-#endif
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
@@ -537,52 +702,6 @@ PUMA560_FP_INLINE void puma560_pose_direction(const puma560_pose_state *st, puma
     d[5] += st->jac[41] * e6 + st->jac[47] * e7 + st->jac[53] * e8;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PUMA560_FP_INLINE void puma560_pose_clamp(puma560_real q[6])
-{
-    if (q[0] < -2.792526803190927) {
-        q[0] = -2.792526803190927;
-    } else if (q[0] > 2.792526803190927) {
-        q[0] = 2.792526803190927;
-    }
-    if (q[1] < -0.7853981633974483) {
-        q[1] = -0.7853981633974483;
-    } else if (q[1] > 3.9269908169872414) {
-        q[1] = 3.9269908169872414;
-    }
-    if (q[2] < -3.9269908169872414) {
-        q[2] = -3.9269908169872414;
-    } else if (q[2] > 0.7853981633974483) {
-        q[2] = 0.7853981633974483;
-    }
-    if (q[3] < -1.9198621771937625) {
-        q[3] = -1.9198621771937625;
-    } else if (q[3] > 2.9670597283903604) {
-        q[3] = 2.9670597283903604;
-    }
-    if (q[4] < -1.7453292519943295) {
-        q[4] = -1.7453292519943295;
-    } else if (q[4] > 1.7453292519943295) {
-        q[4] = 1.7453292519943295;
-    }
-    if (q[5] < -4.642575810304916) {
-        q[5] = -4.642575810304916;
-    } else if (q[5] > 4.642575810304916) {
-        q[5] = 4.642575810304916;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PUMA560_FP_INLINE int puma560_pose_limited(const puma560_real q[6])
-{
-    return q[0] <= -2.792526803190927 || q[0] >= 2.792526803190927
-        || q[1] <= -0.7853981633974483 || q[1] >= 3.9269908169872414
-        || q[2] <= -3.9269908169872414 || q[2] >= 0.7853981633974483
-        || q[3] <= -1.9198621771937625 || q[3] >= 2.9670597283903604
-        || q[4] <= -1.7453292519943295 || q[4] >= 1.7453292519943295
-        || q[5] <= -4.642575810304916 || q[5] >= 4.642575810304916;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -644,7 +763,7 @@ PUMA560_FP_INLINE int puma560_pose_iterate(
     }
     #endif
     if (cfg->clamp) {
-        puma560_pose_clamp(st->q);
+        puma560_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -799,7 +918,7 @@ PUMA560_FP_INLINE void puma560_pose_start_step(
         st->q[4] = 2.0 * last[4] - before[4];
         st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            puma560_pose_clamp(st->q);
+            puma560_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -835,87 +954,8 @@ PUMA560_FP_INLINE void puma560_pose_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    puma560_fp_set_report(reports, k, st->k, st->err, status, puma560_pose_limited(st->q));
+    puma560_fp_set_report(reports, k, st->k, st->err, status, puma560_fp_limited(st->q));
 }
-
-#if !PUMA560_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void puma560_pose_advance(
-    puma560_pose_lane *ln,
-    const puma560_real x[9],
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    ln->active = puma560_pose_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static puma560_fp_status puma560_pose_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const puma560_real *x_trajs,
-    const puma560_real *q0s,
-    puma560_real *q_trajs,
-    puma560_real *err,
-    const puma560_params *p,
-    const puma560_fp_config *cfg,
-    puma560_fp_report *reports)
-{
-    puma560_pose_lane lanes[PUMA560_FP_LANES];
-    puma560_fp_status worst = PUMA560_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!puma560_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 6, p)) {
-                worst = PUMA560_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const puma560_real *x = x_trajs + (b * steps + k) * 9;
-                    puma560_pose_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    puma560_pose_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const puma560_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        puma560_pose_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    puma560_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    puma560_real *e = err != NULL ? err + b * steps : NULL;
-                    puma560_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -951,669 +991,30 @@ static puma560_fp_status puma560_pose_follow(
     return worst;
 }
 
-#if PUMA560_FP_SIMD
-/* PUMA560_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    puma560_fp_vec q[6];
-    puma560_fp_vec sc[12];
-    puma560_fp_vec pos[9];
-    puma560_fp_vec jac[54];
-    puma560_fp_vec r[9];
-    puma560_fp_vec err;
-    puma560_fp_vec limit;
-    puma560_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    puma560_fp_mask live; /* iterating this step */
-    puma560_fp_mask valid; /* a trajectory, opened */
-    int k[PUMA560_FP_PACK]; /* iterations of this target, at its stop */
-    puma560_fp_status status[PUMA560_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} puma560_pose_pack;
-
-/* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-PUMA560_FP_INLINE void puma560_pose_vtask(
-    const puma560_fp_vec q[6],
-    const puma560_fp_vec sc[12],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int puma560_pose_limit(
+    size_t steps,
+    const puma560_real *x,
+    const puma560_real *q0,
     const puma560_params *p,
-    puma560_fp_vec pos[9],
-    puma560_fp_vec jac[54])
+    puma560_real *limit)
 {
-    const puma560_fp_vec x1 = sc[1];
-    const puma560_fp_vec x2 = sc[0];
-    const puma560_fp_vec x3 = sc[3];
-    const puma560_fp_vec x4 = sc[2];
-    const puma560_fp_vec x5 = sc[5];
-    const puma560_fp_vec x6 = sc[4];
-    const puma560_fp_vec x7 = sc[7];
-    const puma560_fp_vec x8 = sc[6];
-    const puma560_fp_vec x9 = sc[9];
-    const puma560_fp_vec x10 = sc[8];
-    const puma560_fp_vec x11 = sc[11];
-    const puma560_fp_vec x12 = sc[10];
-    const puma560_params *const params = (p != NULL) ? p : &puma560_params_default;
-    const puma560_real d1 = params->d1;
-    const puma560_real a2 = params->a2;
-    const puma560_real d3 = params->d3;
-    const puma560_real a3 = params->a3;
-    const puma560_real d4 = params->d4;
-    const puma560_fp_vec x13 = a2*x11;
-    const puma560_fp_vec x14 = a3*x3 - d4*x4;
-    const puma560_fp_vec x15 = x13 + x14;
-    const puma560_fp_vec x16 = d3*x2 + x1*x15;
-    const puma560_fp_vec x17 = d3*x1 - x15*x2;
-    const puma560_fp_vec x18 = a2*x12;
-    const puma560_fp_vec x19 = -a3*x4 - d4*x3;
-    const puma560_fp_vec x20 = -x18 + x19;
-    const puma560_fp_vec x21 = 0.3*x10;
-    const puma560_fp_vec x22 = x21*x5;
-    const puma560_fp_vec x23 = 0.3*x9;
-    const puma560_fp_vec x24 = -x23*x6;
-    const puma560_fp_vec x25 = -x22 + x24*x7;
-    const puma560_fp_vec x26 = d3 + x25;
-    const puma560_fp_vec x27 = x21*x6;
-    const puma560_fp_vec x28 = x5*x7;
-    const puma560_fp_vec x29 = x23*x28;
-    const puma560_fp_vec x30 = x27 - x29;
-    const puma560_fp_vec x31 = a3 - x30;
-    const puma560_fp_vec x32 = x23*x8;
-    const puma560_fp_vec x33 = d4 + x32;
-    const puma560_fp_vec x34 = x33*x4;
-    const puma560_fp_vec x35 = x3*x31;
-    const puma560_fp_vec x36 = -x34 + x35;
-    const puma560_fp_vec x37 = x13 + x36;
-    const puma560_fp_vec x38 = x2*x37;
-    const puma560_fp_vec x39 = -x3*x33 - x31*x4;
-    const puma560_fp_vec x40 = -x18 + x39;
-    const puma560_fp_vec x41 = -x23*x5 + x27*x7;
-    const puma560_fp_vec x42 = d3 + x41;
-    const puma560_fp_vec x43 = -x22*x7 + x24;
-    const puma560_fp_vec x44 = a3 + x43;
-    const puma560_fp_vec x45 = x21*x8;
-    const puma560_fp_vec x46 = -d4 + x45;
-    const puma560_fp_vec x47 = x4*x46;
-    const puma560_fp_vec x48 = x3*x44;
-    const puma560_fp_vec x49 = x47 + x48;
-    const puma560_fp_vec x50 = x13 + x49;
-    const puma560_fp_vec x51 = x2*x50;
-    const puma560_fp_vec x52 = x3*x46 - x4*x44;
-    const puma560_fp_vec x53 = -x18 + x52;
-    const puma560_fp_vec x54 = x3*x32;
-    const puma560_fp_vec x55 = x23*x7;
-    const puma560_fp_vec x56 = -x4*x55 - x5*x54;
-    const puma560_fp_vec x57 = x32*x6;
-    const puma560_fp_vec x58 = x3*x43 + x4*x45;
-    const puma560_fp_vec x59 = x2*x25;
-    const puma560_fp_vec x60 = x32*x4;
-    const puma560_fp_vec x61 = x21*x7;
-    const puma560_fp_vec x62 = x22*x8;
-    const puma560_fp_vec x63 = x3*x62 + x4*x61;
-    const puma560_fp_vec x64 = x27*x8;
-    const puma560_fp_vec x65 = x3*x30 + x60;
-    const puma560_fp_vec x66 = x1*x37;
-    const puma560_fp_vec x67 = x3*x41;
-    const puma560_fp_vec x68 = x1*x50;
-    const puma560_fp_vec x69 = x1*x25;
-    const puma560_fp_vec x70 = x2*x26;
-    const puma560_fp_vec x71 = x2*x42;
-    const puma560_fp_vec x72 = x1*x26;
-    const puma560_fp_vec x73 = x1*x42;
-    const puma560_fp_vec x74 = x38 - x72;
-    const puma560_fp_vec x75 = x51 - x73;
-    const puma560_fp_vec x76 = x66 + x70;
-    const puma560_fp_vec x77 = x68 + x71;
-    (void)q;
-    pos[0] = x16;
-    pos[1] = -x17;
-    pos[2] = d1 - x20;
-    pos[3] = x76;
-    pos[4] = x74;
-    pos[5] = d1 - x40;
-    pos[6] = x77;
-    pos[7] = x75;
-    pos[8] = d1 - x53;
-    jac[0] = x17;
-    jac[1] = x1*x20;
-    jac[2] = x1*x19;
-    jac[3] = puma560_fp_splat(0.0);
-    jac[4] = puma560_fp_splat(0.0);
-    jac[5] = puma560_fp_splat(0.0);
-    jac[6] = x16;
-    jac[7] = x2*x20;
-    jac[8] = x19*x2;
-    jac[9] = puma560_fp_splat(0.0);
-    jac[10] = puma560_fp_splat(0.0);
-    jac[11] = puma560_fp_splat(0.0);
-    jac[12] = puma560_fp_splat(0.0);
-    jac[13] = x15;
-    jac[14] = x14;
-    jac[15] = puma560_fp_splat(0.0);
-    jac[16] = puma560_fp_splat(0.0);
-    jac[17] = puma560_fp_splat(0.0);
-    jac[18] = -x74;
-    jac[19] = x1*x40;
-    jac[20] = x1*x39;
-    jac[21] = x2*x30 + x3*x69;
-    jac[22] = x1*x56 + x2*x57;
-    jac[23] = x1*x58 + x2*x41;
-    jac[24] = x76;
-    jac[25] = x2*x40;
-    jac[26] = x2*x39;
-    jac[27] = -x1*x30 + x3*x59;
-    jac[28] = -x1*x57 + x2*x56;
-    jac[29] = -x1*x41 + x2*x58;
-    jac[30] = puma560_fp_splat(0.0);
-    jac[31] = x37;
-    jac[32] = x36;
-    jac[33] = x25*x4;
-    jac[34] = x3*x55 - x5*x60;
-    jac[35] = -x3*x45 + x4*x43;
-    jac[36] = -x75;
-    jac[37] = x1*x53;
-    jac[38] = x1*x52;
-    jac[39] = x1*x67 - x2*x43;
-    jac[40] = x1*x63 - x2*x64;
-    jac[41] = x1*x65 - x59;
-    jac[42] = x77;
-    jac[43] = x2*x53;
-    jac[44] = x2*x52;
-    jac[45] = x1*x43 + x2*x67;
-    jac[46] = x1*x64 + x2*x63;
-    jac[47] = x2*x65 + x69;
-    jac[48] = puma560_fp_splat(0.0);
-    jac[49] = x50;
-    jac[50] = x49;
-    jac[51] = x4*x41;
-    jac[52] = -x3*x61 + x4*x62;
-    jac[53] = x30*x4 - x54;
-}
-
-/* sc at q from sc0 at q0, lane by lane as puma560_pose_turn and puma560_pose_trig: the lanes of
- * go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
- * set. */
-PUMA560_FP_INLINE void puma560_pose_vturn(
-    const puma560_fp_vec q0[6],
-    const puma560_fp_vec q[6],
-    const puma560_fp_vec sc0[12],
-    puma560_fp_vec sc[12],
-    puma560_fp_mask go,
-    puma560_fp_mask refresh)
-{
-    const puma560_fp_vec x0 = q[1] + q[2];
-    const puma560_fp_mask e0 = puma560_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
-    const puma560_fp_mask e1 = puma560_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]), sc + 2);
-    const puma560_fp_mask e2 = puma560_fp_vturn(sc0 + 4, q[3] - q0[3], sc + 4);
-    const puma560_fp_mask e3 = puma560_fp_vturn(sc0 + 6, q[4] - q0[4], sc + 6);
-    const puma560_fp_mask e4 = puma560_fp_vturn(sc0 + 8, q[5] - q0[5], sc + 8);
-    const puma560_fp_mask e5 = puma560_fp_vturn(sc0 + 10, q[1] - q0[1], sc + 10);
-    const puma560_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5);
-    if (puma560_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PUMA560_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                puma560_real ql[6];
-                puma560_real scl[12];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                puma560_pose_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[0][l]);
-                    sc[1][l] = cos(q[0][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(x0[l]);
-                    sc[3][l] = cos(x0[l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[3][l]);
-                    sc[5][l] = cos(q[3][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[4][l]);
-                    sc[7][l] = cos(q[4][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[5][l]);
-                    sc[9][l] = cos(q[5][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(q[1][l]);
-                    sc[11][l] = cos(q[1][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PUMA560_FP_INLINE puma560_fp_vec puma560_pose_vresidual(
-    const puma560_fp_vec pos[9],
-    const puma560_fp_vec x[9],
-    puma560_fp_vec r[9])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    const puma560_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3] + r[4] * r[4]
-        + r[5] * r[5] + r[6] * r[6] + r[7] * r[7] + r[8] * r[8];
-    return puma560_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PUMA560_FP_INLINE void puma560_pose_vdirection(const puma560_pose_pack *pk, puma560_fp_vec d[6])
-{
-    const puma560_fp_vec e0 = pk->r[0];
-    const puma560_fp_vec e1 = pk->r[1];
-    const puma560_fp_vec e2 = pk->r[2];
-    const puma560_fp_vec e3 = pk->r[3];
-    const puma560_fp_vec e4 = pk->r[4];
-    const puma560_fp_vec e5 = pk->r[5];
-    const puma560_fp_vec e6 = pk->r[6];
-    const puma560_fp_vec e7 = pk->r[7];
-    const puma560_fp_vec e8 = pk->r[8];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
-    /* point 'pose_x' */
-    d[0] += pk->jac[18] * e3 + pk->jac[24] * e4 + pk->jac[30] * e5;
-    d[1] += pk->jac[19] * e3 + pk->jac[25] * e4 + pk->jac[31] * e5;
-    d[2] += pk->jac[20] * e3 + pk->jac[26] * e4 + pk->jac[32] * e5;
-    d[3] += pk->jac[21] * e3 + pk->jac[27] * e4 + pk->jac[33] * e5;
-    d[4] += pk->jac[22] * e3 + pk->jac[28] * e4 + pk->jac[34] * e5;
-    d[5] += pk->jac[23] * e3 + pk->jac[29] * e4 + pk->jac[35] * e5;
-    /* point 'pose_y' */
-    d[0] += pk->jac[36] * e6 + pk->jac[42] * e7 + pk->jac[48] * e8;
-    d[1] += pk->jac[37] * e6 + pk->jac[43] * e7 + pk->jac[49] * e8;
-    d[2] += pk->jac[38] * e6 + pk->jac[44] * e7 + pk->jac[50] * e8;
-    d[3] += pk->jac[39] * e6 + pk->jac[45] * e7 + pk->jac[51] * e8;
-    d[4] += pk->jac[40] * e6 + pk->jac[46] * e7 + pk->jac[52] * e8;
-    d[5] += pk->jac[41] * e6 + pk->jac[47] * e7 + pk->jac[53] * e8;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PUMA560_FP_INLINE void puma560_pose_vclamp(puma560_fp_vec q[6])
-{
-    q[0] = puma560_fp_blend(q[0] < -2.792526803190927, puma560_fp_splat(-2.792526803190927),
-            puma560_fp_blend(q[0] > 2.792526803190927, puma560_fp_splat(2.792526803190927), q[0]));
-    q[1] = puma560_fp_blend(q[1] < -0.7853981633974483, puma560_fp_splat(-0.7853981633974483),
-            puma560_fp_blend(q[1] > 3.9269908169872414, puma560_fp_splat(3.9269908169872414),
-            q[1]));
-    q[2] = puma560_fp_blend(q[2] < -3.9269908169872414, puma560_fp_splat(-3.9269908169872414),
-            puma560_fp_blend(q[2] > 0.7853981633974483, puma560_fp_splat(0.7853981633974483),
-            q[2]));
-    q[3] = puma560_fp_blend(q[3] < -1.9198621771937625, puma560_fp_splat(-1.9198621771937625),
-            puma560_fp_blend(q[3] > 2.9670597283903604, puma560_fp_splat(2.9670597283903604),
-            q[3]));
-    q[4] = puma560_fp_blend(q[4] < -1.7453292519943295, puma560_fp_splat(-1.7453292519943295),
-            puma560_fp_blend(q[4] > 1.7453292519943295, puma560_fp_splat(1.7453292519943295),
-            q[4]));
-    q[5] = puma560_fp_blend(q[5] < -4.642575810304916, puma560_fp_splat(-4.642575810304916),
-            puma560_fp_blend(q[5] > 4.642575810304916, puma560_fp_splat(4.642575810304916), q[5]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PUMA560_FP_INLINE void puma560_pose_pack_stop(
-    puma560_pose_pack *pk,
-    puma560_fp_mask m,
-    puma560_fp_status status)
-{
-    int l;
-    if (!puma560_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PUMA560_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * puma560_pose_iterate; 1 while a lane goes on. */
-PUMA560_FP_INLINE int puma560_pose_pack_iterate(
-    puma560_pose_pack *pk,
-    const puma560_fp_vec x[9],
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    puma560_fp_vec d[6];
-    puma560_fp_vec q0[6];
-    puma560_fp_vec sc0[12];
-    puma560_fp_vec err;
-    const puma560_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    puma560_fp_mask go = pk->live & ~converged;
-    puma560_fp_mask failed;
-    puma560_fp_mask accepted;
-    puma560_pose_pack_stop(pk, converged, PUMA560_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        puma560_pose_pack_stop(pk, go, PUMA560_FP_MAX_ITER);
-        go = (puma560_fp_mask){0};
-    }
-    pk->live = go;
-    if (!puma560_fp_any(go)) {
+    puma560_pose_lane lane;
+    if (!puma560_pose_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    puma560_pose_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    {
-        const puma560_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-    }
-    if (cfg->clamp) {
-        puma560_pose_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
-    puma560_pose_pack_stop(pk, failed, PUMA560_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    puma560_pose_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    puma560_pose_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = puma560_pose_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = puma560_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = puma560_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = puma560_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = puma560_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = puma560_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = puma560_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->sc[0] = puma560_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = puma560_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = puma560_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = puma560_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = puma560_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = puma560_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = puma560_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = puma560_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = puma560_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = puma560_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = puma560_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = puma560_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->err = puma560_fp_blend(accepted, err, pk->err);
-    puma560_pose_pack_stop(pk, failed, PUMA560_FP_DIVERGED);
-    pk->turns = puma560_fp_blend(accepted, puma560_fp_blend(pk->turns == 63.0,
-            puma560_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (puma560_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return puma560_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void puma560_pose_pack_load(puma560_pose_pack *pk, int l, const puma560_pose_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PUMA560_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 54; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (puma560_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 54; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as puma560_pose_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-PUMA560_FP_INLINE void puma560_pose_pack_start(
-    puma560_pose_pack *pk,
-    size_t k,
-    const puma560_fp_vec x[9],
-    const puma560_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        puma560_fp_vec q0[6];
-        puma560_fp_vec sc0[12];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        for (l = 0; l < PUMA560_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const puma560_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
-                const puma560_real *last = traj + (k - 1) * 6;
-                const puma560_real *before = traj + (k - 2) * 6;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-            }
-        }
-        if (cfg->clamp) {
-            puma560_pose_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        puma560_pose_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = puma560_fp_blend(pk->valid, puma560_fp_blend(pk->turns == 63.0,
-                puma560_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        puma560_pose_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = puma560_pose_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PUMA560_FP_PACKS packs of PUMA560_FP_PACK at a time in lock step
- * (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
-static puma560_fp_status puma560_pose_pack_run(
-    size_t count,
-    size_t steps,
-    const puma560_real *x_trajs,
-    const puma560_real *q0s,
-    puma560_real *q_trajs,
-    puma560_real *err,
-    const puma560_params *p,
-    const puma560_fp_config *cfg,
-    puma560_fp_report *reports)
-{
-    puma560_pose_lane ln;
-    puma560_pose_pack pk[PUMA560_FP_PACKS];
-    const size_t group = (size_t)(PUMA560_FP_PACKS * PUMA560_FP_PACK);
-    puma560_fp_status worst = PUMA560_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-            for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
-                if (b >= count) {
-                    puma560_pose_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!puma560_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-                    worst = PUMA560_FP_BAD_INPUT;
-                }
-                puma560_pose_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            puma560_fp_vec x[PUMA560_FP_PACKS][9];
-            int busy[PUMA560_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-                for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
-                        const puma560_real *target = x_trajs + (b * steps + k) * 9;
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                puma560_pose_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * PUMA560_FP_PACK), steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = puma560_pose_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-                for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
-                        puma560_real *q_out = q_trajs + (b * steps + k) * 6;
-                        puma560_real ql[6];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        puma560_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], puma560_pose_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const puma560_fp_solver puma560_pose_solver = {
+    9,
+    &puma560_pose_config,
+    0,
+    puma560_fp_inputs_ok,
+    puma560_pose_follow,
+    puma560_pose_limit,
+};
 
 void puma560_pose_target(const puma560_real T[16], puma560_real x[PUMA560_POSE_DIM])
 {
@@ -1635,39 +1036,7 @@ puma560_fp_status puma560_pose_solve(
     const puma560_fp_config *cfg,
     puma560_fp_report *rep)
 {
-    puma560_real q_out[6];
-    puma560_fp_status status;
-    if (cfg == NULL) {
-        cfg = &puma560_pose_config;
-    }
-    if (x_target == NULL || q == NULL || !puma560_fp_inputs_ok(cfg, p)) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = puma560_pose_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == PUMA560_FP_BAD_INPUT) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void puma560_pose_seed(int gn_index, puma560_real q[6])
-{
-    q[0] = -2.792526803190927 + 5.585053606381854 * puma560_fp_halton(gn_index, 2);
-    q[1] = -0.7853981633974483 + 4.71238898038469 * puma560_fp_halton(gn_index, 3);
-    q[2] = -3.9269908169872414 + 4.71238898038469 * puma560_fp_halton(gn_index, 5);
-    q[3] = -1.9198621771937625 + 4.886921905584122 * puma560_fp_halton(gn_index, 7);
-    q[4] = -1.7453292519943295 + 3.490658503988659 * puma560_fp_halton(gn_index, 11);
-    q[5] = -4.642575810304916 + 9.285151620609833 * puma560_fp_halton(gn_index, 13);
+    return puma560_fp_solve(&puma560_pose_solver, x_target, q, p, cfg, rep);
 }
 
 puma560_fp_status puma560_pose_solve_restarts(
@@ -1679,63 +1048,11 @@ puma560_fp_status puma560_pose_solve_restarts(
     puma560_fp_report *rep,
     int *used)
 {
-    puma560_fp_report gn_now;
-    puma560_fp_report gn_best;
-    puma560_real gn_start[6];
-    puma560_real gn_kept[6];
-    puma560_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    status = puma560_pose_solve(x_target, q, p, cfg, &gn_best);
-    if (status == PUMA560_FP_BAD_INPUT) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != PUMA560_FP_CONVERGED; ++i) {
-        puma560_fp_status gn_attempt;
-        puma560_pose_seed(i, gn_start);
-        gn_attempt = puma560_pose_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PUMA560_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    puma560_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return puma560_fp_solve_restarts(&puma560_pose_solver, x_target, q, restarts, p, cfg, rep,
+        used);
 }
 
+#ifndef PUMA560_FP_BATCH
 puma560_fp_status puma560_pose_track_batch_report(
     size_t count,
     size_t steps,
@@ -1747,36 +1064,10 @@ puma560_fp_status puma560_pose_track_batch_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &puma560_pose_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    #if PUMA560_FP_SIMD
-    return puma560_pose_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (PUMA560_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        puma560_fp_status worst = PUMA560_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const puma560_fp_status status = puma560_pose_follow(steps, x_trajs + b * steps * 9,
-                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return puma560_pose_run(PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
-        reports);
-    #endif
+    return puma560_fp_track_batch(&puma560_pose_solver, count, steps, x_trajs, q0s, q_trajs, err,
+        p, cfg, reports);
 }
+#endif
 
 puma560_fp_status puma560_pose_track_batch(
     size_t count,
@@ -1801,16 +1092,7 @@ puma560_fp_status puma560_pose_track_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &puma560_pose_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !puma560_fp_inputs_ok(cfg, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    return puma560_pose_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return puma560_fp_track(&puma560_pose_solver, steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 puma560_fp_status puma560_pose_track(
@@ -1833,26 +1115,7 @@ puma560_fp_status puma560_pose_limits(
     const puma560_params *p,
     puma560_real *limits)
 {
-    puma560_pose_lane lane;
-    puma560_fp_status worst = PUMA560_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !puma560_fp_inputs_ok(&puma560_pose_config, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (puma560_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PUMA560_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return puma560_fp_limits(&puma560_pose_solver, count, steps, x_trajs, q0s, p, limits);
 }
 
 /* ---- solver 'ik' (transposed, 9 task rows) ---- */
@@ -2301,52 +1564,6 @@ static int puma560_ik_inputs_ok(const puma560_fp_config *cfg, const puma560_para
         && cfg->avoid >= 0.0;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PUMA560_FP_INLINE void puma560_ik_clamp(puma560_real q[6])
-{
-    if (q[0] < -2.792526803190927) {
-        q[0] = -2.792526803190927;
-    } else if (q[0] > 2.792526803190927) {
-        q[0] = 2.792526803190927;
-    }
-    if (q[1] < -0.7853981633974483) {
-        q[1] = -0.7853981633974483;
-    } else if (q[1] > 3.9269908169872414) {
-        q[1] = 3.9269908169872414;
-    }
-    if (q[2] < -3.9269908169872414) {
-        q[2] = -3.9269908169872414;
-    } else if (q[2] > 0.7853981633974483) {
-        q[2] = 0.7853981633974483;
-    }
-    if (q[3] < -1.9198621771937625) {
-        q[3] = -1.9198621771937625;
-    } else if (q[3] > 2.9670597283903604) {
-        q[3] = 2.9670597283903604;
-    }
-    if (q[4] < -1.7453292519943295) {
-        q[4] = -1.7453292519943295;
-    } else if (q[4] > 1.7453292519943295) {
-        q[4] = 1.7453292519943295;
-    }
-    if (q[5] < -4.642575810304916) {
-        q[5] = -4.642575810304916;
-    } else if (q[5] > 4.642575810304916) {
-        q[5] = 4.642575810304916;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PUMA560_FP_INLINE int puma560_ik_limited(const puma560_real q[6])
-{
-    return q[0] <= -2.792526803190927 || q[0] >= 2.792526803190927
-        || q[1] <= -0.7853981633974483 || q[1] >= 3.9269908169872414
-        || q[2] <= -3.9269908169872414 || q[2] >= 0.7853981633974483
-        || q[3] <= -1.9198621771937625 || q[3] >= 2.9670597283903604
-        || q[4] <= -1.7453292519943295 || q[4] >= 1.7453292519943295
-        || q[5] <= -4.642575810304916 || q[5] >= 4.642575810304916;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -2390,7 +1607,7 @@ PUMA560_FP_INLINE int puma560_ik_iterate(
     st->v[4] = 0.0;
     st->v[5] = 0.0;
     if (cfg->clamp) {
-        puma560_ik_clamp(st->q);
+        puma560_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -2563,84 +1780,7 @@ PUMA560_FP_INLINE void puma560_ik_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    puma560_fp_set_report(reports, k, st->k, st->err, status, puma560_ik_limited(st->q));
-}
-
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void puma560_ik_advance(
-    puma560_ik_lane *ln,
-    const puma560_real x[9],
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    ln->active = puma560_ik_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static puma560_fp_status puma560_ik_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const puma560_real *x_trajs,
-    const puma560_real *q0s,
-    puma560_real *q_trajs,
-    puma560_real *err,
-    const puma560_params *p,
-    const puma560_fp_config *cfg,
-    puma560_fp_report *reports)
-{
-    puma560_ik_lane lanes[PUMA560_FP_LANES];
-    puma560_fp_status worst = PUMA560_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!puma560_ik_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 6, p)) {
-                worst = PUMA560_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const puma560_real *x = x_trajs + (b * steps + k) * 9;
-                    puma560_ik_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    puma560_ik_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const puma560_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        puma560_ik_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    puma560_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    puma560_real *e = err != NULL ? err + b * steps : NULL;
-                    puma560_ik_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
+    puma560_fp_set_report(reports, k, st->k, st->err, status, puma560_fp_limited(st->q));
 }
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
@@ -2677,6 +1817,31 @@ static puma560_fp_status puma560_ik_follow(
     return worst;
 }
 
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int puma560_ik_limit(
+    size_t steps,
+    const puma560_real *x,
+    const puma560_real *q0,
+    const puma560_params *p,
+    puma560_real *limit)
+{
+    puma560_ik_lane lane;
+    if (!puma560_ik_open(&lane, steps, x, q0, p)) {
+        return 0;
+    }
+    *limit = lane.limit;
+    return 1;
+}
+
+static const puma560_fp_solver puma560_ik_solver = {
+    9,
+    &puma560_ik_config,
+    1,
+    puma560_ik_inputs_ok,
+    puma560_ik_follow,
+    puma560_ik_limit,
+};
+
 void puma560_ik_target(const puma560_real T[16], puma560_real x[PUMA560_IK_DIM])
 {
     x[0] = T[3];
@@ -2697,42 +1862,7 @@ puma560_fp_status puma560_ik_solve(
     const puma560_fp_config *cfg,
     puma560_fp_report *rep)
 {
-    puma560_real q_out[6];
-    puma560_fp_status status;
-    if (cfg == NULL) {
-        cfg = &puma560_ik_config;
-    }
-    if (x_target == NULL || q == NULL || !puma560_ik_inputs_ok(cfg, p)) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    puma560_fp_config gn_cold = *cfg;
-    gn_cold.avoid = 0.0;
-    cfg = &gn_cold;
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = puma560_ik_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == PUMA560_FP_BAD_INPUT) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void puma560_ik_seed(int gn_index, puma560_real q[6])
-{
-    q[0] = -2.792526803190927 + 5.585053606381854 * puma560_fp_halton(gn_index, 2);
-    q[1] = -0.7853981633974483 + 4.71238898038469 * puma560_fp_halton(gn_index, 3);
-    q[2] = -3.9269908169872414 + 4.71238898038469 * puma560_fp_halton(gn_index, 5);
-    q[3] = -1.9198621771937625 + 4.886921905584122 * puma560_fp_halton(gn_index, 7);
-    q[4] = -1.7453292519943295 + 3.490658503988659 * puma560_fp_halton(gn_index, 11);
-    q[5] = -4.642575810304916 + 9.285151620609833 * puma560_fp_halton(gn_index, 13);
+    return puma560_fp_solve(&puma560_ik_solver, x_target, q, p, cfg, rep);
 }
 
 puma560_fp_status puma560_ik_solve_restarts(
@@ -2744,63 +1874,10 @@ puma560_fp_status puma560_ik_solve_restarts(
     puma560_fp_report *rep,
     int *used)
 {
-    puma560_fp_report gn_now;
-    puma560_fp_report gn_best;
-    puma560_real gn_start[6];
-    puma560_real gn_kept[6];
-    puma560_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    status = puma560_ik_solve(x_target, q, p, cfg, &gn_best);
-    if (status == PUMA560_FP_BAD_INPUT) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != PUMA560_FP_CONVERGED; ++i) {
-        puma560_fp_status gn_attempt;
-        puma560_ik_seed(i, gn_start);
-        gn_attempt = puma560_ik_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PUMA560_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    puma560_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return puma560_fp_solve_restarts(&puma560_ik_solver, x_target, q, restarts, p, cfg, rep, used);
 }
 
+#ifndef PUMA560_FP_BATCH
 puma560_fp_status puma560_ik_track_batch_report(
     size_t count,
     size_t steps,
@@ -2812,32 +1889,10 @@ puma560_fp_status puma560_ik_track_batch_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &puma560_ik_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_ik_inputs_ok(cfg, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    if (PUMA560_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        puma560_fp_status worst = PUMA560_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const puma560_fp_status status = puma560_ik_follow(steps, x_trajs + b * steps * 9,
-                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return puma560_ik_run(PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
-        reports);
+    return puma560_fp_track_batch(&puma560_ik_solver, count, steps, x_trajs, q0s, q_trajs, err, p,
+        cfg, reports);
 }
+#endif
 
 puma560_fp_status puma560_ik_track_batch(
     size_t count,
@@ -2862,16 +1917,7 @@ puma560_fp_status puma560_ik_track_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &puma560_ik_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !puma560_ik_inputs_ok(cfg, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    return puma560_ik_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return puma560_fp_track(&puma560_ik_solver, steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 puma560_fp_status puma560_ik_track(
@@ -2894,26 +1940,7 @@ puma560_fp_status puma560_ik_limits(
     const puma560_params *p,
     puma560_real *limits)
 {
-    puma560_ik_lane lane;
-    puma560_fp_status worst = PUMA560_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !puma560_ik_inputs_ok(&puma560_ik_config, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (puma560_ik_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PUMA560_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return puma560_fp_limits(&puma560_ik_solver, count, steps, x_trajs, q0s, p, limits);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -3051,52 +2078,6 @@ PUMA560_FP_INLINE void puma560_tool_direction(const puma560_tool_state *st, puma
     d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-PUMA560_FP_INLINE void puma560_tool_clamp(puma560_real q[6])
-{
-    if (q[0] < -2.792526803190927) {
-        q[0] = -2.792526803190927;
-    } else if (q[0] > 2.792526803190927) {
-        q[0] = 2.792526803190927;
-    }
-    if (q[1] < -0.7853981633974483) {
-        q[1] = -0.7853981633974483;
-    } else if (q[1] > 3.9269908169872414) {
-        q[1] = 3.9269908169872414;
-    }
-    if (q[2] < -3.9269908169872414) {
-        q[2] = -3.9269908169872414;
-    } else if (q[2] > 0.7853981633974483) {
-        q[2] = 0.7853981633974483;
-    }
-    if (q[3] < -1.9198621771937625) {
-        q[3] = -1.9198621771937625;
-    } else if (q[3] > 2.9670597283903604) {
-        q[3] = 2.9670597283903604;
-    }
-    if (q[4] < -1.7453292519943295) {
-        q[4] = -1.7453292519943295;
-    } else if (q[4] > 1.7453292519943295) {
-        q[4] = 1.7453292519943295;
-    }
-    if (q[5] < -4.642575810304916) {
-        q[5] = -4.642575810304916;
-    } else if (q[5] > 4.642575810304916) {
-        q[5] = 4.642575810304916;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-PUMA560_FP_INLINE int puma560_tool_limited(const puma560_real q[6])
-{
-    return q[0] <= -2.792526803190927 || q[0] >= 2.792526803190927
-        || q[1] <= -0.7853981633974483 || q[1] >= 3.9269908169872414
-        || q[2] <= -3.9269908169872414 || q[2] >= 0.7853981633974483
-        || q[3] <= -1.9198621771937625 || q[3] >= 2.9670597283903604
-        || q[4] <= -1.7453292519943295 || q[4] >= 1.7453292519943295
-        || q[5] <= -4.642575810304916 || q[5] >= 4.642575810304916;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -3158,7 +2139,7 @@ PUMA560_FP_INLINE int puma560_tool_iterate(
     }
     #endif
     if (cfg->clamp) {
-        puma560_tool_clamp(st->q);
+        puma560_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -3293,7 +2274,7 @@ PUMA560_FP_INLINE void puma560_tool_start_step(
         st->q[4] = 2.0 * last[4] - before[4];
         st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            puma560_tool_clamp(st->q);
+            puma560_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -3329,87 +2310,8 @@ PUMA560_FP_INLINE void puma560_tool_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    puma560_fp_set_report(reports, k, st->k, st->err, status, puma560_tool_limited(st->q));
+    puma560_fp_set_report(reports, k, st->k, st->err, status, puma560_fp_limited(st->q));
 }
-
-#if !PUMA560_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void puma560_tool_advance(
-    puma560_tool_lane *ln,
-    const puma560_real x[3],
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    ln->active = puma560_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static puma560_fp_status puma560_tool_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const puma560_real *x_trajs,
-    const puma560_real *q0s,
-    puma560_real *q_trajs,
-    puma560_real *err,
-    const puma560_params *p,
-    const puma560_fp_config *cfg,
-    puma560_fp_report *reports)
-{
-    puma560_tool_lane lanes[PUMA560_FP_LANES];
-    puma560_fp_status worst = PUMA560_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!puma560_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
-                q0s + (first + g) * 6, p)) {
-                worst = PUMA560_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const puma560_real *x = x_trajs + (b * steps + k) * 3;
-                    puma560_tool_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    puma560_tool_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const puma560_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        puma560_tool_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    puma560_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    puma560_real *e = err != NULL ? err + b * steps : NULL;
-                    puma560_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -3445,496 +2347,30 @@ static puma560_fp_status puma560_tool_follow(
     return worst;
 }
 
-#if PUMA560_FP_SIMD
-/* PUMA560_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    puma560_fp_vec q[6];
-    puma560_fp_vec sc[6];
-    puma560_fp_vec pos[3];
-    puma560_fp_vec jac[18];
-    puma560_fp_vec r[3];
-    puma560_fp_vec err;
-    puma560_fp_vec limit;
-    puma560_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    puma560_fp_mask live; /* iterating this step */
-    puma560_fp_mask valid; /* a trajectory, opened */
-    int k[PUMA560_FP_PACK]; /* iterations of this target, at its stop */
-    puma560_fp_status status[PUMA560_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} puma560_tool_pack;
-
-/* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
- * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-PUMA560_FP_INLINE void puma560_tool_vtask(
-    const puma560_fp_vec q[6],
-    const puma560_fp_vec sc[6],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int puma560_tool_limit(
+    size_t steps,
+    const puma560_real *x,
+    const puma560_real *q0,
     const puma560_params *p,
-    puma560_fp_vec pos[3],
-    puma560_fp_vec jac[18])
+    puma560_real *limit)
 {
-    const puma560_fp_vec x1 = sc[1];
-    const puma560_fp_vec x2 = sc[0];
-    const puma560_fp_vec x3 = sc[3];
-    const puma560_fp_vec x4 = sc[2];
-    const puma560_fp_vec x5 = sc[5];
-    const puma560_fp_vec x6 = sc[4];
-    const puma560_params *const params = (p != NULL) ? p : &puma560_params_default;
-    const puma560_real d1 = params->d1;
-    const puma560_real a2 = params->a2;
-    const puma560_real d3 = params->d3;
-    const puma560_real a3 = params->a3;
-    const puma560_real d4 = params->d4;
-    const puma560_fp_vec x7 = a3*x3 - d4*x4;
-    const puma560_fp_vec x8 = a2*x5 + x7;
-    const puma560_fp_vec x9 = d3*x2 + x1*x8;
-    const puma560_fp_vec x10 = d3*x1 - x2*x8;
-    const puma560_fp_vec x11 = -a3*x4 - d4*x3;
-    const puma560_fp_vec x12 = -a2*x6 + x11;
-    (void)q;
-    pos[0] = x9;
-    pos[1] = -x10;
-    pos[2] = d1 - x12;
-    jac[0] = x10;
-    jac[1] = x1*x12;
-    jac[2] = x1*x11;
-    jac[3] = puma560_fp_splat(0.0);
-    jac[4] = puma560_fp_splat(0.0);
-    jac[5] = puma560_fp_splat(0.0);
-    jac[6] = x9;
-    jac[7] = x12*x2;
-    jac[8] = x11*x2;
-    jac[9] = puma560_fp_splat(0.0);
-    jac[10] = puma560_fp_splat(0.0);
-    jac[11] = puma560_fp_splat(0.0);
-    jac[12] = puma560_fp_splat(0.0);
-    jac[13] = x8;
-    jac[14] = x7;
-    jac[15] = puma560_fp_splat(0.0);
-    jac[16] = puma560_fp_splat(0.0);
-    jac[17] = puma560_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as puma560_tool_turn and puma560_tool_trig: the lanes of
- * go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
- * set. */
-PUMA560_FP_INLINE void puma560_tool_vturn(
-    const puma560_fp_vec q0[6],
-    const puma560_fp_vec q[6],
-    const puma560_fp_vec sc0[6],
-    puma560_fp_vec sc[6],
-    puma560_fp_mask go,
-    puma560_fp_mask refresh)
-{
-    const puma560_fp_vec x0 = q[1] + q[2];
-    const puma560_fp_mask e0 = puma560_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
-    const puma560_fp_mask e1 = puma560_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]), sc + 2);
-    const puma560_fp_mask e2 = puma560_fp_vturn(sc0 + 4, q[1] - q0[1], sc + 4);
-    const puma560_fp_mask exact = go & (refresh | e0 | e1 | e2);
-    if (puma560_fp_any(exact)) {
-        int l;
-        for (l = 0; l < PUMA560_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                puma560_real ql[6];
-                puma560_real scl[6];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                puma560_tool_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[0][l]);
-                    sc[1][l] = cos(q[0][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(x0[l]);
-                    sc[3][l] = cos(x0[l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[1][l]);
-                    sc[5][l] = cos(q[1][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-PUMA560_FP_INLINE puma560_fp_vec puma560_tool_vresidual(
-    const puma560_fp_vec pos[3],
-    const puma560_fp_vec x[3],
-    puma560_fp_vec r[3])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    const puma560_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    return puma560_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-PUMA560_FP_INLINE void puma560_tool_vdirection(const puma560_tool_pack *pk, puma560_fp_vec d[6])
-{
-    const puma560_fp_vec e0 = pk->r[0];
-    const puma560_fp_vec e1 = pk->r[1];
-    const puma560_fp_vec e2 = pk->r[2];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-PUMA560_FP_INLINE void puma560_tool_vclamp(puma560_fp_vec q[6])
-{
-    q[0] = puma560_fp_blend(q[0] < -2.792526803190927, puma560_fp_splat(-2.792526803190927),
-            puma560_fp_blend(q[0] > 2.792526803190927, puma560_fp_splat(2.792526803190927), q[0]));
-    q[1] = puma560_fp_blend(q[1] < -0.7853981633974483, puma560_fp_splat(-0.7853981633974483),
-            puma560_fp_blend(q[1] > 3.9269908169872414, puma560_fp_splat(3.9269908169872414),
-            q[1]));
-    q[2] = puma560_fp_blend(q[2] < -3.9269908169872414, puma560_fp_splat(-3.9269908169872414),
-            puma560_fp_blend(q[2] > 0.7853981633974483, puma560_fp_splat(0.7853981633974483),
-            q[2]));
-    q[3] = puma560_fp_blend(q[3] < -1.9198621771937625, puma560_fp_splat(-1.9198621771937625),
-            puma560_fp_blend(q[3] > 2.9670597283903604, puma560_fp_splat(2.9670597283903604),
-            q[3]));
-    q[4] = puma560_fp_blend(q[4] < -1.7453292519943295, puma560_fp_splat(-1.7453292519943295),
-            puma560_fp_blend(q[4] > 1.7453292519943295, puma560_fp_splat(1.7453292519943295),
-            q[4]));
-    q[5] = puma560_fp_blend(q[5] < -4.642575810304916, puma560_fp_splat(-4.642575810304916),
-            puma560_fp_blend(q[5] > 4.642575810304916, puma560_fp_splat(4.642575810304916), q[5]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-PUMA560_FP_INLINE void puma560_tool_pack_stop(
-    puma560_tool_pack *pk,
-    puma560_fp_mask m,
-    puma560_fp_status status)
-{
-    int l;
-    if (!puma560_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < PUMA560_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * puma560_tool_iterate; 1 while a lane goes on. */
-PUMA560_FP_INLINE int puma560_tool_pack_iterate(
-    puma560_tool_pack *pk,
-    const puma560_fp_vec x[3],
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    puma560_fp_vec d[6];
-    puma560_fp_vec q0[6];
-    puma560_fp_vec sc0[6];
-    puma560_fp_vec err;
-    const puma560_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    puma560_fp_mask go = pk->live & ~converged;
-    puma560_fp_mask failed;
-    puma560_fp_mask accepted;
-    puma560_tool_pack_stop(pk, converged, PUMA560_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        puma560_tool_pack_stop(pk, go, PUMA560_FP_MAX_ITER);
-        go = (puma560_fp_mask){0};
-    }
-    pk->live = go;
-    if (!puma560_fp_any(go)) {
+    puma560_tool_lane lane;
+    if (!puma560_tool_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    puma560_tool_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    {
-        const puma560_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-    }
-    if (cfg->clamp) {
-        puma560_tool_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
-    puma560_tool_pack_stop(pk, failed, PUMA560_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    puma560_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    puma560_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = puma560_tool_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = puma560_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = puma560_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = puma560_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = puma560_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = puma560_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = puma560_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->sc[0] = puma560_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = puma560_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = puma560_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = puma560_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = puma560_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = puma560_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->err = puma560_fp_blend(accepted, err, pk->err);
-    puma560_tool_pack_stop(pk, failed, PUMA560_FP_DIVERGED);
-    pk->turns = puma560_fp_blend(accepted, puma560_fp_blend(pk->turns == 63.0,
-            puma560_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (puma560_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return puma560_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void puma560_tool_pack_load(puma560_tool_pack *pk, int l, const puma560_tool_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = PUMA560_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 18; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (puma560_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 18; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as puma560_tool_start_step (lane l: trajectory
- * first + l of q_trajs[count][steps], its results so far). */
-PUMA560_FP_INLINE void puma560_tool_pack_start(
-    puma560_tool_pack *pk,
-    size_t k,
-    const puma560_fp_vec x[3],
-    const puma560_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const puma560_params *p,
-    const puma560_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        puma560_fp_vec q0[6];
-        puma560_fp_vec sc0[6];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        for (l = 0; l < PUMA560_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const puma560_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
-                const puma560_real *last = traj + (k - 1) * 6;
-                const puma560_real *before = traj + (k - 2) * 6;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-            }
-        }
-        if (cfg->clamp) {
-            puma560_tool_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        puma560_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = puma560_fp_blend(pk->valid, puma560_fp_blend(pk->turns == 63.0,
-                puma560_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        puma560_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = puma560_tool_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, PUMA560_FP_PACKS packs of PUMA560_FP_PACK at a time in lock step
- * (inputs already checked except per-trajectory finiteness); each gets what track gives it. */
-static puma560_fp_status puma560_tool_pack_run(
-    size_t count,
-    size_t steps,
-    const puma560_real *x_trajs,
-    const puma560_real *q0s,
-    puma560_real *q_trajs,
-    puma560_real *err,
-    const puma560_params *p,
-    const puma560_fp_config *cfg,
-    puma560_fp_report *reports)
-{
-    puma560_tool_lane ln;
-    puma560_tool_pack pk[PUMA560_FP_PACKS];
-    const size_t group = (size_t)(PUMA560_FP_PACKS * PUMA560_FP_PACK);
-    puma560_fp_status worst = PUMA560_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-            for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
-                if (b >= count) {
-                    puma560_tool_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!puma560_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-                    worst = PUMA560_FP_BAD_INPUT;
-                }
-                puma560_tool_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            puma560_fp_vec x[PUMA560_FP_PACKS][3];
-            int busy[PUMA560_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-                for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
-                        const puma560_real *target = x_trajs + (b * steps + k) * 3;
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                puma560_tool_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * PUMA560_FP_PACK), steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = puma560_tool_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < PUMA560_FP_PACKS; ++g) {
-                for (l = 0; l < PUMA560_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * PUMA560_FP_PACK + l);
-                        puma560_real *q_out = q_trajs + (b * steps + k) * 6;
-                        puma560_real ql[6];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        puma560_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], puma560_tool_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const puma560_fp_solver puma560_tool_solver = {
+    3,
+    &puma560_tool_config,
+    0,
+    puma560_fp_inputs_ok,
+    puma560_tool_follow,
+    puma560_tool_limit,
+};
 
 puma560_fp_status puma560_tool_solve(
     const puma560_real x_target[3],
@@ -3943,39 +2379,7 @@ puma560_fp_status puma560_tool_solve(
     const puma560_fp_config *cfg,
     puma560_fp_report *rep)
 {
-    puma560_real q_out[6];
-    puma560_fp_status status;
-    if (cfg == NULL) {
-        cfg = &puma560_tool_config;
-    }
-    if (x_target == NULL || q == NULL || !puma560_fp_inputs_ok(cfg, p)) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = puma560_tool_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == PUMA560_FP_BAD_INPUT) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void puma560_tool_seed(int gn_index, puma560_real q[6])
-{
-    q[0] = -2.792526803190927 + 5.585053606381854 * puma560_fp_halton(gn_index, 2);
-    q[1] = -0.7853981633974483 + 4.71238898038469 * puma560_fp_halton(gn_index, 3);
-    q[2] = -3.9269908169872414 + 4.71238898038469 * puma560_fp_halton(gn_index, 5);
-    q[3] = -1.9198621771937625 + 4.886921905584122 * puma560_fp_halton(gn_index, 7);
-    q[4] = -1.7453292519943295 + 3.490658503988659 * puma560_fp_halton(gn_index, 11);
-    q[5] = -4.642575810304916 + 9.285151620609833 * puma560_fp_halton(gn_index, 13);
+    return puma560_fp_solve(&puma560_tool_solver, x_target, q, p, cfg, rep);
 }
 
 puma560_fp_status puma560_tool_solve_restarts(
@@ -3987,63 +2391,11 @@ puma560_fp_status puma560_tool_solve_restarts(
     puma560_fp_report *rep,
     int *used)
 {
-    puma560_fp_report gn_now;
-    puma560_fp_report gn_best;
-    puma560_real gn_start[6];
-    puma560_real gn_kept[6];
-    puma560_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    status = puma560_tool_solve(x_target, q, p, cfg, &gn_best);
-    if (status == PUMA560_FP_BAD_INPUT) {
-        puma560_fp_set_report(rep, 0, 0, 0.0, PUMA560_FP_BAD_INPUT, 0);
-        return PUMA560_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != PUMA560_FP_CONVERGED; ++i) {
-        puma560_fp_status gn_attempt;
-        puma560_tool_seed(i, gn_start);
-        gn_attempt = puma560_tool_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == PUMA560_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    puma560_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return puma560_fp_solve_restarts(&puma560_tool_solver, x_target, q, restarts, p, cfg, rep,
+        used);
 }
 
+#ifndef PUMA560_FP_BATCH
 puma560_fp_status puma560_tool_track_batch_report(
     size_t count,
     size_t steps,
@@ -4055,36 +2407,10 @@ puma560_fp_status puma560_tool_track_batch_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &puma560_tool_config;
-    }
-    if (count == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !puma560_fp_inputs_ok(cfg, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    #if PUMA560_FP_SIMD
-    return puma560_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (PUMA560_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        puma560_fp_status worst = PUMA560_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const puma560_fp_status status = puma560_tool_follow(steps, x_trajs + b * steps * 3,
-                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return puma560_tool_run(PUMA560_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
-        reports);
-    #endif
+    return puma560_fp_track_batch(&puma560_tool_solver, count, steps, x_trajs, q0s, q_trajs, err,
+        p, cfg, reports);
 }
+#endif
 
 puma560_fp_status puma560_tool_track_batch(
     size_t count,
@@ -4109,16 +2435,7 @@ puma560_fp_status puma560_tool_track_report(
     const puma560_fp_config *cfg,
     puma560_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &puma560_tool_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !puma560_fp_inputs_ok(cfg, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    return puma560_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return puma560_fp_track(&puma560_tool_solver, steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 puma560_fp_status puma560_tool_track(
@@ -4141,24 +2458,5 @@ puma560_fp_status puma560_tool_limits(
     const puma560_params *p,
     puma560_real *limits)
 {
-    puma560_tool_lane lane;
-    puma560_fp_status worst = PUMA560_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return PUMA560_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !puma560_fp_inputs_ok(&puma560_tool_config, p)) {
-        return PUMA560_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (puma560_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = PUMA560_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return puma560_fp_limits(&puma560_tool_solver, count, steps, x_trajs, q0s, p, limits);
 }

@@ -104,6 +104,10 @@ typedef struct {
  * One iteration: puma560_pose_task (99 mul, 52 add, 7 neg, sin/cos read from sc) after turning its
  * 6 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then 69 mul, 80 add, 1 sqrt.
+ * One track step: the residual at its start (9 mul, 17 add, 1 sqrt; with the linear predictor also
+ * 6 mul, 6 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define PUMA560_POSE_DIM 9
 
@@ -181,10 +185,12 @@ puma560_fp_status puma560_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what puma560_pose_track gives it
- * (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
- * target they run in packs on vectors (PUMA560_FP_PACKS, default 2, packs of PUMA560_FP_PACK: 4
- * doubles or 8 floats; PUMA560_FP_SIMD=0: scalar lanes), else PUMA560_FP_LANES (default 4, set when
- * compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from puma560_solver_batch.c (which includes puma560_solver.c: compile one of the two): With
+ * gcc or clang on an AVX target they run in packs on vectors (PUMA560_FP_PACKS, default 2, packs of
+ * PUMA560_FP_PACK: 4 doubles or 8 floats; PUMA560_FP_SIMD=0: scalar lanes), else PUMA560_FP_LANES
+ * (default 4, set when compiling it) at a time run interleaved; built from puma560_solver.c alone,
+ * one at a time.
  */
 puma560_fp_status puma560_pose_track_batch(
     size_t count,
@@ -230,6 +236,10 @@ puma560_fp_status puma560_pose_limits(
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then about 1087 mul, 1110 add, 13 div,
  * 2 sqrt (the Gauss-Newton step (6 CGLS steps): about 1078 mul, 1087 add, 13 div, 1 sqrt).
+ * One track step: the residual at its start (9 mul, 17 add, 1 sqrt; with the linear predictor also
+ * 6 add for its damping target), then up to cfg->max_iter iterations (1 by default), each costing
+ * the operations above; a rejected candidate costs one evaluation of the task's kinematics at the
+ * next start.
  */
 #define PUMA560_IK_DIM 9
 
@@ -300,8 +310,10 @@ puma560_fp_status puma560_ik_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what puma560_ik_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written). PUMA560_FP_LANES (default 4, set
- * when compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from puma560_solver_batch.c (which includes puma560_solver.c: compile one of the two):
+ * PUMA560_FP_LANES (default 4, set when compiling it) at a time run interleaved; built from
+ * puma560_solver.c alone, one at a time.
  */
 puma560_fp_status puma560_ik_track_batch(
     size_t count,
@@ -343,6 +355,10 @@ puma560_fp_status puma560_ik_limits(
  * One iteration: puma560_tool_task (14 mul, 8 add, 2 neg, sin/cos read from sc) after turning its 3
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then 27 mul, 26 add, 1 sqrt.
+ * One track step: the residual at its start (3 mul, 5 add, 1 sqrt; with the linear predictor also 6
+ * mul, 6 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define PUMA560_TOOL_DIM 3
 
@@ -416,10 +432,12 @@ puma560_fp_status puma560_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what puma560_tool_track gives it
- * (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX
- * target they run in packs on vectors (PUMA560_FP_PACKS, default 2, packs of PUMA560_FP_PACK: 4
- * doubles or 8 floats; PUMA560_FP_SIMD=0: scalar lanes), else PUMA560_FP_LANES (default 4, set when
- * compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from puma560_solver_batch.c (which includes puma560_solver.c: compile one of the two): With
+ * gcc or clang on an AVX target they run in packs on vectors (PUMA560_FP_PACKS, default 2, packs of
+ * PUMA560_FP_PACK: 4 doubles or 8 floats; PUMA560_FP_SIMD=0: scalar lanes), else PUMA560_FP_LANES
+ * (default 4, set when compiling it) at a time run interleaved; built from puma560_solver.c alone,
+ * one at a time.
  */
 puma560_fp_status puma560_tool_track_batch(
     size_t count,

@@ -3,7 +3,11 @@
 /* DO NOT EDIT: edit the arm file and run fpik-gen again. */
 /* manifest sha256 dd71aadeb3f8acf117264a70fa6a727528b06cd81381defceb28ccc91f2a052f. */
 /* Fixed-point IK trackers of the arm 'stanford_arm' in double.
- * See stanford_arm_solver.h for the API. */
+ * See stanford_arm_solver.h for the API.
+ * Compile this file alone (track_batch one trajectory at a time) or, instead of it,
+ *   stanford_arm_solver_batch.c
+ * which includes it (track_batch on vectors and interleaved lanes); not both.
+ */
 #include "stanford_arm_solver.h"
 
 #include <math.h>
@@ -24,46 +28,13 @@
 #define STANFORD_ARM_FP_INLINE static inline
 #endif
 #endif
-/* Trajectories track_batch runs interleaved in one thread. */
-#ifndef STANFORD_ARM_FP_LANES
-#define STANFORD_ARM_FP_LANES 4
-#endif
 /* The largest change of an angle per iteration that is turned (see
  * stanford_arm_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef STANFORD_ARM_FP_TURN_MAX
 #define STANFORD_ARM_FP_TURN_MAX 0.0625
 #endif
-/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
- * vector, each bit for bit as track; 0 runs the scalar lanes. */
-#ifndef STANFORD_ARM_FP_SIMD
-#if defined(__GNUC__) && defined(__AVX__)
-#define STANFORD_ARM_FP_SIMD 1
-#else
-#define STANFORD_ARM_FP_SIMD 0
-#endif
-#endif
-#ifdef STANFORD_ARM_FP_LITERAL_F
-#undef STANFORD_ARM_FP_SIMD
-#define STANFORD_ARM_FP_SIMD 0
-#endif
-#if STANFORD_ARM_FP_SIMD
-#if defined(__AVX__)
-#define STANFORD_ARM_FP_VEC_BYTES 32
-#else
-#define STANFORD_ARM_FP_VEC_BYTES 16
-#endif
-#define STANFORD_ARM_FP_PACK ((int)(STANFORD_ARM_FP_VEC_BYTES / sizeof(stanford_arm_real)))
-/* Packs track_batch runs interleaved in one thread. */
-#ifndef STANFORD_ARM_FP_PACKS
-#define STANFORD_ARM_FP_PACKS 2
-#endif
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-typedef stanford_arm_real stanford_arm_fp_vec
-    __attribute__((vector_size(STANFORD_ARM_FP_VEC_BYTES)));
-typedef __INT64_TYPE__ stanford_arm_fp_mask __attribute__((vector_size(STANFORD_ARM_FP_VEC_BYTES)));
-#endif
+
+/* ---- the arm's runtime: every solver's bookkeeping, over the solver's table ---- */
 
 static int stanford_arm_fp_finite(const stanford_arm_real *v, size_t count)
 {
@@ -77,8 +48,7 @@ static int stanford_arm_fp_finite(const stanford_arm_real *v, size_t count)
 }
 
 static int stanford_arm_fp_inputs_ok(
-    const stanford_arm_fp_config *cfg,
-    const stanford_arm_params *p)
+    const stanford_arm_fp_config *cfg, const stanford_arm_params *p)
 {
     if (p != NULL) {
         if (!(isfinite(p->pedestal))) {
@@ -107,8 +77,8 @@ static void stanford_arm_fp_set_report(
     }
 }
 
-/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
- * of the restart seeds), in [0, 1). */
+/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate of the restart
+ * seeds), in [0, 1). */
 static stanford_arm_real stanford_arm_fp_halton(int gn_index, int gn_base)
 {
     stanford_arm_real gn_value = 0.0;
@@ -122,15 +92,26 @@ static stanford_arm_real stanford_arm_fp_halton(int gn_index, int gn_base)
     return gn_value;
 }
 
+/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the joint box. */
+static void stanford_arm_fp_seed(int gn_index, stanford_arm_real q[6])
+{
+    q[0] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 2);
+    q[1] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 3);
+    q[2] = 0.3048 + 0.9652000000000001 * stanford_arm_fp_halton(gn_index, 5);
+    q[3] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 7);
+    q[4] = -1.5707963267948966 + 3.141592653589793 * stanford_arm_fp_halton(gn_index, 11);
+    q[5] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 13);
+}
+
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
 static stanford_arm_real stanford_arm_fp_limit(stanford_arm_real e_ref)
 {
     return 100.0 * (e_ref > 1e-09 ? e_ref : 1e-09);
 }
 
-/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows (the root of the largest squared jump:
- * sqrt is correctly rounded, so monotonic, and this is the largest root). */
+/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump between
+ * consecutive targets of dim rows (the root of the largest squared jump: sqrt is correctly
+ * rounded, so monotonic, and this is the largest root). */
 static stanford_arm_real stanford_arm_fp_e_ref(
     size_t steps,
     const stanford_arm_real *x,
@@ -153,6 +134,260 @@ static stanford_arm_real stanford_arm_fp_e_ref(
     }
     size = sqrt(largest);
     return size > e0 ? size : e0;
+}
+
+/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
+STANFORD_ARM_FP_INLINE void stanford_arm_fp_clamp(stanford_arm_real q[6])
+{
+    if (q[0] < -2.9670597283903604) {
+        q[0] = -2.9670597283903604;
+    } else if (q[0] > 2.9670597283903604) {
+        q[0] = 2.9670597283903604;
+    }
+    if (q[1] < -2.9670597283903604) {
+        q[1] = -2.9670597283903604;
+    } else if (q[1] > 2.9670597283903604) {
+        q[1] = 2.9670597283903604;
+    }
+    if (q[2] < 0.3048) {
+        q[2] = 0.3048;
+    } else if (q[2] > 1.27) {
+        q[2] = 1.27;
+    }
+    if (q[3] < -2.9670597283903604) {
+        q[3] = -2.9670597283903604;
+    } else if (q[3] > 2.9670597283903604) {
+        q[3] = 2.9670597283903604;
+    }
+    if (q[4] < -1.5707963267948966) {
+        q[4] = -1.5707963267948966;
+    } else if (q[4] > 1.5707963267948966) {
+        q[4] = 1.5707963267948966;
+    }
+    if (q[5] < -2.9670597283903604) {
+        q[5] = -2.9670597283903604;
+    } else if (q[5] > 2.9670597283903604) {
+        q[5] = 2.9670597283903604;
+    }
+}
+
+/* 1 if a joint is at or beyond one of its limits. */
+STANFORD_ARM_FP_INLINE int stanford_arm_fp_limited(const stanford_arm_real q[6])
+{
+    return q[0] <= -2.9670597283903604 || q[0] >= 2.9670597283903604
+        || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604
+        || q[2] <= 0.3048 || q[2] >= 1.27
+        || q[3] <= -2.9670597283903604 || q[3] >= 2.9670597283903604
+        || q[4] <= -1.5707963267948966 || q[4] >= 1.5707963267948966
+        || q[5] <= -2.9670597283903604 || q[5] >= 2.9670597283903604;
+}
+
+/* What the runtime needs of one solver: its task rows, its defaults, its input check, whether
+ * it is a Gauss-Newton solver (whose solve runs without the limit avoidance), its tracker of
+ * one trajectory (inputs checked except finiteness) and its divergence limit (0: bad input). */
+typedef struct {
+    size_t dim;
+    const stanford_arm_fp_config *defaults;
+    int gauss_newton;
+    int (*inputs_ok)(
+        const stanford_arm_fp_config *cfg, const stanford_arm_params *p);
+    stanford_arm_fp_status (*follow)(
+        size_t steps,
+        const stanford_arm_real *x_traj,
+        const stanford_arm_real *q0,
+        stanford_arm_real *q_traj,
+        stanford_arm_real *err, const stanford_arm_params *p,
+        const stanford_arm_fp_config *cfg,
+        stanford_arm_fp_report *reports);
+    int (*limit)(
+        size_t steps,
+        const stanford_arm_real *x,
+        const stanford_arm_real *q0, const stanford_arm_params *p,
+        stanford_arm_real *limit);
+} stanford_arm_fp_solver;
+
+/* <solver>_solve: one step of track (the same loop, limit 100 max(e0, 1e-09 m): no
+ * target jumps); q is written unless the input is bad. */
+static stanford_arm_fp_status stanford_arm_fp_solve(
+    const stanford_arm_fp_solver *s,
+    const stanford_arm_real *x_target,
+    stanford_arm_real q[6], const stanford_arm_params *p,
+    const stanford_arm_fp_config *cfg,
+    stanford_arm_fp_report *rep)
+{
+    stanford_arm_real q_out[6];
+    stanford_arm_fp_config cold;
+    stanford_arm_fp_status status;
+    size_t j;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (x_target == NULL || q == NULL || !s->inputs_ok(cfg, p)) {
+        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    if (s->gauss_newton) {
+        /* a cold start runs without the limit avoidance (a tracking aid) */
+        cold = *cfg;
+        cold.avoid = 0.0;
+        cfg = &cold;
+    }
+    status = s->follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == STANFORD_ARM_FP_BAD_INPUT) {
+        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    for (j = 0; j < 6; ++j) {
+        q[j] = q_out[j];
+    }
+    return status;
+}
+
+/* <solver>_solve_restarts: solve from q, then from the seeds until one converges. */
+static stanford_arm_fp_status stanford_arm_fp_solve_restarts(
+    const stanford_arm_fp_solver *s,
+    const stanford_arm_real *x_target,
+    stanford_arm_real q[6],
+    int restarts, const stanford_arm_params *p,
+    const stanford_arm_fp_config *cfg,
+    stanford_arm_fp_report *rep,
+    int *used)
+{
+    stanford_arm_fp_report gn_now;
+    stanford_arm_fp_report gn_best;
+    stanford_arm_real gn_start[6];
+    stanford_arm_real gn_kept[6];
+    stanford_arm_fp_status status;
+    int gn_total;
+    int gn_tried = 0;
+    int i;
+    size_t j;
+    if (used != NULL) {
+        *used = 0;
+    }
+    if (q == NULL || restarts < 0) {
+        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    status = stanford_arm_fp_solve(s, x_target, q, p, cfg, &gn_best);
+    if (status == STANFORD_ARM_FP_BAD_INPUT) {
+        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    gn_total = gn_best.iterations;
+    for (j = 0; j < 6; ++j) {
+        gn_kept[j] = q[j];
+    }
+    for (i = 1; i <= restarts && status != STANFORD_ARM_FP_CONVERGED; ++i) {
+        stanford_arm_fp_status gn_attempt;
+        stanford_arm_fp_seed(i, gn_start);
+        gn_attempt = stanford_arm_fp_solve(s, x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == STANFORD_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            for (j = 0; j < 6; ++j) {
+                gn_kept[j] = gn_start[j];
+            }
+        }
+    }
+    for (j = 0; j < 6; ++j) {
+        q[j] = gn_kept[j];
+    }
+    if (used != NULL) {
+        *used = gn_tried;
+    }
+    stanford_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
+    return status;
+}
+
+/* <solver>_track_report: the checks, then the solver's tracker. */
+static stanford_arm_fp_status stanford_arm_fp_track(
+    const stanford_arm_fp_solver *s,
+    size_t steps,
+    const stanford_arm_real *x_traj,
+    const stanford_arm_real *q0,
+    stanford_arm_real *q_traj,
+    stanford_arm_real *err, const stanford_arm_params *p,
+    const stanford_arm_fp_config *cfg,
+    stanford_arm_fp_report *reports)
+{
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (steps == 0) {
+        return STANFORD_ARM_FP_CONVERGED;
+    }
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !s->inputs_ok(cfg, p)) {
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    return s->follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+}
+
+#ifndef STANFORD_ARM_FP_BATCH
+
+/* <solver>_track_batch_report, one trajectory at a time (the batch source runs
+ * them interleaved). */
+static stanford_arm_fp_status stanford_arm_fp_track_batch(
+    const stanford_arm_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const stanford_arm_real *x_trajs,
+    const stanford_arm_real *q0s,
+    stanford_arm_real *q_trajs,
+    stanford_arm_real *err, const stanford_arm_params *p,
+    const stanford_arm_fp_config *cfg,
+    stanford_arm_fp_report *reports)
+{
+    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
+    size_t b;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (count == 0 || steps == 0) {
+        return STANFORD_ARM_FP_CONVERGED;
+    }
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !s->inputs_ok(cfg, p)) {
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        const stanford_arm_fp_status status = s->follow(steps, x_trajs + b * steps * s->dim,
+            q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p,
+            cfg, reports != NULL ? reports + b * steps : NULL);
+        if (status > worst) {
+            worst = status;
+        }
+    }
+    return worst;
+}
+#endif
+
+/* <solver>_limits: each trajectory's divergence limit (0 for bad input). */
+static stanford_arm_fp_status stanford_arm_fp_limits(
+    const stanford_arm_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const stanford_arm_real *x_trajs,
+    const stanford_arm_real *q0s, const stanford_arm_params *p,
+    stanford_arm_real *limits)
+{
+    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return STANFORD_ARM_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL || !s->inputs_ok(s->defaults, p)) {
+        return STANFORD_ARM_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (!s->limit(steps, x_trajs + b * steps * s->dim, q0s + b * 6, p, &limits[b])) {
+            limits[b] = 0.0;
+            worst = STANFORD_ARM_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <
@@ -186,80 +421,6 @@ STANFORD_ARM_FP_INLINE void stanford_arm_fp_turn(
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
-
-#if STANFORD_ARM_FP_SIMD
-/* c in every lane (c - 0 is c, -0 included). */
-STANFORD_ARM_FP_INLINE stanford_arm_fp_vec stanford_arm_fp_splat(stanford_arm_real c)
-{
-    return c - (stanford_arm_fp_vec){0};
-}
-
-/* Lane by lane: a where m is set, else b. */
-STANFORD_ARM_FP_INLINE stanford_arm_fp_vec stanford_arm_fp_blend(
-    stanford_arm_fp_mask m,
-    stanford_arm_fp_vec a,
-    stanford_arm_fp_vec b)
-{
-    return (stanford_arm_fp_vec)((m & (stanford_arm_fp_mask)a) | (~m & (stanford_arm_fp_mask)b));
-}
-
-/* 1 if a lane of m is set. */
-STANFORD_ARM_FP_INLINE int stanford_arm_fp_any(stanford_arm_fp_mask m)
-{
-    #if STANFORD_ARM_FP_VEC_BYTES == 32
-    return _mm256_movemask_pd((__m256d)m) != 0;
-    #elif defined(__SSE2__)
-    return _mm_movemask_pd((__m128d)m) != 0;
-    #else
-    int l;
-    for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-        if (m[l]) {
-            return 1;
-        }
-    }
-    return 0;
-    #endif
-}
-
-/* The square root of every lane (correctly rounded, as the scalar sqrt). */
-STANFORD_ARM_FP_INLINE stanford_arm_fp_vec stanford_arm_fp_sqrt(stanford_arm_fp_vec v)
-{
-    #if STANFORD_ARM_FP_VEC_BYTES == 32
-    return (stanford_arm_fp_vec)_mm256_sqrt_pd((__m256d)v);
-    #elif defined(__SSE2__)
-    return (stanford_arm_fp_vec)_mm_sqrt_pd((__m128d)v);
-    #else
-    stanford_arm_fp_vec out = v;
-    int l;
-    for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-        out[l] = sqrt(v[l]);
-    }
-    return out;
-    #endif
-}
-
-/* stanford_arm_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d <
- * c); returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
-STANFORD_ARM_FP_INLINE stanford_arm_fp_mask stanford_arm_fp_vturn(
-    const stanford_arm_fp_vec sc0[2],
-    stanford_arm_fp_vec d,
-    stanford_arm_fp_vec sc[2])
-{
-    const stanford_arm_fp_mask turned = (d < STANFORD_ARM_FP_TURN_MAX) & (-d <
-            STANFORD_ARM_FP_TURN_MAX);
-    const stanford_arm_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
-    const stanford_arm_fp_vec d2 = d * d;
-    const stanford_arm_fp_vec sd = stanford_arm_fp_blend(small, d + d2 * d * (-0.16666666666666666 +
-            d2 * 0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 *
-            (0.008333333333333333 + d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-    const stanford_arm_fp_vec cm1 = stanford_arm_fp_blend(small, d2 * (-0.5 + d2 *
-            0.041666666666666664), d2 * (-0.5 + d2 * (0.041666666666666664 + d2 *
-            (-0.001388888888888889 + d2 * 2.48015873015873e-05))));
-    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
-    return ~turned;
-}
-#endif
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
@@ -554,52 +715,6 @@ STANFORD_ARM_FP_INLINE void stanford_arm_pose_direction(
     d[5] += st->jac[41] * e6 + st->jac[47] * e7 + st->jac[53] * e8;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-STANFORD_ARM_FP_INLINE void stanford_arm_pose_clamp(stanford_arm_real q[6])
-{
-    if (q[0] < -2.9670597283903604) {
-        q[0] = -2.9670597283903604;
-    } else if (q[0] > 2.9670597283903604) {
-        q[0] = 2.9670597283903604;
-    }
-    if (q[1] < -2.9670597283903604) {
-        q[1] = -2.9670597283903604;
-    } else if (q[1] > 2.9670597283903604) {
-        q[1] = 2.9670597283903604;
-    }
-    if (q[2] < 0.3048) {
-        q[2] = 0.3048;
-    } else if (q[2] > 1.27) {
-        q[2] = 1.27;
-    }
-    if (q[3] < -2.9670597283903604) {
-        q[3] = -2.9670597283903604;
-    } else if (q[3] > 2.9670597283903604) {
-        q[3] = 2.9670597283903604;
-    }
-    if (q[4] < -1.5707963267948966) {
-        q[4] = -1.5707963267948966;
-    } else if (q[4] > 1.5707963267948966) {
-        q[4] = 1.5707963267948966;
-    }
-    if (q[5] < -2.9670597283903604) {
-        q[5] = -2.9670597283903604;
-    } else if (q[5] > 2.9670597283903604) {
-        q[5] = 2.9670597283903604;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-STANFORD_ARM_FP_INLINE int stanford_arm_pose_limited(const stanford_arm_real q[6])
-{
-    return q[0] <= -2.9670597283903604 || q[0] >= 2.9670597283903604
-        || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604
-        || q[2] <= 0.3048 || q[2] >= 1.27
-        || q[3] <= -2.9670597283903604 || q[3] >= 2.9670597283903604
-        || q[4] <= -1.5707963267948966 || q[4] >= 1.5707963267948966
-        || q[5] <= -2.9670597283903604 || q[5] >= 2.9670597283903604;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -661,7 +776,7 @@ STANFORD_ARM_FP_INLINE int stanford_arm_pose_iterate(
     }
     #endif
     if (cfg->clamp) {
-        stanford_arm_pose_clamp(st->q);
+        stanford_arm_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -810,7 +925,7 @@ STANFORD_ARM_FP_INLINE void stanford_arm_pose_start_step(
         st->q[4] = 2.0 * last[4] - before[4];
         st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            stanford_arm_pose_clamp(st->q);
+            stanford_arm_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -846,88 +961,8 @@ STANFORD_ARM_FP_INLINE void stanford_arm_pose_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    stanford_arm_fp_set_report(reports, k, st->k, st->err, status,
-        stanford_arm_pose_limited(st->q));
+    stanford_arm_fp_set_report(reports, k, st->k, st->err, status, stanford_arm_fp_limited(st->q));
 }
-
-#if !STANFORD_ARM_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void stanford_arm_pose_advance(
-    stanford_arm_pose_lane *ln,
-    const stanford_arm_real x[9],
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg)
-{
-    ln->active = stanford_arm_pose_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static stanford_arm_fp_status stanford_arm_pose_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const stanford_arm_real *x_trajs,
-    const stanford_arm_real *q0s,
-    stanford_arm_real *q_trajs,
-    stanford_arm_real *err,
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg,
-    stanford_arm_fp_report *reports)
-{
-    stanford_arm_pose_lane lanes[STANFORD_ARM_FP_LANES];
-    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!stanford_arm_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 6, p)) {
-                worst = STANFORD_ARM_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const stanford_arm_real *x = x_trajs + (b * steps + k) * 9;
-                    stanford_arm_pose_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    stanford_arm_pose_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const stanford_arm_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        stanford_arm_pose_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    stanford_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    stanford_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    stanford_arm_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -963,676 +998,30 @@ static stanford_arm_fp_status stanford_arm_pose_follow(
     return worst;
 }
 
-#if STANFORD_ARM_FP_SIMD
-/* STANFORD_ARM_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    stanford_arm_fp_vec q[6];
-    stanford_arm_fp_vec sc[10];
-    stanford_arm_fp_vec pos[9];
-    stanford_arm_fp_vec jac[54];
-    stanford_arm_fp_vec r[9];
-    stanford_arm_fp_vec err;
-    stanford_arm_fp_vec limit;
-    stanford_arm_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    stanford_arm_fp_mask live; /* iterating this step */
-    stanford_arm_fp_mask valid; /* a trajectory, opened */
-    int k[STANFORD_ARM_FP_PACK]; /* iterations of this target, at its stop */
-    stanford_arm_fp_status status[STANFORD_ARM_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} stanford_arm_pose_pack;
-
-/* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-STANFORD_ARM_FP_INLINE void stanford_arm_pose_vtask(
-    const stanford_arm_fp_vec q[6],
-    const stanford_arm_fp_vec sc[10],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int stanford_arm_pose_limit(
+    size_t steps,
+    const stanford_arm_real *x,
+    const stanford_arm_real *q0,
     const stanford_arm_params *p,
-    stanford_arm_fp_vec pos[9],
-    stanford_arm_fp_vec jac[54])
+    stanford_arm_real *limit)
 {
-    const stanford_arm_fp_vec d3 = q[2];
-    const stanford_arm_fp_vec x0 = sc[1];
-    const stanford_arm_fp_vec x1 = sc[0];
-    const stanford_arm_fp_vec x2 = sc[3];
-    const stanford_arm_fp_vec x3 = sc[2];
-    const stanford_arm_fp_vec x4 = sc[5];
-    const stanford_arm_fp_vec x5 = sc[4];
-    const stanford_arm_fp_vec x6 = sc[7];
-    const stanford_arm_fp_vec x7 = sc[6];
-    const stanford_arm_fp_vec x8 = sc[9];
-    const stanford_arm_fp_vec x9 = sc[8];
-    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
-    const stanford_arm_real pedestal = params->pedestal;
-    const stanford_arm_fp_vec x10 = 0.263*x3;
-    const stanford_arm_fp_vec x11 = x0*x10;
-    const stanford_arm_fp_vec x12 = x11 - 0.1337;
-    const stanford_arm_fp_vec x13 = 0.263*x2;
-    const stanford_arm_fp_vec x14 = -d3 - x13;
-    const stanford_arm_fp_vec x15 = x10*x6;
-    const stanford_arm_fp_vec x16 = x1*x15;
-    const stanford_arm_fp_vec x17 = x14*x7;
-    const stanford_arm_fp_vec x18 = -x16 + x17;
-    const stanford_arm_fp_vec x19 = x18*x5;
-    const stanford_arm_fp_vec x20 = x18*x4;
-    const stanford_arm_fp_vec x21 = x10*x7;
-    const stanford_arm_fp_vec x22 = x1*x21;
-    const stanford_arm_fp_vec x23 = 0.3*x8;
-    const stanford_arm_fp_vec x24 = -x2*x23;
-    const stanford_arm_fp_vec x25 = -x10 + x24;
-    const stanford_arm_fp_vec x26 = 0.3*x9;
-    const stanford_arm_fp_vec x27 = x0*x26;
-    const stanford_arm_fp_vec x28 = x1*x25 - x27;
-    const stanford_arm_fp_vec x29 = x28*x6;
-    const stanford_arm_fp_vec x30 = x23*x3;
-    const stanford_arm_fp_vec x31 = x14 + x30;
-    const stanford_arm_fp_vec x32 = x31*x7;
-    const stanford_arm_fp_vec x33 = x29 + x32;
-    const stanford_arm_fp_vec x34 = x33*x5;
-    const stanford_arm_fp_vec x35 = x1*x26;
-    const stanford_arm_fp_vec x36 = x0*x25 + x35;
-    const stanford_arm_fp_vec x37 = x36 + 0.1337;
-    const stanford_arm_fp_vec x38 = x33*x4;
-    const stanford_arm_fp_vec x39 = x28*x7;
-    const stanford_arm_real x40 = pedestal + 0.412;
-    const stanford_arm_fp_vec x41 = -x10 + x2*x26;
-    const stanford_arm_fp_vec x42 = x0*x23;
-    const stanford_arm_fp_vec x43 = x1*x41 - x42;
-    const stanford_arm_fp_vec x44 = x43*x6;
-    const stanford_arm_fp_vec x45 = x26*x3;
-    const stanford_arm_fp_vec x46 = x14 - x45;
-    const stanford_arm_fp_vec x47 = x46*x7;
-    const stanford_arm_fp_vec x48 = x44 + x47;
-    const stanford_arm_fp_vec x49 = x48*x5;
-    const stanford_arm_fp_vec x50 = -x1*x23;
-    const stanford_arm_fp_vec x51 = -x0*x41 + x50;
-    const stanford_arm_fp_vec x52 = x51 - 0.1337;
-    const stanford_arm_fp_vec x53 = x4*x48;
-    const stanford_arm_fp_vec x54 = x43*x7;
-    const stanford_arm_fp_vec x55 = x14*x6;
-    const stanford_arm_fp_vec x56 = x22 + x55;
-    const stanford_arm_fp_vec x57 = -x5*x7;
-    const stanford_arm_fp_vec x58 = x1*x10;
-    const stanford_arm_fp_vec x59 = x1*x6;
-    const stanford_arm_fp_vec x60 = x13*x59 - x21;
-    const stanford_arm_fp_vec x61 = x0*x13;
-    const stanford_arm_fp_vec x62 = x4*x7;
-    const stanford_arm_fp_vec x63 = x31*x6;
-    const stanford_arm_fp_vec x64 = x39 - x63;
-    const stanford_arm_fp_vec x65 = x36*x6;
-    const stanford_arm_fp_vec x66 = x13 - x30;
-    const stanford_arm_fp_vec x67 = x25*x7 + x59*x66;
-    const stanford_arm_fp_vec x68 = x0*x66;
-    const stanford_arm_fp_vec x69 = -x2*x35 + x42;
-    const stanford_arm_fp_vec x70 = x45*x7 + x6*x69;
-    const stanford_arm_fp_vec x71 = -x2*x27 + x50;
-    const stanford_arm_fp_vec x72 = x46*x6;
-    const stanford_arm_fp_vec x73 = x54 - x72;
-    const stanford_arm_fp_vec x74 = x51*x6;
-    const stanford_arm_fp_vec x75 = x13 + x45;
-    const stanford_arm_fp_vec x76 = x41*x7 + x59*x75;
-    const stanford_arm_fp_vec x77 = x0*x75;
-    const stanford_arm_fp_vec x78 = x1*x24 - x27;
-    const stanford_arm_fp_vec x79 = x30*x7 + x6*x78;
-    const stanford_arm_fp_vec x80 = -x2*x42 + x35;
-    const stanford_arm_fp_vec x81 = x1*x7;
-    const stanford_arm_fp_vec x82 = x37*x5;
-    const stanford_arm_fp_vec x83 = x12*x5;
-    const stanford_arm_fp_vec x84 = x5*x52;
-    const stanford_arm_fp_vec x85 = x37*x4;
-    const stanford_arm_fp_vec x86 = x12*x4;
-    const stanford_arm_fp_vec x87 = x4*x52;
-    const stanford_arm_fp_vec x88 = x19 + x86;
-    const stanford_arm_fp_vec x89 = x49 + x87;
-    const stanford_arm_fp_vec x90 = x20 - x83;
-    const stanford_arm_fp_vec x91 = x34 - x85;
-    const stanford_arm_fp_vec x92 = x38 + x82;
-    const stanford_arm_fp_vec x93 = x53 - x84;
-    pos[0] = x88;
-    pos[1] = -x90;
-    pos[2] = x40 - x56;
-    pos[3] = x91;
-    pos[4] = -x92;
-    pos[5] = x40 + x64;
-    pos[6] = x89;
-    pos[7] = -x93;
-    pos[8] = x40 + x73;
-    jac[0] = x90;
-    jac[1] = x5*x56;
-    jac[2] = x57;
-    jac[3] = -x11*x5*x6 - x4*x58;
-    jac[4] = x4*x61 - x5*x60;
-    jac[5] = stanford_arm_fp_splat(0.0);
-    jac[6] = x88;
-    jac[7] = -x4*x56;
-    jac[8] = x62;
-    jac[9] = x11*x4*x6 - x5*x58;
-    jac[10] = x4*x60 + x5*x61;
-    jac[11] = stanford_arm_fp_splat(0.0);
-    jac[12] = stanford_arm_fp_splat(0.0);
-    jac[13] = x18;
-    jac[14] = x6;
-    jac[15] = -x11*x7;
-    jac[16] = -x13*x81 - x15;
-    jac[17] = stanford_arm_fp_splat(0.0);
-    jac[18] = x92;
-    jac[19] = -x5*x64;
-    jac[20] = x57;
-    jac[21] = x28*x4 + x5*x65;
-    jac[22] = x4*x68 - x5*x67;
-    jac[23] = x4*x71 - x5*x70;
-    jac[24] = x91;
-    jac[25] = x4*x64;
-    jac[26] = x62;
-    jac[27] = x28*x5 - x4*x65;
-    jac[28] = x4*x67 + x5*x68;
-    jac[29] = x4*x70 + x5*x71;
-    jac[30] = stanford_arm_fp_splat(0.0);
-    jac[31] = x33;
-    jac[32] = x6;
-    jac[33] = x36*x7;
-    jac[34] = x25*x6 - x66*x81;
-    jac[35] = x45*x6 - x69*x7;
-    jac[36] = x93;
-    jac[37] = -x5*x73;
-    jac[38] = x57;
-    jac[39] = x4*x43 - x5*x74;
-    jac[40] = x4*x77 - x5*x76;
-    jac[41] = x4*x80 - x5*x79;
-    jac[42] = x89;
-    jac[43] = x4*x73;
-    jac[44] = x62;
-    jac[45] = x4*x74 + x43*x5;
-    jac[46] = x4*x76 + x5*x77;
-    jac[47] = x4*x79 + x5*x80;
-    jac[48] = stanford_arm_fp_splat(0.0);
-    jac[49] = x48;
-    jac[50] = x6;
-    jac[51] = -x51*x7;
-    jac[52] = x41*x6 - x75*x81;
-    jac[53] = x30*x6 - x7*x78;
-}
-
-/* sc at q from sc0 at q0, lane by lane as stanford_arm_pose_turn and stanford_arm_pose_trig: the
- * lanes of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where
- * refresh is set. */
-STANFORD_ARM_FP_INLINE void stanford_arm_pose_vturn(
-    const stanford_arm_fp_vec q0[6],
-    const stanford_arm_fp_vec q[6],
-    const stanford_arm_fp_vec sc0[10],
-    stanford_arm_fp_vec sc[10],
-    stanford_arm_fp_mask go,
-    stanford_arm_fp_mask refresh)
-{
-    const stanford_arm_fp_mask e0 = stanford_arm_fp_vturn(sc0 + 0, q[3] - q0[3], sc + 0);
-    const stanford_arm_fp_mask e1 = stanford_arm_fp_vturn(sc0 + 2, q[4] - q0[4], sc + 2);
-    const stanford_arm_fp_mask e2 = stanford_arm_fp_vturn(sc0 + 4, q[0] - q0[0], sc + 4);
-    const stanford_arm_fp_mask e3 = stanford_arm_fp_vturn(sc0 + 6, q[1] - q0[1], sc + 6);
-    const stanford_arm_fp_mask e4 = stanford_arm_fp_vturn(sc0 + 8, q[5] - q0[5], sc + 8);
-    const stanford_arm_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4);
-    if (stanford_arm_fp_any(exact)) {
-        int l;
-        for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                stanford_arm_real ql[6];
-                stanford_arm_real scl[10];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                stanford_arm_pose_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[3][l]);
-                    sc[1][l] = cos(q[3][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[4][l]);
-                    sc[3][l] = cos(q[4][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[0][l]);
-                    sc[5][l] = cos(q[0][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[1][l]);
-                    sc[7][l] = cos(q[1][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[5][l]);
-                    sc[9][l] = cos(q[5][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-STANFORD_ARM_FP_INLINE stanford_arm_fp_vec stanford_arm_pose_vresidual(
-    const stanford_arm_fp_vec pos[9],
-    const stanford_arm_fp_vec x[9],
-    stanford_arm_fp_vec r[9])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    const stanford_arm_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]
-        + r[4] * r[4] + r[5] * r[5] + r[6] * r[6] + r[7] * r[7] + r[8] * r[8];
-    return stanford_arm_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-STANFORD_ARM_FP_INLINE void stanford_arm_pose_vdirection(
-    const stanford_arm_pose_pack *pk,
-    stanford_arm_fp_vec d[6])
-{
-    const stanford_arm_fp_vec e0 = pk->r[0];
-    const stanford_arm_fp_vec e1 = pk->r[1];
-    const stanford_arm_fp_vec e2 = pk->r[2];
-    const stanford_arm_fp_vec e3 = pk->r[3];
-    const stanford_arm_fp_vec e4 = pk->r[4];
-    const stanford_arm_fp_vec e5 = pk->r[5];
-    const stanford_arm_fp_vec e6 = pk->r[6];
-    const stanford_arm_fp_vec e7 = pk->r[7];
-    const stanford_arm_fp_vec e8 = pk->r[8];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
-    /* point 'pose_x' */
-    d[0] += pk->jac[18] * e3 + pk->jac[24] * e4 + pk->jac[30] * e5;
-    d[1] += pk->jac[19] * e3 + pk->jac[25] * e4 + pk->jac[31] * e5;
-    d[2] += pk->jac[20] * e3 + pk->jac[26] * e4 + pk->jac[32] * e5;
-    d[3] += pk->jac[21] * e3 + pk->jac[27] * e4 + pk->jac[33] * e5;
-    d[4] += pk->jac[22] * e3 + pk->jac[28] * e4 + pk->jac[34] * e5;
-    d[5] += pk->jac[23] * e3 + pk->jac[29] * e4 + pk->jac[35] * e5;
-    /* point 'pose_y' */
-    d[0] += pk->jac[36] * e6 + pk->jac[42] * e7 + pk->jac[48] * e8;
-    d[1] += pk->jac[37] * e6 + pk->jac[43] * e7 + pk->jac[49] * e8;
-    d[2] += pk->jac[38] * e6 + pk->jac[44] * e7 + pk->jac[50] * e8;
-    d[3] += pk->jac[39] * e6 + pk->jac[45] * e7 + pk->jac[51] * e8;
-    d[4] += pk->jac[40] * e6 + pk->jac[46] * e7 + pk->jac[52] * e8;
-    d[5] += pk->jac[41] * e6 + pk->jac[47] * e7 + pk->jac[53] * e8;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-STANFORD_ARM_FP_INLINE void stanford_arm_pose_vclamp(stanford_arm_fp_vec q[6])
-{
-    q[0] = stanford_arm_fp_blend(q[0] < -2.9670597283903604,
-            stanford_arm_fp_splat(-2.9670597283903604), stanford_arm_fp_blend(q[0] >
-            2.9670597283903604, stanford_arm_fp_splat(2.9670597283903604), q[0]));
-    q[1] = stanford_arm_fp_blend(q[1] < -2.9670597283903604,
-            stanford_arm_fp_splat(-2.9670597283903604), stanford_arm_fp_blend(q[1] >
-            2.9670597283903604, stanford_arm_fp_splat(2.9670597283903604), q[1]));
-    q[2] = stanford_arm_fp_blend(q[2] < 0.3048, stanford_arm_fp_splat(0.3048),
-            stanford_arm_fp_blend(q[2] > 1.27, stanford_arm_fp_splat(1.27), q[2]));
-    q[3] = stanford_arm_fp_blend(q[3] < -2.9670597283903604,
-            stanford_arm_fp_splat(-2.9670597283903604), stanford_arm_fp_blend(q[3] >
-            2.9670597283903604, stanford_arm_fp_splat(2.9670597283903604), q[3]));
-    q[4] = stanford_arm_fp_blend(q[4] < -1.5707963267948966,
-            stanford_arm_fp_splat(-1.5707963267948966), stanford_arm_fp_blend(q[4] >
-            1.5707963267948966, stanford_arm_fp_splat(1.5707963267948966), q[4]));
-    q[5] = stanford_arm_fp_blend(q[5] < -2.9670597283903604,
-            stanford_arm_fp_splat(-2.9670597283903604), stanford_arm_fp_blend(q[5] >
-            2.9670597283903604, stanford_arm_fp_splat(2.9670597283903604), q[5]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-STANFORD_ARM_FP_INLINE void stanford_arm_pose_pack_stop(
-    stanford_arm_pose_pack *pk,
-    stanford_arm_fp_mask m,
-    stanford_arm_fp_status status)
-{
-    int l;
-    if (!stanford_arm_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * stanford_arm_pose_iterate; 1 while a lane goes on. */
-STANFORD_ARM_FP_INLINE int stanford_arm_pose_pack_iterate(
-    stanford_arm_pose_pack *pk,
-    const stanford_arm_fp_vec x[9],
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg)
-{
-    stanford_arm_fp_vec d[6];
-    stanford_arm_fp_vec q0[6];
-    stanford_arm_fp_vec sc0[10];
-    stanford_arm_fp_vec err;
-    const stanford_arm_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    stanford_arm_fp_mask go = pk->live & ~converged;
-    stanford_arm_fp_mask failed;
-    stanford_arm_fp_mask accepted;
-    stanford_arm_pose_pack_stop(pk, converged, STANFORD_ARM_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        stanford_arm_pose_pack_stop(pk, go, STANFORD_ARM_FP_MAX_ITER);
-        go = (stanford_arm_fp_mask){0};
-    }
-    pk->live = go;
-    if (!stanford_arm_fp_any(go)) {
+    stanford_arm_pose_lane lane;
+    if (!stanford_arm_pose_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    stanford_arm_pose_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    {
-        const stanford_arm_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-    }
-    if (cfg->clamp) {
-        stanford_arm_pose_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
-    stanford_arm_pose_pack_stop(pk, failed, STANFORD_ARM_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    stanford_arm_pose_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    stanford_arm_pose_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = stanford_arm_pose_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = stanford_arm_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = stanford_arm_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = stanford_arm_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = stanford_arm_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = stanford_arm_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = stanford_arm_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->sc[0] = stanford_arm_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = stanford_arm_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = stanford_arm_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = stanford_arm_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = stanford_arm_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = stanford_arm_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = stanford_arm_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = stanford_arm_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = stanford_arm_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = stanford_arm_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->err = stanford_arm_fp_blend(accepted, err, pk->err);
-    stanford_arm_pose_pack_stop(pk, failed, STANFORD_ARM_FP_DIVERGED);
-    pk->turns = stanford_arm_fp_blend(accepted, stanford_arm_fp_blend(pk->turns == 63.0,
-            stanford_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (stanford_arm_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return stanford_arm_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void stanford_arm_pose_pack_load(
-    stanford_arm_pose_pack *pk,
-    int l,
-    const stanford_arm_pose_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = STANFORD_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 10; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 54; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (stanford_arm_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 10; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 54; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as stanford_arm_pose_start_step (lane l:
- * trajectory first + l of q_trajs[count][steps], its results so far). */
-STANFORD_ARM_FP_INLINE void stanford_arm_pose_pack_start(
-    stanford_arm_pose_pack *pk,
-    size_t k,
-    const stanford_arm_fp_vec x[9],
-    const stanford_arm_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        stanford_arm_fp_vec q0[6];
-        stanford_arm_fp_vec sc0[10];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const stanford_arm_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
-                const stanford_arm_real *last = traj + (k - 1) * 6;
-                const stanford_arm_real *before = traj + (k - 2) * 6;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-            }
-        }
-        if (cfg->clamp) {
-            stanford_arm_pose_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        stanford_arm_pose_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = stanford_arm_fp_blend(pk->valid, stanford_arm_fp_blend(pk->turns == 63.0,
-                stanford_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        stanford_arm_pose_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = stanford_arm_pose_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, STANFORD_ARM_FP_PACKS packs of STANFORD_ARM_FP_PACK at a time in
- * lock step (inputs already checked except per-trajectory finiteness); each gets what track
- * gives it. */
-static stanford_arm_fp_status stanford_arm_pose_pack_run(
-    size_t count,
-    size_t steps,
-    const stanford_arm_real *x_trajs,
-    const stanford_arm_real *q0s,
-    stanford_arm_real *q_trajs,
-    stanford_arm_real *err,
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg,
-    stanford_arm_fp_report *reports)
-{
-    stanford_arm_pose_lane ln;
-    stanford_arm_pose_pack pk[STANFORD_ARM_FP_PACKS];
-    const size_t group = (size_t)(STANFORD_ARM_FP_PACKS * STANFORD_ARM_FP_PACK);
-    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-            for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
-                if (b >= count) {
-                    stanford_arm_pose_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!stanford_arm_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-                    worst = STANFORD_ARM_FP_BAD_INPUT;
-                }
-                stanford_arm_pose_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            stanford_arm_fp_vec x[STANFORD_ARM_FP_PACKS][9];
-            int busy[STANFORD_ARM_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
-                        const stanford_arm_real *target = x_trajs + (b * steps + k) * 9;
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                stanford_arm_pose_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * STANFORD_ARM_FP_PACK), steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = stanford_arm_pose_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
-                        stanford_arm_real *q_out = q_trajs + (b * steps + k) * 6;
-                        stanford_arm_real ql[6];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        stanford_arm_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l],
-                            stanford_arm_pose_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const stanford_arm_fp_solver stanford_arm_pose_solver = {
+    9,
+    &stanford_arm_pose_config,
+    0,
+    stanford_arm_fp_inputs_ok,
+    stanford_arm_pose_follow,
+    stanford_arm_pose_limit,
+};
 
 void stanford_arm_pose_target(
     const stanford_arm_real T[16],
@@ -1656,39 +1045,7 @@ stanford_arm_fp_status stanford_arm_pose_solve(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *rep)
 {
-    stanford_arm_real q_out[6];
-    stanford_arm_fp_status status;
-    if (cfg == NULL) {
-        cfg = &stanford_arm_pose_config;
-    }
-    if (x_target == NULL || q == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
-        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = stanford_arm_pose_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == STANFORD_ARM_FP_BAD_INPUT) {
-        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void stanford_arm_pose_seed(int gn_index, stanford_arm_real q[6])
-{
-    q[0] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 2);
-    q[1] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 3);
-    q[2] = 0.3048 + 0.9652000000000001 * stanford_arm_fp_halton(gn_index, 5);
-    q[3] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 7);
-    q[4] = -1.5707963267948966 + 3.141592653589793 * stanford_arm_fp_halton(gn_index, 11);
-    q[5] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 13);
+    return stanford_arm_fp_solve(&stanford_arm_pose_solver, x_target, q, p, cfg, rep);
 }
 
 stanford_arm_fp_status stanford_arm_pose_solve_restarts(
@@ -1700,63 +1057,11 @@ stanford_arm_fp_status stanford_arm_pose_solve_restarts(
     stanford_arm_fp_report *rep,
     int *used)
 {
-    stanford_arm_fp_report gn_now;
-    stanford_arm_fp_report gn_best;
-    stanford_arm_real gn_start[6];
-    stanford_arm_real gn_kept[6];
-    stanford_arm_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    status = stanford_arm_pose_solve(x_target, q, p, cfg, &gn_best);
-    if (status == STANFORD_ARM_FP_BAD_INPUT) {
-        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != STANFORD_ARM_FP_CONVERGED; ++i) {
-        stanford_arm_fp_status gn_attempt;
-        stanford_arm_pose_seed(i, gn_start);
-        gn_attempt = stanford_arm_pose_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == STANFORD_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    stanford_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return stanford_arm_fp_solve_restarts(&stanford_arm_pose_solver, x_target, q, restarts, p,
+        cfg, rep, used);
 }
 
+#ifndef STANFORD_ARM_FP_BATCH
 stanford_arm_fp_status stanford_arm_pose_track_batch_report(
     size_t count,
     size_t steps,
@@ -1768,37 +1073,10 @@ stanford_arm_fp_status stanford_arm_pose_track_batch_report(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &stanford_arm_pose_config;
-    }
-    if (count == 0 || steps == 0) {
-        return STANFORD_ARM_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    #if STANFORD_ARM_FP_SIMD
-    return stanford_arm_pose_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (STANFORD_ARM_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const stanford_arm_fp_status status = stanford_arm_pose_follow(steps,
-                x_trajs + b * steps * 9, q0s + b * 6, q_trajs + b * steps * 6,
-                err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return stanford_arm_pose_run(STANFORD_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err,
-        p, cfg, reports);
-    #endif
+    return stanford_arm_fp_track_batch(&stanford_arm_pose_solver, count, steps, x_trajs, q0s,
+        q_trajs, err, p, cfg, reports);
 }
+#endif
 
 stanford_arm_fp_status stanford_arm_pose_track_batch(
     size_t count,
@@ -1824,16 +1102,8 @@ stanford_arm_fp_status stanford_arm_pose_track_report(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &stanford_arm_pose_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return STANFORD_ARM_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    return stanford_arm_pose_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return stanford_arm_fp_track(&stanford_arm_pose_solver, steps, x_traj, q0, q_traj, err, p,
+        cfg, reports);
 }
 
 stanford_arm_fp_status stanford_arm_pose_track(
@@ -1856,26 +1126,7 @@ stanford_arm_fp_status stanford_arm_pose_limits(
     const stanford_arm_params *p,
     stanford_arm_real *limits)
 {
-    stanford_arm_pose_lane lane;
-    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return STANFORD_ARM_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !stanford_arm_fp_inputs_ok(&stanford_arm_pose_config, p)) {
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (stanford_arm_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = STANFORD_ARM_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return stanford_arm_fp_limits(&stanford_arm_pose_solver, count, steps, x_trajs, q0s, p, limits);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -2035,52 +1286,6 @@ STANFORD_ARM_FP_INLINE void stanford_arm_tool_direction(
     d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-STANFORD_ARM_FP_INLINE void stanford_arm_tool_clamp(stanford_arm_real q[6])
-{
-    if (q[0] < -2.9670597283903604) {
-        q[0] = -2.9670597283903604;
-    } else if (q[0] > 2.9670597283903604) {
-        q[0] = 2.9670597283903604;
-    }
-    if (q[1] < -2.9670597283903604) {
-        q[1] = -2.9670597283903604;
-    } else if (q[1] > 2.9670597283903604) {
-        q[1] = 2.9670597283903604;
-    }
-    if (q[2] < 0.3048) {
-        q[2] = 0.3048;
-    } else if (q[2] > 1.27) {
-        q[2] = 1.27;
-    }
-    if (q[3] < -2.9670597283903604) {
-        q[3] = -2.9670597283903604;
-    } else if (q[3] > 2.9670597283903604) {
-        q[3] = 2.9670597283903604;
-    }
-    if (q[4] < -1.5707963267948966) {
-        q[4] = -1.5707963267948966;
-    } else if (q[4] > 1.5707963267948966) {
-        q[4] = 1.5707963267948966;
-    }
-    if (q[5] < -2.9670597283903604) {
-        q[5] = -2.9670597283903604;
-    } else if (q[5] > 2.9670597283903604) {
-        q[5] = 2.9670597283903604;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-STANFORD_ARM_FP_INLINE int stanford_arm_tool_limited(const stanford_arm_real q[6])
-{
-    return q[0] <= -2.9670597283903604 || q[0] >= 2.9670597283903604
-        || q[1] <= -2.9670597283903604 || q[1] >= 2.9670597283903604
-        || q[2] <= 0.3048 || q[2] >= 1.27
-        || q[3] <= -2.9670597283903604 || q[3] >= 2.9670597283903604
-        || q[4] <= -1.5707963267948966 || q[4] >= 1.5707963267948966
-        || q[5] <= -2.9670597283903604 || q[5] >= 2.9670597283903604;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -2142,7 +1347,7 @@ STANFORD_ARM_FP_INLINE int stanford_arm_tool_iterate(
     }
     #endif
     if (cfg->clamp) {
-        stanford_arm_tool_clamp(st->q);
+        stanford_arm_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -2283,7 +1488,7 @@ STANFORD_ARM_FP_INLINE void stanford_arm_tool_start_step(
         st->q[4] = 2.0 * last[4] - before[4];
         st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            stanford_arm_tool_clamp(st->q);
+            stanford_arm_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -2319,88 +1524,8 @@ STANFORD_ARM_FP_INLINE void stanford_arm_tool_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    stanford_arm_fp_set_report(reports, k, st->k, st->err, status,
-        stanford_arm_tool_limited(st->q));
+    stanford_arm_fp_set_report(reports, k, st->k, st->err, status, stanford_arm_fp_limited(st->q));
 }
-
-#if !STANFORD_ARM_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void stanford_arm_tool_advance(
-    stanford_arm_tool_lane *ln,
-    const stanford_arm_real x[3],
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg)
-{
-    ln->active = stanford_arm_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static stanford_arm_fp_status stanford_arm_tool_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const stanford_arm_real *x_trajs,
-    const stanford_arm_real *q0s,
-    stanford_arm_real *q_trajs,
-    stanford_arm_real *err,
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg,
-    stanford_arm_fp_report *reports)
-{
-    stanford_arm_tool_lane lanes[STANFORD_ARM_FP_LANES];
-    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!stanford_arm_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
-                q0s + (first + g) * 6, p)) {
-                worst = STANFORD_ARM_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const stanford_arm_real *x = x_trajs + (b * steps + k) * 3;
-                    stanford_arm_tool_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    stanford_arm_tool_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const stanford_arm_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        stanford_arm_tool_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    stanford_arm_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    stanford_arm_real *e = err != NULL ? err + b * steps : NULL;
-                    stanford_arm_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -2436,531 +1561,30 @@ static stanford_arm_fp_status stanford_arm_tool_follow(
     return worst;
 }
 
-#if STANFORD_ARM_FP_SIMD
-/* STANFORD_ARM_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    stanford_arm_fp_vec q[6];
-    stanford_arm_fp_vec sc[8];
-    stanford_arm_fp_vec pos[3];
-    stanford_arm_fp_vec jac[18];
-    stanford_arm_fp_vec r[3];
-    stanford_arm_fp_vec err;
-    stanford_arm_fp_vec limit;
-    stanford_arm_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    stanford_arm_fp_mask live; /* iterating this step */
-    stanford_arm_fp_mask valid; /* a trajectory, opened */
-    int k[STANFORD_ARM_FP_PACK]; /* iterations of this target, at its stop */
-    stanford_arm_fp_status status[STANFORD_ARM_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} stanford_arm_tool_pack;
-
-/* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
- * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-STANFORD_ARM_FP_INLINE void stanford_arm_tool_vtask(
-    const stanford_arm_fp_vec q[6],
-    const stanford_arm_fp_vec sc[8],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int stanford_arm_tool_limit(
+    size_t steps,
+    const stanford_arm_real *x,
+    const stanford_arm_real *q0,
     const stanford_arm_params *p,
-    stanford_arm_fp_vec pos[3],
-    stanford_arm_fp_vec jac[18])
+    stanford_arm_real *limit)
 {
-    const stanford_arm_fp_vec d3 = q[2];
-    const stanford_arm_fp_vec x0 = sc[1];
-    const stanford_arm_fp_vec x1 = sc[0];
-    const stanford_arm_fp_vec x2 = sc[3];
-    const stanford_arm_fp_vec x3 = sc[2];
-    const stanford_arm_fp_vec x4 = sc[5];
-    const stanford_arm_fp_vec x5 = sc[4];
-    const stanford_arm_fp_vec x6 = sc[7];
-    const stanford_arm_fp_vec x7 = sc[6];
-    const stanford_arm_params *const params = (p != NULL) ? p : &stanford_arm_params_default;
-    const stanford_arm_real pedestal = params->pedestal;
-    const stanford_arm_fp_vec x8 = 0.263*x3;
-    const stanford_arm_fp_vec x9 = x0*x8;
-    const stanford_arm_fp_vec x10 = x9 - 0.1337;
-    const stanford_arm_fp_vec x11 = -0.263*x2;
-    const stanford_arm_fp_vec x12 = -d3 + x11;
-    const stanford_arm_fp_vec x13 = x6*x8;
-    const stanford_arm_fp_vec x14 = x1*x13;
-    const stanford_arm_fp_vec x15 = x12*x7;
-    const stanford_arm_fp_vec x16 = -x14 + x15;
-    const stanford_arm_fp_vec x17 = x16*x5;
-    const stanford_arm_fp_vec x18 = x16*x4;
-    const stanford_arm_fp_vec x19 = x7*x8;
-    const stanford_arm_fp_vec x20 = x1*x19;
-    const stanford_arm_fp_vec x21 = x12*x6;
-    const stanford_arm_fp_vec x22 = x20 + x21;
-    const stanford_arm_fp_vec x23 = x1*x8;
-    const stanford_arm_fp_vec x24 = x1*x11;
-    const stanford_arm_fp_vec x25 = x19 + x24*x6;
-    const stanford_arm_fp_vec x26 = -x0*x11;
-    const stanford_arm_fp_vec x27 = x10*x5;
-    const stanford_arm_fp_vec x28 = x10*x4;
-    const stanford_arm_fp_vec x29 = x17 + x28;
-    const stanford_arm_fp_vec x30 = x18 - x27;
-    pos[0] = x29;
-    pos[1] = -x30;
-    pos[2] = pedestal - x22 + 0.412;
-    jac[0] = x30;
-    jac[1] = x22*x5;
-    jac[2] = -x5*x7;
-    jac[3] = -x23*x4 - x5*x6*x9;
-    jac[4] = x25*x5 + x26*x4;
-    jac[5] = stanford_arm_fp_splat(0.0);
-    jac[6] = x29;
-    jac[7] = -x22*x4;
-    jac[8] = x4*x7;
-    jac[9] = -x23*x5 + x4*x6*x9;
-    jac[10] = -x25*x4 + x26*x5;
-    jac[11] = stanford_arm_fp_splat(0.0);
-    jac[12] = stanford_arm_fp_splat(0.0);
-    jac[13] = x16;
-    jac[14] = x6;
-    jac[15] = -x7*x9;
-    jac[16] = -x13 + x24*x7;
-    jac[17] = stanford_arm_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as stanford_arm_tool_turn and stanford_arm_tool_trig: the
- * lanes of go turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where
- * refresh is set. */
-STANFORD_ARM_FP_INLINE void stanford_arm_tool_vturn(
-    const stanford_arm_fp_vec q0[6],
-    const stanford_arm_fp_vec q[6],
-    const stanford_arm_fp_vec sc0[8],
-    stanford_arm_fp_vec sc[8],
-    stanford_arm_fp_mask go,
-    stanford_arm_fp_mask refresh)
-{
-    const stanford_arm_fp_mask e0 = stanford_arm_fp_vturn(sc0 + 0, q[3] - q0[3], sc + 0);
-    const stanford_arm_fp_mask e1 = stanford_arm_fp_vturn(sc0 + 2, q[4] - q0[4], sc + 2);
-    const stanford_arm_fp_mask e2 = stanford_arm_fp_vturn(sc0 + 4, q[0] - q0[0], sc + 4);
-    const stanford_arm_fp_mask e3 = stanford_arm_fp_vturn(sc0 + 6, q[1] - q0[1], sc + 6);
-    const stanford_arm_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3);
-    if (stanford_arm_fp_any(exact)) {
-        int l;
-        for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                stanford_arm_real ql[6];
-                stanford_arm_real scl[8];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                stanford_arm_tool_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[3][l]);
-                    sc[1][l] = cos(q[3][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(q[4][l]);
-                    sc[3][l] = cos(q[4][l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[0][l]);
-                    sc[5][l] = cos(q[0][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[1][l]);
-                    sc[7][l] = cos(q[1][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-STANFORD_ARM_FP_INLINE stanford_arm_fp_vec stanford_arm_tool_vresidual(
-    const stanford_arm_fp_vec pos[3],
-    const stanford_arm_fp_vec x[3],
-    stanford_arm_fp_vec r[3])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    const stanford_arm_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    return stanford_arm_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-STANFORD_ARM_FP_INLINE void stanford_arm_tool_vdirection(
-    const stanford_arm_tool_pack *pk,
-    stanford_arm_fp_vec d[6])
-{
-    const stanford_arm_fp_vec e0 = pk->r[0];
-    const stanford_arm_fp_vec e1 = pk->r[1];
-    const stanford_arm_fp_vec e2 = pk->r[2];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-STANFORD_ARM_FP_INLINE void stanford_arm_tool_vclamp(stanford_arm_fp_vec q[6])
-{
-    q[0] = stanford_arm_fp_blend(q[0] < -2.9670597283903604,
-            stanford_arm_fp_splat(-2.9670597283903604), stanford_arm_fp_blend(q[0] >
-            2.9670597283903604, stanford_arm_fp_splat(2.9670597283903604), q[0]));
-    q[1] = stanford_arm_fp_blend(q[1] < -2.9670597283903604,
-            stanford_arm_fp_splat(-2.9670597283903604), stanford_arm_fp_blend(q[1] >
-            2.9670597283903604, stanford_arm_fp_splat(2.9670597283903604), q[1]));
-    q[2] = stanford_arm_fp_blend(q[2] < 0.3048, stanford_arm_fp_splat(0.3048),
-            stanford_arm_fp_blend(q[2] > 1.27, stanford_arm_fp_splat(1.27), q[2]));
-    q[3] = stanford_arm_fp_blend(q[3] < -2.9670597283903604,
-            stanford_arm_fp_splat(-2.9670597283903604), stanford_arm_fp_blend(q[3] >
-            2.9670597283903604, stanford_arm_fp_splat(2.9670597283903604), q[3]));
-    q[4] = stanford_arm_fp_blend(q[4] < -1.5707963267948966,
-            stanford_arm_fp_splat(-1.5707963267948966), stanford_arm_fp_blend(q[4] >
-            1.5707963267948966, stanford_arm_fp_splat(1.5707963267948966), q[4]));
-    q[5] = stanford_arm_fp_blend(q[5] < -2.9670597283903604,
-            stanford_arm_fp_splat(-2.9670597283903604), stanford_arm_fp_blend(q[5] >
-            2.9670597283903604, stanford_arm_fp_splat(2.9670597283903604), q[5]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-STANFORD_ARM_FP_INLINE void stanford_arm_tool_pack_stop(
-    stanford_arm_tool_pack *pk,
-    stanford_arm_fp_mask m,
-    stanford_arm_fp_status status)
-{
-    int l;
-    if (!stanford_arm_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * stanford_arm_tool_iterate; 1 while a lane goes on. */
-STANFORD_ARM_FP_INLINE int stanford_arm_tool_pack_iterate(
-    stanford_arm_tool_pack *pk,
-    const stanford_arm_fp_vec x[3],
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg)
-{
-    stanford_arm_fp_vec d[6];
-    stanford_arm_fp_vec q0[6];
-    stanford_arm_fp_vec sc0[8];
-    stanford_arm_fp_vec err;
-    const stanford_arm_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    stanford_arm_fp_mask go = pk->live & ~converged;
-    stanford_arm_fp_mask failed;
-    stanford_arm_fp_mask accepted;
-    stanford_arm_tool_pack_stop(pk, converged, STANFORD_ARM_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        stanford_arm_tool_pack_stop(pk, go, STANFORD_ARM_FP_MAX_ITER);
-        go = (stanford_arm_fp_mask){0};
-    }
-    pk->live = go;
-    if (!stanford_arm_fp_any(go)) {
+    stanford_arm_tool_lane lane;
+    if (!stanford_arm_tool_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    stanford_arm_tool_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    {
-        const stanford_arm_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-    }
-    if (cfg->clamp) {
-        stanford_arm_tool_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
-    stanford_arm_tool_pack_stop(pk, failed, STANFORD_ARM_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    stanford_arm_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    stanford_arm_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = stanford_arm_tool_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = stanford_arm_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = stanford_arm_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = stanford_arm_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = stanford_arm_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = stanford_arm_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = stanford_arm_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->sc[0] = stanford_arm_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = stanford_arm_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = stanford_arm_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = stanford_arm_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = stanford_arm_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = stanford_arm_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = stanford_arm_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = stanford_arm_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->err = stanford_arm_fp_blend(accepted, err, pk->err);
-    stanford_arm_tool_pack_stop(pk, failed, STANFORD_ARM_FP_DIVERGED);
-    pk->turns = stanford_arm_fp_blend(accepted, stanford_arm_fp_blend(pk->turns == 63.0,
-            stanford_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (stanford_arm_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return stanford_arm_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void stanford_arm_tool_pack_load(
-    stanford_arm_tool_pack *pk,
-    int l,
-    const stanford_arm_tool_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = STANFORD_ARM_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 8; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 18; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (stanford_arm_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 8; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 18; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as stanford_arm_tool_start_step (lane l:
- * trajectory first + l of q_trajs[count][steps], its results so far). */
-STANFORD_ARM_FP_INLINE void stanford_arm_tool_pack_start(
-    stanford_arm_tool_pack *pk,
-    size_t k,
-    const stanford_arm_fp_vec x[3],
-    const stanford_arm_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        stanford_arm_fp_vec q0[6];
-        stanford_arm_fp_vec sc0[8];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const stanford_arm_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
-                const stanford_arm_real *last = traj + (k - 1) * 6;
-                const stanford_arm_real *before = traj + (k - 2) * 6;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-            }
-        }
-        if (cfg->clamp) {
-            stanford_arm_tool_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        stanford_arm_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = stanford_arm_fp_blend(pk->valid, stanford_arm_fp_blend(pk->turns == 63.0,
-                stanford_arm_fp_splat(0.0), pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        stanford_arm_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = stanford_arm_tool_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, STANFORD_ARM_FP_PACKS packs of STANFORD_ARM_FP_PACK at a time in
- * lock step (inputs already checked except per-trajectory finiteness); each gets what track
- * gives it. */
-static stanford_arm_fp_status stanford_arm_tool_pack_run(
-    size_t count,
-    size_t steps,
-    const stanford_arm_real *x_trajs,
-    const stanford_arm_real *q0s,
-    stanford_arm_real *q_trajs,
-    stanford_arm_real *err,
-    const stanford_arm_params *p,
-    const stanford_arm_fp_config *cfg,
-    stanford_arm_fp_report *reports)
-{
-    stanford_arm_tool_lane ln;
-    stanford_arm_tool_pack pk[STANFORD_ARM_FP_PACKS];
-    const size_t group = (size_t)(STANFORD_ARM_FP_PACKS * STANFORD_ARM_FP_PACK);
-    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-            for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
-                if (b >= count) {
-                    stanford_arm_tool_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!stanford_arm_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-                    worst = STANFORD_ARM_FP_BAD_INPUT;
-                }
-                stanford_arm_tool_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            stanford_arm_fp_vec x[STANFORD_ARM_FP_PACKS][3];
-            int busy[STANFORD_ARM_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
-                        const stanford_arm_real *target = x_trajs + (b * steps + k) * 3;
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                stanford_arm_tool_pack_start(&pk[g], k, x[g], q_trajs,
-                    first + (size_t)(g * STANFORD_ARM_FP_PACK), steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = stanford_arm_tool_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < STANFORD_ARM_FP_PACKS; ++g) {
-                for (l = 0; l < STANFORD_ARM_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * STANFORD_ARM_FP_PACK + l);
-                        stanford_arm_real *q_out = q_trajs + (b * steps + k) * 6;
-                        stanford_arm_real ql[6];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        stanford_arm_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l],
-                            stanford_arm_tool_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const stanford_arm_fp_solver stanford_arm_tool_solver = {
+    3,
+    &stanford_arm_tool_config,
+    0,
+    stanford_arm_fp_inputs_ok,
+    stanford_arm_tool_follow,
+    stanford_arm_tool_limit,
+};
 
 stanford_arm_fp_status stanford_arm_tool_solve(
     const stanford_arm_real x_target[3],
@@ -2969,39 +1593,7 @@ stanford_arm_fp_status stanford_arm_tool_solve(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *rep)
 {
-    stanford_arm_real q_out[6];
-    stanford_arm_fp_status status;
-    if (cfg == NULL) {
-        cfg = &stanford_arm_tool_config;
-    }
-    if (x_target == NULL || q == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
-        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = stanford_arm_tool_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == STANFORD_ARM_FP_BAD_INPUT) {
-        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void stanford_arm_tool_seed(int gn_index, stanford_arm_real q[6])
-{
-    q[0] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 2);
-    q[1] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 3);
-    q[2] = 0.3048 + 0.9652000000000001 * stanford_arm_fp_halton(gn_index, 5);
-    q[3] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 7);
-    q[4] = -1.5707963267948966 + 3.141592653589793 * stanford_arm_fp_halton(gn_index, 11);
-    q[5] = -2.9670597283903604 + 5.934119456780721 * stanford_arm_fp_halton(gn_index, 13);
+    return stanford_arm_fp_solve(&stanford_arm_tool_solver, x_target, q, p, cfg, rep);
 }
 
 stanford_arm_fp_status stanford_arm_tool_solve_restarts(
@@ -3013,63 +1605,11 @@ stanford_arm_fp_status stanford_arm_tool_solve_restarts(
     stanford_arm_fp_report *rep,
     int *used)
 {
-    stanford_arm_fp_report gn_now;
-    stanford_arm_fp_report gn_best;
-    stanford_arm_real gn_start[6];
-    stanford_arm_real gn_kept[6];
-    stanford_arm_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    status = stanford_arm_tool_solve(x_target, q, p, cfg, &gn_best);
-    if (status == STANFORD_ARM_FP_BAD_INPUT) {
-        stanford_arm_fp_set_report(rep, 0, 0, 0.0, STANFORD_ARM_FP_BAD_INPUT, 0);
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != STANFORD_ARM_FP_CONVERGED; ++i) {
-        stanford_arm_fp_status gn_attempt;
-        stanford_arm_tool_seed(i, gn_start);
-        gn_attempt = stanford_arm_tool_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == STANFORD_ARM_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    stanford_arm_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return stanford_arm_fp_solve_restarts(&stanford_arm_tool_solver, x_target, q, restarts, p,
+        cfg, rep, used);
 }
 
+#ifndef STANFORD_ARM_FP_BATCH
 stanford_arm_fp_status stanford_arm_tool_track_batch_report(
     size_t count,
     size_t steps,
@@ -3081,37 +1621,10 @@ stanford_arm_fp_status stanford_arm_tool_track_batch_report(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &stanford_arm_tool_config;
-    }
-    if (count == 0 || steps == 0) {
-        return STANFORD_ARM_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    #if STANFORD_ARM_FP_SIMD
-    return stanford_arm_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (STANFORD_ARM_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const stanford_arm_fp_status status = stanford_arm_tool_follow(steps,
-                x_trajs + b * steps * 3, q0s + b * 6, q_trajs + b * steps * 6,
-                err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return stanford_arm_tool_run(STANFORD_ARM_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err,
-        p, cfg, reports);
-    #endif
+    return stanford_arm_fp_track_batch(&stanford_arm_tool_solver, count, steps, x_trajs, q0s,
+        q_trajs, err, p, cfg, reports);
 }
+#endif
 
 stanford_arm_fp_status stanford_arm_tool_track_batch(
     size_t count,
@@ -3137,16 +1650,8 @@ stanford_arm_fp_status stanford_arm_tool_track_report(
     const stanford_arm_fp_config *cfg,
     stanford_arm_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &stanford_arm_tool_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return STANFORD_ARM_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !stanford_arm_fp_inputs_ok(cfg, p)) {
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    return stanford_arm_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return stanford_arm_fp_track(&stanford_arm_tool_solver, steps, x_traj, q0, q_traj, err, p,
+        cfg, reports);
 }
 
 stanford_arm_fp_status stanford_arm_tool_track(
@@ -3169,24 +1674,5 @@ stanford_arm_fp_status stanford_arm_tool_limits(
     const stanford_arm_params *p,
     stanford_arm_real *limits)
 {
-    stanford_arm_tool_lane lane;
-    stanford_arm_fp_status worst = STANFORD_ARM_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return STANFORD_ARM_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !stanford_arm_fp_inputs_ok(&stanford_arm_tool_config, p)) {
-        return STANFORD_ARM_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (stanford_arm_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = STANFORD_ARM_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return stanford_arm_fp_limits(&stanford_arm_tool_solver, count, steps, x_trajs, q0s, p, limits);
 }

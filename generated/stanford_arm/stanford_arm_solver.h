@@ -96,6 +96,10 @@ typedef struct {
  * One iteration: stanford_arm_pose_task (118 mul, 60 add, 14 neg, sin/cos read from sc) after
  * turning its 5 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11
  * add; every 64th update and a change of TURN_MAX or more: sin + cos); then 69 mul, 80 add, 1 sqrt.
+ * One track step: the residual at its start (9 mul, 17 add, 1 sqrt; with the linear predictor also
+ * 6 mul, 6 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define STANFORD_ARM_POSE_DIM 9
 
@@ -175,11 +179,12 @@ stanford_arm_fp_status stanford_arm_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what stanford_arm_pose_track
- * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on
- * an AVX target they run in packs on vectors (STANFORD_ARM_FP_PACKS, default 2, packs of
- * STANFORD_ARM_FP_PACK: 4 doubles or 8 floats; STANFORD_ARM_FP_SIMD=0: scalar lanes), else
- * STANFORD_ARM_FP_LANES (default 4, set when compiling the solver source) at a time run
- * interleaved. Returns the most severe status.
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most
+ * severe status. Built from stanford_arm_solver_batch.c (which includes stanford_arm_solver.c:
+ * compile one of the two): With gcc or clang on an AVX target they run in packs on vectors
+ * (STANFORD_ARM_FP_PACKS, default 2, packs of STANFORD_ARM_FP_PACK: 4 doubles or 8 floats;
+ * STANFORD_ARM_FP_SIMD=0: scalar lanes), else STANFORD_ARM_FP_LANES (default 4, set when compiling
+ * it) at a time run interleaved; built from stanford_arm_solver.c alone, one at a time.
  */
 stanford_arm_fp_status stanford_arm_pose_track_batch(
     size_t count,
@@ -222,6 +227,10 @@ stanford_arm_fp_status stanford_arm_pose_limits(
  * One iteration: stanford_arm_tool_task (33 mul, 14 add, 6 neg, sin/cos read from sc) after turning
  * its 4 angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add;
  * every 64th update and a change of TURN_MAX or more: sin + cos); then 27 mul, 26 add, 1 sqrt.
+ * One track step: the residual at its start (3 mul, 5 add, 1 sqrt; with the linear predictor also 6
+ * mul, 6 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define STANFORD_ARM_TOOL_DIM 3
 
@@ -295,11 +304,12 @@ stanford_arm_fp_status stanford_arm_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what stanford_arm_tool_track
- * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on
- * an AVX target they run in packs on vectors (STANFORD_ARM_FP_PACKS, default 2, packs of
- * STANFORD_ARM_FP_PACK: 4 doubles or 8 floats; STANFORD_ARM_FP_SIMD=0: scalar lanes), else
- * STANFORD_ARM_FP_LANES (default 4, set when compiling the solver source) at a time run
- * interleaved. Returns the most severe status.
+ * gives it (a trajectory with bad input gets BAD_INPUT and nothing written). Returns the most
+ * severe status. Built from stanford_arm_solver_batch.c (which includes stanford_arm_solver.c:
+ * compile one of the two): With gcc or clang on an AVX target they run in packs on vectors
+ * (STANFORD_ARM_FP_PACKS, default 2, packs of STANFORD_ARM_FP_PACK: 4 doubles or 8 floats;
+ * STANFORD_ARM_FP_SIMD=0: scalar lanes), else STANFORD_ARM_FP_LANES (default 4, set when compiling
+ * it) at a time run interleaved; built from stanford_arm_solver.c alone, one at a time.
  */
 stanford_arm_fp_status stanford_arm_tool_track_batch(
     size_t count,

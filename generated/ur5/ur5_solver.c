@@ -3,7 +3,11 @@
 /* DO NOT EDIT: edit the arm file and run fpik-gen again. */
 /* manifest sha256 0058b109d67dd5f6438255320bc57640783b6fdd50602c02c0afba8b0cd5d949. */
 /* Fixed-point IK trackers of the arm 'ur5' in double.
- * See ur5_solver.h for the API. */
+ * See ur5_solver.h for the API.
+ * Compile this file alone (track_batch one trajectory at a time) or, instead of it,
+ *   ur5_solver_batch.c
+ * which includes it (track_batch on vectors and interleaved lanes); not both.
+ */
 #include "ur5_solver.h"
 
 #include <math.h>
@@ -24,45 +28,13 @@
 #define UR5_FP_INLINE static inline
 #endif
 #endif
-/* Trajectories track_batch runs interleaved in one thread. */
-#ifndef UR5_FP_LANES
-#define UR5_FP_LANES 4
-#endif
 /* The largest change of an angle per iteration that is turned (see
  * ur5_fp_turn); 0 evaluates sin and cos at every iterate. */
 #ifndef UR5_FP_TURN_MAX
 #define UR5_FP_TURN_MAX 0.0625
 #endif
-/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per
- * vector, each bit for bit as track; 0 runs the scalar lanes. */
-#ifndef UR5_FP_SIMD
-#if defined(__GNUC__) && defined(__AVX__)
-#define UR5_FP_SIMD 1
-#else
-#define UR5_FP_SIMD 0
-#endif
-#endif
-#ifdef UR5_FP_LITERAL_F
-#undef UR5_FP_SIMD
-#define UR5_FP_SIMD 0
-#endif
-#if UR5_FP_SIMD
-#if defined(__AVX__)
-#define UR5_FP_VEC_BYTES 32
-#else
-#define UR5_FP_VEC_BYTES 16
-#endif
-#define UR5_FP_PACK ((int)(UR5_FP_VEC_BYTES / sizeof(ur5_real)))
-/* Packs track_batch runs interleaved in one thread. */
-#ifndef UR5_FP_PACKS
-#define UR5_FP_PACKS 2
-#endif
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
-typedef ur5_real ur5_fp_vec __attribute__((vector_size(UR5_FP_VEC_BYTES)));
-typedef __INT64_TYPE__ ur5_fp_mask __attribute__((vector_size(UR5_FP_VEC_BYTES)));
-#endif
+
+/* ---- the arm's runtime: every solver's bookkeeping, over the solver's table ---- */
 
 static int ur5_fp_finite(const ur5_real *v, size_t count)
 {
@@ -75,7 +47,8 @@ static int ur5_fp_finite(const ur5_real *v, size_t count)
     return 1;
 }
 
-static int ur5_fp_inputs_ok(const ur5_fp_config *cfg, const ur5_params *p)
+static int ur5_fp_inputs_ok(
+    const ur5_fp_config *cfg, const ur5_params *p)
 {
     if (p != NULL) {
         if (!(isfinite(p->d1) && isfinite(p->a2) && isfinite(p->a3) && isfinite(p->d4)
@@ -105,8 +78,8 @@ static void ur5_fp_set_report(
     }
 }
 
-/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate
- * of the restart seeds), in [0, 1). */
+/* Entry `index` of the van der Corput sequence in `base` (a Halton coordinate of the restart
+ * seeds), in [0, 1). */
 static ur5_real ur5_fp_halton(int gn_index, int gn_base)
 {
     ur5_real gn_value = 0.0;
@@ -120,16 +93,31 @@ static ur5_real ur5_fp_halton(int gn_index, int gn_base)
     return gn_value;
 }
 
+/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the joint box. */
+static void ur5_fp_seed(int gn_index, ur5_real q[6])
+{
+    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
+    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
+    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
+    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
+    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
+    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
+}
+
 /* The divergence limit 100 * max(e_ref, 1e-09 m). */
 static ur5_real ur5_fp_limit(ur5_real e_ref)
 {
     return 100.0 * (e_ref > 1e-09 ? e_ref : 1e-09);
 }
 
-/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump
- * between consecutive targets of dim rows (the root of the largest squared jump:
- * sqrt is correctly rounded, so monotonic, and this is the largest root). */
-static ur5_real ur5_fp_e_ref(size_t steps, const ur5_real *x, size_t dim, ur5_real e0)
+/* e_ref of a trajectory: the larger of the error at q0 (e0) and the largest jump between
+ * consecutive targets of dim rows (the root of the largest squared jump: sqrt is correctly
+ * rounded, so monotonic, and this is the largest root). */
+static ur5_real ur5_fp_e_ref(
+    size_t steps,
+    const ur5_real *x,
+    size_t dim,
+    ur5_real e0)
 {
     ur5_real largest = 0.0;
     ur5_real size;
@@ -147,6 +135,260 @@ static ur5_real ur5_fp_e_ref(size_t steps, const ur5_real *x, size_t dim, ur5_re
     }
     size = sqrt(largest);
     return size > e0 ? size : e0;
+}
+
+/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
+UR5_FP_INLINE void ur5_fp_clamp(ur5_real q[6])
+{
+    if (q[0] < -6.283185307179586) {
+        q[0] = -6.283185307179586;
+    } else if (q[0] > 6.283185307179586) {
+        q[0] = 6.283185307179586;
+    }
+    if (q[1] < -6.283185307179586) {
+        q[1] = -6.283185307179586;
+    } else if (q[1] > 6.283185307179586) {
+        q[1] = 6.283185307179586;
+    }
+    if (q[2] < -3.141592653589793) {
+        q[2] = -3.141592653589793;
+    } else if (q[2] > 3.141592653589793) {
+        q[2] = 3.141592653589793;
+    }
+    if (q[3] < -6.283185307179586) {
+        q[3] = -6.283185307179586;
+    } else if (q[3] > 6.283185307179586) {
+        q[3] = 6.283185307179586;
+    }
+    if (q[4] < -6.283185307179586) {
+        q[4] = -6.283185307179586;
+    } else if (q[4] > 6.283185307179586) {
+        q[4] = 6.283185307179586;
+    }
+    if (q[5] < -6.283185307179586) {
+        q[5] = -6.283185307179586;
+    } else if (q[5] > 6.283185307179586) {
+        q[5] = 6.283185307179586;
+    }
+}
+
+/* 1 if a joint is at or beyond one of its limits. */
+UR5_FP_INLINE int ur5_fp_limited(const ur5_real q[6])
+{
+    return q[0] <= -6.283185307179586 || q[0] >= 6.283185307179586
+        || q[1] <= -6.283185307179586 || q[1] >= 6.283185307179586
+        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793
+        || q[3] <= -6.283185307179586 || q[3] >= 6.283185307179586
+        || q[4] <= -6.283185307179586 || q[4] >= 6.283185307179586
+        || q[5] <= -6.283185307179586 || q[5] >= 6.283185307179586;
+}
+
+/* What the runtime needs of one solver: its task rows, its defaults, its input check, whether
+ * it is a Gauss-Newton solver (whose solve runs without the limit avoidance), its tracker of
+ * one trajectory (inputs checked except finiteness) and its divergence limit (0: bad input). */
+typedef struct {
+    size_t dim;
+    const ur5_fp_config *defaults;
+    int gauss_newton;
+    int (*inputs_ok)(
+        const ur5_fp_config *cfg, const ur5_params *p);
+    ur5_fp_status (*follow)(
+        size_t steps,
+        const ur5_real *x_traj,
+        const ur5_real *q0,
+        ur5_real *q_traj,
+        ur5_real *err, const ur5_params *p,
+        const ur5_fp_config *cfg,
+        ur5_fp_report *reports);
+    int (*limit)(
+        size_t steps,
+        const ur5_real *x,
+        const ur5_real *q0, const ur5_params *p,
+        ur5_real *limit);
+} ur5_fp_solver;
+
+/* <solver>_solve: one step of track (the same loop, limit 100 max(e0, 1e-09 m): no
+ * target jumps); q is written unless the input is bad. */
+static ur5_fp_status ur5_fp_solve(
+    const ur5_fp_solver *s,
+    const ur5_real *x_target,
+    ur5_real q[6], const ur5_params *p,
+    const ur5_fp_config *cfg,
+    ur5_fp_report *rep)
+{
+    ur5_real q_out[6];
+    ur5_fp_config cold;
+    ur5_fp_status status;
+    size_t j;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (x_target == NULL || q == NULL || !s->inputs_ok(cfg, p)) {
+        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
+        return UR5_FP_BAD_INPUT;
+    }
+    if (s->gauss_newton) {
+        /* a cold start runs without the limit avoidance (a tracking aid) */
+        cold = *cfg;
+        cold.avoid = 0.0;
+        cfg = &cold;
+    }
+    status = s->follow(1, x_target, q, q_out, NULL, p, cfg, rep);
+    if (status == UR5_FP_BAD_INPUT) {
+        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
+        return UR5_FP_BAD_INPUT;
+    }
+    for (j = 0; j < 6; ++j) {
+        q[j] = q_out[j];
+    }
+    return status;
+}
+
+/* <solver>_solve_restarts: solve from q, then from the seeds until one converges. */
+static ur5_fp_status ur5_fp_solve_restarts(
+    const ur5_fp_solver *s,
+    const ur5_real *x_target,
+    ur5_real q[6],
+    int restarts, const ur5_params *p,
+    const ur5_fp_config *cfg,
+    ur5_fp_report *rep,
+    int *used)
+{
+    ur5_fp_report gn_now;
+    ur5_fp_report gn_best;
+    ur5_real gn_start[6];
+    ur5_real gn_kept[6];
+    ur5_fp_status status;
+    int gn_total;
+    int gn_tried = 0;
+    int i;
+    size_t j;
+    if (used != NULL) {
+        *used = 0;
+    }
+    if (q == NULL || restarts < 0) {
+        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
+        return UR5_FP_BAD_INPUT;
+    }
+    status = ur5_fp_solve(s, x_target, q, p, cfg, &gn_best);
+    if (status == UR5_FP_BAD_INPUT) {
+        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
+        return UR5_FP_BAD_INPUT;
+    }
+    gn_total = gn_best.iterations;
+    for (j = 0; j < 6; ++j) {
+        gn_kept[j] = q[j];
+    }
+    for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
+        ur5_fp_status gn_attempt;
+        ur5_fp_seed(i, gn_start);
+        gn_attempt = ur5_fp_solve(s, x_target, gn_start, p, cfg, &gn_now);
+        gn_total += gn_now.iterations;
+        gn_tried = i;
+        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
+            gn_best = gn_now;
+            status = gn_attempt;
+            for (j = 0; j < 6; ++j) {
+                gn_kept[j] = gn_start[j];
+            }
+        }
+    }
+    for (j = 0; j < 6; ++j) {
+        q[j] = gn_kept[j];
+    }
+    if (used != NULL) {
+        *used = gn_tried;
+    }
+    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
+    return status;
+}
+
+/* <solver>_track_report: the checks, then the solver's tracker. */
+static ur5_fp_status ur5_fp_track(
+    const ur5_fp_solver *s,
+    size_t steps,
+    const ur5_real *x_traj,
+    const ur5_real *q0,
+    ur5_real *q_traj,
+    ur5_real *err, const ur5_params *p,
+    const ur5_fp_config *cfg,
+    ur5_fp_report *reports)
+{
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (steps == 0) {
+        return UR5_FP_CONVERGED;
+    }
+    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !s->inputs_ok(cfg, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    return s->follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+}
+
+#ifndef UR5_FP_BATCH
+
+/* <solver>_track_batch_report, one trajectory at a time (the batch source runs
+ * them interleaved). */
+static ur5_fp_status ur5_fp_track_batch(
+    const ur5_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const ur5_real *x_trajs,
+    const ur5_real *q0s,
+    ur5_real *q_trajs,
+    ur5_real *err, const ur5_params *p,
+    const ur5_fp_config *cfg,
+    ur5_fp_report *reports)
+{
+    ur5_fp_status worst = UR5_FP_CONVERGED;
+    size_t b;
+    if (cfg == NULL) {
+        cfg = s->defaults;
+    }
+    if (count == 0 || steps == 0) {
+        return UR5_FP_CONVERGED;
+    }
+    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !s->inputs_ok(cfg, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        const ur5_fp_status status = s->follow(steps, x_trajs + b * steps * s->dim,
+            q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p,
+            cfg, reports != NULL ? reports + b * steps : NULL);
+        if (status > worst) {
+            worst = status;
+        }
+    }
+    return worst;
+}
+#endif
+
+/* <solver>_limits: each trajectory's divergence limit (0 for bad input). */
+static ur5_fp_status ur5_fp_limits(
+    const ur5_fp_solver *s,
+    size_t count,
+    size_t steps,
+    const ur5_real *x_trajs,
+    const ur5_real *q0s, const ur5_params *p,
+    ur5_real *limits)
+{
+    ur5_fp_status worst = UR5_FP_CONVERGED;
+    size_t b;
+    if (count == 0 || steps == 0) {
+        return UR5_FP_CONVERGED;
+    }
+    /* the solver's own defaults pass the config checks: this checks the parameters */
+    if (x_trajs == NULL || q0s == NULL || limits == NULL || !s->inputs_ok(s->defaults, p)) {
+        return UR5_FP_BAD_INPUT;
+    }
+    for (b = 0; b < count; ++b) {
+        if (!s->limit(steps, x_trajs + b * steps * s->dim, q0s + b * 6, p, &limits[b])) {
+            limits[b] = 0.0;
+            worst = UR5_FP_BAD_INPUT;
+        }
+    }
+    return worst;
 }
 
 /* sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| < UR5_FP_TURN_MAX,
@@ -175,73 +417,6 @@ UR5_FP_INLINE void ur5_fp_turn(const ur5_real sc0[2], ur5_real d, ur5_real angle
     sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
     sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
 }
-
-#if UR5_FP_SIMD
-/* c in every lane (c - 0 is c, -0 included). */
-UR5_FP_INLINE ur5_fp_vec ur5_fp_splat(ur5_real c)
-{
-    return c - (ur5_fp_vec){0};
-}
-
-/* Lane by lane: a where m is set, else b. */
-UR5_FP_INLINE ur5_fp_vec ur5_fp_blend(ur5_fp_mask m, ur5_fp_vec a, ur5_fp_vec b)
-{
-    return (ur5_fp_vec)((m & (ur5_fp_mask)a) | (~m & (ur5_fp_mask)b));
-}
-
-/* 1 if a lane of m is set. */
-UR5_FP_INLINE int ur5_fp_any(ur5_fp_mask m)
-{
-    #if UR5_FP_VEC_BYTES == 32
-    return _mm256_movemask_pd((__m256d)m) != 0;
-    #elif defined(__SSE2__)
-    return _mm_movemask_pd((__m128d)m) != 0;
-    #else
-    int l;
-    for (l = 0; l < UR5_FP_PACK; ++l) {
-        if (m[l]) {
-            return 1;
-        }
-    }
-    return 0;
-    #endif
-}
-
-/* The square root of every lane (correctly rounded, as the scalar sqrt). */
-UR5_FP_INLINE ur5_fp_vec ur5_fp_sqrt(ur5_fp_vec v)
-{
-    #if UR5_FP_VEC_BYTES == 32
-    return (ur5_fp_vec)_mm256_sqrt_pd((__m256d)v);
-    #elif defined(__SSE2__)
-    return (ur5_fp_vec)_mm_sqrt_pd((__m128d)v);
-    #else
-    ur5_fp_vec out = v;
-    int l;
-    for (l = 0; l < UR5_FP_PACK; ++l) {
-        out[l] = sqrt(v[l]);
-    }
-    return out;
-    #endif
-}
-
-/* ur5_fp_turn on every lane of d, with the same operations (|d| < c as d < c and -d < c);
- * returns the lanes whose |d| is TURN_MAX or more, whose sc is to be evaluated. */
-UR5_FP_INLINE ur5_fp_mask ur5_fp_vturn(const ur5_fp_vec sc0[2], ur5_fp_vec d, ur5_fp_vec sc[2])
-{
-    const ur5_fp_mask turned = (d < UR5_FP_TURN_MAX) & (-d < UR5_FP_TURN_MAX);
-    const ur5_fp_mask small = turned & (d < 0.001953125) & (-d < 0.001953125);
-    const ur5_fp_vec d2 = d * d;
-    const ur5_fp_vec sd = ur5_fp_blend(small, d + d2 * d * (-0.16666666666666666 + d2 *
-            0.008333333333333333), d + d2 * d * (-0.16666666666666666 + d2 * (0.008333333333333333 +
-            d2 * (-0.0001984126984126984 + d2 * 2.7557319223985893e-06))));
-    const ur5_fp_vec cm1 = ur5_fp_blend(small, d2 * (-0.5 + d2 * 0.041666666666666664), d2 * (-0.5 +
-            d2 * (0.041666666666666664 + d2 * (-0.001388888888888889 + d2 *
-            2.48015873015873e-05))));
-    sc[0] = sc0[0] + (sc0[0] * cm1 + sc0[1] * sd);
-    sc[1] = sc0[1] + (sc0[1] * cm1 - sc0[0] * sd);
-    return ~turned;
-}
-#endif
 
 /* ---- solver 'pose' (transposed, 9 task rows) ---- */
 
@@ -526,52 +701,6 @@ UR5_FP_INLINE void ur5_pose_direction(const ur5_pose_state *st, ur5_real d[6])
     d[5] += st->jac[41] * e6 + st->jac[47] * e7 + st->jac[53] * e8;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-UR5_FP_INLINE void ur5_pose_clamp(ur5_real q[6])
-{
-    if (q[0] < -6.283185307179586) {
-        q[0] = -6.283185307179586;
-    } else if (q[0] > 6.283185307179586) {
-        q[0] = 6.283185307179586;
-    }
-    if (q[1] < -6.283185307179586) {
-        q[1] = -6.283185307179586;
-    } else if (q[1] > 6.283185307179586) {
-        q[1] = 6.283185307179586;
-    }
-    if (q[2] < -3.141592653589793) {
-        q[2] = -3.141592653589793;
-    } else if (q[2] > 3.141592653589793) {
-        q[2] = 3.141592653589793;
-    }
-    if (q[3] < -6.283185307179586) {
-        q[3] = -6.283185307179586;
-    } else if (q[3] > 6.283185307179586) {
-        q[3] = 6.283185307179586;
-    }
-    if (q[4] < -6.283185307179586) {
-        q[4] = -6.283185307179586;
-    } else if (q[4] > 6.283185307179586) {
-        q[4] = 6.283185307179586;
-    }
-    if (q[5] < -6.283185307179586) {
-        q[5] = -6.283185307179586;
-    } else if (q[5] > 6.283185307179586) {
-        q[5] = 6.283185307179586;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-UR5_FP_INLINE int ur5_pose_limited(const ur5_real q[6])
-{
-    return q[0] <= -6.283185307179586 || q[0] >= 6.283185307179586
-        || q[1] <= -6.283185307179586 || q[1] >= 6.283185307179586
-        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793
-        || q[3] <= -6.283185307179586 || q[3] >= 6.283185307179586
-        || q[4] <= -6.283185307179586 || q[4] >= 6.283185307179586
-        || q[5] <= -6.283185307179586 || q[5] >= 6.283185307179586;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -633,7 +762,7 @@ UR5_FP_INLINE int ur5_pose_iterate(
     }
     #endif
     if (cfg->clamp) {
-        ur5_pose_clamp(st->q);
+        ur5_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -788,7 +917,7 @@ UR5_FP_INLINE void ur5_pose_start_step(
         st->q[4] = 2.0 * last[4] - before[4];
         st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            ur5_pose_clamp(st->q);
+            ur5_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -824,87 +953,8 @@ UR5_FP_INLINE void ur5_pose_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_pose_limited(st->q));
+    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_fp_limited(st->q));
 }
-
-#if !UR5_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void ur5_pose_advance(
-    ur5_pose_lane *ln,
-    const ur5_real x[9],
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    ln->active = ur5_pose_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static ur5_fp_status ur5_pose_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const ur5_real *x_trajs,
-    const ur5_real *q0s,
-    ur5_real *q_trajs,
-    ur5_real *err,
-    const ur5_params *p,
-    const ur5_fp_config *cfg,
-    ur5_fp_report *reports)
-{
-    ur5_pose_lane lanes[UR5_FP_LANES];
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!ur5_pose_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 6, p)) {
-                worst = UR5_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const ur5_real *x = x_trajs + (b * steps + k) * 9;
-                    ur5_pose_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    ur5_pose_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const ur5_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ur5_pose_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    ur5_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    ur5_real *e = err != NULL ? err + b * steps : NULL;
-                    ur5_pose_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -940,668 +990,30 @@ static ur5_fp_status ur5_pose_follow(
     return worst;
 }
 
-#if UR5_FP_SIMD
-/* UR5_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    ur5_fp_vec q[6];
-    ur5_fp_vec sc[12];
-    ur5_fp_vec pos[9];
-    ur5_fp_vec jac[54];
-    ur5_fp_vec r[9];
-    ur5_fp_vec err;
-    ur5_fp_vec limit;
-    ur5_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    ur5_fp_mask live; /* iterating this step */
-    ur5_fp_mask valid; /* a trajectory, opened */
-    int k[UR5_FP_PACK]; /* iterations of this target, at its stop */
-    ur5_fp_status status[UR5_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} ur5_pose_pack;
-
-/* The task's stacked positions and Jacobians (jac[9 x 6] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-UR5_FP_INLINE void ur5_pose_vtask(
-    const ur5_fp_vec q[6],
-    const ur5_fp_vec sc[12],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int ur5_pose_limit(
+    size_t steps,
+    const ur5_real *x,
+    const ur5_real *q0,
     const ur5_params *p,
-    ur5_fp_vec pos[9],
-    ur5_fp_vec jac[54])
+    ur5_real *limit)
 {
-    const ur5_fp_vec x2 = sc[1];
-    const ur5_fp_vec x3 = sc[0];
-    const ur5_fp_vec x4 = sc[3];
-    const ur5_fp_vec x5 = sc[2];
-    const ur5_fp_vec x6 = sc[5];
-    const ur5_fp_vec x7 = sc[4];
-    const ur5_fp_vec x8 = sc[7];
-    const ur5_fp_vec x9 = sc[6];
-    const ur5_fp_vec x10 = sc[9];
-    const ur5_fp_vec x11 = sc[8];
-    const ur5_fp_vec x12 = sc[11];
-    const ur5_fp_vec x13 = sc[10];
-    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
-    const ur5_real d1 = params->d1;
-    const ur5_real a2 = params->a2;
-    const ur5_real a3 = params->a3;
-    const ur5_real d4 = params->d4;
-    const ur5_real d5 = params->d5;
-    const ur5_real d6 = params->d6;
-    const ur5_fp_vec x14 = -d6*x6;
-    const ur5_fp_vec x15 = d4 - x14;
-    const ur5_fp_vec x16 = a2*x10;
-    const ur5_fp_vec x17 = a3*x12;
-    const ur5_fp_vec x18 = d6*x7;
-    const ur5_fp_vec x19 = d5*x5 - x18*x4;
-    const ur5_fp_vec x20 = x17 + x19;
-    const ur5_fp_vec x21 = x16 + x20;
-    const ur5_fp_vec x22 = x21*x3;
-    const ur5_fp_vec x23 = a2*x11;
-    const ur5_fp_vec x24 = a3*x13;
-    const ur5_fp_vec x25 = d5*x4;
-    const ur5_fp_vec x26 = x18*x5;
-    const ur5_fp_vec x27 = x25 + x26;
-    const ur5_fp_vec x28 = -x24 + x27;
-    const ur5_fp_vec x29 = -x23 + x28;
-    const ur5_fp_vec x30 = -0.3*x8;
-    const ur5_fp_vec x31 = x30*x7;
-    const ur5_fp_vec x32 = x15 - x31;
-    const ur5_fp_vec x33 = x30*x6;
-    const ur5_fp_vec x34 = x18 + x33;
-    const ur5_fp_vec x35 = 0.3*x9;
-    const ur5_fp_vec x36 = -d5 + x35;
-    const ur5_fp_vec x37 = x36*x5;
-    const ur5_fp_vec x38 = -x34*x4;
-    const ur5_fp_vec x39 = -x37 + x38;
-    const ur5_fp_vec x40 = x17 + x39;
-    const ur5_fp_vec x41 = x16 + x40;
-    const ur5_fp_vec x42 = x3*x41;
-    const ur5_fp_vec x43 = x34*x5 - x36*x4;
-    const ur5_fp_vec x44 = -x24 + x43;
-    const ur5_fp_vec x45 = -x23 + x44;
-    const ur5_fp_vec x46 = x35*x7;
-    const ur5_fp_vec x47 = x15 - x46;
-    const ur5_fp_vec x48 = -x35*x6;
-    const ur5_fp_vec x49 = -x18 + x48;
-    const ur5_fp_vec x50 = d5 + x30;
-    const ur5_fp_vec x51 = x5*x50;
-    const ur5_fp_vec x52 = x4*x49;
-    const ur5_fp_vec x53 = x51 + x52;
-    const ur5_fp_vec x54 = x17 + x53;
-    const ur5_fp_vec x55 = x16 + x54;
-    const ur5_fp_vec x56 = x3*x55;
-    const ur5_fp_vec x57 = x4*x50 - x49*x5;
-    const ur5_fp_vec x58 = -x24 + x57;
-    const ur5_fp_vec x59 = -x23 + x58;
-    const ur5_fp_vec x60 = x14*x4;
-    const ur5_fp_vec x61 = x14 + x31;
-    const ur5_fp_vec x62 = x30*x5 + x4*x48;
-    const ur5_fp_vec x63 = x14 + x46;
-    const ur5_fp_vec x64 = x33*x4 + x35*x5;
-    const ur5_fp_vec x65 = x2*x4;
-    const ur5_fp_vec x66 = x3*x4;
-    const ur5_fp_vec x67 = x2*x21;
-    const ur5_fp_vec x68 = x2*x41;
-    const ur5_fp_vec x69 = x2*x55;
-    const ur5_fp_vec x70 = x15*x2;
-    const ur5_fp_vec x71 = x2*x32;
-    const ur5_fp_vec x72 = x2*x47;
-    const ur5_fp_vec x73 = x15*x3;
-    const ur5_fp_vec x74 = x3*x32;
-    const ur5_fp_vec x75 = x3*x47;
-    const ur5_fp_vec x76 = x22 - x70;
-    const ur5_fp_vec x77 = x42 - x71;
-    const ur5_fp_vec x78 = x56 - x72;
-    const ur5_fp_vec x79 = x67 + x73;
-    const ur5_fp_vec x80 = x68 + x74;
-    const ur5_fp_vec x81 = x69 + x75;
-    (void)q;
-    pos[0] = x79;
-    pos[1] = x76;
-    pos[2] = d1 - x29;
-    pos[3] = x80;
-    pos[4] = x77;
-    pos[5] = d1 - x45;
-    pos[6] = x81;
-    pos[7] = x78;
-    pos[8] = d1 - x59;
-    jac[0] = -x76;
-    jac[1] = x2*x29;
-    jac[2] = x2*x28;
-    jac[3] = x2*x27;
-    jac[4] = -x18*x3 + x2*x60;
-    jac[5] = ur5_fp_splat(0.0);
-    jac[6] = x79;
-    jac[7] = x29*x3;
-    jac[8] = x28*x3;
-    jac[9] = x27*x3;
-    jac[10] = x18*x2 + x3*x60;
-    jac[11] = ur5_fp_splat(0.0);
-    jac[12] = ur5_fp_splat(0.0);
-    jac[13] = x21;
-    jac[14] = x20;
-    jac[15] = x19;
-    jac[16] = x14*x5;
-    jac[17] = ur5_fp_splat(0.0);
-    jac[18] = -x77;
-    jac[19] = x2*x45;
-    jac[20] = x2*x44;
-    jac[21] = x2*x43;
-    jac[22] = -x3*x34 + x61*x65;
-    jac[23] = x2*x62 - x3*x46;
-    jac[24] = x80;
-    jac[25] = x3*x45;
-    jac[26] = x3*x44;
-    jac[27] = x3*x43;
-    jac[28] = x2*x34 + x61*x66;
-    jac[29] = x2*x46 + x3*x62;
-    jac[30] = ur5_fp_splat(0.0);
-    jac[31] = x41;
-    jac[32] = x40;
-    jac[33] = x39;
-    jac[34] = x5*x61;
-    jac[35] = -x30*x4 + x48*x5;
-    jac[36] = -x78;
-    jac[37] = x2*x59;
-    jac[38] = x2*x58;
-    jac[39] = x2*x57;
-    jac[40] = x3*x49 + x63*x65;
-    jac[41] = x2*x64 + x3*x31;
-    jac[42] = x81;
-    jac[43] = x3*x59;
-    jac[44] = x3*x58;
-    jac[45] = x3*x57;
-    jac[46] = -x2*x49 + x63*x66;
-    jac[47] = -x2*x31 + x3*x64;
-    jac[48] = ur5_fp_splat(0.0);
-    jac[49] = x55;
-    jac[50] = x54;
-    jac[51] = x53;
-    jac[52] = x5*x63;
-    jac[53] = x33*x5 - x35*x4;
-}
-
-/* sc at q from sc0 at q0, lane by lane as ur5_pose_turn and ur5_pose_trig: the lanes of go
- * turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
- * set. */
-UR5_FP_INLINE void ur5_pose_vturn(
-    const ur5_fp_vec q0[6],
-    const ur5_fp_vec q[6],
-    const ur5_fp_vec sc0[12],
-    ur5_fp_vec sc[12],
-    ur5_fp_mask go,
-    ur5_fp_mask refresh)
-{
-    const ur5_fp_vec x0 = q[2] + q[1];
-    const ur5_fp_vec x1 = q[3] + x0;
-    const ur5_fp_mask e0 = ur5_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
-    const ur5_fp_mask e1 = ur5_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]) + (q[3] - q0[3]),
-        sc + 2);
-    const ur5_fp_mask e2 = ur5_fp_vturn(sc0 + 4, q[4] - q0[4], sc + 4);
-    const ur5_fp_mask e3 = ur5_fp_vturn(sc0 + 6, q[5] - q0[5], sc + 6);
-    const ur5_fp_mask e4 = ur5_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const ur5_fp_mask e5 = ur5_fp_vturn(sc0 + 10, (q[1] - q0[1]) + (q[2] - q0[2]), sc + 10);
-    const ur5_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4 | e5);
-    if (ur5_fp_any(exact)) {
-        int l;
-        for (l = 0; l < UR5_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                ur5_real ql[6];
-                ur5_real scl[12];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ur5_pose_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-                sc[10][l] = scl[10];
-                sc[11][l] = scl[11];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[0][l]);
-                    sc[1][l] = cos(q[0][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(x1[l]);
-                    sc[3][l] = cos(x1[l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[4][l]);
-                    sc[5][l] = cos(q[4][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(q[5][l]);
-                    sc[7][l] = cos(q[5][l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-                if (e5[l]) {
-                    sc[10][l] = sin(x0[l]);
-                    sc[11][l] = cos(x0[l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-UR5_FP_INLINE ur5_fp_vec ur5_pose_vresidual(
-    const ur5_fp_vec pos[9],
-    const ur5_fp_vec x[9],
-    ur5_fp_vec r[9])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    r[6] = pos[6] - x[6];
-    r[7] = pos[7] - x[7];
-    r[8] = pos[8] - x[8];
-    const ur5_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3] + r[4] * r[4]
-        + r[5] * r[5] + r[6] * r[6] + r[7] * r[7] + r[8] * r[8];
-    return ur5_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-UR5_FP_INLINE void ur5_pose_vdirection(const ur5_pose_pack *pk, ur5_fp_vec d[6])
-{
-    const ur5_fp_vec e0 = pk->r[0];
-    const ur5_fp_vec e1 = pk->r[1];
-    const ur5_fp_vec e2 = pk->r[2];
-    const ur5_fp_vec e3 = pk->r[3];
-    const ur5_fp_vec e4 = pk->r[4];
-    const ur5_fp_vec e5 = pk->r[5];
-    const ur5_fp_vec e6 = pk->r[6];
-    const ur5_fp_vec e7 = pk->r[7];
-    const ur5_fp_vec e8 = pk->r[8];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
-    /* point 'pose_x' */
-    d[0] += pk->jac[18] * e3 + pk->jac[24] * e4 + pk->jac[30] * e5;
-    d[1] += pk->jac[19] * e3 + pk->jac[25] * e4 + pk->jac[31] * e5;
-    d[2] += pk->jac[20] * e3 + pk->jac[26] * e4 + pk->jac[32] * e5;
-    d[3] += pk->jac[21] * e3 + pk->jac[27] * e4 + pk->jac[33] * e5;
-    d[4] += pk->jac[22] * e3 + pk->jac[28] * e4 + pk->jac[34] * e5;
-    d[5] += pk->jac[23] * e3 + pk->jac[29] * e4 + pk->jac[35] * e5;
-    /* point 'pose_y' */
-    d[0] += pk->jac[36] * e6 + pk->jac[42] * e7 + pk->jac[48] * e8;
-    d[1] += pk->jac[37] * e6 + pk->jac[43] * e7 + pk->jac[49] * e8;
-    d[2] += pk->jac[38] * e6 + pk->jac[44] * e7 + pk->jac[50] * e8;
-    d[3] += pk->jac[39] * e6 + pk->jac[45] * e7 + pk->jac[51] * e8;
-    d[4] += pk->jac[40] * e6 + pk->jac[46] * e7 + pk->jac[52] * e8;
-    d[5] += pk->jac[41] * e6 + pk->jac[47] * e7 + pk->jac[53] * e8;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-UR5_FP_INLINE void ur5_pose_vclamp(ur5_fp_vec q[6])
-{
-    q[0] = ur5_fp_blend(q[0] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[0] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[0]));
-    q[1] = ur5_fp_blend(q[1] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[1] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[1]));
-    q[2] = ur5_fp_blend(q[2] < -3.141592653589793, ur5_fp_splat(-3.141592653589793),
-            ur5_fp_blend(q[2] > 3.141592653589793, ur5_fp_splat(3.141592653589793), q[2]));
-    q[3] = ur5_fp_blend(q[3] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[3] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[3]));
-    q[4] = ur5_fp_blend(q[4] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[4] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[4]));
-    q[5] = ur5_fp_blend(q[5] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[5] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[5]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-UR5_FP_INLINE void ur5_pose_pack_stop(ur5_pose_pack *pk, ur5_fp_mask m, ur5_fp_status status)
-{
-    int l;
-    if (!ur5_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < UR5_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * ur5_pose_iterate; 1 while a lane goes on. */
-UR5_FP_INLINE int ur5_pose_pack_iterate(
-    ur5_pose_pack *pk,
-    const ur5_fp_vec x[9],
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    ur5_fp_vec d[6];
-    ur5_fp_vec q0[6];
-    ur5_fp_vec sc0[12];
-    ur5_fp_vec err;
-    const ur5_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    ur5_fp_mask go = pk->live & ~converged;
-    ur5_fp_mask failed;
-    ur5_fp_mask accepted;
-    ur5_pose_pack_stop(pk, converged, UR5_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        ur5_pose_pack_stop(pk, go, UR5_FP_MAX_ITER);
-        go = (ur5_fp_mask){0};
-    }
-    pk->live = go;
-    if (!ur5_fp_any(go)) {
+    ur5_pose_lane lane;
+    if (!ur5_pose_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    ur5_pose_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    {
-        const ur5_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-    }
-    if (cfg->clamp) {
-        ur5_pose_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
-    ur5_pose_pack_stop(pk, failed, UR5_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    sc0[10] = pk->sc[10];
-    sc0[11] = pk->sc[11];
-    ur5_pose_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    ur5_pose_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = ur5_pose_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = ur5_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = ur5_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = ur5_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = ur5_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = ur5_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = ur5_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->sc[0] = ur5_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = ur5_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = ur5_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = ur5_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = ur5_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = ur5_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = ur5_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = ur5_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = ur5_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = ur5_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->sc[10] = ur5_fp_blend(accepted, pk->sc[10], sc0[10]);
-    pk->sc[11] = ur5_fp_blend(accepted, pk->sc[11], sc0[11]);
-    pk->err = ur5_fp_blend(accepted, err, pk->err);
-    ur5_pose_pack_stop(pk, failed, UR5_FP_DIVERGED);
-    pk->turns = ur5_fp_blend(accepted, ur5_fp_blend(pk->turns == 63.0, ur5_fp_splat(0.0), pk->turns
-            + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (ur5_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return ur5_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void ur5_pose_pack_load(ur5_pose_pack *pk, int l, const ur5_pose_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = UR5_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 54; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (ur5_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 12; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 54; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 9; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as ur5_pose_start_step (lane l: trajectory first
- * + l of q_trajs[count][steps], its results so far). */
-UR5_FP_INLINE void ur5_pose_pack_start(
-    ur5_pose_pack *pk,
-    size_t k,
-    const ur5_fp_vec x[9],
-    const ur5_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        ur5_fp_vec q0[6];
-        ur5_fp_vec sc0[12];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        sc0[10] = pk->sc[10];
-        sc0[11] = pk->sc[11];
-        for (l = 0; l < UR5_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const ur5_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
-                const ur5_real *last = traj + (k - 1) * 6;
-                const ur5_real *before = traj + (k - 2) * 6;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-            }
-        }
-        if (cfg->clamp) {
-            ur5_pose_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        ur5_pose_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = ur5_fp_blend(pk->valid, ur5_fp_blend(pk->turns == 63.0, ur5_fp_splat(0.0),
-                pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        ur5_pose_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = ur5_pose_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, UR5_FP_PACKS packs of UR5_FP_PACK at a time in lock step (inputs
- * already checked except per-trajectory finiteness); each gets what track gives it. */
-static ur5_fp_status ur5_pose_pack_run(
-    size_t count,
-    size_t steps,
-    const ur5_real *x_trajs,
-    const ur5_real *q0s,
-    ur5_real *q_trajs,
-    ur5_real *err,
-    const ur5_params *p,
-    const ur5_fp_config *cfg,
-    ur5_fp_report *reports)
-{
-    ur5_pose_lane ln;
-    ur5_pose_pack pk[UR5_FP_PACKS];
-    const size_t group = (size_t)(UR5_FP_PACKS * UR5_FP_PACK);
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < UR5_FP_PACKS; ++g) {
-            for (l = 0; l < UR5_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                if (b >= count) {
-                    ur5_pose_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!ur5_pose_open(&ln, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-                    worst = UR5_FP_BAD_INPUT;
-                }
-                ur5_pose_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            ur5_fp_vec x[UR5_FP_PACKS][9];
-            int busy[UR5_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                        const ur5_real *target = x_trajs + (b * steps + k) * 9;
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 9; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                ur5_pose_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * UR5_FP_PACK),
-                    steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < UR5_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = ur5_pose_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                        ur5_real *q_out = q_trajs + (b * steps + k) * 6;
-                        ur5_real ql[6];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        ur5_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], ur5_pose_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const ur5_fp_solver ur5_pose_solver = {
+    9,
+    &ur5_pose_config,
+    0,
+    ur5_fp_inputs_ok,
+    ur5_pose_follow,
+    ur5_pose_limit,
+};
 
 void ur5_pose_target(const ur5_real T[16], ur5_real x[UR5_POSE_DIM])
 {
@@ -1623,39 +1035,7 @@ ur5_fp_status ur5_pose_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_real q_out[6];
-    ur5_fp_status status;
-    if (cfg == NULL) {
-        cfg = &ur5_pose_config;
-    }
-    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = ur5_pose_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == UR5_FP_BAD_INPUT) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void ur5_pose_seed(int gn_index, ur5_real q[6])
-{
-    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
-    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
-    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
-    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
-    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
+    return ur5_fp_solve(&ur5_pose_solver, x_target, q, p, cfg, rep);
 }
 
 ur5_fp_status ur5_pose_solve_restarts(
@@ -1667,63 +1047,10 @@ ur5_fp_status ur5_pose_solve_restarts(
     ur5_fp_report *rep,
     int *used)
 {
-    ur5_fp_report gn_now;
-    ur5_fp_report gn_best;
-    ur5_real gn_start[6];
-    ur5_real gn_kept[6];
-    ur5_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    status = ur5_pose_solve(x_target, q, p, cfg, &gn_best);
-    if (status == UR5_FP_BAD_INPUT) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
-        ur5_fp_status gn_attempt;
-        ur5_pose_seed(i, gn_start);
-        gn_attempt = ur5_pose_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return ur5_fp_solve_restarts(&ur5_pose_solver, x_target, q, restarts, p, cfg, rep, used);
 }
 
+#ifndef UR5_FP_BATCH
 ur5_fp_status ur5_pose_track_batch_report(
     size_t count,
     size_t steps,
@@ -1735,35 +1062,10 @@ ur5_fp_status ur5_pose_track_batch_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &ur5_pose_config;
-    }
-    if (count == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    #if UR5_FP_SIMD
-    return ur5_pose_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (UR5_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        ur5_fp_status worst = UR5_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const ur5_fp_status status = ur5_pose_follow(steps, x_trajs + b * steps * 9,
-                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return ur5_pose_run(UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #endif
+    return ur5_fp_track_batch(&ur5_pose_solver, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
+#endif
 
 ur5_fp_status ur5_pose_track_batch(
     size_t count,
@@ -1788,16 +1090,7 @@ ur5_fp_status ur5_pose_track_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &ur5_pose_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    return ur5_pose_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return ur5_fp_track(&ur5_pose_solver, steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 ur5_fp_status ur5_pose_track(
@@ -1820,26 +1113,7 @@ ur5_fp_status ur5_pose_limits(
     const ur5_params *p,
     ur5_real *limits)
 {
-    ur5_pose_lane lane;
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !ur5_fp_inputs_ok(&ur5_pose_config, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (ur5_pose_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = UR5_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return ur5_fp_limits(&ur5_pose_solver, count, steps, x_trajs, q0s, p, limits);
 }
 
 /* ---- solver 'ik' (transposed, 9 task rows) ---- */
@@ -2285,52 +1559,6 @@ static int ur5_ik_inputs_ok(const ur5_fp_config *cfg, const ur5_params *p)
         && cfg->avoid >= 0.0;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-UR5_FP_INLINE void ur5_ik_clamp(ur5_real q[6])
-{
-    if (q[0] < -6.283185307179586) {
-        q[0] = -6.283185307179586;
-    } else if (q[0] > 6.283185307179586) {
-        q[0] = 6.283185307179586;
-    }
-    if (q[1] < -6.283185307179586) {
-        q[1] = -6.283185307179586;
-    } else if (q[1] > 6.283185307179586) {
-        q[1] = 6.283185307179586;
-    }
-    if (q[2] < -3.141592653589793) {
-        q[2] = -3.141592653589793;
-    } else if (q[2] > 3.141592653589793) {
-        q[2] = 3.141592653589793;
-    }
-    if (q[3] < -6.283185307179586) {
-        q[3] = -6.283185307179586;
-    } else if (q[3] > 6.283185307179586) {
-        q[3] = 6.283185307179586;
-    }
-    if (q[4] < -6.283185307179586) {
-        q[4] = -6.283185307179586;
-    } else if (q[4] > 6.283185307179586) {
-        q[4] = 6.283185307179586;
-    }
-    if (q[5] < -6.283185307179586) {
-        q[5] = -6.283185307179586;
-    } else if (q[5] > 6.283185307179586) {
-        q[5] = 6.283185307179586;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-UR5_FP_INLINE int ur5_ik_limited(const ur5_real q[6])
-{
-    return q[0] <= -6.283185307179586 || q[0] >= 6.283185307179586
-        || q[1] <= -6.283185307179586 || q[1] >= 6.283185307179586
-        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793
-        || q[3] <= -6.283185307179586 || q[3] >= 6.283185307179586
-        || q[4] <= -6.283185307179586 || q[4] >= 6.283185307179586
-        || q[5] <= -6.283185307179586 || q[5] >= 6.283185307179586;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -2374,7 +1602,7 @@ UR5_FP_INLINE int ur5_ik_iterate(
     st->v[4] = 0.0;
     st->v[5] = 0.0;
     if (cfg->clamp) {
-        ur5_ik_clamp(st->q);
+        ur5_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -2547,84 +1775,7 @@ UR5_FP_INLINE void ur5_ik_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_ik_limited(st->q));
-}
-
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void ur5_ik_advance(
-    ur5_ik_lane *ln,
-    const ur5_real x[9],
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    ln->active = ur5_ik_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static ur5_fp_status ur5_ik_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const ur5_real *x_trajs,
-    const ur5_real *q0s,
-    ur5_real *q_trajs,
-    ur5_real *err,
-    const ur5_params *p,
-    const ur5_fp_config *cfg,
-    ur5_fp_report *reports)
-{
-    ur5_ik_lane lanes[UR5_FP_LANES];
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!ur5_ik_open(&lanes[g], steps, x_trajs + (first + g) * steps * 9,
-                q0s + (first + g) * 6, p)) {
-                worst = UR5_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const ur5_real *x = x_trajs + (b * steps + k) * 9;
-                    ur5_ik_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    ur5_ik_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const ur5_real *x = x_trajs + ((first + g) * steps + k) * 9;
-                        ur5_ik_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    ur5_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    ur5_real *e = err != NULL ? err + b * steps : NULL;
-                    ur5_ik_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
+    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_fp_limited(st->q));
 }
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
@@ -2661,6 +1812,31 @@ static ur5_fp_status ur5_ik_follow(
     return worst;
 }
 
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int ur5_ik_limit(
+    size_t steps,
+    const ur5_real *x,
+    const ur5_real *q0,
+    const ur5_params *p,
+    ur5_real *limit)
+{
+    ur5_ik_lane lane;
+    if (!ur5_ik_open(&lane, steps, x, q0, p)) {
+        return 0;
+    }
+    *limit = lane.limit;
+    return 1;
+}
+
+static const ur5_fp_solver ur5_ik_solver = {
+    9,
+    &ur5_ik_config,
+    1,
+    ur5_ik_inputs_ok,
+    ur5_ik_follow,
+    ur5_ik_limit,
+};
+
 void ur5_ik_target(const ur5_real T[16], ur5_real x[UR5_IK_DIM])
 {
     x[0] = T[3];
@@ -2681,42 +1857,7 @@ ur5_fp_status ur5_ik_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_real q_out[6];
-    ur5_fp_status status;
-    if (cfg == NULL) {
-        cfg = &ur5_ik_config;
-    }
-    if (x_target == NULL || q == NULL || !ur5_ik_inputs_ok(cfg, p)) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    ur5_fp_config gn_cold = *cfg;
-    gn_cold.avoid = 0.0;
-    cfg = &gn_cold;
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = ur5_ik_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == UR5_FP_BAD_INPUT) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void ur5_ik_seed(int gn_index, ur5_real q[6])
-{
-    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
-    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
-    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
-    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
-    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
+    return ur5_fp_solve(&ur5_ik_solver, x_target, q, p, cfg, rep);
 }
 
 ur5_fp_status ur5_ik_solve_restarts(
@@ -2728,63 +1869,10 @@ ur5_fp_status ur5_ik_solve_restarts(
     ur5_fp_report *rep,
     int *used)
 {
-    ur5_fp_report gn_now;
-    ur5_fp_report gn_best;
-    ur5_real gn_start[6];
-    ur5_real gn_kept[6];
-    ur5_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    status = ur5_ik_solve(x_target, q, p, cfg, &gn_best);
-    if (status == UR5_FP_BAD_INPUT) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
-        ur5_fp_status gn_attempt;
-        ur5_ik_seed(i, gn_start);
-        gn_attempt = ur5_ik_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return ur5_fp_solve_restarts(&ur5_ik_solver, x_target, q, restarts, p, cfg, rep, used);
 }
 
+#ifndef UR5_FP_BATCH
 ur5_fp_status ur5_ik_track_batch_report(
     size_t count,
     size_t steps,
@@ -2796,31 +1884,10 @@ ur5_fp_status ur5_ik_track_batch_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &ur5_ik_config;
-    }
-    if (count == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_ik_inputs_ok(cfg, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    if (UR5_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        ur5_fp_status worst = UR5_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const ur5_fp_status status = ur5_ik_follow(steps, x_trajs + b * steps * 9, q0s + b * 6,
-                q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return ur5_ik_run(UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
+    return ur5_fp_track_batch(&ur5_ik_solver, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
+#endif
 
 ur5_fp_status ur5_ik_track_batch(
     size_t count,
@@ -2845,16 +1912,7 @@ ur5_fp_status ur5_ik_track_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &ur5_ik_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_ik_inputs_ok(cfg, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    return ur5_ik_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return ur5_fp_track(&ur5_ik_solver, steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 ur5_fp_status ur5_ik_track(
@@ -2877,26 +1935,7 @@ ur5_fp_status ur5_ik_limits(
     const ur5_params *p,
     ur5_real *limits)
 {
-    ur5_ik_lane lane;
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !ur5_ik_inputs_ok(&ur5_ik_config, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (ur5_ik_open(&lane, steps, x_trajs + b * steps * 9, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = UR5_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return ur5_fp_limits(&ur5_ik_solver, count, steps, x_trajs, q0s, p, limits);
 }
 
 /* ---- solver 'tool' (transposed, 3 task rows) ---- */
@@ -3058,52 +2097,6 @@ UR5_FP_INLINE void ur5_tool_direction(const ur5_tool_state *st, ur5_real d[6])
     d[5] = st->jac[5] * e0 + st->jac[11] * e1 + st->jac[17] * e2;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-UR5_FP_INLINE void ur5_tool_clamp(ur5_real q[6])
-{
-    if (q[0] < -6.283185307179586) {
-        q[0] = -6.283185307179586;
-    } else if (q[0] > 6.283185307179586) {
-        q[0] = 6.283185307179586;
-    }
-    if (q[1] < -6.283185307179586) {
-        q[1] = -6.283185307179586;
-    } else if (q[1] > 6.283185307179586) {
-        q[1] = 6.283185307179586;
-    }
-    if (q[2] < -3.141592653589793) {
-        q[2] = -3.141592653589793;
-    } else if (q[2] > 3.141592653589793) {
-        q[2] = 3.141592653589793;
-    }
-    if (q[3] < -6.283185307179586) {
-        q[3] = -6.283185307179586;
-    } else if (q[3] > 6.283185307179586) {
-        q[3] = 6.283185307179586;
-    }
-    if (q[4] < -6.283185307179586) {
-        q[4] = -6.283185307179586;
-    } else if (q[4] > 6.283185307179586) {
-        q[4] = 6.283185307179586;
-    }
-    if (q[5] < -6.283185307179586) {
-        q[5] = -6.283185307179586;
-    } else if (q[5] > 6.283185307179586) {
-        q[5] = 6.283185307179586;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-UR5_FP_INLINE int ur5_tool_limited(const ur5_real q[6])
-{
-    return q[0] <= -6.283185307179586 || q[0] >= 6.283185307179586
-        || q[1] <= -6.283185307179586 || q[1] >= 6.283185307179586
-        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793
-        || q[3] <= -6.283185307179586 || q[3] >= 6.283185307179586
-        || q[4] <= -6.283185307179586 || q[4] >= 6.283185307179586
-        || q[5] <= -6.283185307179586 || q[5] >= 6.283185307179586;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -3165,7 +2158,7 @@ UR5_FP_INLINE int ur5_tool_iterate(
     }
     #endif
     if (cfg->clamp) {
-        ur5_tool_clamp(st->q);
+        ur5_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -3312,7 +2305,7 @@ UR5_FP_INLINE void ur5_tool_start_step(
         st->q[4] = 2.0 * last[4] - before[4];
         st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            ur5_tool_clamp(st->q);
+            ur5_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -3348,87 +2341,8 @@ UR5_FP_INLINE void ur5_tool_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_tool_limited(st->q));
+    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_fp_limited(st->q));
 }
-
-#if !UR5_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void ur5_tool_advance(
-    ur5_tool_lane *ln,
-    const ur5_real x[3],
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    ln->active = ur5_tool_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static ur5_fp_status ur5_tool_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const ur5_real *x_trajs,
-    const ur5_real *q0s,
-    ur5_real *q_trajs,
-    ur5_real *err,
-    const ur5_params *p,
-    const ur5_fp_config *cfg,
-    ur5_fp_report *reports)
-{
-    ur5_tool_lane lanes[UR5_FP_LANES];
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!ur5_tool_open(&lanes[g], steps, x_trajs + (first + g) * steps * 3,
-                q0s + (first + g) * 6, p)) {
-                worst = UR5_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const ur5_real *x = x_trajs + (b * steps + k) * 3;
-                    ur5_tool_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    ur5_tool_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const ur5_real *x = x_trajs + ((first + g) * steps + k) * 3;
-                        ur5_tool_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    ur5_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    ur5_real *e = err != NULL ? err + b * steps : NULL;
-                    ur5_tool_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -3464,535 +2378,30 @@ static ur5_fp_status ur5_tool_follow(
     return worst;
 }
 
-#if UR5_FP_SIMD
-/* UR5_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    ur5_fp_vec q[6];
-    ur5_fp_vec sc[10];
-    ur5_fp_vec pos[3];
-    ur5_fp_vec jac[18];
-    ur5_fp_vec r[3];
-    ur5_fp_vec err;
-    ur5_fp_vec limit;
-    ur5_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    ur5_fp_mask live; /* iterating this step */
-    ur5_fp_mask valid; /* a trajectory, opened */
-    int k[UR5_FP_PACK]; /* iterations of this target, at its stop */
-    ur5_fp_status status[UR5_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} ur5_tool_pack;
-
-/* The task's stacked positions and Jacobians (jac[3 x 6] row-major) with the sin and cos of its
- * angles read from sc (position and position Jacobian of point 'tool', sharing subexpressions). */
-UR5_FP_INLINE void ur5_tool_vtask(
-    const ur5_fp_vec q[6],
-    const ur5_fp_vec sc[10],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int ur5_tool_limit(
+    size_t steps,
+    const ur5_real *x,
+    const ur5_real *q0,
     const ur5_params *p,
-    ur5_fp_vec pos[3],
-    ur5_fp_vec jac[18])
+    ur5_real *limit)
 {
-    const ur5_fp_vec x2 = sc[1];
-    const ur5_fp_vec x3 = sc[0];
-    const ur5_fp_vec x4 = sc[3];
-    const ur5_fp_vec x5 = sc[2];
-    const ur5_fp_vec x6 = sc[5];
-    const ur5_fp_vec x7 = sc[4];
-    const ur5_fp_vec x8 = sc[7];
-    const ur5_fp_vec x9 = sc[6];
-    const ur5_fp_vec x10 = sc[9];
-    const ur5_fp_vec x11 = sc[8];
-    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
-    const ur5_real d1 = params->d1;
-    const ur5_real a2 = params->a2;
-    const ur5_real a3 = params->a3;
-    const ur5_real d4 = params->d4;
-    const ur5_real d5 = params->d5;
-    const ur5_real d6 = params->d6;
-    const ur5_fp_vec x12 = -d6*x6;
-    const ur5_fp_vec x13 = d4 - x12;
-    const ur5_fp_vec x14 = d6*x7;
-    const ur5_fp_vec x15 = d5*x5 - x14*x4;
-    const ur5_fp_vec x16 = a3*x8 + x15;
-    const ur5_fp_vec x17 = a2*x10 + x16;
-    const ur5_fp_vec x18 = x17*x3;
-    const ur5_fp_vec x19 = a3*x9;
-    const ur5_fp_vec x20 = d5*x4;
-    const ur5_fp_vec x21 = x14*x5;
-    const ur5_fp_vec x22 = x20 + x21;
-    const ur5_fp_vec x23 = -x19 + x22;
-    const ur5_fp_vec x24 = -a2*x11 + x23;
-    const ur5_fp_vec x25 = x12*x4;
-    const ur5_fp_vec x26 = x17*x2;
-    const ur5_fp_vec x27 = x13*x2;
-    const ur5_fp_vec x28 = x13*x3;
-    const ur5_fp_vec x29 = x18 - x27;
-    const ur5_fp_vec x30 = x26 + x28;
-    (void)q;
-    pos[0] = x30;
-    pos[1] = x29;
-    pos[2] = d1 - x24;
-    jac[0] = -x29;
-    jac[1] = x2*x24;
-    jac[2] = x2*x23;
-    jac[3] = x2*x22;
-    jac[4] = -x14*x3 + x2*x25;
-    jac[5] = ur5_fp_splat(0.0);
-    jac[6] = x30;
-    jac[7] = x24*x3;
-    jac[8] = x23*x3;
-    jac[9] = x22*x3;
-    jac[10] = x14*x2 + x25*x3;
-    jac[11] = ur5_fp_splat(0.0);
-    jac[12] = ur5_fp_splat(0.0);
-    jac[13] = x17;
-    jac[14] = x16;
-    jac[15] = x15;
-    jac[16] = x12*x5;
-    jac[17] = ur5_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as ur5_tool_turn and ur5_tool_trig: the lanes of go
- * turned, or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is
- * set. */
-UR5_FP_INLINE void ur5_tool_vturn(
-    const ur5_fp_vec q0[6],
-    const ur5_fp_vec q[6],
-    const ur5_fp_vec sc0[10],
-    ur5_fp_vec sc[10],
-    ur5_fp_mask go,
-    ur5_fp_mask refresh)
-{
-    const ur5_fp_vec x0 = q[2] + q[1];
-    const ur5_fp_vec x1 = q[3] + x0;
-    const ur5_fp_mask e0 = ur5_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
-    const ur5_fp_mask e1 = ur5_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]) + (q[3] - q0[3]),
-        sc + 2);
-    const ur5_fp_mask e2 = ur5_fp_vturn(sc0 + 4, q[4] - q0[4], sc + 4);
-    const ur5_fp_mask e3 = ur5_fp_vturn(sc0 + 6, (q[1] - q0[1]) + (q[2] - q0[2]), sc + 6);
-    const ur5_fp_mask e4 = ur5_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const ur5_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4);
-    if (ur5_fp_any(exact)) {
-        int l;
-        for (l = 0; l < UR5_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                ur5_real ql[6];
-                ur5_real scl[10];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ur5_tool_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[0][l]);
-                    sc[1][l] = cos(q[0][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(x1[l]);
-                    sc[3][l] = cos(x1[l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[4][l]);
-                    sc[5][l] = cos(q[4][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(x0[l]);
-                    sc[7][l] = cos(x0[l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-UR5_FP_INLINE ur5_fp_vec ur5_tool_vresidual(
-    const ur5_fp_vec pos[3],
-    const ur5_fp_vec x[3],
-    ur5_fp_vec r[3])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    const ur5_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    return ur5_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-UR5_FP_INLINE void ur5_tool_vdirection(const ur5_tool_pack *pk, ur5_fp_vec d[6])
-{
-    const ur5_fp_vec e0 = pk->r[0];
-    const ur5_fp_vec e1 = pk->r[1];
-    const ur5_fp_vec e2 = pk->r[2];
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-UR5_FP_INLINE void ur5_tool_vclamp(ur5_fp_vec q[6])
-{
-    q[0] = ur5_fp_blend(q[0] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[0] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[0]));
-    q[1] = ur5_fp_blend(q[1] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[1] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[1]));
-    q[2] = ur5_fp_blend(q[2] < -3.141592653589793, ur5_fp_splat(-3.141592653589793),
-            ur5_fp_blend(q[2] > 3.141592653589793, ur5_fp_splat(3.141592653589793), q[2]));
-    q[3] = ur5_fp_blend(q[3] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[3] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[3]));
-    q[4] = ur5_fp_blend(q[4] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[4] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[4]));
-    q[5] = ur5_fp_blend(q[5] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[5] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[5]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-UR5_FP_INLINE void ur5_tool_pack_stop(ur5_tool_pack *pk, ur5_fp_mask m, ur5_fp_status status)
-{
-    int l;
-    if (!ur5_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < UR5_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * ur5_tool_iterate; 1 while a lane goes on. */
-UR5_FP_INLINE int ur5_tool_pack_iterate(
-    ur5_tool_pack *pk,
-    const ur5_fp_vec x[3],
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    ur5_fp_vec d[6];
-    ur5_fp_vec q0[6];
-    ur5_fp_vec sc0[10];
-    ur5_fp_vec err;
-    const ur5_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    ur5_fp_mask go = pk->live & ~converged;
-    ur5_fp_mask failed;
-    ur5_fp_mask accepted;
-    ur5_tool_pack_stop(pk, converged, UR5_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        ur5_tool_pack_stop(pk, go, UR5_FP_MAX_ITER);
-        go = (ur5_fp_mask){0};
-    }
-    pk->live = go;
-    if (!ur5_fp_any(go)) {
+    ur5_tool_lane lane;
+    if (!ur5_tool_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    ur5_tool_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    {
-        const ur5_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-    }
-    if (cfg->clamp) {
-        ur5_tool_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
-    ur5_tool_pack_stop(pk, failed, UR5_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    ur5_tool_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    ur5_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = ur5_tool_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = ur5_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = ur5_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = ur5_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = ur5_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = ur5_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = ur5_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->sc[0] = ur5_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = ur5_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = ur5_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = ur5_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = ur5_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = ur5_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = ur5_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = ur5_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = ur5_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = ur5_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->err = ur5_fp_blend(accepted, err, pk->err);
-    ur5_tool_pack_stop(pk, failed, UR5_FP_DIVERGED);
-    pk->turns = ur5_fp_blend(accepted, ur5_fp_blend(pk->turns == 63.0, ur5_fp_splat(0.0), pk->turns
-            + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (ur5_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return ur5_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void ur5_tool_pack_load(ur5_tool_pack *pk, int l, const ur5_tool_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = UR5_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 10; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 18; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (ur5_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 10; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 18; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 3; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as ur5_tool_start_step (lane l: trajectory first
- * + l of q_trajs[count][steps], its results so far). */
-UR5_FP_INLINE void ur5_tool_pack_start(
-    ur5_tool_pack *pk,
-    size_t k,
-    const ur5_fp_vec x[3],
-    const ur5_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        ur5_fp_vec q0[6];
-        ur5_fp_vec sc0[10];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        for (l = 0; l < UR5_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const ur5_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
-                const ur5_real *last = traj + (k - 1) * 6;
-                const ur5_real *before = traj + (k - 2) * 6;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-            }
-        }
-        if (cfg->clamp) {
-            ur5_tool_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        ur5_tool_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = ur5_fp_blend(pk->valid, ur5_fp_blend(pk->turns == 63.0, ur5_fp_splat(0.0),
-                pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        ur5_tool_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = ur5_tool_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, UR5_FP_PACKS packs of UR5_FP_PACK at a time in lock step (inputs
- * already checked except per-trajectory finiteness); each gets what track gives it. */
-static ur5_fp_status ur5_tool_pack_run(
-    size_t count,
-    size_t steps,
-    const ur5_real *x_trajs,
-    const ur5_real *q0s,
-    ur5_real *q_trajs,
-    ur5_real *err,
-    const ur5_params *p,
-    const ur5_fp_config *cfg,
-    ur5_fp_report *reports)
-{
-    ur5_tool_lane ln;
-    ur5_tool_pack pk[UR5_FP_PACKS];
-    const size_t group = (size_t)(UR5_FP_PACKS * UR5_FP_PACK);
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < UR5_FP_PACKS; ++g) {
-            for (l = 0; l < UR5_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                if (b >= count) {
-                    ur5_tool_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!ur5_tool_open(&ln, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-                    worst = UR5_FP_BAD_INPUT;
-                }
-                ur5_tool_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            ur5_fp_vec x[UR5_FP_PACKS][3];
-            int busy[UR5_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                        const ur5_real *target = x_trajs + (b * steps + k) * 3;
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 3; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                ur5_tool_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * UR5_FP_PACK),
-                    steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < UR5_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = ur5_tool_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                        ur5_real *q_out = q_trajs + (b * steps + k) * 6;
-                        ur5_real ql[6];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        ur5_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], ur5_tool_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const ur5_fp_solver ur5_tool_solver = {
+    3,
+    &ur5_tool_config,
+    0,
+    ur5_fp_inputs_ok,
+    ur5_tool_follow,
+    ur5_tool_limit,
+};
 
 ur5_fp_status ur5_tool_solve(
     const ur5_real x_target[3],
@@ -4001,39 +2410,7 @@ ur5_fp_status ur5_tool_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_real q_out[6];
-    ur5_fp_status status;
-    if (cfg == NULL) {
-        cfg = &ur5_tool_config;
-    }
-    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = ur5_tool_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == UR5_FP_BAD_INPUT) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void ur5_tool_seed(int gn_index, ur5_real q[6])
-{
-    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
-    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
-    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
-    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
-    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
+    return ur5_fp_solve(&ur5_tool_solver, x_target, q, p, cfg, rep);
 }
 
 ur5_fp_status ur5_tool_solve_restarts(
@@ -4045,63 +2422,10 @@ ur5_fp_status ur5_tool_solve_restarts(
     ur5_fp_report *rep,
     int *used)
 {
-    ur5_fp_report gn_now;
-    ur5_fp_report gn_best;
-    ur5_real gn_start[6];
-    ur5_real gn_kept[6];
-    ur5_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    status = ur5_tool_solve(x_target, q, p, cfg, &gn_best);
-    if (status == UR5_FP_BAD_INPUT) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
-        ur5_fp_status gn_attempt;
-        ur5_tool_seed(i, gn_start);
-        gn_attempt = ur5_tool_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return ur5_fp_solve_restarts(&ur5_tool_solver, x_target, q, restarts, p, cfg, rep, used);
 }
 
+#ifndef UR5_FP_BATCH
 ur5_fp_status ur5_tool_track_batch_report(
     size_t count,
     size_t steps,
@@ -4113,35 +2437,10 @@ ur5_fp_status ur5_tool_track_batch_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &ur5_tool_config;
-    }
-    if (count == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    #if UR5_FP_SIMD
-    return ur5_tool_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (UR5_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        ur5_fp_status worst = UR5_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const ur5_fp_status status = ur5_tool_follow(steps, x_trajs + b * steps * 3,
-                q0s + b * 6, q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return ur5_tool_run(UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #endif
+    return ur5_fp_track_batch(&ur5_tool_solver, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
+#endif
 
 ur5_fp_status ur5_tool_track_batch(
     size_t count,
@@ -4166,16 +2465,7 @@ ur5_fp_status ur5_tool_track_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &ur5_tool_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    return ur5_tool_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return ur5_fp_track(&ur5_tool_solver, steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 ur5_fp_status ur5_tool_track(
@@ -4198,26 +2488,7 @@ ur5_fp_status ur5_tool_limits(
     const ur5_params *p,
     ur5_real *limits)
 {
-    ur5_tool_lane lane;
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !ur5_fp_inputs_ok(&ur5_tool_config, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (ur5_tool_open(&lane, steps, x_trajs + b * steps * 3, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = UR5_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return ur5_fp_limits(&ur5_tool_solver, count, steps, x_trajs, q0s, p, limits);
 }
 
 /* ---- solver 'arm' (transposed, 6 task rows) ---- */
@@ -4419,52 +2690,6 @@ UR5_FP_INLINE void ur5_arm_direction(const ur5_arm_state *st, ur5_real d[6])
     d[5] += st->jac[23] * 0.5 * e3 + st->jac[29] * 0.5 * e4 + st->jac[35] * 0.5 * e5;
 }
 
-/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */
-UR5_FP_INLINE void ur5_arm_clamp(ur5_real q[6])
-{
-    if (q[0] < -6.283185307179586) {
-        q[0] = -6.283185307179586;
-    } else if (q[0] > 6.283185307179586) {
-        q[0] = 6.283185307179586;
-    }
-    if (q[1] < -6.283185307179586) {
-        q[1] = -6.283185307179586;
-    } else if (q[1] > 6.283185307179586) {
-        q[1] = 6.283185307179586;
-    }
-    if (q[2] < -3.141592653589793) {
-        q[2] = -3.141592653589793;
-    } else if (q[2] > 3.141592653589793) {
-        q[2] = 3.141592653589793;
-    }
-    if (q[3] < -6.283185307179586) {
-        q[3] = -6.283185307179586;
-    } else if (q[3] > 6.283185307179586) {
-        q[3] = 6.283185307179586;
-    }
-    if (q[4] < -6.283185307179586) {
-        q[4] = -6.283185307179586;
-    } else if (q[4] > 6.283185307179586) {
-        q[4] = 6.283185307179586;
-    }
-    if (q[5] < -6.283185307179586) {
-        q[5] = -6.283185307179586;
-    } else if (q[5] > 6.283185307179586) {
-        q[5] = 6.283185307179586;
-    }
-}
-
-/* 1 if a joint is at or beyond one of its limits. */
-UR5_FP_INLINE int ur5_arm_limited(const ur5_real q[6])
-{
-    return q[0] <= -6.283185307179586 || q[0] >= 6.283185307179586
-        || q[1] <= -6.283185307179586 || q[1] >= 6.283185307179586
-        || q[2] <= -3.141592653589793 || q[2] >= 3.141592653589793
-        || q[3] <= -6.283185307179586 || q[3] >= 6.283185307179586
-        || q[4] <= -6.283185307179586 || q[4] >= 6.283185307179586
-        || q[5] <= -6.283185307179586 || q[5] >= 6.283185307179586;
-}
-
 /* One iteration from st (target x), in place; 1 to go on, or 0 with its stop
  * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps
  * the accepted iterate. */
@@ -4526,7 +2751,7 @@ UR5_FP_INLINE int ur5_arm_iterate(
     }
     #endif
     if (cfg->clamp) {
-        ur5_arm_clamp(st->q);
+        ur5_fp_clamp(st->q);
     }
     if (!(isfinite(st->q[0]) && isfinite(st->q[1]) && isfinite(st->q[2]) && isfinite(st->q[3])
         && isfinite(st->q[4]) && isfinite(st->q[5]))) {
@@ -4674,7 +2899,7 @@ UR5_FP_INLINE void ur5_arm_start_step(
         st->q[4] = 2.0 * last[4] - before[4];
         st->q[5] = 2.0 * last[5] - before[5];
         if (cfg->clamp) {
-            ur5_arm_clamp(st->q);
+            ur5_fp_clamp(st->q);
         }
         /* the jump from the last result is turned like an iteration's */
         if (st->turns == 63) {
@@ -4710,87 +2935,8 @@ UR5_FP_INLINE void ur5_arm_finish(
     if (err != NULL) {
         err[k] = st->err;
     }
-    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_arm_limited(st->q));
+    ur5_fp_set_report(reports, k, st->k, st->err, status, ur5_fp_limited(st->q));
 }
-
-#if !UR5_FP_SIMD
-/* One iteration of a lane (its state in memory; one copy of the iteration for
- * all lanes). */
-static void ur5_arm_advance(
-    ur5_arm_lane *ln,
-    const ur5_real x[6],
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    ln->active = ur5_arm_iterate(&ln->st, x, ln->limit, p, cfg, &ln->status);
-}
-
-/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock
- * step (inputs already checked except per-trajectory finiteness). */
-static ur5_fp_status ur5_arm_run(
-    size_t width,
-    size_t count,
-    size_t steps,
-    const ur5_real *x_trajs,
-    const ur5_real *q0s,
-    ur5_real *q_trajs,
-    ur5_real *err,
-    const ur5_params *p,
-    const ur5_fp_config *cfg,
-    ur5_fp_report *reports)
-{
-    ur5_arm_lane lanes[UR5_FP_LANES];
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += width) {
-        const size_t group = count - first < width ? count - first : width;
-        size_t g;
-        size_t k;
-        for (g = 0; g < group; ++g) {
-            if (!ur5_arm_open(&lanes[g], steps, x_trajs + (first + g) * steps * 6,
-                q0s + (first + g) * 6, p)) {
-                worst = UR5_FP_BAD_INPUT;
-            }
-        }
-        for (k = 0; k < steps; ++k) {
-            int busy = 1;
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    const ur5_real *x = x_trajs + (b * steps + k) * 6;
-                    ur5_arm_start_step(&lanes[g].st, k, x,
-                        q_trajs + b * steps * 6, p, cfg);
-                    lanes[g].active = 1;
-                }
-            }
-            while (busy) {
-                busy = 0;
-                for (g = 0; g < group; ++g) {
-                    ur5_arm_lane *ln = &lanes[g];
-                    if (ln->valid && ln->active) {
-                        const ur5_real *x = x_trajs + ((first + g) * steps + k) * 6;
-                        ur5_arm_advance(ln, x, p, cfg);
-                        busy |= ln->active;
-                    }
-                }
-            }
-            for (g = 0; g < group; ++g) {
-                if (lanes[g].valid) {
-                    const size_t b = first + g;
-                    ur5_fp_report *rep = reports != NULL ? reports + b * steps : NULL;
-                    ur5_real *e = err != NULL ? err + b * steps : NULL;
-                    ur5_arm_finish(&lanes[g].st, k, q_trajs + b * steps * 6, e, rep,
-                        lanes[g].status);
-                    if (lanes[g].status > worst) {
-                        worst = lanes[g].status;
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
 
 /* Track one trajectory (inputs already checked except finiteness): the lanes'
  * steps on a state of its own, which the compiler keeps in registers. */
@@ -4826,574 +2972,30 @@ static ur5_fp_status ur5_arm_follow(
     return worst;
 }
 
-#if UR5_FP_SIMD
-/* UR5_FP_PACK trajectories of track_batch, trajectory l in element l of every vector (a
- * mask's lanes: -1 set, 0 clear). */
-typedef struct {
-    ur5_fp_vec q[6];
-    ur5_fp_vec sc[10];
-    ur5_fp_vec pos[6];
-    ur5_fp_vec jac[36];
-    ur5_fp_vec r[6];
-    ur5_fp_vec err;
-    ur5_fp_vec limit;
-    ur5_fp_vec turns; /* turns of sc since its last evaluation (a whole number) */
-    ur5_fp_mask live; /* iterating this step */
-    ur5_fp_mask valid; /* a trajectory, opened */
-    int k[UR5_FP_PACK]; /* iterations of this target, at its stop */
-    ur5_fp_status status[UR5_FP_PACK]; /* its stop */
-    int it; /* iterations of this step so far: every live lane's k */
-    int stale; /* 1: some lane's pos, jac and r are not its q's */
-} ur5_arm_pack;
-
-/* The task's stacked positions and Jacobians (jac[6 x 6] row-major) with the sin and cos of its
- * angles read from sc (the task's kinematics). */
-UR5_FP_INLINE void ur5_arm_vtask(
-    const ur5_fp_vec q[6],
-    const ur5_fp_vec sc[10],
+/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */
+static int ur5_arm_limit(
+    size_t steps,
+    const ur5_real *x,
+    const ur5_real *q0,
     const ur5_params *p,
-    ur5_fp_vec pos[6],
-    ur5_fp_vec jac[36])
+    ur5_real *limit)
 {
-    const ur5_fp_vec x2 = sc[1];
-    const ur5_fp_vec x3 = sc[0];
-    const ur5_fp_vec x4 = sc[3];
-    const ur5_fp_vec x5 = sc[2];
-    const ur5_fp_vec x6 = sc[5];
-    const ur5_fp_vec x7 = sc[4];
-    const ur5_fp_vec x8 = sc[7];
-    const ur5_fp_vec x9 = sc[6];
-    const ur5_fp_vec x10 = sc[9];
-    const ur5_fp_vec x11 = sc[8];
-    const ur5_params *const params = (p != NULL) ? p : &ur5_params_default;
-    const ur5_real d1 = params->d1;
-    const ur5_real a2 = params->a2;
-    const ur5_real a3 = params->a3;
-    const ur5_real d4 = params->d4;
-    const ur5_real d5 = params->d5;
-    const ur5_real d6 = params->d6;
-    const ur5_fp_vec x12 = -d6*x6;
-    const ur5_fp_vec x13 = d4 - x12;
-    const ur5_fp_vec x14 = a3*x8;
-    const ur5_fp_vec x15 = a2*x10 + x14;
-    const ur5_fp_vec x16 = d6*x7;
-    const ur5_fp_vec x17 = d5*x5 - x16*x4;
-    const ur5_fp_vec x18 = x15 + x17;
-    const ur5_fp_vec x19 = x18*x3;
-    const ur5_fp_vec x20 = -a3*x9;
-    const ur5_fp_vec x21 = -a2*x11 + x20;
-    const ur5_fp_vec x22 = d1 - x21;
-    const ur5_fp_vec x23 = d5*x4;
-    const ur5_fp_vec x24 = x16*x5;
-    const ur5_fp_vec x25 = x23 + x24;
-    const ur5_fp_vec x26 = x15*x2;
-    const ur5_fp_vec x27 = x15*x3;
-    const ur5_fp_vec x28 = x21 + x25;
-    const ur5_fp_vec x29 = x20 + x25;
-    const ur5_fp_vec x30 = x12*x4;
-    const ur5_fp_vec x31 = x18*x2;
-    const ur5_fp_vec x32 = x13*x2;
-    const ur5_fp_vec x33 = x13*x3;
-    const ur5_fp_vec x34 = x19 - x32;
-    const ur5_fp_vec x35 = x31 + x33;
-    (void)q;
-    pos[0] = x35;
-    pos[1] = x34;
-    pos[2] = x22 - x25;
-    pos[3] = x26;
-    pos[4] = x27;
-    pos[5] = x22;
-    jac[0] = -x34;
-    jac[1] = x2*x28;
-    jac[2] = x2*x29;
-    jac[3] = x2*x25;
-    jac[4] = -x16*x3 + x2*x30;
-    jac[5] = ur5_fp_splat(0.0);
-    jac[6] = x35;
-    jac[7] = x28*x3;
-    jac[8] = x29*x3;
-    jac[9] = x25*x3;
-    jac[10] = x16*x2 + x3*x30;
-    jac[11] = ur5_fp_splat(0.0);
-    jac[12] = ur5_fp_splat(0.0);
-    jac[13] = x18;
-    jac[14] = x14 + x17;
-    jac[15] = x17;
-    jac[16] = x12*x5;
-    jac[17] = ur5_fp_splat(0.0);
-    jac[18] = -x27;
-    jac[19] = x2*x21;
-    jac[20] = x2*x20;
-    jac[21] = ur5_fp_splat(0.0);
-    jac[22] = ur5_fp_splat(0.0);
-    jac[23] = ur5_fp_splat(0.0);
-    jac[24] = x26;
-    jac[25] = x21*x3;
-    jac[26] = x20*x3;
-    jac[27] = ur5_fp_splat(0.0);
-    jac[28] = ur5_fp_splat(0.0);
-    jac[29] = ur5_fp_splat(0.0);
-    jac[30] = ur5_fp_splat(0.0);
-    jac[31] = x15;
-    jac[32] = x14;
-    jac[33] = ur5_fp_splat(0.0);
-    jac[34] = ur5_fp_splat(0.0);
-    jac[35] = ur5_fp_splat(0.0);
-}
-
-/* sc at q from sc0 at q0, lane by lane as ur5_arm_turn and ur5_arm_trig: the lanes of go turned,
- * or evaluated where an angle changed by TURN_MAX or more, or wholly where refresh is set. */
-UR5_FP_INLINE void ur5_arm_vturn(
-    const ur5_fp_vec q0[6],
-    const ur5_fp_vec q[6],
-    const ur5_fp_vec sc0[10],
-    ur5_fp_vec sc[10],
-    ur5_fp_mask go,
-    ur5_fp_mask refresh)
-{
-    const ur5_fp_vec x0 = q[2] + q[1];
-    const ur5_fp_vec x1 = q[3] + x0;
-    const ur5_fp_mask e0 = ur5_fp_vturn(sc0 + 0, q[0] - q0[0], sc + 0);
-    const ur5_fp_mask e1 = ur5_fp_vturn(sc0 + 2, (q[1] - q0[1]) + (q[2] - q0[2]) + (q[3] - q0[3]),
-        sc + 2);
-    const ur5_fp_mask e2 = ur5_fp_vturn(sc0 + 4, q[4] - q0[4], sc + 4);
-    const ur5_fp_mask e3 = ur5_fp_vturn(sc0 + 6, (q[1] - q0[1]) + (q[2] - q0[2]), sc + 6);
-    const ur5_fp_mask e4 = ur5_fp_vturn(sc0 + 8, q[1] - q0[1], sc + 8);
-    const ur5_fp_mask exact = go & (refresh | e0 | e1 | e2 | e3 | e4);
-    if (ur5_fp_any(exact)) {
-        int l;
-        for (l = 0; l < UR5_FP_PACK; ++l) {
-            if (!exact[l]) {
-                continue;
-            }
-            if (refresh[l]) {
-                ur5_real ql[6];
-                ur5_real scl[10];
-                ql[0] = q[0][l];
-                ql[1] = q[1][l];
-                ql[2] = q[2][l];
-                ql[3] = q[3][l];
-                ql[4] = q[4][l];
-                ql[5] = q[5][l];
-                ur5_arm_trig(ql, scl);
-                sc[0][l] = scl[0];
-                sc[1][l] = scl[1];
-                sc[2][l] = scl[2];
-                sc[3][l] = scl[3];
-                sc[4][l] = scl[4];
-                sc[5][l] = scl[5];
-                sc[6][l] = scl[6];
-                sc[7][l] = scl[7];
-                sc[8][l] = scl[8];
-                sc[9][l] = scl[9];
-            } else {
-                if (e0[l]) {
-                    sc[0][l] = sin(q[0][l]);
-                    sc[1][l] = cos(q[0][l]);
-                }
-                if (e1[l]) {
-                    sc[2][l] = sin(x1[l]);
-                    sc[3][l] = cos(x1[l]);
-                }
-                if (e2[l]) {
-                    sc[4][l] = sin(q[4][l]);
-                    sc[5][l] = cos(q[4][l]);
-                }
-                if (e3[l]) {
-                    sc[6][l] = sin(x0[l]);
-                    sc[7][l] = cos(x0[l]);
-                }
-                if (e4[l]) {
-                    sc[8][l] = sin(q[1][l]);
-                    sc[9][l] = cos(q[1][l]);
-                }
-            }
-        }
-    }
-}
-
-/* r = pos - x and ||r|| per lane (as the scalar residual). */
-UR5_FP_INLINE ur5_fp_vec ur5_arm_vresidual(
-    const ur5_fp_vec pos[6],
-    const ur5_fp_vec x[6],
-    ur5_fp_vec r[6])
-{
-    r[0] = pos[0] - x[0];
-    r[1] = pos[1] - x[1];
-    r[2] = pos[2] - x[2];
-    r[3] = pos[3] - x[3];
-    r[4] = pos[4] - x[4];
-    r[5] = pos[5] - x[5];
-    const ur5_fp_vec sum = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3] + r[4] * r[4]
-        + r[5] * r[5];
-    return ur5_fp_sqrt(sum);
-}
-
-/* The step direction of every lane (as the scalar direction). */
-UR5_FP_INLINE void ur5_arm_vdirection(const ur5_arm_pack *pk, ur5_fp_vec d[6])
-{
-    const ur5_fp_vec e0 = pk->r[0];
-    const ur5_fp_vec e1 = pk->r[1];
-    const ur5_fp_vec e2 = pk->r[2];
-    const ur5_fp_vec e3 = pk->r[3] * 0.5;
-    const ur5_fp_vec e4 = pk->r[4] * 0.5;
-    const ur5_fp_vec e5 = pk->r[5] * 0.5;
-    /* point 'tool' */
-    d[0] = pk->jac[0] * e0 + pk->jac[6] * e1 + pk->jac[12] * e2;
-    d[1] = pk->jac[1] * e0 + pk->jac[7] * e1 + pk->jac[13] * e2;
-    d[2] = pk->jac[2] * e0 + pk->jac[8] * e1 + pk->jac[14] * e2;
-    d[3] = pk->jac[3] * e0 + pk->jac[9] * e1 + pk->jac[15] * e2;
-    d[4] = pk->jac[4] * e0 + pk->jac[10] * e1 + pk->jac[16] * e2;
-    d[5] = pk->jac[5] * e0 + pk->jac[11] * e1 + pk->jac[17] * e2;
-    /* point 'wrist' */
-    d[0] += pk->jac[18] * 0.5 * e3 + pk->jac[24] * 0.5 * e4 + pk->jac[30] * 0.5 * e5;
-    d[1] += pk->jac[19] * 0.5 * e3 + pk->jac[25] * 0.5 * e4 + pk->jac[31] * 0.5 * e5;
-    d[2] += pk->jac[20] * 0.5 * e3 + pk->jac[26] * 0.5 * e4 + pk->jac[32] * 0.5 * e5;
-    d[3] += pk->jac[21] * 0.5 * e3 + pk->jac[27] * 0.5 * e4 + pk->jac[33] * 0.5 * e5;
-    d[4] += pk->jac[22] * 0.5 * e3 + pk->jac[28] * 0.5 * e4 + pk->jac[34] * 0.5 * e5;
-    d[5] += pk->jac[23] * 0.5 * e3 + pk->jac[29] * 0.5 * e4 + pk->jac[35] * 0.5 * e5;
-}
-
-/* The scalar clamp, lane by lane (below lo: lo, else above hi: hi). */
-UR5_FP_INLINE void ur5_arm_vclamp(ur5_fp_vec q[6])
-{
-    q[0] = ur5_fp_blend(q[0] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[0] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[0]));
-    q[1] = ur5_fp_blend(q[1] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[1] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[1]));
-    q[2] = ur5_fp_blend(q[2] < -3.141592653589793, ur5_fp_splat(-3.141592653589793),
-            ur5_fp_blend(q[2] > 3.141592653589793, ur5_fp_splat(3.141592653589793), q[2]));
-    q[3] = ur5_fp_blend(q[3] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[3] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[3]));
-    q[4] = ur5_fp_blend(q[4] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[4] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[4]));
-    q[5] = ur5_fp_blend(q[5] < -6.283185307179586, ur5_fp_splat(-6.283185307179586),
-            ur5_fp_blend(q[5] > 6.283185307179586, ur5_fp_splat(6.283185307179586), q[5]));
-}
-
-/* The lanes of m stop with `status` after pk->it iterations. */
-UR5_FP_INLINE void ur5_arm_pack_stop(ur5_arm_pack *pk, ur5_fp_mask m, ur5_fp_status status)
-{
-    int l;
-    if (!ur5_fp_any(m)) {
-        return;
-    }
-    for (l = 0; l < UR5_FP_PACK; ++l) {
-        if (m[l]) {
-            pk->status[l] = status;
-            pk->k[l] = pk->it;
-        }
-    }
-}
-
-/* One iteration of every live lane of pk (targets x), lane by lane the operations of
- * ur5_arm_iterate; 1 while a lane goes on. */
-UR5_FP_INLINE int ur5_arm_pack_iterate(
-    ur5_arm_pack *pk,
-    const ur5_fp_vec x[6],
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    ur5_fp_vec d[6];
-    ur5_fp_vec q0[6];
-    ur5_fp_vec sc0[10];
-    ur5_fp_vec err;
-    const ur5_fp_mask converged = pk->live & (pk->err <= cfg->tol);
-    ur5_fp_mask go = pk->live & ~converged;
-    ur5_fp_mask failed;
-    ur5_fp_mask accepted;
-    ur5_arm_pack_stop(pk, converged, UR5_FP_CONVERGED);
-    if (pk->it >= cfg->max_iter) {
-        ur5_arm_pack_stop(pk, go, UR5_FP_MAX_ITER);
-        go = (ur5_fp_mask){0};
-    }
-    pk->live = go;
-    if (!ur5_fp_any(go)) {
+    ur5_arm_lane lane;
+    if (!ur5_arm_open(&lane, steps, x, q0, p)) {
         return 0;
     }
-    ur5_arm_vdirection(pk, d);
-    q0[0] = pk->q[0];
-    q0[1] = pk->q[1];
-    q0[2] = pk->q[2];
-    q0[3] = pk->q[3];
-    q0[4] = pk->q[4];
-    q0[5] = pk->q[5];
-    {
-        const ur5_real half_a = cfg->A * 0.5;
-        pk->q[0] = q0[0] + half_a * d[0];
-        pk->q[1] = q0[1] + half_a * d[1];
-        pk->q[2] = q0[2] + half_a * d[2];
-        pk->q[3] = q0[3] + half_a * d[3];
-        pk->q[4] = q0[4] + half_a * d[4];
-        pk->q[5] = q0[5] + half_a * d[5];
-    }
-    if (cfg->clamp) {
-        ur5_arm_vclamp(pk->q);
-    }
-    failed = go & ~((pk->q[0] - pk->q[0] == 0.0) & (pk->q[1] - pk->q[1] == 0.0)
-        & (pk->q[2] - pk->q[2] == 0.0) & (pk->q[3] - pk->q[3] == 0.0)
-        & (pk->q[4] - pk->q[4] == 0.0) & (pk->q[5] - pk->q[5] == 0.0));
-    ur5_arm_pack_stop(pk, failed, UR5_FP_DIVERGED);
-    go &= ~failed;
-    sc0[0] = pk->sc[0];
-    sc0[1] = pk->sc[1];
-    sc0[2] = pk->sc[2];
-    sc0[3] = pk->sc[3];
-    sc0[4] = pk->sc[4];
-    sc0[5] = pk->sc[5];
-    sc0[6] = pk->sc[6];
-    sc0[7] = pk->sc[7];
-    sc0[8] = pk->sc[8];
-    sc0[9] = pk->sc[9];
-    ur5_arm_vturn(q0, pk->q, sc0, pk->sc, go, pk->turns == 63.0);
-    ur5_arm_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-    err = ur5_arm_vresidual(pk->pos, x, pk->r);
-    accepted = go & (err <= pk->limit);
-    failed = go & ~accepted;
-    pk->q[0] = ur5_fp_blend(accepted, pk->q[0], q0[0]);
-    pk->q[1] = ur5_fp_blend(accepted, pk->q[1], q0[1]);
-    pk->q[2] = ur5_fp_blend(accepted, pk->q[2], q0[2]);
-    pk->q[3] = ur5_fp_blend(accepted, pk->q[3], q0[3]);
-    pk->q[4] = ur5_fp_blend(accepted, pk->q[4], q0[4]);
-    pk->q[5] = ur5_fp_blend(accepted, pk->q[5], q0[5]);
-    pk->sc[0] = ur5_fp_blend(accepted, pk->sc[0], sc0[0]);
-    pk->sc[1] = ur5_fp_blend(accepted, pk->sc[1], sc0[1]);
-    pk->sc[2] = ur5_fp_blend(accepted, pk->sc[2], sc0[2]);
-    pk->sc[3] = ur5_fp_blend(accepted, pk->sc[3], sc0[3]);
-    pk->sc[4] = ur5_fp_blend(accepted, pk->sc[4], sc0[4]);
-    pk->sc[5] = ur5_fp_blend(accepted, pk->sc[5], sc0[5]);
-    pk->sc[6] = ur5_fp_blend(accepted, pk->sc[6], sc0[6]);
-    pk->sc[7] = ur5_fp_blend(accepted, pk->sc[7], sc0[7]);
-    pk->sc[8] = ur5_fp_blend(accepted, pk->sc[8], sc0[8]);
-    pk->sc[9] = ur5_fp_blend(accepted, pk->sc[9], sc0[9]);
-    pk->err = ur5_fp_blend(accepted, err, pk->err);
-    ur5_arm_pack_stop(pk, failed, UR5_FP_DIVERGED);
-    pk->turns = ur5_fp_blend(accepted, ur5_fp_blend(pk->turns == 63.0, ur5_fp_splat(0.0), pk->turns
-            + 1.0), pk->turns);
-    pk->live = accepted;
-    pk->it += 1;
-    if (ur5_fp_any(pk->valid & ~accepted)) {
-        /* their kinematics are the candidate's: recomputed by the next start */
-        pk->stale = 1;
-    }
-    return ur5_fp_any(accepted);
+    *limit = lane.limit;
+    return 1;
 }
 
-/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */
-static void ur5_arm_pack_load(ur5_arm_pack *pk, int l, const ur5_arm_lane *ln)
-{
-    int i;
-    pk->k[l] = 0;
-    pk->status[l] = UR5_FP_BAD_INPUT; /* an opened lane's, until its first stop */
-    pk->live[l] = 0;
-    if (ln != NULL && ln->valid) {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = ln->st.q[i];
-        }
-        for (i = 0; i < 10; ++i) {
-            pk->sc[i][l] = ln->st.sc[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->pos[i][l] = ln->st.pos[i];
-        }
-        for (i = 0; i < 36; ++i) {
-            pk->jac[i][l] = ln->st.jac[i];
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->r[i][l] = ln->st.r[i];
-        }
-        pk->err[l] = ln->st.err;
-        pk->limit[l] = ln->limit;
-        pk->turns[l] = (ur5_real)ln->st.turns;
-        pk->valid[l] = -1;
-    } else {
-        for (i = 0; i < 6; ++i) {
-            pk->q[i][l] = 0.0;
-        }
-        for (i = 0; i < 10; ++i) {
-            pk->sc[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->pos[i][l] = 0.0;
-        }
-        for (i = 0; i < 36; ++i) {
-            pk->jac[i][l] = 0.0;
-        }
-        for (i = 0; i < 6; ++i) {
-            pk->r[i][l] = 0.0;
-        }
-        pk->err[l] = 0.0;
-        pk->limit[l] = 0.0;
-        pk->turns[l] = 0.0;
-        pk->valid[l] = 0;
-    }
-}
-
-/* Start step k of every valid lane (targets x) as ur5_arm_start_step (lane l: trajectory first +
- * l of q_trajs[count][steps], its results so far). */
-UR5_FP_INLINE void ur5_arm_pack_start(
-    ur5_arm_pack *pk,
-    size_t k,
-    const ur5_fp_vec x[6],
-    const ur5_real *q_trajs,
-    size_t first,
-    size_t steps,
-    const ur5_params *p,
-    const ur5_fp_config *cfg)
-{
-    if (cfg->predictor == 1 && k >= 2) {
-        ur5_fp_vec q0[6];
-        ur5_fp_vec sc0[10];
-        int l;
-        q0[0] = pk->q[0];
-        q0[1] = pk->q[1];
-        q0[2] = pk->q[2];
-        q0[3] = pk->q[3];
-        q0[4] = pk->q[4];
-        q0[5] = pk->q[5];
-        sc0[0] = pk->sc[0];
-        sc0[1] = pk->sc[1];
-        sc0[2] = pk->sc[2];
-        sc0[3] = pk->sc[3];
-        sc0[4] = pk->sc[4];
-        sc0[5] = pk->sc[5];
-        sc0[6] = pk->sc[6];
-        sc0[7] = pk->sc[7];
-        sc0[8] = pk->sc[8];
-        sc0[9] = pk->sc[9];
-        for (l = 0; l < UR5_FP_PACK; ++l) {
-            if (pk->valid[l]) {
-                const ur5_real *traj = q_trajs + (first + (size_t)l) * steps * 6;
-                const ur5_real *last = traj + (k - 1) * 6;
-                const ur5_real *before = traj + (k - 2) * 6;
-                pk->q[0][l] = 2.0 * last[0] - before[0];
-                pk->q[1][l] = 2.0 * last[1] - before[1];
-                pk->q[2][l] = 2.0 * last[2] - before[2];
-                pk->q[3][l] = 2.0 * last[3] - before[3];
-                pk->q[4][l] = 2.0 * last[4] - before[4];
-                pk->q[5][l] = 2.0 * last[5] - before[5];
-            }
-        }
-        if (cfg->clamp) {
-            ur5_arm_vclamp(pk->q);
-        }
-        /* the jump from the last result is turned like an iteration's */
-        ur5_arm_vturn(q0, pk->q, sc0, pk->sc, pk->valid, pk->turns == 63.0);
-        pk->turns = ur5_fp_blend(pk->valid, ur5_fp_blend(pk->turns == 63.0, ur5_fp_splat(0.0),
-                pk->turns + 1.0), pk->turns);
-        pk->stale = 1;
-    }
-    if (pk->stale) {
-        ur5_arm_vtask(pk->q, pk->sc, p, pk->pos, pk->jac);
-        pk->stale = 0;
-    }
-    pk->err = ur5_arm_vresidual(pk->pos, x, pk->r);
-    pk->it = 0;
-    pk->live = pk->valid;
-}
-
-/* Track count trajectories, UR5_FP_PACKS packs of UR5_FP_PACK at a time in lock step (inputs
- * already checked except per-trajectory finiteness); each gets what track gives it. */
-static ur5_fp_status ur5_arm_pack_run(
-    size_t count,
-    size_t steps,
-    const ur5_real *x_trajs,
-    const ur5_real *q0s,
-    ur5_real *q_trajs,
-    ur5_real *err,
-    const ur5_params *p,
-    const ur5_fp_config *cfg,
-    ur5_fp_report *reports)
-{
-    ur5_arm_lane ln;
-    ur5_arm_pack pk[UR5_FP_PACKS];
-    const size_t group = (size_t)(UR5_FP_PACKS * UR5_FP_PACK);
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t first;
-    for (first = 0; first < count; first += group) {
-        size_t k;
-        int g;
-        int l;
-        for (g = 0; g < UR5_FP_PACKS; ++g) {
-            for (l = 0; l < UR5_FP_PACK; ++l) {
-                const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                if (b >= count) {
-                    ur5_arm_pack_load(&pk[g], l, NULL);
-                    continue;
-                }
-                if (!ur5_arm_open(&ln, steps, x_trajs + b * steps * 6, q0s + b * 6, p)) {
-                    worst = UR5_FP_BAD_INPUT;
-                }
-                ur5_arm_pack_load(&pk[g], l, &ln);
-            }
-            pk[g].stale = 0;
-        }
-        for (k = 0; k < steps; ++k) {
-            ur5_fp_vec x[UR5_FP_PACKS][6];
-            int busy[UR5_FP_PACKS];
-            int more = 1;
-            int i;
-            for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                        const ur5_real *target = x_trajs + (b * steps + k) * 6;
-                        for (i = 0; i < 6; ++i) {
-                            x[g][i][l] = target[i];
-                        }
-                    } else {
-                        for (i = 0; i < 6; ++i) {
-                            x[g][i][l] = 0.0;
-                        }
-                    }
-                }
-                ur5_arm_pack_start(&pk[g], k, x[g], q_trajs, first + (size_t)(g * UR5_FP_PACK),
-                    steps, p, cfg);
-                busy[g] = 1;
-            }
-            while (more) {
-                more = 0;
-                for (g = 0; g < UR5_FP_PACKS; ++g) {
-                    if (busy[g]) {
-                        busy[g] = ur5_arm_pack_iterate(&pk[g], x[g], p, cfg);
-                        more |= busy[g];
-                    }
-                }
-            }
-            for (g = 0; g < UR5_FP_PACKS; ++g) {
-                for (l = 0; l < UR5_FP_PACK; ++l) {
-                    if (pk[g].valid[l]) {
-                        const size_t b = first + (size_t)(g * UR5_FP_PACK + l);
-                        ur5_real *q_out = q_trajs + (b * steps + k) * 6;
-                        ur5_real ql[6];
-                        ql[0] = pk[g].q[0][l];
-                        ql[1] = pk[g].q[1][l];
-                        ql[2] = pk[g].q[2][l];
-                        ql[3] = pk[g].q[3][l];
-                        ql[4] = pk[g].q[4][l];
-                        ql[5] = pk[g].q[5][l];
-                        q_out[0] = ql[0];
-                        q_out[1] = ql[1];
-                        q_out[2] = ql[2];
-                        q_out[3] = ql[3];
-                        q_out[4] = ql[4];
-                        q_out[5] = ql[5];
-                        if (err != NULL) {
-                            err[b * steps + k] = pk[g].err[l];
-                        }
-                        ur5_fp_set_report(reports != NULL ? reports + b * steps : NULL, k,
-                            pk[g].k[l], pk[g].err[l], pk[g].status[l], ur5_arm_limited(ql));
-                        if (pk[g].status[l] > worst) {
-                            worst = pk[g].status[l];
-                        }
-                    }
-                }
-            }
-        }
-    }
-    return worst;
-}
-#endif
+static const ur5_fp_solver ur5_arm_solver = {
+    6,
+    &ur5_arm_config,
+    0,
+    ur5_fp_inputs_ok,
+    ur5_arm_follow,
+    ur5_arm_limit,
+};
 
 ur5_fp_status ur5_arm_solve(
     const ur5_real x_target[6],
@@ -5402,39 +3004,7 @@ ur5_fp_status ur5_arm_solve(
     const ur5_fp_config *cfg,
     ur5_fp_report *rep)
 {
-    ur5_real q_out[6];
-    ur5_fp_status status;
-    if (cfg == NULL) {
-        cfg = &ur5_arm_config;
-    }
-    if (x_target == NULL || q == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    /* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */
-    status = ur5_arm_follow(1, x_target, q, q_out, NULL, p, cfg, rep);
-    if (status == UR5_FP_BAD_INPUT) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    q[0] = q_out[0];
-    q[1] = q_out[1];
-    q[2] = q_out[2];
-    q[3] = q_out[3];
-    q[4] = q_out[4];
-    q[5] = q_out[5];
-    return status;
-}
-
-/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */
-static void ur5_arm_seed(int gn_index, ur5_real q[6])
-{
-    q[0] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 2);
-    q[1] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 3);
-    q[2] = -3.141592653589793 + 6.283185307179586 * ur5_fp_halton(gn_index, 5);
-    q[3] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 7);
-    q[4] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 11);
-    q[5] = -6.283185307179586 + 12.566370614359172 * ur5_fp_halton(gn_index, 13);
+    return ur5_fp_solve(&ur5_arm_solver, x_target, q, p, cfg, rep);
 }
 
 ur5_fp_status ur5_arm_solve_restarts(
@@ -5446,63 +3016,10 @@ ur5_fp_status ur5_arm_solve_restarts(
     ur5_fp_report *rep,
     int *used)
 {
-    ur5_fp_report gn_now;
-    ur5_fp_report gn_best;
-    ur5_real gn_start[6];
-    ur5_real gn_kept[6];
-    ur5_fp_status status;
-    int gn_total;
-    int gn_tried = 0;
-    int i;
-    if (used != NULL) {
-        *used = 0;
-    }
-    if (q == NULL || restarts < 0) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    status = ur5_arm_solve(x_target, q, p, cfg, &gn_best);
-    if (status == UR5_FP_BAD_INPUT) {
-        ur5_fp_set_report(rep, 0, 0, 0.0, UR5_FP_BAD_INPUT, 0);
-        return UR5_FP_BAD_INPUT;
-    }
-    gn_total = gn_best.iterations;
-    gn_kept[0] = q[0];
-    gn_kept[1] = q[1];
-    gn_kept[2] = q[2];
-    gn_kept[3] = q[3];
-    gn_kept[4] = q[4];
-    gn_kept[5] = q[5];
-    for (i = 1; i <= restarts && status != UR5_FP_CONVERGED; ++i) {
-        ur5_fp_status gn_attempt;
-        ur5_arm_seed(i, gn_start);
-        gn_attempt = ur5_arm_solve(x_target, gn_start, p, cfg, &gn_now);
-        gn_total += gn_now.iterations;
-        gn_tried = i;
-        if (gn_attempt == UR5_FP_CONVERGED || gn_now.error < gn_best.error) {
-            gn_best = gn_now;
-            status = gn_attempt;
-            gn_kept[0] = gn_start[0];
-            gn_kept[1] = gn_start[1];
-            gn_kept[2] = gn_start[2];
-            gn_kept[3] = gn_start[3];
-            gn_kept[4] = gn_start[4];
-            gn_kept[5] = gn_start[5];
-        }
-    }
-    q[0] = gn_kept[0];
-    q[1] = gn_kept[1];
-    q[2] = gn_kept[2];
-    q[3] = gn_kept[3];
-    q[4] = gn_kept[4];
-    q[5] = gn_kept[5];
-    if (used != NULL) {
-        *used = gn_tried;
-    }
-    ur5_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);
-    return status;
+    return ur5_fp_solve_restarts(&ur5_arm_solver, x_target, q, restarts, p, cfg, rep, used);
 }
 
+#ifndef UR5_FP_BATCH
 ur5_fp_status ur5_arm_track_batch_report(
     size_t count,
     size_t steps,
@@ -5514,35 +3031,10 @@ ur5_fp_status ur5_arm_track_batch_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &ur5_arm_config;
-    }
-    if (count == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    if (x_trajs == NULL || q0s == NULL || q_trajs == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    #if UR5_FP_SIMD
-    return ur5_arm_pack_run(count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #else
-    if (UR5_FP_LANES == 1) {
-        /* one at a time: each trajectory's state in registers */
-        ur5_fp_status worst = UR5_FP_CONVERGED;
-        size_t b;
-        for (b = 0; b < count; ++b) {
-            const ur5_fp_status status = ur5_arm_follow(steps, x_trajs + b * steps * 6, q0s + b * 6,
-                q_trajs + b * steps * 6, err != NULL ? err + b * steps : NULL, p, cfg,
-                reports != NULL ? reports + b * steps : NULL);
-            if (status > worst) {
-                worst = status;
-            }
-        }
-        return worst;
-    }
-    return ur5_arm_run(UR5_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, p, cfg, reports);
-    #endif
+    return ur5_fp_track_batch(&ur5_arm_solver, count, steps, x_trajs, q0s, q_trajs, err, p, cfg,
+        reports);
 }
+#endif
 
 ur5_fp_status ur5_arm_track_batch(
     size_t count,
@@ -5567,16 +3059,7 @@ ur5_fp_status ur5_arm_track_report(
     const ur5_fp_config *cfg,
     ur5_fp_report *reports)
 {
-    if (cfg == NULL) {
-        cfg = &ur5_arm_config;
-    }
-    if (1 == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    if (x_traj == NULL || q0 == NULL || q_traj == NULL || !ur5_fp_inputs_ok(cfg, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    return ur5_arm_follow(steps, x_traj, q0, q_traj, err, p, cfg, reports);
+    return ur5_fp_track(&ur5_arm_solver, steps, x_traj, q0, q_traj, err, p, cfg, reports);
 }
 
 ur5_fp_status ur5_arm_track(
@@ -5599,24 +3082,5 @@ ur5_fp_status ur5_arm_limits(
     const ur5_params *p,
     ur5_real *limits)
 {
-    ur5_arm_lane lane;
-    ur5_fp_status worst = UR5_FP_CONVERGED;
-    size_t b;
-    if (count == 0 || steps == 0) {
-        return UR5_FP_CONVERGED;
-    }
-    /* the solver's own defaults pass the config checks: this checks the parameters */
-    if (x_trajs == NULL || q0s == NULL || limits == NULL
-        || !ur5_fp_inputs_ok(&ur5_arm_config, p)) {
-        return UR5_FP_BAD_INPUT;
-    }
-    for (b = 0; b < count; ++b) {
-        if (ur5_arm_open(&lane, steps, x_trajs + b * steps * 6, q0s + b * 6, p)) {
-            limits[b] = lane.limit;
-        } else {
-            limits[b] = 0.0;
-            worst = UR5_FP_BAD_INPUT;
-        }
-    }
-    return worst;
+    return ur5_fp_limits(&ur5_arm_solver, count, steps, x_trajs, q0s, p, limits);
 }

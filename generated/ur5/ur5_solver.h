@@ -104,6 +104,10 @@ typedef struct {
  * One iteration: ur5_pose_task (88 mul, 52 add, 6 neg, sin/cos read from sc) after turning its 6
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then 69 mul, 80 add, 1 sqrt.
+ * One track step: the residual at its start (9 mul, 17 add, 1 sqrt; with the linear predictor also
+ * 6 mul, 6 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define UR5_POSE_DIM 9
 
@@ -181,10 +185,11 @@ ur5_fp_status ur5_pose_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_pose_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
- * they run in packs on vectors (UR5_FP_PACKS, default 2, packs of UR5_FP_PACK: 4 doubles or 8
- * floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4, set when compiling the solver
- * source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from ur5_solver_batch.c (which includes ur5_solver.c: compile one of the two): With gcc or
+ * clang on an AVX target they run in packs on vectors (UR5_FP_PACKS, default 2, packs of
+ * UR5_FP_PACK: 4 doubles or 8 floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4,
+ * set when compiling it) at a time run interleaved; built from ur5_solver.c alone, one at a time.
  */
 ur5_fp_status ur5_pose_track_batch(
     size_t count,
@@ -230,6 +235,10 @@ ur5_fp_status ur5_pose_limits(
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then about 1087 mul, 1110 add, 13 div,
  * 2 sqrt (the Gauss-Newton step (6 CGLS steps): about 1078 mul, 1087 add, 13 div, 1 sqrt).
+ * One track step: the residual at its start (9 mul, 17 add, 1 sqrt; with the linear predictor also
+ * 6 add for its damping target), then up to cfg->max_iter iterations (1 by default), each costing
+ * the operations above; a rejected candidate costs one evaluation of the task's kinematics at the
+ * next start.
  */
 #define UR5_IK_DIM 9
 
@@ -300,8 +309,10 @@ ur5_fp_status ur5_ik_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 9], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_ik_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written). UR5_FP_LANES (default 4, set when
- * compiling the solver source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from ur5_solver_batch.c (which includes ur5_solver.c: compile one of the two): UR5_FP_LANES
+ * (default 4, set when compiling it) at a time run interleaved; built from ur5_solver.c alone, one
+ * at a time.
  */
 ur5_fp_status ur5_ik_track_batch(
     size_t count,
@@ -343,6 +354,10 @@ ur5_fp_status ur5_ik_limits(
  * One iteration: ur5_tool_task (26 mul, 14 add, 2 neg, sin/cos read from sc) after turning its 5
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then 27 mul, 26 add, 1 sqrt.
+ * One track step: the residual at its start (3 mul, 5 add, 1 sqrt; with the linear predictor also 6
+ * mul, 6 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define UR5_TOOL_DIM 3
 
@@ -416,10 +431,11 @@ ur5_fp_status ur5_tool_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 3], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_tool_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
- * they run in packs on vectors (UR5_FP_PACKS, default 2, packs of UR5_FP_PACK: 4 doubles or 8
- * floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4, set when compiling the solver
- * source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from ur5_solver_batch.c (which includes ur5_solver.c: compile one of the two): With gcc or
+ * clang on an AVX target they run in packs on vectors (UR5_FP_PACKS, default 2, packs of
+ * UR5_FP_PACK: 4 doubles or 8 floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4,
+ * set when compiling it) at a time run interleaved; built from ur5_solver.c alone, one at a time.
  */
 ur5_fp_status ur5_tool_track_batch(
     size_t count,
@@ -461,6 +477,10 @@ ur5_fp_status ur5_tool_limits(
  * One iteration: ur5_arm_task (32 mul, 17 add, 4 neg, sin/cos read from sc) after turning its 5
  * angles (10 mul, 7 add and the change each for a change below 2^-9, else 14 mul, 11 add; every
  * 64th update and a change of TURN_MAX or more: sin + cos); then 69 mul, 53 add, 1 sqrt.
+ * One track step: the residual at its start (6 mul, 11 add, 1 sqrt; with the linear predictor also
+ * 6 mul, 6 add for the start, then the turn of the angles), then up to cfg->max_iter iterations (10
+ * by default), each costing the operations above; a rejected candidate costs one evaluation of the
+ * task's kinematics at the next start.
  */
 #define UR5_ARM_DIM 6
 
@@ -534,10 +554,11 @@ ur5_fp_status ur5_arm_track_report(
 /*
  * count independent trajectories: x_trajs[count x steps x 6], q0s[count x 6] -> q_trajs[count x
  * steps x 6], err[count x steps] (may be NULL). Each gets exactly what ur5_arm_track gives it (a
- * trajectory with bad input gets BAD_INPUT and nothing written). With gcc or clang on an AVX target
- * they run in packs on vectors (UR5_FP_PACKS, default 2, packs of UR5_FP_PACK: 4 doubles or 8
- * floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4, set when compiling the solver
- * source) at a time run interleaved. Returns the most severe status.
+ * trajectory with bad input gets BAD_INPUT and nothing written). Returns the most severe status.
+ * Built from ur5_solver_batch.c (which includes ur5_solver.c: compile one of the two): With gcc or
+ * clang on an AVX target they run in packs on vectors (UR5_FP_PACKS, default 2, packs of
+ * UR5_FP_PACK: 4 doubles or 8 floats; UR5_FP_SIMD=0: scalar lanes), else UR5_FP_LANES (default 4,
+ * set when compiling it) at a time run interleaved; built from ur5_solver.c alone, one at a time.
  */
 ur5_fp_status ur5_arm_track_batch(
     size_t count,

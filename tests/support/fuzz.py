@@ -1076,7 +1076,9 @@ FOLDER_FILES = {
     "numpy": "manifest.json {arm}_kinematics.py",
     "c": "manifest.json {arm}_kinematics.c {arm}_kinematics.h",
     "casadi": "manifest.json {arm}.casadi {arm}_casadi.h",
-    "solver": "manifest.json {arm}_kinematics.h {arm}_solver.c {arm}_solver.h",
+    "solver": (
+        "manifest.json {arm}_kinematics.h {arm}_solver.c {arm}_solver.h {arm}_solver_batch.c"
+    ),
 }
 
 

@@ -48,6 +48,7 @@ from fpik_codegen.codegen.emitters.c_text import (
     wrap_words,
 )
 from fpik_codegen.codegen.emitters.c_turn import REFRESH
+from fpik_codegen.codegen.printers import CPrinter
 
 #: Packs track_batch interleaves per thread (``<NAME>_FP_PACKS``).
 PACKS = 2
@@ -108,7 +109,7 @@ def simd_helpers(
     ``#if <NAME>_FP_SIMD`` (x86 intrinsics where they are one instruction, else lane by lane)."""
     vec, mask, inline = f"{arm}_fp_vec", f"{arm}_fp_mask", f"{macro}_FP_INLINE"
     suffix, x86 = ("ps", "") if precision == "float" else ("pd", "d")
-    sqrt = "sqrtf" if precision == "float" else "sqrt"
+    sqrt = CPrinter(precision).function("sqrt")
     splat = CFunctionText(
         ("/* c in every lane (c - 0 is c, -0 included). */",),
         (f"{inline} {vec} {arm}_fp_splat({real} c)",),
@@ -634,7 +635,7 @@ class PackWriter:
         packs = f"{self.macro}_FP_PACKS"
         limited = "0"
         if w.limits:
-            limited = f"{self.prefix}_limited(ql)"
+            limited = f"{self.arm}_fp_limited(ql)"
         finish = [
             "if (pk[g].valid[l]) {",
             f"    const size_t b = first + (size_t)(g * {width} + l);",

@@ -25,17 +25,17 @@ Every line of C is prepared here; the templates only loop over lines.
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import replace
 
 from fpik_codegen.catalogue import c_header_file as header_file
+from fpik_codegen.catalogue import solver_batch_file as solver_batch
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
 from fpik_codegen.codegen.emitters.c_newton import NewtonPlan, NewtonWriter, wrapped_checks
 from fpik_codegen.codegen.emitters.c_pack import PACKS, PackWriter, simd_defines, simd_helpers
-from fpik_codegen.codegen.emitters.c_solver_helpers import arm_helpers
+from fpik_codegen.codegen.emitters.c_solver_helpers import runtime_context
 from fpik_codegen.codegen.emitters.c_text import (
     BODY,
     CFunctionText,
@@ -63,6 +63,7 @@ from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, sel
 from fpik_codegen.codegen.gain_bound import solver_bounds, task_null_space
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.render import RenderedFile, render
+from fpik_codegen.codegen.target import Target
 from fpik_codegen.settings import (
     DEFAULT_ITERATIONS,
     DIVERGENCE_FLOOR,
@@ -81,7 +82,6 @@ from fpik_codegen.settings import (
 from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
 from fpik_codegen.solver.newton import MOMENTUM_DECAY
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
-from fpik_codegen.solver.seeds import primes
 from fpik_codegen.spec.arm import SolverSpec
 
 LANES = 4  #: trajectories interleaved by track_batch
@@ -116,8 +116,11 @@ class SolverWriter:
         solver: SolverSpec,
         bound: float | None,
         null_space: bool = False,
+        target: Target = Target.HOST,
     ) -> None:
         spec = context.spec
+        #: host: with the batch file's packs and lanes; embedded: the scalar tracker only
+        self.target_kind = target
         self.context = context
         self.printer = printer
         self.solver = solver
@@ -153,7 +156,8 @@ class SolverWriter:
             else None
         )
         #: track_batch on vectors (turned eq. 1 solvers; Gauss-Newton lanes are scalar)
-        self.pack = None if self.turning is None or self.newton else PackWriter(self)
+        vectors = self.turning is not None and self.newton is None and target is Target.HOST
+        self.pack = PackWriter(self) if vectors else None
 
     def _newton_plan(self, null_space: bool) -> NewtonPlan:
         rows = tuple(w for w in self.weights for _ in range(3))
@@ -171,7 +175,7 @@ class SolverWriter:
             row_weights=rows,
             limits=limits,
             literal=self.lit,
-            sqrt="sqrtf" if self.printer.precision == "float" else "sqrt",
+            sqrt=self.printer.function("sqrt"),
         )
 
     def inputs_ok(self, cfg: str) -> str:
@@ -284,6 +288,26 @@ class SolverWriter:
             add += dim * (n - 1) + (dim // 3 - 1) * n
         return f"{calls}; then {mul} mul, {add} add, 1 sqrt"
 
+    def step_cost(self) -> str:
+        """What a track step costs besides its iterations: its start (the residual at the last
+        result, the predictor) and the written result."""
+        n, dim = self.n, self.dim
+        residual = f"{dim} mul, {2 * dim - 1} add, 1 sqrt"
+        if self.newton is not None:
+            null = self.newton.plan.null_space
+            predictor = f"{n} mul, {3 * n} add" if null else f"{n} add"
+            moved = "its damping target"
+        else:
+            predictor = f"{n} mul, {n} add"
+            moved = "the start" + (", then the turn of the angles" if self.turning else "")
+        s = self.solver
+        return (
+            f"the residual at its start ({residual}; with the linear predictor also {predictor}"
+            f" for {moved}), then up to cfg->max_iter iterations ({s.iterations} by default),"
+            " each costing the operations above; a rejected candidate costs one evaluation"
+            " of the task's kinematics at the next start"
+        )
+
     # -- header --------------------------------------------------------------------------------
     def header_blocks(self) -> list[list[str]]:
         """The header's blocks for this solver: description, macros, declarations."""
@@ -325,6 +349,7 @@ class SolverWriter:
             )
         intro += [f" * Task dimension {dim}: x = stacked world positions [m]."]
         intro += wrap_words(f"One iteration: {self.cost()}.".split(), " * ", " * ", " ", "")
+        intro += wrap_words(f"One track step: {self.step_cost()}.".split(), " * ", " * ", " ", "")
         intro += [" */", f"#define {self.macro}_DIM {dim}"]
         return intro
 
@@ -476,18 +501,8 @@ class SolverWriter:
                     f" q0s[count x {n}] -> q_trajs[count x steps x {n}], err[count x steps]"
                     " (may be NULL). Each gets exactly what"
                     f" {self.prefix}_track gives it (a trajectory with bad input gets"
-                    " BAD_INPUT and nothing written)."
-                    + (
-                        f" With gcc or clang on an AVX target they run in packs on vectors"
-                        f" ({self.names.macro}_FP_PACKS, default {PACKS}, packs of"
-                        f" {self.names.macro}_FP_PACK: 4 doubles or 8 floats;"
-                        f" {self.names.macro}_FP_SIMD=0: scalar lanes), else"
-                        if self.pack is not None
-                        else ""
-                    )
-                    + f" {self.names.macro}_FP_LANES (default {LANES}, set when compiling the"
-                    " solver source) at a time run interleaved. Returns the most severe"
-                    " status."
+                    " BAD_INPUT and nothing written). Returns the most severe status."
+                    + self._batch_doc()
                 ),
                 *signature(
                     f"{self.status} {self.prefix}_track_batch",
@@ -513,6 +528,26 @@ class SolverWriter:
             ]
         )
         return blocks
+
+    def _batch_doc(self) -> str:
+        """How track_batch runs: one trajectory at a time, or (the batch file) interleaved."""
+        batch = solver_batch(self.arm)
+        if self.target_kind is Target.EMBEDDED:
+            return " The trajectories run one at a time."
+        vectors = (
+            f" With gcc or clang on an AVX target they run in packs on vectors"
+            f" ({self.names.macro}_FP_PACKS, default {PACKS}, packs of"
+            f" {self.names.macro}_FP_PACK: 4 doubles or 8 floats;"
+            f" {self.names.macro}_FP_SIMD=0: scalar lanes), else"
+            if self.pack is not None
+            else ""
+        )
+        return (
+            f" Built from {batch} (which includes {solver_source(self.arm)}: compile one of"
+            f" the two):{vectors} {self.names.macro}_FP_LANES (default {LANES}, set when"
+            " compiling it) at a time run interleaved; built from"
+            f" {solver_source(self.arm)} alone, one at a time."
+        )
 
     @staticmethod
     def _doc(text: str) -> list[str]:
@@ -577,6 +612,8 @@ class SolverWriter:
         return f"{self.prefix}_state"
 
     def functions(self) -> list[CFunctionText]:
+        """The functions of ``<name>_solver.c``: the scalar tracker, and ``track_batch`` one
+        trajectory at a time (replaced by the batch file's packs and lanes where it is built)."""
         if self.turning is not None:
             params = self.names.params if self.has_params else None
             turning = self.turning
@@ -589,26 +626,33 @@ class SolverWriter:
             out.append(self.direction())
         else:
             out += [*self.newton.functions(), self.gn_ok()]
-        if self.limits:
-            out += [self.clamp(), self.limited()]
         out += [self.iterate(), self.begin(), self.open(), self.start_step(), self.finish()]
-        lanes = [self.advance(), self.run()]
-        if self.pack is not None:
-            # the scalar lanes are compiled where the pack path is not
-            first, last = lanes
-            lanes = [
-                replace(first, before=(f"#if !{self.pack.guard}",)),
-                replace(last, after=("#endif",)),
-            ]
-            out += [*lanes, self.follow(), *self.pack.functions()]
-        else:
-            out += [*lanes, self.follow()]
+        out += [self.follow(), self.limit()]
         if self.solver.task is Task.POSE:
             out.append(self.target())
-        out += [self.solve(), self.seed(), self.solve_restarts()]
-        out += [self.track_batch_report(), self.track_batch()]
+        out += [self.solve(), self.solve_restarts()]
+        one_at_a_time = self.track_batch_report(batch=False)
+        if self.target_kind is Target.HOST:
+            one_at_a_time = replace(
+                one_at_a_time, before=(f"#ifndef {self.names.macro}_FP_BATCH",), after=("#endif",)
+            )
+        out += [one_at_a_time, self.track_batch()]
         out += [self.track_report(), self.track(), self.divergence_limits()]
         return out
+
+    def batch_functions(self) -> list[CFunctionText]:
+        """The functions of ``<name>_solver_batch.c``: interleaved scalar lanes, the vector
+        packs where the solver has them, and the ``track_batch_report`` that runs them."""
+        lanes = [self.advance(), self.run()]
+        if self.pack is None:
+            return [*lanes, self.track_batch_report(batch=True)]
+        # the scalar lanes are compiled where the pack path is not
+        first, last = lanes
+        lanes = [
+            replace(first, before=(f"#if !{self.pack.guard}",)),
+            replace(last, after=("#endif",)),
+        ]
+        return [*lanes, *self.pack.functions(), self.track_batch_report(batch=True)]
 
     def task_text(self) -> CFunctionText:
         """The task's positions and Jacobian in one function, printed from the CSE'd model."""
@@ -681,7 +725,7 @@ class SolverWriter:
     def residual(self) -> CFunctionText:
         body = [f"st->r[{i}] = st->pos[{i}] - x[{i}];" for i in range(self.dim)]
         squares = [f"st->r[{i}] * st->r[{i}]" for i in range(self.dim)]
-        sqrt = "sqrtf" if self.printer.precision == "float" else "sqrt"
+        sqrt = self.printer.function("sqrt")
         body += wrap_words(squares, f"return {sqrt}(", "    + ", " + ", ");", BODY)
         return CFunctionText(
             ("/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */",),
@@ -730,34 +774,6 @@ class SolverWriter:
                     [f"const {self.state} *st", f"{real} d[{n if not self.plain else self.dim}]"],
                 )
             ),
-            tuple(body),
-        )
-
-    def clamp(self) -> CFunctionText:
-        body = []
-        for j, (lower, upper) in self.limits:
-            lo, hi = self.lit(lower), self.lit(upper)
-            body += [
-                f"if (q[{j}] < {lo}) {{",
-                f"    q[{j}] = {lo};",
-                f"}} else if (q[{j}] > {hi}) {{",
-                f"    q[{j}] = {hi};",
-                "}",
-            ]
-        return CFunctionText(
-            ("/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */",),
-            (f"{self.inline} void {self.prefix}_clamp({self.real} q[{self.n}])",),
-            tuple(body),
-        )
-
-    def limited(self) -> CFunctionText:
-        tests = [
-            f"q[{j}] <= {self.lit(lo)} || q[{j}] >= {self.lit(hi)}" for j, (lo, hi) in self.limits
-        ]
-        body = wrap_words(tests, "return ", "    || ", " || ", ";", BODY)
-        return CFunctionText(
-            ("/* 1 if a joint is at or beyond one of its limits. */",),
-            (f"{self.inline} int {self.prefix}_limited(const {self.real} q[{self.n}])",),
             tuple(body),
         )
 
@@ -840,7 +856,7 @@ class SolverWriter:
         real, n, m = self.real, self.n, self.names.macro
         d_size = self.dim if self.plain else n
         size = 0 if self.turning is None else self.turning.plan.size
-        sqrt = "sqrtf" if self.printer.precision == "float" else "sqrt"
+        sqrt = self.printer.function("sqrt")
         body = [f"{real} d[{d_size}];", f"{real} q0[{n}];"]
         if size:
             body.append(f"{real} sc0[{size}];")
@@ -857,7 +873,7 @@ class SolverWriter:
             *self._step_lines(real, n, m, d_size, sqrt),
         ]
         if self.limits:
-            body += ["if (cfg->clamp) {", f"    {self.prefix}_clamp(st->q);", "}"]
+            body += ["if (cfg->clamp) {", f"    {self.arm}_fp_clamp(st->q);", "}"]
         body += [
             *self._finite(
                 "st->q",
@@ -1015,30 +1031,7 @@ class SolverWriter:
         )
 
     def divergence_limits(self) -> CFunctionText:
-        n, dim = self.n, self.dim
-        body = [
-            f"{self.lane} lane;",
-            f"{self.status} worst = {self.code('CONVERGED')};",
-            "size_t b;",
-            "if (count == 0 || steps == 0) {",
-            f"    return {self.code('CONVERGED')};",
-            "}",
-            "/* the solver's own defaults pass the config checks: this checks the parameters */",
-            "if (x_trajs == NULL || q0s == NULL || limits == NULL",
-            f"    || !{self.inputs_ok(f'&{self.prefix}_config')}) {{",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            "for (b = 0; b < count; ++b) {",
-            f"    if ({self.prefix}_open(&lane, steps, x_trajs + b * steps * {dim}, q0s + b * {n}"
-            f"{self.PA})) {{",
-            "        limits[b] = lane.limit;",
-            "    } else {",
-            f"        limits[b] = {self.lit(0.0)};",
-            f"        worst = {self.code('BAD_INPUT')};",
-            "    }",
-            "}",
-            "return worst;",
-        ]
+        body = self._runtime("limits", "count, steps, x_trajs, q0s, P, limits")
         return self._public("limits", body, self._limits_args())
 
     def _limits_args(self) -> list[str]:
@@ -1072,7 +1065,7 @@ class SolverWriter:
             ]
         body += [f"    st->q[{j}] = {self.lit(2.0)} * last[{j}] - before[{j}];" for j in range(n)]
         if self.limits:
-            body += ["    if (cfg->clamp) {", f"        {self.prefix}_clamp(st->q);", "    }"]
+            body += ["    if (cfg->clamp) {", f"        {self.arm}_fp_clamp(st->q);", "    }"]
         if self.turning is not None:
             body.append("    /* the jump from the last result is turned like an iteration's */")
             body += self._trig_update("    ")
@@ -1165,7 +1158,7 @@ class SolverWriter:
 
     def finish(self) -> CFunctionText:
         n = self.n
-        limited = f"{self.prefix}_limited(st->q)" if self.limits else "0"
+        limited = f"{self.arm}_fp_limited(st->q)" if self.limits else "0"
         body = [
             *(f"q_traj[k * {n} + {j}] = st->q[{j}];" for j in range(n)),
             "if (err != NULL) {",
@@ -1280,24 +1273,28 @@ class SolverWriter:
         )
 
     def follow(self) -> CFunctionText:
-        """One trajectory with its state in a local (registers), the lanes' steps otherwise."""
+        """One trajectory with its state in a local (registers), the lanes' steps otherwise. On a
+        microcontroller (inlining left to the compiler) the state stays in the lane: one copy
+        on the stack instead of two."""
         real, dim = self.real, self.dim
+        local = self.target_kind is Target.HOST
+        st = "&st" if local else "st"
         body = [
             f"{self.lane} lane;",
-            f"{self.state} st;",
+            f"{self.state} st;" if local else f"{self.state} *st;",
             f"{self.status} worst = {self.code('CONVERGED')};",
             "size_t k;",
             f"if (!{self.prefix}_open(&lane, steps, x_traj, q0{self.PA})) {{",
             f"    return {self.code('BAD_INPUT')};",
             "}",
-            "st = lane.st;",
+            "st = lane.st;" if local else "st = &lane.st;",
             "for (k = 0; k < steps; ++k) {",
             f"    const {real} *x = x_traj + k * {dim};",
             f"    {self.status} stop = {self.code('CONVERGED')};",
-            f"    {self.prefix}_start_step(&st, k, x, q_traj{self.PA}, cfg);",
-            f"    while ({self.prefix}_iterate(&st, x, lane.limit{self.PA}, cfg, &stop)) {{",
+            f"    {self.prefix}_start_step({st}, k, x, q_traj{self.PA}, cfg);",
+            f"    while ({self.prefix}_iterate({st}, x, lane.limit{self.PA}, cfg, &stop)) {{",
             "    }",
-            f"    {self.prefix}_finish(&st, k, q_traj, err, reports, stop);",
+            f"    {self.prefix}_finish({st}, k, q_traj, err, reports, stop);",
             "    if (stop > worst) {",
             "        worst = stop;",
             "    }",
@@ -1349,111 +1346,79 @@ class SolverWriter:
     def _defaults(self) -> list[str]:
         return ["if (cfg == NULL) {", f"    cfg = &{self.prefix}_config;", "}"]
 
+    @property
+    def table(self) -> str:
+        """This solver's table for the arm's runtime (``<arm>_fp_solver``)."""
+        return f"{self.prefix}_solver"
+
+    def limit(self) -> CFunctionText:
+        """A trajectory's divergence limit (0: bad input), and after it the solver's table."""
+        inputs_ok = (
+            f"{self.arm}_fp_inputs_ok" if self.newton is None else f"{self.prefix}_inputs_ok"
+        )
+        table = (
+            "",
+            f"static const {self.arm}_fp_solver {self.table} = {{",
+            f"    {self.dim},",
+            f"    &{self.prefix}_config,",
+            f"    {int(self.newton is not None)},",
+            f"    {inputs_ok},",
+            f"    {self.prefix}_follow,",
+            f"    {self.prefix}_limit,",
+            "};",
+        )
+        return CFunctionText(
+            ("/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */",),
+            tuple(
+                signature(
+                    f"static int {self.prefix}_limit",
+                    self.args(
+                        "size_t steps",
+                        f"const {self.real} *x",
+                        f"const {self.real} *q0",
+                        "P",
+                        f"{self.real} *limit",
+                    ),
+                )
+            ),
+            (
+                f"{self.lane} lane;",
+                f"if (!{self.prefix}_open(&lane, steps, x, q0{self.PA})) {{",
+                "    return 0;",
+                "}",
+                "*limit = lane.limit;",
+                "return 1;",
+            ),
+            (),
+            table,
+        )
+
+    def _runtime(self, part: str, args: str) -> list[str]:
+        """``return <arm>_fp_<part>(&table, args);``: the arm's runtime on this solver."""
+        return self._call(f"{self.arm}_fp_{part}", f"&{self.table}, {args}")
+
     def solve(self) -> CFunctionText:
-        n, dim = self.n, self.dim
-        body = [
-            f"{self.real} q_out[{n}];",
-            f"{self.status} status;",
-            *self._defaults(),
-            f"if (x_target == NULL || q == NULL || !{self.inputs_ok('cfg')}) {{",
-            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
-            f"{self.code('BAD_INPUT')}, 0);",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            *self._cold_config(),
-            "/* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */",
-            f"status = {self.prefix}_follow(1, x_target, q, q_out, NULL{self.PA}, cfg, rep);",
-            f"if (status == {self.code('BAD_INPUT')}) {{",
-            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
-            f"{self.code('BAD_INPUT')}, 0);",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            *self._copy("q", "q_out", n),
-            "return status;",
-        ]
+        body = self._runtime("solve", "x_target, q, P, cfg, rep")
         return self._public(
             "solve",
             body,
             [
-                f"const {self.real} x_target[{dim}]",
-                f"{self.real} q[{n}]",
+                f"const {self.real} x_target[{self.dim}]",
+                f"{self.real} q[{self.n}]",
                 "P",
                 f"const {self.config} *cfg",
                 f"{self.report} *rep",
             ],
         )
 
-    def seed(self) -> CFunctionText:
-        """Restart seed ``index`` (>= 1): the Halton point over the joint box."""
-        box = {j: limits for j, limits in self.limits}
-        bases = primes(self.n)
-        body = []
-        for j in range(self.n):
-            lo, hi = box.get(j, (-math.pi, math.pi))
-            body += wrap_expression(
-                f"q[{j}] =",
-                f"{self.lit(lo)} + {self.lit(hi - lo)}"
-                f" * {self.arm}_fp_halton(gn_index, {bases[j]})",
-            )
-        return CFunctionText(
-            ("/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */",),
-            (f"static void {self.prefix}_seed(int gn_index, {self.real} q[{self.n}])",),
-            tuple(body),
-        )
-
     def solve_restarts(self) -> CFunctionText:
-        n, real = self.n, self.real
-        solve = f"{self.prefix}_solve"
-        body = [
-            f"{self.report} gn_now;",
-            f"{self.report} gn_best;",
-            f"{real} gn_start[{n}];",
-            f"{real} gn_kept[{n}];",
-            f"{self.status} status;",
-            "int gn_total;",
-            "int gn_tried = 0;",
-            "int i;",
-            "if (used != NULL) {",
-            "    *used = 0;",
-            "}",
-            "if (q == NULL || restarts < 0) {",
-            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
-            f"{self.code('BAD_INPUT')}, 0);",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            f"status = {solve}(x_target, q{self.PA}, cfg, &gn_best);",
-            f"if (status == {self.code('BAD_INPUT')}) {{",
-            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
-            f"{self.code('BAD_INPUT')}, 0);",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            "gn_total = gn_best.iterations;",
-            *self._copy("gn_kept", "q", n),
-            f"for (i = 1; i <= restarts && status != {self.code('CONVERGED')}; ++i) {{",
-            f"    {self.status} gn_attempt;",
-            f"    {self.prefix}_seed(i, gn_start);",
-            f"    gn_attempt = {solve}(x_target, gn_start{self.PA}, cfg, &gn_now);",
-            "    gn_total += gn_now.iterations;",
-            "    gn_tried = i;",
-            f"    if (gn_attempt == {self.code('CONVERGED')} || gn_now.error < gn_best.error) {{",
-            "        gn_best = gn_now;",
-            "        status = gn_attempt;",
-            *("        " + line for line in self._copy("gn_kept", "gn_start", n)),
-            "    }",
-            "}",
-            *self._copy("q", "gn_kept", n),
-            "if (used != NULL) {",
-            "    *used = gn_tried;",
-            "}",
-            f"{self.arm}_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);",
-            "return status;",
-        ]
+        body = self._runtime("solve_restarts", "x_target, q, restarts, P, cfg, rep, used")
         return self._public(
             "solve_restarts",
             body,
             [
-                f"const {real} x_target[{self.dim}]",
-                f"{real} q[{n}]",
+                f"const {self.real} x_target[{self.dim}]",
+                f"{self.real} q[{self.n}]",
                 "int restarts",
                 "P",
                 f"const {self.config} *cfg",
@@ -1461,17 +1426,6 @@ class SolverWriter:
                 "int *used",
             ],
         )
-
-    def _cold_config(self) -> list[str]:
-        """Gauss-Newton: a solve (a cold start) runs without the limit avoidance, a tracking aid
-        that lowers the rate of success from far starts; cfg then points at a copy."""
-        if self.newton is None:
-            return []
-        return [
-            f"{self.config} gn_cold = *cfg;",
-            f"gn_cold.avoid = {self.lit(0.0)};",
-            "cfg = &gn_cold;",
-        ]
 
     def _public(self, part: str, body: list[str], args: list[str]) -> CFunctionText:
         return CFunctionText(
@@ -1523,12 +1477,18 @@ class SolverWriter:
         words = [w for w in re.sub(r", P(?=,|$)", self.PA, args).split(" ") if w]
         return wrap_words(words, f"return {function}(", "    ", " ", ");", BODY)
 
-    def track_batch_report(self) -> CFunctionText:
+    def track_batch_report(self, batch: bool) -> CFunctionText:
+        """``batch``: the batch file's (packs or interleaved lanes), else one trajectory at a
+        time (each on a state the compiler keeps in registers)."""
         n, dim = self.n, self.dim
+        if not batch:
+            body = self._runtime(
+                "track_batch", "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, reports"
+            )
+            return self._public("track_batch_report", body, self._batch_args(True))
         body = self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
-        scalar = self._scalar_batch(n, dim)
         if self.pack is None:
-            body += scalar
+            body += self._scalar_batch(n, dim)
         else:
             body += [
                 f"#if {self.pack.guard}",
@@ -1537,19 +1497,17 @@ class SolverWriter:
                     "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, reports",
                 ),
                 "#else",
-                *scalar,
+                *self._scalar_batch(n, dim),
                 "#endif",
             ]
         return self._public("track_batch_report", body, self._batch_args(True))
 
-    def _scalar_batch(self, n: int, dim: int) -> list[str]:
-        """track_batch on scalars: one trajectory at a time with 1 lane, else interleaved."""
-        body = [
-            f"if ({self.names.macro}_FP_LANES == 1) {{",
-            "    /* one at a time: each trajectory's state in registers */",
-            f"    {self.status} worst = {self.code('CONVERGED')};",
-            "    size_t b;",
-            "    for (b = 0; b < count; ++b) {",
+    def _one_at_a_time(self, n: int, dim: int, indent: str) -> list[str]:
+        """track_batch as a loop of track: each trajectory's state in registers."""
+        lines = [
+            f"{self.status} worst = {self.code('CONVERGED')};",
+            "size_t b;",
+            "for (b = 0; b < count; ++b) {",
             *wrap_words(
                 [
                     "steps,",
@@ -1561,17 +1519,26 @@ class SolverWriter:
                     "cfg,",
                     "reports != NULL ? reports + b * steps : NULL);",
                 ],
-                f"        const {self.status} status = {self.prefix}_follow(",
-                "            ",
+                f"{indent}    const {self.status} status = {self.prefix}_follow(",
+                f"{indent}        ",
                 " ",
                 "",
                 BODY,
             ),
-            "        if (status > worst) {",
-            "            worst = status;",
-            "        }",
+            "    if (status > worst) {",
+            "        worst = status;",
             "    }",
-            "    return worst;",
+            "}",
+            "return worst;",
+        ]
+        return [line if line.startswith(indent) else indent + line for line in lines]
+
+    def _scalar_batch(self, n: int, dim: int) -> list[str]:
+        """track_batch on scalars: one trajectory at a time with 1 lane, else interleaved."""
+        body = [
+            f"if ({self.names.macro}_FP_LANES == 1) {{",
+            "    /* one at a time: each trajectory's state in registers */",
+            *self._one_at_a_time(n, dim, "    "),
             "}",
         ]
         body += self._call(
@@ -1589,10 +1556,7 @@ class SolverWriter:
         return self._public("track_batch", body, self._batch_args(False))
 
     def track_report(self) -> CFunctionText:
-        body = self._checked_run("1", "x_traj == NULL || q0 == NULL || q_traj")
-        body += self._call(
-            f"{self.prefix}_follow", "steps, x_traj, q0, q_traj, err, P, cfg, reports"
-        )
+        body = self._runtime("track", "steps, x_traj, q0, q_traj, err, P, cfg, reports")
         return self._public("track_report", body, self._track_args(True))
 
     def track(self) -> CFunctionText:
@@ -1602,8 +1566,11 @@ class SolverWriter:
         return self._public("track", body, self._track_args(False))
 
 
-def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile, ...]:
-    """The solver header and source, or nothing if the arm file defines no solvers."""
+def render_c_solvers(
+    context: ArmContext, precision: str, target: Target = Target.HOST
+) -> tuple[RenderedFile, ...]:
+    """The solver header and source (and, for the host, the batch source), or nothing if the
+    arm file defines no solvers."""
     spec = context.spec
     if not spec.solvers:
         return ()
@@ -1615,12 +1582,17 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         bound = bounds[s.name]
         null_space = s.method is Method.GAUSS_NEWTON and task_null_space(spec, s)
         writers.append(
-            SolverWriter(context, printer, s, bound.value if bound else None, null_space)
+            SolverWriter(context, printer, s, bound.value if bound else None, null_space, target)
         )
     lit = printer.literal
     arm = spec.name
-    params = f", const {names.params} *p" if spec.parameters else ""
-    param_checks = [f"isfinite(p->{p.name})" for p in spec.parameters]
+    limits = tuple(
+        (j, float(joint.limits[0]), float(joint.limits[1]))
+        for j, joint in enumerate(spec.joints)
+        if joint.limits
+    )
+    sqrt = printer.function("sqrt")
+    parameters = tuple(p.name for p in spec.parameters)
     common = {
         "header": comment_lines(header_lines(context)),
         "arm": arm,
@@ -1639,7 +1611,8 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         "floor": f"{DIVERGENCE_FLOOR:g}",
     }
     header_solvers = [w.header_blocks() for w in writers]
-    helpers = arm_helpers(names, lit, params, param_checks)
+    runtime = runtime_context(names, lit, sqrt, parameters, limits, context.n)
+    helpers: list[CFunctionText] = []
     defines = [
         "/* No fused multiply-adds unless asked for: clang would contract a * b + c where the CPU",
         " * has FMA (gcc does not under -std=c99), and the vector and scalar paths (track_batch,",
@@ -1647,21 +1620,15 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         "#if defined(__clang__)",
         "#pragma STDC FP_CONTRACT OFF",
         "#endif",
-        "/* The iteration's helpers are inlined, forced where the compiler allows it, so that",
-        " * one trajectory's state can stay in registers (track, solve); define it as",
-        " * 'static inline' to let the compiler weigh speed against code size. */",
-        f"#ifndef {names.macro}_FP_INLINE",
-        "#if defined(__GNUC__)",
-        f"#define {names.macro}_FP_INLINE static inline __attribute__((always_inline))",
-        "#else",
-        f"#define {names.macro}_FP_INLINE static inline",
-        "#endif",
-        "#endif",
+        *_inline_defines(names.macro, target),
+    ]
+    batch_defines = [
         "/* Trajectories track_batch runs interleaved in one thread. */",
         f"#ifndef {names.macro}_FP_LANES",
         f"#define {names.macro}_FP_LANES {LANES}",
         "#endif",
     ]
+    batch_helpers: list[CFunctionText] = []
     if any(w.turning is not None for w in writers):
         helpers.append(turn_helper(arm, names.macro, names.real, printer))
         defines += [
@@ -1670,10 +1637,11 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
             f"#ifndef {names.macro}_FP_TURN_MAX",
             f"#define {names.macro}_FP_TURN_MAX {lit(TURN_MAX)}",
             "#endif",
-            *simd_defines(arm, names.macro, names.real, precision),
         ]
-        vturn = vector_turn_helper(arm, names.macro, names.real, printer)
-        helpers += simd_helpers(arm, names.macro, names.real, precision, vturn)
+        if any(w.pack is not None for w in writers):
+            batch_defines += simd_defines(arm, names.macro, names.real, precision)
+            vturn = vector_turn_helper(arm, names.macro, names.real, printer)
+            batch_helpers += simd_helpers(arm, names.macro, names.real, precision, vturn)
     solvers = [
         {
             "name": w.solver.name,
@@ -1687,7 +1655,7 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         }
         for w in writers
     ]
-    return (
+    files = [
         render(
             "c/solver.h.jinja",
             solver_header(arm),
@@ -1699,9 +1667,51 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
             "c/solver.c.jinja",
             solver_source(arm),
             include=solver_header(arm),
+            batch=solver_batch(arm) if target is Target.HOST else None,
             helpers=helpers,
             defines=defines,
             solvers=solvers,
+            **runtime,
             **common,
         ),
-    )
+    ]
+    if target is Target.HOST:
+        batches = [{"name": w.solver.name, "functions": w.batch_functions()} for w in writers]
+        files.append(
+            render(
+                "c/solver_batch.c.jinja",
+                solver_batch(arm),
+                include=solver_source(arm),
+                api=solver_header(arm),
+                helpers=batch_helpers,
+                defines=batch_defines,
+                solvers=batches,
+                **common,
+            )
+        )
+    return tuple(files)
+
+
+def _inline_defines(macro: str, target: Target) -> list[str]:
+    """``<NAME>_FP_INLINE``, the storage of the iteration's helpers: forced inline on the host
+    (one trajectory's state stays in registers), left to the compiler on a microcontroller."""
+    if target is Target.EMBEDDED:
+        return [
+            "/* The iteration's helpers: the compiler weighs speed against code size (define",
+            " * this as 'static inline __attribute__((always_inline))' for speed). */",
+            f"#ifndef {macro}_FP_INLINE",
+            f"#define {macro}_FP_INLINE static inline",
+            "#endif",
+        ]
+    return [
+        "/* The iteration's helpers are inlined, forced where the compiler allows it, so that",
+        " * one trajectory's state can stay in registers (track, solve); define it as",
+        " * 'static inline' to let the compiler weigh speed against code size. */",
+        f"#ifndef {macro}_FP_INLINE",
+        "#if defined(__GNUC__)",
+        f"#define {macro}_FP_INLINE static inline __attribute__((always_inline))",
+        "#else",
+        f"#define {macro}_FP_INLINE static inline",
+        "#endif",
+        "#endif",
+    ]

@@ -441,7 +441,7 @@ def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunction
     """``<arm>_fp_turn``: one angle's sin and cos at a + d from those at a."""
     lit = printer.literal
     fn = printer.functions
-    fabs = "fabsf" if printer.precision == "float" else "fabs"
+    fabs = printer.function("fabs")
 
     def tier(sin_taylor: tuple[float, ...], cos_taylor: tuple[float, ...]) -> list[str]:
         return [
