@@ -36,8 +36,7 @@ vector kinematics are printed from the same CSE'd function as the scalar ones.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
+from fpik_codegen.codegen.emitters.c_plan import TrackerPlan, copy_lines, direction_lines
 from fpik_codegen.codegen.emitters.c_text import (
     BODY,
     WIDTH,
@@ -47,14 +46,11 @@ from fpik_codegen.codegen.emitters.c_text import (
     wrap_expression,
     wrap_words,
 )
-from fpik_codegen.codegen.emitters.c_turn import REFRESH
+from fpik_codegen.codegen.emitters.c_turn import REFRESH, TurnWriter
 from fpik_codegen.codegen.printers import CPrinter
 
 #: Packs track_batch interleaves per thread (``<NAME>_FP_PACKS``).
 PACKS = 2
-
-if TYPE_CHECKING:
-    from fpik_codegen.codegen.emitters.c_solver import SolverWriter
 
 
 def simd_defines(arm: str, macro: str, real: str, precision: str) -> list[str]:
@@ -167,18 +163,18 @@ def simd_helpers(
 class PackWriter:
     """The vector functions of one turned solver and its ``<prefix>_pack`` state."""
 
-    def __init__(self, w: SolverWriter) -> None:
-        assert w.turning is not None
-        self.w = w
-        self.turning = w.turning
-        self.arm, self.prefix, self.real = w.arm, w.prefix, w.real
-        self.macro = w.names.macro
-        self.vec = f"{w.arm}_fp_vec"
-        self.mask = f"{w.arm}_fp_mask"
+    def __init__(self, plan: TrackerPlan, turning: TurnWriter, printer: CPrinter) -> None:
+        self.p = plan
+        self.turning = turning
+        self.functions_of = printer.functions
+        self.arm, self.prefix, self.real = plan.arm, plan.prefix, plan.real
+        self.macro = plan.macro
+        self.vec = f"{plan.arm}_fp_vec"
+        self.mask = f"{plan.arm}_fp_mask"
         self.width = f"{self.macro}_FP_PACK"
-        self.pack = f"{w.prefix}_pack"
-        self.n, self.dim, self.size = w.n, w.dim, self.turning.plan.size
-        self.d_size = w.dim if w.plain else w.n
+        self.pack = f"{plan.prefix}_pack"
+        self.n, self.dim, self.size = plan.n, plan.dim, turning.plan.size
+        self.d_size = plan.dim if plan.plain else plan.n
 
     @property
     def guard(self) -> str:
@@ -204,7 +200,7 @@ class PackWriter:
             f"    {vec} sc[{self.size}];",
             f"    {vec} pos[{self.dim}];",
         ]
-        if not self.w.plain:
+        if not self.p.plain:
             lines.append(f"    {vec} jac[{self.dim * self.n}];")
         lines += [
             f"    {vec} r[{self.dim}];",
@@ -214,7 +210,7 @@ class PackWriter:
             f"    {mask} live; /* iterating this step */",
             f"    {mask} valid; /* a trajectory, opened */",
             f"    int k[{w}]; /* iterations of this target, at its stop */",
-            f"    {self.w.status} status[{w}]; /* its stop */",
+            f"    {self.p.status} status[{w}]; /* its stop */",
             "    int it; /* iterations of this step so far: every live lane's k */",
             "    int stale; /* 1: some lane's pos, jac and r are not its q's */",
             f"}} {self.pack};",
@@ -228,7 +224,7 @@ class PackWriter:
             self.residual(),
             self.direction(),
         ]
-        if self.w.limits:
+        if self.p.limits:
             out.append(self.clamp())
         out += [self.stop(), self.iterate(), self.load(), self.start(), self.run()]
         first, last = out[0], out[-1]
@@ -243,10 +239,10 @@ class PackWriter:
 
     def task(self) -> CFunctionText:
         return self.turning.task(
-            self.w.names.params if self.w.has_params else None,
-            self.w.names.default,
+            self.p.params,
+            self.p.default_params,
             self.dim,
-            not self.w.plain,
+            not self.p.plain,
             vector=(self.vec, f"{self.arm}_fp_splat", f"{self.prefix}_vtask"),
         )
 
@@ -276,7 +272,7 @@ class PackWriter:
             ");",
             BODY,
         )
-        fn = self.w.printer.functions
+        fn = self.functions_of
         exact: list[str] = []
         for i, angle in enumerate(plan.angles):
             argument = f"{turning.argument(angle, 'q')}[l]"
@@ -356,7 +352,7 @@ class PackWriter:
         )
 
     def direction(self) -> CFunctionText:
-        body = self.w.direction_lines(self.vec, "pk")
+        body = direction_lines(self.p, self.vec, "pk")
         return CFunctionText(
             ("/* The step direction of every lane (as the scalar direction). */",),
             tuple(
@@ -369,9 +365,9 @@ class PackWriter:
         )
 
     def clamp(self) -> CFunctionText:
-        lit, blend, splat = self.w.lit, f"{self.arm}_fp_blend", f"{self.arm}_fp_splat"
+        lit, blend, splat = self.p.literal, f"{self.arm}_fp_blend", f"{self.arm}_fp_splat"
         body = []
-        for j, (lower, upper) in self.w.limits:
+        for j, lower, upper in self.p.limits:
             lo, hi = lit(lower), lit(upper)
             body += wrap_expression(
                 f"q[{j}] =",
@@ -386,7 +382,7 @@ class PackWriter:
 
     def _stop(self, lanes: str, code: str) -> list[str]:
         """Stop the lanes of ``lanes`` with ``code`` at the step's iteration count."""
-        return [f"{self.prefix}_pack_stop(pk, {lanes}, {self.w.code(code)});"]
+        return [f"{self.prefix}_pack_stop(pk, {lanes}, {self.p.code(code)});"]
 
     def _count_turns(self, lanes: str, indent: str = "") -> list[str]:
         """One more update of sc where ``lanes`` is set (back to 0 after the REFRESH-th), at
@@ -394,12 +390,13 @@ class PackWriter:
         blend, turns = f"{self.arm}_fp_blend", "pk->turns"
         text = (
             f"{turns} = {blend}({lanes}, {blend}({self._refresh()},"
-            f" {self.arm}_fp_splat({self.w.lit(0.0)}), {turns} + {self.w.lit(1.0)}), {turns});"
+            f" {self.arm}_fp_splat({self.p.literal(0.0)}), {turns} + {self.p.literal(1.0)}),"
+            f" {turns});"
         )
         return wrap_words(text.split(" "), indent, indent + "        ", " ", "", BODY)
 
     def _refresh(self) -> str:
-        return f"pk->turns == {self.w.lit(REFRESH - 1)}"
+        return f"pk->turns == {self.p.literal(REFRESH - 1)}"
 
     def stop(self) -> CFunctionText:
         return CFunctionText(
@@ -407,7 +404,7 @@ class PackWriter:
             tuple(
                 signature(
                     f"{self.macro}_FP_INLINE void {self.prefix}_pack_stop",
-                    [f"{self.pack} *pk", f"{self.mask} m", f"{self.w.status} status"],
+                    [f"{self.pack} *pk", f"{self.mask} m", f"{self.p.status} status"],
                 )
             ),
             (
@@ -422,8 +419,8 @@ class PackWriter:
         )
 
     def iterate(self) -> CFunctionText:
-        w, vec, mask, n, size = self.w, self.vec, self.mask, self.n, self.size
-        zero = w.lit(0.0)
+        w, vec, mask, n, size = self.p, self.vec, self.mask, self.n, self.size
+        zero = w.literal(0.0)
         any_ = f"{self.arm}_fp_any"
         body = [
             f"{vec} d[{self.d_size}];",
@@ -444,9 +441,9 @@ class PackWriter:
             "    return 0;",
             "}",
             f"{self.prefix}_vdirection(pk, d);",
-            *w._copy("q0", "pk->q", n),
+            *copy_lines("q0", "pk->q", n),
             "{",
-            f"    const {w.real} half_a = cfg->A * {w.lit(0.5)};",
+            f"    const {w.real} half_a = cfg->A * {w.literal(0.5)};",
             *(f"    pk->q[{j}] = q0[{j}] + half_a * d[{j}];" for j in range(n)),
             "}",
         ]
@@ -463,7 +460,7 @@ class PackWriter:
         body += [
             *self._stop("failed", "DIVERGED"),
             "go &= ~failed;",
-            *w._copy("sc0", "pk->sc", size),
+            *copy_lines("sc0", "pk->sc", size),
             f"{self.prefix}_vturn(q0, pk->q, sc0, pk->sc, go, {self._refresh()});",
             *self._task_call(),
             f"err = {self.prefix}_vresidual(pk->pos, x, pk->r);",
@@ -506,14 +503,14 @@ class PackWriter:
         )
 
     def _task_call(self) -> list[str]:
-        jac = [] if self.w.plain else ["pk->jac"]
+        jac = [] if self.p.plain else ["pk->jac"]
         return signature(
-            f"{self.prefix}_vtask", ["pk->q", "pk->sc" + self.w.PA, "pk->pos", *jac], ";"
+            f"{self.prefix}_vtask", ["pk->q", "pk->sc" + self.p.pa, "pk->pos", *jac], ";"
         )
 
     def load(self) -> CFunctionText:
-        w, n, size, dim = self.w, self.n, self.size, self.dim
-        zero = w.lit(0.0)
+        w, n, size, dim = self.p, self.n, self.size, self.dim
+        zero = w.literal(0.0)
         arrays = [("q", n), ("sc", size), ("pos", dim)]
         if not w.plain:
             arrays.append(("jac", dim * n))
@@ -561,14 +558,14 @@ class PackWriter:
         )
 
     def start(self) -> CFunctionText:
-        w, vec, real, n, size = self.w, self.vec, self.real, self.n, self.size
+        w, vec, real, n, size = self.p, self.vec, self.real, self.n, self.size
         body = [
             "if (cfg->predictor == 1 && k >= 2) {",
             f"    {vec} q0[{n}];",
             f"    {vec} sc0[{size}];",
             "    int l;",
-            *("    " + line for line in w._copy("q0", "pk->q", n)),
-            *("    " + line for line in w._copy("sc0", "pk->sc", size)),
+            *("    " + line for line in copy_lines("q0", "pk->q", n)),
+            *("    " + line for line in copy_lines("sc0", "pk->sc", size)),
             *(
                 "    " + line
                 for line in self._lanes(
@@ -578,7 +575,7 @@ class PackWriter:
                         f"    const {real} *last = traj + (k - 1) * {n};",
                         f"    const {real} *before = traj + (k - 2) * {n};",
                         *(
-                            f"    pk->q[{j}][l] = {w.lit(2.0)} * last[{j}] - before[{j}];"
+                            f"    pk->q[{j}][l] = {w.literal(2.0)} * last[{j}] - before[{j}];"
                             for j in range(n)
                         ),
                         "}",
@@ -631,7 +628,7 @@ class PackWriter:
         )
 
     def run(self) -> CFunctionText:
-        w, real, n, dim, width = self.w, self.real, self.n, self.dim, self.width
+        w, real, n, dim, width = self.p, self.real, self.n, self.dim, self.width
         packs = f"{self.macro}_FP_PACKS"
         limited = "0"
         if w.limits:
@@ -673,7 +670,7 @@ class PackWriter:
             "    continue;",
             "}",
             f"if (!{self.prefix}_open(&ln, steps, x_trajs + b * steps * {dim},"
-            f" q0s + b * {n}{w.PA})) {{",
+            f" q0s + b * {n}{w.pa})) {{",
             f"    worst = {w.code('BAD_INPUT')};",
             "}",
             f"{self.prefix}_pack_load(&pk[g], l, &ln);",
@@ -689,7 +686,7 @@ class PackWriter:
                     "    }",
                     "} else {",
                     f"    for (i = 0; i < {dim}; ++i) {{",
-                    f"        x[g][i][l] = {w.lit(0.0)};",
+                    f"        x[g][i][l] = {w.literal(0.0)};",
                     "    }",
                     "}",
                 ]
@@ -702,7 +699,7 @@ class PackWriter:
                     "q_trajs,",
                     f"first + (size_t)(g * {width}),",
                     "steps,",
-                    *(["p,"] if w.has_params else []),
+                    *(["p,"] if w.params else []),
                     "cfg);",
                 ],
                 f"{self.prefix}_pack_start(",
@@ -739,7 +736,7 @@ class PackWriter:
             "            more = 0;",
             f"            for (g = 0; g < {packs}; ++g) {{",
             "                if (busy[g]) {",
-            f"                    busy[g] = {self.prefix}_pack_iterate(&pk[g], x[g]{w.PA}, cfg);",
+            f"                    busy[g] = {self.prefix}_pack_iterate(&pk[g], x[g]{w.pa}, cfg);",
             "                    more |= busy[g];",
             "                }",
             "            }",

@@ -15,17 +15,21 @@ more code).
 
 One trajectory's state (``<prefix>_state``: joints, sin/cos, kinematics, residual, counters) is
 updated in place by ``<prefix>_iterate``; ``track`` and ``solve`` run it on a local the compiler
-keeps in registers (``<prefix>_follow``). ``track_batch`` runs packs of trajectories on vectors
-where the compiler and CPU offer them (:mod:`.c_pack`, ``<NAME>_FP_SIMD``), else
+keeps in registers (``<prefix>_follow``). ``track_batch`` (in the host target's batch source
+``<name>_solver_batch.c``; one trajectory at a time without it) runs packs of trajectories on
+vectors where the compiler and CPU offer them (:mod:`.c_pack`, ``<NAME>_FP_SIMD``), else
 ``<NAME>_FP_LANES`` scalar lanes in lock step (their iterations are independent, so the CPU
 overlaps them); every path gives each trajectory the same iterates, bit for bit.
 
-Every line of C is prepared here; the templates only loop over lines.
+This module writes each solver's hot path from its :class:`~.c_plan.TrackerPlan`;
+:mod:`.c_solver_api` its public functions and batch lanes, :mod:`.c_solver_header` its header
+blocks, :mod:`.c_pack` its vector packs. What every solver shares (checks, reports, limits,
+seeds, and solve, solve_restarts, track, track_batch, limits over a solver's table) is static C
+in ``templates/c/runtime.c.jinja``, written once per arm; the other templates loop over lines.
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import replace
 
 from fpik_codegen.catalogue import c_header_file as header_file
@@ -34,7 +38,10 @@ from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
 from fpik_codegen.codegen.emitters.c_newton import NewtonPlan, NewtonWriter, wrapped_checks
-from fpik_codegen.codegen.emitters.c_pack import PACKS, PackWriter, simd_defines, simd_helpers
+from fpik_codegen.codegen.emitters.c_pack import PackWriter, simd_defines, simd_helpers
+from fpik_codegen.codegen.emitters.c_plan import LANES, TrackerPlan, copy_lines, direction_lines
+from fpik_codegen.codegen.emitters.c_solver_api import ApiWriter
+from fpik_codegen.codegen.emitters.c_solver_header import HeaderWriter
 from fpik_codegen.codegen.emitters.c_solver_helpers import runtime_context
 from fpik_codegen.codegen.emitters.c_text import (
     BODY,
@@ -42,7 +49,6 @@ from fpik_codegen.codegen.emitters.c_text import (
     comment_lines,
     signature,
     wrap_expression,
-    wrap_sum,
     wrap_words,
 )
 from fpik_codegen.codegen.emitters.c_turn import (
@@ -72,7 +78,6 @@ from fpik_codegen.settings import (
     GN_MAX_STEP,
     PAPER_A,
     PAPER_D,
-    STABILITY_FACTOR,
     Limits,
     Method,
     Predictor,
@@ -83,8 +88,6 @@ from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
 from fpik_codegen.solver.newton import MOMENTUM_DECAY
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
 from fpik_codegen.spec.arm import SolverSpec
-
-LANES = 4  #: trajectories interleaved by track_batch
 
 
 def task_function(context: ArmContext, solver: SolverSpec) -> CseFunction:
@@ -142,6 +145,24 @@ class SolverWriter:
         self.config = f"{self.arm}_fp_config"
         self.report = f"{self.arm}_fp_report"
         self.lane = f"{self.prefix}_lane"
+        self.plan = TrackerPlan(
+            arm=self.arm,
+            macro=self.names.macro,
+            prefix=self.prefix,
+            real=self.real,
+            params=self.names.params if self.has_params else None,
+            default_params=self.names.default,
+            n=self.n,
+            dim=self.dim,
+            points=tuple(solver.points),
+            weights=tuple(self.weights),
+            limits=tuple((j, float(lo), float(hi)) for j, (lo, hi) in self.limits),
+            plain=self.plain,
+            bound=bound,
+            method=solver.method,
+            target=target,
+            literal=printer.literal,
+        )
         #: several points (transposed): one CSE'd function for the whole task, so the points
         #: share their sin/cos and products instead of one generated call per point
         self.task = (
@@ -156,8 +177,16 @@ class SolverWriter:
             else None
         )
         #: track_batch on vectors (turned eq. 1 solvers; Gauss-Newton lanes are scalar)
-        vectors = self.turning is not None and self.newton is None and target is Target.HOST
-        self.pack = PackWriter(self) if vectors else None
+        vectors = self.newton is None and target is Target.HOST
+        self.pack = (
+            PackWriter(self.plan, self.turning, printer)
+            if vectors and self.turning is not None
+            else None
+        )
+        #: the public functions over the arm's runtime, and the batch source's functions
+        self.api = ApiWriter(
+            self.plan, self.inputs_ok, None if self.pack is None else self.pack.guard
+        )
 
     def _newton_plan(self, null_space: bool) -> NewtonPlan:
         rows = tuple(w for w in self.weights for _ in range(3))
@@ -309,252 +338,6 @@ class SolverWriter:
         )
 
     # -- header --------------------------------------------------------------------------------
-    def header_blocks(self) -> list[list[str]]:
-        """The header's blocks for this solver: description, macros, declarations."""
-        return [self._intro(), *self._macros(), *self._declarations()]
-
-    def _intro(self) -> list[str]:
-        s, dim = self.solver, self.dim
-        where = ", ".join(
-            f"{p} (rows {3 * i}-{3 * i + 2}, weight {w:g})"
-            for i, (p, w) in enumerate(zip(s.points, self.weights, strict=True))
-        )
-        intro = ["/*"]
-        method = (
-            f"{s.variant.value} variant"
-            if self.newton is None
-            else (
-                "Gauss-Newton method"
-                + (" (the task has a null space)" if self.newton.plan.null_space else "")
-            )
-        )
-        intro += wrap_words(
-            f"Solver '{s.name}': {method}, points {where}.".split(),
-            " * ",
-            " * ",
-            " ",
-            "",
-        )
-        if s.task is Task.POSE:
-            intro += wrap_words(
-                (
-                    f"A pose task on frame {s.frame}: its origin and the points at "
-                    f"{s.length:g} m along its x and y axes; {self.prefix}_target turns a "
-                    "pose into x."
-                ).split(),
-                " * ",
-                " * ",
-                " ",
-                "",
-            )
-        intro += [f" * Task dimension {dim}: x = stacked world positions [m]."]
-        intro += wrap_words(f"One iteration: {self.cost()}.".split(), " * ", " * ", " ", "")
-        intro += wrap_words(f"One track step: {self.step_cost()}.".split(), " * ", " * ", " ", "")
-        intro += [" */", f"#define {self.macro}_DIM {dim}"]
-        return intro
-
-    def _macros(self) -> list[list[str]]:
-        s, real = self.solver, self.real
-        blocks = []
-        if self.bound is not None:
-            a_max = STABILITY_FACTOR / self.bound
-            blocks.append(
-                [
-                    "/* S >= sigma_max(J_w(q))^2 over the joint-limit box (m^2/rad^2; how S is",
-                    " * found: fpik_codegen/codegen/gain_bound.py) and 4/S: every 0 < -A < 4/S is",
-                    " * locally stable in the whole box. The default A is -2/S unless the file",
-                    " * sets A. */",
-                    f"#define {self.macro}_SIGMA2_BOUND {self.lit(self.bound)}",
-                    f"#define {self.macro}_A_MAX {self.lit(a_max)}",
-                ]
-            )
-        a_text = (
-            "the file's A"
-            if s.A is not None
-            else ("A = -2/S" if self.bound is not None else "the paper's A")
-        )
-        first = f"/* This solver's defaults ({a_text}, D, tol 0, iterations, predictor, clamp);"
-        if self.newton is not None:
-            first = "/* This solver's defaults (A, D unused, tol 0, iterations, predictor, clamp,"
-        blocks.append(
-            [
-                first,
-                " * Gauss-Newton damping, max_step, avoid); cfg == NULL means these. */"
-                if self.newton is not None
-                else " * cfg == NULL means these. */",
-                f"#define {self.macro}_CONFIG_DEFAULT {self.config_default()}",
-            ]
-        )
-        if s.task is Task.POSE:
-            blocks.append(
-                [
-                    "/* The stacked target of a pose: T is the frame's row-major 4 x 4 transform in"
-                    " the world",
-                    " * frame (translation in m); x = origin, origin + L x-axis, origin + L"
-                    " y-axis. */",
-                    *signature(
-                        f"void {self.prefix}_target",
-                        [f"const {real} T[16]", f"{real} x[{self.macro}_DIM]"],
-                        ";",
-                    ),
-                ]
-            )
-        return blocks
-
-    def _declarations(self) -> list[list[str]]:
-        real, n, dim = self.real, self.n, self.dim
-        blocks = []
-        params = "p: parameters or NULL for the defaults; " if self.has_params else ""
-        blocks.append(
-            [
-                "/*",
-                " * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)",
-                f" * [{joint_units(self.context)}].",
-                f" * {params}cfg: NULL for {self.macro}_CONFIG_DEFAULT;",
-                " * rep may be NULL.",
-                " */",
-                *signature(
-                    f"{self.status} {self.prefix}_solve",
-                    self.args(
-                        f"const {real} x_target[{dim}]",
-                        f"{real} q[{n}]",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *rep",
-                    ),
-                    ";",
-                ),
-            ]
-        )
-        blocks.append(
-            [
-                *self._doc(
-                    f"{self.prefix}_solve from q, then, until one converges, from up to "
-                    "`restarts` seeds (seed i = 1, 2, ...: point i of the Halton sequence in "
-                    "bases 2, 3, 5, ... over the joint limits, [-pi, pi] where a joint has "
-                    "none). q: the first converged attempt's result, else the one with the "
-                    "smallest error; rep: its error and status with the iterations of every "
-                    "attempt; *used (may be NULL): the seeds tried. The work is at most "
-                    "(1 + restarts) * cfg->max_iter iterations."
-                ),
-                *signature(
-                    f"{self.status} {self.prefix}_solve_restarts",
-                    self.args(
-                        f"const {real} x_target[{dim}]",
-                        f"{real} q[{n}]",
-                        "int restarts",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *rep",
-                        "int *used",
-                    ),
-                    ";",
-                ),
-            ]
-        )
-        blocks.append(
-            [
-                "/*",
-                f" * Track steps targets x_traj[steps x {dim}] from q0[{n}]: step k starts from"
-                " step k-1's",
-                " * result (step 0 from q0; with cfg->predictor, step k >= 2 from 2 q[k-1] -"
-                " q[k-2], then",
-                " * clamped) and runs up to cfg->max_iter iterations. Writes q_traj[steps x"
-                f" {n}] and, when",
-                " * err is not NULL, err[steps] = ||f(q_k) - x_k|| [m]. Returns the most severe"
-                " status over",
-                " * the steps (CONVERGED for steps == 0); writes nothing on BAD_INPUT.",
-                " */",
-                *signature(
-                    f"{self.status} {self.prefix}_track",
-                    self.args(
-                        "size_t steps",
-                        f"const {real} *x_traj",
-                        f"const {real} q0[{n}]",
-                        f"{real} *q_traj",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                    ),
-                    ";",
-                ),
-                "",
-                f"/* {self.prefix}_track, also writing one report per step into reports[steps]"
-                " (may be NULL). */",
-                *signature(
-                    f"{self.status} {self.prefix}_track_report",
-                    self.args(
-                        "size_t steps",
-                        f"const {real} *x_traj",
-                        f"const {real} q0[{n}]",
-                        f"{real} *q_traj",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *reports",
-                    ),
-                    ";",
-                ),
-                "",
-                *self._doc(
-                    f"count independent trajectories: x_trajs[count x steps x {dim}],"
-                    f" q0s[count x {n}] -> q_trajs[count x steps x {n}], err[count x steps]"
-                    " (may be NULL). Each gets exactly what"
-                    f" {self.prefix}_track gives it (a trajectory with bad input gets"
-                    " BAD_INPUT and nothing written). Returns the most severe status."
-                    + self._batch_doc()
-                ),
-                *signature(
-                    f"{self.status} {self.prefix}_track_batch",
-                    self.args(*self._batch_args(False)),
-                    ";",
-                ),
-                "",
-                f"/* {self.prefix}_track_batch with reports[count x steps] (may be NULL). */",
-                *signature(
-                    f"{self.status} {self.prefix}_track_batch_report",
-                    self.args(*self._batch_args(True)),
-                    ";",
-                ),
-                "",
-                *self._doc(
-                    "The divergence limit each of count trajectories gets from"
-                    f" {self.prefix}_track_batch (and _track): limits[count] [m], 0 for a"
-                    " trajectory with bad input. Returns BAD_INPUT if any has bad input."
-                ),
-                *signature(
-                    f"{self.status} {self.prefix}_limits", self.args(*self._limits_args()), ";"
-                ),
-            ]
-        )
-        return blocks
-
-    def _batch_doc(self) -> str:
-        """How track_batch runs: one trajectory at a time, or (the batch file) interleaved."""
-        batch = solver_batch(self.arm)
-        if self.target_kind is Target.EMBEDDED:
-            return " The trajectories run one at a time."
-        vectors = (
-            f" With gcc or clang on an AVX target they run in packs on vectors"
-            f" ({self.names.macro}_FP_PACKS, default {PACKS}, packs of"
-            f" {self.names.macro}_FP_PACK: 4 doubles or 8 floats;"
-            f" {self.names.macro}_FP_SIMD=0: scalar lanes), else"
-            if self.pack is not None
-            else ""
-        )
-        return (
-            f" Built from {batch} (which includes {solver_source(self.arm)}: compile one of"
-            f" the two):{vectors} {self.names.macro}_FP_LANES (default {LANES}, set when"
-            " compiling it) at a time run interleaved; built from"
-            f" {solver_source(self.arm)} alone, one at a time."
-        )
-
-    @staticmethod
-    def _doc(text: str) -> list[str]:
-        """A header comment block of ``text``, wrapped."""
-        return ["/*", *wrap_words(text.split(), " * ", " * ", " ", ""), " */"]
-
-    # -- source --------------------------------------------------------------------------------
     @property
     def inline(self) -> str:
         """The storage of the iteration's helpers: inlined (forced where the compiler allows) so
@@ -627,32 +410,32 @@ class SolverWriter:
         else:
             out += [*self.newton.functions(), self.gn_ok()]
         out += [self.iterate(), self.begin(), self.open(), self.start_step(), self.finish()]
-        out += [self.follow(), self.limit()]
+        out += [self.follow(), self.api.limit()]
         if self.solver.task is Task.POSE:
             out.append(self.target())
-        out += [self.solve(), self.solve_restarts()]
-        one_at_a_time = self.track_batch_report(batch=False)
+        out += [self.api.solve(), self.api.solve_restarts()]
+        one_at_a_time = self.api.track_batch_report(batch=False)
         if self.target_kind is Target.HOST:
             one_at_a_time = replace(
                 one_at_a_time, before=(f"#ifndef {self.names.macro}_FP_BATCH",), after=("#endif",)
             )
-        out += [one_at_a_time, self.track_batch()]
-        out += [self.track_report(), self.track(), self.divergence_limits()]
+        out += [one_at_a_time, self.api.track_batch()]
+        out += [self.api.track_report(), self.api.track(), self.api.divergence_limits()]
         return out
 
     def batch_functions(self) -> list[CFunctionText]:
         """The functions of ``<name>_solver_batch.c``: interleaved scalar lanes, the vector
         packs where the solver has them, and the ``track_batch_report`` that runs them."""
-        lanes = [self.advance(), self.run()]
+        lanes = [self.api.advance(), self.api.run()]
         if self.pack is None:
-            return [*lanes, self.track_batch_report(batch=True)]
+            return [*lanes, self.api.track_batch_report(batch=True)]
         # the scalar lanes are compiled where the pack path is not
         first, last = lanes
         lanes = [
             replace(first, before=(f"#if !{self.pack.guard}",)),
             replace(last, after=("#endif",)),
         ]
-        return [*lanes, *self.pack.functions(), self.track_batch_report(batch=True)]
+        return [*lanes, *self.pack.functions(), self.api.track_batch_report(batch=True)]
 
     def task_text(self) -> CFunctionText:
         """The task's positions and Jacobian in one function, printed from the CSE'd model."""
@@ -739,28 +522,7 @@ class SolverWriter:
         )
 
     def direction_lines(self, real: str, state: str) -> list[str]:
-        """d = e_w (plain) or J_w^T e_w, unrolled, from ``state``'s r and jac (values of type
-        ``real``: the scalar type, or a vector of lanes)."""
-        n = self.n
-        body: list[str] = []
-        if self.plain:
-            for i in range(self.dim):
-                w = self.weight(i // 3)
-                body.append(f"d[{i}] = {state}->r[{i}]{f' * {w}' if w else ''};")
-            return body
-        for i in range(self.dim):
-            w = self.weight(i // 3)
-            body.append(f"const {real} e{i} = {state}->r[{i}]{f' * {w}' if w else ''};")
-        for p in range(len(self.solver.points)):
-            w = self.weight(p)
-            body.append(f"/* point '{self.solver.points[p]}' */")
-            for j in range(n):
-                terms = [
-                    f"{state}->jac[{(3 * p + i) * n + j}]{f' * {w}' if w else ''} * e{3 * p + i}"
-                    for i in range(3)
-                ]
-                body += wrap_sum(f"d[{j}] {'=' if p == 0 else '+='}", terms, "")
-        return body
+        return direction_lines(self.plan, real, state)
 
     def direction(self) -> CFunctionText:
         real, n = self.real, self.n
@@ -777,10 +539,9 @@ class SolverWriter:
             tuple(body),
         )
 
-    def _copy(self, target: str, source: str, count: int) -> list[str]:
-        """``target[i] = source[i];`` for every i, unrolled (so the arrays can live in
-        registers)."""
-        return [f"{target}[{i}] = {source}[{i}];" for i in range(count)]
+    @staticmethod
+    def _copy(target: str, source: str, count: int) -> list[str]:
+        return copy_lines(target, source, count)
 
     def _finite(self, array: str, count: int, then: list[str]) -> list[str]:
         """``if (!(every entry of array is finite)) { then }``, unrolled."""
@@ -923,42 +684,6 @@ class SolverWriter:
             tuple(body),
         )
 
-    def advance(self) -> CFunctionText:
-        return CFunctionText(
-            (
-                "/* One iteration of a lane (its state in memory; one copy of the iteration for",
-                " * all lanes). */",
-            ),
-            tuple(
-                signature(
-                    f"static void {self.prefix}_advance",
-                    self.args(
-                        f"{self.lane} *ln",
-                        f"const {self.real} x[{self.dim}]",
-                        "P",
-                        f"const {self.config} *cfg",
-                    ),
-                )
-            ),
-            tuple(
-                wrap_words(
-                    [
-                        "&ln->st,",
-                        "x,",
-                        "ln->limit,",
-                        *(["p,"] if self.has_params else []),
-                        "cfg,",
-                        "&ln->status);",
-                    ],
-                    f"ln->active = {self.prefix}_iterate(",
-                    "    ",
-                    " ",
-                    "",
-                    BODY,
-                )
-            ),
-        )
-
     def begin(self) -> CFunctionText:
         n = self.n
         body = [*self._copy("st->q", "q0", n), "st->k = 0;", "st->stale = 0;"]
@@ -1029,21 +754,6 @@ class SolverWriter:
             ),
             tuple(body),
         )
-
-    def divergence_limits(self) -> CFunctionText:
-        body = self._runtime("limits", "count, steps, x_trajs, q0s, P, limits")
-        return self._public("limits", body, self._limits_args())
-
-    def _limits_args(self) -> list[str]:
-        real = self.real
-        return [
-            "size_t count",
-            "size_t steps",
-            f"const {real} *x_trajs",
-            f"const {real} *q0s",
-            "P",
-            f"{real} *limits",
-        ]
 
     def start_step(self) -> CFunctionText:
         real, n = self.real, self.n
@@ -1191,87 +901,6 @@ class SolverWriter:
             tuple(body),
         )
 
-    def run(self) -> CFunctionText:
-        real, n, dim = self.real, self.n, self.dim
-        body = [
-            f"{self.lane} lanes[{self.names.macro}_FP_LANES];",
-            f"{self.status} worst = {self.code('CONVERGED')};",
-            "size_t first;",
-            "for (first = 0; first < count; first += width) {",
-            "    const size_t group = count - first < width ? count - first : width;",
-            "    size_t g;",
-            "    size_t k;",
-            "    for (g = 0; g < group; ++g) {",
-            f"        if (!{self.prefix}_open(&lanes[g], steps, x_trajs + (first + g) * steps *"
-            f" {dim},",
-            f"            q0s + (first + g) * {n}{self.PA})) {{",
-            f"            worst = {self.code('BAD_INPUT')};",
-            "        }",
-            "    }",
-            "    for (k = 0; k < steps; ++k) {",
-            "        int busy = 1;",
-            "        for (g = 0; g < group; ++g) {",
-            "            if (lanes[g].valid) {",
-            "                const size_t b = first + g;",
-            f"                const {real} *x = x_trajs + (b * steps + k) * {dim};",
-            f"                {self.prefix}_start_step(&lanes[g].st, k, x,",
-            f"                    q_trajs + b * steps * {n}{self.PA}, cfg);",
-            "                lanes[g].active = 1;",
-            "            }",
-            "        }",
-            "        while (busy) {",
-            "            busy = 0;",
-            "            for (g = 0; g < group; ++g) {",
-            f"                {self.lane} *ln = &lanes[g];",
-            "                if (ln->valid && ln->active) {",
-            f"                    const {real} *x = x_trajs + ((first + g) * steps + k) * {dim};",
-            f"                    {self.prefix}_advance(ln, x{self.PA}, cfg);",
-            "                    busy |= ln->active;",
-            "                }",
-            "            }",
-            "        }",
-            "        for (g = 0; g < group; ++g) {",
-            "            if (lanes[g].valid) {",
-            "                const size_t b = first + g;",
-            f"                {self.report} *rep = reports != NULL ? reports + b * steps : NULL;",
-            f"                {real} *e = err != NULL ? err + b * steps : NULL;",
-            f"                {self.prefix}_finish(&lanes[g].st, k, q_trajs + b * steps * {n}, e,"
-            " rep,",
-            "                    lanes[g].status);",
-            "                if (lanes[g].status > worst) {",
-            "                    worst = lanes[g].status;",
-            "                }",
-            "            }",
-            "        }",
-            "    }",
-            "}",
-            "return worst;",
-        ]
-        return CFunctionText(
-            (
-                "/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock",
-                " * step (inputs already checked except per-trajectory finiteness). */",
-            ),
-            tuple(
-                signature(
-                    f"static {self.status} {self.prefix}_run",
-                    self.args(
-                        "size_t width",
-                        "size_t count",
-                        "size_t steps",
-                        f"const {real} *x_trajs",
-                        f"const {real} *q0s",
-                        f"{real} *q_trajs",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *reports",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
     def follow(self) -> CFunctionText:
         """One trajectory with its state in a local (registers), the lanes' steps otherwise. On a
         microcontroller (inlining left to the compiler) the state stays in the lane: one copy
@@ -1343,227 +972,20 @@ class SolverWriter:
             tuple(body),
         )
 
-    def _defaults(self) -> list[str]:
-        return ["if (cfg == NULL) {", f"    cfg = &{self.prefix}_config;", "}"]
-
-    @property
-    def table(self) -> str:
-        """This solver's table for the arm's runtime (``<arm>_fp_solver``)."""
-        return f"{self.prefix}_solver"
-
-    def limit(self) -> CFunctionText:
-        """A trajectory's divergence limit (0: bad input), and after it the solver's table."""
-        inputs_ok = (
-            f"{self.arm}_fp_inputs_ok" if self.newton is None else f"{self.prefix}_inputs_ok"
+    def header(self) -> HeaderWriter:
+        """The header's writer, given this solver's plan and what it computed."""
+        return HeaderWriter(
+            plan=self.plan,
+            solver=self.solver,
+            units=joint_units(self.context),
+            iteration_cost=self.cost(),
+            step_cost=self.step_cost(),
+            config_default=self.config_default(),
+            null_space=None if self.newton is None else self.newton.plan.null_space,
+            vectors=self.pack is not None,
+            batch_args=(self.api.batch_args(False), self.api.batch_args(True)),
+            limits_args=self.api.limits_args(),
         )
-        table = (
-            "",
-            f"static const {self.arm}_fp_solver {self.table} = {{",
-            f"    {self.dim},",
-            f"    &{self.prefix}_config,",
-            f"    {int(self.newton is not None)},",
-            f"    {inputs_ok},",
-            f"    {self.prefix}_follow,",
-            f"    {self.prefix}_limit,",
-            "};",
-        )
-        return CFunctionText(
-            ("/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */",),
-            tuple(
-                signature(
-                    f"static int {self.prefix}_limit",
-                    self.args(
-                        "size_t steps",
-                        f"const {self.real} *x",
-                        f"const {self.real} *q0",
-                        "P",
-                        f"{self.real} *limit",
-                    ),
-                )
-            ),
-            (
-                f"{self.lane} lane;",
-                f"if (!{self.prefix}_open(&lane, steps, x, q0{self.PA})) {{",
-                "    return 0;",
-                "}",
-                "*limit = lane.limit;",
-                "return 1;",
-            ),
-            (),
-            table,
-        )
-
-    def _runtime(self, part: str, args: str) -> list[str]:
-        """``return <arm>_fp_<part>(&table, args);``: the arm's runtime on this solver."""
-        return self._call(f"{self.arm}_fp_{part}", f"&{self.table}, {args}")
-
-    def solve(self) -> CFunctionText:
-        body = self._runtime("solve", "x_target, q, P, cfg, rep")
-        return self._public(
-            "solve",
-            body,
-            [
-                f"const {self.real} x_target[{self.dim}]",
-                f"{self.real} q[{self.n}]",
-                "P",
-                f"const {self.config} *cfg",
-                f"{self.report} *rep",
-            ],
-        )
-
-    def solve_restarts(self) -> CFunctionText:
-        body = self._runtime("solve_restarts", "x_target, q, restarts, P, cfg, rep, used")
-        return self._public(
-            "solve_restarts",
-            body,
-            [
-                f"const {self.real} x_target[{self.dim}]",
-                f"{self.real} q[{self.n}]",
-                "int restarts",
-                "P",
-                f"const {self.config} *cfg",
-                f"{self.report} *rep",
-                "int *used",
-            ],
-        )
-
-    def _public(self, part: str, body: list[str], args: list[str]) -> CFunctionText:
-        return CFunctionText(
-            (),
-            tuple(signature(f"{self.status} {self.prefix}_{part}", self.args(*args))),
-            tuple(body),
-        )
-
-    def _batch_args(self, reports: bool) -> list[str]:
-        real = self.real
-        args = [
-            "size_t count",
-            "size_t steps",
-            f"const {real} *x_trajs",
-            f"const {real} *q0s",
-            f"{real} *q_trajs",
-            f"{real} *err",
-            "P",
-            f"const {self.config} *cfg",
-        ]
-        return args + ([f"{self.report} *reports"] if reports else [])
-
-    def _track_args(self, reports: bool) -> list[str]:
-        real = self.real
-        args = [
-            "size_t steps",
-            f"const {real} *x_traj",
-            f"const {real} q0[{self.n}]",
-            f"{real} *q_traj",
-            f"{real} *err",
-            "P",
-            f"const {self.config} *cfg",
-        ]
-        return args + ([f"{self.report} *reports"] if reports else [])
-
-    def _checked_run(self, count: str, names: str) -> list[str]:
-        return [
-            *self._defaults(),
-            f"if ({count} == 0 || steps == 0) {{",
-            f"    return {self.code('CONVERGED')};",
-            "}",
-            f"if ({names} == NULL || !{self.inputs_ok('cfg')}) {{",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-        ]
-
-    def _call(self, function: str, args: str) -> list[str]:
-        """``return function(args);`` wrapped at WIDTH (``args``: comma-separated, P dropped)."""
-        words = [w for w in re.sub(r", P(?=,|$)", self.PA, args).split(" ") if w]
-        return wrap_words(words, f"return {function}(", "    ", " ", ");", BODY)
-
-    def track_batch_report(self, batch: bool) -> CFunctionText:
-        """``batch``: the batch file's (packs or interleaved lanes), else one trajectory at a
-        time (each on a state the compiler keeps in registers)."""
-        n, dim = self.n, self.dim
-        if not batch:
-            body = self._runtime(
-                "track_batch", "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, reports"
-            )
-            return self._public("track_batch_report", body, self._batch_args(True))
-        body = self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
-        if self.pack is None:
-            body += self._scalar_batch(n, dim)
-        else:
-            body += [
-                f"#if {self.pack.guard}",
-                *self._call(
-                    f"{self.prefix}_pack_run",
-                    "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, reports",
-                ),
-                "#else",
-                *self._scalar_batch(n, dim),
-                "#endif",
-            ]
-        return self._public("track_batch_report", body, self._batch_args(True))
-
-    def _one_at_a_time(self, n: int, dim: int, indent: str) -> list[str]:
-        """track_batch as a loop of track: each trajectory's state in registers."""
-        lines = [
-            f"{self.status} worst = {self.code('CONVERGED')};",
-            "size_t b;",
-            "for (b = 0; b < count; ++b) {",
-            *wrap_words(
-                [
-                    "steps,",
-                    f"x_trajs + b * steps * {dim},",
-                    f"q0s + b * {n},",
-                    f"q_trajs + b * steps * {n},",
-                    "err != NULL ? err + b * steps : NULL,",
-                    *(["p,"] if self.has_params else []),
-                    "cfg,",
-                    "reports != NULL ? reports + b * steps : NULL);",
-                ],
-                f"{indent}    const {self.status} status = {self.prefix}_follow(",
-                f"{indent}        ",
-                " ",
-                "",
-                BODY,
-            ),
-            "    if (status > worst) {",
-            "        worst = status;",
-            "    }",
-            "}",
-            "return worst;",
-        ]
-        return [line if line.startswith(indent) else indent + line for line in lines]
-
-    def _scalar_batch(self, n: int, dim: int) -> list[str]:
-        """track_batch on scalars: one trajectory at a time with 1 lane, else interleaved."""
-        body = [
-            f"if ({self.names.macro}_FP_LANES == 1) {{",
-            "    /* one at a time: each trajectory's state in registers */",
-            *self._one_at_a_time(n, dim, "    "),
-            "}",
-        ]
-        body += self._call(
-            f"{self.prefix}_run",
-            f"{self.names.macro}_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, P, cfg,"
-            " reports",
-        )
-        return body
-
-    def track_batch(self) -> CFunctionText:
-        body = self._call(
-            f"{self.prefix}_track_batch_report",
-            "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, NULL",
-        )
-        return self._public("track_batch", body, self._batch_args(False))
-
-    def track_report(self) -> CFunctionText:
-        body = self._runtime("track", "steps, x_traj, q0, q_traj, err, P, cfg, reports")
-        return self._public("track_report", body, self._track_args(True))
-
-    def track(self) -> CFunctionText:
-        body = self._call(
-            f"{self.prefix}_track_report", "steps, x_traj, q0, q_traj, err, P, cfg, NULL"
-        )
-        return self._public("track", body, self._track_args(False))
 
 
 def render_c_solvers(
@@ -1610,7 +1032,7 @@ def render_c_solvers(
         "ratio": f"{DIVERGENCE_RATIO:g}",
         "floor": f"{DIVERGENCE_FLOOR:g}",
     }
-    header_solvers = [w.header_blocks() for w in writers]
+    header_solvers = [w.header().blocks() for w in writers]
     runtime = runtime_context(names, lit, sqrt, parameters, limits, context.n)
     helpers: list[CFunctionText] = []
     defines = [
