@@ -269,3 +269,12 @@ def test_the_embedded_drop_in_tracks_as_the_host_build(tmp_path: Path) -> None:
         batch = embedded.track_batch(np.stack([x, x[::-1]]), np.stack([q_nominal[0]] * 2))
         assert np.array_equal(batch.q[0], a.q)
         assert np.array_equal(batch.q[1], host.track(x[::-1], q_nominal[0]).q)
+
+
+def test_an_unknown_target_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    from fpik_codegen.codegen.cli import main  # noqa: PLC0415
+
+    with pytest.raises(SystemExit) as exc:
+        main([str(EXAMPLES_DIR / "paper_arm.yaml"), "--target", "mcu"])
+    assert exc.value.code == 2
+    assert "--target: invalid choice: 'mcu' (choose from" in capsys.readouterr().err
