@@ -30,6 +30,7 @@ from fpik_codegen.codegen.output import check_output, write_output
 from fpik_codegen.codegen.pipeline import Options, generate
 from fpik_codegen.codegen.render import RenderedFile
 from fpik_codegen.codegen.stages import Stages
+from fpik_codegen.codegen.target import Target
 from fpik_codegen.errors import GeneratedOutputError, SpecError, one_line
 from fpik_codegen.manifest import GaussNewtonEntry, Manifest, parse_manifest, read_manifest
 from fpik_codegen.settings import GainSource, Precision
@@ -132,6 +133,14 @@ def build_parser() -> argparse.ArgumentParser:
             "kinematics and solvers; default: all); files of the others are removed from OUT"
         ),
     )
+    parser.add_argument(
+        "--target",
+        choices=[t.value for t in Target],
+        default=Target.HOST.value,
+        help="the C tracker's machine: host (default; track_batch on vectors in "
+        "<name>_solver_batch.c) or embedded (the two-file drop-in <name>_kinematics.c + "
+        "<name>_solver.c, inlining left to the compiler)",
+    )
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     parser.add_argument(
         "-v", "--verbose", action="store_true", help="print each stage and its time (stderr)"
@@ -195,7 +204,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _inspect(args)
         with stages("parse"):
             spec = _load(args, notes)
-        options = Options(precision=args.precision)
+        options = Options(precision=args.precision, target=Target(args.target))
         files = generate(spec, options, emitters_of(args.emit), stages=stages)
         out: Path = args.out if args.out is not None else Path("generated") / spec.name
         if args.check:

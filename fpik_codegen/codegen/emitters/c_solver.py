@@ -15,34 +15,40 @@ more code).
 
 One trajectory's state (``<prefix>_state``: joints, sin/cos, kinematics, residual, counters) is
 updated in place by ``<prefix>_iterate``; ``track`` and ``solve`` run it on a local the compiler
-keeps in registers (``<prefix>_follow``). ``track_batch`` runs packs of trajectories on vectors
-where the compiler and CPU offer them (:mod:`.c_pack`, ``<NAME>_FP_SIMD``), else
+keeps in registers (``<prefix>_follow``). ``track_batch`` (in the host target's batch source
+``<name>_solver_batch.c``; one trajectory at a time without it) runs packs of trajectories on
+vectors where the compiler and CPU offer them (:mod:`.c_pack`, ``<NAME>_FP_SIMD``), else
 ``<NAME>_FP_LANES`` scalar lanes in lock step (their iterations are independent, so the CPU
 overlaps them); every path gives each trajectory the same iterates, bit for bit.
 
-Every line of C is prepared here; the templates only loop over lines.
+This module writes each solver's hot path from its :class:`~.c_plan.TrackerPlan`;
+:mod:`.c_solver_api` its public functions and batch lanes, :mod:`.c_solver_header` its header
+blocks, :mod:`.c_pack` its vector packs. What every solver shares (checks, reports, limits,
+seeds, and solve, solve_restarts, track, track_batch, limits over a solver's table) is static C
+in ``templates/c/runtime.c.jinja``, written once per arm; the other templates loop over lines.
 """
 
 from __future__ import annotations
 
-import math
-import re
 from dataclasses import replace
 
 from fpik_codegen.catalogue import c_header_file as header_file
+from fpik_codegen.catalogue import solver_batch_file as solver_batch
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
 from fpik_codegen.codegen.emitters.c_newton import NewtonPlan, NewtonWriter, wrapped_checks
-from fpik_codegen.codegen.emitters.c_pack import PACKS, PackWriter, simd_defines, simd_helpers
-from fpik_codegen.codegen.emitters.c_solver_helpers import arm_helpers
+from fpik_codegen.codegen.emitters.c_pack import PackWriter, simd_defines, simd_helpers
+from fpik_codegen.codegen.emitters.c_plan import LANES, TrackerPlan, copy_lines, direction_lines
+from fpik_codegen.codegen.emitters.c_solver_api import ApiWriter
+from fpik_codegen.codegen.emitters.c_solver_header import HeaderWriter
+from fpik_codegen.codegen.emitters.c_solver_helpers import runtime_context
 from fpik_codegen.codegen.emitters.c_text import (
     BODY,
     CFunctionText,
     comment_lines,
     signature,
     wrap_expression,
-    wrap_sum,
     wrap_words,
 )
 from fpik_codegen.codegen.emitters.c_turn import (
@@ -63,6 +69,7 @@ from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, sel
 from fpik_codegen.codegen.gain_bound import task_null_space
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.render import RenderedFile, render
+from fpik_codegen.codegen.target import Target
 from fpik_codegen.settings import (
     DEFAULT_ITERATIONS,
     DIVERGENCE_FLOOR,
@@ -71,7 +78,6 @@ from fpik_codegen.settings import (
     GN_MAX_STEP,
     PAPER_A,
     PAPER_D,
-    STABILITY_FACTOR,
     Limits,
     Method,
     Predictor,
@@ -81,10 +87,7 @@ from fpik_codegen.settings import (
 from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
 from fpik_codegen.solver.newton import MOMENTUM_DECAY
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
-from fpik_codegen.solver.seeds import primes
 from fpik_codegen.spec.arm import SolverSpec
-
-LANES = 4  #: trajectories interleaved by track_batch
 
 
 def task_function(context: ArmContext, solver: SolverSpec) -> CseFunction:
@@ -116,8 +119,11 @@ class SolverWriter:
         solver: SolverSpec,
         bound: float | None,
         null_space: bool = False,
+        target: Target = Target.HOST,
     ) -> None:
         spec = context.spec
+        #: host: with the batch file's packs and lanes; embedded: the scalar tracker only
+        self.target_kind = target
         self.context = context
         self.printer = printer
         self.solver = solver
@@ -139,6 +145,24 @@ class SolverWriter:
         self.config = f"{self.arm}_fp_config"
         self.report = f"{self.arm}_fp_report"
         self.lane = f"{self.prefix}_lane"
+        self.plan = TrackerPlan(
+            arm=self.arm,
+            macro=self.names.macro,
+            prefix=self.prefix,
+            real=self.real,
+            params=self.names.params if self.has_params else None,
+            default_params=self.names.default,
+            n=self.n,
+            dim=self.dim,
+            points=tuple(solver.points),
+            weights=tuple(self.weights),
+            limits=tuple((j, float(lo), float(hi)) for j, (lo, hi) in self.limits),
+            plain=self.plain,
+            bound=bound,
+            method=solver.method,
+            target=target,
+            literal=printer.literal,
+        )
         #: several points (transposed): one CSE'd function for the whole task, so the points
         #: share their sin/cos and products instead of one generated call per point
         self.task = (
@@ -153,7 +177,16 @@ class SolverWriter:
             else None
         )
         #: track_batch on vectors (turned eq. 1 solvers; Gauss-Newton lanes are scalar)
-        self.pack = None if self.turning is None or self.newton else PackWriter(self)
+        vectors = self.newton is None and target is Target.HOST
+        self.pack = (
+            PackWriter(self.plan, self.turning, printer)
+            if vectors and self.turning is not None
+            else None
+        )
+        #: the public functions over the arm's runtime, and the batch source's functions
+        self.api = ApiWriter(
+            self.plan, self.inputs_ok, None if self.pack is None else self.pack.guard
+        )
 
     def _newton_plan(self, null_space: bool) -> NewtonPlan:
         rows = tuple(w for w in self.weights for _ in range(3))
@@ -171,7 +204,7 @@ class SolverWriter:
             row_weights=rows,
             limits=limits,
             literal=self.lit,
-            sqrt="sqrtf" if self.printer.precision == "float" else "sqrt",
+            sqrt=self.printer.function("sqrt"),
         )
 
     def inputs_ok(self, cfg: str) -> str:
@@ -284,242 +317,27 @@ class SolverWriter:
             add += dim * (n - 1) + (dim // 3 - 1) * n
         return f"{calls}; then {mul} mul, {add} add, 1 sqrt"
 
-    # -- header --------------------------------------------------------------------------------
-    def header_blocks(self) -> list[list[str]]:
-        """The header's blocks for this solver: description, macros, declarations."""
-        return [self._intro(), *self._macros(), *self._declarations()]
-
-    def _intro(self) -> list[str]:
-        s, dim = self.solver, self.dim
-        where = ", ".join(
-            f"{p} (rows {3 * i}-{3 * i + 2}, weight {w:g})"
-            for i, (p, w) in enumerate(zip(s.points, self.weights, strict=True))
-        )
-        intro = ["/*"]
-        method = (
-            f"{s.variant.value} variant"
-            if self.newton is None
-            else (
-                "Gauss-Newton method"
-                + (" (the task has a null space)" if self.newton.plan.null_space else "")
-            )
-        )
-        intro += wrap_words(
-            f"Solver '{s.name}': {method}, points {where}.".split(),
-            " * ",
-            " * ",
-            " ",
-            "",
-        )
-        if s.task is Task.POSE:
-            intro += wrap_words(
-                (
-                    f"A pose task on frame {s.frame}: its origin and the points at "
-                    f"{s.length:g} m along its x and y axes; {self.prefix}_target turns a "
-                    "pose into x."
-                ).split(),
-                " * ",
-                " * ",
-                " ",
-                "",
-            )
-        intro += [f" * Task dimension {dim}: x = stacked world positions [m]."]
-        intro += wrap_words(f"One iteration: {self.cost()}.".split(), " * ", " * ", " ", "")
-        intro += [" */", f"#define {self.macro}_DIM {dim}"]
-        return intro
-
-    def _macros(self) -> list[list[str]]:
-        s, real = self.solver, self.real
-        blocks = []
-        if self.bound is not None:
-            a_max = STABILITY_FACTOR / self.bound
-            blocks.append(
-                [
-                    "/* S >= sigma_max(J_w(q))^2 over the joint-limit box (m^2/rad^2; how S is",
-                    " * found: fpik_codegen/codegen/gain_bound.py) and 4/S: every 0 < -A < 4/S is",
-                    " * locally stable in the whole box. The default A is -2/S unless the file",
-                    " * sets A. */",
-                    f"#define {self.macro}_SIGMA2_BOUND {self.lit(self.bound)}",
-                    f"#define {self.macro}_A_MAX {self.lit(a_max)}",
-                ]
-            )
-        a_text = (
-            "the file's A"
-            if s.A is not None
-            else ("A = -2/S" if self.bound is not None else "the paper's A")
-        )
-        first = f"/* This solver's defaults ({a_text}, D, tol 0, iterations, predictor, clamp);"
+    def step_cost(self) -> str:
+        """What a track step costs besides its iterations: its start (the residual at the last
+        result, the predictor) and the written result."""
+        n, dim = self.n, self.dim
+        residual = f"{dim} mul, {2 * dim - 1} add, 1 sqrt"
         if self.newton is not None:
-            first = "/* This solver's defaults (A, D unused, tol 0, iterations, predictor, clamp,"
-        blocks.append(
-            [
-                first,
-                " * Gauss-Newton damping, max_step, avoid); cfg == NULL means these. */"
-                if self.newton is not None
-                else " * cfg == NULL means these. */",
-                f"#define {self.macro}_CONFIG_DEFAULT {self.config_default()}",
-            ]
+            null = self.newton.plan.null_space
+            predictor = f"{n} mul, {3 * n} add" if null else f"{n} add"
+            moved = "its damping target"
+        else:
+            predictor = f"{n} mul, {n} add"
+            moved = "the start" + (", then the turn of the angles" if self.turning else "")
+        s = self.solver
+        return (
+            f"the residual at its start ({residual}; with the linear predictor also {predictor}"
+            f" for {moved}), then up to cfg->max_iter iterations ({s.iterations} by default),"
+            " each costing the operations above; a rejected candidate costs one evaluation"
+            " of the task's kinematics at the next start"
         )
-        if s.task is Task.POSE:
-            blocks.append(
-                [
-                    "/* The stacked target of a pose: T is the frame's row-major 4 x 4 transform in"
-                    " the world",
-                    " * frame (translation in m); x = origin, origin + L x-axis, origin + L"
-                    " y-axis. */",
-                    *signature(
-                        f"void {self.prefix}_target",
-                        [f"const {real} T[16]", f"{real} x[{self.macro}_DIM]"],
-                        ";",
-                    ),
-                ]
-            )
-        return blocks
 
-    def _declarations(self) -> list[list[str]]:
-        real, n, dim = self.real, self.n, self.dim
-        blocks = []
-        params = "p: parameters or NULL for the defaults; " if self.has_params else ""
-        blocks.append(
-            [
-                "/*",
-                " * Solve f(q) = x_target from q (in: start, out: result, unchanged on BAD_INPUT)",
-                f" * [{joint_units(self.context)}].",
-                f" * {params}cfg: NULL for {self.macro}_CONFIG_DEFAULT;",
-                " * rep may be NULL.",
-                " */",
-                *signature(
-                    f"{self.status} {self.prefix}_solve",
-                    self.args(
-                        f"const {real} x_target[{dim}]",
-                        f"{real} q[{n}]",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *rep",
-                    ),
-                    ";",
-                ),
-            ]
-        )
-        blocks.append(
-            [
-                *self._doc(
-                    f"{self.prefix}_solve from q, then, until one converges, from up to "
-                    "`restarts` seeds (seed i = 1, 2, ...: point i of the Halton sequence in "
-                    "bases 2, 3, 5, ... over the joint limits, [-pi, pi] where a joint has "
-                    "none). q: the first converged attempt's result, else the one with the "
-                    "smallest error; rep: its error and status with the iterations of every "
-                    "attempt; *used (may be NULL): the seeds tried. The work is at most "
-                    "(1 + restarts) * cfg->max_iter iterations."
-                ),
-                *signature(
-                    f"{self.status} {self.prefix}_solve_restarts",
-                    self.args(
-                        f"const {real} x_target[{dim}]",
-                        f"{real} q[{n}]",
-                        "int restarts",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *rep",
-                        "int *used",
-                    ),
-                    ";",
-                ),
-            ]
-        )
-        blocks.append(
-            [
-                "/*",
-                f" * Track steps targets x_traj[steps x {dim}] from q0[{n}]: step k starts from"
-                " step k-1's",
-                " * result (step 0 from q0; with cfg->predictor, step k >= 2 from 2 q[k-1] -"
-                " q[k-2], then",
-                " * clamped) and runs up to cfg->max_iter iterations. Writes q_traj[steps x"
-                f" {n}] and, when",
-                " * err is not NULL, err[steps] = ||f(q_k) - x_k|| [m]. Returns the most severe"
-                " status over",
-                " * the steps (CONVERGED for steps == 0); writes nothing on BAD_INPUT.",
-                " */",
-                *signature(
-                    f"{self.status} {self.prefix}_track",
-                    self.args(
-                        "size_t steps",
-                        f"const {real} *x_traj",
-                        f"const {real} q0[{n}]",
-                        f"{real} *q_traj",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                    ),
-                    ";",
-                ),
-                "",
-                f"/* {self.prefix}_track, also writing one report per step into reports[steps]"
-                " (may be NULL). */",
-                *signature(
-                    f"{self.status} {self.prefix}_track_report",
-                    self.args(
-                        "size_t steps",
-                        f"const {real} *x_traj",
-                        f"const {real} q0[{n}]",
-                        f"{real} *q_traj",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *reports",
-                    ),
-                    ";",
-                ),
-                "",
-                *self._doc(
-                    f"count independent trajectories: x_trajs[count x steps x {dim}],"
-                    f" q0s[count x {n}] -> q_trajs[count x steps x {n}], err[count x steps]"
-                    " (may be NULL). Each gets exactly what"
-                    f" {self.prefix}_track gives it (a trajectory with bad input gets"
-                    " BAD_INPUT and nothing written)."
-                    + (
-                        f" With gcc or clang on an AVX target they run in packs on vectors"
-                        f" ({self.names.macro}_FP_PACKS, default {PACKS}, packs of"
-                        f" {self.names.macro}_FP_PACK: 4 doubles or 8 floats;"
-                        f" {self.names.macro}_FP_SIMD=0: scalar lanes), else"
-                        if self.pack is not None
-                        else ""
-                    )
-                    + f" {self.names.macro}_FP_LANES (default {LANES}, set when compiling the"
-                    " solver source) at a time run interleaved. Returns the most severe"
-                    " status."
-                ),
-                *signature(
-                    f"{self.status} {self.prefix}_track_batch",
-                    self.args(*self._batch_args(False)),
-                    ";",
-                ),
-                "",
-                f"/* {self.prefix}_track_batch with reports[count x steps] (may be NULL). */",
-                *signature(
-                    f"{self.status} {self.prefix}_track_batch_report",
-                    self.args(*self._batch_args(True)),
-                    ";",
-                ),
-                "",
-                *self._doc(
-                    "The divergence limit each of count trajectories gets from"
-                    f" {self.prefix}_track_batch (and _track): limits[count] [m], 0 for a"
-                    " trajectory with bad input. Returns BAD_INPUT if any has bad input."
-                ),
-                *signature(
-                    f"{self.status} {self.prefix}_limits", self.args(*self._limits_args()), ";"
-                ),
-            ]
-        )
-        return blocks
-
-    @staticmethod
-    def _doc(text: str) -> list[str]:
-        """A header comment block of ``text``, wrapped."""
-        return ["/*", *wrap_words(text.split(), " * ", " * ", " ", ""), " */"]
-
-    # -- source --------------------------------------------------------------------------------
+    # -- header --------------------------------------------------------------------------------
     @property
     def inline(self) -> str:
         """The storage of the iteration's helpers: inlined (forced where the compiler allows) so
@@ -577,6 +395,8 @@ class SolverWriter:
         return f"{self.prefix}_state"
 
     def functions(self) -> list[CFunctionText]:
+        """The functions of ``<name>_solver.c``: the scalar tracker, and ``track_batch`` one
+        trajectory at a time (replaced by the batch file's packs and lanes where it is built)."""
         if self.turning is not None:
             params = self.names.params if self.has_params else None
             turning = self.turning
@@ -589,26 +409,33 @@ class SolverWriter:
             out.append(self.direction())
         else:
             out += [*self.newton.functions(), self.gn_ok()]
-        if self.limits:
-            out += [self.clamp(), self.limited()]
         out += [self.iterate(), self.begin(), self.open(), self.start_step(), self.finish()]
-        lanes = [self.advance(), self.run()]
-        if self.pack is not None:
-            # the scalar lanes are compiled where the pack path is not
-            first, last = lanes
-            lanes = [
-                replace(first, before=(f"#if !{self.pack.guard}",)),
-                replace(last, after=("#endif",)),
-            ]
-            out += [*lanes, self.follow(), *self.pack.functions()]
-        else:
-            out += [*lanes, self.follow()]
+        out += [self.follow(), self.api.limit()]
         if self.solver.task is Task.POSE:
             out.append(self.target())
-        out += [self.solve(), self.seed(), self.solve_restarts()]
-        out += [self.track_batch_report(), self.track_batch()]
-        out += [self.track_report(), self.track(), self.divergence_limits()]
+        out += [self.api.solve(), self.api.solve_restarts()]
+        one_at_a_time = self.api.track_batch_report(batch=False)
+        if self.target_kind is Target.HOST:
+            one_at_a_time = replace(
+                one_at_a_time, before=(f"#ifndef {self.names.macro}_FP_BATCH",), after=("#endif",)
+            )
+        out += [one_at_a_time, self.api.track_batch()]
+        out += [self.api.track_report(), self.api.track(), self.api.divergence_limits()]
         return out
+
+    def batch_functions(self) -> list[CFunctionText]:
+        """The functions of ``<name>_solver_batch.c``: interleaved scalar lanes, the vector
+        packs where the solver has them, and the ``track_batch_report`` that runs them."""
+        lanes = [self.api.advance(), self.api.run()]
+        if self.pack is None:
+            return [*lanes, self.api.track_batch_report(batch=True)]
+        # the scalar lanes are compiled where the pack path is not
+        first, last = lanes
+        lanes = [
+            replace(first, before=(f"#if !{self.pack.guard}",)),
+            replace(last, after=("#endif",)),
+        ]
+        return [*lanes, *self.pack.functions(), self.api.track_batch_report(batch=True)]
 
     def task_text(self) -> CFunctionText:
         """The task's positions and Jacobian in one function, printed from the CSE'd model."""
@@ -681,7 +508,7 @@ class SolverWriter:
     def residual(self) -> CFunctionText:
         body = [f"st->r[{i}] = st->pos[{i}] - x[{i}];" for i in range(self.dim)]
         squares = [f"st->r[{i}] * st->r[{i}]" for i in range(self.dim)]
-        sqrt = "sqrtf" if self.printer.precision == "float" else "sqrt"
+        sqrt = self.printer.function("sqrt")
         body += wrap_words(squares, f"return {sqrt}(", "    + ", " + ", ");", BODY)
         return CFunctionText(
             ("/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */",),
@@ -695,28 +522,7 @@ class SolverWriter:
         )
 
     def direction_lines(self, real: str, state: str) -> list[str]:
-        """d = e_w (plain) or J_w^T e_w, unrolled, from ``state``'s r and jac (values of type
-        ``real``: the scalar type, or a vector of lanes)."""
-        n = self.n
-        body: list[str] = []
-        if self.plain:
-            for i in range(self.dim):
-                w = self.weight(i // 3)
-                body.append(f"d[{i}] = {state}->r[{i}]{f' * {w}' if w else ''};")
-            return body
-        for i in range(self.dim):
-            w = self.weight(i // 3)
-            body.append(f"const {real} e{i} = {state}->r[{i}]{f' * {w}' if w else ''};")
-        for p in range(len(self.solver.points)):
-            w = self.weight(p)
-            body.append(f"/* point '{self.solver.points[p]}' */")
-            for j in range(n):
-                terms = [
-                    f"{state}->jac[{(3 * p + i) * n + j}]{f' * {w}' if w else ''} * e{3 * p + i}"
-                    for i in range(3)
-                ]
-                body += wrap_sum(f"d[{j}] {'=' if p == 0 else '+='}", terms, "")
-        return body
+        return direction_lines(self.plan, real, state)
 
     def direction(self) -> CFunctionText:
         real, n = self.real, self.n
@@ -733,38 +539,9 @@ class SolverWriter:
             tuple(body),
         )
 
-    def clamp(self) -> CFunctionText:
-        body = []
-        for j, (lower, upper) in self.limits:
-            lo, hi = self.lit(lower), self.lit(upper)
-            body += [
-                f"if (q[{j}] < {lo}) {{",
-                f"    q[{j}] = {lo};",
-                f"}} else if (q[{j}] > {hi}) {{",
-                f"    q[{j}] = {hi};",
-                "}",
-            ]
-        return CFunctionText(
-            ("/* Projection onto the joint limits (unlimited joints untouched; NaN stays). */",),
-            (f"{self.inline} void {self.prefix}_clamp({self.real} q[{self.n}])",),
-            tuple(body),
-        )
-
-    def limited(self) -> CFunctionText:
-        tests = [
-            f"q[{j}] <= {self.lit(lo)} || q[{j}] >= {self.lit(hi)}" for j, (lo, hi) in self.limits
-        ]
-        body = wrap_words(tests, "return ", "    || ", " || ", ";", BODY)
-        return CFunctionText(
-            ("/* 1 if a joint is at or beyond one of its limits. */",),
-            (f"{self.inline} int {self.prefix}_limited(const {self.real} q[{self.n}])",),
-            tuple(body),
-        )
-
-    def _copy(self, target: str, source: str, count: int) -> list[str]:
-        """``target[i] = source[i];`` for every i, unrolled (so the arrays can live in
-        registers)."""
-        return [f"{target}[{i}] = {source}[{i}];" for i in range(count)]
+    @staticmethod
+    def _copy(target: str, source: str, count: int) -> list[str]:
+        return copy_lines(target, source, count)
 
     def _finite(self, array: str, count: int, then: list[str]) -> list[str]:
         """``if (!(every entry of array is finite)) { then }``, unrolled."""
@@ -840,7 +617,7 @@ class SolverWriter:
         real, n, m = self.real, self.n, self.names.macro
         d_size = self.dim if self.plain else n
         size = 0 if self.turning is None else self.turning.plan.size
-        sqrt = "sqrtf" if self.printer.precision == "float" else "sqrt"
+        sqrt = self.printer.function("sqrt")
         body = [f"{real} d[{d_size}];", f"{real} q0[{n}];"]
         if size:
             body.append(f"{real} sc0[{size}];")
@@ -857,7 +634,7 @@ class SolverWriter:
             *self._step_lines(real, n, m, d_size, sqrt),
         ]
         if self.limits:
-            body += ["if (cfg->clamp) {", f"    {self.prefix}_clamp(st->q);", "}"]
+            body += ["if (cfg->clamp) {", f"    {self.arm}_fp_clamp(st->q);", "}"]
         body += [
             *self._finite(
                 "st->q",
@@ -905,42 +682,6 @@ class SolverWriter:
                 )
             ),
             tuple(body),
-        )
-
-    def advance(self) -> CFunctionText:
-        return CFunctionText(
-            (
-                "/* One iteration of a lane (its state in memory; one copy of the iteration for",
-                " * all lanes). */",
-            ),
-            tuple(
-                signature(
-                    f"static void {self.prefix}_advance",
-                    self.args(
-                        f"{self.lane} *ln",
-                        f"const {self.real} x[{self.dim}]",
-                        "P",
-                        f"const {self.config} *cfg",
-                    ),
-                )
-            ),
-            tuple(
-                wrap_words(
-                    [
-                        "&ln->st,",
-                        "x,",
-                        "ln->limit,",
-                        *(["p,"] if self.has_params else []),
-                        "cfg,",
-                        "&ln->status);",
-                    ],
-                    f"ln->active = {self.prefix}_iterate(",
-                    "    ",
-                    " ",
-                    "",
-                    BODY,
-                )
-            ),
         )
 
     def begin(self) -> CFunctionText:
@@ -1014,44 +755,6 @@ class SolverWriter:
             tuple(body),
         )
 
-    def divergence_limits(self) -> CFunctionText:
-        n, dim = self.n, self.dim
-        body = [
-            f"{self.lane} lane;",
-            f"{self.status} worst = {self.code('CONVERGED')};",
-            "size_t b;",
-            "if (count == 0 || steps == 0) {",
-            f"    return {self.code('CONVERGED')};",
-            "}",
-            "/* the solver's own defaults pass the config checks: this checks the parameters */",
-            "if (x_trajs == NULL || q0s == NULL || limits == NULL",
-            f"    || !{self.inputs_ok(f'&{self.prefix}_config')}) {{",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            "for (b = 0; b < count; ++b) {",
-            f"    if ({self.prefix}_open(&lane, steps, x_trajs + b * steps * {dim}, q0s + b * {n}"
-            f"{self.PA})) {{",
-            "        limits[b] = lane.limit;",
-            "    } else {",
-            f"        limits[b] = {self.lit(0.0)};",
-            f"        worst = {self.code('BAD_INPUT')};",
-            "    }",
-            "}",
-            "return worst;",
-        ]
-        return self._public("limits", body, self._limits_args())
-
-    def _limits_args(self) -> list[str]:
-        real = self.real
-        return [
-            "size_t count",
-            "size_t steps",
-            f"const {real} *x_trajs",
-            f"const {real} *q0s",
-            "P",
-            f"{real} *limits",
-        ]
-
     def start_step(self) -> CFunctionText:
         real, n = self.real, self.n
         size = 0 if self.turning is None else self.turning.plan.size
@@ -1072,7 +775,7 @@ class SolverWriter:
             ]
         body += [f"    st->q[{j}] = {self.lit(2.0)} * last[{j}] - before[{j}];" for j in range(n)]
         if self.limits:
-            body += ["    if (cfg->clamp) {", f"        {self.prefix}_clamp(st->q);", "    }"]
+            body += ["    if (cfg->clamp) {", f"        {self.arm}_fp_clamp(st->q);", "    }"]
         if self.turning is not None:
             body.append("    /* the jump from the last result is turned like an iteration's */")
             body += self._trig_update("    ")
@@ -1165,7 +868,7 @@ class SolverWriter:
 
     def finish(self) -> CFunctionText:
         n = self.n
-        limited = f"{self.prefix}_limited(st->q)" if self.limits else "0"
+        limited = f"{self.arm}_fp_limited(st->q)" if self.limits else "0"
         body = [
             *(f"q_traj[k * {n} + {j}] = st->q[{j}];" for j in range(n)),
             "if (err != NULL) {",
@@ -1198,106 +901,29 @@ class SolverWriter:
             tuple(body),
         )
 
-    def run(self) -> CFunctionText:
-        real, n, dim = self.real, self.n, self.dim
-        body = [
-            f"{self.lane} lanes[{self.names.macro}_FP_LANES];",
-            f"{self.status} worst = {self.code('CONVERGED')};",
-            "size_t first;",
-            "for (first = 0; first < count; first += width) {",
-            "    const size_t group = count - first < width ? count - first : width;",
-            "    size_t g;",
-            "    size_t k;",
-            "    for (g = 0; g < group; ++g) {",
-            f"        if (!{self.prefix}_open(&lanes[g], steps, x_trajs + (first + g) * steps *"
-            f" {dim},",
-            f"            q0s + (first + g) * {n}{self.PA})) {{",
-            f"            worst = {self.code('BAD_INPUT')};",
-            "        }",
-            "    }",
-            "    for (k = 0; k < steps; ++k) {",
-            "        int busy = 1;",
-            "        for (g = 0; g < group; ++g) {",
-            "            if (lanes[g].valid) {",
-            "                const size_t b = first + g;",
-            f"                const {real} *x = x_trajs + (b * steps + k) * {dim};",
-            f"                {self.prefix}_start_step(&lanes[g].st, k, x,",
-            f"                    q_trajs + b * steps * {n}{self.PA}, cfg);",
-            "                lanes[g].active = 1;",
-            "            }",
-            "        }",
-            "        while (busy) {",
-            "            busy = 0;",
-            "            for (g = 0; g < group; ++g) {",
-            f"                {self.lane} *ln = &lanes[g];",
-            "                if (ln->valid && ln->active) {",
-            f"                    const {real} *x = x_trajs + ((first + g) * steps + k) * {dim};",
-            f"                    {self.prefix}_advance(ln, x{self.PA}, cfg);",
-            "                    busy |= ln->active;",
-            "                }",
-            "            }",
-            "        }",
-            "        for (g = 0; g < group; ++g) {",
-            "            if (lanes[g].valid) {",
-            "                const size_t b = first + g;",
-            f"                {self.report} *rep = reports != NULL ? reports + b * steps : NULL;",
-            f"                {real} *e = err != NULL ? err + b * steps : NULL;",
-            f"                {self.prefix}_finish(&lanes[g].st, k, q_trajs + b * steps * {n}, e,"
-            " rep,",
-            "                    lanes[g].status);",
-            "                if (lanes[g].status > worst) {",
-            "                    worst = lanes[g].status;",
-            "                }",
-            "            }",
-            "        }",
-            "    }",
-            "}",
-            "return worst;",
-        ]
-        return CFunctionText(
-            (
-                "/* Track count trajectories, `width` (<NAME>_FP_LANES) lanes at a time in lock",
-                " * step (inputs already checked except per-trajectory finiteness). */",
-            ),
-            tuple(
-                signature(
-                    f"static {self.status} {self.prefix}_run",
-                    self.args(
-                        "size_t width",
-                        "size_t count",
-                        "size_t steps",
-                        f"const {real} *x_trajs",
-                        f"const {real} *q0s",
-                        f"{real} *q_trajs",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *reports",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
     def follow(self) -> CFunctionText:
-        """One trajectory with its state in a local (registers), the lanes' steps otherwise."""
+        """One trajectory with its state in a local (registers), the lanes' steps otherwise. On a
+        microcontroller (inlining left to the compiler) the state stays in the lane: one copy
+        on the stack instead of two."""
         real, dim = self.real, self.dim
+        local = self.target_kind is Target.HOST
+        st = "&st" if local else "st"
         body = [
             f"{self.lane} lane;",
-            f"{self.state} st;",
+            f"{self.state} st;" if local else f"{self.state} *st;",
             f"{self.status} worst = {self.code('CONVERGED')};",
             "size_t k;",
             f"if (!{self.prefix}_open(&lane, steps, x_traj, q0{self.PA})) {{",
             f"    return {self.code('BAD_INPUT')};",
             "}",
-            "st = lane.st;",
+            "st = lane.st;" if local else "st = &lane.st;",
             "for (k = 0; k < steps; ++k) {",
             f"    const {real} *x = x_traj + k * {dim};",
             f"    {self.status} stop = {self.code('CONVERGED')};",
-            f"    {self.prefix}_start_step(&st, k, x, q_traj{self.PA}, cfg);",
-            f"    while ({self.prefix}_iterate(&st, x, lane.limit{self.PA}, cfg, &stop)) {{",
+            f"    {self.prefix}_start_step({st}, k, x, q_traj{self.PA}, cfg);",
+            f"    while ({self.prefix}_iterate({st}, x, lane.limit{self.PA}, cfg, &stop)) {{",
             "    }",
-            f"    {self.prefix}_finish(&st, k, q_traj, err, reports, stop);",
+            f"    {self.prefix}_finish({st}, k, q_traj, err, reports, stop);",
             "    if (stop > worst) {",
             "        worst = stop;",
             "    }",
@@ -1346,264 +972,27 @@ class SolverWriter:
             tuple(body),
         )
 
-    def _defaults(self) -> list[str]:
-        return ["if (cfg == NULL) {", f"    cfg = &{self.prefix}_config;", "}"]
-
-    def solve(self) -> CFunctionText:
-        n, dim = self.n, self.dim
-        body = [
-            f"{self.real} q_out[{n}];",
-            f"{self.status} status;",
-            *self._defaults(),
-            f"if (x_target == NULL || q == NULL || !{self.inputs_ok('cfg')}) {{",
-            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
-            f"{self.code('BAD_INPUT')}, 0);",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            *self._cold_config(),
-            "/* one step of track: the same loop, limit 100 max(e0, 1e-9 m) (no target jumps) */",
-            f"status = {self.prefix}_follow(1, x_target, q, q_out, NULL{self.PA}, cfg, rep);",
-            f"if (status == {self.code('BAD_INPUT')}) {{",
-            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
-            f"{self.code('BAD_INPUT')}, 0);",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            *self._copy("q", "q_out", n),
-            "return status;",
-        ]
-        return self._public(
-            "solve",
-            body,
-            [
-                f"const {self.real} x_target[{dim}]",
-                f"{self.real} q[{n}]",
-                "P",
-                f"const {self.config} *cfg",
-                f"{self.report} *rep",
-            ],
+    def header(self) -> HeaderWriter:
+        """The header's writer, given this solver's plan and what it computed."""
+        return HeaderWriter(
+            plan=self.plan,
+            solver=self.solver,
+            units=joint_units(self.context),
+            iteration_cost=self.cost(),
+            step_cost=self.step_cost(),
+            config_default=self.config_default(),
+            null_space=None if self.newton is None else self.newton.plan.null_space,
+            vectors=self.pack is not None,
+            batch_args=(self.api.batch_args(False), self.api.batch_args(True)),
+            limits_args=self.api.limits_args(),
         )
 
-    def seed(self) -> CFunctionText:
-        """Restart seed ``index`` (>= 1): the Halton point over the joint box."""
-        box = {j: limits for j, limits in self.limits}
-        bases = primes(self.n)
-        body = []
-        for j in range(self.n):
-            lo, hi = box.get(j, (-math.pi, math.pi))
-            body += wrap_expression(
-                f"q[{j}] =",
-                f"{self.lit(lo)} + {self.lit(hi - lo)}"
-                f" * {self.arm}_fp_halton(gn_index, {bases[j]})",
-            )
-        return CFunctionText(
-            ("/* Restart seed `index` (>= 1) of solve_restarts: a Halton point of the box. */",),
-            (f"static void {self.prefix}_seed(int gn_index, {self.real} q[{self.n}])",),
-            tuple(body),
-        )
 
-    def solve_restarts(self) -> CFunctionText:
-        n, real = self.n, self.real
-        solve = f"{self.prefix}_solve"
-        body = [
-            f"{self.report} gn_now;",
-            f"{self.report} gn_best;",
-            f"{real} gn_start[{n}];",
-            f"{real} gn_kept[{n}];",
-            f"{self.status} status;",
-            "int gn_total;",
-            "int gn_tried = 0;",
-            "int i;",
-            "if (used != NULL) {",
-            "    *used = 0;",
-            "}",
-            "if (q == NULL || restarts < 0) {",
-            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
-            f"{self.code('BAD_INPUT')}, 0);",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            f"status = {solve}(x_target, q{self.PA}, cfg, &gn_best);",
-            f"if (status == {self.code('BAD_INPUT')}) {{",
-            f"    {self.arm}_fp_set_report(rep, 0, 0, {self.lit(0.0)}, "
-            f"{self.code('BAD_INPUT')}, 0);",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            "gn_total = gn_best.iterations;",
-            *self._copy("gn_kept", "q", n),
-            f"for (i = 1; i <= restarts && status != {self.code('CONVERGED')}; ++i) {{",
-            f"    {self.status} gn_attempt;",
-            f"    {self.prefix}_seed(i, gn_start);",
-            f"    gn_attempt = {solve}(x_target, gn_start{self.PA}, cfg, &gn_now);",
-            "    gn_total += gn_now.iterations;",
-            "    gn_tried = i;",
-            f"    if (gn_attempt == {self.code('CONVERGED')} || gn_now.error < gn_best.error) {{",
-            "        gn_best = gn_now;",
-            "        status = gn_attempt;",
-            *("        " + line for line in self._copy("gn_kept", "gn_start", n)),
-            "    }",
-            "}",
-            *self._copy("q", "gn_kept", n),
-            "if (used != NULL) {",
-            "    *used = gn_tried;",
-            "}",
-            f"{self.arm}_fp_set_report(rep, 0, gn_total, gn_best.error, status, gn_best.limited);",
-            "return status;",
-        ]
-        return self._public(
-            "solve_restarts",
-            body,
-            [
-                f"const {real} x_target[{self.dim}]",
-                f"{real} q[{n}]",
-                "int restarts",
-                "P",
-                f"const {self.config} *cfg",
-                f"{self.report} *rep",
-                "int *used",
-            ],
-        )
-
-    def _cold_config(self) -> list[str]:
-        """Gauss-Newton: a solve (a cold start) runs without the limit avoidance, a tracking aid
-        that lowers the rate of success from far starts; cfg then points at a copy."""
-        if self.newton is None:
-            return []
-        return [
-            f"{self.config} gn_cold = *cfg;",
-            f"gn_cold.avoid = {self.lit(0.0)};",
-            "cfg = &gn_cold;",
-        ]
-
-    def _public(self, part: str, body: list[str], args: list[str]) -> CFunctionText:
-        return CFunctionText(
-            (),
-            tuple(signature(f"{self.status} {self.prefix}_{part}", self.args(*args))),
-            tuple(body),
-        )
-
-    def _batch_args(self, reports: bool) -> list[str]:
-        real = self.real
-        args = [
-            "size_t count",
-            "size_t steps",
-            f"const {real} *x_trajs",
-            f"const {real} *q0s",
-            f"{real} *q_trajs",
-            f"{real} *err",
-            "P",
-            f"const {self.config} *cfg",
-        ]
-        return args + ([f"{self.report} *reports"] if reports else [])
-
-    def _track_args(self, reports: bool) -> list[str]:
-        real = self.real
-        args = [
-            "size_t steps",
-            f"const {real} *x_traj",
-            f"const {real} q0[{self.n}]",
-            f"{real} *q_traj",
-            f"{real} *err",
-            "P",
-            f"const {self.config} *cfg",
-        ]
-        return args + ([f"{self.report} *reports"] if reports else [])
-
-    def _checked_run(self, count: str, names: str) -> list[str]:
-        return [
-            *self._defaults(),
-            f"if ({count} == 0 || steps == 0) {{",
-            f"    return {self.code('CONVERGED')};",
-            "}",
-            f"if ({names} == NULL || !{self.inputs_ok('cfg')}) {{",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-        ]
-
-    def _call(self, function: str, args: str) -> list[str]:
-        """``return function(args);`` wrapped at WIDTH (``args``: comma-separated, P dropped)."""
-        words = [w for w in re.sub(r", P(?=,|$)", self.PA, args).split(" ") if w]
-        return wrap_words(words, f"return {function}(", "    ", " ", ");", BODY)
-
-    def track_batch_report(self) -> CFunctionText:
-        n, dim = self.n, self.dim
-        body = self._checked_run("count", "x_trajs == NULL || q0s == NULL || q_trajs")
-        scalar = self._scalar_batch(n, dim)
-        if self.pack is None:
-            body += scalar
-        else:
-            body += [
-                f"#if {self.pack.guard}",
-                *self._call(
-                    f"{self.prefix}_pack_run",
-                    "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, reports",
-                ),
-                "#else",
-                *scalar,
-                "#endif",
-            ]
-        return self._public("track_batch_report", body, self._batch_args(True))
-
-    def _scalar_batch(self, n: int, dim: int) -> list[str]:
-        """track_batch on scalars: one trajectory at a time with 1 lane, else interleaved."""
-        body = [
-            f"if ({self.names.macro}_FP_LANES == 1) {{",
-            "    /* one at a time: each trajectory's state in registers */",
-            f"    {self.status} worst = {self.code('CONVERGED')};",
-            "    size_t b;",
-            "    for (b = 0; b < count; ++b) {",
-            *wrap_words(
-                [
-                    "steps,",
-                    f"x_trajs + b * steps * {dim},",
-                    f"q0s + b * {n},",
-                    f"q_trajs + b * steps * {n},",
-                    "err != NULL ? err + b * steps : NULL,",
-                    *(["p,"] if self.has_params else []),
-                    "cfg,",
-                    "reports != NULL ? reports + b * steps : NULL);",
-                ],
-                f"        const {self.status} status = {self.prefix}_follow(",
-                "            ",
-                " ",
-                "",
-                BODY,
-            ),
-            "        if (status > worst) {",
-            "            worst = status;",
-            "        }",
-            "    }",
-            "    return worst;",
-            "}",
-        ]
-        body += self._call(
-            f"{self.prefix}_run",
-            f"{self.names.macro}_FP_LANES, count, steps, x_trajs, q0s, q_trajs, err, P, cfg,"
-            " reports",
-        )
-        return body
-
-    def track_batch(self) -> CFunctionText:
-        body = self._call(
-            f"{self.prefix}_track_batch_report",
-            "count, steps, x_trajs, q0s, q_trajs, err, P, cfg, NULL",
-        )
-        return self._public("track_batch", body, self._batch_args(False))
-
-    def track_report(self) -> CFunctionText:
-        body = self._checked_run("1", "x_traj == NULL || q0 == NULL || q_traj")
-        body += self._call(
-            f"{self.prefix}_follow", "steps, x_traj, q0, q_traj, err, P, cfg, reports"
-        )
-        return self._public("track_report", body, self._track_args(True))
-
-    def track(self) -> CFunctionText:
-        body = self._call(
-            f"{self.prefix}_track_report", "steps, x_traj, q0, q_traj, err, P, cfg, NULL"
-        )
-        return self._public("track", body, self._track_args(False))
-
-
-def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile, ...]:
-    """The solver header and source, or nothing if the arm file defines no solvers."""
+def render_c_solvers(
+    context: ArmContext, precision: str, target: Target = Target.HOST
+) -> tuple[RenderedFile, ...]:
+    """The solver header and source (and, for the host, the batch source), or nothing if the
+    arm file defines no solvers."""
     spec = context.spec
     if not spec.solvers:
         return ()
@@ -1615,12 +1004,17 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         bound = bounds[s.name]
         null_space = s.method is Method.GAUSS_NEWTON and task_null_space(spec, s)
         writers.append(
-            SolverWriter(context, printer, s, bound.value if bound else None, null_space)
+            SolverWriter(context, printer, s, bound.value if bound else None, null_space, target)
         )
     lit = printer.literal
     arm = spec.name
-    params = f", const {names.params} *p" if spec.parameters else ""
-    param_checks = [f"isfinite(p->{p.name})" for p in spec.parameters]
+    limits = tuple(
+        (j, float(joint.limits[0]), float(joint.limits[1]))
+        for j, joint in enumerate(spec.joints)
+        if joint.limits
+    )
+    sqrt = printer.function("sqrt")
+    parameters = tuple(p.name for p in spec.parameters)
     common = {
         "header": comment_lines(header_lines(context)),
         "arm": arm,
@@ -1638,8 +1032,9 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         "ratio": f"{DIVERGENCE_RATIO:g}",
         "floor": f"{DIVERGENCE_FLOOR:g}",
     }
-    header_solvers = [w.header_blocks() for w in writers]
-    helpers = arm_helpers(names, lit, params, param_checks)
+    header_solvers = [w.header().blocks() for w in writers]
+    runtime = runtime_context(names, lit, sqrt, parameters, limits, context.n)
+    helpers: list[CFunctionText] = []
     defines = [
         "/* No fused multiply-adds unless asked for: clang would contract a * b + c where the CPU",
         " * has FMA (gcc does not under -std=c99), and the vector and scalar paths (track_batch,",
@@ -1647,21 +1042,15 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         "#if defined(__clang__)",
         "#pragma STDC FP_CONTRACT OFF",
         "#endif",
-        "/* The iteration's helpers are inlined, forced where the compiler allows it, so that",
-        " * one trajectory's state can stay in registers (track, solve); define it as",
-        " * 'static inline' to let the compiler weigh speed against code size. */",
-        f"#ifndef {names.macro}_FP_INLINE",
-        "#if defined(__GNUC__)",
-        f"#define {names.macro}_FP_INLINE static inline __attribute__((always_inline))",
-        "#else",
-        f"#define {names.macro}_FP_INLINE static inline",
-        "#endif",
-        "#endif",
+        *_inline_defines(names.macro, target),
+    ]
+    batch_defines = [
         "/* Trajectories track_batch runs interleaved in one thread. */",
         f"#ifndef {names.macro}_FP_LANES",
         f"#define {names.macro}_FP_LANES {LANES}",
         "#endif",
     ]
+    batch_helpers: list[CFunctionText] = []
     if any(w.turning is not None for w in writers):
         helpers.append(turn_helper(arm, names.macro, names.real, printer))
         defines += [
@@ -1670,10 +1059,11 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
             f"#ifndef {names.macro}_FP_TURN_MAX",
             f"#define {names.macro}_FP_TURN_MAX {lit(TURN_MAX)}",
             "#endif",
-            *simd_defines(arm, names.macro, names.real, precision),
         ]
-        vturn = vector_turn_helper(arm, names.macro, names.real, printer)
-        helpers += simd_helpers(arm, names.macro, names.real, precision, vturn)
+        if any(w.pack is not None for w in writers):
+            batch_defines += simd_defines(arm, names.macro, names.real, precision)
+            vturn = vector_turn_helper(arm, names.macro, names.real, printer)
+            batch_helpers += simd_helpers(arm, names.macro, names.real, precision, vturn)
     solvers = [
         {
             "name": w.solver.name,
@@ -1687,7 +1077,7 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
         }
         for w in writers
     ]
-    return (
+    files = [
         render(
             "c/solver.h.jinja",
             solver_header(arm),
@@ -1699,9 +1089,51 @@ def render_c_solvers(context: ArmContext, precision: str) -> tuple[RenderedFile,
             "c/solver.c.jinja",
             solver_source(arm),
             include=solver_header(arm),
+            batch=solver_batch(arm) if target is Target.HOST else None,
             helpers=helpers,
             defines=defines,
             solvers=solvers,
+            **runtime,
             **common,
         ),
-    )
+    ]
+    if target is Target.HOST:
+        batches = [{"name": w.solver.name, "functions": w.batch_functions()} for w in writers]
+        files.append(
+            render(
+                "c/solver_batch.c.jinja",
+                solver_batch(arm),
+                include=solver_source(arm),
+                api=solver_header(arm),
+                helpers=batch_helpers,
+                defines=batch_defines,
+                solvers=batches,
+                **common,
+            )
+        )
+    return tuple(files)
+
+
+def _inline_defines(macro: str, target: Target) -> list[str]:
+    """``<NAME>_FP_INLINE``, the storage of the iteration's helpers: forced inline on the host
+    (one trajectory's state stays in registers), left to the compiler on a microcontroller."""
+    if target is Target.EMBEDDED:
+        return [
+            "/* The iteration's helpers: the compiler weighs speed against code size (define",
+            " * this as 'static inline __attribute__((always_inline))' for speed). */",
+            f"#ifndef {macro}_FP_INLINE",
+            f"#define {macro}_FP_INLINE static inline",
+            "#endif",
+        ]
+    return [
+        "/* The iteration's helpers are inlined, forced where the compiler allows it, so that",
+        " * one trajectory's state can stay in registers (track, solve); define it as",
+        " * 'static inline' to let the compiler weigh speed against code size. */",
+        f"#ifndef {macro}_FP_INLINE",
+        "#if defined(__GNUC__)",
+        f"#define {macro}_FP_INLINE static inline __attribute__((always_inline))",
+        "#else",
+        f"#define {macro}_FP_INLINE static inline",
+        "#endif",
+        "#endif",
+    ]
