@@ -7,13 +7,19 @@ what the plain computations they replace give.
   and gained): its result equals the plain algorithm's (re-count every rewritten expression,
   scan every pair), kept here as the reference;
 * the model derives the tool point once when it is the tool origin of the geometric Jacobian;
-* a 16-joint chain without parallel joints generates within a bound of CPU time.
+* a 16-joint chain without parallel joints generates within a bound of CPU time;
+* interning makes equal subexpressions one object, and the cut at large shared subexpressions
+  bounds the trees sympy walks and keeps the values; a 32-joint chain with every twist pi/2
+  (nested rotations sharing subexpressions everywhere) generates within a bound of CPU time and
+  matches the independent DH product.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import random
+import time
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
@@ -21,10 +27,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy
-from support.dh_reference import RefArm, RefJoint
+from support.dh_reference import RefArm, RefJoint, angular_velocity_jacobian, central_difference
+from support.paths import EXAMPLES_DIR
 
 import fpik_codegen
+from fpik_codegen.codegen import dag
 from fpik_codegen.codegen.cli import main
+from fpik_codegen.codegen.dag import Interner, cut_shared
+from fpik_codegen.codegen.functions import CseFunction, arm_functions
 from fpik_codegen.codegen.model import build_model
 from fpik_codegen.codegen.opcount import expression_cost
 from fpik_codegen.codegen.tidy import (
@@ -34,7 +44,7 @@ from fpik_codegen.codegen.tidy import (
     sign_profile,
     tidy_signs,
 )
-from fpik_codegen.spec.loader import load_arm
+from fpik_codegen.spec.loader import MAX_JOINTS, load_arm
 
 SYMBOLS = sympy.symbols("a b c d e f g h")
 
@@ -243,3 +253,153 @@ def test_a_generic_sixteen_joint_chain_is_exact(tmp_path: Path) -> None:
     for q in rng.uniform(-np.pi, np.pi, (3, n)):
         assert np.max(np.abs(kin.position(q, "tool") - reference.point(q, "tool"))) < 1e-12
         assert np.max(np.abs(kin.position(q, "middle") - reference.point(q, 8))) < 1e-12
+
+
+def _tree_size(expr: sympy.Expr, memo: dict[int, int] | None = None) -> int:
+    """Nodes of ``expr`` as a tree (each repetition counted), found on the DAG."""
+    memo = {} if memo is None else memo
+    known = memo.get(id(expr))
+    if known is None:
+        known = memo[id(expr)] = 1 + sum(_tree_size(a, memo) for a in expr.args)
+    return known
+
+
+def _nested_rotations(depth: int) -> list[sympy.Expr]:
+    """The entries of a product of ``depth`` rotations ``Rz(q_k) Rx(pi/2)``, as the derivation
+    builds them: each column from the columns one joint below (a DAG of ~6 nodes per joint, a
+    tree growing like the Fibonacci numbers)."""
+    q = sympy.symbols(f"q0:{depth}")
+    rows = [[sympy.Integer(int(i == j)) for j in range(3)] for i in range(3)]
+    for angle in q:
+        c, s = sympy.cos(angle), sympy.sin(angle)
+        rows = [[c * r0 + s * r1, r2, s * r0 - c * r1] for r0, r1, r2 in rows]
+    return [e for row in rows for e in row]
+
+
+def test_interner_makes_equal_subtrees_one_object() -> None:
+    """Equal trees built as distinct objects (as sympy does once its cache has evicted the
+    first) become one object, equal to both."""
+    a, b, c = sympy.symbols("a b c")
+    first = sympy.Mul._from_args((c, sympy.Add._from_args((a, b))))
+    second = sympy.Mul._from_args((c, sympy.Add._from_args((a, b))))
+    assert first == second and first.args[1] is not second.args[1]
+    interner = Interner()
+    one, other = interner(first), interner(second)
+    assert one is other and one == first
+    assert interner(sympy.sin(sympy.Add._from_args((a, b)))).args[0] is one.args[1]
+
+
+@pytest.mark.parametrize("bound", [4, 50, 1000])
+def test_cut_shared_bounds_the_trees_and_keeps_the_values(bound: int) -> None:
+    """Every expression left after the cut is a small tree, each definition reads only earlier
+    ones, and substituting the definitions back gives the entries exactly."""
+    entries = _nested_rotations(14)
+    interner = Interner()
+    interned = [interner(e) for e in entries]
+    fresh = (sympy.Symbol(f"p{i}") for i in itertools.count())
+    definitions, cut = cut_shared(interned, fresh, bound)
+    assert definitions
+    defined: set[sympy.Symbol] = set()
+    for symbol, expr in definitions:
+        assert expr.free_symbols & {s for s, _ in definitions} <= defined
+        defined.add(symbol)
+    # a cut tree: at most the bound per node it keeps, plus the node's own arguments
+    memo: dict[int, int] = {}
+    for expr in [e for _, e in definitions] + cut:
+        assert _tree_size(expr, memo) <= 3 * bound + 10
+    values = dict(definitions)
+    for entry, expr in zip(entries, cut, strict=True):
+        for symbol, value in reversed(list(values.items())):
+            expr = expr.xreplace({symbol: value})
+        assert expr == entry
+
+
+def test_cut_shared_is_linear_on_an_exponential_tree() -> None:
+    """64 nested rotations: a tree of ~10^13 nodes, a DAG of a few hundred; cut at once."""
+    entries = _nested_rotations(64)
+    assert _tree_size(entries[0]) > 10**12
+    start = time.process_time()
+    interner = Interner()
+    fresh = (sympy.Symbol(f"p{i}") for i in itertools.count())
+    definitions, cut = cut_shared([interner(e) for e in entries], fresh, 100)
+    assert time.process_time() - start < 10
+    memo: dict[int, int] = {}
+    assert max(_tree_size(e, memo) for e in [e for _, e in definitions] + cut) < 400
+
+
+def test_cut_shared_leaves_small_trees_alone() -> None:
+    entries = _nested_rotations(6)
+    interner = Interner()
+    interned = [interner(e) for e in entries]
+    definitions, cut = cut_shared(interned, iter(()), 10_000)
+    assert definitions == [] and all(a is b for a, b in zip(cut, interned, strict=True))
+
+
+def _evaluate(function: CseFunction, values: dict[sympy.Symbol, float]) -> list[float]:
+    """The function's outputs, its temporaries computed in order (in doubles)."""
+    known: dict[sympy.Symbol, sympy.Expr] = {s: sympy.Float(v) for s, v in values.items()}
+    for symbol, expr in function.temporaries:
+        known[symbol] = sympy.Float(float(expr.xreplace(known)))
+    return [float(e.xreplace(known)) for out in function.outputs for e in out.entries]
+
+
+@pytest.mark.parametrize("name", ["panda", "stanford_arm"])
+def test_functions_of_an_arm_cut_everywhere_compute_the_derived_kinematics(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With a cut bound of 8 nodes (every shared subexpression of more becomes a temporary
+    before CSE) the generated functions of a modified-DH arm and of one with a prismatic joint
+    still compute the derivation's expressions, evaluated directly at random configurations."""
+    monkeypatch.setattr(dag, "CUT_SIZE", 8)
+    model = build_model(load_arm(EXAMPLES_DIR / f"{name}.yaml"))
+    functions = {f.name: f for f in arm_functions(model)}
+    expected: dict[str, list[sympy.Expr]] = {"pose": list(model.tool_pose)}
+    expected["geometric_jacobian"] = list(model.geometric_jacobian)
+    for (point, position), (_, jacobian) in zip(model.positions, model.jacobians, strict=True):
+        expected[f"position_{point}"] = list(position)
+        expected[f"position_jacobian_{point}"] = list(position) + list(jacobian)
+    rng = np.random.default_rng(7)
+    defaults = {sympy.Symbol(p.name): float(p.default) for p in model.spec.parameters}
+    for q in rng.uniform(-1.5, 1.5, (1, len(model.q))):
+        values = {**dict(zip(model.q, q, strict=True)), **defaults}
+        exact = {s: sympy.Float(v, 30) for s, v in values.items()}
+        for function_name, entries in expected.items():
+            got = _evaluate(functions[function_name], values)
+            want = [float(e.xreplace(exact).evalf(30)) for e in entries]
+            assert np.allclose(got, want, rtol=0, atol=1e-12), function_name
+
+
+def test_a_thirty_two_joint_chain_with_every_twist_pi_2_is_fast_and_exact(
+    tmp_path: Path,
+) -> None:
+    """The longest chain (MAX_JOINTS) with every twist pi/2, whose nested rotations share
+    subexpressions everywhere (their trees grow exponentially: ~10^9 nodes for the tool pose),
+    generates within a generous bound of CPU time (about 8 s measured; benchmarks/bench_hostile.py
+    measures it), and its kinematics match the independent DH product: positions and the pose to
+    1e-12, the position Jacobians and the geometric Jacobian's angular rows to finite
+    differences."""
+    n = MAX_JOINTS
+    rows = [f"  - {{name: r{i}, type: revolute, d: 0.1, a: 0.2, alpha: pi/2}}" for i in range(n)]
+    text = "name: twist32\nconvention: standard\njoints:\n" + "\n".join(rows)
+    text += "\npoints:\n  tool: {frame: tool}\n  middle: {frame: 16}\n"
+    path = tmp_path / "twist32.yaml"
+    path.write_text(text)
+    start = time.process_time()
+    assert main([str(path), "-o", str(tmp_path / "out"), "-q"]) == 0
+    assert time.process_time() - start < 90
+    kin = fpik_codegen.load(tmp_path / "out")
+    reference = RefArm(
+        "standard", [RefJoint("revolute", d=0.1, a=0.2, alpha=np.pi / 2) for _ in range(n)]
+    )
+    rng = np.random.default_rng(32)
+    for q in rng.uniform(-np.pi, np.pi, (2, n)):
+        assert np.max(np.abs(kin.pose(q) - reference.tool_pose(q))) < 1e-12
+        for point, frame in (("tool", "tool"), ("middle", 16)):
+            position, jacobian = kin.position_jacobian(q, point)
+            assert np.max(np.abs(position - reference.point(q, frame))) < 1e-12
+            numeric = central_difference(functools.partial(reference.point, frame=frame), q)
+            assert np.max(np.abs(jacobian - numeric)) < 1e-7
+        geometric = kin.geometric_jacobian(q)
+        assert np.max(np.abs(geometric[:3] - kin.jacobian(q, "tool"))) < 1e-12
+        angular = angular_velocity_jacobian(reference.tool_pose, q)
+        assert np.max(np.abs(geometric[3:] - angular)) < 1e-7

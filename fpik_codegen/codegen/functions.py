@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import sympy
 
+from fpik_codegen.codegen import dag
+from fpik_codegen.codegen.dag import Interner
 from fpik_codegen.codegen.model import SymbolicModel
 from fpik_codegen.codegen.opcount import operation_count
 from fpik_codegen.codegen.tidy import angles_first, share_pairs, tidy_signs
@@ -112,7 +114,9 @@ def _hide_constants(
 
 
 def cse_outputs(
-    outputs: tuple[Output, ...], folded: dict[sympy.Expr, sympy.Expr] | None = None
+    outputs: tuple[Output, ...],
+    folded: dict[sympy.Expr, sympy.Expr] | None = None,
+    interner: Interner | None = None,
 ) -> tuple[tuple[tuple[sympy.Symbol, sympy.Expr], ...], tuple[Output, ...]]:
     """Run CSE over all entries of all outputs together, so they share subexpressions.
 
@@ -120,16 +124,38 @@ def cse_outputs(
     magnitude (so ``-0.263*a*b`` shares ``k*a`` with ``0.263*a``); after it, pairs of factors or
     terms still repeated get temporaries (:func:`~.tidy.share_pairs`), signs are tidied
     (:func:`~.tidy.tidy_signs`), and pairs are shared once more where the signs now agree.
-    ``folded``: the memo of :func:`fold_constants`, shared by the groups of one arm (their
-    expressions share subtrees).
+    ``folded``: the memo of :func:`fold_constants`, and ``interner``, the
+    :class:`~.dag.Interner`, both shared by the groups of one arm (their expressions share
+    subtrees).
+
+    The entries are interned first and cut at their large shared subexpressions
+    (:func:`~.dag.cut_shared`): each such subexpression becomes a temporary of its own, its
+    definition CSE'd together with the entries, so that sympy never walks an exponentially
+    large tree (a long chain's nested rotations). A definition that folds to a number is
+    substituted into its readers.
     """
     memo: dict[sympy.Expr, sympy.Expr] = {} if folded is None else folded
-    constants = [fold_constants(e, memo) for out in outputs for e in out.entries]
+    canonical = Interner() if interner is None else interner
+    entries = [canonical(e) for out in outputs for e in out.entries]
+    placeholders = (sympy.Dummy(f"cut{i}") for i in itertools.count())
+    definitions, entries = dag.cut_shared(entries, placeholders, dag.CUT_SIZE)
+    numbers: dict[sympy.Expr, sympy.Expr] = {}  # placeholders whose definitions fold to numbers
+    kept: list[tuple[sympy.Symbol, sympy.Expr]] = []
+    for symbol, expr in definitions:
+        value = fold_constants(expr.xreplace(numbers) if numbers else expr, memo)
+        if value.is_Number:
+            numbers[symbol] = value
+        else:
+            kept.append((symbol, value))
+    constants = [fold_constants(e.xreplace(numbers) if numbers else e, memo) for e in entries]
     hidden: dict[sympy.Expr, sympy.Expr] = {}
     names: dict[sympy.Float, sympy.Symbol] = {}
-    flat = [_hide_constants(e, hidden, names) for e in constants]
+    flat = [_hide_constants(e, hidden, names) for e in [*(e for _, e in kept), *constants]]
     symbols = sympy.numbered_symbols("x")
     found, reduced = sympy.cse(flat, symbols=symbols, order="none")
+    if kept:
+        found = _in_order(found, list(zip((s for s, _ in kept), reduced, strict=False)))
+        reduced = reduced[len(kept) :]
     found, reduced = share_pairs(found, reduced, symbols)
     values = {symbol: value for value, symbol in names.items()}
     temporaries = [(symbol, expr.xreplace(values)) for symbol, expr in found]
@@ -146,6 +172,33 @@ def cse_outputs(
         )
         position += size
     return tuple(temporaries), tuple(rebuilt)
+
+
+def _in_order(
+    found: list[tuple[sympy.Symbol, sympy.Expr]], defined: list[tuple[sympy.Symbol, sympy.Expr]]
+) -> list[tuple[sympy.Symbol, sympy.Expr]]:
+    """The temporaries ``found`` by CSE and the placeholders' reduced definitions ``defined`` as
+    one list in which each is computed before it is read: the placeholders in their order, each
+    preceded by the temporaries it needs not yet computed, then the remaining temporaries."""
+    pending = dict(found)
+    ordered: list[tuple[sympy.Symbol, sympy.Expr]] = []
+
+    def emit(expr: sympy.Expr) -> None:
+        for symbol in sorted(expr.free_symbols & pending.keys(), key=position.__getitem__):
+            value = pending.pop(symbol, None)
+            if value is not None:
+                emit(value)
+                ordered.append((symbol, value))
+
+    position = {symbol: i for i, (symbol, _) in enumerate(found)}
+    for symbol, expr in defined:
+        emit(expr)
+        ordered.append((symbol, expr))
+    for symbol, expr in found:
+        if symbol in pending:
+            emit(expr)
+            ordered.append((symbol, pending.pop(symbol)))
+    return ordered
 
 
 def select(
@@ -219,9 +272,10 @@ def arm_functions(model: SymbolicModel) -> tuple[CseFunction, ...]:
     """
     functions: list[CseFunction] = []
     folded: dict[sympy.Expr, sympy.Expr] = {}
+    interner = Interner()
     for (point, p), (_, jac) in zip(model.positions, model.jacobians, strict=True):
-        functions += point_functions(model, point, p, jac, folded)
-    return (*functions, *tool_functions(model, folded))
+        functions += point_functions(model, point, p, jac, folded, interner)
+    return (*functions, *tool_functions(model, folded, interner))
 
 
 def point_functions(
@@ -230,6 +284,7 @@ def point_functions(
     p: sympy.Matrix,
     jac: sympy.Matrix,
     folded: dict[sympy.Expr, sympy.Expr] | None = None,
+    interner: Interner | None = None,
 ) -> list[CseFunction]:
     """``position_<point>``, ``jacobian_<point>`` and ``position_jacobian_<point>``, from one CSE
     (so the position is computed alike, bit for bit, in the first and the third)."""
@@ -240,6 +295,7 @@ def point_functions(
             Output("jac", jac.shape, _entries(jac), JACOBIAN_DOC.format(point)),
         ),
         folded,
+        interner,
     )
     both = f"Position and position Jacobian of point '{point}', sharing subexpressions."
     return [
@@ -264,7 +320,9 @@ def point_functions(
 
 
 def tool_functions(
-    model: SymbolicModel, folded: dict[sympy.Expr, sympy.Expr] | None = None
+    model: SymbolicModel,
+    folded: dict[sympy.Expr, sympy.Expr] | None = None,
+    interner: Interner | None = None,
 ) -> list[CseFunction]:
     """``pose`` and ``geometric_jacobian``, CSE'd together. The pose's translation is derived two
     ways (tip to base like the points, and base to tip with the rotations the pose multiplies
@@ -278,11 +336,14 @@ def tool_functions(
             Output("J", (6, n), _entries(model.geometric_jacobian), GEOMETRIC_DOC),
         ),
         folded,
+        interner,
     )
     candidates = [select("pose", summary, temporaries, (pose,), model, None)]
     if model.tool_pose_forward != model.tool_pose:
         forward, (other,) = cse_outputs(
-            (Output("T", (4, 4), _entries(model.tool_pose_forward), POSE_DOC),), folded
+            (Output("T", (4, 4), _entries(model.tool_pose_forward), POSE_DOC),),
+            folded,
+            interner,
         )
         candidates.append(select("pose", summary, forward, (other,), model, None))
     jacobian_summary = (
