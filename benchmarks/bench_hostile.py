@@ -9,14 +9,21 @@ start-up and imports included, best of a few runs), side by side in one run:
   their number, which must stay flat or linear (folding is bounded per joint);
 * generation time against the number of solvers on one arm (1 to the cap, 16), which must grow
   linearly;
+* long regular DH chains up to the joint cap (32), the families whose nested rotations share
+  subexpressions everywhere: every twist pi/2, twists alternating +pi/2 / -pi/2, twists 0 and
+  pi/2 alternating, every third joint prismatic, standard and modified DH (d 0.1, a 0.2, a tool
+  and a mid-chain point); generation time (wall and CPU) must stay polynomial in the number of
+  joints;
 * the "did you mean" lookup over the most names it compares with (in-process).
 
     python benchmarks/bench_hostile.py [--repeat 3] [--fixed 0 3 6 12 24] [--solvers 1 4 16]
+                                       [--joints 8 16 24 32]
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import subprocess
 import sys
 import tempfile
@@ -40,6 +47,25 @@ def run(args: list[str], repeat: int, timeout: float = 600.0) -> tuple[float, in
         best = min(best, time.perf_counter() - start)
         code = done.returncode
     return best, code
+
+
+def run_cpu(args: list[str], repeat: int, timeout: float = 600.0) -> tuple[float, float, int]:
+    """Best wall time and best CPU time (user + system of the child) of ``repeat`` runs, and the
+    exit status: on a shared machine the CPU time varies much less than the wall time."""
+    best, best_cpu, code = float("inf"), float("inf"), -1
+    for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start = time.perf_counter()
+        try:
+            done = subprocess.run(args, capture_output=True, timeout=timeout, check=False)
+        except subprocess.TimeoutExpired:
+            return float("inf"), float("inf"), -1
+        best = min(best, time.perf_counter() - start)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+        best_cpu = min(best_cpu, cpu)
+        code = done.returncode
+    return best, best_cpu, code
 
 
 def fixed_chain_urdf(fixed: int) -> str:
@@ -119,11 +145,43 @@ def solvers_arm(count: int) -> str:
     )
 
 
+#: The long-chain families: label -> (convention, twist of joint i, prismatic every third joint).
+CHAIN_FAMILIES: dict[str, tuple[str, tuple[str, str], bool]] = {
+    "pi/2": ("standard", ("pi/2", "pi/2"), False),
+    "+-pi/2": ("standard", ("pi/2", "-pi/2"), False),
+    "0, pi/2": ("standard", ("0", "pi/2"), False),
+    "pi/2, prismatic": ("standard", ("pi/2", "pi/2"), True),
+    "pi/2, modified": ("modified", ("pi/2", "pi/2"), False),
+    "+-pi/2, modified, prismatic": ("modified", ("pi/2", "-pi/2"), True),
+}
+
+
+def chain_arm(joints: int, family: str) -> str:
+    """A regular DH chain of ``joints`` joints of one of :data:`CHAIN_FAMILIES`."""
+    convention, twists, prismatic = CHAIN_FAMILIES[family]
+    rows = []
+    for i in range(joints):
+        alpha = twists[i % 2]
+        if prismatic and i % 3 == 1:
+            rows.append(
+                f"  - {{name: j{i}, type: prismatic, theta: 0.3, a: 0.2, alpha: {alpha},"
+                " limits: [0, 1]}"
+            )
+        else:
+            rows.append(f"  - {{name: j{i}, type: revolute, d: 0.1, a: 0.2, alpha: {alpha}}}")
+    return (
+        f"name: chain\nconvention: {convention}\njoints:\n"
+        + "\n".join(rows)
+        + f"\npoints:\n  tool: {{frame: tool}}\n  middle: {{frame: {joints // 2}}}\n"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--fixed", type=int, nargs="*", default=[0, 3, 6, 12, 24])
     parser.add_argument("--solvers", type=int, nargs="*", default=[1, 2, 4, 8, MAX_SOLVERS])
+    parser.add_argument("--joints", type=int, nargs="*", default=[8, 16, 24, 32])
     args = parser.parse_args()
     gen = [sys.executable, "-m", "fpik_codegen"]
     imports, _ = run([sys.executable, "-c", "import fpik_codegen.codegen.cli"], args.repeat)
@@ -170,6 +228,20 @@ def main() -> None:
             base = seconds if base is None else base
             extra = (seconds - base) / (count - args.solvers[0]) if count > args.solvers[0] else 0
             print(f"{count:<48} {code:>5} {seconds:>9.2f} {extra:>11.3f}")
+
+        print(f"\n{'long DH chains, joints:':<30}", end="")
+        print("".join(f"{n:>14}" for n in args.joints))
+        print(f"{'wall / CPU time [s]':<30}")
+        for family in CHAIN_FAMILIES:
+            print(f"{family:<30}", end="", flush=True)
+            for joints in args.joints:
+                path = work / f"chain_{joints}.yaml"
+                path.write_text(chain_arm(joints, family))
+                out = ["-q", "-o", str(work / "out")]
+                seconds, cpu, code = run_cpu([*gen, str(path), *out], args.repeat)
+                cell = f"{seconds:.1f} / {cpu:.1f}" if code == 0 else f"exit {code}"
+                print(f"{cell:>14}", end="", flush=True)
+            print()
 
     names = tuple(f"link_with_a_rather_long_descriptive_name_{i:06d}" for i in range(MAX_SUGGEST))
     start = time.perf_counter()
