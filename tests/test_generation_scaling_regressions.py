@@ -373,7 +373,7 @@ def test_a_thirty_two_joint_chain_with_every_twist_pi_2_is_fast_and_exact(
     tmp_path: Path,
 ) -> None:
     """The longest chain (MAX_JOINTS) with every twist pi/2, whose nested rotations share
-    subexpressions everywhere (their trees grow exponentially: ~10^9 nodes for the tool pose),
+    subexpressions everywhere (their trees grow exponentially: 2.8 * 10^8 nodes for the tool pose),
     generates within a generous bound of CPU time (about 8 s measured; benchmarks/bench_hostile.py
     measures it), and its kinematics match the independent DH product: positions and the pose to
     1e-12, the position Jacobians and the geometric Jacobian's angular rows to finite

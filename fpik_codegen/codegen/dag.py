@@ -3,10 +3,10 @@ at the shared subexpressions whose trees grow too large.
 
 The derivation nests: each entry of a chain's world rotation is a sum of products of the entries
 of the rotation one joint below, and the positions and Jacobian columns are built from those.
-As a DAG this is small (its node count grows about quadratically with the chain's length); as a
-tree, which is how sympy walks an expression (equality, sort keys, ``cse``), it grows
-exponentially: with every twist pi/2 the tool pose of 16 joints is a tree of 127,000 nodes and
-of 32 joints one of about 10^9. Two things keep the work polynomial:
+As a DAG this is small and grows polynomially with the chain's length; as a tree, which is how
+sympy walks an expression (equality, sort keys, ``cse``), it grows exponentially: with every
+twist pi/2 the tool pose of 16 joints is a DAG of 395 distinct nodes and a tree of 127,000, that
+of 32 joints a DAG of 827 and a tree of 2.8 * 10^8. Two things keep the work polynomial:
 
 * :class:`Interner` makes equal subexpressions the same object, so that comparing two of them,
   or looking one up in a dict, stops at the identity check instead of walking both trees node by
