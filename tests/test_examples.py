@@ -1,5 +1,5 @@
 """Every DH example arm's generated NumPy module against the independent DH product and finite
-differences (the URDF examples have their own oracles: tests/test_urdf.py)."""
+differences (the URDF examples have their own oracles: tests/spec/test_urdf.py)."""
 
 from __future__ import annotations
 

@@ -122,9 +122,9 @@ CASES = [
         "solvers.position: generated function name 'position_trig' collides with points.trig",
     ),
     (
-        "solver named like the arm-level turn helper",
+        "solver named like the arm-level runtime",
         BASE + "solvers:\n  fp: {points: [tool]}\n",
-        "solvers.fp: generated function name 'fp_turn' collides with a name of the generated code",
+        "solvers.fp: generated function name 'fp_solve' collides with a name of the generated code",
     ),
     (
         "keyword name",

@@ -19,7 +19,8 @@ Rules (a block breaking one fails the page's test):
   0 unless the output shown ends with ``[exit N]``;
 - ``sh``: the set-up commands (``<!-- setup -->``): each is ``a && b && ...``; its last part runs
   like a console command unless it runs the tests themselves, and ``.ci/run`` must run the test
-  command exactly as written;
+  command exactly as written; a ``console`` command that runs the tests (``pytest ...``, like
+  the fast subset in docs/testing.md) is collected, not run, and must select some tests;
 - ``yaml``: an arm file (written to the scratch folder when a ``file:`` comment names it, else
   parsed as it stands, relative to ``examples/``); ``c``: a file (``file:``) or an excerpt;
 - ``text``: diagrams and prose, not run.
@@ -139,12 +140,34 @@ def run_command(command: str, expected: str | None, folder: Path, where: str) ->
         )
 
 
+def check_test_command(command: str, where: str) -> None:
+    """A console command that runs (part of) this suite is not run from inside it: it is
+    collected instead, in the repository, which checks its options and marker expression and
+    that it selects some tests."""
+    done = subprocess.run(
+        ["bash", "-c", f"{command} --collect-only -q -p no:cacheprovider"],
+        cwd=ROOT,
+        env=_environment(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    output = done.stdout + done.stderr
+    if done.returncode != 0 or not re.search(r"\b[1-9]\d*(/\d+)? tests? collected", output):
+        raise AssertionError(f"{where}: `{command}` selects no tests:\n{output[-2000:]}")
+
+
 def console(block: Block, folder: Path) -> None:
     command: str | None = None
     expected: list[str] = []
     for line in [*block.text.splitlines(), "$ "]:
         if line.startswith("$ "):
-            if command is not None:
+            if command is not None and TEST_COMMAND_MARK in command.split()[0]:
+                if expected:
+                    raise AssertionError(f"{block.where}: a test command shows no output")
+                check_test_command(command, block.where)
+            elif command is not None:
                 run_command(command, "\n".join(expected) if expected else None, folder, block.where)
             command, expected = line[2:].strip() or None, []
         else:
