@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 from fpik_codegen import __version__
 from fpik_codegen.catalogue import EMITTER_NAMES, MANIFEST_FILE
+from fpik_codegen.codegen.backends.c_tracker.c_solver import render_c_solvers
 from fpik_codegen.codegen.emitters.c_kinematics import render_c
-from fpik_codegen.codegen.emitters.c_solver import render_c_solvers
 from fpik_codegen.codegen.emitters.casadi_functions import render_casadi
 from fpik_codegen.codegen.emitters.common import ArmContext
 from fpik_codegen.codegen.emitters.numpy_module import render_numpy

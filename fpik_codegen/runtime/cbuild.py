@@ -32,7 +32,8 @@ SHARED_FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared")
 #: so every result stays the portable build's, rounding for rounding. Not contracting is not
 #: enough: gcc 12's SLP vectorizer still pairs ``a * b + c * d`` and ``a * d - c * b`` of scalar
 #: code into one fused ``vfmsubadd`` when the CPU has FMA (seen in the trackers' turn), so SLP is
-#: off too (the trackers' vectors are written out, :mod:`fpik_codegen.codegen.emitters.c_pack`).
+#: off too (the trackers' vectors are written out,
+#: :mod:`fpik_codegen.codegen.backends.c_tracker.c_pack`).
 NATIVE_FLAGS = ("-march=native", "-ffp-contract=off", "-fno-tree-slp-vectorize")
 
 

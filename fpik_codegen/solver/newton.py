@@ -39,7 +39,7 @@ Every function works on one problem (1-D vectors) or a batch (a leading axis B);
 ``..._one`` take one problem only and keep its scalars as Python floats, with fewer NumPy calls
 (the per-step path of ``track``; :mod:`.newton_floats` has the step on lists of floats). The
 generated C computes the same, in the same order of operations
-(:mod:`fpik_codegen.codegen.emitters.c_newton`).
+(:mod:`fpik_codegen.codegen.backends.c_tracker.c_newton`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
-"""track_batch on vectors (codegen/emitters/c_pack.py): every trajectory of a pack must get
-exactly what ``track`` gives it, bit for bit, in joints, errors, iterations, stops and limit
-flags.
+"""track_batch on vectors (codegen/backends/c_tracker/c_pack.py): every trajectory of a pack
+must get exactly what ``track`` gives it, bit for bit, in joints, errors, iterations, stops and
+limit flags.
 
 The oracle is the scalar tracker (``track``, one trajectory with its state in registers), a
 different copy of the iteration in the same source. The batches are built to reach every

@@ -1,9 +1,9 @@
-"""Turned sin/cos in the C trackers (codegen/emitters/c_turn.py): the default build carries each
-angle's sin and cos from one iterate to the next; compiled with ``<NAME>_FP_TURN_MAX=0`` it
-evaluates them at every iterate. The two must give the same iterates to 1e-12 on the paper's scan
-and on real arms' pose and position tasks (the task error to 1e-14 where a null space lets
-joints drift by rounding), with clamping, the predictor and large first steps
-(which fall back to evaluating); the Taylor polynomials must meet the bound the C states."""
+"""Turned sin/cos in the C trackers (codegen/backends/c_tracker/c_turn.py): the default build
+carries each angle's sin and cos from one iterate to the next; compiled with
+``<NAME>_FP_TURN_MAX=0`` it evaluates them at every iterate. The two must give the same iterates to
+1e-12 on the paper's scan and on real arms' pose and position tasks (the task error to 1e-14 where a
+null space lets joints drift by rounding), with clamping, the predictor and large first steps (which
+fall back to evaluating); the Taylor polynomials must meet the bound the C states."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from support.paths import GENERATED
 
 import fpik_codegen
-from fpik_codegen.codegen.emitters.c_turn import (
+from fpik_codegen.codegen.backends.c_tracker.c_turn import (
     COS_TAYLOR,
     SIN_TAYLOR,
     SMALL_COS_TAYLOR,
@@ -285,7 +285,7 @@ def test_inlining_left_to_the_compiler_gives_the_same_iterates() -> None:
 def test_a_negated_sine_temporary_reads_its_slot_negated() -> None:
     """CSE may hoist ``-sin(q)`` as a temporary of its own (the SO-101 URDF's tool Jacobian
     does): the plan keeps turning, and the task reads that temporary as ``-sc[k]``."""
-    from fpik_codegen.codegen.emitters.c_turn import TurnWriter  # noqa: PLC0415
+    from fpik_codegen.codegen.backends.c_tracker.c_turn import TurnWriter  # noqa: PLC0415
     from fpik_codegen.codegen.printers import CPrinter  # noqa: PLC0415
 
     q1, q2, x0, x1, x2, x3 = sympy.symbols("q1 q2 x0 x1 x2 x3")

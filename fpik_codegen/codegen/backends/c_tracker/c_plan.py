@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from fpik_codegen.codegen.emitters.c_text import wrap_sum
+from fpik_codegen.codegen.backends.c_tracker.c_text import wrap_sum
 from fpik_codegen.codegen.target import Target
 from fpik_codegen.settings import Method
 

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import sympy
 
-from fpik_codegen.codegen.emitters.c_text import (
+from fpik_codegen.codegen.backends.c_tracker.c_text import (
     CFunctionText,
     comment_lines,
     signature,

@@ -36,14 +36,22 @@ from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import solver_batch_file as solver_batch
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
-from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
-from fpik_codegen.codegen.emitters.c_newton import NewtonPlan, NewtonWriter, wrapped_checks
-from fpik_codegen.codegen.emitters.c_pack import PackWriter, simd_defines, simd_helpers
-from fpik_codegen.codegen.emitters.c_plan import LANES, TrackerPlan, copy_lines, direction_lines
-from fpik_codegen.codegen.emitters.c_solver_api import ApiWriter
-from fpik_codegen.codegen.emitters.c_solver_header import HeaderWriter
-from fpik_codegen.codegen.emitters.c_solver_helpers import runtime_context
-from fpik_codegen.codegen.emitters.c_text import (
+from fpik_codegen.codegen.backends.c_tracker.c_newton import (
+    NewtonPlan,
+    NewtonWriter,
+    wrapped_checks,
+)
+from fpik_codegen.codegen.backends.c_tracker.c_pack import PackWriter, simd_defines, simd_helpers
+from fpik_codegen.codegen.backends.c_tracker.c_plan import (
+    LANES,
+    TrackerPlan,
+    copy_lines,
+    direction_lines,
+)
+from fpik_codegen.codegen.backends.c_tracker.c_solver_api import ApiWriter
+from fpik_codegen.codegen.backends.c_tracker.c_solver_header import HeaderWriter
+from fpik_codegen.codegen.backends.c_tracker.c_solver_helpers import runtime_context
+from fpik_codegen.codegen.backends.c_tracker.c_text import (
     BODY,
     CFunctionText,
     comment_lines,
@@ -51,7 +59,7 @@ from fpik_codegen.codegen.emitters.c_text import (
     wrap_expression,
     wrap_words,
 )
-from fpik_codegen.codegen.emitters.c_turn import (
+from fpik_codegen.codegen.backends.c_tracker.c_turn import (
     COS_TAYLOR,
     REFRESH,
     SIN_TAYLOR,
@@ -64,6 +72,7 @@ from fpik_codegen.codegen.emitters.c_turn import (
     turn_plan,
     vector_turn_helper,
 )
+from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
 from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
 from fpik_codegen.codegen.gain_bound import task_null_space

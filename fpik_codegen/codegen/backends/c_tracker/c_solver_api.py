@@ -8,8 +8,13 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 
-from fpik_codegen.codegen.emitters.c_plan import TrackerPlan
-from fpik_codegen.codegen.emitters.c_text import BODY, CFunctionText, signature, wrap_words
+from fpik_codegen.codegen.backends.c_tracker.c_plan import TrackerPlan
+from fpik_codegen.codegen.backends.c_tracker.c_text import (
+    BODY,
+    CFunctionText,
+    signature,
+    wrap_words,
+)
 from fpik_codegen.settings import Method
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from fpik_codegen.codegen.emitters.c_text import (
+from fpik_codegen.codegen.backends.c_tracker.c_text import (
     BODY,
     CFunctionText,
     signature,

@@ -36,8 +36,8 @@ vector kinematics are printed from the same CSE'd function as the scalar ones.
 
 from __future__ import annotations
 
-from fpik_codegen.codegen.emitters.c_plan import TrackerPlan, copy_lines, direction_lines
-from fpik_codegen.codegen.emitters.c_text import (
+from fpik_codegen.codegen.backends.c_tracker.c_plan import TrackerPlan, copy_lines, direction_lines
+from fpik_codegen.codegen.backends.c_tracker.c_text import (
     BODY,
     WIDTH,
     CFunctionText,
@@ -46,7 +46,7 @@ from fpik_codegen.codegen.emitters.c_text import (
     wrap_expression,
     wrap_words,
 )
-from fpik_codegen.codegen.emitters.c_turn import REFRESH, TurnWriter
+from fpik_codegen.codegen.backends.c_tracker.c_turn import REFRESH, TurnWriter
 from fpik_codegen.codegen.printers import CPrinter
 
 #: Packs track_batch interleaves per thread (``<NAME>_FP_PACKS``).

@@ -1,0 +1,1 @@
+"""Backends: code generators of more than one module, each in a package of its own."""
