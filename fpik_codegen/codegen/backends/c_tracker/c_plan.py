@@ -56,6 +56,12 @@ class TrackerPlan:
         return f"{self.prefix}_state"
 
     @property
+    def inline(self) -> str:
+        """The storage of the iteration's helpers (``<NAME>_FP_INLINE``): inlined (forced on the
+        host) so that one trajectory's state stays in registers."""
+        return f"{self.macro}_FP_INLINE"
+
+    @property
     def pa(self) -> str:
         """The parameter pointer as a trailing argument (empty when the arm has none)."""
         return ", p" if self.params else ""

@@ -36,45 +36,38 @@ from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import solver_batch_file as solver_batch
 from fpik_codegen.catalogue import solver_header_file as solver_header
 from fpik_codegen.catalogue import solver_source_file as solver_source
+from fpik_codegen.codegen.backends.c_tracker.c_cost import CostWriter
+from fpik_codegen.codegen.backends.c_tracker.c_iteration import IterationWriter
 from fpik_codegen.codegen.backends.c_tracker.c_newton import (
     NewtonPlan,
     NewtonWriter,
     wrapped_checks,
 )
 from fpik_codegen.codegen.backends.c_tracker.c_pack import PackWriter, simd_defines, simd_helpers
+from fpik_codegen.codegen.backends.c_tracker.c_parts import SolverParts
 from fpik_codegen.codegen.backends.c_tracker.c_plan import (
     LANES,
     TrackerPlan,
-    copy_lines,
-    direction_lines,
 )
 from fpik_codegen.codegen.backends.c_tracker.c_solver_api import ApiWriter
 from fpik_codegen.codegen.backends.c_tracker.c_solver_header import HeaderWriter
 from fpik_codegen.codegen.backends.c_tracker.c_solver_helpers import runtime_context
+from fpik_codegen.codegen.backends.c_tracker.c_step import StepWriter
+from fpik_codegen.codegen.backends.c_tracker.c_task import TaskWriter, task_function
 from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    BODY,
     CFunctionText,
     comment_lines,
     signature,
-    wrap_expression,
-    wrap_words,
 )
 from fpik_codegen.codegen.backends.c_tracker.c_turn import (
-    COS_TAYLOR,
-    REFRESH,
-    SIN_TAYLOR,
-    SMALL_COS_TAYLOR,
-    SMALL_SIN_TAYLOR,
     TURN_MAX,
     TurnWriter,
     turn_helper,
-    turn_operations,
     turn_plan,
     vector_turn_helper,
 )
-from fpik_codegen.codegen.emitters.c_kinematics import CNames, operation_count
+from fpik_codegen.codegen.emitters.c_kinematics import CNames
 from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
-from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
 from fpik_codegen.codegen.gain_bound import task_null_space
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.render import RenderedFile, render
@@ -87,39 +80,17 @@ from fpik_codegen.settings import (
     GN_MAX_STEP,
     PAPER_A,
     PAPER_D,
-    Limits,
     Method,
-    Predictor,
     SolverVariant,
     Task,
 )
-from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
-from fpik_codegen.solver.newton import MOMENTUM_DECAY
 from fpik_codegen.solver.results import C_STATUS_CODES as STATUS_CODES
 from fpik_codegen.spec.arm import SolverSpec
 
 
-def task_function(context: ArmContext, solver: SolverSpec) -> CseFunction:
-    """The stacked positions (dim,) and Jacobian (dim, n) of a solver's points as one function,
-    CSE'd over all its entries (the generated per-point functions each recompute sin/cos)."""
-    n = context.n
-    positions, jacobians = dict(context.model.positions), dict(context.model.jacobians)
-    pos = tuple(positions[p][i] for p in solver.points for i in range(3))
-    jac = tuple(jacobians[p][i, j] for p in solver.points for i in range(3) for j in range(n))
-    dim = 3 * len(solver.points)
-    temporaries, outputs = cse_outputs(
-        (
-            Output("pos", (dim,), pos, "stacked positions [m]"),
-            Output("jac", (dim, n), jac, "stacked position Jacobians"),
-        )
-    )
-    return select(
-        f"{solver.name}_task", "The task's kinematics.", temporaries, outputs, context.model, None
-    )
-
-
 class SolverWriter:
-    """Builds the C of one solver (header blocks and source functions)."""
+    """Builds the C of one solver (header blocks and source functions): decides its plan and
+    parts once and hands them to the task, iteration, step, cost, API, pack and header writers."""
 
     def __init__(
         self,
@@ -196,15 +167,24 @@ class SolverWriter:
         self.api = ApiWriter(
             self.plan, self.inputs_ok, None if self.pack is None else self.pack.guard
         )
+        parts = SolverParts(
+            self.plan, solver, printer, context, self.task, self.turning, self.newton
+        )
+        #: the writers of the scalar tracker, over the frozen parts
+        self.tasks = TaskWriter(parts)
+        self.iteration = IterationWriter(parts)
+        self.steps = StepWriter(parts)
+        self.costs = CostWriter(parts)
 
     def _newton_plan(self, null_space: bool) -> NewtonPlan:
+        printer_literal = self.printer.literal
         rows = tuple(w for w in self.weights for _ in range(3))
         limits = tuple((j, float(lo), float(hi)) for j, (lo, hi) in self.limits)
         return NewtonPlan(
             prefix=self.prefix,
-            inline=self.inline,
+            inline=self.plan.inline,
             real=self.real,
-            state=self.state,
+            state=self.plan.state,
             config=self.config,
             n=self.n,
             dim=self.dim,
@@ -212,7 +192,7 @@ class SolverWriter:
             null_space=null_space,
             row_weights=rows,
             limits=limits,
-            literal=self.lit,
+            literal=printer_literal,
             sqrt=self.printer.function("sqrt"),
         )
 
@@ -234,7 +214,7 @@ class SolverWriter:
             tuple(
                 signature(
                     f"static int {self.prefix}_inputs_ok",
-                    self.args(f"const {self.config} *cfg", "P"),
+                    self.plan.args(f"const {self.config} *cfg", "P"),
                 )
             ),
             tuple(wrapped_checks(checks)),
@@ -254,155 +234,6 @@ class SolverWriter:
             plan, self.printer, self.prefix, self.arm, self.names.macro, self.real, joints
         )
 
-    # -- helpers ------------------------------------------------------------------------------
-    def lit(self, value: float) -> str:
-        return self.printer.literal(value)
-
-    def reference_bound(self) -> str:
-        """The largest divergence reference, as a literal (:func:`~fpik_codegen.solver.checks.
-        reference_bound`: beyond it a squared error could overflow; the Python solver and
-        load_solver refuse the same inputs)."""
-        largest = FLOAT_MAX if self.printer.precision == "float" else DOUBLE_MAX
-        return self.lit(reference_bound(self.dim, DIVERGENCE_RATIO, largest))
-
-    def code(self, label: str) -> str:
-        return f"{self.names.macro}_FP_{label}"
-
-    def args(self, *items: str) -> list[str]:
-        """Arguments with the parameter pointer inserted where ``P`` stands (dropped if none)."""
-        return [a for a in (self.P if item == "P" else item for item in items) if a]
-
-    def weight(self, index: int) -> str | None:
-        w = self.weights[index]
-        return None if w == 1.0 else self.lit(w)
-
-    def config_default(self) -> str:
-        s = self.solver
-        newton = self.newton is not None
-        a_value = 0.0 if newton else s.resolved_a(self.bound)
-        d_value = 0.0 if newton else s.D
-        predictor = 1 if s.predictor is Predictor.LINEAR else 0
-        clamp = 1 if s.limits is Limits.CLAMP else 0
-        fields = [self.lit(a_value), self.lit(d_value), self.lit(0.0), str(s.iterations)]
-        fields += [str(predictor), str(clamp)]
-        if newton:
-            fields += [self.lit(s.damping), self.lit(s.max_step), self.lit(s.limit_avoidance)]
-        else:
-            fields += [self.lit(GN_DAMPING), self.lit(GN_MAX_STEP), self.lit(0.0)]
-        return "{" + ", ".join(fields) + "}"
-
-    def cost(self) -> str:
-        costs = {f.name: operation_count(f) for f in self.context.functions}
-        kind = "position" if self.plain else "position_jacobian"
-        calls = " + ".join(f"{kind}_{p} ({costs[f'{kind}_{p}']})" for p in self.solver.points)
-        if self.task is not None:
-            calls = f"{self.prefix}_task, all points at once ({operation_count(self.task)})"
-        if self.turning is not None:
-            plan = self.turning.plan
-            ops = replace(operation_count(plan.function), trig=0)
-            angles = len(plan.angles)
-            small_mul, small_add = turn_operations(SMALL_SIN_TAYLOR, SMALL_COS_TAYLOR)
-            mul, add = turn_operations(SIN_TAYLOR, COS_TAYLOR)
-            calls = (
-                f"{self.prefix}_task ({ops}, sin/cos read from sc) after turning its {angles}"
-                f" angle{'s' if angles > 1 else ''} ({small_mul} mul, {small_add} add and the"
-                f" change each for a change below 2^-9, else {mul} mul, {add} add; every"
-                f" {REFRESH}th update and a change of TURN_MAX or more: sin + cos)"
-            )
-        n, dim = self.n, self.dim
-        if self.newton is not None:
-            # the step, q0 + dq (n add), the residual (dim sub, dim squares, dim - 1 add, sqrt)
-            mul, add, div, sqrt = self.newton.operations()
-            total = (
-                f"about {mul + dim} mul, {add + n + 2 * dim - 1} add, {div} div, {sqrt + 1} sqrt"
-            )
-            return f"{calls}; then {total} ({self.newton.cost()})"
-        weighted = sum(1 for i in range(len(self.solver.points)) if self.weight(i))
-        mul, add = dim + n, (dim - 1) + dim + n
-        if self.plain:
-            mul += weighted * 3
-        else:
-            mul += weighted * (3 + 3 * n) + dim * n
-            add += dim * (n - 1) + (dim // 3 - 1) * n
-        return f"{calls}; then {mul} mul, {add} add, 1 sqrt"
-
-    def step_cost(self) -> str:
-        """What a track step costs besides its iterations: its start (the residual at the last
-        result, the predictor) and the written result."""
-        n, dim = self.n, self.dim
-        residual = f"{dim} mul, {2 * dim - 1} add, 1 sqrt"
-        if self.newton is not None:
-            null = self.newton.plan.null_space
-            predictor = f"{n} mul, {3 * n} add" if null else f"{n} add"
-            moved = "its damping target"
-        else:
-            predictor = f"{n} mul, {n} add"
-            moved = "the start" + (", then the turn of the angles" if self.turning else "")
-        s = self.solver
-        return (
-            f"the residual at its start ({residual}; with the linear predictor also {predictor}"
-            f" for {moved}), then up to cfg->max_iter iterations ({s.iterations} by default),"
-            " each costing the operations above; a rejected candidate costs one evaluation"
-            " of the task's kinematics at the next start"
-        )
-
-    # -- header --------------------------------------------------------------------------------
-    @property
-    def inline(self) -> str:
-        """The storage of the iteration's helpers: inlined (forced where the compiler allows) so
-        that one trajectory's state stays in registers."""
-        return f"{self.names.macro}_FP_INLINE"
-
-    def state_struct(self) -> list[str]:
-        real, n, dim = self.real, self.n, self.dim
-        lines = [
-            "/* One trajectory's accepted iterate, its kinematics and its residual. */",
-            "typedef struct {",
-            f"    {real} q[{n}];",
-        ]
-        if self.turning is not None:
-            lines.append(
-                f"    {real} sc[{self.turning.plan.size}]; /* sin, cos of the task's angles */"
-            )
-        lines.append(f"    {real} pos[{dim}];")
-        if not self.plain:
-            lines.append(f"    {real} jac[{dim * n}];")
-        if self.newton is not None:
-            lines.append(f"    {real} v[{n}]; /* the predicted motion: first iteration's target */")
-            if self.newton.plan.null_space:
-                lines += [
-                    f"    {real} m[{n}]; /* the last prediction (it decays, null space) */",
-                    f"    {real} avoided[{n}]; /* the avoidance steps of this step */",
-                ]
-        lines += [
-            f"    {real} r[{dim}]; /* f(q) - x [m] */",
-            f"    {real} err; /* ||r|| */",
-            "    int k; /* iterations of this target */",
-            "    int stale; /* 1: pos, jac and r are not q's (recomputed by start_step) */",
-        ]
-        if self.turning is not None:
-            lines.append("    int turns; /* turns of sc since its last evaluation */")
-        lines.append(f"}} {self.state};")
-        return lines
-
-    def lane_struct(self) -> list[str]:
-        return [
-            *self.state_struct(),
-            "",
-            "/* A trajectory of track_batch: its state, divergence limit and stop. */",
-            "typedef struct {",
-            f"    {self.state} st;",
-            f"    {self.real} limit;",
-            "    int active;",
-            "    int valid;",
-            f"    {self.status} status;",
-            f"}} {self.lane};",
-        ]
-
-    @property
-    def state(self) -> str:
-        return f"{self.prefix}_state"
-
     def functions(self) -> list[CFunctionText]:
         """The functions of ``<name>_solver.c``: the scalar tracker, and ``track_batch`` one
         trajectory at a time (replaced by the batch file's packs and lanes where it is built)."""
@@ -412,16 +243,18 @@ class SolverWriter:
             out = [turning.trig(), turning.turn()]
             out.append(turning.task(params, self.names.default, self.dim, not self.plain))
         else:
-            out = [] if self.task is None else [self.task_text()]
-        out += [self.kinematics(), self.residual()]
+            out = [] if self.task is None else [self.tasks.task_text()]
+        out += [self.tasks.kinematics(), self.tasks.residual()]
         if self.newton is None:
-            out.append(self.direction())
+            out.append(self.tasks.direction())
         else:
             out += [*self.newton.functions(), self.gn_ok()]
-        out += [self.iterate(), self.begin(), self.open(), self.start_step(), self.finish()]
-        out += [self.follow(), self.api.limit()]
+        steps = self.steps
+        out += [self.iteration.iterate(), steps.begin(), steps.open(), steps.start_step()]
+        out.append(steps.finish())
+        out += [steps.follow(), self.api.limit()]
         if self.solver.task is Task.POSE:
-            out.append(self.target())
+            out.append(steps.target())
         out += [self.api.solve(), self.api.solve_restarts()]
         one_at_a_time = self.api.track_batch_report(batch=False)
         if self.target_kind is Target.HOST:
@@ -446,550 +279,15 @@ class SolverWriter:
         ]
         return [*lanes, *self.pack.functions(), self.api.track_batch_report(batch=True)]
 
-    def task_text(self) -> CFunctionText:
-        """The task's positions and Jacobian in one function, printed from the CSE'd model."""
-        assert self.task is not None
-        f, real, names = self.task, self.real, self.names
-        spec = self.context.spec
-        body = [f"const {real} {spec.joints[i].identifier} = q[{i}];" for i in f.joints_used]
-        unused = [] if f.joints_used else ["(void)q;"]
-        if spec.parameters:
-            if f.parameters_used:
-                body.append(
-                    f"const {names.params} *const params = (p != NULL) ? p : &{names.default};"
-                )
-                body += [f"const {real} {name} = params->{name};" for name in f.parameters_used]
-            else:
-                unused.append("(void)p;")
-        for symbol, expr in f.temporaries:
-            body += wrap_expression(f"const {real} {symbol.name} =", self.printer.doprint(expr))
-        body += unused
-        for out in f.outputs:
-            for index, expr in enumerate(out.entries):
-                body += wrap_expression(f"{out.name}[{index}] =", self.printer.doprint(expr))
-        args = [
-            f"const {real} q[{self.n}]",
-            *([f"const {names.params} *p"] if spec.parameters else []),
-        ]
-        args += [f"{real} pos[{self.dim}]", f"{real} jac[{self.dim * self.n}]"]
-        return CFunctionText(
-            (
-                f"/* Positions and Jacobians of the points {', '.join(self.solver.points)},",
-                f" * stacked (pos[{self.dim}], jac[{self.dim} x {self.n}] row-major), CSE'd"
-                " together:",
-                f" * {operation_count(f)}. */",
-            ),
-            tuple(signature(f"{self.inline} void {self.prefix}_task", args)),
-            tuple(body),
-        )
-
-    def kinematics(self) -> CFunctionText:
-        kind = "position" if self.plain else "position_jacobian"
-        body = []
-        jac = [] if self.plain else ["st->jac"]
-        if self.turning is not None:
-            body += signature(
-                f"{self.prefix}_task", ["st->q", "st->sc" + self.PA, "st->pos", *jac], ";"
-            )
-        elif self.task is not None:
-            body += signature(f"{self.prefix}_task", ["st->q" + self.PA, "st->pos", *jac], ";")
-        direct = self.task is None and self.turning is None
-        for i, point in enumerate(self.solver.points if direct else ()):
-            call = f"{self.arm}_{kind}_{point}"
-            outs = [f"st->pos + {3 * i}"]
-            if not self.plain:
-                outs.append(f"st->jac + {3 * i * self.n}")
-            body += signature(call, ["st->q" + self.PA, *outs], ";")
-        return CFunctionText(
-            (
-                f"/* Kinematics of the solver's points at st->q: stacked positions"
-                f"{'' if self.plain else ' and Jacobians'}. */",
-            ),
-            tuple(
-                signature(
-                    f"{self.inline} void {self.prefix}_kinematics",
-                    self.args(f"{self.state} *st", "P"),
-                )
-            ),
-            tuple(body),
-        )
-
-    def residual(self) -> CFunctionText:
-        body = [f"st->r[{i}] = st->pos[{i}] - x[{i}];" for i in range(self.dim)]
-        squares = [f"st->r[{i}] * st->r[{i}]" for i in range(self.dim)]
-        sqrt = self.printer.function("sqrt")
-        body += wrap_words(squares, f"return {sqrt}(", "    + ", " + ", ");", BODY)
-        return CFunctionText(
-            ("/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */",),
-            tuple(
-                signature(
-                    f"{self.inline} {self.real} {self.prefix}_residual",
-                    [f"{self.state} *st", f"const {self.real} x[{self.dim}]"],
-                )
-            ),
-            tuple(body),
-        )
-
-    def direction_lines(self, real: str, state: str) -> list[str]:
-        return direction_lines(self.plan, real, state)
-
-    def direction(self) -> CFunctionText:
-        real, n = self.real, self.n
-        body = self.direction_lines(real, "st")
-        what = "e_w" if self.plain else "J_w^T e_w"
-        return CFunctionText(
-            (f"/* The step direction d = {what} at the accepted iterate, unrolled. */",),
-            tuple(
-                signature(
-                    f"{self.inline} void {self.prefix}_direction",
-                    [f"const {self.state} *st", f"{real} d[{n if not self.plain else self.dim}]"],
-                )
-            ),
-            tuple(body),
-        )
-
-    @staticmethod
-    def _copy(target: str, source: str, count: int) -> list[str]:
-        return copy_lines(target, source, count)
-
-    def _finite(self, array: str, count: int, then: list[str]) -> list[str]:
-        """``if (!(every entry of array is finite)) { then }``, unrolled."""
-        tests = [f"isfinite({array}[{i}])" for i in range(count)]
-        return [
-            *wrap_words(tests, "if (!(", "    && ", " && ", ")) {", BODY),
-            *("    " + line for line in then),
-            "}",
-        ]
-
-    def _trig_update(self, indent: str = "") -> list[str]:
-        """st->sc at st->q from sc0 at q0: exact at every REFRESH-th update, else turned."""
-        if self.turning is None:
-            return []
-        lines = [
-            f"if (st->turns == {REFRESH - 1}) {{",
-            f"    {self.prefix}_trig(st->q, st->sc);",
-            "} else {",
-            f"    {self.prefix}_turn(q0, st->q, sc0, st->sc);",
-            "}",
-        ]
-        return [indent + line for line in lines]
-
-    @staticmethod
-    def _count_turn() -> str:
-        """One more update of st->sc: back to 0 after the REFRESH-th (which _trig_update
-        evaluated)."""
-        return f"st->turns = st->turns == {REFRESH - 1} ? 0 : st->turns + 1;"
-
-    def _step_lines(self, real: str, n: int, m: str, d_size: int, sqrt: str) -> list[str]:
-        """The iteration's step from the accepted iterate (q0: its copy) to the candidate st->q:
-        eq. 1 through F, or the Gauss-Newton step (the predicted motion used once)."""
-        if self.newton is not None:
-            return [
-                f"{self.prefix}_gn_step(st, cfg, d);",
-                *self._copy("q0", "st->q", n),
-                *(f"st->q[{j}] = q0[{j}] + d[{j}];" for j in range(n)),
-                *(f"st->v[{j}] = {self.lit(0.0)};" for j in range(n)),
-            ]
-        return [
-            f"{self.prefix}_direction(st, d);",
-            *self._copy("q0", "st->q", n),
-            f"#ifdef {m}_FP_LITERAL_F",
-            "{",
-            "    /* [F(A n + xi*) - xi*] / n with F(xi) = xi/2 + D, evaluated as written */",
-            *wrap_words(
-                [f"d[{j}] * d[{j}]" for j in range(d_size)],
-                f"    const {real} norm = {sqrt}(",
-                "        + ",
-                " + ",
-                ");",
-                BODY,
-            ),
-            f"    {real} scale = {self.lit(0.0)};",
-            f"    if (norm > {self.lit(0.0)}) {{",
-            f"        const {real} xi_star = {self.lit(2.0)} * cfg->D;",
-            f"        const {real} length = ((cfg->A * norm + xi_star) * {self.lit(0.5)} + cfg->D)"
-            " - xi_star;",
-            "        scale = length / norm;",
-            "    }",
-            *(f"    st->q[{j}] = q0[{j}] + scale * d[{j}];" for j in range(n)),
-            "}",
-            "#else",
-            "{",
-            "    /* F(A n + xi*) - xi* = A n / 2 exactly for F(xi) = xi/2 + D: step (A/2) d */",
-            f"    const {real} half_a = cfg->A * {self.lit(0.5)};",
-            *(f"    st->q[{j}] = q0[{j}] + half_a * d[{j}];" for j in range(n)),
-            "}",
-            "#endif",
-        ]
-
-    def iterate(self) -> CFunctionText:
-        real, n, m = self.real, self.n, self.names.macro
-        d_size = self.dim if self.plain else n
-        size = 0 if self.turning is None else self.turning.plan.size
-        sqrt = self.printer.function("sqrt")
-        body = [f"{real} d[{d_size}];", f"{real} q0[{n}];"]
-        if size:
-            body.append(f"{real} sc0[{size}];")
-        body += [
-            f"{real} err;",
-            "if (st->err <= cfg->tol) {",
-            f"    *stop = {self.code('CONVERGED')};",
-            "    return 0;",
-            "}",
-            "if (st->k >= cfg->max_iter) {",
-            f"    *stop = {self.code('MAX_ITER')};",
-            "    return 0;",
-            "}",
-            *self._step_lines(real, n, m, d_size, sqrt),
-        ]
-        if self.limits:
-            body += ["if (cfg->clamp) {", f"    {self.arm}_fp_clamp(st->q);", "}"]
-        body += [
-            *self._finite(
-                "st->q",
-                n,
-                [*self._copy("st->q", "q0", n), f"*stop = {self.code('DIVERGED')};", "return 0;"],
-            ),
-            *self._copy("sc0", "st->sc", size),
-            *self._trig_update(),
-            f"{self.prefix}_kinematics(st{self.PA});",
-            f"err = {self.prefix}_residual(st, x);",
-            "if (!(err <= limit)) {",
-            "    /* drop the candidate: the accepted joints and sin/cos; their kinematics are",
-            "     * recomputed, bit for bit, before they are used again (start_step) */",
-            *("    " + line for line in self._copy("st->q", "q0", n)),
-            *("    " + line for line in self._copy("st->sc", "sc0", size)),
-            "    st->stale = 1;",
-            f"    *stop = {self.code('DIVERGED')};",
-            "    return 0;",
-            "}",
-            "st->err = err;",
-            "st->k += 1;",
-        ]
-        if self.turning is not None:
-            body.append(self._count_turn())
-        body.append("return 1;")
-        if self.plain and self.dim != n:
-            raise ValueError("the plain variant needs a square task")
-        return CFunctionText(
-            (
-                "/* One iteration from st (target x), in place; 1 to go on, or 0 with its stop",
-                " * (CONVERGED, MAX_ITER, DIVERGED). A diverged candidate is dropped: st keeps",
-                " * the accepted iterate. */",
-            ),
-            tuple(
-                signature(
-                    f"{self.inline} int {self.prefix}_iterate",
-                    self.args(
-                        f"{self.state} *st",
-                        f"const {real} x[{self.dim}]",
-                        f"{real} limit",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.status} *stop",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
-    def begin(self) -> CFunctionText:
-        n = self.n
-        body = [*self._copy("st->q", "q0", n), "st->k = 0;", "st->stale = 0;"]
-        if self.newton is not None:
-            body += [f"st->v[{j}] = {self.lit(0.0)};" for j in range(n)]
-            if self.newton.plan.null_space:
-                body += [f"st->m[{j}] = {self.lit(0.0)};" for j in range(n)]
-                body += [f"st->avoided[{j}] = {self.lit(0.0)};" for j in range(n)]
-        if self.turning is not None:
-            body += ["st->turns = 0;", f"{self.prefix}_trig(st->q, st->sc);"]
-        body += [
-            f"{self.prefix}_kinematics(st{self.PA});",
-            *self._finite("st->pos", self.dim, ["return 0;"]),
-            f"st->err = {self.prefix}_residual(st, x);",
-            f"return st->err <= {self.reference_bound()};",
-        ]
-        return CFunctionText(
-            (
-                "/* Start st at q0 (target x); 0 if the kinematics at q0 are not finite or the",
-                " * error there is beyond the scale where squared errors overflow. */",
-            ),
-            tuple(
-                signature(
-                    f"static int {self.prefix}_begin",
-                    self.args(
-                        f"{self.state} *st",
-                        f"const {self.real} q0[{n}]",
-                        f"const {self.real} x[{self.dim}]",
-                        "P",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
-    def open(self) -> CFunctionText:
-        real, n, dim = self.real, self.n, self.dim
-        body = [
-            "ln->active = 0;",
-            "ln->valid = 0;",
-            f"ln->limit = {self.lit(0.0)};",
-            f"ln->status = {self.code('BAD_INPUT')};",
-            f"if ({self.arm}_fp_finite(q0, {n}) && {self.arm}_fp_finite(x, steps * {dim})",
-            f"    && {self.prefix}_begin(&ln->st, q0, x{self.PA})) {{",
-            f"    const {real} e_ref = {self.arm}_fp_e_ref(steps, x, {dim}, ln->st.err);",
-            f"    ln->limit = {self.arm}_fp_limit(e_ref);",
-            f"    ln->valid = e_ref <= {self.reference_bound()};",
-            "}",
-            "return ln->valid;",
-        ]
-        return CFunctionText(
-            (
-                "/* Start a lane on trajectory x[steps] from q0 and set its divergence limit;",
-                " * 0 (lane not valid) for non-finite input or an error beyond the overflow",
-                " * scale. */",
-            ),
-            tuple(
-                signature(
-                    f"static int {self.prefix}_open",
-                    self.args(
-                        f"{self.lane} *ln",
-                        "size_t steps",
-                        f"const {real} *x",
-                        f"const {real} q0[{n}]",
-                        "P",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
-    def start_step(self) -> CFunctionText:
-        real, n = self.real, self.n
-        size = 0 if self.turning is None else self.turning.plan.size
-        if self.newton is not None:
-            return self._newton_start_step()
-        body = [
-            "st->k = 0;",
-            "if (cfg->predictor == 1 && k >= 2) {",
-            f"    const {real} *last = q_traj + (k - 1) * {n};",
-            f"    const {real} *before = q_traj + (k - 2) * {n};",
-        ]
-        if size:
-            body += [
-                f"    {real} q0[{n}];",
-                f"    {real} sc0[{size}];",
-                *("    " + line for line in self._copy("q0", "st->q", n)),
-                *("    " + line for line in self._copy("sc0", "st->sc", size)),
-            ]
-        body += [f"    st->q[{j}] = {self.lit(2.0)} * last[{j}] - before[{j}];" for j in range(n)]
-        if self.limits:
-            body += ["    if (cfg->clamp) {", f"        {self.arm}_fp_clamp(st->q);", "    }"]
-        if self.turning is not None:
-            body.append("    /* the jump from the last result is turned like an iteration's */")
-            body += self._trig_update("    ")
-            body.append(f"    {self._count_turn()}")
-        body += [
-            "    st->stale = 1;",
-            "}",
-            "if (st->stale) {",
-            f"    {self.prefix}_kinematics(st{self.PA});",
-            "    st->stale = 0;",
-            "}",
-            f"st->err = {self.prefix}_residual(st, x);",
-        ]
-        return CFunctionText(
-            (
-                "/* Start track step k (target x): from the last result, or with the linear",
-                " * predictor from 2 q[k-1] - q[k-2] (k >= 2; q_traj holds the results so far). */",
-            ),
-            tuple(
-                signature(
-                    f"{self.inline} void {self.prefix}_start_step",
-                    self.args(
-                        f"{self.state} *st",
-                        "size_t k",
-                        f"const {real} x[{self.dim}]",
-                        f"const {real} *q_traj",
-                        "P",
-                        f"const {self.config} *cfg",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
-    def _newton_start_step(self) -> CFunctionText:
-        """Gauss-Newton: step k starts from the last result; the linear predictor's motion
-        q[k-1] - q[k-2] (k >= 2) becomes the first iteration's damping target st->v."""
-        real, n, zero = self.real, self.n, self.lit(0.0)
-        assert self.newton is not None
-        if self.newton.plan.null_space:
-            forget = self.lit(1.0 - MOMENTUM_DECAY)
-            predict = [
-                f"    st->m[{j}] = last[{j}] - before[{j}] - st->avoided[{j}]"
-                f" - {forget} * st->m[{j}];"
-                for j in range(n)
-            ] + [f"    st->v[{j}] = st->m[{j}];" for j in range(n)]
-            reset = [f"    st->m[{j}] = {zero};" for j in range(n)]
-            reset += [f"    st->v[{j}] = {zero};" for j in range(n)]
-            after = [f"st->avoided[{j}] = {zero};" for j in range(n)]
-        else:
-            predict = [f"    st->v[{j}] = last[{j}] - before[{j}];" for j in range(n)]
-            reset = [f"    st->v[{j}] = {zero};" for j in range(n)]
-            after = []
-        body = [
-            "st->k = 0;",
-            "if (cfg->predictor == 1 && k >= 2) {",
-            f"    const {real} *last = q_traj + (k - 1) * {n};",
-            f"    const {real} *before = q_traj + (k - 2) * {n};",
-            *predict,
-            "} else {",
-            *reset,
-            "}",
-            *after,
-            "if (st->stale) {",
-            f"    {self.prefix}_kinematics(st{self.PA});",
-            "    st->stale = 0;",
-            "}",
-            f"st->err = {self.prefix}_residual(st, x);",
-        ]
-        return CFunctionText(
-            (
-                "/* Start track step k (target x) from the last result; with the linear predictor",
-                " * (k >= 2) the first iteration is damped towards the motion q[k-1] - q[k-2]. */",
-            ),
-            tuple(
-                signature(
-                    f"{self.inline} void {self.prefix}_start_step",
-                    self.args(
-                        f"{self.state} *st",
-                        "size_t k",
-                        f"const {real} x[{self.dim}]",
-                        f"const {real} *q_traj",
-                        "P",
-                        f"const {self.config} *cfg",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
-    def finish(self) -> CFunctionText:
-        n = self.n
-        limited = f"{self.arm}_fp_limited(st->q)" if self.limits else "0"
-        body = [
-            *(f"q_traj[k * {n} + {j}] = st->q[{j}];" for j in range(n)),
-            "if (err != NULL) {",
-            "    err[k] = st->err;",
-            "}",
-            *wrap_words(
-                ["reports,", "k,", "st->k,", "st->err,", "status,", f"{limited});"],
-                f"{self.arm}_fp_set_report(",
-                "    ",
-                " ",
-                "",
-                BODY,
-            ),
-        ]
-        return CFunctionText(
-            ("/* Write step k's result (joints, error, report with its stop `status`). */",),
-            tuple(
-                signature(
-                    f"{self.inline} void {self.prefix}_finish",
-                    [
-                        f"const {self.state} *st",
-                        "size_t k",
-                        f"{self.real} *q_traj",
-                        f"{self.real} *err",
-                        f"{self.report} *reports",
-                        f"{self.status} status",
-                    ],
-                )
-            ),
-            tuple(body),
-        )
-
-    def follow(self) -> CFunctionText:
-        """One trajectory with its state in a local (registers), the lanes' steps otherwise. On a
-        microcontroller (inlining left to the compiler) the state stays in the lane: one copy
-        on the stack instead of two."""
-        real, dim = self.real, self.dim
-        local = self.target_kind is Target.HOST
-        st = "&st" if local else "st"
-        body = [
-            f"{self.lane} lane;",
-            f"{self.state} st;" if local else f"{self.state} *st;",
-            f"{self.status} worst = {self.code('CONVERGED')};",
-            "size_t k;",
-            f"if (!{self.prefix}_open(&lane, steps, x_traj, q0{self.PA})) {{",
-            f"    return {self.code('BAD_INPUT')};",
-            "}",
-            "st = lane.st;" if local else "st = &lane.st;",
-            "for (k = 0; k < steps; ++k) {",
-            f"    const {real} *x = x_traj + k * {dim};",
-            f"    {self.status} stop = {self.code('CONVERGED')};",
-            f"    {self.prefix}_start_step({st}, k, x, q_traj{self.PA}, cfg);",
-            f"    while ({self.prefix}_iterate({st}, x, lane.limit{self.PA}, cfg, &stop)) {{",
-            "    }",
-            f"    {self.prefix}_finish({st}, k, q_traj, err, reports, stop);",
-            "    if (stop > worst) {",
-            "        worst = stop;",
-            "    }",
-            "}",
-            "return worst;",
-        ]
-        return CFunctionText(
-            (
-                "/* Track one trajectory (inputs already checked except finiteness): the lanes'",
-                " * steps on a state of its own, which the compiler keeps in registers. */",
-            ),
-            tuple(
-                signature(
-                    f"static {self.status} {self.prefix}_follow",
-                    self.args(
-                        "size_t steps",
-                        f"const {real} *x_traj",
-                        f"const {real} q0[{self.n}]",
-                        f"{real} *q_traj",
-                        f"{real} *err",
-                        "P",
-                        f"const {self.config} *cfg",
-                        f"{self.report} *reports",
-                    ),
-                )
-            ),
-            tuple(body),
-        )
-
-    def target(self) -> CFunctionText:
-        length = self.lit(float(self.solver.length or 0.0))
-        body = []
-        for i in range(3):
-            body.append(f"x[{i}] = T[{4 * i + 3}];")
-        for axis, base in ((0, 3), (1, 6)):
-            for i in range(3):
-                body.append(f"x[{base + i}] = T[{4 * i + 3}] + {length} * T[{4 * i + axis}];")
-        return CFunctionText(
-            (),
-            tuple(
-                signature(
-                    f"void {self.prefix}_target",
-                    [f"const {self.real} T[16]", f"{self.real} x[{self.macro}_DIM]"],
-                )
-            ),
-            tuple(body),
-        )
-
     def header(self) -> HeaderWriter:
         """The header's writer, given this solver's plan and what it computed."""
         return HeaderWriter(
             plan=self.plan,
             solver=self.solver,
             units=joint_units(self.context),
-            iteration_cost=self.cost(),
-            step_cost=self.step_cost(),
-            config_default=self.config_default(),
+            iteration_cost=self.costs.cost(),
+            step_cost=self.costs.step_cost(),
+            config_default=self.costs.config_default(),
             null_space=None if self.newton is None else self.newton.plan.null_space,
             vectors=self.pack is not None,
             batch_args=(self.api.batch_args(False), self.api.batch_args(True)),
@@ -1078,7 +376,7 @@ def render_c_solvers(
             "name": w.solver.name,
             "variant": w.solver.variant.value,
             "dim": w.dim,
-            "lane": w.lane_struct(),
+            "lane": w.tasks.lane_struct(),
             "config": (
                 f"static const {arm}_fp_config {w.prefix}_config = {w.macro}_CONFIG_DEFAULT;"
             ),
