@@ -43,12 +43,13 @@ from fpik_codegen.codegen.backends.c_tracker.c_newton import (
     NewtonWriter,
     wrapped_checks,
 )
-from fpik_codegen.codegen.backends.c_tracker.c_pack import PackWriter, simd_defines, simd_helpers
+from fpik_codegen.codegen.backends.c_tracker.c_pack import PackWriter
 from fpik_codegen.codegen.backends.c_tracker.c_parts import SolverParts
 from fpik_codegen.codegen.backends.c_tracker.c_plan import (
     LANES,
     TrackerPlan,
 )
+from fpik_codegen.codegen.backends.c_tracker.c_simd import simd_defines, simd_helpers
 from fpik_codegen.codegen.backends.c_tracker.c_solver_api import ApiWriter
 from fpik_codegen.codegen.backends.c_tracker.c_solver_header import HeaderWriter
 from fpik_codegen.codegen.backends.c_tracker.c_solver_helpers import runtime_context

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 from fpik_codegen.catalogue import solver_batch_file as solver_batch
 from fpik_codegen.catalogue import solver_source_file as solver_source
-from fpik_codegen.codegen.backends.c_tracker.c_pack import PACKS
 from fpik_codegen.codegen.backends.c_tracker.c_plan import LANES, TrackerPlan
+from fpik_codegen.codegen.backends.c_tracker.c_simd import PACKS
 from fpik_codegen.codegen.backends.c_tracker.c_text import signature, wrap_words
 from fpik_codegen.codegen.target import Target
 from fpik_codegen.settings import STABILITY_FACTOR, Task
