@@ -16,23 +16,14 @@ import sympy
 from fpik_codegen.catalogue import batch_name
 from fpik_codegen.catalogue import c_header_file as header_file
 from fpik_codegen.catalogue import c_source_file as source_file
-from fpik_codegen.codegen.emitters.common import (
-    WIDTH,
-    ArmContext,
-    fill_items,
-    header_lines,
-    joint_units,
-    wrap_call,
-    wrap_terms,
-    wrap_text,
-)
+from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
 from fpik_codegen.codegen.functions import CseFunction, Output
 from fpik_codegen.codegen.opcount import operation_count as operation_count  # c_solver's
 from fpik_codegen.codegen.printers import CPrinter, float_literal
 from fpik_codegen.codegen.render import RenderedFile, render
+from fpik_codegen.codegen.wrap import BODY, WIDTH, fill_items, wrap_call, wrap_terms, wrap_text
 
 #: A function body's lines are indented by four spaces in the templates.
-BODY = WIDTH - 4
 
 
 @dataclass(frozen=True)
@@ -120,7 +111,7 @@ def _batch_doc(context: ArmContext, f: CseFunction, name: str) -> tuple[str, ...
 
 def _statement(head: str, expr: sympy.Expr, printer: CPrinter) -> list[str]:
     """``head expr;`` broken between the terms of a long sum, continuation lines 8 spaces in."""
-    return wrap_terms(head, printer.terms(expr), ";", BODY, "        ")
+    return wrap_terms(printer.terms(expr), head, "        ", ";", BODY)
 
 
 def _body(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter) -> list[str]:
@@ -136,10 +127,10 @@ def _body(context: ArmContext, names: CNames, f: CseFunction, printer: CPrinter)
     if spec.parameters:
         if f.parameters_used:
             head = f"const {names.params} *const params ="
-            body += wrap_terms(head, [f"(p != NULL) ? p : &{names.default}"], ";", BODY, "    ")
+            body += wrap_terms([f"(p != NULL) ? p : &{names.default}"], head, "    ", ";", BODY)
             for param in f.parameters_used:
                 body += wrap_terms(
-                    f"const {real} {param} =", [f"params->{param}"], ";", BODY, "    "
+                    [f"params->{param}"], f"const {real} {param} =", "    ", ";", BODY
                 )
         else:
             unused.append("(void)p;")
@@ -157,7 +148,7 @@ def _batch_body(context: ArmContext, names: CNames, f: CseFunction) -> list[str]
     args = [f"{name} + i * {stride}" for name, stride in strides]
     if context.spec.parameters:
         args.insert(1, "p")
-    call = wrap_call(f"    {names.arm}_{f.name}", args, ";", BODY)
+    call = wrap_call(args, f"    {names.arm}_{f.name}", ";", BODY)
     return ["size_t i;", "for (i = 0; i < count; ++i) {", *call, "}"]
 
 
@@ -169,13 +160,13 @@ def c_function(context: ArmContext, names: CNames, f: CseFunction, printer: CPri
         name=name,
         doc=_doc(context, names, f, cost),
         prototype=tuple(
-            wrap_call(f"void {name}", _arguments(context, names, f, batch=False), "", WIDTH - 1)
+            wrap_call(_arguments(context, names, f, batch=False), f"void {name}", "", WIDTH - 1)
         ),
         cost=cost,
         body=tuple(_body(context, names, f, printer)),
         batch_doc=_batch_doc(context, f, name),
         batch_prototype=tuple(
-            wrap_call(f"void {batch}", _arguments(context, names, f, batch=True), "", WIDTH - 1)
+            wrap_call(_arguments(context, names, f, batch=True), f"void {batch}", "", WIDTH - 1)
         ),
         batch_body=tuple(_batch_body(context, names, f)),
     )
@@ -214,10 +205,10 @@ def render_c(context: ArmContext, precision: str) -> tuple[RenderedFile, Rendere
             WIDTH - 6,
         ),
         "default_definition": wrap_terms(
-            "", [*default_head.split(), f"{names.macro}_PARAMS_DEFAULT"], ";", WIDTH, "    "
+            [*default_head.split(), f"{names.macro}_PARAMS_DEFAULT"], "", "    ", ";", WIDTH
         ),
         "default_declaration": wrap_terms(
-            "", ["extern", "const", names.params, names.default], ";", WIDTH, "    "
+            ["extern", "const", names.params, names.default], "", "    ", ";", WIDTH
         ),
         "arm": spec.name,
         "names": names,

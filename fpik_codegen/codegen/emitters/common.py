@@ -1,8 +1,8 @@
-"""What every emitter shares: the do-not-edit header and the per-arm context."""
+"""What every emitter shares: the do-not-edit header and the per-arm context (line wrapping is
+:mod:`fpik_codegen.codegen.wrap`)."""
 
 from __future__ import annotations
 
-import textwrap
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -56,73 +56,3 @@ def joint_units(context: ArmContext) -> str:
     if kinds == {JointType.PRISMATIC}:
         return "m"
     return "rad for revolute, m for prismatic joints"
-
-
-#: Column limit of every generated line (C and Python).
-WIDTH = 100
-
-
-def wrap_terms(head: str, terms: list[str], tail: str, width: int, indent: str) -> list[str]:
-    """``head term0 term1 ... tail`` on lines of at most ``width`` columns, broken between terms
-    (``terms[1:]`` carry their operator: ``"+ a*b"``); continuation lines start with ``indent``.
-    A single term longer than a line stays whole."""
-    lines: list[str] = []
-    current = f"{head} {terms[0]}" if head else terms[0]
-    if head and len(current) + (len(tail) if len(terms) == 1 else 0) > width:
-        lines.append(head)  # the first term does not fit after the head: start it below
-        current = indent + terms[0]
-    for term in terms[1:]:
-        if len(current) + 1 + len(term) + len(tail) > width:
-            lines.append(current)
-            current = indent + term
-        else:
-            current += " " + term
-    lines.append(current + tail)
-    return lines
-
-
-def wrap_call(head: str, args: list[str], tail: str, width: int = WIDTH) -> list[str]:
-    """``head(arg0, arg1, ...)tail`` on lines of at most ``width`` columns: on one line if it fits,
-    else the arguments aligned after the parenthesis, else four spaces in, as clang-format does."""
-    one = f"{head}({', '.join(args)}){tail}"
-    if len(one) <= width or not args:
-        return [one]
-    aligned = fill_items(args, f"{head}(", " " * (len(head) + 1), f"){tail}", width)
-    if all(len(line) <= width for line in aligned):
-        return aligned
-    return [f"{head}(", *fill_items(args, "    ", "    ", f"){tail}", width)]
-
-
-def fill_items(items: list[str], first: str, indent: str, end: str, width: int) -> list[str]:
-    """``items`` separated by commas, as many on a line as fit; the first line starts with
-    ``first``, the others with ``indent``; ``end`` follows the last item."""
-    lines: list[str] = []
-    current, fresh = first, True
-    for index, item in enumerate(items):
-        piece = item + ("," if index < len(items) - 1 else end)
-        if fresh:
-            current, fresh = current + piece, False
-        elif len(current) + 1 + len(piece) <= width:
-            current += " " + piece
-        else:
-            lines.append(current)
-            current = indent + piece
-    lines.append(current)
-    return lines
-
-
-def wrap_text(text: str, width: int) -> list[str]:
-    """``text`` wrapped at spaces to ``width`` columns, keeping its leading indentation for the
-    continuation lines."""
-    stripped = text.lstrip(" ")
-    indent = " " * (len(text) - len(stripped))
-    if len(text) <= width:
-        return [text]
-    return textwrap.wrap(
-        stripped,
-        width,
-        initial_indent=indent,
-        subsequent_indent=indent,
-        break_long_words=False,
-        break_on_hyphens=False,
-    )

@@ -14,16 +14,11 @@ from dataclasses import dataclass
 import sympy
 
 from fpik_codegen.catalogue import numpy_module_file
-from fpik_codegen.codegen.emitters.common import (
-    WIDTH,
-    ArmContext,
-    header_lines,
-    joint_units,
-    wrap_text,
-)
+from fpik_codegen.codegen.emitters.common import ArmContext, header_lines, joint_units
 from fpik_codegen.codegen.functions import CseFunction
 from fpik_codegen.codegen.printers import NumpyPrinter, float_literal
 from fpik_codegen.codegen.render import RenderedFile, render
+from fpik_codegen.codegen.wrap import WIDTH, wrap_text
 
 INDENT = "    "  #: a function body's indentation
 

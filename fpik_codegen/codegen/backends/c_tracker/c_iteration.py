@@ -6,12 +6,8 @@ from __future__ import annotations
 
 from fpik_codegen.codegen.backends.c_tracker.c_parts import PartsWriter
 from fpik_codegen.codegen.backends.c_tracker.c_plan import copy_lines
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    BODY,
-    CFunctionText,
-    signature,
-    wrap_words,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
+from fpik_codegen.codegen.wrap import BODY, signature, wrap_words
 
 
 class IterationWriter(PartsWriter):
@@ -116,7 +112,6 @@ class IterationWriter(PartsWriter):
             ),
             tuple(
                 signature(
-                    f"{self.inline} int {self.prefix}_iterate",
                     self.args(
                         f"{self.state} *st",
                         f"const {real} x[{self.dim}]",
@@ -125,6 +120,7 @@ class IterationWriter(PartsWriter):
                         f"const {self.config} *cfg",
                         f"{self.status} *stop",
                     ),
+                    f"{self.inline} int {self.prefix}_iterate",
                 )
             ),
             tuple(body),

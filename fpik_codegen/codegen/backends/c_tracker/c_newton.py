@@ -20,13 +20,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    BODY,
-    CFunctionText,
-    signature,
-    wrap_sum,
-    wrap_words,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
+from fpik_codegen.codegen.wrap import BODY, signature, wrap_words
 from fpik_codegen.settings import GN_ERROR_DAMPING, GN_ZONE_FRACTION, GN_ZONE_MAX, GN_ZONE_MIN
 
 
@@ -72,7 +67,7 @@ class NewtonWriter:
         self, result: str, name: str, args: list[str], storage: str | None = None
     ) -> tuple[str, ...]:
         p = self.plan
-        return tuple(signature(f"{storage or p.inline} {result} {p.prefix}_{name}", args))
+        return tuple(signature(args, f"{storage or p.inline} {result} {p.prefix}_{name}"))
 
     # -- functions -------------------------------------------------------------------------------
     def functions(self) -> list[CFunctionText]:
@@ -90,10 +85,12 @@ class NewtonWriter:
         for i in range(dim):
             terms = [f"jac[{i * n + j}] * v[{j}]" for j in range(n)]
             if i in weighted:
-                body += wrap_sum(f"gn_t[{i}] = {weighted[i]} * (", terms, "")
+                body += wrap_words(
+                    terms, f"gn_t[{i}] = {weighted[i]} * ( ", "    + ", " + ", ";", BODY
+                )
                 body[-1] = body[-1][:-1] + ");"
             else:
-                body += wrap_sum(f"gn_t[{i}] =", terms, "")
+                body += wrap_words(terms, f"gn_t[{i}] = ", "    + ", " + ", ";", BODY)
         return CFunctionText(
             ("/* t = J_w v: the Jacobian's rows times v, each row scaled by its weight. */",),
             self._head(
@@ -116,7 +113,7 @@ class NewtonWriter:
         ]
         for j in range(n):
             terms = [f"jac[{i * n + j}] * rw{i}" for i in range(dim)]
-            body += wrap_sum(f"gn_s[{j}] =", terms, "")
+            body += wrap_words(terms, f"gn_s[{j}] = ", "    + ", " + ", ";", BODY)
         return CFunctionText(
             ("/* s = J_w^T r: the weighted rows of r through the Jacobian's columns. */",),
             self._head(
@@ -128,7 +125,7 @@ class NewtonWriter:
         )
 
     def _sum(self, lhs: str, terms: list[str], indent: str = "") -> list[str]:
-        return wrap_sum(lhs, terms, indent)
+        return wrap_words(terms, f"{indent}{lhs} ", f"{indent}    + ", " + ", ";", BODY)
 
     def _dot_terms(self, a: str, b: str, count: int) -> list[str]:
         return [f"{a}[{i}] * {b}[{i}]" for i in range(count)]

@@ -40,9 +40,7 @@ from fpik_codegen.codegen.backends.c_tracker.c_pack_kernels import PackKernels
 from fpik_codegen.codegen.backends.c_tracker.c_pack_layout import PackLayout
 from fpik_codegen.codegen.backends.c_tracker.c_pack_steps import PackSteps
 from fpik_codegen.codegen.backends.c_tracker.c_plan import TrackerPlan
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    CFunctionText,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
 from fpik_codegen.codegen.backends.c_tracker.c_turn import TurnWriter
 from fpik_codegen.codegen.printers import CPrinter
 

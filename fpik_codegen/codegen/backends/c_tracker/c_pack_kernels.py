@@ -5,14 +5,8 @@ from __future__ import annotations
 
 from fpik_codegen.codegen.backends.c_tracker.c_pack_layout import PackLayout
 from fpik_codegen.codegen.backends.c_tracker.c_plan import direction_lines
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    BODY,
-    CFunctionText,
-    comment_lines,
-    signature,
-    wrap_expression,
-    wrap_words,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
+from fpik_codegen.codegen.wrap import BODY, comment_lines, signature, wrap_expression, wrap_words
 
 
 class PackKernels(PackLayout):
@@ -95,7 +89,6 @@ class PackKernels(PackLayout):
             ),
             tuple(
                 signature(
-                    f"{self.macro}_FP_INLINE void {self.prefix}_vturn",
                     [
                         f"const {vec} q0[{n}]",
                         f"const {vec} q[{n}]",
@@ -104,6 +97,7 @@ class PackKernels(PackLayout):
                         f"{mask} go",
                         f"{mask} refresh",
                     ],
+                    f"{self.macro}_FP_INLINE void {self.prefix}_vturn",
                 )
             ),
             tuple(body),
@@ -125,8 +119,8 @@ class PackKernels(PackLayout):
             ("/* r = pos - x and ||r|| per lane (as the scalar residual). */",),
             tuple(
                 signature(
-                    f"{self.macro}_FP_INLINE {vec} {self.prefix}_vresidual",
                     [f"const {vec} pos[{dim}]", f"const {vec} x[{dim}]", f"{vec} r[{dim}]"],
+                    f"{self.macro}_FP_INLINE {vec} {self.prefix}_vresidual",
                 )
             ),
             tuple(body),
@@ -138,8 +132,8 @@ class PackKernels(PackLayout):
             ("/* The step direction of every lane (as the scalar direction). */",),
             tuple(
                 signature(
-                    f"{self.macro}_FP_INLINE void {self.prefix}_vdirection",
                     [f"const {self.pack} *pk", f"{self.vec} d[{self.d_size}]"],
+                    f"{self.macro}_FP_INLINE void {self.prefix}_vdirection",
                 )
             ),
             tuple(body),

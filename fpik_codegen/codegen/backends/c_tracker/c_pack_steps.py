@@ -5,14 +5,9 @@ from __future__ import annotations
 
 from fpik_codegen.codegen.backends.c_tracker.c_pack_layout import PackLayout
 from fpik_codegen.codegen.backends.c_tracker.c_plan import copy_lines
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    BODY,
-    CFunctionText,
-    comment_lines,
-    signature,
-    wrap_words,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
 from fpik_codegen.codegen.backends.c_tracker.c_turn import REFRESH
+from fpik_codegen.codegen.wrap import BODY, comment_lines, signature, wrap_words
 
 
 class PackSteps(PackLayout):
@@ -41,8 +36,8 @@ class PackSteps(PackLayout):
             ("/* The lanes of m stop with `status` after pk->it iterations. */",),
             tuple(
                 signature(
-                    f"{self.macro}_FP_INLINE void {self.prefix}_pack_stop",
                     [f"{self.pack} *pk", f"{self.mask} m", f"{self.p.status} status"],
+                    f"{self.macro}_FP_INLINE void {self.prefix}_pack_stop",
                 )
             ),
             (
@@ -128,13 +123,13 @@ class PackSteps(PackLayout):
             ),
             tuple(
                 signature(
-                    f"{self.macro}_FP_INLINE int {self.prefix}_pack_iterate",
                     w.args(
                         f"{self.pack} *pk",
                         f"const {vec} x[{self.dim}]",
                         "P",
                         f"const {w.config} *cfg",
                     ),
+                    f"{self.macro}_FP_INLINE int {self.prefix}_pack_iterate",
                 )
             ),
             tuple(body),
@@ -143,7 +138,7 @@ class PackSteps(PackLayout):
     def _task_call(self) -> list[str]:
         jac = [] if self.p.plain else ["pk->jac"]
         return signature(
-            f"{self.prefix}_vtask", ["pk->q", "pk->sc" + self.p.pa, "pk->pos", *jac], ";"
+            ["pk->q", "pk->sc" + self.p.pa, "pk->pos", *jac], f"{self.prefix}_vtask", ";"
         )
 
     def load(self) -> CFunctionText:
@@ -188,8 +183,8 @@ class PackSteps(PackLayout):
             ("/* Lane l of pk from an opened lane (NULL or not valid: zeros, not valid). */",),
             tuple(
                 signature(
-                    f"static void {self.prefix}_pack_load",
                     [f"{self.pack} *pk", "int l", f"const {w.lane} *ln"],
+                    f"static void {self.prefix}_pack_load",
                 )
             ),
             tuple(body),
@@ -249,7 +244,6 @@ class PackSteps(PackLayout):
             ),
             tuple(
                 signature(
-                    f"{self.macro}_FP_INLINE void {self.prefix}_pack_start",
                     w.args(
                         f"{self.pack} *pk",
                         "size_t k",
@@ -260,6 +254,7 @@ class PackSteps(PackLayout):
                         "P",
                         f"const {w.config} *cfg",
                     ),
+                    f"{self.macro}_FP_INLINE void {self.prefix}_pack_start",
                 )
             ),
             tuple(body),
@@ -398,7 +393,6 @@ class PackSteps(PackLayout):
             ),
             tuple(
                 signature(
-                    f"static {w.status} {self.prefix}_pack_run",
                     w.args(
                         "size_t count",
                         "size_t steps",
@@ -410,6 +404,7 @@ class PackSteps(PackLayout):
                         f"const {w.config} *cfg",
                         f"{w.report} *reports",
                     ),
+                    f"static {w.status} {self.prefix}_pack_run",
                 )
             ),
             tuple(body),

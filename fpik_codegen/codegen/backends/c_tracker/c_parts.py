@@ -9,13 +9,13 @@ from dataclasses import dataclass
 
 from fpik_codegen.codegen.backends.c_tracker.c_newton import NewtonWriter
 from fpik_codegen.codegen.backends.c_tracker.c_plan import TrackerPlan
-from fpik_codegen.codegen.backends.c_tracker.c_text import BODY, wrap_words
 from fpik_codegen.codegen.backends.c_tracker.c_turn import REFRESH, TurnWriter
 from fpik_codegen.codegen.emitters.c_kinematics import CNames
 from fpik_codegen.codegen.emitters.common import ArmContext
 from fpik_codegen.codegen.functions import CseFunction
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.target import Target
+from fpik_codegen.codegen.wrap import BODY, wrap_words
 from fpik_codegen.settings import DIVERGENCE_RATIO
 from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
 from fpik_codegen.spec.arm import SolverSpec

@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from fpik_codegen.codegen.backends.c_tracker.c_text import wrap_sum
 from fpik_codegen.codegen.target import Target
+from fpik_codegen.codegen.wrap import BODY, wrap_words
 from fpik_codegen.settings import Method
 
 LANES = 4  #: trajectories track_batch interleaves on scalars (``<NAME>_FP_LANES``)
@@ -107,5 +107,7 @@ def direction_lines(plan: TrackerPlan, real: str, state: str) -> list[str]:
                 f"{state}->jac[{(3 * p + i) * n + j}]{f' * {w}' if w else ''} * e{3 * p + i}"
                 for i in range(3)
             ]
-            body += wrap_sum(f"d[{j}] {'=' if p == 0 else '+='}", terms, "")
+            body += wrap_words(
+                terms, f"d[{j}] {'=' if p == 0 else '+='} ", "    + ", " + ", ";", BODY
+            )
     return body

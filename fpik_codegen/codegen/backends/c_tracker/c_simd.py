@@ -3,12 +3,9 @@ switch, the vector and mask types, and the splat, blend, any, sqrt and vector-tu
 
 from __future__ import annotations
 
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    WIDTH,
-    CFunctionText,
-    signature,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
 from fpik_codegen.codegen.printers import CPrinter
+from fpik_codegen.codegen.wrap import WIDTH, signature
 
 #: Packs track_batch interleaves per thread (``<NAME>_FP_PACKS``).
 PACKS = 2
@@ -75,7 +72,7 @@ def simd_helpers(
     )
     blend = CFunctionText(
         ("/* Lane by lane: a where m is set, else b. */",),
-        tuple(signature(f"{inline} {vec} {arm}_fp_blend", [f"{mask} m", f"{vec} a", f"{vec} b"])),
+        tuple(signature([f"{mask} m", f"{vec} a", f"{vec} b"], f"{inline} {vec} {arm}_fp_blend")),
         (f"return ({vec})((m & ({mask})a) | (~m & ({mask})b));",),
     )
     any_lane = CFunctionText(

@@ -55,11 +55,7 @@ from fpik_codegen.codegen.backends.c_tracker.c_solver_header import HeaderWriter
 from fpik_codegen.codegen.backends.c_tracker.c_solver_helpers import runtime_context
 from fpik_codegen.codegen.backends.c_tracker.c_step import StepWriter
 from fpik_codegen.codegen.backends.c_tracker.c_task import TaskWriter, task_function
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    CFunctionText,
-    comment_lines,
-    signature,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
 from fpik_codegen.codegen.backends.c_tracker.c_turn import (
     TURN_MAX,
     TurnWriter,
@@ -73,6 +69,7 @@ from fpik_codegen.codegen.gain_bound import task_null_space
 from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.render import RenderedFile, render
 from fpik_codegen.codegen.target import Target
+from fpik_codegen.codegen.wrap import comment_lines, signature
 from fpik_codegen.settings import (
     DEFAULT_ITERATIONS,
     DIVERGENCE_FLOOR,
@@ -214,8 +211,8 @@ class SolverWriter:
             ),
             tuple(
                 signature(
-                    f"static int {self.prefix}_inputs_ok",
                     self.plan.args(f"const {self.config} *cfg", "P"),
+                    f"static int {self.prefix}_inputs_ok",
                 )
             ),
             tuple(wrapped_checks(checks)),

@@ -9,12 +9,8 @@ import re
 from collections.abc import Callable
 
 from fpik_codegen.codegen.backends.c_tracker.c_plan import TrackerPlan
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    BODY,
-    CFunctionText,
-    signature,
-    wrap_words,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
+from fpik_codegen.codegen.wrap import BODY, signature, wrap_words
 from fpik_codegen.settings import Method
 
 
@@ -42,13 +38,13 @@ class ApiWriter:
             ),
             tuple(
                 signature(
-                    f"static void {self.prefix}_advance",
                     self.plan.args(
                         f"{self.lane} *ln",
                         f"const {self.real} x[{self.dim}]",
                         "P",
                         f"const {self.config} *cfg",
                     ),
+                    f"static void {self.prefix}_advance",
                 )
             ),
             tuple(
@@ -148,7 +144,6 @@ class ApiWriter:
             ),
             tuple(
                 signature(
-                    f"static {self.status} {self.prefix}_run",
                     self.plan.args(
                         "size_t width",
                         "size_t count",
@@ -161,6 +156,7 @@ class ApiWriter:
                         f"const {self.config} *cfg",
                         f"{self.report} *reports",
                     ),
+                    f"static {self.status} {self.prefix}_run",
                 )
             ),
             tuple(body),
@@ -196,7 +192,6 @@ class ApiWriter:
             ("/* The divergence limit of trajectory x[steps] from q0 (0: bad input). */",),
             tuple(
                 signature(
-                    f"static int {self.prefix}_limit",
                     self.plan.args(
                         "size_t steps",
                         f"const {self.real} *x",
@@ -204,6 +199,7 @@ class ApiWriter:
                         "P",
                         f"{self.real} *limit",
                     ),
+                    f"static int {self.prefix}_limit",
                 )
             ),
             (
@@ -255,7 +251,7 @@ class ApiWriter:
     def _public(self, part: str, body: list[str], args: list[str]) -> CFunctionText:
         return CFunctionText(
             (),
-            tuple(signature(f"{self.status} {self.prefix}_{part}", self.plan.args(*args))),
+            tuple(signature(self.plan.args(*args), f"{self.status} {self.prefix}_{part}")),
             tuple(body),
         )
 

@@ -10,8 +10,8 @@ from fpik_codegen.catalogue import solver_batch_file as solver_batch
 from fpik_codegen.catalogue import solver_source_file as solver_source
 from fpik_codegen.codegen.backends.c_tracker.c_plan import LANES, TrackerPlan
 from fpik_codegen.codegen.backends.c_tracker.c_simd import PACKS
-from fpik_codegen.codegen.backends.c_tracker.c_text import signature, wrap_words
 from fpik_codegen.codegen.target import Target
+from fpik_codegen.codegen.wrap import signature, wrap_words
 from fpik_codegen.settings import STABILITY_FACTOR, Task
 from fpik_codegen.spec.arm import SolverSpec
 
@@ -154,8 +154,8 @@ class HeaderWriter:
                     " * frame (translation in m); x = origin, origin + L x-axis, origin + L"
                     " y-axis. */",
                     *signature(
-                        f"void {self.prefix}_target",
                         [f"const {real} T[16]", f"{real} x[{self.macro}_DIM]"],
+                        f"void {self.prefix}_target",
                         ";",
                     ),
                 ]
@@ -177,7 +177,6 @@ class HeaderWriter:
                 " * rep may be NULL.",
                 " */",
                 *signature(
-                    f"{self.status} {self.prefix}_solve",
                     self.plan.args(
                         f"const {real} x_target[{dim}]",
                         f"{real} q[{n}]",
@@ -185,6 +184,7 @@ class HeaderWriter:
                         f"const {self.config} *cfg",
                         f"{self.report} *rep",
                     ),
+                    f"{self.status} {self.prefix}_solve",
                     ";",
                 ),
             ]
@@ -201,7 +201,6 @@ class HeaderWriter:
                     "(1 + restarts) * cfg->max_iter iterations."
                 ),
                 *signature(
-                    f"{self.status} {self.prefix}_solve_restarts",
                     self.plan.args(
                         f"const {real} x_target[{dim}]",
                         f"{real} q[{n}]",
@@ -211,6 +210,7 @@ class HeaderWriter:
                         f"{self.report} *rep",
                         "int *used",
                     ),
+                    f"{self.status} {self.prefix}_solve_restarts",
                     ";",
                 ),
             ]
@@ -229,7 +229,6 @@ class HeaderWriter:
                 " * the steps (CONVERGED for steps == 0); writes nothing on BAD_INPUT.",
                 " */",
                 *signature(
-                    f"{self.status} {self.prefix}_track",
                     self.plan.args(
                         "size_t steps",
                         f"const {real} *x_traj",
@@ -239,13 +238,13 @@ class HeaderWriter:
                         "P",
                         f"const {self.config} *cfg",
                     ),
+                    f"{self.status} {self.prefix}_track",
                     ";",
                 ),
                 "",
                 f"/* {self.prefix}_track, also writing one report per step into reports[steps]"
                 " (may be NULL). */",
                 *signature(
-                    f"{self.status} {self.prefix}_track_report",
                     self.plan.args(
                         "size_t steps",
                         f"const {real} *x_traj",
@@ -256,6 +255,7 @@ class HeaderWriter:
                         f"const {self.config} *cfg",
                         f"{self.report} *reports",
                     ),
+                    f"{self.status} {self.prefix}_track_report",
                     ";",
                 ),
                 "",
@@ -268,15 +268,15 @@ class HeaderWriter:
                     + self._batch_doc()
                 ),
                 *signature(
-                    f"{self.status} {self.prefix}_track_batch",
                     self.plan.args(*self.batch_args[0]),
+                    f"{self.status} {self.prefix}_track_batch",
                     ";",
                 ),
                 "",
                 f"/* {self.prefix}_track_batch with reports[count x steps] (may be NULL). */",
                 *signature(
-                    f"{self.status} {self.prefix}_track_batch_report",
                     self.plan.args(*self.batch_args[1]),
+                    f"{self.status} {self.prefix}_track_batch_report",
                     ";",
                 ),
                 "",
@@ -286,7 +286,7 @@ class HeaderWriter:
                     " trajectory with bad input. Returns BAD_INPUT if any has bad input."
                 ),
                 *signature(
-                    f"{self.status} {self.prefix}_limits", self.plan.args(*self.limits_args), ";"
+                    self.plan.args(*self.limits_args), f"{self.status} {self.prefix}_limits", ";"
                 ),
             ]
         )

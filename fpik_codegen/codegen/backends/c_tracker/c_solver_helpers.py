@@ -8,8 +8,8 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from fpik_codegen.codegen.backends.c_tracker.c_text import BODY, wrap_expression, wrap_words
 from fpik_codegen.codegen.emitters.c_kinematics import CNames
+from fpik_codegen.codegen.wrap import BODY, wrap_expression, wrap_words
 from fpik_codegen.settings import DIVERGENCE_FLOOR, DIVERGENCE_RATIO
 from fpik_codegen.solver.seeds import primes
 

@@ -6,13 +6,9 @@ from __future__ import annotations
 
 from fpik_codegen.codegen.backends.c_tracker.c_parts import PartsWriter
 from fpik_codegen.codegen.backends.c_tracker.c_plan import copy_lines
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    BODY,
-    CFunctionText,
-    signature,
-    wrap_words,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
 from fpik_codegen.codegen.target import Target
+from fpik_codegen.codegen.wrap import BODY, signature, wrap_words
 from fpik_codegen.solver.newton import MOMENTUM_DECAY
 
 
@@ -42,13 +38,13 @@ class StepWriter(PartsWriter):
             ),
             tuple(
                 signature(
-                    f"static int {self.prefix}_begin",
                     self.args(
                         f"{self.state} *st",
                         f"const {self.real} q0[{n}]",
                         f"const {self.real} x[{self.dim}]",
                         "P",
                     ),
+                    f"static int {self.prefix}_begin",
                 )
             ),
             tuple(body),
@@ -77,7 +73,6 @@ class StepWriter(PartsWriter):
             ),
             tuple(
                 signature(
-                    f"static int {self.prefix}_open",
                     self.args(
                         f"{self.lane} *ln",
                         "size_t steps",
@@ -85,6 +80,7 @@ class StepWriter(PartsWriter):
                         f"const {real} q0[{n}]",
                         "P",
                     ),
+                    f"static int {self.prefix}_open",
                 )
             ),
             tuple(body),
@@ -131,7 +127,6 @@ class StepWriter(PartsWriter):
             ),
             tuple(
                 signature(
-                    f"{self.inline} void {self.prefix}_start_step",
                     self.args(
                         f"{self.state} *st",
                         "size_t k",
@@ -140,6 +135,7 @@ class StepWriter(PartsWriter):
                         "P",
                         f"const {self.config} *cfg",
                     ),
+                    f"{self.inline} void {self.prefix}_start_step",
                 )
             ),
             tuple(body),
@@ -187,7 +183,6 @@ class StepWriter(PartsWriter):
             ),
             tuple(
                 signature(
-                    f"{self.inline} void {self.prefix}_start_step",
                     self.args(
                         f"{self.state} *st",
                         "size_t k",
@@ -196,6 +191,7 @@ class StepWriter(PartsWriter):
                         "P",
                         f"const {self.config} *cfg",
                     ),
+                    f"{self.inline} void {self.prefix}_start_step",
                 )
             ),
             tuple(body),
@@ -222,7 +218,6 @@ class StepWriter(PartsWriter):
             ("/* Write step k's result (joints, error, report with its stop `status`). */",),
             tuple(
                 signature(
-                    f"{self.inline} void {self.prefix}_finish",
                     [
                         f"const {self.state} *st",
                         "size_t k",
@@ -231,6 +226,7 @@ class StepWriter(PartsWriter):
                         f"{self.report} *reports",
                         f"{self.status} status",
                     ],
+                    f"{self.inline} void {self.prefix}_finish",
                 )
             ),
             tuple(body),
@@ -272,7 +268,6 @@ class StepWriter(PartsWriter):
             ),
             tuple(
                 signature(
-                    f"static {self.status} {self.prefix}_follow",
                     self.args(
                         "size_t steps",
                         f"const {real} *x_traj",
@@ -283,6 +278,7 @@ class StepWriter(PartsWriter):
                         f"const {self.config} *cfg",
                         f"{self.report} *reports",
                     ),
+                    f"static {self.status} {self.prefix}_follow",
                 )
             ),
             tuple(body),
@@ -300,8 +296,8 @@ class StepWriter(PartsWriter):
             (),
             tuple(
                 signature(
-                    f"void {self.prefix}_target",
                     [f"const {self.real} T[16]", f"{self.real} x[{self.macro}_DIM]"],
+                    f"void {self.prefix}_target",
                 )
             ),
             tuple(body),

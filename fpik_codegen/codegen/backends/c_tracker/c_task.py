@@ -5,16 +5,11 @@ from __future__ import annotations
 
 from fpik_codegen.codegen.backends.c_tracker.c_parts import PartsWriter
 from fpik_codegen.codegen.backends.c_tracker.c_plan import direction_lines
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    BODY,
-    CFunctionText,
-    signature,
-    wrap_expression,
-    wrap_words,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
 from fpik_codegen.codegen.emitters.c_kinematics import operation_count
 from fpik_codegen.codegen.emitters.common import ArmContext
 from fpik_codegen.codegen.functions import CseFunction, Output, cse_outputs, select
+from fpik_codegen.codegen.wrap import BODY, signature, wrap_expression, wrap_words
 from fpik_codegen.spec.arm import SolverSpec
 
 
@@ -119,7 +114,7 @@ class TaskWriter(PartsWriter):
                 " together:",
                 f" * {operation_count(f)}. */",
             ),
-            tuple(signature(f"{self.inline} void {self.prefix}_task", args)),
+            tuple(signature(args, f"{self.inline} void {self.prefix}_task")),
             tuple(body),
         )
 
@@ -129,17 +124,17 @@ class TaskWriter(PartsWriter):
         jac = [] if self.plain else ["st->jac"]
         if self.turning is not None:
             body += signature(
-                f"{self.prefix}_task", ["st->q", "st->sc" + self.PA, "st->pos", *jac], ";"
+                ["st->q", "st->sc" + self.PA, "st->pos", *jac], f"{self.prefix}_task", ";"
             )
         elif self.task is not None:
-            body += signature(f"{self.prefix}_task", ["st->q" + self.PA, "st->pos", *jac], ";")
+            body += signature(["st->q" + self.PA, "st->pos", *jac], f"{self.prefix}_task", ";")
         direct = self.task is None and self.turning is None
         for i, point in enumerate(self.solver.points if direct else ()):
             call = f"{self.arm}_{kind}_{point}"
             outs = [f"st->pos + {3 * i}"]
             if not self.plain:
                 outs.append(f"st->jac + {3 * i * self.n}")
-            body += signature(call, ["st->q" + self.PA, *outs], ";")
+            body += signature(["st->q" + self.PA, *outs], call, ";")
         return CFunctionText(
             (
                 f"/* Kinematics of the solver's points at st->q: stacked positions"
@@ -147,8 +142,8 @@ class TaskWriter(PartsWriter):
             ),
             tuple(
                 signature(
-                    f"{self.inline} void {self.prefix}_kinematics",
                     self.args(f"{self.state} *st", "P"),
+                    f"{self.inline} void {self.prefix}_kinematics",
                 )
             ),
             tuple(body),
@@ -163,8 +158,8 @@ class TaskWriter(PartsWriter):
             ("/* st->r = f(q) - x (unweighted, [m]); returns ||st->r||. */",),
             tuple(
                 signature(
-                    f"{self.inline} {self.real} {self.prefix}_residual",
                     [f"{self.state} *st", f"const {self.real} x[{self.dim}]"],
+                    f"{self.inline} {self.real} {self.prefix}_residual",
                 )
             ),
             tuple(body),
@@ -178,8 +173,8 @@ class TaskWriter(PartsWriter):
             (f"/* The step direction d = {what} at the accepted iterate, unrolled. */",),
             tuple(
                 signature(
-                    f"{self.inline} void {self.prefix}_direction",
                     [f"const {self.state} *st", f"{real} d[{n if not self.plain else self.dim}]"],
+                    f"{self.inline} void {self.prefix}_direction",
                 )
             ),
             tuple(body),

@@ -38,14 +38,10 @@ from dataclasses import dataclass
 
 import sympy
 
-from fpik_codegen.codegen.backends.c_tracker.c_text import (
-    CFunctionText,
-    comment_lines,
-    signature,
-    wrap_expression,
-)
+from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
 from fpik_codegen.codegen.functions import CseFunction
 from fpik_codegen.codegen.printers import CPrinter
+from fpik_codegen.codegen.wrap import comment_lines, signature, wrap_expression
 
 #: The largest change of an angle that is turned rather than evaluated (a power of two).
 TURN_MAX = 0.0625
@@ -236,8 +232,8 @@ class TurnWriter:
             ("/* sin and cos of the task's angles at q (angle i: sc[2 i], sc[2 i + 1]). */",),
             tuple(
                 signature(
-                    f"{self.macro}_FP_INLINE void {self.prefix}_trig",
                     [f"const {self.real} q[{self.n}]", f"{self.real} sc[{size}]"],
+                    f"{self.macro}_FP_INLINE void {self.prefix}_trig",
                 )
             ),
             tuple(body),
@@ -272,13 +268,13 @@ class TurnWriter:
             ),
             tuple(
                 signature(
-                    f"{self.macro}_FP_INLINE void {self.prefix}_turn",
                     [
                         f"const {self.real} q0[{self.n}]",
                         f"const {self.real} q[{self.n}]",
                         f"const {self.real} sc0[{size}]",
                         f"{self.real} sc[{size}]",
                     ],
+                    f"{self.macro}_FP_INLINE void {self.prefix}_turn",
                 )
             ),
             tuple(body),
@@ -357,9 +353,9 @@ class TurnWriter:
             ),
             tuple(
                 signature(
+                    args,
                     f"{self.macro}_FP_INLINE void "
                     + (f"{self.prefix}_task" if vector is None else vector[2]),
-                    args,
                 )
             ),
             tuple(body),
@@ -412,8 +408,8 @@ def vector_turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CF
         ),
         tuple(
             signature(
-                f"{macro}_FP_INLINE {mask} {arm}_fp_vturn",
                 [f"const {vec} sc0[2]", f"{vec} d", f"{vec} sc[2]"],
+                f"{macro}_FP_INLINE {mask} {arm}_fp_vturn",
             )
         ),
         (
@@ -464,8 +460,8 @@ def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunction
         ),
         tuple(
             signature(
-                f"{macro}_FP_INLINE void {arm}_fp_turn",
                 [f"const {real} sc0[2]", f"{real} d", f"{real} angle", f"{real} sc[2]"],
+                f"{macro}_FP_INLINE void {arm}_fp_turn",
             )
         ),
         (
