@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import numpy
 import sympy
 
+from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX
+
 ADD, MUL, NEG, POW, ATOM = 1, 2, 3, 4, 5  #: precedence of what a printed piece ends with
 _SIMPLE = re.compile(r"[A-Za-z_][A-Za-z0-9_.]*|[0-9.]+(e[-+]?[0-9]+)?")
 
@@ -182,18 +184,40 @@ class NumpyPrinter(ExpressionPrinter):
         return Piece(f"{base}**{power}" if hug else f"{base} ** {power}", POW)
 
 
+@dataclass(frozen=True)
+class CSpelling:
+    """How generated C spells one precision: the one place a float/double choice becomes text
+    (:class:`CPrinter` owns it; the emitters read it from their printer)."""
+
+    real: str  #: the C type (``double``, ``float``)
+    suffix: str  #: of math functions and literals (``sinf``, ``1.0f``)
+    lane_int: str  #: a vector mask's lane: the signed integer of a real's width
+    packed: str  #: the x86 intrinsics' packed suffix (``_mm256_sqrt_pd``, ``_ps``)
+    vector: str  #: the x86 vector type's suffix (``__m256d``, ``__m256``)
+    largest: float  #: the largest finite value
+
+
+#: The spelling of each precision ``CPrinter`` accepts.
+C_SPELLINGS = {
+    "double": CSpelling("double", "", "__INT64_TYPE__", "pd", "d", DOUBLE_MAX),
+    "float": CSpelling("float", "f", "__INT32_TYPE__", "ps", "", FLOAT_MAX),
+}
+
+
 class CPrinter(ExpressionPrinter):
     """Scalar expressions as C99 for a ``real`` type that is double or float.
 
     With ``precision="float"`` functions get the ``f`` suffix (``sinf``) and literals the ``f``
-    suffix, so no expression is promoted to double.
+    suffix, so no expression is promoted to double; :attr:`spelling` is every other spelling of
+    the precision the C needs.
     """
 
     def __init__(self, precision: str = "double") -> None:
-        if precision not in ("double", "float"):
+        if precision not in C_SPELLINGS:
             raise ValueError(f"precision must be 'double' or 'float', got {precision!r}")
         self.precision = precision
-        self.suffix = "f" if precision == "float" else ""
+        self.spelling = C_SPELLINGS[precision]
+        self.suffix = self.spelling.suffix
         self.functions = {name: name + self.suffix for name in ("sin", "cos", "tan", "atan2")}
 
     def literal(self, value: float) -> str:

@@ -213,7 +213,7 @@ def render_c(context: ArmContext, precision: str) -> tuple[RenderedFile, Rendere
         "arm": spec.name,
         "names": names,
         "n": context.n,
-        "precision": precision,
+        "precision": printer.spelling.real,
         "source": spec.description,
         "units": joint_units(context),
         "joints": [(j.identifier, j.type.value) for j in spec.joints],

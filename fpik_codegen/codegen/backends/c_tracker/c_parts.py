@@ -17,7 +17,7 @@ from fpik_codegen.codegen.printers import CPrinter
 from fpik_codegen.codegen.target import Target
 from fpik_codegen.codegen.wrap import BODY, wrap_words
 from fpik_codegen.settings import DIVERGENCE_RATIO
-from fpik_codegen.solver.checks import DOUBLE_MAX, FLOAT_MAX, reference_bound
+from fpik_codegen.solver.checks import reference_bound
 from fpik_codegen.spec.arm import SolverSpec
 
 
@@ -162,7 +162,7 @@ class PartsWriter:
         """The largest divergence reference, as a literal (:func:`~fpik_codegen.solver.checks.
         reference_bound`: beyond it a squared error could overflow; the Python solver and
         load_solver refuse the same inputs)."""
-        largest = FLOAT_MAX if self.printer.precision == "float" else DOUBLE_MAX
+        largest = self.printer.spelling.largest
         return self.lit(reference_bound(self.dim, DIVERGENCE_RATIO, largest))
 
     def _finite(self, array: str, count: int, then: list[str]) -> list[str]:

@@ -11,11 +11,11 @@ from fpik_codegen.codegen.wrap import WIDTH, signature
 PACKS = 2
 
 
-def simd_defines(arm: str, macro: str, real: str, precision: str) -> list[str]:
+def simd_defines(arm: str, macro: str, real: str, printer: CPrinter) -> list[str]:
     """The arm's ``<NAME>_FP_SIMD`` switch, vector width, vector and mask types (a mask lane is
     the signed integer of a real's width, as comparisons of vectors give)."""
     m = macro
-    lane_int = "__INT32_TYPE__" if precision == "float" else "__INT64_TYPE__"
+    lane_int = printer.spelling.lane_int
     return [
         "/* track_batch on vectors (GCC/clang vector extensions): <NAME>_FP_PACK trajectories per",
         " * vector, each bit for bit as track; 0 runs the scalar lanes. */",
@@ -57,13 +57,13 @@ def _typedef(base: str, name: str, attribute: str) -> list[str]:
 
 
 def simd_helpers(
-    arm: str, macro: str, real: str, precision: str, vturn: CFunctionText
+    arm: str, macro: str, real: str, printer: CPrinter, vturn: CFunctionText
 ) -> list[CFunctionText]:
     """``<arm>_fp_splat``, ``_blend``, ``_any``, ``_sqrt`` and the vector turn, inside
     ``#if <NAME>_FP_SIMD`` (x86 intrinsics where they are one instruction, else lane by lane)."""
     vec, mask, inline = f"{arm}_fp_vec", f"{arm}_fp_mask", f"{macro}_FP_INLINE"
-    suffix, x86 = ("ps", "") if precision == "float" else ("pd", "d")
-    sqrt = CPrinter(precision).function("sqrt")
+    suffix, x86 = printer.spelling.packed, printer.spelling.vector
+    sqrt = printer.function("sqrt")
     splat = CFunctionText(
         ("/* c in every lane (c - 0 is c, -0 included). */",),
         (f"{inline} {vec} {arm}_fp_splat({real} c)",),

@@ -324,7 +324,7 @@ def render_c_solvers(
         "header": comment_lines(header_lines(context)),
         "arm": arm,
         "names": names,
-        "precision": precision,
+        "precision": printer.spelling.real,
         "status_codes": STATUS_CODES,
         "kinematics_header": header_file(arm),
         "config_default": "{"
@@ -366,9 +366,9 @@ def render_c_solvers(
             "#endif",
         ]
         if any(w.pack is not None for w in writers):
-            batch_defines += simd_defines(arm, names.macro, names.real, precision)
+            batch_defines += simd_defines(arm, names.macro, names.real, printer)
             vturn = vector_turn_helper(arm, names.macro, names.real, printer)
-            batch_helpers += simd_helpers(arm, names.macro, names.real, precision, vturn)
+            batch_helpers += simd_helpers(arm, names.macro, names.real, printer, vturn)
     solvers = [
         {
             "name": w.solver.name,
