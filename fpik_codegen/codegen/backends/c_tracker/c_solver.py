@@ -49,7 +49,7 @@ from fpik_codegen.codegen.backends.c_tracker.c_plan import (
     LANES,
     TrackerPlan,
 )
-from fpik_codegen.codegen.backends.c_tracker.c_simd import simd_defines, simd_helpers
+from fpik_codegen.codegen.backends.c_tracker.c_simd import SimdNames, simd_names
 from fpik_codegen.codegen.backends.c_tracker.c_solver_api import ApiWriter
 from fpik_codegen.codegen.backends.c_tracker.c_solver_header import HeaderWriter
 from fpik_codegen.codegen.backends.c_tracker.c_solver_helpers import runtime_context
@@ -355,7 +355,7 @@ def render_c_solvers(
         f"#define {names.macro}_FP_LANES {LANES}",
         "#endif",
     ]
-    batch_helpers: list[CFunctionText] = []
+    simd: SimdNames | None = None  #: the SIMD helpers and types, where a solver has packs
     if any(w.turning is not None for w in writers):
         helpers.append(turn_helper(arm, names.macro, names.real, printer))
         defines += [
@@ -366,9 +366,8 @@ def render_c_solvers(
             "#endif",
         ]
         if any(w.pack is not None for w in writers):
-            batch_defines += simd_defines(arm, names.macro, names.real, printer)
             vturn = vector_turn_helper(arm, names.macro, names.real, printer)
-            batch_helpers += simd_helpers(arm, names.macro, names.real, printer, vturn)
+            simd = simd_names(arm, names.macro, names.real, printer, vturn)
     solvers = [
         {
             "name": w.solver.name,
@@ -410,7 +409,7 @@ def render_c_solvers(
                 solver_batch(arm),
                 include=solver_source(arm),
                 api=solver_header(arm),
-                helpers=batch_helpers,
+                simd=simd,
                 defines=batch_defines,
                 solvers=batches,
                 **common,
