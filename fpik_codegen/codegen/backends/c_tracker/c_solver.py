@@ -58,6 +58,7 @@ from fpik_codegen.codegen.backends.c_tracker.c_task import TaskWriter, task_func
 from fpik_codegen.codegen.backends.c_tracker.c_text import CFunctionText
 from fpik_codegen.codegen.backends.c_tracker.c_turn import (
     TURN_MAX,
+    TurnHelper,
     TurnWriter,
     turn_helper,
     turn_plan,
@@ -339,7 +340,7 @@ def render_c_solvers(
     }
     header_solvers = [w.header().blocks() for w in writers]
     runtime = runtime_context(names, lit, sqrt, parameters, limits, context.n)
-    helpers: list[CFunctionText] = []
+    turn: TurnHelper | None = None  #: the arm's scalar turn, where a solver turns sin/cos
     defines = [
         "/* No fused multiply-adds unless asked for: clang would contract a * b + c where the CPU",
         " * has FMA (gcc does not under -std=c99), and the vector and scalar paths (track_batch,",
@@ -357,7 +358,7 @@ def render_c_solvers(
     ]
     simd: SimdNames | None = None  #: the SIMD helpers and types, where a solver has packs
     if any(w.turning is not None for w in writers):
-        helpers.append(turn_helper(arm, names.macro, names.real, printer))
+        turn = turn_helper(arm, names.macro, names.real, printer)
         defines += [
             "/* The largest change of an angle per iteration that is turned (see",
             f" * {arm}_fp_turn); 0 evaluates sin and cos at every iterate. */",
@@ -394,7 +395,7 @@ def render_c_solvers(
             solver_source(arm),
             include=solver_header(arm),
             batch=solver_batch(arm) if target is Target.HOST else None,
-            helpers=helpers,
+            turn=turn,
             defines=defines,
             solvers=solvers,
             **runtime,

@@ -433,50 +433,56 @@ def vector_turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CF
     )
 
 
-def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> CFunctionText:
-    """``<arm>_fp_turn``: one angle's sin and cos at a + d from those at a."""
-    lit = printer.literal
-    fn = printer.functions
-    fabs = printer.function("fabs")
+@dataclass(frozen=True)
+class TurnHelper:
+    """What ``templates/c/turn.c.jinja`` fills in for ``<arm>_fp_turn``: the arm's names, the
+    precision's spellings and the lines wrapped to fit (the skeleton is static C)."""
 
-    def tier(sin_taylor: tuple[float, ...], cos_taylor: tuple[float, ...]) -> list[str]:
-        return [
+    macro: str
+    real: str
+    comment: tuple[str, ...]
+    signature: tuple[str, ...]
+    fabs: str
+    sin: str
+    cos: str
+    small: str  #: TURN_SMALL, the small polynomials' limit, as a literal
+    small_tier: tuple[str, ...]  #: sin d and cos d - 1 for |d| < TURN_SMALL
+    tier: tuple[str, ...]  #: ... for TURN_SMALL <= |d| < TURN_MAX
+    rotation: tuple[str, ...]  #: sc from sc0, sd and cm1 (the vector turn's lines too)
+
+
+def turn_helper(arm: str, macro: str, real: str, printer: CPrinter) -> TurnHelper:
+    """``<arm>_fp_turn``: one angle's sin and cos at a + d from those at a."""
+
+    def tier(sin_taylor: tuple[float, ...], cos_taylor: tuple[float, ...]) -> tuple[str, ...]:
+        return (
             "    const " + real + " d2 = d * d;",
             *wrap_expression("    sd =", _sin_d(printer, sin_taylor)),
             *wrap_expression("    cm1 =", _cos_d_minus_1(printer, cos_taylor)),
-        ]
+        )
 
-    small = lit(TURN_SMALL)
-    return CFunctionText(
-        tuple(
-            comment_lines(
-                (
-                    "sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <"
-                    f" {macro}_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor"
-                    " polynomials (to d^5 and d^4 for |d| < 2^-9, error below 1e-19; else to d^9"
-                    " and d^8, error below 3e-19 for |d| < 1/16), else evaluated.",
-                )
-            )
-        ),
-        tuple(
-            signature(
-                [f"const {real} sc0[2]", f"{real} d", f"{real} angle", f"{real} sc[2]"],
-                f"{macro}_FP_INLINE void {arm}_fp_turn",
-            )
-        ),
+    comment = comment_lines(
         (
-            f"const {real} size = {fabs}(d);",
-            f"{real} sd;",
-            f"{real} cm1;",
-            f"if (size < {small} && size < {macro}_FP_TURN_MAX) {{",
-            *tier(SMALL_SIN_TAYLOR, SMALL_COS_TAYLOR),
-            f"}} else if (size < {macro}_FP_TURN_MAX) {{",
-            *tier(SIN_TAYLOR, COS_TAYLOR),
-            "} else {",
-            f"    sc[0] = {fn['sin']}(angle);",
-            f"    sc[1] = {fn['cos']}(angle);",
-            "    return;",
-            "}",
-            *_ROTATION,
-        ),
+            "sin and cos at angle = a + d from sc0 = (sin a, cos a): turned by d if |d| <"
+            f" {macro}_FP_TURN_MAX, with sin d and cos d - 1 from their Taylor"
+            " polynomials (to d^5 and d^4 for |d| < 2^-9, error below 1e-19; else to d^9"
+            " and d^8, error below 3e-19 for |d| < 1/16), else evaluated.",
+        )
+    )
+    head = signature(
+        [f"const {real} sc0[2]", f"{real} d", f"{real} angle", f"{real} sc[2]"],
+        f"{macro}_FP_INLINE void {arm}_fp_turn",
+    )
+    return TurnHelper(
+        macro=macro,
+        real=real,
+        comment=tuple(comment),
+        signature=tuple(head),
+        fabs=printer.function("fabs"),
+        sin=printer.functions["sin"],
+        cos=printer.functions["cos"],
+        small=printer.literal(TURN_SMALL),
+        small_tier=tier(SMALL_SIN_TAYLOR, SMALL_COS_TAYLOR),
+        tier=tier(SIN_TAYLOR, COS_TAYLOR),
+        rotation=_ROTATION,
     )
