@@ -21,11 +21,14 @@ vectors where the compiler and CPU offer them (:mod:`.c_pack`, ``<NAME>_FP_SIMD`
 ``<NAME>_FP_LANES`` scalar lanes in lock step (their iterations are independent, so the CPU
 overlaps them); every path gives each trajectory the same iterates, bit for bit.
 
-This module writes each solver's hot path from its :class:`~.c_plan.TrackerPlan`;
-:mod:`.c_solver_api` its public functions and batch lanes, :mod:`.c_solver_header` its header
-blocks, :mod:`.c_pack` its vector packs. What every solver shares (checks, reports, limits,
-seeds, and solve, solve_restarts, track, track_batch, limits over a solver's table) is static C
-in ``templates/c/runtime.c.jinja``, written once per arm; the other templates loop over lines.
+This module decides each solver's :class:`~.c_plan.TrackerPlan` and :class:`~.c_parts.SolverParts`
+once and composes the writers of its hot path (:mod:`.c_task`, :mod:`.c_iteration`,
+:mod:`.c_step`, :mod:`.c_cost`); :mod:`.c_solver_api` writes its public functions and batch
+lanes, :mod:`.c_solver_header` its header blocks, :mod:`.c_pack` its vector packs. What every
+solver shares (checks, reports, limits, seeds, and solve, solve_restarts, track, track_batch,
+limits over a solver's table) is static C in ``templates/c/runtime.c.jinja``, as are the arm's
+turn (``c/turn.c.jinja``) and SIMD helpers (``c/simd.c.jinja``), each written once per arm; the
+other templates loop over lines.
 """
 
 from __future__ import annotations
