@@ -82,7 +82,7 @@ def test_the_regenerated_folder_holds_exactly_what_its_manifest_lists(
     narrowed: tuple[Path, list[str], str],
 ) -> None:
     out, before, printed = narrowed
-    assert len(before) == 9  # the full paper arm folder: 8 files and the manifest
+    assert len(before) == 10  # the full paper arm folder: 9 files (the batch source too), manifest
     manifest = read_manifest(out)
     listed = sorted([*(f.name for f in manifest.files), MANIFEST_FILE])
     assert (
