@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from enum import Enum
+from typing import TypeVar
 
 #: Table 1 of the paper: the gain A of eq. 1 ...
 PAPER_A = -1.0
@@ -59,15 +60,24 @@ class Precision(Enum):
     FLOAT = "float"
 
 
-def precision_of(value: object) -> Precision:
-    """``value`` (a Precision or its name) as a Precision; ValueError if unknown."""
-    if isinstance(value, Precision):
+_Member = TypeVar("_Member", bound=Enum)
+
+
+def _member_of(kind: type[_Member], value: object, what: str, expected: str = "one of") -> _Member:
+    """``value`` (a member of ``kind`` or its value) as that member; a ValueError naming
+    ``what`` and the choices if it is neither."""
+    if isinstance(value, kind):
         return value
-    for member in Precision:
+    for member in kind:
         if value == member.value:
             return member
-    names = ", ".join(repr(p.value) for p in Precision)
-    raise ValueError(f"unknown precision {value!r}, expected one of {names}")
+    names = ", ".join(repr(m.value) for m in kind)
+    raise ValueError(f"unknown {what} {value!r}, expected {expected} {names}")
+
+
+def precision_of(value: object) -> Precision:
+    """``value`` (a Precision or its name) as a Precision; ValueError if unknown."""
+    return _member_of(Precision, value, "precision")
 
 
 class Method(Enum):
@@ -85,13 +95,7 @@ class Method(Enum):
 
 def method_of(value: object) -> Method:
     """``value`` (a Method or its name) as a Method; ValueError if unknown."""
-    if isinstance(value, Method):
-        return value
-    for member in Method:
-        if value == member.value:
-            return member
-    names = ", ".join(repr(m.value) for m in Method)
-    raise ValueError(f"unknown method {value!r}, expected one of {names}")
+    return _member_of(Method, value, "method")
 
 
 class SolverVariant(Enum):
@@ -148,24 +152,12 @@ def predictor_of(value: object) -> Predictor:
     """``value`` (a Predictor, its name, or None for NONE) as a Predictor; ValueError if unknown."""
     if value is None:
         return Predictor.NONE
-    if isinstance(value, Predictor):
-        return value
-    for member in Predictor:
-        if value == member.value:
-            return member
-    names = ", ".join(repr(m.value) for m in Predictor)
-    raise ValueError(f"unknown predictor {value!r}, expected None or one of {names}")
+    return _member_of(Predictor, value, "predictor", "None or one of")
 
 
 def limits_of(value: object) -> Limits:
     """``value`` (a Limits member or its name) as Limits; ValueError if unknown."""
-    if isinstance(value, Limits):
-        return value
-    for member in Limits:
-        if value == member.value:
-            return member
-    names = ", ".join(repr(m.value) for m in Limits)
-    raise ValueError(f"unknown limits mode {value!r}, expected one of {names}")
+    return _member_of(Limits, value, "limits mode")
 
 
 def check_method_settings(

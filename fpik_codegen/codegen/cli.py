@@ -33,7 +33,7 @@ from fpik_codegen.codegen.stages import Stages
 from fpik_codegen.codegen.target import Target
 from fpik_codegen.errors import GeneratedOutputError, SpecError, one_line
 from fpik_codegen.manifest import GaussNewtonEntry, Manifest, parse_manifest, read_manifest
-from fpik_codegen.settings import GainSource, Precision
+from fpik_codegen.settings import GainSource, Precision, precision_of
 from fpik_codegen.spec.arm import ArmSpec
 from fpik_codegen.spec.loader import load_arm
 
@@ -160,11 +160,13 @@ def _tolerance(text: str) -> float:
 
 
 def _precision(text: str) -> Precision:
-    for member in Precision:
-        if text == member.value:
-            return member
-    choices = ", ".join(repr(p.value) for p in Precision)
-    raise argparse.ArgumentTypeError(f"invalid choice: {text!r} (choose from {choices})")
+    try:
+        return precision_of(text)
+    except ValueError:
+        choices = ", ".join(repr(p.value) for p in Precision)
+        raise argparse.ArgumentTypeError(
+            f"invalid choice: {text!r} (choose from {choices})"
+        ) from None
 
 
 def _backends(text: str) -> tuple[str, ...]:

@@ -69,9 +69,10 @@ class Deformation:
         """F(xi), elementwise."""
         return self.function(np.asarray(xi, dtype=np.float64))
 
-    def step_lengths(self, A: float, norms: FloatArray) -> FloatArray:  # noqa: N803
-        """``F(A n + xi*) - xi*`` for each n in ``norms`` (any shape): the signed step lengths."""
-        return self.function(A * norms + self.xi_star) - self.xi_star
+    def step_lengths(self, A: float, norms: FloatArray | float) -> FloatArray:  # noqa: N803
+        """``F(A n + xi*) - xi*`` for each n in ``norms`` (any shape, or one float): the signed
+        step lengths."""
+        return self.function(A * norms + self.xi_star) - self.xi_star  # type: ignore[arg-type]
 
     def describe(self) -> str:
         args = ", ".join(f"{name}={value:g}" for name, value in self.parameters)

@@ -601,7 +601,6 @@ class FixedPointSolver:
         # the clamp's bounds, None when the limits are ignored or the kinematics has none
         lower, upper = (self.lower, self.upper) if self.limits is Limits.CLAMP else (None, None)
         A, deform, weights = self.A, self.deform, self._row_weights  # noqa: N806
-        xi_star, function = deform.xi_star, deform.function
         floats = deform.kind is DeformKind.LINEAR  # F(xi) = xi/2 + D: exact on Python floats
         settings = self._gauss_newton(len(q)) if newton else None
         floats_step = newton and self.m * len(q) <= FLOAT_STEP_ENTRIES
@@ -617,14 +616,10 @@ class FixedPointSolver:
             if fixed:
                 d = r_w if jac is None else r_w @ jac
                 norm = math.sqrt(float(d @ d))
-                if norm > 0:
-                    xi = A * norm + xi_star
-                    # F on a Python float where it is the linear F, else on a NumPy scalar
-                    value = xi if floats else np.float64(xi)
-                    length = float(function(value) - xi_star)  # type: ignore[arg-type]
-                    q_new = q + (length / norm) * d
-                else:
-                    q_new = q + 0.0 * d
+                # F on a Python float where it is the linear F, else on a NumPy scalar
+                length = deform.step_lengths(A, norm if floats else np.float64(norm))
+                scale = float(length) / norm if norm > 0 else 0.0
+                q_new = q + scale * d
             elif settings is not None:
                 assert jac is not None
                 v = None if momentum is None or k > 0 else momentum

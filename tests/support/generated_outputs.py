@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 from numpy.typing import NDArray
 
 import fpik_codegen
@@ -139,10 +140,10 @@ def reference(
     return values
 
 
-def generate_good(tmp_path_factory: Any, file_name: str, text: str) -> Path:
+def generate_good(tmp_path_factory: pytest.TempPathFactory, file_name: str, text: str) -> Path:
     """A good input file ``file_name`` (an arm file or a URDF) generated into a fresh temporary
     folder: the output folder a refused run must leave byte for byte as it was."""
-    folder = Path(tmp_path_factory.mktemp("good"))
+    folder = tmp_path_factory.mktemp("good")
     (folder / file_name).write_text(text)
     assert fpik_gen([str(folder / file_name), "-o", str(folder / "out"), "-q"]) == 0
     return folder / "out"

@@ -113,13 +113,9 @@ def _matches(expected: str, actual: str) -> bool:
     return re.fullmatch(pattern, got, flags=re.DOTALL) is not None
 
 
-def run_command(command: str, expected: str | None, folder: Path, where: str) -> None:
-    status = 0
-    if expected is not None:
-        last = re.search(r"\[exit (\d+)\]\s*$", expected)
-        if last:
-            status = int(last.group(1))
-            expected = expected[: last.start()]
+def _bash(command: str, folder: Path) -> tuple[subprocess.CompletedProcess[str], str]:
+    """Run ``command`` in bash in ``folder`` with the test interpreter first on PATH; the
+    finished process and its stdout and stderr together."""
     done = subprocess.run(
         ["bash", "-c", command],
         cwd=folder,
@@ -129,7 +125,17 @@ def run_command(command: str, expected: str | None, folder: Path, where: str) ->
         timeout=300,
         check=False,
     )
-    output = done.stdout + done.stderr
+    return done, done.stdout + done.stderr
+
+
+def run_command(command: str, expected: str | None, folder: Path, where: str) -> None:
+    status = 0
+    if expected is not None:
+        last = re.search(r"\[exit (\d+)\]\s*$", expected)
+        if last:
+            status = int(last.group(1))
+            expected = expected[: last.start()]
+    done, output = _bash(command, folder)
     if done.returncode != status:
         raise AssertionError(
             f"{where}: `{command}` exited {done.returncode}, expected {status}:\n{output}"
@@ -144,16 +150,7 @@ def check_test_command(command: str, where: str) -> None:
     """A console command that runs (part of) this suite is not run from inside it: it is
     collected instead, in the repository, which checks its options and marker expression and
     that it selects some tests."""
-    done = subprocess.run(
-        ["bash", "-c", f"{command} --collect-only -q -p no:cacheprovider"],
-        cwd=ROOT,
-        env=_environment(),
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-    output = done.stdout + done.stderr
+    done, output = _bash(f"{command} --collect-only -q -p no:cacheprovider", ROOT)
     if done.returncode != 0 or not re.search(r"\b[1-9]\d*(/\d+)? tests? collected", output):
         raise AssertionError(f"{where}: `{command}` selects no tests:\n{output[-2000:]}")
 
